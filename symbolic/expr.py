@@ -1,0 +1,327 @@
+"""Safe parsing of user expressions.
+
+User expressions (costs f_i(x, t), potentials V(r)) are untrusted data.  They are
+parsed with Python's :mod:`ast` against a whitelist and turned into a small tree of
+frozen dataclasses (:class:`Node`).  Both the SymPy builder (:func:`to_sympy`) and
+the CasADi builder (``symbolic.casadi_terms``) consume that tree, so the two
+derivations share nothing but the parse.  Nothing here calls ``eval``, ``exec``,
+``sympify`` or ``parse_expr``.
+
+Whitelist: numbers, ``+ - * / **``, unary ``+``/``-``, the names the caller
+declares (state names, ``t``, ``i``, ...), the constant ``pi`` and the functions
+``sin cos tan exp log sqrt tanh atan sinh cosh abs`` of one argument.
+
+Bounds keep a hostile spec from hanging or exhausting memory: source length,
+node count, nesting depth, literal size and constant exponents are all capped.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import Mapping, Union
+
+import sympy as sp
+
+FUNCTIONS: tuple[str, ...] = (
+    "sin", "cos", "tan", "exp", "log", "sqrt", "tanh", "atan", "sinh", "cosh", "abs",
+)
+CONSTANTS: tuple[str, ...] = ("pi",)
+RESERVED: frozenset[str] = frozenset(FUNCTIONS + CONSTANTS)
+
+MAX_CHARS = 4000
+MAX_NODES = 600
+MAX_DEPTH = 48
+MAX_LITERAL = Fraction(10) ** 15
+MAX_LITERAL_DIGITS = 40
+MAX_CONST_EXPONENT = 32
+
+
+class ExprError(ValueError):
+    """A rejected expression.  ``token`` and ``col`` (1-based) locate the problem."""
+
+    def __init__(self, message: str, token: str | None = None, col: int | None = None):
+        self.reason = message
+        self.token = token
+        self.col = col
+        where = ""
+        if token is not None:
+            where += f" {token!r}"
+        if col is not None:
+            where += f" at column {col}"
+        super().__init__(f"{message}{where}")
+
+
+# ---------------------------------------------------------------------------
+# The tree
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Num:
+    value: Fraction
+
+
+@dataclass(frozen=True)
+class Name:
+    id: str
+
+
+@dataclass(frozen=True)
+class Neg:
+    arg: "Node"
+
+
+@dataclass(frozen=True)
+class BinOp:
+    op: str  # one of + - * / **
+    left: "Node"
+    right: "Node"
+
+
+@dataclass(frozen=True)
+class Call:
+    func: str
+    arg: "Node"
+
+
+Node = Union[Num, Name, Neg, BinOp, Call]
+
+_BINOPS = {ast.Add: "+", ast.Sub: "-", ast.Mult: "*", ast.Div: "/", ast.Pow: "**"}
+
+
+@dataclass(frozen=True)
+class Parsed:
+    """A parsed expression together with its source and the names it uses."""
+
+    source: str
+    tree: Node
+    names: frozenset[str]
+
+
+def _col(node: ast.AST) -> int | None:
+    off = getattr(node, "col_offset", None)
+    return None if off is None else off + 1
+
+
+def _describe(node: ast.AST, source: str) -> str:
+    seg = ast.get_source_segment(source, node)
+    if seg:
+        return seg if len(seg) <= 40 else seg[:37] + "..."
+    return type(node).__name__
+
+
+def _const_value(node: Node) -> Fraction | None:
+    """Exact value of a constant sub-tree built only from numbers and + - * /,
+    integer powers (already bounded); None if it contains names or functions."""
+    if isinstance(node, Num):
+        return node.value
+    if isinstance(node, Neg):
+        v = _const_value(node.arg)
+        return None if v is None else -v
+    if isinstance(node, BinOp):
+        a, b = _const_value(node.left), _const_value(node.right)
+        if a is None or b is None:
+            return None
+        if node.op == "+":
+            return a + b
+        if node.op == "-":
+            return a - b
+        if node.op == "*":
+            return a * b
+        if node.op == "/":
+            return None if b == 0 else a / b
+        if node.op == "**" and b.denominator == 1:
+            if a == 0 and b < 0:
+                return None
+            return a ** int(b)
+        return None
+    return None
+
+
+def _magnitude_ok(v: Fraction) -> bool:
+    if v == 0:
+        return True
+    num, den = abs(v.numerator), v.denominator
+    return num.bit_length() < 4000 and den.bit_length() < 4000
+
+
+class _Builder:
+    def __init__(self, source: str, allowed: frozenset[str]):
+        self.source = source
+        self.allowed = allowed
+        self.count = 0
+        self.names: set[str] = set()
+
+    def build(self, node: ast.AST, depth: int) -> Node:
+        self.count += 1
+        if self.count > MAX_NODES:
+            raise ExprError(f"expression too large (more than {MAX_NODES} nodes)", col=_col(node))
+        if depth > MAX_DEPTH:
+            raise ExprError(f"expression nested too deeply (more than {MAX_DEPTH} levels)", col=_col(node))
+        method = getattr(self, "_" + type(node).__name__, None)
+        if method is None:
+            raise ExprError(f"not allowed: {type(node).__name__.lower()}",
+                            _describe(node, self.source), _col(node))
+        return method(node, depth)
+
+    def _Expression(self, node: ast.Expression, depth: int) -> Node:
+        return self.build(node.body, depth)
+
+    def _Constant(self, node: ast.Constant, depth: int) -> Node:
+        v = node.value
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ExprError("not a number", _describe(node, self.source), _col(node))
+        text = ast.get_source_segment(self.source, node) or repr(v)
+        text = text.replace("_", "")
+        if len(text) > MAX_LITERAL_DIGITS:
+            raise ExprError("number literal too long", text[:20] + "...", _col(node))
+        if isinstance(v, float) and not math.isfinite(v):
+            raise ExprError("number literal is not finite", text, _col(node))
+        try:
+            value = Fraction(text)  # exact decimal: "0.2" -> 1/5
+        except (ValueError, ZeroDivisionError):
+            value = Fraction(v)
+        if abs(value) > MAX_LITERAL:
+            raise ExprError(f"number literal larger than {float(MAX_LITERAL):.0e}", text, _col(node))
+        return Num(value)
+
+    def _Name(self, node: ast.Name, depth: int) -> Node:
+        if node.id in CONSTANTS:
+            return Name(node.id)
+        if node.id not in self.allowed:
+            hint = " (it is a function; call it with one argument)" if node.id in FUNCTIONS else ""
+            raise ExprError(f"unknown name{hint}", node.id, _col(node))
+        self.names.add(node.id)
+        return Name(node.id)
+
+    def _UnaryOp(self, node: ast.UnaryOp, depth: int) -> Node:
+        arg = self.build(node.operand, depth + 1)
+        if isinstance(node.op, ast.UAdd):
+            return arg
+        if isinstance(node.op, ast.USub):
+            return Neg(arg)
+        raise ExprError("operator not allowed", _describe(node, self.source), _col(node))
+
+    def _BinOp(self, node: ast.BinOp, depth: int) -> Node:
+        op = _BINOPS.get(type(node.op))
+        if op is None:
+            raise ExprError("operator not allowed", _describe(node, self.source), _col(node))
+        left = self.build(node.left, depth + 1)
+        right = self.build(node.right, depth + 1)
+        if op == "/":
+            c = _const_value(right)
+            if c is not None and c == 0:
+                raise ExprError("division by zero", _describe(node, self.source), _col(node))
+        if op == "**":
+            e = _const_value(right)
+            if e is not None:
+                if abs(e) > MAX_CONST_EXPONENT:
+                    raise ExprError(f"exponent larger than {MAX_CONST_EXPONENT} in magnitude",
+                                    _describe(node.right, self.source), _col(node.right))
+                b = _const_value(left)
+                if b is not None:
+                    if b == 0 and e < 0:
+                        raise ExprError("division by zero", _describe(node, self.source), _col(node))
+                    if b != 0 and abs(math.log10(abs(b)) * float(e)) > 300:
+                        raise ExprError("constant power too large",
+                                        _describe(node, self.source), _col(node))
+        result = BinOp(op, left, right)
+        c = _const_value(result)
+        if c is not None and not _magnitude_ok(c):
+            raise ExprError("constant too large", _describe(node, self.source), _col(node))
+        return result
+
+    def _Call(self, node: ast.Call, depth: int) -> Node:
+        if not isinstance(node.func, ast.Name):
+            raise ExprError("only plain function calls are allowed",
+                            _describe(node.func, self.source), _col(node))
+        fname = node.func.id
+        if fname not in FUNCTIONS:
+            raise ExprError("unknown function", fname, _col(node))
+        if node.keywords or len(node.args) != 1:
+            raise ExprError(f"{fname} takes exactly one argument", fname, _col(node))
+        return Call(fname, self.build(node.args[0], depth + 1))
+
+
+def parse(source: str, allowed_names: frozenset[str] | set[str] | tuple[str, ...]) -> Parsed:
+    """Parse ``source`` into a :class:`Parsed` tree, allowing only ``allowed_names``
+    besides the whitelisted functions and constants.  Raises :class:`ExprError`."""
+    if not isinstance(source, str):
+        raise ExprError(f"expected a string expression, got {type(source).__name__}")
+    if len(source) > MAX_CHARS:
+        raise ExprError(f"expression longer than {MAX_CHARS} characters")
+    if not source.strip():
+        raise ExprError("empty expression")
+    for k, ch in enumerate(source):
+        if not (ch.isascii() and (ch.isprintable() or ch in " \t")):
+            raise ExprError("character not allowed (only printable ASCII)", ch, k + 1)
+    depth = 0
+    for k, ch in enumerate(source):
+        depth += ch in "([{"
+        depth -= ch in ")]}"
+        if depth > MAX_DEPTH:
+            raise ExprError(f"brackets nested more than {MAX_DEPTH} deep", ch, k + 1)
+    try:
+        tree = ast.parse(source.strip(), mode="eval")
+    except SyntaxError as exc:
+        col = exc.offset if exc.offset else None
+        raise ExprError(f"syntax error ({exc.msg})", col=col) from None
+    except (RecursionError, MemoryError, ValueError):
+        raise ExprError("expression too complex to parse") from None
+    b = _Builder(source.strip(), frozenset(allowed_names))
+    try:
+        node = b.build(tree, 0)
+    except RecursionError:
+        raise ExprError("expression nested too deeply") from None
+    return Parsed(source=source, tree=node, names=frozenset(b.names))
+
+
+# ---------------------------------------------------------------------------
+# SymPy builder
+# ---------------------------------------------------------------------------
+
+_SYMPY_FUNCS = {
+    "sin": sp.sin, "cos": sp.cos, "tan": sp.tan, "exp": sp.exp, "log": sp.log,
+    "sqrt": sp.sqrt, "tanh": sp.tanh, "atan": sp.atan, "sinh": sp.sinh,
+    "cosh": sp.cosh, "abs": sp.Abs,
+}
+
+
+def to_sympy(node: Node, env: Mapping[str, sp.Expr]) -> sp.Expr:
+    """Build the SymPy expression of ``node``; ``env`` maps every name to a SymPy
+    object (symbols, or numbers such as the agent index ``i``)."""
+    if isinstance(node, Num):
+        return sp.Rational(node.value.numerator, node.value.denominator)
+    if isinstance(node, Name):
+        if node.id == "pi":
+            return sp.pi
+        return env[node.id]
+    if isinstance(node, Neg):
+        return -to_sympy(node.arg, env)
+    if isinstance(node, Call):
+        return _SYMPY_FUNCS[node.func](to_sympy(node.arg, env))
+    a, b = to_sympy(node.left, env), to_sympy(node.right, env)
+    if node.op == "+":
+        return a + b
+    if node.op == "-":
+        return a - b
+    if node.op == "*":
+        return a * b
+    if node.op == "/":
+        return a / b
+    return a ** b
+
+
+def walk(node: Node):
+    """Yield every node of the tree (pre-order, iterative)."""
+    stack = [node]
+    while stack:
+        n = stack.pop()
+        yield n
+        if isinstance(n, (Neg, Call)):
+            stack.append(n.arg)
+        elif isinstance(n, BinOp):
+            stack.extend((n.right, n.left))

@@ -1,0 +1,101 @@
+"""Straight-line programs: terms that need H^{-1} are kept as a sequence of
+assignments on common-subexpression symbols plus an output matrix.
+
+Rather than forming a symbolic inverse of H (which explodes for m > 2), the solve
+H y = b is written out as an LDL^T factorisation whose intermediate values are
+bound to fresh symbols.  H is symmetric positive definite under Assumption (as1),
+so LDL^T needs no pivoting.  Numeric entries fold at build time, so for a quadratic
+cost (constant H) the program degenerates to explicit expressions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Mapping, Sequence
+
+import sympy as sp
+
+
+@dataclass(frozen=True)
+class Program:
+    """``steps`` assign intermediate symbols in order; ``out`` is expressed in the
+    free symbols and those intermediates."""
+
+    steps: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    out: sp.ImmutableMatrix
+
+    @staticmethod
+    def of(matrix: sp.MatrixBase) -> "Program":
+        return Program((), sp.ImmutableMatrix(matrix))
+
+    def explicit(self, max_ops: int = 20000) -> sp.ImmutableMatrix | None:
+        """The output with every intermediate substituted, or None if that would
+        exceed ``max_ops`` operations (a display aid, not used for evaluation)."""
+        if not self.steps:
+            return self.out
+        out = self.out
+        for sym, expr in reversed(self.steps):
+            out = out.xreplace({sym: expr})
+            if sp.count_ops(out) > max_ops:
+                return None
+        return sp.ImmutableMatrix(out)
+
+    def evaluate(self, values: Mapping[sp.Symbol, sp.Expr], digits: int = 30) -> sp.ImmutableMatrix:
+        """Exact (or ``digits``-precision) evaluation at a point: each step is
+        substituted and evaluated in order, so the cost is linear in the program."""
+        env = dict(values)
+        for sym, expr in self.steps:
+            env[sym] = _value(expr.xreplace(env), digits)
+        return sp.ImmutableMatrix(self.out.xreplace(env).applyfunc(lambda e: _value(e, digits)))
+
+    def ops(self) -> int:
+        return sum(sp.count_ops(e) for _, e in self.steps) + sp.count_ops(self.out)
+
+
+def _value(e: sp.Expr, digits: int) -> sp.Expr:
+    if e.is_Rational:
+        return e
+    return sp.N(e, digits)
+
+
+class _Binder:
+    """Binds non-trivial expressions to fresh symbols ``_{tag}{k}``."""
+
+    def __init__(self, tag: str, steps: list):
+        self.tag = tag
+        self.steps = steps
+
+    def __call__(self, expr: sp.Expr) -> sp.Expr:
+        expr = sp.sympify(expr) if not isinstance(expr, sp.Basic) else expr
+        if expr.is_Number or expr.is_Symbol:
+            return expr
+        sym = sp.Symbol(f"_{self.tag}{len(self.steps)}", real=True)
+        self.steps.append((sym, expr))
+        return sym
+
+
+def ldl_solver(H: sp.MatrixBase, tag: str, steps: list) -> Callable[[Sequence[sp.Expr]], list]:
+    """Factor the symmetric matrix ``H`` as L D L^T, appending the factorisation's
+    intermediates to ``steps``; return a function that solves H y = b for a new
+    right-hand side (appending its own intermediates)."""
+    bind = _Binder(tag, steps)
+    m = H.rows
+    A = [[bind(H[r, c]) for c in range(r + 1)] for r in range(m)]
+    L = [[sp.S.Zero] * m for _ in range(m)]
+    D = [sp.S.Zero] * m
+    for j in range(m):
+        D[j] = bind(A[j][j] - sum((L[j][k] ** 2 * D[k] for k in range(j)), sp.S.Zero))
+        for r in range(j + 1, m):
+            L[r][j] = bind((A[r][j] - sum((L[r][k] * L[j][k] * D[k] for k in range(j)), sp.S.Zero)) / D[j])
+
+    def solve(b: Sequence[sp.Expr]) -> list:
+        z = []
+        for r in range(m):
+            z.append(bind(b[r] - sum((L[r][k] * z[k] for k in range(r)), sp.S.Zero)))
+        y = [bind(z[r] / D[r]) for r in range(m)]
+        x = [sp.S.Zero] * m
+        for r in reversed(range(m)):
+            x[r] = bind(y[r] - sum((L[k][r] * x[k] for k in range(r + 1, m)), sp.S.Zero))
+        return x
+
+    return solve

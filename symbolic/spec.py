@@ -1,0 +1,348 @@
+"""Spec loading: TOML -> validated, frozen :class:`Problem`.
+
+Every error is a :class:`SpecError` whose message starts with the dotted key that
+is wrong (``gains.beta: must be > 0``), so a user can find it in their file.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .expr import FUNCTIONS, CONSTANTS, ExprError, Parsed, parse
+
+C_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+C_KEYWORDS = frozenset(
+    "auto break case char const continue default do double else enum extern float for goto "
+    "if inline int long register restrict return short signed sizeof static struct switch "
+    "typedef union unsigned void volatile while _Bool _Complex _Imaginary".split()
+)
+MAX_AGENTS = 100_000
+MAX_DIM = 64
+TIME, INDEX = "t", "i"
+POTENTIAL_NAMES = ("r", "d", "R")
+INTEGRATORS = ("euler", "implicit-sgn")
+
+
+class SpecError(ValueError):
+    """A spec that cannot be used; the message names the key."""
+
+    def __init__(self, key: str, message: str):
+        self.key = key
+        super().__init__(f"{key}: {message}" if key else message)
+
+
+@dataclass(frozen=True)
+class Gains:
+    alpha: float
+    beta: float
+    tau: float | None  # single integrator only
+
+
+@dataclass(frozen=True)
+class Potential:
+    """``kind == "barrier"``: the default of DESIGN.md.  ``kind == "user"``: V(r) for
+    initial pairs and for other pairs (0 < r < R) as parsed expressions in r, d, R."""
+
+    kind: str
+    initial: Parsed | None = None
+    other: Parsed | None = None
+
+
+@dataclass(frozen=True)
+class Swarm:
+    R: float
+    d: float
+    potential: Potential
+
+
+@dataclass(frozen=True)
+class Simulation:
+    t_end: float
+    dt: float
+    seed: int
+    initial_box: float
+    positions: tuple[tuple[float, ...], ...] | None
+    velocities: tuple[tuple[float, ...], ...] | None
+    integrator: str
+    record_every: int
+
+
+@dataclass(frozen=True)
+class Checks:
+    """Region over which assumptions are checked: |x_k| <= x_box, t in [0, t_end]."""
+
+    x_box: float
+
+
+@dataclass(frozen=True)
+class Problem:
+    name: str
+    dynamics: str  # "single" | "double"
+    N: int
+    state: tuple[str, ...]
+    costs: tuple[Parsed, ...]  # costs[i-1] is f_i, may use x names, t and i
+    gains: Gains
+    swarm: Swarm
+    simulation: Simulation
+    checks: Checks
+    source: str = field(default="", compare=False)
+
+    @property
+    def m(self) -> int:
+        return len(self.state)
+
+    @property
+    def velocity(self) -> tuple[str, ...]:
+        """Names of the velocity coordinates (double integrator): ``v_<state>``."""
+        return tuple(f"v_{s}" for s in self.state)
+
+
+# ---------------------------------------------------------------------------
+# small typed readers
+# ---------------------------------------------------------------------------
+
+
+def _check_keys(table: dict, allowed: set[str], prefix: str) -> None:
+    for k in table:
+        if k not in allowed:
+            where = f"{prefix}.{k}" if prefix else k
+            raise SpecError(where, f"unknown key (allowed: {', '.join(sorted(allowed))})")
+
+
+def _number(table: dict, key: str, prefix: str, default: Any = ..., *, positive=False,
+            nonneg=False) -> float:
+    full = f"{prefix}.{key}" if prefix else key
+    if key not in table:
+        if default is ...:
+            raise SpecError(full, "missing")
+        return default
+    v = table[key]
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise SpecError(full, f"must be a number, got {type(v).__name__}")
+    v = float(v)
+    if not math.isfinite(v):
+        raise SpecError(full, "must be finite")
+    if positive and v <= 0:
+        raise SpecError(full, f"must be > 0, got {v:g}")
+    if nonneg and v < 0:
+        raise SpecError(full, f"must be >= 0, got {v:g}")
+    return v
+
+
+def _integer(table: dict, key: str, prefix: str, default: Any = ...) -> int:
+    full = f"{prefix}.{key}" if prefix else key
+    if key not in table:
+        if default is ...:
+            raise SpecError(full, "missing")
+        return default
+    v = table[key]
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise SpecError(full, f"must be an integer, got {type(v).__name__}")
+    return v
+
+
+def _string(table: dict, key: str, prefix: str, default: Any = ...) -> str:
+    full = f"{prefix}.{key}" if prefix else key
+    if key not in table:
+        if default is ...:
+            raise SpecError(full, "missing")
+        return default
+    v = table[key]
+    if not isinstance(v, str):
+        raise SpecError(full, f"must be a string, got {type(v).__name__}")
+    return v
+
+
+def _table(table: dict, key: str, prefix: str = "") -> dict:
+    full = f"{prefix}.{key}" if prefix else key
+    v = table.get(key, {})
+    if not isinstance(v, dict):
+        raise SpecError(full, f"must be a table, got {type(v).__name__}")
+    return v
+
+
+def _expression(source: str, key: str, names: set[str]) -> Parsed:
+    try:
+        return parse(source, frozenset(names))
+    except ExprError as exc:
+        raise SpecError(key, str(exc)) from None
+
+
+def _matrix(value: Any, key: str, rows: int, cols: int) -> tuple[tuple[float, ...], ...]:
+    if not isinstance(value, list) or len(value) != rows:
+        raise SpecError(key, f"must be a list of {rows} rows of {cols} numbers")
+    out = []
+    for r, row in enumerate(value):
+        if not isinstance(row, list) or len(row) != cols:
+            raise SpecError(f"{key}[{r}]", f"must be a list of {cols} numbers")
+        vals = []
+        for c, x in enumerate(row):
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
+                raise SpecError(f"{key}[{r}][{c}]", "must be a finite number")
+            vals.append(float(x))
+        out.append(tuple(vals))
+    return tuple(out)
+
+
+# ---------------------------------------------------------------------------
+# the loader
+# ---------------------------------------------------------------------------
+
+TOP_KEYS = {"name", "dynamics", "agents", "state", "cost", "agent", "gains", "swarm",
+            "simulation", "checks"}
+
+
+def load_spec(path: str | Path) -> Problem:
+    """Read and validate a TOML spec file."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise SpecError("", f"spec file not found: {p}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise SpecError("", f"cannot read spec {p}: {exc}") from None
+    return parse_spec(text)
+
+
+def parse_spec(text: str) -> Problem:
+    """Validate spec TOML text into a :class:`Problem`."""
+    if len(text) > 1_000_000:
+        raise SpecError("", "spec larger than 1 MB")
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise SpecError("", f"invalid TOML: {exc}") from None
+    except RecursionError:
+        raise SpecError("", "invalid TOML: nested too deeply") from None
+    return problem_from_dict(data, source=text)
+
+
+def problem_from_dict(data: dict, source: str = "") -> Problem:
+    _check_keys(data, TOP_KEYS, "")
+    name = _string(data, "name", "")
+    if not C_IDENT.match(name) or name in C_KEYWORDS or len(name) > 48:
+        raise SpecError("name", f"must be a C identifier [A-Za-z_][A-Za-z0-9_]* (at most 48 "
+                                f"characters, not a C keyword), got {name!r}")
+    dynamics = _string(data, "dynamics", "")
+    if dynamics not in ("single", "double"):
+        raise SpecError("dynamics", f"must be \"single\" or \"double\", got {dynamics!r}")
+    N = _integer(data, "agents", "")
+    if N < 2:
+        raise SpecError("agents", f"need at least 2 agents, got {N}")
+    if N > MAX_AGENTS:
+        raise SpecError("agents", f"at most {MAX_AGENTS} agents, got {N}")
+
+    state = data.get("state")
+    if not isinstance(state, list) or not state or not all(isinstance(s, str) for s in state):
+        raise SpecError("state", "must be a non-empty list of coordinate names")
+    if len(state) > MAX_DIM:
+        raise SpecError("state", f"at most {MAX_DIM} coordinates, got {len(state)}")
+    seen: set[str] = set()
+    for k, s in enumerate(state):
+        key = f"state[{k}]"
+        if not C_IDENT.match(s) or len(s) > 32:
+            raise SpecError(key, f"must be an identifier, got {s!r}")
+        if s in (TIME, INDEX) or s in FUNCTIONS or s in CONSTANTS or s in POTENTIAL_NAMES:
+            raise SpecError(key, f"{s!r} clashes with a reserved name (t, i, r, d, R, pi or a function)")
+        if s in C_KEYWORDS:
+            raise SpecError(key, f"{s!r} is a C keyword")
+        if s in seen:
+            raise SpecError(key, f"duplicate coordinate name {s!r}")
+        if s.startswith("v_") and s[2:] in state:
+            raise SpecError(key, f"{s!r} clashes with the velocity name of coordinate {s[2:]!r}")
+        seen.add(s)
+    state_t = tuple(state)
+    names = set(state_t) | {TIME, INDEX}
+
+    base = _expression(_string(data, "cost", ""), "cost", names)
+    costs = [base] * N
+    agents = _table(data, "agent")
+    for k, sub in agents.items():
+        key = f"agent.{k}"
+        if not k.isdigit() or not 1 <= int(k) <= N:
+            raise SpecError(key, f"agent index must be an integer 1..{N}")
+        if not isinstance(sub, dict):
+            raise SpecError(key, "must be a table with a cost")
+        _check_keys(sub, {"cost"}, key)
+        costs[int(k) - 1] = _expression(_string(sub, "cost", key), f"{key}.cost", names)
+
+    g = _table(data, "gains")
+    _check_keys(g, {"alpha", "beta", "tau"}, "gains")
+    alpha = _number(g, "alpha", "gains", nonneg=True)
+    if dynamics == "double" and alpha <= 0:
+        raise SpecError("gains.alpha", "must be > 0 for the double integrator (Eq. uswarm)")
+    beta = _number(g, "beta", "gains", positive=True)
+    if dynamics == "single":
+        tau = _number(g, "tau", "gains", positive=True)
+    else:
+        if "tau" in g:
+            raise SpecError("gains.tau", "only used by the single integrator")
+        tau = None
+    gains = Gains(alpha, beta, tau)
+
+    sw = _table(data, "swarm")
+    _check_keys(sw, {"radius", "spacing", "potential"}, "swarm")
+    R = _number(sw, "radius", "swarm", positive=True)
+    d = _number(sw, "spacing", "swarm", positive=True)
+    if d >= R:
+        raise SpecError("swarm.spacing", f"must be smaller than swarm.radius (d={d:g} >= R={R:g})")
+    pot = sw.get("potential", "barrier")
+    if isinstance(pot, str):
+        if pot != "barrier":
+            raise SpecError("swarm.potential", f"must be \"barrier\" or a table with initial and "
+                                               f"other, got {pot!r}")
+        potential = Potential("barrier")
+    elif isinstance(pot, dict):
+        _check_keys(pot, {"initial", "other"}, "swarm.potential")
+        pn = set(POTENTIAL_NAMES)
+        potential = Potential(
+            "user",
+            _expression(_string(pot, "initial", "swarm.potential"), "swarm.potential.initial", pn),
+            _expression(_string(pot, "other", "swarm.potential"), "swarm.potential.other", pn),
+        )
+    else:
+        raise SpecError("swarm.potential", "must be a string or a table")
+    swarm = Swarm(R, d, potential)
+
+    si = _table(data, "simulation")
+    _check_keys(si, {"t_end", "dt", "seed", "initial_box", "positions", "velocities",
+                     "integrator", "record_every"}, "simulation")
+    t_end = _number(si, "t_end", "simulation", 60.0, positive=True)
+    dt = _number(si, "dt", "simulation", 1e-4, positive=True)
+    if dt > t_end:
+        raise SpecError("simulation.dt", f"larger than simulation.t_end ({dt:g} > {t_end:g})")
+    if t_end / dt > 1e9:
+        raise SpecError("simulation.dt", "more than 1e9 steps")
+    seed = _integer(si, "seed", "simulation", 0)
+    if not 0 <= seed < 2**63:
+        raise SpecError("simulation.seed", "must be in 0 .. 2**63-1")
+    box = _number(si, "initial_box", "simulation", 3.0, positive=True)
+    positions = None
+    if "positions" in si:
+        positions = _matrix(si["positions"], "simulation.positions", N, len(state_t))
+    velocities = None
+    if "velocities" in si:
+        if dynamics == "single":
+            raise SpecError("simulation.velocities", "only used by the double integrator")
+        velocities = _matrix(si["velocities"], "simulation.velocities", N, len(state_t))
+    integrator = _string(si, "integrator", "simulation", "euler")
+    if integrator not in INTEGRATORS:
+        raise SpecError("simulation.integrator", f"must be one of {', '.join(INTEGRATORS)}")
+    record_every = _integer(si, "record_every", "simulation", 0)
+    if record_every < 0:
+        raise SpecError("simulation.record_every", "must be >= 0 (0 = about 2000 records)")
+    if record_every == 0:
+        record_every = max(1, int(round(t_end / dt / 2000)))
+    simulation = Simulation(t_end, dt, seed, box, positions, velocities, integrator, record_every)
+
+    ch = _table(data, "checks")
+    _check_keys(ch, {"x_box"}, "checks")
+    checks = Checks(_number(ch, "x_box", "checks", 10.0, positive=True))
+
+    return Problem(name, dynamics, N, state_t, tuple(costs), gains, swarm, simulation, checks,
+                   source)
