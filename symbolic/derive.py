@@ -29,7 +29,7 @@ import sympy as sp
 
 from .expr import to_sympy
 from .potential import PotentialTerms, potential_terms
-from .program import Program, ldl_solver
+from .program import Binder, Program, ldl_solver
 from .spec import Problem
 
 
@@ -90,40 +90,51 @@ class Derivation:
         return self.agents[i - 1]
 
 
-def cost_expr(problem: Problem, symbols: Symbols, i: int) -> sp.Expr:
-    """f_i(x, t) as a SymPy expression, with the agent index substituted."""
+AGENT_INDEX = sp.Symbol("i", integer=True, positive=True)
+
+
+def cost_expr(problem: Problem, symbols: Symbols, i: int, index: sp.Expr | None = None) -> sp.Expr:
+    """f_i(x, t) as a SymPy expression.  The agent index takes the value ``i``,
+    or ``index`` if given (e.g. :data:`AGENT_INDEX` for a shared template)."""
     env = {name: sym for name, sym in zip(problem.state, symbols.x)}
     env["t"] = symbols.t
-    env["i"] = sp.Integer(i)
+    env["i"] = sp.Integer(i) if index is None else index
     return to_sympy(problem.costs[i - 1].tree, env)
 
 
-def agent_terms(f: sp.Expr, symbols: Symbols, i: int, tau: float | None) -> AgentTerms:
-    """All controller terms of one agent (a pure function of f_i)."""
+def agent_terms(f: sp.Expr, symbols: Symbols, tag: int, tau: float | None) -> AgentTerms:
+    """All controller terms of one cost f (a pure function of f).  ``tag`` names
+    the program's intermediate symbols; the returned ``i`` is ``tag``."""
+    i = tag
     x, v, t = symbols.xvec, symbols.vvec, symbols.t
     m = len(symbols.x)
     grad = sp.ImmutableMatrix([sp.diff(f, xk) for xk in symbols.x])
     H = sp.ImmutableMatrix(m, m, lambda r, c: sp.diff(grad[r], symbols.x[c]))
     grad_t = grad.diff(t)
-    dgrad_dt = H * v + grad_t
-    grad_tt = H.diff(t) * v + grad_t.diff(t)
-    hessian_dot = H.diff(t) + sum((H.diff(symbols.x[k]) * symbols.v[k] for k in range(m)),
-                                  sp.zeros(m, m))
+    H_t = H.diff(t)
+    dgrad_dt = _matvec(H, v) + grad_t
+    grad_tt = _matvec(H_t, v) + grad_t.diff(t)
+    hessian_dot = sp.Matrix(m, m, lambda r, c: H_t[r, c] + sp.Add(
+        *[sp.diff(H[r, c], symbols.x[k]) * symbols.v[k] for k in range(m)]))
 
     # single integrator: phi = -H^{-1}(tau grad + grad_t)
     tau_r = sp.nsimplify(tau, rational=True) if tau is not None else sp.Integer(1)
     steps: list = []
-    solve = ldl_solver(H, f"s{i}_", steps)
+    solve = ldl_solver(H, Binder(f"s{tag}_", steps))
     y = solve(list(tau_r * grad + grad_t))
     phi_single = Program(tuple(steps), sp.ImmutableMatrix([-yk for yk in y]))
 
-    # double integrator (shares one factorisation for its three solves)
+    # double integrator: one factorisation shared by its three solves; the
+    # gradient is bound to symbols first so that H * grad stays cheap for large m
     steps = []
-    solve = ldl_solver(H, f"d{i}_", steps)
-    y1 = sp.Matrix(solve(list(grad_tt + dgrad_dt)))
-    y2 = sp.Matrix(solve(list(grad_t + grad)))   # = S_i as printed
-    y3 = sp.Matrix(solve(list(sp.Matrix(hessian_dot) * y2)))
-    phi_double = Program(tuple(steps), sp.ImmutableMatrix(-y1 - H * grad + y3))
+    bind = Binder(f"d{tag}_", steps)
+    solve = ldl_solver(H, bind)
+    g = sp.Matrix([bind(e) for e in grad])
+    gt = sp.Matrix([bind(e) for e in grad_t])
+    y1 = sp.Matrix(solve(list(grad_tt + H * v + gt)))
+    y2 = sp.Matrix(solve(list(gt + g)))   # = S_i as printed
+    y3 = sp.Matrix(solve(list(_matvec(hessian_dot, y2))))
+    phi_double = Program(tuple(steps), sp.ImmutableMatrix(-y1 - _matvec(H, g) + y3))
     S = Program(tuple(steps), sp.ImmutableMatrix(y2))
 
     return AgentTerms(i, f, grad, H, grad_t, sp.ImmutableMatrix(dgrad_dt),
@@ -131,20 +142,43 @@ def agent_terms(f: sp.Expr, symbols: Symbols, i: int, tau: float | None) -> Agen
                       phi_single, phi_double, S)
 
 
+def _matvec(A: sp.MatrixBase, b: sp.MatrixBase) -> sp.Matrix:
+    """A b skipping structural zeros (SymPy's dense product is slow on big entries)."""
+    return sp.Matrix([sp.Add(*[A[r, c] * b[c] for c in range(A.cols) if A[r, c] != 0])
+                      for r in range(A.rows)])
+
+
 def derive(problem: Problem) -> Derivation:
-    """Derive every term of every agent and of the potential."""
+    """Derive every term of every agent and of the potential.
+
+    Agents whose cost comes from the same expression (the spec's ``cost`` or one
+    ``[agent.K]`` override) share one derivation with the agent index ``i`` kept
+    symbolic, which is then substituted: differentiating once instead of N times
+    matters for large m and N."""
     symbols = Symbols.of(problem)
-    cache: dict[sp.Expr, AgentTerms] = {}
+    templates: dict[int, AgentTerms] = {}
     agents = []
     for i in range(1, problem.N + 1):
-        f = cost_expr(problem, symbols, i)
-        if f not in cache:
-            cache[f] = agent_terms(f, symbols, i, problem.gains.tau)
-        terms = cache[f]
-        agents.append(terms if terms.i == i else _renumber(terms, i))
+        parsed = problem.costs[i - 1]
+        key = id(parsed)
+        if key not in templates:
+            f = cost_expr(problem, symbols, i, AGENT_INDEX)
+            templates[key] = agent_terms(f, symbols, len(templates), problem.gains.tau)
+        agents.append(_instantiate(templates[key], i, "i" in parsed.names))
     return Derivation(problem, symbols, tuple(agents), potential_terms(problem))
 
 
-def _renumber(terms: AgentTerms, i: int) -> AgentTerms:
-    """Agents with identical costs share their terms (only the index differs)."""
-    return replace(terms, i=i)
+def _instantiate(template: AgentTerms, i: int, uses_index: bool) -> AgentTerms:
+    """The terms of agent ``i`` from a template derived with symbolic index."""
+    if not uses_index:
+        return replace(template, i=i)
+    env = {AGENT_INDEX: sp.Integer(i)}
+
+    def mat(m):
+        return sp.ImmutableMatrix(m.xreplace(env))
+
+    return AgentTerms(
+        i, template.f.xreplace(env), mat(template.grad), mat(template.hessian),
+        mat(template.grad_t), mat(template.dgrad_dt), mat(template.grad_tt),
+        mat(template.hessian_dot), template.phi_single.subs(env),
+        template.phi_double.subs(env), template.S.subs(env))

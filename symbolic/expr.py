@@ -31,9 +31,9 @@ FUNCTIONS: tuple[str, ...] = (
 CONSTANTS: tuple[str, ...] = ("pi",)
 RESERVED: frozenset[str] = frozenset(FUNCTIONS + CONSTANTS)
 
-MAX_CHARS = 4000
-MAX_NODES = 600
-MAX_DEPTH = 48
+MAX_CHARS = 20000
+MAX_NODES = 5000
+MAX_DEPTH = 64
 MAX_LITERAL = Fraction(10) ** 15
 MAX_LITERAL_DIGITS = 40
 MAX_CONST_EXPONENT = 32
@@ -142,10 +142,11 @@ def _const_value(node: Node) -> Fraction | None:
 
 
 def _magnitude_ok(v: Fraction) -> bool:
+    """Constants must stay well inside double range (|v| < 1e300, |v| > 1e-300 or 0)."""
     if v == 0:
         return True
     num, den = abs(v.numerator), v.denominator
-    return num.bit_length() < 4000 and den.bit_length() < 4000
+    return abs(num.bit_length() - den.bit_length()) < 990
 
 
 class _Builder:
@@ -209,6 +210,8 @@ class _Builder:
         op = _BINOPS.get(type(node.op))
         if op is None:
             raise ExprError("operator not allowed", _describe(node, self.source), _col(node))
+        if op in ("+", "-", "*", "/"):
+            return self._chain(node, depth)
         left = self.build(node.left, depth + 1)
         right = self.build(node.right, depth + 1)
         if op == "/":
@@ -234,6 +237,41 @@ class _Builder:
             raise ExprError("constant too large", _describe(node, self.source), _col(node))
         return result
 
+    def _chain(self, node: ast.BinOp, depth: int) -> Node:
+        """A left-associated chain such as a + b - c + ... or a * b / c * ... is
+        collected iteratively and rebuilt as a balanced tree, so long sums (a dense
+        quadratic in 24 variables has 300 terms) stay shallow for every consumer."""
+        additive = isinstance(node.op, (ast.Add, ast.Sub))
+        ops = (ast.Add, ast.Sub) if additive else (ast.Mult, ast.Div)
+        items: list[tuple[bool, ast.AST]] = []  # (inverted?, operand)
+        cur: ast.AST = node
+        while isinstance(cur, ast.BinOp) and isinstance(cur.op, ops):
+            items.append((isinstance(cur.op, (ast.Sub, ast.Div)), cur.right))
+            cur = cur.left
+        items.append((False, cur))
+        items.reverse()
+        plain, inverted = [], []
+        for inv, operand in items:
+            built = self.build(operand, depth + 1)
+            if additive:
+                plain.append(Neg(built) if inv else built)
+            else:
+                (inverted if inv else plain).append(built)
+        if additive:
+            result = _balanced("+", plain)
+        else:
+            result = _balanced("*", plain)
+            if inverted:
+                den = _balanced("*", inverted)
+                c = _const_value(den)
+                if c is not None and c == 0:
+                    raise ExprError("division by zero", _describe(node, self.source), _col(node))
+                result = BinOp("/", result, den)
+        c = _const_value(result)
+        if c is not None and not _magnitude_ok(c):
+            raise ExprError("constant too large", _describe(node, self.source), _col(node))
+        return result
+
     def _Call(self, node: ast.Call, depth: int) -> Node:
         if not isinstance(node.func, ast.Name):
             raise ExprError("only plain function calls are allowed",
@@ -244,6 +282,15 @@ class _Builder:
         if node.keywords or len(node.args) != 1:
             raise ExprError(f"{fname} takes exactly one argument", fname, _col(node))
         return Call(fname, self.build(node.args[0], depth + 1))
+
+
+def _balanced(op: str, items: list) -> Node:
+    while len(items) > 1:
+        nxt = [BinOp(op, items[k], items[k + 1]) for k in range(0, len(items) - 1, 2)]
+        if len(items) % 2:
+            nxt.append(items[-1])
+        items = nxt
+    return items[0]
 
 
 def parse(source: str, allowed_names: frozenset[str] | set[str] | tuple[str, ...]) -> Parsed:

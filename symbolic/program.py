@@ -48,6 +48,19 @@ class Program:
             env[sym] = _value(expr.xreplace(env), digits)
         return sp.ImmutableMatrix(self.out.xreplace(env).applyfunc(lambda e: _value(e, digits)))
 
+    def subs(self, mapping: Mapping[sp.Symbol, sp.Expr]) -> "Program":
+        """Substitute free symbols (e.g. the agent index); steps that become
+        numbers or plain symbols are folded into later steps."""
+        env = dict(mapping)
+        steps = []
+        for sym, expr in self.steps:
+            new = expr.xreplace(env)
+            if new.is_Number or new.is_Symbol:
+                env[sym] = new
+            else:
+                steps.append((sym, new))
+        return Program(tuple(steps), sp.ImmutableMatrix(self.out.xreplace(env)))
+
     def ops(self) -> int:
         return sum(sp.count_ops(e) for _, e in self.steps) + sp.count_ops(self.out)
 
@@ -58,7 +71,7 @@ def _value(e: sp.Expr, digits: int) -> sp.Expr:
     return sp.N(e, digits)
 
 
-class _Binder:
+class Binder:
     """Binds non-trivial expressions to fresh symbols ``_{tag}{k}``."""
 
     def __init__(self, tag: str, steps: list):
@@ -74,11 +87,10 @@ class _Binder:
         return sym
 
 
-def ldl_solver(H: sp.MatrixBase, tag: str, steps: list) -> Callable[[Sequence[sp.Expr]], list]:
-    """Factor the symmetric matrix ``H`` as L D L^T, appending the factorisation's
-    intermediates to ``steps``; return a function that solves H y = b for a new
-    right-hand side (appending its own intermediates)."""
-    bind = _Binder(tag, steps)
+def ldl_solver(H: sp.MatrixBase, bind: "Binder") -> Callable[[Sequence[sp.Expr]], list]:
+    """Factor the symmetric matrix ``H`` as L D L^T, binding the factorisation's
+    intermediates with ``bind``; return a function that solves H y = b for a new
+    right-hand side (binding its own intermediates)."""
     m = H.rows
     A = [[bind(H[r, c]) for c in range(r + 1)] for r in range(m)]
     L = [[sp.S.Zero] * m for _ in range(m)]

@@ -1,0 +1,296 @@
+"""Checks of the theorems' premises on the user's own costs.
+
+* Assumption (as1): f_i strongly convex in x (checked over the spec's region
+  |x_k| <= checks.x_box, t in [0, t_end]) with a lower bound on the modulus;
+* the premise of Theorems theoremswarm and theoremswarmdouble: ∇f_i = σ x_i + g_i(t)
+  with one σ shared by all agents (then H_i = σ I for every agent);
+* Remarks Remarkboundsingle / after theoremswarmdouble: g_i, ġ_i, g̈_i bounded on the horizon;
+* Definition (defswarm) on the potential (sampled).
+
+Every verdict says how it was obtained: ``exact`` (constant Hessian, exact
+arithmetic), ``certified`` (interval arithmetic, branch and bound), ``sampled``
+(numbers at random points, not a proof).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+
+from .derive import Derivation
+
+N_SAMPLES = 200
+
+
+@dataclass(frozen=True)
+class Verdict:
+    label: str            # "as1", "affine-gradient", "shared-sigma", "g-bounded", "defswarm"
+    agent: int | None
+    holds: bool | None    # None: not decided
+    method: str           # exact | certified | sampled
+    detail: str
+
+    def line(self) -> str:
+        who = f"agent {self.agent}" if self.agent is not None else "all agents"
+        mark = {True: "holds", False: "FAILS", None: "unknown"}[self.holds]
+        return f"  [{mark:>7}] {self.label:<16} {who:<11} ({self.method}) {self.detail}"
+
+
+@dataclass(frozen=True)
+class AssumptionReport:
+    verdicts: tuple[Verdict, ...]
+    sigma: sp.Expr | None
+    g: tuple[sp.ImmutableMatrix, ...] | None
+    applies: dict = field(default_factory=dict)  # theorem label -> (bool, reasons)
+
+    def render_text(self) -> str:
+        lines = ["assumptions (region |x_k| <= x_box, t in [0, t_end]):"]
+        lines += [v.line() for v in self.verdicts]
+        if self.sigma is not None and self.g is not None:
+            lines.append(f"  grad f_i = sigma x_i + g_i(t) with sigma = {self.sigma}:")
+            for i, g in enumerate(self.g, start=1):
+                lines.append(f"    g_{i}(t) = [{', '.join(str(e) for e in g)}]")
+        for thm, (ok, reasons) in self.applies.items():
+            lines.append(f"  Theorem {thm}: " + ("premises on the costs hold" if ok else
+                         "does NOT apply to these costs: " + "; ".join(reasons)))
+        return "\n".join(lines)
+
+    def to_dict(self) -> dict:
+        return {
+            "verdicts": [v.__dict__ for v in self.verdicts],
+            "sigma": None if self.sigma is None else str(self.sigma),
+            "g": None if self.g is None else [[str(e) for e in g] for g in self.g],
+            "applies": {k: {"applies": ok, "reasons": r} for k, (ok, r) in self.applies.items()},
+        }
+
+
+def _region(der: Derivation):
+    p = der.problem
+    b = p.checks.x_box
+    bounds = {s: (-b, b) for s in der.symbols.x}
+    bounds[der.symbols.t] = (0.0, p.simulation.t_end)
+    return bounds
+
+
+def _sample_points(der: Derivation, n: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    bounds = _region(der)
+    syms = list(bounds)
+    lo = np.array([bounds[s][0] for s in syms])
+    hi = np.array([bounds[s][1] for s in syms])
+    pts = lo + (hi - lo) * rng.random((n, len(syms)))
+    corners = [lo, hi, (lo + hi) / 2]
+    return syms, np.vstack([pts] + corners)
+
+
+def _depends_on(expr, syms) -> bool:
+    return bool(expr.free_symbols & set(syms))
+
+
+def _strong_convexity(der: Derivation, a) -> Verdict:
+    H = a.hessian
+    xs, t = der.symbols.x, der.symbols.t
+    if not _depends_on(H, list(xs) + [t]):
+        Hn = np.array(H.evalf(30).tolist(), dtype=float)
+        eig = np.linalg.eigvalsh(0.5 * (Hn + Hn.T))
+        mu = float(eig.min())
+        margin = 1e-12 * max(1.0, float(np.abs(eig).max()))
+        if mu > margin:
+            return Verdict("as1", a.i, True, "exact", f"constant Hessian, modulus = {mu:.6g}")
+        return Verdict("as1", a.i, False, "exact",
+                       f"constant Hessian with smallest eigenvalue {mu:.6g} (not strongly convex)")
+    lower = _certified_lambda_min(der, H)
+    if lower is not None and lower > 0:
+        return Verdict("as1", a.i, True, "certified",
+                       f"modulus >= {lower:.6g} on the region (Gershgorin, interval arithmetic)")
+    syms, pts = _sample_points(der, N_SAMPLES, seed=a.i)
+    f = sp.lambdify(syms, H, "numpy")
+    worst, where = math.inf, None
+    for p in pts:
+        Hn = np.asarray(f(*p), dtype=float)
+        if not np.all(np.isfinite(Hn)):
+            return Verdict("as1", a.i, False, "sampled",
+                           f"Hessian not finite at {_fmt_point(syms, p)}")
+        e = float(np.linalg.eigvalsh(0.5 * (Hn + Hn.T)).min())
+        if e < worst:
+            worst, where = e, p
+    if worst <= 0:
+        return Verdict("as1", a.i, False, "sampled",
+                       f"Hessian has eigenvalue {worst:.6g} <= 0 at {_fmt_point(syms, where)}")
+    note = "" if lower is None else f"; certified Gershgorin bound only {lower:.3g}"
+    return Verdict("as1", a.i, None, "sampled",
+                   f"smallest eigenvalue {worst:.6g} over {len(pts)} points, not certified{note}")
+
+
+def _fmt_point(syms, p) -> str:
+    return "(" + ", ".join(f"{s}={float(v):.6g}" for s, v in zip(syms, p)) + ")"
+
+
+def _certified_lambda_min(der: Derivation, H) -> float | None:
+    try:
+        from .intervals import Box, gershgorin_lower
+    except ImportError:  # pragma: no cover - the interval module ships with tvswarm
+        return None
+    bounds = _region(der)
+    box = Box(tuple(bounds), tuple(bounds.values()))
+    try:
+        res = gershgorin_lower(H, box)
+    except (TypeError, NotImplementedError, ValueError):
+        return None
+    val = getattr(res, "lower", res) if not isinstance(res, (int, float)) else res
+    val = float(val)
+    return val if math.isfinite(val) else None
+
+
+def _affine_form(der: Derivation):
+    """σ per agent if H_i = σ_i I is constant, else the term that breaks it."""
+    xs, t = der.symbols.x, der.symbols.t
+    m = len(xs)
+    verdicts, sigmas = [], []
+    for a in der.agents:
+        H = a.hessian
+        bad = None
+        for r in range(m):
+            for c in range(m):
+                e = sp.simplify(H[r, c])
+                dep = sorted((str(s) for s in e.free_symbols & (set(xs) | {t})))
+                if dep:
+                    bad = f"H[{r + 1},{c + 1}] = {e} depends on {', '.join(dep)}"
+                elif r != c and e != 0:
+                    bad = f"H[{r + 1},{c + 1}] = {e} (must be 0 for grad = sigma x + g(t))"
+                elif r == c and e != sp.simplify(H[0, 0]):
+                    bad = f"H[{r + 1},{r + 1}] = {e} differs from H[1,1] = {H[0, 0]}"
+                if bad:
+                    break
+            if bad:
+                break
+        if bad:
+            verdicts.append(Verdict("affine-gradient", a.i, False, "exact", bad))
+            sigmas.append(None)
+        else:
+            sigma = sp.nsimplify(sp.simplify(H[0, 0]))
+            verdicts.append(Verdict("affine-gradient", a.i, True, "exact",
+                                    f"grad f = {sigma} x + g_{a.i}(t)"))
+            sigmas.append(sigma)
+    return verdicts, sigmas
+
+
+def _g_bounded(der: Derivation, i: int, g: sp.ImmutableMatrix) -> Verdict:
+    t = der.symbols.t
+    T = der.problem.simulation.t_end
+    parts = {"g": g, "g'": g.diff(t), "g''": g.diff(t, 2)}
+    bounds = {}
+    method = "certified"
+    for name, expr in parts.items():
+        b = _certified_sup_abs(expr, t, T)
+        if b is None:
+            method = "sampled"
+            ts = np.linspace(0.0, T, 2001)
+            f = sp.lambdify(t, expr, "numpy")
+            vals = np.array([np.asarray(f(tt), dtype=float).ravel() for tt in ts])
+            if not np.all(np.isfinite(vals)):
+                bad = ts[np.where(~np.all(np.isfinite(vals), axis=1))[0][0]]
+                return Verdict("g-bounded", i, False, "sampled",
+                               f"{name}_{i}(t) is not finite at t = {bad:.6g}")
+            b = float(np.abs(vals).max())
+        elif not math.isfinite(b):
+            return Verdict("g-bounded", i, False, "certified",
+                           f"no finite bound on |{name}_{i}(t)| over [0, {T:g}]")
+        bounds[name] = b
+    detail = ", ".join(f"max|{k}| <= {v:.4g}" for k, v in bounds.items())
+    return Verdict("g-bounded", i, True, method, f"{detail} on [0, {T:g}]")
+
+
+def _certified_sup_abs(expr, t, T) -> float | None:
+    try:
+        from .intervals import Box, maximize
+    except ImportError:  # pragma: no cover
+        return None
+    try:
+        res = maximize(list(expr), Box((t,), ((0.0, T),)), tol=1e-3, max_boxes=4000,
+                       combine="max_abs")
+    except (TypeError, NotImplementedError, ValueError):
+        return None
+    return float(res.upper)
+
+
+def _defswarm(der: Derivation) -> Verdict:
+    """Definition (defswarm) items 1, 2, 4 on the potential, sampled on (0, R)."""
+    pt = der.potential
+    R, d = float(pt.R), float(pt.d)
+    r = pt.r
+    Vi = sp.lambdify(r, pt.V_initial, "numpy")
+    Vo = sp.lambdify(r, pt.V_other, "numpy")
+    dVi = sp.lambdify(r, pt.dV_initial, "numpy")
+    dVo = sp.lambdify(r, pt.dV_other, "numpy")
+    rs = np.concatenate([np.linspace(R * 1e-3, R * (1 - 1e-3), 4001), [d]])
+    problems = []
+    with np.errstate(all="ignore"):
+        for label, V, dV in (("initial", Vi, dVi), ("other", Vo, dVo)):
+            vals = np.asarray(V(rs), dtype=float) * np.ones_like(rs)
+            dvals = np.asarray(dV(rs), dtype=float) * np.ones_like(rs)
+            if not np.all(np.isfinite(vals)):
+                problems.append(f"{label}: V not finite on (0, R)")
+                continue
+            if vals.min() < -1e-12:
+                problems.append(f"{label}: V < 0 at r = {rs[vals.argmin()]:.4g}")
+            below, above = rs < d * (1 - 1e-6), rs > d * (1 + 1e-6)
+            if np.any(dvals[below] >= 0) or np.any(dvals[above] <= 0):
+                problems.append(f"{label}: minimum of V is not unique at r = d = {d:g}")
+            small = R * 10.0 ** -np.arange(3, 13)
+            vsmall = np.asarray(V(small), dtype=float) * np.ones_like(small)
+            if not (np.all(np.diff(vsmall) > 0) and vsmall[-1] > 1e3):
+                problems.append(f"{label}: V does not grow without bound as r -> 0 "
+                                f"(V({small[-1]:.2g}) = {vsmall[-1]:.4g})")
+        if abs(float(dVi(R * (1 - 1e-6)))) < 1e6:
+            problems.append(f"initial: V'(r) does not tend to infinity as r -> R "
+                            f"(V'(R(1-1e-6)) = {float(dVi(R * (1 - 1e-6))):.4g})")
+        if abs(float(dVo(R * (1 - 1e-9)))) > 1e-6:
+            problems.append(f"other: V'(R) = {float(dVo(R * (1 - 1e-9))):.4g} != 0 "
+                            f"(V' must vanish for r >= R)")
+    if problems:
+        return Verdict("defswarm", None, False, "sampled", "; ".join(problems))
+    return Verdict("defswarm", None, True, "sampled",
+                   f"{pt.kind} potential: V >= 0, unique minimum at d, V -> inf as r -> 0, "
+                   f"V' -> inf at R (initial pairs), V'(R) = 0 (other pairs)")
+
+
+def check_assumptions(der: Derivation) -> AssumptionReport:
+    verdicts = [_strong_convexity(der, a) for a in der.agents]
+    affine, sigmas = _affine_form(der)
+    verdicts += affine
+    sigma, g = None, None
+    reasons = []
+    if any(v.holds is False for v in verdicts if v.label == "as1"):
+        reasons.append("Assumption as1 fails for agent(s) " +
+                       ", ".join(str(v.agent) for v in verdicts if v.label == "as1" and v.holds is False))
+    broken = [v for v in affine if not v.holds]
+    if broken:
+        reasons += [f"agent {v.agent}: {v.detail}" for v in broken]
+    else:
+        distinct = sorted(set(sigmas), key=lambda s: float(s))
+        if len(distinct) > 1:
+            first = sigmas[0]
+            odd = next(k for k, s in enumerate(sigmas, start=1) if s != first)
+            msg = f"agent {odd} has sigma = {sigmas[odd - 1]}, agent 1 has sigma = {first}"
+            verdicts.append(Verdict("shared-sigma", odd, False, "exact", msg))
+            reasons.append(msg)
+        else:
+            sigma = distinct[0]
+            verdicts.append(Verdict("shared-sigma", None, True, "exact", f"sigma = {sigma}"))
+            xs = der.symbols.xvec
+            g = tuple(sp.ImmutableMatrix((a.grad - sigma * xs).applyfunc(sp.simplify))
+                      for a in der.agents)
+            for i, gi in enumerate(g, start=1):
+                verdicts.append(_g_bounded(der, i, gi))
+            if sigma <= 0:
+                reasons.append(f"sigma = {sigma} is not positive")
+    verdicts.append(_defswarm(der))
+    if any(v.label == "defswarm" and v.holds is False for v in verdicts):
+        reasons.append("the potential violates Definition defswarm")
+    ok = not reasons
+    thm = "theoremswarm" if der.problem.dynamics == "single" else "theoremswarmdouble"
+    return AssumptionReport(tuple(verdicts), sigma, g, {thm: (ok, reasons)})

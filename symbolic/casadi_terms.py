@@ -1,0 +1,508 @@
+"""The controller terms derived a second time, independently, with CasADi.
+
+The SymPy derivation (:mod:`symbolic.derive`) and this module share nothing but
+the parse tree of :mod:`symbolic.expr`: here the cost f_i(x, t) is built directly
+from the tree as a CasADi ``SX`` expression (:func:`to_casadi`, a dispatch over
+node types; SymPy is never involved) and every term comes from CasADi's own
+automatic differentiation and its own symbolic linear solve ``ca.solve``:
+
+* ``grad``         ∇f_i = ``ca.gradient(f, x)``
+* ``hessian``      H_i = ``ca.jacobian(grad, x)``
+* ``grad_t``       ∂∇f_i/∂t = ``ca.jacobian(grad, t)``
+* ``dgrad_dt``     H_i v + ∂∇f_i/∂t
+* ``grad_tt``      ``ca.jacobian(dgrad_dt, t)`` with v an independent symbol
+                   (= (∂H_i/∂t) v + ∂²∇f_i/∂t²)
+* ``hessian_dot``  ∂H_i/∂t + Σ_k (∂H_i/∂x_k) v_k, one forward sweep
+                   ``ca.jtimes(vec(H), [x; t], [v; 1])``
+* ``phi_single``   −solve(H, τ∇f + ∂∇f/∂t)                           (after Eq. usingleswarm)
+* ``phi_double``   −solve(H, grad_tt + dgrad_dt) − H∇f
+                   + solve(H, (dH/dt) · solve(H, ∂∇f/∂t + ∇f))          (after Eq. uswarm)
+* ``S``            solve(H, ∂∇f/∂t + ∇f)            (proof of Theorem theoremswarmdouble)
+
+No inverse is ever formed.  For the double-integrator terms τ is not used; for
+``phi_single`` of a double-integrator spec τ = 1 (as in :mod:`symbolic.derive`).
+
+The potential (DESIGN.md "Default potential", or the user's V(r) trees in r, d, R)
+is built the same way; V'(r) comes from CasADi AD of V(r) (for the default
+"other" branch, AD of its antiderivative), ∂V_ij/∂x_i = V'(r) rel / r, and the
+far branch of non-initial pairs (r >= R) is selected with ``ca.if_else``: value
+V(R), gradient 0.
+
+:func:`crosscheck` evaluates both derivations at random points and reports the
+largest relative difference
+
+    |a − b| / max(1, |a|, |b|)
+
+over all agents, terms, components and points (an absolute difference for values
+below 1, a relative one above).  Two non-finite values count as agreeing when they
+are identical (both NaN, or the same infinity); a finite value against a
+non-finite one counts as an infinite difference.  The SymPy side is evaluated in
+40-digit mpmath arithmetic through ``sympy.lambdify(..., modules="mpmath")``; the
+straight-line programs (φ_i, S_i) are handed to lambdify as their own
+common-subexpression list, so each agent is one generated function and the cost
+is linear in the program (``Program.evaluate``, which re-substitutes step by step
+in SymPy, is much slower for m ≳ 10).  The expressions are renamed to fixed safe
+symbols (``x0 x1 … v0 … t``) before lambdify, so no user-chosen name reaches the
+generated Python source.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Mapping
+
+import casadi as ca
+import mpmath
+import numpy as np
+import sympy as sp
+from sympy.printing.pycode import MpmathPrinter
+
+from .expr import BinOp, Call, Name, Neg, Node, Num
+from .spec import Problem
+
+AGENT_TERMS: tuple[str, ...] = (
+    "grad", "hessian", "grad_t", "dgrad_dt", "grad_tt", "hessian_dot",
+    "phi_single", "phi_double", "S",
+)
+POTENTIAL_TERMS: tuple[str, ...] = (
+    "potential_initial", "potential_other", "potential_grad_initial", "potential_grad_other",
+)
+CROSSCHECK_TOL = 1e-10
+_DIGITS = 40
+
+
+# ---------------------------------------------------------------------------
+# tree -> CasADi SX
+# ---------------------------------------------------------------------------
+
+_CASADI_FUNCS: dict[str, Callable] = {
+    "sin": ca.sin, "cos": ca.cos, "tan": ca.tan, "exp": ca.exp, "log": ca.log,
+    "sqrt": ca.sqrt, "tanh": ca.tanh, "atan": ca.atan, "sinh": ca.sinh,
+    "cosh": ca.cosh, "abs": ca.fabs,
+}
+
+
+def _num(node: Num, env):
+    return ca.SX(float(node.value))
+
+
+def _name(node: Name, env):
+    if node.id == "pi":
+        return ca.SX(math.pi)
+    value = env[node.id]
+    return value if isinstance(value, ca.SX) else ca.SX(float(value))
+
+
+def _neg(node: Neg, env):
+    return -to_casadi(node.arg, env)
+
+
+def _pow(a, b, right: Node):
+    if isinstance(right, Num) and right.value.denominator == 1:
+        return ca.constpow(a, float(right.value))
+    if isinstance(right, Neg) and isinstance(right.arg, Num) and right.arg.value.denominator == 1:
+        return ca.constpow(a, -float(right.arg.value))
+    return ca.power(a, b)
+
+
+_BINARY: dict[str, Callable] = {
+    "+": lambda a, b: a + b,
+    "-": lambda a, b: a - b,
+    "*": lambda a, b: a * b,
+    "/": lambda a, b: a / b,
+}
+
+
+def _binop(node: BinOp, env):
+    a, b = to_casadi(node.left, env), to_casadi(node.right, env)
+    if node.op == "**":
+        return _pow(a, b, node.right)
+    return _BINARY[node.op](a, b)
+
+
+def _call(node: Call, env):
+    return _CASADI_FUNCS[node.func](to_casadi(node.arg, env))
+
+
+_DISPATCH: dict[type, Callable] = {Num: _num, Name: _name, Neg: _neg, BinOp: _binop, Call: _call}
+
+
+def to_casadi(node: Node, env: Mapping[str, object]) -> ca.SX:
+    """The CasADi ``SX`` expression of a parsed tree.  ``env`` maps each name to an
+    ``SX`` symbol or a number (the agent index ``i``, d, R); ``pi`` is ``math.pi``
+    and numbers (exact :class:`~fractions.Fraction`) become the nearest double."""
+    return _DISPATCH[type(node)](node, env)
+
+
+# ---------------------------------------------------------------------------
+# agent terms
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class AgentSX:
+    """The CasADi symbols and the nine terms of one agent as ``SX`` expressions."""
+
+    t: ca.SX
+    x: ca.SX
+    v: ca.SX
+    terms: dict[str, ca.SX]
+
+
+def agent_key(problem: Problem, i: int) -> tuple:
+    """Agents with the same key have the same cost f_i (same tree and, if the tree
+    uses the index ``i``, the same i) and therefore the same terms."""
+    parsed = problem.costs[i - 1]
+    return (parsed.tree, i if "i" in parsed.names else None)
+
+
+def agent_sx(problem: Problem, i: int) -> AgentSX:
+    """All controller terms of agent ``i`` (1-based) derived with CasADi AD."""
+    if not 1 <= i <= problem.N:
+        raise ValueError(f"agent: must be in 1..{problem.N}, got {i}")
+    m = problem.m
+    t = ca.SX.sym("t")
+    x = ca.SX.sym("x", m)
+    v = ca.SX.sym("v", m)
+    env: dict[str, object] = {name: x[k] for k, name in enumerate(problem.state)}
+    env["t"] = t
+    env["i"] = float(i)
+    f = to_casadi(problem.costs[i - 1].tree, env)
+    tau = problem.gains.tau if problem.gains.tau is not None else 1.0
+
+    grad = ca.gradient(f, x)
+    H = ca.jacobian(grad, x)
+    grad_t = ca.jacobian(grad, t)
+    dgrad_dt = ca.mtimes(H, v) + grad_t
+    grad_tt = ca.jacobian(dgrad_dt, t)
+    hessian_dot = ca.reshape(
+        ca.jtimes(ca.vec(H), ca.vertcat(x, t), ca.vertcat(v, ca.SX(1.0))), m, m)
+    phi_single = -ca.solve(H, tau * grad + grad_t)
+    S = ca.solve(H, grad_t + grad)
+    phi_double = (-ca.solve(H, grad_tt + dgrad_dt) - ca.mtimes(H, grad)
+                  + ca.solve(H, ca.mtimes(hessian_dot, S)))
+    terms = {
+        "grad": grad, "hessian": H, "grad_t": grad_t, "dgrad_dt": dgrad_dt,
+        "grad_tt": grad_tt, "hessian_dot": hessian_dot, "phi_single": phi_single,
+        "phi_double": phi_double, "S": S,
+    }
+    return AgentSX(t, x, v, {k: ca.densify(e) for k, e in terms.items()})
+
+
+def casadi_functions(problem: Problem, i: int) -> dict[str, ca.Function]:
+    """Each term of agent ``i`` as a ``ca.Function`` of (t, x, v) with a dense
+    output (an m×m matrix for ``hessian``/``hessian_dot``; ``np.array(out).ravel()``
+    is then row-major)."""
+    a = agent_sx(problem, i)
+    return {name: ca.Function(f"{name}_{i}", [a.t, a.x, a.v], [expr], ["t", "x", "v"], [name])
+            for name, expr in a.terms.items()}
+
+
+# ---------------------------------------------------------------------------
+# potential
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class PotentialSX:
+    rel: ca.SX
+    r: ca.SX                       # ‖rel‖ as an expression of rel
+    V_initial: ca.SX
+    V_other: ca.SX                 # with the far branch (r >= R): V(R)
+    grad_initial: ca.SX            # ∂V_ij/∂x_i, m-vector
+    grad_other: ca.SX              # 0 for r >= R
+
+
+def _barrier_sx(R: float, d: float, r: ca.SX) -> tuple[ca.SX, ca.SX]:
+    """DESIGN.md's default potential: V for initial pairs and the antiderivative
+    whose derivative is (r − d)(R − r)²/r² for the other pairs (V(d) = 0)."""
+    Vi = (r - d) ** 2 / (r * (R - r))
+
+    def prim(s):
+        return s ** 2 / 2 - (2 * R + d) * s + (R ** 2 + 2 * d * R) * ca.log(s) + d * R ** 2 / s
+
+    Vo = prim(r) - prim(ca.SX(d))
+    return Vi, Vo
+
+
+def potential_sx(problem: Problem) -> PotentialSX:
+    m = problem.m
+    R, d = float(problem.swarm.R), float(problem.swarm.d)
+    rs = ca.SX.sym("r")
+    pot = problem.swarm.potential
+    if pot.kind == "barrier":
+        Vi, Vo = _barrier_sx(R, d, rs)
+    else:
+        env = {"r": rs, "d": d, "R": R}
+        Vi = to_casadi(pot.initial.tree, env)
+        Vo = to_casadi(pot.other.tree, env)
+    dVi = ca.gradient(Vi, rs)
+    dVo = ca.gradient(Vo, rs)
+    Vo_far = float(ca.evalf(ca.substitute(Vo, rs, ca.SX(R))))
+    scalar = ca.Function("V", [rs], [Vi, dVi, Vo, dVo])
+
+    rel = ca.SX.sym("rel", m)
+    r = ca.norm_2(rel)
+    vi, dvi, vo, dvo = scalar(r)
+    inside = r < R
+    V_other = ca.if_else(inside, vo, Vo_far)
+    grad_initial = dvi * rel / r
+    grad_other = ca.vertcat(*[ca.if_else(inside, dvo * rel[k] / r, 0) for k in range(m)])
+    return PotentialSX(rel, r, vi, V_other, ca.densify(grad_initial), ca.densify(grad_other))
+
+
+def casadi_potential_functions(problem: Problem) -> dict[str, ca.Function]:
+    """``potential(rel, initial)`` -> V_ij and ``potential_grad(rel, initial)`` ->
+    ∂V_ij/∂x_i (``initial`` nonzero selects the initial-neighbour branch), plus the
+    four branches as functions of ``rel`` alone: ``potential_initial``,
+    ``potential_other``, ``potential_grad_initial``, ``potential_grad_other``."""
+    p = potential_sx(problem)
+    flag = ca.SX.sym("initial")
+    sel = flag != 0
+    return {
+        "potential": ca.Function("potential", [p.rel, flag],
+                                 [ca.if_else(sel, p.V_initial, p.V_other)],
+                                 ["rel", "initial"], ["V"]),
+        "potential_grad": ca.Function("potential_grad", [p.rel, flag],
+                                      [ca.if_else(sel, p.grad_initial, p.grad_other)],
+                                      ["rel", "initial"], ["dV"]),
+        "potential_initial": ca.Function("potential_initial", [p.rel], [p.V_initial]),
+        "potential_other": ca.Function("potential_other", [p.rel], [p.V_other]),
+        "potential_grad_initial": ca.Function("potential_grad_initial", [p.rel], [p.grad_initial]),
+        "potential_grad_other": ca.Function("potential_grad_other", [p.rel], [p.grad_other]),
+    }
+
+
+# ---------------------------------------------------------------------------
+# SymPy side, evaluated in mpmath
+# ---------------------------------------------------------------------------
+
+
+def _safe_names(symbols) -> tuple[dict, list]:
+    """Rename the problem's SymPy symbols to fixed names for lambdify."""
+    m = len(symbols.x)
+    xs = [sp.Symbol(f"x{k}", real=True) for k in range(m)]
+    vs = [sp.Symbol(f"v{k}", real=True) for k in range(m)]
+    ts = sp.Symbol("t", real=True)
+    ren = dict(zip(symbols.x, xs)) | dict(zip(symbols.v, vs)) | {symbols.t: ts}
+    return ren, [ts, *xs, *vs]
+
+
+def _flat(matrix) -> list:
+    """Entries of a SymPy matrix, row-major."""
+    return [matrix[r, c] for r in range(matrix.rows) for c in range(matrix.cols)]
+
+
+def sympy_agent_evaluator(derivation, i: int) -> Callable[[float, np.ndarray, np.ndarray], dict]:
+    """A function (t, x, v) -> {term: float array, row-major} for the SymPy terms
+    of agent ``i``, evaluated with ``_DIGITS`` digits, then rounded."""
+    a = derivation.agent(i)
+    ren, args = _safe_names(derivation.symbols)
+    sizes, exprs = [], []
+    for name in AGENT_TERMS:
+        value = getattr(a, name)
+        flat = _flat(value.out if hasattr(value, "out") else value)
+        sizes.append(len(flat))
+        exprs.extend(flat)
+    steps = []
+    seen = set()
+    for prog in (a.phi_single, a.phi_double, a.S):
+        for sym, e in prog.steps:
+            if sym not in seen:
+                seen.add(sym)
+                steps.append((sym, _printable(e.xreplace(ren))))
+    exprs = [_printable(sp.sympify(e).xreplace(ren)) for e in exprs]
+    fn = sp.lambdify(args, exprs, modules="mpmath", printer=_printer(),
+                     cse=lambda es: (steps, list(es)))
+
+    def evaluate(t, x, v) -> dict:
+        with mpmath.workdps(_DIGITS):
+            vals = fn(mpmath.mpf(float(t)), *[mpmath.mpf(float(e)) for e in x],
+                      *[mpmath.mpf(float(e)) for e in v])
+            out, k = {}, 0
+            for name, n in zip(AGENT_TERMS, sizes):
+                out[name] = np.array([_to_float(e) for e in vals[k:k + n]])
+                k += n
+            return out
+
+    return evaluate
+
+
+def _printer() -> MpmathPrinter:
+    """lambdify's own mpmath printer settings, but printing sums in stored
+    order (sorting the terms of large sums dominates the printing time)."""
+    return MpmathPrinter({"fully_qualified_modules": False, "inline": True,
+                          "allow_unknown_functions": True, "user_functions": {},
+                          "order": "none"})
+
+
+def _printable(e: sp.Expr) -> sp.Expr:
+    """Complex infinity (a division by an exact zero, e.g. a singular constant H)
+    has no mpmath spelling; it is evaluated as NaN."""
+    return e.xreplace({sp.zoo: sp.nan}) if e.has(sp.zoo) else e
+
+
+def _to_float(e) -> float:
+    """The high-precision value rounded to the nearest double (adds at most
+    1.1e-16 relative error); a value with an imaginary part (the real function is
+    undefined there, e.g. log of a negative number) is NaN."""
+    if isinstance(e, mpmath.mpc):
+        if e.imag != 0:
+            return math.nan
+        e = e.real
+    return float(e)
+
+
+def sympy_potential_evaluator(derivation) -> Callable[[np.ndarray], dict]:
+    """A function rel -> {potential term: float array} (``_DIGITS`` digits, rounded)."""
+    p = derivation.potential
+    m = len(p.rel)
+    rs = [sp.Symbol(f"q{k}", real=True) for k in range(m)]
+    ren = dict(zip(p.rel, rs))
+    rho = sp.sqrt(sum(e ** 2 for e in rs))
+    exprs = [
+        p.value(True).subs(p.r, rho),
+        p.value(False).subs(p.r, rho),
+        *[e.xreplace(ren) for e in p.grad(True)],
+        *[e.xreplace(ren) for e in p.grad(False)],
+    ]
+    exprs = [_printable(e) for e in exprs]
+    fn = sp.lambdify(rs, exprs, modules="mpmath", printer=_printer())
+    sizes = (1, 1, m, m)
+
+    def evaluate(rel) -> dict:
+        with mpmath.workdps(_DIGITS):
+            vals = fn(*[mpmath.mpf(float(e)) for e in rel])
+            out, k = {}, 0
+            for name, n in zip(POTENTIAL_TERMS, sizes):
+                out[name] = np.array([_to_float(e) for e in vals[k:k + n]])
+                k += n
+            return out
+
+    return evaluate
+
+
+# ---------------------------------------------------------------------------
+# the cross-check
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class CrossCheck:
+    """Result of :func:`crosscheck`.  ``worst`` is (term, agent, point); agent 0
+    denotes a potential term, whose point is ``{"rel": ...}``; agent terms have
+    points ``{"t": ..., "x": ..., "v": ...}``."""
+
+    max_rel_diff: float
+    per_term: dict[str, float]
+    worst: tuple[str, int, dict]
+    n_points: int
+
+
+def rel_diff(a, b) -> np.ndarray:
+    """Elementwise |a − b| / max(1, |a|, |b|) of two float arrays; identical
+    non-finite values (both NaN, or the same infinity) agree (0), a finite value
+    against a non-finite one is an infinite difference."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    fin = np.isfinite(a) & np.isfinite(b)
+    with np.errstate(invalid="ignore", over="ignore"):
+        scale = np.maximum(1.0, np.maximum(np.abs(a), np.abs(b)))
+        out = np.where(fin, np.abs(a - b) / np.where(fin, scale, 1.0), np.inf)
+    same = (~fin) & ((np.isnan(a) & np.isnan(b)) | (a == b))
+    return np.where(same, 0.0, out)
+
+
+def _dm_flat(value) -> np.ndarray:
+    """A CasADi output as a float array, row-major."""
+    return np.asarray(ca.DM(value).full(), dtype=float).ravel()
+
+
+def crosscheck(derivation, n_points: int = 20, seed: int = 0,
+               functions: Callable[[Problem, int], Mapping[str, ca.Function]] | None = None,
+               potential_functions: Callable[[Problem], Mapping[str, ca.Function]] | None = None,
+               ) -> CrossCheck:
+    """Compare the SymPy derivation with the CasADi one at ``n_points`` random
+    points per agent: x, v uniform in [−x_box, x_box]^m, t uniform in [0, t_end]
+    (``problem.checks`` and ``problem.simulation``), the same points for every
+    agent; and the potential at ``n_points`` random rel with 0 < r < R (both
+    branches) plus ``n_points`` with R <= r < 2R (non-initial branch only, where
+    the value is V(R) and the gradient 0).  Agents with identical costs are
+    evaluated once.  ``functions``/``potential_functions`` replace
+    :func:`casadi_functions`/:func:`casadi_potential_functions` (used by tests to
+    show that a wrong term is caught)."""
+    problem = derivation.problem
+    functions = functions or casadi_functions
+    potential_functions = potential_functions or casadi_potential_functions
+    m = problem.m
+    rng = np.random.default_rng(seed)
+    box, t_end = problem.checks.x_box, problem.simulation.t_end
+    ts = rng.uniform(0.0, t_end, n_points)
+    xs = rng.uniform(-box, box, (n_points, m))
+    vs = rng.uniform(-box, box, (n_points, m))
+
+    per_term: dict[str, float] = {}
+    worst: tuple[str, int, dict] = ("", 0, {})
+    best = -1.0
+
+    def record(term, agent, point, a_vals, b_vals):
+        nonlocal worst, best
+        if len(a_vals) != len(b_vals):
+            diff = math.inf
+        else:
+            diff = float(np.max(rel_diff(a_vals, b_vals), initial=0.0))
+        per_term[term] = max(per_term.get(term, 0.0), diff)
+        if diff > best:
+            best = diff
+            worst = (term, agent, point)
+
+    done: set = set()
+    for i in range(1, problem.N + 1):
+        key = (derivation.agent(i).f, agent_key(problem, i))
+        if key in done:
+            continue
+        done.add(key)
+        ref = sympy_agent_evaluator(derivation, i)
+        fns = functions(problem, i)
+        names = list(AGENT_TERMS)
+        for p in range(n_points):
+            t, x, v = float(ts[p]), xs[p], vs[p]
+            a_all = ref(t, x, v)
+            point = {"t": t, "x": tuple(float(e) for e in x), "v": tuple(float(e) for e in v)}
+            for name in names:
+                b = _dm_flat(fns[name](t, ca.DM(x), ca.DM(v)))
+                record(name, i, point, a_all[name], b)
+
+    pref = sympy_potential_evaluator(derivation)
+    pfns = potential_functions(problem)
+    R = float(problem.swarm.R)
+    for p in range(2 * n_points):
+        u = rng.normal(size=m)
+        u /= np.linalg.norm(u) or 1.0
+        if p < n_points:
+            r = rng.uniform(0.02 * R, 0.98 * R)
+            names = POTENTIAL_TERMS
+        else:
+            r = rng.uniform(1.0 * R, 2.0 * R)
+            names = ("potential_other", "potential_grad_other")
+        rel = u * r
+        a_all = pref(rel)
+        point = {"rel": tuple(float(e) for e in rel)}
+        for name in names:
+            b = _dm_flat(pfns[name](ca.DM(rel)))
+            record(name, 0, point, a_all[name], b)
+
+    return CrossCheck(float(best), per_term, worst, n_points)
+
+
+def require_agreement(cc: CrossCheck, tol: float = CROSSCHECK_TOL) -> CrossCheck:
+    """Raise ``ValueError`` naming the worst term, agent and point if the two
+    derivations differ by more than ``tol``; return ``cc`` otherwise."""
+    if not cc.max_rel_diff <= tol:
+        term, agent, point = cc.worst
+        who = "potential" if agent == 0 else f"agent {agent}"
+        raise ValueError(
+            f"SymPy and CasADi derivations disagree: {term} of {who} differs by "
+            f"{cc.max_rel_diff:.3g} (> {tol:g}) at {point}")
+    return cc

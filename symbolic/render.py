@@ -1,0 +1,127 @@
+"""Rendering a :class:`~symbolic.derive.Derivation` as text, LaTeX or JSON."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+import sympy as sp
+
+from .derive import AgentTerms, Derivation
+from .program import Program
+
+# (attribute, label, LaTeX label, dynamics it belongs to or None for both)
+TERMS: tuple[tuple[str, str, str, str | None], ...] = (
+    ("f", "f_i", r"f_i", None),
+    ("grad", "grad f_i", r"\nabla f_i", None),
+    ("hessian", "H_i", r"H_i", None),
+    ("grad_t", "d/dt_partial grad f_i", r"\frac{\partial \nabla f_i}{\partial t}", None),
+    ("phi_single", "phi_i (Eq. usingleswarm)", r"\phi_i", "single"),
+    ("dgrad_dt", "d grad f_i / dt = H v + grad_t", r"\frac{d \nabla f_i}{dt}", "double"),
+    ("grad_tt", "partial_t (d grad f_i / dt)", r"\frac{\partial}{\partial t}\frac{d \nabla f_i}{dt}", "double"),
+    ("hessian_dot", "dH_i/dt", r"\frac{d H_i}{dt}", "double"),
+    ("phi_double", "phi_i (Eq. uswarm)", r"\phi_i", "double"),
+    ("S", "S_i (proof of theoremswarmdouble, as printed)", r"S_i", "double"),
+)
+
+
+def _terms_for(dynamics: str):
+    return [t for t in TERMS if t[3] in (None, dynamics)]
+
+
+def _matrix_or_program(value) -> tuple[sp.Basic | None, Program | None]:
+    if isinstance(value, Program):
+        ex = value.explicit(max_ops=4000)
+        if ex is not None:
+            return _tidy(ex), None
+        return None, value
+    return _tidy(value), None
+
+
+def _tidy(e):
+    if isinstance(e, sp.MatrixBase):
+        return sp.ImmutableMatrix(e.applyfunc(_tidy))
+    if sp.count_ops(e) < 400:
+        return sp.factor_terms(e)
+    return e
+
+
+def _str(e) -> str:
+    if isinstance(e, sp.MatrixBase):
+        if e.cols == 1:
+            return "[" + ", ".join(str(x) for x in e) + "]"
+        return "[" + ", ".join("[" + ", ".join(str(x) for x in e.row(r)) + "]" for r in range(e.rows)) + "]"
+    return str(e)
+
+
+def _program_text(p: Program) -> str:
+    lines = [f"    {s} = {e}" for s, e in p.steps]
+    lines.append(f"    out = {_str(p.out)}")
+    return "\n".join(lines)
+
+
+def term_strings(terms: AgentTerms, dynamics: str) -> dict[str, str]:
+    out = {}
+    for attr, _, _, _ in _terms_for(dynamics):
+        ex, prog = _matrix_or_program(getattr(terms, attr))
+        out[attr] = _str(ex) if ex is not None else "program:\n" + _program_text(prog)
+    return out
+
+
+def render_text(der: Derivation, assumptions=None) -> str:
+    p = der.problem
+    lines = [f"# {p.name}: {p.dynamics} integrator, N = {p.N}, m = {p.m}, state = ({', '.join(p.state)})",
+             f"# gains: alpha = {p.gains.alpha:g}, beta = {p.gains.beta:g}"
+             + (f", tau = {p.gains.tau:g}" if p.gains.tau is not None else "")
+             + f"; R = {p.swarm.R:g}, d = {p.swarm.d:g}, potential = {p.swarm.potential.kind}", ""]
+    for a in der.agents:
+        lines.append(f"agent {a.i}:")
+        strs = term_strings(a, p.dynamics)
+        for attr, label, _, _ in _terms_for(p.dynamics):
+            lines.append(f"  {label}:")
+            lines.append(f"    {strs[attr]}" if not strs[attr].startswith("program:") else "  " + strs[attr])
+        lines.append("")
+    pt = der.potential
+    lines += ["potential (r = |x_i - x_j|, rel = x_i - x_j):",
+              f"  V initial pairs, 0<r<R:   {pt.V_initial}",
+              f"  V' initial pairs:         {sp.factor(pt.dV_initial)}",
+              f"  V other pairs, 0<r<R:     {pt.V_other}   (constant {pt.V_other_far} for r >= R)",
+              f"  V' other pairs, 0<r<R:    {sp.factor(pt.dV_other)}   (0 for r >= R)",
+              f"  dV_ij/dx_i initial:       {_str(pt.grad(True))}",
+              f"  dV_ij/dx_i other:         {_str(pt.grad(False))}", ""]
+    if assumptions is not None:
+        lines.append(assumptions.render_text())
+    return "\n".join(lines)
+
+
+def render_latex(der: Derivation, assumptions=None) -> str:
+    p = der.problem
+    out = [f"% {p.name}: {p.dynamics} integrator, N = {p.N}", r"\begin{align*}"]
+    for a in der.agents:
+        for attr, _, tex, _ in _terms_for(p.dynamics):
+            ex, prog = _matrix_or_program(getattr(a, attr))
+            body = sp.latex(ex) if ex is not None else r"\text{(LDL}^T\text{ program, " + \
+                f"{len(prog.steps)} steps)}}"
+            out.append(rf"{tex}\big|_{{i={a.i}}} &= {body} \\")
+    pt = der.potential
+    out.append(rf"V_{{\text{{init}}}}(r) &= {sp.latex(pt.V_initial)} \\")
+    out.append(rf"V_{{\text{{other}}}}(r) &= {sp.latex(pt.V_other)} \quad (r<R)")
+    out.append(r"\end{align*}")
+    if assumptions is not None:
+        out.append("% " + assumptions.render_text().replace("\n", "\n% "))
+    return "\n".join(out)
+
+
+def render_json(der: Derivation, assumptions=None) -> str:
+    p = der.problem
+    pt = der.potential
+    doc = {
+        "name": p.name, "dynamics": p.dynamics, "N": p.N, "state": list(p.state),
+        "agents": [{"i": a.i, **term_strings(a, p.dynamics)} for a in der.agents],
+        "potential": {"kind": pt.kind, "V_initial": str(pt.V_initial), "dV_initial": str(pt.dV_initial),
+                      "V_other": str(pt.V_other), "dV_other": str(pt.dV_other),
+                      "V_other_far": str(pt.V_other_far)},
+    }
+    if assumptions is not None:
+        doc["assumptions"] = assumptions.to_dict()
+    return json.dumps(doc, indent=2)

@@ -1,0 +1,163 @@
+"""The ``tvswarm`` command line.
+
+Exit codes: 0 success, 1 a check failed (e.g. SymPy and CasADi disagree, a golden
+file differs), 2 bad input (one-line error naming the key, agent or token).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Callable, Sequence
+
+from symbolic.expr import ExprError
+from symbolic.spec import SpecError, load_spec
+
+
+class UsageError(ValueError):
+    """Bad command-line input (exit code 2)."""
+
+
+class CheckFailed(RuntimeError):
+    """A check that ran and failed (exit code 1)."""
+
+
+def _floats(text: str, name: str) -> list[float]:
+    try:
+        vals = [float(s) for s in text.split(",") if s.strip() != ""]
+    except ValueError:
+        raise UsageError(f"{name}: expected comma-separated numbers, got {text!r}") from None
+    if not vals:
+        raise UsageError(f"{name}: expected comma-separated numbers, got {text!r}")
+    return vals
+
+
+# ---------------------------------------------------------------------------
+# commands
+# ---------------------------------------------------------------------------
+
+
+def cmd_derive(args) -> int:
+    from symbolic.assumptions import check_assumptions
+    from symbolic.derive import derive
+    from symbolic.render import render_json, render_latex, render_text
+
+    problem = load_spec(args.spec)
+    der = derive(problem)
+    report = check_assumptions(der)
+    render = {"text": render_text, "latex": render_latex, "json": render_json}[args.format]
+    print(render(der, report))
+    return 0
+
+
+def cmd_eval(args) -> int:
+    from symbolic.casadi_terms import casadi_functions
+    from symbolic.derive import derive
+    from symbolic.evaluate import TERMS, evaluate_agent
+
+    problem = load_spec(args.spec)
+    if not 1 <= args.agent <= problem.N:
+        raise UsageError(f"--agent: must be in 1..{problem.N}, got {args.agent}")
+    x = _floats(args.x, "--x")
+    if len(x) != problem.m:
+        raise UsageError(f"--x: expected {problem.m} values ({', '.join(problem.state)}), got {len(x)}")
+    v = _floats(args.v, "--v") if args.v is not None else None
+    if v is not None and len(v) != problem.m:
+        raise UsageError(f"--v: expected {problem.m} values, got {len(v)}")
+    der = derive(problem)
+    try:
+        values = evaluate_agent(der, args.agent, args.t, x, v)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    funcs = casadi_functions(problem, args.agent)
+    import numpy as np
+    worst = 0.0
+    vv = v if v is not None else [0.0] * problem.m
+    for name in TERMS:
+        ref = np.asarray(values[name], dtype=float).ravel()
+        got = np.asarray(funcs[name](args.t, x, vv), dtype=float).ravel()
+        diff = np.abs(ref - got) / np.maximum(1.0, np.maximum(np.abs(ref), np.abs(got)))
+        worst = max(worst, float(diff.max()) if diff.size else 0.0)
+    out = {k: values[k] for k in ("grad", "hessian", "grad_t", "phi_single", "phi_double", "S")}
+    out["casadi_max_rel_diff"] = worst
+    if args.json:
+        print(json.dumps(out))
+    else:
+        for k, val in out.items():
+            print(f"{k:>20}: {val}")
+    if worst > 1e-10:
+        raise CheckFailed(f"SymPy and CasADi disagree at this point (max rel diff {worst:.3e} > 1e-10)")
+    return 0
+
+
+def cmd_paper(args) -> int:
+    from verify.paper import run_paper
+    return run_paper(Path(args.out), quick=args.quick)
+
+
+# ---------------------------------------------------------------------------
+# parser
+# ---------------------------------------------------------------------------
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="tvswarm",
+        description="Symbolic verification and C code generation for distributed convex "
+                    "optimization with swarm tracking (Rahili, Ren, Ghapani).")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    d = sub.add_parser("derive", help="derive every controller term per agent, with assumption verdicts",
+                       description="Derive grad f_i, H_i, dgrad/dt, phi_i, S_i and the potential terms "
+                                   "with SymPy, and check the theorems' assumptions.")
+    d.add_argument("spec", help="TOML spec file")
+    d.add_argument("--format", choices=("text", "latex", "json"), default="text")
+    d.set_defaults(func=cmd_derive)
+
+    e = sub.add_parser("eval", help="numeric values of the terms of one agent at one point",
+                       description="Evaluate the SymPy terms of agent I at (t, x, v) and compare "
+                                   "with the independent CasADi derivation.")
+    e.add_argument("spec")
+    e.add_argument("--agent", type=int, required=True, metavar="I", help="agent index, 1..N")
+    e.add_argument("--t", type=float, required=True, metavar="T")
+    e.add_argument("--x", required=True, metavar="X1,...,Xm")
+    e.add_argument("--v", default=None, metavar="V1,...,Vm", help="velocity (double integrator terms); default 0")
+    e.add_argument("--json", action="store_true", help="print one JSON object")
+    e.set_defaults(func=cmd_eval)
+
+    pp = sub.add_parser("paper", help="both examples of the paper's Section V end to end",
+                        description="Derive, generate, compile, simulate and check both examples "
+                                    "of Section V and write a report with figures.")
+    pp.add_argument("--out", default="out/paper", help="output directory (default out/paper)")
+    pp.add_argument("--quick", action="store_true", help="short horizon (for smoke tests)")
+    pp.set_defaults(func=cmd_paper)
+
+    for extra in _EXTRA_COMMANDS:
+        extra(sub)
+    return p
+
+
+_EXTRA_COMMANDS: list[Callable] = []
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (SpecError, ExprError, UsageError) as exc:
+        print(f"tvswarm: error: {exc}", file=sys.stderr)
+        return 2
+    except CheckFailed as exc:
+        print(f"tvswarm: check failed: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("tvswarm: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
