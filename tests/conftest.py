@@ -1,0 +1,16 @@
+"""Hypothesis profiles: ``ci`` (deterministic, bounded; loaded when CI is set) and
+``explore`` (many examples).  Select with ``pytest --hypothesis-profile explore``."""
+
+import os
+
+from hypothesis import HealthCheck, settings
+
+settings.register_profile(
+    "ci", derandomize=True, max_examples=25, deadline=None, print_blob=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.register_profile("dev", max_examples=25, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("explore", max_examples=1000, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("ci" if os.environ.get("CI") else os.environ.get("TVSWARM_HYPOTHESIS", "dev"))
