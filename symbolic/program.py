@@ -61,6 +61,25 @@ class Program:
                 steps.append((sym, new))
         return Program(tuple(steps), sp.ImmutableMatrix(self.out.xreplace(env)))
 
+    def lambdify(self, args: Sequence[sp.Symbol]) -> Callable:
+        """A NumPy function of ``args`` (scalars or equal-shape arrays) returning the
+        output as a list of rows; steps are evaluated in order, so the cost stays
+        linear in the program (no expression swell)."""
+        fns = []
+        known = list(args)
+        for sym, expr in self.steps:
+            fns.append(sp.lambdify(known, expr, "numpy"))
+            known.append(sym)
+        out = sp.lambdify(known, self.out.tolist(), "numpy")
+
+        def f(*vals):
+            env = list(vals)
+            for fn in fns:
+                env.append(fn(*env))
+            return out(*env)
+
+        return f
+
     def ops(self) -> int:
         return sum(sp.count_ops(e) for _, e in self.steps) + sp.count_ops(self.out)
 

@@ -25,7 +25,7 @@ MAX_AGENTS = 100_000
 MAX_DIM = 64
 TIME, INDEX = "t", "i"
 POTENTIAL_NAMES = ("r", "d", "R")
-INTEGRATORS = ("euler", "implicit-sgn")
+INTEGRATORS = ("euler", "implicit-sgn", "implicit-sgn-coupled")
 
 
 class SpecError(ValueError):

@@ -92,6 +92,26 @@ def cmd_eval(args) -> int:
     return 0
 
 
+def cmd_simulate(args) -> int:
+    from verify.initial import InitialStateError
+    from verify.pipeline import run_spec, stderr_log, with_overrides
+    from verify.report import summary_table
+
+    problem = load_spec(args.spec)
+    for name in ("t_end", "dt"):
+        val = getattr(args, name)
+        if val is not None and not (val > 0 and val < float("inf")):
+            raise UsageError(f"--{name.replace('_', '-')}: must be a finite number > 0, got {val}")
+    problem = with_overrides(problem, t_end=args.t_end, dt=args.dt, integrator=args.integrator)
+    try:
+        r = run_spec(problem, Path(args.out), backend=args.backend, log=stderr_log)
+    except (InitialStateError, ValueError) as exc:
+        raise UsageError(str(exc)) from None
+    print(summary_table([r]))
+    print(f"\nmetrics: {Path(args.out) / 'metrics.json'}")
+    return 0 if r.trajectory.ok else 1
+
+
 def cmd_paper(args) -> int:
     from verify.paper import run_paper
     return run_paper(Path(args.out), quick=args.quick)
@@ -127,6 +147,19 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--v", default=None, metavar="V1,...,Vm", help="velocity (double integrator terms); default 0")
     e.add_argument("--json", action="store_true", help="print one JSON object")
     e.set_defaults(func=cmd_eval)
+
+    s = sub.add_parser("simulate", help="simulate the closed loop in C; metrics.json and plots",
+                       description="Generate the spec's controller in C, compile it with the C "
+                                   "simulation loop, run it and write DIR/metrics.json and PNG plots.")
+    s.add_argument("spec")
+    s.add_argument("--out", required=True, metavar="DIR")
+    s.add_argument("--t-end", type=float, default=None, metavar="T", help="override simulation.t_end")
+    s.add_argument("--dt", type=float, default=None, metavar="DT", help="override simulation.dt")
+    s.add_argument("--integrator", choices=("euler", "implicit-sgn", "implicit-sgn-coupled"),
+                   default=None, help="override simulation.integrator")
+    s.add_argument("--backend", choices=("sympy", "casadi"), default="sympy",
+                   help="C backend for the controller (default sympy)")
+    s.set_defaults(func=cmd_simulate)
 
     pp = sub.add_parser("paper", help="both examples of the paper's Section V end to end",
                         description="Derive, generate, compile, simulate and check both examples "

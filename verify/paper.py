@@ -1,0 +1,56 @@
+"""`tvswarm paper`: both examples of Section V end to end, with a report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from symbolic.spec import load_spec
+from verify.pipeline import run_spec, stderr_log, with_overrides
+from verify.report import run_section, summary_table
+
+EXAMPLES = (
+    ("paper_single.toml", "Example 1 — single integrator, Eq. (costfunc1), algorithm Eq. (usingleswarm)"),
+    ("paper_double.toml", "Example 2 — double integrator, Eq. (costfunc3), algorithm Eq. (uswarm)"),
+)
+
+
+def example_path(name: str) -> Path:
+    """The shipped example spec (from the source tree)."""
+    here = Path(__file__).resolve().parents[1] / "examples" / name
+    if here.is_file():
+        return here
+    raise FileNotFoundError(f"example spec {name} not found (expected at {here})")
+
+
+def extra_sections(result) -> str:
+    """Proof-check and gain report for one example (empty until available)."""
+    try:
+        from verify.check import check_report_markdown
+    except ImportError:
+        return ""
+    return check_report_markdown(result.derivation, result)
+
+
+def run_paper(out: Path, quick: bool = False) -> int:
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    results, sections = [], []
+    for fname, title in EXAMPLES:
+        problem = load_spec(example_path(fname))
+        if quick:
+            problem = with_overrides(problem, t_end=2.0, dt=1e-3)
+        r = run_spec(problem, out / problem.name, label=problem.name, log=stderr_log)
+        results.append(r)
+        sections.append(run_section(r, out, title, extra_sections(r)))
+    head = ["# tvswarm: reproduction of Section V",
+            "Both examples of Rahili, Ren & Ghapani, *Distributed Convex Optimization of "
+            "Time-Varying Cost Functions with Swarm Tracking Behavior for Continuous-time "
+            "Dynamics*, derived, generated as C, compiled and simulated by tvswarm. "
+            "The paper's figures sgldisfig and dblswarmfig are missing from its source; the "
+            "trajectory plots below are ours. Metrics are measurements of these runs, not "
+            "claims: where they disagree with the paper, the report says so.",
+            "```\n" + summary_table(results) + "\n```"]
+    (out / "report.md").write_text("\n\n".join(head + sections) + "\n")
+    print(summary_table(results))
+    print(f"\nreport: {out / 'report.md'}")
+    return 0
