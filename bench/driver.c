@@ -1,0 +1,46 @@
+/* Benchmark driver: ns per NAME_phi and NAME_control call in a C loop.
+ * Compiled with -DNAME=<prefix> -DHEADER='"<prefix>.h"'.  Inputs vary per call so
+ * that nothing is hoisted out of the loop; a checksum keeps the results live. */
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include HEADER
+
+#define CAT_(a, b) a##b
+#define CAT(a, b) CAT_(a, b)
+#define M CAT(NAME, _M)
+#define NAGENTS CAT(NAME, _N)
+#define NNB 4
+
+static double now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+int main(int argc, char **argv) {
+    long iters = argc > 1 ? atol(argv[1]) : 200000;
+    double x[M], v[M], out[M], relx[NNB * M], relv[NNB * M], sum = 0.0;
+    int init[NNB] = {1, 0, 1, 0};
+    long k;
+    int j;
+    double t0, t1, t2;
+    for (j = 0; j < M; ++j) { x[j] = 0.1 * (j + 1); v[j] = -0.05 * j; }
+    for (j = 0; j < NNB * M; ++j) { relx[j] = 0.3 + 0.1 * (j % 5); relv[j] = 0.01 * (j % 3) - 0.01; }
+    t0 = now();
+    for (k = 0; k < iters; ++k) {
+        x[k % M] += 1e-9;
+        CAT(NAME, _phi)((int)(k % NAGENTS) + 1, 1e-6 * (double)k, x, v, out);
+        sum += out[0];
+    }
+    t1 = now();
+    for (k = 0; k < iters; ++k) {
+        x[k % M] += 1e-9;
+        CAT(NAME, _control)((int)(k % NAGENTS) + 1, 1e-6 * (double)k, x, v, NNB, relx, relv, init, out);
+        sum += out[0];
+    }
+    t2 = now();
+    printf("%.3f %.3f %.17g\n", 1e9 * (t1 - t0) / iters, 1e9 * (t2 - t1) / iters, sum);
+    return 0;
+}
