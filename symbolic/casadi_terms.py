@@ -57,6 +57,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 from sympy.printing.pycode import MpmathPrinter
+from sympy.simplify.cse_main import tree_cse
 
 from .expr import BinOp, Call, Name, Neg, Node, Num
 from .spec import Problem
@@ -314,7 +315,7 @@ def sympy_agent_evaluator(derivation, i: int) -> Callable[[float, np.ndarray, np
                 steps.append((sym, _printable(e.xreplace(ren))))
     exprs = [_printable(sp.sympify(e).xreplace(ren)) for e in exprs]
     fn = sp.lambdify(args, exprs, modules="mpmath", printer=_printer(),
-                     cse=lambda es: (steps, list(es)))
+                     cse=lambda es: _with_steps(steps, es))
 
     def evaluate(t, x, v) -> dict:
         with mpmath.workdps(_DIGITS):
@@ -327,6 +328,16 @@ def sympy_agent_evaluator(derivation, i: int) -> Callable[[float, np.ndarray, np
             return out
 
     return evaluate
+
+
+def _with_steps(steps: list, exprs) -> tuple[list, list]:
+    """lambdify's ``cse`` hook: the program's own steps first, then the repeated
+    subtrees of everything (which may use the steps).  SymPy's hash-based
+    ``tree_cse`` only: ``sympy.cse``'s extra Add/Mul argument matching costs more
+    than it saves on large linear sums."""
+    subs, reduced = tree_cse(list(exprs), sp.numbered_symbols("_c", real=True),
+                             opt_subs={}, order="none")
+    return list(steps) + list(subs), list(reduced)
 
 
 def _printer() -> MpmathPrinter:
@@ -368,7 +379,8 @@ def sympy_potential_evaluator(derivation) -> Callable[[np.ndarray], dict]:
         *[e.xreplace(ren) for e in p.grad(False)],
     ]
     exprs = [_printable(e) for e in exprs]
-    fn = sp.lambdify(rs, exprs, modules="mpmath", printer=_printer())
+    fn = sp.lambdify(rs, exprs, modules="mpmath", printer=_printer(),
+                     cse=lambda es: _with_steps([], es))
     sizes = (1, 1, m, m)
 
     def evaluate(rel) -> dict:
