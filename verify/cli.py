@@ -112,6 +112,42 @@ def cmd_simulate(args) -> int:
     return 0 if r.trajectory.ok else 1
 
 
+def _region(args):
+    from verify.gains import Region
+    if args.region is None:
+        return None
+    kind, _, value = args.region.partition(":")
+    if kind not in ("ball", "box"):
+        raise UsageError(f"--region: expected ball[:RADIUS] or box[:HALF_WIDTH], got {args.region!r}")
+    try:
+        radius = float(value) if value else None
+    except ValueError:
+        raise UsageError(f"--region: {value!r} is not a number") from None
+    return kind, radius
+
+
+def cmd_check(args) -> int:
+    from verify.check import report_json, run_check
+    from verify.gains import default_region
+    from symbolic.derive import derive
+
+    problem = load_spec(args.spec)
+    der = derive(problem)
+    region = None
+    spec_region = _region(args)
+    try:
+        if spec_region is not None or args.v_radius is not None:
+            kind, radius = spec_region if spec_region is not None else ("ball", None)
+            region = default_region(der, kind, radius, args.v_radius)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+    from verify.pipeline import stderr_log
+    rep = run_check(problem, der=der, region=region, simulate=not args.no_simulate,
+                    log=stderr_log if not args.json else (lambda m: None))
+    print(report_json(rep) if args.json else rep.render_text())
+    return 0
+
+
 def cmd_paper(args) -> int:
     from verify.paper import run_paper
     return run_paper(Path(args.out), quick=args.quick)
@@ -160,6 +196,22 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--backend", choices=("sympy", "casadi"), default="sympy",
                    help="C backend for the controller (default sympy)")
     s.set_defaults(func=cmd_simulate)
+
+    c = sub.add_parser("check", help="check every step of both proofs and the gain condition",
+                       description="Check each claim of the proofs of Theorems theoremswarm and "
+                                   "theoremswarmdouble (proved / refuted / numerical / assumed) "
+                                   "and report the beta condition, sampled along a simulated run "
+                                   "and certified by interval arithmetic over a region.")
+    c.add_argument("spec")
+    c.add_argument("--json", action="store_true", help="print one JSON object (claims, gains)")
+    c.add_argument("--region", default=None, metavar="ball[:RADIUS]|box[:HALF]",
+                   help="state region for the certified bound: ball of radius RADIUS around "
+                        "x*(t) (default N*R) or the box |x_k| <= HALF (default checks.x_box)")
+    c.add_argument("--v-radius", type=float, default=None, metavar="W",
+                   help="double integrator: |v_i - v*(t)| <= W in the region (default R)")
+    c.add_argument("--no-simulate", action="store_true",
+                   help="skip the simulated run (no sampled gain values)")
+    c.set_defaults(func=cmd_check)
 
     pp = sub.add_parser("paper", help="both examples of the paper's Section V end to end",
                         description="Derive, generate, compile, simulate and check both examples "

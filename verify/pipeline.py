@@ -57,7 +57,7 @@ def generate_and_build(der: Derivation, out: Path, backend: str = "sympy") -> Pa
 
 
 def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str | None = None,
-             log=print, der: Derivation | None = None) -> RunResult:
+             log=print, der: Derivation | None = None, plots: bool = True) -> RunResult:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     label = label or problem.name
@@ -77,7 +77,8 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
     log(f"[{label}] {traj.message} ({traj.wall_seconds:.2f} s)")
     opt = optimal_trajectory(der, assumptions, traj.t)
     metrics = compute_metrics(der, traj, opt)
-    figures = plot_run(traj, opt, metrics.values, out, label, traj.extra.get("collision_tol", 0.0))
+    figures = (plot_run(traj, opt, metrics.values, out, label, traj.extra.get("collision_tol", 0.0))
+               if plots else {})
     (out / "metrics.json").write_text(json.dumps(metrics.to_json_dict(), indent=1))
     return RunResult(problem, der, assumptions, traj, opt, metrics, figures, out)
 
