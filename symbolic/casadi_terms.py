@@ -314,7 +314,7 @@ def sympy_agent_evaluator(derivation, i: int) -> Callable[[float, np.ndarray, np
                 seen.add(sym)
                 steps.append((sym, _printable(e.xreplace(ren))))
     exprs = [_printable(sp.sympify(e).xreplace(ren)) for e in exprs]
-    fn = sp.lambdify(args, exprs, modules="mpmath", printer=_printer(),
+    fn = sp.lambdify(args, exprs, modules=[_EXTRA_FUNCTIONS, "mpmath"], printer=_printer(),
                      cse=lambda es: _with_steps(steps, es))
 
     def evaluate(t, x, v) -> dict:
@@ -328,6 +328,20 @@ def sympy_agent_evaluator(derivation, i: int) -> Callable[[float, np.ndarray, np
             return out
 
     return evaluate
+
+
+def _dirac_delta(x, k=0):
+    """DiracDelta (from differentiating sign(x) = d|x|/dx): 0 away from 0, NaN at 0
+    (where CasADi's derivative of sign, 0, is not the distribution either)."""
+    return mpmath.mpf(0) if x != 0 else mpmath.nan
+
+
+def _heaviside(x, h0=None):
+    return mpmath.mpf(1) if x > 0 else mpmath.mpf(0) if x < 0 else mpmath.nan
+
+
+#: Functions SymPy derivatives can produce that mpmath does not define.
+_EXTRA_FUNCTIONS = {"DiracDelta": _dirac_delta, "Heaviside": _heaviside}
 
 
 def _with_steps(steps: list, exprs) -> tuple[list, list]:
@@ -379,7 +393,7 @@ def sympy_potential_evaluator(derivation) -> Callable[[np.ndarray], dict]:
         *[e.xreplace(ren) for e in p.grad(False)],
     ]
     exprs = [_printable(e) for e in exprs]
-    fn = sp.lambdify(rs, exprs, modules="mpmath", printer=_printer(),
+    fn = sp.lambdify(rs, exprs, modules=[_EXTRA_FUNCTIONS, "mpmath"], printer=_printer(),
                      cse=lambda es: _with_steps([], es))
     sizes = (1, 1, m, m)
 

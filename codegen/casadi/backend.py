@@ -1,0 +1,328 @@
+"""The CasADi C backend: ``generate(derivation, out_dir)`` writes ``NAME.h``,
+``NAME.c`` and a ``Makefile`` building ``libNAME.a``.
+
+The numerical kernels are CasADi's: every term is re-derived from the parsed cost
+and potential trees with CasADi AD (:mod:`symbolic.casadi_terms`), put through
+``ca.cse`` (one common-subexpression pool per kernel) and emitted by
+``ca.CodeGenerator`` with :data:`CASADI_OPTIONS`.  The result is cleaned by
+:mod:`codegen.casadi.postprocess` (only static kernels and helpers survive) and
+wrapped in the tvswarm C API by ``source.c.tmpl`` (``string.Template``).
+
+C API (see ``header.h.tmpl`` for the full contract)::
+
+    NAME_grad, NAME_hessian, NAME_phi, NAME_S, NAME_potential,
+    NAME_potential_grad, NAME_control   and   NAME_N, NAME_M, NAME_DYNAMICS,
+    NAME_ALPHA, NAME_BETA, NAME_TAU, NAME_R, NAME_D
+
+* agents with identical costs (same tree, and the same ``i`` if the tree uses
+  ``i``) share one set of kernels; the agent index is mapped to its cost class by
+  a range test (or, for more than 32 runs, a ``static const`` table) and
+  dispatched with a ``switch``; an index outside 1..N writes NaN;
+* the hessian is emitted row-major (the kernel outputs vec(Hᵀ));
+* kernels read NULL input pointers as zeros (CasADi semantics), so ``v`` may be
+  NULL wherever it is unused;
+* no heap, no mutable static data (checked after generation), every work array is
+  a fixed-size local sized from CasADi's own ``*_work`` report;
+* the output is byte-for-byte deterministic for a given spec and CasADi version
+  (CasADi's dump carries no timestamps or paths; its version only appears in the
+  banner comment).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import string
+import textwrap
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+
+from symbolic.casadi_terms import agent_key, agent_sx, crosscheck, potential_sx, require_agreement
+from symbolic.spec import Problem
+
+from codegen import CodegenError as _SharedCodegenError
+
+from .postprocess import Cleaned, clean
+
+HERE = Path(__file__).resolve().parent
+
+#: Options passed to ``ca.CodeGenerator`` (``prefix`` is set per spec to
+#: ``NAME_cas``).  ``with_header`` is off because the public header is tvswarm's
+#: own; ``with_export``/``with_mem``/``mex``/``main`` are off so CasADi adds no
+#: export macros, memory-object API, MATLAB or ``main`` entry points;
+#: ``avoid_stack`` off keeps the kernels' scalars as locals (no ``w`` array).
+CASADI_OPTIONS: dict[str, object] = {
+    "with_header": False,
+    "casadi_int": "int",
+    "casadi_real": "double",
+    "with_export": False,
+    "with_mem": False,
+    "verbose": False,
+    "mex": False,
+    "main": False,
+    "avoid_stack": False,
+    "include_math": True,
+}
+
+_FORBIDDEN = re.compile(r"\b(malloc|calloc|realloc|free|alloca)\b\s*\(|\b(malloc|calloc)")
+#: Up to this many runs of consecutive agents with the same class, the class
+#: lookup is a chain of range tests; beyond, a static const table.
+MAX_RANGE_TESTS = 32
+
+
+class CodegenError(_SharedCodegenError):
+    """The generated C failed one of the backend's own checks."""
+
+
+@dataclass(frozen=True)
+class _Kernel:
+    entry: str
+    function: ca.Function
+    inputs: tuple[str, ...]    # C parameter names
+    outputs: tuple[str, ...]
+
+
+def _template(name: str) -> string.Template:
+    return string.Template((HERE / name).read_text(encoding="utf-8"))
+
+
+def _c_double(x: float) -> str:
+    """A C double literal that reads back exactly (Python's shortest repr)."""
+    x = float(x)
+    if not math.isfinite(x):
+        raise CodegenError(f"non-finite constant {x!r}")
+    s = repr(x)
+    return s if any(ch in s for ch in ".en") else s + ".0"
+
+
+def _comment_text(text: str) -> str:
+    """Text that is safe inside a C block comment."""
+    text = "".join(ch if (ch.isascii() and ch.isprintable()) else "?" for ch in text)
+    for bad, good in (("*/", "* /"), ("/*", "/ *"), ("??", "? ?"), ("\\", "/")):
+        while bad in text:
+            text = text.replace(bad, good)
+    return text
+
+
+def _comment_lines(text: str, indent: str = " *   ", width: int = 92) -> str:
+    wrapped = textwrap.wrap(_comment_text(text), width=width - len(indent),
+                            break_long_words=True, break_on_hyphens=False) or [""]
+    return "\n".join((indent + w).rstrip() for w in wrapped)
+
+
+def cost_classes(problem: Problem) -> tuple[list[int], list[int]]:
+    """(class of each agent 1..N, representative agent of each class); classes
+    are numbered 1.. in order of first appearance."""
+    keys: dict = {}
+    of_agent, reps = [], []
+    for i in range(1, problem.N + 1):
+        key = agent_key(problem, i)
+        if key not in keys:
+            keys[key] = len(keys) + 1
+            reps.append(i)
+        of_agent.append(keys[key])
+    return of_agent, reps
+
+
+def _runs(of_agent: list[int]) -> list[tuple[int, int, int]]:
+    runs: list[tuple[int, int, int]] = []
+    for i, c in enumerate(of_agent, start=1):
+        if runs and runs[-1][2] == c and runs[-1][1] == i - 1:
+            runs[-1] = (runs[-1][0], i, c)
+        else:
+            runs.append((i, i, c))
+    return runs
+
+
+def _class_of_body(name: str, of_agent: list[int]) -> tuple[str, str]:
+    """(function body of NAME_class_of, extra static const table or "")."""
+    runs = _runs(of_agent)
+    n = len(of_agent)
+    if len(runs) <= MAX_RANGE_TESTS:
+        lines = [f"    if (i >= {a} && i <= {b}) return {c};" for a, b, c in runs]
+        lines.append("    return 0;")
+        return "\n".join(lines), ""
+    top = max(of_agent)
+    ctype = "unsigned char" if top <= 255 else "unsigned short" if top <= 65535 else "long"
+    values = [str(c) for c in of_agent]
+    rows = [", ".join(values[k:k + 16]) for k in range(0, n, 16)]
+    table = (f"static const {ctype} {name}_class_table[{n}] = {{\n    "
+             + ",\n    ".join(rows) + "\n};\n\n")
+    body = (f"    if (i < 1 || i > {n}) return 0;\n"
+            f"    return (int){name}_class_table[i - 1];")
+    return body, table
+
+
+def _kernels(problem: Problem, reps: list[int]) -> tuple[list[_Kernel], dict[str, str]]:
+    """The CasADi functions to generate, and the potential entry names."""
+    m = problem.m
+    kernels: list[_Kernel] = []
+
+    def fn(entry, args, outs, in_names, out_names):
+        outs = [ca.cse(ca.densify(o)) for o in outs]
+        kernels.append(_Kernel(entry, ca.Function(entry, args, outs), in_names, out_names))
+
+    for c, i in enumerate(reps, start=1):
+        a = agent_sx(problem, i)
+        T = a.terms
+        fn(f"g{c}", [a.t, a.x], [T["grad"]], ("t", "x"), ("grad",))
+        fn(f"h{c}", [a.t, a.x], [ca.reshape(T["hessian"].T, m * m, 1)], ("t", "x"), ("hess",))
+        if problem.dynamics == "single":
+            fn(f"p{c}", [a.t, a.x], [T["phi_single"]], ("t", "x"), ("phi",))
+        else:
+            fn(f"p{c}", [a.t, a.x, a.v], [T["phi_double"]], ("t", "x", "v"), ("phi",))
+            fn(f"s{c}", [a.t, a.x, a.v], [T["S"]], ("t", "x", "v"), ("S",))
+    p = potential_sx(problem)
+    fn("vi", [p.rel], [p.V_initial], ("rel",), ("value",))
+    fn("vo", [p.rel], [p.V_other], ("rel",), ("value",))
+    fn("dvi", [p.rel], [p.grad_initial], ("rel",), ("out",))
+    fn("dvo", [p.rel], [p.grad_other], ("rel",), ("out",))
+    pot = {"pot_initial": "vi", "pot_other": "vo", "dpot_initial": "dvi", "dpot_other": "dvo"}
+    return kernels, pot
+
+
+def _runner(name: str, k: _Kernel, cleaned: Cleaned) -> str:
+    info = cleaned.kernels[k.entry]
+    n_in, n_out = k.function.n_in(), k.function.n_out()
+    if info.sz_arg < n_in or info.sz_res < n_out:
+        raise CodegenError(f"CasADi work sizes of {k.entry} smaller than its arity")
+    params = [f"const double *{p}" for p in k.inputs] + [f"double *{p}" for p in k.outputs]
+    lines = [f"static void {name}_run_{k.entry}({', '.join(params)})", "{",
+             f"    const casadi_real *arg[{info.sz_arg}];",
+             f"    casadi_real *res[{info.sz_res}];",
+             f"    casadi_int iw[{max(1, info.sz_iw)}];",
+             f"    casadi_real w[{max(1, info.sz_w)}];"]
+    for j in range(info.sz_arg):
+        lines.append(f"    arg[{j}] = {k.inputs[j] if j < n_in else '0'};")
+    for j in range(info.sz_res):
+        lines.append(f"    res[{j}] = {k.outputs[j] if j < n_out else '0'};")
+    lines.append(f"    {info.symbol}(arg, res, iw, w, 0);")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def _cases(kind: str, name: str, reps: list[int], dynamics: str) -> str:
+    out = []
+    for c in range(1, len(reps) + 1):
+        if kind == "grad":
+            call = f"{name}_run_g{c}(&t, x, grad);"
+        elif kind == "hessian":
+            call = f"{name}_run_h{c}(&t, x, hess);"
+        elif kind == "phi":
+            call = (f"{name}_run_p{c}(&t, x, phi);" if dynamics == "single"
+                    else f"{name}_run_p{c}(&t, x, v, phi);")
+        else:
+            call = (f"{name}_fill(S, {name}_M, 0.0);" if dynamics == "single"
+                    else f"{name}_run_s{c}(&t, x, v, S);")
+        out.append(f"    case {c}: {call} return;")
+    return "\n".join(out)
+
+
+def _check_output(code: str) -> None:
+    hit = _FORBIDDEN.search(code)
+    if hit:
+        raise CodegenError(f"generated C contains {hit.group(0)!r}")
+    for line in code.split("\n"):
+        s = line.strip()
+        if re.match(r"static\b", s) and not s.startswith("static const ") \
+                and not re.match(r"static [\w\s\*]+\(", s):
+            raise CodegenError(f"generated C has mutable static state: {s!r}")
+
+
+def _potential_doc(problem: Problem) -> str:
+    pot = problem.swarm.potential
+    if pot.kind == "barrier":
+        return ("Default barrier potential (DESIGN.md): initial pairs V = (r-d)^2/(r(R-r)) "
+                "for 0 < r < R (the formula is evaluated as is outside); other pairs "
+                "V' = (r-d)(R-r)^2/r^2 with V(d) = 0 for r < R and V = V(R) for r >= R.")
+    return (f"User potential: initial pairs V(r) = {pot.initial.source}; other pairs "
+            f"V(r) = {pot.other.source} for r < R and V(R) for r >= R.")
+
+
+def _class_doc(problem: Problem, of_agent: list[int], reps: list[int]) -> str:
+    lines = []
+    for c, rep in enumerate(reps, start=1):
+        agents = [i for i, k in enumerate(of_agent, start=1) if k == c]
+        runs = _runs([1 if k == c else 0 for k in of_agent])
+        span = ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b, k in runs if k == 1)
+        parsed = problem.costs[rep - 1]
+        idx = f" with i = {rep}" if "i" in parsed.names else ""
+        text = f"class {c} ({len(agents)} agent{'s' if len(agents) != 1 else ''}: {span}): " \
+               f"f = {parsed.source.strip()}{idx}"
+        lines.append(_comment_lines(text))
+    return "\n".join(lines)
+
+
+def render(problem: Problem) -> dict[str, str]:
+    """The generated files as {file name: text} (no I/O)."""
+    name = problem.name
+    of_agent, reps = cost_classes(problem)
+    kernels, pot = _kernels(problem, reps)
+
+    opts = dict(CASADI_OPTIONS, prefix=f"{name}_cas")
+    cg = ca.CodeGenerator("tvswarm_cas", opts)
+    for k in kernels:
+        cg.add(k.function)
+    cleaned = clean(cg.dump(), f"{name}_cas")
+
+    class_body, class_table = _class_of_body(name, of_agent)
+    runners = "\n".join(_runner(name, k, cleaned) for k in kernels)
+    version = ca.__version__
+    equation = "Eq. (usingleswarm)" if problem.dynamics == "single" else "Eq. (uswarm)"
+    g = problem.gains
+    fields = {
+        "name": name,
+        "casadi_version": version,
+        "equation": equation,
+        "guard": f"{name.upper()}_H_TVSWARM",
+        "N": str(problem.N),
+        "m": str(problem.m),
+        "dynamics_code": "1" if problem.dynamics == "single" else "2",
+        "alpha": _c_double(g.alpha),
+        "beta": _c_double(g.beta),
+        "tau": _c_double(g.tau if g.tau is not None else 0.0),
+        "R": _c_double(problem.swarm.R),
+        "d": _c_double(problem.swarm.d),
+        "potential_doc": _comment_lines(_potential_doc(problem), indent=" * ").lstrip(" *"),
+        "control_doc": ("u_i = -alpha s - beta sgn(s) + phi_i, s = sum_k dV/dx_i(rel_x[k], "
+                        "initial[k]);" if problem.dynamics == "single" else
+                        "u_i = -s - alpha sum_k rel_v[k] - beta sum_k sgn(rel_v[k]) + phi_i, "
+                        "s = sum_k dV/dx_i(rel_x[k], initial[k]);"),
+        "class_doc": _class_doc(problem, of_agent, reps),
+        "total_ops": str(sum(k.function.n_instructions() for k in kernels)),
+        "casadi_code": cleaned.code,
+        "runners": runners + ("\n" + class_table.rstrip("\n") + "\n" if class_table else ""),
+        "class_of": class_body,
+        "grad_cases": _cases("grad", name, reps, problem.dynamics),
+        "hessian_cases": _cases("hessian", name, reps, problem.dynamics),
+        "phi_cases": _cases("phi", name, reps, problem.dynamics),
+        "S_cases": _cases("S", name, reps, problem.dynamics),
+        **pot,
+    }
+    header = _template("header.h.tmpl").substitute(fields)
+    source = _template("source.c.tmpl").substitute(fields)
+    makefile = _template("Makefile.mk").substitute(fields)
+    _check_output(source)
+    _check_output(header)
+    return {f"{name}.h": header, f"{name}.c": source, "Makefile": makefile}
+
+
+def generate(derivation, out_dir: Path, *, verify: bool = False) -> list[Path]:
+    """Write ``NAME.h``, ``NAME.c`` and ``Makefile`` for ``derivation.problem`` into
+    ``out_dir`` (created if needed) and return their paths.  With ``verify`` the
+    SymPy/CasADi cross-check (:func:`symbolic.casadi_terms.crosscheck`) must pass
+    first (``ValueError`` otherwise)."""
+    problem = derivation.problem
+    if verify:
+        require_agreement(crosscheck(derivation))
+    files = render(problem)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for fname, text in files.items():
+        path = out / fname
+        path.write_bytes(text.encode("ascii"))
+        paths.append(path)
+    return paths

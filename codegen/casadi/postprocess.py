@@ -1,0 +1,188 @@
+"""Deterministic clean-up of ``CasADi.CodeGenerator.dump()`` output.
+
+CasADi emits, for every added ``Function`` ``F``, a static kernel
+``static int casadi_fK(arg, res, iw, w, mem)`` plus a public entry point ``F`` and
+about a dozen public meta functions (``F_work``, ``F_n_in``, ``F_sparsity_in`` …),
+three public ``<prefix>_casadi_version/int_size/real_size`` functions and public
+helpers such as ``casadi_sq``.  tvswarm's C file must expose exactly its own API
+and compile with ``-std=c99 -pedantic -Wall -Wextra -Werror``, so this module:
+
+* keeps the kernels and adds ``(void)arg; (void)res; (void)iw; (void)w; (void)mem;``
+  as their first statement (after the declarations) (CasADi never uses ``iw``/``mem`` in SX kernels and
+  often not ``w``: ``-Wunused-parameter`` under ``-Wextra``);
+* keeps the helpers (``casadi_real casadi_sq(...)`` …) but makes them ``static``;
+* keeps the ``static const`` sparsity/constant arrays that kept code references
+  and drops the others (``-Wunused-const-variable``, part of ``-Wall`` in C);
+* drops every entry point and meta function, after reading from them the
+  Function -> kernel mapping and the work sizes (``F_work``) that the wrapper
+  needs to size its stack arrays;
+* refuses (:class:`CasadiOutputError`) any top-level construct it does not
+  recognise, so a change in CasADi's output cannot slip through silently.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+from codegen import CodegenError
+
+
+class CasadiOutputError(CodegenError):
+    """CasADi produced C that the post-processor does not recognise."""
+
+
+KERNEL_SIG = ("(const casadi_real** arg, casadi_real** res, casadi_int* iw, "
+              "casadi_real* w, int mem)")
+_KERNEL = re.compile(r"static int (casadi_f\d+)" + re.escape(KERNEL_SIG) + r" \{\Z")
+_ENTRY = re.compile(r"(?:CASADI_SYMBOL_EXPORT )?int (\w+)" + re.escape(KERNEL_SIG) + r"\s*\{\Z")
+_ENTRY_CALL = re.compile(r"\s*return (casadi_f\d+)\(arg, res, iw, w, mem\);\Z")
+_HELPER = re.compile(r"casadi_real (casadi_\w+)\(")
+_CONST = re.compile(r"static const casadi_(?:int|real) (casadi_[a-z]+\d+)\[")
+_DEF_NAME = re.compile(r"(?:CASADI_SYMBOL_EXPORT )?[A-Za-z_][\w ]*?[\s*]+(\w+)\(")
+_WORK = re.compile(r"\s*if \(sz_(arg|res|iw|w)\) \*sz_\1 = (\d+);\Z")
+_META_SUFFIXES = ("checkout", "release", "incref", "decref", "n_in", "n_out", "default_in",
+                  "name_in", "name_out", "sparsity_in", "sparsity_out", "work", "work_bytes")
+_DROP_COMMENTS = ("/* Configuration this file was compiled with */",)
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """One CasADi function as it appears in the cleaned code."""
+
+    entry: str      # the ca.Function name
+    symbol: str     # the kernel macro, e.g. casadi_f3
+    sz_arg: int
+    sz_res: int
+    sz_iw: int
+    sz_w: int
+
+
+@dataclass(frozen=True)
+class Cleaned:
+    code: str
+    kernels: dict[str, Kernel]   # by entry name
+
+
+def _chunks(text: str) -> list[tuple[str, list[str]]]:
+    """Split into ("line", [line]) for preprocessor/comment/blank lines outside any
+    definition and ("def", lines) for top-level C definitions/declarations."""
+    lines = text.split("\n")
+    out: list[tuple[str, list[str]]] = []
+    k = 0
+    while k < len(lines):
+        line = lines[k]
+        s = line.strip()
+        if not s or s.startswith("#") or (s.startswith("/*") and s.endswith("*/")):
+            out.append(("line", [line]))
+            k += 1
+            continue
+        if line[:1].isspace():
+            raise CasadiOutputError(f"unexpected indented line outside a definition: {line!r}")
+        body, depth = [], 0
+        while k < len(lines):
+            cur = lines[k]
+            body.append(cur)
+            k += 1
+            if cur.lstrip().startswith("#"):
+                continue
+            depth += cur.count("{") - cur.count("}")
+            if depth < 0:
+                raise CasadiOutputError(f"unbalanced braces near {cur!r}")
+            if depth == 0 and (cur.rstrip().endswith("}") or cur.rstrip().endswith(";")):
+                break
+        else:
+            if depth:
+                raise CasadiOutputError("unterminated definition at end of CasADi output")
+        out.append(("def", body))
+    return out
+
+
+def clean(text: str, prefix: str) -> Cleaned:
+    """Clean ``CodeGenerator.dump()`` text generated with ``prefix`` (the
+    ``"prefix"`` option, without the trailing underscore CasADi adds)."""
+    chunks = _chunks(text)
+
+    # pass 1: entry points and their work sizes
+    entries: dict[str, str] = {}
+    for kind, body in chunks:
+        if kind != "def":
+            continue
+        m = _ENTRY.match(body[0])
+        if m and len(body) == 3 and _ENTRY_CALL.match(body[1]):
+            entries[m.group(1)] = _ENTRY_CALL.match(body[1]).group(1)
+    sizes: dict[str, dict[str, int]] = {}
+    for kind, body in chunks:
+        if kind != "def":
+            continue
+        for name in entries:
+            if body[0].startswith(f"int {name}_work(") or body[0].startswith(
+                    f"CASADI_SYMBOL_EXPORT int {name}_work("):
+                vals = {}
+                for line in body[1:]:
+                    w = _WORK.match(line)
+                    if w:
+                        vals[w.group(1)] = int(w.group(2))
+                if set(vals) != {"arg", "res", "iw", "w"}:
+                    raise CasadiOutputError(f"cannot read the work sizes of {name}")
+                sizes[name] = vals
+    if set(sizes) != set(entries):
+        missing = sorted(set(entries) - set(sizes))
+        raise CasadiOutputError(f"no work sizes for {missing}")
+
+    droppable = {f"{prefix}_casadi_version", f"{prefix}_casadi_int_size",
+                 f"{prefix}_casadi_real_size"}
+    for name in entries:
+        droppable.add(name)
+        droppable.update(f"{name}_{suffix}" for suffix in _META_SUFFIXES)
+
+    # pass 2: classify
+    items: list[tuple[str, str | None, list[str]]] = []   # (kind, symbol, lines)
+    for kind, body in chunks:
+        if kind == "line":
+            if body[0].strip() in _DROP_COMMENTS:
+                continue
+            items.append(("line", None, body))
+            continue
+        first = body[0]
+        m = _KERNEL.match(first)
+        if m:
+            # after the kernel's declaration line (if any), so the C stays C89-clean
+            at = 2 if len(body) > 1 and body[1].startswith("  casadi_real ") else 1
+            items.append(("kernel", m.group(1),
+                          [*body[:at], "  (void)arg; (void)res; (void)iw; (void)w; (void)mem;",
+                           *body[at:]]))
+            continue
+        m = _HELPER.match(first)
+        if m:
+            items.append(("helper", m.group(1), ["static " + first, *body[1:]]))
+            continue
+        m = _CONST.match(first)
+        if m:
+            items.append(("const", m.group(1), body))
+            continue
+        m = _DEF_NAME.match(first)
+        if m and m.group(1) in droppable:
+            continue
+        raise CasadiOutputError(f"unrecognised top-level construct in CasADi output: {first!r}")
+
+    # drop helpers/constants nothing kept refers to (iterate: helpers may use helpers)
+    while True:
+        kept_text = "\n".join("\n".join(lines) for kind, sym, lines in items
+                              if kind in ("kernel", "helper", "const"))
+        unused = [k for k, (kind, sym, lines) in enumerate(items)
+                  if kind in ("helper", "const")
+                  and len(re.findall(rf"\b{re.escape(sym)}\b", kept_text)) <= 1]
+        if not unused:
+            break
+        for k in reversed(unused):
+            del items[k]
+
+    code = "\n".join("\n".join(lines) for _, _, lines in items)
+    code = re.sub(r"\n{3,}", "\n\n", code).strip("\n") + "\n"
+    kernels = {name: Kernel(name, entries[name], sizes[name]["arg"], sizes[name]["res"],
+                            sizes[name]["iw"], sizes[name]["w"]) for name in entries}
+    for k in kernels.values():
+        if not re.search(rf"static int {k.symbol}\(", code):
+            raise CasadiOutputError(f"kernel {k.symbol} of {k.entry} missing from CasADi output")
+    return Cleaned(code, kernels)
