@@ -1,0 +1,144 @@
+"""Regenerate (or check) the committed C under ``generated/``.
+
+    python -m codegen.regenerate            rewrite generated/<example>/<backend>/
+    python -m codegen.regenerate --check    compare only; exit 1 listing differing files
+
+The examples are ``examples/paper_single.toml`` and ``examples/paper_double.toml``;
+the backends are ``sympy`` and ``casadi`` (the latter is skipped, with a message,
+while ``codegen/casadi`` does not exist).  A backend's folder holds exactly the
+files the backend writes: stale files are removed on regeneration and reported by
+``--check``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+from codegen.emit import BACKENDS, BackendUnavailable, backend_generator
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLES: tuple[str, ...] = ("paper_single", "paper_double")
+# build products a user may leave next to the generated files (``make`` in a
+# backend folder); they are neither compared nor removed
+BUILD_PRODUCTS: tuple[str, ...] = (".o", ".a", ".so", ".dylib", ".dll", ".obj", ".lib")
+
+
+@dataclass(frozen=True)
+class Target:
+    example: str
+    backend: str
+    spec: Path
+    folder: Path          # generated/<example>/<backend>
+
+
+def targets(root: Path = ROOT, backends: Sequence[str] = BACKENDS) -> list[Target]:
+    return [Target(ex, b, root / "examples" / f"{ex}.toml", root / "generated" / ex / b)
+            for ex in EXAMPLES for b in backends]
+
+
+def render(derivation, backend: str) -> dict[str, bytes]:
+    """The files ``backend`` writes for ``derivation``: relative path -> bytes."""
+    gen = backend_generator(backend)
+    with tempfile.TemporaryDirectory(prefix="tvswarm-gen-") as tmp:
+        out = Path(tmp)
+        gen(derivation, out)
+        return {p.relative_to(out).as_posix(): p.read_bytes()
+                for p in sorted(out.rglob("*")) if p.is_file()}
+
+
+def _is_build_product(p: Path) -> bool:
+    return p.suffix in BUILD_PRODUCTS
+
+
+def committed(folder: Path) -> dict[str, bytes]:
+    """The files in ``folder`` (build products excluded)."""
+    if not folder.is_dir():
+        return {}
+    return {p.relative_to(folder).as_posix(): p.read_bytes()
+            for p in sorted(folder.rglob("*")) if p.is_file() and not _is_build_product(p)}
+
+
+def differences(expected: dict[str, bytes], actual: dict[str, bytes]) -> list[str]:
+    """Relative paths that differ between generated (``expected``) and committed
+    (``actual``) files, with a reason."""
+    out = []
+    for name in sorted(set(expected) | set(actual)):
+        if name not in actual:
+            out.append(f"{name} (missing)")
+        elif name not in expected:
+            out.append(f"{name} (stale: no longer generated)")
+        elif expected[name] != actual[name]:
+            out.append(f"{name} (content differs)")
+    return out
+
+
+def write(folder: Path, files: dict[str, bytes]) -> list[Path]:
+    """Make ``folder`` hold exactly ``files`` (unchanged files are not rewritten)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    for p in sorted(folder.rglob("*"), reverse=True):
+        rel = p.relative_to(folder).as_posix()
+        if p.is_file() and rel not in files and not _is_build_product(p):
+            p.unlink()
+    written = []
+    for rel, data in sorted(files.items()):
+        path = folder / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if not path.exists() or path.read_bytes() != data:
+            path.write_bytes(data)
+            written.append(path)
+    return written
+
+
+def _derivations(root: Path) -> dict[str, object]:
+    from symbolic.derive import derive
+    from symbolic.spec import load_spec
+    return {ex: derive(load_spec(root / "examples" / f"{ex}.toml")) for ex in EXAMPLES}
+
+
+def run(check: bool, root: Path = ROOT, out=sys.stdout) -> int:
+    ders = None
+    bad: list[str] = []
+    for backend in BACKENDS:
+        try:
+            backend_generator(backend)
+        except BackendUnavailable as exc:
+            print(f"skipped backend {backend}: {exc}", file=out)
+            continue
+        if ders is None:
+            ders = _derivations(root)
+        for t in targets(root, (backend,)):
+            files = render(ders[t.example], backend)
+            rel = t.folder.relative_to(root).as_posix()
+            if check:
+                for d in differences(files, committed(t.folder)):
+                    bad.append(f"{rel}/{d}")
+            else:
+                changed = write(t.folder, files)
+                print(f"{rel}: {len(files)} files, {len(changed)} rewritten", file=out)
+    if check:
+        if bad:
+            print("generated/ is out of date (run: python -m codegen.regenerate):", file=out)
+            for b in bad:
+                print(f"  {b}", file=out)
+            return 1
+        print("generated/ is up to date", file=out)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m codegen.regenerate",
+                                 description="Regenerate the committed C under generated/ "
+                                             "from examples/*.toml.")
+    ap.add_argument("--check", action="store_true",
+                    help="compare instead of writing; exit 1 listing the differing files")
+    args = ap.parse_args(argv)
+    return run(args.check)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,476 @@
+"""SymPy C backend: ``generate(derivation, out_dir) -> [NAME.h, NAME.c, Makefile]``.
+
+For every agent function (∇f_i, H_i, φ_i, S_i) agents whose terms are identical
+share one static function named after the smallest such agent
+(``NAME_phi_agent3``); the public ``NAME_phi(i, ...)`` maps i to it with a switch
+and fills NaN for i outside 1..N.  Every static function body is one CSE pool
+(:func:`codegen.sympy.body.build_body`).  The control law comes from a template
+(``templates/control_*.c.tmpl``) and calls the generated functions.
+
+The output is a pure function of the derivation and the config: everything is
+emitted in sorted order, with no timestamps or paths.
+"""
+
+from __future__ import annotations
+
+import math
+import textwrap
+from dataclasses import dataclass
+from pathlib import Path
+from string import Template
+from typing import Sequence
+
+import sympy as sp
+
+from codegen import CodegenError
+
+from .body import Body, build_body
+from .config import SympyConfig
+from .printer import TvswarmC99Printer, double_literal
+
+TEMPLATES = Path(__file__).resolve().parent / "templates"
+
+
+def _template(name: str) -> Template:
+    return Template((TEMPLATES / name).read_text(encoding="utf-8"))
+
+
+def _comment_text(text: str) -> str:
+    """Make arbitrary text safe inside a C block comment (ASCII, no ``*/``)."""
+    text = text.encode("ascii", "replace").decode("ascii")
+    return text.replace("*/", "* /").replace("/*", "/ *")
+
+
+@dataclass(frozen=True)
+class _Param:
+    ctype: str      # "double", "const double *", "int", "double *"
+    name: str
+    doc: str
+
+
+@dataclass(frozen=True)
+class _Generated:
+    name: str
+    text: str
+    ops: int
+
+
+class _Emitter:
+    def __init__(self, derivation, config: SympyConfig):
+        self.d = derivation
+        self.p = derivation.problem
+        self.cfg = config
+        self.name = self.p.name
+        self.M = self.p.m
+        sy = derivation.symbols
+        self.state_names: dict[sp.Symbol, str] = {}
+        for k, s in enumerate(sy.x):
+            self.state_names[s] = f"x[{k}]"
+        for k, s in enumerate(sy.v):
+            self.state_names[s] = f"v[{k}]"
+        self.state_names[sy.t] = "t"
+        pot = derivation.potential
+        self.pot_names: dict[sp.Symbol, str] = {s: f"rel[{k}]" for k, s in enumerate(pot.rel)}
+        self.pot_names[pot.r] = "r"
+        self.I = self.cfg.indent
+        self.max_ops: dict[str, int] = {}
+
+    # -- printing one body ----------------------------------------------------------
+
+    def _printer(self, body: Body, names: dict[sp.Symbol, str]) -> TvswarmC99Printer:
+        full = dict(names)
+        for s, _ in body.assignments:
+            full[s] = s.name
+        return TvswarmC99Printer(full)
+
+    def _body_lines(self, body: Body, names: dict[sp.Symbol, str], targets: Sequence[str]) -> list[str]:
+        pr = self._printer(body, names)
+        lines = _assignment_lines(pr, body, self.I)
+        for tgt, e in zip(targets, body.outputs):
+            lines.append(f"{self.I}{tgt} = {pr.expr(e)};")
+        return lines
+
+    def _unused(self, body: Body, params: Sequence[_Param], names: dict[sp.Symbol, str]) -> list[str]:
+        used_c = {names[s].split("[")[0] for s in body.free_symbols() if s in names}
+        missing = [s for s in body.free_symbols() if s not in names]
+        if missing:
+            raise CodegenError("free symbols with no C argument: "
+                               + ", ".join(sorted(s.name for s in missing)))
+        return [f"{self.I}(void){p.name};" for p in params
+                if p.ctype != "double *" and p.name not in used_c]
+
+    @staticmethod
+    def _signature(ret: str, fname: str, params: Sequence[_Param], static: bool) -> str:
+        args = ", ".join(f"{p.ctype}{'' if p.ctype.endswith('*') else ' '}{p.name}" for p in params)
+        return f"{'static ' if static else ''}{ret} {fname}({args or 'void'})"
+
+    def _doc(self, title: str, params: Sequence[_Param], ops: int | str, extra: Sequence[str] = ()) -> str:
+        width = max((len(p.name) for p in params), default=0)
+        lines = ["/*"]
+        for chunk in textwrap.wrap(_comment_text(title), 84) or [""]:
+            lines.append(f" * {chunk}")
+        for p in params:
+            lines.append(f" *   {p.name.ljust(width)}  {_comment_text(p.doc)}")
+        for e in extra:
+            for chunk in textwrap.wrap(_comment_text(e), 84, subsequent_indent="   ") or [""]:
+                lines.append(f" * {chunk}")
+        lines.append(f" * Total ops: {ops}")
+        lines.append(" */")
+        return "\n".join(lines)
+
+    # -- agent functions --------------------------------------------------------------
+
+    def _kinds(self):
+        """(kind, public array name, array doc, output length, needs v, getter)."""
+        M, dyn = self.M, self.p.dynamics
+        st = ", ".join(self.p.state)
+        kinds = [
+            ("grad", "grad", f"[M] output: grad f_i(x, t), the gradient in ({st})", M, False,
+             lambda a: ((), list(a.grad)), "gradient of the cost f_i"),
+            ("hessian", "hess", "[M*M] output: H_i(x, t), row-major, hess[r*M + c] = "
+             "d^2 f_i / dx_r dx_c", M * M, False,
+             lambda a: ((), list(a.hessian)), "Hessian H_i of the cost f_i"),
+        ]
+        if dyn == "single":
+            kinds.append(("phi", "phi", "[M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)",
+                          M, False, lambda a: (a.phi_single.steps, list(a.phi_single.out)),
+                          "phi_i of Eq. (usingleswarm)"))
+        else:
+            kinds.append(("phi", "phi", "[M] output: phi_i of Eq. (uswarm)", M, True,
+                          lambda a: (a.phi_double.steps, list(a.phi_double.out)),
+                          "phi_i of Eq. (uswarm)"))
+            kinds.append(("S", "S", "[M] output: S_i = H_i^{-1}(d grad f_i/dt + grad f_i)", M, True,
+                          lambda a: (a.S.steps, list(a.S.out)),
+                          "S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of Theorem "
+                          "theoremswarmdouble)"))
+        return kinds
+
+    def _agent_params(self, with_v: bool, out: str, out_doc: str, v_used: bool = True) -> list[_Param]:
+        st = ", ".join(self.p.state)
+        ps = [_Param("double", "t", "time"),
+              _Param("const double *", "x", f"[M] position x_i = ({st})")]
+        if with_v:
+            ps.append(_Param("const double *", "v", f"[M] velocity v_i" if v_used
+                             else "unused (may be NULL)"))
+        ps.append(_Param("double *", out, out_doc))
+        return ps
+
+    def agent_functions(self) -> list[str]:
+        dyn = self.p.dynamics
+        chunks: list[str] = []
+        for kind, arr, arr_doc, length, with_v, get, title in self._kinds():
+            groups: dict[object, list[int]] = {}
+            for a in self.d.agents:
+                key = get(a)
+                key = (tuple(key[0]), tuple(key[1]))
+                groups.setdefault(key, []).append(a.i)
+            ordered = sorted(groups.items(), key=lambda kv: min(kv[1]))
+            table: list[tuple[str, list[int], int]] = []
+            for (steps, outs), members in ordered:
+                rep = min(members)
+                fname = f"{self.name}_{kind}_agent{rep}"
+                body = build_body(steps, outs, self.cfg)
+                params = self._agent_params(with_v, arr, arr_doc)
+                lines = self._unused(body, params, self.state_names)
+                lines += self._body_lines(body, self.state_names, [f"{arr}[{k}]" for k in range(length)])
+                agents = _ranges(members)
+                f_i = self.d.agent(rep).f
+                doc = self._doc(f"{fname}: {title} of agent(s) {agents}.", params, body.ops,
+                                [f"f_i = {_short(sp.sstr(f_i))}"])
+                chunks.append(doc + "\n" + self._signature("void", fname, params, True)
+                              + "\n{\n" + "\n".join(lines) + "\n}\n")
+                table.append((fname, members, body.ops))
+            self.max_ops[kind] = max(e[2] for e in table)
+            chunks.append(self._dispatcher(kind, arr, arr_doc, length, with_v, title, table))
+        if dyn == "single":
+            chunks.append(self._zero_S())
+        return chunks
+
+    def _dispatcher(self, kind, arr, arr_doc, length, with_v, title, table) -> str:
+        n = self.name
+        v_used = with_v or kind in ("phi", "S")
+        params = [_Param("int", "i", f"agent index 1..{n}_N (outside: {arr} is all NaN)")]
+        params += self._agent_params(v_used, arr, arr_doc, v_used=with_v)
+        call_args = "t, x, " + ("v, " if with_v else "") + arr
+        I = self.I
+        lines = []
+        if v_used and not with_v:
+            lines.append(f"{I}(void)v;")
+        lines.append(f"{I}if (i < 1 || i > {n}_N) {{")
+        lines.append(f"{I}{I}{n}_fill({arr}, {length}, NAN);")
+        lines.append(f"{I}{I}return;")
+        lines.append(f"{I}}}")
+        # the largest group (if shared by several agents) becomes the default label
+        big = max(table, key=lambda e: (len(e[1]), -min(e[1])))
+        default = big if len(big[1]) > 1 else None
+        if len(table) == 1:
+            lines.append(f"{I}{table[0][0]}({call_args});")
+            table_ops = table[0][2]
+            extra = [f"All agents share {table[0][0]}."]
+            doc = self._doc(f"{n}_{kind}: {title} of agent i.", params, table_ops, extra)
+            return doc + "\n" + self._signature("void", f"{n}_{kind}", params, False) \
+                + "\n{\n" + "\n".join(lines) + "\n}\n"
+        lines.append(f"{I}switch (i) {{")
+        for fname, members, _ in table:
+            if default is not None and fname == default[0]:
+                continue
+            labels = " ".join(f"case {k}:" for k in members)
+            for chunk in textwrap.wrap(labels, 80):
+                lines.append(f"{I}{chunk}")
+            lines.append(f"{I}{I}{fname}({call_args});")
+            lines.append(f"{I}{I}break;")
+        lines.append(f"{I}default:")
+        if default is not None:
+            lines.append(f"{I}{I}{default[0]}({call_args});  /* agents {_ranges(default[1])} */")
+        lines.append(f"{I}{I}break;")
+        lines.append(f"{I}}}")
+        ops = max(e[2] for e in table)
+        extra = ["Agents -> functions: " + "; ".join(f"{_ranges(m)} -> {f}" for f, m, _ in table) + "."]
+        doc = self._doc(f"{n}_{kind}: {title} of agent i (dispatch on i). The ops count is that "
+                        f"of the largest agent function.", params, ops, extra)
+        return doc + "\n" + self._signature("void", f"{n}_{kind}", params, False) \
+            + "\n{\n" + "\n".join(lines) + "\n}\n"
+
+    def _zero_S(self) -> str:
+        n, I = self.name, self.I
+        params = [_Param("int", "i", f"agent index 1..{n}_N (outside: S is all NaN)")]
+        params += self._agent_params(True, "S", "[M] output: zeros (S_i belongs to the double "
+                                               "integrator)", v_used=False)
+        body = [f"{I}(void)t;", f"{I}(void)x;", f"{I}(void)v;",
+                f"{I}{n}_fill(S, {n}_M, (i < 1 || i > {n}_N) ? NAN : 0.0);"]
+        doc = self._doc(f"{n}_S: S_i is a term of the double integrator (Theorem "
+                        f"theoremswarmdouble); this spec is a single integrator, so S is zero.",
+                        params, 0)
+        return doc + "\n" + self._signature("void", f"{n}_S", params, False) \
+            + "\n{\n" + "\n".join(body) + "\n}\n"
+
+    # -- potential ------------------------------------------------------------------------
+
+    def potential_functions(self) -> tuple[list[str], int]:
+        pot = self.d.potential
+        n, I, M = self.name, self.I, self.M
+        R = double_literal(_frac(pot.R))
+        chunks = []
+        rel_doc = f"[M] x_i - x_j, coordinates ({', '.join(self.p.state)})"
+        max_grad_ops = 0
+        for initial in (True, False):
+            tag = "initial" if initial else "other"
+            which = ("initial neighbours (|x_i(0) - x_j(0)| < R): barrier, V -> inf as r -> R"
+                     if initial else f"other pairs: dV/dr = 0 for r >= R = {R}")
+            # value V(r)
+            body = build_body((), [pot.value(initial)], self.cfg)
+            params = [_Param("double", "r", "distance |x_i - x_j| (> 0)")]
+            lines = self._unused(body, params, self.pot_names)
+            pr = self._printer(body, self.pot_names)
+            lines += _assignment_lines(pr, body, I)
+            lines.append(f"{I}return {pr.expr(body.outputs[0])};")
+            doc = self._doc(f"{n}_potential_{tag}: V_ij(r) for {which}.", params, body.ops,
+                            [f"V(r) = {_short(sp.sstr(pot.value(initial)))}"])
+            chunks.append(doc + "\n" + self._signature("double", f"{n}_potential_{tag}", params, True)
+                          + "\n{\n" + "\n".join(lines) + "\n}\n")
+            # gradient dV/dx_i
+            body = build_body((), list(pot.grad(initial)), self.cfg)
+            params = [_Param("const double *", "rel", rel_doc),
+                      _Param("double *", "out", "[M] output: dV_ij/dx_i = V'(r) rel / r, r = |rel|")]
+            lines = self._unused(body, params, self.pot_names)
+            lines += self._body_lines(body, self.pot_names, [f"out[{k}]" for k in range(M)])
+            doc = self._doc(f"{n}_potential_grad_{tag}: dV_ij/dx_i for {which}.", params, body.ops,
+                            [f"V'(r) = {_short(sp.sstr(pot.dV_initial if initial else pot.dV_other))}"])
+            chunks.append(doc + "\n" + self._signature("void", f"{n}_potential_grad_{tag}", params, True)
+                          + "\n{\n" + "\n".join(lines) + "\n}\n")
+            max_grad_ops = max(max_grad_ops, body.ops)
+
+        # public wrappers
+        norm = build_body((), [pot.norm()], self.cfg)
+        pr = self._printer(norm, self.pot_names)
+        norm_lines = _assignment_lines(pr, norm, I)
+        norm_lines.append(f"{I}const double r = {pr.expr(norm.outputs[0])};")
+        params = [_Param("const double *", "rel", rel_doc),
+                  _Param("int", "initial", "nonzero: (i, j) were neighbours at t = 0")]
+        doc = self._doc(f"{n}_potential: V_ij at r = |rel| (the default barrier of DESIGN.md "
+                        f"or the spec's own V). For initial pairs the formula is meant for "
+                        f"0 < r < R.", params, f"{norm.ops} + V")
+        chunks.append(doc + "\n" + self._signature("double", f"{n}_potential", params, False)
+                      + "\n{\n" + "\n".join(norm_lines)
+                      + f"\n{I}return initial ? {n}_potential_initial(r) : {n}_potential_other(r);\n}}\n")
+        params = params + [_Param("double *", "out", "[M] output: dV_ij/dx_i (= -dV_ij/dx_j)")]
+        doc = self._doc(f"{n}_potential_grad: dV_ij/dx_i = V'(r) (x_i - x_j) / r, r = |rel|, "
+                        f"the term summed in Eq. (usingleswarm) / (uswarm).", params,
+                        max_grad_ops)
+        chunks.append(doc + "\n" + self._signature("void", f"{n}_potential_grad", params, False)
+                      + "\n{\n"
+                      + f"{I}if (initial) {{\n{I}{I}{n}_potential_grad_initial(rel, out);\n{I}}} "
+                      + f"else {{\n{I}{I}{n}_potential_grad_other(rel, out);\n{I}}}\n}}\n")
+        return chunks, max_grad_ops
+
+    # -- header ----------------------------------------------------------------------------
+
+    def prototypes(self) -> str:
+        n = self.name
+        dbl = self.p.dynamics == "double"
+        st = ", ".join(self.p.state)
+        proto = [
+            ("gradient of agent i's cost: grad[k] = d f_i / d x[k] at (x, t)",
+             f"void {n}_grad(int i, double t, const double *x, double *grad);"),
+            ("Hessian H_i(x, t), row-major: hess[r*M + c] = d^2 f_i / dx_r dx_c",
+             f"void {n}_hessian(int i, double t, const double *x, double *hess);"),
+            ("phi_i of Eq. (uswarm) (uses v)" if dbl else
+             "phi_i = -H_i^{-1}(tau grad f_i + d grad f_i / dt) of Eq. (usingleswarm); v unused "
+             "(may be NULL)",
+             f"void {n}_phi(int i, double t, const double *x, const double *v, double *phi);"),
+            ("S_i = H_i^{-1}(d grad f_i / dt + grad f_i) (proof of Theorem theoremswarmdouble)"
+             if dbl else "zeros (S_i is a double-integrator term); v unused (may be NULL)",
+             f"void {n}_S(int i, double t, const double *x, const double *v, double *S);"),
+            ("V_ij at r = |rel|, rel = x_i - x_j; initial != 0 for pairs that were neighbours "
+             "at t = 0 (barrier, meant for 0 < r < R)",
+             f"double {n}_potential(const double *rel, int initial);"),
+            ("dV_ij / dx_i = V'(r) rel / r (dV_ij/dx_j is its negative)",
+             f"void {n}_potential_grad(const double *rel, int initial, double *out);"),
+            ((f"u_i of Eq. (uswarm): -sum_k dV/dx_i(rel_x[k], initial[k]) - ALPHA sum_k rel_v[k] "
+              f"- BETA sum_k sgn(rel_v[k]) + phi_i" if dbl else
+              f"u_i of Eq. (usingleswarm): -ALPHA s - BETA sgn(s) + phi_i, s = sum_k "
+              f"dV/dx_i(rel_x[k], initial[k]); v and rel_v unused (may be NULL)")
+             + f". rel_x, rel_v: n rows of M doubles (x_i - x_j, v_i - v_j) of the neighbours "
+               f"j in N_i; every row passed is summed.",
+             f"void {n}_control(int i, double t, const double *x, const double *v, int n, "
+             f"const double *rel_x, const double *rel_v, const int *initial, double *u);"),
+        ]
+        out = []
+        for doc, decl in proto:
+            out.append("/* " + "\n * ".join(textwrap.wrap(_comment_text(doc), 84)) + " */")
+            out.append(decl)
+            out.append("")
+        return "\n".join(out)
+
+
+def _assignment_lines(pr: TvswarmC99Printer, body: Body, indent: str) -> list[str]:
+    """``const double tmpK = ...;`` (``const int`` for a comparison CSE pulled out)."""
+    out = []
+    for s, e in body.assignments:
+        ctype = "double" if isinstance(e, sp.Expr) else "int"
+        out.append(f"{indent}const {ctype} {s.name} = {pr.expr(e)};")
+    return out
+
+
+def _defines(name: str, rows) -> str:
+    w1 = max(len(f"{name}_{k}") for k, _, _ in rows)
+    w2 = max(len(v) for _, v, _ in rows)
+    return "\n".join(f"#define {(name + '_' + k).ljust(w1)} {v.ljust(w2)}  /* {c} */"
+                     for k, v, c in rows)
+
+
+def _frac(q: sp.Rational):
+    from fractions import Fraction
+    return Fraction(int(q.p), int(q.q))
+
+
+def _short(text: str, limit: int = 400) -> str:
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _ranges(members: Sequence[int]) -> str:
+    """``[1, 2, 3, 5]`` -> ``"1-3, 5"``."""
+    ms = sorted(members)
+    parts = []
+    start = prev = ms[0]
+    for k in ms[1:] + [None]:
+        if k is not None and k == prev + 1:
+            prev = k
+            continue
+        parts.append(str(start) if start == prev else f"{start}-{prev}")
+        if k is not None:
+            start = prev = k
+    return ", ".join(parts)
+
+
+def _double(x: float) -> str:
+    if not math.isfinite(x):
+        raise CodegenError(f"constant {x} is not finite")
+    return double_literal(x)
+
+
+def generate(derivation, out_dir: Path, config: SympyConfig = SympyConfig()) -> list[Path]:
+    """Write ``NAME.h``, ``NAME.c`` and a ``Makefile`` into ``out_dir``; return
+    their paths."""
+    em = _Emitter(derivation, config)
+    p = derivation.problem
+    n = p.name
+    functions = em.agent_functions()
+    pot_chunks, pot_ops = em.potential_functions()
+    functions = pot_chunks + functions  # potential first, then agent terms
+
+    dbl = p.dynamics == "double"
+    # ops of the control law: phi (largest agent function) + per neighbour work
+    phi_ops = em.max_ops["phi"]
+    per = pot_ops + (3 * p.m + p.m if dbl else p.m)
+    fixed = (4 if dbl else 5) * p.m
+    control_ops = f"{fixed + phi_ops} + {per}*n (phi_i at most {phi_ops}, potential_grad at most {pot_ops} per neighbour)"
+    control = _template("control_double.c.tmpl" if dbl else "control_single.c.tmpl").substitute(
+        name=n, ops=control_ops)
+
+    source = _template("source.c.tmpl").substitute(
+        name=n, functions="\n".join(functions), control=control)
+
+    cost_lines = []
+    for a in derivation.agents:
+        src = p.costs[a.i - 1].source
+        cost_lines.append((a.i, src))
+    if len({s for _, s in cost_lines}) == 1:
+        text = [f" *   f_i(x, t) = {_comment_text(_short(cost_lines[0][1]))}   (i = 1..{p.N})"]
+    else:
+        groups: dict[str, list[int]] = {}
+        for i, s in cost_lines:
+            groups.setdefault(s, []).append(i)
+        text = [f" *   agents {_ranges(m)}: f_i(x, t) = {_comment_text(_short(s))}"
+                for s, m in sorted(groups.items(), key=lambda kv: min(kv[1]))]
+    header = _template("header.h.tmpl").substitute(
+        name=n,
+        guard=f"TVSWARM_{n.upper()}_H",
+        dynamics_text="single integrator dx_i/dt = u_i" if not dbl else
+        "double integrator dx_i/dt = v_i, dv_i/dt = u_i",
+        equation="uswarm" if dbl else "usingleswarm",
+        cost_lines="\n".join(text),
+        state_list=", ".join(p.state),
+        defines=_defines(n, [
+            ("N", str(p.N), "number of agents"),
+            ("M", str(p.m), "dimension m of x_i"),
+            ("DYNAMICS", "2" if dbl else "1", "1 single integrator, 2 double integrator"),
+            ("ALPHA", _double(p.gains.alpha), "gain alpha of Eq. (uswarm)" if dbl
+             else "gain alpha of Eq. (usingleswarm)"),
+            ("BETA", _double(p.gains.beta), "gain beta (of the sgn terms)"),
+            ("TAU", _double(p.gains.tau if p.gains.tau is not None else 0.0),
+             "tau of phi_i (single integrator only, else 0.0)"),
+            ("R", _double(p.swarm.R), "neighbour radius: j in N_i iff |x_i - x_j| < R"),
+            ("D", _double(p.swarm.d), "desired spacing d_ij"),
+        ]),
+        prototypes=em.prototypes(),
+    )
+    makefile = _template("Makefile.tmpl").substitute(name=n)
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for fname, text in ((f"{n}.h", header), (f"{n}.c", source), ("Makefile", makefile)):
+        path = out / fname
+        _write(path, _tidy(text))
+        paths.append(path)
+    return paths
+
+
+def _tidy(text: str) -> str:
+    lines = [ln.rstrip() for ln in text.splitlines()]
+    while lines and not lines[-1]:
+        lines.pop()
+    out: list[str] = []
+    for ln in lines:  # at most one blank line in a row
+        if not ln and out and not out[-1]:
+            continue
+        out.append(ln)
+    return "\n".join(out) + "\n"
+
+
+def _write(path: Path, text: str) -> None:
+    data = text.encode("ascii")
+    if path.exists() and path.read_bytes() == data:
+        return
+    path.write_bytes(data)

@@ -1,0 +1,46 @@
+"""Printer options of the SymPy C backend (a frozen dataclass, as in SymForce's
+``symforce/codegen/backends/*/…_config.py``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class SympyConfig:
+    """Options of :mod:`codegen.sympy`.
+
+    ``max_chain_power``
+        Integer powers ``b**n`` with ``2 <= |n| <= max_chain_power`` print as a chain of
+        multiplications (``b*b*b``); larger ones are built by repeated squaring into
+        temporaries (``p2 = b*b; p4 = p2*p2; ...``).  ``pow`` is never used for an
+        integer exponent.
+    ``cse``
+        Run one joint ``sympy.cse`` pass per generated function (over the Program
+        steps and all outputs).  Off only for debugging.
+    ``temp_prefix``
+        Name stem of the temporaries (``tmp0``, ``tmp1``, ...); they are numbered in
+        the order they are assigned, so the output is deterministic.  Arguments are
+        ``i t x v rel r initial`` and output arrays, none of which has the form
+        ``<prefix><digits>``.
+    ``indent``
+        Indentation of generated C.
+    ``constant_digits``
+        Working precision (decimal digits) used to fold constant sub-expressions
+        such as ``log(2)`` or ``pi`` to one double literal (correctly rounded from
+        this precision).
+    """
+
+    max_chain_power: int = 8
+    cse: bool = True
+    temp_prefix: str = "tmp"
+    indent: str = "  "
+    constant_digits: int = 40
+
+    def __post_init__(self) -> None:
+        if self.max_chain_power < 2:
+            raise ValueError("max_chain_power: must be >= 2")
+        if not self.temp_prefix.isidentifier() or self.temp_prefix in ("i", "t", "x", "v", "r"):
+            raise ValueError("temp_prefix: must be an identifier other than an argument name")
+        if self.constant_digits < 20:
+            raise ValueError("constant_digits: must be >= 20")
