@@ -1,0 +1,31 @@
+/*
+ * HAND-WRITTEN test fixture (not generated): the paper's first example, Section V,
+ * Eq. (costfunc1), controller Eq. (usingleswarm), single-integrator dynamics.
+ * f_i = (rx - i sin(0.2 t))^2 + (ry - i cos(0.2 t))^2, i = 1..6
+ * alpha = 2, beta = 5, tau = 1, R = 5, d = 0.5, default barrier potential (DESIGN.md).
+ * It implements the API the code generator emits, so tests/test_harness.py can
+ * exercise verify/harness/sim.c before the generator exists.
+ */
+#ifndef PAPER_SINGLE_H
+#define PAPER_SINGLE_H
+
+#define paper_single_N 6
+#define paper_single_M 2
+#define paper_single_DYNAMICS 1
+#define paper_single_ALPHA 2.0
+#define paper_single_BETA 5.0
+#define paper_single_TAU 1.0
+#define paper_single_R 5.0
+#define paper_single_D 0.5
+
+void paper_single_grad(int i, double t, const double *x, double *grad);
+void paper_single_hessian(int i, double t, const double *x, double *hess);
+void paper_single_phi(int i, double t, const double *x, const double *v, double *phi);
+void paper_single_S(int i, double t, const double *x, const double *v, double *S);
+double paper_single_potential(const double *rel, int initial);
+void paper_single_potential_grad(const double *rel, int initial, double *out);
+void paper_single_control(int i, double t, const double *x, const double *v,
+                          int n, const double *rel_x, const double *rel_v,
+                          const int *initial, double *u);
+
+#endif

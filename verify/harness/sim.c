@@ -1,0 +1,1036 @@
+/*
+ * tvswarm closed-loop simulation harness (see sim.h for the interface).
+ *
+ * Model (paper Sections III-IV):
+ *   single:  x_i' = u_i,             u_i from Eq. (usingleswarm)
+ *   double:  x_i' = v_i, v_i' = u_i, u_i from Eq. (uswarm)
+ * Neighbours (Definition 1, DESIGN.md): j is a neighbour of i when ||x_i - x_j|| < R.
+ * Pairs with ||x_i(0) - x_j(0)|| < R are "initial" pairs: they are always passed with
+ * initial = 1 (barrier potential) and must stay at r < R; one reaching r >= R stops
+ * the run (TVS_EDGE_LOST).
+ *
+ * Neighbour search: uniform cell grid over the first min(m, 3) coordinates with
+ * cell size h >= R (h = R unless the swarm's bounding box would need more than
+ * 2n + 8 cells, then h grows), counting sort of agents into cells, 3^D neighbour
+ * cells per agent: O(n) work per step at fixed density.  Near pairs (i < j) are
+ * kept sorted by (i, j); each agent's neighbours are handed over in ascending j.
+ * The initial pairs are stored once as a CSR adjacency (sorted rows).
+ *
+ * Integrators (h_k = t_{k+1} - t_k):
+ *   TVS_EULER (0): u_k = NAME_control(...) exactly as an embedded agent calls it;
+ *                  single x += h u;  double v += h u, x += h v (semi-implicit Euler).
+ *   TVS_IMPLICIT_SGN (1): same update, but the set-valued sign is discretised
+ *                  implicitly (Acary-Brogliato), in a decoupled per-variable form:
+ *     double: for each edge y = v_i - v_j the own sign terms give y' = -2 beta Sgn(y);
+ *             implicit Euler of that, y+ = y - 2 beta h s, s in Sgn(y+), has the
+ *             unique solution s = proj_[-1,1](y / (2 beta h)), used in place of
+ *             sgn(v_i - v_j) (and -s for the reverse direction).
+ *     single: s_i = sum_j dV_ij/dx_i; linearising s_i(x_i + h u_i) = s_i + h K_i u_i
+ *             with K_i = ds_i/dx_i = sum_j [V'' rr^T + (V'/r)(I - rr^T)] (r = unit rel)
+ *             and replacing K_i by kappa_i I, kappa_i = sum_j max(|V''|, |V'|/r)
+ *             (an upper bound of ||K_i||_2), the implicit step of s' = -beta kappa Sgn(s)
+ *             gives sigma_i = proj_[-1,1](s_i / (beta h kappa_i)) componentwise, used in
+ *             place of sgn(s_i).  V'(r) = (dV/dx_i . rel)/r from NAME_potential_grad,
+ *             V'' by a central difference of V' in r (relative step
+ *             delta = min(1e-5, (R - r)/(2r)) so both points stay below R).
+ *             If beta h kappa_i is 0 or not finite, sgn is used.
+ *     u is then assembled by the harness from NAME_phi, NAME_potential_grad,
+ *     NAME_ALPHA and NAME_BETA (NAME_control hard-codes sgn).
+ *   TVS_IMPLICIT_SGN_COUPLED (2): double integrator: the implicit sign step solved for
+ *     all pairs at once (the decoupled form above ignores that y_ij is also driven by
+ *     the sign terms of the 2(deg-1) adjacent pairs, which dominate on dense graphs):
+ *     with the smooth part explicit, z = v + h u_smooth, it solves
+ *       v+ = z - h beta D sigma,  sigma in Sgn(D^T v+)   (componentwise)
+ *     i.e. v+ = prox_{h beta ||D^T .||_1}(z), by projected Gauss-Seidel (pgs_solve);
+ *     then x += h v+.  Single integrator: identical to TVS_IMPLICIT_SGN.
+ *
+ * Diagnostics recorded (sim.h):
+ *   W  single: 1/2 sum_i sum_{j!=i} V_ij = sum over pairs i<j of V_ij
+ *      double: the same + 1/2 e_V^T e_V, e_V = V - mean velocity.
+ *      (The paper writes 1/N sum sum V_ij for the double integrator; tvswarm uses the
+ *      1/2 of the single-integrator proof, whose derivative matches Eq. dwswarmdbl.)
+ *      Near pairs (r < R) contribute NAME_potential(rel, initial); every other pair
+ *      contributes the constant V(R) of the non-initial potential, counted as
+ *      (n(n-1)/2 - #near pairs) * NAME_potential((R, 0, ..), 0).
+ *   W1 single: 1/2 ||sum_j grad f_j(x_j, t)||^2
+ *      double: the same + 1/2 ||sum_j v_j - sum_j S_j||^2.
+ *   max_i ||phi_i||_1 and ||(Pi (x) I) Phi||_2, Pi = I - 11^T/n.
+ *   sign switches: a component of a sgn argument (single: s_i; double: v_i - v_j of a
+ *      pair that is a neighbour pair at both steps) whose sign is strictly opposite at
+ *      consecutive steps; summed since the previous record.  The same quantity is
+ *      counted for every integrator.  For counting only, a value inside a round-off
+ *      floor counts as sign 0: |s_id| <= 1e-9 sum_j |dV_ij/dx_i|_d (single),
+ *      |v_id - v_jd| <= 1e-9 (|v_id| + |v_jd| + h beta) (double).  Without it the
+ *      coupled implicit scheme, which holds sliding pairs at v_i - v_j = 0 up to
+ *      round-off, would count the sign of round-off noise.
+ * Failure detection each step, in this order: non-finite x/v; a neighbour pair with
+ * r <= collision_tol; an initial pair with r >= R; non-finite u.  The failing state is
+ * written as the last record (diagnostics that cannot be evaluated are NaN).
+ */
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <string.h>
+
+#include "sim.h"
+
+#ifndef TVS_NAME
+#error "compile sim.c with -DTVS_NAME=<prefix of the generated controller>"
+#endif
+#ifndef TVS_HEADER
+#error "compile sim.c with -DTVS_HEADER='\"<prefix>.h\"'"
+#endif
+
+#include TVS_HEADER
+
+#define TVS_CAT_(a, b) a##_##b
+#define TVS_CAT(a, b) TVS_CAT_(a, b)
+#define TVS_SYM(suffix) TVS_CAT(TVS_NAME, suffix)
+#define TVS_STR_(a) #a
+#define TVS_STR(a) TVS_STR_(a)
+
+#define TVS_N TVS_SYM(N)
+#define TVS_M TVS_SYM(M)
+#define TVS_DYN TVS_SYM(DYNAMICS)
+#define TVS_ALPHA TVS_SYM(ALPHA)
+#define TVS_BETA TVS_SYM(BETA)
+#define TVS_R TVS_SYM(R)
+#define TVS_D TVS_SYM(D)
+#define tvs_f_grad TVS_SYM(grad)
+#define tvs_f_phi TVS_SYM(phi)
+#define tvs_f_S TVS_SYM(S)
+#define tvs_f_pot TVS_SYM(potential)
+#define tvs_f_potgrad TVS_SYM(potential_grad)
+#define tvs_f_control TVS_SYM(control)
+
+enum { TVS_MM = TVS_M }; /* compile-time state dimension, for small stack arrays */
+
+/* ------------------------------------------------------------------------- */
+/* workspace                                                                  */
+/* ------------------------------------------------------------------------- */
+
+typedef struct {
+    int n, m, D;
+    int64_t ecap;
+    int ncell_cap;
+    int G[3];
+    int *cell_coord;       /* n * 3 */
+    int *cell_start;       /* ncell_cap + 1 */
+    int *cell_items;       /* n */
+    int *cell_of;          /* n */
+    int *init_ptr;         /* n + 1 */
+    int *init_col;         /* 2 * ecap */
+    int64_t n_init;
+    int *ei, *ej;          /* ecap: near pairs i < j, sorted */
+    int *pei, *pej;        /* ecap: previous step's near pairs */
+    double *er;            /* ecap: distance */
+    unsigned char *einit;  /* ecap: initial pair? */
+    signed char *esg, *pesg; /* ecap * m: sign of v_i - v_j (double) */
+    int64_t ne, pne;
+    int *adj_ptr;          /* n + 1 */
+    int *adj_nb;           /* 2 * ecap */
+    int *adj_e;            /* 2 * ecap: edge index */
+    int *adj_fill;         /* n */
+    int *tmp_j;            /* n */
+    double *rel_x, *rel_v; /* maxdeg * m */
+    int *rel_init;         /* maxdeg */
+    double *x, *v, *u, *phi, *zero; /* n * m */
+    signed char *ssg, *pssg; /* n * m: sign of s_i (single) */
+    int *uf;               /* n */
+    double *sig, *psig;    /* ecap * m: implicit sign values of the coupled solve */
+    double *z, *wsum;      /* n * m: predictor v + h u_smooth, and (D sigma)_i */
+    int64_t sweeps, capped; /* coupled solve: total sweeps, steps that hit the cap */
+} tvs_ws;
+
+static void *ws_take(unsigned char *base, size_t cap, size_t *off, size_t bytes)
+{
+    size_t o = (*off + 15u) & ~(size_t)15u;
+    *off = o + bytes;
+    if (base == NULL || *off > cap) return NULL;
+    return base + o;
+}
+
+/* Lays out the workspace at base (NULL: only count); returns the bytes needed. */
+static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m,
+                        int64_t ecap)
+{
+    size_t off = 0, nm = (size_t)n * (size_t)m, E = (size_t)ecap;
+    size_t maxdeg = (size_t)(n > 1 ? n - 1 : 1);
+    if ((size_t)ecap < maxdeg) maxdeg = (size_t)ecap;
+    w->n = n;
+    w->m = m;
+    w->D = m < 3 ? m : 3;
+    w->ecap = ecap;
+    w->ncell_cap = 2 * n + 8;
+#define TVS_TAKE(ptr, type, count) \
+    w->ptr = (type *)ws_take(base, cap, &off, sizeof(type) * (size_t)(count))
+    TVS_TAKE(cell_coord, int, 3 * (size_t)n);
+    TVS_TAKE(cell_start, int, (size_t)w->ncell_cap + 1);
+    TVS_TAKE(cell_items, int, n);
+    TVS_TAKE(cell_of, int, n);
+    TVS_TAKE(init_ptr, int, (size_t)n + 1);
+    TVS_TAKE(init_col, int, 2 * E);
+    TVS_TAKE(ei, int, E);
+    TVS_TAKE(ej, int, E);
+    TVS_TAKE(pei, int, E);
+    TVS_TAKE(pej, int, E);
+    TVS_TAKE(er, double, E);
+    TVS_TAKE(einit, unsigned char, E);
+    TVS_TAKE(esg, signed char, E * (size_t)m);
+    TVS_TAKE(pesg, signed char, E * (size_t)m);
+    TVS_TAKE(adj_ptr, int, (size_t)n + 1);
+    TVS_TAKE(adj_nb, int, 2 * E);
+    TVS_TAKE(adj_e, int, 2 * E);
+    TVS_TAKE(adj_fill, int, n);
+    TVS_TAKE(tmp_j, int, n);
+    TVS_TAKE(rel_x, double, maxdeg * (size_t)m);
+    TVS_TAKE(rel_v, double, maxdeg * (size_t)m);
+    TVS_TAKE(rel_init, int, maxdeg);
+    TVS_TAKE(x, double, nm);
+    TVS_TAKE(v, double, nm);
+    TVS_TAKE(u, double, nm);
+    TVS_TAKE(phi, double, nm);
+    TVS_TAKE(zero, double, nm);
+    TVS_TAKE(ssg, signed char, nm);
+    TVS_TAKE(pssg, signed char, nm);
+    TVS_TAKE(uf, int, n);
+    TVS_TAKE(sig, double, E * (size_t)m);
+    TVS_TAKE(psig, double, E * (size_t)m);
+    TVS_TAKE(z, double, nm);
+    TVS_TAKE(wsum, double, nm);
+#undef TVS_TAKE
+    return off + 16u; /* slack for aligning the caller's base pointer */
+}
+
+/* ------------------------------------------------------------------------- */
+/* small helpers                                                              */
+/* ------------------------------------------------------------------------- */
+
+static double dist(const double *a, const double *b, int m)
+{
+    double s = 0.0;
+    int d;
+    for (d = 0; d < m; ++d) {
+        double t = a[d] - b[d];
+        s += t * t;
+    }
+    return sqrt(s);
+}
+
+static double sgn(double a) { return a > 0.0 ? 1.0 : (a < 0.0 ? -1.0 : 0.0); }
+/* sign for counting switches: 0 inside the round-off floor |a| <= floor */
+static signed char sgn_c(double a, double floor_)
+{
+    return (signed char)(a > floor_ ? 1 : (a < -floor_ ? -1 : 0));
+}
+
+static double proj1(double a)
+{
+    if (a > 1.0) return 1.0;
+    if (a < -1.0) return -1.0;
+    return a; /* NaN propagates */
+}
+
+static int is_finite(double a) { return isfinite(a) != 0; }
+
+/* index of the first non-finite entry, -1 if none */
+static int64_t first_nonfinite(const double *a, int64_t len)
+{
+    int64_t k;
+    for (k = 0; k < len; ++k)
+        if (!is_finite(a[k])) return k;
+    return -1;
+}
+
+/* in-place sorts of a neighbour row (no allocation: glibc's qsort may malloc) */
+static void insertion_sort(int *a, int len)
+{
+    int i, j, key;
+    for (i = 1; i < len; ++i) {
+        key = a[i];
+        j = i - 1;
+        while (j >= 0 && a[j] > key) {
+            a[j + 1] = a[j];
+            --j;
+        }
+        a[j + 1] = key;
+    }
+}
+
+static void sift_down(int *a, int root, int len)
+{
+    for (;;) {
+        int child = 2 * root + 1, tmp;
+        if (child >= len) return;
+        if (child + 1 < len && a[child + 1] > a[child]) ++child;
+        if (a[root] >= a[child]) return;
+        tmp = a[root];
+        a[root] = a[child];
+        a[child] = tmp;
+        root = child;
+    }
+}
+
+static void sort_ints(int *a, int len)
+{
+    int k, tmp;
+    if (len <= 32) {
+        insertion_sort(a, len);
+        return;
+    }
+    for (k = len / 2 - 1; k >= 0; --k) sift_down(a, k, len);
+    for (k = len - 1; k > 0; --k) {
+        tmp = a[0];
+        a[0] = a[k];
+        a[k] = tmp;
+        sift_down(a, 0, k);
+    }
+}
+
+static int uf_find(int *p, int a)
+{
+    while (p[a] != a) {
+        p[a] = p[p[a]];
+        a = p[a];
+    }
+    return a;
+}
+
+/* is (i, j) an initial pair?  binary search in the sorted CSR row of i */
+static int is_initial(const tvs_ws *w, int i, int j)
+{
+    int lo = w->init_ptr[i], hi = w->init_ptr[i + 1];
+    while (lo < hi) {
+        int mid = lo + (hi - lo) / 2;
+        if (w->init_col[mid] < j) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo < w->init_ptr[i + 1] && w->init_col[lo] == j;
+}
+
+/* ------------------------------------------------------------------------- */
+/* neighbour search                                                           */
+/* ------------------------------------------------------------------------- */
+
+static void grid_build(tvs_ws *w, const double *x, double R)
+{
+    int n = w->n, m = w->m, D = w->D, d, i, ncell;
+    double lo[3] = {0.0, 0.0, 0.0}, ext[3] = {0.0, 0.0, 0.0}, h = R, total;
+    int ok = 1;
+    for (d = 0; d < D; ++d) {
+        double a = x[d], b = x[d];
+        for (i = 1; i < n; ++i) {
+            double c = x[(size_t)i * m + d];
+            if (c < a) a = c;
+            if (c > b) b = c;
+        }
+        lo[d] = a;
+        ext[d] = b - a;
+        if (!is_finite(ext[d]) || ext[d] > 1e300) ok = 0;
+    }
+    if (ok) {
+        for (;;) {
+            total = 1.0;
+            for (d = 0; d < D; ++d) total *= floor(ext[d] / h) + 1.0;
+            if (total <= (double)w->ncell_cap) break;
+            {
+                double grow = pow(total / (double)w->ncell_cap, 1.0 / D);
+                h *= grow > 1.1 ? grow : 1.1;
+            }
+        }
+    }
+    for (d = 0; d < 3; ++d)
+        w->G[d] = (ok && d < D) ? (int)floor(ext[d] / h) + 1 : 1;
+    ncell = w->G[0] * w->G[1] * w->G[2];
+    for (i = 0; i <= ncell; ++i) w->cell_start[i] = 0;
+    for (i = 0; i < n; ++i) {
+        int *c = &w->cell_coord[3 * (size_t)i];
+        for (d = 0; d < 3; ++d) {
+            int cd = 0;
+            if (ok && d < D) {
+                double q = floor((x[(size_t)i * m + d] - lo[d]) / h);
+                cd = q < 0.0 ? 0 : (q > (double)(w->G[d] - 1) ? w->G[d] - 1 : (int)q);
+            }
+            c[d] = cd;
+        }
+        w->cell_of[i] = (c[0] * w->G[1] + c[1]) * w->G[2] + c[2];
+        w->cell_start[w->cell_of[i] + 1] += 1;
+    }
+    for (i = 0; i < ncell; ++i) w->cell_start[i + 1] += w->cell_start[i];
+    /* stable fill (items of a cell in ascending agent order), cell_start as cursor */
+    for (i = 0; i < n; ++i) w->cell_items[w->cell_start[w->cell_of[i]]++] = i;
+    for (i = ncell; i > 0; --i) w->cell_start[i] = w->cell_start[i - 1];
+    w->cell_start[0] = 0;
+}
+
+/* Near pairs at x: sorted (i < j), distance, initial flag (if have_init).
+   Returns 0 or TVS_ERR_CAPACITY. */
+static int near_search(tvs_ws *w, const double *x, double R, int have_init)
+{
+    int n = w->n, m = w->m, i;
+    int64_t ne = 0;
+    const double R2hi = R * R * (1.0 + 1e-12); /* > R^2 by far more than rounding */
+    grid_build(w, x, R);
+    for (i = 0; i < n; ++i) {
+        const int *c = &w->cell_coord[3 * (size_t)i];
+        const double *xi = &x[(size_t)i * m];
+        int cnt = 0, o0, o1, o2, k;
+        for (o0 = -1; o0 <= 1; ++o0) {
+            int c0 = c[0] + o0;
+            if (c0 < 0 || c0 >= w->G[0]) continue;
+            for (o1 = -1; o1 <= 1; ++o1) {
+                int c1 = c[1] + o1;
+                if (c1 < 0 || c1 >= w->G[1]) continue;
+                for (o2 = -1; o2 <= 1; ++o2) {
+                    int c2 = c[2] + o2, cell, q;
+                    if (c2 < 0 || c2 >= w->G[2]) continue;
+                    cell = (c0 * w->G[1] + c1) * w->G[2] + c2;
+                    for (q = w->cell_start[cell]; q < w->cell_start[cell + 1]; ++q) {
+                        int j = w->cell_items[q], d;
+                        const double *xj = &x[(size_t)j * m];
+                        double r2 = 0.0;
+                        if (j <= i) continue;
+                        for (d = 0; d < m; ++d) {
+                            double dd = xi[d] - xj[d];
+                            r2 += dd * dd;
+                        }
+                        /* the sqrt decides (as in the reference); r2 only prefilters */
+                        if (r2 <= R2hi && sqrt(r2) < R) w->tmp_j[cnt++] = j;
+                    }
+                }
+            }
+        }
+        sort_ints(w->tmp_j, cnt);
+        for (k = 0; k < cnt; ++k) {
+            int j = w->tmp_j[k];
+            if (ne >= w->ecap) return TVS_ERR_CAPACITY;
+            w->ei[ne] = i;
+            w->ej[ne] = j;
+            w->er[ne] = dist(xi, &x[(size_t)j * m], m);
+            w->einit[ne] = (unsigned char)(have_init ? is_initial(w, i, j) : 1);
+            ++ne;
+        }
+    }
+    w->ne = ne;
+    return 0;
+}
+
+/* adjacency (both directions) of the current near pairs; rows ascending in j */
+static void build_adjacency(tvs_ws *w)
+{
+    int n = w->n, i;
+    int64_t e;
+    for (i = 0; i <= n; ++i) w->adj_ptr[i] = 0;
+    for (e = 0; e < w->ne; ++e) {
+        w->adj_ptr[w->ei[e] + 1] += 1;
+        w->adj_ptr[w->ej[e] + 1] += 1;
+    }
+    for (i = 0; i < n; ++i) w->adj_ptr[i + 1] += w->adj_ptr[i];
+    for (i = 0; i < n; ++i) w->adj_fill[i] = w->adj_ptr[i];
+    for (e = 0; e < w->ne; ++e) {
+        int a = w->ei[e], b = w->ej[e];
+        w->adj_nb[w->adj_fill[a]] = b;
+        w->adj_e[w->adj_fill[a]++] = (int)e;
+        w->adj_nb[w->adj_fill[b]] = a;
+        w->adj_e[w->adj_fill[b]++] = (int)e;
+    }
+}
+
+/* relative states of agent i's neighbours, ascending j; returns the count */
+static int gather(tvs_ws *w, int i, const double *x, const double *v)
+{
+    int m = w->m, k, d, cnt = 0;
+    for (k = w->adj_ptr[i]; k < w->adj_ptr[i + 1]; ++k, ++cnt) {
+        int j = w->adj_nb[k];
+        for (d = 0; d < m; ++d) {
+            w->rel_x[(size_t)cnt * m + d] = x[(size_t)i * m + d] - x[(size_t)j * m + d];
+            w->rel_v[(size_t)cnt * m + d] = v[(size_t)i * m + d] - v[(size_t)j * m + d];
+        }
+        w->rel_init[cnt] = w->einit[w->adj_e[k]];
+    }
+    return cnt;
+}
+
+/* ------------------------------------------------------------------------- */
+/* controls                                                                   */
+/* ------------------------------------------------------------------------- */
+
+/* V'(r) from NAME_potential_grad: (dV/dx_i . rel) / r */
+static double dV_of(const double *rel, int initial, double *r_out)
+{
+    double g[TVS_MM], s = 0.0, r;
+    int d;
+    tvs_f_potgrad(rel, initial, g);
+    r = 0.0;
+    for (d = 0; d < TVS_MM; ++d) {
+        s += g[d] * rel[d];
+        r += rel[d] * rel[d];
+    }
+    r = sqrt(r);
+    *r_out = r;
+    return s / r;
+}
+
+/* kappa contribution of one neighbour: max(|V''|, |V'|/r), see header comment */
+static double kappa_term(const double *rel, int initial, double R)
+{
+    double r, rp, rm, dv, dvp, dvm, d2, delta, relp[TVS_MM], relm[TVS_MM], a, b;
+    int d;
+    dv = dV_of(rel, initial, &r);
+    delta = 0.5 * (R - r) / r;
+    if (!(delta < 1e-5)) delta = 1e-5;
+    for (d = 0; d < TVS_MM; ++d) {
+        relp[d] = rel[d] * (1.0 + delta);
+        relm[d] = rel[d] * (1.0 - delta);
+    }
+    dvp = dV_of(relp, initial, &rp);
+    dvm = dV_of(relm, initial, &rm);
+    d2 = (dvp - dvm) / (rp - rm);
+    a = fabs(d2);
+    b = fabs(dv) / r;
+    return a > b ? a : b;
+}
+
+/* Relative round-off floor below which a sgn argument counts as 0 for the switch
+   counter (never for the control itself). */
+#define TVS_SWITCH_FLOOR 1e-9
+#define TVS_PGS_MAX_SWEEPS 1000
+#define TVS_PGS_TOL 1e-12
+
+/* Coupled implicit sign step for the double integrator (TVS_IMPLICIT_SGN_COUPLED).
+   On entry w->u holds the smooth part of u_i (everything except the sign term).
+   With z = v + h u_smooth, solves  v+ = z - h beta D sigma,  sigma_e in Sgn((D^T v+)_e)
+   componentwise, i.e. v+ = prox of h beta ||D^T v||_1 at z (unique), by projected
+   Gauss-Seidel on the dual: sigma_e <- proj(sigma_e + y_e / (2 h beta)) with
+   y_e = v+_i - v+_j at the current sigma.  Warm start: the previous step's sigma for
+   pairs that were neighbours then, the decoupled value proj((z_i - z_j)/(2 h beta))
+   for new pairs.  Stops when no sigma changes by more than TVS_PGS_TOL. */
+static void pgs_solve(tvs_ws *w, double h)
+{
+    int n = w->n, m = w->m, d, it, converged = 0;
+    int64_t e, a = 0, p, nm = (int64_t)n * m;
+    const double beta = TVS_BETA, hb = h * beta;
+    for (p = 0; p < nm; ++p) {
+        w->z[p] = w->v[p] + h * w->u[p];
+        w->wsum[p] = 0.0;
+    }
+    for (e = 0; e < w->ne; ++e) {
+        int i = w->ei[e], j = w->ej[e], warm = 0;
+        while (a < w->pne && (w->pei[a] < i || (w->pei[a] == i && w->pej[a] < j))) ++a;
+        if (a < w->pne && w->pei[a] == i && w->pej[a] == j) warm = 1;
+        for (d = 0; d < m; ++d) {
+            double sg = warm ? w->psig[(size_t)a * m + d]
+                             : proj1((w->z[(size_t)i * m + d] - w->z[(size_t)j * m + d]) / (2.0 * hb));
+            w->sig[(size_t)e * m + d] = sg;
+            w->wsum[(size_t)i * m + d] += sg;
+            w->wsum[(size_t)j * m + d] -= sg;
+        }
+    }
+    for (it = 0; it < TVS_PGS_MAX_SWEEPS; ++it) {
+        double mx = 0.0;
+        for (e = 0; e < w->ne; ++e) {
+            size_t i = (size_t)w->ei[e] * m, j = (size_t)w->ej[e] * m;
+            for (d = 0; d < m; ++d) {
+                double y = (w->z[i + d] - hb * w->wsum[i + d]) - (w->z[j + d] - hb * w->wsum[j + d]);
+                double old = w->sig[(size_t)e * m + d], sn = proj1(old + y / (2.0 * hb));
+                double dl = sn - old;
+                w->sig[(size_t)e * m + d] = sn;
+                w->wsum[i + d] += dl;
+                w->wsum[j + d] -= dl;
+                if (fabs(dl) > mx) mx = fabs(dl);
+            }
+        }
+        if (!(mx > TVS_PGS_TOL)) {
+            converged = 1;
+            ++it;
+            break;
+        }
+    }
+    w->sweeps += it;
+    if (!converged) w->capped += 1;
+    for (p = 0; p < nm; ++p) w->u[p] -= beta * w->wsum[p];
+}
+
+/* u for every agent at (t, x, v); h = step size (for the implicit sgn).
+   Also fills the sgn-argument signs (ssg for single; esg for double). */
+static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double h,
+                      double R)
+{
+    int n = w->n, m = w->m, i, d, k;
+    const double alpha = TVS_ALPHA, beta = TVS_BETA;
+    const double *vv = dynamics == 2 ? w->v : w->zero;
+    for (i = 0; i < n; ++i) {
+        int cnt = gather(w, i, w->x, vv);
+        const double *xi = &w->x[(size_t)i * m], *vi = &vv[(size_t)i * m];
+        double *ui = &w->u[(size_t)i * m];
+        double s[TVS_MM], g[TVS_MM], sabs[TVS_MM];
+        for (d = 0; d < m; ++d) s[d] = sabs[d] = 0.0;
+        if (integrator == TVS_EULER) {
+            tvs_f_control(i + 1, t, xi, vi, cnt, w->rel_x, w->rel_v, w->rel_init, ui);
+            if (dynamics == 1) { /* s_i only for counting sign switches */
+                for (k = 0; k < cnt; ++k) {
+                    tvs_f_potgrad(&w->rel_x[(size_t)k * m], w->rel_init[k], g);
+                    for (d = 0; d < m; ++d) {
+                        s[d] += g[d];
+                        sabs[d] += fabs(g[d]);
+                    }
+                }
+                for (d = 0; d < m; ++d)
+                    w->ssg[(size_t)i * m + d] = sgn_c(s[d], TVS_SWITCH_FLOOR * sabs[d]);
+            }
+        } else if (dynamics == 1) {
+            double kappa = 0.0, den;
+            double *ph = &w->phi[(size_t)i * m];
+            tvs_f_phi(i + 1, t, xi, vi, ph);
+            for (k = 0; k < cnt; ++k) {
+                tvs_f_potgrad(&w->rel_x[(size_t)k * m], w->rel_init[k], g);
+                for (d = 0; d < m; ++d) {
+                    s[d] += g[d];
+                    sabs[d] += fabs(g[d]);
+                }
+                kappa += kappa_term(&w->rel_x[(size_t)k * m], w->rel_init[k], R);
+            }
+            den = beta * h * kappa;
+            for (d = 0; d < m; ++d) {
+                double sig = (den > 0.0 && is_finite(den)) ? proj1(s[d] / den) : sgn(s[d]);
+                ui[d] = -alpha * s[d] - beta * sig + ph[d];
+                w->ssg[(size_t)i * m + d] = sgn_c(s[d], TVS_SWITCH_FLOOR * sabs[d]);
+            }
+        } else {
+            double sv[TVS_MM], ss[TVS_MM];
+            double *ph = &w->phi[(size_t)i * m];
+            tvs_f_phi(i + 1, t, xi, vi, ph);
+            for (d = 0; d < m; ++d) sv[d] = ss[d] = 0.0;
+            for (k = 0; k < cnt; ++k) {
+                const double *rv = &w->rel_v[(size_t)k * m];
+                tvs_f_potgrad(&w->rel_x[(size_t)k * m], w->rel_init[k], g);
+                for (d = 0; d < m; ++d) {
+                    s[d] += g[d];
+                    sv[d] += rv[d];
+                    ss[d] += proj1(rv[d] / (2.0 * beta * h));
+                }
+            }
+            if (integrator == TVS_IMPLICIT_SGN_COUPLED) /* sign term added by pgs_solve */
+                for (d = 0; d < m; ++d) ui[d] = -s[d] - alpha * sv[d] + ph[d];
+            else
+                for (d = 0; d < m; ++d) ui[d] = -s[d] - alpha * sv[d] - beta * ss[d] + ph[d];
+        }
+    }
+    if (dynamics == 2 && integrator == TVS_IMPLICIT_SGN_COUPLED) pgs_solve(w, h);
+    if (dynamics == 2) {
+        int64_t e;
+        for (e = 0; e < w->ne; ++e) {
+            const double *va = &w->v[(size_t)w->ei[e] * m], *vb = &w->v[(size_t)w->ej[e] * m];
+            for (d = 0; d < m; ++d)
+                w->esg[(size_t)e * m + d] =
+                    sgn_c(va[d] - vb[d], TVS_SWITCH_FLOOR * (fabs(va[d]) + fabs(vb[d]) + h * beta));
+        }
+    }
+}
+
+/* sign switches between the previous and the current step */
+static int64_t count_switches(const tvs_ws *w, int dynamics)
+{
+    int64_t cnt = 0, a = 0, b = 0;
+    int m = w->m, d;
+    if (dynamics == 1) {
+        int64_t k, nm = (int64_t)w->n * m;
+        for (k = 0; k < nm; ++k)
+            if (w->ssg[k] * w->pssg[k] < 0) ++cnt;
+        return cnt;
+    }
+    while (a < w->pne && b < w->ne) { /* merge of two sorted pair lists */
+        if (w->pei[a] < w->ei[b] || (w->pei[a] == w->ei[b] && w->pej[a] < w->ej[b])) ++a;
+        else if (w->pei[a] == w->ei[b] && w->pej[a] == w->ej[b]) {
+            for (d = 0; d < m; ++d)
+                if (w->pesg[(size_t)a * m + d] * w->esg[(size_t)b * m + d] < 0) ++cnt;
+            ++a;
+            ++b;
+        } else ++b;
+    }
+    return cnt;
+}
+
+static void swap_prev(tvs_ws *w)
+{
+    int *ti;
+    signed char *ts;
+    double *td;
+    ti = w->pei; w->pei = w->ei; w->ei = ti;
+    ti = w->pej; w->pej = w->ej; w->ej = ti;
+    ts = w->pesg; w->pesg = w->esg; w->esg = ts;
+    ts = w->pssg; w->pssg = w->ssg; w->ssg = ts;
+    td = w->psig; w->psig = w->sig; w->sig = td;
+    w->pne = w->ne;
+}
+
+/* ------------------------------------------------------------------------- */
+/* records                                                                    */
+/* ------------------------------------------------------------------------- */
+
+typedef struct {
+    double *t, *x, *v, *min_dist, *W, *W1, *max_phi_l1, *pi_phi;
+    int64_t *edges_lost, *switches, *edges;
+} tvs_rec;
+
+/* have_nb: neighbour data valid at this state; have_u: u valid; have_phi: w->phi valid */
+static void write_record(tvs_ws *w, const tvs_rec *rc, int64_t q, int dynamics, double t,
+                         double R, int have_nb, int have_u, int have_phi, int64_t switches)
+{
+    int n = w->n, m = w->m, i, d;
+    size_t nm = (size_t)n * (size_t)m, off = (size_t)q * nm;
+    int64_t e, init_found = 0;
+    double nan = NAN;
+    int x_ok = first_nonfinite(w->x, (int64_t)nm) < 0;
+    rc->t[q] = t;
+    memcpy(&rc->x[off], w->x, nm * sizeof(double));
+    if (rc->v) {
+        if (dynamics == 2) memcpy(&rc->v[off], w->v, nm * sizeof(double));
+        else if (have_u) memcpy(&rc->v[off], w->u, nm * sizeof(double));
+        else for (i = 0; i < (int)nm; ++i) rc->v[off + (size_t)i] = nan;
+    }
+    for (e = 0; e < w->ne; ++e) init_found += w->einit[e];
+    if (rc->min_dist) {
+        double mn = HUGE_VAL;
+        for (e = 0; e < w->ne; ++e) if (w->er[e] < mn) mn = w->er[e];
+        rc->min_dist[q] = have_nb ? mn : nan;
+    }
+    if (rc->edges_lost) rc->edges_lost[q] = have_nb ? w->n_init - init_found : -1;
+    if (rc->edges) rc->edges[q] = have_nb ? w->ne : -1;
+    if (rc->switches) rc->switches[q] = switches;
+    if (rc->W) {
+        double W = nan;
+        if (have_nb) {
+            double rel[TVS_MM], relR[TVS_MM], npairs = 0.5 * (double)n * (double)(n - 1);
+            W = 0.0;
+            for (e = 0; e < w->ne; ++e) {
+                for (d = 0; d < m; ++d)
+                    rel[d] = w->x[(size_t)w->ei[e] * m + d] - w->x[(size_t)w->ej[e] * m + d];
+                W += tvs_f_pot(rel, w->einit[e]);
+            }
+            if (npairs > (double)w->ne) {
+                for (d = 0; d < m; ++d) relR[d] = d == 0 ? R : 0.0;
+                W += (npairs - (double)w->ne) * tvs_f_pot(relR, 0);
+            }
+            if (dynamics == 2) {
+                double ev = 0.0;
+                for (d = 0; d < m; ++d) {
+                    double mean = 0.0;
+                    for (i = 0; i < n; ++i) mean += w->v[(size_t)i * m + d];
+                    mean /= n;
+                    for (i = 0; i < n; ++i) {
+                        double c = w->v[(size_t)i * m + d] - mean;
+                        ev += c * c;
+                    }
+                }
+                W += 0.5 * ev;
+            }
+        }
+        rc->W[q] = W;
+    }
+    if (x_ok && !have_phi && (rc->max_phi_l1 || rc->pi_phi)) {
+        const double *vv = dynamics == 2 ? w->v : w->zero;
+        for (i = 0; i < n; ++i)
+            tvs_f_phi(i + 1, t, &w->x[(size_t)i * m], &vv[(size_t)i * m], &w->phi[(size_t)i * m]);
+        have_phi = 1;
+    }
+    if (rc->max_phi_l1 || rc->pi_phi) {
+        double mx = nan, pn = nan;
+        if (have_phi) {
+            mx = 0.0;
+            pn = 0.0;
+            for (i = 0; i < n; ++i) {
+                double l1 = 0.0;
+                for (d = 0; d < m; ++d) l1 += fabs(w->phi[(size_t)i * m + d]);
+                if (!(l1 <= mx)) mx = l1;
+            }
+            for (d = 0; d < m; ++d) {
+                double mean = 0.0;
+                for (i = 0; i < n; ++i) mean += w->phi[(size_t)i * m + d];
+                mean /= n;
+                for (i = 0; i < n; ++i) {
+                    double c = w->phi[(size_t)i * m + d] - mean;
+                    pn += c * c;
+                }
+            }
+            pn = sqrt(pn);
+        }
+        if (rc->max_phi_l1) rc->max_phi_l1[q] = mx;
+        if (rc->pi_phi) rc->pi_phi[q] = pn;
+    }
+    if (rc->W1) {
+        double W1 = nan;
+        if (x_ok) {
+            double G[TVS_MM], g[TVS_MM], SV[TVS_MM], SS[TVS_MM];
+            const double *vv = dynamics == 2 ? w->v : w->zero;
+            for (d = 0; d < m; ++d) G[d] = SV[d] = SS[d] = 0.0;
+            for (i = 0; i < n; ++i) {
+                tvs_f_grad(i + 1, t, &w->x[(size_t)i * m], g);
+                for (d = 0; d < m; ++d) G[d] += g[d];
+                if (dynamics == 2) {
+                    tvs_f_S(i + 1, t, &w->x[(size_t)i * m], &vv[(size_t)i * m], g);
+                    for (d = 0; d < m; ++d) {
+                        SS[d] += g[d];
+                        SV[d] += vv[(size_t)i * m + d];
+                    }
+                }
+            }
+            W1 = 0.0;
+            for (d = 0; d < m; ++d) W1 += 0.5 * G[d] * G[d];
+            if (dynamics == 2)
+                for (d = 0; d < m; ++d) W1 += 0.5 * (SV[d] - SS[d]) * (SV[d] - SS[d]);
+        }
+        rc->W1[q] = W1;
+    }
+}
+
+/* ------------------------------------------------------------------------- */
+/* exported                                                                   */
+/* ------------------------------------------------------------------------- */
+
+int tvs_info(double *info, int len)
+{
+    double vals[TVS_INFO_LEN];
+    int k;
+    vals[0] = (double)TVS_N;
+    vals[1] = (double)TVS_M;
+    vals[2] = (double)TVS_DYN;
+    vals[3] = (double)TVS_ALPHA;
+    vals[4] = (double)TVS_BETA;
+    vals[5] = (double)TVS_R;
+    vals[6] = (double)TVS_D;
+    if (info == NULL) return TVS_INFO_LEN;
+    for (k = 0; k < len && k < TVS_INFO_LEN; ++k) info[k] = vals[k];
+    return TVS_INFO_LEN;
+}
+
+const char *tvs_name(void) { return TVS_STR(TVS_NAME); }
+
+int64_t tvs_num_steps(double t_end, double dt)
+{
+    double q;
+    if (!(dt > 0.0) || !(t_end > 0.0) || !is_finite(dt) || !is_finite(t_end)) return -1;
+    q = ceil(t_end / dt - 1e-9);
+    if (q < 1.0) q = 1.0;
+    if (q > 9.0e15) return -1;
+    return (int64_t)q;
+}
+
+int64_t tvs_workspace_bytes(int n, int m, int64_t edge_cap)
+{
+    tvs_ws w;
+    if (n < 1 || m < 1 || edge_cap < 1 || edge_cap > ((int64_t)1 << 29)) return -1;
+    return (int64_t)ws_layout(&w, NULL, 0, n, m, edge_cap);
+}
+
+int tvs_simulate(int n, int m, int dynamics,
+                 const double *x0, const double *v0,
+                 double t_end, double dt, int64_t record_every, int integrator,
+                 double R, double collision_tol,
+                 int64_t edge_cap, void *work, int64_t work_bytes,
+                 int64_t max_records,
+                 double *rec_t, double *rec_x, double *rec_v,
+                 double *rec_min_dist, int64_t *rec_edges_lost,
+                 double *rec_W, double *rec_W1,
+                 double *rec_max_phi_l1, double *rec_pi_phi,
+                 int64_t *rec_switches, int64_t *rec_edges,
+                 int64_t *iout, double *dout)
+{
+    tvs_ws w;
+    tvs_rec rc;
+    unsigned char *base;
+    size_t need, cap, nm;
+    int64_t nsteps, k, q = 0, sw = 0, bad, e;
+    int i, status = TVS_OK, have_nb = 0, have_u = 0, have_phi = 0;
+    double tol, t = 0.0;
+
+    if (iout == NULL || dout == NULL) return TVS_ERR_ARGS;
+    for (k = 0; k < TVS_IOUT_LEN; ++k) iout[k] = 0;
+    for (k = 0; k < TVS_DOUT_LEN; ++k) dout[k] = 0.0;
+    if (n != TVS_N || m != TVS_M) return TVS_ERR_DIMS;
+    if (dynamics != TVS_DYN || (dynamics != 1 && dynamics != 2)) return TVS_ERR_DYNAMICS;
+    if (integrator != TVS_EULER && integrator != TVS_IMPLICIT_SGN &&
+        integrator != TVS_IMPLICIT_SGN_COUPLED)
+        return TVS_ERR_INTEGRATOR;
+    nsteps = tvs_num_steps(t_end, dt);
+    if (nsteps < 1 || record_every < 1 || !(R > 0.0) || !is_finite(R) || x0 == NULL ||
+        (dynamics == 2 && v0 == NULL) || work == NULL || rec_t == NULL || rec_x == NULL ||
+        !(collision_tol < HUGE_VAL))
+        return TVS_ERR_ARGS;
+    if (max_records < nsteps / record_every + 2) return TVS_ERR_RECORDS;
+    if (edge_cap < 1 || work_bytes < 0) return TVS_ERR_ARGS;
+    need = (size_t)tvs_workspace_bytes(n, m, edge_cap);
+    if ((int64_t)need < 0) return TVS_ERR_ARGS;
+    if ((size_t)work_bytes < need) return TVS_ERR_WORKSPACE;
+    {
+        uintptr_t raw = (uintptr_t)work, al = (raw + 15u) & ~(uintptr_t)15u;
+        base = (unsigned char *)work + (al - raw);
+        cap = (size_t)work_bytes - (size_t)(al - raw);
+    }
+    ws_layout(&w, base, cap, n, m, edge_cap);
+    tol = collision_tol > 0.0 ? collision_tol : 1e-9 * (double)TVS_D;
+    nm = (size_t)n * (size_t)m;
+    rc.t = rec_t; rc.x = rec_x; rc.v = rec_v; rc.min_dist = rec_min_dist;
+    rc.W = rec_W; rc.W1 = rec_W1; rc.max_phi_l1 = rec_max_phi_l1; rc.pi_phi = rec_pi_phi;
+    rc.edges_lost = rec_edges_lost; rc.switches = rec_switches; rc.edges = rec_edges;
+
+    /* ---- initial state checks --------------------------------------------- */
+    bad = first_nonfinite(x0, (int64_t)nm);
+    if (bad < 0 && dynamics == 2) {
+        bad = first_nonfinite(v0, (int64_t)nm);
+        if (bad >= 0) iout[TVS_IOUT_WHAT] = 1;
+    }
+    if (bad >= 0) {
+        iout[TVS_IOUT_AGENT_A] = bad / m + 1;
+        return TVS_ERR_NONFINITE_INPUT;
+    }
+    memcpy(w.x, x0, nm * sizeof(double));
+    memset(w.zero, 0, nm * sizeof(double));
+    if (dynamics == 2) memcpy(w.v, v0, nm * sizeof(double));
+    else memset(w.v, 0, nm * sizeof(double));
+    memset(w.u, 0, nm * sizeof(double));
+    memset(w.phi, 0, nm * sizeof(double));
+    w.n_init = 0;
+    for (i = 0; i <= n; ++i) w.init_ptr[i] = 0;
+    if (near_search(&w, w.x, R, 0) != 0) return TVS_ERR_CAPACITY;
+    /* initial pairs as CSR (rows sorted: see build_adjacency) */
+    w.n_init = w.ne;
+    for (e = 0; e < w.ne; ++e) {
+        w.init_ptr[w.ei[e] + 1] += 1;
+        w.init_ptr[w.ej[e] + 1] += 1;
+    }
+    for (i = 0; i < n; ++i) w.init_ptr[i + 1] += w.init_ptr[i];
+    for (i = 0; i < n; ++i) w.adj_fill[i] = w.init_ptr[i];
+    for (e = 0; e < w.ne; ++e) {
+        w.init_col[w.adj_fill[w.ei[e]]++] = w.ej[e];
+        w.init_col[w.adj_fill[w.ej[e]]++] = w.ei[e];
+    }
+    iout[TVS_IOUT_N_INIT] = w.n_init;
+    {   /* coincident start */
+        int64_t best = -1;
+        for (e = 0; e < w.ne; ++e)
+            if (w.er[e] <= tol && (best < 0 || w.er[e] < w.er[best])) best = e;
+        if (best >= 0) {
+            iout[TVS_IOUT_AGENT_A] = w.ei[best] + 1;
+            iout[TVS_IOUT_AGENT_B] = w.ej[best] + 1;
+            dout[TVS_DOUT_FAIL_VALUE] = w.er[best];
+            return TVS_ERR_COINCIDENT;
+        }
+    }
+    {   /* connectivity of the initial graph */
+        int comps = n, r0, other = -1;
+        for (i = 0; i < n; ++i) w.uf[i] = i;
+        for (e = 0; e < w.ne; ++e) {
+            int a = uf_find(w.uf, w.ei[e]), b = uf_find(w.uf, w.ej[e]);
+            if (a != b) {
+                w.uf[a < b ? b : a] = a < b ? a : b;
+                --comps;
+            }
+        }
+        if (comps > 1) {
+            r0 = uf_find(w.uf, 0);
+            for (i = 1; i < n && other < 0; ++i)
+                if (uf_find(w.uf, i) != r0) other = i;
+            iout[TVS_IOUT_AGENT_A] = 1;
+            iout[TVS_IOUT_AGENT_B] = other + 1;
+            iout[TVS_IOUT_WHAT] = comps;
+            return TVS_ERR_DISCONNECTED;
+        }
+    }
+    w.pne = 0;
+    w.sweeps = w.capped = 0;
+
+    /* ---- time loop ---------------------------------------------------------- */
+    for (k = 0;; ++k) {
+        double h, tn;
+        int64_t init_found = 0, best = -1;
+        t = k == nsteps ? t_end : (double)k * dt;
+        tn = k + 1 >= nsteps ? t_end : (double)(k + 1) * dt;
+        h = k == nsteps ? dt : tn - t;
+        have_nb = have_u = have_phi = 0;
+        bad = first_nonfinite(w.x, (int64_t)nm);
+        if (bad < 0 && dynamics == 2) {
+            bad = first_nonfinite(w.v, (int64_t)nm);
+            if (bad >= 0) iout[TVS_IOUT_WHAT] = 1;
+        }
+        if (bad >= 0) {
+            status = TVS_NONFINITE;
+            iout[TVS_IOUT_AGENT_A] = bad / m + 1;
+            break;
+        }
+        if (k > 0 && near_search(&w, w.x, R, 1) != 0) {
+            iout[TVS_IOUT_STEPS] = k;
+            dout[TVS_DOUT_FAIL_TIME] = t;
+            return TVS_ERR_CAPACITY;
+        }
+        have_nb = 1;
+        for (e = 0; e < w.ne; ++e) {
+            init_found += w.einit[e];
+            if (best < 0 || w.er[e] < w.er[best]) best = e;
+        }
+        if (best >= 0 && w.er[best] <= tol) {
+            status = TVS_COLLISION;
+            iout[TVS_IOUT_AGENT_A] = w.ei[best] + 1;
+            iout[TVS_IOUT_AGENT_B] = w.ej[best] + 1;
+            dout[TVS_DOUT_FAIL_VALUE] = w.er[best];
+            break;
+        }
+        if (init_found < w.n_init) {
+            int a, p, found = 0;
+            status = TVS_EDGE_LOST;
+            for (a = 0; a < n && !found; ++a)
+                for (p = w.init_ptr[a]; p < w.init_ptr[a + 1]; ++p) {
+                    int b = w.init_col[p];
+                    double r;
+                    if (b <= a) continue;
+                    r = dist(&w.x[(size_t)a * m], &w.x[(size_t)b * m], m);
+                    if (!(r < R)) {
+                        iout[TVS_IOUT_AGENT_A] = a + 1;
+                        iout[TVS_IOUT_AGENT_B] = b + 1;
+                        dout[TVS_DOUT_FAIL_VALUE] = r;
+                        found = 1;
+                        break;
+                    }
+                }
+            break;
+        }
+        build_adjacency(&w);
+        compute_u(&w, dynamics, integrator, t, h, R);
+        have_phi = integrator != TVS_EULER;
+        bad = first_nonfinite(w.u, (int64_t)nm);
+        if (bad >= 0) {
+            status = TVS_NONFINITE;
+            iout[TVS_IOUT_AGENT_A] = bad / m + 1;
+            iout[TVS_IOUT_WHAT] = 2;
+            break;
+        }
+        have_u = 1;
+        if (k > 0) sw += count_switches(&w, dynamics);
+        if (k % record_every == 0 || k == nsteps) {
+            write_record(&w, &rc, q++, dynamics, t, R, 1, 1, have_phi, sw);
+            sw = 0;
+        }
+        swap_prev(&w); /* this step's pairs/signs become "previous"; ne stays valid */
+        if (k == nsteps) break;
+        if (dynamics == 1) {
+            size_t p;
+            for (p = 0; p < nm; ++p) w.x[p] += h * w.u[p];
+        } else {
+            size_t p;
+            for (p = 0; p < nm; ++p) {
+                w.v[p] += h * w.u[p];
+                w.x[p] += h * w.v[p];
+            }
+        }
+    }
+    iout[TVS_IOUT_STEPS] = k;
+    if (status != TVS_OK) {
+        dout[TVS_DOUT_FAIL_TIME] = t;
+        if (!have_nb) w.ne = 0;
+        write_record(&w, &rc, q++, dynamics, t, R, have_nb, have_u, have_phi, sw);
+    }
+    iout[TVS_IOUT_RECORDS] = q;
+    iout[TVS_IOUT_SWEEPS] = w.sweeps;
+    iout[TVS_IOUT_CAPPED] = w.capped;
+    return status;
+}
