@@ -73,7 +73,7 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
     log(f"[{label}] simulating {steps} steps of {problem.N} agents in C "
         f"(t_end = {sim.t_end:g}, dt = {sim.dt:g}, {sim.integrator}) ...")
     traj = simulate(lib, x0, v0 if problem.dynamics == "double" else None, sim.t_end, sim.dt,
-                    sim.record_every, sim.integrator)
+                    sim.record_every, sim.integrator, progress=sys.stderr.isatty())
     log(f"[{label}] {traj.message} ({traj.wall_seconds:.2f} s)")
     opt = optimal_trajectory(der, assumptions, traj.t)
     metrics = compute_metrics(der, traj, opt)

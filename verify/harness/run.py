@@ -134,7 +134,7 @@ def check_run_args(t_end, dt, record_every, integrator) -> tuple[float, float, i
 def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 1,
              integrator: str = "euler", R: float | None = None, dynamics=None, *,
              collision_tol: float | None = None,
-             edge_capacity: int | None = None) -> Trajectory:
+             edge_capacity: int | None = None, progress: bool = False) -> Trajectory:
     """Run the closed loop of `lib` from x0 (N, m) [and v0 (N, m), double integrator].
 
     R and dynamics default to the values compiled into the library; if given they must
@@ -197,14 +197,14 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
             raise ValueError(f"cannot size a workspace for N={N}, m={m}, edge_capacity={ecap}")
         work = np.empty(nbytes, dtype=np.uint8)
         start = time.perf_counter()
-        rc = lib.lib.tvs_simulate(
+        rc = _call_with_progress(progress, nsteps, iout, lambda: lib.lib.tvs_simulate(
             N, m, dyn, _ptr(x0a), _ptr(v0a), t_end, dt, record_every, _INTEGRATOR_ID[integrator],
             float(R), tol, ecap, work.ctypes.data_as(C.c_void_p), nbytes, K,
             _ptr(rec["t"]), _ptr(rec["x"]), _ptr(rec["v"]),
             _ptr(rec["min_distance"]), _ptr(rec["edges_lost"], _pi64),
             _ptr(rec["W"]), _ptr(rec["W1"]), _ptr(rec["max_phi_l1"]), _ptr(rec["pi_phi_norm"]),
             _ptr(rec["sign_switches"], _pi64), _ptr(rec["edges"], _pi64),
-            _ptr(iout, _pi64), _ptr(dout))
+            _ptr(iout, _pi64), _ptr(dout)))
         wall = time.perf_counter() - start
         if rc == _ERR_CAPACITY and ecap < npairs:
             ecap = min(npairs, 4 * ecap)   # more neighbour pairs than expected: rerun
@@ -232,6 +232,31 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
                       extra={"n_initial_edges": int(iout[5]), "collision_tol": tol,
                              "edge_capacity": ecap, "gauss_seidel_sweeps": int(iout[6]),
                              "gauss_seidel_capped_steps": int(iout[7])})
+
+
+PROGRESS_AFTER_S = 2.0   # show a progress bar only for runs longer than this
+
+
+def _call_with_progress(progress: bool, nsteps: int, iout: np.ndarray, call):
+    """Run ``call`` (the C loop; ctypes releases the GIL) and, if ``progress``, show a
+    tqdm bar on stderr once it has run PROGRESS_AFTER_S seconds, fed by the step
+    counter the C loop writes into iout at every record."""
+    if not progress:
+        return call()
+    import threading
+    from tqdm import tqdm
+    box: dict = {}
+    th = threading.Thread(target=lambda: box.__setitem__("rc", call()), daemon=True)
+    th.start()
+    th.join(PROGRESS_AFTER_S)
+    if th.is_alive():
+        with tqdm(total=nsteps, unit="step", unit_scale=True, desc="simulating", leave=False) as bar:
+            while th.is_alive():
+                th.join(0.25)
+                bar.update(max(0, int(iout[1]) - bar.n))
+            bar.update(max(0, nsteps - bar.n))
+    th.join()
+    return box["rc"]
 
 
 def _error(rc: int, lib: Harness, a: int, b: int, what: int, value: float, tol: float,

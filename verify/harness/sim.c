@@ -1009,6 +1009,8 @@ int tvs_simulate(int n, int m, int dynamics,
         if (k % record_every == 0 || k == nsteps) {
             write_record(&w, &rc, q++, dynamics, t, R, 1, 1, have_phi, sw);
             sw = 0;
+            /* live progress for a caller polling from another thread */
+            ((volatile int64_t *)iout)[TVS_IOUT_STEPS] = k;
         }
         swap_prev(&w); /* this step's pairs/signs become "previous"; ne stays valid */
         if (k == nsteps) break;
