@@ -115,3 +115,30 @@ def test_simulate_cli_writes_metrics(tmp_path, capsys):
     doc = json.loads((out / "metrics.json").read_text())
     assert doc["integrator"] == "implicit-sgn" and doc["dt"] == 1e-3
     assert (out / "trajectories.png").exists()
+
+
+@pytest.mark.parametrize("name, integrator", [("paper_single", "euler"), ("paper_double", "euler"),
+                                              ("paper_single", "implicit-sgn")])
+def test_generated_harness_matches_numpy_reference(tmp_path, name, integrator):
+    """The compiled generated controller in the C loop and the lambdified SymPy
+    terms in the NumPy loop give the same trajectory on a short horizon."""
+    from verify.harness.run import load_harness, simulate
+    from verify.pipeline import generate_and_build
+    from verify.reference import simulate_reference
+    from verify.reference_terms import reference_terms
+
+    p = load_spec(ROOT / f"examples/{name}.toml")
+    der = derive(p)
+    lib = load_harness(generate_and_build(der, tmp_path), p.name)
+    x0, v0 = initial_state(p)
+    v0 = v0 if p.dynamics == "double" else None
+    c = simulate(lib, x0, v0, 0.3, 1e-3, 10, integrator)
+    ref = reference_terms(der)
+    r = simulate_reference(ref.phi, ref.potential_grad, x0, v0, 0.3, 1e-3, 10, p.gains.alpha,
+                           p.gains.beta, p.swarm.R, p.dynamics, integrator=integrator, d=p.swarm.d)
+    assert c.status == r.status == "ok"
+    assert c.x.shape == r.x.shape
+    # same scheme, same operations up to rounding; a sgn argument within rounding of
+    # 0 could flip differently (a jump of 2*beta*dt), which would show as a large error
+    assert np.max(np.abs(c.x - r.x)) < 1e-9
+    assert np.max(np.abs(c.min_distance - r.min_distance)) < 1e-9

@@ -1,0 +1,142 @@
+"""Harness benchmark: agent-steps per second of the C loop vs the NumPy reference
+(same scenario, same process), and per-step cost vs N at fixed density.
+
+    python -m bench.harness [--quick]
+
+Scaling uses a paper-like cost shared by all agents, f = (rx - sin .2t)^2 +
+(ry - cos .2t)^2 (so one generated function serves every agent), R = 1.6, d = 0.5,
+N agents on a jittered square lattice of spacing 1 (about 8 neighbours each, the
+density fixed), so the square's side grows as sqrt(N).  (With the paper's R = 5 a
+dense start has initial pairs close to R, whose barrier forces blow up at dt = 1e-4.)  The fitted exponent p of cost/step ~ N^p should be
+about 1 (a cell grid, not all pairs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from bench import specs
+from symbolic.derive import derive
+from symbolic.spec import parse_spec
+from verify.harness.run import load_harness, simulate
+from verify.initial import initial_state
+from verify.pipeline import generate_and_build
+from verify.reference import simulate_reference
+from verify.reference_terms import reference_terms
+
+SCALING_SPEC = '''name = "scale{N}"
+dynamics = "single"
+agents = {N}
+state = ["rx", "ry"]
+cost = "(rx - sin(0.2*t))**2 + (ry - cos(0.2*t))**2"
+[gains]
+alpha = 2.0
+beta = 5.0
+tau = 1.0
+[swarm]
+radius = 1.6
+spacing = 0.5
+[simulation]
+initial_box = {box}
+'''
+
+
+def c_vs_reference(work: Path, steps: int) -> dict:
+    p = parse_spec(specs.paper("paper_single"))
+    der = derive(p)
+    lib = load_harness(generate_and_build(der, work / "paper_single"), p.name)
+    x0, _ = initial_state(p)
+    dt = 1e-4
+    T = steps * dt
+    c = simulate(lib, x0, None, T, dt, steps, "euler")
+    ref = reference_terms(der)
+    start = time.perf_counter()
+    ref_steps = max(50, steps // 100)
+    simulate_reference(ref.phi, ref.potential_grad, x0, None, ref_steps * dt, dt, ref_steps,
+                       p.gains.alpha, p.gains.beta, p.swarm.R, "single", d=p.swarm.d)
+    ref_wall = time.perf_counter() - start
+    c_rate = p.N * c.steps / c.wall_seconds
+    r_rate = p.N * ref_steps / ref_wall
+    return {"c_agent_steps_per_s": c_rate, "ref_agent_steps_per_s": r_rate, "ratio": c_rate / r_rate}
+
+
+def scaling(work: Path, Ns, steps_for) -> list[dict]:
+    rows = []
+    for N in Ns:
+        p = parse_spec(SCALING_SPEC.format(N=N, box="3.0"))
+        print(f"  harness scaling: N = {N} ...", file=sys.stderr, flush=True)
+        der = derive(p)
+        lib = load_harness(generate_and_build(der, work / p.name), p.name)
+        x0 = lattice(N, 1.0, seed=N)
+        steps = steps_for(N)
+        tr = simulate(lib, x0, None, steps * 1e-4, 1e-4, steps, "euler")
+        rows.append({"N": N, "steps": tr.steps, "s_per_step": tr.wall_seconds / max(1, tr.steps),
+                     "neighbour_pairs": int(tr.edges[0]), "status": tr.status})
+    return rows
+
+
+def lattice(N: int, spacing: float, seed: int) -> np.ndarray:
+    side = math.ceil(math.sqrt(N))
+    k = np.arange(N)
+    x = np.stack([k % side, k // side], axis=1) * spacing
+    return x + np.random.default_rng(seed).uniform(-0.05, 0.05, x.shape) * spacing
+
+
+def fitted_exponent(rows) -> float:
+    rows = [r for r in rows if r["status"] == "ok"]
+    N = np.log([r["N"] for r in rows])
+    c = np.log([r["s_per_step"] for r in rows])
+    return float(np.polyfit(N, c, 1)[0])
+
+
+def run(quick: bool = False) -> dict:
+    Ns = (10, 100, 1000) if quick else (10, 100, 1000, 10000)
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        cmp = c_vs_reference(work, 5000 if quick else 50000)
+        rows = scaling(work, Ns, lambda N: max(20, int(2e5 / N)) if not quick else max(10, int(2e4 / N)))
+    return {"compare": cmp, "scaling": rows, "exponent": fitted_exponent(rows)}
+
+
+def report(res: dict) -> str:
+    c = res["compare"]
+    lines = ["| measure | value |", "|---|---|",
+             f"| C harness agent-steps/s (paper_single) | {c['c_agent_steps_per_s']:.3g} |",
+             f"| NumPy reference agent-steps/s | {c['ref_agent_steps_per_s']:.3g} |",
+             f"| ratio C / reference | {c['ratio']:.0f}x |", "",
+             "| N | steps | s/step | s/step/N | neighbour pairs | status |", "|---|---|---|---|---|---|"]
+    for r in res["scaling"]:
+        lines.append(f"| {r['N']} | {r['steps']} | {r['s_per_step']:.3g} | "
+                     f"{r['s_per_step'] / r['N']:.3g} | {r['neighbour_pairs']} | {r['status']} |")
+    lines.append(f"\nfitted exponent of per-step cost vs N: {res['exponent']:.2f} (aim about 1)")
+    return "\n".join(lines)
+
+
+def verdicts(res: dict) -> list[str]:
+    out = []
+    if res["compare"]["ratio"] < 100:
+        out.append(f"MISSED: C harness only {res['compare']['ratio']:.0f}x the NumPy reference (aim 100x)")
+    if res["exponent"] > 1.25:
+        out.append(f"MISSED: per-step cost grows as N^{res['exponent']:.2f} (aim about linear)")
+    return out or ["harness aims met (>= 100x the reference, about linear in N)"]
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args(argv)
+    res = run(args.quick)
+    print(report(res))
+    print("\n".join(verdicts(res)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
