@@ -27,19 +27,37 @@ What this module gives
 
 Rigour contract
 ---------------
-An interval returned by the evaluator contains the exact real value of the
-expression at every point of the box, *provided the expression is real and
-finite on the whole box*.  Wherever the expression may be undefined in the
-reals (``log`` or ``sqrt`` of a possibly negative argument, division by an
-interval containing zero, ``tan`` over a pole, a ``Piecewise`` with no
-applicable branch, ...) the result has an infinite endpoint -- typically the
-whole line ``(-inf, inf)`` -- so callers see "unbounded", never a wrong finite
-bound.  NaN balls produced by arb are always widened to infinite endpoints.
+Rigorous:
 
-Not rigorous: float midpoints used to split boxes and to pick sample points
-(any point is fine), and the ``gap``/``lower`` bookkeeping that only decides
-when to stop.  ``BoundResult.lower`` *is* rigorous in the sense that it is a
-rounded-down enclosure of the value at ``argmax`` (hence <= the true max).
+* An interval returned by the evaluator contains the exact value of the
+  expression at every point of the box, computed with real arithmetic in
+  which every subexpression is real and finite.  If some subexpression may
+  be undefined somewhere on the box -- a pole (division by an interval
+  containing 0, ``tan`` over pi/2 + k*pi, ``log`` of something reaching 0)
+  or a non-real value (``log``/``sqrt``/fractional power of a possibly
+  negative number, ``asin(2)``, a ``Piecewise`` with no applicable branch) --
+  the result is the whole line ``(-inf, inf)``: callers see "unbounded",
+  never a wrong finite bound.  (So ``cos(sqrt(x))`` over ``[-1, 1]`` is
+  unbounded even though ``cos(sqrt(-1)) = cosh(1)`` is real.)
+  NaN balls produced by arb are always widened to infinite endpoints.
+* Gradient enclosures (dual mode) contain the Clarke generalised gradient at
+  every point of the box whenever all their entries are finite; this holds
+  because a finite rule only arises where the node is C^1 on the box, or
+  Lipschitz (``Abs``, ``Min``, ``Max``: Clarke chain rule).  ``sign``,
+  ``Heaviside`` and ``Piecewise`` give *no* gradient (None) unless they are
+  provably constant / a single branch on the whole box.
+* ``maximize``: ``upper`` (rounded up to a float) bounds the max from above;
+  ``lower`` is a rounded-down enclosure of the value at ``argmax``, hence
+  also <= the true max.  Box pruning uses only rigorous enclosures: natural
+  interval extension intersected with the mean-value form
+  ``f(c) + grad f(X) . (X - c)`` (Lebourg's mean value theorem), and
+  monotonicity reduction to a face when a partial derivative has a sign.
+* ``gershgorin_lower``/``symmetric_lambda_min_bounds``/
+  ``certify_lambda2_lower`` lower bounds (see their docstrings).
+
+Not rigorous (and not needed for rigour): float midpoints used to split
+boxes and to pick sample points, the numpy eigen-estimates that the
+certificates start from, and ``gap`` (plain float subtraction).
 """
 
 from __future__ import annotations
@@ -84,7 +102,12 @@ _ONE = arb(1)
 _MONE = arb(-1)
 _TWO = arb(2)
 
-_WHOLE = (_NINF, _PINF)
+# _UNDEF (the whole line, compared by identity) marks "may be undefined
+# somewhere on the box": a pole (1/0, tan(pi/2), log 0) or a non-real value
+# (log/sqrt of a negative, asin(2), ...).  Every dual op propagates it, so
+# cos(sqrt(x)) over x in [-1, 1] is _UNDEF rather than a finite lie.
+_UNDEF = (_NINF, _PINF)
+_UNDEF_D = (_UNDEF, None)  # dual version
 _ZERO_IV = (_ZERO, _ZERO)
 _ONE_IV = (_ONE, _ONE)
 _UNIT_IV = (_MONE, _ONE)
@@ -93,12 +116,14 @@ _EMPTY: Mapping[int, Any] = MappingProxyType({})  # gradient of a constant
 
 def _dn(b: arb) -> arb:
     """Exact lower endpoint of ball ``b`` (``-inf`` if NaN)."""
-    return _NINF if b.is_nan() else b.lower()
+    lo = b.lower()
+    return lo if lo == lo else _NINF  # an exact arb equals itself unless NaN
 
 
 def _up(b: arb) -> arb:
     """Exact upper endpoint of ball ``b`` (``+inf`` if NaN)."""
-    return _PINF if b.is_nan() else b.upper()
+    hi = b.upper()
+    return hi if hi == hi else _PINF
 
 
 def _ball_iv(b: arb) -> tuple:
@@ -109,12 +134,16 @@ def _is_finite_iv(a) -> bool:
     return a[0].is_finite() and a[1].is_finite()
 
 
-def _hull(a, b):
-    return (min(a[0], b[0]), max(a[1], b[1]))
+def _min2(p: arb, q: arb) -> arb:
+    return p if p <= q else q
+
+
+def _max2(p: arb, q: arb) -> arb:
+    return p if p >= q else q
 
 
 def _intersect(a, b):
-    lo, hi = max(a[0], b[0]), min(a[1], b[1])
+    lo, hi = _max2(a[0], b[0]), _min2(a[1], b[1])
     # Two valid enclosures of the same non-empty range always overlap; an
     # empty result could only come from a bug, so fall back to ``a``.
     return (lo, hi) if lo <= hi else a
@@ -135,22 +164,29 @@ def _iv_neg(a):
 def _iv_mul(a, b):
     a0, a1 = a
     b0, b1 = b
-    if a0 >= _ZERO and b0 >= _ZERO:
-        return (_dn(a0 * b0), _up(a1 * b1))
     if a0 == a1:
-        p = (a0 * b0, a0 * b1)
+        if b0 == b1:
+            p = a0 * b0
+            return (_dn(p), _up(p))
+        p, q = a0 * b0, a0 * b1
     elif b0 == b1:
-        p = (a0 * b0, a1 * b0)
+        p, q = a0 * b0, a1 * b0
+    elif a0 >= _ZERO and b0 >= _ZERO:
+        return (_dn(a0 * b0), _up(a1 * b1))
     else:
-        p = (a0 * b0, a0 * b1, a1 * b0, a1 * b1)
-    return (min(_dn(q) for q in p), max(_up(q) for q in p))
+        p, q, r, t = a0 * b0, a0 * b1, a1 * b0, a1 * b1
+        return (
+            _min2(_min2(_dn(p), _dn(q)), _min2(_dn(r), _dn(t))),
+            _max2(_max2(_up(p), _up(q)), _max2(_up(r), _up(t))),
+        )
+    return (_min2(_dn(p), _dn(q)), _max2(_up(p), _up(q)))
 
 
 def _iv_inv(a):
     a0, a1 = a
     if a0 > _ZERO or a1 < _ZERO:
         return (_dn(_ONE / a1), _up(_ONE / a0))
-    return _WHOLE  # 0 in the denominator: unbounded
+    return _UNDEF  # 0 in the denominator: unbounded
 
 
 def _iv_abs(a):
@@ -159,7 +195,7 @@ def _iv_abs(a):
         return a
     if a1 <= _ZERO:
         return (-a1, -a0)
-    return (_ZERO, max(-a0, a1))
+    return (_ZERO, _max2(-a0, a1))
 
 
 def _pow_n(x: arb, n: int) -> arb:
@@ -178,23 +214,22 @@ def _iv_powi(a, n: int):
         return a
     if n % 2 == 0:
         m0, m1 = _iv_abs(a)
-        return (max(_ZERO, _dn(_pow_n(m0, n))), _up(_pow_n(m1, n)))
+        return (_max2(_ZERO, _dn(_pow_n(m0, n))), _up(_pow_n(m1, n)))
     return (_dn(_pow_n(a[0], n)), _up(_pow_n(a[1], n)))
 
 
 def _iv_sqrt(a):
     a0, a1 = a
     if a0 < _ZERO:
-        return _WHOLE  # not real somewhere on the box
-    return (max(_ZERO, _dn(a0.sqrt())), _up(a1.sqrt()))
+        return _UNDEF  # not real somewhere on the box
+    return (_max2(_ZERO, _dn(a0.sqrt())), _up(a1.sqrt()))
 
 
 def _iv_rsqrt(a):
     a0, a1 = a
-    if a0 < _ZERO or a1 == _ZERO:
-        return _WHOLE
-    hi = _PINF if a0 == _ZERO else _up(a0.rsqrt())
-    return (max(_ZERO, _dn(a1.rsqrt())), hi)
+    if not a0 > _ZERO:
+        return _UNDEF
+    return (_max2(_ZERO, _dn(a1.rsqrt())), _up(a0.rsqrt()))
 
 
 def _root_pow(x: arb, p: int, q: int) -> arb:
@@ -210,33 +245,31 @@ def _iv_powq(a, p: int, q: int):
     """Real power x**(p/q), q > 1 (principal branch: needs x >= 0)."""
     a0, a1 = a
     if a0 < _ZERO:
-        return _WHOLE
+        return _UNDEF
     if p > 0:
-        return (max(_ZERO, _dn(_root_pow(a0, p, q))), _up(_root_pow(a1, p, q)))
-    pos = (max(_ZERO, _dn(_root_pow(a0, -p, q))), _up(_root_pow(a1, -p, q)))
+        return (_max2(_ZERO, _dn(_root_pow(a0, p, q))), _up(_root_pow(a1, p, q)))
+    pos = (_max2(_ZERO, _dn(_root_pow(a0, -p, q))), _up(_root_pow(a1, -p, q)))
     return _iv_inv(pos)
 
 
 def _iv_exp(a):
-    return (max(_ZERO, _dn(a[0].exp())), _up(a[1].exp()))
+    return (_max2(_ZERO, _dn(a[0].exp())), _up(a[1].exp()))
 
 
 def _iv_log(a):
     a0, a1 = a
     if a0 > _ZERO:
         return (_dn(a0.log()), _up(a1.log()))
-    if a0 == _ZERO and a1 > _ZERO:
-        return (_NINF, _up(a1.log()))  # log 0 = -inf: unbounded below
-    return _WHOLE
+    return _UNDEF  # log of something <= 0 somewhere
 
 
 def _increasing(fn: Callable[[arb], arb], lo_clip=None, hi_clip=None):
     def op(a):
         lo, hi = _dn(fn(a[0])), _up(fn(a[1]))
         if lo_clip is not None:
-            lo, hi = max(lo, lo_clip), max(hi, lo_clip)
+            lo, hi = _max2(lo, lo_clip), _max2(hi, lo_clip)
         if hi_clip is not None:
-            lo, hi = min(lo, hi_clip), min(hi, hi_clip)
+            lo, hi = _min2(lo, hi_clip), _min2(hi, hi_clip)
         return (lo, hi)
 
     return op
@@ -250,70 +283,120 @@ _iv_asinh = _increasing(arb.asinh)
 
 def _iv_cosh(a):
     m0, m1 = _iv_abs(a)
-    return (max(_ONE, _dn(m0.cosh())), _up(m1.cosh()))
+    return (_max2(_ONE, _dn(m0.cosh())), _up(m1.cosh()))
 
 
-def _may_hit(a0: arb, a1: arb, phase: arb, period: arb) -> bool:
-    """Conservative: may [a0, a1] contain ``phase + k*period`` (k integer)?
-
-    If such a k exists then k >= lower((a0-phase)/period), so the smallest
-    integer above that lower bound is <= k <= upper((a1-phase)/period).
-    """
-    k = _dn((a0 - phase) / period).ceil()
-    return k <= _up((a1 - phase) / period)
+_PI_CACHE: dict[int, tuple[arb, arb, arb]] = {}
 
 
-def _periodic(fn: Callable[[arb], arb], max_phase, min_phase):
-    """Enclosure of sin/cos from endpoint values plus interior extrema."""
-
-    def op(a):
-        a0, a1 = a
-        if not (a0.is_finite() and a1.is_finite()):
-            return _UNIT_IV
-        if a0 == a1:
-            lo, hi = _ball_iv(fn(a0))
-            return (max(lo, _MONE), min(hi, _ONE))
+def _pi_consts() -> tuple[arb, arb, arb]:
+    """(pi, pi/2, 2*pi) as balls at the current working precision."""
+    prec = ctx.prec
+    try:
+        return _PI_CACHE[prec]
+    except KeyError:
         pi = arb.pi()
-        two_pi = 2 * pi
-        if _up(a1 - a0) >= _dn(two_pi):
-            return _UNIT_IV
-        f0, f1 = fn(a0), fn(a1)
-        lo, hi = min(_dn(f0), _dn(f1)), max(_up(f0), _up(f1))
-        if _may_hit(a0, a1, max_phase(pi), two_pi):
-            hi = _ONE
-        if _may_hit(a0, a1, min_phase(pi), two_pi):
-            lo = _MONE
-        return (max(lo, _MONE), min(hi, _ONE))
-
-    return op
+        _PI_CACHE[prec] = consts = (pi, pi / 2, 2 * pi)
+        return consts
 
 
-_iv_sin = _periodic(arb.sin, lambda pi: pi / 2, lambda pi: -pi / 2)
-_iv_cos = _periodic(arb.cos, lambda pi: _ZERO, lambda pi: pi)
+def _multiples_in(a0: arb, a1: arb, unit: arb) -> list[int] | None:
+    """Integers k such that k*unit may lie in [a0, a1] (a superset of the
+    true set: q0 <= k <= q1 with q0 <= a0/unit, q1 >= a1/unit), or None if
+    they cannot be listed cheaply (huge arguments)."""
+    q0, q1 = _dn(a0 / unit), _up(a1 / unit)
+    f0, f1 = float(q0), float(q1)
+    if not (abs(f0) < 2.0**50 and abs(f1) < 2.0**50 and f1 - f0 < 64):
+        return None
+    return [k for k in range(math.floor(f0) - 1, math.ceil(f1) + 2) if q0 <= k <= q1]
+
+
+def _clip_unit(lo: arb, hi: arb):
+    return (_max2(lo, _MONE), _min2(hi, _ONE))
+
+
+def _iv_sincos(a):
+    """(sin, cos) enclosures: endpoint values plus the extrema k*pi/2 that
+    may lie inside (k = 0, 1, 2, 3 mod 4: cos max, sin max, cos min, sin min)."""
+    a0, a1 = a
+    if not (a0.is_finite() and a1.is_finite()):
+        return _UNIT_IV, _UNIT_IV
+    s0, c0 = a0.sin_cos()
+    if a0 == a1:
+        return _clip_unit(_dn(s0), _up(s0)), _clip_unit(_dn(c0), _up(c0))
+    pi, half_pi, two_pi = _pi_consts()
+    if _up(a1 - a0) >= _dn(two_pi):
+        return _UNIT_IV, _UNIT_IV
+    ks = _multiples_in(a0, a1, half_pi)
+    if ks is None:
+        return _UNIT_IV, _UNIT_IV
+    s1, c1 = a1.sin_cos()
+    s_lo, s_hi = _min2(_dn(s0), _dn(s1)), _max2(_up(s0), _up(s1))
+    c_lo, c_hi = _min2(_dn(c0), _dn(c1)), _max2(_up(c0), _up(c1))
+    for k in ks:
+        r = k % 4
+        if r == 0:
+            c_hi = _ONE
+        elif r == 1:
+            s_hi = _ONE
+        elif r == 2:
+            c_lo = _MONE
+        else:
+            s_lo = _MONE
+    return _clip_unit(s_lo, s_hi), _clip_unit(c_lo, c_hi)
+
+
+def _iv_sin(a):
+    return _iv_sincos(a)[0]
+
+
+def _iv_cos(a):
+    return _iv_sincos(a)[1]
+
+
+def _d_sin(u):
+    uv, ug = u
+    if uv is _UNDEF:
+        return _UNDEF_D
+    s, c = _iv_sincos(uv)
+    if ug is None:
+        return (s, None)
+    return (s, _scale(c, ug) if ug else _EMPTY)
+
+
+def _d_cos(u):
+    uv, ug = u
+    if uv is _UNDEF:
+        return _UNDEF_D
+    s, c = _iv_sincos(uv)
+    if ug is None:
+        return (c, None)
+    return (c, _scale(_iv_neg(s), ug) if ug else _EMPTY)
 
 
 def _iv_tan(a):
     a0, a1 = a
     if not (a0.is_finite() and a1.is_finite()):
-        return _WHOLE
+        return _UNDEF
     if a0 == a1:
         return _ball_iv(a0.tan())
-    pi = arb.pi()
-    if _may_hit(a0, a1, pi / 2, pi):
-        return _WHOLE  # pole inside: unbounded
+    pi, half_pi, _ = _pi_consts()
+    poles = _multiples_in(a0 - half_pi, a1 - half_pi, pi)
+    if poles is None or poles:
+        return _UNDEF  # a pole may lie inside: unbounded
     return (_dn(a0.tan()), _up(a1.tan()))
 
 
 def _iv_asin(a):
     if a[0] < _MONE or a[1] > _ONE:
-        return _WHOLE
+        return _UNDEF
     return (_dn(a[0].asin()), _up(a[1].asin()))
 
 
 def _iv_acos(a):
     if a[0] < _MONE or a[1] > _ONE:
-        return _WHOLE
-    return (max(_ZERO, _dn(a[1].acos())), _up(a[0].acos()))
+        return _UNDEF
+    return (_max2(_ZERO, _dn(a[1].acos())), _up(a[0].acos()))
 
 
 def _iv_sign(a):
@@ -379,7 +462,11 @@ def _lift(value_fn, deriv_fn):
 
     def op(u):
         uv, ug = u
+        if uv is _UNDEF:
+            return _UNDEF_D
         v = value_fn(uv)
+        if v is _UNDEF:
+            return _UNDEF_D
         if ug is None:
             return (v, None)
         if not ug:
@@ -390,7 +477,13 @@ def _lift(value_fn, deriv_fn):
     return op
 
 
+def _any_undef(xs) -> bool:
+    return any(x[0] is _UNDEF for x in xs)
+
+
 def _d_add(*xs):
+    if _any_undef(xs):
+        return _UNDEF_D
     v = xs[0][0]
     for x in xs[1:]:
         v = _iv_add(v, x[0])
@@ -400,6 +493,8 @@ def _d_add(*xs):
 def _d_mul2(a, b):
     va, ga = a
     vb, gb = b
+    if va is _UNDEF or vb is _UNDEF:
+        return _UNDEF_D
     v = _iv_mul(va, vb)
     if ga is None or gb is None:
         return (v, None)
@@ -419,10 +514,14 @@ def _d_mul(*xs):
 
 def _d_neg(a):
     v, g = a
+    if v is _UNDEF:
+        return _UNDEF_D
     return (_iv_neg(v), None if g is None else {k: _iv_neg(t) for k, t in g.items()})
 
 
 def _d_max(*xs):
+    if _any_undef(xs):
+        return _UNDEF_D
     lo = max(x[0][0] for x in xs)
     hi = max(x[0][1] for x in xs)
     active = [x for x in xs if x[0][1] >= lo]  # could attain the max somewhere
@@ -430,6 +529,8 @@ def _d_max(*xs):
 
 
 def _d_min(*xs):
+    if _any_undef(xs):
+        return _UNDEF_D
     lo = min(x[0][0] for x in xs)
     hi = min(x[0][1] for x in xs)
     active = [x for x in xs if x[0][0] <= hi]
@@ -478,7 +579,7 @@ _d_log = _lift(_iv_log, lambda u, v: _iv_inv(u))
 
 def _tanh_deriv(u, v):
     lo, hi = _iv_sub(_ONE_IV, _iv_powi(v, 2))
-    return (max(lo, _ZERO), min(hi, _ONE))
+    return (_max2(lo, _ZERO), _min2(hi, _ONE))
 
 
 def _asin_deriv(u, v):
@@ -488,8 +589,8 @@ def _asin_deriv(u, v):
 _UNARY_OPS: dict[type, Callable] = {
     sp.exp: _d_exp,
     sp.log: _d_log,
-    sp.sin: _lift(_iv_sin, lambda u, v: _iv_cos(u)),
-    sp.cos: _lift(_iv_cos, lambda u, v: _iv_neg(_iv_sin(u))),
+    sp.sin: _d_sin,
+    sp.cos: _d_cos,
     sp.tan: _lift(_iv_tan, lambda u, v: _iv_add(_ONE_IV, _iv_powi(v, 2))),
     sp.atan: _lift(_iv_atan, lambda u, v: _iv_inv(_iv_add(_ONE_IV, _iv_powi(u, 2)))),
     sp.asin: _lift(_iv_asin, _asin_deriv),
@@ -527,10 +628,15 @@ def _d_powq(p: int, q: int):
 
 
 # --- three-valued conditions (True / False / None = unknown) for Piecewise --
+# A condition on a possibly undefined operand is _UNDEF_COND (propagated).
+
+_UNDEF_COND = object()
 
 
 def _relation(certain, impossible):
     def op(lhs, rhs):
+        if lhs[0] is _UNDEF or rhs[0] is _UNDEF:
+            return _UNDEF_COND
         d = _iv_sub(lhs[0], rhs[0])
         if certain(d):
             return True
@@ -556,19 +662,23 @@ _RELATIONS = {
 
 
 def _c_and(*cs):
+    if any(c is _UNDEF_COND for c in cs):
+        return _UNDEF_COND
     if any(c is False for c in cs):
         return False
     return True if all(c is True for c in cs) else None
 
 
 def _c_or(*cs):
+    if any(c is _UNDEF_COND for c in cs):
+        return _UNDEF_COND
     if any(c is True for c in cs):
         return True
     return False if all(c is False for c in cs) else None
 
 
 def _c_not(c):
-    return None if c is None else not c
+    return c if c is None or c is _UNDEF_COND else not c
 
 
 def _d_piecewise(exhaustive: bool):
@@ -583,16 +693,20 @@ def _d_piecewise(exhaustive: bool):
         settled = False
         for i in range(0, len(args), 2):
             cond = args[i + 1]
+            if cond is _UNDEF_COND:
+                return _UNDEF_D
             if cond is False:
                 continue
+            if args[i][0] is _UNDEF:
+                return _UNDEF_D
             chosen.append(args[i])
             if cond is True:
                 settled = True
                 break
         if not settled and not exhaustive:
-            return (_WHOLE, None)  # some point may match no branch: undefined
+            return _UNDEF_D  # some point may match no branch: undefined
         if not chosen:
-            return (_WHOLE, None)
+            return _UNDEF_D
         if len(chosen) == 1:
             return chosen[0]
         return (_hull_many([c[0] for c in chosen]), None)
@@ -673,14 +787,15 @@ def _h_symbol(c: _Compiler, e: sp.Symbol) -> int:
         raise ValueError(f"symbol {e} is not one of the box symbols") from None
 
 
-@_handles(sp.Integer)
-def _h_integer(c, e):
-    return c.const(_ball_iv(arb(fmpz(int(e)))))
+def _rational_iv(e: sp.Rational):
+    if e.q == 1:
+        return _ball_iv(arb(fmpz(int(e.p))))
+    return _ball_iv(arb(fmpz(int(e.p))) / arb(fmpz(int(e.q))))
 
 
-@_handles(sp.Rational)
+@_handles(sp.Rational)  # includes Integer
 def _h_rational(c, e):
-    return c.const(_ball_iv(arb(fmpz(int(e.p))) / arb(fmpz(int(e.q)))))
+    return c.const(_rational_iv(e))
 
 
 @_handles(sp.Float)
@@ -707,8 +822,27 @@ def _h_add(c, e):
     return c.emit(_d_add, *[c.reg(a) for a in e.args])
 
 
+def _d_cmul(civ):
+    """Multiplication by a constant interval (cheaper than the general rule)."""
+
+    def op(u):
+        uv, ug = u
+        if uv is _UNDEF:
+            return _UNDEF_D
+        v = _iv_mul(civ, uv)
+        if ug is None:
+            return (v, None)
+        return (v, _scale(civ, ug) if ug else _EMPTY)
+
+    return op
+
+
 @_handles(sp.Mul)
 def _h_mul(c, e):
+    coeff, rest = e.as_coeff_Mul()
+    if coeff is not sp.S.One and rest is not sp.S.One and isinstance(coeff, sp.Rational):
+        civ = _rational_iv(coeff)
+        return c.emit(_d_cmul(civ), c.reg(rest))
     return c.emit(_d_mul, *[c.reg(a) for a in e.args])
 
 
@@ -722,8 +856,14 @@ def _h_pow(c, e):
     if isinstance(ex, sp.Rational):
         return c.emit(_d_powq(int(ex.p), int(ex.q)), c.reg(base))
     # symbolic exponent: b**w = exp(w*log(b)), real only for b > 0
-    log_b = c.emit(_d_log, c.reg(base))
-    return c.emit(_d_exp, c.emit(_d_mul, c.reg(ex), log_b))
+    return c.emit(_d_pow_general, c.reg(base), c.reg(ex))
+
+
+def _d_pow_general(b, w):
+    """b**w for a non-constant exponent: exp(w*log(b)); undefined unless b > 0."""
+    if b[0] is _UNDEF or not b[0][0] > _ZERO:
+        return _UNDEF_D
+    return _d_exp(_d_mul2(w, _d_log(b)))
 
 
 @_handles(*_UNARY_OPS)
@@ -739,7 +879,7 @@ def _h_heaviside(c, e):
     h0 = e.args[1] if len(e.args) > 1 else sp.Rational(1, 2)
     if not isinstance(h0, sp.Rational):  # Integer is a Rational
         raise TypeError(f"unsupported SymPy node type 'Heaviside' with H(0) = {h0}")
-    h0_iv = _ball_iv(arb(fmpz(int(h0.p))) / arb(fmpz(int(h0.q))))
+    h0_iv = _rational_iv(h0)
     return c.emit(_lift(_heaviside_value(h0_iv), _locally_constant), c.reg(e.args[0]))
 
 
@@ -982,7 +1122,10 @@ class Box:
         return cls(tuple(mapping), tuple(mapping[s] for s in mapping))
 
     def __getitem__(self, sym) -> tuple[float, float]:
-        return self.bounds[self.symbols.index(sym)]
+        try:
+            return self.bounds[self.symbols.index(sym)]
+        except ValueError:
+            raise KeyError(sym) from None
 
     def __len__(self) -> int:
         return len(self.symbols)
@@ -1009,8 +1152,9 @@ def _midpoint(bounds) -> tuple[float, ...]:
     return tuple(lo if lo == hi else min(max(0.5 * lo + 0.5 * hi, lo), hi) for lo, hi in bounds)
 
 
-def _split(bounds):
-    j = max(range(len(bounds)), key=lambda i: bounds[i][1] - bounds[i][0], default=None)
+def _split(bounds, j: int | None = None):
+    if j is None:
+        j = max(range(len(bounds)), key=lambda i: bounds[i][1] - bounds[i][0], default=None)
     if j is None:
         return None
     lo, hi = bounds[j]
@@ -1099,10 +1243,6 @@ class _Objective:
     def _finish(self, d):
         return _d_neg(d) if self.negate else d
 
-    def point_value(self, point):
-        comps = self.ev._run([((arb(x), arb(x)), None) for x in point])
-        return self._finish(self.combine(comps))[0]
-
     def box_value(self, bounds):
         """(enclosure of g over the box, gradient enclosure, g(mid), mid)."""
         mid = _midpoint(bounds)
@@ -1152,6 +1292,26 @@ def _face_reduce(bounds, grad):
     return tuple(new) if changed else None
 
 
+def _split_dim(bounds, grad) -> int | None:
+    """Dimension to bisect: max width*|df/dx_j| ("smear") when a finite
+    gradient enclosure is known, else the widest one."""
+    widths = [hi - lo for lo, hi in bounds]
+    if grad is not None:
+        smear = []
+        for j, w in enumerate(widths):
+            gj = grad.get(j, _ZERO_IV)
+            if w > 0 and not _is_finite_iv(gj):
+                smear = None
+                break
+            smear.append(w * max(abs(float(gj[0])), abs(float(gj[1]))) if w > 0 else -1.0)
+        if smear is not None and max(smear, default=0.0) > 0:
+            return max(range(len(smear)), key=smear.__getitem__)
+    return max(range(len(widths)), key=widths.__getitem__, default=None)
+
+
+_GIVE_UP_WIDTH = 2.0**-40  # relative width below which an unbounded box is final
+
+
 def _branch_and_bound(obj: _Objective, box: Box, tol: float, max_boxes: int) -> BoundResult:
     best = -math.inf
     best_pt: tuple | None = None
@@ -1176,15 +1336,15 @@ def _branch_and_bound(obj: _Objective, box: Box, tol: float, max_boxes: int) -> 
             if reduced is None:
                 break
             bounds = reduced
-        return _float_up(gv[1]), bounds
+        return _float_up(gv[1]), bounds, _split_dim(bounds, gg)
 
-    def push(ub, bounds):
+    def push(ub, bounds, dim):
         nonlocal counter
         counter += 1
-        heapq.heappush(heap, (-ub, counter, bounds))
+        heapq.heappush(heap, (-ub, counter, bounds, dim))
 
-    ub, bounds = assess(box.bounds)
-    push(ub, bounds)
+    root_widths = box.widths()
+    push(*assess(box.bounds))
     converged = False
     while heap and not undefined:
         ub = -heap[0][0]
@@ -1193,14 +1353,19 @@ def _branch_and_bound(obj: _Objective, box: Box, tol: float, max_boxes: int) -> 
             break
         if n_boxes >= max_boxes:
             break
-        halves = _split(heap[0][2])
+        _, _, top, dim = heap[0]
+        if not math.isfinite(ub) and all(
+            hi - lo <= _GIVE_UP_WIDTH * max(w, 1.0) for (lo, hi), w in zip(top, root_widths)
+        ):
+            break  # still unbounded on a tiny box: report inf, stop early
+        halves = _split(top, dim) or _split(top)
         if halves is None:
             break  # cannot refine the worst box any further
         heapq.heappop(heap)
         for half in halves:
-            cub, cbounds = assess(half)
-            if cub >= best:
-                push(cub, cbounds)
+            child = assess(half)
+            if child[0] >= best:
+                push(*child)
     if undefined:
         upper = math.inf
         converged = False
@@ -1224,9 +1389,7 @@ def _resolve(expr_or_exprs, box: Box, prec: int) -> IntervalEvaluator:
     return IntervalEvaluator(exprs, box.symbols, prec)
 
 
-def _combination(combine) -> Callable:
-    if callable(combine):
-        return combine
+def _combination(combine: str) -> Callable:
     try:
         return COMBINATIONS[combine]
     except KeyError:
@@ -1240,8 +1403,8 @@ def maximize(expr_or_exprs, box, *, tol: float = 1e-6, max_boxes: int = 20000,
     ``expr_or_exprs``: a SymPy expression, a list/Matrix of them (combined by
     ``combine``: "max", "min", "sum", "sum_abs" (L1 norm), "max_abs"
     (L-inf norm), "l2" (Euclidean norm), all in interval arithmetic), or a
-    precompiled :class:`IntervalEvaluator` over ``box.symbols``.
-    Stops when ``upper - lower <= tol*max(1, |lower|)`` (``converged``) or
+    precompiled :class:`IntervalEvaluator` over ``box.symbols`` (its own
+    precision is then used).  Stops when ``upper - lower <= tol*max(1, |lower|)`` (``converged``) or
     after ``max_boxes`` box evaluations.  ``upper`` is ``inf`` whenever the
     objective could not be bounded (undefined/singular points included).
     """
@@ -1256,13 +1419,15 @@ def minimize(expr_or_exprs, box, *, tol: float = 1e-6, max_boxes: int = 20000,
     """Rigorous lower bound on the min over ``box`` (maximize the negation).
 
     Returns ``lower`` = rigorous lower bound (``-inf`` if unbounded),
-    ``upper`` = value attained at ``argmax`` (the minimiser).
+    ``upper`` = value attained at ``argmax`` (the minimiser).  ``combine``
+    is applied before negating, e.g. ``minimize(fs, box)`` bounds
+    ``min_x max_i f_i(x)`` and ``combine="min"`` bounds ``min_x min_i f_i``.
     """
     box = _as_box(box)
     ev = _resolve(expr_or_exprs, box, prec)
     with ctx.workprec(ev.prec):
         r = _branch_and_bound(_Objective(ev, _combination(combine), True), box, tol, max_boxes)
-    return BoundResult(-r.lower, -r.upper, r.argmax, r.boxes, r.converged, r.gap)
+    return BoundResult(-r.lower + 0.0, -r.upper + 0.0, r.argmax, r.boxes, r.converged, r.gap)
 
 
 # ---------------------------------------------------------------------------
@@ -1287,7 +1452,8 @@ def _check_symmetric(H: sp.MatrixBase) -> None:
         raise ValueError("matrix must be square")
     for k in range(H.rows):
         for l in range(k + 1, H.cols):
-            if H[k, l] != H[l, k] and sp.expand(H[k, l] - H[l, k]) != 0:
+            d = H[k, l] - H[l, k]
+            if d != 0 and sp.expand(d) != 0 and sp.simplify(d) != 0:
                 raise ValueError(f"matrix is not symmetric at ({k}, {l})")
 
 
@@ -1324,7 +1490,7 @@ def gershgorin_lower(H, box, *, tol: float = 1e-6, max_boxes: int = 20000,
         r = _branch_and_bound(
             _Objective(ev, _gershgorin_combination(n, index), True), box, tol, max_boxes
         )
-    return BoundResult(-r.lower, -r.upper, r.argmax, r.boxes, r.converged, r.gap)
+    return BoundResult(-r.lower + 0.0, -r.upper + 0.0, r.argmax, r.boxes, r.converged, r.gap)
 
 
 def _ball_cholesky_pd(A: list, t: arb) -> bool:
@@ -1363,6 +1529,8 @@ def symmetric_lambda_min_bounds(A, *, prec: int = 128) -> tuple[float, float]:
     ``delta``, typically ~1e-13 * ||A||.
     """
     n = len(A)
+    if n == 0:
+        raise ValueError("empty matrix")
     with ctx.workprec(prec):
         M = [[x if isinstance(x, arb) else _exact_arb(x) for x in row] for row in A]
         if any(len(row) != n for row in M):
@@ -1395,7 +1563,7 @@ def symmetric_lambda_min_bounds(A, *, prec: int = 128) -> tuple[float, float]:
                 lower = t
                 break
             delta *= 8.0
-    return lower, max(upper, lower)
+    return lower, upper
 
 
 def _exact_arb(x) -> arb:
@@ -1423,7 +1591,6 @@ def certify_lambda2_lower(adjacency, *, prec: int = 128) -> float:
     if not np.array_equal(A, A.T) or np.any(np.diag(A) != 0):
         raise ValueError("adjacency must be symmetric with zero diagonal")
     Ai = A.astype(np.int64)
-    n = Ai.shape[0]
     L = np.diag(Ai.sum(axis=1)) - Ai
     M = (L + 1).tolist()
     lower, _ = symmetric_lambda_min_bounds(M, prec=prec)
