@@ -92,6 +92,24 @@ def cmd_eval(args) -> int:
     return 0
 
 
+def cmd_codegen(args) -> int:
+    from codegen import CodegenError
+    from codegen.emit import generate
+    from symbolic.derive import derive
+
+    problem = load_spec(args.spec)
+    out = Path(args.o)
+    if out.exists() and not out.is_dir():
+        raise UsageError(f"-o: {out} exists and is not a directory")
+    try:
+        paths = generate(derive(problem), out, backend=args.backend)
+    except CodegenError as exc:
+        raise UsageError(f"codegen ({args.backend}): {exc}") from None
+    for p in paths:
+        print(p)
+    return 0
+
+
 def cmd_simulate(args) -> int:
     from verify.initial import InitialStateError
     from verify.pipeline import run_spec, stderr_log, with_overrides
@@ -183,6 +201,15 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--v", default=None, metavar="V1,...,Vm", help="velocity (double integrator terms); default 0")
     e.add_argument("--json", action="store_true", help="print one JSON object")
     e.set_defaults(func=cmd_eval)
+
+    g = sub.add_parser("codegen", help="write the spec's controllers as C99 (NAME.h, NAME.c, Makefile)",
+                       description="Generate the C API (NAME_grad, NAME_hessian, NAME_phi, NAME_S, "
+                                   "NAME_potential, NAME_potential_grad, NAME_control) for the spec "
+                                   "into DIR, with a Makefile that builds libNAME.a.")
+    g.add_argument("spec")
+    g.add_argument("-o", required=True, metavar="DIR", help="output directory (created if missing)")
+    g.add_argument("--backend", choices=("sympy", "casadi"), default="sympy")
+    g.set_defaults(func=cmd_codegen)
 
     s = sub.add_parser("simulate", help="simulate the closed loop in C; metrics.json and plots",
                        description="Generate the spec's controller in C, compile it with the C "

@@ -1,0 +1,49 @@
+"""The README's C example: generate, `make` the library, compile a user program
+against it, run it, and compare with a direct NumPy evaluation of Eq. usingleswarm."""
+
+import math
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from verify.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.mark.parametrize("backend", ["sympy", "casadi"])
+def test_user_program_builds_and_runs(tmp_path, backend):
+    gen = tmp_path / "paper_single"
+    assert main(["codegen", str(ROOT / "examples/paper_single.toml"), "-o", str(gen),
+                 "--backend", backend]) == 0
+    subprocess.run(["make", "-C", str(gen)], check=True, capture_output=True)
+    assert (gen / "libpaper_single.a").exists()
+    exe = tmp_path / "agent"
+    subprocess.run(["cc", "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-O2",
+                    f"-I{gen}", str(ROOT / "examples/c_user/agent.c"), f"-L{gen}",
+                    "-lpaper_single", "-lm", "-o", str(exe)], check=True, capture_output=True)
+    out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.split("\n")
+    u = np.array([float(v) for v in out[0].split()[2:]])
+    phi = np.array([float(v) for v in out[1].split()[2:]])
+
+    # Eq. usingleswarm by hand, agent i = 3, t = 1.5, alpha = 2, beta = 5, tau = 1
+    i, t, x = 3, 1.5, np.array([0.2, -1.0])
+    g = np.array([2 * (x[0] - i * math.sin(0.2 * t)), 2 * (x[1] - i * math.cos(0.2 * t))])
+    gt = np.array([-0.4 * i * math.cos(0.2 * t), 0.4 * i * math.sin(0.2 * t)])
+    phi_ref = -(g + gt) / 2
+    R, d = 5.0, 0.5
+
+    def dV(rel, initial):
+        r = np.linalg.norm(rel)
+        if initial:
+            v = (r - d) * (R * (r + d) - 2 * d * r) / (r ** 2 * (R - r) ** 2)
+        else:
+            v = (r - d) * (R - r) ** 2 / r ** 2 if r < R else 0.0
+        return v * rel / r
+
+    s = dV(np.array([1.0, 0.5]), True) + dV(np.array([-2.0, 0.3]), False)
+    u_ref = -2.0 * s - 5.0 * np.sign(s) + phi_ref
+    assert np.allclose(phi, phi_ref, rtol=1e-14, atol=1e-14)
+    assert np.allclose(u, u_ref, rtol=1e-13, atol=1e-13)
