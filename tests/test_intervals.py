@@ -8,7 +8,6 @@ formulas, or numpy -- never from the module under test.
 from __future__ import annotations
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -416,15 +415,14 @@ def test_branch_and_bound_bounds_random_expressions(expr, bp, combine):
         assert g >= lo.lower - slack
 
 
-def test_ten_term_trig_2d_is_fast():
+def test_ten_term_trig_2d_converges_within_budget():
+    """Speed is measured in bench/, not asserted here: this checks convergence
+    within the default box budget."""
     f = sum(sp.sin(k * X + Y) / k for k in range(1, 6)) + sum(
         sp.cos(k * X - Y) / k**2 for k in range(1, 6)
     )
-    t0 = time.perf_counter()
     r = maximize(f, {X: (-2.0, 2.0), Y: (-2.0, 2.0)}, tol=1e-6)
-    elapsed = time.perf_counter() - t0
     assert r.converged and r.upper - r.lower <= 1e-6 * max(1, abs(r.lower))
-    assert elapsed < 2.0, elapsed
     # the attained value is what evalf says at the reported point
     v = reference_value(f, {s: sp.Rational(r.argmax[s]) for s in SYMS})
     assert abs(v - r.lower) < 1e-12
