@@ -37,7 +37,7 @@ CC = shutil.which("cc") or shutil.which("gcc")
 STRICT = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-O2"]
 API = ("grad", "hessian", "phi", "S", "potential", "potential_grad", "control")
 
-pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler (cc) on PATH")
+assert CC is not None, "tvswarm needs a C compiler (cc) on PATH; none was found"
 
 D = ctypes.c_double
 P = ctypes.POINTER(ctypes.c_double)
@@ -181,8 +181,7 @@ def test_files_and_strict_compilation(built, tmp_path):
 def test_makefile_builds_library_with_exactly_the_api(built, tmp_path):
     der, out, _, _ = built
     name = der.problem.name
-    if not (shutil.which("make") and shutil.which("ar")):
-        pytest.skip("make/ar not available")
+    assert shutil.which("make") and shutil.which("ar"), "make and ar are required"
     work = tmp_path / "mk"
     shutil.copytree(out, work)
     r = subprocess.run(["make"], cwd=work, capture_output=True, text=True)

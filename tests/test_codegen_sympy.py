@@ -39,7 +39,7 @@ ROOT = Path(__file__).resolve().parent.parent
 CC = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
 STRICT = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-O2"]
 
-pytestmark = pytest.mark.skipif(CC is None, reason="no C compiler (cc) on PATH")
+assert CC is not None, "tvswarm needs a C compiler (cc) on PATH; none was found"
 
 # TVSWARM_CODEGEN_EXAMPLES raises the number of Hypothesis examples for a soak run.
 HYP = settings(deadline=None, max_examples=int(os.environ.get("TVSWARM_CODEGEN_EXAMPLES", "25")),
@@ -281,8 +281,7 @@ def test_compiles_strict_and_makefile(build, family):
 
 def test_makefile_builds_static_library(build, tmp_path):
     make = shutil.which("make")
-    if make is None:
-        pytest.skip("no make on PATH")
+    assert make is not None, "make is required (the generated Makefile is part of the API)"
     b = build("paper_double")
     folder = tmp_path / "lib"
     shutil.copytree(b.folder, folder, ignore=shutil.ignore_patterns("*.o", "*.so", "probe.*"))

@@ -14,7 +14,7 @@ import os
 
 import pytest
 
-from codegen.emit import BACKENDS, BackendUnavailable, backend_generator
+from codegen.emit import BACKENDS, backend_generator
 from codegen.regenerate import ROOT, EXAMPLES, committed, differences, render, write
 
 UPDATE = os.environ.get("TVSWARM_UPDATE_GOLDEN") == "1"
@@ -33,10 +33,7 @@ def _derivation(example: str):
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("example", EXAMPLES)
 def test_generated_matches_golden(example: str, backend: str) -> None:
-    try:
-        backend_generator(backend)
-    except BackendUnavailable as exc:
-        pytest.skip(str(exc))
+    backend_generator(backend)  # both backends ship with tvswarm: a missing one is a failure
     files = render(_derivation(example), backend)
     folder = ROOT / "generated" / example / backend
     if UPDATE:
