@@ -7,10 +7,11 @@ file differs), 2 bad input (one-line error naming the key, agent or token).
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
 from pathlib import Path
-from typing import Callable, Sequence
+from typing import Sequence
 
 from symbolic.expr import ExprError
 from symbolic.spec import SpecError, load_spec
@@ -247,12 +248,14 @@ def build_parser() -> argparse.ArgumentParser:
     pp.add_argument("--quick", action="store_true", help="short horizon (for smoke tests)")
     pp.set_defaults(func=cmd_paper)
 
-    for extra in _EXTRA_COMMANDS:
-        extra(sub)
+    for module in _COMMAND_MODULES:
+        importlib.import_module(module).add_parser(sub)
     return p
 
 
-_EXTRA_COMMANDS: list[Callable] = []
+# Modules that add a sub-command with ``add_parser(subparsers)``; each sets
+# ``func`` on its parser, which returns an exit code.
+_COMMAND_MODULES: tuple[str, ...] = ()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
