@@ -6,7 +6,7 @@ from pathlib import Path
 
 from symbolic.spec import load_spec
 from verify.pipeline import run_spec, stderr_log, with_overrides
-from verify.report import run_section, summary_table
+from verify.report import findings_text, run_section, summary_table
 
 EXAMPLES = (
     ("paper_single.toml", "Example 1 — single integrator, Eq. (costfunc1), algorithm Eq. (usingleswarm)"),
@@ -52,5 +52,8 @@ def run_paper(out: Path, quick: bool = False) -> int:
             "```\n" + summary_table(results) + "\n```"]
     (out / "report.md").write_text("\n\n".join(head + sections) + "\n")
     print(summary_table(results))
+    findings = findings_text(results)
+    if findings:
+        print("\nwhere the runs disagree with the paper's claims:\n" + findings)
     print(f"\nreport: {out / 'report.md'}")
     return 0

@@ -89,6 +89,72 @@ def run_section(r: RunResult, base: Path, title: str, extra_md: str = "") -> str
         _md_table(["parameter", "value"], params),
         "### Assumptions\n\n```\n" + r.assumptions.render_text() + "\n```",
         "### Metrics (measured, not asserted)\n\n" + _md_table(["metric", "value"], metric_rows),
+        claims_markdown(r),
         extra_md,
         "### Figures\n\n" + figs,
     ])
+
+
+TRACK_TOL = 1e-3   # relative to 1 + max_t |x*(t)| (resp. |v*(t)|)
+
+
+def paper_claims(r: RunResult) -> list[tuple[str, str, str]]:
+    """The conclusions (and the gain hypothesis) of the theorem the run exercises,
+    each with what this run measured and whether it held *in this run*."""
+    import numpy as np
+    p, m = r.problem, r.metrics.values
+    thm = "theoremswarm" if p.dynamics == "single" else "theoremswarmdouble"
+    rows = []
+    ok = m["status"] == "ok"
+    rows.append((f"{thm}: no inter-agent collision",
+                 f"min distance {_fmt(m['min_distance'], 3)}",
+                 "holds in this run" if ok and m["min_distance"] > 0 else "FAILS in this run"))
+    rows.append((f"{thm}: connectivity maintained",
+                 f"{m['edges_lost']} initial edges lost, min λ₂ {_fmt(m['lambda2_min'], 3)}",
+                 "holds in this run" if m["edges_lost"] == 0 and m["lambda2_min"] > 0 else
+                 "FAILS in this run"))
+    scale = 1.0 + float(np.nanmax(np.linalg.norm(r.optimal.x, axis=1)))
+    err = m["center_error_tail_max"]
+    rows.append((f"{thm}: the centre of the agents tracks x*(t) (Eq. xvbound)",
+                 f"max ‖mean x_i − x*‖ over the last 25% = {_fmt(err, 3)} "
+                 f"(tolerance {TRACK_TOL:g}·(1 + max‖x*‖) = {TRACK_TOL * scale:.3g})",
+                 "holds in this run" if ok and err <= TRACK_TOL * scale else
+                 "does NOT hold in this run"))
+    if p.dynamics == "double":
+        vscale = 1.0 + float(np.nanmax(np.linalg.norm(r.optimal.v, axis=1)))
+        verr = m["velocity_error_tail_max"]
+        rows.append((f"{thm}: velocities track v*(t)",
+                     f"max_i ‖v_i − v*‖ over the last 25% = {_fmt(verr, 3)} "
+                     f"(tolerance {TRACK_TOL * vscale:.3g})",
+                     "holds in this run" if ok and verr <= TRACK_TOL * vscale else
+                     "does NOT hold in this run"))
+        need = m["gain_ratio_max"]
+        rows.append((f"{thm} hypothesis: β ≥ ‖(Π⊗I)Φ‖₂/√λ₂",
+                     f"β = {_fmt(m['beta'])}, max over the run {_fmt(need, 4)}",
+                     "met along this run" if m["beta"] >= need else "VIOLATED along this run"))
+    else:
+        need = max(m["max_phi_l1"])
+        weak = max(m["max_phi_linf"])
+        rows.append((f"{thm} hypothesis: β ≥ ‖φ_i‖₁ for all i, t",
+                     f"β = {_fmt(m['beta'])}, max over agents and the run {_fmt(need, 4)} "
+                     f"(‖φ_i‖_∞: {_fmt(weak, 4)})",
+                     "met along this run" if m["beta"] >= need else
+                     "VIOLATED along this run (by the paper's own parameters)" if p.name.startswith("paper")
+                     else "VIOLATED along this run"))
+    return rows
+
+
+def claims_markdown(r: RunResult) -> str:
+    rows = paper_claims(r)
+    return "### The paper's claims against this run\n\n" + _md_table(
+        ["claim", "measured", "verdict"], rows)
+
+
+def findings_text(results: list[RunResult]) -> str:
+    """One line per claim that did not hold in a run (empty if all held)."""
+    lines = []
+    for r in results:
+        for claim, measured, verdict in paper_claims(r):
+            if not verdict.startswith(("holds", "met")):
+                lines.append(f"{r.problem.name}: {claim} — {verdict}: {measured}")
+    return "\n".join(lines)
