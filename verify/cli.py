@@ -255,7 +255,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 # Modules that add a sub-command with ``add_parser(subparsers)``; each sets
 # ``func`` on its parser, which returns an exit code.
-_COMMAND_MODULES: tuple[str, ...] = ()
+_COMMAND_MODULES: tuple[str, ...] = (
+    "verify.sweep",
+)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

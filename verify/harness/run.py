@@ -85,6 +85,9 @@ def load_harness(so_path: Path, name: str) -> Harness:
         _pi64, _pd,                            # iout, dout
     ]
     lib.tvs_simulate.restype = C.c_int
+    if hasattr(lib, "tvs_simulate_gains"):    # run-time gains (sweeps)
+        lib.tvs_simulate_gains.argtypes = [*lib.tvs_simulate.argtypes, C.c_double, C.c_double]
+        lib.tvs_simulate_gains.restype = C.c_int
     built_for = lib.tvs_name().decode()
     if built_for != name:
         raise ValueError(f"{so_path} was built for controller {built_for!r}, not {name!r}")
@@ -108,6 +111,14 @@ def _state(arr, argname: str, N: int, m: int) -> np.ndarray:
     if bad.size:
         raise ValueError(f"{argname} is not finite for agent {int(bad[0]) + 1}")
     return np.ascontiguousarray(a)
+
+
+def _gain(value, argname: str, positive: bool) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
+            or not math.isfinite(value) or value < 0 or (positive and value == 0):
+        need = "> 0 (the implicit integrators divide by it)" if positive else ">= 0"
+        raise ValueError(f"{argname} must be a finite number {need}, got {value!r}")
+    return float(value)
 
 
 def _dynamics_id(dynamics) -> int:
@@ -134,7 +145,8 @@ def check_run_args(t_end, dt, record_every, integrator) -> tuple[float, float, i
 def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 1,
              integrator: str = "euler", R: float | None = None, dynamics=None, *,
              collision_tol: float | None = None,
-             edge_capacity: int | None = None, progress: bool = False) -> Trajectory:
+             edge_capacity: int | None = None, progress: bool = False,
+             alpha: float | None = None, beta: float | None = None) -> Trajectory:
     """Run the closed loop of `lib` from x0 (N, m) [and v0 (N, m), double integrator].
 
     R and dynamics default to the values compiled into the library; if given they must
@@ -146,6 +158,13 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
     (coincident agents, disconnected initial graph).  A run that fails on the way
     (collision, lost initial edge, non-finite value) is not an exception: it comes back
     with `status`, `failure_time`, `failure_agents` and `message` set.
+
+    alpha, beta: gains given at run time (``tvs_simulate_gains``) instead of the
+    NAME_ALPHA, NAME_BETA compiled into the controller (one library for a gain sweep);
+    None keeps the compiled value.  With "euler" the harness assembles u from NAME_phi
+    and NAME_potential_grad exactly as NAME_control does, so the compiled values
+    reproduce the default run bit for bit.  tau is folded into NAME_phi and cannot be
+    changed at run time.
     """
     if not isinstance(lib, Harness):
         raise ValueError(f"lib must be a Harness from load_harness, got {type(lib).__name__}")
@@ -168,6 +187,12 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
         if not math.isfinite(collision_tol) or collision_tol <= 0:
             raise ValueError(f"collision_tol must be a finite number > 0, got {collision_tol!r}")
         tol = float(collision_tol)
+    gains = None
+    if alpha is not None or beta is not None:
+        gains = (_gain(lib.alpha if alpha is None else alpha, "alpha", False),
+                 _gain(lib.beta if beta is None else beta, "beta", integrator != "euler"))
+        if not hasattr(lib.lib, "tvs_simulate_gains"):
+            raise ValueError(f"{lib.path} has no tvs_simulate_gains (built from an older sim.c)")
     x0a = _state(x0, "x0", N, m)
     if dyn == 2:
         v0a = np.zeros((N, m)) if v0 is None else _state(v0, "v0", N, m)
@@ -197,14 +222,16 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
             raise ValueError(f"cannot size a workspace for N={N}, m={m}, edge_capacity={ecap}")
         work = np.empty(nbytes, dtype=np.uint8)
         start = time.perf_counter()
-        rc = _call_with_progress(progress, nsteps, iout, lambda: lib.lib.tvs_simulate(
+        fn, extra_args = ((lib.lib.tvs_simulate, ()) if gains is None
+                          else (lib.lib.tvs_simulate_gains, gains))
+        rc = _call_with_progress(progress, nsteps, iout, lambda: fn(
             N, m, dyn, _ptr(x0a), _ptr(v0a), t_end, dt, record_every, _INTEGRATOR_ID[integrator],
             float(R), tol, ecap, work.ctypes.data_as(C.c_void_p), nbytes, K,
             _ptr(rec["t"]), _ptr(rec["x"]), _ptr(rec["v"]),
             _ptr(rec["min_distance"]), _ptr(rec["edges_lost"], _pi64),
             _ptr(rec["W"]), _ptr(rec["W1"]), _ptr(rec["max_phi_l1"]), _ptr(rec["pi_phi_norm"]),
             _ptr(rec["sign_switches"], _pi64), _ptr(rec["edges"], _pi64),
-            _ptr(iout, _pi64), _ptr(dout)))
+            _ptr(iout, _pi64), _ptr(dout), *extra_args))
         wall = time.perf_counter() - start
         if rc == _ERR_CAPACITY and ecap < npairs:
             ecap = min(npairs, 4 * ecap)   # more neighbour pairs than expected: rerun

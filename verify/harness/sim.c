@@ -36,6 +36,11 @@
  *             If beta h kappa_i is 0 or not finite, sgn is used.
  *     u is then assembled by the harness from NAME_phi, NAME_potential_grad,
  *     NAME_ALPHA and NAME_BETA (NAME_control hard-codes sgn).
+ *   tvs_simulate_gains: the same loop with alpha, beta given at run time.  With
+ *     TVS_EULER, u is assembled by the harness from NAME_phi and NAME_potential_grad
+ *     with the arithmetic of NAME_control (same operations, same order), so the
+ *     compiled gains reproduce tvs_simulate exactly; the implicit integrators use the
+ *     run-time gains in place of NAME_ALPHA, NAME_BETA.
  *   TVS_IMPLICIT_SGN_COUPLED (2): double integrator: the implicit sign step solved for
  *     all pairs at once (the decoupled form above ignores that y_ij is also driven by
  *     the sign terms of the 2(deg-1) adjacent pairs, which dominate on dense graphs):
@@ -505,11 +510,11 @@ static double kappa_term(const double *rel, int initial, double R)
    y_e = v+_i - v+_j at the current sigma.  Warm start: the previous step's sigma for
    pairs that were neighbours then, the decoupled value proj((z_i - z_j)/(2 h beta))
    for new pairs.  Stops when no sigma changes by more than TVS_PGS_TOL. */
-static void pgs_solve(tvs_ws *w, double h)
+static void pgs_solve(tvs_ws *w, double h, double beta)
 {
     int n = w->n, m = w->m, d, it, converged = 0;
     int64_t e, a = 0, p, nm = (int64_t)n * m;
-    const double beta = TVS_BETA, hb = h * beta;
+    const double hb = h * beta;
     for (p = 0; p < nm; ++p) {
         w->z[p] = w->v[p] + h * w->u[p];
         w->wsum[p] = 0.0;
@@ -552,12 +557,15 @@ static void pgs_solve(tvs_ws *w, double h)
 }
 
 /* u for every agent at (t, x, v); h = step size (for the implicit sgn).
-   Also fills the sgn-argument signs (ssg for single; esg for double). */
+   alpha, beta: the gains (NAME_ALPHA, NAME_BETA for tvs_simulate; the caller's for
+   tvs_simulate_gains).  runtime != 0 (tvs_simulate_gains, Euler): u is assembled here
+   from NAME_phi and NAME_potential_grad with the same arithmetic, in the same order,
+   as the generated NAME_control, so gains equal to the compiled ones give the same
+   bits as NAME_control.  Also fills the sgn-argument signs (ssg single; esg double). */
 static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double h,
-                      double R)
+                      double R, double alpha, double beta, int runtime)
 {
     int n = w->n, m = w->m, i, d, k;
-    const double alpha = TVS_ALPHA, beta = TVS_BETA;
     const double *vv = dynamics == 2 ? w->v : w->zero;
     for (i = 0; i < n; ++i) {
         int cnt = gather(w, i, w->x, vv);
@@ -565,7 +573,38 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
         double *ui = &w->u[(size_t)i * m];
         double s[TVS_MM], g[TVS_MM], sabs[TVS_MM];
         for (d = 0; d < m; ++d) s[d] = sabs[d] = 0.0;
-        if (integrator == TVS_EULER) {
+        if (integrator == TVS_EULER && runtime && dynamics == 1) {
+            /* Eq. (usingleswarm) as NAME_control computes it, gains at run time */
+            double *ph = &w->phi[(size_t)i * m];
+            for (k = 0; k < cnt; ++k) {
+                tvs_f_potgrad(&w->rel_x[(size_t)k * m], w->rel_init[k], g);
+                for (d = 0; d < m; ++d) {
+                    s[d] += g[d];
+                    sabs[d] += fabs(g[d]);
+                }
+            }
+            tvs_f_phi(i + 1, t, xi, vi, ph);
+            for (d = 0; d < m; ++d) {
+                ui[d] = -alpha * s[d] - beta * sgn(s[d]) + ph[d];
+                w->ssg[(size_t)i * m + d] = sgn_c(s[d], TVS_SWITCH_FLOOR * sabs[d]);
+            }
+        } else if (integrator == TVS_EULER && runtime) {
+            /* Eq. (uswarm) as NAME_control computes it, gains at run time */
+            double sv[TVS_MM], sz[TVS_MM];
+            double *ph = &w->phi[(size_t)i * m];
+            for (d = 0; d < m; ++d) sv[d] = sz[d] = 0.0;
+            for (k = 0; k < cnt; ++k) {
+                const double *rv = &w->rel_v[(size_t)k * m];
+                tvs_f_potgrad(&w->rel_x[(size_t)k * m], w->rel_init[k], g);
+                for (d = 0; d < m; ++d) {
+                    s[d] += g[d];
+                    sv[d] += rv[d];
+                    sz[d] += sgn(rv[d]);
+                }
+            }
+            tvs_f_phi(i + 1, t, xi, vi, ph);
+            for (d = 0; d < m; ++d) ui[d] = -s[d] - alpha * sv[d] - beta * sz[d] + ph[d];
+        } else if (integrator == TVS_EULER) {
             tvs_f_control(i + 1, t, xi, vi, cnt, w->rel_x, w->rel_v, w->rel_init, ui);
             if (dynamics == 1) { /* s_i only for counting sign switches */
                 for (k = 0; k < cnt; ++k) {
@@ -616,7 +655,7 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
                 for (d = 0; d < m; ++d) ui[d] = -s[d] - alpha * sv[d] - beta * ss[d] + ph[d];
         }
     }
-    if (dynamics == 2 && integrator == TVS_IMPLICIT_SGN_COUPLED) pgs_solve(w, h);
+    if (dynamics == 2 && integrator == TVS_IMPLICIT_SGN_COUPLED) pgs_solve(w, h, beta);
     if (dynamics == 2) {
         int64_t e;
         for (e = 0; e < w->ne; ++e) {
@@ -823,18 +862,21 @@ int64_t tvs_workspace_bytes(int n, int m, int64_t edge_cap)
     return (int64_t)ws_layout(&w, NULL, 0, n, m, edge_cap);
 }
 
-int tvs_simulate(int n, int m, int dynamics,
-                 const double *x0, const double *v0,
-                 double t_end, double dt, int64_t record_every, int integrator,
-                 double R, double collision_tol,
-                 int64_t edge_cap, void *work, int64_t work_bytes,
-                 int64_t max_records,
-                 double *rec_t, double *rec_x, double *rec_v,
-                 double *rec_min_dist, int64_t *rec_edges_lost,
-                 double *rec_W, double *rec_W1,
-                 double *rec_max_phi_l1, double *rec_pi_phi,
-                 int64_t *rec_switches, int64_t *rec_edges,
-                 int64_t *iout, double *dout)
+/* the time loop of tvs_simulate (runtime = 0, compiled gains) and
+   tvs_simulate_gains (runtime = 1) */
+static int simulate_impl(int n, int m, int dynamics,
+                         const double *x0, const double *v0,
+                         double t_end, double dt, int64_t record_every, int integrator,
+                         double R, double collision_tol,
+                         int64_t edge_cap, void *work, int64_t work_bytes,
+                         int64_t max_records,
+                         double *rec_t, double *rec_x, double *rec_v,
+                         double *rec_min_dist, int64_t *rec_edges_lost,
+                         double *rec_W, double *rec_W1,
+                         double *rec_max_phi_l1, double *rec_pi_phi,
+                         int64_t *rec_switches, int64_t *rec_edges,
+                         int64_t *iout, double *dout,
+                         double alpha, double beta, int runtime)
 {
     tvs_ws w;
     tvs_rec rc;
@@ -995,8 +1037,8 @@ int tvs_simulate(int n, int m, int dynamics,
             break;
         }
         build_adjacency(&w);
-        compute_u(&w, dynamics, integrator, t, h, R);
-        have_phi = integrator != TVS_EULER;
+        compute_u(&w, dynamics, integrator, t, h, R, alpha, beta, runtime);
+        have_phi = integrator != TVS_EULER || runtime;
         bad = first_nonfinite(w.u, (int64_t)nm);
         if (bad >= 0) {
             status = TVS_NONFINITE;
@@ -1035,4 +1077,54 @@ int tvs_simulate(int n, int m, int dynamics,
     iout[TVS_IOUT_SWEEPS] = w.sweeps;
     iout[TVS_IOUT_CAPPED] = w.capped;
     return status;
+}
+
+int tvs_simulate(int n, int m, int dynamics,
+                 const double *x0, const double *v0,
+                 double t_end, double dt, int64_t record_every, int integrator,
+                 double R, double collision_tol,
+                 int64_t edge_cap, void *work, int64_t work_bytes,
+                 int64_t max_records,
+                 double *rec_t, double *rec_x, double *rec_v,
+                 double *rec_min_dist, int64_t *rec_edges_lost,
+                 double *rec_W, double *rec_W1,
+                 double *rec_max_phi_l1, double *rec_pi_phi,
+                 int64_t *rec_switches, int64_t *rec_edges,
+                 int64_t *iout, double *dout)
+{
+    return simulate_impl(n, m, dynamics, x0, v0, t_end, dt, record_every, integrator, R,
+                         collision_tol, edge_cap, work, work_bytes, max_records, rec_t,
+                         rec_x, rec_v, rec_min_dist, rec_edges_lost, rec_W, rec_W1,
+                         rec_max_phi_l1, rec_pi_phi, rec_switches, rec_edges, iout, dout,
+                         TVS_ALPHA, TVS_BETA, 0);
+}
+
+int tvs_simulate_gains(int n, int m, int dynamics,
+                       const double *x0, const double *v0,
+                       double t_end, double dt, int64_t record_every, int integrator,
+                       double R, double collision_tol,
+                       int64_t edge_cap, void *work, int64_t work_bytes,
+                       int64_t max_records,
+                       double *rec_t, double *rec_x, double *rec_v,
+                       double *rec_min_dist, int64_t *rec_edges_lost,
+                       double *rec_W, double *rec_W1,
+                       double *rec_max_phi_l1, double *rec_pi_phi,
+                       int64_t *rec_switches, int64_t *rec_edges,
+                       int64_t *iout, double *dout,
+                       double alpha, double beta)
+{
+    int k;
+    if (!(alpha >= 0.0) || !is_finite(alpha) || !(beta >= 0.0) || !is_finite(beta) ||
+        (integrator != TVS_EULER && !(beta > 0.0))) {
+        if (iout != NULL)
+            for (k = 0; k < TVS_IOUT_LEN; ++k) iout[k] = 0;
+        if (dout != NULL)
+            for (k = 0; k < TVS_DOUT_LEN; ++k) dout[k] = 0.0;
+        return TVS_ERR_ARGS;
+    }
+    return simulate_impl(n, m, dynamics, x0, v0, t_end, dt, record_every, integrator, R,
+                         collision_tol, edge_cap, work, work_bytes, max_records, rec_t,
+                         rec_x, rec_v, rec_min_dist, rec_edges_lost, rec_W, rec_W1,
+                         rec_max_phi_l1, rec_pi_phi, rec_switches, rec_edges, iout, dout,
+                         alpha, beta, 1);
 }

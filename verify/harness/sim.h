@@ -110,4 +110,29 @@ int tvs_simulate(int n, int m, int dynamics,
                  int64_t *rec_switches, int64_t *rec_edges,
                  int64_t *iout, double *dout);
 
+/*
+ * tvs_simulate with the gains alpha, beta given at run time instead of the
+ * NAME_ALPHA, NAME_BETA compiled into NAME_control (one library serves a whole gain
+ * sweep).  Integrator TVS_EULER: u is assembled by the harness from NAME_phi and
+ * NAME_potential_grad by the formula of Eq. (usingleswarm) / Eq. (uswarm), with the
+ * same arithmetic in the same order as the generated NAME_control, so alpha = NAME_ALPHA,
+ * beta = NAME_BETA reproduce tvs_simulate bit for bit.  The implicit integrators use
+ * alpha, beta in place of NAME_ALPHA, NAME_BETA.  tau is folded into NAME_phi: a
+ * different tau needs another generated controller.  Requires finite alpha >= 0 and
+ * beta >= 0 (beta > 0 for the implicit integrators), else TVS_ERR_ARGS.
+ */
+int tvs_simulate_gains(int n, int m, int dynamics,
+                       const double *x0, const double *v0,
+                       double t_end, double dt, int64_t record_every, int integrator,
+                       double R, double collision_tol,
+                       int64_t edge_cap, void *work, int64_t work_bytes,
+                       int64_t max_records,
+                       double *rec_t, double *rec_x, double *rec_v,
+                       double *rec_min_dist, int64_t *rec_edges_lost,
+                       double *rec_W, double *rec_W1,
+                       double *rec_max_phi_l1, double *rec_pi_phi,
+                       int64_t *rec_switches, int64_t *rec_edges,
+                       int64_t *iout, double *dout,
+                       double alpha, double beta);
+
 #endif /* TVS_SIM_H */

@@ -1,0 +1,251 @@
+"""tvswarm sweep: grid syntax, run-time gains in the C harness, a tiny Dask sweep
+(runs.csv rows, figures, resume, failures recorded)."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from symbolic.derive import derive
+from symbolic.spec import load_spec, parse_spec
+from verify import sweep
+from verify.cli import main
+from verify.harness.run import load_harness, simulate
+from verify.initial import initial_state
+from verify.pipeline import generate_and_build
+
+ROOT = Path(__file__).resolve().parents[1]
+
+TINY = '''name = "tiny_sweep"
+dynamics = "single"
+agents = 3
+state = ["rx", "ry"]
+cost = "(rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2"
+[gains]
+alpha = 1.0
+beta = 3.0
+tau = 1.0
+[swarm]
+radius = 5.0
+spacing = 0.5
+[simulation]
+t_end = 1.0
+dt = 1.0e-3
+initial_box = 2.0
+'''
+
+FAST = dict(t_end=0.2, dt=2e-3, n_workers=1, processes=False, progress=False)
+
+
+@pytest.fixture(scope="module")
+def tiny_spec(tmp_path_factory) -> Path:
+    p = tmp_path_factory.mktemp("spec") / "tiny.toml"
+    p.write_text(TINY)
+    return p
+
+
+def _csv_rows(path: Path) -> list[dict]:
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+# ---------------------------------------------------------------------------
+# grid syntax
+# ---------------------------------------------------------------------------
+
+
+def test_parse_grid_linspace_inclusive():
+    axes = sweep.parse_grid("beta=1:40:20, alpha=0:10:5")
+    assert [a.name for a in axes] == ["beta", "alpha"]
+    assert axes[0].values == tuple(np.linspace(1, 40, 20))
+    assert axes[0].values[0] == 1.0 and axes[0].values[-1] == 40.0
+    assert axes[1].values == (0.0, 2.5, 5.0, 7.5, 10.0)
+    assert sweep.parse_grid("tau=2:2:1")[0].values == (2.0,)
+
+
+@pytest.mark.parametrize("text, token", [
+    ("beta=1:2", "beta=1:2"),
+    ("gamma=1:2:3", "gamma=1:2:3"),
+    ("beta=1:x:3", "beta=1:x:3"),
+    ("beta=1:2:0", "beta=1:2:0"),
+    ("beta=1:2:2.5", "beta=1:2:2.5"),
+    ("beta=0:2:3", "beta=0:2:3"),
+    ("alpha=-1:2:3", "alpha=-1:2:3"),
+    ("beta=1:2:1", "beta=1:2:1"),
+    ("beta", "beta"),
+    ("beta=1:inf:2", "beta=1:inf:2"),
+    ("beta=1:2:2,beta=3:4:2", "beta=3:4:2"),
+])
+def test_grid_errors_name_the_token(text, token):
+    with pytest.raises(sweep.GridError) as e:
+        sweep.parse_grid(text)
+    assert repr(token) in str(e.value)
+
+
+def test_grid_empty_token():
+    with pytest.raises(sweep.GridError, match="empty token"):
+        sweep.parse_grid("beta=1:2:2,,alpha=0:1:2")
+
+
+def test_tau_rejected_for_double_integrator():
+    p = load_spec(ROOT / "examples" / "paper_double.toml")
+    with pytest.raises(sweep.GridError, match="tau is only used by the single integrator"):
+        sweep.check_axes(sweep.parse_grid("tau=1:2:2"), p)
+
+
+def test_cli_grid_error_exit_code(tiny_spec, tmp_path, capsys):
+    rc = main(["sweep", str(tiny_spec), "--grid", "beta=1:2", "--out", str(tmp_path / "o")])
+    assert rc == 2
+    assert "'beta=1:2'" in capsys.readouterr().err
+
+
+def test_columns_hold_every_scalar_metric():
+    """Every scalar compute_metrics produces (single and double) has a runs.csv column."""
+    from verify.metrics import compute_metrics
+    from verify.trajectory import Trajectory
+    from verify.xstar import OptimalTrajectory
+    for name in ("paper_single", "paper_double"):
+        p = load_spec(ROOT / "examples" / f"{name}.toml")
+        der = derive(p)
+        K, N, m = 3, p.N, p.m
+        x = np.random.default_rng(0).uniform(-1, 1, (K, N, m))
+        tr = Trajectory(t=np.arange(K) * 0.1, x=x, v=np.zeros((K, N, m)),
+                        min_distance=np.ones(K), edges_lost=np.zeros(K, int), W=np.ones(K),
+                        W1=np.ones(K), max_phi_l1=np.ones(K), pi_phi_norm=np.ones(K),
+                        sign_switches=np.zeros(K, int), edges=np.ones(K, int), status="ok",
+                        failure_time=None, failure_agents=(), message="ok", steps=K,
+                        wall_seconds=1.0, dynamics=1 if p.dynamics == "single" else 2,
+                        integrator="euler", dt=0.1, R=p.swarm.R, source="test")
+        opt = OptimalTrajectory(tr.t, np.zeros((K, m)), np.zeros((K, m)), "closed form")
+        vals = compute_metrics(der, tr, opt).values
+        scalars = {k for k, v in vals.items()
+                   if isinstance(v, (int, float, str, np.floating, np.integer)) or v is None}
+        assert scalars <= set(sweep.COLUMNS), scalars - set(sweep.COLUMNS)
+
+
+# ---------------------------------------------------------------------------
+# run-time gains in the C harness
+# ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", ["paper_single", "paper_double"])
+def test_runtime_gains_equal_to_compiled_reproduce_euler_exactly(name, tmp_path):
+    p = load_spec(ROOT / "examples" / f"{name}.toml")
+    lib = load_harness(generate_and_build(derive(p), tmp_path), p.name)
+    x0, v0 = initial_state(p, 3)
+    v = v0 if p.dynamics == "double" else None
+    ref = simulate(lib, x0, v, 0.5, 1e-3, 5, "euler")
+    got = simulate(lib, x0, v, 0.5, 1e-3, 5, "euler", alpha=lib.alpha, beta=lib.beta)
+    assert ref.status == got.status == "ok"
+    for k in ("t", "x", "v", "min_distance", "edges_lost", "W", "W1", "max_phi_l1",
+              "pi_phi_norm", "sign_switches", "edges"):
+        a, b = getattr(ref, k), getattr(got, k)
+        assert np.array_equal(a, b, equal_nan=True), k      # bit for bit
+    for integ in ("implicit-sgn", "implicit-sgn-coupled"):
+        a = simulate(lib, x0, v, 0.2, 1e-3, 5, integ)
+        b = simulate(lib, x0, v, 0.2, 1e-3, 5, integ, alpha=lib.alpha, beta=lib.beta)
+        assert np.array_equal(a.x, b.x), integ
+    other = simulate(lib, x0, v, 0.5, 1e-3, 5, "euler", beta=2 * lib.beta)
+    assert not np.array_equal(other.x, ref.x)
+    with pytest.raises(ValueError, match="beta must be a finite number"):
+        simulate(lib, x0, v, 0.5, 1e-3, 5, "euler", beta=-1.0)
+    with pytest.raises(ValueError, match="beta must be a finite number > 0"):
+        simulate(lib, x0, v, 0.5, 1e-3, 5, "implicit-sgn", beta=0.0)
+
+
+# ---------------------------------------------------------------------------
+# a tiny sweep on a local Dask cluster
+# ---------------------------------------------------------------------------
+
+
+def test_tiny_sweep_rows_figures_and_resume(tiny_spec, tmp_path):
+    out = tmp_path / "sw"
+    axes = sweep.parse_grid("beta=2:4:2,tau=0.5:1:2")
+    res = sweep.run_sweep(tiny_spec, axes, out, seeds=2, **FAST)
+    assert res.executed == 8 and res.skipped == 0
+    rows = _csv_rows(out / "runs.csv")
+    assert tuple(rows[0]) == sweep.COLUMNS
+    keys = {(float(r["beta"]), float(r["tau"]), int(r["seed"])) for r in rows}
+    assert keys == {(b, t, s) for b in (2.0, 4.0) for t in (0.5, 1.0) for s in (0, 1)}
+    assert len(rows) == 8
+    for r in rows:
+        assert r["status"] == "ok", r["error"]
+        assert float(r["alpha"]) == 1.0                       # the spec's alpha
+        assert r["spec"] == "tiny_sweep" and int(r["steps"]) == 100
+        assert math.isfinite(float(r["center_error_tail_max"]))
+    # one library per tau, reused by every run of that tau
+    assert len(list((out / "build").glob("tau*/build/libtvsim_*.so"))) == 2
+    assert len(res.bounds) == 2 and all(b["certified"] > 0 for b in res.bounds.values())
+    names = {f.name for f in res.figures}
+    assert {"heatmap_share_ok.png", "heatmap_center_error_tail_median.png",
+            "heatmap_W_tail_median.png"} <= names
+    for f in res.figures:
+        assert f.stat().st_size > 1000
+    assert len(_csv_rows(out / "summary.csv")) == 4
+    # seeds differ: different initial states, different outcomes
+    by_seed = {r["seed"]: r["min_distance"] for r in rows if r["beta"] == "2.0" and r["tau"] == "0.5"}
+    assert by_seed["0"] != by_seed["1"]
+
+    again = sweep.run_sweep(tiny_spec, axes, out, seeds=2, **FAST)
+    assert again.executed == 0 and again.skipped == 8
+    assert len(_csv_rows(out / "runs.csv")) == 8
+
+    # a cut-short last line (interrupted write) is dropped, and that run redone
+    with open(out / "runs.csv", "a") as f:
+        f.write("1.0,2.0,0.5,7,ok,,partial")
+    more = sweep.run_sweep(tiny_spec, axes, out, seeds=3, plots=False, **FAST)
+    assert more.executed == 4 and more.skipped == 8
+    rows = _csv_rows(out / "runs.csv")
+    assert len(rows) == 12 and all(r["status"] == "ok" for r in rows)
+
+    with pytest.raises(sweep.UsageError, match="other settings"):
+        sweep.run_sweep(tiny_spec, axes, out, seeds=2, **{**FAST, "dt": 1e-3})
+
+
+def test_failed_runs_are_recorded_not_raised(tiny_spec, tmp_path, monkeypatch):
+    real = sweep.simulate_one
+
+    def flaky(ctx, alpha, beta, seed):
+        if seed == 1:
+            raise RuntimeError("injected failure")
+        return real(ctx, alpha, beta, seed)
+
+    monkeypatch.setattr(sweep, "simulate_one", flaky)   # in-process worker (processes=False)
+    out = tmp_path / "fail"
+    # beta = 400 at dt = 0.02: each sgn step jumps 8 > R, the initial edges break
+    axes = sweep.parse_grid("beta=2:400:2")
+    res = sweep.run_sweep(tiny_spec, axes, out, seeds=2, **{**FAST, "dt": 2e-2})
+    rows = {(float(r["beta"]), int(r["seed"])): r for r in _csv_rows(out / "runs.csv")}
+    assert len(rows) == 4 and res.failed == 3
+    for b in (2.0, 400.0):
+        assert rows[(b, 1)]["status"] == "error"
+        assert rows[(b, 1)]["error"] == "RuntimeError: injected failure"
+    assert rows[(2.0, 0)]["status"] == "ok" and rows[(2.0, 0)]["error"] == ""
+    bad = rows[(400.0, 0)]
+    assert bad["status"] in ("edge_lost", "collision", "nonfinite")
+    assert bad["error"] == bad["message"] != ""
+    assert float(bad["t_end_reached"]) < 0.2
+    # 1-D grid: curves instead of heat maps
+    assert {"curve_share_ok.png", "curve_center_error_tail_median.png"} <= \
+        {f.name for f in res.figures}
+    summary = {float(s["beta"]): s for s in _csv_rows(out / "summary.csv")}
+    assert float(summary[2.0]["share_ok"]) == 0.5 and float(summary[400.0]["share_ok"]) == 0.0
+    # resuming does not retry recorded failures
+    monkeypatch.setattr(sweep, "simulate_one", real)
+    again = sweep.run_sweep(tiny_spec, axes, out, seeds=2, plots=False, **{**FAST, "dt": 2e-2})
+    assert again.executed == 0
+
+
+def test_missing_library_is_an_error_row(tmp_path):
+    rows = sweep.run_batch(TINY, {"t_end": 0.1, "dt": 1e-3, "integrator": "euler",
+                                  "record_every": 10},
+                           str(tmp_path / "missing.so"), 1.0, [(1.0, 2.0, 0)])
+    assert rows[0]["status"] == "error"
+    assert "must see the sweep's --out directory" in rows[0]["error"]
+    text = sweep.rows_to_text(rows)
+    assert text.count("\n") == 1
+    assert parse_spec(TINY).name == "tiny_sweep"
