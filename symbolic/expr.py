@@ -37,6 +37,10 @@ MAX_DEPTH = 64
 MAX_LITERAL = Fraction(10) ** 15
 MAX_LITERAL_DIGITS = 40
 MAX_CONST_EXPONENT = 32
+# exact constants (numerator and denominator together) are kept below this many bits:
+# without it, nested powers of a number close to 1 such as ((1.0000001**32)**32)**32
+# build fractions of millions of digits before any magnitude test can reject them
+MAX_CONST_BITS = 4096
 
 
 class ExprError(ValueError):
@@ -113,9 +117,25 @@ def _describe(node: ast.AST, source: str) -> str:
     return type(node).__name__
 
 
+class _ConstTooBig(Exception):
+    """An exact constant would exceed MAX_CONST_BITS (turned into an ExprError)."""
+
+
+def _bits(v: Fraction) -> int:
+    return v.numerator.bit_length() + v.denominator.bit_length()
+
+
 def _const_value(node: Node) -> Fraction | None:
     """Exact value of a constant sub-tree built only from numbers and + - * /,
-    integer powers (already bounded); None if it contains names or functions."""
+    integer powers (already bounded); None if it contains names or functions.
+    Raises _ConstTooBig before building a value of more than MAX_CONST_BITS bits."""
+    v = _const_value_unchecked(node)
+    if v is not None and _bits(v) > MAX_CONST_BITS:
+        raise _ConstTooBig
+    return v
+
+
+def _const_value_unchecked(node: Node) -> Fraction | None:
     if isinstance(node, Num):
         return node.value
     if isinstance(node, Neg):
@@ -136,6 +156,8 @@ def _const_value(node: Node) -> Fraction | None:
         if node.op == "**" and b.denominator == 1:
             if a == 0 and b < 0:
                 return None
+            if abs(int(b)) * _bits(a) > 2 * MAX_CONST_BITS:
+                raise _ConstTooBig
             return a ** int(b)
         return None
     return None
@@ -157,6 +179,13 @@ class _Builder:
         self.names: set[str] = set()
 
     def build(self, node: ast.AST, depth: int) -> Node:
+        try:
+            return self._build(node, depth)
+        except _ConstTooBig:
+            raise ExprError(f"constant too large to keep exactly (more than {MAX_CONST_BITS} bits)",
+                            _describe(node, self.source), _col(node)) from None
+
+    def _build(self, node: ast.AST, depth: int) -> Node:
         self.count += 1
         if self.count > MAX_NODES:
             raise ExprError(f"expression too large (more than {MAX_NODES} nodes)", col=_col(node))
@@ -372,3 +401,94 @@ def walk(node: Node):
             stack.append(n.arg)
         elif isinstance(n, BinOp):
             stack.extend((n.right, n.left))
+
+
+# ---------------------------------------------------------------------------
+# Derivative size estimate (a static bound on the work of differentiating)
+# ---------------------------------------------------------------------------
+
+_SIZE_CAP = 10 ** 30   # counts are clipped here; anything near it is rejected anyway
+
+
+def derivative_size(node: Node, variables: frozenset[str] | set[str]) -> tuple[int, int, int, int]:
+    """Estimated total size (tree nodes) of the 0th to 3rd derivatives of ``node``,
+    all ``variables`` merged into one direction and every derivative expanded into a
+    sum of products (Leibniz and Faà di Bruno rules, no cancellation).
+
+    With all variables merged, the estimate for order k sums the sizes of all mixed
+    partials of order k, so a Hessian of m² dense entries counts m² times, while a
+    separable sum counts each of its terms once.  It over-estimates (no like terms are
+    collected) and is computed in one pass over the tree, without SymPy: it bounds the
+    work of :func:`symbolic.derive.derive` before that work starts."""
+    variables = frozenset(variables)
+    memo: dict[int, tuple[tuple[int, ...], tuple[int, ...]]] = {}
+    stack: list[tuple[Node, bool]] = [(node, False)]
+    while stack:
+        n, expanded = stack.pop()
+        if id(n) in memo:
+            continue
+        kids = ([n.arg] if isinstance(n, (Neg, Call)) else
+                [n.left, n.right] if isinstance(n, BinOp) else [])
+        if not expanded and any(id(k) not in memo for k in kids):
+            stack.append((n, True))
+            stack.extend((k, False) for k in kids)
+            continue
+        if isinstance(n, Num):
+            r = ((1, 0, 0, 0), (1, 0, 0, 0))
+        elif isinstance(n, Name):
+            r = ((1, 1, 0, 0), (1, 1, 0, 0)) if n.id in variables else ((1, 0, 0, 0), (1, 0, 0, 0))
+        elif isinstance(n, Neg):
+            r = memo[id(n.arg)]
+        elif isinstance(n, Call):
+            r = _size_call(memo[id(n.arg)], None)
+        else:
+            a, b = memo[id(n.left)], memo[id(n.right)]
+            if n.op in ("+", "-"):
+                r = (tuple(min(x + y, _SIZE_CAP) for x, y in zip(a[0], b[0])),
+                     tuple(min(x + y, _SIZE_CAP) for x, y in zip(a[1], b[1])))
+            elif n.op == "*":
+                r = _size_mul(a, b)
+            elif n.op == "/":
+                r = _size_mul(a, _size_call(b, Fraction(-1)))
+            else:
+                try:
+                    c = _const_value(n.right)
+                except _ConstTooBig:  # pragma: no cover - rejected by the parser
+                    c = None
+                r = (_size_call(a, c) if c is not None
+                     else _size_call(_size_mul(b, _size_call(a, None)), None))  # exp(b log a)
+        memo[id(n)] = r
+    return memo[id(node)][1]  # type: ignore[return-value]
+
+
+def _size_mul(a, b):
+    (na, za), (nb, zb) = a, b
+    N, Z = [1], [za[0] + zb[0] + 1]
+    for k in range(1, 4):
+        N.append(min(sum(math.comb(k, j) * na[j] * nb[k - j] for j in range(k + 1)), _SIZE_CAP))
+        Z.append(min(sum(math.comb(k, j) * (za[j] * nb[k - j] + na[j] * zb[k - j])
+                         for j in range(k + 1)), _SIZE_CAP))
+    return tuple(N), tuple(Z)
+
+
+def _size_call(u, c: Fraction | None):
+    """f(u) for a function f whose derivatives have the size of u plus a constant;
+    f(u) = u**c with a non-negative integer c has f^(j) = 0 for j > c."""
+    (_, n1, n2, n3), (z0, z1, z2, z3) = u
+    F = z0 + 2
+    if not (n1 or n2 or n3):
+        return (1, 0, 0, 0), (F, 0, 0, 0)
+
+    def ok(j):
+        return not (c is not None and c >= 0 and c.denominator == 1 and j > c)
+
+    N1 = n1 if ok(1) else 0
+    Z1 = n1 * F + z1 if ok(1) else 0
+    N2 = (n1 * n1 if ok(2) else 0) + (n2 if ok(1) else 0)
+    Z2 = (n1 * n1 * F + 2 * n1 * z1 if ok(2) else 0) + (n2 * F + z2 if ok(1) else 0)
+    N3 = (n1 ** 3 if ok(3) else 0) + (3 * n1 * n2 if ok(2) else 0) + (n3 if ok(1) else 0)
+    Z3 = ((n1 ** 3 * F + 3 * n1 * n1 * z1 if ok(3) else 0)
+          + (3 * (n1 * n2 * F + z1 * n2 + n1 * z2) if ok(2) else 0)
+          + (n3 * F + z3 if ok(1) else 0))
+    cap = lambda v: min(v, _SIZE_CAP)  # noqa: E731
+    return (1, cap(N1), cap(N2), cap(N3)), (F, cap(Z1), cap(Z2), cap(Z3))

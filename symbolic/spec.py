@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from .expr import FUNCTIONS, CONSTANTS, ExprError, Parsed, parse
+from .expr import FUNCTIONS, CONSTANTS, ExprError, Parsed, derivative_size, parse
 
 C_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 C_KEYWORDS = frozenset(
@@ -26,6 +26,16 @@ MAX_DIM = 64
 TIME, INDEX = "t", "i"
 POTENTIAL_NAMES = ("r", "d", "R")
 INTEGRATORS = ("euler", "implicit-sgn", "implicit-sgn-coupled")
+# Static bound on the work of ``symbolic.derive.derive`` (units: estimated expression
+# nodes of the 2nd and 3rd derivatives, see :func:`symbolic.expr.derivative_size`, plus
+# 4 m^3 for the m^3 entries of dH/dt).  About 20 us of SymPy time per unit on a 2-core
+# machine: the limit keeps every accepted spec's derivation under about a minute.
+MAX_DERIVE_WORK = 2_000_000
+# an agent whose cost uses the index i is instantiated from its template one by one
+# (substituting i in every term): measured at about 3 units per unit of the template's
+# work plus a fixed 300 per agent (1000 agents of a paper-like cost take about 13 s)
+INSTANTIATE_WORK = 3
+INSTANTIATE_BASE = 300
 
 
 class SpecError(ValueError):
@@ -219,7 +229,42 @@ def parse_spec(text: str) -> Problem:
         raise SpecError("", f"invalid TOML: {exc}") from None
     except RecursionError:
         raise SpecError("", "invalid TOML: nested too deeply") from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits (int() limit)
+        raise SpecError("", f"invalid TOML: {exc}") from None
     return problem_from_dict(data, source=text)
+
+
+def _too_complex(work: int) -> str:
+    return (f"too complex to differentiate: its derivatives up to order 3 would have about "
+            f"{float(work):.2g} terms (limit {float(MAX_DERIVE_WORK):.2g}); simplify the "
+            f"expression (fewer nested functions or multiplied factors)")
+
+
+def _check_derive_work(costs: list[Parsed], m: int, N: int, variables: set[str]) -> None:
+    """SpecError if deriving the costs would exceed MAX_DERIVE_WORK (see there)."""
+    total, per_template = 0.0, {}
+    users: dict[int, list[int]] = {}
+    for i, parsed in enumerate(costs, start=1):
+        users.setdefault(id(parsed), []).append(i)
+        if id(parsed) in per_template:
+            continue
+        z = derivative_size(parsed.tree, variables)
+        work = z[2] + z[3] + 4 * m ** 3
+        key = "cost" if i == 1 or parsed is costs[0] else f"agent.{i}.cost"
+        if work > MAX_DERIVE_WORK:
+            raise SpecError(key, _too_complex(work))
+        per_template[id(parsed)] = (parsed, work)
+    for key_id, (parsed, work) in per_template.items():
+        total += work
+        if INDEX in parsed.names:
+            total += (INSTANTIATE_WORK * work + INSTANTIATE_BASE) * len(users[key_id])
+    if total > MAX_DERIVE_WORK:
+        n_i = sum(len(users[k]) for k, (p, _) in per_template.items() if INDEX in p.names)
+        why = (f"{n_i} agents whose cost uses the agent index i are derived one by one"
+               if n_i else f"{len(per_template)} different costs are derived one by one")
+        raise SpecError("agents", f"derivation too large: {why} (about {total:.2g} units of "
+                                  f"work, limit {float(MAX_DERIVE_WORK):.2g}); use fewer agents, "
+                                  f"fewer different costs or simpler ones")
 
 
 def problem_from_dict(data: dict, source: str = "") -> Problem:
@@ -271,6 +316,8 @@ def problem_from_dict(data: dict, source: str = "") -> Problem:
         _check_keys(sub, {"cost"}, key)
         costs[int(k) - 1] = _expression(_string(sub, "cost", key), f"{key}.cost", names)
 
+    _check_derive_work(costs, len(state_t), N, names - {INDEX})
+
     g = _table(data, "gains")
     _check_keys(g, {"alpha", "beta", "tau"}, "gains")
     alpha = _number(g, "alpha", "gains", nonneg=True)
@@ -305,6 +352,10 @@ def problem_from_dict(data: dict, source: str = "") -> Problem:
             _expression(_string(pot, "initial", "swarm.potential"), "swarm.potential.initial", pn),
             _expression(_string(pot, "other", "swarm.potential"), "swarm.potential.other", pn),
         )
+        for which, parsed in (("initial", potential.initial), ("other", potential.other)):
+            z = derivative_size(parsed.tree, {"r"})
+            if z[2] + z[3] > MAX_DERIVE_WORK:
+                raise SpecError(f"swarm.potential.{which}", _too_complex(z[2] + z[3]))
     else:
         raise SpecError("swarm.potential", "must be a string or a table")
     swarm = Swarm(R, d, potential)
