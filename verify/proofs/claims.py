@@ -1,0 +1,105 @@
+"""The records the proof checks produce.
+
+A :class:`Claim` is one step of a proof of the paper (Theorem ``theoremswarm``,
+Theorem ``theoremswarmdouble`` or a Remark), checked mechanically:
+
+* ``verdict`` is ``"proved"`` (a SymPy difference reduced to 0 for every N, m tested,
+  or an inequality reduced to known ones with the reduction checked symbolically),
+  ``"refuted"`` (a counterexample confirmed exactly / with ``evalf(50)``),
+  ``"numerical"`` (holds at K sampled points, not proved), ``"assumed"`` (a hypothesis
+  or definition the proof uses) or ``"not applicable"`` (the user's spec does not meet
+  a premise the step needs; the reason is in ``evidence``).
+* ``correction`` is set when a refuted step was repaired by a small change, with the
+  verdict of the corrected step and of the steps that depend on it.
+* ``counterexample`` carries the numbers (re-checkable with
+  :func:`verify.proofs.checks.recheck`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+PROVED = "proved"
+REFUTED = "refuted"
+NUMERICAL = "numerical"
+ASSUMED = "assumed"
+NOT_APPLICABLE = "not applicable"
+VERDICTS = (PROVED, REFUTED, NUMERICAL, ASSUMED, NOT_APPLICABLE)
+
+THEOREMS = ("theoremswarm", "theoremswarmdouble", "remark-after-theoremswarm",
+            "Remarkboundsingle", "Remarksingle2", "remark-after-theoremswarmdouble")
+
+
+@dataclass(frozen=True)
+class Counterexample:
+    """Numbers a reader can plug in.  ``check`` names the builder of the claimed
+    relation (``lhs rel rhs``) and ``variant`` the options it was called with, so the
+    same expressions can be rebuilt and re-evaluated exactly."""
+
+    check: str
+    variant: tuple[tuple[str, object], ...]
+    N: int
+    m: int
+    values: tuple[tuple[str, str], ...]
+    relation: str            # "==", "<=", "<", "finite", "infinite", "typed"
+    lhs: str
+    rhs: str
+    source: str = "generic"  # "generic" or "spec <name>"
+    note: str = ""
+
+    def describe(self) -> str:
+        vals = ", ".join(f"{k}={v}" for k, v in self.values)
+        rel = {"==": "=", "<=": "≤", "<": "<"}.get(self.relation, self.relation)
+        head = f"N={self.N}, m={self.m}" + (f", {vals}" if vals else "")
+        if self.relation == "typed":
+            return f"{head}: {self.lhs}"
+        if self.relation in ("finite", "infinite"):
+            return f"{head}: claimed {self.relation}, got {self.lhs}" + \
+                (f" ({self.note})" if self.note else "")
+        return f"{head}: claimed lhs {rel} rhs, got lhs = {self.lhs}, rhs = {self.rhs}" + \
+            (f" ({self.note})" if self.note else "")
+
+
+@dataclass(frozen=True)
+class Correction:
+    """A small change that repairs a refuted step."""
+
+    change: str
+    verdict: str                                   # verdict of the corrected step
+    downstream: tuple[tuple[str, str], ...]        # (claim id, verdict after the change)
+    complete: bool                                 # step and every dependent step hold
+    evidence: str = ""
+    tried: tuple[tuple[str, str], ...] = ()        # other candidates and their outcome
+
+
+@dataclass(frozen=True)
+class Claim:
+    theorem: str
+    step: str
+    claim: str
+    hypotheses: tuple[str, ...]
+    verdict: str
+    evidence: str
+    correction: Correction | None
+    downstream: tuple[str, ...]
+    id: str = ""
+    counterexample: Counterexample | None = None
+    checker: str = ""
+
+    def __post_init__(self):
+        if self.verdict not in VERDICTS:
+            raise ValueError(f"verdict: must be one of {VERDICTS}, got {self.verdict!r}")
+
+
+@dataclass(frozen=True)
+class CheckResult:
+    """What one checker returns."""
+
+    verdict: str
+    evidence: str
+    counterexample: Counterexample | None = None
+    cases: tuple[tuple[int, int, str], ...] = field(default=())
+
+    @property
+    def holds(self) -> bool:
+        return self.verdict in (PROVED, NUMERICAL)
