@@ -101,6 +101,16 @@ def _derivations(root: Path) -> dict[str, object]:
 
 
 def run(check: bool, root: Path = ROOT, out=sys.stdout) -> int:
+    if check:
+        return _run(check, root, out, root / "generated")
+    # generated/ is updated in a temporary sibling copy and swapped in at the end, so an
+    # interrupted or failing run never leaves it partly overwritten (verify.atomic)
+    from verify.atomic import atomic_output
+    with atomic_output(root / "generated", copy_existing=True) as tmp:
+        return _run(check, root, out, tmp)
+
+
+def _run(check: bool, root: Path, out, base: Path) -> int:
     ders = None
     bad: list[str] = []
     for backend in BACKENDS:
@@ -118,7 +128,7 @@ def run(check: bool, root: Path = ROOT, out=sys.stdout) -> int:
                 for d in differences(files, committed(t.folder)):
                     bad.append(f"{rel}/{d}")
             else:
-                changed = write(t.folder, files)
+                changed = write(base / t.folder.relative_to(root / "generated"), files)
                 print(f"{rel}: {len(files)} files, {len(changed)} rewritten", file=out)
     if check:
         if bad:

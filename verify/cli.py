@@ -97,17 +97,21 @@ def cmd_codegen(args) -> int:
     from codegen import CodegenError
     from codegen.emit import generate
     from symbolic.derive import derive
+    from verify.atomic import OutputError, atomic_output
 
     problem = load_spec(args.spec)
     out = Path(args.o)
     if out.exists() and not out.is_dir():
         raise UsageError(f"-o: {out} exists and is not a directory")
     try:
-        paths = generate(derive(problem), out, backend=args.backend)
+        with atomic_output(out, force=args.force) as tmp:   # all files or none
+            paths = generate(derive(problem), tmp, backend=args.backend)
     except CodegenError as exc:
         raise UsageError(f"codegen ({args.backend}): {exc}") from None
+    except OutputError as exc:
+        raise UsageError(f"-o: {exc}") from None
     for p in paths:
-        print(p)
+        print(out / p.relative_to(tmp))
     return 0
 
 
@@ -122,8 +126,12 @@ def cmd_simulate(args) -> int:
         if val is not None and not (val > 0 and val < float("inf")):
             raise UsageError(f"--{name.replace('_', '-')}: must be a finite number > 0, got {val}")
     problem = with_overrides(problem, t_end=args.t_end, dt=args.dt, integrator=args.integrator)
+    from verify.atomic import OutputError, atomic_output
     try:
-        r = run_spec(problem, Path(args.out), backend=args.backend, log=stderr_log)
+        with atomic_output(Path(args.out), force=args.force) as tmp:   # all files or none
+            r = run_spec(problem, tmp, backend=args.backend, log=stderr_log)
+    except OutputError as exc:
+        raise UsageError(f"--out: {exc}") from None
     except (InitialStateError, ValueError) as exc:
         raise UsageError(str(exc)) from None
     print(summary_table([r]))
@@ -168,8 +176,12 @@ def cmd_check(args) -> int:
 
 
 def cmd_paper(args) -> int:
+    from verify.atomic import OutputError
     from verify.paper import run_paper
-    return run_paper(Path(args.out), quick=args.quick)
+    try:
+        return run_paper(Path(args.out), quick=args.quick, force=args.force)
+    except OutputError as exc:
+        raise UsageError(f"--out: {exc}") from None
 
 
 # ---------------------------------------------------------------------------
@@ -210,6 +222,8 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("spec")
     g.add_argument("-o", required=True, metavar="DIR", help="output directory (created if missing)")
     g.add_argument("--backend", choices=("sympy", "casadi"), default="sympy")
+    g.add_argument("--force", action="store_true",
+                   help="replace DIR if it exists and is not empty (build caches never need it)")
     g.set_defaults(func=cmd_codegen)
 
     s = sub.add_parser("simulate", help="simulate the closed loop in C; metrics.json and plots",
@@ -223,6 +237,8 @@ def build_parser() -> argparse.ArgumentParser:
                    default=None, help="override simulation.integrator")
     s.add_argument("--backend", choices=("sympy", "casadi"), default="sympy",
                    help="C backend for the controller (default sympy)")
+    s.add_argument("--force", action="store_true",
+                   help="replace DIR if it exists and is not empty (build caches never need it)")
     s.set_defaults(func=cmd_simulate)
 
     c = sub.add_parser("check", help="check every step of both proofs and the gain condition",
@@ -246,6 +262,9 @@ def build_parser() -> argparse.ArgumentParser:
                                     "of Section V and write a report with figures.")
     pp.add_argument("--out", default="out/paper", help="output directory (default out/paper)")
     pp.add_argument("--quick", action="store_true", help="short horizon (for smoke tests)")
+    pp.add_argument("--force", action="store_true",
+                    help="replace the output directory if it exists and is not empty "
+                         "(build caches never need it)")
     pp.set_defaults(func=cmd_paper)
 
     for module in _COMMAND_MODULES:

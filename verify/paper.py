@@ -31,8 +31,23 @@ def extra_sections(result) -> str:
     return check_report_markdown(result.derivation, result)
 
 
-def run_paper(out: Path, quick: bool = False) -> int:
-    out = Path(out)
+def run_paper(out: Path, quick: bool = False, force: bool = False) -> int:
+    """Everything is written into a temporary sibling of ``out`` and swapped in at the
+    end (verify.atomic): an interrupted run leaves the previous report intact.  A
+    non-empty ``out`` is only replaced with ``force``."""
+    from verify.atomic import atomic_output
+    final = Path(out)
+    with atomic_output(final, force=force) as out:
+        results = _run_paper(out, quick)
+    print(summary_table(results))
+    findings = findings_text(results)
+    if findings:
+        print("\nwhere the runs disagree with the paper's claims:\n" + findings)
+    print(f"\nreport: {final / 'report.md'}")
+    return 0
+
+
+def _run_paper(out: Path, quick: bool) -> list:
     out.mkdir(parents=True, exist_ok=True)
     results, sections = [], []
     for fname, title in EXAMPLES:
@@ -51,9 +66,4 @@ def run_paper(out: Path, quick: bool = False) -> int:
             "claims: where they disagree with the paper, the report says so.",
             "```\n" + summary_table(results) + "\n```"]
     (out / "report.md").write_text("\n\n".join(head + sections) + "\n")
-    print(summary_table(results))
-    findings = findings_text(results)
-    if findings:
-        print("\nwhere the runs disagree with the paper's claims:\n" + findings)
-    print(f"\nreport: {out / 'report.md'}")
-    return 0
+    return results
