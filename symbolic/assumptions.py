@@ -15,7 +15,7 @@ arithmetic), ``certified`` (interval arithmetic, branch and bound), ``sampled``
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import sympy as sp
@@ -45,6 +45,7 @@ class AssumptionReport:
     sigma: sp.Expr | None
     g: tuple[sp.ImmutableMatrix, ...] | None
     applies: dict = field(default_factory=dict)  # theorem label -> (bool, reasons)
+    diagnoses: tuple = ()  # symbolic.diagnostics.Diagnosis: where and why a premise fails
 
     def render_text(self) -> str:
         lines = ["assumptions (region |x_k| <= x_box, t in [0, t_end]):"]
@@ -56,6 +57,9 @@ class AssumptionReport:
         for thm, (ok, reasons) in self.applies.items():
             lines.append(f"  Theorem {thm}: " + ("premises on the costs hold" if ok else
                          "does NOT apply to these costs: " + "; ".join(reasons)))
+        if self.diagnoses:
+            lines.append("diagnoses:")
+            lines += [f"  {d.line()}" for d in self.diagnoses]
         return "\n".join(lines)
 
     def to_dict(self) -> dict:
@@ -64,6 +68,7 @@ class AssumptionReport:
             "sigma": None if self.sigma is None else str(self.sigma),
             "g": None if self.g is None else [[str(e) for e in g] for g in self.g],
             "applies": {k: {"applies": ok, "reasons": r} for k, (ok, r) in self.applies.items()},
+            "diagnoses": [d.to_dict() for d in self.diagnoses],
         }
 
 
@@ -293,4 +298,6 @@ def check_assumptions(der: Derivation) -> AssumptionReport:
         reasons.append("the potential violates Definition defswarm")
     ok = not reasons
     thm = "theoremswarm" if der.problem.dynamics == "single" else "theoremswarmdouble"
-    return AssumptionReport(tuple(verdicts), sigma, g, {thm: (ok, reasons)})
+    report = AssumptionReport(tuple(verdicts), sigma, g, {thm: (ok, reasons)})
+    from .diagnostics import diagnose
+    return replace(report, diagnoses=diagnose(der, report))
