@@ -318,9 +318,52 @@ def run_sweep_bench(out: Path, seeds: int = SWEEP_SEEDS, grid: str = SWEEP_GRID)
         cells += [f"{_num(idx[(a, b)]['center_error_tail_median']):.3g}" for a in alphas]
         share = min(_num(idx[(a, b)]["share_ok"]) for a in alphas)
         lines.append(f"| {b:.3g} | " + " | ".join(cells) + f" | {share:.2f} |")
-    lines += ["", f"Heat maps: `{out}/heatmap_*.png` (not committed; re-made by "
-              f"`python -m bench.run_all --sweep`).", ""]
+    lines += ["", *boundary_lines(summary, bound, sampled)]
+    shown = out.relative_to(ROOT) if out.is_relative_to(ROOT) else out
+    lines += ["", f"Heat maps: `{shown}/heatmap_*.png` (not committed; re-made by "
+              f"`python -m bench.run_all --sweep-only`).", ""]
     return "\n".join(lines)
+
+
+def boundary_lines(summary: list[dict], bound: dict, sampled: float) -> list[str]:
+    """Where the formation is reached on the grid, beside the gain condition's bounds."""
+    W = [_num(s["W_tail_median"]) for s in summary]
+    floor = min(w for w in W if math.isfinite(w))
+    alphas = sorted({_num(s["alpha"]) for s in summary})
+    parts = []
+    for a in alphas:
+        reach = sorted(_num(s["beta"]) for s in summary
+                       if _num(s["alpha"]) == a and _num(s["W_tail_median"]) <= 1.1 * floor)
+        below = [_num(s["beta"]) for s in summary if _num(s["alpha"]) == a
+                 and _num(s["W_tail_median"]) > 1.1 * floor and (not reach or _num(s["beta"]) < reach[0])]
+        parts.append(f"alpha = {a:g}: " + (f"from beta = {reach[0]:.3g}" if reach else "nowhere")
+                     + (f" (not at beta = {', '.join(f'{b:.3g}' for b in below)})" if below else ""))
+    betas = sorted({_num(s["beta"]) for s in summary})
+    ce = {b: [_num(s["center_error_tail_median"]) for s in summary if _num(s["beta"]) == b]
+          for b in betas}
+    ce_lo = max(ce[betas[0]])
+    ce_rest = min(min(v) for b, v in ce.items() if b != betas[0]) if len(betas) > 1 else math.nan
+    conn = min(_num(s["share_connected"]) for s in summary)
+    coll = min(_num(s["share_collision_free"]) for s in summary)
+    first = [r for r in (_first_reach(summary, a, floor) for a in alphas) if r is not None]
+    verdict = ("sufficient, not necessary: the formation is reached below it"
+               if first and max(first) < sampled else "not contradicted by the runs")
+    return [f"Formation reached (median tail W within 10% of its grid minimum "
+            f"{floor:.3g}): {'; '.join(parts)}.",
+            "",
+            f"The gain condition of Theorem theoremswarm asks beta >= {sampled:.3g} along "
+            f"these runs and beta >= {bound['certified']:.3g} certified over the theorem's "
+            f"region; on this grid it is {verdict}.  Median tail centre error: at most "
+            f"{ce_lo:.3g} at beta = {betas[0]:.3g}, at least {ce_rest:.3g} at every larger "
+            f"beta of the grid (with explicit Euler the sign term moves the centre by up to "
+            f"beta dt per step; not examined further here).  Smallest share of runs that "
+            f"kept every initial edge: {conn:.2f}; without collision: {coll:.2f}."]
+
+
+def _first_reach(summary, a, floor):
+    reach = sorted(_num(s["beta"]) for s in summary
+                   if _num(s["alpha"]) == a and _num(s["W_tail_median"]) <= 1.1 * floor)
+    return reach[0] if reach else None
 
 
 def _num(s) -> float:
