@@ -260,10 +260,8 @@ def test_killed_simulate_keeps_previous_output_and_next_run_cleans_up(tmp_path):
     proc.wait()
     assert snapshot(out) == before     # SIGKILL: nothing to clean up with, still intact
     assert new.exists()
-    proc = _spawn(["simulate", str(SINGLE), "--out", str(out), "--force", "--t-end", "0.2",
-                   "--dt", "1e-3"], tmp_path)
-    _, err = proc.communicate(timeout=300)
-    assert proc.returncode == 0, err
+    assert main(["simulate", str(SINGLE), "--out", str(out), "--force", "--t-end", "0.2",
+                 "--dt", "1e-3"]) == 0
     files = snapshot(out)
     assert "metrics.json" in files and "a.txt" not in files
     assert any(k.startswith("build/libtvsim_paper_single-") for k in files)
