@@ -15,7 +15,8 @@
  *     outputs, except where a comparison selects a branch: sgn(NaN) = 0, and the
  *     non-initial potential tests r < R, which is false for NaN, so a NaN rel there
  *     gives gradient 0 and value V(R).  A NaN in x, v, t or rel_v (double) or in an
- *     initial pair's rel makes u NaN.
+ *     initial pair's rel makes u NaN.  rel = 0 (coincident agents, r = 0, where V
+ *     is singular) gives a non-finite potential (+inf or NaN) and a NaN gradient.
  * Link with -lm.
  */
 #ifndef PAPER_SINGLE_H_TVSWARM

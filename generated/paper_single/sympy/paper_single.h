@@ -23,6 +23,8 @@
  *     the outputs, except where a comparison selects a branch: sgn(NaN) = 0, and a
  *     comparison with NaN is false, so a piecewise term takes its last branch (e.g.
  *     the non-initial potential gradient at a NaN rel is 0).
+ *   - rel = 0 (coincident agents, r = 0, where V is singular) gives a non-finite
+ *     potential (+inf or NaN) and a NaN potential gradient; never a crash.
  *
  * Compiled-in constants
  *   The #defines below are the spec's values.  tau, R and d are folded into the
