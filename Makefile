@@ -15,7 +15,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/tvswarm paper --out out/paper
+	$(BIN)/tvswarm paper --out out/paper --force
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
