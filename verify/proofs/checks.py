@@ -17,6 +17,7 @@ import random
 from dataclasses import dataclass, field
 
 import mpmath
+from sympy.core.function import AppliedUndef
 from typing import Callable, Iterable
 
 import sympy as sp
@@ -146,7 +147,7 @@ def _fails(built: Built, lv, rv) -> bool:
 
 def _hyps_ok(built: Built, model, point) -> bool:
     for h in built.hyps:
-        val = sp.sympify(M.evaluate(h, model, point))
+        val = M.as_expr(M.evaluate(h, model, point))
         if val.is_Rational:
             if val < 0:
                 return False
@@ -181,6 +182,14 @@ def _used(built: Built, model, point) -> M.Point:
                    {key: v for key, v in point.gvals.items() if key in gs})
 
 
+def _uses_potential(built: Built) -> bool:
+    for e in (built.lhs, built.rhs, *built.hyps):
+        if isinstance(e, sp.Basic) and any(a.func.__name__.startswith("V")
+                                           for a in e.atoms(AppliedUndef)):
+            return True
+    return False
+
+
 def _make_cx(name, variant, model, built, point, note="") -> Counterexample:
     lv, rv = _eval_sides(built, model, point)
     point = _used(built, model, point)
@@ -188,7 +197,13 @@ def _make_cx(name, variant, model, built, point, note="") -> Counterexample:
         check=name, variant=tuple(sorted(variant.items())), N=model.N, m=model.m,
         values=point.items(), relation=built.rel, lhs=M.as_str(lv),
         rhs="" if rv is None else M.as_str(rv), source=model.source,
-        note=note or built.note)
+        note=note or built.note,
+        potential=model.potential.name if _uses_potential(built) else "")
+
+
+def _passed(log) -> str:
+    ok = [(N, m) for N, m, s in log if s in ("zero", "certified", "limit", "assumptions")]
+    return f"holds for {cases_text(ok)}; " if ok else ""
 
 
 def run_check(ctx: Ctx, name: str, variant: dict | None = None, cases=None,
@@ -207,6 +222,7 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
     fn = BUILDERS[name]
     log = []
     sampled = 0
+    notes: dict = {}
     for N, m in cases:
         model = ctx.model(N, m, **{k: variant[k] for k in MODEL_KEYS if k in variant})
         try:
@@ -220,6 +236,12 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
                                         f"not defined: {exc}", cx, tuple(log))
         status = None
         slow = None      # the full symbolic test, run only if no counterexample is found
+        if built.rel in ("==", "<=", "<") and _constant(built.lhs) and _constant(built.rhs):
+            lv, rv = _eval_sides(built, model, M.Point())
+            if _fails(built, lv, rv):
+                cx = _make_cx(name, variant, model, built, M.Point())
+                return CheckResult(REFUTED, f"{_passed(log)}refuted at N={N}, m={m}: "
+                                            f"{cx.describe()}", cx, tuple(log))
         if built.rel == "==" and built.symbolic:
             lhs = sp.ImmutableMatrix(built.lhs) if isinstance(built.lhs, sp.MatrixBase) else built.lhs
             rhs = sp.ImmutableMatrix(built.rhs) if isinstance(built.rhs, sp.MatrixBase) else built.rhs
@@ -241,10 +263,12 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
                 status = "limit"
             else:
                 cx = _make_cx(name, variant, model, built, M.Point())
-                return CheckResult(REFUTED, f"refuted at N={N}, m={m}: {cx.describe()}", cx,
-                                   tuple(log))
+                return CheckResult(REFUTED, f"{_passed(log)}refuted at N={N}, m={m}: "
+                                            f"{cx.describe()}", cx, tuple(log))
         if status in ("zero", "limit", "assumptions"):
             log.append((N, m, status))
+            if built.note:
+                notes[built.note] = None
             continue
 
         def residual(p, built=built, model=model):
@@ -266,12 +290,15 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
             if built.fix is not None:
                 point = built.fix(point)
             cx = _make_cx(name, variant, model, built, point)
-            return CheckResult(REFUTED, f"refuted at N={N}, m={m} (confirmed exactly / to 50 "
-                                        f"digits): {cx.describe()}", cx, tuple(log))
+            return CheckResult(REFUTED, f"{_passed(log)}refuted at N={N}, m={m} (confirmed "
+                                        f"exactly / to 50 digits): {cx.describe()}", cx,
+                               tuple(log))
         if slow is not None and M.full_equal(slow[1], slow[2]):
             status = slow[0]
             if status == "zero":
                 log.append((N, m, status))
+                if built.note:
+                    notes[built.note] = None
                 continue
         # numeric sampling (all points must satisfy the claim)
         rng = random.Random(seed + 1)
@@ -287,14 +314,21 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
                     lv, rv = _eval_sides(built, model, p)
                     if _fails(built, lv, rv):
                         cx = _make_cx(name, variant, model, built, p)
-                        return CheckResult(REFUTED, f"refuted at N={N}, m={m}: {cx.describe()}",
-                                           cx, tuple(log))
+                        return CheckResult(REFUTED, f"{_passed(log)}refuted at N={N}, m={m}: "
+                                                    f"{cx.describe()}", cx, tuple(log))
             except (ZeroDivisionError, ValueError, TypeError, KeyError):
                 continue
             good += 1
         sampled += good
         log.append((N, m, status or f"numerical:{good}"))
-    return _summarise(ctx, log, what, cases)
+        if built.note:
+            notes[built.note] = None
+    res = _summarise(ctx, log, what, cases)
+    if notes:
+        res = CheckResult(res.verdict, res.evidence + " | " + "; ".join(list(notes)[:2]),
+                          res.counterexample,
+                          res.cases)
+    return res
 
 
 _TOL = mpmath.mpf(10) ** -30
@@ -333,13 +367,18 @@ def _fast_fails(built: Built, model, point) -> bool:
     return False
 
 
+def _constant(e) -> bool:
+    return e is not None and isinstance(e, sp.Basic) and not e.free_symbols and \
+        not e.atoms(AppliedUndef)
+
+
 def _positive_by_assumptions(built: Built) -> bool:
     rhs = built.rhs
     items = list(rhs) if isinstance(rhs, sp.MatrixBase) else [rhs]
     lhs = built.lhs
     lhss = list(lhs) if isinstance(lhs, sp.MatrixBase) else [lhs] * len(items)
     for a, b in zip(lhss, items):
-        d = sp.sympify(b - a)
+        d = M.as_expr(b - a)
         if sp.count_ops(d) > 40:
             return False
         d = sp.factor(d)
@@ -372,8 +411,12 @@ def _summarise(ctx, log, what, cases) -> CheckResult:
                      f"for {cases_text(ass)}")
     if num:
         k = sum(n for *_, n in num)
-        parts.append(f"not reduced symbolically; holds at {k} sampled exact points for "
-                     f"{cases_text([(N, m) for N, m, _ in num])}")
+        if k:
+            parts.append(f"not reduced symbolically; holds at {k} sampled exact points for "
+                         f"{cases_text([(N, m) for N, m, _ in num])} (no counterexample found)")
+        else:
+            parts.append(f"not reduced symbolically and no sampled point met the hypotheses "
+                         f"for {cases_text([(N, m) for N, m, _ in num])}: not established")
     verdict = NUMERICAL if num else PROVED
     text = "; ".join(parts) + f" [{ctx.label}]"
     if what:
@@ -420,6 +463,9 @@ class Candidate:
     variant: dict
     # downstream: (claim id, builder name, extra variant) re-checked with the change
     downstream: tuple = ()
+    # the change does not depend on the spec: on a spec, also re-check downstream steps
+    # generically (a generic counterexample breaks the correction)
+    generic_downstream: bool = False
 
 
 def try_corrections(ctx: Ctx, step: str, candidates: Iterable[Candidate],
@@ -435,6 +481,11 @@ def try_corrections(ctx: Ctx, step: str, candidates: Iterable[Candidate],
             v = dict(cand.variant)
             v.update(extra)
             r = run_check(ctx, bname, v, cases)
+            if cand.generic_downstream and not ctx.generic and r.holds:
+                from .run import generic_ctx
+                rg = run_check(generic_ctx(), bname, v)
+                if not rg.holds:
+                    r = CheckResult(rg.verdict, "generic check: " + rg.evidence, rg.counterexample)
             down.append((cid, r.verdict, r))
         ok = res.holds and all(r.holds for _, _, r in down)
         score = (res.holds, sum(r.holds for _, _, r in down))

@@ -13,6 +13,13 @@ Theorem ``theoremswarmdouble`` or a Remark), checked mechanically:
   verdict of the corrected step and of the steps that depend on it.
 * ``counterexample`` carries the numbers (re-checkable with
   :func:`verify.proofs.checks.recheck`).
+
+Names in counterexamples: ``x{i}_{k}``, ``v{i}_{k}`` are coordinate k of the position and
+velocity of agent i (1-based; on a spec, k indexes the spec's ``state``), ``xd{i}_{k}`` /
+``vd{i}_{k}`` are ẋ and v̇ where a step leaves them free, ``g{i}_{k}(t)``,
+``g{i}_{k}'(t)``, ``g{i}_{k}''(t)`` the values of g_{i,k} and its t-derivatives at the
+instant considered, ``sigma, alpha, beta, tau, c, a`` the constants, ``t`` the time (only
+for a spec's own, explicit g).  V_ij and its derivatives are those of ``potential``.
 """
 
 from __future__ import annotations
@@ -46,11 +53,14 @@ class Counterexample:
     rhs: str
     source: str = "generic"  # "generic" or "spec <name>"
     note: str = ""
+    potential: str = ""      # the concrete V used for V_ij and its derivatives, if any
 
     def describe(self) -> str:
         vals = ", ".join(f"{k}={v}" for k, v in self.values)
         rel = {"==": "=", "<=": "≤", "<": "<"}.get(self.relation, self.relation)
         head = f"N={self.N}, m={self.m}" + (f", {vals}" if vals else "")
+        if self.potential:
+            head += f" [potential: {self.potential}]"
         if self.relation == "typed":
             return f"{head}: {self.lhs}"
         if self.relation in ("finite", "infinite"):

@@ -23,6 +23,7 @@ from .checks import Built, Candidate, IllTyped, NotApplicable, builder
 from .model import BETA, CONST, SIGMA, T, Pi, dot, kron, norm1, norm2, norm2sq, sgn_vec, stack
 
 ALPHA_POS = sp.Symbol("alpha", positive=True)
+GRAPH_NOTE = "graph: complete graph K_N (every pair within R is a neighbour)"
 
 
 def _need_premise(model):
@@ -336,7 +337,7 @@ def b_dw_eq3(model, pot_sign="-", printed_factor=sp.Rational(1, 2), **_):
                               + M.kron(Pi(model.N), sp.eye(model.m)) * Phi(model))
     pf = sp.Rational(1, model.N) if printed_factor == "1/N" else printed_factor
     lhs = 2 * pf * _pair_sum(model, 1, both=False) + dot(e, edot)
-    return lhs, final_Wdot(model, G)
+    return Built(lhs, final_Wdot(model, G), note=GRAPH_NOTE)
 
 
 def _phi_zero_proposal(model, eps_choices=(sp.Rational(1, 10), sp.Rational(1, 100))):
@@ -364,12 +365,28 @@ def _phi_zero_proposal(model, eps_choices=(sp.Rational(1, 10), sp.Rational(1, 10
     return prop
 
 
+def _close_pair_proposal(model):
+    """Any model: agents 1 and 2 at distance 1/400 (huge potential gradients), the rest
+    spread within R, velocities v = −ε s, t random."""
+    def prop(rng):
+        p = M.random_point(model, rng)
+        for k in range(model.m):
+            p.sym[model.x[1][k]] = p.sym[model.x[0][k]] + (sp.Rational(1, 400) if k == 0 else 0)
+        eps = rng.choice([sp.Rational(1, 100), sp.Rational(1, 1000)])
+        for i in range(model.N):
+            s_val = M.fast_values(model.s(i), model, p)
+            for k in range(model.m):
+                p.sym[model.v[i][k]] = -eps * sp.Rational(int(round(float(s_val[k]) * 100)), 100)
+        return p
+    return prop
+
+
 @builder("double.dw_total")
 def b_dw_total(model, W_factor=None, **_):
     """Ẇ along the closed loop (W as printed, with 1/N) equals the last line of
     Eq. (dwswarmdbl)."""
     G = graph_of(model)
-    return Wdot_loop(model, G, W_factor), final_Wdot(model, G)
+    return Built(Wdot_loop(model, G, W_factor), final_Wdot(model, G), note=GRAPH_NOTE)
 
 
 # ----------------------------------------------------------------------------
@@ -411,6 +428,10 @@ def eigvalue_psd(G, lam) -> bool:
 
 
 def _sgnnorm_parts(model, G):
+    return M._cached(model, ("sgnnorm_parts", G), lambda: _sgnnorm_parts_(model, G))
+
+
+def _sgnnorm_parts_(model, G):
     e = eV(model)
     Dm = M.kron(G.D, sp.eye(model.m))
     y = sp.ImmutableMatrix(Dm.T * e)
@@ -492,16 +513,34 @@ def b_gain(model, W_factor=None, **_):
             p.sym[BETA] = M.rational_upper(val) + sp.Rational(1, 100)
         return p
     return Built(lhs, sp.S.Zero, "<=", hyps=hyps, fix=fix, certificate=cert,
-                 proposals=(_phi_zero_proposal(model),))
+                 proposals=(_phi_zero_proposal(model), _close_pair_proposal(model)),
+                 note=GRAPH_NOTE + f", λ₂ = {lam}")
 
 
-def min_lambda2(N: int) -> float:
-    """Smallest λ₂ over all labelled connected graphs on N nodes (numpy)."""
+def min_lambda2(N: int, seed: int = 0) -> tuple[float, str]:
+    """Smallest λ₂ over the connected graphs on N nodes: all labelled ones for N ≤ 5,
+    otherwise 400 random connected graphs (random spanning tree plus random edges)."""
     best = math.inf
-    for G in M.all_connected_graphs(N):
+    if N <= 5:
+        graphs = list(M.all_connected_graphs(N))
+        how = f"all {len(graphs)} labelled connected graphs"
+    else:
+        rng = np.random.default_rng(seed)
+        graphs = []
+        for _ in range(400):
+            order = rng.permutation(N)
+            edges = {tuple(sorted((int(order[k]), int(order[rng.integers(0, k)])))) for k in range(1, N)}
+            pairs = [(a, b) for a in range(N) for b in range(a + 1, N)]
+            for a, b in pairs:
+                if rng.random() < rng.random() * 0.5:
+                    edges.add((a, b))
+            graphs.append(M.Graph(N, tuple(sorted(edges))))
+        graphs.append(M.path_graph(N))
+        how = "400 random connected graphs and the path (Fiedler 1973: λ₂ ≥ 2(1 − cos(π/N)) for every connected graph)"
+    for G in graphs:
         L = np.array(G.L.tolist(), dtype=float)
         best = min(best, float(np.linalg.eigvalsh(L)[1]))
-    return best
+    return best, how
 
 
 @builder("double.eV_L2")
@@ -509,13 +548,13 @@ def b_eV_L2(model, alpha_zero=False, **_):
     """∫‖e_V‖² ≤ W(0)/(α λ_min): needs α > 0 and λ₂(L(t)) ≥ λ_min > 0; over connected
     graphs on N nodes λ₂ ≥ 2(1 − cos(π/N)) (path graph)."""
     lam_path = 2 * (1 - sp.cos(sp.pi / model.N))
-    lam_min = min_lambda2(model.N)
+    lam_min, how = min_lambda2(model.N)
     if lam_min < float(lam_path) - 1e-9:
         lam_path = sp.Rational(int(lam_min * 1e9), 10 ** 9)
-    a = sp.Integer(0) if alpha_zero else ALPHA_POS
+    a = sp.Integer(0) if alpha_zero else (model.alpha if model.source != "generic" else ALPHA_POS)
     return Built(sp.S.Zero, a * lam_path, "<",
-                 note=f"min λ₂ over all connected graphs on {model.N} nodes = {lam_min:.12g} "
-                      f"= 2(1 − cos(π/{model.N}))")
+                 note=f"min λ₂ over {how} on {model.N} nodes = {lam_min:.12g} "
+                      f"≥ 2(1 − cos(π/{model.N}))")
 
 
 # ----------------------------------------------------------------------------
@@ -621,7 +660,7 @@ def b_W1_total(model, S_sign=1, **_):
     _need_premise(model)
     G = graph_of(model)
     lhs = model.ddt(W1_double(model, S_sign), xdot=_xv(model), vdot=vdot_loop(model, G))
-    return lhs, -norm2sq(sum_grad(model))
+    return Built(lhs, -norm2sq(sum_grad(model)), note=GRAPH_NOTE)
 
 
 @builder("double.reduced")
@@ -646,7 +685,9 @@ def b_reduced(model, z_sign=1, **_):
         raise ValueError("reduced system not Hurwitz")  # pragma: no cover
     lhs = M.stack([Gd, Zd, sig * X + g, sig * sum_v(model) + gd])
     rhs = M.stack([-Gs + sig * Z, -sig * Gs, Gs, Gd])
-    return lhs, rhs
+    return Built(lhs, rhs, note=f"characteristic polynomial {sp.sstr(poly.as_expr())} has "
+                 "positive coefficients (Hurwitz for degree 2), so G, Z → 0 exponentially, and "
+                 "σΣv + Σġ = Ġ = σZ − G → 0; graph K_N")
 
 
 @builder("double.xvoptimal")
@@ -746,7 +787,7 @@ def claims(ctx):
     add(claim(ctx, "T2.cl.sum", T2, "closeloopswarm",
               "Summing the rows of Eq. (closeloopswarm) (as printed, ⊗I_m and '−' inserted) "
               "gives Σⱼv̇_j = Σⱼφ_j, as the per-agent loop does", ("closeloopswarm",),
-              "double.compact_sum", {}, downstream=("T2.W1.eq2",),
+              "double.compact_sum", {}, downstream=("T2.sumvdot",),
               pass_={"phi_proj": False},
               corrections=[Candidate("drop Π⊗I_m in the Φ term of Eq. (closeloopswarm)",
                                      {"phi_proj": False}, ())]))
@@ -796,7 +837,8 @@ def claims(ctx):
                                      (("T2.dw.eq2", "double.dw_eq2", {}),
                                       ("T2.dw.eq3", "double.dw_eq3", {})))]))
     add(claim(ctx, "T2.dw.eq2", T2, "dwswarmdbl",
-              "Eq. (dwswarmdbl) second equality (Lemma 3.1 of caoren12, V_ij = V_ji): "
+              "Eq. (dwswarmdbl) second equality (Lemma 3.1 of caoren12, V_ij = V_ji; the paper "
+              "cites it for the first equality, but it is this one that uses it): "
               "½ΣΣ(∂V_ij/∂e_Xiᵀe_Vi + ∂V_ij/∂e_Xjᵀe_Vj) = ΣΣ∂V_ij/∂e_Xiᵀe_Vi",
               ("defswarm-1 (V_ij = V_ji)",), "double.dw_eq2", {},
               downstream=("T2.dw.eq3",), fail={"symmetric": False}))
@@ -840,7 +882,7 @@ def claims(ctx):
     add(claim(ctx, "T2.L2", T2, "e_V in L2",
               "Integrating Ẇ ≤ −αe_Vᵀ(L⊗I)e_V ≤ −αλ₂‖e_V‖² gives e_V ∈ L2: needs α > 0 and "
               "λ₂(L(t)) bounded below (true while G(t) stays connected: λ₂ ≥ 2(1 − cos(π/N)))",
-              ("alpha>0", "connectivity"), "double.eV_L2", {}, downstream=("T2.barbalat",),
+              ("alpha>0", "connectivity"), "double.eV_L2", {}, downstream=("T2.H.barbalat",),
               fail={"alpha_zero": True}))
     add(claim(ctx, "T2.collision", T2, "defswarm item 2 (collision)",
               "V_ij bounded ⇒ no collision (Definition defswarm item 2)", ("defswarm-2",),

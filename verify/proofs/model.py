@@ -54,6 +54,21 @@ RVAR = sp.Symbol("r", positive=True)
 # canonical form
 # ---------------------------------------------------------------------------
 
+def as_expr(x) -> sp.Basic:
+    """A SymPy object for an internal value (never parses strings)."""
+    if isinstance(x, sp.Basic):
+        return x
+    if isinstance(x, bool):
+        raise TypeError("bool is not an expression")
+    if isinstance(x, int):
+        return sp.Integer(x)
+    if isinstance(x, Fraction):
+        return sp.Rational(x.numerator, x.denominator)
+    if isinstance(x, float):
+        return sp.Float(x)
+    raise TypeError(f"not an expression: {type(x).__name__}")
+
+
 _DERIV: dict[str, tuple[str, int]] = {}
 
 
@@ -115,7 +130,7 @@ def tidy(expr):
     canonical (sgn(−y) → −sgn(y)); no global expansion."""
     if isinstance(expr, sp.MatrixBase):
         return sp.ImmutableMatrix(expr.shape[0], expr.shape[1], [tidy(e) for e in expr])
-    out = sp.sympify(expr)
+    out = as_expr(expr)
     if out.has(sp.Subs):
         out = out.replace(_is_subs_of_derivative, _subs_to_func)
     return _fix_signs(out)
@@ -125,7 +140,7 @@ def canon(expr):
     """Canonical form used for 'reduces to 0': :func:`tidy`, then ``expand``."""
     if isinstance(expr, sp.MatrixBase):
         return sp.ImmutableMatrix(expr.shape[0], expr.shape[1], [canon(e) for e in expr])
-    expr = sp.sympify(expr)
+    expr = as_expr(expr)
     hit = _CANON.get(expr)
     if hit is not None:
         return hit
@@ -166,7 +181,7 @@ def prepare(expr):
     """Every sqrt(P)^k (P not a number) becomes r_P^k for a positive symbol r_P
     (one per expanded P, so the substitution is consistent); sgn, |·|, max arguments
     are made canonical.  The result is compared as a sparse polynomial in its atoms."""
-    expr = sp.sympify(expr)
+    expr = as_expr(expr)
     hit = _KEY.get(expr)
     if hit is not None:
         return hit
@@ -296,9 +311,14 @@ def is_equal(lhs, rhs, fast_only: bool = False) -> bool:
         if lhs.shape != rhs.shape:
             return False
         return all(is_equal(a, b, fast_only) for a, b in zip(lhs, rhs))
-    if poly_equal(lhs, rhs):
+    if _fast_poly_equal(lhs, rhs):
         return True
     return False if fast_only else full_equal(lhs, rhs)
+
+
+def _fast_poly_equal(lhs, rhs) -> bool:
+    from .fast import poly_equal as pe
+    return pe(as_expr(lhs), as_expr(rhs))
 
 
 def full_equal(lhs, rhs) -> bool:
@@ -335,8 +355,21 @@ def _scalar_zero(e: sp.Expr) -> bool:
 # matrices
 # ---------------------------------------------------------------------------
 
+_KRON: dict = {}
+
+
 def kron(a: sp.MatrixBase, b: sp.MatrixBase) -> sp.ImmutableMatrix:
-    return sp.ImmutableMatrix(sp.kronecker_product(sp.Matrix(a), sp.Matrix(b)))
+    """a ⊗ b (cached: the factors are small constant matrices)."""
+    key = (sp.ImmutableMatrix(a), sp.ImmutableMatrix(b))
+    hit = _KRON.get(key)
+    if hit is None:
+        A, B = key
+        rows = []
+        for i in range(A.rows):
+            for k in range(B.rows):
+                rows.append([A[i, j] * B[k, l] for j in range(A.cols) for l in range(B.cols)])
+        hit = _KRON[key] = sp.ImmutableMatrix(rows)
+    return hit
 
 
 def Pi(N: int) -> sp.ImmutableMatrix:
@@ -579,7 +612,7 @@ class Model:
                 back[fv[i][k]] = self.v[i][k]
 
         def one(e):
-            d = sp.diff(sp.sympify(e).xreplace(to_f), T)
+            d = sp.diff(as_expr(e).xreplace(to_f), T)
             return d.xreplace(back)
 
         if isinstance(expr, sp.MatrixBase):
@@ -793,7 +826,7 @@ def evaluate(expr, model: Model, point: Point, potential: Potential | None = Non
 
 def rational_upper(value, digits: int = 12) -> sp.Rational:
     """A rational number >= ``value`` (``value`` itself when it is rational)."""
-    value = sp.sympify(value)
+    value = as_expr(value)
     if value.is_Rational:
         return value
     scale = 10 ** digits
@@ -817,7 +850,7 @@ def nonzero(value) -> bool:
     """Exact (Rational) or 50-digit confirmation that ``value`` is not 0."""
     if isinstance(value, sp.MatrixBase):
         return any(nonzero(v) for v in value)
-    value = sp.sympify(value)
+    value = as_expr(value)
     if value.is_Rational:
         return value != 0
     n = sp.N(value, 50)
@@ -825,7 +858,7 @@ def nonzero(value) -> bool:
 
 
 def positive(value) -> bool:
-    value = sp.sympify(value)
+    value = as_expr(value)
     if value.is_Rational:
         return value > 0
     n = sp.N(value, 50)
@@ -833,7 +866,7 @@ def positive(value) -> bool:
 
 
 def as_str(value) -> str:
-    value = sp.sympify(value)
+    value = as_expr(value)
     if isinstance(value, sp.MatrixBase):
         return "[" + ", ".join(as_str(v) for v in value) + "]"
     if value.is_Rational:
@@ -846,21 +879,24 @@ def as_str(value) -> str:
 # ---------------------------------------------------------------------------
 
 def random_positions(model: Model, rng: random.Random, spread: Fraction | None = None,
-                     close: bool = False) -> dict:
+                     close: bool = False, line: bool = False) -> dict:
     """Positions with every pairwise distance in (0, R), rational coordinates.
-    ``close`` puts two agents very near each other (large potential gradients)."""
+    ``close`` puts two agents very near each other (large potential gradients);
+    ``line`` puts every agent on the first axis (rational distances: exact arithmetic)."""
     R = model.potential.R
     out = {}
+    m_eff = 1 if line else max(1, model.m)
     for _ in range(200):
         pts = []
-        box = spread if spread is not None else Fraction(int(R * 10) * 4, 10 * 10 * max(1, model.m))
+        box = spread if spread is not None else Fraction(int(R * 10) * 4, 10 * 10 * m_eff)
         for i in range(model.N):
             if close and i == 1:
                 base = pts[0]
                 eps = Fraction(rng.choice([1, 2, 3]), rng.choice([20, 40]))
                 pts.append(tuple(b + (eps if k == 0 else 0) for k, b in enumerate(base)))
                 continue
-            pts.append(tuple(Fraction(rng.randint(0, int(box * 20)), 20) for _ in range(model.m)))
+            pts.append(tuple(Fraction(rng.randint(0, int(box * 20)), 20) if (k == 0 or not line)
+                             else Fraction(0) for k in range(model.m)))
         ok = True
         for a, b in itertools.combinations(pts, 2):
             d2 = sum((p - q) ** 2 for p, q in zip(a, b))
@@ -879,10 +915,11 @@ def small_rational(rng: random.Random, lo: int = -3, hi: int = 3, den=(1, 2, 3, 
         sp.Rational(rng.randint(lo * 12, hi * 12), rng.choice(den) * 3)
 
 
-def random_point(model: Model, rng: random.Random, close: bool = False) -> Point:
+def random_point(model: Model, rng: random.Random, close: bool = False,
+                 line: bool = False) -> Point:
     """Exact random point for every symbol and g-value a model uses."""
     p = Point()
-    p.sym.update(random_positions(model, rng, close=close))
+    p.sym.update(random_positions(model, rng, close=close, line=line))
     for rows in (model.v, model.xd, model.vd):
         for r in rows:
             for s in r:
@@ -919,7 +956,7 @@ def search(residual: Callable[[Point], bool], model: Model, seed: int = 0, tries
             if p is not None and _safe(residual, p):
                 return p
     for n in range(tries):
-        p = random_point(model, rng, close=(n % 3 == 2))
+        p = random_point(model, rng, close=(n % 3 == 2), line=(n % 2 == 0))
         if _safe(residual, p):
             return p
     return None
@@ -939,59 +976,33 @@ def _safe(fn, p) -> bool:
 
 import mpmath  # noqa: E402
 
-_COMPILED: dict = {}
+from . import fast as _fast  # noqa: E402
 
-
-def _gsym(i: int, k: int, o: int) -> sp.Symbol:
-    return sp.Symbol(f"_G{i}_{k}_{o}", real=True)
+_POT_FN: dict = {}
 
 
 def _pot_callable(pot: Potential, name: str):
-    base, k = base_and_order(name)
-    scale = pair_scale(base)
-    f = sp.lambdify([RVAR], pot.derivative(k), modules="mpmath")
-    return lambda r: scale * f(r)
-
-
-def compile_fast(expr, model: Model, potential: Potential | None = None):
-    """A function point -> list of mpmath values for the entries of ``expr``."""
-    pot = potential or model.potential
-    key = (id(expr), id(model), pot)
-    hit = _COMPILED.get(key)
-    if hit is not None and hit[0] is expr:
-        return hit[1]
-    items = list(expr) if isinstance(expr, sp.MatrixBase) else [sp.sympify(expr)]
-    rep = {}
-    for i, row in enumerate(model.g_funcs):
-        for k, gf in enumerate(row):
-            for o in range(3, -1, -1):
-                rep[sp.Derivative(gf, (T, o)) if o else gf] = _gsym(i, k, o)
-    items = [e.xreplace(rep) if rep else e for e in items]
-    funcs = set()
-    for e in items:
-        funcs |= {a.func.__name__ for a in e.atoms(AppliedUndef)}
-    syms = sorted(set().union(*[e.free_symbols for e in items]), key=str)
-    mods = {name: _pot_callable(pot, name) for name in funcs if name.startswith("V")}
-    mods.update({"sign": mpmath.sign, "Max": max, "Min": min, "Abs": abs})
-    fn = sp.lambdify(syms, items, modules=[mods, "mpmath"])
-
-    def run(point: Point):
-        vals = []
-        for s in syms:
-            name = s.name
-            if name.startswith("_G"):
-                i, k, o = (int(z) for z in name[2:].split("_"))
-                v = point.gvals[(i, k, o)]
-            else:
-                v = point.sym[s]
-            vals.append(mpmath.mpf(int(v.p)) / int(v.q))
-        with mpmath.workdps(50):
-            return fn(*vals)
-    _COMPILED[key] = (expr, run)
-    return run
+    key = (pot, name)
+    if key not in _POT_FN:
+        base, k = base_and_order(name)
+        scale = pair_scale(base)
+        f = sp.lambdify([RVAR], pot.derivative(k), modules="mpmath")
+        _POT_FN[key] = lambda r, f=f, scale=scale: scale * f(r)
+    return _POT_FN[key]
 
 
 def fast_values(expr, model, point, potential=None):
-    with mpmath.workdps(50):
-        out = compile_fast(expr, model, potential)(point)
-    return out
+    """50-digit values of the entries of ``expr`` at ``point`` (no code generation)."""
+    pot = potential or model.potential
+    env = {}
+    for s_, v in point.sym.items():
+        env[s_] = mpmath.mpf(int(v.p)) / int(v.q)
+    for (i, k, o), v in point.gvals.items():
+        if model.g_funcs:
+            gf = model.g_funcs[i][k]
+            env[sp.Derivative(gf, (T, o)) if o else gf] = mpmath.mpf(int(v.p)) / int(v.q)
+
+    def funcs(name):
+        return _pot_callable(pot, name) if name.startswith("V") else None
+    items = list(expr) if isinstance(expr, sp.MatrixBase) else [as_expr(expr)]
+    return _fast.num_eval(items, env, funcs)

@@ -332,7 +332,7 @@ def claims(ctx, which=("single", "double")):
         R2 = "Remarkboundsingle"
         add(claim(ctx, "R2.bound", R2, "Remarkboundsingle",
                   "Bounded ‖∇f_i‖ and ‖∂∇f_i/∂t‖ ⇒ bounded ‖φ_i‖₁ (as a statement on cost "
-                  "functions)", (), "remark.phi_bounded", {}, downstream=("T1.gain",),
+                  "functions)", (), "remark.phi_bounded", {}, downstream=("T1.H.gain",),
                   pass_={"convexity": "as1"}, generic_only=True,
                   corrections=[Candidate("add Assumption as1 with a uniform μ (H_i ≥ μI for all "
                                          "x, t): ‖φ_i‖₁ ≤ √m(τ‖∇f_i‖₂ + ‖∂∇f_i/∂t‖₂)/μ; checked "
@@ -356,7 +356,7 @@ def claims(ctx, which=("single", "double")):
                                              {"n": 1}, ())] if n > 1 else None))
         add(claim(ctx, "R3.gbound", R3, "Remarksingle2 (bounded g)",
                   "For f_i = (a x_i + g_i(t))² a bound on ‖g_i‖ and ‖ġ_i‖ suffices for "
-                  "β > ‖φ_i‖₁", (), "remark.power_gbound", {}, downstream=("T1.gain",),
+                  "β > ‖φ_i‖₁", (), "remark.power_gbound", {}, downstream=("T1.H.gain",),
                   pass_={"bound_x": True}, generic_only=True,
                   corrections=[Candidate("also bound ‖x_i‖ (equivalently ‖∇f_i‖, as in Remark "
                                          "Remarkboundsingle): ‖φ_i‖₁ ≤ τ‖x_i‖₁ + (τ‖g_i‖₁ + "
@@ -383,7 +383,7 @@ def claims(ctx, which=("single", "double")):
         add(claim(ctx, "R4.example", R4, "remark: example (ax+g)^2n",
                   "f_i = (a x_i + g_i(t))^{2n} meets these conditions if ‖g_i − g_j‖, "
                   "‖ġ_i − ġ_j‖, ‖g̈_i − g̈_j‖ are bounded", (), "remark.double_example", {},
-                  downstream=("T2.gain",), pass_={"bounded_states": True}, generic_only=True,
+                  downstream=("T2.H.gain",), pass_={"bounded_states": True}, generic_only=True,
                   corrections=[Candidate("n = 1 only, and also bound the relative positions "
                                          "x_i − x_j and velocities v_i − v_j (d∇f_i/dt − d∇f_j/dt "
                                          "contains 2a²(v_i − v_j))", {"bounded_states": True},

@@ -53,13 +53,13 @@ def generic_ctx() -> Ctx:
 def claim(ctx: Ctx, cid: str, theorem: str, step: str, text: str, hyps: tuple, bname: str,
           variant: dict, downstream=(), fail=None, pass_=None, corrections=None,
           fail_cases=None, generic_note: str = "", generic_only: bool = False,
-          assumed: bool = False) -> Claim:
+          assumed: bool = False, spec_only: bool = False) -> Claim:
     """Run one checker and turn its result into a :class:`Claim`."""
     use = generic_ctx() if (generic_only and not ctx.generic) else ctx
     res = run_check(use, bname, variant)
     TESTS[cid] = TestSpec(bname, tuple(sorted((pass_ if pass_ is not None else variant).items())),
                           tuple(sorted((fail if fail is not None else variant).items())),
-                          tuple(fail_cases or DEFAULT_TEST_CASES))
+                          tuple(fail_cases or DEFAULT_TEST_CASES), spec_only)
     evidence = res.evidence
     if generic_only and not ctx.generic:
         evidence += " (a statement about a class of functions: checked generically, it does " \
@@ -228,7 +228,7 @@ def hypotheses(ctx: Ctx, theorem: str, prefix: str) -> list[Claim]:
     gen = ctx.generic
     out.append(claim(ctx, f"{prefix}.H.as1", theorem, "as1",
                      "Assumption as1: each f_i is strongly convex and C² in x (H_i ≥ μI)", (),
-                     "hyp.as1", {}, assumed=True))
+                     "hyp.as1", {}, assumed=True, spec_only=True))
     out.append(claim(ctx, f"{prefix}.H.premise", theorem, "premise",
                      "∇f_i(x_i, t) = σx_i + g_i(t) for every agent (one σ > 0)", (),
                      "hyp.premise", {}, assumed=True, fail={"sigma_per_agent": True}))

@@ -191,9 +191,8 @@ def _beta_fix(model, norm="1", slack=0):
     def fix(p):
         if model.source != "generic":
             return p
-        vals = M.fast_values(_phi_norms(model, norm), model, p)
-        p.sym[BETA] = max([M.rational_upper(sp.Float(v, 50)) for v in vals]
-                          + [sp.Rational(1, 100)]) + slack
+        vals = M.evaluate(_phi_norms(model, norm), model, p)   # exact (small expressions)
+        p.sym[BETA] = max([M.rational_upper(v) for v in vals] + [sp.Rational(1, 100)]) + slack
         return p
     return fix
 
@@ -361,12 +360,14 @@ def b_rondVij(model, sign=-1, coords="e", **_):
 
 
 @builder("single.sum_closed_loop")
-def b_sum_closed_loop(model, beta_form="sgn_of_sum", **_):
+def b_sum_closed_loop(model, beta_form="sgn_of_sum", beta_sign=-1, **_):
     """Summing Eq. (single) with Eq. (usingleswarm) over agents: Σẋ_j = Σφ_j."""
     _need_single(model)
-    lhs = sum((u_single(model, i, beta_form) for i in range(model.N)), sp.zeros(model.m, 1))
+    lhs = sum((u_single(model, i, beta_form, beta_sign) for i in range(model.N)),
+              sp.zeros(model.m, 1))
     rhs = sum(model.phi_single, sp.zeros(model.m, 1))
-    return lhs, rhs
+    return Built(lhs, rhs, note="lhs − rhs = −αΣᵢs_i − βΣᵢ sgn(s_i): Σᵢs_i = 0 by "
+                 "rondVijrelation, Σᵢ sgn(s_i) = 0 only when the signs cancel (always for N = 2)")
 
 
 @builder("single.W1dot_given_sum")
@@ -475,7 +476,36 @@ def b_as1(model, **_):
         for k in range(1, model.m + 1):
             minors.append(sp.factor(H[:k, :k].det()))
     return Built(sp.S.Zero, sp.ImmutableMatrix(minors), "<", symbolic=False,
-                 note="leading principal minors of H_i must be > 0")
+                 note="leading principal minors of H_i must be > 0",
+                 proposals=(_minor_root_proposal(model),))
+
+
+def _minor_root_proposal(model):
+    """Points where H_i[0, 0] vanishes: t = 0, every coordinate 0 except x_i,1, which is
+    a rational root (SymPy solve) of H_i[0, 0]."""
+    roots = []
+    for i, H in enumerate(model.hessian):
+        e = H[0, 0].xreplace({M.T: 0})
+        e = e.xreplace({s: 0 for row in model.x for s in row if s != model.x[i][0]})
+        if e.free_symbols == {model.x[i][0]}:
+            try:
+                sols = sp.solve(e, model.x[i][0])
+            except NotImplementedError:  # pragma: no cover
+                sols = []
+            roots += [(i, r) for r in sols if r.is_Rational]
+
+    def prop(rng):
+        if not roots:
+            return None
+        i, r = rng.choice(roots)
+        p = M.Point()
+        for row in model.x:
+            for s_ in row:
+                p.sym[s_] = sp.Integer(0)
+        p.sym[model.x[i][0]] = r
+        p.sym[M.T] = sp.Integer(0)
+        return p
+    return prop
 
 
 # ----------------------------------------------------------------------------
@@ -520,7 +550,7 @@ def claims(ctx):
     add(claim(ctx, "T1.Wdot.neg", T1, "Wdot negative",
               "If β ≥ ‖φ_i‖₁ ∀i then Ẇ is negative (Ẇ < 0)",
               ("gain-single", "alpha>=0"), "single.Wdot_negative", {},
-              downstream=("T1.W.Linf",), pass_={"strict": False},
+              downstream=("T1.W.Linf",), pass_={"strict": False}, generic_only=True,
               corrections=[Candidate("replace 'Ẇ is negative' by 'Ẇ ≤ 0' (negative "
                                      "semi-definite), which is what the proof uses next",
                                      {"strict": False},
@@ -560,7 +590,7 @@ def claims(ctx):
     add(claim(ctx, "T1.rond", T1, "rondVijrelation",
               "Eq. (rondVijrelation): ∂V_ij/∂e_Xi = ∂V_ji/∂e_Xi = −∂V_ij/∂e_Xj",
               ("defswarm-1 (V_ij = V_ji, radial)",), "single.rondVij", {},
-              downstream=("T1.sum", "T2.errorsys.pot", "T2.sumvdot"), fail={"sign": 1}))
+              downstream=("T1.sum", "T2.es.pot", "T2.sumvdot"), fail={"sign": 1}))
     add(claim(ctx, "T1.sum", T1, "sum of closed loop",
               "Summing Eq. (single) with Eq. (usingleswarm) over i (using rondVijrelation): "
               "Σⱼ ẋ_j = Σⱼ φ_j, i.e. −αΣᵢs_i − βΣᵢ sgn(s_i) = 0",
@@ -573,7 +603,10 @@ def claims(ctx):
                             {"beta_form": "sum_of_sgn"},
                             (("T1.W1dot.loop", "single.W1dot_closed_loop", {}),
                              ("T1.Wdot.bound", "single.Wdot_bound", {}),
-                             ("T1.Wdot.neg", "single.Wdot_negative", {"strict": False}))),
+                             ("T1.Wdot.neg", "single.Wdot_negative", {"strict": False})),
+                            generic_downstream=True),
+                  Candidate("flip the sign of the β term of Eq. (usingleswarm)",
+                            {"beta_form": "sgn_of_sum", "beta_sign": 1}, ()),
               ]))
     add(claim(ctx, "T1.W1dot.fromsum", T1, "W1dot from local2",
               "Eq. (local2) with Σẋ_j replaced by Σφ_j equals −τ(Σ∇f_j)ᵀ(Σ∇f_j)",
