@@ -190,13 +190,25 @@ def _uses_potential(built: Built) -> bool:
     return False
 
 
+def _sides_str(built: Built, lv, rv) -> tuple[str, str]:
+    """Both sides as text; long vectors are shown through their violated entries."""
+    if isinstance(lv, sp.MatrixBase) and len(lv) > 6:
+        rvs = list(rv) if isinstance(rv, sp.MatrixBase) else [rv] * len(lv)
+        bad = [k for k, (a, b) in enumerate(zip(lv, rvs))
+               if _fails(Built(a, b, built.rel), a, b)][:3]
+        return ("; ".join(f"entry {k}: {M.as_str(lv[k])}" for k in bad) + f" (of {len(lv)})",
+                "; ".join(f"entry {k}: {M.as_str(rvs[k])}" for k in bad))
+    return M.as_str(lv), "" if rv is None else M.as_str(rv)
+
+
 def _make_cx(name, variant, model, built, point, note="") -> Counterexample:
     lv, rv = _eval_sides(built, model, point)
     point = _used(built, model, point)
+    ls, rs = _sides_str(built, lv, rv)
     return Counterexample(
         check=name, variant=tuple(sorted(variant.items())), N=model.N, m=model.m,
-        values=point.items(), relation=built.rel, lhs=M.as_str(lv),
-        rhs="" if rv is None else M.as_str(rv), source=model.source,
+        values=point.items(), relation=built.rel, lhs=ls,
+        rhs=rs, source=model.source,
         note=note or built.note,
         potential=model.potential.name if _uses_potential(built) else "")
 
@@ -400,7 +412,8 @@ def _summarise(ctx, log, what, cases) -> CheckResult:
     num = [(N, m, int(s.split(":")[1])) for N, m, s in log if s.startswith("numerical")]
     parts = []
     if zero:
-        parts.append(f"difference reduced to 0 by SymPy for {cases_text(zero)}")
+        parts.append(f"difference reduced to 0 exactly (expanded over its SymPy atoms; SymPy "
+                     f"expand/cancel/trigsimp where needed) for {cases_text(zero)}")
     if cert:
         parts.append(f"reduced to known inequalities (rhs − lhs minus a sum of terms that are "
                      f"non-negative by the named inequalities reduced to 0) for {cases_text(cert)}")

@@ -13,10 +13,12 @@ defswarm item 1) unless a check asks for the asymmetric variant; V_ii = c.
 * user model: the costs, gains and potential of a :class:`symbolic.derive.Derivation`.
 
 Time derivatives are taken by SymPy on x_ik(t), v_ik(t) (chain rule by ``sp.diff``),
-then the derivatives are replaced by the dynamics.  :func:`canon` puts an expression
-in a canonical form (Subs of derivatives of V become named functions, sgn is made
-odd structurally: sgn(−y) → −sgn(y), then ``expand``) so that "reduces to 0" is a
-structural test; sgn terms are otherwise left symbolic.
+then the derivatives are replaced by the dynamics.  "Reduces to 0" (:func:`is_equal`)
+first compares both sides as Laurent polynomials over their atoms
+(:mod:`verify.proofs.fast`: exact expansion, sgn made odd structurally,
+sgn(−y) → −sgn(y), x·x⁻¹ = 1); if they differ, :func:`canon` (Subs of derivatives of V
+become named functions, sgn made odd, ``expand``) followed by ``cancel``/``trigsimp``
+decides (this path also knows sqrt(P)² = P).  sgn terms are otherwise left symbolic.
 
 :func:`evaluate` substitutes an exact point (rational numbers; a concrete potential
 for V) — used to search and confirm counterexamples exactly or with ``evalf(50)``.
@@ -32,8 +34,6 @@ from typing import Callable, Iterable, Mapping
 
 import sympy as sp
 from sympy.core.function import AppliedUndef
-from sympy.polys.domains import QQ
-from sympy.polys.rings import ring
 
 from symbolic.derive import Symbols, agent_terms
 
@@ -113,8 +113,6 @@ def _canon_sign(e: sp.Expr) -> sp.Expr:
 
 
 _CANON: dict = {}
-_KEY: dict = {}
-_HALF: dict = {}
 
 
 def _fix_signs(out):
@@ -153,147 +151,6 @@ def canon(expr):
     if len(_CANON) > 200000:   # pragma: no cover - bound the memo
         _CANON.clear()
     _CANON[expr] = out
-    return out
-
-
-def _half_symbol(base):
-    if base not in _HALF:
-        _HALF[base] = sp.Symbol(f"_rt{len(_HALF)}", positive=True)
-    return _HALF[base]
-
-
-_ATOMARG: dict = {}
-
-
-def _atom_args(out):
-    """Expand the arguments of |·|, max, min (so equal atoms compare equal)."""
-    reps = {}
-    for a in out.atoms(sp.Abs, sp.Max, sp.Min):
-        new = _ATOMARG.get(a)
-        if new is None:
-            new = _ATOMARG[a] = a.func(*[sp.expand(x) for x in a.args])
-        if new != a:
-            reps[a] = new
-    return out.xreplace(reps) if reps else out
-
-
-def prepare(expr):
-    """Every sqrt(P)^k (P not a number) becomes r_P^k for a positive symbol r_P
-    (one per expanded P, so the substitution is consistent); sgn, |·|, max arguments
-    are made canonical.  The result is compared as a sparse polynomial in its atoms."""
-    expr = as_expr(expr)
-    hit = _KEY.get(expr)
-    if hit is not None:
-        return hit
-    out = tidy(expr)
-    pows = [p for p in out.atoms(sp.Pow)
-            if p.exp.is_Rational and p.exp.q == 2 and not p.base.is_number]
-    if pows:
-        out = out.xreplace({p: _half_pow(p) for p in pows})
-    out = _atom_args(_fix_signs(out))
-    _KEY[expr] = out
-    return out
-
-
-_HALFPOW: dict = {}
-
-
-def _half_pow(p):
-    hit = _HALFPOW.get(p)
-    if hit is None:
-        hit = _HALFPOW[p] = _half_symbol(sp.expand(p.base)) ** int(2 * p.exp)
-    return hit
-
-
-def _atoms_for_poly(e, out: dict):
-    """Generators of the polynomial view of ``e``: anything that is not a sum, a
-    product, a positive integer power or a rational number (1/b counts as one atom)."""
-    stack_ = [e]
-    seen = set()
-    while stack_:
-        a = stack_.pop()
-        if a in seen:
-            continue
-        seen.add(a)
-        if a.is_Rational:
-            continue
-        if a.is_Add or a.is_Mul:
-            stack_.extend(a.args)
-        elif a.is_Pow and a.exp.is_Integer:
-            if a.exp > 0:
-                stack_.append(a.base)
-            else:
-                out.setdefault(sp.Pow(a.base, -1), len(out))
-        else:
-            out.setdefault(a, len(out))
-
-
-def _to_poly(e, R, gens, memo):
-    hit = memo.get(e)
-    if hit is not None:
-        return hit
-    if e.is_Rational:
-        val = R(QQ(int(e.p), int(e.q)))
-    elif e.is_Add:
-        val = R.zero
-        for a in e.args:
-            val += _to_poly(a, R, gens, memo)
-    elif e.is_Mul:
-        val = R.one
-        for a in e.args:
-            val *= _to_poly(a, R, gens, memo)
-    elif e.is_Pow and e.exp.is_Integer:
-        if e.exp > 0:
-            val = _to_poly(e.base, R, gens, memo) ** int(e.exp)
-        else:
-            val = gens[sp.Pow(e.base, -1)] ** int(-e.exp)
-    else:
-        val = gens[e]
-    memo[e] = val
-    return val
-
-
-def poly_equal(lhs, rhs) -> bool:
-    """lhs and rhs are the same element of a sparse polynomial ring over QQ whose
-    generators are their atoms (r_P, 1/r_P, σ, 1/σ, sgn(...), V__dk(r), g(t), ...):
-    expansion by ring arithmetic, no SymPy ``expand``."""
-    a, b = prepare(lhs), prepare(rhs)
-    idx: dict = {}
-    _atoms_for_poly(a, idx)
-    _atoms_for_poly(b, idx)
-    if not idx:
-        return sp.expand(a - b) == 0
-    R, *gl = ring([f"z{k}" for k in range(len(idx))], QQ)
-    gens = {atom: gl[k] for atom, k in idx.items()}
-    # pairs (x, 1/x): monomials are reduced with x·(1/x) = 1 (Laurent normal form)
-    pairs = [(idx[atom.base], k) for atom, k in idx.items()
-             if atom.is_Pow and atom.exp == -1 and atom.base in idx]
-    memo: dict = {}
-    try:
-        pa = _to_poly(a, R, gens, memo)
-        pb = _to_poly(b, R, gens, memo)
-    except (KeyError, TypeError, ValueError):  # pragma: no cover
-        return False
-    if not pairs:
-        return pa == pb
-    return _laurent(pa - pb, pairs) == {}
-
-
-def _laurent(p, pairs) -> dict:
-    out: dict = {}
-    for mon, c in p.items():
-        e = list(mon)
-        for i, j in pairs:
-            k = min(e[i], e[j])
-            if k:
-                e[i] -= k
-                e[j] -= k
-        key_ = tuple(e)
-        v = out.get(key_, 0) + c
-        if v:
-            out[key_] = v
-        else:
-            out.pop(key_, None)
     return out
 
 

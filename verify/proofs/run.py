@@ -180,7 +180,8 @@ def check_defswarm(potential_terms, V=None, R=None, d=None, samples: int = 40) -
     if dVo is not None:
         at_R = sp.simplify(dVo.subs(r, R))
         (facts if at_R == 0 else problems).append(
-            f"other pairs: ∂V/∂r = {at_R} at r = R and 0 beyond by construction (item 4)")
+            f"other pairs: ∂V/∂r → {at_R} as r → R− and = 0 for r ≥ R (item 4"
+            + (")" if at_R == 0 else "; V is then not differentiable at R)"))
     text = "; ".join(facts + problems)
     if problems:
         return CheckResult(REFUTED, "refuted: " + "; ".join(problems) + " | holds: " + "; ".join(facts))
@@ -204,19 +205,24 @@ def check_G0(problem) -> CheckResult:
 
 
 def check_neighbour_sums(potential_terms) -> CheckResult:
-    """Σ_{j∈N_i} ∂V_ij/∂x_i = Σ_j ∂V_ij/∂x_i: pairs that are not neighbours have
-    ∂V/∂r = 0 (item 4 for non-initial pairs; initial pairs stay within R)."""
+    """Σ_{j∈N_i} ∂V_ij/∂x_i = Σ_j ∂V_ij/∂x_i: a pair that is not a neighbour
+    (‖x_i − x_j‖ ≥ R) contributes ∂V_ij/∂x_i = 0 — the spec's gradient for non-initial
+    pairs must vanish at r = R and beyond (initial pairs stay within R)."""
     pt = potential_terms
-    at_R = sp.simplify(pt.dV_other.subs(pt.r, pt.R))
     grad = pt.grad(False)
-    far = {s: 0 for s in pt.rel}
-    far[pt.rel[0]] = pt.R * 2
-    beyond = [sp.simplify(e.xreplace(far)) for e in grad]
-    if at_R == 0 and all(b == 0 for b in beyond):
-        return CheckResult(PROVED, f"the spec's ∂V/∂r for non-initial pairs is {at_R} at r = R and "
-                                   f"its gradient is 0 beyond R (Piecewise), so the sum over N_i "
-                                   "equals the sum over all j for them")
-    return CheckResult(REFUTED, f"∂V/∂r = {at_R} at r = R / gradient {beyond} beyond R")
+    vals = []
+    for dist in (pt.R, 2 * pt.R):
+        at = {s: 0 for s in pt.rel}
+        at[pt.rel[0]] = dist
+        vals += [sp.simplify(e.xreplace(at)) for e in grad]
+    jump = sp.simplify(pt.dV_other.subs(pt.r, pt.R))
+    if all(v == 0 for v in vals):
+        extra = "" if jump == 0 else (f" (but ∂V/∂r → {jump} as r → R−: the potential of "
+                                      "non-initial pairs is not differentiable at R, see defswarm)")
+        return CheckResult(PROVED, "the spec's gradient for non-initial pairs is 0 at r = R and "
+                                   "beyond (exact), so the sum over N_i equals the sum over all j"
+                                   + extra)
+    return CheckResult(REFUTED, f"the spec's gradient for non-initial pairs at r = R, 2R is {vals}")
 
 
 # ---------------------------------------------------------------------------

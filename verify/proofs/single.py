@@ -465,7 +465,9 @@ def b_premise(model, **_):
         out += list(sp.diff(H, M.T))
     out += [H1[r, c] for r in range(model.m) for c in range(model.m) if r != c]
     out += [H1[k, k] - H1[0, 0] for k in range(model.m)]
-    return sp.ImmutableMatrix(out), sp.zeros(len(out), 1)
+    return Built(sp.ImmutableMatrix(out), sp.zeros(len(out), 1),
+                 note="entries: H_i − H_1, ∂H_i/∂x, ∂H_i/∂t, off-diagonal of H_1, H_1[k,k] − "
+                      f"H_1[0,0]; {model.premise_reason}")
 
 
 @builder("hyp.as1")
