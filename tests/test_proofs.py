@@ -310,3 +310,15 @@ def test_costs_without_the_premise_are_not_applicable():
     # steps that do not need the premise are still checked on the spec
     assert claims["T1.Wdot.loop"].verdict == PROVED
     assert claims["T1.W1dot.eq1"].verdict == PROVED
+
+
+def test_check_step_api_and_table(generic):
+    from verify.proofs import check_step, render_table
+    assert check_step("double.dw_eq1", W_factor=sp.Rational(1, 2)).verdict == PROVED
+    assert check_step("single.Wdot_eq1", factor=1).verdict == REFUTED
+    with pytest.raises(KeyError):
+        check_step("no.such.step")
+    table = render_table(generic)
+    assert table.count("\n") == len(generic) + 1 and "T2.dw.eq1" in table
+    w1 = by_id(generic)["T1.W1dot.loop"]
+    assert w1.correction is not None and not w1.correction.complete

@@ -4,7 +4,7 @@ theoremswarmdouble) and Remarks: :func:`check_proofs` returns one
 
 from .claims import Claim, CheckResult, Correction, Counterexample, VERDICTS
 from .checks import recheck
-from .run import check_proofs
+from .run import check_proofs, check_step, render_table
 
 __all__ = ["Claim", "CheckResult", "Correction", "Counterexample", "VERDICTS", "check_proofs",
-           "recheck"]
+           "check_step", "recheck", "render_table"]

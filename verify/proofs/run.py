@@ -315,3 +315,27 @@ def check_proofs(derivation=None) -> tuple[Claim, ...]:
         out = hypotheses(ctx, "theoremswarmdouble", "T2") + double.claims(ctx) + \
             remarks.claims(ctx, ("double",))
     return tuple(out)
+
+
+def check_step(builder_name: str, derivation=None, **variant) -> CheckResult:
+    """Run one step's checker (a builder of :mod:`verify.proofs.checks`) with a variant of
+    the printed expression, e.g. ``check_step("double.dw_eq1", W_factor=Rational(1, 2))``
+    or a deliberately wrong ``check_step("single.Wdot_eq1", factor=1)``."""
+    from .checks import BUILDERS
+    if builder_name not in BUILDERS:
+        raise KeyError(f"unknown step checker {builder_name!r}; known: {', '.join(sorted(BUILDERS))}")
+    ctx = generic_ctx() if derivation is None else Ctx(derivation)
+    return run_check(ctx, builder_name, variant)
+
+
+def render_table(claims) -> str:
+    """The claims as a Markdown table (id, theorem, step, verdict, correction)."""
+    rows = ["| id | theorem | step | verdict | correction |", "|---|---|---|---|---|"]
+    for c in claims:
+        corr = ""
+        if c.correction is not None:
+            corr = (f"{c.correction.change} → {c.correction.verdict}"
+                    + ("" if c.correction.complete else " (downstream still broken)"))
+        rows.append(f"| {c.id} | {c.theorem} | {c.step} | {c.verdict} | {corr} |")
+    return "\n".join(rows)
+

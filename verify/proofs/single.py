@@ -620,7 +620,10 @@ def claims(ctx):
               downstream=("T1.W1.conv", "T1.xvbound"), pass_={"beta_form": "sum_of_sgn"},
               corrections=[Candidate("replace sgn of a sum by a sum of sgns in Eq. "
                                      "(usingleswarm) (see 'sum of closed loop')",
-                                     {"beta_form": "sum_of_sgn"}, ())]))
+                                     {"beta_form": "sum_of_sgn"},
+                                     (("T1.Wdot.bound", "single.Wdot_bound", {}),
+                                      ("T1.Wdot.neg", "single.Wdot_negative", {"strict": False})),
+                                     generic_downstream=True)]))
     add(claim(ctx, "T1.W1.conv", T1, "W1 -> 0",
               "Ẇ1 = −τ‖Σ∇f_j‖² = −2τW1 ⇒ W1(t) = W1(0)e^(−2τt) → 0, so Σ∇f_j → 0 "
               "(implication; its premise is the step 'W1dot')",
