@@ -14,13 +14,12 @@ re-evaluated exactly (:func:`recheck`).
 from __future__ import annotations
 
 import random
-from dataclasses import dataclass, field
-
-import mpmath
-from sympy.core.function import AppliedUndef
+from dataclasses import dataclass
 from typing import Callable, Iterable
 
+import mpmath
 import sympy as sp
+from sympy.core.function import AppliedUndef
 
 from . import model as M
 from .claims import (NOT_APPLICABLE, NUMERICAL, PROVED, REFUTED, CheckResult, Correction,
@@ -425,7 +424,8 @@ def _summarise(ctx, log, what, cases) -> CheckResult:
     if num:
         k = sum(n for *_, n in num)
         if k:
-            parts.append(f"not reduced symbolically; holds at {k} sampled exact points for "
+            parts.append(f"not reduced symbolically; holds at {k} sampled rational points "
+                         f"(50-digit evaluation) for "
                          f"{cases_text([(N, m) for N, m, _ in num])} (no counterexample found)")
         else:
             parts.append(f"not reduced symbolically and no sampled point met the hypotheses "

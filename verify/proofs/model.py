@@ -30,7 +30,7 @@ import itertools
 import random
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Callable, Iterable, Mapping
+from typing import Callable, Iterable
 
 import sympy as sp
 from sympy.core.function import AppliedUndef

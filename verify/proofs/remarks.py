@@ -3,7 +3,6 @@ use (termwise sgn, Cauchy–Schwarz, ‖·‖₁ ≥ ‖·‖₂, Hölder)."""
 
 from __future__ import annotations
 
-import random
 
 import sympy as sp
 
@@ -11,7 +10,7 @@ from symbolic.derive import Symbols, agent_terms
 
 from . import model as M
 from .checks import Built, Candidate, NotApplicable, builder
-from .model import A_COEF, SIGMA, T, TAU, dot, norm1, norm2, norm2sq, sgn_vec, stack
+from .model import A_COEF, T, TAU, dot, norm1, norm2, norm2sq, stack
 
 U = sp.Symbol("u", positive=True)
 

@@ -17,7 +17,7 @@ import random
 import sympy as sp
 
 from . import model as M
-from .checks import Built, Candidate, IllTyped, NotApplicable, builder
+from .checks import Built, Candidate, NotApplicable, builder
 from .model import ALPHA, BETA, CONST, RVAR, SIGMA, TAU, dot, norm1, norm2sq, sgn_vec
 
 U = sp.Symbol("u", positive=True)
