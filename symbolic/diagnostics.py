@@ -138,7 +138,7 @@ class _HessianFn:
         self.m = H.rows
         self.f = sp.lambdify(list(syms) + list(extra), list(H), "numpy")  # a flat list
 
-    def eval(self, pts: np.ndarray, extra=(), det: bool = False):
+    def evaluate(self, pts: np.ndarray, extra=(), det: bool = False):
         with np.errstate(all="ignore"):
             raw = self.f(*pts.T, *extra)
             n = pts.shape[0]
@@ -157,7 +157,7 @@ class _HessianFn:
         return (lam, finite, dets) if det else (lam, finite)
 
     def one(self, p, extra=(), what: str = "lam") -> float:
-        lam, _, det = self.eval(np.asarray(p, dtype=float)[None, :], extra, det=True)
+        lam, _, det = self.evaluate(np.asarray(p, dtype=float)[None, :], extra, det=True)
         return float({"lam": lam, "det": det, "abslam": np.abs(lam)}[what][0])
 
 
@@ -168,7 +168,7 @@ def _search(fn: _HessianFn, P0: np.ndarray, lo, hi, I=None, what="lam"):
     and their 2k neighbours are evaluated in one call per step.  Returns the points and
     λ_min there."""
     def costs(P, Ir):
-        lam, _, det = fn.eval(P, () if Ir is None else (Ir,), det=True)
+        lam, _, det = fn.evaluate(P, () if Ir is None else (Ir,), det=True)
         v = {"lam": lam, "det": det, "abslam": np.abs(lam)}[what]
         return np.where(np.isfinite(v), v, np.inf)
 
@@ -192,7 +192,7 @@ def _search(fn: _HessianFn, P0: np.ndarray, lo, hi, I=None, what="lam"):
         P[imp] = cand[imp, j[imp]]
         best[imp] = cj[imp]
         step[active & ~imp] /= 2
-    lam = fn.eval(P, () if I is None else (np.asarray(I, dtype=float),))[0]
+    lam = fn.evaluate(P, () if I is None else (np.asarray(I, dtype=float),))[0]
     return P, lam
 
 
@@ -336,7 +336,7 @@ def _nonconstant_group(der, H, Hof, who, syms, uses_i) -> dict[str, list]:
     fn = _HessianFn(H, syms, [AGENT_INDEX] if uses_i else [])
     grids = []
     for w in who:   # one vectorised call per agent on the sample points
-        grids.append(fn.eval(pts, (float(w[0]),) if uses_i else (), det=True))
+        grids.append(fn.evaluate(pts, (float(w[0]),) if uses_i else (), det=True))
     ok = [g[1].any() for g in grids]
     I = np.array([float(w[0]) for w in who]) if uses_i else None
     k_lam = np.array([int(np.nanargmin(g[0])) if o else 0 for g, o in zip(grids, ok)])
