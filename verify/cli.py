@@ -276,6 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
 # ``func`` on its parser, which returns an exit code.
 _COMMAND_MODULES: tuple[str, ...] = (
     "verify.sweep",
+    "verify.fuzz",
 )
 
 
