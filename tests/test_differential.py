@@ -26,15 +26,15 @@ for the single integrator does NOT contract round-off (a finding, below).
 from __future__ import annotations
 
 import math
+import os
 import tempfile
-from dataclasses import replace
 from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
 import pytest
 import sympy as sp
-from hypothesis import HealthCheck, assume, given, note, settings
+from hypothesis import HealthCheck, Phase, assume, given, note, settings
 from hypothesis import strategies as st
 
 from codegen.emit import generate
@@ -49,6 +49,14 @@ ROOT = Path(__file__).resolve().parents[1]
 PAPER_SINGLE = (ROOT / "examples/paper_single.toml").read_text()
 PAPER_DOUBLE = (ROOT / "examples/paper_double.toml").read_text()
 COMPILING = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow])
+if os.environ.get("CI"):      # see tests/test_properties.py: no compiling shrink under CI
+    COMPILING["phases"] = (Phase.explicit, Phase.reuse, Phase.generate)
+
+SCALE = min(10.0, settings.default.max_examples / 25)   # as in tests/test_properties.py
+
+
+def examples(k: int) -> int:
+    return max(1, round(k * SCALE))
 
 
 def _outside(dynamics: str, m: int, N: int) -> str:
@@ -103,7 +111,7 @@ def rel_vector(m: int, r_lo: float, r_hi: float):
 
 
 @pytest.mark.parametrize("name", sorted(SPECS))
-@settings(max_examples=15, **COMPILING)
+@settings(max_examples=examples(15), **COMPILING)
 @given(data=st.data())
 def test_backends_agree_with_exact_sympy(name, data):
     problem = parse_spec(SPECS[name])
@@ -172,7 +180,7 @@ def _files(folder: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir()) if p.is_file()}
 
 
-@settings(max_examples=4, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=examples(4), deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(text=small_specs())
 def test_regeneration_is_byte_identical(text):
     note(text)
@@ -206,7 +214,7 @@ def _reference(run, x0, v0, t_end, integrator):
 
 
 @pytest.mark.parametrize("name, integrator", REFERENCE_RUNS)
-@settings(max_examples=2, **COMPILING)
+@settings(max_examples=examples(2), **COMPILING)
 @given(data=st.data())
 def test_harness_matches_numpy_reference(name, integrator, data):
     """The compiled controller in the C loop and the lambdified SymPy terms in the
@@ -218,9 +226,12 @@ def test_harness_matches_numpy_reference(name, integrator, data):
     R, d = problem.swarm.R, problem.swarm.d
     x0 = np.array(data.draw(S.initial_configurations(problem.N, problem.m, R, d), label="x0"))
     v0 = None
-    if problem.dynamics == "double":
+    if problem.dynamics == "double" and integrator != "implicit-sgn-coupled":
         v0 = np.array(data.draw(S.initial_velocities(problem.N, problem.m), label="v0"))
-    T = 0.2 if integrator == "implicit-sgn-coupled" else 0.5   # the NumPy dual solver is slow
+    # the reference's dual solver for the coupled sign step (FISTA, up to 2e5 iterations
+    # a step) is slow: from moving starts one draw in eight took 440 s for 200 steps
+    # (measured), so the coupled comparison starts at rest and runs 0.2 s
+    T = 0.2 if integrator == "implicit-sgn-coupled" else 0.5
     run = P.run_case(problem, integrator=integrator, t_end=T, dt=1e-3, x0=x0, v0=v0)
     c, r = run.trajectory, _reference(run, x0, v0, T, integrator)
     assert c.status == r.status, (c.message, r.message)
@@ -290,7 +301,7 @@ def _agree(a, b, what):
 
 
 @pytest.mark.parametrize("dynamics", ["single", "double"])
-@settings(max_examples=2, **COMPILING)
+@settings(max_examples=examples(2), **COMPILING)
 @given(perm=st.permutations(range(4)), data=st.data())
 def test_agent_numbering_invariance(dynamics, perm, data):
     """New agent k is old agent perm[k] (its cost written out as an override, its
@@ -310,7 +321,7 @@ def test_agent_numbering_invariance(dynamics, perm, data):
 
 
 @pytest.mark.parametrize("dynamics", ["single", "double"])
-@settings(max_examples=2, **COMPILING)
+@settings(max_examples=examples(2), **COMPILING)
 @given(shift=st.tuples(st.sampled_from([0.5, -1.25, 2.0, 3.75]),
                        st.sampled_from([-0.5, 1.5, -2.25])), data=st.data())
 def test_rigid_translation_invariance(dynamics, shift, data):

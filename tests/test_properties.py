@@ -10,11 +10,11 @@ verify.properties.FINDINGS.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
-import numpy as np
 import pytest
-from hypothesis import HealthCheck, assume, example, given, note, settings
+from hypothesis import HealthCheck, Phase, assume, example, given, note, settings
 from hypothesis import strategies as st
 
 from symbolic.spec import parse_spec
@@ -24,9 +24,21 @@ from verify import strategies as S
 ROOT = Path(__file__).resolve().parents[1]
 FINDING = {f.key: f for f in P.FINDINGS}
 
-# settings for tests whose examples compile a controller each
+# settings for tests whose examples compile a controller each.  Under CI a failure
+# is reported without shrinking (each shrink step may compile; Hypothesis would
+# spend up to 5 minutes); run without CI (dev profile) to shrink it, then pin it.
 COMPILING = dict(deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                        HealthCheck.filter_too_much])
+if os.environ.get("CI"):
+    COMPILING["phases"] = (Phase.explicit, Phase.reuse, Phase.generate)
+
+# examples per test scale with the profile: 1x for ci/dev (25 examples), 10x for
+# explore (``pytest --hypothesis-profile explore``)
+SCALE = min(10.0, settings.default.max_examples / 25)
+
+
+def examples(k: int) -> int:
+    return max(1, round(k * SCALE))
 
 
 def simple_in_class(m, N):
@@ -50,7 +62,7 @@ def assert_holds(result):
 # ---------------------------------------------------------------------------
 
 
-@settings(max_examples=5, **COMPILING)
+@settings(max_examples=examples(5), **COMPILING)
 @given(case=S.problems("single", sizes=S.swarm_sizes(2, 5), dims=S.dimensions((1, 2)),
                        costs=simple_in_class, t_end=3.0))
 def test_theorem1_no_collision_connectivity_and_W(case):
@@ -66,7 +78,7 @@ def test_theorem1_no_collision_connectivity_and_W(case):
 @pytest.mark.xfail(strict=True, reason="finding: single-integrator centre does not track x* "
                                        "for N >= 3 (the sign terms do not sum to zero)")
 @example(case=S.SpecCase.from_text(FINDING["single-centre-N3"].case))
-@settings(max_examples=2, **COMPILING)
+@settings(max_examples=examples(2), **COMPILING)
 @given(case=S.problems("single", sizes=S.swarm_sizes(3, 4), dims=1, costs=simple_in_class,
                        t_end=3.0))
 def test_theorem1_centre_tracks_xstar(case):
@@ -80,7 +92,7 @@ def test_theorem1_centre_tracks_xstar(case):
     assert_holds(result)
 
 
-@settings(max_examples=4, **COMPILING)
+@settings(max_examples=examples(4), **COMPILING)
 @given(case=S.problems("single", sizes=2, dims=S.dimensions((1, 2)), costs=simple_in_class,
                        t_end=3.0))
 def test_theorem1_centre_tracks_xstar_for_two_agents(case):
@@ -98,7 +110,7 @@ def test_theorem1_centre_tracks_xstar_for_two_agents(case):
 # ---------------------------------------------------------------------------
 
 
-@settings(max_examples=4, **COMPILING)
+@settings(max_examples=examples(4), **COMPILING)
 @given(case=S.problems("double", sizes=S.swarm_sizes(2, 4), dims=S.dimensions((1, 2)),
                        geometries=[(3.0, 0.5), (2.0, 0.8)], costs=simple_in_class, t_end=3.0,
                        moving_start=True))
@@ -128,7 +140,7 @@ def test_theorem2_all_conclusions(case):
 # ---------------------------------------------------------------------------
 
 
-@settings(max_examples=3, **COMPILING)
+@settings(max_examples=examples(3), **COMPILING)
 @given(case=S.problems("single", sizes=S.swarm_sizes(2, 4), dims=1, in_class=False,
                        costs=lambda m, N: S.costs_outside_class(m, N, bases=("1", "sin(t/2)")),
                        t_end=3.0))
@@ -164,7 +176,7 @@ def paper_case(text: str, seed: int, t_end: float = 10.0, dt: float = 1e-3):
 @pytest.mark.xfail(strict=True, reason="finding: the paper's single-integrator example gains "
                                        "(beta = 5) violate beta >= |phi_i|_1 from its start box")
 @example(seed=0)
-@settings(max_examples=3, deadline=None)
+@settings(max_examples=examples(3), deadline=None)
 @given(seed=st.integers(0, 2 ** 32 - 1))
 def test_paper_single_meets_its_gain_condition(seed):
     """Theorem theoremswarm's hypothesis on the paper's first example: agent 6's
@@ -174,7 +186,7 @@ def test_paper_single_meets_its_gain_condition(seed):
     assert_holds(P.gain_condition_along_run(run))
 
 
-@settings(max_examples=2, deadline=None)
+@settings(max_examples=examples(2), deadline=None)
 @given(seed=st.integers(0, 2 ** 32 - 1))
 def test_paper_double_meets_its_gain_condition_and_conclusions(seed):
     """The paper's second example: β = 20 meets the condition along the run (the

@@ -164,7 +164,6 @@ class Fuzzer:
     # the perturbed spec ----------------------------------------------------
     def spec_for(self, pz: Perturbation) -> str:
         from verify.initial import initial_state
-        from verify.pipeline import with_overrides
         from dataclasses import replace
         import copy
         p = self.problem

@@ -918,7 +918,9 @@ def velocity_consensus(run: Run) -> PropertyResult:
         # fixed point of the recursion: y = h Q^2 / (2 (beta sqrt(lambda2) - Q))
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             fix = np.where(margin[:-1] > 0, h * Q[:-1] ** 2 / (2 * margin[:-1]), np.inf)
-        band = float(np.max(fix[int(0.75 * (n - 1)):])) if n > 1 else 0.0
+        # the envelope lags its (slowly moving) fixed point: compare the last quarter
+        # with the largest fixed point of the last half
+        band = float(np.max(fix[int(0.5 * (n - 1)):])) if n > 1 else 0.0
         band = band + float(solver[-1])
     bound = env + solver + ROUNDOFF * vscale
     excess = en - bound

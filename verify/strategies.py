@@ -1,32 +1,35 @@
 """Hypothesis strategies for tvswarm: random problems the theorems are about.
 
 **Property-testing your own controllers.**  `verify.strategies` builds the problems
-of Theorems theoremswarm and theoremswarmdouble as small, composable Hypothesis
-strategies: `costs_in_class(m, N)` (∇f_i = σx + g_i(t), with g_i made of sinusoids,
-decaying exponentials and t/(1+t) terms, all with bounded derivatives),
-`costs_outside_class(m, N)` (non-quadratic, agent-specific Hessians), `dimensions()`,
-`swarm_sizes()`, `swarm_geometries()` (R, d), `initial_configurations(N, m, R, d)`
-(connected for radius R, collision-free), `initial_velocities(N, m)`, `gains(...)`
-(β from the certified condition of `verify.gains`, or deliberately below it — the
-returned `GainChoice` says which) and `problems()`, which assembles all of it into a
-`SpecCase`: a complete TOML spec (explicit positions included) that `tvswarm simulate`
-runs as is.  Every choice lists its simplest option first, so Hypothesis shrinks to
-few agents, m = 1, constant g_i and agents in a chain at spacing d.  Only costs,
-gains, N, R and d change the compiled controller; positions, velocities and the
-horizon do not, so draw those freely and keep the cost menu small.  The properties
-of `verify.properties` run the compiled controller in the C harness:
+of Theorems theoremswarm and theoremswarmdouble from small, composable Hypothesis
+strategies: `costs_in_class(m, N)` (∇f_i = σx + g_i(t), g_i made of sinusoids,
+decaying exponentials and t/(1+t) terms, all with bounded derivatives, the agent index
+i in the shared cost plus per-agent overrides), `costs_outside_class(m, N)`
+(non-quadratic, agent-specific Hessians), `dimensions()`, `swarm_sizes()`,
+`swarm_geometries()` (R, d), `initial_configurations(N, m, R, d)` (connected for
+radius R, collision-free), `initial_velocities(N, m)`, `gains(...)` (β from the
+certified condition of `verify.gains`, or deliberately below it — the returned
+`GainChoice` says which) and `problems()`, which assembles them into a `SpecCase`: a
+complete TOML spec, explicit start included, that `tvswarm simulate` runs as is.
+Every choice lists its simplest option first, so Hypothesis shrinks towards few
+agents, m = 1, constant g_i and a chain at spacing d.  Only costs, gains, N, R and d
+change the compiled controller (the C is built once per controller and cached);
+starts, horizons and integrators do not, so draw those freely and keep the cost menu
+small.  `verify.properties` runs a case in the C harness and checks the theorems'
+conclusions on it:
 
 ```python
 from hypothesis import given, settings
-from verify.strategies import problems, costs_in_class, swarm_sizes
+from verify.strategies import costs_in_class, problems, swarm_sizes
 from verify import properties as P
 
 @settings(max_examples=5, deadline=None)
-@given(case=problems(dynamics="single", sizes=swarm_sizes(2, 4), t_end=3.0))
-def test_my_swarm_is_safe(case):
-    run = P.run_case(case)            # compiled once per controller, cached
-    for prop in (P.collision_avoidance, P.connectivity_maintained):
-        assert prop(run).holds, prop(run).detail
+@given(case=problems("single", sizes=swarm_sizes(2, 4), t_end=3.0,
+                     costs=lambda m, N: costs_in_class(m, N, max_terms=1)))
+def test_my_swarm_keeps_its_edges(case):
+    run = P.run_case(case)       # generated, compiled (cached), simulated in C
+    for result in (P.collision_avoidance(run), P.connectivity_maintained(run)):
+        assert result.holds, result.line()
 ```
 
 Design notes.  Costs are built from a small menu of *terms* (``coef*basis``) rather
