@@ -531,6 +531,9 @@ def gains(draw, dynamics: str, costs: Costs, R: float, d: float, t_end: float, *
     alpha = draw(st.sampled_from(tuple(alphas)), label="alpha")
     tau = draw(st.sampled_from(tuple(taus)), label="tau") if dynamics == "single" else None
     required, region = required_beta(dynamics, costs, R, d, tau, t_end)
+    if not math.isfinite(required):
+        reject()     # no finite certified bound over the region (e.g. phi_double of
+        #              exponential costs over a box): the draw cannot meet the condition
     if meets is None:
         meets = draw(st.booleans(), label="meets")
     factor = draw(st.sampled_from(tuple(margins if meets else shortfalls)), label="factor")
