@@ -25,11 +25,11 @@ import numpy as np
 from bench import specs
 from symbolic.derive import derive
 from symbolic.spec import parse_spec
-from verify.harness.run import load_harness, simulate
-from verify.initial import initial_state
-from verify.pipeline import generate_and_build
-from verify.reference import simulate_reference
-from verify.reference_terms import reference_terms
+from verify.sim.harness.loader import load_harness, simulate
+from verify.sim.initial import initial_state
+from verify.sim.pipeline import generate_and_build
+from verify.sim.reference import simulate_reference
+from verify.sim.reference_terms import reference_terms
 
 SCALING_SPEC = '''name = "scale{N}"
 dynamics = "single"

@@ -104,8 +104,8 @@ def run(check: bool, root: Path = ROOT, out=sys.stdout) -> int:
     if check:
         return _run(check, root, out, root / "generated")
     # generated/ is updated in a temporary sibling copy and swapped in at the end, so an
-    # interrupted or failing run never leaves it partly overwritten (verify.atomic)
-    from verify.atomic import atomic_output
+    # interrupted or failing run never leaves it partly overwritten (codegen.atomic)
+    from codegen.atomic import atomic_output
     with atomic_output(root / "generated", copy_existing=True) as tmp:
         return _run(check, root, out, tmp)
 

@@ -21,35 +21,36 @@ import numpy as np
 import sympy as sp
 
 from .derive import Derivation
+from .reporting import TextAsMarkdown
 
 N_SAMPLES = 200
 
 
 @dataclass(frozen=True)
-class Verdict:
+class Verdict(TextAsMarkdown):
     label: str            # "as1", "affine-gradient", "shared-sigma", "g-bounded", "defswarm"
     agent: int | None
     holds: bool | None    # None: not decided
     method: str           # exact | certified | sampled
     detail: str
 
-    def line(self) -> str:
+    def to_text(self) -> str:
         who = f"agent {self.agent}" if self.agent is not None else "all agents"
         mark = {True: "holds", False: "FAILS", None: "unknown"}[self.holds]
         return f"  [{mark:>7}] {self.label:<16} {who:<11} ({self.method}) {self.detail}"
 
 
 @dataclass(frozen=True)
-class AssumptionReport:
+class AssumptionReport(TextAsMarkdown):
     verdicts: tuple[Verdict, ...]
     sigma: sp.Expr | None
     g: tuple[sp.ImmutableMatrix, ...] | None
     applies: dict = field(default_factory=dict)  # theorem label -> (bool, reasons)
     diagnoses: tuple = ()  # symbolic.diagnostics.Diagnosis: where and why a premise fails
 
-    def render_text(self) -> str:
+    def to_text(self) -> str:
         lines = ["assumptions (region |x_k| <= x_box, t in [0, t_end]):"]
-        lines += [v.line() for v in self.verdicts]
+        lines += [v.to_text() for v in self.verdicts]
         if self.sigma is not None and self.g is not None:
             lines.append(f"  grad f_i = sigma x_i + g_i(t) with sigma = {self.sigma}:")
             for i, g in enumerate(self.g, start=1):
@@ -59,7 +60,7 @@ class AssumptionReport:
                          "does NOT apply to these costs: " + "; ".join(reasons)))
         if self.diagnoses:
             lines.append("diagnoses:")
-            lines += [f"  {d.line()}" for d in self.diagnoses]
+            lines += [f"  {d.to_text()}" for d in self.diagnoses]
         return "\n".join(lines)
 
     def to_dict(self) -> dict:

@@ -15,7 +15,7 @@ hold; this module says *where and why* they fail, in one sentence a user can act
 * ``g-unbounded``          g_i(t) (of ∇f_i = σx + g_i(t)) or a derivative has a pole on the
                            horizon [0, t_end] (e.g. 1/(t - 5) on [0, 10], tan(t) at π/2);
 * ``beta-below-bound``     a WARNING: β is below the certified bound on the required β
-                           (:mod:`verify.gains`), with the margin — not an error, the bound
+                           (:mod:`verify.theory.gains`), with the margin — not an error, the bound
                            is an over-approximation.
 
 A point is found by sampling the region (|x_k| <= checks.x_box, t in [0, t_end]) and
@@ -34,6 +34,7 @@ from typing import Iterable
 import numpy as np
 import sympy as sp
 
+from .geometry import MIN_SEPARATION, closest_between, initial_graph
 from .derive import AGENT_INDEX, Derivation, Symbols, cost_expr
 
 GRID_PER_AXIS = {1: 41, 2: 17, 3: 9}   # full grid for up to 3 variables
@@ -49,8 +50,11 @@ class Diagnosis:
     agents: tuple[int, ...]      # agents concerned (empty: the whole spec)
     message: str
 
-    def line(self) -> str:
+    def to_text(self) -> str:
         return f"{self.severity.upper()}: {self.message}"
+
+    def to_markdown(self) -> str:
+        return f"**{self.severity.upper()}**: {self.message}"
 
     def to_dict(self) -> dict:
         return {"code": self.code, "severity": self.severity, "agents": list(self.agents),
@@ -476,70 +480,30 @@ def horizon_diagnoses(der: Derivation, report) -> list[Diagnosis]:
 
 def initial_diagnoses(problem, min_sep: float | None = None) -> list[Diagnosis]:
     """Collisions and disconnection of ``simulation.positions`` (if given).  ``min_sep``
-    defaults to the separation the simulator demands (verify.initial.MIN_SEPARATION d)."""
+    defaults to the separation the simulator demands (symbolic.geometry.MIN_SEPARATION d)."""
     pos = problem.simulation.positions
     if pos is None:
         return []
-    if min_sep is None:
-        from verify.initial import MIN_SEPARATION   # the simulator's own threshold
-        frac = MIN_SEPARATION
-    else:
-        frac = min_sep / problem.swarm.d
     d, R = problem.swarm.d, problem.swarm.R
+    frac = MIN_SEPARATION if min_sep is None else min_sep / d
     sep = frac * d
     x = np.asarray(pos, dtype=float)
-    N = x.shape[0]
-    parent = list(range(N))
-
-    def find(a):
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        return a
-
-    close: list[tuple[float, int, int]] = []
-    for s in range(0, N, 1024):
-        blk = x[s:s + 1024]
-        d2 = np.sum((blk[:, None, :] - x[None, :, :]) ** 2, axis=-1)
-        ii, jj = np.nonzero(d2 < R * R)
-        keep = jj > ii + s
-        for a, b in zip(ii[keep] + s, jj[keep]):
-            ra, rb = find(int(a)), find(int(b))
-            if ra != rb:
-                parent[ra] = rb
-        ci, cj = np.nonzero(d2 < sep * sep)
-        keep = cj > ci + s
-        for a, b in zip(ci[keep] + s, cj[keep]):
-            close.append((float(np.sqrt(d2[a - s, b])), int(a) + 1, int(b) + 1))
+    g = initial_graph(x, R, sep)
     out = []
-    if close:
-        close.sort(key=lambda c: (c[1], c[2]))
-        parts = []
-        for r, a, b in close[:5]:
-            parts.append(f"agents {a} and {b} start at the same position" if r == 0 else
-                         f"agents {a} and {b} start at distance {r:.3g}")
-        more = f" (and {len(close) - 5} more pairs)" if len(close) > 5 else ""
+    if g.close:
+        parts = [f"agents {a} and {b} start at the same position" if r == 0 else
+                 f"agents {a} and {b} start at distance {r:.3g}" for r, a, b in g.close[:5]]
+        more = f" (and {len(g.close) - 5} more pairs)" if len(g.close) > 5 else ""
         out.append(Diagnosis(
-            "initial-collision", "error", tuple(sorted({a for _, a, _ in close} | {b for *_, b in close})),
+            "initial-collision", "error", tuple(sorted({a for _, a, _ in g.close} | {b for *_, b in g.close})),
             f"simulation.positions: {'; '.join(parts)}{more}: closer than the minimum "
             f"separation {sep:.3g} (= {frac:g} d); V_ij is singular at r = 0"))
-    comps: dict[int, list[int]] = {}
-    for a in range(N):
-        comps.setdefault(find(a), []).append(a + 1)
-    if len(comps) > 1:
-        cs = sorted(comps.values(), key=lambda c: c[0])
+    if not g.connected:
+        cs = g.components
         shown = ", ".join("{" + ", ".join(map(str, c[:8])) + (", ..." if len(c) > 8 else "") + "}"
                           for c in cs[:6]) + (", ..." if len(cs) > 6 else "")
         # closest pair between agent 1's component and the rest
-        a_idx = np.array(cs[0]) - 1
-        b_idx = np.array([a for c in cs[1:] for a in c]) - 1
-        best = (math.inf, 0, 0)
-        for s in range(0, len(a_idx), 1024):
-            blk = a_idx[s:s + 1024]
-            dd = np.sqrt(np.sum((x[blk][:, None, :] - x[b_idx][None, :, :]) ** 2, axis=-1))
-            k = np.unravel_index(np.argmin(dd), dd.shape)
-            if dd[k] < best[0]:
-                best = (float(dd[k]), int(blk[k[0]]) + 1, int(b_idx[k[1]]) + 1)
+        best = closest_between(x, cs[0], [a for c in cs[1:] for a in c])
         out.append(Diagnosis(
             "initial-disconnected", "error", tuple(a for c in cs[1:] for a in c),
             f"simulation.positions: the initial neighbour graph (pairs closer than R = {R:g}) is "
@@ -550,13 +514,13 @@ def initial_diagnoses(problem, min_sep: float | None = None) -> list[Diagnosis]:
 
 
 # ---------------------------------------------------------------------------
-# the gain condition (from verify.gains)
+# the gain condition (from verify.theory.gains)
 # ---------------------------------------------------------------------------
 
 
 def gain_warning(gain_report) -> Diagnosis | None:
     """WARNING if β is below the certified bound on the required β (a
-    :class:`verify.gains.GainReport`); None if β meets it or nothing was certified."""
+    :class:`verify.theory.gains.GainReport`); None if β meets it or nothing was certified."""
     c = getattr(gain_report, "certified", None)
     if c is None or not math.isfinite(c.upper) or gain_report.beta >= c.upper:
         return None
@@ -581,7 +545,7 @@ def gain_warning(gain_report) -> Diagnosis | None:
 
 def diagnose(der: Derivation, report=None, gains=None) -> tuple[Diagnosis, ...]:
     """Every diagnosis for ``der`` (``report``: its AssumptionReport, for g_i; ``gains``:
-    a verify.gains.GainReport, for the β warning)."""
+    a verify.theory.gains.GainReport, for the β warning)."""
     out = hessian_diagnoses(der)
     if report is not None:
         out += horizon_diagnoses(der, report)

@@ -90,7 +90,7 @@ def render_text(der: Derivation, assumptions=None) -> str:
               f"  dV_ij/dx_i initial:       {_str(pt.grad(True))}",
               f"  dV_ij/dx_i other:         {_str(pt.grad(False))}", ""]
     if assumptions is not None:
-        lines.append(assumptions.render_text())
+        lines.append(assumptions.to_text())
     return "\n".join(lines)
 
 
@@ -108,7 +108,7 @@ def render_latex(der: Derivation, assumptions=None) -> str:
     out.append(rf"V_{{\text{{other}}}}(r) &= {sp.latex(pt.V_other)} \quad (r<R)")
     out.append(r"\end{align*}")
     if assumptions is not None:
-        out.append("% " + assumptions.render_text().replace("\n", "\n% "))
+        out.append("% " + assumptions.to_text().replace("\n", "\n% "))
     return "\n".join(out)
 
 

@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
-import verify.atomic as atomic
-from verify.atomic import OutputError, OutputExists, atomic_output, temp_paths
+import codegen.atomic as atomic
+from codegen.atomic import OutputError, OutputExists, atomic_output, temp_paths
 from verify.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -176,17 +176,17 @@ def test_spacing_not_below_radius_is_a_spec_error():
 
 
 # ---------------------------------------------------------------------------
-# beta (a warning, from verify.gains)
+# beta (a warning, from verify.theory.gains)
 # ---------------------------------------------------------------------------
 
 
 def test_beta_below_certified_bound_is_a_warning_with_the_margin():
-    from verify.gains import Bound, GainReport
+    from verify.theory.gains import Bound, GainReport
     rep = GainReport("single", 5.0, "cond", "|x_k| <= 10", Bound(8.25, 7.5, 2, 1.0, True), None,
                      4.0, None, None, 0.5, None)
     w = gain_warning(rep)
     assert w.severity == "warning" and w.code == "beta-below-bound"
-    assert w.line() == (
+    assert w.to_text() == (
         "WARNING: gains.beta = 5 is below the certified bound 8.25 on the required beta over "
         "|x_k| <= 10 (margin -3.25): the gain condition of Theorem theoremswarm is not certified "
         "there; along the simulated run the required beta was 4 (met there); it is a bound, not "
@@ -197,7 +197,7 @@ def test_beta_below_certified_bound_is_a_warning_with_the_margin():
 
 
 def test_beta_warning_from_the_real_gain_report():
-    from verify.gains import gain_report
+    from verify.theory.gains import gain_report
     der = derive(load_spec(ROOT / "examples" / "paper_single.toml"))
     a = check_assumptions(der)
     g = gain_report(der, a)

@@ -40,10 +40,10 @@ from hypothesis import strategies as st
 from codegen.emit import generate
 from symbolic.derive import derive
 from symbolic.spec import parse_spec
-from verify import properties as P
-from verify import strategies as S
-from verify.reference import simulate_reference
-from verify.reference_terms import reference_terms
+from verify.testing import properties as P
+from verify.testing import strategies as S
+from verify.sim.reference import simulate_reference
+from verify.sim.reference_terms import reference_terms
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER_SINGLE = (ROOT / "examples/paper_single.toml").read_text()

@@ -9,10 +9,10 @@ import sympy as sp
 from symbolic.assumptions import check_assumptions
 from symbolic.derive import derive
 from symbolic.spec import load_spec
-from verify.gains import certify_double, certify_single, default_region, gain_report, lambda2_bounds
-from verify.initial import initial_state
-from verify.reference_terms import reference_terms
-from verify.xstar import optimal_trajectory
+from verify.theory.gains import certify_double, certify_single, default_region, gain_report, lambda2_bounds
+from verify.sim.initial import initial_state
+from verify.sim.reference_terms import reference_terms
+from verify.sim.xstar import optimal_trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -27,10 +27,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from verify.harness import (STRICT_CFLAGS, HarnessBuildError, build_harness, load_harness,
+from verify.sim.harness import (STRICT_CFLAGS, HarnessBuildError, build_harness, load_harness,
                             simulate)
-from verify.reference import simulate_reference
-from verify.trajectory import Trajectory
+from verify.sim.reference import simulate_reference
+from verify.sim.trajectory import Trajectory
 
 HAND = Path(__file__).parent / "data" / "handwritten"
 TOL = 1e-9

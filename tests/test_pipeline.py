@@ -12,9 +12,10 @@ from symbolic.derive import derive
 from symbolic.assumptions import check_assumptions
 from symbolic.spec import load_spec, parse_spec
 from verify.cli import main
-from verify.initial import InitialStateError, check_initial, initial_state
-from verify.pipeline import run_spec, with_overrides
-from verify.xstar import optimal_trajectory
+from verify.sim.initial import InitialStateError, check_initial, initial_state
+from verify.report.plots import plot_result
+from verify.sim.pipeline import run_spec, with_overrides
+from verify.sim.xstar import optimal_trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -24,7 +25,7 @@ def short_run(request, tmp_path_factory):
     p = load_spec(ROOT / f"examples/{request.param}.toml")
     p = with_overrides(p, t_end=1.0, dt=1e-3)
     out = tmp_path_factory.mktemp(request.param)
-    return run_spec(p, out, log=lambda *_: None)
+    return plot_result(run_spec(p, out, log=lambda *_: None))
 
 
 def test_metrics_json_schema(short_run):
@@ -122,10 +123,10 @@ def test_simulate_cli_writes_metrics(tmp_path, capsys):
 def test_generated_harness_matches_numpy_reference(tmp_path, name, integrator):
     """The compiled generated controller in the C loop and the lambdified SymPy
     terms in the NumPy loop give the same trajectory on a short horizon."""
-    from verify.harness.run import load_harness, simulate
-    from verify.pipeline import generate_and_build
-    from verify.reference import simulate_reference
-    from verify.reference_terms import reference_terms
+    from verify.sim.harness.loader import load_harness, simulate
+    from verify.sim.pipeline import generate_and_build
+    from verify.sim.reference import simulate_reference
+    from verify.sim.reference_terms import reference_terms
 
     p = load_spec(ROOT / f"examples/{name}.toml")
     der = derive(p)

@@ -1,5 +1,5 @@
 """Step checks of the proofs of Theorems theoremswarm and theoremswarmdouble
-(verify.proofs): every claim's checker passes on a correct variant and fails on a
+(verify.theory.proofs): every claim's checker passes on a correct variant and fails on a
 wrong one, every counterexample re-evaluates exactly, every equation label is covered,
 and the paper's own specs get a verdict for every claim."""
 
@@ -10,13 +10,13 @@ import pytest
 
 from symbolic.derive import derive
 from symbolic.spec import load_spec, parse_spec
-from verify.proofs import VERDICTS, Claim, check_proofs, recheck
-from verify.proofs.checks import run_check
-from verify.proofs.claims import ASSUMED, NOT_APPLICABLE, PROVED, REFUTED
-from verify.proofs import model as M
-from verify.proofs.run import (TESTS, check_defswarm, check_G0, check_neighbour_sums,
+from verify.theory.proofs import VERDICTS, Claim, check_proofs, recheck
+from verify.theory.proofs.checks import run_check
+from verify.theory.proofs.claims import ASSUMED, NOT_APPLICABLE, PROVED, REFUTED
+from verify.theory.proofs import model as M
+from verify.theory.proofs.engine import (TESTS, check_defswarm, check_G0, check_neighbour_sums,
                                generic_ctx)
-from verify.proofs.checks import Ctx
+from verify.theory.proofs.checks import Ctx
 
 SPEC = """
 name = "{name}"
@@ -247,7 +247,7 @@ def _recheck_all(claims, derivation=None):
             continue
         src = None if c.counterexample.source == "generic" else derivation
         lhs, rhs, is_cx = recheck(c.counterexample, src)
-        assert is_cx, (c.id, c.counterexample.describe(), lhs, rhs)
+        assert is_cx, (c.id, c.counterexample.to_text(), lhs, rhs)
         n += 1
     return n
 
@@ -313,7 +313,7 @@ def test_costs_without_the_premise_are_not_applicable():
 
 
 def test_check_step_api_and_table(generic):
-    from verify.proofs import check_step, render_table
+    from verify.theory.proofs import check_step, render_table
     assert check_step("double.dw_eq1", W_factor=sp.Rational(1, 2)).verdict == PROVED
     assert check_step("single.Wdot_eq1", factor=1).verdict == REFUTED
     with pytest.raises(KeyError):

@@ -1,11 +1,11 @@
 """The theorems' conclusions, property-tested on the generated, compiled controllers
-(issue 6).  Every run goes through the C harness (verify.properties.run_case).
+(issue 6).  Every run goes through the C harness (verify.testing.properties.run_case).
 
 Compile budget: a controller is compiled once per (costs, gains, N, R, d); the cost
 menus below are small and max_examples is kept low for the tests that draw costs,
 while initial states (which need no rebuild) vary freely.  A property that fails is
 a finding: it is pinned with @example and marked xfail(strict=True) — see
-verify.properties.FINDINGS.
+verify.testing.properties.FINDINGS.
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ from hypothesis import HealthCheck, Phase, assume, example, given, note, setting
 from hypothesis import strategies as st
 
 from symbolic.spec import parse_spec
-from verify import properties as P
-from verify import strategies as S
+from verify.testing import properties as P
+from verify.testing import strategies as S
 
 ROOT = Path(__file__).resolve().parents[1]
 FINDING = {f.key: f for f in P.FINDINGS}
@@ -49,12 +49,12 @@ def simple_in_class(m, N):
 def assert_premises(run):
     """The run tests the theorem: gain condition along it, and a resolving step."""
     gc = run.gain_condition
-    assert gc.holds, f"certified gains, yet the gain condition fails on the run: {gc.line()}"
+    assert gc.holds, f"certified gains, yet the gain condition fails on the run: {gc.to_text()}"
     assume(run.resolved)   # strategies.resolving_dt makes this the rule
 
 
 def assert_holds(result):
-    assert result.holds is True, result.line()
+    assert result.holds is True, result.to_text()
 
 
 # ---------------------------------------------------------------------------
@@ -125,7 +125,7 @@ def test_theorem2_all_conclusions(case):
                  P.center_tracks_optimum):
         assert_holds(prop(run))
     coupled = P.run_case(case, integrator="implicit-sgn-coupled")
-    assert coupled.gain_condition.holds, coupled.gain_condition.line()
+    assert coupled.gain_condition.holds, coupled.gain_condition.to_text()
     for prop in (P.collision_avoidance, P.connectivity_maintained, P.center_tracks_optimum):
         assert_holds(prop(coupled))
     consensus = P.velocity_consensus(coupled)
@@ -168,7 +168,7 @@ def paper_case(text: str, seed: int, t_end: float = 10.0, dt: float = 1e-3):
     """The paper's spec with another seed for its random start (no recompilation)."""
     p = parse_spec(text)
     from dataclasses import replace
-    from verify.pipeline import with_overrides
+    from verify.sim.pipeline import with_overrides
     p = with_overrides(p, t_end=t_end, dt=dt)
     return replace(p, simulation=replace(p.simulation, seed=seed))
 
@@ -239,7 +239,7 @@ def test_lyapunov_property_detects_an_increase():
     run = P.run_case(text)
     assert P.gain_condition_along_run(run).holds is False
     result = P.lyapunov_nonincreasing(run)
-    assert result.holds is False, result.line()
+    assert result.holds is False, result.to_text()
 
 
 def test_findings_are_complete_and_their_cases_parse():

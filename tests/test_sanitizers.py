@@ -26,7 +26,7 @@ from pathlib import Path
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from verify.harness.build import SIM_C, STRICT_CFLAGS
+from verify.sim.harness.build import SIM_C, STRICT_CFLAGS
 
 ROOT = Path(__file__).resolve().parents[1]
 # -O0: the sanitizers need no optimisation and sim.c compiles 3x faster than at -O1

@@ -14,9 +14,9 @@ from symbolic.derive import derive
 from symbolic.spec import load_spec, parse_spec
 from verify import sweep
 from verify.cli import main
-from verify.harness.run import load_harness, simulate
-from verify.initial import initial_state
-from verify.pipeline import generate_and_build
+from verify.sim.harness.loader import load_harness, simulate
+from verify.sim.initial import initial_state
+from verify.sim.pipeline import generate_and_build
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -105,9 +105,9 @@ def test_cli_grid_error_exit_code(tiny_spec, tmp_path, capsys):
 
 def test_columns_hold_every_scalar_metric():
     """Every scalar compute_metrics produces (single and double) has a runs.csv column."""
-    from verify.metrics import compute_metrics
-    from verify.trajectory import Trajectory
-    from verify.xstar import OptimalTrajectory
+    from verify.sim.metrics import compute_metrics
+    from verify.sim.trajectory import Trajectory
+    from verify.sim.xstar import OptimalTrajectory
     for name in ("paper_single", "paper_double"):
         p = load_spec(ROOT / "examples" / f"{name}.toml")
         der = derive(p)
@@ -202,7 +202,7 @@ def test_tiny_sweep_rows_figures_and_resume(tiny_spec, tmp_path):
     rows = _csv_rows(out / "runs.csv")
     assert len(rows) == 12 and all(r["status"] == "ok" for r in rows)
 
-    with pytest.raises(sweep.UsageError, match="other settings"):
+    with pytest.raises(sweep.SweepError, match="other settings"):
         sweep.run_sweep(tiny_spec, axes, out, seeds=2, **{**FAST, "dt": 1e-3})
 
 
@@ -214,7 +214,7 @@ def test_failed_runs_are_recorded_not_raised(tiny_spec, tmp_path, monkeypatch):
             raise RuntimeError("injected failure")
         return real(ctx, alpha, beta, seed)
 
-    monkeypatch.setattr(sweep, "simulate_one", flaky)   # in-process worker (processes=False)
+    monkeypatch.setattr(sweep.engine, "simulate_one", flaky)   # in-process worker (processes=False)
     out = tmp_path / "fail"
     # beta = 400 at dt = 0.02: each sgn step jumps 8 > R, the initial edges break
     axes = sweep.parse_grid("beta=2:400:2")

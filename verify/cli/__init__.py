@@ -1,0 +1,54 @@
+"""The ``tvswarm`` command line: the only place that parses argv.
+
+One module per command (``derive``, ``evaluate`` for ``eval``, ``codegen``, ``simulate``,
+``check``, ``paper``, ``sweep``, ``fuzz``), each with ``add_parser(subparsers)`` and
+``run(args) -> exit code``; the options they share live in :mod:`verify.cli.options`.
+
+Exit codes: 0 success, 1 a check failed (e.g. SymPy and CasADi disagree, a golden
+file differs), 2 bad input (one-line error naming the key, agent or token), 130
+interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Sequence
+
+from symbolic.expr import ExprError
+from symbolic.spec import SpecError
+
+from . import check, codegen, derive, evaluate, fuzz, paper, simulate, sweep
+from .options import CheckFailed, UsageError
+
+COMMANDS = (derive, evaluate, codegen, simulate, check, paper, sweep, fuzz)
+
+__all__ = ["CheckFailed", "UsageError", "build_parser", "main"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="tvswarm",
+        description="Symbolic verification and C code generation for distributed convex "
+                    "optimization with swarm tracking (Rahili, Ren, Ghapani).")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for command in COMMANDS:
+        command.add_parser(sub)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except (SpecError, ExprError, UsageError) as exc:
+        print(f"tvswarm: error: {exc}", file=sys.stderr)
+        return 2
+    except CheckFailed as exc:
+        print(f"tvswarm: check failed: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("tvswarm: interrupted", file=sys.stderr)
+        return 130

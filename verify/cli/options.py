@@ -1,0 +1,85 @@
+"""What every command shares: the exit-code exceptions and the repeated options
+(``--t-end``, ``--dt``, ``--integrator``, ``--backend``, ``--region``, ``--force``).
+
+Exit codes: 0 success, 1 a check failed (:class:`CheckFailed`), 2 bad input
+(:class:`UsageError`, :class:`symbolic.spec.SpecError`, :class:`symbolic.expr.ExprError`),
+130 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+INTEGRATORS = ("euler", "implicit-sgn", "implicit-sgn-coupled")
+BACKENDS = ("sympy", "casadi")
+
+
+class UsageError(ValueError):
+    """Bad command-line input (exit code 2)."""
+
+
+class CheckFailed(RuntimeError):
+    """A check that ran and failed (exit code 1)."""
+
+
+def floats(text: str, name: str) -> list[float]:
+    """Comma-separated numbers of option ``name``."""
+    try:
+        vals = [float(s) for s in text.split(",") if s.strip() != ""]
+    except ValueError:
+        raise UsageError(f"{name}: expected comma-separated numbers, got {text!r}") from None
+    if not vals:
+        raise UsageError(f"{name}: expected comma-separated numbers, got {text!r}")
+    return vals
+
+
+def require_positive(args: argparse.Namespace, *names: str) -> None:
+    """Each option in ``names`` (attribute names, e.g. ``t_end``) is None or finite > 0."""
+    for name in names:
+        val = getattr(args, name, None)
+        if val is not None and not (0 < val < math.inf):
+            raise UsageError(f"--{name.replace('_', '-')}: must be a finite number > 0, got {val}")
+
+
+def add_spec(p: argparse.ArgumentParser) -> None:
+    p.add_argument("spec", help="TOML spec file")
+
+
+def add_horizon(p: argparse.ArgumentParser, *, t_end_help: str = "override simulation.t_end",
+                dt_help: str = "override simulation.dt") -> None:
+    p.add_argument("--t-end", type=float, default=None, metavar="T", help=t_end_help)
+    p.add_argument("--dt", type=float, default=None, metavar="DT", help=dt_help)
+
+
+def add_integrator(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--integrator", choices=INTEGRATORS, default=None,
+                   help="override simulation.integrator")
+
+
+def add_backend(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--backend", choices=BACKENDS, default="sympy",
+                   help="C backend for the controller (default sympy)")
+
+
+def add_force(p: argparse.ArgumentParser, what: str = "DIR") -> None:
+    p.add_argument("--force", action="store_true",
+                   help=f"replace {what} if it exists and is not empty (build caches never need it)")
+
+
+def add_region(p: argparse.ArgumentParser, help: str) -> None:
+    p.add_argument("--region", default=None, metavar="ball[:RADIUS]|box[:HALF]", help=help)
+
+
+def parse_region(text: str | None) -> tuple[str, float | None] | None:
+    """``--region``: ("ball" | "box", radius or None), or None when not given."""
+    if text is None:
+        return None
+    kind, _, value = text.partition(":")
+    if kind not in ("ball", "box"):
+        raise UsageError(f"--region: expected ball[:RADIUS] or box[:HALF_WIDTH], got {text!r}")
+    try:
+        radius = float(value) if value else None
+    except ValueError:
+        raise UsageError(f"--region: {value!r} is not a number") from None
+    return kind, radius

@@ -1,0 +1,27 @@
+"""``tvswarm paper``: both examples of the paper's Section V end to end, with a report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from codegen.atomic import OutputError
+from verify.report.paper import run_paper
+
+from .options import UsageError, add_force
+
+
+def run(args) -> int:
+    try:
+        return run_paper(Path(args.out), quick=args.quick, force=args.force)
+    except OutputError as exc:
+        raise UsageError(f"--out: {exc}") from None
+
+
+def add_parser(sub) -> None:
+    pp = sub.add_parser("paper", help="both examples of the paper's Section V end to end",
+                        description="Derive, generate, compile, simulate and check both examples "
+                                    "of Section V and write a report with figures.")
+    pp.add_argument("--out", default="out/paper", help="output directory (default out/paper)")
+    pp.add_argument("--quick", action="store_true", help="short horizon (for smoke tests)")
+    add_force(pp, "the output directory")
+    pp.set_defaults(func=run)

@@ -1,0 +1,160 @@
+"""Markdown and terminal renderings of runs (the `report.md` of `tvswarm paper`)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from verify.sim.pipeline import RunResult
+
+
+def _fmt(x, digits=4) -> str:
+    if x is None:
+        return "—"
+    if isinstance(x, str):
+        return x
+    if isinstance(x, (list, tuple)):
+        return "[" + ", ".join(_fmt(v, 3) for v in x) + "]"
+    if isinstance(x, bool):
+        return str(x)
+    if isinstance(x, int):
+        return str(x)
+    if not math.isfinite(x):
+        return str(x)
+    return f"{x:.{digits}g}"
+
+
+SUMMARY_COLUMNS = (
+    ("spec", lambda m: m["spec"]),
+    ("status", lambda m: m["status"]),
+    ("t reached", lambda m: _fmt(m["t_end_reached"])),
+    ("centre err (tail max)", lambda m: _fmt(m["center_error_tail_max"], 3)),
+    ("vel err (tail max)", lambda m: _fmt(m.get("velocity_error_tail_max"), 3)),
+    ("min distance", lambda m: _fmt(m["min_distance"], 3)),
+    ("edges lost", lambda m: str(m["edges_lost"])),
+    ("min λ₂", lambda m: _fmt(m["lambda2_min"], 3)),
+    ("β", lambda m: _fmt(m["beta"])),
+    ("β needed (sampled)", lambda m: _fmt(max(m["max_phi_l1"]) if m["dynamics"] == "single"
+                                          else m["gain_ratio_max"], 3)),
+    ("wall s", lambda m: _fmt(m["wall_seconds"], 3)),
+)
+
+
+def summary_table(results: list[RunResult]) -> str:
+    rows = [[name for name, _ in SUMMARY_COLUMNS]]
+    rows += [[fn(r.metrics.values) for _, fn in SUMMARY_COLUMNS] for r in results]
+    widths = [max(len(row[k]) for row in rows) for k in range(len(rows[0]))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths)) for row in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(lines)
+
+
+def _md_table(headers, rows) -> str:
+    out = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(out)
+
+
+def run_section(r: RunResult, base: Path, title: str, extra_md: str = "") -> str:
+    p, m = r.problem, r.metrics.values
+    rel = lambda path: Path(path).resolve().relative_to(base.resolve()).as_posix()
+    params = [("dynamics", p.dynamics), ("agents N", p.N), ("state", ", ".join(p.state)),
+              ("cost f_i", f"`{p.costs[0].source}`"), ("α", p.gains.alpha), ("β", p.gains.beta)]
+    if p.gains.tau is not None:
+        params.append(("τ", p.gains.tau))
+    params += [("R", p.swarm.R), ("d", p.swarm.d), ("potential", p.swarm.potential.kind),
+               ("t_end", p.simulation.t_end), ("dt", p.simulation.dt),
+               ("integrator", p.simulation.integrator), ("seed", p.simulation.seed),
+               ("x*(t)", m["xstar_method"])]
+    metric_rows = [
+        ("status", m["status"] + (f" — {m['message']}" if m["status"] != "ok" else "")),
+        ("centre error ‖mean x_i − x*‖, tail max (last 25%)", _fmt(m["center_error_tail_max"])),
+    ]
+    if p.dynamics == "double":
+        metric_rows += [("velocity error max_i ‖v_i − v*‖, tail max", _fmt(m["velocity_error_tail_max"])),
+                        ("‖mean v_i − v*‖, tail max", _fmt(m["velocity_center_error_tail_max"])),
+                        ("max over time of ‖(Π⊗I)Φ‖₂/√λ₂ (β must be ≥)", _fmt(m["gain_ratio_max"]))]
+    else:
+        metric_rows += [("max over time of ‖φ_i‖₁ per agent (β must be ≥)", _fmt(m["max_phi_l1"])),
+                        ("max over time of ‖φ_i‖_∞ per agent", _fmt(m["max_phi_linf"]))]
+    metric_rows += [("min distance over neighbour pairs", _fmt(m["min_distance"])),
+                    ("initial edges lost", m["edges_lost"]),
+                    ("min λ₂ of the neighbour graph", _fmt(m["lambda2_min"])),
+                    ("sign switches (total)", m["sign_switches_total"]),
+                    ("wall time of the C loop [s]", _fmt(m["wall_seconds"], 3)),
+                    ("agent-steps per second", _fmt(m["agent_steps_per_second"], 3))]
+    figs = "\n\n".join(f"![{name}]({rel(path)})" for name, path in r.figures.items())
+    return "\n\n".join([
+        f"## {title}",
+        _md_table(["parameter", "value"], params),
+        "### Assumptions\n\n```\n" + r.assumptions.to_text() + "\n```",
+        "### Metrics (measured, not asserted)\n\n" + _md_table(["metric", "value"], metric_rows),
+        claims_markdown(r),
+        extra_md,
+        "### Figures\n\n" + figs,
+    ])
+
+
+TRACK_TOL = 1e-3   # relative to 1 + max_t |x*(t)| (resp. |v*(t)|)
+
+
+def paper_claims(r: RunResult) -> list[tuple[str, str, str]]:
+    """The conclusions (and the gain hypothesis) of the theorem the run exercises,
+    each with what this run measured and whether it held *in this run*."""
+    import numpy as np
+    p, m = r.problem, r.metrics.values
+    thm = "theoremswarm" if p.dynamics == "single" else "theoremswarmdouble"
+    rows = []
+    ok = m["status"] == "ok"
+    rows.append((f"{thm}: no inter-agent collision",
+                 f"min distance {_fmt(m['min_distance'], 3)}",
+                 "holds in this run" if ok and m["min_distance"] > 0 else "FAILS in this run"))
+    rows.append((f"{thm}: connectivity maintained",
+                 f"{m['edges_lost']} initial edges lost, min λ₂ {_fmt(m['lambda2_min'], 3)}",
+                 "holds in this run" if m["edges_lost"] == 0 and m["lambda2_min"] > 0 else
+                 "FAILS in this run"))
+    scale = 1.0 + float(np.nanmax(np.linalg.norm(r.optimal.x, axis=1)))
+    err = m["center_error_tail_max"]
+    rows.append((f"{thm}: the centre of the agents tracks x*(t) (Eq. xvbound)",
+                 f"max ‖mean x_i − x*‖ over the last 25% = {_fmt(err, 3)} "
+                 f"(tolerance {TRACK_TOL:g}·(1 + max‖x*‖) = {TRACK_TOL * scale:.3g})",
+                 "holds in this run" if ok and err <= TRACK_TOL * scale else
+                 "does NOT hold in this run"))
+    if p.dynamics == "double":
+        vscale = 1.0 + float(np.nanmax(np.linalg.norm(r.optimal.v, axis=1)))
+        verr = m["velocity_error_tail_max"]
+        rows.append((f"{thm}: velocities track v*(t)",
+                     f"max_i ‖v_i − v*‖ over the last 25% = {_fmt(verr, 3)} "
+                     f"(tolerance {TRACK_TOL * vscale:.3g})",
+                     "holds in this run" if ok and verr <= TRACK_TOL * vscale else
+                     "does NOT hold in this run"))
+        need = m["gain_ratio_max"]
+        rows.append((f"{thm} hypothesis: β ≥ ‖(Π⊗I)Φ‖₂/√λ₂",
+                     f"β = {_fmt(m['beta'])}, max over the run {_fmt(need, 4)}",
+                     "met along this run" if m["beta"] >= need else "VIOLATED along this run"))
+    else:
+        need = max(m["max_phi_l1"])
+        weak = max(m["max_phi_linf"])
+        rows.append((f"{thm} hypothesis: β ≥ ‖φ_i‖₁ for all i, t",
+                     f"β = {_fmt(m['beta'])}, max over agents and the run {_fmt(need, 4)} "
+                     f"(‖φ_i‖_∞: {_fmt(weak, 4)})",
+                     "met along this run" if m["beta"] >= need else
+                     "VIOLATED along this run (by the paper's own parameters)" if p.name.startswith("paper")
+                     else "VIOLATED along this run"))
+    return rows
+
+
+def claims_markdown(r: RunResult) -> str:
+    rows = paper_claims(r)
+    return "### The paper's claims against this run\n\n" + _md_table(
+        ["claim", "measured", "verdict"], rows)
+
+
+def findings_text(results: list[RunResult]) -> str:
+    """One line per claim that did not hold in a run (empty if all held)."""
+    lines = []
+    for r in results:
+        for claim, measured, verdict in paper_claims(r):
+            if not verdict.startswith(("holds", "met")):
+                lines.append(f"{r.problem.name}: {claim} — {verdict}: {measured}")
+    return "\n".join(lines)

@@ -1,0 +1,70 @@
+"""`tvswarm paper`: both examples of Section V end to end, with a report."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from symbolic.spec import load_spec
+from verify.sim.pipeline import run_spec, stderr_log, with_overrides
+from verify.report.plots import plot_result
+from verify.report.markdown import findings_text, run_section, summary_table
+
+EXAMPLES = (
+    ("paper_single.toml", "Example 1 — single integrator, Eq. (costfunc1), algorithm Eq. (usingleswarm)"),
+    ("paper_double.toml", "Example 2 — double integrator, Eq. (costfunc3), algorithm Eq. (uswarm)"),
+)
+
+
+def example_path(name: str) -> Path:
+    """The shipped example spec (from the source tree)."""
+    here = Path(__file__).resolve().parents[2] / "examples" / name
+    if here.is_file():
+        return here
+    raise FileNotFoundError(f"example spec {name} not found (expected at {here})")
+
+
+def extra_sections(result) -> str:
+    """Proof-check and gain report for one example (empty until available)."""
+    try:
+        from verify.theory.check_report import check_report_markdown
+    except ImportError:
+        return ""
+    return check_report_markdown(result.derivation, result)
+
+
+def run_paper(out: Path, quick: bool = False, force: bool = False) -> int:
+    """Everything is written into a temporary sibling of ``out`` and swapped in at the
+    end (codegen.atomic): an interrupted run leaves the previous report intact.  A
+    non-empty ``out`` is only replaced with ``force``."""
+    from codegen.atomic import atomic_output
+    final = Path(out)
+    with atomic_output(final, force=force) as out:
+        results = _run_paper(out, quick)
+    print(summary_table(results))
+    findings = findings_text(results)
+    if findings:
+        print("\nwhere the runs disagree with the paper's claims:\n" + findings)
+    print(f"\nreport: {final / 'report.md'}")
+    return 0
+
+
+def _run_paper(out: Path, quick: bool) -> list:
+    out.mkdir(parents=True, exist_ok=True)
+    results, sections = [], []
+    for fname, title in EXAMPLES:
+        problem = load_spec(example_path(fname))
+        if quick:
+            problem = with_overrides(problem, t_end=2.0, dt=1e-3)
+        r = plot_result(run_spec(problem, out / problem.name, label=problem.name, log=stderr_log))
+        results.append(r)
+        sections.append(run_section(r, out, title, extra_sections(r)))
+    head = ["# tvswarm: reproduction of Section V",
+            "Both examples of Rahili, Ren & Ghapani, *Distributed Convex Optimization of "
+            "Time-Varying Cost Functions with Swarm Tracking Behavior for Continuous-time "
+            "Dynamics*, derived, generated as C, compiled and simulated by tvswarm. "
+            "The paper's figures sgldisfig and dblswarmfig are missing from its source; the "
+            "trajectory plots below are ours. Metrics are measurements of these runs, not "
+            "claims: where they disagree with the paper, the report says so.",
+            "```\n" + summary_table(results) + "\n```"]
+    (out / "report.md").write_text("\n\n".join(head + sections) + "\n")
+    return results

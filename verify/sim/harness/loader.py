@@ -1,0 +1,308 @@
+"""Load a compiled harness (ctypes) and run the closed loop in C: `simulate`.
+
+The whole time loop runs inside `tvs_simulate` (sim.c); Python only validates the
+arguments, allocates the workspace and record buffers with NumPy, and wraps the result
+in a `Trajectory`.  Integrators:
+
+* "euler"        explicit Euler (single) / semi-implicit Euler (double, v += dt u;
+                 x += dt v) with u from NAME_control, exactly as an embedded agent calls it;
+* "implicit-sgn" the same scheme with the set-valued sign discretised implicitly in a
+                 decoupled form: sgn(v_i - v_j) -> proj((v_i - v_j)/(2 beta dt)) per pair
+                 (double), sgn(s_i) -> proj(s_i/(beta dt kappa_i)) per agent (single);
+* "implicit-sgn-coupled"  double integrator: the implicit sign step solved for all
+                 pairs jointly (projected Gauss-Seidel); single: same as "implicit-sgn".
+See the header comment of sim.c for the derivations.
+"""
+
+from __future__ import annotations
+
+import ctypes as C
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from symbolic.geometry import adjacency, components
+
+from ..trajectory import (INTEGRATORS, STATUS_COLLISION, STATUS_EDGE_LOST, STATUS_NONFINITE,
+                          STATUS_OK, Trajectory, coincident_error,
+                          disconnected_error, failure_message)
+
+# sim.h
+_OK, _COLLISION, _EDGE_LOST, _NONFINITE = 0, 1, 2, 3
+_ERR_DIMS, _ERR_DYNAMICS, _ERR_ARGS, _ERR_WORKSPACE, _ERR_CAPACITY = -1, -2, -3, -4, -5
+_ERR_COINCIDENT, _ERR_DISCONNECTED, _ERR_NONFINITE_INPUT, _ERR_INTEGRATOR = -6, -7, -8, -9
+_ERR_RECORDS = -10
+_IOUT_LEN, _DOUT_LEN, _INFO_LEN = 8, 4, 7
+_STATUS = {_OK: STATUS_OK, _COLLISION: STATUS_COLLISION, _EDGE_LOST: STATUS_EDGE_LOST,
+           _NONFINITE: STATUS_NONFINITE}
+_INTEGRATOR_ID = {"euler": 0, "implicit-sgn": 1, "implicit-sgn-coupled": 2}
+
+_pd = C.POINTER(C.c_double)
+_pi64 = C.POINTER(C.c_int64)
+
+
+@dataclass(frozen=True)
+class Harness:
+    """A loaded libtvsim_<NAME>.so and the constants compiled into it."""
+
+    lib: C.CDLL
+    name: str
+    path: Path
+    N: int
+    m: int
+    dynamics: int        # 1 single, 2 double integrator
+    alpha: float
+    beta: float
+    R: float
+    d: float
+
+
+def load_harness(so_path: Path, name: str) -> Harness:
+    """Load a library built by `build_harness` and check it was built for `name`."""
+    so_path = Path(so_path)
+    lib = C.CDLL(str(so_path))
+    lib.tvs_info.argtypes = [_pd, C.c_int]
+    lib.tvs_info.restype = C.c_int
+    lib.tvs_name.argtypes = []
+    lib.tvs_name.restype = C.c_char_p
+    lib.tvs_num_steps.argtypes = [C.c_double, C.c_double]
+    lib.tvs_num_steps.restype = C.c_int64
+    lib.tvs_workspace_bytes.argtypes = [C.c_int, C.c_int, C.c_int64]
+    lib.tvs_workspace_bytes.restype = C.c_int64
+    lib.tvs_simulate.argtypes = [
+        C.c_int, C.c_int, C.c_int,            # n, m, dynamics
+        _pd, _pd,                              # x0, v0
+        C.c_double, C.c_double, C.c_int64, C.c_int,  # t_end, dt, record_every, integrator
+        C.c_double, C.c_double,                # R, collision_tol
+        C.c_int64, C.c_void_p, C.c_int64,      # edge_cap, work, work_bytes
+        C.c_int64,                             # max_records
+        _pd, _pd, _pd,                         # rec_t, rec_x, rec_v
+        _pd, _pi64,                            # rec_min_dist, rec_edges_lost
+        _pd, _pd,                              # rec_W, rec_W1
+        _pd, _pd,                              # rec_max_phi_l1, rec_pi_phi
+        _pi64, _pi64,                          # rec_switches, rec_edges
+        _pi64, _pd,                            # iout, dout
+    ]
+    lib.tvs_simulate.restype = C.c_int
+    if hasattr(lib, "tvs_simulate_gains"):    # run-time gains (sweeps)
+        lib.tvs_simulate_gains.argtypes = [*lib.tvs_simulate.argtypes, C.c_double, C.c_double]
+        lib.tvs_simulate_gains.restype = C.c_int
+    built_for = lib.tvs_name().decode()
+    if built_for != name:
+        raise ValueError(f"{so_path} was built for controller {built_for!r}, not {name!r}")
+    info = (C.c_double * _INFO_LEN)()
+    lib.tvs_info(info, _INFO_LEN)
+    return Harness(lib, name, so_path, int(info[0]), int(info[1]), int(info[2]),
+                   float(info[3]), float(info[4]), float(info[5]), float(info[6]))
+
+
+def _ptr(a: np.ndarray | None, ctype=_pd):
+    return None if a is None else a.ctypes.data_as(ctype)
+
+
+def _state(arr, argname: str, N: int, m: int) -> np.ndarray:
+    a = np.asarray(arr, dtype=float)
+    if a.shape == (N * m,):
+        a = a.reshape(N, m)
+    if a.shape != (N, m):
+        raise ValueError(f"{argname} must have shape ({N}, {m}), got {np.shape(arr)}")
+    bad = np.nonzero(~np.isfinite(a).all(axis=1))[0]
+    if bad.size:
+        raise ValueError(f"{argname} is not finite for agent {int(bad[0]) + 1}")
+    return np.ascontiguousarray(a)
+
+
+def _gain(value, argname: str, positive: bool) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)) \
+            or not math.isfinite(value) or value < 0 or (positive and value == 0):
+        need = "> 0 (the implicit integrators divide by it)" if positive else ">= 0"
+        raise ValueError(f"{argname} must be a finite number {need}, got {value!r}")
+    return float(value)
+
+
+def _dynamics_id(dynamics) -> int:
+    table = {1: 1, 2: 2, "single": 1, "double": 2}
+    if dynamics not in table:
+        raise ValueError(f"dynamics must be 'single'/'double' (or 1/2), got {dynamics!r}")
+    return table[dynamics]
+
+
+def check_run_args(t_end, dt, record_every, integrator) -> tuple[float, float, int]:
+    """Shared validation (also used by the reference)."""
+    for argname, val in (("t_end", t_end), ("dt", dt)):
+        if not isinstance(val, (int, float, np.floating, np.integer)) or not math.isfinite(val) \
+                or val <= 0:
+            raise ValueError(f"{argname} must be a finite number > 0, got {val!r}")
+    if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) \
+            or record_every < 1:
+        raise ValueError(f"record_every must be an integer >= 1, got {record_every!r}")
+    if integrator not in INTEGRATORS:
+        raise ValueError(f"integrator must be one of {INTEGRATORS}, got {integrator!r}")
+    return float(t_end), float(dt), int(record_every)
+
+
+def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 1,
+             integrator: str = "euler", R: float | None = None, dynamics=None, *,
+             collision_tol: float | None = None,
+             edge_capacity: int | None = None, progress: bool = False,
+             alpha: float | None = None, beta: float | None = None) -> Trajectory:
+    """Run the closed loop of `lib` from x0 (N, m) [and v0 (N, m), double integrator].
+
+    R and dynamics default to the values compiled into the library; if given they must
+    match it (the potential's barrier sits at the compiled NAME_R).  v0 = None means
+    zero initial velocities (double integrator); it must be None for the single
+    integrator.  collision_tol defaults to 1e-9 * NAME_D.
+
+    Raises ValueError for invalid arguments and for starts the theorems exclude
+    (coincident agents, disconnected initial graph).  A run that fails on the way
+    (collision, lost initial edge, non-finite value) is not an exception: it comes back
+    with `status`, `failure_time`, `failure_agents` and `message` set.
+
+    alpha, beta: gains given at run time (``tvs_simulate_gains``) instead of the
+    NAME_ALPHA, NAME_BETA compiled into the controller (one library for a gain sweep);
+    None keeps the compiled value.  With "euler" the harness assembles u from NAME_phi
+    and NAME_potential_grad exactly as NAME_control does, so the compiled values
+    reproduce the default run bit for bit.  tau is folded into NAME_phi and cannot be
+    changed at run time.
+    """
+    if not isinstance(lib, Harness):
+        raise ValueError(f"lib must be a Harness from load_harness, got {type(lib).__name__}")
+    N, m = lib.N, lib.m
+    t_end, dt, record_every = check_run_args(t_end, dt, record_every, integrator)
+    dyn = lib.dynamics if dynamics is None else _dynamics_id(dynamics)
+    if dyn != lib.dynamics:
+        raise ValueError(f"dynamics={dynamics!r} but {lib.name} was generated for the "
+                         f"{'single' if lib.dynamics == 1 else 'double'} integrator")
+    if R is None:
+        R = lib.R
+    if not isinstance(R, (int, float, np.floating)) or not math.isfinite(R) or R <= 0:
+        raise ValueError(f"R must be a finite number > 0, got {R!r}")
+    if abs(R - lib.R) > 1e-12 * lib.R:
+        raise ValueError(f"R={R!r} differs from the R={lib.R!r} compiled into {lib.name} "
+                         f"(its potential's barrier is at NAME_R)")
+    if collision_tol is None:
+        tol = 1e-9 * lib.d
+    else:
+        if not math.isfinite(collision_tol) or collision_tol <= 0:
+            raise ValueError(f"collision_tol must be a finite number > 0, got {collision_tol!r}")
+        tol = float(collision_tol)
+    gains = None
+    if alpha is not None or beta is not None:
+        gains = (_gain(lib.alpha if alpha is None else alpha, "alpha", False),
+                 _gain(lib.beta if beta is None else beta, "beta", integrator != "euler"))
+        if not hasattr(lib.lib, "tvs_simulate_gains"):
+            raise ValueError(f"{lib.path} has no tvs_simulate_gains (built from an older sim.c)")
+    x0a = _state(x0, "x0", N, m)
+    if dyn == 2:
+        v0a = np.zeros((N, m)) if v0 is None else _state(v0, "v0", N, m)
+    else:
+        if v0 is not None:
+            raise ValueError("v0 must be None for the single integrator (no velocity state)")
+        v0a = None
+
+    nsteps = int(lib.lib.tvs_num_steps(t_end, dt))
+    if nsteps < 1:
+        raise ValueError(f"t_end/dt = {t_end / dt:g} steps is out of range")
+    K = nsteps // record_every + 2
+    npairs = min(max(1, N * (N - 1) // 2), 1 << 29)  # sim.c caps edge_cap at 2^29
+    ecap = min(npairs, max(1024, 32 * N)) if edge_capacity is None else int(edge_capacity)
+    if ecap < 1:
+        raise ValueError(f"edge_capacity must be >= 1, got {edge_capacity!r}")
+
+    rec = dict(t=np.empty(K), x=np.empty((K, N, m)), v=np.empty((K, N, m)),
+               min_distance=np.empty(K), edges_lost=np.empty(K, dtype=np.int64),
+               W=np.empty(K), W1=np.empty(K), max_phi_l1=np.empty(K), pi_phi_norm=np.empty(K),
+               sign_switches=np.empty(K, dtype=np.int64), edges=np.empty(K, dtype=np.int64))
+    iout = np.zeros(_IOUT_LEN, dtype=np.int64)
+    dout = np.zeros(_DOUT_LEN)
+    while True:
+        nbytes = int(lib.lib.tvs_workspace_bytes(N, m, ecap))
+        if nbytes < 0:
+            raise ValueError(f"cannot size a workspace for N={N}, m={m}, edge_capacity={ecap}")
+        work = np.empty(nbytes, dtype=np.uint8)
+        start = time.perf_counter()
+        fn, extra_args = ((lib.lib.tvs_simulate, ()) if gains is None
+                          else (lib.lib.tvs_simulate_gains, gains))
+        rc = _call_with_progress(progress, nsteps, iout, lambda: fn(
+            N, m, dyn, _ptr(x0a), _ptr(v0a), t_end, dt, record_every, _INTEGRATOR_ID[integrator],
+            float(R), tol, ecap, work.ctypes.data_as(C.c_void_p), nbytes, K,
+            _ptr(rec["t"]), _ptr(rec["x"]), _ptr(rec["v"]),
+            _ptr(rec["min_distance"]), _ptr(rec["edges_lost"], _pi64),
+            _ptr(rec["W"]), _ptr(rec["W1"]), _ptr(rec["max_phi_l1"]), _ptr(rec["pi_phi_norm"]),
+            _ptr(rec["sign_switches"], _pi64), _ptr(rec["edges"], _pi64),
+            _ptr(iout, _pi64), _ptr(dout), *extra_args))
+        wall = time.perf_counter() - start
+        if rc == _ERR_CAPACITY and ecap < npairs:
+            ecap = min(npairs, 4 * ecap)   # more neighbour pairs than expected: rerun
+            continue
+        break
+
+    a, b = int(iout[2]), int(iout[3])
+    if rc < 0:
+        raise _error(rc, lib, a, b, int(iout[4]), float(dout[1]), tol, float(R), x0a)
+    status = _STATUS[rc]
+    q = int(iout[0])
+    steps = int(iout[1])
+    agents: tuple[int, ...] = ()
+    ftime = None
+    if status != STATUS_OK:
+        ftime = float(dout[0])
+        agents = (a,) if status == STATUS_NONFINITE else (a, b)
+    msg = failure_message(status, ftime if ftime is not None else float(rec["t"][q - 1]),
+                          agents, float(dout[1]), R=float(R), tol=tol, what=int(iout[4]),
+                          steps=steps)
+    return Trajectory(**{k: arr[:q] for k, arr in rec.items()}, status=status,
+                      failure_time=ftime, failure_agents=agents, message=msg, steps=steps,
+                      wall_seconds=wall, dynamics=dyn, integrator=integrator, dt=dt,
+                      R=float(R), source=f"harness:{lib.name}",
+                      extra={"n_initial_edges": int(iout[5]), "collision_tol": tol,
+                             "edge_capacity": ecap, "gauss_seidel_sweeps": int(iout[6]),
+                             "gauss_seidel_capped_steps": int(iout[7])})
+
+
+PROGRESS_AFTER_S = 2.0   # show a progress bar only for runs longer than this
+
+
+def _call_with_progress(progress: bool, nsteps: int, iout: np.ndarray, call):
+    """Run ``call`` (the C loop; ctypes releases the GIL) and, if ``progress``, show a
+    tqdm bar on stderr once it has run PROGRESS_AFTER_S seconds, fed by the step
+    counter the C loop writes into iout at every record."""
+    if not progress:
+        return call()
+    import threading
+    from tqdm import tqdm
+    box: dict = {}
+    th = threading.Thread(target=lambda: box.__setitem__("rc", call()), daemon=True)
+    th.start()
+    th.join(PROGRESS_AFTER_S)
+    if th.is_alive():
+        with tqdm(total=nsteps, unit="step", unit_scale=True, desc="simulating", leave=False) as bar:
+            while th.is_alive():
+                th.join(0.25)
+                bar.update(max(0, int(iout[1]) - bar.n))
+            bar.update(max(0, nsteps - bar.n))
+    th.join()
+    return box["rc"]
+
+
+def _error(rc: int, lib: Harness, a: int, b: int, what: int, value: float, tol: float,
+           R: float, x0: np.ndarray) -> Exception:
+    if rc == _ERR_COINCIDENT:
+        return coincident_error(a, b, value, tol)
+    if rc == _ERR_DISCONNECTED:
+        comps = None
+        if lib.N <= 100:
+            comps = components(adjacency(x0, R))
+        return disconnected_error(a, b, what, R, comps)
+    if rc == _ERR_NONFINITE_INPUT:
+        return ValueError(f"{'v0' if what == 1 else 'x0'} is not finite for agent {a}")
+    if rc == _ERR_DIMS:
+        return ValueError(f"state shape does not match {lib.name}: N={lib.N}, m={lib.m}")
+    if rc == _ERR_DYNAMICS:
+        return ValueError(f"dynamics does not match {lib.name}")
+    if rc == _ERR_CAPACITY:
+        return RuntimeError("neighbour edge capacity exhausted at all pairs (internal error)")
+    return RuntimeError(f"tvs_simulate returned error code {rc} (internal error in {lib.path})")

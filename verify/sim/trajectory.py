@@ -1,0 +1,164 @@
+"""`Trajectory`: what one closed-loop run produced (DESIGN.md, "Data passed between stages").
+
+Produced by the C harness (`verify.sim.harness.loader.simulate`) and by the independent NumPy
+reference (`verify.sim.reference.simulate_reference`); both fill the same fields so the two
+can be compared array by array.
+
+Records are taken at t = 0, every `record_every` steps, at the final step and at the step
+where a failure was detected (K records in all):
+
+=================  =========  ==============================================================
+field              shape      meaning
+=================  =========  ==============================================================
+t                  (K,)       time
+x                  (K, N, m)  positions x_i
+v                  (K, N, m)  velocities v_i (double integrator); for the single integrator
+                              the commanded velocity u_i = x_i' (NaN at a failure record)
+min_distance       (K,)       min ||x_i - x_j|| over neighbour pairs (r < R); +inf if none
+edges_lost         (K,)       initial neighbour pairs with r >= R (> 0 only at a failure)
+W, W1              (K,)       Lyapunov functions of the proofs of Theorems 1 and 2
+max_phi_l1         (K,)       max_i ||phi_i||_1           (Theorem 1: beta >= this)
+pi_phi_norm        (K,)       ||(Pi (x) I_m) Phi||_2       (Theorem 2: beta sqrt(lambda_2) >= this)
+sign_switches      (K,)       sign reversals of the sgn arguments since the previous record
+edges              (K,)       number of neighbour pairs (r < R)
+=================  =========  ==============================================================
+
+`status` is one of "ok", "collision", "edge_lost", "nonfinite"; on a failure
+`failure_time`, `failure_agents` (1-based, as in the paper) and `message` say what
+happened, e.g. "run stopped at t=1.234: agents 2 and 5 collided (distance 3e-10)".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from symbolic.geometry import algebraic_connectivity
+
+STATUS_OK = "ok"
+STATUS_COLLISION = "collision"
+STATUS_EDGE_LOST = "edge_lost"
+STATUS_NONFINITE = "nonfinite"
+STATUSES = (STATUS_OK, STATUS_COLLISION, STATUS_EDGE_LOST, STATUS_NONFINITE)
+
+INTEGRATORS = ("euler", "implicit-sgn", "implicit-sgn-coupled")
+
+_ARRAYS = ("t", "x", "v", "min_distance", "edges_lost", "W", "W1", "max_phi_l1",
+           "pi_phi_norm", "sign_switches", "edges")
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """One simulated run; arrays are read-only.  See the module docstring."""
+
+    t: np.ndarray
+    x: np.ndarray
+    v: np.ndarray
+    min_distance: np.ndarray
+    edges_lost: np.ndarray
+    W: np.ndarray
+    W1: np.ndarray
+    max_phi_l1: np.ndarray
+    pi_phi_norm: np.ndarray
+    sign_switches: np.ndarray
+    edges: np.ndarray
+    status: str = STATUS_OK
+    failure_time: float | None = None
+    failure_agents: tuple[int, ...] = ()
+    message: str = ""
+    steps: int = 0
+    wall_seconds: float = 0.0
+    # run settings, for reports and derived quantities
+    dynamics: int = 0            # 1 single, 2 double integrator
+    integrator: str = "euler"
+    dt: float = math.nan
+    R: float = math.nan
+    source: str = ""             # "harness:<NAME>" or "reference"
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.status not in STATUSES:
+            raise ValueError(f"status must be one of {STATUSES}, got {self.status!r}")
+        K = np.shape(self.t)[0]
+        for name in _ARRAYS:
+            arr = np.asarray(getattr(self, name))
+            if arr.shape[:1] != (K,):
+                raise ValueError(f"Trajectory.{name} has {arr.shape[:1]} records, t has {K}")
+            arr = arr.view()              # read-only view; the producer's buffer is not copied
+            arr.setflags(write=False)
+            object.__setattr__(self, name, arr)
+        if self.x.ndim != 3 or self.v.shape != self.x.shape:
+            raise ValueError(f"x and v must both be (K, N, m), got {self.x.shape} and {self.v.shape}")
+
+    # -- convenience -----------------------------------------------------------------
+    @property
+    def ok(self) -> bool:
+        return self.status == STATUS_OK
+
+    @property
+    def n_agents(self) -> int:
+        return int(self.x.shape[1])
+
+    def center(self) -> np.ndarray:
+        """(K, m): mean position, which the theorems say tracks x*(t)."""
+        return self.x.mean(axis=1)
+
+    def switch_rate(self) -> np.ndarray:
+        """(K,): sign switches per unit time over each record interval (0 at record 0)."""
+        rate = np.zeros(self.t.shape)
+        if self.t.size > 1:
+            span = np.diff(self.t)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                rate[1:] = np.where(span > 0, self.sign_switches[1:] / span, 0.0)
+        return rate
+
+    def total_switches(self) -> int:
+        return int(np.sum(self.sign_switches))
+
+    def lambda2(self) -> np.ndarray:
+        """(K,): algebraic connectivity of the neighbour graph (r < R) at each record.
+
+        Dense eigvalsh, O(N^3) per record: meant for the paper-sized swarms."""
+        if not math.isfinite(self.R):
+            raise ValueError("this Trajectory has no neighbour radius R")
+        return np.array([algebraic_connectivity(xk, self.R) for xk in self.x])
+
+
+# -- messages shared by the harness and the reference -------------------------------
+
+_WHAT = {0: "position x", 1: "velocity v", 2: "control input u"}
+
+
+def failure_message(status: str, t: float | None, agents: tuple[int, ...], value: float,
+                    *, R: float, tol: float, what: int = 0, steps: int = 0) -> str:
+    """One sentence for a report."""
+    if status == STATUS_OK:
+        return f"run completed: {steps} steps to t={t:.6g}"
+    if status == STATUS_COLLISION:
+        a, b = agents
+        return (f"run stopped at t={t:.6g}: agents {a} and {b} collided "
+                f"(distance {value:.3g} <= collision tolerance {tol:.3g})")
+    if status == STATUS_EDGE_LOST:
+        a, b = agents
+        return (f"run stopped at t={t:.6g}: agents {a} and {b}, neighbours at t=0, "
+                f"separated to distance {value:.6g} >= R={R:g} (connectivity lost)")
+    return f"run stopped at t={t:.6g}: non-finite {_WHAT.get(what, 'value')} of agent {agents[0]}"
+
+
+def coincident_error(a: int, b: int, r: float, tol: float) -> ValueError:
+    return ValueError(
+        f"x0: agents {a} and {b} start at distance {r:.3g} (at or below the collision "
+        f"tolerance {tol:.3g}); V_ij is singular at r = 0, so start them apart")
+
+
+def disconnected_error(a: int, b: int, n_components: int, R: float,
+                       comps: list[list[int]] | None = None) -> ValueError:
+    detail = ""
+    if comps:
+        detail = "; components: " + " ".join("{" + ", ".join(map(str, c)) + "}" for c in comps)
+    return ValueError(
+        f"x0: the initial neighbour graph (pairs closer than R={R:g}) is disconnected "
+        f"({n_components} components): agent {a} cannot reach agent {b}{detail}. "
+        f"Theorems 1 and 2 assume G(0) is connected")

@@ -1,0 +1,305 @@
+"""The gain conditions on β, sampled and certified.
+
+* single integrator, Theorem theoremswarm: β ≥ ‖φ_i‖₁ for all i and t.  The proof's
+  inequality uses s_iᵀφ_i ≤ ‖s_i‖₁‖φ_i‖_∞, so β ≥ ‖φ_i‖_∞ is what it actually needs
+  (weaker, reported beside it).
+* double integrator, Theorem theoremswarmdouble: β ≥ ‖(Π⊗I_m)Φ‖₂ / √λ₂(L).
+
+Certified bounds use interval arithmetic with branch and bound
+(:mod:`symbolic.intervals`, python-flint arb) over the horizon t ∈ [0, t_end] and a
+state region.  Default region (Remark after Theorem theoremswarm): ‖x_i − x*(t)‖ < NR,
+over-approximated by the box x*(t) + [−NR, NR]^m (the box contains the ball, so the
+bound stays valid); for the double integrator also v_i ∈ v*(t) + [−ω, ω]^m with ω
+given by ``v_radius`` (default R; the paper gives no velocity region).  A ``box``
+region |x_k| ≤ H (and |v_k| ≤ ω) is used when x*(t) has no closed form or on request.
+
+λ₂: a certified lower bound for the initial graph, and the worst case over connected
+graphs on N nodes, the path graph, λ₂ = 2(1 − cos(π/N)).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+
+from symbolic.assumptions import AssumptionReport
+from symbolic.derive import Derivation
+from symbolic.geometry import adjacency
+from symbolic.reporting import TextAsMarkdown
+from symbolic.intervals import Box, certify_lambda2_lower, maximize, path_graph_lambda2
+
+TOL = 1e-3            # relative tolerance asked of branch and bound
+MAX_BOXES = 6000
+
+
+@dataclass(frozen=True)
+class Region:
+    kind: str                 # "ball" (around x*) | "box" (around 0)
+    radius: float             # half-width for x
+    v_radius: float           # half-width for v (double)
+
+    def describe(self, N: int, R: float) -> str:
+        if self.kind == "ball":
+            return (f"|x_i - x*(t)|_inf <= {self.radius:g} (box around the ball of radius "
+                    f"N R = {N * R:g} of the Remark after Theorem theoremswarm)")
+        return f"|x_k| <= {self.radius:g}"
+
+
+def default_region(der: Derivation, kind: str = "ball", radius: float | None = None,
+                   v_radius: float | None = None) -> Region:
+    p = der.problem
+    if kind not in ("ball", "box"):
+        raise ValueError(f"region: must be 'ball' or 'box', got {kind!r}")
+    if radius is None:
+        radius = p.N * p.swarm.R if kind == "ball" else p.checks.x_box
+    if v_radius is None:
+        v_radius = p.swarm.R
+    for name, val in (("region radius", radius), ("v_radius", v_radius)):
+        if not (math.isfinite(val) and val > 0):
+            raise ValueError(f"{name}: must be a finite number > 0, got {val}")
+    return Region(kind, float(radius), float(v_radius))
+
+
+@dataclass(frozen=True)
+class Bound:
+    """A certified upper bound and the value attained at a concrete point."""
+
+    upper: float
+    attained: float
+    agent: int | None
+    t: float | None
+    converged: bool
+
+    @property
+    def gap(self) -> float:
+        return self.upper - self.attained
+
+
+@dataclass(frozen=True)
+class GainReport(TextAsMarkdown):
+    dynamics: str
+    beta: float
+    condition: str
+    region: str
+    certified: Bound | None            # required β, certified over the region
+    weaker: Bound | None               # single: ‖φ_i‖_∞ (what the proof needs)
+    sampled: float | None              # required β along a simulated trajectory
+    sampled_weaker: float | None
+    lambda2_initial: float | None      # certified lower bound, initial graph
+    lambda2_path: float | None         # worst connected graph on N nodes
+    certified_path: float | None       # double: bound with the path-graph λ₂
+    notes: tuple[str, ...] = field(default_factory=tuple)
+
+    @property
+    def margin(self) -> float | None:
+        return None if self.certified is None else self.beta - self.certified.upper
+
+    @property
+    def verdict(self) -> str:
+        if self.certified is not None and math.isfinite(self.certified.upper) \
+                and self.beta >= self.certified.upper:
+            return "meets the certified condition"
+        if self.sampled is not None and self.beta < self.sampled:
+            return "VIOLATED along the simulated trajectory"
+        if self.sampled is not None:
+            return "holds along the simulated trajectory but not certified over the region"
+        return "not certified over the region"
+
+    def to_dict(self) -> dict:
+        def b(x):
+            return None if x is None else {"upper": _num(x.upper), "attained": _num(x.attained),
+                                           "agent": x.agent, "t": x.t, "converged": x.converged}
+        return {"dynamics": self.dynamics, "condition": self.condition, "region": self.region,
+                "beta": self.beta, "required_certified": b(self.certified),
+                "weaker_condition_certified": b(self.weaker),
+                "required_sampled": _num(self.sampled), "weaker_sampled": _num(self.sampled_weaker),
+                "lambda2_initial_lower": _num(self.lambda2_initial),
+                "lambda2_path_graph": _num(self.lambda2_path),
+                "required_certified_path_graph": _num(self.certified_path),
+                "margin": _num(self.margin), "verdict": self.verdict, "notes": list(self.notes)}
+
+    def to_text(self) -> str:
+        lines = [f"gain condition ({self.dynamics} integrator): {self.condition}",
+                 f"  region: {self.region}",
+                 f"  spec's beta = {self.beta:g}"]
+        if self.sampled is not None:
+            lines.append(f"  required beta, sampled along the simulated run: {self.sampled:.6g}"
+                         + (f"  (weaker condition |phi_i|_inf: {self.sampled_weaker:.6g})"
+                            if self.sampled_weaker is not None else ""))
+        if self.certified is not None:
+            c = self.certified
+            lines.append(f"  required beta, certified: <= {c.upper:.6g} (attained {c.attained:.6g}"
+                         f" at agent {c.agent}, t = {_fmt_t(c.t)}; gap {c.gap:.3g}"
+                         f"{'' if c.converged else ', box budget exhausted'})")
+        if self.weaker is not None:
+            w = self.weaker
+            lines.append(f"  weaker condition the proof needs (|phi_i|_inf), certified: <= "
+                         f"{w.upper:.6g} (attained {w.attained:.6g})")
+        if self.lambda2_initial is not None:
+            lines.append(f"  lambda2 of the initial graph >= {self.lambda2_initial:.6g} (certified); "
+                         f"path graph (worst connected graph on N nodes) = {self.lambda2_path:.6g}")
+        if self.certified_path is not None:
+            lines.append(f"  required beta with the path-graph lambda2: <= {self.certified_path:.6g}")
+        if self.margin is not None:
+            lines.append(f"  margin beta - certified = {self.margin:.6g}")
+        lines.append(f"  verdict: beta {self.verdict}")
+        lines += [f"  note: {n}" for n in self.notes]
+        return "\n".join(lines)
+
+
+def _num(x):
+    if x is None:
+        return None
+    x = float(x)
+    return x if math.isfinite(x) else ("inf" if x > 0 else None)
+
+
+def _fmt_t(t):
+    return "?" if t is None else f"{t:.4g}"
+
+
+def _centre(der: Derivation, assumptions: AssumptionReport | None, region: Region):
+    """x*(t), v*(t) as SymPy vectors for the region's centre (zeros for a box region)."""
+    m, N = len(der.symbols.x), len(der.agents)
+    zero = sp.Matrix.zeros(m, 1)
+    if region.kind == "box":
+        return zero, zero, None
+    if assumptions is None or assumptions.sigma is None or assumptions.g is None:
+        return None, None, ("x*(t) has no closed form (costs outside the theorems' class): "
+                            "used the box region instead")
+    G = sp.Matrix.zeros(m, 1)
+    for g in assumptions.g:
+        G += g
+    xs = -G / (N * assumptions.sigma)
+    return xs, xs.diff(der.symbols.t), None
+
+
+def _phi_explicit(a, dynamics):
+    prog = a.phi(dynamics)
+    ex = prog.explicit(max_ops=200000)
+    if ex is None:
+        raise ValueError(f"agent {a.i}: phi too large to bound (program of {len(prog.steps)} steps)")
+    return ex
+
+
+def certify_single(der: Derivation, assumptions, region: Region, tol=TOL, max_boxes=MAX_BOXES):
+    """Certified max over agents, horizon and region of ‖φ_i‖₁ and ‖φ_i‖_∞."""
+    sy, T = der.symbols, der.problem.simulation.t_end
+    xs, _, note = _centre(der, assumptions, region)
+    notes = [note] if note else []
+    if xs is None:
+        region = Region("box", der.problem.checks.x_box, region.v_radius)
+        xs, _, _ = _centre(der, assumptions, region)
+    ys = sp.symbols(f"y0:{len(sy.x)}", real=True)
+    sub = {x: xs[k] + ys[k] for k, x in enumerate(sy.x)}
+    box = Box((*ys, sy.t), (*[(-region.radius, region.radius)] * len(ys), (0.0, T)))
+    best = {"sum_abs": None, "max_abs": None}
+    seen = {}
+    for a in der.agents:
+        phi = _phi_explicit(a, "single").xreplace(sub)
+        key = phi
+        if key in seen:
+            continue
+        for comb in best:
+            r = maximize(list(phi), box, tol=tol, max_boxes=max_boxes, combine=comb)
+            t_at = r.argmax.get(sy.t)
+            cand = Bound(r.upper, r.lower, a.i, None if t_at is None else float(t_at), r.converged)
+            if best[comb] is None or cand.upper > best[comb].upper:
+                best[comb] = cand
+        seen[key] = True
+    return best["sum_abs"], best["max_abs"], region, notes
+
+
+def certify_double(der: Derivation, assumptions, region: Region, tol=TOL, max_boxes=MAX_BOXES):
+    """Certified bound on sup ‖(Π⊗I)Φ‖₂ over horizon and region: each component of
+    (Π⊗I)Φ is bounded separately (branch and bound) and the bounds are combined as
+    sqrt(Σ sup c²) — valid, possibly loose.  ``attained`` is the largest single
+    component attained at a concrete point, a valid lower bound on the sup."""
+    sy, T = der.symbols, der.problem.simulation.t_end
+    N, m = len(der.agents), len(sy.x)
+    xs, vs, note = _centre(der, assumptions, region)
+    notes = [note] if note else []
+    if xs is None:
+        region = Region("box", der.problem.checks.x_box, region.v_radius)
+        xs, vs, _ = _centre(der, assumptions, region)
+    Y = [sp.symbols(f"y{i}_0:{m}", real=True) for i in range(N)]
+    Wv = [sp.symbols(f"w{i}_0:{m}", real=True) for i in range(N)]
+    phis = []
+    for i, a in enumerate(der.agents):
+        sub = {x: xs[k] + Y[i][k] for k, x in enumerate(sy.x)}
+        sub.update({v: vs[k] + Wv[i][k] for k, v in enumerate(sy.v)})
+        phis.append(_phi_explicit(a, "double").xreplace(sub))
+    mean = sum(phis, sp.Matrix.zeros(m, 1)) / N
+    total_sq, attained = 0.0, 0.0
+    worst = (None, -1.0, None)
+    converged = True
+    for i in range(N):
+        for k in range(m):
+            c = sp.expand(phis[i][k] - mean[k])
+            syms = sorted(c.free_symbols - {sy.t}, key=str)
+            bounds = [(-region.radius, region.radius) if str(s).startswith("y")
+                      else (-region.v_radius, region.v_radius) for s in syms]
+            box = Box((*syms, sy.t), (*bounds, (0.0, T)))
+            r = maximize([c], box, tol=tol, max_boxes=max_boxes, combine="max_abs")
+            total_sq += r.upper ** 2
+            attained = max(attained, r.lower)   # |c_ik| <= |(Pi x I)Phi|_2 at that point
+            converged &= r.converged
+            if r.upper > worst[1]:
+                worst = (i + 1, r.upper, r.argmax.get(sy.t))
+    upper = math.sqrt(total_sq) * (1 + 1e-12)
+    notes.append("components of (Pi x I)Phi bounded separately and combined as "
+                 "sqrt(sum sup c^2): a valid but possibly loose bound")
+    t_at = None if worst[2] is None else float(worst[2])
+    return Bound(upper, attained, worst[0], t_at, converged), region, notes
+
+
+def lambda2_bounds(x0: np.ndarray | None, R: float, N: int) -> tuple[float | None, float]:
+    """(certified lower bound on λ₂ of the initial graph or None, λ₂ of the path graph
+    rounded down)."""
+    path = float(path_graph_lambda2(N).lower())
+    if x0 is None:
+        return None, path
+    A = adjacency(x0, R).astype(int)
+    return float(certify_lambda2_lower(A)), path
+
+
+def gain_report(der: Derivation, assumptions: AssumptionReport | None, *,
+                region: Region | None = None, trajectory=None, metrics: dict | None = None,
+                x0: np.ndarray | None = None, certify: bool = True) -> GainReport:
+    p = der.problem
+    region = region or default_region(der)
+    notes: list[str] = []
+    sampled = sampled_weaker = None
+    if metrics is not None:
+        if p.dynamics == "single":
+            sampled = max(metrics["max_phi_l1"])
+            sampled_weaker = max(metrics["max_phi_linf"])
+        else:
+            sampled = metrics["gain_ratio_max"]
+    lam0, lam_path = lambda2_bounds(x0, p.swarm.R, p.N)
+    if p.dynamics == "single":
+        cond = "beta >= |phi_i|_1 for all i, t (Theorem theoremswarm)"
+        cert = weak = None
+        if certify:
+            cert, weak, region, extra = certify_single(der, assumptions, region)
+            notes += extra
+        return GainReport("single", p.gains.beta, cond, region.describe(p.N, p.swarm.R), cert,
+                          weak, sampled, sampled_weaker, lam0, lam_path, None, tuple(notes))
+    cond = "beta >= |(Pi x I_m) Phi|_2 / sqrt(lambda_2(L)) (Theorem theoremswarmdouble)"
+    cert = cert_path = None
+    if certify:
+        num, region, extra = certify_double(der, assumptions, region)
+        notes += extra
+        lam = lam0 if lam0 is not None and lam0 > 0 else lam_path
+        cert = Bound(num.upper / math.sqrt(lam), num.attained / math.sqrt(lam), num.agent, num.t,
+                     num.converged)
+        cert_path = num.upper / math.sqrt(lam_path)
+        notes.append(f"certified bound divides by sqrt of the initial graph's lambda2 "
+                     f"({lam:.6g}); the connectivity the theorem keeps only guarantees the "
+                     f"path-graph value")
+    desc = region.describe(p.N, p.swarm.R) + f", |v_i - v*(t)|_inf <= {region.v_radius:g}"
+    return GainReport("double", p.gains.beta, cond, desc, cert, None, sampled, None, lam0,
+                      lam_path, cert_path, tuple(notes))

@@ -1,0 +1,525 @@
+"""The checking engine: builders, identity / inequality checks, counterexample
+search and re-check, and the automatic search for small corrections.
+
+A *builder* is a pure function ``build(model, **variant) -> Built`` that returns the
+two sides of one claimed relation for one :class:`~verify.theory.proofs.model.Model`
+(one N, m).  ``variant`` holds the options that say how the paper's printed
+expression is read (a sign, a factor, Π⊗I_m present or not, ...); the defaults are
+the printed expression, so calling a builder with another variant is how a
+deliberately wrong (or a corrected) claim is checked.  Builders are registered by
+name so that a :class:`~verify.theory.proofs.claims.Counterexample` can be rebuilt and
+re-evaluated exactly (:func:`recheck`).
+"""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+from typing import Callable, Iterable
+
+import mpmath
+import sympy as sp
+from sympy.core.function import AppliedUndef
+
+from . import model as M
+from .claims import (NOT_APPLICABLE, NUMERICAL, PROVED, REFUTED, CheckResult, Correction,
+                     Counterexample)
+
+BUILDERS: dict[str, Callable] = {}
+MODEL_KEYS = ("symmetric", "sigma_per_agent")
+
+
+def builder(name: str):
+    def deco(fn):
+        BUILDERS[name] = fn
+        fn.builder_name = name
+        return fn
+    return deco
+
+
+class NotApplicable(Exception):
+    """The model does not satisfy a premise the step needs."""
+
+
+class IllTyped(Exception):
+    """The printed expression is not defined (shapes do not match)."""
+
+
+@dataclass
+class Built:
+    lhs: object
+    rhs: object = None
+    rel: str = "=="
+    hyps: tuple = ()                 # expressions that must be >= 0 at a sample point
+    fix: Callable | None = None      # (point, rng) -> point satisfying hyps
+    certificate: tuple = ()          # ((term, why), ...): rhs - lhs == Σ term, each term >= 0
+    proposals: tuple = ()            # (rng) -> Point, tried first in the search
+    symbolic: bool = True            # try the "reduces to 0" test
+    note: str = ""
+
+
+def _as_built(b) -> Built:
+    if isinstance(b, Built):
+        return b
+    lhs, rhs = b
+    return Built(lhs, rhs)
+
+
+# ---------------------------------------------------------------------------
+# context
+# ---------------------------------------------------------------------------
+
+GENERIC_CASES = tuple((N, m) for N in (2, 3, 4) for m in (1, 2))
+MAX_USER_N = 8
+MAX_USER_M = 3
+
+
+class Ctx:
+    """Where checks run: generic (N = 2, 3, 4 and m = 1, 2) or on a user's
+    derivation (its own N, m, costs, gains and potential)."""
+
+    def __init__(self, derivation=None, cases=None, seed: int = 0, samples: int = 8):
+        self.derivation = derivation
+        self.seed = seed
+        self.samples = samples
+        if derivation is None:
+            self.cases = tuple(cases or GENERIC_CASES)
+        else:
+            p = derivation.problem
+            self.cases = tuple(cases or ((min(p.N, MAX_USER_N), p.m),))
+        self.results: dict = {}
+
+    @property
+    def generic(self) -> bool:
+        return self.derivation is None
+
+    def model(self, N: int, m: int, symmetric: bool = True, sigma_per_agent: bool = False):
+        if self.derivation is None:
+            return M.generic_model(N, m, symmetric, sigma_per_agent)
+        if sigma_per_agent:
+            return M.generic_model(N, m, symmetric, True)
+        return M.user_model(self.derivation, N, symmetric)
+
+    @property
+    def label(self) -> str:
+        if self.derivation is None:
+            return ("generic: f_i = σ/2‖x‖² + g_i(t)ᵀx with undefined g_i,k(t), symbolic σ>0, "
+                    "α, β, τ, undefined radial V_ij(r_ij)")
+        p = self.derivation.problem
+        N, m = self.cases[0]
+        extra = "" if N == p.N else f" (agents 1..{N} of {p.N})"
+        return (f"the spec {p.name!r}: its own costs f_1..f_{N}{extra}, m={m}, gains "
+                f"α={p.gains.alpha:g}, β={p.gains.beta:g}"
+                + (f", τ={p.gains.tau:g}" if p.gains.tau is not None else "")
+                + f", radial V_ij (the spec's {p.swarm.potential.kind} potential, R={p.swarm.R:g}, "
+                  f"d={p.swarm.d:g}, substituted for evaluation)")
+
+
+def cases_text(cases) -> str:
+    Ns = sorted({N for N, _ in cases})
+    ms = sorted({m for _, m in cases})
+    return f"N={','.join(map(str, Ns))}, m={','.join(map(str, ms))}"
+
+
+# ---------------------------------------------------------------------------
+# running one check
+# ---------------------------------------------------------------------------
+
+def _fails(built: Built, lv, rv) -> bool:
+    rel = built.rel
+    if rel in ("<", "<=") and isinstance(rv, sp.MatrixBase):
+        lvs = list(lv) if isinstance(lv, sp.MatrixBase) else [lv] * len(rv)
+        return any(_fails(Built(a, b, rel), a, b) for a, b in zip(lvs, rv))
+    if rel == "==":
+        return M.nonzero(sp.ImmutableMatrix(lv) - sp.ImmutableMatrix(rv)) \
+            if isinstance(lv, sp.MatrixBase) else M.nonzero(lv - rv)
+    if rel == "<=":
+        return M.positive(lv - rv)
+    if rel == "<":
+        return not M.positive(rv - lv)
+    if rel == "finite":
+        return lv in (sp.oo, -sp.oo, sp.zoo)
+    if rel == "infinite":
+        return lv not in (sp.oo, -sp.oo, sp.zoo)
+    raise ValueError(rel)
+
+
+def _hyps_ok(built: Built, model, point) -> bool:
+    for h in built.hyps:
+        val = M.as_expr(M.evaluate(h, model, point))
+        if val.is_Rational:
+            if val < 0:
+                return False
+        elif sp.N(val, 50) < -sp.Float("1e-40", 50):
+            return False
+    return True
+
+
+def _eval_sides(built: Built, model, point):
+    lv = M.evaluate(built.lhs, model, point)
+    rv = None if built.rhs is None else M.evaluate(built.rhs, model, point)
+    return lv, rv
+
+
+def _used(built: Built, model, point) -> M.Point:
+    """The part of ``point`` the claimed relation uses (symbols and g-values)."""
+    exprs = [built.lhs, built.rhs] + list(built.hyps)
+    syms, gs = set(), set()
+    for e in exprs:
+        if e is None or not isinstance(e, sp.Basic):
+            continue
+        syms |= e.free_symbols
+        for i, row in enumerate(model.g_funcs):
+            for k, gf in enumerate(row):
+                if e.has(gf):
+                    for o in range(4):
+                        if o == 0 or e.has(sp.Derivative(gf, (M.T, o))):
+                            gs.add((i, k, o))
+    if model.g_funcs:
+        syms.discard(M.T)   # generic g: the values of g and its derivatives are given
+    return M.Point({s: v for s, v in point.sym.items() if s in syms},
+                   {key: v for key, v in point.gvals.items() if key in gs})
+
+
+def _uses_potential(built: Built) -> bool:
+    for e in (built.lhs, built.rhs, *built.hyps):
+        if isinstance(e, sp.Basic) and any(a.func.__name__.startswith("V")
+                                           for a in e.atoms(AppliedUndef)):
+            return True
+    return False
+
+
+def _sides_str(built: Built, lv, rv) -> tuple[str, str]:
+    """Both sides as text; long vectors are shown through their violated entries."""
+    if isinstance(lv, sp.MatrixBase) and len(lv) > 6:
+        rvs = list(rv) if isinstance(rv, sp.MatrixBase) else [rv] * len(lv)
+        bad = [k for k, (a, b) in enumerate(zip(lv, rvs))
+               if _fails(Built(a, b, built.rel), a, b)][:3]
+        return ("; ".join(f"entry {k}: {M.as_str(lv[k])}" for k in bad) + f" (of {len(lv)})",
+                "; ".join(f"entry {k}: {M.as_str(rvs[k])}" for k in bad))
+    return M.as_str(lv), "" if rv is None else M.as_str(rv)
+
+
+def _make_cx(name, variant, model, built, point, note="") -> Counterexample:
+    lv, rv = _eval_sides(built, model, point)
+    point = _used(built, model, point)
+    ls, rs = _sides_str(built, lv, rv)
+    return Counterexample(
+        check=name, variant=tuple(sorted(variant.items())), N=model.N, m=model.m,
+        values=point.items(), relation=built.rel, lhs=ls,
+        rhs=rs, source=model.source,
+        note=note or built.note,
+        potential=model.potential.name if _uses_potential(built) else "")
+
+
+def _passed(log) -> str:
+    ok = [(N, m) for N, m, s in log if s in ("zero", "certified", "limit", "assumptions")]
+    return f"holds for {cases_text(ok)}; " if ok else ""
+
+
+def run_check(ctx: Ctx, name: str, variant: dict | None = None, cases=None,
+              what: str = "") -> CheckResult:
+    """Check builder ``name`` with ``variant`` on every case of ``ctx``."""
+    variant = dict(variant or {})
+    key = (name, tuple(sorted(variant.items())), tuple(cases or ctx.cases))
+    if key in ctx.results:
+        return ctx.results[key]
+    res = _run(ctx, name, variant, tuple(cases or ctx.cases), what)
+    ctx.results[key] = res
+    return res
+
+
+def _run(ctx, name, variant, cases, what) -> CheckResult:
+    fn = BUILDERS[name]
+    log = []
+    sampled = 0
+    notes: dict = {}
+    for N, m in cases:
+        model = ctx.model(N, m, **{k: variant[k] for k in MODEL_KEYS if k in variant})
+        try:
+            built = _as_built(fn(model, **variant))
+        except NotApplicable as exc:
+            return CheckResult(NOT_APPLICABLE, f"not applicable: {exc}")
+        except IllTyped as exc:
+            cx = Counterexample(name, tuple(sorted(variant.items())), N, m, (), "typed",
+                                str(exc), "", model.source)
+            return CheckResult(REFUTED, f"refuted at N={N}, m={m}: the printed expression is "
+                                        f"not defined: {exc}", cx, tuple(log))
+        status = None
+        slow = None      # the full symbolic test, run only if no counterexample is found
+        if built.rel in ("==", "<=", "<") and _constant(built.lhs) and _constant(built.rhs):
+            lv, rv = _eval_sides(built, model, M.Point())
+            if _fails(built, lv, rv):
+                cx = _make_cx(name, variant, model, built, M.Point())
+                return CheckResult(REFUTED, f"{_passed(log)}refuted at N={N}, m={m}: "
+                                            f"{cx.to_text()}", cx, tuple(log))
+        if built.rel == "==" and built.symbolic:
+            lhs = sp.ImmutableMatrix(built.lhs) if isinstance(built.lhs, sp.MatrixBase) else built.lhs
+            rhs = sp.ImmutableMatrix(built.rhs) if isinstance(built.rhs, sp.MatrixBase) else built.rhs
+            if M.is_equal(lhs, rhs, fast_only=True):
+                status = "zero"
+            else:
+                slow = ("zero", lhs, rhs)
+        elif built.certificate:
+            total = sum((t for t, _ in built.certificate), sp.S.Zero)
+            if M.is_equal(built.rhs - total, built.lhs, fast_only=True):
+                status = "certified"
+            else:
+                slow = ("certified", built.rhs - total, built.lhs)
+        elif built.rel in ("<", "<=") and _positive_by_assumptions(built):
+            status = "assumptions"
+        elif built.rel in ("finite", "infinite"):
+            lv, _ = _eval_sides(built, model, M.Point())
+            if not _fails(built, lv, None):
+                status = "limit"
+            else:
+                cx = _make_cx(name, variant, model, built, M.Point())
+                return CheckResult(REFUTED, f"{_passed(log)}refuted at N={N}, m={m}: "
+                                            f"{cx.to_text()}", cx, tuple(log))
+        if status in ("zero", "limit", "assumptions"):
+            log.append((N, m, status))
+            if built.note:
+                notes[built.note] = None
+            continue
+
+        def residual(p, built=built, model=model):
+            if built.fix is not None:
+                p = built.fix(p)
+            if not _fast_ok(built, model, p) or not _fast_fails(built, model, p):
+                return False
+            # confirm exactly (or to 50 digits) before reporting
+            if not _hyps_ok(built, model, p):
+                return False
+            lv, rv = _eval_sides(built, model, p)
+            return _fails(built, lv, rv)
+
+        seed = ctx.seed + 7919 * N + 104729 * m
+        point = None
+        if status != "certified":
+            point = _search(residual, model, built, seed)
+        if point is not None:
+            if built.fix is not None:
+                point = built.fix(point)
+            cx = _make_cx(name, variant, model, built, point)
+            return CheckResult(REFUTED, f"{_passed(log)}refuted at N={N}, m={m} (confirmed "
+                                        f"exactly / to 50 digits): {cx.to_text()}", cx,
+                               tuple(log))
+        if slow is not None and M.full_equal(slow[1], slow[2]):
+            status = slow[0]
+            if status == "zero":
+                log.append((N, m, status))
+                if built.note:
+                    notes[built.note] = None
+                continue
+        # numeric sampling (all points must satisfy the claim)
+        rng = random.Random(seed + 1)
+        good = 0
+        for n in range(0 if status == "certified" else ctx.samples):
+            p = M.random_point(model, rng, close=(n % 3 == 2))
+            if built.fix is not None:
+                p = built.fix(p)
+            try:
+                if not _fast_ok(built, model, p):
+                    continue
+                if _fast_fails(built, model, p) and _hyps_ok(built, model, p):
+                    lv, rv = _eval_sides(built, model, p)
+                    if _fails(built, lv, rv):
+                        cx = _make_cx(name, variant, model, built, p)
+                        return CheckResult(REFUTED, f"{_passed(log)}refuted at N={N}, m={m}: "
+                                                    f"{cx.to_text()}", cx, tuple(log))
+            except (ZeroDivisionError, ValueError, TypeError, KeyError):
+                continue
+            good += 1
+        sampled += good
+        log.append((N, m, status or f"numerical:{good}"))
+        if built.note:
+            notes[built.note] = None
+    res = _summarise(ctx, log, what, cases)
+    if notes:
+        res = CheckResult(res.verdict, res.evidence + " | " + "; ".join(list(notes)[:2]),
+                          res.counterexample,
+                          res.cases)
+    return res
+
+
+_TOL = mpmath.mpf(10) ** -30
+
+
+def _scale(*vals):
+    return 1 + max((abs(v) for v in vals), default=0)
+
+
+def _fast_ok(built: Built, model, point) -> bool:
+    """Hypotheses hold at the point (50-digit arithmetic)."""
+    if not built.hyps:
+        return True
+    vals = M.fast_values(sp.ImmutableMatrix(list(built.hyps)), model, point)
+    return all(mpmath.isfinite(v) and v >= -_TOL * _scale(v) for v in vals)
+
+
+def _fast_fails(built: Built, model, point) -> bool:
+    """The claim looks violated at the point (50-digit arithmetic)."""
+    if built.rel in ("finite", "infinite"):
+        return True
+    lv = M.fast_values(built.lhs, model, point)
+    rv = M.fast_values(built.rhs, model, point)
+    if len(lv) == 1 and len(rv) > 1:
+        lv = lv * len(rv)
+    if not all(mpmath.isfinite(v) for v in list(lv) + list(rv)):
+        return False
+    for a, b in zip(lv, rv):
+        sc = _scale(a, b)
+        if built.rel == "==" and abs(a - b) > _TOL * sc:
+            return True
+        if built.rel == "<=" and a - b > _TOL * sc:
+            return True
+        if built.rel == "<" and b - a <= _TOL * sc:
+            return True
+    return False
+
+
+def _constant(e) -> bool:
+    return e is not None and isinstance(e, sp.Basic) and not e.free_symbols and \
+        not e.atoms(AppliedUndef)
+
+
+def _positive_by_assumptions(built: Built) -> bool:
+    rhs = built.rhs
+    items = list(rhs) if isinstance(rhs, sp.MatrixBase) else [rhs]
+    lhs = built.lhs
+    lhss = list(lhs) if isinstance(lhs, sp.MatrixBase) else [lhs] * len(items)
+    for a, b in zip(lhss, items):
+        d = M.as_expr(b - a)
+        if sp.count_ops(d) > 40:
+            return False
+        d = sp.factor(d)
+        ok = d.is_positive if built.rel == "<" else d.is_nonnegative
+        if not ok:
+            return False
+    return True
+
+
+def _search(residual, model, built, seed):
+    return M.search(residual, model, seed=seed, tries=24, proposals=built.proposals)
+
+
+def _summarise(ctx, log, what, cases) -> CheckResult:
+    zero = [(N, m) for N, m, s in log if s == "zero"]
+    cert = [(N, m) for N, m, s in log if s == "certified"]
+    lim = [(N, m) for N, m, s in log if s == "limit"]
+    ass = [(N, m) for N, m, s in log if s == "assumptions"]
+    num = [(N, m, int(s.split(":")[1])) for N, m, s in log if s.startswith("numerical")]
+    parts = []
+    if zero:
+        parts.append(f"difference reduced to 0 exactly (expanded over its SymPy atoms; SymPy "
+                     f"expand/cancel/trigsimp where needed) for {cases_text(zero)}")
+    if cert:
+        parts.append(f"reduced to known inequalities (rhs − lhs minus a sum of terms that are "
+                     f"non-negative by the named inequalities reduced to 0) for {cases_text(cert)}")
+    if lim:
+        parts.append(f"limit computed by SymPy for {cases_text(lim)}")
+    if ass:
+        parts.append(f"rhs − lhs is positive by SymPy's sign assumptions (σ > 0, α > 0, ...) "
+                     f"for {cases_text(ass)}")
+    if num:
+        k = sum(n for *_, n in num)
+        if k:
+            parts.append(f"not reduced symbolically; holds at {k} sampled rational points "
+                         f"(50-digit evaluation) for "
+                         f"{cases_text([(N, m) for N, m, _ in num])} (no counterexample found)")
+        else:
+            parts.append(f"not reduced symbolically and no sampled point met the hypotheses "
+                         f"for {cases_text([(N, m) for N, m, _ in num])}: not established")
+    verdict = NUMERICAL if num else PROVED
+    text = "; ".join(parts) + f" [{ctx.label}]"
+    if what:
+        text = f"{what}: {text}"
+    return CheckResult(verdict, text, None, tuple(log))
+
+
+# ---------------------------------------------------------------------------
+# re-check a counterexample
+# ---------------------------------------------------------------------------
+
+def recheck(cx: Counterexample, derivation=None) -> tuple[str, str, bool]:
+    """Rebuild the claimed relation and evaluate it at the counterexample's numbers.
+    Returns (lhs, rhs, is_counterexample)."""
+    variant = dict(cx.variant)
+    mk = {k: variant[k] for k in MODEL_KEYS if k in variant}
+    if cx.source == "generic" or mk.get("sigma_per_agent"):
+        model = M.generic_model(cx.N, cx.m, mk.get("symmetric", True),
+                                mk.get("sigma_per_agent", False))
+    else:
+        if derivation is None:
+            raise ValueError("this counterexample needs the spec's derivation")
+        model = M.user_model(derivation, cx.N, mk.get("symmetric", True))
+    try:
+        built = _as_built(BUILDERS[cx.check](model, **variant))
+    except IllTyped as exc:
+        return str(exc), "", cx.relation == "typed"
+    point = M.Point.from_items(cx.values, model)
+    if built.fix is not None:
+        point = built.fix(point)
+    if not _hyps_ok(built, model, point):
+        return "hypotheses not met", "", False
+    lv, rv = _eval_sides(built, model, point)
+    return M.as_str(lv), "" if rv is None else M.as_str(rv), _fails(built, lv, rv)
+
+
+# ---------------------------------------------------------------------------
+# corrections
+# ---------------------------------------------------------------------------
+
+@dataclass
+class Candidate:
+    change: str
+    variant: dict
+    # downstream: (claim id, builder name, extra variant) re-checked with the change
+    downstream: tuple = ()
+    # the change does not depend on the spec: on a spec, also re-check downstream steps
+    # generically (a generic counterexample breaks the correction)
+    generic_downstream: bool = False
+
+
+def try_corrections(ctx: Ctx, step: str, candidates: Iterable[Candidate],
+                    cases=None) -> Correction | None:
+    """Try each candidate; return the first that makes the step and its downstream
+    checks hold, else the best partial one (``complete=False``)."""
+    tried = []
+    best = None
+    for cand in candidates:
+        res = run_check(ctx, step, cand.variant, cases)
+        down = []
+        for cid, bname, extra in cand.downstream:
+            v = dict(cand.variant)
+            v.update(extra)
+            r = run_check(ctx, bname, v, cases)
+            if cand.generic_downstream and not ctx.generic and r.holds:
+                from .engine import generic_ctx
+                rg = run_check(generic_ctx(), bname, v)
+                if not rg.holds:
+                    r = CheckResult(rg.verdict, "generic check: " + rg.evidence, rg.counterexample)
+            down.append((cid, r.verdict, r))
+        ok = res.holds and all(r.holds for _, _, r in down)
+        score = (res.holds, sum(r.holds for _, _, r in down))
+        outcome = (f"step {res.verdict}; " + ", ".join(f"{c}: {v}" for c, v, _ in down)) \
+            if down else f"step {res.verdict}"
+        tried.append((cand.change, outcome))
+        broken = [f"{c}: {r.counterexample.to_text()}" for c, _, r in down
+                  if r.counterexample is not None]
+        corr = Correction(
+            change=cand.change, verdict=res.verdict,
+            downstream=tuple((c, v) for c, v, _ in down), complete=ok,
+            evidence=res.evidence + (" | downstream counterexample: " + "; ".join(broken)
+                                     if broken else ""),
+            tried=())
+        if ok:
+            return Correction(corr.change, corr.verdict, corr.downstream, True, corr.evidence,
+                              tuple(t for t in tried if t[0] != cand.change))
+        if best is None or score > best[0]:
+            best = (score, corr)
+    if best is None:
+        return None
+    c = best[1]
+    return Correction(c.change, c.verdict, c.downstream, False, c.evidence,
+                      tuple(t for t in tried if t[0] != c.change))

@@ -1,0 +1,341 @@
+"""``check_proofs``: every step of both proofs (and the Remarks) as checked claims.
+
+>>> claims = check_proofs()                       # generic: N = 2, 3, 4; m = 1, 2
+>>> claims = check_proofs(derive(load_spec(...)))  # the user's own costs, gains, potential
+
+Without a derivation every claim is checked on the generic model (undefined g_i(t),
+symbolic σ, α, β, τ, an undefined radial potential).  With a derivation the claims of
+the theorem that matches the spec's dynamics (and of its Remarks) are checked on the
+spec's own costs, gains and potential, for its own N and m; statements about classes
+of functions (elementary inequalities, the examples of the Remarks) stay generic and
+say so.  Steps that need ∇f_i = σx_i + g_i(t) are "not applicable" when the spec's
+costs are not of that form.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from . import double, model as M, remarks, single
+from .checks import Built, Ctx, NotApplicable, builder, run_check, try_corrections
+from .claims import ASSUMED, NUMERICAL, PROVED, REFUTED, CheckResult, Claim
+
+# ---------------------------------------------------------------------------
+# test metadata: for every claim, the variant where its checker must pass and the
+# one where it must fail (used by tests/test_proofs.py)
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TestSpec:
+    builder: str
+    passing: tuple
+    failing: tuple
+    cases: tuple          # generic (N, m) cases for the pass / fail runs
+    spec_only: bool = False
+
+
+TESTS: dict[str, TestSpec] = {}
+DEFAULT_TEST_CASES = ((2, 1), (3, 1))
+
+_GENERIC_CTX: Ctx | None = None
+
+
+def generic_ctx() -> Ctx:
+    global _GENERIC_CTX
+    if _GENERIC_CTX is None:
+        _GENERIC_CTX = Ctx()
+    return _GENERIC_CTX
+
+
+def claim(ctx: Ctx, cid: str, theorem: str, step: str, text: str, hyps: tuple, bname: str,
+          variant: dict, downstream=(), fail=None, pass_=None, corrections=None,
+          fail_cases=None, generic_note: str = "", generic_only: bool = False,
+          assumed: bool = False, spec_only: bool = False) -> Claim:
+    """Run one checker and turn its result into a :class:`Claim`."""
+    use = generic_ctx() if (generic_only and not ctx.generic) else ctx
+    res = run_check(use, bname, variant)
+    TESTS[cid] = TestSpec(bname, tuple(sorted((pass_ if pass_ is not None else variant).items())),
+                          tuple(sorted((fail if fail is not None else variant).items())),
+                          tuple(fail_cases or DEFAULT_TEST_CASES), spec_only)
+    evidence = res.evidence
+    if generic_only and not ctx.generic:
+        evidence += " (a statement about a class of functions: checked generically, it does " \
+                    "not depend on the spec)"
+    if generic_note and ctx.generic:
+        evidence += f"; {generic_note}"
+    verdict = res.verdict
+    if assumed and ctx.generic and verdict != REFUTED:
+        verdict = ASSUMED
+        evidence = f"hypothesis of the theorem (assumed); the generic model meets it: {evidence}"
+    corr = None
+    if res.verdict == REFUTED and corrections:
+        corr = try_corrections(use, bname, corrections)
+    return Claim(theorem, step, text, tuple(hyps), verdict, evidence, corr, tuple(downstream),
+                 id=cid, counterexample=res.counterexample, checker=bname)
+
+
+def assumed_claim(cid, theorem, step, text, why) -> Claim:
+    return Claim(theorem, step, text, (), ASSUMED, why, None, (), id=cid)
+
+
+def custom_claim(cid, theorem, step, text, res: CheckResult, downstream=(), generic=True,
+                 spec_test=None) -> Claim:
+    verdict = ASSUMED if generic and res.verdict != REFUTED else res.verdict
+    ev = ("hypothesis of the theorem (assumed)" + (f"; {res.evidence}" if res.evidence else "")
+          if verdict == ASSUMED else res.evidence)
+    return Claim(theorem, step, text, (), verdict, ev, None, tuple(downstream), id=cid,
+                 counterexample=res.counterexample, checker=spec_test or "")
+
+
+# ---------------------------------------------------------------------------
+# hypotheses on a user's spec
+# ---------------------------------------------------------------------------
+
+@builder("hyp.eigvalue")
+def b_eigvalue(model, lam="lambda2", **_):
+    """Lemma eigvalue on the test graphs: L − λ₂Π ⪰ 0 (so xᵀLx ≥ λ₂xᵀx for x ⟂ 1)
+    with equality at the Fiedler vector."""
+    vals = []
+    for G in M.test_graphs(model.N):
+        lv = double.lambda2(G) if lam == "lambda2" else double.lambdaN(G)
+        vals.append(double.eigvalue_min(G, lv))
+    return Built(sp.S.Zero, sp.ImmutableMatrix(vals), "<=", symbolic=False)
+
+
+@builder("hyp.gradzero")
+def b_gradzero(model, sign=1, **_):
+    """Lemma lem-intro-gradzero applies: the team cost Σf_j(x, t) is strictly convex
+    (leading minors of ΣH_j(x, t) > 0), so Σ∇f_j(x*) = 0 characterises the minimiser."""
+    H = sign * sum(model.hessian, sp.zeros(model.m, model.m))
+    minors = sp.ImmutableMatrix([sp.factor(H[:k, :k].det()) for k in range(1, model.m + 1)])
+    return Built(sp.S.Zero, minors, "<", symbolic=False)
+
+
+def _box_proposal(model):
+    """Points at the corners of the spec's check region |x_k| ≤ x_box, t ∈ [0, t_end]."""
+    box, t_end = model.box
+
+    def prop(rng):
+        p = M.Point()
+        for i in range(model.N):
+            for k in range(model.m):
+                p.sym[model.x[i][k]] = box * rng.choice([-1, 1])
+        p.sym[M.T] = sp.Rational(rng.randint(0, 20), 20) * t_end
+        return p
+    return prop
+
+
+@builder("hyp.gain_single")
+def b_gain_single(model, **_):
+    """β ≥ ‖φ_i(x, t)‖₁ for every agent (Theorem theoremswarm)."""
+    if model.tau is None:
+        raise NotApplicable("single-integrator gain condition")
+    norms = sp.ImmutableMatrix([norm for norm in (M.norm1(model.phi_single[i])
+                                                  for i in range(model.N))])
+    props = (_box_proposal(model),) if model.box is not None else ()
+    return Built(norms, sp.ImmutableMatrix([model.beta] * model.N), "<=", symbolic=False,
+                 proposals=props)
+
+
+def check_defswarm(potential_terms, V=None, R=None, d=None, samples: int = 40) -> CheckResult:
+    """Definition defswarm for a concrete potential: V ≥ 0 with its unique minimum 0 at
+    r = d (V'(r)(r − d) > 0 sampled exactly on (0, R)), V → ∞ as r → 0+, ∂V/∂r → ∞ as
+    r → R− (initial neighbours), ∂V/∂r = 0 for r ≥ R (other pairs), and — what the
+    connectivity argument needs — V → ∞ as r → R−."""
+    r, u = M.RVAR, sp.Symbol("u", positive=True)
+    if potential_terms is not None:
+        pt = potential_terms
+        V = pt.V_initial.xreplace({pt.r: r})
+        R, d = pt.R, pt.d
+        dVo = pt.dV_other.xreplace({pt.r: r})
+    else:
+        dVo = None
+    dV = sp.diff(V, r)
+    problems, facts = [], []
+    if sp.simplify(V.subs(r, d)) != 0:
+        problems.append(f"V(d) = {sp.simplify(V.subs(r, d))} ≠ 0")
+    bad = []
+    for k in range(1, samples):
+        rv = R * sp.Rational(k, samples)
+        if rv == d:
+            continue
+        val = dV.subs(r, rv) * (rv - d)
+        if not M.positive(val):
+            bad.append(rv)
+    if bad:
+        problems.append(f"V'(r)(r − d) ≤ 0 at r = {bad[0]} (minimum not unique at d)")
+    else:
+        facts.append(f"V'(r)(r − d) > 0 at {samples - 1} exact points of (0, R) and V(d) = 0 "
+                     "(V ≥ 0, unique minimum)")
+    lim0 = sp.limit(V.xreplace({r: u}), u, 0, "+")
+    (facts if lim0 == sp.oo else problems).append(f"V → {lim0} as r → 0+ (item 2)")
+    limdR = sp.limit(dV.xreplace({r: R - u}), u, 0, "+")
+    (facts if limdR == sp.oo else problems).append(f"∂V/∂r → {limdR} as r → R− (item 4)")
+    limR = sp.limit(V.xreplace({r: R - u}), u, 0, "+")
+    (facts if limR == sp.oo else problems).append(f"V → {limR} as r → R− (needed for "
+                                                  "connectivity from bounded V)")
+    if dVo is not None:
+        at_R = sp.simplify(dVo.subs(r, R))
+        (facts if at_R == 0 else problems).append(
+            f"other pairs: ∂V/∂r → {at_R} as r → R− and = 0 for r ≥ R (item 4"
+            + (")" if at_R == 0 else "; V is then not differentiable at R)"))
+    text = "; ".join(facts + problems)
+    if problems:
+        return CheckResult(REFUTED, "refuted: " + "; ".join(problems) + " | holds: " + "; ".join(facts))
+    return CheckResult(NUMERICAL if samples else PROVED, text)
+
+
+def check_G0(problem) -> CheckResult:
+    """G(0) connected, from the spec's initial positions (‖x_i − x_j‖ < R)."""
+    pos = problem.simulation.positions
+    if pos is None:
+        return CheckResult(ASSUMED, "the spec gives no initial positions (random ones are drawn "
+                                    "by the simulation), so G(0) connectivity is not checked here")
+    R = M._rational(problem.swarm.R)
+    P = [[M._rational(c) for c in row] for row in pos]
+    edges = tuple((i, j) for i in range(len(P)) for j in range(i + 1, len(P))
+                  if sum((a - b) ** 2 for a, b in zip(P[i], P[j])) < R * R)
+    G = M.Graph(len(P), edges)
+    if G.connected():
+        return CheckResult(PROVED, f"G(0) connected: edges {G.label()} (exact distances < R = {R})")
+    return CheckResult(REFUTED, f"G(0) is not connected: edges {G.label()} (R = {R})")
+
+
+def check_neighbour_sums(potential_terms) -> CheckResult:
+    """Σ_{j∈N_i} ∂V_ij/∂x_i = Σ_j ∂V_ij/∂x_i: a pair that is not a neighbour
+    (‖x_i − x_j‖ ≥ R) contributes ∂V_ij/∂x_i = 0 — the spec's gradient for non-initial
+    pairs must vanish at r = R and beyond (initial pairs stay within R)."""
+    pt = potential_terms
+    grad = pt.grad(False)
+    vals = []
+    for dist in (pt.R, 2 * pt.R):
+        at = {s: 0 for s in pt.rel}
+        at[pt.rel[0]] = dist
+        vals += [sp.simplify(e.xreplace(at)) for e in grad]
+    jump = sp.simplify(pt.dV_other.subs(pt.r, pt.R))
+    if all(v == 0 for v in vals):
+        extra = "" if jump == 0 else (f" (but ∂V/∂r → {jump} as r → R−: the potential of "
+                                      "non-initial pairs is not differentiable at R, see defswarm)")
+        return CheckResult(PROVED, "the spec's gradient for non-initial pairs is 0 at r = R and "
+                                   "beyond (exact), so the sum over N_i equals the sum over all j"
+                                   + extra)
+    return CheckResult(REFUTED, f"the spec's gradient for non-initial pairs at r = R, 2R is {vals}")
+
+
+# ---------------------------------------------------------------------------
+# hypotheses block
+# ---------------------------------------------------------------------------
+
+def hypotheses(ctx: Ctx, theorem: str, prefix: str) -> list[Claim]:
+    out = []
+    gen = ctx.generic
+    out.append(claim(ctx, f"{prefix}.H.as1", theorem, "as1",
+                     "Assumption as1: each f_i is strongly convex and C² in x (H_i ≥ μI)", (),
+                     "hyp.as1", {}, assumed=True, spec_only=True))
+    out.append(claim(ctx, f"{prefix}.H.premise", theorem, "premise",
+                     "∇f_i(x_i, t) = σx_i + g_i(t) for every agent (one σ > 0)", (),
+                     "hyp.premise", {}, assumed=True, fail={"sigma_per_agent": True}))
+    out.append(claim(ctx, f"{prefix}.H.gradzero", theorem, "lem-intro-gradzero",
+                     "Lemma lem-intro-gradzero applies to the team cost Σf_j (strictly convex: "
+                     "ΣH_j > 0), so x* is the unique point with Σ∇f_j(x*, t) = 0", ("as1",),
+                     "hyp.gradzero", {}, assumed=True, fail={"sign": -1}))
+    prob = None if gen else ctx.derivation.problem
+    out.append(custom_claim(f"{prefix}.H.G0", theorem, "G0-connected",
+                            "The graph G(0) is connected",
+                            CheckResult(ASSUMED, "") if gen else check_G0(prob), generic=gen,
+                            spec_test="check_G0"))
+    out.append(custom_claim(
+        f"{prefix}.H.defswarm", theorem, "defswarm",
+        "The potential meets Definition defswarm (V ≥ 0, V_ij = V_ji radial with unique minimum "
+        "at d, V → ∞ as r → 0, V_ii = c, item 4)",
+        check_defswarm(None, M.default_potential().V, M.DEFAULT_R, M.DEFAULT_D) if gen
+        else check_defswarm(ctx.derivation.potential), generic=gen, spec_test="check_defswarm"))
+    out.append(custom_claim(
+        f"{prefix}.H.nbrsums", theorem, "defswarm item 4 (sums over N_i)",
+        "Σ_{j∈N_i} ∂V_ij/∂x_i = Σ_{j=1}^N ∂V_ij/∂x_i (the proof's sums over all j)",
+        CheckResult(ASSUMED, "follows from Definition defswarm item 4") if gen
+        else check_neighbour_sums(ctx.derivation.potential), generic=gen,
+        spec_test="check_neighbour_sums"))
+    out.append(assumed_claim(f"{prefix}.H.solutions", theorem, "solutions",
+                             "Solutions of the discontinuous (sgn) closed loop exist and the "
+                             "Lyapunov arguments apply to them (e.g. Filippov solutions)",
+                             "not discussed in the paper; assumed"))
+    if theorem == "theoremswarm":
+        if gen:
+            out.append(custom_claim(f"{prefix}.H.gain", theorem, "gain-single",
+                                    "α ≥ 0 and β ≥ ‖φ_i‖₁ for all i (along the trajectories)",
+                                    CheckResult(ASSUMED, ""), generic=True,
+                                    spec_test="hyp.gain_single"))
+        else:
+            res = run_check(ctx, "hyp.gain_single", {})
+            out.append(Claim(theorem, "gain-single",
+                             "β ≥ ‖φ_i(x, t)‖₁ for all agents over the spec's check region "
+                             f"(|x_k| ≤ {prob.checks.x_box:g}, 0 ≤ t ≤ {prob.simulation.t_end:g}); "
+                             "the theorem needs it only along the trajectories",
+                             (), res.verdict, res.evidence, None, (), id=f"{prefix}.H.gain",
+                             counterexample=res.counterexample, checker="hyp.gain_single"))
+    else:
+        out.append(assumed_claim(f"{prefix}.H.gain", theorem, "gain-double",
+                                 "α > 0 and β ≥ ‖(Π⊗I_m)Φ‖₂/√λ₂(L) (along the trajectories)",
+                                 "hypothesis of the theorem; state dependent (relative positions "
+                                 "and velocities), not checked here"))
+        out.append(claim(ctx, f"{prefix}.H.eigvalue", theorem, "eigvalue",
+                         "Lemma eigvalue: λ₂ = min over x ⟂ 1 of xᵀLx/xᵀx (instances: L − λ₂Π ⪰ 0 "
+                         "on K_N, P_N, S_N)", (), "hyp.eigvalue", {}, assumed=True,
+                         fail={"lam": "lambdaN"}, fail_cases=((3, 1),), generic_only=True))
+        out.append(assumed_claim(f"{prefix}.H.barbalat", theorem, "Barbalat",
+                                 "Barbalat's lemma gives e_V → 0 (needs ė_V bounded: Φ bounded and "
+                                 "∂V_ij/∂x_i bounded along the trajectory, i.e. r_ij in a compact "
+                                 "subset of (0, R) — which needs V → ∞ at r → R, see connectivity)",
+                                 "assumed (uniform continuity of ‖e_V‖² is not shown in the paper)"))
+    return out
+
+
+# ---------------------------------------------------------------------------
+# the entry point
+# ---------------------------------------------------------------------------
+
+def check_proofs(derivation=None) -> tuple[Claim, ...]:
+    """Every step of Theorems theoremswarm and theoremswarmdouble and of the Remarks, as
+    checked :class:`~verify.theory.proofs.claims.Claim` objects in proof order."""
+    if derivation is None:
+        ctx = generic_ctx()
+        out = hypotheses(ctx, "theoremswarm", "T1") + single.claims(ctx) + \
+            remarks.claims(ctx, ("single",)) + hypotheses(ctx, "theoremswarmdouble", "T2") + \
+            double.claims(ctx) + remarks.claims(ctx, ("double",))
+        return tuple(out)
+    ctx = Ctx(derivation)
+    if derivation.problem.dynamics == "single":
+        out = hypotheses(ctx, "theoremswarm", "T1") + single.claims(ctx) + \
+            remarks.claims(ctx, ("single",))
+    else:
+        out = hypotheses(ctx, "theoremswarmdouble", "T2") + double.claims(ctx) + \
+            remarks.claims(ctx, ("double",))
+    return tuple(out)
+
+
+def check_step(builder_name: str, derivation=None, **variant) -> CheckResult:
+    """Run one step's checker (a builder of :mod:`verify.theory.proofs.checks`) with a variant of
+    the printed expression, e.g. ``check_step("double.dw_eq1", W_factor=Rational(1, 2))``
+    or a deliberately wrong ``check_step("single.Wdot_eq1", factor=1)``."""
+    from .checks import BUILDERS
+    if builder_name not in BUILDERS:
+        raise KeyError(f"unknown step checker {builder_name!r}; known: {', '.join(sorted(BUILDERS))}")
+    ctx = generic_ctx() if derivation is None else Ctx(derivation)
+    return run_check(ctx, builder_name, variant)
+
+
+def render_table(claims) -> str:
+    """The claims as a Markdown table (id, theorem, step, verdict, correction)."""
+    rows = ["| id | theorem | step | verdict | correction |", "|---|---|---|---|---|"]
+    for c in claims:
+        corr = ""
+        if c.correction is not None:
+            corr = (f"{c.correction.change} → {c.correction.verdict}"
+                    + ("" if c.correction.complete else " (downstream still broken)"))
+        rows.append(f"| {c.id} | {c.theorem} | {c.step} | {c.verdict} | {corr} |")
+    return "\n".join(rows)
+
