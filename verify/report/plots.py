@@ -5,15 +5,23 @@ from __future__ import annotations
 from dataclasses import replace
 from pathlib import Path
 
-import matplotlib
+from functools import lru_cache
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import numpy as np
 
-from verify.sim.pipeline import RunResult  # noqa: E402
-from verify.sim.trajectory import Trajectory  # noqa: E402
-from verify.sim.xstar import OptimalTrajectory  # noqa: E402
+from verify.sim.pipeline import RunResult
+from verify.sim.trajectory import Trajectory
+from verify.sim.xstar import OptimalTrajectory
+
+
+@lru_cache(maxsize=None)
+def pyplot():
+    """matplotlib.pyplot on the Agg backend, imported on first use (it costs about a
+    second, which ``tvswarm --help`` and commands that draw nothing should not pay)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    return plt
 
 DPI = 110
 
@@ -21,13 +29,14 @@ DPI = 110
 def _save(fig, path: Path) -> Path:
     fig.tight_layout()
     fig.savefig(path, dpi=DPI, metadata={"Software": None})
-    plt.close(fig)
+    pyplot().close(fig)
     return path
 
 
 def plot_trajectories(traj: Trajectory, opt: OptimalTrajectory, title: str, path: Path) -> Path:
     """Agents' trajectories with the optimal trajectory x*(t) (the paper's Figs.
     sgldisfig / dblswarmfig; coordinates 1 and 2, or coordinate 1 vs t for m = 1)."""
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 5.2))
     K, N, m = traj.x.shape
     colors = plt.cm.tab10(np.arange(N) % 10)
@@ -56,7 +65,7 @@ def plot_trajectories(traj: Trajectory, opt: OptimalTrajectory, title: str, path
 
 def plot_series(t, series: dict, title: str, ylabel: str, path: Path, *, log=False,
                 hlines: dict | None = None) -> Path:
-    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    fig, ax = pyplot().subplots(figsize=(6.4, 3.6))
     for label, y in series.items():
         y = np.asarray(y, float)
         if log:
