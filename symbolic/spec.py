@@ -1,7 +1,8 @@
-"""Spec loading: TOML -> validated, frozen :class:`Problem`.
+"""Spec loading and writing: TOML <-> validated, frozen :class:`Problem`.
 
 Every error is a :class:`SpecError` whose message starts with the dotted key that
 is wrong (``gains.beta: must be > 0``), so a user can find it in their file.
+:func:`dump_spec` is the one writer: ``parse_spec(dump_spec(p)) == p``.
 """
 
 from __future__ import annotations
@@ -240,6 +241,12 @@ def _too_complex(work: int) -> str:
             f"expression (fewer nested functions or multiplied factors)")
 
 
+def _template_work(parsed: Parsed, m: int, variables: set[str] | frozenset[str]) -> int:
+    """Estimated derivation work of one cost template (units of MAX_DERIVE_WORK)."""
+    z = derivative_size(parsed.tree, variables)
+    return z[2] + z[3] + 4 * m ** 3
+
+
 def _check_derive_work(costs: list[Parsed], m: int, N: int, variables: set[str]) -> None:
     """SpecError if deriving the costs would exceed MAX_DERIVE_WORK (see there)."""
     total, per_template = 0.0, {}
@@ -248,8 +255,7 @@ def _check_derive_work(costs: list[Parsed], m: int, N: int, variables: set[str])
         users.setdefault(id(parsed), []).append(i)
         if id(parsed) in per_template:
             continue
-        z = derivative_size(parsed.tree, variables)
-        work = z[2] + z[3] + 4 * m ** 3
+        work = _template_work(parsed, m, variables)
         key = "cost" if i == 1 or parsed is costs[0] else f"agent.{i}.cost"
         if work > MAX_DERIVE_WORK:
             raise SpecError(key, _too_complex(work))
@@ -267,7 +273,14 @@ def _check_derive_work(costs: list[Parsed], m: int, N: int, variables: set[str])
                                   f"fewer different costs or simpler ones")
 
 
+def default_record_every(t_end: float, dt: float) -> int:
+    """``simulation.record_every = 0`` (the default): about 2000 records per run."""
+    return max(1, int(round(t_end / dt / 2000)))
+
+
 def problem_from_dict(data: dict, source: str = "") -> Problem:
+    """Validate a spec given as the dict ``tomllib`` would read (the same checks and
+    messages as :func:`parse_spec`)."""
     _check_keys(data, TOP_KEYS, "")
     name = _string(data, "name", "")
     if not C_IDENT.match(name) or name in C_KEYWORDS or len(name) > 48:
@@ -388,7 +401,7 @@ def problem_from_dict(data: dict, source: str = "") -> Problem:
     if record_every < 0:
         raise SpecError("simulation.record_every", "must be >= 0 (0 = about 2000 records)")
     if record_every == 0:
-        record_every = max(1, int(round(t_end / dt / 2000)))
+        record_every = default_record_every(t_end, dt)
     simulation = Simulation(t_end, dt, seed, box, positions, velocities, integrator, record_every)
 
     ch = _table(data, "checks")
@@ -397,3 +410,153 @@ def problem_from_dict(data: dict, source: str = "") -> Problem:
 
     return Problem(name, dynamics, N, state_t, tuple(costs), gains, swarm, simulation, checks,
                    source)
+
+
+# ---------------------------------------------------------------------------
+# the writer
+# ---------------------------------------------------------------------------
+
+_TOML_ESCAPES = {"\\": "\\\\", '"': '\\"', "\b": "\\b", "\t": "\\t", "\n": "\\n",
+                 "\f": "\\f", "\r": "\\r"}
+
+
+def toml_string(s: str) -> str:
+    """``s`` as a TOML basic string that reads back as exactly ``s``.  The output is
+    printable ASCII: quotes, backslashes and control characters get TOML's short
+    escapes or ``\\u00XX``, other non-ASCII characters ``\\uXXXX``/``\\UXXXXXXXX``.  A lone
+    surrogate is not a Unicode scalar value, so no TOML string can hold it: ValueError."""
+    if not isinstance(s, str):
+        raise TypeError(f"expected a string, got {type(s).__name__}")
+    out = ['"']
+    for ch in s:
+        o = ord(ch)
+        if ch in _TOML_ESCAPES:
+            out.append(_TOML_ESCAPES[ch])
+        elif 0x20 <= o < 0x7F:
+            out.append(ch)
+        elif 0xD800 <= o <= 0xDFFF:
+            raise ValueError(f"lone surrogate U+{o:04X} cannot be written to TOML")
+        elif o <= 0xFFFF:
+            out.append(f"\\u{o:04X}")
+        else:
+            out.append(f"\\U{o:08X}")
+    out.append('"')
+    return "".join(out)
+
+
+def toml_float(v: float, key: str = "") -> str:
+    """A finite number as a TOML float that reads back exactly (``repr`` round-trips
+    every double and is valid TOML float syntax: ``0.1``, ``-0.0``, ``1e-300``, ``1e+16``)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise TypeError(f"{key}: expected a number, got {type(v).__name__}")
+    v = float(v)
+    if not math.isfinite(v):
+        raise ValueError(f"{key}: cannot write the non-finite number {v!r} (specs are finite)")
+    return repr(v)
+
+
+def toml_int(v: int, key: str = "") -> str:
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise TypeError(f"{key}: expected an integer, got {type(v).__name__}")
+    return str(v)
+
+
+def _comment_lines(comments) -> list[str]:
+    if isinstance(comments, str):
+        comments = (comments,)
+    out = []
+    for k, c in enumerate(comments):
+        if not isinstance(c, str):
+            raise TypeError(f"comments[{k}]: expected a string, got {type(c).__name__}")
+        for line in c.splitlines() or [""]:
+            for ch in line:
+                o = ord(ch)
+                if (o < 0x20 and ch != "\t") or o == 0x7F or 0xD800 <= o <= 0xDFFF:
+                    raise ValueError(f"comments[{k}]: character U+{o:04X} is not allowed in a "
+                                     f"TOML comment")
+            out.append(("# " + line).rstrip())
+    return out
+
+
+def _split_costs(p: Problem) -> tuple[Parsed, list[tuple[int, Parsed]]]:
+    """(shared ``cost``, [(agent, override)]).  The shared cost is the one whose sharing
+    saves the most derivation work (the loader derives each override on its own, see
+    :func:`_check_derive_work`), so the written spec is never costlier to load than the
+    Problem's own; ties go to the most common cost, then to the lowest agent."""
+    if len(p.costs) != p.N:
+        raise ValueError(f"costs: {len(p.costs)} costs for {p.N} agents")
+    groups: dict[Parsed, list[int]] = {}
+    for i, parsed in enumerate(p.costs, start=1):
+        if not isinstance(parsed, Parsed):
+            raise TypeError(f"costs[{i - 1}]: expected a Parsed expression, got "
+                            f"{type(parsed).__name__}")
+        groups.setdefault(parsed, []).append(i)
+    if len(groups) == 1:
+        base = p.costs[0]
+    else:
+        variables = set(p.state) | {TIME}
+        order = {parsed: k for k, parsed in enumerate(groups)}
+        base = max(groups, key=lambda q: ((len(groups[q]) - 1) * _template_work(q, p.m, variables),
+                                          len(groups[q]), -order[q]))
+    overrides = [(i, q) for i, q in enumerate(p.costs, start=1) if q != base]
+    return base, overrides
+
+
+def _matrix_toml(rows, key: str) -> list[str]:
+    out = [f"{key} = ["]
+    for r, row in enumerate(rows):
+        out.append("    [" + ", ".join(toml_float(v, f"simulation.{key}[{r}]") for v in row) + "],")
+    return out + ["]"]
+
+
+def dump_spec(problem: Problem, *, comments=()) -> str:
+    """The TOML text of ``problem``: ``parse_spec(dump_spec(p)) == p`` for every Problem
+    the loader produces.
+
+    Every key is written, defaults included (``record_every`` as the loader resolved
+    it), in a fixed order, so the output is deterministic.  Costs and potentials are
+    written as their source text (a :class:`~symbolic.expr.Parsed` keeps it, and the
+    parse of that text is the tree), as TOML basic strings with every special character
+    escaped; numbers as ``repr`` (exact).  Agents whose cost differs from the shared
+    ``cost`` get an ``[agent.K]`` table.  ``comments`` (strings, may span lines) are
+    written first as ``#`` lines."""
+    if not isinstance(problem, Problem):
+        raise TypeError(f"dump_spec needs a Problem, got {type(problem).__name__}")
+    p = problem
+    base, overrides = _split_costs(p)
+    lines = _comment_lines(comments)
+    lines += [f"name = {toml_string(p.name)}", f"dynamics = {toml_string(p.dynamics)}",
+              f"agents = {toml_int(p.N, 'agents')}",
+              "state = [" + ", ".join(toml_string(s) for s in p.state) + "]",
+              f"cost = {toml_string(base.source)}"]
+    for i, parsed in overrides:
+        lines += ["", f"[agent.{i}]", f"cost = {toml_string(parsed.source)}"]
+    g = p.gains
+    lines += ["", "[gains]", f"alpha = {toml_float(g.alpha, 'gains.alpha')}",
+              f"beta = {toml_float(g.beta, 'gains.beta')}"]
+    if g.tau is not None:
+        lines.append(f"tau = {toml_float(g.tau, 'gains.tau')}")
+    sw = p.swarm
+    lines += ["", "[swarm]", f"radius = {toml_float(sw.R, 'swarm.radius')}",
+              f"spacing = {toml_float(sw.d, 'swarm.spacing')}"]
+    pot = sw.potential
+    if pot.kind == "barrier":
+        lines.append('potential = "barrier"')
+    elif pot.kind == "user" and pot.initial is not None and pot.other is not None:
+        lines += ["", "[swarm.potential]", f"initial = {toml_string(pot.initial.source)}",
+                  f"other = {toml_string(pot.other.source)}"]
+    else:
+        raise ValueError(f"swarm.potential: cannot write a potential of kind {pot.kind!r}")
+    si = p.simulation
+    lines += ["", "[simulation]", f"t_end = {toml_float(si.t_end, 'simulation.t_end')}",
+              f"dt = {toml_float(si.dt, 'simulation.dt')}",
+              f"seed = {toml_int(si.seed, 'simulation.seed')}",
+              f"initial_box = {toml_float(si.initial_box, 'simulation.initial_box')}",
+              f"integrator = {toml_string(si.integrator)}",
+              f"record_every = {toml_int(si.record_every, 'simulation.record_every')}"]
+    if si.positions is not None:
+        lines += _matrix_toml(si.positions, "positions")
+    if si.velocities is not None:
+        lines += _matrix_toml(si.velocities, "velocities")
+    lines += ["", "[checks]", f"x_box = {toml_float(p.checks.x_box, 'checks.x_box')}"]
+    return "\n".join(lines) + "\n"
