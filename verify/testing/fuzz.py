@@ -25,10 +25,7 @@ Exit codes: 0 no counterexample, 1 counterexamples found, 2 bad input.
 
 from __future__ import annotations
 
-import json
-import math
 import sys
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -43,58 +40,6 @@ ALPHA_FACTORS = (1.0, 0.5, 2.0)
 HORIZON_FACTORS = (1.0, 0.5, 1.5)
 JITTERS = (0.0, 0.02, 0.1, 0.3)        # fraction of d, explicit positions only
 VSCALES = (0.0, 0.1, 0.5)              # initial speed scale, double integrator
-
-
-# ---------------------------------------------------------------------------
-# a small TOML writer for the spec schema (the standard library only reads TOML)
-# ---------------------------------------------------------------------------
-
-
-def _value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        if not math.isfinite(v):
-            raise ValueError(f"cannot write non-finite number {v!r}")
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)            # a TOML basic string
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} to TOML")
-
-
-def dump_spec(data: dict, comments=()) -> str:
-    """TOML text of a spec dict: top-level keys, then tables (and sub-tables)."""
-    lines = [f"# {c}" for c in comments]
-    tables = []
-    for k, v in data.items():
-        if isinstance(v, dict):
-            tables.append((k, v))
-        else:
-            lines.append(f"{k} = {_value(v)}")
-
-    def table(name, tab):
-        out = ["", f"[{name}]"]
-        subs = []
-        for k, v in tab.items():
-            if isinstance(v, dict):
-                subs.append((f"{name}.{k}", v))
-            else:
-                out.append(f"{k} = {_value(v)}")
-        for sn, sv in subs:
-            out += table(sn, sv)
-        return out
-
-    for name, tab in tables:
-        if name == "agent":
-            for k in sorted(tab, key=lambda s: int(s) if str(s).isdigit() else 0):
-                lines += table(f"agent.{k}", tab[k])
-        else:
-            lines += table(name, tab)
-    return "\n".join(lines) + "\n"
 
 
 # ---------------------------------------------------------------------------
@@ -132,8 +77,13 @@ class Outcome:
 def perturbations(problem):
     """Hypothesis strategy of the perturbations that apply to ``problem`` (jitter only
     for explicit positions, initial speeds only for the double integrator); every
-    choice lists "no change" first, so shrinking returns towards the spec."""
+    choice lists "no change" first, so shrinking returns towards the spec (seed 0, no
+    jitter, at rest, the spec's own β, α and horizon).  ``problem`` must be a
+    :class:`symbolic.spec.Problem` (InvalidArgument where this is called otherwise)."""
     from hypothesis import strategies as st
+    from symbolic.spec import Problem
+    from verify.testing._validation import check_type
+    check_type(Problem, problem, "problem")
     explicit = problem.simulation.positions is not None
     return st.builds(
         Perturbation,
@@ -153,7 +103,6 @@ class Fuzzer:
                  limit: bool = True, log=None):
         from symbolic.spec import parse_spec
         self.base_text = text
-        self.data = tomllib.loads(text)
         self.problem = parse_spec(text)        # validates (SpecError -> exit 2)
         self.t_end, self.dt = float(t_end), float(dt)
         self.backend = backend
@@ -163,18 +112,12 @@ class Fuzzer:
 
     # the perturbed spec ----------------------------------------------------
     def spec_for(self, pz: Perturbation) -> str:
-        from verify.sim.initial import initial_state
+        """The perturbed spec as TOML (``symbolic.spec.dump_spec``): the spec's Problem
+        with the perturbed gains and horizon, the step, and an explicit start."""
         from dataclasses import replace
-        import copy
+        from symbolic.spec import default_record_every, dump_spec
+        from verify.sim.initial import initial_state
         p = self.problem
-        data = copy.deepcopy(self.data)
-        sim = data.setdefault("simulation", {})
-        g = data.setdefault("gains", {})
-        g["alpha"] = float(p.gains.alpha * pz.alpha_factor)
-        g["beta"] = float(p.gains.beta * pz.beta_factor)
-        sim["t_end"] = float(self.t_end * pz.horizon_factor)
-        sim["dt"] = self.dt
-        sim.pop("record_every", None)
         rng = np.random.default_rng(pz.seed)
         explicit = p.simulation.positions is not None
         if explicit:
@@ -184,16 +127,21 @@ class Fuzzer:
         else:
             prob = replace(p, simulation=replace(p.simulation, seed=p.simulation.seed + pz.seed))
             x0, _ = initial_state(prob)
-        sim["positions"] = [[round(float(c), 6) for c in row] for row in x0]
+        velocities = None
         if p.dynamics == "double":
             v0 = (np.array(p.simulation.velocities, float) if p.simulation.velocities
                   else np.zeros_like(x0))
             if pz.vscale > 0:
                 v0 = v0 + rng.uniform(-1, 1, v0.shape) * pz.vscale
-            sim["velocities"] = [[round(float(c), 6) for c in row] for row in v0]
+            velocities = _rounded(v0)
+        t_end = float(self.t_end * pz.horizon_factor)
+        sim = replace(p.simulation, t_end=t_end, dt=self.dt, positions=_rounded(x0),
+                      velocities=velocities, record_every=default_record_every(t_end, self.dt))
+        gains = replace(p.gains, alpha=float(p.gains.alpha * pz.alpha_factor),
+                        beta=float(p.gains.beta * pz.beta_factor))
         comments = [f"tvswarm fuzz: perturbation of {p.name} — "
                     + pz.describe(p.simulation.seed, explicit)]
-        return dump_spec(data, comments)
+        return dump_spec(replace(p, gains=gains, simulation=sim), comments=comments)
 
     # one run -----------------------------------------------------------------
     def outcome(self, pz: Perturbation) -> Outcome:
@@ -250,6 +198,11 @@ class Fuzzer:
 # ---------------------------------------------------------------------------
 # the search
 # ---------------------------------------------------------------------------
+
+
+def _rounded(a) -> tuple[tuple[float, ...], ...]:
+    """An N x m array rounded to 6 decimals (a readable counterexample spec)."""
+    return tuple(tuple(round(float(c), 6) + 0.0 for c in row) for row in a)
 
 
 def _exc(name: str):

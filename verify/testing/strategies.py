@@ -12,7 +12,10 @@ certified condition of `verify.theory.gains`, or deliberately below it — the r
 `GainChoice` says which) and `problems()`, which assembles them into a `SpecCase`: a
 complete TOML spec, explicit start included, that `tvswarm simulate` runs as is.
 Every choice lists its simplest option first, so Hypothesis shrinks towards few
-agents, m = 1, constant g_i and a chain at spacing d.  Only costs, gains, N, R and d
+agents, m = 1, constant g_i and an evenly spaced chain (each docstring says which way it
+shrinks).  Every strategy checks its arguments where it is called and raises
+``hypothesis.errors.InvalidArgument`` naming the bad one (``swarm_sizes(1)``:
+``min_size=1 must be >= 2``), never later as a SpecError from a drawn spec.  Only costs, gains, N, R and d
 change the compiled controller (the C is built once per controller and cached);
 starts, horizons and integrators do not, so draw those freely and keep the cost menu
 small.  `verify.testing.properties` runs a case in the C harness and checks the theorems'
@@ -51,200 +54,17 @@ import numpy as np
 from hypothesis import strategies as st
 from hypothesis.control import reject
 
-from symbolic.spec import Problem, parse_spec
+from hypothesis.errors import InvalidArgument
+
+from symbolic.spec import INTEGRATORS, MAX_AGENTS, Problem, dump_spec, parse_spec, problem_from_dict
 from verify.sim.initial import check_initial
 
-STATE_NAMES = ("x", "y", "z")
+from ._validation import (check_bool, check_choices, check_dynamics, check_geometry, check_int,
+                          check_interval, check_real, check_sequence, check_template, check_type,
+                          check_value_list_or_strategy, validated)
 
-# ---------------------------------------------------------------------------
-# the term menu (simplest first)
-# ---------------------------------------------------------------------------
-
-#: coefficient text -> value for agent i
-COEFFICIENTS: dict[str, object] = {
-    "i": lambda i: float(i),
-    "1": lambda i: 1.0,
-    "2": lambda i: 2.0,
-    "-i": lambda i: -float(i),
-    "i/2": lambda i: i / 2.0,
-    "-1": lambda i: -1.0,
-}
-
-#: basis functions of t with bounded derivatives of every order on t >= 0, and their
-#: value at t = 0 (simplest, the constant, first)
-BASES: dict[str, float] = {
-    "1": 1.0,
-    "sin(t/2)": 0.0,
-    "cos(t/5)": 1.0,
-    "exp(-t)": 1.0,
-    "t/(1 + t)": 0.0,
-    "sin(t)/(1 + t)": 0.0,
-    "(t/(1 + t))**2": 0.0,
-    "exp(-t/2)*cos(t)": 1.0,
-}
-
-#: in-class shapes: (sigma, template in {U}); f = sigma/2 * U**2, grad = sigma*(x - c)
-SIGMAS: dict[float, str] = {2.0: "{U}**2", 1.0: "{U}**2/2", 4.0: "2*{U}**2"}
-
-#: outside-class shapes of one coordinate u = x_k - c_k(t): strongly convex, Hessian
-#: depending on x and on the agent index {i}
-SHAPES: tuple[str, ...] = (
-    "{U}**2 + {i}*{U}**4/8",
-    "cosh({U}) + {i}*{U}**2/2",
-    "log(1 + exp({U})) + {i}*{U}**2",
-    "sqrt(1 + {U}**2) + (1 + {i})*{U}**2/2",
-)
-COUPLING = "({X0} - {X1})**2/4"   # m >= 2, outside the class: a non-diagonal Hessian
-
-
-def _num(v: float) -> str:
-    """A short exact decimal for a float that came from the menus or a rounding."""
-    v = float(v)
-    if v == int(v) and abs(v) < 1e15:
-        return str(int(v))
-    return repr(v)
-
-
-@dataclass(frozen=True)
-class Term:
-    """``coef * basis``, a function of t and of the agent index i."""
-
-    coef: str
-    basis: str
-
-    def text(self, i: int | None = None) -> str:
-        """The term in spec syntax; with ``i`` given, the index is written out."""
-        c = self.coef
-        if i is not None and "i" in c:
-            c = _num(COEFFICIENTS[c](i))
-        if self.basis == "1":
-            return c
-        if c == "1":
-            return self.basis
-        if c == "-1":
-            return f"-{self.basis}"
-        return f"{c}*{self.basis}"
-
-    def at0(self, i: int) -> float:
-        return COEFFICIENTS[self.coef](i) * BASES[self.basis]
-
-
-def signal_text(terms: Sequence[Term], i: int | None = None) -> str:
-    out = ""
-    for k, term in enumerate(terms):
-        s = term.text(i)
-        if k == 0:
-            out = s
-        elif s.startswith("-"):
-            out += " - " + s[1:]
-        else:
-            out += " + " + s
-    return out or "0"
-
-
-def _is_product(s: str) -> bool:
-    """True if ``x - s`` needs no brackets around s (no top-level + or -)."""
-    depth = 0
-    for k, ch in enumerate(s):
-        depth += (ch == "(") - (ch == ")")
-        if depth == 0 and ch in "+-" and (k == 0 or s[k - 1] not in "e*/("):
-            return False
-    return True
-
-
-@dataclass(frozen=True)
-class Coordinate:
-    """One coordinate's part of the cost: ``shape(x_k - c_k(t))``."""
-
-    shape: str                 # template in {U} (and {i} outside the class)
-    centre: tuple[Term, ...]   # c_k(t)
-
-
-@dataclass(frozen=True)
-class Costs:
-    """The N cost functions of one problem, as structured templates.
-
-    ``base`` holds the coordinates of the spec's shared ``cost`` (agent index i
-    symbolic); ``overrides`` maps an agent to its own coordinates (``[agent.K]``).
-    ``in_class``: ∇f_i = σx + g_i(t) with one σ for every agent (then ``sigma``)."""
-
-    state: tuple[str, ...]
-    N: int
-    base: tuple[Coordinate, ...]
-    overrides: tuple[tuple[int, tuple[Coordinate, ...]], ...] = ()
-    coupling: bool = False
-    in_class: bool = True
-    sigma: float | None = 2.0
-
-    @property
-    def m(self) -> int:
-        return len(self.state)
-
-    def coordinates(self, agent: int) -> tuple[Coordinate, ...]:
-        return dict(self.overrides).get(agent, self.base)
-
-    def _render(self, coords: Sequence[Coordinate], i: int | None,
-                shift: Sequence[float] | None) -> str:
-        xs = []
-        for k, name in enumerate(self.state):
-            s = 0.0 if shift is None else float(shift[k])
-            xs.append(name if s == 0 else (f"({name} - {_num(s)})" if s > 0
-                                           else f"({name} + {_num(-s)})"))
-        parts = []
-        for k, co in enumerate(coords):
-            c = signal_text(co.centre, i)
-            x = xs[k][1:-1] if xs[k].startswith("(") else xs[k]
-            if _is_product(c):
-                U = f"({x} - {c})"
-            elif c.startswith("-") and _is_product(c[1:]):
-                U = f"({x} + {c[1:]})"
-            else:
-                U = f"({x} - ({c}))"
-            idx = "i" if i is None else _num(i)
-            parts.append(co.shape.format(U=U, i=idx))
-        if self.coupling and len(xs) >= 2:
-            parts.append(COUPLING.format(X0=xs[0], X1=xs[1]))
-        return " + ".join(parts)
-
-    def cost_text(self, agent: int | None = None, shift: Sequence[float] | None = None) -> str:
-        """``agent=None``: the shared cost with symbolic i; else agent's own cost with
-        the index written out.  ``shift`` renders f_i(x - shift, t)."""
-        if agent is None:
-            return self._render(self.base, None, shift)
-        return self._render(self.coordinates(agent), agent, shift)
-
-    def spec_costs(self, shift: Sequence[float] | None = None) -> tuple[str, dict[int, str]]:
-        """(shared ``cost``, {agent: override cost}) for a spec."""
-        over = {}
-        for agent, coords in self.overrides:
-            over[agent] = self._render(coords, None, shift)
-        return self._render(self.base, None, shift), over
-
-    def permuted_spec_costs(self, perm: Sequence[int]) -> tuple[str, dict[int, str]]:
-        """Costs where new agent k (1-based) has the cost of old agent perm[k-1],
-        every index written out, as per-agent overrides."""
-        texts = [self.cost_text(int(perm[k])) for k in range(self.N)]
-        over = {k + 1: texts[k] for k in range(1, self.N) if texts[k] != texts[0]}
-        return texts[0], over
-
-    def centres_at0(self) -> np.ndarray:
-        """(N, m): c_i(0), each agent's own minimiser at t = 0 (in the class)."""
-        out = np.zeros((self.N, self.m))
-        for a in range(1, self.N + 1):
-            for k, co in enumerate(self.coordinates(a)):
-                out[a - 1, k] = sum(term.at0(a) for term in co.centre)
-        return out
-
-    def xstar0(self) -> np.ndarray:
-        """x*(0) in the class (the mean of the c_i(0)); outside the class the same mean
-        is only a nearby point (used to place the swarm)."""
-        return self.centres_at0().mean(axis=0)
-
-
-def state_names(m: int) -> tuple[str, ...]:
-    if not 1 <= m <= len(STATE_NAMES):
-        raise ValueError(f"m must be in 1..{len(STATE_NAMES)}, got {m}")
-    return STATE_NAMES[:m]
+from ._costs import (BASES, COEFFICIENTS, COUPLING, SHAPES, SIGMAS, STATE_NAMES,  # noqa: F401
+                     Coordinate, Costs, Term, _is_product, _num, signal_text, state_names)
 
 
 # ---------------------------------------------------------------------------
@@ -252,34 +72,77 @@ def state_names(m: int) -> tuple[str, ...]:
 # ---------------------------------------------------------------------------
 
 
+def _dimension(v, name):
+    check_int(v, name, 1, len(STATE_NAMES))
+
+
+def _size(v, name):
+    check_int(v, name, 2, MAX_AGENTS)
+
+
+def _pair(v, name):
+    if isinstance(v, (str, bytes)) or not isinstance(v, (list, tuple)) or len(v) != 2:
+        raise InvalidArgument(f"{name}={v!r} must be a pair (R, d)")
+    check_geometry(v[0], v[1], f"{name}[0]", f"{name}[1]")
+
+
+def _menus(coefs, bases, max_terms=None):
+    if max_terms is not None:
+        check_int(max_terms, "max_terms", 1)
+    check_choices(coefs, "coefs", COEFFICIENTS)
+    check_choices(bases, "bases", BASES)
+
+
 def dimensions(choices: Sequence[int] = (1, 2, 3)) -> st.SearchStrategy[int]:
-    """State dimension m (simplest, 1, first)."""
+    """State dimension m, one of ``choices`` (each in 1..3); shrinks towards the first
+    choice (m = 1 by default)."""
+    check_sequence(choices, "choices", _dimension)
     return st.sampled_from(tuple(choices))
 
 
 def swarm_sizes(min_size: int = 2, max_size: int = 12) -> st.SearchStrategy[int]:
-    """N agents, shrinking towards ``min_size``."""
+    """N agents, 2 <= min_size <= N <= max_size (at most the loader's MAX_AGENTS);
+    shrinks towards ``min_size``."""
+    _size(min_size, "min_size")
+    _size(max_size, "max_size")
+    check_interval(min_size, max_size, "min_size", "max_size")
     return st.integers(min_size, max_size)
 
 
 def swarm_geometries(choices: Sequence[tuple[float, float]] = ((3.0, 0.5), (5.0, 0.5), (2.0, 0.8))
                      ) -> st.SearchStrategy[tuple[float, float]]:
-    """(R, d): communication radius and desired spacing, 0 < d < R."""
-    return st.sampled_from(tuple(choices))
+    """(R, d): communication radius and desired spacing, 0 < d < R, one of ``choices``;
+    shrinks towards the first pair."""
+    check_sequence(choices, "choices", _pair)
+    return st.sampled_from(tuple((float(R), float(d)) for R, d in choices))
 
 
 def terms(coefs: Sequence[str] = tuple(COEFFICIENTS), bases: Sequence[str] = tuple(BASES)
           ) -> st.SearchStrategy[Term]:
+    """``coef * basis`` from the menus (``coefs`` from COEFFICIENTS, ``bases`` from
+    BASES); shrinks towards the first of each (by default the constant ``i``)."""
+    _menus(coefs, bases)
     return st.builds(Term, st.sampled_from(tuple(coefs)), st.sampled_from(tuple(bases)))
 
 
 def signals(max_terms: int = 2, coefs: Sequence[str] = tuple(COEFFICIENTS),
             bases: Sequence[str] = tuple(BASES)) -> st.SearchStrategy[tuple[Term, ...]]:
-    """c(t) = a sum of 1..max_terms terms; shrinks to the constant ``i``."""
+    """c(t) = a sum of 1..max_terms distinct terms; shrinks towards one term, the
+    first of the menus (by default the constant ``i``)."""
+    _menus(coefs, bases, max_terms)
     return st.lists(terms(coefs, bases), min_size=1, max_size=max_terms,
                     unique=True).map(tuple)
 
 
+def _check_costs_in_class(m, N, max_terms, coefs, bases, sigmas, max_overrides):
+    _dimension(m, "m")
+    _size(N, "N")
+    _menus(coefs, bases, max_terms)
+    check_choices(sigmas, "sigmas", SIGMAS)
+    check_int(max_overrides, "max_overrides", 0)
+
+
+@validated(_check_costs_in_class)
 @st.composite
 def costs_in_class(draw, m: int, N: int, *, max_terms: int = 2,
                    coefs: Sequence[str] = tuple(COEFFICIENTS),
@@ -288,7 +151,9 @@ def costs_in_class(draw, m: int, N: int, *, max_terms: int = 2,
                    max_overrides: int = 1) -> Costs:
     """f_i = σ/2 ‖x − c_i(t)‖²: ∇f_i = σx + g_i(t), g_i = −σc_i (the premise of both
     theorems, one σ for all agents).  c_i from :func:`signals` (agent index i in the
-    shared cost) plus up to ``max_overrides`` agents with their own c (``[agent.K]``)."""
+    shared cost) plus up to ``max_overrides`` agents with their own c (``[agent.K]``).
+    Shrinks towards the first σ (2), one term of the menus' first entries per
+    coordinate (by default c_i = i) and no overrides."""
     sigma = draw(st.sampled_from(tuple(sigmas)), label="sigma")
     shape = SIGMAS[sigma]
     sig = signals(max_terms, coefs, bases)
@@ -302,6 +167,15 @@ def costs_in_class(draw, m: int, N: int, *, max_terms: int = 2,
     return Costs(state_names(m), N, base, overrides, False, True, sigma)
 
 
+def _check_costs_outside_class(m, N, max_terms, coefs, bases, shapes):
+    _dimension(m, "m")
+    _size(N, "N")
+    _menus(coefs, bases, max_terms)
+    check_sequence(shapes, "shapes",
+                   lambda v, name: check_template(v, name, frozenset({"U", "i"}), "U"))
+
+
+@validated(_check_costs_outside_class)
 @st.composite
 def costs_outside_class(draw, m: int, N: int, *, max_terms: int = 1,
                         coefs: Sequence[str] = ("1", "2"),
@@ -310,7 +184,8 @@ def costs_outside_class(draw, m: int, N: int, *, max_terms: int = 1,
     """Non-quadratic, strongly convex costs whose Hessian depends on x and on the
     agent (the theorems' premise ∇f_i = σx + g_i(t) fails); for m >= 2 also a
     coupling term (non-diagonal Hessian).  Centres without the index keep x*(t)
-    near the origin."""
+    near the origin.  ``shapes`` are templates in ``{U}`` (and ``{i}``).  Shrinks
+    towards the first shape, the menus' first term (by default c = 1) and no coupling."""
     sig = signals(max_terms, coefs, bases)
     base = tuple(Coordinate(draw(st.sampled_from(tuple(shapes)), label=f"shape_{k}"),
                             draw(sig, label=f"c_{k}")) for k in range(m))
@@ -318,6 +193,22 @@ def costs_outside_class(draw, m: int, N: int, *, max_terms: int = 1,
     return Costs(state_names(m), N, base, (), coupling, False, None)
 
 
+def _check_configurations(N, m, R, d, center, min_sep, max_edge, decimals):
+    _size(N, "N")
+    check_int(m, "m", 1)
+    check_geometry(R, d)
+    if center is not None:
+        c = check_sequence(list(center) if isinstance(center, np.ndarray) else center, "center",
+                           lambda v, name: check_real(v, name))
+        if len(c) != m:
+            raise InvalidArgument(f"center={center!r} must have m={m} coordinates")
+    if min_sep is not None:
+        check_real(min_sep, "min_sep", lo=0, exclude_lo=True)
+    check_real(max_edge, "max_edge", lo=d / R, hi=1.0)
+    check_int(decimals, "decimals", 0, 15)
+
+
+@validated(_check_configurations)
 @st.composite
 def initial_configurations(draw, N: int, m: int, R: float, d: float,
                            center: Sequence[float] | None = None, *,
@@ -326,15 +217,15 @@ def initial_configurations(draw, N: int, m: int, R: float, d: float,
     """N positions in R^m, connected for radius R and collision-free.
 
     Grown as a tree: agent k is placed at distance r in [d, max_edge R] from an
-    earlier agent (shrinks to the previous one, along +x, at r = d: a chain at the
-    desired spacing).  Rejected: pairs closer than ``min_sep`` (default d/2, so
+    earlier agent (shrinks to the previous one, along +x, at Hypothesis' simplest r
+    in the range: an integer if there is one, e.g. r = 1 for R = 3, d = 0.5, else a
+    short fraction; a chain).  Rejected: pairs closer than ``min_sep`` (default d/2, so
     the start is well inside Definition defswarm's collision-free region) and pairs
     in [max_edge R, R), initial edges so close to the barrier at R that an explicit
     step would overshoot it (V' ~ 1/(R - r)^2).  The configuration is translated so
     that its centroid is ``center`` (default the origin), rounded to ``decimals``,
-    and validated with :func:`verify.sim.initial.check_initial`."""
-    if not (0 < d < R):
-        raise ValueError(f"need 0 < d < R, got d={d}, R={R}")
+    and validated with :func:`verify.sim.initial.check_initial`.  Needs 0 < d < R and
+    d/R <= max_edge <= 1.  Shrinks towards that chain."""
     min_sep = d / 2 if min_sep is None else min_sep
     lo, hi = d, max_edge * R
     pts = [np.zeros(m)]
@@ -372,7 +263,12 @@ def initial_configurations(draw, N: int, m: int, R: float, d: float,
 
 def initial_velocities(N: int, m: int, scale: float = 1.0, decimals: int = 3
                        ) -> st.SearchStrategy[tuple[tuple[float, ...], ...]]:
-    """v_i(0) in [-scale, scale]^m (double integrator); shrinks to rest."""
+    """v_i(0) in [-scale, scale]^m (double integrator), rounded to ``decimals``;
+    shrinks towards rest (every component 0)."""
+    check_int(N, "N", 1, MAX_AGENTS)
+    check_int(m, "m", 1)
+    check_real(scale, "scale", lo=0)
+    check_int(decimals, "decimals", 0, 15)
     comp = st.floats(-scale, scale).map(lambda v: round(v, decimals) + 0.0)
     row = st.tuples(*[comp] * m)
     return st.tuples(*[row] * N)
@@ -416,29 +312,44 @@ def spec_text(*, dynamics: str, costs: Costs, R: float, d: float, alpha: float, 
               integrator: str = "euler", x_box: float | None = None, name: str = "swarm",
               comments: Sequence[str] = (), shift: Sequence[float] | None = None,
               cost_texts: tuple[str, dict[int, str]] | None = None, seed: int = 0) -> str:
-    """A complete TOML spec (the format of README "Spec format")."""
+    """A complete TOML spec (the format of README "Spec format"), written by
+    :func:`symbolic.spec.dump_spec` from the validated Problem: a bad part is a
+    SpecError naming its key here, and every string is escaped for TOML."""
+    return dump_spec(spec_problem(dynamics=dynamics, costs=costs, R=R, d=d, alpha=alpha,
+                                  beta=beta, tau=tau, t_end=t_end, dt=dt, positions=positions,
+                                  velocities=velocities, integrator=integrator, x_box=x_box,
+                                  name=name, shift=shift, cost_texts=cost_texts, seed=seed),
+                     comments=comments)
+
+
+def spec_problem(*, dynamics: str, costs: Costs, R: float, d: float, alpha: float, beta: float,
+                 tau: float | None, t_end: float, dt: float | None = None,
+                 positions: Sequence[Sequence[float]] | None = None,
+                 velocities: Sequence[Sequence[float]] | None = None,
+                 integrator: str = "euler", x_box: float | None = None, name: str = "swarm",
+                 shift: Sequence[float] | None = None,
+                 cost_texts: tuple[str, dict[int, str]] | None = None, seed: int = 0) -> Problem:
+    """The validated :class:`Problem` that :func:`spec_text` writes (``velocities`` are
+    dropped for the single integrator; omitted options take the loader's defaults)."""
     base, over = cost_texts if cost_texts is not None else costs.spec_costs(shift)
-    lines = [f"# {c}" for c in comments]
-    lines += [f'name = "{name}"', f'dynamics = "{dynamics}"', f"agents = {costs.N}",
-              "state = [" + ", ".join(f'"{s}"' for s in costs.state) + "]",
-              f'cost = "{base}"', ""]
-    for agent in sorted(over):
-        lines += [f"[agent.{agent}]", f'cost = "{over[agent]}"', ""]
-    lines += ["[gains]", f"alpha = {float(alpha)!r}", f"beta = {float(beta)!r}"]
+    gains = {"alpha": float(alpha), "beta": float(beta)}
     if dynamics == "single":
-        lines.append(f"tau = {float(tau)!r}")
-    lines += ["", "[swarm]", f"radius = {float(R)!r}", f"spacing = {float(d)!r}", "",
-              "[simulation]", f"t_end = {float(t_end)!r}", f"dt = {float(dt)!r}", f"seed = {seed}",
-              f'integrator = "{integrator}"']
+        gains["tau"] = float(tau)
+    sim: dict = {"t_end": float(t_end), "seed": seed, "integrator": integrator}
+    if dt is not None:
+        sim["dt"] = float(dt)
     if positions is not None:
-        lines.append("positions = [" + ", ".join(
-            "[" + ", ".join(repr(float(v)) for v in row) + "]" for row in positions) + "]")
+        sim["positions"] = [[float(v) for v in row] for row in positions]
     if velocities is not None and dynamics == "double":
-        lines.append("velocities = [" + ", ".join(
-            "[" + ", ".join(repr(float(v)) for v in row) + "]" for row in velocities) + "]")
+        sim["velocities"] = [[float(v) for v in row] for row in velocities]
+    data = {"name": name, "dynamics": dynamics, "agents": costs.N, "state": list(costs.state),
+            "cost": base, "gains": gains, "swarm": {"radius": float(R), "spacing": float(d)},
+            "simulation": sim}
+    if over:
+        data["agent"] = {str(k): {"cost": text} for k, text in over.items()}
     if x_box is not None:
-        lines += ["", "[checks]", f"x_box = {float(x_box)!r}"]
-    return "\n".join(lines) + "\n"
+        data["checks"] = {"x_box": float(x_box)}
+    return problem_from_dict(data)
 
 
 def _nice_floor(v: float) -> float:
@@ -486,14 +397,15 @@ def _required(dynamics: str, cost_base: str, cost_over: tuple, state: tuple, N: 
     from verify.testing.properties import default_cache
     from symbolic.intervals import path_graph_lambda2
 
-    lines = [f'name = "req"', f'dynamics = "{dynamics}"', f"agents = {N}",
-             "state = [" + ", ".join(f'"{s}"' for s in state) + "]", f'cost = "{cost_base}"']
-    for agent, text in cost_over:
-        lines += [f"[agent.{agent}]", f'cost = "{text}"']
-    lines += ["[gains]", "alpha = 1.0", "beta = 1.0"] + ([f"tau = {tau!r}"] if tau else [])
-    lines += ["[swarm]", f"radius = {R!r}", f"spacing = {d!r}", "[simulation]",
-              f"t_end = {t_end!r}", "[checks]", f"x_box = {x_box!r}"]
-    problem = parse_spec("\n".join(lines) + "\n")
+    data = {"name": "req", "dynamics": dynamics, "agents": N, "state": list(state),
+            "cost": cost_base, "gains": {"alpha": 1.0, "beta": 1.0},
+            "swarm": {"radius": R, "spacing": d}, "simulation": {"t_end": t_end},
+            "checks": {"x_box": x_box}}
+    if tau:
+        data["gains"]["tau"] = tau
+    if cost_over:
+        data["agent"] = {str(agent): {"cost": text} for agent, text in cost_over}
+    problem = problem_from_dict(data)
     cache = default_cache()
     der = cache.derivation(problem)
     assumptions = cache.assumptions(problem)
@@ -518,6 +430,28 @@ def required_beta(dynamics: str, costs: Costs, R: float, d: float, tau: float | 
                      float(R), float(d), None if tau is None else float(tau), float(t_end), xb)
 
 
+def _reals(v, name, **bounds):
+    check_sequence(v, name, lambda x, where: check_real(x, where, **bounds))
+
+
+def _check_gain_menus(dynamics, alphas=None, taus=(1.0,), margins=(2.0,), shortfalls=(0.5,)):
+    if alphas is not None:
+        _reals(alphas, "alphas", lo=0, exclude_lo=dynamics == "double")
+    _reals(taus, "taus", lo=0, exclude_lo=True)
+    _reals(margins, "margins", lo=1)
+    _reals(shortfalls, "shortfalls", lo=0, hi=1, exclude_lo=True, exclude_hi=True)
+
+
+def _check_gains(dynamics, costs, R, d, t_end, meets, alphas, taus, margins, shortfalls):
+    check_dynamics(dynamics)
+    check_type(Costs, costs, "costs")
+    check_geometry(R, d)
+    check_real(t_end, "t_end", lo=0, exclude_lo=True)
+    check_bool(meets, "meets", optional=True)
+    _check_gain_menus(dynamics, alphas, taus, margins, shortfalls)
+
+
+@validated(_check_gains)
 @st.composite
 def gains(draw, dynamics: str, costs: Costs, R: float, d: float, t_end: float, *,
           meets: bool | None = True, alphas: Sequence[float] | None = None,
@@ -525,7 +459,11 @@ def gains(draw, dynamics: str, costs: Costs, R: float, d: float, t_end: float, *
           margins: Sequence[float] = (1.25, 2.0),
           shortfalls: Sequence[float] = (0.5, 0.1)) -> GainChoice:
     """α, τ from small menus; β = (margin or shortfall) × the certified requirement,
-    rounded up to 3 significant digits.  ``meets=None`` draws either."""
+    rounded up to 3 significant digits.  ``meets=None`` draws either.  Margins must be
+    >= 1 and shortfalls in (0, 1), so ``meets`` is what the choice says; α >= 0 (> 0 for
+    the double integrator).  Shrinks towards the first α, τ and factor of each menu
+    (α = 1, τ = 1, margin 1.25 or shortfall 0.5) and, with ``meets=None``, to a β that
+    misses the condition (``st.booleans()`` shrinks to False)."""
     if alphas is None:
         alphas = (1.0, 0.0, 2.0) if dynamics == "single" else (1.0, 2.0, 10.0)
     alpha = draw(st.sampled_from(tuple(alphas)), label="alpha")
@@ -578,6 +516,38 @@ def _strategy(x, default):
     return st.just(x)
 
 
+GAIN_OPTIONS = frozenset({"alphas", "taus", "margins", "shortfalls"})
+
+
+def _check_problems(dynamics, in_class, sizes, dims, geometries, costs, meets, t_end, dt,
+                    integrator, moving_start, offset, gain_options, resolve_dt):
+    check_value_list_or_strategy(dynamics, "dynamics", check_dynamics)
+    check_value_list_or_strategy(sizes, "sizes", _size)
+    check_value_list_or_strategy(dims, "dims", _dimension)
+    check_value_list_or_strategy(geometries, "geometries", _pair)
+    if costs is not None and not callable(costs):
+        raise InvalidArgument(f"costs={costs!r} must be a function (m, N) -> strategy of Costs")
+    for flag, name in ((in_class, "in_class"), (moving_start, "moving_start"),
+                       (offset, "offset"), (resolve_dt, "resolve_dt")):
+        check_bool(flag, name)
+    check_bool(meets, "meets", optional=True)
+    check_real(t_end, "t_end", lo=0, exclude_lo=True)
+    check_real(dt, "dt", lo=0, exclude_lo=True)
+    if dt > t_end:
+        raise InvalidArgument(f"Cannot have dt={dt!r} > t_end={t_end!r}")
+    if integrator not in INTEGRATORS:
+        raise InvalidArgument(f"integrator={integrator!r} is not one of {', '.join(INTEGRATORS)}")
+    if gain_options is not None:
+        check_type(dict, gain_options, "gain_options")
+        unknown = set(gain_options) - GAIN_OPTIONS
+        if unknown:
+            raise InvalidArgument(f"gain_options has unknown keys {sorted(unknown)} (allowed: "
+                                  f"{', '.join(sorted(GAIN_OPTIONS))})")
+        fixed = dynamics if isinstance(dynamics, str) else "single"
+        _check_gain_menus(fixed, **gain_options)
+
+
+@validated(_check_problems)
 @st.composite
 def problems(draw, dynamics="single", *, in_class: bool = True, sizes=None, dims=None,
              geometries=None, costs=None, meets: bool | None = True, t_end: float = 5.0,
@@ -592,7 +562,9 @@ def problems(draw, dynamics="single", *, in_class: bool = True, sizes=None, dims
     The swarm starts around x*(0) (plus an offset up to R when ``offset``); double
     integrator agents start at rest unless ``moving_start``.  β follows ``meets``
     (see :func:`gains`); ``dt`` is the largest step, reduced by :func:`resolving_dt`
-    for large β unless ``resolve_dt=False``."""
+    for large β unless ``resolve_dt=False``.  Shrinks towards the first option of each
+    (by default the single integrator, N = 2, m = 1, R = 3, d = 0.5), the simplest
+    costs (see the cost strategies), no offset, a chain start and rest."""
     dyn = draw(_strategy(dynamics, st.sampled_from(("single", "double"))), label="dynamics")
     m = draw(_strategy(dims, dimensions()), label="m")
     N = draw(_strategy(sizes, swarm_sizes()), label="N")
