@@ -33,7 +33,7 @@ from codegen.sympy import SympyConfig, generate
 from codegen.sympy.body import build_body
 from codegen.sympy.printer import TvswarmC99Printer, double_literal
 from symbolic.derive import derive
-from symbolic.spec import load_spec, parse_spec
+from symbolic.spec import dump_spec, load_spec, parse_spec, problem_from_dict
 
 ROOT = Path(__file__).resolve().parent.parent
 CC = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
@@ -52,18 +52,19 @@ HYP = settings(deadline=None, max_examples=int(os.environ.get("TVSWARM_CODEGEN_E
 
 
 def _spec(name: str, dynamics: str, state: list[str], cost: str, agents: int = 3,
-          agent_costs: dict[int, str] | None = None, potential: str = "") -> str:
-    lines = [f'name = "{name}"', f'dynamics = "{dynamics}"', f"agents = {agents}",
-             "state = [" + ", ".join(f'"{s}"' for s in state) + "]", f'cost = "{cost}"']
-    lines += ["[gains]", "alpha = 1.5", "beta = 2.5"]
+          agent_costs: dict[int, str] | None = None, potential: dict | None = None) -> str:
+    """A family's spec as TOML, written by the one spec writer (symbolic.spec.dump_spec)."""
+    gains = {"alpha": 1.5, "beta": 2.5}
     if dynamics == "single":
-        lines.append("tau = 0.7")
-    lines += ["[swarm]", "radius = 5.0", "spacing = 0.5"]
+        gains["tau"] = 0.7
+    swarm = {"radius": 5.0, "spacing": 0.5}
     if potential:
-        lines.append(potential)
-    for k, c in sorted((agent_costs or {}).items()):
-        lines += [f"[agent.{k}]", f'cost = "{c}"']
-    return "\n".join(lines) + "\n"
+        swarm["potential"] = potential
+    data = {"name": name, "dynamics": dynamics, "agents": agents, "state": list(state),
+            "cost": cost, "gains": gains, "swarm": swarm}
+    if agent_costs:
+        data["agent"] = {str(k): {"cost": c} for k, c in agent_costs.items()}
+    return dump_spec(problem_from_dict(data))
 
 
 FAMILIES: dict[str, str | Path] = {
@@ -85,8 +86,7 @@ FAMILIES: dict[str, str | Path] = {
                           "a**4 + b**4/4 + log(1 + exp(a + b - c)) + cosh(0.3*c - t) "
                           "+ i*(a**2 + b**2 + c**2 + e**2) + e*a*sin(t)/5 + exp(e/3) "
                           "+ (e/4)**12",
-                          potential='potential = { initial = "(r - d)**2/(r*(R - r))", '
-                                    'other = "(r - d)**2/r" }'),
+                          potential={"initial": "(r - d)**2/(r*(R - r))", "other": "(r - d)**2/r"}),
 }
 
 

@@ -13,29 +13,27 @@ from symbolic.assumptions import check_assumptions
 from symbolic.derive import derive
 from symbolic.diagnostics import (Diagnosis, agents_text, diagnose, gain_warning,
                                   initial_diagnoses)
-from symbolic.spec import SpecError, load_spec, parse_spec
+from symbolic.spec import SpecError, dump_spec, load_spec, parse_spec, problem_from_dict
 from verify.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def spec_text(cost, state='["x", "y"]', N=3, dynamics="single", extra="", t_end=10.0,
-              radius=5.0, spacing=0.5):
-    tau = "tau = 1.0\n" if dynamics == "single" else ""
-    return f'''name = "dg"
-dynamics = "{dynamics}"
-agents = {N}
-state = {state}
-cost = "{cost}"
-[gains]
-alpha = 1.0
-beta = 2.0
-{tau}[swarm]
-radius = {radius}
-spacing = {spacing}
-[simulation]
-t_end = {t_end}
-{extra}'''
+def spec_data(cost, state=("x", "y"), N=3, dynamics="single", positions=None, t_end=10.0,
+              radius=5.0, spacing=0.5) -> dict:
+    gains = {"alpha": 1.0, "beta": 2.0}
+    if dynamics == "single":
+        gains["tau"] = 1.0
+    sim = {"t_end": t_end}
+    if positions is not None:
+        sim["positions"] = positions
+    return {"name": "dg", "dynamics": dynamics, "agents": N, "state": list(state), "cost": cost,
+            "gains": gains, "swarm": {"radius": radius, "spacing": spacing}, "simulation": sim}
+
+
+def spec_text(cost, **kw) -> str:
+    """The spec as TOML, written by the one spec writer (symbolic.spec.dump_spec)."""
+    return dump_spec(problem_from_dict(spec_data(cost, **kw)))
 
 
 def diagnoses(cost, **kw) -> list[Diagnosis]:
@@ -70,7 +68,7 @@ def test_nonconvex_with_point_and_the_singular_point_in_between():
 
 def test_convex_but_not_strongly_convex_x4():
     """x**4: H = 12 x² is positive semidefinite and vanishes at x = 0."""
-    assert messages("x**4", state='["x"]') == [
+    assert messages("x**4", state=("x",)) == [
         "agents 1-3: the cost is convex but not strongly convex: the smallest eigenvalue of "
         "H_i = [[12*x**2]] is 0 at (x=0) (Assumption as1 needs a positive lower bound on the "
         "region)",
@@ -143,8 +141,8 @@ def test_tan_crossing_its_poles():
 
 
 def test_colliding_initial_positions_name_the_agents():
-    p = parse_spec(spec_text("(x - i)**2 + y**2", N=4, extra=(
-        "positions = [[0.0, 0.0], [0.0, 0.0], [0.05, 0.0], [1.0, 0.0]]\n")))
+    p = parse_spec(spec_text("(x - i)**2 + y**2", N=4,
+                             positions=[[0.0, 0.0], [0.0, 0.0], [0.05, 0.0], [1.0, 0.0]]))
     assert [d.message for d in initial_diagnoses(p)] == [
         "simulation.positions: agents 1 and 2 start at the same position; agents 1 and 3 start "
         "at distance 0.05; agents 2 and 3 start at distance 0.05: closer than the minimum "
@@ -153,8 +151,8 @@ def test_colliding_initial_positions_name_the_agents():
 
 
 def test_disconnected_initial_positions_list_the_components():
-    p = parse_spec(spec_text("(x - i)**2 + y**2", N=5, extra=(
-        "positions = [[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [8.0, 0.0], [9.0, 1.0]]\n")))
+    p = parse_spec(spec_text("(x - i)**2 + y**2", N=5,
+                             positions=[[0.0, 0.0], [1.0, 0.0], [2.0, 0.0], [8.0, 0.0], [9.0, 1.0]]))
     (d,) = initial_diagnoses(p)
     assert d.code == "initial-disconnected" and d.agents == (4, 5)
     assert d.message == (
@@ -166,12 +164,13 @@ def test_disconnected_initial_positions_list_the_components():
 
 
 def test_spacing_not_below_radius_is_a_spec_error():
+    # an invalid spec cannot be written by dump_spec: validate the dict, as parse_spec does
     with pytest.raises(SpecError) as err:
-        parse_spec(spec_text("x**2 + y**2", spacing=5.0))
+        problem_from_dict(spec_data("x**2 + y**2", spacing=5.0))
     assert str(err.value) == "swarm.spacing: must be smaller than swarm.radius (d=5 >= R=5)"
     assert err.value.key == "swarm.spacing"
     with pytest.raises(SpecError) as err:
-        parse_spec(spec_text("x**2 + y**2", spacing=7.5, radius=2.5))
+        problem_from_dict(spec_data("x**2 + y**2", spacing=7.5, radius=2.5))
     assert str(err.value) == "swarm.spacing: must be smaller than swarm.radius (d=7.5 >= R=2.5)"
 
 
@@ -222,7 +221,7 @@ def test_paper_examples_have_no_diagnoses():
 
 def test_derive_prints_the_diagnoses(tmp_path, capsys):
     spec = tmp_path / "x4.toml"
-    spec.write_text(spec_text("x**4", state='["x"]'))
+    spec.write_text(spec_text("x**4", state=("x",)))
     assert main(["derive", str(spec)]) == 0
     out = capsys.readouterr().out
     tail = out[out.index("diagnoses:"):].splitlines()

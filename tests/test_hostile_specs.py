@@ -32,7 +32,7 @@ import pytest
 from hypothesis import HealthCheck, example, given, settings, strategies as st
 
 from symbolic.expr import MAX_CONST_BITS, ExprError, parse
-from symbolic.spec import MAX_DERIVE_WORK, SpecError, parse_spec
+from symbolic.spec import MAX_DERIVE_WORK, SpecError, parse_spec, toml_float, toml_string
 
 ROOT = Path(__file__).resolve().parents[1]
 MEMORY_LIMIT = 3 << 30          # RLIMIT_AS of the worker (bytes)
@@ -345,6 +345,21 @@ KNOWN_KEYS = {".".join(k) for k in KEYS} | {
     "swarm.potential.other", "gains", "swarm", "simulation", "checks", "agent"}
 
 
+# This writer stays (symbolic.spec.dump_spec writes only valid Problems): the hostile
+# dicts hold what no Problem can — nan/inf, wrong types (bools, tables where numbers
+# go), unknown and quoted keys, empty tables, inline tables.  Its scalars are written
+# by the spec writer's own TOML primitives (toml_string, toml_float), so a hostile
+# value reaches the validator exactly; only a lone surrogate, which no TOML string
+# can hold, falls back to JSON escapes (deliberately unreadable TOML).
+
+
+def _toml_string(s: str) -> str:
+    try:
+        return toml_string(s)
+    except ValueError:
+        return json.dumps(s)
+
+
 def _toml_value(v) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
@@ -355,13 +370,13 @@ def _toml_value(v) -> str:
             return "nan"
         if v in (float("inf"), float("-inf")):
             return "inf" if v > 0 else "-inf"
-        return repr(v)
+        return toml_float(v)
     if isinstance(v, str):
-        return json.dumps(v)  # JSON escapes are valid TOML basic-string escapes
+        return _toml_string(v)
     if isinstance(v, list):
         return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     if isinstance(v, dict):
-        return "{" + ", ".join(f"{json.dumps(k)} = {_toml_value(x)}" for k, x in v.items()) + "}"
+        return "{" + ", ".join(f"{_toml_string(k)} = {_toml_value(x)}" for k, x in v.items()) + "}"
     raise TypeError(v)
 
 
@@ -371,10 +386,10 @@ def toml_dumps(d: dict, prefix: str = "") -> str:
         if isinstance(v, dict) and all(not isinstance(x, dict) or x for x in v.values()) and v:
             tables.append((k, v))
         else:
-            lines.append(f"{json.dumps(k)} = {_toml_value(v)}")
+            lines.append(f"{_toml_string(k)} = {_toml_value(v)}")
     out = "\n".join(lines) + "\n"
     for k, v in tables:
-        name = f"{prefix}.{json.dumps(k)}" if prefix else json.dumps(k)
+        name = f"{prefix}.{_toml_string(k)}" if prefix else _toml_string(k)
         out += f"[{name}]\n" + toml_dumps(v, name)
     return out
 
@@ -532,7 +547,7 @@ ATHERIS = textwrap.dedent(r'''
     import sympy, tomllib  # imported before instrumentation: only symbolic/ is instrumented
     with atheris.instrument_imports(include=["symbolic"]):
         from symbolic.expr import ExprError, parse
-        from symbolic.spec import SpecError, parse_spec
+        from symbolic.spec import SpecError, parse_spec, toml_string
     COUNTS = {"valid": 0, "ExprError": 0, "SpecError": 0, "runs": 0}
     BASE = open(sys.argv[1]).read()
     STATS = sys.argv[2]
@@ -548,7 +563,7 @@ ATHERIS = textwrap.dedent(r'''
             elif mode == 1:
                 parse_spec(text)
             else:  # the text replaces the cost of a valid spec
-                parse_spec(BASE.replace("COST", json.dumps(text)))
+                parse_spec(BASE.replace("COST", toml_string(text)))
             COUNTS["valid"] += 1
         except ExprError:
             COUNTS["ExprError"] += 1
