@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from symbolic.spec import dump_spec, problem_from_dict
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -30,9 +32,10 @@ def dense(m: int, *, dynamics: str = "double", nonquadratic: bool = False, agent
     terms += [f"{names[k]}*sin({k + 1}*t + i)" for k in range(m)]
     if nonquadratic:
         terms += [f"log(1 + exp({names[k]}))" for k in range(m)] + [f"{names[0]}**4"]
-    state = ", ".join(f'"{n}"' for n in names)
-    tau = "tau = 1.0\n" if dynamics == "single" else ""
+    gains = {"alpha": 1.0, "beta": 1.0}
+    if dynamics == "single":
+        gains["tau"] = 1.0
     kind = "nq" if nonquadratic else "dense"
-    return (f'name = "{kind}{m}"\ndynamics = "{dynamics}"\nagents = {agents}\n'
-            f'state = [{state}]\ncost = "{" + ".join(terms)}"\n'
-            f"[gains]\nalpha = 1.0\nbeta = 1.0\n{tau}[swarm]\nradius = 5.0\nspacing = 0.5\n")
+    data = {"name": f"{kind}{m}", "dynamics": dynamics, "agents": agents, "state": names,
+            "cost": " + ".join(terms), "gains": gains, "swarm": {"radius": 5.0, "spacing": 0.5}}
+    return dump_spec(problem_from_dict(data))
