@@ -3,65 +3,50 @@
     from codegen.emit import generate
     paths = generate(derivation, "out/my_spec", backend="sympy")   # or "casadi"
 
-Both backends implement the same C API (documented in the generated header):
-``NAME_grad``, ``NAME_hessian``, ``NAME_phi``, ``NAME_S``, ``NAME_potential``,
-``NAME_potential_grad`` and ``NAME_control``.
+Every backend is a :class:`codegen.c.config.BackendConfig` subclass registered in
+:data:`BACKENDS`; it emits the kernels (``NAME_grad``, ``NAME_hessian``,
+``NAME_phi``, ``NAME_S``, ``NAME_potential``, ``NAME_potential_grad``) and the shared
+C layer (:mod:`codegen.c`) adds the header, the control layer (``NAME_control_sums``,
+``NAME_control_assemble``, ``NAME_control_gains``, ``NAME_control``) and the Makefile.
+Adding a backend: ``codegen/README.md``.
 """
 
 from __future__ import annotations
 
 import importlib
 from pathlib import Path
-from typing import Callable
 
-from codegen import CodegenError
+from codegen.c.config import BackendConfig
+from codegen.c.layer import render_files, write_files
 
-BACKENDS: tuple[str, ...] = ("sympy", "casadi")
+#: backend name -> "module:ConfigClass" (imported on first use, so a backend's
+#: dependencies, e.g. casadi, load only when it is used)
+REGISTRY: dict[str, str] = {
+    "sympy": "codegen.sympy.config:SympyConfig",
+    "casadi": "codegen.casadi.config:CasadiConfig",
+}
+BACKENDS: tuple[str, ...] = tuple(REGISTRY)
 
 
-class BackendUnavailable(CodegenError):
-    """The named backend exists in :data:`BACKENDS` but its package is missing."""
-
-
-def backend_generator(backend: str) -> Callable:
-    """The ``generate(derivation, out_dir)`` function of ``backend`` (imported lazily)."""
-    if not isinstance(backend, str) or backend not in BACKENDS:
+def backend_config(backend: str) -> BackendConfig:
+    """The default config of the backend named ``backend``."""
+    if not isinstance(backend, str) or backend not in REGISTRY:
         raise ValueError(f"backend: must be one of {', '.join(BACKENDS)}, got {backend!r}")
-    if backend == "sympy":
-        from codegen.sympy.backend import generate as gen
-        return gen
-    gen = None
-    for modname in ("codegen.casadi", "codegen.casadi.backend"):
-        try:
-            module = importlib.import_module(modname)
-        except ModuleNotFoundError as exc:
-            if exc.name in ("codegen.casadi", "codegen.casadi.backend"):
-                continue
-            raise
-        gen = getattr(module, "generate", None)
-        if callable(gen):
-            return gen
-    raise BackendUnavailable(
-        "backend 'casadi': codegen/casadi is missing or does not yet define "
-        "generate(derivation, out_dir); use backend='sympy'")
+    modname, _, clsname = REGISTRY[backend].partition(":")
+    cls = getattr(importlib.import_module(modname), clsname)
+    if not (isinstance(cls, type) and issubclass(cls, BackendConfig)) or cls.name != backend:
+        raise TypeError(f"{REGISTRY[backend]} is not the BackendConfig of {backend!r}")
+    return cls()
 
 
-def available_backends() -> tuple[str, ...]:
-    """Backends whose package can be imported now."""
-    out = []
-    for b in BACKENDS:
-        try:
-            backend_generator(b)
-        except BackendUnavailable:
-            continue
-        out.append(b)
-    return tuple(out)
+def render(derivation, config: BackendConfig) -> dict[str, str]:
+    """The files ``config``'s backend generates for ``derivation``: {name: text}."""
+    return render_files(derivation.problem, config, config.kernel_fields(derivation))
 
 
-def generate(derivation, out_dir: str | Path, backend: str = "sympy") -> list[Path]:
+def generate(derivation, out_dir: str | Path, backend: str | BackendConfig = "sympy") -> list[Path]:
     """Write the C files of ``derivation`` into ``out_dir`` (created if needed) with
-    the named backend; return the paths written."""
-    gen = backend_generator(backend)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    return [Path(p) for p in gen(derivation, out)]
+    the named backend (or a config instance, for non-default options); return the
+    paths written."""
+    config = backend if isinstance(backend, BackendConfig) else backend_config(backend)
+    return write_files(render(derivation, config), out_dir)

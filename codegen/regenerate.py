@@ -1,25 +1,26 @@
 """Regenerate (or check) the committed C under ``generated/``.
 
     python -m codegen.regenerate            rewrite generated/<example>/<backend>/
-    python -m codegen.regenerate --check    compare only; exit 1 listing differing files
+    python -m codegen.regenerate --check    compare only; exit 1 listing differing
+                                            files and a unified diff of the first
 
 The examples are ``examples/paper_single.toml`` and ``examples/paper_double.toml``;
-the backends are ``sympy`` and ``casadi`` (the latter is skipped, with a message,
-while ``codegen/casadi`` does not exist).  A backend's folder holds exactly the
-files the backend writes: stale files are removed on regeneration and reported by
-``--check``.
+the backends are those of :data:`codegen.emit.BACKENDS`.  A backend's folder holds
+exactly the files the backend writes: stale files are removed on regeneration and
+reported by ``--check``.
 """
 
 from __future__ import annotations
 
 import argparse
+import difflib
 import sys
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Sequence
 
-from codegen.emit import BACKENDS, BackendUnavailable, backend_generator
+from codegen.emit import BACKENDS, backend_config
+from codegen.emit import render as _render
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES: tuple[str, ...] = ("paper_single", "paper_double")
@@ -43,12 +44,8 @@ def targets(root: Path = ROOT, backends: Sequence[str] = BACKENDS) -> list[Targe
 
 def render(derivation, backend: str) -> dict[str, bytes]:
     """The files ``backend`` writes for ``derivation``: relative path -> bytes."""
-    gen = backend_generator(backend)
-    with tempfile.TemporaryDirectory(prefix="tvswarm-gen-") as tmp:
-        out = Path(tmp)
-        gen(derivation, out)
-        return {p.relative_to(out).as_posix(): p.read_bytes()
-                for p in sorted(out.rglob("*")) if p.is_file()}
+    files = _render(derivation, backend_config(backend))
+    return {name: files[name].encode("ascii") for name in sorted(files)}
 
 
 def _is_build_product(p: Path) -> bool:
@@ -75,6 +72,29 @@ def differences(expected: dict[str, bytes], actual: dict[str, bytes]) -> list[st
         elif expected[name] != actual[name]:
             out.append(f"{name} (content differs)")
     return out
+
+
+def unified_diff(expected: dict[str, bytes], actual: dict[str, bytes], label: str = "",
+                 max_lines: int = 200) -> str:
+    """A unified diff (committed -> generated) of the first file that differs, at
+    most ``max_lines`` lines (a note says when it was cut); "" if none differs."""
+    for name in sorted(set(expected) | set(actual)):
+        old, new = actual.get(name), expected.get(name)
+        if old == new:
+            continue
+        a = (old or b"").decode("ascii", "replace").splitlines(keepends=True)
+        b = (new or b"").decode("ascii", "replace").splitlines(keepends=True)
+        path = f"{label}/{name}" if label else name
+        lines = list(difflib.unified_diff(a, b, f"{path} (committed)", f"{path} (generated now)"))
+        if not lines:  # same text, different bytes (e.g. a missing final newline)
+            lines = [f"--- committed/{path}\n", f"+++ generated/{path}\n",
+                     "(the files differ only in bytes that splitlines hides)\n"]
+        text = "".join(ln if ln.endswith("\n") else ln + "\n\\ No newline at end of file\n"
+                       for ln in lines[:max_lines])
+        if len(lines) > max_lines:
+            text += f"... diff cut after {max_lines} of {len(lines)} lines\n"
+        return text
+    return ""
 
 
 def write(folder: Path, files: dict[str, bytes]) -> list[Path]:
@@ -111,22 +131,19 @@ def run(check: bool, root: Path = ROOT, out=sys.stdout) -> int:
 
 
 def _run(check: bool, root: Path, out, base: Path) -> int:
-    ders = None
+    ders = _derivations(root)
     bad: list[str] = []
+    first_diff = ""
     for backend in BACKENDS:
-        try:
-            backend_generator(backend)
-        except BackendUnavailable as exc:
-            print(f"skipped backend {backend}: {exc}", file=out)
-            continue
-        if ders is None:
-            ders = _derivations(root)
         for t in targets(root, (backend,)):
             files = render(ders[t.example], backend)
             rel = t.folder.relative_to(root).as_posix()
             if check:
-                for d in differences(files, committed(t.folder)):
+                old = committed(t.folder)
+                for d in differences(files, old):
                     bad.append(f"{rel}/{d}")
+                if not first_diff:
+                    first_diff = unified_diff(files, old, rel)
             else:
                 changed = write(base / t.folder.relative_to(root / "generated"), files)
                 print(f"{rel}: {len(files)} files, {len(changed)} rewritten", file=out)
@@ -135,6 +152,8 @@ def _run(check: bool, root: Path, out, base: Path) -> int:
             print("generated/ is out of date (run: python -m codegen.regenerate):", file=out)
             for b in bad:
                 print(f"  {b}", file=out)
+            print("first difference:", file=out)
+            print(first_diff, end="", file=out)
             return 1
         print("generated/ is up to date", file=out)
     return 0
@@ -145,7 +164,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                                  description="Regenerate the committed C under generated/ "
                                              "from examples/*.toml.")
     ap.add_argument("--check", action="store_true",
-                    help="compare instead of writing; exit 1 listing the differing files")
+                    help="compare instead of writing; exit 1 listing the differing files "
+                         "and a unified diff of the first")
     args = ap.parse_args(argv)
     return run(args.check)
 

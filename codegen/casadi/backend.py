@@ -6,13 +6,14 @@ and potential trees with CasADi AD (:mod:`symbolic.casadi_terms`), put through
 ``ca.cse`` (one common-subexpression pool per kernel) and emitted by
 ``ca.CodeGenerator`` with :data:`CASADI_OPTIONS`.  The result is cleaned by
 :mod:`codegen.casadi.postprocess` (only static kernels and helpers survive) and
-wrapped in the tvswarm C API by ``source.c.tmpl`` (``string.Template``).
+wrapped in the tvswarm kernel API by ``templates/source.c.tmpl``
+(``string.Template``).  The header, the control layer (``NAME_control_sums``,
+``NAME_control_assemble``, ``NAME_control_gains``, ``NAME_control``) and the
+Makefile are the shared C layer's (:mod:`codegen.c`).
 
-C API (see ``header.h.tmpl`` for the full contract)::
+Kernels::
 
-    NAME_grad, NAME_hessian, NAME_phi, NAME_S, NAME_potential,
-    NAME_potential_grad, NAME_control   and   NAME_N, NAME_M, NAME_DYNAMICS,
-    NAME_ALPHA, NAME_BETA, NAME_TAU, NAME_R, NAME_D
+    NAME_grad, NAME_hessian, NAME_phi, NAME_S, NAME_potential, NAME_potential_grad
 
 * agents with identical costs (same tree, and the same ``i`` if the tree uses
   ``i``) share one set of kernels; the agent index is mapped to its cost class by
@@ -30,8 +31,6 @@ C API (see ``header.h.tmpl`` for the full contract)::
 
 from __future__ import annotations
 
-import math
-import re
 import string
 import textwrap
 from dataclasses import dataclass
@@ -43,10 +42,12 @@ from symbolic.casadi_terms import agent_key, agent_sx, crosscheck, potential_sx,
 from symbolic.spec import Problem
 
 from codegen import CodegenError as _SharedCodegenError
+from codegen.c.layer import render_files, write_files
+from codegen.c.literals import comment_text as _comment_text
 
 from .postprocess import Cleaned, clean
 
-HERE = Path(__file__).resolve().parent
+TEMPLATES = Path(__file__).resolve().parent / "templates"
 
 #: Options passed to ``ca.CodeGenerator`` (``prefix`` is set per spec to
 #: ``NAME_cas``).  ``with_header`` is off because the public header is tvswarm's
@@ -66,7 +67,6 @@ CASADI_OPTIONS: dict[str, object] = {
     "include_math": True,
 }
 
-_FORBIDDEN = re.compile(r"\b(malloc|calloc|realloc|free|alloca)\b\s*\(|\b(malloc|calloc)")
 #: Up to this many runs of consecutive agents with the same class, the class
 #: lookup is a chain of range tests; beyond, a static const table.
 MAX_RANGE_TESTS = 32
@@ -85,25 +85,7 @@ class _Kernel:
 
 
 def _template(name: str) -> string.Template:
-    return string.Template((HERE / name).read_text(encoding="utf-8"))
-
-
-def _c_double(x: float) -> str:
-    """A C double literal that reads back exactly (Python's shortest repr)."""
-    x = float(x)
-    if not math.isfinite(x):
-        raise CodegenError(f"non-finite constant {x!r}")
-    s = repr(x)
-    return s if any(ch in s for ch in ".en") else s + ".0"
-
-
-def _comment_text(text: str) -> str:
-    """Text that is safe inside a C block comment."""
-    text = "".join(ch if (ch.isascii() and ch.isprintable()) else "?" for ch in text)
-    for bad, good in (("*/", "* /"), ("/*", "/ *"), ("??", "? ?"), ("\\", "/")):
-        while bad in text:
-            text = text.replace(bad, good)
-    return text
+    return string.Template((TEMPLATES / name).read_text(encoding="utf-8"))
 
 
 def _comment_lines(text: str, indent: str = " *   ", width: int = 92) -> str:
@@ -220,27 +202,6 @@ def _cases(kind: str, name: str, reps: list[int], dynamics: str) -> str:
     return "\n".join(out)
 
 
-def _check_output(code: str) -> None:
-    hit = _FORBIDDEN.search(code)
-    if hit:
-        raise CodegenError(f"generated C contains {hit.group(0)!r}")
-    for line in code.split("\n"):
-        s = line.strip()
-        if re.match(r"static\b", s) and not s.startswith("static const ") \
-                and not re.match(r"static [\w\s\*]+\(", s):
-            raise CodegenError(f"generated C has mutable static state: {s!r}")
-
-
-def _potential_doc(problem: Problem) -> str:
-    pot = problem.swarm.potential
-    if pot.kind == "barrier":
-        return ("Default barrier potential (DESIGN.md): initial pairs V = (r-d)^2/(r(R-r)) "
-                "for 0 < r < R (the formula is evaluated as is outside); other pairs "
-                "V' = (r-d)(R-r)^2/r^2 with V(d) = 0 for r < R and V = V(R) for r >= R.")
-    return (f"User potential: initial pairs V(r) = {pot.initial.source}; other pairs "
-            f"V(r) = {pot.other.source} for r < R and V(R) for r >= R.")
-
-
 def _class_doc(problem: Problem, of_agent: list[int], reps: list[int]) -> str:
     lines = []
     for c, rep in enumerate(reps, start=1):
@@ -255,8 +216,18 @@ def _class_doc(problem: Problem, of_agent: list[int], reps: list[int]) -> str:
     return "\n".join(lines)
 
 
-def render(problem: Problem) -> dict[str, str]:
-    """The generated files as {file name: text} (no I/O)."""
+#: convention lines of this backend in the shared header
+_NOTES = ("\n *   - Kernels read a NULL input pointer as zeros (CasADi semantics), so v may be"
+          "\n *     NULL wherever it is unused.  A NaN in x, v, t or rel_v (double) or in an"
+          "\n *     initial pair's rel makes u NaN; a NaN rel of a non-initial pair gives"
+          "\n *     potential gradient 0 and value V(R)."
+          "\n *   - Every H_i^{-1} in phi_i and S_i is a linear solve (CasADi's symbolic"
+          "\n *     ca.solve); no inverse is formed.")
+
+
+def kernel_fields(problem: Problem) -> dict[str, str]:
+    """The kernel emitter of this backend (:meth:`CasadiConfig.kernel_fields`): the
+    fields of ``templates/source.c.tmpl`` and the shared header's backend fields."""
     name = problem.name
     of_agent, reps = cost_classes(problem)
     kernels, pot = _kernels(problem, reps)
@@ -269,28 +240,11 @@ def render(problem: Problem) -> dict[str, str]:
 
     class_body, class_table = _class_of_body(name, of_agent)
     runners = "\n".join(_runner(name, k, cleaned) for k in kernels)
-    version = ca.__version__
-    equation = "Eq. (usingleswarm)" if problem.dynamics == "single" else "Eq. (uswarm)"
-    g = problem.gains
     fields = {
-        "name": name,
-        "casadi_version": version,
-        "equation": equation,
-        "guard": f"{name.upper()}_H_TVSWARM",
-        "N": str(problem.N),
-        "m": str(problem.m),
-        "dynamics_code": "1" if problem.dynamics == "single" else "2",
-        "alpha": _c_double(g.alpha),
-        "beta": _c_double(g.beta),
-        "tau": _c_double(g.tau if g.tau is not None else 0.0),
-        "R": _c_double(problem.swarm.R),
-        "d": _c_double(problem.swarm.d),
-        "potential_doc": _comment_lines(_potential_doc(problem), indent=" * ").lstrip(" *"),
-        "control_doc": ("u_i = -alpha s - beta sgn(s) + phi_i, s = sum_k dV/dx_i(rel_x[k], "
-                        "initial[k]);" if problem.dynamics == "single" else
-                        "u_i = -s - alpha sum_k rel_v[k] - beta sum_k sgn(rel_v[k]) + phi_i, "
-                        "s = sum_k dV/dx_i(rel_x[k], initial[k]);"),
+        "casadi_version": ca.__version__,
         "class_doc": _class_doc(problem, of_agent, reps),
+        "cost_lines": _class_doc(problem, of_agent, reps),
+        "backend_notes": _NOTES,
         "total_ops": str(sum(k.function.n_instructions() for k in kernels)),
         "casadi_code": cleaned.code,
         "runners": runners + ("\n" + class_table.rstrip("\n") + "\n" if class_table else ""),
@@ -301,12 +255,13 @@ def render(problem: Problem) -> dict[str, str]:
         "S_cases": _cases("S", name, reps, problem.dynamics),
         **pot,
     }
-    header = _template("header.h.tmpl").substitute(fields)
-    source = _template("source.c.tmpl").substitute(fields)
-    makefile = _template("Makefile.mk").substitute(fields)
-    _check_output(source)
-    _check_output(header)
-    return {f"{name}.h": header, f"{name}.c": source, "Makefile": makefile}
+    return fields
+
+
+def render(problem: Problem) -> dict[str, str]:
+    """The generated files as {file name: text} (no I/O)."""
+    from .config import CasadiConfig
+    return render_files(problem, CasadiConfig(), kernel_fields(problem))
 
 
 def generate(derivation, out_dir: Path, *, verify: bool = False) -> list[Path]:
@@ -314,15 +269,6 @@ def generate(derivation, out_dir: Path, *, verify: bool = False) -> list[Path]:
     ``out_dir`` (created if needed) and return their paths.  With ``verify`` the
     SymPy/CasADi cross-check (:func:`symbolic.casadi_terms.crosscheck`) must pass
     first (``ValueError`` otherwise)."""
-    problem = derivation.problem
     if verify:
         require_agreement(crosscheck(derivation))
-    files = render(problem)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for fname, text in files.items():
-        path = out / fname
-        path.write_bytes(text.encode("ascii"))
-        paths.append(path)
-    return paths
+    return write_files(render(derivation.problem), out_dir)

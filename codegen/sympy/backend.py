@@ -1,11 +1,12 @@
-"""SymPy C backend: ``generate(derivation, out_dir) -> [NAME.h, NAME.c, Makefile]``.
+"""SymPy C backend: the kernels of ``NAME.c``; the header, the control layer and the
+Makefile are the shared C layer's (:mod:`codegen.c`).
 
 For every agent function (∇f_i, H_i, φ_i, S_i) agents whose terms are identical
 share one static function named after the smallest such agent
 (``NAME_phi_agent3``); the public ``NAME_phi(i, ...)`` maps i to it with a switch
 and fills NaN for i outside 1..N.  Every static function body is one CSE pool
-(:func:`codegen.sympy.body.build_body`).  The control law comes from a template
-(``templates/control_*.c.tmpl``) and calls the generated functions.
+(:func:`codegen.sympy.body.build_body`).  The control law is not emitted here: the
+shared control layer (``codegen/c/templates/control_*.c.tmpl``) calls these kernels.
 
 The output is a pure function of the derivation and the config: everything is
 emitted in sorted order, with no timestamps or paths.
@@ -13,32 +14,21 @@ emitted in sorted order, with no timestamps or paths.
 
 from __future__ import annotations
 
-import math
 import textwrap
 from dataclasses import dataclass
 from pathlib import Path
-from string import Template
 from typing import Sequence
 
 import sympy as sp
 
 from codegen import CodegenError
+from codegen.c.layer import render_files, write_files
+from codegen.c.literals import comment_text as _comment_text
+from codegen.c.literals import double_literal
 
 from .body import Body, build_body
 from .config import SympyConfig
-from .printer import TvswarmC99Printer, double_literal
-
-TEMPLATES = Path(__file__).resolve().parent / "templates"
-
-
-def _template(name: str) -> Template:
-    return Template((TEMPLATES / name).read_text(encoding="utf-8"))
-
-
-def _comment_text(text: str) -> str:
-    """Make arbitrary text safe inside a C block comment (ASCII, no ``*/``)."""
-    text = text.encode("ascii", "replace").decode("ascii")
-    return text.replace("*/", "* /").replace("/*", "/ *")
+from .printer import TvswarmC99Printer
 
 
 @dataclass(frozen=True)
@@ -303,46 +293,6 @@ class _Emitter:
                       + f"else {{\n{I}{I}{n}_potential_grad_other(rel, out);\n{I}}}\n}}\n")
         return chunks, max_grad_ops
 
-    # -- header ----------------------------------------------------------------------------
-
-    def prototypes(self) -> str:
-        n = self.name
-        dbl = self.p.dynamics == "double"
-        st = ", ".join(self.p.state)
-        proto = [
-            ("gradient of agent i's cost: grad[k] = d f_i / d x[k] at (x, t)",
-             f"void {n}_grad(int i, double t, const double *x, double *grad);"),
-            ("Hessian H_i(x, t), row-major: hess[r*M + c] = d^2 f_i / dx_r dx_c",
-             f"void {n}_hessian(int i, double t, const double *x, double *hess);"),
-            ("phi_i of Eq. (uswarm) (uses v)" if dbl else
-             "phi_i = -H_i^{-1}(tau grad f_i + d grad f_i / dt) of Eq. (usingleswarm); v unused "
-             "(may be NULL)",
-             f"void {n}_phi(int i, double t, const double *x, const double *v, double *phi);"),
-            ("S_i = H_i^{-1}(d grad f_i / dt + grad f_i) (proof of Theorem theoremswarmdouble)"
-             if dbl else "zeros (S_i is a double-integrator term); v unused (may be NULL)",
-             f"void {n}_S(int i, double t, const double *x, const double *v, double *S);"),
-            ("V_ij at r = |rel|, rel = x_i - x_j; initial != 0 for pairs that were neighbours "
-             "at t = 0 (barrier, meant for 0 < r < R)",
-             f"double {n}_potential(const double *rel, int initial);"),
-            ("dV_ij / dx_i = V'(r) rel / r (dV_ij/dx_j is its negative)",
-             f"void {n}_potential_grad(const double *rel, int initial, double *out);"),
-            ((f"u_i of Eq. (uswarm): -sum_k dV/dx_i(rel_x[k], initial[k]) - ALPHA sum_k rel_v[k] "
-              f"- BETA sum_k sgn(rel_v[k]) + phi_i" if dbl else
-              f"u_i of Eq. (usingleswarm): -ALPHA s - BETA sgn(s) + phi_i, s = sum_k "
-              f"dV/dx_i(rel_x[k], initial[k]); v and rel_v unused (may be NULL)")
-             + f". rel_x, rel_v: n rows of M doubles (x_i - x_j, v_i - v_j) of the neighbours "
-               f"j in N_i; every row passed is summed.",
-             f"void {n}_control(int i, double t, const double *x, const double *v, int n, "
-             f"const double *rel_x, const double *rel_v, const int *initial, double *u);"),
-        ]
-        out = []
-        for doc, decl in proto:
-            out.append("/* " + "\n * ".join(textwrap.wrap(_comment_text(doc), 84)) + " */")
-            out.append(decl)
-            out.append("")
-        return "\n".join(out)
-
-
 def _assignment_lines(pr: TvswarmC99Printer, body: Body, indent: str) -> list[str]:
     """``const double tmpK = ...;`` (``const int`` for a comparison CSE pulled out)."""
     out = []
@@ -350,13 +300,6 @@ def _assignment_lines(pr: TvswarmC99Printer, body: Body, indent: str) -> list[st
         ctype = "double" if isinstance(e, sp.Expr) else "int"
         out.append(f"{indent}const {ctype} {s.name} = {pr.expr(e)};")
     return out
-
-
-def _defines(name: str, rows) -> str:
-    w1 = max(len(f"{name}_{k}") for k, _, _ in rows)
-    w2 = max(len(v) for _, v, _ in rows)
-    return "\n".join(f"#define {(name + '_' + k).ljust(w1)} {v.ljust(w2)}  /* {c} */"
-                     for k, v, c in rows)
 
 
 def _frac(q: sp.Rational):
@@ -383,38 +326,16 @@ def _ranges(members: Sequence[int]) -> str:
     return ", ".join(parts)
 
 
-def _double(x: float) -> str:
-    if not math.isfinite(x):
-        raise CodegenError(f"constant {x} is not finite")
-    return double_literal(x)
-
-
-def generate(derivation, out_dir: Path, config: SympyConfig = SympyConfig()) -> list[Path]:
-    """Write ``NAME.h``, ``NAME.c`` and a ``Makefile`` into ``out_dir``; return
-    their paths."""
+def kernel_fields(derivation, config: SympyConfig) -> dict[str, str]:
+    """The kernel emitter of this backend (:meth:`SympyConfig.kernel_fields`): the
+    fields of ``templates/source.c.tmpl`` and the shared header's backend fields."""
     em = _Emitter(derivation, config)
     p = derivation.problem
-    n = p.name
     functions = em.agent_functions()
-    pot_chunks, pot_ops = em.potential_functions()
+    pot_chunks, _ = em.potential_functions()
     functions = pot_chunks + functions  # potential first, then agent terms
 
-    dbl = p.dynamics == "double"
-    # ops of the control law: phi (largest agent function) + per neighbour work
-    phi_ops = em.max_ops["phi"]
-    per = pot_ops + (3 * p.m + p.m if dbl else p.m)
-    fixed = (4 if dbl else 5) * p.m
-    control_ops = f"{fixed + phi_ops} + {per}*n (phi_i at most {phi_ops}, potential_grad at most {pot_ops} per neighbour)"
-    control = _template("control_double.c.tmpl" if dbl else "control_single.c.tmpl").substitute(
-        name=n, ops=control_ops)
-
-    source = _template("source.c.tmpl").substitute(
-        name=n, functions="\n".join(functions), control=control)
-
-    cost_lines = []
-    for a in derivation.agents:
-        src = p.costs[a.i - 1].source
-        cost_lines.append((a.i, src))
+    cost_lines = [(a.i, p.costs[a.i - 1].source) for a in derivation.agents]
     if len({s for _, s in cost_lines}) == 1:
         text = [f" *   f_i(x, t) = {_comment_text(_short(cost_lines[0][1]))}   (i = 1..{p.N})"]
     else:
@@ -423,54 +344,15 @@ def generate(derivation, out_dir: Path, config: SympyConfig = SympyConfig()) -> 
             groups.setdefault(s, []).append(i)
         text = [f" *   agents {_ranges(m)}: f_i(x, t) = {_comment_text(_short(s))}"
                 for s, m in sorted(groups.items(), key=lambda kv: min(kv[1]))]
-    header = _template("header.h.tmpl").substitute(
-        name=n,
-        guard=f"TVSWARM_{n.upper()}_H",
-        dynamics_text="single integrator dx_i/dt = u_i" if not dbl else
-        "double integrator dx_i/dt = v_i, dv_i/dt = u_i",
-        equation="uswarm" if dbl else "usingleswarm",
-        cost_lines="\n".join(text),
-        state_list=", ".join(p.state),
-        defines=_defines(n, [
-            ("N", str(p.N), "number of agents"),
-            ("M", str(p.m), "dimension m of x_i"),
-            ("DYNAMICS", "2" if dbl else "1", "1 single integrator, 2 double integrator"),
-            ("ALPHA", _double(p.gains.alpha), "gain alpha of Eq. (uswarm)" if dbl
-             else "gain alpha of Eq. (usingleswarm)"),
-            ("BETA", _double(p.gains.beta), "gain beta (of the sgn terms)"),
-            ("TAU", _double(p.gains.tau if p.gains.tau is not None else 0.0),
-             "tau of phi_i (single integrator only, else 0.0)"),
-            ("R", _double(p.swarm.R), "neighbour radius: j in N_i iff |x_i - x_j| < R"),
-            ("D", _double(p.swarm.d), "desired spacing d_ij"),
-        ]),
-        prototypes=em.prototypes(),
-    )
-    makefile = _template("Makefile.tmpl").substitute(name=n)
-
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = []
-    for fname, text in ((f"{n}.h", header), (f"{n}.c", source), ("Makefile", makefile)):
-        path = out / fname
-        _write(path, _tidy(text))
-        paths.append(path)
-    return paths
+    return {
+        "functions": "\n".join(functions),
+        "cost_lines": "\n".join(text),
+        "backend_notes": "",
+    }
 
 
-def _tidy(text: str) -> str:
-    lines = [ln.rstrip() for ln in text.splitlines()]
-    while lines and not lines[-1]:
-        lines.pop()
-    out: list[str] = []
-    for ln in lines:  # at most one blank line in a row
-        if not ln and out and not out[-1]:
-            continue
-        out.append(ln)
-    return "\n".join(out) + "\n"
-
-
-def _write(path: Path, text: str) -> None:
-    data = text.encode("ascii")
-    if path.exists() and path.read_bytes() == data:
-        return
-    path.write_bytes(data)
+def generate(derivation, out_dir: Path, config: SympyConfig = SympyConfig()) -> list[Path]:
+    """Write ``NAME.h``, ``NAME.c`` and a ``Makefile`` into ``out_dir``; return
+    their paths."""
+    files = render_files(derivation.problem, config, config.kernel_fields(derivation))
+    return write_files(files, out_dir)

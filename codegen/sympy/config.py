@@ -1,14 +1,20 @@
-"""Printer options of the SymPy C backend (a frozen dataclass, as in SymForce's
-``symforce/codegen/backends/*/…_config.py``)."""
+"""The SymPy backend's config: its printer options and its side of the backend
+contract (:class:`codegen.c.config.BackendConfig`), as in SymForce's
+``symforce/codegen/backends/*/…_config.py``."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
+from typing import ClassVar
+
+from codegen.c.config import BackendConfig
 
 
 @dataclass(frozen=True)
-class SympyConfig:
-    """Options of :mod:`codegen.sympy`.
+class SympyConfig(BackendConfig):
+    """Options of :mod:`codegen.sympy` (kernels printed from the SymPy derivation by
+    :class:`~codegen.sympy.printer.TvswarmC99Printer`, one CSE pool per function).
 
     ``max_chain_power``
         Integer powers ``b**n`` with ``2 <= |n| <= max_chain_power`` print as a chain of
@@ -31,6 +37,8 @@ class SympyConfig:
         this precision).
     """
 
+    name: ClassVar[str] = "sympy"
+
     max_chain_power: int = 8
     cse: bool = True
     temp_prefix: str = "tmp"
@@ -44,3 +52,11 @@ class SympyConfig:
             raise ValueError("temp_prefix: must be an identifier other than an argument name")
         if self.constant_digits < 20:
             raise ValueError("constant_digits: must be >= 20")
+
+    @classmethod
+    def template_dir(cls) -> Path:
+        return Path(__file__).resolve().parent / "templates"
+
+    def kernel_fields(self, derivation) -> dict[str, str]:
+        from .backend import kernel_fields
+        return kernel_fields(derivation, self)

@@ -3,7 +3,7 @@
 Decisions (each keeps the output exact to the double, free of ``pow`` for integer
 exponents and valid ``-std=c99 -pedantic`` C):
 
-* Numbers print as double literals: an Integer ``2`` as ``2.0``, a Rational ``p/q``
+* Numbers print as double literals (:func:`codegen.c.literals.double_literal`): an Integer ``2`` as ``2.0``, a Rational ``p/q``
   as the shortest decimal that reads back as the double nearest to ``p/q``
   (Python's ``repr(float(Fraction(p, q)))``, correctly rounded), e.g. ``1/5`` ->
   ``0.2``.  A Rational coefficient of a product prints as one literal
@@ -26,7 +26,6 @@ exponents and valid ``-std=c99 -pedantic`` C):
 
 from __future__ import annotations
 
-import math
 from fractions import Fraction
 from typing import Mapping
 
@@ -35,23 +34,10 @@ from sympy.printing.c import C99CodePrinter
 from sympy.printing.precedence import PRECEDENCE, precedence
 
 from codegen import CodegenError
+from codegen.c.literals import double_literal  # the one literal printer (re-exported)
 
 _MUL = PRECEDENCE["Mul"]
 _ATOM = PRECEDENCE["Atom"]
-
-
-def double_literal(value: Fraction | float | int) -> str:
-    """The C literal of the double nearest to ``value`` (shortest round-trip form)."""
-    try:
-        f = float(value)
-    except OverflowError:
-        raise CodegenError(f"constant {value} does not fit in a double") from None
-    if not math.isfinite(f):
-        raise CodegenError(f"constant {value} is not a finite double")
-    text = repr(f)
-    if "e" not in text and "." not in text:  # repr(float) always has one, keep it safe
-        text += ".0"
-    return text
 
 
 class TvswarmC99Printer(C99CodePrinter):

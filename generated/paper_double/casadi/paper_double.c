@@ -5,7 +5,9 @@
  * differentiation of the cost and potential trees (symbolic/casadi_terms.py),
  * post-processed deterministically (codegen/casadi/postprocess.py): kernels and
  * helpers are static, CasADi's public entry points and meta functions are removed.
- * Part 2 wraps the kernels in the tvswarm C API (codegen/casadi/source.c.tmpl).
+ * Part 2 wraps the kernels in the tvswarm kernel API (codegen/casadi/templates/
+ * source.c.tmpl).  Part 3, the control layer, is tvswarm's shared C (codegen/c/),
+ * identical for every backend.
  *
  * Agent cost classes (agents with identical f_i share one set of kernels):
  *   class 1 (1 agent: 1): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
@@ -1096,7 +1098,7 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* ------------------------------------------------------------------------- */
-/* Part 2: the tvswarm API                                                   */
+/* Part 2: the tvswarm kernel API                                            */
 /* ------------------------------------------------------------------------- */
 
 /* Kernel runners: the argument, result and work arrays are locals sized from
@@ -1463,12 +1465,6 @@ static void paper_double_fill(double *out, int n, double value)
     for (k = 0; k < n; ++k) out[k] = value;
 }
 
-/* Branch-free sgn with sgn(0) = 0 (and sgn(NaN) = 0). */
-static double paper_double_sgn(double a)
-{
-    return (double)((a > 0.0) - (a < 0.0));
-}
-
 void paper_double_grad(int i, double t, const double *x, double *grad)
 {
     switch (paper_double_class_of(i)) {
@@ -1537,36 +1533,126 @@ void paper_double_potential_grad(const double *rel, int initial, double *out)
     else paper_double_run_dvo(rel, out);
 }
 
-void paper_double_control(int i, double t, const double *x, const double *v, int n,
-                     const double *rel_x, const double *rel_v, const int *initial, double *u)
+/* ------------------------------------------------------------------------- */
+/* The control layer: Eq. (uswarm), double integrator dx_i/dt = v_i,          */
+/* dv_i/dt = u_i.  tvswarm's shared C (codegen/c/templates/control_double.c.tmpl), */
+/* the same for every backend; it calls only the kernels above.               */
+/* ------------------------------------------------------------------------- */
+
+/*
+ * paper_double_sgn: sgn(a) in {-1, 0, 1}, branch free, sgn(0) = 0 (and sgn(NaN) = 0).
+ *   a  argument
+ * Total ops: 3
+ */
+static double paper_double_sgn(double a)
 {
-    double s[paper_double_M], g[paper_double_M], phi[paper_double_M];
-    const double *row;
-    int k, c;
-#if paper_double_DYNAMICS == 2
-    double sv[paper_double_M], sg[paper_double_M];
-#endif
-    for (c = 0; c < paper_double_M; ++c) s[c] = 0.0;
-    for (k = 0, row = rel_x; k < n; ++k, row += paper_double_M) {
-        paper_double_potential_grad(row, initial[k], g);
-        for (c = 0; c < paper_double_M; ++c) s[c] += g[c];
+  return (double)((a > 0.0) - (a < 0.0));
+}
+
+/*
+ * paper_double_control_sums: the neighbour sums of Eq. (uswarm),
+ *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]),   w = sum_k rel_v[k].
+ *   n        number of neighbours j in N_i (n <= 0: none, s = w = 0)
+ *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
+ *   rel_v    [n*M] row k = v_i - v_j of the k-th neighbour
+ *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
+ *   s        [M] output
+ *   w        [M] output
+ * Total ops: 4*n plus n calls of paper_double_potential_grad
+ */
+void paper_double_control_sums(int n, const double *rel_x, const double *rel_v,
+    const int *initial, double *s, double *w)
+{
+  double g[paper_double_M];
+  const double *row = rel_x;
+  const double *vrow = rel_v;
+  int j, k;
+  for (k = 0; k < paper_double_M; ++k) {
+    s[k] = 0.0;
+    w[k] = 0.0;
+  }
+  for (j = 0; j < n; ++j, row += paper_double_M, vrow += paper_double_M) {
+    paper_double_potential_grad(row, initial[j], g);
+    for (k = 0; k < paper_double_M; ++k) {
+      s[k] += g[k];
+      w[k] += vrow[k];
     }
-    paper_double_phi(i, t, x, v, phi);
-#if paper_double_DYNAMICS == 1
-    /* Eq. (usingleswarm): u_i = -alpha s - beta sgn(s) + phi_i, s = sum_j dV_ij/dx_i */
-    (void)rel_v;
-    for (c = 0; c < paper_double_M; ++c)
-        u[c] = -paper_double_ALPHA * s[c] - paper_double_BETA * paper_double_sgn(s[c]) + phi[c];
-#else
-    /* Eq. (uswarm): u_i = -s - alpha sum_j (v_i - v_j) - beta sum_j sgn(v_i - v_j) + phi_i */
-    for (c = 0; c < paper_double_M; ++c) { sv[c] = 0.0; sg[c] = 0.0; }
-    for (k = 0, row = rel_v; k < n; ++k, row += paper_double_M) {
-        for (c = 0; c < paper_double_M; ++c) {
-            sv[c] += row[c];
-            sg[c] += paper_double_sgn(row[c]);
-        }
+  }
+}
+
+/*
+ * paper_double_control_assemble: u_i of Eq. (uswarm) from its terms, the only place the
+ * law's arithmetic is written:
+ *   u_i = -s - alpha w - beta sigma + phi_i          (componentwise)
+ *   s      [M] sum_k dV_ij/dx_i (paper_double_control_sums)
+ *   w      [M] sum_k (v_i - v_j) (paper_double_control_sums)
+ *   sigma  [M] the sign term: sum_k sgn(rel_v[k]) in paper_double_control_gains, or the
+ *          sum of any selections of the set-valued Sgn(v_i - v_j) (e.g. an
+ *          implicit discretisation)
+ *   phi    [M] phi_i(x_i, v_i, t) (paper_double_phi)
+ *   alpha  gain alpha
+ *   beta   gain beta
+ *   u      [M] output
+ * Total ops: 12
+ */
+void paper_double_control_assemble(const double *s, const double *w, const double *sigma,
+    const double *phi, double alpha, double beta, double *u)
+{
+  int k;
+  for (k = 0; k < paper_double_M; ++k) {
+    u[k] = -s[k] - alpha * w[k] - beta * sigma[k] + phi[k];
+  }
+}
+
+/*
+ * paper_double_control_gains: u_i of Eq. (uswarm) with the gains alpha, beta given at
+ * run time:
+ *   u_i = -sum_k dV_ij/dx_i (rel_x[k], initial[k]) - alpha sum_k rel_v[k]
+ *         - beta sum_k sgn(rel_v[k]) + phi_i(x_i, v_i, t)  (sgn componentwise, sgn(0) = 0)
+ *   i        agent index 1..paper_double_N (outside: u is NaN)
+ *   t        time
+ *   x        [M] position x_i
+ *   v        [M] velocity v_i
+ *   n        number of neighbours j in N_i (n <= 0: none)
+ *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
+ *   rel_v    [n*M] row k = v_i - v_j of the k-th neighbour
+ *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
+ *   alpha    gain alpha
+ *   beta     gain beta
+ *   u        [M] output
+ * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
+ * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
+ */
+void paper_double_control_gains(int i, double t, const double *x, const double *v, int n,
+    const double *rel_x, const double *rel_v, const int *initial, double alpha,
+    double beta, double *u)
+{
+  double s[paper_double_M];
+  double w[paper_double_M];
+  double sigma[paper_double_M];
+  double phi[paper_double_M];
+  const double *vrow = rel_v;
+  int j, k;
+  paper_double_control_sums(n, rel_x, rel_v, initial, s, w);
+  for (k = 0; k < paper_double_M; ++k) {
+    sigma[k] = 0.0;
+  }
+  for (j = 0; j < n; ++j, vrow += paper_double_M) {
+    for (k = 0; k < paper_double_M; ++k) {
+      sigma[k] += paper_double_sgn(vrow[k]);
     }
-    for (c = 0; c < paper_double_M; ++c)
-        u[c] = -s[c] - paper_double_ALPHA * sv[c] - paper_double_BETA * sg[c] + phi[c];
-#endif
+  }
+  paper_double_phi(i, t, x, v, phi);
+  paper_double_control_assemble(s, w, sigma, phi, alpha, beta, u);
+}
+
+/*
+ * paper_double_control: paper_double_control_gains with the compiled-in gains paper_double_ALPHA,
+ * paper_double_BETA (Eq. (uswarm)); arguments as there.
+ * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
+ */
+void paper_double_control(int i, double t, const double *x, const double *v, int n,
+    const double *rel_x, const double *rel_v, const int *initial, double *u)
+{
+  paper_double_control_gains(i, t, x, v, n, rel_x, rel_v, initial, paper_double_ALPHA, paper_double_BETA, u);
 }

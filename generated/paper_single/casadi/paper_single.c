@@ -5,7 +5,9 @@
  * differentiation of the cost and potential trees (symbolic/casadi_terms.py),
  * post-processed deterministically (codegen/casadi/postprocess.py): kernels and
  * helpers are static, CasADi's public entry points and meta functions are removed.
- * Part 2 wraps the kernels in the tvswarm C API (codegen/casadi/source.c.tmpl).
+ * Part 2 wraps the kernels in the tvswarm kernel API (codegen/casadi/templates/
+ * source.c.tmpl).  Part 3, the control layer, is tvswarm's shared C (codegen/c/),
+ * identical for every backend.
  *
  * Agent cost classes (agents with identical f_i share one set of kernels):
  *   class 1 (1 agent: 1): f = (rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2 with i = 1
@@ -618,7 +620,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 }
 
 /* ------------------------------------------------------------------------- */
-/* Part 2: the tvswarm API                                                   */
+/* Part 2: the tvswarm kernel API                                            */
 /* ------------------------------------------------------------------------- */
 
 /* Kernel runners: the argument, result and work arrays are locals sized from
@@ -901,12 +903,6 @@ static void paper_single_fill(double *out, int n, double value)
     for (k = 0; k < n; ++k) out[k] = value;
 }
 
-/* Branch-free sgn with sgn(0) = 0 (and sgn(NaN) = 0). */
-static double paper_single_sgn(double a)
-{
-    return (double)((a > 0.0) - (a < 0.0));
-}
-
 void paper_single_grad(int i, double t, const double *x, double *grad)
 {
     switch (paper_single_class_of(i)) {
@@ -975,36 +971,118 @@ void paper_single_potential_grad(const double *rel, int initial, double *out)
     else paper_single_run_dvo(rel, out);
 }
 
-void paper_single_control(int i, double t, const double *x, const double *v, int n,
-                     const double *rel_x, const double *rel_v, const int *initial, double *u)
+/* ------------------------------------------------------------------------- */
+/* The control layer: Eq. (usingleswarm), single integrator dx_i/dt = u_i.    */
+/* tvswarm's shared C (codegen/c/templates/control_single.c.tmpl), the same   */
+/* for every backend; it calls only the kernels above.                        */
+/* ------------------------------------------------------------------------- */
+
+/*
+ * paper_single_sgn: sgn(a) in {-1, 0, 1}, branch free, sgn(0) = 0 (and sgn(NaN) = 0).
+ *   a  argument
+ * Total ops: 3
+ */
+static double paper_single_sgn(double a)
 {
-    double s[paper_single_M], g[paper_single_M], phi[paper_single_M];
-    const double *row;
-    int k, c;
-#if paper_single_DYNAMICS == 2
-    double sv[paper_single_M], sg[paper_single_M];
-#endif
-    for (c = 0; c < paper_single_M; ++c) s[c] = 0.0;
-    for (k = 0, row = rel_x; k < n; ++k, row += paper_single_M) {
-        paper_single_potential_grad(row, initial[k], g);
-        for (c = 0; c < paper_single_M; ++c) s[c] += g[c];
+  return (double)((a > 0.0) - (a < 0.0));
+}
+
+/*
+ * paper_single_control_sums: the neighbour sum of Eq. (usingleswarm),
+ *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]).
+ *   n        number of neighbours j in N_i (n <= 0: none, s = 0)
+ *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
+ *   rel_v    unused (may be NULL)
+ *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
+ *   s        [M] output
+ *   w        unused (may be NULL; the velocity sum is a double-integrator term)
+ * Total ops: 2*n plus n calls of paper_single_potential_grad
+ */
+void paper_single_control_sums(int n, const double *rel_x, const double *rel_v,
+    const int *initial, double *s, double *w)
+{
+  double g[paper_single_M];
+  const double *row = rel_x;
+  int j, k;
+  (void)rel_v;
+  (void)w;
+  for (k = 0; k < paper_single_M; ++k) {
+    s[k] = 0.0;
+  }
+  for (j = 0; j < n; ++j, row += paper_single_M) {
+    paper_single_potential_grad(row, initial[j], g);
+    for (k = 0; k < paper_single_M; ++k) {
+      s[k] += g[k];
     }
-    paper_single_phi(i, t, x, v, phi);
-#if paper_single_DYNAMICS == 1
-    /* Eq. (usingleswarm): u_i = -alpha s - beta sgn(s) + phi_i, s = sum_j dV_ij/dx_i */
-    (void)rel_v;
-    for (c = 0; c < paper_single_M; ++c)
-        u[c] = -paper_single_ALPHA * s[c] - paper_single_BETA * paper_single_sgn(s[c]) + phi[c];
-#else
-    /* Eq. (uswarm): u_i = -s - alpha sum_j (v_i - v_j) - beta sum_j sgn(v_i - v_j) + phi_i */
-    for (c = 0; c < paper_single_M; ++c) { sv[c] = 0.0; sg[c] = 0.0; }
-    for (k = 0, row = rel_v; k < n; ++k, row += paper_single_M) {
-        for (c = 0; c < paper_single_M; ++c) {
-            sv[c] += row[c];
-            sg[c] += paper_single_sgn(row[c]);
-        }
-    }
-    for (c = 0; c < paper_single_M; ++c)
-        u[c] = -s[c] - paper_single_ALPHA * sv[c] - paper_single_BETA * sg[c] + phi[c];
-#endif
+  }
+}
+
+/*
+ * paper_single_control_assemble: u_i of Eq. (usingleswarm) from its terms, the only
+ * place the law's arithmetic is written:
+ *   u_i = -alpha s - beta sigma + phi_i              (componentwise)
+ *   s      [M] sum_k dV_ij/dx_i (paper_single_control_sums)
+ *   w      unused (may be NULL)
+ *   sigma  [M] the sign term: sgn(s) in paper_single_control_gains, or any selection
+ *          of the set-valued Sgn(s) (e.g. an implicit discretisation)
+ *   phi    [M] phi_i(x_i, t) (paper_single_phi)
+ *   alpha  gain alpha
+ *   beta   gain beta
+ *   u      [M] output
+ * Total ops: 10
+ */
+void paper_single_control_assemble(const double *s, const double *w, const double *sigma,
+    const double *phi, double alpha, double beta, double *u)
+{
+  int k;
+  (void)w;
+  for (k = 0; k < paper_single_M; ++k) {
+    u[k] = -alpha * s[k] - beta * sigma[k] + phi[k];
+  }
+}
+
+/*
+ * paper_single_control_gains: u_i of Eq. (usingleswarm) with the gains alpha, beta given
+ * at run time (tau is folded into paper_single_phi):
+ *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
+ *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
+ *   i        agent index 1..paper_single_N (outside: u is NaN)
+ *   t        time
+ *   x        [M] position x_i
+ *   v        unused (may be NULL)
+ *   n        number of neighbours j in N_i (n <= 0: none)
+ *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
+ *   rel_v    unused (may be NULL)
+ *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
+ *   alpha    gain alpha
+ *   beta     gain beta
+ *   u        [M] output
+ * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
+ * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
+ */
+void paper_single_control_gains(int i, double t, const double *x, const double *v, int n,
+    const double *rel_x, const double *rel_v, const int *initial, double alpha,
+    double beta, double *u)
+{
+  double s[paper_single_M];
+  double sigma[paper_single_M];
+  double phi[paper_single_M];
+  int k;
+  paper_single_control_sums(n, rel_x, rel_v, initial, s, 0);
+  for (k = 0; k < paper_single_M; ++k) {
+    sigma[k] = paper_single_sgn(s[k]);
+  }
+  paper_single_phi(i, t, x, v, phi);
+  paper_single_control_assemble(s, 0, sigma, phi, alpha, beta, u);
+}
+
+/*
+ * paper_single_control: paper_single_control_gains with the compiled-in gains paper_single_ALPHA,
+ * paper_single_BETA (Eq. (usingleswarm)); arguments as there.
+ * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
+ */
+void paper_single_control(int i, double t, const double *x, const double *v, int n,
+    const double *rel_x, const double *rel_v, const int *initial, double *u)
+{
+  paper_single_control_gains(i, t, x, v, n, rel_x, rel_v, initial, paper_single_ALPHA, paper_single_BETA, u);
 }

@@ -34,20 +34,21 @@
  *             V'' by a central difference of V' in r (relative step
  *             delta = min(1e-5, (R - r)/(2r)) so both points stay below R).
  *             If beta h kappa_i is 0 or not finite, sgn is used.
- *     u is then assembled by the harness from NAME_phi, NAME_potential_grad,
- *     NAME_ALPHA and NAME_BETA (NAME_control hard-codes sgn).
+ *     u is then NAME_control_assemble(NAME_control_sums, sigma, NAME_phi) with the
+ *     selection sigma in place of sgn: the generated controller's one copy of the
+ *     law (the harness never writes the law's arithmetic itself).
  *   tvs_simulate_gains: the same loop with alpha, beta given at run time.  With
- *     TVS_EULER, u is assembled by the harness from NAME_phi and NAME_potential_grad
- *     with the arithmetic of NAME_control (same operations, same order), so the
- *     compiled gains reproduce tvs_simulate exactly; the implicit integrators use the
- *     run-time gains in place of NAME_ALPHA, NAME_BETA.
+ *     TVS_EULER, u = NAME_control_gains(..., alpha, beta), which NAME_control calls
+ *     with the compiled gains, so those reproduce tvs_simulate exactly; the implicit
+ *     integrators pass the run-time gains to NAME_control_assemble.
  *   TVS_IMPLICIT_SGN_COUPLED (2): double integrator: the implicit sign step solved for
  *     all pairs at once (the decoupled form above ignores that y_ij is also driven by
  *     the sign terms of the 2(deg-1) adjacent pairs, which dominate on dense graphs):
  *     with the smooth part explicit, z = v + h u_smooth, it solves
  *       v+ = z - h beta D sigma,  sigma in Sgn(D^T v+)   (componentwise)
  *     i.e. v+ = prox_{h beta ||D^T .||_1}(z), by projected Gauss-Seidel (pgs_solve);
- *     then x += h v+.  Single integrator: identical to TVS_IMPLICIT_SGN.
+ *     u_smooth is NAME_control_assemble with sigma = 0, and the sign term -beta D sigma
+ *     is added by NAME_control_assemble too (see pgs_solve); then x += h v+.  Single integrator: identical to TVS_IMPLICIT_SGN.
  *
  * Diagnostics recorded (sim.h):
  *   W  single: 1/2 sum_i sum_{j!=i} V_ij = sum over pairs i<j of V_ij
@@ -107,6 +108,9 @@
 #define tvs_f_pot TVS_SYM(potential)
 #define tvs_f_potgrad TVS_SYM(potential_grad)
 #define tvs_f_control TVS_SYM(control)
+#define tvs_f_control_gains TVS_SYM(control_gains)
+#define tvs_f_control_sums TVS_SYM(control_sums)
+#define tvs_f_control_assemble TVS_SYM(control_assemble)
 
 enum { TVS_MM = TVS_M }; /* compile-time state dimension, for small stack arrays */
 
@@ -460,8 +464,8 @@ static int gather(tvs_ws *w, int i, const double *x, const double *v)
 /* controls                                                                   */
 /* ------------------------------------------------------------------------- */
 
-/* V'(r) from NAME_potential_grad: (dV/dx_i . rel) / r */
-static double dV_of(const double *rel, int initial, double *r_out)
+/* V'(r) from NAME_potential_grad: (dV/dx_i . rel) / r; sabs (if not NULL) += |dV/dx_i| */
+static double dV_of(const double *rel, int initial, double *r_out, double *sabs)
 {
     double g[TVS_MM], s = 0.0, r;
     int d;
@@ -470,26 +474,28 @@ static double dV_of(const double *rel, int initial, double *r_out)
     for (d = 0; d < TVS_MM; ++d) {
         s += g[d] * rel[d];
         r += rel[d] * rel[d];
+        if (sabs) sabs[d] += fabs(g[d]);
     }
     r = sqrt(r);
     *r_out = r;
     return s / r;
 }
 
-/* kappa contribution of one neighbour: max(|V''|, |V'|/r), see header comment */
-static double kappa_term(const double *rel, int initial, double R)
+/* kappa contribution of one neighbour: max(|V''|, |V'|/r), see header comment;
+   sabs += |dV/dx_i| at rel (the switch-counting floor) */
+static double kappa_term(const double *rel, int initial, double R, double *sabs)
 {
     double r, rp, rm, dv, dvp, dvm, d2, delta, relp[TVS_MM], relm[TVS_MM], a, b;
     int d;
-    dv = dV_of(rel, initial, &r);
+    dv = dV_of(rel, initial, &r, sabs);
     delta = 0.5 * (R - r) / r;
     if (!(delta < 1e-5)) delta = 1e-5;
     for (d = 0; d < TVS_MM; ++d) {
         relp[d] = rel[d] * (1.0 + delta);
         relm[d] = rel[d] * (1.0 - delta);
     }
-    dvp = dV_of(relp, initial, &rp);
-    dvm = dV_of(relm, initial, &rm);
+    dvp = dV_of(relp, initial, &rp, NULL);
+    dvm = dV_of(relm, initial, &rm, NULL);
     d2 = (dvp - dvm) / (rp - rm);
     a = fabs(d2);
     b = fabs(dv) / r;
@@ -506,13 +512,13 @@ static double kappa_term(const double *rel, int initial, double R)
    On entry w->u holds the smooth part of u_i (everything except the sign term).
    With z = v + h u_smooth, solves  v+ = z - h beta D sigma,  sigma_e in Sgn((D^T v+)_e)
    componentwise, i.e. v+ = prox of h beta ||D^T v||_1 at z (unique), by projected
-   Gauss-Seidel on the dual: sigma_e <- proj(sigma_e + y_e / (2 h beta)) with
+   Gauss-Seidel on the dual (alpha only passes through to NAME_control_assemble): sigma_e <- proj(sigma_e + y_e / (2 h beta)) with
    y_e = v+_i - v+_j at the current sigma.  Warm start: the previous step's sigma for
    pairs that were neighbours then, the decoupled value proj((z_i - z_j)/(2 h beta))
    for new pairs.  Stops when no sigma changes by more than TVS_PGS_TOL. */
-static void pgs_solve(tvs_ws *w, double h, double beta)
+static void pgs_solve(tvs_ws *w, double h, double alpha, double beta)
 {
-    int n = w->n, m = w->m, d, it, converged = 0;
+    int n = w->n, m = w->m, i, d, it, converged = 0;
     int64_t e, a = 0, p, nm = (int64_t)n * m;
     const double hb = h * beta;
     for (p = 0; p < nm; ++p) {
@@ -553,15 +559,24 @@ static void pgs_solve(tvs_ws *w, double h, double beta)
     }
     w->sweeps += it;
     if (!converged) w->capped += 1;
-    for (p = 0; p < nm; ++p) w->u[p] -= beta * w->wsum[p];
+    /* u_i = u_smooth_i - beta (D sigma)_i through the law's one copy: with s = w = 0
+       and phi = u_smooth_i, NAME_control_assemble computes (-0 - alpha 0 - beta
+       (D sigma)_i) + u_smooth_i, which is u_smooth_i - beta (D sigma)_i exactly */
+    for (i = 0; i < n; ++i) {
+        double *ui = &w->u[(size_t)i * m];
+        tvs_f_control_assemble(&w->zero[(size_t)i * m], &w->zero[(size_t)i * m],
+                               &w->wsum[(size_t)i * m], ui, alpha, beta, ui);
+    }
 }
 
 /* u for every agent at (t, x, v); h = step size (for the implicit sgn).
    alpha, beta: the gains (NAME_ALPHA, NAME_BETA for tvs_simulate; the caller's for
-   tvs_simulate_gains).  runtime != 0 (tvs_simulate_gains, Euler): u is assembled here
-   from NAME_phi and NAME_potential_grad with the same arithmetic, in the same order,
-   as the generated NAME_control, so gains equal to the compiled ones give the same
-   bits as NAME_control.  Also fills the sgn-argument signs (ssg single; esg double). */
+   tvs_simulate_gains).  The law itself (Eq. (usingleswarm) / Eq. (uswarm)) is never
+   written here: TVS_EULER calls NAME_control (runtime == 0, exactly as an embedded
+   agent) or NAME_control_gains (runtime != 0); the implicit integrators compute
+   their selection sigma of the set-valued sign and hand it, with NAME_control_sums
+   and NAME_phi, to NAME_control_assemble, the generated controller's one copy of
+   the law's arithmetic.  Also fills the sgn-argument signs (ssg single; esg double). */
 static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double h,
                       double R, double alpha, double beta, int runtime)
 {
@@ -571,41 +586,14 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
         int cnt = gather(w, i, w->x, vv);
         const double *xi = &w->x[(size_t)i * m], *vi = &vv[(size_t)i * m];
         double *ui = &w->u[(size_t)i * m];
-        double s[TVS_MM], g[TVS_MM], sabs[TVS_MM];
+        double s[TVS_MM], g[TVS_MM], sabs[TVS_MM], sig[TVS_MM];
         for (d = 0; d < m; ++d) s[d] = sabs[d] = 0.0;
-        if (integrator == TVS_EULER && runtime && dynamics == 1) {
-            /* Eq. (usingleswarm) as NAME_control computes it, gains at run time */
-            double *ph = &w->phi[(size_t)i * m];
-            for (k = 0; k < cnt; ++k) {
-                tvs_f_potgrad(&w->rel_x[(size_t)k * m], w->rel_init[k], g);
-                for (d = 0; d < m; ++d) {
-                    s[d] += g[d];
-                    sabs[d] += fabs(g[d]);
-                }
-            }
-            tvs_f_phi(i + 1, t, xi, vi, ph);
-            for (d = 0; d < m; ++d) {
-                ui[d] = -alpha * s[d] - beta * sgn(s[d]) + ph[d];
-                w->ssg[(size_t)i * m + d] = sgn_c(s[d], TVS_SWITCH_FLOOR * sabs[d]);
-            }
-        } else if (integrator == TVS_EULER && runtime) {
-            /* Eq. (uswarm) as NAME_control computes it, gains at run time */
-            double sv[TVS_MM], sz[TVS_MM];
-            double *ph = &w->phi[(size_t)i * m];
-            for (d = 0; d < m; ++d) sv[d] = sz[d] = 0.0;
-            for (k = 0; k < cnt; ++k) {
-                const double *rv = &w->rel_v[(size_t)k * m];
-                tvs_f_potgrad(&w->rel_x[(size_t)k * m], w->rel_init[k], g);
-                for (d = 0; d < m; ++d) {
-                    s[d] += g[d];
-                    sv[d] += rv[d];
-                    sz[d] += sgn(rv[d]);
-                }
-            }
-            tvs_f_phi(i + 1, t, xi, vi, ph);
-            for (d = 0; d < m; ++d) ui[d] = -s[d] - alpha * sv[d] - beta * sz[d] + ph[d];
-        } else if (integrator == TVS_EULER) {
-            tvs_f_control(i + 1, t, xi, vi, cnt, w->rel_x, w->rel_v, w->rel_init, ui);
+        if (integrator == TVS_EULER) {
+            if (runtime)
+                tvs_f_control_gains(i + 1, t, xi, vi, cnt, w->rel_x, w->rel_v, w->rel_init,
+                                    alpha, beta, ui);
+            else
+                tvs_f_control(i + 1, t, xi, vi, cnt, w->rel_x, w->rel_v, w->rel_init, ui);
             if (dynamics == 1) { /* s_i only for counting sign switches */
                 for (k = 0; k < cnt; ++k) {
                     tvs_f_potgrad(&w->rel_x[(size_t)k * m], w->rel_init[k], g);
@@ -621,41 +609,31 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
             double kappa = 0.0, den;
             double *ph = &w->phi[(size_t)i * m];
             tvs_f_phi(i + 1, t, xi, vi, ph);
-            for (k = 0; k < cnt; ++k) {
-                tvs_f_potgrad(&w->rel_x[(size_t)k * m], w->rel_init[k], g);
-                for (d = 0; d < m; ++d) {
-                    s[d] += g[d];
-                    sabs[d] += fabs(g[d]);
-                }
-                kappa += kappa_term(&w->rel_x[(size_t)k * m], w->rel_init[k], R);
-            }
+            tvs_f_control_sums(cnt, w->rel_x, w->rel_v, w->rel_init, s, 0);
+            for (k = 0; k < cnt; ++k)
+                kappa += kappa_term(&w->rel_x[(size_t)k * m], w->rel_init[k], R, sabs);
             den = beta * h * kappa;
             for (d = 0; d < m; ++d) {
-                double sig = (den > 0.0 && is_finite(den)) ? proj1(s[d] / den) : sgn(s[d]);
-                ui[d] = -alpha * s[d] - beta * sig + ph[d];
+                sig[d] = (den > 0.0 && is_finite(den)) ? proj1(s[d] / den) : sgn(s[d]);
                 w->ssg[(size_t)i * m + d] = sgn_c(s[d], TVS_SWITCH_FLOOR * sabs[d]);
             }
+            tvs_f_control_assemble(s, 0, sig, ph, alpha, beta, ui);
         } else {
-            double sv[TVS_MM], ss[TVS_MM];
+            double sv[TVS_MM];
             double *ph = &w->phi[(size_t)i * m];
             tvs_f_phi(i + 1, t, xi, vi, ph);
-            for (d = 0; d < m; ++d) sv[d] = ss[d] = 0.0;
-            for (k = 0; k < cnt; ++k) {
-                const double *rv = &w->rel_v[(size_t)k * m];
-                tvs_f_potgrad(&w->rel_x[(size_t)k * m], w->rel_init[k], g);
-                for (d = 0; d < m; ++d) {
-                    s[d] += g[d];
-                    sv[d] += rv[d];
-                    ss[d] += proj1(rv[d] / (2.0 * beta * h));
+            tvs_f_control_sums(cnt, w->rel_x, w->rel_v, w->rel_init, s, sv);
+            for (d = 0; d < m; ++d) sig[d] = 0.0;
+            /* coupled: sigma = 0 here (the smooth part of u); pgs_solve adds the sign term */
+            if (integrator != TVS_IMPLICIT_SGN_COUPLED)
+                for (k = 0; k < cnt; ++k) {
+                    const double *rv = &w->rel_v[(size_t)k * m];
+                    for (d = 0; d < m; ++d) sig[d] += proj1(rv[d] / (2.0 * beta * h));
                 }
-            }
-            if (integrator == TVS_IMPLICIT_SGN_COUPLED) /* sign term added by pgs_solve */
-                for (d = 0; d < m; ++d) ui[d] = -s[d] - alpha * sv[d] + ph[d];
-            else
-                for (d = 0; d < m; ++d) ui[d] = -s[d] - alpha * sv[d] - beta * ss[d] + ph[d];
+            tvs_f_control_assemble(s, sv, sig, ph, alpha, beta, ui);
         }
     }
-    if (dynamics == 2 && integrator == TVS_IMPLICIT_SGN_COUPLED) pgs_solve(w, h, beta);
+    if (dynamics == 2 && integrator == TVS_IMPLICIT_SGN_COUPLED) pgs_solve(w, h, alpha, beta);
     if (dynamics == 2) {
         int64_t e;
         for (e = 0; e < w->ne; ++e) {
@@ -1038,7 +1016,7 @@ static int simulate_impl(int n, int m, int dynamics,
         }
         build_adjacency(&w);
         compute_u(&w, dynamics, integrator, t, h, R, alpha, beta, runtime);
-        have_phi = integrator != TVS_EULER || runtime;
+        have_phi = integrator != TVS_EULER;
         bad = first_nonfinite(w.u, (int64_t)nm);
         if (bad >= 0) {
             status = TVS_NONFINITE;

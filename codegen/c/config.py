@@ -1,0 +1,74 @@
+"""The backend contract (modelled on SymForce's ``CodegenConfig``).
+
+A C backend is a sub-package of :mod:`codegen` with one subclass of
+:class:`BackendConfig`.  The subclass says
+
+* ``name``                      the backend's name (``codegen.emit.generate(..., backend=name)``);
+* :meth:`template_dir`          the folder of its own templates;
+* ``kernel_template``           the template of its part of ``NAME.c`` (the kernels);
+* :meth:`kernel_fields`         its kernel emitter: derivation -> the fields of
+                                ``kernel_template`` plus the backend's header fields
+                                (:data:`HEADER_FIELDS`);
+
+and inherits :meth:`templates_to_render`, which pairs its kernel template with the
+shared templates of :mod:`codegen.c` (header, control layer, Makefile).  The shared
+layer (:mod:`codegen.c.layer`) renders them; nothing outside the backend's own
+package knows what a backend does inside.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+from pathlib import Path
+from typing import ClassVar, Mapping
+
+#: Where the shared templates live.
+SHARED_TEMPLATES = Path(__file__).resolve().parent / "templates"
+
+#: Fields every backend's :meth:`BackendConfig.kernel_fields` must return for the
+#: shared header: ``cost_lines`` (comment lines `` *   ...`` describing f_i) and
+#: ``backend_notes`` (extra convention lines `` *   - ...``, or "").
+HEADER_FIELDS: tuple[str, ...] = ("cost_lines", "backend_notes")
+
+
+@dataclass(frozen=True)
+class RenderItem:
+    """One output file: ``output`` (``{name}`` is the spec name) is the concatenation
+    of ``templates`` rendered with the same fields."""
+
+    output: str
+    templates: tuple[Path, ...]
+
+
+class BackendConfig(abc.ABC):
+    """Base class of a backend's configuration (subclasses are frozen dataclasses
+    holding the backend's printer options)."""
+
+    #: the backend's name, unique among :data:`codegen.emit.BACKENDS`
+    name: ClassVar[str]
+    #: file name of the kernel template inside :meth:`template_dir`
+    kernel_template: ClassVar[str] = "source.c.tmpl"
+
+    @classmethod
+    @abc.abstractmethod
+    def template_dir(cls) -> Path:
+        """The folder holding this backend's own templates."""
+
+    @abc.abstractmethod
+    def kernel_fields(self, derivation) -> Mapping[str, str]:
+        """The kernel emitter: the fields of :attr:`kernel_template` (which must
+        produce the six kernels ``NAME_grad``, ``NAME_hessian``, ``NAME_phi``,
+        ``NAME_S``, ``NAME_potential``, ``NAME_potential_grad`` and no control law)
+        and the :data:`HEADER_FIELDS`."""
+
+    def templates_to_render(self, dynamics: str) -> tuple[RenderItem, ...]:
+        """The files of one generated controller and the templates that make them:
+        the shared header, the backend's kernels followed by the shared control
+        layer of ``dynamics`` (``"single"`` or ``"double"``), the shared Makefile."""
+        return (
+            RenderItem("{name}.h", (SHARED_TEMPLATES / "header.h.tmpl",)),
+            RenderItem("{name}.c", (self.template_dir() / self.kernel_template,
+                                    SHARED_TEMPLATES / f"control_{dynamics}.c.tmpl")),
+            RenderItem("Makefile", (SHARED_TEMPLATES / "Makefile.tmpl",)),
+        )

@@ -1,0 +1,201 @@
+"""The shared C layer: renders one controller (``NAME.h``, ``NAME.c``, ``Makefile``)
+from a backend's kernels and tvswarm's own templates.
+
+``NAME.c`` is the backend's kernel part followed by the control layer
+(``templates/control_single.c.tmpl`` for Eq. (usingleswarm),
+``templates/control_double.c.tmpl`` for Eq. (uswarm)); the control layer is the
+same text for every backend and is the only C that writes the law's arithmetic
+(``NAME_control_assemble``).  It starts at the line :data:`CONTROL_MARKER`.
+
+The output is a pure function of the problem and the backend's fields: no
+timestamps, no paths, ASCII only.
+"""
+
+from __future__ import annotations
+
+import re
+import textwrap
+from pathlib import Path
+from string import Template
+from typing import Mapping
+
+from codegen import CodegenError
+
+from .config import HEADER_FIELDS, BackendConfig
+from .literals import comment_text, double_literal
+
+#: first line of the control layer inside every generated ``NAME.c``
+CONTROL_MARKER = "/* The control layer: "
+
+
+def _template(path: Path) -> Template:
+    return Template(path.read_text(encoding="utf-8"))
+
+
+def _defines(name: str, rows) -> str:
+    w1 = max(len(f"{name}_{k}") for k, _, _ in rows)
+    w2 = max(len(v) for _, v, _ in rows)
+    return "\n".join(f"#define {(name + '_' + k).ljust(w1)} {v.ljust(w2)}  /* {c} */"
+                     for k, v, c in rows)
+
+
+def _potential_doc(problem) -> str:
+    pot = problem.swarm.potential
+    if pot.kind == "barrier":
+        text = ("the default barrier of DESIGN.md: initial pairs V = (r-d)^2/(r(R-r)) for "
+                "0 < r < R (the formula is evaluated as is outside); other pairs "
+                "V' = (r-d)(R-r)^2/r^2 with V(d) = 0 for r < R and V = V(R) for r >= R.")
+    else:
+        text = (f"the spec's own: initial pairs V(r) = {pot.initial.source}; other pairs "
+                f"V(r) = {pot.other.source} for r < R and V(R) for r >= R.")
+    return "\n *   ".join(textwrap.wrap(comment_text(" ".join(text.split())), 80))
+
+
+def shared_fields(problem, backend: str) -> dict[str, str]:
+    """The fields of the shared templates that depend on the problem only."""
+    n, m, g = problem.name, problem.m, problem.gains
+    dbl = problem.dynamics == "double"
+    eq = "uswarm" if dbl else "usingleswarm"
+    # operation counts of the control layer's own arithmetic (the kernels it calls
+    # are counted in their own docstrings)
+    sum_ops = 2 * m if dbl else m               # per neighbour in NAME_control_sums
+    assemble_ops = 6 * m if dbl else 5 * m
+    nb_ops = sum_ops + (4 * m if dbl else 0)    # + sgn and its sum (double)
+    gains_ops = assemble_ops + (0 if dbl else 3 * m)
+    st = ", ".join(problem.state)
+    return {
+        "name": n,
+        "backend": backend,
+        "guard": f"TVSWARM_{n.upper()}_H",
+        "equation": eq,
+        "dynamics_text": ("double integrator dx_i/dt = v_i, dv_i/dt = u_i" if dbl
+                          else "single integrator dx_i/dt = u_i"),
+        "state_list": st,
+        "potential_doc": _potential_doc(problem),
+        "defines": _defines(n, [
+            ("N", str(problem.N), "number of agents"),
+            ("M", str(m), "dimension m of x_i"),
+            ("DYNAMICS", "2" if dbl else "1", "1 single integrator, 2 double integrator"),
+            ("ALPHA", double_literal(g.alpha), f"gain alpha of Eq. ({eq})"),
+            ("BETA", double_literal(g.beta), "gain beta (of the sgn terms)"),
+            ("TAU", double_literal(g.tau if g.tau is not None else 0.0),
+             "tau of phi_i (single integrator only, else 0.0)"),
+            ("R", double_literal(problem.swarm.R), "neighbour radius: j in N_i iff |x_i - x_j| < R"),
+            ("D", double_literal(problem.swarm.d), "desired spacing d_ij"),
+        ]),
+        "phi_doc": ("phi_i of Eq. (uswarm): -H_i^{-1}(d/dt(d grad f_i/dt) + d grad f_i/dt) "
+                    "- H_i grad f_i + H_i^{-1} (dH_i/dt) H_i^{-1} (d grad f_i/dt + grad f_i)"
+                    if dbl else
+                    "phi_i = -H_i^{-1}(tau grad f_i + d grad f_i / dt) of Eq. (usingleswarm); "
+                    "v unused (may be NULL)"),
+        "S_doc": ("S_i = H_i^{-1}(d grad f_i / dt + grad f_i) (proof of Theorem "
+                  "theoremswarmdouble)" if dbl else
+                  "zeros (S_i is a double-integrator term); v unused (may be NULL)"),
+        "sums_doc": ("s = sum_k dV_ij/dx_i(rel_x[k], initial[k]), w = sum_k rel_v[k] "
+                     "(the neighbour sums of Eq. (uswarm))" if dbl else
+                     "s = sum_k dV_ij/dx_i(rel_x[k], initial[k]) (the neighbour sum of "
+                     "Eq. (usingleswarm)); rel_v and w unused (may be NULL)"),
+        "assemble_doc": ("u = -s - alpha w - beta sigma + phi (Eq. (uswarm) from its terms; "
+                         "sigma: the summed sign term, sum_k sgn(rel_v[k]) or any selection "
+                         "of the set-valued Sgn)" if dbl else
+                         "u = -alpha s - beta sigma + phi (Eq. (usingleswarm) from its terms; "
+                         "sigma: the sign term, sgn(s) or any selection of the set-valued "
+                         "Sgn(s)); w unused (may be NULL)"),
+        "gains_doc": ("u_i of Eq. (uswarm) with gains alpha, beta given at run time: "
+                      "-sum_k dV/dx_i(rel_x[k], initial[k]) - alpha sum_k rel_v[k] - beta "
+                      "sum_k sgn(rel_v[k]) + phi_i" if dbl else
+                      "u_i of Eq. (usingleswarm) with gains alpha, beta given at run time: "
+                      "-alpha s - beta sgn(s) + phi_i, s = sum_k dV/dx_i(rel_x[k], "
+                      "initial[k]); v and rel_v unused (may be NULL)")
+                     + ". rel_x, rel_v: n rows of M doubles (x_i - x_j, v_i - v_j) of the "
+                       "neighbours j in N_i; every row passed is summed. tau is folded into "
+                       "phi_i.",
+        "sum_ops": str(sum_ops),
+        "assemble_ops": str(assemble_ops),
+        "nb_ops": str(nb_ops),
+        "gains_ops": str(gains_ops),
+    }
+
+
+def _wrap_doc(text: str, width: int = 84) -> str:
+    return "\n * ".join(textwrap.wrap(text, width))
+
+
+def render_files(problem, config: BackendConfig, kernel_fields: Mapping[str, str]) -> dict[str, str]:
+    """The generated files ``{file name: text}`` of ``problem`` with the backend
+    ``config`` whose kernel emitter returned ``kernel_fields`` (no I/O)."""
+    missing = [k for k in HEADER_FIELDS if k not in kernel_fields]
+    if missing:
+        raise CodegenError(f"backend {config.name!r} did not provide {', '.join(missing)}")
+    fields = shared_fields(problem, config.name)
+    for key in ("phi_doc", "S_doc", "sums_doc", "assemble_doc", "gains_doc"):
+        fields[key] = _wrap_doc(fields[key])
+    clash = sorted(set(fields) & set(kernel_fields))
+    if clash:
+        raise CodegenError(f"backend {config.name!r} redefines shared fields {clash}")
+    fields.update(kernel_fields)
+    out: dict[str, str] = {}
+    for item in config.templates_to_render(problem.dynamics):
+        text = "\n".join(_template(p).substitute(fields) for p in item.templates)
+        out[item.output.format(name=problem.name)] = tidy(text)
+    for fname, text in out.items():
+        check_output(fname, text)
+    return out
+
+
+_FORBIDDEN = re.compile(r"\b(malloc|calloc|realloc|free|alloca)\b\s*\(|\b(malloc|calloc)")
+
+
+def check_output(fname: str, code: str) -> None:
+    """Refuse generated C that allocates or keeps mutable static state (every
+    backend's output passes here)."""
+    hit = _FORBIDDEN.search(code)
+    if hit:
+        raise CodegenError(f"{fname}: generated C contains {hit.group(0)!r}")
+    for line in code.split("\n"):
+        s = line.strip()
+        if re.match(r"static\b", s) and not s.startswith("static const ") \
+                and not re.match(r"static [\w\s\*]+\(", s):
+            raise CodegenError(f"{fname}: generated C has mutable static state: {s!r}")
+
+
+def write_files(files: Mapping[str, str], out_dir: str | Path) -> list[Path]:
+    """Write ``files`` into ``out_dir`` (created if needed) as ASCII; unchanged
+    files are not rewritten.  Returns the paths in ``files`` order."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for fname, text in files.items():
+        path = out / fname
+        try:
+            data = text.encode("ascii")
+        except UnicodeEncodeError as exc:
+            raise CodegenError(f"{fname}: generated text is not ASCII ({exc})") from None
+        if not (path.exists() and path.read_bytes() == data):
+            path.write_bytes(data)
+        paths.append(path)
+    return paths
+
+
+def tidy(text: str) -> str:
+    """Strip trailing blanks, keep at most one blank line in a row, end with one
+    newline."""
+    lines = [ln.rstrip() for ln in text.splitlines()]
+    while lines and not lines[-1]:
+        lines.pop()
+    out: list[str] = []
+    for ln in lines:
+        if not ln and out and not out[-1]:
+            continue
+        out.append(ln)
+    return "\n".join(out) + "\n"
+
+
+def control_section(c_text: str) -> str:
+    """The control layer of a generated ``NAME.c`` (from the line before
+    :data:`CONTROL_MARKER` to the end)."""
+    at = c_text.find(CONTROL_MARKER)
+    if at < 0:
+        raise ValueError("no control layer in this C text")
+    start = c_text.rfind("\n", 0, c_text.rfind("\n", 0, at)) + 1
+    return c_text[start:]

@@ -1,0 +1,26 @@
+"""The CasADi backend's side of the backend contract
+(:class:`codegen.c.config.BackendConfig`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import ClassVar
+
+from codegen.c.config import BackendConfig
+
+
+@dataclass(frozen=True)
+class CasadiConfig(BackendConfig):
+    """Kernels re-derived with CasADi AD and emitted by ``ca.CodeGenerator`` with
+    :data:`codegen.casadi.backend.CASADI_OPTIONS` (no options of its own yet)."""
+
+    name: ClassVar[str] = "casadi"
+
+    @classmethod
+    def template_dir(cls) -> Path:
+        return Path(__file__).resolve().parent / "templates"
+
+    def kernel_fields(self, derivation) -> dict[str, str]:
+        from .backend import kernel_fields
+        return kernel_fields(derivation.problem)
