@@ -14,8 +14,9 @@ import os
 
 import pytest
 
-from codegen.emit import BACKENDS, backend_generator
-from codegen.regenerate import ROOT, EXAMPLES, committed, differences, render, write
+from codegen.emit import BACKENDS, backend_config
+from codegen.regenerate import (ROOT, EXAMPLES, committed, differences, render, run,
+                                unified_diff, write)
 
 UPDATE = os.environ.get("TVSWARM_UPDATE_GOLDEN") == "1"
 
@@ -33,16 +34,48 @@ def _derivation(example: str):
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("example", EXAMPLES)
 def test_generated_matches_golden(example: str, backend: str) -> None:
-    backend_generator(backend)  # both backends ship with tvswarm: a missing one is a failure
+    backend_config(backend)  # both backends ship with tvswarm: a missing one is a failure
     files = render(_derivation(example), backend)
     folder = ROOT / "generated" / example / backend
     if UPDATE:
         write(folder, files)
-    diff = differences(files, committed(folder))
+    old = committed(folder)
+    diff = differences(files, old)
     assert not diff, (
         f"generated/{example}/{backend}/ differs from what the code generates now: "
         + ", ".join(diff)
         + ".  If the change is intended, rewrite the golden files with "
           "TVSWARM_UPDATE_GOLDEN=1 python -m pytest tests/test_golden.py "
-          "(or python -m codegen.regenerate) and commit generated/."
+          "(or python -m codegen.regenerate) and commit generated/.\n"
+        + unified_diff(files, old, f"generated/{example}/{backend}")
     )
+
+
+def test_tampered_file_shows_a_unified_diff(tmp_path) -> None:
+    """A golden failure prints the diff of the first differing file, in the test's
+    helper and in ``python -m codegen.regenerate --check``."""
+    import io
+    import shutil
+    files = {"a.c": b"int a;\n", "b.h": b"line 1\nline 2\nline 3\n"}
+    tampered = dict(files, **{"b.h": b"line 1\nline two\nline 3\n"})
+    text = unified_diff(files, tampered, "gen")
+    assert "--- gen/b.h (committed)" in text and "+++ gen/b.h (generated now)" in text
+    assert "-line two\n" in text and "+line 2\n" in text
+    assert unified_diff(files, files) == ""
+
+    # the CLI on a copy of the repository's inputs with one golden line changed
+    root = tmp_path / "repo"
+    shutil.copytree(ROOT / "examples", root / "examples")
+    shutil.copytree(ROOT / "generated", root / "generated",
+                    ignore=shutil.ignore_patterns("*.o", "*.a", "*.so"))
+    target = root / "generated" / "paper_single" / "sympy" / "paper_single.h"
+    lines = target.read_text().splitlines(keepends=True)
+    k = next(j for j, ln in enumerate(lines) if ln.startswith("#define paper_single_N "))
+    lines[k] = "#define paper_single_N 999 /* tampered */\n"
+    target.write_text("".join(lines))
+    out = io.StringIO()
+    assert run(check=True, root=root, out=out) == 1
+    report = out.getvalue()
+    assert "generated/paper_single/sympy/paper_single.h (content differs)" in report
+    assert "+++ generated/paper_single/sympy/paper_single.h (generated now)" in report
+    assert "-#define paper_single_N 999 /* tampered */" in report
