@@ -35,7 +35,8 @@ PAPER = {"paper_single": ROOT / "examples" / "paper_single.toml",
          "paper_double": ROOT / "examples" / "paper_double.toml"}
 CC = shutil.which("cc") or shutil.which("gcc")
 STRICT = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-O2"]
-API = ("grad", "hessian", "phi", "S", "potential", "potential_grad", "control")
+API = ("grad", "hessian", "phi", "S", "potential", "potential_grad", "control",
+       "control_sums", "control_assemble", "control_gains")
 
 assert CC is not None, "tvswarm needs a C compiler (cc) on PATH; none was found"
 
@@ -203,7 +204,7 @@ def test_header_defines(built):
     h = (out / f"{name}.h").read_text()
 
     def define(key):
-        return re.search(rf"#define {name}_{key} (\S+)", h).group(1)
+        return re.search(rf"#define {name}_{key} +(\S+)", h).group(1)
 
     assert int(define("N")) == p.N and int(define("M")) == p.m
     assert int(define("DYNAMICS")) == (1 if p.dynamics == "single" else 2)
