@@ -97,21 +97,62 @@ void paper_double_potential_grad(const double *rel, int initial, double *out)
 
 static double sgn(double a) { return a > 0.0 ? 1.0 : (a < 0.0 ? -1.0 : 0.0); }
 
-void paper_double_control(int i, double t, const double *x, const double *v,
-                          int n, const double *rel_x, const double *rel_v,
-                          const int *initial, double *u)
+/* Hand-written control layer (the API of codegen/c's shared templates). */
+void paper_double_control_sums(int n, const double *rel_x, const double *rel_v,
+                       const int *initial, double *s, double *w)
 {
-    double s[2] = {0.0, 0.0}, sv[2] = {0.0, 0.0}, ss[2] = {0.0, 0.0}, g[2], phi[2];
+    double g[paper_double_M];
     int k, d;
+    for (d = 0; d < paper_double_M; ++d) {
+        s[d] = 0.0;
+        if (paper_double_DYNAMICS == 2) w[d] = 0.0;
+    }
     for (k = 0; k < n; ++k) {
-        paper_double_potential_grad(&rel_x[2 * k], initial[k], g);
-        for (d = 0; d < 2; ++d) {
+        paper_double_potential_grad(&rel_x[paper_double_M * k], initial[k], g);
+        for (d = 0; d < paper_double_M; ++d) {
             s[d] += g[d];
-            sv[d] += rel_v[2 * k + d];
-            ss[d] += sgn(rel_v[2 * k + d]);
+            if (paper_double_DYNAMICS == 2) w[d] += rel_v[paper_double_M * k + d];
         }
     }
+}
+
+void paper_double_control_assemble(const double *s, const double *w, const double *sigma,
+                           const double *phi, double alpha, double beta, double *u)
+{
+    int d;
+    for (d = 0; d < paper_double_M; ++d) {
+#if paper_double_DYNAMICS == 1
+        (void)w;
+        u[d] = -alpha * s[d] - beta * sigma[d] + phi[d];
+#else
+        u[d] = -s[d] - alpha * w[d] - beta * sigma[d] + phi[d];
+#endif
+    }
+}
+
+void paper_double_control_gains(int i, double t, const double *x, const double *v, int n,
+                        const double *rel_x, const double *rel_v, const int *initial,
+                        double alpha, double beta, double *u)
+{
+    double s[paper_double_M], w[paper_double_M], ss[paper_double_M], phi[paper_double_M];
+    int k, d;
+    paper_double_control_sums(n, rel_x, rel_v, initial, s, w);
+    for (d = 0; d < paper_double_M; ++d) {
+#if paper_double_DYNAMICS == 1
+        ss[d] = sgn(s[d]);
+#else
+        ss[d] = 0.0;
+        for (k = 0; k < n; ++k) ss[d] += sgn(rel_v[paper_double_M * k + d]);
+#endif
+    }
+    (void)k;
     paper_double_phi(i, t, x, v, phi);
-    for (d = 0; d < 2; ++d)
-        u[d] = -s[d] - paper_double_ALPHA * sv[d] - paper_double_BETA * ss[d] + phi[d];
+    paper_double_control_assemble(s, w, ss, phi, alpha, beta, u);
+}
+
+void paper_double_control(int i, double t, const double *x, const double *v,
+                  int n, const double *rel_x, const double *rel_v,
+                  const int *initial, double *u)
+{
+    paper_double_control_gains(i, t, x, v, n, rel_x, rel_v, initial, paper_double_ALPHA, paper_double_BETA, u);
 }

@@ -23,6 +23,11 @@ void paper_double_phi(int i, double t, const double *x, const double *v, double 
 void paper_double_S(int i, double t, const double *x, const double *v, double *S);
 double paper_double_potential(const double *rel, int initial);
 void paper_double_potential_grad(const double *rel, int initial, double *out);
+void paper_double_control_sums(int n, const double *rel_x, const double *rel_v,
+                       const int *initial, double *s, double *w);
+void paper_double_control_assemble(const double *s, const double *w, const double *sigma,
+                           const double *phi, double alpha, double beta, double *u);
+void paper_double_control_gains(int i, double t, const double *x, const double *v, int n, const double *rel_x, const double *rel_v, const int *initial, double alpha, double beta, double *u);
 void paper_double_control(int i, double t, const double *x, const double *v,
                           int n, const double *rel_x, const double *rel_v,
                           const int *initial, double *u);

@@ -79,19 +79,62 @@ void paper_single_potential_grad(const double *rel, int initial, double *out)
 
 static double sgn(double a) { return a > 0.0 ? 1.0 : (a < 0.0 ? -1.0 : 0.0); }
 
-void paper_single_control(int i, double t, const double *x, const double *v,
-                          int n, const double *rel_x, const double *rel_v,
-                          const int *initial, double *u)
+/* Hand-written control layer (the API of codegen/c's shared templates). */
+void paper_single_control_sums(int n, const double *rel_x, const double *rel_v,
+                       const int *initial, double *s, double *w)
 {
-    double s[2] = {0.0, 0.0}, g[2], phi[2];
-    int k;
-    (void)rel_v;
-    for (k = 0; k < n; ++k) {
-        paper_single_potential_grad(&rel_x[2 * k], initial[k], g);
-        s[0] += g[0];
-        s[1] += g[1];
+    double g[paper_single_M];
+    int k, d;
+    for (d = 0; d < paper_single_M; ++d) {
+        s[d] = 0.0;
+        if (paper_single_DYNAMICS == 2) w[d] = 0.0;
     }
+    for (k = 0; k < n; ++k) {
+        paper_single_potential_grad(&rel_x[paper_single_M * k], initial[k], g);
+        for (d = 0; d < paper_single_M; ++d) {
+            s[d] += g[d];
+            if (paper_single_DYNAMICS == 2) w[d] += rel_v[paper_single_M * k + d];
+        }
+    }
+}
+
+void paper_single_control_assemble(const double *s, const double *w, const double *sigma,
+                           const double *phi, double alpha, double beta, double *u)
+{
+    int d;
+    for (d = 0; d < paper_single_M; ++d) {
+#if paper_single_DYNAMICS == 1
+        (void)w;
+        u[d] = -alpha * s[d] - beta * sigma[d] + phi[d];
+#else
+        u[d] = -s[d] - alpha * w[d] - beta * sigma[d] + phi[d];
+#endif
+    }
+}
+
+void paper_single_control_gains(int i, double t, const double *x, const double *v, int n,
+                        const double *rel_x, const double *rel_v, const int *initial,
+                        double alpha, double beta, double *u)
+{
+    double s[paper_single_M], w[paper_single_M], ss[paper_single_M], phi[paper_single_M];
+    int k, d;
+    paper_single_control_sums(n, rel_x, rel_v, initial, s, w);
+    for (d = 0; d < paper_single_M; ++d) {
+#if paper_single_DYNAMICS == 1
+        ss[d] = sgn(s[d]);
+#else
+        ss[d] = 0.0;
+        for (k = 0; k < n; ++k) ss[d] += sgn(rel_v[paper_single_M * k + d]);
+#endif
+    }
+    (void)k;
     paper_single_phi(i, t, x, v, phi);
-    u[0] = -paper_single_ALPHA * s[0] - paper_single_BETA * sgn(s[0]) + phi[0];
-    u[1] = -paper_single_ALPHA * s[1] - paper_single_BETA * sgn(s[1]) + phi[1];
+    paper_single_control_assemble(s, w, ss, phi, alpha, beta, u);
+}
+
+void paper_single_control(int i, double t, const double *x, const double *v,
+                  int n, const double *rel_x, const double *rel_v,
+                  const int *initial, double *u)
+{
+    paper_single_control_gains(i, t, x, v, n, rel_x, rel_v, initial, paper_single_ALPHA, paper_single_BETA, u);
 }

@@ -107,29 +107,62 @@ void swarm3d_potential_grad(const double *rel, int initial, double *out)
 
 static double sgn(double a) { return a > 0.0 ? 1.0 : (a < 0.0 ? -1.0 : 0.0); }
 
-void swarm3d_control(int i, double t, const double *x, const double *v,
-                     int n, const double *rel_x, const double *rel_v,
-                     const int *initial, double *u)
+/* Hand-written control layer (the API of codegen/c's shared templates). */
+void swarm3d_control_sums(int n, const double *rel_x, const double *rel_v,
+                       const int *initial, double *s, double *w)
 {
-    double s[3] = {0.0, 0.0, 0.0}, sv[3] = {0.0, 0.0, 0.0}, ss[3] = {0.0, 0.0, 0.0};
-    double g[3], phi[3];
+    double g[swarm3d_M];
     int k, d;
+    for (d = 0; d < swarm3d_M; ++d) {
+        s[d] = 0.0;
+        if (swarm3d_DYNAMICS == 2) w[d] = 0.0;
+    }
     for (k = 0; k < n; ++k) {
-        swarm3d_potential_grad(&rel_x[3 * k], initial[k], g);
-        for (d = 0; d < 3; ++d) {
+        swarm3d_potential_grad(&rel_x[swarm3d_M * k], initial[k], g);
+        for (d = 0; d < swarm3d_M; ++d) {
             s[d] += g[d];
-            sv[d] += rel_v[3 * k + d];
-            ss[d] += sgn(rel_v[3 * k + d]);
+            if (swarm3d_DYNAMICS == 2) w[d] += rel_v[swarm3d_M * k + d];
         }
     }
-    swarm3d_phi(i, t, x, v, phi);
-    for (d = 0; d < 3; ++d) {
+}
+
+void swarm3d_control_assemble(const double *s, const double *w, const double *sigma,
+                           const double *phi, double alpha, double beta, double *u)
+{
+    int d;
+    for (d = 0; d < swarm3d_M; ++d) {
 #if swarm3d_DYNAMICS == 1
-        u[d] = -swarm3d_ALPHA * s[d] - swarm3d_BETA * sgn(s[d]) + phi[d];
-        (void)sv;
-        (void)ss;
+        (void)w;
+        u[d] = -alpha * s[d] - beta * sigma[d] + phi[d];
 #else
-        u[d] = -s[d] - swarm3d_ALPHA * sv[d] - swarm3d_BETA * ss[d] + phi[d];
+        u[d] = -s[d] - alpha * w[d] - beta * sigma[d] + phi[d];
 #endif
     }
+}
+
+void swarm3d_control_gains(int i, double t, const double *x, const double *v, int n,
+                        const double *rel_x, const double *rel_v, const int *initial,
+                        double alpha, double beta, double *u)
+{
+    double s[swarm3d_M], w[swarm3d_M], ss[swarm3d_M], phi[swarm3d_M];
+    int k, d;
+    swarm3d_control_sums(n, rel_x, rel_v, initial, s, w);
+    for (d = 0; d < swarm3d_M; ++d) {
+#if swarm3d_DYNAMICS == 1
+        ss[d] = sgn(s[d]);
+#else
+        ss[d] = 0.0;
+        for (k = 0; k < n; ++k) ss[d] += sgn(rel_v[swarm3d_M * k + d]);
+#endif
+    }
+    (void)k;
+    swarm3d_phi(i, t, x, v, phi);
+    swarm3d_control_assemble(s, w, ss, phi, alpha, beta, u);
+}
+
+void swarm3d_control(int i, double t, const double *x, const double *v,
+                  int n, const double *rel_x, const double *rel_v,
+                  const int *initial, double *u)
+{
+    swarm3d_control_gains(i, t, x, v, n, rel_x, rel_v, initial, swarm3d_ALPHA, swarm3d_BETA, u);
 }

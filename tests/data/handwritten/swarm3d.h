@@ -29,6 +29,11 @@ void swarm3d_phi(int i, double t, const double *x, const double *v, double *phi)
 void swarm3d_S(int i, double t, const double *x, const double *v, double *S);
 double swarm3d_potential(const double *rel, int initial);
 void swarm3d_potential_grad(const double *rel, int initial, double *out);
+void swarm3d_control_sums(int n, const double *rel_x, const double *rel_v,
+                       const int *initial, double *s, double *w);
+void swarm3d_control_assemble(const double *s, const double *w, const double *sigma,
+                           const double *phi, double alpha, double beta, double *u);
+void swarm3d_control_gains(int i, double t, const double *x, const double *v, int n, const double *rel_x, const double *rel_v, const int *initial, double alpha, double beta, double *u);
 void swarm3d_control(int i, double t, const double *x, const double *v,
                      int n, const double *rel_x, const double *rel_v,
                      const int *initial, double *u);
