@@ -1,9 +1,11 @@
 """C code generation for the controller terms derived in :mod:`symbolic`.
 
-One sub-package per backend (``codegen.sympy``, ``codegen.casadi``); each exposes
-``generate(derivation, out_dir) -> list[Path]``.  :func:`codegen.emit.generate`
-picks a backend by name, and ``python -m codegen.regenerate`` rewrites the
-committed C under ``generated/``.
+One sub-package per backend (``codegen.sympy``, ``codegen.casadi``), each a
+:class:`codegen.c.config.BackendConfig` subclass that emits the kernels; the shared
+C layer (:mod:`codegen.c`) adds the header, the control law and the Makefile.
+:func:`codegen.emit.generate` picks a backend by name, and ``python -m
+codegen.regenerate`` rewrites the committed C under ``generated/``.  Adding a
+backend: ``codegen/README.md``.
 """
 
 

@@ -11,8 +11,9 @@ from __future__ import annotations
 import argparse
 import math
 
+from codegen.emit import BACKENDS  # the registry of codegen backends
+
 INTEGRATORS = ("euler", "implicit-sgn", "implicit-sgn-coupled")
-BACKENDS = ("sympy", "casadi")
 
 
 class UsageError(ValueError):
