@@ -41,8 +41,8 @@
 #define TVS_EULER 0         /* explicit Euler (single) / semi-implicit Euler (double),
                                u from NAME_control exactly as an embedded agent */
 #define TVS_IMPLICIT_SGN 1  /* same scheme, sgn replaced by its implicit (projected)
-                               discretisation in decoupled form, u assembled by the
-                               harness */
+                               discretisation in decoupled form, u from
+                               NAME_control_assemble with that sign selection */
 #define TVS_IMPLICIT_SGN_COUPLED 2 /* double: the implicit sign step solved jointly for
                                all pairs (projected Gauss-Seidel); single: as 1 */
 
@@ -113,11 +113,10 @@ int tvs_simulate(int n, int m, int dynamics,
 /*
  * tvs_simulate with the gains alpha, beta given at run time instead of the
  * NAME_ALPHA, NAME_BETA compiled into NAME_control (one library serves a whole gain
- * sweep).  Integrator TVS_EULER: u is assembled by the harness from NAME_phi and
- * NAME_potential_grad by the formula of Eq. (usingleswarm) / Eq. (uswarm), with the
- * same arithmetic in the same order as the generated NAME_control, so alpha = NAME_ALPHA,
- * beta = NAME_BETA reproduce tvs_simulate bit for bit.  The implicit integrators use
- * alpha, beta in place of NAME_ALPHA, NAME_BETA.  tau is folded into NAME_phi: a
+ * sweep).  Integrator TVS_EULER: u = NAME_control_gains(..., alpha, beta), the
+ * function NAME_control calls with NAME_ALPHA, NAME_BETA, so those gains reproduce
+ * tvs_simulate bit for bit.  The implicit integrators pass alpha, beta to
+ * NAME_control_assemble in place of NAME_ALPHA, NAME_BETA.  tau is folded into NAME_phi: a
  * different tau needs another generated controller.  Requires finite alpha >= 0 and
  * beta >= 0 (beta > 0 for the implicit integrators), else TVS_ERR_ARGS.
  */
