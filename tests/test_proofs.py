@@ -13,7 +13,7 @@ from symbolic.spec import load_spec, parse_spec
 from verify.theory.proofs import VERDICTS, Claim, check_proofs, recheck
 from verify.theory.proofs.checks import run_check
 from verify.theory.proofs.claims import ASSUMED, NOT_APPLICABLE, PROVED, REFUTED
-from verify.theory.proofs import model as M
+from verify.theory.proofs.symbols import RVAR
 from verify.theory.proofs.engine import (TESTS, check_defswarm, check_G0, check_neighbour_sums,
                                generic_ctx)
 from verify.theory.proofs.checks import Ctx
@@ -230,7 +230,7 @@ def test_custom_checkers():
     assert check_G0(spec(positions="").problem).verdict == ASSUMED
     d = spec()
     assert check_defswarm(d.potential).holds
-    r, R, dd = M.RVAR, sp.Integer(5), sp.Rational(1, 2)
+    r, R, dd = RVAR, sp.Integer(5), sp.Rational(1, 2)
     assert check_defswarm(None, (r - dd) ** 2, R, dd).verdict == REFUTED        # bounded at 0, R
     assert check_defswarm(None, (r - 1) ** 2 / (r * (R - r)), R, dd).verdict == REFUTED  # min at 1
     assert check_neighbour_sums(d.potential).verdict == PROVED

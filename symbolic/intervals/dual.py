@@ -211,7 +211,6 @@ _d_exp = _lift(_iv_exp, lambda u, v: v)
 _d_log = _lift(_iv_log, lambda u, v: _iv_inv(u))
 
 
-
 def _d_sin(u):
     uv, ug = u
     if uv is _UNDEF:

@@ -21,7 +21,10 @@ import mpmath
 import sympy as sp
 from sympy.core.function import AppliedUndef
 
-from . import model as M
+from .symbols import as_expr, T
+from .canon import full_equal, is_equal
+from .model import generic_model, user_model
+from .points import as_str, evaluate, fast_values, nonzero, Point, positive, random_point, search
 from .claims import (NOT_APPLICABLE, NUMERICAL, PROVED, REFUTED, CheckResult, Correction,
                      Counterexample)
 
@@ -95,10 +98,10 @@ class Ctx:
 
     def model(self, N: int, m: int, symmetric: bool = True, sigma_per_agent: bool = False):
         if self.derivation is None:
-            return M.generic_model(N, m, symmetric, sigma_per_agent)
+            return generic_model(N, m, symmetric, sigma_per_agent)
         if sigma_per_agent:
-            return M.generic_model(N, m, symmetric, True)
-        return M.user_model(self.derivation, N, symmetric)
+            return generic_model(N, m, symmetric, True)
+        return user_model(self.derivation, N, symmetric)
 
     @property
     def label(self) -> str:
@@ -131,12 +134,12 @@ def _fails(built: Built, lv, rv) -> bool:
         lvs = list(lv) if isinstance(lv, sp.MatrixBase) else [lv] * len(rv)
         return any(_fails(Built(a, b, rel), a, b) for a, b in zip(lvs, rv))
     if rel == "==":
-        return M.nonzero(sp.ImmutableMatrix(lv) - sp.ImmutableMatrix(rv)) \
-            if isinstance(lv, sp.MatrixBase) else M.nonzero(lv - rv)
+        return nonzero(sp.ImmutableMatrix(lv) - sp.ImmutableMatrix(rv)) \
+            if isinstance(lv, sp.MatrixBase) else nonzero(lv - rv)
     if rel == "<=":
-        return M.positive(lv - rv)
+        return positive(lv - rv)
     if rel == "<":
-        return not M.positive(rv - lv)
+        return not positive(rv - lv)
     if rel == "finite":
         return lv in (sp.oo, -sp.oo, sp.zoo)
     if rel == "infinite":
@@ -146,7 +149,7 @@ def _fails(built: Built, lv, rv) -> bool:
 
 def _hyps_ok(built: Built, model, point) -> bool:
     for h in built.hyps:
-        val = M.as_expr(M.evaluate(h, model, point))
+        val = as_expr(evaluate(h, model, point))
         if val.is_Rational:
             if val < 0:
                 return False
@@ -156,12 +159,12 @@ def _hyps_ok(built: Built, model, point) -> bool:
 
 
 def _eval_sides(built: Built, model, point):
-    lv = M.evaluate(built.lhs, model, point)
-    rv = None if built.rhs is None else M.evaluate(built.rhs, model, point)
+    lv = evaluate(built.lhs, model, point)
+    rv = None if built.rhs is None else evaluate(built.rhs, model, point)
     return lv, rv
 
 
-def _used(built: Built, model, point) -> M.Point:
+def _used(built: Built, model, point) -> Point:
     """The part of ``point`` the claimed relation uses (symbols and g-values)."""
     exprs = [built.lhs, built.rhs] + list(built.hyps)
     syms, gs = set(), set()
@@ -173,11 +176,11 @@ def _used(built: Built, model, point) -> M.Point:
             for k, gf in enumerate(row):
                 if e.has(gf):
                     for o in range(4):
-                        if o == 0 or e.has(sp.Derivative(gf, (M.T, o))):
+                        if o == 0 or e.has(sp.Derivative(gf, (T, o))):
                             gs.add((i, k, o))
     if model.g_funcs:
-        syms.discard(M.T)   # generic g: the values of g and its derivatives are given
-    return M.Point({s: v for s, v in point.sym.items() if s in syms},
+        syms.discard(T)   # generic g: the values of g and its derivatives are given
+    return Point({s: v for s, v in point.sym.items() if s in syms},
                    {key: v for key, v in point.gvals.items() if key in gs})
 
 
@@ -195,9 +198,9 @@ def _sides_str(built: Built, lv, rv) -> tuple[str, str]:
         rvs = list(rv) if isinstance(rv, sp.MatrixBase) else [rv] * len(lv)
         bad = [k for k, (a, b) in enumerate(zip(lv, rvs))
                if _fails(Built(a, b, built.rel), a, b)][:3]
-        return ("; ".join(f"entry {k}: {M.as_str(lv[k])}" for k in bad) + f" (of {len(lv)})",
-                "; ".join(f"entry {k}: {M.as_str(rvs[k])}" for k in bad))
-    return M.as_str(lv), "" if rv is None else M.as_str(rv)
+        return ("; ".join(f"entry {k}: {as_str(lv[k])}" for k in bad) + f" (of {len(lv)})",
+                "; ".join(f"entry {k}: {as_str(rvs[k])}" for k in bad))
+    return as_str(lv), "" if rv is None else as_str(rv)
 
 
 def _make_cx(name, variant, model, built, point, note="") -> Counterexample:
@@ -248,32 +251,32 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
         status = None
         slow = None      # the full symbolic test, run only if no counterexample is found
         if built.rel in ("==", "<=", "<") and _constant(built.lhs) and _constant(built.rhs):
-            lv, rv = _eval_sides(built, model, M.Point())
+            lv, rv = _eval_sides(built, model, Point())
             if _fails(built, lv, rv):
-                cx = _make_cx(name, variant, model, built, M.Point())
+                cx = _make_cx(name, variant, model, built, Point())
                 return CheckResult(REFUTED, f"{_passed(log)}refuted at N={N}, m={m}: "
                                             f"{cx.to_text()}", cx, tuple(log))
         if built.rel == "==" and built.symbolic:
             lhs = sp.ImmutableMatrix(built.lhs) if isinstance(built.lhs, sp.MatrixBase) else built.lhs
             rhs = sp.ImmutableMatrix(built.rhs) if isinstance(built.rhs, sp.MatrixBase) else built.rhs
-            if M.is_equal(lhs, rhs, fast_only=True):
+            if is_equal(lhs, rhs, fast_only=True):
                 status = "zero"
             else:
                 slow = ("zero", lhs, rhs)
         elif built.certificate:
             total = sum((t for t, _ in built.certificate), sp.S.Zero)
-            if M.is_equal(built.rhs - total, built.lhs, fast_only=True):
+            if is_equal(built.rhs - total, built.lhs, fast_only=True):
                 status = "certified"
             else:
                 slow = ("certified", built.rhs - total, built.lhs)
         elif built.rel in ("<", "<=") and _positive_by_assumptions(built):
             status = "assumptions"
         elif built.rel in ("finite", "infinite"):
-            lv, _ = _eval_sides(built, model, M.Point())
+            lv, _ = _eval_sides(built, model, Point())
             if not _fails(built, lv, None):
                 status = "limit"
             else:
-                cx = _make_cx(name, variant, model, built, M.Point())
+                cx = _make_cx(name, variant, model, built, Point())
                 return CheckResult(REFUTED, f"{_passed(log)}refuted at N={N}, m={m}: "
                                             f"{cx.to_text()}", cx, tuple(log))
         if status in ("zero", "limit", "assumptions"):
@@ -304,7 +307,7 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
             return CheckResult(REFUTED, f"{_passed(log)}refuted at N={N}, m={m} (confirmed "
                                         f"exactly / to 50 digits): {cx.to_text()}", cx,
                                tuple(log))
-        if slow is not None and M.full_equal(slow[1], slow[2]):
+        if slow is not None and full_equal(slow[1], slow[2]):
             status = slow[0]
             if status == "zero":
                 log.append((N, m, status))
@@ -315,7 +318,7 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
         rng = random.Random(seed + 1)
         good = 0
         for n in range(0 if status == "certified" else ctx.samples):
-            p = M.random_point(model, rng, close=(n % 3 == 2))
+            p = random_point(model, rng, close=(n % 3 == 2))
             if built.fix is not None:
                 p = built.fix(p)
             try:
@@ -353,7 +356,7 @@ def _fast_ok(built: Built, model, point) -> bool:
     """Hypotheses hold at the point (50-digit arithmetic)."""
     if not built.hyps:
         return True
-    vals = M.fast_values(sp.ImmutableMatrix(list(built.hyps)), model, point)
+    vals = fast_values(sp.ImmutableMatrix(list(built.hyps)), model, point)
     return all(mpmath.isfinite(v) and v >= -_TOL * _scale(v) for v in vals)
 
 
@@ -361,8 +364,8 @@ def _fast_fails(built: Built, model, point) -> bool:
     """The claim looks violated at the point (50-digit arithmetic)."""
     if built.rel in ("finite", "infinite"):
         return True
-    lv = M.fast_values(built.lhs, model, point)
-    rv = M.fast_values(built.rhs, model, point)
+    lv = fast_values(built.lhs, model, point)
+    rv = fast_values(built.rhs, model, point)
     if len(lv) == 1 and len(rv) > 1:
         lv = lv * len(rv)
     if not all(mpmath.isfinite(v) for v in list(lv) + list(rv)):
@@ -389,7 +392,7 @@ def _positive_by_assumptions(built: Built) -> bool:
     lhs = built.lhs
     lhss = list(lhs) if isinstance(lhs, sp.MatrixBase) else [lhs] * len(items)
     for a, b in zip(lhss, items):
-        d = M.as_expr(b - a)
+        d = as_expr(b - a)
         if sp.count_ops(d) > 40:
             return False
         d = sp.factor(d)
@@ -400,7 +403,7 @@ def _positive_by_assumptions(built: Built) -> bool:
 
 
 def _search(residual, model, built, seed):
-    return M.search(residual, model, seed=seed, tries=24, proposals=built.proposals)
+    return search(residual, model, seed=seed, tries=24, proposals=built.proposals)
 
 
 def _summarise(ctx, log, what, cases) -> CheckResult:
@@ -447,23 +450,23 @@ def recheck(cx: Counterexample, derivation=None) -> tuple[str, str, bool]:
     variant = dict(cx.variant)
     mk = {k: variant[k] for k in MODEL_KEYS if k in variant}
     if cx.source == "generic" or mk.get("sigma_per_agent"):
-        model = M.generic_model(cx.N, cx.m, mk.get("symmetric", True),
+        model = generic_model(cx.N, cx.m, mk.get("symmetric", True),
                                 mk.get("sigma_per_agent", False))
     else:
         if derivation is None:
             raise ValueError("this counterexample needs the spec's derivation")
-        model = M.user_model(derivation, cx.N, mk.get("symmetric", True))
+        model = user_model(derivation, cx.N, mk.get("symmetric", True))
     try:
         built = _as_built(BUILDERS[cx.check](model, **variant))
     except IllTyped as exc:
         return str(exc), "", cx.relation == "typed"
-    point = M.Point.from_items(cx.values, model)
+    point = Point.from_items(cx.values, model)
     if built.fix is not None:
         point = built.fix(point)
     if not _hyps_ok(built, model, point):
         return "hypotheses not met", "", False
     lv, rv = _eval_sides(built, model, point)
-    return M.as_str(lv), "" if rv is None else M.as_str(rv), _fails(built, lv, rv)
+    return as_str(lv), "" if rv is None else as_str(rv), _fails(built, lv, rv)
 
 
 # ---------------------------------------------------------------------------

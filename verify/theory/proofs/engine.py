@@ -14,94 +14,32 @@ costs are not of that form.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import sympy as sp
 
-from . import double, model as M, remarks, single
-from .checks import Built, Ctx, NotApplicable, builder, run_check, try_corrections
+from . import double, remarks, single
+from .double_energy import eigvalue_min, lambda2, lambdaN
+from .symbols import DEFAULT_D, DEFAULT_R, RVAR, T
+from .matrices import norm1
+from .graphs import Graph, test_graphs
+from .model import default_potential, _rational
+from .points import Point, positive
+from .checks import BUILDERS, Built, Ctx, NotApplicable, builder, run_check
 from .claims import ASSUMED, NUMERICAL, PROVED, REFUTED, CheckResult, Claim
-
-# ---------------------------------------------------------------------------
-# test metadata: for every claim, the variant where its checker must pass and the
-# one where it must fail (used by tests/test_proofs.py)
-# ---------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class TestSpec:
-    builder: str
-    passing: tuple
-    failing: tuple
-    cases: tuple          # generic (N, m) cases for the pass / fail runs
-    spec_only: bool = False
-
-
-TESTS: dict[str, TestSpec] = {}
-DEFAULT_TEST_CASES = ((2, 1), (3, 1))
-
-_GENERIC_CTX: Ctx | None = None
-
-
-def generic_ctx() -> Ctx:
-    global _GENERIC_CTX
-    if _GENERIC_CTX is None:
-        _GENERIC_CTX = Ctx()
-    return _GENERIC_CTX
-
-
-def claim(ctx: Ctx, cid: str, theorem: str, step: str, text: str, hyps: tuple, bname: str,
-          variant: dict, downstream=(), fail=None, pass_=None, corrections=None,
-          fail_cases=None, generic_note: str = "", generic_only: bool = False,
-          assumed: bool = False, spec_only: bool = False) -> Claim:
-    """Run one checker and turn its result into a :class:`Claim`."""
-    use = generic_ctx() if (generic_only and not ctx.generic) else ctx
-    res = run_check(use, bname, variant)
-    TESTS[cid] = TestSpec(bname, tuple(sorted((pass_ if pass_ is not None else variant).items())),
-                          tuple(sorted((fail if fail is not None else variant).items())),
-                          tuple(fail_cases or DEFAULT_TEST_CASES), spec_only)
-    evidence = res.evidence
-    if generic_only and not ctx.generic:
-        evidence += " (a statement about a class of functions: checked generically, it does " \
-                    "not depend on the spec)"
-    if generic_note and ctx.generic:
-        evidence += f"; {generic_note}"
-    verdict = res.verdict
-    if assumed and ctx.generic and verdict != REFUTED:
-        verdict = ASSUMED
-        evidence = f"hypothesis of the theorem (assumed); the generic model meets it: {evidence}"
-    corr = None
-    if res.verdict == REFUTED and corrections:
-        corr = try_corrections(use, bname, corrections)
-    return Claim(theorem, step, text, tuple(hyps), verdict, evidence, corr, tuple(downstream),
-                 id=cid, counterexample=res.counterexample, checker=bname)
-
-
-def assumed_claim(cid, theorem, step, text, why) -> Claim:
-    return Claim(theorem, step, text, (), ASSUMED, why, None, (), id=cid)
-
-
-def custom_claim(cid, theorem, step, text, res: CheckResult, downstream=(), generic=True,
-                 spec_test=None) -> Claim:
-    verdict = ASSUMED if generic and res.verdict != REFUTED else res.verdict
-    ev = ("hypothesis of the theorem (assumed)" + (f"; {res.evidence}" if res.evidence else "")
-          if verdict == ASSUMED else res.evidence)
-    return Claim(theorem, step, text, (), verdict, ev, None, tuple(downstream), id=cid,
-                 counterexample=res.counterexample, checker=spec_test or "")
-
+from .factory import TESTS, assumed_claim, claim, custom_claim, generic_ctx  # noqa: F401  (TESTS: for tests)
 
 # ---------------------------------------------------------------------------
 # hypotheses on a user's spec
 # ---------------------------------------------------------------------------
+
 
 @builder("hyp.eigvalue")
 def b_eigvalue(model, lam="lambda2", **_):
     """Lemma eigvalue on the test graphs: L − λ₂Π ⪰ 0 (so xᵀLx ≥ λ₂xᵀx for x ⟂ 1)
     with equality at the Fiedler vector."""
     vals = []
-    for G in M.test_graphs(model.N):
-        lv = double.lambda2(G) if lam == "lambda2" else double.lambdaN(G)
-        vals.append(double.eigvalue_min(G, lv))
+    for G in test_graphs(model.N):
+        lv = lambda2(G) if lam == "lambda2" else lambdaN(G)
+        vals.append(eigvalue_min(G, lv))
     return Built(sp.S.Zero, sp.ImmutableMatrix(vals), "<=", symbolic=False)
 
 
@@ -119,11 +57,11 @@ def _box_proposal(model):
     box, t_end = model.box
 
     def prop(rng):
-        p = M.Point()
+        p = Point()
         for i in range(model.N):
             for k in range(model.m):
                 p.sym[model.x[i][k]] = box * rng.choice([-1, 1])
-        p.sym[M.T] = sp.Rational(rng.randint(0, 20), 20) * t_end
+        p.sym[T] = sp.Rational(rng.randint(0, 20), 20) * t_end
         return p
     return prop
 
@@ -133,7 +71,7 @@ def b_gain_single(model, **_):
     """β ≥ ‖φ_i(x, t)‖₁ for every agent (Theorem theoremswarm)."""
     if model.tau is None:
         raise NotApplicable("single-integrator gain condition")
-    norms = sp.ImmutableMatrix([norm for norm in (M.norm1(model.phi_single[i])
+    norms = sp.ImmutableMatrix([norm for norm in (norm1(model.phi_single[i])
                                                   for i in range(model.N))])
     props = (_box_proposal(model),) if model.box is not None else ()
     return Built(norms, sp.ImmutableMatrix([model.beta] * model.N), "<=", symbolic=False,
@@ -145,7 +83,7 @@ def check_defswarm(potential_terms, V=None, R=None, d=None, samples: int = 40) -
     r = d (V'(r)(r − d) > 0 sampled exactly on (0, R)), V → ∞ as r → 0+, ∂V/∂r → ∞ as
     r → R− (initial neighbours), ∂V/∂r = 0 for r ≥ R (other pairs), and — what the
     connectivity argument needs — V → ∞ as r → R−."""
-    r, u = M.RVAR, sp.Symbol("u", positive=True)
+    r, u = RVAR, sp.Symbol("u", positive=True)
     if potential_terms is not None:
         pt = potential_terms
         V = pt.V_initial.xreplace({pt.r: r})
@@ -163,7 +101,7 @@ def check_defswarm(potential_terms, V=None, R=None, d=None, samples: int = 40) -
         if rv == d:
             continue
         val = dV.subs(r, rv) * (rv - d)
-        if not M.positive(val):
+        if not positive(val):
             bad.append(rv)
     if bad:
         problems.append(f"V'(r)(r − d) ≤ 0 at r = {bad[0]} (minimum not unique at d)")
@@ -194,11 +132,11 @@ def check_G0(problem) -> CheckResult:
     if pos is None:
         return CheckResult(ASSUMED, "the spec gives no initial positions (random ones are drawn "
                                     "by the simulation), so G(0) connectivity is not checked here")
-    R = M._rational(problem.swarm.R)
-    P = [[M._rational(c) for c in row] for row in pos]
+    R = _rational(problem.swarm.R)
+    P = [[_rational(c) for c in row] for row in pos]
     edges = tuple((i, j) for i in range(len(P)) for j in range(i + 1, len(P))
                   if sum((a - b) ** 2 for a, b in zip(P[i], P[j])) < R * R)
-    G = M.Graph(len(P), edges)
+    G = Graph(len(P), edges)
     if G.connected():
         return CheckResult(PROVED, f"G(0) connected: edges {G.label()} (exact distances < R = {R})")
     return CheckResult(REFUTED, f"G(0) is not connected: edges {G.label()} (R = {R})")
@@ -251,7 +189,7 @@ def hypotheses(ctx: Ctx, theorem: str, prefix: str) -> list[Claim]:
         f"{prefix}.H.defswarm", theorem, "defswarm",
         "The potential meets Definition defswarm (V ≥ 0, V_ij = V_ji radial with unique minimum "
         "at d, V → ∞ as r → 0, V_ii = c, item 4)",
-        check_defswarm(None, M.default_potential().V, M.DEFAULT_R, M.DEFAULT_D) if gen
+        check_defswarm(None, default_potential().V, DEFAULT_R, DEFAULT_D) if gen
         else check_defswarm(ctx.derivation.potential), generic=gen, spec_test="check_defswarm"))
     out.append(custom_claim(
         f"{prefix}.H.nbrsums", theorem, "defswarm item 4 (sums over N_i)",
@@ -321,7 +259,6 @@ def check_step(builder_name: str, derivation=None, **variant) -> CheckResult:
     """Run one step's checker (a builder of :mod:`verify.theory.proofs.checks`) with a variant of
     the printed expression, e.g. ``check_step("double.dw_eq1", W_factor=Rational(1, 2))``
     or a deliberately wrong ``check_step("single.Wdot_eq1", factor=1)``."""
-    from .checks import BUILDERS
     if builder_name not in BUILDERS:
         raise KeyError(f"unknown step checker {builder_name!r}; known: {', '.join(sorted(BUILDERS))}")
     ctx = generic_ctx() if derivation is None else Ctx(derivation)

@@ -21,6 +21,8 @@ import mpmath
 import sympy as sp
 from sympy.core.function import AppliedUndef
 
+from .symbols import _is_subs_of_derivative, _subs_to_func
+
 _GEN: dict = {}       # atom -> generator index
 _POLY: dict = {}      # node -> polynomial
 _ATOM: dict = {}      # node -> canonical atom (or (sign, atom) for sgn)
@@ -98,7 +100,6 @@ def _canon_atom(e):
         return hit
     s = 1
     if isinstance(e, sp.Subs):
-        from .model import _is_subs_of_derivative, _subs_to_func
         if _is_subs_of_derivative(e):
             a = _subs_to_func(e)
             out = (1, a.func(*[sp.expand(x) for x in a.args]))
@@ -222,7 +223,6 @@ def num_eval(exprs, env: dict, funcs) -> list:
         elif isinstance(a, sp.Min):
             v = min(ev(x) for x in a.args)
         elif isinstance(a, sp.Subs):
-            from .model import _is_subs_of_derivative, _subs_to_func
             if not _is_subs_of_derivative(a):
                 raise ValueError("cannot evaluate Subs")
             v = ev(_subs_to_func(a))

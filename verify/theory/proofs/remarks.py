@@ -8,9 +8,12 @@ import sympy as sp
 
 from symbolic.derive import Symbols, agent_terms
 
-from . import model as M
+from .symbols import A_COEF, T, TAU
+from .matrices import dot, kron, norm1, norm2, norm2sq, Pi, stack
+from .model import _explicit
+from .points import random_point
+from .factory import claim
 from .checks import Built, Candidate, NotApplicable, builder
-from .model import A_COEF, T, TAU, dot, norm1, norm2, norm2sq, stack
 
 U = sp.Symbol("u", positive=True)
 
@@ -64,7 +67,7 @@ def b_lemma_holder(model, q="inf", **_):
 def _chain_proposal(model, spacing_num=49):
     """Agents on a line, consecutive distance (spacing_num/10)·R/5 < R (a path graph)."""
     def prop(rng):
-        p = M.random_point(model, rng)
+        p = random_point(model, rng)
         step = sp.Rational(spacing_num, 50) * model.potential.R
         for i in range(model.N):
             for k in range(model.m):
@@ -114,7 +117,7 @@ def b_phi_bounded(model, convexity="none", **_):
         x = model.x[0][0]
         f = sp.sqrt(1 + x ** 2)
         at = _m1_terms(f, model)
-        phi = sp.simplify(M._explicit(at.phi_single)[0])
+        phi = sp.simplify(_explicit(at.phi_single)[0])
         sup_grad = sp.limit(at.grad[0], x, sp.oo)
         lim = sp.limit(sp.Abs(phi).xreplace({x: U}), U, sp.oo)
         return Built(lim, None, "finite",
@@ -146,7 +149,7 @@ def power_cost(model, n, agent=0):
 
 def _root_proposal(model):
     def prop(rng):
-        p = M.random_point(model, rng)
+        p = random_point(model, rng)
         a = sp.Rational(rng.choice([1, 2, 3, -1]), rng.choice([1, 2]))
         p.sym[A_COEF] = a
         for k in range(model.m):
@@ -157,7 +160,7 @@ def _root_proposal(model):
 
 def _a_proposal(model):
     def prop(rng):
-        p = M.random_point(model, rng)
+        p = random_point(model, rng)
         p.sym[A_COEF] = sp.Rational(rng.choice([1, 2, 3, -1]), rng.choice([1, 2]))
         return p
     return prop
@@ -202,7 +205,7 @@ def b_power_gbound(model, bound_x=False, **_):
         raise NotApplicable("needs the generic model")
     f = power_cost(model, 1)
     at = agent_terms(f, Symbols(model.x[0], model.v[0], T), 1, TAU)
-    phi = M._explicit(at.phi_single)
+    phi = _explicit(at.phi_single)
     if not bound_x:
         zero = {}
         for gk in model.g_funcs[0]:
@@ -233,12 +236,12 @@ def b_power_gbound(model, bound_x=False, **_):
 def b_projection(model, proj="Pi", **_):
     """‖(Π⊗I_m)Φ‖₂ ≤ ‖Φ‖₂: Π is symmetric and idempotent, ‖Φ‖² − ‖ΠΦ‖² = ‖(I − Π)Φ‖²."""
     N, m = model.N, model.m
-    P = M.Pi(N) if proj == "Pi" else sp.ImmutableMatrix(sp.eye(N) + sp.ones(N, N) / N)
-    Pk = M.kron(P, sp.eye(m))
+    P = Pi(N) if proj == "Pi" else sp.ImmutableMatrix(sp.eye(N) + sp.ones(N, N) / N)
+    Pk = kron(P, sp.eye(m))
     Phi = stack(model.phi_double)
     lhs = norm2sq(Pk * Phi)
     rhs = norm2sq(Phi)
-    rest = M.kron(sp.eye(N) - M.Pi(N), sp.eye(m)) * Phi
+    rest = kron(sp.eye(N) - Pi(N), sp.eye(m)) * Phi
     cert = tuple((e ** 2, "square") for e in rest)
     return Built(lhs, rhs, "<=", certificate=cert)
 
@@ -275,7 +278,7 @@ def b_double_example(model, bounded_states=False, **_):
         f = power_cost(model, 1, agent=i)
         at = agent_terms(f, Symbols(model.x[i], model.v[i], T), i + 1, TAU)
         terms.append(at)
-    phi = [M._explicit(at.phi_double) for at in terms]
+    phi = [_explicit(at.phi_double) for at in terms]
     if not bounded_states:
         zero = {}
         for i in range(2):
@@ -310,7 +313,6 @@ def b_double_example(model, bounded_states=False, **_):
 # ----------------------------------------------------------------------------
 
 def claims(ctx, which=("single", "double")):
-    from .engine import claim
     out = []
     add = out.append
     if "single" in which:

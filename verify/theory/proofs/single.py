@@ -12,13 +12,15 @@ claim (:func:`claims`).  Reading of the printed formulas:
 
 from __future__ import annotations
 
-import random
-
 import sympy as sp
 
-from . import model as M
+from .symbols import ALPHA, BETA, CONST, DEFAULT_D, DEFAULT_R, RVAR, SIGMA, T, TAU
+from .canon import tidy
+from .matrices import dot, norm1, norm2sq, sgn_vec, stack
+from .model import _cached
+from .points import evaluate, Point, random_point, rational_upper
+from .factory import claim
 from .checks import Built, Candidate, NotApplicable, builder
-from .model import ALPHA, BETA, CONST, RVAR, SIGMA, TAU, dot, norm1, norm2sq, sgn_vec
 
 U = sp.Symbol("u", positive=True)
 
@@ -35,7 +37,7 @@ def _need_single(model):
 
 def u_single(model, i, beta_form="sgn_of_sum", beta_sign=-1):
     """Eq. (usingleswarm) for agent i (0-based)."""
-    return M._cached(model, ("u_single", i, beta_form, beta_sign),
+    return _cached(model, ("u_single", i, beta_form, beta_sign),
                      lambda: _u_single(model, i, beta_form, beta_sign))
 
 
@@ -129,14 +131,14 @@ def _norm(vec, q):
 
 
 def _true_Wdot(model, beta_form):
-    return M._cached(model, ("Wdot", beta_form), lambda: sum(
+    return _cached(model, ("Wdot", beta_form), lambda: sum(
         dot(model.s(i), u_single(model, i, beta_form)) for i in range(model.N)))
 
 
 def _phi_sgn_proposal(model, beta_form, k=1, alpha0=True):
     """Points where φ_i = k·sgn(s_i) (Hölder tight) and α = 0 (generic model)."""
     def prop(rng):
-        p = M.random_point(model, rng, close=rng.random() < 0.3)
+        p = random_point(model, rng, close=rng.random() < 0.3)
         if model.source != "generic":
             return None
         if rng.random() < 0.6:
@@ -149,9 +151,9 @@ def _phi_sgn_proposal(model, beta_form, k=1, alpha0=True):
                     p.sym[model.x[i][kk]] = i * h if kk == 0 else sp.Integer(0)
         if alpha0:
             p.sym[ALPHA] = sp.Integer(0)
-        sig, tau = p.sym[SIGMA], p.sym[TAU]
+        sig = p.sym[SIGMA]
         for i in range(model.N):
-            s_val = M.evaluate(model.s(i), model, p)
+            s_val = evaluate(model.s(i), model, p)
             for kk in range(model.m):
                 # φ = −(τ(σx + g) + ġ)/σ with g = −σx  ⇒  φ = −ġ/σ
                 p.gvals[(i, kk, 0)] = -sig * p.sym[model.x[i][kk]]
@@ -183,7 +185,7 @@ def b_Wdot_bound(model, q="1", phi_sign=1, beta_form="sgn_of_sum", **_):
 
 
 def _phi_norms(model, norm):
-    return M._cached(model, ("phinorms", norm), lambda: sp.ImmutableMatrix(
+    return _cached(model, ("phinorms", norm), lambda: sp.ImmutableMatrix(
         [_norm(model.phi_single[i], norm) for i in range(model.N)]))
 
 
@@ -191,8 +193,8 @@ def _beta_fix(model, norm="1", slack=0):
     def fix(p):
         if model.source != "generic":
             return p
-        vals = M.evaluate(_phi_norms(model, norm), model, p)   # exact (small expressions)
-        p.sym[BETA] = max([M.rational_upper(v) for v in vals] + [sp.Rational(1, 100)]) + slack
+        vals = evaluate(_phi_norms(model, norm), model, p)   # exact (small expressions)
+        p.sym[BETA] = max([rational_upper(v) for v in vals] + [sp.Rational(1, 100)]) + slack
         return p
     return fix
 
@@ -205,7 +207,7 @@ def b_Wdot_negative(model, strict=True, beta_form="sgn_of_sum", **_):
     hyps = tuple(model.beta - norm1(model.phi_single[i]) for i in range(model.N)) + (model.alpha,)
 
     def at_rest(rng):
-        p = M.random_point(model, rng)
+        p = random_point(model, rng)
         # agent 2 at distance d from agent 1 (N = 2): s_i = 0
         d = model.potential.d
         for k in range(model.m):
@@ -247,7 +249,7 @@ def b_V_bounded(model, bound_scale=1, **_):
 # Definition defswarm consequences
 # ----------------------------------------------------------------------------
 
-def item4_only_potential(R=M.DEFAULT_R, d=M.DEFAULT_D):
+def item4_only_potential(R=DEFAULT_R, d=DEFAULT_D):
     """A potential meeting items 1, 2, 4 of Definition defswarm as printed whose value
     stays finite as r → R: V(r) = (r − d)²(1/r + 1 − sqrt(1 − r/R))."""
     r = RVAR
@@ -315,7 +317,7 @@ def b_W1dot_eq1(model, with_t=1, **_):
 def b_H_equal(model, **_):
     """∇f_i = σx_i + g_i(t) ⇒ H_i = H_j for all i, j."""
     _need_premise(model)
-    lhs = M.stack(model.hessian[i] - model.hessian[0] for i in range(1, model.N))
+    lhs = stack(model.hessian[i] - model.hessian[0] for i in range(1, model.N))
     return lhs, sp.zeros(lhs.shape[0], lhs.shape[1])
 
 
@@ -354,8 +356,8 @@ def b_rondVij(model, sign=-1, coords="e", **_):
         # evaluate on e_X = (Π ⊗ I_m) X so counterexamples are plain positions
         mean = [sum(model.x[i][k] for i in range(N)) / N for k in range(m)]
         sub = {E[i][k]: model.x[i][k] - mean[k] for i in range(N) for k in range(m)}
-        lhs = [M.tidy(e.xreplace(sub)) for e in lhs]
-        rhs = [M.tidy(e.xreplace(sub)) for e in rhs]
+        lhs = [tidy(e.xreplace(sub)) for e in lhs]
+        rhs = [tidy(e.xreplace(sub)) for e in rhs]
     return sp.ImmutableMatrix(lhs), sp.ImmutableMatrix(rhs)
 
 
@@ -462,7 +464,7 @@ def b_premise(model, **_):
         out += list(H - H1)
         for xs in model.x[i]:
             out += list(sp.diff(H, xs))
-        out += list(sp.diff(H, M.T))
+        out += list(sp.diff(H, T))
     out += [H1[r, c] for r in range(model.m) for c in range(model.m) if r != c]
     out += [H1[k, k] - H1[0, 0] for k in range(model.m)]
     return Built(sp.ImmutableMatrix(out), sp.zeros(len(out), 1),
@@ -487,7 +489,7 @@ def _minor_root_proposal(model):
     a rational root (SymPy solve) of H_i[0, 0]."""
     roots = []
     for i, H in enumerate(model.hessian):
-        e = H[0, 0].xreplace({M.T: 0})
+        e = H[0, 0].xreplace({T: 0})
         e = e.xreplace({s: 0 for row in model.x for s in row if s != model.x[i][0]})
         if e.free_symbols == {model.x[i][0]}:
             try:
@@ -500,12 +502,12 @@ def _minor_root_proposal(model):
         if not roots:
             return None
         i, r = rng.choice(roots)
-        p = M.Point()
+        p = Point()
         for row in model.x:
             for s_ in row:
                 p.sym[s_] = sp.Integer(0)
         p.sym[model.x[i][0]] = r
-        p.sym[M.T] = sp.Integer(0)
+        p.sym[T] = sp.Integer(0)
         return p
     return prop
 
@@ -518,10 +520,8 @@ T1 = "theoremswarm"
 
 
 def claims(ctx):
-    from .engine import claim  # the claim factory lives in engine.py
     out = []
     add = out.append
-    H_GEN = ("as1", "premise", "G0-connected", "defswarm", "gain-single")
 
     add(claim(ctx, "T1.W", T1, "W", "W = ½ ΣᵢΣⱼ V_ij is positive semi-definite (W ≥ 0)",
               ("defswarm",), "single.W_nonneg", {}, downstream=("T1.W.Linf",),

@@ -1,0 +1,124 @@
+"""Canonical form and "reduces to 0" for the proof checks.
+
+"Reduces to 0" (:func:`is_equal`) first compares both sides as Laurent polynomials
+over their atoms (:mod:`verify.theory.proofs.fast`: exact expansion, sgn made odd
+structurally, sgn(−y) → −sgn(y), x·x⁻¹ = 1); if they differ, :func:`canon` (Subs of
+derivatives of V become named functions, sgn made odd, ``expand``) followed by
+``cancel``/``trigsimp`` decides (this path also knows sqrt(P)² = P).  sgn terms are
+otherwise left symbolic.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from .fast import poly_equal
+from .symbols import as_expr, _is_subs_of_derivative, _subs_to_func
+
+
+_SIGN: dict = {}
+
+
+def _canon_sign(e: sp.Expr) -> sp.Expr:
+    hit = _SIGN.get(e)
+    if hit is not None:
+        return hit
+    arg = sp.expand(e.args[0])
+    out = -sp.sign(sp.expand(-arg)) if arg.could_extract_minus_sign() else sp.sign(arg)
+    _SIGN[e] = out
+    return out
+
+
+_CANON: dict = {}
+
+
+def _fix_signs(out):
+    if out.has(sp.sign):
+        signs = {a: _canon_sign(a) for a in out.atoms(sp.sign)}
+        if any(v != k for k, v in signs.items()):
+            out = out.xreplace(signs)
+    return out
+
+
+def tidy(expr):
+    """Subs of derivatives of V become named functions and sgn arguments are made
+    canonical (sgn(−y) → −sgn(y)); no global expansion."""
+    if isinstance(expr, sp.MatrixBase):
+        return sp.ImmutableMatrix(expr.shape[0], expr.shape[1], [tidy(e) for e in expr])
+    out = as_expr(expr)
+    if out.has(sp.Subs):
+        out = out.replace(_is_subs_of_derivative, _subs_to_func)
+    return _fix_signs(out)
+
+
+def canon(expr):
+    """Canonical form used for 'reduces to 0': :func:`tidy`, then ``expand``."""
+    if isinstance(expr, sp.MatrixBase):
+        return sp.ImmutableMatrix(expr.shape[0], expr.shape[1], [canon(e) for e in expr])
+    expr = as_expr(expr)
+    hit = _CANON.get(expr)
+    if hit is not None:
+        return hit
+    out = tidy(expr)
+    out = sp.expand(out)
+    if out.has(sp.sign):
+        out2 = _fix_signs(out)
+        if out2 is not out:
+            out = sp.expand(out2)
+    if len(_CANON) > 200000:   # pragma: no cover - bound the memo
+        _CANON.clear()
+    _CANON[expr] = out
+    return out
+
+
+def is_zero(expr) -> bool:
+    e = canon(expr)
+    if isinstance(e, sp.MatrixBase):
+        return all(_scalar_zero(x) for x in e)
+    return _scalar_zero(e)
+
+
+def is_equal(lhs, rhs, fast_only: bool = False) -> bool:
+    """lhs − rhs reduces to 0 (polynomial view first, then the full canonical form
+    unless ``fast_only``)."""
+    if isinstance(lhs, sp.MatrixBase):
+        if lhs.shape != rhs.shape:
+            return False
+        return all(is_equal(a, b, fast_only) for a, b in zip(lhs, rhs))
+    if _fast_poly_equal(lhs, rhs):
+        return True
+    return False if fast_only else full_equal(lhs, rhs)
+
+
+def _fast_poly_equal(lhs, rhs) -> bool:
+    return poly_equal(as_expr(lhs), as_expr(rhs))
+
+
+def full_equal(lhs, rhs) -> bool:
+    """The slow path: full canonical forms (sqrt kept, so r² = P is used), then cheap
+    rational / trigonometric simplification."""
+    if isinstance(lhs, sp.MatrixBase):
+        return all(full_equal(a, b) for a, b in zip(lhs, rhs))
+    d = canon(lhs) - canon(rhs)
+    return _scalar_zero(d) or is_zero(d)
+
+
+def _scalar_zero(e: sp.Expr) -> bool:
+    """0 structurally, or after cheap rational / trigonometric simplification (sgn,
+    |·|, max terms stay symbolic: only tiny such expressions are simplified)."""
+    if e == 0:
+        return True
+    ops = sp.count_ops(e)
+    if e.has(sp.sign, sp.Abs, sp.Max, sp.Min):
+        return ops < 30 and sp.simplify(e) == 0
+    if e.has(sp.Subs) or ops > 1500:
+        return False
+    try:
+        c = sp.cancel(sp.together(e))
+        if c == 0:
+            return True
+        if c.has(sp.sin, sp.cos, sp.tan, sp.exp, sp.sinh, sp.cosh, sp.tanh) and ops < 600:
+            return canon(sp.trigsimp(c)) == 0
+    except (sp.PolynomialError, TypeError):  # pragma: no cover
+        return False
+    return False

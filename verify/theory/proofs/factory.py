@@ -1,0 +1,79 @@
+"""The claim factory: run one step's checker and turn its result into a
+:class:`~verify.theory.proofs.claims.Claim`, recording for every claim the variant
+where its checker must pass and the one where it must fail (:data:`TESTS`, used by
+tests/test_proofs.py).  The per-theorem claim lists (:mod:`.single`, :mod:`.double`,
+:mod:`.remarks`) and the hypotheses in :mod:`.engine` are built with it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .checks import Ctx, run_check, try_corrections
+from .claims import ASSUMED, REFUTED, CheckResult, Claim
+
+# ---------------------------------------------------------------------------
+# test metadata: for every claim, the variant where its checker must pass and the
+# one where it must fail (used by tests/test_proofs.py)
+# ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TestSpec:
+    builder: str
+    passing: tuple
+    failing: tuple
+    cases: tuple          # generic (N, m) cases for the pass / fail runs
+    spec_only: bool = False
+
+
+TESTS: dict[str, TestSpec] = {}
+DEFAULT_TEST_CASES = ((2, 1), (3, 1))
+
+_GENERIC_CTX: Ctx | None = None
+
+
+def generic_ctx() -> Ctx:
+    global _GENERIC_CTX
+    if _GENERIC_CTX is None:
+        _GENERIC_CTX = Ctx()
+    return _GENERIC_CTX
+
+
+def claim(ctx: Ctx, cid: str, theorem: str, step: str, text: str, hyps: tuple, bname: str,
+          variant: dict, downstream=(), fail=None, pass_=None, corrections=None,
+          fail_cases=None, generic_note: str = "", generic_only: bool = False,
+          assumed: bool = False, spec_only: bool = False) -> Claim:
+    """Run one checker and turn its result into a :class:`Claim`."""
+    use = generic_ctx() if (generic_only and not ctx.generic) else ctx
+    res = run_check(use, bname, variant)
+    TESTS[cid] = TestSpec(bname, tuple(sorted((pass_ if pass_ is not None else variant).items())),
+                          tuple(sorted((fail if fail is not None else variant).items())),
+                          tuple(fail_cases or DEFAULT_TEST_CASES), spec_only)
+    evidence = res.evidence
+    if generic_only and not ctx.generic:
+        evidence += " (a statement about a class of functions: checked generically, it does " \
+                    "not depend on the spec)"
+    if generic_note and ctx.generic:
+        evidence += f"; {generic_note}"
+    verdict = res.verdict
+    if assumed and ctx.generic and verdict != REFUTED:
+        verdict = ASSUMED
+        evidence = f"hypothesis of the theorem (assumed); the generic model meets it: {evidence}"
+    corr = None
+    if res.verdict == REFUTED and corrections:
+        corr = try_corrections(use, bname, corrections)
+    return Claim(theorem, step, text, tuple(hyps), verdict, evidence, corr, tuple(downstream),
+                 id=cid, counterexample=res.counterexample, checker=bname)
+
+
+def assumed_claim(cid, theorem, step, text, why) -> Claim:
+    return Claim(theorem, step, text, (), ASSUMED, why, None, (), id=cid)
+
+
+def custom_claim(cid, theorem, step, text, res: CheckResult, downstream=(), generic=True,
+                 spec_test=None) -> Claim:
+    verdict = ASSUMED if generic and res.verdict != REFUTED else res.verdict
+    ev = ("hypothesis of the theorem (assumed)" + (f"; {res.evidence}" if res.evidence else "")
+          if verdict == ASSUMED else res.evidence)
+    return Claim(theorem, step, text, (), verdict, ev, None, tuple(downstream), id=cid,
+                 counterexample=res.counterexample, checker=spec_test or "")
