@@ -214,7 +214,7 @@ def test_failed_runs_are_recorded_not_raised(tiny_spec, tmp_path, monkeypatch):
             raise RuntimeError("injected failure")
         return real(ctx, alpha, beta, seed)
 
-    monkeypatch.setattr(sweep.engine, "simulate_one", flaky)   # in-process worker (processes=False)
+    monkeypatch.setattr(sweep.runner, "simulate_one", flaky)   # in-process worker (processes=False)
     out = tmp_path / "fail"
     # beta = 400 at dt = 0.02: each sgn step jumps 8 > R, the initial edges break
     axes = sweep.parse_grid("beta=2:400:2")
