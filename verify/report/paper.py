@@ -8,6 +8,7 @@ from symbolic.spec import load_spec
 from verify.sim.pipeline import run_spec, stderr_log, with_overrides
 from verify.report.plots import plot_result
 from verify.report.markdown import findings_text, run_section, summary_table
+from verify.theory.check_report import check_report_markdown
 
 EXAMPLES = (
     ("paper_single.toml", "Example 1 — single integrator, Eq. (costfunc1), algorithm Eq. (usingleswarm)"),
@@ -21,15 +22,6 @@ def example_path(name: str) -> Path:
     if here.is_file():
         return here
     raise FileNotFoundError(f"example spec {name} not found (expected at {here})")
-
-
-def extra_sections(result) -> str:
-    """Proof-check and gain report for one example (empty until available)."""
-    try:
-        from verify.theory.check_report import check_report_markdown
-    except ImportError:
-        return ""
-    return check_report_markdown(result.derivation, result)
 
 
 def run_paper(out: Path, quick: bool = False, force: bool = False) -> int:
@@ -57,7 +49,7 @@ def _run_paper(out: Path, quick: bool) -> list:
             problem = with_overrides(problem, t_end=2.0, dt=1e-3)
         r = plot_result(run_spec(problem, out / problem.name, label=problem.name, log=stderr_log))
         results.append(r)
-        sections.append(run_section(r, out, title, extra_sections(r)))
+        sections.append(run_section(r, out, title, check_report_markdown(r.derivation, r)))
     head = ["# tvswarm: reproduction of Section V",
             "Both examples of Rahili, Ren & Ghapani, *Distributed Convex Optimization of "
             "Time-Varying Cost Functions with Swarm Tracking Behavior for Continuous-time "

@@ -74,7 +74,6 @@ def _as_built(b) -> Built:
 
 GENERIC_CASES = tuple((N, m) for N in (2, 3, 4) for m in (1, 2))
 MAX_USER_N = 8
-MAX_USER_M = 3
 
 
 class Ctx:

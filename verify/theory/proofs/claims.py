@@ -35,9 +35,6 @@ ASSUMED = "assumed"
 NOT_APPLICABLE = "not applicable"
 VERDICTS = (PROVED, REFUTED, NUMERICAL, ASSUMED, NOT_APPLICABLE)
 
-THEOREMS = ("theoremswarm", "theoremswarmdouble", "remark-after-theoremswarm",
-            "Remarkboundsingle", "Remarksingle2", "remark-after-theoremswarmdouble")
-
 
 @dataclass(frozen=True)
 class Counterexample(TextAsMarkdown):

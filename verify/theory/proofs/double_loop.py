@@ -80,10 +80,6 @@ def eV(model):
                                                              * model.Vel()))
 
 
-def Dk(G, m, kron_=True):
-    return kron(G.D, sp.eye(m)) if kron_ else G.D
-
-
 def _beta_term(model, G, vec, kron_=True):
     D = G.D
     if not kron_:

@@ -26,7 +26,6 @@ from .symbols import _is_subs_of_derivative, _subs_to_func
 _GEN: dict = {}       # atom -> generator index
 _POLY: dict = {}      # node -> polynomial
 _ATOM: dict = {}      # node -> canonical atom (or (sign, atom) for sgn)
-ONE = ((),)
 
 
 def _gen(atom) -> int:
