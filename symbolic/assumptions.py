@@ -21,6 +21,7 @@ import numpy as np
 import sympy as sp
 
 from .derive import Derivation
+from .intervals import Box, gershgorin_lower, maximize
 from .reporting import TextAsMarkdown
 
 N_SAMPLES = 200
@@ -136,10 +137,6 @@ def _fmt_point(syms, p) -> str:
 
 
 def _certified_lambda_min(der: Derivation, H) -> float | None:
-    try:
-        from .intervals import Box, gershgorin_lower
-    except ImportError:  # pragma: no cover - the interval module ships with tvswarm
-        return None
     bounds = _region(der)
     box = Box(tuple(bounds), tuple(bounds.values()))
     try:
@@ -211,10 +208,6 @@ def _g_bounded(der: Derivation, i: int, g: sp.ImmutableMatrix) -> Verdict:
 
 
 def _certified_sup_abs(expr, t, T) -> float | None:
-    try:
-        from .intervals import Box, maximize
-    except ImportError:  # pragma: no cover
-        return None
     try:
         res = maximize(list(expr), Box((t,), ((0.0, T),)), tol=1e-3, max_boxes=4000,
                        combine="max_abs")
