@@ -1,0 +1,269 @@
+"""One compiled controller, callable from Python (in the spirit of CasADi's ``external``).
+
+    from codegen.compiled import CompiledController
+    ctrl = CompiledController(derivation, "casadi")     # or "sympy"
+    ctrl.phi(1, 0.5, [0.1, 0.2], [0.0, 0.0])            # NAME_phi through ctypes
+
+The C of ``derivation`` is generated (:func:`codegen.emit.generate`) and compiled once
+into a shared library with :data:`codegen.toolchain.STRICT_CFLAGS` and
+:func:`codegen.toolchain.compiler`.  Builds are content addressed: the key is a SHA-256
+of the generated sources, the backend, the compiler command and the flags.  A key
+already loaded in this process returns the loaded library; one on disk (``build_dir``)
+is loaded without compiling.  Generated files and libraries are written under a
+temporary name and moved into place with ``os.replace``, so concurrent builders
+(processes, threads) never see half-written files.
+
+The methods (``grad``, ``hessian``, ``phi``, ``S``, ``potential``, ``potential_grad``,
+``control``) and their validation are those of :class:`symbolic.numeric.ControllerTerms`
+(the same calls as :class:`symbolic.numeric.NumericTerms`); each calls ``NAME_<method>``
+of the generated header.  :meth:`CompiledController.from_library` binds the same API in
+a library that already contains the controller (e.g. the simulation harness, which
+links sim.c with the generated C).
+"""
+
+from __future__ import annotations
+
+import ctypes as C
+import hashlib
+import os
+import re
+import shlex
+import shutil
+import subprocess
+import tempfile
+import threading
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Sequence
+
+import numpy as np
+
+from codegen import CodegenError
+from codegen.emit import generate
+from codegen.toolchain import STRICT_CFLAGS, compiler
+from symbolic.derive import Derivation
+from symbolic.numeric import ControllerTerms
+from symbolic.spec import Problem
+
+_D, _I = C.c_double, C.c_int
+_PD, _PI = C.POINTER(C.c_double), C.POINTER(C.c_int)
+#: ctypes signatures of the C API (argtypes, restype), NAME_ prefix left out
+SIGNATURES: dict[str, tuple[list, object]] = {
+    "grad": ([_I, _D, _PD, _PD], None),
+    "hessian": ([_I, _D, _PD, _PD], None),
+    "phi": ([_I, _D, _PD, _PD, _PD], None),
+    "S": ([_I, _D, _PD, _PD, _PD], None),
+    "potential": ([_PD, _I], _D),
+    "potential_grad": ([_PD, _I, _PD], None),
+    "control": ([_I, _D, _PD, _PD, _I, _PD, _PD, _PI, _PD], None),
+}
+#: outputs are pre-filled with this value, so an element the C does not write shows
+OUTPUT_FILL = 12345.0
+
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+_LOCK = threading.RLock()
+_LOADED: dict[str, C.CDLL] = {}
+
+
+class CompileError(CodegenError):
+    """The compiler failed (or is missing); ``command`` and ``stderr`` say why."""
+
+    def __init__(self, message: str, command: Sequence[str] = (), stderr: str = ""):
+        super().__init__(message)
+        self.command = list(command)
+        self.stderr = stderr
+
+
+@dataclass(frozen=True)
+class GeneratedSources:
+    """The generated C of one controller in a content-addressed folder."""
+
+    folder: Path      # holds NAME.h, NAME.c (and the backend's other files)
+    name: str
+    backend: str
+    digest: str       # SHA-256 of the backend and of every file's name and bytes
+
+
+def default_build_dir() -> Path:
+    """``$TVSWARM_BUILD_CACHE/compiled`` if set, else a per-user folder in the temp dir."""
+    env = os.environ.get("TVSWARM_BUILD_CACHE")
+    if env:
+        return Path(env) / "compiled"
+    uid = os.getuid() if hasattr(os, "getuid") else "user"
+    return Path(tempfile.gettempdir()) / f"tvswarm-{uid}" / "compiled"
+
+
+def generated_sources(derivation: Derivation, backend: str = "sympy",
+                      root: str | Path | None = None) -> GeneratedSources:
+    """Generate the C of ``derivation`` and move it to ``root/src/NAME-BACKEND-DIGEST``
+    (kept if that folder already exists: same digest, same bytes)."""
+    if not isinstance(derivation, Derivation):
+        raise TypeError(f"derivation: expected a symbolic.derive.Derivation, got "
+                        f"{type(derivation).__name__}")
+    name = derivation.problem.name
+    if not _IDENT.match(name):
+        raise ValueError(f"name must be a C identifier (the generated prefix), got {name!r}")
+    root = Path(root) if root is not None else default_build_dir()
+    src_root = root / "src"
+    src_root.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{name}-", dir=src_root))
+    try:
+        generate(derivation, tmp, backend=backend)
+        digest = hashlib.sha256(backend.encode())
+        for f in sorted(p for p in tmp.iterdir() if p.is_file()):
+            digest.update(b"\0" + f.name.encode() + b"\0" + f.read_bytes())
+        hexd = digest.hexdigest()
+        folder = src_root / f"{name}-{backend}-{hexd[:20]}"
+        if not folder.is_dir():
+            try:
+                os.replace(tmp, folder)
+            except OSError:          # another builder moved the same sources first
+                pass
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    return GeneratedSources(folder, name, backend, hexd)
+
+
+def compile_command(sources: GeneratedSources, out: Path,
+                    cflags: Sequence[str] = STRICT_CFLAGS) -> list[str]:
+    return [*compiler(), *cflags, "-fPIC", "-shared", f"-I{sources.folder}",
+            str(sources.folder / f"{sources.name}.c"), "-o", str(out), "-lm"]
+
+
+def build_library(sources: GeneratedSources, build_dir: str | Path | None = None,
+                  cflags: Sequence[str] = STRICT_CFLAGS) -> Path:
+    """Compile (or reuse) ``build_dir/libNAME-KEY.so``; KEY hashes the sources' digest,
+    the compiler command and the flags."""
+    build_dir = Path(build_dir) if build_dir is not None else default_build_dir()
+    key = _library_key(sources, cflags)
+    out = build_dir / f"lib{sources.name}-{key[:20]}.so"
+    if out.is_file():
+        return out
+    build_dir.mkdir(parents=True, exist_ok=True)
+    tmp = build_dir / f".{out.name}.{os.getpid()}.{threading.get_ident()}.tmp"
+    cmd = compile_command(sources, tmp, cflags)
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+    except FileNotFoundError as exc:
+        raise CompileError(f"C compiler {cmd[0]!r} not found (set $CC)", cmd) from exc
+    if proc.returncode != 0 or proc.stderr.strip():
+        tmp.unlink(missing_ok=True)
+        raise CompileError(f"compiling the generated controller {sources.name!r} "
+                           f"({sources.backend}) failed (exit {proc.returncode}):\n"
+                           f"$ {shlex.join(cmd)}\n{proc.stderr.strip()}", cmd, proc.stderr)
+    os.replace(tmp, out)
+    return out
+
+
+def _library_key(sources: GeneratedSources, cflags: Sequence[str]) -> str:
+    cmd = compile_command(sources, Path("OUT"), cflags)
+    cmd = [c for c in cmd if not c.startswith("-I") and c != str(sources.folder /
+                                                                   f"{sources.name}.c")]
+    return hashlib.sha256("\0".join([sources.digest, *cmd]).encode()).hexdigest()
+
+
+def _load(path: Path) -> C.CDLL:
+    key = str(Path(path).resolve())
+    with _LOCK:
+        lib = _LOADED.get(key)
+        if lib is None:
+            lib = _LOADED[key] = C.CDLL(key)
+        return lib
+
+
+class CompiledController(ControllerTerms):
+    """The generated C API of one controller, bound with ctypes (module docstring)."""
+
+    def __init__(self, derivation: Derivation, backend: str = "sympy", *,
+                 build_dir: str | Path | None = None,
+                 cflags: Sequence[str] = STRICT_CFLAGS):
+        root = Path(build_dir) if build_dir is not None else default_build_dir()
+        with _LOCK:
+            sources = generated_sources(derivation, backend, root)
+            path = build_library(sources, root, cflags)
+        self._bind(_load(path), derivation.problem, backend)
+        self.sources = sources
+        self.library_path = path
+
+    @classmethod
+    def from_library(cls, library: C.CDLL | str | Path, problem: Problem | Derivation,
+                     backend: str = "sympy") -> "CompiledController":
+        """Bind the API in a library that already holds the controller of ``problem``
+        (e.g. a loaded simulation harness, ``Harness.lib``)."""
+        if isinstance(problem, Derivation):
+            problem = problem.problem
+        if not isinstance(problem, Problem):
+            raise TypeError(f"problem: expected a Problem or Derivation, got "
+                            f"{type(problem).__name__}")
+        self = cls.__new__(cls)
+        lib = library if isinstance(library, C.CDLL) else _load(Path(library))
+        self._bind(lib, problem, backend)
+        self.sources = None
+        self.library_path = Path(lib._name) if getattr(lib, "_name", None) else None
+        return self
+
+    def _bind(self, lib: C.CDLL, problem: Problem, backend: str) -> None:
+        self.problem = problem
+        self.backend = backend
+        self.name = problem.name
+        self.lib = lib
+        self._c = {}
+        for k, (args, res) in SIGNATURES.items():
+            try:
+                fn = getattr(lib, f"{self.name}_{k}")
+            except AttributeError:
+                raise CodegenError(f"library {getattr(lib, '_name', lib)} has no "
+                                   f"{self.name}_{k} (not a controller of "
+                                   f"{self.name!r}?)") from None
+            fn.argtypes, fn.restype = args, res
+            self._c[k] = fn
+
+    def __repr__(self) -> str:
+        return (f"CompiledController({self.name!r}, backend={self.backend!r}, "
+                f"library={str(self.library_path)!r})")
+
+    # -- evaluation (points validated by ControllerTerms) ------------------------------
+    @staticmethod
+    def _ptr(a: np.ndarray | None):
+        return None if a is None else a.ctypes.data_as(_PD)
+
+    def _agent(self, kind, i, t, x, v):
+        m = self.m
+        size = m * m if kind == "hessian" else m
+        batch = t.shape
+        out = np.full((*batch, size), OUTPUT_FILL)
+        fn = self._c[kind]
+        for idx in np.ndindex(*batch):
+            xi = np.ascontiguousarray(x[idx])
+            o = out[idx]
+            if kind in ("grad", "hessian"):
+                fn(i, float(t[idx]), self._ptr(xi), self._ptr(o))
+            else:
+                vi = None if v is None else np.ascontiguousarray(v[idx])
+                fn(i, float(t[idx]), self._ptr(xi), self._ptr(vi), self._ptr(o))
+        return out.reshape(*batch, m, m) if kind == "hessian" else out
+
+    def _potential(self, rel, initial):
+        batch = rel.shape[:-1]
+        out = np.empty(batch)
+        for idx in np.ndindex(*batch):
+            out[idx] = self._c["potential"](self._ptr(np.ascontiguousarray(rel[idx])),
+                                            int(initial))
+        return out
+
+    def _potential_grad(self, rel, initial):
+        batch = rel.shape[:-1]
+        out = np.full((*batch, self.m), OUTPUT_FILL)
+        for idx in np.ndindex(*batch):
+            self._c["potential_grad"](self._ptr(np.ascontiguousarray(rel[idx])),
+                                      int(initial), self._ptr(out[idx]))
+        return out
+
+    def _control(self, i, t, x, v, n, rx, rv, flags):
+        out = np.full(self.m, OUTPUT_FILL)
+        ini = (C.c_int * n)(*[int(b) for b in flags]) if n else None
+        self._c["control"](i, t, self._ptr(np.ascontiguousarray(x)),
+                           self._ptr(None if v is None else np.ascontiguousarray(v)), n,
+                           self._ptr(rx), self._ptr(rv), ini, self._ptr(out))
+        return out

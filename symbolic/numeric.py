@@ -1,0 +1,341 @@
+"""The controller terms as NumPy functions, and the call interface they share with the
+compiled C (:class:`codegen.compiled.CompiledController`).
+
+    from symbolic.numeric import NumericTerms
+    terms = NumericTerms.of(derivation)          # memoised per Derivation object
+    terms.phi(1, 0.5, [0.1, 0.2], [0.0, 0.0])    # -> array of shape (m,)
+
+:class:`ControllerTerms` is the interface, in the spirit of CasADi's ``Function`` and
+``external``: the symbolic terms evaluated numerically and the generated C answer the
+same calls, so a differential test is one loop over implementations.  Its methods
+mirror the C API of the generated header (agent index i 1-based, as in the paper):
+
+* ``grad(i, t, x)``                  ∇f_i(x, t), shape (..., m)
+* ``hessian(i, t, x)``               H_i(x, t), shape (..., m, m)
+* ``phi(i, t, x, v)``                φ_i (after Eq. usingleswarm / Eq. uswarm); v is
+  unused (may be None) for the single integrator
+* ``S(i, t, x, v)``                  S_i (double integrator; zeros for the single one,
+  as in C)
+* ``potential(rel, initial)``        V_ij at r = ‖rel‖, rel = x_i − x_j, shape (...)
+* ``potential_grad(rel, initial)``   ∂V_ij/∂x_i, shape (..., m)
+* ``control(i, t, x, v, rel_x, rel_v, initial)``  u_i of Eq. (usingleswarm) /
+  Eq. (uswarm) from the n neighbour rows rel_x (n, m), rel_v (n, m) and the n flags
+  ``initial``; one point.
+
+Arguments are validated where they are called (agent index an integer in 1..N, vectors
+of the right length) and raise ``ValueError`` naming the argument.  Values may be
+non-finite: both implementations propagate NaN and ±inf rather than raising.  Points
+may carry leading batch axes (x of shape (..., m), t broadcastable to x.shape[:-1]),
+except for ``control``.  ``view.unchecked`` skips the range check of the agent index
+(the C returns NaN outside 1..N; tests of that use it).
+
+:class:`NumericTerms` evaluates the SymPy derivation in double precision: each term is
+lambdified to NumPy once, on first use (the LDLᵀ straight-line programs of
+:mod:`symbolic.program` step by step), and agents sharing a cost template share the
+function.  The 30-digit reference is :func:`symbolic.evaluate.evaluate_agent`.
+"""
+
+from __future__ import annotations
+
+import numbers
+import weakref
+from typing import Callable
+
+import numpy as np
+import sympy as sp
+
+from .derive import Derivation
+from .spec import Problem
+
+#: the methods every implementation of :class:`ControllerTerms` answers
+METHODS: tuple[str, ...] = ("grad", "hessian", "phi", "S", "potential", "potential_grad",
+                            "control")
+
+
+def sgn(a):
+    """Componentwise sign with sgn(0) = 0 and, as in the generated C, sgn(NaN) = 0."""
+    a = np.asarray(a, dtype=float)
+    return (a > 0).astype(float) - (a < 0).astype(float)
+
+
+class ControllerTerms:
+    """The call interface of a controller's terms (module docstring): validation and
+    batching here, evaluation in the subclass's ``_agent``, ``_potential``,
+    ``_potential_grad`` (each on one validated point or batch)."""
+
+    problem: Problem
+    check_index: bool = True
+
+    # -- set by subclasses -------------------------------------------------------
+    def _agent(self, kind: str, i: int, t: np.ndarray, x: np.ndarray,
+               v: np.ndarray | None) -> np.ndarray:
+        raise NotImplementedError
+
+    def _potential(self, rel: np.ndarray, initial: bool) -> np.ndarray:
+        raise NotImplementedError
+
+    def _potential_grad(self, rel: np.ndarray, initial: bool) -> np.ndarray:
+        raise NotImplementedError
+
+    # -- shape of the problem ----------------------------------------------------
+    @property
+    def N(self) -> int:
+        return self.problem.N
+
+    @property
+    def m(self) -> int:
+        return self.problem.m
+
+    @property
+    def dynamics(self) -> str:
+        return self.problem.dynamics
+
+    @property
+    def unchecked(self) -> "ControllerTerms":
+        """The same object with the agent index passed through unchecked (it must still
+        be an integer); outside 1..N the C API answers NaN."""
+        view = object.__new__(type(self))
+        view.__dict__.update(self.__dict__)
+        view.check_index = False
+        return view
+
+    # -- validation --------------------------------------------------------------
+    def _index(self, i) -> int:
+        if isinstance(i, bool) or not isinstance(i, numbers.Integral):
+            raise ValueError(f"i: the agent index must be an integer, got {i!r}")
+        i = int(i)
+        if self.check_index and not 1 <= i <= self.N:
+            raise ValueError(f"i: the agent index must be in 1..{self.N} (1-based, as in "
+                             f"the paper), got {i}")
+        if not -2 ** 31 <= i < 2 ** 31:
+            raise ValueError(f"i: {i} does not fit a C int")
+        return i
+
+    def _vector(self, name: str, a, allow_none: bool = False) -> np.ndarray | None:
+        if a is None:
+            if allow_none:
+                return None
+            raise ValueError(f"{name}: required for the {self.dynamics} integrator")
+        arr = np.asarray(a, dtype=float)
+        if arr.ndim == 0 or arr.shape[-1] != self.m:
+            raise ValueError(f"{name}: expected shape (..., {self.m}) "
+                             f"({', '.join(self.problem.state)}), got {np.shape(a)}")
+        return arr
+
+    def _point(self, t, x, v=None, use_v: bool = False):
+        x = self._vector("x", x)
+        if use_v:
+            v = self._vector("v", v, allow_none=self.dynamics == "single")
+        t = np.asarray(t, dtype=float)
+        try:
+            batch = np.broadcast_shapes(x.shape[:-1], t.shape,
+                                        () if v is None else v.shape[:-1])
+        except ValueError:
+            raise ValueError(f"t, x, v: batch shapes {t.shape}, {x.shape[:-1]}"
+                             f"{'' if v is None else ', ' + str(v.shape[:-1])} do not "
+                             f"broadcast") from None
+        x = np.broadcast_to(x, (*batch, self.m))
+        t = np.broadcast_to(t, batch)
+        if v is not None:
+            v = np.broadcast_to(v, (*batch, self.m))
+        return t, x, v
+
+    @staticmethod
+    def _flag(name: str, initial) -> bool:
+        if isinstance(initial, (bool, np.bool_)) or (
+                isinstance(initial, numbers.Integral) and int(initial) in (0, 1)):
+            return bool(initial)
+        raise ValueError(f"{name}: expected a bool (pair were neighbours at t = 0), "
+                         f"got {initial!r}")
+
+    # -- the API -----------------------------------------------------------------
+    def grad(self, i, t, x) -> np.ndarray:
+        """∇f_i(x, t), shape (..., m)."""
+        i = self._index(i)
+        t, x, _ = self._point(t, x)
+        return self._agent("grad", i, t, x, None)
+
+    def hessian(self, i, t, x) -> np.ndarray:
+        """H_i(x, t), shape (..., m, m)."""
+        i = self._index(i)
+        t, x, _ = self._point(t, x)
+        return self._agent("hessian", i, t, x, None)
+
+    def phi(self, i, t, x, v=None) -> np.ndarray:
+        """φ_i of Eq. (usingleswarm) / Eq. (uswarm), shape (..., m)."""
+        i = self._index(i)
+        t, x, v = self._point(t, x, v, use_v=True)
+        return self._agent("phi", i, t, x, v)
+
+    def S(self, i, t, x, v=None) -> np.ndarray:
+        """S_i (proof of Theorem theoremswarmdouble); zeros for the single integrator."""
+        i = self._index(i)
+        t, x, v = self._point(t, x, v, use_v=True)
+        return self._agent("S", i, t, x, v)
+
+    def potential(self, rel, initial):
+        """V_ij at r = ‖rel‖ (a float for one point, else shape (...))."""
+        rel = self._vector("rel", rel)
+        out = self._potential(rel, self._flag("initial", initial))
+        return float(out) if np.ndim(out) == 0 else out
+
+    def potential_grad(self, rel, initial) -> np.ndarray:
+        """∂V_ij/∂x_i = V'(r) rel / r, shape (..., m)."""
+        rel = self._vector("rel", rel)
+        return self._potential_grad(rel, self._flag("initial", initial))
+
+    def _neighbours(self, rel_x, rel_v, initial):
+        n = 0 if initial is None else len(initial)
+        flags = [self._flag(f"initial[{k}]", b) for k, b in enumerate(initial or ())]
+
+        def rows(name, a, allow_none):
+            if a is None or (n == 0 and np.size(a) == 0):
+                if n == 0 or allow_none:
+                    return None
+                raise ValueError(f"{name}: {n} rows required (initial has {n} entries)")
+            arr = np.asarray(a, dtype=float).reshape(-1, self.m) if np.size(a) else \
+                np.zeros((0, self.m))
+            if np.shape(a)[-1:] != (self.m,) or arr.shape[0] != n:
+                raise ValueError(f"{name}: expected shape ({n}, {self.m}) (one row per "
+                                 f"entry of initial), got {np.shape(a)}")
+            return np.ascontiguousarray(arr)
+
+        rx = rows("rel_x", rel_x, False)
+        rv = rows("rel_v", rel_v, self.dynamics == "single")
+        return n, rx, rv, flags
+
+    def control(self, i, t, x, v, rel_x, rel_v, initial) -> np.ndarray:
+        """u_i of Eq. (usingleswarm) (single: v and rel_v unused, may be None) or
+        Eq. (uswarm), for the neighbours given as rows (n = len(initial), n = 0 with
+        None or empty rows); shape (m,)."""
+        i = self._index(i)
+        x = self._vector("x", x)
+        v = self._vector("v", v, allow_none=self.dynamics == "single")
+        if x.ndim != 1 or (v is not None and v.ndim != 1) or np.ndim(t) != 0:
+            raise ValueError("control: one point (t a number, x and v of shape "
+                             f"({self.m},)), got shapes {np.shape(t)}, {x.shape}, "
+                             f"{None if v is None else v.shape}")
+        n, rx, rv, flags = self._neighbours(rel_x, rel_v, initial)
+        return self._control(i, float(t), x, v, n, rx, rv, flags)
+
+    def _control(self, i, t, x, v, n, rx, rv, flags) -> np.ndarray:
+        """Eq. (usingleswarm) / Eq. (uswarm) assembled from this object's terms."""
+        g = self.problem.gains
+        phi = self._agent("phi", i, np.asarray(t), x, v)
+        s = np.zeros(self.m)
+        for k in range(n):
+            s = s + self._potential_grad(rx[k], flags[k])
+        with np.errstate(all="ignore"):
+            if self.dynamics == "single":
+                return -g.alpha * s - g.beta * sgn(s) + phi
+            w = rv.sum(axis=0) if n else np.zeros(self.m)
+            z = sgn(rv).sum(axis=0) if n else np.zeros(self.m)
+            return -s - g.alpha * w - g.beta * z + phi
+
+
+_MEMO: dict[int, "NumericTerms"] = {}
+
+
+class NumericTerms(ControllerTerms):
+    """The SymPy derivation evaluated with NumPy (lambdified once per term, lazily)."""
+
+    def __init__(self, derivation: Derivation):
+        if not isinstance(derivation, Derivation):
+            raise TypeError(f"derivation: expected a symbolic.derive.Derivation, got "
+                            f"{type(derivation).__name__}")
+        self.derivation = derivation
+        self.problem = derivation.problem
+        self._fns: dict = {}
+
+    @classmethod
+    def of(cls, derivation: Derivation) -> "NumericTerms":
+        """The terms of ``derivation``, memoised for as long as that object lives (so
+        repeated metrics of one derivation lambdify once)."""
+        key = id(derivation)
+        terms = _MEMO.get(key)
+        if terms is None or terms.derivation is not derivation:
+            terms = _MEMO[key] = cls(derivation)
+            weakref.finalize(derivation, _MEMO.pop, key, None)
+        return terms
+
+    # -- lambdified functions, one per (kind, term object) -------------------------
+    def _fn(self, kind: str, obj, build: Callable[[], Callable]) -> Callable:
+        key = (kind, id(obj))
+        f = self._fns.get(key)
+        if f is None:
+            f = self._fns[key] = build()
+        return f
+
+    def _agent_fn(self, kind: str, i: int) -> Callable:
+        a = self.derivation.agent(i)
+        sy = self.derivation.symbols
+        if kind in ("grad", "hessian"):
+            mat = getattr(a, kind)
+            return self._fn(kind, mat, lambda: sp.lambdify((*sy.x, sy.t), mat.tolist(), "numpy"))
+        prog = a.phi(self.dynamics) if kind == "phi" else a.S
+        return self._fn("program", prog, lambda: prog.lambdify((*sy.x, *sy.v, sy.t)))
+
+    def _agent(self, kind, i, t, x, v):
+        batch = t.shape
+        if not 1 <= i <= self.N:          # unchecked view: as the C API does
+            shape = (*batch, self.m, self.m) if kind == "hessian" else (*batch, self.m)
+            return np.full(shape, np.nan)
+        if kind == "S" and self.dynamics == "single":
+            return np.zeros((*batch, self.m))
+        f = self._agent_fn(kind, i)
+        xs = [x[..., k] for k in range(self.m)]
+        with np.errstate(all="ignore"):
+            if kind in ("grad", "hessian"):
+                rows = f(*xs, t)
+            else:
+                vs = [np.zeros(batch)] * self.m if v is None else [v[..., k] for k in range(self.m)]
+                rows = f(*xs, *vs, t)
+        out = np.array([[np.broadcast_to(np.asarray(e, dtype=float), batch) for e in row]
+                        for row in rows])            # (m, cols, *batch)
+        out = np.moveaxis(out, (0, 1), (-2, -1))     # (*batch, m, cols)
+        return out if kind == "hessian" else out[..., 0]
+
+    def _potential_grad(self, rel, initial):
+        pt = self.derivation.potential
+        f = self._fn(f"dV{int(initial)}", pt,
+                     lambda: sp.lambdify(pt.rel, pt.grad(initial).tolist(), "numpy"))
+        batch = rel.shape[:-1]
+        with np.errstate(all="ignore"):
+            rows = f(*[rel[..., k] for k in range(self.m)])
+        return np.stack([np.broadcast_to(np.asarray(r[0], dtype=float), batch) for r in rows],
+                        axis=-1)
+
+    def _potential(self, rel, initial):
+        with np.errstate(all="ignore"):
+            r = np.sqrt(np.sum(rel * rel, axis=-1))
+        return self.potential_r(r, initial)
+
+    def potential_r(self, r, initial: bool, derivative: int = 0) -> np.ndarray:
+        """V(r), V'(r) or V''(r) (``derivative`` 0, 1, 2) of an initial / other pair,
+        elementwise on r (the other pairs' V' and V'' are 0 for r >= R)."""
+        initial = self._flag("initial", initial)
+        if derivative not in (0, 1, 2):
+            raise ValueError(f"derivative: must be 0, 1 or 2, got {derivative!r}")
+        pt = self.derivation.potential
+
+        def build():
+            if derivative == 0:
+                expr = pt.value(initial)
+            else:
+                dv = pt.dV_initial if initial else pt.dV_other
+                if derivative == 2:
+                    dv = sp.diff(dv, pt.r)
+                expr = dv if initial else sp.Piecewise((dv, pt.r < pt.R), (0, True))
+            return sp.lambdify(pt.r, _float_constants(expr), "numpy")
+
+        f = self._fn(f"V{derivative}{int(initial)}", pt, build)
+        r = np.asarray(r, dtype=float)
+        with np.errstate(all="ignore"):
+            return np.broadcast_to(np.asarray(f(r), dtype=float), r.shape).copy()
+
+
+def _float_constants(expr: sp.Expr) -> sp.Expr:
+    """Constant subexpressions such as log(10**30) as 30-digit Floats: NumPy cannot
+    take the log of an integer beyond 64 bits."""
+    return expr.replace(lambda e: e.is_number and not e.is_Atom,
+                        lambda e: sp.Float(sp.N(e, 30), 30))
