@@ -24,12 +24,12 @@ import numpy as np
 
 from bench import specs
 from symbolic.derive import derive
+from symbolic.numeric import NumericTerms
 from symbolic.spec import parse_spec
 from verify.sim.harness.loader import load_harness, simulate
 from verify.sim.initial import initial_state
 from verify.sim.pipeline import generate_and_build
 from verify.sim.reference import simulate_reference
-from verify.sim.reference_terms import reference_terms
 
 SCALING_SPEC = '''name = "scale{N}"
 dynamics = "single"
@@ -56,7 +56,7 @@ def c_vs_reference(work: Path, steps: int) -> dict:
     dt = 1e-4
     T = steps * dt
     c = simulate(lib, x0, None, T, dt, steps, "euler")
-    ref = reference_terms(der)
+    ref = NumericTerms(der)
     start = time.perf_counter()
     ref_steps = max(50, steps // 100)
     simulate_reference(ref.phi, ref.potential_grad, x0, None, ref_steps * dt, dt, ref_steps,

@@ -8,10 +8,10 @@ import sympy as sp
 
 from symbolic.assumptions import check_assumptions
 from symbolic.derive import derive
+from symbolic.numeric import NumericTerms
 from symbolic.spec import load_spec
 from verify.theory.gains import certify_double, certify_single, default_region, gain_report, lambda2_bounds
 from verify.sim.initial import initial_state
-from verify.sim.reference_terms import reference_terms
 from verify.sim.xstar import optimal_trajectory
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -43,7 +43,7 @@ def test_single_certified_bound_contains_sampled_sup(single):
     der, ass = single
     region = default_region(der, "ball", radius=3.0)
     l1, linf, _, _ = certify_single(der, ass, region)
-    ref = reference_terms(der)
+    ref = NumericTerms(der)
     rng = np.random.default_rng(0)
     ts, X, _ = _region_points(der, ass, region, 400, rng)
     sampled_l1 = max(np.abs(ref.phi(i + 1, t, X[k, i], np.zeros(2))).sum()
@@ -60,7 +60,7 @@ def test_double_certified_bound_contains_sampled_sup(double):
     der, ass = double
     region = default_region(der, "ball", radius=2.0, v_radius=1.0)
     bound, _, _ = certify_double(der, ass, region)
-    ref = reference_terms(der)
+    ref = NumericTerms(der)
     rng = np.random.default_rng(1)
     ts, X, V = _region_points(der, ass, region, 200, rng)
     N = der.problem.N

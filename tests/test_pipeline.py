@@ -126,7 +126,7 @@ def test_generated_harness_matches_numpy_reference(tmp_path, name, integrator):
     from verify.sim.harness.loader import load_harness, simulate
     from verify.sim.pipeline import generate_and_build
     from verify.sim.reference import simulate_reference
-    from verify.sim.reference_terms import reference_terms
+    from symbolic.numeric import NumericTerms
 
     p = load_spec(ROOT / f"examples/{name}.toml")
     der = derive(p)
@@ -134,7 +134,7 @@ def test_generated_harness_matches_numpy_reference(tmp_path, name, integrator):
     x0, v0 = initial_state(p)
     v0 = v0 if p.dynamics == "double" else None
     c = simulate(lib, x0, v0, 0.3, 1e-3, 10, integrator)
-    ref = reference_terms(der)
+    ref = NumericTerms(der)
     r = simulate_reference(ref.phi, ref.potential_grad, x0, v0, 0.3, 1e-3, 10, p.gains.alpha,
                            p.gains.beta, p.swarm.R, p.dynamics, integrator=integrator, d=p.swarm.d)
     assert c.status == r.status == "ok"

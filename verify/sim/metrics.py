@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from symbolic.derive import Derivation
+from symbolic.numeric import NumericTerms
 from verify.sim.trajectory import Trajectory
 from verify.sim.xstar import OptimalTrajectory
 
@@ -56,24 +57,14 @@ def _jsonable(obj):
 
 
 def phi_along(der: Derivation, traj: Trajectory) -> np.ndarray:
-    """(K, N, m): φ_i at every record, evaluated from the SymPy programs."""
-    dyn = der.problem.dynamics
-    sy = der.symbols
-    args = (*sy.x, *sy.v, sy.t)
+    """(K, N, m): φ_i at every record, evaluated from the SymPy programs
+    (:class:`symbolic.numeric.NumericTerms`, lambdified once per derivation)."""
+    terms = NumericTerms.of(der)
     K, N, m = traj.x.shape
     out = np.full((K, N, m), np.nan)
-    cache = {}
-    for a in der.agents:
-        prog = a.phi(dyn)
-        f = cache.get(id(prog))
-        if f is None:
-            f = cache[id(prog)] = prog.lambdify(args)
-        v = traj.v[:, a.i - 1, :] if dyn == "double" else np.zeros((K, m))
-        cols = [traj.x[:, a.i - 1, k] for k in range(m)] + [v[:, k] for k in range(m)] + [traj.t]
-        with np.errstate(all="ignore"):
-            rows = f(*cols)
-        for k in range(m):
-            out[:, a.i - 1, k] = np.broadcast_to(np.asarray(rows[k][0], float), (K,))
+    for i in range(1, N + 1):
+        v = traj.v[:, i - 1, :] if der.problem.dynamics == "double" else None
+        out[:, i - 1, :] = terms.phi(i, traj.t, traj.x[:, i - 1, :], v)
     return out
 
 

@@ -49,7 +49,7 @@ import math
 import os
 import sys
 import time
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable, Sequence
 
@@ -177,37 +177,6 @@ def run_key(alpha, beta, tau, seed) -> tuple:
 _WORKER_CACHE: dict = {}
 
 
-def _cached_program_class():
-    from symbolic.program import Program
-
-    class CachedProgram(Program):
-        """A Program whose lambdify is computed once per argument tuple (the sweep
-        evaluates the same φ_i programs in every run's metrics)."""
-
-        def lambdify(self, args):
-            cache = self.__dict__.get("_sweep_lambdified")
-            if cache is None:
-                cache = {}
-                object.__setattr__(self, "_sweep_lambdified", cache)
-            key = tuple(args)
-            if key not in cache:
-                cache[key] = Program.lambdify(self, args)
-            return cache[key]
-
-    return CachedProgram
-
-
-def _with_cached_programs(der):
-    cls = _cached_program_class()
-
-    def conv(prog):
-        return cls(**{f.name: getattr(prog, f.name) for f in fields(prog)})
-
-    agents = tuple(replace(a, phi_single=conv(a.phi_single), phi_double=conv(a.phi_double))
-                   for a in der.agents)
-    return replace(der, agents=agents)
-
-
 def sweep_problem(spec_text: str, settings: dict, tau):
     """The spec with the sweep's simulation settings and τ (workers and driver alike)."""
     from symbolic.spec import parse_spec
@@ -232,7 +201,7 @@ def _context(spec_text: str, settings: dict, so_path: str, tau):
                 f"harness library {so_path} not found on this worker: workers load the "
                 f"library the driver built, so they must see the sweep's --out directory")
         problem = sweep_problem(spec_text, settings, tau)
-        der = _with_cached_programs(derive(problem))
+        der = derive(problem)     # metrics lambdify its terms once (NumericTerms.of)
         ctx = {"problem": problem, "der": der, "assumptions": check_assumptions(der),
                "lib": load_harness(Path(so_path), problem.name), "opt": {}}
         _WORKER_CACHE[key] = ctx
