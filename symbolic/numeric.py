@@ -185,8 +185,9 @@ class ControllerTerms:
         return self._potential_grad(rel, self._flag("initial", initial))
 
     def _neighbours(self, rel_x, rel_v, initial):
-        n = 0 if initial is None else len(initial)
-        flags = [self._flag(f"initial[{k}]", b) for k, b in enumerate(initial or ())]
+        initial = () if initial is None else initial
+        n = len(initial)
+        flags = [self._flag(f"initial[{k}]", b) for k, b in enumerate(initial)]
 
         def rows(name, a, allow_none):
             if a is None or (n == 0 and np.size(a) == 0):

@@ -9,7 +9,6 @@ shares no code with the CasADi kernels: relative error <= 1e-12 where
 
 from __future__ import annotations
 
-import ctypes
 import math
 import re
 import shutil
@@ -25,6 +24,7 @@ from hypothesis import strategies as st
 
 from codegen import CodegenError
 from codegen.casadi import CASADI_OPTIONS, generate, render
+from codegen.compiled import CompiledController
 from codegen.casadi.postprocess import CasadiOutputError, clean
 from symbolic.derive import derive
 from symbolic.evaluate import evaluate_agent, evaluate_potential_grad
@@ -39,85 +39,18 @@ API = ("grad", "hessian", "phi", "S", "potential", "potential_grad", "control")
 
 assert CC is not None, "tvswarm needs a C compiler (cc) on PATH; none was found"
 
-D = ctypes.c_double
-P = ctypes.POINTER(ctypes.c_double)
-IP = ctypes.POINTER(ctypes.c_int)
-
-
-class Lib:
-    """ctypes view of one generated library."""
-
-    def __init__(self, so: Path, name: str, m: int):
-        self.dll = ctypes.CDLL(str(so))
-        self.m = m
-        f = {k: getattr(self.dll, f"{name}_{k}") for k in API}
-        for k in ("grad", "hessian"):
-            f[k].argtypes = [ctypes.c_int, D, P, P]
-        for k in ("phi", "S"):
-            f[k].argtypes = [ctypes.c_int, D, P, P, P]
-        f["potential"].argtypes = [P, ctypes.c_int]
-        f["potential"].restype = D
-        f["potential_grad"].argtypes = [P, ctypes.c_int, P]
-        f["control"].argtypes = [ctypes.c_int, D, P, P, ctypes.c_int, P, P, IP, P]
-        for k in API:
-            if k != "potential":
-                f[k].restype = None
-        self.f = f
-
-    @staticmethod
-    def _p(a):
-        if a is None:
-            return None
-        a = np.ascontiguousarray(a, dtype=float)
-        return a, a.ctypes.data_as(P)
-
-    def vec(self, kind, i, t, x, v=None, size=None):
-        out = np.full(size or self.m, 12345.0)
-        xs = self._p(x)
-        vs = self._p(v)
-        args = [i, t, xs[1]]
-        if kind in ("phi", "S"):
-            args.append(None if vs is None else vs[1])
-        self.f[kind](*args, out.ctypes.data_as(P))
-        return out
-
-    def potential(self, rel, initial):
-        r = self._p(rel)
-        return self.f["potential"](r[1], int(initial))
-
-    def potential_grad(self, rel, initial):
-        r = self._p(rel)
-        out = np.full(self.m, 12345.0)
-        self.f["potential_grad"](r[1], int(initial), out.ctypes.data_as(P))
-        return out
-
-    def control(self, i, t, x, v, rel_x, rel_v, initial):
-        n = 0 if rel_x is None else len(rel_x)
-        out = np.full(self.m, 12345.0)
-        rx = self._p(None if rel_x is None else np.asarray(rel_x).ravel())
-        rv = self._p(None if rel_v is None else np.asarray(rel_v).ravel())
-        ini = None if initial is None else (ctypes.c_int * n)(*[int(b) for b in initial])
-        vv = self._p(v)
-        self.f["control"](i, t, self._p(x)[1], None if vv is None else vv[1], n,
-                          None if rx is None else rx[1], None if rv is None else rv[1],
-                          ini, out.ctypes.data_as(P))
-        return out
-
-
-def _build(derivation, out: Path) -> tuple[list[Path], Lib]:
+def _build(derivation, out: Path, build_dir: Path) -> tuple[list[Path], CompiledController]:
+    """The generated files in ``out`` and the controller compiled (strict flags) and
+    bound by :class:`codegen.compiled.CompiledController` under ``build_dir``."""
     paths = generate(derivation, out)
-    name = derivation.problem.name
-    so = out / f"lib{name}.so"
-    subprocess.run([CC, *STRICT, "-shared", "-fPIC", str(out / f"{name}.c"), "-o", str(so),
-                    "-lm"], check=True, capture_output=True, text=True)
-    return paths, Lib(so, name, derivation.problem.m)
+    return paths, CompiledController(derivation, "casadi", build_dir=build_dir)
 
 
 @pytest.fixture(scope="module", params=sorted(PAPER))
 def built(request, tmp_path_factory):
     der = derive(load_spec(PAPER[request.param]))
     out = tmp_path_factory.mktemp(request.param)
-    paths, lib = _build(der, out)
+    paths, lib = _build(der, out, tmp_path_factory.mktemp(f"{request.param}-so"))
     return der, out, paths, lib
 
 
@@ -255,15 +188,14 @@ def test_terms_match_sympy(built):
         for t, x, v in _points(p, 3, seed=i):
             ref = evaluate_agent(der, i, t, list(x), list(v),
                                  terms=("grad", "hessian", phi_term, "S"))
-            assert_close(lib.vec("grad", i, t, x), ref["grad"], f"grad {i}")
-            assert_close(lib.vec("hessian", i, t, x, size=p.m * p.m), ref["hessian"],
-                         f"hessian {i}")
-            assert_close(lib.vec("phi", i, t, x, v), ref[phi_term], f"phi {i}")
-            S = lib.vec("S", i, t, x, v)
+            assert_close(lib.grad(i, t, x), ref["grad"], f"grad {i}")
+            assert_close(lib.hessian(i, t, x), ref["hessian"], f"hessian {i}")
+            assert_close(lib.phi(i, t, x, v), ref[phi_term], f"phi {i}")
+            S = lib.S(i, t, x, v)
             if p.dynamics == "single":
                 assert np.all(S == 0.0)
                 # v unused for the single integrator: NULL is fine
-                assert_close(lib.vec("phi", i, t, x, None), ref[phi_term], "phi v=NULL")
+                assert_close(lib.phi(i, t, x, None), ref[phi_term], "phi v=NULL")
             else:
                 assert_close(S, ref["S"], f"S {i}")
 
@@ -319,7 +251,7 @@ def test_control_without_neighbours_and_sgn_zero(built):
     der, _, _, lib = built
     p = der.problem
     t, x, v = 2.0, np.full(p.m, 0.3), np.full(p.m, -0.2)
-    phi = lib.vec("phi", 1, t, x, v)
+    phi = lib.phi(1, t, x, v)
     assert np.array_equal(lib.control(1, t, x, v, None, None, None), phi)
     # two mirrored neighbours: the sums are exactly 0, so sgn(0) = 0 and u = phi
     r = np.linspace(0.5, 1.0, p.m)
@@ -351,11 +283,12 @@ def test_out_of_range_agent_is_nan(built):
     der, _, _, lib = built
     p = der.problem
     x = np.zeros(p.m)
+    lib = lib.unchecked          # the binding would refuse i outside 1..N
     for i in (0, -3, p.N + 1, 10 ** 6):
-        assert np.all(np.isnan(lib.vec("grad", i, 1.0, x)))
-        assert np.all(np.isnan(lib.vec("hessian", i, 1.0, x, size=p.m * p.m)))
-        assert np.all(np.isnan(lib.vec("phi", i, 1.0, x, x)))
-        assert np.all(np.isnan(lib.vec("S", i, 1.0, x, x)))
+        assert np.all(np.isnan(lib.grad(i, 1.0, x)))
+        assert np.all(np.isnan(lib.hessian(i, 1.0, x)))
+        assert np.all(np.isnan(lib.phi(i, 1.0, x, x)))
+        assert np.all(np.isnan(lib.S(i, 1.0, x, x)))
         rel = np.ones((1, p.m))
         assert np.all(np.isnan(lib.control(i, 1.0, x, x, rel, rel, [1])))
 
@@ -365,9 +298,9 @@ def test_nonfinite_inputs_propagate(built):
     p = der.problem
     nan, inf = math.nan, math.inf
     x = np.array([nan] + [0.5] * (p.m - 1))
-    assert np.isnan(lib.vec("grad", 1, 1.0, x)[0])
-    assert np.all(np.isnan(lib.vec("phi", 1, nan, np.zeros(p.m), np.zeros(p.m))))
-    assert not np.all(np.isfinite(lib.vec("grad", 2, inf, np.zeros(p.m))))
+    assert np.isnan(lib.grad(1, 1.0, x)[0])
+    assert np.all(np.isnan(lib.phi(1, nan, np.zeros(p.m), np.zeros(p.m))))
+    assert not np.all(np.isfinite(lib.grad(2, inf, np.zeros(p.m))))
     rel = np.array([[nan] * p.m])
     assert np.all(np.isnan(lib.potential_grad(rel[0], True)))
     assert np.all(lib.potential_grad(rel[0], False) == 0.0)     # r < R is false for NaN
@@ -393,7 +326,7 @@ def test_shared_costs(tmp_path, N, every):
     other = "(a + cos(t))**2 + (b - 1)**2 + exp(0.1*a)"
     overrides = {} if every is None else {k: other for k in range(2, N + 1, every)}
     der = derive(problem_from_dict(_shared_spec(N, overrides)))
-    paths, lib = _build(der, tmp_path)
+    paths, lib = _build(der, tmp_path / "c", tmp_path / "so")
     src = paths[1].read_text()
     classes = 1 if every is None else 2
     assert len(re.findall(r"^static int casadi_f\d+\(", src, re.M)) == 4 * classes + 4
@@ -402,10 +335,10 @@ def test_shared_costs(tmp_path, N, every):
     for i in sorted({1, 2, 3, N - 1, N}):
         t, x, v = float(rng.uniform(0, 5)), rng.uniform(-1, 1, 2), rng.uniform(-1, 1, 2)
         ref = evaluate_agent(der, i, t, list(x), list(v), terms=("grad", "phi_double", "S"))
-        assert_close(lib.vec("grad", i, t, x), ref["grad"], f"grad {i}")
-        assert_close(lib.vec("phi", i, t, x, v), ref["phi_double"], f"phi {i}")
-        assert_close(lib.vec("S", i, t, x, v), ref["S"], f"S {i}")
-    assert np.all(np.isnan(lib.vec("grad", N + 1, 0.0, np.zeros(2))))
+        assert_close(lib.grad(i, t, x), ref["grad"], f"grad {i}")
+        assert_close(lib.phi(i, t, x, v), ref["phi_double"], f"phi {i}")
+        assert_close(lib.S(i, t, x, v), ref["S"], f"S {i}")
+    assert np.all(np.isnan(lib.unchecked.grad(N + 1, 0.0, np.zeros(2))))
 
 
 def test_render_is_pure_and_options_documented():

@@ -2,16 +2,16 @@
 strict C99 and agrees with exact SymPy evaluation of the derivation.
 
 Each cost family is derived, generated, compiled (``-std=c99 -pedantic -Wall
--Wextra -Werror -O2 -c``) and loaded as a shared library with ctypes once per
-session.  Hypothesis draws points; every output is compared with SymPy's exact
-value (Program.evaluate / ``.xreplace(...).evalf(30)`` at the same doubles):
-relative error <= 1e-12 where |value| > 1e-8.  NAME_control is compared with a
-direct NumPy evaluation of Eq. (usingleswarm) / Eq. (uswarm).
+-Wextra -Werror -O2 -c``) and loaded as a shared library once per session
+(:class:`codegen.compiled.CompiledController`, which compiles with the same flags).
+Hypothesis draws points; every output is compared with SymPy's exact value
+(Program.evaluate / ``.xreplace(...).evalf(30)`` at the same doubles): relative
+error <= 1e-12 where |value| > 1e-8.  NAME_control is compared with a direct NumPy
+evaluation of Eq. (usingleswarm) / Eq. (uswarm).
 """
 
 from __future__ import annotations
 
-import ctypes
 import math
 import os
 import re
@@ -28,6 +28,7 @@ from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
 from codegen import CodegenError
+from codegen.compiled import CompiledController
 from codegen.emit import generate as emit_generate
 from codegen.sympy import SympyConfig, generate
 from codegen.sympy.body import build_body
@@ -90,77 +91,9 @@ FAMILIES: dict[str, str | Path] = {
 }
 
 
-class Lib:
-    """ctypes view of one generated library."""
-
-    def __init__(self, path: Path, name: str, m: int):
-        self.dll = ctypes.CDLL(str(path))
-        self.m = m
-        D, I = ctypes.c_double, ctypes.c_int
-        P = ctypes.POINTER(ctypes.c_double)
-        PI = ctypes.POINTER(ctypes.c_int)
-        sig = {
-            "grad": ([I, D, P, P], None),
-            "hessian": ([I, D, P, P], None),
-            "phi": ([I, D, P, P, P], None),
-            "S": ([I, D, P, P, P], None),
-            "potential": ([P, I], D),
-            "potential_grad": ([P, I, P], None),
-            "control": ([I, D, P, P, I, P, P, PI, P], None),
-        }
-        self.f = {}
-        for k, (args, res) in sig.items():
-            fn = getattr(self.dll, f"{name}_{k}")
-            fn.argtypes, fn.restype = args, res
-            self.f[k] = fn
-
-    @staticmethod
-    def _arr(values, ctype=ctypes.c_double):
-        values = list(values)
-        return (ctype * max(1, len(values)))(*values)
-
-    def _out(self, n):
-        return (ctypes.c_double * n)()
-
-    def grad(self, i, t, x):
-        out = self._out(self.m)
-        self.f["grad"](i, t, self._arr(x), out)
-        return np.array(out[:])
-
-    def hessian(self, i, t, x):
-        out = self._out(self.m * self.m)
-        self.f["hessian"](i, t, self._arr(x), out)
-        return np.array(out[:])
-
-    def phi(self, i, t, x, v):
-        out = self._out(self.m)
-        self.f["phi"](i, t, self._arr(x), self._arr(v), out)
-        return np.array(out[:])
-
-    def S(self, i, t, x, v):
-        out = self._out(self.m)
-        self.f["S"](i, t, self._arr(x), self._arr(v), out)
-        return np.array(out[:])
-
-    def potential(self, rel, initial):
-        return float(self.f["potential"](self._arr(rel), int(initial)))
-
-    def potential_grad(self, rel, initial):
-        out = self._out(self.m)
-        self.f["potential_grad"](self._arr(rel), int(initial), out)
-        return np.array(out[:])
-
-    def control(self, i, t, x, v, rel_x, rel_v, initial):
-        n = len(initial)
-        out = self._out(self.m)
-        self.f["control"](i, t, self._arr(x), self._arr(v), n,
-                          self._arr(np.ravel(rel_x)), self._arr(np.ravel(rel_v)),
-                          self._arr([int(b) for b in initial], ctypes.c_int), out)
-        return np.array(out[:])
-
-
 class Built:
-    def __init__(self, family: str, derivation, folder: Path, lib: Lib, files: list[Path]):
+    def __init__(self, family: str, derivation, folder: Path, lib: CompiledController,
+                 files: list[Path]):
         self.family = family
         self.d = derivation
         self.p = derivation.problem
@@ -191,11 +124,9 @@ def build(tmp_path_factory):
         files = generate(der, folder)
         c_file = folder / f"{problem.name}.c"
         _compile_strict(c_file)
-        so = folder / f"lib{problem.name}.so"
-        r = subprocess.run([CC, "-std=c99", "-O2", "-shared", "-fPIC", str(c_file), "-o", str(so),
-                            "-lm"], capture_output=True, text=True)
-        assert r.returncode == 0, r.stderr
-        cache[family] = Built(family, der, folder, Lib(so, problem.name, problem.m), files)
+        lib = CompiledController(der, "sympy",
+                                 build_dir=tmp_path_factory.mktemp(f"{family}-so"))
+        cache[family] = Built(family, der, folder, lib, files)
         return cache[family]
 
     return get
@@ -414,9 +345,10 @@ def test_agent_out_of_range_is_nan(build, family):
     m, N = b.p.m, b.p.N
     x, v = [0.1] * m, [0.2] * m
     for i in (0, -1, N + 1, 10 ** 6):
-        for out in (b.lib.grad(i, 0.5, x), b.lib.hessian(i, 0.5, x), b.lib.phi(i, 0.5, x, v),
-                    b.lib.S(i, 0.5, x, v), b.lib.control(i, 0.5, x, v, [[1.0] * m], [[0.0] * m],
-                                                         [True])):
+        c = b.lib.unchecked          # the binding would refuse i outside 1..N
+        for out in (c.grad(i, 0.5, x), c.hessian(i, 0.5, x), c.phi(i, 0.5, x, v),
+                    c.S(i, 0.5, x, v), c.control(i, 0.5, x, v, [[1.0] * m], [[0.0] * m],
+                                                 [True])):
             assert np.all(np.isnan(out)), (i, out)
 
 

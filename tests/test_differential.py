@@ -1,9 +1,11 @@
 """Differential and robustness properties of the generated controllers (issue 6).
 
-* the SymPy and CasADi C backends and SymPy's exact evaluation agree on NAME_phi
-  and NAME_control (both compiled, called through ctypes);
+* the implementations of the controller terms (the SymPy derivation evaluated with
+  NumPy, the SymPy and CasADi C backends compiled and called through ctypes) agree
+  with SymPy's exact evaluation on every method of the C API (one loop over
+  implementations and methods);
 * regenerating gives identical bytes (both backends, fresh derivations);
-* the C harness and the NumPy reference (lambdified SymPy terms) agree on short runs;
+* the C harness and the NumPy reference (driven by NumericTerms) agree on short runs;
 * renumbering the agents (costs moved with them as per-agent overrides) renumbers the
   trajectories;
 * shifting the costs and the initial positions by a constant vector c shifts the
@@ -37,13 +39,14 @@ import sympy as sp
 from hypothesis import HealthCheck, Phase, assume, given, note, settings
 from hypothesis import strategies as st
 
+from codegen.compiled import CompiledController
 from codegen.emit import generate
 from symbolic.derive import derive
+from symbolic.numeric import METHODS, NumericTerms
 from symbolic.spec import parse_spec
 from verify.testing import properties as P
 from verify.testing import strategies as S
 from verify.sim.reference import simulate_reference
-from verify.sim.reference_terms import reference_terms
 
 ROOT = Path(__file__).resolve().parents[1]
 PAPER_SINGLE = (ROOT / "examples/paper_single.toml").read_text()
@@ -110,14 +113,21 @@ def rel_vector(m: int, r_lo: float, r_hi: float):
 # ---------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("name", sorted(SPECS))
-@settings(max_examples=examples(15), **COMPILING)
-@given(data=st.data())
-def test_backends_agree_with_exact_sympy(name, data):
-    problem = parse_spec(SPECS[name])
+def implementations(problem) -> dict:
+    """Every implementation of the controller terms' interface
+    (:class:`symbolic.numeric.ControllerTerms`): the SymPy derivation evaluated with
+    NumPy, and the C of both backends compiled and called through ctypes."""
     cache = P.default_cache()
-    apis = {b: P.ControllerAPI(cache.controller(problem, b)) for b in ("sympy", "casadi")}
-    der = cache.derivation(problem)
+    impls = {"numeric": NumericTerms.of(cache.derivation(problem))}
+    for b in ("sympy", "casadi"):
+        impls[b] = cache.controller(problem, b).api
+    assert isinstance(impls["sympy"], CompiledController)
+    return impls
+
+
+def _exact_cases(data, problem, der) -> list:
+    """(method, args, check) triples: the arguments of each method of the interface at
+    a drawn point, and a check of a result against SymPy's exact value there."""
     sy = der.symbols
     m, N = problem.m, problem.N
     i = data.draw(st.integers(1, N), label="i")
@@ -126,22 +136,46 @@ def test_backends_agree_with_exact_sympy(name, data):
     v = data.draw(coords(m, -2.0, 2.0), label="v")
     env = {sy.t: _q(t), **{s: _q(c) for s, c in zip(sy.x, x)},
            **{s: _q(c) for s, c in zip(sy.v, v)}}
-    phi_exact = np.array([float(e) for e in der.agent(i).phi(problem.dynamics).evaluate(env, 30)])
-    for b, api in apis.items():
-        assert_close(api.phi(i, t, x, v), phi_exact, f"{b} {name}_phi")
+    a = der.agent(i)
+
+    def exact(matrix):
+        return np.array([float(sp.N(e.xreplace(env), 30)) for e in matrix])
+
+    def program(prog):
+        return np.array([float(e) for e in prog.evaluate(env, 30)])
+
+    def close(want):
+        return lambda got, what: assert_close(got, want, what)
+
+    phi_exact = program(a.phi(problem.dynamics))
+    S_exact = program(a.S) if problem.dynamics == "double" else np.zeros(m)
+    cases = [("grad", (i, t, x), close(exact(a.grad))),
+             ("hessian", (i, t, x), close(exact(a.hessian))),
+             ("phi", (i, t, x, v), close(phi_exact)),
+             ("S", (i, t, x, v), close(S_exact))]
+
+    # the potential and its gradient at a drawn rel
+    R = problem.swarm.R
+    pt = der.potential
+    ini = data.draw(st.booleans(), label="initial (potential)")
+    rel = data.draw(rel_vector(m, 0.2, 0.9 * R if ini else 1.6 * R), label="rel")
+    qrel = {s: _q(c) for s, c in zip(pt.rel, rel)}
+    r_exact = sp.sqrt(sum(q ** 2 for q in qrel.values()))
+    cases += [("potential", (rel, ini),
+               close([float(sp.N(pt.value(ini).xreplace({pt.r: r_exact}), 30))])),
+              ("potential_grad", (rel, ini),
+               close([float(sp.N(e.xreplace(qrel), 30)) for e in pt.grad(ini)]))]
 
     # NAME_control against Eq. (usingleswarm) / Eq. (uswarm) from exact terms
-    R = problem.swarm.R
     n = data.draw(st.integers(0, 4), label="n")
     initial = data.draw(st.lists(st.booleans(), min_size=n, max_size=n), label="initial")
     rel_x = [data.draw(rel_vector(m, 0.2, 0.9 * R if ini else 1.6 * R), label="rel_x")
              for ini in initial]
     rel_v = [data.draw(coords(m, -2.0, 2.0), label="rel_v") for _ in initial]
-    pt = der.potential
     terms = []
-    for rel, ini in zip(rel_x, initial):
-        qrel = {s: _q(c) for s, c in zip(pt.rel, rel)}
-        terms.append(np.array([float(sp.N(e.xreplace(qrel), 30)) for e in pt.grad(ini)]))
+    for rx, ini in zip(rel_x, initial):
+        q = {s: _q(c) for s, c in zip(pt.rel, rx)}
+        terms.append(np.array([float(sp.N(e.xreplace(q), 30)) for e in pt.grad(ini)]))
     s = np.sum(terms, axis=0) if terms else np.zeros(m)
     alpha, beta = problem.gains.alpha, problem.gains.beta
     scale = 1.0 + np.abs(phi_exact) + (np.sum(np.abs(terms), axis=0) if terms else 0.0)
@@ -155,9 +189,27 @@ def test_backends_agree_with_exact_sympy(name, data):
         z = np.sum(np.sign(rel_v), axis=0) if n else np.zeros(m)
         want = -s - alpha * w - beta * z + phi_exact
         scale = scale + alpha * (np.sum(np.abs(rel_v), axis=0) if n else 0.0) + beta * n
-    got = {b: api.control(i, t, x, v, rel_x, rel_v, initial) for b, api in apis.items()}
-    for b, u in got.items():
-        assert np.all(np.abs(u - want) <= 1e-11 * scale), (b, u, want)
+
+    def control_close(got, what):
+        assert np.all(np.abs(got - want) <= 1e-11 * scale), (what, got, want)
+
+    cases.append(("control", (i, t, x, v, rel_x, rel_v, initial), control_close))
+    return cases
+
+
+@pytest.mark.parametrize("name", sorted(SPECS))
+@settings(max_examples=examples(15), **COMPILING)
+@given(data=st.data())
+def test_implementations_agree_with_exact_sympy(name, data):
+    """One loop over the implementations of the interface (NumPy terms, C of both
+    backends) and over its methods, each against exact SymPy at a drawn point."""
+    problem = parse_spec(SPECS[name])
+    impls = implementations(problem)
+    cases = _exact_cases(data, problem, P.default_cache().derivation(problem))
+    assert sorted(c[0] for c in cases) == sorted(METHODS)
+    for impl_name, impl in impls.items():
+        for method, args, check in cases:
+            check(getattr(impl, method)(*args), f"{impl_name} {name}.{method}")
 
 
 # ---------------------------------------------------------------------------
@@ -207,7 +259,7 @@ REFERENCE_RUNS = [("paper_single", "euler"), ("paper_double", "euler"),
 
 def _reference(run, x0, v0, t_end, integrator):
     p = run.problem
-    ref = reference_terms(run.derivation)
+    ref = NumericTerms.of(run.derivation)
     return simulate_reference(ref.phi, ref.potential_grad, x0, v0, t_end, 1e-3, 1, p.gains.alpha,
                               p.gains.beta, p.swarm.R, p.dynamics, integrator=integrator,
                               d=p.swarm.d)

@@ -1,16 +1,17 @@
 """The theorems' conclusions as property functions on closed-loop runs of the
 generated, compiled controllers (issue 6).
 
-A closed-loop run (:func:`run_case`, a :class:`ClosedLoopRun`) is one simulation of a spec in the C harness
-(`verify.sim.harness`), recording every step (``record_every = 1``), so that every
-tolerance below can be derived per step from the step size h = dt.  Controllers are
-generated and compiled once per (costs, gains, N, R, d, backend) by a
+A closed-loop run (:func:`run_case`, a :class:`ClosedLoopRun`) is one simulation of a
+spec in the C harness (`verify.sim.harness`), recording every step (``record_every =
+1``), so that every tolerance below can be derived per step from the step size h = dt.
+Controllers are generated and compiled once per (costs, gains, N, R, d, backend) by a
 :class:`BuildCache`; initial states, horizons and integrators need no rebuild.
 
-Each property function takes a :class:`ClosedLoopRun` and returns a :class:`PropertyResult`
-(``holds`` True / False, or None when it does not apply or cannot be decided), with
-the premises of the theorem as observed on the run.  The theorems are stated for
-continuous time; each property says how its discrete tolerance is derived.
+Each property function takes a :class:`ClosedLoopRun` and returns a
+:class:`PropertyResult` (``holds`` True / False, or None when it does not apply or
+cannot be decided), with the premises of the theorem as observed on the run.  The
+theorems are stated for continuous time; each property says how its discrete
+tolerance is derived.
 
 Theorem theoremswarm (single integrator, Eq. usingleswarm) and Theorem
 theoremswarmdouble (double integrator, Eq. uswarm) share the hypotheses: G(0)

@@ -42,7 +42,8 @@ ROUNDOFF = 1e-10
 @dataclass(frozen=True)
 class PairTerms:
     """Potential terms along a run, from the SymPy potential of the derivation
-    (:class:`symbolic.numeric.NumericTerms`), at every record k (the harness computes the same terms in C)."""
+    (:class:`symbolic.numeric.NumericTerms`), at every record k (the harness computes
+    the same terms in C)."""
 
     s: np.ndarray           # (K, N, m) s_i = Σ_j ∂V_ij/∂x_i over neighbours
     G: np.ndarray           # (K,) Gershgorin bound on λ_max(∇²_x Σ_pairs V)
