@@ -6,6 +6,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from symbolic.reporting import TextAsMarkdown
 
 from .closed_loop import ClosedLoopRun
