@@ -6,6 +6,10 @@ C layer (:mod:`codegen.c`) adds the header, the control law and the Makefile.
 :func:`codegen.emit.generate` picks a backend by name, and ``python -m
 codegen.regenerate`` rewrites the committed C under ``generated/``.  Adding a
 backend: ``codegen/README.md``.
+
+Also here: :mod:`codegen.compiled` (the generated C compiled once and called from Python,
+like CasADi's ``external``), :mod:`codegen.toolchain` (compiler and flags) and
+:mod:`codegen.atomic` (output directories replaced all at once).
 """
 
 
