@@ -16,7 +16,11 @@ next run on the same output.
 
 An existing directory with anything in it other than build caches is only replaced
 with ``force=True`` (the commands' ``--force``); otherwise :class:`OutputExists` names
-the flag.  Build caches — directories named ``build`` and compiled products (``.o``,
+the flag.  Even with ``force`` nothing is deleted that tvswarm did not write: every
+output directory carries a manifest (``.tvswarm-manifest.json``, the files of the tree
+as it was swapped in), and ``force`` replaces only the files listed there.  A directory
+that holds any other file (a user's own ``main.c``, or anything in a directory without a
+manifest) is refused with :class:`ForeignFiles`, which names those files.  Build caches — directories named ``build`` and compiled products (``.o``,
 ``.a``, ``.so`` ...) — never need ``--force`` and are copied into the new tree so that
 builds stay cached.  The temporary name is fixed (not random) so that the compile
 cache of ``verify.sim.harness.build``, whose key includes the source paths, keeps hitting
@@ -44,6 +48,8 @@ from typing import Callable, Iterator
 BUILD_SUFFIXES: tuple[str, ...] = (".o", ".a", ".so", ".dylib", ".dll", ".obj", ".lib")
 BUILD_DIRS: tuple[str, ...] = ("build",)
 NEW_SUFFIX, OLD_SUFFIX, LOCK_SUFFIX = ".tvswarm-new", ".tvswarm-old", ".tvswarm-lock"
+#: the list of files tvswarm wrote into an output directory (JSON), kept inside it
+MANIFEST = ".tvswarm-manifest.json"
 
 
 class OutputError(ValueError):
@@ -52,6 +58,15 @@ class OutputError(ValueError):
 
 class OutputExists(OutputError):
     """The output directory is not empty and ``force`` was not given."""
+
+
+class ForeignFiles(OutputError):
+    """The output directory holds files tvswarm did not write; ``force`` will not delete
+    them (``files``: their paths relative to the directory)."""
+
+    def __init__(self, message: str, files: tuple[str, ...]):
+        super().__init__(message)
+        self.files = files
 
 
 class Terminated(KeyboardInterrupt):
@@ -85,6 +100,44 @@ def _content(target: Path, keep: Callable[[Path], bool]) -> tuple[list[Path], li
             rel = (base / name).relative_to(target)
             (caches if keep(rel) else other).append(rel)
     return other, caches
+
+
+def read_manifest(target: Path) -> frozenset[str]:
+    """The relative paths (POSIX) tvswarm recorded as written into ``target``; empty if
+    there is no readable manifest (then nothing in ``target`` counts as tvswarm's)."""
+    import json
+    try:
+        doc = json.loads((Path(target) / MANIFEST).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return frozenset()
+    files = doc.get("files") if isinstance(doc, dict) and doc.get("generator") == "tvswarm" else None
+    if not isinstance(files, list):
+        return frozenset()
+    return frozenset(f for f in files if isinstance(f, str))
+
+
+def write_manifest(tree: Path) -> None:
+    """Record every file now in ``tree`` (except the manifest) as written by tvswarm."""
+    import json
+    files = sorted(p.relative_to(tree).as_posix() for p in tree.rglob("*")
+                   if (p.is_file() or p.is_symlink()) and p.name != MANIFEST)
+    (tree / MANIFEST).write_text(json.dumps({"generator": "tvswarm", "files": files},
+                                            indent=1) + "\n", encoding="utf-8")
+
+
+def _foreign(target: Path, other: list[Path], flag: str) -> ForeignFiles | None:
+    written = read_manifest(target)
+    foreign = tuple(sorted(r.as_posix() for r in other if r.as_posix() not in written))
+    if not foreign:
+        return None
+    shown = ", ".join(foreign[:5]) + (f" (and {len(foreign) - 5} more)" if len(foreign) > 5 else "")
+    why = ("it has no tvswarm manifest" if not written else
+           f"they are not in its tvswarm manifest {MANIFEST}")
+    return ForeignFiles(
+        f"{target}: {flag} replaces only files tvswarm wrote, and this directory also holds "
+        f"{len(foreign)} other file{'s' if len(foreign) > 1 else ''} ({why}): {shown}; "
+        f"move {'them' if len(foreign) > 1 else 'it'} away or choose another directory",
+        foreign)
 
 
 def _refuse(target: Path) -> str | None:
@@ -171,7 +224,9 @@ def atomic_output(target: str | Path, *, force: bool = False, flag: str = "--for
     """Yield a temporary directory to write into; on success it replaces ``target``.
 
     ``force``: replace a non-empty ``target`` (else :class:`OutputExists` naming
-    ``flag``).  ``copy_existing``: start from a copy of the current ``target`` (for
+    ``flag``) — only its build caches and the files its manifest lists; any other file
+    raises :class:`ForeignFiles` before anything is written.  The new tree gets a
+    manifest of its files.  ``copy_existing``: start from a copy of the current ``target`` (for
     updating a tree in place, e.g. ``generated/``), instead of from its build caches
     only.  ``keep(rel)`` says which existing paths are build caches."""
     target = Path(target)
@@ -199,9 +254,14 @@ def atomic_output(target: str | Path, *, force: bool = False, flag: str = "--for
         _rmtree(new)   # stale temporary trees of killed runs
         _rmtree(old)
         other, caches = _content(target, keep) if target.is_dir() else ([], [])
+        other = [r for r in other if r.as_posix() != MANIFEST]
         if other and not force and not copy_existing:
             raise OutputExists(f"{target}: exists and is not empty; pass {flag} to replace "
                                f"its contents")
+        if other and not copy_existing:
+            foreign = _foreign(target, other, flag)
+            if foreign is not None:
+                raise foreign
         with _sigterm_as_interrupt():
             try:
                 if copy_existing and target.is_dir():
@@ -211,6 +271,8 @@ def atomic_output(target: str | Path, *, force: bool = False, flag: str = "--for
                     for rel in caches:
                         _copy_cache(target / rel, new / rel)
                 yield new
+                if not copy_existing:
+                    write_manifest(new)
             except BaseException:
                 _rmtree(new)
                 raise

@@ -17,7 +17,8 @@ from pathlib import Path
 import pytest
 
 import codegen.atomic as atomic
-from codegen.atomic import OutputError, OutputExists, atomic_output, temp_paths
+from codegen.atomic import (MANIFEST, ForeignFiles, OutputError, OutputExists, atomic_output,
+                            read_manifest, temp_paths)
 from verify.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -26,7 +27,9 @@ DOUBLE = ROOT / "examples" / "paper_double.toml"
 
 
 def snapshot(d: Path) -> dict[str, bytes]:
-    return {p.relative_to(d).as_posix(): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+    """The files of ``d`` (the manifest aside: tests of it read it directly)."""
+    return {p.relative_to(d).as_posix(): p.read_bytes() for p in sorted(d.rglob("*"))
+            if p.is_file() and p.name != MANIFEST}
 
 
 def leftovers(target: Path) -> list[str]:
@@ -34,9 +37,11 @@ def leftovers(target: Path) -> list[str]:
 
 
 def previous(target: Path) -> dict[str, bytes]:
-    (target / "sub").mkdir(parents=True)
-    (target / "a.txt").write_text("old a")
-    (target / "sub" / "b.txt").write_text("old b")
+    """A previous output written by tvswarm (so its manifest lists the files)."""
+    with atomic_output(target) as tmp:
+        (tmp / "sub").mkdir(parents=True)
+        (tmp / "a.txt").write_text("old a")
+        (tmp / "sub" / "b.txt").write_text("old b")
     return snapshot(target)
 
 
@@ -54,6 +59,41 @@ def test_success_swaps_in_exactly_the_new_tree(tmp_path):
         assert snapshot(target)["a.txt"] == b"old a"     # old tree untouched until the end
     assert snapshot(target) == {"new.txt": b"new"}
     assert leftovers(target) == []
+
+
+def test_manifest_lists_what_tvswarm_wrote(tmp_path):
+    target = tmp_path / "out"
+    previous(target)
+    assert read_manifest(target) == {"a.txt", "sub/b.txt"}
+    with atomic_output(target, force=True) as tmp:
+        (tmp / "new.txt").write_text("new")
+    assert read_manifest(target) == {"new.txt"}
+
+
+def test_force_never_deletes_a_file_tvswarm_did_not_write(tmp_path):
+    """--force replaces tvswarm's files only: a user's own file (at the top or in a
+    sub-directory) makes it refuse, naming the file, and nothing changes."""
+    target = tmp_path / "out"
+    previous(target)
+    (target / "main.c").write_text("int main(void) { return 0; }")
+    (target / "sub" / "notes.txt").write_text("mine")
+    before = snapshot(target)
+    with pytest.raises(ForeignFiles) as err:
+        with atomic_output(target, force=True):
+            pytest.fail("must not start")
+    assert err.value.files == ("main.c", "sub/notes.txt")
+    assert "main.c, sub/notes.txt" in str(err.value) and "--force replaces only files" in str(err.value)
+    assert snapshot(target) == before and leftovers(target) == []
+
+
+def test_force_refuses_a_directory_without_manifest(tmp_path):
+    target = tmp_path / "mine"
+    target.mkdir()
+    (target / "report.md").write_text("my own notes")
+    with pytest.raises(ForeignFiles, match="it has no tvswarm manifest.*report.md"):
+        with atomic_output(target, force=True):
+            pass
+    assert (target / "report.md").read_text() == "my own notes"
 
 
 def test_missing_target_is_created(tmp_path):
@@ -205,6 +245,21 @@ def test_codegen_refuses_non_empty_without_force(tmp_path, capsys):
     assert leftovers(out) == []
     # the same again: the output is not empty any more, so --force is needed again
     assert main(["codegen", str(SINGLE), "-o", str(out)]) == 2
+
+
+def test_codegen_force_keeps_the_users_main_c(tmp_path, capsys):
+    """`tvswarm codegen -o DIR --force` once deleted a user's own main.c from DIR; now it
+    exits 2 naming the file, and main.c and the previous output are untouched."""
+    out = tmp_path / "gen"
+    assert main(["codegen", str(SINGLE), "-o", str(out)]) == 0
+    (out / "main.c").write_text('#include "paper_single.h"\nint main(void) { return 0; }\n')
+    before = snapshot(out)
+    capsys.readouterr()
+    assert main(["codegen", str(SINGLE), "-o", str(out), "--force"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"tvswarm: error: -o: {out}: --force replaces only files tvswarm wrote")
+    assert "main.c" in err and err.count("\n") == 1
+    assert snapshot(out) == before and leftovers(out) == []
 
 
 def test_simulate_and_paper_refuse_non_empty_without_force(tmp_path, capsys):
