@@ -30,7 +30,7 @@ import sympy as sp
 from .expr import to_sympy
 from .potential import PotentialTerms, potential_terms
 from .program import Binder, Program, ldl_solver
-from .spec import Problem
+from .spec import Problem, SpecError
 
 
 @dataclass(frozen=True)
@@ -82,6 +82,13 @@ class Derivation:
     symbols: Symbols
     agents: tuple[AgentTerms, ...]
     potential: PotentialTerms
+    #: law ``weighted`` only: the constant SPD Hessians A_i (exact), else None
+    weights: tuple[sp.ImmutableMatrix, ...] | None = None
+
+    @property
+    def law(self):
+        """The control law (symbolic.law.Law) of the problem, for the checker."""
+        return self.problem.law
 
     def agent(self, i: int) -> AgentTerms:
         """Terms of agent ``i`` (1-based, as in the paper)."""
@@ -165,7 +172,32 @@ def derive(problem: Problem) -> Derivation:
             f = cost_expr(problem, symbols, i, AGENT_INDEX)
             templates[key] = agent_terms(f, symbols, len(templates), problem.gains.tau)
         agents.append(_instantiate(templates[key], i, "i" in parsed.names))
-    return Derivation(problem, symbols, tuple(agents), potential_terms(problem))
+    weights = constant_hessians(problem, symbols, agents) if problem.law.weighted else None
+    return Derivation(problem, symbols, tuple(agents), potential_terms(problem), weights)
+
+
+def constant_hessians(problem: Problem, symbols: Symbols, agents) -> tuple[sp.ImmutableMatrix, ...]:
+    """A_i = H_i for law ``weighted``: SpecError (key ``law.blocks``) unless every H_i
+    is constant (no x, no t: gradient A_i x + g_i(t)) and symmetric positive definite
+    (exact Sylvester test on the leading minors)."""
+    live = set(symbols.x) | {symbols.t}
+    out = []
+    for a in agents:
+        H = a.hessian
+        dep = sorted(str(s) for s in H.free_symbols & live)
+        if dep or H.free_symbols:
+            names = ", ".join(dep or sorted(str(s) for s in H.free_symbols))
+            raise SpecError("law.blocks", f"'weighted' needs a constant Hessian A_i (gradient "
+                                          f"A_i x + g_i(t)); agent {a.i}'s Hessian depends on "
+                                          f"{names}")
+        for k in range(1, H.rows + 1):
+            minor = sp.nsimplify(H[:k, :k].det())
+            if not minor > 0:
+                raise SpecError("law.blocks", f"'weighted' needs a positive definite A_i; "
+                                              f"agent {a.i}'s Hessian has leading minor "
+                                              f"{k} = {minor}")
+        out.append(sp.ImmutableMatrix(H))
+    return tuple(out)
 
 
 def _instantiate(template: AgentTerms, i: int, uses_index: bool) -> AgentTerms:

@@ -88,7 +88,7 @@ class ControllerTerms:
 
     @property
     def dynamics(self) -> str:
-        return self.problem.dynamics
+        return self.problem.kernel_dynamics
 
     @property
     def unchecked(self) -> "ControllerTerms":

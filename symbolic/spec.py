@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from .expr import FUNCTIONS, CONSTANTS, ExprError, Parsed, derivative_size, parse
+from .law import Law, LawError, parse_law_table
 
 C_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 C_KEYWORDS = frozenset(
@@ -102,10 +103,17 @@ class Problem:
     simulation: Simulation
     checks: Checks
     source: str = field(default="", compare=False)
+    law: Law = field(default_factory=Law)  # the [law] table (symbolic.law); default: the paper's
 
     @property
     def m(self) -> int:
         return len(self.state)
+
+    @property
+    def kernel_dynamics(self) -> str:
+        """The dynamics whose phi_i and control layer the law runs (``"double"`` for law
+        ``extension`` on a single integrator: Eq. uswarm on the internal velocity)."""
+        return self.law.kernel_dynamics(self.dynamics)
 
     @property
     def velocity(self) -> tuple[str, ...]:
@@ -205,7 +213,7 @@ def _matrix(value: Any, key: str, rows: int, cols: int) -> tuple[tuple[float, ..
 # ---------------------------------------------------------------------------
 
 TOP_KEYS = {"name", "dynamics", "agents", "state", "cost", "agent", "gains", "swarm",
-            "simulation", "checks"}
+            "simulation", "checks", "law"}
 
 
 def load_spec(path: str | Path) -> Problem:
@@ -408,8 +416,26 @@ def problem_from_dict(data: dict, source: str = "") -> Problem:
     _check_keys(ch, {"x_box"}, "checks")
     checks = Checks(_number(ch, "x_box", "checks", 10.0, positive=True))
 
+    law = _law(data, dynamics, gains, integrator)
     return Problem(name, dynamics, N, state_t, tuple(costs), gains, swarm, simulation, checks,
-                   source)
+                   source, law)
+
+
+def _law(data: dict, dynamics: str, gains: Gains, integrator: str) -> Law:
+    """The ``[law]`` table (symbolic.law); the checks that need the rest of the spec.
+    (``weighted`` on a cost whose Hessian is not constant is refused by
+    :func:`symbolic.derive.derive`, which has the Hessian.)"""
+    try:
+        law = parse_law_table(_table(data, "law"), dynamics)
+    except LawError as exc:
+        raise SpecError(exc.key, str(exc).split(": ", 1)[1]) from None
+    if law.placement == "extension" and gains.alpha <= 0:
+        raise SpecError("gains.alpha", "must be > 0 for law extension (it runs Eq. uswarm)")
+    if not law.is_default and integrator != "euler":
+        raise SpecError("simulation.integrator", f"the implicit sign integrators discretise the "
+                                                 f"paper's sgn only; law {law.label!r} needs "
+                                                 f"\"euler\"")
+    return law
 
 
 # ---------------------------------------------------------------------------
@@ -559,4 +585,20 @@ def dump_spec(problem: Problem, *, comments=()) -> str:
     if si.velocities is not None:
         lines += _matrix_toml(si.velocities, "velocities")
     lines += ["", "[checks]", f"x_box = {toml_float(p.checks.x_box, 'checks.x_box')}"]
+    lines += _law_toml(p.law)
     return "\n".join(lines) + "\n"
+
+
+def _law_toml(law: Law) -> list[str]:
+    """The ``[law]`` table; nothing for the default law (its absence means the paper's
+    law, so default specs dump as before)."""
+    if not isinstance(law, Law):
+        raise TypeError(f"law: expected a symbolic.law.Law, got {type(law).__name__}")
+    if law.is_default:
+        return []
+    out = ["", "[law]", "blocks = [" + ", ".join(toml_string(b) for b in law.blocks) + "]"]
+    if law.epsilon is not None:
+        out.append(f"epsilon = {toml_float(law.epsilon, 'law.epsilon')}")
+    if law.gamma is not None:
+        out.append(f"gamma = {toml_float(law.gamma, 'law.gamma')}")
+    return out

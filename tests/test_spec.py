@@ -186,7 +186,27 @@ def spec_dicts(draw):
     data["simulation"] = sim
     if draw(st.booleans()):
         data["checks"] = {"x_box": draw(st.one_of(EXTREMES, POSITIVE))}
+    if sim.get("integrator", "euler") == "euler" and draw(st.booleans()):
+        data["law"] = draw(law_tables(dyn, alpha > 0))
     return data
+
+
+@st.composite
+def law_tables(draw, dyn, alpha_positive):
+    """A valid [law] table (blocks in any order, epsilon / gamma given or defaulted)."""
+    placements = ["paper", "pairwise"] + (["extension"] if alpha_positive else []) \
+        if dyn == "single" else ["paper"]
+    blocks = [draw(st.sampled_from(placements))] if draw(st.booleans()) else []
+    smooth = draw(st.sampled_from([None, "boundary-sat", "boundary-tanh"]))
+    blocks += [smooth] if smooth else []
+    blocks += [b for b in ("adaptive", "weighted") if draw(st.booleans())]
+    blocks = draw(st.permutations(blocks))
+    table = {"blocks": list(blocks)}
+    if smooth and draw(st.booleans()):
+        table["epsilon"] = draw(st.one_of(EXTREMES, POSITIVE))
+    if "adaptive" in blocks and draw(st.booleans()):
+        table["gamma"] = draw(st.one_of(EXTREMES, st.just(0.0), POSITIVE))
+    return table
 
 
 def _same_floats(a, b):
@@ -289,3 +309,51 @@ def test_dump_spec_comments():
         dump_spec(p, comments=["bad \x00 char"])
     with pytest.raises(TypeError):
         dump_spec({"name": "x"})
+
+
+# --- the [law] table (symbolic.law) ----------------------------------------------
+
+LAW_BASE = Path(__file__).resolve().parents[1] / "examples" / "paper_single.toml"
+
+
+@pytest.mark.parametrize("extra, key", [
+    ('blocks = ["pairwise", "nope"]', "law.blocks[1]"),
+    ('blocks = "sgn"', "law.blocks[0]"),
+    ('blocks = ["pairwise"]\nwidth = 1', "law.width"),
+    ('blocks = ["boundary-sat"]\nepsilon = 0', "law.epsilon"),
+    ('blocks = ["boundary-tanh"]\nepsilon = -1e-3', "law.epsilon"),
+    ('blocks = ["adaptive"]\ngamma = -1', "law.gamma"),
+    ('epsilon = 0.1', "law.epsilon"),
+    ('blocks = ["pairwise", "extension"]', "law.blocks"),
+    ('blocks = ["boundary-sat", "boundary-tanh"]', "law.blocks"),
+    ('blocks = ["adaptive", "adaptive"]', "law.blocks[1]"),
+])
+def test_bad_law_tables_name_the_key(extra, key):
+    with pytest.raises(SpecError) as err:
+        parse_spec(LAW_BASE.read_text() + "\n[law]\n" + extra + "\n")
+    assert err.value.key == key, str(err.value)
+
+
+@pytest.mark.parametrize("block", ["pairwise", "extension"])
+def test_single_integrator_laws_refuse_the_double_integrator(block):
+    text = (LAW_BASE.parent / "paper_double.toml").read_text()
+    with pytest.raises(SpecError, match="single-integrator law") as err:
+        parse_spec(text + f'\n[law]\nblocks = ["{block}"]\n')
+    assert err.value.key == "law.blocks[0]"
+
+
+def test_weighted_refuses_a_hessian_that_is_not_constant():
+    from symbolic.derive import derive
+    text = LAW_BASE.read_text().replace('cost = "', 'cost = "rx**4 + ', 1)
+    with pytest.raises(SpecError, match="constant Hessian") as err:
+        derive(parse_spec(text + '\n[law]\nblocks = ["weighted"]\n'))
+    assert err.value.key == "law.blocks"
+
+
+def test_default_law_is_the_paper_and_dumps_as_before():
+    p = load_spec(LAW_BASE)
+    q = parse_spec(LAW_BASE.read_text() + '\n[law]\nblocks = ["paper"]\n')
+    assert p.law.is_default and q == p and "[law]" not in dump_spec(q)
+    r = parse_spec(LAW_BASE.read_text() + '\n[law]\nblocks = ["boundary-tanh", "pairwise"]\n')
+    assert r.law.blocks == ("pairwise", "boundary-tanh") and r.law.epsilon == 0.05
+    assert_round_trip(r)

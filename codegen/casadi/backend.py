@@ -151,7 +151,7 @@ def _kernels(problem: Problem, reps: list[int]) -> tuple[list[_Kernel], dict[str
         T = a.terms
         fn(f"g{c}", [a.t, a.x], [T["grad"]], ("t", "x"), ("grad",))
         fn(f"h{c}", [a.t, a.x], [ca.reshape(T["hessian"].T, m * m, 1)], ("t", "x"), ("hess",))
-        if problem.dynamics == "single":
+        if problem.kernel_dynamics == "single":
             fn(f"p{c}", [a.t, a.x], [T["phi_single"]], ("t", "x"), ("phi",))
         else:
             fn(f"p{c}", [a.t, a.x, a.v], [T["phi_double"]], ("t", "x", "v"), ("phi",))
@@ -249,10 +249,10 @@ def kernel_fields(problem: Problem) -> dict[str, str]:
         "casadi_code": cleaned.code,
         "runners": runners + ("\n" + class_table.rstrip("\n") + "\n" if class_table else ""),
         "class_of": class_body,
-        "grad_cases": _cases("grad", name, reps, problem.dynamics),
-        "hessian_cases": _cases("hessian", name, reps, problem.dynamics),
-        "phi_cases": _cases("phi", name, reps, problem.dynamics),
-        "S_cases": _cases("S", name, reps, problem.dynamics),
+        "grad_cases": _cases("grad", name, reps, problem.kernel_dynamics),
+        "hessian_cases": _cases("hessian", name, reps, problem.kernel_dynamics),
+        "phi_cases": _cases("phi", name, reps, problem.kernel_dynamics),
+        "S_cases": _cases("S", name, reps, problem.kernel_dynamics),
         **pot,
     }
     return fields

@@ -112,7 +112,7 @@ class _Emitter:
 
     def _kinds(self):
         """(kind, public array name, array doc, output length, needs v, getter)."""
-        M, dyn = self.M, self.p.dynamics
+        M, dyn = self.M, self.p.kernel_dynamics
         st = ", ".join(self.p.state)
         kinds = [
             ("grad", "grad", f"[M] output: grad f_i(x, t), the gradient in ({st})", M, False,
@@ -146,7 +146,7 @@ class _Emitter:
         return ps
 
     def agent_functions(self) -> list[str]:
-        dyn = self.p.dynamics
+        dyn = self.p.kernel_dynamics
         chunks: list[str] = []
         for kind, arr, arr_doc, length, with_v, get, title in self._kinds():
             groups: dict[object, list[int]] = {}

@@ -1,0 +1,189 @@
+"""Control laws as data: the ``[law]`` table of a spec as a frozen :class:`Law`.
+
+A law is a composition of named building blocks (DESIGN.md, "Laws as data"):
+
+* sign placement (at most one; default ``paper``)
+    - ``paper``      the printed law: single integrator ``-beta sgn(sum_j dV_ij/dx_i)``
+                     (Eq. usingleswarm), double ``-beta sum_j sgn(v_i - v_j)`` (Eq. uswarm).
+    - ``pairwise``   (single) ``-beta sum_j sgn(dV_ij/dx_i)``: pairwise antisymmetric sign
+                     terms, so ``sum_i x_i' = sum_i phi_i`` for every N.
+                     Proof needs: the W1 step of Theorem 1 holds (the sign terms cancel
+                     in the sum); the W step needs a new bound, since
+                     ``sum_i s_i . sum_j sgn(g_ij)`` is not ``||s_i||_1``.
+    - ``extension``  (single) the agent keeps an internal velocity z_i, applies
+                     ``x_i' = u_i = z_i`` and integrates ``z_i' = Eq. (uswarm)`` with the
+                     double-integrator phi_i.  Uses: own x_i, relative positions, and
+                     relative internal velocities z_i - z_j, which are the differences of
+                     the applied inputs u_i - u_j.  Proof needs: Theorem 2 verbatim for the
+                     closed loop (x, z) (it is the double-integrator closed loop).
+* smoothing (at most one)
+    - ``boundary-sat``   sgn(a) -> sat(a / epsilon) = clip(a / epsilon, -1, 1)
+    - ``boundary-tanh``  sgn(a) -> tanh(a / epsilon)
+                     Proof needs: the sgn bound (Eq. sgnnorm / the beta ||s||_1 step) only
+                     outside the boundary layer: ultimate boundedness with an O(epsilon)
+                     residual instead of asymptotic convergence.
+* ``adaptive``      beta_i(t) is agent state, beta_i' = gamma * (l1 norm of agent i's sign
+                    arguments): ``||s_i||_1`` (paper, single), ``sum_j ||dV_ij/dx_i||_1``
+                    (pairwise), ``sum_j ||v_i - v_j||_1`` (double, extension); beta_i(0) =
+                    gains.beta.  Proof needs: W + sum_i (beta_i - beta*)^2 / (2 gamma) with
+                    the certified beta* in place of beta.
+* ``weighted``      for costs with a constant SPD Hessian A_i (gradient A_i x + g_i(t)):
+                    u_i = phi_i + A_i^{-1} (swarm terms).  With pairwise antisymmetric swarm
+                    terms, sum_i A_i x_i' = sum_i A_i phi_i, so the weighted centre
+                    (sum A_i)^{-1} sum A_i x_i should track x*.  Proof needs: the W1 step
+                    with sum_i A_i x_i in place of N * centre; the W step with the metric
+                    A_i^{-1} (not yet encoded in the checker).
+
+The default (no table, ``blocks = []`` or ``blocks = ["paper"]``) is exactly the paper's
+law; :meth:`Law.is_default` says so and every shipped output stays byte-identical.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+PLACEMENTS = ("paper", "pairwise", "extension")
+SMOOTHINGS = ("boundary-sat", "boundary-tanh")
+BLOCKS = PLACEMENTS + SMOOTHINGS + ("adaptive", "weighted")
+SINGLE_ONLY = ("pairwise", "extension")
+DEFAULT_EPSILON = 0.05
+DEFAULT_GAMMA = 1.0
+LAW_KEYS = ("blocks", "epsilon", "gamma")
+
+
+@dataclass(frozen=True)
+class Law:
+    """A control law as a canonical composition of blocks (module docstring).
+
+    ``blocks`` is canonical: in the order of :data:`BLOCKS`, without ``paper`` (the
+    default placement), so equal laws compare equal.  ``epsilon`` is set exactly when
+    a smoothing block is present, ``gamma`` exactly when ``adaptive`` is."""
+
+    blocks: tuple[str, ...] = ()
+    epsilon: float | None = None
+    gamma: float | None = None
+
+    @property
+    def placement(self) -> str:
+        for b in ("pairwise", "extension"):
+            if b in self.blocks:
+                return b
+        return "paper"
+
+    @property
+    def smoothing(self) -> str | None:
+        """``"sat"``, ``"tanh"`` or None (sgn)."""
+        for b in SMOOTHINGS:
+            if b in self.blocks:
+                return b.split("-")[1]
+        return None
+
+    @property
+    def adaptive(self) -> bool:
+        return "adaptive" in self.blocks
+
+    @property
+    def weighted(self) -> bool:
+        return "weighted" in self.blocks
+
+    @property
+    def is_default(self) -> bool:
+        return not self.blocks
+
+    @property
+    def stateful(self) -> bool:
+        return self.placement == "extension" or self.adaptive
+
+    def state_dim(self, m: int) -> int:
+        """Doubles of per-agent law state: z_i (m, extension), then beta_i (adaptive)."""
+        return (m if self.placement == "extension" else 0) + (1 if self.adaptive else 0)
+
+    @property
+    def label(self) -> str:
+        """A short name: ``paper`` or the blocks joined with ``+``."""
+        return "+".join(self.blocks) if self.blocks else "paper"
+
+    def kernel_dynamics(self, dynamics: str) -> str:
+        """The dynamics whose phi_i / control layer the law runs: ``extension`` runs the
+        double-integrator law (Eq. uswarm) on the internal velocity."""
+        return "double" if self.placement == "extension" else dynamics
+
+
+class LawError(ValueError):
+    """A bad ``[law]`` table; ``key`` is the dotted key (``law.blocks``)."""
+
+    def __init__(self, key: str, message: str):
+        self.key = key
+        super().__init__(f"{key}: {message}")
+
+
+def make_law(blocks, epsilon=None, gamma=None, dynamics: str = "single") -> Law:
+    """Validate the parts of a law into a canonical :class:`Law` (LawError naming the
+    key).  ``blocks`` is a list of names, or one name (``"paper"``)."""
+    if isinstance(blocks, str):
+        blocks = [blocks]
+    if not isinstance(blocks, (list, tuple)):
+        raise LawError("law.blocks", f"must be a list of block names, got {type(blocks).__name__}")
+    seen: list[str] = []
+    for k, b in enumerate(blocks):
+        if not isinstance(b, str):
+            raise LawError(f"law.blocks[{k}]", f"must be a string, got {type(b).__name__}")
+        if b not in BLOCKS:
+            raise LawError(f"law.blocks[{k}]", f"unknown block {b!r} (known: {', '.join(BLOCKS)})")
+        if b in seen:
+            raise LawError(f"law.blocks[{k}]", f"block {b!r} given twice")
+        if b in SINGLE_ONLY and dynamics != "single":
+            raise LawError(f"law.blocks[{k}]", f"{b!r} is a single-integrator law; the spec's "
+                                               f"dynamics is {dynamics!r}")
+        seen.append(b)
+    placed = [b for b in seen if b in PLACEMENTS]
+    if len(placed) > 1:
+        raise LawError("law.blocks", f"at most one sign placement ({', '.join(PLACEMENTS)}), "
+                                     f"got {', '.join(placed)}")
+    smooth = [b for b in seen if b in SMOOTHINGS]
+    if len(smooth) > 1:
+        raise LawError("law.blocks", f"at most one smoothing, got {', '.join(smooth)}")
+    canon = tuple(b for b in BLOCKS if b in seen and b != "paper")
+    if smooth:
+        eps = DEFAULT_EPSILON if epsilon is None else _num("law.epsilon", epsilon)
+        if not eps > 0:
+            raise LawError("law.epsilon", f"must be > 0 (boundary-layer width), got {eps:g}")
+    elif epsilon is not None:
+        raise LawError("law.epsilon", "only used by boundary-sat or boundary-tanh")
+    else:
+        eps = None
+    if "adaptive" in canon:
+        gam = DEFAULT_GAMMA if gamma is None else _num("law.gamma", gamma)
+        if not gam >= 0:
+            raise LawError("law.gamma", f"must be >= 0 (adaptation rate), got {gam:g}")
+    elif gamma is not None:
+        raise LawError("law.gamma", "only used by adaptive")
+    else:
+        gam = None
+    return Law(canon, eps, gam)
+
+
+def _num(key: str, v) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        raise LawError(key, f"must be a number, got {type(v).__name__}")
+    v = float(v)
+    if not math.isfinite(v):
+        raise LawError(key, "must be finite")
+    return v
+
+
+def parse_law_table(table, dynamics: str) -> Law:
+    """The ``[law]`` table (a dict as ``tomllib`` reads it) as a :class:`Law`."""
+    if not isinstance(table, dict):
+        raise LawError("law", f"must be a table, got {type(table).__name__}")
+    for k in table:
+        if k not in LAW_KEYS:
+            raise LawError(f"law.{k}", f"unknown key (allowed: {', '.join(LAW_KEYS)})")
+    return make_law(table.get("blocks", []), table.get("epsilon"), table.get("gamma"), dynamics)
+
+
+def law_from_names(names: str, dynamics: str, epsilon=None, gamma=None) -> Law:
+    """A law from ``"pairwise+boundary-tanh"`` (blocks joined by ``+``), as
+    ``tvswarm compare --laws`` names them."""
+    return make_law([b for b in names.split("+") if b], epsilon, gamma, dynamics)
