@@ -22,6 +22,7 @@ from typing import Mapping
 from codegen import CodegenError
 
 from .config import HEADER_FIELDS, BackendConfig
+from .law import law_defines, law_fields
 from .literals import comment_text, double_literal
 
 #: first line of the control layer inside every generated ``NAME.c``
@@ -54,7 +55,7 @@ def _potential_doc(problem) -> str:
 def shared_fields(problem, backend: str) -> dict[str, str]:
     """The fields of the shared templates that depend on the problem only."""
     n, m, g = problem.name, problem.m, problem.gains
-    dbl = problem.dynamics == "double"
+    dbl = problem.kernel_dynamics == "double"   # law extension: Eq. uswarm on z_i
     eq = "uswarm" if dbl else "usingleswarm"
     # operation counts of the control layer's own arithmetic (the kernels it calls
     # are counted in their own docstrings)
@@ -68,21 +69,24 @@ def shared_fields(problem, backend: str) -> dict[str, str]:
         "backend": backend,
         "guard": f"TVSWARM_{n.upper()}_H",
         "equation": eq,
-        "dynamics_text": ("double integrator dx_i/dt = v_i, dv_i/dt = u_i" if dbl
-                          else "single integrator dx_i/dt = u_i"),
+        "dynamics_text": ("double integrator dx_i/dt = v_i, dv_i/dt = u_i"
+                          if problem.dynamics == "double" else
+                          "single integrator dx_i/dt = u_i, u_i = z_i with internal velocity z_i"
+                          if dbl else "single integrator dx_i/dt = u_i"),
         "state_list": st,
         "potential_doc": _potential_doc(problem),
         "defines": _defines(n, [
             ("N", str(problem.N), "number of agents"),
             ("M", str(m), "dimension m of x_i"),
-            ("DYNAMICS", "2" if dbl else "1", "1 single integrator, 2 double integrator"),
+            ("DYNAMICS", "2" if problem.dynamics == "double" else "1",
+             "1 single integrator, 2 double integrator"),
             ("ALPHA", double_literal(g.alpha), f"gain alpha of Eq. ({eq})"),
             ("BETA", double_literal(g.beta), "gain beta (of the sgn terms)"),
             ("TAU", double_literal(g.tau if g.tau is not None else 0.0),
              "tau of phi_i (single integrator only, else 0.0)"),
             ("R", double_literal(problem.swarm.R), "neighbour radius: j in N_i iff |x_i - x_j| < R"),
             ("D", double_literal(problem.swarm.d), "desired spacing d_ij"),
-        ]),
+        ] + law_defines(problem)),
         "phi_doc": ("phi_i of Eq. (uswarm): -H_i^{-1}(d/dt(d grad f_i/dt) + d grad f_i/dt) "
                     "- H_i grad f_i + H_i^{-1} (dH_i/dt) H_i^{-1} (d grad f_i/dt + grad f_i)"
                     if dbl else
@@ -114,6 +118,7 @@ def shared_fields(problem, backend: str) -> dict[str, str]:
         "assemble_ops": str(assemble_ops),
         "nb_ops": str(nb_ops),
         "gains_ops": str(gains_ops),
+        **law_fields(problem),
     }
 
 
@@ -135,7 +140,7 @@ def render_files(problem, config: BackendConfig, kernel_fields: Mapping[str, str
         raise CodegenError(f"backend {config.name!r} redefines shared fields {clash}")
     fields.update(kernel_fields)
     out: dict[str, str] = {}
-    for item in config.templates_to_render(problem.dynamics):
+    for item in config.templates_to_render(problem.kernel_dynamics):
         text = "\n".join(_template(p).substitute(fields) for p in item.templates)
         out[item.output.format(name=problem.name)] = tidy(text)
     for fname, text in out.items():
