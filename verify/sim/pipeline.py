@@ -15,7 +15,7 @@ from symbolic.assumptions import AssumptionReport, check_assumptions
 from symbolic.derive import Derivation, derive
 from symbolic.spec import Problem
 from verify.sim.harness.build import build_harness
-from verify.sim.harness.loader import load_harness, simulate
+from verify.sim.harness.loader import law_defines, load_harness, simulate
 from verify.sim.initial import initial_state
 from verify.sim.metrics import Metrics, compute_metrics
 from verify.sim.trajectory import Trajectory
@@ -54,7 +54,8 @@ def generate_and_build(der: Derivation, out: Path, backend: str = "sympy") -> Pa
     from codegen.emit import generate
     gen_dir = out / "c"
     generate(der, gen_dir, backend=backend)
-    return build_harness(gen_dir, der.problem.name, out / "build")
+    return build_harness(gen_dir, der.problem.name, out / "build",
+                         defines=law_defines(der.problem))
 
 
 def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str | None = None,

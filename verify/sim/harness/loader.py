@@ -58,6 +58,17 @@ class Harness:
     beta: float
     R: float
     d: float
+    law_state: int = 0   # doubles of law state per agent (symbolic.law; 0: stateless)
+    law: bool = False    # built with -DTVS_LAW: u from NAME_control_law (tvs_simulate_law)
+
+
+def law_defines(problem) -> tuple[str, ...]:
+    """The -D macros sim.c needs for ``problem``'s law (symbolic.law): none for the
+    paper's law, ``TVS_LAW`` (and ``TVS_LAW_EXT`` for extension) otherwise."""
+    law = problem.law
+    if law.is_default:
+        return ()
+    return ("TVS_LAW",) + (("TVS_LAW_EXT",) if law.placement == "extension" else ())
 
 
 def load_harness(so_path: Path, name: str) -> Harness:
@@ -90,13 +101,23 @@ def load_harness(so_path: Path, name: str) -> Harness:
     if hasattr(lib, "tvs_simulate_gains"):    # run-time gains (sweeps)
         lib.tvs_simulate_gains.argtypes = [*lib.tvs_simulate.argtypes, C.c_double, C.c_double]
         lib.tvs_simulate_gains.restype = C.c_int
+    law_state, has_law = 0, False
+    if hasattr(lib, "tvs_simulate_law"):
+        lib.tvs_simulate_law.argtypes = [*lib.tvs_simulate.argtypes, C.c_double, C.c_double,
+                                         _pd]
+        lib.tvs_simulate_law.restype = C.c_int
+        lib.tvs_law_state_dim.argtypes = []
+        lib.tvs_law_state_dim.restype = C.c_int
+        law_state = int(lib.tvs_law_state_dim())
+        has_law = hasattr(lib, f"{name}_control_law")
     built_for = lib.tvs_name().decode()
     if built_for != name:
         raise ValueError(f"{so_path} was built for controller {built_for!r}, not {name!r}")
     info = (C.c_double * _INFO_LEN)()
     lib.tvs_info(info, _INFO_LEN)
     return Harness(lib, name, so_path, int(info[0]), int(info[1]), int(info[2]),
-                   float(info[3]), float(info[4]), float(info[5]), float(info[6]))
+                   float(info[3]), float(info[4]), float(info[5]), float(info[6]),
+                   law_state, has_law)
 
 
 def _ptr(a: np.ndarray | None, ctype=_pd):
@@ -190,6 +211,12 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
             raise ValueError(f"collision_tol must be a finite number > 0, got {collision_tol!r}")
         tol = float(collision_tol)
     gains = None
+    if lib.law:   # a law's library: always tvs_simulate_law (u from NAME_control_law)
+        if integrator != "euler":
+            raise ValueError(f"integrator={integrator!r}: the law of {lib.name} runs with "
+                             f"'euler' only (the implicit schemes discretise the paper's sgn)")
+        alpha = lib.alpha if alpha is None else alpha
+        beta = lib.beta if beta is None else beta
     if alpha is not None or beta is not None:
         gains = (_gain(lib.alpha if alpha is None else alpha, "alpha", False),
                  _gain(lib.beta if beta is None else beta, "beta", integrator != "euler"))
@@ -216,6 +243,8 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
                min_distance=np.empty(K), edges_lost=np.empty(K, dtype=np.int64),
                W=np.empty(K), W1=np.empty(K), max_phi_l1=np.empty(K), pi_phi_norm=np.empty(K),
                sign_switches=np.empty(K, dtype=np.int64), edges=np.empty(K, dtype=np.int64))
+    if lib.law:
+        rec["z"] = np.zeros((K, N, max(lib.law_state, 0)))
     iout = np.zeros(_IOUT_LEN, dtype=np.int64)
     dout = np.zeros(_DOUT_LEN)
     while True:
@@ -226,6 +255,8 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
         start = time.perf_counter()
         fn, extra_args = ((lib.lib.tvs_simulate, ()) if gains is None
                           else (lib.lib.tvs_simulate_gains, gains))
+        if lib.law:
+            fn, extra_args = lib.lib.tvs_simulate_law, (*gains, _ptr(rec["z"]))
         rc = _call_with_progress(progress, nsteps, iout, lambda: fn(
             N, m, dyn, _ptr(x0a), _ptr(v0a), t_end, dt, record_every, _INTEGRATOR_ID[integrator],
             float(R), tol, ecap, work.ctypes.data_as(C.c_void_p), nbytes, K,
@@ -254,13 +285,15 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
     msg = failure_message(status, ftime if ftime is not None else float(rec["t"][q - 1]),
                           agents, float(dout[1]), R=float(R), tol=tol, what=int(iout[4]),
                           steps=steps)
+    law_z = rec.pop("z", None)
+    extra_law = {} if law_z is None else {"law_state": law_z[:q]}
     return Trajectory(**{k: arr[:q] for k, arr in rec.items()}, status=status,
                       failure_time=ftime, failure_agents=agents, message=msg, steps=steps,
                       wall_seconds=wall, dynamics=dyn, integrator=integrator, dt=dt,
                       R=float(R), source=f"harness:{lib.name}",
                       extra={"n_initial_edges": int(iout[5]), "collision_tol": tol,
                              "edge_capacity": ecap, "gauss_seidel_sweeps": int(iout[6]),
-                             "gauss_seidel_capped_steps": int(iout[7])})
+                             "gauss_seidel_capped_steps": int(iout[7]), **extra_law})
 
 
 PROGRESS_AFTER_S = 2.0   # show a progress bar only for runs longer than this

@@ -114,6 +114,25 @@
 
 enum { TVS_MM = TVS_M }; /* compile-time state dimension, for small stack arrays */
 
+/* Law state (symbolic.law): built with -DTVS_LAW for a controller whose law is not the
+   paper's (it has NAME_control_law, NAME_state_init, NAME_LAW_STATE), plus
+   -DTVS_LAW_EXT for law extension (the first M entries of z_i are the internal
+   velocity; neighbours' rel_v rows are z_i - z_j).  Such a run takes u_i and dz_i/dt
+   from NAME_control_law and integrates z_i with explicit Euler, z += h dz, from the
+   same step's values as x (TVS_EULER only). */
+#ifdef TVS_LAW
+#define TVS_Z TVS_SYM(LAW_STATE)
+#define tvs_f_control_law TVS_SYM(control_law)
+#define tvs_f_state_init TVS_SYM(state_init)
+#else
+#define TVS_Z 0
+#endif
+#ifdef TVS_LAW_EXT
+#define TVS_EXT 1
+#else
+#define TVS_EXT 0
+#endif
+
 /* ------------------------------------------------------------------------- */
 /* workspace                                                                  */
 /* ------------------------------------------------------------------------- */
@@ -149,6 +168,7 @@ typedef struct {
     double *sig, *psig;    /* ecap * m: implicit sign values of the coupled solve */
     double *z, *wsum;      /* n * m: predictor v + h u_smooth, and (D sigma)_i */
     int64_t sweeps, capped; /* coupled solve: total sweeps, steps that hit the cap */
+    double *lz, *ldz;      /* n * max(TVS_Z, 1): law state z_i and dz_i/dt */
 } tvs_ws;
 
 static void *ws_take(unsigned char *base, size_t cap, size_t *off, size_t bytes)
@@ -207,6 +227,8 @@ static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m
     TVS_TAKE(psig, double, E * (size_t)m);
     TVS_TAKE(z, double, nm);
     TVS_TAKE(wsum, double, nm);
+    TVS_TAKE(lz, double, (size_t)n * (size_t)(TVS_Z > 0 ? TVS_Z : 1));
+    TVS_TAKE(ldz, double, (size_t)n * (size_t)(TVS_Z > 0 ? TVS_Z : 1));
 #undef TVS_TAKE
     return off + 16u; /* slack for aligning the caller's base pointer */
 }
@@ -581,7 +603,12 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
                       double R, double alpha, double beta, int runtime)
 {
     int n = w->n, m = w->m, i, d, k;
-    const double *vv = dynamics == 2 ? w->v : w->zero;
+    const double *vv = dynamics == 2 || TVS_EXT ? w->v : w->zero;
+#ifdef TVS_LAW
+    if (TVS_EXT) /* the internal velocities: rel_v = z_i - z_j */
+        for (i = 0; i < n; ++i)
+            for (d = 0; d < m; ++d) w->v[(size_t)i * m + d] = w->lz[(size_t)i * TVS_Z + d];
+#endif
     for (i = 0; i < n; ++i) {
         int cnt = gather(w, i, w->x, vv);
         const double *xi = &w->x[(size_t)i * m], *vi = &vv[(size_t)i * m];
@@ -589,11 +616,18 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
         double s[TVS_MM], g[TVS_MM], sabs[TVS_MM], sig[TVS_MM];
         for (d = 0; d < m; ++d) s[d] = sabs[d] = 0.0;
         if (integrator == TVS_EULER) {
+#ifdef TVS_LAW
+            (void)runtime;
+            tvs_f_control_law(i + 1, t, xi, vi, &w->lz[(size_t)i * TVS_Z], cnt, w->rel_x,
+                              w->rel_v, w->rel_init, alpha, beta, ui,
+                              &w->ldz[(size_t)i * TVS_Z]);
+#else
             if (runtime)
                 tvs_f_control_gains(i + 1, t, xi, vi, cnt, w->rel_x, w->rel_v, w->rel_init,
                                     alpha, beta, ui);
             else
                 tvs_f_control(i + 1, t, xi, vi, cnt, w->rel_x, w->rel_v, w->rel_init, ui);
+#endif
             if (dynamics == 1) { /* s_i only for counting sign switches */
                 for (k = 0; k < cnt; ++k) {
                     tvs_f_potgrad(&w->rel_x[(size_t)k * m], w->rel_init[k], g);
@@ -634,7 +668,7 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
         }
     }
     if (dynamics == 2 && integrator == TVS_IMPLICIT_SGN_COUPLED) pgs_solve(w, h, alpha, beta);
-    if (dynamics == 2) {
+    if (dynamics == 2 || TVS_EXT) {
         int64_t e;
         for (e = 0; e < w->ne; ++e) {
             const double *va = &w->v[(size_t)w->ei[e] * m], *vb = &w->v[(size_t)w->ej[e] * m];
@@ -688,6 +722,7 @@ static void swap_prev(tvs_ws *w)
 typedef struct {
     double *t, *x, *v, *min_dist, *W, *W1, *max_phi_l1, *pi_phi;
     int64_t *edges_lost, *switches, *edges;
+    double *z; /* law state, n * TVS_Z per record (may be NULL) */
 } tvs_rec;
 
 /* have_nb: neighbour data valid at this state; have_u: u valid; have_phi: w->phi valid */
@@ -701,6 +736,9 @@ static void write_record(tvs_ws *w, const tvs_rec *rc, int64_t q, int dynamics, 
     int x_ok = first_nonfinite(w->x, (int64_t)nm) < 0;
     rc->t[q] = t;
     memcpy(&rc->x[off], w->x, nm * sizeof(double));
+    if (rc->z && TVS_Z > 0)
+        memcpy(&rc->z[(size_t)q * (size_t)n * (size_t)(TVS_Z > 0 ? TVS_Z : 1)], w->lz,
+               (size_t)n * (size_t)TVS_Z * sizeof(double));
     if (rc->v) {
         if (dynamics == 2) memcpy(&rc->v[off], w->v, nm * sizeof(double));
         else if (have_u) memcpy(&rc->v[off], w->u, nm * sizeof(double));
@@ -854,7 +892,7 @@ static int simulate_impl(int n, int m, int dynamics,
                          double *rec_max_phi_l1, double *rec_pi_phi,
                          int64_t *rec_switches, int64_t *rec_edges,
                          int64_t *iout, double *dout,
-                         double alpha, double beta, int runtime)
+                         double alpha, double beta, int runtime, double *rec_z)
 {
     tvs_ws w;
     tvs_rec rc;
@@ -872,6 +910,9 @@ static int simulate_impl(int n, int m, int dynamics,
     if (integrator != TVS_EULER && integrator != TVS_IMPLICIT_SGN &&
         integrator != TVS_IMPLICIT_SGN_COUPLED)
         return TVS_ERR_INTEGRATOR;
+#ifdef TVS_LAW
+    if (integrator != TVS_EULER) return TVS_ERR_INTEGRATOR; /* laws: Euler only */
+#endif
     nsteps = tvs_num_steps(t_end, dt);
     if (nsteps < 1 || record_every < 1 || !(R > 0.0) || !is_finite(R) || x0 == NULL ||
         (dynamics == 2 && v0 == NULL) || work == NULL || rec_t == NULL || rec_x == NULL ||
@@ -893,6 +934,7 @@ static int simulate_impl(int n, int m, int dynamics,
     rc.t = rec_t; rc.x = rec_x; rc.v = rec_v; rc.min_dist = rec_min_dist;
     rc.W = rec_W; rc.W1 = rec_W1; rc.max_phi_l1 = rec_max_phi_l1; rc.pi_phi = rec_pi_phi;
     rc.edges_lost = rec_edges_lost; rc.switches = rec_switches; rc.edges = rec_edges;
+    rc.z = rec_z;
 
     /* ---- initial state checks --------------------------------------------- */
     bad = first_nonfinite(x0, (int64_t)nm);
@@ -910,6 +952,13 @@ static int simulate_impl(int n, int m, int dynamics,
     else memset(w.v, 0, nm * sizeof(double));
     memset(w.u, 0, nm * sizeof(double));
     memset(w.phi, 0, nm * sizeof(double));
+#ifdef TVS_LAW
+    for (i = 0; i < n; ++i)
+        tvs_f_state_init(i + 1, &w.x[(size_t)i * m], &w.lz[(size_t)i * TVS_Z]);
+    if (TVS_EXT) /* v holds the internal velocity (for rel_v and the records) */
+        for (i = 0; i < n; ++i)
+            for (k = 0; k < m; ++k) w.v[(size_t)i * m + k] = w.lz[(size_t)i * TVS_Z + k];
+#endif
     w.n_init = 0;
     for (i = 0; i <= n; ++i) w.init_ptr[i] = 0;
     if (near_search(&w, w.x, R, 0) != 0) return TVS_ERR_CAPACITY;
@@ -1025,7 +1074,7 @@ static int simulate_impl(int n, int m, int dynamics,
             break;
         }
         have_u = 1;
-        if (k > 0) sw += count_switches(&w, dynamics);
+        if (k > 0) sw += count_switches(&w, TVS_EXT ? 2 : dynamics);
         if (k % record_every == 0 || k == nsteps) {
             write_record(&w, &rc, q++, dynamics, t, R, 1, 1, have_phi, sw);
             sw = 0;
@@ -1034,6 +1083,12 @@ static int simulate_impl(int n, int m, int dynamics,
         }
         swap_prev(&w); /* this step's pairs/signs become "previous"; ne stays valid */
         if (k == nsteps) break;
+#ifdef TVS_LAW
+        {
+            size_t p, nz = (size_t)n * (size_t)TVS_Z;
+            for (p = 0; p < nz; ++p) w.lz[p] += h * w.ldz[p];
+        }
+#endif
         if (dynamics == 1) {
             size_t p;
             for (p = 0; p < nm; ++p) w.x[p] += h * w.u[p];
@@ -1074,7 +1129,7 @@ int tvs_simulate(int n, int m, int dynamics,
                          collision_tol, edge_cap, work, work_bytes, max_records, rec_t,
                          rec_x, rec_v, rec_min_dist, rec_edges_lost, rec_W, rec_W1,
                          rec_max_phi_l1, rec_pi_phi, rec_switches, rec_edges, iout, dout,
-                         TVS_ALPHA, TVS_BETA, 0);
+                         TVS_ALPHA, TVS_BETA, 0, NULL);
 }
 
 int tvs_simulate_gains(int n, int m, int dynamics,
@@ -1104,5 +1159,36 @@ int tvs_simulate_gains(int n, int m, int dynamics,
                          collision_tol, edge_cap, work, work_bytes, max_records, rec_t,
                          rec_x, rec_v, rec_min_dist, rec_edges_lost, rec_W, rec_W1,
                          rec_max_phi_l1, rec_pi_phi, rec_switches, rec_edges, iout, dout,
-                         alpha, beta, 1);
+                         alpha, beta, 1, NULL);
+}
+
+int tvs_law_state_dim(void) { return TVS_Z; }
+
+int tvs_simulate_law(int n, int m, int dynamics,
+                     const double *x0, const double *v0,
+                     double t_end, double dt, int64_t record_every, int integrator,
+                     double R, double collision_tol,
+                     int64_t edge_cap, void *work, int64_t work_bytes,
+                     int64_t max_records,
+                     double *rec_t, double *rec_x, double *rec_v,
+                     double *rec_min_dist, int64_t *rec_edges_lost,
+                     double *rec_W, double *rec_W1,
+                     double *rec_max_phi_l1, double *rec_pi_phi,
+                     int64_t *rec_switches, int64_t *rec_edges,
+                     int64_t *iout, double *dout,
+                     double alpha, double beta, double *rec_z)
+{
+    int k;
+    if (!(alpha >= 0.0) || !is_finite(alpha) || !(beta >= 0.0) || !is_finite(beta)) {
+        if (iout != NULL)
+            for (k = 0; k < TVS_IOUT_LEN; ++k) iout[k] = 0;
+        if (dout != NULL)
+            for (k = 0; k < TVS_DOUT_LEN; ++k) dout[k] = 0.0;
+        return TVS_ERR_ARGS;
+    }
+    return simulate_impl(n, m, dynamics, x0, v0, t_end, dt, record_every, integrator, R,
+                         collision_tol, edge_cap, work, work_bytes, max_records, rec_t,
+                         rec_x, rec_v, rec_min_dist, rec_edges_lost, rec_W, rec_W1,
+                         rec_max_phi_l1, rec_pi_phi, rec_switches, rec_edges, iout, dout,
+                         alpha, beta, 1, rec_z);
 }

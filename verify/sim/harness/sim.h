@@ -134,4 +134,26 @@ int tvs_simulate_gains(int n, int m, int dynamics,
                        int64_t *iout, double *dout,
                        double alpha, double beta);
 
+/*
+ * Laws (symbolic.law; sim.c built with -DTVS_LAW [-DTVS_LAW_EXT]): tvs_simulate_gains
+ * with u_i and dz_i/dt from NAME_control_law and the law state z_i (NAME_state_init
+ * at t = 0, explicit Euler z += h dz), TVS_EULER only.  rec_z (may be NULL) receives
+ * n * tvs_law_state_dim() doubles per record.  Without -DTVS_LAW it runs the paper's
+ * law exactly as tvs_simulate_gains (state dim 0).
+ */
+int tvs_law_state_dim(void);
+int tvs_simulate_law(int n, int m, int dynamics,
+                     const double *x0, const double *v0,
+                     double t_end, double dt, int64_t record_every, int integrator,
+                     double R, double collision_tol,
+                     int64_t edge_cap, void *work, int64_t work_bytes,
+                     int64_t max_records,
+                     double *rec_t, double *rec_x, double *rec_v,
+                     double *rec_min_dist, int64_t *rec_edges_lost,
+                     double *rec_W, double *rec_W1,
+                     double *rec_max_phi_l1, double *rec_pi_phi,
+                     int64_t *rec_switches, int64_t *rec_edges,
+                     int64_t *iout, double *dout,
+                     double alpha, double beta, double *rec_z);
+
 #endif /* TVS_SIM_H */
