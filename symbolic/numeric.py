@@ -21,6 +21,12 @@ mirror the C API of the generated header (agent index i 1-based, as in the paper
 * ``control(i, t, x, v, rel_x, rel_v, initial)``  u_i of Eq. (usingleswarm) /
   Eq. (uswarm) from the n neighbour rows rel_x (n, m), rel_v (n, m) and the n flags
   ``initial``; one point.
+* ``state_init(i, x)``, ``control_law(i, t, x, v, z, rel_x, rel_v, initial, alpha, beta)``
+  the spec's law (symbolic.law): the law state z_i(0) and (u_i, dz_i/dt), as
+  NAME_state_init / NAME_control_law (non-default laws; for the default law z is empty
+  and u is ``control_gains``).  ``control`` and ``control_gains`` answer the law with
+  the fixed gains (β in place of β_i for ``adaptive``; ``extension``: Eq. (uswarm) on
+  the internal velocity, v = z_i).
 
 Arguments are validated where they are called (agent index an integer in 1..N, vectors
 of the right length) and raise ``ValueError`` naming the argument.  Values may be
@@ -239,19 +245,80 @@ class ControllerTerms:
 
     def _control(self, i, t, x, v, n, rx, rv, flags, gains=None) -> np.ndarray:
         """Eq. (usingleswarm) / Eq. (uswarm) assembled from this object's terms, with the
-        spec's gains or ``gains`` = (α, β)."""
+        spec's gains or ``gains`` = (α, β), under the spec's law (symbolic.law):
+        sign placement, smoothing and Hessian weighting."""
         g = self.problem.gains
+        law = self.problem.law
         alpha, beta = (g.alpha, g.beta) if gains is None else gains
         phi = self._agent("phi", i, np.asarray(t), x, v)
+        sign = _sign_block(law)
         s = np.zeros(self.m)
-        for k in range(n):
-            s = s + self._potential_grad(rx[k], flags[k])
+        grads = [self._potential_grad(rx[k], flags[k]) for k in range(n)]
+        for gk in grads:
+            s = s + gk
         with np.errstate(all="ignore"):
             if self.dynamics == "single":
-                return -alpha * s - beta * sgn(s) + phi
-            w = rv.sum(axis=0) if n else np.zeros(self.m)
-            z = sgn(rv).sum(axis=0) if n else np.zeros(self.m)
-            return -s - alpha * w - beta * z + phi
+                sig = (sum((sign(gk) for gk in grads), np.zeros(self.m))
+                       if law.placement == "pairwise" else sign(s))
+                swarm = -alpha * s - beta * sig
+            else:
+                w = rv.sum(axis=0) if n else np.zeros(self.m)
+                z = sign(rv).sum(axis=0) if n else np.zeros(self.m)
+                swarm = -s - alpha * w - beta * z
+            if law.weighted:   # u_i = phi_i + A_i^{-1} (swarm terms)
+                A = self._agent("hessian", i, np.asarray(t), x, None)
+                swarm = np.linalg.solve(A, swarm)
+            return swarm + phi
+
+    def state_init(self, i, x) -> np.ndarray:
+        """z_i(0) of the law (NAME_state_init): extension 0 (internal velocity), adaptive
+        β_i(0) = gains.beta; shape (law.state_dim(m),)."""
+        i = self._index(i)
+        law = self.problem.law
+        z = np.zeros(law.state_dim(self.m))
+        if law.adaptive:
+            z[-1] = self.problem.gains.beta
+        return z
+
+    def control_law(self, i, t, x, v, z, rel_x, rel_v, initial, alpha, beta):
+        """(u_i, dz_i/dt) of the spec's law (NAME_control_law), one point."""
+        law = self.problem.law
+        zdim = law.state_dim(self.m)
+        z = np.zeros(0) if z is None else np.asarray(z, dtype=float).reshape(-1)
+        if z.shape != (zdim,):
+            raise ValueError(f"z: expected shape ({zdim},) (the law state), got {z.shape}")
+        ext = law.placement == "extension"
+        b = float(z[-1]) if law.adaptive else beta
+        vel = z[:self.m] if ext else v
+        out = self.control_gains(i, t, x, vel, rel_x, rel_v, initial, alpha, b)
+        dz = np.zeros(zdim)
+        u = out
+        if ext:
+            dz[:self.m] = out
+            u = z[:self.m].copy()
+        if law.adaptive:
+            n, rx, rv, flags = self._neighbours(rel_x, rel_v, initial)
+            if self.dynamics == "double":
+                rate = float(np.abs(rv).sum()) if n else 0.0
+            elif law.placement == "pairwise":
+                rate = float(sum(np.abs(self._potential_grad(rx[k], flags[k])).sum()
+                                 for k in range(n)))
+            else:
+                s = sum((self._potential_grad(rx[k], flags[k]) for k in range(n)),
+                        np.zeros(self.m))
+                rate = float(np.abs(s).sum())
+            dz[-1] = law.gamma * rate
+        return u, dz
+
+
+def _sign_block(law) -> Callable:
+    """sgn, or the boundary layer of law boundary-sat / boundary-tanh (NaN -> 0 as sgn)."""
+    if law.smoothing == "sat":
+        return lambda a: np.where(np.abs(np.asarray(a) / law.epsilon) < 1.0,
+                                  np.asarray(a) / law.epsilon, sgn(np.asarray(a) / law.epsilon))
+    if law.smoothing == "tanh":
+        return lambda a: np.where(np.isnan(a), 0.0, np.tanh(np.asarray(a) / law.epsilon))
+    return sgn
 
 
 _MEMO: dict[int, "NumericTerms"] = {}

@@ -15,7 +15,18 @@ horizon that was actually simulated.
   also ``max_phi_linf`` (the weaker condition the proof's inequality needs)
 * ``gain_ratio``         double: ‖(Π⊗I)Φ‖₂ / √λ₂ over time (Theorem theoremswarmdouble)
 * ``W``, ``W1``           the Lyapunov functions of the proofs
-* ``sign_switch_rate``   sign switches of the sgn arguments per unit time (chattering)
+* ``sign_switch_rate``   sign switches of the sgn arguments per unit time (chattering);
+  ``sign_switches_per_second`` the run's total over the simulated time
+* ``law``                the control law's label (symbolic.law: ``paper`` or its blocks)
+* ``weighted_center_error``  ‖(ΣA_i)⁻¹ΣA_i x_i − x*(t)‖ when every Hessian is a constant
+  A_i (gradient A_i x + g_i(t)), whatever the law; ``weighted_center_error_tail_max``.
+  With law ``weighted`` and antisymmetric swarm terms Σ A_i ẋ_i = Σ A_i φ_i (symbolic.law)
+* ``formation_error``    over time, max over the initial pairs (r < R at t = 0) of
+  |r_ij − d| (``formation_error_mean``: their mean); ``formation_error_tail_max``.
+  (With N > m + 1 not every pair can sit at d: the potentials' equilibrium is the
+  target, so this says how far the formation is from the spacing, not a pass/fail.)
+* ``beta_max``           law ``adaptive``: the largest β_i(t) reached (``beta_series``:
+  max_i β_i per record); other laws: the fixed gain β
 """
 
 from __future__ import annotations
@@ -62,8 +73,10 @@ def phi_along(der: Derivation, traj: Trajectory) -> np.ndarray:
     terms = NumericTerms.of(der)
     K, N, m = traj.x.shape
     out = np.full((K, N, m), np.nan)
+    # law extension: phi_i is the double integrator's, at the internal velocity z_i,
+    # which the single-integrator records hold as the applied u_i = z_i
     for i in range(1, N + 1):
-        v = traj.v[:, i - 1, :] if der.problem.dynamics == "double" else None
+        v = traj.v[:, i - 1, :] if der.problem.kernel_dynamics == "double" else None
         out[:, i - 1, :] = terms.phi(i, traj.t, traj.x[:, i - 1, :], v)
     return out
 
@@ -115,7 +128,8 @@ def compute_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory) -
                                    if traj.wall_seconds > 0 else math.nan),
         "steps": traj.steps,
     }
-    if p.dynamics == "double":
+    vals.update(law_metrics(der, traj, opt, tail))
+    if p.kernel_dynamics == "double":
         mean_v = traj.v.mean(axis=1)
         verr = np.linalg.norm(mean_v - opt.v, axis=1)
         spread = np.linalg.norm(traj.v - opt.v[:, None, :], axis=2).max(axis=1)
@@ -131,3 +145,59 @@ def compute_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory) -
             "gain_ratio_max": float(np.nanmax(ratio)),
         })
     return Metrics(vals)
+
+
+def constant_weights(der: Derivation) -> list[np.ndarray] | None:
+    """The constant Hessians A_i as float arrays, or None if some H_i is not constant."""
+    from symbolic.derive import constant_hessians
+    from symbolic.spec import SpecError
+    A = der.weights
+    if A is None:
+        try:
+            A = constant_hessians(der.problem, der.symbols, der.agents)
+        except SpecError:
+            return None
+    return [np.array(a.tolist(), dtype=float) for a in A]
+
+
+def weighted_center(A: list[np.ndarray], x: np.ndarray) -> np.ndarray:
+    """(K, m): (Σ_i A_i)⁻¹ Σ_i A_i x_i at every record of x (K, N, m)."""
+    S = np.sum(A, axis=0)
+    Ax = np.einsum("nab,knb->ka", np.asarray(A), x)
+    return np.linalg.solve(S, Ax.T).T
+
+
+def law_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory,
+                tail: np.ndarray) -> dict:
+    """The metrics that compare laws (module docstring): weighted centre, formation,
+    switches per second, β reached."""
+    p = der.problem
+    t = traj.t
+    out: dict = {"law": p.law.label}
+    span = float(t[-1] - t[0]) if t.size else 0.0
+    out["sign_switches_per_second"] = traj.total_switches() / span if span > 0 else math.nan
+    A = constant_weights(der)
+    if A is not None:
+        with np.errstate(invalid="ignore"):
+            err = np.linalg.norm(weighted_center(A, traj.x) - opt.x, axis=1)
+        out["weighted_center_error"] = err
+        out["weighted_center_error_tail_max"] = (float(np.nanmax(err[tail])) if tail.any()
+                                                 else math.nan)
+    x0 = traj.x[0]
+    r0 = np.linalg.norm(x0[:, None, :] - x0[None, :, :], axis=2)
+    ii, jj = np.nonzero(np.triu(r0 < p.swarm.R, 1))
+    if ii.size:
+        r = np.linalg.norm(traj.x[:, ii, :] - traj.x[:, jj, :], axis=2)
+        dev = np.abs(r - p.swarm.d)
+        out["formation_error"] = dev.max(axis=1)
+        out["formation_error_mean"] = dev.mean(axis=1)
+        out["formation_error_tail_max"] = (float(np.nanmax(dev.max(axis=1)[tail])) if tail.any()
+                                           else math.nan)
+    z = traj.extra.get("law_state")
+    if p.law.adaptive and z is not None and z.size:
+        beta = z[..., -1]
+        out["beta_series"] = beta.max(axis=1)
+        out["beta_max"] = float(np.nanmax(beta))
+    else:
+        out["beta_max"] = p.gains.beta
+    return out
