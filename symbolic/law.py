@@ -187,3 +187,27 @@ def law_from_names(names: str, dynamics: str, epsilon=None, gamma=None) -> Law:
     """A law from ``"pairwise+boundary-tanh"`` (blocks joined by ``+``), as
     ``tvswarm compare --laws`` names them."""
     return make_law([b for b in names.split("+") if b], epsilon, gamma, dynamics)
+
+
+#: what each block's proof needs (for the checker, and reported by ``tvswarm compare``
+#: until the checker judges laws one by one)
+PROOF_NEEDS: dict[str, str] = {
+    "paper": "Theorems theoremswarm / theoremswarmdouble as printed (the checker's claims).",
+    "pairwise": "W1 step: sum_i x_i' = sum_i phi_i holds (sign terms antisymmetric); W step: "
+                "needs a new bound, sum_i s_i . sum_j sgn(dV_ij/dx_i) is not ||s_i||_1.",
+    "extension": "Theorem theoremswarmdouble for the closed loop (x, z): the same claims "
+                 "with the internal velocity z in place of v.",
+    "boundary-sat": "the beta ||.||_1 bound (Eq. sgnnorm) only outside the layer |a| > "
+                    "epsilon: ultimate boundedness with an O(epsilon) residual.",
+    "boundary-tanh": "as boundary-sat, with tanh(a/eps) a >= |a| - eps log 2.",
+    "adaptive": "W + sum_i (beta_i - beta*)^2 / (2 gamma) with beta* the certified gain; "
+                "with pairwise placement the per-agent beta_i break the antisymmetry "
+                "(beta_i != beta_j): the W1 step fails unless beta is shared per edge.",
+    "weighted": "W1 step with sum_i A_i x_i' = sum_i A_i phi_i (antisymmetric swarm terms) "
+                "and the weighted centre; W step in the metric A_i^{-1}.",
+}
+
+
+def proof_needs(law: Law) -> dict[str, str]:
+    """PROOF_NEEDS of the law's blocks (``paper`` for the default)."""
+    return {b: PROOF_NEEDS[b] for b in (law.blocks or ("paper",))}

@@ -1,7 +1,7 @@
 """The ``tvswarm`` command line: the only place that parses argv.
 
 One module per command (``derive``, ``evaluate`` for ``eval``, ``codegen``, ``simulate``,
-``check``, ``paper``, ``sweep``, ``fuzz``), each with ``add_parser(subparsers)`` and
+``compare``, ``check``, ``paper``, ``sweep``, ``fuzz``), each with ``add_parser(subparsers)`` and
 ``run(args) -> exit code``; the options they share live in :mod:`verify.cli.options`.
 
 Exit codes: 0 success, 1 a check failed (e.g. SymPy and CasADi disagree, a golden
@@ -18,10 +18,10 @@ from typing import Sequence
 from symbolic.expr import ExprError
 from symbolic.spec import SpecError
 
-from . import check, codegen, derive, evaluate, fuzz, paper, simulate, sweep
+from . import check, codegen, compare, derive, evaluate, fuzz, paper, simulate, sweep
 from .options import CheckFailed, UsageError
 
-COMMANDS = (derive, evaluate, codegen, simulate, check, paper, sweep, fuzz)
+COMMANDS = (derive, evaluate, codegen, simulate, compare, check, paper, sweep, fuzz)
 
 __all__ = ["CheckFailed", "UsageError", "build_parser", "main"]
 

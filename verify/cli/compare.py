@@ -1,0 +1,53 @@
+"""``tvswarm compare SPEC --laws paper,pairwise,extension --out DIR``: the same start
+under each control law (symbolic.law); DIR/compare.json, DIR/compare.md, figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from codegen.atomic import OutputError, atomic_output
+from symbolic.spec import load_spec
+from verify.report.compare import compare_laws
+from verify.sim.initial import InitialStateError
+from verify.sim.pipeline import stderr_log, with_overrides
+
+from .options import UsageError, add_backend, add_force, add_horizon, add_spec, require_positive
+
+
+def run(args) -> int:
+    problem = load_spec(args.spec)
+    require_positive(args, "t_end", "dt")
+    problem = with_overrides(problem, t_end=args.t_end, dt=args.dt)
+    laws = [s.strip() for s in args.laws.split(",") if s.strip()]
+    if not laws:
+        raise UsageError("--laws: give at least one law, e.g. paper,pairwise")
+    try:
+        with atomic_output(Path(args.out), force=args.force) as tmp:
+            doc = compare_laws(problem, laws, tmp, backend=args.backend, log=stderr_log)
+    except OutputError as exc:
+        raise UsageError(f"--out: {exc}") from None
+    except (InitialStateError, ValueError) as exc:
+        raise UsageError(str(exc)) from None
+    for name, e in doc["laws"].items():
+        m = e["metrics"]
+        c = m.get("weighted_center_error_tail_max", m.get("center_error_tail_max"))
+        print(f"{name:32s} {e['status']:10s} centre tail {c:.3g}  "
+              f"switches/s {m.get('sign_switches_per_second', float('nan')):.3g}")
+    print(f"\ncompare: {Path(args.out) / 'compare.md'}")
+    return 0
+
+
+def add_parser(sub) -> None:
+    s = sub.add_parser("compare", help="run the same start under several control laws",
+                       description="Run the spec from its own start under each law of --laws "
+                                   "(blocks joined by '+', e.g. pairwise+boundary-tanh) and "
+                                   "write DIR/compare.json, DIR/compare.md and figures.")
+    add_spec(s)
+    s.add_argument("--laws", required=True, metavar="LAWS",
+                   help="comma-separated laws: paper, pairwise, extension, boundary-sat, "
+                        "boundary-tanh, adaptive, weighted and '+' combinations")
+    s.add_argument("--out", required=True, metavar="DIR")
+    add_horizon(s)
+    add_backend(s)
+    add_force(s)
+    s.set_defaults(func=run)

@@ -1,0 +1,119 @@
+"""``tvswarm compare``: the same spec and start under several control laws
+(symbolic.law), side by side: ``compare.json``, ``compare.md`` and figures.
+
+Every law runs from the spec's own initial state and settings (Euler; the law's
+state from NAME_state_init).  The JSON is
+``{"spec": NAME, "laws": {LAW: {"status", "metrics", "proof"}}}``; ``proof`` says what
+the checker can say today: the checker judges the printed law only, so every law gets
+``{"status": "not yet checked per law", "needs": {block: obligation}}`` (never an
+invented verdict).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from symbolic.law import Law, LawError, law_from_names, proof_needs
+from symbolic.spec import Problem, SpecError, dump_spec, parse_spec
+from verify.report.plots import pyplot
+from verify.sim.pipeline import RunResult, run_spec
+
+#: the scalar metrics compared (when present)
+KEYS = ("center_error_tail_max", "weighted_center_error_tail_max", "velocity_error_tail_max",
+        "min_distance", "edges_lost", "formation_error_tail_max", "sign_switches_per_second",
+        "beta_max", "gain_ratio_max")
+
+
+def law_problem(problem: Problem, names: str) -> Problem:
+    """``problem`` under the law named ``names`` (blocks joined by ``+``), validated as a
+    spec would be (SpecError naming ``--laws``)."""
+    try:
+        law = law_from_names(names, problem.dynamics, problem.law.epsilon, problem.law.gamma)
+    except LawError as exc:
+        raise SpecError("--laws", f"{names!r}: {str(exc).split(': ', 1)[1]}") from None
+    return parse_spec(dump_spec(replace(problem, law=law)))
+
+
+def proof_status(law: Law) -> dict:
+    return {"status": "not yet checked per law", "needs": proof_needs(law)}
+
+
+def compare_laws(problem: Problem, laws: list[str], out: Path, *, backend: str = "sympy",
+                 log=print) -> dict:
+    """Run ``problem`` under each law; write ``out/compare.json``, ``out/compare.md`` and
+    ``out/compare_*.png``; return the JSON object."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    problems = {name: law_problem(problem, name) for name in laws}   # all errors first
+    results: dict[str, RunResult] = {}
+    for name, p in problems.items():
+        results[name] = run_spec(p, out / name.replace("+", "_"), backend=backend,
+                                 label=f"{problem.name}:{name}", log=log)
+    doc = {"spec": problem.name, "laws": {}}
+    for name, r in results.items():
+        m = r.metrics.to_dict()
+        doc["laws"][name] = {"status": r.trajectory.status,
+                             "metrics": {k: m[k] for k in KEYS if k in m},
+                             "proof": proof_status(r.problem.law)}
+    (out / "compare.json").write_text(json.dumps(doc, indent=1))
+    figs = _figures(results, out)
+    (out / "compare.md").write_text(_markdown(problem, doc, figs))
+    return doc
+
+
+def _figures(results: dict[str, RunResult], out: Path) -> dict[str, str]:
+    plt = pyplot()
+    figs = {}
+    weighted = all("weighted_center_error" in r.metrics.values for r in results.values())
+    key = "weighted_center_error" if weighted else "center_error"
+    fig, ax = plt.subplots(figsize=(7, 3.6))
+    for name, r in results.items():
+        ax.semilogy(r.metrics.values["t"], np.maximum(r.metrics.values[key], 1e-16), label=name)
+    ax.set_xlabel("t")
+    ax.set_ylabel(key.replace("_", " "))
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "compare_center.png", dpi=110)
+    plt.close(fig)
+    figs["center"] = "compare_center.png"
+    fig, ax = plt.subplots(figsize=(7, 3.6))
+    for name, r in results.items():
+        ax.plot(r.metrics.values["t"], r.trajectory.min_distance, label=name)
+    ax.set_xlabel("t")
+    ax.set_ylabel("min distance")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "compare_distance.png", dpi=110)
+    plt.close(fig)
+    figs["distance"] = "compare_distance.png"
+    return figs
+
+
+def _fmt(v) -> str:
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    return "-" if v is None else str(v)
+
+
+def _markdown(problem: Problem, doc: dict, figs: dict[str, str]) -> str:
+    keys = [k for k in KEYS if any(k in e["metrics"] for e in doc["laws"].values())]
+    lines = [f"# Laws compared on `{problem.name}`", "",
+             f"Same start, t_end = {problem.simulation.t_end:g}, dt = {problem.simulation.dt:g} "
+             f"(Euler).", "",
+             "| law | status | " + " | ".join(keys) + " |",
+             "|---|---|" + "---|" * len(keys)]
+    for name, e in doc["laws"].items():
+        lines.append(f"| {name} | {e['status']} | " +
+                     " | ".join(_fmt(e["metrics"].get(k)) for k in keys) + " |")
+    lines += ["", "## Proofs", "",
+              "The checker judges the printed law only; per-law verdicts are not yet "
+              "encoded. What each law's proof needs:", ""]
+    for name, e in doc["laws"].items():
+        for block, need in e["proof"]["needs"].items():
+            lines.append(f"- **{name}** / {block}: {need}")
+    lines += ["", "## Figures", ""] + [f"![{k}]({v})" for k, v in figs.items()]
+    return "\n".join(lines) + "\n"
