@@ -20,6 +20,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import sympy as sp
 
+from .defswarm import items as defswarm_items, summary as defswarm_summary
 from .derive import Derivation
 from .intervals import Box, gershgorin_lower, maximize
 from .reporting import TextAsMarkdown
@@ -110,9 +111,15 @@ def _strong_convexity(der: Derivation, a) -> Verdict:
         return Verdict("as1", a.i, False, "exact",
                        f"constant Hessian with smallest eigenvalue {mu:.6g} (not strongly convex)")
     lower = _certified_lambda_min(der, H)
+    no_mu = _uniform_modulus_fails(der, H)
+    if no_mu is not None:
+        extra = "" if lower is None or lower <= 0 else \
+            f" (on the region only, modulus >= {lower:.6g} is certified)"
+        return Verdict("as1", a.i, False, "limit", no_mu + extra)
     if lower is not None and lower > 0:
-        return Verdict("as1", a.i, True, "certified",
-                       f"modulus >= {lower:.6g} on the region (Gershgorin, interval arithmetic)")
+        return Verdict("as1", a.i, None, "certified",
+                       f"modulus >= {lower:.6g} on the region (Gershgorin, interval arithmetic); "
+                       "a uniform modulus over all x (as Assumption as1 states) is not established")
     syms, pts = _sample_points(der, N_SAMPLES, seed=a.i)
     f = sp.lambdify(syms, H, "numpy")
     worst, where = math.inf, None
@@ -216,49 +223,82 @@ def _certified_sup_abs(expr, t, T) -> float | None:
     return float(res.upper)
 
 
-def _defswarm(der: Derivation) -> Verdict:
-    """Definition (defswarm) items 1, 2, 4 on the potential, sampled on (0, R)."""
-    pt = der.potential
-    R, d = float(pt.R), float(pt.d)
-    r = pt.r
-    Vi = sp.lambdify(r, pt.V_initial, "numpy")
-    Vo = sp.lambdify(r, pt.V_other, "numpy")
-    dVi = sp.lambdify(r, pt.dV_initial, "numpy")
-    dVo = sp.lambdify(r, pt.dV_other, "numpy")
-    rs = np.concatenate([np.linspace(R * 1e-3, R * (1 - 1e-3), 4001), [d]])
-    problems = []
-    with np.errstate(all="ignore"):
-        for label, V, dV in (("initial", Vi, dVi), ("other", Vo, dVo)):
-            vals = np.asarray(V(rs), dtype=float) * np.ones_like(rs)
-            dvals = np.asarray(dV(rs), dtype=float) * np.ones_like(rs)
-            if not np.all(np.isfinite(vals)):
-                problems.append(f"{label}: V not finite on (0, R)")
+def _defswarm(der: Derivation) -> list[Verdict]:
+    """Definition (defswarm) item by item for initial and non-initial pairs
+    (:func:`symbolic.defswarm.items`, the computation the proof claims use too), and a
+    summary verdict ``defswarm`` for the definition as printed."""
+    its = defswarm_items(der.potential)
+    out = [Verdict(f"defswarm {i.item} {i.pair}" + ("" if i.printed else " (not printed)"), None,
+                   i.holds, i.method, f"{i.pair} pairs: {i.text}: {i.detail}") for i in its]
+    holds, text = defswarm_summary(its)
+    method = "exact" if all(i.method != "sampled" for i in its if i.printed) else "sampled"
+    out.append(Verdict("defswarm", None, holds, method, f"{der.potential.kind} potential: {text}"))
+    return out
+
+
+def _uniform_modulus_fails(der: Derivation, H) -> str | None:
+    """A reason why no uniform μ > 0 exists over all x (Assumption as1 is "for all x, t"):
+    a diagonal entry of H (an upper bound on λ_min) tends to ≤ 0 as one coordinate
+    tends to ±∞ with the others at 0, t = 0."""
+    xs, t = der.symbols.x, der.symbols.t
+    for k in range(H.shape[0]):
+        e = H[k, k]
+        if sp.count_ops(e) > 200:
+            continue
+        for x in xs:
+            if x not in e.free_symbols:
                 continue
-            if vals.min() < -1e-12:
-                problems.append(f"{label}: V < 0 at r = {rs[vals.argmin()]:.4g}")
-            below, above = rs < d * (1 - 1e-6), rs > d * (1 + 1e-6)
-            if np.any(dvals[below] >= 0) or np.any(dvals[above] <= 0):
-                problems.append(f"{label}: minimum of V is not unique at r = d = {d:g}")
-            small = R * 10.0 ** -np.arange(3, 13)
-            vsmall = np.asarray(V(small), dtype=float) * np.ones_like(small)
-            if not (np.all(np.diff(vsmall) > 0) and vsmall[-1] > 1e3):
-                problems.append(f"{label}: V does not grow without bound as r -> 0 "
-                                f"(V({small[-1]:.2g}) = {vsmall[-1]:.4g})")
-        if abs(float(dVi(R * (1 - 1e-6)))) < 1e6:
-            problems.append(f"initial: V'(r) does not tend to infinity as r -> R "
-                            f"(V'(R(1-1e-6)) = {float(dVi(R * (1 - 1e-6))):.4g})")
-        if abs(float(dVo(R * (1 - 1e-9)))) > 1e-6:
-            problems.append(f"other: V'(R) = {float(dVo(R * (1 - 1e-9))):.4g} != 0 "
-                            f"(V' must vanish for r >= R)")
-    if problems:
-        return Verdict("defswarm", None, False, "sampled", "; ".join(problems))
-    return Verdict("defswarm", None, True, "sampled",
-                   f"{pt.kind} potential: V >= 0, unique minimum at d, V -> inf as r -> 0, "
-                   f"V' -> inf at R (initial pairs), V'(R) = 0 (other pairs)")
+            e1 = e.xreplace({y: 0 for y in xs if y != x}).xreplace({t: 0})
+            for direction in (sp.oo, -sp.oo):
+                try:
+                    lim = sp.limit(e1, x, direction)
+                except (NotImplementedError, ValueError, TypeError):
+                    continue
+                if lim.is_number and lim.is_real and lim <= 0:
+                    return (f"H[{k + 1},{k + 1}] = {e} tends to {lim} as {x} → {direction} "
+                            f"(other coordinates 0, t = 0): inf λ_min(H) ≤ {lim}, so no uniform "
+                            "modulus μ > 0 exists")
+    return None
+
+
+def x_star_exists(der: Derivation, report_verdicts, sigma) -> Verdict:
+    """x*(t), the minimiser of Σ_j f_j(x, t) (Lemma lem-intro-gradzero, Eq. xvoptimal),
+    exists (and is unique): in closed form under the premise (σ > 0 shared), or from a
+    uniform modulus (constant H > 0: the team cost is strongly convex, hence coercive);
+    refuted when a component of Σ_j ∇f_j(x, t) has a fixed sign for all x (it never
+    vanishes, as 6 e^{rx} for f = exp(rx) + ry²)."""
+    if sigma is not None and sigma.is_positive:
+        return Verdict("x*-exists", None, True, "exact",
+                       f"x*(t) = -sum_j g_j(t) / (N sigma), sigma = {sigma} (closed form)")
+    as1 = [v for v in report_verdicts if v.label == "as1"]
+    if as1 and all(v.holds is True and v.method == "exact" for v in as1):
+        return Verdict("x*-exists", None, True, "exact",
+                       "every H_i is constant with modulus > 0: the team cost is strongly convex "
+                       "(coercive), so a unique minimiser exists for every t")
+    G = sp.zeros(len(der.symbols.x), 1)
+    for a in der.agents:
+        G += a.grad
+    for k in range(G.shape[0]):
+        e = sp.simplify(G[k])
+        if e.is_positive or e.is_negative:
+            return Verdict("x*-exists", None, False, "exact",
+                           f"component {k + 1} of sum_j grad f_j(x, t) = {e} is never 0 "
+                           "(sign fixed for all real x, t): no minimiser x*(t) exists")
+    return Verdict("x*-exists", None, None, "open",
+                   "the team cost has no certified uniform modulus and sum_j grad f_j = 0 was "
+                   "not solved: existence of x*(t) is not established")
 
 
 def check_assumptions(der: Derivation) -> AssumptionReport:
-    verdicts = [_strong_convexity(der, a) for a in der.agents]
+    seen: dict = {}
+    verdicts = []
+    for a in der.agents:      # agents with the same Hessian are checked once
+        key = a.hessian
+        if key not in seen:
+            seen[key] = _strong_convexity(der, a)
+        v = seen[key]
+        verdicts.append(v if v.agent == a.i else replace(
+            v, agent=a.i, detail=v.detail + f" (same Hessian as agent {v.agent})"))
     affine, sigmas = _affine_form(der)
     verdicts += affine
     sigma, g = None, None
@@ -287,7 +327,8 @@ def check_assumptions(der: Derivation) -> AssumptionReport:
                 verdicts.append(_g_bounded(der, i, gi))
             if sigma <= 0:
                 reasons.append(f"sigma = {sigma} is not positive")
-    verdicts.append(_defswarm(der))
+    verdicts += _defswarm(der)
+    verdicts.append(x_star_exists(der, verdicts, sigma))
     if any(v.label == "defswarm" and v.holds is False for v in verdicts):
         reasons.append("the potential violates Definition defswarm")
     ok = not reasons

@@ -24,10 +24,25 @@ def run(args) -> int:
             region = default_region(der, kind, radius, args.v_radius)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
+    if args.budget is not None and not args.budget > 0:
+        raise UsageError(f"--budget: must be a number of seconds > 0, got {args.budget}")
+    quiet = args.json or args.no_progress
     rep = run_check(problem, der=der, region=region, simulate=not args.no_simulate,
-                    log=stderr_log if not args.json else (lambda m: None))
+                    log=stderr_log if not args.json else (lambda m: None),
+                    budget=args.budget, progress=None if quiet else _progress())
     print(json.dumps(rep.to_dict(), indent=1) if args.json else rep.to_text())
     return 0
+
+
+def _progress():
+    """One stderr line per step check: "[k] builder name"."""
+    import sys
+    count = [0]
+
+    def show(name):
+        count[0] += 1
+        print(f"  check [{count[0]}] {name}", file=sys.stderr, flush=True)
+    return show
 
 
 def add_parser(sub) -> None:
@@ -44,4 +59,9 @@ def add_parser(sub) -> None:
                    help="double integrator: |v_i - v*(t)| <= W in the region (default R)")
     c.add_argument("--no-simulate", action="store_true",
                    help="skip the simulated run (no sampled gain values)")
+    c.add_argument("--budget", type=float, default=None, metavar="SECONDS",
+                   help="time budget: checks not finished in time are reported as "
+                        "'not established' (partial results)")
+    c.add_argument("--no-progress", action="store_true",
+                   help="do not print one progress line per step check on stderr")
     c.set_defaults(func=run)

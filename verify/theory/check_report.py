@@ -1,16 +1,27 @@
-"""`tvswarm check`: every proof step with a verdict, and the gain report.
+"""`tvswarm check`: every proof step with two levels — its own verdict and the
+conclusion's status for the spec — the final status of each conclusion of the theorem
+with the chain behind it, and the gain report.
 
-Verdicts (see :mod:`verify.theory.proofs.claims`): ``proved`` — an identity SymPy reduces
-to 0 (generically and on the spec's costs) or an inequality reduced to known ones;
-``refuted`` — a concrete counterexample, confirmed exactly; ``numerical`` — holds on
-every sampled point, not proved; ``assumed`` — a hypothesis of the theorem;
-``not applicable`` — the spec does not meet a premise the step needs.
+Verdicts (see :mod:`verify.theory.proofs.claims`): ``proved`` — a general argument (for a
+spec: its own N, m, every agent); ``checked for N ≤ 4, m ≤ 2`` — bounded instances only;
+``refuted`` — a concrete counterexample, confirmed exactly, with its reading;
+``numerical`` — at least MIN_SAMPLES sampled points met the hypotheses, not proved;
+``assumed`` — a hypothesis of the theorem; ``not applicable`` — the spec does not meet a
+premise the step needs; ``not established`` — nothing conclusive (budget, failed solve,
+too few samples).  Status propagation: :mod:`verify.theory.proofs.status`.
+
+The gain hypotheses (``T1.H.gain``, ``T2.H.gain``) get their verdict from the run and the
+certificate (:func:`gain_claim`), the same way for both theorems.
 """
 
 from __future__ import annotations
 
+import math
+import signal
 import tempfile
-from dataclasses import dataclass
+import threading
+import time
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from symbolic.assumptions import AssumptionReport, check_assumptions
@@ -23,23 +34,41 @@ from verify.theory.gains import GainReport, Region, default_region, gain_report
 class CheckReport:
     problem: Problem
     claims: tuple
-    gains: GainReport
+    gains: GainReport | None
     assumptions: AssumptionReport
+    notes: tuple = field(default=())
+
+    @property
+    def conclusions(self) -> tuple:
+        from verify.theory.proofs.status import conclusions
+        return conclusions(self.claims)
 
     def to_dict(self) -> dict:
         return {"spec": self.problem.name, "dynamics": self.problem.dynamics,
+                "conclusions": [c.to_dict() for c in self.conclusions],
                 "claims": [claim_dict(c) for c in self.claims],
-                "gains": self.gains.to_dict(),
-                "assumptions": self.assumptions.to_dict()}
+                "gains": None if self.gains is None else self.gains.to_dict(),
+                "assumptions": self.assumptions.to_dict(), "notes": list(self.notes)}
+
+    def conclusions_text(self) -> str:
+        lines = ["theorem conclusions (final status for this spec; chain = claims it rests on):"]
+        thm = None
+        for c in self.conclusions:
+            if c.theorem != thm:
+                thm = c.theorem
+                lines.append(f" Theorem {thm}:")
+            lines.append(c.to_text())
+        return "\n".join(lines)
 
     def to_text(self) -> str:
-        rows = [(c.theorem, c.step, c.verdict, _short(c.claim, 60), _short(_evidence(c), 90))
-                for c in self.claims]
-        head = ("theorem", "step", "verdict", "claim", "evidence")
-        widths = [max(len(str(r[k])) for r in rows + [head]) for k in range(5)]
-        widths[3], widths[4] = min(widths[3], 60), min(widths[4], 90)
+        rows = [(c.theorem, c.step, c.verdict_text, _status(c), _short(c.claim, 60),
+                 _short(_evidence(c), 90)) for c in self.claims]
+        head = ("theorem", "step", "verdict (step)", "status (spec)", "claim", "evidence")
+        widths = [max(len(str(r[k])) for r in rows + [head]) for k in range(6)]
+        widths[4], widths[5] = min(widths[4], 60), min(widths[5], 90)
         fmt = lambda r: "  ".join(str(c).ljust(w) for c, w in zip(r, widths))
         lines = [f"# tvswarm check: {self.problem.name} ({self.problem.dynamics} integrator)", "",
+                 self.conclusions_text(), "",
                  fmt(head), "  ".join("-" * w for w in widths)]
         lines += [fmt(r) for r in rows]
         corrections = [c for c in self.claims if c.correction is not None]
@@ -54,20 +83,47 @@ class CheckReport:
         if refuted:
             lines += ["", "counterexamples:"]
             for c in refuted:
-                lines.append(f"  {c.step}: {_evidence(c)}")
-        lines += ["", self.gains.to_text(), "", self.assumptions.to_text()]
+                lines.append(f"  {c.step}: {_evidence(c)}" + _reading(c))
+        lines += ["", "" if self.gains is None else self.gains.to_text(), "",
+                  self.assumptions.to_text()]
+        lines += [f"note: {n}" for n in self.notes]
         return "\n".join(lines)
 
     def to_markdown(self) -> str:
-        out = ["### Proof steps (`tvswarm check`)", "",
-               "| theorem | step | verdict | claim | evidence |", "|---|---|---|---|---|"]
+        out = ["### Theorem conclusions (`tvswarm check`)", "",
+               "| theorem | conclusion | final status | reason | chain |", "|---|---|---|---|---|"]
+        for k in self.conclusions:
+            st = k.status
+            chain = "; ".join(f"{i} ({v} → {s})" for i, _, v, s in k.steps)
+            extra = (f" (assuming {', '.join(st.assumes)})" if st.assumes else "")
+            out.append(f"| {k.theorem} | {k.name} | **{st.level}** | {_md(st.reason + extra)} | "
+                       f"{_md(chain)} |")
+        out += ["", "### Proof steps", "",
+                "| theorem | step | verdict (step) | status (spec) | claim | evidence |",
+                "|---|---|---|---|---|---|"]
         for c in self.claims:
-            ev = _evidence(c)
+            ev = _evidence(c) + _reading(c)
             if c.correction is not None:
                 ev += f" — **correction:** {c.correction.change} ({c.correction.verdict})"
-            out.append(f"| {c.theorem} | {c.step} | **{c.verdict}** | {_md(c.claim)} | {_md(ev)} |")
-        out += ["", "### Gain condition", "", "```", self.gains.to_text(), "```"]
+            out.append(f"| {c.theorem} | {c.step} | **{c.verdict_text}** | {_status(c)} | "
+                       f"{_md(c.claim)} | {_md(ev)} |")
+        if self.gains is not None:
+            out += ["", "### Gain condition", "", "```", self.gains.to_text(), "```"]
         return "\n".join(out)
+
+
+def _status(c) -> str:
+    return "" if c.status is None else c.status.level
+
+
+def _reading(c) -> str:
+    if c.verdict != "refuted":
+        return ""
+    out = f" [reading: {c.reading or 'as printed'}"
+    out += {True: "; the counterexample meets the paper's standing assumptions",
+            False: "; the counterexample does NOT meet the paper's standing assumptions",
+            None: ""}[c.standing]
+    return out + "]"
 
 
 def _evidence(c) -> str:
@@ -86,9 +142,14 @@ def _md(s: str) -> str:
 
 
 def claim_dict(c) -> dict:
-    d = {"theorem": c.theorem, "step": c.step, "claim": c.claim, "verdict": c.verdict,
+    d = {"id": c.id, "theorem": c.theorem, "step": c.step, "claim": c.claim,
+         "verdict": c.verdict, "verdict_text": c.verdict_text, "scope": c.scope,
          "evidence": _evidence(c), "hypotheses": list(c.hypotheses),
-         "downstream": list(c.downstream)}
+         "downstream": list(c.downstream),
+         "status": None if c.status is None else c.status.to_dict()}
+    if c.verdict == "refuted":
+        d["reading"] = c.reading or "as printed"
+        d["counterexample_meets_standing_assumptions"] = c.standing
     if c.correction is not None:
         k = c.correction
         d["correction"] = {"change": k.change, "verdict": k.verdict,
@@ -102,31 +163,134 @@ def claim_dict(c) -> dict:
     return d
 
 
-def proof_claims(der: Derivation) -> tuple:
+def proof_claims(der: Derivation, assumptions=None, deadline=None, progress=None) -> tuple:
     from verify.theory.proofs.engine import check_proofs
-    return check_proofs(der)
+    return check_proofs(der, assumptions, deadline=deadline, progress=progress)
+
+
+def gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict | None):
+    """The verdict of the gain hypothesis (``T1.H.gain`` β ≥ ‖φ_i‖₁, ``T2.H.gain``
+    β ≥ ‖(Π⊗I_m)Φ‖₂/√λ₂(L)) from the run and the certificate, for both theorems alike:
+
+    * refuted if the simulated run violates it (the run is a trajectory of the spec's
+      closed loop, so this is the reading the theorem needs: along the trajectories);
+    * numerical if it holds at every recorded sample of the run (≥ MIN_SAMPLES samples);
+    * otherwise not established.  A certified bound over the region (Remark after
+      Theorem theoremswarm) is reported, but the region rests on the tracking and
+      connectivity steps, so it does not by itself establish the condition."""
+    from verify.theory.proofs.claims import MIN_SAMPLES, NOT_ESTABLISHED, NUMERICAL, REFUTED
+    beta = problem.gains.beta
+    parts, verdict = [], NOT_ESTABLISHED
+    sampled = None if gains is None else gains.sampled
+    n = 0 if metrics is None or "t" not in metrics else len(metrics["t"])
+    if sampled is not None and math.isfinite(sampled):
+        if beta < sampled:
+            verdict = REFUTED
+            parts.append(f"violated along the simulated run: the required β reaches "
+                         f"{sampled:.6g} > β = {beta:g}")
+        elif n >= MIN_SAMPLES:
+            verdict = NUMERICAL
+            parts.append(f"holds at all {n} recorded samples of one simulated run (required β "
+                         f"≤ {sampled:.6g} ≤ β = {beta:g}); not proved")
+        else:
+            parts.append(f"only {n} recorded samples (at least {MIN_SAMPLES} needed)")
+    elif metrics is None:
+        parts.append("no simulated run (--no-simulate)")
+    else:
+        parts.append("the run gave no finite sampled value")
+    if gains is not None and gains.certified is not None:
+        cu = gains.certified.upper
+        ok = math.isfinite(cu) and beta >= cu
+        parts.append(f"certified over the region ({gains.region}): required β ≤ {cu:.6g} — "
+                     + ("β meets it" if ok else "β does not meet it")
+                     + " (the region comes from the Remark after Theorem theoremswarm, which "
+                       "rests on the tracking and connectivity steps: not an argument on its "
+                       "own)")
+    ev = "; ".join(parts) + (f" | {c.evidence}" if c.evidence else "")
+    return replace(c, verdict=verdict, evidence=ev, scope="",
+                   reading="along the simulated trajectory (the theorem's reading)"
+                   if verdict == REFUTED else "", standing=None)
+
+
+class _Alarm:
+    """``--budget``: SIGALRM interrupts a long check (main thread, POSIX only); checks
+    started after the deadline are "not established" anyway."""
+
+    def __init__(self, seconds):
+        self.seconds = seconds
+        self.old = None
+
+    def __enter__(self):
+        if self.seconds is None or threading.current_thread() is not threading.main_thread() \
+                or not hasattr(signal, "setitimer"):
+            return self
+        from verify.theory.proofs.checks import BudgetExceeded
+
+        def handler(signum, frame):
+            raise BudgetExceeded()
+        self.old = signal.signal(signal.SIGALRM, handler)
+        signal.setitimer(signal.ITIMER_REAL, max(self.seconds, 0.01))
+        return self
+
+    def __exit__(self, *exc):
+        if self.old is not None:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, self.old)
+        return False
 
 
 def run_check(problem: Problem, *, region: Region | None = None, simulate: bool = True,
               der: Derivation | None = None, metrics: dict | None = None, x0=None,
-              log=lambda msg: None) -> CheckReport:
+              log=lambda msg: None, budget: float | None = None,
+              progress=None) -> CheckReport:
     """All claims of both proofs on the spec's costs, and the gain report (sampled
     along a simulated run of the spec unless ``simulate`` is False or ``metrics`` are
-    given)."""
+    given).  ``budget`` (seconds): checks not finished in time are "not established"
+    and the report says so; ``progress(name)`` is called before each step check.
+    A failed simulation (e.g. the x* Newton solve for a non-quadratic cost) is reported,
+    never raised."""
+    start = time.monotonic()
+    deadline = None if budget is None else start + budget
+    notes = []
     der = der or derive(problem)
     assumptions = check_assumptions(der)
     log(f"[{problem.name}] checking proof steps ...")
-    claims = proof_claims(der)
-    if simulate and metrics is None:
+    from verify.theory.proofs.checks import BudgetExceeded
+    with _Alarm(budget):
+        try:
+            claims = proof_claims(der, assumptions, deadline, progress)
+        except BudgetExceeded:   # pragma: no cover - the alarm fired outside a check
+            claims = ()
+            notes.append("time budget exhausted while checking the proof steps")
+    if deadline is not None and time.monotonic() > deadline:
+        notes.append(f"time budget of {budget:g} s exhausted: the checks that did not run "
+                     "are 'not established'")
+    if simulate and metrics is None and (deadline is None or time.monotonic() < deadline):
         from verify.sim.pipeline import run_spec
         log(f"[{problem.name}] simulating for the sampled gain condition ...")
-        with tempfile.TemporaryDirectory() as tmp:
-            r = run_spec(problem, Path(tmp), der=der, log=log)
-        metrics, x0 = r.metrics.values, r.trajectory.x[0]
-    log(f"[{problem.name}] certifying the gain condition (interval branch and bound) ...")
-    gains = gain_report(der, assumptions, region=region or default_region(der),
-                        metrics=metrics, x0=x0)
-    return CheckReport(problem, tuple(claims), gains, assumptions)
+        try:
+            with tempfile.TemporaryDirectory() as tmp:
+                r = run_spec(problem, Path(tmp), der=der, log=log)
+            metrics, x0 = r.metrics.values, r.trajectory.x[0]
+        except (RuntimeError, ValueError, ArithmeticError, FloatingPointError) as exc:
+            notes.append(f"the simulation failed ({type(exc).__name__}: {exc}); no sampled "
+                         "gain values (the gain hypothesis is not established by a run)")
+            metrics = None
+    gains = None
+    if deadline is None or time.monotonic() < deadline:
+        log(f"[{problem.name}] certifying the gain condition (interval branch and bound) ...")
+        try:
+            gains = gain_report(der, assumptions, region=region or default_region(der),
+                                metrics=metrics, x0=x0)
+        except (ValueError, ArithmeticError, NotImplementedError, TypeError) as exc:
+            notes.append(f"the gain certificate failed ({type(exc).__name__}: {exc})")
+    else:
+        notes.append("gain report skipped: time budget exhausted")
+    claims = tuple(gain_claim(c, problem, gains, metrics)
+                   if c.id in ("T1.H.gain", "T2.H.gain") else c for c in claims)
+    from verify.theory.proofs.status import propagate
+    claims = propagate(claims)
+    return CheckReport(problem, claims, gains, assumptions, tuple(notes))
 
 
 def check_report_markdown(der: Derivation, result) -> str:

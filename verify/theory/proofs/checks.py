@@ -14,6 +14,7 @@ re-evaluated exactly (:func:`recheck`).
 from __future__ import annotations
 
 import random
+import time
 from dataclasses import dataclass
 from typing import Callable, Iterable
 
@@ -25,19 +26,28 @@ from .symbols import as_expr, T
 from .canon import full_equal, is_equal
 from .model import generic_model, user_model
 from .points import as_str, evaluate, fast_values, nonzero, Point, positive, random_point, search
-from .claims import (NOT_APPLICABLE, NUMERICAL, PROVED, REFUTED, CheckResult, Correction,
-                     Counterexample)
+from .claims import (CHECKED, MIN_SAMPLES, NOT_APPLICABLE, NOT_ESTABLISHED, NUMERICAL, PROVED,
+                     REFUTED, CheckResult, Correction, Counterexample)
 
 BUILDERS: dict[str, Callable] = {}
 MODEL_KEYS = ("symmetric", "sigma_per_agent")
 
 
-def builder(name: str):
+def builder(name: str, general: bool = False):
+    """Register a step checker.  ``general``: the relation does not depend on N or m (a
+    scalar statement, e.g. a limit of V(r) or a scalar ODE), so a positive check on one
+    case is a general argument ("proved"); otherwise a generic positive check covers only
+    the (N, m) cases run ("checked for N ≤ 4, m ≤ 2")."""
     def deco(fn):
         BUILDERS[name] = fn
         fn.builder_name = name
+        fn.general = general
         return fn
     return deco
+
+
+class BudgetExceeded(Exception):
+    """The time budget of ``tvswarm check --budget`` ran out (raised by the alarm)."""
 
 
 class NotApplicable(Exception):
@@ -73,23 +83,33 @@ def _as_built(b) -> Built:
 # ---------------------------------------------------------------------------
 
 GENERIC_CASES = tuple((N, m) for N in (2, 3, 4) for m in (1, 2))
-MAX_USER_N = 8
 
 
 class Ctx:
     """Where checks run: generic (N = 2, 3, 4 and m = 1, 2) or on a user's
-    derivation (its own N, m, costs, gains and potential)."""
+    derivation (its own N, m, costs, gains and potential — every agent: there is no
+    truncation; a check that cannot be completed is "not established").
 
-    def __init__(self, derivation=None, cases=None, seed: int = 0, samples: int = 8):
+    ``deadline`` (``time.monotonic()`` value) makes checks started after it return
+    "not established" (``tvswarm check --budget``); ``progress(name)`` is called before
+    each check runs."""
+
+    def __init__(self, derivation=None, cases=None, seed: int = 0, samples: int = 8,
+                 deadline: float | None = None, progress=None):
         self.derivation = derivation
         self.seed = seed
         self.samples = samples
+        self.deadline = deadline
+        self.progress = progress
         if derivation is None:
             self.cases = tuple(cases or GENERIC_CASES)
         else:
             p = derivation.problem
-            self.cases = tuple(cases or ((min(p.N, MAX_USER_N), p.m),))
+            self.cases = tuple(cases or ((p.N, p.m),))
         self.results: dict = {}
+
+    def out_of_time(self) -> bool:
+        return self.deadline is not None and time.monotonic() > self.deadline
 
     @property
     def generic(self) -> bool:
@@ -109,12 +129,23 @@ class Ctx:
                     "α, β, τ, undefined radial V_ij(r_ij)")
         p = self.derivation.problem
         N, m = self.cases[0]
-        extra = "" if N == p.N else f" (agents 1..{N} of {p.N})"
+        extra = "" if N == p.N else f" (agents 1..{N} of {p.N}: the others are NOT checked)"
         return (f"the spec {p.name!r}: its own costs f_1..f_{N}{extra}, m={m}, gains "
                 f"α={p.gains.alpha:g}, β={p.gains.beta:g}"
                 + (f", τ={p.gains.tau:g}" if p.gains.tau is not None else "")
                 + f", radial V_ij (the spec's {p.swarm.potential.kind} potential, R={p.swarm.R:g}, "
                   f"d={p.swarm.d:g}, substituted for evaluation)")
+
+
+def scope_text(cases) -> str:
+    """"N ≤ 4, m ≤ 2" for the generic cases N = 2..4, m = 1..2, else the list."""
+    Ns = sorted({N for N, _ in cases})
+    ms = sorted({m for _, m in cases})
+    def part(name, vals, first):
+        if len(vals) > 1 and vals[0] == first and vals == list(range(first, vals[-1] + 1)):
+            return f"{name} ≤ {vals[-1]}"
+        return f"{name} = {', '.join(map(str, vals))}"
+    return f"{part('N', Ns, 2)}, {part('m', ms, 1)}"
 
 
 def cases_text(cases) -> str:
@@ -226,7 +257,16 @@ def run_check(ctx: Ctx, name: str, variant: dict | None = None, cases=None,
     key = (name, tuple(sorted(variant.items())), tuple(cases or ctx.cases))
     if key in ctx.results:
         return ctx.results[key]
-    res = _run(ctx, name, variant, tuple(cases or ctx.cases), what)
+    if ctx.out_of_time():
+        return CheckResult(NOT_ESTABLISHED, "not established: the time budget (--budget) ran "
+                                            "out before this check started")
+    if ctx.progress is not None:
+        ctx.progress(name)
+    try:
+        res = _run(ctx, name, variant, tuple(cases or ctx.cases), what)
+    except BudgetExceeded:
+        return CheckResult(NOT_ESTABLISHED, "not established: the time budget (--budget) ran "
+                                            "out during this check")
     ctx.results[key] = res
     return res
 
@@ -336,11 +376,10 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
         log.append((N, m, status or f"numerical:{good}"))
         if built.note:
             notes[built.note] = None
-    res = _summarise(ctx, log, what, cases)
+    res = _summarise(ctx, log, what, cases, getattr(fn, "general", False))
     if notes:
         res = CheckResult(res.verdict, res.evidence + " | " + "; ".join(list(notes)[:2]),
-                          res.counterexample,
-                          res.cases)
+                          res.counterexample, res.cases, res.scope)
     return res
 
 
@@ -405,7 +444,7 @@ def _search(residual, model, built, seed):
     return search(residual, model, seed=seed, tries=24, proposals=built.proposals)
 
 
-def _summarise(ctx, log, what, cases) -> CheckResult:
+def _summarise(ctx, log, what, cases, general=False) -> CheckResult:
     zero = [(N, m) for N, m, s in log if s == "zero"]
     cert = [(N, m) for N, m, s in log if s == "certified"]
     lim = [(N, m) for N, m, s in log if s == "limit"]
@@ -423,20 +462,37 @@ def _summarise(ctx, log, what, cases) -> CheckResult:
     if ass:
         parts.append(f"rhs − lhs is positive by SymPy's sign assumptions (σ > 0, α > 0, ...) "
                      f"for {cases_text(ass)}")
+    few = [(N, m, n) for N, m, n in num if n < MIN_SAMPLES]
     if num:
         k = sum(n for *_, n in num)
-        if k:
+        if not few:
             parts.append(f"not reduced symbolically; holds at {k} sampled rational points "
-                         f"(50-digit evaluation) for "
-                         f"{cases_text([(N, m) for N, m, _ in num])} (no counterexample found)")
+                         f"meeting the hypotheses (at least {MIN_SAMPLES} per case, 50-digit "
+                         f"evaluation) for {cases_text([(N, m) for N, m, _ in num])} (no "
+                         "counterexample found)")
         else:
-            parts.append(f"not reduced symbolically and no sampled point met the hypotheses "
-                         f"for {cases_text([(N, m) for N, m, _ in num])}: not established")
-    verdict = NUMERICAL if num else PROVED
+            parts.append("not reduced symbolically and only "
+                         + ", ".join(f"{n} sampled point(s) at N={N}, m={m}" for N, m, n in few)
+                         + f" met the hypotheses (at least {MIN_SAMPLES} needed): not "
+                           "established")
+    if few:
+        verdict, scope = NOT_ESTABLISHED, ""
+    elif num:
+        verdict, scope = NUMERICAL, scope_text(cases)
+    elif general:
+        verdict, scope = PROVED, "a scalar statement: independent of N and m"
+    elif ctx.generic:
+        verdict, scope = CHECKED, scope_text(cases)
+    else:
+        p = ctx.derivation.problem
+        full = all(N == p.N for N, _ in cases)
+        verdict = PROVED if full else CHECKED
+        scope = (f"the spec: all {p.N} agents, m={p.m}" if full
+                 else f"agents 1..{max(N for N, _ in cases)} of {p.N}")
     text = "; ".join(parts) + f" [{ctx.label}]"
     if what:
         text = f"{what}: {text}"
-    return CheckResult(verdict, text, None, tuple(log))
+    return CheckResult(verdict, text, None, tuple(log), scope)
 
 
 # ---------------------------------------------------------------------------

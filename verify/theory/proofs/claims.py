@@ -3,12 +3,24 @@
 A :class:`Claim` is one step of a proof of the paper (Theorem ``theoremswarm``,
 Theorem ``theoremswarmdouble`` or a Remark), checked mechanically:
 
-* ``verdict`` is ``"proved"`` (a SymPy difference reduced to 0 for every N, m tested,
-  or an inequality reduced to known ones with the reduction checked symbolically),
-  ``"refuted"`` (a counterexample confirmed exactly / with ``evalf(50)``),
-  ``"numerical"`` (holds at K sampled points, not proved), ``"assumed"`` (a hypothesis
-  or definition the proof uses) or ``"not applicable"`` (the user's spec does not meet
-  a premise the step needs; the reason is in ``evidence``).
+* ``verdict`` is the step's own inference (is the line valid from its stated premises):
+
+  - ``"proved"``: a general argument — an identity reduced to 0 / an inequality reduced to
+    known ones for every N and m (index-free, scalar statements), or, on a spec, for the
+    spec's own N and m with *every* agent (``scope`` says which);
+  - ``"checked"``: the same reduction, but only for bounded instances (``scope``, e.g.
+    "N ≤ 4, m ≤ 2"); never shown as "proved";
+  - ``"refuted"``: a counterexample confirmed exactly / with ``evalf(50)``; ``reading``
+    says under which reading (strict vs non-strict, ...) and ``standing`` whether the
+    counterexample meets the paper's standing assumptions (as1, premise, defswarm);
+  - ``"numerical"``: holds at ≥ :data:`MIN_SAMPLES` sampled points meeting the
+    hypotheses for every case tested (fewer: ``"not established"``);
+  - ``"assumed"``: a hypothesis or definition the proof uses;
+  - ``"not applicable"``: the user's spec does not meet a premise the step needs;
+  - ``"not established"``: nothing conclusive (too few samples, time budget exhausted,
+    agents not checked, a solve that failed); the reason is in ``evidence``.
+* ``status`` (set by :func:`verify.theory.proofs.status.propagate`) is the conclusion's
+  status for the spec, propagated through the claim graph.
 * ``correction`` is set when a refuted step was repaired by a small change, with the
   verdict of the corrected step and of the steps that depend on it.
 * ``counterexample`` carries the numbers (re-checkable with
@@ -33,7 +45,22 @@ REFUTED = "refuted"
 NUMERICAL = "numerical"
 ASSUMED = "assumed"
 NOT_APPLICABLE = "not applicable"
-VERDICTS = (PROVED, REFUTED, NUMERICAL, ASSUMED, NOT_APPLICABLE)
+CHECKED = "checked"
+NOT_ESTABLISHED = "not established"
+VERDICTS = (PROVED, CHECKED, REFUTED, NUMERICAL, ASSUMED, NOT_APPLICABLE, NOT_ESTABLISHED)
+POSITIVE = (PROVED, CHECKED, NUMERICAL)
+#: "numerical" needs at least this many sampled points that meet the hypotheses, for
+#: every (N, m) case sampled; below it the verdict is "not established".
+MIN_SAMPLES = 5
+
+
+def verdict_text(verdict: str, scope: str = "") -> str:
+    """The verdict as shown: "checked for N ≤ 4, m ≤ 2", "proved (the spec: N=6, m=2)"."""
+    if verdict == CHECKED:
+        return f"checked for {scope}" if scope else "checked (bounded instances)"
+    if verdict == PROVED and scope:
+        return f"proved ({scope})"
+    return verdict
 
 
 @dataclass(frozen=True)
@@ -99,6 +126,14 @@ class Claim:
     id: str = ""
     counterexample: Counterexample | None = None
     checker: str = ""
+    scope: str = ""            # what a proved / checked verdict covers
+    reading: str = ""          # refutations: the reading used (strict vs non-strict, ...)
+    standing: bool | None = None   # refutations: counterexample meets standing assumptions
+    status: object = None      # verify.theory.proofs.status.Status, set by propagate()
+
+    @property
+    def verdict_text(self) -> str:
+        return verdict_text(self.verdict, self.scope)
 
     def __post_init__(self):
         if self.verdict not in VERDICTS:
@@ -113,7 +148,8 @@ class CheckResult:
     evidence: str
     counterexample: Counterexample | None = None
     cases: tuple[tuple[int, int, str], ...] = field(default=())
+    scope: str = ""
 
     @property
     def holds(self) -> bool:
-        return self.verdict in (PROVED, NUMERICAL)
+        return self.verdict in POSITIVE

@@ -174,8 +174,12 @@ def claims(ctx):
               "single.no_collision", {}, downstream=(), fail={"potential": "bounded"}))
     add(claim(ctx, "T2.connectivity", T2, "defswarm item 4 (connectivity)",
               "V_ij bounded ⇒ connectivity maintained (Definition defswarm item 4 as printed: "
-              "only ∂V_ij/∂r → ∞ as r → R)", ("defswarm-4",), "single.connectivity", {},
+              "only ∂V_ij/∂r → ∞ as r → R)", ("defswarm-4",), "single.connectivity",
+              {} if ctx.generic else {"potential": "model"},
               downstream=("T2.L2",), pass_={"potential": "model"},
+              fail={"potential": "item4-only"}, standing=True,
+              reading=("Definition defswarm as printed (item 4 asks only ∂V/∂r → ∞ at R)"
+                       if ctx.generic else "the spec's own potential"),
               corrections=[Candidate("strengthen item 4 to V_ij → ∞ as r → R for initial "
                                      "neighbours", {"potential": "model"}, ())]))
 

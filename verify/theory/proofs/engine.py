@@ -24,7 +24,17 @@ from .graphs import Graph, test_graphs
 from .model import default_potential, _rational
 from .points import Point, positive
 from .checks import BUILDERS, Built, Ctx, NotApplicable, builder, run_check
-from .claims import ASSUMED, NUMERICAL, PROVED, REFUTED, CheckResult, Claim
+from symbolic.defswarm import SAMPLES as _DEF_SAMPLES, items as defswarm_items
+from symbolic.defswarm import summary as defswarm_summary
+from symbolic.potential import PotentialTerms, barrier
+
+from .claims import (ASSUMED, MIN_SAMPLES, NOT_ESTABLISHED, NUMERICAL, PROVED, REFUTED,
+                     CheckResult, Claim)
+from .status import propagate
+
+
+def defswarm_samples() -> int:
+    return _DEF_SAMPLES - 1
 from .factory import TESTS, assumed_claim, claim, custom_claim, generic_ctx  # noqa: F401  (TESTS: for tests)
 
 # ---------------------------------------------------------------------------
@@ -78,52 +88,34 @@ def b_gain_single(model, **_):
                  proposals=props)
 
 
-def check_defswarm(potential_terms, V=None, R=None, d=None, samples: int = 40) -> CheckResult:
-    """Definition defswarm for a concrete potential: V ≥ 0 with its unique minimum 0 at
-    r = d (V'(r)(r − d) > 0 sampled exactly on (0, R)), V → ∞ as r → 0+, ∂V/∂r → ∞ as
-    r → R− (initial neighbours), ∂V/∂r = 0 for r ≥ R (other pairs), and — what the
-    connectivity argument needs — V → ∞ as r → R−."""
-    r, u = RVAR, sp.Symbol("u", positive=True)
-    if potential_terms is not None:
-        pt = potential_terms
-        V = pt.V_initial.xreplace({pt.r: r})
-        R, d = pt.R, pt.d
-        dVo = pt.dV_other.xreplace({pt.r: r})
-    else:
-        dVo = None
-    dV = sp.diff(V, r)
-    problems, facts = [], []
-    if sp.simplify(V.subs(r, d)) != 0:
-        problems.append(f"V(d) = {sp.simplify(V.subs(r, d))} ≠ 0")
-    bad = []
-    for k in range(1, samples):
-        rv = R * sp.Rational(k, samples)
-        if rv == d:
-            continue
-        val = dV.subs(r, rv) * (rv - d)
-        if not positive(val):
-            bad.append(rv)
-    if bad:
-        problems.append(f"V'(r)(r − d) ≤ 0 at r = {bad[0]} (minimum not unique at d)")
-    else:
-        facts.append(f"V'(r)(r − d) > 0 at {samples - 1} exact points of (0, R) and V(d) = 0 "
-                     "(V ≥ 0, unique minimum)")
-    lim0 = sp.limit(V.xreplace({r: u}), u, 0, "+")
-    (facts if lim0 == sp.oo else problems).append(f"V → {lim0} as r → 0+ (item 2)")
-    limdR = sp.limit(dV.xreplace({r: R - u}), u, 0, "+")
-    (facts if limdR == sp.oo else problems).append(f"∂V/∂r → {limdR} as r → R− (item 4)")
-    limR = sp.limit(V.xreplace({r: R - u}), u, 0, "+")
-    (facts if limR == sp.oo else problems).append(f"V → {limR} as r → R− (needed for "
-                                                  "connectivity from bounded V)")
-    if dVo is not None:
-        at_R = sp.simplify(dVo.subs(r, R))
-        (facts if at_R == 0 else problems).append(
-            f"other pairs: ∂V/∂r → {at_R} as r → R− and = 0 for r ≥ R (item 4"
-            + (")" if at_R == 0 else "; V is then not differentiable at R)"))
-    text = "; ".join(facts + problems)
-    if problems:
-        return CheckResult(REFUTED, "refuted: " + "; ".join(problems) + " | holds: " + "; ".join(facts))
-    return CheckResult(NUMERICAL if samples else PROVED, text)
+def default_potential_terms():
+    """The default barrier (DESIGN.md) as :class:`symbolic.potential.PotentialTerms`."""
+    Vi, dVi, Vo, dVo = barrier(DEFAULT_R, DEFAULT_D, RVAR)
+    return PotentialTerms(RVAR, (), DEFAULT_R, DEFAULT_D, Vi, dVi, Vo, dVo, "barrier")
+
+
+def check_defswarm(potential_terms, V=None, R=None, d=None) -> CheckResult:
+    """Definition defswarm, item by item for initial and non-initial pairs: the items of
+    :func:`symbolic.defswarm.items`, the same computation as the assumption table.
+    Refuted only by an item of the definition *as printed*; V → ∞ as r → R− (which the
+    connectivity step needs) is reported, not required."""
+    if potential_terms is None:      # a bare V(r): used for both pair classes
+        dV = sp.diff(V, RVAR)
+        potential_terms = PotentialTerms(RVAR, (), R, d, V, dV, V, dV, "given")
+    its = defswarm_items(potential_terms)
+    holds, text = defswarm_summary(its)
+    listing = "; ".join(f"{i.pair} {i.item}: {'holds' if i.holds else 'FAILS' if i.holds is False else 'undecided'} "
+                        f"({i.method}: {i.detail})" for i in its)
+    if holds is False:
+        return CheckResult(REFUTED, f"refuted (definition as printed): {text} | items: {listing}")
+    if holds is None:
+        n = defswarm_samples()
+        if n >= MIN_SAMPLES:
+            return CheckResult(NUMERICAL, f"not decided exactly: {text} ({n} exact sample points) "
+                                          f"| items: {listing}", scope="sampled")
+        return CheckResult(NOT_ESTABLISHED, f"not established: {text} | items: {listing}")
+    return CheckResult(PROVED, f"{text} (exact: Sturm root counts and SymPy limits) | items: "
+                               f"{listing}", scope="the spec's potential, both pair classes")
 
 
 def check_G0(problem) -> CheckResult:
@@ -163,6 +155,33 @@ def check_neighbour_sums(potential_terms) -> CheckResult:
     return CheckResult(REFUTED, f"the spec's gradient for non-initial pairs at r = R, 2R is {vals}")
 
 
+def as1_result(report) -> CheckResult:
+    """Assumption as1 from the assumption table (one computation): proved only with a
+    uniform modulus μ > 0 for all x, t (constant Hessians, exact); refuted where no
+    uniform modulus exists; otherwise not established (a modulus certified on the check
+    region only does not give as1, which is stated for all x, t)."""
+    vs = [v for v in report.verdicts if v.label == "as1"]
+    bad = [v for v in vs if v.holds is False]
+    if bad:
+        return CheckResult(REFUTED, "; ".join(f"agent {v.agent}: {v.detail}" for v in bad[:3]))
+    if vs and all(v.holds is True and v.method == "exact" for v in vs):
+        return CheckResult(PROVED, "every agent (each distinct Hessian once): " + "; ".join(
+            sorted({v.detail for v in vs})), scope="all x, t: constant Hessians")
+    open_ = [v for v in vs if v.holds is not True or v.method != "exact"]
+    return CheckResult(NOT_ESTABLISHED, "uniform modulus not established: " + "; ".join(
+        f"agent {v.agent}: {v.detail}" for v in open_[:3]))
+
+
+def xstar_result(report) -> CheckResult:
+    """x* exists (Lemma lem-intro-gradzero), from the assumption table."""
+    v = next((v for v in report.verdicts if v.label == "x*-exists"), None)
+    if v is None:
+        return CheckResult(NOT_ESTABLISHED, "existence of x* not checked")
+    verdict = {True: PROVED, False: REFUTED, None: NOT_ESTABLISHED}[v.holds]
+    return CheckResult(verdict, f"{v.method}: {v.detail}",
+                       scope="all t" if v.holds else "")
+
+
 # ---------------------------------------------------------------------------
 # hypotheses block
 # ---------------------------------------------------------------------------
@@ -170,16 +189,30 @@ def check_neighbour_sums(potential_terms) -> CheckResult:
 def hypotheses(ctx: Ctx, theorem: str, prefix: str) -> list[Claim]:
     out = []
     gen = ctx.generic
-    out.append(claim(ctx, f"{prefix}.H.as1", theorem, "as1",
-                     "Assumption as1: each f_i is strongly convex and C² in x (H_i ≥ μI)", (),
-                     "hyp.as1", {}, assumed=True, spec_only=True))
+    if gen:
+        out.append(claim(ctx, f"{prefix}.H.as1", theorem, "as1",
+                         "Assumption as1: each f_i is strongly convex and C² in x (H_i ≥ μI)", (),
+                         "hyp.as1", {}, assumed=True, spec_only=True))
+    else:
+        out.append(custom_claim(f"{prefix}.H.as1", theorem, "as1",
+                                "Assumption as1: each f_i is μ-strongly convex and C² in x for all "
+                                "x, t (a certified uniform modulus μ > 0)",
+                                as1_result(ctx.assumptions), generic=False,
+                                spec_test="assumptions.as1"))
     out.append(claim(ctx, f"{prefix}.H.premise", theorem, "premise",
                      "∇f_i(x_i, t) = σx_i + g_i(t) for every agent (one σ > 0)", (),
                      "hyp.premise", {}, assumed=True, fail={"sigma_per_agent": True}))
-    out.append(claim(ctx, f"{prefix}.H.gradzero", theorem, "lem-intro-gradzero",
-                     "Lemma lem-intro-gradzero applies to the team cost Σf_j (strictly convex: "
-                     "ΣH_j > 0), so x* is the unique point with Σ∇f_j(x*, t) = 0", ("as1",),
-                     "hyp.gradzero", {}, assumed=True, fail={"sign": -1}))
+    if gen:
+        out.append(claim(ctx, f"{prefix}.H.gradzero", theorem, "lem-intro-gradzero",
+                         "Lemma lem-intro-gradzero applies to the team cost Σf_j (strictly convex: "
+                         "ΣH_j > 0), so x* is the unique point with Σ∇f_j(x*, t) = 0", ("as1",),
+                         "hyp.gradzero", {}, assumed=True, fail={"sign": -1}))
+    else:
+        out.append(custom_claim(f"{prefix}.H.gradzero", theorem, "lem-intro-gradzero",
+                                "x*(t) exists: the team cost Σf_j(·, t) has a (unique) minimiser, "
+                                "characterised by Σ∇f_j(x*, t) = 0 (Lemma lem-intro-gradzero)",
+                                xstar_result(ctx.assumptions), generic=False,
+                                spec_test="assumptions.x*-exists"))
     prob = None if gen else ctx.derivation.problem
     out.append(custom_claim(f"{prefix}.H.G0", theorem, "G0-connected",
                             "The graph G(0) is connected",
@@ -189,7 +222,7 @@ def hypotheses(ctx: Ctx, theorem: str, prefix: str) -> list[Claim]:
         f"{prefix}.H.defswarm", theorem, "defswarm",
         "The potential meets Definition defswarm (V ≥ 0, V_ij = V_ji radial with unique minimum "
         "at d, V → ∞ as r → 0, V_ii = c, item 4)",
-        check_defswarm(None, default_potential().V, DEFAULT_R, DEFAULT_D) if gen
+        check_defswarm(default_potential_terms()) if gen
         else check_defswarm(ctx.derivation.potential), generic=gen, spec_test="check_defswarm"))
     out.append(custom_claim(
         f"{prefix}.H.nbrsums", theorem, "defswarm item 4 (sums over N_i)",
@@ -209,17 +242,26 @@ def hypotheses(ctx: Ctx, theorem: str, prefix: str) -> list[Claim]:
                                     spec_test="hyp.gain_single"))
         else:
             res = run_check(ctx, "hyp.gain_single", {})
+            box = (f"over the box |x_k| ≤ {prob.checks.x_box:g}, 0 ≤ t ≤ "
+                   f"{prob.simulation.t_end:g}: {res.verdict}"
+                   + (f" ({res.counterexample.to_text()})" if res.counterexample else ""))
             out.append(Claim(theorem, "gain-single",
-                             "β ≥ ‖φ_i(x, t)‖₁ for all agents over the spec's check region "
-                             f"(|x_k| ≤ {prob.checks.x_box:g}, 0 ≤ t ≤ {prob.simulation.t_end:g}); "
-                             "the theorem needs it only along the trajectories",
-                             (), res.verdict, res.evidence, None, (), id=f"{prefix}.H.gain",
-                             counterexample=res.counterexample, checker="hyp.gain_single"))
+                             "α ≥ 0 and β ≥ ‖φ_i(x, t)‖₁ for all agents along the trajectories",
+                             (), NOT_ESTABLISHED,
+                             "not established without a simulated run or a certificate over "
+                             "a region the trajectories provably stay in; " + box, None, (),
+                             id=f"{prefix}.H.gain", checker="hyp.gain_single"))
     else:
-        out.append(assumed_claim(f"{prefix}.H.gain", theorem, "gain-double",
-                                 "α > 0 and β ≥ ‖(Π⊗I_m)Φ‖₂/√λ₂(L) (along the trajectories)",
-                                 "hypothesis of the theorem; state dependent (relative positions "
-                                 "and velocities), not checked here"))
+        if gen:
+            out.append(assumed_claim(f"{prefix}.H.gain", theorem, "gain-double",
+                                     "α > 0 and β ≥ ‖(Π⊗I_m)Φ‖₂/√λ₂(L) (along the trajectories)",
+                                     "hypothesis of the theorem"))
+        else:
+            out.append(Claim(theorem, "gain-double",
+                             "α > 0 and β ≥ ‖(Π⊗I_m)Φ‖₂/√λ₂(L) along the trajectories", (),
+                             NOT_ESTABLISHED, "not established without a simulated run or a "
+                             "certificate (see the gain report)", None, (), id=f"{prefix}.H.gain",
+                             checker="gains"))
         out.append(claim(ctx, f"{prefix}.H.eigvalue", theorem, "eigvalue",
                          "Lemma eigvalue: λ₂ = min over x ⟂ 1 of xᵀLx/xᵀx (instances: L − λ₂Π ⪰ 0 "
                          "on K_N, P_N, S_N)", (), "hyp.eigvalue", {}, assumed=True,
@@ -236,23 +278,33 @@ def hypotheses(ctx: Ctx, theorem: str, prefix: str) -> list[Claim]:
 # the entry point
 # ---------------------------------------------------------------------------
 
-def check_proofs(derivation=None) -> tuple[Claim, ...]:
+def check_proofs(derivation=None, assumptions=None, deadline: float | None = None,
+                 progress=None) -> tuple[Claim, ...]:
     """Every step of Theorems theoremswarm and theoremswarmdouble and of the Remarks, as
-    checked :class:`~verify.theory.proofs.claims.Claim` objects in proof order."""
+    checked :class:`~verify.theory.proofs.claims.Claim` objects in proof order, each with
+    its propagated ``status`` (:func:`verify.theory.proofs.status.propagate`).
+
+    ``assumptions``: the spec's :class:`symbolic.assumptions.AssumptionReport` (computed
+    if not given) — as1, x* and Definition defswarm come from it, one computation.
+    ``deadline`` (time.monotonic()): checks not started by then are "not established"."""
     if derivation is None:
         ctx = generic_ctx()
         out = hypotheses(ctx, "theoremswarm", "T1") + single.claims(ctx) + \
             remarks.claims(ctx, ("single",)) + hypotheses(ctx, "theoremswarmdouble", "T2") + \
             double.claims(ctx) + remarks.claims(ctx, ("double",))
-        return tuple(out)
-    ctx = Ctx(derivation)
+        return propagate(tuple(out))
+    if assumptions is None:
+        from symbolic.assumptions import check_assumptions
+        assumptions = check_assumptions(derivation)
+    ctx = Ctx(derivation, deadline=deadline, progress=progress)
+    ctx.assumptions = assumptions
     if derivation.problem.dynamics == "single":
         out = hypotheses(ctx, "theoremswarm", "T1") + single.claims(ctx) + \
             remarks.claims(ctx, ("single",))
     else:
         out = hypotheses(ctx, "theoremswarmdouble", "T2") + double.claims(ctx) + \
             remarks.claims(ctx, ("double",))
-    return tuple(out)
+    return propagate(tuple(out))
 
 
 def check_step(builder_name: str, derivation=None, **variant) -> CheckResult:

@@ -42,8 +42,15 @@ def generic_ctx() -> Ctx:
 def claim(ctx: Ctx, cid: str, theorem: str, step: str, text: str, hyps: tuple, bname: str,
           variant: dict, downstream=(), fail=None, pass_=None, corrections=None,
           fail_cases=None, generic_note: str = "", generic_only: bool = False,
-          assumed: bool = False, spec_only: bool = False) -> Claim:
-    """Run one checker and turn its result into a :class:`Claim`."""
+          assumed: bool = False, spec_only: bool = False, reading: str = "",
+          standing: bool | None = None, alt=None) -> Claim:
+    """Run one checker and turn its result into a :class:`Claim`.
+
+    ``reading`` names the reading the verdict uses (the one the paper's proof needs);
+    ``alt = (label, variant, standing)`` is another reading (e.g. the printed strict one),
+    also checked: its outcome is appended to the evidence, never the verdict.
+    ``standing`` (refutations): does the counterexample meet the paper's standing
+    assumptions (as1, the premise, Definition defswarm)?"""
     use = generic_ctx() if (generic_only and not ctx.generic) else ctx
     res = run_check(use, bname, variant)
     TESTS[cid] = TestSpec(bname, tuple(sorted((pass_ if pass_ is not None else variant).items())),
@@ -59,11 +66,25 @@ def claim(ctx: Ctx, cid: str, theorem: str, step: str, text: str, hyps: tuple, b
     if assumed and ctx.generic and verdict != REFUTED:
         verdict = ASSUMED
         evidence = f"hypothesis of the theorem (assumed); the generic model meets it: {evidence}"
+    if alt is not None:
+        label, alt_variant, alt_standing = alt
+        ra = run_check(use, bname, alt_variant)
+        if ra.verdict == REFUTED and ra.counterexample is not None:
+            evidence += (f" | under the {label} reading the step is refuted: "
+                         f"{ra.counterexample.to_text()} (this counterexample "
+                         + ("meets" if alt_standing else "does not meet")
+                         + " the paper's standing assumptions; the verdict above uses the "
+                           "reading the proof needs)")
+        else:
+            evidence += f" | under the {label} reading: {ra.verdict}"
     corr = None
     if res.verdict == REFUTED and corrections:
         corr = try_corrections(use, bname, corrections)
     return Claim(theorem, step, text, tuple(hyps), verdict, evidence, corr, tuple(downstream),
-                 id=cid, counterexample=res.counterexample, checker=bname)
+                 id=cid, counterexample=res.counterexample, checker=bname,
+                 scope=res.scope if verdict == res.verdict else "",
+                 reading=reading if verdict == REFUTED or alt is not None else "",
+                 standing=standing if verdict == REFUTED else None)
 
 
 def assumed_claim(cid, theorem, step, text, why) -> Claim:
@@ -76,4 +97,5 @@ def custom_claim(cid, theorem, step, text, res: CheckResult, downstream=(), gene
     ev = ("hypothesis of the theorem (assumed)" + (f"; {res.evidence}" if res.evidence else "")
           if verdict == ASSUMED else res.evidence)
     return Claim(theorem, step, text, (), verdict, ev, None, tuple(downstream), id=cid,
-                 counterexample=res.counterexample, checker=spec_test or "")
+                 counterexample=res.counterexample, checker=spec_test or "",
+                 scope=res.scope if verdict == res.verdict else "")

@@ -55,6 +55,7 @@ class Potential:
     R: sp.Rational
     d: sp.Rational
     name: str
+    V_other: sp.Expr | None = None     # V(r) of non-initial pairs on (0, R)
 
     def derivative(self, k: int) -> sp.Expr:
         key = (self, k)
@@ -65,10 +66,11 @@ class Potential:
 
 def default_potential() -> Potential:
     """DESIGN.md's default barrier for initial neighbours, R = 5, d = 1/2."""
+    from symbolic.potential import barrier
     R, d, r = DEFAULT_R, DEFAULT_D, RVAR
     return Potential((r - d) ** 2 / (r * (R - r)), R, d,
                      "default barrier V(r) = (r - d)^2/(r (R - r)), R = 5, d = 1/2, "
-                     "every pair an initial neighbour")
+                     "every pair an initial neighbour", barrier(R, d, r)[2])
 
 
 @dataclass(frozen=True)
@@ -267,7 +269,8 @@ def user_model(derivation, N: int | None = None, symmetric: bool = True) -> Mode
     pt = derivation.potential
     pot = Potential(pt.V_initial.xreplace({pt.r: RVAR}), pt.R, pt.d,
                     f"the spec's potential ({pt.kind}) V(r) = {sp.sstr(pt.V_initial)}, "
-                    f"R = {pt.R}, d = {pt.d}, every pair an initial neighbour")
+                    f"R = {pt.R}, d = {pt.d}, every pair an initial neighbour",
+                    pt.V_other.xreplace({pt.r: RVAR}))
     gains = prob.gains
     model = Model(N, m, x, v, xd, vd, sigma, _rational(gains.alpha), _rational(gains.beta),
                   None if gains.tau is None else _rational(gains.tau),

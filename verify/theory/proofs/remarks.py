@@ -22,7 +22,7 @@ U = sp.Symbol("u", positive=True)
 # elementary inequalities
 # ----------------------------------------------------------------------------
 
-@builder("lemma.sgn")
+@builder("lemma.sgn", general=True)
 def b_lemma_sgn(model, rhs="abs", **_):
     """y·sgn(y) = |y| for real y (sgn(0) = 0)."""
     y = model.v[0][0]
@@ -48,9 +48,11 @@ def b_lemma_l1l2(model, factor=2, **_):
     return lhs, rhs
 
 
-@builder("lemma.holder")
+@builder("lemma.holder", general=True)
 def b_lemma_holder(model, q="inf", **_):
-    """sᵀφ ≤ ‖s‖₁‖φ‖_∞ (Hölder)."""
+    """sᵀφ ≤ ‖s‖₁‖φ‖_∞ (Hölder).  General (any length): rhs − lhs is the sum over k of
+    |s_k|(‖φ‖_∞ − |φ_k|) + (|s_kφ_k| − s_kφ_k), each term involving one index k only and
+    ≥ 0, so the identity checked for one length holds for every length."""
     s = [e for row in model.x for e in row][:max(2, model.m)]
     p = [e for row in model.v for e in row][:len(s)]
     nrm = sp.Max(*[sp.Abs(e) for e in p]) if q == "inf" else sp.Min(*[sp.Abs(e) for e in p])
@@ -334,7 +336,10 @@ def claims(ctx, which=("single", "double")):
         add(claim(ctx, "R2.bound", R2, "Remarkboundsingle",
                   "Bounded ‖∇f_i‖ and ‖∂∇f_i/∂t‖ ⇒ bounded ‖φ_i‖₁ (as a statement on cost "
                   "functions)", (), "remark.phi_bounded", {}, downstream=("T1.H.gain",),
-                  pass_={"convexity": "as1"}, generic_only=True,
+                  pass_={"convexity": "as1"}, generic_only=True, standing=False,
+                  reading=("as printed, for any cost; the counterexample f = sqrt(1 + x²) "
+                           "violates the paper's standing Assumption as1 (f'' → 0, no uniform "
+                           "modulus) — under as1 the remark holds (correction)"),
                   corrections=[Candidate("add Assumption as1 with a uniform μ (H_i ≥ μI for all "
                                          "x, t): ‖φ_i‖₁ ≤ √m(τ‖∇f_i‖₂ + ‖∂∇f_i/∂t‖₂)/μ; checked "
                                          "for H_i = σI: ‖φ_i‖₁ ≤ (τ‖∇f_i‖₁ + ‖∂∇f_i/∂t‖₁)/σ",
@@ -358,7 +363,10 @@ def claims(ctx, which=("single", "double")):
         add(claim(ctx, "R3.gbound", R3, "Remarksingle2 (bounded g)",
                   "For f_i = (a x_i + g_i(t))² a bound on ‖g_i‖ and ‖ġ_i‖ suffices for "
                   "β > ‖φ_i‖₁", (), "remark.power_gbound", {}, downstream=("T1.H.gain",),
-                  pass_={"bound_x": True}, generic_only=True,
+                  pass_={"bound_x": True}, generic_only=True, standing=True,
+                  reading=("as printed (a bound on g alone); it fails only through unbounded "
+                           "x_i (φ_i = −τx_i − (τg_i + ġ_i)/a): on any bounded set of x_i it "
+                           "holds (correction)"),
                   corrections=[Candidate("also bound ‖x_i‖ (equivalently ‖∇f_i‖, as in Remark "
                                          "Remarkboundsingle): ‖φ_i‖₁ ≤ τ‖x_i‖₁ + (τ‖g_i‖₁ + "
                                          "‖ġ_i‖₁)/|a|", {"bound_x": True}, ())]))
@@ -385,6 +393,9 @@ def claims(ctx, which=("single", "double")):
                   "f_i = (a x_i + g_i(t))^{2n} meets these conditions if ‖g_i − g_j‖, "
                   "‖ġ_i − ġ_j‖, ‖g̈_i − g̈_j‖ are bounded", (), "remark.double_example", {},
                   downstream=("T2.H.gain",), pass_={"bounded_states": True}, generic_only=True,
+                  standing=True,
+                  reading=("as printed (bounds on g-differences alone); it fails only through "
+                           "unbounded relative velocities v_i − v_j (φ_i depends on v_i)"),
                   corrections=[Candidate("n = 1 only, and also bound the relative positions "
                                          "x_i − x_j and velocities v_i − v_j (d∇f_i/dt − d∇f_j/dt "
                                          "contains 2a²(v_i − v_j))", {"bounded_states": True},

@@ -266,15 +266,24 @@ def potential_expr(model, which):
     raise ValueError(which)
 
 
-@builder("single.no_collision")
+@builder("single.no_collision", general=True)
 def b_no_collision(model, potential="model", **_):
-    """V_ij bounded ⇒ ‖x_i − x_j‖ bounded away from 0: needs V → ∞ as r → 0+ (item 2)."""
+    """V_ij bounded ⇒ ‖x_i − x_j‖ bounded away from 0: needs V → ∞ as r → 0+ (item 2),
+    for initial pairs and — with the model's potential — for non-initial pairs too
+    (any two agents may meet)."""
     V = potential_expr(model, potential)
-    return Built(sp.limit(V.xreplace({RVAR: U}), U, 0, "+"), None, "infinite",
-                 note=f"lim_(r→0+) V(r) for V = {sp.sstr(V)}")
+    lim = sp.limit(V.xreplace({RVAR: U}), U, 0, "+")
+    note = f"lim_(r→0+) V(r) for V = {sp.sstr(V)} (initial pairs)"
+    Vo = model.potential.V_other
+    if potential == "model" and Vo is not None:
+        lo = sp.limit(Vo.xreplace({RVAR: U}), U, 0, "+")
+        note += f"; = {lo} for V = {sp.sstr(Vo)} (non-initial pairs)"
+        if lo != sp.oo:
+            lim = lo
+    return Built(lim, None, "infinite", note=note)
 
 
-@builder("single.connectivity")
+@builder("single.connectivity", general=True)
 def b_connectivity(model, potential="item4-only", **_):
     """V_ij bounded ⇒ ‖x_i − x_j‖ stays < R for initial neighbours: needs V → ∞ as
     r → R−.  The printed item 4 only asks ∂V/∂r → ∞."""
@@ -393,7 +402,7 @@ def b_W1dot_closed_loop(model, beta_form="sgn_of_sum", **_):
     return lhs, -model.tau * norm2sq(sum_grad(model))
 
 
-@builder("single.W1_convergence")
+@builder("single.W1_convergence", general=True)
 def b_W1_convergence(model, tau_sign=1, **_):
     """Ẇ1 = −2τW1 ⇒ W1(t) = W1(0)e^(−2τt) → 0 (so Σ∇f_j → 0)."""
     tau = model.tau if model.tau is not None else TAU
@@ -550,13 +559,12 @@ def claims(ctx):
               ("alpha>=0",), "single.Wdot_bound", {"q": "inf"}, downstream=(),
               fail={"q": "min"}, fail_cases=((2, 2),)))
     add(claim(ctx, "T1.Wdot.neg", T1, "Wdot negative",
-              "If β ≥ ‖φ_i‖₁ ∀i then Ẇ is negative (Ẇ < 0)",
-              ("gain-single", "alpha>=0"), "single.Wdot_negative", {},
-              downstream=("T1.W.Linf",), pass_={"strict": False}, generic_only=True,
-              corrections=[Candidate("replace 'Ẇ is negative' by 'Ẇ ≤ 0' (negative "
-                                     "semi-definite), which is what the proof uses next",
-                                     {"strict": False},
-                                     (("T1.W.Linf", "single.V_bounded", {}),))]))
+              "If β ≥ ‖φ_i‖₁ ∀i then Ẇ is negative, read as the proof uses it: Ẇ ≤ 0 "
+              "(negative semi-definite)",
+              ("gain-single", "alpha>=0"), "single.Wdot_negative", {"strict": False},
+              downstream=("T1.W.Linf",), fail={"strict": True},
+              reading="non-strict: Ẇ ≤ 0, what the proof uses next",
+              alt=("strict (Ẇ < 0, the printed 'negative')", {"strict": True}, True)))
     add(claim(ctx, "T1.W.Linf", T1, "W bounded => V_ij in Linf",
               "W ≥ 0 and Ẇ ≤ 0 ⇒ V_ij(t) ≤ W(0) − Nc/2 (V_ij ∈ L∞)",
               ("defswarm",), "single.V_bounded", {},
@@ -570,8 +578,16 @@ def claims(ctx):
     add(claim(ctx, "T1.connectivity", T1, "defswarm item 4 (connectivity)",
               "V_ij bounded and Definition defswarm item 4 (∂V_ij/∂r → ∞ as r → R for initial "
               "neighbours) ⇒ initial neighbours stay within R (connectivity maintained)",
-              ("defswarm-4",), "single.connectivity", {}, downstream=("R1.centre", "R1.xstar"),
-              pass_={"potential": "model"},
+              ("defswarm-4",), "single.connectivity",
+              {} if ctx.generic else {"potential": "model"},
+              downstream=("R1.centre", "R1.xstar"),
+              pass_={"potential": "model"}, fail={"potential": "item4-only"},
+              reading=("Definition defswarm as printed (item 4 asks only ∂V/∂r → ∞ at R); the "
+                       "counterexample V meets every printed item" if ctx.generic else
+                       "the spec's own potential"),
+              standing=True,
+              alt=None if ctx.generic else
+              ("printed-definition (any V meeting item 4 as printed)", {}, True),
               corrections=[Candidate("strengthen item 4 to V_ij → ∞ as ‖x_i − x_j‖ → R for "
                                      "initial neighbours (the default barrier and Cao–Ren's "
                                      "potentials do this)", {"potential": "model"}, ())]))
