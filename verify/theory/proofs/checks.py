@@ -480,7 +480,7 @@ def _summarise(ctx, log, what, cases, general=False) -> CheckResult:
     elif num:
         verdict, scope = NUMERICAL, scope_text(cases)
     elif general:
-        verdict, scope = PROVED, "a scalar statement: independent of N and m"
+        verdict, scope = PROVED, "general: independent of N and m"
     elif ctx.generic:
         verdict, scope = CHECKED, scope_text(cases)
     else:
