@@ -249,6 +249,11 @@ def _uniform_modulus_fails(der: Derivation, H) -> str | None:
             if x not in e.free_symbols:
                 continue
             e1 = e.xreplace({y: 0 for y in xs if y != x}).xreplace({t: 0})
+            if e1.is_polynomial(x):
+                roots = [z for z in sp.Poly(e1, x).real_roots()] if sp.degree(e1, x) > 0 else []
+                if roots:
+                    return (f"H[{k + 1},{k + 1}] = {e} vanishes at {x} = {roots[0]} (other "
+                            "coordinates 0, t = 0): λ_min(H) ≤ 0 there, so no modulus μ > 0")
             for direction in (sp.oo, -sp.oo):
                 try:
                     lim = sp.limit(e1, x, direction)

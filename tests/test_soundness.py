@@ -180,8 +180,7 @@ def test_finding7_refutations_state_their_reading():
     assert c["T1.H.defswarm"].verdict == PROVED
     # a potential meeting defswarm as printed but bounded at R: defswarm holds, the
     # connectivity step is refuted on it
-    p = spec(pot=user_pot("(r - d)**2*(1/r + 1 - sqrt(1 - r/R))",
-                          "(r - d)**2*(R - r)**3/r"))
+    p = spec(pot=user_pot("(r - d)**2*(1/r + 1 - sqrt(1 - r/R))", BAR_O))
     cc = by_id(claims_of(p))
     assert cc["T1.H.defswarm"].verdict != REFUTED
     assert cc["T1.connectivity"].verdict == REFUTED
@@ -242,7 +241,9 @@ def test_budget_gives_partial_results_marked_not_established():
 # ---------------------------------------------------------------------------
 
 BAR_I = "(r - d)**2/(r*(R - r))"
-BAR_O = "(r - d)**2*(R - r)**3/r"
+# the default barrier's non-initial potential: V' = (r − d)(R − r)²/r², V(d) = 0
+_PRIM = "{r}**2/2 - (2*R + d)*{r} + (R**2 + 2*d*R)*log({r}) + d*R**2/{r}"
+BAR_O = _PRIM.format(r="r") + " - (" + _PRIM.format(r="d") + ")"
 
 #: name → (spec kwargs, {claim id: expected verdict}, {claim id: expected status})
 CATALOGUE = {
@@ -253,7 +254,7 @@ CATALOGUE = {
                        {"T1.H.defswarm": REFUTED}, {"T1.W": OPEN}),
     "initial min not at d": ({"pot": user_pot("(r - 1)**2/(r*(R - r))", BAR_O)},
                              {"T1.H.defswarm": REFUTED}, {"T1.collision": OPEN}),
-    "other min not at d": ({"pot": user_pot(BAR_I, "(r - 1)**2*(R - r)**3/r")},
+    "other min not at d": ({"pot": user_pot(BAR_I, "(r - 1)**2/r")},
                            {"T1.H.defswarm": REFUTED}, {}),
     "initial no barrier at 0": ({"pot": user_pot("(r - d)**2/(R - r)", BAR_O)},
                                 {"T1.H.defswarm": REFUTED, "T1.collision": REFUTED}, {}),
@@ -283,9 +284,10 @@ CATALOGUE = {
     "tiny beta": ({"beta": 0.01}, {"T1.Wdot.neg": PROVED}, {}),
     "d >= R": ({"d": 6.0, "R": 5.0}, {"T1.H.defswarm": REFUTED}, {}),
     "double: other = 0": ({"dyn": "double", "pot": user_pot(BAR_I, "0")},
-                          {"T2.H.defswarm": REFUTED}, {"T2.collision": OPEN}),
+                          {"T2.H.defswarm": REFUTED, "T2.collision": REFUTED},
+                          {"T2.collision": FAILS}),
     "double: per-agent sigma": ({"dyn": "double", "extra": '[agent.3]\ncost = "3*(x - 3)**2"'},
-                                {"T2.H.premise": REFUTED}, {"T2.xvbound": OPEN}),
+                                {"T2.H.premise": REFUTED}, {"T2.xvbound": NA}),
 }
 
 
