@@ -12,7 +12,10 @@ from symbolic.derive import derive
 from symbolic.spec import load_spec, parse_spec
 from verify.theory.proofs import VERDICTS, Claim, check_proofs, recheck
 from verify.theory.proofs.checks import run_check
-from verify.theory.proofs.claims import ASSUMED, NOT_APPLICABLE, PROVED, REFUTED
+from verify.theory.proofs.claims import ASSUMED, CHECKED, NOT_APPLICABLE, PROVED, REFUTED
+
+# a generic check covers N ≤ 4, m ≤ 2 ("checked") unless the statement is general ("proved")
+POSITIVE_GENERIC = (PROVED, CHECKED)
 from verify.theory.proofs.symbols import RVAR
 from verify.theory.proofs.engine import (TESTS, check_defswarm, check_G0, check_neighbour_sums,
                                generic_ctx)
@@ -129,17 +132,18 @@ def test_single_integrator_findings(generic):
                 "T1.Wdot.bound.inf", "T1.W.Linf", "T1.W1", "T1.W1dot.eq1", "T1.Hequal",
                 "T1.local2", "T1.rond", "T1.W1dot.fromsum", "T1.W1.conv", "T1.sumx",
                 "T1.xvoptimal", "T1.xvbound"):
-        assert ids[cid].verdict == PROVED, (cid, ids[cid].evidence)
+        assert ids[cid].verdict in POSITIVE_GENERIC, (cid, ids[cid].evidence)
     # Σ sgn(s_i) ≠ 0 for N ≥ 3: the sum of the closed loop is not Σφ
     s = ids["T1.sum"]
     assert s.verdict == REFUTED and s.counterexample.N == 3
     assert "N=2" in s.evidence or s.counterexample.N == 3
     assert s.correction is not None and not s.correction.complete
     down = dict(s.correction.downstream)
-    assert down["T1.W1dot.loop"] == PROVED and down["T1.Wdot.bound"] == REFUTED
+    assert down["T1.W1dot.loop"] in POSITIVE_GENERIC and down["T1.Wdot.bound"] == REFUTED
     assert ids["T1.W1dot.loop"].verdict == REFUTED
     neg = ids["T1.Wdot.neg"]
-    assert neg.verdict == REFUTED and neg.correction.complete
+    # read as the proof needs it (Ẇ ≤ 0); the strict reading's counterexample is evidence
+    assert neg.verdict in POSITIVE_GENERIC and "strict" in neg.evidence
     conn = ids["T1.connectivity"]
     assert conn.verdict == REFUTED and conn.correction.complete
 
@@ -150,7 +154,7 @@ def test_double_integrator_findings(generic):
                 "T2.W", "T2.dw.eq2", "T2.dw.eq3", "T2.sgn1", "T2.sgn2", "T2.sgn3", "T2.Linf",
                 "T2.L2", "T2.W1", "T2.W1.eq1", "T2.sumvdot", "T2.Hequal", "T2.sums",
                 "T2.xvoptimal", "T2.xvbound", "T2.consensus"):
-        assert ids[cid].verdict == PROVED, (cid, ids[cid].evidence)
+        assert ids[cid].verdict in POSITIVE_GENERIC, (cid, ids[cid].evidence)
     for cid in ("T2.cl.beta", "T2.cl.pot", "T2.cl.phi", "T2.es.v", "T2.dw.eq1", "T2.dw.total",
                 "T2.gain", "T2.W1.eq3", "T2.W1.eq4", "T2.W1.total"):
         c = ids[cid]
@@ -159,21 +163,21 @@ def test_double_integrator_findings(generic):
     # W with 1/N: holds for N = 2 only; the fix is 1/2
     eq1 = ids["T2.dw.eq1"]
     assert eq1.counterexample.N == 3 and "1/2" in eq1.correction.change
-    assert dict(eq1.correction.downstream)["T2.gain"] == PROVED
+    assert dict(eq1.correction.downstream)["T2.gain"] in POSITIVE_GENERIC
     # S_i with the wrong sign
     assert "sign of S_i" in ids["T2.W1.eq3"].correction.change
 
 
 def test_remark_findings(generic):
     ids = by_id(generic)
-    assert ids["R1.centre"].verdict == PROVED and ids["R1.xstar"].verdict == PROVED
+    assert ids["R1.centre"].verdict in POSITIVE_GENERIC and ids["R1.xstar"].verdict in POSITIVE_GENERIC
     assert ids["R2.bound"].verdict == REFUTED and ids["R2.bound"].correction.complete
-    assert ids["R3.affine.n1"].verdict == PROVED and ids["R3.as1.n1"].verdict == PROVED
+    assert ids["R3.affine.n1"].verdict in POSITIVE_GENERIC and ids["R3.as1.n1"].verdict in POSITIVE_GENERIC
     for n in (2, 3):
         assert ids[f"R3.affine.n{n}"].verdict == REFUTED
         assert ids[f"R3.as1.n{n}"].verdict == REFUTED
     assert ids["R3.gbound"].verdict == REFUTED
-    assert ids["R4.weaker"].verdict == PROVED and ids["R4.diff"].verdict == PROVED
+    assert ids["R4.weaker"].verdict in POSITIVE_GENERIC and ids["R4.diff"].verdict in POSITIVE_GENERIC
     assert ids["R4.example"].verdict == REFUTED
 
 
@@ -212,9 +216,9 @@ def test_assumption_checkers_on_specs():
     good = spec(name="good", cost="(x - i*sin(t))**2", beta=1000.0, box=1.0)
     bad = spec(name="bad", cost="(x - i*sin(t))**4", beta=0.5, box=1.0)
     g, b = Ctx(good), Ctx(bad)
-    assert run_check(g, "hyp.as1", {}).verdict == PROVED
+    assert run_check(g, "hyp.as1", {}).verdict in POSITIVE_GENERIC
     assert run_check(b, "hyp.as1", {}).verdict == REFUTED
-    assert run_check(g, "hyp.premise", {}).verdict == PROVED
+    assert run_check(g, "hyp.premise", {}).verdict in POSITIVE_GENERIC
     assert run_check(b, "hyp.premise", {}).verdict == REFUTED
     assert run_check(g, "hyp.gain_single", {}).holds
     r = run_check(b, "hyp.gain_single", {})
@@ -314,7 +318,7 @@ def test_costs_without_the_premise_are_not_applicable():
 
 def test_check_step_api_and_table(generic):
     from verify.theory.proofs import check_step, render_table
-    assert check_step("double.dw_eq1", W_factor=sp.Rational(1, 2)).verdict == PROVED
+    assert check_step("double.dw_eq1", W_factor=sp.Rational(1, 2)).verdict in POSITIVE_GENERIC
     assert check_step("single.Wdot_eq1", factor=1).verdict == REFUTED
     with pytest.raises(KeyError):
         check_step("no.such.step")
