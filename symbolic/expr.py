@@ -117,6 +117,30 @@ def _describe(node: ast.AST, source: str) -> str:
     return type(node).__name__
 
 
+_OPERATOR_TEXT = {ast.BitXor: "^", ast.Mod: "%", ast.FloorDiv: "//", ast.MatMult: "@",
+                  ast.BitAnd: "&", ast.BitOr: "|", ast.LShift: "<<", ast.RShift: ">>"}
+_OPERATOR_HINT = {ast.BitXor: "use ** for powers, not", ast.FloorDiv: "use / for division, not"}
+
+
+def _operator_error(node: ast.BinOp, source: str) -> "ExprError":
+    """A disallowed binary operator, located at the operator itself: ``x^2`` gives
+    "use ** for powers, not '^' at column 2"."""
+    text = _OPERATOR_TEXT.get(type(node.op))
+    col = _col(node)
+    left, right = node.left, node.right
+    if text is not None and getattr(left, "end_lineno", None) == getattr(right, "lineno", None) == 1:
+        gap = source.splitlines()[0][left.end_col_offset:right.col_offset] if source else ""
+        k = gap.find(text)
+        if k >= 0:
+            col = left.end_col_offset + k + 1
+    hint = _OPERATOR_HINT.get(type(node.op))
+    if hint is not None:
+        return ExprError(hint, text, col)
+    if text is not None:
+        return ExprError("operator not allowed (only + - * / **)", text, col)
+    return ExprError("operator not allowed", _describe(node, source), _col(node))
+
+
 class _ConstTooBig(Exception):
     """An exact constant would exceed MAX_CONST_BITS (turned into an ExprError)."""
 
@@ -238,7 +262,7 @@ class _Builder:
     def _BinOp(self, node: ast.BinOp, depth: int) -> Node:
         op = _BINOPS.get(type(node.op))
         if op is None:
-            raise ExprError("operator not allowed", _describe(node, self.source), _col(node))
+            raise _operator_error(node, self.source)
         if op in ("+", "-", "*", "/"):
             return self._chain(node, depth)
         left = self.build(node.left, depth + 1)

@@ -119,10 +119,18 @@ class Problem:
 
 
 def _check_keys(table: dict, allowed: set[str], prefix: str) -> None:
+    """Unknown keys are errors naming the closest allowed key, e.g. ``gains.alpah:
+    unknown key; did you mean alpha? (allowed: alpha, beta, tau)``."""
+    import difflib
     for k in table:
         if k not in allowed:
             where = f"{prefix}.{k}" if prefix else k
-            raise SpecError(where, f"unknown key (allowed: {', '.join(sorted(allowed))})")
+            close = difflib.get_close_matches(str(k), sorted(allowed), n=1, cutoff=0.6)
+            if not close:   # case slips (Alpha) and long keys cut short (record)
+                close = [a for a in sorted(allowed) if a.lower() == str(k).lower()
+                         or (len(str(k)) >= 3 and a.startswith(str(k)))][:1]
+            hint = f"; did you mean {close[0]}?" if close else ""
+            raise SpecError(where, f"unknown key{hint} (allowed: {', '.join(sorted(allowed))})")
 
 
 def _number(table: dict, key: str, prefix: str, default: Any = ..., *, positive=False,

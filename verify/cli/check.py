@@ -1,16 +1,76 @@
-"""``tvswarm check SPEC``: every step of both proofs and the gain condition on β."""
+"""``tvswarm check SPEC``: every step of both proofs and the gain condition on β.
+
+Exit codes (README, "Errors and what they mean"):
+
+* 0 — no failure below (or ``--report-only``);
+* 1 — a check failed: the gain condition on β is violated along the simulated run, or a
+  claim is refuted on the spec's own terms (its counterexample is built from the spec's
+  costs, gains or potential, not from the paper's generic setting);
+* 2 — bad input, or a spec whose φ_i is undefined (ERROR diagnoses: refused up front).
+
+The rule reads only the report's data (``claims[k].verdict``, ``gains.verdict``) through
+:func:`verdict_fails`, so a change of the verdict vocabulary is one edit here.
+"""
 
 from __future__ import annotations
 
 import json
+import sys
 
 from symbolic.derive import derive
 from symbolic.spec import load_spec
-from verify.sim.pipeline import stderr_log
+from verify.sim.pipeline import UndefinedControllerError, refuse_undefined, stderr_log
 from verify.theory.check_report import run_check
-from verify.theory.gains import default_region
+from verify.theory.gains import Region, default_region
 
-from .options import UsageError, add_region, add_spec, parse_region
+from .options import CheckFailed, UsageError, add_region, add_spec, parse_region
+
+#: first words of the verdicts that fail `check` (claims: "refuted"; gains: "VIOLATED ...")
+FAILING_WORDS = ("refuted", "violated")
+
+
+def verdict_fails(verdict: str) -> bool:
+    """True for a verdict that makes ``check`` exit 1: a claim ``"refuted"`` or a gain
+    verdict ``"VIOLATED along the simulated trajectory"`` (case-insensitive, first word).
+
+    >>> [verdict_fails(v) for v in ("refuted", "VIOLATED along the simulated trajectory",
+    ...                             "proved", "holds along the simulated trajectory but not "
+    ...                             "certified over the region", "not applicable")]
+    [True, True, False, False, False]
+    """
+    words = str(verdict).split()
+    return bool(words) and words[0].lower().strip(":,;") in FAILING_WORDS
+
+
+def on_spec(claim) -> bool:
+    """The claim was refuted on the spec's own terms, not in the paper's generic setting
+    (its counterexample's ``source`` is not ``"generic"``; no counterexample: not generic)."""
+    ce = getattr(claim, "counterexample", None)
+    return ce is None or str(getattr(ce, "source", "spec")) != "generic"
+
+
+def failures(rep) -> list[str]:
+    """One line per reason for exit code 1 (empty: exit 0)."""
+    out = []
+    g = rep.gains
+    if verdict_fails(g.verdict):
+        out.append(f"gains.beta = {g.beta:g}: {g.verdict} (required beta sampled "
+                   f"{g.sampled:.6g})" if g.sampled is not None else f"gains.beta: {g.verdict}")
+    for c in rep.claims:
+        if verdict_fails(c.verdict) and on_spec(c):
+            out.append(f"{c.theorem}, step {c.step!r}: {c.verdict} on the spec's own terms")
+    return out
+
+
+class _LabelledRegion(Region):
+    """The region, described with the radius actually used (``--region ball:2`` is a
+    ball of radius 2, not the N R of the Remark)."""
+
+    def describe(self, N: int, R: float) -> str:
+        if self.kind == "ball" and self.radius != N * R:
+            return (f"|x_i - x*(t)|_inf <= {self.radius:g} (box around the ball of radius "
+                    f"{self.radius:g} around x*(t), from --region)")
+        return super().describe(N, R)
 
 
 def run(args) -> int:
@@ -21,12 +81,32 @@ def run(args) -> int:
     try:
         if spec_region is not None or args.v_radius is not None:
             kind, radius = spec_region if spec_region is not None else ("ball", None)
-            region = default_region(der, kind, radius, args.v_radius)
+            r = default_region(der, kind, radius, args.v_radius)
+            region = _LabelledRegion(r.kind, r.radius, r.v_radius)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    rep = run_check(problem, der=der, region=region, simulate=not args.no_simulate,
-                    log=stderr_log if not args.json else (lambda m: None))
-    print(json.dumps(rep.to_dict(), indent=1) if args.json else rep.to_text())
+    log = stderr_log if not args.json else (lambda m: None)
+    try:
+        refuse_undefined(der)        # cheap: before proofs, simulation and certification
+        rep = run_check(problem, der=der, region=region, simulate=not args.no_simulate, log=log)
+    except UndefinedControllerError as exc:
+        raise UsageError(str(exc)) from None
+    fails = failures(rep)
+    if args.json:
+        doc = rep.to_dict()
+        doc["failures"] = fails
+        doc["exit_code"] = 0 if args.report_only or not fails else 1
+        print(json.dumps(doc, indent=1))
+    else:
+        print(rep.to_text())
+        if fails:
+            print("\ncheck failed (exit code 1" + (", --report-only: 0" if args.report_only
+                                                     else "") + "):")
+            print("\n".join(f"  {f}" for f in fails))
+    if fails and not args.report_only:
+        raise CheckFailed(f"{len(fails)} failure(s): {fails[0]}"
+                          + (f" (and {len(fails) - 1} more)" if len(fails) > 1 else ""))
+    sys.stdout.flush()
     return 0
 
 
@@ -35,13 +115,19 @@ def add_parser(sub) -> None:
                        description="Check each claim of the proofs of Theorems theoremswarm and "
                                    "theoremswarmdouble (proved / refuted / numerical / assumed) "
                                    "and report the beta condition, sampled along a simulated run "
-                                   "and certified by interval arithmetic over a region.")
+                                   "and certified by interval arithmetic over a region.  Exit 1 "
+                                   "when beta is VIOLATED along the run or a claim is refuted on "
+                                   "the spec's own terms (--report-only: exit 0); exit 2 for bad "
+                                   "input or a spec whose phi_i is undefined.")
     add_spec(c)
-    c.add_argument("--json", action="store_true", help="print one JSON object (claims, gains)")
+    c.add_argument("--json", action="store_true",
+                   help="print one JSON object (claims, gains, failures, exit_code)")
     add_region(c, "state region for the certified bound: ball of radius RADIUS around "
                   "x*(t) (default N*R) or the box |x_k| <= HALF (default checks.x_box)")
     c.add_argument("--v-radius", type=float, default=None, metavar="W",
                    help="double integrator: |v_i - v*(t)| <= W in the region (default R)")
     c.add_argument("--no-simulate", action="store_true",
                    help="skip the simulated run (no sampled gain values)")
+    c.add_argument("--report-only", action="store_true",
+                   help="exit 0 even when a check fails (the report still lists the failures)")
     c.set_defaults(func=run)

@@ -34,18 +34,55 @@ SUMMARY_COLUMNS = (
     ("edges lost", lambda m: str(m["edges_lost"])),
     ("min λ₂", lambda m: _fmt(m["lambda2_min"], 3)),
     ("β", lambda m: _fmt(m["beta"])),
-    ("β needed (sampled)", lambda m: _fmt(max(m["max_phi_l1"]) if m["dynamics"] == "single"
-                                          else m["gain_ratio_max"], 3)),
+    ("β needed (sampled)", lambda m: _fmt(sampled_requirement(m), 3)),
     ("wall s", lambda m: _fmt(m["wall_seconds"], 3)),
 )
 
 
-def summary_table(results: list[RunResult]) -> str:
-    rows = [[name for name, _ in SUMMARY_COLUMNS]]
-    rows += [[fn(r.metrics.values) for _, fn in SUMMARY_COLUMNS] for r in results]
+def sampled_requirement(m: dict) -> float:
+    """The β the theorem requires, sampled along the run (single: max_i,t ‖φ_i‖₁;
+    double: max_t ‖(Π⊗I)Φ‖₂/√λ₂)."""
+    return max(m["max_phi_l1"]) if m["dynamics"] == "single" else m["gain_ratio_max"]
+
+
+def run_warnings(r: RunResult, gains=None) -> list[str]:
+    """What the reader must know before trusting a run: the theorem does not apply (a
+    premise on the costs fails), or β is below the requirement sampled along the run (or
+    the certified one, when ``gains``, a verify.theory.gains.GainReport, is given)."""
+    m = r.metrics.values
+    out = [f"{r.problem.name}: Theorem {thm} does not apply to these costs "
+           f"({'; '.join(reasons)}): the run explores, it does not test the theorem"
+           for thm, (ok, reasons) in r.assumptions.applies.items() if not ok]
+    need = sampled_requirement(m)
+    thm = "theoremswarm" if m["dynamics"] == "single" else "theoremswarmdouble"
+    if math.isfinite(need) and m["beta"] < need:
+        out.append(f"{r.problem.name}: gains.beta = {m['beta']:g} is below the requirement "
+                   f"sampled along this run ({need:.4g}): the gain condition of Theorem "
+                   f"{thm} is violated")
+    if gains is not None and gains.certified is not None:
+        up = gains.certified.upper
+        if not math.isfinite(up):
+            out.append(f"{r.problem.name}: the required beta could not be certified over "
+                       f"{gains.region} (bound inf)")
+        elif m["beta"] < up:
+            out.append(f"{r.problem.name}: gains.beta = {m['beta']:g} is below the certified "
+                       f"requirement {up:.4g} over {gains.region}")
+    return out
+
+
+def _applies(r: RunResult) -> str:
+    return "yes" if all(ok for ok, _ in r.assumptions.applies.values()) else "NO"
+
+
+def summary_table(results: list[RunResult], warnings: bool = True) -> str:
+    """One row per run; below it, the warnings of :func:`run_warnings`."""
+    rows = [[name for name, _ in SUMMARY_COLUMNS] + ["theorem applies"]]
+    rows += [[fn(r.metrics.values) for _, fn in SUMMARY_COLUMNS] + [_applies(r)] for r in results]
     widths = [max(len(row[k]) for row in rows) for k in range(len(rows[0]))]
     lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths)) for row in rows]
     lines.insert(1, "  ".join("-" * w for w in widths))
+    if warnings:
+        lines += [f"warning: {w}" for r in results for w in run_warnings(r)]
     return "\n".join(lines)
 
 
@@ -84,8 +121,13 @@ def run_section(r: RunResult, base: Path, title: str, extra_md: str = "") -> str
                     ("wall time of the C loop [s]", _fmt(m["wall_seconds"], 3)),
                     ("agent-steps per second", _fmt(m["agent_steps_per_second"], 3))]
     figs = "\n\n".join(f"![{name}]({rel(path)})" for name, path in r.figures.items())
+    notes = r.plot_notes
+    if notes:
+        figs += "\n\nNot drawn: " + "; ".join(notes) + "."
+    warn = "\n".join(f"> **Warning:** {w}" for w in run_warnings(r))
     return "\n\n".join([
         f"## {title}",
+        *([warn] if warn else []),
         _md_table(["parameter", "value"], params),
         "### Assumptions\n\n```\n" + r.assumptions.to_text() + "\n```",
         "### Metrics (measured, not asserted)\n\n" + _md_table(["metric", "value"], metric_rows),

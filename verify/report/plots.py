@@ -33,42 +33,113 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def plot_trajectories(traj: Trajectory, opt: OptimalTrajectory, title: str, path: Path) -> Path:
+MAX_PAIRS = 6          # coordinate-pair panels drawn for m >= 3
+LEGEND_AGENTS = 10     # agents named in a legend
+
+
+def _pair_panel(ax, traj: Trajectory, opt: OptimalTrajectory, a: int, b: int, names, colors):
+    N = traj.x.shape[1]
+    for k in range(N):
+        ax.plot(traj.x[:, k, a], traj.x[:, k, b], lw=0.8, color=colors[k],
+                label=f"agent {k + 1}" if N <= LEGEND_AGENTS else None)
+        ax.plot(traj.x[0, k, a], traj.x[0, k, b], "o", ms=3, color=colors[k])
+        ax.plot(traj.x[-1, k, a], traj.x[-1, k, b], "s", ms=4, color=colors[k])
+    c = traj.center()
+    ax.plot(c[:, a], c[:, b], "k--", lw=1.2, label="centre of the agents")
+    ax.plot(opt.x[:, a], opt.x[:, b], color="0.5", lw=2.5, alpha=0.5, label="optimal x*(t)")
+    ax.set_xlabel(names[a])
+    ax.set_ylabel(names[b])
+    ax.set_aspect("equal", adjustable="datalim")
+
+
+def _names(m: int, state) -> list[str]:
+    return list(state) if state is not None and len(state) == m else \
+        [f"coordinate {k + 1}" for k in range(m)]
+
+
+def plot_trajectories(traj: Trajectory, opt: OptimalTrajectory, title: str, path: Path,
+                      state=None, notes: list | None = None) -> Path:
     """Agents' trajectories with the optimal trajectory x*(t) (the paper's Figs.
-    sgldisfig / dblswarmfig; coordinates 1 and 2, or coordinate 1 vs t for m = 1)."""
+    sgldisfig / dblswarmfig): coordinate 1 against t for m = 1, the plane for m = 2, and
+    for m >= 3 one panel per coordinate pair (at most MAX_PAIRS; the rest is listed in
+    ``notes``)."""
+    import itertools
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 5.2))
     K, N, m = traj.x.shape
+    names = _names(m, state)
+    notes = notes if notes is not None else []
     colors = plt.cm.tab10(np.arange(N) % 10)
-    if m >= 2:
-        for k in range(N):
-            ax.plot(traj.x[:, k, 0], traj.x[:, k, 1], lw=0.8, color=colors[k], label=f"agent {k + 1}"
-                    if N <= 10 else None)
-            ax.plot(traj.x[0, k, 0], traj.x[0, k, 1], "o", ms=3, color=colors[k])
-            ax.plot(traj.x[-1, k, 0], traj.x[-1, k, 1], "s", ms=4, color=colors[k])
-        c = traj.center()
-        ax.plot(c[:, 0], c[:, 1], "k--", lw=1.2, label="centre of the agents")
-        ax.plot(opt.x[:, 0], opt.x[:, 1], color="0.5", lw=2.5, alpha=0.5, label="optimal x*(t)")
-        ax.set_xlabel("coordinate 1")
-        ax.set_ylabel("coordinate 2")
-        ax.set_aspect("equal", adjustable="datalim")
+    if N > LEGEND_AGENTS:
+        notes.append(f"agent legend (N = {N} > {LEGEND_AGENTS}; colours repeat every 10 agents)")
+    if m >= 3:
+        pairs = list(itertools.combinations(range(m), 2))
+        if len(pairs) > MAX_PAIRS:
+            notes.append(f"trajectory panels of {len(pairs) - MAX_PAIRS} coordinate pairs "
+                         f"beyond the first {MAX_PAIRS} (m = {m})")
+            pairs = pairs[:MAX_PAIRS]
+        cols = min(3, len(pairs))
+        rows = -(-len(pairs) // cols)
+        fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 4.0 * rows), squeeze=False)
+        for ax, (a, b) in zip(axes.flat, pairs):
+            _pair_panel(ax, traj, opt, a, b, names, colors)
+        for ax in list(axes.flat)[len(pairs):]:
+            ax.set_visible(False)
+        axes.flat[0].legend(fontsize=6, loc="best")
+        fig.suptitle(title)
+        return _save(fig, path)
+    fig, ax = plt.subplots(figsize=(6.4, 5.2))
+    if m == 2:
+        _pair_panel(ax, traj, opt, 0, 1, names, colors)
     else:
         for k in range(N):
             ax.plot(traj.t, traj.x[:, k, 0], lw=0.8, color=colors[k])
         ax.plot(opt.t, opt.x[:, 0], color="0.5", lw=2.5, alpha=0.5, label="optimal x*(t)")
         ax.set_xlabel("t")
-        ax.set_ylabel("x")
+        ax.set_ylabel(names[0])
     ax.set_title(title)
     ax.legend(fontsize=7, loc="best")
     return _save(fig, path)
 
 
+def plot_trajectories_3d(traj: Trajectory, opt: OptimalTrajectory, title: str, path: Path,
+                         state=None, notes: list | None = None) -> Path:
+    """A 3-D view of coordinates 1-3 (m >= 3; for m > 3 the rest is listed in ``notes``)."""
+    plt = pyplot()
+    K, N, m = traj.x.shape
+    names = _names(m, state)
+    if m > 3 and notes is not None:
+        notes.append(f"3-D view shows {', '.join(names[:3])} only (m = {m})")
+    colors = plt.cm.tab10(np.arange(N) % 10)
+    fig = plt.figure(figsize=(6.4, 5.6))
+    ax = fig.add_subplot(projection="3d")
+    for k in range(N):
+        ax.plot(traj.x[:, k, 0], traj.x[:, k, 1], traj.x[:, k, 2], lw=0.8, color=colors[k],
+                label=f"agent {k + 1}" if N <= LEGEND_AGENTS else None)
+        ax.scatter(*traj.x[-1, k, :3], s=10, color=colors[k], marker="s")
+    c = traj.center()
+    ax.plot(c[:, 0], c[:, 1], c[:, 2], "k--", lw=1.2, label="centre of the agents")
+    ax.plot(opt.x[:, 0], opt.x[:, 1], opt.x[:, 2], color="0.5", lw=2.5, alpha=0.5,
+            label="optimal x*(t)")
+    ax.set_xlabel(names[0])
+    ax.set_ylabel(names[1])
+    ax.set_zlabel(names[2])
+    ax.set_title(title)
+    ax.legend(fontsize=6, loc="best")
+    return _save(fig, path)
+
+
 def plot_series(t, series: dict, title: str, ylabel: str, path: Path, *, log=False,
-                hlines: dict | None = None) -> Path:
+                hlines: dict | None = None, notes: list | None = None) -> Path:
+    """Series against t.  On a log scale, values <= 0 cannot be drawn: how many records
+    were left out is appended to ``notes``."""
     fig, ax = pyplot().subplots(figsize=(6.4, 3.6))
     for label, y in series.items():
         y = np.asarray(y, float)
         if log:
+            hidden = int(np.sum(np.isfinite(y) & (y <= 0)))
+            if hidden and notes is not None:
+                notes.append(f"{path.stem}: {label} <= 0 at {hidden} of {y.size} records "
+                             f"(not shown on the log scale)")
             y = np.where(y > 0, y, np.nan)
         ax.plot(t, y, lw=1.0, label=label)
     for label, (value, style) in (hlines or {}).items():
@@ -84,18 +155,26 @@ def plot_series(t, series: dict, title: str, ylabel: str, path: Path, *, log=Fal
 
 
 def plot_run(traj: Trajectory, opt: OptimalTrajectory, metrics: dict, out: Path, label: str,
-             collision_tol: float) -> dict[str, Path]:
-    """All figures of one run; returns {name: path}."""
+             collision_tol: float, state=None, notes: list | None = None) -> dict[str, Path]:
+    """All figures of one run; returns {name: path}.  What the figures leave out (and
+    why) is appended to ``notes``."""
     out.mkdir(parents=True, exist_ok=True)
+    notes = notes if notes is not None else []
     t = traj.t
+    bad = int(np.sum(~np.all(np.isfinite(traj.x.reshape(len(t), -1)), axis=1)))
+    if bad:
+        notes.append(f"{bad} record(s) with non-finite positions (the failure record)")
     figs = {"trajectories": plot_trajectories(traj, opt, f"{label}: trajectories",
-                                              out / "trajectories.png")}
+                                              out / "trajectories.png", state, notes)}
+    if traj.x.shape[2] >= 3:
+        figs["trajectories_3d"] = plot_trajectories_3d(traj, opt, f"{label}: trajectories (3-D)",
+                                                       out / "trajectories_3d.png", state, notes)
     errs = {"‖mean x_i − x*‖": metrics["center_error"]}
     if "velocity_error" in metrics:
         errs["‖mean v_i − v*‖"] = metrics["velocity_error"]
         errs["max_i ‖v_i − v*‖"] = metrics["velocity_spread"]
     figs["center_error"] = plot_series(t, errs, f"{label}: tracking error", "error",
-                                       out / "center_error.png", log=True)
+                                       out / "center_error.png", log=True, notes=notes)
     figs["min_distance"] = plot_series(
         t, {"min distance": traj.min_distance}, f"{label}: minimum inter-agent distance",
         "distance", out / "min_distance.png",
@@ -116,12 +195,13 @@ def plot_run(traj: Trajectory, opt: OptimalTrajectory, metrics: dict, out: Path,
             f"{label}: gain condition of Theorem theoremswarmdouble", "value",
             out / "beta_condition.png", hlines={f"β = {beta:g}": (beta, "--")})
     figs["lyapunov"] = plot_series(t, {"W": traj.W, "W1": traj.W1}, f"{label}: Lyapunov functions",
-                                   "value", out / "lyapunov.png", log=True)
+                                   "value", out / "lyapunov.png", log=True, notes=notes)
     return figs
 
 
 def plot_result(r: RunResult, label: str | None = None) -> RunResult:
     """``r`` with its figures drawn into ``r.out`` (``r.figures``: {name: path})."""
+    notes: list[str] = []
     figs = plot_run(r.trajectory, r.optimal, r.metrics.values, r.out, label or r.problem.name,
-                    r.trajectory.extra.get("collision_tol", 0.0))
-    return replace(r, figures=figs)
+                    r.trajectory.extra.get("collision_tol", 0.0), r.problem.state, notes)
+    return replace(r, figures=figs, plot_notes=tuple(notes))

@@ -1,7 +1,13 @@
 """One spec end to end: derive → generate C → compile the harness → simulate in C →
-metrics (``metrics.json``).  Figures are drawn by the report layer
-(:func:`verify.report.plots.plot_result`).  Used by ``tvswarm simulate``, ``tvswarm
-paper`` and ``tvswarm check``.
+metrics (``metrics.json``) and the recorded trajectory (``trajectory.npz``,
+``trajectory.csv``; :func:`verify.sim.trajectory.write_trajectory`).  Figures are drawn
+by the report layer (:func:`verify.report.plots.plot_result`).  Used by ``tvswarm
+simulate``, ``tvswarm paper`` and ``tvswarm check``.
+
+A spec whose φ_i is undefined (ERROR diagnoses of :mod:`symbolic.diagnostics`: a
+non-convex cost, a singular or non-finite Hessian, g_i(t) with a pole on the horizon, or
+a state name no cost uses) is refused before anything is generated
+(:class:`UndefinedControllerError`, exit 2 on the command line).
 """
 
 from __future__ import annotations
@@ -18,7 +24,7 @@ from verify.sim.harness.build import build_harness
 from verify.sim.harness.loader import load_harness, simulate
 from verify.sim.initial import initial_state
 from verify.sim.metrics import Metrics, compute_metrics
-from verify.sim.trajectory import Trajectory
+from verify.sim.trajectory import Trajectory, write_trajectory
 from verify.sim.xstar import OptimalTrajectory, optimal_trajectory
 
 
@@ -32,6 +38,55 @@ class RunResult:
     metrics: Metrics
     out: Path
     figures: dict = field(default_factory=dict)   # name -> PNG path, set by the report layer
+    plot_notes: tuple[str, ...] = ()               # what the figures leave out, and why
+
+
+#: diagnosis codes (symbolic.diagnostics) that leave φ_i undefined somewhere in the region
+UNDEFINED_CODES = ("nonconvex", "not-strongly-convex", "singular-hessian", "hessian-not-finite",
+                   "g-unbounded")
+
+
+class UndefinedControllerError(ValueError):
+    """φ_i is undefined for this spec: simulating it would only produce inf/NaN."""
+
+
+def unused_state(problem: Problem) -> tuple[str, ...]:
+    """State names that no agent's cost uses (H_i then has a zero row: singular)."""
+    used = set().union(*(c.names for c in problem.costs))
+    return tuple(s for s in problem.state if s not in used)
+
+
+def refuse_undefined(der: Derivation, assumptions: AssumptionReport | None = None) -> None:
+    """Raise :class:`UndefinedControllerError` with the diagnosis when φ_i is undefined.
+
+    Cheap: the unused state names and the Hessian diagnoses (or, when ``assumptions`` are
+    given, their ERROR diagnoses, which also cover g_i(t) on the horizon)."""
+    p = der.problem
+    unused = unused_state(p)
+    if unused:
+        names = ", ".join(unused)
+        raise UndefinedControllerError(
+            f"state: {names} {'is' if len(unused) == 1 else 'are'} used by no cost, so H_i is "
+            f"singular and phi_i = -H_i^-1(...) is undefined; drop {names} from state or use "
+            f"{'it' if len(unused) == 1 else 'them'} in a cost")
+    if assumptions is not None:
+        diags = assumptions.diagnoses
+    else:
+        from symbolic.diagnostics import hessian_diagnoses
+        diags = hessian_diagnoses(der)
+    bad = [d for d in diags if d.severity == "error" and d.code in UNDEFINED_CODES]
+    if bad:
+        more = f" (and {len(bad) - 1} more diagnoses: tvswarm derive lists them)" if len(bad) > 1 else ""
+        raise UndefinedControllerError(
+            f"{bad[0].message}{more}; not run: phi_i needs a strongly convex cost whose "
+            f"H_i is finite and invertible on the region")
+
+
+def theorem_warnings(assumptions: AssumptionReport) -> tuple[str, ...]:
+    """One line per theorem whose premises on the costs fail (running is legitimate
+    exploration, but the theorem does not apply)."""
+    return tuple(f"Theorem {thm} does not apply: " + "; ".join(reasons)
+                 for thm, (ok, reasons) in assumptions.applies.items() if not ok)
 
 
 def with_overrides(problem: Problem, *, t_end=None, dt=None, integrator=None,
@@ -58,13 +113,23 @@ def generate_and_build(der: Derivation, out: Path, backend: str = "sympy") -> Pa
 
 
 def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str | None = None,
-             log=print, der: Derivation | None = None) -> RunResult:
+             log=print, der: Derivation | None = None, allow_undefined: bool = False,
+             write_files: bool = True) -> RunResult:
+    """Simulate ``problem`` in C; write ``out/metrics.json`` and ``out/trajectory.npz`` /
+    ``.csv`` (unless ``write_files`` is False).  Refuses a spec whose φ_i is undefined
+    (:func:`refuse_undefined`) unless ``allow_undefined``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     label = label or problem.name
     log(f"[{label}] deriving terms for {problem.N} agents ...")
     der = der or derive(problem)
+    if not allow_undefined:
+        refuse_undefined(der)                     # cheap, before the assumption checks
     assumptions = check_assumptions(der)
+    if not allow_undefined:
+        refuse_undefined(der, assumptions)        # also g_i(t) on the horizon
+    for w in theorem_warnings(assumptions):
+        log(f"[{label}] warning: {w}")
     log(f"[{label}] generating C ({backend}) and compiling the harness ...")
     so = generate_and_build(der, out, backend)
     lib = load_harness(so, problem.name)
@@ -78,7 +143,9 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
     log(f"[{label}] {traj.message} ({traj.wall_seconds:.2f} s)")
     opt = optimal_trajectory(der, assumptions, traj.t)
     metrics = compute_metrics(der, traj, opt)
-    (out / "metrics.json").write_text(json.dumps(metrics.to_dict(), indent=1))
+    if write_files:
+        (out / "metrics.json").write_text(json.dumps(metrics.to_dict(), indent=1))
+        write_trajectory(out, traj, problem.state, opt)
     return RunResult(problem, der, assumptions, traj, opt, metrics, out)
 
 

@@ -162,3 +162,69 @@ def disconnected_error(a: int, b: int, n_components: int, R: float,
         f"x0: the initial neighbour graph (pairs closer than R={R:g}) is disconnected "
         f"({n_components} components): agent {a} cannot reach agent {b}{detail}. "
         f"Theorems 1 and 2 assume G(0) is connected")
+
+
+# -- output files (``tvswarm simulate --out DIR``) ------------------------------------
+
+TRAJECTORY_SCHEMA = 1
+
+
+def trajectory_arrays(traj: Trajectory, opt=None) -> dict[str, np.ndarray]:
+    """The arrays written to ``trajectory.npz`` (schema: :func:`write_trajectory`)."""
+    out = {"schema": np.array(TRAJECTORY_SCHEMA), "t": np.asarray(traj.t),
+           "x": np.asarray(traj.x), "v": np.asarray(traj.v)}
+    if traj.dynamics == 1:
+        out["u"] = np.asarray(traj.v)      # single integrator: v is the commanded u = x'
+    out.update(W=np.asarray(traj.W), W1=np.asarray(traj.W1),
+               min_distance=np.asarray(traj.min_distance), edges=np.asarray(traj.edges))
+    if opt is not None:
+        out["x_star"] = np.asarray(opt.x)
+        out["v_star"] = np.asarray(opt.v)
+    return out
+
+
+def write_trajectory(out_dir, traj: Trajectory, state: tuple[str, ...], opt=None) -> tuple:
+    """Write ``out_dir/trajectory.npz`` and ``out_dir/trajectory.csv``; returns both paths.
+
+    ``trajectory.npz`` (``numpy.load``), K records, N agents, m coordinates:
+
+    ============  =========  ===========================================================
+    key           shape      meaning
+    ============  =========  ===========================================================
+    schema        ()         1
+    t             (K,)       time of each record
+    x             (K, N, m)  positions x_i (agent i is index i-1)
+    v             (K, N, m)  velocities v_i (double) / commanded velocity u_i (single)
+    u             (K, N, m)  single integrator only: u_i = x_i' (the same numbers as v)
+    W, W1         (K,)       Lyapunov functions of the proofs
+    min_distance  (K,)       min ||x_i - x_j|| over neighbour pairs (+inf if none)
+    edges         (K,)       number of neighbour pairs
+    x_star        (K, m)     x*(t); v_star: its derivative v*(t)
+    ============  =========  ===========================================================
+
+    ``trajectory.csv``: one row per record and agent, columns ``record, t, agent`` (1-based),
+    ``x_<name>`` per state name, ``v_<name>`` (``u_<name>`` for the single integrator),
+    ``W, W1, xstar_<name>``; a non-finite value (the record at a failure) is written as
+    ``nan``.  The control input of the double integrator is not recorded."""
+    from pathlib import Path
+    out_dir = Path(out_dir)
+    arrays = trajectory_arrays(traj, opt)
+    npz = out_dir / "trajectory.npz"
+    with open(npz, "wb") as fh:
+        np.savez_compressed(fh, **arrays)
+    K, N, m = traj.x.shape
+    vname = "u" if traj.dynamics == 1 else "v"
+    cols = (["record", "t", "agent"] + [f"x_{s}" for s in state] + [f"{vname}_{s}" for s in state]
+            + ["W", "W1"] + ([f"xstar_{s}" for s in state] if opt is not None else []))
+    rec = np.repeat(np.arange(K), N)
+    parts = [rec[:, None], np.repeat(np.asarray(traj.t), N)[:, None],
+             np.tile(np.arange(1, N + 1), K)[:, None],
+             np.asarray(traj.x).reshape(K * N, m), np.asarray(traj.v).reshape(K * N, m),
+             np.repeat(np.asarray(traj.W), N)[:, None], np.repeat(np.asarray(traj.W1), N)[:, None]]
+    if opt is not None:
+        parts.append(np.repeat(np.asarray(opt.x), N, axis=0))
+    table = np.hstack([np.asarray(p, dtype=float) for p in parts])
+    fmt = ["%d", "%.17g", "%d"] + ["%.17g"] * (table.shape[1] - 3)
+    csv = out_dir / "trajectory.csv"
+    np.savetxt(csv, table, delimiter=",", header=",".join(cols), comments="", fmt=fmt)
+    return npz, csv
