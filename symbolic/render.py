@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from .api import latex
 from .derive import AgentTerms, Derivation
 from .program import Program
 
@@ -95,17 +96,19 @@ def render_text(der: Derivation, assumptions=None) -> str:
 
 
 def render_latex(der: Derivation, assumptions=None) -> str:
+    """Every term in an ``align*`` block; multi-letter names are subscripted (``5 p_{x}``,
+    not ``5 px``, which reads as a product)."""
     p = der.problem
     out = [f"% {p.name}: {p.dynamics} integrator, N = {p.N}", r"\begin{align*}"]
     for a in der.agents:
         for attr, _, tex, _ in _terms_for(p.dynamics):
             ex, prog = _matrix_or_program(getattr(a, attr))
-            body = sp.latex(ex) if ex is not None else r"\text{(LDL}^T\text{ program, " + \
+            body = latex(ex) if ex is not None else r"\text{(LDL}^T\text{ program, " + \
                 f"{len(prog.steps)} steps)}}"
             out.append(rf"{tex}\big|_{{i={a.i}}} &= {body} \\")
     pt = der.potential
-    out.append(rf"V_{{\text{{init}}}}(r) &= {sp.latex(pt.V_initial)} \\")
-    out.append(rf"V_{{\text{{other}}}}(r) &= {sp.latex(pt.V_other)} \quad (r<R)")
+    out.append(rf"V_{{\text{{init}}}}(r) &= {latex(pt.V_initial)} \\")
+    out.append(rf"V_{{\text{{other}}}}(r) &= {latex(pt.V_other)} \quad (r<R)")
     out.append(r"\end{align*}")
     if assumptions is not None:
         out.append("% " + assumptions.to_text().replace("\n", "\n% "))

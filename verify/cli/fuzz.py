@@ -1,12 +1,16 @@
 """``tvswarm fuzz SPEC``: property-test one spec in the C harness (see
-:mod:`verify.testing.fuzz`).  Exit 0: no counterexample, 1: counterexamples, 2: bad input."""
+:mod:`verify.testing.fuzz`).  Exit 0: no counterexample, 1: counterexamples, 2: bad input
+or a spec whose φ_i is undefined.  Properties that were not decided on some runs are
+listed as ``skipped: NAME on K of N runs: REASON``."""
 
 from __future__ import annotations
 
 import sys
 from pathlib import Path
 
+from symbolic.derive import derive
 from symbolic.spec import load_spec
+from verify.sim.pipeline import UndefinedControllerError, refuse_undefined
 from verify.testing.fuzz import (DEFAULT_DT, DEFAULT_EXAMPLES, DEFAULT_T_END, HORIZON_FACTORS,
                                  fuzz, replay, report)   # Hypothesis itself is imported lazily
 
@@ -20,6 +24,10 @@ def run(args) -> int:
         raise UsageError("tvswarm fuzz needs hypothesis (install tvswarm[test])") from None
     path = Path(args.spec)
     problem = load_spec(path)                    # SpecError -> exit 2 with the key
+    try:
+        refuse_undefined(derive(problem))        # phi_i undefined -> exit 2, the diagnosis
+    except UndefinedControllerError as exc:
+        raise UsageError(str(exc)) from None
     text = path.read_text(encoding="utf-8")
     require_positive(args, "t_end", "dt")
     if args.examples < 0:
@@ -42,7 +50,23 @@ def run(args) -> int:
         raise UsageError(str(exc)) from None
     out = Path(args.out) if args.out else Path("out") / "fuzz" / problem.name
     report(fz, shrunk, out)
+    for line in skipped(fz):
+        print(line)
     return 1 if shrunk else 0
+
+
+def skipped(fz) -> list[str]:
+    """One line per property that was not decided on some runs (``holds is None``, e.g.
+    centre tracking for costs outside the theorem's class), with the reason."""
+    why: dict[str, dict[str, int]] = {}
+    for o in fz.memo.values():
+        for name, r in o.results.items():
+            if r.holds is None:
+                why.setdefault(name, {}).setdefault(r.detail, 0)
+                why[name][r.detail] += 1
+    n = len(fz.memo)
+    return [f"skipped: {name} on {count} of {n} runs: {detail}"
+            for name, reasons in sorted(why.items()) for detail, count in reasons.items()]
 
 
 def add_parser(sub) -> None:

@@ -151,3 +151,27 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
 
 def stderr_log(msg: str) -> None:
     print(msg, file=sys.stderr, flush=True)
+
+
+def simulate_spec(spec, out=None, *, t_end=None, dt=None, integrator=None,
+                  backend: str = "sympy", log=None) -> Trajectory:
+    """The Python entry point: simulate ``spec`` (a path to a TOML spec, a
+    :class:`~symbolic.spec.Problem` or a :class:`~symbolic.derive.Derivation`) in C and
+    return its :class:`~verify.sim.trajectory.Trajectory`.  With ``out`` the files of
+    ``tvswarm simulate`` (without plots) are written there; otherwise the build happens in
+    a temporary directory that is removed.  Raises :class:`UndefinedControllerError` for
+    a spec whose φ_i is undefined."""
+    import tempfile
+    from symbolic.spec import load_spec
+    der = spec if isinstance(spec, Derivation) else None
+    problem = der.problem if der is not None else (spec if isinstance(spec, Problem)
+                                                   else load_spec(spec))
+    overridden = with_overrides(problem, t_end=t_end, dt=dt, integrator=integrator)
+    if der is not None and overridden != problem:
+        der = None     # derivation does not depend on the horizon, but keep it consistent
+    log = log or (lambda msg: None)
+    if out is not None:
+        return run_spec(overridden, Path(out), backend=backend, log=log, der=der).trajectory
+    with tempfile.TemporaryDirectory(prefix="tvswarm-") as tmp:
+        return run_spec(overridden, Path(tmp), backend=backend, log=log, der=der,
+                        write_files=False).trajectory
