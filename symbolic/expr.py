@@ -119,7 +119,7 @@ def _describe(node: ast.AST, source: str) -> str:
 
 _OPERATOR_TEXT = {ast.BitXor: "^", ast.Mod: "%", ast.FloorDiv: "//", ast.MatMult: "@",
                   ast.BitAnd: "&", ast.BitOr: "|", ast.LShift: "<<", ast.RShift: ">>"}
-_OPERATOR_HINT = {ast.BitXor: "use ** for powers, not", ast.FloorDiv: "use / for division, not"}
+_OPERATOR_HINT = {ast.BitXor: "use ** for powers, not", ast.FloorDiv: "operator not allowed (use / for division)"}
 
 
 def _operator_error(node: ast.BinOp, source: str) -> "ExprError":
