@@ -42,9 +42,13 @@ class Region:
     v_radius: float           # half-width for v (double)
 
     def describe(self, N: int, R: float) -> str:
-        if self.kind == "ball":
+        """The region in words, with the radius actually used."""
+        if self.kind == "ball" and self.radius == N * R:
             return (f"|x_i - x*(t)|_inf <= {self.radius:g} (box around the ball of radius "
                     f"N R = {N * R:g} of the Remark after Theorem theoremswarm)")
+        if self.kind == "ball":
+            return (f"|x_i - x*(t)|_inf <= {self.radius:g} (box around the ball of radius "
+                    f"{self.radius:g} around x*(t))")
         return f"|x_k| <= {self.radius:g}"
 
 
