@@ -19,6 +19,15 @@ Computed diagnostics: t, x, v, min_distance, edges_lost, max_phi_l1, pi_phi_norm
 sign_switches, edges always; W only if `potential(rel, initial) -> float` is given
 (zeros otherwise); W1 only if `grad(i, t, x_i)` is given, and for the double integrator
 also `S(i, t, x_i, v_i)` (zeros otherwise).
+
+Laws (`law`, a symbolic.law.Law; issue 12): every block is assembled here in Python
+(verify.sim.reference_law), Euler only, with the per-agent law state z_i integrated by
+explicit Euler z += h dz from the same step's values as x, as sim.c built with
+-DTVS_LAW does.  `phi` is then the law's kernel phi (extension: the double integrator's,
+called with the internal velocity z_i; the records' max_phi_l1 / pi_phi_norm use
+phi(i, t, x_i, 0) as sim.c does for a single-integrator plant); `weighted` needs
+`hessian(i, t, x_i)`.  Sign switches: extension counts them on z_i - z_j (as the double
+integrator on v_i - v_j).  The law state's records are `extra["law_state"]` (K, N, Z).
 """
 
 from __future__ import annotations
@@ -30,6 +39,9 @@ from typing import Callable
 import numpy as np
 
 from symbolic.geometry import components
+from symbolic.law import Law
+
+from . import reference_law
 
 from .trajectory import (STATUS_COLLISION, STATUS_EDGE_LOST, STATUS_NONFINITE,
                          STATUS_OK, Trajectory, coincident_error,
@@ -118,23 +130,28 @@ def simulate_reference(phi: PhiFn, potential_grad: PotGradFn, x0, v0, t_end: flo
                        record_every: int, alpha: float, beta: float, R: float, dynamics,
                        grad: Callable | None = None, S: Callable | None = None,
                        potential: Callable | None = None, *, integrator: str = "euler",
-                       collision_tol: float | None = None, d: float | None = None
-                       ) -> Trajectory:
+                       collision_tol: float | None = None, d: float | None = None,
+                       law: Law | None = None, hessian: Callable | None = None,
+                       beta0: float | None = None) -> Trajectory:
     """Simulate Eq. (usingleswarm) (dynamics 1/"single") or Eq. (uswarm) (2/"double").
 
     phi(i, t, x_i, v_i) -> (m,) with i 1-based (v_i = 0 for the single integrator);
     potential_grad(rel, initial) -> dV_ij/dx_i (m,) with rel = x_i - x_j.
     collision_tol defaults to 1e-9 * d (the harness default), so give one of them.
     integrator: "euler", "implicit-sgn" or "implicit-sgn-coupled" (as the harness).
+    law: a non-default symbolic.law.Law runs that law (module docstring; "euler" only);
+    beta0 is beta_i(0) of law adaptive (default beta, as NAME_state_init's NAME_BETA).
     Floating-point overflow is not warned about: it ends the run as status "nonfinite".
     """
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         return _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
-                         R, dynamics, grad, S, potential, integrator, collision_tol, d)
+                         R, dynamics, grad, S, potential, integrator, collision_tol, d,
+                         law, hessian, beta0)
 
 
 def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta, R, dynamics,
-              grad, S, potential, integrator, collision_tol, d) -> Trajectory:
+              grad, S, potential, integrator, collision_tol, d, law=None, hessian=None,
+              beta0=None) -> Trajectory:
     from .harness.loader import check_run_args  # validation only; no C is called
 
     t_end, dt, record_every = check_run_args(t_end, dt, record_every, integrator)
@@ -165,6 +182,16 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
             raise ValueError("v0 must be None for the single integrator (no velocity state)")
         v = np.zeros((N, m))
     zero = np.zeros(m)
+    if law is not None and law.is_default:
+        law = None
+    if law is not None:
+        if integrator != "euler":
+            raise ValueError(f"integrator={integrator!r}: law {law.label} runs with 'euler' only")
+        if law.weighted and hessian is None:
+            raise ValueError("law weighted needs hessian(i, t, x_i)")
+    ext = law is not None and law.placement == "extension"
+    zlaw = (reference_law.state_init(law, N, m, beta if beta0 is None else float(beta0))
+            if law is not None else None)
 
     # ---- initial graph -----------------------------------------------------------
     eye = np.eye(N, dtype=bool)
@@ -185,7 +212,7 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
     npairs = N * (N - 1) / 2.0
     recs: dict[str, list] = {k: [] for k in ("t", "x", "v", "min_distance", "edges_lost", "W",
                                               "W1", "max_phi_l1", "pi_phi_norm",
-                                              "sign_switches", "edges")}
+                                              "sign_switches", "edges", "z")}
     prev_sign = None      # single: (N, m); double: (N, N, m) with prev_near
     prev_near = None
     prev_sigma = np.zeros((N, N, m))  # coupled solve warm start (antisymmetric)
@@ -205,6 +232,8 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
         recs["edges_lost"].append(int(np.sum(np.triu(init & ~near, 1))) if have_nb else -1)
         recs["edges"].append(ne if have_nb else -1)
         recs["sign_switches"].append(sw)
+        if zlaw is not None:
+            recs["z"].append(zlaw.copy())
         W = 0.0
         if potential is not None:
             try:
@@ -278,56 +307,62 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
             break
 
         # ---- controls ------------------------------------------------------------
-        u = np.zeros((N, m))
-        ph = np.zeros((N, m))
-        s_all = np.zeros((N, m))
-        sabs_all = np.zeros((N, m))
-        for i in range(N):
-            nb = np.nonzero(near[i])[0]
-            vi = v[i] if dyn == 2 else zero
-            ph[i] = phi(i + 1, t, x[i], vi)
-            s = np.zeros(m)
-            sv = np.zeros(m)
-            ss = np.zeros(m)
-            kappa = 0.0
-            sabs = np.zeros(m)
-            for j in nb:
-                rx = x[i] - x[j]
-                g = np.asarray(potential_grad(rx, bool(init[i, j])), dtype=float)
-                s = s + g
-                sabs = sabs + np.abs(g)
-                if dyn == 2:
-                    rv = v[i] - v[j]
-                    sv = sv + rv
+        if law is not None:
+            u, dzlaw, ph, s_all, sabs_all = reference_law.controls(
+                law, dyn, t, x, v, zlaw, near, init, phi, potential_grad, hessian, alpha, beta)
+            if ext:
+                ph = None     # records: phi(i, t, x_i, 0), as sim.c
+        else:
+            u = np.zeros((N, m))
+            ph = np.zeros((N, m))
+            s_all = np.zeros((N, m))
+            sabs_all = np.zeros((N, m))
+            for i in range(N):
+                nb = np.nonzero(near[i])[0]
+                vi = v[i] if dyn == 2 else zero
+                ph[i] = phi(i + 1, t, x[i], vi)
+                s = np.zeros(m)
+                sv = np.zeros(m)
+                ss = np.zeros(m)
+                kappa = 0.0
+                sabs = np.zeros(m)
+                for j in nb:
+                    rx = x[i] - x[j]
+                    g = np.asarray(potential_grad(rx, bool(init[i, j])), dtype=float)
+                    s = s + g
+                    sabs = sabs + np.abs(g)
+                    if dyn == 2:
+                        rv = v[i] - v[j]
+                        sv = sv + rv
+                        if integrator == "euler":
+                            ss = ss + np.sign(rv)
+                        elif integrator == "implicit-sgn":
+                            ss = ss + np.clip(rv / (2.0 * beta * h), -1.0, 1.0)
+                    elif integrator != "euler":
+                        kappa += _kappa_term(potential_grad, rx, bool(init[i, j]), R)
+                s_all[i] = s
+                sabs_all[i] = sabs
+                if dyn == 1:
                     if integrator == "euler":
-                        ss = ss + np.sign(rv)
-                    elif integrator == "implicit-sgn":
-                        ss = ss + np.clip(rv / (2.0 * beta * h), -1.0, 1.0)
-                elif integrator != "euler":
-                    kappa += _kappa_term(potential_grad, rx, bool(init[i, j]), R)
-            s_all[i] = s
-            sabs_all[i] = sabs
-            if dyn == 1:
-                if integrator == "euler":
-                    sig = np.sign(s)
+                        sig = np.sign(s)
+                    else:
+                        den = beta * h * kappa
+                        sig = np.clip(s / den, -1.0, 1.0) if (den > 0 and math.isfinite(den)) \
+                            else np.sign(s)
+                    u[i] = -alpha * s - beta * sig + ph[i]
                 else:
-                    den = beta * h * kappa
-                    sig = np.clip(s / den, -1.0, 1.0) if (den > 0 and math.isfinite(den)) \
-                        else np.sign(s)
-                u[i] = -alpha * s - beta * sig + ph[i]
-            else:
-                u[i] = -s - alpha * sv - beta * ss + ph[i]
-        if dyn == 2 and integrator == "implicit-sgn-coupled":
-            ei, ej = pairs
-            z = v + h * u
-            sigma0 = np.where(near[..., None], prev_sigma, 0.0)[ei, ej]
-            fresh = ~(prev_near[ei, ej] if prev_near is not None else np.zeros(ei.size, bool))
-            sigma0[fresh] = np.clip((z[ei[fresh]] - z[ej[fresh]]) / (2.0 * beta * h), -1, 1)
-            vplus, sig = _dual_prox(z, ei, ej, beta * h, sigma0)
-            u = (vplus - v) / h if h > 0 else u
-            prev_sigma = np.zeros((N, N, m))
-            prev_sigma[ei, ej] = sig
-            prev_sigma[ej, ei] = -sig
+                    u[i] = -s - alpha * sv - beta * ss + ph[i]
+            if dyn == 2 and integrator == "implicit-sgn-coupled":
+                ei, ej = pairs
+                z = v + h * u
+                sigma0 = np.where(near[..., None], prev_sigma, 0.0)[ei, ej]
+                fresh = ~(prev_near[ei, ej] if prev_near is not None else np.zeros(ei.size, bool))
+                sigma0[fresh] = np.clip((z[ei[fresh]] - z[ej[fresh]]) / (2.0 * beta * h), -1, 1)
+                vplus, sig = _dual_prox(z, ei, ej, beta * h, sigma0)
+                u = (vplus - v) / h if h > 0 else u
+                prev_sigma = np.zeros((N, N, m))
+                prev_sigma[ei, ej] = sig
+                prev_sigma[ej, ei] = -sig
         if not np.all(np.isfinite(u)):
             status, what = STATUS_NONFINITE, 2
             agents = (int(np.nonzero(~np.isfinite(u).all(axis=1))[0][0]) + 1,)
@@ -335,13 +370,14 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
 
         # ---- sign switches of the sgn arguments ---------------------------------
         # (values inside the round-off floor count as sign 0, as in sim.c)
-        if dyn == 1:
+        if dyn == 1 and not ext:
             sign_now = np.where(np.abs(s_all) > _SWITCH_FLOOR * sabs_all, np.sign(s_all), 0.0)
             if prev_sign is not None:
                 sw += int(np.sum(sign_now * prev_sign < 0))
         else:
-            yv = v[:, None, :] - v[None, :, :]
-            floor = _SWITCH_FLOOR * (np.abs(v)[:, None, :] + np.abs(v)[None, :, :] + h * beta)
+            vs = zlaw[:, :m] if ext else v
+            yv = vs[:, None, :] - vs[None, :, :]
+            floor = _SWITCH_FLOOR * (np.abs(vs)[:, None, :] + np.abs(vs)[None, :, :] + h * beta)
             sign_now = np.where(np.abs(yv) > floor, np.sign(yv), 0.0)
             if prev_sign is not None:
                 both = np.triu(near & prev_near, 1)[..., None]
@@ -353,6 +389,8 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
             sw = 0
         if k == nsteps:
             break
+        if zlaw is not None:
+            zlaw = zlaw + h * dzlaw
         if dyn == 1:
             x = x + h * u
         else:
@@ -364,6 +402,7 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
         # as in sim.c: no u (single: v = NaN), phi re-evaluated if x is finite
         record(t, None, near if have_nb else np.zeros((N, N), bool), r, None, have_nb)
     wall = time.perf_counter() - start
+    zrec = recs.pop("z")
     arrays = {key: np.array(val) for key, val in recs.items()}
     arrays["x"] = arrays["x"].reshape(-1, N, m)
     arrays["v"] = arrays["v"].reshape(-1, N, m)
@@ -373,4 +412,6 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
     return Trajectory(**arrays, status=status, failure_time=ftime, failure_agents=agents,
                       message=msg, steps=k, wall_seconds=wall, dynamics=dyn,
                       integrator=integrator, dt=dt, R=float(R), source="reference",
-                      extra={"n_initial_edges": n_init, "collision_tol": tol})
+                      extra={"n_initial_edges": n_init, "collision_tol": tol,
+                             **({} if zlaw is None else
+                                {"law_state": np.array(zrec).reshape(len(zrec), N, zlaw.shape[1])})})

@@ -1,0 +1,103 @@
+"""The control laws of ``[law]`` (symbolic.law) for the NumPy reference
+(:mod:`verify.sim.reference`), written independently of the generated C layer
+(codegen/c/law.py): the same blocks, assembled here from the caller's callables.
+
+For agent i with neighbours j (ascending j, as the harness hands them over),
+g_ij = ∂V_ij/∂x_i, and the sign function σ = sgn, sat(·/ε) or tanh(·/ε):
+
+* kernel dynamics single (placements ``paper``, ``pairwise``; Eq. usingleswarm):
+  swarm_i = −α Σ_j g_ij − β_i σ(Σ_j g_ij)  (paper)  or  −β_i Σ_j σ(g_ij)  (pairwise);
+* kernel dynamics double (the double integrator and ``extension``; Eq. uswarm):
+  swarm_i = −Σ_j g_ij − α Σ_j (v_i − v_j) − β_i Σ_j σ(v_i − v_j), with v = z_i (the
+  internal velocity) for ``extension``;
+* ``weighted``: swarm_i ← A_i⁻¹ swarm_i (A_i = hessian(i, t, x_i), constant);
+* u_i = swarm_i + φ_i(t, x_i, v_i); ``extension``: the applied input is z_i and
+  dz_i/dt = that u_i;
+* ``adaptive``: β_i = z_i[-1], dβ_i/dt = γ · rate_i with rate_i = ‖Σ_j g_ij‖₁ (paper
+  single), Σ_j ‖g_ij‖₁ (pairwise), Σ_j ‖v_i − v_j‖₁ (double, extension).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def smooth_fn(law):
+    """sgn (sgn(0) = 0), or the boundary layer of boundary-sat / boundary-tanh; NaN → 0."""
+    eps = law.epsilon
+
+    def sgn(a):
+        return np.where(np.isnan(a), 0.0, np.sign(a))
+
+    if law.smoothing == "sat":
+        return lambda a: np.where(np.abs(a / eps) < 1.0, a / eps, sgn(a / eps))
+    if law.smoothing == "tanh":
+        return lambda a: np.where(np.isnan(a), 0.0, np.tanh(a / eps))
+    return sgn
+
+
+def state_init(law, N: int, m: int, beta0: float) -> np.ndarray:
+    """z_i(0) for every agent, shape (N, Z): extension 0, adaptive β_i(0) = beta0."""
+    z = np.zeros((N, law.state_dim(m)))
+    if law.adaptive:
+        z[:, -1] = beta0
+    return z
+
+
+def controls(law, dyn: int, t: float, x: np.ndarray, v: np.ndarray, z: np.ndarray,
+             near: np.ndarray, init: np.ndarray, phi, potential_grad, hessian,
+             alpha: float, beta: float) -> tuple[np.ndarray, ...]:
+    """(u, dz, ph, s, sabs) of every agent: u (N, m) applied inputs, dz (N, Z) = dz_i/dt,
+    ph (N, m) the φ_i used, s = Σ_j g_ij and sabs = Σ_j |g_ij| (N, m; for counting sign
+    switches).  ``dyn`` is the plant (1 single, 2 double); v the double integrator's
+    velocities (ignored for the single integrator)."""
+    N, m = x.shape
+    ext = law.placement == "extension"
+    kd_double = dyn == 2 or ext
+    vel = z[:, :m] if ext else (v if dyn == 2 else np.zeros((N, m)))
+    sign = smooth_fn(law)
+    u = np.zeros((N, m))
+    ph = np.zeros((N, m))
+    dz = np.zeros_like(z)
+    s_all = np.zeros((N, m))
+    sabs_all = np.zeros((N, m))
+    for i in range(N):
+        nb = np.nonzero(near[i])[0]
+        b_i = float(z[i, -1]) if law.adaptive else beta
+        ph[i] = phi(i + 1, t, x[i], vel[i])
+        s = np.zeros(m)
+        sig = np.zeros(m)
+        sv = np.zeros(m)
+        rate = 0.0
+        for j in nb:
+            g = np.asarray(potential_grad(x[i] - x[j], bool(init[i, j])), dtype=float)
+            s = s + g
+            sabs_all[i] = sabs_all[i] + np.abs(g)
+            if kd_double:
+                rv = vel[i] - vel[j]
+                sv = sv + rv
+                sig = sig + sign(rv)
+                rate += float(np.sum(np.abs(rv)))
+            elif law.placement == "pairwise":
+                sig = sig + sign(g)
+                rate += float(np.sum(np.abs(g)))
+        s_all[i] = s
+        if kd_double:
+            swarm = -s - alpha * sv - b_i * sig
+        else:
+            if law.placement != "pairwise":
+                sig = sign(s)
+                rate = float(np.sum(np.abs(s)))
+            swarm = -alpha * s - b_i * sig
+        if law.weighted:
+            A = np.asarray(hessian(i + 1, t, x[i]), dtype=float).reshape(m, m)
+            swarm = np.linalg.solve(A, swarm)
+        out = swarm + ph[i]
+        if ext:
+            dz[i, :m] = out
+            u[i] = z[i, :m]
+        else:
+            u[i] = out
+        if law.adaptive:
+            dz[i, -1] = law.gamma * rate
+    return u, dz, ph, s_all, sabs_all
