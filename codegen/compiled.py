@@ -61,7 +61,7 @@ SIGNATURES: dict[str, tuple[list, object]] = {
 #: the law functions of a non-default law (symbolic.law; codegen/c/law.py)
 LAW_SIGNATURES: dict[str, tuple[list, object]] = {
     "state_init": ([_I, _PD, _PD], None),
-    "control_law": ([_I, _D, _PD, _PD, _PD, _I, _PD, _PD, _PI, _D, _D, _PD, _PD], None),
+    "control_law": ([_I, _D, _PD, _PD, _PD, _I, _PD, _PD, _PI, _PI, _D, _D, _PD, _PD], None),
 }
 #: outputs are pre-filled with this value, so an element the C does not write shows
 OUTPUT_FILL = 12345.0
@@ -285,7 +285,7 @@ class CompiledController(ControllerTerms):
     def state_init(self, i, x):
         """NAME_state_init (the default law: no state)."""
         i = self._index(i)
-        zdim = self.problem.law.state_dim(self.m)
+        zdim = self.problem.law.state_dim(self.m, self.problem.N)
         if self.problem.law.is_default:
             return np.zeros(0)
         x = np.ascontiguousarray(self._vector("x", x), dtype=float)
@@ -293,12 +293,12 @@ class CompiledController(ControllerTerms):
         self._c["state_init"](i, self._ptr(x), self._ptr(out))
         return out[:zdim]
 
-    def control_law(self, i, t, x, v, z, rel_x, rel_v, initial, alpha, beta):
+    def control_law(self, i, t, x, v, z, rel_x, rel_v, initial, alpha, beta, nb=None):
         """NAME_control_law: (u_i, dz_i/dt); the default law: (control_gains, empty)."""
         if self.problem.law.is_default:
-            return super().control_law(i, t, x, v, z, rel_x, rel_v, initial, alpha, beta)
+            return super().control_law(i, t, x, v, z, rel_x, rel_v, initial, alpha, beta, nb)
         i = self._index(i)
-        zdim = self.problem.law.state_dim(self.m)
+        zdim = self.problem.law.state_dim(self.m, self.problem.N)
         zz = np.zeros(max(zdim, 1)) if z is None else np.ascontiguousarray(z, dtype=float)
         if zz.reshape(-1).shape[0] < zdim:
             raise ValueError(f"z: expected shape ({zdim},) (the law state), got {zz.shape}")
@@ -306,9 +306,11 @@ class CompiledController(ControllerTerms):
         vv = None if v is None else np.ascontiguousarray(self._vector("v", v), dtype=float)
         n, rx, rv, flags = self._neighbours(rel_x, rel_v, initial)
         ini = (C.c_int * n)(*[int(b) for b in flags]) if n else None
+        nbs = self._neighbour_ids(nb, n)
+        nba = (C.c_int * n)(*nbs) if n and nbs is not None else None
         u = np.full(self.m, OUTPUT_FILL)
         dz = np.full(max(zdim, 1), OUTPUT_FILL)
         self._c["control_law"](i, float(t), self._ptr(x), self._ptr(vv), self._ptr(zz), n,
-                               self._ptr(rx), self._ptr(rv), ini, float(alpha), float(beta),
+                               self._ptr(rx), self._ptr(rv), ini, nba, float(alpha), float(beta),
                                self._ptr(u), self._ptr(dz))
         return u, dz[:zdim]

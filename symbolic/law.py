@@ -22,11 +22,25 @@ A law is a composition of named building blocks (DESIGN.md, "Laws as data"):
                      Proof needs: the sgn bound (Eq. sgnnorm / the beta ||s||_1 step) only
                      outside the boundary layer: ultimate boundedness with an O(epsilon)
                      residual instead of asymptotic convergence.
-* ``adaptive``      beta_i(t) is agent state, beta_i' = gamma * (l1 norm of agent i's sign
-                    arguments): ``||s_i||_1`` (paper, single), ``sum_j ||dV_ij/dx_i||_1``
-                    (pairwise), ``sum_j ||v_i - v_j||_1`` (double, extension); beta_i(0) =
-                    gains.beta.  Proof needs: W + sum_i (beta_i - beta*)^2 / (2 gamma) with
-                    the certified beta* in place of beta.
+* ``adaptive``      a gain per edge, beta_ij(t) = beta_ji(t), in place of beta in the
+                    per-edge sign terms: ``-sum_j beta_ij sgn(v_i - v_j)`` (double,
+                    extension; Eq. uswarm) or ``-sum_j beta_ij sgn(dV_ij/dx_i)``
+                    (pairwise), adapted from that pair's own data,
+                    beta_ij' = gamma ||v_i - v_j||_1 (double, extension) or
+                    gamma ||dV_ij/dx_i||_1 (pairwise); beta_ij(0) = gains.beta.  The rate is
+                    symmetric in (i, j), so both agents of a pair integrate the same
+                    beta_ij from local data and the sign terms stay antisymmetric:
+                    beta_ij sgn(a_ij) + beta_ji sgn(a_ji) = 0, hence sum_i x_i' =
+                    sum_i phi_i (pairwise) / the centre's equation of Theorem 2 (double)
+                    as at fixed beta.  (A per-agent beta_i leaves (beta_i - beta_j) sgn(.)
+                    in the sum and the centre drifts; measured 5.98e-4 against 6.52e-7
+                    at fixed beta on paper_double, so it is not offered.)  Needs per-edge
+                    sign terms: not with the printed single-integrator law, whose
+                    sgn(sum_j dV_ij/dx_i) is one term per agent.  State: agent i keeps
+                    beta_ij for every j = 1..N (slot j - 1; its own slot stays beta(0)),
+                    the neighbours named by their indices in NAME_control_law.
+                    Proof needs: W + sum_{i<j} (beta_ij - beta*)^2 / (2 gamma) with the
+                    certified beta* in place of beta.
 * ``weighted``      for costs with a constant SPD Hessian A_i (gradient A_i x + g_i(t)):
                     u_i = phi_i + A_i^{-1} (swarm terms).  With pairwise antisymmetric swarm
                     terms, sum_i A_i x_i' = sum_i A_i phi_i, so the weighted centre
@@ -95,9 +109,14 @@ class Law:
     def stateful(self) -> bool:
         return self.placement == "extension" or self.adaptive
 
-    def state_dim(self, m: int) -> int:
-        """Doubles of per-agent law state: z_i (m, extension), then beta_i (adaptive)."""
-        return (m if self.placement == "extension" else 0) + (1 if self.adaptive else 0)
+    def state_dim(self, m: int, N: int) -> int:
+        """Doubles of per-agent law state: z_i (m, extension), then beta_i1..beta_iN
+        (adaptive: one slot per agent j, slot j - 1; the own slot is unused)."""
+        return (m if self.placement == "extension" else 0) + (N if self.adaptive else 0)
+
+    def beta_offset(self, m: int) -> int:
+        """Index of beta_i1 in z_i (adaptive)."""
+        return m if self.placement == "extension" else 0
 
     @property
     def label(self) -> str:
@@ -157,6 +176,11 @@ def make_law(blocks, epsilon=None, gamma=None, dynamics: str = "single") -> Law:
         gam = DEFAULT_GAMMA if gamma is None else _num("law.gamma", gamma)
         if not gam >= 0:
             raise LawError("law.gamma", f"must be >= 0 (adaptation rate), got {gam:g}")
+        if dynamics == "single" and not ({"pairwise", "extension"} & set(canon)):
+            raise LawError("law.blocks", "'adaptive' adapts one gain per edge beta_ij and needs "
+                                         "per-edge sign terms: use it with 'pairwise' or "
+                                         "'extension' on a single integrator (the printed "
+                                         "law's sgn(sum_j dV_ij/dx_i) is one term per agent)")
     elif gamma is not None:
         raise LawError("law.gamma", "only used by adaptive")
     else:
@@ -200,9 +224,9 @@ PROOF_NEEDS: dict[str, str] = {
     "boundary-sat": "the beta ||.||_1 bound (Eq. sgnnorm) only outside the layer |a| > "
                     "epsilon: ultimate boundedness with an O(epsilon) residual.",
     "boundary-tanh": "as boundary-sat, with tanh(a/eps) a >= |a| - eps log 2.",
-    "adaptive": "W + sum_i (beta_i - beta*)^2 / (2 gamma) with beta* the certified gain; "
-                "with pairwise placement the per-agent beta_i break the antisymmetry "
-                "(beta_i != beta_j): the W1 step fails unless beta is shared per edge.",
+    "adaptive": "W + sum_{i<j} (beta_ij - beta*)^2 / (2 gamma) with beta* the certified "
+                "gain; the W1 step as at fixed beta (beta_ij = beta_ji keeps the sign terms "
+                "antisymmetric).",
     "weighted": "W1 step with sum_i A_i x_i' = sum_i A_i phi_i (antisymmetric swarm terms) "
                 "and the weighted centre; W step in the metric A_i^{-1}.",
 }

@@ -21,12 +21,14 @@ mirror the C API of the generated header (agent index i 1-based, as in the paper
 * ``control(i, t, x, v, rel_x, rel_v, initial)``  u_i of Eq. (usingleswarm) /
   Eq. (uswarm) from the n neighbour rows rel_x (n, m), rel_v (n, m) and the n flags
   ``initial``; one point.
-* ``state_init(i, x)``, ``control_law(i, t, x, v, z, rel_x, rel_v, initial, alpha, beta)``
+* ``state_init(i, x)``,
+  ``control_law(i, t, x, v, z, rel_x, rel_v, initial, alpha, beta, nb=None)``
   the spec's law (symbolic.law): the law state z_i(0) and (u_i, dz_i/dt), as
   NAME_state_init / NAME_control_law (non-default laws; for the default law z is empty
-  and u is ``control_gains``).  ``control`` and ``control_gains`` answer the law with
-  the fixed gains (β in place of β_i for ``adaptive``; ``extension``: Eq. (uswarm) on
-  the internal velocity, v = z_i).
+  and u is ``control_gains``); ``nb`` = the neighbours' agent indices j (1-based, one per
+  row; law ``adaptive`` reads β_ij = z[law.beta_offset(m) + j − 1]).  ``control`` and
+  ``control_gains`` answer the law with the fixed gains (β in place of every β_ij for
+  ``adaptive``; ``extension``: Eq. (uswarm) on the internal velocity, v = z_i).
 
 Arguments are validated where they are called (agent index an integer in 1..N, vectors
 of the right length) and raise ``ValueError`` naming the argument.  Values may be
@@ -243,10 +245,12 @@ class ControllerTerms:
         n, rx, rv, flags = self._neighbours(rel_x, rel_v, initial)
         return self._control(i, float(t), x, v, n, rx, rv, flags, gains=tuple(gains))
 
-    def _control(self, i, t, x, v, n, rx, rv, flags, gains=None) -> np.ndarray:
+    def _control(self, i, t, x, v, n, rx, rv, flags, gains=None, edge=None) -> np.ndarray:
         """Eq. (usingleswarm) / Eq. (uswarm) assembled from this object's terms, with the
         spec's gains or ``gains`` = (α, β), under the spec's law (symbolic.law):
-        sign placement, smoothing and Hessian weighting."""
+        sign placement, smoothing and Hessian weighting.  ``edge`` (n,): per-edge gains
+        β_ij of law adaptive, in place of β in the k-th sign term (as the C: σ =
+        Σ_k β_ik sgn(a_k), assembled with β = 1)."""
         g = self.problem.gains
         law = self.problem.law
         alpha, beta = (g.alpha, g.beta) if gains is None else gains
@@ -256,14 +260,23 @@ class ControllerTerms:
         grads = [self._potential_grad(rx[k], flags[k]) for k in range(n)]
         for gk in grads:
             s = s + gk
+        eb = np.ones(n) if edge is None else np.asarray(edge, dtype=float)
+        if edge is not None:
+            beta = 1.0
         with np.errstate(all="ignore"):
             if self.dynamics == "single":
-                sig = (sum((sign(gk) for gk in grads), np.zeros(self.m))
-                       if law.placement == "pairwise" else sign(s))
+                sig = np.zeros(self.m)
+                if law.placement == "pairwise":
+                    for k, gk in enumerate(grads):
+                        sig = sig + (eb[k] * sign(gk) if edge is not None else sign(gk))
+                else:
+                    sig = sign(s)
                 swarm = -alpha * s - beta * sig
             else:
                 w = rv.sum(axis=0) if n else np.zeros(self.m)
-                z = sign(rv).sum(axis=0) if n else np.zeros(self.m)
+                z = np.zeros(self.m)
+                for k in range(n):
+                    z = z + (eb[k] * sign(rv[k]) if edge is not None else sign(rv[k]))
                 swarm = -s - alpha * w - beta * z
             if law.weighted:   # u_i = phi_i + A_i^{-1} (swarm terms)
                 A = self._agent("hessian", i, np.asarray(t), x, None)
@@ -272,42 +285,56 @@ class ControllerTerms:
 
     def state_init(self, i, x) -> np.ndarray:
         """z_i(0) of the law (NAME_state_init): extension 0 (internal velocity), adaptive
-        β_i(0) = gains.beta; shape (law.state_dim(m),)."""
+        β_ij(0) = gains.beta for j = 1..N; shape (law.state_dim(m, N),)."""
         i = self._index(i)
         law = self.problem.law
-        z = np.zeros(law.state_dim(self.m))
+        z = np.zeros(law.state_dim(self.m, self.N))
         if law.adaptive:
-            z[-1] = self.problem.gains.beta
+            z[law.beta_offset(self.m):] = self.problem.gains.beta
         return z
 
-    def control_law(self, i, t, x, v, z, rel_x, rel_v, initial, alpha, beta):
-        """(u_i, dz_i/dt) of the spec's law (NAME_control_law), one point."""
+    def _neighbour_ids(self, nb, n: int) -> list[int] | None:
+        """``nb`` as n agent indices (None stays None: the C reads NaN gains then)."""
+        if nb is None:
+            return None
+        ids = [int(j) for j in np.asarray(nb).reshape(-1)]
+        if len(ids) != n:
+            raise ValueError(f"nb: expected {n} agent indices (one per row), got {len(ids)}")
+        return ids
+
+    def control_law(self, i, t, x, v, z, rel_x, rel_v, initial, alpha, beta, nb=None):
+        """(u_i, dz_i/dt) of the spec's law (NAME_control_law), one point; ``nb`` the
+        neighbours' agent indices (law adaptive)."""
         law = self.problem.law
-        zdim = law.state_dim(self.m)
+        zdim = law.state_dim(self.m, self.N)
         z = np.zeros(0) if z is None else np.asarray(z, dtype=float).reshape(-1)
         if z.shape != (zdim,):
             raise ValueError(f"z: expected shape ({zdim},) (the law state), got {z.shape}")
         ext = law.placement == "extension"
-        b = float(z[-1]) if law.adaptive else beta
         vel = z[:self.m] if ext else v
-        out = self.control_gains(i, t, x, vel, rel_x, rel_v, initial, alpha, b)
         dz = np.zeros(zdim)
+        if not law.adaptive:
+            out = self.control_gains(i, t, x, vel, rel_x, rel_v, initial, alpha, beta)
+        else:
+            n, rx, rv, flags = self._neighbours(rel_x, rel_v, initial)
+            ids = self._neighbour_ids(nb, n)
+            off = law.beta_offset(self.m)
+            ok = [ids is not None and 1 <= j <= self.N for j in (ids or [0] * n)]
+            edge = np.array([z[off + ids[k] - 1] if ok[k] else np.nan for k in range(n)])
+            ii = self._index(i)
+            xx = self._vector("x", x)
+            vv = None if vel is None else self._vector("v", vel)
+            out = self._control(ii, float(t), xx, vv, n, rx, rv, flags,
+                                gains=(float(alpha), float(beta)), edge=edge)
+            for k in range(n):
+                a = rv[k] if self.problem.kernel_dynamics == "double" else \
+                    self._potential_grad(rx[k], flags[k])
+                if ok[k]:
+                    dz[off + ids[k] - 1] = law.gamma * float(np.sum(np.abs(a)))
         u = out
         if ext:
             dz[:self.m] = out
             u = z[:self.m].copy()
-        if law.adaptive:
-            n, rx, rv, flags = self._neighbours(rel_x, rel_v, initial)
-            if self.dynamics == "double":
-                rate = float(np.abs(rv).sum()) if n else 0.0
-            elif law.placement == "pairwise":
-                rate = float(sum(np.abs(self._potential_grad(rx[k], flags[k])).sum()
-                                 for k in range(n)))
-            else:
-                s = sum((self._potential_grad(rx[k], flags[k]) for k in range(n)),
-                        np.zeros(self.m))
-                rate = float(np.abs(s).sum())
-            dz[-1] = law.gamma * rate
         return u, dz
 
 

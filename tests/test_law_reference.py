@@ -33,7 +33,7 @@ TOL = 1e-9
 
 #: every block, and the combinations symbolic.law allows that change the C path
 LAWS = [("single", "pairwise"), ("single", "extension"), ("single", "boundary-sat"),
-        ("single", "boundary-tanh"), ("single", "adaptive"),
+        ("single", "boundary-tanh"), ("single", "pairwise+adaptive"),
         ("single", "pairwise+boundary-tanh+adaptive"), ("single", "extension+boundary-sat"),
         ("single", "extension+adaptive"), ("weighted", "pairwise+weighted"),
         ("weighted", "weighted+boundary-tanh"), ("double", "adaptive"),
@@ -72,9 +72,9 @@ def test_harness_and_reference_agree_for_each_law(spec, blocks, tmp_path):
     np.testing.assert_array_equal(c.edges_lost, r.edges_lost)
     np.testing.assert_array_equal(c.sign_switches, r.sign_switches)
     zc, zr = c.extra["law_state"], r.extra["law_state"]
-    assert zc.shape == zr.shape == (len(c.t), p.N, p.law.state_dim(p.m))
+    assert zc.shape == zr.shape == (len(c.t), p.N, p.law.state_dim(p.m, p.N))
     np.testing.assert_allclose(zc, zr, rtol=1e-12, atol=TOL)
     # the run is not trivial: the agents moved, and an adaptive gain grew
     assert np.max(np.abs(c.x[-1] - c.x[0])) > 1e-3
     if p.law.adaptive:
-        assert zc[-1, :, -1].max() > p.gains.beta
+        assert zc[-1, :, p.law.beta_offset(p.m):].max() > p.gains.beta

@@ -26,7 +26,7 @@ SINGLE = (ROOT / "examples/paper_single.toml").read_text()
 DOUBLE = (ROOT / "examples/paper_double.toml").read_text()
 
 LAWS = [("single", "pairwise"), ("single", "pairwise+boundary-tanh"),
-        ("single", "boundary-sat+adaptive"), ("single", "extension+adaptive"),
+        ("single", "pairwise+boundary-sat+adaptive"), ("single", "extension+adaptive"),
         ("single", "pairwise+weighted"), ("double", "boundary-tanh+adaptive"),
         ("double", "boundary-sat+weighted")]
 
@@ -56,7 +56,7 @@ def test_law_agrees_across_numpy_sympy_c_and_casadi_c(dyn, blocks, build_dir):
     impls = [NumericTerms(der)] + [CompiledController(der, be, build_dir=build_dir)
                                    for be in ("sympy", "casadi")]
     rng = np.random.default_rng(12)
-    zdim = p.law.state_dim(p.m)
+    zdim = p.law.state_dim(p.m, p.N)
     for trial in range(6):
         i = int(rng.integers(1, p.N + 1))
         t = float(rng.uniform(0, 10))
@@ -65,11 +65,13 @@ def test_law_agrees_across_numpy_sympy_c_and_casadi_c(dyn, blocks, build_dir):
         rel_x = rng.uniform(-2, 2, (n, p.m)) + 0.3
         rel_v = rng.uniform(-1, 1, (n, p.m))
         initial = [bool(b) for b in rng.integers(0, 2, n)]
+        nb = [int(j) for j in rng.choice([j for j in range(1, p.N + 1) if j != i], n,
+                                         replace=False)]
         v = rng.uniform(-1, 1, p.m) if p.kernel_dynamics == "double" else None
         z = impls[0].state_init(i, x)
         assert z.shape == (zdim,)
         z = z + rng.uniform(0.1, 1.0, zdim)          # a state away from the start
-        outs = [impl.control_law(i, t, x, v, z, rel_x, rel_v, initial, 1.5, 2.5)
+        outs = [impl.control_law(i, t, x, v, z, rel_x, rel_v, initial, 1.5, 2.5, nb)
                 for impl in impls]
         for impl, (u, dz) in zip(impls[1:], outs[1:]):
             assert close(outs[0][0], u), (blocks, impl, outs[0][0], u)
@@ -78,8 +80,11 @@ def test_law_agrees_across_numpy_sympy_c_and_casadi_c(dyn, blocks, build_dir):
             assert close(impls[0].state_init(i, x), impl.state_init(i, x))
         if p.law.placement == "extension":
             assert np.array_equal(outs[0][0], z[:p.m])   # u_i = z_i
-        if p.law.adaptive:
-            assert outs[0][1][-1] >= 0                    # beta_i never decreases
+        if p.law.adaptive:                                # beta_ij never decreases; only
+            off = p.law.beta_offset(p.m)                  # the neighbours' slots move
+            dzb = outs[0][1][off:]
+            assert np.all(dzb >= 0)
+            assert np.all(dzb[[j - 1 for j in range(1, p.N + 1) if j not in nb]] == 0)
 
 
 def test_weighted_premultiplies_the_swarm_terms_by_the_inverse_hessian(build_dir):
@@ -103,9 +108,12 @@ def test_harness_integrates_the_law_state(dyn, blocks, tmp_path):
     r = run_spec(p, tmp_path, log=lambda m: None)
     z = r.trajectory.extra["law_state"]
     assert r.trajectory.status == "ok"
-    assert z.shape == (len(r.trajectory.t), p.N, p.law.state_dim(p.m))
-    beta = z[..., -1]
+    assert z.shape == (len(r.trajectory.t), p.N, p.law.state_dim(p.m, p.N))
+    beta = z[..., p.law.beta_offset(p.m):]                # beta_ij, (K, N, N)
     assert np.all(beta[0] == p.gains.beta) and np.all(np.diff(beta, axis=0) >= 0)
+    # both ends of a pair keep the same gain: beta_ij = beta_ji, bit for bit
+    assert np.array_equal(beta, np.swapaxes(beta, 1, 2))
+    assert beta.max() > p.gains.beta
     assert r.metrics.to_dict()["beta_max"] == pytest.approx(float(beta.max()))
     if p.law.placement == "extension":    # the records of u are the internal velocity
         assert np.array_equal(r.trajectory.v[1:], z[1:, :, :p.m])

@@ -199,7 +199,9 @@ def law_tables(draw, dyn, alpha_positive):
     blocks = [draw(st.sampled_from(placements))] if draw(st.booleans()) else []
     smooth = draw(st.sampled_from([None, "boundary-sat", "boundary-tanh"]))
     blocks += [smooth] if smooth else []
-    blocks += [b for b in ("adaptive", "weighted") if draw(st.booleans())]
+    edge_signs = dyn == "double" or any(b in ("pairwise", "extension") for b in blocks)
+    blocks += [b for b in ("adaptive", "weighted") if draw(st.booleans())
+               and (b != "adaptive" or edge_signs)]
     blocks = draw(st.permutations(blocks))
     table = {"blocks": list(blocks)}
     if smooth and draw(st.booleans()):
@@ -322,7 +324,8 @@ LAW_BASE = Path(__file__).resolve().parents[1] / "examples" / "paper_single.toml
     ('blocks = ["pairwise"]\nwidth = 1', "law.width"),
     ('blocks = ["boundary-sat"]\nepsilon = 0', "law.epsilon"),
     ('blocks = ["boundary-tanh"]\nepsilon = -1e-3', "law.epsilon"),
-    ('blocks = ["adaptive"]\ngamma = -1', "law.gamma"),
+    ('blocks = ["pairwise", "adaptive"]\ngamma = -1', "law.gamma"),
+    ('blocks = ["adaptive"]', "law.blocks"),      # the printed single law: no edge terms
     ('epsilon = 0.1', "law.epsilon"),
     ('blocks = ["pairwise", "extension"]', "law.blocks"),
     ('blocks = ["boundary-sat", "boundary-tanh"]', "law.blocks"),

@@ -13,8 +13,9 @@ generated C of a spec without ``[law]`` is byte-identical to before.  For anothe
   assemble gives u_i = phi_i + A_i^{-1}(swarm terms) (the sum is linear);
 * ``extension`` (single): the double-integrator control layer (Eq. uswarm) runs on the
   internal velocity z_i; ``NAME_control_law`` returns u_i = z_i and dz_i/dt;
-* ``adaptive``: beta_i is the last entry of z_i, dbeta_i/dt = gamma * (l1 norm of the
-  sign arguments).
+* ``adaptive``: per-edge gains beta_ij, z_i[NAME_BETA_OFFSET + j - 1] (one slot per
+  agent j; the neighbours are named by ``nb`` in NAME_control_law), dbeta_ij/dt =
+  gamma * (l1 norm of edge (i, j)'s sign argument), symmetric in (i, j).
 
 ``NAME_control_law`` / ``NAME_state_init`` and ``NAME_LAW_STATE`` exist for every
 non-default law (stateless laws: ``NAME_LAW_STATE`` 0, z and dz unused).
@@ -32,12 +33,15 @@ def law_defines(problem) -> list[tuple[str, str, str]]:
     law = problem.law
     if law.is_default:
         return []
-    rows = [("LAW_STATE", str(law.state_dim(problem.m)),
+    rows = [("LAW_STATE", str(law.state_dim(problem.m, problem.N)),
              "doubles of per-agent law state z_i (0: stateless law)")]
+    if law.adaptive:
+        rows.append(("BETA_OFFSET", str(law.beta_offset(problem.m)),
+                     "z_i[BETA_OFFSET + j - 1] = beta_ij, the gain of edge (i, j)"))
     if law.epsilon is not None:
         rows.append(("EPSILON", double_literal(law.epsilon), "boundary-layer width epsilon"))
     if law.gamma is not None:
-        rows.append(("GAMMA", double_literal(law.gamma), "adaptation rate gamma of beta_i"))
+        rows.append(("GAMMA", double_literal(law.gamma), "adaptation rate gamma of beta_ij"))
     return rows
 
 
@@ -64,8 +68,10 @@ def law_text(problem) -> str:
     if law.smoothing == "tanh":
         parts.append(f"boundary layer: sgn(a) -> tanh(a/epsilon), epsilon = {law.epsilon!r}")
     if law.adaptive:
-        parts.append(f"adaptive beta_i (last entry of z_i), dbeta_i/dt = gamma * (l1 norm of "
-                     f"the sign arguments), gamma = {law.gamma!r}, beta_i(0) = gains.beta")
+        parts.append(f"adaptive per-edge gains beta_ij = beta_ji (z_i[BETA_OFFSET + j - 1]) "
+                     f"in place of beta in the sign term of edge (i, j), dbeta_ij/dt = gamma * "
+                     f"(l1 norm of that term's argument, symmetric in i, j), gamma = "
+                     f"{law.gamma!r}, beta_ij(0) = gains.beta")
     if law.weighted:
         parts.append("weighted: u_i = phi_i + A_i^{-1} (swarm terms), A_i the constant "
                      "Hessian of f_i")
@@ -199,27 +205,49 @@ def law_fields(problem) -> dict[str, str]:
     return fields
 
 
-def _rate(problem) -> str:
-    """C statements adding agent i's adaptation rate (l1 norm of its sign arguments)
-    to ``rate``."""
-    n, M = problem.name, f"{problem.name}_M"
-    if problem.kernel_dynamics == "double":
-        return f"""  for (j = 0; j < n; ++j) {{
-    for (k = 0; k < {M}; ++k) {{
-      rate += fabs(rel_v[j * {M} + k]);
-    }}
-  }}"""
-    if problem.law.placement == "pairwise":
-        return f"""  for (j = 0; j < n; ++j) {{
-    {n}_potential_grad(&rel_x[j * {M}], initial[j], g);
-    for (k = 0; k < {M}; ++k) {{
-      rate += fabs(g[k]);
-    }}
-  }}"""
-    return f"""  {n}_control_sums(n, rel_x, rel_v, initial, g, 0);
+def _adaptive_decl_body(problem) -> tuple[list[str], list[str]]:
+    """Locals and statements of NAME_control_law for law adaptive (symbolic.law): the
+    per-edge gains beta_ij = z[OFF + j - 1] weight the per-edge sign terms, assembled by
+    NAME_control_assemble with beta = 1 and sigma = sum_j beta_ij sgn(a_ij), and
+    dz[OFF + j - 1] = gamma ||a_ij||_1 (a_ij = v_i - v_j, or dV_ij/dx_i for pairwise)."""
+    law, n, M = problem.law, problem.name, f"{problem.name}_M"
+    ext = law.placement == "extension"
+    dbl = problem.kernel_dynamics == "double"
+    off = f"{n}_BETA_OFFSET"
+    f = _sign_fn(problem)
+    decl = [f"  double s[{M}];"] + ([f"  double w[{M}];"] if dbl else []) + \
+        [f"  double sigma[{M}];", f"  double phi[{M}];"] + \
+        ([] if dbl else [f"  double g[{M}];"]) + \
+        ([f"  double A[{M} * {M}];"] if law.weighted else []) + \
+        ["  int j, k;", "  (void)beta;   /* the gains are beta_ij of z */"] + \
+        (["  (void)v;"] if ext else [])
+    arg = (f"    const double *a = &rel_v[j * {M}];" if dbl else
+           f"    const double *a = g;\n    {n}_potential_grad(&rel_x[j * {M}], initial[j], g);")
+    body = [f"""  {n}_control_sums(n, rel_x, rel_v, initial, s, {"w" if dbl else "0"});
   for (k = 0; k < {M}; ++k) {{
-    rate += fabs(g[k]);
-  }}"""
+    sigma[k] = 0.0;
+  }}
+  for (j = 0; j < {n}_N; ++j) {{
+    dz[{off} + j] = 0.0;
+  }}
+  for (j = 0; j < n; ++j) {{
+    int q = nb != 0 ? nb[j] - 1 : -1;
+    double b = q >= 0 && q < {n}_N ? z[{off} + q] : NAN;
+    double rate = 0.0;
+{arg}
+    for (k = 0; k < {M}; ++k) {{
+      sigma[k] += b * {f}(a[k]);
+      rate += fabs(a[k]);
+    }}
+    if (q >= 0 && q < {n}_N) {{
+      dz[{off} + q] = {n}_GAMMA * rate;
+    }}
+  }}
+  {n}_phi(i, t, x, {"z" if ext else "v"}, phi);{_weight(problem, dbl)}
+  {n}_control_assemble(s, {"w" if dbl else "0"}, sigma, phi, alpha, 1.0, {"dz" if ext else "u"});"""]
+    if ext:
+        body.append(f"  for (k = 0; k < {M}; ++k) {{\n    u[k] = z[k];\n  }}")
+    return decl, body
 
 
 def law_functions(problem) -> str:
@@ -228,50 +256,45 @@ def law_functions(problem) -> str:
     if law.is_default:
         return ""
     ext = law.placement == "extension"
-    Z = law.state_dim(problem.m)
-    zb = Z - 1
+    off = f"{n}_BETA_OFFSET"
     init = []
     if ext:
         init.append(f"  for (k = 0; k < {M}; ++k) {{\n    z[k] = bad ? NAN : 0.0;\n  }}")
     if law.adaptive:
-        init.append(f"  z[{zb}] = bad ? NAN : {n}_BETA;")
+        init.append(f"  for (k = 0; k < {n}_N; ++k) {{\n    z[{off} + k] = bad ? NAN : {n}_BETA;\n  }}")
     init_body = ("\n".join(init) if init else "  (void)bad;\n  (void)z;")
     state_doc = []
     if ext:
         state_doc.append(f" *   z[0..{n}_M-1]  internal velocity z_i (initially 0)")
     if law.adaptive:
-        state_doc.append(f" *   z[{zb}]  beta_i (initially {n}_BETA = gains.beta)")
+        state_doc.append(f" *   z[{off} + j - 1]  beta_ij, j = 1..{n}_N: the gain of edge (i, j), "
+                         f"initially {n}_BETA\n *     (= gains.beta); the own slot j = i is unused")
     if not state_doc:
-        state_doc.append(" *   (none: this law is stateless, NAME_LAW_STATE is 0)".replace("NAME", n))
-    beta = f"z[{zb}]" if law.adaptive else "beta"
-    vel = "z" if ext else "v"
-    out_u = "dz" if ext else "u"
-    body = [f"  {n}_control_gains(i, t, x, {vel}, n, rel_x, rel_v, initial, alpha, {beta}, {out_u});"]
-    if ext:
-        body.append(f"  for (k = 0; k < {M}; ++k) {{\n    u[k] = z[k];\n  }}")
-    decl = []
+        state_doc.append(f" *   (none: this law is stateless, {n}_LAW_STATE is 0)")
     if law.adaptive:
-        decl = [f"  double g[{M}];", "  double rate = 0.0;"]
-        if problem.kernel_dynamics == "double" or law.placement == "pairwise":
-            decl.append("  int j;")
-        body.append(_rate(problem))
-        body.append(f"  dz[{zb}] = {n}_GAMMA * rate;")
-    if ext or law.adaptive:
-        decl.append("  int k;")
-    voids = []
-    if not law.stateful:
-        voids = ["  (void)z;", "  (void)dz;"]
-    if ext:
-        voids.append("  (void)v;")
-    if law.adaptive:
-        voids.append("  (void)beta;")
-    if law.adaptive and problem.kernel_dynamics == "double":
-        voids.append("  (void)g;")
+        decl, body = _adaptive_decl_body(problem)
+        voids = []
+    else:
+        vel = "z" if ext else "v"
+        out_u = "dz" if ext else "u"
+        body = [f"  {n}_control_gains(i, t, x, {vel}, n, rel_x, rel_v, initial, alpha, beta, {out_u});"]
+        if ext:
+            body.append(f"  for (k = 0; k < {M}; ++k) {{\n    u[k] = z[k];\n  }}")
+        decl = ["  int k;"] if ext else []
+        voids = ["  (void)nb;"] + ([] if law.stateful else ["  (void)z;", "  (void)dz;"]) + \
+            (["  (void)v;"] if ext else [])
     kdoc = ("dz[0..M-1] = Eq. (uswarm) at (x_i, z_i) (NAME_control_gains of the internal "
             "velocity), u_i = z_i" if ext else "u_i as NAME_control_gains")
     if law.adaptive:
-        kdoc += f", beta_i = z[{zb}] in place of beta, dz[{zb}] = gamma * (l1 norm of the sign arguments)"
+        kdoc += (f", with the per-edge gains beta_ij = z[{off} + nb[k] - 1] in place of beta "
+                 f"in the k-th sign term, and dz[{off} + nb[k] - 1] = gamma * ||a_k||_1 (a_k "
+                 f"the k-th sign argument, {'rel_v row k' if problem.kernel_dynamics == 'double' else 'dV_ij/dx_i'}"
+                 f"; symmetric in i, j, so both ends keep equal copies of beta_ij); the "
+                 f"other slots of dz are 0")
     kdoc = "\n *   ".join(textwrap.wrap(kdoc.replace("NAME", n), 78))
+    nb_doc = ("[n] agent index j (1..N) of the k-th neighbour: selects beta_ij (NULL or "
+              "out of range: NaN)" if law.adaptive else "[n] agent index j of the k-th "
+              "neighbour (unused by this law; may be NULL)")
     return f"""
 /*
  * {n}_state_init: the initial law state z_i of agent i ({n}_LAW_STATE doubles):
@@ -282,7 +305,7 @@ def law_functions(problem) -> str:
 void {n}_state_init(int i, const double *x, double *z)
 {{
   int bad = i < 1 || i > {n}_N;
-{"  int k;" + chr(10) if ext else ""}  (void)x;
+{"  int k;" + chr(10) if ext or law.adaptive else ""}  (void)x;
 {init_body}
 }}
 
@@ -293,12 +316,14 @@ void {n}_state_init(int i, const double *x, double *z)
  *   v      double integrator: v_i; single integrator: unused (may be NULL)
  *   z      [{n}_LAW_STATE] the agent's law state ({n}_state_init; unused if 0)
  *   rel_v  [n*M] v_i - v_j{" of the internal velocities z (= u_i - u_j)" if ext else ""}
+ *   nb     {nb_doc}
  *   u      [M] output: the applied input u_i
  *   dz     [{n}_LAW_STATE] output: dz_i/dt (unused if {n}_LAW_STATE is 0)
+ * Allocation-free: the state lives in the caller's z (no static data).
  */
 void {n}_control_law(int i, double t, const double *x, const double *v, const double *z,
-    int n, const double *rel_x, const double *rel_v, const int *initial, double alpha,
-    double beta, double *u, double *dz)
+    int n, const double *rel_x, const double *rel_v, const int *initial, const int *nb,
+    double alpha, double beta, double *u, double *dz)
 {{
 {chr(10).join(decl + voids + body)}
 }}
@@ -316,9 +341,11 @@ def law_decls(problem) -> str:
 void {n}_state_init(int i, const double *x, double *z);
 
 /* the law in continuous time: the applied input u_i and the state derivative dz_i/dt
- * from the agent's state z_i (z, dz unused when {n}_LAW_STATE is 0); the other
+ * from the agent's state z_i (z, dz unused when {n}_LAW_STATE is 0); nb[k] = agent
+ * index j (1..N) of the k-th neighbour row (law adaptive: selects the edge gain
+ * beta_ij = z[{n}_BETA_OFFSET + j - 1]; other laws: unused, may be NULL); the other
  * arguments as {n}_control_gains (single with extension: rel_v = z_i - z_j) */
 void {n}_control_law(int i, double t, const double *x, const double *v, const double *z,
-    int n, const double *rel_x, const double *rel_v, const int *initial, double alpha,
-    double beta, double *u, double *dz);
+    int n, const double *rel_x, const double *rel_v, const int *initial, const int *nb,
+    double alpha, double beta, double *u, double *dz);
 """

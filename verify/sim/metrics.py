@@ -25,8 +25,8 @@ horizon that was actually simulated.
   |r_ij − d| (``formation_error_mean``: their mean); ``formation_error_tail_max``.
   (With N > m + 1 not every pair can sit at d: the potentials' equilibrium is the
   target, so this says how far the formation is from the spacing, not a pass/fail.)
-* ``beta_max``           law ``adaptive``: the largest β_i(t) reached (``beta_series``:
-  max_i β_i per record); other laws: the fixed gain β
+* ``beta_max``           law ``adaptive``: the largest per-edge gain β_ij(t) reached
+  (``beta_series``: max_ij β_ij per record); other laws: the fixed gain β
 """
 
 from __future__ import annotations
@@ -195,8 +195,8 @@ def law_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory,
                                            else math.nan)
     z = traj.extra.get("law_state")
     if p.law.adaptive and z is not None and z.size:
-        beta = z[..., -1]
-        out["beta_series"] = beta.max(axis=1)
+        beta = z[..., p.law.beta_offset(p.m):]     # beta_ij, (K, N, N)
+        out["beta_series"] = beta.max(axis=(1, 2))
         out["beta_max"] = float(np.nanmax(beta))
     else:
         out["beta_max"] = p.gains.beta

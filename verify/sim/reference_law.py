@@ -13,8 +13,9 @@ g_ij = ∂V_ij/∂x_i, and the sign function σ = sgn, sat(·/ε) or tanh(·/ε)
 * ``weighted``: swarm_i ← A_i⁻¹ swarm_i (A_i = hessian(i, t, x_i), constant);
 * u_i = swarm_i + φ_i(t, x_i, v_i); ``extension``: the applied input is z_i and
   dz_i/dt = that u_i;
-* ``adaptive``: β_i = z_i[-1], dβ_i/dt = γ · rate_i with rate_i = ‖Σ_j g_ij‖₁ (paper
-  single), Σ_j ‖g_ij‖₁ (pairwise), Σ_j ‖v_i − v_j‖₁ (double, extension).
+* ``adaptive`` (per-edge gains): β_ij = z_i[off + j − 1] (off = m for extension, else 0)
+  in place of β in edge (i, j)'s sign term, dβ_ij/dt = γ ‖a_ij‖₁ with a_ij the term's
+  argument (v_i − v_j, or g_ij for pairwise), symmetric in (i, j); the own slot stays.
 """
 
 from __future__ import annotations
@@ -37,10 +38,10 @@ def smooth_fn(law):
 
 
 def state_init(law, N: int, m: int, beta0: float) -> np.ndarray:
-    """z_i(0) for every agent, shape (N, Z): extension 0, adaptive β_i(0) = beta0."""
-    z = np.zeros((N, law.state_dim(m)))
+    """z_i(0) for every agent, shape (N, Z): extension 0, adaptive β_ij(0) = beta0."""
+    z = np.zeros((N, law.state_dim(m, N)))
     if law.adaptive:
-        z[:, -1] = beta0
+        z[:, law.beta_offset(m):] = beta0
     return z
 
 
@@ -63,32 +64,34 @@ def controls(law, dyn: int, t: float, x: np.ndarray, v: np.ndarray, z: np.ndarra
     sabs_all = np.zeros((N, m))
     for i in range(N):
         nb = np.nonzero(near[i])[0]
-        b_i = float(z[i, -1]) if law.adaptive else beta
+        off = law.beta_offset(m)
         ph[i] = phi(i + 1, t, x[i], vel[i])
         s = np.zeros(m)
         sig = np.zeros(m)
         sv = np.zeros(m)
-        rate = 0.0
         for j in nb:
+            b_ij = float(z[i, off + j]) if law.adaptive else 1.0
             g = np.asarray(potential_grad(x[i] - x[j], bool(init[i, j])), dtype=float)
             s = s + g
             sabs_all[i] = sabs_all[i] + np.abs(g)
             if kd_double:
                 rv = vel[i] - vel[j]
                 sv = sv + rv
-                sig = sig + sign(rv)
-                rate += float(np.sum(np.abs(rv)))
+                sig = sig + (b_ij * sign(rv) if law.adaptive else sign(rv))
+                if law.adaptive:
+                    dz[i, off + j] = law.gamma * float(np.sum(np.abs(rv)))
             elif law.placement == "pairwise":
-                sig = sig + sign(g)
-                rate += float(np.sum(np.abs(g)))
+                sig = sig + (b_ij * sign(g) if law.adaptive else sign(g))
+                if law.adaptive:
+                    dz[i, off + j] = law.gamma * float(np.sum(np.abs(g)))
         s_all[i] = s
+        b = 1.0 if law.adaptive else beta     # adaptive: the gains are inside sig
         if kd_double:
-            swarm = -s - alpha * sv - b_i * sig
+            swarm = -s - alpha * sv - b * sig
         else:
             if law.placement != "pairwise":
                 sig = sign(s)
-                rate = float(np.sum(np.abs(s)))
-            swarm = -alpha * s - b_i * sig
+            swarm = -alpha * s - b * sig
         if law.weighted:
             A = np.asarray(hessian(i + 1, t, x[i]), dtype=float).reshape(m, m)
             swarm = np.linalg.solve(A, swarm)
@@ -98,6 +101,4 @@ def controls(law, dyn: int, t: float, x: np.ndarray, v: np.ndarray, z: np.ndarra
             u[i] = z[i, :m]
         else:
             u[i] = out
-        if law.adaptive:
-            dz[i, -1] = law.gamma * rate
     return u, dz, ph, s_all, sabs_all

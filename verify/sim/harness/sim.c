@@ -162,6 +162,7 @@ typedef struct {
     int *tmp_j;            /* n */
     double *rel_x, *rel_v; /* maxdeg * m */
     int *rel_init;         /* maxdeg */
+    int *rel_nb;           /* maxdeg: agent index j (1-based) of each row (NAME_control_law) */
     double *x, *v, *u, *phi, *zero; /* n * m */
     signed char *ssg, *pssg; /* n * m: sign of s_i (single) */
     int *uf;               /* n */
@@ -215,6 +216,7 @@ static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m
     TVS_TAKE(rel_x, double, maxdeg * (size_t)m);
     TVS_TAKE(rel_v, double, maxdeg * (size_t)m);
     TVS_TAKE(rel_init, int, maxdeg);
+    TVS_TAKE(rel_nb, int, maxdeg);
     TVS_TAKE(x, double, nm);
     TVS_TAKE(v, double, nm);
     TVS_TAKE(u, double, nm);
@@ -478,6 +480,7 @@ static int gather(tvs_ws *w, int i, const double *x, const double *v)
             w->rel_v[(size_t)cnt * m + d] = v[(size_t)i * m + d] - v[(size_t)j * m + d];
         }
         w->rel_init[cnt] = w->einit[w->adj_e[k]];
+        w->rel_nb[cnt] = j + 1;
     }
     return cnt;
 }
@@ -619,7 +622,7 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
 #ifdef TVS_LAW
             (void)runtime;
             tvs_f_control_law(i + 1, t, xi, vi, &w->lz[(size_t)i * TVS_Z], cnt, w->rel_x,
-                              w->rel_v, w->rel_init, alpha, beta, ui,
+                              w->rel_v, w->rel_init, w->rel_nb, alpha, beta, ui,
                               &w->ldz[(size_t)i * TVS_Z]);
 #else
             if (runtime)
