@@ -29,13 +29,15 @@ verify.testing.properties KEY`` re-runs one.
 Modules: :mod:`.build` (the build cache), :mod:`.closed_loop` (runs),
 :mod:`.results`, :mod:`.safety` (collision, connectivity, gain condition, W),
 :mod:`.tracking` (the centre tracks x*), :mod:`.consensus` (velocity consensus),
-:mod:`.suite` (all of them), :mod:`.findings` (the catalogue, data in ``findings/``).
+:mod:`.suite` (all of them), :mod:`.laws` (a drawn case under a ``[law]`` and the law's
+centre invariant), :mod:`.findings` (the catalogue, data in ``findings/``).
 This module re-exports their public names.
 """
 
 from .build import BuildCache, Controller, class_form, controller_key, default_cache
 from .closed_loop import MAX_STEP_RATIO, ROUNDOFF, ClosedLoopRun, PairTerms, run_case
 from .consensus import velocity_consensus
+from .laws import INVARIANT_TOL, centre_invariant, with_law
 from .findings import FINDINGS, FINDINGS_BY_KEY, Finding, load_findings, reproduce_finding
 from .results import PropertyResult
 from .safety import (collision_avoidance, connectivity_maintained, gain_condition_along_run,
@@ -50,5 +52,5 @@ __all__ = [
     "gain_condition_along_run", "lyapunov_nonincreasing", "center_tracks_optimum",
     "center_tracks_optimum_as_h_to_0", "REFINE", "velocity_consensus", "PROPERTIES",
     "check_run", "FINDINGS", "FINDINGS_BY_KEY", "Finding", "load_findings",
-    "reproduce_finding",
+    "reproduce_finding", "centre_invariant", "with_law", "INVARIANT_TOL",
 ]

@@ -26,7 +26,7 @@ from symbolic.assumptions import AssumptionReport, check_assumptions
 from symbolic.derive import Derivation, derive
 from symbolic.spec import Problem
 from verify.sim.harness.build import build_harness
-from verify.sim.harness.loader import Harness, load_harness
+from verify.sim.harness.loader import Harness, law_defines, load_harness
 
 
 def controller_key(problem: Problem, backend: str = "sympy") -> str:
@@ -41,7 +41,14 @@ def controller_key(problem: Problem, backend: str = "sympy") -> str:
                       pot.other.source if pot.other else None],
         "backend": backend,
     }
+    doc.update(_law_doc(problem))
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
+
+
+def _law_doc(problem: Problem) -> dict:
+    """The law (symbolic.law), only when it is not the paper's: default keys unchanged."""
+    law = problem.law
+    return {} if law.is_default else {"law": [list(law.blocks), law.epsilon, law.gamma]}
 
 
 def _terms_key(problem: Problem) -> str:
@@ -52,6 +59,7 @@ def _terms_key(problem: Problem) -> str:
            "R": problem.swarm.R, "d": problem.swarm.d,
            "potential": [pot.kind, pot.initial.source if pot.initial else None,
                          pot.other.source if pot.other else None]}
+    doc.update(_law_doc(problem))
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
 
 
@@ -160,7 +168,8 @@ class BuildCache:
                 return ctrl
             der = self.derivation(problem)
             src = generated_sources(der, backend, self.root)
-            so = build_harness(src.folder, problem.name, self.root / "build")
+            so = build_harness(src.folder, problem.name, self.root / "build",
+                               defines=law_defines(problem))
             lib = load_harness(so, problem.name)
             api = CompiledController.from_library(lib.lib, problem, backend)
             ctrl = self._controllers[key] = Controller(key, problem, der, lib, src.folder,
