@@ -212,6 +212,37 @@ def gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict | No
                    if verdict == REFUTED else "", standing=None)
 
 
+def law_gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict | None):
+    """:func:`gain_claim` for the spec's law (issue 12, "Proofs per law"):
+
+    * printed law and laws that keep the printed gain condition: :func:`gain_claim`;
+    * ``extension`` (Theorem theoremswarmdouble on the internal velocity): the gain report
+      computes the single-integrator condition, not β ≥ ‖(Π⊗I_m)Φ‖₂/√λ₂(L) with the
+      double-integrator φ_i, so the hypothesis is "not established";
+    * ``adaptive``: the argument needs only some constant β* ≥ ‖φ_i‖₁ along the
+      trajectories (β_i(t) adapts): numerical when every recorded sample of the run has a
+      finite required β (β* = its maximum), never refuted by the spec's β."""
+    from verify.theory.proofs.claims import MIN_SAMPLES, NOT_ESTABLISHED, NUMERICAL
+    law = problem.law
+    if law.placement == "extension" and c.id == "T2.H.gain":
+        return replace(c, verdict=NOT_ESTABLISHED, scope="", evidence=(
+            "not established: law 'extension' needs β ≥ ‖(Π⊗I_m)Φ‖₂/√λ₂(L) with the "
+            "double-integrator φ_i of the internal velocity; the gain report computes the "
+            "single-integrator condition only"))
+    if law.adaptive and (law.gamma or 0) > 0 and c.id == "T1.H.gain":
+        sampled = None if gains is None else gains.sampled
+        n = 0 if metrics is None or "t" not in metrics else len(metrics["t"])
+        if sampled is not None and math.isfinite(sampled) and n >= MIN_SAMPLES:
+            return replace(c, verdict=NUMERICAL, scope="", evidence=(
+                f"holds along one simulated run: max_t ‖φ_i‖₁ = {sampled:.6g} at {n} recorded "
+                f"samples, so β* = {sampled:.6g} works along it (adaptive: β* need not be "
+                "known); not proved for all t"))
+        return replace(c, verdict=NOT_ESTABLISHED, scope="", evidence=(
+            "not established: needs a bound β* on ‖φ_i‖₁ along the trajectories; "
+            + ("no simulated run" if metrics is None else f"{n} recorded samples")))
+    return gain_claim(c, problem, gains, metrics)
+
+
 class _Alarm:
     """``--budget``: SIGALRM interrupts a long check (main thread, POSIX only); checks
     started after the deadline are "not established" anyway."""
@@ -286,7 +317,7 @@ def run_check(problem: Problem, *, region: Region | None = None, simulate: bool 
             notes.append(f"the gain certificate failed ({type(exc).__name__}: {exc})")
     else:
         notes.append("gain report skipped: time budget exhausted")
-    claims = tuple(gain_claim(c, problem, gains, metrics)
+    claims = tuple(law_gain_claim(c, problem, gains, metrics)
                    if c.id in ("T1.H.gain", "T2.H.gain") else c for c in claims)
     from verify.theory.proofs.status import propagate
     claims = propagate(claims)

@@ -298,6 +298,11 @@ def check_proofs(derivation=None, assumptions=None, deadline: float | None = Non
         assumptions = check_assumptions(derivation)
     ctx = Ctx(derivation, deadline=deadline, progress=progress)
     ctx.assumptions = assumptions
+    law = derivation.problem.law
+    if not law.is_default:
+        # issue 12, "Proofs per law": the steps re-derived for the law's closed loop
+        from .laws import law_claims
+        return propagate(tuple(law_claims(ctx, law, hypotheses)))
     if derivation.problem.dynamics == "single":
         out = hypotheses(ctx, "theoremswarm", "T1") + single.claims(ctx) + \
             remarks.claims(ctx, ("single",))

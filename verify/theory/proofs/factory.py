@@ -51,6 +51,8 @@ def claim(ctx: Ctx, cid: str, theorem: str, step: str, text: str, hyps: tuple, b
     also checked: its outcome is appended to the evidence, never the verdict.
     ``standing`` (refutations): does the counterexample meet the paper's standing
     assumptions (as1, the premise, Definition defswarm)?"""
+    if cid in getattr(ctx, "skip", ()):
+        return Skipped(cid)      # re-derived for the spec's law (verify.theory.proofs.laws)
     use = generic_ctx() if (generic_only and not ctx.generic) else ctx
     res = run_check(use, bname, variant)
     TESTS[cid] = TestSpec(bname, tuple(sorted((pass_ if pass_ is not None else variant).items())),
@@ -85,6 +87,14 @@ def claim(ctx: Ctx, cid: str, theorem: str, step: str, text: str, hyps: tuple, b
                  scope=res.scope if verdict == res.verdict else "",
                  reading=reading if verdict == REFUTED or alt is not None else "",
                  standing=standing if verdict == REFUTED else None)
+
+
+@dataclass(frozen=True)
+class Skipped:
+    """A printed-law claim not checked because the spec's law re-derives that step
+    (``ctx.skip`` holds its id); :mod:`.laws` puts the law's own claim in its place."""
+
+    id: str
 
 
 def assumed_claim(cid, theorem, step, text, why) -> Claim:

@@ -86,12 +86,22 @@ PREMISES: dict[str, tuple[str, ...]] = {
     "T2.xvoptimal": ("T2.H.premise", "T2.H.as1", "T2.H.gradzero"),
     "T2.xvbound": ("T2.sums", "T2.xvoptimal"),
     "T2.consensus": ("T2.xvbound", "T2.L2", "T2.H.barbalat"),
+    # proofs per law (verify.theory.proofs.laws; these ids exist only for a non-default law)
+    "T1.A.Vdot": ("T1.Wdot.loop", "L.holder", "T1.H.solutions"),
+    "T1.A.neg": ("T1.A.Vdot", "T1.H.gain"),
+    "T1.A.bounded": ("T1.A.neg", "T1.W"),
+    "T1.Wdot.bound.eps": ("T1.Wdot.loop", "L.smooth"),
+    "T1.W.ub": ("T1.Wdot.bound.eps", "T1.H.gain", "T1.W"),
+    "TW.sum": ("T1.rond", "TW.H.hessian"),
+    "TW.W1dot": ("TW.sum", "TW.H.hessian", "T1.H.solutions"),
+    "TW.xvbound": ("T1.W1.conv", "TW.H.hessian", "T1.H.gradzero"),
 }
 
 #: theorem → ((conclusion, claim id), ...): the statements of Theorems theoremswarm and
 #: theoremswarmdouble.
 CONCLUSIONS = {
     "theoremswarm": (("centre tracks x*", "T1.xvbound"),
+                     ("weighted centre tracks x*", "TW.xvbound"),
                      ("connectivity maintained", "T1.connectivity"),
                      ("collision avoidance", "T1.collision")),
     "theoremswarmdouble": (("centre tracks x*", "T2.xvbound"),

@@ -1,0 +1,333 @@
+"""Step checkers (builders) for the closed loop of a spec's own control law
+(:class:`symbolic.law.Law`), single integrator: Eq. (single) with
+
+    u_i = φ_i + W_i(−α s_i − β_i σ_i),
+
+* σ_i = sm(s_i) (placement ``paper``, Eq. usingleswarm: sign of the sum) or
+  Σ_j sm(∂V_ij/∂x_i) (placement ``pairwise``: a sum of signs, antisymmetric by Eq.
+  rondVijrelation);
+* sm = sgn, or the boundary layer sat(a/ε) = (|a/ε + 1| − |a/ε − 1|)/2 (written with
+  Abs so SymPy sees that it is odd) or tanh(a/ε) (``boundary-sat`` / ``boundary-tanh``);
+* β_i = β, or the agent's adaptive gain b_i (``adaptive``: β̇_i = γ‖·‖₁ of its sign
+  arguments);
+* W_i = I, or A_i⁻¹ with A_i the constant Hessian (``weighted``).
+
+The law's options are the builders' variant keys (``placement``, ``smooth``, ``eps``,
+``adaptive``, ``weighted``) so counterexamples rebuild exactly
+(:func:`verify.theory.proofs.checks.recheck`).  The claims are in :mod:`.laws`.
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from .checks import Built, NotApplicable, builder
+from .matrices import dot, norm1, norm2sq
+from .model import _cached
+from .points import evaluate, random_point
+from .symbols import ALPHA, BETA, SIGMA
+
+#: the adaptive gains β_i(t) as symbols (values in a counterexample: b1, b2, ...)
+def beta_sym(i: int) -> sp.Symbol:
+    return sp.Symbol(f"b{i + 1}", positive=True)
+
+
+BETA_STAR = sp.Symbol("beta_star", positive=True)
+GAMMA = sp.Symbol("gamma", positive=True)
+KEYS = ("placement", "smooth", "eps", "adaptive", "weighted")
+
+
+def law_variant(law) -> dict:
+    """The builders' variant for a :class:`symbolic.law.Law` (single integrator)."""
+    return {"placement": law.placement, "smooth": law.smoothing or "sgn",
+            "eps": sp.nsimplify(law.epsilon, rational=True) if law.epsilon else sp.S.Zero,
+            "adaptive": bool(law.adaptive), "weighted": bool(law.weighted)}
+
+
+def sm(a, smooth="sgn", eps=0):
+    """sgn(a) or its boundary layer (odd in a)."""
+    if smooth == "sgn":
+        return sp.sign(a)
+    if smooth == "sat":
+        return (sp.Abs(a / eps + 1) - sp.Abs(a / eps - 1)) / 2
+    if smooth == "tanh":
+        return sp.tanh(a / eps)
+    raise ValueError(smooth)
+
+
+def sm_vec(vec, smooth, eps):
+    return sp.ImmutableMatrix([sm(e, smooth, eps) for e in vec])
+
+
+def _opts(v: dict) -> tuple:
+    return tuple(v.get(k) for k in KEYS)
+
+
+def sign_terms(model, i, placement="paper", smooth="sgn", eps=0, **_):
+    """σ_i: sm of the sum (paper) or the sum of sm (pairwise)."""
+    if placement == "pairwise":
+        return sum((sm_vec(model.gradV(i, j, i), smooth, eps) for j in range(model.N) if j != i),
+                   sp.zeros(model.m, 1))
+    return sm_vec(model.s(i), smooth, eps)
+
+
+def rate(model, i, placement="paper", **_):
+    """β̇_i/γ of law ``adaptive``: ‖s_i‖₁ (paper) or Σ_j‖∂V_ij/∂x_i‖₁ (pairwise)."""
+    if placement == "pairwise":
+        return sum((norm1(model.gradV(i, j, i)) for j in range(model.N) if j != i), sp.S.Zero)
+    return norm1(model.s(i))
+
+
+def weight_inv(model, i, weighted=False, **_):
+    if not weighted:
+        return sp.eye(model.m)
+    H = model.hessian[i]
+    if H.free_symbols - {SIGMA}:
+        raise NotApplicable(f"law 'weighted' needs a constant Hessian A_{i + 1}, got {sp.sstr(H)}")
+    return H.inv()
+
+
+def swarm_term(model, i, **v):
+    b = beta_sym(i) if v.get("adaptive") else model.beta
+    return sp.ImmutableMatrix(weight_inv(model, i, **v) *
+                              (-model.alpha * model.s(i) - b * sign_terms(model, i, **v)))
+
+
+def u_law(model, i, **v):
+    """u_i of the law (module docstring)."""
+    return _cached(model, ("u_law", i, _opts(v)),
+                   lambda: sp.ImmutableMatrix(swarm_term(model, i, **v) + model.phi_single[i]))
+
+
+def _need_single(model):
+    if model.tau is None:
+        raise NotApplicable("needs τ (single-integrator spec)")
+
+
+def _adaptive_fix(model, v):
+    """Values for the adaptive gains b_i (distinct, so per-agent gains show)."""
+    def fix(p):
+        if v.get("adaptive"):
+            base = p.sym.get(BETA, model.beta)
+            for i in range(model.N):
+                p.sym.setdefault(beta_sym(i), sp.nsimplify(base) + sp.Rational(i, 2))
+        return p
+    return fix
+
+
+@builder("law.sum_closed_loop")
+def b_law_sum(model, **v):
+    """Σ_i W_i⁻¹ẋ_i = Σ_i W_i⁻¹φ_i (Σẋ_j = Σφ_j; weighted: ΣA_iẋ_i = ΣA_iφ_i): the swarm
+    terms cancel in the sum when they are antisymmetric (Eq. rondVijrelation)."""
+    _need_single(model)
+    A = [sp.eye(model.m) if not v.get("weighted") else model.hessian[i] for i in range(model.N)]
+    lhs = sum((A[i] * u_law(model, i, **v) for i in range(model.N)), sp.zeros(model.m, 1))
+    rhs = sum((A[i] * model.phi_single[i] for i in range(model.N)), sp.zeros(model.m, 1))
+    return Built(sp.ImmutableMatrix(lhs), sp.ImmutableMatrix(rhs), fix=_adaptive_fix(model, v),
+                 note="lhs − rhs = Σ_i(−αs_i − β_iσ_i): Σ_i s_i = 0 (rondVijrelation); "
+                      "Σ_i β_iσ_i = 0 when σ_i is a sum of odd functions of ∂V_ij/∂x_i = "
+                      "−∂V_ji/∂x_j and β_i = β is shared")
+
+
+def sum_grad(model):
+    return sum(model.grad, sp.zeros(model.m, 1))
+
+
+@builder("law.W1dot_closed_loop")
+def b_law_W1dot(model, **v):
+    """Ẇ1 = −τ‖Σ∇f_j‖² along the law's closed loop (W1 = ½‖Σ∇f_j‖², chain rule)."""
+    _need_single(model)
+    xdot = tuple(tuple(u_law(model, i, **v)) for i in range(model.N))
+    W1 = norm2sq(sum_grad(model)) / 2
+    lhs = model.ddt(W1, xdot=xdot)
+    return Built(lhs, -model.tau * norm2sq(sum_grad(model)), fix=_adaptive_fix(model, v))
+
+
+@builder("law.weighted_centre")
+def b_weighted_centre(model, **_):
+    """On Σ∇f_j = 0 with ∇f_j = A_j x_j + g_j(t) (A_j constant): (ΣA_j)⁻¹ΣA_j x_j = x*,
+    where x* = −(ΣA_j)⁻¹Σg_j solves Σ∇f_j(x*, t) = 0."""
+    N, m = model.N, model.m
+    A = [model.hessian[i] for i in range(N)]
+    if any(a.free_symbols - {SIGMA} for a in A):
+        raise NotApplicable("needs constant Hessians A_i")
+    g = [sp.ImmutableMatrix(sp.expand(model.grad[i] - A[i] * model.xvec(i))) for i in range(N)]
+    if any(gi.free_symbols & {s for row in model.x for s in row} for gi in g):
+        raise NotApplicable("∇f_i − A_i x_i depends on x: the gradient is not A_i x_i + g_i(t)")
+    S = sum(A, sp.zeros(m, m))
+    xs = -S.inv() * sum(g, sp.zeros(m, 1))
+    G = sum_grad(model)
+    sol = sp.solve(list(G), list(model.x[0]), dict=True)
+    if len(sol) != 1:
+        raise NotApplicable("Σ∇f_j = 0 is not uniquely solvable for x_1")
+    centre = (S.inv() * sum((A[i] * model.xvec(i) for i in range(N)), sp.zeros(m, 1))).xreplace(sol[0])
+    at_xs = sum((model.grad[i].xreplace({model.x[i][k]: xs[k] for k in range(m)})
+                 for i in range(N)), sp.zeros(m, 1))
+    return sp.ImmutableMatrix(list(centre) + list(at_xs)), sp.ImmutableMatrix(list(xs) + [0] * m)
+
+
+def true_Wdot(model, **v):
+    return _cached(model, ("law_Wdot", _opts(v)), lambda: sum(
+        dot(model.s(i), u_law(model, i, **v)) for i in range(model.N)))
+
+
+@builder("law.Wdot_closed_loop")
+def b_law_Wdot_loop(model, **v):
+    """Ẇ = ΣᵢΣⱼ∂V_ij/∂x_iᵀ ẋ_i along the law: −αΣs_iᵀW_is_i − Σβ_is_iᵀW_iσ_i + Σs_iᵀφ_i."""
+    _need_single(model)
+    rhs = sum((dot(model.s(i), swarm_term(model, i, **v)) + dot(model.s(i), model.phi_single[i])
+               for i in range(model.N)), sp.S.Zero)
+    lhs = sum((dot(model.gradV(i, j, i), u_law(model, i, **v)) for i in range(model.N)
+               for j in range(model.N) if j != i), sp.S.Zero)
+    return Built(lhs, rhs, fix=_adaptive_fix(model, v))
+
+
+def _line_proposal(model, v, alpha0=True):
+    """Agents on a line with spacing h in (d/2, d) (the pairwise signs cancel), α = 0 and
+    φ_i,k = sgn(s_i,k) (Hölder tight), the gain at its bound: generic model only."""
+    def prop(rng):
+        if model.source != "generic":
+            return None
+        p = random_point(model, rng)
+        d = model.potential.d
+        h = d * sp.Rational(rng.choice([9, 8, 7, 6]), 10)
+        for i in range(model.N):
+            for kk in range(model.m):
+                p.sym[model.x[i][kk]] = i * h if kk == 0 else sp.Integer(0)
+        if alpha0:
+            p.sym[ALPHA] = sp.Integer(0)
+        sig = p.sym[SIGMA]
+        k = sp.Rational(rng.choice([1, 2, 3]), 2)
+        for i in range(model.N):
+            s_val = evaluate(model.s(i), model, p)
+            for kk in range(model.m):
+                p.gvals[(i, kk, 0)] = -sig * p.sym[model.x[i][kk]]
+                p.gvals[(i, kk, 1)] = -sig * k * sp.sign(sp.N(s_val[kk], 30))
+        p.sym[BETA] = k * model.m
+        return p
+    return prop
+
+
+@builder("law.Wdot_bound")
+def b_law_Wdot_bound(model, **v):
+    """The printed bound Ẇ ≤ Σ‖s_i‖₁(‖φ_i‖₁ − β) for the law's closed loop."""
+    _need_single(model)
+    rhs = sum((norm1(model.s(i)) * (norm1(model.phi_single[i]) - model.beta)
+               for i in range(model.N)), sp.S.Zero)
+    return Built(true_Wdot(model, **v), rhs, "<=", fix=_adaptive_fix(model, v),
+                 proposals=(_line_proposal(model, v),))
+
+
+@builder("law.Wdot_negative")
+def b_law_Wdot_negative(model, **v):
+    """β ≥ ‖φ_i‖₁ ∀i and α ≥ 0 ⇒ Ẇ ≤ 0 along the law's closed loop."""
+    _need_single(model)
+    hyps = tuple(model.beta - norm1(model.phi_single[i]) for i in range(model.N)) + (model.alpha,)
+    return Built(true_Wdot(model, **v), sp.S.Zero, "<=", hyps=hyps,
+                 fix=_adaptive_fix(model, v), proposals=(_line_proposal(model, v),))
+
+
+def gap_bound(smooth, eps):
+    """κε with |y| − y·sm(y/ε) ≤ κε for all real y: sat ε/4, tanh ε/e (see
+    :func:`b_smooth_gap`)."""
+    return eps / 4 if smooth == "sat" else eps / sp.E
+
+
+@builder("law.smooth_gap", general=True)
+def b_smooth_gap(model, smooth="sat", eps=sp.Rational(1, 20), kappa=None, **_):
+    """|y| − y·sm(y/ε) ≤ κε for all y (even in y, so y ≥ 0): sat: y − y²/ε on [0, ε]
+    (maximum ε/4 at y = ε/2), 0 beyond; tanh: y(1 − tanh(y/ε)) = 2y/(e^(2y/ε) + 1) ≤
+    2y e^(−2y/ε), whose maximum over y ≥ 0 is ε/e (at y = ε/2)."""
+    y = sp.Symbol("y", nonnegative=True)
+    kap = gap_bound(smooth, eps) if kappa is None else kappa * eps
+    if smooth == "sat":
+        f = y - y ** 2 / eps
+        crit = [c for c in sp.solve(sp.diff(f, y), y) if 0 <= c <= eps]
+        top = sp.Max(*[f.subs(y, c) for c in crit + [sp.S.Zero, eps]])
+    else:
+        f = 2 * y * sp.exp(-2 * y / eps)
+        crit = [c for c in sp.solve(sp.diff(f, y), y) if c >= 0]
+        top = sp.Max(*[sp.simplify(f.subs(y, c)) for c in crit + [sp.S.Zero]])
+        # the first step: 2y/(e^(2y/ε)+1) ≤ 2y e^(−2y/ε) since e^(2y/ε)+1 ≥ e^(2y/ε)
+    return Built(sp.simplify(top), kap, "<=", note=f"max over y ≥ 0 of the gap majorant "
+                 f"{sp.sstr(f)} is {sp.sstr(sp.simplify(top))} (critical points {crit})")
+
+
+@builder("law.Wdot_bound_layer")
+def b_law_Wdot_bound_layer(model, **v):
+    """Boundary layer, paper placement: Ẇ ≤ Σ‖s_i‖₁(‖φ_i‖₁ − β) + βNmκε (termwise
+    y·sm(y/ε) ≥ |y| − κε, Hölder): Ẇ ≤ 0 outside the layer only."""
+    _need_single(model)
+    smooth, eps = v["smooth"], v["eps"]
+    kap = gap_bound(smooth, eps)
+    N, m = model.N, model.m
+    rhs = sum((norm1(model.s(i)) * (norm1(model.phi_single[i]) - model.beta) for i in range(N)),
+              sp.S.Zero) + model.beta * N * m * kap
+    terms = []
+    if v.get("placement") == "paper" and not v.get("weighted") and not v.get("adaptive"):
+        for i in range(N):
+            s, phi = model.s(i), model.phi_single[i]
+            terms.append((model.alpha * norm2sq(s), "α ≥ 0"))
+            for k in range(m):
+                terms.append((model.beta * (s[k] * sm(s[k], smooth, eps) - sp.Abs(s[k]) + kap),
+                              "y·sm(y/ε) ≥ |y| − κε (law.smooth_gap), β ≥ 0"))
+            terms.append((norm1(s) * sp.Max(*[sp.Abs(e) for e in phi]) - dot(s, phi)
+                          if m > 1 else norm1(s) * sp.Abs(phi[0]) - dot(s, phi),
+                          "Hölder sᵀφ ≤ ‖s‖₁‖φ‖_∞"))
+            if m > 1:
+                terms.append((norm1(s) * (norm1(phi) - sp.Max(*[sp.Abs(e) for e in phi])),
+                              "‖φ‖_∞ ≤ ‖φ‖₁"))
+    return Built(true_Wdot(model, **v), rhs, "<=", certificate=tuple(terms),
+                 proposals=(_line_proposal(model, v),))
+
+
+# ---------------------------------------------------------------------------
+# adaptive: the augmented function W_a = W + Σ(β_i − β*)²/(2γ)
+# ---------------------------------------------------------------------------
+
+@builder("law.adaptive_Vdot")
+def b_adaptive_Vdot(model, **v):
+    """d/dt[W + Σ(β_i − β*)²/(2γ)] with β̇_i = γ‖s_i‖₁ (paper placement):
+    = Ẇ + Σ(β_i − β*)‖s_i‖₁ ≤ Σ‖s_i‖₁(‖φ_i‖₁ − β*)."""
+    _need_single(model)
+    if not v.get("adaptive") or v.get("placement") != "paper" or v.get("weighted") \
+            or v.get("smooth") != "sgn":
+        raise NotApplicable("the augmented function is encoded for adaptive + sgn of the sum")
+    N, m = model.N, model.m
+    lhs = true_Wdot(model, **v) + sum(((beta_sym(i) - BETA_STAR) / GAMMA) * GAMMA *
+                                      rate(model, i, **v) for i in range(N))
+    rhs = sum((norm1(model.s(i)) * (norm1(model.phi_single[i]) - BETA_STAR) for i in range(N)),
+              sp.S.Zero)
+    terms = []
+    for i in range(N):
+        s, phi = model.s(i), model.phi_single[i]
+        terms.append((model.alpha * norm2sq(s), "α ≥ 0"))
+        terms.append((beta_sym(i) * (dot(s, sp.ImmutableMatrix([sp.sign(e) for e in s]))
+                                     - norm1(s)), "yᵀsgn(y) = ‖y‖₁ termwise (= 0)"))
+        inf = sp.Max(*[sp.Abs(e) for e in phi]) if m > 1 else sp.Abs(phi[0])
+        terms.append((norm1(s) * inf - dot(s, phi), "Hölder sᵀφ ≤ ‖s‖₁‖φ‖_∞"))
+        if m > 1:
+            terms.append((norm1(s) * (norm1(phi) - inf), "‖φ‖_∞ ≤ ‖φ‖₁"))
+    return Built(lhs, rhs, "<=", certificate=tuple(terms), fix=_adaptive_fix(model, v))
+
+
+@builder("law.adaptive_negative")
+def b_adaptive_negative(model, **v):
+    """β* ≥ ‖φ_i‖₁ ∀i ⇒ Ẇ_a ≤ Σ‖s_i‖₁(‖φ_i‖₁ − β*) ≤ 0."""
+    _need_single(model)
+    N = model.N
+    lhs = sum((norm1(model.s(i)) * (norm1(model.phi_single[i]) - BETA_STAR) for i in range(N)),
+              sp.S.Zero)
+    terms = tuple((norm1(model.s(i)) * (BETA_STAR - norm1(model.phi_single[i])),
+                   "hypothesis β* ≥ ‖φ_i‖₁, ‖s_i‖₁ ≥ 0") for i in range(N))
+    return Built(lhs, sp.S.Zero, "<=", certificate=terms)
+
+
+@builder("law.adaptive_bounded")
+def b_adaptive_bounded(model, **v):
+    """W_a − W = Σ(β_i − β*)²/(2γ) ≥ 0: with W ≥ 0 and Ẇ_a ≤ 0, W ≤ W_a(0) (so V_ij ∈ L∞
+    as in Theorem theoremswarm) and (β_i − β*)² ≤ 2γW_a(0) (every β_i bounded)."""
+    extra = sum(((beta_sym(i) - BETA_STAR) ** 2 / (2 * GAMMA) for i in range(model.N)), sp.S.Zero)
+    terms = tuple(((beta_sym(i) - BETA_STAR) ** 2 / (2 * GAMMA), "square / (2γ), γ > 0")
+                  for i in range(model.N))
+    return Built(sp.S.Zero, extra, "<=", certificate=terms)
