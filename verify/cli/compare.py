@@ -23,7 +23,8 @@ def run(args) -> int:
         raise UsageError("--laws: give at least one law, e.g. paper,pairwise")
     try:
         with atomic_output(Path(args.out), force=args.force) as tmp:
-            doc = compare_laws(problem, laws, tmp, backend=args.backend, log=stderr_log)
+            doc = compare_laws(problem, laws, tmp, backend=args.backend, log=stderr_log,
+                               proofs=not args.no_proof)
     except OutputError as exc:
         raise UsageError(f"--out: {exc}") from None
     except (InitialStateError, ValueError) as exc:
@@ -50,4 +51,6 @@ def add_parser(sub) -> None:
     add_horizon(s)
     add_backend(s)
     add_force(s)
+    s.add_argument("--no-proof", action="store_true",
+                   help="skip the per-law proof check (compare.json 'proof' says so)")
     s.set_defaults(func=run)

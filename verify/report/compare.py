@@ -3,10 +3,15 @@
 
 Every law runs from the spec's own initial state and settings (Euler; the law's
 state from NAME_state_init).  The JSON is
-``{"spec": NAME, "laws": {LAW: {"status", "metrics", "proof"}}}``; ``proof`` says what
-the checker can say today: the checker judges the printed law only, so every law gets
-``{"status": "not yet checked per law", "needs": {block: obligation}}`` (never an
-invented verdict).
+``{"spec": NAME, "laws": {LAW: {"status", "metrics", "proof"}}}``; ``proof`` is the
+summary of ``tvswarm check`` for that law's own proof (issue 12, "Proofs per law":
+:func:`verify.theory.proofs.engine.check_proofs` re-derives the steps for the law's
+closed loop), run on the same simulated run (its sampled gain values; no second
+simulation, no interval certificate): ``{"proved": n, "checked": n, "refuted": n,
+"numerical": n, "assumed": n, "not_applicable": n, "open": [ids of steps "not
+established"], "refuted_steps": [ids], "conclusions": {name: status}, "needs": {block:
+obligation}}``.  With ``proofs=False`` (``--no-proof``) it is ``{"status": "not
+checked (--no-proof)", "needs": ...}``.
 """
 
 from __future__ import annotations
@@ -39,11 +44,40 @@ def law_problem(problem: Problem, names: str) -> Problem:
 
 
 def proof_status(law: Law) -> dict:
-    return {"status": "not yet checked per law", "needs": proof_needs(law)}
+    """The proof entry when the per-law check is skipped (``--no-proof``)."""
+    return {"status": "not checked (--no-proof)", "needs": proof_needs(law)}
+
+
+def proof_summary(report, law: Law) -> dict:
+    """compare.json's ``proof`` from a :class:`verify.theory.check_report.CheckReport`
+    of the law's own proof (verdict counts, open and refuted step ids, conclusions)."""
+    claims = report.claims
+    count = lambda v: sum(1 for c in claims if c.verdict == v)
+    return {"proved": count("proved"), "checked": count("checked"),
+            "refuted": count("refuted"), "numerical": count("numerical"),
+            "assumed": count("assumed"), "not_applicable": count("not applicable"),
+            "open": [c.id for c in claims if c.verdict == "not established"],
+            "refuted_steps": [c.id for c in claims if c.verdict == "refuted"],
+            "conclusions": {k.name: k.status.level for k in report.conclusions},
+            "needs": proof_needs(law)}
+
+
+def law_proof(r: RunResult, log=print) -> dict:
+    """The per-law check on the run ``r`` (its sampled gain values, no new simulation,
+    no interval certificate); a failure is reported in the entry, never raised."""
+    from verify.theory.check_report import run_check
+    log(f"[{r.problem.name}] checking the proof of law {r.problem.law.label} ...")
+    try:
+        rep = run_check(r.problem, der=r.derivation, metrics=r.metrics.values,
+                        x0=r.trajectory.x[0], simulate=False, certify=False)
+    except (ValueError, ArithmeticError, RuntimeError, NotImplementedError, TypeError) as exc:
+        return {"status": f"check failed ({type(exc).__name__}: {exc})",
+                "needs": proof_needs(r.problem.law)}
+    return proof_summary(rep, r.problem.law)
 
 
 def compare_laws(problem: Problem, laws: list[str], out: Path, *, backend: str = "sympy",
-                 log=print) -> dict:
+                 log=print, proofs: bool = True) -> dict:
     """Run ``problem`` under each law; write ``out/compare.json``, ``out/compare.md`` and
     ``out/compare_*.png``; return the JSON object."""
     out = Path(out)
@@ -58,7 +92,8 @@ def compare_laws(problem: Problem, laws: list[str], out: Path, *, backend: str =
         m = r.metrics.to_dict()
         doc["laws"][name] = {"status": r.trajectory.status,
                              "metrics": {k: m[k] for k in KEYS if k in m},
-                             "proof": proof_status(r.problem.law)}
+                             "proof": law_proof(r, log) if proofs
+                             else proof_status(r.problem.law)}
     (out / "compare.json").write_text(json.dumps(doc, indent=1))
     figs = _figures(results, out)
     (out / "compare.md").write_text(_markdown(problem, doc, figs))
@@ -109,11 +144,31 @@ def _markdown(problem: Problem, doc: dict, figs: dict[str, str]) -> str:
     for name, e in doc["laws"].items():
         lines.append(f"| {name} | {e['status']} | " +
                      " | ".join(_fmt(e["metrics"].get(k)) for k in keys) + " |")
-    lines += ["", "## Proofs", "",
-              "The checker judges the printed law only; per-law verdicts are not yet "
-              "encoded. What each law's proof needs:", ""]
-    for name, e in doc["laws"].items():
-        for block, need in e["proof"]["needs"].items():
-            lines.append(f"- **{name}** / {block}: {need}")
+    lines += ["", "## Proofs", "", _proof_markdown(doc)]
     lines += ["", "## Figures", ""] + [f"![{k}]({v})" for k, v in figs.items()]
     return "\n".join(lines) + "\n"
+
+
+def _proof_markdown(doc: dict) -> str:
+    """The per-law proof summary (``tvswarm check`` on each law's own closed loop)."""
+    rows = []
+    checked = [(n, e["proof"]) for n, e in doc["laws"].items() if "proved" in e["proof"]]
+    if checked:
+        rows += ["Each law's own proof, step by step (`tvswarm check` with the law's closed "
+                 "loop; gain hypotheses from this run's samples, no certificate):", "",
+                 "| law | proved | checked | refuted | numerical | open steps | refuted steps "
+                 "| conclusions |", "|---|---|---|---|---|---|---|---|"]
+        for name, p in checked:
+            concl = "; ".join(f"{k}: **{v}**" for k, v in p["conclusions"].items())
+            rows.append(f"| {name} | {p['proved']} | {p['checked']} | {p['refuted']} | "
+                        f"{p['numerical']} | {', '.join(p['open']) or '-'} | "
+                        f"{', '.join(p['refuted_steps']) or '-'} | {concl} |")
+        rows.append("")
+    rest = [(n, e["proof"]) for n, e in doc["laws"].items() if "proved" not in e["proof"]]
+    for name, p in rest:
+        rows.append(f"- **{name}**: {p['status']}")
+    rows += ["", "What each block's proof needs:", ""]
+    for name, e in doc["laws"].items():
+        for block, need in e["proof"]["needs"].items():
+            rows.append(f"- **{name}** / {block}: {need}")
+    return "\n".join(rows)

@@ -273,10 +273,11 @@ class _Alarm:
 def run_check(problem: Problem, *, region: Region | None = None, simulate: bool = True,
               der: Derivation | None = None, metrics: dict | None = None, x0=None,
               log=lambda msg: None, budget: float | None = None,
-              progress=None) -> CheckReport:
+              progress=None, certify: bool = True) -> CheckReport:
     """All claims of both proofs on the spec's costs, and the gain report (sampled
     along a simulated run of the spec unless ``simulate`` is False or ``metrics`` are
-    given).  ``budget`` (seconds): checks not finished in time are "not established"
+    given; ``certify=False`` skips the interval certificate of the gain condition, as
+    ``tvswarm compare`` does).  ``budget`` (seconds): checks not finished in time are "not established"
     and the report says so; ``progress(name)`` is called before each step check.
     A failed simulation (e.g. the x* Newton solve for a non-quadratic cost) is reported,
     never raised."""
@@ -312,7 +313,7 @@ def run_check(problem: Problem, *, region: Region | None = None, simulate: bool 
         log(f"[{problem.name}] certifying the gain condition (interval branch and bound) ...")
         try:
             gains = gain_report(der, assumptions, region=region or default_region(der),
-                                metrics=metrics, x0=x0)
+                                metrics=metrics, x0=x0, certify=certify)
         except (ValueError, ArithmeticError, NotImplementedError, TypeError) as exc:
             notes.append(f"the gain certificate failed ({type(exc).__name__}: {exc})")
     else:

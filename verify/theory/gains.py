@@ -274,7 +274,9 @@ def gain_report(der: Derivation, assumptions: AssumptionReport | None, *,
     notes: list[str] = []
     sampled = sampled_weaker = None
     if metrics is not None:
-        if p.dynamics == "single":
+        if p.dynamics == "single" and "max_phi_l1" not in metrics:
+            notes.append("the run recorded no ‖φ_i‖₁ samples (law with another kernel)")
+        elif p.dynamics == "single":
             sampled = max(metrics["max_phi_l1"])
             sampled_weaker = max(metrics["max_phi_linf"])
         else:
