@@ -162,7 +162,8 @@ def test_runtime_gains_equal_to_compiled_reproduce_euler_exactly(name, tmp_path)
 # ---------------------------------------------------------------------------
 
 
-def test_tiny_sweep_rows_figures_and_resume(tiny_spec, tmp_path):
+def test_tiny_sweep_rows_figures_and_resume(tiny_spec, tmp_path, monkeypatch):
+    monkeypatch.setenv("TVSWARM_SWEEP_CACHE", str(tmp_path / "worker-cache"))
     out = tmp_path / "sw"
     axes = sweep.parse_grid("beta=2:4:2,tau=0.5:1:2")
     res = sweep.run_sweep(tiny_spec, axes, out, seeds=2, **FAST)
@@ -177,8 +178,12 @@ def test_tiny_sweep_rows_figures_and_resume(tiny_spec, tmp_path):
         assert float(r["alpha"]) == 1.0                       # the spec's alpha
         assert r["spec"] == "tiny_sweep" and int(r["steps"]) == 100
         assert math.isfinite(float(r["center_error_tail_max"]))
-    # one library per tau, reused by every run of that tau
-    assert len(list((out / "build").glob("tau*/build/libtvsim_*.so"))) == 2
+    # one generated controller per tau in DIR; the worker built one library per tau in
+    # its own cache, none in DIR
+    assert len(list((out / "build").glob("tau*/c/tiny_sweep.c"))) == 2
+    assert not list(out.rglob("*.so"))
+    assert len(list((tmp_path / "worker-cache").glob("*/build/libtvsim_tiny_sweep-*.so"))) == 2
+    assert {r["worker"] for r in rows} and all(r["worker"] for r in rows)
     assert len(res.bounds) == 2 and all(b["certified"] > 0 for b in res.bounds.values())
     names = {f.name for f in res.figures}
     assert {"heatmap_share_ok.png", "heatmap_center_error_tail_median.png",
@@ -240,12 +245,38 @@ def test_failed_runs_are_recorded_not_raised(tiny_spec, tmp_path, monkeypatch):
     assert again.executed == 0
 
 
-def test_missing_library_is_an_error_row(tmp_path):
-    rows = sweep.run_batch(TINY, {"t_end": 0.1, "dt": 1e-3, "integrator": "euler",
-                                  "record_every": 10},
-                           str(tmp_path / "missing.so"), 1.0, [(1.0, 2.0, 0)])
-    assert rows[0]["status"] == "error"
-    assert "must see the sweep's --out directory" in rows[0]["error"]
+SETTINGS = {"t_end": 0.1, "dt": 1e-3, "integrator": "euler", "record_every": 10}
+
+
+def _bundle(tmp_path) -> sweep.CBundle:
+    der = derive(sweep.runner.sweep_problem(TINY, SETTINGS, 1.0))
+    from codegen.emit import generate
+    generate(der, tmp_path / "c")
+    return sweep.make_bundle(tmp_path / "c", der.problem.name)
+
+
+def test_bundle_builds_in_the_worker_cache_and_rows_are_one_line(tmp_path, monkeypatch):
+    monkeypatch.setenv("TVSWARM_SWEEP_CACHE", str(tmp_path / "cache"))
+    b = _bundle(tmp_path)
+    assert {f for f, _ in b.files} >= {"tiny_sweep.c", "tiny_sweep.h"} and b.size > 1000
+    rows = sweep.run_batch(TINY, SETTINGS, b, 1.0, [(1.0, 2.0, 0)])
+    assert rows[0]["status"] == "ok", rows[0]["error"]
+    assert len(list((tmp_path / "cache").glob(f"{b.digest[:24]}/build/*.so"))) == 1
     text = sweep.rows_to_text(rows)
     assert text.count("\n") == 1
     assert parse_spec(TINY).name == "tiny_sweep"
+
+
+def test_worker_without_compiler_or_with_other_harness_raises_naming_it(tmp_path, monkeypatch):
+    monkeypatch.setenv("TVSWARM_SWEEP_CACHE", str(tmp_path / "cache"))
+    monkeypatch.setenv("CC", str(tmp_path / "no-such-cc"))
+    monkeypatch.setattr(sweep.runner, "_WORKER_CACHE", {})    # a fresh worker process
+    b = _bundle(tmp_path)
+    with pytest.raises(sweep.WorkerSetupError, match="no-such-cc.*not found") as e:
+        sweep.run_batch(TINY, SETTINGS, b, 1.0, [(1.0, 2.0, 0)])
+    assert "worker " in str(e.value) and "cannot build the simulation harness" in str(e.value)
+    from dataclasses import replace
+    with pytest.raises(sweep.WorkerSetupError, match="differs from the client's"):
+        sweep.run_batch(TINY, SETTINGS, replace(b, sim_digest="0" * 64), 1.0, [(1.0, 2.0, 0)])
+    with pytest.raises(sweep.WorkerSetupError, match="corrupted"):
+        sweep.run_batch(TINY, SETTINGS, replace(b, files=b.files[:1]), 1.0, [(1.0, 2.0, 0)])

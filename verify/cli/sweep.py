@@ -16,7 +16,7 @@ def run(args) -> int:
         res = run_sweep(args.spec, axes, args.out, seeds=args.seeds, t_end=args.t_end,
                         dt=args.dt, integrator=args.integrator, scheduler=args.scheduler,
                         n_workers=args.workers, batch=args.batch, region=parse_region(args.region),
-                        log=stderr_log)
+                        run_timeout=args.run_timeout, log=stderr_log)
     except ValueError as exc:
         if isinstance(exc, UsageError):
             raise
@@ -49,11 +49,15 @@ def add_parser(sub) -> None:
     s.add_argument("--seeds", type=int, default=DEFAULT_SEEDS, metavar="S",
                    help=f"initial states drawn with seeds 0..S-1 (default {DEFAULT_SEEDS})")
     s.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="Dask scheduler address (default: a local cluster, one worker per core)")
+                   help="Dask scheduler address, e.g. tcp://10.0.0.5:8786 (default: a local "
+                        "cluster, one worker per core); workers need a C compiler, not --out")
     s.add_argument("--workers", type=int, default=None, metavar="W",
                    help="local cluster size (default os.cpu_count())")
     s.add_argument("--batch", type=int, default=None, metavar="B",
                    help=f"runs per Dask task (default: about 8 tasks per worker, at most {MAX_BATCH})")
+    s.add_argument("--run-timeout", type=float, default=None, metavar="SECONDS",
+                   help="stop a run after SECONDS and record it with status timeout "
+                        "(each run then goes in a forked child process; default: no limit)")
     add_horizon(s, t_end_help=f"horizon of each run (default {DEFAULT_T_END:g}, not the spec's)",
                 dt_help=f"step of each run (default {DEFAULT_DT:g}, not the spec's)")
     add_integrator(s)

@@ -16,16 +16,24 @@ of the grid gets its own generated controller and library.
   recorded with status ``error`` and the exception in ``error``; a run whose status is
   not ``ok`` (collision, edge_lost, nonfinite) has its message in ``error``.  Neither
   stops the sweep.
-* Runs execute on Dask: a ``distributed.LocalCluster`` (one single-threaded worker
-  process per core) or the scheduler at ``--scheduler ADDRESS``.  Seeds are batched
-  (``--batch``) so that one task is a few seconds of work.  The driver builds the
-  libraries; a worker loads one from its path, so remote workers must see DIR (shared
-  file system).
+* Runs execute on Dask (:mod:`.cluster`): a ``distributed.LocalCluster`` (one
+  single-threaded worker process per core) or the scheduler at ``--scheduler ADDRESS``,
+  whose workers may be on other machines.  Seeds are batched (``--batch``) so that one
+  task is a few seconds of work.  Nothing is shared but the network: the client
+  generates the C once per τ and ships it with the tasks (:mod:`.bundle`); each worker
+  compiles it once into its own temp dir and loads it; rows return to the client, and
+  only the client writes DIR.  The client itself needs no C compiler.
+* Faults: a worker that dies mid-sweep costs nothing (its batches run elsewhere); a run
+  that hangs is stopped by ``--run-timeout SECONDS`` (:mod:`.isolate`) and recorded with
+  status ``timeout``; a worker that cannot build the harness stops the sweep with an
+  error naming it.
 * Resume: rows are appended to runs.csv once per finished batch (one write, then
   fsync; one row per physical line).  Re-running the same command skips every run
   already in runs.csv (keyed by α, β, τ, seed); a partly written last line left by a
-  crash is dropped.  ``DIR/sweep.json`` holds the settings that must not change
-  between a sweep and its resumption (spec text, t_end, dt, integrator, records).
+  crash (even SIGKILL of the client) is dropped, and no key is written twice.
+  ``DIR/sweep.json`` holds the settings that must not change between a sweep and its
+  resumption (spec text, t_end, dt, integrator, records); ``DIR/.sweep.lock`` keeps a
+  second sweep from writing the same DIR at the same time.
 * Figures: per metric one heat map over the grid (``heatmap_<metric>.png``; a curve
   ``curve_<metric>.png`` for a 1-D grid; a third axis gives one figure per value),
   with the β bound of the gain condition (:func:`verify.theory.gains.gain_report`, certified
@@ -44,24 +52,23 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Sequence
 
+from .bundle import make_bundle
+from .cluster import MAX_BATCH, connect, execute  # noqa: F401 (MAX_BATCH re-exported)
 from .grid import Axis, SweepError, check_axes, grid_points
 from .plots import plot_sweep
-from .runner import run_batch, sweep_problem
-from .store import STATUS_ERROR, _config_check, append_rows, read_runs, row_key, run_key
+from .runner import sweep_problem
+from .store import _config_check, read_runs, row_key, run_key, sweep_lock
 from .summary import _write_summary, summarize
 
 DEFAULT_T_END = 20.0
 DEFAULT_DT = 1e-3
 DEFAULT_SEEDS = 10
 RECORDS_PER_RUN = 250
-MAX_BATCH = 50
 
 
 @dataclass(frozen=True)
@@ -106,29 +113,15 @@ def _bounds(der, region_arg) -> dict:
     return out
 
 
-def _client(scheduler: str | None, n_workers: int | None, processes: bool):
-    import logging
-
-    from distributed import Client, LocalCluster
-    if scheduler:
-        return Client(scheduler), None
-    n = n_workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=processes,
-                           dashboard_address=None, silence_logs=logging.ERROR)
-    return Client(cluster), cluster
-
-
 def run_sweep(spec: str | Path, axes: Sequence[Axis], out: str | Path, *,
               seeds: int = DEFAULT_SEEDS, t_end: float | None = None, dt: float | None = None,
               integrator: str | None = None, scheduler: str | None = None,
               n_workers: int | None = None, processes: bool = True, batch: int | None = None,
               records: int = RECORDS_PER_RUN, region=None, progress: bool | None = None,
-              plots: bool = True, log: Callable[[str], None] = lambda m: None) -> SweepResult:
+              plots: bool = True, run_timeout: float | None = None,
+              log: Callable[[str], None] = lambda m: None) -> SweepResult:
     """Run (or resume) the sweep of ``spec`` over ``axes`` x seeds 0..seeds-1 into ``out``."""
-    from symbolic.derive import derive
     from symbolic.spec import load_spec
-    from verify.sim.pipeline import generate_and_build
-
     t0 = time.perf_counter()
     spec = Path(spec)
     base = load_spec(spec)                        # SpecError names the key
@@ -138,24 +131,52 @@ def run_sweep(spec: str | Path, axes: Sequence[Axis], out: str | Path, *,
         raise SweepError(f"--seeds: must be an integer >= 1, got {seeds!r}")
     if batch is not None and (isinstance(batch, bool) or not isinstance(batch, int) or batch < 1):
         raise SweepError(f"--batch: must be an integer >= 1, got {batch!r}")
+    if run_timeout is not None:
+        try:
+            run_timeout = float(run_timeout)
+        except (TypeError, ValueError):
+            raise SweepError(f"--run-timeout: must be a number of seconds, got {run_timeout!r}") from None
+        if not (math.isfinite(run_timeout) and run_timeout > 0):
+            raise SweepError(f"--run-timeout: must be a finite number of seconds > 0, "
+                             f"got {run_timeout!r}")
     settings = _settings(base, t_end, dt, integrator, records)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    client = cluster = None
+    if scheduler:                # fail fast (exit 2 naming the address) before deriving
+        client, cluster = connect(scheduler, n_workers, processes)
+    try:
+        with sweep_lock(out):
+            return _run_locked(t0, spec, base, spec_text, axes, out, seeds, settings, scheduler,
+                               n_workers, processes, batch, region, progress, plots,
+                               run_timeout, log, client)
+    finally:
+        if client is not None:
+            client.close()
+
+
+def _run_locked(t0, spec, base, spec_text, axes, out, seeds, settings, scheduler, n_workers,
+                processes, batch, region, progress, plots, run_timeout, log, client):
+    from codegen.emit import generate
+    from symbolic.derive import derive
+
     config = {"spec_sha256": hashlib.sha256(spec_text.encode()).hexdigest(), **settings}
     _config_check(out, config)
     points = grid_points(axes, base)
     if base.simulation.positions is not None and seeds > 1:
         log("note: the spec gives simulation.positions, so every seed starts the same")
 
-    # one library (and one gain bound) per distinct tau
+    # one generated controller (and one gain bound) per distinct tau
     taus = sorted({p["tau"] for p in points}, key=lambda v: -1.0 if v is None else v)
-    libs, bounds = {}, {}
+    bundles, bounds = {}, {}
     for k, tau in enumerate(taus):
         problem = sweep_problem(spec_text, settings, tau)
         label = "" if tau is None else f" (tau = {tau:g})"
-        log(f"[sweep] deriving, generating and compiling {problem.name}{label} ...")
+        log(f"[sweep] deriving and generating C for {problem.name}{label} ...")
         der = derive(problem)
-        libs[tau] = str(generate_and_build(der, out / "build" / f"tau{k}"))
+        gen_dir = out / "build" / f"tau{k}" / "c"
+        generate(der, gen_dir)
+        bundles[tau] = make_bundle(gen_dir, problem.name)
         log(f"[sweep] certifying the gain condition over t in [0, {settings['t_end']:g}]{label} ...")
         bounds[tau] = _bounds(der, region)
 
@@ -165,16 +186,29 @@ def run_sweep(spec: str | Path, axes: Sequence[Axis], out: str | Path, *,
     pending = [(p, s) for p, s in wanted
                if run_key(p["alpha"], p["beta"], p["tau"], s) not in done]
     skipped = len(wanted) - len(pending)
+    key = lambda t: "" if t is None else repr(t)  # noqa: E731
     (out / "sweep.json").write_text(json.dumps(
         {"config": config, "spec": str(spec), "grid": {a.name: list(a.values) for a in axes},
-         "seeds": seeds, "bounds": {("" if t is None else repr(t)): b for t, b in bounds.items()},
-         "libraries": {("" if t is None else repr(t)): v for t, v in libs.items()}}, indent=1))
+         "seeds": seeds, "bounds": {key(t): b for t, b in bounds.items()},
+         "sources": {key(t): {"dir": str(out / "build" / f"tau{k}" / "c"),
+                              "sha256": bundles[t].digest, "bytes": bundles[t].size}
+                     for k, t in enumerate(taus)},
+         "scheduler": scheduler, "run_timeout": run_timeout}, indent=1))
 
     executed, run_wall, workers = 0, 0.0, 0
     if pending:
-        executed, run_wall, workers = _execute(pending, spec_text, settings, libs, csv_path,
-                                               scheduler, n_workers, processes, batch,
-                                               progress, log)
+        local = None
+        if client is None:
+            client, local = connect(None, n_workers, processes)
+        try:
+            executed, run_wall, workers = execute(
+                client, pending, spec_text, settings, bundles, csv_path, done, batch,
+                run_timeout, progress, log,
+                f"scheduler {scheduler}" if scheduler else "local cluster")
+        finally:
+            if local is not None:
+                client.close()
+                local.close()
     else:
         log(f"[sweep] all {len(wanted)} runs already in {csv_path}")
 
@@ -186,49 +220,3 @@ def run_sweep(spec: str | Path, axes: Sequence[Axis], out: str | Path, *,
     failed = sum(1 for r in rows if r["status"] != "ok")
     return SweepResult(out, csv_path, rows, summary, figures, executed, skipped, failed,
                        time.perf_counter() - t0, run_wall, bounds, workers)
-
-
-def _batches(pending, batch: int | None, workers: int):
-    by_tau: dict = {}
-    for p, s in pending:
-        by_tau.setdefault(p["tau"], []).append((p["alpha"], p["beta"], s))
-    size = batch or max(1, min(MAX_BATCH, math.ceil(len(pending) / (8 * max(1, workers)))))
-    for tau, items in by_tau.items():
-        for k in range(0, len(items), size):
-            yield tau, items[k:k + size]
-
-
-def _execute(pending, spec_text, settings, libs, csv_path, scheduler, n_workers, processes,
-             batch, progress, log):
-    from distributed import as_completed
-    from tqdm import tqdm
-
-    client, cluster = _client(scheduler, n_workers, processes)
-    try:
-        workers = len(client.scheduler_info().get("workers", {})) or (n_workers or 1)
-        log(f"[sweep] {len(pending)} runs on {workers} Dask worker(s) "
-            f"({'scheduler ' + scheduler if scheduler else 'local cluster'}) ...")
-        futures = {}
-        for tau, items in _batches(pending, batch, workers):
-            fut = client.submit(run_batch, spec_text, settings, libs[tau], tau, items, pure=False)
-            futures[fut] = (tau, items)
-        start = time.perf_counter()
-        show = sys.stderr.isatty() if progress is None else progress
-        with tqdm(total=len(pending), unit="run", desc="sweep", disable=not show,
-                  file=sys.stderr) as bar:
-            for fut in as_completed(list(futures)):
-                tau, items = futures[fut]
-                try:
-                    rows = fut.result()
-                except Exception as exc:   # the task itself died (e.g. a killed worker)
-                    rows = [{"alpha": a, "beta": b, "tau": tau, "seed": s, "status": STATUS_ERROR,
-                             "message": "task failed", "error": f"{type(exc).__name__}: {exc}"}
-                            for a, b, s in items]
-                append_rows(csv_path, rows)
-                bar.update(len(rows))
-                del futures[fut]
-        return len(pending), time.perf_counter() - start, workers
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()

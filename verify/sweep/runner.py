@@ -1,8 +1,21 @@
 """The Dask tasks of a sweep (worker side): :func:`run_batch` runs a batch of
 (α, β, seed) at one τ in the C harness, :func:`simulate_one` is one run (initial state
 of the seed, the C loop with run-time gains, metrics of
-:func:`verify.sim.metrics.compute_metrics` plus a few derived scalars).  A worker keeps
-one derived problem and loaded library per (spec, settings, library, τ).
+:func:`verify.sim.metrics.compute_metrics` plus a few derived scalars).
+
+A task carries the spec text, the settings and the generated C (:class:`.bundle.CBundle`),
+never a path: the worker builds the library in its own cache
+(:func:`.bundle.worker_library`) and keeps one derived problem and loaded library per
+(C digest, spec, settings, τ) in this process.  A worker that cannot be set up (no C
+compiler, ...) raises :class:`.bundle.WorkerSetupError` naming itself; a single run never
+raises, its exception is recorded in its row.  With ``run_timeout`` each run is stopped
+after that many seconds (:mod:`.isolate`).
+
+Fault injection for tests (``TVSWARM_SWEEP_TEST_FAULT``, read by the process that runs
+the simulation; unset in normal use, and then nothing happens): a comma-separated list of
+``hang_seed=K`` (every run of seed K sleeps forever before simulating -- a hung run for
+``--run-timeout``) and ``sleep=S`` (every run first sleeps S seconds -- a sweep slow
+enough to be interrupted).  tests/test_sweep_cluster.py sets it on the workers it starts.
 """
 
 from __future__ import annotations
@@ -10,13 +23,17 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
 import time
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 
+from .bundle import CBundle, WorkerSetupError, worker_library, worker_name
+from .isolate import run_isolated
 from .store import METRIC_COLUMNS, STATUS_ERROR
+
+FAULT_ENV = "TVSWARM_SWEEP_TEST_FAULT"
 
 
 _WORKER_CACHE: dict = {}
@@ -33,24 +50,39 @@ def sweep_problem(spec_text: str, settings: dict, tau):
     return p
 
 
-def _context(spec_text: str, settings: dict, so_path: str, tau):
-    key = (hashlib.sha256(spec_text.encode()).hexdigest(), json.dumps(settings, sort_keys=True),
-           so_path, tau)
+def _context(spec_text: str, settings: dict, bundle: CBundle, tau):
+    key = (bundle.digest, hashlib.sha256(spec_text.encode()).hexdigest(),
+           json.dumps(settings, sort_keys=True), tau)
     ctx = _WORKER_CACHE.get(key)
     if ctx is None:
         from symbolic.assumptions import check_assumptions
         from symbolic.derive import derive
         from verify.sim.harness.loader import load_harness
-        if not Path(so_path).is_file():
-            raise FileNotFoundError(
-                f"harness library {so_path} not found on this worker: workers load the "
-                f"library the driver built, so they must see the sweep's --out directory")
-        problem = sweep_problem(spec_text, settings, tau)
-        der = derive(problem)     # metrics lambdify its terms once (NumericTerms.of)
-        ctx = {"problem": problem, "der": der, "assumptions": check_assumptions(der),
-               "lib": load_harness(Path(so_path), problem.name), "opt": {}}
+        so = worker_library(bundle)              # WorkerSetupError names this worker
+        try:
+            problem = sweep_problem(spec_text, settings, tau)
+            der = derive(problem)     # metrics lambdify its terms once (NumericTerms.of)
+            ctx = {"problem": problem, "der": der, "assumptions": check_assumptions(der),
+                   "lib": load_harness(so, problem.name), "opt": {}, "worker": worker_name()}
+        except Exception as exc:
+            raise WorkerSetupError(f"worker {worker_name()} cannot prepare the sweep's "
+                                   f"problem: {type(exc).__name__}: {exc}") from None
         _WORKER_CACHE[key] = ctx
     return ctx
+
+
+def _test_fault(seed: int) -> None:
+    """The ``TVSWARM_SWEEP_TEST_FAULT`` hook (module docstring); no-op when unset."""
+    text = os.environ.get(FAULT_ENV, "").strip()
+    if not text:
+        return
+    for part in text.split(","):
+        name, _, value = part.strip().partition("=")
+        if name == "sleep":
+            time.sleep(float(value))
+        elif name == "hang_seed" and int(value) == int(seed):
+            while True:
+                time.sleep(3600)
 
 
 def _tail_max(t: np.ndarray, y: np.ndarray) -> float:
@@ -68,6 +100,7 @@ def simulate_one(ctx: dict, alpha: float, beta: float, seed: int) -> dict:
     from verify.sim.xstar import optimal_trajectory
     p, der = ctx["problem"], ctx["der"]
     sim = p.simulation
+    _test_fault(seed)
     x0, v0 = initial_state(p, seed)
     traj = simulate(ctx["lib"], x0, v0 if p.dynamics == "double" else None, sim.t_end, sim.dt,
                     sim.record_every, sim.integrator, alpha=alpha, beta=beta)
@@ -96,25 +129,35 @@ def simulate_one(ctx: dict, alpha: float, beta: float, seed: int) -> dict:
     return row
 
 
-def run_batch(spec_text: str, settings: dict, so_path: str, tau, items) -> list[dict]:
+def _failed_row(alpha, beta, tau, seed, status: str, reason: str, seconds: float,
+                worker: str) -> dict:
+    return {"alpha": float(alpha), "beta": float(beta), "tau": tau, "seed": int(seed),
+            "status": status, "error": reason, "message": reason, "run_seconds": seconds,
+            "worker": worker}
+
+
+def run_batch(spec_text: str, settings: dict, bundle: CBundle, tau, items,
+              run_timeout: float | None = None) -> list[dict]:
     """Run ``items`` = [(alpha, beta, seed), ...] (all at this τ); one row per item.
-    Never raises for a single run: its exception is recorded in the row."""
-    rows = []
-    try:
-        ctx = _context(spec_text, settings, so_path, tau)
-        ctx_error = None
-    except Exception as exc:   # the whole batch cannot run (library missing, ...)
-        ctx, ctx_error = None, exc
-    for alpha, beta, seed in items:
+    Raises :class:`WorkerSetupError` when this worker cannot run any of them; never
+    raises for a single run: its exception is recorded in its row."""
+    ctx = _context(spec_text, settings, bundle, tau)
+    worker = ctx["worker"]
+
+    def one(alpha, beta, seed):
         start = time.perf_counter()
         try:
-            if ctx_error is not None:
-                raise ctx_error
             row = simulate_one(ctx, alpha, beta, seed)
         except Exception as exc:
             row = {"status": STATUS_ERROR, "error": f"{type(exc).__name__}: {exc}",
                    "message": "run failed with an exception"}
         row.update({"alpha": float(alpha), "beta": float(beta), "tau": tau, "seed": int(seed),
-                    "run_seconds": time.perf_counter() - start})
-        rows.append(row)
-    return rows
+                    "run_seconds": time.perf_counter() - start, "worker": worker})
+        return row
+
+    items = [tuple(it) for it in items]
+    if run_timeout is None:
+        return [one(*it) for it in items]
+    return run_isolated(items, one, float(run_timeout),
+                        lambda it, status, reason, secs: _failed_row(
+                            it[0], it[1], tau, it[2], status, reason, secs, worker))

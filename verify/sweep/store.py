@@ -1,12 +1,16 @@
 """The resumable record of a sweep: ``DIR/runs.csv`` (one row per run, keyed by α, β, τ,
 seed; :data:`COLUMNS`), appended once per finished batch with fsync, read back with a
 partly written last line dropped, and the ``DIR/sweep.json`` settings check that keeps
-a resumption consistent with the sweep it continues.
+a resumption consistent with the sweep it continues.  Only the client (the process
+running :func:`verify.sweep.run_sweep`) writes here, holding :func:`sweep_lock`; workers
+return rows.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import fcntl
 import io
 import json
 import math
@@ -30,8 +34,13 @@ METRIC_COLUMNS = (
 )
 DERIVED_COLUMNS = ("max_phi_l1_max", "max_phi_linf_max", "W_tail_max", "W1_tail_max",
                    "W_final", "sign_switch_rate_mean", "run_seconds")
-COLUMNS = KEY_COLUMNS + STATUS_COLUMNS + METRIC_COLUMNS + DERIVED_COLUMNS
+#: the Dask worker that ran the row ("NAME (tcp://HOST:PORT)")
+WORKER_COLUMNS = ("worker",)
+COLUMNS = KEY_COLUMNS + STATUS_COLUMNS + METRIC_COLUMNS + DERIVED_COLUMNS + WORKER_COLUMNS
 STATUS_ERROR = "error"
+STATUS_TIMEOUT = "timeout"      # stopped by --run-timeout (verify.sweep.isolate)
+#: statuses of rows without simulation metrics
+NOT_SIMULATED = (STATUS_ERROR, STATUS_TIMEOUT)
 
 
 def run_key(alpha, beta, tau, seed) -> tuple:
@@ -121,3 +130,21 @@ def _config_check(out: Path, config: dict) -> None:
             diff = sorted(k for k in set(old) | set(config) if old.get(k) != config.get(k))
             raise SweepError(f"{out} holds a sweep with other settings ({', '.join(diff)}); "
                              f"use a new --out directory or the same settings to resume")
+
+
+@contextlib.contextmanager
+def sweep_lock(out: Path):
+    """Hold ``DIR/.sweep.lock`` (flock) while writing DIR; a second sweep into the same
+    DIR fails with SweepError instead of interleaving rows.  The kernel drops the lock
+    when the process dies, so a killed sweep never leaves it behind."""
+    path = Path(out) / ".sweep.lock"
+    f = open(path, "a")
+    try:
+        try:
+            fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise SweepError(f"--out: {out}: another tvswarm sweep is writing this directory "
+                             f"(lock {path})") from None
+        yield
+    finally:
+        f.close()

@@ -13,7 +13,7 @@ from typing import Sequence
 import numpy as np
 
 from .grid import Axis
-from .store import _float, _fmt, row_key, run_key, STATUS_ERROR
+from .store import NOT_SIMULATED, _float, _fmt, row_key, run_key
 
 
 def summarize(rows: Sequence[dict], axes: Sequence[Axis], points: Sequence[dict]) -> list[dict]:
@@ -23,7 +23,7 @@ def summarize(rows: Sequence[dict], axes: Sequence[Axis], points: Sequence[dict]
     out = []
     for p in points:
         rs = groups.get(run_key(p["alpha"], p["beta"], p["tau"], 0)[:3], [])
-        sims = [r for r in rs if r["status"] != STATUS_ERROR]
+        sims = [r for r in rs if r["status"] not in NOT_SIMULATED]
 
         def col(name, rr=rs):
             v = np.array([_float(r[name]) for r in rr], float)
