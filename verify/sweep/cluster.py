@@ -99,7 +99,7 @@ def execute(client, pending, spec_text, settings, bundles, csv_path, done: set, 
     try:
         with tqdm(total=len(pending), unit="run", desc="sweep", disable=not show,
                   file=sys.stderr) as bar:
-            for fut in as_completed(list(futures)):
+            for fut in as_completed(list(futures), loop=client.loop):
                 tau, items = futures.pop(fut)
                 try:
                     rows = fut.result()

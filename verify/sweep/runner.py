@@ -92,7 +92,23 @@ def _tail_max(t: np.ndarray, y: np.ndarray) -> float:
     return float(np.max(y[tail])) if tail.any() else math.nan
 
 
-def simulate_one(ctx: dict, alpha: float, beta: float, seed: int) -> dict:
+def _warm(ctx: dict) -> None:
+    """Before the first fork (:mod:`.isolate`): one two-step run in this process, so the
+    lambdified terms the metrics use are made once here, not again in every child."""
+    if ctx.get("warm"):
+        return
+    p = ctx["problem"]
+    sim = p.simulation
+    short = replace(p, simulation=replace(sim, t_end=2 * sim.dt, record_every=1))
+    try:
+        simulate_one({**ctx, "problem": short, "opt": {}}, p.gains.alpha, p.gains.beta, 0,
+                     fault=False)
+    except Exception:      # the real runs will record whatever goes wrong
+        pass
+    ctx["warm"] = True
+
+
+def simulate_one(ctx: dict, alpha: float, beta: float, seed: int, *, fault: bool = True) -> dict:
     """One run: initial state of ``seed``, the C loop with run-time gains, metrics."""
     from verify.sim.harness.loader import simulate
     from verify.sim.initial import initial_state
@@ -100,7 +116,8 @@ def simulate_one(ctx: dict, alpha: float, beta: float, seed: int) -> dict:
     from verify.sim.xstar import optimal_trajectory
     p, der = ctx["problem"], ctx["der"]
     sim = p.simulation
-    _test_fault(seed)
+    if fault:
+        _test_fault(seed)
     x0, v0 = initial_state(p, seed)
     traj = simulate(ctx["lib"], x0, v0 if p.dynamics == "double" else None, sim.t_end, sim.dt,
                     sim.record_every, sim.integrator, alpha=alpha, beta=beta)
@@ -158,6 +175,7 @@ def run_batch(spec_text: str, settings: dict, bundle: CBundle, tau, items,
     items = [tuple(it) for it in items]
     if run_timeout is None:
         return [one(*it) for it in items]
+    _warm(ctx)
     return run_isolated(items, one, float(run_timeout),
                         lambda it, status, reason, secs: _failed_row(
                             it[0], it[1], tau, it[2], status, reason, secs, worker))
