@@ -2,7 +2,8 @@
 side in the same run, the aims that are missed, and bench/results.md.
 
     python -m bench.run_all [--quick] [--only controller,harness,pipeline]
-                            [--sweep | --sweep-only] [--no-write]
+                            [--sweep | --sweep-only] [--sweep-scale | --sweep-scale-only]
+                            [--no-write]
 
 * bench.controller: ns per NAME_phi / NAME_control call of the sympy C backend vs the
   casadi C backend, sympy.lambdify + NumPy and a CasADi Function called from Python;
@@ -22,6 +23,12 @@ bench.pipeline traces derive + generate per m itself).
 (``tvswarm sweep``) and rewrites the "## Sweep" section of results.md; without it, that
 section of the existing results.md is kept.  ``--sweep-only`` runs just the sweep and
 replaces that section, keeping the rest of results.md.
+
+``--sweep-scale`` also runs bench.sweep_scale (runs/s of one sweep on a local cluster of 1
+and of 2 worker processes, through an external ``dask scheduler`` with 2 ``dask worker``
+processes, and with ``--run-timeout``; a few minutes) and rewrites the "## Sweep scale"
+section; ``--sweep-scale-only`` runs just that and replaces that section.  Without either,
+the existing section is kept.
 """
 
 from __future__ import annotations
@@ -47,6 +54,7 @@ ROOT = HERE.parent
 RESULTS = HERE / "results.md"
 BENCHES = ("controller", "harness", "pipeline")
 SWEEP_SECTION = "## Sweep"
+SCALE_SECTION = "## Sweep scale"
 SWEEP_GRID = "beta=1:40:20,alpha=0:10:5"
 SWEEP_SEEDS = 100
 
@@ -373,12 +381,55 @@ def _num(s) -> float:
         return math.nan
 
 
-def _kept_sweep_section() -> str | None:
-    if not RESULTS.exists():
+def _section(text: str, title: str) -> str | None:
+    """The section ``title`` of ``text`` (to the next "## " heading), or None."""
+    k = text.find("\n" + title + "\n")
+    if k < 0:
         return None
-    text = RESULTS.read_text()
-    k = text.find("\n" + SWEEP_SECTION)
-    return text[k + 1:].rstrip() + "\n" if k >= 0 else None
+    end = text.find("\n## ", k + 1)
+    return text[k + 1:end if end >= 0 else len(text)].rstrip() + "\n"
+
+
+def _kept_section(title: str) -> str | None:
+    return _section(RESULTS.read_text(), title) if RESULTS.exists() else None
+
+
+def _kept_sweep_section() -> str | None:
+    return _kept_section(SWEEP_SECTION)
+
+
+def _replace_section(text: str, title: str, body: str) -> str:
+    old = _section(text, title)
+    if old is None:
+        return text.rstrip() + "\n\n" + body.rstrip() + "\n"
+    k = text.find("\n" + title + "\n") + 1
+    return text[:k] + body.rstrip() + "\n" + text[k + len(old):]
+
+
+def run_scale_bench(quick: bool) -> str:
+    """bench.sweep_scale in its own process; its results.md section."""
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "sweep_scale.json"
+        cmd = [sys.executable, "-c",
+               "import json, sys; from bench import sweep_scale; "
+               "json.dump(sweep_scale.run(sys.argv[2] == '1'), open(sys.argv[1], 'w'))",
+               str(out), "1" if quick else "0"]
+        print(f"[bench] sweep_scale{' (quick)' if quick else ''} ...", file=sys.stderr, flush=True)
+        start = time.perf_counter()
+        subprocess.run(cmd, check=True, cwd=ROOT)
+        wall = time.perf_counter() - start
+        res = json.loads(out.read_text())
+    from bench import sweep_scale
+    t_end = "default t_end = 20" if res["t_end"] is None else f"t_end = {res['t_end']:g}"
+    return "\n".join([
+        SCALE_SECTION, "",
+        f"`python -m bench.run_all --sweep-scale-only{' --quick' if quick else ''}` on "
+        f"{datetime.now(timezone.utc):%Y-%m-%d}: the sweep `tvswarm sweep "
+        f"examples/paper_single.toml --grid '{res['grid']}' --seeds {res['seeds']}` "
+        f"({t_end}, dt = 0.001) in each configuration, one after the other, {wall:.0f} s in "
+        f"all.  Runs/s = runs / Dask part (first submit to last result, including each "
+        f"fresh worker's one-time compile of the shipped C and derivation).", "",
+        sweep_scale.report(res), ""])
 
 
 # ---------------------------------------------------------------------------
@@ -397,6 +448,11 @@ def main(argv=None) -> int:
                     help=f"only run the sweep and replace the sweep section of {RESULTS.name}")
     ap.add_argument("--sweep-out", default=str(ROOT / "out" / "sweep_paper_single"),
                     metavar="DIR")
+    ap.add_argument("--sweep-scale", action="store_true",
+                    help="also run bench.sweep_scale (runs/s: 1 and 2 local workers, an "
+                         "external scheduler; minutes)")
+    ap.add_argument("--sweep-scale-only", action="store_true",
+                    help=f"only run bench.sweep_scale and replace its section of {RESULTS.name}")
     ap.add_argument("--no-write", action="store_true", help=f"do not write {RESULTS.name}")
     ap.add_argument("--child", default=None, help=argparse.SUPPRESS)
     ap.add_argument("--json-out", default=None, help=argparse.SUPPRESS)
@@ -407,14 +463,18 @@ def main(argv=None) -> int:
         Path(args.json_out).write_text(json.dumps(res))
         return 0
 
-    if args.sweep_only:
-        sweep_md = run_sweep_bench(Path(args.sweep_out).resolve())
-        print(sweep_md)
+    if args.sweep_only or args.sweep_scale_only:
+        old = RESULTS.read_text() if RESULTS.exists() else "# Benchmark results\n"
+        for flag, title, make in (
+                (args.sweep_only, SWEEP_SECTION,
+                 lambda: run_sweep_bench(Path(args.sweep_out).resolve())),
+                (args.sweep_scale_only, SCALE_SECTION, lambda: run_scale_bench(args.quick))):
+            if flag:
+                md = make()
+                print(md)
+                old = _replace_section(old, title, md)
         if not args.no_write:
-            old = RESULTS.read_text() if RESULTS.exists() else "# Benchmark results\n"
-            k = old.find("\n" + SWEEP_SECTION)
-            head = old if k < 0 else old[:k + 1]
-            RESULTS.write_text(head.rstrip() + "\n\n" + sweep_md.rstrip() + "\n")
+            RESULTS.write_text(old)
             print(f"\nwrote {RESULTS}", file=sys.stderr)
         return 0
 
@@ -438,10 +498,17 @@ def main(argv=None) -> int:
         sweep_md = run_sweep_bench(Path(args.sweep_out).resolve())
         print()
         print(sweep_md)
+    scale_md = None
+    if args.sweep_scale:
+        scale_md = run_scale_bench(args.quick)
+        print()
+        print(scale_md)
     if args.no_write:
         return 0
     if sweep_md is None:
         sweep_md = _kept_sweep_section()
+    if scale_md is None:
+        scale_md = _kept_section(SCALE_SECTION)
     cmd = "python -m bench.run_all" + (" --quick" if args.quick else "")
     md = ["# Benchmark results", "",
           f"Written by `{cmd}` (`make bench`) on {datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC; "
@@ -456,6 +523,8 @@ def main(argv=None) -> int:
     md += ["", "## Details", "", details(results)]
     if sweep_md:
         md += ["", sweep_md.rstrip(), ""]
+    if scale_md:
+        md += ["", scale_md.rstrip(), ""]
     RESULTS.write_text("\n".join(md).rstrip() + "\n")
     print(f"\nwrote {RESULTS}", file=sys.stderr)
     return 0
