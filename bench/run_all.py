@@ -428,7 +428,10 @@ def run_scale_bench(quick: bool) -> str:
         f"examples/paper_single.toml --grid '{res['grid']}' --seeds {res['seeds']}` "
         f"({t_end}, dt = 0.001) in each configuration, one after the other, {wall:.0f} s in "
         f"all.  Runs/s = runs / Dask part (first submit to last result, including each "
-        f"fresh worker's one-time compile of the shipped C and derivation).", "",
+        f"fresh worker's one-time compile of the shipped C and derivation).  The machine "
+        f"may be shared: the median time per run (simulate + metrics, timed on the worker) "
+        f"should be the same in every configuration, and where it grows, other jobs were "
+        f"taking the cores and the ratios say more about them than about Dask.", "",
         sweep_scale.report(res), ""])
 
 

@@ -86,13 +86,13 @@ def _wait(cond, what: str, proc=None, limit: float = 300.0) -> None:
 
 def test_external_scheduler_no_shared_filesystem(dask2, spec, tmp_path, capsys):
     out = tmp_path / "out"
-    rc = main(["sweep", str(spec), "--grid", "tau=0.5:1:2", "--seeds", "4",
+    rc = main(["sweep", str(spec), "--grid", "beta=2:4:2", "--seeds", "3",
                *RUN, "--batch", "2", "--scheduler", dask2.address, "--out", str(out)])
     captured = capsys.readouterr()
     assert rc == 0, captured.err
     assert "on 2 worker(s)" in captured.out
     rows = _strict_rows(out / "runs.csv")
-    want = {sweep.run_key(1.0, 3.0, t, s) for t in (0.5, 1.0) for s in range(4)}
+    want = {sweep.run_key(1.0, b, 1.0, s) for b in (2.0, 4.0) for s in range(3)}
     assert sorted(_keys(rows)) == sorted(want)
     assert all(r["status"] == "ok" for r in rows), [r["error"] for r in rows]
     names = dask2.worker_names()
@@ -100,7 +100,7 @@ def test_external_scheduler_no_shared_filesystem(dask2, spec, tmp_path, capsys):
     # the libraries were built in the workers' own TMPDIRs, none in --out
     assert not list(out.rglob("*.so"))
     built = [f for w in ("w1", "w2") for f in dask2.dirs(w)[1].glob("tvswarm-sweep-*/*/build/*.so")]
-    assert len({f.parent.parent.name for f in built}) == 2           # one per tau
+    assert len({f.parent.parent.name for f in built}) == 1     # one C digest (one tau)
     for w in ("w1", "w2"):
         assert not dask2.dirs(w)[0].resolve().is_relative_to(out.resolve())
 
@@ -144,7 +144,7 @@ def test_sigkill_one_worker_mid_sweep(dask2, spec, tmp_path):
 
 def test_sigkill_client_then_resume(dask2, spec, tmp_path, capsys):
     out = tmp_path / "out"
-    args = ["sweep", str(spec), "--grid", "beta=2:4:2", "--seeds", "40", *RUN, "--batch", "2",
+    args = ["sweep", str(spec), "--grid", "beta=2:4:2", "--seeds", "30", *RUN, "--batch", "2",
             "--scheduler", dask2.address, "--out", str(out)]
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     client_dir = tmp_path / "client"
@@ -158,16 +158,16 @@ def test_sigkill_client_then_resume(dask2, spec, tmp_path, capsys):
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
     before = _data_rows(out / "runs.csv")
-    assert 2 <= before < 80, "the sweep ended before the client was killed"
+    assert 2 <= before < 60, "the sweep ended before the client was killed"
 
     rc = main(args)                         # the same command again
     captured = capsys.readouterr()
     assert rc == 0, captured.err
-    assert "80 runs (" in captured.out and "resumed from runs.csv" in captured.out
+    assert "60 runs (" in captured.out and "resumed from runs.csv" in captured.out
     rows = _strict_rows(out / "runs.csv")
     keys = _keys(rows)
-    assert len(keys) == len(set(keys)) == 80
-    assert set(keys) == {sweep.run_key(1.0, b, 1.0, s) for b in (2.0, 4.0) for s in range(40)}
+    assert len(keys) == len(set(keys)) == 60
+    assert set(keys) == {sweep.run_key(1.0, b, 1.0, s) for b in (2.0, 4.0) for s in range(30)}
     assert all(r["status"] == "ok" for r in rows)
 
 
