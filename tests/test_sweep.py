@@ -280,3 +280,20 @@ def test_worker_without_compiler_or_with_other_harness_raises_naming_it(tmp_path
         sweep.run_batch(TINY, SETTINGS, replace(b, sim_digest="0" * 64), 1.0, [(1.0, 2.0, 0)])
     with pytest.raises(sweep.WorkerSetupError, match="corrupted"):
         sweep.run_batch(TINY, SETTINGS, replace(b, files=b.files[:1]), 1.0, [(1.0, 2.0, 0)])
+
+
+def test_summary_required_beta_follows_the_dynamics():
+    """summary.csv's required_beta_sampled is the gain condition of the spec's own
+    theorem: max ‖φ_i‖₁ (single) but the gain ratio ‖(Π⊗I)Φ‖₂/√λ₂ (double), which once
+    held max ‖φ_i‖₁ for the double integrator too (issue 14, item 7)."""
+    from verify.sweep.grid import Axis
+    from verify.sweep.store import COLUMNS
+    row = {c: "" for c in COLUMNS}
+    row.update(alpha="10", beta="20", tau="", seed="0", status="ok", max_phi_l1_max="30.8",
+               gain_ratio_max="6.8", edges_lost="0")
+    axes = (Axis("beta", (20.0,)),)
+    points = [{"alpha": 10.0, "beta": 20.0, "tau": None}]
+    double = sweep.summarize([row], axes, points, "double")[0]
+    single = sweep.summarize([row], axes, points, "single")[0]
+    assert double["required_beta_sampled"] == 6.8 and single["required_beta_sampled"] == 30.8
+    assert double["max_phi_l1_max"] == 30.8

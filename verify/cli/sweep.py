@@ -28,7 +28,9 @@ def run(args) -> int:
     for tau, b in res.bounds.items():
         lab = "" if tau is None else f" (tau = {tau:g})"
         print(f"certified beta bound{lab}: {b['certified']}" +
-              (f"; weaker |phi|_inf bound {b['weaker']}" if b.get("weaker") is not None else ""))
+              (f"; weaker |phi|_inf bound {b['weaker']}" if b.get("weaker") is not None else "")
+              + (f" (with lambda2 of the {b['lambda2']}; tvswarm check uses the certified "
+                 f"lambda2 of the spec's own start)" if b.get("lambda2") else ""))
     print(f"runs: {res.csv}")
     print(f"summary: {res.out / 'summary.csv'}")
     for f in res.figures:

@@ -109,7 +109,11 @@ def _bounds(der, region_arg) -> dict:
     rep = gain_report(der, check_assumptions(der), region=region)
     out = {"condition": rep.condition, "region": rep.region,
            "certified": None if rep.certified is None else float(rep.certified.upper),
-           "weaker": None if rep.weaker is None else float(rep.weaker.upper)}
+           "weaker": None if rep.weaker is None else float(rep.weaker.upper),
+           # the seeds start from different graphs: the bound divides by the λ₂ every
+           # connected graph on N nodes has (the path graph), not one start's λ₂
+           "lambda2": None if der.problem.dynamics == "single" else
+           f"path graph (worst connected graph on N nodes) = {rep.lambda2_path:.6g}"}
     return out
 
 
@@ -214,7 +218,7 @@ def _run_locked(t0, spec, base, spec_text, axes, out, seeds, settings, scheduler
 
     wanted_keys = {run_key(p["alpha"], p["beta"], p["tau"], s) for p, s in wanted}
     rows = [r for r in read_runs(csv_path) if row_key(r) in wanted_keys]
-    summary = summarize(rows, axes, points)
+    summary = summarize(rows, axes, points, base.dynamics)
     _write_summary(out / "summary.csv", summary, axes)
     figures = plot_sweep(out, axes, summary, bounds, base) if plots else []
     failed = sum(1 for r in rows if r["status"] != "ok")

@@ -38,7 +38,7 @@ def _edges(vals: np.ndarray) -> np.ndarray:
 
 
 def _sampled_required(summary, dynamics) -> float:
-    key = "required_beta_sampled" if dynamics == "single" else "gain_ratio_max"
+    key = "required_beta_sampled"      # the gain condition of the spec's dynamics (summary)
     v = np.array([s[key] for s in summary], float)
     v = v[np.isfinite(v)]
     return float(v.max()) if v.size else math.nan
@@ -85,7 +85,8 @@ def plot_sweep(out: Path, axes: Sequence[Axis], summary: Sequence[dict], bounds:
             return handles, [c for c in cert if c is not None]
         b = bound_at(spec_tau)
         shown, off = [], 0
-        for key, style, label in (("certified", "r-", "certified beta bound"),
+        cert_label = "certified beta bound" + (" (path-graph λ₂)" if b.get("lambda2") else "")
+        for key, style, label in (("certified", "r-", cert_label),
                                   ("weaker", "r:", "certified |phi|_inf bound")):
             v = b.get(key)
             if v is None or not math.isfinite(v):

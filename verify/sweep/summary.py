@@ -16,7 +16,13 @@ from .grid import Axis
 from .store import NOT_SIMULATED, _float, _fmt, row_key, run_key
 
 
-def summarize(rows: Sequence[dict], axes: Sequence[Axis], points: Sequence[dict]) -> list[dict]:
+def summarize(rows: Sequence[dict], axes: Sequence[Axis], points: Sequence[dict],
+              dynamics: str = "single") -> list[dict]:
+    """One row per grid point.  ``required_beta_sampled`` is the β the theorem's gain
+    condition required along the runs (max over the seeds): max_i ‖φ_i‖₁ for the single
+    integrator (Theorem theoremswarm), the gain ratio ‖(Π⊗I)Φ‖₂/√λ₂ for the double
+    (Theorem theoremswarmdouble)."""
+    required_col = "max_phi_l1_max" if dynamics == "single" else "gain_ratio_max"
     groups: dict = {}
     for r in rows:
         groups.setdefault(row_key(r)[:3], []).append(r)
@@ -47,7 +53,8 @@ def summarize(rows: Sequence[dict], axes: Sequence[Axis], points: Sequence[dict]
              "min_distance_min": stat(np.min, "min_distance"),
              "switch_rate_median": stat(np.median, "sign_switch_rate_mean"),
              "velocity_error_tail_median": stat(np.median, "velocity_error_tail_max"),
-             "required_beta_sampled": stat(np.max, "max_phi_l1_max"),
+             "required_beta_sampled": stat(np.max, required_col),
+             "max_phi_l1_max": stat(np.max, "max_phi_l1_max"),
              "gain_ratio_max": stat(np.max, "gain_ratio_max"),
              "run_seconds_median": stat(np.median, "run_seconds")}
         out.append(s)
