@@ -124,11 +124,33 @@ def test_boundary_layer_names_the_open_step():
     assert {"T1.W.ub", "T1.Wdot.neg"} & set(conn.weakest)
 
 
-def test_adaptive_augmented_function():
-    by_id, concl, _ = _check(["adaptive"])
-    for cid in ("T1.A.Vdot", "T1.A.neg", "T1.A.bounded"):
-        assert by_id[cid].verdict == "proved", (cid, by_id[cid].evidence)
-    assert "T1.Wdot.neg" not in by_id
-    assert by_id["T1.sum"].verdict == "refuted"           # sgn of the sum: still open
+def test_adaptive_per_edge_gains_keep_the_sum_and_refute_the_augmented_bound():
+    """pairwise + adaptive: β_ij = β_ji per edge keeps Σ_iΣ_j β_ij sgn(∂V_ij/∂x_i) = 0
+    (T1.sum proved, centre tracks x*); W + Σ_{i<j}(β_ij − β*)²/(2γ) does not decrease
+    (the cross terms, as at fixed β): T1.A.neg refuted with a re-checkable counterexample."""
+    by_id, concl, der = _check(["pairwise", "adaptive"])
+    assert by_id["T1.sum"].verdict == "proved"
+    assert by_id["T1.W1dot.loop"].verdict == "proved"
+    assert concl["centre tracks x*"].status.level == "holds"
+    assert by_id["T1.A.bounded"].verdict == "proved"
+    for cid in ("T1.A.Vdot", "T1.A.neg"):
+        c = by_id[cid]
+        assert c.verdict == "refuted", (cid, c.evidence)
+        names = {k for k, _ in c.counterexample.values}
+        assert {"b1_2", "b1_3", "b2_3", "beta_star"} <= names      # one gain per edge
+        assert _cx_holds(c, der)
+    assert not any(i in by_id for i in ("T1.Wdot.bound", "T1.Wdot.neg", "T1.A.open"))
     conn = concl["connectivity maintained"].status
-    assert conn.level == "not established" and conn.weakest == ("T1.H.gain",)
+    assert conn.level == "not established" and "T1.A.neg" in conn.weakest
+
+
+def test_adaptive_on_the_printed_single_law_is_refused():
+    with pytest.raises(ValueError, match="per-edge sign terms"):
+        _check(["adaptive"])
+
+
+def test_extension_adaptive_names_the_open_step():
+    by_id, concl, _ = _check(["extension", "adaptive"])
+    law = by_id["T2.law"]
+    assert law.verdict == "not established" and "β_ij = β_ji" in law.evidence
+    assert "T2.law" in concl["connectivity maintained"].status.weakest

@@ -8,8 +8,9 @@
   rondVijrelation);
 * sm = sgn, or the boundary layer sat(a/ε) = (|a/ε + 1| − |a/ε − 1|)/2 (written with
   Abs so SymPy sees that it is odd) or tanh(a/ε) (``boundary-sat`` / ``boundary-tanh``);
-* β_i = β, or the agent's adaptive gain b_i (``adaptive``: β̇_i = γ‖·‖₁ of its sign
-  arguments);
+* the gain β, or with ``adaptive`` (pairwise only: it needs per-edge sign terms) a gain
+  per edge β_ij = β_ji (symbol ``b{i}_{j}``, :func:`.symbols.edge_beta`) inside the sum:
+  σ_i = Σ_j β_ij sm(∂V_ij/∂x_i), β̇_ij = γ‖∂V_ij/∂x_i‖₁ (symmetric in i, j);
 * W_i = I, or A_i⁻¹ with A_i the constant Hessian (``weighted``).
 
 The law's options are the builders' variant keys (``placement``, ``smooth``, ``eps``,
@@ -25,15 +26,8 @@ from .checks import Built, NotApplicable, builder
 from .matrices import dot, norm1, norm2sq
 from .model import _cached
 from .points import evaluate, random_point
-from .symbols import ALPHA, BETA, SIGMA
+from .symbols import ALPHA, BETA, BETA_STAR, GAMMA, SIGMA, edge_beta
 
-#: the adaptive gains β_i(t) as symbols (values in a counterexample: b1, b2, ...)
-def beta_sym(i: int) -> sp.Symbol:
-    return sp.Symbol(f"b{i + 1}", positive=True)
-
-
-BETA_STAR = sp.Symbol("beta_star", positive=True)
-GAMMA = sp.Symbol("gamma", positive=True)
 KEYS = ("placement", "smooth", "eps", "adaptive", "weighted")
 
 
@@ -63,19 +57,24 @@ def _opts(v: dict) -> tuple:
     return tuple(v.get(k) for k in KEYS)
 
 
-def sign_terms(model, i, placement="paper", smooth="sgn", eps=0, **_):
-    """σ_i: sm of the sum (paper) or the sum of sm (pairwise)."""
+def _need_edges(placement, adaptive):
+    if adaptive and placement != "pairwise":
+        raise NotApplicable("'adaptive' adapts one gain per edge and needs per-edge sign terms "
+                            "(pairwise); the sign of the sum is one term per agent")
+
+
+def sign_terms(model, i, placement="paper", smooth="sgn", eps=0, adaptive=False, **_):
+    """σ_i: sm of the sum (paper) or the sum of sm (pairwise; adaptive: Σ_j β_ij sm(·))."""
+    _need_edges(placement, adaptive)
     if placement == "pairwise":
-        return sum((sm_vec(model.gradV(i, j, i), smooth, eps) for j in range(model.N) if j != i),
-                   sp.zeros(model.m, 1))
+        return sum(((edge_beta(i, j) if adaptive else 1) * sm_vec(model.gradV(i, j, i), smooth, eps)
+                    for j in range(model.N) if j != i), sp.zeros(model.m, 1))
     return sm_vec(model.s(i), smooth, eps)
 
 
-def rate(model, i, placement="paper", **_):
-    """β̇_i/γ of law ``adaptive``: ‖s_i‖₁ (paper) or Σ_j‖∂V_ij/∂x_i‖₁ (pairwise)."""
-    if placement == "pairwise":
-        return sum((norm1(model.gradV(i, j, i)) for j in range(model.N) if j != i), sp.S.Zero)
-    return norm1(model.s(i))
+def edge_rate(model, i, j):
+    """β̇_ij/γ of law ``adaptive`` (pairwise): ‖∂V_ij/∂x_i‖₁ = ‖∂V_ji/∂x_j‖₁."""
+    return norm1(model.gradV(i, j, i))
 
 
 def weight_inv(model, i, weighted=False, **_):
@@ -88,7 +87,7 @@ def weight_inv(model, i, weighted=False, **_):
 
 
 def swarm_term(model, i, **v):
-    b = beta_sym(i) if v.get("adaptive") else model.beta
+    b = 1 if v.get("adaptive") else model.beta       # adaptive: β_ij inside σ_i
     return sp.ImmutableMatrix(weight_inv(model, i, **v) *
                               (-model.alpha * model.s(i) - b * sign_terms(model, i, **v)))
 
@@ -105,12 +104,15 @@ def _need_single(model):
 
 
 def _adaptive_fix(model, v):
-    """Values for the adaptive gains b_i (distinct, so per-agent gains show)."""
+    """Values for the adaptive gains β_ij (distinct per edge, symmetric by construction:
+    one symbol per edge) and β* (a point's own values are kept)."""
     def fix(p):
         if v.get("adaptive"):
-            base = p.sym.get(BETA, model.beta)
+            base = sp.nsimplify(p.sym.get(BETA, model.beta))
+            p.sym.setdefault(BETA_STAR, base)
             for i in range(model.N):
-                p.sym.setdefault(beta_sym(i), sp.nsimplify(base) + sp.Rational(i, 2))
+                for j in range(i + 1, model.N):
+                    p.sym.setdefault(edge_beta(i, j), base + sp.Rational(i + 2 * j, 4))
         return p
     return fix
 
@@ -126,7 +128,7 @@ def b_law_sum(model, **v):
     return Built(sp.ImmutableMatrix(lhs), sp.ImmutableMatrix(rhs), fix=_adaptive_fix(model, v),
                  note="lhs − rhs = Σ_i(−αs_i − β_iσ_i): Σ_i s_i = 0 (rondVijrelation); "
                       "Σ_i β_iσ_i = 0 when σ_i is a sum of odd functions of ∂V_ij/∂x_i = "
-                      "−∂V_ji/∂x_j and β_i = β is shared")
+                      "−∂V_ji/∂x_j with a shared gain (β, or β_ij = β_ji per edge)")
 
 
 def sum_grad(model):
@@ -204,6 +206,11 @@ def _line_proposal(model, v, alpha0=True):
                 p.gvals[(i, kk, 0)] = -sig * p.sym[model.x[i][kk]]
                 p.gvals[(i, kk, 1)] = -sig * k * sp.sign(sp.N(s_val[kk], 30))
         p.sym[BETA] = k * model.m
+        if v.get("adaptive"):          # every β_ij at β*: W_a's extra terms vanish
+            p.sym[BETA_STAR] = k * model.m
+            for i in range(model.N):
+                for j in range(i + 1, model.N):
+                    p.sym[edge_beta(i, j)] = k * model.m
         return p
     return prop
 
@@ -282,52 +289,52 @@ def b_law_Wdot_bound_layer(model, **v):
 
 
 # ---------------------------------------------------------------------------
-# adaptive: the augmented function W_a = W + Σ(β_i − β*)²/(2γ)
+# adaptive (pairwise, a gain per edge): W_a = W + Σ_{i<j}(β_ij − β*)²/(2γ)
 # ---------------------------------------------------------------------------
+
+def adaptive_Wa_dot(model, **v):
+    """d/dt[W + Σ_{i<j}(β_ij − β*)²/(2γ)] with β̇_ij = γ‖∂V_ij/∂x_i‖₁:
+    Ẇ + Σ_{i<j}(β_ij − β*)‖∂V_ij/∂x_i‖₁ (γ cancels)."""
+    _need_edges(v.get("placement"), True)
+    return true_Wdot(model, **v) + sum(
+        ((edge_beta(i, j) - BETA_STAR) * edge_rate(model, i, j)
+         for i in range(model.N) for j in range(i + 1, model.N)), sp.S.Zero)
+
 
 @builder("law.adaptive_Vdot")
 def b_adaptive_Vdot(model, **v):
-    """d/dt[W + Σ(β_i − β*)²/(2γ)] with β̇_i = γ‖s_i‖₁ (paper placement):
-    = Ẇ + Σ(β_i − β*)‖s_i‖₁ ≤ Σ‖s_i‖₁(‖φ_i‖₁ − β*)."""
+    """The printed bound with β* for W_a: Ẇ_a ≤ Σ‖s_i‖₁(‖φ_i‖₁ − β*).  The diagonal terms
+    −Σ_iΣ_j β_ij ∂V_ijᵀsgn(∂V_ij) = −2Σ_{i<j}β_ij‖∂V_ij‖₁ dominate the adaptation terms,
+    but the cross terms −β_ij ∂V_ikᵀsgn(∂V_ij), k ≠ j, of s_iᵀσ_i are not signed (as
+    at fixed β, law.Wdot_bound)."""
     _need_single(model)
-    if not v.get("adaptive") or v.get("placement") != "paper" or v.get("weighted") \
-            or v.get("smooth") != "sgn":
-        raise NotApplicable("the augmented function is encoded for adaptive + sgn of the sum")
-    N, m = model.N, model.m
-    lhs = true_Wdot(model, **v) + sum(((beta_sym(i) - BETA_STAR) / GAMMA) * GAMMA *
-                                      rate(model, i, **v) for i in range(N))
-    rhs = sum((norm1(model.s(i)) * (norm1(model.phi_single[i]) - BETA_STAR) for i in range(N)),
-              sp.S.Zero)
-    terms = []
-    for i in range(N):
-        s, phi = model.s(i), model.phi_single[i]
-        terms.append((model.alpha * norm2sq(s), "α ≥ 0"))
-        terms.append((beta_sym(i) * (dot(s, sp.ImmutableMatrix([sp.sign(e) for e in s]))
-                                     - norm1(s)), "yᵀsgn(y) = ‖y‖₁ termwise (= 0)"))
-        inf = sp.Max(*[sp.Abs(e) for e in phi]) if m > 1 else sp.Abs(phi[0])
-        terms.append((norm1(s) * inf - dot(s, phi), "Hölder sᵀφ ≤ ‖s‖₁‖φ‖_∞"))
-        if m > 1:
-            terms.append((norm1(s) * (norm1(phi) - inf), "‖φ‖_∞ ≤ ‖φ‖₁"))
-    return Built(lhs, rhs, "<=", certificate=tuple(terms), fix=_adaptive_fix(model, v))
+    if not v.get("adaptive"):
+        raise NotApplicable("the augmented function is for law 'adaptive'")
+    rhs = sum((norm1(model.s(i)) * (norm1(model.phi_single[i]) - BETA_STAR)
+               for i in range(model.N)), sp.S.Zero)
+    return Built(adaptive_Wa_dot(model, **v), rhs, "<=", fix=_adaptive_fix(model, v),
+                 proposals=(_line_proposal(model, v),))
 
 
 @builder("law.adaptive_negative")
 def b_adaptive_negative(model, **v):
-    """β* ≥ ‖φ_i‖₁ ∀i ⇒ Ẇ_a ≤ Σ‖s_i‖₁(‖φ_i‖₁ − β*) ≤ 0."""
+    """β* ≥ ‖φ_i‖₁ ∀i and α ≥ 0 ⇒ Ẇ_a ≤ 0 along the law's closed loop (the step the
+    augmented argument needs; checked directly, not through the bound)."""
     _need_single(model)
-    N = model.N
-    lhs = sum((norm1(model.s(i)) * (norm1(model.phi_single[i]) - BETA_STAR) for i in range(N)),
-              sp.S.Zero)
-    terms = tuple((norm1(model.s(i)) * (BETA_STAR - norm1(model.phi_single[i])),
-                   "hypothesis β* ≥ ‖φ_i‖₁, ‖s_i‖₁ ≥ 0") for i in range(N))
-    return Built(lhs, sp.S.Zero, "<=", certificate=terms)
+    if not v.get("adaptive"):
+        raise NotApplicable("the augmented function is for law 'adaptive'")
+    hyps = tuple(BETA_STAR - norm1(model.phi_single[i]) for i in range(model.N)) + (model.alpha,)
+    return Built(adaptive_Wa_dot(model, **v), sp.S.Zero, "<=", hyps=hyps,
+                 fix=_adaptive_fix(model, v), proposals=(_line_proposal(model, v),))
 
 
 @builder("law.adaptive_bounded")
 def b_adaptive_bounded(model, **v):
-    """W_a − W = Σ(β_i − β*)²/(2γ) ≥ 0: with W ≥ 0 and Ẇ_a ≤ 0, W ≤ W_a(0) (so V_ij ∈ L∞
-    as in Theorem theoremswarm) and (β_i − β*)² ≤ 2γW_a(0) (every β_i bounded)."""
-    extra = sum(((beta_sym(i) - BETA_STAR) ** 2 / (2 * GAMMA) for i in range(model.N)), sp.S.Zero)
-    terms = tuple(((beta_sym(i) - BETA_STAR) ** 2 / (2 * GAMMA), "square / (2γ), γ > 0")
-                  for i in range(model.N))
+    """W_a − W = Σ_{i<j}(β_ij − β*)²/(2γ) ≥ 0: with W ≥ 0 and Ẇ_a ≤ 0, W ≤ W_a(0) (so
+    V_ij ∈ L∞ as in Theorem theoremswarm) and (β_ij − β*)² ≤ 2γW_a(0) (every β_ij
+    bounded)."""
+    pairs = [(i, j) for i in range(model.N) for j in range(i + 1, model.N)]
+    extra = sum(((edge_beta(i, j) - BETA_STAR) ** 2 / (2 * GAMMA) for i, j in pairs), sp.S.Zero)
+    terms = tuple(((edge_beta(i, j) - BETA_STAR) ** 2 / (2 * GAMMA), "square / (2γ), γ > 0")
+                  for i, j in pairs)
     return Built(sp.S.Zero, extra, "<=", certificate=terms)

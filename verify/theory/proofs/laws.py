@@ -14,8 +14,11 @@ The steps that use the closed loop are re-derived with the law's u_i
   as1, the premise and Definition defswarm); a generic counterexample refutes the step.
 * boundary layer (paper placement): ``T1.Wdot.bound.eps`` (Ẇ ≤ Σ‖s_i‖₁(‖φ_i‖₁ − β) +
   βNmκε), ``L.smooth`` (y·sm(y/ε) ≥ |y| − κε) and the open step ``T1.W.ub``.
-* adaptive (paper placement, sgn): the augmented function W_a = W + Σ(β_i − β*)²/(2γ):
-  ``T1.A.Vdot``, ``T1.A.neg``, ``T1.A.bounded`` in place of ``T1.Wdot.bound/neg``.
+* adaptive (pairwise: a gain per edge β_ij = β_ji, β̇_ij = γ‖∂V_ij/∂x_i‖₁): ``T1.sum``
+  with the per-edge gains (β_ij sm(a_ij) + β_ji sm(a_ji) = 0, Eq. rondVijrelation), and
+  the augmented function W_a = W + Σ_{i<j}(β_ij − β*)²/(2γ): ``T1.A.Vdot`` (the printed
+  bound with β*), ``T1.A.neg`` (β* ≥ ‖φ_i‖₁ ⇒ Ẇ_a ≤ 0) and ``T1.A.bounded`` in place of
+  ``T1.Wdot.bound/neg``.
 * weighted: ``TW.H.hessian`` (constant SPD A_i), ``TW.sum`` (ΣA_iẋ_i = ΣA_iφ_i),
   ``TW.W1dot`` and ``TW.xvbound`` (the weighted centre (ΣA_i)⁻¹ΣA_ix_i tracks x*) in place
   of the steps that need H_i = H_j.
@@ -71,10 +74,13 @@ def _double_open(ctx, law, out):
     if law.smoothing:
         changed += ["T2.cl.beta", "T2.dw.total", "T2.gain"]
         why.append(f"sgn replaced by {law.smoothing}(·/ε), ε = {law.epsilon:g}")
-    if law.adaptive:
+    if law.adaptive and law.gamma:
         changed += ["T2.cl.beta", "T2.dw.total", "T2.gain"]
-        why.append(f"per-agent adaptive β_i (γ = {law.gamma:g}): the β_i Σ_j sgn(v_i − v_j) "
-                   "terms are not antisymmetric, so e_Vᵀ(...) does not pair into β|v_i − v_j|")
+        why.append(f"adaptive per-edge gains β_ij = β_ji (γ = {law.gamma:g}, β̇_ij = "
+                   "γ‖v_i − v_j‖₁): the sign terms stay antisymmetric, so by hand Σ_iΣ_j "
+                   "β_ij v_iᵀsgn(v_i − v_j) = Σ_{i<j}β_ij‖v_i − v_j‖₁ and W + Σ_{i<j}(β_ij − "
+                   "β*)²/(2γ) has the fixed-β* derivative, but the checker does not encode "
+                   "these steps")
     if law.weighted:
         changed += ["T2.cl.all", "T2.sumvdot", "T2.gain"]
         why.append("A_i⁻¹-weighted swarm terms")
@@ -124,21 +130,22 @@ def _single(ctx, law, hypotheses) -> list:
         tag + "Along Eq. (single) with the law: Ẇ = −αΣs_iᵀW_is_i − Σβ_is_iᵀW_iσ_i + Σs_iᵀφ_i "
               "(σ_i the law's sign terms, W_i = I or A_i⁻¹)",
         ("law",), "law.Wdot_closed_loop", v, downstream=("T1.Wdot.bound",))]
-    aug = v["adaptive"] and v["placement"] == "paper" and v["smooth"] == "sgn" and not weighted
-    if aug:
-        rep["T1.Wdot.bound"] = [claim(
-            ctx, "T1.A.Vdot", T1, "adaptive: Wa dot bound",
-            tag + "W_a = W + Σ(β_i − β*)²/(2γ) with β̇_i = γ‖s_i‖₁: Ẇ_a = Ẇ + Σ(β_i − β*)‖s_i‖₁ ≤ "
-                  "Σᵢ‖s_i‖₁(‖φ_i‖₁ − β*) (β* a constant, unknown to the agents)",
-            ("alpha>=0",), "law.adaptive_Vdot", v, downstream=("T1.A.neg",))]
+    if v["adaptive"]:
+        wa = "W_a = W + Σ_{i<j}(β_ij − β*)²/(2γ) (β̇_ij = γ‖∂V_ij/∂x_i‖₁, β_ij = β_ji)"
+        rep["T1.Wdot.bound"] = [_both(
+            ctx, "T1.A.Vdot", "adaptive: Wa dot bound",
+            tag + wa + ": Ẇ_a = Ẇ + Σ_{i<j}(β_ij − β*)‖∂V_ij/∂x_i‖₁ ≤ Σᵢ‖s_i‖₁(‖φ_i‖₁ − β*) "
+                  "(β* a constant, unknown to the agents)",
+            ("alpha>=0",), "law.adaptive_Vdot", v, ("T1.A.neg",))]
         rep["T1.Wdot.neg"] = [
-            claim(ctx, "T1.A.neg", T1, "adaptive: Wa dot <= 0",
-                  tag + "If some β* ≥ ‖φ_i‖₁ for all i along the trajectories, Ẇ_a ≤ 0",
-                  ("gain: β* exists",), "law.adaptive_negative", v,
-                  downstream=("T1.A.bounded",)),
-            claim(ctx, "T1.A.bounded", T1, "adaptive: W, beta_i bounded",
-                  tag + "W_a − W = Σ(β_i − β*)²/(2γ) ≥ 0, so W ≤ W_a(0) − Nc/2-style bounds hold "
-                        "(V_ij ∈ L∞) and every β_i stays bounded",
+            _both(ctx, "T1.A.neg", "adaptive: Wa dot <= 0",
+                  tag + "If some β* ≥ ‖φ_i‖₁ for all i along the trajectories, Ẇ_a ≤ 0 "
+                        "(" + wa + ")",
+                  ("gain: β* exists", "alpha>=0"), "law.adaptive_negative", v,
+                  ("T1.A.bounded",), reading="non-strict: Ẇ_a ≤ 0, what the proof uses next"),
+            claim(ctx, "T1.A.bounded", T1, "adaptive: W, beta_ij bounded",
+                  tag + "W_a − W = Σ_{i<j}(β_ij − β*)²/(2γ) ≥ 0, so with Ẇ_a ≤ 0: W ≤ W_a(0) "
+                        "(V_ij ∈ L∞) and every β_ij stays bounded",
                   ("gamma>0",), "law.adaptive_bounded", v, downstream=("T1.W.Linf",))]
     else:
         rep["T1.Wdot.bound"] = [_both(
@@ -153,13 +160,6 @@ def _single(ctx, law, hypotheses) -> list:
         if v["smooth"] != "sgn" and v["placement"] == "paper" and not weighted \
                 and not v["adaptive"]:
             rep["T1.Wdot.bound"] += _layer(ctx, law, v, tag)
-        if v["adaptive"]:
-            rep["T1.Wdot.neg"].append(Claim(
-                T1, "adaptive: augmented function", tag + "An augmented function W + Σ(β_i − "
-                "β*)²/(2γ) with Ẇ_a ≤ 0 for this law", (), NOT_ESTABLISHED,
-                "not established: the augmented argument is encoded for adaptive with the sgn of "
-                "the sum only; with pairwise / boundary-layer / weighted sign terms the β_i terms "
-                "are not of the form β_i‖·‖₁ (open)", None, ("T1.W.Linf",), id="T1.A.open"))
     if weighted:
         rep["T1.sum"] = [_hessian_claim(ctx),
                          claim(ctx, "TW.sum", T1, "weighted sum of closed loop",
@@ -180,7 +180,8 @@ def _single(ctx, law, hypotheses) -> list:
         rep["T1.sum"] = [claim(
             ctx, "T1.sum", T1, "sum of closed loop",
             tag + "Summing Eq. (single) with the law over i: Σⱼẋ_j = Σⱼφ_j, i.e. "
-                  "Σᵢ(−αs_i − β_iσ_i) = 0", ("rondVijrelation",), "law.sum_closed_loop", v,
+                  "Σᵢ(−αs_i − σ_i) = 0 (σ_i the law's β-weighted sign terms; adaptive: "
+                  "Σ_j β_ij sm(∂V_ij/∂x_i) with β_ij = β_ji)", ("rondVijrelation",), "law.sum_closed_loop", v,
             downstream=("T1.W1dot.loop", "T1.W1.conv", "T1.xvbound", "R1.xstar"))]
         rep["T1.W1dot.loop"] = [claim(
             ctx, "T1.W1dot.loop", T1, "W1dot",

@@ -26,7 +26,10 @@ from .symbols import (
     as_expr,
     base_and_order,
     BETA,
+    BETA_STAR,
     CONST,
+    edge_beta,
+    GAMMA,
     RVAR,
     SIGMA,
     T,
@@ -63,6 +66,10 @@ class Point:
             by_name[str(s)] = s
         for i in range(model.N):
             by_name[f"sigma{i + 1}"] = sp.Symbol(f"sigma{i + 1}", positive=True)
+            for j in range(i + 1, model.N):
+                by_name[str(edge_beta(i, j))] = edge_beta(i, j)
+        for s in (BETA_STAR, GAMMA):
+            by_name[str(s)] = s
         p = Point()
         gnames = {}
         for i in range(model.N):

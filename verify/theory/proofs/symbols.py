@@ -25,6 +25,18 @@ TAU = sp.Symbol("tau", positive=True)
 CONST = sp.Symbol("c", nonnegative=True)   # V_ii = c (Definition defswarm item 3)
 A_COEF = sp.Symbol("a", real=True, nonzero=True)   # Remark Remarksingle2: (a x + g(t))^(2n)
 
+#: law ``adaptive`` (issue 12): the constant gain β* of the augmented function and the rate γ
+BETA_STAR = sp.Symbol("beta_star", positive=True)
+GAMMA = sp.Symbol("gamma", positive=True)
+
+
+def edge_beta(i: int, j: int) -> sp.Symbol:
+    """The adaptive gain β_ij = β_ji of edge {i, j} (0-based agents; named ``b{i}_{j}``
+    with 1-based i < j, so both ends use the same symbol)."""
+    a, b = sorted((i, j))
+    return sp.Symbol(f"b{a + 1}_{b + 1}", positive=True)
+
+
 DEFAULT_R = sp.Integer(5)
 DEFAULT_D = sp.Rational(1, 2)
 RVAR = sp.Symbol("r", positive=True)
