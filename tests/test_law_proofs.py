@@ -154,3 +154,16 @@ def test_extension_adaptive_names_the_open_step():
     law = by_id["T2.law"]
     assert law.verdict == "not established" and "β_ij = β_ji" in law.evidence
     assert "T2.law" in concl["connectivity maintained"].status.weakest
+
+
+def test_extension_gain_condition_gets_its_verdict_from_the_run():
+    """T2.H.gain for law extension: β ≥ ‖(Π⊗I)Φ‖₂/√λ₂ with the double-integrator φ_i at
+    the internal velocity, sampled along one C run (gain_ratio_max), not "not established"."""
+    from verify.theory.check_report import run_check
+    law = '[law]\nblocks = ["extension"]'
+    p = parse_spec(SPEC.format(name="ext_gain", cost=EQUAL, law=law))
+    rep = run_check(p, certify=False)
+    c = {c.id: c for c in rep.claims}["T2.H.gain"]
+    assert c.verdict == "numerical", c.evidence
+    assert "recorded samples" in c.evidence and "law extension" in c.claim
+    assert rep.gains.dynamics == "double" and 0 < rep.gains.sampled < p.gains.beta

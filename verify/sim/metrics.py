@@ -13,7 +13,8 @@ horizon that was actually simulated.
 * ``lambda2``            λ₂ of the neighbour graph's Laplacian
 * ``max_phi_l1``         per agent, max over time of ‖φ_i‖₁ (Theorem theoremswarm: β ≥ ‖φ_i‖₁),
   also ``max_phi_linf`` (the weaker condition the proof's inequality needs)
-* ``gain_ratio``         double: ‖(Π⊗I)Φ‖₂ / √λ₂ over time (Theorem theoremswarmdouble)
+* ``gain_ratio``         double and law ``extension``: ‖(Π⊗I)Φ‖₂ / √λ₂ over time (Theorem
+  theoremswarmdouble; extension: Φ of the double-integrator φ_i at the internal velocity)
 * ``W``, ``W1``           the Lyapunov functions of the proofs
 * ``sign_switch_rate``   sign switches of the sgn arguments per unit time (chattering);
   ``sign_switches_per_second`` the run's total over the simulated time
@@ -133,14 +134,22 @@ def compute_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory) -
         mean_v = traj.v.mean(axis=1)
         verr = np.linalg.norm(mean_v - opt.v, axis=1)
         spread = np.linalg.norm(traj.v - opt.v[:, None, :], axis=2).max(axis=1)
+        pi_phi = traj.pi_phi_norm
+        if p.dynamics == "single":
+            # law extension: ‖(Π⊗I_m)Φ‖₂ of the double-integrator φ_i at the internal
+            # velocity (phi_along), the quantity of Theorem theoremswarmdouble's gain
+            # condition for the closed loop (x, z)
+            with np.errstate(invalid="ignore"):
+                pi_phi = np.linalg.norm((phi - phi.mean(axis=1, keepdims=True))
+                                        .reshape(len(t), -1), axis=1)
         with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = traj.pi_phi_norm / np.sqrt(lam2)
+            ratio = pi_phi / np.sqrt(lam2)
         vals.update({
             "velocity_error": verr,
             "velocity_spread": spread,
             "velocity_error_tail_max": float(np.nanmax(spread[tail])) if tail.any() else math.nan,
             "velocity_center_error_tail_max": float(np.nanmax(verr[tail])) if tail.any() else math.nan,
-            "pi_phi_norm": traj.pi_phi_norm,
+            "pi_phi_norm": pi_phi,
             "gain_ratio": ratio,
             "gain_ratio_max": float(np.nanmax(ratio)),
         })

@@ -216,19 +216,19 @@ def law_gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict 
     """:func:`gain_claim` for the spec's law (issue 12, "Proofs per law"):
 
     * printed law and laws that keep the printed gain condition: :func:`gain_claim`;
-    * ``extension`` (Theorem theoremswarmdouble on the internal velocity): the gain report
-      computes the single-integrator condition, not β ≥ ‖(Π⊗I_m)Φ‖₂/√λ₂(L) with the
-      double-integrator φ_i, so the hypothesis is "not established";
+    * ``extension`` (Theorem theoremswarmdouble on the internal velocity): β ≥
+      ‖(Π⊗I_m)Φ‖₂/√λ₂(L) with Φ the double-integrator φ_i at z_i, sampled along the run
+      (``gain_ratio_max``, :func:`verify.sim.metrics.compute_metrics`) and judged by
+      :func:`gain_claim` (refuted / numerical / not established);
     * ``adaptive``: the argument needs only some constant β* ≥ ‖φ_i‖₁ along the
       trajectories (β_i(t) adapts): numerical when every recorded sample of the run has a
       finite required β (β* = its maximum), never refuted by the spec's β."""
     from verify.theory.proofs.claims import MIN_SAMPLES, NOT_ESTABLISHED, NUMERICAL
     law = problem.law
     if law.placement == "extension" and c.id == "T2.H.gain":
-        return replace(c, verdict=NOT_ESTABLISHED, scope="", evidence=(
-            "not established: law 'extension' needs β ≥ ‖(Π⊗I_m)Φ‖₂/√λ₂(L) with the "
-            "double-integrator φ_i of the internal velocity; the gain report computes the "
-            "single-integrator condition only"))
+        c = replace(c, claim=c.claim + " (law extension: Φ of the double-integrator φ_i at the "
+                                       "internal velocity z_i)")
+        return gain_claim(c, problem, gains, metrics)
     if law.adaptive and (law.gamma or 0) > 0 and c.id == "T1.H.gain":
         sampled = None if gains is None else gains.sampled
         n = 0 if metrics is None or "t" not in metrics else len(metrics["t"])

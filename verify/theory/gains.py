@@ -278,7 +278,9 @@ def gain_report(der: Derivation, assumptions: AssumptionReport | None, *,
     notes: list[str] = []
     sampled = sampled_weaker = None
     if metrics is not None:
-        if p.dynamics == "single" and "max_phi_l1" not in metrics:
+        if p.kernel_dynamics == "double" and "gain_ratio_max" in metrics:
+            sampled = metrics["gain_ratio_max"]     # double, and law extension
+        elif p.dynamics == "single" and "max_phi_l1" not in metrics:
             notes.append("the run recorded no ‖φ_i‖₁ samples (law with another kernel)")
         elif p.dynamics == "single":
             sampled = max(metrics["max_phi_l1"])
@@ -286,6 +288,15 @@ def gain_report(der: Derivation, assumptions: AssumptionReport | None, *,
         else:
             sampled = metrics["gain_ratio_max"]
     lam0, lam_path = lambda2_bounds(x0, p.swarm.R, p.N)
+    if p.dynamics == "single" and p.kernel_dynamics == "double":
+        # law extension: Theorem theoremswarmdouble on the closed loop (x, z)
+        notes.append("law extension: the condition of Theorem theoremswarmdouble with the "
+                     "double-integrator phi_i at the internal velocity; sampled along the run "
+                     "only (no interval certificate for this law)")
+        return GainReport("double", p.gains.beta, "beta >= |(Pi x I_m) Phi|_2 / sqrt(lambda_2(L))"
+                          " (Theorem theoremswarmdouble, law extension)",
+                          region.describe(p.N, p.swarm.R), None, None, sampled, None, lam0,
+                          lam_path, None, tuple(notes))
     if p.dynamics == "single":
         cond = "beta >= |phi_i|_1 for all i, t (Theorem theoremswarm)"
         cert = weak = None
