@@ -1,0 +1,111 @@
+"""`tvswarm compare` (issue 12): exit codes, the files written, compare.json's schema, bad
+input (exit 2 naming the key) and --force.  Lean: N = 3, m = 1, t_end = 0.5."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from verify.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+DOUBLE = str(ROOT / "examples/paper_double.toml")
+
+SPEC = """
+name = "cmp_small"
+dynamics = "single"
+agents = 3
+state = ["rx"]
+cost = "(rx - i*sin(0.2*t))**2"
+
+[gains]
+alpha = 2.0
+beta = 5.0
+tau = 1.0
+
+[swarm]
+radius = 5.0
+spacing = 0.5
+potential = "barrier"
+
+[simulation]
+t_end = 0.5
+dt = 1.0e-3
+seed = 0
+initial_box = 1.0
+"""
+
+PROOF_KEYS = {"proved", "checked", "refuted", "numerical", "assumed", "not_applicable", "open",
+              "refuted_steps", "conclusions", "needs"}
+
+
+def run(capsys, *argv):
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture(scope="module")
+def spec(tmp_path_factory):
+    p = tmp_path_factory.mktemp("cmp") / "small.toml"
+    p.write_text(SPEC)
+    return p
+
+
+def test_compare_writes_json_md_and_figures_then_force(capsys, spec, tmp_path):
+    out = tmp_path / "cmp"
+    code, stdout, err = run(capsys, "compare", spec, "--laws", "paper,pairwise", "--out", out)
+    assert code == 0, err
+    for f in ("compare.json", "compare.md", "compare_center.png", "compare_distance.png"):
+        assert (out / f).is_file() and (out / f).stat().st_size > 0, f
+    doc = json.loads((out / "compare.json").read_text())
+    assert set(doc) == {"spec", "laws"} and doc["spec"] == "cmp_small"
+    assert list(doc["laws"]) == ["paper", "pairwise"]
+    for name, e in doc["laws"].items():
+        assert set(e) == {"status", "metrics", "proof"}, name
+        assert e["status"] == "ok"
+        assert {"center_error_tail_max", "min_distance", "edges_lost", "formation_error_tail_max",
+                "sign_switches_per_second", "beta_max"} <= set(e["metrics"])
+        assert set(e["proof"]) == PROOF_KEYS, name
+        assert all(isinstance(e["proof"][k], int) for k in ("proved", "refuted", "numerical"))
+    assert "T1.sum" in doc["laws"]["paper"]["proof"]["refuted_steps"]      # printed law
+    pw = doc["laws"]["pairwise"]["proof"]
+    assert "T1.sum" not in pw["refuted_steps"] and "T1.Wdot.bound" in pw["refuted_steps"]
+    assert pw["conclusions"]["centre tracks x*"] == "holds"
+    md = (out / "compare.md").read_text()
+    assert "compare_center.png" in md and "pairwise" in md
+    assert "compare.md" in stdout
+
+    # an existing output directory needs --force, and is left as it was without it
+    before = (out / "compare.json").read_text()
+    code, _, err = run(capsys, "compare", spec, "--laws", "pairwise", "--out", out)
+    assert code == 2 and "--force" in err and "Traceback" not in err
+    assert (out / "compare.json").read_text() == before
+    code, _, err = run(capsys, "compare", spec, "--laws", "pairwise", "--out", out, "--force",
+                       "--no-proof")
+    assert code == 0, err
+    doc = json.loads((out / "compare.json").read_text())
+    assert list(doc["laws"]) == ["pairwise"]                 # replaced, not merged
+    assert doc["laws"]["pairwise"]["proof"]["status"] == "not checked (--no-proof)"
+    # the old law's run is gone; only its build cache is kept (codegen.atomic)
+    left = {f.relative_to(out / "paper").parts[0] for f in (out / "paper").rglob("*")
+            if f.is_file()}
+    assert left <= {"build"}, left
+
+
+@pytest.mark.parametrize("laws, spec_path, fragment", [
+    ("paper,nope", None, "nope"),                   # unknown law block
+    ("pairwise", DOUBLE, "pairwise"),               # a law that does not fit the dynamics
+    ("extension", DOUBLE, "extension"),
+    ("", None, "--laws"),
+])
+def test_compare_bad_input_exit_2_names_the_key(capsys, spec, tmp_path, laws, spec_path,
+                                                fragment):
+    out = tmp_path / "bad"
+    code, _, err = run(capsys, "compare", spec_path or spec, "--laws", laws, "--out", out)
+    assert code == 2
+    assert "--laws" in err and fragment in err and "Traceback" not in err
+    assert err.count("\n") == 1
+    assert not out.exists() or not any(out.iterdir())
