@@ -43,9 +43,9 @@ def law_problem(problem: Problem, names: str) -> Problem:
     return parse_spec(dump_spec(replace(problem, law=law)))
 
 
-def proof_status(law: Law) -> dict:
+def proof_status(law: Law, why: str = "--no-proof") -> dict:
     """The proof entry when the per-law check is skipped (``--no-proof``)."""
-    return {"status": "not checked (--no-proof)", "needs": proof_needs(law)}
+    return {"status": f"not checked ({why})", "needs": proof_needs(law)}
 
 
 def proof_summary(report, law: Law) -> dict:
@@ -77,26 +77,32 @@ def law_proof(r: RunResult, log=print) -> dict:
 
 
 def compare_laws(problem: Problem, laws: list[str], out: Path, *, backend: str = "sympy",
-                 log=print, proofs: bool = True) -> dict:
+                 log=print, proofs: bool = True, runs: dict | None = None,
+                 proof_entries: dict | None = None, skipped: str = "--no-proof") -> dict:
     """Run ``problem`` under each law; write ``out/compare.json``, ``out/compare.md`` and
-    ``out/compare_*.png``; return the JSON object."""
+    ``out/compare_*.png``; return the JSON object.  ``runs`` / ``proof_entries`` (by law
+    name): runs and proof summaries already made (``tvswarm paper`` reuses its Example 1
+    run and check for the printed law); ``skipped`` names why proofs are not checked."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    runs, proof_entries = dict(runs or {}), dict(proof_entries or {})
     problems = {name: law_problem(problem, name) for name in laws}   # all errors first
     results: dict[str, RunResult] = {}
     for name, p in problems.items():
-        results[name] = run_spec(p, out / name.replace("+", "_"), backend=backend,
-                                 label=f"{problem.name}:{name}", log=log)
+        results[name] = runs.get(name) or run_spec(p, out / name.replace("+", "_"),
+                                                   backend=backend,
+                                                   label=f"{problem.name}:{name}", log=log)
     doc = {"spec": problem.name, "laws": {}}
     for name, r in results.items():
         m = r.metrics.to_dict()
+        proof = proof_entries.get(name) or (law_proof(r, log) if proofs
+                                            else proof_status(r.problem.law, skipped))
         doc["laws"][name] = {"status": r.trajectory.status,
-                             "metrics": {k: m[k] for k in KEYS if k in m},
-                             "proof": law_proof(r, log) if proofs
-                             else proof_status(r.problem.law)}
+                             "metrics": {k: m[k] for k in KEYS if k in m}, "proof": proof}
     (out / "compare.json").write_text(json.dumps(doc, indent=1))
     figs = _figures(results, out)
     (out / "compare.md").write_text(_markdown(problem, doc, figs))
+    doc["figures"] = figs
     return doc
 
 
@@ -128,15 +134,26 @@ def _figures(results: dict[str, RunResult], out: Path) -> dict[str, str]:
     return figs
 
 
+def compare_markdown(problem: Problem, doc: dict, *, level: int = 2, prefix: str = "",
+                     title: str | None = None) -> str:
+    """The comparison of :func:`compare_laws`'s ``doc`` as a section of another report."""
+    return _markdown(problem, doc, doc.get("figures", {}), level=level, prefix=prefix,
+                     title=title)
+
+
 def _fmt(v) -> str:
     if isinstance(v, float):
         return f"{v:.3g}"
     return "-" if v is None else str(v)
 
 
-def _markdown(problem: Problem, doc: dict, figs: dict[str, str]) -> str:
+def _markdown(problem: Problem, doc: dict, figs: dict[str, str], *, level: int = 1,
+              prefix: str = "", title: str | None = None) -> str:
+    """compare.md (``level``/``prefix``/``title``: the same as a section of another
+    report, figures under ``prefix``)."""
     keys = [k for k in KEYS if any(k in e["metrics"] for e in doc["laws"].values())]
-    lines = [f"# Laws compared on `{problem.name}`", "",
+    h = "#" * level
+    lines = [f"{h} {title or f'Laws compared on `{problem.name}`'}", "",
              f"Same start, t_end = {problem.simulation.t_end:g}, dt = {problem.simulation.dt:g} "
              f"(Euler).", "",
              "| law | status | " + " | ".join(keys) + " |",
@@ -144,8 +161,8 @@ def _markdown(problem: Problem, doc: dict, figs: dict[str, str]) -> str:
     for name, e in doc["laws"].items():
         lines.append(f"| {name} | {e['status']} | " +
                      " | ".join(_fmt(e["metrics"].get(k)) for k in keys) + " |")
-    lines += ["", "## Proofs", "", _proof_markdown(doc)]
-    lines += ["", "## Figures", ""] + [f"![{k}]({v})" for k, v in figs.items()]
+    lines += ["", f"{h}# Proofs", "", _proof_markdown(doc)]
+    lines += ["", f"{h}# Figures", ""] + [f"![{k}]({prefix}{v})" for k, v in figs.items()]
     return "\n".join(lines) + "\n"
 
 
