@@ -224,9 +224,10 @@ PROOF_NEEDS: dict[str, str] = {
     "boundary-sat": "the beta ||.||_1 bound (Eq. sgnnorm) only outside the layer |a| > "
                     "epsilon: ultimate boundedness with an O(epsilon) residual.",
     "boundary-tanh": "as boundary-sat, with tanh(a/eps) a >= |a| - eps log 2.",
-    "adaptive": "W + sum_{i<j} (beta_ij - beta*)^2 / (2 gamma) with beta* the certified "
-                "gain; the W1 step as at fixed beta (beta_ij = beta_ji keeps the sign terms "
-                "antisymmetric).",
+    "adaptive": "W + sum_{i<j} (beta_ij - beta*)^2 / (2 gamma) with a constant beta*; the W1 "
+                "step as at fixed beta (beta_ij = beta_ji keeps the sign terms antisymmetric: "
+                "checked, T1.sum). With pairwise the augmented W does not decrease (cross "
+                "terms, T1.A.neg refuted); with extension / double the steps are not encoded.",
     "weighted": "W1 step with sum_i A_i x_i' = sum_i A_i phi_i (antisymmetric swarm terms) "
                 "and the weighted centre; W step in the metric A_i^{-1}.",
 }
