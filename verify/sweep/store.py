@@ -31,6 +31,8 @@ METRIC_COLUMNS = (
     "center_error_tail_max", "min_distance", "edges_lost", "lambda2_min",
     "sign_switches_total", "wall_seconds", "agent_steps_per_second", "steps",
     "velocity_error_tail_max", "velocity_center_error_tail_max", "gain_ratio_max",
+    "law", "sign_switches_per_second", "formation_error_tail_max",
+    "weighted_center_error_tail_max", "beta_max",
 )
 DERIVED_COLUMNS = ("max_phi_l1_max", "max_phi_linf_max", "W_tail_max", "W1_tail_max",
                    "W_final", "sign_switch_rate_mean", "run_seconds")
