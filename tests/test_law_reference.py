@@ -78,3 +78,41 @@ def test_harness_and_reference_agree_for_each_law(spec, blocks, tmp_path):
     assert np.max(np.abs(c.x[-1] - c.x[0])) > 1e-3
     if p.law.adaptive:
         assert zc[-1, :, p.law.beta_offset(p.m):].max() > p.gains.beta
+
+
+@pytest.mark.parametrize("blocks", ["pairwise", "pairwise+boundary-tanh"])
+def test_pairwise_switches_count_the_per_pair_sign_arguments(blocks, tmp_path):
+    """For ``pairwise`` the harness and the reference count switches of the law's own sign
+    arguments sgn(dV_ij/dx_i), per unordered pair i < j (neighbours at both steps) and
+    component, not of s_i = sum_j dV_ij/dx_i: recomputed here from every step's x."""
+    der = derive(parse_spec(law_spec("single", blocks)))
+    p = der.problem
+    lib = load_harness(generate_and_build(der, tmp_path), p.name)
+    x0, _ = initial_state(p)
+    t_end, dt = 0.2, 1e-3
+    c = simulate(lib, x0, None, t_end, dt, 1, "euler")
+    terms = NumericTerms(der)
+    r = simulate_reference(terms.phi, terms.potential_grad, x0, None, t_end, dt, 1,
+                           p.gains.alpha, p.gains.beta, p.swarm.R, p.dynamics,
+                           grad=terms.grad, potential=terms.potential, d=p.swarm.d, law=p.law)
+    assert c.status == r.status == "ok", (c.message, r.message)
+    np.testing.assert_array_equal(c.sign_switches, r.sign_switches)
+    init = np.linalg.norm(x0[:, None] - x0[None], axis=2) < p.swarm.R
+    pair_sw = s_sw = 0
+    prev = prev_s = prev_near = None
+    for x in c.x:
+        rel = x[:, None] - x[None]
+        near = (np.linalg.norm(rel, axis=2) < p.swarm.R) & ~np.eye(p.N, dtype=bool)
+        g = np.zeros((p.N, p.N, p.m))
+        for i, j in zip(*np.nonzero(near)):
+            g[i, j] = terms.potential_grad(rel[i, j], bool(init[i, j]))
+        sg = np.where(np.abs(g) > 1e-9 * np.abs(g).sum(2, keepdims=True), np.sign(g), 0)
+        s = g.sum(1)
+        ss = np.where(np.abs(s) > 1e-9 * np.abs(g).sum(1), np.sign(s), 0)
+        if prev is not None:
+            both = np.triu(near & prev_near, 1)[..., None]
+            pair_sw += int(np.sum(both & (sg * prev < 0)))
+            s_sw += int(np.sum(ss * prev_s < 0))
+        prev, prev_s, prev_near = sg, ss, near
+    assert int(c.sign_switches.sum()) == pair_sw
+    assert pair_sw != s_sw          # the two counts differ on this run: the test can tell

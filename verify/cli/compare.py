@@ -3,6 +3,7 @@ under each control law (symbolic.law); DIR/compare.json, DIR/compare.md, figures
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from codegen.atomic import OutputError, atomic_output
@@ -11,7 +12,8 @@ from verify.report.compare import compare_laws
 from verify.sim.initial import InitialStateError
 from verify.sim.pipeline import stderr_log, with_overrides
 
-from .options import UsageError, add_backend, add_force, add_horizon, add_spec, require_positive
+from .options import (UsageError, add_backend, add_force, add_horizon, add_spec, floats,
+                      require_positive)
 
 
 def run(args) -> int:
@@ -21,10 +23,19 @@ def run(args) -> int:
     laws = [s.strip() for s in args.laws.split(",") if s.strip()]
     if not laws:
         raise UsageError("--laws: give at least one law, e.g. paper,pairwise")
+    epsilons = None
+    if args.epsilon is not None:
+        epsilons = floats(args.epsilon, "--epsilon")
+        bad = [e for e in epsilons if not (0 < e < math.inf)]
+        if bad:
+            raise UsageError(f"--epsilon: each boundary-layer width must be a finite number "
+                             f"> 0, got {bad[0]:g}")
+        if len(set(epsilons)) != len(epsilons):
+            raise UsageError("--epsilon: a width is given twice")
     try:
         with atomic_output(Path(args.out), force=args.force) as tmp:
             doc = compare_laws(problem, laws, tmp, backend=args.backend, log=stderr_log,
-                               proofs=not args.no_proof)
+                               proofs=not args.no_proof, epsilons=epsilons)
     except OutputError as exc:
         raise UsageError(f"--out: {exc}") from None
     except (InitialStateError, ValueError) as exc:
@@ -51,6 +62,10 @@ def add_parser(sub) -> None:
     add_horizon(s)
     add_backend(s)
     add_force(s)
+    s.add_argument("--epsilon", metavar="E1,E2,...",
+                   help="run every law with a boundary block (boundary-sat, boundary-tanh) at "
+                        "each boundary-layer width ε (named LAW@eps=E in compare.json); "
+                        "compare.md gets the tracking error against ε")
     s.add_argument("--no-proof", action="store_true",
                    help="skip the per-law proof check (compare.json 'proof' says so)")
     s.set_defaults(func=run)

@@ -33,14 +33,36 @@ KEYS = ("center_error_tail_max", "weighted_center_error_tail_max", "velocity_err
         "beta_max", "gain_ratio_max")
 
 
-def law_problem(problem: Problem, names: str) -> Problem:
-    """``problem`` under the law named ``names`` (blocks joined by ``+``), validated as a
-    spec would be (SpecError naming ``--laws``)."""
+def law_problem(problem: Problem, names: str, epsilon: float | None = None) -> Problem:
+    """``problem`` under the law named ``names`` (blocks joined by ``+``; ``epsilon``: the
+    boundary-layer width, else the spec's), validated as a spec would be (SpecError
+    naming ``--laws``)."""
+    eps = problem.law.epsilon if epsilon is None else epsilon
     try:
-        law = law_from_names(names, problem.dynamics, problem.law.epsilon, problem.law.gamma)
+        law = law_from_names(names, problem.dynamics, eps, problem.law.gamma)
     except LawError as exc:
         raise SpecError("--laws", f"{names!r}: {str(exc).split(': ', 1)[1]}") from None
     return parse_spec(dump_spec(replace(problem, law=law)))
+
+
+def smoothed(problem: Problem, names: str) -> bool:
+    """Whether the law ``names`` has a boundary-layer block (boundary-sat / -tanh)."""
+    return law_problem(problem, names).law.smoothing is not None
+
+
+def expand_epsilons(problem: Problem, laws: list[str],
+                    epsilons: list[float] | None) -> dict[str, Problem]:
+    """The runs of ``tvswarm compare``: each law once, and each law with a boundary block
+    once per ε of ``epsilons`` (named ``LAW@eps=E``)."""
+    out: dict[str, Problem] = {}
+    for name in laws:
+        p = law_problem(problem, name)
+        if epsilons and p.law.smoothing:
+            for e in epsilons:
+                out[f"{name}@eps={e:.12g}"] = law_problem(problem, name, e)
+        else:
+            out[name] = p
+    return out
 
 
 def proof_status(law: Law, why: str = "--no-proof") -> dict:
@@ -78,19 +100,22 @@ def law_proof(r: RunResult, log=print) -> dict:
 
 def compare_laws(problem: Problem, laws: list[str], out: Path, *, backend: str = "sympy",
                  log=print, proofs: bool = True, runs: dict | None = None,
-                 proof_entries: dict | None = None, skipped: str = "--no-proof") -> dict:
+                 proof_entries: dict | None = None, skipped: str = "--no-proof",
+                 epsilons: list[float] | None = None) -> dict:
     """Run ``problem`` under each law; write ``out/compare.json``, ``out/compare.md`` and
     ``out/compare_*.png``; return the JSON object.  ``runs`` / ``proof_entries`` (by law
     name): runs and proof summaries already made (``tvswarm paper`` reuses its Example 1
-    run and check for the printed law); ``skipped`` names why proofs are not checked."""
+    run and check for the printed law); ``skipped`` names why proofs are not checked.
+    ``epsilons``: every law with a boundary block runs once per ε (``LAW@eps=E``) and
+    compare.md gets the tracking error against ε (:mod:`verify.report.compare_eps`)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     runs, proof_entries = dict(runs or {}), dict(proof_entries or {})
-    problems = {name: law_problem(problem, name) for name in laws}   # all errors first
+    problems = expand_epsilons(problem, laws, epsilons)             # all errors first
     results: dict[str, RunResult] = {}
     for name, p in problems.items():
-        results[name] = runs.get(name) or run_spec(p, out / name.replace("+", "_"),
-                                                   backend=backend,
+        d = name.replace("+", "_").replace("@eps=", "_eps")
+        results[name] = runs.get(name) or run_spec(p, out / d, backend=backend,
                                                    label=f"{problem.name}:{name}", log=log)
     doc = {"spec": problem.name, "laws": {}}
     for name, r in results.items():
@@ -101,6 +126,9 @@ def compare_laws(problem: Problem, laws: list[str], out: Path, *, backend: str =
                              "metrics": {k: m[k] for k in KEYS if k in m}, "proof": proof}
     (out / "compare.json").write_text(json.dumps(doc, indent=1))
     figs = _figures(results, out)
+    if epsilons:
+        from .compare_eps import eps_figure
+        figs.update(eps_figure(problem, results, out))
     (out / "compare.md").write_text(_markdown(problem, doc, figs))
     doc["figures"] = figs
     return doc
@@ -161,6 +189,9 @@ def _markdown(problem: Problem, doc: dict, figs: dict[str, str], *, level: int =
     for name, e in doc["laws"].items():
         lines.append(f"| {name} | {e['status']} | " +
                      " | ".join(_fmt(e["metrics"].get(k)) for k in keys) + " |")
+    if any("@eps=" in n for n in doc["laws"]):
+        from .compare_eps import eps_markdown
+        lines += ["", f"{h}# Tracking error against ε", "", eps_markdown(problem, doc)]
     lines += ["", f"{h}# Proofs", "", _proof_markdown(doc)]
     lines += ["", f"{h}# Figures", ""] + [f"![{k}]({prefix}{v})" for k, v in figs.items()]
     return "\n".join(lines) + "\n"

@@ -27,7 +27,8 @@ explicit Euler z += h dz from the same step's values as x, as sim.c built with
 called with the internal velocity z_i; the records' max_phi_l1 / pi_phi_norm use
 phi(i, t, x_i, 0) as sim.c does for a single-integrator plant); `weighted` needs
 `hessian(i, t, x_i)`.  Sign switches: extension counts them on z_i - z_j (as the double
-integrator on v_i - v_j).  The law state's records are `extra["law_state"]` (K, N, Z).
+integrator on v_i - v_j); pairwise on g_ij = dV_ij/dx_i per pair i < j and
+component (the law's own sign arguments), as sim.c with -DTVS_LAW_PAIRWISE.  The law state's records are `extra["law_state"]` (K, N, Z).
 """
 
 from __future__ import annotations
@@ -190,6 +191,7 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
         if law.weighted and hessian is None:
             raise ValueError("law weighted needs hessian(i, t, x_i)")
     ext = law is not None and law.placement == "extension"
+    pw = law is not None and law.placement == "pairwise"
     zlaw = (reference_law.state_init(law, N, m, beta if beta0 is None else float(beta0))
             if law is not None else None)
 
@@ -308,7 +310,7 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
 
         # ---- controls ------------------------------------------------------------
         if law is not None:
-            u, dzlaw, ph, s_all, sabs_all = reference_law.controls(
+            u, dzlaw, ph, s_all, sabs_all, g_all = reference_law.controls(
                 law, dyn, t, x, v, zlaw, near, init, phi, potential_grad, hessian, alpha, beta)
             if ext:
                 ph = None     # records: phi(i, t, x_i, 0), as sim.c
@@ -370,7 +372,14 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
 
         # ---- sign switches of the sgn arguments ---------------------------------
         # (values inside the round-off floor count as sign 0, as in sim.c)
-        if dyn == 1 and not ext:
+        if pw:
+            # pairwise: the law's own arguments g_ij = dV_ij/dx_i, each pair i < j once
+            gabs = np.sum(np.abs(g_all), axis=2, keepdims=True)
+            sign_now = np.where(np.abs(g_all) > _SWITCH_FLOOR * gabs, np.sign(g_all), 0.0)
+            if prev_sign is not None:
+                both = np.triu(near & prev_near, 1)[..., None]
+                sw += int(np.sum(both & (sign_now * prev_sign < 0)))
+        elif dyn == 1 and not ext:
             sign_now = np.where(np.abs(s_all) > _SWITCH_FLOOR * sabs_all, np.sign(s_all), 0.0)
             if prev_sign is not None:
                 sw += int(np.sum(sign_now * prev_sign < 0))

@@ -48,9 +48,9 @@ def state_init(law, N: int, m: int, beta0: float) -> np.ndarray:
 def controls(law, dyn: int, t: float, x: np.ndarray, v: np.ndarray, z: np.ndarray,
              near: np.ndarray, init: np.ndarray, phi, potential_grad, hessian,
              alpha: float, beta: float) -> tuple[np.ndarray, ...]:
-    """(u, dz, ph, s, sabs) of every agent: u (N, m) applied inputs, dz (N, Z) = dz_i/dt,
-    ph (N, m) the φ_i used, s = Σ_j g_ij and sabs = Σ_j |g_ij| (N, m; for counting sign
-    switches).  ``dyn`` is the plant (1 single, 2 double); v the double integrator's
+    """(u, dz, ph, s, sabs, g) of every agent: u (N, m) applied inputs, dz (N, Z) =
+    dz_i/dt, ph (N, m) the φ_i used, s = Σ_j g_ij and sabs = Σ_j |g_ij| (N, m), g (N, N, m)
+    g_ij for each neighbour pair, 0 elsewhere (s, sabs, g: for counting sign switches).  ``dyn`` is the plant (1 single, 2 double); v the double integrator's
     velocities (ignored for the single integrator)."""
     N, m = x.shape
     ext = law.placement == "extension"
@@ -62,6 +62,7 @@ def controls(law, dyn: int, t: float, x: np.ndarray, v: np.ndarray, z: np.ndarra
     dz = np.zeros_like(z)
     s_all = np.zeros((N, m))
     sabs_all = np.zeros((N, m))
+    g_all = np.zeros((N, N, m))
     for i in range(N):
         nb = np.nonzero(near[i])[0]
         off = law.beta_offset(m)
@@ -73,6 +74,7 @@ def controls(law, dyn: int, t: float, x: np.ndarray, v: np.ndarray, z: np.ndarra
             b_ij = float(z[i, off + j]) if law.adaptive else 1.0
             g = np.asarray(potential_grad(x[i] - x[j], bool(init[i, j])), dtype=float)
             s = s + g
+            g_all[i, j] = g
             sabs_all[i] = sabs_all[i] + np.abs(g)
             if kd_double:
                 rv = vel[i] - vel[j]
@@ -101,4 +103,4 @@ def controls(law, dyn: int, t: float, x: np.ndarray, v: np.ndarray, z: np.ndarra
             u[i] = z[i, :m]
         else:
             u[i] = out
-    return u, dz, ph, s_all, sabs_all
+    return u, dz, ph, s_all, sabs_all, g_all

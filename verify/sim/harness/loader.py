@@ -64,11 +64,13 @@ class Harness:
 
 def law_defines(problem) -> tuple[str, ...]:
     """The -D macros sim.c needs for ``problem``'s law (symbolic.law): none for the
-    paper's law, ``TVS_LAW`` (and ``TVS_LAW_EXT`` for extension) otherwise."""
+    paper's law, ``TVS_LAW`` (and ``TVS_LAW_EXT`` for extension, ``TVS_LAW_PAIRWISE``
+    for pairwise: switches counted per pair) otherwise."""
     law = problem.law
     if law.is_default:
         return ()
-    return ("TVS_LAW",) + (("TVS_LAW_EXT",) if law.placement == "extension" else ())
+    return ("TVS_LAW",) + {"extension": ("TVS_LAW_EXT",),
+                           "pairwise": ("TVS_LAW_PAIRWISE",)}.get(law.placement, ())
 
 
 def load_harness(so_path: Path, name: str) -> Harness:

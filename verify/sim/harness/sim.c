@@ -61,11 +61,13 @@
  *   W1 single: 1/2 ||sum_j grad f_j(x_j, t)||^2
  *      double: the same + 1/2 ||sum_j v_j - sum_j S_j||^2.
  *   max_i ||phi_i||_1 and ||(Pi (x) I) Phi||_2, Pi = I - 11^T/n.
- *   sign switches: a component of a sgn argument (single: s_i; double: v_i - v_j of a
- *      pair that is a neighbour pair at both steps) whose sign is strictly opposite at
+ *   sign switches: a component of a sgn argument (single: s_i; single with law
+ *      pairwise: dV_ij/dx_i, double: v_i - v_j, each of a pair i < j that is a neighbour
+ *      pair at both steps) whose sign is strictly opposite at
  *      consecutive steps; summed since the previous record.  The same quantity is
  *      counted for every integrator.  For counting only, a value inside a round-off
  *      floor counts as sign 0: |s_id| <= 1e-9 sum_j |dV_ij/dx_i|_d (single),
+ *      |g_d| <= 1e-9 ||g||_1 for g = dV_ij/dx_i (pairwise),
  *      |v_id - v_jd| <= 1e-9 (|v_id| + |v_jd| + h beta) (double).  Without it the
  *      coupled implicit scheme, which holds sliding pairs at v_i - v_j = 0 up to
  *      round-off, would count the sign of round-off noise.
@@ -132,6 +134,13 @@ enum { TVS_MM = TVS_M }; /* compile-time state dimension, for small stack arrays
 #else
 #define TVS_EXT 0
 #endif
+/* -DTVS_LAW_PAIRWISE (law pairwise, single integrator): sign switches are counted on the
+   per-pair sign arguments the law uses, dV_ij/dx_i of each unordered pair i < j. */
+#ifdef TVS_LAW_PAIRWISE
+#define TVS_PW 1
+#else
+#define TVS_PW 0
+#endif
 
 /* ------------------------------------------------------------------------- */
 /* workspace                                                                  */
@@ -153,7 +162,7 @@ typedef struct {
     int *pei, *pej;        /* ecap: previous step's near pairs */
     double *er;            /* ecap: distance */
     unsigned char *einit;  /* ecap: initial pair? */
-    signed char *esg, *pesg; /* ecap * m: sign of v_i - v_j (double) */
+    signed char *esg, *pesg; /* ecap * m: sign of v_i - v_j (double), dV_ij/dx_i (pairwise) */
     int64_t ne, pne;
     int *adj_ptr;          /* n + 1 */
     int *adj_nb;           /* 2 * ecap */
@@ -601,7 +610,8 @@ static void pgs_solve(tvs_ws *w, double h, double alpha, double beta)
    agent) or NAME_control_gains (runtime != 0); the implicit integrators compute
    their selection sigma of the set-valued sign and hand it, with NAME_control_sums
    and NAME_phi, to NAME_control_assemble, the generated controller's one copy of
-   the law's arithmetic.  Also fills the sgn-argument signs (ssg single; esg double). */
+   the law's arithmetic.  Also fills the sgn-argument signs (ssg single; esg double,
+   pairwise). */
 static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double h,
                       double R, double alpha, double beta, int runtime)
 {
@@ -637,6 +647,13 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
                     for (d = 0; d < m; ++d) {
                         s[d] += g[d];
                         sabs[d] += fabs(g[d]);
+                    }
+                    if (TVS_PW && w->rel_nb[k] - 1 > i) { /* pairwise: pair (i, j), i < j */
+                        int64_t e = w->adj_e[w->adj_ptr[i] + k];
+                        double gabs = 0.0;
+                        for (d = 0; d < m; ++d) gabs += fabs(g[d]);
+                        for (d = 0; d < m; ++d)
+                            w->esg[(size_t)e * m + d] = sgn_c(g[d], TVS_SWITCH_FLOOR * gabs);
                     }
                 }
                 for (d = 0; d < m; ++d)
@@ -1077,7 +1094,7 @@ static int simulate_impl(int n, int m, int dynamics,
             break;
         }
         have_u = 1;
-        if (k > 0) sw += count_switches(&w, TVS_EXT ? 2 : dynamics);
+        if (k > 0) sw += count_switches(&w, TVS_EXT || TVS_PW ? 2 : dynamics);
         if (k % record_every == 0 || k == nsteps) {
             write_record(&w, &rc, q++, dynamics, t, R, 1, 1, have_phi, sw);
             sw = 0;

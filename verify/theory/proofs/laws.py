@@ -60,6 +60,18 @@ def law_claims(ctx, law, hypotheses) -> list:
     return _single(ctx, law, hypotheses)
 
 
+def layer_kappa(law, dynamics: str) -> float | None:
+    """κ of the boundary-layer step ``T1.Wdot.bound.eps`` (Ẇ ≤ Σ‖s_i‖₁(‖φ_i‖₁ − β) +
+    βNmκε; sat 1/4, tanh 1/e) when the checker derives it for ``law`` on ``dynamics``
+    (single integrator, the printed sign placement, smoothed, neither weighted nor
+    adaptive), else None (no bound derived).  It bounds a residual on Ẇ, not the
+    tracking error."""
+    if dynamics != "single" or law.placement != "paper" or not law.smoothing \
+            or law.weighted or law.adaptive:
+        return None
+    return float(gap_bound(law.smoothing, sp.S.One))
+
+
 def _tag(law) -> str:
     return f"[law {law.label}] "
 
@@ -157,8 +169,7 @@ def _single(ctx, law, hypotheses) -> list:
             tag + "If β ≥ ‖φ_i‖₁ ∀i then Ẇ ≤ 0 along this law's closed loop",
             ("gain-single", "alpha>=0"), "law.Wdot_negative", v, ("T1.W.Linf",),
             reading="non-strict: Ẇ ≤ 0, what the proof uses next")]
-        if v["smooth"] != "sgn" and v["placement"] == "paper" and not weighted \
-                and not v["adaptive"]:
+        if layer_kappa(law, "single") is not None:
             rep["T1.Wdot.bound"] += _layer(ctx, law, v, tag)
     if weighted:
         rep["T1.sum"] = [_hessian_claim(ctx),
