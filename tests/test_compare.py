@@ -109,3 +109,36 @@ def test_compare_bad_input_exit_2_names_the_key(capsys, spec, tmp_path, laws, sp
     assert "--laws" in err and fragment in err and "Traceback" not in err
     assert err.count("\n") == 1
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_compare_epsilon_runs_each_boundary_law_at_each_width(capsys, spec, tmp_path):
+    """--epsilon: every law with a boundary block runs once per ε (LAW@eps=E), the others
+    once; compare.md has the table against ε (the checker's Ẇ residual for the printed
+    placement, "no bound derived" for pairwise) and the log-log figure."""
+    out = tmp_path / "eps"
+    code, _, err = run(capsys, "compare", spec, "--laws",
+                       "pairwise,boundary-sat,pairwise+boundary-tanh", "--epsilon", "0.05,0.5",
+                       "--out", out, "--no-proof", "--t-end", "0.2")
+    assert code == 0, err
+    doc = json.loads((out / "compare.json").read_text())
+    assert list(doc["laws"]) == ["pairwise", "boundary-sat@eps=0.05", "boundary-sat@eps=0.5",
+                                 "pairwise+boundary-tanh@eps=0.05",
+                                 "pairwise+boundary-tanh@eps=0.5"]
+    assert all(e["status"] == "ok" for e in doc["laws"].values())
+    assert (out / "compare_epsilon.png").stat().st_size > 0
+    md = (out / "compare.md").read_text()
+    assert "Tracking error against ε" in md and "compare_epsilon.png" in md
+    rows = [ln for ln in md.splitlines() if ln.startswith("| boundary-sat | ")
+            or ln.startswith("| pairwise+boundary-tanh | ")]
+    assert len(rows) == 4
+    # κ = 1/4 (sat): βNmκε = 5 * 3 * 1 * 0.25 * 0.05
+    assert "βNmκε = 0.188" in rows[0] and "not a tracking bound" in rows[0]
+    assert all("no bound derived" in r for r in rows[2:])
+
+
+@pytest.mark.parametrize("value", ["0,0.1", "-1", "abc", "inf", "0.1,0.1", ","])
+def test_compare_bad_epsilon_exit_2_names_the_option(capsys, spec, tmp_path, value):
+    code, _, err = run(capsys, "compare", spec, "--laws", "boundary-sat", "--epsilon", value,
+                       "--out", tmp_path / "bad")
+    assert code == 2 and "--epsilon" in err and "Traceback" not in err
+    assert not (tmp_path / "bad").exists()
