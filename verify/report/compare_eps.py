@@ -54,8 +54,9 @@ def eps_markdown(problem: Problem, doc: dict) -> str:
             "Σ‖s_i‖₁(‖φ_i‖₁ − β) + βNmκε, κ = 1/4 (sat), 1/e (tanh). That bounds a "
             "residual on Ẇ (W may grow at most that fast inside the layer), not the "
             "tracking error; for every other law no ε-dependent bound is derived.", "",
-            "| law | ε | status | centre tail max | sign switches / s | bound |",
-            "|---|---|---|---|---|---|"]
+            "| law | ε | status | centre tail max | velocity spread tail max | min distance "
+            "| sign switches / s | bound |",
+            "|---|---|---|---|---|---|---|---|"]
     for base, runs in groups(doc["laws"]).items():
         law = law_problem(problem, base).law
         for eps, name in runs:
@@ -63,7 +64,9 @@ def eps_markdown(problem: Problem, doc: dict) -> str:
             m = e["metrics"]
             c = m.get(_centre_key(m))
             sw = m.get("sign_switches_per_second")
-            rows.append(f"| {base} | {eps:g} | {e['status']} | {_g(c)} | {_g(sw)} | "
+            rows.append(f"| {base} | {eps:g} | {e['status']} | {_g(c)} | "
+                        f"{_g(m.get('velocity_error_tail_max'))} | {_g(m.get('min_distance'))} | "
+                        f"{_g(sw)} | "
                         f"{bound_text(problem, law, eps)} |")
     return "\n".join(rows)
 
@@ -73,8 +76,9 @@ def _g(v) -> str:
 
 
 def eps_figure(problem: Problem, results: dict, out: Path) -> dict[str, str]:
-    """``compare_epsilon.png``: centre tail error and sign switches per second against ε
-    (log-log), one line per boundary-layer law."""
+    """``compare_epsilon.png``: centre tail error (and the velocity spread, double
+    integrator) and sign switches per second against ε (log-log), per boundary-layer
+    law."""
     g = groups(results)
     if not g:
         return {}
@@ -85,10 +89,14 @@ def eps_figure(problem: Problem, results: dict, out: Path) -> dict[str, str]:
         ms = [results[n].metrics.to_dict() for _, n in runs]
         c = np.array([m.get(_centre_key(m), np.nan) for m in ms], dtype=float)
         sw = np.array([m.get("sign_switches_per_second", np.nan) for m in ms], dtype=float)
-        a1.loglog(eps, np.maximum(c, 1e-16), "o-", label=base)
+        line, = a1.loglog(eps, np.maximum(c, 1e-16), "o-", label=f"{base}: centre")
+        vel = np.array([m.get("velocity_error_tail_max", np.nan) for m in ms], dtype=float)
+        if np.isfinite(vel).any():
+            a1.loglog(eps, np.maximum(vel, 1e-16), "s--", color=line.get_color(),
+                      label=f"{base}: velocity spread")
         a2.loglog(eps, np.maximum(sw, 1e-3), "o-", label=base)
     a1.set_xlabel("ε")
-    a1.set_ylabel("centre error, tail max")
+    a1.set_ylabel("tail max")
     a2.set_xlabel("ε")
     a2.set_ylabel("sign switches / s (floor 1e-3)")
     a1.legend(fontsize=8)
