@@ -233,6 +233,28 @@ PROOF_NEEDS: dict[str, str] = {
 }
 
 
+#: what each law's agent i uses at run time (the paper's laws: own state and relative
+#: positions, plus relative velocities for the double integrator)
+INFORMATION: dict[str, str] = {
+    "paper": "own position (and velocity), relative positions x_i - x_j of neighbours "
+             "(double integrator: and relative velocities v_i - v_j)",
+    "pairwise": "as paper: own position and relative positions x_i - x_j",
+    "extension": "own position, relative positions x_i - x_j, and the relative internal "
+                 "velocities z_i - z_j, which are differences of the applied inputs "
+                 "u_i - u_j (neighbours' applied inputs, or their measured velocities)",
+    "boundary-sat": "as the sign placement it smooths",
+    "boundary-tanh": "as the sign placement it smooths",
+    "adaptive": "as the sign placement, plus the edge's own gain beta_ij, which both agents "
+                "integrate from the same pair data (no extra communication)",
+    "weighted": "as the sign placement, plus the agent's own constant Hessian A_i",
+}
+
+
+def information(law: Law) -> str:
+    """One sentence: what agent i measures or receives under ``law`` (INFORMATION)."""
+    return "; ".join(f"{b}: {INFORMATION[b]}" for b in (law.blocks or ("paper",)))
+
+
 def proof_needs(law: Law) -> dict[str, str]:
     """PROOF_NEEDS of the law's blocks (``paper`` for the default)."""
     return {b: PROOF_NEEDS[b] for b in (law.blocks or ("paper",))}

@@ -64,7 +64,7 @@ def test_compare_writes_json_md_and_figures_then_force(capsys, spec, tmp_path):
     assert set(doc) == {"spec", "laws"} and doc["spec"] == "cmp_small"
     assert list(doc["laws"]) == ["paper", "pairwise"]
     for name, e in doc["laws"].items():
-        assert set(e) == {"status", "metrics", "proof"}, name
+        assert set(e) == {"status", "metrics", "proof", "uses"}, name
         assert e["status"] == "ok"
         assert {"center_error_tail_max", "min_distance", "edges_lost", "formation_error_tail_max",
                 "sign_switches_per_second", "beta_max"} <= set(e["metrics"])
@@ -76,6 +76,7 @@ def test_compare_writes_json_md_and_figures_then_force(capsys, spec, tmp_path):
     assert pw["conclusions"]["centre tracks x*"] == "holds"
     md = (out / "compare.md").read_text()
     assert "compare_center.png" in md and "pairwise" in md
+    assert "## What each law uses" in md and "relative positions" in doc["laws"]["pairwise"]["uses"]
     assert "compare.md" in stdout
 
     # an existing output directory needs --force, and is left as it was without it

@@ -117,3 +117,12 @@ def test_harness_integrates_the_law_state(dyn, blocks, tmp_path):
     assert r.metrics.to_dict()["beta_max"] == pytest.approx(float(beta.max()))
     if p.law.placement == "extension":    # the records of u are the internal velocity
         assert np.array_equal(r.trajectory.v[1:], z[1:, :, :p.m])
+
+
+def test_extension_states_what_information_it_uses():
+    """Issue 12: the report states what extension uses — relative velocities of the
+    internal state are differences of the applied inputs."""
+    from symbolic.law import information, law_from_names
+    text = information(law_from_names("extension", "single"))
+    assert "differences of the applied inputs" in text and "z_i - z_j" in text
+    assert "relative velocities" in information(law_from_names("paper", "double"))

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from symbolic.law import Law, LawError, law_from_names, proof_needs
+from symbolic.law import Law, LawError, information, law_from_names, proof_needs
 from symbolic.spec import Problem, SpecError, dump_spec, parse_spec
 from verify.report.plots import pyplot
 from verify.sim.pipeline import RunResult, run_spec
@@ -123,7 +123,8 @@ def compare_laws(problem: Problem, laws: list[str], out: Path, *, backend: str =
         proof = proof_entries.get(name) or (law_proof(r, log) if proofs
                                             else proof_status(r.problem.law, skipped))
         doc["laws"][name] = {"status": r.trajectory.status,
-                             "metrics": {k: m[k] for k in KEYS if k in m}, "proof": proof}
+                             "metrics": {k: m[k] for k in KEYS if k in m}, "proof": proof,
+                             "uses": information(r.problem.law)}
     (out / "compare.json").write_text(json.dumps(doc, indent=1))
     figs = _figures(results, out)
     if epsilons:
@@ -192,6 +193,8 @@ def _markdown(problem: Problem, doc: dict, figs: dict[str, str], *, level: int =
     if any("@eps=" in n for n in doc["laws"]):
         from .compare_eps import eps_markdown
         lines += ["", f"{h}# Tracking error against ε", "", eps_markdown(problem, doc)]
+    lines += ["", f"{h}# What each law uses", ""]
+    lines += [f"- **{name}**: {e['uses']}" for name, e in doc["laws"].items() if "uses" in e]
     lines += ["", f"{h}# Proofs", "", _proof_markdown(doc)]
     lines += ["", f"{h}# Figures", ""] + [f"![{k}]({prefix}{v})" for k, v in figs.items()]
     return "\n".join(lines) + "\n"
