@@ -22,10 +22,15 @@ import sympy as sp
 
 from .defswarm import items as defswarm_items, summary as defswarm_summary
 from .derive import Derivation
-from .intervals import Box, gershgorin_lower, maximize
+from .convexity import region_lambda_min, rewrite_hyperbolic, uniform_modulus
+from .intervals import Box, maximize
 from .reporting import TextAsMarkdown
 
 N_SAMPLES = 200
+
+#: in-process caches: as1 per distinct (Hessian, region), g-bounded per distinct (g, horizon)
+_AS1_CACHE: dict = {}
+_G_CACHE: dict = {}
 
 
 @dataclass(frozen=True)
@@ -42,6 +47,10 @@ class Verdict(TextAsMarkdown):
         return f"  [{mark:>7}] {self.label:<16} {who:<11} ({self.method}) {self.detail}"
 
 
+SKIPPED_TEXT = ("assumptions: NOT CHECKED (--no-checks): no verdict on Assumption as1, the "
+                "premise grad f_i = sigma x_i + g_i(t), g_i or Definition defswarm was computed")
+
+
 @dataclass(frozen=True)
 class AssumptionReport(TextAsMarkdown):
     verdicts: tuple[Verdict, ...]
@@ -49,8 +58,11 @@ class AssumptionReport(TextAsMarkdown):
     g: tuple[sp.ImmutableMatrix, ...] | None
     applies: dict = field(default_factory=dict)  # theorem label -> (bool, reasons)
     diagnoses: tuple = ()  # symbolic.diagnostics.Diagnosis: where and why a premise fails
+    skipped: bool = False  # --no-checks: nothing was computed, nothing is claimed
 
     def to_text(self) -> str:
+        if self.skipped:
+            return SKIPPED_TEXT
         lines = ["assumptions (region |x_k| <= x_box, t in [0, t_end]):"]
         lines += [v.to_text() for v in self.verdicts]
         if self.sigma is not None and self.g is not None:
@@ -67,6 +79,7 @@ class AssumptionReport(TextAsMarkdown):
 
     def to_dict(self) -> dict:
         return {
+            "skipped": self.skipped,
             "verdicts": [v.__dict__ for v in self.verdicts],
             "sigma": None if self.sigma is None else str(self.sigma),
             "g": None if self.g is None else [[str(e) for e in g] for g in self.g],
@@ -99,6 +112,15 @@ def _depends_on(expr, syms) -> bool:
 
 
 def _strong_convexity(der: Derivation, a) -> Verdict:
+    """as1 for one agent; computed once per distinct Hessian and region (in-process)."""
+    key = (a.hessian, _region_key(der))
+    v = _AS1_CACHE.get(key)
+    if v is None:
+        v = _AS1_CACHE[key] = _strong_convexity_uncached(der, a)
+    return v if v.agent == a.i else replace(v, agent=a.i)
+
+
+def _strong_convexity_uncached(der: Derivation, a) -> Verdict:
     H = a.hessian
     xs, t = der.symbols.x, der.symbols.t
     if not _depends_on(H, list(xs) + [t]):
@@ -110,6 +132,10 @@ def _strong_convexity(der: Derivation, a) -> Verdict:
             return Verdict("as1", a.i, True, "exact", f"constant Hessian, modulus = {mu:.6g}")
         return Verdict("as1", a.i, False, "exact",
                        f"constant Hessian with smallest eigenvalue {mu:.6g} (not strongly convex)")
+    uniform, why = uniform_modulus(H, (*xs, t))
+    if uniform is not None and uniform.lower > 0:
+        return Verdict("as1", a.i, True, "certified",
+                       f"uniform modulus >= {uniform.lower:.6g} for all x, t ({uniform.how})")
     lower = _certified_lambda_min(der, H)
     no_mu = _uniform_modulus_fails(der, H)
     if no_mu is not None:
@@ -119,8 +145,9 @@ def _strong_convexity(der: Derivation, a) -> Verdict:
     if lower is not None and lower > 0:
         return Verdict("as1", a.i, None, "certified",
                        f"modulus >= {lower:.6g} on the region (Gershgorin, interval arithmetic); "
-                       "a uniform modulus over all x (as Assumption as1 states) is not established")
-    syms, pts = _sample_points(der, N_SAMPLES, seed=a.i)
+                       "a uniform modulus over all x (as Assumption as1 states) is not established"
+                       + (f": {why}" if why else ""))
+    syms, pts = _sample_points(der, N_SAMPLES, seed=1)   # not per agent: cached per H
     f = sp.lambdify(syms, H, "numpy")
     worst, where = math.inf, None
     for p in pts:
@@ -145,50 +172,90 @@ def _fmt_point(syms, p) -> str:
 
 def _certified_lambda_min(der: Derivation, H) -> float | None:
     bounds = _region(der)
-    box = Box(tuple(bounds), tuple(bounds.values()))
-    try:
-        res = gershgorin_lower(H, box)
-    except (TypeError, NotImplementedError, ValueError):
-        return None
-    val = getattr(res, "lower", res) if not isinstance(res, (int, float)) else res
-    val = float(val)
-    return val if math.isfinite(val) else None
+    return region_lambda_min(H, Box(tuple(bounds), tuple(bounds.values())))
+
+
+def _region_key(der: Derivation) -> tuple:
+    p = der.problem
+    return (p.checks.x_box, p.simulation.t_end, der.symbols.x, der.symbols.t)
 
 
 def _affine_form(der: Derivation):
-    """σ per agent if H_i = σ_i I is constant, else the term that breaks it."""
-    xs, t = der.symbols.x, der.symbols.t
-    m = len(xs)
-    verdicts, sigmas = [], []
+    """σ per agent if H_i = σ_i I is constant, else the term that breaks it (computed once
+    per distinct Hessian)."""
+    verdicts, sigmas, seen = [], [], {}
     for a in der.agents:
-        H = a.hessian
-        bad = None
-        for r in range(m):
-            for c in range(m):
-                e = sp.simplify(H[r, c])
-                dep = sorted((str(s) for s in e.free_symbols & (set(xs) | {t})))
-                if dep:
-                    bad = f"H[{r + 1},{c + 1}] = {e} depends on {', '.join(dep)}"
-                elif r != c and e != 0:
-                    bad = f"H[{r + 1},{c + 1}] = {e} (must be 0 for grad = sigma x + g(t))"
-                elif r == c and e != sp.simplify(H[0, 0]):
-                    bad = f"H[{r + 1},{r + 1}] = {e} differs from H[1,1] = {H[0, 0]}"
-                if bad:
-                    break
-            if bad:
-                break
+        if a.hessian not in seen:
+            seen[a.hessian] = _affine_hessian(der, a.hessian)
+        bad, sigma = seen[a.hessian]
         if bad:
             verdicts.append(Verdict("affine-gradient", a.i, False, "exact", bad))
-            sigmas.append(None)
         else:
-            sigma = sp.nsimplify(sp.simplify(H[0, 0]))
             verdicts.append(Verdict("affine-gradient", a.i, True, "exact",
                                     f"grad f = {sigma} x + g_{a.i}(t)"))
-            sigmas.append(sigma)
+        sigmas.append(sigma)
     return verdicts, sigmas
 
 
+def _affine_hessian(der: Derivation, H):
+    """(reason H is not σI with σ constant, None) or (None, σ)."""
+    xs, t = der.symbols.x, der.symbols.t
+    m = len(xs)
+    for r in range(m):
+        for c in range(m):
+            e = H[r, c]
+            dep = _varies_in(e, (*xs, t))
+            if dep is None:      # the cheap test could not decide: simplify (slow, exact)
+                e = sp.simplify(e)
+                dep = sorted((s for s in e.free_symbols & (set(xs) | {t})), key=str)
+            if dep:
+                shown = rewrite_hyperbolic(e)
+                return (f"H[{r + 1},{c + 1}] = {shown} depends on "
+                        f"{', '.join(map(str, dep))}"), None
+            e = sp.simplify(e)
+            if r != c and e != 0:
+                return f"H[{r + 1},{c + 1}] = {e} (must be 0 for grad = sigma x + g(t))", None
+            if r == c and e != sp.simplify(H[0, 0]):
+                return f"H[{r + 1},{r + 1}] = {e} differs from H[1,1] = {H[0, 0]}", None
+    return None, sp.nsimplify(sp.simplify(H[0, 0]))
+
+
+#: two points per variable at which a Hessian entry is compared (exact rationals)
+_BASE, _OTHER = sp.Rational(3, 7), sp.Rational(11, 13)
+
+
+def _varies_in(e, variables):
+    """The variables ``e`` provably depends on: two points differing in that variable only
+    give values whose 30-digit evaluations differ by far more than their error; [] when
+    ``e`` has none of them (constant); None when no variable could be shown to matter
+    (simplification must decide)."""
+    free = [v for v in variables if v in e.free_symbols]
+    if not free:
+        return []
+    base = {v: _BASE for v in free}
+    found = []
+    try:
+        e0 = sp.N(e.xreplace(base), 30)
+        for v in free:
+            e1 = sp.N(e.xreplace({**base, v: _OTHER}), 30)
+            if e0.is_Number and e1.is_Number and e0.is_finite and e1.is_finite and \
+                    abs(e1 - e0) > sp.Float("1e-15", 30) * (1 + abs(e0)):
+                found.append(v)
+    except (TypeError, ValueError, ArithmeticError):
+        return None
+    return found or None
+
+
 def _g_bounded(der: Derivation, i: int, g: sp.ImmutableMatrix) -> Verdict:
+    """Remark Remarkboundsingle's premise for agent i (once per distinct g and horizon)."""
+    key = (g, der.symbols.t, der.problem.simulation.t_end)
+    if key not in _G_CACHE:
+        _G_CACHE[key] = _g_bounded_uncached(der, g)
+    holds, method, detail = _G_CACHE[key]
+    return Verdict("g-bounded", i, holds, method, detail.replace("{i}", str(i)))
+
+
+def _g_bounded_uncached(der: Derivation, g: sp.ImmutableMatrix):
     t = der.symbols.t
     T = der.problem.simulation.t_end
     parts = {"g": g, "g'": g.diff(t), "g''": g.diff(t, 2)}
@@ -203,15 +270,13 @@ def _g_bounded(der: Derivation, i: int, g: sp.ImmutableMatrix) -> Verdict:
             vals = np.array([np.asarray(f(tt), dtype=float).ravel() for tt in ts])
             if not np.all(np.isfinite(vals)):
                 bad = ts[np.where(~np.all(np.isfinite(vals), axis=1))[0][0]]
-                return Verdict("g-bounded", i, False, "sampled",
-                               f"{name}_{i}(t) is not finite at t = {bad:.6g}")
+                return False, "sampled", f"{name}_{{i}}(t) is not finite at t = {bad:.6g}"
             b = float(np.abs(vals).max())
         elif not math.isfinite(b):
-            return Verdict("g-bounded", i, False, "certified",
-                           f"no finite bound on |{name}_{i}(t)| over [0, {T:g}]")
+            return False, "certified", f"no finite bound on |{name}_{{i}}(t)| over [0, {T:g}]"
         bounds[name] = b
     detail = ", ".join(f"max|{k}| <= {v:.4g}" for k, v in bounds.items())
-    return Verdict("g-bounded", i, True, method, f"{detail} on [0, {T:g}]")
+    return True, method, f"{detail} on [0, {T:g}]"
 
 
 def _certified_sup_abs(expr, t, T) -> float | None:
@@ -255,6 +320,8 @@ def _uniform_modulus_fails(der: Derivation, H) -> str | None:
                     return (f"H[{k + 1},{k + 1}] = {e} vanishes at {x} = {roots[0]} (other "
                             "coordinates 0, t = 0): λ_min(H) ≤ 0 there, so no modulus μ > 0")
             for direction in (sp.oo, -sp.oo):
+                if not _may_tend_to_nonpositive(e1, x, direction):
+                    continue      # sp.limit is slow; skipping it only forgoes a refutation
                 try:
                     lim = sp.limit(e1, x, direction)
                 except (NotImplementedError, ValueError, TypeError):
@@ -266,20 +333,40 @@ def _uniform_modulus_fails(der: Derivation, H) -> str | None:
     return None
 
 
+def _may_tend_to_nonpositive(e, x, direction) -> bool:
+    """A cheap (non-rigorous) filter before ``sp.limit``: e at x = ±40 and ±80 is small or
+    negative, or not a finite number.  It only decides whether the exact limit is tried."""
+    vals = []
+    for r in (40, 80):
+        try:
+            v = sp.N(e.xreplace({x: r if direction is sp.oo else -r}), 15)
+        except (TypeError, ValueError, ArithmeticError):
+            return True
+        if not (v.is_Number and v.is_finite and v.is_real):
+            return True
+        vals.append(float(v))
+    return min(vals) <= 1e-3 or vals[1] < 0.5 * vals[0]
+
+
 def x_star_exists(der: Derivation, report_verdicts, sigma) -> Verdict:
     """x*(t), the minimiser of Σ_j f_j(x, t) (Lemma lem-intro-gradzero, Eq. xvoptimal),
     exists (and is unique): in closed form under the premise (σ > 0 shared), or from a
-    uniform modulus (constant H > 0: the team cost is strongly convex, hence coercive);
+    uniform modulus (every H_i ≥ μ_i I > 0 for all x, t — constant, or certified by
+    :func:`symbolic.convexity.uniform_modulus`: the team cost is strongly convex, hence
+    coercive);
     refuted when a component of Σ_j ∇f_j(x, t) has a fixed sign for all x (it never
     vanishes, as 6 e^{rx} for f = exp(rx) + ry²)."""
     if sigma is not None and sigma.is_positive:
         return Verdict("x*-exists", None, True, "exact",
                        f"x*(t) = -sum_j g_j(t) / (N sigma), sigma = {sigma} (closed form)")
     as1 = [v for v in report_verdicts if v.label == "as1"]
-    if as1 and all(v.holds is True and v.method == "exact" for v in as1):
-        return Verdict("x*-exists", None, True, "exact",
-                       "every H_i is constant with modulus > 0: the team cost is strongly convex "
-                       "(coercive), so a unique minimiser exists for every t")
+    if as1 and all(v.holds is True for v in as1):      # holds only with a uniform modulus
+        exact = all(v.method == "exact" for v in as1)
+        return Verdict("x*-exists", None, True, "exact" if exact else "certified",
+                       ("every H_i is constant with modulus > 0" if exact else
+                        "every H_i has a certified uniform modulus > 0 for all x, t")
+                       + ": the team cost is strongly convex (coercive), so a unique minimiser "
+                       "exists for every t")
     G = sp.zeros(len(der.symbols.x), 1)
     for a in der.agents:
         G += a.grad
@@ -294,7 +381,63 @@ def x_star_exists(der: Derivation, report_verdicts, sigma) -> Verdict:
                    "not solved: existence of x*(t) is not established")
 
 
-def check_assumptions(der: Derivation) -> AssumptionReport:
+def check_assumptions(der: Derivation, *, cache: bool = True) -> AssumptionReport:
+    """Every verdict of the module docstring for ``der``.  With ``cache`` (default) a report
+    computed before for the same spec content by the same checking code is reused
+    (in-process, and on disk: :mod:`symbolic.check_cache`); the verdicts are the same
+    either way (σ and g_i are recomputed from ``der``, never read from the cache)."""
+    if not cache:
+        return _check_uncached(der)
+    from .check_cache import cached_report
+    return cached_report(der, _check_uncached, report_payload, revive_report)
+
+
+def skipped_report(der: Derivation) -> AssumptionReport:
+    """The report of ``--no-checks``: no verdict computed, none claimed."""
+    return AssumptionReport((), None, None, {}, (), skipped=True)
+
+
+def _sigma_g(der: Derivation, sigmas):
+    """(σ, g_i) when every agent has H_i = σI with one σ, else (None, None)."""
+    if any(s is None for s in sigmas) or len(set(sigmas)) != 1:
+        return None, None
+    sigma, xs = sigmas[0], der.symbols.xvec
+    return sigma, tuple(sp.ImmutableMatrix((a.grad - sigma * xs).applyfunc(sp.simplify))
+                        for a in der.agents)
+
+
+def report_payload(rep: AssumptionReport) -> dict:
+    """The JSON-able part of a report (for the disk cache; σ and g are not stored)."""
+    return {"verdicts": [[v.label, v.agent, v.holds, v.method, v.detail] for v in rep.verdicts],
+            "applies": {k: [ok, list(r)] for k, (ok, r) in rep.applies.items()},
+            "diagnoses": [[d.code, d.severity, list(d.agents), d.message] for d in rep.diagnoses],
+            "premise": rep.sigma is not None}
+
+
+def revive_report(der: Derivation, payload: dict) -> AssumptionReport:
+    """Inverse of :func:`report_payload` for ``der``; raises (KeyError, TypeError,
+    ValueError) on a payload of the wrong shape.  σ and g are recomputed from ``der``."""
+    from .diagnostics import Diagnosis
+
+    def _s(x):
+        if not isinstance(x, str):
+            raise TypeError("expected a string")
+        return x
+    verdicts = tuple(Verdict(_s(lab), None if ag is None else int(ag),
+                             None if h is None else bool(h), _s(m), _s(d))
+                     for lab, ag, h, m, d in payload["verdicts"])
+    applies = {_s(k): (bool(ok), [_s(x) for x in r]) for k, (ok, r) in payload["applies"].items()}
+    diags = tuple(Diagnosis(_s(c), _s(sev), tuple(int(a) for a in ags), _s(msg))
+                  for c, sev, ags, msg in payload["diagnoses"])
+    sigma = g = None
+    if payload["premise"] is True:
+        sigma, g = _sigma_g(der, _affine_form(der)[1])
+        if sigma is None:
+            raise ValueError("cached premise does not match the derivation")
+    return AssumptionReport(verdicts, sigma, g, applies, diags)
+
+
+def _check_uncached(der: Derivation) -> AssumptionReport:
     seen: dict = {}
     verdicts = []
     for a in der.agents:      # agents with the same Hessian are checked once
@@ -323,11 +466,8 @@ def check_assumptions(der: Derivation) -> AssumptionReport:
             verdicts.append(Verdict("shared-sigma", odd, False, "exact", msg))
             reasons.append(msg)
         else:
-            sigma = distinct[0]
+            sigma, g = _sigma_g(der, sigmas)
             verdicts.append(Verdict("shared-sigma", None, True, "exact", f"sigma = {sigma}"))
-            xs = der.symbols.xvec
-            g = tuple(sp.ImmutableMatrix((a.grad - sigma * xs).applyfunc(sp.simplify))
-                      for a in der.agents)
             for i, gi in enumerate(g, start=1):
                 verdicts.append(_g_bounded(der, i, gi))
             if sigma <= 0:
