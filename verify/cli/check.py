@@ -17,13 +17,14 @@ from __future__ import annotations
 import json
 import sys
 
+from symbolic.assumptions import skipped_report
 from symbolic.derive import derive
 from symbolic.spec import load_spec
 from verify.sim.pipeline import UndefinedControllerError, refuse_undefined, stderr_log
 from verify.theory.check_report import run_check
 from verify.theory.gains import default_region
 
-from .options import CheckFailed, UsageError, add_region, add_spec, parse_region
+from .options import CheckFailed, UsageError, add_no_checks, add_region, add_spec, parse_region
 
 #: first words of the verdicts that fail `check` (claims: "refuted"; gains: "VIOLATED ...")
 FAILING_WORDS = ("refuted", "violated")
@@ -80,7 +81,8 @@ def run(args) -> int:
     try:
         refuse_undefined(der)        # cheap: before proofs, simulation and certification
         rep = run_check(problem, der=der, region=region, simulate=not args.no_simulate,
-                        log=log, budget=args.budget, progress=None if quiet else _progress())
+                        log=log, budget=args.budget, progress=None if quiet else _progress(),
+                        assumptions=skipped_report(der) if args.no_checks else None)
     except UndefinedControllerError as exc:
         raise UsageError(str(exc)) from None
     fails = failures(rep)
@@ -136,6 +138,7 @@ def add_parser(sub) -> None:
                         "'not established' (partial results)")
     c.add_argument("--no-progress", action="store_true",
                    help="do not print one progress line per step check on stderr")
+    add_no_checks(c)
     c.add_argument("--report-only", action="store_true",
                    help="exit 0 even when a check fails (the report still lists the failures)")
     c.set_defaults(func=run)

@@ -84,3 +84,9 @@ def parse_region(text: str | None) -> tuple[str, float | None] | None:
     except ValueError:
         raise UsageError(f"--region: {value!r} is not a number") from None
     return kind, radius
+
+
+def add_no_checks(p) -> None:
+    """``--no-checks``: skip the assumption checks (never reported as holding)."""
+    p.add_argument("--no-checks", action="store_true",
+                   help="skip the assumption checks (as1, premise, g_i, defswarm, x*): faster; the output says that no verdict was computed")

@@ -16,7 +16,7 @@ from verify.report.plots import plot_result
 from verify.sim.initial import InitialStateError
 from verify.sim.pipeline import run_spec, stderr_log, with_overrides
 
-from .options import UsageError, add_backend, add_force, add_horizon, add_integrator, add_spec, require_positive
+from .options import UsageError, add_backend, add_no_checks, add_force, add_horizon, add_integrator, add_spec, require_positive
 
 
 def _certified(r):
@@ -32,7 +32,8 @@ def run(args) -> int:
     gains = None
     try:
         with atomic_output(Path(args.out), force=args.force) as tmp:   # all files or none
-            r = plot_result(run_spec(problem, tmp, backend=args.backend, log=stderr_log))
+            r = plot_result(run_spec(problem, tmp, backend=args.backend, log=stderr_log,
+                                      checks=not args.no_checks))
             if args.certify:
                 stderr_log(f"[{problem.name}] certifying the gain condition (interval branch "
                            f"and bound) ...")
@@ -42,6 +43,9 @@ def run(args) -> int:
     except (InitialStateError, ValueError) as exc:
         raise UsageError(str(exc)) from None
     print(summary_table([r], warnings=False))
+    if r.assumptions.skipped:
+        print("assumptions: not checked (--no-checks): no verdict on as1 or the theorems' "
+              "premises was computed")
     for w in run_warnings(r, gains):
         print(f"warning: {w}")
     if gains is not None:
@@ -70,6 +74,7 @@ def add_parser(sub) -> None:
     add_integrator(s)
     add_backend(s)
     add_force(s)
+    add_no_checks(s)
     s.add_argument("--certify", action="store_true",
                    help="also certify the required beta over the region of tvswarm check "
                         "(interval branch and bound; can take a while)")

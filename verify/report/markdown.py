@@ -71,6 +71,8 @@ def run_warnings(r: RunResult, gains=None) -> list[str]:
 
 
 def _applies(r: RunResult) -> str:
+    if getattr(r.assumptions, "skipped", False) or not r.assumptions.applies:
+        return "not checked"
     return "yes" if all(ok for ok, _ in r.assumptions.applies.values()) else "NO"
 
 

@@ -17,7 +17,7 @@ import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from symbolic.assumptions import AssumptionReport, check_assumptions
+from symbolic.assumptions import AssumptionReport, check_assumptions, skipped_report
 from symbolic.derive import Derivation, derive
 from symbolic.spec import Problem
 from verify.sim.harness.build import build_harness
@@ -115,10 +115,17 @@ def generate_and_build(der: Derivation, out: Path, backend: str = "sympy") -> Pa
 
 def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str | None = None,
              log=print, der: Derivation | None = None, allow_undefined: bool = False,
-             write_files: bool = True) -> RunResult:
+             write_files: bool = True, assumptions: AssumptionReport | None = None,
+             checks: bool = True) -> RunResult:
     """Simulate ``problem`` in C; write ``out/metrics.json`` and ``out/trajectory.npz`` /
     ``.csv`` (unless ``write_files`` is False).  Refuses a spec whose φ_i is undefined
-    (:func:`refuse_undefined`) unless ``allow_undefined``."""
+    (:func:`refuse_undefined`) unless ``allow_undefined``.
+
+    ``assumptions``: the report of :func:`check_assumptions` for ``der`` if the caller has
+    it (else computed, or taken from the cache of :mod:`symbolic.check_cache`);
+    ``checks=False`` (``--no-checks``): no assumption verdicts at all
+    (:func:`symbolic.assumptions.skipped_report`; only the cheap Hessian diagnoses guard
+    the run)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     label = label or problem.name
@@ -126,8 +133,12 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
     der = der or derive(problem)
     if not allow_undefined:
         refuse_undefined(der)                     # cheap, before the assumption checks
-    assumptions = check_assumptions(der)
-    if not allow_undefined:
+    if not checks:
+        assumptions = skipped_report(der)
+        log(f"[{label}] assumption checks skipped (--no-checks): no verdicts computed")
+    elif assumptions is None:
+        assumptions = check_assumptions(der)
+    if not allow_undefined and not assumptions.skipped:
         refuse_undefined(der, assumptions)        # also g_i(t) on the horizon
     for w in theorem_warnings(assumptions):
         log(f"[{label}] warning: {w}")

@@ -242,18 +242,23 @@ class _Alarm:
 def run_check(problem: Problem, *, region: Region | None = None, simulate: bool = True,
               der: Derivation | None = None, metrics: dict | None = None, x0=None,
               log=lambda msg: None, budget: float | None = None,
-              progress=None) -> CheckReport:
+              progress=None, assumptions: AssumptionReport | None = None) -> CheckReport:
     """All claims of both proofs on the spec's costs, and the gain report (sampled
     along a simulated run of the spec unless ``simulate`` is False or ``metrics`` are
     given).  ``budget`` (seconds): checks not finished in time are "not established"
     and the report says so; ``progress(name)`` is called before each step check.
+    ``assumptions``: a report computed before (or ``skipped_report`` for --no-checks).
     A failed simulation (e.g. the x* Newton solve for a non-quadratic cost) is reported,
     never raised."""
     start = time.monotonic()
     deadline = None if budget is None else start + budget
     notes = []
     der = der or derive(problem)
-    assumptions = check_assumptions(der)
+    assumptions = assumptions if assumptions is not None else check_assumptions(der)
+    if assumptions.skipped:
+        notes.append("assumption checks skipped (--no-checks): no verdict on as1, the "
+                     "premise, g_i or x* was computed; the claims resting on them are not "
+                     "established")
     log(f"[{problem.name}] checking proof steps ...")
     from verify.theory.proofs.checks import BudgetExceeded
     with _Alarm(budget):
@@ -270,7 +275,7 @@ def run_check(problem: Problem, *, region: Region | None = None, simulate: bool 
         log(f"[{problem.name}] simulating for the sampled gain condition ...")
         try:
             with tempfile.TemporaryDirectory() as tmp:
-                r = run_spec(problem, Path(tmp), der=der, log=log)
+                r = run_spec(problem, Path(tmp), der=der, log=log, assumptions=assumptions)
             metrics, x0 = r.metrics.values, r.trajectory.x[0]
         except (RuntimeError, ValueError, ArithmeticError, FloatingPointError) as exc:
             notes.append(f"the simulation failed ({type(exc).__name__}: {exc}); no sampled "

@@ -26,6 +26,7 @@ import numpy as np
 import sympy as sp
 
 from symbolic.assumptions import AssumptionReport
+from symbolic.convexity import rewrite_hyperbolic
 from symbolic.derive import Derivation
 from symbolic.geometry import adjacency
 from symbolic.reporting import TextAsMarkdown
@@ -171,6 +172,9 @@ def _centre(der: Derivation, assumptions: AssumptionReport | None, region: Regio
     zero = sp.Matrix.zeros(m, 1)
     if region.kind == "box":
         return zero, zero, None
+    if assumptions is not None and getattr(assumptions, "skipped", False):
+        return None, None, ("assumption checks skipped (--no-checks), so no closed-form x*(t): "
+                            "used the box region instead")
     if assumptions is None or assumptions.sigma is None or assumptions.g is None:
         return None, None, ("x*(t) has no closed form (costs outside the theorems' class): "
                             "used the box region instead")
@@ -182,11 +186,13 @@ def _centre(der: Derivation, assumptions: AssumptionReport | None, region: Regio
 
 
 def _phi_explicit(a, dynamics):
+    """φ_i written out, with sinh u = tanh u · cosh u (an identity) so that tanh-like
+    quotients such as sinh²/cosh² get tight interval enclosures."""
     prog = a.phi(dynamics)
     ex = prog.explicit(max_ops=200000)
     if ex is None:
         raise ValueError(f"agent {a.i}: phi too large to bound (program of {len(prog.steps)} steps)")
-    return ex
+    return ex.applyfunc(rewrite_hyperbolic)
 
 
 def certify_single(der: Derivation, assumptions, region: Region, tol=TOL, max_boxes=MAX_BOXES):

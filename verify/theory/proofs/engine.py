@@ -157,17 +157,20 @@ def check_neighbour_sums(potential_terms) -> CheckResult:
 
 def as1_result(report) -> CheckResult:
     """Assumption as1 from the assumption table (one computation): proved only with a
-    uniform modulus μ > 0 for all x, t (constant Hessians, exact); refuted where no
+    uniform modulus μ > 0 for all x, t (constant Hessians, exact; or certified for all x,
+    t by symbolic.convexity.uniform_modulus — the table says "holds" only then); refuted where no
     uniform modulus exists; otherwise not established (a modulus certified on the check
     region only does not give as1, which is stated for all x, t)."""
     vs = [v for v in report.verdicts if v.label == "as1"]
     bad = [v for v in vs if v.holds is False]
     if bad:
         return CheckResult(REFUTED, "; ".join(f"agent {v.agent}: {v.detail}" for v in bad[:3]))
-    if vs and all(v.holds is True and v.method == "exact" for v in vs):
+    if vs and all(v.holds is True and v.method in ("exact", "certified") for v in vs):
+        const = all(v.method == "exact" for v in vs)
         return CheckResult(PROVED, "every agent (each distinct Hessian once): " + "; ".join(
-            sorted({v.detail for v in vs})), scope="all x, t: constant Hessians")
-    open_ = [v for v in vs if v.holds is not True or v.method != "exact"]
+            sorted({v.detail for v in vs})[:3]),
+            scope="all x, t: constant Hessians" if const else "all x, t: uniform modulus")
+    open_ = [v for v in vs if v.holds is not True or v.method not in ("exact", "certified")]
     return CheckResult(NOT_ESTABLISHED, "uniform modulus not established: " + "; ".join(
         f"agent {v.agent}: {v.detail}" for v in open_[:3]))
 
