@@ -392,6 +392,13 @@ def check_assumptions(der: Derivation, *, cache: bool = True) -> AssumptionRepor
     return cached_report(der, _check_uncached, report_payload, revive_report)
 
 
+def cached_assumptions(der: Derivation) -> AssumptionReport | None:
+    """The report computed before for ``der``'s spec (in-process or disk cache), or None;
+    never computes."""
+    from .check_cache import peek
+    return peek(der, revive_report)
+
+
 def skipped_report(der: Derivation) -> AssumptionReport:
     """The report of ``--no-checks``: no verdict computed, none claimed."""
     return AssumptionReport((), None, None, {}, (), skipped=True)

@@ -165,6 +165,28 @@ def clear_memory() -> None:
     assumptions._G_CACHE.clear()
 
 
+def peek(der, revive):
+    """The report stored for ``der``'s spec (in-process or on disk), or None; computes
+    nothing (a caller can then run cheap guards before the checks)."""
+    key = spec_key(der.problem)
+    rep = _MEMO.get(key)
+    if rep is None:
+        payload = load(key)
+        if payload is not None:
+            try:
+                rep = revive(der, payload)
+            except (KeyError, TypeError, ValueError, IndexError, AttributeError):
+                return None
+            _remember(key, rep)
+    return rep
+
+
+def _remember(key, rep) -> None:
+    if len(_MEMO) >= _MEMO_MAX:
+        _MEMO.pop(next(iter(_MEMO)))
+    _MEMO[key] = rep
+
+
 def cached_report(der, compute, to_payload, revive):
     """``compute(der)``, or the report stored for the same key (in-process, then disk)."""
     key = spec_key(der.problem)
@@ -182,7 +204,5 @@ def cached_report(der, compute, to_payload, revive):
     if rep is None:
         rep = compute(der)
         store(key, to_payload(rep))
-    if len(_MEMO) >= _MEMO_MAX:
-        _MEMO.pop(next(iter(_MEMO)))
-    _MEMO[key] = rep
+    _remember(key, rep)
     return rep

@@ -17,7 +17,8 @@ import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from symbolic.assumptions import AssumptionReport, check_assumptions, skipped_report
+from symbolic.assumptions import (AssumptionReport, cached_assumptions, check_assumptions,
+                                  skipped_report)
 from symbolic.derive import Derivation, derive
 from symbolic.spec import Problem
 from verify.sim.harness.build import build_harness
@@ -131,7 +132,9 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
     label = label or problem.name
     log(f"[{label}] deriving terms for {problem.N} agents ...")
     der = der or derive(problem)
-    if not allow_undefined:
+    if checks and assumptions is None:
+        assumptions = cached_assumptions(der)     # computed before: no recomputation
+    if not allow_undefined and (assumptions is None or assumptions.skipped or not checks):
         refuse_undefined(der)                     # cheap, before the assumption checks
     if not checks:
         assumptions = skipped_report(der)
