@@ -9,7 +9,9 @@ side in the same run, the aims that are missed, and bench/results.md.
 * bench.harness: agent-steps/s of the C loop vs the NumPy reference, per-step cost vs N
   (10 .. 10000) and its fitted exponent;
 * bench.pipeline: derive + generate + compile time vs state dimension m, growth exponent
-  and a check for exponential blow-up.
+  and a check for exponential blow-up;
+* bench.checks: first-result latency of derive, simulate and check on a 2-D log-cosh cost
+  with 6 agents, cold vs warm assumption cache vs --no-checks (issue 14 item 4).
 
 Each benchmark runs in its own Python process, so its memory figures are its own:
 the process's peak RSS (``RUSAGE_SELF``), the peak RSS of the compilers and C drivers
@@ -45,7 +47,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 RESULTS = HERE / "results.md"
-BENCHES = ("controller", "harness", "pipeline")
+BENCHES = ("controller", "harness", "pipeline", "checks")
 SWEEP_SECTION = "## Sweep"
 SWEEP_GRID = "beta=1:40:20,alpha=0:10:5"
 SWEEP_SEEDS = 100
@@ -67,6 +69,9 @@ def child(name: str, quick: bool) -> dict:
     if name == "pipeline":
         mem["tracemalloc_peak_mib"] = result["python_peak_mib"]
         mem["tracemalloc_pass"] = "derive + generate per m (own pass)"
+    elif name == "checks":      # the commands run in child processes: nothing to trace here
+        mem["tracemalloc_peak_mib"] = None
+        mem["tracemalloc_pass"] = "not traced: the commands run in child processes"
     else:
         print(f"  {name}: tracemalloc pass (--quick size) ...", file=sys.stderr, flush=True)
         tracemalloc.start()
@@ -171,12 +176,22 @@ def rows_memory(results: list[dict]) -> list[tuple]:
         out.append((r["name"], f"peak memory: tracemalloc peak of the Python work "
                     f"({m['tracemalloc_pass']}) / process peak RSS / compilers' and C "
                     f"drivers' peak RSS",
-                    f"{m['tracemalloc_peak_mib']:.0f} / {m['process_peak_rss_mib']:.0f} / "
+                    f"{_mib(m['tracemalloc_peak_mib'])} / {m['process_peak_rss_mib']:.0f} / "
                     f"{m['children_peak_rss_mib']:.0f} MiB", "", None))
     return out
 
 
-ROWS = {"controller": rows_controller, "harness": rows_harness, "pipeline": rows_pipeline}
+def _mib(v) -> str:
+    return "n/a" if v is None else f"{v:.0f}"
+
+
+def rows_checks(res: dict) -> list[tuple]:
+    from bench import checks
+    return checks.rows(res["result"])
+
+
+ROWS = {"controller": rows_controller, "harness": rows_harness, "pipeline": rows_pipeline,
+        "checks": rows_checks}
 
 
 def one_table(results: list[dict]) -> str:
