@@ -521,20 +521,25 @@ def test_implicit_sign_reduces_chattering(libs):
     np.testing.assert_allclose(d_cp.center()[-1], d_eu.center()[-1], atol=1e-3)
 
 
-def test_paper_double_W1_decreases_only_with_minus_S(libs):
-    """Finding about Theorem 2's proof, measured on the paper's double example.
-
-    With S_i = H^-1 (d/dt grad f_i + grad f_i) as printed (what NAME_S returns here),
-    W1 increases along the closed loop; with S_i = -H^-1(...) (the sign that makes the
-    proof's cancellation work) W1 is non-increasing, as the proof claims.
-    """
+def test_paper_double_W1_uses_the_corrected_S(libs):
+    """Issue 14, item 3: the recorded W1 of Theorem theoremswarmdouble's proof uses the
+    corrected S_i = -H^-1 (d/dt grad f_i + grad f_i) = -NAME_S (NAME_S, like double_S
+    here, stays the printed S_i), so on the paper's double example, where the centre
+    tracks, it is non-increasing up to integration tolerance (with the printed S_i it
+    climbed).  The NumPy reference, given the printed S, records the same W1."""
     x0 = paper_start(0)
     v0 = np.random.default_rng(0).normal(0.0, 1.0, x0.shape)
     tr = simulate(libs["paper_double"], x0, v0, 5.0, 1e-4, 100)
-    W1_minus = []
+    W1_corr = []
     for t, x, v in zip(tr.t, tr.x, tr.v):
         G = sum(double_grad(i, t, x[i - 1]) for i in range(1, 7))
         Q = v.sum(axis=0) + sum(double_S(i, t, x[i - 1], v[i - 1]) for i in range(1, 7))
-        W1_minus.append(0.5 * G @ G + 0.5 * Q @ Q)
-    assert np.max(np.diff(tr.W1)) > 1.0                     # printed S: not a Lyapunov fn
-    assert np.max(np.diff(W1_minus)) <= 1e-9                # -S: non-increasing
+        W1_corr.append(0.5 * G @ G + 0.5 * Q @ Q)
+    assert tr.ok
+    np.testing.assert_allclose(tr.W1, W1_corr, rtol=1e-12)
+    assert np.max(np.diff(tr.W1)) <= 1e-9                  # corrected S: non-increasing
+    assert tr.W1[-1] < tr.W1[0]
+    r = reference_for("paper_double", x0, v0, 0.05, 1e-4, 100, "euler")
+    c = simulate(libs["paper_double"], x0, v0, 0.05, 1e-4, 100)
+    np.testing.assert_allclose(c.W1, r.W1, rtol=1e-12)
+    np.testing.assert_allclose(r.W1, W1_corr[:len(r.W1)], rtol=1e-12)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
+
 from verify.sim.pipeline import RunResult
 
 
@@ -114,6 +116,11 @@ def run_section(r: RunResult, base: Path, title: str, extra_md: str = "") -> str
     else:
         metric_rows += [("max over time of ‖φ_i‖₁ per agent (β must be ≥)", _fmt(m["max_phi_l1"])),
                         ("max over time of ‖φ_i‖_∞ per agent", _fmt(m["max_phi_linf"]))]
+    w1 = np.asarray(m["W1"], float)
+    w1_label = ("W1 first → last (corrected S_i = −H_i⁻¹(∂∇f_i/∂t + ∇f_i); the printed + sign "
+                "is refuted)" if p.dynamics == "double" else "W1 first → last")
+    if w1.size:
+        metric_rows.append((w1_label, f"{_fmt(float(w1[0]))} → {_fmt(float(w1[-1]))}"))
     metric_rows += [("min distance over neighbour pairs", _fmt(m["min_distance"])),
                     ("initial edges lost", m["edges_lost"]),
                     ("min λ₂ of the neighbour graph", _fmt(m["lambda2_min"])),

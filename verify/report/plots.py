@@ -194,7 +194,9 @@ def plot_run(traj: Trajectory, opt: OptimalTrajectory, metrics: dict, out: Path,
             t, {"‖(Π⊗I)Φ‖₂ / √λ₂": metrics["gain_ratio"]},
             f"{label}: gain condition of Theorem theoremswarmdouble", "value",
             out / "beta_condition.png", hlines={f"β = {beta:g}": (beta, "--")})
-    figs["lyapunov"] = plot_series(t, {"W": traj.W, "W1": traj.W1}, f"{label}: Lyapunov functions",
+    w1 = ("W1 (corrected S_i = −H⁻¹(∂∇f_i/∂t + ∇f_i))" if metrics["dynamics"] == "double"
+          else "W1")
+    figs["lyapunov"] = plot_series(t, {"W": traj.W, w1: traj.W1}, f"{label}: Lyapunov functions",
                                    "value", out / "lyapunov.png", log=True, notes=notes)
     return figs
 

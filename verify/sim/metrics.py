@@ -15,7 +15,9 @@ horizon that was actually simulated.
   also ``max_phi_linf`` (the weaker condition the proof's inequality needs)
 * ``gain_ratio``         double and law ``extension``: ‖(Π⊗I)Φ‖₂ / √λ₂ over time (Theorem
   theoremswarmdouble; extension: Φ of the double-integrator φ_i at the internal velocity)
-* ``W``, ``W1``           the Lyapunov functions of the proofs
+* ``W``, ``W1``           the Lyapunov functions of the proofs; for the double integrator W1
+  uses the corrected S_i = −H_i⁻¹(∂∇f_i/∂t + ∇f_i) (the printed + sign is refuted by
+  ``tvswarm check``; the printed S_i stays ``AgentTerms.S`` / ``NAME_S``)
 * ``sign_switch_rate``   sign switches of the sgn arguments per unit time (chattering);
   ``sign_switches_per_second`` the run's total over the simulated time
 * ``law``                the control law's label (symbolic.law: ``paper`` or its blocks)

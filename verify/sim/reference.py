@@ -18,7 +18,10 @@ records (see verify.sim.trajectory).
 Computed diagnostics: t, x, v, min_distance, edges_lost, max_phi_l1, pi_phi_norm,
 sign_switches, edges always; W only if `potential(rel, initial) -> float` is given
 (zeros otherwise); W1 only if `grad(i, t, x_i)` is given, and for the double integrator
-also `S(i, t, x_i, v_i)` (zeros otherwise).
+also `S(i, t, x_i, v_i)` (zeros otherwise): `S` is S_i as printed in the proof of Theorem
+theoremswarmdouble (NAME_S), and W1 uses the corrected S_i = -S(i, ...) as sim.c does
+(W1 = 1/2||sum grad f_j||^2 + 1/2||sum v_j + sum S(j, ...)||^2; `tvswarm check` refutes the
+printed sign).
 
 Laws (`law`, a symbolic.law.Law; issue 12): every block is assembled here in Python
 (verify.sim.reference_law), Euler only, with the per-agent law state z_i integrated by
@@ -256,7 +259,8 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
                 G = sum(np.asarray(grad(i + 1, t, x[i]), float) for i in range(N))
                 W1 = 0.5 * float(G @ G)
                 if dyn == 2:
-                    Q = v.sum(axis=0) - sum(np.asarray(S(i + 1, t, x[i], v[i]), float)
+                    # corrected S_i = -S(i, ...) (printed): sum v - sum S_corr
+                    Q = v.sum(axis=0) + sum(np.asarray(S(i + 1, t, x[i], v[i]), float)
                                             for i in range(N))
                     W1 += 0.5 * float(Q @ Q)
             else:

@@ -16,7 +16,8 @@ v                  (K, N, m)  velocities v_i (double integrator); for the single
                               the commanded velocity u_i = x_i' (NaN at a failure record)
 min_distance       (K,)       min ||x_i - x_j|| over neighbour pairs (r < R); +inf if none
 edges_lost         (K,)       initial neighbour pairs with r >= R (> 0 only at a failure)
-W, W1              (K,)       Lyapunov functions of the proofs of Theorems 1 and 2
+W, W1              (K,)       Lyapunov functions of the proofs of Theorems 1 and 2 (double:
+                              W1 with the corrected S_i = -NAME_S, see sim.c)
 max_phi_l1         (K,)       max_i ||phi_i||_1           (Theorem 1: beta >= this)
 pi_phi_norm        (K,)       ||(Pi (x) I_m) Phi||_2       (Theorem 2: beta sqrt(lambda_2) >= this)
 sign_switches      (K,)       sign reversals of the sgn arguments since the previous record

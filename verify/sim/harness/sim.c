@@ -59,7 +59,11 @@
  *      contributes the constant V(R) of the non-initial potential, counted as
  *      (n(n-1)/2 - #near pairs) * NAME_potential((R, 0, ..), 0).
  *   W1 single: 1/2 ||sum_j grad f_j(x_j, t)||^2
- *      double: the same + 1/2 ||sum_j v_j - sum_j S_j||^2.
+ *      double: the same + 1/2 ||sum_j v_j - sum_j S_j||^2 with the CORRECTED
+ *      S_j = -H_j^-1 (d/dt grad f_j + grad f_j) = -NAME_S (proof of Theorem
+ *      theoremswarmdouble; `tvswarm check` refutes the printed +H^-1(...) sign, and with
+ *      it W1 climbs on runs that track).  NAME_S stays the printed S_i, so the sum is
+ *      1/2 ||sum_j v_j + sum_j NAME_S_j||^2.
  *   max_i ||phi_i||_1 and ||(Pi (x) I) Phi||_2, Pi = I - 11^T/n.
  *   sign switches: a component of a sgn argument (single: s_i; double: v_i - v_j of a
  *      pair that is a neighbour pair at both steps) whose sign is strictly opposite at
@@ -836,7 +840,8 @@ static void write_record(tvs_ws *w, const tvs_rec *rc, int64_t q, int dynamics, 
             W1 = 0.0;
             for (d = 0; d < m; ++d) W1 += 0.5 * G[d] * G[d];
             if (dynamics == 2)
-                for (d = 0; d < m; ++d) W1 += 0.5 * (SV[d] - SS[d]) * (SV[d] - SS[d]);
+                /* corrected S_j = -NAME_S_j: sum v - sum S = SV + SS */
+                for (d = 0; d < m; ++d) W1 += 0.5 * (SV[d] + SS[d]) * (SV[d] + SS[d]);
         }
         rc->W1[q] = W1;
     }
