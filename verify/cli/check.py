@@ -80,7 +80,8 @@ def run(args) -> int:
     try:
         refuse_undefined(der)        # cheap: before proofs, simulation and certification
         rep = run_check(problem, der=der, region=region, simulate=not args.no_simulate,
-                        log=log, budget=args.budget, progress=None if quiet else _progress())
+                        log=log, budget=args.budget, progress=None if quiet else _progress(),
+                        progress_bar=not quiet)
     except UndefinedControllerError as exc:
         raise UsageError(str(exc)) from None
     fails = failures(rep)
@@ -90,7 +91,7 @@ def run(args) -> int:
         doc["exit_code"] = 0 if args.report_only or not fails else 1
         print(json.dumps(doc, indent=1))
     else:
-        print(rep.to_text())
+        print(rep.to_text(verbose=args.verbose))
         if fails:
             print("\ncheck failed (exit code 1" + (", --report-only: 0" if args.report_only
                                                   else "") + "):")
@@ -136,6 +137,9 @@ def add_parser(sub) -> None:
                         "'not established' (partial results)")
     c.add_argument("--no-progress", action="store_true",
                    help="do not print one progress line per step check on stderr")
+    c.add_argument("--verbose", action="store_true",
+                   help="print counterexamples, evidence and the conclusions' chains in full "
+                        "(default: shortened, with a note saying so)")
     c.add_argument("--report-only", action="store_true",
                    help="exit 0 even when a check fails (the report still lists the failures)")
     c.set_defaults(func=run)

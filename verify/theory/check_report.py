@@ -50,43 +50,54 @@ class CheckReport:
                 "gains": None if self.gains is None else self.gains.to_dict(),
                 "assumptions": self.assumptions.to_dict(), "notes": list(self.notes)}
 
-    def conclusions_text(self) -> str:
+    def conclusions_text(self, verbose: bool = False) -> str:
+        """The theorem conclusions; by default each chain is summarised (its size, the count
+        per status and, per status other than "holds", at most CHAIN_LIMIT claim ids); ``verbose``:
+        every claim of every chain."""
         lines = ["theorem conclusions (final status for this spec; chain = claims it rests on):"]
         thm = None
         for c in self.conclusions:
             if c.theorem != thm:
                 thm = c.theorem
                 lines.append(f" Theorem {thm}:")
-            lines.append(c.to_text())
+            lines.append(c.to_text() if verbose else _conclusion_short(c))
         return "\n".join(lines)
 
-    def to_text(self) -> str:
-        rows = [(c.theorem, c.step, c.verdict_text, _status(c), _short(c.claim, 60),
-                 _short(_evidence(c), 90)) for c in self.claims]
+    def to_text(self, verbose: bool = False) -> str:
+        """The conclusions, one table line per claim (no line breaks inside a cell), then
+        the numbered notes the rows point to (``[n]`` in the evidence column: the full
+        claim, the evidence or counterexample, the reading), the corrections, the gain and
+        assumption reports.  By default a note's text stops after NOTE_LIMIT characters
+        (NOTE_LINES lines) and says so; ``verbose`` prints notes and chains in full."""
+        notes: list[str] = []
+        cut = [False]
+        rows = [_row(c, notes, verbose, cut) for c in self.claims]
         head = ("theorem", "step", "verdict (step)", "status (spec)", "claim", "evidence")
         widths = [max(len(str(r[k])) for r in rows + [head]) for k in range(6)]
-        widths[4], widths[5] = min(widths[4], 60), min(widths[5], 90)
-        fmt = lambda r: "  ".join(str(c).ljust(w) for c, w in zip(r, widths))
+        fmt = lambda r: "  ".join(str(c).ljust(w) for c, w in zip(r, widths)).rstrip()
         lines = [f"# tvswarm check: {self.problem.name} ({self.problem.dynamics} integrator)", "",
-                 self.conclusions_text(), "",
+                 self.conclusions_text(verbose), "",
                  fmt(head), "  ".join("-" * w for w in widths)]
         lines += [fmt(r) for r in rows]
+        if notes:
+            lines += ["", "notes (referenced as [n] in the evidence column):"] + notes
         corrections = [c for c in self.claims if c.correction is not None]
         if corrections:
             lines += ["", "corrections found for refuted steps:"]
             for c in corrections:
                 k = c.correction
-                lines.append(f"  {c.step}: {k.change} -> step {k.verdict}; downstream: "
-                             + ", ".join(f"{a} {b}" for a, b in k.downstream)
-                             + ("" if k.complete else " (does not repair every dependent step)"))
-        refuted = [c for c in self.claims if c.verdict == "refuted"]
-        if refuted:
-            lines += ["", "counterexamples:"]
-            for c in refuted:
-                lines.append(f"  {c.step}: {_evidence(c)}" + _reading(c))
+                lines += _wrap(f"{c.step}: {k.change} -> step {k.verdict}; downstream: "
+                               + ", ".join(f"{a} {b}" for a, b in k.downstream)
+                               + ("" if k.complete else " (does not repair every dependent step)"),
+                               "  ", "      ")
         lines += ["", "" if self.gains is None else self.gains.to_text(), "",
                   self.assumptions.to_text()]
         lines += [f"note: {n}" for n in self.notes]
+        if not verbose and (cut[0] or any(_chain_cut(k) or len(k.status.reason) > 2 * NOTE_LIMIT
+                                          // 3 for k in self.conclusions)):
+            lines += ["", "shortened: long counterexamples and evidence (notes above) and the "
+                          "chains of the conclusions; `tvswarm check --verbose` prints them in "
+                          "full (`--json`: the full data)"]
         return "\n".join(lines)
 
     def to_markdown(self) -> str:
@@ -133,8 +144,102 @@ def _evidence(c) -> str:
 
 
 def _short(s: str, n: int) -> str:
-    s = " ".join(str(s).split())
+    s = _one_line(s)
     return s if len(s) <= n else s[: n - 1] + "…"
+
+
+#: `check` text: widths of the claim and evidence cells; longer text goes to a note
+CLAIM_WIDTH, EVIDENCE_WIDTH = 60, 90
+#: default (not --verbose): a note's text longer than 5/4 NOTE_LIMIT characters (or
+#: NOTE_LINES lines) is cut after NOTE_LIMIT characters / NOTE_LINES lines
+NOTE_LIMIT, NOTE_LINES = 400, 8
+#: default: at most this many claims that do not hold are listed per conclusion chain
+CHAIN_LIMIT = 6
+
+
+def _one_line(s) -> str:
+    return " ".join(str(s).split())
+
+
+def _wrap(text: str, first: str, rest: str, width: int = 110) -> list[str]:
+    import textwrap
+    return textwrap.wrap(text, width, initial_indent=first, subsequent_indent=rest,
+                         break_on_hyphens=False) or [first.rstrip()]
+
+
+def _cut(text: str, verbose: bool, cut: list) -> str:
+    """``text`` in full (``verbose``) or its first NOTE_LIMIT characters / NOTE_LINES lines,
+    saying how much was left out (``cut[0]`` set)."""
+    if verbose:
+        return text
+    lines = text.splitlines()
+    if len(text) <= NOTE_LIMIT * 5 // 4 and len(lines) <= NOTE_LINES:
+        return text
+    short = "\n".join(lines[:NOTE_LINES])[:NOTE_LIMIT]
+    cut[0] = True
+    return (short.rstrip() + f" … [{len(text) - len(short)} more characters; "
+            "`tvswarm check --verbose` prints it in full]")
+
+
+def _row(c, notes: list, verbose: bool, cut: list) -> tuple:
+    """One table row (every cell on one line); long text becomes note ``[n]``."""
+    claim, ev = _one_line(c.claim), _one_line(_evidence(c))
+    raw = _evidence(c)
+    refuted_ce = c.verdict == "refuted" and c.counterexample is not None
+    if not (refuted_ce or len(claim) > CLAIM_WIDTH or len(ev + _reading(c)) > EVIDENCE_WIDTH
+            or "\n" in raw):
+        return (c.theorem, c.step, c.verdict_text, _status(c), claim, ev + _reading(c))
+    n = len(notes) + 1
+    body = [f"[{n}] {c.theorem}, step {c.step} ({c.verdict_text}):"]
+    if len(claim) > CLAIM_WIDTH:
+        body += _wrap("claim: " + claim, "    ", "      ")
+    label = "counterexample" if refuted_ce else "evidence"
+    text = _cut(raw.strip(), verbose, cut)
+    first, *more = text.splitlines() or [""]
+    width = 10 ** 9 if verbose else 110
+    body += _wrap(f"{label}: {first}", "    ", "      ", width=width)
+    for ln in more:
+        body += _wrap(ln, "      ", "      ", width=width)
+    if c.verdict == "refuted":
+        body += _wrap(_reading(c).strip(" []"), "    ", "      ")
+    notes.append("\n".join(body))
+    tag = f"[{n}] "
+    cell = tag + ev
+    if len(cell) > EVIDENCE_WIDTH:
+        cell = cell[: EVIDENCE_WIDTH - 1] + "…"
+    return (c.theorem, c.step, c.verdict_text, _status(c), _short(claim, CLAIM_WIDTH), cell)
+
+
+def _chain_cut(k) -> bool:
+    from collections import Counter
+    counts = Counter(s for *_, s in k.steps)
+    return any(n > CHAIN_LIMIT for lv, n in counts.items() if lv != "holds") \
+        or len(k.status.assumes) > CHAIN_LIMIT or len(k.status.corrections) > CHAIN_LIMIT
+
+
+def _names(ids, limit: int = CHAIN_LIMIT) -> str:
+    ids = list(ids)
+    return ", ".join(ids[:limit]) + (f", +{len(ids) - limit} more" if len(ids) > limit else "")
+
+
+def _conclusion_short(k) -> str:
+    """A conclusion in a few lines: level and reason, the assumptions and corrections it
+    uses, and its chain summarised (size, count per status, the claims that do not hold)."""
+    from collections import Counter
+    st = k.status
+    reason = st.reason if len(st.reason) <= 2 * NOTE_LIMIT // 3 else (
+        st.reason[: 2 * NOTE_LIMIT // 3].rstrip() + " … (--verbose: in full)")
+    lines = _wrap(f"{k.name}: {st.level.upper()} — {reason}", "  ", "      ")
+    if st.assumes:
+        lines += _wrap("assuming: " + _names(st.assumes), "      ", "        ")
+    if st.corrections:
+        lines += _wrap("with corrections of: " + _names(st.corrections), "      ", "        ")
+    counts = Counter(s for *_, s in k.steps)
+    text = f"chain: {len(k.steps)} claims, {counts.get('holds', 0)} hold"
+    for lv in counts:
+        if lv != "holds":
+            text += f"; {lv}: " + _names([i for i, *_, s in k.steps if s == lv])
+    return "\n".join(lines + _wrap(text, "      ", "        "))
 
 
 def _md(s: str) -> str:
@@ -243,6 +348,32 @@ def law_gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict 
     return gain_claim(c, problem, gains, metrics)
 
 
+class _CertifyBar:
+    """A tqdm bar fed by ``update_to(done, total)`` (the certificate's progress)."""
+
+    def __init__(self, stream):
+        from tqdm import tqdm
+        self.bar = tqdm(total=None, file=stream, desc="certifying the gain condition",
+                        unit="bound", leave=False)
+
+    def update_to(self, done: int, total: int) -> None:
+        self.bar.total = total
+        self.bar.n = done
+        self.bar.refresh()
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def certify_bar(stream=None) -> _CertifyBar | None:
+    """The certificate's progress bar on ``stream`` (default stderr), or None when the
+    stream is not a terminal (pipes and logs get no bar)."""
+    import sys
+    stream = sys.stderr if stream is None else stream
+    isatty = getattr(stream, "isatty", None)
+    return _CertifyBar(stream) if isatty is not None and isatty() else None
+
+
 class _Alarm:
     """``--budget``: SIGALRM interrupts a long check (main thread, POSIX only); checks
     started after the deadline are "not established" anyway."""
@@ -273,12 +404,14 @@ class _Alarm:
 def run_check(problem: Problem, *, region: Region | None = None, simulate: bool = True,
               der: Derivation | None = None, metrics: dict | None = None, x0=None,
               log=lambda msg: None, budget: float | None = None,
-              progress=None, certify: bool = True) -> CheckReport:
+              progress=None, certify: bool = True, progress_bar: bool = False) -> CheckReport:
     """All claims of both proofs on the spec's costs, and the gain report (sampled
     along a simulated run of the spec unless ``simulate`` is False or ``metrics`` are
     given; ``certify=False`` skips the interval certificate of the gain condition, as
     ``tvswarm compare`` does).  ``budget`` (seconds): checks not finished in time are "not established"
-    and the report says so; ``progress(name)`` is called before each step check.
+    and the report says so; ``progress(name)`` is called before each step check;
+    ``progress_bar``: a tqdm bar on stderr for the interval certificate, shown only when
+    stderr is a terminal (:func:`certify_bar`).
     A failed simulation (e.g. the x* Newton solve for a non-quadratic cost) is reported,
     never raised."""
     start = time.monotonic()
@@ -311,11 +444,16 @@ def run_check(problem: Problem, *, region: Region | None = None, simulate: bool 
     gains = None
     if deadline is None or time.monotonic() < deadline:
         log(f"[{problem.name}] certifying the gain condition (interval branch and bound) ...")
+        bar = certify_bar() if progress_bar and certify else None
         try:
             gains = gain_report(der, assumptions, region=region or default_region(der),
-                                metrics=metrics, x0=x0, certify=certify)
+                                metrics=metrics, x0=x0, certify=certify,
+                                progress=None if bar is None else bar.update_to)
         except (ValueError, ArithmeticError, NotImplementedError, TypeError) as exc:
             notes.append(f"the gain certificate failed ({type(exc).__name__}: {exc})")
+        finally:
+            if bar is not None:
+                bar.close()
     else:
         notes.append("gain report skipped: time budget exhausted")
     claims = tuple(law_gain_claim(c, problem, gains, metrics)

@@ -189,8 +189,10 @@ def _phi_explicit(a, dynamics):
     return ex
 
 
-def certify_single(der: Derivation, assumptions, region: Region, tol=TOL, max_boxes=MAX_BOXES):
-    """Certified max over agents, horizon and region of ‖φ_i‖₁ and ‖φ_i‖_∞."""
+def certify_single(der: Derivation, assumptions, region: Region, tol=TOL, max_boxes=MAX_BOXES,
+                   progress=None):
+    """Certified max over agents, horizon and region of ‖φ_i‖₁ and ‖φ_i‖_∞.
+    ``progress(done, total)`` is called after each agent (total = N)."""
     sy, T = der.symbols, der.problem.simulation.t_end
     xs, _, note = _centre(der, assumptions, region)
     notes = [note] if note else []
@@ -202,10 +204,12 @@ def certify_single(der: Derivation, assumptions, region: Region, tol=TOL, max_bo
     box = Box((*ys, sy.t), (*[(-region.radius, region.radius)] * len(ys), (0.0, T)))
     best = {"sum_abs": None, "max_abs": None}
     seen = {}
-    for a in der.agents:
+    tick = progress or (lambda done, total: None)
+    for done, a in enumerate(der.agents, 1):
         phi = _phi_explicit(a, "single").xreplace(sub)
         key = phi
         if key in seen:
+            tick(done, len(der.agents))
             continue
         for comb in best:
             r = maximize(list(phi), box, tol=tol, max_boxes=max_boxes, combine=comb)
@@ -214,14 +218,17 @@ def certify_single(der: Derivation, assumptions, region: Region, tol=TOL, max_bo
             if best[comb] is None or cand.upper > best[comb].upper:
                 best[comb] = cand
         seen[key] = True
+        tick(done, len(der.agents))
     return best["sum_abs"], best["max_abs"], region, notes
 
 
-def certify_double(der: Derivation, assumptions, region: Region, tol=TOL, max_boxes=MAX_BOXES):
+def certify_double(der: Derivation, assumptions, region: Region, tol=TOL, max_boxes=MAX_BOXES,
+                   progress=None):
     """Certified bound on sup ‖(Π⊗I)Φ‖₂ over horizon and region: each component of
     (Π⊗I)Φ is bounded separately (branch and bound) and the bounds are combined as
     sqrt(Σ sup c²) — valid, possibly loose.  ``attained`` is the largest single
-    component attained at a concrete point, a valid lower bound on the sup."""
+    component attained at a concrete point, a valid lower bound on the sup.
+    ``progress(done, total)`` is called after each component (total = N m)."""
     sy, T = der.symbols, der.problem.simulation.t_end
     N, m = len(der.agents), len(sy.x)
     xs, vs, note = _centre(der, assumptions, region)
@@ -253,6 +260,8 @@ def certify_double(der: Derivation, assumptions, region: Region, tol=TOL, max_bo
             converged &= r.converged
             if r.upper > worst[1]:
                 worst = (i + 1, r.upper, r.argmax.get(sy.t))
+            if progress is not None:
+                progress(i * m + k + 1, N * m)
     upper = math.sqrt(total_sq) * (1 + 1e-12)
     notes.append("components of (Pi x I)Phi bounded separately and combined as "
                  "sqrt(sum sup c^2): a valid but possibly loose bound")
@@ -272,7 +281,9 @@ def lambda2_bounds(x0: np.ndarray | None, R: float, N: int) -> tuple[float | Non
 
 def gain_report(der: Derivation, assumptions: AssumptionReport | None, *,
                 region: Region | None = None, trajectory=None, metrics: dict | None = None,
-                x0: np.ndarray | None = None, certify: bool = True) -> GainReport:
+                x0: np.ndarray | None = None, certify: bool = True,
+                progress=None) -> GainReport:
+    """The gain report; ``progress(done, total)`` follows the interval certificate."""
     p = der.problem
     region = region or default_region(der)
     notes: list[str] = []
@@ -301,14 +312,14 @@ def gain_report(der: Derivation, assumptions: AssumptionReport | None, *,
         cond = "beta >= |phi_i|_1 for all i, t (Theorem theoremswarm)"
         cert = weak = None
         if certify:
-            cert, weak, region, extra = certify_single(der, assumptions, region)
+            cert, weak, region, extra = certify_single(der, assumptions, region, progress=progress)
             notes += extra
         return GainReport("single", p.gains.beta, cond, region.describe(p.N, p.swarm.R), cert,
                           weak, sampled, sampled_weaker, lam0, lam_path, None, tuple(notes))
     cond = "beta >= |(Pi x I_m) Phi|_2 / sqrt(lambda_2(L)) (Theorem theoremswarmdouble)"
     cert = cert_path = None
     if certify:
-        num, region, extra = certify_double(der, assumptions, region)
+        num, region, extra = certify_double(der, assumptions, region, progress=progress)
         notes += extra
         lam = lam0 if lam0 is not None and lam0 > 0 else lam_path
         cert = Bound(num.upper / math.sqrt(lam), num.attained / math.sqrt(lam), num.agent, num.t,
