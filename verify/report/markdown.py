@@ -35,10 +35,21 @@ SUMMARY_COLUMNS = (
     ("min distance", lambda m: _fmt(m["min_distance"], 3)),
     ("edges lost", lambda m: str(m["edges_lost"])),
     ("min λ₂", lambda m: _fmt(m["lambda2_min"], 3)),
+    ("formation", lambda m: _formation_short(m)),
     ("β", lambda m: _fmt(m["beta"])),
     ("β needed (sampled)", lambda m: _fmt(sampled_requirement(m), 3)),
     ("wall s", lambda m: _fmt(m["wall_seconds"], 3)),
 )
+
+
+def _formation_short(m: dict) -> str:
+    """The summary table's word on the formation (verify.sim.metrics.formation_verdict)."""
+    if m.get("formation_reached"):
+        return f"reached t≈{m['formation_reached_at']:.3g}"
+    if m.get("formation_frozen_at") is not None:
+        return f"froze t≈{m['formation_frozen_at']:.3g}"
+    v = m.get("formation_verdict")
+    return "—" if v is None else ("not reached" if v.startswith("not reached") else v)
 
 
 def sampled_requirement(m: dict) -> float:
@@ -121,6 +132,10 @@ def run_section(r: RunResult, base: Path, title: str, extra_md: str = "") -> str
                 "is refuted)" if p.dynamics == "double" else "W1 first → last")
     if w1.size:
         metric_rows.append((w1_label, f"{_fmt(float(w1[0]))} → {_fmt(float(w1[-1]))}"))
+    if "formation_verdict" in m:
+        metric_rows.append((f"formation: initial pairs' mean \\|r_ij − d\\| vs tolerance "
+                            f"{_fmt(m['formation_tol'], 3)}",
+                            m["formation_verdict"].replace("|", "\\|")))
     metric_rows += [("min distance over neighbour pairs", _fmt(m["min_distance"])),
                     ("initial edges lost", m["edges_lost"]),
                     ("min λ₂ of the neighbour graph", _fmt(m["lambda2_min"])),

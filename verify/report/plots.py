@@ -129,9 +129,11 @@ def plot_trajectories_3d(traj: Trajectory, opt: OptimalTrajectory, title: str, p
 
 
 def plot_series(t, series: dict, title: str, ylabel: str, path: Path, *, log=False,
-                hlines: dict | None = None, notes: list | None = None) -> Path:
-    """Series against t.  On a log scale, values <= 0 cannot be drawn: how many records
-    were left out is appended to ``notes``."""
+                hlines: dict | None = None, notes: list | None = None,
+                vlines: dict | None = None) -> Path:
+    """Series against t (``hlines`` {label: (y, style)}, ``vlines`` {label: t}).  On a
+    log scale, values <= 0 cannot be drawn: how many records were left out is appended to
+    ``notes``."""
     fig, ax = pyplot().subplots(figsize=(6.4, 3.6))
     for label, y in series.items():
         y = np.asarray(y, float)
@@ -144,6 +146,8 @@ def plot_series(t, series: dict, title: str, ylabel: str, path: Path, *, log=Fal
         ax.plot(t, y, lw=1.0, label=label)
     for label, (value, style) in (hlines or {}).items():
         ax.axhline(value, ls=style, color="k", lw=0.9, label=label)
+    for label, value in (vlines or {}).items():
+        ax.axvline(value, ls=":", color="r", lw=0.9, label=label)
     if log:
         ax.set_yscale("log")
     ax.set_xlabel("t")
@@ -180,6 +184,15 @@ def plot_run(traj: Trajectory, opt: OptimalTrajectory, metrics: dict, out: Path,
         "distance", out / "min_distance.png",
         hlines={"0": (0.0, "-"), f"collision tolerance {collision_tol:.2g}": (collision_tol, ":"),
                 f"d = {metrics['d']:g}": (metrics["d"], "--")})
+    if "formation_error_mean" in metrics:
+        fz = metrics.get("formation_frozen_at")
+        figs["formation"] = plot_series(
+            t, {"mean |r_ij − d| (initial pairs)": metrics["formation_error_mean"],
+                "max |r_ij − d|": metrics["formation_error"]},
+            f"{label}: distance to d — {metrics['formation_verdict']}", "|r_ij − d|",
+            out / "formation.png",
+            hlines={f"tolerance {metrics['formation_tol']:.3g}": (metrics["formation_tol"], "--")},
+            vlines=None if fz is None else {f"froze, t ≈ {fz:.3g}": fz})
     figs["lambda2"] = plot_series(t, {"λ₂(L(t))": metrics["lambda2"]},
                                   f"{label}: algebraic connectivity", "λ₂", out / "lambda2.png",
                                   hlines={"0": (0.0, "-")})

@@ -28,6 +28,11 @@ horizon that was actually simulated.
   |r_ij − d| (``formation_error_mean``: their mean); ``formation_error_tail_max``.
   (With N > m + 1 not every pair can sit at d: the potentials' equilibrium is the
   target, so this says how far the formation is from the spacing, not a pass/fail.)
+* ``formation_reached``  was the formation reached (:func:`formation_verdict`): True when
+  the initial pairs' mean |r_ij − d| (``formation_error_mean``) ends at or below
+  ``formation_tol`` = FORMATION_TOL · d; ``formation_verdict`` says it in words ("reached
+  at t ≈ T", "froze away from d at t ≈ T", "not reached by t_end (still decreasing)"),
+  with ``formation_reached_at`` / ``formation_frozen_at`` (None if not)
 * ``beta_max``           law ``adaptive``: the largest per-edge gain β_ij(t) reached
   (``beta_series``: max_ij β_ij per record); other laws: the fixed gain β
 """
@@ -178,6 +183,62 @@ def weighted_center(A: list[np.ndarray], x: np.ndarray) -> np.ndarray:
     return np.linalg.solve(S, Ax.T).T
 
 
+#: the formation counts as reached when the initial pairs' mean |r_ij - d| <= FORMATION_TOL * d
+FORMATION_TOL = 0.05
+#: "froze": over the last FREEZE_WINDOW of the horizon the mean deviation fell by at most
+#: FREEZE_FRACTION of its remaining gap to the tolerance
+FREEZE_WINDOW, FREEZE_FRACTION = 0.25, 0.1
+
+
+def formation_verdict(t, e, d: float) -> dict:
+    """Was the formation reached?  ``e`` (K,) is the initial pairs' mean |r_ij − d| over
+    the records ``t`` (non-finite records, e.g. a failure record, are dropped); tol =
+    FORMATION_TOL · d, e_end = the last value, gap = e_end − tol.
+
+    * reached: e_end ≤ tol; ``formation_reached_at`` is the first time from which e stays
+      ≤ tol;
+    * froze away from d at t ≈ T: e_end > tol and over the last FREEZE_WINDOW of the
+      horizon e fell by at most FREEZE_FRACTION · gap (it stopped decreasing, up to a
+      creep that would need more than 1/FREEZE_FRACTION such windows to close the gap);
+      T (``formation_frozen_at``) is the earliest record time t_k after which e falls by
+      at most FREEZE_FRACTION · gap more: e_k − min_{j ≥ k} e_j ≤ FREEZE_FRACTION · gap;
+    * not reached by t_end (still decreasing): otherwise.
+
+    With N > m + 1 the pairs cannot all sit at d, and the costs' pull (φ_i) can hold a
+    formation compressed, so "froze" says that the spacing stopped approaching d, not why
+    (the sgn term locking relative velocities, or an equilibrium of potential and costs)."""
+    t, e = np.asarray(t, float), np.asarray(e, float)
+    ok = np.isfinite(e) & np.isfinite(t)
+    t, e = t[ok], e[ok]
+    tol = FORMATION_TOL * d
+    out = {"formation_tol": tol, "formation_reached": False, "formation_reached_at": None,
+           "formation_frozen_at": None}
+    if not e.size:
+        out["formation_verdict"] = "no finite record"
+        return out
+    e_end = float(e[-1])
+    if e_end <= tol:
+        above = np.nonzero(e > tol)[0]
+        k = 0 if not above.size else int(above[-1]) + 1
+        out.update(formation_reached=True, formation_reached_at=float(t[k]),
+                   formation_verdict=f"reached at t ≈ {t[k]:.3g} (mean |r_ij − d| = "
+                                     f"{e_end:.3g} ≤ {tol:.3g})")
+        return out
+    gap = e_end - tol
+    span = float(t[-1] - t[0])
+    w = t >= t[-1] - FREEZE_WINDOW * span
+    if span > 0 and float(np.max(e[w])) - e_end <= FREEZE_FRACTION * gap:
+        tail_min = np.minimum.accumulate(e[::-1])[::-1]
+        k = int(np.nonzero(e - tail_min <= FREEZE_FRACTION * gap)[0][0])
+        out.update(formation_frozen_at=float(t[k]),
+                   formation_verdict=f"froze away from d at t ≈ {t[k]:.3g} (mean |r_ij − d| "
+                                     f"= {e_end:.3g} > {tol:.3g})")
+    else:
+        out["formation_verdict"] = (f"not reached by t_end (still decreasing: mean "
+                                    f"|r_ij − d| = {e_end:.3g} > {tol:.3g})")
+    return out
+
+
 def law_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory,
                 tail: np.ndarray) -> dict:
     """The metrics that compare laws (module docstring): weighted centre, formation,
@@ -204,6 +265,11 @@ def law_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory,
         out["formation_error_mean"] = dev.mean(axis=1)
         out["formation_error_tail_max"] = (float(np.nanmax(dev.max(axis=1)[tail])) if tail.any()
                                            else math.nan)
+        out.update(formation_verdict(t, out["formation_error_mean"], p.swarm.d))
+    else:
+        out.update(formation_reached=None, formation_verdict="no initial pairs",
+                   formation_tol=FORMATION_TOL * p.swarm.d, formation_reached_at=None,
+                   formation_frozen_at=None)
     z = traj.extra.get("law_state")
     if p.law.adaptive and z is not None and z.size:
         beta = z[..., p.law.beta_offset(p.m):]     # beta_ij, (K, N, N)
