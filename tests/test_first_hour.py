@@ -83,7 +83,7 @@ class _Report:
     def __init__(self, gains, claims):
         self.gains, self.claims = gains, tuple(claims)
 
-    def to_text(self):
+    def to_text(self, verbose=False):
         return "report"
 
     def to_dict(self):
