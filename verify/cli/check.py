@@ -82,7 +82,8 @@ def run(args) -> int:
         refuse_undefined(der)        # cheap: before proofs, simulation and certification
         rep = run_check(problem, der=der, region=region, simulate=not args.no_simulate,
                         log=log, budget=args.budget, progress=None if quiet else _progress(),
-                        assumptions=skipped_report(der) if args.no_checks else None)
+                        assumptions=skipped_report(der) if args.no_checks else None,
+                        progress_bar=not quiet)
     except UndefinedControllerError as exc:
         raise UsageError(str(exc)) from None
     fails = failures(rep)
@@ -92,7 +93,7 @@ def run(args) -> int:
         doc["exit_code"] = 0 if args.report_only or not fails else 1
         print(json.dumps(doc, indent=1))
     else:
-        print(rep.to_text())
+        print(rep.to_text(verbose=args.verbose))
         if fails:
             print("\ncheck failed (exit code 1" + (", --report-only: 0" if args.report_only
                                                   else "") + "):")
@@ -139,6 +140,9 @@ def add_parser(sub) -> None:
     c.add_argument("--no-progress", action="store_true",
                    help="do not print one progress line per step check on stderr")
     add_no_checks(c)
+    c.add_argument("--verbose", action="store_true",
+                   help="print counterexamples, evidence and the conclusions' chains in full "
+                        "(default: shortened, with a note saying so)")
     c.add_argument("--report-only", action="store_true",
                    help="exit 0 even when a check fails (the report still lists the failures)")
     c.set_defaults(func=run)

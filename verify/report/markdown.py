@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
+
 from verify.sim.pipeline import RunResult
 
 
@@ -33,10 +35,21 @@ SUMMARY_COLUMNS = (
     ("min distance", lambda m: _fmt(m["min_distance"], 3)),
     ("edges lost", lambda m: str(m["edges_lost"])),
     ("min λ₂", lambda m: _fmt(m["lambda2_min"], 3)),
+    ("formation", lambda m: _formation_short(m)),
     ("β", lambda m: _fmt(m["beta"])),
     ("β needed (sampled)", lambda m: _fmt(sampled_requirement(m), 3)),
     ("wall s", lambda m: _fmt(m["wall_seconds"], 3)),
 )
+
+
+def _formation_short(m: dict) -> str:
+    """The summary table's word on the formation (verify.sim.metrics.formation_verdict)."""
+    if m.get("formation_reached"):
+        return f"reached t≈{m['formation_reached_at']:.3g}"
+    if m.get("formation_frozen_at") is not None:
+        return f"froze t≈{m['formation_frozen_at']:.3g}"
+    v = m.get("formation_verdict")
+    return "—" if v is None else ("not reached" if v.startswith("not reached") else v)
 
 
 def sampled_requirement(m: dict) -> float:
@@ -116,6 +129,15 @@ def run_section(r: RunResult, base: Path, title: str, extra_md: str = "") -> str
     else:
         metric_rows += [("max over time of ‖φ_i‖₁ per agent (β must be ≥)", _fmt(m["max_phi_l1"])),
                         ("max over time of ‖φ_i‖_∞ per agent", _fmt(m["max_phi_linf"]))]
+    w1 = np.asarray(m["W1"], float)
+    w1_label = ("W1 first → last (corrected S_i = −H_i⁻¹(∂∇f_i/∂t + ∇f_i); the printed + sign "
+                "is refuted)" if p.dynamics == "double" else "W1 first → last")
+    if w1.size:
+        metric_rows.append((w1_label, f"{_fmt(float(w1[0]))} → {_fmt(float(w1[-1]))}"))
+    if "formation_verdict" in m:
+        metric_rows.append((f"formation: initial pairs' mean \\|r_ij − d\\| vs tolerance "
+                            f"{_fmt(m['formation_tol'], 3)}",
+                            m["formation_verdict"].replace("|", "\\|")))
     metric_rows += [("min distance over neighbour pairs", _fmt(m["min_distance"])),
                     ("initial edges lost", m["edges_lost"]),
                     ("min λ₂ of the neighbour graph", _fmt(m["lambda2_min"])),
