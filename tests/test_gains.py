@@ -102,3 +102,50 @@ def test_region_validation(single):
         default_region(der, "sphere")
     with pytest.raises(ValueError, match="radius"):
         default_region(der, "ball", radius=-1.0)
+
+
+# --- the witness (issue 17, finding 9) and the λ₂ choice -------------------------------
+
+def test_double_witness_is_honest(double):
+    """The witness is |(Pi x I)Phi|_2 at the reported point and within 5% of the best of a
+    dense sample of the region (here it exceeds it)."""
+    from verify.theory.gains import double_components
+    der, ass = double
+    region = default_region(der)                      # the default region of `check`
+    bound, _, notes = certify_double(der, ass, region, max_boxes=400)
+    assert bound.point is not None and bound.attained <= bound.upper
+    comps, syms, bounds, _, _, _, _ = double_components(der, ass, region)
+    # the attained value is the function at the reported point (50-digit SymPy evaluation)
+    sub = {s: sp.Float(bound.point["offsets"][str(s)], 50) for s in syms}
+    exact = sp.sqrt(sum(c.xreplace(sub) ** 2 for _, _, c in comps)).evalf(50)
+    assert abs(float(exact) - bound.attained) <= 1e-9 * float(exact)
+    assert bound.attained <= float(exact)             # a rigorous lower bound
+    # the reported state is x*(t) + y, v*(t) + w of the evaluated point
+    ref = NumericTerms(der)
+    t = bound.point["t"]
+    Phi = np.array([ref.phi(i + 1, t, np.array(bound.point["x"][i]), np.array(bound.point["v"][i]))
+                    for i in range(der.problem.N)])
+    assert np.isclose(np.linalg.norm(Phi - Phi.mean(axis=0)), bound.attained, rtol=1e-6)
+    # dense sample of the region, evaluated exactly (the same components)
+    f = sp.lambdify(syms, [c for _, _, c in comps], "numpy")
+    rng = np.random.default_rng(7)
+    lo, hi = np.array(bounds).T
+    pts = lo + (hi - lo) * rng.random((20000, len(syms)))
+    vals = np.sqrt(np.sum(np.array(f(*pts.T)) ** 2, axis=0))
+    assert bound.attained >= 0.95 * vals.max()
+    # ... and is at least the old witness (largest single component at a midpoint)
+    assert any("local maximisations" in n for n in notes)
+
+
+def test_lambda2_follows_connectivity_status():
+    from verify.theory.gains import choose_lambda2
+    held = ("T2.connectivity (given T2.H.gain)", "holds if corrected", "rests on ...")
+    open_ = ("T2.connectivity (given T2.H.gain)", "not established", "rests on T2.H.G0")
+    lam, why = choose_lambda2(1.5, 0.27, held)
+    assert lam == 1.5 and "T2.connectivity" in why and "holds if corrected" in why
+    lam, why = choose_lambda2(1.5, 0.27, open_)
+    assert lam == 0.27 and "not established" in why and "path-graph" in why
+    assert choose_lambda2(None, 0.27, held)[0] == 0.27
+    assert choose_lambda2(1.5, 0.27, None)[0] == 0.27
+    assert choose_lambda2(0.0, 0.27, held)[0] == 0.27
+

@@ -317,6 +317,25 @@ def gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict | No
                    if verdict == REFUTED else "", standing=None)
 
 
+def connectivity_given_gain(claims) -> tuple[str, str, str] | None:
+    """(claim id, status, reason) of connectivity maintenance with the gain hypothesis
+    presumed: the continuity argument of the theorem (while every initial edge is kept,
+    λ₂(L(t)) ≥ λ₂(G(0)), so the gain condition with λ₂(G(0)) gives Ẇ ≤ 0, W bounded,
+    and the edges are kept) needs the rest of the connectivity chain, not the gain
+    hypothesis the certificate is about to decide.  None without the claim."""
+    from verify.theory.proofs.claims import ASSUMED
+    from verify.theory.proofs.status import propagate
+    ids = {c.id for c in claims}
+    for pref in ("T2", "T1"):
+        cid = f"{pref}.connectivity"
+        if cid in ids:
+            presumed = tuple(replace(c, verdict=ASSUMED) if c.id == f"{pref}.H.gain" else c
+                             for c in claims)
+            st = next(c.status for c in propagate(presumed) if c.id == cid)
+            return (f"{cid} (given {pref}.H.gain)", st.level, st.reason)
+    return None
+
+
 def law_gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict | None):
     """:func:`gain_claim` for the spec's law (issue 12, "Proofs per law"):
 
@@ -448,12 +467,14 @@ def run_check(problem: Problem, *, region: Region | None = None, simulate: bool 
                          "gain values (the gain hypothesis is not established by a run)")
             metrics = None
     gains = None
+    connectivity = connectivity_given_gain(claims)
     if deadline is None or time.monotonic() < deadline:
         log(f"[{problem.name}] certifying the gain condition (interval branch and bound) ...")
         bar = certify_bar() if progress_bar and certify else None
         try:
             gains = gain_report(der, assumptions, region=region or default_region(der),
                                 metrics=metrics, x0=x0, certify=certify,
+                                connectivity=connectivity,
                                 progress=None if bar is None else bar.update_to)
         except (ValueError, ArithmeticError, NotImplementedError, TypeError) as exc:
             notes.append(f"the gain certificate failed ({type(exc).__name__}: {exc})")

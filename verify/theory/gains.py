@@ -77,6 +77,7 @@ class Bound:
     agent: int | None
     t: float | None
     converged: bool
+    point: dict | None = None     # double: the state where ``attained`` was evaluated
 
     @property
     def gap(self) -> float:
@@ -116,7 +117,8 @@ class GainReport(TextAsMarkdown):
     def to_dict(self) -> dict:
         def b(x):
             return None if x is None else {"upper": _num(x.upper), "attained": _num(x.attained),
-                                           "agent": x.agent, "t": x.t, "converged": x.converged}
+                                           "agent": x.agent, "t": x.t, "converged": x.converged,
+                                           "gap": _num(x.gap), "point": x.point}
         return {"dynamics": self.dynamics, "condition": self.condition, "region": self.region,
                 "beta": self.beta, "required_certified": b(self.certified),
                 "weaker_condition_certified": b(self.weaker),
@@ -139,6 +141,11 @@ class GainReport(TextAsMarkdown):
             lines.append(f"  required beta, certified: <= {c.upper:.6g} (attained {c.attained:.6g}"
                          f" at agent {c.agent}, t = {_fmt_t(c.t)}; gap {c.gap:.3g}"
                          f"{'' if c.converged else ', box budget exhausted'})")
+            if c.point is not None:
+                fmt = lambda rows: "; ".join("(" + ", ".join(f"{v:.6g}" for v in r) + ")"
+                                             for r in rows)
+                lines.append(f"    witness point: t = {c.point['t']:.10g}, x = {fmt(c.point['x'])}")
+                lines.append(f"                   v = {fmt(c.point['v'])}")
         if self.weaker is not None:
             w = self.weaker
             lines.append(f"  weaker condition the proof needs (|phi_i|_inf), certified: <= "
@@ -228,13 +235,9 @@ def certify_single(der: Derivation, assumptions, region: Region, tol=TOL, max_bo
     return best["sum_abs"], best["max_abs"], region, notes
 
 
-def certify_double(der: Derivation, assumptions, region: Region, tol=TOL, max_boxes=MAX_BOXES,
-                   progress=None):
-    """Certified bound on sup ‖(Π⊗I)Φ‖₂ over horizon and region: each component of
-    (Π⊗I)Φ is bounded separately (branch and bound) and the bounds are combined as
-    sqrt(Σ sup c²) — valid, possibly loose.  ``attained`` is the largest single
-    component attained at a concrete point, a valid lower bound on the sup.
-    ``progress(done, total)`` is called after each component (total = N m)."""
+def double_components(der: Derivation, assumptions, region: Region):
+    """The components c_ik of (Pi x I)Phi over the region: (components [(i, k, c)],
+    the symbols (all y, all w, t), their bounds, x*(t), v*(t), region, notes)."""
     sy, T = der.symbols, der.problem.simulation.t_end
     N, m = len(der.agents), len(sy.x)
     xs, vs, note = _centre(der, assumptions, region)
@@ -250,29 +253,80 @@ def certify_double(der: Derivation, assumptions, region: Region, tol=TOL, max_bo
         sub.update({v: vs[k] + Wv[i][k] for k, v in enumerate(sy.v)})
         phis.append(_phi_explicit(a, "double").xreplace(sub))
     mean = sum(phis, sp.Matrix.zeros(m, 1)) / N
-    total_sq, attained = 0.0, 0.0
+    comps = [(i, k, sp.expand(phis[i][k] - mean[k])) for i in range(N) for k in range(m)]
+    syms = [*(s for y in Y for s in y), *(s for w in Wv for s in w), sy.t]
+    bounds = [*[(-region.radius, region.radius)] * (N * m),
+              *[(-region.v_radius, region.v_radius)] * (N * m), (0.0, T)]
+    return comps, syms, bounds, xs, vs, region, notes
+
+
+def certify_double(der: Derivation, assumptions, region: Region, tol=TOL, max_boxes=MAX_BOXES,
+                   progress=None, witness=True):
+    """Certified bound on sup ‖(Π⊗I)Φ‖₂ over horizon and region: each component of
+    (Π⊗I)Φ is bounded separately (branch and bound) and the bounds are combined as
+    sqrt(Σ sup c²) — valid, possibly loose.  ``attained`` is ‖(Π⊗I)Φ‖₂ evaluated in
+    interval arithmetic at a concrete point (a rigorous lower bound on the sup): the
+    best of the branch-and-bound midpoints and of a local optimiser
+    (:func:`verify.theory.witness.optimise_witness`) started from them and from seeded
+    random points; ``point`` reports it.
+    ``progress(done, total)`` is called after each component (total = N m)."""
+    sy = der.symbols
+    N, m = len(der.agents), len(sy.x)
+    comps, syms, bounds, xs, vs, region, notes = double_components(der, assumptions, region)
+    bnd = dict(zip(syms, bounds))
+    total_sq, bb_attained = 0.0, 0.0
     worst = (None, -1.0, None)
     converged = True
-    for i in range(N):
-        for k in range(m):
-            c = sp.expand(phis[i][k] - mean[k])
-            syms = sorted(c.free_symbols - {sy.t}, key=str)
-            bounds = [(-region.radius, region.radius) if str(s).startswith("y")
-                      else (-region.v_radius, region.v_radius) for s in syms]
-            box = Box((*syms, sy.t), (*bounds, (0.0, T)))
-            r = maximize([c], box, tol=tol, max_boxes=max_boxes, combine="max_abs")
-            total_sq += r.upper ** 2
-            attained = max(attained, r.lower)   # |c_ik| <= |(Pi x I)Phi|_2 at that point
-            converged &= r.converged
-            if r.upper > worst[1]:
-                worst = (i + 1, r.upper, r.argmax.get(sy.t))
-            if progress is not None:
-                progress(i * m + k + 1, N * m)
+    starts = []
+    for n, (i, k, c) in enumerate(comps):
+        csyms = sorted(c.free_symbols - {sy.t}, key=str)
+        box = Box((*csyms, sy.t), (*[bnd[s] for s in csyms], bnd[sy.t]))
+        r = maximize([c], box, tol=tol, max_boxes=max_boxes, combine="max_abs")
+        total_sq += r.upper ** 2
+        bb_attained = max(bb_attained, r.lower)   # |c_ik| <= |(Pi x I)Phi|_2 there
+        converged &= r.converged
+        if r.upper > worst[1]:
+            worst = (i + 1, r.upper, r.argmax.get(sy.t))
+        starts.append([float(r.argmax.get(s, 0.0)) for s in syms])
+        if progress is not None:
+            progress(n + 1, N * m)
     upper = math.sqrt(total_sq) * (1 + 1e-12)
     notes.append("components of (Pi x I)Phi bounded separately and combined as "
                  "sqrt(sum sup c^2): a valid but possibly loose bound")
     t_at = None if worst[2] is None else float(worst[2])
-    return Bound(upper, attained, worst[0], t_at, converged), region, notes
+    bound = Bound(upper, bb_attained, worst[0], t_at, converged)
+    if not witness:
+        return bound, region, notes
+    from verify.theory.witness import optimise_witness
+    w = optimise_witness([c for _, _, c in comps], syms, bounds, starts=starts)
+    if w is None:
+        notes.append("witness: no CasADi translation of (Pi x I)Phi; the largest single "
+                     "component at a branch-and-bound midpoint is reported")
+        return bound, region, notes
+    notes.append(f"witness: |(Pi x I)Phi|_2 evaluated in interval arithmetic (170 bits) at "
+                 f"the reported point, the best of {w.starts} local maximisations (IPOPT "
+                 f"via CasADi, from the {len(starts)} branch-and-bound midpoints and "
+                 f"{w.starts - len(starts)} seeded random starts); the largest single "
+                 f"component at a midpoint was {bb_attained:.6g}")
+    if w.value < bb_attained:        # cannot happen (the midpoints are starts); keep it safe
+        return bound, region, notes
+    point = _state_point(w, comps, syms, xs, vs, N, m)
+    agent = max(range(N), key=lambda i: sum(w.components[i * m + k] ** 2 for k in range(m)))
+    return Bound(upper, w.value, agent + 1, point["t"], converged, point), region, notes
+
+
+def _state_point(w, comps, syms, xs, vs, N, m) -> dict:
+    """The witness as a state: t, offsets y, w (the evaluated point) and x_i, v_i."""
+    t = w.point[str(syms[-1])]
+    tt = syms[-1]
+    xc = [float(e.subs(tt, t)) for e in xs]
+    vc = [float(e.subs(tt, t)) for e in vs]
+    y = [[w.point[str(syms[i * m + k])] for k in range(m)] for i in range(N)]
+    wv = [[w.point[str(syms[N * m + i * m + k])] for k in range(m)] for i in range(N)]
+    return {"t": t, "y": y, "w": wv,
+            "x": [[xc[k] + y[i][k] for k in range(m)] for i in range(N)],
+            "v": [[vc[k] + wv[i][k] for k in range(m)] for i in range(N)],
+            "offsets": {k: v for k, v in w.point.items()}}
 
 
 def lambda2_bounds(x0: np.ndarray | None, R: float, N: int) -> tuple[float | None, float]:
@@ -285,11 +339,44 @@ def lambda2_bounds(x0: np.ndarray | None, R: float, N: int) -> tuple[float | Non
     return float(certify_lambda2_lower(A)), path
 
 
+ESTABLISHED = ("holds", "holds if corrected")
+
+
+def choose_lambda2(lam0: float | None, lam_path: float,
+                   connectivity: tuple[str, str, str] | None) -> tuple[float, str]:
+    """(λ₂ the certified double bound divides by, the note saying why).
+
+    The barrier potential keeps every initial edge while connectivity maintenance holds,
+    and adding edges cannot lower λ₂, so λ₂(L(t)) ≥ λ₂(G(0)) then: the initial graph's
+    certified lower bound is used when the claim graph establishes connectivity
+    maintenance (status "holds" or "holds if corrected"); otherwise the path graph
+    (the worst connected graph on N nodes)."""
+    if lam0 is None or not lam0 > 0:
+        return lam_path, (f"certified bound divides by the path-graph lambda2 ({lam_path:.6g}): "
+                          + ("no initial positions (no simulated run), so no lambda2(G(0))"
+                             if lam0 is None else "the initial graph is not connected"))
+    if connectivity is None:
+        return lam_path, (f"certified bound divides by the path-graph lambda2 ({lam_path:.6g}): "
+                          f"connectivity maintenance was not assessed, so lambda2(G(0)) = "
+                          f"{lam0:.6g} is not used")
+    cid, level, reason = connectivity
+    if level in ESTABLISHED:
+        return lam0, (f"certified bound divides by sqrt of the initial graph's lambda2 "
+                      f"({lam0:.6g}, certified lower bound): lambda2(L(t)) >= lambda2(G(0)) "
+                      f"while every initial edge is kept, which connectivity maintenance "
+                      f"({cid}: {level}) gives; path-graph value {lam_path:.6g} shown beside it")
+    return lam_path, (f"certified bound divides by the path-graph lambda2 ({lam_path:.6g}), "
+                      f"not lambda2(G(0)) = {lam0:.6g}: connectivity maintenance ({cid}) is "
+                      f"{level} ({reason[:160]})")
+
+
 def gain_report(der: Derivation, assumptions: AssumptionReport | None, *,
                 region: Region | None = None, trajectory=None, metrics: dict | None = None,
                 x0: np.ndarray | None = None, certify: bool = True,
-                progress=None) -> GainReport:
-    """The gain report; ``progress(done, total)`` follows the interval certificate."""
+                progress=None, connectivity: tuple[str, str, str] | None = None) -> GainReport:
+    """The gain report; ``progress(done, total)`` follows the interval certificate.
+    ``connectivity`` = (claim id, status, reason) of connectivity maintenance from the
+    claim graph (see :func:`choose_lambda2`)."""
     p = der.problem
     region = region or default_region(der)
     notes: list[str] = []
@@ -327,13 +414,15 @@ def gain_report(der: Derivation, assumptions: AssumptionReport | None, *,
     if certify:
         num, region, extra = certify_double(der, assumptions, region, progress=progress)
         notes += extra
-        lam = lam0 if lam0 is not None and lam0 > 0 else lam_path
-        cert = Bound(num.upper / math.sqrt(lam), num.attained / math.sqrt(lam), num.agent, num.t,
-                     num.converged)
-        cert_path = num.upper / math.sqrt(lam_path)
-        notes.append(f"certified bound divides by sqrt of the initial graph's lambda2 "
-                     f"({lam:.6g}); the connectivity the theorem keeps only guarantees the "
-                     f"path-graph value")
+        lam, why = choose_lambda2(lam0, lam_path, connectivity)
+        cert = Bound(num.upper / math.sqrt(lam) * (1 + 1e-12),
+                     num.attained / math.sqrt(lam) * (1 - 1e-12), num.agent, num.t,
+                     num.converged, num.point)
+        cert_path = num.upper / math.sqrt(lam_path) * (1 + 1e-12)
+        notes.append(why)
+        if lam0 is not None and lam0 > 0 and lam != lam0:
+            notes.append(f"with lambda2(G(0)) = {lam0:.6g} (not used, see above) the bound "
+                         f"would be <= {num.upper / math.sqrt(lam0) * (1 + 1e-12):.6g}")
     desc = region.describe(p.N, p.swarm.R) + f", |v_i - v*(t)|_inf <= {region.v_radius:g}"
     return GainReport("double", p.gains.beta, cond, desc, cert, None, sampled, None, lam0,
                       lam_path, cert_path, tuple(notes))
