@@ -3,6 +3,8 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed-test
+# pytest-xdist workers (one test file per worker: module fixtures are built once)
+PYTEST_WORKERS ?= 2
 
 .PHONY: demo test generated bench clean
 
@@ -18,7 +20,7 @@ demo: $(STAMP)
 	$(BIN)/tvswarm paper --out out/paper --force
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile
 
 generated: $(STAMP)
 	$(BIN)/python -m codegen.regenerate
