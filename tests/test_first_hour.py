@@ -258,3 +258,22 @@ def test_simulate_returns_a_trajectory():
     from verify.sim import Trajectory, simulate
     tr = simulate(SINGLE, t_end=0.5, dt=1e-3)
     assert isinstance(tr, Trajectory) and tr.ok and tr.x.shape[1:] == (6, 2)
+
+
+def test_check_has_a_default_time_budget(monkeypatch, capsys):
+    """`check` always ends (issue 17, finding 10): the proof steps run under a default
+    budget of DEFAULT_BUDGET seconds, `--budget 0` lifts it, a negative one is exit 2."""
+    import verify.cli.check as cc
+    seen = {}
+
+    def fake_run_check(problem, **kw):
+        seen["budget"] = kw["budget"]
+        raise KeyboardInterrupt      # stop before any work; main() maps it to 130
+    monkeypatch.setattr(cc, "run_check", fake_run_check)
+    assert main(["check", str(SINGLE), "--no-simulate", "--no-checks"]) == 130
+    assert seen["budget"] == cc.DEFAULT_BUDGET
+    assert main(["check", str(SINGLE), "--no-simulate", "--no-checks", "--budget", "0"]) == 130
+    assert seen["budget"] is None
+    capsys.readouterr()
+    assert main(["check", str(SINGLE), "--budget", "-1"]) == 2
+    assert "--budget" in capsys.readouterr().err

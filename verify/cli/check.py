@@ -26,6 +26,9 @@ from verify.theory.gains import default_region
 
 from .options import CheckFailed, UsageError, add_no_checks, add_region, add_spec, parse_region
 
+#: seconds after which unfinished proof steps are "not established" (``--budget``)
+DEFAULT_BUDGET = 600.0
+
 #: first words of the verdicts that fail `check` (claims: "refuted"; gains: "VIOLATED ...")
 FAILING_WORDS = ("refuted", "violated")
 
@@ -74,14 +77,16 @@ def run(args) -> int:
             region = default_region(der, kind, radius, args.v_radius)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    if args.budget is not None and not args.budget > 0:
-        raise UsageError(f"--budget: must be a number of seconds > 0, got {args.budget}")
+    if not args.budget >= 0 or args.budget == float("inf"):
+        raise UsageError(f"--budget: must be a finite number of seconds >= 0 (0: no limit), "
+                         f"got {args.budget}")
+    budget = args.budget or None
     quiet = args.json or args.no_progress
     log = stderr_log if not args.json else (lambda m: None)
     try:
         refuse_undefined(der)        # cheap: before proofs, simulation and certification
         rep = run_check(problem, der=der, region=region, simulate=not args.no_simulate,
-                        log=log, budget=args.budget, progress=None if quiet else _progress(),
+                        log=log, budget=budget, progress=None if quiet else _progress(),
                         assumptions=skipped_report(der) if args.no_checks else None,
                         progress_bar=not quiet)
     except UndefinedControllerError as exc:
@@ -134,9 +139,10 @@ def add_parser(sub) -> None:
                    help="double integrator: |v_i - v*(t)| <= W in the region (default R)")
     c.add_argument("--no-simulate", action="store_true",
                    help="skip the simulated run (no sampled gain values)")
-    c.add_argument("--budget", type=float, default=None, metavar="SECONDS",
-                   help="time budget: checks not finished in time are reported as "
-                        "'not established' (partial results)")
+    c.add_argument("--budget", type=float, default=DEFAULT_BUDGET, metavar="SECONDS",
+                   help=f"time budget (default {DEFAULT_BUDGET:g} s; 0: no limit): checks not "
+                        f"finished in time are reported as 'not established' (partial results), "
+                        f"so a check never runs without end")
     c.add_argument("--no-progress", action="store_true",
                    help="do not print one progress line per step check on stderr")
     add_no_checks(c)
