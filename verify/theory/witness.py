@@ -115,7 +115,9 @@ def optimise_witness(comps, symbols, bounds, starts=(), seed: int = 0,
     z = ca.SX.sym("z", len(symbols))
     env = {s: z[k] for k, s in enumerate(symbols)}
     try:
-        cs = [to_casadi(sp.sympify(c), env) for c in comps]
+        # the components are SymPy expressions built by gains.double_components (never
+        # user text): nothing to convert
+        cs = [to_casadi(c, env) for c in comps]
     except NotImplementedError:
         return None
     obj = 0
