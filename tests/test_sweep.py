@@ -297,3 +297,12 @@ def test_summary_required_beta_follows_the_dynamics():
     single = sweep.summarize([row], axes, points, "single")[0]
     assert double["required_beta_sampled"] == 6.8 and single["required_beta_sampled"] == 30.8
     assert double["max_phi_l1_max"] == 30.8
+
+
+def test_a_law_spec_is_refused_not_swept_with_the_printed_law(tmp_path):
+    """The sweep's run-time-gain loop is the printed law's: a spec with a [law] table is
+    refused with the key, not silently swept under another law."""
+    spec = tmp_path / "law.toml"
+    spec.write_text(TINY + '\n[law]\nblocks = ["pairwise"]\n')
+    with pytest.raises(sweep.SweepError, match="law.blocks: tvswarm sweep runs the printed law"):
+        sweep.run_sweep(spec, sweep.parse_grid("beta=1:2:2"), tmp_path / "out", seeds=1)

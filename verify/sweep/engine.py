@@ -130,6 +130,10 @@ def run_sweep(spec: str | Path, axes: Sequence[Axis], out: str | Path, *,
     spec = Path(spec)
     base = load_spec(spec)                        # SpecError names the key
     spec_text = spec.read_text(encoding="utf-8")
+    if not base.law.is_default:
+        raise SweepError(f"law.blocks: tvswarm sweep runs the printed law only (run-time gains "
+                         f"of Eq. usingleswarm / Eq. uswarm); this spec's law is "
+                         f"{base.law.label!r} — compare laws with tvswarm compare")
     check_axes(axes, base)
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise SweepError(f"--seeds: must be an integer >= 1, got {seeds!r}")
