@@ -306,3 +306,14 @@ def test_a_law_spec_is_refused_not_swept_with_the_printed_law(tmp_path):
     spec.write_text(TINY + '\n[law]\nblocks = ["pairwise"]\n')
     with pytest.raises(sweep.SweepError, match="law.blocks: tvswarm sweep runs the printed law"):
         sweep.run_sweep(spec, sweep.parse_grid("beta=1:2:2"), tmp_path / "out", seeds=1)
+
+
+def test_certified_bound_says_which_lambda2_it_uses():
+    """The sweep's certified β bound divides by the path-graph λ₂ (the seeds start from
+    different graphs) and says so; `check` uses the spec's own start (issue 14, item 7)."""
+    from verify.sweep.engine import _bounds
+    double = derive(parse_spec(TINY.replace('dynamics = "single"', 'dynamics = "double"')
+                               .replace("tau = 1.0\n", "")))
+    b = _bounds(double, None)
+    assert b["lambda2"].startswith("path graph (worst connected graph on N nodes) =")
+    assert _bounds(derive(parse_spec(TINY)), None)["lambda2"] is None
