@@ -67,9 +67,53 @@ class Potential:
 
 @dataclass(frozen=True)
 class Swarm:
+    """Radius R and desired spacings d_ij of Definition defswarm.
+
+    ``d`` is the scalar ``[swarm] spacing``.  ``pairs`` (when not None) is the full
+    symmetric N x N table of d_ij (diagonal 0), from a ``spacing`` table or from
+    ``formation`` reference positions (``formation`` keeps those, d_ij = |c_i - c_j|);
+    then ``d`` is the smallest off-diagonal d_ij.  Use :meth:`spacing_matrix` (or
+    :meth:`d_ij`) wherever a pair's spacing is needed."""
+
     R: float
     d: float
     potential: Potential
+    pairs: tuple[tuple[float, ...], ...] | None = None
+    formation: tuple[tuple[float, ...], ...] | None = None
+
+    @property
+    def uniform(self) -> bool:
+        """Every pair has the same spacing ``d``."""
+        return self.pairs is None
+
+    def d_ij(self, i: int, j: int) -> float:
+        """Desired spacing of the pair (i, j), 1-based agent indices, i != j."""
+        return self.d if self.pairs is None else self.pairs[i - 1][j - 1]
+
+    def spacing_matrix(self, N: int) -> tuple[tuple[float, ...], ...]:
+        """The N x N table of d_ij (diagonal 0), also for a scalar spacing."""
+        if self.pairs is not None:
+            return self.pairs
+        return tuple(tuple(0.0 if a == b else self.d for b in range(N)) for a in range(N))
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A named cost constant of the ``[parameters]`` table: a symbol in the derivation,
+    a run-time input (a field of ``NAME_params``) in the generated C.
+
+    ``value`` is a float (scalar) or a tuple of N floats (per agent: in agent i's cost
+    the name means its i-th entry).  ``min``/``max`` (None: not declared) bound the
+    values the checks and the gain certification must cover."""
+
+    name: str
+    value: float | tuple[float, ...]
+    min: float | None = None
+    max: float | None = None
+
+    @property
+    def per_agent(self) -> bool:
+        return isinstance(self.value, tuple)
 
 
 @dataclass(frozen=True)
@@ -104,6 +148,7 @@ class Problem:
     checks: Checks
     source: str = field(default="", compare=False)
     law: Law = field(default_factory=Law)  # the [law] table (symbolic.law); default: the paper's
+    parameters: tuple[Parameter, ...] = ()  # the [parameters] table, in spec order
 
     @property
     def m(self) -> int:
