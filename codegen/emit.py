@@ -13,6 +13,7 @@ Adding a backend: ``codegen/README.md``.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 from pathlib import Path
 
@@ -44,9 +45,13 @@ def render(derivation, config: BackendConfig) -> dict[str, str]:
     return render_files(derivation.problem, config, config.kernel_fields(derivation))
 
 
-def generate(derivation, out_dir: str | Path, backend: str | BackendConfig = "sympy") -> list[Path]:
+def generate(derivation, out_dir: str | Path, backend: str | BackendConfig = "sympy",
+             constants: str | None = None) -> list[Path]:
     """Write the C files of ``derivation`` into ``out_dir`` (created if needed) with
     the named backend (or a config instance, for non-default options); return the
-    paths written."""
+    paths written.  ``constants``: ``"runtime"`` (the default: the spec's constants are
+    fields of ``NAME_params``) or ``"compiled"`` (folded in; :mod:`codegen.c.params`)."""
     config = backend if isinstance(backend, BackendConfig) else backend_config(backend)
+    if constants is not None:
+        config = dataclasses.replace(config, constants=constants)
     return write_files(render(derivation, config), out_dir)

@@ -40,6 +40,9 @@ class Symbols:
     x: tuple[sp.Symbol, ...]
     v: tuple[sp.Symbol, ...]
     t: sp.Symbol
+    #: the cost parameters of ``[parameters]`` (spec order); in agent i's terms a
+    #: per-agent parameter's symbol means its i-th entry
+    params: tuple[sp.Symbol, ...] = ()
 
     @staticmethod
     def of(problem: Problem) -> "Symbols":
@@ -47,6 +50,7 @@ class Symbols:
             tuple(sp.Symbol(s, real=True) for s in problem.state),
             tuple(sp.Symbol(s, real=True) for s in problem.velocity),
             sp.Symbol("t", real=True),
+            tuple(sp.Symbol(p.name, real=True) for p in problem.parameters),
         )
 
     @property
@@ -98,6 +102,59 @@ class Derivation:
 
 
 AGENT_INDEX = sp.Symbol("i", integer=True, positive=True)
+#: tau of phi_i (Eq. usingleswarm) kept symbolic for the run-time C (:func:`runtime_phi_single`)
+TAU = sp.Symbol("tau", positive=True)
+
+
+def parameter_values(problem: Problem, symbols: Symbols, i: int,
+                     values: dict | None = None) -> dict[sp.Symbol, sp.Expr]:
+    """{parameter symbol: exact value in agent ``i``'s cost}: the spec's values, or
+    ``values`` (name -> float or per-agent sequence) where given."""
+    out = {}
+    for sym, par in zip(symbols.params, problem.parameters):
+        v = par.value if values is None or par.name not in values else values[par.name]
+        if not isinstance(v, (int, float)):
+            v = list(v)[i - 1]
+        out[sym] = sp.nsimplify(float(v), rational=True)
+    return out
+
+
+def substitute_parameters(derivation: "Derivation", values: dict | None = None) -> "Derivation":
+    """The derivation with every cost parameter replaced by its value (the spec's, or
+    ``values``): for the analyses that need numbers (assumption checks, gain bounds),
+    which then say they used the default values.  Identity without parameters."""
+    problem = derivation.problem
+    if not problem.parameters:
+        return derivation
+    sy = derivation.symbols
+    agents = []
+    for a in derivation.agents:
+        env = parameter_values(problem, sy, a.i, values)
+
+        def mat(m):
+            return sp.ImmutableMatrix(m.xreplace(env))
+
+        agents.append(AgentTerms(
+            a.i, a.f.xreplace(env), mat(a.grad), mat(a.hessian), mat(a.grad_t),
+            mat(a.dgrad_dt), mat(a.grad_tt), mat(a.hessian_dot), a.phi_single.subs(env),
+            a.phi_double.subs(env), a.S.subs(env)))
+    return replace(derivation, agents=tuple(agents))
+
+
+def defaults_note(problem: Problem) -> str:
+    """"used the default values of w, c" (empty without parameters)."""
+    if not problem.parameters:
+        return ""
+    return "used the default values of " + ", ".join(p.name for p in problem.parameters)
+
+
+def runtime_phi_single(a: AgentTerms, tag: str) -> Program:
+    """phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt) (after Eq. usingleswarm) with tau
+    the symbol :data:`TAU`, for the generated C that takes tau at run time."""
+    steps: list = []
+    solve = ldl_solver(a.hessian, Binder(f"s{tag}_", steps))
+    y = solve(list(TAU * a.grad + a.grad_t))
+    return Program(tuple(steps), sp.ImmutableMatrix([-yk for yk in y]))
 
 
 def cost_expr(problem: Problem, symbols: Symbols, i: int, index: sp.Expr | None = None) -> sp.Expr:
@@ -106,6 +163,7 @@ def cost_expr(problem: Problem, symbols: Symbols, i: int, index: sp.Expr | None 
     env = {name: sym for name, sym in zip(problem.state, symbols.x)}
     env["t"] = symbols.t
     env["i"] = sp.Integer(i) if index is None else index
+    env.update({p.name: sym for p, sym in zip(problem.parameters, symbols.params)})
     return to_sympy(problem.costs[i - 1].tree, env)
 
 

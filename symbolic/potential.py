@@ -38,7 +38,9 @@ class PotentialTerms:
     @property
     def V_other_far(self) -> sp.Expr:
         """The constant value of V for a non-initial pair at r >= R."""
-        return sp.simplify(self.V_other.subs(self.r, self.R))
+        far = self.V_other.subs(self.r, self.R)
+        # simplify would merge symbolic R, d into log(R**(R*(R + 2*d))/...) (overflows)
+        return far if far.free_symbols else sp.simplify(far)
 
     def norm(self) -> sp.Expr:
         return sp.sqrt(sum(e ** 2 for e in self.rel))
@@ -73,10 +75,21 @@ def barrier(R: sp.Rational, d: sp.Rational, r: sp.Symbol) -> tuple[sp.Expr, sp.E
     return Vi, dVi, Vo, dVo
 
 
-def potential_terms(problem: Problem) -> PotentialTerms:
+#: R and d kept symbolic (``potential_terms(problem, symbolic=True)``): the generated C
+#: with run-time parameters takes them as arguments of the potential kernels
+R_SYMBOL = sp.Symbol("R", positive=True)
+D_SYMBOL = sp.Symbol("d", positive=True)
+
+
+def potential_terms(problem: Problem, symbolic: bool = False) -> PotentialTerms:
+    """V_ij and its derivatives with the spec's R and d (exact rationals), or with R and
+    d the symbols :data:`R_SYMBOL`, :data:`D_SYMBOL` (``symbolic``; d = the pair's d_ij)."""
     r = sp.Symbol("r", positive=True)
     rel = tuple(sp.Symbol(f"rel_{s}", real=True) for s in problem.state)
-    R, d = _rational(problem.swarm.R), _rational(problem.swarm.d)
+    if symbolic:
+        R, d = R_SYMBOL, D_SYMBOL
+    else:
+        R, d = _rational(problem.swarm.R), _rational(problem.swarm.d)
     pot = problem.swarm.potential
     if pot.kind == "barrier":
         Vi, dVi, Vo, dVo = barrier(R, d, r)

@@ -16,6 +16,7 @@ from typing import Any
 
 from .expr import FUNCTIONS, CONSTANTS, ExprError, Parsed, derivative_size, parse
 from .law import Law, LawError, parse_law_table
+from .parameters import parameters_toml, parse_parameters, warn_unused
 
 C_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 C_KEYWORDS = frozenset(
@@ -266,7 +267,7 @@ def _matrix(value: Any, key: str, rows: int, cols: int) -> tuple[tuple[float, ..
 # ---------------------------------------------------------------------------
 
 TOP_KEYS = {"name", "dynamics", "agents", "state", "cost", "agent", "gains", "swarm",
-            "simulation", "checks", "law"}
+            "simulation", "checks", "law", "parameters"}
 
 
 def load_spec(path: str | Path) -> Problem:
@@ -376,7 +377,8 @@ def problem_from_dict(data: dict, source: str = "") -> Problem:
             raise SpecError(key, f"{s!r} clashes with the velocity name of coordinate {s[2:]!r}")
         seen.add(s)
     state_t = tuple(state)
-    names = set(state_t) | {TIME, INDEX}
+    parameters = parse_parameters(data.get("parameters", {}), state_t, N)
+    names = set(state_t) | {TIME, INDEX} | {p.name for p in parameters}
 
     base = _expression(_string(data, "cost", ""), "cost", names)
     costs = [base] * N
@@ -390,7 +392,8 @@ def problem_from_dict(data: dict, source: str = "") -> Problem:
         _check_keys(sub, {"cost"}, key)
         costs[int(k) - 1] = _expression(_string(sub, "cost", key), f"{key}.cost", names)
 
-    _check_derive_work(costs, len(state_t), N, names - {INDEX})
+    _check_derive_work(costs, len(state_t), N, names - {INDEX} - {p.name for p in parameters})
+    warn_unused(parameters, costs)
 
     g = _table(data, "gains")
     _check_keys(g, {"alpha", "beta", "tau"}, "gains")
@@ -471,7 +474,7 @@ def problem_from_dict(data: dict, source: str = "") -> Problem:
 
     law = _law(data, dynamics, gains, integrator)
     return Problem(name, dynamics, N, state_t, tuple(costs), gains, swarm, simulation, checks,
-                   source, law)
+                   source, law, parameters)
 
 
 def _law(data: dict, dynamics: str, gains: Gains, integrator: str) -> Law:
@@ -639,6 +642,7 @@ def dump_spec(problem: Problem, *, comments=()) -> str:
         lines += _matrix_toml(si.velocities, "velocities")
     lines += ["", "[checks]", f"x_box = {toml_float(p.checks.x_box, 'checks.x_box')}"]
     lines += _law_toml(p.law)
+    lines += parameters_toml(p.parameters)
     return "\n".join(lines) + "\n"
 
 

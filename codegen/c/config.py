@@ -32,6 +32,14 @@ SHARED_TEMPLATES = Path(__file__).resolve().parent / "templates"
 HEADER_FIELDS: tuple[str, ...] = ("cost_lines", "backend_notes")
 
 
+def check_constants(constants: str) -> None:
+    """ValueError unless ``constants`` is ``"runtime"`` or ``"compiled"`` (the option every
+    backend config carries, :mod:`codegen.c.params`)."""
+    from .params import CONSTANTS
+    if constants not in CONSTANTS:
+        raise ValueError(f"constants: must be one of {', '.join(CONSTANTS)}, got {constants!r}")
+
+
 @dataclass(frozen=True)
 class RenderItem:
     """One output file: ``output`` (``{name}`` is the spec name) is the concatenation

@@ -26,6 +26,7 @@ from __future__ import annotations
 import textwrap
 
 from .literals import double_literal
+from .params import Spelling
 
 
 def law_defines(problem) -> list[tuple[str, str, str]]:
@@ -78,29 +79,31 @@ def law_text(problem) -> str:
     return f"Law [{law.label}]: " + "; ".join(parts) + "."
 
 
-def _helpers(problem) -> str:
+def _helpers(problem, sp: Spelling) -> str:
     law, n, M = problem.law, problem.name, f"{problem.name}_M"
     out = []
+    eps = "eps" if sp.runtime else f"{n}_EPSILON"
+    arg = "double a, double eps" if sp.runtime else "double a"
     if law.smoothing == "sat":
         out.append(f"""/*
- * {n}_smooth: sat(a / {n}_EPSILON) = clip(a / epsilon, -1, 1), the boundary layer
+ * {n}_smooth: sat(a / {eps}) = clip(a / epsilon, -1, 1), the boundary layer
  * that replaces sgn (law boundary-sat); NaN gives 0, as sgn(NaN).
  * Total ops: 3
  */
-static double {n}_smooth(double a)
+static double {n}_smooth({arg})
 {{
-  double q = a / {n}_EPSILON;
+  double q = a / {eps};
   return fabs(q) < 1.0 ? q : {n}_sgn(q);
 }}""")
     if law.smoothing == "tanh":
         out.append(f"""/*
- * {n}_smooth: tanh(a / {n}_EPSILON), the boundary layer that replaces sgn
+ * {n}_smooth: tanh(a / {eps}), the boundary layer that replaces sgn
  * (law boundary-tanh); NaN gives 0, as sgn(NaN).
  * Total ops: 3
  */
-static double {n}_smooth(double a)
+static double {n}_smooth({arg})
 {{
-  double q = a / {n}_EPSILON;
+  double q = a / {eps};
   return q == q ? tanh(q) : {n}_sgn(q);
 }}""")
     if law.weighted:
@@ -150,35 +153,36 @@ static void {n}_ldl_solve(const double *F, double *b)
     return "\n" + "\n\n".join(out) + "\n" if out else ""
 
 
-def _gains_sigma(problem) -> str:
+def _gains_sigma(problem, sp: Spelling) -> str:
     """The sign term of the single-integrator NAME_control_gains."""
     n, M, f = problem.name, f"{problem.name}_M", _sign_fn(problem)
+    e = sp.eps_arg
     if problem.law.placement == "pairwise":
         return f"""  for (k = 0; k < {M}; ++k) {{
     sigma[k] = 0.0;
   }}
   for (j = 0; j < n; ++j, row += {M}) {{
-    {n}_potential_grad(row, initial[j], g);
+    {sp.potgrad("row", "initial[j]", "g", "j")}
     for (k = 0; k < {M}; ++k) {{
-      sigma[k] += {f}(g[k]);
+      sigma[k] += {f}(g[k]{e});
     }}
   }}"""
     return f"""  for (k = 0; k < {M}; ++k) {{
-    sigma[k] = {f}(s[k]);
+    sigma[k] = {f}(s[k]{e});
   }}"""
 
 
-def _weight(problem, dbl: bool) -> str:
+def _weight(problem, dbl: bool, sp: Spelling) -> str:
     if not problem.law.weighted:
         return ""
     n = problem.name
     solves = "".join(f"\n  {n}_ldl_solve(A, {a});" for a in (("s", "w", "sigma") if dbl
                                                              else ("s", "sigma")))
-    return (f"\n  {n}_hessian(i, t, x, A);   /* A_i, constant (law weighted) */"
+    return (f"\n  {n}_hessian({sp.PA}i, t, x, A);   /* A_i, constant (law weighted) */"
             f"\n  {n}_ldl_factor(A);{solves}")
 
 
-def law_fields(problem) -> dict[str, str]:
+def law_fields(problem, sp: Spelling) -> dict[str, str]:
     """The law fields of the shared templates (module docstring)."""
     law, n, M = problem.law, problem.name, f"{problem.name}_M"
     dbl = problem.kernel_dynamics == "double"
@@ -188,13 +192,13 @@ def law_fields(problem) -> dict[str, str]:
     if law.weighted:
         locals_ += f"\n  double A[{M} * {M}];"
     fields = {
-        "law_helpers": _helpers(problem),
+        "law_helpers": _helpers(problem, sp),
         "gains_locals": locals_,
-        "gains_sigma": _gains_sigma(problem),
+        "gains_sigma": _gains_sigma(problem, sp),
         "sign_fn": _sign_fn(problem),
-        "gains_weight": _weight(problem, dbl),
-        "law_functions": law_functions(problem),
-        "law_decls": law_decls(problem),
+        "gains_weight": _weight(problem, dbl, sp),
+        "law_functions": law_functions(problem, sp),
+        "law_decls": law_decls(problem, sp),
         "law_doc": ("\n *\n * " + "\n * ".join(textwrap.wrap(law_text(problem), 80))
                     if not law.is_default else ""),
     }
@@ -205,7 +209,7 @@ def law_fields(problem) -> dict[str, str]:
     return fields
 
 
-def _adaptive_decl_body(problem) -> tuple[list[str], list[str]]:
+def _adaptive_decl_body(problem, sp: Spelling) -> tuple[list[str], list[str]]:
     """Locals and statements of NAME_control_law for law adaptive (symbolic.law): the
     per-edge gains beta_ij = z[OFF + j - 1] weight the per-edge sign terms, assembled by
     NAME_control_assemble with beta = 1 and sigma = sum_j beta_ij sgn(a_ij), and
@@ -222,8 +226,9 @@ def _adaptive_decl_body(problem) -> tuple[list[str], list[str]]:
         ["  int j, k;", "  (void)beta;   /* the gains are beta_ij of z */"] + \
         (["  (void)v;"] if ext else [])
     arg = (f"    const double *a = &rel_v[j * {M}];" if dbl else
-           f"    const double *a = g;\n    {n}_potential_grad(&rel_x[j * {M}], initial[j], g);")
-    body = [f"""  {n}_control_sums(n, rel_x, rel_v, initial, s, {"w" if dbl else "0"});
+           f"    const double *a = g;\n    "
+           f"{sp.potgrad(f'&rel_x[j * {M}]', 'initial[j]', 'g', 'j', nbr='nb')}")
+    body = [f"""  {n}_control_sums({sp.PA}{sp.IA}n, {sp.nbr_arg("nb")}rel_x, rel_v, initial, s, {"w" if dbl else "0"});
   for (k = 0; k < {M}; ++k) {{
     sigma[k] = 0.0;
   }}
@@ -236,21 +241,21 @@ def _adaptive_decl_body(problem) -> tuple[list[str], list[str]]:
     double rate = 0.0;
 {arg}
     for (k = 0; k < {M}; ++k) {{
-      sigma[k] += b * {f}(a[k]);
+      sigma[k] += b * {f}(a[k]{sp.eps_arg});
       rate += fabs(a[k]);
     }}
     if (q >= 0 && q < {n}_N) {{
-      dz[{off} + q] = {n}_GAMMA * rate;
+      dz[{off} + q] = {sp.const('gamma')} * rate;
     }}
   }}
-  {n}_phi(i, t, x, {"z" if ext else "v"}, phi);{_weight(problem, dbl)}
+  {n}_phi({sp.PA}i, t, x, {"z" if ext else "v"}, phi);{_weight(problem, dbl, sp)}
   {n}_control_assemble(s, {"w" if dbl else "0"}, sigma, phi, alpha, 1.0, {"dz" if ext else "u"});"""]
     if ext:
         body.append(f"  for (k = 0; k < {M}; ++k) {{\n    u[k] = z[k];\n  }}")
     return decl, body
 
 
-def law_functions(problem) -> str:
+def law_functions(problem, sp: Spelling) -> str:
     """NAME_state_init and NAME_control_law (empty for the default law)."""
     law, n, M = problem.law, problem.name, f"{problem.name}_M"
     if law.is_default:
@@ -261,7 +266,7 @@ def law_functions(problem) -> str:
     if ext:
         init.append(f"  for (k = 0; k < {M}; ++k) {{\n    z[k] = bad ? NAN : 0.0;\n  }}")
     if law.adaptive:
-        init.append(f"  for (k = 0; k < {n}_N; ++k) {{\n    z[{off} + k] = bad ? NAN : {n}_BETA;\n  }}")
+        init.append(f"  for (k = 0; k < {n}_N; ++k) {{\n    z[{off} + k] = bad ? NAN : {sp.const('beta')};\n  }}")
     init_body = ("\n".join(init) if init else "  (void)bad;\n  (void)z;")
     state_doc = []
     if ext:
@@ -272,16 +277,18 @@ def law_functions(problem) -> str:
     if not state_doc:
         state_doc.append(f" *   (none: this law is stateless, {n}_LAW_STATE is 0)")
     if law.adaptive:
-        decl, body = _adaptive_decl_body(problem)
+        decl, body = _adaptive_decl_body(problem, sp)
         voids = []
     else:
         vel = "z" if ext else "v"
         out_u = "dz" if ext else "u"
-        body = [f"  {n}_control_gains(i, t, x, {vel}, n, rel_x, rel_v, initial, alpha, beta, {out_u});"]
+        body = [f"  {n}_control_gains({sp.PA}i, t, x, {vel}, n, {sp.nbr_arg('nb')}rel_x, rel_v, "
+                f"initial, alpha, beta, {out_u});" if sp.runtime else
+                f"  {n}_control_gains(i, t, x, {vel}, n, rel_x, rel_v, initial, alpha, beta, {out_u});"]
         if ext:
             body.append(f"  for (k = 0; k < {M}; ++k) {{\n    u[k] = z[k];\n  }}")
         decl = ["  int k;"] if ext else []
-        voids = ["  (void)nb;"] + ([] if law.stateful else ["  (void)z;", "  (void)dz;"]) + \
+        voids = ([] if sp.runtime else ["  (void)nb;"]) + ([] if law.stateful else ["  (void)z;", "  (void)dz;"]) + \
             (["  (void)v;"] if ext else [])
     kdoc = ("dz[0..M-1] = Eq. (uswarm) at (x_i, z_i) (NAME_control_gains of the internal "
             "velocity), u_i = z_i" if ext else "u_i as NAME_control_gains")
@@ -302,10 +309,10 @@ def law_functions(problem) -> str:
  *   i  agent index 1..{n}_N (outside: z is NaN)
  *   x  [M] x_i(0) (unused by the shipped blocks)
  */
-void {n}_state_init(int i, const double *x, double *z)
+void {n}_state_init({sp.P}int i, const double *x, double *z)
 {{
   int bad = i < 1 || i > {n}_N;
-{"  int k;" + chr(10) if ext or law.adaptive else ""}  (void)x;
+{"  int k;" + chr(10) if ext or law.adaptive else ""}  (void)x;{chr(10) + "  (void)p;" if sp.runtime and not law.adaptive else ""}
 {init_body}
 }}
 
@@ -321,7 +328,7 @@ void {n}_state_init(int i, const double *x, double *z)
  *   dz     [{n}_LAW_STATE] output: dz_i/dt (unused if {n}_LAW_STATE is 0)
  * Allocation-free: the state lives in the caller's z (no static data).
  */
-void {n}_control_law(int i, double t, const double *x, const double *v, const double *z,
+void {n}_control_law({sp.P}int i, double t, const double *x, const double *v, const double *z,
     int n, const double *rel_x, const double *rel_v, const int *initial, const int *nb,
     double alpha, double beta, double *u, double *dz)
 {{
@@ -330,7 +337,7 @@ void {n}_control_law(int i, double t, const double *x, const double *v, const do
 """
 
 
-def law_decls(problem) -> str:
+def law_decls(problem, sp: Spelling) -> str:
     law, n = problem.law, problem.name
     if law.is_default:
         return ""
@@ -338,14 +345,14 @@ def law_decls(problem) -> str:
 /* --- law [{law.label}] (shared C; symbolic.law) --- */
 
 /* initial law state z_i of agent i: {n}_LAW_STATE doubles (see {n}.c) */
-void {n}_state_init(int i, const double *x, double *z);
+void {n}_state_init({sp.P}int i, const double *x, double *z);
 
 /* the law in continuous time: the applied input u_i and the state derivative dz_i/dt
  * from the agent's state z_i (z, dz unused when {n}_LAW_STATE is 0); nb[k] = agent
  * index j (1..N) of the k-th neighbour row (law adaptive: selects the edge gain
  * beta_ij = z[{n}_BETA_OFFSET + j - 1]; other laws: unused, may be NULL); the other
  * arguments as {n}_control_gains (single with extension: rel_v = z_i - z_j) */
-void {n}_control_law(int i, double t, const double *x, const double *v, const double *z,
+void {n}_control_law({sp.P}int i, double t, const double *x, const double *v, const double *z,
     int n, const double *rel_x, const double *rel_v, const int *initial, const int *nb,
     double alpha, double beta, double *u, double *dz);
 """

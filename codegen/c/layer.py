@@ -24,6 +24,7 @@ from codegen import CodegenError
 from .config import HEADER_FIELDS, BackendConfig
 from .law import law_defines, law_fields
 from .literals import comment_text, double_literal
+from .params import params_fields, spelling
 
 #: first line of the control layer inside every generated ``NAME.c``
 CONTROL_MARKER = "/* The control layer: "
@@ -52,8 +53,10 @@ def _potential_doc(problem) -> str:
     return "\n *   ".join(textwrap.wrap(comment_text(" ".join(text.split())), 80))
 
 
-def shared_fields(problem, backend: str) -> dict[str, str]:
-    """The fields of the shared templates that depend on the problem only."""
+def shared_fields(problem, backend: str, constants: str = "compiled") -> dict[str, str]:
+    """The fields of the shared templates that depend on the problem (and on the
+    ``constants`` mode, :mod:`codegen.c.params`) only."""
+    sp = spelling(problem, constants)
     n, m, g = problem.name, problem.m, problem.gains
     dbl = problem.kernel_dynamics == "double"   # law extension: Eq. uswarm on z_i
     eq = "uswarm" if dbl else "usingleswarm"
@@ -112,13 +115,15 @@ def shared_fields(problem, backend: str) -> dict[str, str]:
                       "-alpha s - beta sgn(s) + phi_i, s = sum_k dV/dx_i(rel_x[k], "
                       "initial[k]); v and rel_v unused (may be NULL)")
                      + ". rel_x, rel_v: n rows of M doubles (x_i - x_j, v_i - v_j) of the "
-                       "neighbours j in N_i; every row passed is summed. tau is folded into "
-                       "phi_i.",
+                       "neighbours j in N_i; every row passed is summed."
+                     + (" tau is p->tau (in phi_i); d_ij = " f"{n}_pair_spacing(p, i, nbr[k])."
+                        if sp.runtime else " tau is folded into phi_i."),
         "sum_ops": str(sum_ops),
         "assemble_ops": str(assemble_ops),
         "nb_ops": str(nb_ops),
         "gains_ops": str(gains_ops),
-        **law_fields(problem),
+        **law_fields(problem, sp),
+        **params_fields(problem, sp),
     }
 
 
@@ -132,7 +137,7 @@ def render_files(problem, config: BackendConfig, kernel_fields: Mapping[str, str
     missing = [k for k in HEADER_FIELDS if k not in kernel_fields]
     if missing:
         raise CodegenError(f"backend {config.name!r} did not provide {', '.join(missing)}")
-    fields = shared_fields(problem, config.name)
+    fields = shared_fields(problem, config.name, getattr(config, "constants", "compiled"))
     for key in ("phi_doc", "S_doc", "sums_doc", "assemble_doc", "gains_doc"):
         fields[key] = _wrap_doc(fields[key])
     clash = sorted(set(fields) & set(kernel_fields))

@@ -225,7 +225,7 @@ _NOTES = ("\n *   - Kernels read a NULL input pointer as zeros (CasADi semantics
           "\n *     ca.solve); no inverse is formed.")
 
 
-def kernel_fields(problem: Problem) -> dict[str, str]:
+def kernel_fields(problem: Problem, constants: str = "compiled") -> dict[str, str]:
     """The kernel emitter of this backend (:meth:`CasadiConfig.kernel_fields`): the
     fields of ``templates/source.c.tmpl`` and the shared header's backend fields."""
     name = problem.name

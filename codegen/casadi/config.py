@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
-from codegen.c.config import BackendConfig
+from codegen.c.config import BackendConfig, check_constants
 
 
 @dataclass(frozen=True)
@@ -16,6 +16,11 @@ class CasadiConfig(BackendConfig):
     :data:`codegen.casadi.backend.CASADI_OPTIONS` (no options of its own yet)."""
 
     name: ClassVar[str] = "casadi"
+    #: "runtime" (NAME_params, codegen.c.params) or "compiled" (constants folded in)
+    constants: str = "runtime"
+
+    def __post_init__(self) -> None:
+        check_constants(self.constants)
 
     @classmethod
     def template_dir(cls) -> Path:
@@ -23,4 +28,4 @@ class CasadiConfig(BackendConfig):
 
     def kernel_fields(self, derivation) -> dict[str, str]:
         from .backend import kernel_fields
-        return kernel_fields(derivation.problem)
+        return kernel_fields(derivation.problem, self.constants)

@@ -14,6 +14,7 @@ emitted in sorted order, with no timestamps or paths.
 
 from __future__ import annotations
 
+import re
 import textwrap
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +26,8 @@ from codegen import CodegenError
 from codegen.c.layer import render_files, write_files
 from codegen.c.literals import comment_text as _comment_text
 from codegen.c.literals import double_literal
+from symbolic.derive import TAU, parameter_values, runtime_phi_single
+from symbolic.potential import potential_terms
 
 from .body import Body, build_body
 from .config import SympyConfig
@@ -59,9 +62,20 @@ class _Emitter:
         for k, s in enumerate(sy.v):
             self.state_names[s] = f"v[{k}]"
         self.state_names[sy.t] = "t"
-        pot = derivation.potential
+        #: run-time parameters (codegen.c.params): constants are fields of NAME_params
+        self.rt = config.constants == "runtime"
+        if self.rt:
+            self.state_names[TAU] = "p->tau"
+            for sym, par in zip(sy.params, self.p.parameters):
+                self.state_names[sym] = f"p->{par.name}[i - 1]" if par.per_agent else f"p->{par.name}"
+        pot = potential_terms(self.p, symbolic=True) if self.rt else derivation.potential
+        self.pot = pot
         self.pot_names: dict[sp.Symbol, str] = {s: f"rel[{k}]" for k, s in enumerate(pot.rel)}
         self.pot_names[pot.r] = "r"
+        if self.rt:
+            self.pot_names[pot.R] = "R"
+            self.pot_names[pot.d] = "d"
+        self._rt_phi: dict[tuple, object] = {}
         self.I = self.cfg.indent
         self.max_ops: dict[str, int] = {}
 
@@ -81,7 +95,8 @@ class _Emitter:
         return lines
 
     def _unused(self, body: Body, params: Sequence[_Param], names: dict[sp.Symbol, str]) -> list[str]:
-        used_c = {names[s].split("[")[0] for s in body.free_symbols() if s in names}
+        used_c = {w for s in body.free_symbols() if s in names
+                  for w in re.findall(r"[A-Za-z_]\w*", names[s])}
         missing = [s for s in body.free_symbols() if s not in names]
         if missing:
             raise CodegenError("free symbols with no C argument: "
@@ -123,7 +138,7 @@ class _Emitter:
         ]
         if dyn == "single":
             kinds.append(("phi", "phi", "[M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)",
-                          M, False, lambda a: (a.phi_single.steps, list(a.phi_single.out)),
+                          M, False, lambda a: self._phi_single(a),
                           "phi_i of Eq. (usingleswarm)"))
         else:
             kinds.append(("phi", "phi", "[M] output: phi_i of Eq. (uswarm)", M, True,
@@ -135,9 +150,39 @@ class _Emitter:
                           "theoremswarmdouble)"))
         return kinds
 
+    def _phi_single(self, a):
+        """phi_i (Eq. usingleswarm): tau folded (compiled) or the symbol p->tau (run time,
+        one LDL^T solve per distinct Hessian/gradient, shared by the agents of a template)."""
+        if not self.rt:
+            return a.phi_single.steps, list(a.phi_single.out)
+        key = (id(a.hessian), id(a.grad), id(a.grad_t))
+        prog = self._rt_phi.get(key)
+        if prog is None:
+            prog = self._rt_phi[key] = runtime_phi_single(a, "r")
+        return prog.steps, list(prog.out)
+
+    def _terms(self, get, a):
+        """(steps, outputs) of one kind for agent a; compiled-in: parameters substituted."""
+        steps, outs = get(a)
+        if self.rt or not self.p.parameters:
+            return steps, outs
+        env = parameter_values(self.p, self.d.symbols, a.i)
+        done, new_steps = dict(env), []
+        for sym, e in steps:
+            new_steps.append((sym, e.xreplace(done)))
+        return tuple(new_steps), [e.xreplace(done) for e in outs]
+
+    def _rt_params(self) -> list[_Param]:
+        if not self.rt:
+            return []
+        return [_Param(f"const {self.name}_params *", "p", f"run-time parameters ({self.name}_params)")]
+
     def _agent_params(self, with_v: bool, out: str, out_doc: str, v_used: bool = True) -> list[_Param]:
         st = ", ".join(self.p.state)
-        ps = [_Param("double", "t", "time"),
+        ps = self._rt_params()
+        if self.rt:
+            ps.append(_Param("int", "i", "agent index (selects per-agent parameters)"))
+        ps += [_Param("double", "t", "time"),
               _Param("const double *", "x", f"[M] position x_i = ({st})")]
         if with_v:
             ps.append(_Param("const double *", "v", f"[M] velocity v_i" if v_used
@@ -151,7 +196,7 @@ class _Emitter:
         for kind, arr, arr_doc, length, with_v, get, title in self._kinds():
             groups: dict[object, list[int]] = {}
             for a in self.d.agents:
-                key = get(a)
+                key = self._terms(get, a)
                 key = (tuple(key[0]), tuple(key[1]))
                 groups.setdefault(key, []).append(a.i)
             ordered = sorted(groups.items(), key=lambda kv: min(kv[1]))
@@ -179,9 +224,9 @@ class _Emitter:
     def _dispatcher(self, kind, arr, arr_doc, length, with_v, title, table) -> str:
         n = self.name
         v_used = with_v or kind in ("phi", "S")
-        params = [_Param("int", "i", f"agent index 1..{n}_N (outside: {arr} is all NaN)")]
-        params += self._agent_params(v_used, arr, arr_doc, v_used=with_v)
-        call_args = "t, x, " + ("v, " if with_v else "") + arr
+        params = self._rt_params() + [_Param("int", "i", f"agent index 1..{n}_N (outside: {arr} is all NaN)")]
+        params += self._agent_params(v_used, arr, arr_doc, v_used=with_v)[2 if self.rt else 0:]
+        call_args = ("p, i, " if self.rt else "") + "t, x, " + ("v, " if with_v else "") + arr
         I = self.I
         lines = []
         if v_used and not with_v:
@@ -223,10 +268,10 @@ class _Emitter:
 
     def _zero_S(self) -> str:
         n, I = self.name, self.I
-        params = [_Param("int", "i", f"agent index 1..{n}_N (outside: S is all NaN)")]
+        params = self._rt_params() + [_Param("int", "i", f"agent index 1..{n}_N (outside: S is all NaN)")]
         params += self._agent_params(True, "S", "[M] output: zeros (S_i belongs to the double "
-                                               "integrator)", v_used=False)
-        body = [f"{I}(void)t;", f"{I}(void)x;", f"{I}(void)v;",
+                                               "integrator)", v_used=False)[2 if self.rt else 0:]
+        body = ([f"{I}(void)p;"] if self.rt else []) + [f"{I}(void)t;", f"{I}(void)x;", f"{I}(void)v;",
                 f"{I}{n}_fill(S, {n}_M, (i < 1 || i > {n}_N) ? NAN : 0.0);"]
         doc = self._doc(f"{n}_S: S_i is a term of the double integrator (Theorem "
                         f"theoremswarmdouble); this spec is a single integrator, so S is zero.",
@@ -237,19 +282,22 @@ class _Emitter:
     # -- potential ------------------------------------------------------------------------
 
     def potential_functions(self) -> tuple[list[str], int]:
-        pot = self.d.potential
+        pot = self.pot
         n, I, M = self.name, self.I, self.M
-        R = double_literal(_frac(pot.R))
+        R = "R" if self.rt else double_literal(_frac(pot.R))
+        rd = [_Param("double", "R", "neighbour radius R"),
+              _Param("double", "d", "desired spacing d_ij of the pair")] if self.rt else []
         chunks = []
         rel_doc = f"[M] x_i - x_j, coordinates ({', '.join(self.p.state)})"
         max_grad_ops = 0
         for initial in (True, False):
             tag = "initial" if initial else "other"
             which = ("initial neighbours (|x_i(0) - x_j(0)| < R): barrier, V -> inf as r -> R"
-                     if initial else f"other pairs: dV/dr = 0 for r >= R = {R}")
+                     if initial else f"other pairs: dV/dr = 0 for r >= R" +
+                     ("" if self.rt else f" = {R}"))
             # value V(r)
             body = build_body((), [pot.value(initial)], self.cfg)
-            params = [_Param("double", "r", "distance |x_i - x_j| (> 0)")]
+            params = [_Param("double", "r", "distance |x_i - x_j| (> 0)")] + rd
             lines = self._unused(body, params, self.pot_names)
             pr = self._printer(body, self.pot_names)
             lines += _assignment_lines(pr, body, I)
@@ -260,7 +308,7 @@ class _Emitter:
                           + "\n{\n" + "\n".join(lines) + "\n}\n")
             # gradient dV/dx_i
             body = build_body((), list(pot.grad(initial)), self.cfg)
-            params = [_Param("const double *", "rel", rel_doc),
+            params = [_Param("const double *", "rel", rel_doc)] + rd + [
                       _Param("double *", "out", "[M] output: dV_ij/dx_i = V'(r) rel / r, r = |rel|")]
             lines = self._unused(body, params, self.pot_names)
             lines += self._body_lines(body, self.pot_names, [f"out[{k}]" for k in range(M)])
@@ -276,21 +324,22 @@ class _Emitter:
         norm_lines = _assignment_lines(pr, norm, I)
         norm_lines.append(f"{I}const double r = {pr.expr(norm.outputs[0])};")
         params = [_Param("const double *", "rel", rel_doc),
-                  _Param("int", "initial", "nonzero: (i, j) were neighbours at t = 0")]
+                  _Param("int", "initial", "nonzero: (i, j) were neighbours at t = 0")] + rd
+        ra = ", R, d" if self.rt else ""
         doc = self._doc(f"{n}_potential: V_ij at r = |rel| (the default barrier of DESIGN.md "
                         f"or the spec's own V). For initial pairs the formula is meant for "
                         f"0 < r < R.", params, f"{norm.ops} + V")
         chunks.append(doc + "\n" + self._signature("double", f"{n}_potential", params, False)
                       + "\n{\n" + "\n".join(norm_lines)
-                      + f"\n{I}return initial ? {n}_potential_initial(r) : {n}_potential_other(r);\n}}\n")
+                      + f"\n{I}return initial ? {n}_potential_initial(r{ra}) : {n}_potential_other(r{ra});\n}}\n")
         params = params + [_Param("double *", "out", "[M] output: dV_ij/dx_i (= -dV_ij/dx_j)")]
         doc = self._doc(f"{n}_potential_grad: dV_ij/dx_i = V'(r) (x_i - x_j) / r, r = |rel|, "
                         f"the term summed in Eq. (usingleswarm) / (uswarm).", params,
                         max_grad_ops)
         chunks.append(doc + "\n" + self._signature("void", f"{n}_potential_grad", params, False)
                       + "\n{\n"
-                      + f"{I}if (initial) {{\n{I}{I}{n}_potential_grad_initial(rel, out);\n{I}}} "
-                      + f"else {{\n{I}{I}{n}_potential_grad_other(rel, out);\n{I}}}\n}}\n")
+                      + f"{I}if (initial) {{\n{I}{I}{n}_potential_grad_initial(rel{ra}, out);\n{I}}} "
+                      + f"else {{\n{I}{I}{n}_potential_grad_other(rel{ra}, out);\n{I}}}\n}}\n")
         return chunks, max_grad_ops
 
 def _assignment_lines(pr: TvswarmC99Printer, body: Body, indent: str) -> list[str]:

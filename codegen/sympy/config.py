@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
-from codegen.c.config import BackendConfig
+from codegen.c.config import BackendConfig, check_constants
 
 
 @dataclass(frozen=True)
@@ -31,6 +31,10 @@ class SympyConfig(BackendConfig):
         ``<prefix><digits>``.
     ``indent``
         Indentation of generated C.
+    ``constants``
+        ``"runtime"`` (alpha, beta, tau, R, d_ij, epsilon, gamma and the cost parameters
+        are fields of ``NAME_params``, :mod:`codegen.c.params`) or ``"compiled"``
+        (folded into the code, the former API).
     ``constant_digits``
         Working precision (decimal digits) used to fold constant sub-expressions
         such as ``log(2)`` or ``pi`` to one double literal (correctly rounded from
@@ -44,6 +48,7 @@ class SympyConfig(BackendConfig):
     temp_prefix: str = "tmp"
     indent: str = "  "
     constant_digits: int = 40
+    constants: str = "runtime"
 
     def __post_init__(self) -> None:
         if self.max_chain_power < 2:
@@ -52,6 +57,7 @@ class SympyConfig(BackendConfig):
             raise ValueError("temp_prefix: must be an identifier other than an argument name")
         if self.constant_digits < 20:
             raise ValueError("constant_digits: must be >= 20")
+        check_constants(self.constants)
 
     @classmethod
     def template_dir(cls) -> Path:

@@ -120,6 +120,25 @@
 
 enum { TVS_MM = TVS_M }; /* compile-time state dimension, for small stack arrays */
 
+/* Run-time parameters (codegen/c/params.py): a controller generated with
+   --constants runtime (the default) defines NAME_PARAMS_RUNTIME and takes a
+   const NAME_params * (the workspace's prm: NAME_params_default() or the caller's
+   struct, tvs_simulate_params) plus the neighbours' agent indices (rel_nb); one
+   generated with --constants compiled has the constants folded in.  TVS_P(w) and
+   TVS_NB(w) expand to the extra arguments, or to nothing. */
+#define TVS_RT TVS_SYM(PARAMS_RUNTIME)
+#if TVS_RT
+typedef TVS_SYM(params) tvs_params;
+#define TVS_P(w) (w)->prm,
+#define TVS_NB(w) (w)->rel_nb,
+#define TVS_PI(w, i) (w)->prm, (i),
+#else
+typedef struct { int unused; } tvs_params;
+#define TVS_P(w)
+#define TVS_NB(w)
+#define TVS_PI(w, i)
+#endif
+
 /* Law state (symbolic.law): built with -DTVS_LAW for a controller whose law is not the
    paper's (it has NAME_control_law, NAME_state_init, NAME_LAW_STATE), plus
    -DTVS_LAW_EXT for law extension (the first M entries of z_i are the internal
@@ -183,6 +202,7 @@ typedef struct {
     double *z, *wsum;      /* n * m: predictor v + h u_smooth, and (D sigma)_i */
     int64_t sweeps, capped; /* coupled solve: total sweeps, steps that hit the cap */
     double *lz, *ldz;      /* n * max(TVS_Z, 1): law state z_i and dz_i/dt */
+    tvs_params *prm;       /* the controller's run-time parameters (TVS_RT) */
 } tvs_ws;
 
 static void *ws_take(unsigned char *base, size_t cap, size_t *off, size_t bytes)
@@ -244,6 +264,7 @@ static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m
     TVS_TAKE(wsum, double, nm);
     TVS_TAKE(lz, double, (size_t)n * (size_t)(TVS_Z > 0 ? TVS_Z : 1));
     TVS_TAKE(ldz, double, (size_t)n * (size_t)(TVS_Z > 0 ? TVS_Z : 1));
+    TVS_TAKE(prm, tvs_params, 1);
 #undef TVS_TAKE
     return off + 16u; /* slack for aligning the caller's base pointer */
 }
@@ -251,6 +272,33 @@ static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m
 /* ------------------------------------------------------------------------- */
 /* small helpers                                                              */
 /* ------------------------------------------------------------------------- */
+
+/* NAME_potential_grad / NAME_potential of the pair (i, j) (1-based): with run-time
+   parameters R and d_ij come from w->prm */
+static void potgrad_ij(const tvs_ws *w, int i, int j, const double *rel, int initial,
+                       double *g)
+{
+#if TVS_RT
+    tvs_f_potgrad(rel, initial, w->prm->R, TVS_SYM(pair_spacing)(w->prm, i, j), g);
+#else
+    (void)w;
+    (void)i;
+    (void)j;
+    tvs_f_potgrad(rel, initial, g);
+#endif
+}
+
+static double pot_ij(const tvs_ws *w, int i, int j, const double *rel, int initial)
+{
+#if TVS_RT
+    return tvs_f_pot(rel, initial, w->prm->R, TVS_SYM(pair_spacing)(w->prm, i, j));
+#else
+    (void)w;
+    (void)i;
+    (void)j;
+    return tvs_f_pot(rel, initial);
+#endif
+}
 
 static double dist(const double *a, const double *b, int m)
 {
@@ -503,11 +551,12 @@ static int gather(tvs_ws *w, int i, const double *x, const double *v)
 /* ------------------------------------------------------------------------- */
 
 /* V'(r) from NAME_potential_grad: (dV/dx_i . rel) / r; sabs (if not NULL) += |dV/dx_i| */
-static double dV_of(const double *rel, int initial, double *r_out, double *sabs)
+static double dV_of(const tvs_ws *w, int i, int j, const double *rel, int initial,
+                    double *r_out, double *sabs)
 {
     double g[TVS_MM], s = 0.0, r;
     int d;
-    tvs_f_potgrad(rel, initial, g);
+    potgrad_ij(w, i, j, rel, initial, g);
     r = 0.0;
     for (d = 0; d < TVS_MM; ++d) {
         s += g[d] * rel[d];
@@ -521,19 +570,20 @@ static double dV_of(const double *rel, int initial, double *r_out, double *sabs)
 
 /* kappa contribution of one neighbour: max(|V''|, |V'|/r), see header comment;
    sabs += |dV/dx_i| at rel (the switch-counting floor) */
-static double kappa_term(const double *rel, int initial, double R, double *sabs)
+static double kappa_term(const tvs_ws *w, int i, int j, const double *rel, int initial,
+                         double R, double *sabs)
 {
     double r, rp, rm, dv, dvp, dvm, d2, delta, relp[TVS_MM], relm[TVS_MM], a, b;
     int d;
-    dv = dV_of(rel, initial, &r, sabs);
+    dv = dV_of(w, i, j, rel, initial, &r, sabs);
     delta = 0.5 * (R - r) / r;
     if (!(delta < 1e-5)) delta = 1e-5;
     for (d = 0; d < TVS_MM; ++d) {
         relp[d] = rel[d] * (1.0 + delta);
         relm[d] = rel[d] * (1.0 - delta);
     }
-    dvp = dV_of(relp, initial, &rp, NULL);
-    dvm = dV_of(relm, initial, &rm, NULL);
+    dvp = dV_of(w, i, j, relp, initial, &rp, NULL);
+    dvm = dV_of(w, i, j, relm, initial, &rm, NULL);
     d2 = (dvp - dvm) / (rp - rm);
     a = fabs(d2);
     b = fabs(dv) / r;
@@ -635,19 +685,19 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
         if (integrator == TVS_EULER) {
 #ifdef TVS_LAW
             (void)runtime;
-            tvs_f_control_law(i + 1, t, xi, vi, &w->lz[(size_t)i * TVS_Z], cnt, w->rel_x,
+            tvs_f_control_law(TVS_P(w) i + 1, t, xi, vi, &w->lz[(size_t)i * TVS_Z], cnt, w->rel_x,
                               w->rel_v, w->rel_init, w->rel_nb, alpha, beta, ui,
                               &w->ldz[(size_t)i * TVS_Z]);
 #else
             if (runtime)
-                tvs_f_control_gains(i + 1, t, xi, vi, cnt, w->rel_x, w->rel_v, w->rel_init,
+                tvs_f_control_gains(TVS_P(w) i + 1, t, xi, vi, cnt, TVS_NB(w) w->rel_x, w->rel_v, w->rel_init,
                                     alpha, beta, ui);
             else
-                tvs_f_control(i + 1, t, xi, vi, cnt, w->rel_x, w->rel_v, w->rel_init, ui);
+                tvs_f_control(TVS_P(w) i + 1, t, xi, vi, cnt, TVS_NB(w) w->rel_x, w->rel_v, w->rel_init, ui);
 #endif
             if (dynamics == 1) { /* s_i only for counting sign switches */
                 for (k = 0; k < cnt; ++k) {
-                    tvs_f_potgrad(&w->rel_x[(size_t)k * m], w->rel_init[k], g);
+                    potgrad_ij(w, i + 1, w->rel_nb[k], &w->rel_x[(size_t)k * m], w->rel_init[k], g);
                     for (d = 0; d < m; ++d) {
                         s[d] += g[d];
                         sabs[d] += fabs(g[d]);
@@ -666,10 +716,11 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
         } else if (dynamics == 1) {
             double kappa = 0.0, den;
             double *ph = &w->phi[(size_t)i * m];
-            tvs_f_phi(i + 1, t, xi, vi, ph);
-            tvs_f_control_sums(cnt, w->rel_x, w->rel_v, w->rel_init, s, 0);
+            tvs_f_phi(TVS_P(w) i + 1, t, xi, vi, ph);
+            tvs_f_control_sums(TVS_PI(w, i + 1) cnt, TVS_NB(w) w->rel_x, w->rel_v, w->rel_init, s, 0);
             for (k = 0; k < cnt; ++k)
-                kappa += kappa_term(&w->rel_x[(size_t)k * m], w->rel_init[k], R, sabs);
+                kappa += kappa_term(w, i + 1, w->rel_nb[k], &w->rel_x[(size_t)k * m],
+                                    w->rel_init[k], R, sabs);
             den = beta * h * kappa;
             for (d = 0; d < m; ++d) {
                 sig[d] = (den > 0.0 && is_finite(den)) ? proj1(s[d] / den) : sgn(s[d]);
@@ -679,8 +730,8 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
         } else {
             double sv[TVS_MM];
             double *ph = &w->phi[(size_t)i * m];
-            tvs_f_phi(i + 1, t, xi, vi, ph);
-            tvs_f_control_sums(cnt, w->rel_x, w->rel_v, w->rel_init, s, sv);
+            tvs_f_phi(TVS_P(w) i + 1, t, xi, vi, ph);
+            tvs_f_control_sums(TVS_PI(w, i + 1) cnt, TVS_NB(w) w->rel_x, w->rel_v, w->rel_init, s, sv);
             for (d = 0; d < m; ++d) sig[d] = 0.0;
             /* coupled: sigma = 0 here (the smooth part of u); pgs_solve adds the sign term */
             if (integrator != TVS_IMPLICIT_SGN_COUPLED)
@@ -785,11 +836,13 @@ static void write_record(tvs_ws *w, const tvs_rec *rc, int64_t q, int dynamics, 
             for (e = 0; e < w->ne; ++e) {
                 for (d = 0; d < m; ++d)
                     rel[d] = w->x[(size_t)w->ei[e] * m + d] - w->x[(size_t)w->ej[e] * m + d];
-                W += tvs_f_pot(rel, w->einit[e]);
+                W += pot_ij(w, w->ei[e] + 1, w->ej[e] + 1, rel, w->einit[e]);
             }
             if (npairs > (double)w->ne) {
                 for (d = 0; d < m; ++d) relR[d] = d == 0 ? R : 0.0;
-                W += (npairs - (double)w->ne) * tvs_f_pot(relR, 0);
+                /* V(R) of a far pair with the spacing of the pair (1, 2): exact for a
+                   uniform spacing */
+                W += (npairs - (double)w->ne) * pot_ij(w, 1, 2, relR, 0);
             }
             if (dynamics == 2) {
                 double ev = 0.0;
@@ -810,7 +863,7 @@ static void write_record(tvs_ws *w, const tvs_rec *rc, int64_t q, int dynamics, 
     if (x_ok && !have_phi && (rc->max_phi_l1 || rc->pi_phi)) {
         const double *vv = dynamics == 2 ? w->v : w->zero;
         for (i = 0; i < n; ++i)
-            tvs_f_phi(i + 1, t, &w->x[(size_t)i * m], &vv[(size_t)i * m], &w->phi[(size_t)i * m]);
+            tvs_f_phi(TVS_P(w) i + 1, t, &w->x[(size_t)i * m], &vv[(size_t)i * m], &w->phi[(size_t)i * m]);
         have_phi = 1;
     }
     if (rc->max_phi_l1 || rc->pi_phi) {
@@ -844,10 +897,10 @@ static void write_record(tvs_ws *w, const tvs_rec *rc, int64_t q, int dynamics, 
             const double *vv = dynamics == 2 ? w->v : w->zero;
             for (d = 0; d < m; ++d) G[d] = SV[d] = SS[d] = 0.0;
             for (i = 0; i < n; ++i) {
-                tvs_f_grad(i + 1, t, &w->x[(size_t)i * m], g);
+                tvs_f_grad(TVS_P(w) i + 1, t, &w->x[(size_t)i * m], g);
                 for (d = 0; d < m; ++d) G[d] += g[d];
                 if (dynamics == 2) {
-                    tvs_f_S(i + 1, t, &w->x[(size_t)i * m], &vv[(size_t)i * m], g);
+                    tvs_f_S(TVS_P(w) i + 1, t, &w->x[(size_t)i * m], &vv[(size_t)i * m], g);
                     for (d = 0; d < m; ++d) {
                         SS[d] += g[d];
                         SV[d] += vv[(size_t)i * m + d];
@@ -917,7 +970,8 @@ static int simulate_impl(int n, int m, int dynamics,
                          double *rec_max_phi_l1, double *rec_pi_phi,
                          int64_t *rec_switches, int64_t *rec_edges,
                          int64_t *iout, double *dout,
-                         double alpha, double beta, int runtime, double *rec_z)
+                         double alpha, double beta, int runtime, double *rec_z,
+                         const void *params)
 {
     tvs_ws w;
     tvs_rec rc;
@@ -954,6 +1008,11 @@ static int simulate_impl(int n, int m, int dynamics,
         cap = (size_t)work_bytes - (size_t)(al - raw);
     }
     ws_layout(&w, base, cap, n, m, edge_cap);
+#if TVS_RT
+    *w.prm = params != NULL ? *(const tvs_params *)params : TVS_SYM(params_default)();
+#else
+    (void)params;
+#endif
     tol = collision_tol > 0.0 ? collision_tol : 1e-9 * (double)TVS_D;
     nm = (size_t)n * (size_t)m;
     rc.t = rec_t; rc.x = rec_x; rc.v = rec_v; rc.min_dist = rec_min_dist;
@@ -979,7 +1038,7 @@ static int simulate_impl(int n, int m, int dynamics,
     memset(w.phi, 0, nm * sizeof(double));
 #ifdef TVS_LAW
     for (i = 0; i < n; ++i)
-        tvs_f_state_init(i + 1, &w.x[(size_t)i * m], &w.lz[(size_t)i * TVS_Z]);
+        tvs_f_state_init(TVS_P((&w)) i + 1, &w.x[(size_t)i * m], &w.lz[(size_t)i * TVS_Z]);
     if (TVS_EXT) /* v holds the internal velocity (for rel_v and the records) */
         for (i = 0; i < n; ++i)
             for (k = 0; k < m; ++k) w.v[(size_t)i * m + k] = w.lz[(size_t)i * TVS_Z + k];
@@ -1154,7 +1213,7 @@ int tvs_simulate(int n, int m, int dynamics,
                          collision_tol, edge_cap, work, work_bytes, max_records, rec_t,
                          rec_x, rec_v, rec_min_dist, rec_edges_lost, rec_W, rec_W1,
                          rec_max_phi_l1, rec_pi_phi, rec_switches, rec_edges, iout, dout,
-                         TVS_ALPHA, TVS_BETA, 0, NULL);
+                         TVS_ALPHA, TVS_BETA, 0, NULL, NULL);
 }
 
 int tvs_simulate_gains(int n, int m, int dynamics,
@@ -1184,7 +1243,7 @@ int tvs_simulate_gains(int n, int m, int dynamics,
                          collision_tol, edge_cap, work, work_bytes, max_records, rec_t,
                          rec_x, rec_v, rec_min_dist, rec_edges_lost, rec_W, rec_W1,
                          rec_max_phi_l1, rec_pi_phi, rec_switches, rec_edges, iout, dout,
-                         alpha, beta, 1, NULL);
+                         alpha, beta, 1, NULL, NULL);
 }
 
 int tvs_law_state_dim(void) { return TVS_Z; }
@@ -1215,5 +1274,40 @@ int tvs_simulate_law(int n, int m, int dynamics,
                          collision_tol, edge_cap, work, work_bytes, max_records, rec_t,
                          rec_x, rec_v, rec_min_dist, rec_edges_lost, rec_W, rec_W1,
                          rec_max_phi_l1, rec_pi_phi, rec_switches, rec_edges, iout, dout,
-                         alpha, beta, 1, rec_z);
+                         alpha, beta, 1, rec_z, NULL);
+}
+
+int64_t tvs_params_bytes(void) { return TVS_RT ? (int64_t)sizeof(tvs_params) : 0; }
+
+/* tvs_simulate with the controller's run-time parameters given (a NAME_params, see
+   tvs_params_bytes; NULL: NAME_params_default()); the gains are params' alpha, beta.
+   rec_z as tvs_simulate_law (may be NULL).  Compiled-in controllers: params must be
+   NULL. */
+int tvs_simulate_params(int n, int m, int dynamics,
+                        const double *x0, const double *v0,
+                        double t_end, double dt, int64_t record_every, int integrator,
+                        double R, double collision_tol,
+                        int64_t edge_cap, void *work, int64_t work_bytes,
+                        int64_t max_records,
+                        double *rec_t, double *rec_x, double *rec_v,
+                        double *rec_min_dist, int64_t *rec_edges_lost,
+                        double *rec_W, double *rec_W1,
+                        double *rec_max_phi_l1, double *rec_pi_phi,
+                        int64_t *rec_switches, int64_t *rec_edges,
+                        int64_t *iout, double *dout, double *rec_z, const void *params)
+{
+    double alpha = TVS_ALPHA, beta = TVS_BETA;
+#if TVS_RT
+    if (params != NULL) {
+        alpha = ((const tvs_params *)params)->alpha;
+        beta = ((const tvs_params *)params)->beta;
+    }
+#else
+    if (params != NULL) return TVS_ERR_ARGS;
+#endif
+    return simulate_impl(n, m, dynamics, x0, v0, t_end, dt, record_every, integrator, R,
+                         collision_tol, edge_cap, work, work_bytes, max_records, rec_t,
+                         rec_x, rec_v, rec_min_dist, rec_edges_lost, rec_W, rec_W1,
+                         rec_max_phi_l1, rec_pi_phi, rec_switches, rec_edges, iout, dout,
+                         alpha, beta, 0, rec_z, params);
 }

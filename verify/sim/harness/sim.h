@@ -156,4 +156,24 @@ int tvs_simulate_law(int n, int m, int dynamics,
                      int64_t *iout, double *dout,
                      double alpha, double beta, double *rec_z);
 
+/*
+ * Run-time parameters (a controller generated with --constants runtime, the default):
+ * tvs_params_bytes() is sizeof(NAME_params) (0 for a compiled-in controller), and
+ * tvs_simulate_params runs tvs_simulate with the given NAME_params (NULL: the spec's,
+ * NAME_params_default()), its alpha and beta as the gains; rec_z as tvs_simulate_law.
+ */
+int64_t tvs_params_bytes(void);
+int tvs_simulate_params(int n, int m, int dynamics,
+                        const double *x0, const double *v0,
+                        double t_end, double dt, int64_t record_every, int integrator,
+                        double R, double collision_tol,
+                        int64_t edge_cap, void *work, int64_t work_bytes,
+                        int64_t max_records,
+                        double *rec_t, double *rec_x, double *rec_v,
+                        double *rec_min_dist, int64_t *rec_edges_lost,
+                        double *rec_W, double *rec_W1,
+                        double *rec_max_phi_l1, double *rec_pi_phi,
+                        int64_t *rec_switches, int64_t *rec_edges,
+                        int64_t *iout, double *dout, double *rec_z, const void *params);
+
 #endif /* TVS_SIM_H */

@@ -1,0 +1,233 @@
+"""Run-time parameters of the shared C layer: the ``NAME_params`` struct,
+``NAME_params_default`` and the spelling of every constant in the control layer.
+
+``constants = "runtime"`` (the default of :func:`codegen.emit.generate`): alpha, beta,
+tau (single integrator), R, the spacings d_ij, the law's epsilon and gamma and every
+cost parameter of ``[parameters]`` are fields of ``NAME_params``; the kernels and the
+control functions take ``const NAME_params *p``; the control layer takes the
+neighbours' agent indices ``nbr`` (1-based j, one per row) and looks up d_ij with
+``NAME_pair_spacing``.  ``constants = "compiled"``: today's API, the constants folded
+into the code (every field here is then empty or the former text, so that output is
+byte-identical to the compiled-in generator).
+
+d is the N x N table ``double d[NAME_N * NAME_N]`` (row-major, d[(i-1)*N + j-1] =
+d_ij) when the spec has per-pair spacings (``Swarm.pairs``), and the scalar ``double d``
+(every pair's spacing) for a uniform ``[swarm] spacing``: an N x N copy of one number
+would make the struct (and ``NAME_params_default``, which returns it by value) grow as
+N^2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .literals import comment_text, double_literal
+
+CONSTANTS = ("runtime", "compiled")
+
+
+@dataclass(frozen=True)
+class Spelling:
+    """How the control layer spells the constants and the run-time arguments."""
+
+    name: str
+    runtime: bool
+    smoothing: bool = False
+
+    @property
+    def P(self) -> str:
+        """``const NAME_params *p, `` (first parameter of a run-time function)."""
+        return f"const {self.name}_params *p, " if self.runtime else ""
+
+    @property
+    def PA(self) -> str:
+        return "p, " if self.runtime else ""
+
+    @property
+    def IA(self) -> str:
+        return "i, " if self.runtime else ""
+
+    @property
+    def SI(self) -> str:
+        return "int i, " if self.runtime else ""
+
+    @property
+    def NBR(self) -> str:
+        return "const int *nbr, " if self.runtime else ""
+
+    def nbr_arg(self, nbr: str = "nbr") -> str:
+        return f"{nbr}, " if self.runtime else ""
+
+    def potgrad(self, rel: str, initial: str, out: str, j: str, nbr: str = "nbr") -> str:
+        """A call of NAME_potential_grad for the j-th neighbour row."""
+        if not self.runtime:
+            return f"{self.name}_potential_grad({rel}, {initial}, {out});"
+        return (f"{self.name}_potential_grad({rel}, {initial}, p->R, "
+                f"{self.name}_pair_spacing(p, i, {nbr}[{j}]), {out});")
+
+    def const(self, field: str) -> str:
+        """A spec constant: ``p->beta`` or ``NAME_BETA``."""
+        return f"p->{field}" if self.runtime else f"{self.name}_{field.upper()}"
+
+    @property
+    def eps_arg(self) -> str:
+        """Extra argument of NAME_smooth (its epsilon) at a call site."""
+        return ", p->epsilon" if self.runtime and self.smoothing else ""
+
+
+def spelling(problem, constants: str) -> Spelling:
+    if constants not in CONSTANTS:
+        raise ValueError(f"constants: must be one of {', '.join(CONSTANTS)}, got {constants!r}")
+    return Spelling(problem.name, constants == "runtime", bool(problem.law.smoothing))
+
+
+def param_rows(problem) -> list[tuple[str, str, str, str]]:
+    """(C declaration, field, default initialiser, comment) of every field, in order."""
+    n, g, law = problem.name, problem.gains, problem.law
+    eq = "uswarm" if problem.kernel_dynamics == "double" else "usingleswarm"
+    rows = [("double alpha;", "alpha", double_literal(g.alpha), f"gain alpha of Eq. ({eq})"),
+            ("double beta;", "beta", double_literal(g.beta), "gain beta (of the sgn terms)")]
+    if g.tau is not None:
+        rows.append(("double tau;", "tau", double_literal(g.tau), "tau of phi_i"))
+    rows.append(("double R;", "R", double_literal(problem.swarm.R),
+                 "neighbour radius: j in N_i iff |x_i - x_j| < R"))
+    if problem.swarm.uniform:
+        rows.append(("double d;", "d", double_literal(problem.swarm.d),
+                     "desired spacing d_ij of every pair (i, j)"))
+    else:
+        rows.append((f"double d[{n}_N * {n}_N];", "d", f"{n}_d_default",
+                     "d[(i-1)*N + (j-1)] = d_ij (symmetric, diagonal 0)"))
+    if law.epsilon is not None:
+        rows.append(("double epsilon;", "epsilon", double_literal(law.epsilon),
+                     "boundary-layer width epsilon of the law"))
+    if law.gamma is not None:
+        rows.append(("double gamma;", "gamma", double_literal(law.gamma),
+                     "adaptation rate gamma of beta_ij"))
+    for par in problem.parameters:
+        rng = ""
+        if par.min is not None or par.max is not None:
+            lo = "-inf" if par.min is None else repr(par.min)
+            hi = "inf" if par.max is None else repr(par.max)
+            rng = f", declared range [{lo}, {hi}]"
+        if par.per_agent:
+            rows.append((f"double {par.name}[{n}_N];", par.name, f"{n}_{par.name}_default",
+                         comment_text(f"cost parameter {par.name}: agent i's value is "
+                                      f"{par.name}[i-1]{rng}")))
+        else:
+            rows.append((f"double {par.name};", par.name, double_literal(par.value),
+                         comment_text(f"cost parameter {par.name}{rng}")))
+    return rows
+
+
+def _table(name: str, length: str, values) -> str:
+    vals = [double_literal(v) for v in values]
+    lines = [", ".join(vals[k:k + 6]) for k in range(0, len(vals), 6)]
+    return (f"static const double {name}[{length}] = {{\n  " + ",\n  ".join(lines) + "\n};\n")
+
+
+def params_fields(problem, sp: Spelling) -> dict[str, str]:
+    """The run-time-parameter fields of the shared templates (module docstring)."""
+    n = problem.name
+    fields = {
+        "P_": sp.P, "PA": sp.PA, "IA": sp.IA, "SI": sp.SI, "NBR": sp.NBR,
+        "NBRA": sp.nbr_arg(), "RD": ", double R, double d" if sp.runtime else "",
+        "alpha_arg": sp.const("alpha"), "beta_arg": sp.const("beta"),
+        "sums_potgrad": sp.potgrad("row", "initial[j]", "g", "j"),
+        "eps_arg": sp.eps_arg,
+        "gains_src": "the gains p->alpha, p->beta" if sp.runtime else "the compiled-in gains",
+        "control_head": (f" * {n}_control: {n}_control_gains with the gains of p, p->alpha,\n"
+                         f" * p->beta" if sp.runtime else
+                         f" * {n}_control: {n}_control_gains with the compiled-in gains "
+                         f"{n}_ALPHA,\n * {n}_BETA"),
+        "doc_p": (f"p        the run-time parameters ({n}_params)\n *   " if sp.runtime else ""),
+        "doc_pi": (f"p        the run-time parameters ({n}_params)\n *   i        agent "
+                   f"index 1..{n}_N of the agent (for d_ij)\n *   " if sp.runtime else ""),
+        "doc_nbr": ("nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)"
+                    "\n *   " if sp.runtime else ""),
+    }
+    if not sp.runtime:
+        fields.update(params_decls="", params_defs="", nbr_conv="", constants_doc=COMPILED_DOC
+                      .replace("${name}", n))
+        return fields
+    rows = param_rows(problem)
+    w = max(len(r[0]) for r in rows)
+    struct = "\n".join(f"  {decl.ljust(w)}  /* {doc} */" for decl, _, _, doc in rows)
+    fields["params_decls"] = f"""
+/* --- run-time parameters --- */
+
+/* The spec's constants as run-time inputs (the #defines above are their defaults). */
+#define {n}_PARAMS_RUNTIME 1  /* this controller takes {n}_params at run time */
+
+typedef struct {{
+{struct}
+}} {n}_params;
+
+/* the spec's values of every field */
+{n}_params {n}_params_default(void);
+
+/* d_ij of the pair (i, j) (1-based; NaN for i or j outside 1..{n}_N) */
+double {n}_pair_spacing(const {n}_params *p, int i, int j);
+"""
+    tables = []
+    if not problem.swarm.uniform:
+        flat = [v for row in problem.swarm.spacing_matrix(problem.N) for v in row]
+        tables.append(_table(f"{n}_d_default", f"{n}_N * {n}_N", flat))
+    for par in problem.parameters:
+        if par.per_agent:
+            tables.append(_table(f"{n}_{par.name}_default", f"{n}_N", par.value))
+    assign = []
+    for decl, field, init, _ in rows:
+        if "[" in decl:
+            assign.append(f"  for (k = 0; k < (int)(sizeof p.{field} / sizeof p.{field}[0]); ++k) "
+                          f"{{\n    p.{field}[k] = {init}[k];\n  }}")
+        else:
+            assign.append(f"  p.{field} = {init};")
+    loops = any("[" in r[0] for r in rows)
+    d_expr = ("p->d" if problem.swarm.uniform else f"p->d[(i - 1) * {n}_N + (j - 1)]")
+    fields["params_defs"] = f"""
+/*
+ * {n}_params_default: the spec's values of every field of {n}_params.
+ */
+{chr(10).join(tables)}
+{n}_params {n}_params_default(void)
+{{
+  {n}_params p;{chr(10) + "  int k;" if loops else ""}
+{chr(10).join(assign)}
+  return p;
+}}
+
+/*
+ * {n}_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
+ * defswarm), 1-based agent indices; NaN for i or j outside 1..{n}_N.
+ */
+double {n}_pair_spacing(const {n}_params *p, int i, int j)
+{{
+  if (i < 1 || i > {n}_N || j < 1 || j > {n}_N) {{
+    return NAN;
+  }}
+  return {d_expr};
+}}
+"""
+    fields["nbr_conv"] = (f"\n *   - nbr[k] is the agent index j (1-based) of the k-th neighbour row; the"
+                          f"\n *     control layer looks up d_ij = {n}_pair_spacing(p, i, nbr[k]) "
+                          f"(nbr may\n *     be NULL only when n <= 0).")
+    fields["constants_doc"] = RUNTIME_DOC.replace("${name}", n)
+    return fields
+
+
+COMPILED_DOC = """ * Compiled-in constants
+ *   The #defines below are the spec's values.  tau, R and d are folded into the
+ *   kernels (phi, the potential): editing their #define changes nothing.  ALPHA
+ *   and BETA are the gains ${name}_control passes to ${name}_control_gains
+ *   (for other gains call ${name}_control_gains).  For other tau, R, d or costs
+ *   edit the spec and regenerate:"""
+
+RUNTIME_DOC = """ * Run-time parameters
+ *   alpha, beta, tau, R, the spacings d_ij, the law's epsilon and gamma and the
+ *   cost parameters of the spec's [parameters] are fields of ${name}_params: start
+ *   from p = ${name}_params_default() (the spec's values; the #defines below are
+ *   the same defaults), change any field (e.g. p.beta = 3.0) and pass &p; nothing
+ *   is regenerated.  ${name}_control uses p->alpha, p->beta; ${name}_control_gains
+ *   takes alpha, beta explicitly.  Only the costs' form and N, M are compiled in;
+ *   for other costs edit the spec and regenerate (tvswarm codegen --constants
+ *   compiled gives the former API with every constant folded in):"""
