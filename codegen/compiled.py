@@ -66,6 +66,43 @@ LAW_SIGNATURES: dict[str, tuple[list, object]] = {
 #: outputs are pre-filled with this value, so an element the C does not write shows
 OUTPUT_FILL = 12345.0
 
+
+def params_struct(problem: Problem) -> type:
+    """A ctypes Structure mirroring ``NAME_params`` of the run-time C
+    (:func:`codegen.c.params.param_rows`, the same fields in the same order)."""
+    from codegen.c.params import param_rows
+    N = problem.N
+    fields = []
+    for decl, field, _, _ in param_rows(problem):
+        if "[" not in decl:
+            fields.append((field, _D))
+        elif field == "d":
+            fields.append((field, _D * (N * N)))
+        else:
+            fields.append((field, _D * N))
+    return type(f"{problem.name}_params", (C.Structure,), {"_fields_": fields})
+
+
+def _fill_params(struct, problem: Problem, values: dict) -> None:
+    """Set ``values`` (field -> number, or a sequence for array fields) on ``struct``,
+    validating names, lengths and finiteness (ValueError naming the field)."""
+    names = [f for f, _ in struct._fields_]
+    for key, val in values.items():
+        if key not in names:
+            raise ValueError(f"{key}: not a field of {problem.name}_params (fields: "
+                             f"{', '.join(names)})")
+        cur = getattr(struct, key)
+        if isinstance(cur, float):
+            if isinstance(val, bool) or not isinstance(val, (int, float, np.floating, np.integer)):
+                raise ValueError(f"{key}: expected a number, got {val!r}")
+            setattr(struct, key, float(val))
+            continue
+        arr = np.asarray(val, dtype=float).reshape(-1)
+        if arr.shape[0] != len(cur):
+            raise ValueError(f"{key}: expected {len(cur)} values, got {arr.shape[0]}")
+        for k, x in enumerate(arr):
+            cur[k] = float(x)
+
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _LOCK = threading.RLock()
 _LOADED: dict[str, C.CDLL] = {}
@@ -100,7 +137,8 @@ def default_build_dir() -> Path:
 
 
 def generated_sources(derivation: Derivation, backend: str = "sympy",
-                      root: str | Path | None = None) -> GeneratedSources:
+                      root: str | Path | None = None,
+                      constants: str = "runtime") -> GeneratedSources:
     """Generate the C of ``derivation`` and move it to ``root/src/NAME-BACKEND-DIGEST``
     (kept if that folder already exists: same digest, same bytes)."""
     if not isinstance(derivation, Derivation):
@@ -114,8 +152,8 @@ def generated_sources(derivation: Derivation, backend: str = "sympy",
     src_root.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{name}-", dir=src_root))
     try:
-        generate(derivation, tmp, backend=backend)
-        digest = hashlib.sha256(backend.encode())
+        generate(derivation, tmp, backend=backend, constants=constants)
+        digest = hashlib.sha256(f"{backend}\0{constants}".encode())
         for f in sorted(p for p in tmp.iterdir() if p.is_file()):
             digest.update(b"\0" + f.name.encode() + b"\0" + f.read_bytes())
         hexd = digest.hexdigest()
@@ -183,14 +221,114 @@ class CompiledController(ControllerTerms):
 
     def __init__(self, derivation: Derivation, backend: str = "sympy", *,
                  build_dir: str | Path | None = None,
-                 cflags: Sequence[str] = STRICT_CFLAGS):
+                 cflags: Sequence[str] = STRICT_CFLAGS, constants: str = "runtime",
+                 params: dict | None = None):
         root = Path(build_dir) if build_dir is not None else default_build_dir()
         with _LOCK:
-            sources = generated_sources(derivation, backend, root)
+            sources = generated_sources(derivation, backend, root, constants)
             path = build_library(sources, root, cflags)
         self._bind(_load(path), derivation.problem, backend)
         self.sources = sources
         self.library_path = path
+        if params:
+            self._set_params(params)
+
+    # -- run-time parameters -------------------------------------------------------------
+    @property
+    def runtime(self) -> bool:
+        """The C takes ``NAME_params`` (``--constants runtime``)."""
+        return self._params is not None
+
+    @property
+    def params(self):
+        """This object's ``NAME_params`` (a ctypes Structure; None for a compiled-in
+        controller).  Change it with :meth:`with_params`."""
+        return self._params
+
+    def params_default(self):
+        """``NAME_params_default()`` of the C (the spec's values)."""
+        if not self.runtime:
+            raise ValueError("params_default: this controller has its constants compiled in")
+        return self._c["params_default"]()
+
+    def with_params(self, **values) -> "CompiledController":
+        """The same controller with other run-time parameters, e.g.
+        ``ctl.with_params(beta=3.0, w=[1, 2, 3, 4])`` (fields of ``NAME_params``; array
+        fields as sequences); the library is shared, nothing is recompiled."""
+        other = object.__new__(type(self))
+        other.__dict__.update(self.__dict__)
+        other._set_params(values)
+        return other
+
+    def _set_params(self, values: dict) -> None:
+        if not self.runtime:
+            raise ValueError("params: this controller has its constants compiled in "
+                             "(constants='compiled')")
+        new = self._ptype()
+        C.pointer(new)[0] = self._params
+        _fill_params(new, self.problem, values)
+        self._params = new
+
+    def _p(self):
+        return (C.byref(self._params),) if self.runtime else ()
+
+    def _nbr(self, i: int, n: int):
+        """Neighbour ids for a uniform spacing (any other agent: d_ij = d)."""
+        if not self.runtime:
+            return ()
+        if not n:
+            return (None,)
+        if not self.problem.swarm.uniform:
+            raise ValueError("control: a per-pair spacing table needs the neighbours' agent "
+                             "indices; use control_law(..., nb=...)")
+        j = 2 if i == 1 else 1
+        return ((C.c_int * n)(*([j] * n)),)
+
+    # -- batched form over agents ----------------------------------------------------------
+    def phi_batch(self, t, X, V=None) -> np.ndarray:
+        """phi_i(t, X[i-1], V[i-1]) for every agent i = 1..N: X, V of shape (N, m) ->
+        (N, m) (one tight loop over the agents in C calls; V unused for the single
+        integrator)."""
+        X = np.ascontiguousarray(X, dtype=float)
+        if X.shape != (self.N, self.m):
+            raise ValueError(f"X: expected shape ({self.N}, {self.m}), got {X.shape}")
+        Vc = None if V is None else np.ascontiguousarray(V, dtype=float)
+        if Vc is not None and Vc.shape != X.shape:
+            raise ValueError(f"V: expected shape {X.shape}, got {Vc.shape}")
+        if Vc is None and self.dynamics == "double":
+            raise ValueError("V: required for the double integrator")
+        out = np.full(X.shape, OUTPUT_FILL)
+        fn, p, t = self._c["phi"], self._p(), float(t)
+        for k in range(self.N):
+            fn(*p, k + 1, t, self._ptr(X[k]), None if Vc is None else self._ptr(Vc[k]),
+               self._ptr(out[k]))
+        return out
+
+    def control_batch(self, t, X, V=None) -> np.ndarray:
+        """u_i of every agent (NAME_control) with the neighbours N_i = {j : |x_i - x_j| <
+        R} taken from X (N, m) (and V), every pair treated as an initial pair (barrier
+        potential): shape (N, m)."""
+        X = np.asarray(X, dtype=float)
+        if X.shape != (self.N, self.m):
+            raise ValueError(f"X: expected shape ({self.N}, {self.m}), got {X.shape}")
+        V = np.zeros_like(X) if V is None else np.asarray(V, dtype=float)
+        R = self._params.R if self.runtime else self.problem.swarm.R
+        out = np.empty_like(X)
+        for k in range(self.N):
+            rel = X[k] - X
+            r = np.sqrt(np.sum(rel * rel, axis=1))
+            nb = [j for j in range(self.N) if j != k and r[j] < R]
+            rx = np.ascontiguousarray(rel[nb]) if nb else None
+            rv = np.ascontiguousarray((V[k] - V)[nb]) if nb else None
+            ini = (C.c_int * len(nb))(*([1] * len(nb))) if nb else None
+            ids = ((C.c_int * len(nb))(*[j + 1 for j in nb]),) if self.runtime and nb else \
+                ((None,) if self.runtime else ())
+            o = np.full(self.m, OUTPUT_FILL)
+            self._c["control"](*self._p(), k + 1, float(t), self._ptr(np.ascontiguousarray(X[k])),
+                               self._ptr(np.ascontiguousarray(V[k])), len(nb), *ids,
+                               self._ptr(rx), self._ptr(rv), ini, self._ptr(o))
+            out[k] = o
+        return out
 
     @classmethod
     def from_library(cls, library: C.CDLL | str | Path, problem: Problem | Derivation,
@@ -215,9 +353,21 @@ class CompiledController(ControllerTerms):
         self.name = problem.name
         self.lib = lib
         self._c = {}
+        self._params = self._ptype = None
         sigs = dict(SIGNATURES)
         if not problem.law.is_default:
             sigs.update(LAW_SIGNATURES)
+        if hasattr(lib, f"{self.name}_params_default"):      # --constants runtime
+            self._ptype = params_struct(problem)
+            pp = C.POINTER(self._ptype)
+            sigs = {k: (([pp] if k not in ("potential", "potential_grad") else [])
+                        + list(a), r) for k, (a, r) in sigs.items()}
+            sigs["potential"] = ([_PD, _I, _D, _D], _D)
+            sigs["potential_grad"] = ([_PD, _I, _D, _D, _PD], None)
+            for k in ("control", "control_gains"):
+                a = sigs[k][0]
+                sigs[k] = (a[:6] + [_PI] + a[6:], None)
+            sigs["params_default"] = ([], self._ptype)
         for k, (args, res) in sigs.items():
             try:
                 fn = getattr(lib, f"{self.name}_{k}")
@@ -227,6 +377,8 @@ class CompiledController(ControllerTerms):
                                    f"{self.name!r}?)") from None
             fn.argtypes, fn.restype = args, res
             self._c[k] = fn
+        if self._ptype is not None:
+            self._params = self._c["params_default"]()
 
     def __repr__(self) -> str:
         return (f"CompiledController({self.name!r}, backend={self.backend!r}, "
@@ -247,10 +399,10 @@ class CompiledController(ControllerTerms):
             xi = np.ascontiguousarray(x[idx])
             o = out[idx]
             if kind in ("grad", "hessian"):
-                fn(i, float(t[idx]), self._ptr(xi), self._ptr(o))
+                fn(*self._p(), i, float(t[idx]), self._ptr(xi), self._ptr(o))
             else:
                 vi = None if v is None else np.ascontiguousarray(v[idx])
-                fn(i, float(t[idx]), self._ptr(xi), self._ptr(vi), self._ptr(o))
+                fn(*self._p(), i, float(t[idx]), self._ptr(xi), self._ptr(vi), self._ptr(o))
         return out.reshape(*batch, m, m) if kind == "hessian" else out
 
     def _potential(self, rel, initial):
@@ -258,7 +410,7 @@ class CompiledController(ControllerTerms):
         out = np.empty(batch)
         for idx in np.ndindex(*batch):
             out[idx] = self._c["potential"](self._ptr(np.ascontiguousarray(rel[idx])),
-                                            int(initial))
+                                            int(initial), *self._rd())
         return out
 
     def _potential_grad(self, rel, initial):
@@ -266,16 +418,24 @@ class CompiledController(ControllerTerms):
         out = np.full((*batch, self.m), OUTPUT_FILL)
         for idx in np.ndindex(*batch):
             self._c["potential_grad"](self._ptr(np.ascontiguousarray(rel[idx])),
-                                      int(initial), self._ptr(out[idx]))
+                                      int(initial), *self._rd(), self._ptr(out[idx]))
         return out
+
+    def _rd(self):
+        """(R, d) of the run-time potential kernels (the spec's smallest d_ij for a
+        per-pair table); () for a compiled-in controller."""
+        if not self.runtime:
+            return ()
+        d = self._params.d
+        return (self._params.R, d if isinstance(d, float) else self.problem.swarm.d)
 
     def _control(self, i, t, x, v, n, rx, rv, flags, gains=None):
         """NAME_control (compiled-in gains) or, with ``gains``, NAME_control_gains."""
         out = np.full(self.m, OUTPUT_FILL)
         ini = (C.c_int * n)(*[int(b) for b in flags]) if n else None
-        args = (i, t, self._ptr(np.ascontiguousarray(x)),
+        args = (*self._p(), i, t, self._ptr(np.ascontiguousarray(x)),
                 self._ptr(None if v is None else np.ascontiguousarray(v)), n,
-                self._ptr(rx), self._ptr(rv), ini)
+                *self._nbr(i, n), self._ptr(rx), self._ptr(rv), ini)
         if gains is None:
             self._c["control"](*args, self._ptr(out))
         else:
@@ -290,7 +450,7 @@ class CompiledController(ControllerTerms):
             return np.zeros(0)
         x = np.ascontiguousarray(self._vector("x", x), dtype=float)
         out = np.full(max(zdim, 1), OUTPUT_FILL)
-        self._c["state_init"](i, self._ptr(x), self._ptr(out))
+        self._c["state_init"](*self._p(), i, self._ptr(x), self._ptr(out))
         return out[:zdim]
 
     def control_law(self, i, t, x, v, z, rel_x, rel_v, initial, alpha, beta, nb=None):
@@ -308,9 +468,11 @@ class CompiledController(ControllerTerms):
         ini = (C.c_int * n)(*[int(b) for b in flags]) if n else None
         nbs = self._neighbour_ids(nb, n)
         nba = (C.c_int * n)(*nbs) if n and nbs is not None else None
+        if nba is None and self.runtime:     # d_ij needs the neighbours' ids
+            nba = self._nbr(i, n)[0]
         u = np.full(self.m, OUTPUT_FILL)
         dz = np.full(max(zdim, 1), OUTPUT_FILL)
-        self._c["control_law"](i, float(t), self._ptr(x), self._ptr(vv), self._ptr(zz), n,
+        self._c["control_law"](*self._p(), i, float(t), self._ptr(x), self._ptr(vv), self._ptr(zz), n,
                                self._ptr(rx), self._ptr(rv), ini, nba, float(alpha), float(beta),
                                self._ptr(u), self._ptr(dz))
         return u, dz[:zdim]

@@ -149,17 +149,24 @@ class AgentSX:
     x: ca.SX
     v: ca.SX
     terms: dict[str, ca.SX]
+    #: run-time form only: [tau, the cost parameters (agent i's values)] as one SX input
+    prm: ca.SX | None = None
 
 
-def agent_key(problem: Problem, i: int) -> tuple:
+def agent_key(problem: Problem, i: int, runtime: bool = False) -> tuple:
     """Agents with the same key have the same cost f_i (same tree and, if the tree
-    uses the index ``i``, the same i) and therefore the same terms."""
+    uses the index ``i``, the same i; compiled-in: the same values of the per-agent
+    parameters it uses) and therefore the same terms."""
     parsed = problem.costs[i - 1]
-    return (parsed.tree, i if "i" in parsed.names else None)
+    vals = () if runtime else tuple(p.value[i - 1] for p in problem.parameters
+                                    if p.per_agent and p.name in parsed.names)
+    return (parsed.tree, i if "i" in parsed.names else None, vals)
 
 
-def agent_sx(problem: Problem, i: int) -> AgentSX:
-    """All controller terms of agent ``i`` (1-based) derived with CasADi AD."""
+def agent_sx(problem: Problem, i: int, runtime: bool = False) -> AgentSX:
+    """All controller terms of agent ``i`` (1-based) derived with CasADi AD.  The cost
+    parameters take agent i's values, or (``runtime``) tau and the parameters are the
+    entries of the input ``prm`` = [tau, parameters in spec order]."""
     if not 1 <= i <= problem.N:
         raise ValueError(f"agent: must be in 1..{problem.N}, got {i}")
     m = problem.m
@@ -169,8 +176,16 @@ def agent_sx(problem: Problem, i: int) -> AgentSX:
     env: dict[str, object] = {name: x[k] for k, name in enumerate(problem.state)}
     env["t"] = t
     env["i"] = float(i)
+    prm = None
+    if runtime:
+        prm = ca.SX.sym("prm", 1 + len(problem.parameters))
+        tau = prm[0]
+        env.update({p.name: prm[1 + k] for k, p in enumerate(problem.parameters)})
+    else:
+        tau = problem.gains.tau if problem.gains.tau is not None else 1.0
+        env.update({p.name: float(p.value[i - 1] if p.per_agent else p.value)
+                    for p in problem.parameters})
     f = to_casadi(problem.costs[i - 1].tree, env)
-    tau = problem.gains.tau if problem.gains.tau is not None else 1.0
 
     grad = ca.gradient(f, x)
     H = ca.jacobian(grad, x)
@@ -188,7 +203,7 @@ def agent_sx(problem: Problem, i: int) -> AgentSX:
         "grad_tt": grad_tt, "hessian_dot": hessian_dot, "phi_single": phi_single,
         "phi_double": phi_double, "S": S,
     }
-    return AgentSX(t, x, v, {k: ca.densify(e) for k, e in terms.items()})
+    return AgentSX(t, x, v, {k: ca.densify(e) for k, e in terms.items()}, prm)
 
 
 def casadi_functions(problem: Problem, i: int) -> dict[str, ca.Function]:
@@ -213,6 +228,7 @@ class PotentialSX:
     V_other: ca.SX                 # with the far branch (r >= R): V(R)
     grad_initial: ca.SX            # ∂V_ij/∂x_i, m-vector
     grad_other: ca.SX              # 0 for r >= R
+    Rd: ca.SX | None = None        # run-time form only: the input [R, d]
 
 
 def _barrier_sx(R: float, d: float, r: ca.SX) -> tuple[ca.SX, ca.SX]:
@@ -227,9 +243,12 @@ def _barrier_sx(R: float, d: float, r: ca.SX) -> tuple[ca.SX, ca.SX]:
     return Vi, Vo
 
 
-def potential_sx(problem: Problem) -> PotentialSX:
+def potential_sx(problem: Problem, runtime: bool = False) -> PotentialSX:
+    """V_ij and ∂V_ij/∂x_i with the spec's R and d, or (``runtime``) with R and d the
+    entries of the input ``Rd``."""
     m = problem.m
-    R, d = float(problem.swarm.R), float(problem.swarm.d)
+    Rd = ca.SX.sym("Rd", 2) if runtime else None
+    R, d = (Rd[0], Rd[1]) if runtime else (float(problem.swarm.R), float(problem.swarm.d))
     rs = ca.SX.sym("r")
     pot = problem.swarm.potential
     if pot.kind == "barrier":
@@ -240,17 +259,20 @@ def potential_sx(problem: Problem) -> PotentialSX:
         Vo = to_casadi(pot.other.tree, env)
     dVi = ca.gradient(Vi, rs)
     dVo = ca.gradient(Vo, rs)
-    Vo_far = float(ca.evalf(ca.substitute(Vo, rs, ca.SX(R))))
-    scalar = ca.Function("V", [rs], [Vi, dVi, Vo, dVo])
-
+    Vo_far = (ca.substitute(Vo, rs, R) if runtime else
+              float(ca.evalf(ca.substitute(Vo, rs, ca.SX(R)))))
     rel = ca.SX.sym("rel", m)
     r = ca.norm_2(rel)
-    vi, dvi, vo, dvo = scalar(r)
+    if runtime:
+        vi, dvi, vo, dvo = (ca.substitute(e, rs, r) for e in (Vi, dVi, Vo, dVo))
+    else:
+        vi, dvi, vo, dvo = ca.Function("V", [rs], [Vi, dVi, Vo, dVo])(r)
     inside = r < R
     V_other = ca.if_else(inside, vo, Vo_far)
     grad_initial = dvi * rel / r
     grad_other = ca.vertcat(*[ca.if_else(inside, dvo * rel[k] / r, 0) for k in range(m)])
-    return PotentialSX(rel, r, vi, V_other, ca.densify(grad_initial), ca.densify(grad_other))
+    return PotentialSX(rel, r, vi, V_other, ca.densify(grad_initial), ca.densify(grad_other),
+                       Rd)
 
 
 def casadi_potential_functions(problem: Problem) -> dict[str, ca.Function]:
@@ -458,6 +480,8 @@ def crosscheck(derivation, n_points: int = 20, seed: int = 0,
     evaluated once.  ``functions``/``potential_functions`` replace
     :func:`casadi_functions`/:func:`casadi_potential_functions` (used by tests to
     show that a wrong term is caught)."""
+    from .derive import substitute_parameters
+    derivation = substitute_parameters(derivation)   # the spec's parameter values
     problem = derivation.problem
     functions = functions or casadi_functions
     potential_functions = potential_functions or casadi_potential_functions

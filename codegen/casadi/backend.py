@@ -94,13 +94,13 @@ def _comment_lines(text: str, indent: str = " *   ", width: int = 92) -> str:
     return "\n".join((indent + w).rstrip() for w in wrapped)
 
 
-def cost_classes(problem: Problem) -> tuple[list[int], list[int]]:
+def cost_classes(problem: Problem, runtime: bool = False) -> tuple[list[int], list[int]]:
     """(class of each agent 1..N, representative agent of each class); classes
     are numbered 1.. in order of first appearance."""
     keys: dict = {}
     of_agent, reps = [], []
     for i in range(1, problem.N + 1):
-        key = agent_key(problem, i)
+        key = agent_key(problem, i, runtime)
         if key not in keys:
             keys[key] = len(keys) + 1
             reps.append(i)
@@ -137,8 +137,11 @@ def _class_of_body(name: str, of_agent: list[int]) -> tuple[str, str]:
     return body, table
 
 
-def _kernels(problem: Problem, reps: list[int]) -> tuple[list[_Kernel], dict[str, str]]:
-    """The CasADi functions to generate, and the potential entry names."""
+def _kernels(problem: Problem, reps: list[int], runtime: bool = False
+             ) -> tuple[list[_Kernel], dict[str, str]]:
+    """The CasADi functions to generate, and the potential entry names (run-time form:
+    the agent kernels take the input ``prm`` = [tau, cost parameters of agent i], the
+    potential kernels ``rd`` = [R, d_ij])."""
     m = problem.m
     kernels: list[_Kernel] = []
 
@@ -147,20 +150,23 @@ def _kernels(problem: Problem, reps: list[int]) -> tuple[list[_Kernel], dict[str
         kernels.append(_Kernel(entry, ca.Function(entry, args, outs), in_names, out_names))
 
     for c, i in enumerate(reps, start=1):
-        a = agent_sx(problem, i)
+        a = agent_sx(problem, i, runtime)
         T = a.terms
-        fn(f"g{c}", [a.t, a.x], [T["grad"]], ("t", "x"), ("grad",))
-        fn(f"h{c}", [a.t, a.x], [ca.reshape(T["hessian"].T, m * m, 1)], ("t", "x"), ("hess",))
+        ex, en = ([a.prm], ("prm",)) if runtime else ([], ())
+        fn(f"g{c}", [a.t, a.x, *ex], [T["grad"]], ("t", "x", *en), ("grad",))
+        fn(f"h{c}", [a.t, a.x, *ex], [ca.reshape(T["hessian"].T, m * m, 1)],
+           ("t", "x", *en), ("hess",))
         if problem.kernel_dynamics == "single":
-            fn(f"p{c}", [a.t, a.x], [T["phi_single"]], ("t", "x"), ("phi",))
+            fn(f"p{c}", [a.t, a.x, *ex], [T["phi_single"]], ("t", "x", *en), ("phi",))
         else:
-            fn(f"p{c}", [a.t, a.x, a.v], [T["phi_double"]], ("t", "x", "v"), ("phi",))
-            fn(f"s{c}", [a.t, a.x, a.v], [T["S"]], ("t", "x", "v"), ("S",))
-    p = potential_sx(problem)
-    fn("vi", [p.rel], [p.V_initial], ("rel",), ("value",))
-    fn("vo", [p.rel], [p.V_other], ("rel",), ("value",))
-    fn("dvi", [p.rel], [p.grad_initial], ("rel",), ("out",))
-    fn("dvo", [p.rel], [p.grad_other], ("rel",), ("out",))
+            fn(f"p{c}", [a.t, a.x, a.v, *ex], [T["phi_double"]], ("t", "x", "v", *en), ("phi",))
+            fn(f"s{c}", [a.t, a.x, a.v, *ex], [T["S"]], ("t", "x", "v", *en), ("S",))
+    p = potential_sx(problem, runtime)
+    ex, en = ([p.Rd], ("rd",)) if runtime else ([], ())
+    fn("vi", [p.rel, *ex], [p.V_initial], ("rel", *en), ("value",))
+    fn("vo", [p.rel, *ex], [p.V_other], ("rel", *en), ("value",))
+    fn("dvi", [p.rel, *ex], [p.grad_initial], ("rel", *en), ("out",))
+    fn("dvo", [p.rel, *ex], [p.grad_other], ("rel", *en), ("out",))
     pot = {"pot_initial": "vi", "pot_other": "vo", "dpot_initial": "dvi", "dpot_other": "dvo"}
     return kernels, pot
 
@@ -185,19 +191,20 @@ def _runner(name: str, k: _Kernel, cleaned: Cleaned) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _cases(kind: str, name: str, reps: list[int], dynamics: str) -> str:
+def _cases(kind: str, name: str, reps: list[int], dynamics: str, runtime: bool = False) -> str:
     out = []
+    q = "prm, " if runtime else ""
     for c in range(1, len(reps) + 1):
         if kind == "grad":
-            call = f"{name}_run_g{c}(&t, x, grad);"
+            call = f"{name}_run_g{c}(&t, x, {q}grad);"
         elif kind == "hessian":
-            call = f"{name}_run_h{c}(&t, x, hess);"
+            call = f"{name}_run_h{c}(&t, x, {q}hess);"
         elif kind == "phi":
-            call = (f"{name}_run_p{c}(&t, x, phi);" if dynamics == "single"
-                    else f"{name}_run_p{c}(&t, x, v, phi);")
+            call = (f"{name}_run_p{c}(&t, x, {q}phi);" if dynamics == "single"
+                    else f"{name}_run_p{c}(&t, x, v, {q}phi);")
         else:
             call = (f"{name}_fill(S, {name}_M, 0.0);" if dynamics == "single"
-                    else f"{name}_run_s{c}(&t, x, v, S);")
+                    else f"{name}_run_s{c}(&t, x, v, {q}S);")
         out.append(f"    case {c}: {call} return;")
     return "\n".join(out)
 
@@ -229,8 +236,9 @@ def kernel_fields(problem: Problem, constants: str = "compiled") -> dict[str, st
     """The kernel emitter of this backend (:meth:`CasadiConfig.kernel_fields`): the
     fields of ``templates/source.c.tmpl`` and the shared header's backend fields."""
     name = problem.name
-    of_agent, reps = cost_classes(problem)
-    kernels, pot = _kernels(problem, reps)
+    rt = constants == "runtime"
+    of_agent, reps = cost_classes(problem, rt)
+    kernels, pot = _kernels(problem, reps, rt)
 
     opts = dict(CASADI_OPTIONS, prefix=f"{name}_cas")
     cg = ca.CodeGenerator("tvswarm_cas", opts)
@@ -249,13 +257,41 @@ def kernel_fields(problem: Problem, constants: str = "compiled") -> dict[str, st
         "casadi_code": cleaned.code,
         "runners": runners + ("\n" + class_table.rstrip("\n") + "\n" if class_table else ""),
         "class_of": class_body,
-        "grad_cases": _cases("grad", name, reps, problem.kernel_dynamics),
-        "hessian_cases": _cases("hessian", name, reps, problem.kernel_dynamics),
-        "phi_cases": _cases("phi", name, reps, problem.kernel_dynamics),
-        "S_cases": _cases("S", name, reps, problem.kernel_dynamics),
+        "grad_cases": _cases("grad", name, reps, problem.kernel_dynamics, rt),
+        "hessian_cases": _cases("hessian", name, reps, problem.kernel_dynamics, rt),
+        "phi_cases": _cases("phi", name, reps, problem.kernel_dynamics, rt),
+        "S_cases": _cases("S", name, reps, problem.kernel_dynamics, rt),
         **pot,
+        **_runtime_fields(problem, rt),
     }
     return fields
+
+
+def _runtime_fields(problem: Problem, rt: bool) -> dict[str, str]:
+    """The run-time-parameter pieces of ``templates/source.c.tmpl``: ``NAME_prm`` packs
+    [tau, agent i's cost parameters] for the agent kernels; the potential kernels get
+    [R, d]."""
+    n = problem.name
+    if not rt:
+        return {"prm_fn": "", "prm_setup": "", "prm_setup_S": "", "rd_setup": "",
+                "rd_arg": ""}
+    K = 1 + len(problem.parameters)
+    lines = [f"    prm[0] = {'p->tau' if problem.gains.tau is not None else '0.0'};"]
+    if problem.gains.tau is None and not problem.parameters:
+        lines.insert(0, "    (void)p;")
+    for k, par in enumerate(problem.parameters, start=1):
+        val = f"(ok ? p->{par.name}[i - 1] : NAN)" if par.per_agent else f"p->{par.name}"
+        lines.append(f"    prm[{k}] = {val};")
+    ok = any(par.per_agent for par in problem.parameters)
+    fn = (f"/* prm = [tau, the cost parameters of agent i] (NaN entries for i outside\n"
+          f" * 1..{n}_N), the run-time input of the agent kernels */\n"
+          f"static void {n}_prm(const {n}_params *p, int i, double *prm)\n{{\n"
+          + (f"    int ok = i >= 1 && i <= {n}_N;\n" if ok else "    (void)i;\n")
+          + "\n".join(lines) + "\n}\n")
+    setup = f"\n    double prm[{K}];\n    {n}_prm(p, i, prm);"
+    return {"prm_fn": fn, "prm_setup": setup, "prm_setup_S": setup,
+            "rd_setup": "\n    double rd[2];\n    rd[0] = R;\n    rd[1] = d;",
+            "rd_arg": "rd, "}
 
 
 def render(problem: Problem) -> dict[str, str]:
