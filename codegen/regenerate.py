@@ -13,6 +13,7 @@ reported by ``--check``.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import difflib
 import sys
 from dataclasses import dataclass
@@ -23,7 +24,10 @@ from codegen.emit import BACKENDS, backend_config
 from codegen.emit import render as _render
 
 ROOT = Path(__file__).resolve().parent.parent
-EXAMPLES: tuple[str, ...] = ("paper_single", "paper_double")
+EXAMPLES: tuple[str, ...] = ("paper_single", "paper_double", "weighted_params")
+#: examples whose compiled-in form (``--constants compiled``, codegen.c.params) is also
+#: committed, as generated/<example>/<backend>-compiled/
+COMPILED_EXAMPLES: tuple[str, ...] = ("paper_single", "paper_double")
 # build products a user may leave next to the generated files (``make`` in a
 # backend folder); they are neither compared nor removed
 BUILD_PRODUCTS: tuple[str, ...] = (".o", ".a", ".so", ".dylib", ".dll", ".obj", ".lib")
@@ -34,17 +38,22 @@ class Target:
     example: str
     backend: str
     spec: Path
-    folder: Path          # generated/<example>/<backend>
+    folder: Path          # generated/<example>/<backend>[-compiled]
+    constants: str = "runtime"
 
 
 def targets(root: Path = ROOT, backends: Sequence[str] = BACKENDS) -> list[Target]:
-    return [Target(ex, b, root / "examples" / f"{ex}.toml", root / "generated" / ex / b)
-            for ex in EXAMPLES for b in backends]
+    out = [Target(ex, b, root / "examples" / f"{ex}.toml", root / "generated" / ex / b)
+           for ex in EXAMPLES for b in backends]
+    out += [Target(ex, b, root / "examples" / f"{ex}.toml",
+                   root / "generated" / ex / f"{b}-compiled", "compiled")
+            for ex in COMPILED_EXAMPLES for b in backends]
+    return out
 
 
-def render(derivation, backend: str) -> dict[str, bytes]:
+def render(derivation, backend: str, constants: str = "runtime") -> dict[str, bytes]:
     """The files ``backend`` writes for ``derivation``: relative path -> bytes."""
-    files = _render(derivation, backend_config(backend))
+    files = _render(derivation, dataclasses.replace(backend_config(backend), constants=constants))
     return {name: files[name].encode("ascii") for name in sorted(files)}
 
 
@@ -136,7 +145,7 @@ def _run(check: bool, root: Path, out, base: Path) -> int:
     first_diff = ""
     for backend in BACKENDS:
         for t in targets(root, (backend,)):
-            files = render(ders[t.example], backend)
+            files = render(ders[t.example], backend, t.constants)
             rel = t.folder.relative_to(root).as_posix()
             if check:
                 old = committed(t.folder)

@@ -1,5 +1,6 @@
 """The README's C example: generate, `make` the library, compile a user program
-against it, run it, and compare with a direct NumPy evaluation of Eq. usingleswarm."""
+against it, run it, and compare with a direct NumPy evaluation of Eq. usingleswarm,
+including the run-time tuning of beta and tau (paper_single_params)."""
 
 import math
 import subprocess
@@ -27,6 +28,8 @@ def test_user_program_builds_and_runs(tmp_path, backend):
     out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.split("\n")
     u = np.array([float(v) for v in out[0].split()[2:]])
     phi = np.array([float(v) for v in out[1].split()[2:]])
+    u_b3 = np.array([float(v) for v in out[2].split()[2:]])
+    phi_t2 = np.array([float(v) for v in out[3].split()[2:]])
 
     # Eq. usingleswarm by hand, agent i = 3, t = 1.5, alpha = 2, beta = 5, tau = 1
     i, t, x = 3, 1.5, np.array([0.2, -1.0])
@@ -47,3 +50,8 @@ def test_user_program_builds_and_runs(tmp_path, backend):
     u_ref = -2.0 * s - 5.0 * np.sign(s) + phi_ref
     assert np.allclose(phi, phi_ref, rtol=1e-14, atol=1e-14)
     assert np.allclose(u, u_ref, rtol=1e-13, atol=1e-13)
+    # beta changed at run time: u moves by exactly -(3 - 5) sgn(s) (Eq. usingleswarm)
+    assert np.all(np.sign(s) != 0)
+    assert np.allclose(u_b3 - u, -(3.0 - 5.0) * np.sign(s), rtol=0, atol=1e-13)
+    # tau changed at run time: phi = -H^{-1}(tau grad + d grad/dt), H = 2 I
+    assert np.allclose(phi_t2, -(2.0 * g + gt) / 2, rtol=1e-14, atol=1e-14)

@@ -16,7 +16,7 @@ import pytest
 
 from codegen.emit import BACKENDS, backend_config
 from codegen.regenerate import (ROOT, EXAMPLES, committed, differences, render, run,
-                                unified_diff, write)
+                                targets, unified_diff, write)
 
 UPDATE = os.environ.get("TVSWARM_UPDATE_GOLDEN") == "1"
 
@@ -31,23 +31,25 @@ def _derivation(example: str):
     return _DERIVATIONS[example]
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-@pytest.mark.parametrize("example", EXAMPLES)
-def test_generated_matches_golden(example: str, backend: str) -> None:
+@pytest.mark.parametrize("target", targets(), ids=lambda t: t.folder.relative_to(ROOT).as_posix())
+def test_generated_matches_golden(target) -> None:
+    """Every committed folder: the run-time form of each example (one of them,
+    weighted_params, has cost parameters) and the compiled-in form of the paper's."""
+    example, backend = target.example, target.backend
     backend_config(backend)  # both backends ship with tvswarm: a missing one is a failure
-    files = render(_derivation(example), backend)
-    folder = ROOT / "generated" / example / backend
+    files = render(_derivation(example), backend, target.constants)
+    folder = target.folder
     if UPDATE:
         write(folder, files)
     old = committed(folder)
     diff = differences(files, old)
     assert not diff, (
-        f"generated/{example}/{backend}/ differs from what the code generates now: "
+        f"{folder.relative_to(ROOT)}/ differs from what the code generates now: "
         + ", ".join(diff)
         + ".  If the change is intended, rewrite the golden files with "
           "TVSWARM_UPDATE_GOLDEN=1 python -m pytest tests/test_golden.py "
           "(or python -m codegen.regenerate) and commit generated/.\n"
-        + unified_diff(files, old, f"generated/{example}/{backend}")
+        + unified_diff(files, old, folder.relative_to(ROOT).as_posix())
     )
 
 

@@ -1,5 +1,7 @@
 /* A complete user program: one embedded agent's control step with the generated
- * paper_single controller (Eq. usingleswarm).
+ * paper_single controller (Eq. usingleswarm), and the tuning workflow: the spec's
+ * constants are run-time parameters (paper_single_params), so beta and tau change
+ * without regenerating.
  *
  *   tvswarm codegen examples/paper_single.toml -o build/paper_single
  *   make -C build/paper_single                       # builds libpaper_single.a
@@ -9,7 +11,9 @@
  *
  * Agent 3 sits at x = (0.2, -1.0) at t = 1.5 and senses two neighbours: agent 1 at
  * relative position x_3 - x_1 = (1.0, 0.5), a neighbour since t = 0, and agent 5 at
- * x_3 - x_5 = (-2.0, 0.3), which came within R later.  It prints u_3 and phi_3. */
+ * x_3 - x_5 = (-2.0, 0.3), which came within R later.  It prints u_3 and phi_3 with
+ * the spec's values, then u_3 with beta = 3 and phi_3 with tau = 2 (tuned at run
+ * time). */
 #include <stdio.h>
 #include "paper_single.h"
 
@@ -17,10 +21,20 @@ int main(void) {
     const double x[paper_single_M] = {0.2, -1.0};
     const double rel_x[2 * paper_single_M] = {1.0, 0.5, -2.0, 0.3};
     const int initial[2] = {1, 0};
+    const int nbr[2] = {1, 5};          /* the neighbours' agent indices j (for d_ij) */
     double u[paper_single_M], phi[paper_single_M];
-    paper_single_control(3, 1.5, x, NULL, 2, rel_x, NULL, initial, u);
-    paper_single_phi(3, 1.5, x, NULL, phi);
+    paper_single_params p = paper_single_params_default();   /* the spec's values */
+
+    paper_single_control(&p, 3, 1.5, x, NULL, 2, nbr, rel_x, NULL, initial, u);
+    paper_single_phi(&p, 3, 1.5, x, NULL, phi);
     printf("u = %.17g %.17g\n", u[0], u[1]);
     printf("phi = %.17g %.17g\n", phi[0], phi[1]);
+
+    p.beta = 3.0;                       /* tuning on the robot: no regeneration */
+    paper_single_control(&p, 3, 1.5, x, NULL, 2, nbr, rel_x, NULL, initial, u);
+    printf("u(beta=3) = %.17g %.17g\n", u[0], u[1]);
+    p.tau = 2.0;
+    paper_single_phi(&p, 3, 1.5, x, NULL, phi);
+    printf("phi(tau=2) = %.17g %.17g\n", phi[0], phi[1]);
     return 0;
 }

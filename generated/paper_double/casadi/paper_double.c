@@ -22,7 +22,7 @@
  *   with i = 5
  *   class 6 (1 agent: 6): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
  *   with i = 6
- * Total CasADi instructions: 814
+ * Total CasADi instructions: 839
  */
 #include "paper_double.h"
 
@@ -87,7 +87,7 @@
 
 static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-/* g1:(i0,i1[2])->(o0[2]) */
+/* g1:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -113,7 +113,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* h1:(i0,i1[2])->(o0[4]) */
+/* h1:(i0,i1[2],i2)->(o0[4]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -126,7 +126,7 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* p1:(i0,i1[2],i2[2])->(o0[2]) */
+/* p1:(i0,i1[2],i2[2],i3)->(o0[2]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -188,7 +188,7 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* s1:(i0,i1[2],i2[2])->(o0[2]) */
+/* s1:(i0,i1[2],i2[2],i3)->(o0[2]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -227,7 +227,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* g2:(i0,i1[2])->(o0[2]) */
+/* g2:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -255,7 +255,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* h2:(i0,i1[2])->(o0[4]) */
+/* h2:(i0,i1[2],i2)->(o0[4]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -268,7 +268,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* p2:(i0,i1[2],i2[2])->(o0[2]) */
+/* p2:(i0,i1[2],i2[2],i3)->(o0[2]) */
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -333,7 +333,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* s2:(i0,i1[2],i2[2])->(o0[2]) */
+/* s2:(i0,i1[2],i2[2],i3)->(o0[2]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -375,7 +375,7 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* g3:(i0,i1[2])->(o0[2]) */
+/* g3:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -404,7 +404,7 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* h3:(i0,i1[2])->(o0[4]) */
+/* h3:(i0,i1[2],i2)->(o0[4]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -417,7 +417,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* p3:(i0,i1[2],i2[2])->(o0[2]) */
+/* p3:(i0,i1[2],i2[2],i3)->(o0[2]) */
 static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -484,7 +484,7 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* s3:(i0,i1[2],i2[2])->(o0[2]) */
+/* s3:(i0,i1[2],i2[2],i3)->(o0[2]) */
 static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -527,7 +527,7 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* g4:(i0,i1[2])->(o0[2]) */
+/* g4:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -556,7 +556,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* h4:(i0,i1[2])->(o0[4]) */
+/* h4:(i0,i1[2],i2)->(o0[4]) */
 static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -569,7 +569,7 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* p4:(i0,i1[2],i2[2])->(o0[2]) */
+/* p4:(i0,i1[2],i2[2],i3)->(o0[2]) */
 static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -634,7 +634,7 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* s4:(i0,i1[2],i2[2])->(o0[2]) */
+/* s4:(i0,i1[2],i2[2],i3)->(o0[2]) */
 static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -677,7 +677,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* g5:(i0,i1[2])->(o0[2]) */
+/* g5:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -706,7 +706,7 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* h5:(i0,i1[2])->(o0[4]) */
+/* h5:(i0,i1[2],i2)->(o0[4]) */
 static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -719,7 +719,7 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* p5:(i0,i1[2],i2[2])->(o0[2]) */
+/* p5:(i0,i1[2],i2[2],i3)->(o0[2]) */
 static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -783,7 +783,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* s5:(i0,i1[2],i2[2])->(o0[2]) */
+/* s5:(i0,i1[2],i2[2],i3)->(o0[2]) */
 static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -824,7 +824,7 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* g6:(i0,i1[2])->(o0[2]) */
+/* g6:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -853,7 +853,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* h6:(i0,i1[2])->(o0[4]) */
+/* h6:(i0,i1[2],i2)->(o0[4]) */
 static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -866,7 +866,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* p6:(i0,i1[2],i2[2])->(o0[2]) */
+/* p6:(i0,i1[2],i2[2],i3)->(o0[2]) */
 static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -933,7 +933,7 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* s6:(i0,i1[2],i2[2])->(o0[2]) */
+/* s6:(i0,i1[2],i2[2],i3)->(o0[2]) */
 static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -976,7 +976,7 @@ static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* vi:(i0[2])->(o0) */
+/* vi:(i0[2],i1[2])->(o0) */
 static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -986,10 +986,10 @@ static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a1=casadi_sq(a1);
   a0=(a0+a1);
   a0=sqrt(a0);
-  a1=5.0000000000000000e-01;
+  a1=arg[1]? arg[1][1] : 0;
   a1=(a0-a1);
   a1=casadi_sq(a1);
-  a2=5.;
+  a2=arg[1]? arg[1][0] : 0;
   a2=(a2-a0);
   a0=(a0*a2);
   a1=(a1/a0);
@@ -997,42 +997,62 @@ static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* vo:(i0[2])->(o0) */
+/* vo:(i0[2],i1[2])->(o0) */
 static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=arg[0]? arg[0][0] : 0;
-  a0=casadi_sq(a0);
-  a1=arg[0]? arg[0][1] : 0;
-  a1=casadi_sq(a1);
-  a0=(a0+a1);
-  a1=sqrt(a0);
-  a2=5.;
-  a2=(a1<a2);
-  a3=2.;
-  a0=(a0/a3);
-  a3=1.0500000000000000e+01;
-  a3=(a3*a1);
-  a0=(a0-a3);
-  a3=30.;
-  a4=log(a1);
-  a3=(a3*a4);
-  a0=(a0+a3);
-  a3=1.2500000000000000e+01;
-  a3=(a3/a1);
-  a0=(a0+a3);
-  a3=-9.1941541679835836e-01;
-  a0=(a0-a3);
-  a0=(a2?a0:0);
-  a2=(!a2);
-  a3=1.1702552789821368e+01;
-  a2=(a2?a3:0);
-  a0=(a0+a2);
-  if (res[0]!=0) res[0][0]=a0;
+  a00=arg[0]? arg[0][0] : 0;
+  a00=casadi_sq(a00);
+  a01=arg[0]? arg[0][1] : 0;
+  a01=casadi_sq(a01);
+  a00=(a00+a01);
+  a01=sqrt(a00);
+  a02=arg[1]? arg[1][0] : 0;
+  a03=(a01<a02);
+  a04=2.;
+  a00=(a00/a04);
+  a05=(2.*a02);
+  a06=arg[1]? arg[1][1] : 0;
+  a05=(a05+a06);
+  a07=(a05*a01);
+  a00=(a00-a07);
+  a07=casadi_sq(a02);
+  a08=(2.*a06);
+  a08=(a08*a02);
+  a08=(a07+a08);
+  a09=log(a01);
+  a09=(a08*a09);
+  a00=(a00+a09);
+  a09=(a06*a07);
+  a01=(a09/a01);
+  a00=(a00+a01);
+  a01=casadi_sq(a06);
+  a01=(a01/a04);
+  a10=(a05*a06);
+  a01=(a01-a10);
+  a06=log(a06);
+  a06=(a08*a06);
+  a01=(a01+a06);
+  a01=(a01+a07);
+  a00=(a00-a01);
+  a00=(a03?a00:0);
+  a03=(!a03);
+  a07=(a07/a04);
+  a05=(a05*a02);
+  a07=(a07-a05);
+  a05=log(a02);
+  a08=(a08*a05);
+  a07=(a07+a08);
+  a09=(a09/a02);
+  a07=(a07+a09);
+  a07=(a07-a01);
+  a03=(a03?a07:0);
+  a00=(a00+a03);
+  if (res[0]!=0) res[0][0]=a00;
   return 0;
 }
 
-/* dvi:(i0[2])->(o0[2]) */
+/* dvi:(i0[2],i1[2])->(o0[2]) */
 static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -1042,10 +1062,10 @@ static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a3=casadi_sq(a2);
   a1=(a1+a3);
   a1=sqrt(a1);
-  a3=5.0000000000000000e-01;
+  a3=arg[1]? arg[1][1] : 0;
   a3=(a1-a3);
   a4=casadi_sq(a3);
-  a5=5.;
+  a5=arg[1]? arg[1][0] : 0;
   a5=(a5-a1);
   a6=(a1*a5);
   a4=(a4/a6);
@@ -1065,9 +1085,9 @@ static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* dvo:(i0[2])->(o0[2]) */
+/* dvo:(i0[2],i1[2])->(o0[2]) */
 static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4, a5;
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[0]? arg[0][0] : 0;
   a1=casadi_sq(a0);
@@ -1075,25 +1095,30 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a3=casadi_sq(a2);
   a1=(a1+a3);
   a1=sqrt(a1);
-  a3=5.;
-  a3=(a1<a3);
-  a4=30.;
-  a4=(a4/a1);
-  a5=1.2500000000000000e+01;
+  a3=arg[1]? arg[1][0] : 0;
+  a4=(a1<a3);
+  a5=casadi_sq(a3);
+  a6=arg[1]? arg[1][1] : 0;
+  a7=(2.*a6);
+  a7=(a7*a3);
+  a7=(a5+a7);
+  a7=(a7/a1);
+  a5=(a6*a5);
   a5=(a5/a1);
   a5=(a5/a1);
-  a4=(a4-a5);
-  a5=-1.0500000000000000e+01;
-  a4=(a4+a5);
-  a4=(a4+a1);
-  a0=(a4*a0);
+  a7=(a7-a5);
+  a3=(2.*a3);
+  a3=(a3+a6);
+  a7=(a7-a3);
+  a7=(a7+a1);
+  a0=(a7*a0);
   a0=(a0/a1);
-  a0=(a3?a0:0);
+  a0=(a4?a0:0);
   if (res[0]!=0) res[0][0]=a0;
-  a4=(a4*a2);
-  a4=(a4/a1);
-  a3=(a3?a4:0);
-  if (res[0]!=0) res[0][1]=a3;
+  a7=(a7*a2);
+  a7=(a7/a1);
+  a4=(a4?a7:0);
+  if (res[0]!=0) res[0][1]=a4;
   return 0;
 }
 
@@ -1103,346 +1128,374 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 /* Kernel runners: the argument, result and work arrays are locals sized from
  * CasADi's own work-size report for each kernel. */
-static void paper_double_run_g1(const double *t, const double *x, double *grad)
+static void paper_double_run_g1(const double *t, const double *x, const double *prm, double *grad)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = grad;
     casadi_f0(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h1(const double *t, const double *x, double *hess)
+static void paper_double_run_h1(const double *t, const double *x, const double *prm, double *hess)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = hess;
     casadi_f1(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p1(const double *t, const double *x, const double *v, double *phi)
+static void paper_double_run_p1(const double *t, const double *x, const double *v, const double *prm, double *phi)
 {
-    const casadi_real *arg[3];
+    const casadi_real *arg[4];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
     arg[2] = v;
+    arg[3] = prm;
     res[0] = phi;
     casadi_f2(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s1(const double *t, const double *x, const double *v, double *S)
+static void paper_double_run_s1(const double *t, const double *x, const double *v, const double *prm, double *S)
 {
-    const casadi_real *arg[3];
+    const casadi_real *arg[4];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
     arg[2] = v;
+    arg[3] = prm;
     res[0] = S;
     casadi_f3(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_g2(const double *t, const double *x, double *grad)
+static void paper_double_run_g2(const double *t, const double *x, const double *prm, double *grad)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = grad;
     casadi_f4(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h2(const double *t, const double *x, double *hess)
+static void paper_double_run_h2(const double *t, const double *x, const double *prm, double *hess)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = hess;
     casadi_f5(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p2(const double *t, const double *x, const double *v, double *phi)
+static void paper_double_run_p2(const double *t, const double *x, const double *v, const double *prm, double *phi)
 {
-    const casadi_real *arg[3];
+    const casadi_real *arg[4];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
     arg[2] = v;
+    arg[3] = prm;
     res[0] = phi;
     casadi_f6(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s2(const double *t, const double *x, const double *v, double *S)
+static void paper_double_run_s2(const double *t, const double *x, const double *v, const double *prm, double *S)
 {
-    const casadi_real *arg[3];
+    const casadi_real *arg[4];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
     arg[2] = v;
+    arg[3] = prm;
     res[0] = S;
     casadi_f7(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_g3(const double *t, const double *x, double *grad)
+static void paper_double_run_g3(const double *t, const double *x, const double *prm, double *grad)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = grad;
     casadi_f8(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h3(const double *t, const double *x, double *hess)
+static void paper_double_run_h3(const double *t, const double *x, const double *prm, double *hess)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = hess;
     casadi_f9(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p3(const double *t, const double *x, const double *v, double *phi)
+static void paper_double_run_p3(const double *t, const double *x, const double *v, const double *prm, double *phi)
 {
-    const casadi_real *arg[3];
+    const casadi_real *arg[4];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
     arg[2] = v;
+    arg[3] = prm;
     res[0] = phi;
     casadi_f10(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s3(const double *t, const double *x, const double *v, double *S)
+static void paper_double_run_s3(const double *t, const double *x, const double *v, const double *prm, double *S)
 {
-    const casadi_real *arg[3];
+    const casadi_real *arg[4];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
     arg[2] = v;
+    arg[3] = prm;
     res[0] = S;
     casadi_f11(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_g4(const double *t, const double *x, double *grad)
+static void paper_double_run_g4(const double *t, const double *x, const double *prm, double *grad)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = grad;
     casadi_f12(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h4(const double *t, const double *x, double *hess)
+static void paper_double_run_h4(const double *t, const double *x, const double *prm, double *hess)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = hess;
     casadi_f13(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p4(const double *t, const double *x, const double *v, double *phi)
+static void paper_double_run_p4(const double *t, const double *x, const double *v, const double *prm, double *phi)
 {
-    const casadi_real *arg[3];
+    const casadi_real *arg[4];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
     arg[2] = v;
+    arg[3] = prm;
     res[0] = phi;
     casadi_f14(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s4(const double *t, const double *x, const double *v, double *S)
+static void paper_double_run_s4(const double *t, const double *x, const double *v, const double *prm, double *S)
 {
-    const casadi_real *arg[3];
+    const casadi_real *arg[4];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
     arg[2] = v;
+    arg[3] = prm;
     res[0] = S;
     casadi_f15(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_g5(const double *t, const double *x, double *grad)
+static void paper_double_run_g5(const double *t, const double *x, const double *prm, double *grad)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = grad;
     casadi_f16(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h5(const double *t, const double *x, double *hess)
+static void paper_double_run_h5(const double *t, const double *x, const double *prm, double *hess)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = hess;
     casadi_f17(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p5(const double *t, const double *x, const double *v, double *phi)
+static void paper_double_run_p5(const double *t, const double *x, const double *v, const double *prm, double *phi)
 {
-    const casadi_real *arg[3];
+    const casadi_real *arg[4];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
     arg[2] = v;
+    arg[3] = prm;
     res[0] = phi;
     casadi_f18(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s5(const double *t, const double *x, const double *v, double *S)
+static void paper_double_run_s5(const double *t, const double *x, const double *v, const double *prm, double *S)
 {
-    const casadi_real *arg[3];
+    const casadi_real *arg[4];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
     arg[2] = v;
+    arg[3] = prm;
     res[0] = S;
     casadi_f19(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_g6(const double *t, const double *x, double *grad)
+static void paper_double_run_g6(const double *t, const double *x, const double *prm, double *grad)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = grad;
     casadi_f20(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h6(const double *t, const double *x, double *hess)
+static void paper_double_run_h6(const double *t, const double *x, const double *prm, double *hess)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = hess;
+    casadi_f21(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_p6(const double *t, const double *x, const double *v, const double *prm, double *phi)
+{
+    const casadi_real *arg[4];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = v;
+    arg[3] = prm;
+    res[0] = phi;
+    casadi_f22(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_s6(const double *t, const double *x, const double *v, const double *prm, double *S)
+{
+    const casadi_real *arg[4];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = v;
+    arg[3] = prm;
+    res[0] = S;
+    casadi_f23(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_vi(const double *rel, const double *rd, double *value)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
-    arg[0] = t;
-    arg[1] = x;
-    res[0] = hess;
-    casadi_f21(arg, res, iw, w, 0);
-}
-
-static void paper_double_run_p6(const double *t, const double *x, const double *v, double *phi)
-{
-    const casadi_real *arg[3];
-    casadi_real *res[1];
-    casadi_int iw[1];
-    casadi_real w[1];
-    arg[0] = t;
-    arg[1] = x;
-    arg[2] = v;
-    res[0] = phi;
-    casadi_f22(arg, res, iw, w, 0);
-}
-
-static void paper_double_run_s6(const double *t, const double *x, const double *v, double *S)
-{
-    const casadi_real *arg[3];
-    casadi_real *res[1];
-    casadi_int iw[1];
-    casadi_real w[1];
-    arg[0] = t;
-    arg[1] = x;
-    arg[2] = v;
-    res[0] = S;
-    casadi_f23(arg, res, iw, w, 0);
-}
-
-static void paper_double_run_vi(const double *rel, double *value)
-{
-    const casadi_real *arg[1];
-    casadi_real *res[1];
-    casadi_int iw[1];
-    casadi_real w[1];
     arg[0] = rel;
+    arg[1] = rd;
     res[0] = value;
     casadi_f24(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_vo(const double *rel, double *value)
+static void paper_double_run_vo(const double *rel, const double *rd, double *value)
 {
-    const casadi_real *arg[1];
+    const casadi_real *arg[2];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = rel;
+    arg[1] = rd;
     res[0] = value;
     casadi_f25(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_dvi(const double *rel, double *out)
+static void paper_double_run_dvi(const double *rel, const double *rd, double *out)
 {
-    const casadi_real *arg[1];
+    const casadi_real *arg[2];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = rel;
+    arg[1] = rd;
     res[0] = out;
     casadi_f26(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_dvo(const double *rel, double *out)
+static void paper_double_run_dvo(const double *rel, const double *rd, double *out)
 {
-    const casadi_real *arg[1];
+    const casadi_real *arg[2];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = rel;
+    arg[1] = rd;
     res[0] = out;
     casadi_f27(arg, res, iw, w, 0);
 }
@@ -1464,73 +1517,95 @@ static void paper_double_fill(double *out, int n, double value)
     int k;
     for (k = 0; k < n; ++k) out[k] = value;
 }
-
-void paper_double_grad(int i, double t, const double *x, double *grad)
+/* prm = [tau, the cost parameters of agent i] (NaN entries for i outside
+ * 1..paper_double_N), the run-time input of the agent kernels */
+static void paper_double_prm(const paper_double_params *p, int i, double *prm)
 {
+    (void)i;
+    (void)p;
+    prm[0] = 0.0;
+}
+
+void paper_double_grad(const paper_double_params *p, int i, double t, const double *x, double *grad)
+{
+    double prm[1];
+    paper_double_prm(p, i, prm);
     switch (paper_double_class_of(i)) {
-    case 1: paper_double_run_g1(&t, x, grad); return;
-    case 2: paper_double_run_g2(&t, x, grad); return;
-    case 3: paper_double_run_g3(&t, x, grad); return;
-    case 4: paper_double_run_g4(&t, x, grad); return;
-    case 5: paper_double_run_g5(&t, x, grad); return;
-    case 6: paper_double_run_g6(&t, x, grad); return;
+    case 1: paper_double_run_g1(&t, x, prm, grad); return;
+    case 2: paper_double_run_g2(&t, x, prm, grad); return;
+    case 3: paper_double_run_g3(&t, x, prm, grad); return;
+    case 4: paper_double_run_g4(&t, x, prm, grad); return;
+    case 5: paper_double_run_g5(&t, x, prm, grad); return;
+    case 6: paper_double_run_g6(&t, x, prm, grad); return;
     default: paper_double_fill(grad, paper_double_M, NAN); return;
     }
 }
 
-void paper_double_hessian(int i, double t, const double *x, double *hess)
+void paper_double_hessian(const paper_double_params *p, int i, double t, const double *x, double *hess)
 {
+    double prm[1];
+    paper_double_prm(p, i, prm);
     switch (paper_double_class_of(i)) {
-    case 1: paper_double_run_h1(&t, x, hess); return;
-    case 2: paper_double_run_h2(&t, x, hess); return;
-    case 3: paper_double_run_h3(&t, x, hess); return;
-    case 4: paper_double_run_h4(&t, x, hess); return;
-    case 5: paper_double_run_h5(&t, x, hess); return;
-    case 6: paper_double_run_h6(&t, x, hess); return;
+    case 1: paper_double_run_h1(&t, x, prm, hess); return;
+    case 2: paper_double_run_h2(&t, x, prm, hess); return;
+    case 3: paper_double_run_h3(&t, x, prm, hess); return;
+    case 4: paper_double_run_h4(&t, x, prm, hess); return;
+    case 5: paper_double_run_h5(&t, x, prm, hess); return;
+    case 6: paper_double_run_h6(&t, x, prm, hess); return;
     default: paper_double_fill(hess, paper_double_M * paper_double_M, NAN); return;
     }
 }
 
-void paper_double_phi(int i, double t, const double *x, const double *v, double *phi)
+void paper_double_phi(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
+    double prm[1];
+    paper_double_prm(p, i, prm);
     (void)v;
     switch (paper_double_class_of(i)) {
-    case 1: paper_double_run_p1(&t, x, v, phi); return;
-    case 2: paper_double_run_p2(&t, x, v, phi); return;
-    case 3: paper_double_run_p3(&t, x, v, phi); return;
-    case 4: paper_double_run_p4(&t, x, v, phi); return;
-    case 5: paper_double_run_p5(&t, x, v, phi); return;
-    case 6: paper_double_run_p6(&t, x, v, phi); return;
+    case 1: paper_double_run_p1(&t, x, v, prm, phi); return;
+    case 2: paper_double_run_p2(&t, x, v, prm, phi); return;
+    case 3: paper_double_run_p3(&t, x, v, prm, phi); return;
+    case 4: paper_double_run_p4(&t, x, v, prm, phi); return;
+    case 5: paper_double_run_p5(&t, x, v, prm, phi); return;
+    case 6: paper_double_run_p6(&t, x, v, prm, phi); return;
     default: paper_double_fill(phi, paper_double_M, NAN); return;
     }
 }
 
-void paper_double_S(int i, double t, const double *x, const double *v, double *S)
+void paper_double_S(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
 {
+    double prm[1];
+    paper_double_prm(p, i, prm);
     (void)t; (void)x; (void)v;
     switch (paper_double_class_of(i)) {
-    case 1: paper_double_run_s1(&t, x, v, S); return;
-    case 2: paper_double_run_s2(&t, x, v, S); return;
-    case 3: paper_double_run_s3(&t, x, v, S); return;
-    case 4: paper_double_run_s4(&t, x, v, S); return;
-    case 5: paper_double_run_s5(&t, x, v, S); return;
-    case 6: paper_double_run_s6(&t, x, v, S); return;
+    case 1: paper_double_run_s1(&t, x, v, prm, S); return;
+    case 2: paper_double_run_s2(&t, x, v, prm, S); return;
+    case 3: paper_double_run_s3(&t, x, v, prm, S); return;
+    case 4: paper_double_run_s4(&t, x, v, prm, S); return;
+    case 5: paper_double_run_s5(&t, x, v, prm, S); return;
+    case 6: paper_double_run_s6(&t, x, v, prm, S); return;
     default: paper_double_fill(S, paper_double_M, NAN); return;
     }
 }
 
-double paper_double_potential(const double *rel, int initial)
+double paper_double_potential(const double *rel, int initial, double R, double d)
 {
     double value;
-    if (initial) paper_double_run_vi(rel, &value);
-    else paper_double_run_vo(rel, &value);
+    double rd[2];
+    rd[0] = R;
+    rd[1] = d;
+    if (initial) paper_double_run_vi(rel, rd, &value);
+    else paper_double_run_vo(rel, rd, &value);
     return value;
 }
 
-void paper_double_potential_grad(const double *rel, int initial, double *out)
+void paper_double_potential_grad(const double *rel, int initial, double R, double d, double *out)
 {
-    if (initial) paper_double_run_dvi(rel, out);
-    else paper_double_run_dvo(rel, out);
+    double rd[2];
+    rd[0] = R;
+    rd[1] = d;
+    if (initial) paper_double_run_dvi(rel, rd, out);
+    else paper_double_run_dvo(rel, rd, out);
 }
 
 /* ------------------------------------------------------------------------- */
@@ -1550,9 +1625,38 @@ static double paper_double_sgn(double a)
 }
 
 /*
+ * paper_double_params_default: the spec's values of every field of paper_double_params.
+ */
+
+paper_double_params paper_double_params_default(void)
+{
+  paper_double_params p;
+  p.alpha = 10.0;
+  p.beta = 20.0;
+  p.R = 5.0;
+  p.d = 0.5;
+  return p;
+}
+
+/*
+ * paper_double_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
+ * defswarm), 1-based agent indices; NaN for i or j outside 1..paper_double_N.
+ */
+double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
+{
+  if (i < 1 || i > paper_double_N || j < 1 || j > paper_double_N) {
+    return NAN;
+  }
+  return p->d;
+}
+
+/*
  * paper_double_control_sums: the neighbour sums of Eq. (uswarm),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]),   w = sum_k rel_v[k].
+ *   p        the run-time parameters (paper_double_params)
+ *   i        agent index 1..paper_double_N of the agent (for d_ij)
  *   n        number of neighbours j in N_i (n <= 0: none, s = w = 0)
+ *   nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)
  *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
  *   rel_v    [n*M] row k = v_i - v_j of the k-th neighbour
  *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
@@ -1560,7 +1664,7 @@ static double paper_double_sgn(double a)
  *   w        [M] output
  * Total ops: 4*n plus n calls of paper_double_potential_grad
  */
-void paper_double_control_sums(int n, const double *rel_x, const double *rel_v,
+void paper_double_control_sums(const paper_double_params *p, int i, int n, const int *nbr, const double *rel_x, const double *rel_v,
     const int *initial, double *s, double *w)
 {
   double g[paper_double_M];
@@ -1572,7 +1676,7 @@ void paper_double_control_sums(int n, const double *rel_x, const double *rel_v,
     w[k] = 0.0;
   }
   for (j = 0; j < n; ++j, row += paper_double_M, vrow += paper_double_M) {
-    paper_double_potential_grad(row, initial[j], g);
+    paper_double_potential_grad(row, initial[j], p->R, paper_double_pair_spacing(p, i, nbr[j]), g);
     for (k = 0; k < paper_double_M; ++k) {
       s[k] += g[k];
       w[k] += vrow[k];
@@ -1609,11 +1713,13 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
  * run time:
  *   u_i = -sum_k dV_ij/dx_i (rel_x[k], initial[k]) - alpha sum_k rel_v[k]
  *         - beta sum_k sgn(rel_v[k]) + phi_i(x_i, v_i, t)  (sgn componentwise, sgn(0) = 0)
+ *   p        the run-time parameters (paper_double_params)
  *   i        agent index 1..paper_double_N (outside: u is NaN)
  *   t        time
  *   x        [M] position x_i
  *   v        [M] velocity v_i
  *   n        number of neighbours j in N_i (n <= 0: none)
+ *   nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)
  *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
  *   rel_v    [n*M] row k = v_i - v_j of the k-th neighbour
  *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
@@ -1623,8 +1729,8 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
-void paper_double_control_gains(int i, double t, const double *x, const double *v, int n,
-    const double *rel_x, const double *rel_v, const int *initial, double alpha,
+void paper_double_control_gains(const paper_double_params *p, int i, double t, const double *x, const double *v, int n,
+    const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double alpha,
     double beta, double *u)
 {
   double s[paper_double_M];
@@ -1633,7 +1739,7 @@ void paper_double_control_gains(int i, double t, const double *x, const double *
   double phi[paper_double_M];
   const double *vrow = rel_v;
   int j, k;
-  paper_double_control_sums(n, rel_x, rel_v, initial, s, w);
+  paper_double_control_sums(p, i, n, nbr, rel_x, rel_v, initial, s, w);
   for (k = 0; k < paper_double_M; ++k) {
     sigma[k] = 0.0;
   }
@@ -1642,17 +1748,17 @@ void paper_double_control_gains(int i, double t, const double *x, const double *
       sigma[k] += paper_double_sgn(vrow[k]);
     }
   }
-  paper_double_phi(i, t, x, v, phi);
+  paper_double_phi(p, i, t, x, v, phi);
   paper_double_control_assemble(s, w, sigma, phi, alpha, beta, u);
 }
 
 /*
- * paper_double_control: paper_double_control_gains with the compiled-in gains paper_double_ALPHA,
- * paper_double_BETA (Eq. (uswarm)); arguments as there.
+ * paper_double_control: paper_double_control_gains with the gains of p, p->alpha,
+ * p->beta (Eq. (uswarm)); arguments as there.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
-void paper_double_control(int i, double t, const double *x, const double *v, int n,
-    const double *rel_x, const double *rel_v, const int *initial, double *u)
+void paper_double_control(const paper_double_params *p, int i, double t, const double *x, const double *v, int n,
+    const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double *u)
 {
-  paper_double_control_gains(i, t, x, v, n, rel_x, rel_v, initial, paper_double_ALPHA, paper_double_BETA, u);
+  paper_double_control_gains(p, i, t, x, v, n, nbr, rel_x, rel_v, initial, p->alpha, p->beta, u);
 }

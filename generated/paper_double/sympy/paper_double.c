@@ -29,62 +29,79 @@ static void paper_double_fill(double *out, int count, double value)
  * paper_double_potential_initial: V_ij(r) for initial neighbours (|x_i(0) - x_j(0)| <
  * R): barrier, V -> inf as r -> R.
  *   r  distance |x_i - x_j| (> 0)
- * V(r) = (r - 1/2)**2/(r*(5 - r))
- * Total ops: 6
+ *   R  neighbour radius R
+ *   d  desired spacing d_ij of the pair
+ * V(r) = (-d + r)**2/(r*(R - r))
+ * Total ops: 8
  */
-static double paper_double_potential_initial(double r)
+static double paper_double_potential_initial(double r, double R, double d)
 {
-  const double tmp0 = -0.5 + r;
-  return (tmp0*tmp0)/(r*(5.0 - r));
+  const double tmp0 = -r;
+  const double tmp1 = -tmp0 - d;
+  return (tmp1*tmp1)/(r*(tmp0 + R));
 }
 
 /*
  * paper_double_potential_grad_initial: dV_ij/dx_i for initial neighbours (|x_i(0) -
  * x_j(0)| < R): barrier, V -> inf as r -> R.
  *   rel  [M] x_i - x_j, coordinates (rx, ry)
+ *   R    neighbour radius R
+ *   d    desired spacing d_ij of the pair
  *   out  [M] output: dV_ij/dx_i = V'(r) rel / r, r = |rel|
- * V'(r) = (r - 1/2)*(4*r + 5/2)/(r**2*(5 - r)**2)
- * Total ops: 17
+ * V'(r) = (-d + r)*(R*(d + r) - 2*d*r)/(r**2*(R - r)**2)
+ * Total ops: 22
  */
-static void paper_double_potential_grad_initial(const double *rel, double *out)
+static void paper_double_potential_grad_initial(const double *rel, double R, double d, double *out)
 {
   const double tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
   const double tmp1 = sqrt(tmp0);
-  const double tmp2 = 5.0 - tmp1;
-  const double tmp3 = (-0.5 + tmp1)*(2.5 + 4.0*tmp1)/((tmp0*sqrt(tmp0))*(tmp2*tmp2));
-  out[0] = tmp3*rel[0];
-  out[1] = tmp3*rel[1];
+  const double tmp2 = -tmp1;
+  const double tmp3 = tmp2 + R;
+  const double tmp4 = (-tmp2 - d)*(R*(tmp1 + d) - 2.0*tmp1*d)/((tmp0*sqrt(tmp0))*(tmp3*tmp3));
+  out[0] = tmp4*rel[0];
+  out[1] = tmp4*rel[1];
 }
 
 /*
- * paper_double_potential_other: V_ij(r) for other pairs: dV/dr = 0 for r >= R = 5.0.
+ * paper_double_potential_other: V_ij(r) for other pairs: dV/dr = 0 for r >= R.
  *   r  distance |x_i - x_j| (> 0)
- * V(r) = Piecewise((r**2/2 - 21*r/2 + 30*log(r) - 159/8 + 30*log(2) + 25/(2*r), r <
- *    5), (-459/8 + log(1000000000000000000000000000000), True))
- * Total ops: 12
+ *   R  neighbour radius R
+ *   d  desired spacing d_ij of the pair
+ * V(r) = Piecewise((R**2*d/r - R**2 - d**2/2 + d*(2*R + d) + r**2/2 - r*(2*R + d) -
+ *    (R**2 + 2*R*d)*log(d) + (R**2 + 2*R*d)*log(r), R > r), (-R**2/2 + R*d - R*(2*R +
+ *    d) - d**2/2 + d*(2*R + d) + (R**2 + 2*R*d)*log(R) - (R**2 + 2*R*d)*log(d), True))
+ * Total ops: 45
  */
-static double paper_double_potential_other(double r)
+static double paper_double_potential_other(double r, double R, double d)
 {
-  return ((r < 5.0) ? (0.9194154167983593 + 0.5*(r*r) + 30.0*log(r) - 10.5*r + 12.5/r) : (11.70255278982137));
+  const double tmp0 = R*R;
+  const double tmp1 = 0.5*(d*d);
+  const double tmp2 = 2.0*R;
+  const double tmp3 = tmp2 + d;
+  const double tmp4 = tmp0 + tmp2*d;
+  const double tmp5 = tmp4*log(d);
+  return ((R > r) ? (0.5*(r*r) - tmp0 - tmp1 - tmp5 + tmp3*d + tmp4*log(r) - tmp3*r + tmp0*d/r) : (-tmp1 - tmp5 - 0.5*tmp0 + tmp3*d + tmp4*log(R) + R*d - tmp3*R));
 }
 
 /*
- * paper_double_potential_grad_other: dV_ij/dx_i for other pairs: dV/dr = 0 for r >= R
- * = 5.0.
+ * paper_double_potential_grad_other: dV_ij/dx_i for other pairs: dV/dr = 0 for r >= R.
  *   rel  [M] x_i - x_j, coordinates (rx, ry)
+ *   R    neighbour radius R
+ *   d    desired spacing d_ij of the pair
  *   out  [M] output: dV_ij/dx_i = V'(r) rel / r, r = |rel|
- * V'(r) = (5 - r)**2*(r - 1/2)/r**2
- * Total ops: 17
+ * V'(r) = (R - r)**2*(-d + r)/r**2
+ * Total ops: 19
  */
-static void paper_double_potential_grad_other(const double *rel, double *out)
+static void paper_double_potential_grad_other(const double *rel, double R, double d, double *out)
 {
   const double tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
   const double tmp1 = sqrt(tmp0);
-  const double tmp2 = 5.0 - tmp1;
-  const double tmp3 = (tmp2*tmp2)*(-0.5 + tmp1)/(tmp0*sqrt(tmp0));
-  const int tmp4 = tmp1 < 5.0;
-  out[0] = ((tmp4) ? (tmp3*rel[0]) : (0.0));
-  out[1] = ((tmp4) ? (tmp3*rel[1]) : (0.0));
+  const double tmp2 = -tmp1;
+  const double tmp3 = tmp2 + R;
+  const double tmp4 = (tmp3*tmp3)*(-tmp2 - d)/(tmp0*sqrt(tmp0));
+  const int tmp5 = R > tmp1;
+  out[0] = ((tmp5) ? (tmp4*rel[0]) : (0.0));
+  out[1] = ((tmp5) ? (tmp4*rel[1]) : (0.0));
 }
 
 /*
@@ -92,12 +109,14 @@ static void paper_double_potential_grad_other(const double *rel, double *out)
  * spec's own V). For initial pairs the formula is meant for 0 < r < R.
  *   rel      [M] x_i - x_j, coordinates (rx, ry)
  *   initial  nonzero: (i, j) were neighbours at t = 0
+ *   R        neighbour radius R
+ *   d        desired spacing d_ij of the pair
  * Total ops: 4 + V
  */
-double paper_double_potential(const double *rel, int initial)
+double paper_double_potential(const double *rel, int initial, double R, double d)
 {
   const double r = sqrt(rel[0]*rel[0] + rel[1]*rel[1]);
-  return initial ? paper_double_potential_initial(r) : paper_double_potential_other(r);
+  return initial ? paper_double_potential_initial(r, R, d) : paper_double_potential_other(r, R, d);
 }
 
 /*
@@ -105,98 +124,124 @@ double paper_double_potential(const double *rel, int initial)
  * summed in Eq. (usingleswarm) / (uswarm).
  *   rel      [M] x_i - x_j, coordinates (rx, ry)
  *   initial  nonzero: (i, j) were neighbours at t = 0
+ *   R        neighbour radius R
+ *   d        desired spacing d_ij of the pair
  *   out      [M] output: dV_ij/dx_i (= -dV_ij/dx_j)
- * Total ops: 17
+ * Total ops: 22
  */
-void paper_double_potential_grad(const double *rel, int initial, double *out)
+void paper_double_potential_grad(const double *rel, int initial, double R, double d, double *out)
 {
   if (initial) {
-    paper_double_potential_grad_initial(rel, out);
+    paper_double_potential_grad_initial(rel, R, d, out);
   } else {
-    paper_double_potential_grad_other(rel, out);
+    paper_double_potential_grad_other(rel, R, d, out);
   }
 }
 
 /*
  * paper_double_grad_agent1: gradient of the cost f_i of agent(s) 1.
+ *   p     run-time parameters (paper_double_params)
+ *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
  * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent1(double t, const double *x, double *grad)
+static void paper_double_grad_agent1(const paper_double_params *p, int i, double t, const double *x, double *grad)
 {
+  (void)p;
+  (void)i;
   grad[0] = 2.0*x[0] + 4.0*sin(0.5*t)/(1.0 + t);
   grad[1] = 2.0*x[1] + 2.0*sin(0.1*t);
 }
 
 /*
  * paper_double_grad_agent2: gradient of the cost f_i of agent(s) 2.
+ *   p     run-time parameters (paper_double_params)
+ *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
  * f_i = (rx + 4*sin(t/2)/(t + 1))**2 + (ry + 2*sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent2(double t, const double *x, double *grad)
+static void paper_double_grad_agent2(const paper_double_params *p, int i, double t, const double *x, double *grad)
 {
+  (void)p;
+  (void)i;
   grad[0] = 2.0*x[0] + 8.0*sin(0.5*t)/(1.0 + t);
   grad[1] = 2.0*x[1] + 4.0*sin(0.1*t);
 }
 
 /*
  * paper_double_grad_agent3: gradient of the cost f_i of agent(s) 3.
+ *   p     run-time parameters (paper_double_params)
+ *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
  * f_i = (rx + 6*sin(t/2)/(t + 1))**2 + (ry + 3*sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent3(double t, const double *x, double *grad)
+static void paper_double_grad_agent3(const paper_double_params *p, int i, double t, const double *x, double *grad)
 {
+  (void)p;
+  (void)i;
   grad[0] = 2.0*x[0] + 12.0*sin(0.5*t)/(1.0 + t);
   grad[1] = 2.0*x[1] + 6.0*sin(0.1*t);
 }
 
 /*
  * paper_double_grad_agent4: gradient of the cost f_i of agent(s) 4.
+ *   p     run-time parameters (paper_double_params)
+ *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
  * f_i = (rx + 8*sin(t/2)/(t + 1))**2 + (ry + 4*sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent4(double t, const double *x, double *grad)
+static void paper_double_grad_agent4(const paper_double_params *p, int i, double t, const double *x, double *grad)
 {
+  (void)p;
+  (void)i;
   grad[0] = 2.0*x[0] + 16.0*sin(0.5*t)/(1.0 + t);
   grad[1] = 2.0*x[1] + 8.0*sin(0.1*t);
 }
 
 /*
  * paper_double_grad_agent5: gradient of the cost f_i of agent(s) 5.
+ *   p     run-time parameters (paper_double_params)
+ *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
  * f_i = (rx + 10*sin(t/2)/(t + 1))**2 + (ry + 5*sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent5(double t, const double *x, double *grad)
+static void paper_double_grad_agent5(const paper_double_params *p, int i, double t, const double *x, double *grad)
 {
+  (void)p;
+  (void)i;
   grad[0] = 2.0*x[0] + 20.0*sin(0.5*t)/(1.0 + t);
   grad[1] = 2.0*x[1] + 10.0*sin(0.1*t);
 }
 
 /*
  * paper_double_grad_agent6: gradient of the cost f_i of agent(s) 6.
+ *   p     run-time parameters (paper_double_params)
+ *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
  * f_i = (rx + 12*sin(t/2)/(t + 1))**2 + (ry + 6*sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent6(double t, const double *x, double *grad)
+static void paper_double_grad_agent6(const paper_double_params *p, int i, double t, const double *x, double *grad)
 {
+  (void)p;
+  (void)i;
   grad[0] = 2.0*x[0] + 24.0*sin(0.5*t)/(1.0 + t);
   grad[1] = 2.0*x[1] + 12.0*sin(0.1*t);
 }
@@ -204,6 +249,7 @@ static void paper_double_grad_agent6(double t, const double *x, double *grad)
 /*
  * paper_double_grad: gradient of the cost f_i of agent i (dispatch on i). The ops
  * count is that of the largest agent function.
+ *   p     run-time parameters (paper_double_params)
  *   i     agent index 1..paper_double_N (outside: grad is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
@@ -213,7 +259,7 @@ static void paper_double_grad_agent6(double t, const double *x, double *grad)
  *    paper_double_grad_agent5; 6 -> paper_double_grad_agent6.
  * Total ops: 12
  */
-void paper_double_grad(int i, double t, const double *x, double *grad)
+void paper_double_grad(const paper_double_params *p, int i, double t, const double *x, double *grad)
 {
   if (i < 1 || i > paper_double_N) {
     paper_double_fill(grad, 2, NAN);
@@ -221,22 +267,22 @@ void paper_double_grad(int i, double t, const double *x, double *grad)
   }
   switch (i) {
   case 1:
-    paper_double_grad_agent1(t, x, grad);
+    paper_double_grad_agent1(p, i, t, x, grad);
     break;
   case 2:
-    paper_double_grad_agent2(t, x, grad);
+    paper_double_grad_agent2(p, i, t, x, grad);
     break;
   case 3:
-    paper_double_grad_agent3(t, x, grad);
+    paper_double_grad_agent3(p, i, t, x, grad);
     break;
   case 4:
-    paper_double_grad_agent4(t, x, grad);
+    paper_double_grad_agent4(p, i, t, x, grad);
     break;
   case 5:
-    paper_double_grad_agent5(t, x, grad);
+    paper_double_grad_agent5(p, i, t, x, grad);
     break;
   case 6:
-    paper_double_grad_agent6(t, x, grad);
+    paper_double_grad_agent6(p, i, t, x, grad);
     break;
   default:
     break;
@@ -245,14 +291,18 @@ void paper_double_grad(int i, double t, const double *x, double *grad)
 
 /*
  * paper_double_hessian_agent1: Hessian H_i of the cost f_i of agent(s) 1-6.
+ *   p     run-time parameters (paper_double_params)
+ *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   hess  [M*M] output: H_i(x, t), row-major, hess[r*M + c] = d^2 f_i / dx_r dx_c
  * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
  * Total ops: 0
  */
-static void paper_double_hessian_agent1(double t, const double *x, double *hess)
+static void paper_double_hessian_agent1(const paper_double_params *p, int i, double t, const double *x, double *hess)
 {
+  (void)p;
+  (void)i;
   (void)t;
   (void)x;
   hess[0] = 2.0;
@@ -263,6 +313,7 @@ static void paper_double_hessian_agent1(double t, const double *x, double *hess)
 
 /*
  * paper_double_hessian: Hessian H_i of the cost f_i of agent i.
+ *   p     run-time parameters (paper_double_params)
  *   i     agent index 1..paper_double_N (outside: hess is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
@@ -270,17 +321,19 @@ static void paper_double_hessian_agent1(double t, const double *x, double *hess)
  * All agents share paper_double_hessian_agent1.
  * Total ops: 0
  */
-void paper_double_hessian(int i, double t, const double *x, double *hess)
+void paper_double_hessian(const paper_double_params *p, int i, double t, const double *x, double *hess)
 {
   if (i < 1 || i > paper_double_N) {
     paper_double_fill(hess, 4, NAN);
     return;
   }
-  paper_double_hessian_agent1(t, x, hess);
+  paper_double_hessian_agent1(p, i, t, x, hess);
 }
 
 /*
  * paper_double_phi_agent1: phi_i of Eq. (uswarm) of agent(s) 1.
+ *   p    run-time parameters (paper_double_params)
+ *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
@@ -288,8 +341,10 @@ void paper_double_hessian(int i, double t, const double *x, double *hess)
  * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
  * Total ops: 47
  */
-static void paper_double_phi_agent1(double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent1(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
+  (void)p;
+  (void)i;
   const double tmp0 = 0.5*t;
   const double tmp1 = sin(tmp0);
   const double tmp2 = 1.0 + t;
@@ -313,6 +368,8 @@ static void paper_double_phi_agent1(double t, const double *x, const double *v, 
 
 /*
  * paper_double_phi_agent2: phi_i of Eq. (uswarm) of agent(s) 2.
+ *   p    run-time parameters (paper_double_params)
+ *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
@@ -320,8 +377,10 @@ static void paper_double_phi_agent1(double t, const double *x, const double *v, 
  * f_i = (rx + 4*sin(t/2)/(t + 1))**2 + (ry + 2*sin(t/10))**2
  * Total ops: 48
  */
-static void paper_double_phi_agent2(double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent2(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
+  (void)p;
+  (void)i;
   const double tmp0 = 1.0 + t;
   const double tmp1 = 1.0/tmp0;
   const double tmp2 = 0.5*t;
@@ -345,6 +404,8 @@ static void paper_double_phi_agent2(double t, const double *x, const double *v, 
 
 /*
  * paper_double_phi_agent3: phi_i of Eq. (uswarm) of agent(s) 3.
+ *   p    run-time parameters (paper_double_params)
+ *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
@@ -352,8 +413,10 @@ static void paper_double_phi_agent2(double t, const double *x, const double *v, 
  * f_i = (rx + 6*sin(t/2)/(t + 1))**2 + (ry + 3*sin(t/10))**2
  * Total ops: 48
  */
-static void paper_double_phi_agent3(double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent3(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
+  (void)p;
+  (void)i;
   const double tmp0 = 1.0 + t;
   const double tmp1 = 1.0/tmp0;
   const double tmp2 = 0.5*t;
@@ -377,6 +440,8 @@ static void paper_double_phi_agent3(double t, const double *x, const double *v, 
 
 /*
  * paper_double_phi_agent4: phi_i of Eq. (uswarm) of agent(s) 4.
+ *   p    run-time parameters (paper_double_params)
+ *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
@@ -384,8 +449,10 @@ static void paper_double_phi_agent3(double t, const double *x, const double *v, 
  * f_i = (rx + 8*sin(t/2)/(t + 1))**2 + (ry + 4*sin(t/10))**2
  * Total ops: 48
  */
-static void paper_double_phi_agent4(double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent4(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
+  (void)p;
+  (void)i;
   const double tmp0 = 1.0 + t;
   const double tmp1 = 1.0/tmp0;
   const double tmp2 = 0.5*t;
@@ -409,6 +476,8 @@ static void paper_double_phi_agent4(double t, const double *x, const double *v, 
 
 /*
  * paper_double_phi_agent5: phi_i of Eq. (uswarm) of agent(s) 5.
+ *   p    run-time parameters (paper_double_params)
+ *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
@@ -416,8 +485,10 @@ static void paper_double_phi_agent4(double t, const double *x, const double *v, 
  * f_i = (rx + 10*sin(t/2)/(t + 1))**2 + (ry + 5*sin(t/10))**2
  * Total ops: 47
  */
-static void paper_double_phi_agent5(double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent5(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
+  (void)p;
+  (void)i;
   const double tmp0 = 1.0 + t;
   const double tmp1 = 1.0/tmp0;
   const double tmp2 = 0.5*t;
@@ -441,6 +512,8 @@ static void paper_double_phi_agent5(double t, const double *x, const double *v, 
 
 /*
  * paper_double_phi_agent6: phi_i of Eq. (uswarm) of agent(s) 6.
+ *   p    run-time parameters (paper_double_params)
+ *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
@@ -448,8 +521,10 @@ static void paper_double_phi_agent5(double t, const double *x, const double *v, 
  * f_i = (rx + 12*sin(t/2)/(t + 1))**2 + (ry + 6*sin(t/10))**2
  * Total ops: 48
  */
-static void paper_double_phi_agent6(double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent6(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
+  (void)p;
+  (void)i;
   const double tmp0 = 1.0 + t;
   const double tmp1 = 1.0/tmp0;
   const double tmp2 = 0.5*t;
@@ -474,6 +549,7 @@ static void paper_double_phi_agent6(double t, const double *x, const double *v, 
 /*
  * paper_double_phi: phi_i of Eq. (uswarm) of agent i (dispatch on i). The ops count is
  * that of the largest agent function.
+ *   p    run-time parameters (paper_double_params)
  *   i    agent index 1..paper_double_N (outside: phi is all NaN)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
@@ -484,7 +560,7 @@ static void paper_double_phi_agent6(double t, const double *x, const double *v, 
  *    paper_double_phi_agent5; 6 -> paper_double_phi_agent6.
  * Total ops: 48
  */
-void paper_double_phi(int i, double t, const double *x, const double *v, double *phi)
+void paper_double_phi(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
   if (i < 1 || i > paper_double_N) {
     paper_double_fill(phi, 2, NAN);
@@ -492,22 +568,22 @@ void paper_double_phi(int i, double t, const double *x, const double *v, double 
   }
   switch (i) {
   case 1:
-    paper_double_phi_agent1(t, x, v, phi);
+    paper_double_phi_agent1(p, i, t, x, v, phi);
     break;
   case 2:
-    paper_double_phi_agent2(t, x, v, phi);
+    paper_double_phi_agent2(p, i, t, x, v, phi);
     break;
   case 3:
-    paper_double_phi_agent3(t, x, v, phi);
+    paper_double_phi_agent3(p, i, t, x, v, phi);
     break;
   case 4:
-    paper_double_phi_agent4(t, x, v, phi);
+    paper_double_phi_agent4(p, i, t, x, v, phi);
     break;
   case 5:
-    paper_double_phi_agent5(t, x, v, phi);
+    paper_double_phi_agent5(p, i, t, x, v, phi);
     break;
   case 6:
-    paper_double_phi_agent6(t, x, v, phi);
+    paper_double_phi_agent6(p, i, t, x, v, phi);
     break;
   default:
     break;
@@ -517,6 +593,8 @@ void paper_double_phi(int i, double t, const double *x, const double *v, double 
 /*
  * paper_double_S_agent1: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
  * Theorem theoremswarmdouble) of agent(s) 1.
+ *   p  run-time parameters (paper_double_params)
+ *   i  agent index (selects per-agent parameters)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
@@ -524,8 +602,10 @@ void paper_double_phi(int i, double t, const double *x, const double *v, double 
  * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
  * Total ops: 27
  */
-static void paper_double_S_agent1(double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent1(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
 {
+  (void)p;
+  (void)i;
   (void)v;
   const double tmp0 = 0.5*t;
   const double tmp1 = sin(tmp0);
@@ -551,6 +631,8 @@ static void paper_double_S_agent1(double t, const double *x, const double *v, do
 /*
  * paper_double_S_agent2: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
  * Theorem theoremswarmdouble) of agent(s) 2.
+ *   p  run-time parameters (paper_double_params)
+ *   i  agent index (selects per-agent parameters)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
@@ -558,8 +640,10 @@ static void paper_double_S_agent1(double t, const double *x, const double *v, do
  * f_i = (rx + 4*sin(t/2)/(t + 1))**2 + (ry + 2*sin(t/10))**2
  * Total ops: 27
  */
-static void paper_double_S_agent2(double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent2(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
 {
+  (void)p;
+  (void)i;
   (void)v;
   const double tmp0 = 1.0 + t;
   const double tmp1 = 1.0/tmp0;
@@ -585,6 +669,8 @@ static void paper_double_S_agent2(double t, const double *x, const double *v, do
 /*
  * paper_double_S_agent3: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
  * Theorem theoremswarmdouble) of agent(s) 3.
+ *   p  run-time parameters (paper_double_params)
+ *   i  agent index (selects per-agent parameters)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
@@ -592,8 +678,10 @@ static void paper_double_S_agent2(double t, const double *x, const double *v, do
  * f_i = (rx + 6*sin(t/2)/(t + 1))**2 + (ry + 3*sin(t/10))**2
  * Total ops: 27
  */
-static void paper_double_S_agent3(double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent3(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
 {
+  (void)p;
+  (void)i;
   (void)v;
   const double tmp0 = 1.0 + t;
   const double tmp1 = 1.0/tmp0;
@@ -619,6 +707,8 @@ static void paper_double_S_agent3(double t, const double *x, const double *v, do
 /*
  * paper_double_S_agent4: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
  * Theorem theoremswarmdouble) of agent(s) 4.
+ *   p  run-time parameters (paper_double_params)
+ *   i  agent index (selects per-agent parameters)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
@@ -626,8 +716,10 @@ static void paper_double_S_agent3(double t, const double *x, const double *v, do
  * f_i = (rx + 8*sin(t/2)/(t + 1))**2 + (ry + 4*sin(t/10))**2
  * Total ops: 27
  */
-static void paper_double_S_agent4(double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent4(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
 {
+  (void)p;
+  (void)i;
   (void)v;
   const double tmp0 = 1.0 + t;
   const double tmp1 = 1.0/tmp0;
@@ -653,6 +745,8 @@ static void paper_double_S_agent4(double t, const double *x, const double *v, do
 /*
  * paper_double_S_agent5: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
  * Theorem theoremswarmdouble) of agent(s) 5.
+ *   p  run-time parameters (paper_double_params)
+ *   i  agent index (selects per-agent parameters)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
@@ -660,8 +754,10 @@ static void paper_double_S_agent4(double t, const double *x, const double *v, do
  * f_i = (rx + 10*sin(t/2)/(t + 1))**2 + (ry + 5*sin(t/10))**2
  * Total ops: 26
  */
-static void paper_double_S_agent5(double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent5(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
 {
+  (void)p;
+  (void)i;
   (void)v;
   const double tmp0 = 1.0 + t;
   const double tmp1 = 1.0/tmp0;
@@ -687,6 +783,8 @@ static void paper_double_S_agent5(double t, const double *x, const double *v, do
 /*
  * paper_double_S_agent6: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
  * Theorem theoremswarmdouble) of agent(s) 6.
+ *   p  run-time parameters (paper_double_params)
+ *   i  agent index (selects per-agent parameters)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
@@ -694,8 +792,10 @@ static void paper_double_S_agent5(double t, const double *x, const double *v, do
  * f_i = (rx + 12*sin(t/2)/(t + 1))**2 + (ry + 6*sin(t/10))**2
  * Total ops: 27
  */
-static void paper_double_S_agent6(double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent6(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
 {
+  (void)p;
+  (void)i;
   (void)v;
   const double tmp0 = 1.0 + t;
   const double tmp1 = 1.0/tmp0;
@@ -722,6 +822,7 @@ static void paper_double_S_agent6(double t, const double *x, const double *v, do
  * paper_double_S: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of Theorem
  * theoremswarmdouble) of agent i (dispatch on i). The ops count is that of the largest
  * agent function.
+ *   p  run-time parameters (paper_double_params)
  *   i  agent index 1..paper_double_N (outside: S is all NaN)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
@@ -732,7 +833,7 @@ static void paper_double_S_agent6(double t, const double *x, const double *v, do
  *    -> paper_double_S_agent6.
  * Total ops: 27
  */
-void paper_double_S(int i, double t, const double *x, const double *v, double *S)
+void paper_double_S(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
 {
   if (i < 1 || i > paper_double_N) {
     paper_double_fill(S, 2, NAN);
@@ -740,22 +841,22 @@ void paper_double_S(int i, double t, const double *x, const double *v, double *S
   }
   switch (i) {
   case 1:
-    paper_double_S_agent1(t, x, v, S);
+    paper_double_S_agent1(p, i, t, x, v, S);
     break;
   case 2:
-    paper_double_S_agent2(t, x, v, S);
+    paper_double_S_agent2(p, i, t, x, v, S);
     break;
   case 3:
-    paper_double_S_agent3(t, x, v, S);
+    paper_double_S_agent3(p, i, t, x, v, S);
     break;
   case 4:
-    paper_double_S_agent4(t, x, v, S);
+    paper_double_S_agent4(p, i, t, x, v, S);
     break;
   case 5:
-    paper_double_S_agent5(t, x, v, S);
+    paper_double_S_agent5(p, i, t, x, v, S);
     break;
   case 6:
-    paper_double_S_agent6(t, x, v, S);
+    paper_double_S_agent6(p, i, t, x, v, S);
     break;
   default:
     break;
@@ -779,9 +880,38 @@ static double paper_double_sgn(double a)
 }
 
 /*
+ * paper_double_params_default: the spec's values of every field of paper_double_params.
+ */
+
+paper_double_params paper_double_params_default(void)
+{
+  paper_double_params p;
+  p.alpha = 10.0;
+  p.beta = 20.0;
+  p.R = 5.0;
+  p.d = 0.5;
+  return p;
+}
+
+/*
+ * paper_double_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
+ * defswarm), 1-based agent indices; NaN for i or j outside 1..paper_double_N.
+ */
+double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
+{
+  if (i < 1 || i > paper_double_N || j < 1 || j > paper_double_N) {
+    return NAN;
+  }
+  return p->d;
+}
+
+/*
  * paper_double_control_sums: the neighbour sums of Eq. (uswarm),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]),   w = sum_k rel_v[k].
+ *   p        the run-time parameters (paper_double_params)
+ *   i        agent index 1..paper_double_N of the agent (for d_ij)
  *   n        number of neighbours j in N_i (n <= 0: none, s = w = 0)
+ *   nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)
  *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
  *   rel_v    [n*M] row k = v_i - v_j of the k-th neighbour
  *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
@@ -789,7 +919,7 @@ static double paper_double_sgn(double a)
  *   w        [M] output
  * Total ops: 4*n plus n calls of paper_double_potential_grad
  */
-void paper_double_control_sums(int n, const double *rel_x, const double *rel_v,
+void paper_double_control_sums(const paper_double_params *p, int i, int n, const int *nbr, const double *rel_x, const double *rel_v,
     const int *initial, double *s, double *w)
 {
   double g[paper_double_M];
@@ -801,7 +931,7 @@ void paper_double_control_sums(int n, const double *rel_x, const double *rel_v,
     w[k] = 0.0;
   }
   for (j = 0; j < n; ++j, row += paper_double_M, vrow += paper_double_M) {
-    paper_double_potential_grad(row, initial[j], g);
+    paper_double_potential_grad(row, initial[j], p->R, paper_double_pair_spacing(p, i, nbr[j]), g);
     for (k = 0; k < paper_double_M; ++k) {
       s[k] += g[k];
       w[k] += vrow[k];
@@ -838,11 +968,13 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
  * run time:
  *   u_i = -sum_k dV_ij/dx_i (rel_x[k], initial[k]) - alpha sum_k rel_v[k]
  *         - beta sum_k sgn(rel_v[k]) + phi_i(x_i, v_i, t)  (sgn componentwise, sgn(0) = 0)
+ *   p        the run-time parameters (paper_double_params)
  *   i        agent index 1..paper_double_N (outside: u is NaN)
  *   t        time
  *   x        [M] position x_i
  *   v        [M] velocity v_i
  *   n        number of neighbours j in N_i (n <= 0: none)
+ *   nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)
  *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
  *   rel_v    [n*M] row k = v_i - v_j of the k-th neighbour
  *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
@@ -852,8 +984,8 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
-void paper_double_control_gains(int i, double t, const double *x, const double *v, int n,
-    const double *rel_x, const double *rel_v, const int *initial, double alpha,
+void paper_double_control_gains(const paper_double_params *p, int i, double t, const double *x, const double *v, int n,
+    const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double alpha,
     double beta, double *u)
 {
   double s[paper_double_M];
@@ -862,7 +994,7 @@ void paper_double_control_gains(int i, double t, const double *x, const double *
   double phi[paper_double_M];
   const double *vrow = rel_v;
   int j, k;
-  paper_double_control_sums(n, rel_x, rel_v, initial, s, w);
+  paper_double_control_sums(p, i, n, nbr, rel_x, rel_v, initial, s, w);
   for (k = 0; k < paper_double_M; ++k) {
     sigma[k] = 0.0;
   }
@@ -871,17 +1003,17 @@ void paper_double_control_gains(int i, double t, const double *x, const double *
       sigma[k] += paper_double_sgn(vrow[k]);
     }
   }
-  paper_double_phi(i, t, x, v, phi);
+  paper_double_phi(p, i, t, x, v, phi);
   paper_double_control_assemble(s, w, sigma, phi, alpha, beta, u);
 }
 
 /*
- * paper_double_control: paper_double_control_gains with the compiled-in gains paper_double_ALPHA,
- * paper_double_BETA (Eq. (uswarm)); arguments as there.
+ * paper_double_control: paper_double_control_gains with the gains of p, p->alpha,
+ * p->beta (Eq. (uswarm)); arguments as there.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
-void paper_double_control(int i, double t, const double *x, const double *v, int n,
-    const double *rel_x, const double *rel_v, const int *initial, double *u)
+void paper_double_control(const paper_double_params *p, int i, double t, const double *x, const double *v, int n,
+    const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double *u)
 {
-  paper_double_control_gains(i, t, x, v, n, rel_x, rel_v, initial, paper_double_ALPHA, paper_double_BETA, u);
+  paper_double_control_gains(p, i, t, x, v, n, nbr, rel_x, rel_v, initial, p->alpha, p->beta, u);
 }

@@ -19,7 +19,7 @@
  *       paper_double_grad, _hessian, _phi, _S, _potential, _potential_grad;
  *   - the control layer, the same C for every backend (codegen/c/):
  *       paper_double_control_sums, _control_assemble, _control_gains (gains alpha,
- *       beta at run time), _control (the compiled-in gains).
+ *       beta at run time), _control (the gains p->alpha, p->beta).
  *     The law's arithmetic is written once, in paper_double_control_assemble.
  *
  * Conventions
@@ -30,6 +30,9 @@
  *     paper_double_M doubles, row k for the k-th neighbour j: rel_x[k] = x_i - x_j,
  *     rel_v[k] = v_i - v_j.  n <= 0 means no neighbours (rel_x, rel_v and initial
  *     may then be NULL).
+ *   - nbr[k] is the agent index j (1-based) of the k-th neighbour row; the
+ *     control layer looks up d_ij = paper_double_pair_spacing(p, i, nbr[k]) (nbr may
+ *     be NULL only when n <= 0).
  *   - Every function is reentrant: no global or static mutable state, no heap
  *     allocation (work memory is a few fixed-size local arrays); C99 and <math.h>
  *     only (link with -lm).
@@ -41,12 +44,15 @@
  *   - rel = 0 (coincident agents, r = 0, where V is singular) gives a non-finite
  *     potential (+inf or NaN) and a NaN potential gradient; never a crash.
  *
- * Compiled-in constants
- *   The #defines below are the spec's values.  tau, R and d are folded into the
- *   kernels (phi, the potential): editing their #define changes nothing.  ALPHA
- *   and BETA are the gains paper_double_control passes to paper_double_control_gains
- *   (for other gains call paper_double_control_gains).  For other tau, R, d or costs
- *   edit the spec and regenerate:
+ * Run-time parameters
+ *   alpha, beta, tau, R, the spacings d_ij, the law's epsilon and gamma and the
+ *   cost parameters of the spec's [parameters] are fields of paper_double_params: start
+ *   from p = paper_double_params_default() (the spec's values; the #defines below are
+ *   the same defaults), change any field (e.g. p.beta = 3.0) and pass &p; nothing
+ *   is regenerated.  paper_double_control uses p->alpha, p->beta; paper_double_control_gains
+ *   takes alpha, beta explicitly.  Only the costs' form and N, M are compiled in;
+ *   for other costs edit the spec and regenerate (tvswarm codegen --constants
+ *   compiled gives the former API with every constant folded in):
  *     python -m codegen.regenerate          (the shipped examples under generated/)
  *   or, for any spec,
  *     from symbolic.spec import load_spec
@@ -70,34 +76,52 @@ extern "C" {
 #define paper_double_R        5.0   /* neighbour radius: j in N_i iff |x_i - x_j| < R */
 #define paper_double_D        0.5   /* desired spacing d_ij */
 
+/* --- run-time parameters --- */
+
+/* The spec's constants as run-time inputs (the #defines above are their defaults). */
+#define paper_double_PARAMS_RUNTIME 1  /* this controller takes paper_double_params at run time */
+
+typedef struct {
+  double alpha;  /* gain alpha of Eq. (uswarm) */
+  double beta;   /* gain beta (of the sgn terms) */
+  double R;      /* neighbour radius: j in N_i iff |x_i - x_j| < R */
+  double d;      /* desired spacing d_ij of every pair (i, j) */
+} paper_double_params;
+
+/* the spec's values of every field */
+paper_double_params paper_double_params_default(void);
+
+/* d_ij of the pair (i, j) (1-based; NaN for i or j outside 1..paper_double_N) */
+double paper_double_pair_spacing(const paper_double_params *p, int i, int j);
+
 /* --- kernels (sympy backend) --- */
 
 /* gradient of agent i's cost: grad[k] = d f_i / d x[k] at (x, t) */
-void paper_double_grad(int i, double t, const double *x, double *grad);
+void paper_double_grad(const paper_double_params *p, int i, double t, const double *x, double *grad);
 
 /* Hessian H_i(x, t), row-major: hess[r*M + c] = d^2 f_i / dx_r dx_c */
-void paper_double_hessian(int i, double t, const double *x, double *hess);
+void paper_double_hessian(const paper_double_params *p, int i, double t, const double *x, double *hess);
 
 /* phi_i of Eq. (uswarm): -H_i^{-1}(d/dt(d grad f_i/dt) + d grad f_i/dt) - H_i grad f_i
  * + H_i^{-1} (dH_i/dt) H_i^{-1} (d grad f_i/dt + grad f_i) */
-void paper_double_phi(int i, double t, const double *x, const double *v, double *phi);
+void paper_double_phi(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi);
 
 /* S_i = H_i^{-1}(d grad f_i / dt + grad f_i) (proof of Theorem theoremswarmdouble) */
-void paper_double_S(int i, double t, const double *x, const double *v, double *S);
+void paper_double_S(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S);
 
 /* V_ij at r = |rel|, rel = x_i - x_j; initial != 0 for pairs that were neighbours
  * at t = 0 (barrier, meant for 0 < r < R) */
-double paper_double_potential(const double *rel, int initial);
+double paper_double_potential(const double *rel, int initial, double R, double d);
 
 /* dV_ij / dx_i = V'(r) rel / r (dV_ij/dx_j is its negative); non-initial pairs:
  * 0 for r >= R */
-void paper_double_potential_grad(const double *rel, int initial, double *out);
+void paper_double_potential_grad(const double *rel, int initial, double R, double d, double *out);
 
 /* --- control layer (shared C), Eq. (uswarm) --- */
 
 /* s = sum_k dV_ij/dx_i(rel_x[k], initial[k]), w = sum_k rel_v[k] (the neighbour sums
  * of Eq. (uswarm)) */
-void paper_double_control_sums(int n, const double *rel_x, const double *rel_v,
+void paper_double_control_sums(const paper_double_params *p, int i, int n, const int *nbr, const double *rel_x, const double *rel_v,
     const int *initial, double *s, double *w);
 
 /* u = -s - alpha w - beta sigma + phi (Eq. (uswarm) from its terms; sigma: the summed
@@ -108,12 +132,13 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
 /* u_i of Eq. (uswarm) with gains alpha, beta given at run time: -sum_k
  * dV/dx_i(rel_x[k], initial[k]) - alpha sum_k rel_v[k] - beta sum_k sgn(rel_v[k]) +
  * phi_i. rel_x, rel_v: n rows of M doubles (x_i - x_j, v_i - v_j) of the neighbours j
- * in N_i; every row passed is summed. tau is folded into phi_i. */
-void paper_double_control_gains(int i, double t, const double *x, const double *v, int n, const double *rel_x, const double *rel_v, const int *initial, double alpha, double beta, double *u);
+ * in N_i; every row passed is summed. tau is p->tau (in phi_i); d_ij =
+ * paper_double_pair_spacing(p, i, nbr[k]). */
+void paper_double_control_gains(const paper_double_params *p, int i, double t, const double *x, const double *v, int n, const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double alpha, double beta, double *u);
 
-/* paper_double_control_gains(..., paper_double_ALPHA, paper_double_BETA, u): u_i of Eq. (uswarm)
- * with the compiled-in gains */
-void paper_double_control(int i, double t, const double *x, const double *v, int n, const double *rel_x, const double *rel_v, const int *initial, double *u);
+/* paper_double_control_gains(..., p->alpha, p->beta, u): u_i of Eq. (uswarm)
+ * with the gains p->alpha, p->beta */
+void paper_double_control(const paper_double_params *p, int i, double t, const double *x, const double *v, int n, const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double *u);
 
 #ifdef __cplusplus
 }

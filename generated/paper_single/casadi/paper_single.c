@@ -16,7 +16,7 @@
  *   class 4 (1 agent: 4): f = (rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2 with i = 4
  *   class 5 (1 agent: 5): f = (rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2 with i = 5
  *   class 6 (1 agent: 6): f = (rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2 with i = 6
- * Total CasADi instructions: 390
+ * Total CasADi instructions: 433
  */
 #include "paper_single.h"
 
@@ -75,7 +75,7 @@
 
 static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-/* g1:(i0,i1[2])->(o0[2]) */
+/* g1:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -95,7 +95,7 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* h1:(i0,i1[2])->(o0[4]) */
+/* h1:(i0,i1[2],i2)->(o0[4]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -108,39 +108,42 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* p1:(i0,i1[2])->(o0[2]) */
+/* p1:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3;
+  casadi_real a0, a1, a2, a3, a4;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=arg[1]? arg[1][0] : 0;
-  a1=2.0000000000000001e-01;
-  a2=arg[0]? arg[0][0] : 0;
-  a2=(a1*a2);
-  a3=sin(a2);
-  a0=(a0-a3);
-  a0=(2.*a0);
-  a2=cos(a2);
-  a1=(a1*a2);
-  a1=(-a1);
+  a0=arg[2]? arg[2][0] : 0;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=2.0000000000000001e-01;
+  a3=arg[0]? arg[0][0] : 0;
+  a3=(a2*a3);
+  a4=sin(a3);
+  a1=(a1-a4);
   a1=(2.*a1);
-  a0=(a0+a1);
-  a1=2.;
-  a0=(a0/a1);
-  a0=(-a0);
-  if (res[0]!=0) res[0][0]=a0;
-  a0=arg[1]? arg[1][1] : 0;
-  a0=(a0-a2);
-  a0=(2.*a0);
-  a2=4.0000000000000002e-01;
+  a1=(a0*a1);
+  a3=cos(a3);
   a2=(a2*a3);
-  a0=(a0+a2);
-  a0=(a0/a1);
+  a2=(-a2);
+  a2=(2.*a2);
+  a1=(a1+a2);
+  a2=2.;
+  a1=(a1/a2);
+  a1=(-a1);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=arg[1]? arg[1][1] : 0;
+  a1=(a1-a3);
+  a1=(2.*a1);
+  a0=(a0*a1);
+  a1=4.0000000000000002e-01;
+  a1=(a1*a4);
+  a0=(a0+a1);
+  a0=(a0/a2);
   a0=(-a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
 
-/* g2:(i0,i1[2])->(o0[2]) */
+/* g2:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -162,7 +165,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* h2:(i0,i1[2])->(o0[4]) */
+/* h2:(i0,i1[2],i2)->(o0[4]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -175,45 +178,48 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* p2:(i0,i1[2])->(o0[2]) */
+/* p2:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4;
+  casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=arg[1]? arg[1][0] : 0;
-  a1=2.0000000000000001e-01;
-  a2=arg[0]? arg[0][0] : 0;
-  a2=(a1*a2);
-  a3=sin(a2);
-  a4=(2.*a3);
-  a0=(a0-a4);
-  a0=(2.*a0);
-  a4=4.0000000000000002e-01;
-  a2=cos(a2);
-  a4=(a4*a2);
-  a4=(-a4);
-  a4=(2.*a4);
-  a0=(a0+a4);
-  a4=2.;
-  a0=(a0/a4);
-  a0=(-a0);
-  if (res[0]!=0) res[0][0]=a0;
-  a0=arg[1]? arg[1][1] : 0;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=2.0000000000000001e-01;
+  a3=arg[0]? arg[0][0] : 0;
+  a3=(a2*a3);
+  a4=sin(a3);
+  a5=(2.*a4);
+  a1=(a1-a5);
+  a1=(2.*a1);
+  a1=(a0*a1);
+  a5=4.0000000000000002e-01;
+  a3=cos(a3);
+  a5=(a5*a3);
+  a5=(-a5);
+  a5=(2.*a5);
+  a1=(a1+a5);
+  a5=2.;
+  a1=(a1/a5);
+  a1=(-a1);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=arg[1]? arg[1][1] : 0;
+  a3=(2.*a3);
+  a1=(a1-a3);
+  a1=(2.*a1);
+  a0=(a0*a1);
+  a2=(a2*a4);
+  a2=(-a2);
   a2=(2.*a2);
-  a0=(a0-a2);
-  a0=(2.*a0);
-  a1=(a1*a3);
-  a1=(-a1);
-  a1=(2.*a1);
-  a1=(-a1);
-  a1=(2.*a1);
-  a0=(a0+a1);
-  a0=(a0/a4);
+  a2=(-a2);
+  a2=(2.*a2);
+  a0=(a0+a2);
+  a0=(a0/a5);
   a0=(-a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
 
-/* g3:(i0,i1[2])->(o0[2]) */
+/* g3:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -236,7 +242,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* h3:(i0,i1[2])->(o0[4]) */
+/* h3:(i0,i1[2],i2)->(o0[4]) */
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -249,43 +255,46 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* p3:(i0,i1[2])->(o0[2]) */
+/* p3:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4;
+  casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=arg[1]? arg[1][0] : 0;
-  a1=3.;
-  a2=2.0000000000000001e-01;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=3.;
+  a3=2.0000000000000001e-01;
+  a4=arg[0]? arg[0][0] : 0;
+  a3=(a3*a4);
+  a4=sin(a3);
+  a5=(a2*a4);
+  a1=(a1-a5);
+  a1=(2.*a1);
+  a1=(a0*a1);
+  a5=6.0000000000000009e-01;
+  a3=cos(a3);
+  a5=(a5*a3);
+  a5=(-a5);
+  a5=(2.*a5);
+  a1=(a1+a5);
+  a5=2.;
+  a1=(a1/a5);
+  a1=(-a1);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=arg[1]? arg[1][1] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
-  a4=(a1*a3);
-  a0=(a0-a4);
-  a0=(2.*a0);
-  a4=6.0000000000000009e-01;
-  a2=cos(a2);
-  a4=(a4*a2);
-  a4=(-a4);
-  a4=(2.*a4);
-  a0=(a0+a4);
-  a4=2.;
-  a0=(a0/a4);
-  a0=(-a0);
-  if (res[0]!=0) res[0][0]=a0;
-  a0=arg[1]? arg[1][1] : 0;
-  a1=(a1*a2);
-  a0=(a0-a1);
-  a0=(2.*a0);
+  a1=(a1-a2);
+  a1=(2.*a1);
+  a0=(a0*a1);
   a1=1.2000000000000002e+00;
-  a1=(a1*a3);
+  a1=(a1*a4);
   a0=(a0+a1);
-  a0=(a0/a4);
+  a0=(a0/a5);
   a0=(-a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
 
-/* g4:(i0,i1[2])->(o0[2]) */
+/* g4:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -308,7 +317,7 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* h4:(i0,i1[2])->(o0[4]) */
+/* h4:(i0,i1[2],i2)->(o0[4]) */
 static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -321,43 +330,46 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* p4:(i0,i1[2])->(o0[2]) */
+/* p4:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4;
+  casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=arg[1]? arg[1][0] : 0;
-  a1=4.;
-  a2=2.0000000000000001e-01;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=4.;
+  a3=2.0000000000000001e-01;
+  a4=arg[0]? arg[0][0] : 0;
+  a3=(a3*a4);
+  a4=sin(a3);
+  a5=(a2*a4);
+  a1=(a1-a5);
+  a1=(2.*a1);
+  a1=(a0*a1);
+  a5=8.0000000000000004e-01;
+  a3=cos(a3);
+  a5=(a5*a3);
+  a5=(-a5);
+  a5=(2.*a5);
+  a1=(a1+a5);
+  a5=2.;
+  a1=(a1/a5);
+  a1=(-a1);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=arg[1]? arg[1][1] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
-  a4=(a1*a3);
-  a0=(a0-a4);
-  a0=(2.*a0);
-  a4=8.0000000000000004e-01;
-  a2=cos(a2);
-  a4=(a4*a2);
-  a4=(-a4);
-  a4=(2.*a4);
-  a0=(a0+a4);
-  a4=2.;
-  a0=(a0/a4);
-  a0=(-a0);
-  if (res[0]!=0) res[0][0]=a0;
-  a0=arg[1]? arg[1][1] : 0;
-  a1=(a1*a2);
-  a0=(a0-a1);
-  a0=(2.*a0);
+  a1=(a1-a2);
+  a1=(2.*a1);
+  a0=(a0*a1);
   a1=1.6000000000000001e+00;
-  a1=(a1*a3);
+  a1=(a1*a4);
   a0=(a0+a1);
-  a0=(a0/a4);
+  a0=(a0/a5);
   a0=(-a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
 
-/* g5:(i0,i1[2])->(o0[2]) */
+/* g5:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -380,7 +392,7 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* h5:(i0,i1[2])->(o0[4]) */
+/* h5:(i0,i1[2],i2)->(o0[4]) */
 static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -393,40 +405,43 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* p5:(i0,i1[2])->(o0[2]) */
+/* p5:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4;
+  casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=arg[1]? arg[1][0] : 0;
-  a1=5.;
-  a2=2.0000000000000001e-01;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=5.;
+  a3=2.0000000000000001e-01;
+  a4=arg[0]? arg[0][0] : 0;
+  a3=(a3*a4);
+  a4=sin(a3);
+  a5=(a2*a4);
+  a1=(a1-a5);
+  a1=(2.*a1);
+  a1=(a0*a1);
+  a3=cos(a3);
+  a5=(-a3);
+  a5=(2.*a5);
+  a1=(a1+a5);
+  a5=2.;
+  a1=(a1/a5);
+  a1=(-a1);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=arg[1]? arg[1][1] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
-  a4=(a1*a3);
-  a0=(a0-a4);
-  a0=(2.*a0);
-  a2=cos(a2);
-  a4=(-a2);
+  a1=(a1-a2);
+  a1=(2.*a1);
+  a0=(a0*a1);
   a4=(2.*a4);
   a0=(a0+a4);
-  a4=2.;
-  a0=(a0/a4);
-  a0=(-a0);
-  if (res[0]!=0) res[0][0]=a0;
-  a0=arg[1]? arg[1][1] : 0;
-  a1=(a1*a2);
-  a0=(a0-a1);
-  a0=(2.*a0);
-  a3=(2.*a3);
-  a0=(a0+a3);
-  a0=(a0/a4);
+  a0=(a0/a5);
   a0=(-a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
 
-/* g6:(i0,i1[2])->(o0[2]) */
+/* g6:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -449,7 +464,7 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* h6:(i0,i1[2])->(o0[4]) */
+/* h6:(i0,i1[2],i2)->(o0[4]) */
 static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -462,43 +477,46 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* p6:(i0,i1[2])->(o0[2]) */
+/* p6:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4;
+  casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=arg[1]? arg[1][0] : 0;
-  a1=6.;
-  a2=2.0000000000000001e-01;
-  a3=arg[0]? arg[0][0] : 0;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=6.;
+  a3=2.0000000000000001e-01;
+  a4=arg[0]? arg[0][0] : 0;
+  a3=(a3*a4);
+  a4=sin(a3);
+  a5=(a2*a4);
+  a1=(a1-a5);
+  a1=(2.*a1);
+  a1=(a0*a1);
+  a5=1.2000000000000002e+00;
+  a3=cos(a3);
+  a5=(a5*a3);
+  a5=(-a5);
+  a5=(2.*a5);
+  a1=(a1+a5);
+  a5=2.;
+  a1=(a1/a5);
+  a1=(-a1);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=arg[1]? arg[1][1] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
-  a4=(a1*a3);
-  a0=(a0-a4);
-  a0=(2.*a0);
-  a4=1.2000000000000002e+00;
-  a2=cos(a2);
-  a4=(a4*a2);
-  a4=(-a4);
-  a4=(2.*a4);
-  a0=(a0+a4);
-  a4=2.;
-  a0=(a0/a4);
-  a0=(-a0);
-  if (res[0]!=0) res[0][0]=a0;
-  a0=arg[1]? arg[1][1] : 0;
-  a1=(a1*a2);
-  a0=(a0-a1);
-  a0=(2.*a0);
+  a1=(a1-a2);
+  a1=(2.*a1);
+  a0=(a0*a1);
   a1=2.4000000000000004e+00;
-  a1=(a1*a3);
+  a1=(a1*a4);
   a0=(a0+a1);
-  a0=(a0/a4);
+  a0=(a0/a5);
   a0=(-a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
 
-/* vi:(i0[2])->(o0) */
+/* vi:(i0[2],i1[2])->(o0) */
 static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -508,10 +526,10 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a1=casadi_sq(a1);
   a0=(a0+a1);
   a0=sqrt(a0);
-  a1=5.0000000000000000e-01;
+  a1=arg[1]? arg[1][1] : 0;
   a1=(a0-a1);
   a1=casadi_sq(a1);
-  a2=5.;
+  a2=arg[1]? arg[1][0] : 0;
   a2=(a2-a0);
   a0=(a0*a2);
   a1=(a1/a0);
@@ -519,42 +537,62 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* vo:(i0[2])->(o0) */
+/* vo:(i0[2],i1[2])->(o0) */
 static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4;
+  casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=arg[0]? arg[0][0] : 0;
-  a0=casadi_sq(a0);
-  a1=arg[0]? arg[0][1] : 0;
-  a1=casadi_sq(a1);
-  a0=(a0+a1);
-  a1=sqrt(a0);
-  a2=5.;
-  a2=(a1<a2);
-  a3=2.;
-  a0=(a0/a3);
-  a3=1.0500000000000000e+01;
-  a3=(a3*a1);
-  a0=(a0-a3);
-  a3=30.;
-  a4=log(a1);
-  a3=(a3*a4);
-  a0=(a0+a3);
-  a3=1.2500000000000000e+01;
-  a3=(a3/a1);
-  a0=(a0+a3);
-  a3=-9.1941541679835836e-01;
-  a0=(a0-a3);
-  a0=(a2?a0:0);
-  a2=(!a2);
-  a3=1.1702552789821368e+01;
-  a2=(a2?a3:0);
-  a0=(a0+a2);
-  if (res[0]!=0) res[0][0]=a0;
+  a00=arg[0]? arg[0][0] : 0;
+  a00=casadi_sq(a00);
+  a01=arg[0]? arg[0][1] : 0;
+  a01=casadi_sq(a01);
+  a00=(a00+a01);
+  a01=sqrt(a00);
+  a02=arg[1]? arg[1][0] : 0;
+  a03=(a01<a02);
+  a04=2.;
+  a00=(a00/a04);
+  a05=(2.*a02);
+  a06=arg[1]? arg[1][1] : 0;
+  a05=(a05+a06);
+  a07=(a05*a01);
+  a00=(a00-a07);
+  a07=casadi_sq(a02);
+  a08=(2.*a06);
+  a08=(a08*a02);
+  a08=(a07+a08);
+  a09=log(a01);
+  a09=(a08*a09);
+  a00=(a00+a09);
+  a09=(a06*a07);
+  a01=(a09/a01);
+  a00=(a00+a01);
+  a01=casadi_sq(a06);
+  a01=(a01/a04);
+  a10=(a05*a06);
+  a01=(a01-a10);
+  a06=log(a06);
+  a06=(a08*a06);
+  a01=(a01+a06);
+  a01=(a01+a07);
+  a00=(a00-a01);
+  a00=(a03?a00:0);
+  a03=(!a03);
+  a07=(a07/a04);
+  a05=(a05*a02);
+  a07=(a07-a05);
+  a05=log(a02);
+  a08=(a08*a05);
+  a07=(a07+a08);
+  a09=(a09/a02);
+  a07=(a07+a09);
+  a07=(a07-a01);
+  a03=(a03?a07:0);
+  a00=(a00+a03);
+  if (res[0]!=0) res[0][0]=a00;
   return 0;
 }
 
-/* dvi:(i0[2])->(o0[2]) */
+/* dvi:(i0[2],i1[2])->(o0[2]) */
 static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -564,10 +602,10 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a3=casadi_sq(a2);
   a1=(a1+a3);
   a1=sqrt(a1);
-  a3=5.0000000000000000e-01;
+  a3=arg[1]? arg[1][1] : 0;
   a3=(a1-a3);
   a4=casadi_sq(a3);
-  a5=5.;
+  a5=arg[1]? arg[1][0] : 0;
   a5=(a5-a1);
   a6=(a1*a5);
   a4=(a4/a6);
@@ -587,9 +625,9 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   return 0;
 }
 
-/* dvo:(i0[2])->(o0[2]) */
+/* dvo:(i0[2],i1[2])->(o0[2]) */
 static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4, a5;
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[0]? arg[0][0] : 0;
   a1=casadi_sq(a0);
@@ -597,25 +635,30 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a3=casadi_sq(a2);
   a1=(a1+a3);
   a1=sqrt(a1);
-  a3=5.;
-  a3=(a1<a3);
-  a4=30.;
-  a4=(a4/a1);
-  a5=1.2500000000000000e+01;
+  a3=arg[1]? arg[1][0] : 0;
+  a4=(a1<a3);
+  a5=casadi_sq(a3);
+  a6=arg[1]? arg[1][1] : 0;
+  a7=(2.*a6);
+  a7=(a7*a3);
+  a7=(a5+a7);
+  a7=(a7/a1);
+  a5=(a6*a5);
   a5=(a5/a1);
   a5=(a5/a1);
-  a4=(a4-a5);
-  a5=-1.0500000000000000e+01;
-  a4=(a4+a5);
-  a4=(a4+a1);
-  a0=(a4*a0);
+  a7=(a7-a5);
+  a3=(2.*a3);
+  a3=(a3+a6);
+  a7=(a7-a3);
+  a7=(a7+a1);
+  a0=(a7*a0);
   a0=(a0/a1);
-  a0=(a3?a0:0);
+  a0=(a4?a0:0);
   if (res[0]!=0) res[0][0]=a0;
-  a4=(a4*a2);
-  a4=(a4/a1);
-  a3=(a3?a4:0);
-  if (res[0]!=0) res[0][1]=a3;
+  a7=(a7*a2);
+  a7=(a7/a1);
+  a4=(a4?a7:0);
+  if (res[0]!=0) res[0][1]=a4;
   return 0;
 }
 
@@ -625,262 +668,284 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 /* Kernel runners: the argument, result and work arrays are locals sized from
  * CasADi's own work-size report for each kernel. */
-static void paper_single_run_g1(const double *t, const double *x, double *grad)
+static void paper_single_run_g1(const double *t, const double *x, const double *prm, double *grad)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = grad;
     casadi_f0(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h1(const double *t, const double *x, double *hess)
+static void paper_single_run_h1(const double *t, const double *x, const double *prm, double *hess)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = hess;
     casadi_f1(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p1(const double *t, const double *x, double *phi)
+static void paper_single_run_p1(const double *t, const double *x, const double *prm, double *phi)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = phi;
     casadi_f2(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_g2(const double *t, const double *x, double *grad)
+static void paper_single_run_g2(const double *t, const double *x, const double *prm, double *grad)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = grad;
     casadi_f3(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h2(const double *t, const double *x, double *hess)
+static void paper_single_run_h2(const double *t, const double *x, const double *prm, double *hess)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = hess;
     casadi_f4(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p2(const double *t, const double *x, double *phi)
+static void paper_single_run_p2(const double *t, const double *x, const double *prm, double *phi)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = phi;
     casadi_f5(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_g3(const double *t, const double *x, double *grad)
+static void paper_single_run_g3(const double *t, const double *x, const double *prm, double *grad)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = grad;
     casadi_f6(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h3(const double *t, const double *x, double *hess)
+static void paper_single_run_h3(const double *t, const double *x, const double *prm, double *hess)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = hess;
     casadi_f7(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p3(const double *t, const double *x, double *phi)
+static void paper_single_run_p3(const double *t, const double *x, const double *prm, double *phi)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = phi;
     casadi_f8(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_g4(const double *t, const double *x, double *grad)
+static void paper_single_run_g4(const double *t, const double *x, const double *prm, double *grad)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = grad;
     casadi_f9(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h4(const double *t, const double *x, double *hess)
+static void paper_single_run_h4(const double *t, const double *x, const double *prm, double *hess)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = hess;
     casadi_f10(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p4(const double *t, const double *x, double *phi)
+static void paper_single_run_p4(const double *t, const double *x, const double *prm, double *phi)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = phi;
     casadi_f11(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_g5(const double *t, const double *x, double *grad)
+static void paper_single_run_g5(const double *t, const double *x, const double *prm, double *grad)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = grad;
     casadi_f12(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h5(const double *t, const double *x, double *hess)
+static void paper_single_run_h5(const double *t, const double *x, const double *prm, double *hess)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = hess;
     casadi_f13(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p5(const double *t, const double *x, double *phi)
+static void paper_single_run_p5(const double *t, const double *x, const double *prm, double *phi)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = phi;
     casadi_f14(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_g6(const double *t, const double *x, double *grad)
+static void paper_single_run_g6(const double *t, const double *x, const double *prm, double *grad)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = grad;
     casadi_f15(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h6(const double *t, const double *x, double *hess)
+static void paper_single_run_h6(const double *t, const double *x, const double *prm, double *hess)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = hess;
     casadi_f16(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p6(const double *t, const double *x, double *phi)
+static void paper_single_run_p6(const double *t, const double *x, const double *prm, double *phi)
 {
-    const casadi_real *arg[2];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = t;
     arg[1] = x;
+    arg[2] = prm;
     res[0] = phi;
     casadi_f17(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_vi(const double *rel, double *value)
+static void paper_single_run_vi(const double *rel, const double *rd, double *value)
 {
-    const casadi_real *arg[1];
+    const casadi_real *arg[2];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = rel;
+    arg[1] = rd;
     res[0] = value;
     casadi_f18(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_vo(const double *rel, double *value)
+static void paper_single_run_vo(const double *rel, const double *rd, double *value)
 {
-    const casadi_real *arg[1];
+    const casadi_real *arg[2];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = rel;
+    arg[1] = rd;
     res[0] = value;
     casadi_f19(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_dvi(const double *rel, double *out)
+static void paper_single_run_dvi(const double *rel, const double *rd, double *out)
 {
-    const casadi_real *arg[1];
+    const casadi_real *arg[2];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = rel;
+    arg[1] = rd;
     res[0] = out;
     casadi_f20(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_dvo(const double *rel, double *out)
+static void paper_single_run_dvo(const double *rel, const double *rd, double *out)
 {
-    const casadi_real *arg[1];
+    const casadi_real *arg[2];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
     arg[0] = rel;
+    arg[1] = rd;
     res[0] = out;
     casadi_f21(arg, res, iw, w, 0);
 }
@@ -902,49 +967,64 @@ static void paper_single_fill(double *out, int n, double value)
     int k;
     for (k = 0; k < n; ++k) out[k] = value;
 }
-
-void paper_single_grad(int i, double t, const double *x, double *grad)
+/* prm = [tau, the cost parameters of agent i] (NaN entries for i outside
+ * 1..paper_single_N), the run-time input of the agent kernels */
+static void paper_single_prm(const paper_single_params *p, int i, double *prm)
 {
+    (void)i;
+    prm[0] = p->tau;
+}
+
+void paper_single_grad(const paper_single_params *p, int i, double t, const double *x, double *grad)
+{
+    double prm[1];
+    paper_single_prm(p, i, prm);
     switch (paper_single_class_of(i)) {
-    case 1: paper_single_run_g1(&t, x, grad); return;
-    case 2: paper_single_run_g2(&t, x, grad); return;
-    case 3: paper_single_run_g3(&t, x, grad); return;
-    case 4: paper_single_run_g4(&t, x, grad); return;
-    case 5: paper_single_run_g5(&t, x, grad); return;
-    case 6: paper_single_run_g6(&t, x, grad); return;
+    case 1: paper_single_run_g1(&t, x, prm, grad); return;
+    case 2: paper_single_run_g2(&t, x, prm, grad); return;
+    case 3: paper_single_run_g3(&t, x, prm, grad); return;
+    case 4: paper_single_run_g4(&t, x, prm, grad); return;
+    case 5: paper_single_run_g5(&t, x, prm, grad); return;
+    case 6: paper_single_run_g6(&t, x, prm, grad); return;
     default: paper_single_fill(grad, paper_single_M, NAN); return;
     }
 }
 
-void paper_single_hessian(int i, double t, const double *x, double *hess)
+void paper_single_hessian(const paper_single_params *p, int i, double t, const double *x, double *hess)
 {
+    double prm[1];
+    paper_single_prm(p, i, prm);
     switch (paper_single_class_of(i)) {
-    case 1: paper_single_run_h1(&t, x, hess); return;
-    case 2: paper_single_run_h2(&t, x, hess); return;
-    case 3: paper_single_run_h3(&t, x, hess); return;
-    case 4: paper_single_run_h4(&t, x, hess); return;
-    case 5: paper_single_run_h5(&t, x, hess); return;
-    case 6: paper_single_run_h6(&t, x, hess); return;
+    case 1: paper_single_run_h1(&t, x, prm, hess); return;
+    case 2: paper_single_run_h2(&t, x, prm, hess); return;
+    case 3: paper_single_run_h3(&t, x, prm, hess); return;
+    case 4: paper_single_run_h4(&t, x, prm, hess); return;
+    case 5: paper_single_run_h5(&t, x, prm, hess); return;
+    case 6: paper_single_run_h6(&t, x, prm, hess); return;
     default: paper_single_fill(hess, paper_single_M * paper_single_M, NAN); return;
     }
 }
 
-void paper_single_phi(int i, double t, const double *x, const double *v, double *phi)
+void paper_single_phi(const paper_single_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
+    double prm[1];
+    paper_single_prm(p, i, prm);
     (void)v;
     switch (paper_single_class_of(i)) {
-    case 1: paper_single_run_p1(&t, x, phi); return;
-    case 2: paper_single_run_p2(&t, x, phi); return;
-    case 3: paper_single_run_p3(&t, x, phi); return;
-    case 4: paper_single_run_p4(&t, x, phi); return;
-    case 5: paper_single_run_p5(&t, x, phi); return;
-    case 6: paper_single_run_p6(&t, x, phi); return;
+    case 1: paper_single_run_p1(&t, x, prm, phi); return;
+    case 2: paper_single_run_p2(&t, x, prm, phi); return;
+    case 3: paper_single_run_p3(&t, x, prm, phi); return;
+    case 4: paper_single_run_p4(&t, x, prm, phi); return;
+    case 5: paper_single_run_p5(&t, x, prm, phi); return;
+    case 6: paper_single_run_p6(&t, x, prm, phi); return;
     default: paper_single_fill(phi, paper_single_M, NAN); return;
     }
 }
 
-void paper_single_S(int i, double t, const double *x, const double *v, double *S)
+void paper_single_S(const paper_single_params *p, int i, double t, const double *x, const double *v, double *S)
 {
+    double prm[1];
+    paper_single_prm(p, i, prm);
     (void)t; (void)x; (void)v;
     switch (paper_single_class_of(i)) {
     case 1: paper_single_fill(S, paper_single_M, 0.0); return;
@@ -957,18 +1037,24 @@ void paper_single_S(int i, double t, const double *x, const double *v, double *S
     }
 }
 
-double paper_single_potential(const double *rel, int initial)
+double paper_single_potential(const double *rel, int initial, double R, double d)
 {
     double value;
-    if (initial) paper_single_run_vi(rel, &value);
-    else paper_single_run_vo(rel, &value);
+    double rd[2];
+    rd[0] = R;
+    rd[1] = d;
+    if (initial) paper_single_run_vi(rel, rd, &value);
+    else paper_single_run_vo(rel, rd, &value);
     return value;
 }
 
-void paper_single_potential_grad(const double *rel, int initial, double *out)
+void paper_single_potential_grad(const double *rel, int initial, double R, double d, double *out)
 {
-    if (initial) paper_single_run_dvi(rel, out);
-    else paper_single_run_dvo(rel, out);
+    double rd[2];
+    rd[0] = R;
+    rd[1] = d;
+    if (initial) paper_single_run_dvi(rel, rd, out);
+    else paper_single_run_dvo(rel, rd, out);
 }
 
 /* ------------------------------------------------------------------------- */
@@ -988,9 +1074,39 @@ static double paper_single_sgn(double a)
 }
 
 /*
+ * paper_single_params_default: the spec's values of every field of paper_single_params.
+ */
+
+paper_single_params paper_single_params_default(void)
+{
+  paper_single_params p;
+  p.alpha = 2.0;
+  p.beta = 5.0;
+  p.tau = 1.0;
+  p.R = 5.0;
+  p.d = 0.5;
+  return p;
+}
+
+/*
+ * paper_single_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
+ * defswarm), 1-based agent indices; NaN for i or j outside 1..paper_single_N.
+ */
+double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
+{
+  if (i < 1 || i > paper_single_N || j < 1 || j > paper_single_N) {
+    return NAN;
+  }
+  return p->d;
+}
+
+/*
  * paper_single_control_sums: the neighbour sum of Eq. (usingleswarm),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]).
+ *   p        the run-time parameters (paper_single_params)
+ *   i        agent index 1..paper_single_N of the agent (for d_ij)
  *   n        number of neighbours j in N_i (n <= 0: none, s = 0)
+ *   nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)
  *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
  *   rel_v    unused (may be NULL)
  *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
@@ -998,7 +1114,7 @@ static double paper_single_sgn(double a)
  *   w        unused (may be NULL; the velocity sum is a double-integrator term)
  * Total ops: 2*n plus n calls of paper_single_potential_grad
  */
-void paper_single_control_sums(int n, const double *rel_x, const double *rel_v,
+void paper_single_control_sums(const paper_single_params *p, int i, int n, const int *nbr, const double *rel_x, const double *rel_v,
     const int *initial, double *s, double *w)
 {
   double g[paper_single_M];
@@ -1010,7 +1126,7 @@ void paper_single_control_sums(int n, const double *rel_x, const double *rel_v,
     s[k] = 0.0;
   }
   for (j = 0; j < n; ++j, row += paper_single_M) {
-    paper_single_potential_grad(row, initial[j], g);
+    paper_single_potential_grad(row, initial[j], p->R, paper_single_pair_spacing(p, i, nbr[j]), g);
     for (k = 0; k < paper_single_M; ++k) {
       s[k] += g[k];
     }
@@ -1046,11 +1162,13 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
  * at run time (tau is folded into paper_single_phi):
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
+ *   p        the run-time parameters (paper_single_params)
  *   i        agent index 1..paper_single_N (outside: u is NaN)
  *   t        time
  *   x        [M] position x_i
  *   v        unused (may be NULL)
  *   n        number of neighbours j in N_i (n <= 0: none)
+ *   nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)
  *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
  *   rel_v    unused (may be NULL)
  *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
@@ -1060,29 +1178,29 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control_gains(int i, double t, const double *x, const double *v, int n,
-    const double *rel_x, const double *rel_v, const int *initial, double alpha,
+void paper_single_control_gains(const paper_single_params *p, int i, double t, const double *x, const double *v, int n,
+    const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double alpha,
     double beta, double *u)
 {
   double s[paper_single_M];
   double sigma[paper_single_M];
   double phi[paper_single_M];
   int k;
-  paper_single_control_sums(n, rel_x, rel_v, initial, s, 0);
+  paper_single_control_sums(p, i, n, nbr, rel_x, rel_v, initial, s, 0);
   for (k = 0; k < paper_single_M; ++k) {
     sigma[k] = paper_single_sgn(s[k]);
   }
-  paper_single_phi(i, t, x, v, phi);
+  paper_single_phi(p, i, t, x, v, phi);
   paper_single_control_assemble(s, 0, sigma, phi, alpha, beta, u);
 }
 
 /*
- * paper_single_control: paper_single_control_gains with the compiled-in gains paper_single_ALPHA,
- * paper_single_BETA (Eq. (usingleswarm)); arguments as there.
+ * paper_single_control: paper_single_control_gains with the gains of p, p->alpha,
+ * p->beta (Eq. (usingleswarm)); arguments as there.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control(int i, double t, const double *x, const double *v, int n,
-    const double *rel_x, const double *rel_v, const int *initial, double *u)
+void paper_single_control(const paper_single_params *p, int i, double t, const double *x, const double *v, int n,
+    const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double *u)
 {
-  paper_single_control_gains(i, t, x, v, n, rel_x, rel_v, initial, paper_single_ALPHA, paper_single_BETA, u);
+  paper_single_control_gains(p, i, t, x, v, n, nbr, rel_x, rel_v, initial, p->alpha, p->beta, u);
 }

@@ -29,62 +29,79 @@ static void paper_single_fill(double *out, int count, double value)
  * paper_single_potential_initial: V_ij(r) for initial neighbours (|x_i(0) - x_j(0)| <
  * R): barrier, V -> inf as r -> R.
  *   r  distance |x_i - x_j| (> 0)
- * V(r) = (r - 1/2)**2/(r*(5 - r))
- * Total ops: 6
+ *   R  neighbour radius R
+ *   d  desired spacing d_ij of the pair
+ * V(r) = (-d + r)**2/(r*(R - r))
+ * Total ops: 8
  */
-static double paper_single_potential_initial(double r)
+static double paper_single_potential_initial(double r, double R, double d)
 {
-  const double tmp0 = -0.5 + r;
-  return (tmp0*tmp0)/(r*(5.0 - r));
+  const double tmp0 = -r;
+  const double tmp1 = -tmp0 - d;
+  return (tmp1*tmp1)/(r*(tmp0 + R));
 }
 
 /*
  * paper_single_potential_grad_initial: dV_ij/dx_i for initial neighbours (|x_i(0) -
  * x_j(0)| < R): barrier, V -> inf as r -> R.
  *   rel  [M] x_i - x_j, coordinates (rx, ry)
+ *   R    neighbour radius R
+ *   d    desired spacing d_ij of the pair
  *   out  [M] output: dV_ij/dx_i = V'(r) rel / r, r = |rel|
- * V'(r) = (r - 1/2)*(4*r + 5/2)/(r**2*(5 - r)**2)
- * Total ops: 17
+ * V'(r) = (-d + r)*(R*(d + r) - 2*d*r)/(r**2*(R - r)**2)
+ * Total ops: 22
  */
-static void paper_single_potential_grad_initial(const double *rel, double *out)
+static void paper_single_potential_grad_initial(const double *rel, double R, double d, double *out)
 {
   const double tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
   const double tmp1 = sqrt(tmp0);
-  const double tmp2 = 5.0 - tmp1;
-  const double tmp3 = (-0.5 + tmp1)*(2.5 + 4.0*tmp1)/((tmp0*sqrt(tmp0))*(tmp2*tmp2));
-  out[0] = tmp3*rel[0];
-  out[1] = tmp3*rel[1];
+  const double tmp2 = -tmp1;
+  const double tmp3 = tmp2 + R;
+  const double tmp4 = (-tmp2 - d)*(R*(tmp1 + d) - 2.0*tmp1*d)/((tmp0*sqrt(tmp0))*(tmp3*tmp3));
+  out[0] = tmp4*rel[0];
+  out[1] = tmp4*rel[1];
 }
 
 /*
- * paper_single_potential_other: V_ij(r) for other pairs: dV/dr = 0 for r >= R = 5.0.
+ * paper_single_potential_other: V_ij(r) for other pairs: dV/dr = 0 for r >= R.
  *   r  distance |x_i - x_j| (> 0)
- * V(r) = Piecewise((r**2/2 - 21*r/2 + 30*log(r) - 159/8 + 30*log(2) + 25/(2*r), r <
- *    5), (-459/8 + log(1000000000000000000000000000000), True))
- * Total ops: 12
+ *   R  neighbour radius R
+ *   d  desired spacing d_ij of the pair
+ * V(r) = Piecewise((R**2*d/r - R**2 - d**2/2 + d*(2*R + d) + r**2/2 - r*(2*R + d) -
+ *    (R**2 + 2*R*d)*log(d) + (R**2 + 2*R*d)*log(r), R > r), (-R**2/2 + R*d - R*(2*R +
+ *    d) - d**2/2 + d*(2*R + d) + (R**2 + 2*R*d)*log(R) - (R**2 + 2*R*d)*log(d), True))
+ * Total ops: 45
  */
-static double paper_single_potential_other(double r)
+static double paper_single_potential_other(double r, double R, double d)
 {
-  return ((r < 5.0) ? (0.9194154167983593 + 0.5*(r*r) + 30.0*log(r) - 10.5*r + 12.5/r) : (11.70255278982137));
+  const double tmp0 = R*R;
+  const double tmp1 = 0.5*(d*d);
+  const double tmp2 = 2.0*R;
+  const double tmp3 = tmp2 + d;
+  const double tmp4 = tmp0 + tmp2*d;
+  const double tmp5 = tmp4*log(d);
+  return ((R > r) ? (0.5*(r*r) - tmp0 - tmp1 - tmp5 + tmp3*d + tmp4*log(r) - tmp3*r + tmp0*d/r) : (-tmp1 - tmp5 - 0.5*tmp0 + tmp3*d + tmp4*log(R) + R*d - tmp3*R));
 }
 
 /*
- * paper_single_potential_grad_other: dV_ij/dx_i for other pairs: dV/dr = 0 for r >= R
- * = 5.0.
+ * paper_single_potential_grad_other: dV_ij/dx_i for other pairs: dV/dr = 0 for r >= R.
  *   rel  [M] x_i - x_j, coordinates (rx, ry)
+ *   R    neighbour radius R
+ *   d    desired spacing d_ij of the pair
  *   out  [M] output: dV_ij/dx_i = V'(r) rel / r, r = |rel|
- * V'(r) = (5 - r)**2*(r - 1/2)/r**2
- * Total ops: 17
+ * V'(r) = (R - r)**2*(-d + r)/r**2
+ * Total ops: 19
  */
-static void paper_single_potential_grad_other(const double *rel, double *out)
+static void paper_single_potential_grad_other(const double *rel, double R, double d, double *out)
 {
   const double tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
   const double tmp1 = sqrt(tmp0);
-  const double tmp2 = 5.0 - tmp1;
-  const double tmp3 = (tmp2*tmp2)*(-0.5 + tmp1)/(tmp0*sqrt(tmp0));
-  const int tmp4 = tmp1 < 5.0;
-  out[0] = ((tmp4) ? (tmp3*rel[0]) : (0.0));
-  out[1] = ((tmp4) ? (tmp3*rel[1]) : (0.0));
+  const double tmp2 = -tmp1;
+  const double tmp3 = tmp2 + R;
+  const double tmp4 = (tmp3*tmp3)*(-tmp2 - d)/(tmp0*sqrt(tmp0));
+  const int tmp5 = R > tmp1;
+  out[0] = ((tmp5) ? (tmp4*rel[0]) : (0.0));
+  out[1] = ((tmp5) ? (tmp4*rel[1]) : (0.0));
 }
 
 /*
@@ -92,12 +109,14 @@ static void paper_single_potential_grad_other(const double *rel, double *out)
  * spec's own V). For initial pairs the formula is meant for 0 < r < R.
  *   rel      [M] x_i - x_j, coordinates (rx, ry)
  *   initial  nonzero: (i, j) were neighbours at t = 0
+ *   R        neighbour radius R
+ *   d        desired spacing d_ij of the pair
  * Total ops: 4 + V
  */
-double paper_single_potential(const double *rel, int initial)
+double paper_single_potential(const double *rel, int initial, double R, double d)
 {
   const double r = sqrt(rel[0]*rel[0] + rel[1]*rel[1]);
-  return initial ? paper_single_potential_initial(r) : paper_single_potential_other(r);
+  return initial ? paper_single_potential_initial(r, R, d) : paper_single_potential_other(r, R, d);
 }
 
 /*
@@ -105,28 +124,34 @@ double paper_single_potential(const double *rel, int initial)
  * summed in Eq. (usingleswarm) / (uswarm).
  *   rel      [M] x_i - x_j, coordinates (rx, ry)
  *   initial  nonzero: (i, j) were neighbours at t = 0
+ *   R        neighbour radius R
+ *   d        desired spacing d_ij of the pair
  *   out      [M] output: dV_ij/dx_i (= -dV_ij/dx_j)
- * Total ops: 17
+ * Total ops: 22
  */
-void paper_single_potential_grad(const double *rel, int initial, double *out)
+void paper_single_potential_grad(const double *rel, int initial, double R, double d, double *out)
 {
   if (initial) {
-    paper_single_potential_grad_initial(rel, out);
+    paper_single_potential_grad_initial(rel, R, d, out);
   } else {
-    paper_single_potential_grad_other(rel, out);
+    paper_single_potential_grad_other(rel, R, d, out);
   }
 }
 
 /*
  * paper_single_grad_agent1: gradient of the cost f_i of agent(s) 1.
+ *   p     run-time parameters (paper_single_params)
+ *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
  * f_i = (rx - sin(t/5))**2 + (ry - cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent1(double t, const double *x, double *grad)
+static void paper_single_grad_agent1(const paper_single_params *p, int i, double t, const double *x, double *grad)
 {
+  (void)p;
+  (void)i;
   const double tmp0 = 0.2*t;
   grad[0] = -2.0*sin(tmp0) + 2.0*x[0];
   grad[1] = -2.0*cos(tmp0) + 2.0*x[1];
@@ -134,14 +159,18 @@ static void paper_single_grad_agent1(double t, const double *x, double *grad)
 
 /*
  * paper_single_grad_agent2: gradient of the cost f_i of agent(s) 2.
+ *   p     run-time parameters (paper_single_params)
+ *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
  * f_i = (rx - 2*sin(t/5))**2 + (ry - 2*cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent2(double t, const double *x, double *grad)
+static void paper_single_grad_agent2(const paper_single_params *p, int i, double t, const double *x, double *grad)
 {
+  (void)p;
+  (void)i;
   const double tmp0 = 0.2*t;
   grad[0] = -4.0*sin(tmp0) + 2.0*x[0];
   grad[1] = -4.0*cos(tmp0) + 2.0*x[1];
@@ -149,14 +178,18 @@ static void paper_single_grad_agent2(double t, const double *x, double *grad)
 
 /*
  * paper_single_grad_agent3: gradient of the cost f_i of agent(s) 3.
+ *   p     run-time parameters (paper_single_params)
+ *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
  * f_i = (rx - 3*sin(t/5))**2 + (ry - 3*cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent3(double t, const double *x, double *grad)
+static void paper_single_grad_agent3(const paper_single_params *p, int i, double t, const double *x, double *grad)
 {
+  (void)p;
+  (void)i;
   const double tmp0 = 0.2*t;
   grad[0] = -6.0*sin(tmp0) + 2.0*x[0];
   grad[1] = -6.0*cos(tmp0) + 2.0*x[1];
@@ -164,14 +197,18 @@ static void paper_single_grad_agent3(double t, const double *x, double *grad)
 
 /*
  * paper_single_grad_agent4: gradient of the cost f_i of agent(s) 4.
+ *   p     run-time parameters (paper_single_params)
+ *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
  * f_i = (rx - 4*sin(t/5))**2 + (ry - 4*cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent4(double t, const double *x, double *grad)
+static void paper_single_grad_agent4(const paper_single_params *p, int i, double t, const double *x, double *grad)
 {
+  (void)p;
+  (void)i;
   const double tmp0 = 0.2*t;
   grad[0] = -8.0*sin(tmp0) + 2.0*x[0];
   grad[1] = -8.0*cos(tmp0) + 2.0*x[1];
@@ -179,14 +216,18 @@ static void paper_single_grad_agent4(double t, const double *x, double *grad)
 
 /*
  * paper_single_grad_agent5: gradient of the cost f_i of agent(s) 5.
+ *   p     run-time parameters (paper_single_params)
+ *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
  * f_i = (rx - 5*sin(t/5))**2 + (ry - 5*cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent5(double t, const double *x, double *grad)
+static void paper_single_grad_agent5(const paper_single_params *p, int i, double t, const double *x, double *grad)
 {
+  (void)p;
+  (void)i;
   const double tmp0 = 0.2*t;
   grad[0] = -10.0*sin(tmp0) + 2.0*x[0];
   grad[1] = -10.0*cos(tmp0) + 2.0*x[1];
@@ -194,14 +235,18 @@ static void paper_single_grad_agent5(double t, const double *x, double *grad)
 
 /*
  * paper_single_grad_agent6: gradient of the cost f_i of agent(s) 6.
+ *   p     run-time parameters (paper_single_params)
+ *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
  * f_i = (rx - 6*sin(t/5))**2 + (ry - 6*cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent6(double t, const double *x, double *grad)
+static void paper_single_grad_agent6(const paper_single_params *p, int i, double t, const double *x, double *grad)
 {
+  (void)p;
+  (void)i;
   const double tmp0 = 0.2*t;
   grad[0] = -12.0*sin(tmp0) + 2.0*x[0];
   grad[1] = -12.0*cos(tmp0) + 2.0*x[1];
@@ -210,6 +255,7 @@ static void paper_single_grad_agent6(double t, const double *x, double *grad)
 /*
  * paper_single_grad: gradient of the cost f_i of agent i (dispatch on i). The ops
  * count is that of the largest agent function.
+ *   p     run-time parameters (paper_single_params)
  *   i     agent index 1..paper_single_N (outside: grad is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
@@ -219,7 +265,7 @@ static void paper_single_grad_agent6(double t, const double *x, double *grad)
  *    paper_single_grad_agent5; 6 -> paper_single_grad_agent6.
  * Total ops: 9
  */
-void paper_single_grad(int i, double t, const double *x, double *grad)
+void paper_single_grad(const paper_single_params *p, int i, double t, const double *x, double *grad)
 {
   if (i < 1 || i > paper_single_N) {
     paper_single_fill(grad, 2, NAN);
@@ -227,22 +273,22 @@ void paper_single_grad(int i, double t, const double *x, double *grad)
   }
   switch (i) {
   case 1:
-    paper_single_grad_agent1(t, x, grad);
+    paper_single_grad_agent1(p, i, t, x, grad);
     break;
   case 2:
-    paper_single_grad_agent2(t, x, grad);
+    paper_single_grad_agent2(p, i, t, x, grad);
     break;
   case 3:
-    paper_single_grad_agent3(t, x, grad);
+    paper_single_grad_agent3(p, i, t, x, grad);
     break;
   case 4:
-    paper_single_grad_agent4(t, x, grad);
+    paper_single_grad_agent4(p, i, t, x, grad);
     break;
   case 5:
-    paper_single_grad_agent5(t, x, grad);
+    paper_single_grad_agent5(p, i, t, x, grad);
     break;
   case 6:
-    paper_single_grad_agent6(t, x, grad);
+    paper_single_grad_agent6(p, i, t, x, grad);
     break;
   default:
     break;
@@ -251,14 +297,18 @@ void paper_single_grad(int i, double t, const double *x, double *grad)
 
 /*
  * paper_single_hessian_agent1: Hessian H_i of the cost f_i of agent(s) 1-6.
+ *   p     run-time parameters (paper_single_params)
+ *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   hess  [M*M] output: H_i(x, t), row-major, hess[r*M + c] = d^2 f_i / dx_r dx_c
  * f_i = (rx - sin(t/5))**2 + (ry - cos(t/5))**2
  * Total ops: 0
  */
-static void paper_single_hessian_agent1(double t, const double *x, double *hess)
+static void paper_single_hessian_agent1(const paper_single_params *p, int i, double t, const double *x, double *hess)
 {
+  (void)p;
+  (void)i;
   (void)t;
   (void)x;
   hess[0] = 2.0;
@@ -269,6 +319,7 @@ static void paper_single_hessian_agent1(double t, const double *x, double *hess)
 
 /*
  * paper_single_hessian: Hessian H_i of the cost f_i of agent i.
+ *   p     run-time parameters (paper_single_params)
  *   i     agent index 1..paper_single_N (outside: hess is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
@@ -276,31 +327,34 @@ static void paper_single_hessian_agent1(double t, const double *x, double *hess)
  * All agents share paper_single_hessian_agent1.
  * Total ops: 0
  */
-void paper_single_hessian(int i, double t, const double *x, double *hess)
+void paper_single_hessian(const paper_single_params *p, int i, double t, const double *x, double *hess)
 {
   if (i < 1 || i > paper_single_N) {
     paper_single_fill(hess, 4, NAN);
     return;
   }
-  paper_single_hessian_agent1(t, x, hess);
+  paper_single_hessian_agent1(p, i, t, x, hess);
 }
 
 /*
  * paper_single_phi_agent1: phi_i of Eq. (usingleswarm) of agent(s) 1.
+ *   p    run-time parameters (paper_single_params)
+ *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - sin(t/5))**2 + (ry - cos(t/5))**2
- * Total ops: 17
+ * Total ops: 19
  */
-static void paper_single_phi_agent1(double t, const double *x, double *phi)
+static void paper_single_phi_agent1(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
+  (void)i;
   const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  const double tmp3 = -2.0*tmp1 + 2.0*x[0] - 0.4*tmp2;
+  const double tmp1 = cos(tmp0);
+  const double tmp2 = sin(tmp0);
+  const double tmp3 = -0.4*tmp1 + p->tau*(-2.0*tmp2 + 2.0*x[0]);
   const double tmp4 = 0.5*tmp3;
-  const double tmp5 = -2.0*tmp2 + 2.0*x[1] + 0.4*tmp1;
+  const double tmp5 = 0.4*tmp2 + p->tau*(-2.0*tmp1 + 2.0*x[1]);
   const double tmp6 = 0.5*tmp5;
   phi[0] = -tmp4;
   phi[1] = -tmp6;
@@ -308,20 +362,23 @@ static void paper_single_phi_agent1(double t, const double *x, double *phi)
 
 /*
  * paper_single_phi_agent2: phi_i of Eq. (usingleswarm) of agent(s) 2.
+ *   p    run-time parameters (paper_single_params)
+ *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - 2*sin(t/5))**2 + (ry - 2*cos(t/5))**2
- * Total ops: 17
+ * Total ops: 19
  */
-static void paper_single_phi_agent2(double t, const double *x, double *phi)
+static void paper_single_phi_agent2(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
+  (void)i;
   const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  const double tmp3 = -4.0*tmp1 + 2.0*x[0] - 0.8*tmp2;
+  const double tmp1 = cos(tmp0);
+  const double tmp2 = sin(tmp0);
+  const double tmp3 = -0.8*tmp1 + p->tau*(-4.0*tmp2 + 2.0*x[0]);
   const double tmp4 = 0.5*tmp3;
-  const double tmp5 = -4.0*tmp2 + 2.0*x[1] + 0.8*tmp1;
+  const double tmp5 = 0.8*tmp2 + p->tau*(-4.0*tmp1 + 2.0*x[1]);
   const double tmp6 = 0.5*tmp5;
   phi[0] = -tmp4;
   phi[1] = -tmp6;
@@ -329,20 +386,23 @@ static void paper_single_phi_agent2(double t, const double *x, double *phi)
 
 /*
  * paper_single_phi_agent3: phi_i of Eq. (usingleswarm) of agent(s) 3.
+ *   p    run-time parameters (paper_single_params)
+ *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - 3*sin(t/5))**2 + (ry - 3*cos(t/5))**2
- * Total ops: 17
+ * Total ops: 19
  */
-static void paper_single_phi_agent3(double t, const double *x, double *phi)
+static void paper_single_phi_agent3(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
+  (void)i;
   const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  const double tmp3 = -6.0*tmp1 + 2.0*x[0] - 1.2*tmp2;
+  const double tmp1 = cos(tmp0);
+  const double tmp2 = sin(tmp0);
+  const double tmp3 = -1.2*tmp1 + p->tau*(-6.0*tmp2 + 2.0*x[0]);
   const double tmp4 = 0.5*tmp3;
-  const double tmp5 = -6.0*tmp2 + 2.0*x[1] + 1.2*tmp1;
+  const double tmp5 = 1.2*tmp2 + p->tau*(-6.0*tmp1 + 2.0*x[1]);
   const double tmp6 = 0.5*tmp5;
   phi[0] = -tmp4;
   phi[1] = -tmp6;
@@ -350,20 +410,23 @@ static void paper_single_phi_agent3(double t, const double *x, double *phi)
 
 /*
  * paper_single_phi_agent4: phi_i of Eq. (usingleswarm) of agent(s) 4.
+ *   p    run-time parameters (paper_single_params)
+ *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - 4*sin(t/5))**2 + (ry - 4*cos(t/5))**2
- * Total ops: 17
+ * Total ops: 19
  */
-static void paper_single_phi_agent4(double t, const double *x, double *phi)
+static void paper_single_phi_agent4(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
+  (void)i;
   const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  const double tmp3 = -8.0*tmp1 + 2.0*x[0] - 1.6*tmp2;
+  const double tmp1 = cos(tmp0);
+  const double tmp2 = sin(tmp0);
+  const double tmp3 = -1.6*tmp1 + p->tau*(-8.0*tmp2 + 2.0*x[0]);
   const double tmp4 = 0.5*tmp3;
-  const double tmp5 = -8.0*tmp2 + 2.0*x[1] + 1.6*tmp1;
+  const double tmp5 = 1.6*tmp2 + p->tau*(-8.0*tmp1 + 2.0*x[1]);
   const double tmp6 = 0.5*tmp5;
   phi[0] = -tmp4;
   phi[1] = -tmp6;
@@ -371,20 +434,23 @@ static void paper_single_phi_agent4(double t, const double *x, double *phi)
 
 /*
  * paper_single_phi_agent5: phi_i of Eq. (usingleswarm) of agent(s) 5.
+ *   p    run-time parameters (paper_single_params)
+ *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - 5*sin(t/5))**2 + (ry - 5*cos(t/5))**2
- * Total ops: 17
+ * Total ops: 19
  */
-static void paper_single_phi_agent5(double t, const double *x, double *phi)
+static void paper_single_phi_agent5(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
+  (void)i;
   const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  const double tmp3 = -10.0*tmp1 - 2.0*tmp2 + 2.0*x[0];
+  const double tmp1 = cos(tmp0);
+  const double tmp2 = sin(tmp0);
+  const double tmp3 = -2.0*tmp1 + p->tau*(-10.0*tmp2 + 2.0*x[0]);
   const double tmp4 = 0.5*tmp3;
-  const double tmp5 = -10.0*tmp2 + 2.0*tmp1 + 2.0*x[1];
+  const double tmp5 = 2.0*tmp2 + p->tau*(-10.0*tmp1 + 2.0*x[1]);
   const double tmp6 = 0.5*tmp5;
   phi[0] = -tmp4;
   phi[1] = -tmp6;
@@ -392,20 +458,23 @@ static void paper_single_phi_agent5(double t, const double *x, double *phi)
 
 /*
  * paper_single_phi_agent6: phi_i of Eq. (usingleswarm) of agent(s) 6.
+ *   p    run-time parameters (paper_single_params)
+ *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - 6*sin(t/5))**2 + (ry - 6*cos(t/5))**2
- * Total ops: 17
+ * Total ops: 19
  */
-static void paper_single_phi_agent6(double t, const double *x, double *phi)
+static void paper_single_phi_agent6(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
+  (void)i;
   const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  const double tmp3 = -12.0*tmp1 + 2.0*x[0] - 2.4*tmp2;
+  const double tmp1 = cos(tmp0);
+  const double tmp2 = sin(tmp0);
+  const double tmp3 = -2.4*tmp1 + p->tau*(-12.0*tmp2 + 2.0*x[0]);
   const double tmp4 = 0.5*tmp3;
-  const double tmp5 = -12.0*tmp2 + 2.0*x[1] + 2.4*tmp1;
+  const double tmp5 = 2.4*tmp2 + p->tau*(-12.0*tmp1 + 2.0*x[1]);
   const double tmp6 = 0.5*tmp5;
   phi[0] = -tmp4;
   phi[1] = -tmp6;
@@ -414,6 +483,7 @@ static void paper_single_phi_agent6(double t, const double *x, double *phi)
 /*
  * paper_single_phi: phi_i of Eq. (usingleswarm) of agent i (dispatch on i). The ops
  * count is that of the largest agent function.
+ *   p    run-time parameters (paper_single_params)
  *   i    agent index 1..paper_single_N (outside: phi is all NaN)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
@@ -422,9 +492,9 @@ static void paper_single_phi_agent6(double t, const double *x, double *phi)
  * Agents -> functions: 1 -> paper_single_phi_agent1; 2 -> paper_single_phi_agent2; 3
  *    -> paper_single_phi_agent3; 4 -> paper_single_phi_agent4; 5 ->
  *    paper_single_phi_agent5; 6 -> paper_single_phi_agent6.
- * Total ops: 17
+ * Total ops: 19
  */
-void paper_single_phi(int i, double t, const double *x, const double *v, double *phi)
+void paper_single_phi(const paper_single_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
   (void)v;
   if (i < 1 || i > paper_single_N) {
@@ -433,22 +503,22 @@ void paper_single_phi(int i, double t, const double *x, const double *v, double 
   }
   switch (i) {
   case 1:
-    paper_single_phi_agent1(t, x, phi);
+    paper_single_phi_agent1(p, i, t, x, phi);
     break;
   case 2:
-    paper_single_phi_agent2(t, x, phi);
+    paper_single_phi_agent2(p, i, t, x, phi);
     break;
   case 3:
-    paper_single_phi_agent3(t, x, phi);
+    paper_single_phi_agent3(p, i, t, x, phi);
     break;
   case 4:
-    paper_single_phi_agent4(t, x, phi);
+    paper_single_phi_agent4(p, i, t, x, phi);
     break;
   case 5:
-    paper_single_phi_agent5(t, x, phi);
+    paper_single_phi_agent5(p, i, t, x, phi);
     break;
   case 6:
-    paper_single_phi_agent6(t, x, phi);
+    paper_single_phi_agent6(p, i, t, x, phi);
     break;
   default:
     break;
@@ -458,6 +528,7 @@ void paper_single_phi(int i, double t, const double *x, const double *v, double 
 /*
  * paper_single_S: S_i is a term of the double integrator (Theorem theoremswarmdouble);
  * this spec is a single integrator, so S is zero.
+ *   p  run-time parameters (paper_single_params)
  *   i  agent index 1..paper_single_N (outside: S is all NaN)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
@@ -465,8 +536,9 @@ void paper_single_phi(int i, double t, const double *x, const double *v, double 
  *   S  [M] output: zeros (S_i belongs to the double integrator)
  * Total ops: 0
  */
-void paper_single_S(int i, double t, const double *x, const double *v, double *S)
+void paper_single_S(const paper_single_params *p, int i, double t, const double *x, const double *v, double *S)
 {
+  (void)p;
   (void)t;
   (void)x;
   (void)v;
@@ -490,9 +562,39 @@ static double paper_single_sgn(double a)
 }
 
 /*
+ * paper_single_params_default: the spec's values of every field of paper_single_params.
+ */
+
+paper_single_params paper_single_params_default(void)
+{
+  paper_single_params p;
+  p.alpha = 2.0;
+  p.beta = 5.0;
+  p.tau = 1.0;
+  p.R = 5.0;
+  p.d = 0.5;
+  return p;
+}
+
+/*
+ * paper_single_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
+ * defswarm), 1-based agent indices; NaN for i or j outside 1..paper_single_N.
+ */
+double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
+{
+  if (i < 1 || i > paper_single_N || j < 1 || j > paper_single_N) {
+    return NAN;
+  }
+  return p->d;
+}
+
+/*
  * paper_single_control_sums: the neighbour sum of Eq. (usingleswarm),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]).
+ *   p        the run-time parameters (paper_single_params)
+ *   i        agent index 1..paper_single_N of the agent (for d_ij)
  *   n        number of neighbours j in N_i (n <= 0: none, s = 0)
+ *   nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)
  *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
  *   rel_v    unused (may be NULL)
  *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
@@ -500,7 +602,7 @@ static double paper_single_sgn(double a)
  *   w        unused (may be NULL; the velocity sum is a double-integrator term)
  * Total ops: 2*n plus n calls of paper_single_potential_grad
  */
-void paper_single_control_sums(int n, const double *rel_x, const double *rel_v,
+void paper_single_control_sums(const paper_single_params *p, int i, int n, const int *nbr, const double *rel_x, const double *rel_v,
     const int *initial, double *s, double *w)
 {
   double g[paper_single_M];
@@ -512,7 +614,7 @@ void paper_single_control_sums(int n, const double *rel_x, const double *rel_v,
     s[k] = 0.0;
   }
   for (j = 0; j < n; ++j, row += paper_single_M) {
-    paper_single_potential_grad(row, initial[j], g);
+    paper_single_potential_grad(row, initial[j], p->R, paper_single_pair_spacing(p, i, nbr[j]), g);
     for (k = 0; k < paper_single_M; ++k) {
       s[k] += g[k];
     }
@@ -548,11 +650,13 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
  * at run time (tau is folded into paper_single_phi):
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
+ *   p        the run-time parameters (paper_single_params)
  *   i        agent index 1..paper_single_N (outside: u is NaN)
  *   t        time
  *   x        [M] position x_i
  *   v        unused (may be NULL)
  *   n        number of neighbours j in N_i (n <= 0: none)
+ *   nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)
  *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
  *   rel_v    unused (may be NULL)
  *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
@@ -562,29 +666,29 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control_gains(int i, double t, const double *x, const double *v, int n,
-    const double *rel_x, const double *rel_v, const int *initial, double alpha,
+void paper_single_control_gains(const paper_single_params *p, int i, double t, const double *x, const double *v, int n,
+    const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double alpha,
     double beta, double *u)
 {
   double s[paper_single_M];
   double sigma[paper_single_M];
   double phi[paper_single_M];
   int k;
-  paper_single_control_sums(n, rel_x, rel_v, initial, s, 0);
+  paper_single_control_sums(p, i, n, nbr, rel_x, rel_v, initial, s, 0);
   for (k = 0; k < paper_single_M; ++k) {
     sigma[k] = paper_single_sgn(s[k]);
   }
-  paper_single_phi(i, t, x, v, phi);
+  paper_single_phi(p, i, t, x, v, phi);
   paper_single_control_assemble(s, 0, sigma, phi, alpha, beta, u);
 }
 
 /*
- * paper_single_control: paper_single_control_gains with the compiled-in gains paper_single_ALPHA,
- * paper_single_BETA (Eq. (usingleswarm)); arguments as there.
+ * paper_single_control: paper_single_control_gains with the gains of p, p->alpha,
+ * p->beta (Eq. (usingleswarm)); arguments as there.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control(int i, double t, const double *x, const double *v, int n,
-    const double *rel_x, const double *rel_v, const int *initial, double *u)
+void paper_single_control(const paper_single_params *p, int i, double t, const double *x, const double *v, int n,
+    const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double *u)
 {
-  paper_single_control_gains(i, t, x, v, n, rel_x, rel_v, initial, paper_single_ALPHA, paper_single_BETA, u);
+  paper_single_control_gains(p, i, t, x, v, n, nbr, rel_x, rel_v, initial, p->alpha, p->beta, u);
 }
