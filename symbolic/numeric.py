@@ -361,6 +361,37 @@ class NumericTerms(ControllerTerms):
         self.derivation = derivation
         self.problem = derivation.problem
         self._fns: dict = {}
+        self._values: dict = {}   # cost parameters other than the spec's (with_params)
+
+    def with_params(self, **values) -> "NumericTerms":
+        """The same terms with other values of the cost parameters (``[parameters]``:
+        a number, or N numbers for a per-agent one), as
+        :meth:`codegen.compiled.CompiledController.with_params`; the gains, tau, R and
+        d stay the spec's here (the derivation folds tau, R, d; use
+        ``control_gains`` for other alpha, beta)."""
+        known = {p.name: p for p in self.problem.parameters}
+        for name, val in values.items():
+            if name not in known:
+                raise ValueError(f"{name}: not a cost parameter of {self.problem.name!r} "
+                                 f"(NumericTerms takes the [parameters] only: "
+                                 f"{', '.join(known) or 'none'})")
+            arr = np.asarray(val, dtype=float).reshape(-1)
+            if arr.shape[0] != (self.N if known[name].per_agent else 1):
+                raise ValueError(f"{name}: expected {self.N if known[name].per_agent else 1} "
+                                 f"values, got {arr.shape[0]}")
+        other = object.__new__(type(self))
+        other.__dict__.update(self.__dict__)
+        other._values = {**self._values, **{k: (list(np.asarray(v, float).reshape(-1))
+                                                if known[k].per_agent else float(v))
+                                            for k, v in values.items()}}
+        return other
+
+    def _param_args(self, i: int) -> list[float]:
+        """Agent i's values of the cost parameters (spec order), the trailing lambdify
+        arguments."""
+        from .derive import parameter_values
+        env = parameter_values(self.problem, self.derivation.symbols, i, self._values)
+        return [float(env[s]) for s in self.derivation.symbols.params]
 
     @classmethod
     def of(cls, derivation: Derivation) -> "NumericTerms":
@@ -386,9 +417,10 @@ class NumericTerms(ControllerTerms):
         sy = self.derivation.symbols
         if kind in ("grad", "hessian"):
             mat = getattr(a, kind)
-            return self._fn(kind, mat, lambda: sp.lambdify((*sy.x, sy.t), mat.tolist(), "numpy"))
+            return self._fn(kind, mat, lambda: sp.lambdify((*sy.x, sy.t, *sy.params),
+                                                           mat.tolist(), "numpy"))
         prog = a.phi(self.dynamics) if kind == "phi" else a.S
-        return self._fn("program", prog, lambda: prog.lambdify((*sy.x, *sy.v, sy.t)))
+        return self._fn("program", prog, lambda: prog.lambdify((*sy.x, *sy.v, sy.t, *sy.params)))
 
     def _agent(self, kind, i, t, x, v):
         batch = t.shape
@@ -399,12 +431,13 @@ class NumericTerms(ControllerTerms):
             return np.zeros((*batch, self.m))
         f = self._agent_fn(kind, i)
         xs = [x[..., k] for k in range(self.m)]
+        ps = self._param_args(i)
         with np.errstate(all="ignore"):
             if kind in ("grad", "hessian"):
-                rows = f(*xs, t)
+                rows = f(*xs, t, *ps)
             else:
                 vs = [np.zeros(batch)] * self.m if v is None else [v[..., k] for k in range(self.m)]
-                rows = f(*xs, *vs, t)
+                rows = f(*xs, *vs, t, *ps)
         out = np.array([[np.broadcast_to(np.asarray(e, dtype=float), batch) for e in row]
                         for row in rows])            # (m, cols, *batch)
         out = np.moveaxis(out, (0, 1), (-2, -1))     # (*batch, m, cols)

@@ -72,9 +72,38 @@ def _outside(dynamics: str, m: int, N: int) -> str:
                        name=f"nq_{dynamics}_m{m}")
 
 
+def _params_spec(dynamics: str) -> str:
+    """A spec with cost parameters (issue 13): a per-agent weight w (with a range) and
+    scalars c, k; non-quadratic, coupled, agent-specific H."""
+    state, cost = ((["x1", "x2"], "w*(x1 - c*sin(t))**2 + w*cosh(x2 - i*t/3) + k*x1*x2/10")
+                   if dynamics == "single" else (["y"], "w*(y - c*t)**2 + exp(y)/10 + k*y"))
+    tau = "tau = 0.7\n" if dynamics == "single" else ""
+    return (f'name = "params_{dynamics}"\ndynamics = "{dynamics}"\nagents = 3\n'
+            f'state = {state!r}\ncost = "{cost}"\n'.replace("'", '"')
+            + "[parameters]\nw = {value = [1.0, 2.0, 0.5], min = 0.5, max = 4.0}\n"
+              "c = 1.5\nk = 0.5\n"
+            + f"[gains]\nalpha = 1.5\nbeta = 2.5\n{tau}"
+            + "[swarm]\nradius = 3.0\nspacing = 0.5\n"
+            + "[simulation]\nt_end = 1.0\ndt = 1e-3\n")
+
+
+def draw_params(data, problem) -> dict:
+    """Values of the cost parameters other than the spec's (w within its range)."""
+    out = {}
+    for par in problem.parameters:
+        if par.per_agent:
+            out[par.name] = data.draw(st.lists(st.floats(par.min, par.max), min_size=problem.N,
+                                               max_size=problem.N), label=par.name)
+        else:
+            out[par.name] = data.draw(st.floats(-2.0, 2.0), label=par.name)
+    return out
+
+
 SPECS = {
     "paper_single": PAPER_SINGLE,
     "paper_double": PAPER_DOUBLE,
+    "params_single": _params_spec("single"),   # [parameters], at drawn values
+    "params_double": _params_spec("double"),
     "nq_single_m2": _outside("single", 2, 3),    # non-quadratic, coupled, agent-specific H
     "nq_double_m1": _outside("double", 1, 3),
 }
@@ -125,9 +154,11 @@ def implementations(problem) -> dict:
     return impls
 
 
-def _exact_cases(data, problem, der) -> list:
+def _exact_cases(data, problem, der, values=None) -> list:
     """(method, args, check) triples: the arguments of each method of the interface at
-    a drawn point, and a check of a result against SymPy's exact value there."""
+    a drawn point (cost parameters at ``values``), and a check of a result against
+    SymPy's exact value there."""
+    from symbolic.derive import parameter_values
     sy = der.symbols
     m, N = problem.m, problem.N
     i = data.draw(st.integers(1, N), label="i")
@@ -136,6 +167,7 @@ def _exact_cases(data, problem, der) -> list:
     v = data.draw(coords(m, -2.0, 2.0), label="v")
     env = {sy.t: _q(t), **{s: _q(c) for s, c in zip(sy.x, x)},
            **{s: _q(c) for s, c in zip(sy.v, v)}}
+    env.update({s: _q(float(q)) for s, q in parameter_values(problem, sy, i, values).items()})
     a = der.agent(i)
 
     def exact(matrix):
@@ -222,7 +254,10 @@ def test_implementations_agree_with_exact_sympy(name, data):
     backends) and over its methods, each against exact SymPy at a drawn point."""
     problem = parse_spec(SPECS[name])
     impls = implementations(problem)
-    cases = _exact_cases(data, problem, P.default_cache().derivation(problem))
+    values = draw_params(data, problem)
+    if values:   # run-time values of the cost parameters, the same for every implementation
+        impls = {k: impl.with_params(**values) for k, impl in impls.items()}
+    cases = _exact_cases(data, problem, P.default_cache().derivation(problem), values)
     assert sorted(c[0] for c in cases) == sorted(METHODS)
     for impl_name, impl in impls.items():
         for method, args, check in cases:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import warnings
 from typing import Sequence
 
 from symbolic.expr import ExprError
@@ -38,11 +39,18 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _show_spec_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """Spec warnings (e.g. a declared parameter no cost uses) as one stderr line."""
+    print(f"tvswarm: warning: {message}", file=sys.stderr)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return args.func(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_spec_warning
+            return args.func(args)
     except (SpecError, ExprError, UsageError) as exc:
         print(f"tvswarm: error: {exc}", file=sys.stderr)
         return 2

@@ -20,7 +20,8 @@ def run(args) -> int:
         raise UsageError(f"-o: {out} exists and is not a directory")
     try:
         with atomic_output(out, force=args.force) as tmp:   # all files or none
-            paths = generate(derive(problem), tmp, backend=args.backend)
+            paths = generate(derive(problem), tmp, backend=args.backend,
+                             constants=args.constants)
     except CodegenError as exc:
         raise UsageError(f"codegen ({args.backend}): {exc}") from None
     except OutputError as exc:
@@ -38,5 +39,9 @@ def add_parser(sub) -> None:
     add_spec(g)
     g.add_argument("-o", required=True, metavar="DIR", help="output directory (created if missing)")
     add_backend(g)
+    g.add_argument("--constants", choices=("runtime", "compiled"), default="runtime",
+                   help="runtime (default): alpha, beta, tau, R, d_ij, the law's epsilon, "
+                        "gamma and the [parameters] are fields of NAME_params, changed at run "
+                        "time; compiled: folded into the code (the former API)")
     add_force(g)
     g.set_defaults(func=run)
