@@ -59,11 +59,15 @@ class AssumptionReport(TextAsMarkdown):
     applies: dict = field(default_factory=dict)  # theorem label -> (bool, reasons)
     diagnoses: tuple = ()  # symbolic.diagnostics.Diagnosis: where and why a premise fails
     skipped: bool = False  # --no-checks: nothing was computed, nothing is claimed
+    #: e.g. "used the default values of w" (costs with [parameters]: the verdicts are for
+    #: the spec's values only, not over the declared ranges)
+    notes: tuple[str, ...] = ()
 
     def to_text(self) -> str:
         if self.skipped:
             return SKIPPED_TEXT
         lines = ["assumptions (region |x_k| <= x_box, t in [0, t_end]):"]
+        lines += [f"  note: {n}" for n in self.notes]
         lines += [v.to_text() for v in self.verdicts]
         if self.sigma is not None and self.g is not None:
             lines.append(f"  grad f_i = sigma x_i + g_i(t) with sigma = {self.sigma}:")
@@ -85,6 +89,7 @@ class AssumptionReport(TextAsMarkdown):
             "g": None if self.g is None else [[str(e) for e in g] for g in self.g],
             "applies": {k: {"applies": ok, "reasons": r} for k, (ok, r) in self.applies.items()},
             "diagnoses": [d.to_dict() for d in self.diagnoses],
+            "notes": list(self.notes),
         }
 
 
@@ -425,6 +430,7 @@ def revive_report(der: Derivation, payload: dict) -> AssumptionReport:
     """Inverse of :func:`report_payload` for ``der``; raises (KeyError, TypeError,
     ValueError) on a payload of the wrong shape.  σ and g are recomputed from ``der``."""
     from .diagnostics import Diagnosis
+    der, notes = _with_defaults(der)
 
     def _s(x):
         if not isinstance(x, str):
@@ -441,10 +447,24 @@ def revive_report(der: Derivation, payload: dict) -> AssumptionReport:
         sigma, g = _sigma_g(der, _affine_form(der)[1])
         if sigma is None:
             raise ValueError("cached premise does not match the derivation")
-    return AssumptionReport(verdicts, sigma, g, applies, diags)
+    return AssumptionReport(verdicts, sigma, g, applies, diags, notes=notes)
+
+
+def _with_defaults(der: Derivation) -> tuple[Derivation, tuple[str, ...]]:
+    """``der`` with the cost parameters at the spec's values, and the note saying so
+    (the checks are numeric: they do not cover a parameter's declared range)."""
+    from .derive import defaults_note, substitute_parameters
+    note = defaults_note(der.problem)
+    if not note:
+        return der, ()
+    ranged = [p.name for p in der.problem.parameters if p.min is not None or p.max is not None]
+    if ranged:
+        note += f" (the declared ranges of {', '.join(ranged)} are not covered)"
+    return substitute_parameters(der), (note,)
 
 
 def _check_uncached(der: Derivation) -> AssumptionReport:
+    der, notes = _with_defaults(der)
     seen: dict = {}
     verdicts = []
     for a in der.agents:      # agents with the same Hessian are checked once
@@ -485,6 +505,6 @@ def _check_uncached(der: Derivation) -> AssumptionReport:
         reasons.append("the potential violates Definition defswarm")
     ok = not reasons
     thm = "theoremswarm" if der.problem.dynamics == "single" else "theoremswarmdouble"
-    report = AssumptionReport(tuple(verdicts), sigma, g, {thm: (ok, reasons)})
+    report = AssumptionReport(tuple(verdicts), sigma, g, {thm: (ok, reasons)}, notes=notes)
     from .diagnostics import diagnose
     return replace(report, diagnoses=diagnose(der, report))

@@ -256,16 +256,19 @@ def _lam_text(lam: float) -> str:
 
 def _hessian_groups(der: Derivation):
     """(agents, H with AGENT_INDEX, uses_i) per distinct cost template."""
+    from .derive import parameter_values
     p = der.problem
-    groups: dict[int, list[int]] = {}
-    for i in range(1, p.N + 1):
-        groups.setdefault(id(p.costs[i - 1]), []).append(i)
+    groups: dict[tuple, list[int]] = {}
+    for i in range(1, p.N + 1):   # cost parameters at their values: per agent ones split
+        used = p.costs[i - 1].names
+        vals = tuple(q.value[i - 1] for q in p.parameters if q.per_agent and q.name in used)
+        groups.setdefault((id(p.costs[i - 1]), vals), []).append(i)
     sy: Symbols = der.symbols
     for agents in groups.values():
         first = agents[0]
         uses_i = "i" in p.costs[first - 1].names
         if uses_i:
-            f = cost_expr(p, sy, first, AGENT_INDEX)
+            f = cost_expr(p, sy, first, AGENT_INDEX).xreplace(parameter_values(p, sy, first))
             grad = [sp.diff(f, xk) for xk in sy.x]
             H = sp.Matrix(len(sy.x), len(sy.x), lambda r, c: sp.diff(grad[r], sy.x[c]))
         else:
@@ -274,6 +277,10 @@ def _hessian_groups(der: Derivation):
 
 
 def hessian_diagnoses(der: Derivation) -> list[Diagnosis]:
+    """Where H_i is singular, indefinite or not strongly convex (cost parameters at the
+    spec's values, symbolic.derive.substitute_parameters)."""
+    from .derive import substitute_parameters
+    der = substitute_parameters(der)
     out: list[Diagnosis] = []
     t = der.symbols.t
     for agents, H, uses_i in _hessian_groups(der):

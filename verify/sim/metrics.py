@@ -39,6 +39,8 @@ horizon that was actually simulated.
 
 from __future__ import annotations
 
+from symbolic.derive import substitute_parameters as _substitute_parameters
+
 import math
 from dataclasses import dataclass
 
@@ -96,6 +98,7 @@ def _tail(t: np.ndarray) -> np.ndarray:
 
 
 def compute_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory) -> Metrics:
+    der = _substitute_parameters(der)   # [parameters] at the spec's values
     p = der.problem
     t = traj.t
     ok = np.all(np.isfinite(traj.x.reshape(len(t), -1)), axis=1)
@@ -165,6 +168,7 @@ def compute_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory) -
 
 def constant_weights(der: Derivation) -> list[np.ndarray] | None:
     """The constant Hessians A_i as float arrays, or None if some H_i is not constant."""
+    der = _substitute_parameters(der)   # [parameters] at the spec's values
     from symbolic.derive import constant_hessians
     from symbolic.spec import SpecError
     A = der.weights
@@ -243,6 +247,7 @@ def law_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory,
                 tail: np.ndarray) -> dict:
     """The metrics that compare laws (module docstring): weighted centre, formation,
     switches per second, β reached."""
+    der = _substitute_parameters(der)   # [parameters] at the spec's values
     p = der.problem
     t = traj.t
     out: dict = {"law": p.law.label}

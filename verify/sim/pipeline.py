@@ -145,6 +145,8 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
         refuse_undefined(der, assumptions)        # also g_i(t) on the horizon
     for w in theorem_warnings(assumptions):
         log(f"[{label}] warning: {w}")
+    for note in assumptions.notes:   # [parameters]: the checks and x* use the spec's values
+        log(f"[{label}] note: {note}")
     log(f"[{label}] generating C ({backend}) and compiling the harness ...")
     so = generate_and_build(der, out, backend)
     lib = load_harness(so, problem.name)

@@ -10,6 +10,8 @@ independently of the controller.
 
 from __future__ import annotations
 
+from symbolic.derive import substitute_parameters as _substitute_parameters
+
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,6 +36,7 @@ def _vec(f, *args, m):
 
 def optimal_trajectory(der: Derivation, assumptions: AssumptionReport | None,
                        times: np.ndarray) -> OptimalTrajectory:
+    der = _substitute_parameters(der)   # [parameters] at the spec's values
     times = np.asarray(times, dtype=float)
     t = der.symbols.t
     m, N = len(der.symbols.x), len(der.agents)

@@ -19,6 +19,8 @@ graphs on N nodes, the path graph, λ₂ = 2(1 − cos(π/N)).
 
 from __future__ import annotations
 
+from symbolic.derive import substitute_parameters as _substitute_parameters
+
 import math
 from dataclasses import dataclass, field
 
@@ -377,6 +379,7 @@ def gain_report(der: Derivation, assumptions: AssumptionReport | None, *,
     """The gain report; ``progress(done, total)`` follows the interval certificate.
     ``connectivity`` = (claim id, status, reason) of connectivity maintenance from the
     claim graph (see :func:`choose_lambda2`)."""
+    der = _substitute_parameters(der)   # [parameters] at the spec's values
     p = der.problem
     region = region or default_region(der)
     notes: list[str] = []

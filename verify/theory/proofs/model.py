@@ -21,6 +21,8 @@ rule by ``sp.diff``), then the derivatives are replaced by the dynamics.
 
 from __future__ import annotations
 
+from symbolic.derive import substitute_parameters as _substitute_parameters
+
 from dataclasses import dataclass
 
 import sympy as sp
@@ -244,6 +246,7 @@ def _rational(x) -> sp.Rational:
 
 def user_model(derivation, N: int | None = None, symmetric: bool = True) -> Model:
     """The model of a user's :class:`symbolic.derive.Derivation` (agents 1..N)."""
+    derivation = _substitute_parameters(derivation)   # [parameters] at the spec's values
     prob = derivation.problem
     N = prob.N if N is None else N
     m = prob.m
