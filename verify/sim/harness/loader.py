@@ -17,6 +17,7 @@ See the header comment of sim.c for the derivations.
 from __future__ import annotations
 
 import ctypes as C
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -103,6 +104,11 @@ def load_harness(so_path: Path, name: str) -> Harness:
     if hasattr(lib, "tvs_simulate_gains"):    # run-time gains (sweeps)
         lib.tvs_simulate_gains.argtypes = [*lib.tvs_simulate.argtypes, C.c_double, C.c_double]
         lib.tvs_simulate_gains.restype = C.c_int
+    if hasattr(lib, "tvs_simulate_params"):   # run-time NAME_params (codegen.c.params)
+        lib.tvs_simulate_params.argtypes = [*lib.tvs_simulate.argtypes, _pd, C.c_void_p]
+        lib.tvs_simulate_params.restype = C.c_int
+        lib.tvs_params_bytes.argtypes = []
+        lib.tvs_params_bytes.restype = C.c_int64
     law_state, has_law = 0, False
     if hasattr(lib, "tvs_simulate_law"):
         lib.tvs_simulate_law.argtypes = [*lib.tvs_simulate.argtypes, C.c_double, C.c_double,
@@ -171,7 +177,8 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
              integrator: str = "euler", R: float | None = None, dynamics=None, *,
              collision_tol: float | None = None,
              edge_capacity: int | None = None, progress: bool = False,
-             alpha: float | None = None, beta: float | None = None) -> Trajectory:
+             alpha: float | None = None, beta: float | None = None,
+             params=None) -> Trajectory:
     """Run the closed loop of `lib` from x0 (N, m) [and v0 (N, m), double integrator].
 
     R and dynamics default to the values compiled into the library; if given they must
@@ -188,8 +195,13 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
     NAME_ALPHA, NAME_BETA compiled into the controller (one library for a gain sweep);
     None keeps the compiled value.  With "euler" the harness assembles u from NAME_phi
     and NAME_potential_grad exactly as NAME_control does, so the compiled values
-    reproduce the default run bit for bit.  tau is folded into NAME_phi and cannot be
-    changed at run time.
+    reproduce the default run bit for bit.
+
+    params: a ``NAME_params`` (a ctypes Structure, e.g.
+    ``CompiledController(...).with_params(beta=3.0, w=[...]).params``) for a controller
+    generated with run-time parameters (the default): every constant of the run (alpha,
+    beta, tau, R, d_ij, cost parameters) is taken from it (``tvs_simulate_params``); R is
+    then params.R.  None: the spec's values (NAME_params_default).
     """
     if not isinstance(lib, Harness):
         raise ValueError(f"lib must be a Harness from load_harness, got {type(lib).__name__}")
@@ -199,6 +211,18 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
     if dyn != lib.dynamics:
         raise ValueError(f"dynamics={dynamics!r} but {lib.name} was generated for the "
                          f"{'single' if lib.dynamics == 1 else 'double'} integrator")
+    if params is not None:
+        if alpha is not None or beta is not None:
+            raise ValueError("params: give the gains in params (alpha, beta fields), not both")
+        if not hasattr(lib.lib, "tvs_simulate_params") or lib.lib.tvs_params_bytes() <= 0:
+            raise ValueError(f"params: {lib.name} has its constants compiled in (generated with "
+                             f"--constants compiled) or was built from an older sim.c")
+        if not isinstance(params, C.Structure) or C.sizeof(params) != lib.lib.tvs_params_bytes():
+            raise ValueError(f"params: expected a {lib.name}_params ctypes Structure of "
+                             f"{lib.lib.tvs_params_bytes()} bytes, got {type(params).__name__}")
+        if R is None:
+            R = float(params.R)
+        lib = dataclasses.replace(lib, R=float(params.R))
     if R is None:
         R = lib.R
     if not isinstance(R, (int, float, np.floating)) or not math.isfinite(R) or R <= 0:
@@ -213,7 +237,7 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
             raise ValueError(f"collision_tol must be a finite number > 0, got {collision_tol!r}")
         tol = float(collision_tol)
     gains = None
-    if lib.law:   # a law's library: always tvs_simulate_law (u from NAME_control_law)
+    if lib.law and params is None:   # a law's library: tvs_simulate_law (u from NAME_control_law)
         if integrator != "euler":
             raise ValueError(f"integrator={integrator!r}: the law of {lib.name} runs with "
                              f"'euler' only (the implicit schemes discretise the paper's sgn)")
@@ -257,8 +281,10 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
         start = time.perf_counter()
         fn, extra_args = ((lib.lib.tvs_simulate, ()) if gains is None
                           else (lib.lib.tvs_simulate_gains, gains))
-        if lib.law:
+        if lib.law and params is None:
             fn, extra_args = lib.lib.tvs_simulate_law, (*gains, _ptr(rec["z"]))
+        if params is not None:
+            fn, extra_args = lib.lib.tvs_simulate_params, (_ptr(rec.get("z")), C.byref(params))
         rc = _call_with_progress(progress, nsteps, iout, lambda: fn(
             N, m, dyn, _ptr(x0a), _ptr(v0a), t_end, dt, record_every, _INTEGRATOR_ID[integrator],
             float(R), tol, ecap, work.ctypes.data_as(C.c_void_p), nbytes, K,
