@@ -2,7 +2,10 @@
 exists once in C, both backends emit the same control section, NAME_control is
 NAME_control_gains with the compiled-in gains, the run-time gains follow the law as
 computed in NumPy from the kernels, the backend contract holds, and the generated C
-compiles strictly and deterministically."""
+compiles strictly and deterministically.  The ctypes checks here call the compiled-in
+form (generated/<example>/<backend>-compiled, ``--constants compiled``); the run-time
+form (NAME_params) is called through codegen.compiled in tests/test_params.py and
+tests/test_differential.py."""
 
 from __future__ import annotations
 
@@ -18,10 +21,13 @@ from codegen.c import BackendConfig, CONTROL_MARKER, control_section
 from codegen.c.literals import comment_text, double_literal
 from codegen.emit import BACKENDS, backend_config
 from codegen.emit import render as emit_render
+from codegen.regenerate import targets
 from codegen.toolchain import STRICT_CFLAGS, compiler
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ("paper_single", "paper_double")
+#: golden folder suffixes: the run-time form (default) and the compiled-in one
+VARIANTS = ("", "-compiled")
 SIM_C = ROOT / "verify" / "sim" / "harness" / "sim.c"
 
 D = ctypes.c_double
@@ -56,6 +62,10 @@ def test_law_written_once_per_generated_file(example):
     for backend in BACKENDS:
         c = _strip_comments((ROOT / "generated" / example / backend / f"{example}.c").read_text())
         assert len(re.findall(r"\balpha\s*\*", c)) == 1, backend  # in NAME_control_assemble
+        assert c.count("p->alpha") == 1 and f"{example}_ALPHA" not in c, backend  # NAME_control
+        c = _strip_comments((ROOT / "generated" / example / f"{backend}-compiled"
+                             / f"{example}.c").read_text())
+        assert len(re.findall(r"\balpha\s*\*", c)) == 1, backend
         assert f"{example}_ALPHA" in c and c.count(f"{example}_ALPHA") == 1, backend
 
 
@@ -70,11 +80,23 @@ def test_backend_templates_hold_no_law():
 
 @pytest.mark.parametrize("example", EXAMPLES)
 def test_backends_share_the_control_section(example):
-    texts = {b: (ROOT / "generated" / example / b / f"{example}.c").read_text() for b in BACKENDS}
-    sections = {b: control_section(t) for b, t in texts.items()}
-    assert all(CONTROL_MARKER in s for s in sections.values())
-    assert len(set(sections.values())) == 1, "control sections differ between backends"
+    for var in VARIANTS:
+        texts = {b: (ROOT / "generated" / example / f"{b}{var}" / f"{example}.c").read_text()
+                 for b in BACKENDS}
+        sections = {b: control_section(t) for b, t in texts.items()}
+        assert all(CONTROL_MARKER in s for s in sections.values())
+        assert len(set(sections.values())) == 1, f"control sections differ between backends{var}"
     headers = {b: (ROOT / "generated" / example / b / f"{example}.h").read_text() for b in BACKENDS}
+    for h in headers.values():
+        assert (f"void {example}_control_gains(const {example}_params *p, int i, double t, "
+                f"const double *x, const double *v, int n, const int *nbr, const double *rel_x, "
+                f"const double *rel_v, const int *initial, double alpha, double beta, "
+                f"double *u);") in h
+        assert (f"void {example}_control(const {example}_params *p, int i, double t, "
+                f"const double *x, const double *v, int n, const int *nbr, const double *rel_x, "
+                f"const double *rel_v, const int *initial, double *u);") in h
+    headers = {b: (ROOT / "generated" / example / f"{b}-compiled" / f"{example}.h").read_text()
+               for b in BACKENDS}
     for h in headers.values():
         assert (f"void {example}_control_gains(int i, double t, const double *x, const double *v, "
                 f"int n, const double *rel_x, const double *rel_v, const int *initial, "
@@ -175,13 +197,14 @@ def _build(tmp: Path, folder: Path, name: str) -> _Lib:
 @pytest.fixture(scope="module")
 def libs(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("clayer")
-    return {(ex, b): _build(tmp, ROOT / "generated" / ex / b, ex) for ex in EXAMPLES for b in BACKENDS}
+    return {(ex, b): _build(tmp, ROOT / "generated" / ex / f"{b}-compiled", ex)
+            for ex in EXAMPLES for b in BACKENDS}
 
 
-@pytest.mark.parametrize("backend", BACKENDS)
-@pytest.mark.parametrize("example", EXAMPLES)
-def test_strict_compile_of_header_and_source(tmp_path, example, backend):
-    folder = ROOT / "generated" / example / backend
+@pytest.mark.parametrize("target", targets(), ids=lambda t: f"{t.example}/{t.folder.name}")
+def test_strict_compile_of_header_and_source(tmp_path, target):
+    """Every golden folder: both forms (run-time, compiled-in) of both backends."""
+    folder, example = target.folder, target.example
     for src, lang in ((folder / f"{example}.c", []), (folder / f"{example}.h", ["-x", "c"])):
         r = subprocess.run([*compiler(), *lang, *STRICT_CFLAGS, "-c", str(src), "-o",
                             str(tmp_path / "x.o")], capture_output=True, text=True)
@@ -189,7 +212,7 @@ def test_strict_compile_of_header_and_source(tmp_path, example, backend):
 
 
 def _hdr(example, backend, key):
-    h = (ROOT / "generated" / example / backend / f"{example}.h").read_text()
+    h = (ROOT / "generated" / example / f"{backend}-compiled" / f"{example}.h").read_text()
     return re.search(rf"^#define {example}_{key} +(\S+)", h, re.M).group(1)
 
 

@@ -401,15 +401,19 @@ def test_code_shape(build, family):
         doc = before[before.rfind("/*"):]
         assert re.search(r"Total ops: \d+", doc), doc
     # the public API, exactly
-    for proto in (f"void {n}_grad(int i, double t, const double *x, double *grad);",
-                  f"void {n}_hessian(int i, double t, const double *x, double *hess);",
-                  f"void {n}_phi(int i, double t, const double *x, const double *v, double *phi);",
-                  f"void {n}_S(int i, double t, const double *x, const double *v, double *S);",
-                  f"double {n}_potential(const double *rel, int initial);",
-                  f"void {n}_potential_grad(const double *rel, int initial, double *out);"):
+    P = f"const {n}_params *p, "     # the run-time form (codegen.c.params)
+    for proto in (f"void {n}_grad({P}int i, double t, const double *x, double *grad);",
+                  f"void {n}_hessian({P}int i, double t, const double *x, double *hess);",
+                  f"void {n}_phi({P}int i, double t, const double *x, const double *v, double *phi);",
+                  f"void {n}_S({P}int i, double t, const double *x, const double *v, double *S);",
+                  f"double {n}_potential(const double *rel, int initial, double R, double d);",
+                  f"void {n}_potential_grad(const double *rel, int initial, double R, double d, "
+                  f"double *out);",
+                  f"{n}_params {n}_params_default(void);"):
         assert proto in h, proto
-    assert (f"void {n}_control(int i, double t, const double *x, const double *v, int n, "
-            f"const double *rel_x, const double *rel_v, const int *initial, double *u);") in h
+    assert (f"void {n}_control({P}int i, double t, const double *x, const double *v, int n, "
+            f"const int *nbr, const double *rel_x, const double *rel_v, const int *initial, "
+            f"double *u);") in h
     for macro in ("N", "M", "DYNAMICS", "ALPHA", "BETA", "TAU", "R", "D"):
         assert re.search(rf"^#define {n}_{macro} ", h, re.M), macro
 

@@ -187,6 +187,7 @@ double {n}_pair_spacing(const {n}_params *p, int i, int j);
     fields["params_defs"] = f"""
 /*
  * {n}_params_default: the spec's values of every field of {n}_params.
+ * Total ops: 0 (stores)
  */
 {chr(10).join(tables)}
 {n}_params {n}_params_default(void)
@@ -199,6 +200,7 @@ double {n}_pair_spacing(const {n}_params *p, int i, int j);
 /*
  * {n}_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
  * defswarm), 1-based agent indices; NaN for i or j outside 1..{n}_N.
+ * Total ops: {"0" if problem.swarm.uniform else "4"} (plus the range test)
  */
 double {n}_pair_spacing(const {n}_params *p, int i, int j)
 {{

@@ -881,6 +881,7 @@ static double paper_double_sgn(double a)
 
 /*
  * paper_double_params_default: the spec's values of every field of paper_double_params.
+ * Total ops: 0 (stores)
  */
 
 paper_double_params paper_double_params_default(void)
@@ -896,6 +897,7 @@ paper_double_params paper_double_params_default(void)
 /*
  * paper_double_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
  * defswarm), 1-based agent indices; NaN for i or j outside 1..paper_double_N.
+ * Total ops: 0 (plus the range test)
  */
 double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
 {

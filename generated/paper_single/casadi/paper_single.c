@@ -1075,6 +1075,7 @@ static double paper_single_sgn(double a)
 
 /*
  * paper_single_params_default: the spec's values of every field of paper_single_params.
+ * Total ops: 0 (stores)
  */
 
 paper_single_params paper_single_params_default(void)
@@ -1091,6 +1092,7 @@ paper_single_params paper_single_params_default(void)
 /*
  * paper_single_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
  * defswarm), 1-based agent indices; NaN for i or j outside 1..paper_single_N.
+ * Total ops: 0 (plus the range test)
  */
 double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
 {

@@ -559,6 +559,7 @@ static double weighted_params_sgn(double a)
 
 /*
  * weighted_params_params_default: the spec's values of every field of weighted_params_params.
+ * Total ops: 0 (stores)
  */
 static const double weighted_params_w_default[weighted_params_N] = {
   1.0, 1.5, 2.0, 2.5, 3.0, 3.5
@@ -583,6 +584,7 @@ weighted_params_params weighted_params_params_default(void)
 /*
  * weighted_params_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
  * defswarm), 1-based agent indices; NaN for i or j outside 1..weighted_params_N.
+ * Total ops: 0 (plus the range test)
  */
 double weighted_params_pair_spacing(const weighted_params_params *p, int i, int j)
 {
