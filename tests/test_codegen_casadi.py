@@ -36,7 +36,7 @@ PAPER = {"paper_single": ROOT / "examples" / "paper_single.toml",
 CC = shutil.which("cc") or shutil.which("gcc")
 STRICT = ["-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-O2"]
 API = ("grad", "hessian", "phi", "S", "potential", "potential_grad", "control",
-       "control_sums", "control_assemble", "control_gains")
+       "control_sums", "control_assemble", "control_gains", "params_default", "pair_spacing")
 
 assert CC is not None, "tvswarm needs a C compiler (cc) on PATH; none was found"
 
@@ -105,7 +105,8 @@ def test_files_and_strict_compilation(built, tmp_path):
     user.write_text(
         f'#include "{name}.h"\n'
         f"double use(void) {{ double x[{name}_M] = {{0}}, g[{name}_M];\n"
-        f"  {name}_grad(1, 0.0, x, g); return g[0] + {name}_ALPHA + {name}_BETA + {name}_TAU"
+        f"  {name}_params p = {name}_params_default();\n"
+        f"  {name}_grad(&p, 1, 0.0, x, g); return g[0] + {name}_ALPHA + {name}_BETA + {name}_TAU"
         f" + {name}_R + {name}_D + {name}_N + {name}_DYNAMICS; }}\n")
     r = subprocess.run([CC, *STRICT, f"-I{out}", "-c", str(user), "-o", str(tmp_path / "u.o")],
                        capture_output=True, text=True)

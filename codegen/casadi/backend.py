@@ -232,7 +232,7 @@ _NOTES = ("\n *   - Kernels read a NULL input pointer as zeros (CasADi semantics
           "\n *     ca.solve); no inverse is formed.")
 
 
-def kernel_fields(problem: Problem, constants: str = "compiled") -> dict[str, str]:
+def kernel_fields(problem: Problem, constants: str = "runtime") -> dict[str, str]:
     """The kernel emitter of this backend (:meth:`CasadiConfig.kernel_fields`): the
     fields of ``templates/source.c.tmpl`` and the shared header's backend fields."""
     name = problem.name
@@ -294,10 +294,11 @@ def _runtime_fields(problem: Problem, rt: bool) -> dict[str, str]:
             "rd_arg": "rd, "}
 
 
-def render(problem: Problem) -> dict[str, str]:
-    """The generated files as {file name: text} (no I/O)."""
+def render(problem: Problem, constants: str = "runtime") -> dict[str, str]:
+    """The generated files as {file name: text} (no I/O); ``constants`` as
+    :class:`~codegen.casadi.config.CasadiConfig`."""
     from .config import CasadiConfig
-    return render_files(problem, CasadiConfig(), kernel_fields(problem))
+    return render_files(problem, CasadiConfig(constants), kernel_fields(problem, constants))
 
 
 def generate(derivation, out_dir: Path, *, verify: bool = False) -> list[Path]:
