@@ -358,7 +358,12 @@ class CompiledController(ControllerTerms):
         if not problem.law.is_default:
             sigs.update(LAW_SIGNATURES)
         if hasattr(lib, f"{self.name}_params_default"):      # --constants runtime
-            self._ptype = params_struct(problem)
+            # one Structure type per loaded library: every binding of it shares the
+            # argtypes of its functions (ctypes checks the pointer's type)
+            self._ptype = getattr(lib, "_tvswarm_params_type", None)
+            if self._ptype is None:
+                self._ptype = params_struct(problem)
+                lib._tvswarm_params_type = self._ptype
             pp = C.POINTER(self._ptype)
             sigs = {k: (([pp] if k not in ("potential", "potential_grad") else [])
                         + list(a), r) for k, (a, r) in sigs.items()}
