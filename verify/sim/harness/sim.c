@@ -128,11 +128,13 @@ enum { TVS_MM = TVS_M }; /* compile-time state dimension, for small stack arrays
    TVS_NB(w) expand to the extra arguments, or to nothing. */
 #define TVS_RT TVS_SYM(PARAMS_RUNTIME)
 #if TVS_RT
+#define TVS_RT_ON 1
 typedef TVS_SYM(params) tvs_params;
 #define TVS_P(w) (w)->prm,
 #define TVS_NB(w) (w)->rel_nb,
 #define TVS_PI(w, i) (w)->prm, (i),
 #else
+#define TVS_RT_ON 0
 typedef struct { int unused; } tvs_params;
 #define TVS_P(w)
 #define TVS_NB(w)
@@ -1277,7 +1279,7 @@ int tvs_simulate_law(int n, int m, int dynamics,
                          alpha, beta, 1, rec_z, NULL);
 }
 
-int64_t tvs_params_bytes(void) { return TVS_RT ? (int64_t)sizeof(tvs_params) : 0; }
+int64_t tvs_params_bytes(void) { return TVS_RT_ON ? (int64_t)sizeof(tvs_params) : 0; }
 
 /* tvs_simulate with the controller's run-time parameters given (a NAME_params, see
    tvs_params_bytes; NULL: NAME_params_default()); the gains are params' alpha, beta.
