@@ -2,8 +2,10 @@
 
 Compares, side by side in one run: the sympy C backend, the casadi C backend (both
 called from a C driver loop, -O2), sympy.lambdify + NumPy of the same phi program and
-a CasADi Function called from Python.  Also prints generated code size and compile
-time per backend.  Ratios, not absolute times, are the result.
+a CasADi Function called from Python; and, per backend, the run-time-parameter form
+(``NAME_params``, the default) against the compiled-in form (``--constants compiled``;
+aim: run-time <= 1.15x compiled-in).  Also prints generated code size and compile time
+per backend.  Ratios, not absolute times, are the result.
 
     python -m bench.controller [--quick]
 """
@@ -27,13 +29,14 @@ HERE = Path(__file__).resolve().parent
 CFLAGS = ["-std=c99", "-O2", "-pedantic", "-Wall", "-Wextra", "-Werror"]
 
 
-def c_timing(der, backend: str, work: Path, iters: int) -> dict:
+def c_timing(der, backend: str, work: Path, iters: int, constants: str = "runtime") -> dict:
     name = der.problem.name
-    gen = work / backend
-    generate(der, gen, backend=backend)
+    gen = work / f"{backend}-{constants}"
+    generate(der, gen, backend=backend, constants=constants)
     exe = gen / "bench"
     start = time.perf_counter()
-    subprocess.run(["cc", *CFLAGS, f"-DNAME={name}", f'-DHEADER="{name}.h"', f"-I{gen}",
+    rt = ["-DRUNTIME"] if constants == "runtime" else []
+    subprocess.run(["cc", *CFLAGS, *rt, f"-DNAME={name}", f'-DHEADER="{name}.h"', f"-I{gen}",
                     str(HERE / "driver.c"), str(gen / f"{name}.c"), "-o", str(exe), "-lm"],
                    check=True, capture_output=True)
     compile_s = time.perf_counter() - start
@@ -76,8 +79,11 @@ def run(quick: bool = False) -> list[dict]:
             work = Path(tmp) / der.problem.name
             row = {"case": label, "m": der.problem.m}
             for backend in ("sympy", "casadi"):
+                # the two forms alternate, so load drifts hit both alike
                 for k, v in c_timing(der, backend, work, iters).items():
                     row[f"{backend}_{k}"] = v
+                for k, v in c_timing(der, backend, work, iters, "compiled").items():
+                    row[f"{backend}_compiled_{k}"] = v
             row.update(python_timing(der, calls))
             rows.append(row)
     return rows
@@ -96,7 +102,21 @@ def table(rows: list[dict]) -> str:
             f"{r['sympy_control_ns']:.1f}", f"{r['casadi_control_ns']:.1f}",
             str(r["sympy_code_bytes"]), str(r["casadi_code_bytes"]),
             f"{r['sympy_compile_s']:.2f}", f"{r['casadi_compile_s']:.2f}"]) + " |")
+    head = ("case", "backend", "run-time phi ns", "compiled-in phi ns", "phi ratio",
+            "run-time control ns", "compiled-in control ns", "control ratio")
+    lines += ["", "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        for b in ("sympy", "casadi"):
+            lines.append("| " + " | ".join([
+                r["case"], b, f"{r[f'{b}_phi_ns']:.1f}", f"{r[f'{b}_compiled_phi_ns']:.1f}",
+                f"{r[f'{b}_phi_ns'] / r[f'{b}_compiled_phi_ns']:.2f}x",
+                f"{r[f'{b}_control_ns']:.1f}", f"{r[f'{b}_compiled_control_ns']:.1f}",
+                f"{r[f'{b}_control_ns'] / r[f'{b}_compiled_control_ns']:.2f}x"]) + " |")
     return "\n".join(lines)
+
+
+#: aim of the run-time-parameter form: at most this many times the compiled-in ns/call
+RUNTIME_AIM = 1.15
 
 
 def verdicts(rows: list[dict]) -> list[str]:
@@ -109,9 +129,16 @@ def verdicts(rows: list[dict]) -> list[str]:
         if r["lambdify_ns"] / s < 100:
             out.append(f"MISSED ({r['case']}): sympy backend only {r['lambdify_ns'] / s:.0f}x "
                        f"faster than lambdify (aim 100x)")
+        for b in ("sympy", "casadi"):
+            for what in ("phi", "control"):
+                q = r[f"{b}_{what}_ns"] / r[f"{b}_compiled_{what}_ns"]
+                if q > RUNTIME_AIM:
+                    out.append(f"MISSED ({r['case']}, {b}): run-time parameters cost {q:.2f}x "
+                               f"the compiled-in NAME_{what} (aim <= {RUNTIME_AIM}x)")
         if r["m"] == 24 and r["sympy_compile_s"] > 5:
             out.append(f"MISSED ({r['case']}): m=24 compiles in {r['sympy_compile_s']:.1f} s (> 5 s)")
-    return out or ["all controller aims met (sympy >= casadi speed, >= 100x lambdify, m=24 compiles < 5 s)"]
+    return out or ["all controller aims met (sympy >= casadi speed, >= 100x lambdify, m=24 "
+                   f"compiles < 5 s, run-time parameters <= {RUNTIME_AIM}x compiled-in)"]
 
 
 def main(argv=None) -> int:

@@ -129,6 +129,14 @@ def rows_controller(res: dict) -> list[tuple]:
                     _x(r["casadi_py_ns"] / s), "", None))
         out.append(("controller", f"{r['case']}: casadi C / sympy C, ns per NAME_control call",
                     _x(r["casadi_control_ns"] / r["sympy_control_ns"]), "", None))
+        for b in ("sympy", "casadi"):   # issue 13: NAME_params at run time vs compiled in
+            if f"{b}_compiled_phi_ns" not in r:
+                continue
+            for what in ("phi", "control"):
+                q = r[f"{b}_{what}_ns"] / r[f"{b}_compiled_{what}_ns"]
+                out.append(("controller", f"{r['case']}: {b} C run-time params / compiled-in, "
+                            f"ns per NAME_{what} call ({r[f'{b}_{what}_ns']:.1f} vs "
+                            f"{r[f'{b}_compiled_{what}_ns']:.1f})", _x(q), "<= 1.15x", q <= 1.15))
         if r["m"] == 24:
             cs = r["sympy_compile_s"]
             out.append(("controller", f"{r['case']}: compile time of the sympy C (with driver), "

@@ -64,10 +64,17 @@ class _Emitter:
         self.state_names[sy.t] = "t"
         #: run-time parameters (codegen.c.params): constants are fields of NAME_params
         self.rt = config.constants == "runtime"
+        #: run-time parameters are read once into locals (prm_NAME) at the top of a
+        #: function: a store through an output pointer could alias *p, so reading
+        #: p->tau in the expressions would make the compiler reload it after each store
+        self.param_src: dict[str, str] = {}
         if self.rt:
-            self.state_names[TAU] = "p->tau"
+            self.state_names[TAU] = "prm_tau"
+            self.param_src["prm_tau"] = "p->tau"
             for sym, par in zip(sy.params, self.p.parameters):
-                self.state_names[sym] = f"p->{par.name}[i - 1]" if par.per_agent else f"p->{par.name}"
+                self.state_names[sym] = f"prm_{par.name}"
+                self.param_src[f"prm_{par.name}"] = (f"p->{par.name}[i - 1]" if par.per_agent
+                                                     else f"p->{par.name}")
         pot = potential_terms(self.p, symbolic=True) if self.rt else derivation.potential
         self.pot = pot
         self.pot_names: dict[sp.Symbol, str] = {s: f"rel[{k}]" for k, s in enumerate(pot.rel)}
@@ -96,13 +103,20 @@ class _Emitter:
 
     def _unused(self, body: Body, params: Sequence[_Param], names: dict[sp.Symbol, str]) -> list[str]:
         used_c = {w for s in body.free_symbols() if s in names
-                  for w in re.findall(r"[A-Za-z_]\w*", names[s])}
+                  for w in re.findall(r"[A-Za-z_]\w*", self.param_src.get(names[s], names[s]))}
         missing = [s for s in body.free_symbols() if s not in names]
         if missing:
             raise CodegenError("free symbols with no C argument: "
                                + ", ".join(sorted(s.name for s in missing)))
         return [f"{self.I}(void){p.name};" for p in params
                 if p.ctype != "double *" and p.name not in used_c]
+
+    def _param_prologue(self, body: Body) -> list[str]:
+        """``const double prm_w = p->w[i - 1];`` for each run-time parameter the body
+        uses (tau first, then the spec's order)."""
+        used = {self.state_names[s] for s in body.free_symbols() if s in self.state_names}
+        return [f"{self.I}const double {local} = {src};"
+                for local, src in self.param_src.items() if local in used]
 
     @staticmethod
     def _signature(ret: str, fname: str, params: Sequence[_Param], static: bool) -> str:
@@ -207,6 +221,7 @@ class _Emitter:
                 body = build_body(steps, outs, self.cfg)
                 params = self._agent_params(with_v, arr, arr_doc)
                 lines = self._unused(body, params, self.state_names)
+                lines += self._param_prologue(body)
                 lines += self._body_lines(body, self.state_names, [f"{arr}[{k}]" for k in range(length)])
                 agents = _ranges(members)
                 f_i = self.d.agent(rep).f

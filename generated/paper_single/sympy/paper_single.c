@@ -349,12 +349,13 @@ void paper_single_hessian(const paper_single_params *p, int i, double t, const d
 static void paper_single_phi_agent1(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
   (void)i;
+  const double prm_tau = p->tau;
   const double tmp0 = 0.2*t;
   const double tmp1 = cos(tmp0);
   const double tmp2 = sin(tmp0);
-  const double tmp3 = -0.4*tmp1 + p->tau*(-2.0*tmp2 + 2.0*x[0]);
+  const double tmp3 = -0.4*tmp1 + prm_tau*(-2.0*tmp2 + 2.0*x[0]);
   const double tmp4 = 0.5*tmp3;
-  const double tmp5 = 0.4*tmp2 + p->tau*(-2.0*tmp1 + 2.0*x[1]);
+  const double tmp5 = 0.4*tmp2 + prm_tau*(-2.0*tmp1 + 2.0*x[1]);
   const double tmp6 = 0.5*tmp5;
   phi[0] = -tmp4;
   phi[1] = -tmp6;
@@ -373,12 +374,13 @@ static void paper_single_phi_agent1(const paper_single_params *p, int i, double 
 static void paper_single_phi_agent2(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
   (void)i;
+  const double prm_tau = p->tau;
   const double tmp0 = 0.2*t;
   const double tmp1 = cos(tmp0);
   const double tmp2 = sin(tmp0);
-  const double tmp3 = -0.8*tmp1 + p->tau*(-4.0*tmp2 + 2.0*x[0]);
+  const double tmp3 = -0.8*tmp1 + prm_tau*(-4.0*tmp2 + 2.0*x[0]);
   const double tmp4 = 0.5*tmp3;
-  const double tmp5 = 0.8*tmp2 + p->tau*(-4.0*tmp1 + 2.0*x[1]);
+  const double tmp5 = 0.8*tmp2 + prm_tau*(-4.0*tmp1 + 2.0*x[1]);
   const double tmp6 = 0.5*tmp5;
   phi[0] = -tmp4;
   phi[1] = -tmp6;
@@ -397,12 +399,13 @@ static void paper_single_phi_agent2(const paper_single_params *p, int i, double 
 static void paper_single_phi_agent3(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
   (void)i;
+  const double prm_tau = p->tau;
   const double tmp0 = 0.2*t;
   const double tmp1 = cos(tmp0);
   const double tmp2 = sin(tmp0);
-  const double tmp3 = -1.2*tmp1 + p->tau*(-6.0*tmp2 + 2.0*x[0]);
+  const double tmp3 = -1.2*tmp1 + prm_tau*(-6.0*tmp2 + 2.0*x[0]);
   const double tmp4 = 0.5*tmp3;
-  const double tmp5 = 1.2*tmp2 + p->tau*(-6.0*tmp1 + 2.0*x[1]);
+  const double tmp5 = 1.2*tmp2 + prm_tau*(-6.0*tmp1 + 2.0*x[1]);
   const double tmp6 = 0.5*tmp5;
   phi[0] = -tmp4;
   phi[1] = -tmp6;
@@ -421,12 +424,13 @@ static void paper_single_phi_agent3(const paper_single_params *p, int i, double 
 static void paper_single_phi_agent4(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
   (void)i;
+  const double prm_tau = p->tau;
   const double tmp0 = 0.2*t;
   const double tmp1 = cos(tmp0);
   const double tmp2 = sin(tmp0);
-  const double tmp3 = -1.6*tmp1 + p->tau*(-8.0*tmp2 + 2.0*x[0]);
+  const double tmp3 = -1.6*tmp1 + prm_tau*(-8.0*tmp2 + 2.0*x[0]);
   const double tmp4 = 0.5*tmp3;
-  const double tmp5 = 1.6*tmp2 + p->tau*(-8.0*tmp1 + 2.0*x[1]);
+  const double tmp5 = 1.6*tmp2 + prm_tau*(-8.0*tmp1 + 2.0*x[1]);
   const double tmp6 = 0.5*tmp5;
   phi[0] = -tmp4;
   phi[1] = -tmp6;
@@ -445,12 +449,13 @@ static void paper_single_phi_agent4(const paper_single_params *p, int i, double 
 static void paper_single_phi_agent5(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
   (void)i;
+  const double prm_tau = p->tau;
   const double tmp0 = 0.2*t;
   const double tmp1 = cos(tmp0);
   const double tmp2 = sin(tmp0);
-  const double tmp3 = -2.0*tmp1 + p->tau*(-10.0*tmp2 + 2.0*x[0]);
+  const double tmp3 = -2.0*tmp1 + prm_tau*(-10.0*tmp2 + 2.0*x[0]);
   const double tmp4 = 0.5*tmp3;
-  const double tmp5 = 2.0*tmp2 + p->tau*(-10.0*tmp1 + 2.0*x[1]);
+  const double tmp5 = 2.0*tmp2 + prm_tau*(-10.0*tmp1 + 2.0*x[1]);
   const double tmp6 = 0.5*tmp5;
   phi[0] = -tmp4;
   phi[1] = -tmp6;
@@ -469,12 +474,13 @@ static void paper_single_phi_agent5(const paper_single_params *p, int i, double 
 static void paper_single_phi_agent6(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
   (void)i;
+  const double prm_tau = p->tau;
   const double tmp0 = 0.2*t;
   const double tmp1 = cos(tmp0);
   const double tmp2 = sin(tmp0);
-  const double tmp3 = -2.4*tmp1 + p->tau*(-12.0*tmp2 + 2.0*x[0]);
+  const double tmp3 = -2.4*tmp1 + prm_tau*(-12.0*tmp2 + 2.0*x[0]);
   const double tmp4 = 0.5*tmp3;
-  const double tmp5 = 2.4*tmp2 + p->tau*(-12.0*tmp1 + 2.0*x[1]);
+  const double tmp5 = 2.4*tmp2 + prm_tau*(-12.0*tmp1 + 2.0*x[1]);
   const double tmp6 = 0.5*tmp5;
   phi[0] = -tmp4;
   phi[1] = -tmp6;

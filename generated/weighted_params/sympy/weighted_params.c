@@ -151,9 +151,11 @@ void weighted_params_potential_grad(const double *rel, int initial, double R, do
  */
 static void weighted_params_grad_agent1(const weighted_params_params *p, int i, double t, const double *x, double *grad)
 {
-  const double tmp0 = p->omega*t;
-  grad[0] = p->w[i - 1]*(-2.0*sin(tmp0) + 2.0*x[0]);
-  grad[1] = p->w[i - 1]*(-2.0*cos(tmp0) + 2.0*x[1]);
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-2.0*sin(tmp0) + 2.0*x[0]);
+  grad[1] = prm_w*(-2.0*cos(tmp0) + 2.0*x[1]);
 }
 
 /*
@@ -168,9 +170,11 @@ static void weighted_params_grad_agent1(const weighted_params_params *p, int i, 
  */
 static void weighted_params_grad_agent2(const weighted_params_params *p, int i, double t, const double *x, double *grad)
 {
-  const double tmp0 = p->omega*t;
-  grad[0] = p->w[i - 1]*(-4.0*sin(tmp0) + 2.0*x[0]);
-  grad[1] = p->w[i - 1]*(-4.0*cos(tmp0) + 2.0*x[1]);
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-4.0*sin(tmp0) + 2.0*x[0]);
+  grad[1] = prm_w*(-4.0*cos(tmp0) + 2.0*x[1]);
 }
 
 /*
@@ -185,9 +189,11 @@ static void weighted_params_grad_agent2(const weighted_params_params *p, int i, 
  */
 static void weighted_params_grad_agent3(const weighted_params_params *p, int i, double t, const double *x, double *grad)
 {
-  const double tmp0 = p->omega*t;
-  grad[0] = p->w[i - 1]*(-6.0*sin(tmp0) + 2.0*x[0]);
-  grad[1] = p->w[i - 1]*(-6.0*cos(tmp0) + 2.0*x[1]);
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-6.0*sin(tmp0) + 2.0*x[0]);
+  grad[1] = prm_w*(-6.0*cos(tmp0) + 2.0*x[1]);
 }
 
 /*
@@ -202,9 +208,11 @@ static void weighted_params_grad_agent3(const weighted_params_params *p, int i, 
  */
 static void weighted_params_grad_agent4(const weighted_params_params *p, int i, double t, const double *x, double *grad)
 {
-  const double tmp0 = p->omega*t;
-  grad[0] = p->w[i - 1]*(-8.0*sin(tmp0) + 2.0*x[0]);
-  grad[1] = p->w[i - 1]*(-8.0*cos(tmp0) + 2.0*x[1]);
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-8.0*sin(tmp0) + 2.0*x[0]);
+  grad[1] = prm_w*(-8.0*cos(tmp0) + 2.0*x[1]);
 }
 
 /*
@@ -219,9 +227,11 @@ static void weighted_params_grad_agent4(const weighted_params_params *p, int i, 
  */
 static void weighted_params_grad_agent5(const weighted_params_params *p, int i, double t, const double *x, double *grad)
 {
-  const double tmp0 = p->omega*t;
-  grad[0] = p->w[i - 1]*(-10.0*sin(tmp0) + 2.0*x[0]);
-  grad[1] = p->w[i - 1]*(-10.0*cos(tmp0) + 2.0*x[1]);
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-10.0*sin(tmp0) + 2.0*x[0]);
+  grad[1] = prm_w*(-10.0*cos(tmp0) + 2.0*x[1]);
 }
 
 /*
@@ -236,9 +246,11 @@ static void weighted_params_grad_agent5(const weighted_params_params *p, int i, 
  */
 static void weighted_params_grad_agent6(const weighted_params_params *p, int i, double t, const double *x, double *grad)
 {
-  const double tmp0 = p->omega*t;
-  grad[0] = p->w[i - 1]*(-12.0*sin(tmp0) + 2.0*x[0]);
-  grad[1] = p->w[i - 1]*(-12.0*cos(tmp0) + 2.0*x[1]);
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-12.0*sin(tmp0) + 2.0*x[0]);
+  grad[1] = prm_w*(-12.0*cos(tmp0) + 2.0*x[1]);
 }
 
 /*
@@ -299,7 +311,8 @@ static void weighted_params_hessian_agent1(const weighted_params_params *p, int 
 {
   (void)t;
   (void)x;
-  const double tmp0 = 2.0*p->w[i - 1];
+  const double prm_w = p->w[i - 1];
+  const double tmp0 = 2.0*prm_w;
   hess[0] = tmp0;
   hess[1] = 0.0;
   hess[2] = 0.0;
@@ -337,14 +350,17 @@ void weighted_params_hessian(const weighted_params_params *p, int i, double t, c
  */
 static void weighted_params_phi_agent1(const weighted_params_params *p, int i, double t, const double *x, double *phi)
 {
-  const double tmp0 = 2.0*p->w[i - 1];
-  const double tmp1 = p->omega*t;
+  const double prm_tau = p->tau;
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = 2.0*prm_w;
+  const double tmp1 = prm_omega*t;
   const double tmp2 = cos(tmp1);
-  const double tmp3 = tmp0*p->omega;
+  const double tmp3 = tmp0*prm_omega;
   const double tmp4 = sin(tmp1);
-  const double tmp5 = -tmp2*tmp3 + p->w[i - 1]*p->tau*(-2.0*tmp4 + 2.0*x[0]);
+  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-2.0*tmp4 + 2.0*x[0]);
   const double tmp6 = tmp5/tmp0;
-  const double tmp7 = tmp3*tmp4 + p->w[i - 1]*p->tau*(-2.0*tmp2 + 2.0*x[1]);
+  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-2.0*tmp2 + 2.0*x[1]);
   const double tmp8 = tmp7/tmp0;
   phi[0] = -tmp6;
   phi[1] = -tmp8;
@@ -362,14 +378,17 @@ static void weighted_params_phi_agent1(const weighted_params_params *p, int i, d
  */
 static void weighted_params_phi_agent2(const weighted_params_params *p, int i, double t, const double *x, double *phi)
 {
-  const double tmp0 = 2.0*p->w[i - 1];
-  const double tmp1 = p->omega*t;
+  const double prm_tau = p->tau;
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = 2.0*prm_w;
+  const double tmp1 = prm_omega*t;
   const double tmp2 = 4.0*cos(tmp1);
-  const double tmp3 = p->omega*p->w[i - 1];
+  const double tmp3 = prm_omega*prm_w;
   const double tmp4 = 4.0*sin(tmp1);
-  const double tmp5 = -tmp2*tmp3 + p->w[i - 1]*p->tau*(-tmp4 + 2.0*x[0]);
+  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + 2.0*x[0]);
   const double tmp6 = tmp5/tmp0;
-  const double tmp7 = tmp3*tmp4 + p->w[i - 1]*p->tau*(-tmp2 + 2.0*x[1]);
+  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + 2.0*x[1]);
   const double tmp8 = tmp7/tmp0;
   phi[0] = -tmp6;
   phi[1] = -tmp8;
@@ -387,14 +406,17 @@ static void weighted_params_phi_agent2(const weighted_params_params *p, int i, d
  */
 static void weighted_params_phi_agent3(const weighted_params_params *p, int i, double t, const double *x, double *phi)
 {
-  const double tmp0 = 2.0*p->w[i - 1];
-  const double tmp1 = p->omega*t;
+  const double prm_tau = p->tau;
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = 2.0*prm_w;
+  const double tmp1 = prm_omega*t;
   const double tmp2 = 6.0*cos(tmp1);
-  const double tmp3 = p->omega*p->w[i - 1];
+  const double tmp3 = prm_omega*prm_w;
   const double tmp4 = 6.0*sin(tmp1);
-  const double tmp5 = -tmp2*tmp3 + p->w[i - 1]*p->tau*(-tmp4 + 2.0*x[0]);
+  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + 2.0*x[0]);
   const double tmp6 = tmp5/tmp0;
-  const double tmp7 = tmp3*tmp4 + p->w[i - 1]*p->tau*(-tmp2 + 2.0*x[1]);
+  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + 2.0*x[1]);
   const double tmp8 = tmp7/tmp0;
   phi[0] = -tmp6;
   phi[1] = -tmp8;
@@ -412,14 +434,17 @@ static void weighted_params_phi_agent3(const weighted_params_params *p, int i, d
  */
 static void weighted_params_phi_agent4(const weighted_params_params *p, int i, double t, const double *x, double *phi)
 {
-  const double tmp0 = 2.0*p->w[i - 1];
-  const double tmp1 = p->omega*t;
+  const double prm_tau = p->tau;
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = 2.0*prm_w;
+  const double tmp1 = prm_omega*t;
   const double tmp2 = 8.0*cos(tmp1);
-  const double tmp3 = p->omega*p->w[i - 1];
+  const double tmp3 = prm_omega*prm_w;
   const double tmp4 = 8.0*sin(tmp1);
-  const double tmp5 = -tmp2*tmp3 + p->w[i - 1]*p->tau*(-tmp4 + 2.0*x[0]);
+  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + 2.0*x[0]);
   const double tmp6 = tmp5/tmp0;
-  const double tmp7 = tmp3*tmp4 + p->w[i - 1]*p->tau*(-tmp2 + 2.0*x[1]);
+  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + 2.0*x[1]);
   const double tmp8 = tmp7/tmp0;
   phi[0] = -tmp6;
   phi[1] = -tmp8;
@@ -437,14 +462,17 @@ static void weighted_params_phi_agent4(const weighted_params_params *p, int i, d
  */
 static void weighted_params_phi_agent5(const weighted_params_params *p, int i, double t, const double *x, double *phi)
 {
-  const double tmp0 = 2.0*p->w[i - 1];
-  const double tmp1 = p->omega*t;
+  const double prm_tau = p->tau;
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = 2.0*prm_w;
+  const double tmp1 = prm_omega*t;
   const double tmp2 = 10.0*cos(tmp1);
-  const double tmp3 = p->omega*p->w[i - 1];
+  const double tmp3 = prm_omega*prm_w;
   const double tmp4 = 10.0*sin(tmp1);
-  const double tmp5 = -tmp2*tmp3 + p->w[i - 1]*p->tau*(-tmp4 + 2.0*x[0]);
+  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + 2.0*x[0]);
   const double tmp6 = tmp5/tmp0;
-  const double tmp7 = tmp3*tmp4 + p->w[i - 1]*p->tau*(-tmp2 + 2.0*x[1]);
+  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + 2.0*x[1]);
   const double tmp8 = tmp7/tmp0;
   phi[0] = -tmp6;
   phi[1] = -tmp8;
@@ -462,14 +490,17 @@ static void weighted_params_phi_agent5(const weighted_params_params *p, int i, d
  */
 static void weighted_params_phi_agent6(const weighted_params_params *p, int i, double t, const double *x, double *phi)
 {
-  const double tmp0 = 2.0*p->w[i - 1];
-  const double tmp1 = p->omega*t;
+  const double prm_tau = p->tau;
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = 2.0*prm_w;
+  const double tmp1 = prm_omega*t;
   const double tmp2 = 12.0*cos(tmp1);
-  const double tmp3 = p->omega*p->w[i - 1];
+  const double tmp3 = prm_omega*prm_w;
   const double tmp4 = 12.0*sin(tmp1);
-  const double tmp5 = -tmp2*tmp3 + p->w[i - 1]*p->tau*(-tmp4 + 2.0*x[0]);
+  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + 2.0*x[0]);
   const double tmp6 = tmp5/tmp0;
-  const double tmp7 = tmp3*tmp4 + p->w[i - 1]*p->tau*(-tmp2 + 2.0*x[1]);
+  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + 2.0*x[1]);
   const double tmp8 = tmp7/tmp0;
   phi[0] = -tmp6;
   phi[1] = -tmp8;
