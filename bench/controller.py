@@ -29,7 +29,13 @@ HERE = Path(__file__).resolve().parent
 CFLAGS = ["-std=c99", "-O2", "-pedantic", "-Wall", "-Wextra", "-Werror"]
 
 
-def c_timing(der, backend: str, work: Path, iters: int, constants: str = "runtime") -> dict:
+#: the run-time and compiled-in drivers run alternately this many times; the minimum
+#: ns/call of each is kept (a shared machine's load hits both alike)
+REPEATS = 5
+
+
+def c_build(der, backend: str, work: Path, constants: str = "runtime") -> tuple[Path, dict]:
+    """Generate and compile the driver; (executable, code size and compile time)."""
     name = der.problem.name
     gen = work / f"{backend}-{constants}"
     generate(der, gen, backend=backend, constants=constants)
@@ -40,11 +46,30 @@ def c_timing(der, backend: str, work: Path, iters: int, constants: str = "runtim
                     str(HERE / "driver.c"), str(gen / f"{name}.c"), "-o", str(exe), "-lm"],
                    check=True, capture_output=True)
     compile_s = time.perf_counter() - start
+    size = sum(p.stat().st_size for p in gen.glob("*.[ch]"))
+    return exe, {"compile_s": compile_s, "code_bytes": size}
+
+
+def c_run(exe: Path, iters: int) -> tuple[float, float]:
     out = subprocess.run([str(exe), str(iters)], check=True, capture_output=True, text=True).stdout
     phi_ns, control_ns, _ = out.split()
-    size = sum(p.stat().st_size for p in gen.glob("*.[ch]"))
-    return {"phi_ns": float(phi_ns), "control_ns": float(control_ns), "compile_s": compile_s,
-            "code_bytes": size}
+    return float(phi_ns), float(control_ns)
+
+
+def c_timings(der, backend: str, work: Path, iters: int) -> dict:
+    """ns per NAME_phi / NAME_control call of the run-time form and of the compiled-in
+    form (keys ``phi_ns``... and ``compiled_phi_ns``...), measured alternately."""
+    exes, row = {}, {}
+    for constants, pre in (("runtime", ""), ("compiled", "compiled_")):
+        exes[pre], info = c_build(der, backend, work, constants)
+        row.update({pre + k: v for k, v in info.items()})
+        row[pre + "phi_ns"] = row[pre + "control_ns"] = float("inf")
+    for _ in range(REPEATS):
+        for pre, exe in exes.items():
+            phi, control = c_run(exe, iters)
+            row[pre + "phi_ns"] = min(row[pre + "phi_ns"], phi)
+            row[pre + "control_ns"] = min(row[pre + "control_ns"], control)
+    return row
 
 
 def python_timing(der, calls: int) -> dict:
@@ -79,11 +104,8 @@ def run(quick: bool = False) -> list[dict]:
             work = Path(tmp) / der.problem.name
             row = {"case": label, "m": der.problem.m}
             for backend in ("sympy", "casadi"):
-                # the two forms alternate, so load drifts hit both alike
-                for k, v in c_timing(der, backend, work, iters).items():
+                for k, v in c_timings(der, backend, work, iters).items():
                     row[f"{backend}_{k}"] = v
-                for k, v in c_timing(der, backend, work, iters, "compiled").items():
-                    row[f"{backend}_compiled_{k}"] = v
             row.update(python_timing(der, calls))
             rows.append(row)
     return rows
