@@ -16,6 +16,7 @@ from typing import Any
 
 from .expr import FUNCTIONS, CONSTANTS, ExprError, Parsed, derivative_size, parse
 from .law import Law, LawError, parse_law_table
+from .spacing import SpacingError, parse_spacing, spacing_toml
 
 C_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 C_KEYWORDS = frozenset(
@@ -72,8 +73,9 @@ class Swarm:
     ``d`` is the scalar ``[swarm] spacing``.  ``pairs`` (when not None) is the full
     symmetric N x N table of d_ij (diagonal 0), from a ``spacing`` table or from
     ``formation`` reference positions (``formation`` keeps those, d_ij = |c_i - c_j|);
-    then ``d`` is the smallest off-diagonal d_ij.  Use :meth:`spacing_matrix` (or
-    :meth:`d_ij`) wherever a pair's spacing is needed."""
+    then ``d`` is the smallest off-diagonal d_ij (the scale of the minimum separation
+    and of the tolerances).  Use :meth:`spacing_matrix` (or :meth:`d_ij`) wherever a
+    pair's spacing is needed; :func:`symbolic.spacing.parse_spacing` reads them."""
 
     R: float
     d: float
@@ -83,8 +85,9 @@ class Swarm:
 
     @property
     def uniform(self) -> bool:
-        """Every pair has the same spacing ``d``."""
-        return self.pairs is None
+        """Every pair has the same spacing ``d`` (a scalar, or a table of equal d_ij)."""
+        return self.pairs is None or all(v == self.d for k, row in enumerate(self.pairs)
+                                         for j, v in enumerate(row) if j != k)
 
     def d_ij(self, i: int, j: int) -> float:
         """Desired spacing of the pair (i, j), 1-based agent indices, i != j."""
@@ -407,11 +410,12 @@ def problem_from_dict(data: dict, source: str = "") -> Problem:
     gains = Gains(alpha, beta, tau)
 
     sw = _table(data, "swarm")
-    _check_keys(sw, {"radius", "spacing", "potential"}, "swarm")
+    _check_keys(sw, {"radius", "spacing", "formation", "potential"}, "swarm")
     R = _number(sw, "radius", "swarm", positive=True)
-    d = _number(sw, "spacing", "swarm", positive=True)
-    if d >= R:
-        raise SpecError("swarm.spacing", f"must be smaller than swarm.radius (d={d:g} >= R={R:g})")
+    try:   # a scalar, an N x N table or formation positions (symbolic.spacing)
+        d, pairs, formation = parse_spacing(sw, N, len(state_t), R)
+    except SpacingError as exc:
+        raise SpecError(exc.key, exc.message) from None
     pot = sw.get("potential", "barrier")
     if isinstance(pot, str):
         if pot != "barrier":
@@ -432,7 +436,7 @@ def problem_from_dict(data: dict, source: str = "") -> Problem:
                 raise SpecError(f"swarm.potential.{which}", _too_complex(z[2] + z[3]))
     else:
         raise SpecError("swarm.potential", "must be a string or a table")
-    swarm = Swarm(R, d, potential)
+    swarm = Swarm(R, d, potential, pairs, formation)
 
     si = _table(data, "simulation")
     _check_keys(si, {"t_end", "dt", "seed", "initial_box", "positions", "velocities",
@@ -616,8 +620,8 @@ def dump_spec(problem: Problem, *, comments=()) -> str:
     if g.tau is not None:
         lines.append(f"tau = {toml_float(g.tau, 'gains.tau')}")
     sw = p.swarm
-    lines += ["", "[swarm]", f"radius = {toml_float(sw.R, 'swarm.radius')}",
-              f"spacing = {toml_float(sw.d, 'swarm.spacing')}"]
+    lines += ["", "[swarm]", f"radius = {toml_float(sw.R, 'swarm.radius')}"]
+    lines += spacing_toml(sw, toml_float)
     pot = sw.potential
     if pot.kind == "barrier":
         lines.append('potential = "barrier"')
