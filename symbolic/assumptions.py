@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import sympy as sp
 
-from .defswarm import items as defswarm_items, summary as defswarm_summary
+from .defswarm import per_spacing, per_spacing_summary
 from .derive import Derivation
 from .convexity import region_lambda_min, rewrite_hyperbolic, uniform_modulus
 from .intervals import Box, maximize
@@ -290,13 +290,22 @@ def _certified_sup_abs(expr, t, T) -> float | None:
 
 def _defswarm(der: Derivation) -> list[Verdict]:
     """Definition (defswarm) item by item for initial and non-initial pairs
-    (:func:`symbolic.defswarm.items`, the computation the proof claims use too), and a
-    summary verdict ``defswarm`` for the definition as printed."""
-    its = defswarm_items(der.potential)
-    out = [Verdict(f"defswarm {i.item} {i.pair}" + ("" if i.printed else " (not printed)"), None,
-                   i.holds, i.method, f"{i.pair} pairs: {i.text}: {i.detail}") for i in its]
-    holds, text = defswarm_summary(its)
-    method = "exact" if all(i.method != "sampled" for i in its if i.printed) else "sampled"
+    (:func:`symbolic.defswarm.items`, the computation the proof claims use too), for
+    each distinct d_ij of a per-pair spacing (:func:`symbolic.defswarm.per_spacing`;
+    labels ``defswarm 1 initial d=1.5``, details naming the pairs), and a summary
+    verdict ``defswarm`` for the definition as printed (a failure names (i, j, d_ij))."""
+    groups = per_spacing(der.problem)
+    out = []
+    for g in groups:
+        tag = "" if not g.pairs else f" d={g.d:g}"
+        who = "" if not g.pairs else f", d_ij = {g.d:g} ({g.who})"
+        out += [Verdict(f"defswarm {i.item} {i.pair}{tag}" + ("" if i.printed else
+                                                                " (not printed)"), None,
+                        i.holds, i.method, f"{i.pair} pairs{who}: {i.text}: {i.detail}")
+                for i in g.items]
+    holds, text = per_spacing_summary(groups)
+    its = [i for g in groups for i in g.items if i.printed]
+    method = "exact" if all(i.method != "sampled" for i in its) else "sampled"
     out.append(Verdict("defswarm", None, holds, method, f"{der.potential.kind} potential: {text}"))
     return out
 

@@ -148,3 +148,70 @@ def summary(its) -> tuple[bool | None, str]:
     if unknown:
         return None, "; ".join(f"{i.pair} pairs item {i.item}: {i.detail}" for i in unknown)
     return True, "every printed item holds for initial and other pairs"
+
+
+# ---------------------------------------------------------------------------
+# per pair: each distinct d_ij (V_ij depends on the pair only through d_ij)
+# ---------------------------------------------------------------------------
+
+#: at most this many distinct d_ij are checked; the pairs of the others are reported
+#: "not checked" (undecided), never as holding
+MAX_SPACINGS = 16
+
+
+@dataclass(frozen=True)
+class SpacingItems:
+    """Definition defswarm for the pairs whose desired spacing is ``d``."""
+
+    d: float
+    pairs: tuple[tuple[int, int], ...]     # 1-based (i, j), i < j; () for a scalar spacing
+    items: tuple[DefItem, ...]             # () if not checked (beyond MAX_SPACINGS)
+
+    @property
+    def who(self) -> str:
+        from .spacing import pairs_text
+        return "every pair" if not self.pairs else f"pairs {pairs_text(self.pairs)}"
+
+
+def per_spacing(problem, limit: int = MAX_SPACINGS) -> tuple[SpacingItems, ...]:
+    """:func:`items` for each distinct d_ij of ``problem`` (a Problem), ascending d;
+    a scalar spacing is one entry with ``pairs == ()``."""
+    from .potential import pair_potentials, potential_terms
+    from .spacing import distinct, pairs_of
+    sw = problem.swarm
+    if sw.pairs is None:
+        return (SpacingItems(sw.d, (), items(potential_terms(problem))),)
+    out = []
+    for k, d in enumerate(distinct(sw.pairs)):
+        its = items(potential_terms(problem, d)) if k < limit else ()
+        out.append(SpacingItems(d, pairs_of(sw.pairs, d), its))
+    return tuple(out)
+
+
+def per_spacing_summary(groups) -> tuple[bool | None, str]:
+    """(holds, text) over every group of :func:`per_spacing`: False if an item fails for
+    some d_ij (naming its pairs and value), None if one is undecided or a d_ij was not
+    checked, else True."""
+    if len(groups) == 1 and not groups[0].pairs:
+        return summary(groups[0].items)
+    fails, unknown, unchecked = [], [], []
+    for g in groups:
+        if not g.items:
+            unchecked.append(g)
+            continue
+        holds, text = summary(g.items)
+        if holds is False:
+            fails.append(f"d_ij = {g.d:g} ({g.who}): {text}")
+        elif holds is None:
+            unknown.append(f"d_ij = {g.d:g} ({g.who}): {text}")
+    if unchecked:
+        n = sum(len(g.pairs) for g in unchecked)
+        unknown.append(f"{len(unchecked)} more distinct d_ij ({n} pairs, from d_ij = "
+                       f"{unchecked[0].d:g}) not checked (limit {MAX_SPACINGS} values)")
+    if fails:
+        return False, "; ".join(fails + unknown)
+    if unknown:
+        return None, "; ".join(unknown)
+    values = ", ".join(f"{g.d:g}" for g in groups)
+    return True, (f"every printed item holds for initial and other pairs, for each of the "
+                  f"{len(groups)} distinct d_ij ({values})")

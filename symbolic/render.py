@@ -10,6 +10,7 @@ import sympy as sp
 from .api import latex
 from .derive import AgentTerms, Derivation
 from .program import Program
+from .spacing import spacing_text
 
 # (attribute, label, LaTeX label, dynamics it belongs to or None for both)
 TERMS: tuple[tuple[str, str, str, str | None], ...] = (
@@ -74,7 +75,8 @@ def render_text(der: Derivation, assumptions=None) -> str:
     lines = [f"# {p.name}: {p.dynamics} integrator, N = {p.N}, m = {p.m}, state = ({', '.join(p.state)})",
              f"# gains: alpha = {p.gains.alpha:g}, beta = {p.gains.beta:g}"
              + (f", tau = {p.gains.tau:g}" if p.gains.tau is not None else "")
-             + f"; R = {p.swarm.R:g}, d = {p.swarm.d:g}, potential = {p.swarm.potential.kind}", ""]
+             + f"; R = {p.swarm.R:g}, {spacing_text(p.swarm, p.N)}, "
+               f"potential = {p.swarm.potential.kind}", ""]
     for a in der.agents:
         lines.append(f"agent {a.i}:")
         strs = term_strings(a, p.dynamics)

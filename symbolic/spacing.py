@@ -6,7 +6,8 @@ One of (mutually exclusive, one is required):
 * ``spacing = [[0, d_12, ...], ...]``: the full symmetric N x N table of d_ij, zero
   diagonal, every off-diagonal entry in (0, R);
 * ``formation = [[c_11, ..., c_1m], ...]``: N reference positions c_i (m coordinates),
-  d_ij = ‖c_i − c_j‖ (a rigid formation, up to translation and rotation).
+  d_ij = ‖c_i − c_j‖ rounded to :data:`DIGITS` significant digits (a rigid formation,
+  up to translation, rotation and reflection).
 
 Errors are :class:`SpacingError` (``symbolic.spec`` turns them into ``SpecError``) whose
 key is the spec entry (``swarm.spacing[2][5]``, 0-based list positions as in TOML; the
@@ -18,6 +19,11 @@ from __future__ import annotations
 
 import math
 from typing import Any
+
+#: a formation's d_ij = ‖c_i − c_j‖ are rounded to DIGITS significant digits, so equal
+#: sides written with rounded coordinates (cos 60° = 0.5, sin 60° = 0.8660254037844386)
+#: give equal d_ij (one defswarm check per distinct value, one value per side length)
+DIGITS = 12
 
 #: the largest N with a per-pair table (N² entries are stored and handed to the C)
 MAX_PAIR_AGENTS = 1000
@@ -90,7 +96,7 @@ def formation_spacing(value: list, N: int, m: int, R: float,
     table = [[0.0] * N for _ in range(N)]
     for a in range(N):
         for b in range(a + 1, N):
-            v = math.dist(pos[a], pos[b])
+            v = float(f"{math.dist(pos[a], pos[b]):.{DIGITS}g}")
             if v == 0:
                 raise SpacingError(f"{key}[{b}]", f"agents {a + 1} and {b + 1} have the same "
                                                   f"reference position {list(pos[b])} "
@@ -169,3 +175,16 @@ def spacing_toml(swarm, float_text) -> list[str]:
     if swarm.pairs is not None:
         return rows("spacing", swarm.pairs)
     return [f"spacing = {float_text(swarm.d, 'swarm.spacing')}"]
+
+
+def spacing_text(swarm, N: int) -> str:
+    """``d = 0.5``, or the distinct d_ij and how many pairs have each:
+    ``d_ij per pair (formation): 1 (12 pairs), 1.732 (6 pairs), 2 (3 pairs)``."""
+    if swarm.uniform:
+        return f"d = {swarm.d:g}"
+    table = swarm.spacing_matrix(N)
+    vals = distinct(table)
+    shown = ", ".join(f"{v:.4g} ({len(pairs_of(table, v))} pairs)" for v in vals[:6])
+    more = f", ... ({len(vals) - 6} more values)" if len(vals) > 6 else ""
+    src = "formation" if swarm.formation is not None else "table"
+    return f"d_ij per pair ({src}): {shown}{more}"

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from symbolic.spacing import spacing_text
 from verify.sim.pipeline import RunResult
 
 
@@ -114,7 +115,8 @@ def run_section(r: RunResult, base: Path, title: str, extra_md: str = "") -> str
               ("cost f_i", f"`{p.costs[0].source}`"), ("α", p.gains.alpha), ("β", p.gains.beta)]
     if p.gains.tau is not None:
         params.append(("τ", p.gains.tau))
-    params += [("R", p.swarm.R), ("d", p.swarm.d), ("potential", p.swarm.potential.kind),
+    spacing = ("d", p.swarm.d) if p.swarm.uniform else ("d_ij", spacing_text(p.swarm, p.N))
+    params += [("R", p.swarm.R), spacing, ("potential", p.swarm.potential.kind),
                ("t_end", p.simulation.t_end), ("dt", p.simulation.dt),
                ("integrator", p.simulation.integrator), ("seed", p.simulation.seed),
                ("x*(t)", m["xstar_method"])]
@@ -135,7 +137,7 @@ def run_section(r: RunResult, base: Path, title: str, extra_md: str = "") -> str
     if w1.size:
         metric_rows.append((w1_label, f"{_fmt(float(w1[0]))} → {_fmt(float(w1[-1]))}"))
     if "formation_verdict" in m:
-        metric_rows.append((f"formation: initial pairs' mean \\|r_ij − d\\| vs tolerance "
+        metric_rows.append((f"formation: initial pairs' mean \\|r_ij − d_ij\\| vs tolerance "
                             f"{_fmt(m['formation_tol'], 3)}",
                             m["formation_verdict"].replace("|", "\\|")))
     metric_rows += [("min distance over neighbour pairs", _fmt(m["min_distance"])),

@@ -183,13 +183,14 @@ def plot_run(traj: Trajectory, opt: OptimalTrajectory, metrics: dict, out: Path,
         t, {"min distance": traj.min_distance}, f"{label}: minimum inter-agent distance",
         "distance", out / "min_distance.png",
         hlines={"0": (0.0, "-"), f"collision tolerance {collision_tol:.2g}": (collision_tol, ":"),
-                f"d = {metrics['d']:g}": (metrics["d"], "--")})
+                (f"d = {metrics['d']:g}" if metrics.get("spacing_uniform", True) else
+                 f"smallest d_ij = {metrics['d']:g}"): (metrics["d"], "--")})
     if "formation_error_mean" in metrics:
         fz = metrics.get("formation_frozen_at")
         figs["formation"] = plot_series(
-            t, {"mean |r_ij − d| (initial pairs)": metrics["formation_error_mean"],
-                "max |r_ij − d|": metrics["formation_error"]},
-            f"{label}: distance to d — {metrics['formation_verdict']}", "|r_ij − d|",
+            t, {"mean |r_ij − d_ij| (initial pairs)": metrics["formation_error_mean"],
+                "max |r_ij − d_ij|": metrics["formation_error"]},
+            f"{label}: distance to d_ij — {metrics['formation_verdict']}", "|r_ij − d_ij|",
             out / "formation.png",
             hlines={f"tolerance {metrics['formation_tol']:.3g}": (metrics["formation_tol"], "--")},
             vlines=None if fz is None else {f"froze, t ≈ {fz:.3g}": fz})

@@ -25,13 +25,17 @@ horizon that was actually simulated.
   A_i (gradient A_i x + g_i(t)), whatever the law; ``weighted_center_error_tail_max``.
   With law ``weighted`` and antisymmetric swarm terms Σ A_i ẋ_i = Σ A_i φ_i (symbolic.law)
 * ``formation_error``    over time, max over the initial pairs (r < R at t = 0) of
-  |r_ij − d| (``formation_error_mean``: their mean); ``formation_error_tail_max``.
-  (With N > m + 1 not every pair can sit at d: the potentials' equilibrium is the
-  target, so this says how far the formation is from the spacing, not a pass/fail.)
+  |r_ij − d_ij| (``formation_error_mean``: their mean; ``formation_pairs``: how many);
+  ``formation_error_tail_max``.  d_ij is the pair's desired spacing
+  (``Swarm.spacing_matrix``: the scalar d, a ``[swarm] spacing`` table or a
+  ``formation``; ``d_ij_values`` lists the distinct ones, ``spacing_uniform`` says if
+  there is one).  (With a scalar d and N > m + 1 not every pair can sit at d: the
+  potentials' equilibrium is the target, so this says how far the formation is from the
+  spacing, not a pass/fail; a ``formation`` is realisable by construction.)
 * ``formation_reached``  was the formation reached (:func:`formation_verdict`): True when
-  the initial pairs' mean |r_ij − d| (``formation_error_mean``) ends at or below
-  ``formation_tol`` = FORMATION_TOL · d; ``formation_verdict`` says it in words ("reached
-  at t ≈ T", "froze away from d at t ≈ T", "not reached by t_end (still decreasing)"),
+  the initial pairs' mean |r_ij − d_ij| (``formation_error_mean``) ends at or below
+  ``formation_tol`` = FORMATION_TOL · d (d: the smallest d_ij); ``formation_verdict`` says it in words ("reached
+  at t ≈ T", "froze away from d_ij at t ≈ T", "not reached by t_end (still decreasing)"),
   with ``formation_reached_at`` / ``formation_frozen_at`` (None if not)
 * ``beta_max``           law ``adaptive``: the largest per-edge gain β_ij(t) reached
   (``beta_series``: max_ij β_ij per record); other laws: the fixed gain β
@@ -46,6 +50,7 @@ import numpy as np
 
 from symbolic.derive import Derivation
 from symbolic.numeric import NumericTerms
+from symbolic.spacing import distinct
 from verify.sim.trajectory import Trajectory
 from verify.sim.xstar import OptimalTrajectory
 
@@ -111,7 +116,9 @@ def compute_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory) -
         "schema": SCHEMA_VERSION,
         "spec": p.name, "dynamics": p.dynamics, "N": p.N, "m": p.m,
         "alpha": p.gains.alpha, "beta": p.gains.beta, "tau": p.gains.tau,
-        "R": p.swarm.R, "d": p.swarm.d,
+        "R": p.swarm.R, "d": p.swarm.d, "spacing_uniform": p.swarm.uniform,
+        "d_ij_values": list(distinct(p.swarm.spacing_matrix(p.N))) if not p.swarm.uniform
+        else [p.swarm.d],
         "integrator": traj.integrator, "dt": traj.dt,
         "t_end_requested": p.simulation.t_end, "t_end_reached": float(t[-1]),
         "status": traj.status, "message": traj.message,
@@ -191,13 +198,13 @@ FREEZE_WINDOW, FREEZE_FRACTION = 0.25, 0.1
 
 
 def formation_verdict(t, e, d: float) -> dict:
-    """Was the formation reached?  ``e`` (K,) is the initial pairs' mean |r_ij − d| over
+    """Was the formation reached?  ``e`` (K,) is the initial pairs' mean |r_ij − d_ij| over
     the records ``t`` (non-finite records, e.g. a failure record, are dropped); tol =
     FORMATION_TOL · d, e_end = the last value, gap = e_end − tol.
 
     * reached: e_end ≤ tol; ``formation_reached_at`` is the first time from which e stays
       ≤ tol;
-    * froze away from d at t ≈ T: e_end > tol and over the last FREEZE_WINDOW of the
+    * froze away from d_ij at t ≈ T: e_end > tol and over the last FREEZE_WINDOW of the
       horizon e fell by at most FREEZE_FRACTION · gap (it stopped decreasing, up to a
       creep that would need more than 1/FREEZE_FRACTION such windows to close the gap);
       T (``formation_frozen_at``) is the earliest record time t_k after which e falls by
@@ -221,7 +228,7 @@ def formation_verdict(t, e, d: float) -> dict:
         above = np.nonzero(e > tol)[0]
         k = 0 if not above.size else int(above[-1]) + 1
         out.update(formation_reached=True, formation_reached_at=float(t[k]),
-                   formation_verdict=f"reached at t ≈ {t[k]:.3g} (mean |r_ij − d| = "
+                   formation_verdict=f"reached at t ≈ {t[k]:.3g} (mean |r_ij − d_ij| = "
                                      f"{e_end:.3g} ≤ {tol:.3g})")
         return out
     gap = e_end - tol
@@ -231,12 +238,20 @@ def formation_verdict(t, e, d: float) -> dict:
         tail_min = np.minimum.accumulate(e[::-1])[::-1]
         k = int(np.nonzero(e - tail_min <= FREEZE_FRACTION * gap)[0][0])
         out.update(formation_frozen_at=float(t[k]),
-                   formation_verdict=f"froze away from d at t ≈ {t[k]:.3g} (mean |r_ij − d| "
+                   formation_verdict=f"froze away from d_ij at t ≈ {t[k]:.3g} (mean |r_ij − d_ij| "
                                      f"= {e_end:.3g} > {tol:.3g})")
     else:
         out["formation_verdict"] = (f"not reached by t_end (still decreasing: mean "
-                                    f"|r_ij − d| = {e_end:.3g} > {tol:.3g})")
+                                    f"|r_ij − d_ij| = {e_end:.3g} > {tol:.3g})")
     return out
+
+
+def formation_deviation(x: np.ndarray, ii: np.ndarray, jj: np.ndarray,
+                        dij: np.ndarray) -> np.ndarray:
+    """(K, P): |r_ij − d_ij| at every record of x (K, N, m) for the pairs (ii[k], jj[k])
+    (0-based) whose desired spacings are dij (P,) (Definition defswarm's d_ij)."""
+    r = np.linalg.norm(x[:, ii, :] - x[:, jj, :], axis=2)
+    return np.abs(r - dij[None, :])
 
 
 def law_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory,
@@ -258,9 +273,10 @@ def law_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory,
     x0 = traj.x[0]
     r0 = np.linalg.norm(x0[:, None, :] - x0[None, :, :], axis=2)
     ii, jj = np.nonzero(np.triu(r0 < p.swarm.R, 1))
+    out["formation_pairs"] = int(ii.size)
     if ii.size:
-        r = np.linalg.norm(traj.x[:, ii, :] - traj.x[:, jj, :], axis=2)
-        dev = np.abs(r - p.swarm.d)
+        dij = np.asarray(p.swarm.spacing_matrix(p.N), dtype=float)[ii, jj]
+        dev = formation_deviation(traj.x, ii, jj, dij)
         out["formation_error"] = dev.max(axis=1)
         out["formation_error_mean"] = dev.mean(axis=1)
         out["formation_error_tail_max"] = (float(np.nanmax(dev.max(axis=1)[tail])) if tail.any()

@@ -136,11 +136,15 @@ def simulate_reference(phi: PhiFn, potential_grad: PotGradFn, x0, v0, t_end: flo
                        potential: Callable | None = None, *, integrator: str = "euler",
                        collision_tol: float | None = None, d: float | None = None,
                        law: Law | None = None, hessian: Callable | None = None,
-                       beta0: float | None = None) -> Trajectory:
+                       beta0: float | None = None, spacing=None) -> Trajectory:
     """Simulate Eq. (usingleswarm) (dynamics 1/"single") or Eq. (uswarm) (2/"double").
 
     phi(i, t, x_i, v_i) -> (m,) with i 1-based (v_i = 0 for the single integrator);
     potential_grad(rel, initial) -> dV_ij/dx_i (m,) with rel = x_i - x_j.
+    spacing: None (every pair has the callables' one d), or the N x N table of d_ij
+    (``Swarm.spacing_matrix``); then ``potential_grad`` and ``potential`` are called as
+    f(rel, initial, d_ij) (e.g. :class:`verify.sim.pair_terms.PairTerms`), and W sums
+    each far pair's own constant V_ij.
     collision_tol defaults to 1e-9 * d (the harness default), so give one of them.
     integrator: "euler", "implicit-sgn" or "implicit-sgn-coupled" (as the harness).
     law: a non-default symbolic.law.Law runs that law (module docstring; "euler" only);
@@ -150,12 +154,12 @@ def simulate_reference(phi: PhiFn, potential_grad: PotGradFn, x0, v0, t_end: flo
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         return _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
                          R, dynamics, grad, S, potential, integrator, collision_tol, d,
-                         law, hessian, beta0)
+                         law, hessian, beta0, spacing)
 
 
 def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta, R, dynamics,
               grad, S, potential, integrator, collision_tol, d, law=None, hessian=None,
-              beta0=None) -> Trajectory:
+              beta0=None, spacing=None) -> Trajectory:
     from .harness.loader import check_run_args  # validation only; no C is called
 
     t_end, dt, record_every = check_run_args(t_end, dt, record_every, integrator)
@@ -197,6 +201,25 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
     pw = law is not None and law.placement == "pairwise"
     zlaw = (reference_law.state_init(law, N, m, beta if beta0 is None else float(beta0))
             if law is not None else None)
+
+    # ---- per-pair potentials: pg(i, j, rel, initial), 0-based i, j ----------------
+    if spacing is None:
+        def pg(i, j, rel, ini):
+            return potential_grad(rel, ini)
+
+        def pot(i, j, rel, ini):
+            return potential(rel, ini)
+    else:
+        spacing = np.asarray(spacing, dtype=float)
+        if spacing.shape != (N, N):
+            raise ValueError(f"spacing: must be the {N} x {N} table of d_ij, got shape "
+                             f"{spacing.shape}")
+
+        def pg(i, j, rel, ini):
+            return potential_grad(rel, ini, float(spacing[i, j]))
+
+        def pot(i, j, rel, ini):
+            return potential(rel, ini, float(spacing[i, j]))
 
     # ---- initial graph -----------------------------------------------------------
     eye = np.eye(N, dtype=bool)
@@ -244,9 +267,12 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
             try:
                 if have_nb:
                     for i, j in zip(*pairs):
-                        W += float(potential(x[i] - x[j], bool(init[i, j])))
-                    if npairs > ne:
+                        W += float(pot(i, j, x[i] - x[j], bool(init[i, j])))
+                    if npairs > ne and spacing is None:
                         W += (npairs - ne) * float(potential(np.eye(m)[0] * R, False))
+                    elif npairs > ne:   # each far pair's own constant V(R) (its d_ij)
+                        for i, j in zip(*np.nonzero(np.triu(~near & ~eye, 1))):
+                            W += float(pot(i, j, np.eye(m)[0] * R, False))
                     if dyn == 2:
                         W += 0.5 * float(np.sum((v - v.mean(axis=0)) ** 2))
                 else:
@@ -315,7 +341,7 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
         # ---- controls ------------------------------------------------------------
         if law is not None:
             u, dzlaw, ph, s_all, sabs_all, g_all = reference_law.controls(
-                law, dyn, t, x, v, zlaw, near, init, phi, potential_grad, hessian, alpha, beta)
+                law, dyn, t, x, v, zlaw, near, init, phi, pg, hessian, alpha, beta)
             if ext:
                 ph = None     # records: phi(i, t, x_i, 0), as sim.c
         else:
@@ -334,7 +360,7 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
                 sabs = np.zeros(m)
                 for j in nb:
                     rx = x[i] - x[j]
-                    g = np.asarray(potential_grad(rx, bool(init[i, j])), dtype=float)
+                    g = np.asarray(pg(i, j, rx, bool(init[i, j])), dtype=float)
                     s = s + g
                     sabs = sabs + np.abs(g)
                     if dyn == 2:
@@ -345,7 +371,8 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
                         elif integrator == "implicit-sgn":
                             ss = ss + np.clip(rv / (2.0 * beta * h), -1.0, 1.0)
                     elif integrator != "euler":
-                        kappa += _kappa_term(potential_grad, rx, bool(init[i, j]), R)
+                        kappa += _kappa_term(lambda q, ini: pg(i, j, q, ini), rx,
+                                             bool(init[i, j]), R)
                 s_all[i] = s
                 sabs_all[i] = sabs
                 if dyn == 1:

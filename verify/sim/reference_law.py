@@ -51,7 +51,8 @@ def controls(law, dyn: int, t: float, x: np.ndarray, v: np.ndarray, z: np.ndarra
     """(u, dz, ph, s, sabs, g) of every agent: u (N, m) applied inputs, dz (N, Z) =
     dz_i/dt, ph (N, m) the φ_i used, s = Σ_j g_ij and sabs = Σ_j |g_ij| (N, m), g (N, N, m)
     g_ij for each neighbour pair, 0 elsewhere (s, sabs, g: for counting sign switches).  ``dyn`` is the plant (1 single, 2 double); v the double integrator's
-    velocities (ignored for the single integrator)."""
+    velocities (ignored for the single integrator).  ``potential_grad(i, j, rel, initial)``
+    is the pair's dV_ij/dx_i (0-based i, j: the pair's own d_ij)."""
     N, m = x.shape
     ext = law.placement == "extension"
     kd_double = dyn == 2 or ext
@@ -72,7 +73,7 @@ def controls(law, dyn: int, t: float, x: np.ndarray, v: np.ndarray, z: np.ndarra
         sv = np.zeros(m)
         for j in nb:
             b_ij = float(z[i, off + j]) if law.adaptive else 1.0
-            g = np.asarray(potential_grad(x[i] - x[j], bool(init[i, j])), dtype=float)
+            g = np.asarray(potential_grad(i, j, x[i] - x[j], bool(init[i, j])), dtype=float)
             s = s + g
             g_all[i, j] = g
             sabs_all[i] = sabs_all[i] + np.abs(g)

@@ -134,7 +134,8 @@ class Ctx:
                 f"α={p.gains.alpha:g}, β={p.gains.beta:g}"
                 + (f", τ={p.gains.tau:g}" if p.gains.tau is not None else "")
                 + f", radial V_ij (the spec's {p.swarm.potential.kind} potential, R={p.swarm.R:g}, "
-                  f"d={p.swarm.d:g}, substituted for evaluation)")
+                  + (f"d={p.swarm.d:g}, substituted for evaluation)" if p.swarm.uniform else
+                     f"per-pair d_ij: claims that use V_ij are not established)"))
 
 
 def scope_text(cases) -> str:
@@ -214,6 +215,21 @@ def _used(built: Built, model, point) -> Point:
                    {key: v for key, v in point.gvals.items() if key in gs})
 
 
+#: builders that read the model's single spacing d (model.potential.d) directly
+D_BUILDERS = frozenset({"single.Wdot_closed_loop", "single.Wdot_negative", "single.V_bounded",
+                        "single.no_collision", "single.connectivity", "law.Wdot_closed_loop"})
+NONUNIFORM_TEXT = ("not established for non-uniform spacing: the proof model substitutes one "
+                   "V_ij (d = {d:g}, the smallest d_ij) for every pair, so a check of V_ij "
+                   "would be about a swarm the spec does not describe (Definition defswarm "
+                   "itself is checked for each distinct d_ij)")
+
+
+def _nonuniform(ctx) -> bool:
+    """A spec's own derivation whose pairs have different d_ij (``[swarm]`` table or
+    formation): the claims that use V_ij are not established (NONUNIFORM_TEXT)."""
+    return ctx.derivation is not None and not ctx.derivation.problem.swarm.uniform
+
+
 def _uses_potential(built: Built) -> bool:
     for e in (built.lhs, built.rhs, *built.hyps):
         if isinstance(e, sp.Basic) and any(a.func.__name__.startswith("V")
@@ -287,6 +303,10 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
                                 str(exc), "", model.source)
             return CheckResult(REFUTED, f"refuted at N={N}, m={m}: the printed expression is "
                                         f"not defined: {exc}", cx, tuple(log))
+        if _nonuniform(ctx) and (_uses_potential(built) or "potential" in variant
+                                 or name in D_BUILDERS):
+            return CheckResult(NOT_ESTABLISHED, NONUNIFORM_TEXT.format(
+                d=ctx.derivation.problem.swarm.d))
         status = None
         slow = None      # the full symbolic test, run only if no counterexample is found
         if built.rel in ("==", "<=", "<") and _constant(built.lhs) and _constant(built.rhs):

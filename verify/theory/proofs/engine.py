@@ -26,7 +26,8 @@ from .points import Point, positive
 from .checks import BUILDERS, Built, Ctx, NotApplicable, builder, run_check
 from symbolic.defswarm import SAMPLES as _DEF_SAMPLES, items as defswarm_items
 from symbolic.defswarm import summary as defswarm_summary
-from symbolic.potential import PotentialTerms, barrier
+from symbolic.defswarm import MAX_SPACINGS, per_spacing
+from symbolic.potential import PotentialTerms, barrier, potential_terms
 
 from .claims import (ASSUMED, MIN_SAMPLES, NOT_ESTABLISHED, NUMERICAL, PROVED, REFUTED,
                      CheckResult, Claim)
@@ -116,6 +117,37 @@ def check_defswarm(potential_terms, V=None, R=None, d=None) -> CheckResult:
         return CheckResult(NOT_ESTABLISHED, f"not established: {text} | items: {listing}")
     return CheckResult(PROVED, f"{text} (exact: Sturm root counts and SymPy limits) | items: "
                                f"{listing}", scope="the spec's potential, both pair classes")
+
+
+def per_spacing_check(derivation, check) -> CheckResult:
+    """``check(potential_terms)`` for the spec's potential at each distinct d_ij (V_ij
+    depends on the pair only through d_ij; one call for a scalar spacing).  Refuted if
+    refuted for one d_ij (naming its pairs); proved only if proved for every d_ij (at
+    most :data:`symbolic.defswarm.MAX_SPACINGS` values are checked: more leave it not
+    established); otherwise the weakest of the results."""
+    p = derivation.problem
+    if p.swarm.uniform:
+        return check(derivation.potential)
+    groups = per_spacing(p, limit=0)
+    results = []
+    for k, g in enumerate(groups):
+        if k >= MAX_SPACINGS:
+            n = sum(len(h.pairs) for h in groups[k:])
+            return CheckResult(NOT_ESTABLISHED, f"not established: checked the first "
+                                                f"{MAX_SPACINGS} distinct d_ij only; "
+                                                f"{len(groups) - k} more ({n} pairs, from d_ij "
+                                                f"= {g.d:g}) not checked")
+        res = check(potential_terms(p, g.d))
+        if res.verdict == REFUTED:
+            return CheckResult(REFUTED, f"refuted for d_ij = {g.d:g} ({g.who}): {res.evidence}",
+                               res.counterexample)
+        results.append((g, res))
+    order = (PROVED, NUMERICAL, ASSUMED, NOT_ESTABLISHED)
+    worst = max((r.verdict for _, r in results),
+                key=lambda v: order.index(v) if v in order else len(order))
+    text = "; ".join(f"d_ij = {g.d:g} ({g.who}): {r.evidence}" for g, r in results)
+    scope = next((r.scope for _, r in results if r.verdict == worst), "")
+    return CheckResult(worst, f"each of the {len(results)} distinct d_ij: {text}", scope=scope)
 
 
 def check_G0(problem) -> CheckResult:
@@ -226,12 +258,13 @@ def hypotheses(ctx: Ctx, theorem: str, prefix: str) -> list[Claim]:
         "The potential meets Definition defswarm (V ≥ 0, V_ij = V_ji radial with unique minimum "
         "at d, V → ∞ as r → 0, V_ii = c, item 4)",
         check_defswarm(default_potential_terms()) if gen
-        else check_defswarm(ctx.derivation.potential), generic=gen, spec_test="check_defswarm"))
+        else per_spacing_check(ctx.derivation, check_defswarm), generic=gen,
+        spec_test="check_defswarm"))
     out.append(custom_claim(
         f"{prefix}.H.nbrsums", theorem, "defswarm item 4 (sums over N_i)",
         "Σ_{j∈N_i} ∂V_ij/∂x_i = Σ_{j=1}^N ∂V_ij/∂x_i (the proof's sums over all j)",
         CheckResult(ASSUMED, "follows from Definition defswarm item 4") if gen
-        else check_neighbour_sums(ctx.derivation.potential), generic=gen,
+        else per_spacing_check(ctx.derivation, check_neighbour_sums), generic=gen,
         spec_test="check_neighbour_sums"))
     out.append(assumed_claim(f"{prefix}.H.solutions", theorem, "solutions",
                              "Solutions of the discontinuous (sgn) closed loop exist and the "
