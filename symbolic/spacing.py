@@ -184,7 +184,8 @@ def spacing_text(swarm, N: int) -> str:
         return f"d = {swarm.d:g}"
     table = swarm.spacing_matrix(N)
     vals = distinct(table)
-    shown = ", ".join(f"{v:.4g} ({len(pairs_of(table, v))} pairs)" for v in vals[:6])
+    counts = [len(pairs_of(table, v)) for v in vals[:6]]
+    shown = ", ".join(f"{v:.4g} ({n} pair{'' if n == 1 else 's'})" for v, n in zip(vals, counts))
     more = f", ... ({len(vals) - 6} more values)" if len(vals) > 6 else ""
     src = "formation" if swarm.formation is not None else "table"
     return f"d_ij per pair ({src}): {shown}{more}"

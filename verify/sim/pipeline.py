@@ -83,6 +83,24 @@ def refuse_undefined(der: Derivation, assumptions: AssumptionReport | None = Non
             f"H_i is finite and invertible on the region")
 
 
+class PairSpacingError(ValueError):
+    """The compiled C has one spacing d, the spec gives per-pair d_ij."""
+
+
+def require_pair_spacing(lib, problem: Problem) -> None:
+    """Raise :class:`PairSpacingError` when ``problem`` has per-pair spacings d_ij (a
+    ``[swarm] spacing`` table or ``formation``) but the harness ``lib`` has d compiled in
+    (no ``NAME_params_default``: the run-time parameters of issue 13, which carry the
+    d_ij table), so the C would silently fly every pair at the smallest d_ij."""
+    if problem.swarm.uniform or hasattr(lib.lib, f"{problem.name}_params_default"):
+        return
+    raise PairSpacingError(
+        f"swarm.{'formation' if problem.swarm.formation is not None else 'spacing'}: per-pair "
+        f"spacings d_ij need the run-time parameters of the generated C (NAME_params), and "
+        f"this build compiles one d = {problem.swarm.d:g} into the controller; not run (the "
+        f"NumPy reference verify.sim.pair_terms.simulate_pairs_reference runs d_ij)")
+
+
 def theorem_warnings(assumptions: AssumptionReport) -> tuple[str, ...]:
     """One line per theorem whose premises on the costs fail (running is legitimate
     exploration, but the theorem does not apply)."""
@@ -148,6 +166,7 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
     log(f"[{label}] generating C ({backend}) and compiling the harness ...")
     so = generate_and_build(der, out, backend)
     lib = load_harness(so, problem.name)
+    require_pair_spacing(lib, problem)
     x0, v0 = initial_state(problem)
     sim = problem.simulation
     steps = int(round(sim.t_end / sim.dt))

@@ -134,6 +134,11 @@ def run_sweep(spec: str | Path, axes: Sequence[Axis], out: str | Path, *,
         raise SweepError(f"law.blocks: tvswarm sweep runs the printed law only (run-time gains "
                          f"of Eq. usingleswarm / Eq. uswarm); this spec's law is "
                          f"{base.law.label!r} — compare laws with tvswarm compare")
+    if not base.swarm.uniform:
+        key = "swarm.formation" if base.swarm.formation is not None else "swarm.spacing"
+        raise SweepError(f"{key}: tvswarm sweep assembles the control from the compiled "
+                         f"potential, which has one spacing d; per-pair spacings d_ij are not "
+                         f"swept (simulate them with tvswarm simulate)")
     check_axes(axes, base)
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise SweepError(f"--seeds: must be an integer >= 1, got {seeds!r}")

@@ -7,7 +7,9 @@ decaying exponentials and t/(1+t) terms, all with bounded derivatives, the agent
 i in the shared cost plus per-agent overrides), `costs_outside_class(m, N)`
 (non-quadratic, agent-specific Hessians), `dimensions()`, `swarm_sizes()`,
 `swarm_geometries()` (R, d), `initial_configurations(N, m, R, d)` (connected for
-radius R, collision-free), `initial_velocities(N, m)`, `gains(...)` (β from the
+radius R, collision-free), `initial_velocities(N, m)`, `formations(N, m, R)`
+(``[swarm] formation`` reference positions, per-pair d_ij), `formation_problems()`,
+`gains(...)` (β from the
 certified condition of `verify.theory.gains`, or deliberately below it — the returned
 `GainChoice` says which) and `problems()`, which assembles them into a `SpecCase`: a
 complete TOML spec, explicit start included, that `tvswarm simulate` runs as is.
@@ -65,6 +67,7 @@ from ._validation import (check_bool, check_choices, check_dynamics, check_geome
 
 from ._costs import (BASES, COEFFICIENTS, COUPLING, SHAPES, SIGMAS, STATE_NAMES,  # noqa: F401
                      Coordinate, Costs, Term, _is_product, _num, signal_text, state_names)
+from ._formations import formation_problems, formations  # noqa: F401  (re-exported)
 
 
 # ---------------------------------------------------------------------------
