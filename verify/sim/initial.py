@@ -3,7 +3,10 @@
 Random positions are uniform in [-b/2, b/2]^m (b = ``simulation.initial_box``) and
 redrawn until the neighbour graph (pairs closer than R, Definition defswarm) is
 connected — the hypothesis of both theorems — and no two agents are closer than
-``MIN_SEPARATION * d`` (collision-free with a margin; V_ij is singular at r = 0).
+``MIN_SEPARATION * d`` (collision-free with a margin; V_ij is singular at r = 0).  With
+per-pair spacings d_ij (``[swarm] spacing`` table or ``formation``) d is ``Swarm.d``,
+the smallest d_ij: one margin for every pair, the strictest of the per-pair ones
+would be larger for the wider pairs, and a start need not resemble the formation.
 """
 
 from __future__ import annotations

@@ -4,8 +4,6 @@ whose d_ij = ‖c_i − c_j‖ (:mod:`symbolic.spacing`) differ per pair.  Re-ex
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from hypothesis import strategies as st
 from hypothesis.control import reject
@@ -78,7 +76,4 @@ def formation_problems(draw, dynamics: str = "single", N: int = 4, m: int = 2,
             "cost": cost, "gains": gains,
             "swarm": {"radius": float(R), "formation": [list(row) for row in pos]},
             "simulation": {"t_end": 1.0, "dt": 1e-3, "positions": start}}
-    problem = problem_from_dict(data)
-    if not math.isfinite(problem.swarm.d):    # pragma: no cover - formations() ensures it
-        reject()
-    return problem
+    return problem_from_dict(data)

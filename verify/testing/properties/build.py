@@ -30,7 +30,7 @@ from verify.sim.harness.loader import Harness, law_defines, load_harness
 
 
 def controller_key(problem: Problem, backend: str = "sympy") -> str:
-    """What the generated C depends on: costs, gains, N, state, R, d, potential."""
+    """What the generated C depends on: costs, gains, N, state, R, d (d_ij), potential."""
     pot = problem.swarm.potential
     doc = {
         "name": problem.name, "dynamics": problem.dynamics, "N": problem.N,
@@ -42,6 +42,7 @@ def controller_key(problem: Problem, backend: str = "sympy") -> str:
         "backend": backend,
     }
     doc.update(_law_doc(problem))
+    doc.update(_pairs_doc(problem))
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
 
 
@@ -49,6 +50,13 @@ def _law_doc(problem: Problem) -> dict:
     """The law (symbolic.law), only when it is not the paper's: default keys unchanged."""
     law = problem.law
     return {} if law.is_default else {"law": [list(law.blocks), law.epsilon, law.gamma]}
+
+
+def _pairs_doc(problem: Problem) -> dict:
+    """Per-pair spacings d_ij (a ``[swarm]`` table or formation), only when there are
+    any: the keys of scalar-spacing problems are unchanged."""
+    pairs = problem.swarm.pairs
+    return {} if pairs is None else {"d_ij": [list(row) for row in pairs]}
 
 
 def _terms_key(problem: Problem) -> str:
@@ -60,6 +68,7 @@ def _terms_key(problem: Problem) -> str:
            "potential": [pot.kind, pot.initial.source if pot.initial else None,
                          pot.other.source if pot.other else None]}
     doc.update(_law_doc(problem))
+    doc.update(_pairs_doc(problem))
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()
 
 
