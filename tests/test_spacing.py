@@ -209,15 +209,18 @@ def test_a_failing_spacing_names_its_pairs_and_value():
     assert res.verdict == REFUTED and "d_ij = 2 (pairs (1, 3))" in res.evidence
 
 
-def test_proof_claims_using_V_are_not_established_for_non_uniform_spacing():
+def test_proof_checks_of_the_concrete_V_are_not_established_for_non_uniform_spacing():
+    """The proof model has one concrete V (d = the smallest d_ij): a check that evaluates
+    it (a limit of V) is not established; an identity in the undefined V_ij (the closed
+    loop's W-dot) holds for each pair's own V_ij and stays proved."""
     from verify.theory.proofs.checks import Ctx, run_check
-    from verify.theory.proofs.claims import NOT_ESTABLISHED
-    ctx = Ctx(derive(spec(TABLE3)))
+    from verify.theory.proofs.claims import NOT_ESTABLISHED, PROVED
+    ctx, uctx = Ctx(derive(spec(TABLE3))), Ctx(derive(spec("spacing = 1.0")))
     res = run_check(ctx, "single.no_collision", {"potential": "model"})
     assert res.verdict == NOT_ESTABLISHED and "non-uniform spacing" in res.evidence
-    uniform = run_check(Ctx(derive(spec("spacing = 1.0"))), "single.no_collision",
-                        {"potential": "model"})
-    assert uniform.verdict != NOT_ESTABLISHED
+    assert run_check(uctx, "single.no_collision", {"potential": "model"}).verdict == PROVED
+    assert run_check(ctx, "single.Wdot_closed_loop", {}).verdict == PROVED
+    assert run_check(uctx, "single.Wdot_closed_loop", {}).verdict == PROVED
 
 
 # ---------------------------------------------------------------------------

@@ -269,7 +269,10 @@ def user_model(derivation, N: int | None = None, symmetric: bool = True) -> Mode
     pt = derivation.potential
     pot = Potential(pt.V_initial.xreplace({pt.r: RVAR}), pt.R, pt.d,
                     f"the spec's potential ({pt.kind}) V(r) = {sp.sstr(pt.V_initial)}, "
-                    f"R = {pt.R}, d = {pt.d}, every pair an initial neighbour",
+                    f"R = {pt.R}, d = {pt.d}" + ("" if prob.swarm.uniform else
+                                                 " (the smallest d_ij: claims that use V_ij "
+                                                 "are not established)")
+                    + ", every pair an initial neighbour",
                     pt.V_other.xreplace({pt.r: RVAR}))
     gains = prob.gains
     model = Model(N, m, x, v, xd, vd, sigma, _rational(gains.alpha), _rational(gains.beta),
