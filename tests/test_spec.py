@@ -109,6 +109,8 @@ import math  # noqa: E402
 
 from hypothesis import HealthCheck, example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
+from hypothesis.control import reject  # noqa: E402
+from symbolic.spacing import SpacingError, formation_spacing  # noqa: E402
 
 from symbolic.spec import (MAX_DERIVE_WORK, dump_spec, problem_from_dict,  # noqa: E402
                            toml_string)
@@ -160,6 +162,21 @@ def spec_dicts(draw):
     R = draw(SCALES)
     d = R * draw(st.floats(1e-6, 0.999))
     swarm = {"radius": R, "spacing": d}
+    kind = draw(st.sampled_from(["scalar", "table", "formation"]))   # per-pair d_ij
+    if kind == "table":
+        T = [[0.0] * N for _ in range(N)]
+        for a in range(N):
+            for b in range(a + 1, N):
+                T[a][b] = T[b][a] = R * draw(st.floats(1e-6, 0.999))
+        swarm["spacing"] = T
+    elif kind == "formation":
+        del swarm["spacing"]
+        swarm["formation"] = [[R * draw(st.floats(-0.2, 0.2)) for _ in range(m)]
+                              for _ in range(N)]
+        try:
+            formation_spacing(swarm["formation"], N, m, R)
+        except SpacingError:
+            reject()      # coinciding (or underflowing) positions: the loader's error
     pot = draw(st.sampled_from(["absent", "barrier", "user"]))
     if pot == "barrier":
         swarm["potential"] = "barrier"

@@ -27,6 +27,7 @@ from symbolic.derive import Derivation, derive
 from symbolic.spec import Problem
 from verify.sim.harness.build import build_harness
 from verify.sim.harness.loader import Harness, law_defines, load_harness
+from verify.sim.pipeline import require_pair_spacing
 
 
 def controller_key(problem: Problem, backend: str = "sympy") -> str:
@@ -180,6 +181,7 @@ class BuildCache:
             so = build_harness(src.folder, problem.name, self.root / "build",
                                defines=law_defines(problem))
             lib = load_harness(so, problem.name)
+            require_pair_spacing(lib, problem)     # per-pair d_ij need run-time params
             api = CompiledController.from_library(lib.lib, problem, backend)
             ctrl = self._controllers[key] = Controller(key, problem, der, lib, src.folder,
                                                        backend, api)
