@@ -11,6 +11,7 @@ import math
 import re
 import tomllib
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -83,7 +84,7 @@ class Swarm:
     pairs: tuple[tuple[float, ...], ...] | None = None
     formation: tuple[tuple[float, ...], ...] | None = None
 
-    @property
+    @cached_property
     def uniform(self) -> bool:
         """Every pair has the same spacing ``d`` (a scalar, or a table of equal d_ij)."""
         return self.pairs is None or all(v == self.d for k, row in enumerate(self.pairs)
