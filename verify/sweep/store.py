@@ -34,7 +34,7 @@ METRIC_COLUMNS = (
     "law", "sign_switches_per_second", "formation_error_tail_max",
     "weighted_center_error_tail_max", "beta_max",
     "formation_reached", "formation_verdict", "formation_tol", "formation_reached_at",
-    "formation_frozen_at",
+    "formation_frozen_at", "formation_pairs", "spacing_uniform",
 )
 DERIVED_COLUMNS = ("max_phi_l1_max", "max_phi_linf_max", "W_tail_max", "W1_tail_max",
                    "W_final", "sign_switch_rate_mean", "run_seconds")
