@@ -209,10 +209,31 @@ def test_a_failing_spacing_names_its_pairs_and_value():
     assert res.verdict == REFUTED and "d_ij = 2 (pairs (1, 3))" in res.evidence
 
 
-def test_proof_checks_of_the_concrete_V_are_not_established_for_non_uniform_spacing():
-    """The proof model has one concrete V (d = the smallest d_ij): a check that evaluates
-    it (a limit of V) is not established; an identity in the undefined V_ij (the closed
-    loop's W-dot) holds for each pair's own V_ij and stays proved."""
+def test_the_proof_model_evaluates_each_pair_at_its_own_spacing():
+    import sympy as sp
+    from symbolic.potential import potential_terms
+    from verify.theory.proofs.model import user_model
+    from verify.theory.proofs.points import Point, evaluate, fast_values
+    p = spec(TABLE3)
+    model = user_model(derive(p))
+    pt = {d: potential_terms(p, d) for d in (1.0, 1.5, 2.0)}
+    x = ((0, 0), (sp.Rational(3, 2), 0), (0, sp.Rational(5, 4)))
+    point = Point({model.x[i][k]: sp.Rational(v) for i in range(3) for k in range(2)
+                   for v in (x[i][k],)})
+    for (a, b), d in (((0, 1), 1.0), ((0, 2), 2.0), ((1, 2), 1.5)):
+        r = sp.sqrt(sum((sp.Rational(x[a][k]) - x[b][k]) ** 2 for k in range(2)))
+        want = pt[d].V_initial.subs(pt[d].r, r)
+        assert sp.simplify(evaluate(model.V(a, b), model, point) - want) == 0
+        fast = fast_values(sp.ImmutableMatrix([model.V(a, b)]), model, point)[0]
+        assert abs(float(fast) - float(want)) < 1e-12 * (1 + abs(float(want)))
+    # the uniform model keeps one V for every pair
+    assert user_model(derive(spec("spacing = 1.0"))).potential.pairs == ()
+
+
+def test_checks_of_one_concrete_V_are_not_established_for_non_uniform_spacing():
+    """single.no_collision takes one concrete V(r) (d = the smallest d_ij) for all
+    pairs: not established; an identity in the undefined V_ij (the closed loop's W-dot)
+    holds for each pair's own V_ij and stays proved."""
     from verify.theory.proofs.checks import Ctx, run_check
     from verify.theory.proofs.claims import NOT_ESTABLISHED, PROVED
     ctx, uctx = Ctx(derive(spec(TABLE3))), Ctx(derive(spec("spacing = 1.0")))

@@ -135,7 +135,7 @@ class Ctx:
                 + (f", τ={p.gains.tau:g}" if p.gains.tau is not None else "")
                 + f", radial V_ij (the spec's {p.swarm.potential.kind} potential, R={p.swarm.R:g}, "
                   + (f"d={p.swarm.d:g}, substituted for evaluation)" if p.swarm.uniform else
-                     f"per-pair d_ij: claims that use V_ij are not established)"))
+                     f"each pair at its own d_ij, substituted for evaluation)"))
 
 
 def scope_text(cases) -> str:
@@ -215,14 +215,15 @@ def _used(built: Built, model, point) -> Point:
                    {key: v for key, v in point.gvals.items() if key in gs})
 
 
-#: builders whose expression is a concrete V(r) built from the model's one spacing d
-#: (single.potential_expr), not the undefined V_ij (others read d only to propose
-#: search points, which the concrete-V rule below covers)
+#: builders whose expression is one concrete V(r) for all pairs, built from the model's
+#: single spacing d (single.potential_expr); every other check keeps an undefined V_ij
+#: per pair and evaluates each with its own d_ij (model.Potential.pair_V; the builders
+#: that read d otherwise only use it to propose search points)
 D_BUILDERS = frozenset({"single.no_collision", "single.connectivity"})
-NONUNIFORM_TEXT = ("not established for non-uniform spacing: this check evaluates the proof "
-                   "model's one concrete V_ij (d = {d:g}, the smallest d_ij) for every pair, a "
-                   "swarm the spec does not describe (identities in an undefined V_ij are "
-                   "still proved; Definition defswarm is checked for each distinct d_ij)")
+NONUNIFORM_TEXT = ("not established for non-uniform spacing: this check uses one concrete "
+                   "V(r) for every pair (d = {d:g}, the smallest d_ij), a swarm the spec does "
+                   "not describe (Definition defswarm itself is checked for each distinct "
+                   "d_ij)")
 
 
 def _open_nonuniform(ctx) -> CheckResult:
@@ -231,8 +232,7 @@ def _open_nonuniform(ctx) -> CheckResult:
 
 def _nonuniform(ctx) -> bool:
     """A spec's own derivation whose pairs have different d_ij (``[swarm]`` table or
-    formation): checks that evaluate the concrete V_ij are not established
-    (NONUNIFORM_TEXT)."""
+    formation): the D_BUILDERS checks are not established (NONUNIFORM_TEXT)."""
     return ctx.derivation is not None and not ctx.derivation.problem.swarm.uniform
 
 
@@ -311,10 +311,6 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
                                         f"not defined: {exc}", cx, tuple(log))
         if _nonuniform(ctx) and ("potential" in variant or name in D_BUILDERS):
             return _open_nonuniform(ctx)
-        # non-uniform d_ij: an identity in the undefined V_ij (zero, certified, by
-        # assumptions) holds for every radial V_ij, so for each pair's own; a limit, a
-        # sample or a counterexample evaluates the model's one concrete V (one d)
-        concrete = _nonuniform(ctx) and _uses_potential(built)
         status = None
         slow = None      # the full symbolic test, run only if no counterexample is found
         if built.rel in ("==", "<=", "<") and _constant(built.lhs) and _constant(built.rhs):
@@ -343,14 +339,9 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
             if not _fails(built, lv, None):
                 status = "limit"
             else:
-                if concrete:
-                    return _open_nonuniform(ctx)
                 cx = _make_cx(name, variant, model, built, Point())
                 return CheckResult(REFUTED, f"{_passed(log)}refuted at N={N}, m={m}: "
                                             f"{cx.to_text()}", cx, tuple(log))
-        if concrete and status not in ("zero", "assumptions") and slow is None \
-                and status != "certified":
-            return _open_nonuniform(ctx)
         if status in ("zero", "limit", "assumptions"):
             log.append((N, m, status))
             if built.note:
@@ -372,8 +363,6 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
         point = None
         if status != "certified":
             point = _search(residual, model, built, seed)
-        if point is not None and concrete:
-            return _open_nonuniform(ctx)
         if point is not None:
             if built.fix is not None:
                 point = built.fix(point)
@@ -388,8 +377,6 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
                 if built.note:
                     notes[built.note] = None
                 continue
-        if concrete and status != "certified":
-            return _open_nonuniform(ctx)      # only sampling would be left: one d
         # numeric sampling (all points must satisfy the claim)
         rng = random.Random(seed + 1)
         good = 0

@@ -56,11 +56,22 @@ class Potential:
     d: sp.Rational
     name: str
     V_other: sp.Expr | None = None     # V(r) of non-initial pairs on (0, R)
+    #: per-pair spacings d_ij: ((a, b), V of that pair), 1-based a < b; () = ``V`` for all
+    pairs: tuple = ()
 
-    def derivative(self, k: int) -> sp.Expr:
-        key = (self, k)
+    def pair_V(self, base: str | None = None) -> sp.Expr:
+        """V of the pair named ``base`` (``V2_5``; its own d_ij), else ``V``."""
+        if not self.pairs or base is None:
+            return self.V
+        a, b = sorted(int(k) for k in base[1:].split("_"))
+        return dict(self.pairs)[(a, b)]
+
+    def derivative(self, k: int, base: str | None = None) -> sp.Expr:
+        """V^(k)(r) (of the pair ``base`` when the spacings are per pair)."""
+        key = (self, k, base if self.pairs else None)
         if key not in _POT_DERIV:
-            _POT_DERIV[key] = sp.diff(self.V, RVAR, k) if k else self.V
+            V = self.pair_V(base)
+            _POT_DERIV[key] = sp.diff(V, RVAR, k) if k else V
         return _POT_DERIV[key]
 
 
@@ -270,10 +281,10 @@ def user_model(derivation, N: int | None = None, symmetric: bool = True) -> Mode
     pot = Potential(pt.V_initial.xreplace({pt.r: RVAR}), pt.R, pt.d,
                     f"the spec's potential ({pt.kind}) V(r) = {sp.sstr(pt.V_initial)}, "
                     f"R = {pt.R}, d = {pt.d}" + ("" if prob.swarm.uniform else
-                                                 " (the smallest d_ij: claims that use V_ij "
-                                                 "are not established)")
+                                                 " for d = the smallest d_ij; each pair is "
+                                                 "evaluated at its own d_ij")
                     + ", every pair an initial neighbour",
-                    pt.V_other.xreplace({pt.r: RVAR}))
+                    pt.V_other.xreplace({pt.r: RVAR}), _pair_potentials(prob, N))
     gains = prob.gains
     model = Model(N, m, x, v, xd, vd, sigma, _rational(gains.alpha), _rational(gains.beta),
                   None if gains.tau is None else _rational(gains.tau),
@@ -283,6 +294,24 @@ def user_model(derivation, N: int | None = None, symmetric: bool = True) -> Mode
                   box=(_rational(prob.checks.x_box), _rational(prob.simulation.t_end)))
     _GENERIC[key] = (derivation, model)   # keep the derivation alive while cached
     return model
+
+
+def _pair_potentials(problem, N: int) -> tuple:
+    """((a, b), V_initial at d_ab) for the pairs a < b <= N of a per-pair spacing (the
+    concrete V_ij each pair is evaluated with, :meth:`Potential.pair_V`); () if uniform."""
+    if problem.swarm.uniform:
+        return ()
+    from symbolic.potential import potential_terms
+    by_d: dict = {}
+    out = []
+    for a in range(1, N + 1):
+        for b in range(a + 1, N + 1):
+            d = problem.swarm.d_ij(a, b)
+            if d not in by_d:
+                pt = potential_terms(problem, d)
+                by_d[d] = pt.V_initial.xreplace({pt.r: RVAR})
+            out.append(((a, b), by_d[d]))
+    return tuple(out)
 
 
 def _premise(grads, hessians, x, m):

@@ -105,7 +105,7 @@ def evaluate(expr, model: Model, point: Point, potential: Potential | None = Non
     def pot_value(a: AppliedUndef):
         base, k = base_and_order(a.func.__name__)
         arg = a.args[0]
-        return pair_scale(base) * pot.derivative(k).xreplace({RVAR: arg})
+        return pair_scale(base) * pot.derivative(k, base).xreplace({RVAR: arg})
 
     def is_pot(a):
         return isinstance(a, AppliedUndef) and a.func.__name__.startswith("V") and \
@@ -266,7 +266,7 @@ def _pot_callable(pot: Potential, name: str):
     if key not in _POT_FN:
         base, k = base_and_order(name)
         scale = pair_scale(base)
-        f = sp.lambdify([RVAR], pot.derivative(k), modules="mpmath")
+        f = sp.lambdify([RVAR], pot.derivative(k, base), modules="mpmath")
         _POT_FN[key] = lambda r, f=f, scale=scale: scale * f(r)
     return _POT_FN[key]
 
