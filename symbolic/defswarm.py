@@ -176,7 +176,7 @@ class SpacingItems:
 def per_spacing(problem, limit: int = MAX_SPACINGS) -> tuple[SpacingItems, ...]:
     """:func:`items` for each distinct d_ij of ``problem`` (a Problem), ascending d;
     a scalar spacing is one entry with ``pairs == ()``."""
-    from .potential import pair_potentials, potential_terms
+    from .potential import potential_terms
     from .spacing import distinct, pairs_of
     sw = problem.swarm
     if sw.pairs is None:

@@ -75,7 +75,7 @@ def barrier(R: sp.Rational, d: sp.Rational, r: sp.Symbol) -> tuple[sp.Expr, sp.E
 
 def potential_terms(problem: Problem, d: float | None = None) -> PotentialTerms:
     """V_ij of the spec for the spacing ``d`` (default ``swarm.d``; a pair's d_ij, see
-    :func:`pair_potentials`: V_ij depends on the pair only through d_ij)."""
+    :func:`symbolic.defswarm.per_spacing`: V_ij depends on the pair only through d_ij)."""
     r = sp.Symbol("r", positive=True)
     rel = tuple(sp.Symbol(f"rel_{s}", real=True) for s in problem.state)
     R = _rational(problem.swarm.R)
@@ -90,11 +90,3 @@ def potential_terms(problem: Problem, d: float | None = None) -> PotentialTerms:
         dVi, dVo = sp.diff(Vi, r), sp.diff(Vo, r)
     return PotentialTerms(r, rel, R, d, Vi, dVi, Vo, dVo, pot.kind)
 
-
-def pair_potentials(problem: Problem) -> tuple[tuple[float, PotentialTerms], ...]:
-    """(d, V_ij for that d) for each distinct spacing d_ij of the swarm, ascending (one
-    entry for a uniform spacing): Definition defswarm is checked for each of them."""
-    from .spacing import distinct
-    sw = problem.swarm
-    values = (sw.d,) if sw.pairs is None else distinct(sw.pairs)
-    return tuple((d, potential_terms(problem, d)) for d in values)
