@@ -81,15 +81,19 @@ R_SYMBOL = sp.Symbol("R", positive=True)
 D_SYMBOL = sp.Symbol("d", positive=True)
 
 
-def potential_terms(problem: Problem, symbolic: bool = False) -> PotentialTerms:
-    """V_ij and its derivatives with the spec's R and d (exact rationals), or with R and
-    d the symbols :data:`R_SYMBOL`, :data:`D_SYMBOL` (``symbolic``; d = the pair's d_ij)."""
+def potential_terms(problem: Problem, d: float | None = None,
+                    symbolic: bool = False) -> PotentialTerms:
+    """V_ij of the spec for the spacing ``d`` (default ``swarm.d``; a pair's d_ij, see
+    :func:`symbolic.defswarm.per_spacing`: V_ij depends on the pair only through d_ij),
+    with R and d exact rationals; or (``symbolic``) with R and d the symbols
+    :data:`R_SYMBOL`, :data:`D_SYMBOL` (d = the pair's d_ij at run time)."""
     r = sp.Symbol("r", positive=True)
     rel = tuple(sp.Symbol(f"rel_{s}", real=True) for s in problem.state)
     if symbolic:
         R, d = R_SYMBOL, D_SYMBOL
     else:
-        R, d = _rational(problem.swarm.R), _rational(problem.swarm.d)
+        R = _rational(problem.swarm.R)
+        d = _rational(problem.swarm.d if d is None else d)
     pot = problem.swarm.potential
     if pot.kind == "barrier":
         Vi, dVi, Vo, dVo = barrier(R, d, r)
@@ -99,3 +103,4 @@ def potential_terms(problem: Problem, symbolic: bool = False) -> PotentialTerms:
         Vo = to_sympy(pot.other.tree, env)
         dVi, dVo = sp.diff(Vi, r), sp.diff(Vo, r)
     return PotentialTerms(r, rel, R, d, Vi, dVi, Vo, dVo, pot.kind)
+

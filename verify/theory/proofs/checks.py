@@ -134,7 +134,8 @@ class Ctx:
                 f"α={p.gains.alpha:g}, β={p.gains.beta:g}"
                 + (f", τ={p.gains.tau:g}" if p.gains.tau is not None else "")
                 + f", radial V_ij (the spec's {p.swarm.potential.kind} potential, R={p.swarm.R:g}, "
-                  f"d={p.swarm.d:g}, substituted for evaluation)")
+                  + (f"d={p.swarm.d:g}, substituted for evaluation)" if p.swarm.uniform else
+                     f"each pair at its own d_ij, substituted for evaluation)"))
 
 
 def scope_text(cases) -> str:
@@ -214,6 +215,27 @@ def _used(built: Built, model, point) -> Point:
                    {key: v for key, v in point.gvals.items() if key in gs})
 
 
+#: builders whose expression is one concrete V(r) for all pairs, built from the model's
+#: single spacing d (single.potential_expr); every other check keeps an undefined V_ij
+#: per pair and evaluates each with its own d_ij (model.Potential.pair_V; the builders
+#: that read d otherwise only use it to propose search points)
+D_BUILDERS = frozenset({"single.no_collision", "single.connectivity"})
+NONUNIFORM_TEXT = ("not established for non-uniform spacing: this check uses one concrete "
+                   "V(r) for every pair (d = {d:g}, the smallest d_ij), a swarm the spec does "
+                   "not describe (Definition defswarm itself is checked for each distinct "
+                   "d_ij)")
+
+
+def _open_nonuniform(ctx) -> CheckResult:
+    return CheckResult(NOT_ESTABLISHED, NONUNIFORM_TEXT.format(d=ctx.derivation.problem.swarm.d))
+
+
+def _nonuniform(ctx) -> bool:
+    """A spec's own derivation whose pairs have different d_ij (``[swarm]`` table or
+    formation): the D_BUILDERS checks are not established (NONUNIFORM_TEXT)."""
+    return ctx.derivation is not None and not ctx.derivation.problem.swarm.uniform
+
+
 def _uses_potential(built: Built) -> bool:
     for e in (built.lhs, built.rhs, *built.hyps):
         if isinstance(e, sp.Basic) and any(a.func.__name__.startswith("V")
@@ -287,6 +309,8 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
                                 str(exc), "", model.source)
             return CheckResult(REFUTED, f"refuted at N={N}, m={m}: the printed expression is "
                                         f"not defined: {exc}", cx, tuple(log))
+        if _nonuniform(ctx) and ("potential" in variant or name in D_BUILDERS):
+            return _open_nonuniform(ctx)
         status = None
         slow = None      # the full symbolic test, run only if no counterexample is found
         if built.rel in ("==", "<=", "<") and _constant(built.lhs) and _constant(built.rhs):
