@@ -248,3 +248,29 @@ def test_harness_takes_the_params_struct(tmp_path, weighted):
     with pytest.raises(ValueError, match="not both"):
         simulate(h, x0, None, 0.05, 1e-3, params=ctl.params, beta=2.0)
     assert math.isfinite(float(base.x[-1, 0, 0]))
+
+
+def test_harness_flies_per_pair_spacings_as_the_numpy_reference(tmp_path):
+    """A formation spec (per-pair d_ij, double d[N * N] in NAME_params): the C harness
+    (NAME_pair_spacing per neighbour row) and the NumPy reference with each pair's own
+    d_ij (verify.sim.pair_terms) agree step for step, and W uses V(R; d_ij) per pair."""
+    from verify.sim.harness.loader import load_harness, simulate
+    from verify.sim.initial import initial_state
+    from verify.sim.pair_terms import simulate_pairs_reference
+    from verify.sim.pipeline import generate_and_build
+    der = derive(load_spec(ROOT / "examples" / "hexagon_single.toml"))
+    p = der.problem
+    assert not p.swarm.uniform
+    so = generate_and_build(der, tmp_path)
+    h = load_harness(so, p.name)
+    ctl = CompiledController(der, "sympy")
+    table = np.array(p.swarm.spacing_matrix(p.N)).ravel()
+    assert list(ctl.params.d) == list(table)
+    x0, _ = initial_state(p)
+    # off the formation: at r = d_ij exactly V'(r) = 0 and sgn(s_i) is decided by rounding
+    x0 = x0 + np.random.default_rng(5).uniform(-0.08, 0.08, x0.shape)
+    c = simulate(h, x0, None, 0.2, 1e-3, record_every=10)
+    ref = simulate_pairs_reference(der, x0, t_end=0.2, dt=1e-3, record_every=10)
+    assert c.x.shape == ref.x.shape
+    assert np.max(np.abs(c.x - ref.x)) <= 1e-12 * (1 + np.max(np.abs(ref.x)))
+    assert np.allclose(c.W, ref.W, rtol=1e-10, atol=1e-12)

@@ -842,8 +842,18 @@ static void write_record(tvs_ws *w, const tvs_rec *rc, int64_t q, int dynamics, 
             }
             if (npairs > (double)w->ne) {
                 for (d = 0; d < m; ++d) relR[d] = d == 0 ? R : 0.0;
-                /* V(R) of a far pair with the spacing of the pair (1, 2): exact for a
-                   uniform spacing */
+#if TVS_RT
+                if (sizeof w->prm->d > sizeof(double)) { /* per-pair d_ij: V(R; d_ij) each */
+                    int a, b;
+                    double far = 0.0;
+                    for (a = 1; a <= n; ++a)
+                        for (b = a + 1; b <= n; ++b) far += pot_ij(w, a, b, relR, 0);
+                    for (e = 0; e < w->ne; ++e)
+                        far -= pot_ij(w, w->ei[e] + 1, w->ej[e] + 1, relR, 0);
+                    W += far;
+                } else
+#endif
+                /* one spacing d: every far pair has the same V(R) */
                 W += (npairs - (double)w->ne) * pot_ij(w, 1, 2, relR, 0);
             }
             if (dynamics == 2) {
