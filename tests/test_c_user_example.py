@@ -55,3 +55,29 @@ def test_user_program_builds_and_runs(tmp_path, backend):
     assert np.allclose(u_b3 - u, -(3.0 - 5.0) * np.sign(s), rtol=0, atol=1e-13)
     # tau changed at run time: phi = -H^{-1}(tau grad + d grad/dt), H = 2 I
     assert np.allclose(phi_t2, -(2.0 * g + gt) / 2, rtol=1e-14, atol=1e-14)
+
+
+@pytest.mark.parametrize("backend", ["sympy", "casadi"])
+def test_cost_parameters_tuned_at_run_time(tmp_path, backend):
+    """examples/c_user/tune_weights.c: agent 3's weight doubled in weighted_params_params
+    doubles grad f_3; omega changed moves phi_3 as -H^{-1}(tau grad + d grad/dt) says."""
+    gen = tmp_path / "weighted_params"
+    assert main(["codegen", str(ROOT / "examples/weighted_params.toml"), "-o", str(gen),
+                 "--backend", backend]) == 0
+    subprocess.run(["make", "-C", str(gen)], check=True, capture_output=True)
+    exe = tmp_path / "tune"
+    subprocess.run(["cc", "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-O2",
+                    f"-I{gen}", str(ROOT / "examples/c_user/tune_weights.c"), f"-L{gen}",
+                    "-lweighted_params", "-lm", "-o", str(exe)], check=True, capture_output=True)
+    out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.split("\n")
+    vals = [np.array([float(v) for v in line.split()[-2:]]) for line in out[:4]]
+    g, g2, phi, phi3 = vals
+    i, t, x, w3 = 3, 1.5, np.array([0.2, -1.0]), 2.0       # the spec's w_3 = 2.0
+    for omega, w, want_phi in ((0.2, 2 * w3, phi), (0.3, 2 * w3, phi3)):
+        a = i * np.array([math.sin(omega * t), math.cos(omega * t)])
+        da = i * omega * np.array([math.cos(omega * t), -math.sin(omega * t)])
+        # f = w |x - a(t)|^2: H = 2w I, grad = 2w (x - a), d grad/dt = -2w da, tau = 1
+        assert np.allclose(want_phi, -((x - a) - da), rtol=1e-13, atol=1e-13)
+    a = i * np.array([math.sin(0.2 * t), math.cos(0.2 * t)])
+    assert np.allclose(g, 2 * w3 * (x - a), rtol=1e-14, atol=1e-14)
+    assert np.allclose(g2, 2 * g, rtol=1e-15, atol=0)

@@ -274,3 +274,40 @@ def test_harness_flies_per_pair_spacings_as_the_numpy_reference(tmp_path):
     assert c.x.shape == ref.x.shape
     assert np.max(np.abs(c.x - ref.x)) <= 1e-12 * (1 + np.max(np.abs(ref.x)))
     assert np.allclose(c.W, ref.W, rtol=1e-10, atol=1e-12)
+
+
+def test_cli_constants_compiled_is_the_former_api(tmp_path):
+    """``tvswarm codegen --constants compiled`` writes the compiled-in form, byte for
+    byte the committed generated/paper_single/<backend>-compiled/ (the golden files of
+    before run-time parameters); the default writes the run-time form."""
+    for backend in ("sympy", "casadi"):
+        out = tmp_path / backend
+        assert main(["codegen", str(ROOT / "examples/paper_single.toml"), "-o", str(out),
+                     "--backend", backend, "--constants", "compiled"]) == 0
+        gold = ROOT / "generated" / "paper_single" / f"{backend}-compiled"
+        for f in gold.iterdir():
+            assert (out / f.name).read_bytes() == f.read_bytes(), f.name
+        rt = tmp_path / f"{backend}-rt"
+        assert main(["codegen", str(ROOT / "examples/paper_single.toml"), "-o", str(rt),
+                     "--backend", backend]) == 0
+        assert "paper_single_params_default" in (rt / "paper_single.h").read_text()
+        assert "paper_single_params" not in (out / "paper_single.h").read_text()
+
+
+def test_harness_builds_and_runs_the_compiled_in_form(tmp_path):
+    """sim.c against a compiled-in controller (no NAME_params): the same run as the
+    run-time form to rounding; params= is refused there."""
+    from verify.sim.harness.build import STRICT_CFLAGS, build_harness
+    from verify.sim.harness.loader import load_harness, simulate
+    from verify.sim.pipeline import generate_and_build
+    der = derive(load_spec(ROOT / "examples" / "paper_single.toml"))
+    gold = ROOT / "generated" / "paper_single" / "sympy-compiled"
+    ci = load_harness(build_harness(gold, "paper_single", tmp_path / "ci", cflags=STRICT_CFLAGS),
+                      "paper_single")
+    rt = load_harness(generate_and_build(der, tmp_path / "rt"), "paper_single")
+    x0 = np.array([[0.0, 0.0], [0.7, 0.1], [1.4, -0.2], [0.1, 0.8], [0.9, 0.9], [1.6, 0.6]])
+    a = simulate(ci, x0, None, 0.05, 1e-3)
+    b = simulate(rt, x0, None, 0.05, 1e-3)
+    assert np.allclose(a.x, b.x, rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="compiled in"):
+        simulate(ci, x0, None, 0.05, 1e-3, params=CompiledController(der, "sympy").params)
