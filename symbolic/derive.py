@@ -235,13 +235,16 @@ def derive(problem: Problem) -> Derivation:
 
 
 def constant_hessians(problem: Problem, symbols: Symbols, agents) -> tuple[sp.ImmutableMatrix, ...]:
-    """A_i = H_i for law ``weighted``: SpecError (key ``law.blocks``) unless every H_i
-    is constant (no x, no t: gradient A_i x + g_i(t)) and symmetric positive definite
-    (exact Sylvester test on the leading minors)."""
+    """A_i = H_i for law ``weighted`` (cost parameters at the spec's values): SpecError
+    (key ``law.blocks``) unless every H_i is constant (no x, no t: gradient A_i x +
+    g_i(t)) and symmetric positive definite (exact Sylvester test on the leading
+    minors)."""
     live = set(symbols.x) | {symbols.t}
     out = []
     for a in agents:
-        H = a.hessian
+        # cost parameters: A_i at the spec's values (the C takes A_i = NAME_hessian with
+        # the run-time values; the law needs only that it is constant in x and t)
+        H = a.hessian.xreplace(parameter_values(problem, symbols, a.i))
         dep = sorted(str(s) for s in H.free_symbols & live)
         if dep or H.free_symbols:
             names = ", ".join(dep or sorted(str(s) for s in H.free_symbols))

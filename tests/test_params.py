@@ -311,3 +311,22 @@ def test_harness_builds_and_runs_the_compiled_in_form(tmp_path):
     assert np.allclose(a.x, b.x, rtol=0, atol=1e-12)
     with pytest.raises(ValueError, match="compiled in"):
         simulate(ci, x0, None, 0.05, 1e-3, params=CompiledController(der, "sympy").params)
+
+
+def test_weighted_law_with_run_time_weights():
+    """law weighted (u_i = phi_i + A_i^{-1}(swarm terms)) on a cost whose constant Hessian
+    holds a per-agent weight: the derivation checks A_i at the spec's values; the C uses
+    the run-time weights, as NumericTerms at the same values."""
+    p = parse_spec(spec("w = {value = [1.0, 2.0, 3.0], min = 0.5, max = 4}\nc = 0.5",
+                        BASE.replace('cost = "w*(px - c*t)**2 + (py - i)**2"',
+                                     'cost = "w*((px - c*t)**2 + (py - i)**2)"'))
+                   + '[law]\nblocks = ["pairwise", "weighted"]\n')
+    der = derive(p)
+    assert np.array_equal(np.array(der.weights[1], dtype=float), 4 * np.eye(2))  # 2 w_2
+    args = (2, 0.5, [0.1, 0.2], None, [[1.0, 0.3], [-0.4, 0.9]], None, [True, False])
+    for backend in ("sympy", "casadi"):
+        c = CompiledController(der, backend)
+        for values in ({}, {"w": [1.0, 4.0, 3.0], "c": -1.0}):
+            want = NumericTerms(der).with_params(**values).control(*args)
+            got = (c.with_params(**values) if values else c).control(*args)
+            assert np.allclose(got, want, rtol=1e-12, atol=1e-12), (backend, values)
