@@ -63,6 +63,19 @@ DRIVER = r'''
 #define CAT(a, b) CAT_(a, b)
 #define F(x) CAT(TVS_NAME, x)
 #define M CAT(TVS_NAME, M)
+/* run-time parameters (the default form, codegen/c/params.py): the spec's values from
+ * NAME_params_default(), the neighbours' ids for d_ij; the compiled-in form takes none */
+#define RT CAT(TVS_NAME, PARAMS_RUNTIME)
+#if RT
+static F(params) prm;
+#define PA &prm,
+#define RDA , prm.R, F(pair_spacing)(&prm, 1, 2)
+#define NBA nbr,
+#else
+#define PA
+#define RDA
+#define NBA
+#endif
 
 static double rd(void) { char tok[80]; if (scanf("%79s", tok) != 1) exit(3); return strtod(tok, NULL); }
 static long rdi(void) { long v; if (scanf("%ld", &v) != 1) exit(3); return v; }
@@ -79,6 +92,9 @@ static void put(const double *a, long n) { long k; for (k = 0; k < n; ++k) print
 
 int main(void) {
     char cmd[8];
+#if RT
+    prm = F(params_default)();
+#endif
     while (scanf("%7s", cmd) == 1) {
         int i = 0, initial;
         double t = 0.0, *x = NULL, *v = NULL, *o;
@@ -87,23 +103,27 @@ int main(void) {
         }
         if (cmd[0] == 'P' || cmd[0] == 'S' || cmd[0] == 'C') { if (rdi()) v = vec(M); }
         switch (cmd[0]) {
-        case 'G': o = outbuf(M); F(grad)(i, t, x, o); put(o, M); free(o); break;
-        case 'H': o = outbuf(M * M); F(hessian)(i, t, x, o); put(o, M * M); free(o); break;
-        case 'P': o = outbuf(M); F(phi)(i, t, x, v, o); put(o, M); free(o); break;
-        case 'S': o = outbuf(M); F(S)(i, t, x, v, o); put(o, M); free(o); break;
+        case 'G': o = outbuf(M); F(grad)(PA i, t, x, o); put(o, M); free(o); break;
+        case 'H': o = outbuf(M * M); F(hessian)(PA i, t, x, o); put(o, M * M); free(o); break;
+        case 'P': o = outbuf(M); F(phi)(PA i, t, x, v, o); put(o, M); free(o); break;
+        case 'S': o = outbuf(M); F(S)(PA i, t, x, v, o); put(o, M); free(o); break;
         case 'V': { double *rel; initial = (int)rdi(); rel = vec(M);
-                    printf(" %a\n", F(potential)(rel, initial)); free(rel); break; }
+                    printf(" %a\n", F(potential)(rel, initial RDA)); free(rel); break; }
         case 'W': { double *rel; initial = (int)rdi(); rel = vec(M); o = outbuf(M);
-                    F(potential_grad)(rel, initial, o); put(o, M); free(o); free(rel); break; }
+                    F(potential_grad)(rel, initial RDA, o); put(o, M); free(o); free(rel); break; }
         case 'C': {
             long n = rdi(), k, rows = n > 0 ? n : 0;
-            double *rx = vec(rows * M), *rv = NULL; int *ini = NULL;
+            double *rx = vec(rows * M), *rv = NULL; int *ini = NULL, *nbr = NULL;
             if (rdi()) rv = vec(rows * M);
             if (rows) { ini = malloc(sizeof(int) * (size_t)rows); if (!ini) exit(4);
-                        for (k = 0; k < rows; ++k) ini[k] = (int)rdi(); }
+                        nbr = malloc(sizeof(int) * (size_t)rows); if (!nbr) exit(4);
+                        for (k = 0; k < rows; ++k) {
+                            ini[k] = (int)rdi();
+                            nbr[k] = (int)(k % CAT(TVS_NAME, N)) + 1;   /* agent ids j */
+                        } }
             o = outbuf(M);
-            F(control)(i, t, x, v, (int)n, rx, rv, ini, o); put(o, M);
-            free(o); free(rx); free(rv); free(ini); break; }
+            F(control)(PA i, t, x, v, (int)n, NBA rx, rv, ini, o); put(o, M);
+            free(o); free(rx); free(rv); free(ini); free(nbr); break; }
         default: return 2;
         }
         free(x); free(v);
