@@ -330,3 +330,15 @@ def test_weighted_law_with_run_time_weights():
             want = NumericTerms(der).with_params(**values).control(*args)
             got = (c.with_params(**values) if values else c).control(*args)
             assert np.allclose(got, want, rtol=1e-12, atol=1e-12), (backend, values)
+
+
+def test_out_of_range_agent_is_nan_in_the_run_time_form(controller):
+    """i outside 1..N: every output NaN, also where the run-time form reads per-agent
+    parameters (w[i-1]) or d_ij (NAME_pair_spacing is NaN there); never a read out of
+    bounds (tests/test_sanitizers.py runs such calls under ASan)."""
+    u = controller.unchecked
+    x, rel = [0.1, 0.2], [[1.0, 0.5]]
+    for i in (0, 7, -3):
+        assert np.all(np.isnan(u.grad(i, 0.5, x)))
+        assert np.all(np.isnan(u.phi(i, 0.5, x)))
+        assert np.all(np.isnan(u.control(i, 0.5, x, None, rel, None, [True])))
