@@ -1,16 +1,19 @@
-"""``tvswarm codegen SPEC -o DIR``: the spec's controllers as C99."""
+"""``tvswarm codegen SPEC -o DIR``: the spec's controllers as C99; with ``--report``, their
+code size and stack on the host and a Cortex-M4F (codegen.footprint)."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from codegen import CodegenError
 from codegen.atomic import OutputError, atomic_output
 from codegen.emit import generate
+from codegen.footprint import FootprintError, footprints, render, to_json
 from symbolic.derive import derive
 from symbolic.spec import load_spec
 
-from .options import UsageError, add_backend, add_force, add_spec
+from .options import CheckFailed, UsageError, add_backend, add_force, add_spec
 
 
 def run(args) -> int:
@@ -18,6 +21,9 @@ def run(args) -> int:
     out = Path(args.o)
     if out.exists() and not out.is_dir():
         raise UsageError(f"-o: {out} exists and is not a directory")
+    report_json = Path(args.report_json) if args.report_json else None
+    if report_json is not None and report_json.is_dir():
+        raise UsageError(f"--report-json: {report_json} is a directory")
     try:
         with atomic_output(out, force=args.force) as tmp:   # all files or none
             paths = generate(derive(problem), tmp, backend=args.backend)
@@ -27,6 +33,28 @@ def run(args) -> int:
         raise UsageError(f"-o: {exc}") from None
     for p in paths:
         print(out / p.relative_to(tmp))
+    if args.report or report_json is not None:
+        return report(out / f"{problem.name}.c", f"{problem.name} ({args.backend} backend)",
+                      args.report, report_json)
+    return 0
+
+
+def report(c_file: Path, title: str, show: bool, report_json: Path | None) -> int:
+    """The footprint of the generated ``c_file``: printed (``--report``) and/or written as
+    JSON; exit 1 when it does not build for a target or needs more than libm there."""
+    try:
+        fps = footprints(c_file)
+    except FootprintError as exc:
+        raise CheckFailed(f"--report: {exc}") from None
+    if show:
+        print()
+        print(render(title, fps))
+    if report_json is not None:
+        report_json.parent.mkdir(parents=True, exist_ok=True)
+        report_json.write_text(json.dumps({"title": title, "targets": to_json(fps)}, indent=1) + "\n")
+    bad = [f"{f.target}: {', '.join(f.beyond_libm)}" for f in fps if f.beyond_libm]
+    if bad:
+        raise CheckFailed(f"--report: the controller needs more than libm ({'; '.join(bad)})")
     return 0
 
 
@@ -39,4 +67,10 @@ def add_parser(sub) -> None:
     g.add_argument("-o", required=True, metavar="DIR", help="output directory (created if missing)")
     add_backend(g)
     add_force(g)
+    g.add_argument("--report", action="store_true",
+                   help="then compile NAME.c for the host and, when arm-none-eabi-gcc is "
+                        "installed, for a Cortex-M4F, and print .text/.data/.bss and the worst "
+                        "stack per function (-fstack-usage); exit 1 if it needs more than libm")
+    g.add_argument("--report-json", default=None, metavar="FILE",
+                   help="write that report as JSON to FILE (replaced if it exists)")
     g.set_defaults(func=run)
