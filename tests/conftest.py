@@ -20,3 +20,32 @@ import tempfile  # noqa: E402
 
 if "TVSWARM_CACHE" not in os.environ:
     os.environ["TVSWARM_CACHE"] = tempfile.mkdtemp(prefix="tvswarm-test-cache-")
+
+
+# --- toolchains (issue 13 item 4): one rule for every test that needs a cross compiler
+import pytest  # noqa: E402
+
+
+def in_ci() -> bool:
+    """True under CI (.ci/run exports CI=true)."""
+    return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
+
+
+def require_toolchain(target) -> None:
+    """Return when ``target``'s programs (a codegen.toolchain.Target) are installed.  Else
+    fail under CI, which installs them (.ci/run), and skip with the reason elsewhere: a
+    missing toolchain is never a silent pass in CI."""
+    miss = target.missing()
+    if not miss:
+        return
+    msg = (f"{target.name}: {', '.join(miss)} not installed"
+           + (f" (Debian: apt-get install {target.package})" if target.package else ""))
+    if in_ci():
+        pytest.fail(f"{msg}; CI must have it (.ci/run installs it)", pytrace=False)
+    pytest.skip(msg)
+
+
+@pytest.fixture
+def need_toolchain():
+    """``need_toolchain(target)``: :func:`require_toolchain` as a fixture."""
+    return require_toolchain
