@@ -12,7 +12,10 @@ side in the same run, the aims that are missed, and bench/results.md.
 * bench.pipeline: derive + generate + compile time vs state dimension m, growth exponent
   and a check for exponential blow-up;
 * bench.checks: first-result latency of derive, simulate and check on a 2-D log-cosh cost
-  with 6 agents, cold vs warm assumption cache vs --no-checks (issue 14 item 4).
+  with 6 agents, cold vs warm assumption cache vs --no-checks (issue 14 item 4);
+* bench.footprint: .text/.data/.bss and worst stack per function of the generated C of
+  both examples and backends on the host and a Cortex-M4F (codegen.footprint, the table
+  of ``tvswarm codegen --report``; issue 13 item 4).
 
 Each benchmark runs in its own Python process, so its memory figures are its own:
 the process's peak RSS (``RUSAGE_SELF``), the peak RSS of the compilers and C drivers
@@ -54,7 +57,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 RESULTS = HERE / "results.md"
-BENCHES = ("controller", "harness", "pipeline", "checks")
+BENCHES = ("controller", "harness", "pipeline", "checks", "footprint")
 SWEEP_SECTION = "## Sweep"
 SCALE_SECTION = "## Sweep scale"
 SWEEP_GRID = "beta=1:40:20,alpha=0:10:5"
@@ -198,8 +201,13 @@ def rows_checks(res: dict) -> list[tuple]:
     return checks.rows(res["result"])
 
 
+def rows_footprint(res: dict) -> list[tuple]:
+    from bench import footprint
+    return footprint.rows(res["result"])
+
+
 ROWS = {"controller": rows_controller, "harness": rows_harness, "pipeline": rows_pipeline,
-        "checks": rows_checks}
+        "checks": rows_checks, "footprint": rows_footprint}
 
 
 def one_table(results: list[dict]) -> str:
@@ -510,6 +518,11 @@ def main(argv=None) -> int:
     print(table)
     print()
     print("\n".join(miss) if miss else "all aims met")
+    for r in results:       # the footprint's own tables, as `tvswarm codegen --report` prints them
+        if r["name"] == "footprint":
+            from bench import footprint
+            print()
+            print(footprint.table(r["result"]))
 
     sweep_md = None
     if args.sweep:

@@ -28,6 +28,7 @@ and the strict warnings, plus ``-fstack-usage -fcallgraph-info=su``:
 
 from __future__ import annotations
 
+import platform
 import re
 import subprocess
 import tempfile
@@ -224,6 +225,10 @@ def _stack_cell(s: Stack | None) -> str:
     return text + ("" if s.qualifier == "static" else f" [{s.qualifier}]")
 
 
+def _x86_64_host(fps) -> bool:
+    return any(f.target == HOST.name for f in fps) and platform.machine().lower() in ("x86_64", "amd64")
+
+
 def render(title: str, fps: tuple[Footprint, ...]) -> str:
     """The size table and the worst-stack table of ``fps`` (Markdown)."""
     lines = [f"footprint of {title}: bytes (Berkeley `size`: .text = code + read-only data); "
@@ -251,7 +256,9 @@ def render(title: str, fps: tuple[Footprint, ...]) -> str:
     if built:
         lines += ["", "worst stack per function, bytes: own frame (-fstack-usage) + the deepest "
                   "chain of callees inside the file; calls to libm and the compiler runtime are "
-                  "not counted", "",
+                  "not counted" + ("; on the x86-64 host a leaf function may also use up to 128 "
+                                   "bytes of red zone below its frame" if _x86_64_host(built) else ""),
+                  "",
                   "| function | " + " | ".join(f.target for f in built) + " |",
                   "|---" * (len(built) + 1) + "|"]
         names = list(dict.fromkeys(s.function for f in built for s in f.stack))
