@@ -146,9 +146,9 @@ def _su(text: str) -> dict[str, tuple[int, str]]:
     return out
 
 
-def _compile(target: Target, c_file: Path, obj: Path, work: Path) -> bool:
+def _compile(target: Target, c_file: Path, obj: Path, work: Path, extra: tuple[str, ...]) -> bool:
     """Compile with the stack flags; True when a call graph was written too."""
-    base = [*target.cc(), *target.cflags_strict(), "-fstack-usage"]
+    base = [*target.cc(), *target.cflags_strict(), *extra, "-fstack-usage"]
     tail = ["-c", str(c_file), "-o", str(obj)]
     try:
         _run([*base, "-fcallgraph-info=su", *tail], work)
@@ -158,13 +158,14 @@ def _compile(target: Target, c_file: Path, obj: Path, work: Path) -> bool:
         return False
 
 
-def measure(c_file: Path, target: Target, work: Path, *, link: bool = False) -> Footprint:
+def measure(c_file: Path, target: Target, work: Path, *, link: bool = False,
+            extra_cflags: tuple[str, ...] = ()) -> Footprint:
     """Build ``c_file`` (the generated NAME.c, next to its NAME.h) for ``target`` in
-    ``work``; with ``link``, also link it against libm and libgcc alone (see the module
-    docstring)."""
+    ``work``, with ``extra_cflags`` after the target's (e.g. the float warnings); with
+    ``link``, also link it against libm and libgcc alone (see the module docstring)."""
     c_file = Path(c_file).resolve()
     obj = work / f"{c_file.stem}-{target.name}.o"
-    graph = _compile(target, c_file, obj, work)
+    graph = _compile(target, c_file, obj, work, tuple(extra_cflags))
     defined = [ln.split()[-1] for ln in _run([target.tool("nm"), "--defined-only", str(obj)], work)
                .splitlines() if ln.split()[-2:-1] == ["T"]]
     undefined = tuple(sorted(ln.split()[-1] for ln in
@@ -194,11 +195,12 @@ def measure(c_file: Path, target: Target, work: Path, *, link: bool = False) -> 
         image = _sizes(target, elf, work)
         notes.append("image: the object linked with -nostdlib against -lm -lgcc and a one-line "
                      "__errno for newlib's libm wrappers")
-    return Footprint(target.name, target.describe(), _sizes(target, obj, work), tuple(stack),
+    return Footprint(target.name, " ".join([target.describe(), *extra_cflags]), _sizes(target, obj, work), tuple(stack),
                      undefined, beyond, image, notes=tuple(notes))
 
 
-def footprints(c_file: Path, targets: tuple[Target, ...] = (HOST, CORTEX_M4F)) -> tuple[Footprint, ...]:
+def footprints(c_file: Path, targets: tuple[Target, ...] = (HOST, CORTEX_M4F),
+               extra_cflags: tuple[str, ...] = ()) -> tuple[Footprint, ...]:
     """:func:`measure` for each target whose toolchain is installed (the Cortex-M4F also
     linked); a target without one gets a :class:`Footprint` that says what is missing."""
     out = []
@@ -209,7 +211,8 @@ def footprints(c_file: Path, targets: tuple[Target, ...] = (HOST, CORTEX_M4F)) -
                 out.append(Footprint(t.name, t.describe(), unavailable=f"not built: {', '.join(miss)} "
                                      f"not installed" + (f" (Debian: {t.package})" if t.package else "")))
                 continue
-            out.append(measure(Path(c_file), t, Path(tmp), link=t is CORTEX_M4F))
+            out.append(measure(Path(c_file), t, Path(tmp), link=t is CORTEX_M4F,
+                               extra_cflags=extra_cflags))
     return tuple(out)
 
 

@@ -42,6 +42,8 @@ FLOAT_PENDING = pytest.mark.xfail(strict=True, raises=TypeError,
                                   reason="generate(..., scalar='float') is not on main yet "
                                          "(issue 13 item 3, helper 'float')")
 SCALARS = ["double", pytest.param("float", marks=FLOAT_PENDING)]
+#: issue 13 item 3: single-precision C is also warning-free with these
+SCALAR_CFLAGS = {"double": (), "float": ("-Wdouble-promotion", "-Wfloat-conversion")}
 
 
 @functools.lru_cache(maxsize=None)
@@ -75,7 +77,7 @@ def test_cortex_m4f_build_needs_nothing_beyond_libm(tmp_path, need_toolchain, ex
                                                     scalar):
     need_toolchain(CORTEX_M4F)
     c_file = _generate(example, backend, scalar, tmp_path / "gen")
-    fp = measure(c_file, CORTEX_M4F, tmp_path, link=True)
+    fp = measure(c_file, CORTEX_M4F, tmp_path, link=True, extra_cflags=SCALAR_CFLAGS[scalar])
     assert fp.undefined, "the controller calls libm (sin, sqrt ...)"
     assert fp.beyond_libm == (), fp.undefined
     assert all(is_libm_or_runtime(s) for s in fp.undefined)
@@ -103,8 +105,20 @@ def _numbers(text: str) -> list[tuple[str, list[float]]]:
     return out
 
 
-def _build_user_example(cc: list[str], flags: list[str], gen: Path, exe: Path) -> None:
+def _user_sources(scalar: str, work: Path) -> list[Path]:
+    """examples/c_user/*.c; for float, a copy with every ``double`` made ``float`` (the
+    example is written for the double API)."""
     sources = sorted((ROOT / "examples" / "c_user").glob("*.c"))
+    if scalar == "double":
+        return sources
+    work.mkdir(exist_ok=True)
+    for src in sources:
+        (work / src.name).write_text(re.sub(r"\bdouble\b", "float", src.read_text()))
+    return [work / s.name for s in sources]
+
+
+def _build_user_example(cc: list[str], flags: list[str], sources: list[Path], gen: Path,
+                        exe: Path) -> None:
     subprocess.run([*cc, *flags, f"-I{gen}", *map(str, sources), str(next(gen.glob("*.c"))),
                     "-lm", "-o", str(exe)], check=True, capture_output=True, text=True)
 
@@ -116,9 +130,10 @@ def test_c_user_example_on_arm_linux_equals_host(tmp_path, need_toolchain, backe
     gen = tmp_path / "gen"
     _generate("paper_single", backend, scalar, gen)
     host_exe, arm_exe = tmp_path / "agent-host", tmp_path / "agent-arm"
-    _build_user_example(compiler(), list(STRICT_CFLAGS), gen, host_exe)
+    sources = _user_sources(scalar, tmp_path / "user")
+    _build_user_example(compiler(), list(STRICT_CFLAGS), sources, gen, host_exe)
     _build_user_example(ARM_LINUX.cc(), [*ARM_LINUX.cflags_strict(), *ARM_LINUX.ldflags],
-                        gen, arm_exe)
+                        sources, gen, arm_exe)
     head = arm_exe.read_bytes()[:20]
     assert head[:4] == b"\x7fELF" and head[4] == 1 and int.from_bytes(head[18:20], "little") == 40, \
         "a 32-bit ARM executable"
