@@ -31,7 +31,7 @@ from codegen.footprint import LIBM, footprints, is_libm_or_runtime, measure, ren
 from codegen.toolchain import ARM_LINUX, CORTEX_M4F, HOST, STRICT_CFLAGS, Target, compiler
 from symbolic.derive import derive
 from symbolic.spec import load_spec
-from verify.cli import main
+from verify.cli import CheckFailed, main
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = ("paper_single", "paper_double")
@@ -209,3 +209,24 @@ def test_report_names_a_missing_toolchain(tmp_path):
     text = render("x", fps)
     assert "not built: tvswarm-no-such-toolchain-gcc" in text and "gcc-arm-none-eabi" in text
     assert "| twice |" in text
+
+
+def test_libm_check_names_what_is_beyond_libm(tmp_path, need_toolchain):
+    """The check can fail: C that calls libc (malloc, memcpy via a struct copy) and libm."""
+    need_toolchain(CORTEX_M4F)
+    c = tmp_path / "leaky.c"
+    c.write_text("#include <math.h>\n#include <stdlib.h>\n#include <string.h>\n"
+                 "double leaky(double a, double *b, int n);\n"
+                 "double leaky(double a, double *b, int n) {\n"
+                 "    double *w = malloc(sizeof(double) * (size_t)n);\n"
+                 "    if (!w) return sqrt(a);\n"
+                 "    memcpy(w, b, sizeof(double) * (size_t)n);\n"
+                 "    a += w[n - 1]; free(w); return sin(a); }\n")
+    fp = measure(c, CORTEX_M4F, tmp_path, link=True)
+    assert {"malloc", "free", "memcpy"} <= set(fp.beyond_libm)
+    assert not {"sin", "sqrt"} & set(fp.beyond_libm) and {"sin", "sqrt"} <= set(fp.undefined)
+    assert fp.image is None
+    assert "NEEDS MORE THAN LIBM: " in render("leaky", (fp,))
+    from verify.cli.codegen import report       # `codegen --report`: exit 1, naming them
+    with pytest.raises(CheckFailed, match="cortex-m4f: .*malloc"):
+        report(c, "leaky", False, None)
