@@ -42,6 +42,8 @@ _C99_MATH = ("acos asin atan atan2 cos sin tan acosh asinh atanh cosh sinh tanh 
              "fabs hypot pow sqrt erf erfc lgamma tgamma ceil floor nearbyint rint lrint "
              "llrint round lround llround trunc fmod remainder remquo copysign nan nextafter "
              "nexttoward fdim fmax fmin fma").split()
+#: the double functions of C99 <math.h> (sin, sqrt, ...)
+LIBM_DOUBLE: frozenset[str] = frozenset(_C99_MATH)
 #: every C99 <math.h> function, in double, float and long double
 LIBM: frozenset[str] = frozenset(n + s for n in _C99_MATH for s in ("", "f", "l"))
 ERRNO_STUB = ("static int tvswarm_errno;\nint *__errno(void);\n"

@@ -27,7 +27,7 @@ from pathlib import Path
 import pytest
 
 from codegen.emit import generate
-from codegen.footprint import LIBM, footprints, is_libm_or_runtime, measure, render
+from codegen.footprint import LIBM_DOUBLE, footprints, is_libm_or_runtime, measure, render
 from codegen.toolchain import ARM_LINUX, CORTEX_M4F, HOST, STRICT_CFLAGS, Target, compiler
 from symbolic.derive import derive
 from symbolic.spec import load_spec
@@ -91,7 +91,7 @@ def test_cortex_m4f_build_needs_nothing_beyond_libm(tmp_path, need_toolchain, ex
         assert s.worst is not None and s.worst >= s.own >= 0, s
     if scalar == "float":   # single precision on a single-precision FPU: no soft double
         assert not [s for s in fp.undefined if s.startswith("__aeabi_d")], fp.undefined
-        assert not [s for s in fp.undefined if s in LIBM and not s.endswith("f")], fp.undefined
+        assert not LIBM_DOUBLE & set(fp.undefined), fp.undefined
 
 
 def _numbers(text: str) -> list[tuple[str, list[float]]]:
@@ -119,8 +119,10 @@ def _user_sources(scalar: str, work: Path) -> list[Path]:
 
 def _build_user_example(cc: list[str], flags: list[str], sources: list[Path], gen: Path,
                         exe: Path) -> None:
-    subprocess.run([*cc, *flags, f"-I{gen}", *map(str, sources), str(next(gen.glob("*.c"))),
-                    "-lm", "-o", str(exe)], check=True, capture_output=True, text=True)
+    cmd = [*cc, *flags, f"-I{gen}", *map(str, sources), *map(str, sorted(gen.glob("*.c"))),
+           "-lm", "-o", str(exe)]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    assert proc.returncode == 0, f"{' '.join(cmd)}:\n{proc.stderr}"
 
 
 @pytest.mark.parametrize("scalar", SCALARS)
