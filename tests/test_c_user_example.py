@@ -59,7 +59,7 @@ def test_user_program_builds_and_runs(tmp_path, backend):
 
 @pytest.mark.parametrize("backend", ["sympy", "casadi"])
 def test_cost_parameters_tuned_at_run_time(tmp_path, backend):
-    """examples/c_user/tune_weights.c: agent 3's weight doubled in weighted_params_params
+    """examples/c_user/weights/tune_weights.c: agent 3's weight doubled in weighted_params_params
     doubles grad f_3; omega changed moves phi_3 as -H^{-1}(tau grad + d grad/dt) says."""
     gen = tmp_path / "weighted_params"
     assert main(["codegen", str(ROOT / "examples/weighted_params.toml"), "-o", str(gen),
@@ -67,7 +67,7 @@ def test_cost_parameters_tuned_at_run_time(tmp_path, backend):
     subprocess.run(["make", "-C", str(gen)], check=True, capture_output=True)
     exe = tmp_path / "tune"
     subprocess.run(["cc", "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-O2",
-                    f"-I{gen}", str(ROOT / "examples/c_user/tune_weights.c"), f"-L{gen}",
+                    f"-I{gen}", str(ROOT / "examples/c_user/weights/tune_weights.c"), f"-L{gen}",
                     "-lweighted_params", "-lm", "-o", str(exe)], check=True, capture_output=True)
     out = subprocess.run([str(exe)], check=True, capture_output=True, text=True).stdout.split("\n")
     vals = [np.array([float(v) for v in line.split()[-2:]]) for line in out[:4]]

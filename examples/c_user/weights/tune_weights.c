@@ -4,11 +4,13 @@
  *
  *   tvswarm codegen examples/weighted_params.toml -o build/weighted_params
  *   make -C build/weighted_params
- *   cc -std=c99 -O2 -Ibuild/weighted_params examples/c_user/tune_weights.c \
+ *   cc -std=c99 -O2 -Ibuild/weighted_params examples/c_user/weights/tune_weights.c \
  *      -Lbuild/weighted_params -lweighted_params -lm -o tune && ./tune
  *
- * Agent 3 at x = (0.2, -1.0), t = 1.5: grad f_3 with the spec's w_3 and with w_3
- * doubled, phi_3 with the spec's omega and with omega = 0.3. */
+ * (A folder of its own: the C files directly in examples/c_user make one program,
+ * agent.c, which tests/test_arm.py also cross-compiles.)  Agent 3 at x = (0.2, -1.0),
+ * t = 1.5: grad f_3 with the spec's w_3 and with w_3 doubled, phi_3 with the spec's
+ * omega and with omega = 0.3. */
 #include <stdio.h>
 #include "weighted_params.h"
 
