@@ -2,6 +2,7 @@
 
     from codegen.emit import generate
     paths = generate(derivation, "out/my_spec", backend="sympy")   # or "casadi"
+    paths = generate(derivation, "out/my_spec_f32", scalar="float")  # single precision
 
 Every backend is a :class:`codegen.c.config.BackendConfig` subclass registered in
 :data:`BACKENDS`; it emits the kernels (``NAME_grad``, ``NAME_hessian``,
@@ -13,6 +14,7 @@ Adding a backend: ``codegen/README.md``.
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 from pathlib import Path
 
@@ -28,15 +30,16 @@ REGISTRY: dict[str, str] = {
 BACKENDS: tuple[str, ...] = tuple(REGISTRY)
 
 
-def backend_config(backend: str) -> BackendConfig:
-    """The default config of the backend named ``backend``."""
+def backend_config(backend: str, scalar: str = "double") -> BackendConfig:
+    """The default config of the backend named ``backend`` with the C scalar type
+    ``scalar`` (``"double"`` or ``"float"``)."""
     if not isinstance(backend, str) or backend not in REGISTRY:
         raise ValueError(f"backend: must be one of {', '.join(BACKENDS)}, got {backend!r}")
     modname, _, clsname = REGISTRY[backend].partition(":")
     cls = getattr(importlib.import_module(modname), clsname)
     if not (isinstance(cls, type) and issubclass(cls, BackendConfig)) or cls.name != backend:
         raise TypeError(f"{REGISTRY[backend]} is not the BackendConfig of {backend!r}")
-    return cls()
+    return cls(scalar=scalar)
 
 
 def render(derivation, config: BackendConfig) -> dict[str, str]:
@@ -44,9 +47,13 @@ def render(derivation, config: BackendConfig) -> dict[str, str]:
     return render_files(derivation.problem, config, config.kernel_fields(derivation))
 
 
-def generate(derivation, out_dir: str | Path, backend: str | BackendConfig = "sympy") -> list[Path]:
+def generate(derivation, out_dir: str | Path, backend: str | BackendConfig = "sympy",
+             scalar: str | None = None) -> list[Path]:
     """Write the C files of ``derivation`` into ``out_dir`` (created if needed) with
     the named backend (or a config instance, for non-default options); return the
-    paths written."""
+    paths written.  ``scalar`` (``"double"``, the default, or ``"float"``) overrides
+    the config's C scalar type."""
     config = backend if isinstance(backend, BackendConfig) else backend_config(backend)
+    if scalar is not None and scalar != config.scalar:
+        config = dataclasses.replace(config, scalar=scalar)
     return write_files(render(derivation, config), out_dir)

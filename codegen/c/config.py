@@ -9,6 +9,10 @@ A C backend is a sub-package of :mod:`codegen` with one subclass of
 * :meth:`kernel_fields`         its kernel emitter: derivation -> the fields of
                                 ``kernel_template`` plus the backend's header fields
                                 (:data:`HEADER_FIELDS`);
+* ``scalar``                    (inherited field) the C floating type, ``"double"``
+                                or ``"float"`` (:class:`codegen.c.literals.Scalar`):
+                                the kernels print their literals, math functions
+                                and types in it;
 
 and inherits :meth:`templates_to_render`, which pairs its kernel template with the
 shared templates of :mod:`codegen.c` (header, control layer, Makefile).  The shared
@@ -19,9 +23,11 @@ package knows what a backend does inside.
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import ClassVar, Mapping
+
+from .literals import Scalar, scalar_of
 
 #: Where the shared templates live.
 SHARED_TEMPLATES = Path(__file__).resolve().parent / "templates"
@@ -41,9 +47,22 @@ class RenderItem:
     templates: tuple[Path, ...]
 
 
+@dataclass(frozen=True)
 class BackendConfig(abc.ABC):
     """Base class of a backend's configuration (subclasses are frozen dataclasses
-    holding the backend's printer options)."""
+    holding the backend's printer options).  ``scalar`` (keyword only, every
+    backend): ``"double"`` (default) or ``"float"``, the C type of the generated
+    controller."""
+
+    scalar: str = field(default="double", kw_only=True)
+
+    def __post_init__(self) -> None:
+        scalar_of(self.scalar)          # ValueError naming ``scalar``
+
+    @property
+    def real(self) -> Scalar:
+        """The :class:`codegen.c.literals.Scalar` of :attr:`scalar`."""
+        return scalar_of(self.scalar)
 
     #: the backend's name, unique among :data:`codegen.emit.BACKENDS`
     name: ClassVar[str]

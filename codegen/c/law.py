@@ -25,23 +25,23 @@ from __future__ import annotations
 
 import textwrap
 
-from .literals import double_literal
+from .literals import DOUBLE, Scalar
 
 
-def law_defines(problem) -> list[tuple[str, str, str]]:
-    """Extra ``#define`` rows of a non-default law."""
+def law_defines(problem, real: Scalar = DOUBLE) -> list[tuple[str, str, str]]:
+    """Extra ``#define`` rows of a non-default law (constants in the type ``real``)."""
     law = problem.law
     if law.is_default:
         return []
     rows = [("LAW_STATE", str(law.state_dim(problem.m, problem.N)),
-             "doubles of per-agent law state z_i (0: stateless law)")]
+             f"{real.ctype}s of per-agent law state z_i (0: stateless law)")]
     if law.adaptive:
         rows.append(("BETA_OFFSET", str(law.beta_offset(problem.m)),
                      "z_i[BETA_OFFSET + j - 1] = beta_ij, the gain of edge (i, j)"))
     if law.epsilon is not None:
-        rows.append(("EPSILON", double_literal(law.epsilon), "boundary-layer width epsilon"))
+        rows.append(("EPSILON", real.literal(law.epsilon), "boundary-layer width epsilon"))
     if law.gamma is not None:
-        rows.append(("GAMMA", double_literal(law.gamma), "adaptation rate gamma of beta_ij"))
+        rows.append(("GAMMA", real.literal(law.gamma), "adaptation rate gamma of beta_ij"))
     return rows
 
 
@@ -78,8 +78,9 @@ def law_text(problem) -> str:
     return f"Law [{law.label}]: " + "; ".join(parts) + "."
 
 
-def _helpers(problem) -> str:
+def _helpers(problem, real: Scalar) -> str:
     law, n, M = problem.law, problem.name, f"{problem.name}_M"
+    r, fs = real.ctype, real.suffix
     out = []
     if law.smoothing == "sat":
         out.append(f"""/*
@@ -87,10 +88,10 @@ def _helpers(problem) -> str:
  * that replaces sgn (law boundary-sat); NaN gives 0, as sgn(NaN).
  * Total ops: 3
  */
-static double {n}_smooth(double a)
+static {r} {n}_smooth({r} a)
 {{
-  double q = a / {n}_EPSILON;
-  return fabs(q) < 1.0 ? q : {n}_sgn(q);
+  {r} q = a / {n}_EPSILON;
+  return fabs{fs}(q) < 1.0{fs} ? q : {n}_sgn(q);
 }}""")
     if law.smoothing == "tanh":
         out.append(f"""/*
@@ -98,27 +99,27 @@ static double {n}_smooth(double a)
  * (law boundary-tanh); NaN gives 0, as sgn(NaN).
  * Total ops: 3
  */
-static double {n}_smooth(double a)
+static {r} {n}_smooth({r} a)
 {{
-  double q = a / {n}_EPSILON;
-  return q == q ? tanh(q) : {n}_sgn(q);
+  {r} q = a / {n}_EPSILON;
+  return q == q ? tanh{fs}(q) : {n}_sgn(q);
 }}""")
     if law.weighted:
         out.append(f"""/*
  * {n}_ldl_factor: in place LDL^T factorisation of the SPD matrix A (M x M, row-major):
  * afterwards A[r*M + c] (c < r) holds L and A[r*M + r] holds D (law weighted).
  */
-static void {n}_ldl_factor(double *A)
+static void {n}_ldl_factor({r} *A)
 {{
   int r, c, k;
   for (c = 0; c < {M}; ++c) {{
-    double d = A[c * {M} + c];
+    {r} d = A[c * {M} + c];
     for (k = 0; k < c; ++k) {{
       d -= A[c * {M} + k] * A[c * {M} + k] * A[k * {M} + k];
     }}
     A[c * {M} + c] = d;
     for (r = c + 1; r < {M}; ++r) {{
-      double e = A[r * {M} + c];
+      {r} e = A[r * {M} + c];
       for (k = 0; k < c; ++k) {{
         e -= A[r * {M} + k] * A[c * {M} + k] * A[k * {M} + k];
       }}
@@ -130,7 +131,7 @@ static void {n}_ldl_factor(double *A)
 /*
  * {n}_ldl_solve: b <- A^{{-1}} b with the factors F of {n}_ldl_factor (law weighted).
  */
-static void {n}_ldl_solve(const double *F, double *b)
+static void {n}_ldl_solve(const {r} *F, {r} *b)
 {{
   int r, k;
   for (r = 0; r < {M}; ++r) {{
@@ -150,12 +151,13 @@ static void {n}_ldl_solve(const double *F, double *b)
     return "\n" + "\n\n".join(out) + "\n" if out else ""
 
 
-def _gains_sigma(problem) -> str:
+def _gains_sigma(problem, real: Scalar) -> str:
     """The sign term of the single-integrator NAME_control_gains."""
     n, M, f = problem.name, f"{problem.name}_M", _sign_fn(problem)
+    fs = real.suffix
     if problem.law.placement == "pairwise":
         return f"""  for (k = 0; k < {M}; ++k) {{
-    sigma[k] = 0.0;
+    sigma[k] = 0.0{fs};
   }}
   for (j = 0; j < n; ++j, row += {M}) {{
     {n}_potential_grad(row, initial[j], g);
@@ -178,23 +180,25 @@ def _weight(problem, dbl: bool) -> str:
             f"\n  {n}_ldl_factor(A);{solves}")
 
 
-def law_fields(problem) -> dict[str, str]:
-    """The law fields of the shared templates (module docstring)."""
+def law_fields(problem, real: Scalar = DOUBLE) -> dict[str, str]:
+    """The law fields of the shared templates (module docstring), in the C type
+    ``real``."""
     law, n, M = problem.law, problem.name, f"{problem.name}_M"
+    r = real.ctype
     dbl = problem.kernel_dynamics == "double"
     locals_ = ""
     if law.placement == "pairwise":
-        locals_ += f"\n  double g[{M}];\n  const double *row = rel_x;\n  int j;"
+        locals_ += f"\n  {r} g[{M}];\n  const {r} *row = rel_x;\n  int j;"
     if law.weighted:
-        locals_ += f"\n  double A[{M} * {M}];"
+        locals_ += f"\n  {r} A[{M} * {M}];"
     fields = {
-        "law_helpers": _helpers(problem),
+        "law_helpers": _helpers(problem, real),
         "gains_locals": locals_,
-        "gains_sigma": _gains_sigma(problem),
+        "gains_sigma": _gains_sigma(problem, real),
         "sign_fn": _sign_fn(problem),
         "gains_weight": _weight(problem, dbl),
-        "law_functions": law_functions(problem),
-        "law_decls": law_decls(problem),
+        "law_functions": law_functions(problem, real),
+        "law_decls": law_decls(problem, real),
         "law_doc": ("\n *\n * " + "\n * ".join(textwrap.wrap(law_text(problem), 80))
                     if not law.is_default else ""),
     }
@@ -205,61 +209,63 @@ def law_fields(problem) -> dict[str, str]:
     return fields
 
 
-def _adaptive_decl_body(problem) -> tuple[list[str], list[str]]:
+def _adaptive_decl_body(problem, real: Scalar) -> tuple[list[str], list[str]]:
     """Locals and statements of NAME_control_law for law adaptive (symbolic.law): the
     per-edge gains beta_ij = z[OFF + j - 1] weight the per-edge sign terms, assembled by
     NAME_control_assemble with beta = 1 and sigma = sum_j beta_ij sgn(a_ij), and
     dz[OFF + j - 1] = gamma ||a_ij||_1 (a_ij = v_i - v_j, or dV_ij/dx_i for pairwise)."""
     law, n, M = problem.law, problem.name, f"{problem.name}_M"
+    r, fs = real.ctype, real.suffix
     ext = law.placement == "extension"
     dbl = problem.kernel_dynamics == "double"
     off = f"{n}_BETA_OFFSET"
     f = _sign_fn(problem)
-    decl = [f"  double s[{M}];"] + ([f"  double w[{M}];"] if dbl else []) + \
-        [f"  double sigma[{M}];", f"  double phi[{M}];"] + \
-        ([] if dbl else [f"  double g[{M}];"]) + \
-        ([f"  double A[{M} * {M}];"] if law.weighted else []) + \
+    decl = [f"  {r} s[{M}];"] + ([f"  {r} w[{M}];"] if dbl else []) + \
+        [f"  {r} sigma[{M}];", f"  {r} phi[{M}];"] + \
+        ([] if dbl else [f"  {r} g[{M}];"]) + \
+        ([f"  {r} A[{M} * {M}];"] if law.weighted else []) + \
         ["  int j, k;", "  (void)beta;   /* the gains are beta_ij of z */"] + \
         (["  (void)v;"] if ext else [])
-    arg = (f"    const double *a = &rel_v[j * {M}];" if dbl else
-           f"    const double *a = g;\n    {n}_potential_grad(&rel_x[j * {M}], initial[j], g);")
+    arg = (f"    const {r} *a = &rel_v[j * {M}];" if dbl else
+           f"    const {r} *a = g;\n    {n}_potential_grad(&rel_x[j * {M}], initial[j], g);")
     body = [f"""  {n}_control_sums(n, rel_x, rel_v, initial, s, {"w" if dbl else "0"});
   for (k = 0; k < {M}; ++k) {{
-    sigma[k] = 0.0;
+    sigma[k] = 0.0{fs};
   }}
   for (j = 0; j < {n}_N; ++j) {{
-    dz[{off} + j] = 0.0;
+    dz[{off} + j] = 0.0{fs};
   }}
   for (j = 0; j < n; ++j) {{
     int q = nb != 0 ? nb[j] - 1 : -1;
-    double b = q >= 0 && q < {n}_N ? z[{off} + q] : NAN;
-    double rate = 0.0;
+    {r} b = q >= 0 && q < {n}_N ? z[{off} + q] : NAN;
+    {r} rate = 0.0{fs};
 {arg}
     for (k = 0; k < {M}; ++k) {{
       sigma[k] += b * {f}(a[k]);
-      rate += fabs(a[k]);
+      rate += fabs{fs}(a[k]);
     }}
     if (q >= 0 && q < {n}_N) {{
       dz[{off} + q] = {n}_GAMMA * rate;
     }}
   }}
   {n}_phi(i, t, x, {"z" if ext else "v"}, phi);{_weight(problem, dbl)}
-  {n}_control_assemble(s, {"w" if dbl else "0"}, sigma, phi, alpha, 1.0, {"dz" if ext else "u"});"""]
+  {n}_control_assemble(s, {"w" if dbl else "0"}, sigma, phi, alpha, 1.0{fs}, {"dz" if ext else "u"});"""]
     if ext:
         body.append(f"  for (k = 0; k < {M}; ++k) {{\n    u[k] = z[k];\n  }}")
     return decl, body
 
 
-def law_functions(problem) -> str:
+def law_functions(problem, real: Scalar = DOUBLE) -> str:
     """NAME_state_init and NAME_control_law (empty for the default law)."""
     law, n, M = problem.law, problem.name, f"{problem.name}_M"
+    r, fs = real.ctype, real.suffix
     if law.is_default:
         return ""
     ext = law.placement == "extension"
     off = f"{n}_BETA_OFFSET"
     init = []
     if ext:
-        init.append(f"  for (k = 0; k < {M}; ++k) {{\n    z[k] = bad ? NAN : 0.0;\n  }}")
+        init.append(f"  for (k = 0; k < {M}; ++k) {{\n    z[k] = bad ? NAN : 0.0{fs};\n  }}")
     if law.adaptive:
         init.append(f"  for (k = 0; k < {n}_N; ++k) {{\n    z[{off} + k] = bad ? NAN : {n}_BETA;\n  }}")
     init_body = ("\n".join(init) if init else "  (void)bad;\n  (void)z;")
@@ -272,7 +278,7 @@ def law_functions(problem) -> str:
     if not state_doc:
         state_doc.append(f" *   (none: this law is stateless, {n}_LAW_STATE is 0)")
     if law.adaptive:
-        decl, body = _adaptive_decl_body(problem)
+        decl, body = _adaptive_decl_body(problem, real)
         voids = []
     else:
         vel = "z" if ext else "v"
@@ -297,12 +303,12 @@ def law_functions(problem) -> str:
               "neighbour (unused by this law; may be NULL)")
     return f"""
 /*
- * {n}_state_init: the initial law state z_i of agent i ({n}_LAW_STATE doubles):
+ * {n}_state_init: the initial law state z_i of agent i ({n}_LAW_STATE {r}s):
 {chr(10).join(state_doc)}
  *   i  agent index 1..{n}_N (outside: z is NaN)
  *   x  [M] x_i(0) (unused by the shipped blocks)
  */
-void {n}_state_init(int i, const double *x, double *z)
+void {n}_state_init(int i, const {r} *x, {r} *z)
 {{
   int bad = i < 1 || i > {n}_N;
 {"  int k;" + chr(10) if ext or law.adaptive else ""}  (void)x;
@@ -321,31 +327,32 @@ void {n}_state_init(int i, const double *x, double *z)
  *   dz     [{n}_LAW_STATE] output: dz_i/dt (unused if {n}_LAW_STATE is 0)
  * Allocation-free: the state lives in the caller's z (no static data).
  */
-void {n}_control_law(int i, double t, const double *x, const double *v, const double *z,
-    int n, const double *rel_x, const double *rel_v, const int *initial, const int *nb,
-    double alpha, double beta, double *u, double *dz)
+void {n}_control_law(int i, {r} t, const {r} *x, const {r} *v, const {r} *z,
+    int n, const {r} *rel_x, const {r} *rel_v, const int *initial, const int *nb,
+    {r} alpha, {r} beta, {r} *u, {r} *dz)
 {{
 {chr(10).join(decl + voids + body)}
 }}
 """
 
 
-def law_decls(problem) -> str:
+def law_decls(problem, real: Scalar = DOUBLE) -> str:
     law, n = problem.law, problem.name
+    r = real.ctype
     if law.is_default:
         return ""
     return f"""
 /* --- law [{law.label}] (shared C; symbolic.law) --- */
 
-/* initial law state z_i of agent i: {n}_LAW_STATE doubles (see {n}.c) */
-void {n}_state_init(int i, const double *x, double *z);
+/* initial law state z_i of agent i: {n}_LAW_STATE {r}s (see {n}.c) */
+void {n}_state_init(int i, const {r} *x, {r} *z);
 
 /* the law in continuous time: the applied input u_i and the state derivative dz_i/dt
  * from the agent's state z_i (z, dz unused when {n}_LAW_STATE is 0); nb[k] = agent
  * index j (1..N) of the k-th neighbour row (law adaptive: selects the edge gain
  * beta_ij = z[{n}_BETA_OFFSET + j - 1]; other laws: unused, may be NULL); the other
  * arguments as {n}_control_gains (single with extension: rel_v = z_i - z_j) */
-void {n}_control_law(int i, double t, const double *x, const double *v, const double *z,
-    int n, const double *rel_x, const double *rel_v, const int *initial, const int *nb,
-    double alpha, double beta, double *u, double *dz);
+void {n}_control_law(int i, {r} t, const {r} *x, const {r} *v, const {r} *z,
+    int n, const {r} *rel_x, const {r} *rel_v, const int *initial, const int *nb,
+    {r} alpha, {r} beta, {r} *u, {r} *dz);
 """

@@ -23,7 +23,7 @@ from codegen import CodegenError
 
 from .config import HEADER_FIELDS, BackendConfig
 from .law import law_defines, law_fields
-from .literals import comment_text, double_literal
+from .literals import DOUBLE, Scalar, comment_text
 
 #: first line of the control layer inside every generated ``NAME.c``
 CONTROL_MARKER = "/* The control layer: "
@@ -52,9 +52,28 @@ def _potential_doc(problem) -> str:
     return "\n *   ".join(textwrap.wrap(comment_text(" ".join(text.split())), 80))
 
 
-def shared_fields(problem, backend: str) -> dict[str, str]:
-    """The fields of the shared templates that depend on the problem only."""
+#: the header's convention line of a single-precision controller (``--scalar float``)
+_FLOAT_NOTE = ("\n *   - Single precision (tvswarm --scalar float): every real is a float, every"
+               "\n *     literal has the suffix f and every <math.h> call is the float one"
+               "\n *     (sinf, sqrtf, fabsf, powf, ...); nothing is promoted to double, so the"
+               "\n *     file compiles under -Wdouble-promotion -Wfloat-conversion -Werror.  The"
+               "\n *     #defines below are the spec's values rounded to the nearest float.")
+
+
+def scalar_fields(real: Scalar) -> dict[str, str]:
+    """The scalar fields of every template: ``real`` (the C type), ``f`` (the
+    suffix of literals and math functions), the header note and Makefile flags."""
+    flt = real.name == "float"
+    return {**real.fields(),
+            "scalar_note": _FLOAT_NOTE if flt else "",
+            "scalar_cflags": " -Wdouble-promotion -Wfloat-conversion" if flt else ""}
+
+
+def shared_fields(problem, backend: str, real: Scalar = DOUBLE) -> dict[str, str]:
+    """The fields of the shared templates that depend on the problem (and the
+    scalar type ``real``) only."""
     n, m, g = problem.name, problem.m, problem.gains
+    lit = real.literal
     dbl = problem.kernel_dynamics == "double"   # law extension: Eq. uswarm on z_i
     eq = "uswarm" if dbl else "usingleswarm"
     # operation counts of the control layer's own arithmetic (the kernels it calls
@@ -80,13 +99,13 @@ def shared_fields(problem, backend: str) -> dict[str, str]:
             ("M", str(m), "dimension m of x_i"),
             ("DYNAMICS", "2" if problem.dynamics == "double" else "1",
              "1 single integrator, 2 double integrator"),
-            ("ALPHA", double_literal(g.alpha), f"gain alpha of Eq. ({eq})"),
-            ("BETA", double_literal(g.beta), "gain beta (of the sgn terms)"),
-            ("TAU", double_literal(g.tau if g.tau is not None else 0.0),
+            ("ALPHA", lit(g.alpha), f"gain alpha of Eq. ({eq})"),
+            ("BETA", lit(g.beta), "gain beta (of the sgn terms)"),
+            ("TAU", lit(g.tau if g.tau is not None else 0.0),
              "tau of phi_i (single integrator only, else 0.0)"),
-            ("R", double_literal(problem.swarm.R), "neighbour radius: j in N_i iff |x_i - x_j| < R"),
-            ("D", double_literal(problem.swarm.d), "desired spacing d_ij"),
-        ] + law_defines(problem)),
+            ("R", lit(problem.swarm.R), "neighbour radius: j in N_i iff |x_i - x_j| < R"),
+            ("D", lit(problem.swarm.d), "desired spacing d_ij"),
+        ] + law_defines(problem, real)),
         "phi_doc": ("phi_i of Eq. (uswarm): -H_i^{-1}(d/dt(d grad f_i/dt) + d grad f_i/dt) "
                     "- H_i grad f_i + H_i^{-1} (dH_i/dt) H_i^{-1} (d grad f_i/dt + grad f_i)"
                     if dbl else
@@ -111,14 +130,15 @@ def shared_fields(problem, backend: str) -> dict[str, str]:
                       "u_i of Eq. (usingleswarm) with gains alpha, beta given at run time: "
                       "-alpha s - beta sgn(s) + phi_i, s = sum_k dV/dx_i(rel_x[k], "
                       "initial[k]); v and rel_v unused (may be NULL)")
-                     + ". rel_x, rel_v: n rows of M doubles (x_i - x_j, v_i - v_j) of the "
+                     + f". rel_x, rel_v: n rows of M {real.ctype}s (x_i - x_j, v_i - v_j) of the "
                        "neighbours j in N_i; every row passed is summed. tau is folded into "
                        "phi_i.",
         "sum_ops": str(sum_ops),
         "assemble_ops": str(assemble_ops),
         "nb_ops": str(nb_ops),
         "gains_ops": str(gains_ops),
-        **law_fields(problem),
+        **law_fields(problem, real),
+        **scalar_fields(real),
     }
 
 
@@ -132,7 +152,7 @@ def render_files(problem, config: BackendConfig, kernel_fields: Mapping[str, str
     missing = [k for k in HEADER_FIELDS if k not in kernel_fields]
     if missing:
         raise CodegenError(f"backend {config.name!r} did not provide {', '.join(missing)}")
-    fields = shared_fields(problem, config.name)
+    fields = shared_fields(problem, config.name, config.real)
     for key in ("phi_doc", "S_doc", "sums_doc", "assemble_doc", "gains_doc"):
         fields[key] = _wrap_doc(fields[key])
     clash = sorted(set(fields) & set(kernel_fields))

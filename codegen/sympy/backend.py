@@ -33,7 +33,7 @@ from .printer import TvswarmC99Printer
 
 @dataclass(frozen=True)
 class _Param:
-    ctype: str      # "double", "const double *", "int", "double *"
+    ctype: str      # "double", "const double *", "int", "double *" (or float)
     name: str
     doc: str
 
@@ -63,6 +63,8 @@ class _Emitter:
         self.pot_names: dict[sp.Symbol, str] = {s: f"rel[{k}]" for k, s in enumerate(pot.rel)}
         self.pot_names[pot.r] = "r"
         self.I = self.cfg.indent
+        self.real = self.cfg.real          # the C scalar type (codegen.c.literals.Scalar)
+        self.R = self.real.ctype
         self.max_ops: dict[str, int] = {}
 
     # -- printing one body ----------------------------------------------------------
@@ -71,11 +73,11 @@ class _Emitter:
         full = dict(names)
         for s, _ in body.assignments:
             full[s] = s.name
-        return TvswarmC99Printer(full)
+        return TvswarmC99Printer(full, real=self.real)
 
     def _body_lines(self, body: Body, names: dict[sp.Symbol, str], targets: Sequence[str]) -> list[str]:
         pr = self._printer(body, names)
-        lines = _assignment_lines(pr, body, self.I)
+        lines = _assignment_lines(pr, body, self.I, self.R)
         for tgt, e in zip(targets, body.outputs):
             lines.append(f"{self.I}{tgt} = {pr.expr(e)};")
         return lines
@@ -87,7 +89,7 @@ class _Emitter:
             raise CodegenError("free symbols with no C argument: "
                                + ", ".join(sorted(s.name for s in missing)))
         return [f"{self.I}(void){p.name};" for p in params
-                if p.ctype != "double *" and p.name not in used_c]
+                if p.ctype != f"{self.R} *" and p.name not in used_c]
 
     @staticmethod
     def _signature(ret: str, fname: str, params: Sequence[_Param], static: bool) -> str:
@@ -137,12 +139,13 @@ class _Emitter:
 
     def _agent_params(self, with_v: bool, out: str, out_doc: str, v_used: bool = True) -> list[_Param]:
         st = ", ".join(self.p.state)
-        ps = [_Param("double", "t", "time"),
-              _Param("const double *", "x", f"[M] position x_i = ({st})")]
+        R = self.R
+        ps = [_Param(R, "t", "time"),
+              _Param(f"const {R} *", "x", f"[M] position x_i = ({st})")]
         if with_v:
-            ps.append(_Param("const double *", "v", f"[M] velocity v_i" if v_used
+            ps.append(_Param(f"const {R} *", "v", f"[M] velocity v_i" if v_used
                              else "unused (may be NULL)"))
-        ps.append(_Param("double *", out, out_doc))
+        ps.append(_Param(f"{R} *", out, out_doc))
         return ps
 
     def agent_functions(self) -> list[str]:
@@ -227,7 +230,7 @@ class _Emitter:
         params += self._agent_params(True, "S", "[M] output: zeros (S_i belongs to the double "
                                                "integrator)", v_used=False)
         body = [f"{I}(void)t;", f"{I}(void)x;", f"{I}(void)v;",
-                f"{I}{n}_fill(S, {n}_M, (i < 1 || i > {n}_N) ? NAN : 0.0);"]
+                f"{I}{n}_fill(S, {n}_M, (i < 1 || i > {n}_N) ? NAN : 0.0{self.real.suffix});"]
         doc = self._doc(f"{n}_S: S_i is a term of the double integrator (Theorem "
                         f"theoremswarmdouble); this spec is a single integrator, so S is zero.",
                         params, 0)
@@ -239,7 +242,8 @@ class _Emitter:
     def potential_functions(self) -> tuple[list[str], int]:
         pot = self.d.potential
         n, I, M = self.name, self.I, self.M
-        R = double_literal(_frac(pot.R))
+        R = double_literal(_frac(pot.R))      # the spec's value, in a comment
+        T = self.R
         chunks = []
         rel_doc = f"[M] x_i - x_j, coordinates ({', '.join(self.p.state)})"
         max_grad_ops = 0
@@ -249,19 +253,19 @@ class _Emitter:
                      if initial else f"other pairs: dV/dr = 0 for r >= R = {R}")
             # value V(r)
             body = build_body((), [pot.value(initial)], self.cfg)
-            params = [_Param("double", "r", "distance |x_i - x_j| (> 0)")]
+            params = [_Param(T, "r", "distance |x_i - x_j| (> 0)")]
             lines = self._unused(body, params, self.pot_names)
             pr = self._printer(body, self.pot_names)
-            lines += _assignment_lines(pr, body, I)
+            lines += _assignment_lines(pr, body, I, T)
             lines.append(f"{I}return {pr.expr(body.outputs[0])};")
             doc = self._doc(f"{n}_potential_{tag}: V_ij(r) for {which}.", params, body.ops,
                             [f"V(r) = {_short(sp.sstr(pot.value(initial)))}"])
-            chunks.append(doc + "\n" + self._signature("double", f"{n}_potential_{tag}", params, True)
+            chunks.append(doc + "\n" + self._signature(T, f"{n}_potential_{tag}", params, True)
                           + "\n{\n" + "\n".join(lines) + "\n}\n")
             # gradient dV/dx_i
             body = build_body((), list(pot.grad(initial)), self.cfg)
-            params = [_Param("const double *", "rel", rel_doc),
-                      _Param("double *", "out", "[M] output: dV_ij/dx_i = V'(r) rel / r, r = |rel|")]
+            params = [_Param(f"const {T} *", "rel", rel_doc),
+                      _Param(f"{T} *", "out", "[M] output: dV_ij/dx_i = V'(r) rel / r, r = |rel|")]
             lines = self._unused(body, params, self.pot_names)
             lines += self._body_lines(body, self.pot_names, [f"out[{k}]" for k in range(M)])
             doc = self._doc(f"{n}_potential_grad_{tag}: dV_ij/dx_i for {which}.", params, body.ops,
@@ -273,17 +277,17 @@ class _Emitter:
         # public wrappers
         norm = build_body((), [pot.norm()], self.cfg)
         pr = self._printer(norm, self.pot_names)
-        norm_lines = _assignment_lines(pr, norm, I)
-        norm_lines.append(f"{I}const double r = {pr.expr(norm.outputs[0])};")
-        params = [_Param("const double *", "rel", rel_doc),
+        norm_lines = _assignment_lines(pr, norm, I, T)
+        norm_lines.append(f"{I}const {T} r = {pr.expr(norm.outputs[0])};")
+        params = [_Param(f"const {T} *", "rel", rel_doc),
                   _Param("int", "initial", "nonzero: (i, j) were neighbours at t = 0")]
         doc = self._doc(f"{n}_potential: V_ij at r = |rel| (the default barrier of DESIGN.md "
                         f"or the spec's own V). For initial pairs the formula is meant for "
                         f"0 < r < R.", params, f"{norm.ops} + V")
-        chunks.append(doc + "\n" + self._signature("double", f"{n}_potential", params, False)
+        chunks.append(doc + "\n" + self._signature(T, f"{n}_potential", params, False)
                       + "\n{\n" + "\n".join(norm_lines)
                       + f"\n{I}return initial ? {n}_potential_initial(r) : {n}_potential_other(r);\n}}\n")
-        params = params + [_Param("double *", "out", "[M] output: dV_ij/dx_i (= -dV_ij/dx_j)")]
+        params = params + [_Param(f"{T} *", "out", "[M] output: dV_ij/dx_i (= -dV_ij/dx_j)")]
         doc = self._doc(f"{n}_potential_grad: dV_ij/dx_i = V'(r) (x_i - x_j) / r, r = |rel|, "
                         f"the term summed in Eq. (usingleswarm) / (uswarm).", params,
                         max_grad_ops)
@@ -293,11 +297,13 @@ class _Emitter:
                       + f"else {{\n{I}{I}{n}_potential_grad_other(rel, out);\n{I}}}\n}}\n")
         return chunks, max_grad_ops
 
-def _assignment_lines(pr: TvswarmC99Printer, body: Body, indent: str) -> list[str]:
-    """``const double tmpK = ...;`` (``const int`` for a comparison CSE pulled out)."""
+def _assignment_lines(pr: TvswarmC99Printer, body: Body, indent: str,
+                      real: str = "double") -> list[str]:
+    """``const double tmpK = ...;`` (``real`` is the scalar type; ``const int`` for a
+    comparison CSE pulled out)."""
     out = []
     for s, e in body.assignments:
-        ctype = "double" if isinstance(e, sp.Expr) else "int"
+        ctype = real if isinstance(e, sp.Expr) else "int"
         out.append(f"{indent}const {ctype} {s.name} = {pr.expr(e)};")
     return out
 

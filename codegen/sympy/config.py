@@ -46,6 +46,7 @@ class SympyConfig(BackendConfig):
     constant_digits: int = 40
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         if self.max_chain_power < 2:
             raise ValueError("max_chain_power: must be >= 2")
         if not self.temp_prefix.isidentifier() or self.temp_prefix in ("i", "t", "x", "v", "r"):

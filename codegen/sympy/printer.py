@@ -16,6 +16,10 @@ exponents and valid ``-std=c99 -pedantic`` C):
 * ``sign(a)`` -> ``((double)((a > 0) - (a < 0)))``: branch free, sgn(0) = 0 (and
   sgn(NaN) = 0, since comparisons with NaN are false).
 * ``Abs`` -> ``fabs``; ``Piecewise`` -> nested ternaries ``((c) ? (a) : (b))``.
+* Single precision (``real=FLOAT``, ``--scalar float``): the same text with every
+  literal printed by :func:`codegen.c.literals.float_literal` (``0.2f``), every
+  <math.h> call the float one (``sinf``, ``sqrtf``, ``fabsf``, ``powf``) and the sign
+  cast ``(float)``, so no operand is promoted to double.
 * Constants such as ``pi`` are folded before printing (never ``M_PI``, which is not
   C99); any left over print as literals.
 * Every Symbol must be in the name map given to the printer (argument elements
@@ -34,7 +38,7 @@ from sympy.printing.c import C99CodePrinter
 from sympy.printing.precedence import PRECEDENCE, precedence
 
 from codegen import CodegenError
-from codegen.c.literals import double_literal  # the one literal printer (re-exported)
+from codegen.c.literals import DOUBLE, Scalar, double_literal  # the one literal printer (re-exported)
 
 _MUL = PRECEDENCE["Mul"]
 _ATOM = PRECEDENCE["Atom"]
@@ -42,17 +46,26 @@ _ATOM = PRECEDENCE["Atom"]
 
 class TvswarmC99Printer(C99CodePrinter):
     """C99 printer with the conventions above.  ``names`` maps SymPy symbols to
-    their C spelling (``x[0]``, ``tmp3``, ``t``)."""
+    their C spelling (``x[0]``, ``tmp3``, ``t``); ``real`` is the C scalar type
+    (:class:`codegen.c.literals.Scalar`, default double)."""
 
     printmethod = "_tvswarm_c99"
 
-    def __init__(self, names: Mapping[sp.Symbol, str], settings: dict | None = None):
+    def __init__(self, names: Mapping[sp.Symbol, str], settings: dict | None = None,
+                 real: Scalar = DOUBLE):
         # order="none": terms in SymPy's canonical argument order (deterministic,
         # hash-seed independent, and much faster than sorting every Add again)
         s = {"strict": True, "order": "none"}
+        if real.name == "float":    # SymPy's own float spelling of math calls (sinf)
+            from sympy.codegen.ast import float32
+            from sympy.codegen.ast import real as sp_real
+            s["type_aliases"] = {sp_real: float32}
         s.update(settings or {})
         super().__init__(s)
         self._names = dict(names)
+        self._real = real
+        self._lit = real.literal
+        self._f = real.suffix
 
     # -- entry point ---------------------------------------------------------------
 
@@ -115,28 +128,28 @@ class TvswarmC99Printer(C99CodePrinter):
     _print_Dummy = _print_Symbol
 
     def _print_Integer(self, expr):
-        return double_literal(int(expr))
+        return self._lit(int(expr))
 
     def _print_Rational(self, expr):
-        return double_literal(Fraction(int(expr.p), int(expr.q)))
+        return self._lit(Fraction(int(expr.p), int(expr.q)))
 
     def _print_Float(self, expr):
-        return double_literal(float(expr))
+        return self._lit(float(expr))
 
     def _print_Zero(self, expr):
-        return "0.0"
+        return "0.0" + self._f
 
     def _print_One(self, expr):
-        return "1.0"
+        return "1.0" + self._f
 
     def _print_NegativeOne(self, expr):
-        return "-1.0"
+        return "-1.0" + self._f
 
     def _print_Half(self, expr):
-        return "0.5"
+        return "0.5" + self._f
 
     def _print_NumberSymbol(self, expr):
-        return double_literal(float(expr.evalf(40)))
+        return self._lit(float(expr.evalf(40)))
 
     _print_Pi = _print_NumberSymbol
     _print_Exp1 = _print_NumberSymbol
@@ -170,7 +183,7 @@ class TvswarmC99Printer(C99CodePrinter):
             # print the Rational coefficient as one literal in SymPy's own layout
             # (numerator/denominator split): a marker symbol stands in for it
             marker = sp.Dummy("c")
-            self._names[marker] = double_literal(Fraction(abs(int(c.p)), int(c.q)))
+            self._names[marker] = self._lit(Fraction(abs(int(c.p)), int(c.q)))
             try:
                 head = (sp.S.NegativeOne, marker) if c < 0 else (marker,)
                 return super()._print_Mul(sp.Mul(*head, *sp.Mul.make_args(rest), evaluate=False))
@@ -187,30 +200,31 @@ class TvswarmC99Printer(C99CodePrinter):
         if e.is_Integer:
             n = int(e)
             if n == 0:
-                return "1.0"
+                return "1.0" + self._f
             if n == 1:
                 return self._print(b)
             if n > 0:
                 return self._chain(b, n)
             if n == -1:
-                return "1.0/%s" % self.parenthesize(b, _MUL)
-            return "1.0/(%s)" % self._chain(b, -n)
+                return "1.0%s/%s" % (self._f, self.parenthesize(b, _MUL))
+            return "1.0%s/(%s)" % (self._f, self._chain(b, -n))
         if e.is_Rational and e.q == 2:
             n = int(e.p)
-            root = "sqrt(%s)" % self._print(b)
+            root = "%s(%s)" % (self._real.fn("sqrt"), self._print(b))
             k = (abs(n) - 1) // 2
             body = root if k == 0 else "%s*%s" % (self._chain(b, k), root)
-            return body if n > 0 else ("1.0/%s" % body if k == 0 else "1.0/(%s)" % body)
-        return "pow(%s, %s)" % (self._print(b), self._print(e))
+            one = "1.0" + self._f
+            return body if n > 0 else ("%s/%s" % (one, body) if k == 0 else "%s/(%s)" % (one, body))
+        return "%s(%s, %s)" % (self._real.fn("pow"), self._print(b), self._print(e))
 
     def _print_sign(self, expr):
         a = expr.args[0]
         inner = self.parenthesize(a, PRECEDENCE["Relational"] + 1, strict=True) \
             if not (a.is_Symbol or a.is_Number) else self._print(a)
-        return "((double)((%s > 0) - (%s < 0)))" % (inner, inner)
+        return "((%s)((%s > 0) - (%s < 0)))" % (self._real.ctype, inner, inner)
 
     def _print_Abs(self, expr):
-        return "fabs(%s)" % self._print(expr.args[0])
+        return "%s(%s)" % (self._real.fn("fabs"), self._print(expr.args[0]))
 
     def _print_Piecewise(self, expr):
         pairs = expr.args
