@@ -43,9 +43,10 @@ from symbolic.spec import Problem
 
 from codegen import CodegenError as _SharedCodegenError
 from codegen.c.layer import render_files, write_files
+from codegen.c.literals import DOUBLE, Scalar
 from codegen.c.literals import comment_text as _comment_text
 
-from .postprocess import Cleaned, clean
+from .postprocess import Cleaned, clean, to_scalar
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 
@@ -57,7 +58,7 @@ TEMPLATES = Path(__file__).resolve().parent / "templates"
 CASADI_OPTIONS: dict[str, object] = {
     "with_header": False,
     "casadi_int": "int",
-    "casadi_real": "double",
+    "casadi_real": "double",            # set to the config's scalar type
     "with_export": False,
     "with_mem": False,
     "verbose": False,
@@ -165,12 +166,12 @@ def _kernels(problem: Problem, reps: list[int]) -> tuple[list[_Kernel], dict[str
     return kernels, pot
 
 
-def _runner(name: str, k: _Kernel, cleaned: Cleaned) -> str:
+def _runner(name: str, k: _Kernel, cleaned: Cleaned, real: str = "double") -> str:
     info = cleaned.kernels[k.entry]
     n_in, n_out = k.function.n_in(), k.function.n_out()
     if info.sz_arg < n_in or info.sz_res < n_out:
         raise CodegenError(f"CasADi work sizes of {k.entry} smaller than its arity")
-    params = [f"const double *{p}" for p in k.inputs] + [f"double *{p}" for p in k.outputs]
+    params = [f"const {real} *{p}" for p in k.inputs] + [f"{real} *{p}" for p in k.outputs]
     lines = [f"static void {name}_run_{k.entry}({', '.join(params)})", "{",
              f"    const casadi_real *arg[{info.sz_arg}];",
              f"    casadi_real *res[{info.sz_res}];",
@@ -185,7 +186,7 @@ def _runner(name: str, k: _Kernel, cleaned: Cleaned) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _cases(kind: str, name: str, reps: list[int], dynamics: str) -> str:
+def _cases(kind: str, name: str, reps: list[int], dynamics: str, f: str = "") -> str:
     out = []
     for c in range(1, len(reps) + 1):
         if kind == "grad":
@@ -196,7 +197,7 @@ def _cases(kind: str, name: str, reps: list[int], dynamics: str) -> str:
             call = (f"{name}_run_p{c}(&t, x, phi);" if dynamics == "single"
                     else f"{name}_run_p{c}(&t, x, v, phi);")
         else:
-            call = (f"{name}_fill(S, {name}_M, 0.0);" if dynamics == "single"
+            call = (f"{name}_fill(S, {name}_M, 0.0{f});" if dynamics == "single"
                     else f"{name}_run_s{c}(&t, x, v, S);")
         out.append(f"    case {c}: {call} return;")
     return "\n".join(out)
@@ -225,43 +226,47 @@ _NOTES = ("\n *   - Kernels read a NULL input pointer as zeros (CasADi semantics
           "\n *     ca.solve); no inverse is formed.")
 
 
-def kernel_fields(problem: Problem) -> dict[str, str]:
+def kernel_fields(problem: Problem, real: Scalar = DOUBLE) -> dict[str, str]:
     """The kernel emitter of this backend (:meth:`CasadiConfig.kernel_fields`): the
-    fields of ``templates/source.c.tmpl`` and the shared header's backend fields."""
+    fields of ``templates/source.c.tmpl`` and the shared header's backend fields,
+    in the C type ``real`` (CasADi's ``casadi_real``, then
+    :func:`~codegen.casadi.postprocess.to_scalar`)."""
     name = problem.name
     of_agent, reps = cost_classes(problem)
     kernels, pot = _kernels(problem, reps)
 
-    opts = dict(CASADI_OPTIONS, prefix=f"{name}_cas")
+    opts = dict(CASADI_OPTIONS, prefix=f"{name}_cas", casadi_real=real.ctype)
     cg = ca.CodeGenerator("tvswarm_cas", opts)
     for k in kernels:
         cg.add(k.function)
     cleaned = clean(cg.dump(), f"{name}_cas")
+    code = to_scalar(cleaned.code, real)
 
     class_body, class_table = _class_of_body(name, of_agent)
-    runners = "\n".join(_runner(name, k, cleaned) for k in kernels)
+    runners = "\n".join(_runner(name, k, cleaned, real.ctype) for k in kernels)
     fields = {
         "casadi_version": ca.__version__,
         "class_doc": _class_doc(problem, of_agent, reps),
         "cost_lines": _class_doc(problem, of_agent, reps),
         "backend_notes": _NOTES,
         "total_ops": str(sum(k.function.n_instructions() for k in kernels)),
-        "casadi_code": cleaned.code,
+        "casadi_code": code,
         "runners": runners + ("\n" + class_table.rstrip("\n") + "\n" if class_table else ""),
         "class_of": class_body,
         "grad_cases": _cases("grad", name, reps, problem.kernel_dynamics),
         "hessian_cases": _cases("hessian", name, reps, problem.kernel_dynamics),
         "phi_cases": _cases("phi", name, reps, problem.kernel_dynamics),
-        "S_cases": _cases("S", name, reps, problem.kernel_dynamics),
+        "S_cases": _cases("S", name, reps, problem.kernel_dynamics, real.suffix),
         **pot,
     }
     return fields
 
 
-def render(problem: Problem) -> dict[str, str]:
+def render(problem: Problem, scalar: str = "double") -> dict[str, str]:
     """The generated files as {file name: text} (no I/O)."""
     from .config import CasadiConfig
-    return render_files(problem, CasadiConfig(), kernel_fields(problem))
+    config = CasadiConfig(scalar=scalar)
+    return render_files(problem, config, kernel_fields(problem, config.real))
 
 
 def generate(derivation, out_dir: Path, *, verify: bool = False) -> list[Path]:

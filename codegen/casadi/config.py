@@ -23,4 +23,4 @@ class CasadiConfig(BackendConfig):
 
     def kernel_fields(self, derivation) -> dict[str, str]:
         from .backend import kernel_fields
-        return kernel_fields(derivation.problem)
+        return kernel_fields(derivation.problem, self.real)

@@ -18,6 +18,17 @@ and compile with ``-std=c99 -pedantic -Wall -Wextra -Werror``, so this module:
   needs to size its stack arrays;
 * refuses (:class:`CasadiOutputError`) any top-level construct it does not
   recognise, so a change in CasADi's output cannot slip through silently.
+
+:func:`to_scalar` then makes the cleaned code single precision when asked
+(``--scalar float``): CasADi's ``casadi_real`` option only changes the type, its
+literals (``2.``, ``5.0000000000000000e-01``) stay double and its math calls
+(``sin``, ``sqrt``, ``fabs``, ``pow``, ...) stay the double ones, which would promote
+every operand to double.  Every literal is reprinted by
+:func:`codegen.c.literals.c_literal`, every call of
+:data:`codegen.c.literals.MATH_FUNCTIONS` gets its ``f`` name, and a real used as
+a truth value (CasADi's ``(a2?a0:0)``, ``(!a2)``, ``a1&&a2``; clang's
+``-Wfloat-conversion`` flags them) is compared with 0 explicitly (``(a2!=0)?``,
+``(a2==0)``), which is the same truth value for every float, NaN included.
 """
 
 from __future__ import annotations
@@ -26,6 +37,7 @@ import re
 from dataclasses import dataclass
 
 from codegen import CodegenError
+from codegen.c.literals import MATH_FUNCTIONS, Scalar
 
 
 class CasadiOutputError(CodegenError):
@@ -186,3 +198,37 @@ def clean(text: str, prefix: str) -> Cleaned:
         if not re.search(rf"static int {k.symbol}\(", code):
             raise CasadiOutputError(f"kernel {k.symbol} of {k.entry} missing from CasADi output")
     return Cleaned(code, kernels)
+
+
+#: a C floating literal as CasADi prints it (``2.``, ``1.5e-01``, ``3e+00``), not part
+#: of an identifier or of another number
+_FLOAT_LIT = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(?![\w.])")
+_NOT = re.compile(r"\(!(a\d+)\)")
+_COND = re.compile(r"(?<=\()(a\d+)\?")
+_LOGIC = re.compile(r"\b(a\d+)(&&|\|\|)(a\d+)\b")
+_MATH_CALL = re.compile(r"\b(" + "|".join(MATH_FUNCTIONS) + r")\s*\(")
+
+
+def to_scalar(code: str, real: Scalar) -> str:
+    """Cleaned CasADi code in the C type ``real``: unchanged for double; for float,
+    literals and math calls of every non-comment, non-preprocessor line rewritten
+    (module docstring).  Refuses (:class:`CasadiOutputError`) code that still names
+    ``double`` afterwards."""
+    if real.name == "double":
+        return code
+    out = []
+    for line in code.split("\n"):
+        s = line.strip()
+        if not s or s.startswith("#") or s.startswith("/*") or s.startswith("*"):
+            out.append(line)
+            continue
+        line = _FLOAT_LIT.sub(lambda m: real.literal(float(m.group(1))), line)
+        line = _MATH_CALL.sub(lambda m: real.fn(m.group(1)) + "(", line)
+        line = _NOT.sub(r"(\1==0)", line)
+        line = _COND.sub(r"(\1!=0)?", line)
+        line = _LOGIC.sub(lambda m: f"{m.group(1)}!=0{m.group(2)}{m.group(3)}!=0", line)
+        if re.search(r"\bdouble\b", line):
+            raise CasadiOutputError(f"CasADi output names double in a {real.name} "
+                                    f"controller: {line.strip()!r}")
+        out.append(line)
+    return "\n".join(out)
