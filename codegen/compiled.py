@@ -3,6 +3,7 @@
     from codegen.compiled import CompiledController
     ctrl = CompiledController(derivation, "casadi")     # or "sympy"
     ctrl.phi(1, 0.5, [0.1, 0.2], [0.0, 0.0])            # NAME_phi through ctypes
+    f32 = CompiledController(derivation, "sympy", scalar="float")   # single precision
 
 The C of ``derivation`` is generated (:func:`codegen.emit.generate`) and compiled once
 into a shared library with :data:`codegen.toolchain.STRICT_CFLAGS` and
@@ -19,6 +20,12 @@ The methods (``grad``, ``hessian``, ``phi``, ``S``, ``potential``, ``potential_g
 of the generated header.  :meth:`CompiledController.from_library` binds the same API in
 a library that already contains the controller (e.g. the simulation harness, which
 links sim.c with the generated C).
+
+``scalar="float"`` binds a single-precision controller (``--scalar float``): it is
+compiled with :data:`codegen.toolchain.FLOAT_CFLAGS` (the strict flags plus
+``-Wdouble-promotion -Wfloat-conversion``), its arguments are passed as ``c_float``
+scalars and float32 arrays (the inputs rounded to the nearest float), and every
+result comes back as float64 arrays holding the float values exactly.
 """
 
 from __future__ import annotations
@@ -40,29 +47,42 @@ import numpy as np
 
 from codegen import CodegenError
 from codegen.emit import generate
-from codegen.toolchain import STRICT_CFLAGS, compiler
+from codegen.toolchain import FLOAT_CFLAGS, STRICT_CFLAGS, compiler
 from symbolic.derive import Derivation
 from symbolic.numeric import ControllerTerms
 from symbolic.spec import Problem
 
-_D, _I = C.c_double, C.c_int
-_PD, _PI = C.POINTER(C.c_double), C.POINTER(C.c_int)
-#: ctypes signatures of the C API (argtypes, restype), NAME_ prefix left out
-SIGNATURES: dict[str, tuple[list, object]] = {
-    "grad": ([_I, _D, _PD, _PD], None),
-    "hessian": ([_I, _D, _PD, _PD], None),
-    "phi": ([_I, _D, _PD, _PD, _PD], None),
-    "S": ([_I, _D, _PD, _PD, _PD], None),
-    "potential": ([_PD, _I], _D),
-    "potential_grad": ([_PD, _I, _PD], None),
-    "control": ([_I, _D, _PD, _PD, _I, _PD, _PD, _PI, _PD], None),
-    "control_gains": ([_I, _D, _PD, _PD, _I, _PD, _PD, _PI, _D, _D, _PD], None),
-}
-#: the law functions of a non-default law (symbolic.law; codegen/c/law.py)
-LAW_SIGNATURES: dict[str, tuple[list, object]] = {
-    "state_init": ([_I, _PD, _PD], None),
-    "control_law": ([_I, _D, _PD, _PD, _PD, _I, _PD, _PD, _PI, _PI, _D, _D, _PD, _PD], None),
-}
+_I, _PI = C.c_int, C.POINTER(C.c_int)
+#: the ctypes scalar and NumPy dtype of each ``--scalar`` type
+CTYPES: dict[str, tuple[type, type]] = {"double": (C.c_double, np.float64),
+                                        "float": (C.c_float, np.float32)}
+
+
+def signatures(scalar: str = "double") -> tuple[dict, dict]:
+    """ctypes signatures (argtypes, restype) of the C API, NAME_ prefix left out, in
+    the C type ``scalar``: (the kernels and control layer, the law functions of a
+    non-default law (symbolic.law; codegen/c/law.py))."""
+    _D = CTYPES[scalar][0]
+    _PD = C.POINTER(_D)
+    api = {
+        "grad": ([_I, _D, _PD, _PD], None),
+        "hessian": ([_I, _D, _PD, _PD], None),
+        "phi": ([_I, _D, _PD, _PD, _PD], None),
+        "S": ([_I, _D, _PD, _PD, _PD], None),
+        "potential": ([_PD, _I], _D),
+        "potential_grad": ([_PD, _I, _PD], None),
+        "control": ([_I, _D, _PD, _PD, _I, _PD, _PD, _PI, _PD], None),
+        "control_gains": ([_I, _D, _PD, _PD, _I, _PD, _PD, _PI, _D, _D, _PD], None),
+    }
+    law = {
+        "state_init": ([_I, _PD, _PD], None),
+        "control_law": ([_I, _D, _PD, _PD, _PD, _I, _PD, _PD, _PI, _PI, _D, _D, _PD, _PD], None),
+    }
+    return api, law
+
+
+#: the double signatures (:func:`signatures`)
+SIGNATURES, LAW_SIGNATURES = signatures("double")
 #: outputs are pre-filled with this value, so an element the C does not write shows
 OUTPUT_FILL = 12345.0
 
@@ -88,6 +108,7 @@ class GeneratedSources:
     name: str
     backend: str
     digest: str       # SHA-256 of the backend and of every file's name and bytes
+    scalar: str = "double"
 
 
 def default_build_dir() -> Path:
@@ -100,9 +121,12 @@ def default_build_dir() -> Path:
 
 
 def generated_sources(derivation: Derivation, backend: str = "sympy",
-                      root: str | Path | None = None) -> GeneratedSources:
-    """Generate the C of ``derivation`` and move it to ``root/src/NAME-BACKEND-DIGEST``
-    (kept if that folder already exists: same digest, same bytes)."""
+                      root: str | Path | None = None, scalar: str = "double") -> GeneratedSources:
+    """Generate the C of ``derivation`` (C type ``scalar``) and move it to
+    ``root/src/NAME-BACKEND-DIGEST`` (kept if that folder already exists: same
+    digest, same bytes)."""
+    if scalar not in CTYPES:
+        raise ValueError(f"scalar: must be one of {', '.join(CTYPES)}, got {scalar!r}")
     if not isinstance(derivation, Derivation):
         raise TypeError(f"derivation: expected a symbolic.derive.Derivation, got "
                         f"{type(derivation).__name__}")
@@ -114,8 +138,9 @@ def generated_sources(derivation: Derivation, backend: str = "sympy",
     src_root.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{name}-", dir=src_root))
     try:
-        generate(derivation, tmp, backend=backend)
-        digest = hashlib.sha256(backend.encode())
+        generate(derivation, tmp, backend=backend, scalar=scalar)
+        digest = hashlib.sha256(backend.encode() + (b"" if scalar == "double"
+                                                    else b"\0" + scalar.encode()))
         for f in sorted(p for p in tmp.iterdir() if p.is_file()):
             digest.update(b"\0" + f.name.encode() + b"\0" + f.read_bytes())
         hexd = digest.hexdigest()
@@ -128,7 +153,7 @@ def generated_sources(derivation: Derivation, backend: str = "sympy",
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
-    return GeneratedSources(folder, name, backend, hexd)
+    return GeneratedSources(folder, name, backend, hexd, scalar)
 
 
 def compile_command(sources: GeneratedSources, out: Path,
@@ -183,20 +208,22 @@ class CompiledController(ControllerTerms):
 
     def __init__(self, derivation: Derivation, backend: str = "sympy", *,
                  build_dir: str | Path | None = None,
-                 cflags: Sequence[str] = STRICT_CFLAGS):
+                 cflags: Sequence[str] | None = None, scalar: str = "double"):
         root = Path(build_dir) if build_dir is not None else default_build_dir()
+        if cflags is None:
+            cflags = FLOAT_CFLAGS if scalar == "float" else STRICT_CFLAGS
         with _LOCK:
-            sources = generated_sources(derivation, backend, root)
+            sources = generated_sources(derivation, backend, root, scalar)
             path = build_library(sources, root, cflags)
-        self._bind(_load(path), derivation.problem, backend)
+        self._bind(_load(path), derivation.problem, backend, scalar)
         self.sources = sources
         self.library_path = path
 
     @classmethod
     def from_library(cls, library: C.CDLL | str | Path, problem: Problem | Derivation,
-                     backend: str = "sympy") -> "CompiledController":
+                     backend: str = "sympy", scalar: str = "double") -> "CompiledController":
         """Bind the API in a library that already holds the controller of ``problem``
-        (e.g. a loaded simulation harness, ``Harness.lib``)."""
+        (e.g. a loaded simulation harness, ``Harness.lib``) in the C type ``scalar``."""
         if isinstance(problem, Derivation):
             problem = problem.problem
         if not isinstance(problem, Problem):
@@ -204,20 +231,26 @@ class CompiledController(ControllerTerms):
                             f"{type(problem).__name__}")
         self = cls.__new__(cls)
         lib = library if isinstance(library, C.CDLL) else _load(Path(library))
-        self._bind(lib, problem, backend)
+        self._bind(lib, problem, backend, scalar)
         self.sources = None
         self.library_path = Path(lib._name) if getattr(lib, "_name", None) else None
         return self
 
-    def _bind(self, lib: C.CDLL, problem: Problem, backend: str) -> None:
+    def _bind(self, lib: C.CDLL, problem: Problem, backend: str, scalar: str = "double") -> None:
+        if scalar not in CTYPES:
+            raise ValueError(f"scalar: must be one of {', '.join(CTYPES)}, got {scalar!r}")
         self.problem = problem
         self.backend = backend
+        self.scalar = scalar
+        self._real, self._dtype = CTYPES[scalar]
+        self._pr = C.POINTER(self._real)
         self.name = problem.name
         self.lib = lib
         self._c = {}
-        sigs = dict(SIGNATURES)
+        api, law = signatures(scalar)
+        sigs = dict(api)
         if not problem.law.is_default:
-            sigs.update(LAW_SIGNATURES)
+            sigs.update(law)
         for k, (args, res) in sigs.items():
             try:
                 fn = getattr(lib, f"{self.name}_{k}")
@@ -230,57 +263,63 @@ class CompiledController(ControllerTerms):
 
     def __repr__(self) -> str:
         return (f"CompiledController({self.name!r}, backend={self.backend!r}, "
-                f"library={str(self.library_path)!r})")
+                f"scalar={self.scalar!r}, library={str(self.library_path)!r})")
 
     # -- evaluation (points validated by ControllerTerms) ------------------------------
-    @staticmethod
-    def _ptr(a: np.ndarray | None):
-        return None if a is None else a.ctypes.data_as(_PD)
+    def _ptr(self, a: np.ndarray | None):
+        return None if a is None else a.ctypes.data_as(self._pr)
+
+    def _in(self, a) -> np.ndarray | None:
+        """An input array in the C type (float: rounded to the nearest float)."""
+        return None if a is None else np.ascontiguousarray(a, dtype=self._dtype)
+
+    def _out(self, shape) -> np.ndarray:
+        return np.full(shape, OUTPUT_FILL, dtype=self._dtype)
 
     def _agent(self, kind, i, t, x, v):
         m = self.m
         size = m * m if kind == "hessian" else m
         batch = t.shape
-        out = np.full((*batch, size), OUTPUT_FILL)
+        out = self._out((*batch, size))
         fn = self._c[kind]
         for idx in np.ndindex(*batch):
-            xi = np.ascontiguousarray(x[idx])
+            xi = self._in(x[idx])
             o = out[idx]
             if kind in ("grad", "hessian"):
                 fn(i, float(t[idx]), self._ptr(xi), self._ptr(o))
             else:
-                vi = None if v is None else np.ascontiguousarray(v[idx])
+                vi = self._in(None if v is None else v[idx])
                 fn(i, float(t[idx]), self._ptr(xi), self._ptr(vi), self._ptr(o))
+        out = out.astype(float)
         return out.reshape(*batch, m, m) if kind == "hessian" else out
 
     def _potential(self, rel, initial):
         batch = rel.shape[:-1]
         out = np.empty(batch)
         for idx in np.ndindex(*batch):
-            out[idx] = self._c["potential"](self._ptr(np.ascontiguousarray(rel[idx])),
-                                            int(initial))
+            out[idx] = self._c["potential"](self._ptr(self._in(rel[idx])), int(initial))
         return out
 
     def _potential_grad(self, rel, initial):
         batch = rel.shape[:-1]
-        out = np.full((*batch, self.m), OUTPUT_FILL)
+        out = self._out((*batch, self.m))
         for idx in np.ndindex(*batch):
-            self._c["potential_grad"](self._ptr(np.ascontiguousarray(rel[idx])),
-                                      int(initial), self._ptr(out[idx]))
-        return out
+            self._c["potential_grad"](self._ptr(self._in(rel[idx])), int(initial),
+                                      self._ptr(out[idx]))
+        return out.astype(float)
 
     def _control(self, i, t, x, v, n, rx, rv, flags, gains=None):
         """NAME_control (compiled-in gains) or, with ``gains``, NAME_control_gains."""
-        out = np.full(self.m, OUTPUT_FILL)
+        out = self._out(self.m)
         ini = (C.c_int * n)(*[int(b) for b in flags]) if n else None
-        args = (i, t, self._ptr(np.ascontiguousarray(x)),
-                self._ptr(None if v is None else np.ascontiguousarray(v)), n,
-                self._ptr(rx), self._ptr(rv), ini)
+        keep = [self._in(a) for a in (x, v, rx, rv)]     # alive during the call
+        args = (i, t, *(self._ptr(a) for a in keep[:2]), n,
+                *(self._ptr(a) for a in keep[2:]), ini)
         if gains is None:
             self._c["control"](*args, self._ptr(out))
         else:
             self._c["control_gains"](*args, gains[0], gains[1], self._ptr(out))
-        return out
+        return out.astype(float)
 
     def state_init(self, i, x):
         """NAME_state_init (the default law: no state)."""
@@ -288,10 +327,10 @@ class CompiledController(ControllerTerms):
         zdim = self.problem.law.state_dim(self.m, self.problem.N)
         if self.problem.law.is_default:
             return np.zeros(0)
-        x = np.ascontiguousarray(self._vector("x", x), dtype=float)
-        out = np.full(max(zdim, 1), OUTPUT_FILL)
+        x = self._in(self._vector("x", x))
+        out = self._out(max(zdim, 1))
         self._c["state_init"](i, self._ptr(x), self._ptr(out))
-        return out[:zdim]
+        return out[:zdim].astype(float)
 
     def control_law(self, i, t, x, v, z, rel_x, rel_v, initial, alpha, beta, nb=None):
         """NAME_control_law: (u_i, dz_i/dt); the default law: (control_gains, empty)."""
@@ -299,18 +338,19 @@ class CompiledController(ControllerTerms):
             return super().control_law(i, t, x, v, z, rel_x, rel_v, initial, alpha, beta, nb)
         i = self._index(i)
         zdim = self.problem.law.state_dim(self.m, self.problem.N)
-        zz = np.zeros(max(zdim, 1)) if z is None else np.ascontiguousarray(z, dtype=float)
+        zz = self._in(np.zeros(max(zdim, 1)) if z is None else z)
         if zz.reshape(-1).shape[0] < zdim:
             raise ValueError(f"z: expected shape ({zdim},) (the law state), got {zz.shape}")
-        x = np.ascontiguousarray(self._vector("x", x), dtype=float)
-        vv = None if v is None else np.ascontiguousarray(self._vector("v", v), dtype=float)
+        x = self._in(self._vector("x", x))
+        vv = self._in(None if v is None else self._vector("v", v))
         n, rx, rv, flags = self._neighbours(rel_x, rel_v, initial)
         ini = (C.c_int * n)(*[int(b) for b in flags]) if n else None
         nbs = self._neighbour_ids(nb, n)
         nba = (C.c_int * n)(*nbs) if n and nbs is not None else None
-        u = np.full(self.m, OUTPUT_FILL)
-        dz = np.full(max(zdim, 1), OUTPUT_FILL)
+        u = self._out(self.m)
+        dz = self._out(max(zdim, 1))
+        rx, rv = self._in(rx), self._in(rv)
         self._c["control_law"](i, float(t), self._ptr(x), self._ptr(vv), self._ptr(zz), n,
                                self._ptr(rx), self._ptr(rv), ini, nba, float(alpha), float(beta),
                                self._ptr(u), self._ptr(dz))
-        return u, dz[:zdim]
+        return u.astype(float), dz[:zdim].astype(float)

@@ -10,6 +10,9 @@ import shlex
 DEFAULT_CFLAGS: tuple[str, ...] = ("-std=c99", "-O2")
 #: DESIGN.md: generated C (and the harness) must compile cleanly with these.
 STRICT_CFLAGS: tuple[str, ...] = ("-std=c99", "-O2", "-pedantic", "-Wall", "-Wextra", "-Werror")
+#: single-precision C (``--scalar float``): the strict flags and no implicit
+#: float -> double promotion or lossy float conversion
+FLOAT_CFLAGS: tuple[str, ...] = STRICT_CFLAGS + ("-Wdouble-promotion", "-Wfloat-conversion")
 
 
 def compiler() -> list[str]:
