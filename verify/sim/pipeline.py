@@ -21,7 +21,7 @@ from symbolic.assumptions import (AssumptionReport, cached_assumptions, check_as
                                   skipped_report)
 from symbolic.derive import Derivation, derive
 from symbolic.spec import Problem
-from verify.sim.harness.build import build_harness
+from verify.sim.harness.build import FLOAT_DEFINES, build_harness
 from verify.sim.harness.loader import law_defines, load_harness, simulate
 from verify.sim.initial import initial_state
 from verify.sim.metrics import Metrics, compute_metrics
@@ -105,19 +105,23 @@ def with_overrides(problem: Problem, *, t_end=None, dt=None, integrator=None,
     return replace(problem, simulation=new)
 
 
-def generate_and_build(der: Derivation, out: Path, backend: str = "sympy") -> Path:
-    """Write the generated controller to ``out/c`` and compile it with the harness."""
+def generate_and_build(der: Derivation, out: Path, backend: str = "sympy",
+                       scalar: str = "double") -> Path:
+    """Write the generated controller (C type ``scalar``) to ``out/c`` and compile it
+    with the harness (a float controller behind sim.c's double boundary,
+    ``harness/float_shim.h``)."""
     from codegen.emit import generate
     gen_dir = out / "c"
-    generate(der, gen_dir, backend=backend)
+    generate(der, gen_dir, backend=backend, scalar=scalar)
     return build_harness(gen_dir, der.problem.name, out / "build",
-                         defines=law_defines(der.problem))
+                         defines=law_defines(der.problem)
+                         + (FLOAT_DEFINES if scalar == "float" else ()))
 
 
 def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str | None = None,
              log=print, der: Derivation | None = None, allow_undefined: bool = False,
              write_files: bool = True, assumptions: AssumptionReport | None = None,
-             checks: bool = True) -> RunResult:
+             checks: bool = True, scalar: str = "double") -> RunResult:
     """Simulate ``problem`` in C; write ``out/metrics.json`` and ``out/trajectory.npz`` /
     ``.csv`` (unless ``write_files`` is False).  Refuses a spec whose φ_i is undefined
     (:func:`refuse_undefined`) unless ``allow_undefined``.
@@ -126,7 +130,8 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
     it (else computed, or taken from the cache of :mod:`symbolic.check_cache`);
     ``checks=False`` (``--no-checks``): no assumption verdicts at all
     (:func:`symbolic.assumptions.skipped_report`; only the cheap Hessian diagnoses guard
-    the run)."""
+    the run).  ``scalar="float"``: the controller in the loop is the single-precision
+    C (``--scalar float``); plant, integrator and metrics stay double."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     label = label or problem.name
@@ -145,8 +150,9 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
         refuse_undefined(der, assumptions)        # also g_i(t) on the horizon
     for w in theorem_warnings(assumptions):
         log(f"[{label}] warning: {w}")
-    log(f"[{label}] generating C ({backend}) and compiling the harness ...")
-    so = generate_and_build(der, out, backend)
+    log(f"[{label}] generating C ({backend}{', float' if scalar == 'float' else ''}) and "
+        f"compiling the harness ...")
+    so = generate_and_build(der, out, backend, scalar)
     lib = load_harness(so, problem.name)
     x0, v0 = initial_state(problem)
     sim = problem.simulation

@@ -26,6 +26,9 @@ from codegen.toolchain import DEFAULT_CFLAGS, STRICT_CFLAGS, compiler  # noqa: F
 HARNESS_DIR = Path(__file__).resolve().parent
 SIM_C = HARNESS_DIR / "sim.c"
 SIM_H = HARNESS_DIR / "sim.h"
+#: the double boundary of a float controller (sim.c includes it under -DTVS_FLOAT)
+FLOAT_SHIM = HARNESS_DIR / "float_shim.h"
+FLOAT_DEFINES: tuple[str, ...] = ("TVS_FLOAT",)
 
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 
@@ -52,7 +55,8 @@ def build_harness(gen_dir: Path, name: str, build_dir: Path, *,
     """Compile (or reuse) libtvsim_<name>-<hash>.so in build_dir and return its path.
 
     gen_dir must hold <name>.h and <name>.c implementing the NAME_* controller API.
-    `defines` are extra -D macros ("KEY=VALUE" or "KEY").  Raises HarnessBuildError with
+    `defines` are extra -D macros ("KEY=VALUE" or "KEY"); a single-precision
+    controller (``--scalar float``) needs :data:`FLOAT_DEFINES`.  Raises HarnessBuildError with
     the compiler's stderr when compilation fails.
     """
     gen_dir = Path(gen_dir).resolve()
@@ -68,7 +72,7 @@ def build_harness(gen_dir: Path, name: str, build_dir: Path, *,
 
     digest = hashlib.sha256()
     digest.update("\0".join(build_command(gen_dir, name, Path("OUT"), cflags, defines)).encode())
-    sources = [SIM_C, SIM_H, gen_dir / f"{name}.c", *sorted(gen_dir.glob("*.h"))]
+    sources = [SIM_C, SIM_H, FLOAT_SHIM, gen_dir / f"{name}.c", *sorted(gen_dir.glob("*.h"))]
     for f in sources:
         digest.update(b"\0" + f.name.encode() + b"\0" + f.read_bytes())
     out = build_dir / f"libtvsim_{name}-{digest.hexdigest()[:16]}.so"

@@ -145,6 +145,12 @@ enum { TVS_MM = TVS_M }; /* compile-time state dimension, for small stack arrays
 #else
 #define TVS_PW 0
 #endif
+/* -DTVS_FLOAT: the controller is single precision (tvswarm --scalar float); the plant,
+   the integrator and the metrics stay double and every controller call converts at
+   the boundary, as on an agent whose float controller reads double sensors. */
+#ifdef TVS_FLOAT
+#include "float_shim.h"
+#endif
 
 /* ------------------------------------------------------------------------- */
 /* workspace                                                                  */

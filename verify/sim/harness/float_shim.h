@@ -1,0 +1,183 @@
+/*
+ * float_shim.h -- the double boundary of a single-precision controller (tvswarm
+ * --scalar float), included by sim.c when it is built with -DTVS_FLOAT.
+ *
+ * The plant, the integrator and the metrics of sim.c stay double: they are the
+ * simulated world, not the deployed code.  Each tvs_f_* call sim.c makes goes through
+ * a wrapper here that rounds its inputs to float (as a float agent reading double
+ * sensors would), calls the generated float NAME_* function, and widens its outputs
+ * back to double.  Nothing else in sim.c changes.  No allocation: the float copies are
+ * fixed-size locals (at most NAME_N neighbour rows, the most any agent can have).
+ */
+#ifndef TVS_FLOAT_SHIM_H
+#define TVS_FLOAT_SHIM_H
+
+enum { TVS_FL_ROWS = TVS_N * TVS_M, TVS_FL_Z = TVS_Z + 1 };
+
+/* buf[k] = (float)src[k]; NULL in, NULL out */
+static const float *tvs_fl_in(float *buf, const double *src, int count)
+{
+    int k;
+    if (!src) return 0;
+    for (k = 0; k < count; ++k) buf[k] = (float)src[k];
+    return buf;
+}
+
+static void tvs_fl_out(double *dst, const float *src, int count)
+{
+    int k;
+    if (!dst) return;
+    for (k = 0; k < count; ++k) dst[k] = (double)src[k];
+}
+
+static void tvs_fl_nan(double *dst, int count)
+{
+    int k;
+    for (k = 0; k < count; ++k) dst[k] = NAN;
+}
+
+static void tvs_fl_grad(int i, double t, const double *x, double *g)
+{
+    float xf[TVS_MM], gf[TVS_MM];
+    TVS_SYM(grad)(i, (float)t, tvs_fl_in(xf, x, TVS_M), gf);
+    tvs_fl_out(g, gf, TVS_M);
+}
+
+static void tvs_fl_phi(int i, double t, const double *x, const double *v, double *phi)
+{
+    float xf[TVS_MM], vf[TVS_MM], pf[TVS_MM];
+    TVS_SYM(phi)(i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M), pf);
+    tvs_fl_out(phi, pf, TVS_M);
+}
+
+static void tvs_fl_S(int i, double t, const double *x, const double *v, double *S)
+{
+    float xf[TVS_MM], vf[TVS_MM], sf[TVS_MM];
+    TVS_SYM(S)(i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M), sf);
+    tvs_fl_out(S, sf, TVS_M);
+}
+
+static double tvs_fl_pot(const double *rel, int initial)
+{
+    float rf[TVS_MM];
+    return (double)TVS_SYM(potential)(tvs_fl_in(rf, rel, TVS_M), initial);
+}
+
+static void tvs_fl_potgrad(const double *rel, int initial, double *out)
+{
+    float rf[TVS_MM], of[TVS_MM];
+    TVS_SYM(potential_grad)(tvs_fl_in(rf, rel, TVS_M), initial, of);
+    tvs_fl_out(out, of, TVS_M);
+}
+
+static void tvs_fl_control_sums(int n, const double *rel_x, const double *rel_v,
+                                const int *initial, double *s, double *w)
+{
+    float rx[TVS_FL_ROWS], rv[TVS_FL_ROWS], sf[TVS_MM], wf[TVS_MM];
+    int rows = n > 0 ? n * TVS_M : 0;
+    if (n > TVS_N) {
+        tvs_fl_nan(s, TVS_M);
+        if (w) tvs_fl_nan(w, TVS_M);
+        return;
+    }
+    TVS_SYM(control_sums)(n, tvs_fl_in(rx, rel_x, rows), tvs_fl_in(rv, rel_v, rows),
+                          initial, sf, w ? wf : 0);
+    tvs_fl_out(s, sf, TVS_M);
+    tvs_fl_out(w, wf, TVS_M);
+}
+
+static void tvs_fl_control_assemble(const double *s, const double *w, const double *sigma,
+                                    const double *phi, double alpha, double beta, double *u)
+{
+    float sf[TVS_MM], wf[TVS_MM], gf[TVS_MM], pf[TVS_MM], uf[TVS_MM];
+    TVS_SYM(control_assemble)(tvs_fl_in(sf, s, TVS_M), tvs_fl_in(wf, w, TVS_M),
+                              tvs_fl_in(gf, sigma, TVS_M), tvs_fl_in(pf, phi, TVS_M),
+                              (float)alpha, (float)beta, uf);
+    tvs_fl_out(u, uf, TVS_M);
+}
+
+static void tvs_fl_control_gains(int i, double t, const double *x, const double *v, int n,
+                                 const double *rel_x, const double *rel_v, const int *initial,
+                                 double alpha, double beta, double *u)
+{
+    float xf[TVS_MM], vf[TVS_MM], rx[TVS_FL_ROWS], rv[TVS_FL_ROWS], uf[TVS_MM];
+    int rows = n > 0 ? n * TVS_M : 0;
+    if (n > TVS_N) {
+        tvs_fl_nan(u, TVS_M);
+        return;
+    }
+    TVS_SYM(control_gains)(i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M), n,
+                           tvs_fl_in(rx, rel_x, rows), tvs_fl_in(rv, rel_v, rows), initial,
+                           (float)alpha, (float)beta, uf);
+    tvs_fl_out(u, uf, TVS_M);
+}
+
+static void tvs_fl_control(int i, double t, const double *x, const double *v, int n,
+                           const double *rel_x, const double *rel_v, const int *initial,
+                           double *u)
+{
+    float xf[TVS_MM], vf[TVS_MM], rx[TVS_FL_ROWS], rv[TVS_FL_ROWS], uf[TVS_MM];
+    int rows = n > 0 ? n * TVS_M : 0;
+    if (n > TVS_N) {
+        tvs_fl_nan(u, TVS_M);
+        return;
+    }
+    TVS_SYM(control)(i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M), n,
+                     tvs_fl_in(rx, rel_x, rows), tvs_fl_in(rv, rel_v, rows), initial, uf);
+    tvs_fl_out(u, uf, TVS_M);
+}
+
+#ifdef TVS_LAW
+static void tvs_fl_state_init(int i, const double *x, double *z)
+{
+    float xf[TVS_MM], zf[TVS_FL_Z];
+    TVS_SYM(state_init)(i, tvs_fl_in(xf, x, TVS_M), zf);
+    tvs_fl_out(z, zf, TVS_Z);
+}
+
+static void tvs_fl_control_law(int i, double t, const double *x, const double *v,
+                               const double *z, int n, const double *rel_x, const double *rel_v,
+                               const int *initial, const int *nb, double alpha, double beta,
+                               double *u, double *dz)
+{
+    float xf[TVS_MM], vf[TVS_MM], zf[TVS_FL_Z], rx[TVS_FL_ROWS], rv[TVS_FL_ROWS];
+    float uf[TVS_MM], dzf[TVS_FL_Z];
+    int rows = n > 0 ? n * TVS_M : 0;
+    if (n > TVS_N) {
+        tvs_fl_nan(u, TVS_M);
+        tvs_fl_nan(dz, TVS_Z);
+        return;
+    }
+    TVS_SYM(control_law)(i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M),
+                         tvs_fl_in(zf, z, TVS_Z), n, tvs_fl_in(rx, rel_x, rows),
+                         tvs_fl_in(rv, rel_v, rows), initial, nb, (float)alpha, (float)beta,
+                         uf, dzf);
+    tvs_fl_out(u, uf, TVS_M);
+    tvs_fl_out(dz, dzf, TVS_Z);
+}
+#undef tvs_f_state_init
+#undef tvs_f_control_law
+#define tvs_f_state_init tvs_fl_state_init
+#define tvs_f_control_law tvs_fl_control_law
+#endif
+
+#undef tvs_f_grad
+#undef tvs_f_phi
+#undef tvs_f_S
+#undef tvs_f_pot
+#undef tvs_f_potgrad
+#undef tvs_f_control
+#undef tvs_f_control_gains
+#undef tvs_f_control_sums
+#undef tvs_f_control_assemble
+#define tvs_f_grad tvs_fl_grad
+#define tvs_f_phi tvs_fl_phi
+#define tvs_f_S tvs_fl_S
+#define tvs_f_pot tvs_fl_pot
+#define tvs_f_potgrad tvs_fl_potgrad
+#define tvs_f_control tvs_fl_control
+#define tvs_f_control_gains tvs_fl_control_gains
+#define tvs_f_control_sums tvs_fl_control_sums
+#define tvs_f_control_assemble tvs_fl_control_assemble
+
+#endif /* TVS_FLOAT_SHIM_H */
