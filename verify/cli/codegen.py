@@ -10,7 +10,7 @@ from codegen.emit import generate
 from symbolic.derive import derive
 from symbolic.spec import load_spec
 
-from .options import UsageError, add_backend, add_force, add_spec
+from .options import UsageError, add_backend, add_force, add_scalar, add_spec
 
 
 def run(args) -> int:
@@ -20,7 +20,8 @@ def run(args) -> int:
         raise UsageError(f"-o: {out} exists and is not a directory")
     try:
         with atomic_output(out, force=args.force) as tmp:   # all files or none
-            paths = generate(derive(problem), tmp, backend=args.backend)
+            paths = generate(derive(problem), tmp, backend=args.backend,
+                             scalar=args.scalar)
     except CodegenError as exc:
         raise UsageError(f"codegen ({args.backend}): {exc}") from None
     except OutputError as exc:
@@ -38,5 +39,6 @@ def add_parser(sub) -> None:
     add_spec(g)
     g.add_argument("-o", required=True, metavar="DIR", help="output directory (created if missing)")
     add_backend(g)
+    add_scalar(g)
     add_force(g)
     g.set_defaults(func=run)

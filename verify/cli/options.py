@@ -63,6 +63,15 @@ def add_backend(p: argparse.ArgumentParser) -> None:
                    help="C backend for the controller (default sympy)")
 
 
+def add_scalar(p: argparse.ArgumentParser) -> None:
+    """``--scalar {double,float}``: the C type of the generated controller."""
+    from codegen.c.literals import SCALARS
+    p.add_argument("--scalar", choices=SCALARS, default="double",
+                   help="C scalar type of the controller (default double; float: "
+                        "single-precision C with f literals and sinf/sqrtf/..., no "
+                        "promotion to double)")
+
+
 def add_force(p: argparse.ArgumentParser, what: str = "DIR") -> None:
     p.add_argument("--force", action="store_true",
                    help=f"replace {what} if it exists and is not empty (build caches never need it)")

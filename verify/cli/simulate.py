@@ -3,10 +3,18 @@ trajectory (trajectory.npz, trajectory.csv) and plots.
 
 Refuses (exit 2) a spec whose φ_i is undefined, with the diagnosis; warns (summary table,
 stderr) when a theorem's premise fails or β is below the requirement sampled along the
-run (``--certify``: also the certified requirement of ``tvswarm check``)."""
+run (``--certify``: also the certified requirement of ``tvswarm check``).
+
+``--scalar float``: the closed loop runs the single-precision C controller (plant,
+integrator and metrics in double; ``verify/sim/harness/float_shim.h``); DIR holds that
+run's files, and DIR/precision.json the comparison of φ_i float vs double at the
+records of a double run of the same spec (:mod:`verify.sim.precision`) with the double
+run's metrics."""
 
 from __future__ import annotations
 
+import json
+import tempfile
 from pathlib import Path
 
 from codegen.atomic import OutputError, atomic_output
@@ -16,7 +24,8 @@ from verify.report.plots import plot_result
 from verify.sim.initial import InitialStateError
 from verify.sim.pipeline import run_spec, stderr_log, with_overrides
 
-from .options import UsageError, add_backend, add_no_checks, add_force, add_horizon, add_integrator, add_spec, require_positive
+from .options import (UsageError, add_backend, add_force, add_horizon, add_integrator, add_no_checks,
+                      add_scalar, add_spec, require_positive)
 
 
 def _certified(r):
@@ -25,15 +34,38 @@ def _certified(r):
                        x0=r.trajectory.x[0])
 
 
+def _float_reference(r, backend: str, out: Path):
+    """The double run of the same spec and the φ_i comparison (module docstring);
+    writes ``out/precision.json``.  Returns (double run, PhiPrecision or None, note)."""
+    from verify.sim.precision import phi_precision
+    with tempfile.TemporaryDirectory(prefix="tvswarm-double-") as tmp:
+        rd = run_spec(r.problem, Path(tmp), backend=backend, log=stderr_log, der=r.derivation,
+                      assumptions=r.assumptions, write_files=False,
+                      allow_undefined=True, checks=not r.assumptions.skipped)
+    stderr_log(f"[{r.problem.name}] comparing phi_i float vs double at "
+               f"{len(rd.trajectory.t)} records of the double run ...")
+    try:
+        prec, note = phi_precision(r.derivation, rd.trajectory, backend), ""
+    except ValueError as exc:
+        prec, note = None, str(exc)
+    (out / "precision.json").write_text(json.dumps(
+        {"phi": prec.to_dict() if prec else {"not_compared": note},
+         "double_metrics": rd.metrics.to_dict()}, indent=1))
+    return rd, prec, note
+
+
 def run(args) -> int:
     problem = load_spec(args.spec)
     require_positive(args, "t_end", "dt")
     problem = with_overrides(problem, t_end=args.t_end, dt=args.dt, integrator=args.integrator)
     gains = None
+    flt = args.scalar == "float"
     try:
         with atomic_output(Path(args.out), force=args.force) as tmp:   # all files or none
             r = plot_result(run_spec(problem, tmp, backend=args.backend, log=stderr_log,
-                                      checks=not args.no_checks))
+                                      checks=not args.no_checks, scalar=args.scalar))
+            if flt:
+                rd, prec, note = _float_reference(r, args.backend, tmp)
             if args.certify:
                 stderr_log(f"[{problem.name}] certifying the gain condition (interval branch "
                            f"and bound) ...")
@@ -42,7 +74,13 @@ def run(args) -> int:
         raise UsageError(f"--out: {exc}") from None
     except (InitialStateError, ValueError) as exc:
         raise UsageError(str(exc)) from None
+    if flt:
+        print("closed loop, float controller (this run's files):")
     print(summary_table([r], warnings=False))
+    if flt:
+        print("\nclosed loop, double controller (reference; precision.json):")
+        print(summary_table([rd], warnings=False))
+        print("\n" + (prec.line() if prec else f"phi float vs double: not compared ({note})"))
     if r.assumptions.skipped:
         print("assumptions: not checked (--no-checks): no verdict on as1 or the theorems' "
               "premises was computed")
@@ -57,6 +95,8 @@ def run(args) -> int:
     out = Path(args.out)
     print(f"\nmetrics: {out / 'metrics.json'}")
     print(f"trajectory: {out / 'trajectory.npz'}, {out / 'trajectory.csv'}")
+    if flt:
+        print(f"precision: {out / 'precision.json'}")
     return 0 if r.trajectory.ok else 1
 
 
@@ -73,6 +113,7 @@ def add_parser(sub) -> None:
     add_horizon(s)
     add_integrator(s)
     add_backend(s)
+    add_scalar(s)
     add_force(s)
     add_no_checks(s)
     s.add_argument("--certify", action="store_true",
