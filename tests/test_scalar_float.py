@@ -276,3 +276,24 @@ def test_cli_simulate_and_codegen_scalar_float(tmp_path):
     assert "closed loop, float controller" in proc.stdout
     assert (sim / "precision.json").is_file() and (sim / "metrics.json").is_file()
     assert "float" in (sim / "c" / "paper_single.h").read_text()
+
+
+@pytest.mark.parametrize("dyn, blocks", [(None, None), ("single", "extension+adaptive"),
+                                         ("single", "pairwise"), ("double", "boundary-sat+weighted")])
+def test_float_harness_builds_strictly(dyn, blocks, tmp_path):
+    """sim.c with float_shim.h (-DTVS_FLOAT, and the law's -D macros) compiles under the
+    strict flags, and the built library runs the float loop."""
+    from codegen.emit import generate
+    from codegen.toolchain import STRICT_CFLAGS
+    from verify.sim.harness.build import FLOAT_DEFINES, build_harness
+    from verify.sim.harness.loader import law_defines, load_harness
+    text = (ROOT / "examples/paper_double.toml").read_text() if dyn is None else _law_spec(dyn, blocks)
+    p = with_overrides(parse_spec(text), t_end=0.2)
+    der = derive(p)
+    generate(der, tmp_path / "c", "sympy", scalar="float")
+    so = build_harness(tmp_path / "c", p.name, tmp_path / "build", cflags=STRICT_CFLAGS,
+                       defines=law_defines(p) + FLOAT_DEFINES)
+    assert load_harness(so, p.name).N == p.N
+    r = run_spec(p, tmp_path / "run", log=lambda m: None, checks=False, write_files=False,
+                 scalar="float", der=der)
+    assert r.trajectory.ok, r.trajectory.message

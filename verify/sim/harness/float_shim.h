@@ -96,6 +96,7 @@ static void tvs_fl_control_assemble(const double *s, const double *w, const doub
     tvs_fl_out(u, uf, TVS_M);
 }
 
+#ifndef TVS_LAW   /* a law's loop calls NAME_control_law instead */
 static void tvs_fl_control_gains(int i, double t, const double *x, const double *v, int n,
                                  const double *rel_x, const double *rel_v, const int *initial,
                                  double alpha, double beta, double *u)
@@ -126,6 +127,8 @@ static void tvs_fl_control(int i, double t, const double *x, const double *v, in
                      tvs_fl_in(rx, rel_x, rows), tvs_fl_in(rv, rel_v, rows), initial, uf);
     tvs_fl_out(u, uf, TVS_M);
 }
+
+#endif
 
 #ifdef TVS_LAW
 static void tvs_fl_state_init(int i, const double *x, double *z)
@@ -166,8 +169,6 @@ static void tvs_fl_control_law(int i, double t, const double *x, const double *v
 #undef tvs_f_S
 #undef tvs_f_pot
 #undef tvs_f_potgrad
-#undef tvs_f_control
-#undef tvs_f_control_gains
 #undef tvs_f_control_sums
 #undef tvs_f_control_assemble
 #define tvs_f_grad tvs_fl_grad
@@ -175,9 +176,13 @@ static void tvs_fl_control_law(int i, double t, const double *x, const double *v
 #define tvs_f_S tvs_fl_S
 #define tvs_f_pot tvs_fl_pot
 #define tvs_f_potgrad tvs_fl_potgrad
-#define tvs_f_control tvs_fl_control
-#define tvs_f_control_gains tvs_fl_control_gains
 #define tvs_f_control_sums tvs_fl_control_sums
 #define tvs_f_control_assemble tvs_fl_control_assemble
+#ifndef TVS_LAW
+#undef tvs_f_control
+#undef tvs_f_control_gains
+#define tvs_f_control tvs_fl_control
+#define tvs_f_control_gains tvs_fl_control_gains
+#endif
 
 #endif /* TVS_FLOAT_SHIM_H */

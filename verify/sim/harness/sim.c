@@ -786,7 +786,7 @@ static void write_record(tvs_ws *w, const tvs_rec *rc, int64_t q, int dynamics, 
     if (rc->W) {
         double W = nan;
         if (have_nb) {
-            double rel[TVS_MM], relR[TVS_MM], npairs = 0.5 * (double)n * (double)(n - 1);
+            double rel[TVS_MM], relR[TVS_MM] = {0.0}, npairs = 0.5 * (double)n * (double)(n - 1);
             W = 0.0;
             for (e = 0; e < w->ne; ++e) {
                 for (d = 0; d < m; ++d)
