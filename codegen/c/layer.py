@@ -66,7 +66,8 @@ def scalar_fields(real: Scalar) -> dict[str, str]:
     flt = real.name == "float"
     return {**real.fields(),
             "scalar_note": _FLOAT_NOTE if flt else "",
-            "scalar_cflags": " -Wdouble-promotion -Wfloat-conversion" if flt else ""}
+            "scalar_cflags": " -Wdouble-promotion -Wfloat-conversion" if flt else "",
+            "scalar_arg": ', scalar="float"' if flt else ""}
 
 
 def shared_fields(problem, backend: str, real: Scalar = DOUBLE) -> dict[str, str]:
