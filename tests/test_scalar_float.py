@@ -266,8 +266,9 @@ def test_cli_simulate_and_codegen_scalar_float(tmp_path):
     proc = subprocess.run([*env_py, "codegen", str(spec), "-o", str(out), "--scalar", "float"],
                           capture_output=True, text=True, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
-    assert "float paper_single_control(" not in (out / "paper_single.h").read_text()
-    assert "void paper_single_control(int i, float t" in (out / "paper_single.h").read_text()
+    header = (out / "paper_single.h").read_text()
+    assert re.search(r"void paper_single_control\((const paper_single_params \*p, )?int i, "
+                     r"float t, const float \*x", header), header[-1500:]
     sim = tmp_path / "sim"
     proc = subprocess.run([*env_py, "simulate", str(spec), "--out", str(sim), "--scalar", "float",
                            "--t-end", "1", "--no-checks"], capture_output=True, text=True, cwd=ROOT)

@@ -14,6 +14,29 @@
 
 enum { TVS_FL_ROWS = TVS_N * TVS_M, TVS_FL_Z = TVS_Z + 1 };
 
+/* the run-time parameters (TVS_RT, codegen/c/params.py) pass through unchanged: the
+   workspace's NAME_params already has the controller's float fields; R and d_ij of
+   the potential kernels arrive widened to double and are narrowed back exactly */
+#if TVS_RT
+#define TVS_FL_PD const tvs_params *p,
+#define TVS_FL_PC p,
+#define TVS_FL_ID int si,
+#define TVS_FL_IC si,
+#define TVS_FL_ND const int *nbr,
+#define TVS_FL_NC nbr,
+#define TVS_FL_RD , double R, double d
+#define TVS_FL_RC , (float)R, (float)d
+#else
+#define TVS_FL_PD
+#define TVS_FL_PC
+#define TVS_FL_ID
+#define TVS_FL_IC
+#define TVS_FL_ND
+#define TVS_FL_NC
+#define TVS_FL_RD
+#define TVS_FL_RC
+#endif
+
 /* buf[k] = (float)src[k]; NULL in, NULL out */
 static const float *tvs_fl_in(float *buf, const double *src, int count)
 {
@@ -36,42 +59,43 @@ static void tvs_fl_nan(double *dst, int count)
     for (k = 0; k < count; ++k) dst[k] = NAN;
 }
 
-static void tvs_fl_grad(int i, double t, const double *x, double *g)
+static void tvs_fl_grad(TVS_FL_PD int i, double t, const double *x, double *g)
 {
     float xf[TVS_MM], gf[TVS_MM];
-    TVS_SYM(grad)(i, (float)t, tvs_fl_in(xf, x, TVS_M), gf);
+    TVS_SYM(grad)(TVS_FL_PC i, (float)t, tvs_fl_in(xf, x, TVS_M), gf);
     tvs_fl_out(g, gf, TVS_M);
 }
 
-static void tvs_fl_phi(int i, double t, const double *x, const double *v, double *phi)
+static void tvs_fl_phi(TVS_FL_PD int i, double t, const double *x, const double *v,
+                       double *phi)
 {
     float xf[TVS_MM], vf[TVS_MM], pf[TVS_MM];
-    TVS_SYM(phi)(i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M), pf);
+    TVS_SYM(phi)(TVS_FL_PC i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M), pf);
     tvs_fl_out(phi, pf, TVS_M);
 }
 
-static void tvs_fl_S(int i, double t, const double *x, const double *v, double *S)
+static void tvs_fl_S(TVS_FL_PD int i, double t, const double *x, const double *v, double *S)
 {
     float xf[TVS_MM], vf[TVS_MM], sf[TVS_MM];
-    TVS_SYM(S)(i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M), sf);
+    TVS_SYM(S)(TVS_FL_PC i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M), sf);
     tvs_fl_out(S, sf, TVS_M);
 }
 
-static double tvs_fl_pot(const double *rel, int initial)
+static double tvs_fl_pot(const double *rel, int initial TVS_FL_RD)
 {
     float rf[TVS_MM];
-    return (double)TVS_SYM(potential)(tvs_fl_in(rf, rel, TVS_M), initial);
+    return (double)TVS_SYM(potential)(tvs_fl_in(rf, rel, TVS_M), initial TVS_FL_RC);
 }
 
-static void tvs_fl_potgrad(const double *rel, int initial, double *out)
+static void tvs_fl_potgrad(const double *rel, int initial TVS_FL_RD, double *out)
 {
     float rf[TVS_MM], of[TVS_MM];
-    TVS_SYM(potential_grad)(tvs_fl_in(rf, rel, TVS_M), initial, of);
+    TVS_SYM(potential_grad)(tvs_fl_in(rf, rel, TVS_M), initial TVS_FL_RC, of);
     tvs_fl_out(out, of, TVS_M);
 }
 
-static void tvs_fl_control_sums(int n, const double *rel_x, const double *rel_v,
-                                const int *initial, double *s, double *w)
+static void tvs_fl_control_sums(TVS_FL_PD TVS_FL_ID int n, TVS_FL_ND const double *rel_x,
+                                const double *rel_v, const int *initial, double *s, double *w)
 {
     float rx[TVS_FL_ROWS], rv[TVS_FL_ROWS], sf[TVS_MM], wf[TVS_MM];
     int rows = n > 0 ? n * TVS_M : 0;
@@ -80,7 +104,7 @@ static void tvs_fl_control_sums(int n, const double *rel_x, const double *rel_v,
         if (w) tvs_fl_nan(w, TVS_M);
         return;
     }
-    TVS_SYM(control_sums)(n, tvs_fl_in(rx, rel_x, rows), tvs_fl_in(rv, rel_v, rows),
+    TVS_SYM(control_sums)(TVS_FL_PC TVS_FL_IC n, TVS_FL_NC tvs_fl_in(rx, rel_x, rows), tvs_fl_in(rv, rel_v, rows),
                           initial, sf, w ? wf : 0);
     tvs_fl_out(s, sf, TVS_M);
     tvs_fl_out(w, wf, TVS_M);
@@ -97,8 +121,8 @@ static void tvs_fl_control_assemble(const double *s, const double *w, const doub
 }
 
 #ifndef TVS_LAW   /* a law's loop calls NAME_control_law instead */
-static void tvs_fl_control_gains(int i, double t, const double *x, const double *v, int n,
-                                 const double *rel_x, const double *rel_v, const int *initial,
+static void tvs_fl_control_gains(TVS_FL_PD int i, double t, const double *x, const double *v,
+                                 int n, TVS_FL_ND const double *rel_x, const double *rel_v, const int *initial,
                                  double alpha, double beta, double *u)
 {
     float xf[TVS_MM], vf[TVS_MM], rx[TVS_FL_ROWS], rv[TVS_FL_ROWS], uf[TVS_MM];
@@ -107,14 +131,14 @@ static void tvs_fl_control_gains(int i, double t, const double *x, const double 
         tvs_fl_nan(u, TVS_M);
         return;
     }
-    TVS_SYM(control_gains)(i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M), n,
-                           tvs_fl_in(rx, rel_x, rows), tvs_fl_in(rv, rel_v, rows), initial,
+    TVS_SYM(control_gains)(TVS_FL_PC i, (float)t, tvs_fl_in(xf, x, TVS_M),
+                           tvs_fl_in(vf, v, TVS_M), n, TVS_FL_NC tvs_fl_in(rx, rel_x, rows), tvs_fl_in(rv, rel_v, rows), initial,
                            (float)alpha, (float)beta, uf);
     tvs_fl_out(u, uf, TVS_M);
 }
 
-static void tvs_fl_control(int i, double t, const double *x, const double *v, int n,
-                           const double *rel_x, const double *rel_v, const int *initial,
+static void tvs_fl_control(TVS_FL_PD int i, double t, const double *x, const double *v, int n,
+                           TVS_FL_ND const double *rel_x, const double *rel_v, const int *initial,
                            double *u)
 {
     float xf[TVS_MM], vf[TVS_MM], rx[TVS_FL_ROWS], rv[TVS_FL_ROWS], uf[TVS_MM];
@@ -123,22 +147,22 @@ static void tvs_fl_control(int i, double t, const double *x, const double *v, in
         tvs_fl_nan(u, TVS_M);
         return;
     }
-    TVS_SYM(control)(i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M), n,
-                     tvs_fl_in(rx, rel_x, rows), tvs_fl_in(rv, rel_v, rows), initial, uf);
+    TVS_SYM(control)(TVS_FL_PC i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M), n,
+                     TVS_FL_NC tvs_fl_in(rx, rel_x, rows), tvs_fl_in(rv, rel_v, rows), initial, uf);
     tvs_fl_out(u, uf, TVS_M);
 }
 
 #endif
 
 #ifdef TVS_LAW
-static void tvs_fl_state_init(int i, const double *x, double *z)
+static void tvs_fl_state_init(TVS_FL_PD int i, const double *x, double *z)
 {
     float xf[TVS_MM], zf[TVS_FL_Z];
-    TVS_SYM(state_init)(i, tvs_fl_in(xf, x, TVS_M), zf);
+    TVS_SYM(state_init)(TVS_FL_PC i, tvs_fl_in(xf, x, TVS_M), zf);
     tvs_fl_out(z, zf, TVS_Z);
 }
 
-static void tvs_fl_control_law(int i, double t, const double *x, const double *v,
+static void tvs_fl_control_law(TVS_FL_PD int i, double t, const double *x, const double *v,
                                const double *z, int n, const double *rel_x, const double *rel_v,
                                const int *initial, const int *nb, double alpha, double beta,
                                double *u, double *dz)
@@ -151,7 +175,7 @@ static void tvs_fl_control_law(int i, double t, const double *x, const double *v
         tvs_fl_nan(dz, TVS_Z);
         return;
     }
-    TVS_SYM(control_law)(i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M),
+    TVS_SYM(control_law)(TVS_FL_PC i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M),
                          tvs_fl_in(zf, z, TVS_Z), n, tvs_fl_in(rx, rel_x, rows),
                          tvs_fl_in(rv, rel_v, rows), initial, nb, (float)alpha, (float)beta,
                          uf, dzf);
