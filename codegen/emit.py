@@ -2,6 +2,7 @@
 
     from codegen.emit import generate
     paths = generate(derivation, "out/my_spec", backend="sympy")   # or "casadi"
+    paths = generate(derivation, "out/my_spec_f32", scalar="float")  # single precision
 
 Every backend is a :class:`codegen.c.config.BackendConfig` subclass registered in
 :data:`BACKENDS`; it emits the kernels (``NAME_grad``, ``NAME_hessian``,
@@ -29,15 +30,16 @@ REGISTRY: dict[str, str] = {
 BACKENDS: tuple[str, ...] = tuple(REGISTRY)
 
 
-def backend_config(backend: str) -> BackendConfig:
-    """The default config of the backend named ``backend``."""
+def backend_config(backend: str, scalar: str = "double") -> BackendConfig:
+    """The default config of the backend named ``backend`` with the C scalar type
+    ``scalar`` (``"double"`` or ``"float"``)."""
     if not isinstance(backend, str) or backend not in REGISTRY:
         raise ValueError(f"backend: must be one of {', '.join(BACKENDS)}, got {backend!r}")
     modname, _, clsname = REGISTRY[backend].partition(":")
     cls = getattr(importlib.import_module(modname), clsname)
     if not (isinstance(cls, type) and issubclass(cls, BackendConfig)) or cls.name != backend:
         raise TypeError(f"{REGISTRY[backend]} is not the BackendConfig of {backend!r}")
-    return cls()
+    return cls(scalar=scalar)
 
 
 def render(derivation, config: BackendConfig) -> dict[str, str]:
@@ -46,12 +48,16 @@ def render(derivation, config: BackendConfig) -> dict[str, str]:
 
 
 def generate(derivation, out_dir: str | Path, backend: str | BackendConfig = "sympy",
-             constants: str | None = None) -> list[Path]:
+             constants: str | None = None, scalar: str | None = None) -> list[Path]:
     """Write the C files of ``derivation`` into ``out_dir`` (created if needed) with
     the named backend (or a config instance, for non-default options); return the
     paths written.  ``constants``: ``"runtime"`` (the default: the spec's constants are
-    fields of ``NAME_params``) or ``"compiled"`` (folded in; :mod:`codegen.c.params`)."""
+    fields of ``NAME_params``) or ``"compiled"`` (folded in; :mod:`codegen.c.params`).
+    ``scalar`` (``"double"``, the default, or ``"float"``) overrides the config's C
+    scalar type."""
     config = backend if isinstance(backend, BackendConfig) else backend_config(backend)
     if constants is not None:
         config = dataclasses.replace(config, constants=constants)
+    if scalar is not None and scalar != config.scalar:
+        config = dataclasses.replace(config, scalar=scalar)
     return write_files(render(derivation, config), out_dir)

@@ -28,7 +28,7 @@ import pytest
 
 from codegen.emit import generate
 from codegen.footprint import LIBM_DOUBLE, footprints, is_libm_or_runtime, measure, render
-from codegen.toolchain import ARM_LINUX, CORTEX_M4F, HOST, STRICT_CFLAGS, Target, compiler
+from codegen.toolchain import ARM_LINUX, CORTEX_M4F, FLOAT_WARNINGS, HOST, STRICT_CFLAGS, Target, compiler
 from symbolic.derive import derive
 from symbolic.spec import load_spec
 from verify.cli import CheckFailed, main
@@ -38,12 +38,9 @@ EXAMPLES = ("paper_single", "paper_double")
 BACKENDS = ("sympy", "casadi")
 #: |arm - host| <= TOL * max(1, |arm|, |host|): relative for |x| > 1, absolute below
 TOL = {"double": 1e-12, "float": 1e-5}
-FLOAT_PENDING = pytest.mark.xfail(strict=True, raises=TypeError,
-                                  reason="generate(..., scalar='float') is not on main yet "
-                                         "(issue 13 item 3, helper 'float')")
-SCALARS = ["double", pytest.param("float", marks=FLOAT_PENDING)]
+SCALARS = ["double", "float"]
 #: issue 13 item 3: single-precision C is also warning-free with these
-SCALAR_CFLAGS = {"double": (), "float": ("-Wdouble-promotion", "-Wfloat-conversion")}
+SCALAR_CFLAGS = {"double": (), "float": FLOAT_WARNINGS}
 
 
 @functools.lru_cache(maxsize=None)
@@ -189,7 +186,7 @@ def test_codegen_report_prints_and_writes_the_footprint(tmp_path, capsys, need_t
     text = capsys.readouterr().out
     assert "| cortex-m4f |" in text and "| paper_single_control |" in text
     doc = json.loads(js.read_text())
-    assert doc["title"] == "paper_single (casadi backend)"
+    assert doc["title"] == "paper_single (casadi backend, double)"
     by = {t["target"]: t for t in doc["targets"]}
     assert set(by) == {"host", "cortex-m4f"} and all(t["built"] for t in by.values())
     # the same numbers as a direct measurement of the written file (deterministic build)

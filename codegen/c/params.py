@@ -21,7 +21,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .literals import comment_text, double_literal
+from .literals import DOUBLE, Scalar, comment_text
 
 CONSTANTS = ("runtime", "compiled")
 
@@ -33,6 +33,7 @@ class Spelling:
     name: str
     runtime: bool
     smoothing: bool = False
+    real: Scalar = DOUBLE          # the C scalar type (``--scalar``)
 
     @property
     def P(self) -> str:
@@ -75,33 +76,35 @@ class Spelling:
         return ", p->epsilon" if self.runtime and self.smoothing else ""
 
 
-def spelling(problem, constants: str) -> Spelling:
+def spelling(problem, constants: str, real: Scalar = DOUBLE) -> Spelling:
     if constants not in CONSTANTS:
         raise ValueError(f"constants: must be one of {', '.join(CONSTANTS)}, got {constants!r}")
-    return Spelling(problem.name, constants == "runtime", bool(problem.law.smoothing))
+    return Spelling(problem.name, constants == "runtime", bool(problem.law.smoothing), real)
 
 
-def param_rows(problem) -> list[tuple[str, str, str, str]]:
-    """(C declaration, field, default initialiser, comment) of every field, in order."""
+def param_rows(problem, real: Scalar = DOUBLE) -> list[tuple[str, str, str, str]]:
+    """(C declaration, field, default initialiser, comment) of every field, in order,
+    in the C type ``real``."""
     n, g, law = problem.name, problem.gains, problem.law
+    r, lit = real.ctype, real.literal
     eq = "uswarm" if problem.kernel_dynamics == "double" else "usingleswarm"
-    rows = [("double alpha;", "alpha", double_literal(g.alpha), f"gain alpha of Eq. ({eq})"),
-            ("double beta;", "beta", double_literal(g.beta), "gain beta (of the sgn terms)")]
+    rows = [(f"{r} alpha;", "alpha", lit(g.alpha), f"gain alpha of Eq. ({eq})"),
+            (f"{r} beta;", "beta", lit(g.beta), "gain beta (of the sgn terms)")]
     if g.tau is not None:
-        rows.append(("double tau;", "tau", double_literal(g.tau), "tau of phi_i"))
-    rows.append(("double R;", "R", double_literal(problem.swarm.R),
+        rows.append((f"{r} tau;", "tau", lit(g.tau), "tau of phi_i"))
+    rows.append((f"{r} R;", "R", lit(problem.swarm.R),
                  "neighbour radius: j in N_i iff |x_i - x_j| < R"))
     if problem.swarm.uniform:
-        rows.append(("double d;", "d", double_literal(problem.swarm.d),
+        rows.append((f"{r} d;", "d", lit(problem.swarm.d),
                      "desired spacing d_ij of every pair (i, j)"))
     else:
-        rows.append((f"double d[{n}_N * {n}_N];", "d", f"{n}_d_default",
+        rows.append((f"{r} d[{n}_N * {n}_N];", "d", f"{n}_d_default",
                      "d[(i-1)*N + (j-1)] = d_ij (symmetric, diagonal 0)"))
     if law.epsilon is not None:
-        rows.append(("double epsilon;", "epsilon", double_literal(law.epsilon),
+        rows.append((f"{r} epsilon;", "epsilon", lit(law.epsilon),
                      "boundary-layer width epsilon of the law"))
     if law.gamma is not None:
-        rows.append(("double gamma;", "gamma", double_literal(law.gamma),
+        rows.append((f"{r} gamma;", "gamma", lit(law.gamma),
                      "adaptation rate gamma of beta_ij"))
     for par in problem.parameters:
         rng = ""
@@ -110,27 +113,28 @@ def param_rows(problem) -> list[tuple[str, str, str, str]]:
             hi = "inf" if par.max is None else repr(par.max)
             rng = f", declared range [{lo}, {hi}]"
         if par.per_agent:
-            rows.append((f"double {par.name}[{n}_N];", par.name, f"{n}_{par.name}_default",
+            rows.append((f"{r} {par.name}[{n}_N];", par.name, f"{n}_{par.name}_default",
                          comment_text(f"cost parameter {par.name}: agent i's value is "
                                       f"{par.name}[i-1]{rng}")))
         else:
-            rows.append((f"double {par.name};", par.name, double_literal(par.value),
+            rows.append((f"{r} {par.name};", par.name, lit(par.value),
                          comment_text(f"cost parameter {par.name}{rng}")))
     return rows
 
 
-def _table(name: str, length: str, values) -> str:
-    vals = [double_literal(v) for v in values]
+def _table(name: str, length: str, values, real: Scalar = DOUBLE) -> str:
+    vals = [real.literal(v) for v in values]
     lines = [", ".join(vals[k:k + 6]) for k in range(0, len(vals), 6)]
-    return (f"static const double {name}[{length}] = {{\n  " + ",\n  ".join(lines) + "\n};\n")
+    return (f"static const {real.ctype} {name}[{length}] = {{\n  " + ",\n  ".join(lines)
+            + "\n};\n")
 
 
 def params_fields(problem, sp: Spelling) -> dict[str, str]:
     """The run-time-parameter fields of the shared templates (module docstring)."""
-    n = problem.name
+    n, r = problem.name, sp.real.ctype
     fields = {
         "P_": sp.P, "PA": sp.PA, "IA": sp.IA, "SI": sp.SI, "NBR": sp.NBR,
-        "NBRA": sp.nbr_arg(), "RD": ", double R, double d" if sp.runtime else "",
+        "NBRA": sp.nbr_arg(), "RD": f", {r} R, {r} d" if sp.runtime else "",
         "alpha_arg": sp.const("alpha"), "beta_arg": sp.const("beta"),
         "sums_potgrad": sp.potgrad("row", "initial[j]", "g", "j"),
         "eps_arg": sp.eps_arg,
@@ -149,7 +153,7 @@ def params_fields(problem, sp: Spelling) -> dict[str, str]:
         fields.update(params_decls="", params_defs="", nbr_conv="", constants_doc=COMPILED_DOC
                       .replace("${name}", n))
         return fields
-    rows = param_rows(problem)
+    rows = param_rows(problem, sp.real)
     w = max(len(r[0]) for r in rows)
     struct = "\n".join(f"  {decl.ljust(w)}  /* {doc} */" for decl, _, _, doc in rows)
     fields["params_decls"] = f"""
@@ -166,15 +170,15 @@ typedef struct {{
 {n}_params {n}_params_default(void);
 
 /* d_ij of the pair (i, j) (1-based; NaN for i or j outside 1..{n}_N) */
-double {n}_pair_spacing(const {n}_params *p, int i, int j);
+{r} {n}_pair_spacing(const {n}_params *p, int i, int j);
 """
     tables = []
     if not problem.swarm.uniform:
         flat = [v for row in problem.swarm.spacing_matrix(problem.N) for v in row]
-        tables.append(_table(f"{n}_d_default", f"{n}_N * {n}_N", flat))
+        tables.append(_table(f"{n}_d_default", f"{n}_N * {n}_N", flat, sp.real))
     for par in problem.parameters:
         if par.per_agent:
-            tables.append(_table(f"{n}_{par.name}_default", f"{n}_N", par.value))
+            tables.append(_table(f"{n}_{par.name}_default", f"{n}_N", par.value, sp.real))
     assign = []
     for decl, field, init, _ in rows:
         if "[" in decl:
@@ -202,7 +206,7 @@ double {n}_pair_spacing(const {n}_params *p, int i, int j);
  * defswarm), 1-based agent indices; NaN for i or j outside 1..{n}_N.
  * Total ops: {"0" if problem.swarm.uniform else "4"} (plus the range test)
  */
-double {n}_pair_spacing(const {n}_params *p, int i, int j)
+{r} {n}_pair_spacing(const {n}_params *p, int i, int j)
 {{
   if (i < 1 || i > {n}_N || j < 1 || j > {n}_N) {{
     return NAN;

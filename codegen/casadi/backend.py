@@ -43,9 +43,10 @@ from symbolic.spec import Problem
 
 from codegen import CodegenError as _SharedCodegenError
 from codegen.c.layer import render_files, write_files
+from codegen.c.literals import DOUBLE, Scalar
 from codegen.c.literals import comment_text as _comment_text
 
-from .postprocess import Cleaned, clean
+from .postprocess import Cleaned, clean, to_scalar
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 
@@ -57,7 +58,7 @@ TEMPLATES = Path(__file__).resolve().parent / "templates"
 CASADI_OPTIONS: dict[str, object] = {
     "with_header": False,
     "casadi_int": "int",
-    "casadi_real": "double",
+    "casadi_real": "double",            # set to the config's scalar type
     "with_export": False,
     "with_mem": False,
     "verbose": False,
@@ -171,12 +172,12 @@ def _kernels(problem: Problem, reps: list[int], runtime: bool = False
     return kernels, pot
 
 
-def _runner(name: str, k: _Kernel, cleaned: Cleaned) -> str:
+def _runner(name: str, k: _Kernel, cleaned: Cleaned, real: str = "double") -> str:
     info = cleaned.kernels[k.entry]
     n_in, n_out = k.function.n_in(), k.function.n_out()
     if info.sz_arg < n_in or info.sz_res < n_out:
         raise CodegenError(f"CasADi work sizes of {k.entry} smaller than its arity")
-    params = [f"const double *{p}" for p in k.inputs] + [f"double *{p}" for p in k.outputs]
+    params = [f"const {real} *{p}" for p in k.inputs] + [f"{real} *{p}" for p in k.outputs]
     lines = [f"static void {name}_run_{k.entry}({', '.join(params)})", "{",
              f"    const casadi_real *arg[{info.sz_arg}];",
              f"    casadi_real *res[{info.sz_res}];",
@@ -191,7 +192,8 @@ def _runner(name: str, k: _Kernel, cleaned: Cleaned) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _cases(kind: str, name: str, reps: list[int], dynamics: str, runtime: bool = False) -> str:
+def _cases(kind: str, name: str, reps: list[int], dynamics: str, runtime: bool = False,
+           f: str = "") -> str:
     out = []
     q = "prm, " if runtime else ""
     for c in range(1, len(reps) + 1):
@@ -203,7 +205,7 @@ def _cases(kind: str, name: str, reps: list[int], dynamics: str, runtime: bool =
             call = (f"{name}_run_p{c}(&t, x, {q}phi);" if dynamics == "single"
                     else f"{name}_run_p{c}(&t, x, v, {q}phi);")
         else:
-            call = (f"{name}_fill(S, {name}_M, 0.0);" if dynamics == "single"
+            call = (f"{name}_fill(S, {name}_M, 0.0{f});" if dynamics == "single"
                     else f"{name}_run_s{c}(&t, x, v, {q}S);")
         out.append(f"    case {c}: {call} return;")
     return "\n".join(out)
@@ -232,51 +234,55 @@ _NOTES = ("\n *   - Kernels read a NULL input pointer as zeros (CasADi semantics
           "\n *     ca.solve); no inverse is formed.")
 
 
-def kernel_fields(problem: Problem, constants: str = "runtime") -> dict[str, str]:
+def kernel_fields(problem: Problem, constants: str = "runtime",
+                  real: Scalar = DOUBLE) -> dict[str, str]:
     """The kernel emitter of this backend (:meth:`CasadiConfig.kernel_fields`): the
-    fields of ``templates/source.c.tmpl`` and the shared header's backend fields."""
+    fields of ``templates/source.c.tmpl`` and the shared header's backend fields,
+    in the C type ``real`` (CasADi's ``casadi_real``, then
+    :func:`~codegen.casadi.postprocess.to_scalar`)."""
     name = problem.name
     rt = constants == "runtime"
     of_agent, reps = cost_classes(problem, rt)
     kernels, pot = _kernels(problem, reps, rt)
 
-    opts = dict(CASADI_OPTIONS, prefix=f"{name}_cas")
+    opts = dict(CASADI_OPTIONS, prefix=f"{name}_cas", casadi_real=real.ctype)
     cg = ca.CodeGenerator("tvswarm_cas", opts)
     for k in kernels:
         cg.add(k.function)
     cleaned = clean(cg.dump(), f"{name}_cas")
+    code = to_scalar(cleaned.code, real)
 
     class_body, class_table = _class_of_body(name, of_agent)
-    runners = "\n".join(_runner(name, k, cleaned) for k in kernels)
+    runners = "\n".join(_runner(name, k, cleaned, real.ctype) for k in kernels)
     fields = {
         "casadi_version": ca.__version__,
         "class_doc": _class_doc(problem, of_agent, reps),
         "cost_lines": _class_doc(problem, of_agent, reps),
         "backend_notes": _NOTES,
         "total_ops": str(sum(k.function.n_instructions() for k in kernels)),
-        "casadi_code": cleaned.code,
+        "casadi_code": code,
         "runners": runners + ("\n" + class_table.rstrip("\n") + "\n" if class_table else ""),
         "class_of": class_body,
         "grad_cases": _cases("grad", name, reps, problem.kernel_dynamics, rt),
         "hessian_cases": _cases("hessian", name, reps, problem.kernel_dynamics, rt),
         "phi_cases": _cases("phi", name, reps, problem.kernel_dynamics, rt),
-        "S_cases": _cases("S", name, reps, problem.kernel_dynamics, rt),
+        "S_cases": _cases("S", name, reps, problem.kernel_dynamics, rt, real.suffix),
         **pot,
-        **_runtime_fields(problem, rt),
+        **_runtime_fields(problem, rt, real),
     }
     return fields
 
 
-def _runtime_fields(problem: Problem, rt: bool) -> dict[str, str]:
+def _runtime_fields(problem: Problem, rt: bool, real: Scalar = DOUBLE) -> dict[str, str]:
     """The run-time-parameter pieces of ``templates/source.c.tmpl``: ``NAME_prm`` packs
     [tau, agent i's cost parameters] for the agent kernels; the potential kernels get
     [R, d]."""
-    n = problem.name
+    n, r = problem.name, real.ctype
     if not rt:
         return {"prm_fn": "", "prm_setup": "", "prm_setup_S": "", "rd_setup": "",
                 "rd_arg": ""}
     K = 1 + len(problem.parameters)
-    lines = [f"    prm[0] = {'p->tau' if problem.gains.tau is not None else '0.0'};"]
+    lines = [f"    prm[0] = {'p->tau' if problem.gains.tau is not None else '0.0' + real.suffix};"]
     if problem.gains.tau is None and not problem.parameters:
         lines.insert(0, "    (void)p;")
     for k, par in enumerate(problem.parameters, start=1):
@@ -285,20 +291,21 @@ def _runtime_fields(problem: Problem, rt: bool) -> dict[str, str]:
     ok = any(par.per_agent for par in problem.parameters)
     fn = (f"/* prm = [tau, the cost parameters of agent i] (NaN entries for i outside\n"
           f" * 1..{n}_N), the run-time input of the agent kernels */\n"
-          f"static void {n}_prm(const {n}_params *p, int i, double *prm)\n{{\n"
+          f"static void {n}_prm(const {n}_params *p, int i, {r} *prm)\n{{\n"
           + (f"    int ok = i >= 1 && i <= {n}_N;\n" if ok else "    (void)i;\n")
           + "\n".join(lines) + "\n}\n")
-    setup = f"\n    double prm[{K}];\n    {n}_prm(p, i, prm);"
+    setup = f"\n    {r} prm[{K}];\n    {n}_prm(p, i, prm);"
     return {"prm_fn": fn, "prm_setup": setup, "prm_setup_S": setup,
-            "rd_setup": "\n    double rd[2];\n    rd[0] = R;\n    rd[1] = d;",
+            "rd_setup": f"\n    {r} rd[2];\n    rd[0] = R;\n    rd[1] = d;",
             "rd_arg": "rd, "}
 
 
-def render(problem: Problem, constants: str = "runtime") -> dict[str, str]:
-    """The generated files as {file name: text} (no I/O); ``constants`` as
-    :class:`~codegen.casadi.config.CasadiConfig`."""
+def render(problem: Problem, constants: str = "runtime", scalar: str = "double") -> dict[str, str]:
+    """The generated files as {file name: text} (no I/O); ``constants`` and ``scalar``
+    as :class:`~codegen.casadi.config.CasadiConfig`."""
     from .config import CasadiConfig
-    return render_files(problem, CasadiConfig(constants), kernel_fields(problem, constants))
+    config = CasadiConfig(constants, scalar=scalar)
+    return render_files(problem, config, kernel_fields(problem, constants, config.real))
 
 
 def generate(derivation, out_dir: Path, *, verify: bool = False) -> list[Path]:

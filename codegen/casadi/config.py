@@ -20,6 +20,7 @@ class CasadiConfig(BackendConfig):
     constants: str = "runtime"
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         check_constants(self.constants)
 
     @classmethod
@@ -28,4 +29,4 @@ class CasadiConfig(BackendConfig):
 
     def kernel_fields(self, derivation) -> dict[str, str]:
         from .backend import kernel_fields
-        return kernel_fields(derivation.problem, self.constants)
+        return kernel_fields(derivation.problem, self.constants, self.real)

@@ -10,10 +10,11 @@ from codegen import CodegenError
 from codegen.atomic import OutputError, atomic_output
 from codegen.emit import generate
 from codegen.footprint import FootprintError, footprints, render, to_json
+from codegen.toolchain import FLOAT_WARNINGS
 from symbolic.derive import derive
 from symbolic.spec import load_spec
 
-from .options import CheckFailed, UsageError, add_backend, add_force, add_spec
+from .options import CheckFailed, UsageError, add_backend, add_force, add_scalar, add_spec
 
 
 def run(args) -> int:
@@ -27,7 +28,7 @@ def run(args) -> int:
     try:
         with atomic_output(out, force=args.force) as tmp:   # all files or none
             paths = generate(derive(problem), tmp, backend=args.backend,
-                             constants=args.constants)
+                             constants=args.constants, scalar=args.scalar)
     except CodegenError as exc:
         raise UsageError(f"codegen ({args.backend}): {exc}") from None
     except OutputError as exc:
@@ -35,16 +36,19 @@ def run(args) -> int:
     for p in paths:
         print(out / p.relative_to(tmp))
     if args.report or report_json is not None:
-        return report(out / f"{problem.name}.c", f"{problem.name} ({args.backend} backend)",
-                      args.report, report_json)
+        return report(out / f"{problem.name}.c",
+                      f"{problem.name} ({args.backend} backend, {args.scalar})",
+                      args.report, report_json,
+                      FLOAT_WARNINGS if args.scalar == "float" else ())
     return 0
 
 
-def report(c_file: Path, title: str, show: bool, report_json: Path | None) -> int:
+def report(c_file: Path, title: str, show: bool, report_json: Path | None,
+           extra_cflags: tuple[str, ...] = ()) -> int:
     """The footprint of the generated ``c_file``: printed (``--report``) and/or written as
     JSON; exit 1 when it does not build for a target or needs more than libm there."""
     try:
-        fps = footprints(c_file)
+        fps = footprints(c_file, extra_cflags=extra_cflags)
     except FootprintError as exc:
         raise CheckFailed(f"--report: {exc}") from None
     if show:
@@ -71,6 +75,7 @@ def add_parser(sub) -> None:
                    help="runtime (default): alpha, beta, tau, R, d_ij, the law's epsilon, "
                         "gamma and the [parameters] are fields of NAME_params, changed at run "
                         "time; compiled: folded into the code (the former API)")
+    add_scalar(g)
     add_force(g)
     g.add_argument("--report", action="store_true",
                    help="then compile NAME.c for the host and, when arm-none-eabi-gcc is "

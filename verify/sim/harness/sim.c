@@ -166,6 +166,12 @@ typedef struct { int unused; } tvs_params;
 #else
 #define TVS_PW 0
 #endif
+/* -DTVS_FLOAT: the controller is single precision (tvswarm --scalar float); the plant,
+   the integrator and the metrics stay double and every controller call converts at
+   the boundary, as on an agent whose float controller reads double sensors. */
+#ifdef TVS_FLOAT
+#include "float_shim.h"
+#endif
 
 /* ------------------------------------------------------------------------- */
 /* workspace                                                                  */
@@ -833,7 +839,7 @@ static void write_record(tvs_ws *w, const tvs_rec *rc, int64_t q, int dynamics, 
     if (rc->W) {
         double W = nan;
         if (have_nb) {
-            double rel[TVS_MM], relR[TVS_MM], npairs = 0.5 * (double)n * (double)(n - 1);
+            double rel[TVS_MM], relR[TVS_MM] = {0.0}, npairs = 0.5 * (double)n * (double)(n - 1);
             W = 0.0;
             for (e = 0; e < w->ne; ++e) {
                 for (d = 0; d < m; ++d)
