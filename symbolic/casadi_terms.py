@@ -15,8 +15,10 @@ automatic differentiation and its own symbolic linear solve ``ca.solve``:
 * ``hessian_dot``  ∂H_i/∂t + Σ_k (∂H_i/∂x_k) v_k, one forward sweep
                    ``ca.jtimes(vec(H), [x; t], [v; 1])``
 * ``phi_single``   −solve(H, τ∇f + ∂∇f/∂t)                           (after Eq. usingleswarm)
-* ``phi_double``   −solve(H, grad_tt + dgrad_dt) − H∇f
-                   + solve(H, (dH/dt) · solve(H, ∂∇f/∂t + ∇f))          (after Eq. uswarm)
+* ``phi_double``   −v + solve(H, (dH/dt) S − grad_tt − ∂∇f/∂t) − H∇f  (after Eq. uswarm,
+                   in the cancelled form of :func:`symbolic.derive.phi_double_terms`:
+                   −solve(H, grad_tt + dgrad_dt) + solve(H, (dH/dt) S) as printed, with
+                   solve(H, H v) = v)
 * ``S``            solve(H, ∂∇f/∂t + ∇f)            (proof of Theorem theoremswarmdouble)
 
 No inverse is ever formed.  For the double-integrator terms τ is not used; for
@@ -181,8 +183,8 @@ def agent_sx(problem: Problem, i: int) -> AgentSX:
         ca.jtimes(ca.vec(H), ca.vertcat(x, t), ca.vertcat(v, ca.SX(1.0))), m, m)
     phi_single = -ca.solve(H, tau * grad + grad_t)
     S = ca.solve(H, grad_t + grad)
-    phi_double = (-ca.solve(H, grad_tt + dgrad_dt) - ca.mtimes(H, grad)
-                  + ca.solve(H, ca.mtimes(hessian_dot, S)))
+    phi_double = (-v + ca.solve(H, ca.mtimes(hessian_dot, S) - grad_tt - grad_t)
+                  - ca.mtimes(H, grad))
     terms = {
         "grad": grad, "hessian": H, "grad_t": grad_t, "dgrad_dt": dgrad_dt,
         "grad_tt": grad_tt, "hessian_dot": hessian_dot, "phi_single": phi_single,

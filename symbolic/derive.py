@@ -14,6 +14,10 @@ Per agent i (Section III and IV):
 * ``phi_single``  φ_i = −H_i⁻¹(τ∇f_i + ∂∇f_i/∂t)                       (after Eq. usingleswarm)
 * ``phi_double``  φ_i = −H_i⁻¹(∂/∂t(d∇f_i/dt) + d∇f_i/dt) − H_i∇f_i
                         + H_i⁻¹ (dH_i/dt) H_i⁻¹ (∂∇f_i/∂t + ∇f_i)          (after Eq. uswarm)
+  derived in the cancelled form of :func:`phi_double_terms`: d∇f_i/dt = H_i v_i + ∂∇f_i/∂t,
+  so H_i⁻¹ d∇f_i/dt contains H_i⁻¹H_i v_i = v_i exactly, and the two remaining solves
+  share one right-hand side:
+  φ_i = −v_i + H_i⁻¹((dH_i/dt) S_i − ∂/∂t(d∇f_i/dt) − ∂∇f_i/∂t) − H_i∇f_i
 * ``S``           S_i = H_i⁻¹(∂∇f_i/∂t + ∇f_i)       (proof of Theorem theoremswarmdouble),
   exactly as printed.
 
@@ -24,6 +28,7 @@ Products with H⁻¹ are straight-line :class:`~symbolic.program.Program` object
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import Callable
 
 import sympy as sp
 
@@ -109,9 +114,12 @@ def cost_expr(problem: Problem, symbols: Symbols, i: int, index: sp.Expr | None 
     return to_sympy(problem.costs[i - 1].tree, env)
 
 
-def agent_terms(f: sp.Expr, symbols: Symbols, tag: int, tau: float | None) -> AgentTerms:
+def agent_terms(f: sp.Expr, symbols: Symbols, tag: int, tau: float | None,
+                cancelled: bool = True) -> AgentTerms:
     """All controller terms of one cost f (a pure function of f).  ``tag`` names
-    the program's intermediate symbols; the returned ``i`` is ``tag``."""
+    the program's intermediate symbols; the returned ``i`` is ``tag``.
+    ``cancelled=False`` derives φ_i of the double integrator as printed in the paper
+    (three solves, H⁻¹H v not cancelled): the reference of the differential tests."""
     i = tag
     x, v, t = symbols.xvec, symbols.vvec, symbols.t
     m = len(symbols.x)
@@ -131,22 +139,41 @@ def agent_terms(f: sp.Expr, symbols: Symbols, tag: int, tau: float | None) -> Ag
     y = solve(list(tau_r * grad + grad_t))
     phi_single = Program(tuple(steps), sp.ImmutableMatrix([-yk for yk in y]))
 
-    # double integrator: one factorisation shared by its three solves; the
-    # gradient is bound to symbols first so that H * grad stays cheap for large m
+    # double integrator: one factorisation shared by its solves; the gradient is
+    # bound to symbols first so that H * grad stays cheap for large m
     steps = []
     bind = Binder(f"d{tag}_", steps)
     solve = ldl_solver(H, bind)
     g = sp.Matrix([bind(e) for e in grad])
     gt = sp.Matrix([bind(e) for e in grad_t])
-    y1 = sp.Matrix(solve(list(grad_tt + H * v + gt)))
-    y2 = sp.Matrix(solve(list(gt + g)))   # = S_i as printed
-    y3 = sp.Matrix(solve(list(_matvec(hessian_dot, y2))))
-    phi_double = Program(tuple(steps), sp.ImmutableMatrix(-y1 - _matvec(H, g) + y3))
+    phi, y2 = phi_double_terms(H, v, g, gt, sp.Matrix(grad_tt), sp.Matrix(hessian_dot),
+                               solve, cancelled)
+    phi_double = Program(tuple(steps), sp.ImmutableMatrix(phi))
     S = Program(tuple(steps), sp.ImmutableMatrix(y2))
 
     return AgentTerms(i, f, grad, H, grad_t, sp.ImmutableMatrix(dgrad_dt),
                       sp.ImmutableMatrix(grad_tt), sp.ImmutableMatrix(hessian_dot),
                       phi_single, phi_double, S)
+
+
+def phi_double_terms(H, v, g, gt, grad_tt, hessian_dot, solve: Callable[[list], list],
+                     cancelled: bool = True) -> tuple[sp.Matrix, sp.Matrix]:
+    """(φ_i, S_i) of the double integrator (after Eq. uswarm) from the column vectors
+    v_i, ∇f_i (``g``), ∂∇f_i/∂t (``gt``), ∂/∂t(d∇f_i/dt) (``grad_tt``), the matrices
+    H_i, dH_i/dt (``hessian_dot``) and ``solve(b) = H_i⁻¹ b`` (any exact solver).
+
+    As printed: φ_i = −H⁻¹(grad_tt + H v + gt) − H g + H⁻¹ (dH/dt) S,  S = H⁻¹(gt + g).
+    ``cancelled`` (the default): H⁻¹(H v) = v exactly, and H⁻¹a − H⁻¹b = H⁻¹(a − b), so
+    φ_i = −v + H⁻¹((dH/dt) S − grad_tt − gt) − H g: two solves instead of three and no
+    H v product.  The two forms are the same function (tests/test_structure.py proves
+    it symbolically with an adjugate ``solve``)."""
+    S = sp.Matrix(solve(list(gt + g)))   # = S_i as printed
+    if cancelled:
+        y = sp.Matrix(solve(list(_matvec(hessian_dot, S) - grad_tt - gt)))
+        return -v + y - _matvec(H, g), S
+    y1 = sp.Matrix(solve(list(grad_tt + _matvec(H, v) + gt)))
+    y3 = sp.Matrix(solve(list(_matvec(hessian_dot, S))))
+    return -y1 - _matvec(H, g) + y3, S
 
 
 def _matvec(A: sp.MatrixBase, b: sp.MatrixBase) -> sp.Matrix:
@@ -155,8 +182,9 @@ def _matvec(A: sp.MatrixBase, b: sp.MatrixBase) -> sp.Matrix:
                       for r in range(A.rows)])
 
 
-def derive(problem: Problem) -> Derivation:
-    """Derive every term of every agent and of the potential.
+def derive(problem: Problem, cancelled: bool = True) -> Derivation:
+    """Derive every term of every agent and of the potential (``cancelled``: see
+    :func:`phi_double_terms`; False only for the differential tests' reference).
 
     Agents whose cost comes from the same expression (the spec's ``cost`` or one
     ``[agent.K]`` override) share one derivation with the agent index ``i`` kept
@@ -170,7 +198,8 @@ def derive(problem: Problem) -> Derivation:
         key = id(parsed)
         if key not in templates:
             f = cost_expr(problem, symbols, i, AGENT_INDEX)
-            templates[key] = agent_terms(f, symbols, len(templates), problem.gains.tau)
+            templates[key] = agent_terms(f, symbols, len(templates), problem.gains.tau,
+                                          cancelled)
         agents.append(_instantiate(templates[key], i, "i" in parsed.names))
     weights = constant_hessians(problem, symbols, agents) if problem.law.weighted else None
     return Derivation(problem, symbols, tuple(agents), potential_terms(problem), weights)
