@@ -7,6 +7,10 @@ side in the same run, the aims that are missed, and bench/results.md.
 
 * bench.controller: ns per NAME_phi / NAME_control call of the sympy C backend vs the
   casadi C backend, sympy.lambdify + NumPy and a CasADi Function called from Python;
+* bench.structure: φ arithmetic (issue 15): ns per NAME_phi call of the generated C vs a
+  hand-written routine with precomputed matrices (bench/optimal_phi.c) and vs the previous
+  generator, op counts vs the minimal count (dense quadratic m = 6, 12, 24) and vs CasADi's
+  (non-quadratic);
 * bench.harness: agent-steps/s of the C loop vs the NumPy reference, per-step cost vs N
   (10 .. 10000) and its fitted exponent;
 * bench.pipeline: derive + generate + compile time vs state dimension m, growth exponent
@@ -54,7 +58,7 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 RESULTS = HERE / "results.md"
-BENCHES = ("controller", "harness", "pipeline", "checks")
+BENCHES = ("controller", "structure", "harness", "pipeline", "checks")
 SWEEP_SECTION = "## Sweep"
 SCALE_SECTION = "## Sweep scale"
 SWEEP_GRID = "beta=1:40:20,alpha=0:10:5"
@@ -80,6 +84,9 @@ def child(name: str, quick: bool) -> dict:
     elif name == "checks":      # the commands run in child processes: nothing to trace here
         mem["tracemalloc_peak_mib"] = None
         mem["tracemalloc_pass"] = "not traced: the commands run in child processes"
+    elif name == "structure":   # ratios of C routines; a second (traced) pass adds nothing
+        mem["tracemalloc_peak_mib"] = None
+        mem["tracemalloc_pass"] = "not traced"
     else:
         print(f"  {name}: tracemalloc pass (--quick size) ...", file=sys.stderr, flush=True)
         tracemalloc.start()
@@ -198,7 +205,12 @@ def rows_checks(res: dict) -> list[tuple]:
     return checks.rows(res["result"])
 
 
-ROWS = {"controller": rows_controller, "harness": rows_harness, "pipeline": rows_pipeline,
+def rows_structure(res: dict) -> list[tuple]:
+    from bench import structure
+    return structure.rows(res["result"])
+
+
+ROWS = {"controller": rows_controller, "structure": rows_structure, "harness": rows_harness, "pipeline": rows_pipeline,
         "checks": rows_checks}
 
 
@@ -543,6 +555,10 @@ def main(argv=None) -> int:
         md += ["", sweep_md.rstrip(), ""]
     if scale_md:
         md += ["", scale_md.rstrip(), ""]
+    from bench.structure import SECTION as PHI_SECTION   # kept: `python -m bench.structure --write`
+    phi_md = _kept_section(PHI_SECTION)
+    if phi_md:
+        md += ["", phi_md.rstrip(), ""]
     RESULTS.write_text("\n".join(md).rstrip() + "\n")
     print(f"\nwrote {RESULTS}", file=sys.stderr)
     return 0

@@ -15,14 +15,20 @@ def paper(name: str) -> str:
     return (ROOT / "examples" / f"{name}.toml").read_text()
 
 
+def dense_matrix(m: int, seed: int = 1) -> np.ndarray:
+    """Q of :func:`dense` (integer, symmetric positive definite): f = x^T Q x + ...,
+    so H_i = 2 Q for the quadratic case."""
+    rng = np.random.default_rng(seed)
+    A = rng.integers(-3, 4, (m, m))
+    return A @ A.T + m * np.eye(m, dtype=int)
+
+
 def dense(m: int, *, dynamics: str = "double", nonquadratic: bool = False, agents: int = 3,
           seed: int = 1) -> str:
     """A dense quadratic cost x^T Q x + sum_k x_k sin((k+1) t + i) in m dimensions,
     optionally plus non-quadratic terms log(1 + exp(x_k)) and x_0^4."""
-    rng = np.random.default_rng(seed)
     names = [f"x{k}" for k in range(m)]
-    A = rng.integers(-3, 4, (m, m))
-    Q = A @ A.T + m * np.eye(m, dtype=int)
+    Q = dense_matrix(m, seed)
     terms = []
     for a in range(m):
         for b in range(a, m):

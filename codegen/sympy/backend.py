@@ -29,6 +29,7 @@ from codegen.c.literals import double_literal
 from .body import Body, build_body
 from .config import SympyConfig
 from .printer import TvswarmC99Printer
+from .structure import affine_form, constant_hessian, emit_affine
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,7 @@ class _Emitter:
         self.pot_names[pot.r] = "r"
         self.I = self.cfg.indent
         self.max_ops: dict[str, int] = {}
+        self.shared_arrays: dict[str, str] = {}   # fused coefficient arrays, by content
 
     # -- printing one body ----------------------------------------------------------
 
@@ -159,22 +161,48 @@ class _Emitter:
             for (steps, outs), members in ordered:
                 rep = min(members)
                 fname = f"{self.name}_{kind}_agent{rep}"
-                body = build_body(steps, outs, self.cfg)
                 params = self._agent_params(with_v, arr, arr_doc)
-                lines = self._unused(body, params, self.state_names)
-                lines += self._body_lines(body, self.state_names, [f"{arr}[{k}]" for k in range(length)])
-                agents = _ranges(members)
                 f_i = self.d.agent(rep).f
-                doc = self._doc(f"{fname}: {title} of agent(s) {agents}.", params, body.ops,
-                                [f"f_i = {_short(sp.sstr(f_i))}"])
+                extra = [f"f_i = {_short(sp.sstr(f_i))}"]
+                fused = self._fused(kind, rep, steps, outs, fname, arr)
+                if fused is not None:
+                    ops = fused.ops
+                    lines = [f"{self.I}(void){p.name};" for p in params
+                             if p.ctype != "double *" and p.name not in fused.used]
+                    lines += list(fused.lines)
+                    extra.append("Constant Hessian: one affine map of (x, v) and the "
+                                 "time terms, H_i^{-1} and the matrix products fused at "
+                                 "generation time" + (" (dense blocks as loops over static "
+                                                      "arrays)" if fused.loops else "") + ".")
+                    if fused.statics:
+                        chunks.append(fused.statics)
+                else:
+                    body = build_body(steps, outs, self.cfg)
+                    ops = body.ops
+                    lines = self._unused(body, params, self.state_names)
+                    lines += self._body_lines(body, self.state_names,
+                                              [f"{arr}[{k}]" for k in range(length)])
+                agents = _ranges(members)
+                doc = self._doc(f"{fname}: {title} of agent(s) {agents}.", params, ops, extra)
                 chunks.append(doc + "\n" + self._signature("void", fname, params, True)
                               + "\n{\n" + "\n".join(lines) + "\n}\n")
-                table.append((fname, members, body.ops))
+                table.append((fname, members, ops))
             self.max_ops[kind] = max(e[2] for e in table)
             chunks.append(self._dispatcher(kind, arr, arr_doc, length, with_v, title, table))
         if dyn == "single":
             chunks.append(self._zero_S())
         return chunks
+
+    def _fused(self, kind, rep, steps, outs, fname, arr):
+        """The fused affine kernel of φ_i / S_i for a constant Hessian, else None."""
+        if not self.cfg.structure or kind not in ("phi", "S") \
+                or not constant_hessian(self.d.agent(rep).hessian):
+            return None
+        sy = self.d.symbols
+        aff = affine_form(steps, outs, tuple(sy.x) + tuple(sy.v))
+        if aff is None:
+            return None
+        return emit_affine(aff, fname, arr, self.state_names, self.cfg, self.shared_arrays)
 
     def _dispatcher(self, kind, arr, arr_doc, length, with_v, title, table) -> str:
         n = self.name

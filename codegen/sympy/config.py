@@ -31,6 +31,13 @@ class SympyConfig(BackendConfig):
         ``<prefix><digits>``.
     ``indent``
         Indentation of generated C.
+    ``structure``
+        Detect a constant Hessian and emit φ_i and S_i as one fused affine map
+        (:mod:`codegen.sympy.structure`: H⁻¹ and the matrix products folded at
+        generation time).  Off: the generic CSE path for every cost.
+    ``loop_min_m``
+        With ``structure``, state dimensions M >= this apply the dense blocks of the
+        fused map by loops over ``static const double`` arrays; smaller M unrolls.
     ``constant_digits``
         Working precision (decimal digits) used to fold constant sub-expressions
         such as ``log(2)`` or ``pi`` to one double literal (correctly rounded from
@@ -44,12 +51,16 @@ class SympyConfig(BackendConfig):
     temp_prefix: str = "tmp"
     indent: str = "  "
     constant_digits: int = 40
+    structure: bool = True
+    loop_min_m: int = 8
 
     def __post_init__(self) -> None:
         if self.max_chain_power < 2:
             raise ValueError("max_chain_power: must be >= 2")
         if not self.temp_prefix.isidentifier() or self.temp_prefix in ("i", "t", "x", "v", "r"):
             raise ValueError("temp_prefix: must be an identifier other than an argument name")
+        if self.loop_min_m < 1:
+            raise ValueError("loop_min_m: must be >= 1")
         if self.constant_digits < 20:
             raise ValueError("constant_digits: must be >= 20")
 

@@ -286,29 +286,28 @@ void paper_double_hessian(int i, double t, const double *x, double *hess)
  *   v    [M] velocity v_i
  *   phi  [M] output: phi_i of Eq. (uswarm)
  * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
- * Total ops: 47
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 37
  */
 static void paper_double_phi_agent1(double t, const double *x, const double *v, double *phi)
 {
   const double tmp0 = 0.5*t;
   const double tmp1 = sin(tmp0);
   const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/tmp2;
-  const double tmp4 = tmp1*tmp3;
-  const double tmp5 = 2.0*x[0] + 4.0*tmp4;
-  const double tmp6 = 4.0/(tmp2*tmp2);
-  const double tmp7 = cos(tmp0);
-  const double tmp8 = -tmp1*tmp6 + 2.0*tmp3*tmp7;
-  const double tmp9 = tmp8 - tmp4 + 2.0*v[0] - tmp6*tmp7 + 8.0*tmp1/(tmp2*tmp2*tmp2);
-  const double tmp10 = 0.5*tmp9;
-  const double tmp11 = 0.1*t;
-  const double tmp12 = sin(tmp11);
-  const double tmp13 = 2.0*tmp12 + 2.0*x[1];
-  const double tmp14 = 0.2*cos(tmp11);
-  const double tmp15 = tmp14 + 2.0*v[1] - 0.02*tmp12;
-  const double tmp16 = 0.5*tmp15;
-  phi[0] = -tmp10 - 2.0*tmp5;
-  phi[1] = -tmp16 - 2.0*tmp13;
+  const double tmp3 = 1.0/(tmp2*tmp2);
+  const double tmp4 = cos(tmp0);
+  const double tmp5 = 1.0/tmp2;
+  const double tmp6 = 0.1*t;
+  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const double tmp8 = tmp1*tmp3;
+  const double tmp9 = tmp3*tmp4;
+  const double tmp10 = tmp1*tmp5;
+  const double tmp11 = tmp4*tmp5;
+  const double tmp12 = sin(tmp6);
+  const double tmp13 = cos(tmp6);
+  phi[0] = -tmp11 - v[0] - 4.0*tmp7 - 4.0*x[0] + 2.0*tmp8 + 2.0*tmp9 - 7.5*tmp10;
+  phi[1] = -v[1] - 4.0*x[1] - 3.99*tmp12 - 0.1*tmp13;
 }
 
 /*
@@ -318,29 +317,28 @@ static void paper_double_phi_agent1(double t, const double *x, const double *v, 
  *   v    [M] velocity v_i
  *   phi  [M] output: phi_i of Eq. (uswarm)
  * f_i = (rx + 4*sin(t/2)/(t + 1))**2 + (ry + 2*sin(t/10))**2
- * Total ops: 48
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 37
  */
 static void paper_double_phi_agent2(double t, const double *x, const double *v, double *phi)
 {
-  const double tmp0 = 1.0 + t;
-  const double tmp1 = 1.0/tmp0;
-  const double tmp2 = 0.5*t;
-  const double tmp3 = sin(tmp2);
-  const double tmp4 = 8.0*tmp3;
-  const double tmp5 = 2.0*x[0] + tmp1*tmp4;
-  const double tmp6 = 1.0/(tmp0*tmp0);
-  const double tmp7 = cos(tmp2);
-  const double tmp8 = -tmp4*tmp6 + 4.0*tmp1*tmp7;
-  const double tmp9 = tmp8 + 2.0*v[0] - 8.0*tmp6*tmp7 - 2.0*tmp1*tmp3 + 16.0*tmp3/(tmp0*tmp0*tmp0);
-  const double tmp10 = 0.5*tmp9;
-  const double tmp11 = 0.1*t;
-  const double tmp12 = sin(tmp11);
-  const double tmp13 = 2.0*x[1] + 4.0*tmp12;
-  const double tmp14 = 0.4*cos(tmp11);
-  const double tmp15 = tmp14 + 2.0*v[1] - 0.04*tmp12;
-  const double tmp16 = 0.5*tmp15;
-  phi[0] = -tmp10 - 2.0*tmp5;
-  phi[1] = -tmp16 - 2.0*tmp13;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/(tmp2*tmp2);
+  const double tmp4 = cos(tmp0);
+  const double tmp5 = 1.0/tmp2;
+  const double tmp6 = 0.1*t;
+  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const double tmp8 = tmp1*tmp3;
+  const double tmp9 = tmp3*tmp4;
+  const double tmp10 = tmp1*tmp5;
+  const double tmp11 = tmp4*tmp5;
+  const double tmp12 = sin(tmp6);
+  const double tmp13 = cos(tmp6);
+  phi[0] = -v[0] - 15.0*tmp10 - 8.0*tmp7 - 4.0*x[0] - 2.0*tmp11 + 4.0*tmp8 + 4.0*tmp9;
+  phi[1] = -v[1] - 4.0*x[1] - 7.98*tmp12 - 0.2*tmp13;
 }
 
 /*
@@ -350,29 +348,28 @@ static void paper_double_phi_agent2(double t, const double *x, const double *v, 
  *   v    [M] velocity v_i
  *   phi  [M] output: phi_i of Eq. (uswarm)
  * f_i = (rx + 6*sin(t/2)/(t + 1))**2 + (ry + 3*sin(t/10))**2
- * Total ops: 48
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 37
  */
 static void paper_double_phi_agent3(double t, const double *x, const double *v, double *phi)
 {
-  const double tmp0 = 1.0 + t;
-  const double tmp1 = 1.0/tmp0;
-  const double tmp2 = 0.5*t;
-  const double tmp3 = sin(tmp2);
-  const double tmp4 = 12.0*tmp3;
-  const double tmp5 = 2.0*x[0] + tmp1*tmp4;
-  const double tmp6 = 1.0/(tmp0*tmp0);
-  const double tmp7 = cos(tmp2);
-  const double tmp8 = -tmp4*tmp6 + 6.0*tmp1*tmp7;
-  const double tmp9 = tmp8 + 2.0*v[0] - 12.0*tmp6*tmp7 - 3.0*tmp1*tmp3 + 24.0*tmp3/(tmp0*tmp0*tmp0);
-  const double tmp10 = 0.5*tmp9;
-  const double tmp11 = 0.1*t;
-  const double tmp12 = sin(tmp11);
-  const double tmp13 = 2.0*x[1] + 6.0*tmp12;
-  const double tmp14 = 0.6*cos(tmp11);
-  const double tmp15 = tmp14 + 2.0*v[1] - 0.06*tmp12;
-  const double tmp16 = 0.5*tmp15;
-  phi[0] = -tmp10 - 2.0*tmp5;
-  phi[1] = -tmp16 - 2.0*tmp13;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/(tmp2*tmp2);
+  const double tmp4 = cos(tmp0);
+  const double tmp5 = 1.0/tmp2;
+  const double tmp6 = 0.1*t;
+  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const double tmp8 = tmp1*tmp3;
+  const double tmp9 = tmp3*tmp4;
+  const double tmp10 = tmp1*tmp5;
+  const double tmp11 = tmp4*tmp5;
+  const double tmp12 = sin(tmp6);
+  const double tmp13 = cos(tmp6);
+  phi[0] = -v[0] - 12.0*tmp7 - 4.0*x[0] - 3.0*tmp11 + 6.0*tmp8 + 6.0*tmp9 - 22.5*tmp10;
+  phi[1] = -v[1] - 4.0*x[1] - 11.97*tmp12 - 0.3*tmp13;
 }
 
 /*
@@ -382,29 +379,28 @@ static void paper_double_phi_agent3(double t, const double *x, const double *v, 
  *   v    [M] velocity v_i
  *   phi  [M] output: phi_i of Eq. (uswarm)
  * f_i = (rx + 8*sin(t/2)/(t + 1))**2 + (ry + 4*sin(t/10))**2
- * Total ops: 48
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 37
  */
 static void paper_double_phi_agent4(double t, const double *x, const double *v, double *phi)
 {
-  const double tmp0 = 1.0 + t;
-  const double tmp1 = 1.0/tmp0;
-  const double tmp2 = 0.5*t;
-  const double tmp3 = sin(tmp2);
-  const double tmp4 = 16.0*tmp3;
-  const double tmp5 = 2.0*x[0] + tmp1*tmp4;
-  const double tmp6 = 1.0/(tmp0*tmp0);
-  const double tmp7 = cos(tmp2);
-  const double tmp8 = -tmp4*tmp6 + 8.0*tmp1*tmp7;
-  const double tmp9 = tmp8 + 2.0*v[0] - 16.0*tmp6*tmp7 - 4.0*tmp1*tmp3 + 32.0*tmp3/(tmp0*tmp0*tmp0);
-  const double tmp10 = 0.5*tmp9;
-  const double tmp11 = 0.1*t;
-  const double tmp12 = sin(tmp11);
-  const double tmp13 = 2.0*x[1] + 8.0*tmp12;
-  const double tmp14 = 0.8*cos(tmp11);
-  const double tmp15 = tmp14 + 2.0*v[1] - 0.08*tmp12;
-  const double tmp16 = 0.5*tmp15;
-  phi[0] = -tmp10 - 2.0*tmp5;
-  phi[1] = -tmp16 - 2.0*tmp13;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/(tmp2*tmp2);
+  const double tmp4 = cos(tmp0);
+  const double tmp5 = 1.0/tmp2;
+  const double tmp6 = 0.1*t;
+  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const double tmp8 = tmp1*tmp3;
+  const double tmp9 = tmp3*tmp4;
+  const double tmp10 = tmp1*tmp5;
+  const double tmp11 = tmp4*tmp5;
+  const double tmp12 = sin(tmp6);
+  const double tmp13 = cos(tmp6);
+  phi[0] = -v[0] - 30.0*tmp10 - 16.0*tmp7 - 4.0*tmp11 - 4.0*x[0] + 8.0*tmp8 + 8.0*tmp9;
+  phi[1] = -v[1] - 4.0*x[1] - 15.96*tmp12 - 0.4*tmp13;
 }
 
 /*
@@ -414,29 +410,28 @@ static void paper_double_phi_agent4(double t, const double *x, const double *v, 
  *   v    [M] velocity v_i
  *   phi  [M] output: phi_i of Eq. (uswarm)
  * f_i = (rx + 10*sin(t/2)/(t + 1))**2 + (ry + 5*sin(t/10))**2
- * Total ops: 47
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 37
  */
 static void paper_double_phi_agent5(double t, const double *x, const double *v, double *phi)
 {
-  const double tmp0 = 1.0 + t;
-  const double tmp1 = 1.0/tmp0;
-  const double tmp2 = 0.5*t;
-  const double tmp3 = sin(tmp2);
-  const double tmp4 = 20.0*tmp3;
-  const double tmp5 = 2.0*x[0] + tmp1*tmp4;
-  const double tmp6 = 1.0/(tmp0*tmp0);
-  const double tmp7 = cos(tmp2);
-  const double tmp8 = -tmp4*tmp6 + 10.0*tmp1*tmp7;
-  const double tmp9 = tmp8 + 2.0*v[0] - 20.0*tmp6*tmp7 - 5.0*tmp1*tmp3 + 40.0*tmp3/(tmp0*tmp0*tmp0);
-  const double tmp10 = 0.5*tmp9;
-  const double tmp11 = 0.1*t;
-  const double tmp12 = sin(tmp11);
-  const double tmp13 = 2.0*x[1] + 10.0*tmp12;
-  const double tmp14 = cos(tmp11);
-  const double tmp15 = tmp14 + 2.0*v[1] - 0.1*tmp12;
-  const double tmp16 = 0.5*tmp15;
-  phi[0] = -tmp10 - 2.0*tmp5;
-  phi[1] = -tmp16 - 2.0*tmp13;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/(tmp2*tmp2);
+  const double tmp4 = cos(tmp0);
+  const double tmp5 = 1.0/tmp2;
+  const double tmp6 = 0.1*t;
+  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const double tmp8 = tmp1*tmp3;
+  const double tmp9 = tmp3*tmp4;
+  const double tmp10 = tmp1*tmp5;
+  const double tmp11 = tmp4*tmp5;
+  const double tmp12 = sin(tmp6);
+  const double tmp13 = cos(tmp6);
+  phi[0] = -v[0] - 20.0*tmp7 - 5.0*tmp11 - 4.0*x[0] + 10.0*tmp8 + 10.0*tmp9 - 37.5*tmp10;
+  phi[1] = -v[1] - 4.0*x[1] - 19.95*tmp12 - 0.5*tmp13;
 }
 
 /*
@@ -446,29 +441,28 @@ static void paper_double_phi_agent5(double t, const double *x, const double *v, 
  *   v    [M] velocity v_i
  *   phi  [M] output: phi_i of Eq. (uswarm)
  * f_i = (rx + 12*sin(t/2)/(t + 1))**2 + (ry + 6*sin(t/10))**2
- * Total ops: 48
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 37
  */
 static void paper_double_phi_agent6(double t, const double *x, const double *v, double *phi)
 {
-  const double tmp0 = 1.0 + t;
-  const double tmp1 = 1.0/tmp0;
-  const double tmp2 = 0.5*t;
-  const double tmp3 = sin(tmp2);
-  const double tmp4 = 24.0*tmp3;
-  const double tmp5 = 2.0*x[0] + tmp1*tmp4;
-  const double tmp6 = 1.0/(tmp0*tmp0);
-  const double tmp7 = cos(tmp2);
-  const double tmp8 = -tmp4*tmp6 + 12.0*tmp1*tmp7;
-  const double tmp9 = tmp8 + 2.0*v[0] - 24.0*tmp6*tmp7 - 6.0*tmp1*tmp3 + 48.0*tmp3/(tmp0*tmp0*tmp0);
-  const double tmp10 = 0.5*tmp9;
-  const double tmp11 = 0.1*t;
-  const double tmp12 = sin(tmp11);
-  const double tmp13 = 2.0*x[1] + 12.0*tmp12;
-  const double tmp14 = 1.2*cos(tmp11);
-  const double tmp15 = tmp14 + 2.0*v[1] - 0.12*tmp12;
-  const double tmp16 = 0.5*tmp15;
-  phi[0] = -tmp10 - 2.0*tmp5;
-  phi[1] = -tmp16 - 2.0*tmp13;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/(tmp2*tmp2);
+  const double tmp4 = cos(tmp0);
+  const double tmp5 = 1.0/tmp2;
+  const double tmp6 = 0.1*t;
+  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const double tmp8 = tmp1*tmp3;
+  const double tmp9 = tmp3*tmp4;
+  const double tmp10 = tmp1*tmp5;
+  const double tmp11 = tmp4*tmp5;
+  const double tmp12 = sin(tmp6);
+  const double tmp13 = cos(tmp6);
+  phi[0] = -v[0] - 45.0*tmp10 - 24.0*tmp7 - 6.0*tmp11 - 4.0*x[0] + 12.0*tmp8 + 12.0*tmp9;
+  phi[1] = -v[1] - 4.0*x[1] - 23.94*tmp12 - 0.6*tmp13;
 }
 
 /*
@@ -482,7 +476,7 @@ static void paper_double_phi_agent6(double t, const double *x, const double *v, 
  * Agents -> functions: 1 -> paper_double_phi_agent1; 2 -> paper_double_phi_agent2; 3
  *    -> paper_double_phi_agent3; 4 -> paper_double_phi_agent4; 5 ->
  *    paper_double_phi_agent5; 6 -> paper_double_phi_agent6.
- * Total ops: 48
+ * Total ops: 37
  */
 void paper_double_phi(int i, double t, const double *x, const double *v, double *phi)
 {
@@ -522,7 +516,9 @@ void paper_double_phi(int i, double t, const double *x, const double *v, double 
  *   v  [M] velocity v_i
  *   S  [M] output: S_i = H_i^{-1}(d grad f_i/dt + grad f_i)
  * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
- * Total ops: 27
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 20
  */
 static void paper_double_S_agent1(double t, const double *x, const double *v, double *S)
 {
@@ -531,21 +527,14 @@ static void paper_double_S_agent1(double t, const double *x, const double *v, do
   const double tmp1 = sin(tmp0);
   const double tmp2 = 1.0 + t;
   const double tmp3 = 1.0/tmp2;
-  const double tmp4 = tmp1*tmp3;
-  const double tmp5 = 2.0*x[0] + 4.0*tmp4;
-  const double tmp6 = 4.0/(tmp2*tmp2);
-  const double tmp7 = cos(tmp0);
-  const double tmp8 = -tmp1*tmp6 + 2.0*tmp3*tmp7;
-  const double tmp9 = tmp5 + tmp8;
-  const double tmp10 = 0.5*tmp9;
-  const double tmp11 = 0.1*t;
-  const double tmp12 = sin(tmp11);
-  const double tmp13 = 2.0*tmp12 + 2.0*x[1];
-  const double tmp14 = 0.2*cos(tmp11);
-  const double tmp15 = tmp13 + tmp14;
-  const double tmp16 = 0.5*tmp15;
-  S[0] = tmp10;
-  S[1] = tmp16;
+  const double tmp4 = 0.1*t;
+  const double tmp5 = tmp1/(tmp2*tmp2);
+  const double tmp6 = tmp1*tmp3;
+  const double tmp7 = tmp3*cos(tmp0);
+  const double tmp8 = sin(tmp4);
+  const double tmp9 = cos(tmp4);
+  S[0] = tmp7 + x[0] - 2.0*tmp5 + 2.0*tmp6;
+  S[1] = tmp8 + x[1] + 0.1*tmp9;
 }
 
 /*
@@ -556,30 +545,25 @@ static void paper_double_S_agent1(double t, const double *x, const double *v, do
  *   v  [M] velocity v_i
  *   S  [M] output: S_i = H_i^{-1}(d grad f_i/dt + grad f_i)
  * f_i = (rx + 4*sin(t/2)/(t + 1))**2 + (ry + 2*sin(t/10))**2
- * Total ops: 27
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 22
  */
 static void paper_double_S_agent2(double t, const double *x, const double *v, double *S)
 {
   (void)v;
-  const double tmp0 = 1.0 + t;
-  const double tmp1 = 1.0/tmp0;
-  const double tmp2 = 0.5*t;
-  const double tmp3 = sin(tmp2);
-  const double tmp4 = 8.0*tmp3;
-  const double tmp5 = 2.0*x[0] + tmp1*tmp4;
-  const double tmp6 = 1.0/(tmp0*tmp0);
-  const double tmp7 = cos(tmp2);
-  const double tmp8 = -tmp4*tmp6 + 4.0*tmp1*tmp7;
-  const double tmp9 = tmp5 + tmp8;
-  const double tmp10 = 0.5*tmp9;
-  const double tmp11 = 0.1*t;
-  const double tmp12 = sin(tmp11);
-  const double tmp13 = 2.0*x[1] + 4.0*tmp12;
-  const double tmp14 = 0.4*cos(tmp11);
-  const double tmp15 = tmp13 + tmp14;
-  const double tmp16 = 0.5*tmp15;
-  S[0] = tmp10;
-  S[1] = tmp16;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/tmp2;
+  const double tmp4 = 0.1*t;
+  const double tmp5 = tmp1/(tmp2*tmp2);
+  const double tmp6 = tmp1*tmp3;
+  const double tmp7 = tmp3*cos(tmp0);
+  const double tmp8 = sin(tmp4);
+  const double tmp9 = cos(tmp4);
+  S[0] = x[0] - 4.0*tmp5 + 2.0*tmp7 + 4.0*tmp6;
+  S[1] = x[1] + 2.0*tmp8 + 0.2*tmp9;
 }
 
 /*
@@ -590,30 +574,25 @@ static void paper_double_S_agent2(double t, const double *x, const double *v, do
  *   v  [M] velocity v_i
  *   S  [M] output: S_i = H_i^{-1}(d grad f_i/dt + grad f_i)
  * f_i = (rx + 6*sin(t/2)/(t + 1))**2 + (ry + 3*sin(t/10))**2
- * Total ops: 27
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 22
  */
 static void paper_double_S_agent3(double t, const double *x, const double *v, double *S)
 {
   (void)v;
-  const double tmp0 = 1.0 + t;
-  const double tmp1 = 1.0/tmp0;
-  const double tmp2 = 0.5*t;
-  const double tmp3 = sin(tmp2);
-  const double tmp4 = 12.0*tmp3;
-  const double tmp5 = 2.0*x[0] + tmp1*tmp4;
-  const double tmp6 = 1.0/(tmp0*tmp0);
-  const double tmp7 = cos(tmp2);
-  const double tmp8 = -tmp4*tmp6 + 6.0*tmp1*tmp7;
-  const double tmp9 = tmp5 + tmp8;
-  const double tmp10 = 0.5*tmp9;
-  const double tmp11 = 0.1*t;
-  const double tmp12 = sin(tmp11);
-  const double tmp13 = 2.0*x[1] + 6.0*tmp12;
-  const double tmp14 = 0.6*cos(tmp11);
-  const double tmp15 = tmp13 + tmp14;
-  const double tmp16 = 0.5*tmp15;
-  S[0] = tmp10;
-  S[1] = tmp16;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/tmp2;
+  const double tmp4 = 0.1*t;
+  const double tmp5 = tmp1/(tmp2*tmp2);
+  const double tmp6 = tmp1*tmp3;
+  const double tmp7 = tmp3*cos(tmp0);
+  const double tmp8 = sin(tmp4);
+  const double tmp9 = cos(tmp4);
+  S[0] = x[0] - 6.0*tmp5 + 3.0*tmp7 + 6.0*tmp6;
+  S[1] = x[1] + 3.0*tmp8 + 0.3*tmp9;
 }
 
 /*
@@ -624,30 +603,25 @@ static void paper_double_S_agent3(double t, const double *x, const double *v, do
  *   v  [M] velocity v_i
  *   S  [M] output: S_i = H_i^{-1}(d grad f_i/dt + grad f_i)
  * f_i = (rx + 8*sin(t/2)/(t + 1))**2 + (ry + 4*sin(t/10))**2
- * Total ops: 27
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 22
  */
 static void paper_double_S_agent4(double t, const double *x, const double *v, double *S)
 {
   (void)v;
-  const double tmp0 = 1.0 + t;
-  const double tmp1 = 1.0/tmp0;
-  const double tmp2 = 0.5*t;
-  const double tmp3 = sin(tmp2);
-  const double tmp4 = 16.0*tmp3;
-  const double tmp5 = 2.0*x[0] + tmp1*tmp4;
-  const double tmp6 = 1.0/(tmp0*tmp0);
-  const double tmp7 = cos(tmp2);
-  const double tmp8 = -tmp4*tmp6 + 8.0*tmp1*tmp7;
-  const double tmp9 = tmp5 + tmp8;
-  const double tmp10 = 0.5*tmp9;
-  const double tmp11 = 0.1*t;
-  const double tmp12 = sin(tmp11);
-  const double tmp13 = 2.0*x[1] + 8.0*tmp12;
-  const double tmp14 = 0.8*cos(tmp11);
-  const double tmp15 = tmp13 + tmp14;
-  const double tmp16 = 0.5*tmp15;
-  S[0] = tmp10;
-  S[1] = tmp16;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/tmp2;
+  const double tmp4 = 0.1*t;
+  const double tmp5 = tmp1/(tmp2*tmp2);
+  const double tmp6 = tmp1*tmp3;
+  const double tmp7 = tmp3*cos(tmp0);
+  const double tmp8 = sin(tmp4);
+  const double tmp9 = cos(tmp4);
+  S[0] = x[0] - 8.0*tmp5 + 4.0*tmp7 + 8.0*tmp6;
+  S[1] = x[1] + 4.0*tmp8 + 0.4*tmp9;
 }
 
 /*
@@ -658,30 +632,25 @@ static void paper_double_S_agent4(double t, const double *x, const double *v, do
  *   v  [M] velocity v_i
  *   S  [M] output: S_i = H_i^{-1}(d grad f_i/dt + grad f_i)
  * f_i = (rx + 10*sin(t/2)/(t + 1))**2 + (ry + 5*sin(t/10))**2
- * Total ops: 26
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 22
  */
 static void paper_double_S_agent5(double t, const double *x, const double *v, double *S)
 {
   (void)v;
-  const double tmp0 = 1.0 + t;
-  const double tmp1 = 1.0/tmp0;
-  const double tmp2 = 0.5*t;
-  const double tmp3 = sin(tmp2);
-  const double tmp4 = 20.0*tmp3;
-  const double tmp5 = 2.0*x[0] + tmp1*tmp4;
-  const double tmp6 = 1.0/(tmp0*tmp0);
-  const double tmp7 = cos(tmp2);
-  const double tmp8 = -tmp4*tmp6 + 10.0*tmp1*tmp7;
-  const double tmp9 = tmp5 + tmp8;
-  const double tmp10 = 0.5*tmp9;
-  const double tmp11 = 0.1*t;
-  const double tmp12 = sin(tmp11);
-  const double tmp13 = 2.0*x[1] + 10.0*tmp12;
-  const double tmp14 = cos(tmp11);
-  const double tmp15 = tmp13 + tmp14;
-  const double tmp16 = 0.5*tmp15;
-  S[0] = tmp10;
-  S[1] = tmp16;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/tmp2;
+  const double tmp4 = 0.1*t;
+  const double tmp5 = tmp1/(tmp2*tmp2);
+  const double tmp6 = tmp1*tmp3;
+  const double tmp7 = tmp3*cos(tmp0);
+  const double tmp8 = sin(tmp4);
+  const double tmp9 = cos(tmp4);
+  S[0] = x[0] - 10.0*tmp5 + 5.0*tmp7 + 10.0*tmp6;
+  S[1] = x[1] + 0.5*tmp9 + 5.0*tmp8;
 }
 
 /*
@@ -692,30 +661,25 @@ static void paper_double_S_agent5(double t, const double *x, const double *v, do
  *   v  [M] velocity v_i
  *   S  [M] output: S_i = H_i^{-1}(d grad f_i/dt + grad f_i)
  * f_i = (rx + 12*sin(t/2)/(t + 1))**2 + (ry + 6*sin(t/10))**2
- * Total ops: 27
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 22
  */
 static void paper_double_S_agent6(double t, const double *x, const double *v, double *S)
 {
   (void)v;
-  const double tmp0 = 1.0 + t;
-  const double tmp1 = 1.0/tmp0;
-  const double tmp2 = 0.5*t;
-  const double tmp3 = sin(tmp2);
-  const double tmp4 = 24.0*tmp3;
-  const double tmp5 = 2.0*x[0] + tmp1*tmp4;
-  const double tmp6 = 1.0/(tmp0*tmp0);
-  const double tmp7 = cos(tmp2);
-  const double tmp8 = -tmp4*tmp6 + 12.0*tmp1*tmp7;
-  const double tmp9 = tmp5 + tmp8;
-  const double tmp10 = 0.5*tmp9;
-  const double tmp11 = 0.1*t;
-  const double tmp12 = sin(tmp11);
-  const double tmp13 = 2.0*x[1] + 12.0*tmp12;
-  const double tmp14 = 1.2*cos(tmp11);
-  const double tmp15 = tmp13 + tmp14;
-  const double tmp16 = 0.5*tmp15;
-  S[0] = tmp10;
-  S[1] = tmp16;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/tmp2;
+  const double tmp4 = 0.1*t;
+  const double tmp5 = tmp1/(tmp2*tmp2);
+  const double tmp6 = tmp1*tmp3;
+  const double tmp7 = tmp3*cos(tmp0);
+  const double tmp8 = sin(tmp4);
+  const double tmp9 = cos(tmp4);
+  S[0] = x[0] - 12.0*tmp5 + 6.0*tmp7 + 12.0*tmp6;
+  S[1] = x[1] + 6.0*tmp8 + 0.6*tmp9;
 }
 
 /*
@@ -730,7 +694,7 @@ static void paper_double_S_agent6(double t, const double *x, const double *v, do
  * Agents -> functions: 1 -> paper_double_S_agent1; 2 -> paper_double_S_agent2; 3 ->
  *    paper_double_S_agent3; 4 -> paper_double_S_agent4; 5 -> paper_double_S_agent5; 6
  *    -> paper_double_S_agent6.
- * Total ops: 27
+ * Total ops: 22
  */
 void paper_double_S(int i, double t, const double *x, const double *v, double *S)
 {

@@ -291,19 +291,17 @@ void paper_single_hessian(int i, double t, const double *x, double *hess)
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - sin(t/5))**2 + (ry - cos(t/5))**2
- * Total ops: 17
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 11
  */
 static void paper_single_phi_agent1(double t, const double *x, double *phi)
 {
   const double tmp0 = 0.2*t;
   const double tmp1 = sin(tmp0);
   const double tmp2 = cos(tmp0);
-  const double tmp3 = -2.0*tmp1 + 2.0*x[0] - 0.4*tmp2;
-  const double tmp4 = 0.5*tmp3;
-  const double tmp5 = -2.0*tmp2 + 2.0*x[1] + 0.4*tmp1;
-  const double tmp6 = 0.5*tmp5;
-  phi[0] = -tmp4;
-  phi[1] = -tmp6;
+  phi[0] = tmp1 - x[0] + 0.2*tmp2;
+  phi[1] = tmp2 - x[1] - 0.2*tmp1;
 }
 
 /*
@@ -312,19 +310,17 @@ static void paper_single_phi_agent1(double t, const double *x, double *phi)
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - 2*sin(t/5))**2 + (ry - 2*cos(t/5))**2
- * Total ops: 17
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 13
  */
 static void paper_single_phi_agent2(double t, const double *x, double *phi)
 {
   const double tmp0 = 0.2*t;
   const double tmp1 = sin(tmp0);
   const double tmp2 = cos(tmp0);
-  const double tmp3 = -4.0*tmp1 + 2.0*x[0] - 0.8*tmp2;
-  const double tmp4 = 0.5*tmp3;
-  const double tmp5 = -4.0*tmp2 + 2.0*x[1] + 0.8*tmp1;
-  const double tmp6 = 0.5*tmp5;
-  phi[0] = -tmp4;
-  phi[1] = -tmp6;
+  phi[0] = -x[0] + 2.0*tmp1 + 0.4*tmp2;
+  phi[1] = -x[1] + 2.0*tmp2 - 0.4*tmp1;
 }
 
 /*
@@ -333,19 +329,17 @@ static void paper_single_phi_agent2(double t, const double *x, double *phi)
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - 3*sin(t/5))**2 + (ry - 3*cos(t/5))**2
- * Total ops: 17
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 13
  */
 static void paper_single_phi_agent3(double t, const double *x, double *phi)
 {
   const double tmp0 = 0.2*t;
   const double tmp1 = sin(tmp0);
   const double tmp2 = cos(tmp0);
-  const double tmp3 = -6.0*tmp1 + 2.0*x[0] - 1.2*tmp2;
-  const double tmp4 = 0.5*tmp3;
-  const double tmp5 = -6.0*tmp2 + 2.0*x[1] + 1.2*tmp1;
-  const double tmp6 = 0.5*tmp5;
-  phi[0] = -tmp4;
-  phi[1] = -tmp6;
+  phi[0] = -x[0] + 3.0*tmp1 + 0.6*tmp2;
+  phi[1] = -x[1] + 3.0*tmp2 - 0.6*tmp1;
 }
 
 /*
@@ -354,19 +348,17 @@ static void paper_single_phi_agent3(double t, const double *x, double *phi)
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - 4*sin(t/5))**2 + (ry - 4*cos(t/5))**2
- * Total ops: 17
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 13
  */
 static void paper_single_phi_agent4(double t, const double *x, double *phi)
 {
   const double tmp0 = 0.2*t;
   const double tmp1 = sin(tmp0);
   const double tmp2 = cos(tmp0);
-  const double tmp3 = -8.0*tmp1 + 2.0*x[0] - 1.6*tmp2;
-  const double tmp4 = 0.5*tmp3;
-  const double tmp5 = -8.0*tmp2 + 2.0*x[1] + 1.6*tmp1;
-  const double tmp6 = 0.5*tmp5;
-  phi[0] = -tmp4;
-  phi[1] = -tmp6;
+  phi[0] = -x[0] + 4.0*tmp1 + 0.8*tmp2;
+  phi[1] = -x[1] + 4.0*tmp2 - 0.8*tmp1;
 }
 
 /*
@@ -375,19 +367,17 @@ static void paper_single_phi_agent4(double t, const double *x, double *phi)
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - 5*sin(t/5))**2 + (ry - 5*cos(t/5))**2
- * Total ops: 17
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 12
  */
 static void paper_single_phi_agent5(double t, const double *x, double *phi)
 {
   const double tmp0 = 0.2*t;
   const double tmp1 = sin(tmp0);
   const double tmp2 = cos(tmp0);
-  const double tmp3 = -10.0*tmp1 - 2.0*tmp2 + 2.0*x[0];
-  const double tmp4 = 0.5*tmp3;
-  const double tmp5 = -10.0*tmp2 + 2.0*tmp1 + 2.0*x[1];
-  const double tmp6 = 0.5*tmp5;
-  phi[0] = -tmp4;
-  phi[1] = -tmp6;
+  phi[0] = tmp2 - x[0] + 5.0*tmp1;
+  phi[1] = -tmp1 - x[1] + 5.0*tmp2;
 }
 
 /*
@@ -396,19 +386,17 @@ static void paper_single_phi_agent5(double t, const double *x, double *phi)
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - 6*sin(t/5))**2 + (ry - 6*cos(t/5))**2
- * Total ops: 17
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 13
  */
 static void paper_single_phi_agent6(double t, const double *x, double *phi)
 {
   const double tmp0 = 0.2*t;
   const double tmp1 = sin(tmp0);
   const double tmp2 = cos(tmp0);
-  const double tmp3 = -12.0*tmp1 + 2.0*x[0] - 2.4*tmp2;
-  const double tmp4 = 0.5*tmp3;
-  const double tmp5 = -12.0*tmp2 + 2.0*x[1] + 2.4*tmp1;
-  const double tmp6 = 0.5*tmp5;
-  phi[0] = -tmp4;
-  phi[1] = -tmp6;
+  phi[0] = -x[0] + 6.0*tmp1 + 1.2*tmp2;
+  phi[1] = -x[1] + 6.0*tmp2 - 1.2*tmp1;
 }
 
 /*
@@ -422,7 +410,7 @@ static void paper_single_phi_agent6(double t, const double *x, double *phi)
  * Agents -> functions: 1 -> paper_single_phi_agent1; 2 -> paper_single_phi_agent2; 3
  *    -> paper_single_phi_agent3; 4 -> paper_single_phi_agent4; 5 ->
  *    paper_single_phi_agent5; 6 -> paper_single_phi_agent6.
- * Total ops: 17
+ * Total ops: 13
  */
 void paper_single_phi(int i, double t, const double *x, const double *v, double *phi)
 {

@@ -1,0 +1,66 @@
+/* Hand-written phi_i of Eq. (uswarm) for bench.specs.dense(m) (double integrator,
+ * f_i = x^T Q x + sum_k x_k sin(w_k t + i), w_k = k + 1, H = 2 Q constant):
+ *
+ *   phi_i = -v - H^2 x - (H - H^{-1} W^2) s - H^{-1} W c,
+ *   s_k = sin(w_k t + i), c_k = cos(w_k t + i), W = diag(w),
+ *
+ * with the three matrices precomputed by bench/structure.py (NumPy, from Q alone: an
+ * independent derivation) and included from OPT_DATA as column-major arrays
+ * (AT[c][r] = A[r][c], so each column is an axpy over the rows).  The timing loop is
+ * driver.c's phi loop: same inputs, same agent cycle, a checksum keeps results live.
+ * Compiled with -DOPT_DATA='"optimal_data.h"'; prints ns per call and the checksum. */
+#define _POSIX_C_SOURCE 199309L
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include OPT_DATA   /* OPT_M, OPT_N, opt_w[OPT_M], opt_AT, opt_BsT, opt_BcT [OPT_M][OPT_M] */
+
+static void optimal_phi(int i, double t, const double *x, const double *v, double *phi)
+{
+    double acc[OPT_M], s[OPT_M], c[OPT_M];
+    int r, k;
+    for (k = 0; k < OPT_M; ++k) {
+        const double a = opt_w[k] * t + (double)i;
+        s[k] = sin(a);
+        c[k] = cos(a);
+    }
+    for (r = 0; r < OPT_M; ++r) acc[r] = -v[r];
+    for (k = 0; k < OPT_M; ++k) {
+        const double xk = x[k], sk = s[k], ck = c[k];
+        for (r = 0; r < OPT_M; ++r)
+            acc[r] += opt_AT[k][r] * xk + opt_BsT[k][r] * sk + opt_BcT[k][r] * ck;
+    }
+    for (r = 0; r < OPT_M; ++r) phi[r] = acc[r];
+}
+
+static double now(void) {
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+int main(int argc, char **argv) {
+    long iters = argc > 1 ? atol(argv[1]) : 200000;
+    double x[OPT_M], v[OPT_M], out[OPT_M], sum = 0.0, t0, t1;
+    long k;
+    int j;
+    if (argc > 2) {   /* one evaluation: argv[2] = agent, then t, x, v; prints phi */
+        int i = atoi(argv[2]);
+        double t = atof(argv[3]);
+        for (j = 0; j < OPT_M; ++j) { x[j] = atof(argv[4 + j]); v[j] = atof(argv[4 + OPT_M + j]); }
+        optimal_phi(i, t, x, v, out);
+        for (j = 0; j < OPT_M; ++j) printf("%.17g\n", out[j]);
+        return 0;
+    }
+    for (j = 0; j < OPT_M; ++j) { x[j] = 0.1 * (j + 1); v[j] = -0.05 * j; }
+    t0 = now();
+    for (k = 0; k < iters; ++k) {
+        x[k % OPT_M] += 1e-9;
+        optimal_phi((int)(k % OPT_N) + 1, 1e-6 * (double)k, x, v, out);
+        sum += out[0];
+    }
+    t1 = now();
+    printf("%.3f %.17g\n", 1e9 * (t1 - t0) / iters, sum);
+    return 0;
+}

@@ -1,0 +1,272 @@
+"""φ arithmetic benchmark (issue 15 goal 1): generated φ_i vs a hand-written optimal
+routine, and op counts against the minimal count and against CasADi.
+
+Constant Hessian (bench.specs.dense(m), double integrator, m = 6, 12, 24): ns per
+NAME_phi call of
+
+* the generated C (default config: fused affine map, loops over static arrays for
+  m >= SympyConfig.loop_min_m), and the same map forced unrolled / forced to loops,
+* the previous generator (uncancelled φ_i, ``structure=False``: the LDLᵀ program
+  printed with CSE),
+* bench/optimal_phi.c, hand-written, with the fused matrices computed here by NumPy
+  from Q alone (an independent derivation; its output is checked against the
+  derivation's NumericTerms at one point),
+
+all called from the same C loop (bench/driver.c's phi loop), each the median of 3 runs.
+The minimal op count is that of the hand-written routine: per agent call, each
+argument w_k t + i (1 op for w_k = 1, else 2), one sin and one cos per k, and per row
+the negation of v_r and one multiply and one add per nonzero entry of the fused
+matrices H², H − H⁻¹W², H⁻¹W.
+
+Non-constant Hessian (bench.specs.dense(m, nonquadratic=True), m = 6, 12): the
+"Total ops" of our φ_i before (uncancelled) and after (cancelled) against CasADi's
+instruction count for the same φ_i (symbolic.casadi_terms, arithmetic and calls only).
+
+    python -m bench.structure [--quick] [--write]   (--write: its section of results.md)
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from bench import specs
+from codegen.emit import generate
+from codegen.sympy.config import SympyConfig
+from symbolic.casadi_terms import casadi_functions
+from symbolic.derive import derive
+from symbolic.numeric import NumericTerms
+from symbolic.spec import parse_spec
+
+HERE = Path(__file__).resolve().parent
+CFLAGS = ["-std=c99", "-O2", "-pedantic", "-Wall", "-Wextra", "-Werror"]
+DENSE_M = (6, 12, 24)
+NQ_M = (6, 12)
+SECTION = "## Phi arithmetic (issue 15)"
+VARIANTS = {"generated": SympyConfig(), "unrolled": SympyConfig(loop_min_m=10 ** 6),
+            "loops": SympyConfig(loop_min_m=1), "previous": SympyConfig(structure=False)}
+
+
+def phi_ops(c_text: str, name: str) -> int:
+    """"Total ops" of NAME_phi (the largest agent function) in a generated NAME.c."""
+    k = c_text.index(f"void {name}_phi(int i")
+    head = c_text[:k]
+    return int(re.findall(r"Total ops: (\d+)", head)[-1])
+
+
+def _run(cmd, iters: int, reps: int) -> float:
+    vals = []
+    for _ in range(reps):
+        out = subprocess.run([*cmd, str(iters)], check=True, capture_output=True, text=True).stdout
+        vals.append(float(out.split()[0]))
+    return statistics.median(vals)
+
+
+def generated_ns(der, config, work: Path, iters: int, reps: int) -> tuple[float, int, float]:
+    """(ns per NAME_phi call, Total ops of NAME_phi, compile seconds)."""
+    name = der.problem.name
+    work.mkdir(parents=True, exist_ok=True)
+    generate(der, work, backend=config)
+    exe = work / "bench"
+    start = time.perf_counter()
+    subprocess.run(["cc", *CFLAGS, f"-DNAME={name}", f'-DHEADER="{name}.h"', f"-I{work}",
+                    str(HERE / "driver.c"), str(work / f"{name}.c"), "-o", str(exe), "-lm"],
+                   check=True, capture_output=True)
+    cc_s = time.perf_counter() - start
+    return _run([str(exe)], iters, reps), phi_ops((work / f"{name}.c").read_text(), name), cc_s
+
+
+def fused_matrices(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(A, Bs, Bc, w): φ = −v + A x + Bs s + Bc c for bench.specs.dense(m) (module doc)."""
+    H = 2.0 * specs.dense_matrix(m).astype(float)
+    w = np.arange(1, m + 1, dtype=float)
+    Hinv = np.linalg.inv(H)
+    return -H @ H, -(H - Hinv @ np.diag(w ** 2)), -(Hinv @ np.diag(w)), w
+
+
+def minimal_ops(m: int) -> int:
+    A, Bs, Bc, w = fused_matrices(m)
+    nnz = sum(int(np.count_nonzero(B)) for B in (A, Bs, Bc))
+    return sum(1 if wk == 1 else 2 for wk in w) + 2 * m + m + 2 * nnz
+
+
+def _array(name: str, M: np.ndarray) -> str:
+    rows = ",\n".join("  {" + ", ".join(repr(float(v)) for v in row) + "}" for row in M)
+    return f"static const double {name}[{M.shape[0]}][{M.shape[1]}] = {{\n{rows}\n}};\n"
+
+
+def optimal_build(m: int, agents: int, work: Path) -> Path:
+    A, Bs, Bc, w = fused_matrices(m)
+    work.mkdir(parents=True, exist_ok=True)
+    data = (f"#define OPT_M {m}\n#define OPT_N {agents}\n"
+            f"static const double opt_w[{m}] = {{{', '.join(repr(float(v)) for v in w)}}};\n"
+            + _array("opt_AT", A.T) + _array("opt_BsT", Bs.T) + _array("opt_BcT", Bc.T))
+    (work / "optimal_data.h").write_text(data)
+    exe = work / "optimal"
+    subprocess.run(["cc", *CFLAGS, f"-I{work}", '-DOPT_DATA="optimal_data.h"',
+                    str(HERE / "optimal_phi.c"), "-o", str(exe), "-lm"],
+                   check=True, capture_output=True)
+    return exe
+
+
+def optimal_agrees(exe: Path, der) -> float:
+    """Max relative difference of the hand-written φ and the derivation's (NumericTerms)
+    at one point per agent."""
+    p = der.problem
+    terms = NumericTerms.of(der)
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for i in range(1, p.N + 1):
+        t, x, v = 1.7 * i, rng.uniform(-2, 2, p.m), rng.uniform(-1, 1, p.m)
+        out = subprocess.run([str(exe), "1", str(i), repr(t), *map(repr, x), *map(repr, v)],
+                             check=True, capture_output=True, text=True).stdout
+        got = np.array([float(s) for s in out.split()])
+        want = terms.phi(i, t, x, v)
+        worst = max(worst, float(np.max(np.abs(got - want)) / np.max(np.abs(want))))
+    return worst
+
+
+def casadi_ops(problem, i: int = 1) -> int:
+    """Arithmetic operations and calls of CasADi's φ_i (SX instructions other than
+    inputs, outputs and constants)."""
+    f = casadi_functions(problem, i)["phi_" + problem.dynamics]
+    skip = {ca.OP_INPUT, ca.OP_OUTPUT, ca.OP_CONST}
+    return sum(1 for k in range(f.n_instructions()) if f.instruction_id(k) not in skip)
+
+
+def run(quick: bool = False) -> dict:
+    iters = 20000 if quick else 200000
+    reps = 1 if quick else 3
+    dense_rows, nq_rows = [], []
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        for m in DENSE_M:
+            print(f"  structure: dense m={m} ...", file=sys.stderr, flush=True)
+            text = specs.dense(m)
+            der = derive(parse_spec(text))
+            old = derive(parse_spec(text), cancelled=False)
+            row = {"m": m, "minimal_ops": minimal_ops(m)}
+            for label, cfg in VARIANTS.items():
+                ns, ops, cc_s = generated_ns(old if label == "previous" else der, cfg,
+                                             root / f"d{m}" / label, iters, reps)
+                row[f"{label}_ns"], row[f"{label}_ops"], row[f"{label}_cc_s"] = ns, ops, cc_s
+            exe = optimal_build(m, der.problem.N, root / f"d{m}" / "optimal")
+            row["optimal_ns"] = _run([str(exe)], iters, reps)
+            row["optimal_rel_diff"] = optimal_agrees(exe, der)
+            dense_rows.append(row)
+        for m in NQ_M[:1] if quick else NQ_M:
+            print(f"  structure: non-quadratic m={m} ...", file=sys.stderr, flush=True)
+            text = specs.dense(m, nonquadratic=True)
+            der = derive(parse_spec(text))
+            old = derive(parse_spec(text), cancelled=False)
+            row = {"m": m, "casadi_ops": casadi_ops(der.problem)}
+            for label, d in (("new", der), ("previous", old)):
+                work = root / f"nq{m}" / label
+                generate(d, work, backend=SympyConfig())
+                row[f"{label}_ops"] = phi_ops((work / f"{d.problem.name}.c").read_text(),
+                                              d.problem.name)
+            nq_rows.append(row)
+    return {"dense": dense_rows, "nonquadratic": nq_rows}
+
+
+def table(res: dict) -> str:
+    head = ("m", "generated ns", "hand-written ns", "generated / hand-written",
+            "unrolled ns", "loops ns", "previous ns", "previous / generated",
+            "generated ops", "minimal ops", "ops / minimal", "previous ops",
+            "generated cc s", "previous cc s", "hand-written vs NumericTerms (rel)")
+    lines = ["Constant Hessian, bench.specs.dense(m), double integrator:", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in res["dense"]:
+        g = r["generated_ns"]
+        lines.append("| " + " | ".join([
+            str(r["m"]), f"{g:.1f}", f"{r['optimal_ns']:.1f}", f"{g / r['optimal_ns']:.2f}x",
+            f"{r['unrolled_ns']:.1f}", f"{r['loops_ns']:.1f}", f"{r['previous_ns']:.1f}",
+            f"{r['previous_ns'] / g:.2f}x", str(r["generated_ops"]), str(r["minimal_ops"]),
+            f"{r['generated_ops'] / r['minimal_ops']:.3f}x", str(r["previous_ops"]),
+            f"{r['generated_cc_s']:.2f}", f"{r['previous_cc_s']:.2f}",
+            f"{r['optimal_rel_diff']:.1e}"]) + " |")
+    lines += ["", "Non-constant Hessian, bench.specs.dense(m, nonquadratic=True), double "
+              "integrator (ops of NAME_phi):", "",
+              "| m | ours (cancelled) | ours before (uncancelled) | CasADi | ours / CasADi |",
+              "|---|---|---|---|---|"]
+    for r in res["nonquadratic"]:
+        lines.append(f"| {r['m']} | {r['new_ops']} | {r['previous_ops']} | {r['casadi_ops']} | "
+                     f"{r['new_ops'] / r['casadi_ops']:.2f}x |")
+    return "\n".join(lines)
+
+
+def verdicts(res: dict) -> list[str]:
+    out = []
+    for r in res["dense"]:
+        q = r["generated_ops"] / r["minimal_ops"]
+        if q > 1.1:
+            out.append(f"MISSED (dense m={r['m']}): phi ops {q:.2f}x the minimal count (aim <= 1.1x)")
+        s = r["generated_ns"] / r["optimal_ns"]
+        if s > 1.2:
+            out.append(f"MISSED (dense m={r['m']}): phi {s:.2f}x the hand-written routine's "
+                       f"ns per call (aim <= 1.2x)")
+        if r["optimal_rel_diff"] > 1e-9:
+            out.append(f"MISSED (dense m={r['m']}): the hand-written phi differs from the "
+                       f"derivation by {r['optimal_rel_diff']:.1e} (relative)")
+    return out or ["all phi arithmetic aims met (ops <= 1.1x minimal, ns <= 1.2x hand-written)"]
+
+
+def rows(res: dict) -> list[tuple]:
+    """Lines of bench.run_all's one table."""
+    out = []
+    for r in res["dense"]:
+        q = r["generated_ops"] / r["minimal_ops"]
+        s = r["generated_ns"] / r["optimal_ns"]
+        out.append(("structure", f"dense m={r['m']}: generated / hand-written, ns per NAME_phi "
+                    f"call", f"{s:.2f}x", "<= 1.2x", s <= 1.2))
+        out.append(("structure", f"dense m={r['m']}: generated phi ops / minimal count "
+                    f"({r['generated_ops']} / {r['minimal_ops']})", f"{q:.3f}x", "<= 1.1x", q <= 1.1))
+        out.append(("structure", f"dense m={r['m']}: previous generator / generated, ns per "
+                    f"NAME_phi call", f"{r['previous_ns'] / r['generated_ns']:.2f}x", "", None))
+    for r in res["nonquadratic"]:
+        out.append(("structure", f"non-quadratic m={r['m']}: phi ops ours / CasADi's "
+                    f"({r['new_ops']} / {r['casadi_ops']}; before the cancellation "
+                    f"{r['previous_ops']})", f"{r['new_ops'] / r['casadi_ops']:.2f}x", "", None))
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer iterations, one run each")
+    ap.add_argument("--write", action="store_true",
+                    help=f"replace the '{SECTION}' section of bench/results.md")
+    args = ap.parse_args(argv)
+    load0 = os.getloadavg()
+    start = time.perf_counter()
+    res = run(args.quick)
+    wall = time.perf_counter() - start
+    load1 = os.getloadavg()
+    md = "\n".join([
+        SECTION, "",
+        f"`python -m bench.structure{' --quick' if args.quick else ''} --write` on "
+        f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, {wall:.0f} s; load average (1 min) "
+        f"before / after: {load0[0]:.2f} / {load1[0]:.2f} (the machine is shared: the ratios "
+        f"compare routines timed one after the other in the same run).", "",
+        table(res), "", *[f"- {v}" for v in verdicts(res)], ""])
+    print(md)
+    if args.write:
+        from bench.run_all import RESULTS, _replace_section
+        old = RESULTS.read_text() if RESULTS.exists() else "# Benchmark results\n"
+        RESULTS.write_text(_replace_section(old, SECTION, md))
+        print(f"wrote {RESULTS}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
