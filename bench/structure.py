@@ -12,7 +12,9 @@ NAME_phi call of
   from Q alone (an independent derivation; its output is checked against the
   derivation's NumericTerms at one point),
 
-all called from the same C loop (bench/driver.c's phi loop), each the median of 3 runs.
+all called from the same C loop (bench/driver.c's phi loop); each figure is the minimum
+over 9 interleaved rounds (the machine may be shared); a variant whose C is the same as
+the default's is not timed twice (the table says which).
 The minimal op count is that of the hand-written routine: per agent call, each
 argument w_k t + i (1 op for w_k = 1, else 2), one sin and one cos per k, and per row
 the negation of v_r and one multiply and one add per nonzero entry of the fused
@@ -65,16 +67,24 @@ def phi_ops(c_text: str, name: str) -> int:
     return int(re.findall(r"Total ops: (\d+)", head)[-1])
 
 
-def _run(cmd, iters: int, reps: int) -> float:
-    vals = []
-    for _ in range(reps):
-        out = subprocess.run([*cmd, str(iters)], check=True, capture_output=True, text=True).stdout
-        vals.append(float(out.split()[0]))
-    return statistics.median(vals)
+def _run(cmd, iters: int) -> float:
+    out = subprocess.run([*cmd, str(iters)], check=True, capture_output=True, text=True).stdout
+    return float(out.split()[0])
 
 
-def generated_ns(der, config, work: Path, iters: int, reps: int) -> tuple[float, int, float]:
-    """(ns per NAME_phi call, Total ops of NAME_phi, compile seconds)."""
+def _timed(exes: dict[str, list[str]], iters: int, rounds: int) -> dict[str, float]:
+    """ns per call of each executable: the minimum over ``rounds`` rounds, each round
+    running every executable once, interleaved (on a shared machine the minimum is the
+    least disturbed run, and interleaving exposes every variant to the same load)."""
+    best = {k: float("inf") for k in exes}
+    for _ in range(rounds):
+        for k, cmd in exes.items():
+            best[k] = min(best[k], _run(cmd, iters))
+    return best
+
+
+def generated_build(der, config, work: Path) -> tuple[Path, int, float]:
+    """(driver executable, Total ops of NAME_phi, compile seconds)."""
     name = der.problem.name
     work.mkdir(parents=True, exist_ok=True)
     generate(der, work, backend=config)
@@ -84,7 +94,7 @@ def generated_ns(der, config, work: Path, iters: int, reps: int) -> tuple[float,
                     str(HERE / "driver.c"), str(work / f"{name}.c"), "-o", str(exe), "-lm"],
                    check=True, capture_output=True)
     cc_s = time.perf_counter() - start
-    return _run([str(exe)], iters, reps), phi_ops((work / f"{name}.c").read_text(), name), cc_s
+    return exe, phi_ops((work / f"{name}.c").read_text(), name), cc_s
 
 
 def fused_matrices(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -129,7 +139,8 @@ def optimal_agrees(exe: Path, der) -> float:
     worst = 0.0
     for i in range(1, p.N + 1):
         t, x, v = 1.7 * i, rng.uniform(-2, 2, p.m), rng.uniform(-1, 1, p.m)
-        out = subprocess.run([str(exe), "1", str(i), repr(t), *map(repr, x), *map(repr, v)],
+        args = [repr(float(a)) for a in (t, *x, *v)]
+        out = subprocess.run([str(exe), "1", str(i), *args],
                              check=True, capture_output=True, text=True).stdout
         got = np.array([float(s) for s in out.split()])
         want = terms.phi(i, t, x, v)
@@ -147,7 +158,7 @@ def casadi_ops(problem, i: int = 1) -> int:
 
 def run(quick: bool = False) -> dict:
     iters = 20000 if quick else 200000
-    reps = 1 if quick else 3
+    reps = 1 if quick else 9
     dense_rows, nq_rows = [], []
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
@@ -157,13 +168,25 @@ def run(quick: bool = False) -> dict:
             der = derive(parse_spec(text))
             old = derive(parse_spec(text), cancelled=False)
             row = {"m": m, "minimal_ops": minimal_ops(m)}
+            exes, same, texts = {}, {}, {}
             for label, cfg in VARIANTS.items():
-                ns, ops, cc_s = generated_ns(old if label == "previous" else der, cfg,
-                                             root / f"d{m}" / label, iters, reps)
-                row[f"{label}_ns"], row[f"{label}_ops"], row[f"{label}_cc_s"] = ns, ops, cc_s
+                work = root / f"d{m}" / label
+                exe, ops, cc_s = generated_build(old if label == "previous" else der, cfg, work)
+                row[f"{label}_ops"], row[f"{label}_cc_s"] = ops, cc_s
+                text = (work / f"{der.problem.name}.c").read_text()
+                if text in texts:      # the same C as another variant: timed once
+                    same[label] = texts[text]
+                else:
+                    texts[text] = label
+                    exes[label] = [str(exe)]
             exe = optimal_build(m, der.problem.N, root / f"d{m}" / "optimal")
-            row["optimal_ns"] = _run([str(exe)], iters, reps)
+            exes["optimal"] = [str(exe)]
             row["optimal_rel_diff"] = optimal_agrees(exe, der)
+            for label, ns in _timed(exes, iters, reps).items():
+                row[f"{label}_ns"] = ns
+            for label, twin in same.items():
+                row[f"{label}_ns"] = row[f"{twin}_ns"]
+            row["same_as_generated"] = sorted(k for k, v in same.items() if v == "generated")
             dense_rows.append(row)
         for m in NQ_M[:1] if quick else NQ_M:
             print(f"  structure: non-quadratic m={m} ...", file=sys.stderr, flush=True)
@@ -196,6 +219,11 @@ def table(res: dict) -> str:
             f"{r['generated_ops'] / r['minimal_ops']:.3f}x", str(r["previous_ops"]),
             f"{r['generated_cc_s']:.2f}", f"{r['previous_cc_s']:.2f}",
             f"{r['optimal_rel_diff']:.1e}"]) + " |")
+    same = [f"m={r['m']}: {', '.join(r['same_as_generated'])}" for r in res["dense"]
+            if r.get("same_as_generated")]
+    if same:
+        lines += ["", "Variants whose C is the default's (timed once, same figure): "
+                  + "; ".join(same) + "."]
     lines += ["", "Non-constant Hessian, bench.specs.dense(m, nonquadratic=True), double "
               "integrator (ops of NAME_phi):", "",
               "| m | ours (cancelled) | ours before (uncancelled) | CasADi | ours / CasADi |",

@@ -52,7 +52,7 @@ class SympyConfig(BackendConfig):
     indent: str = "  "
     constant_digits: int = 40
     structure: bool = True
-    loop_min_m: int = 8
+    loop_min_m: int = 6
 
     def __post_init__(self) -> None:
         if self.max_chain_power < 2:

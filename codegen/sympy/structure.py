@@ -28,9 +28,9 @@ fallback for everything else.
 
 Emission (:func:`emit_affine`): each block of columns (x, v, u) with more than
 ``2 M`` nonzero coefficients is *dense*; when M >= ``SympyConfig.loop_min_m`` dense
-blocks are applied by loops over ``static const double`` arrays (column-major, an
-axpy per column into a local accumulator: no reassociation, so the compiler may
-vectorise over rows), everything else (diagonal blocks such as −v or −τ x, sparse
+blocks are applied by loops over ``static const double`` arrays (column-major: axpys
+of four columns at a time into a local accumulator, the sum order written out, so the
+compiler may vectorise over rows without reassociating), everything else (diagonal blocks such as −v or −τ x, sparse
 blocks, the offset) is unrolled.  Below the threshold every row is unrolled with
 zero coefficients skipped.  The ops count is that of the printed code, loops
 included (2 per dense-block entry, zeros too).
@@ -77,9 +77,6 @@ class Affine:
     @property
     def columns(self) -> tuple[sp.Expr, ...]:
         return self.inputs + self.atoms
-
-    def nonzeros(self) -> int:
-        return sum(1 for row in self.coef for c in row if c)
 
     def expressions(self) -> list[sp.Expr]:
         """The outputs as SymPy expressions (exact rational coefficients)."""
@@ -316,13 +313,34 @@ def emit_affine(aff: Affine, fname: str, out: str, names: Mapping[sp.Symbol, str
             statics.append(f"/* {fname}: coefficient of {b}[c] in {out}[r] is {arr}[c][r] "
                            f"(fused at generation time) */\n"
                            f"static const double {arr}{key}\n")
-        src = "u" if b == "u" else b
-        lines += [f"{I}for (c = 0; c < {len(idx)}; ++c) {{",
-                  f"{I}{I}const double w = {src}[c];",
-                  f"{I}{I}for (r = 0; r < {M}; ++r) {{",
-                  f"{I}{I}{I}acc[r] += {arr}[c][r] * w;",
-                  f"{I}{I}}}",
-                  f"{I}}}"]
+        lines += _axpy_lines(I, arr, "u" if b == "u" else b, len(idx), M)
         ops += 2 * M * len(idx)
     lines += [f"{I}for (r = 0; r < {M}; ++r) {{", f"{I}{I}{out}[r] = acc[r];", f"{I}}}"]
+    if not any(ln.lstrip().startswith("for (c = 0;") for ln in lines):
+        lines = [f"{I}int r;" if ln == f"{I}int r, c;" else ln for ln in lines]
     return AffineKernel("\n".join(statics), tuple(lines), ops, frozenset(used), True)
+
+
+GROUP = 4   #: columns per pass over the accumulator in the loop form
+
+
+def _axpy_lines(I: str, arr: str, src: str, n: int, M: int) -> list[str]:
+    """acc[r] += Σ_c arr[c][r] src[c], ``GROUP`` columns per pass over acc (fewer loads
+    and stores of acc; the sum order is written out, so no reassociation is needed
+    for the compiler to vectorise over r), then the remaining columns one by one."""
+    out = []
+    full = n - n % GROUP
+    if full:
+        ws = ", ".join(f"w{g} = {src}[c + {g}]" if g else f"w0 = {src}[c]" for g in range(GROUP))
+        terms = " + ".join(f"{arr}[c{'' if not g else f' + {g}'}][r] * w{g}" for g in range(GROUP))
+        out += [f"{I}for (c = 0; c < {full}; c += {GROUP}) {{",
+                f"{I}{I}const double {ws};",
+                f"{I}{I}for (r = 0; r < {M}; ++r) {{",
+                f"{I}{I}{I}acc[r] += {terms};",
+                f"{I}{I}}}",
+                f"{I}}}"]
+    for c in range(full, n):
+        out += [f"{I}for (r = 0; r < {M}; ++r) {{",
+                f"{I}{I}acc[r] += {arr}[{c}][r] * {src}[{c}];",
+                f"{I}}}"]
+    return out
