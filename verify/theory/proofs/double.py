@@ -26,6 +26,7 @@ import sympy as sp
 from . import double_energy, double_loop, double_tracking  # noqa: F401
 from .checks import Candidate
 from .factory import claim
+from .index import premise_by_index
 
 T2 = "theoremswarmdouble"
 HALF = sp.Rational(1, 2)
@@ -207,7 +208,8 @@ def claims(ctx):
                                      (("T2.W1.eq1", "double.W1_eq1", {}),) + s_down)]))
     add(claim(ctx, "T2.Hequal", T2, "H_i = H_j",
               "∇f_i = σx_i + g_i(t) ⇒ H_i = H_j, so ΣH_j∇f_j = H_iΣ∇f_j and ΣH_jv_j = H_iΣv_j",
-              ("premise",), "double.W1_Hsub", {}, downstream=("T2.W1.eq4",),
+              ("premise",), "double.W1_Hsub", {}, index=premise_by_index,
+              downstream=("T2.W1.eq4",),
               fail={"sigma_per_agent": True}))
     add(claim(ctx, "T2.W1.eq4", T2, "W1dot eq4",
               "−(Σv − ΣS)ᵀ(H_iΣ∇f_j) + (Σ∇f_j)ᵀ(H_iΣv_j + Σ∂∇f_j/∂t) = −(Σ∇f_j)ᵀ(Σ∇f_j)",

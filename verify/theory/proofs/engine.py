@@ -28,6 +28,7 @@ from symbolic.defswarm import SAMPLES as _DEF_SAMPLES, items as defswarm_items
 from symbolic.defswarm import summary as defswarm_summary
 from symbolic.potential import PotentialTerms, barrier
 
+from .index import premise_by_index
 from .claims import (ASSUMED, MIN_SAMPLES, NOT_ESTABLISHED, NUMERICAL, PROVED, REFUTED,
                      CheckResult, Claim)
 from .status import propagate
@@ -204,7 +205,8 @@ def hypotheses(ctx: Ctx, theorem: str, prefix: str) -> list[Claim]:
                                 spec_test="assumptions.as1"))
     out.append(claim(ctx, f"{prefix}.H.premise", theorem, "premise",
                      "∇f_i(x_i, t) = σx_i + g_i(t) for every agent (one σ > 0)", (),
-                     "hyp.premise", {}, assumed=True, fail={"sigma_per_agent": True}))
+                     "hyp.premise", {}, assumed=True, fail={"sigma_per_agent": True},
+                     index=premise_by_index))
     if gen:
         out.append(claim(ctx, f"{prefix}.H.gradzero", theorem, "lem-intro-gradzero",
                          "Lemma lem-intro-gradzero applies to the team cost Σf_j (strictly convex: "

@@ -43,18 +43,31 @@ def claim(ctx: Ctx, cid: str, theorem: str, step: str, text: str, hyps: tuple, b
           variant: dict, downstream=(), fail=None, pass_=None, corrections=None,
           fail_cases=None, generic_note: str = "", generic_only: bool = False,
           assumed: bool = False, spec_only: bool = False, reading: str = "",
-          standing: bool | None = None, alt=None) -> Claim:
+          standing: bool | None = None, alt=None, index=None) -> Claim:
     """Run one checker and turn its result into a :class:`Claim`.
 
     ``reading`` names the reading the verdict uses (the one the paper's proof needs);
     ``alt = (label, variant, standing)`` is another reading (e.g. the printed strict one),
     also checked: its outcome is appended to the evidence, never the verdict.
     ``standing`` (refutations): does the counterexample meet the paper's standing
-    assumptions (as1, the premise, Definition defswarm)?"""
+    assumptions (as1, the premise, Definition defswarm)?
+    ``index(derivation) -> (CheckResult | None, why)``: on a spec, the check of a
+    per-agent statement once with a symbolic agent index (:mod:`.index`); when it does
+    not conclude (None) the builder runs on every agent, and the evidence says so."""
     if cid in getattr(ctx, "skip", ()):
         return Skipped(cid)      # re-derived for the spec's law (verify.theory.proofs.laws)
     use = generic_ctx() if (generic_only and not ctx.generic) else ctx
-    res = run_check(use, bname, variant)
+    res = None
+    index_note = ""
+    if index is not None and not ctx.generic:
+        res, why = index(ctx.derivation)
+        if res is None:
+            index_note = f" (checked per agent: the symbolic-i check did not conclude: {why})"
+    if res is None:
+        res = run_check(use, bname, variant)
+        if index_note:
+            res = CheckResult(res.verdict, res.evidence + index_note, res.counterexample,
+                              res.cases, res.scope)
     TESTS[cid] = TestSpec(bname, tuple(sorted((pass_ if pass_ is not None else variant).items())),
                           tuple(sorted((fail if fail is not None else variant).items())),
                           tuple(fail_cases or DEFAULT_TEST_CASES), spec_only)

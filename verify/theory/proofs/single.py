@@ -20,6 +20,7 @@ from .matrices import dot, norm1, norm2sq, sgn_vec, stack
 from .model import _cached
 from .points import evaluate, Point, random_point, rational_upper
 from .factory import claim
+from .index import premise_by_index
 from .checks import Built, Candidate, NotApplicable, builder
 
 U = sp.Symbol("u", positive=True)
@@ -600,7 +601,7 @@ def claims(ctx):
               {}, downstream=("T1.local2",), fail={"with_t": 0}))
     add(claim(ctx, "T1.Hequal", T1, "H_i = H_j",
               "∇f_i = σx_i + g_i(t) ⇒ H_i(x_i, t) = H_j(x_j, t)", ("premise",),
-              "single.H_equal", {}, downstream=("T1.local2",),
+              "single.H_equal", {}, index=premise_by_index, downstream=("T1.local2",),
               fail={"sigma_per_agent": True}))
     add(claim(ctx, "T1.local2", T1, "local2",
               "Eq. (local2): Ẇ1 = (Σ∇f_j)ᵀ H_i (Σẋ_j + H_i⁻¹ Σ∂∇f_j/∂t)", ("premise",),
