@@ -94,11 +94,22 @@ def _fast_poly_equal(lhs, rhs) -> bool:
     return poly_equal(as_expr(lhs), as_expr(rhs))
 
 
+#: sides larger than this (SymPy count_ops, both together) are not expanded by
+#: :func:`full_equal`: the expansion of, e.g., Ẇ1 for a quartic cost (about 2800
+#: operations) took minutes and its result, far above the 1500 operations that
+#: :func:`_scalar_zero` still simplifies, could only help by being 0 outright.  Such a
+#: relation is left to sampling ("numerical"), never called proved.
+FULL_EQUAL_OPS = 2000
+
+
 def full_equal(lhs, rhs) -> bool:
     """The slow path: full canonical forms (sqrt kept, so r² = P is used), then cheap
-    rational / trigonometric simplification."""
+    rational / trigonometric simplification (not for sides above
+    :data:`FULL_EQUAL_OPS` operations: False)."""
     if isinstance(lhs, sp.MatrixBase):
         return all(full_equal(a, b) for a, b in zip(lhs, rhs))
+    if sp.count_ops(lhs) + sp.count_ops(rhs) > FULL_EQUAL_OPS:
+        return False
     d = canon(lhs) - canon(rhs)
     return _scalar_zero(d) or is_zero(d)
 

@@ -33,17 +33,47 @@ BUILDERS: dict[str, Callable] = {}
 MODEL_KEYS = ("symmetric", "sigma_per_agent")
 
 
-def builder(name: str, general: bool = False):
+def builder(name: str, general: bool = False, pairwise: bool = False):
     """Register a step checker.  ``general``: the relation does not depend on N or m (a
     scalar statement, e.g. a limit of V(r) or a scalar ODE), so a positive check on one
     case is a general argument ("proved"); otherwise a generic positive check covers only
-    the (N, m) cases run ("checked for N ≤ 4, m ≤ 2")."""
+    the (N, m) cases run ("checked for N ≤ 4, m ≤ 2").
+
+    ``pairwise``: both sides are sums over the unordered pairs {i, j} of one pair-local
+    relation (its terms involve only x_i, x_j, their derivatives and the pair's own
+    undefined V_ij, with coefficients independent of N), the same for every pair up to
+    relabelling — so the relation holds for every N once it reduces to 0 exactly for a
+    generic pair (N = 2; the builder is called with ``pair=True``, where it must not use
+    anything of the other agents, e.g. no centring by the mean).  Only an exact reduction
+    counts; anything else falls back to the check at the case's own N."""
     def deco(fn):
         BUILDERS[name] = fn
         fn.builder_name = name
         fn.general = general
+        fn.pairwise = pairwise
         return fn
     return deco
+
+
+def _pair_reduces(ctx, fn, variant, m: int) -> bool:
+    """The pair argument of a ``pairwise`` builder: the relation reduces to 0 exactly on
+    a generic pair (the model with N = 2, same m, same variant)."""
+    key = ("pair", fn.builder_name, tuple(sorted(variant.items())), m)
+    hit = ctx.results.get(key)
+    if hit is None:
+        model = ctx.model(2, m, **{k: variant[k] for k in MODEL_KEYS if k in variant})
+        try:
+            built = _as_built(fn(model, pair=True, **variant))
+            hit = built.rel == "==" and built.symbolic and is_equal(
+                _imm(built.lhs), _imm(built.rhs))
+        except (NotApplicable, IllTyped):
+            hit = False
+        ctx.results[key] = hit
+    return hit
+
+
+def _imm(e):
+    return sp.ImmutableMatrix(e) if isinstance(e, sp.MatrixBase) else e
 
 
 class BudgetExceeded(Exception):
@@ -246,7 +276,7 @@ def _make_cx(name, variant, model, built, point, note="") -> Counterexample:
 
 
 def _passed(log) -> str:
-    ok = [(N, m) for N, m, s in log if s in ("zero", "certified", "limit", "assumptions")]
+    ok = [(N, m) for N, m, s in log if s in ("zero", "certified", "limit", "assumptions", "pair")]
     return f"holds for {cases_text(ok)}; " if ok else ""
 
 
@@ -277,6 +307,9 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
     sampled = 0
     notes: dict = {}
     for N, m in cases:
+        if getattr(fn, "pairwise", False) and N > 2 and _pair_reduces(ctx, fn, variant, m):
+            log.append((N, m, "pair"))
+            continue
         model = ctx.model(N, m, **{k: variant[k] for k in MODEL_KEYS if k in variant})
         try:
             built = _as_built(fn(model, **variant))
@@ -449,6 +482,7 @@ def _summarise(ctx, log, what, cases, general=False) -> CheckResult:
     cert = [(N, m) for N, m, s in log if s == "certified"]
     lim = [(N, m) for N, m, s in log if s == "limit"]
     ass = [(N, m) for N, m, s in log if s == "assumptions"]
+    pair = [(N, m) for N, m, s in log if s == "pair"]
     num = [(N, m, int(s.split(":")[1])) for N, m, s in log if s.startswith("numerical")]
     parts = []
     if zero:
@@ -462,6 +496,10 @@ def _summarise(ctx, log, what, cases, general=False) -> CheckResult:
     if ass:
         parts.append(f"rhs − lhs is positive by SymPy's sign assumptions (σ > 0, α > 0, ...) "
                      f"for {cases_text(ass)}")
+    if pair:
+        parts.append(f"pair argument for {cases_text(pair)}: both sides are sums over the "
+                     f"pairs {{i, j}} of one pair-local relation, which reduces to 0 exactly "
+                     f"for a generic pair (N = 2), so it holds for every N")
     few = [(N, m, n) for N, m, n in num if n < MIN_SAMPLES]
     if num:
         k = sum(n for *_, n in num)
@@ -481,6 +519,8 @@ def _summarise(ctx, log, what, cases, general=False) -> CheckResult:
         verdict, scope = NUMERICAL, scope_text(cases)
     elif general:
         verdict, scope = PROVED, "general: independent of N and m"
+    elif ctx.generic and pair and all(s in ("zero", "pair") for *_, s in log):
+        verdict, scope = CHECKED, "every N (pair argument), " + scope_text(cases).split(", ")[1]
     elif ctx.generic:
         verdict, scope = CHECKED, scope_text(cases)
     else:
@@ -489,6 +529,8 @@ def _summarise(ctx, log, what, cases, general=False) -> CheckResult:
         verdict = PROVED if full else CHECKED
         scope = (f"the spec: all {p.N} agents, m={p.m}" if full
                  else f"agents 1..{max(N for N, _ in cases)} of {p.N}")
+        if full and pair:
+            scope = f"the spec: all {p.N} agents (pair argument), m={p.m}"
     text = "; ".join(parts) + f" [{ctx.label}]"
     if what:
         text = f"{what}: {text}"

@@ -143,7 +143,13 @@ def to_poly(e) -> dict:
         if n > 0:
             val = p_pow(to_poly(base), n)
         elif base.is_Add:
-            val = p_pow(_gen_poly(("inv", sp.expand(base))), -n)
+            val = _inv_poly(base, -n)
+        elif base.is_Mul:
+            # (b_1 ⋯ b_k)^n = b_1^n ⋯ b_k^n (commutative): each factor's inverse on its own,
+            # so 1/(12 (x + a)²) and 1/(x + a)² share the generator of 1/(x + a)
+            val = {(): Fraction(1)}
+            for b in base.args:
+                val = p_mul(val, to_poly(b ** n))
         else:
             bp = to_poly(base)
             if len(bp) == 1:
@@ -152,7 +158,7 @@ def to_poly(e) -> dict:
             else:   # pragma: no cover - a non-monomial non-sum base
                 val = _gen_poly(("inv", sp.expand(base)), -n)
     elif e.is_Pow and e.exp.is_Rational and e.exp.q == 2 and not e.base.is_number:
-        val = _gen_poly(("sqrt", sp.expand(e.base)), int(2 * e.exp))
+        val = _gen_poly(("sqrt", _sqrt_key(e.base)), int(2 * e.exp))
     elif e.is_Symbol:
         val = _gen_poly(e)
     else:
@@ -162,6 +168,42 @@ def to_poly(e) -> dict:
             val = {m: -c for m, c in val.items()}
     _POLY[e] = val
     return val
+
+
+def _inv_poly(base, k: int) -> dict:
+    """1/base^k for a sum: the generator of 1/P with P the expanded sum over a common
+    denominator D (1/(P/D) = D/P, where D ≠ 0 already) made primitive (integer content
+    and sign taken out), so 1/(2x + 2) = ½·1/(x + 1) and 1/(x + s/(t + 1)) =
+    (t + 1)·1/(x t + x + s)."""
+    e = sp.expand(base)
+    if not e.is_Add:
+        return to_poly(e ** -k)
+    num, den = sp.fraction(sp.together(e))
+    if den != 1:
+        num = sp.expand(num)
+        return p_mul(to_poly(sp.expand(den ** k)), to_poly(num ** -k) if not num.is_Add
+                     else _inv_poly(num, k))
+    c, prim = e.primitive()
+    if not c.is_Rational:
+        c, prim = sp.Integer(1), e
+    if prim.could_extract_minus_sign():
+        c, prim = -c, -prim
+    val = p_pow(_gen_poly(("inv", prim)), k)
+    if c != 1:
+        f = Fraction(int(c.q), int(c.p)) ** k
+        val = {mono: v * f for mono, v in val.items()}
+    return val
+
+
+def _sqrt_key(base):
+    """The generator key of sqrt(base): the expanded base, or for a large base (see
+    :data:`verify.theory.proofs.matrices.EXPAND_OPS`) the base itself — two spellings of
+    one large radicand then get two generators, which only sends the comparison to the
+    slow path (never a wrong "equal")."""
+    from .matrices import EXPAND_OPS
+    if base.is_Add and sp.count_ops(base) > EXPAND_OPS:
+        return base
+    return sp.expand(base)
 
 
 def poly_equal(lhs, rhs) -> bool:

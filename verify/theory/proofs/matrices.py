@@ -54,7 +54,17 @@ def norm2sq(vec) -> sp.Expr:
     return sum((e ** 2 for e in vec), sp.S.Zero)
 
 
+#: above this many operations the sum of squares under ‖·‖₂ is not expanded (for a
+#: non-quadratic cost, expanding ‖(Π⊗I)Φ‖₂² took minutes and changes no verdict: the
+#: value is the same expression, and the checks compare it by identity or numerically)
+EXPAND_OPS = 400
+
+
 def norm2(vec) -> sp.Expr:
     """‖vec‖₂ as sqrt of the expanded sum of squares (one canonical form: SymPy would
-    otherwise turn sqrt(y²) into |y| in some places and not in others)."""
-    return sp.sqrt(sp.expand(norm2sq(vec)))
+    otherwise turn sqrt(y²) into |y| in some places and not in others); a large sum of
+    several squares (more than :data:`EXPAND_OPS` operations) is kept unexpanded."""
+    sq = norm2sq(vec)
+    if sq.is_Add and sp.count_ops(sq) > EXPAND_OPS:
+        return sp.sqrt(sq)
+    return sp.sqrt(sp.expand(sq))

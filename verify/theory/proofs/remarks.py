@@ -29,9 +29,15 @@ def b_lemma_sgn(model, rhs="abs", **_):
     return y * sp.sign(y), (sp.Abs(y) if rhs == "abs" else y)
 
 
-@builder("lemma.cs")
+@builder("lemma.cs", general=True)
 def b_lemma_cs(model, sign=1, **_):
-    """Lagrange identity ‖a‖²‖b‖² − (aᵀb)² = Σ_{k<l}(a_k b_l − a_l b_k)² (⇒ Cauchy–Schwarz)."""
+    """Lagrange identity ‖a‖²‖b‖² − (aᵀb)² = Σ_{k<l}(a_k b_l − a_l b_k)² (⇒ Cauchy–Schwarz).
+    General (any length n), by pairing: the left side is Σ_k Σ_l (a_k²b_l² − a_kb_ka_lb_l),
+    whose diagonal terms k = l vanish and whose terms for k and l together are
+    a_k²b_l² + a_l²b_k² − 2a_kb_ka_lb_l, the same pair-local polynomial for every pair
+    {k, l} up to renaming; the right side is the sum of one square per pair.  The identity
+    checked at length 2 (one diagonal pair and one off-diagonal pair) is that pair-local
+    identity, so it holds for every length."""
     a = [e for row in model.x for e in row]
     b = [e for row in model.v for e in row]
     lhs = norm2sq(a) * norm2sq(b) - dot(a, b) ** 2
@@ -39,9 +45,13 @@ def b_lemma_cs(model, sign=1, **_):
     return lhs, sign * rhs
 
 
-@builder("lemma.l1l2")
+@builder("lemma.l1l2", general=True)
 def b_lemma_l1l2(model, factor=2, **_):
-    """(Σ|y_k|)² − Σy_k² = 2Σ_{k<l}|y_k||y_l| ≥ 0, so ‖y‖₁ ≥ ‖y‖₂."""
+    """(Σ|y_k|)² − Σy_k² = 2Σ_{k<l}|y_k||y_l| ≥ 0, so ‖y‖₁ ≥ ‖y‖₂.  General (any length n),
+    by pairing: (Σ_k|y_k|)² = Σ_k |y_k|² + Σ_{k≠l}|y_k||y_l|, so the relation is a sum of
+    one-index identities |y_k|² − y_k² = 0 and of pair-local ones (|y_k||y_l| + |y_l||y_k|
+    = 2|y_k||y_l|), each the same up to renaming; the check at length 2 covers both kinds,
+    so it holds for every length."""
     y = [e for row in model.v for e in row]
     lhs = norm1(y) ** 2 - norm2sq(y)
     rhs = factor * sum(sp.Abs(y[k]) * sp.Abs(y[l]) for k in range(len(y)) for l in range(k + 1, len(y)))

@@ -84,7 +84,7 @@ def b_W_nonneg(model, factor=sp.Rational(1, 2), **_):
     return Built(sp.S.Zero, W, "<=", certificate=tuple(terms) if factor > 0 else ())
 
 
-@builder("single.Wdot_eq1")
+@builder("single.Wdot_eq1", pairwise=True)
 def b_Wdot_eq1(model, factor=sp.Rational(1, 2), W_factor=sp.Rational(1, 2), **_):
     """Ẇ = ½ΣΣ(∂V_ij/∂x_iᵀẋ_i + ∂V_ij/∂x_jᵀẋ_j) (chain rule, ẋ free)."""
     lhs = model.ddt(W_single(model, W_factor))
@@ -94,7 +94,7 @@ def b_Wdot_eq1(model, factor=sp.Rational(1, 2), W_factor=sp.Rational(1, 2), **_)
     return lhs, rhs
 
 
-@builder("single.Wdot_eq2")
+@builder("single.Wdot_eq2", pairwise=True)
 def b_Wdot_eq2(model, factor=1, lhs_factor=sp.Rational(1, 2), **_):
     """½ΣΣ(∂V_ij/∂x_iᵀẋ_i + ∂V_ij/∂x_jᵀẋ_j) = ΣΣ ∂V_ij/∂x_iᵀẋ_i (Lemma 3.1 of caoren12)."""
     N = model.N
@@ -346,9 +346,10 @@ def b_local2(model, inv=True, agent=0, **_):
     return lhs, rhs
 
 
-@builder("single.rondVij")
-def b_rondVij(model, sign=-1, coords="e", **_):
-    """Eq. (rondVijrelation): ∂V_ij/∂e_Xi = ∂V_ji/∂e_Xi = −∂V_ij/∂e_Xj."""
+@builder("single.rondVij", pairwise=True)
+def b_rondVij(model, sign=-1, coords="e", pair=False, **_):
+    """Eq. (rondVijrelation): ∂V_ij/∂e_Xi = ∂V_ji/∂e_Xi = −∂V_ij/∂e_Xj (``pair``: on free
+    e_X, without the centring e_X = (Π⊗I_m)X, which involves every agent)."""
     N, m = model.N, model.m
     E = tuple(tuple(sp.Symbol(f"e{i + 1}_{k + 1}", real=True) for k in range(m)) for i in range(N))
     c = E if coords == "e" else model.x
@@ -362,7 +363,7 @@ def b_rondVij(model, sign=-1, coords="e", **_):
             cc = model.gradV(i, j, j, c)
             lhs += list(a) + list(a)
             rhs += list(b) + list(sign * cc)
-    if coords == "e":
+    if coords == "e" and not pair:
         # evaluate on e_X = (Π ⊗ I_m) X so counterexamples are plain positions
         mean = [sum(model.x[i][k] for i in range(N)) / N for k in range(m)]
         sub = {E[i][k]: model.x[i][k] - mean[k] for i in range(N) for k in range(m)}
