@@ -310,3 +310,64 @@ def test_mutation_catalogue(name):
         if any(c[i].verdict in (REFUTED, NOT_APPLICABLE) for i in k.status.chain
                if c[i].correction is None):
             assert k.status.level != HOLDS, (name, k.name)
+
+
+# ---------------------------------------------------------------------------
+# shared costs checked once with a symbolic i; the pair argument; the fast path
+# ---------------------------------------------------------------------------
+
+def test_shared_cost_is_checked_once_with_a_symbolic_index():
+    """The premise for agents sharing the spec's cost: one check with i symbolic, the
+    evidence says so; an agent with its own cost is expanded and can still refute it."""
+    from verify.theory.proofs.index import cost_classes, premise_by_index
+    der = derive(spec(N=7, cost="(x - i*sin(t))**2"))
+    res, why = premise_by_index(der)
+    assert res.verdict == PROVED and why == ""
+    assert "symbolic" in res.evidence and "all 7 agents" in res.scope
+    odd = derive(spec(N=5, cost="(x - i)**2", extra='[agent.4]\ncost = "3*(x - 4)**2"'))
+    assert cost_classes(odd.problem) == ((1, 2, 3, 5), (4,))
+    res, why = premise_by_index(odd)
+    assert res is None and "agent 4" in why
+    c = by_id(claims_of(odd.problem))
+    assert c["T1.H.premise"].verdict == REFUTED
+    assert "checked per agent" in c["T1.H.premise"].evidence
+
+
+def test_symbolic_index_that_needs_a_bound_on_i_falls_back_per_agent():
+    """H(i) = 2|i − 3/2|: not constant in i as an expression (it would need i ≥ 2), so
+    the symbolic-i check does not conclude and the per-agent check decides (refuted:
+    agent 1 has H = 1, agent 2 has H = 1, agent 3 has H = 3)."""
+    from verify.theory.proofs.index import premise_by_index
+    from verify.theory.proofs.engine import check_step
+    der = derive(spec(N=3, cost="abs(i - 1.5)*(x - i)**2"))
+    res, why = premise_by_index(der)
+    assert res is None and "does not reduce" in why
+    assert check_step("hyp.premise", der).verdict == REFUTED
+
+
+def test_pair_argument_covers_every_n_and_breaks_with_asymmetric_potentials():
+    """Ẇ's chain rule and Lemma 3.1 of caoren12 are sums of one pair-local identity: on
+    the spec they are proved by the pair argument for every agent; with V_ij ≠ V_ji the
+    pair check fails and the full check refutes."""
+    from verify.theory.proofs.engine import check_step
+    der = derive(spec(N=9, cost="(x - i*sin(t))**2"))
+    for name in ("single.Wdot_eq1", "single.Wdot_eq2", "single.rondVij"):
+        r = check_step(name, der)
+        assert r.verdict == PROVED and "pair argument" in r.scope, name
+    assert check_step("single.Wdot_eq2", derive(spec(N=3)), symmetric=False).verdict == REFUTED
+    g = Ctx()
+    from verify.theory.proofs.checks import run_check
+    r = run_check(g, "single.Wdot_eq1", {})
+    assert r.verdict == CHECKED and r.scope.startswith("every N (pair argument)")
+
+
+def test_fast_path_clears_nested_denominators():
+    """1/(x + s/(t + 1)) = (t + 1)/(x t + x + s) and 1/(2x + 2) = ½/(x + 1) in the
+    polynomial view; different denominators stay different."""
+    import sympy as sp
+    from verify.theory.proofs.fast import poly_equal
+    x, s, t = sp.symbols("x s t", real=True)
+    assert poly_equal(1 / (x + s / (t + 1)), (t + 1) / (x * t + x + s))
+    assert poly_equal(1 / (2 * x + 2), sp.Rational(1, 2) / (x + 1))
+    assert poly_equal(1 / (-x - 1), -1 / (x + 1))
+    assert not poly_equal(1 / (x + 1), 1 / (x + 2))

@@ -99,6 +99,10 @@ class Built:
     proposals: tuple = ()            # (rng) -> Point, tried first in the search
     symbolic: bool = True            # try the "reduces to 0" test
     note: str = ""
+    # (lhs, rhs − Σ certificate) of the same certificate with a sub-expression (e.g. Φ)
+    # replaced by free symbols: an identity there holds for every value of it, so also
+    # for the instance; checked instead of the (much larger) instance
+    free: tuple = ()
 
 
 def _as_built(b) -> Built:
@@ -337,7 +341,9 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
                 slow = ("zero", lhs, rhs)
         elif built.certificate:
             total = sum((t for t, _ in built.certificate), sp.S.Zero)
-            if is_equal(built.rhs - total, built.lhs, fast_only=True):
+            if built.free and is_equal(built.free[1], built.free[0]):
+                status = "certified"
+            elif is_equal(built.rhs - total, built.lhs, fast_only=True):
                 status = "certified"
             else:
                 slow = ("certified", built.rhs - total, built.lhs)

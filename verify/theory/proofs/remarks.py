@@ -255,7 +255,11 @@ def b_projection(model, proj="Pi", **_):
     rhs = norm2sq(Phi)
     rest = kron(sp.eye(N) - Pi(N), sp.eye(m)) * Phi
     cert = tuple((e ** 2, "square") for e in rest)
-    return Built(lhs, rhs, "<=", certificate=cert)
+    # the certificate as an identity in a free vector z (for every Φ): cheap for any cost
+    z = sp.ImmutableMatrix([sp.Symbol(f"z{k + 1}", real=True) for k in range(N * m)])
+    zrest = kron(sp.eye(N) - Pi(N), sp.eye(m)) * z
+    free = (norm2sq(Pk * z), norm2sq(z) - sum((e ** 2 for e in zrest), sp.S.Zero))
+    return Built(lhs, rhs, "<=", certificate=cert, free=free)
 
 
 @builder("remark.phidiff")
