@@ -20,6 +20,7 @@ from pathlib import Path
 
 from codegen.c.config import BackendConfig
 from codegen.c.layer import render_files, write_files
+from symbolic.spec import Problem
 
 #: backend name -> "module:ConfigClass" (imported on first use, so a backend's
 #: dependencies, e.g. casadi, load only when it is used)
@@ -42,14 +43,37 @@ def backend_config(backend: str, scalar: str = "double") -> BackendConfig:
     return cls(scalar=scalar)
 
 
-def render(derivation, config: BackendConfig) -> dict[str, str]:
-    """The files ``config``'s backend generates for ``derivation``: {name: text}."""
+def _source(source, config: BackendConfig):
+    """A :class:`~symbolic.derive.Derivation`, or a bare :class:`~symbolic.spec.Problem`
+    for a backend that does not read the derivation (``config.needs_derivation``):
+    then the SymPy derivation is skipped, else derived here."""
+    if isinstance(source, Problem):
+        if config.needs_derivation(source):
+            from symbolic.derive import derive
+            return derive(source)
+        return _ProblemOnly(source)
+    return source
+
+
+@dataclasses.dataclass(frozen=True)
+class _ProblemOnly:
+    """What a backend that re-derives its own terms reads of a derivation."""
+
+    problem: Problem
+
+
+def render(source, config: BackendConfig) -> dict[str, str]:
+    """The files ``config``'s backend generates for ``source`` (a Derivation, or a
+    Problem, see :func:`generate`): {name: text}."""
+    derivation = _source(source, config)
     return render_files(derivation.problem, config, config.kernel_fields(derivation))
 
 
 def generate(derivation, out_dir: str | Path, backend: str | BackendConfig = "sympy",
              constants: str | None = None, scalar: str | None = None) -> list[Path]:
-    """Write the C files of ``derivation`` into ``out_dir`` (created if needed) with
+    """Write the C files of ``derivation`` (a :class:`~symbolic.derive.Derivation`, or a
+    :class:`~symbolic.spec.Problem`: derived here only if the backend needs the SymPy
+    derivation, which ``casadi`` does not) into ``out_dir`` (created if needed) with
     the named backend (or a config instance, for non-default options); return the
     paths written.  ``constants``: ``"runtime"`` (the default: the spec's constants are
     fields of ``NAME_params``) or ``"compiled"`` (folded in; :mod:`codegen.c.params`).

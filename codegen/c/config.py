@@ -82,6 +82,13 @@ class BackendConfig(abc.ABC):
     def template_dir(cls) -> Path:
         """The folder holding this backend's own templates."""
 
+    def needs_derivation(self, problem) -> bool:
+        """Whether :meth:`kernel_fields` reads the SymPy derivation
+        (:func:`symbolic.derive.derive`) or only ``derivation.problem``: a backend that
+        re-derives its own terms (CasADi) says False, and :func:`codegen.emit.generate`
+        then skips the SymPy derivation when given a bare Problem (issue 15)."""
+        return True
+
     @abc.abstractmethod
     def kernel_fields(self, derivation) -> Mapping[str, str]:
         """The kernel emitter: the fields of :attr:`kernel_template` (which must

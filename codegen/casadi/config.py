@@ -27,6 +27,12 @@ class CasadiConfig(BackendConfig):
     def template_dir(cls) -> Path:
         return Path(__file__).resolve().parent / "templates"
 
+    def needs_derivation(self, problem) -> bool:
+        """Only law ``weighted`` needs the SymPy derivation (its check that every H_i is
+        constant and positive definite, ``Derivation.weights``); every kernel is
+        re-derived by CasADi from the parsed trees."""
+        return bool(problem.law.weighted)
+
     def kernel_fields(self, derivation) -> dict[str, str]:
         from .backend import kernel_fields
         return kernel_fields(derivation.problem, self.constants, self.real)

@@ -11,7 +11,6 @@ from codegen.atomic import OutputError, atomic_output
 from codegen.emit import generate
 from codegen.footprint import FootprintError, footprints, render, to_json
 from codegen.toolchain import FLOAT_WARNINGS
-from symbolic.derive import derive
 from symbolic.spec import load_spec
 
 from .options import CheckFailed, UsageError, add_backend, add_force, add_scalar, add_spec
@@ -27,7 +26,8 @@ def run(args) -> int:
         raise UsageError(f"--report-json: {report_json} is a directory")
     try:
         with atomic_output(out, force=args.force) as tmp:   # all files or none
-            paths = generate(derive(problem), tmp, backend=args.backend,
+            # a Problem: the casadi backend skips the SymPy derivation it does not read
+            paths = generate(problem, tmp, backend=args.backend,
                              constants=args.constants, scalar=args.scalar)
     except CodegenError as exc:
         raise UsageError(f"codegen ({args.backend}): {exc}") from None
