@@ -172,6 +172,22 @@ typedef struct { int unused; } tvs_params;
 #ifdef TVS_FLOAT
 #include "float_shim.h"
 #endif
+/* TVS_FUSED: single-integrator TVS_EULER evaluates NAME_control_gains' steps itself
+   (compute_u) so the sgn argument s_i and its counting floor come from the control's
+   own NAME_potential_grad calls; off for a float controller (its s is float) and for
+   laws (NAME_control_law), which keep the call plus a counting pass. */
+#if defined(TVS_FLOAT) || defined(TVS_LAW)
+#define TVS_FUSED 0
+#else
+#define TVS_FUSED 1
+#endif
+#if TVS_RT
+#define TVS_CTRL_ALPHA(w) ((w)->prm->alpha)
+#define TVS_CTRL_BETA(w) ((w)->prm->beta)
+#else
+#define TVS_CTRL_ALPHA(w) TVS_ALPHA
+#define TVS_CTRL_BETA(w) TVS_BETA
+#endif
 
 /* ------------------------------------------------------------------------- */
 /* workspace                                                                  */
@@ -697,6 +713,30 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
                               w->rel_v, w->rel_init, w->rel_nb, alpha, beta, ui,
                               &w->ldz[(size_t)i * TVS_Z]);
 #else
+            if (TVS_FUSED && dynamics == 1) {
+                /* NAME_control_gains, unrolled: s = NAME_control_sums (its loop: rows in
+                   order, sum from 0), sigma = sgn(s), u = NAME_control_assemble(s, 0,
+                   sigma, NAME_phi) -- the same operations in the same order, so u is
+                   NAME_control's bit for bit; the sgn argument s and the counting floor
+                   sum_j |dV_ij/dx_i| come from the same NAME_potential_grad calls
+                   instead of a second pass */
+                double *ph = &w->phi[(size_t)i * m];
+                for (k = 0; k < cnt; ++k) {
+                    potgrad_ij(w, i + 1, w->rel_nb[k], &w->rel_x[(size_t)k * m], w->rel_init[k], g);
+                    for (d = 0; d < m; ++d) {
+                        s[d] += g[d];
+                        sabs[d] += fabs(g[d]);
+                    }
+                }
+                for (d = 0; d < m; ++d) {
+                    sig[d] = sgn(s[d]);
+                    w->ssg[(size_t)i * m + d] = sgn_c(s[d], TVS_SWITCH_FLOOR * sabs[d]);
+                }
+                tvs_f_phi(TVS_P(w) i + 1, t, xi, vi, ph);
+                tvs_f_control_assemble(s, 0, sig, ph, runtime ? alpha : TVS_CTRL_ALPHA(w),
+                                       runtime ? beta : TVS_CTRL_BETA(w), ui);
+                continue;
+            }
             if (runtime)
                 tvs_f_control_gains(TVS_P(w) i + 1, t, xi, vi, cnt, TVS_NB(w) w->rel_x, w->rel_v, w->rel_init,
                                     alpha, beta, ui);
@@ -1167,7 +1207,7 @@ static int simulate_impl(int n, int m, int dynamics,
         }
         build_adjacency(&w);
         compute_u(&w, dynamics, integrator, t, h, R, alpha, beta, runtime);
-        have_phi = integrator != TVS_EULER;
+        have_phi = integrator != TVS_EULER || (TVS_FUSED && dynamics == 1);
         bad = first_nonfinite(w.u, (int64_t)nm);
         if (bad >= 0) {
             status = TVS_NONFINITE;
