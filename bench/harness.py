@@ -1,7 +1,15 @@
 """Harness benchmark: agent-steps per second of the C loop vs the NumPy reference
-(same scenario, same process), and per-step cost vs N at fixed density.
+(same scenario, same process), vs the controller-only limit, and per-step cost vs N at
+fixed density.
 
-    python -m bench.harness [--quick]
+    python -m bench.harness [--quick] [--write]   (--write: its section of results.md)
+
+Controller-only limit (issue 15 goal 2): 1 / (s per NAME_control call) with the same
+neighbours, i.e. tvs_control_loop (verify/sim/harness/sim.c) calling NAME_control for
+every agent at the start state, no neighbour search, no records.  The ratio harness
+agent-steps/s / that limit is measured alternately REPEATS times (best of each: the
+machine is shared) for paper_single, paper_double (Euler) and the scaling cost at
+N = 10^4 (10^3 with --quick) with the cell grid; aims >= 0.7x and >= 0.5x.
 
 Scaling uses a paper-like cost shared by all agents, f = (rx - sin .2t)^2 +
 (ry - cos .2t)^2 (so one generated function serves every agent), R = 1.6, d = 0.5,
@@ -15,9 +23,11 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import tempfile
 import time
+from datetime import datetime, timezone
 from pathlib import Path
 
 import numpy as np
@@ -26,10 +36,12 @@ from bench import specs
 from symbolic.derive import derive
 from symbolic.numeric import NumericTerms
 from symbolic.spec import parse_spec
-from verify.sim.harness.loader import load_harness, simulate
+from verify.sim.harness.loader import control_loop, load_harness, simulate
 from verify.sim.initial import initial_state
 from verify.sim.pipeline import generate_and_build
 from verify.sim.reference import simulate_reference
+
+SECTION = "## Harness speed (issue 15)"
 
 SCALING_SPEC = '''name = "scale{N}"
 dynamics = "single"
@@ -67,6 +79,44 @@ def c_vs_reference(work: Path, steps: int) -> dict:
     return {"c_agent_steps_per_s": c_rate, "ref_agent_steps_per_s": r_rate, "ratio": c_rate / r_rate}
 
 
+#: harness and controller-only loop run alternately this many times; the best of each
+REPEATS = 3
+#: aims of issue 15 goal 2: harness agent-steps/s over the controller-only limit
+LIMIT_AIM = {"paper_single": 0.7, "paper_double": 0.7, "grid": 0.5}
+
+
+def vs_limit(lib, case: str, x0, v0, steps: int) -> dict:
+    """Harness agent-steps/s (Euler, records only at the ends) over the controller-only
+    limit at the start state, best of REPEATS alternate runs each."""
+    N = x0.shape[0]
+    harness = limit = 0.0
+    reps = max(1, steps // 4)
+    for _ in range(REPEATS):
+        tr = simulate(lib, x0, v0, steps * 1e-4, 1e-4, steps, "euler")
+        harness = max(harness, N * tr.steps / tr.wall_seconds)
+        _, wall = control_loop(lib, x0, v0, 0.0, reps)
+        limit = max(limit, N * reps / wall)
+    return {"case": case, "N": N, "steps": steps, "harness_agent_steps_per_s": harness,
+            "limit_agent_steps_per_s": limit, "ratio": harness / limit,
+            "aim": LIMIT_AIM[case if case in LIMIT_AIM else "grid"]}
+
+
+def limits(work: Path, quick: bool) -> list[dict]:
+    rows = []
+    for name in ("paper_single", "paper_double"):
+        p = parse_spec(specs.paper(name))
+        lib = load_harness(generate_and_build(derive(p), work / f"limit_{name}"), p.name)
+        x0, v0 = initial_state(p)
+        rows.append(vs_limit(lib, name, x0, v0 if p.dynamics == "double" else None,
+                             5000 if quick else 50000))
+    N = 1000 if quick else 10000
+    p = parse_spec(SCALING_SPEC.format(N=N, box="3.0"))
+    print(f"  harness vs controller limit: N = {N} ...", file=sys.stderr, flush=True)
+    lib = load_harness(generate_and_build(derive(p), work / f"limit_{p.name}"), p.name)
+    rows.append(vs_limit(lib, f"grid N={N}", lattice(N, 1.0, seed=N), None, 20 if quick else 60))
+    return rows
+
+
 def scaling(work: Path, Ns, steps_for) -> list[dict]:
     rows = []
     for N in Ns:
@@ -101,8 +151,9 @@ def run(quick: bool = False) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         work = Path(tmp)
         cmp = c_vs_reference(work, 5000 if quick else 50000)
+        lim = limits(work, quick)
         rows = scaling(work, Ns, lambda N: max(20, int(2e5 / N)) if not quick else max(10, int(2e4 / N)))
-    return {"compare": cmp, "scaling": rows, "exponent": fitted_exponent(rows)}
+    return {"compare": cmp, "limit": lim, "scaling": rows, "exponent": fitted_exponent(rows)}
 
 
 def report(res: dict) -> str:
@@ -111,6 +162,11 @@ def report(res: dict) -> str:
              f"| C harness agent-steps/s (paper_single) | {c['c_agent_steps_per_s']:.3g} |",
              f"| NumPy reference agent-steps/s | {c['ref_agent_steps_per_s']:.3g} |",
              f"| ratio C / reference | {c['ratio']:.0f}x |", "",
+             "| case | N | steps | harness agent-steps/s | controller-only limit | "
+             "harness / limit | aim |", "|---|---|---|---|---|---|---|",
+             *[f"| {r['case']} | {r['N']} | {r['steps']} | {r['harness_agent_steps_per_s']:.3g} "
+               f"| {r['limit_agent_steps_per_s']:.3g} | {r['ratio']:.2f}x | >= {r['aim']}x |"
+               for r in res.get("limit", [])], "",
              "| N | steps | s/step | s/step/N | neighbour pairs | status |", "|---|---|---|---|---|---|"]
     for r in res["scaling"]:
         lines.append(f"| {r['N']} | {r['steps']} | {r['s_per_step']:.3g} | "
@@ -125,16 +181,38 @@ def verdicts(res: dict) -> list[str]:
         out.append(f"MISSED: C harness only {res['compare']['ratio']:.0f}x the NumPy reference (aim 100x)")
     if res["exponent"] > 1.25:
         out.append(f"MISSED: per-step cost grows as N^{res['exponent']:.2f} (aim about linear)")
-    return out or ["harness aims met (>= 100x the reference, about linear in N)"]
+    for r in res.get("limit", []):
+        if r["ratio"] < r["aim"]:
+            out.append(f"MISSED: harness at {r['ratio']:.2f}x the controller-only limit for "
+                       f"{r['case']} (aim >= {r['aim']}x)")
+    return out or ["harness aims met (>= 100x the reference, about linear in N, "
+                   "at the controller-only limit's aims)"]
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--write", action="store_true",
+                    help=f"replace the '{SECTION}' section of bench/results.md")
     args = ap.parse_args(argv)
+    load0 = os.getloadavg()
+    start = time.perf_counter()
     res = run(args.quick)
-    print(report(res))
-    print("\n".join(verdicts(res)))
+    wall = time.perf_counter() - start
+    load1 = os.getloadavg()
+    md = "\n".join([
+        SECTION, "",
+        f"`python -m bench.harness{' --quick' if args.quick else ''} --write` on "
+        f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, {wall:.0f} s; load average (1 min) "
+        f"before / after: {load0[0]:.2f} / {load1[0]:.2f} (the machine is shared: harness "
+        f"and controller-only loop alternate, best of {REPEATS} each).", "",
+        report(res), "", *[f"- {v}" for v in verdicts(res)], ""])
+    print(md)
+    if args.write:
+        from bench.run_all import RESULTS, _replace_section
+        old = RESULTS.read_text() if RESULTS.exists() else "# Benchmark results\n"
+        RESULTS.write_text(_replace_section(old, SECTION, md))
+        print(f"wrote {RESULTS}", file=sys.stderr)
     return 0
 
 

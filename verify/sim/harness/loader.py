@@ -118,6 +118,11 @@ def load_harness(so_path: Path, name: str) -> Harness:
         lib.tvs_law_state_dim.restype = C.c_int
         law_state = int(lib.tvs_law_state_dim())
         has_law = hasattr(lib, f"{name}_control_law")
+    if hasattr(lib, "tvs_control_loop"):      # controller-only limit (bench.harness)
+        _pi = C.POINTER(C.c_int)
+        lib.tvs_control_loop.argtypes = [C.c_int, C.c_int, C.c_double, _pd, _pd, _pi, _pi,
+                                         _pd, _pd, _pi, C.c_int64, _pd]
+        lib.tvs_control_loop.restype = C.c_int
     built_for = lib.tvs_name().decode()
     if built_for != name:
         raise ValueError(f"{so_path} was built for controller {built_for!r}, not {name!r}")
@@ -367,3 +372,38 @@ def _error(rc: int, lib: Harness, a: int, b: int, what: int, value: float, tol: 
     if rc == _ERR_CAPACITY:
         return RuntimeError("neighbour edge capacity exhausted at all pairs (internal error)")
     return RuntimeError(f"tvs_simulate returned error code {rc} (internal error in {lib.path})")
+
+
+def control_loop(lib: Harness, x, v=None, t: float = 0.0,
+                 reps: int = 1) -> tuple[np.ndarray, float]:
+    """NAME_control for every agent at (t, x, v), `reps` times in C (tvs_control_loop),
+    with the neighbours of x (r < R, ascending j, all initial: the pairs of a start);
+    returns u (N, m) of the last repetition and the wall seconds of the C call.  The controller-only work of one harness
+    step, without neighbour search or records: bench.harness times it as the limit."""
+    x = _state(x, "x", lib.N, lib.m)
+    v = np.zeros_like(x) if v is None else _state(v, "v", lib.N, lib.m)
+    ii, jj, deg = [], [], np.zeros(lib.N, np.intc)
+    for a in range(0, lib.N, 256):                  # blocks of rows: memory O(256 N)
+        r = np.linalg.norm(x[a:a + 256, None, :] - x[None, :, :], axis=-1)
+        near = r < lib.R
+        near[np.arange(near.shape[0]), np.arange(a, a + near.shape[0])] = False
+        bi, bj = np.nonzero(near)                   # row-major: i ascending, then j
+        ii.append(bi + a)
+        jj.append(bj)
+        deg[a:a + 256] = near.sum(axis=1)
+    ii, jj = np.concatenate(ii), np.concatenate(jj)
+    ptr = np.ascontiguousarray(np.concatenate([[0], np.cumsum(deg)]), np.intc)
+    nbr = np.ascontiguousarray(jj + 1, np.intc)
+    rel_x = np.ascontiguousarray(x[ii] - x[jj])
+    rel_v = np.ascontiguousarray(v[ii] - v[jj])
+    init = np.ones(len(ii), np.intc)
+    u = np.zeros_like(x)
+    pi = C.POINTER(C.c_int)
+    start = time.perf_counter()
+    rc = lib.lib.tvs_control_loop(lib.N, lib.m, float(t), _ptr(x), _ptr(v), _ptr(ptr, pi),
+                                  _ptr(nbr, pi), _ptr(rel_x), _ptr(rel_v), _ptr(init, pi),
+                                  int(reps), _ptr(u))
+    wall = time.perf_counter() - start
+    if rc != 0:
+        raise ValueError(f"tvs_control_loop failed ({rc})")
+    return u, wall

@@ -1335,6 +1335,48 @@ int tvs_simulate_law(int n, int m, int dynamics,
                          alpha, beta, 1, rec_z, NULL);
 }
 
+/* The controller-only loop, the limit bench.harness measures the harness against:
+   NAME_control (exactly as tvs_simulate's TVS_EULER with the spec's parameters) for
+   every agent i at (t, x, v), reps times, with agent i's neighbour rows given as CSR:
+   rows ptr[i] .. ptr[i+1]-1 of nbr (1-based j), rel_x, rel_v (n*m rows), initial.
+   u (n*m) receives the last results.  No neighbour search, no records: only the calls.
+   Returns 0, TVS_ERR_DIMS, TVS_ERR_ARGS, or TVS_ERR_INTEGRATOR for a law build
+   (no NAME_control). */
+int tvs_control_loop(int n, int m, double t, const double *x, const double *v,
+                     const int *ptr, const int *nbr, const double *rel_x,
+                     const double *rel_v, const int *initial, int64_t reps, double *u)
+{
+#ifdef TVS_LAW
+    (void)n; (void)m; (void)t; (void)x; (void)v; (void)ptr; (void)nbr; (void)rel_x;
+    (void)rel_v; (void)initial; (void)reps; (void)u;
+    return TVS_ERR_INTEGRATOR;
+#else
+    struct { tvs_params *prm; const int *rel_nb; } c;
+    tvs_params prm;
+    int64_t r;
+    int i;
+    if (n != TVS_N || m != TVS_M) return TVS_ERR_DIMS;
+    if (x == NULL || v == NULL || ptr == NULL || nbr == NULL || rel_x == NULL ||
+        rel_v == NULL || initial == NULL || u == NULL || reps < 1)
+        return TVS_ERR_ARGS;
+#if TVS_RT
+    prm = TVS_SYM(params_default)();
+#else
+    prm.unused = 0;
+#endif
+    c.prm = &prm;
+    for (r = 0; r < reps; ++r)
+        for (i = 0; i < n; ++i) {
+            size_t o = (size_t)ptr[i], om = o * (size_t)m;
+            c.rel_nb = nbr + o;
+            tvs_f_control(TVS_P((&c)) i + 1, t, &x[(size_t)i * m], &v[(size_t)i * m],
+                          ptr[i + 1] - ptr[i], TVS_NB((&c)) &rel_x[om], &rel_v[om],
+                          &initial[o], &u[(size_t)i * m]);
+        }
+    return 0;
+#endif
+}
+
 int64_t tvs_params_bytes(void) { return TVS_RT_ON ? (int64_t)sizeof(tvs_params) : 0; }
 
 /* tvs_simulate with the controller's run-time parameters given (a NAME_params, see
