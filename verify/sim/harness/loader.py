@@ -120,7 +120,8 @@ def load_harness(so_path: Path, name: str) -> Harness:
         has_law = hasattr(lib, f"{name}_control_law")
     if hasattr(lib, "tvs_control_loop"):      # controller-only limit (bench.harness)
         _pi = C.POINTER(C.c_int)
-        lib.tvs_control_loop.argtypes = [C.c_int, C.c_int, C.c_double, _pd, _pd, _pi, _pi,
+        lib.tvs_control_loop.argtypes = [C.c_int, C.c_int, C.c_double, C.c_double, _pd, _pd,
+                                         _pi, _pi,
                                          _pd, _pd, _pi, C.c_int64, _pd]
         lib.tvs_control_loop.restype = C.c_int
     built_for = lib.tvs_name().decode()
@@ -374,12 +375,13 @@ def _error(rc: int, lib: Harness, a: int, b: int, what: int, value: float, tol: 
     return RuntimeError(f"tvs_simulate returned error code {rc} (internal error in {lib.path})")
 
 
-def control_loop(lib: Harness, x, v=None, t: float = 0.0,
-                 reps: int = 1) -> tuple[np.ndarray, float]:
-    """NAME_control for every agent at (t, x, v), `reps` times in C (tvs_control_loop),
+def control_loop(lib: Harness, x, v=None, t: float = 0.0, reps: int = 1,
+                 dt: float = 1e-4) -> tuple[np.ndarray, float]:
+    """NAME_control for every agent at (t + r dt, x, v), r < `reps`, in C (tvs_control_loop),
     with the neighbours of x (r < R, ascending j, all initial: the pairs of a start);
-    returns u (N, m) of the last repetition and the wall seconds of the C call.  The controller-only work of one harness
-    step, without neighbour search or records: bench.harness times it as the limit."""
+    returns u (N, m) of the last repetition and the wall seconds of the C call.  The
+    controller-only work of one harness step, without neighbour search or records:
+    bench.harness times it as the limit."""
     x = _state(x, "x", lib.N, lib.m)
     v = np.zeros_like(x) if v is None else _state(v, "v", lib.N, lib.m)
     ii, jj, deg = [], [], np.zeros(lib.N, np.intc)
@@ -400,8 +402,8 @@ def control_loop(lib: Harness, x, v=None, t: float = 0.0,
     u = np.zeros_like(x)
     pi = C.POINTER(C.c_int)
     start = time.perf_counter()
-    rc = lib.lib.tvs_control_loop(lib.N, lib.m, float(t), _ptr(x), _ptr(v), _ptr(ptr, pi),
-                                  _ptr(nbr, pi), _ptr(rel_x), _ptr(rel_v), _ptr(init, pi),
+    rc = lib.lib.tvs_control_loop(lib.N, lib.m, float(t), float(dt), _ptr(x), _ptr(v),
+                                  _ptr(ptr, pi), _ptr(nbr, pi), _ptr(rel_x), _ptr(rel_v), _ptr(init, pi),
                                   int(reps), _ptr(u))
     wall = time.perf_counter() - start
     if rc != 0:

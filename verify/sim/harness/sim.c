@@ -216,7 +216,10 @@ typedef struct {
     int *adj_e;            /* 2 * ecap: edge index */
     int *adj_fill;         /* n */
     int *tmp_j;            /* n */
-    double *rel_x, *rel_v; /* maxdeg * m */
+    double *tmp_r2;        /* n: r^2 of tmp_j's pairs */
+    int r2_stale;          /* near_search: tmp_r2 to recompute after a heap sort */
+    size_t maxdeg;
+    double *rel_x, *rel_v; /* maxdeg * m (rel_v stays 0 for the single integrator) */
     int *rel_init;         /* maxdeg */
     int *rel_nb;           /* maxdeg: agent index j (1-based) of each row (NAME_control_law) */
     double *x, *v, *u, *phi, *zero; /* n * m */
@@ -248,6 +251,7 @@ static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m
     w->m = m;
     w->D = m < 3 ? m : 3;
     w->ecap = ecap;
+    w->maxdeg = maxdeg;
     w->ncell_cap = 2 * n + 8;
 #define TVS_TAKE(ptr, type, count) \
     w->ptr = (type *)ws_take(base, cap, &off, sizeof(type) * (size_t)(count))
@@ -270,6 +274,7 @@ static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m
     TVS_TAKE(adj_e, int, 2 * E);
     TVS_TAKE(adj_fill, int, n);
     TVS_TAKE(tmp_j, int, n);
+    TVS_TAKE(tmp_r2, double, n);
     TVS_TAKE(rel_x, double, maxdeg * (size_t)m);
     TVS_TAKE(rel_v, double, maxdeg * (size_t)m);
     TVS_TAKE(rel_init, int, maxdeg);
@@ -414,18 +419,6 @@ static int uf_find(int *p, int a)
     return a;
 }
 
-/* is (i, j) an initial pair?  binary search in the sorted CSR row of i */
-static int is_initial(const tvs_ws *w, int i, int j)
-{
-    int lo = w->init_ptr[i], hi = w->init_ptr[i + 1];
-    while (lo < hi) {
-        int mid = lo + (hi - lo) / 2;
-        if (w->init_col[mid] < j) lo = mid + 1;
-        else hi = mid;
-    }
-    return lo < w->init_ptr[i + 1] && w->init_col[lo] == j;
-}
-
 /* ------------------------------------------------------------------------- */
 /* neighbour search                                                           */
 /* ------------------------------------------------------------------------- */
@@ -481,6 +474,69 @@ static void grid_build(tvs_ws *w, const double *x, double R)
     w->cell_start[0] = 0;
 }
 
+/* Appends the near pairs (i, j) of agent i, tmp_j[0..cnt) ascending (with their r^2 in
+   tmp_r2 when have_r2, else recomputed), to the pair list; the initial flag by a merge
+   along i's sorted CSR row of initial pairs.  Returns 0 or TVS_ERR_CAPACITY. */
+static int emit_pairs(tvs_ws *w, int i, int cnt, int64_t *ne, int have_init)
+{
+    int k, p = w->init_ptr[i], pend = w->init_ptr[i + 1];
+    for (k = 0; k < cnt; ++k) {
+        int j = w->tmp_j[k];
+        if (*ne >= w->ecap) return TVS_ERR_CAPACITY;
+        w->ei[*ne] = i;
+        w->ej[*ne] = j;
+        w->er[*ne] = sqrt(w->tmp_r2[k]);
+        if (have_init) {
+            while (p < pend && w->init_col[p] < j) ++p;
+            w->einit[*ne] = (unsigned char)(p < pend && w->init_col[p] == j);
+        } else
+            w->einit[*ne] = 1;
+        ++*ne;
+    }
+    return 0;
+}
+
+/* insertion sort of tmp_j[0..len) with tmp_r2 alongside (rows are short; heap sort
+   beyond 32, no allocation: glibc's qsort may malloc) */
+static void sort_rows(tvs_ws *w, int len)
+{
+    int i, j, key;
+    double kr;
+    if (len > 32) { /* rare: sort the indices, then recompute r^2 in emit order */
+        sort_ints(w->tmp_j, len);
+        w->r2_stale = 1;
+        return;
+    }
+    for (i = 1; i < len; ++i) {
+        key = w->tmp_j[i];
+        kr = w->tmp_r2[i];
+        j = i - 1;
+        while (j >= 0 && w->tmp_j[j] > key) {
+            w->tmp_j[j + 1] = w->tmp_j[j];
+            w->tmp_r2[j + 1] = w->tmp_r2[j];
+            --j;
+        }
+        w->tmp_j[j + 1] = key;
+        w->tmp_r2[j + 1] = kr;
+    }
+}
+
+/* squared distance, summed over d in order (dist() is its sqrt, bit for bit) */
+static double dist2(const double *a, const double *b, int m)
+{
+    double s = 0.0;
+    int d;
+    for (d = 0; d < m; ++d) {
+        double t = a[d] - b[d];
+        s += t * t;
+    }
+    return s;
+}
+
+/* below this many agents the near pairs come from all n(n-1)/2 pairs (no grid: the
+   same pairs in the same order, cheaper for small swarms) */
+#define TVS_ALL_PAIRS_N 48
+
 /* Near pairs at x: sorted (i < j), distance, initial flag (if have_init).
    Returns 0 or TVS_ERR_CAPACITY. */
 static int near_search(tvs_ws *w, const double *x, double R, int have_init)
@@ -488,6 +544,23 @@ static int near_search(tvs_ws *w, const double *x, double R, int have_init)
     int n = w->n, m = w->m, i;
     int64_t ne = 0;
     const double R2hi = R * R * (1.0 + 1e-12); /* > R^2 by far more than rounding */
+    if (n <= TVS_ALL_PAIRS_N) {
+        for (i = 0; i < n; ++i) {
+            const double *xi = &x[(size_t)i * m];
+            int cnt = 0, j;
+            for (j = i + 1; j < n; ++j) {
+                double r2 = dist2(xi, &x[(size_t)j * m], m);
+                /* the sqrt decides (as in the reference); r2 only prefilters */
+                if (r2 <= R2hi && sqrt(r2) < R) {
+                    w->tmp_j[cnt] = j;
+                    w->tmp_r2[cnt++] = r2;
+                }
+            }
+            if (emit_pairs(w, i, cnt, &ne, have_init) != 0) return TVS_ERR_CAPACITY;
+        }
+        w->ne = ne;
+        return 0;
+    }
     grid_build(w, x, R);
     for (i = 0; i < n; ++i) {
         const int *c = &w->cell_coord[3 * (size_t)i];
@@ -504,30 +577,24 @@ static int near_search(tvs_ws *w, const double *x, double R, int have_init)
                     if (c2 < 0 || c2 >= w->G[2]) continue;
                     cell = (c0 * w->G[1] + c1) * w->G[2] + c2;
                     for (q = w->cell_start[cell]; q < w->cell_start[cell + 1]; ++q) {
-                        int j = w->cell_items[q], d;
-                        const double *xj = &x[(size_t)j * m];
-                        double r2 = 0.0;
+                        int j = w->cell_items[q];
+                        double r2;
                         if (j <= i) continue;
-                        for (d = 0; d < m; ++d) {
-                            double dd = xi[d] - xj[d];
-                            r2 += dd * dd;
-                        }
+                        r2 = dist2(xi, &x[(size_t)j * m], m);
                         /* the sqrt decides (as in the reference); r2 only prefilters */
-                        if (r2 <= R2hi && sqrt(r2) < R) w->tmp_j[cnt++] = j;
+                        if (r2 <= R2hi && sqrt(r2) < R) {
+                            w->tmp_j[cnt] = j;
+                            w->tmp_r2[cnt++] = r2;
+                        }
                     }
                 }
             }
         }
-        sort_ints(w->tmp_j, cnt);
-        for (k = 0; k < cnt; ++k) {
-            int j = w->tmp_j[k];
-            if (ne >= w->ecap) return TVS_ERR_CAPACITY;
-            w->ei[ne] = i;
-            w->ej[ne] = j;
-            w->er[ne] = dist(xi, &x[(size_t)j * m], m);
-            w->einit[ne] = (unsigned char)(have_init ? is_initial(w, i, j) : 1);
-            ++ne;
-        }
+        w->r2_stale = 0;
+        sort_rows(w, cnt);
+        if (w->r2_stale)
+            for (k = 0; k < cnt; ++k) w->tmp_r2[k] = dist2(xi, &x[(size_t)w->tmp_j[k] * m], m);
+        if (emit_pairs(w, i, cnt, &ne, have_init) != 0) return TVS_ERR_CAPACITY;
     }
     w->ne = ne;
     return 0;
@@ -554,15 +621,20 @@ static void build_adjacency(tvs_ws *w)
     }
 }
 
-/* relative states of agent i's neighbours, ascending j; returns the count */
+/* relative states of agent i's neighbours, ascending j, in one pass; returns the count.
+   v == NULL: rel_v is left as it is (all zero: the single integrator's v - v). */
 static int gather(tvs_ws *w, int i, const double *x, const double *v)
 {
     int m = w->m, k, d, cnt = 0;
-    for (k = w->adj_ptr[i]; k < w->adj_ptr[i + 1]; ++k, ++cnt) {
+    const double *xi = &x[(size_t)i * m];
+    double *rx = w->rel_x, *rv = w->rel_v;
+    for (k = w->adj_ptr[i]; k < w->adj_ptr[i + 1]; ++k, ++cnt, rx += m, rv += m) {
         int j = w->adj_nb[k];
-        for (d = 0; d < m; ++d) {
-            w->rel_x[(size_t)cnt * m + d] = x[(size_t)i * m + d] - x[(size_t)j * m + d];
-            w->rel_v[(size_t)cnt * m + d] = v[(size_t)i * m + d] - v[(size_t)j * m + d];
+        const double *xj = &x[(size_t)j * m];
+        for (d = 0; d < m; ++d) rx[d] = xi[d] - xj[d];
+        if (v != NULL) {
+            const double *vi = &v[(size_t)i * m], *vj = &v[(size_t)j * m];
+            for (d = 0; d < m; ++d) rv[d] = vi[d] - vj[d];
         }
         w->rel_init[cnt] = w->einit[w->adj_e[k]];
         w->rel_nb[cnt] = j + 1;
@@ -701,7 +773,7 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
             for (d = 0; d < m; ++d) w->v[(size_t)i * m + d] = w->lz[(size_t)i * TVS_Z + d];
 #endif
     for (i = 0; i < n; ++i) {
-        int cnt = gather(w, i, w->x, vv);
+        int cnt = gather(w, i, w->x, dynamics == 2 || TVS_EXT ? vv : NULL);
         const double *xi = &w->x[(size_t)i * m], *vi = &vv[(size_t)i * m];
         double *ui = &w->u[(size_t)i * m];
         double s[TVS_MM], g[TVS_MM], sabs[TVS_MM], sig[TVS_MM];
@@ -1090,6 +1162,7 @@ static int simulate_impl(int n, int m, int dynamics,
     }
     memcpy(w.x, x0, nm * sizeof(double));
     memset(w.zero, 0, nm * sizeof(double));
+    memset(w.rel_v, 0, w.maxdeg * (size_t)m * sizeof(double));
     if (dynamics == 2) memcpy(w.v, v0, nm * sizeof(double));
     else memset(w.v, 0, nm * sizeof(double));
     memset(w.u, 0, nm * sizeof(double));
@@ -1337,17 +1410,18 @@ int tvs_simulate_law(int n, int m, int dynamics,
 
 /* The controller-only loop, the limit bench.harness measures the harness against:
    NAME_control (exactly as tvs_simulate's TVS_EULER with the spec's parameters) for
-   every agent i at (t, x, v), reps times, with agent i's neighbour rows given as CSR:
+   every agent i at (t + r dt, x, v) for r = 0 .. reps-1 (the time moves as in a run),
+   with agent i's neighbour rows given as CSR:
    rows ptr[i] .. ptr[i+1]-1 of nbr (1-based j), rel_x, rel_v (n*m rows), initial.
    u (n*m) receives the last results.  No neighbour search, no records: only the calls.
    Returns 0, TVS_ERR_DIMS, TVS_ERR_ARGS, or TVS_ERR_INTEGRATOR for a law build
    (no NAME_control). */
-int tvs_control_loop(int n, int m, double t, const double *x, const double *v,
+int tvs_control_loop(int n, int m, double t, double dt, const double *x, const double *v,
                      const int *ptr, const int *nbr, const double *rel_x,
                      const double *rel_v, const int *initial, int64_t reps, double *u)
 {
 #ifdef TVS_LAW
-    (void)n; (void)m; (void)t; (void)x; (void)v; (void)ptr; (void)nbr; (void)rel_x;
+    (void)n; (void)m; (void)t; (void)dt; (void)x; (void)v; (void)ptr; (void)nbr; (void)rel_x;
     (void)rel_v; (void)initial; (void)reps; (void)u;
     return TVS_ERR_INTEGRATOR;
 #else
@@ -1369,7 +1443,7 @@ int tvs_control_loop(int n, int m, double t, const double *x, const double *v,
         for (i = 0; i < n; ++i) {
             size_t o = (size_t)ptr[i], om = o * (size_t)m;
             c.rel_nb = nbr + o;
-            tvs_f_control(TVS_P((&c)) i + 1, t, &x[(size_t)i * m], &v[(size_t)i * m],
+            tvs_f_control(TVS_P((&c)) i + 1, t + (double)r * dt, &x[(size_t)i * m], &v[(size_t)i * m],
                           ptr[i + 1] - ptr[i], TVS_NB((&c)) &rel_x[om], &rel_v[om],
                           &initial[o], &u[(size_t)i * m]);
         }

@@ -178,12 +178,12 @@ int tvs_simulate_params(int n, int m, int dynamics,
 
 /*
  * Controller-only loop (the limit bench.harness compares the harness with): NAME_control
- * for every agent at (t, x, v), reps times, the spec's parameters, agent i's neighbour
+ * for every agent at (t + r dt, x, v), r = 0 .. reps-1, the spec's parameters, agent i's neighbour
  * rows ptr[i] .. ptr[i+1]-1 of nbr (1-based j), rel_x, rel_v (m per row), initial;
  * u (n*m) gets the last results.  0, TVS_ERR_DIMS, TVS_ERR_ARGS, TVS_ERR_INTEGRATOR
  * (law build: no NAME_control).
  */
-int tvs_control_loop(int n, int m, double t, const double *x, const double *v,
+int tvs_control_loop(int n, int m, double t, double dt, const double *x, const double *v,
                      const int *ptr, const int *nbr, const double *rel_x,
                      const double *rel_v, const int *initial, int64_t reps, double *u);
 
