@@ -210,6 +210,8 @@ typedef struct {
     double *er;            /* ecap: distance */
     unsigned char *einit;  /* ecap: initial pair? */
     signed char *esg, *pesg; /* ecap * m: sign of v_i - v_j (double), dV_ij/dx_i (pairwise) */
+    int esg_on;            /* gather fills esg (compute_u) */
+    double esg_hb;         /* h beta of the step: the counting floor of esg */
     int64_t ne, pne;
     int *adj_ptr;          /* n + 1 */
     int *adj_nb;           /* 2 * ecap */
@@ -341,6 +343,9 @@ static double dist(const double *a, const double *b, int m)
 }
 
 static double sgn(double a) { return a > 0.0 ? 1.0 : (a < 0.0 ? -1.0 : 0.0); }
+/* Relative round-off floor below which a sgn argument counts as 0 for the switch
+   counter (never for the control itself). */
+#define TVS_SWITCH_FLOOR 1e-9
 /* sign for counting switches: 0 inside the round-off floor |a| <= floor */
 static signed char sgn_c(double a, double floor_)
 {
@@ -635,6 +640,11 @@ static int gather(tvs_ws *w, int i, const double *x, const double *v)
         if (v != NULL) {
             const double *vi = &v[(size_t)i * m], *vj = &v[(size_t)j * m];
             for (d = 0; d < m; ++d) rv[d] = vi[d] - vj[d];
+            if (w->esg_on && j > i) { /* pair (i, j), i < j: the sgn argument v_i - v_j */
+                signed char *sg = &w->esg[(size_t)w->adj_e[k] * m];
+                for (d = 0; d < m; ++d)
+                    sg[d] = sgn_c(rv[d], TVS_SWITCH_FLOOR * (fabs(vi[d]) + fabs(vj[d]) + w->esg_hb));
+            }
         }
         w->rel_init[cnt] = w->einit[w->adj_e[k]];
         w->rel_nb[cnt] = j + 1;
@@ -686,9 +696,6 @@ static double kappa_term(const tvs_ws *w, int i, int j, const double *rel, int i
     return a > b ? a : b;
 }
 
-/* Relative round-off floor below which a sgn argument counts as 0 for the switch
-   counter (never for the control itself). */
-#define TVS_SWITCH_FLOOR 1e-9
 #define TVS_PGS_MAX_SWEEPS 1000
 #define TVS_PGS_TOL 1e-12
 
@@ -772,6 +779,10 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
         for (i = 0; i < n; ++i)
             for (d = 0; d < m; ++d) w->v[(size_t)i * m + d] = w->lz[(size_t)i * TVS_Z + d];
 #endif
+    /* double (and law extension): gather also takes the switch-counting signs of
+       v_i - v_j from the rows it forms (esg, counted by count_switches) */
+    w->esg_on = dynamics == 2 || TVS_EXT;
+    w->esg_hb = h * beta;
     for (i = 0; i < n; ++i) {
         int cnt = gather(w, i, w->x, dynamics == 2 || TVS_EXT ? vv : NULL);
         const double *xi = &w->x[(size_t)i * m], *vi = &vv[(size_t)i * m];
@@ -863,15 +874,7 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
         }
     }
     if (dynamics == 2 && integrator == TVS_IMPLICIT_SGN_COUPLED) pgs_solve(w, h, alpha, beta);
-    if (dynamics == 2 || TVS_EXT) {
-        int64_t e;
-        for (e = 0; e < w->ne; ++e) {
-            const double *va = &w->v[(size_t)w->ei[e] * m], *vb = &w->v[(size_t)w->ej[e] * m];
-            for (d = 0; d < m; ++d)
-                w->esg[(size_t)e * m + d] =
-                    sgn_c(va[d] - vb[d], TVS_SWITCH_FLOOR * (fabs(va[d]) + fabs(vb[d]) + h * beta));
-        }
-    }
+    w->esg_on = 0;
 }
 
 /* sign switches between the previous and the current step */
@@ -1447,6 +1450,7 @@ int tvs_control_loop(int n, int m, double t, double dt, const double *x, const d
                           ptr[i + 1] - ptr[i], TVS_NB((&c)) &rel_x[om], &rel_v[om],
                           &initial[o], &u[(size_t)i * m]);
         }
+    (void)c; /* compiled-in controllers take neither prm nor rel_nb */
     return 0;
 #endif
 }
