@@ -11,8 +11,9 @@ side in the same run, the aims that are missed, and bench/results.md.
   hand-written routine with precomputed matrices (bench/optimal_phi.c) and vs the previous
   generator, op counts vs the minimal count (dense quadratic m = 6, 12, 24) and vs CasADi's
   (non-quadratic);
-* bench.harness: agent-steps/s of the C loop vs the NumPy reference, per-step cost vs N
-  (10 .. 10000) and its fitted exponent;
+* bench.harness: agent-steps/s of the C loop vs the NumPy reference and vs the
+  controller-only limit (paper_single, paper_double, the cell grid at N = 10^4), per-step
+  cost vs N (10 .. 10000) and its fitted exponent;
 * bench.pipeline: derive + generate + compile time vs state dimension m, growth exponent
   and a check for exponential blow-up;
 * bench.checks: first-result latency of derive, simulate and check on a 2-D log-cosh cost
@@ -164,6 +165,10 @@ def rows_harness(res: dict) -> list[tuple]:
            ("harness", f"per-step cost ~ N^p, fitted p over N = "
                        f"{', '.join(str(s['N']) for s in sc)}",
             f"{r['exponent']:.2f}", "about 1 (<= 1.25)", r["exponent"] <= 1.25)]
+    for lim in r.get("limit", []):
+        out.append(("harness", f"{lim['case']}: harness / controller-only limit, agent-steps "
+                    f"per s (Euler)", _x(lim["ratio"]), f">= {lim['aim']}x",
+                    lim["ratio"] >= lim["aim"]))
     if len(sc) >= 2:
         a, b = sc[0], sc[-1]
         ratio = (b["s_per_step"] / b["N"]) / (a["s_per_step"] / a["N"])
