@@ -19,6 +19,10 @@
  * Integrators (h_k = t_{k+1} - t_k):
  *   TVS_EULER (0): u_k = NAME_control(...) exactly as an embedded agent calls it;
  *                  single x += h u;  double v += h u, x += h v (semi-implicit Euler).
+ *                  Single integrator (TVS_FUSED): the harness runs NAME_control_gains'
+ *                  own steps (NAME_potential_grad per row summed from 0 in order, sgn,
+ *                  NAME_phi, NAME_control_assemble), the same u bit for bit, so the
+ *                  switch counter's s_i and floor need no second potential_grad pass.
  *   TVS_IMPLICIT_SGN (1): same update, but the set-valued sign is discretised
  *                  implicitly (Acary-Brogliato), in a decoupled per-variable form:
  *     double: for each edge y = v_i - v_j the own sign terms give y' = -2 beta Sgn(y);
