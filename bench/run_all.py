@@ -15,6 +15,9 @@ side in the same run, the aims that are missed, and bench/results.md.
   (10 .. 10000) and its fitted exponent;
 * bench.pipeline: derive + generate + compile time vs state dimension m, growth exponent
   and a check for exponential blow-up;
+* bench.generation: derive + generate time of tvswarm (sympy backend, and the casadi
+  backend from a Problem) vs a plain CasADi script on the same φ (bench/casadi_plain.py),
+  dense m = 6, 12, 24, both dynamics (issue 15 goal 3);
 * bench.checks: first-result latency of derive, simulate and check on a 2-D log-cosh cost
   with 6 agents, cold vs warm assumption cache vs --no-checks (issue 14 item 4);
 * bench.footprint: .text/.data/.bss and worst stack per function of the generated C of
@@ -61,7 +64,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 RESULTS = HERE / "results.md"
-BENCHES = ("controller", "structure", "harness", "pipeline", "checks", "footprint")
+BENCHES = ("controller", "structure", "harness", "pipeline", "generation", "checks",
+           "footprint")
 SWEEP_SECTION = "## Sweep"
 SCALE_SECTION = "## Sweep scale"
 SWEEP_GRID = "beta=1:40:20,alpha=0:10:5"
@@ -87,6 +91,9 @@ def child(name: str, quick: bool) -> dict:
     elif name == "checks":      # the commands run in child processes: nothing to trace here
         mem["tracemalloc_peak_mib"] = None
         mem["tracemalloc_pass"] = "not traced: the commands run in child processes"
+    elif name == "generation":  # ratios of times; a traced pass would be minutes
+        mem["tracemalloc_peak_mib"] = None
+        mem["tracemalloc_pass"] = "not traced (bench.pipeline traces derive + generate)"
     elif name == "structure":   # ratios of C routines; a second (traced) pass adds nothing
         mem["tracemalloc_peak_mib"] = None
         mem["tracemalloc_pass"] = "not traced"
@@ -221,6 +228,11 @@ def rows_structure(res: dict) -> list[tuple]:
     return structure.rows(res["result"])
 
 
+def rows_generation(res: dict) -> list[tuple]:
+    from bench import generation
+    return generation.rows(res["result"])
+
+
 def rows_footprint(res: dict) -> list[tuple]:
     from bench import footprint
     return footprint.rows(res["result"])
@@ -228,7 +240,7 @@ def rows_footprint(res: dict) -> list[tuple]:
 
 ROWS = {"controller": rows_controller, "structure": rows_structure,
         "harness": rows_harness, "pipeline": rows_pipeline, "checks": rows_checks,
-        "footprint": rows_footprint}
+        "generation": rows_generation, "footprint": rows_footprint}
 
 
 def one_table(results: list[dict]) -> str:
