@@ -12,6 +12,7 @@ interrupted.
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 import warnings
 from typing import Sequence
@@ -19,23 +20,29 @@ from typing import Sequence
 from symbolic.expr import ExprError
 from symbolic.spec import SpecError
 
-from . import check, codegen, compare, derive, evaluate, fuzz, paper, simulate, sweep
 from .options import CheckFailed, UsageError
 
-COMMANDS = (derive, evaluate, codegen, simulate, compare, check, paper, sweep, fuzz)
+#: command name -> its module under verify.cli (imported when its parser is built: a
+#: command's first result should not wait for the other commands' imports)
+COMMANDS = {"derive": "derive", "eval": "evaluate", "codegen": "codegen",
+            "simulate": "simulate", "compare": "compare", "check": "check",
+            "paper": "paper", "sweep": "sweep", "fuzz": "fuzz"}
 
 __all__ = ["CheckFailed", "UsageError", "build_parser", "main"]
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The parser of every command, or only of the command ``only`` (a key of
+    :data:`COMMANDS`; then only its module is imported)."""
     p = argparse.ArgumentParser(
         prog="tvswarm",
         description="Symbolic verification and C code generation for distributed convex "
                     "optimization with swarm tracking (Rahili, Ren, Ghapani).")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for command in COMMANDS:
-        command.add_parser(sub)
+    for name, module in COMMANDS.items():
+        if only is None or name == only:
+            importlib.import_module(f"{__name__}.{module}").add_parser(sub)
     return p
 
 
@@ -45,7 +52,8 @@ def _show_spec_warning(message, category, filename, lineno, file=None, line=None
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(argv[0] if argv and argv[0] in COMMANDS else None)
     args = parser.parse_args(argv)
     try:
         with warnings.catch_warnings():
