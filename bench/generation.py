@@ -14,15 +14,19 @@ SymPy's cache is cleared before each tvswarm side, so each starts cold.  The aim
 sympy / plain <= 3x (and casadi / plain) for m = 6 .. 24.  No compilation here
 (bench.pipeline times the compiler).
 
-    python -m bench.generation [--quick]
+    python -m bench.generation [--quick] [--write]
+
+``--write``: replace the section "## Generation (issue 15 goal 3)" of bench/results.md.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import tempfile
 import time
+from datetime import datetime, timezone
 from pathlib import Path
 
 from sympy.core.cache import clear_cache
@@ -37,6 +41,7 @@ MS_QUICK = (6,)
 CASES = (("quadratic", False), ("non-quadratic", True))
 DYNAMICS = ("single", "double")
 AIM = 3.0
+SECTION = "## Generation (issue 15 goal 3)"
 
 
 def measure(m: int, dynamics: str, nonquadratic: bool, work: Path) -> dict:
@@ -111,10 +116,29 @@ def rows(res: dict) -> list[tuple]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="m = 6 only")
+    ap.add_argument("--write", action="store_true",
+                    help=f"replace the '{SECTION}' section of bench/results.md")
     args = ap.parse_args(argv)
+    load0 = os.getloadavg()
+    start = time.perf_counter()
     res = run(args.quick)
-    print(table(res))
-    print("\n".join(verdicts(res)))
+    wall = time.perf_counter() - start
+    load1 = os.getloadavg()
+    md = "\n".join([
+        SECTION, "",
+        f"`python -m bench.generation{' --quick' if args.quick else ''} --write` on "
+        f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, {wall:.0f} s; load average (1 min) "
+        f"before / after: {load0[0]:.2f} / {load1[0]:.2f} (shared machine; each row's sides "
+        "ran one after the other in the same process).  plain = bench/casadi_plain.py "
+        "(∇f, H, φ and S of one agent, i an input); sympy = parse + derive + the whole "
+        "artifact; casadi = the casadi backend from the Problem.", "",
+        table(res), "", *[f"- {v}" for v in verdicts(res)], ""])
+    print(md)
+    if args.write:
+        from bench.run_all import RESULTS, _replace_section
+        old = RESULTS.read_text() if RESULTS.exists() else "# Benchmark results\n"
+        RESULTS.write_text(_replace_section(old, SECTION, md))
+        print(f"wrote {RESULTS}", file=sys.stderr)
     return 0
 
 
