@@ -181,14 +181,14 @@ def agent_terms(f: sp.Expr, symbols: Symbols, tag: int, tau: float | None,
     i = tag
     x, v, t = symbols.xvec, symbols.vvec, symbols.t
     m = len(symbols.x)
-    grad = sp.ImmutableMatrix([sp.diff(f, xk) for xk in symbols.x])
-    H = sp.ImmutableMatrix(m, m, lambda r, c: sp.diff(grad[r], symbols.x[c]))
-    grad_t = grad.diff(t)
-    H_t = H.diff(t)
+    grad = sp.ImmutableMatrix([_diff(f, xk) for xk in symbols.x])
+    H = sp.ImmutableMatrix(m, m, lambda r, c: _diff(grad[r], symbols.x[c]))
+    grad_t = grad.applyfunc(lambda e: _diff(e, t))
+    H_t = H.applyfunc(lambda e: _diff(e, t))
     dgrad_dt = _matvec(H, v) + grad_t
-    grad_tt = _matvec(H_t, v) + grad_t.diff(t)
+    grad_tt = _matvec(H_t, v) + grad_t.applyfunc(lambda e: _diff(e, t))
     hessian_dot = sp.Matrix(m, m, lambda r, c: H_t[r, c] + sp.Add(
-        *[sp.diff(H[r, c], symbols.x[k]) * symbols.v[k] for k in range(m)]))
+        *[_diff(H[r, c], symbols.x[k]) * symbols.v[k] for k in range(m)]))
 
     # single integrator: phi = -H^{-1}(tau grad + grad_t)
     tau_r = sp.nsimplify(tau, rational=True) if tau is not None else sp.Integer(1)
@@ -232,6 +232,15 @@ def phi_double_terms(H, v, g, gt, grad_tt, hessian_dot, solve: Callable[[list], 
     y1 = sp.Matrix(solve(list(grad_tt + _matvec(H, v) + gt)))
     y3 = sp.Matrix(solve(list(_matvec(hessian_dot, S))))
     return -y1 - _matvec(H, g) + y3, S
+
+
+def _diff(e: sp.Expr, s: sp.Symbol) -> sp.Expr:
+    """∂e/∂s as ``sp.diff``, differentiating only the terms of a sum that contain ``s``
+    (SymPy would differentiate every term and drop the zeros: the same expression, 2-8x
+    slower on the dense costs of bench/)."""
+    if e.is_Add:
+        return sp.Add(*[a.diff(s) for a in e.args if a.has_free(s)])
+    return sp.diff(e, s)
 
 
 def _matvec(A: sp.MatrixBase, b: sp.MatrixBase) -> sp.Matrix:
