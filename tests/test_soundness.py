@@ -217,6 +217,34 @@ def test_finding9_lambda2_and_region_cite_their_premises():
     assert c.verdict == NOT_ESTABLISHED and "rests on the tracking" in c.evidence
 
 
+def test_finding9_lemma_eigvalue_is_proved_for_every_graph_citing_courant_fischer():
+    """Lemma eigvalue: L.laplacian (edge-local identities) is proved for every graph, and
+    T2.H.eigvalue rests on it and on the cited spectral theorem, named in its scope; the
+    connectivity chain given the gain hypothesis then no longer stops at a bounded check,
+    so the certificate may divide by λ₂(G(0))."""
+    from verify.theory.check_report import connectivity_given_gain
+    from verify.theory.proofs.checks import run_check as check
+    from verify.theory.proofs.factory import generic_ctx
+    from verify.theory.proofs.status import premises_of
+    claims = claims_of(spec(dyn="double", N=4, beta=20.0))
+    c = by_id(claims)
+    assert c["L.laplacian"].verdict == PROVED and c["L.laplacian"].status.level == HOLDS
+    lem = c["T2.H.eigvalue"]
+    assert lem.verdict == PROVED and "citing the spectral theorem" in lem.scope
+    assert "Courant–Fischer" in lem.verdict_text and "L.laplacian" in lem.evidence
+    assert "L.laplacian" in premises_of(claims)["T2.H.eigvalue"]
+    assert lem.status.level == HOLDS
+    # the wrong readings are refuted: (x_i + x_j)², and λ_N in place of λ₂
+    assert check(generic_ctx(), "lemma.laplacian", {"rhs_sign": 1}).verdict == REFUTED
+    bad = check(generic_ctx(), "lemma.eigvalue", {"lam": "lambdaN"}, cases=((3, 1),))
+    assert bad.verdict == REFUTED and bad.counterexample is not None
+    cid, level, _ = connectivity_given_gain(claims)
+    assert cid.startswith("T2.connectivity")
+    steps = {s for s in by_id(propagate(claims))["T2.connectivity"].status.chain}
+    assert "T2.H.eigvalue" in steps and "L.laplacian" in steps
+    assert level != "checked"
+
+
 def test_finding10_failed_xstar_solve_is_reported_not_raised():
     from verify.theory.check_report import run_check
     p = spec(state='["rx", "ry"]', cost="exp(rx) + ry**2")

@@ -7,7 +7,9 @@ Theorem ``theoremswarmdouble`` or a Remark), checked mechanically:
 
   - ``"proved"``: a general argument — an identity reduced to 0 / an inequality reduced to
     known ones for every N and m (index-free, scalar statements), or, on a spec, for the
-    spec's own N and m with *every* agent (``scope`` says which);
+    spec's own N and m with *every* agent (``scope`` says which); an argument resting on
+    a cited standard theorem names it in ``scope`` (only Lemma eigvalue: "general, citing
+    the spectral theorem (Courant–Fischer)");
   - ``"checked"``: the same reduction, but only for bounded instances (``scope``, e.g.
     "N ≤ 4, m ≤ 2"); never shown as "proved";
   - ``"refuted"``: a counterexample confirmed exactly / with ``evalf(50)``; ``reading``

@@ -14,13 +14,14 @@ costs are not of that form.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import sympy as sp
 
 from . import double, remarks, single
-from .double_energy import eigvalue_min, lambda2, lambdaN
 from .symbols import DEFAULT_D, DEFAULT_R, RVAR, T
 from .matrices import norm1
-from .graphs import Graph, test_graphs
+from .graphs import Graph
 from .model import default_potential, _rational
 from .points import Point, positive
 from .checks import BUILDERS, Built, Ctx, NotApplicable, builder, run_check
@@ -44,15 +45,14 @@ from .factory import TESTS, assumed_claim, claim, custom_claim, generic_ctx  # n
 # ---------------------------------------------------------------------------
 
 
-@builder("hyp.eigvalue")
-def b_eigvalue(model, lam="lambda2", **_):
-    """Lemma eigvalue on the test graphs: L − λ₂Π ⪰ 0 (so xᵀLx ≥ λ₂xᵀx for x ⟂ 1)
-    with equality at the Fiedler vector."""
-    vals = []
-    for G in test_graphs(model.N):
-        lv = lambda2(G) if lam == "lambda2" else lambdaN(G)
-        vals.append(eigvalue_min(G, lv))
-    return Built(sp.S.Zero, sp.ImmutableMatrix(vals), "<=", symbolic=False)
+#: the scope of Lemma eigvalue's verdict: a general argument resting on a cited theorem
+EIGVALUE_SCOPE = "general, citing the spectral theorem (Courant–Fischer)"
+EIGVALUE_NOTE = (" | the argument: L is real symmetric with L ⪰ 0 and L1 = 0 (L.laplacian, "
+                 "edge by edge, every graph); the spectral theorem for real symmetric matrices "
+                 "(cited, not encoded: the Courant–Fischer characterisation, cite eig1) gives "
+                 "an orthonormal eigenbasis with u_1 = 1/√N; in it xᵀLx − λ₂xᵀx = "
+                 "Σ_{k≥2}(λ_k − λ₂)c_k² ≥ 0 for x ⟂ 1 (checked above, one-index terms, every N), "
+                 "with equality at x = u_2")
 
 
 @builder("hyp.gradzero")
@@ -300,10 +300,18 @@ def hypotheses(ctx: Ctx, theorem: str, prefix: str) -> list[Claim]:
                              NOT_ESTABLISHED, "not established without a simulated run or a "
                              "certificate (see the gain report)", None, (), id=f"{prefix}.H.gain",
                              checker="gains"))
-        out.append(claim(ctx, f"{prefix}.H.eigvalue", theorem, "eigvalue",
-                         "Lemma eigvalue: λ₂ = min over x ⟂ 1 of xᵀLx/xᵀx (instances: L − λ₂Π ⪰ 0 "
-                         "on K_N, P_N, S_N)", (), "hyp.eigvalue", {}, assumed=True,
-                         fail={"lam": "lambdaN"}, fail_cases=((3, 1),), generic_only=True))
+        out.append(claim(ctx, "L.laplacian", theorem, "eigvalue (Laplacian)",
+                         "xᵀLx = Σ_{(i,j) ∈ E}(x_i − x_j)², L1 = 0, L = Lᵀ for the Laplacian of "
+                         "any graph (so L ⪰ 0, eigenvalue 0 at 1)", (), "lemma.laplacian", {},
+                         fail={"rhs_sign": 1},
+                         generic_only=True))
+        lem = claim(ctx, f"{prefix}.H.eigvalue", theorem, "eigvalue",
+                    "Lemma eigvalue: λ₂ = min over x ⟂ 1 of xᵀLx/xᵀx (xᵀLx ≥ λ₂xᵀx for x ⟂ 1, "
+                    "equality at the Fiedler vector)", ("L.laplacian",), "lemma.eigvalue", {},
+                    fail={"lam": "lambdaN"}, fail_cases=((3, 1),), generic_only=True)
+        if lem.verdict == PROVED:
+            lem = replace(lem, scope=EIGVALUE_SCOPE, evidence=lem.evidence + EIGVALUE_NOTE)
+        out.append(lem)
         out.append(assumed_claim(f"{prefix}.H.barbalat", theorem, "Barbalat",
                                  "Barbalat's lemma gives e_V → 0 (needs ė_V bounded: Φ bounded and "
                                  "∂V_ij/∂x_i bounded along the trajectory, i.e. r_ij in a compact "

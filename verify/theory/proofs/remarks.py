@@ -14,6 +14,7 @@ from .model import _explicit
 from .points import random_point
 from .factory import claim
 from .checks import Built, Candidate, NotApplicable, builder
+from .graphs import complete_graph
 
 U = sp.Symbol("u", positive=True)
 
@@ -56,6 +57,47 @@ def b_lemma_l1l2(model, factor=2, **_):
     lhs = norm1(y) ** 2 - norm2sq(y)
     rhs = factor * sum(sp.Abs(y[k]) * sp.Abs(y[l]) for k in range(len(y)) for l in range(k + 1, len(y)))
     return lhs, rhs
+
+
+@builder("lemma.laplacian", general=True)
+def b_lemma_laplacian(model, rhs_sign=-1, **_):
+    """Lemma eigvalue, part 1: xᵀLx = Σ_{(a,b) ∈ E}(x_a − x_b)², L1 = 0, L = Lᵀ, for the
+    Laplacian L of any undirected graph.  General (every graph, every N), edge by edge:
+    L = Σ_{e ∈ E} L_e with L_e = (e_a − e_b)(e_a − e_b)ᵀ (:attr:`graphs.Graph.L` adds
+    exactly these), and each identity is linear in L, so it is the sum over the edges of
+    the same edge-local identity on the two nodes of the edge (xᵀL_ex = (x_a − x_b)²,
+    L_e1 = 0, L_e = L_eᵀ), the same for every edge up to relabelling; the check on K_N
+    (N = 2: one edge) is that identity, so it holds for every graph.  Hence L ⪰ 0 and
+    1 is an eigenvector for the eigenvalue 0."""
+    G = complete_graph(model.N)
+    x = sp.Matrix([model.x[i][0] for i in range(model.N)])
+    L = sp.Matrix(G.L)
+    lhs = [(x.T * L * x)[0, 0]] + list(L * sp.ones(model.N, 1)) + list(L - L.T)
+    rhs = [sum((x[a] + rhs_sign * x[b]) ** 2 for a, b in G.edges)] + [0] * (model.N + model.N ** 2)
+    return sp.ImmutableMatrix(lhs), sp.ImmutableMatrix(rhs)
+
+
+@builder("lemma.eigvalue", general=True)
+def b_lemma_eigvalue(model, lam="lambda2", **_):
+    """Lemma eigvalue, part 2 (Courant–Fischer for λ₂): for x ⟂ 1, xᵀLx ≥ λ₂xᵀx, with
+    equality at the Fiedler vector.  L is real symmetric (part 1), so by the spectral
+    theorem (cited) L = Σ_k λ_k u_ku_kᵀ with an orthonormal basis u_k and λ_1 ≤ … ≤ λ_N;
+    L ⪰ 0 and L1 = 0 (part 1) give λ_1 = 0 with u_1 = 1/√N, so x ⟂ 1 has coordinates
+    c_1 = 0, c_k = u_kᵀx, and xᵀLx − λ₂xᵀx = Σ_{k≥2}(λ_k − λ₂)c_k²: one-index terms, each
+    ≥ 0 by the ordering, so the check at one length holds for every length N.  Encoded
+    with c_k = v_k, λ₂ = x_1² ≥ 0 and λ_k = λ₂ + x_k² (k ≥ 3); ``lam="lambdaN"`` (the
+    failing variant) claims λ_N in place of λ₂."""
+    c = [model.v[k][0] for k in range(1, model.N)]          # c_2 .. c_N
+    l2 = model.x[0][0] ** 2
+    lams = [l2] + [l2 + model.x[k][0] ** 2 for k in range(2, model.N)]
+    bound = l2 if lam == "lambda2" else lams[-1]
+    lhs = bound * sum(ck ** 2 for ck in c)
+    rhs = sum(lk * ck ** 2 for lk, ck in zip(lams, c))
+    cert = tuple(((lk - l2) * ck ** 2, f"λ_{k + 2} ≥ λ₂ (ascending order)")
+                 for k, (lk, ck) in enumerate(zip(lams, c)) if k > 0) if lam == "lambda2" else ()
+    if not cert and lam == "lambda2":          # N = 2: the two sides are equal
+        return Built(lhs, rhs, "==")
+    return Built(lhs, rhs, "<=", certificate=cert)
 
 
 @builder("lemma.holder", general=True)

@@ -71,6 +71,7 @@ PREMISES: dict[str, tuple[str, ...]] = {
     "T2.dw.eq2": ("T2.dw.eq1", "T2.H.defswarm"),
     "T2.dw.eq3": ("T2.dw.eq2", "T2.es.v"),
     "T2.dw.total": ("T2.H.nbrsums", "T2.H.solutions"),
+    "T2.H.eigvalue": ("L.laplacian",),
     "T2.sgn3": ("T2.H.eigvalue", "T2.H.G0"),
     "T2.gain": ("T2.dw.eq3", "T2.dw.total", "T2.sgn1", "T2.sgn2", "T2.sgn3", "T2.H.gain"),
     "T2.Linf": ("T2.W", "T2.gain", "T2.H.solutions"),
