@@ -237,6 +237,16 @@ def certify_single(der: Derivation, assumptions, region: Region, tol=TOL, max_bo
     return best["sum_abs"], best["max_abs"], region, notes
 
 
+def _component(c: sp.Expr, state) -> sp.Expr:
+    """A component of (Π⊗I)Φ for the interval evaluator: expanded when it is a polynomial
+    in the state offsets (quadratic costs: φ_i − mean is affine in y, w, and the expansion
+    cancels the agents' shared terms, so the enclosure is tight), else kept as built — the
+    expansion of a rational φ_i (H_i⁻¹ of a non-quadratic cost) multiplies out its
+    numerators into thousands of terms (9927 operations per component for a quartic cost,
+    against a few hundred unexpanded) whose interval enclosure is slower and looser."""
+    return sp.expand(c) if c.is_polynomial(*state) else c
+
+
 def double_components(der: Derivation, assumptions, region: Region):
     """The components c_ik of (Pi x I)Phi over the region: (components [(i, k, c)],
     the symbols (all y, all w, t), their bounds, x*(t), v*(t), region, notes)."""
@@ -255,8 +265,9 @@ def double_components(der: Derivation, assumptions, region: Region):
         sub.update({v: vs[k] + Wv[i][k] for k, v in enumerate(sy.v)})
         phis.append(_phi_explicit(a, "double").xreplace(sub))
     mean = sum(phis, sp.Matrix.zeros(m, 1)) / N
-    comps = [(i, k, sp.expand(phis[i][k] - mean[k])) for i in range(N) for k in range(m)]
     syms = [*(s for y in Y for s in y), *(s for w in Wv for s in w), sy.t]
+    comps = [(i, k, _component(phis[i][k] - mean[k], syms[:-1]))
+             for i in range(N) for k in range(m)]
     bounds = [*[(-region.radius, region.radius)] * (N * m),
               *[(-region.v_radius, region.v_radius)] * (N * m), (0.0, T)]
     return comps, syms, bounds, xs, vs, region, notes
