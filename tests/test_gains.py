@@ -149,3 +149,18 @@ def test_lambda2_follows_connectivity_status():
     assert choose_lambda2(1.5, 0.27, None)[0] == 0.27
     assert choose_lambda2(0.0, 0.27, held)[0] == 0.27
 
+
+
+def test_double_components_expand_only_polynomials():
+    """A component of (Π⊗I)Φ is expanded when it is polynomial in the state offsets (the
+    shared terms cancel) and kept as built when it is rational (a non-quadratic cost's
+    H_i⁻¹): expanding that multiplies out the numerators (issue 17, the double check hang)."""
+    import sympy as sp
+    from verify.theory.gains import _component
+    y, w, t = sp.symbols("y w t", real=True)
+    poly = (y + sp.sin(t)) * (y - sp.sin(t)) - y ** 2 + w / (t + 1)
+    assert _component(poly, [y, w]) == sp.expand(poly)
+    assert sp.expand(_component(poly, [y, w]) + sp.sin(t) ** 2 - w / (t + 1)) == 0
+    rat = (y ** 3 + w) ** 3 / (12 * (y - sp.sin(t)) ** 2 + 2)
+    assert _component(rat, [y, w]) == rat
+    assert sp.count_ops(_component(rat, [y, w])) < sp.count_ops(sp.expand(rat))
