@@ -374,11 +374,11 @@ def test_regenerate_failing_midway_changes_nothing(tmp_path, monkeypatch):
     before = snapshot(gen)
     real, calls = regen.render, []
 
-    def render(der, backend):
+    def render(der, backend, *rest):
         calls.append(backend)
         if len(calls) == 3:
             raise RuntimeError("disk full")
-        return real(der, backend)
+        return real(der, backend, *rest)
 
     monkeypatch.setattr(regen, "render", render)
     monkeypatch.chdir(tmp_path)
