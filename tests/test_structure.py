@@ -166,13 +166,14 @@ def _previous_controller(text: str, build: Path) -> CompiledController:
     return CompiledController.from_library(lib, der)
 
 
+# dense24 (60 s: the previous generator compiles its m = 24 file in 14 s) is left to
+# bench.structure, which checks the generated phi against the hand-written routine
 CASES = {
     "paper_single": lambda: (ROOT / "examples/paper_single.toml").read_text(),
     "paper_double": lambda: (ROOT / "examples/paper_double.toml").read_text(),
     "weighted_single": lambda: (ROOT / "examples/weighted_single.toml").read_text(),
     "dense6": lambda: bench_specs.dense(6),
     "dense12": lambda: bench_specs.dense(12),
-    "dense24": lambda: bench_specs.dense(24),
     "nq6": lambda: bench_specs.dense(6, nonquadratic=True),
 }
 
