@@ -11,9 +11,8 @@
   ``tvswarm codegen --report`` output.
 
 Missing toolchains: a skip with the reason locally, a failure under CI (conftest
-``require_toolchain``).  The float scalar (helper "float", ``generate(..., scalar=
-"float")``) is not on this branch yet: its cases are strict xfails, so they fail the day
-float lands and must then be made real.
+``require_toolchain``).  Every case runs in double and in float (``generate(...,
+scalar="float")``, with codegen.toolchain.FLOAT_WARNINGS; float within :data:`TOL`).
 """
 
 from __future__ import annotations
