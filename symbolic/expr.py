@@ -187,6 +187,11 @@ def _const_value_unchecked(node: Node) -> Fraction | None:
     return None
 
 
+def _log10(v: Fraction) -> float:
+    """log10 of a positive exact value, also where float(v) would under- or overflow."""
+    return math.log10(v.numerator) - math.log10(v.denominator)
+
+
 def _magnitude_ok(v: Fraction) -> bool:
     """Constants must stay well inside double range (|v| < 1e300, |v| > 1e-300 or 0)."""
     if v == 0:
@@ -240,6 +245,9 @@ class _Builder:
             value = Fraction(v)
         if abs(value) > MAX_LITERAL:
             raise ExprError(f"number literal larger than {float(MAX_LITERAL):.0e}", text, _col(node))
+        if not _magnitude_ok(value):
+            raise ExprError("number literal below 1e-300 in magnitude (not a normal double)",
+                            text, _col(node))
         return Num(value)
 
     def _Name(self, node: ast.Name, depth: int) -> Node:
@@ -281,7 +289,7 @@ class _Builder:
                 if b is not None:
                     if b == 0 and e < 0:
                         raise ExprError("division by zero", _describe(node, self.source), _col(node))
-                    if b != 0 and abs(math.log10(abs(b)) * float(e)) > 300:
+                    if b != 0 and abs(_log10(abs(b)) * float(e)) > 300:
                         raise ExprError("constant power too large",
                                         _describe(node, self.source), _col(node))
         result = BinOp(op, left, right)

@@ -90,17 +90,33 @@ def test_cancelled_phi_is_the_printed_one_for_every_cost(m):
     assert _identity_holds(H, vec("v"), vec("g"), vec("gt"), vec("gtt"), Hdot)
 
 
+def _at_rational_point(mats, seed: int):
+    """The frozen matrices at one exact rational point of their free symbols (drawn
+    from a seeded generator; x, v, t and the frozen atoms alike)."""
+    free = sorted(set().union(*(m.free_symbols for m in mats)), key=str)
+    rng = np.random.default_rng(seed)
+    point = {s: sp.Rational(int(rng.integers(-40, 41)), int(rng.integers(1, 9))) for s in free}
+    return [m.xreplace(point) for m in mats]
+
+
 @settings(max_examples=4, deadline=None)
-@given(m=st.sampled_from([1, 2]), in_class=st.booleans(), data=st.data())
-def test_cancelled_phi_is_identically_the_printed_one(m, in_class, data):
+@given(m=st.sampled_from([1, 2]), in_class=st.booleans(), seed=st.integers(0, 2**32 - 1),
+       data=st.data())
+def test_cancelled_phi_is_identically_the_printed_one(m, in_class, seed, data):
+    """The identity on drawn costs' own pieces, at an exact rational point of their atoms.
+    (Expanding det(H)·difference symbolically for a drawn cost can take minutes; the
+    generic-symbol test above is the proof for every cost, this one checks that the
+    pieces of real costs are wired into it as that proof assumes.)"""
     costs = data.draw(S.costs_in_class(m, 2) if in_class else S.costs_outside_class(m, 2),
                       label="costs")
     text = S.spec_text(dynamics="double", costs=costs, R=3.0, d=0.5, alpha=1.5, beta=2.5,
                        tau=None, t_end=1.0, dt=1e-3, name="cancel")
     p = parse_spec(text)
     sy = Symbols.of(p)
-    pieces = _double_pieces(cost_expr(p, sy, 1), sy)
-    assert _identity_holds(*_freeze(pieces))
+    pieces = _at_rational_point(_freeze(_double_pieces(cost_expr(p, sy, 1), sy)), seed)
+    if pieces[0].det() == 0:
+        return  # H singular at this point: phi is not defined there
+    assert _identity_holds(*pieces)
 
 
 def test_the_identity_check_can_fail():
