@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import ast
 import math
+import re
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Mapping, Union
@@ -200,12 +201,27 @@ def _magnitude_ok(v: Fraction) -> bool:
     return abs(num.bit_length() - den.bit_length()) < 990
 
 
+_LINE = re.compile(r"[^\r\n]*(?:\r\n|\r|\n)|[^\r\n]+")
+
+
 class _Builder:
     def __init__(self, source: str, allowed: frozenset[str]):
         self.source = source
         self.allowed = allowed
         self.count = 0
         self.names: set[str] = set()
+        #: the source's lines as ``ast.get_source_segment`` splits them (at \r\n, \r and
+        #: \n only), UTF-8 encoded (column offsets count bytes); split once per parse
+        self._lines = [line.encode() for line in _LINE.findall(source)]
+
+    def _segment(self, node: ast.AST) -> str | None:
+        """``ast.get_source_segment(self.source, node)`` from the line table: the
+        standard function re-splits the whole source on every call, which made a
+        parse quadratic in the number of literals."""
+        end = getattr(node, "end_lineno", None)
+        if end is None or end != node.lineno or getattr(node, "end_col_offset", None) is None:
+            return ast.get_source_segment(self.source, node)
+        return self._lines[node.lineno - 1][node.col_offset:node.end_col_offset].decode()
 
     def build(self, node: ast.AST, depth: int) -> Node:
         try:
@@ -233,7 +249,7 @@ class _Builder:
         v = node.value
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise ExprError("not a number", _describe(node, self.source), _col(node))
-        text = ast.get_source_segment(self.source, node) or repr(v)
+        text = self._segment(node) or repr(v)
         text = text.replace("_", "")
         if len(text) > MAX_LITERAL_DIGITS:
             raise ExprError("number literal too long", text[:20] + "...", _col(node))
