@@ -153,22 +153,61 @@ class AgentSX:
     terms: dict[str, ca.SX]
     #: run-time form only: [tau, the cost parameters (agent i's values)] as one SX input
     prm: ca.SX | None = None
+    #: shared-index form only (``agent_sx(..., index=True)``): the agent index i as a
+    #: symbol, an input of the kernels instead of a folded constant
+    i: ca.SX | None = None
 
 
-def agent_key(problem: Problem, i: int, runtime: bool = False) -> tuple:
+def agent_key(problem: Problem, i: int, runtime: bool = False, index: bool = False) -> tuple:
     """Agents with the same key have the same cost f_i (same tree and, if the tree
     uses the index ``i``, the same i; compiled-in: the same values of the per-agent
-    parameters it uses) and therefore the same terms."""
+    parameters it uses) and therefore the same terms.  With ``index`` the agent index
+    is left out: agents whose costs differ only by i share one set of terms with i a
+    symbol (:func:`agent_sx` with ``index=True``)."""
     parsed = problem.costs[i - 1]
     vals = () if runtime else tuple(p.value[i - 1] for p in problem.parameters
                                     if p.per_agent and p.name in parsed.names)
-    return (parsed.tree, i if "i" in parsed.names else None, vals)
+    return (parsed.tree, i if "i" in parsed.names and not index else None, vals)
 
 
-def agent_sx(problem: Problem, i: int, runtime: bool = False) -> AgentSX:
+def linear_solver(H: ca.SX) -> Callable[[ca.SX], ca.SX]:
+    """``b -> ca.solve(H, b)``, the same operations as CasADi's symbolic solve (the
+    branches of ``Matrix<SXElem>::solve``: triangular substitution; structural zeros
+    that are known zeros dropped; a block-triangular (BTF) permutation, then forward
+    substitution, the inverse by minors for m <= 3, or a QR factorisation and back
+    substitution), but with the factorisation built once and shared by every right-hand
+    side.  S_i and the two solves of φ_i (Eq. uswarm) use the same H_i, so the kernels'
+    expression graphs hold one factorisation instead of one per solve (no common-
+    subexpression pass is needed to merge them).  The values are those of
+    ``ca.solve`` bit for bit (tests/test_casadi_terms.py)."""
+    if H.is_tril() or H.is_triu():
+        return lambda b: ca.solve(H, b)
+    if H.has_zeros():
+        return linear_solver(ca.sparsify(H))
+    _, rowperm, colperm, *_ = H.sparsity().btf()
+    A = H[rowperm, colperm]
+    if A.is_tril():
+        return lambda b: ca.solve(H, b)
+    back = [0] * len(colperm)
+    for k, c in enumerate(colperm):
+        back[c] = k
+    if H.size2() <= 3:
+        Ainv = ca.inv_minor(A)
+        return lambda b: ca.mtimes(Ainv, b[rowperm, :])[back, :]
+    Q, R = ca.qr(A)
+    Qt = Q.T
+    return lambda b: ca.solve(R, ca.mtimes(Qt, b[rowperm, :]))[back, :]
+
+
+def agent_sx(problem: Problem, i: int, runtime: bool = False, index: bool = False) -> AgentSX:
     """All controller terms of agent ``i`` (1-based) derived with CasADi AD.  The cost
     parameters take agent i's values, or (``runtime``) tau and the parameters are the
-    entries of the input ``prm`` = [tau, parameters in spec order]."""
+    entries of the input ``prm`` = [tau, parameters in spec order].  With ``index`` the
+    agent index is the symbol ``AgentSX.i`` (the terms of every agent with the same
+    :func:`agent_key`, ``index=True``); else it is the number i.
+
+    The derivatives (∇f, H, ∂∇f/∂t, grad_tt, dH/dt) go through one ``ca.cse`` pool (cheap:
+    O(m²) nodes); the solves share one factorisation of H (:func:`linear_solver`)."""
     if not 1 <= i <= problem.N:
         raise ValueError(f"agent: must be in 1..{problem.N}, got {i}")
     m = problem.m
@@ -177,7 +216,8 @@ def agent_sx(problem: Problem, i: int, runtime: bool = False) -> AgentSX:
     v = ca.SX.sym("v", m)
     env: dict[str, object] = {name: x[k] for k, name in enumerate(problem.state)}
     env["t"] = t
-    env["i"] = float(i)
+    isym = ca.SX.sym("i") if index else None
+    env["i"] = isym if index else float(i)
     prm = None
     if runtime:
         prm = ca.SX.sym("prm", 1 + len(problem.parameters))
@@ -192,20 +232,22 @@ def agent_sx(problem: Problem, i: int, runtime: bool = False) -> AgentSX:
     grad = ca.gradient(f, x)
     H = ca.jacobian(grad, x)
     grad_t = ca.jacobian(grad, t)
-    dgrad_dt = ca.mtimes(H, v) + grad_t
-    grad_tt = ca.jacobian(dgrad_dt, t)
+    grad_tt = ca.jacobian(ca.mtimes(H, v) + grad_t, t)
     hessian_dot = ca.reshape(
         ca.jtimes(ca.vec(H), ca.vertcat(x, t), ca.vertcat(v, ca.SX(1.0))), m, m)
-    phi_single = -ca.solve(H, tau * grad + grad_t)
-    S = ca.solve(H, grad_t + grad)
-    phi_double = (-v + ca.solve(H, ca.mtimes(hessian_dot, S) - grad_tt - grad_t)
+    grad, H, grad_t, grad_tt, hessian_dot = ca.cse([grad, H, grad_t, grad_tt, hessian_dot])
+    dgrad_dt = ca.mtimes(H, v) + grad_t
+    solve = linear_solver(H)
+    phi_single = -solve(tau * grad + grad_t)
+    S = solve(grad_t + grad)
+    phi_double = (-v + solve(ca.mtimes(hessian_dot, S) - grad_tt - grad_t)
                   - ca.mtimes(H, grad))
     terms = {
         "grad": grad, "hessian": H, "grad_t": grad_t, "dgrad_dt": dgrad_dt,
         "grad_tt": grad_tt, "hessian_dot": hessian_dot, "phi_single": phi_single,
         "phi_double": phi_double, "S": S,
     }
-    return AgentSX(t, x, v, {k: ca.densify(e) for k, e in terms.items()}, prm)
+    return AgentSX(t, x, v, {k: ca.densify(e) for k, e in terms.items()}, prm, isym)
 
 
 def casadi_functions(problem: Problem, i: int) -> dict[str, ca.Function]:

@@ -2,9 +2,10 @@
 ``NAME.c`` and a ``Makefile`` building ``libNAME.a``.
 
 The numerical kernels are CasADi's: every term is re-derived from the parsed cost
-and potential trees with CasADi AD (:mod:`symbolic.casadi_terms`), put through
-``ca.cse`` (one common-subexpression pool per kernel) and emitted by
-``ca.CodeGenerator`` with :data:`CASADI_OPTIONS`.  The result is cleaned by
+and potential trees with CasADi AD (:mod:`symbolic.casadi_terms`, whose
+derivatives share one common-subexpression pool and whose solves share one
+factorisation of H_i; the small potential kernels go through ``ca.cse``) and emitted
+by ``ca.CodeGenerator`` with :data:`CASADI_OPTIONS`.  The result is cleaned by
 :mod:`codegen.casadi.postprocess` (only static kernels and helpers survive) and
 wrapped in the tvswarm kernel API by ``templates/source.c.tmpl``
 (``string.Template``).  The header, the control layer (``NAME_control_sums``,
@@ -15,10 +16,14 @@ Kernels::
 
     NAME_grad, NAME_hessian, NAME_phi, NAME_S, NAME_potential, NAME_potential_grad
 
-* agents with identical costs (same tree, and the same ``i`` if the tree uses
-  ``i``) share one set of kernels; the agent index is mapped to its cost class by
-  a range test (or, for more than 32 runs, a ``static const`` table) and
-  dispatched with a ``switch``; an index outside 1..N writes NaN;
+* agents with identical costs share one set of kernels (:class:`CostClass`); agents
+  whose costs differ only by the agent index ``i`` share them too, with ``i`` a
+  kernel input (the dispatch passes ``(real)i``, as a plain CasADi script would
+  make i an input), unless ``i`` is all that keeps H_i from being constant (then
+  each agent keeps its own kernels with i folded in, so H_i's factorisation stays
+  numeric); the agent index is mapped to its cost class by a range test (or, for
+  more than 32 runs, a ``static const`` table) and dispatched with a ``switch``; an
+  index outside 1..N writes NaN;
 * the hessian is emitted row-major (the kernel outputs vec(Hᵀ));
 * kernels read NULL input pointers as zeros (CasADi semantics), so ``v`` may be
   NULL wherever it is unused;
@@ -38,7 +43,8 @@ from pathlib import Path
 
 import casadi as ca
 
-from symbolic.casadi_terms import agent_key, agent_sx, crosscheck, potential_sx, require_agreement
+from symbolic.casadi_terms import (AgentSX, agent_key, agent_sx, crosscheck, potential_sx,
+                                   require_agreement)
 from symbolic.spec import Problem
 
 from codegen import CodegenError as _SharedCodegenError
@@ -83,6 +89,7 @@ class _Kernel:
     function: ca.Function
     inputs: tuple[str, ...]    # C parameter names
     outputs: tuple[str, ...]
+    index: bool = False        # the agent index i is the last input (C: int i)
 
 
 def _template(name: str) -> string.Template:
@@ -95,18 +102,61 @@ def _comment_lines(text: str, indent: str = " *   ", width: int = 92) -> str:
     return "\n".join((indent + w).rstrip() for w in wrapped)
 
 
-def cost_classes(problem: Problem, runtime: bool = False) -> tuple[list[int], list[int]]:
-    """(class of each agent 1..N, representative agent of each class); classes
-    are numbered 1.. in order of first appearance."""
-    keys: dict = {}
-    of_agent, reps = [], []
+@dataclass(frozen=True)
+class CostClass:
+    """Agents that share one set of kernels: the same :func:`agent_key` and, if
+    ``indexed``, costs that differ only by the agent index i, which is then an input
+    of the kernels (the C passes ``(real)i``) instead of a folded constant."""
+
+    agents: tuple[int, ...]
+    rep: int                 # the representative (first) agent
+    sx: AgentSX              # its CasADi terms (i a symbol if indexed)
+    indexed: bool
+
+
+def _index_is_kernel_input(a: AgentSX) -> bool:
+    """May the agents of a cost template that uses i share its kernels with i an input?
+    Yes unless i is all that keeps H_i from being a constant matrix: a constant H_i's
+    factorisation is folded at generation time (a numeric matrix in the solves of φ_i
+    and S_i), which a symbolic i would turn into run-time arithmetic."""
+    H = a.terms["hessian"]
+    if not ca.depends_on(H, a.i):
+        return True
+    rest = [a.x, a.t] + ([a.prm] if a.prm is not None else [])
+    return bool(ca.depends_on(H, ca.vertcat(*rest)))
+
+
+def cost_classes(problem: Problem, runtime: bool = False) -> list[CostClass]:
+    """The cost classes of ``problem`` numbered 1.. in order of first appearance
+    (:class:`CostClass`): agents with the same :func:`agent_key` with the index left
+    out share a class with i a kernel input (:func:`_index_is_kernel_input`), else
+    they are split by the old key (i folded in)."""
+    groups: dict = {}
     for i in range(1, problem.N + 1):
-        key = agent_key(problem, i, runtime)
-        if key not in keys:
-            keys[key] = len(keys) + 1
-            reps.append(i)
-        of_agent.append(keys[key])
-    return of_agent, reps
+        groups.setdefault(agent_key(problem, i, runtime, index=True), []).append(i)
+    out: list[tuple[int, CostClass]] = []
+    for agents in groups.values():
+        rep = agents[0]
+        if len(agents) == 1 or "i" not in problem.costs[rep - 1].names:
+            out.append((rep, CostClass(tuple(agents), rep, agent_sx(problem, rep, runtime),
+                                       False)))
+            continue
+        a = agent_sx(problem, rep, runtime, index=True)
+        if _index_is_kernel_input(a):
+            out.append((rep, CostClass(tuple(agents), rep, a, True)))
+            continue
+        for j in agents:
+            out.append((j, CostClass((j,), j, agent_sx(problem, j, runtime), False)))
+    return [c for _, c in sorted(out, key=lambda item: item[0])]
+
+
+def _class_of_agents(problem: Problem, classes: list[CostClass]) -> list[int]:
+    """The class number (1..) of each agent 1..N."""
+    of_agent = [0] * problem.N
+    for c, cls in enumerate(classes, start=1):
+        for i in cls.agents:
+            of_agent[i - 1] = c
+    return of_agent
 
 
 def _runs(of_agent: list[int]) -> list[tuple[int, int, int]]:
@@ -138,36 +188,45 @@ def _class_of_body(name: str, of_agent: list[int]) -> tuple[str, str]:
     return body, table
 
 
-def _kernels(problem: Problem, reps: list[int], runtime: bool = False
+def _kernels(problem: Problem, classes: list[CostClass], runtime: bool = False
              ) -> tuple[list[_Kernel], dict[str, str]]:
     """The CasADi functions to generate, and the potential entry names (run-time form:
     the agent kernels take the input ``prm`` = [tau, cost parameters of agent i], the
-    potential kernels ``rd`` = [R, d_ij])."""
+    potential kernels ``rd`` = [R, d_ij]; an indexed class's kernels take i last).
+
+    The agent kernels are emitted as derived (:func:`symbolic.casadi_terms.agent_sx`
+    already shares the derivatives and the factorisation of H_i); only the small
+    potential kernels go through ``ca.cse``."""
     m = problem.m
     kernels: list[_Kernel] = []
 
-    def fn(entry, args, outs, in_names, out_names):
-        outs = [ca.cse(ca.densify(o)) for o in outs]
-        kernels.append(_Kernel(entry, ca.Function(entry, args, outs), in_names, out_names))
+    def fn(entry, args, outs, in_names, out_names, index=False, cse=False):
+        outs = [ca.cse(ca.densify(o)) if cse else ca.densify(o) for o in outs]
+        kernels.append(_Kernel(entry, ca.Function(entry, args, outs), in_names, out_names,
+                               index))
 
-    for c, i in enumerate(reps, start=1):
-        a = agent_sx(problem, i, runtime)
+    for c, cls in enumerate(classes, start=1):
+        a = cls.sx
         T = a.terms
         ex, en = ([a.prm], ("prm",)) if runtime else ([], ())
-        fn(f"g{c}", [a.t, a.x, *ex], [T["grad"]], ("t", "x", *en), ("grad",))
+        if cls.indexed:
+            ex = [*ex, a.i]
+        k = cls.indexed
+        fn(f"g{c}", [a.t, a.x, *ex], [T["grad"]], ("t", "x", *en), ("grad",), k)
         fn(f"h{c}", [a.t, a.x, *ex], [ca.reshape(T["hessian"].T, m * m, 1)],
-           ("t", "x", *en), ("hess",))
+           ("t", "x", *en), ("hess",), k)
         if problem.kernel_dynamics == "single":
-            fn(f"p{c}", [a.t, a.x, *ex], [T["phi_single"]], ("t", "x", *en), ("phi",))
+            fn(f"p{c}", [a.t, a.x, *ex], [T["phi_single"]], ("t", "x", *en), ("phi",), k)
         else:
-            fn(f"p{c}", [a.t, a.x, a.v, *ex], [T["phi_double"]], ("t", "x", "v", *en), ("phi",))
-            fn(f"s{c}", [a.t, a.x, a.v, *ex], [T["S"]], ("t", "x", "v", *en), ("S",))
+            fn(f"p{c}", [a.t, a.x, a.v, *ex], [T["phi_double"]], ("t", "x", "v", *en),
+               ("phi",), k)
+            fn(f"s{c}", [a.t, a.x, a.v, *ex], [T["S"]], ("t", "x", "v", *en), ("S",), k)
     p = potential_sx(problem, runtime)
     ex, en = ([p.Rd], ("rd",)) if runtime else ([], ())
-    fn("vi", [p.rel, *ex], [p.V_initial], ("rel", *en), ("value",))
-    fn("vo", [p.rel, *ex], [p.V_other], ("rel", *en), ("value",))
-    fn("dvi", [p.rel, *ex], [p.grad_initial], ("rel", *en), ("out",))
-    fn("dvo", [p.rel, *ex], [p.grad_other], ("rel", *en), ("out",))
+    fn("vi", [p.rel, *ex], [p.V_initial], ("rel", *en), ("value",), cse=True)
+    fn("vo", [p.rel, *ex], [p.V_other], ("rel", *en), ("value",), cse=True)
+    fn("dvi", [p.rel, *ex], [p.grad_initial], ("rel", *en), ("out",), cse=True)
+    fn("dvo", [p.rel, *ex], [p.grad_other], ("rel", *en), ("out",), cse=True)
     pot = {"pot_initial": "vi", "pot_other": "vo", "dpot_initial": "dvi", "dpot_other": "dvo"}
     return kernels, pot
 
@@ -177,14 +236,18 @@ def _runner(name: str, k: _Kernel, cleaned: Cleaned, real: str = "double") -> st
     n_in, n_out = k.function.n_in(), k.function.n_out()
     if info.sz_arg < n_in or info.sz_res < n_out:
         raise CodegenError(f"CasADi work sizes of {k.entry} smaller than its arity")
-    params = [f"const {real} *{p}" for p in k.inputs] + [f"{real} *{p}" for p in k.outputs]
+    inputs = [*k.inputs, "&ri"] if k.index else list(k.inputs)
+    params = ([f"const {real} *{p}" for p in k.inputs] + (["int i"] if k.index else [])
+              + [f"{real} *{p}" for p in k.outputs])
     lines = [f"static void {name}_run_{k.entry}({', '.join(params)})", "{",
              f"    const casadi_real *arg[{info.sz_arg}];",
              f"    casadi_real *res[{info.sz_res}];",
              f"    casadi_int iw[{max(1, info.sz_iw)}];",
              f"    casadi_real w[{max(1, info.sz_w)}];"]
+    if k.index:
+        lines.append("    casadi_real ri = (casadi_real)i;   /* the agent index, an input */")
     for j in range(info.sz_arg):
-        lines.append(f"    arg[{j}] = {k.inputs[j] if j < n_in else '0'};")
+        lines.append(f"    arg[{j}] = {inputs[j] if j < n_in else '0'};")
     for j in range(info.sz_res):
         lines.append(f"    res[{j}] = {k.outputs[j] if j < n_out else '0'};")
     lines.append(f"    {info.symbol}(arg, res, iw, w, 0);")
@@ -192,34 +255,38 @@ def _runner(name: str, k: _Kernel, cleaned: Cleaned, real: str = "double") -> st
     return "\n".join(lines) + "\n"
 
 
-def _cases(kind: str, name: str, reps: list[int], dynamics: str, runtime: bool = False,
-           f: str = "") -> str:
+def _cases(kind: str, name: str, classes: list[CostClass], dynamics: str,
+           runtime: bool = False, f: str = "") -> str:
     out = []
     q = "prm, " if runtime else ""
-    for c in range(1, len(reps) + 1):
+    for c, cls in enumerate(classes, start=1):
+        qi = q + ("i, " if cls.indexed else "")
         if kind == "grad":
-            call = f"{name}_run_g{c}(&t, x, {q}grad);"
+            call = f"{name}_run_g{c}(&t, x, {qi}grad);"
         elif kind == "hessian":
-            call = f"{name}_run_h{c}(&t, x, {q}hess);"
+            call = f"{name}_run_h{c}(&t, x, {qi}hess);"
         elif kind == "phi":
-            call = (f"{name}_run_p{c}(&t, x, {q}phi);" if dynamics == "single"
-                    else f"{name}_run_p{c}(&t, x, v, {q}phi);")
+            call = (f"{name}_run_p{c}(&t, x, {qi}phi);" if dynamics == "single"
+                    else f"{name}_run_p{c}(&t, x, v, {qi}phi);")
         else:
             call = (f"{name}_fill(S, {name}_M, 0.0{f});" if dynamics == "single"
-                    else f"{name}_run_s{c}(&t, x, v, {q}S);")
+                    else f"{name}_run_s{c}(&t, x, v, {qi}S);")
         out.append(f"    case {c}: {call} return;")
     return "\n".join(out)
 
 
-def _class_doc(problem: Problem, of_agent: list[int], reps: list[int]) -> str:
+def _class_doc(problem: Problem, classes: list[CostClass]) -> str:
     lines = []
-    for c, rep in enumerate(reps, start=1):
-        agents = [i for i, k in enumerate(of_agent, start=1) if k == c]
-        runs = _runs([1 if k == c else 0 for k in of_agent])
+    for c, cls in enumerate(classes, start=1):
+        members = set(cls.agents)
+        runs = _runs([1 if i in members else 0 for i in range(1, problem.N + 1)])
         span = ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b, k in runs if k == 1)
-        parsed = problem.costs[rep - 1]
-        idx = f" with i = {rep}" if "i" in parsed.names else ""
-        text = f"class {c} ({len(agents)} agent{'s' if len(agents) != 1 else ''}: {span}): " \
+        parsed = problem.costs[cls.rep - 1]
+        idx = ("" if "i" not in parsed.names else
+               " with i the agent index (a kernel input)" if cls.indexed else
+               f" with i = {cls.rep}")
+        n = len(cls.agents)
+        text = f"class {c} ({n} agent{'s' if n != 1 else ''}: {span}): " \
                f"f = {parsed.source.strip()}{idx}"
         lines.append(_comment_lines(text))
     return "\n".join(lines)
@@ -231,7 +298,8 @@ _NOTES = ("\n *   - Kernels read a NULL input pointer as zeros (CasADi semantics
           "\n *     initial pair's rel makes u NaN; a NaN rel of a non-initial pair gives"
           "\n *     potential gradient 0 and value V(R)."
           "\n *   - Every H_i^{-1} in phi_i and S_i is a linear solve (CasADi's symbolic"
-          "\n *     ca.solve); no inverse is formed.")
+          "\n *     ca.solve, its factorisation of H_i built once per kernel); no inverse"
+          "\n *     is formed.")
 
 
 def kernel_fields(problem: Problem, constants: str = "runtime",
@@ -242,8 +310,9 @@ def kernel_fields(problem: Problem, constants: str = "runtime",
     :func:`~codegen.casadi.postprocess.to_scalar`)."""
     name = problem.name
     rt = constants == "runtime"
-    of_agent, reps = cost_classes(problem, rt)
-    kernels, pot = _kernels(problem, reps, rt)
+    classes = cost_classes(problem, rt)
+    of_agent = _class_of_agents(problem, classes)
+    kernels, pot = _kernels(problem, classes, rt)
 
     opts = dict(CASADI_OPTIONS, prefix=f"{name}_cas", casadi_real=real.ctype)
     cg = ca.CodeGenerator("tvswarm_cas", opts)
@@ -254,19 +323,20 @@ def kernel_fields(problem: Problem, constants: str = "runtime",
 
     class_body, class_table = _class_of_body(name, of_agent)
     runners = "\n".join(_runner(name, k, cleaned, real.ctype) for k in kernels)
+    doc = _class_doc(problem, classes)
     fields = {
         "casadi_version": ca.__version__,
-        "class_doc": _class_doc(problem, of_agent, reps),
-        "cost_lines": _class_doc(problem, of_agent, reps),
+        "class_doc": doc,
+        "cost_lines": doc,
         "backend_notes": _NOTES,
         "total_ops": str(sum(k.function.n_instructions() for k in kernels)),
         "casadi_code": code,
         "runners": runners + ("\n" + class_table.rstrip("\n") + "\n" if class_table else ""),
         "class_of": class_body,
-        "grad_cases": _cases("grad", name, reps, problem.kernel_dynamics, rt),
-        "hessian_cases": _cases("hessian", name, reps, problem.kernel_dynamics, rt),
-        "phi_cases": _cases("phi", name, reps, problem.kernel_dynamics, rt),
-        "S_cases": _cases("S", name, reps, problem.kernel_dynamics, rt, real.suffix),
+        "grad_cases": _cases("grad", name, classes, problem.kernel_dynamics, rt),
+        "hessian_cases": _cases("hessian", name, classes, problem.kernel_dynamics, rt),
+        "phi_cases": _cases("phi", name, classes, problem.kernel_dynamics, rt),
+        "S_cases": _cases("S", name, classes, problem.kernel_dynamics, rt, real.suffix),
         **pot,
         **_runtime_fields(problem, rt, real),
     }
