@@ -79,11 +79,16 @@ _DIGITS = 40
 # tree -> CasADi SX
 # ---------------------------------------------------------------------------
 
-_CASADI_FUNCS: dict[str, Callable] = {
-    "sin": ca.sin, "cos": ca.cos, "tan": ca.tan, "exp": ca.exp, "log": ca.log,
-    "sqrt": ca.sqrt, "tanh": ca.tanh, "atan": ca.atan, "sinh": ca.sinh,
-    "cosh": ca.cosh, "abs": ca.fabs,
+#: the CasADi unary operation of each whitelisted function.  The tree is built with
+#: ``SX.unary``/``SX.binary`` (the operations ``ca.sin``, ``a * b``, ... end in), which
+#: skip the Python operator dispatch: about 10 µs a node instead of 60-90 µs
+_UNARY_OPS: dict[str, int] = {
+    "sin": ca.OP_SIN, "cos": ca.OP_COS, "tan": ca.OP_TAN, "exp": ca.OP_EXP,
+    "log": ca.OP_LOG, "sqrt": ca.OP_SQRT, "tanh": ca.OP_TANH, "atan": ca.OP_ATAN,
+    "sinh": ca.OP_SINH, "cosh": ca.OP_COSH, "abs": ca.OP_FABS,
 }
+_BINARY_OPS: dict[str, int] = {"+": ca.OP_ADD, "-": ca.OP_SUB, "*": ca.OP_MUL, "/": ca.OP_DIV}
+_binary, _unary = ca.SX.binary, ca.SX.unary
 
 
 def _num(node: Num, env):
@@ -98,34 +103,28 @@ def _name(node: Name, env):
 
 
 def _neg(node: Neg, env):
-    return -to_casadi(node.arg, env)
+    return _unary(ca.OP_NEG, to_casadi(node.arg, env))
 
 
 def _pow(a, b, right: Node):
+    """``a ** b``: an integer exponent (or its negation) is ``ca.constpow``, else
+    ``ca.power``."""
     if isinstance(right, Num) and right.value.denominator == 1:
-        return ca.constpow(a, float(right.value))
+        return _binary(ca.OP_CONSTPOW, a, ca.SX(float(right.value)))
     if isinstance(right, Neg) and isinstance(right.arg, Num) and right.arg.value.denominator == 1:
-        return ca.constpow(a, -float(right.arg.value))
-    return ca.power(a, b)
-
-
-_BINARY: dict[str, Callable] = {
-    "+": lambda a, b: a + b,
-    "-": lambda a, b: a - b,
-    "*": lambda a, b: a * b,
-    "/": lambda a, b: a / b,
-}
+        return _binary(ca.OP_CONSTPOW, a, ca.SX(-float(right.arg.value)))
+    return _binary(ca.OP_POW, a, b)
 
 
 def _binop(node: BinOp, env):
     a, b = to_casadi(node.left, env), to_casadi(node.right, env)
     if node.op == "**":
         return _pow(a, b, node.right)
-    return _BINARY[node.op](a, b)
+    return _binary(_BINARY_OPS[node.op], a, b)
 
 
 def _call(node: Call, env):
-    return _CASADI_FUNCS[node.func](to_casadi(node.arg, env))
+    return _unary(_UNARY_OPS[node.func], to_casadi(node.arg, env))
 
 
 _DISPATCH: dict[type, Callable] = {Num: _num, Name: _name, Neg: _neg, BinOp: _binop, Call: _call}

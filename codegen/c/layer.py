@@ -176,18 +176,20 @@ def render_files(problem, config: BackendConfig, kernel_fields: Mapping[str, str
 
 
 _FORBIDDEN = re.compile(r"\b(malloc|calloc|realloc|free|alloca)\b\s*\(|\b(malloc|calloc)")
+_STATIC = re.compile(r"static\b")
+_STATIC_FN = re.compile(r"static [\w\s\*]+\(")
 
 
 def check_output(fname: str, code: str) -> None:
     """Refuse generated C that allocates or keeps mutable static state (every
     backend's output passes here)."""
-    hit = _FORBIDDEN.search(code)
+    hit = _FORBIDDEN.search(code) if "alloc" in code or "free" in code else None
     if hit:
         raise CodegenError(f"{fname}: generated C contains {hit.group(0)!r}")
     for line in code.split("\n"):
         s = line.strip()
-        if re.match(r"static\b", s) and not s.startswith("static const ") \
-                and not re.match(r"static [\w\s\*]+\(", s):
+        if s.startswith("static") and _STATIC.match(s) and not s.startswith("static const ") \
+                and not _STATIC_FN.match(s):
             raise CodegenError(f"{fname}: generated C has mutable static state: {s!r}")
 
 

@@ -76,24 +76,47 @@ class Cleaned:
     kernels: dict[str, Kernel]   # by entry name
 
 
+def _is_plain_line(s: str) -> bool:
+    """A stripped line that is an item of its own outside any definition: blank, a
+    preprocessor line or a one-line comment."""
+    return not s or s.startswith("#") or (s.startswith("/*") and s.endswith("*/"))
+
+
 def _chunks(text: str) -> list[tuple[str, list[str]]]:
     """Split into ("line", [line]) for preprocessor/comment/blank lines outside any
-    definition and ("def", lines) for top-level C definitions/declarations."""
+    definition and ("def", lines) for top-level C definitions/declarations.
+
+    A definition runs from its first line until the brace depth is back to 0 on a line
+    ending in ``}`` or ``;`` (preprocessor lines inside are not counted).  The body of
+    a CasADi kernel is one instruction per indented line with no braces, so runs of
+    indented lines without ``{``, ``}`` or ``#`` are taken as a block (the depth
+    cannot change inside them); anything else is read line by line."""
     lines = text.split("\n")
+    n = len(lines)
+    # index of the next line at or after k that is not indented (n if none)
+    nxt = [n] * (n + 1)
+    for k in range(n - 1, -1, -1):
+        nxt[k] = k if lines[k][:1] not in (" ", "\t") else nxt[k + 1]
     out: list[tuple[str, list[str]]] = []
     k = 0
-    while k < len(lines):
+    while k < n:
         line = lines[k]
-        s = line.strip()
-        if not s or s.startswith("#") or (s.startswith("/*") and s.endswith("*/")):
+        if _is_plain_line(line.strip()):
             out.append(("line", [line]))
             k += 1
             continue
         if line[:1].isspace():
             raise CasadiOutputError(f"unexpected indented line outside a definition: {line!r}")
         body, depth = [], 0
-        while k < len(lines):
+        while k < n:
             cur = lines[k]
+            if depth > 0 and nxt[k] > k:
+                j = nxt[k]
+                block = "\n".join(lines[k:j])
+                if "{" not in block and "}" not in block and "#" not in block:
+                    body.extend(lines[k:j])
+                    k = j
+                    continue
             body.append(cur)
             k += 1
             if cur.lstrip().startswith("#"):
@@ -110,6 +133,25 @@ def _chunks(text: str) -> list[tuple[str, list[str]]]:
     return out
 
 
+#: a symbol of the CasADi runtime (helper, constant array, kernel) in C text, when not
+#: preceded by a word character (checked separately: a leading literal lets ``re``
+#: skip ahead to each ``casadi_``, a leading ``\b`` would test every position)
+_SYMBOL = re.compile(r"casadi_\w+")
+
+
+def _references(lines: list[str]) -> dict[str, int]:
+    """How often each ``casadi_*`` symbol occurs as a whole word in ``lines``."""
+    text = "\n".join(lines)
+    counts: dict[str, int] = {}
+    for m in _SYMBOL.finditer(text):
+        at = m.start()
+        if at and (text[at - 1].isalnum() or text[at - 1] == "_"):
+            continue
+        sym = m.group()
+        counts[sym] = counts.get(sym, 0) + 1
+    return counts
+
+
 def clean(text: str, prefix: str) -> Cleaned:
     """Clean ``CodeGenerator.dump()`` text generated with ``prefix`` (the
     ``"prefix"`` option, without the trailing underscore CasADi adds)."""
@@ -123,21 +165,24 @@ def clean(text: str, prefix: str) -> Cleaned:
         m = _ENTRY.match(body[0])
         if m and len(body) == 3 and _ENTRY_CALL.match(body[1]):
             entries[m.group(1)] = _ENTRY_CALL.match(body[1]).group(1)
+    work_of = {f"int {name}_work(": name for name in entries}
+    work_of.update({f"CASADI_SYMBOL_EXPORT int {name}_work(": name for name in entries})
     sizes: dict[str, dict[str, int]] = {}
     for kind, body in chunks:
         if kind != "def":
             continue
-        for name in entries:
-            if body[0].startswith(f"int {name}_work(") or body[0].startswith(
-                    f"CASADI_SYMBOL_EXPORT int {name}_work("):
-                vals = {}
-                for line in body[1:]:
-                    w = _WORK.match(line)
-                    if w:
-                        vals[w.group(1)] = int(w.group(2))
-                if set(vals) != {"arg", "res", "iw", "w"}:
-                    raise CasadiOutputError(f"cannot read the work sizes of {name}")
-                sizes[name] = vals
+        head = body[0]
+        cut = head.find("_work(")
+        name = work_of.get(head[:cut + 6]) if cut >= 0 else None
+        if name is not None:
+            vals = {}
+            for line in body[1:]:
+                w = _WORK.match(line)
+                if w:
+                    vals[w.group(1)] = int(w.group(2))
+            if set(vals) != {"arg", "res", "iw", "w"}:
+                raise CasadiOutputError(f"cannot read the work sizes of {name}")
+            sizes[name] = vals
     if set(sizes) != set(entries):
         missing = sorted(set(entries) - set(sizes))
         raise CasadiOutputError(f"no work sizes for {missing}")
@@ -178,24 +223,35 @@ def clean(text: str, prefix: str) -> Cleaned:
             continue
         raise CasadiOutputError(f"unrecognised top-level construct in CasADi output: {first!r}")
 
-    # drop helpers/constants nothing kept refers to (iterate: helpers may use helpers)
+    # drop helpers/constants nothing kept refers to (iterate: helpers may use helpers);
+    # a symbol is unused when its own definition is its only whole-word occurrence in
+    # the kept kernels, helpers and constants
+    from_kernels = _references([ln for kind, _, lines in items if kind == "kernel"
+                                for ln in lines])
+    own = {k: _references(lines) for k, (kind, _, lines) in enumerate(items)
+           if kind in ("helper", "const")}
     while True:
-        kept_text = "\n".join("\n".join(lines) for kind, sym, lines in items
-                              if kind in ("kernel", "helper", "const"))
-        unused = [k for k, (kind, sym, lines) in enumerate(items)
-                  if kind in ("helper", "const")
-                  and len(re.findall(rf"\b{re.escape(sym)}\b", kept_text)) <= 1]
+        total = dict(from_kernels)
+        for counts in own.values():
+            for sym, c in counts.items():
+                total[sym] = total.get(sym, 0) + c
+        unused = [k for k in own if total.get(items[k][1], 0) <= 1]
         if not unused:
             break
-        for k in reversed(unused):
-            del items[k]
+        for k in unused:
+            del own[k]
+    kept = [item for k, item in enumerate(items)
+            if item[0] not in ("helper", "const") or k in own]
 
-    code = "\n".join("\n".join(lines) for _, _, lines in items)
-    code = re.sub(r"\n{3,}", "\n\n", code).strip("\n") + "\n"
+    code = "\n".join("\n".join(lines) for _, _, lines in kept)
+    while "\n\n\n" in code:        # runs of 3 or more newlines -> 2
+        code = code.replace("\n\n\n", "\n\n")
+    code = code.strip("\n") + "\n"
     kernels = {name: Kernel(name, entries[name], sizes[name]["arg"], sizes[name]["res"],
                             sizes[name]["iw"], sizes[name]["w"]) for name in entries}
+    present = {sym for kind, sym, _ in kept if kind == "kernel"}
     for k in kernels.values():
-        if not re.search(rf"static int {k.symbol}\(", code):
+        if k.symbol not in present:
             raise CasadiOutputError(f"kernel {k.symbol} of {k.entry} missing from CasADi output")
     return Cleaned(code, kernels)
 
