@@ -198,8 +198,10 @@ def linear_solver(H: ca.SX) -> Callable[[ca.SX], ca.SX]:
     return lambda b: ca.solve(R, ca.mtimes(Qt, b[rowperm, :]))[back, :]
 
 
-def agent_sx(problem: Problem, i: int, runtime: bool = False, index: bool = False) -> AgentSX:
-    """All controller terms of agent ``i`` (1-based) derived with CasADi AD.  The cost
+def agent_sx(problem: Problem, i: int, runtime: bool = False, index: bool = False,
+             terms: tuple[str, ...] = AGENT_TERMS) -> AgentSX:
+    """The controller ``terms`` (default: all of :data:`AGENT_TERMS`; ∇f_i, H_i and
+    ∂∇f_i/∂t are always there) of agent ``i`` (1-based) derived with CasADi AD.  The cost
     parameters take agent i's values, or (``runtime``) tau and the parameters are the
     entries of the input ``prm`` = [tau, parameters in spec order].  With ``index`` the
     agent index is the symbol ``AgentSX.i`` (the terms of every agent with the same
@@ -228,25 +230,40 @@ def agent_sx(problem: Problem, i: int, runtime: bool = False, index: bool = Fals
                     for p in problem.parameters})
     f = to_casadi(problem.costs[i - 1].tree, env)
 
+    unknown = sorted(set(terms) - set(AGENT_TERMS))
+    if unknown:
+        raise ValueError(f"terms: unknown {unknown}; expected some of {', '.join(AGENT_TERMS)}")
+    want = set(terms)
+    second = bool(want & {"grad_tt", "hessian_dot", "phi_double"})   # second-order terms
+
     grad = ca.gradient(f, x)
     H = ca.jacobian(grad, x)
     grad_t = ca.jacobian(grad, t)
-    grad_tt = ca.jacobian(ca.mtimes(H, v) + grad_t, t)
-    hessian_dot = ca.reshape(
-        ca.jtimes(ca.vec(H), ca.vertcat(x, t), ca.vertcat(v, ca.SX(1.0))), m, m)
-    grad, H, grad_t, grad_tt, hessian_dot = ca.cse([grad, H, grad_t, grad_tt, hessian_dot])
-    dgrad_dt = ca.mtimes(H, v) + grad_t
-    solve = linear_solver(H)
-    phi_single = -solve(tau * grad + grad_t)
-    S = solve(grad_t + grad)
-    phi_double = (-v + solve(ca.mtimes(hessian_dot, S) - grad_tt - grad_t)
-                  - ca.mtimes(H, grad))
-    terms = {
-        "grad": grad, "hessian": H, "grad_t": grad_t, "dgrad_dt": dgrad_dt,
-        "grad_tt": grad_tt, "hessian_dot": hessian_dot, "phi_single": phi_single,
-        "phi_double": phi_double, "S": S,
-    }
-    return AgentSX(t, x, v, {k: ca.densify(e) for k, e in terms.items()}, prm, isym)
+    out: dict[str, ca.SX] = {}
+    if second:
+        grad_tt = ca.jacobian(ca.mtimes(H, v) + grad_t, t)
+        hessian_dot = ca.reshape(
+            ca.jtimes(ca.vec(H), ca.vertcat(x, t), ca.vertcat(v, ca.SX(1.0))), m, m)
+        grad, H, grad_t, grad_tt, hessian_dot = ca.cse([grad, H, grad_t, grad_tt, hessian_dot])
+        out.update(grad_tt=grad_tt, hessian_dot=hessian_dot)
+    else:
+        grad, H, grad_t = ca.cse([grad, H, grad_t])
+    out.update(grad=grad, hessian=H, grad_t=grad_t)
+    if "dgrad_dt" in want:
+        out["dgrad_dt"] = ca.mtimes(H, v) + grad_t
+    if want & {"phi_single", "S", "phi_double"}:
+        solve = linear_solver(H)
+        if "phi_single" in want:
+            out["phi_single"] = -solve(tau * grad + grad_t)
+        if want & {"S", "phi_double"}:
+            S = solve(grad_t + grad)
+            out["S"] = S
+        if "phi_double" in want:
+            out["phi_double"] = (-v + solve(ca.mtimes(hessian_dot, S) - grad_tt - grad_t)
+                                 - ca.mtimes(H, grad))
+    keep = want | {"grad", "hessian", "grad_t"}
+    return AgentSX(t, x, v, {k: ca.densify(out[k]) for k in AGENT_TERMS if k in keep}, prm,
+                   isym)
 
 
 def casadi_functions(problem: Problem, i: int) -> dict[str, ca.Function]:
@@ -313,7 +330,7 @@ def potential_sx(problem: Problem, runtime: bool = False) -> PotentialSX:
     inside = r < R
     V_other = ca.if_else(inside, vo, Vo_far)
     grad_initial = dvi * rel / r
-    grad_other = ca.vertcat(*[ca.if_else(inside, dvo * rel[k] / r, 0) for k in range(m)])
+    grad_other = ca.if_else(inside, dvo * rel / r, ca.SX.zeros(m))
     return PotentialSX(rel, r, vi, V_other, ca.densify(grad_initial), ca.densify(grad_other),
                        Rd)
 

@@ -176,6 +176,9 @@ def render_files(problem, config: BackendConfig, kernel_fields: Mapping[str, str
 
 
 _FORBIDDEN = re.compile(r"\b(malloc|calloc|realloc|free|alloca)\b\s*\(|\b(malloc|calloc)")
+#: where _FORBIDDEN can start (a leading literal lets ``re`` skip ahead; _FORBIDDEN's
+#: leading ``\b`` makes a plain search test every position of the text)
+_FORBIDDEN_START = re.compile(r"malloc|calloc|realloc|free|alloca")
 _STATIC = re.compile(r"static\b")
 _STATIC_FN = re.compile(r"static [\w\s\*]+\(")
 
@@ -183,7 +186,8 @@ _STATIC_FN = re.compile(r"static [\w\s\*]+\(")
 def check_output(fname: str, code: str) -> None:
     """Refuse generated C that allocates or keeps mutable static state (every
     backend's output passes here)."""
-    hit = _FORBIDDEN.search(code) if "alloc" in code or "free" in code else None
+    hit = next((h for h in (_FORBIDDEN.match(code, m.start())
+                            for m in _FORBIDDEN_START.finditer(code)) if h), None)
     if hit:
         raise CodegenError(f"{fname}: generated C contains {hit.group(0)!r}")
     for line in code.split("\n"):

@@ -126,27 +126,36 @@ def _index_is_kernel_input(a: AgentSX) -> bool:
     return bool(ca.depends_on(H, ca.vertcat(*rest)))
 
 
+def _kernel_terms(problem: Problem) -> tuple[str, ...]:
+    """The agent terms the kernels of ``problem`` are made of."""
+    if problem.kernel_dynamics == "single":
+        return ("grad", "hessian", "phi_single")
+    return ("grad", "hessian", "phi_double", "S")
+
+
 def cost_classes(problem: Problem, runtime: bool = False) -> list[CostClass]:
     """The cost classes of ``problem`` numbered 1.. in order of first appearance
     (:class:`CostClass`): agents with the same :func:`agent_key` with the index left
     out share a class with i a kernel input (:func:`_index_is_kernel_input`), else
     they are split by the old key (i folded in)."""
     groups: dict = {}
+    need = _kernel_terms(problem)
     for i in range(1, problem.N + 1):
         groups.setdefault(agent_key(problem, i, runtime, index=True), []).append(i)
     out: list[tuple[int, CostClass]] = []
     for agents in groups.values():
         rep = agents[0]
         if len(agents) == 1 or "i" not in problem.costs[rep - 1].names:
-            out.append((rep, CostClass(tuple(agents), rep, agent_sx(problem, rep, runtime),
-                                       False)))
+            out.append((rep, CostClass(tuple(agents), rep,
+                                       agent_sx(problem, rep, runtime, terms=need), False)))
             continue
-        a = agent_sx(problem, rep, runtime, index=True)
+        a = agent_sx(problem, rep, runtime, index=True, terms=need)
         if _index_is_kernel_input(a):
             out.append((rep, CostClass(tuple(agents), rep, a, True)))
             continue
         for j in agents:
-            out.append((j, CostClass((j,), j, agent_sx(problem, j, runtime), False)))
+            out.append((j, CostClass((j,), j, agent_sx(problem, j, runtime, terms=need),
+                                     False)))
     return [c for _, c in sorted(out, key=lambda item: item[0])]
 
 
