@@ -11,8 +11,16 @@ m = 6, 12, 24 and both dynamics (single integrator, Eq. usingleswarm; double, Eq
   derivation).
 
 SymPy's cache is cleared before each tvswarm side, so each starts cold.  The aim is
-sympy / plain <= 3x (and casadi / plain) for m = 6 .. 24.  No compilation here
-(bench.pipeline times the compiler).
+sympy / plain <= 3x (and casadi / plain) for m = 6 .. 24.  Both sides are warmed up once
+(imports, CasADi's first calls) before the first row; the plain script and the casadi
+backend are timed ``REPEATS`` times, interleaved, and the fastest of each is kept (the
+machine is shared: a run-to-run spread of 2x on tens of milliseconds is common); the
+SymPy side (seconds) is timed once.
+
+Goal 4 (compile): for the m = 24 rows (m = 6 with ``--quick``) the whole generated
+``NAME.c`` of each backend is compiled to an object with :func:`codegen.toolchain.compiler`
+and :data:`codegen.toolchain.STRICT_CFLAGS`; derive + generate + compile is compared with
+the 5 s aim.
 
     python -m bench.generation [--quick] [--write]
 
@@ -23,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import subprocess
 import sys
 import tempfile
 import time
@@ -33,6 +42,7 @@ from sympy.core.cache import clear_cache
 
 from bench import casadi_plain, specs
 from codegen.emit import generate
+from codegen.toolchain import STRICT_CFLAGS, compiler
 from symbolic.derive import derive
 from symbolic.spec import parse_spec
 
@@ -41,15 +51,46 @@ MS_QUICK = (6,)
 CASES = (("quadratic", False), ("non-quadratic", True))
 DYNAMICS = ("single", "double")
 AIM = 3.0
+#: goal 4: derive + generate + compile of the m = 24 artifact, seconds
+COMPILE_AIM = 5.0
+#: timed runs of the plain script and of the casadi backend per row (fastest kept)
+REPEATS = 3
 SECTION = "## Generation (issue 15 goal 3)"
 
 
-def measure(m: int, dynamics: str, nonquadratic: bool, work: Path) -> dict:
+def compile_seconds(folder: Path, name: str) -> float:
+    """Wall time of compiling ``folder/NAME.c`` to an object with the strict flags."""
+    cmd = [*compiler(), *STRICT_CFLAGS, "-c", str(folder / f"{name}.c"),
+           "-o", str(folder / f"{name}.o")]
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if proc.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr}")
+    return wall
+
+
+def _casadi_side(text: str, out: Path) -> float:
+    clear_cache()
+    t0 = time.perf_counter()
+    generate(parse_spec(text), out, backend="casadi")
+    return time.perf_counter() - t0
+
+
+def _plain_side(m: int, out: Path, dynamics: str, nonquadratic: bool) -> float:
+    t0 = time.perf_counter()
+    casadi_plain.generate(m, out, dynamics, nonquadratic)
+    return time.perf_counter() - t0
+
+
+def measure(m: int, dynamics: str, nonquadratic: bool, work: Path,
+            with_compile: bool = False) -> dict:
     text = specs.dense(m, dynamics=dynamics, nonquadratic=nonquadratic)
     tag = f"{dynamics}_{'nq' if nonquadratic else 'q'}{m}"
-    t0 = time.perf_counter()
-    casadi_plain.generate(m, work / f"plain_{tag}", dynamics, nonquadratic)
-    plain = time.perf_counter() - t0
+    plain, cas = [], []
+    for _ in range(REPEATS):
+        plain.append(_plain_side(m, work / f"plain_{tag}", dynamics, nonquadratic))
+        cas.append(_casadi_side(text, work / f"casadi_{tag}"))
     clear_cache()
     t0 = time.perf_counter()
     problem = parse_spec(text)
@@ -57,23 +98,38 @@ def measure(m: int, dynamics: str, nonquadratic: bool, work: Path) -> dict:
     t1 = time.perf_counter()
     generate(der, work / f"sympy_{tag}", backend="sympy")
     t2 = time.perf_counter()
-    clear_cache()
-    t3 = time.perf_counter()
-    generate(parse_spec(text), work / f"casadi_{tag}", backend="casadi")
-    t4 = time.perf_counter()
-    return {"m": m, "dynamics": dynamics, "plain_s": plain, "derive_s": t1 - t0,
-            "generate_s": t2 - t1, "sympy_s": t2 - t0, "casadi_s": t4 - t3}
+    row = {"m": m, "dynamics": dynamics, "plain_s": min(plain), "derive_s": t1 - t0,
+           "generate_s": t2 - t1, "sympy_s": t2 - t0, "casadi_s": min(cas),
+           "plain_runs_s": plain, "casadi_runs_s": cas}
+    if with_compile:
+        name = problem.name
+        row["sympy_cc_s"] = compile_seconds(work / f"sympy_{tag}", name)
+        row["casadi_cc_s"] = compile_seconds(work / f"casadi_{tag}", name)
+        row["casadi_c_bytes"] = (work / f"casadi_{tag}" / f"{name}.c").stat().st_size
+        row["sympy_c_bytes"] = (work / f"sympy_{tag}" / f"{name}.c").stat().st_size
+    return row
+
+
+def _warm_up(work: Path) -> None:
+    """One small run of each side (imports and CasADi's first calls are not timed)."""
+    text = specs.dense(2)
+    casadi_plain.generate(2, work / "warm_plain", "double", False)
+    generate(parse_spec(text), work / "warm_casadi", backend="casadi")
+    generate(derive(parse_spec(text)), work / "warm_sympy", backend="sympy")
 
 
 def run(quick: bool = False) -> dict:
     rows = []
+    ms = MS_QUICK if quick else MS
     with tempfile.TemporaryDirectory() as tmp:
+        _warm_up(Path(tmp))
         for label, nq in CASES:
             for dyn in DYNAMICS:
-                for m in MS_QUICK if quick else MS:
+                for m in ms:
                     print(f"  generation: {label} {dyn} m = {m} ...", file=sys.stderr,
                           flush=True)
-                    rows.append({"cost": label, **measure(m, dyn, nq, Path(tmp))})
+                    rows.append({"cost": label, **measure(m, dyn, nq, Path(tmp),
+                                                          with_compile=m == max(ms))})
     return {"rows": rows}
 
 
@@ -89,6 +145,20 @@ def table(res: dict) -> str:
     return "\n".join(lines)
 
 
+def compile_table(res: dict) -> str:
+    lines = ["| cost | dynamics | m | backend | derive + generate s | compile s | total s | "
+             "NAME.c bytes | total <= 5 s |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in res["rows"]:
+        if "casadi_cc_s" not in r:
+            continue
+        for side in ("sympy", "casadi"):
+            gen, cc = r[f"{side}_s"], r[f"{side}_cc_s"]
+            lines.append(f"| {r['cost']} | {r['dynamics']} | {r['m']} | {side} | {gen:.2f} | "
+                         f"{cc:.2f} | {gen + cc:.2f} | {r[f'{side}_c_bytes']} | "
+                         f"{'yes' if gen + cc <= COMPILE_AIM else 'no'} |")
+    return "\n".join(lines)
+
+
 def verdicts(res: dict) -> list[str]:
     out = []
     for r in res["rows"]:
@@ -98,7 +168,12 @@ def verdicts(res: dict) -> list[str]:
                 out.append(f"MISSED (generation, {r['cost']} {r['dynamics']} m={r['m']}): "
                            f"{side} derive+generate {ratio:.1f}x the plain CasADi script "
                            f"(> {AIM:g}x)")
-    return out or [f"generation aims met (<= {AIM:g}x the plain CasADi script)"]
+            if f"{side}_cc_s" in r and r[f"{side}_s"] + r[f"{side}_cc_s"] > COMPILE_AIM:
+                out.append(f"MISSED (compile, {r['cost']} {r['dynamics']} m={r['m']}): {side} "
+                           f"derive+generate+compile {r[f'{side}_s'] + r[f'{side}_cc_s']:.1f} s "
+                           f"(> {COMPILE_AIM:g} s)")
+    return out or [f"generation aims met (<= {AIM:g}x the plain CasADi script; "
+                   f"derive+generate+compile <= {COMPILE_AIM:g} s)"]
 
 
 def rows(res: dict) -> list[tuple]:
@@ -110,6 +185,11 @@ def rows(res: dict) -> list[tuple]:
             out.append(("generation", f"{r['cost']} {r['dynamics']} m={r['m']}: {side} "
                         f"derive+generate / plain CasADi script ({r[f'{side}_s']:.2f} s / "
                         f"{r['plain_s']:.2f} s)", f"{ratio:.1f}x", f"<= {AIM:g}x", ratio <= AIM))
+            if f"{side}_cc_s" in r:
+                total = r[f"{side}_s"] + r[f"{side}_cc_s"]
+                out.append(("generation", f"{r['cost']} {r['dynamics']} m={r['m']}: {side} "
+                            f"derive+generate+compile", f"{total:.1f} s",
+                            f"<= {COMPILE_AIM:g} s", total <= COMPILE_AIM))
     return out
 
 
@@ -131,8 +211,14 @@ def main(argv=None) -> int:
         f"before / after: {load0[0]:.2f} / {load1[0]:.2f} (shared machine; each row's sides "
         "ran one after the other in the same process).  plain = bench/casadi_plain.py "
         "(∇f, H, φ and S of one agent, i an input); sympy = parse + derive + the whole "
-        "artifact; casadi = the casadi backend from the Problem.", "",
-        table(res), "", *[f"- {v}" for v in verdicts(res)], ""])
+        "artifact; casadi = the casadi backend from the Problem (the whole artifact, no "
+        f"SymPy).  plain and casadi: fastest of {REPEATS} interleaved runs after a "
+        "warm-up; sympy: one cold run.", "",
+        table(res), "",
+        "Compile (issue 15 goal 4): the whole NAME.c, "
+        f"`{' '.join(compiler())} {' '.join(STRICT_CFLAGS)} -c`, after derive + generate "
+        "above.", "",
+        compile_table(res), "", *[f"- {v}" for v in verdicts(res)], ""])
     print(md)
     if args.write:
         from bench.run_all import RESULTS, _replace_section

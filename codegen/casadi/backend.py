@@ -205,12 +205,12 @@ def _kernels(problem: Problem, classes: list[CostClass], runtime: bool = False
 
     The agent kernels are emitted as derived (:func:`symbolic.casadi_terms.agent_sx`
     already shares the derivatives and the factorisation of H_i); only the small
-    potential kernels go through ``ca.cse``."""
+    potential kernels go through ``ca.cse`` (one pool for the four)."""
     m = problem.m
     kernels: list[_Kernel] = []
 
-    def fn(entry, args, outs, in_names, out_names, index=False, cse=False):
-        outs = [ca.cse(ca.densify(o)) if cse else ca.densify(o) for o in outs]
+    def fn(entry, args, outs, in_names, out_names, index=False):
+        outs = [ca.densify(o) for o in outs]
         kernels.append(_Kernel(entry, ca.Function(entry, args, outs), in_names, out_names,
                                index))
 
@@ -232,10 +232,13 @@ def _kernels(problem: Problem, classes: list[CostClass], runtime: bool = False
             fn(f"s{c}", [a.t, a.x, a.v, *ex], [T["S"]], ("t", "x", "v", *en), ("S",), k)
     p = potential_sx(problem, runtime)
     ex, en = ([p.Rd], ("rd",)) if runtime else ([], ())
-    fn("vi", [p.rel, *ex], [p.V_initial], ("rel", *en), ("value",), cse=True)
-    fn("vo", [p.rel, *ex], [p.V_other], ("rel", *en), ("value",), cse=True)
-    fn("dvi", [p.rel, *ex], [p.grad_initial], ("rel", *en), ("out",), cse=True)
-    fn("dvo", [p.rel, *ex], [p.grad_other], ("rel", *en), ("out",), cse=True)
+    # one cse pool for the four (each ca.cse call costs about a millisecond)
+    vi, vo, dvi, dvo = ca.cse([ca.densify(e) for e in (p.V_initial, p.V_other,
+                                                        p.grad_initial, p.grad_other)])
+    fn("vi", [p.rel, *ex], [vi], ("rel", *en), ("value",))
+    fn("vo", [p.rel, *ex], [vo], ("rel", *en), ("value",))
+    fn("dvi", [p.rel, *ex], [dvi], ("rel", *en), ("out",))
+    fn("dvo", [p.rel, *ex], [dvo], ("rel", *en), ("out",))
     pot = {"pot_initial": "vi", "pot_other": "vo", "dpot_initial": "dvi", "dpot_other": "dvo"}
     return kernels, pot
 
