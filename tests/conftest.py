@@ -49,3 +49,23 @@ def require_toolchain(target) -> None:
 def need_toolchain():
     """``need_toolchain(target)``: :func:`require_toolchain` as a fixture."""
     return require_toolchain
+
+
+# --- CI wall time: the longest test files first --------------------------------------
+#: Test files in decreasing order of measured run time (`pytest --durations=0`, summed
+#: per file, session 4).  `make test` runs pytest-xdist with ``--dist loadfile``, which
+#: hands files to workers in collection order; a long file collected last (alphabetical
+#: order) ran alone at the end while the other worker idled.  Longest first bounds that
+#: tail.  Only the order changes: files not listed keep their order after these.
+LONGEST_FIRST = (
+    "test_differential.py", "test_scalar_float.py", "test_soundness.py",
+    "test_law_reference.py", "test_sweep_cluster.py", "test_proofs.py",
+    "test_sanitizers.py", "test_properties.py", "test_first_hour.py", "test_pipeline.py",
+    "test_codegen_sympy.py", "test_structure.py", "test_sweep.py", "test_harness.py",
+    "test_atomic.py",
+)
+
+
+def pytest_collection_modifyitems(session, config, items):
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable
