@@ -21,8 +21,10 @@ automatic differentiation and its own symbolic linear solve ``ca.solve``:
                    solve(H, H v) = v)
 * ``S``            solve(H, ∂∇f/∂t + ∇f)            (proof of Theorem theoremswarmdouble)
 
-No inverse is ever formed.  For the double-integrator terms τ is not used; for
-``phi_single`` of a double-integrator spec τ = 1 (as in :mod:`symbolic.derive`).
+No inverse is ever formed; the solves of one agent share one factorisation of H_i
+(:func:`linear_solver`, ``ca.solve``'s own operations).  For the double-integrator
+terms τ is not used; for ``phi_single`` of a double-integrator spec τ = 1 (as in
+:mod:`symbolic.derive`).
 
 The potential (DESIGN.md "Default potential", or the user's V(r) trees in r, d, R)
 is built the same way; V'(r) comes from CasADi AD of V(r) (for the default
