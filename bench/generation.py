@@ -19,8 +19,8 @@ SymPy side (seconds) is timed once.
 
 Goal 4 (compile): for the m = 24 rows (m = 6 with ``--quick``) the whole generated
 ``NAME.c`` of each backend is compiled to an object with :func:`codegen.toolchain.compiler`
-and :data:`codegen.toolchain.STRICT_CFLAGS`; derive + generate + compile is compared with
-the 5 s aim.
+and :data:`codegen.toolchain.STRICT_CFLAGS`; derive + generate + compile (wall) is compared
+with the 5 s aim, and the compiler's CPU time is printed beside its wall time.
 
     python -m bench.generation [--quick] [--write]
 
@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -58,16 +59,20 @@ REPEATS = 3
 SECTION = "## Generation (issue 15 goal 3)"
 
 
-def compile_seconds(folder: Path, name: str) -> float:
-    """Wall time of compiling ``folder/NAME.c`` to an object with the strict flags."""
+def compile_seconds(folder: Path, name: str) -> tuple[float, float]:
+    """(wall, CPU) seconds of compiling ``folder/NAME.c`` to an object with the strict
+    flags; CPU is the compiler processes' user + system time (``RUSAGE_CHILDREN``), which
+    the load of a shared machine inflates much less than the wall time."""
     cmd = [*compiler(), *STRICT_CFLAGS, "-c", str(folder / f"{name}.c"),
            "-o", str(folder / f"{name}.o")]
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, capture_output=True, text=True)
     wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed:\n{proc.stderr}")
-    return wall
+    return wall, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 
 
 def _casadi_side(text: str, out: Path) -> float:
@@ -103,8 +108,9 @@ def measure(m: int, dynamics: str, nonquadratic: bool, work: Path,
            "plain_runs_s": plain, "casadi_runs_s": cas}
     if with_compile:
         name = problem.name
-        row["sympy_cc_s"] = compile_seconds(work / f"sympy_{tag}", name)
-        row["casadi_cc_s"] = compile_seconds(work / f"casadi_{tag}", name)
+        row["sympy_cc_s"], row["sympy_cc_cpu_s"] = compile_seconds(work / f"sympy_{tag}", name)
+        row["casadi_cc_s"], row["casadi_cc_cpu_s"] = compile_seconds(work / f"casadi_{tag}",
+                                                                     name)
         row["casadi_c_bytes"] = (work / f"casadi_{tag}" / f"{name}.c").stat().st_size
         row["sympy_c_bytes"] = (work / f"sympy_{tag}" / f"{name}.c").stat().st_size
     return row
@@ -146,15 +152,16 @@ def table(res: dict) -> str:
 
 
 def compile_table(res: dict) -> str:
-    lines = ["| cost | dynamics | m | backend | derive + generate s | compile s | total s | "
-             "NAME.c bytes | total <= 5 s |", "|---|---|---|---|---|---|---|---|---|"]
+    lines = ["| cost | dynamics | m | backend | derive + generate s | compile s (CPU s) | "
+             "total s | NAME.c bytes | total <= 5 s |", "|---|---|---|---|---|---|---|---|---|"]
     for r in res["rows"]:
         if "casadi_cc_s" not in r:
             continue
         for side in ("sympy", "casadi"):
             gen, cc = r[f"{side}_s"], r[f"{side}_cc_s"]
             lines.append(f"| {r['cost']} | {r['dynamics']} | {r['m']} | {side} | {gen:.2f} | "
-                         f"{cc:.2f} | {gen + cc:.2f} | {r[f'{side}_c_bytes']} | "
+                         f"{cc:.2f} ({r[f'{side}_cc_cpu_s']:.2f}) | {gen + cc:.2f} | "
+                         f"{r[f'{side}_c_bytes']} | "
                          f"{'yes' if gen + cc <= COMPILE_AIM else 'no'} |")
     return "\n".join(lines)
 
