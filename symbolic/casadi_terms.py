@@ -195,7 +195,10 @@ def linear_solver(H: ca.SX) -> Callable[[ca.SX], ca.SX]:
     if H.size2() <= 3:
         Ainv = ca.inv_minor(A)
         return lambda b: ca.mtimes(Ainv, b[rowperm, :])[back, :]
-    Q, R = ca.qr(A)
+    if A.is_constant():     # the same template arithmetic on doubles: the same numbers
+        Q, R = (ca.SX(F) for F in ca.qr(ca.DM(ca.evalf(A))))
+    else:
+        Q, R = ca.qr(A)
     Qt = Q.T
     return lambda b: ca.solve(R, ca.mtimes(Qt, b[rowperm, :]))[back, :]
 
@@ -326,7 +329,7 @@ def potential_sx(problem: Problem, runtime: bool = False) -> PotentialSX:
     rel = ca.SX.sym("rel", m)
     r = ca.norm_2(rel)
     if runtime:
-        vi, dvi, vo, dvo = (ca.substitute(e, rs, r) for e in (Vi, dVi, Vo, dVo))
+        vi, dvi, vo, dvo = ca.substitute([Vi, dVi, Vo, dVo], [rs], [r])
     else:
         vi, dvi, vo, dvo = ca.Function("V", [rs], [Vi, dVi, Vo, dVo])(r)
     inside = r < R

@@ -79,6 +79,21 @@ def test_linear_solver_is_ca_solve_bit_for_bit(m):
                 assert np.array_equal(np.asarray(got), np.asarray(want)), pattern
 
 
+@pytest.mark.parametrize("m", [2, 4, 7])
+def test_linear_solver_of_a_constant_matrix_is_ca_solve_bit_for_bit(m):
+    """A numeric H_i (every quadratic cost) is factorised in double arithmetic."""
+    rng = np.random.default_rng(m)
+    A = rng.normal(size=(m, m))
+    H = ca.SX(ca.DM(A @ A.T + m * np.eye(m)))
+    b = ca.SX.sym("b", m)
+    ours = ca.Function("ours", [b], [linear_solver(H)(b)])
+    ref = ca.Function("ref", [b], [ca.solve(H, b)])
+    assert ours.n_instructions() == ref.n_instructions()
+    for _ in range(5):
+        x = rng.normal(size=m)
+        assert np.array_equal(np.asarray(ours(x)), np.asarray(ref(x)))
+
+
 def test_linear_solver_counts_fewer_operations_than_two_solves():
     m = 6
     H = ca.SX.sym("h", m, m)
