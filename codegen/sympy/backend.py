@@ -89,6 +89,15 @@ class _Emitter:
         self.R = self.real.ctype
         self.max_ops: dict[str, int] = {}
         self.shared_arrays: dict[str, str] = {}   # fused coefficient arrays, by content
+        self._cost_texts: dict[int, str] = {}     # agent -> printed f_i (for the docs)
+
+    def _cost_text(self, i: int) -> str:
+        """f_i as printed in the functions' comments (``sstr`` once per agent: printing
+        a large cost costs as much as a kernel)."""
+        text = self._cost_texts.get(i)
+        if text is None:
+            text = self._cost_texts[i] = _short(sp.sstr(self.d.agent(i).f))
+        return text
 
     # -- printing one body ----------------------------------------------------------
 
@@ -224,8 +233,7 @@ class _Emitter:
                 rep = min(members)
                 fname = f"{self.name}_{kind}_agent{rep}"
                 params = self._agent_params(with_v, arr, arr_doc)
-                f_i = self.d.agent(rep).f
-                extra = [f"f_i = {_short(sp.sstr(f_i))}"]
+                extra = [f"f_i = {self._cost_text(rep)}"]
                 fused = self._fused(kind, rep, steps, outs, fname, arr)
                 if fused is not None:
                     ops = fused.ops

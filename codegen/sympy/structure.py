@@ -43,13 +43,14 @@ from fractions import Fraction
 from typing import Mapping, Sequence
 
 import sympy as sp
-
+from flint import fmpq
 
 from .body import build_body, count_ops
 from .config import SympyConfig
 from .printer import TvswarmC99Printer
 
 _ONE = sp.S.One
+_FONE = fmpq(1)
 
 
 class _NotAffine(Exception):
@@ -88,19 +89,21 @@ def _rat(q: Fraction) -> sp.Rational:
     return sp.Rational(q.numerator, q.denominator)
 
 
-def _const(e: sp.Expr) -> Fraction:
-    """An exact constant (no free symbols) as a Fraction; irrational constants at 40
-    digits (as the body builder's folding)."""
+def _const(e: sp.Expr) -> fmpq:
+    """An exact constant (no free symbols) as a FLINT rational (``fmpq``: the linear
+    forms are propagated in it, ~10x faster than ``Fraction``; the result is converted
+    to Fractions once); irrational constants at 40 digits (as the body builder's
+    folding)."""
     if e.is_Rational:
-        return Fraction(int(e.p), int(e.q))
+        return fmpq(int(e.p), int(e.q))
     val = sp.Float(e.evalf(40), 40) if not e.is_Float else e
     if not val.is_Number or not val.is_real or not val.is_finite:
         raise _NotAffine
-    return Fraction(*(int(k) for k in sp.Rational(val).as_numer_denom()))
+    return fmpq(*(int(k) for k in sp.Rational(val).as_numer_denom()))
 
 
 class _Linearizer:
-    """Linear forms {column: Fraction} of expressions over the inputs, the step
+    """Linear forms {column: fmpq} of expressions over the inputs, the step
     symbols (substituted by their forms) and time atoms."""
 
     def __init__(self, inputs: Sequence[sp.Symbol]):
@@ -131,11 +134,11 @@ class _Linearizer:
         if e.is_Symbol:
             if e in self.forms:
                 return self.forms[e]
-            return {e: Fraction(1)}
+            return {e: _FONE}
         if e.is_Add:
             return _sum(self(a) for a in e.args)
         if e.is_Mul:
-            coef = Fraction(1)
+            coef = _FONE
             live = []
             for f in e.args:
                 if not f.free_symbols:
@@ -154,7 +157,7 @@ class _Linearizer:
         if e.is_Add:
             return _sum(self._time(a) for a in e.args)
         if e.is_Mul:
-            coef = Fraction(1)
+            coef = _FONE
             rest = []
             for f in e.args:
                 if f.free_symbols:
@@ -164,7 +167,7 @@ class _Linearizer:
             if len(rest) == 1 and rest[0].is_Add:
                 return _scale(self._time(rest[0]), coef)
             return {sp.Mul(*rest): coef}
-        return {e: Fraction(1)}
+        return {e: _FONE}
 
 
 def _sum(forms) -> dict:
@@ -179,7 +182,7 @@ def _sum(forms) -> dict:
     return out
 
 
-def _scale(form: dict, c: Fraction) -> dict:
+def _scale(form: dict, c: fmpq) -> dict:
     if c == 1:
         return form
     if not c:
@@ -203,9 +206,13 @@ def affine_form(steps: Sequence[tuple[sp.Symbol, sp.Expr]], outputs: Sequence[sp
     atoms = sorted({k for f in forms for k in f if k is not _ONE and k not in lin.inputs},
                    key=sp.default_sort_key)
     cols = inputs + tuple(atoms)
-    coef = tuple(tuple(f.get(c, Fraction(0)) for c in cols) for f in forms)
-    offset = tuple(f.get(_ONE, Fraction(0)) for f in forms)
+    coef = tuple(tuple(_fraction(f.get(c)) for c in cols) for f in forms)
+    offset = tuple(_fraction(f.get(_ONE)) for f in forms)
     return Affine(inputs, tuple(atoms), coef, offset)
+
+
+def _fraction(q: fmpq | None) -> Fraction:
+    return Fraction(0) if q is None else Fraction(int(q.p), int(q.q))
 
 
 # ---------------------------------------------------------------------------
