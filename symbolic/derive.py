@@ -34,7 +34,7 @@ import sympy as sp
 
 from .expr import to_sympy
 from .potential import PotentialTerms, potential_terms
-from .program import Binder, Program, ldl_solver
+from .program import Binder, Program, ldl_solver, subs_programs
 from .spec import Problem, SpecError
 
 
@@ -141,8 +141,8 @@ def substitute_parameters(derivation: "Derivation", values: dict | None = None) 
 
         agents.append(AgentTerms(
             a.i, a.f.xreplace(env), mat(a.grad), mat(a.hessian), mat(a.grad_t),
-            mat(a.dgrad_dt), mat(a.grad_tt), mat(a.hessian_dot), a.phi_single.subs(env),
-            a.phi_double.subs(env), a.S.subs(env)))
+            mat(a.dgrad_dt), mat(a.grad_tt), mat(a.hessian_dot),
+            *subs_programs((a.phi_single, a.phi_double, a.S), env)))
     return replace(derivation, agents=tuple(agents))
 
 
@@ -181,14 +181,14 @@ def agent_terms(f: sp.Expr, symbols: Symbols, tag: int, tau: float | None,
     i = tag
     x, v, t = symbols.xvec, symbols.vvec, symbols.t
     m = len(symbols.x)
-    grad = sp.ImmutableMatrix([_diff(f, xk) for xk in symbols.x])
-    H = sp.ImmutableMatrix(m, m, lambda r, c: _diff(grad[r], symbols.x[c]))
+    grad = sp.ImmutableMatrix(_jacobian_row(f, symbols.x))
+    H = sp.ImmutableMatrix([_jacobian_row(g, symbols.x) for g in grad])
     grad_t = grad.applyfunc(lambda e: _diff(e, t))
     H_t = H.applyfunc(lambda e: _diff(e, t))
     dgrad_dt = _matvec(H, v) + grad_t
     grad_tt = _matvec(H_t, v) + grad_t.applyfunc(lambda e: _diff(e, t))
     hessian_dot = sp.Matrix(m, m, lambda r, c: H_t[r, c] + sp.Add(
-        *[_diff(H[r, c], symbols.x[k]) * symbols.v[k] for k in range(m)]))
+        *[d * vk for d, vk in zip(_jacobian_row(H[r, c], symbols.x), symbols.v) if d != 0]))
 
     # single integrator: phi = -H^{-1}(tau grad + grad_t)
     tau_r = sp.nsimplify(tau, rational=True) if tau is not None else sp.Integer(1)
@@ -206,8 +206,9 @@ def agent_terms(f: sp.Expr, symbols: Symbols, tag: int, tau: float | None,
     gt = sp.Matrix([bind(e) for e in grad_t])
     phi, y2 = phi_double_terms(H, v, g, gt, sp.Matrix(grad_tt), sp.Matrix(hessian_dot),
                                solve, cancelled)
-    phi_double = Program(tuple(steps), sp.ImmutableMatrix(phi))
-    S = Program(tuple(steps), sp.ImmutableMatrix(y2))
+    shared = tuple(steps)      # one tuple: substituted once (program.subs_programs)
+    phi_double = Program(shared, sp.ImmutableMatrix(phi))
+    S = Program(shared, sp.ImmutableMatrix(y2))
 
     return AgentTerms(i, f, grad, H, grad_t, sp.ImmutableMatrix(dgrad_dt),
                       sp.ImmutableMatrix(grad_tt), sp.ImmutableMatrix(hessian_dot),
@@ -235,12 +236,72 @@ def phi_double_terms(H, v, g, gt, grad_tt, hessian_dot, solve: Callable[[list], 
 
 
 def _diff(e: sp.Expr, s: sp.Symbol) -> sp.Expr:
-    """∂e/∂s as ``sp.diff``, differentiating only the terms of a sum that contain ``s``
-    (SymPy would differentiate every term and drop the zeros: the same expression, 2-8x
-    slower on the dense costs of bench/)."""
-    if e.is_Add:
-        return sp.Add(*[a.diff(s) for a in e.args if a.has_free(s)])
-    return sp.diff(e, s)
+    """∂e/∂s, the same expression as ``sp.diff(e, s)``, without SymPy's per-node
+    ``Derivative`` machinery (its quick-exit tests and a whole-tree ``replace`` at every
+    node of the chain rule: 5-20x slower on the dense costs of bench/).  Each node is
+    differentiated by SymPy's own rule for its class, in SymPy's construction order
+    (``Add``, the Leibniz rule of ``Mul._eval_derivative_n_times``,
+    ``Pow._eval_derivative``, ``Function._eval_derivative`` of the parser's
+    functions); any other node is left to ``sp.diff``.  tests/test_derive.py checks
+    the identity on the shipped and bench costs."""
+    return _Differentiator(s)(e)
+
+
+def _jacobian_row(e: sp.Expr, syms) -> list[sp.Expr]:
+    """[∂e/∂s for s in syms] (each as :func:`_diff`), the terms of a sum scanned for
+    their free symbols once for all ``syms`` rather than once per symbol."""
+    if not e.is_Add:
+        return [_diff(e, s) if e.has_free(s) else sp.S.Zero for s in syms]
+    free = [a.free_symbols for a in e.args]
+    out = []
+    for s in syms:
+        d = _Differentiator(s)
+        out.append(sp.Add(*[d(a) for a, fs in zip(e.args, free) if s in fs]))
+    return out
+
+
+#: the parser's functions whose derivative is SymPy's generic chain rule
+#: ``Function._eval_derivative`` (Abs has its own rule: left to sp.diff)
+_CHAIN_RULE = (sp.sin, sp.cos, sp.tan, sp.exp, sp.log, sp.tanh, sp.atan, sp.sinh, sp.cosh)
+
+
+class _Differentiator:
+    """∂/∂s with a memo (the costs are DAGs: shared sub-expressions once)."""
+
+    def __init__(self, s: sp.Symbol):
+        self.s = s
+        self.memo: dict[sp.Basic, sp.Expr] = {}
+
+    def __call__(self, e: sp.Expr) -> sp.Expr:
+        got = self.memo.get(e)
+        if got is None:
+            got = self.memo[e] = self._d(e)
+        return got
+
+    def _d(self, e: sp.Expr) -> sp.Expr:
+        s = self.s
+        if not e.has_free(s):
+            return sp.S.Zero
+        if e == s:
+            return sp.S.One
+        if e.is_Add:
+            return sp.Add(*[self(a) for a in e.args if a.has_free(s)])
+        if e.is_Mul:
+            args = e.args
+            terms = []
+            for k, a in enumerate(args):
+                if a.has_free(s):
+                    terms.append(sp.Mul(*args[:k], self(a), *args[k + 1:]))
+            return sp.Add(*terms)
+        if e.is_Pow:
+            b, x = e.args
+            return e * (self(x) * sp.log(b) + self(b) * x / b)
+        if type(e) in _CHAIN_RULE and len(e.args) == 1:
+            da = self(e.args[0])
+            if da.is_zero:
+                return sp.S.Zero
+            return sp.Add(e.fdiff(1) * da)
+        return sp.diff(e, s)
 
 
 def _matvec(A: sp.MatrixBase, b: sp.MatrixBase) -> sp.Matrix:
@@ -311,5 +372,5 @@ def _instantiate(template: AgentTerms, i: int, uses_index: bool) -> AgentTerms:
     return AgentTerms(
         i, template.f.xreplace(env), mat(template.grad), mat(template.hessian),
         mat(template.grad_t), mat(template.dgrad_dt), mat(template.grad_tt),
-        mat(template.hessian_dot), template.phi_single.subs(env),
-        template.phi_double.subs(env), template.S.subs(env))
+        mat(template.hessian_dot),
+        *subs_programs((template.phi_single, template.phi_double, template.S), env))

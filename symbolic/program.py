@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Callable, Mapping, Sequence
 
 import sympy as sp
+from flint import fmpq
 
 
 @dataclass(frozen=True)
@@ -51,15 +52,7 @@ class Program:
     def subs(self, mapping: Mapping[sp.Symbol, sp.Expr]) -> "Program":
         """Substitute free symbols (e.g. the agent index); steps that become
         numbers or plain symbols are folded into later steps."""
-        env = dict(mapping)
-        steps = []
-        for sym, expr in self.steps:
-            new = expr.xreplace(env)
-            if new.is_Number or new.is_Symbol:
-                env[sym] = new
-            else:
-                steps.append((sym, new))
-        return Program(tuple(steps), sp.ImmutableMatrix(self.out.xreplace(env)))
+        return subs_programs((self,), mapping)[0]
 
     def lambdify(self, args: Sequence[sp.Symbol]) -> Callable:
         """A NumPy function of ``args`` (scalars or equal-shape arrays) returning the
@@ -82,6 +75,28 @@ class Program:
 
     def ops(self) -> int:
         return sum(sp.count_ops(e) for _, e in self.steps) + sp.count_ops(self.out)
+
+
+def subs_programs(programs: Sequence[Program], mapping: Mapping[sp.Symbol, sp.Expr]) -> tuple[Program, ...]:
+    """``tuple(p.subs(mapping) for p in programs)``, substituting steps that several
+    programs share (the same tuple, e.g. φ_i and S_i of the double integrator) once."""
+    done: dict[int, tuple[tuple, dict]] = {}
+    out = []
+    for prog in programs:
+        got = done.get(id(prog.steps))
+        if got is None:
+            env = dict(mapping)
+            steps = []
+            for sym, expr in prog.steps:
+                new = expr.xreplace(env)
+                if new.is_Number or new.is_Symbol:
+                    env[sym] = new
+                else:
+                    steps.append((sym, new))
+            got = done[id(prog.steps)] = (tuple(steps), env)
+        steps, env = got
+        out.append(Program(steps, sp.ImmutableMatrix(prog.out.xreplace(env))))
+    return tuple(out)
 
 
 def _value(e: sp.Expr, digits: int) -> sp.Expr:
@@ -111,22 +126,51 @@ def ldl_solver(H: sp.MatrixBase, bind: "Binder") -> Callable[[Sequence[sp.Expr]]
     intermediates with ``bind``; return a function that solves H y = b for a new
     right-hand side (binding its own intermediates)."""
     m = H.rows
-    A = [[bind(H[r, c]) for c in range(r + 1)] for r in range(m)]
-    L = [[sp.S.Zero] * m for _ in range(m)]
-    D = [sp.S.Zero] * m
-    for j in range(m):
-        D[j] = bind(A[j][j] - sum((L[j][k] ** 2 * D[k] for k in range(j)), sp.S.Zero))
-        for r in range(j + 1, m):
-            L[r][j] = bind((A[r][j] - sum((L[r][k] * L[j][k] * D[k] for k in range(j)), sp.S.Zero)) / D[j])
+    numeric = _rational_ldl(H) if all(H[r, c].is_Rational for r in range(m)
+                                      for c in range(r + 1)) else None
+    if numeric is not None:
+        L, D = numeric
+    else:
+        A = [[bind(H[r, c]) for c in range(r + 1)] for r in range(m)]
+        L = [[sp.S.Zero] * m for _ in range(m)]
+        D = [sp.S.Zero] * m
+        # sums are built with one Add (not sum(): m re-flattenings of a growing Add)
+        for j in range(m):
+            D[j] = bind(A[j][j] - sp.Add(*[L[j][k] ** 2 * D[k] for k in range(j)]))
+            for r in range(j + 1, m):
+                L[r][j] = bind((A[r][j] - sp.Add(*[L[r][k] * L[j][k] * D[k]
+                                                   for k in range(j)])) / D[j])
 
     def solve(b: Sequence[sp.Expr]) -> list:
         z = []
         for r in range(m):
-            z.append(bind(b[r] - sum((L[r][k] * z[k] for k in range(r)), sp.S.Zero)))
+            z.append(bind(b[r] - sp.Add(*[L[r][k] * z[k] for k in range(r)])))
         y = [bind(z[r] / D[r]) for r in range(m)]
         x = [sp.S.Zero] * m
         for r in reversed(range(m)):
-            x[r] = bind(y[r] - sum((L[k][r] * x[k] for k in range(r + 1, m)), sp.S.Zero))
+            x[r] = bind(y[r] - sp.Add(*[L[k][r] * x[k] for k in range(r + 1, m)]))
         return x
 
     return solve
+
+
+def _rational_ldl(H: sp.MatrixBase):
+    """(L, D) of the symbolic recurrence of :func:`ldl_solver` for a matrix of
+    Rationals, computed in FLINT's exact rationals (the same numbers: exact arithmetic;
+    a constant Hessian's factorisation is numbers, which the binder would not bind).
+    None at a zero pivot: the symbolic path then gives SymPy's own zoo/nan."""
+    m = H.rows
+    A = [[fmpq(int(H[r, c].p), int(H[r, c].q)) for c in range(r + 1)] for r in range(m)]
+    L = [[fmpq(0)] * m for _ in range(m)]
+    D = [fmpq(0)] * m
+    for j in range(m):
+        D[j] = A[j][j] - sum((L[j][k] ** 2 * D[k] for k in range(j)), fmpq(0))
+        if D[j] == 0:
+            return None
+        for r in range(j + 1, m):
+            L[r][j] = (A[r][j] - sum((L[r][k] * L[j][k] * D[k] for k in range(j)), fmpq(0))) / D[j]
+
+    def rat(q: fmpq) -> sp.Rational:
+        return sp.Rational(int(q.p), int(q.q))
+
+    return [[rat(q) for q in row] for row in L], [rat(q) for q in D]
