@@ -93,6 +93,13 @@ class Derivation:
     potential: PotentialTerms
     #: law ``weighted`` only: the constant SPD Hessians A_i (exact), else None
     weights: tuple[sp.ImmutableMatrix, ...] | None = None
+    #: the shared derivations (agent index i the symbol :data:`AGENT_INDEX`) of the
+    #: costs that use i, and per agent the position of its template there (None: the
+    #: agent's terms are its own).  For the code generator, which may print one body
+    #: with i a run-time argument; empty once the agents' terms were rewritten
+    #: (:func:`substitute_parameters`)
+    templates: tuple[AgentTerms, ...] = ()
+    template_of: tuple[int | None, ...] = ()
 
     @property
     def law(self):
@@ -143,7 +150,7 @@ def substitute_parameters(derivation: "Derivation", values: dict | None = None) 
             a.i, a.f.xreplace(env), mat(a.grad), mat(a.hessian), mat(a.grad_t),
             mat(a.dgrad_dt), mat(a.grad_tt), mat(a.hessian_dot),
             *subs_programs((a.phi_single, a.phi_double, a.S), env)))
-    return replace(derivation, agents=tuple(agents))
+    return replace(derivation, agents=tuple(agents), templates=(), template_of=())
 
 
 def defaults_note(problem: Problem) -> str:
@@ -320,7 +327,8 @@ def derive(problem: Problem, cancelled: bool = True) -> Derivation:
     matters for large m and N."""
     symbols = Symbols.of(problem)
     templates: dict[int, AgentTerms] = {}
-    agents = []
+    indexed: list[int] = []          # keys of the templates that use i, in order
+    agents, template_of = [], []
     for i in range(1, problem.N + 1):
         parsed = problem.costs[i - 1]
         key = id(parsed)
@@ -328,9 +336,14 @@ def derive(problem: Problem, cancelled: bool = True) -> Derivation:
             f = cost_expr(problem, symbols, i, AGENT_INDEX)
             templates[key] = agent_terms(f, symbols, len(templates), problem.gains.tau,
                                           cancelled)
-        agents.append(_instantiate(templates[key], i, "i" in parsed.names))
+        uses_index = "i" in parsed.names
+        if uses_index and key not in indexed:
+            indexed.append(key)
+        template_of.append(indexed.index(key) if uses_index else None)
+        agents.append(_instantiate(templates[key], i, uses_index))
     weights = constant_hessians(problem, symbols, agents) if problem.law.weighted else None
-    return Derivation(problem, symbols, tuple(agents), potential_terms(problem), weights)
+    return Derivation(problem, symbols, tuple(agents), potential_terms(problem), weights,
+                      tuple(templates[k] for k in indexed), tuple(template_of))
 
 
 def constant_hessians(problem: Problem, symbols: Symbols, agents) -> tuple[sp.ImmutableMatrix, ...]:

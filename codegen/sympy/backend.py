@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import re
 import textwrap
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Sequence
 
@@ -26,7 +26,7 @@ from codegen import CodegenError
 from codegen.c.layer import render_files, write_files
 from codegen.c.literals import comment_text as _comment_text
 from codegen.c.literals import double_literal
-from symbolic.derive import TAU, parameter_values, runtime_phi_single
+from symbolic.derive import AGENT_INDEX, TAU, parameter_values, runtime_phi_single
 from symbolic.potential import potential_terms
 
 from .body import Body, build_body
@@ -76,6 +76,15 @@ class _Emitter:
                 self.state_names[sym] = f"prm_{par.name}"
                 self.param_src[f"prm_{par.name}"] = (f"p->{par.name}[i - 1]" if par.per_agent
                                                      else f"p->{par.name}")
+        #: agent -> the template whose terms its kernels are printed from (i symbolic)
+        self.source: dict[int, object] = {a.i: a for a in derivation.agents}
+        if self.rt and config.shared_index and derivation.templates:
+            self.state_names[AGENT_INDEX] = "prm_i"
+            self.param_src["prm_i"] = f"({config.real.ctype})i"
+            for a, k in zip(derivation.agents, derivation.template_of):
+                tpl = None if k is None else derivation.templates[k]
+                if tpl is not None and AGENT_INDEX not in tpl.hessian.free_symbols:
+                    self.source[a.i] = tpl
         pot = potential_terms(self.p, symbolic=True) if self.rt else derivation.potential
         self.pot = pot
         self.pot_names: dict[sp.Symbol, str] = {s: f"rel[{k}]" for k, s in enumerate(pot.rel)}
@@ -93,10 +102,10 @@ class _Emitter:
 
     def _cost_text(self, i: int) -> str:
         """f_i as printed in the functions' comments (``sstr`` once per agent: printing
-        a large cost costs as much as a kernel)."""
+        a large cost costs as much as a kernel); with i symbolic for a shared kernel."""
         text = self._cost_texts.get(i)
         if text is None:
-            text = self._cost_texts[i] = _short(sp.sstr(self.d.agent(i).f))
+            text = self._cost_texts[i] = _short(sp.sstr(self.source[i].f))
         return text
 
     # -- printing one body ----------------------------------------------------------
@@ -224,7 +233,7 @@ class _Emitter:
         for kind, arr, arr_doc, length, with_v, get, title in self._kinds():
             groups: dict[object, list[int]] = {}
             for a in self.d.agents:
-                key = self._terms(get, a)
+                key = self._terms(get, self.source[a.i])
                 key = (tuple(key[0]), tuple(key[1]))
                 groups.setdefault(key, []).append(a.i)
             ordered = sorted(groups.items(), key=lambda kv: min(kv[1]))
@@ -272,12 +281,20 @@ class _Emitter:
         sy = self.d.symbols
         free = set().union(*(sp.sympify(e).free_symbols for _, e in steps),
                            *(sp.sympify(e).free_symbols for e in outs))
-        if any(self.state_names.get(s) in self.param_src for s in free):
+        if any(self.state_names.get(s) in self.param_src for s in free - {AGENT_INDEX}):
             return None       # a run-time parameter (tau, a cost parameter): not constant
         aff = affine_form(steps, outs, tuple(sy.x) + tuple(sy.v))
         if aff is None:
             return None
-        return emit_affine(aff, fname, arr, self.state_names, self.cfg, self.shared_arrays)
+        kernel = emit_affine(aff, fname, arr, self.state_names, self.cfg, self.shared_arrays)
+        if "prm_i" not in kernel.used:
+            return kernel
+        # the agent index in the time terms (a shared kernel): read once, as a parameter
+        prologue = f"{self.I}const {self.R} prm_i = {self.param_src['prm_i']};"
+        lines = list(kernel.lines)
+        at = next(k for k, ln in enumerate(lines) if "prm_i" in ln)
+        return replace(kernel, lines=tuple(lines[:at] + [prologue] + lines[at:]),
+                       used=kernel.used | {"i"})
 
     def _dispatcher(self, kind, arr, arr_doc, length, with_v, title, table) -> str:
         n = self.name

@@ -42,6 +42,13 @@ class SympyConfig(BackendConfig):
     ``loop_min_m``
         With ``structure``, state dimensions M >= this apply the dense blocks of the
         fused map by loops over ``static const double`` arrays; smaller M unrolls.
+    ``shared_index``
+        With run-time constants: the agents of one cost that uses the agent index i
+        share one static function per kernel, printed from the derivation's template
+        with i a run-time value (``const double prm_i = (double)i;``), instead of one
+        function per agent with i folded in.  Not when H_i itself depends on i (each
+        agent's numeric Hessian then keeps its own fused kernel).  Off: the former
+        per-agent functions.
     ``constant_digits``
         Working precision (decimal digits) used to fold constant sub-expressions
         such as ``log(2)`` or ``pi`` to one double literal (correctly rounded from
@@ -58,6 +65,7 @@ class SympyConfig(BackendConfig):
     constants: str = "runtime"
     structure: bool = True
     loop_min_m: int = 6
+    shared_index: bool = True
 
     def __post_init__(self) -> None:
         super().__post_init__()
