@@ -7,9 +7,9 @@
 * The Jacobian rows (one scan of a sum's terms) are ``_diff`` entry by entry.
 * The LDLᵀ of a constant Hessian, computed in FLINT rationals, solves H y = b exactly.
 * Differential: the shared-index kernels (one C function per cost with the agent index
-  i a run-time value, ``SympyConfig.shared_index``) agree with the former per-agent
-  kernels (i folded in) to 1e-12 relative on random points, for every shipped spec and
-  the bench specs.
+  i a run-time value, ``SympyConfig.shared_index_min_m``; forced on here, also below its
+  default threshold) agree with the former per-agent kernels (i folded in) to 1e-12
+  relative on random points, for every shipped spec and the bench specs.
 """
 
 from __future__ import annotations
@@ -108,19 +108,30 @@ def test_rational_ldl_solves_exactly(m):
 # ---------------------------------------------------------------------------
 
 
-def _per_agent_controller(der, build: Path) -> CompiledController:
-    folder = build / "per_agent" / der.problem.name
-    generate(der, folder, backend=SympyConfig(shared_index=False))
+def _controller(der, build: Path, config: SympyConfig) -> CompiledController:
+    folder = build / der.problem.name
+    generate(der, folder, backend=config)
     digest = hashlib.sha256(b"".join(p.read_bytes() for p in sorted(folder.iterdir()))).hexdigest()
     lib = build_library(GeneratedSources(folder, der.problem.name, "sympy", digest), build)
     return CompiledController.from_library(lib, der)
 
 
+def test_shared_index_threshold(tmp_path):
+    """Below the threshold one function per agent (i folded in), at it one per cost."""
+    der = derive(parse_spec(_text("paper_single")))
+    for min_m, want in ((SympyConfig().shared_index_min_m, 6), (1, 1)):
+        folder = tmp_path / str(min_m)
+        generate(der, folder, backend=SympyConfig(shared_index_min_m=min_m))
+        text = (folder / "paper_single.c").read_text()
+        assert text.count("static void paper_single_phi_agent") == want
+        assert ("prm_i = (double)i;" in text) == (want == 1)
+
+
 @pytest.mark.parametrize("case", SHIPPED + sorted(BENCH))
 def test_shared_index_c_agrees_with_per_agent_c(case, tmp_path):
     der = derive(parse_spec(_text(case)))
-    old = _per_agent_controller(der, tmp_path)
-    new = CompiledController(der, "sympy", build_dir=tmp_path / "new")
+    old = _controller(der, tmp_path / "per_agent", SympyConfig(shared_index_min_m=10 ** 6))
+    new = _controller(der, tmp_path / "shared", SympyConfig(shared_index_min_m=1))
     p = der.problem
     rng = np.random.default_rng(15)
     kinds = ["grad", "phi"] + (["S"] if p.dynamics == "double" else [])

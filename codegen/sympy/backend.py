@@ -78,7 +78,7 @@ class _Emitter:
                                                      else f"p->{par.name}")
         #: agent -> the template whose terms its kernels are printed from (i symbolic)
         self.source: dict[int, object] = {a.i: a for a in derivation.agents}
-        if self.rt and config.shared_index and derivation.templates:
+        if self.rt and self.p.m >= config.shared_index_min_m and derivation.templates:
             self.state_names[AGENT_INDEX] = "prm_i"
             self.param_src["prm_i"] = f"({config.real.ctype})i"
             for a, k in zip(derivation.agents, derivation.template_of):

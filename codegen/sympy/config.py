@@ -42,13 +42,15 @@ class SympyConfig(BackendConfig):
     ``loop_min_m``
         With ``structure``, state dimensions M >= this apply the dense blocks of the
         fused map by loops over ``static const double`` arrays; smaller M unrolls.
-    ``shared_index``
-        With run-time constants: the agents of one cost that uses the agent index i
-        share one static function per kernel, printed from the derivation's template
-        with i a run-time value (``const double prm_i = (double)i;``), instead of one
-        function per agent with i folded in.  Not when H_i itself depends on i (each
-        agent's numeric Hessian then keeps its own fused kernel).  Off: the former
-        per-agent functions.
+    ``shared_index_min_m``
+        With run-time constants and M >= this: the agents of one cost that uses the
+        agent index i share one static function per kernel, printed from the
+        derivation's template with i a run-time value (``const double prm_i =
+        (double)i;``): one CSE (or fused map) per cost instead of one per agent, which is
+        most of the generation time of a large artifact.  Below it (the paper examples,
+        M = 2) each agent's kernels have i folded in: a product by i is then a constant
+        (paper_single φ_i: 19 ops instead of 24).  Never when H_i itself depends on i.
+        1: always; a huge value: never (the former per-agent functions).
     ``constant_digits``
         Working precision (decimal digits) used to fold constant sub-expressions
         such as ``log(2)`` or ``pi`` to one double literal (correctly rounded from
@@ -65,7 +67,7 @@ class SympyConfig(BackendConfig):
     constants: str = "runtime"
     structure: bool = True
     loop_min_m: int = 6
-    shared_index: bool = True
+    shared_index_min_m: int = 6
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -75,6 +77,8 @@ class SympyConfig(BackendConfig):
             raise ValueError("temp_prefix: must be an identifier other than an argument name")
         if self.loop_min_m < 1:
             raise ValueError("loop_min_m: must be >= 1")
+        if self.shared_index_min_m < 1:
+            raise ValueError("shared_index_min_m: must be >= 1")
         if self.constant_digits < 20:
             raise ValueError("constant_digits: must be >= 20")
         check_constants(self.constants)

@@ -139,32 +139,125 @@ void paper_double_potential_grad(const double *rel, int initial, double R, doubl
 }
 
 /*
- * paper_double_grad_agent1: gradient of the cost f_i of agent(s) 1-6.
+ * paper_double_grad_agent1: gradient of the cost f_i of agent(s) 1.
  *   p     run-time parameters (paper_double_params)
  *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
- * f_i = (i*sin(t/10) + ry)**2 + (2*i*sin(t/2)/(t + 1) + rx)**2
- * Total ops: 14
+ * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
+ * Total ops: 12
  */
 static void paper_double_grad_agent1(const paper_double_params *p, int i, double t, const double *x, double *grad)
 {
   (void)p;
-  const double prm_i = (double)i;
-  grad[0] = 2.0*x[0] + 4.0*prm_i*sin(0.5*t)/(1.0 + t);
-  grad[1] = 2.0*x[1] + 2.0*prm_i*sin(0.1*t);
+  (void)i;
+  grad[0] = 2.0*x[0] + 4.0*sin(0.5*t)/(1.0 + t);
+  grad[1] = 2.0*x[1] + 2.0*sin(0.1*t);
 }
 
 /*
- * paper_double_grad: gradient of the cost f_i of agent i.
+ * paper_double_grad_agent2: gradient of the cost f_i of agent(s) 2.
+ *   p     run-time parameters (paper_double_params)
+ *   i     agent index (selects per-agent parameters)
+ *   t     time
+ *   x     [M] position x_i = (rx, ry)
+ *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
+ * f_i = (rx + 4*sin(t/2)/(t + 1))**2 + (ry + 2*sin(t/10))**2
+ * Total ops: 12
+ */
+static void paper_double_grad_agent2(const paper_double_params *p, int i, double t, const double *x, double *grad)
+{
+  (void)p;
+  (void)i;
+  grad[0] = 2.0*x[0] + 8.0*sin(0.5*t)/(1.0 + t);
+  grad[1] = 2.0*x[1] + 4.0*sin(0.1*t);
+}
+
+/*
+ * paper_double_grad_agent3: gradient of the cost f_i of agent(s) 3.
+ *   p     run-time parameters (paper_double_params)
+ *   i     agent index (selects per-agent parameters)
+ *   t     time
+ *   x     [M] position x_i = (rx, ry)
+ *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
+ * f_i = (rx + 6*sin(t/2)/(t + 1))**2 + (ry + 3*sin(t/10))**2
+ * Total ops: 12
+ */
+static void paper_double_grad_agent3(const paper_double_params *p, int i, double t, const double *x, double *grad)
+{
+  (void)p;
+  (void)i;
+  grad[0] = 2.0*x[0] + 12.0*sin(0.5*t)/(1.0 + t);
+  grad[1] = 2.0*x[1] + 6.0*sin(0.1*t);
+}
+
+/*
+ * paper_double_grad_agent4: gradient of the cost f_i of agent(s) 4.
+ *   p     run-time parameters (paper_double_params)
+ *   i     agent index (selects per-agent parameters)
+ *   t     time
+ *   x     [M] position x_i = (rx, ry)
+ *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
+ * f_i = (rx + 8*sin(t/2)/(t + 1))**2 + (ry + 4*sin(t/10))**2
+ * Total ops: 12
+ */
+static void paper_double_grad_agent4(const paper_double_params *p, int i, double t, const double *x, double *grad)
+{
+  (void)p;
+  (void)i;
+  grad[0] = 2.0*x[0] + 16.0*sin(0.5*t)/(1.0 + t);
+  grad[1] = 2.0*x[1] + 8.0*sin(0.1*t);
+}
+
+/*
+ * paper_double_grad_agent5: gradient of the cost f_i of agent(s) 5.
+ *   p     run-time parameters (paper_double_params)
+ *   i     agent index (selects per-agent parameters)
+ *   t     time
+ *   x     [M] position x_i = (rx, ry)
+ *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
+ * f_i = (rx + 10*sin(t/2)/(t + 1))**2 + (ry + 5*sin(t/10))**2
+ * Total ops: 12
+ */
+static void paper_double_grad_agent5(const paper_double_params *p, int i, double t, const double *x, double *grad)
+{
+  (void)p;
+  (void)i;
+  grad[0] = 2.0*x[0] + 20.0*sin(0.5*t)/(1.0 + t);
+  grad[1] = 2.0*x[1] + 10.0*sin(0.1*t);
+}
+
+/*
+ * paper_double_grad_agent6: gradient of the cost f_i of agent(s) 6.
+ *   p     run-time parameters (paper_double_params)
+ *   i     agent index (selects per-agent parameters)
+ *   t     time
+ *   x     [M] position x_i = (rx, ry)
+ *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
+ * f_i = (rx + 12*sin(t/2)/(t + 1))**2 + (ry + 6*sin(t/10))**2
+ * Total ops: 12
+ */
+static void paper_double_grad_agent6(const paper_double_params *p, int i, double t, const double *x, double *grad)
+{
+  (void)p;
+  (void)i;
+  grad[0] = 2.0*x[0] + 24.0*sin(0.5*t)/(1.0 + t);
+  grad[1] = 2.0*x[1] + 12.0*sin(0.1*t);
+}
+
+/*
+ * paper_double_grad: gradient of the cost f_i of agent i (dispatch on i). The ops
+ * count is that of the largest agent function.
  *   p     run-time parameters (paper_double_params)
  *   i     agent index 1..paper_double_N (outside: grad is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
- * All agents share paper_double_grad_agent1.
- * Total ops: 14
+ * Agents -> functions: 1 -> paper_double_grad_agent1; 2 -> paper_double_grad_agent2; 3
+ *    -> paper_double_grad_agent3; 4 -> paper_double_grad_agent4; 5 ->
+ *    paper_double_grad_agent5; 6 -> paper_double_grad_agent6.
+ * Total ops: 12
  */
 void paper_double_grad(const paper_double_params *p, int i, double t, const double *x, double *grad)
 {
@@ -172,7 +265,28 @@ void paper_double_grad(const paper_double_params *p, int i, double t, const doub
     paper_double_fill(grad, 2, NAN);
     return;
   }
-  paper_double_grad_agent1(p, i, t, x, grad);
+  switch (i) {
+  case 1:
+    paper_double_grad_agent1(p, i, t, x, grad);
+    break;
+  case 2:
+    paper_double_grad_agent2(p, i, t, x, grad);
+    break;
+  case 3:
+    paper_double_grad_agent3(p, i, t, x, grad);
+    break;
+  case 4:
+    paper_double_grad_agent4(p, i, t, x, grad);
+    break;
+  case 5:
+    paper_double_grad_agent5(p, i, t, x, grad);
+    break;
+  case 6:
+    paper_double_grad_agent6(p, i, t, x, grad);
+    break;
+  default:
+    break;
+  }
 }
 
 /*
@@ -182,7 +296,7 @@ void paper_double_grad(const paper_double_params *p, int i, double t, const doub
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   hess  [M*M] output: H_i(x, t), row-major, hess[r*M + c] = d^2 f_i / dx_r dx_c
- * f_i = (i*sin(t/10) + ry)**2 + (2*i*sin(t/2)/(t + 1) + rx)**2
+ * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
  * Total ops: 0
  */
 static void paper_double_hessian_agent1(const paper_double_params *p, int i, double t, const double *x, double *hess)
@@ -217,50 +331,228 @@ void paper_double_hessian(const paper_double_params *p, int i, double t, const d
 }
 
 /*
- * paper_double_phi_agent1: phi_i of Eq. (uswarm) of agent(s) 1-6.
+ * paper_double_phi_agent1: phi_i of Eq. (uswarm) of agent(s) 1.
  *   p    run-time parameters (paper_double_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
  *   phi  [M] output: phi_i of Eq. (uswarm)
- * f_i = (i*sin(t/10) + ry)**2 + (2*i*sin(t/2)/(t + 1) + rx)**2
+ * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
  * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
  *    matrix products fused at generation time.
- * Total ops: 41
+ * Total ops: 37
  */
 static void paper_double_phi_agent1(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
   (void)p;
-  const double tmp0 = 0.1*t;
-  const double tmp1 = 1.0 + t;
-  const double tmp2 = 0.5*t;
-  const double prm_i = (double)i;
-  const double tmp3 = prm_i*sin(tmp2);
-  const double tmp4 = 1.0/(tmp1*tmp1);
-  const double tmp5 = prm_i*cos(tmp2);
-  const double tmp6 = 1.0/tmp1;
-  const double tmp7 = prm_i*sin(tmp0);
-  const double tmp8 = prm_i*cos(tmp0);
-  const double tmp9 = tmp3/(tmp1*tmp1*tmp1);
-  const double tmp10 = tmp3*tmp4;
+  (void)i;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/(tmp2*tmp2);
+  const double tmp4 = cos(tmp0);
+  const double tmp5 = 1.0/tmp2;
+  const double tmp6 = 0.1*t;
+  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const double tmp8 = tmp1*tmp3;
+  const double tmp9 = tmp3*tmp4;
+  const double tmp10 = tmp1*tmp5;
   const double tmp11 = tmp4*tmp5;
-  const double tmp12 = tmp3*tmp6;
-  const double tmp13 = tmp5*tmp6;
-  phi[0] = -tmp13 - v[0] - 4.0*tmp9 - 4.0*x[0] + 2.0*tmp10 + 2.0*tmp11 - 7.5*tmp12;
-  phi[1] = -v[1] - 4.0*x[1] - 3.99*tmp7 - 0.1*tmp8;
+  const double tmp12 = sin(tmp6);
+  const double tmp13 = cos(tmp6);
+  phi[0] = -tmp11 - v[0] - 4.0*tmp7 - 4.0*x[0] + 2.0*tmp8 + 2.0*tmp9 - 7.5*tmp10;
+  phi[1] = -v[1] - 4.0*x[1] - 3.99*tmp12 - 0.1*tmp13;
 }
 
 /*
- * paper_double_phi: phi_i of Eq. (uswarm) of agent i.
+ * paper_double_phi_agent2: phi_i of Eq. (uswarm) of agent(s) 2.
+ *   p    run-time parameters (paper_double_params)
+ *   i    agent index (selects per-agent parameters)
+ *   t    time
+ *   x    [M] position x_i = (rx, ry)
+ *   v    [M] velocity v_i
+ *   phi  [M] output: phi_i of Eq. (uswarm)
+ * f_i = (rx + 4*sin(t/2)/(t + 1))**2 + (ry + 2*sin(t/10))**2
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 37
+ */
+static void paper_double_phi_agent2(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
+{
+  (void)p;
+  (void)i;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/(tmp2*tmp2);
+  const double tmp4 = cos(tmp0);
+  const double tmp5 = 1.0/tmp2;
+  const double tmp6 = 0.1*t;
+  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const double tmp8 = tmp1*tmp3;
+  const double tmp9 = tmp3*tmp4;
+  const double tmp10 = tmp1*tmp5;
+  const double tmp11 = tmp4*tmp5;
+  const double tmp12 = sin(tmp6);
+  const double tmp13 = cos(tmp6);
+  phi[0] = -v[0] - 15.0*tmp10 - 8.0*tmp7 - 4.0*x[0] - 2.0*tmp11 + 4.0*tmp8 + 4.0*tmp9;
+  phi[1] = -v[1] - 4.0*x[1] - 7.98*tmp12 - 0.2*tmp13;
+}
+
+/*
+ * paper_double_phi_agent3: phi_i of Eq. (uswarm) of agent(s) 3.
+ *   p    run-time parameters (paper_double_params)
+ *   i    agent index (selects per-agent parameters)
+ *   t    time
+ *   x    [M] position x_i = (rx, ry)
+ *   v    [M] velocity v_i
+ *   phi  [M] output: phi_i of Eq. (uswarm)
+ * f_i = (rx + 6*sin(t/2)/(t + 1))**2 + (ry + 3*sin(t/10))**2
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 37
+ */
+static void paper_double_phi_agent3(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
+{
+  (void)p;
+  (void)i;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/(tmp2*tmp2);
+  const double tmp4 = cos(tmp0);
+  const double tmp5 = 1.0/tmp2;
+  const double tmp6 = 0.1*t;
+  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const double tmp8 = tmp1*tmp3;
+  const double tmp9 = tmp3*tmp4;
+  const double tmp10 = tmp1*tmp5;
+  const double tmp11 = tmp4*tmp5;
+  const double tmp12 = sin(tmp6);
+  const double tmp13 = cos(tmp6);
+  phi[0] = -v[0] - 12.0*tmp7 - 4.0*x[0] - 3.0*tmp11 + 6.0*tmp8 + 6.0*tmp9 - 22.5*tmp10;
+  phi[1] = -v[1] - 4.0*x[1] - 11.97*tmp12 - 0.3*tmp13;
+}
+
+/*
+ * paper_double_phi_agent4: phi_i of Eq. (uswarm) of agent(s) 4.
+ *   p    run-time parameters (paper_double_params)
+ *   i    agent index (selects per-agent parameters)
+ *   t    time
+ *   x    [M] position x_i = (rx, ry)
+ *   v    [M] velocity v_i
+ *   phi  [M] output: phi_i of Eq. (uswarm)
+ * f_i = (rx + 8*sin(t/2)/(t + 1))**2 + (ry + 4*sin(t/10))**2
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 37
+ */
+static void paper_double_phi_agent4(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
+{
+  (void)p;
+  (void)i;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/(tmp2*tmp2);
+  const double tmp4 = cos(tmp0);
+  const double tmp5 = 1.0/tmp2;
+  const double tmp6 = 0.1*t;
+  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const double tmp8 = tmp1*tmp3;
+  const double tmp9 = tmp3*tmp4;
+  const double tmp10 = tmp1*tmp5;
+  const double tmp11 = tmp4*tmp5;
+  const double tmp12 = sin(tmp6);
+  const double tmp13 = cos(tmp6);
+  phi[0] = -v[0] - 30.0*tmp10 - 16.0*tmp7 - 4.0*tmp11 - 4.0*x[0] + 8.0*tmp8 + 8.0*tmp9;
+  phi[1] = -v[1] - 4.0*x[1] - 15.96*tmp12 - 0.4*tmp13;
+}
+
+/*
+ * paper_double_phi_agent5: phi_i of Eq. (uswarm) of agent(s) 5.
+ *   p    run-time parameters (paper_double_params)
+ *   i    agent index (selects per-agent parameters)
+ *   t    time
+ *   x    [M] position x_i = (rx, ry)
+ *   v    [M] velocity v_i
+ *   phi  [M] output: phi_i of Eq. (uswarm)
+ * f_i = (rx + 10*sin(t/2)/(t + 1))**2 + (ry + 5*sin(t/10))**2
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 37
+ */
+static void paper_double_phi_agent5(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
+{
+  (void)p;
+  (void)i;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/(tmp2*tmp2);
+  const double tmp4 = cos(tmp0);
+  const double tmp5 = 1.0/tmp2;
+  const double tmp6 = 0.1*t;
+  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const double tmp8 = tmp1*tmp3;
+  const double tmp9 = tmp3*tmp4;
+  const double tmp10 = tmp1*tmp5;
+  const double tmp11 = tmp4*tmp5;
+  const double tmp12 = sin(tmp6);
+  const double tmp13 = cos(tmp6);
+  phi[0] = -v[0] - 20.0*tmp7 - 5.0*tmp11 - 4.0*x[0] + 10.0*tmp8 + 10.0*tmp9 - 37.5*tmp10;
+  phi[1] = -v[1] - 4.0*x[1] - 19.95*tmp12 - 0.5*tmp13;
+}
+
+/*
+ * paper_double_phi_agent6: phi_i of Eq. (uswarm) of agent(s) 6.
+ *   p    run-time parameters (paper_double_params)
+ *   i    agent index (selects per-agent parameters)
+ *   t    time
+ *   x    [M] position x_i = (rx, ry)
+ *   v    [M] velocity v_i
+ *   phi  [M] output: phi_i of Eq. (uswarm)
+ * f_i = (rx + 12*sin(t/2)/(t + 1))**2 + (ry + 6*sin(t/10))**2
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 37
+ */
+static void paper_double_phi_agent6(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
+{
+  (void)p;
+  (void)i;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/(tmp2*tmp2);
+  const double tmp4 = cos(tmp0);
+  const double tmp5 = 1.0/tmp2;
+  const double tmp6 = 0.1*t;
+  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const double tmp8 = tmp1*tmp3;
+  const double tmp9 = tmp3*tmp4;
+  const double tmp10 = tmp1*tmp5;
+  const double tmp11 = tmp4*tmp5;
+  const double tmp12 = sin(tmp6);
+  const double tmp13 = cos(tmp6);
+  phi[0] = -v[0] - 45.0*tmp10 - 24.0*tmp7 - 6.0*tmp11 - 4.0*x[0] + 12.0*tmp8 + 12.0*tmp9;
+  phi[1] = -v[1] - 4.0*x[1] - 23.94*tmp12 - 0.6*tmp13;
+}
+
+/*
+ * paper_double_phi: phi_i of Eq. (uswarm) of agent i (dispatch on i). The ops count is
+ * that of the largest agent function.
  *   p    run-time parameters (paper_double_params)
  *   i    agent index 1..paper_double_N (outside: phi is all NaN)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
  *   phi  [M] output: phi_i of Eq. (uswarm)
- * All agents share paper_double_phi_agent1.
- * Total ops: 41
+ * Agents -> functions: 1 -> paper_double_phi_agent1; 2 -> paper_double_phi_agent2; 3
+ *    -> paper_double_phi_agent3; 4 -> paper_double_phi_agent4; 5 ->
+ *    paper_double_phi_agent5; 6 -> paper_double_phi_agent6.
+ * Total ops: 37
  */
 void paper_double_phi(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
@@ -268,53 +560,242 @@ void paper_double_phi(const paper_double_params *p, int i, double t, const doubl
     paper_double_fill(phi, 2, NAN);
     return;
   }
-  paper_double_phi_agent1(p, i, t, x, v, phi);
+  switch (i) {
+  case 1:
+    paper_double_phi_agent1(p, i, t, x, v, phi);
+    break;
+  case 2:
+    paper_double_phi_agent2(p, i, t, x, v, phi);
+    break;
+  case 3:
+    paper_double_phi_agent3(p, i, t, x, v, phi);
+    break;
+  case 4:
+    paper_double_phi_agent4(p, i, t, x, v, phi);
+    break;
+  case 5:
+    paper_double_phi_agent5(p, i, t, x, v, phi);
+    break;
+  case 6:
+    paper_double_phi_agent6(p, i, t, x, v, phi);
+    break;
+  default:
+    break;
+  }
 }
 
 /*
  * paper_double_S_agent1: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
- * Theorem theoremswarmdouble) of agent(s) 1-6.
+ * Theorem theoremswarmdouble) of agent(s) 1.
  *   p  run-time parameters (paper_double_params)
  *   i  agent index (selects per-agent parameters)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
  *   S  [M] output: S_i = H_i^{-1}(d grad f_i/dt + grad f_i)
- * f_i = (i*sin(t/10) + ry)**2 + (2*i*sin(t/2)/(t + 1) + rx)**2
+ * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
  * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
  *    matrix products fused at generation time.
- * Total ops: 24
+ * Total ops: 20
  */
 static void paper_double_S_agent1(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
 {
   (void)p;
+  (void)i;
   (void)v;
-  const double tmp0 = 0.1*t;
-  const double tmp1 = 1.0 + t;
-  const double tmp2 = 0.5*t;
-  const double prm_i = (double)i;
-  const double tmp3 = prm_i*sin(tmp2);
-  const double tmp4 = 1.0/tmp1;
-  const double tmp5 = prm_i*sin(tmp0);
-  const double tmp6 = prm_i*cos(tmp0);
-  const double tmp7 = tmp3/(tmp1*tmp1);
-  const double tmp8 = tmp3*tmp4;
-  const double tmp9 = tmp4*prm_i*cos(tmp2);
-  S[0] = tmp9 + x[0] - 2.0*tmp7 + 2.0*tmp8;
-  S[1] = tmp5 + x[1] + 0.1*tmp6;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/tmp2;
+  const double tmp4 = 0.1*t;
+  const double tmp5 = tmp1/(tmp2*tmp2);
+  const double tmp6 = tmp1*tmp3;
+  const double tmp7 = tmp3*cos(tmp0);
+  const double tmp8 = sin(tmp4);
+  const double tmp9 = cos(tmp4);
+  S[0] = tmp7 + x[0] - 2.0*tmp5 + 2.0*tmp6;
+  S[1] = tmp8 + x[1] + 0.1*tmp9;
+}
+
+/*
+ * paper_double_S_agent2: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
+ * Theorem theoremswarmdouble) of agent(s) 2.
+ *   p  run-time parameters (paper_double_params)
+ *   i  agent index (selects per-agent parameters)
+ *   t  time
+ *   x  [M] position x_i = (rx, ry)
+ *   v  [M] velocity v_i
+ *   S  [M] output: S_i = H_i^{-1}(d grad f_i/dt + grad f_i)
+ * f_i = (rx + 4*sin(t/2)/(t + 1))**2 + (ry + 2*sin(t/10))**2
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 22
+ */
+static void paper_double_S_agent2(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
+{
+  (void)p;
+  (void)i;
+  (void)v;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/tmp2;
+  const double tmp4 = 0.1*t;
+  const double tmp5 = tmp1/(tmp2*tmp2);
+  const double tmp6 = tmp1*tmp3;
+  const double tmp7 = tmp3*cos(tmp0);
+  const double tmp8 = sin(tmp4);
+  const double tmp9 = cos(tmp4);
+  S[0] = x[0] - 4.0*tmp5 + 2.0*tmp7 + 4.0*tmp6;
+  S[1] = x[1] + 2.0*tmp8 + 0.2*tmp9;
+}
+
+/*
+ * paper_double_S_agent3: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
+ * Theorem theoremswarmdouble) of agent(s) 3.
+ *   p  run-time parameters (paper_double_params)
+ *   i  agent index (selects per-agent parameters)
+ *   t  time
+ *   x  [M] position x_i = (rx, ry)
+ *   v  [M] velocity v_i
+ *   S  [M] output: S_i = H_i^{-1}(d grad f_i/dt + grad f_i)
+ * f_i = (rx + 6*sin(t/2)/(t + 1))**2 + (ry + 3*sin(t/10))**2
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 22
+ */
+static void paper_double_S_agent3(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
+{
+  (void)p;
+  (void)i;
+  (void)v;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/tmp2;
+  const double tmp4 = 0.1*t;
+  const double tmp5 = tmp1/(tmp2*tmp2);
+  const double tmp6 = tmp1*tmp3;
+  const double tmp7 = tmp3*cos(tmp0);
+  const double tmp8 = sin(tmp4);
+  const double tmp9 = cos(tmp4);
+  S[0] = x[0] - 6.0*tmp5 + 3.0*tmp7 + 6.0*tmp6;
+  S[1] = x[1] + 3.0*tmp8 + 0.3*tmp9;
+}
+
+/*
+ * paper_double_S_agent4: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
+ * Theorem theoremswarmdouble) of agent(s) 4.
+ *   p  run-time parameters (paper_double_params)
+ *   i  agent index (selects per-agent parameters)
+ *   t  time
+ *   x  [M] position x_i = (rx, ry)
+ *   v  [M] velocity v_i
+ *   S  [M] output: S_i = H_i^{-1}(d grad f_i/dt + grad f_i)
+ * f_i = (rx + 8*sin(t/2)/(t + 1))**2 + (ry + 4*sin(t/10))**2
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 22
+ */
+static void paper_double_S_agent4(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
+{
+  (void)p;
+  (void)i;
+  (void)v;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/tmp2;
+  const double tmp4 = 0.1*t;
+  const double tmp5 = tmp1/(tmp2*tmp2);
+  const double tmp6 = tmp1*tmp3;
+  const double tmp7 = tmp3*cos(tmp0);
+  const double tmp8 = sin(tmp4);
+  const double tmp9 = cos(tmp4);
+  S[0] = x[0] - 8.0*tmp5 + 4.0*tmp7 + 8.0*tmp6;
+  S[1] = x[1] + 4.0*tmp8 + 0.4*tmp9;
+}
+
+/*
+ * paper_double_S_agent5: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
+ * Theorem theoremswarmdouble) of agent(s) 5.
+ *   p  run-time parameters (paper_double_params)
+ *   i  agent index (selects per-agent parameters)
+ *   t  time
+ *   x  [M] position x_i = (rx, ry)
+ *   v  [M] velocity v_i
+ *   S  [M] output: S_i = H_i^{-1}(d grad f_i/dt + grad f_i)
+ * f_i = (rx + 10*sin(t/2)/(t + 1))**2 + (ry + 5*sin(t/10))**2
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 22
+ */
+static void paper_double_S_agent5(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
+{
+  (void)p;
+  (void)i;
+  (void)v;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/tmp2;
+  const double tmp4 = 0.1*t;
+  const double tmp5 = tmp1/(tmp2*tmp2);
+  const double tmp6 = tmp1*tmp3;
+  const double tmp7 = tmp3*cos(tmp0);
+  const double tmp8 = sin(tmp4);
+  const double tmp9 = cos(tmp4);
+  S[0] = x[0] - 10.0*tmp5 + 5.0*tmp7 + 10.0*tmp6;
+  S[1] = x[1] + 0.5*tmp9 + 5.0*tmp8;
+}
+
+/*
+ * paper_double_S_agent6: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
+ * Theorem theoremswarmdouble) of agent(s) 6.
+ *   p  run-time parameters (paper_double_params)
+ *   i  agent index (selects per-agent parameters)
+ *   t  time
+ *   x  [M] position x_i = (rx, ry)
+ *   v  [M] velocity v_i
+ *   S  [M] output: S_i = H_i^{-1}(d grad f_i/dt + grad f_i)
+ * f_i = (rx + 12*sin(t/2)/(t + 1))**2 + (ry + 6*sin(t/10))**2
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time.
+ * Total ops: 22
+ */
+static void paper_double_S_agent6(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
+{
+  (void)p;
+  (void)i;
+  (void)v;
+  const double tmp0 = 0.5*t;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = 1.0 + t;
+  const double tmp3 = 1.0/tmp2;
+  const double tmp4 = 0.1*t;
+  const double tmp5 = tmp1/(tmp2*tmp2);
+  const double tmp6 = tmp1*tmp3;
+  const double tmp7 = tmp3*cos(tmp0);
+  const double tmp8 = sin(tmp4);
+  const double tmp9 = cos(tmp4);
+  S[0] = x[0] - 12.0*tmp5 + 6.0*tmp7 + 12.0*tmp6;
+  S[1] = x[1] + 6.0*tmp8 + 0.6*tmp9;
 }
 
 /*
  * paper_double_S: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of Theorem
- * theoremswarmdouble) of agent i.
+ * theoremswarmdouble) of agent i (dispatch on i). The ops count is that of the largest
+ * agent function.
  *   p  run-time parameters (paper_double_params)
  *   i  agent index 1..paper_double_N (outside: S is all NaN)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
  *   S  [M] output: S_i = H_i^{-1}(d grad f_i/dt + grad f_i)
- * All agents share paper_double_S_agent1.
- * Total ops: 24
+ * Agents -> functions: 1 -> paper_double_S_agent1; 2 -> paper_double_S_agent2; 3 ->
+ *    paper_double_S_agent3; 4 -> paper_double_S_agent4; 5 -> paper_double_S_agent5; 6
+ *    -> paper_double_S_agent6.
+ * Total ops: 22
  */
 void paper_double_S(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
 {
@@ -322,7 +803,28 @@ void paper_double_S(const paper_double_params *p, int i, double t, const double 
     paper_double_fill(S, 2, NAN);
     return;
   }
-  paper_double_S_agent1(p, i, t, x, v, S);
+  switch (i) {
+  case 1:
+    paper_double_S_agent1(p, i, t, x, v, S);
+    break;
+  case 2:
+    paper_double_S_agent2(p, i, t, x, v, S);
+    break;
+  case 3:
+    paper_double_S_agent3(p, i, t, x, v, S);
+    break;
+  case 4:
+    paper_double_S_agent4(p, i, t, x, v, S);
+    break;
+  case 5:
+    paper_double_S_agent5(p, i, t, x, v, S);
+    break;
+  case 6:
+    paper_double_S_agent6(p, i, t, x, v, S);
+    break;
+  default:
+    break;
+  }
 }
 
 /* ------------------------------------------------------------------------- */

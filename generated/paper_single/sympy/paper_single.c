@@ -139,34 +139,131 @@ void paper_single_potential_grad(const double *rel, int initial, double R, doubl
 }
 
 /*
- * paper_single_grad_agent1: gradient of the cost f_i of agent(s) 1-6.
+ * paper_single_grad_agent1: gradient of the cost f_i of agent(s) 1.
  *   p     run-time parameters (paper_single_params)
  *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
- * f_i = (-i*sin(t/5) + rx)**2 + (-i*cos(t/5) + ry)**2
- * Total ops: 12
+ * f_i = (rx - sin(t/5))**2 + (ry - cos(t/5))**2
+ * Total ops: 9
  */
 static void paper_single_grad_agent1(const paper_single_params *p, int i, double t, const double *x, double *grad)
 {
   (void)p;
-  const double prm_i = (double)i;
+  (void)i;
   const double tmp0 = 0.2*t;
-  const double tmp1 = 2.0*prm_i;
-  grad[0] = 2.0*x[0] - tmp1*sin(tmp0);
-  grad[1] = 2.0*x[1] - tmp1*cos(tmp0);
+  grad[0] = -2.0*sin(tmp0) + 2.0*x[0];
+  grad[1] = -2.0*cos(tmp0) + 2.0*x[1];
 }
 
 /*
- * paper_single_grad: gradient of the cost f_i of agent i.
+ * paper_single_grad_agent2: gradient of the cost f_i of agent(s) 2.
+ *   p     run-time parameters (paper_single_params)
+ *   i     agent index (selects per-agent parameters)
+ *   t     time
+ *   x     [M] position x_i = (rx, ry)
+ *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
+ * f_i = (rx - 2*sin(t/5))**2 + (ry - 2*cos(t/5))**2
+ * Total ops: 9
+ */
+static void paper_single_grad_agent2(const paper_single_params *p, int i, double t, const double *x, double *grad)
+{
+  (void)p;
+  (void)i;
+  const double tmp0 = 0.2*t;
+  grad[0] = -4.0*sin(tmp0) + 2.0*x[0];
+  grad[1] = -4.0*cos(tmp0) + 2.0*x[1];
+}
+
+/*
+ * paper_single_grad_agent3: gradient of the cost f_i of agent(s) 3.
+ *   p     run-time parameters (paper_single_params)
+ *   i     agent index (selects per-agent parameters)
+ *   t     time
+ *   x     [M] position x_i = (rx, ry)
+ *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
+ * f_i = (rx - 3*sin(t/5))**2 + (ry - 3*cos(t/5))**2
+ * Total ops: 9
+ */
+static void paper_single_grad_agent3(const paper_single_params *p, int i, double t, const double *x, double *grad)
+{
+  (void)p;
+  (void)i;
+  const double tmp0 = 0.2*t;
+  grad[0] = -6.0*sin(tmp0) + 2.0*x[0];
+  grad[1] = -6.0*cos(tmp0) + 2.0*x[1];
+}
+
+/*
+ * paper_single_grad_agent4: gradient of the cost f_i of agent(s) 4.
+ *   p     run-time parameters (paper_single_params)
+ *   i     agent index (selects per-agent parameters)
+ *   t     time
+ *   x     [M] position x_i = (rx, ry)
+ *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
+ * f_i = (rx - 4*sin(t/5))**2 + (ry - 4*cos(t/5))**2
+ * Total ops: 9
+ */
+static void paper_single_grad_agent4(const paper_single_params *p, int i, double t, const double *x, double *grad)
+{
+  (void)p;
+  (void)i;
+  const double tmp0 = 0.2*t;
+  grad[0] = -8.0*sin(tmp0) + 2.0*x[0];
+  grad[1] = -8.0*cos(tmp0) + 2.0*x[1];
+}
+
+/*
+ * paper_single_grad_agent5: gradient of the cost f_i of agent(s) 5.
+ *   p     run-time parameters (paper_single_params)
+ *   i     agent index (selects per-agent parameters)
+ *   t     time
+ *   x     [M] position x_i = (rx, ry)
+ *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
+ * f_i = (rx - 5*sin(t/5))**2 + (ry - 5*cos(t/5))**2
+ * Total ops: 9
+ */
+static void paper_single_grad_agent5(const paper_single_params *p, int i, double t, const double *x, double *grad)
+{
+  (void)p;
+  (void)i;
+  const double tmp0 = 0.2*t;
+  grad[0] = -10.0*sin(tmp0) + 2.0*x[0];
+  grad[1] = -10.0*cos(tmp0) + 2.0*x[1];
+}
+
+/*
+ * paper_single_grad_agent6: gradient of the cost f_i of agent(s) 6.
+ *   p     run-time parameters (paper_single_params)
+ *   i     agent index (selects per-agent parameters)
+ *   t     time
+ *   x     [M] position x_i = (rx, ry)
+ *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
+ * f_i = (rx - 6*sin(t/5))**2 + (ry - 6*cos(t/5))**2
+ * Total ops: 9
+ */
+static void paper_single_grad_agent6(const paper_single_params *p, int i, double t, const double *x, double *grad)
+{
+  (void)p;
+  (void)i;
+  const double tmp0 = 0.2*t;
+  grad[0] = -12.0*sin(tmp0) + 2.0*x[0];
+  grad[1] = -12.0*cos(tmp0) + 2.0*x[1];
+}
+
+/*
+ * paper_single_grad: gradient of the cost f_i of agent i (dispatch on i). The ops
+ * count is that of the largest agent function.
  *   p     run-time parameters (paper_single_params)
  *   i     agent index 1..paper_single_N (outside: grad is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
- * All agents share paper_single_grad_agent1.
- * Total ops: 12
+ * Agents -> functions: 1 -> paper_single_grad_agent1; 2 -> paper_single_grad_agent2; 3
+ *    -> paper_single_grad_agent3; 4 -> paper_single_grad_agent4; 5 ->
+ *    paper_single_grad_agent5; 6 -> paper_single_grad_agent6.
+ * Total ops: 9
  */
 void paper_single_grad(const paper_single_params *p, int i, double t, const double *x, double *grad)
 {
@@ -174,7 +271,28 @@ void paper_single_grad(const paper_single_params *p, int i, double t, const doub
     paper_single_fill(grad, 2, NAN);
     return;
   }
-  paper_single_grad_agent1(p, i, t, x, grad);
+  switch (i) {
+  case 1:
+    paper_single_grad_agent1(p, i, t, x, grad);
+    break;
+  case 2:
+    paper_single_grad_agent2(p, i, t, x, grad);
+    break;
+  case 3:
+    paper_single_grad_agent3(p, i, t, x, grad);
+    break;
+  case 4:
+    paper_single_grad_agent4(p, i, t, x, grad);
+    break;
+  case 5:
+    paper_single_grad_agent5(p, i, t, x, grad);
+    break;
+  case 6:
+    paper_single_grad_agent6(p, i, t, x, grad);
+    break;
+  default:
+    break;
+  }
 }
 
 /*
@@ -184,7 +302,7 @@ void paper_single_grad(const paper_single_params *p, int i, double t, const doub
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   hess  [M*M] output: H_i(x, t), row-major, hess[r*M + c] = d^2 f_i / dx_r dx_c
- * f_i = (-i*sin(t/5) + rx)**2 + (-i*cos(t/5) + ry)**2
+ * f_i = (rx - sin(t/5))**2 + (ry - cos(t/5))**2
  * Total ops: 0
  */
 static void paper_single_hessian_agent1(const paper_single_params *p, int i, double t, const double *x, double *hess)
@@ -219,42 +337,168 @@ void paper_single_hessian(const paper_single_params *p, int i, double t, const d
 }
 
 /*
- * paper_single_phi_agent1: phi_i of Eq. (usingleswarm) of agent(s) 1-6.
+ * paper_single_phi_agent1: phi_i of Eq. (usingleswarm) of agent(s) 1.
  *   p    run-time parameters (paper_single_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
- * f_i = (-i*sin(t/5) + rx)**2 + (-i*cos(t/5) + ry)**2
- * Total ops: 24
+ * f_i = (rx - sin(t/5))**2 + (ry - cos(t/5))**2
+ * Total ops: 19
  */
 static void paper_single_phi_agent1(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
+  (void)i;
   const double prm_tau = p->tau;
-  const double prm_i = (double)i;
   const double tmp0 = 0.2*t;
   const double tmp1 = cos(tmp0);
-  const double tmp2 = 0.4*prm_i;
-  const double tmp3 = sin(tmp0);
-  const double tmp4 = 2.0*prm_i;
-  const double tmp5 = prm_tau*(2.0*x[0] - tmp3*tmp4) - tmp1*tmp2;
+  const double tmp2 = sin(tmp0);
+  const double tmp3 = -0.4*tmp1 + prm_tau*(-2.0*tmp2 + 2.0*x[0]);
+  const double tmp4 = 0.5*tmp3;
+  const double tmp5 = 0.4*tmp2 + prm_tau*(-2.0*tmp1 + 2.0*x[1]);
   const double tmp6 = 0.5*tmp5;
-  const double tmp7 = tmp2*tmp3 + prm_tau*(2.0*x[1] - tmp1*tmp4);
-  const double tmp8 = 0.5*tmp7;
-  phi[0] = -tmp6;
-  phi[1] = -tmp8;
+  phi[0] = -tmp4;
+  phi[1] = -tmp6;
 }
 
 /*
- * paper_single_phi: phi_i of Eq. (usingleswarm) of agent i.
+ * paper_single_phi_agent2: phi_i of Eq. (usingleswarm) of agent(s) 2.
+ *   p    run-time parameters (paper_single_params)
+ *   i    agent index (selects per-agent parameters)
+ *   t    time
+ *   x    [M] position x_i = (rx, ry)
+ *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
+ * f_i = (rx - 2*sin(t/5))**2 + (ry - 2*cos(t/5))**2
+ * Total ops: 19
+ */
+static void paper_single_phi_agent2(const paper_single_params *p, int i, double t, const double *x, double *phi)
+{
+  (void)i;
+  const double prm_tau = p->tau;
+  const double tmp0 = 0.2*t;
+  const double tmp1 = cos(tmp0);
+  const double tmp2 = sin(tmp0);
+  const double tmp3 = -0.8*tmp1 + prm_tau*(-4.0*tmp2 + 2.0*x[0]);
+  const double tmp4 = 0.5*tmp3;
+  const double tmp5 = 0.8*tmp2 + prm_tau*(-4.0*tmp1 + 2.0*x[1]);
+  const double tmp6 = 0.5*tmp5;
+  phi[0] = -tmp4;
+  phi[1] = -tmp6;
+}
+
+/*
+ * paper_single_phi_agent3: phi_i of Eq. (usingleswarm) of agent(s) 3.
+ *   p    run-time parameters (paper_single_params)
+ *   i    agent index (selects per-agent parameters)
+ *   t    time
+ *   x    [M] position x_i = (rx, ry)
+ *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
+ * f_i = (rx - 3*sin(t/5))**2 + (ry - 3*cos(t/5))**2
+ * Total ops: 19
+ */
+static void paper_single_phi_agent3(const paper_single_params *p, int i, double t, const double *x, double *phi)
+{
+  (void)i;
+  const double prm_tau = p->tau;
+  const double tmp0 = 0.2*t;
+  const double tmp1 = cos(tmp0);
+  const double tmp2 = sin(tmp0);
+  const double tmp3 = -1.2*tmp1 + prm_tau*(-6.0*tmp2 + 2.0*x[0]);
+  const double tmp4 = 0.5*tmp3;
+  const double tmp5 = 1.2*tmp2 + prm_tau*(-6.0*tmp1 + 2.0*x[1]);
+  const double tmp6 = 0.5*tmp5;
+  phi[0] = -tmp4;
+  phi[1] = -tmp6;
+}
+
+/*
+ * paper_single_phi_agent4: phi_i of Eq. (usingleswarm) of agent(s) 4.
+ *   p    run-time parameters (paper_single_params)
+ *   i    agent index (selects per-agent parameters)
+ *   t    time
+ *   x    [M] position x_i = (rx, ry)
+ *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
+ * f_i = (rx - 4*sin(t/5))**2 + (ry - 4*cos(t/5))**2
+ * Total ops: 19
+ */
+static void paper_single_phi_agent4(const paper_single_params *p, int i, double t, const double *x, double *phi)
+{
+  (void)i;
+  const double prm_tau = p->tau;
+  const double tmp0 = 0.2*t;
+  const double tmp1 = cos(tmp0);
+  const double tmp2 = sin(tmp0);
+  const double tmp3 = -1.6*tmp1 + prm_tau*(-8.0*tmp2 + 2.0*x[0]);
+  const double tmp4 = 0.5*tmp3;
+  const double tmp5 = 1.6*tmp2 + prm_tau*(-8.0*tmp1 + 2.0*x[1]);
+  const double tmp6 = 0.5*tmp5;
+  phi[0] = -tmp4;
+  phi[1] = -tmp6;
+}
+
+/*
+ * paper_single_phi_agent5: phi_i of Eq. (usingleswarm) of agent(s) 5.
+ *   p    run-time parameters (paper_single_params)
+ *   i    agent index (selects per-agent parameters)
+ *   t    time
+ *   x    [M] position x_i = (rx, ry)
+ *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
+ * f_i = (rx - 5*sin(t/5))**2 + (ry - 5*cos(t/5))**2
+ * Total ops: 19
+ */
+static void paper_single_phi_agent5(const paper_single_params *p, int i, double t, const double *x, double *phi)
+{
+  (void)i;
+  const double prm_tau = p->tau;
+  const double tmp0 = 0.2*t;
+  const double tmp1 = cos(tmp0);
+  const double tmp2 = sin(tmp0);
+  const double tmp3 = -2.0*tmp1 + prm_tau*(-10.0*tmp2 + 2.0*x[0]);
+  const double tmp4 = 0.5*tmp3;
+  const double tmp5 = 2.0*tmp2 + prm_tau*(-10.0*tmp1 + 2.0*x[1]);
+  const double tmp6 = 0.5*tmp5;
+  phi[0] = -tmp4;
+  phi[1] = -tmp6;
+}
+
+/*
+ * paper_single_phi_agent6: phi_i of Eq. (usingleswarm) of agent(s) 6.
+ *   p    run-time parameters (paper_single_params)
+ *   i    agent index (selects per-agent parameters)
+ *   t    time
+ *   x    [M] position x_i = (rx, ry)
+ *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
+ * f_i = (rx - 6*sin(t/5))**2 + (ry - 6*cos(t/5))**2
+ * Total ops: 19
+ */
+static void paper_single_phi_agent6(const paper_single_params *p, int i, double t, const double *x, double *phi)
+{
+  (void)i;
+  const double prm_tau = p->tau;
+  const double tmp0 = 0.2*t;
+  const double tmp1 = cos(tmp0);
+  const double tmp2 = sin(tmp0);
+  const double tmp3 = -2.4*tmp1 + prm_tau*(-12.0*tmp2 + 2.0*x[0]);
+  const double tmp4 = 0.5*tmp3;
+  const double tmp5 = 2.4*tmp2 + prm_tau*(-12.0*tmp1 + 2.0*x[1]);
+  const double tmp6 = 0.5*tmp5;
+  phi[0] = -tmp4;
+  phi[1] = -tmp6;
+}
+
+/*
+ * paper_single_phi: phi_i of Eq. (usingleswarm) of agent i (dispatch on i). The ops
+ * count is that of the largest agent function.
  *   p    run-time parameters (paper_single_params)
  *   i    agent index 1..paper_single_N (outside: phi is all NaN)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    unused (may be NULL)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
- * All agents share paper_single_phi_agent1.
- * Total ops: 24
+ * Agents -> functions: 1 -> paper_single_phi_agent1; 2 -> paper_single_phi_agent2; 3
+ *    -> paper_single_phi_agent3; 4 -> paper_single_phi_agent4; 5 ->
+ *    paper_single_phi_agent5; 6 -> paper_single_phi_agent6.
+ * Total ops: 19
  */
 void paper_single_phi(const paper_single_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
@@ -263,7 +507,28 @@ void paper_single_phi(const paper_single_params *p, int i, double t, const doubl
     paper_single_fill(phi, 2, NAN);
     return;
   }
-  paper_single_phi_agent1(p, i, t, x, phi);
+  switch (i) {
+  case 1:
+    paper_single_phi_agent1(p, i, t, x, phi);
+    break;
+  case 2:
+    paper_single_phi_agent2(p, i, t, x, phi);
+    break;
+  case 3:
+    paper_single_phi_agent3(p, i, t, x, phi);
+    break;
+  case 4:
+    paper_single_phi_agent4(p, i, t, x, phi);
+    break;
+  case 5:
+    paper_single_phi_agent5(p, i, t, x, phi);
+    break;
+  case 6:
+    paper_single_phi_agent6(p, i, t, x, phi);
+    break;
+  default:
+    break;
+  }
 }
 
 /*

@@ -140,35 +140,132 @@ void weighted_params_potential_grad(const double *rel, int initial, double R, do
 }
 
 /*
- * weighted_params_grad_agent1: gradient of the cost f_i of agent(s) 1-6.
+ * weighted_params_grad_agent1: gradient of the cost f_i of agent(s) 1.
  *   p     run-time parameters (weighted_params_params)
  *   i     agent index (selects per-agent parameters)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
- * f_i = w*((-i*sin(omega*t) + rx)**2 + (-i*cos(omega*t) + ry)**2)
- * Total ops: 14
+ * f_i = w*((rx - sin(omega*t))**2 + (ry - cos(omega*t))**2)
+ * Total ops: 11
  */
 static void weighted_params_grad_agent1(const weighted_params_params *p, int i, double t, const double *x, double *grad)
 {
   const double prm_w = p->w[i - 1];
   const double prm_omega = p->omega;
-  const double prm_i = (double)i;
   const double tmp0 = prm_omega*t;
-  const double tmp1 = 2.0*prm_i;
-  grad[0] = prm_w*(2.0*x[0] - tmp1*sin(tmp0));
-  grad[1] = prm_w*(2.0*x[1] - tmp1*cos(tmp0));
+  grad[0] = prm_w*(-2.0*sin(tmp0) + 2.0*x[0]);
+  grad[1] = prm_w*(-2.0*cos(tmp0) + 2.0*x[1]);
 }
 
 /*
- * weighted_params_grad: gradient of the cost f_i of agent i.
+ * weighted_params_grad_agent2: gradient of the cost f_i of agent(s) 2.
+ *   p     run-time parameters (weighted_params_params)
+ *   i     agent index (selects per-agent parameters)
+ *   t     time
+ *   x     [M] position x_i = (rx, ry)
+ *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
+ * f_i = w*((rx - 2*sin(omega*t))**2 + (ry - 2*cos(omega*t))**2)
+ * Total ops: 11
+ */
+static void weighted_params_grad_agent2(const weighted_params_params *p, int i, double t, const double *x, double *grad)
+{
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-4.0*sin(tmp0) + 2.0*x[0]);
+  grad[1] = prm_w*(-4.0*cos(tmp0) + 2.0*x[1]);
+}
+
+/*
+ * weighted_params_grad_agent3: gradient of the cost f_i of agent(s) 3.
+ *   p     run-time parameters (weighted_params_params)
+ *   i     agent index (selects per-agent parameters)
+ *   t     time
+ *   x     [M] position x_i = (rx, ry)
+ *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
+ * f_i = w*((rx - 3*sin(omega*t))**2 + (ry - 3*cos(omega*t))**2)
+ * Total ops: 11
+ */
+static void weighted_params_grad_agent3(const weighted_params_params *p, int i, double t, const double *x, double *grad)
+{
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-6.0*sin(tmp0) + 2.0*x[0]);
+  grad[1] = prm_w*(-6.0*cos(tmp0) + 2.0*x[1]);
+}
+
+/*
+ * weighted_params_grad_agent4: gradient of the cost f_i of agent(s) 4.
+ *   p     run-time parameters (weighted_params_params)
+ *   i     agent index (selects per-agent parameters)
+ *   t     time
+ *   x     [M] position x_i = (rx, ry)
+ *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
+ * f_i = w*((rx - 4*sin(omega*t))**2 + (ry - 4*cos(omega*t))**2)
+ * Total ops: 11
+ */
+static void weighted_params_grad_agent4(const weighted_params_params *p, int i, double t, const double *x, double *grad)
+{
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-8.0*sin(tmp0) + 2.0*x[0]);
+  grad[1] = prm_w*(-8.0*cos(tmp0) + 2.0*x[1]);
+}
+
+/*
+ * weighted_params_grad_agent5: gradient of the cost f_i of agent(s) 5.
+ *   p     run-time parameters (weighted_params_params)
+ *   i     agent index (selects per-agent parameters)
+ *   t     time
+ *   x     [M] position x_i = (rx, ry)
+ *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
+ * f_i = w*((rx - 5*sin(omega*t))**2 + (ry - 5*cos(omega*t))**2)
+ * Total ops: 11
+ */
+static void weighted_params_grad_agent5(const weighted_params_params *p, int i, double t, const double *x, double *grad)
+{
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-10.0*sin(tmp0) + 2.0*x[0]);
+  grad[1] = prm_w*(-10.0*cos(tmp0) + 2.0*x[1]);
+}
+
+/*
+ * weighted_params_grad_agent6: gradient of the cost f_i of agent(s) 6.
+ *   p     run-time parameters (weighted_params_params)
+ *   i     agent index (selects per-agent parameters)
+ *   t     time
+ *   x     [M] position x_i = (rx, ry)
+ *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
+ * f_i = w*((rx - 6*sin(omega*t))**2 + (ry - 6*cos(omega*t))**2)
+ * Total ops: 11
+ */
+static void weighted_params_grad_agent6(const weighted_params_params *p, int i, double t, const double *x, double *grad)
+{
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-12.0*sin(tmp0) + 2.0*x[0]);
+  grad[1] = prm_w*(-12.0*cos(tmp0) + 2.0*x[1]);
+}
+
+/*
+ * weighted_params_grad: gradient of the cost f_i of agent i (dispatch on i). The ops
+ * count is that of the largest agent function.
  *   p     run-time parameters (weighted_params_params)
  *   i     agent index 1..weighted_params_N (outside: grad is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
- * All agents share weighted_params_grad_agent1.
- * Total ops: 14
+ * Agents -> functions: 1 -> weighted_params_grad_agent1; 2 ->
+ *    weighted_params_grad_agent2; 3 -> weighted_params_grad_agent3; 4 ->
+ *    weighted_params_grad_agent4; 5 -> weighted_params_grad_agent5; 6 ->
+ *    weighted_params_grad_agent6.
+ * Total ops: 11
  */
 void weighted_params_grad(const weighted_params_params *p, int i, double t, const double *x, double *grad)
 {
@@ -176,7 +273,28 @@ void weighted_params_grad(const weighted_params_params *p, int i, double t, cons
     weighted_params_fill(grad, 2, NAN);
     return;
   }
-  weighted_params_grad_agent1(p, i, t, x, grad);
+  switch (i) {
+  case 1:
+    weighted_params_grad_agent1(p, i, t, x, grad);
+    break;
+  case 2:
+    weighted_params_grad_agent2(p, i, t, x, grad);
+    break;
+  case 3:
+    weighted_params_grad_agent3(p, i, t, x, grad);
+    break;
+  case 4:
+    weighted_params_grad_agent4(p, i, t, x, grad);
+    break;
+  case 5:
+    weighted_params_grad_agent5(p, i, t, x, grad);
+    break;
+  case 6:
+    weighted_params_grad_agent6(p, i, t, x, grad);
+    break;
+  default:
+    break;
+  }
 }
 
 /*
@@ -186,7 +304,7 @@ void weighted_params_grad(const weighted_params_params *p, int i, double t, cons
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   hess  [M*M] output: H_i(x, t), row-major, hess[r*M + c] = d^2 f_i / dx_r dx_c
- * f_i = w*((-i*sin(omega*t) + rx)**2 + (-i*cos(omega*t) + ry)**2)
+ * f_i = w*((rx - sin(omega*t))**2 + (ry - cos(omega*t))**2)
  * Total ops: 1
  */
 static void weighted_params_hessian_agent1(const weighted_params_params *p, int i, double t, const double *x, double *hess)
@@ -221,45 +339,187 @@ void weighted_params_hessian(const weighted_params_params *p, int i, double t, c
 }
 
 /*
- * weighted_params_phi_agent1: phi_i of Eq. (usingleswarm) of agent(s) 1-6.
+ * weighted_params_phi_agent1: phi_i of Eq. (usingleswarm) of agent(s) 1.
  *   p    run-time parameters (weighted_params_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
- * f_i = w*((-i*sin(omega*t) + rx)**2 + (-i*cos(omega*t) + ry)**2)
- * Total ops: 28
+ * f_i = w*((rx - sin(omega*t))**2 + (ry - cos(omega*t))**2)
+ * Total ops: 24
  */
 static void weighted_params_phi_agent1(const weighted_params_params *p, int i, double t, const double *x, double *phi)
 {
   const double prm_tau = p->tau;
   const double prm_w = p->w[i - 1];
   const double prm_omega = p->omega;
-  const double prm_i = (double)i;
   const double tmp0 = 2.0*prm_w;
   const double tmp1 = prm_omega*t;
   const double tmp2 = cos(tmp1);
-  const double tmp3 = tmp0*prm_omega*prm_i;
+  const double tmp3 = tmp0*prm_omega;
   const double tmp4 = sin(tmp1);
-  const double tmp5 = 2.0*prm_i;
-  const double tmp6 = -tmp2*tmp3 + prm_w*prm_tau*(2.0*x[0] - tmp4*tmp5);
-  const double tmp7 = tmp6/tmp0;
-  const double tmp8 = tmp3*tmp4 + prm_w*prm_tau*(2.0*x[1] - tmp2*tmp5);
-  const double tmp9 = tmp8/tmp0;
-  phi[0] = -tmp7;
-  phi[1] = -tmp9;
+  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-2.0*tmp4 + 2.0*x[0]);
+  const double tmp6 = tmp5/tmp0;
+  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-2.0*tmp2 + 2.0*x[1]);
+  const double tmp8 = tmp7/tmp0;
+  phi[0] = -tmp6;
+  phi[1] = -tmp8;
 }
 
 /*
- * weighted_params_phi: phi_i of Eq. (usingleswarm) of agent i.
+ * weighted_params_phi_agent2: phi_i of Eq. (usingleswarm) of agent(s) 2.
+ *   p    run-time parameters (weighted_params_params)
+ *   i    agent index (selects per-agent parameters)
+ *   t    time
+ *   x    [M] position x_i = (rx, ry)
+ *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
+ * f_i = w*((rx - 2*sin(omega*t))**2 + (ry - 2*cos(omega*t))**2)
+ * Total ops: 26
+ */
+static void weighted_params_phi_agent2(const weighted_params_params *p, int i, double t, const double *x, double *phi)
+{
+  const double prm_tau = p->tau;
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = 2.0*prm_w;
+  const double tmp1 = prm_omega*t;
+  const double tmp2 = 4.0*cos(tmp1);
+  const double tmp3 = prm_omega*prm_w;
+  const double tmp4 = 4.0*sin(tmp1);
+  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + 2.0*x[0]);
+  const double tmp6 = tmp5/tmp0;
+  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + 2.0*x[1]);
+  const double tmp8 = tmp7/tmp0;
+  phi[0] = -tmp6;
+  phi[1] = -tmp8;
+}
+
+/*
+ * weighted_params_phi_agent3: phi_i of Eq. (usingleswarm) of agent(s) 3.
+ *   p    run-time parameters (weighted_params_params)
+ *   i    agent index (selects per-agent parameters)
+ *   t    time
+ *   x    [M] position x_i = (rx, ry)
+ *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
+ * f_i = w*((rx - 3*sin(omega*t))**2 + (ry - 3*cos(omega*t))**2)
+ * Total ops: 26
+ */
+static void weighted_params_phi_agent3(const weighted_params_params *p, int i, double t, const double *x, double *phi)
+{
+  const double prm_tau = p->tau;
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = 2.0*prm_w;
+  const double tmp1 = prm_omega*t;
+  const double tmp2 = 6.0*cos(tmp1);
+  const double tmp3 = prm_omega*prm_w;
+  const double tmp4 = 6.0*sin(tmp1);
+  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + 2.0*x[0]);
+  const double tmp6 = tmp5/tmp0;
+  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + 2.0*x[1]);
+  const double tmp8 = tmp7/tmp0;
+  phi[0] = -tmp6;
+  phi[1] = -tmp8;
+}
+
+/*
+ * weighted_params_phi_agent4: phi_i of Eq. (usingleswarm) of agent(s) 4.
+ *   p    run-time parameters (weighted_params_params)
+ *   i    agent index (selects per-agent parameters)
+ *   t    time
+ *   x    [M] position x_i = (rx, ry)
+ *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
+ * f_i = w*((rx - 4*sin(omega*t))**2 + (ry - 4*cos(omega*t))**2)
+ * Total ops: 26
+ */
+static void weighted_params_phi_agent4(const weighted_params_params *p, int i, double t, const double *x, double *phi)
+{
+  const double prm_tau = p->tau;
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = 2.0*prm_w;
+  const double tmp1 = prm_omega*t;
+  const double tmp2 = 8.0*cos(tmp1);
+  const double tmp3 = prm_omega*prm_w;
+  const double tmp4 = 8.0*sin(tmp1);
+  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + 2.0*x[0]);
+  const double tmp6 = tmp5/tmp0;
+  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + 2.0*x[1]);
+  const double tmp8 = tmp7/tmp0;
+  phi[0] = -tmp6;
+  phi[1] = -tmp8;
+}
+
+/*
+ * weighted_params_phi_agent5: phi_i of Eq. (usingleswarm) of agent(s) 5.
+ *   p    run-time parameters (weighted_params_params)
+ *   i    agent index (selects per-agent parameters)
+ *   t    time
+ *   x    [M] position x_i = (rx, ry)
+ *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
+ * f_i = w*((rx - 5*sin(omega*t))**2 + (ry - 5*cos(omega*t))**2)
+ * Total ops: 26
+ */
+static void weighted_params_phi_agent5(const weighted_params_params *p, int i, double t, const double *x, double *phi)
+{
+  const double prm_tau = p->tau;
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = 2.0*prm_w;
+  const double tmp1 = prm_omega*t;
+  const double tmp2 = 10.0*cos(tmp1);
+  const double tmp3 = prm_omega*prm_w;
+  const double tmp4 = 10.0*sin(tmp1);
+  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + 2.0*x[0]);
+  const double tmp6 = tmp5/tmp0;
+  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + 2.0*x[1]);
+  const double tmp8 = tmp7/tmp0;
+  phi[0] = -tmp6;
+  phi[1] = -tmp8;
+}
+
+/*
+ * weighted_params_phi_agent6: phi_i of Eq. (usingleswarm) of agent(s) 6.
+ *   p    run-time parameters (weighted_params_params)
+ *   i    agent index (selects per-agent parameters)
+ *   t    time
+ *   x    [M] position x_i = (rx, ry)
+ *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
+ * f_i = w*((rx - 6*sin(omega*t))**2 + (ry - 6*cos(omega*t))**2)
+ * Total ops: 26
+ */
+static void weighted_params_phi_agent6(const weighted_params_params *p, int i, double t, const double *x, double *phi)
+{
+  const double prm_tau = p->tau;
+  const double prm_w = p->w[i - 1];
+  const double prm_omega = p->omega;
+  const double tmp0 = 2.0*prm_w;
+  const double tmp1 = prm_omega*t;
+  const double tmp2 = 12.0*cos(tmp1);
+  const double tmp3 = prm_omega*prm_w;
+  const double tmp4 = 12.0*sin(tmp1);
+  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + 2.0*x[0]);
+  const double tmp6 = tmp5/tmp0;
+  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + 2.0*x[1]);
+  const double tmp8 = tmp7/tmp0;
+  phi[0] = -tmp6;
+  phi[1] = -tmp8;
+}
+
+/*
+ * weighted_params_phi: phi_i of Eq. (usingleswarm) of agent i (dispatch on i). The ops
+ * count is that of the largest agent function.
  *   p    run-time parameters (weighted_params_params)
  *   i    agent index 1..weighted_params_N (outside: phi is all NaN)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    unused (may be NULL)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
- * All agents share weighted_params_phi_agent1.
- * Total ops: 28
+ * Agents -> functions: 1 -> weighted_params_phi_agent1; 2 ->
+ *    weighted_params_phi_agent2; 3 -> weighted_params_phi_agent3; 4 ->
+ *    weighted_params_phi_agent4; 5 -> weighted_params_phi_agent5; 6 ->
+ *    weighted_params_phi_agent6.
+ * Total ops: 26
  */
 void weighted_params_phi(const weighted_params_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
@@ -268,7 +528,28 @@ void weighted_params_phi(const weighted_params_params *p, int i, double t, const
     weighted_params_fill(phi, 2, NAN);
     return;
   }
-  weighted_params_phi_agent1(p, i, t, x, phi);
+  switch (i) {
+  case 1:
+    weighted_params_phi_agent1(p, i, t, x, phi);
+    break;
+  case 2:
+    weighted_params_phi_agent2(p, i, t, x, phi);
+    break;
+  case 3:
+    weighted_params_phi_agent3(p, i, t, x, phi);
+    break;
+  case 4:
+    weighted_params_phi_agent4(p, i, t, x, phi);
+    break;
+  case 5:
+    weighted_params_phi_agent5(p, i, t, x, phi);
+    break;
+  case 6:
+    weighted_params_phi_agent6(p, i, t, x, phi);
+    break;
+  default:
+    break;
+  }
 }
 
 /*
