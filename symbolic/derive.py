@@ -34,7 +34,7 @@ import sympy as sp
 
 from .expr import to_sympy
 from .potential import PotentialTerms, potential_terms
-from .program import Binder, Program, ldl_solver, subs_programs
+from .program import Binder, Program, Substitution, ldl_solver, subs_programs
 from .spec import Problem, SpecError
 
 
@@ -378,12 +378,10 @@ def _instantiate(template: AgentTerms, i: int, uses_index: bool) -> AgentTerms:
     if not uses_index:
         return replace(template, i=i)
     env = {AGENT_INDEX: sp.Integer(i)}
-
-    def mat(m):
-        return sp.ImmutableMatrix(m.xreplace(env))
-
+    sub = Substitution(env)      # one memo: the terms share sub-expressions
+    mat = sub.matrix
     return AgentTerms(
-        i, template.f.xreplace(env), mat(template.grad), mat(template.hessian),
+        i, sub(template.f), mat(template.grad), mat(template.hessian),
         mat(template.grad_t), mat(template.dgrad_dt), mat(template.grad_tt),
         mat(template.hessian_dot),
-        *subs_programs((template.phi_single, template.phi_double, template.S), env))
+        *subs_programs((template.phi_single, template.phi_double, template.S), env, sub))

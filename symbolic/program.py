@@ -77,25 +77,64 @@ class Program:
         return sum(sp.count_ops(e) for _, e in self.steps) + sp.count_ops(self.out)
 
 
-def subs_programs(programs: Sequence[Program], mapping: Mapping[sp.Symbol, sp.Expr]) -> tuple[Program, ...]:
+class Substitution:
+    """``e.xreplace(mapping)`` (the same result: each changed node rebuilt as
+    ``node.func(*args)``) with one memo over every expression it is applied to, so
+    sub-expressions shared by several terms (∇f_i in φ_i's steps, in S_i's, in
+    d∇f_i/dt ...) are rebuilt once.  ``bind`` adds a replacement; entries already in
+    the memo must not depend on it (true for a program's step symbols, bound after the
+    expressions that precede them)."""
+
+    def __init__(self, mapping: Mapping[sp.Basic, sp.Basic]):
+        self.rule = dict(mapping)
+        self.memo: dict[sp.Basic, sp.Basic] = {}
+
+    def bind(self, sym: sp.Symbol, value: sp.Basic) -> None:
+        self.rule[sym] = value
+
+    def __call__(self, e: sp.Basic) -> sp.Basic:
+        got = self.rule.get(e)
+        if got is not None:
+            return got
+        got = self.memo.get(e)
+        if got is not None:
+            return got
+        if not e.args:
+            return e
+        args = tuple(self(a) for a in e.args)
+        new = e if all(a is b for a, b in zip(args, e.args)) else e.func(*args)
+        self.memo[e] = new
+        return new
+
+    def matrix(self, m: sp.MatrixBase) -> sp.ImmutableMatrix:
+        return sp.ImmutableMatrix(m.rows, m.cols, [self(x) for x in m])
+
+
+def subs_programs(programs: Sequence[Program], mapping: Mapping[sp.Symbol, sp.Expr],
+                  sub: "Substitution | None" = None) -> tuple[Program, ...]:
     """``tuple(p.subs(mapping) for p in programs)``, substituting steps that several
-    programs share (the same tuple, e.g. φ_i and S_i of the double integrator) once."""
-    done: dict[int, tuple[tuple, dict]] = {}
+    programs share (the same tuple, e.g. φ_i and S_i of the double integrator) once;
+    ``sub`` (a :class:`Substitution` of ``mapping``) may be shared with other terms."""
+    done: dict[int, tuple[tuple, Substitution]] = {}
     out = []
     for prog in programs:
         got = done.get(id(prog.steps))
         if got is None:
-            env = dict(mapping)
+            # a step folded into a number or symbol binds its symbol, which later
+            # steps mention: a fresh memo per program (step symbols are unique to it)
+            env = Substitution(mapping)
+            if sub is not None:
+                env.memo = dict(sub.memo)
             steps = []
             for sym, expr in prog.steps:
-                new = expr.xreplace(env)
+                new = env(expr)
                 if new.is_Number or new.is_Symbol:
-                    env[sym] = new
+                    env.bind(sym, new)
                 else:
                     steps.append((sym, new))
             got = done[id(prog.steps)] = (tuple(steps), env)
         steps, env = got
-        out.append(Program(steps, sp.ImmutableMatrix(prog.out.xreplace(env))))
+        out.append(Program(steps, env.matrix(prog.out)))
     return tuple(out)
 
 
