@@ -3,8 +3,9 @@
 * :func:`symbolic.casadi_terms.linear_solver` (one factorisation of H_i shared by the
   solves of φ_i and S_i) performs ``ca.solve``'s operations: the values agree bit for bit
   for dense, triangular, diagonal, block and permuted sparsity patterns.
-* Agents whose costs differ only by the index i share one kernel set with i an input,
-  unless i alone makes H_i non-constant (then i stays folded in, per agent).
+* Agents whose costs differ only by the index i share one kernel set with i an input
+  (m >= SHARED_INDEX_MIN_M), unless i alone makes H_i non-constant (then i stays folded
+  in, per agent).
 * Differential: the generated C of the new backend agrees with the previous kernels (i
   folded in per agent, one ``ca.solve`` per H⁻¹, ``ca.cse`` on every kernel: the
   backend before this change, evaluated by CasADi's virtual machine) to 1e-12 relative
@@ -26,7 +27,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from bench import specs as bench_specs
-from codegen.casadi.backend import cost_classes
+from codegen.casadi.backend import SHARED_INDEX_MIN_M, cost_classes
 from codegen.compiled import CompiledController, GeneratedSources, build_library
 from codegen.emit import generate
 from symbolic.casadi_terms import linear_solver, to_casadi
@@ -108,10 +109,13 @@ def test_linear_solver_counts_fewer_operations_than_two_solves():
 # cost classes with i a kernel input
 # ---------------------------------------------------------------------------
 
-def _spec(cost: str, N: int = 4, dynamics: str = "double") -> Problem:
+def _spec(cost: str, N: int = 4, dynamics: str = "double", m: int = 6) -> Problem:
+    """``cost`` in x, y plus z_k**2 terms up to dimension m."""
+    state = ["x", "y"] + [f"z{k}" for k in range(m - 2)]
+    extra = "".join(f" + z{k}**2" for k in range(m - 2))
     return problem_from_dict({
-        "name": "classes", "dynamics": dynamics, "agents": N, "state": ["x", "y"],
-        "cost": cost,
+        "name": "classes", "dynamics": dynamics, "agents": N, "state": state,
+        "cost": cost + extra,
         "gains": {"alpha": 1.0, "beta": 2.0, **({"tau": 1.0} if dynamics == "single" else {})},
         "swarm": {"radius": 3.0, "spacing": 0.5}})
 
@@ -128,6 +132,13 @@ def test_index_is_a_kernel_input_unless_it_alone_varies_the_hessian(cost, n_clas
         assert len(classes) == n_classes
         assert all(c.indexed == indexed for c in classes)
         assert sorted(i for c in classes for i in c.agents) == [1, 2, 3, 4]
+
+
+def test_small_dimensions_keep_i_folded_in():
+    """Below SHARED_INDEX_MIN_M a product by i stays a constant (fewer operations)."""
+    cost = "(x - i*sin(t))**2 + (y - i*cos(t))**2"
+    assert len(cost_classes(_spec(cost, m=SHARED_INDEX_MIN_M - 1))) == 4
+    assert len(cost_classes(_spec(cost, m=SHARED_INDEX_MIN_M))) == 1
 
 
 # ---------------------------------------------------------------------------

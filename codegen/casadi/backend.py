@@ -19,9 +19,9 @@ Kernels::
 * agents with identical costs share one set of kernels (:class:`CostClass`); agents
   whose costs differ only by the agent index ``i`` share them too, with ``i`` a
   kernel input (the dispatch passes ``(real)i``, as a plain CasADi script would
-  make i an input), unless ``i`` is all that keeps H_i from being constant (then
-  each agent keeps its own kernels with i folded in, so H_i's factorisation stays
-  numeric); the agent index is mapped to its cost class by a range test (or, for
+  make i an input) for m >= ``SHARED_INDEX_MIN_M``, unless ``i`` is all that keeps
+  H_i from being constant (then each agent keeps its own kernels with i folded in,
+  so H_i's factorisation stays numeric); the agent index is mapped to its cost class by a range test (or, for
   more than 32 runs, a ``static const`` table) and dispatched with a ``switch``; an
   index outside 1..N writes NaN;
 * the hessian is emitted row-major (the kernel outputs vec(Hᵀ));
@@ -73,6 +73,13 @@ CASADI_OPTIONS: dict[str, object] = {
     "avoid_stack": False,
     "include_math": True,
 }
+
+#: Below this state dimension the agents of a cost that uses i keep their own kernels
+#: with i folded in: a product by i is then a constant (the paper examples, m = 2: the
+#: shared φ_i kernel counts 33 / 64 CasADi instructions against 25-31 / 52-57 per agent);
+#: from it on one kernel set with i an input (the sympy backend's
+#: ``SympyConfig.shared_index_min_m`` rule)
+SHARED_INDEX_MIN_M = 6
 
 #: Up to this many runs of consecutive agents with the same class, the class
 #: lookup is a chain of range tests; beyond, a static const table.
@@ -136,8 +143,8 @@ def _kernel_terms(problem: Problem) -> tuple[str, ...]:
 def cost_classes(problem: Problem, runtime: bool = False) -> list[CostClass]:
     """The cost classes of ``problem`` numbered 1.. in order of first appearance
     (:class:`CostClass`): agents with the same :func:`agent_key` with the index left
-    out share a class with i a kernel input (:func:`_index_is_kernel_input`), else
-    they are split by the old key (i folded in)."""
+    out share a class with i a kernel input (:func:`_index_is_kernel_input`, and m >=
+    :data:`SHARED_INDEX_MIN_M`), else they are split by the old key (i folded in)."""
     groups: dict = {}
     need = _kernel_terms(problem)
     for i in range(1, problem.N + 1):
@@ -149,10 +156,11 @@ def cost_classes(problem: Problem, runtime: bool = False) -> list[CostClass]:
             out.append((rep, CostClass(tuple(agents), rep,
                                        agent_sx(problem, rep, runtime, terms=need), False)))
             continue
-        a = agent_sx(problem, rep, runtime, index=True, terms=need)
-        if _index_is_kernel_input(a):
-            out.append((rep, CostClass(tuple(agents), rep, a, True)))
-            continue
+        if problem.m >= SHARED_INDEX_MIN_M:
+            a = agent_sx(problem, rep, runtime, index=True, terms=need)
+            if _index_is_kernel_input(a):
+                out.append((rep, CostClass(tuple(agents), rep, a, True)))
+                continue
         for j in agents:
             out.append((j, CostClass((j,), j, agent_sx(problem, j, runtime, terms=need),
                                      False)))

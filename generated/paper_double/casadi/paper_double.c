@@ -11,9 +11,19 @@
  *
  * Agent cost classes (agents with identical f_i, or f_i that differ only by the
  * agent index i, share one set of kernels):
- *   class 1 (6 agents: 1-6): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
- *   with i the agent index (a kernel input)
- * Total CasADi instructions: 248
+ *   class 1 (1 agent: 1): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
+ *   with i = 1
+ *   class 2 (1 agent: 2): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
+ *   with i = 2
+ *   class 3 (1 agent: 3): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
+ *   with i = 3
+ *   class 4 (1 agent: 4): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
+ *   with i = 4
+ *   class 5 (1 agent: 5): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
+ *   with i = 5
+ *   class 6 (1 agent: 6): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
+ *   with i = 6
+ * Total CasADi instructions: 821
  */
 #include "paper_double.h"
 
@@ -45,12 +55,32 @@
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f10 CASADI_PREFIX(f10)
+#define casadi_f11 CASADI_PREFIX(f11)
+#define casadi_f12 CASADI_PREFIX(f12)
+#define casadi_f13 CASADI_PREFIX(f13)
+#define casadi_f14 CASADI_PREFIX(f14)
+#define casadi_f15 CASADI_PREFIX(f15)
+#define casadi_f16 CASADI_PREFIX(f16)
+#define casadi_f17 CASADI_PREFIX(f17)
+#define casadi_f18 CASADI_PREFIX(f18)
+#define casadi_f19 CASADI_PREFIX(f19)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f20 CASADI_PREFIX(f20)
+#define casadi_f21 CASADI_PREFIX(f21)
+#define casadi_f22 CASADI_PREFIX(f22)
+#define casadi_f23 CASADI_PREFIX(f23)
+#define casadi_f24 CASADI_PREFIX(f24)
+#define casadi_f25 CASADI_PREFIX(f25)
+#define casadi_f26 CASADI_PREFIX(f26)
+#define casadi_f27 CASADI_PREFIX(f27)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_f6 CASADI_PREFIX(f6)
 #define casadi_f7 CASADI_PREFIX(f7)
+#define casadi_f8 CASADI_PREFIX(f8)
+#define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -58,36 +88,33 @@
 
 static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-/* g1:(i0,i1[2],i2,i3)->(o0[2]) */
+/* g1:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4;
+  casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=arg[3]? arg[3][0] : 0;
-  a2=(2.*a1);
-  a3=5.0000000000000000e-01;
-  a4=arg[0]? arg[0][0] : 0;
-  a3=(a3*a4);
-  a3=sin(a3);
-  a2=(a2*a3);
+  a1=5.0000000000000000e-01;
+  a2=arg[0]? arg[0][0] : 0;
+  a1=(a1*a2);
+  a1=sin(a1);
+  a1=(2.*a1);
   a3=1.;
-  a3=(a4+a3);
-  a2=(a2/a3);
-  a0=(a0+a2);
+  a3=(a2+a3);
+  a1=(a1/a3);
+  a0=(a0+a1);
   a0=(2.*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a2=1.0000000000000001e-01;
-  a2=(a2*a4);
-  a2=sin(a2);
+  a1=1.0000000000000001e-01;
   a1=(a1*a2);
+  a1=sin(a1);
   a0=(a0+a1);
   a0=(2.*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
 
-/* h1:(i0,i1[2],i2,i3)->(o0[4]) */
+/* h1:(i0,i1[2],i2)->(o0[4]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
@@ -100,124 +127,840 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* p1:(i0,i1[2],i2[2],i3,i4)->(o0[2]) */
+/* p1:(i0,i1[2],i2[2],i3)->(o0[2]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
-  a1=arg[4]? arg[4][0] : 0;
-  a2=(2.*a1);
-  a3=2.5000000000000000e-01;
-  a4=5.0000000000000000e-01;
-  a5=arg[0]? arg[0][0] : 0;
-  a6=(a4*a5);
-  a7=sin(a6);
-  a3=(a3*a7);
-  a3=(a2*a3);
-  a8=1.;
-  a8=(a5+a8);
-  a3=(a3/a8);
-  a6=cos(a6);
-  a4=(a4*a6);
-  a4=(a2*a4);
-  a4=(a4/a8);
-  a6=(a4/a8);
-  a3=(a3+a6);
-  a2=(a2*a7);
-  a2=(a2/a8);
-  a7=(a2/a8);
-  a4=(a4-a7);
-  a6=(a4/a8);
-  a7=(a7/a8);
-  a6=(a6-a7);
-  a3=(a3+a6);
-  a3=(-a3);
-  a3=(2.*a3);
+  a1=5.0000000000000000e-01;
+  a2=arg[0]? arg[0][0] : 0;
+  a3=(a1*a2);
+  a4=sin(a3);
+  a1=(a1*a4);
+  a5=1.;
+  a5=(a2+a5);
+  a1=(a1/a5);
+  a3=cos(a3);
+  a3=(a3/a5);
+  a6=(a3/a5);
+  a1=(a1+a6);
   a4=(2.*a4);
-  a3=(a3+a4);
-  a4=2.;
-  a3=(a3/a4);
-  a0=(a0+a3);
-  a3=4.;
-  a6=arg[1]? arg[1][0] : 0;
-  a6=(a6+a2);
-  a6=(a3*a6);
-  a0=(a0+a6);
+  a4=(a4/a5);
+  a6=(a4/a5);
+  a3=(a3-a6);
+  a7=(a3/a5);
+  a6=(a6/a5);
+  a7=(a7-a6);
+  a1=(a1+a7);
+  a1=(-a1);
+  a1=(2.*a1);
+  a3=(2.*a3);
+  a1=(a1+a3);
+  a3=2.;
+  a1=(a1/a3);
+  a0=(a0+a1);
+  a1=4.;
+  a7=arg[1]? arg[1][0] : 0;
+  a7=(a7+a4);
+  a7=(a1*a7);
+  a0=(a0+a7);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
-  a0=arg[2]? arg[2][1] : 0;
-  a6=1.0000000000000002e-02;
-  a2=1.0000000000000001e-01;
-  a5=(a2*a5);
-  a7=sin(a5);
-  a6=(a6*a7);
-  a6=(a1*a6);
-  a6=(-a6);
-  a6=(2.*a6);
-  a5=cos(a5);
-  a2=(a2*a5);
-  a2=(a1*a2);
-  a2=(2.*a2);
-  a6=(a6+a2);
-  a6=(a6/a4);
-  a0=(a0+a6);
-  a6=arg[1]? arg[1][1] : 0;
-  a1=(a1*a7);
-  a6=(a6+a1);
-  a3=(a3*a6);
-  a0=(a0+a3);
-  a0=(-a0);
+  a0=2.0000000000000004e-02;
+  a7=1.0000000000000001e-01;
+  a7=(a7*a2);
+  a2=sin(a7);
+  a0=(a0*a2);
+  a4=2.0000000000000001e-01;
+  a7=cos(a7);
+  a4=(a4*a7);
+  a0=(a0-a4);
+  a0=(a0/a3);
+  a3=arg[2]? arg[2][1] : 0;
+  a0=(a0-a3);
+  a3=arg[1]? arg[1][1] : 0;
+  a3=(a3+a2);
+  a1=(a1*a3);
+  a0=(a0-a1);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
 
-/* s1:(i0,i1[2],i2[2],i3,i4)->(o0[2]) */
+/* s1:(i0,i1[2],i2[2],i3)->(o0[2]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4, a5;
+  casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=arg[4]? arg[4][0] : 0;
-  a1=(2.*a0);
-  a2=5.0000000000000000e-01;
-  a3=arg[0]? arg[0][0] : 0;
-  a4=(a2*a3);
-  a5=cos(a4);
-  a2=(a2*a5);
-  a2=(a1*a2);
-  a5=1.;
-  a5=(a3+a5);
-  a2=(a2/a5);
-  a4=sin(a4);
-  a1=(a1*a4);
-  a1=(a1/a5);
-  a5=(a1/a5);
-  a2=(a2-a5);
+  a0=5.0000000000000000e-01;
+  a1=arg[0]? arg[0][0] : 0;
+  a0=(a0*a1);
+  a2=cos(a0);
+  a3=1.;
+  a3=(a1+a3);
+  a2=(a2/a3);
+  a0=sin(a0);
+  a0=(2.*a0);
+  a0=(a0/a3);
+  a3=(a0/a3);
+  a2=(a2-a3);
   a2=(2.*a2);
-  a5=arg[1]? arg[1][0] : 0;
-  a5=(a5+a1);
-  a5=(2.*a5);
-  a2=(a2+a5);
-  a5=2.;
-  a2=(a2/a5);
+  a3=arg[1]? arg[1][0] : 0;
+  a3=(a3+a0);
+  a3=(2.*a3);
+  a2=(a2+a3);
+  a3=2.;
+  a2=(a2/a3);
   if (res[0]!=0) res[0][0]=a2;
-  a2=1.0000000000000001e-01;
-  a3=(a2*a3);
-  a1=cos(a3);
+  a2=2.0000000000000001e-01;
+  a0=1.0000000000000001e-01;
+  a0=(a0*a1);
+  a1=cos(a0);
   a2=(a2*a1);
-  a2=(a0*a2);
-  a2=(2.*a2);
   a1=arg[1]? arg[1][1] : 0;
-  a3=sin(a3);
-  a0=(a0*a3);
+  a0=sin(a0);
   a1=(a1+a0);
   a1=(2.*a1);
   a2=(a2+a1);
-  a2=(a2/a5);
+  a2=(a2/a3);
   if (res[0]!=0) res[0][1]=a2;
   return 0;
 }
 
-/* vi:(i0[2],i1[2])->(o0) */
+/* g2:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[1]? arg[1][0] : 0;
+  a1=4.;
+  a2=5.0000000000000000e-01;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2*a3);
+  a2=sin(a2);
+  a1=(a1*a2);
+  a2=1.;
+  a2=(a3+a2);
+  a1=(a1/a2);
+  a0=(a0+a1);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[1]? arg[1][1] : 0;
+  a1=1.0000000000000001e-01;
+  a1=(a1*a3);
+  a1=sin(a1);
+  a1=(2.*a1);
+  a0=(a0+a1);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* h2:(i0,i1[2],i2)->(o0[4]) */
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=2.;
+  if (res[0]!=0) res[0][0]=a0;
+  a1=0.;
+  if (res[0]!=0) res[0][1]=a1;
+  if (res[0]!=0) res[0][2]=a1;
+  if (res[0]!=0) res[0][3]=a0;
+  return 0;
+}
+
+/* p2:(i0,i1[2],i2[2],i3)->(o0[2]) */
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=5.0000000000000000e-01;
+  a2=arg[0]? arg[0][0] : 0;
+  a3=(a1*a2);
+  a4=sin(a3);
+  a1=(a1*a4);
+  a1=(-a1);
+  a1=(2.*a1);
+  a5=1.;
+  a5=(a2+a5);
+  a1=(a1/a5);
+  a3=cos(a3);
+  a3=(2.*a3);
+  a3=(a3/a5);
+  a6=(a3/a5);
+  a1=(a1-a6);
+  a6=4.;
+  a4=(a6*a4);
+  a4=(a4/a5);
+  a7=(a4/a5);
+  a3=(a3-a7);
+  a8=(a3/a5);
+  a7=(a7/a5);
+  a8=(a8-a7);
+  a1=(a1-a8);
+  a1=(2.*a1);
+  a3=(2.*a3);
+  a1=(a1+a3);
+  a3=2.;
+  a1=(a1/a3);
+  a0=(a0+a1);
+  a1=arg[1]? arg[1][0] : 0;
+  a1=(a1+a4);
+  a1=(a6*a1);
+  a0=(a0+a1);
+  a0=(-a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=4.0000000000000008e-02;
+  a1=1.0000000000000001e-01;
+  a1=(a1*a2);
+  a2=sin(a1);
+  a0=(a0*a2);
+  a4=4.0000000000000002e-01;
+  a1=cos(a1);
+  a4=(a4*a1);
+  a0=(a0-a4);
+  a0=(a0/a3);
+  a3=arg[2]? arg[2][1] : 0;
+  a0=(a0-a3);
+  a3=arg[1]? arg[1][1] : 0;
+  a2=(2.*a2);
+  a3=(a3+a2);
+  a6=(a6*a3);
+  a0=(a0-a6);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* s2:(i0,i1[2],i2[2],i3)->(o0[2]) */
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=5.0000000000000000e-01;
+  a1=arg[0]? arg[0][0] : 0;
+  a0=(a0*a1);
+  a2=cos(a0);
+  a2=(2.*a2);
+  a3=1.;
+  a3=(a1+a3);
+  a2=(a2/a3);
+  a4=4.;
+  a0=sin(a0);
+  a4=(a4*a0);
+  a4=(a4/a3);
+  a3=(a4/a3);
+  a2=(a2-a3);
+  a2=(2.*a2);
+  a3=arg[1]? arg[1][0] : 0;
+  a3=(a3+a4);
+  a3=(2.*a3);
+  a2=(a2+a3);
+  a3=2.;
+  a2=(a2/a3);
+  if (res[0]!=0) res[0][0]=a2;
+  a2=4.0000000000000002e-01;
+  a4=1.0000000000000001e-01;
+  a4=(a4*a1);
+  a1=cos(a4);
+  a2=(a2*a1);
+  a1=arg[1]? arg[1][1] : 0;
+  a4=sin(a4);
+  a4=(2.*a4);
+  a1=(a1+a4);
+  a1=(2.*a1);
+  a2=(a2+a1);
+  a2=(a2/a3);
+  if (res[0]!=0) res[0][1]=a2;
+  return 0;
+}
+
+/* g3:(i0,i1[2],i2)->(o0[2]) */
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[1]? arg[1][0] : 0;
+  a1=6.;
+  a2=5.0000000000000000e-01;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2*a3);
+  a2=sin(a2);
+  a1=(a1*a2);
+  a2=1.;
+  a2=(a3+a2);
+  a1=(a1/a2);
+  a0=(a0+a1);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[1]? arg[1][1] : 0;
+  a1=3.;
+  a2=1.0000000000000001e-01;
+  a2=(a2*a3);
+  a2=sin(a2);
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* h3:(i0,i1[2],i2)->(o0[4]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=2.;
+  if (res[0]!=0) res[0][0]=a0;
+  a1=0.;
+  if (res[0]!=0) res[0][1]=a1;
+  if (res[0]!=0) res[0][2]=a1;
+  if (res[0]!=0) res[0][3]=a0;
+  return 0;
+}
+
+/* p3:(i0,i1[2],i2[2],i3)->(o0[2]) */
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=1.5000000000000000e+00;
+  a2=5.0000000000000000e-01;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2*a3);
+  a4=sin(a2);
+  a1=(a1*a4);
+  a5=1.;
+  a5=(a3+a5);
+  a1=(a1/a5);
+  a6=3.;
+  a2=cos(a2);
+  a2=(a6*a2);
+  a2=(a2/a5);
+  a7=(a2/a5);
+  a1=(a1+a7);
+  a7=6.;
+  a7=(a7*a4);
+  a7=(a7/a5);
+  a4=(a7/a5);
+  a2=(a2-a4);
+  a8=(a2/a5);
+  a4=(a4/a5);
+  a8=(a8-a4);
+  a1=(a1+a8);
+  a1=(-a1);
+  a1=(2.*a1);
+  a2=(2.*a2);
+  a1=(a1+a2);
+  a2=2.;
+  a1=(a1/a2);
+  a0=(a0+a1);
+  a1=4.;
+  a8=arg[1]? arg[1][0] : 0;
+  a8=(a8+a7);
+  a8=(a1*a8);
+  a0=(a0+a8);
+  a0=(-a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=6.0000000000000012e-02;
+  a8=1.0000000000000001e-01;
+  a8=(a8*a3);
+  a3=sin(a8);
+  a0=(a0*a3);
+  a7=6.0000000000000009e-01;
+  a8=cos(a8);
+  a7=(a7*a8);
+  a0=(a0-a7);
+  a0=(a0/a2);
+  a2=arg[2]? arg[2][1] : 0;
+  a0=(a0-a2);
+  a2=arg[1]? arg[1][1] : 0;
+  a6=(a6*a3);
+  a2=(a2+a6);
+  a1=(a1*a2);
+  a0=(a0-a1);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* s3:(i0,i1[2],i2[2],i3)->(o0[2]) */
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=3.;
+  a1=5.0000000000000000e-01;
+  a2=arg[0]? arg[0][0] : 0;
+  a1=(a1*a2);
+  a3=cos(a1);
+  a3=(a0*a3);
+  a4=1.;
+  a4=(a2+a4);
+  a3=(a3/a4);
+  a5=6.;
+  a1=sin(a1);
+  a5=(a5*a1);
+  a5=(a5/a4);
+  a4=(a5/a4);
+  a3=(a3-a4);
+  a3=(2.*a3);
+  a4=arg[1]? arg[1][0] : 0;
+  a4=(a4+a5);
+  a4=(2.*a4);
+  a3=(a3+a4);
+  a4=2.;
+  a3=(a3/a4);
+  if (res[0]!=0) res[0][0]=a3;
+  a3=6.0000000000000009e-01;
+  a5=1.0000000000000001e-01;
+  a5=(a5*a2);
+  a2=cos(a5);
+  a3=(a3*a2);
+  a2=arg[1]? arg[1][1] : 0;
+  a5=sin(a5);
+  a0=(a0*a5);
+  a2=(a2+a0);
+  a2=(2.*a2);
+  a3=(a3+a2);
+  a3=(a3/a4);
+  if (res[0]!=0) res[0][1]=a3;
+  return 0;
+}
+
+/* g4:(i0,i1[2],i2)->(o0[2]) */
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[1]? arg[1][0] : 0;
+  a1=8.;
+  a2=5.0000000000000000e-01;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2*a3);
+  a2=sin(a2);
+  a1=(a1*a2);
+  a2=1.;
+  a2=(a3+a2);
+  a1=(a1/a2);
+  a0=(a0+a1);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[1]? arg[1][1] : 0;
+  a1=4.;
+  a2=1.0000000000000001e-01;
+  a2=(a2*a3);
+  a2=sin(a2);
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* h4:(i0,i1[2],i2)->(o0[4]) */
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=2.;
+  if (res[0]!=0) res[0][0]=a0;
+  a1=0.;
+  if (res[0]!=0) res[0][1]=a1;
+  if (res[0]!=0) res[0][2]=a1;
+  if (res[0]!=0) res[0][3]=a0;
+  return 0;
+}
+
+/* p4:(i0,i1[2],i2[2],i3)->(o0[2]) */
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=5.0000000000000000e-01;
+  a2=arg[0]? arg[0][0] : 0;
+  a1=(a1*a2);
+  a3=sin(a1);
+  a4=(2.*a3);
+  a5=1.;
+  a5=(a2+a5);
+  a4=(a4/a5);
+  a6=4.;
+  a1=cos(a1);
+  a1=(a6*a1);
+  a1=(a1/a5);
+  a7=(a1/a5);
+  a4=(a4+a7);
+  a7=8.;
+  a7=(a7*a3);
+  a7=(a7/a5);
+  a3=(a7/a5);
+  a1=(a1-a3);
+  a8=(a1/a5);
+  a3=(a3/a5);
+  a8=(a8-a3);
+  a4=(a4+a8);
+  a4=(-a4);
+  a4=(2.*a4);
+  a1=(2.*a1);
+  a4=(a4+a1);
+  a1=2.;
+  a4=(a4/a1);
+  a0=(a0+a4);
+  a4=arg[1]? arg[1][0] : 0;
+  a4=(a4+a7);
+  a4=(a6*a4);
+  a0=(a0+a4);
+  a0=(-a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=8.0000000000000016e-02;
+  a4=1.0000000000000001e-01;
+  a4=(a4*a2);
+  a2=sin(a4);
+  a0=(a0*a2);
+  a7=8.0000000000000004e-01;
+  a4=cos(a4);
+  a7=(a7*a4);
+  a0=(a0-a7);
+  a0=(a0/a1);
+  a1=arg[2]? arg[2][1] : 0;
+  a0=(a0-a1);
+  a1=arg[1]? arg[1][1] : 0;
+  a2=(a6*a2);
+  a1=(a1+a2);
+  a6=(a6*a1);
+  a0=(a0-a6);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* s4:(i0,i1[2],i2[2],i3)->(o0[2]) */
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=4.;
+  a1=5.0000000000000000e-01;
+  a2=arg[0]? arg[0][0] : 0;
+  a1=(a1*a2);
+  a3=cos(a1);
+  a3=(a0*a3);
+  a4=1.;
+  a4=(a2+a4);
+  a3=(a3/a4);
+  a5=8.;
+  a1=sin(a1);
+  a5=(a5*a1);
+  a5=(a5/a4);
+  a4=(a5/a4);
+  a3=(a3-a4);
+  a3=(2.*a3);
+  a4=arg[1]? arg[1][0] : 0;
+  a4=(a4+a5);
+  a4=(2.*a4);
+  a3=(a3+a4);
+  a4=2.;
+  a3=(a3/a4);
+  if (res[0]!=0) res[0][0]=a3;
+  a3=8.0000000000000004e-01;
+  a5=1.0000000000000001e-01;
+  a5=(a5*a2);
+  a2=cos(a5);
+  a3=(a3*a2);
+  a2=arg[1]? arg[1][1] : 0;
+  a5=sin(a5);
+  a0=(a0*a5);
+  a2=(a2+a0);
+  a2=(2.*a2);
+  a3=(a3+a2);
+  a3=(a3/a4);
+  if (res[0]!=0) res[0][1]=a3;
+  return 0;
+}
+
+/* g5:(i0,i1[2],i2)->(o0[2]) */
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[1]? arg[1][0] : 0;
+  a1=10.;
+  a2=5.0000000000000000e-01;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2*a3);
+  a2=sin(a2);
+  a1=(a1*a2);
+  a2=1.;
+  a2=(a3+a2);
+  a1=(a1/a2);
+  a0=(a0+a1);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[1]? arg[1][1] : 0;
+  a1=5.;
+  a2=1.0000000000000001e-01;
+  a2=(a2*a3);
+  a2=sin(a2);
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* h5:(i0,i1[2],i2)->(o0[4]) */
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=2.;
+  if (res[0]!=0) res[0][0]=a0;
+  a1=0.;
+  if (res[0]!=0) res[0][1]=a1;
+  if (res[0]!=0) res[0][2]=a1;
+  if (res[0]!=0) res[0][3]=a0;
+  return 0;
+}
+
+/* p5:(i0,i1[2],i2[2],i3)->(o0[2]) */
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=2.5000000000000000e+00;
+  a2=5.0000000000000000e-01;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2*a3);
+  a4=sin(a2);
+  a1=(a1*a4);
+  a5=1.;
+  a5=(a3+a5);
+  a1=(a1/a5);
+  a6=5.;
+  a2=cos(a2);
+  a2=(a6*a2);
+  a2=(a2/a5);
+  a7=(a2/a5);
+  a1=(a1+a7);
+  a7=10.;
+  a7=(a7*a4);
+  a7=(a7/a5);
+  a4=(a7/a5);
+  a2=(a2-a4);
+  a8=(a2/a5);
+  a4=(a4/a5);
+  a8=(a8-a4);
+  a1=(a1+a8);
+  a1=(-a1);
+  a1=(2.*a1);
+  a2=(2.*a2);
+  a1=(a1+a2);
+  a2=2.;
+  a1=(a1/a2);
+  a0=(a0+a1);
+  a1=4.;
+  a8=arg[1]? arg[1][0] : 0;
+  a8=(a8+a7);
+  a8=(a1*a8);
+  a0=(a0+a8);
+  a0=(-a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=1.0000000000000001e-01;
+  a3=(a0*a3);
+  a8=sin(a3);
+  a0=(a0*a8);
+  a3=cos(a3);
+  a0=(a0-a3);
+  a0=(a0/a2);
+  a2=arg[2]? arg[2][1] : 0;
+  a0=(a0-a2);
+  a2=arg[1]? arg[1][1] : 0;
+  a6=(a6*a8);
+  a2=(a2+a6);
+  a1=(a1*a2);
+  a0=(a0-a1);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* s5:(i0,i1[2],i2[2],i3)->(o0[2]) */
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=5.;
+  a1=5.0000000000000000e-01;
+  a2=arg[0]? arg[0][0] : 0;
+  a1=(a1*a2);
+  a3=cos(a1);
+  a3=(a0*a3);
+  a4=1.;
+  a4=(a2+a4);
+  a3=(a3/a4);
+  a5=10.;
+  a1=sin(a1);
+  a5=(a5*a1);
+  a5=(a5/a4);
+  a4=(a5/a4);
+  a3=(a3-a4);
+  a3=(2.*a3);
+  a4=arg[1]? arg[1][0] : 0;
+  a4=(a4+a5);
+  a4=(2.*a4);
+  a3=(a3+a4);
+  a4=2.;
+  a3=(a3/a4);
+  if (res[0]!=0) res[0][0]=a3;
+  a3=1.0000000000000001e-01;
+  a3=(a3*a2);
+  a2=cos(a3);
+  a5=arg[1]? arg[1][1] : 0;
+  a3=sin(a3);
+  a0=(a0*a3);
+  a5=(a5+a0);
+  a5=(2.*a5);
+  a2=(a2+a5);
+  a2=(a2/a4);
+  if (res[0]!=0) res[0][1]=a2;
+  return 0;
+}
+
+/* g6:(i0,i1[2],i2)->(o0[2]) */
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[1]? arg[1][0] : 0;
+  a1=12.;
+  a2=5.0000000000000000e-01;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2*a3);
+  a2=sin(a2);
+  a1=(a1*a2);
+  a2=1.;
+  a2=(a3+a2);
+  a1=(a1/a2);
+  a0=(a0+a1);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[1]? arg[1][1] : 0;
+  a1=6.;
+  a2=1.0000000000000001e-01;
+  a2=(a2*a3);
+  a2=sin(a2);
+  a1=(a1*a2);
+  a0=(a0+a1);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* h6:(i0,i1[2],i2)->(o0[4]) */
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=2.;
+  if (res[0]!=0) res[0][0]=a0;
+  a1=0.;
+  if (res[0]!=0) res[0][1]=a1;
+  if (res[0]!=0) res[0][2]=a1;
+  if (res[0]!=0) res[0][3]=a0;
+  return 0;
+}
+
+/* p6:(i0,i1[2],i2[2],i3)->(o0[2]) */
+static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=3.;
+  a2=5.0000000000000000e-01;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2*a3);
+  a4=sin(a2);
+  a1=(a1*a4);
+  a5=1.;
+  a5=(a3+a5);
+  a1=(a1/a5);
+  a6=6.;
+  a2=cos(a2);
+  a2=(a6*a2);
+  a2=(a2/a5);
+  a7=(a2/a5);
+  a1=(a1+a7);
+  a7=12.;
+  a7=(a7*a4);
+  a7=(a7/a5);
+  a4=(a7/a5);
+  a2=(a2-a4);
+  a8=(a2/a5);
+  a4=(a4/a5);
+  a8=(a8-a4);
+  a1=(a1+a8);
+  a1=(-a1);
+  a1=(2.*a1);
+  a2=(2.*a2);
+  a1=(a1+a2);
+  a2=2.;
+  a1=(a1/a2);
+  a0=(a0+a1);
+  a1=4.;
+  a8=arg[1]? arg[1][0] : 0;
+  a8=(a8+a7);
+  a8=(a1*a8);
+  a0=(a0+a8);
+  a0=(-a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=1.2000000000000002e-01;
+  a8=1.0000000000000001e-01;
+  a8=(a8*a3);
+  a3=sin(a8);
+  a0=(a0*a3);
+  a7=1.2000000000000002e+00;
+  a8=cos(a8);
+  a7=(a7*a8);
+  a0=(a0-a7);
+  a0=(a0/a2);
+  a2=arg[2]? arg[2][1] : 0;
+  a0=(a0-a2);
+  a2=arg[1]? arg[1][1] : 0;
+  a6=(a6*a3);
+  a2=(a2+a6);
+  a1=(a1*a2);
+  a0=(a0-a1);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* s6:(i0,i1[2],i2[2],i3)->(o0[2]) */
+static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=6.;
+  a1=5.0000000000000000e-01;
+  a2=arg[0]? arg[0][0] : 0;
+  a1=(a1*a2);
+  a3=cos(a1);
+  a3=(a0*a3);
+  a4=1.;
+  a4=(a2+a4);
+  a3=(a3/a4);
+  a5=12.;
+  a1=sin(a1);
+  a5=(a5*a1);
+  a5=(a5/a4);
+  a4=(a5/a4);
+  a3=(a3-a4);
+  a3=(2.*a3);
+  a4=arg[1]? arg[1][0] : 0;
+  a4=(a4+a5);
+  a4=(2.*a4);
+  a3=(a3+a4);
+  a4=2.;
+  a3=(a3/a4);
+  if (res[0]!=0) res[0][0]=a3;
+  a3=1.2000000000000002e+00;
+  a5=1.0000000000000001e-01;
+  a5=(a5*a2);
+  a2=cos(a5);
+  a3=(a3*a2);
+  a2=arg[1]? arg[1][1] : 0;
+  a5=sin(a5);
+  a0=(a0*a5);
+  a2=(a2+a0);
+  a2=(2.*a2);
+  a3=(a3+a2);
+  a3=(a3/a4);
+  if (res[0]!=0) res[0][1]=a3;
+  return 0;
+}
+
+/* vi:(i0[2],i1[2])->(o0) */
+static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[0]? arg[0][0] : 0;
@@ -238,7 +981,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 /* vo:(i0[2],i1[2])->(o0) */
-static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a00=arg[0]? arg[0][0] : 0;
@@ -293,7 +1036,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 /* dvi:(i0[2],i1[2])->(o0[2]) */
-static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[0]? arg[0][0] : 0;
@@ -326,7 +1069,7 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 /* dvo:(i0[2],i1[2])->(o0[2]) */
-static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[0]? arg[0][0] : 0;
@@ -368,66 +1111,328 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 
 /* Kernel runners: the argument, result and work arrays are locals sized from
  * CasADi's own work-size report for each kernel. */
-static void paper_double_run_g1(const double *t, const double *x, const double *prm, int i, double *grad)
+static void paper_double_run_g1(const double *t, const double *x, const double *prm, double *grad)
 {
-    const casadi_real *arg[4];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
-    casadi_real ri = (casadi_real)i;   /* the agent index, an input */
     arg[0] = t;
     arg[1] = x;
     arg[2] = prm;
-    arg[3] = &ri;
     res[0] = grad;
     casadi_f0(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h1(const double *t, const double *x, const double *prm, int i, double *hess)
+static void paper_double_run_h1(const double *t, const double *x, const double *prm, double *hess)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = hess;
+    casadi_f1(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_p1(const double *t, const double *x, const double *v, const double *prm, double *phi)
 {
     const casadi_real *arg[4];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
-    casadi_real ri = (casadi_real)i;   /* the agent index, an input */
-    arg[0] = t;
-    arg[1] = x;
-    arg[2] = prm;
-    arg[3] = &ri;
-    res[0] = hess;
-    casadi_f1(arg, res, iw, w, 0);
-}
-
-static void paper_double_run_p1(const double *t, const double *x, const double *v, const double *prm, int i, double *phi)
-{
-    const casadi_real *arg[5];
-    casadi_real *res[1];
-    casadi_int iw[1];
-    casadi_real w[1];
-    casadi_real ri = (casadi_real)i;   /* the agent index, an input */
     arg[0] = t;
     arg[1] = x;
     arg[2] = v;
     arg[3] = prm;
-    arg[4] = &ri;
     res[0] = phi;
     casadi_f2(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s1(const double *t, const double *x, const double *v, const double *prm, int i, double *S)
+static void paper_double_run_s1(const double *t, const double *x, const double *v, const double *prm, double *S)
 {
-    const casadi_real *arg[5];
+    const casadi_real *arg[4];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
-    casadi_real ri = (casadi_real)i;   /* the agent index, an input */
     arg[0] = t;
     arg[1] = x;
     arg[2] = v;
     arg[3] = prm;
-    arg[4] = &ri;
     res[0] = S;
     casadi_f3(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_g2(const double *t, const double *x, const double *prm, double *grad)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = grad;
+    casadi_f4(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_h2(const double *t, const double *x, const double *prm, double *hess)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = hess;
+    casadi_f5(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_p2(const double *t, const double *x, const double *v, const double *prm, double *phi)
+{
+    const casadi_real *arg[4];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = v;
+    arg[3] = prm;
+    res[0] = phi;
+    casadi_f6(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_s2(const double *t, const double *x, const double *v, const double *prm, double *S)
+{
+    const casadi_real *arg[4];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = v;
+    arg[3] = prm;
+    res[0] = S;
+    casadi_f7(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_g3(const double *t, const double *x, const double *prm, double *grad)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = grad;
+    casadi_f8(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_h3(const double *t, const double *x, const double *prm, double *hess)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = hess;
+    casadi_f9(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_p3(const double *t, const double *x, const double *v, const double *prm, double *phi)
+{
+    const casadi_real *arg[4];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = v;
+    arg[3] = prm;
+    res[0] = phi;
+    casadi_f10(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_s3(const double *t, const double *x, const double *v, const double *prm, double *S)
+{
+    const casadi_real *arg[4];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = v;
+    arg[3] = prm;
+    res[0] = S;
+    casadi_f11(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_g4(const double *t, const double *x, const double *prm, double *grad)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = grad;
+    casadi_f12(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_h4(const double *t, const double *x, const double *prm, double *hess)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = hess;
+    casadi_f13(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_p4(const double *t, const double *x, const double *v, const double *prm, double *phi)
+{
+    const casadi_real *arg[4];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = v;
+    arg[3] = prm;
+    res[0] = phi;
+    casadi_f14(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_s4(const double *t, const double *x, const double *v, const double *prm, double *S)
+{
+    const casadi_real *arg[4];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = v;
+    arg[3] = prm;
+    res[0] = S;
+    casadi_f15(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_g5(const double *t, const double *x, const double *prm, double *grad)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = grad;
+    casadi_f16(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_h5(const double *t, const double *x, const double *prm, double *hess)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = hess;
+    casadi_f17(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_p5(const double *t, const double *x, const double *v, const double *prm, double *phi)
+{
+    const casadi_real *arg[4];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = v;
+    arg[3] = prm;
+    res[0] = phi;
+    casadi_f18(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_s5(const double *t, const double *x, const double *v, const double *prm, double *S)
+{
+    const casadi_real *arg[4];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = v;
+    arg[3] = prm;
+    res[0] = S;
+    casadi_f19(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_g6(const double *t, const double *x, const double *prm, double *grad)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = grad;
+    casadi_f20(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_h6(const double *t, const double *x, const double *prm, double *hess)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = hess;
+    casadi_f21(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_p6(const double *t, const double *x, const double *v, const double *prm, double *phi)
+{
+    const casadi_real *arg[4];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = v;
+    arg[3] = prm;
+    res[0] = phi;
+    casadi_f22(arg, res, iw, w, 0);
+}
+
+static void paper_double_run_s6(const double *t, const double *x, const double *v, const double *prm, double *S)
+{
+    const casadi_real *arg[4];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = v;
+    arg[3] = prm;
+    res[0] = S;
+    casadi_f23(arg, res, iw, w, 0);
 }
 
 static void paper_double_run_vi(const double *rel, const double *rd, double *value)
@@ -439,7 +1444,7 @@ static void paper_double_run_vi(const double *rel, const double *rd, double *val
     arg[0] = rel;
     arg[1] = rd;
     res[0] = value;
-    casadi_f4(arg, res, iw, w, 0);
+    casadi_f24(arg, res, iw, w, 0);
 }
 
 static void paper_double_run_vo(const double *rel, const double *rd, double *value)
@@ -451,7 +1456,7 @@ static void paper_double_run_vo(const double *rel, const double *rd, double *val
     arg[0] = rel;
     arg[1] = rd;
     res[0] = value;
-    casadi_f5(arg, res, iw, w, 0);
+    casadi_f25(arg, res, iw, w, 0);
 }
 
 static void paper_double_run_dvi(const double *rel, const double *rd, double *out)
@@ -463,7 +1468,7 @@ static void paper_double_run_dvi(const double *rel, const double *rd, double *ou
     arg[0] = rel;
     arg[1] = rd;
     res[0] = out;
-    casadi_f6(arg, res, iw, w, 0);
+    casadi_f26(arg, res, iw, w, 0);
 }
 
 static void paper_double_run_dvo(const double *rel, const double *rd, double *out)
@@ -475,13 +1480,18 @@ static void paper_double_run_dvo(const double *rel, const double *rd, double *ou
     arg[0] = rel;
     arg[1] = rd;
     res[0] = out;
-    casadi_f7(arg, res, iw, w, 0);
+    casadi_f27(arg, res, iw, w, 0);
 }
 
 /* Cost class of agent i (1-based); 0 if i is out of range. */
 static int paper_double_class_of(int i)
 {
-    if (i >= 1 && i <= 6) return 1;
+    if (i >= 1 && i <= 1) return 1;
+    if (i >= 2 && i <= 2) return 2;
+    if (i >= 3 && i <= 3) return 3;
+    if (i >= 4 && i <= 4) return 4;
+    if (i >= 5 && i <= 5) return 5;
+    if (i >= 6 && i <= 6) return 6;
     return 0;
 }
 
@@ -504,7 +1514,12 @@ void paper_double_grad(const paper_double_params *p, int i, double t, const doub
     double prm[1];
     paper_double_prm(p, i, prm);
     switch (paper_double_class_of(i)) {
-    case 1: paper_double_run_g1(&t, x, prm, i, grad); return;
+    case 1: paper_double_run_g1(&t, x, prm, grad); return;
+    case 2: paper_double_run_g2(&t, x, prm, grad); return;
+    case 3: paper_double_run_g3(&t, x, prm, grad); return;
+    case 4: paper_double_run_g4(&t, x, prm, grad); return;
+    case 5: paper_double_run_g5(&t, x, prm, grad); return;
+    case 6: paper_double_run_g6(&t, x, prm, grad); return;
     default: paper_double_fill(grad, paper_double_M, NAN); return;
     }
 }
@@ -514,7 +1529,12 @@ void paper_double_hessian(const paper_double_params *p, int i, double t, const d
     double prm[1];
     paper_double_prm(p, i, prm);
     switch (paper_double_class_of(i)) {
-    case 1: paper_double_run_h1(&t, x, prm, i, hess); return;
+    case 1: paper_double_run_h1(&t, x, prm, hess); return;
+    case 2: paper_double_run_h2(&t, x, prm, hess); return;
+    case 3: paper_double_run_h3(&t, x, prm, hess); return;
+    case 4: paper_double_run_h4(&t, x, prm, hess); return;
+    case 5: paper_double_run_h5(&t, x, prm, hess); return;
+    case 6: paper_double_run_h6(&t, x, prm, hess); return;
     default: paper_double_fill(hess, paper_double_M * paper_double_M, NAN); return;
     }
 }
@@ -525,7 +1545,12 @@ void paper_double_phi(const paper_double_params *p, int i, double t, const doubl
     paper_double_prm(p, i, prm);
     (void)v;
     switch (paper_double_class_of(i)) {
-    case 1: paper_double_run_p1(&t, x, v, prm, i, phi); return;
+    case 1: paper_double_run_p1(&t, x, v, prm, phi); return;
+    case 2: paper_double_run_p2(&t, x, v, prm, phi); return;
+    case 3: paper_double_run_p3(&t, x, v, prm, phi); return;
+    case 4: paper_double_run_p4(&t, x, v, prm, phi); return;
+    case 5: paper_double_run_p5(&t, x, v, prm, phi); return;
+    case 6: paper_double_run_p6(&t, x, v, prm, phi); return;
     default: paper_double_fill(phi, paper_double_M, NAN); return;
     }
 }
@@ -536,7 +1561,12 @@ void paper_double_S(const paper_double_params *p, int i, double t, const double 
     paper_double_prm(p, i, prm);
     (void)t; (void)x; (void)v;
     switch (paper_double_class_of(i)) {
-    case 1: paper_double_run_s1(&t, x, v, prm, i, S); return;
+    case 1: paper_double_run_s1(&t, x, v, prm, S); return;
+    case 2: paper_double_run_s2(&t, x, v, prm, S); return;
+    case 3: paper_double_run_s3(&t, x, v, prm, S); return;
+    case 4: paper_double_run_s4(&t, x, v, prm, S); return;
+    case 5: paper_double_run_s5(&t, x, v, prm, S); return;
+    case 6: paper_double_run_s6(&t, x, v, prm, S); return;
     default: paper_double_fill(S, paper_double_M, NAN); return;
     }
 }

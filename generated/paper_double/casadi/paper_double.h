@@ -8,8 +8,18 @@
  * Dynamics".  Dynamics: double integrator dx_i/dt = v_i, dv_i/dt = u_i; control law Eq. (uswarm).
  *
  * Cost of agent i:
- *   class 1 (6 agents: 1-6): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
- *   with i the agent index (a kernel input)
+ *   class 1 (1 agent: 1): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
+ *   with i = 1
+ *   class 2 (1 agent: 2): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
+ *   with i = 2
+ *   class 3 (1 agent: 3): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
+ *   with i = 3
+ *   class 4 (1 agent: 4): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
+ *   with i = 4
+ *   class 5 (1 agent: 5): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
+ *   with i = 5
+ *   class 6 (1 agent: 6): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
+ *   with i = 6
  *
  * Potential V_ij, the default barrier of DESIGN.md: initial pairs V = (r-d)^2/(r(R-r)) for 0 < r <
  *   R (the formula is evaluated as is outside); other pairs V' = (r-d)(R-r)^2/r^2

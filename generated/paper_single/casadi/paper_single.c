@@ -11,9 +11,13 @@
  *
  * Agent cost classes (agents with identical f_i, or f_i that differ only by the
  * agent index i, share one set of kernels):
- *   class 1 (6 agents: 1-6): f = (rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2 with i the
- *   agent index (a kernel input)
- * Total CasADi instructions: 173
+ *   class 1 (1 agent: 1): f = (rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2 with i = 1
+ *   class 2 (1 agent: 2): f = (rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2 with i = 2
+ *   class 3 (1 agent: 3): f = (rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2 with i = 3
+ *   class 4 (1 agent: 4): f = (rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2 with i = 4
+ *   class 5 (1 agent: 5): f = (rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2 with i = 5
+ *   class 6 (1 agent: 6): f = (rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2 with i = 6
+ * Total CasADi instructions: 433
  */
 #include "paper_single.h"
 
@@ -45,11 +49,26 @@
 /* Add prefix to internal symbols */
 #define casadi_f0 CASADI_PREFIX(f0)
 #define casadi_f1 CASADI_PREFIX(f1)
+#define casadi_f10 CASADI_PREFIX(f10)
+#define casadi_f11 CASADI_PREFIX(f11)
+#define casadi_f12 CASADI_PREFIX(f12)
+#define casadi_f13 CASADI_PREFIX(f13)
+#define casadi_f14 CASADI_PREFIX(f14)
+#define casadi_f15 CASADI_PREFIX(f15)
+#define casadi_f16 CASADI_PREFIX(f16)
+#define casadi_f17 CASADI_PREFIX(f17)
+#define casadi_f18 CASADI_PREFIX(f18)
+#define casadi_f19 CASADI_PREFIX(f19)
 #define casadi_f2 CASADI_PREFIX(f2)
+#define casadi_f20 CASADI_PREFIX(f20)
+#define casadi_f21 CASADI_PREFIX(f21)
 #define casadi_f3 CASADI_PREFIX(f3)
 #define casadi_f4 CASADI_PREFIX(f4)
 #define casadi_f5 CASADI_PREFIX(f5)
 #define casadi_f6 CASADI_PREFIX(f6)
+#define casadi_f7 CASADI_PREFIX(f7)
+#define casadi_f8 CASADI_PREFIX(f8)
+#define casadi_f9 CASADI_PREFIX(f9)
 #define casadi_s0 CASADI_PREFIX(s0)
 #define casadi_s1 CASADI_PREFIX(s1)
 #define casadi_s2 CASADI_PREFIX(s2)
@@ -57,12 +76,156 @@
 
 static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-/* g1:(i0,i1[2],i2,i3)->(o0[2]) */
+/* g1:(i0,i1[2],i2)->(o0[2]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[1]? arg[1][0] : 0;
+  a1=2.0000000000000001e-01;
+  a2=arg[0]? arg[0][0] : 0;
+  a1=(a1*a2);
+  a2=sin(a1);
+  a0=(a0-a2);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[1]? arg[1][1] : 0;
+  a1=cos(a1);
+  a0=(a0-a1);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* h1:(i0,i1[2],i2)->(o0[4]) */
+static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=2.;
+  if (res[0]!=0) res[0][0]=a0;
+  a1=0.;
+  if (res[0]!=0) res[0][1]=a1;
+  if (res[0]!=0) res[0][2]=a1;
+  if (res[0]!=0) res[0][3]=a0;
+  return 0;
+}
+
+/* p1:(i0,i1[2],i2)->(o0[2]) */
+static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=2.0000000000000001e-01;
+  a3=arg[0]? arg[0][0] : 0;
+  a3=(a2*a3);
+  a4=sin(a3);
+  a1=(a1-a4);
+  a1=(2.*a1);
+  a1=(a0*a1);
+  a3=cos(a3);
+  a2=(a2*a3);
+  a2=(-a2);
+  a2=(2.*a2);
+  a1=(a1+a2);
+  a2=2.;
+  a1=(a1/a2);
+  a1=(-a1);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=arg[1]? arg[1][1] : 0;
+  a1=(a1-a3);
+  a1=(2.*a1);
+  a0=(a0*a1);
+  a1=4.0000000000000002e-01;
+  a1=(a1*a4);
+  a0=(a0+a1);
+  a0=(a0/a2);
+  a0=(-a0);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* g2:(i0,i1[2],i2)->(o0[2]) */
+static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[1]? arg[1][0] : 0;
+  a1=2.0000000000000001e-01;
+  a2=arg[0]? arg[0][0] : 0;
+  a1=(a1*a2);
+  a2=sin(a1);
+  a2=(2.*a2);
+  a0=(a0-a2);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[1]? arg[1][1] : 0;
+  a1=cos(a1);
+  a1=(2.*a1);
+  a0=(a0-a1);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* h2:(i0,i1[2],i2)->(o0[4]) */
+static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=2.;
+  if (res[0]!=0) res[0][0]=a0;
+  a1=0.;
+  if (res[0]!=0) res[0][1]=a1;
+  if (res[0]!=0) res[0][2]=a1;
+  if (res[0]!=0) res[0][3]=a0;
+  return 0;
+}
+
+/* p2:(i0,i1[2],i2)->(o0[2]) */
+static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=2.0000000000000001e-01;
+  a3=arg[0]? arg[0][0] : 0;
+  a3=(a2*a3);
+  a4=sin(a3);
+  a5=(2.*a4);
+  a1=(a1-a5);
+  a1=(2.*a1);
+  a1=(a0*a1);
+  a5=4.0000000000000002e-01;
+  a3=cos(a3);
+  a5=(a5*a3);
+  a5=(-a5);
+  a5=(2.*a5);
+  a1=(a1+a5);
+  a5=2.;
+  a1=(a1/a5);
+  a1=(-a1);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=arg[1]? arg[1][1] : 0;
+  a3=(2.*a3);
+  a1=(a1-a3);
+  a1=(2.*a1);
+  a0=(a0*a1);
+  a2=(a2*a4);
+  a2=(-a2);
+  a2=(2.*a2);
+  a2=(-a2);
+  a2=(2.*a2);
+  a0=(a0+a2);
+  a0=(a0/a5);
+  a0=(-a0);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* g3:(i0,i1[2],i2)->(o0[2]) */
+static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=arg[3]? arg[3][0] : 0;
+  a1=3.;
   a2=2.0000000000000001e-01;
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
@@ -80,8 +243,8 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* h1:(i0,i1[2],i2,i3)->(o0[4]) */
-static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+/* h3:(i0,i1[2],i2)->(o0[4]) */
+static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=2.;
@@ -93,48 +256,269 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-/* p1:(i0,i1[2],i2,i3)->(o0[2]) */
-static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
-  casadi_real a0, a1, a2, a3, a4, a5, a6;
+/* p3:(i0,i1[2],i2)->(o0[2]) */
+static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
   a1=arg[1]? arg[1][0] : 0;
-  a2=arg[3]? arg[3][0] : 0;
+  a2=3.;
   a3=2.0000000000000001e-01;
   a4=arg[0]? arg[0][0] : 0;
-  a4=(a3*a4);
-  a5=sin(a4);
-  a6=(a2*a5);
-  a1=(a1-a6);
+  a3=(a3*a4);
+  a4=sin(a3);
+  a5=(a2*a4);
+  a1=(a1-a5);
   a1=(2.*a1);
   a1=(a0*a1);
-  a4=cos(a4);
-  a6=(a3*a4);
-  a6=(a2*a6);
-  a6=(-a6);
-  a6=(2.*a6);
-  a1=(a1+a6);
-  a6=2.;
-  a1=(a1/a6);
+  a5=6.0000000000000009e-01;
+  a3=cos(a3);
+  a5=(a5*a3);
+  a5=(-a5);
+  a5=(2.*a5);
+  a1=(a1+a5);
+  a5=2.;
+  a1=(a1/a5);
   a1=(-a1);
   if (res[0]!=0) res[0][0]=a1;
   a1=arg[1]? arg[1][1] : 0;
-  a4=(a2*a4);
-  a1=(a1-a4);
+  a2=(a2*a3);
+  a1=(a1-a2);
   a1=(2.*a1);
   a0=(a0*a1);
-  a3=(a3*a5);
+  a1=1.2000000000000002e+00;
+  a1=(a1*a4);
+  a0=(a0+a1);
+  a0=(a0/a5);
+  a0=(-a0);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* g4:(i0,i1[2],i2)->(o0[2]) */
+static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[1]? arg[1][0] : 0;
+  a1=4.;
+  a2=2.0000000000000001e-01;
+  a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a2=(2.*a2);
-  a0=(a0+a2);
-  a0=(a0/a6);
+  a3=sin(a2);
+  a3=(a1*a3);
+  a0=(a0-a3);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[1]? arg[1][1] : 0;
+  a2=cos(a2);
+  a1=(a1*a2);
+  a0=(a0-a1);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* h4:(i0,i1[2],i2)->(o0[4]) */
+static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=2.;
+  if (res[0]!=0) res[0][0]=a0;
+  a1=0.;
+  if (res[0]!=0) res[0][1]=a1;
+  if (res[0]!=0) res[0][2]=a1;
+  if (res[0]!=0) res[0][3]=a0;
+  return 0;
+}
+
+/* p4:(i0,i1[2],i2)->(o0[2]) */
+static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=4.;
+  a3=2.0000000000000001e-01;
+  a4=arg[0]? arg[0][0] : 0;
+  a3=(a3*a4);
+  a4=sin(a3);
+  a5=(a2*a4);
+  a1=(a1-a5);
+  a1=(2.*a1);
+  a1=(a0*a1);
+  a5=8.0000000000000004e-01;
+  a3=cos(a3);
+  a5=(a5*a3);
+  a5=(-a5);
+  a5=(2.*a5);
+  a1=(a1+a5);
+  a5=2.;
+  a1=(a1/a5);
+  a1=(-a1);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=arg[1]? arg[1][1] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  a1=(2.*a1);
+  a0=(a0*a1);
+  a1=1.6000000000000001e+00;
+  a1=(a1*a4);
+  a0=(a0+a1);
+  a0=(a0/a5);
+  a0=(-a0);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* g5:(i0,i1[2],i2)->(o0[2]) */
+static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[1]? arg[1][0] : 0;
+  a1=5.;
+  a2=2.0000000000000001e-01;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2*a3);
+  a3=sin(a2);
+  a3=(a1*a3);
+  a0=(a0-a3);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[1]? arg[1][1] : 0;
+  a2=cos(a2);
+  a1=(a1*a2);
+  a0=(a0-a1);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* h5:(i0,i1[2],i2)->(o0[4]) */
+static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=2.;
+  if (res[0]!=0) res[0][0]=a0;
+  a1=0.;
+  if (res[0]!=0) res[0][1]=a1;
+  if (res[0]!=0) res[0][2]=a1;
+  if (res[0]!=0) res[0][3]=a0;
+  return 0;
+}
+
+/* p5:(i0,i1[2],i2)->(o0[2]) */
+static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=5.;
+  a3=2.0000000000000001e-01;
+  a4=arg[0]? arg[0][0] : 0;
+  a3=(a3*a4);
+  a4=sin(a3);
+  a5=(a2*a4);
+  a1=(a1-a5);
+  a1=(2.*a1);
+  a1=(a0*a1);
+  a3=cos(a3);
+  a5=(-a3);
+  a5=(2.*a5);
+  a1=(a1+a5);
+  a5=2.;
+  a1=(a1/a5);
+  a1=(-a1);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=arg[1]? arg[1][1] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  a1=(2.*a1);
+  a0=(a0*a1);
+  a4=(2.*a4);
+  a0=(a0+a4);
+  a0=(a0/a5);
+  a0=(-a0);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* g6:(i0,i1[2],i2)->(o0[2]) */
+static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[1]? arg[1][0] : 0;
+  a1=6.;
+  a2=2.0000000000000001e-01;
+  a3=arg[0]? arg[0][0] : 0;
+  a2=(a2*a3);
+  a3=sin(a2);
+  a3=(a1*a3);
+  a0=(a0-a3);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][0]=a0;
+  a0=arg[1]? arg[1][1] : 0;
+  a2=cos(a2);
+  a1=(a1*a2);
+  a0=(a0-a1);
+  a0=(2.*a0);
+  if (res[0]!=0) res[0][1]=a0;
+  return 0;
+}
+
+/* h6:(i0,i1[2],i2)->(o0[4]) */
+static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=2.;
+  if (res[0]!=0) res[0][0]=a0;
+  a1=0.;
+  if (res[0]!=0) res[0][1]=a1;
+  if (res[0]!=0) res[0][2]=a1;
+  if (res[0]!=0) res[0][3]=a0;
+  return 0;
+}
+
+/* p6:(i0,i1[2],i2)->(o0[2]) */
+static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+  casadi_real a0, a1, a2, a3, a4, a5;
+  (void)arg; (void)res; (void)iw; (void)w; (void)mem;
+  a0=arg[2]? arg[2][0] : 0;
+  a1=arg[1]? arg[1][0] : 0;
+  a2=6.;
+  a3=2.0000000000000001e-01;
+  a4=arg[0]? arg[0][0] : 0;
+  a3=(a3*a4);
+  a4=sin(a3);
+  a5=(a2*a4);
+  a1=(a1-a5);
+  a1=(2.*a1);
+  a1=(a0*a1);
+  a5=1.2000000000000002e+00;
+  a3=cos(a3);
+  a5=(a5*a3);
+  a5=(-a5);
+  a5=(2.*a5);
+  a1=(a1+a5);
+  a5=2.;
+  a1=(a1/a5);
+  a1=(-a1);
+  if (res[0]!=0) res[0][0]=a1;
+  a1=arg[1]? arg[1][1] : 0;
+  a2=(a2*a3);
+  a1=(a1-a2);
+  a1=(2.*a1);
+  a0=(a0*a1);
+  a1=2.4000000000000004e+00;
+  a1=(a1*a4);
+  a0=(a0+a1);
+  a0=(a0/a5);
   a0=(-a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
 
 /* vi:(i0[2],i1[2])->(o0) */
-static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[0]? arg[0][0] : 0;
@@ -155,7 +539,7 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 /* vo:(i0[2],i1[2])->(o0) */
-static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a00=arg[0]? arg[0][0] : 0;
@@ -210,7 +594,7 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 /* dvi:(i0[2],i1[2])->(o0[2]) */
-static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[0]? arg[0][0] : 0;
@@ -243,7 +627,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 }
 
 /* dvo:(i0[2],i1[2])->(o0[2]) */
-static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
+static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[0]? arg[0][0] : 0;
@@ -285,49 +669,238 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 
 /* Kernel runners: the argument, result and work arrays are locals sized from
  * CasADi's own work-size report for each kernel. */
-static void paper_single_run_g1(const double *t, const double *x, const double *prm, int i, double *grad)
+static void paper_single_run_g1(const double *t, const double *x, const double *prm, double *grad)
 {
-    const casadi_real *arg[4];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
-    casadi_real ri = (casadi_real)i;   /* the agent index, an input */
     arg[0] = t;
     arg[1] = x;
     arg[2] = prm;
-    arg[3] = &ri;
     res[0] = grad;
     casadi_f0(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h1(const double *t, const double *x, const double *prm, int i, double *hess)
+static void paper_single_run_h1(const double *t, const double *x, const double *prm, double *hess)
 {
-    const casadi_real *arg[4];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
-    casadi_real ri = (casadi_real)i;   /* the agent index, an input */
     arg[0] = t;
     arg[1] = x;
     arg[2] = prm;
-    arg[3] = &ri;
     res[0] = hess;
     casadi_f1(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p1(const double *t, const double *x, const double *prm, int i, double *phi)
+static void paper_single_run_p1(const double *t, const double *x, const double *prm, double *phi)
 {
-    const casadi_real *arg[4];
+    const casadi_real *arg[3];
     casadi_real *res[1];
     casadi_int iw[1];
     casadi_real w[1];
-    casadi_real ri = (casadi_real)i;   /* the agent index, an input */
     arg[0] = t;
     arg[1] = x;
     arg[2] = prm;
-    arg[3] = &ri;
     res[0] = phi;
     casadi_f2(arg, res, iw, w, 0);
+}
+
+static void paper_single_run_g2(const double *t, const double *x, const double *prm, double *grad)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = grad;
+    casadi_f3(arg, res, iw, w, 0);
+}
+
+static void paper_single_run_h2(const double *t, const double *x, const double *prm, double *hess)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = hess;
+    casadi_f4(arg, res, iw, w, 0);
+}
+
+static void paper_single_run_p2(const double *t, const double *x, const double *prm, double *phi)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = phi;
+    casadi_f5(arg, res, iw, w, 0);
+}
+
+static void paper_single_run_g3(const double *t, const double *x, const double *prm, double *grad)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = grad;
+    casadi_f6(arg, res, iw, w, 0);
+}
+
+static void paper_single_run_h3(const double *t, const double *x, const double *prm, double *hess)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = hess;
+    casadi_f7(arg, res, iw, w, 0);
+}
+
+static void paper_single_run_p3(const double *t, const double *x, const double *prm, double *phi)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = phi;
+    casadi_f8(arg, res, iw, w, 0);
+}
+
+static void paper_single_run_g4(const double *t, const double *x, const double *prm, double *grad)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = grad;
+    casadi_f9(arg, res, iw, w, 0);
+}
+
+static void paper_single_run_h4(const double *t, const double *x, const double *prm, double *hess)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = hess;
+    casadi_f10(arg, res, iw, w, 0);
+}
+
+static void paper_single_run_p4(const double *t, const double *x, const double *prm, double *phi)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = phi;
+    casadi_f11(arg, res, iw, w, 0);
+}
+
+static void paper_single_run_g5(const double *t, const double *x, const double *prm, double *grad)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = grad;
+    casadi_f12(arg, res, iw, w, 0);
+}
+
+static void paper_single_run_h5(const double *t, const double *x, const double *prm, double *hess)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = hess;
+    casadi_f13(arg, res, iw, w, 0);
+}
+
+static void paper_single_run_p5(const double *t, const double *x, const double *prm, double *phi)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = phi;
+    casadi_f14(arg, res, iw, w, 0);
+}
+
+static void paper_single_run_g6(const double *t, const double *x, const double *prm, double *grad)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = grad;
+    casadi_f15(arg, res, iw, w, 0);
+}
+
+static void paper_single_run_h6(const double *t, const double *x, const double *prm, double *hess)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = hess;
+    casadi_f16(arg, res, iw, w, 0);
+}
+
+static void paper_single_run_p6(const double *t, const double *x, const double *prm, double *phi)
+{
+    const casadi_real *arg[3];
+    casadi_real *res[1];
+    casadi_int iw[1];
+    casadi_real w[1];
+    arg[0] = t;
+    arg[1] = x;
+    arg[2] = prm;
+    res[0] = phi;
+    casadi_f17(arg, res, iw, w, 0);
 }
 
 static void paper_single_run_vi(const double *rel, const double *rd, double *value)
@@ -339,7 +912,7 @@ static void paper_single_run_vi(const double *rel, const double *rd, double *val
     arg[0] = rel;
     arg[1] = rd;
     res[0] = value;
-    casadi_f3(arg, res, iw, w, 0);
+    casadi_f18(arg, res, iw, w, 0);
 }
 
 static void paper_single_run_vo(const double *rel, const double *rd, double *value)
@@ -351,7 +924,7 @@ static void paper_single_run_vo(const double *rel, const double *rd, double *val
     arg[0] = rel;
     arg[1] = rd;
     res[0] = value;
-    casadi_f4(arg, res, iw, w, 0);
+    casadi_f19(arg, res, iw, w, 0);
 }
 
 static void paper_single_run_dvi(const double *rel, const double *rd, double *out)
@@ -363,7 +936,7 @@ static void paper_single_run_dvi(const double *rel, const double *rd, double *ou
     arg[0] = rel;
     arg[1] = rd;
     res[0] = out;
-    casadi_f5(arg, res, iw, w, 0);
+    casadi_f20(arg, res, iw, w, 0);
 }
 
 static void paper_single_run_dvo(const double *rel, const double *rd, double *out)
@@ -375,13 +948,18 @@ static void paper_single_run_dvo(const double *rel, const double *rd, double *ou
     arg[0] = rel;
     arg[1] = rd;
     res[0] = out;
-    casadi_f6(arg, res, iw, w, 0);
+    casadi_f21(arg, res, iw, w, 0);
 }
 
 /* Cost class of agent i (1-based); 0 if i is out of range. */
 static int paper_single_class_of(int i)
 {
-    if (i >= 1 && i <= 6) return 1;
+    if (i >= 1 && i <= 1) return 1;
+    if (i >= 2 && i <= 2) return 2;
+    if (i >= 3 && i <= 3) return 3;
+    if (i >= 4 && i <= 4) return 4;
+    if (i >= 5 && i <= 5) return 5;
+    if (i >= 6 && i <= 6) return 6;
     return 0;
 }
 
@@ -403,7 +981,12 @@ void paper_single_grad(const paper_single_params *p, int i, double t, const doub
     double prm[1];
     paper_single_prm(p, i, prm);
     switch (paper_single_class_of(i)) {
-    case 1: paper_single_run_g1(&t, x, prm, i, grad); return;
+    case 1: paper_single_run_g1(&t, x, prm, grad); return;
+    case 2: paper_single_run_g2(&t, x, prm, grad); return;
+    case 3: paper_single_run_g3(&t, x, prm, grad); return;
+    case 4: paper_single_run_g4(&t, x, prm, grad); return;
+    case 5: paper_single_run_g5(&t, x, prm, grad); return;
+    case 6: paper_single_run_g6(&t, x, prm, grad); return;
     default: paper_single_fill(grad, paper_single_M, NAN); return;
     }
 }
@@ -413,7 +996,12 @@ void paper_single_hessian(const paper_single_params *p, int i, double t, const d
     double prm[1];
     paper_single_prm(p, i, prm);
     switch (paper_single_class_of(i)) {
-    case 1: paper_single_run_h1(&t, x, prm, i, hess); return;
+    case 1: paper_single_run_h1(&t, x, prm, hess); return;
+    case 2: paper_single_run_h2(&t, x, prm, hess); return;
+    case 3: paper_single_run_h3(&t, x, prm, hess); return;
+    case 4: paper_single_run_h4(&t, x, prm, hess); return;
+    case 5: paper_single_run_h5(&t, x, prm, hess); return;
+    case 6: paper_single_run_h6(&t, x, prm, hess); return;
     default: paper_single_fill(hess, paper_single_M * paper_single_M, NAN); return;
     }
 }
@@ -424,7 +1012,12 @@ void paper_single_phi(const paper_single_params *p, int i, double t, const doubl
     paper_single_prm(p, i, prm);
     (void)v;
     switch (paper_single_class_of(i)) {
-    case 1: paper_single_run_p1(&t, x, prm, i, phi); return;
+    case 1: paper_single_run_p1(&t, x, prm, phi); return;
+    case 2: paper_single_run_p2(&t, x, prm, phi); return;
+    case 3: paper_single_run_p3(&t, x, prm, phi); return;
+    case 4: paper_single_run_p4(&t, x, prm, phi); return;
+    case 5: paper_single_run_p5(&t, x, prm, phi); return;
+    case 6: paper_single_run_p6(&t, x, prm, phi); return;
     default: paper_single_fill(phi, paper_single_M, NAN); return;
     }
 }
@@ -436,6 +1029,11 @@ void paper_single_S(const paper_single_params *p, int i, double t, const double 
     (void)t; (void)x; (void)v;
     switch (paper_single_class_of(i)) {
     case 1: paper_single_fill(S, paper_single_M, 0.0); return;
+    case 2: paper_single_fill(S, paper_single_M, 0.0); return;
+    case 3: paper_single_fill(S, paper_single_M, 0.0); return;
+    case 4: paper_single_fill(S, paper_single_M, 0.0); return;
+    case 5: paper_single_fill(S, paper_single_M, 0.0); return;
+    case 6: paper_single_fill(S, paper_single_M, 0.0); return;
     default: paper_single_fill(S, paper_single_M, NAN); return;
     }
 }
