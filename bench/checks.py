@@ -1,26 +1,34 @@
-"""Assumption-check benchmark (issue 14 item 4): first-result latency of every command on
-a 2-D non-quadratic cost with 6 agents (log-cosh + 0.25‖x‖², single integrator), with a
-cold assumption cache, a warm one and ``--no-checks``, measured side by side in one run.
+"""Assumption-check benchmark (issue 14 item 4) and first-result latency (issue 15 goal 5):
+time to the first printed result of every command on a 2-D non-quadratic cost with 6 agents
+(log-cosh + 0.25‖x‖², single integrator), with a cold cache, a warm one and ``--no-checks``,
+measured side by side in one run.  "First result" is the first line that is a result, not
+a banner or a progress line:
 
-* ``derive``: time to the first line on stdout (the whole text is printed at once);
-* ``simulate --out``: time to the "run completed" line (the C run's result), and the wall
-  time of the command (which includes generating, compiling and the PNG plots);
-* ``check``: time to the first proof-step progress line (the assumption verdicts are done
-  by then), and, without ``--quick``, the wall time of the whole check (proof steps,
-  simulation, gain certificate);
+* ``derive``: the first line on stdout (the whole text is printed at once);
+* ``simulate --out``: the "run completed" (or "run stopped") line on stderr, the C run's
+  outcome; also "metrics table", the summary table on stdout (status, errors, distances,
+  β needed), which is printed before the PNG plots are drawn; and the wall time of the
+  command (generating, compiling, metrics, plots);
+* ``check``: the one-line assumption verdicts on stderr ("[NAME] assumptions: … hold, …
+  FAIL …; Theorem … applies"), printed before the proof steps run; with ``--no-checks``
+  there are no verdicts, and the first proof-step progress line ("check [1]") stands in
+  (it shows that the derivation is done and the steps start).  Without ``--quick`` also
+  the wall time of the whole check (proof steps, simulation, gain certificate);
 * in-process: ``check_assumptions`` with no cache, with the disk cache (a new process's
   first call) and with the in-process cache, and the ratios.
 
 Each command runs as ``python -m verify.cli`` in a child process with ``TVSWARM_CACHE`` set
-to a fresh folder ("cold") or to the folder the cold run filled ("warm").
+to a fresh folder ("cold": no assumption verdicts, no compiled objects) or to the folder
+a previous run of the same command filled ("warm").
 
     python -m bench.checks [--quick] [--base DIR] [--write]
 
 ``--write``: put the table into bench/results.md as the section "## Assumption checks"
 (replacing it; ``python -m bench.run_all`` rewrites results.md with it in the one table).
 
-``--base DIR``: also time ``derive`` from another source tree (e.g. the commit before the
-change, ``git archive REV | tar -x -C DIR``), as the "before" column.
+``--base DIR``: also time every command from another source tree (e.g. the commit before
+the change, ``git archive REV | tar -x -C DIR``), each run right before the same run of
+this tree (so both see the same load), as the "before" rows and the ratios.
 """
 
 from __future__ import annotations
@@ -58,28 +66,36 @@ t_end = 10.0
 dt = 1.0e-3
 """
 
-#: command -> (extra arguments, regex on a merged output line that is "the first result")
+#: command -> (extra arguments, regex on a merged output line that is "the first result",
+#: {name: regex of a later result also timed}); None: the first line on stdout
 COMMANDS = {
-    "derive": ([], None),
-    "simulate": (["--out", "{tmp}/sim-{tag}", "--force"], r"run completed"),
-    "check": (["--report-only"], r"^\s+check \[1\]"),
+    "derive": ([], None, {}),
+    "simulate": (["--out", "{tmp}/sim-{tag}", "--force"], r"\] run (completed|stopped)",
+                 {"metrics table": r"^spec\s+status\s"}),
+    "check": (["--report-only"], r"\] assumptions: |^\s+check \[1\]", {}),
 }
 
 
-def timed(argv, env, marker, stop_at_marker=False, src=ROOT, timeout=1800):
-    """(seconds to the first-result line, wall seconds or None, exit code)."""
+def timed(argv, env, marker, stop_at_marker=False, src=ROOT, timeout=1800, extra=None):
+    """(seconds to the first-result line, wall seconds or None, exit code, {name: seconds
+    to the line of ``extra[name]``})."""
     start = time.perf_counter()
     proc = subprocess.Popen([sys.executable, "-m", "verify.cli", *argv], cwd=src, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     first = [None]
+    later = {}
     hit = threading.Event()
 
     def watch(stream, is_stdout):
         for line in stream:
+            now = time.perf_counter() - start
             if first[0] is None and ((marker is None and is_stdout) or
                                      (marker is not None and re.search(marker, line))):
-                first[0] = time.perf_counter() - start
+                first[0] = now
                 hit.set()
+            for name, rx in (extra or {}).items():
+                if name not in later and re.search(rx, line):
+                    later[name] = now
     threads = [threading.Thread(target=watch, args=(proc.stdout, True), daemon=True),
                threading.Thread(target=watch, args=(proc.stderr, False), daemon=True)]
     for t in threads:
@@ -88,11 +104,11 @@ def timed(argv, env, marker, stop_at_marker=False, src=ROOT, timeout=1800):
         hit.wait(timeout)
         proc.terminate()          # the child we started, by its own handle
         proc.wait()
-        return first[0], None, proc.returncode
+        return first[0], None, proc.returncode, later
     code = proc.wait(timeout)
     for t in threads:
         t.join(5)
-    return first[0], time.perf_counter() - start, code
+    return first[0], time.perf_counter() - start, code, later
 
 
 def _env(cache: Path | str, src: Path = ROOT) -> dict:
@@ -136,29 +152,29 @@ def in_process() -> dict:
 
 
 def run(quick: bool, base: str | None = None) -> dict:
+    trees = [("this", ROOT)] + ([("base", Path(base).resolve())] if base else [])
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         spec = Path(tmp) / "logcosh6.toml"
         spec.write_text(SPEC)
-        cold_dir = Path(tmp) / "cache"
-        for name, (extra, marker) in COMMANDS.items():
+        for name, (extra, marker, later) in COMMANDS.items():
             row = {"command": name}
-            for tag, cache, flags in (("cold", Path(tmp) / f"cold-{name}", []),
-                                      ("warm", cold_dir, []),
-                                      ("no_checks", Path(tmp) / "unused", ["--no-checks"])):
-                if tag == "warm":     # fill the shared cache first (untimed)
-                    timed([name, str(spec), *[a.format(tmp=tmp, tag="fill") for a in extra]],
-                          _env(cold_dir), marker, stop_at_marker=name == "check")
-                argv = [name, str(spec), *[a.format(tmp=tmp, tag=tag) for a in extra], *flags]
-                stop = name == "check" and (quick or tag != "warm")
-                first, wall, code = timed(argv, _env(cache), marker, stop_at_marker=stop)
-                row[tag] = {"first_s": first, "wall_s": wall, "exit": code}
+            for tag, flags in (("cold", []), ("warm", []), ("no_checks", ["--no-checks"])):
+                for tree, src in reversed(trees):      # the base run first, then this tree
+                    key = tag if tree == "this" else f"base_{tag}"
+                    cache = Path(tmp) / f"{tree}-{name}-{tag}"
+                    if tag == "warm":     # fill the cache first (untimed)
+                        timed([name, str(spec), *[a.format(tmp=tmp, tag=f"{tree}-fill")
+                                                  for a in extra]],
+                              _env(cache, src), marker, stop_at_marker=name == "check", src=src)
+                    argv = [name, str(spec), *[a.format(tmp=tmp, tag=f"{tree}-{tag}")
+                                               for a in extra], *flags]
+                    stop = name == "check" and (quick or tag != "warm")
+                    first, wall, code, more = timed(argv, _env(cache, src), marker,
+                                                    stop_at_marker=stop, src=src, extra=later)
+                    row[key] = {"first_s": first, "wall_s": wall, "exit": code, "later": more}
             rows.append(row)
-        if base:
-            first, wall, code = timed(["derive", str(spec)], _env(Path(tmp) / "base", Path(base)),
-                                      None, src=Path(base))
-            rows[0]["base"] = {"first_s": first, "wall_s": wall, "exit": code}
-    return {"commands": rows, "in_process": in_process(), "quick": quick,
+    return {"commands": rows, "in_process": in_process(), "quick": quick, "base": base,
             "load": os.getloadavg()[0]}
 
 
@@ -174,14 +190,23 @@ def table(res: dict) -> str:
     lines = ["| command | first result, cold cache | warm cache | --no-checks | cold / warm | "
              "wall: cold / warm / --no-checks |", "|---|---|---|---|---|---|"]
     for r in res["commands"]:
-        c, w, n = r["cold"], r["warm"], r["no_checks"]
-        lines.append(f"| {r['command']} | {_s(c['first_s'])} | {_s(w['first_s'])} | "
-                     f"{_s(n['first_s'])} | {_x(c['first_s'], w['first_s'])} | "
-                     f"{_s(c['wall_s'])} / {_s(w['wall_s'])} / {_s(n['wall_s'])} |")
-        if "base" in r:
-            b = r["base"]
-            lines.append(f"| {r['command']} (before the change, --base) | {_s(b['first_s'])} | "
-                         "| | | |")
+        names = [""] + sorted({k for t in ("cold", "warm", "no_checks")
+                               for k in r[t].get("later", {})})
+        for pre, label in (("", ""), ("base_", " (before the change, --base)")):
+            if pre and f"{pre}cold" not in r:
+                continue
+            c, w, n = r[f"{pre}cold"], r[f"{pre}warm"], r[f"{pre}no_checks"]
+            for extra in names:
+                f = ((lambda d: d["first_s"]) if not extra else
+                     (lambda d, e=extra: d.get("later", {}).get(e)))
+                lines.append(f"| {r['command']}{': ' + extra if extra else ''}{label} | "
+                             f"{_s(f(c))} | {_s(f(w))} | {_s(f(n))} | {_x(f(c), f(w))} | "
+                             + (f"{_s(c['wall_s'])} / {_s(w['wall_s'])} / {_s(n['wall_s'])} |"
+                                if not extra else " |"))
+        if "base_cold" in r:
+            lines.append(f"| {r['command']}: before / this, first result | "
+                         + " | ".join(_x(r[f"base_{t}"]["first_s"], r[t]["first_s"])
+                                      for t in ("cold", "warm", "no_checks")) + " | | |")
     p = res["in_process"]
     lines += ["", "| check_assumptions (6 agents, 6 distinct Hessians) | seconds | "
               "uncached / this |", "|---|---|---|",
@@ -206,6 +231,10 @@ def verdicts(res: dict) -> list[str]:
                 out.append(f"MISSED ({what}): first result after {f:.1f} s (> {AIM_S:g} s)")
             else:
                 out.append(f"met ({what}): first result after {f:.1f} s (<= {AIM_S:g} s)")
+        for name in COMMANDS[r["command"]][2]:
+            out.append(f"{r['command']}, {name} (not the aim, for the reader): " + ", ".join(
+                f"{_s(r[t]['later'].get(name))} {t.replace('_', '-')}"
+                for t in ("cold", "warm", "no_checks")))
     return out
 
 
@@ -221,6 +250,11 @@ def rows(res: dict) -> list[tuple]:
                         f"logcosh6: {r['command']}, first result, {tag}",
                         _s(v), f"<= {AIM_S:g} s on this machine",
                         v is not None and v <= AIM_S))
+        for name in COMMANDS[r["command"]][2]:
+            for tag, t in (("cold cache", "cold"), ("warm cache", "warm"),
+                           ("--no-checks", "no_checks")):
+                out.append(("checks", f"logcosh6: {r['command']}, {name}, {tag}",
+                            _s(r[t]["later"].get(name)), "", None))
     p = res["in_process"]
     out.append(("checks", f"check_assumptions: uncached / disk hit ({p['uncached_s']:.2f} s / "
                 f"{p['disk_hit_s']:.3f} s)", _x(p["uncached_s"], p["disk_hit_s"]), "", None))
@@ -231,7 +265,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="check: first result only")
     ap.add_argument("--base", default=None, metavar="DIR",
-                    help="also time derive from this source tree (the 'before' column)")
+                    help="also time every command from this source tree (the 'before' rows)")
     ap.add_argument("--write", action="store_true", help="write the section of results.md")
     args = ap.parse_args(argv)
     res = run(args.quick, args.base)
@@ -252,8 +286,8 @@ def write_section(md: str, quick: bool) -> None:
     body = (f"{SECTION}\n\n`python -m bench.checks{' --quick' if quick else ''}` on "
             f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC: the spec of bench.checks.SPEC "
             "(log(cosh(rx - i sin(0.2 t))) + log(cosh(ry)) + 0.25‖x‖², 6 agents, single "
-            "integrator), every command in its own process; cold = empty assumption cache, "
-            "warm = the cache a previous run filled.\n\n" + md + "\n")
+            "integrator), every command in its own process; cold = empty cache (assumption "
+            "verdicts, compiled objects), warm = the cache a previous run filled.\n\n" + md + "\n")
     k = text.find("\n" + SECTION)
     if k >= 0:
         end = text.find("\n## ", k + 1)

@@ -17,7 +17,7 @@ from __future__ import annotations
 import json
 import sys
 
-from symbolic.assumptions import skipped_report
+from symbolic.assumptions import check_assumptions, skipped_report
 from symbolic.derive import derive
 from symbolic.spec import load_spec
 from verify.sim.pipeline import UndefinedControllerError, refuse_undefined, stderr_log
@@ -85,10 +85,12 @@ def run(args) -> int:
     log = stderr_log if not args.json else (lambda m: None)
     try:
         refuse_undefined(der)        # cheap: before proofs, simulation and certification
+        assumptions = skipped_report(der) if args.no_checks else check_assumptions(der)
+        if not assumptions.skipped:  # the first result, before the proof steps (seconds)
+            log(f"[{problem.name}] {assumption_line(assumptions)}")
         rep = run_check(problem, der=der, region=region, simulate=not args.no_simulate,
                         log=log, budget=budget, progress=None if quiet else _progress(),
-                        assumptions=skipped_report(der) if args.no_checks else None,
-                        progress_bar=not quiet)
+                        assumptions=assumptions, progress_bar=not quiet)
     except UndefinedControllerError as exc:
         raise UsageError(str(exc)) from None
     fails = failures(rep)
@@ -108,6 +110,25 @@ def run(args) -> int:
                           + (f" (and {len(fails) - 1} more)" if len(fails) > 1 else ""))
     sys.stdout.flush()
     return 0
+
+
+def assumption_line(rep) -> str:
+    """The assumption verdicts in one line (the report prints them in full).
+
+    >>> from symbolic.assumptions import AssumptionReport, Verdict
+    >>> assumption_line(AssumptionReport((Verdict("as1", None, True, "exact", ""),
+    ...     Verdict("premise", 2, False, "exact", "")), None, None,
+    ...     applies={"theoremswarm": (False, ["premise"])}))
+    'assumptions: 1 hold, 1 FAIL (premise agent 2), 0 unknown; Theorem theoremswarm does NOT apply'
+    """
+    vs = rep.verdicts
+    fails = [f"{v.label}" + ("" if v.agent is None else f" agent {v.agent}")
+             for v in vs if v.holds is False]
+    shown = ", ".join(fails[:3]) + (f", +{len(fails) - 3} more" if len(fails) > 3 else "")
+    text = (f"assumptions: {sum(v.holds is True for v in vs)} hold, {len(fails)} FAIL"
+            + (f" ({shown})" if fails else "") + f", {sum(v.holds is None for v in vs)} unknown")
+    return "; ".join([text] + [f"Theorem {thm} " + ("applies" if ok else "does NOT apply")
+                               for thm, (ok, _) in rep.applies.items()])
 
 
 def _progress():

@@ -62,8 +62,14 @@ def run(args) -> int:
     flt = args.scalar == "float"
     try:
         with atomic_output(Path(args.out), force=args.force) as tmp:   # all files or none
-            r = plot_result(run_spec(problem, tmp, backend=args.backend, log=stderr_log,
-                                      checks=not args.no_checks, scalar=args.scalar))
+            r = run_spec(problem, tmp, backend=args.backend, log=stderr_log,
+                         checks=not args.no_checks, scalar=args.scalar)
+            # the result first: the metrics table does not wait for the plots (seconds)
+            if flt:
+                print("closed loop, float controller (this run's files):")
+            print(summary_table([r], warnings=False), flush=True)
+            stderr_log(f"[{problem.name}] drawing the plots ...")
+            r = plot_result(r)
             if flt:
                 rd, prec, note = _float_reference(r, args.backend, tmp)
             if args.certify:
@@ -74,9 +80,6 @@ def run(args) -> int:
         raise UsageError(f"--out: {exc}") from None
     except (InitialStateError, ValueError) as exc:
         raise UsageError(str(exc)) from None
-    if flt:
-        print("closed loop, float controller (this run's files):")
-    print(summary_table([r], warnings=False))
     if flt:
         print("\nclosed loop, double controller (reference; precision.json):")
         print(summary_table([rd], warnings=False))

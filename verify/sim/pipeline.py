@@ -6,8 +6,10 @@ simulate``, ``tvswarm paper`` and ``tvswarm check``.
 
 A spec whose φ_i is undefined (ERROR diagnoses of :mod:`symbolic.diagnostics`: a
 non-convex cost, a singular or non-finite Hessian, g_i(t) with a pole on the horizon, or
-a state name no cost uses) is refused before anything is generated
-(:class:`UndefinedControllerError`, exit 2 on the command line).
+a state name no cost uses) is refused (:class:`UndefinedControllerError`, exit 2 on the
+command line): by the cheap Hessian diagnoses before anything is generated, or by the
+assumption checks, which run while the C compiles (``run_spec``), with the generated files
+removed again.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from symbolic.assumptions import (AssumptionReport, cached_assumptions, check_as
                                   skipped_report)
 from symbolic.derive import Derivation, derive
 from symbolic.spec import Problem
-from verify.sim.harness.build import FLOAT_DEFINES, build_harness
+from verify.sim.harness.build import FLOAT_DEFINES, start_build
 from verify.sim.harness.loader import law_defines, load_harness, simulate
 from verify.sim.initial import initial_state
 from verify.sim.metrics import Metrics, compute_metrics
@@ -123,17 +125,27 @@ def with_overrides(problem: Problem, *, t_end=None, dt=None, integrator=None,
     return replace(problem, simulation=new)
 
 
-def generate_and_build(der: Derivation, out: Path, backend: str = "sympy",
-                       scalar: str = "double") -> Path:
-    """Write the generated controller (C type ``scalar``) to ``out/c`` and compile it
-    with the harness (a float controller behind sim.c's double boundary,
-    ``harness/float_shim.h``)."""
+def start_generate_and_build(der: Derivation, out: Path, backend: str = "sympy",
+                             scalar: str = "double"):
+    """Write the generated controller (C type ``scalar``) to ``out/c`` and start compiling
+    it with the harness (a float controller behind sim.c's double boundary,
+    ``harness/float_shim.h``): a :class:`~verify.sim.harness.build.HarnessBuild` whose
+    ``result()`` is the library.  Returns (build, paths written)."""
     from codegen.emit import generate
     gen_dir = out / "c"
-    generate(der, gen_dir, backend=backend, scalar=scalar)
-    return build_harness(gen_dir, der.problem.name, out / "build",
-                         defines=law_defines(der.problem)
-                         + (FLOAT_DEFINES if scalar == "float" else ()))
+    paths = generate(der, gen_dir, backend=backend, scalar=scalar)
+    build = start_build(gen_dir, der.problem.name, out / "build",
+                        defines=law_defines(der.problem)
+                        + (FLOAT_DEFINES if scalar == "float" else ()))
+    return build, paths
+
+
+def generate_and_build(der: Derivation, out: Path, backend: str = "sympy",
+                       scalar: str = "double") -> Path:
+    """:func:`start_generate_and_build` and wait: the path of the compiled library."""
+    build, _ = start_generate_and_build(der, out, backend, scalar)
+    with build:
+        return build.result()
 
 
 def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str | None = None,
@@ -162,17 +174,30 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
     if not checks:
         assumptions = skipped_report(der)
         log(f"[{label}] assumption checks skipped (--no-checks): no verdicts computed")
-    elif assumptions is None:
-        assumptions = check_assumptions(der)
-    if not allow_undefined and not assumptions.skipped:
+    generating = (f"generating C ({backend}{', float' if scalar == 'float' else ''}) and "
+                  f"compiling the harness")
+    so = None
+    if assumptions is None:
+        # the C compiles (in compiler processes) while the checks run in this one; a spec
+        # the checks refuse leaves no generated file behind
+        log(f"[{label}] {generating} while the assumptions are checked ...")
+        build, paths = start_generate_and_build(der, out, backend, scalar)
+        with build:                               # stops the compiles on any exception
+            try:
+                assumptions = check_assumptions(der)
+                if not allow_undefined:
+                    refuse_undefined(der, assumptions)    # also g_i(t) on the horizon
+            except BaseException:
+                _remove(paths)
+                raise
+            _warn(assumptions, label, log)
+            so = build.result()
+    elif not allow_undefined and not assumptions.skipped:
         refuse_undefined(der, assumptions)        # also g_i(t) on the horizon
-    for w in theorem_warnings(assumptions):
-        log(f"[{label}] warning: {w}")
-    for note in assumptions.notes:   # [parameters]: the checks and x* use the spec's values
-        log(f"[{label}] note: {note}")
-    log(f"[{label}] generating C ({backend}{', float' if scalar == 'float' else ''}) and "
-        f"compiling the harness ...")
-    so = generate_and_build(der, out, backend, scalar)
+    if so is None:
+        _warn(assumptions, label, log)
+        log(f"[{label}] {generating} ...")
+        so = generate_and_build(der, out, backend, scalar)
     lib = load_harness(so, problem.name)
     require_pair_spacing(lib, problem)
     x0, v0 = initial_state(problem)
@@ -189,6 +214,24 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
         (out / "metrics.json").write_text(json.dumps(metrics.to_dict(), indent=1))
         write_trajectory(out, traj, problem.state, opt)
     return RunResult(problem, der, assumptions, traj, opt, metrics, out)
+
+
+def _warn(assumptions: AssumptionReport, label: str, log) -> None:
+    for w in theorem_warnings(assumptions):
+        log(f"[{label}] warning: {w}")
+    for note in assumptions.notes:   # [parameters]: the checks and x* use the spec's values
+        log(f"[{label}] note: {note}")
+
+
+def _remove(paths) -> None:
+    """Delete the files ``generate`` wrote (and their folder if that leaves it empty)."""
+    for f in map(Path, paths):
+        f.unlink(missing_ok=True)
+    for d in {Path(f).parent for f in paths}:
+        try:
+            d.rmdir()
+        except OSError:
+            pass
 
 
 def stderr_log(msg: str) -> None:
