@@ -64,6 +64,27 @@ def test_a_changed_controller_recompiles_only_itself(tmp_path, cache):
     c.cancel()
 
 
+def test_a_header_changed_in_its_comments_keeps_the_sim_object(tmp_path, cache):
+    """The generated header quotes the cost in a comment: editing the cost changes the
+    header's bytes, not what sim.c compiles (the preprocessed key)."""
+    a = hb.start_build(_gen(tmp_path, "a"), "paper_single", tmp_path / "build")
+    a.result()
+    gen = _gen(tmp_path, "b")
+    (gen / "paper_single.h").write_text((gen / "paper_single.h").read_text()
+                                        + "\n/* f_i = an edited cost */\n")
+    b = hb.start_build(gen, "paper_single", tmp_path / "build")
+    assert b.objects[0] != a.objects[0]            # another header: another direct key
+    assert [job[3] for job in b._jobs] == [b.objects[1]]   # but sim.c is not compiled
+    assert b.objects[0].read_bytes() == a.objects[0].read_bytes()
+    assert load_harness(b.result(), "paper_single").N == 6
+    # a header change that sim.c does see is compiled
+    (gen / "paper_single.h").write_text((gen / "paper_single.h").read_text()
+                                        + "\nenum { paper_single_EXTRA = 1 };\n")
+    c = hb.start_build(gen, "paper_single", tmp_path / "build")
+    assert sorted(job[3] for job in c._jobs) == sorted(c.objects)
+    c.cancel()
+
+
 def test_cancel_stops_the_compilers_and_caches_nothing(tmp_path, cache):
     build = hb.start_build(_gen(tmp_path, "gen"), "paper_single", tmp_path / "build")
     procs = [job[0] for job in build._jobs]

@@ -21,9 +21,11 @@ Two caches, both keyed by SHA-256 of content, never of time stamps:
   :mod:`symbolic.check_cache`; ``build_dir`` when ``TVSWARM_CACHE=off`` or the folder is
   not writable): by the compiler (its command, and the resolved path, size and mtime of
   its programs), the flags without the ``-I`` folder, the source and every header it can
-  include (the ``*.h`` of gen_dir; for sim.c also the harness's ``*.h``).  So a spec
-  whose cost changed but whose header did not recompiles NAME.c only (sim.c, 60 kB, is
-  most of the compile time), and a second output folder of the same spec only links.
+  include (the ``*.h`` of gen_dir; for sim.c also the harness's ``*.h``); on a miss, sim.c's
+  object is also looked up under a second key, of its preprocessed text (``cc -E -P``),
+  so a header that changed only in comments (it quotes the cost) keeps it.  So editing
+  a spec's cost recompiles NAME.c only (sim.c, 60 kB, is most of the compile time), and a
+  second output folder of the same spec only links.
   At most :data:`MAX_OBJECTS` objects are kept (least recently used go first).
 
 :func:`start_build` starts the compiles and returns at once (a :class:`HarnessBuild`;
@@ -146,10 +148,12 @@ class HarnessBuild:
         if self._done:
             return self.out
         error = None
-        for proc, cmd, tmp, obj in self._jobs:
+        for proc, cmd, tmp, obj, alias in self._jobs:
             _, err = proc.communicate()
             if proc.returncode == 0 and error is None:
                 os.replace(tmp, obj)   # atomic: concurrent builders never see half an object
+                if alias is not None:
+                    _share(obj, alias)
             else:
                 tmp.unlink(missing_ok=True)
                 error = error or self._fail(cmd, proc.returncode, err)
@@ -171,7 +175,7 @@ class HarnessBuild:
 
     def cancel(self) -> None:
         """Stop the compiler processes this build started (nothing is cached)."""
-        for proc, _, tmp, _ in self._jobs:
+        for proc, _, tmp, _, _ in self._jobs:
             if proc.poll() is None:
                 proc.kill()
             proc.communicate()
@@ -195,12 +199,13 @@ def _run(cmd: list[str], popen: bool = False):
         raise HarnessBuildError(f"C compiler {cmd[0]!r} not found (set $CC)", cmd) from exc
 
 
-def _compile(src: Path, obj: Path, flags: Sequence[str]) -> tuple:
+def _compile(src: Path, obj: Path, flags: Sequence[str], alias: Path | None = None) -> tuple:
     """Start compiling ``src`` into a temporary file next to ``obj`` (a job of
-    :class:`HarnessBuild`: the process, its command, the temporary file, ``obj``)."""
+    :class:`HarnessBuild`: the process, its command, the temporary file, ``obj`` and
+    its second name ``alias`` or None)."""
     tmp = obj.with_name(f".{obj.name}.{os.getpid()}.{next(_TMP)}.tmp")
     cmd = compile_command(src, tmp, flags)
-    return _run(cmd, popen=True), cmd, tmp, obj
+    return _run(cmd, popen=True), cmd, tmp, obj, alias
 
 
 def _prune(d: Path) -> None:
@@ -248,19 +253,61 @@ def start_build(gen_dir: Path, name: str, build_dir: Path, *,
     jobs = []
     build_dir.mkdir(parents=True, exist_ok=True)
     try:
-        for source, obj in sources:
+        for source, obj in reversed(sources):     # the controller's compile starts first
             if obj.is_file():
-                try:
-                    os.utime(obj)             # recently used: kept by _prune
-                except OSError:
-                    pass
-            else:
-                jobs.append(_compile(source, obj, flags))
+                _touch(obj)                      # recently used: kept by _prune
+                continue
+            alias = _preprocessed_alias(source, obj, flags) if source == SIM_C else None
+            if alias is not None and alias.is_file() and _share(alias, obj):
+                _touch(alias)
+                continue
+            jobs.append(_compile(source, obj, flags, alias))
     except BaseException:
         HarnessBuild(name, out, sources, flags, jobs, [], tmp, cache).cancel()
         raise
     return HarnessBuild(name, out, sources, flags, jobs, link_command(objects, tmp, cflags),
                         tmp, cache)
+
+
+def _touch(f: Path) -> None:
+    try:
+        os.utime(f)
+    except OSError:
+        pass
+
+
+def _share(src: Path, dst: Path) -> bool:
+    """``dst`` becomes the object ``src`` (a hard link, else a copy); False on failure."""
+    tmp = dst.with_name(f".{dst.name}.{os.getpid()}.{next(_TMP)}.tmp")
+    try:
+        try:
+            os.link(src, tmp)
+        except OSError:
+            shutil.copyfile(src, tmp)
+        os.replace(tmp, dst)
+        return True
+    except OSError:
+        Path(tmp).unlink(missing_ok=True)
+        return False
+
+
+def _preprocessed_alias(src: Path, obj: Path, flags: Sequence[str]) -> Path | None:
+    """The object's second name in the cache: a key of the preprocessed source
+    (``cc -E -P``: comments gone, macros expanded), the compiler and the flags.  A
+    generated header that changed only in its comments (the cost is quoted there) or in
+    declarations sim.c does not expand keeps sim.c's object.  None when preprocessing
+    fails (the compile reports the error) or with -g (the line numbers then matter)."""
+    if any(f.startswith("-g") for f in flags):
+        return None
+    try:
+        proc = subprocess.run([*compiler(), *flags, "-E", "-P", str(src)],
+                              capture_output=True)
+    except OSError:
+        return None
+    if proc.returncode != 0:
+        return None
+    key = _key("preprocessed", _compiler_id(), *flags[:-1], proc.stdout)
+    return obj.with_name(f"{src.stem}-pp-{key}.o")
 
 
 def build_harness(gen_dir: Path, name: str, build_dir: Path, *,
