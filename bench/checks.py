@@ -8,7 +8,8 @@ a banner or a progress line:
 * ``simulate --out``: the "run completed" (or "run stopped") line on stderr, the C run's
   outcome; also "metrics table", the summary table on stdout (status, errors, distances,
   β needed), which is printed before the PNG plots are drawn; and the wall time of the
-  command (generating, compiling, metrics, plots);
+  command (generating, compiling, metrics, plots).  "cost edited": once more with the
+  warm cache after a change of the cost (:data:`EDIT`), the edit-and-rerun loop;
 * ``check``: the one-line assumption verdicts on stderr ("[NAME] assumptions: … hold, …
   FAIL …; Theorem … applies"), printed before the proof steps run; with ``--no-checks``
   there are no verdicts, and the first proof-step progress line ("check [1]") stands in
@@ -65,6 +66,9 @@ spacing = 0.5
 t_end = 10.0
 dt = 1.0e-3
 """
+
+#: simulate once more with the warm cache after this edit of the cost ("cost edited")
+EDIT = ("0.25*(rx**2 + ry**2)", "0.3*(rx**2 + ry**2)")
 
 #: command -> (extra arguments, regex on a merged output line that is "the first result",
 #: {name: regex of a later result also timed}); None: the first line on stdout
@@ -173,6 +177,15 @@ def run(quick: bool, base: str | None = None) -> dict:
                     first, wall, code, more = timed(argv, _env(cache, src), marker,
                                                     stop_at_marker=stop, src=src, extra=later)
                     row[key] = {"first_s": first, "wall_s": wall, "exit": code, "later": more}
+                    if tag == "warm" and name == "simulate":   # the cost edited, rerun
+                        edited = Path(tmp) / "logcosh6_edited.toml"
+                        edited.write_text(SPEC.replace(*EDIT))
+                        argv = [name, str(edited),
+                                *[a.format(tmp=tmp, tag=f"{tree}-edited") for a in extra]]
+                        first, wall, code, more = timed(argv, _env(cache, src), marker,
+                                                        src=src, extra=later)
+                        row[key.replace("warm", "edited")] = {
+                            "first_s": first, "wall_s": wall, "exit": code, "later": more}
             rows.append(row)
     return {"commands": rows, "in_process": in_process(), "quick": quick, "base": base,
             "load": os.getloadavg()[0]}
@@ -203,6 +216,12 @@ def table(res: dict) -> str:
                              f"{_s(f(c))} | {_s(f(w))} | {_s(f(n))} | {_x(f(c), f(w))} | "
                              + (f"{_s(c['wall_s'])} / {_s(w['wall_s'])} / {_s(n['wall_s'])} |"
                                 if not extra else " |"))
+        for pre, label in (("", ""), ("base_", " (before the change, --base)")):
+            e = r.get(f"{pre}edited")
+            if e is not None:
+                lines.append(f"| {r['command']}: cost edited, warm cache{label} | | "
+                             f"{_s(e['first_s'])} (metrics table "
+                             f"{_s(e['later'].get('metrics table'))}) | | | {_s(e['wall_s'])} |")
         if "base_cold" in r:
             lines.append(f"| {r['command']}: before / this, first result | "
                          + " | ".join(_x(r[f"base_{t}"]["first_s"], r[t]["first_s"])
@@ -222,7 +241,9 @@ def table(res: dict) -> str:
 def verdicts(res: dict) -> list[str]:
     out = []
     for r in res["commands"]:
-        for tag in ("cold", "warm", "no_checks"):
+        for tag in ("cold", "warm", "no_checks", "edited"):
+            if tag not in r:
+                continue
             f = r[tag]["first_s"]
             what = f"{r['command']} ({tag.replace('_', '-')})"
             if f is None:
