@@ -117,16 +117,22 @@ def assumption_line(rep) -> str:
 
     >>> from symbolic.assumptions import AssumptionReport, Verdict
     >>> assumption_line(AssumptionReport((Verdict("as1", None, True, "exact", ""),
-    ...     Verdict("premise", 2, False, "exact", "")), None, None,
+    ...     Verdict("premise", 2, False, "exact", ""), Verdict("premise", 3, False, "exact", ""),
+    ...     Verdict("defswarm", None, False, "exact", "")), None, None,
     ...     applies={"theoremswarm": (False, ["premise"])}))
-    'assumptions: 1 hold, 1 FAIL (premise agent 2), 0 unknown; Theorem theoremswarm does NOT apply'
+    'assumptions: 1 hold, 3 FAIL (premise agents 2, 3; defswarm), 0 unknown; Theorem theoremswarm does NOT apply'
     """
     vs = rep.verdicts
-    fails = [f"{v.label}" + ("" if v.agent is None else f" agent {v.agent}")
-             for v in vs if v.holds is False]
-    shown = ", ".join(fails[:3]) + (f", +{len(fails) - 3} more" if len(fails) > 3 else "")
-    text = (f"assumptions: {sum(v.holds is True for v in vs)} hold, {len(fails)} FAIL"
-            + (f" ({shown})" if fails else "") + f", {sum(v.holds is None for v in vs)} unknown")
+    failed: dict = {}
+    for v in vs:
+        if v.holds is False:
+            failed.setdefault(v.label, []).append(v.agent)
+    shown = "; ".join(label + ("" if agents == [None] else " agent" + "s" * (len(agents) > 1)
+                               + " " + ", ".join(str(a) for a in agents if a is not None))
+                      for label, agents in failed.items())
+    nfail = sum(map(len, failed.values()))
+    text = (f"assumptions: {sum(v.holds is True for v in vs)} hold, {nfail} FAIL"
+            + (f" ({shown})" if failed else "") + f", {sum(v.holds is None for v in vs)} unknown")
     return "; ".join([text] + [f"Theorem {thm} " + ("applies" if ok else "does NOT apply")
                                for thm, (ok, _) in rep.applies.items()])
 
