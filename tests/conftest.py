@@ -19,7 +19,12 @@ settings.load_profile("ci" if os.environ.get("CI") else os.environ.get("TVSWARM_
 import tempfile  # noqa: E402
 
 if "TVSWARM_CACHE" not in os.environ:
+    import atexit  # noqa: E402
+    import shutil  # noqa: E402
+
     os.environ["TVSWARM_CACHE"] = tempfile.mkdtemp(prefix="tvswarm-test-cache-")
+    # removed by the process that made it (xdist workers inherit the variable)
+    atexit.register(shutil.rmtree, os.environ["TVSWARM_CACHE"], ignore_errors=True)
 
 
 # --- toolchains (issue 13 item 4): one rule for every test that needs a cross compiler

@@ -104,13 +104,16 @@ def test_without_a_disk_cache_the_objects_stay_in_the_build_folder(tmp_path, mon
 def test_prune_keeps_the_most_recent_objects(tmp_path, monkeypatch):
     import os
     monkeypatch.setattr(hb, "MAX_OBJECTS", 3)
-    for k in range(5):
-        f = tmp_path / f"o{k}.o"
+    names = [f"o{k}-{k:024x}.o" for k in range(5)]
+    for k, name in enumerate(names):
+        f = tmp_path / name
         f.write_bytes(b"")
         os.utime(f, ns=(k * 10**9, k * 10**9))
     (tmp_path / "keep.so").write_bytes(b"")
+    (tmp_path / "user.o").write_bytes(b"")   # not named as tvswarm names its objects
+    os.utime(tmp_path / "user.o", ns=(0, 0))
     hb._prune(tmp_path)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.so", "o2.o", "o3.o", "o4.o"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.so", *names[2:], "user.o"]
 
 
 POLE = """name = "pole"

@@ -114,6 +114,10 @@ def _compiler_id() -> str:
     return "\0".join(parts)
 
 
+#: names of the objects :func:`start_build` writes (the stem, a 24-hex-digit key)
+_OBJECT_NAME = re.compile(r"[A-Za-z0-9_]+(-pp)?-[0-9a-f]{24}\.o")
+
+
 def _key(*parts: str | bytes) -> str:
     digest = hashlib.sha256()
     for p in parts:
@@ -209,9 +213,12 @@ def _compile(src: Path, obj: Path, flags: Sequence[str], alias: Path | None = No
 
 
 def _prune(d: Path) -> None:
-    """Keep the :data:`MAX_OBJECTS` most recently used objects of ``d``."""
+    """Keep the :data:`MAX_OBJECTS` most recently used objects of ``d``.  Only files
+    named as this module names its objects (``STEM-<24 hex>.o``) are candidates: an
+    object file tvswarm did not write is never removed."""
     try:
-        objs = sorted(d.glob("*.o"), key=lambda f: f.stat().st_mtime_ns)
+        objs = sorted((f for f in d.glob("*.o") if _OBJECT_NAME.fullmatch(f.name)),
+                      key=lambda f: f.stat().st_mtime_ns)
         for f in objs[:max(0, len(objs) - MAX_OBJECTS)]:
             f.unlink(missing_ok=True)
     except OSError:
