@@ -36,7 +36,7 @@ _OK, _COLLISION, _EDGE_LOST, _NONFINITE = 0, 1, 2, 3
 _ERR_DIMS, _ERR_DYNAMICS, _ERR_ARGS, _ERR_WORKSPACE, _ERR_CAPACITY = -1, -2, -3, -4, -5
 _ERR_COINCIDENT, _ERR_DISCONNECTED, _ERR_NONFINITE_INPUT, _ERR_INTEGRATOR = -6, -7, -8, -9
 _ERR_RECORDS = -10
-_IOUT_LEN, _DOUT_LEN, _INFO_LEN = 8, 4, 7
+_IOUT_LEN, _DOUT_LEN, _INFO_LEN = 9, 4, 7
 _STATUS = {_OK: STATUS_OK, _COLLISION: STATUS_COLLISION, _EDGE_LOST: STATUS_EDGE_LOST,
            _NONFINITE: STATUS_NONFINITE}
 _INTEGRATOR_ID = {"euler": 0, "implicit-sgn": 1, "implicit-sgn-coupled": 2}
@@ -327,7 +327,8 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
                       R=float(R), source=f"harness:{lib.name}",
                       extra={"n_initial_edges": int(iout[5]), "collision_tol": tol,
                              "edge_capacity": ecap, "gauss_seidel_sweeps": int(iout[6]),
-                             "gauss_seidel_capped_steps": int(iout[7]), **extra_law})
+                             "gauss_seidel_capped_steps": int(iout[7]),
+                             "neighbour_list_builds": int(iout[8]), **extra_law})
 
 
 PROGRESS_AFTER_S = 2.0   # show a progress bar only for runs longer than this

@@ -211,29 +211,49 @@ typedef struct {
     int64_t n_init;
     int *ei, *ej;          /* ecap: near pairs i < j, sorted */
     int *pei, *pej;        /* ecap: previous step's near pairs */
-    double *er;            /* ecap: distance */
+    double *er2;           /* ecap: squared distance r^2 (r = sqrt(r^2) where needed) */
     unsigned char *einit;  /* ecap: initial pair? */
+    int64_t best;          /* near_step: first pair of least r^2 (-1: none) */
+    int64_t init_found;    /* near_step: initial pairs among the near pairs */
     signed char *esg, *pesg; /* ecap * m: sign of v_i - v_j (double), dV_ij/dx_i (pairwise) */
-    int esg_on;            /* gather fills esg (compute_u) */
-    double esg_hb;         /* h beta of the step: the counting floor of esg */
     int64_t ne, pne;
+    /* candidate pairs (i < j, sorted) the near pairs are filtered from each step: all
+       pairs below TVS_ALL_PAIRS_N agents (built once), else a Verlet list */
+    int *vi, *vj;          /* vcap */
+    unsigned char *vinit;  /* vcap: initial pair? */
+    int64_t vcap, vn;
+    double *xb;            /* n * m: positions at the last Verlet build */
+    double vcut;           /* Verlet: candidate radius R + skin (R: no skin) */
+    double vtrig2;         /* Verlet: rebuild when some |x_i - xb_i|^2 > vtrig2 */
+    int vnoskin;           /* Verlet list overflowed vcap: skin 0 for the rest of the run */
+    double near2;          /* sqrt(r2) < R  iff  r2 <= near2 (near2_exact), see sqrt_below */
+    int near2_exact;
+    double R;
+    /* neighbour rows of every agent (CSR over adj_ptr, ascending j): filled by
+       build_rows, handed to the controller in place (no per-agent gather) */
     int *adj_ptr;          /* n + 1 */
-    int *adj_nb;           /* 2 * ecap */
     int *adj_e;            /* 2 * ecap: edge index */
     int *adj_fill;         /* n */
+    double *crx, *crv;     /* 2 * ecap * m: x_i - x_j, v_i - v_j (crv: double / law ext) */
+    int *cinit, *cnb;      /* 2 * ecap: initial flag, agent index j (1-based) */
     int *tmp_j;            /* n */
     double *tmp_r2;        /* n: r^2 of tmp_j's pairs */
-    int r2_stale;          /* near_search: tmp_r2 to recompute after a heap sort */
+    int r2_stale;          /* grid search: tmp_r2 to recompute after a heap sort */
     size_t maxdeg;
-    double *rel_x, *rel_v; /* maxdeg * m (rel_v stays 0 for the single integrator) */
-    int *rel_init;         /* maxdeg */
-    int *rel_nb;           /* maxdeg: agent index j (1-based) of each row (NAME_control_law) */
+    /* agent i's rows for the controller calls (row_view): pointers into the CSR */
+    const double *rel_x, *rel_v;
+    const int *rel_init, *rel_nb;
+    double *zrow;          /* maxdeg * m zeros: rel_v of the single integrator */
+    double *gbuf;          /* maxdeg * m: dV_ij/dx_i of agent i's rows (compute_u) */
+    double esg_hb;         /* h beta of the step: the counting floor of esg */
+    double dsp;            /* uniform spacing: d of every pair (pair_spacing(1, 2)) */
     double *x, *v, *u, *phi, *zero; /* n * m */
     signed char *ssg, *pssg; /* n * m: sign of s_i (single) */
     int *uf;               /* n */
     double *sig, *psig;    /* ecap * m: implicit sign values of the coupled solve */
     double *z, *wsum;      /* n * m: predictor v + h u_smooth, and (D sigma)_i */
     int64_t sweeps, capped; /* coupled solve: total sweeps, steps that hit the cap */
+    int64_t builds;        /* candidate list builds (TVS_IOUT_BUILDS) */
     double *lz, *ldz;      /* n * max(TVS_Z, 1): law state z_i and dz_i/dt */
     tvs_params *prm;       /* the controller's run-time parameters (TVS_RT) */
 } tvs_ws;
@@ -246,17 +266,31 @@ static void *ws_take(unsigned char *base, size_t cap, size_t *off, size_t bytes)
     return base + o;
 }
 
+/* below this many agents the near pairs come from all n(n-1)/2 pairs (no grid: the
+   same pairs in the same order, cheaper for small swarms) */
+#define TVS_ALL_PAIRS_N 48
+/* Verlet skin of the cell-grid search, relative to R (-DTVS_SKIN=0: the grid is
+   searched again at every step an agent moved, the list holding only near pairs) */
+#ifndef TVS_SKIN
+#define TVS_SKIN 0.1
+#endif
+/* relative velocities in the rows: the double integrator and law extension */
+#define TVS_HAS_RV (TVS_DYN == 2 || TVS_EXT)
+
 /* Lays out the workspace at base (NULL: only count); returns the bytes needed. */
 static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m,
                         int64_t ecap)
 {
     size_t off = 0, nm = (size_t)n * (size_t)m, E = (size_t)ecap;
-    size_t maxdeg = (size_t)(n > 1 ? n - 1 : 1);
+    size_t maxdeg = (size_t)(n > 1 ? n - 1 : 1), V = E;
     if ((size_t)ecap < maxdeg) maxdeg = (size_t)ecap;
+    if (n <= TVS_ALL_PAIRS_N && (size_t)n * (size_t)(n > 1 ? n - 1 : 1) / 2u > V)
+        V = (size_t)n * (size_t)(n - 1) / 2u; /* all pairs are the candidates */
     w->n = n;
     w->m = m;
     w->D = m < 3 ? m : 3;
     w->ecap = ecap;
+    w->vcap = (int64_t)V;
     w->maxdeg = maxdeg;
     w->ncell_cap = 2 * n + 8;
 #define TVS_TAKE(ptr, type, count) \
@@ -271,20 +305,25 @@ static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m
     TVS_TAKE(ej, int, E);
     TVS_TAKE(pei, int, E);
     TVS_TAKE(pej, int, E);
-    TVS_TAKE(er, double, E);
+    TVS_TAKE(er2, double, E);
     TVS_TAKE(einit, unsigned char, E);
     TVS_TAKE(esg, signed char, E * (size_t)m);
     TVS_TAKE(pesg, signed char, E * (size_t)m);
+    TVS_TAKE(vi, int, V);
+    TVS_TAKE(vj, int, V);
+    TVS_TAKE(vinit, unsigned char, V);
+    TVS_TAKE(xb, double, nm);
     TVS_TAKE(adj_ptr, int, (size_t)n + 1);
-    TVS_TAKE(adj_nb, int, 2 * E);
     TVS_TAKE(adj_e, int, 2 * E);
     TVS_TAKE(adj_fill, int, n);
+    TVS_TAKE(crx, double, 2 * E * (size_t)m);
+    TVS_TAKE(crv, double, TVS_HAS_RV ? 2 * E * (size_t)m : 1u);
+    TVS_TAKE(cinit, int, 2 * E);
+    TVS_TAKE(cnb, int, 2 * E);
     TVS_TAKE(tmp_j, int, n);
     TVS_TAKE(tmp_r2, double, n);
-    TVS_TAKE(rel_x, double, maxdeg * (size_t)m);
-    TVS_TAKE(rel_v, double, maxdeg * (size_t)m);
-    TVS_TAKE(rel_init, int, maxdeg);
-    TVS_TAKE(rel_nb, int, maxdeg);
+    TVS_TAKE(zrow, double, maxdeg * (size_t)m);
+    TVS_TAKE(gbuf, double, maxdeg * (size_t)m);
     TVS_TAKE(x, double, nm);
     TVS_TAKE(v, double, nm);
     TVS_TAKE(u, double, nm);
@@ -310,11 +349,18 @@ static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m
 
 /* NAME_potential_grad / NAME_potential of the pair (i, j) (1-based): with run-time
    parameters R and d_ij come from w->prm */
+#if TVS_RT
+/* a uniform spacing is the scalar field d (codegen/c/params.py: every pair's d_ij, what
+   NAME_pair_spacing returns for any pair), a per-pair one the N x N table */
+#define TVS_UNIFORM_D (sizeof(((tvs_params *)0)->d) == sizeof(((tvs_params *)0)->alpha))
+#endif
+
 static void potgrad_ij(const tvs_ws *w, int i, int j, const double *rel, int initial,
                        double *g)
 {
 #if TVS_RT
-    tvs_f_potgrad(rel, initial, w->prm->R, TVS_SYM(pair_spacing)(w->prm, i, j), g);
+    tvs_f_potgrad(rel, initial, w->prm->R,
+                  TVS_UNIFORM_D ? w->dsp : (double)TVS_SYM(pair_spacing)(w->prm, i, j), g);
 #else
     (void)w;
     (void)i;
@@ -483,28 +529,6 @@ static void grid_build(tvs_ws *w, const double *x, double R)
     w->cell_start[0] = 0;
 }
 
-/* Appends the near pairs (i, j) of agent i, tmp_j[0..cnt) ascending (with their r^2 in
-   tmp_r2 when have_r2, else recomputed), to the pair list; the initial flag by a merge
-   along i's sorted CSR row of initial pairs.  Returns 0 or TVS_ERR_CAPACITY. */
-static int emit_pairs(tvs_ws *w, int i, int cnt, int64_t *ne, int have_init)
-{
-    int k, p = w->init_ptr[i], pend = w->init_ptr[i + 1];
-    for (k = 0; k < cnt; ++k) {
-        int j = w->tmp_j[k];
-        if (*ne >= w->ecap) return TVS_ERR_CAPACITY;
-        w->ei[*ne] = i;
-        w->ej[*ne] = j;
-        w->er[*ne] = sqrt(w->tmp_r2[k]);
-        if (have_init) {
-            while (p < pend && w->init_col[p] < j) ++p;
-            w->einit[*ne] = (unsigned char)(p < pend && w->init_col[p] == j);
-        } else
-            w->einit[*ne] = 1;
-        ++*ne;
-    }
-    return 0;
-}
-
 /* insertion sort of tmp_j[0..len) with tmp_r2 alongside (rows are short; heap sort
    beyond 32, no allocation: glibc's qsort may malloc) */
 static void sort_rows(tvs_ws *w, int len)
@@ -530,51 +554,56 @@ static void sort_rows(tvs_ws *w, int len)
     }
 }
 
-/* squared distance, summed over d in order (dist() is its sqrt, bit for bit) */
-static double dist2(const double *a, const double *b, int m)
+/* squared distance over the M coordinates, summed over d in order (dist() is its
+   sqrt, bit for bit) */
+static double dist2(const double *a, const double *b)
 {
     double s = 0.0;
     int d;
-    for (d = 0; d < m; ++d) {
+    for (d = 0; d < TVS_MM; ++d) {
         double t = a[d] - b[d];
         s += t * t;
     }
     return s;
 }
 
-/* below this many agents the near pairs come from all n(n-1)/2 pairs (no grid: the
-   same pairs in the same order, cheaper for small swarms) */
-#define TVS_ALL_PAIRS_N 48
-
-/* Near pairs at x: sorted (i < j), distance, initial flag (if have_init).
-   Returns 0 or TVS_ERR_CAPACITY. */
-static int near_search(tvs_ws *w, const double *x, double R, int have_init)
+/* The largest t >= 0 with sqrt(t) < R.  sqrt is correctly rounded, hence monotone, so
+   the neighbour test sqrt(r2) < R of Definition 1 (as the reference evaluates it)
+   holds iff r2 <= t: no square root per pair.  *exact = 0 if the search did not
+   settle (R^2 in the subnormal range): the test then keeps the sqrt. */
+static double sqrt_below(double R, int *exact)
 {
-    int n = w->n, m = w->m, i;
-    int64_t ne = 0;
-    const double R2hi = R * R * (1.0 + 1e-12); /* > R^2 by far more than rounding */
-    if (n <= TVS_ALL_PAIRS_N) {
-        for (i = 0; i < n; ++i) {
-            const double *xi = &x[(size_t)i * m];
-            int cnt = 0, j;
-            for (j = i + 1; j < n; ++j) {
-                double r2 = dist2(xi, &x[(size_t)j * m], m);
-                /* the sqrt decides (as in the reference); r2 only prefilters */
-                if (r2 <= R2hi && sqrt(r2) < R) {
-                    w->tmp_j[cnt] = j;
-                    w->tmp_r2[cnt++] = r2;
-                }
-            }
-            if (emit_pairs(w, i, cnt, &ne, have_init) != 0) return TVS_ERR_CAPACITY;
-        }
-        w->ne = ne;
-        return 0;
+    double t = R * R, up;
+    int k;
+    for (k = 0; k < 64 && t > 0.0 && !(sqrt(t) < R); ++k) t = nextafter(t, 0.0);
+    for (k = 0; k < 64; ++k) {
+        up = nextafter(t, HUGE_VAL);
+        if (!(sqrt(up) < R)) break;
+        t = up;
     }
-    grid_build(w, x, R);
+    *exact = sqrt(t) < R && !(sqrt(nextafter(t, HUGE_VAL)) < R);
+    return t;
+}
+
+/* r = sqrt(r2) < R, the neighbour relation (Definition 1) */
+static int is_near(const tvs_ws *w, double r2)
+{
+    return w->near2_exact ? r2 <= w->near2 : sqrt(r2) < w->R;
+}
+
+/* Candidate pairs by the cell grid (cell size >= cut): every pair i < j with
+   r^2 <= cut2 (with w->vnoskin: every near pair), sorted by (i, j), and its initial
+   flag (have_init: by a merge along i's sorted CSR row of initial pairs; at the start
+   every near pair is initial).  Returns 0 or TVS_ERR_CAPACITY (more than vcap). */
+static int grid_candidates(tvs_ws *w, const double *x, double cut, double cut2, int have_init)
+{
+    int n = w->n, i;
+    int64_t nc = 0;
+    grid_build(w, x, cut);
     for (i = 0; i < n; ++i) {
         const int *c = &w->cell_coord[3 * (size_t)i];
-        const double *xi = &x[(size_t)i * m];
-        int cnt = 0, o0, o1, o2, k;
+        const double *xi = &x[(size_t)i * TVS_MM];
+        int cnt = 0, o0, o1, o2, k, p = w->init_ptr[i], pend = w->init_ptr[i + 1];
         for (o0 = -1; o0 <= 1; ++o0) {
             int c0 = c[0] + o0;
             if (c0 < 0 || c0 >= w->G[0]) continue;
@@ -589,12 +618,11 @@ static int near_search(tvs_ws *w, const double *x, double R, int have_init)
                         int j = w->cell_items[q];
                         double r2;
                         if (j <= i) continue;
-                        r2 = dist2(xi, &x[(size_t)j * m], m);
-                        /* the sqrt decides (as in the reference); r2 only prefilters */
-                        if (r2 <= R2hi && sqrt(r2) < R) {
-                            w->tmp_j[cnt] = j;
-                            w->tmp_r2[cnt++] = r2;
-                        }
+                        r2 = dist2(xi, &x[(size_t)j * TVS_MM]);
+                        /* branch free: the slot is overwritten unless kept */
+                        w->tmp_j[cnt] = j;
+                        w->tmp_r2[cnt] = r2;
+                        cnt += w->vnoskin ? is_near(w, r2) : r2 <= cut2;
                     }
                 }
             }
@@ -602,17 +630,136 @@ static int near_search(tvs_ws *w, const double *x, double R, int have_init)
         w->r2_stale = 0;
         sort_rows(w, cnt);
         if (w->r2_stale)
-            for (k = 0; k < cnt; ++k) w->tmp_r2[k] = dist2(xi, &x[(size_t)w->tmp_j[k] * m], m);
-        if (emit_pairs(w, i, cnt, &ne, have_init) != 0) return TVS_ERR_CAPACITY;
+            for (k = 0; k < cnt; ++k) w->tmp_r2[k] = dist2(xi, &x[(size_t)w->tmp_j[k] * TVS_MM]);
+        if (nc + cnt > w->vcap) return TVS_ERR_CAPACITY;
+        for (k = 0; k < cnt; ++k, ++nc) {
+            int j = w->tmp_j[k];
+            w->vi[nc] = i;
+            w->vj[nc] = j;
+            if (have_init) {
+                while (p < pend && w->init_col[p] < j) ++p;
+                w->vinit[nc] = (unsigned char)(p < pend && w->init_col[p] == j);
+            } else
+                w->vinit[nc] = (unsigned char)is_near(w, w->tmp_r2[k]);
+        }
+    }
+    w->vn = nc;
+    return 0;
+}
+
+/* (Re)builds the Verlet list at x: the pairs within vcut = R + skin, skin = TVS_SKIN R,
+   and the positions xb it was built at.  A pair near at a later x (r < R) was within
+   R + |x_i - xb_i| + |x_j - xb_j| at xb, so the list holds every near pair while no
+   agent has moved more than skin/2 (near_step rebuilds at 0.49 skin: the 2% absorb
+   the rounding of the distances).  A list that does not fit vcap falls back to skin 0
+   (the near pairs only, rebuilt whenever an agent moved) for the rest of the run. */
+static int verlet_build(tvs_ws *w, const double *x, int have_init)
+{
+    for (;;) {
+        double skin = w->vnoskin ? 0.0 : TVS_SKIN * w->R, cut = w->R + skin;
+        int rc = grid_candidates(w, x, cut, cut * cut, have_init);
+        w->builds += 1;
+        if (rc == 0) {
+            w->vcut = cut;
+            w->vtrig2 = (0.49 * skin) * (0.49 * skin);
+            memcpy(w->xb, x, (size_t)w->n * TVS_MM * sizeof(double));
+            return 0;
+        }
+        if (w->vnoskin) return rc;
+        w->vnoskin = 1;
+    }
+}
+
+/* some agent moved more than the Verlet trigger since the list was built */
+static int verlet_stale(const tvs_ws *w, const double *x)
+{
+    size_t i, n = (size_t)w->n;
+    for (i = 0; i < n; ++i)
+        if (dist2(&x[i * TVS_MM], &w->xb[i * TVS_MM]) > w->vtrig2) return 1;
+    return 0;
+}
+
+/* appends the near pair (i, j) with r^2 and initial flag; keeps best, init_found */
+#define TVS_EMIT_PAIR(w, ne, i, j, r2, fl)                          \
+    do {                                                            \
+        if ((ne) >= (w)->ecap) return TVS_ERR_CAPACITY;             \
+        (w)->ei[ne] = (i);                                          \
+        (w)->ej[ne] = (j);                                          \
+        (w)->er2[ne] = (r2);                                        \
+        (w)->einit[ne] = (fl);                                      \
+        (w)->init_found += (fl);                                    \
+        if ((w)->best < 0 || (r2) < (w)->er2[(w)->best]) (w)->best = (ne); \
+        ++(ne);                                                     \
+    } while (0)
+
+/* Near pairs at x: sorted (i < j), r^2, initial flag (have_init = 0 at the start: every
+   near pair is initial), and the first pair of least r^2 (best) and the number of
+   initial pairs among them (init_found), the step's failure checks.  The pairs are
+   filtered from the candidates: all pairs below TVS_ALL_PAIRS_N agents (the same
+   pairs in the same order as a search of all pairs), else the Verlet list (rebuilt
+   when stale): the same near pairs in the same order as a cell-grid search at x.
+   Returns 0 or TVS_ERR_CAPACITY. */
+static int near_step(tvs_ws *w, const double *x, int have_init)
+{
+    int n = w->n, i, j;
+    int64_t ne = 0, c;
+    w->best = -1;
+    w->init_found = 0;
+    if (n <= TVS_ALL_PAIRS_N) {
+        for (i = 0, c = 0; i < n; ++i) {
+            const double *xi = &x[(size_t)i * TVS_MM];
+            for (j = i + 1; j < n; ++j, ++c) {
+                double r2 = dist2(xi, &x[(size_t)j * TVS_MM]);
+                int near = is_near(w, r2);
+                if (!have_init) w->vinit[c] = (unsigned char)near;
+                if (near) TVS_EMIT_PAIR(w, ne, i, j, r2, w->vinit[c]);
+            }
+        }
+        w->ne = ne;
+        return 0;
+    }
+    if (!have_init || verlet_stale(w, x)) {
+        int rc = verlet_build(w, x, have_init);
+        if (rc != 0) return rc;
+    }
+    {   /* branch free (a candidate is near or not at random): every candidate is
+           written at ne, which advances past the near ones; ne <= c < vn <= vcap = ecap */
+        double least = HUGE_VAL;
+        int64_t best = -1, found = 0;
+        for (c = 0; c < w->vn; ++c) {
+            double r2;
+            int near;
+            i = w->vi[c];
+            j = w->vj[c];
+            r2 = dist2(&x[(size_t)i * TVS_MM], &x[(size_t)j * TVS_MM]);
+            near = is_near(w, r2);
+            w->ei[ne] = i;
+            w->ej[ne] = j;
+            w->er2[ne] = r2;
+            w->einit[ne] = w->vinit[c];
+            found += w->vinit[c] & near;
+            if (near & (r2 < least)) {
+                least = r2;
+                best = ne;
+            }
+            ne += near;
+        }
+        w->best = best;
+        w->init_found = found;
     }
     w->ne = ne;
     return 0;
 }
+#undef TVS_EMIT_PAIR
 
-/* adjacency (both directions) of the current near pairs; rows ascending in j */
-static void build_adjacency(tvs_ws *w)
+/* The neighbour rows of every agent as CSR over adj_ptr (both directions of each near
+   pair, each row ascending in j): j (1-based), the initial flag, x_i - x_j and (v not
+   NULL) v_i - v_j, each difference computed as written (not negated: -(a - b) is -0
+   where b - a is +0); with v also the switch-counting signs of the sgn argument
+   v_i - v_j of each pair i < j (esg, floor 1e-9 (|v_i| + |v_j| + h beta)). */
+static void build_rows(tvs_ws *w, const double *x, const double *v)
 {
-    int n = w->n, i;
+    int n = w->n, i, d;
     int64_t e;
     for (i = 0; i <= n; ++i) w->adj_ptr[i] = 0;
     for (e = 0; e < w->ne; ++e) {
@@ -622,38 +769,39 @@ static void build_adjacency(tvs_ws *w)
     for (i = 0; i < n; ++i) w->adj_ptr[i + 1] += w->adj_ptr[i];
     for (i = 0; i < n; ++i) w->adj_fill[i] = w->adj_ptr[i];
     for (e = 0; e < w->ne; ++e) {
-        int a = w->ei[e], b = w->ej[e];
-        w->adj_nb[w->adj_fill[a]] = b;
-        w->adj_e[w->adj_fill[a]++] = (int)e;
-        w->adj_nb[w->adj_fill[b]] = a;
-        w->adj_e[w->adj_fill[b]++] = (int)e;
+        int a = w->ei[e], b = w->ej[e], pa = w->adj_fill[a]++, pb = w->adj_fill[b]++;
+        const double *xa = &x[(size_t)a * TVS_MM], *xc = &x[(size_t)b * TVS_MM];
+        double *ra = &w->crx[(size_t)pa * TVS_MM], *rb = &w->crx[(size_t)pb * TVS_MM];
+        w->cnb[pa] = b + 1;
+        w->cnb[pb] = a + 1;
+        w->cinit[pa] = w->cinit[pb] = w->einit[e];
+        w->adj_e[pa] = w->adj_e[pb] = (int)e;
+        for (d = 0; d < TVS_MM; ++d) {
+            ra[d] = xa[d] - xc[d];
+            rb[d] = xc[d] - xa[d];
+        }
+        if (TVS_HAS_RV && v != NULL) {
+            const double *va = &v[(size_t)a * TVS_MM], *vc = &v[(size_t)b * TVS_MM];
+            double *sa = &w->crv[(size_t)pa * TVS_MM], *sb = &w->crv[(size_t)pb * TVS_MM];
+            signed char *sg = &w->esg[(size_t)e * TVS_MM];
+            for (d = 0; d < TVS_MM; ++d) {
+                sa[d] = va[d] - vc[d];
+                sb[d] = vc[d] - va[d];
+                sg[d] = sgn_c(sa[d], TVS_SWITCH_FLOOR * (fabs(va[d]) + fabs(vc[d]) + w->esg_hb));
+            }
+        }
     }
 }
 
-/* relative states of agent i's neighbours, ascending j, in one pass; returns the count.
-   v == NULL: rel_v is left as it is (all zero: the single integrator's v - v). */
-static int gather(tvs_ws *w, int i, const double *x, const double *v)
+/* points rel_x, rel_v, rel_init, rel_nb at agent i's rows; returns their count */
+static int row_view(tvs_ws *w, int i)
 {
-    int m = w->m, k, d, cnt = 0;
-    const double *xi = &x[(size_t)i * m];
-    double *rx = w->rel_x, *rv = w->rel_v;
-    for (k = w->adj_ptr[i]; k < w->adj_ptr[i + 1]; ++k, ++cnt, rx += m, rv += m) {
-        int j = w->adj_nb[k];
-        const double *xj = &x[(size_t)j * m];
-        for (d = 0; d < m; ++d) rx[d] = xi[d] - xj[d];
-        if (v != NULL) {
-            const double *vi = &v[(size_t)i * m], *vj = &v[(size_t)j * m];
-            for (d = 0; d < m; ++d) rv[d] = vi[d] - vj[d];
-            if (w->esg_on && j > i) { /* pair (i, j), i < j: the sgn argument v_i - v_j */
-                signed char *sg = &w->esg[(size_t)w->adj_e[k] * m];
-                for (d = 0; d < m; ++d)
-                    sg[d] = sgn_c(rv[d], TVS_SWITCH_FLOOR * (fabs(vi[d]) + fabs(vj[d]) + w->esg_hb));
-            }
-        }
-        w->rel_init[cnt] = w->einit[w->adj_e[k]];
-        w->rel_nb[cnt] = j + 1;
-    }
-    return cnt;
+    size_t o = (size_t)w->adj_ptr[i];
+    w->rel_x = &w->crx[o * TVS_MM];
+    w->rel_v = TVS_HAS_RV ? &w->crv[o * TVS_MM] : w->zrow;
+    w->rel_init = &w->cinit[o];
+    w->rel_nb = &w->cnb[o];
+    return w->adj_ptr[i + 1] - w->adj_ptr[i];
 }
 
 /* ------------------------------------------------------------------------- */
@@ -713,7 +861,8 @@ static double kappa_term(const tvs_ws *w, int i, int j, const double *rel, int i
    for new pairs.  Stops when no sigma changes by more than TVS_PGS_TOL. */
 static void pgs_solve(tvs_ws *w, double h, double alpha, double beta)
 {
-    int n = w->n, m = w->m, i, d, it, converged = 0;
+    const int m = TVS_MM;
+    int n = w->n, i, d, it, converged = 0;
     int64_t e, a = 0, p, nm = (int64_t)n * m;
     const double hb = h * beta;
     for (p = 0; p < nm; ++p) {
@@ -776,19 +925,20 @@ static void pgs_solve(tvs_ws *w, double h, double alpha, double beta)
 static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double h,
                       double R, double alpha, double beta, int runtime)
 {
-    int n = w->n, m = w->m, i, d, k;
+    const int m = TVS_MM;
+    int n = w->n, i, d, k;
     const double *vv = dynamics == 2 || TVS_EXT ? w->v : w->zero;
 #ifdef TVS_LAW
     if (TVS_EXT) /* the internal velocities: rel_v = z_i - z_j */
         for (i = 0; i < n; ++i)
             for (d = 0; d < m; ++d) w->v[(size_t)i * m + d] = w->lz[(size_t)i * TVS_Z + d];
 #endif
-    /* double (and law extension): gather also takes the switch-counting signs of
-       v_i - v_j from the rows it forms (esg, counted by count_switches) */
-    w->esg_on = dynamics == 2 || TVS_EXT;
+    /* every agent's rows at once; double (and law extension): with the
+       switch-counting signs of v_i - v_j (esg, counted by count_switches) */
     w->esg_hb = h * beta;
+    build_rows(w, w->x, dynamics == 2 || TVS_EXT ? vv : NULL);
     for (i = 0; i < n; ++i) {
-        int cnt = gather(w, i, w->x, dynamics == 2 || TVS_EXT ? vv : NULL);
+        int cnt = row_view(w, i);
         const double *xi = &w->x[(size_t)i * m], *vi = &vv[(size_t)i * m];
         double *ui = &w->u[(size_t)i * m];
         double s[TVS_MM], g[TVS_MM], sabs[TVS_MM], sig[TVS_MM];
@@ -807,14 +957,18 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
                    NAME_control's bit for bit; the sgn argument s and the counting floor
                    sum_j |dV_ij/dx_i| come from the same NAME_potential_grad calls
                    instead of a second pass */
-                double *ph = &w->phi[(size_t)i * m];
-                for (k = 0; k < cnt; ++k) {
-                    potgrad_ij(w, i + 1, w->rel_nb[k], &w->rel_x[(size_t)k * m], w->rel_init[k], g);
+                double *ph = &w->phi[(size_t)i * m], *gb = w->gbuf;
+                /* the rows' gradients first, then their sums (in row order, as
+                   NAME_control_sums): summing right after each call would load g
+                   while its stores are still in flight (a store-forwarding stall) */
+                for (k = 0; k < cnt; ++k)
+                    potgrad_ij(w, i + 1, w->rel_nb[k], &w->rel_x[(size_t)k * m], w->rel_init[k],
+                               &gb[(size_t)k * m]);
+                for (k = 0; k < cnt; ++k)
                     for (d = 0; d < m; ++d) {
-                        s[d] += g[d];
-                        sabs[d] += fabs(g[d]);
+                        s[d] += gb[(size_t)k * m + d];
+                        sabs[d] += fabs(gb[(size_t)k * m + d]);
                     }
-                }
                 for (d = 0; d < m; ++d) {
                     sig[d] = sgn(s[d]);
                     w->ssg[(size_t)i * m + d] = sgn_c(s[d], TVS_SWITCH_FLOOR * sabs[d]);
@@ -878,14 +1032,14 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
         }
     }
     if (dynamics == 2 && integrator == TVS_IMPLICIT_SGN_COUPLED) pgs_solve(w, h, alpha, beta);
-    w->esg_on = 0;
 }
 
 /* sign switches between the previous and the current step */
 static int64_t count_switches(const tvs_ws *w, int dynamics)
 {
     int64_t cnt = 0, a = 0, b = 0;
-    int m = w->m, d;
+    const int m = TVS_MM;
+    int d;
     if (dynamics == 1) {
         int64_t k, nm = (int64_t)w->n * m;
         for (k = 0; k < nm; ++k)
@@ -949,7 +1103,8 @@ static void write_record(tvs_ws *w, const tvs_rec *rc, int64_t q, int dynamics, 
     for (e = 0; e < w->ne; ++e) init_found += w->einit[e];
     if (rc->min_dist) {
         double mn = HUGE_VAL;
-        for (e = 0; e < w->ne; ++e) if (w->er[e] < mn) mn = w->er[e];
+        for (e = 0; e < w->ne; ++e) if (w->er2[e] < mn) mn = w->er2[e];
+        mn = sqrt(mn); /* sqrt is monotone: the least distance, bit for bit */
         rc->min_dist[q] = have_nb ? mn : nan;
     }
     if (rc->edges_lost) rc->edges_lost[q] = have_nb ? w->n_init - init_found : -1;
@@ -1169,7 +1324,7 @@ static int simulate_impl(int n, int m, int dynamics,
     }
     memcpy(w.x, x0, nm * sizeof(double));
     memset(w.zero, 0, nm * sizeof(double));
-    memset(w.rel_v, 0, w.maxdeg * (size_t)m * sizeof(double));
+    memset(w.zrow, 0, w.maxdeg * (size_t)m * sizeof(double));
     if (dynamics == 2) memcpy(w.v, v0, nm * sizeof(double));
     else memset(w.v, 0, nm * sizeof(double));
     memset(w.u, 0, nm * sizeof(double));
@@ -1183,8 +1338,18 @@ static int simulate_impl(int n, int m, int dynamics,
 #endif
     w.n_init = 0;
     for (i = 0; i <= n; ++i) w.init_ptr[i] = 0;
-    if (near_search(&w, w.x, R, 0) != 0) return TVS_ERR_CAPACITY;
-    /* initial pairs as CSR (rows sorted: see build_adjacency) */
+    w.R = R;
+    w.near2 = sqrt_below(R, &w.near2_exact);
+    w.vnoskin = !(TVS_SKIN > 0.0);
+    w.vn = 0;
+    w.builds = n <= TVS_ALL_PAIRS_N ? 1 : 0;
+#if TVS_RT
+    w.dsp = n >= 2 ? (double)TVS_SYM(pair_spacing)(w.prm, 1, 2) : 0.0;
+#else
+    w.dsp = 0.0;
+#endif
+    if (near_step(&w, w.x, 0) != 0) return TVS_ERR_CAPACITY;
+    /* initial pairs as CSR (rows sorted, as build_rows') */
     w.n_init = w.ne;
     for (e = 0; e < w.ne; ++e) {
         w.init_ptr[w.ei[e] + 1] += 1;
@@ -1200,11 +1365,12 @@ static int simulate_impl(int n, int m, int dynamics,
     {   /* coincident start */
         int64_t best = -1;
         for (e = 0; e < w.ne; ++e)
-            if (w.er[e] <= tol && (best < 0 || w.er[e] < w.er[best])) best = e;
+            if (sqrt(w.er2[e]) <= tol && (best < 0 || sqrt(w.er2[e]) < sqrt(w.er2[best])))
+                best = e;
         if (best >= 0) {
             iout[TVS_IOUT_AGENT_A] = w.ei[best] + 1;
             iout[TVS_IOUT_AGENT_B] = w.ej[best] + 1;
-            dout[TVS_DOUT_FAIL_VALUE] = w.er[best];
+            dout[TVS_DOUT_FAIL_VALUE] = sqrt(w.er2[best]);
             return TVS_ERR_COINCIDENT;
         }
     }
@@ -1234,7 +1400,6 @@ static int simulate_impl(int n, int m, int dynamics,
     /* ---- time loop ---------------------------------------------------------- */
     for (k = 0;; ++k) {
         double h, tn;
-        int64_t init_found = 0, best = -1;
         t = k == nsteps ? t_end : (double)k * dt;
         tn = k + 1 >= nsteps ? t_end : (double)(k + 1) * dt;
         h = k == nsteps ? dt : tn - t;
@@ -1249,24 +1414,24 @@ static int simulate_impl(int n, int m, int dynamics,
             iout[TVS_IOUT_AGENT_A] = bad / m + 1;
             break;
         }
-        if (k > 0 && near_search(&w, w.x, R, 1) != 0) {
+        if (k > 0 && near_step(&w, w.x, 1) != 0) {
             iout[TVS_IOUT_STEPS] = k;
             dout[TVS_DOUT_FAIL_TIME] = t;
             return TVS_ERR_CAPACITY;
         }
         have_nb = 1;
-        for (e = 0; e < w.ne; ++e) {
-            init_found += w.einit[e];
-            if (best < 0 || w.er[e] < w.er[best]) best = e;
-        }
-        if (best >= 0 && w.er[best] <= tol) {
+        /* near_step kept the first pair of least r^2; sqrt is monotone, so its r is the
+           least distance; the first pair at that distance is the one reported */
+        if (w.best >= 0 && sqrt(w.er2[w.best]) <= tol) {
+            double rmin = sqrt(w.er2[w.best]);
+            for (e = 0; sqrt(w.er2[e]) != rmin; ++e) {}
             status = TVS_COLLISION;
-            iout[TVS_IOUT_AGENT_A] = w.ei[best] + 1;
-            iout[TVS_IOUT_AGENT_B] = w.ej[best] + 1;
-            dout[TVS_DOUT_FAIL_VALUE] = w.er[best];
+            iout[TVS_IOUT_AGENT_A] = w.ei[e] + 1;
+            iout[TVS_IOUT_AGENT_B] = w.ej[e] + 1;
+            dout[TVS_DOUT_FAIL_VALUE] = rmin;
             break;
         }
-        if (init_found < w.n_init) {
+        if (w.init_found < w.n_init) {
             int a, p, found = 0;
             status = TVS_EDGE_LOST;
             for (a = 0; a < n && !found; ++a)
@@ -1285,7 +1450,6 @@ static int simulate_impl(int n, int m, int dynamics,
                 }
             break;
         }
-        build_adjacency(&w);
         compute_u(&w, dynamics, integrator, t, h, R, alpha, beta, runtime);
         have_phi = integrator != TVS_EULER || (TVS_FUSED && dynamics == 1);
         bad = first_nonfinite(w.u, (int64_t)nm);
@@ -1331,6 +1495,7 @@ static int simulate_impl(int n, int m, int dynamics,
     iout[TVS_IOUT_RECORDS] = q;
     iout[TVS_IOUT_SWEEPS] = w.sweeps;
     iout[TVS_IOUT_CAPPED] = w.capped;
+    iout[TVS_IOUT_BUILDS] = w.builds;
     return status;
 }
 

@@ -55,7 +55,9 @@
 #define TVS_IOUT_N_INIT 5   /* number of initial neighbour pairs */
 #define TVS_IOUT_SWEEPS 6   /* coupled implicit sign: total Gauss-Seidel sweeps */
 #define TVS_IOUT_CAPPED 7   /* coupled implicit sign: steps that hit the sweep cap */
-#define TVS_IOUT_LEN 8
+#define TVS_IOUT_BUILDS 8   /* builds of the neighbour candidate list (cell grid searches;
+                               1 below 48 agents: all pairs) */
+#define TVS_IOUT_LEN 9
 
 /* layout of the double array dout[TVS_DOUT_LEN] */
 #define TVS_DOUT_FAIL_TIME 0   /* t at which the failure was detected */
