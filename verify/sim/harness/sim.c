@@ -83,6 +83,7 @@
  * r <= collision_tol; an initial pair with r >= R; non-finite u.  The failing state is
  * written as the last record (diagnostics that cannot be evaluated are NaN).
  */
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -236,6 +237,10 @@ typedef struct {
     int *adj_fill;         /* n */
     double *crx, *crv;     /* 2 * ecap * m: x_i - x_j, v_i - v_j (crv: double / law ext) */
     int *cinit, *cnb;      /* 2 * ecap: initial flag, agent index j (1-based) */
+    int *epa, *epb;        /* ecap: the slots of pair e in the rows of ei[e], ej[e] */
+    int rows_valid;        /* the layout above is that of the pairs pei, pej */
+    int same_pairs;        /* build_rows: the near pairs are the previous step's */
+    int64_t sw_fused;      /* build_rows: switches of esg vs pesg (same pairs), else -1 */
     int *tmp_j;            /* n */
     double *tmp_r2;        /* n: r^2 of tmp_j's pairs */
     int r2_stale;          /* grid search: tmp_r2 to recompute after a heap sort */
@@ -320,6 +325,8 @@ static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m
     TVS_TAKE(crv, double, TVS_HAS_RV ? 2 * E * (size_t)m : 1u);
     TVS_TAKE(cinit, int, 2 * E);
     TVS_TAKE(cnb, int, 2 * E);
+    TVS_TAKE(epa, int, E);
+    TVS_TAKE(epb, int, E);
     TVS_TAKE(tmp_j, int, n);
     TVS_TAKE(tmp_r2, double, n);
     TVS_TAKE(zrow, double, maxdeg * (size_t)m);
@@ -399,7 +406,7 @@ static double sgn(double a) { return a > 0.0 ? 1.0 : (a < 0.0 ? -1.0 : 0.0); }
 /* sign for counting switches: 0 inside the round-off floor |a| <= floor */
 static signed char sgn_c(double a, double floor_)
 {
-    return (signed char)(a > floor_ ? 1 : (a < -floor_ ? -1 : 0));
+    return (signed char)((a > floor_) - (a < -floor_)); /* branch free: signs chatter */
 }
 
 static double proj1(double a)
@@ -410,6 +417,25 @@ static double proj1(double a)
 }
 
 static int is_finite(double a) { return isfinite(a) != 0; }
+
+/* every entry finite: no exponent field all ones (IEEE 754 binary64; branch free) */
+static int all_finite(const double *a, size_t len)
+{
+    const uint64_t expo = (uint64_t)0x7ff00000u << 32;
+    uint64_t mx = 0, b;
+    size_t k;
+    if (sizeof(double) != sizeof(uint64_t) || DBL_MANT_DIG != 53 || DBL_MAX_EXP != 1024) {
+        int ok = 1; /* not binary64: by value (|a| <= DBL_MAX fails for inf and NaN) */
+        for (k = 0; k < len; ++k) ok &= fabs(a[k]) <= DBL_MAX;
+        return ok;
+    }
+    for (k = 0; k < len; ++k) {
+        memcpy(&b, &a[k], sizeof b);
+        b &= expo;
+        mx = b > mx ? b : mx;
+    }
+    return mx != expo;
+}
 
 /* index of the first non-finite entry, -1 if none */
 static int64_t first_nonfinite(const double *a, int64_t len)
@@ -692,6 +718,29 @@ static int verlet_stale(const tvs_ws *w, const double *x)
         ++(ne);                                                     \
     } while (0)
 
+/* The same, branch free (a candidate is near or not at random), for a list with room
+   for every candidate: the pair is written at f->ne, which advances if it is near. */
+typedef struct {
+    double least; /* r^2 of best (+inf: none yet) */
+    int64_t best, found, ne;
+} tvs_filter;
+
+static inline void filter_pair(tvs_ws *w, tvs_filter *f, int i, int j, double r2,
+                               unsigned char initial)
+{
+    int near = is_near(w, r2);
+    w->ei[f->ne] = i;
+    w->ej[f->ne] = j;
+    w->er2[f->ne] = r2;
+    w->einit[f->ne] = initial;
+    f->found += initial & near;
+    if (near & (r2 < f->least)) {
+        f->least = r2;
+        f->best = f->ne;
+    }
+    f->ne += near;
+}
+
 /* Near pairs at x: sorted (i < j), r^2, initial flag (have_init = 0 at the start: every
    near pair is initial), and the first pair of least r^2 (best) and the number of
    initial pairs among them (init_found), the step's failure checks.  The pairs are
@@ -705,6 +754,18 @@ static int near_step(tvs_ws *w, const double *x, int have_init)
     int64_t ne = 0, c;
     w->best = -1;
     w->init_found = 0;
+    if (n <= TVS_ALL_PAIRS_N && have_init && (int64_t)n * (n - 1) / 2 <= w->ecap) {
+        tvs_filter f = {HUGE_VAL, -1, 0, 0}; /* all pairs fit the near-pair list */
+        for (i = 0, c = 0; i < n; ++i) {
+            const double *xi = &x[(size_t)i * TVS_MM];
+            for (j = i + 1; j < n; ++j, ++c)
+                filter_pair(w, &f, i, j, dist2(xi, &x[(size_t)j * TVS_MM]), w->vinit[c]);
+        }
+        w->best = f.best;
+        w->init_found = f.found;
+        w->ne = f.ne;
+        return 0;
+    }
     if (n <= TVS_ALL_PAIRS_N) {
         for (i = 0, c = 0; i < n; ++i) {
             const double *xi = &x[(size_t)i * TVS_MM];
@@ -722,30 +783,17 @@ static int near_step(tvs_ws *w, const double *x, int have_init)
         int rc = verlet_build(w, x, have_init);
         if (rc != 0) return rc;
     }
-    {   /* branch free (a candidate is near or not at random): every candidate is
-           written at ne, which advances past the near ones; ne <= c < vn <= vcap = ecap */
-        double least = HUGE_VAL;
-        int64_t best = -1, found = 0;
+    {   /* ne <= c < vn <= vcap = ecap: room for every candidate */
+        tvs_filter f = {HUGE_VAL, -1, 0, 0};
         for (c = 0; c < w->vn; ++c) {
-            double r2;
-            int near;
             i = w->vi[c];
             j = w->vj[c];
-            r2 = dist2(&x[(size_t)i * TVS_MM], &x[(size_t)j * TVS_MM]);
-            near = is_near(w, r2);
-            w->ei[ne] = i;
-            w->ej[ne] = j;
-            w->er2[ne] = r2;
-            w->einit[ne] = w->vinit[c];
-            found += w->vinit[c] & near;
-            if (near & (r2 < least)) {
-                least = r2;
-                best = ne;
-            }
-            ne += near;
+            filter_pair(w, &f, i, j, dist2(&x[(size_t)i * TVS_MM], &x[(size_t)j * TVS_MM]),
+                        w->vinit[c]);
         }
-        w->best = best;
-        w->init_found = found;
+        w->best = f.best;
+        w->init_found = f.found;
+        ne = f.ne;
     }
     w->ne = ne;
     return 0;
@@ -755,41 +803,76 @@ static int near_step(tvs_ws *w, const double *x, int have_init)
 /* The neighbour rows of every agent as CSR over adj_ptr (both directions of each near
    pair, each row ascending in j): j (1-based), the initial flag, x_i - x_j and (v not
    NULL) v_i - v_j, each difference computed as written (not negated: -(a - b) is -0
-   where b - a is +0); with v also the switch-counting signs of the sgn argument
-   v_i - v_j of each pair i < j (esg, floor 1e-9 (|v_i| + |v_j| + h beta)). */
+   where b - a is +0).  The rows' layout (adj_ptr, cnb, cinit, adj_e and the slots
+   epa, epb of each pair) depends only on the pair list: it is kept when the near
+   pairs are those of the previous step (same_pairs, the common case), and only the
+   differences are written.  With v also the switch-counting signs of the sgn argument
+   v_i - v_j of each pair i < j (esg, floor 1e-9 (|v_i| + |v_j| + h beta)); with the
+   same pairs, their switches against the previous step's signs (sw_fused). */
 static void build_rows(tvs_ws *w, const double *x, const double *v)
 {
     int n = w->n, i, d;
-    int64_t e;
-    for (i = 0; i <= n; ++i) w->adj_ptr[i] = 0;
-    for (e = 0; e < w->ne; ++e) {
-        w->adj_ptr[w->ei[e] + 1] += 1;
-        w->adj_ptr[w->ej[e] + 1] += 1;
+    int64_t e, sw = 0;
+    w->same_pairs = w->rows_valid && w->pne == w->ne &&
+                    memcmp(w->pei, w->ei, (size_t)w->ne * sizeof(int)) == 0 &&
+                    memcmp(w->pej, w->ej, (size_t)w->ne * sizeof(int)) == 0;
+    if (!w->same_pairs) {
+        for (i = 0; i <= n; ++i) w->adj_ptr[i] = 0;
+        for (e = 0; e < w->ne; ++e) {
+            w->adj_ptr[w->ei[e] + 1] += 1;
+            w->adj_ptr[w->ej[e] + 1] += 1;
+        }
+        for (i = 0; i < n; ++i) w->adj_ptr[i + 1] += w->adj_ptr[i];
+        for (i = 0; i < n; ++i) w->adj_fill[i] = w->adj_ptr[i];
+        for (e = 0; e < w->ne; ++e) {
+            int a = w->ei[e], b = w->ej[e], pa = w->adj_fill[a]++, pb = w->adj_fill[b]++;
+            w->epa[e] = pa;
+            w->epb[e] = pb;
+            w->cnb[pa] = b + 1;
+            w->cnb[pb] = a + 1;
+            w->cinit[pa] = w->cinit[pb] = w->einit[e];
+            w->adj_e[pa] = w->adj_e[pb] = (int)e;
+        }
+        w->rows_valid = 1;
     }
-    for (i = 0; i < n; ++i) w->adj_ptr[i + 1] += w->adj_ptr[i];
-    for (i = 0; i < n; ++i) w->adj_fill[i] = w->adj_ptr[i];
     for (e = 0; e < w->ne; ++e) {
-        int a = w->ei[e], b = w->ej[e], pa = w->adj_fill[a]++, pb = w->adj_fill[b]++;
+        int a = w->ei[e], b = w->ej[e];
         const double *xa = &x[(size_t)a * TVS_MM], *xc = &x[(size_t)b * TVS_MM];
-        double *ra = &w->crx[(size_t)pa * TVS_MM], *rb = &w->crx[(size_t)pb * TVS_MM];
-        w->cnb[pa] = b + 1;
-        w->cnb[pb] = a + 1;
-        w->cinit[pa] = w->cinit[pb] = w->einit[e];
-        w->adj_e[pa] = w->adj_e[pb] = (int)e;
+        double *ra = &w->crx[(size_t)w->epa[e] * TVS_MM], *rb = &w->crx[(size_t)w->epb[e] * TVS_MM];
         for (d = 0; d < TVS_MM; ++d) {
             ra[d] = xa[d] - xc[d];
             rb[d] = xc[d] - xa[d];
         }
-        if (TVS_HAS_RV && v != NULL) {
+    }
+    w->sw_fused = -1;
+    if (TVS_HAS_RV && v != NULL) {
+        /* B_d >= every pair's floor (rounding is monotone and |v_i|, |v_j| <= vmax_d):
+           |v_i - v_j| > B_d decides the sign without the pair's own floor */
+        double B[TVS_MM];
+        for (d = 0; d < TVS_MM; ++d) {
+            double mx = 0.0;
+            for (i = 0; i < n; ++i) {
+                double c = fabs(v[(size_t)i * TVS_MM + d]);
+                mx = c > mx ? c : mx;
+            }
+            B[d] = TVS_SWITCH_FLOOR * (mx + mx + w->esg_hb);
+        }
+        for (e = 0; e < w->ne; ++e) {
+            int a = w->ei[e], b = w->ej[e];
             const double *va = &v[(size_t)a * TVS_MM], *vc = &v[(size_t)b * TVS_MM];
-            double *sa = &w->crv[(size_t)pa * TVS_MM], *sb = &w->crv[(size_t)pb * TVS_MM];
+            double *sa = &w->crv[(size_t)w->epa[e] * TVS_MM], *sb = &w->crv[(size_t)w->epb[e] * TVS_MM];
             signed char *sg = &w->esg[(size_t)e * TVS_MM];
+            const signed char *psg = &w->pesg[(size_t)e * TVS_MM];
             for (d = 0; d < TVS_MM; ++d) {
-                sa[d] = va[d] - vc[d];
+                double y = va[d] - vc[d];
+                sa[d] = y;
                 sb[d] = vc[d] - va[d];
-                sg[d] = sgn_c(sa[d], TVS_SWITCH_FLOOR * (fabs(va[d]) + fabs(vc[d]) + w->esg_hb));
+                sg[d] = fabs(y) > B[d] ? (signed char)((y > 0.0) - (y < 0.0))
+                                       : sgn_c(y, TVS_SWITCH_FLOOR * (fabs(va[d]) + fabs(vc[d]) + w->esg_hb));
+                sw += sg[d] * psg[d] < 0;
             }
         }
+        if (w->same_pairs) w->sw_fused = sw;
     }
 }
 
@@ -1042,15 +1125,20 @@ static int64_t count_switches(const tvs_ws *w, int dynamics)
     int d;
     if (dynamics == 1) {
         int64_t k, nm = (int64_t)w->n * m;
-        for (k = 0; k < nm; ++k)
-            if (w->ssg[k] * w->pssg[k] < 0) ++cnt;
+        for (k = 0; k < nm; ++k) cnt += w->ssg[k] * w->pssg[k] < 0;
+        return cnt;
+    }
+    if (w->sw_fused >= 0) return w->sw_fused; /* counted as build_rows formed esg */
+    if (w->same_pairs) { /* the same pairs as the previous step: sign by sign */
+        int64_t k, len = w->ne * m;
+        for (k = 0; k < len; ++k) cnt += w->pesg[k] * w->esg[k] < 0;
         return cnt;
     }
     while (a < w->pne && b < w->ne) { /* merge of two sorted pair lists */
         if (w->pei[a] < w->ei[b] || (w->pei[a] == w->ei[b] && w->pej[a] < w->ej[b])) ++a;
         else if (w->pei[a] == w->ei[b] && w->pej[a] == w->ej[b]) {
             for (d = 0; d < m; ++d)
-                if (w->pesg[(size_t)a * m + d] * w->esg[(size_t)b * m + d] < 0) ++cnt;
+                cnt += w->pesg[(size_t)a * m + d] * w->esg[(size_t)b * m + d] < 0;
             ++a;
             ++b;
         } else ++b;
@@ -1269,7 +1357,7 @@ static int simulate_impl(int n, int m, int dynamics,
     tvs_rec rc;
     unsigned char *base;
     size_t need, cap, nm;
-    int64_t nsteps, k, q = 0, sw = 0, bad, e;
+    int64_t nsteps, k, q = 0, sw = 0, bad, e, next_rec = 0;
     int i, status = TVS_OK, have_nb = 0, have_u = 0, have_phi = 0;
     double tol, t = 0.0;
 
@@ -1306,7 +1394,7 @@ static int simulate_impl(int n, int m, int dynamics,
     (void)params;
 #endif
     tol = collision_tol > 0.0 ? collision_tol : 1e-9 * (double)TVS_D;
-    nm = (size_t)n * (size_t)m;
+    nm = (size_t)TVS_N * (size_t)TVS_MM; /* n * m (checked above), a constant for the loops */
     rc.t = rec_t; rc.x = rec_x; rc.v = rec_v; rc.min_dist = rec_min_dist;
     rc.W = rec_W; rc.W1 = rec_W1; rc.max_phi_l1 = rec_max_phi_l1; rc.pi_phi = rec_pi_phi;
     rc.edges_lost = rec_edges_lost; rc.switches = rec_switches; rc.edges = rec_edges;
@@ -1396,6 +1484,10 @@ static int simulate_impl(int n, int m, int dynamics,
     }
     w.pne = 0;
     w.sweeps = w.capped = 0;
+    w.rows_valid = w.same_pairs = 0;
+    memset(w.esg, 0, (size_t)edge_cap * (size_t)m);
+    memset(w.pesg, 0, (size_t)edge_cap * (size_t)m);
+    w.sw_fused = -1;
 
     /* ---- time loop ---------------------------------------------------------- */
     for (k = 0;; ++k) {
@@ -1404,8 +1496,8 @@ static int simulate_impl(int n, int m, int dynamics,
         tn = k + 1 >= nsteps ? t_end : (double)(k + 1) * dt;
         h = k == nsteps ? dt : tn - t;
         have_nb = have_u = have_phi = 0;
-        bad = first_nonfinite(w.x, (int64_t)nm);
-        if (bad < 0 && dynamics == 2) {
+        bad = all_finite(w.x, nm) ? -1 : first_nonfinite(w.x, (int64_t)nm);
+        if (bad < 0 && dynamics == 2 && !all_finite(w.v, nm)) {
             bad = first_nonfinite(w.v, (int64_t)nm);
             if (bad >= 0) iout[TVS_IOUT_WHAT] = 1;
         }
@@ -1452,7 +1544,7 @@ static int simulate_impl(int n, int m, int dynamics,
         }
         compute_u(&w, dynamics, integrator, t, h, R, alpha, beta, runtime);
         have_phi = integrator != TVS_EULER || (TVS_FUSED && dynamics == 1);
-        bad = first_nonfinite(w.u, (int64_t)nm);
+        bad = all_finite(w.u, nm) ? -1 : first_nonfinite(w.u, (int64_t)nm);
         if (bad >= 0) {
             status = TVS_NONFINITE;
             iout[TVS_IOUT_AGENT_A] = bad / m + 1;
@@ -1461,7 +1553,8 @@ static int simulate_impl(int n, int m, int dynamics,
         }
         have_u = 1;
         if (k > 0) sw += count_switches(&w, TVS_EXT || TVS_PW ? 2 : dynamics);
-        if (k % record_every == 0 || k == nsteps) {
+        if (k == next_rec || k == nsteps) { /* k % record_every == 0 */
+            next_rec += record_every;
             write_record(&w, &rc, q++, dynamics, t, R, 1, 1, have_phi, sw);
             sw = 0;
             /* live progress for a caller polling from another thread */
