@@ -399,7 +399,8 @@ static double dist(const double *a, const double *b, int m)
     return sqrt(s);
 }
 
-static double sgn(double a) { return a > 0.0 ? 1.0 : (a < 0.0 ? -1.0 : 0.0); }
+/* sgn(a) in {-1, 0, 1}, sgn(0) = sgn(NaN) = 0, branch free (the generated NAME_sgn) */
+static double sgn(double a) { return (double)((a > 0.0) - (a < 0.0)); }
 /* Relative round-off floor below which a sgn argument counts as 0 for the switch
    counter (never for the control itself). */
 #define TVS_SWITCH_FLOOR 1e-9
@@ -1033,31 +1034,46 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
                               w->rel_v, w->rel_init, w->rel_nb, alpha, beta, ui,
                               &w->ldz[(size_t)i * TVS_Z]);
 #else
-            if (TVS_FUSED && dynamics == 1) {
-                /* NAME_control_gains, unrolled: s = NAME_control_sums (its loop: rows in
-                   order, sum from 0), sigma = sgn(s), u = NAME_control_assemble(s, 0,
-                   sigma, NAME_phi) -- the same operations in the same order, so u is
-                   NAME_control's bit for bit; the sgn argument s and the counting floor
-                   sum_j |dV_ij/dx_i| come from the same NAME_potential_grad calls
-                   instead of a second pass */
-                double *ph = &w->phi[(size_t)i * m], *gb = w->gbuf;
+            if (TVS_FUSED) {
+                /* NAME_control_gains, unrolled: s (and w, double) = NAME_control_sums
+                   (its loop: rows in order, sums from 0), sigma = sgn(s) (single) or
+                   sum_k sgn(rel_v[k]) in row order (double), u =
+                   NAME_control_assemble(s, w, sigma, NAME_phi) -- the same operations
+                   in the same order, so u is NAME_control's bit for bit
+                   (tests/test_harness_fused.py); single: the sgn argument s and the
+                   counting floor sum_j |dV_ij/dx_i| come from the same
+                   NAME_potential_grad calls instead of a second pass */
+                double *ph = &w->phi[(size_t)i * m], *gb = w->gbuf, wv[TVS_MM];
                 /* the rows' gradients first, then their sums (in row order, as
                    NAME_control_sums): summing right after each call would load g
                    while its stores are still in flight (a store-forwarding stall) */
                 for (k = 0; k < cnt; ++k)
                     potgrad_ij(w, i + 1, w->rel_nb[k], &w->rel_x[(size_t)k * m], w->rel_init[k],
                                &gb[(size_t)k * m]);
-                for (k = 0; k < cnt; ++k)
+                if (dynamics == 1) {
+                    for (k = 0; k < cnt; ++k)
+                        for (d = 0; d < m; ++d) {
+                            s[d] += gb[(size_t)k * m + d];
+                            sabs[d] += fabs(gb[(size_t)k * m + d]);
+                        }
                     for (d = 0; d < m; ++d) {
-                        s[d] += gb[(size_t)k * m + d];
-                        sabs[d] += fabs(gb[(size_t)k * m + d]);
+                        sig[d] = sgn(s[d]);
+                        w->ssg[(size_t)i * m + d] = sgn_c(s[d], TVS_SWITCH_FLOOR * sabs[d]);
                     }
-                for (d = 0; d < m; ++d) {
-                    sig[d] = sgn(s[d]);
-                    w->ssg[(size_t)i * m + d] = sgn_c(s[d], TVS_SWITCH_FLOOR * sabs[d]);
+                } else {
+                    const double *rv = w->rel_v;
+                    for (d = 0; d < m; ++d) wv[d] = sig[d] = 0.0;
+                    for (k = 0; k < cnt; ++k)
+                        for (d = 0; d < m; ++d) {
+                            s[d] += gb[(size_t)k * m + d];
+                            wv[d] += rv[(size_t)k * m + d];
+                        }
+                    for (k = 0; k < cnt; ++k)
+                        for (d = 0; d < m; ++d) sig[d] += sgn(rv[(size_t)k * m + d]);
                 }
                 tvs_f_phi(TVS_P(w) i + 1, t, xi, vi, ph);
-                tvs_f_control_assemble(s, 0, sig, ph, runtime ? alpha : TVS_CTRL_ALPHA(w),
+                tvs_f_control_assemble(s, dynamics == 2 ? wv : 0, sig, ph,
+                                       runtime ? alpha : TVS_CTRL_ALPHA(w),
                                        runtime ? beta : TVS_CTRL_BETA(w), ui);
                 continue;
             }
@@ -1543,7 +1559,7 @@ static int simulate_impl(int n, int m, int dynamics,
             break;
         }
         compute_u(&w, dynamics, integrator, t, h, R, alpha, beta, runtime);
-        have_phi = integrator != TVS_EULER || (TVS_FUSED && dynamics == 1);
+        have_phi = integrator != TVS_EULER || TVS_FUSED;
         bad = all_finite(w.u, nm) ? -1 : first_nonfinite(w.u, (int64_t)nm);
         if (bad >= 0) {
             status = TVS_NONFINITE;
