@@ -230,24 +230,26 @@ typedef struct {
     double near2;          /* sqrt(r2) < R  iff  r2 <= near2 (near2_exact), see sqrt_below */
     int near2_exact;
     double R;
-    /* neighbour rows of every agent (CSR over adj_ptr, ascending j): filled by
-       build_rows, handed to the controller in place (no per-agent gather) */
+    /* layout of every agent's neighbour rows (CSR over adj_ptr, ascending j), built
+       by build_rows when the near pairs change */
     int *adj_ptr;          /* n + 1 */
     int *adj_e;            /* 2 * ecap: edge index */
     int *adj_fill;         /* n */
-    double *crx, *crv;     /* 2 * ecap * m: x_i - x_j, v_i - v_j (crv: double / law ext) */
     int *cinit, *cnb;      /* 2 * ecap: initial flag, agent index j (1-based) */
-    int *epa, *epb;        /* ecap: the slots of pair e in the rows of ei[e], ej[e] */
     int rows_valid;        /* the layout above is that of the pairs pei, pej */
     int same_pairs;        /* build_rows: the near pairs are the previous step's */
-    int64_t sw_fused;      /* build_rows: switches of esg vs pesg (same pairs), else -1 */
+    int64_t sw_fused;      /* compute_u: switches of esg vs pesg (same pairs), else -1 */
+    int64_t sw_acc;        /* row_view: switches so far this step */
+    const double *gv;      /* velocities row_view forms rel_v from (NULL: none) */
+    double esg_B[TVS_MM];  /* floor bound of esg this step (build_rows) */
     int *tmp_j;            /* n */
     double *tmp_r2;        /* n: r^2 of tmp_j's pairs */
     int r2_stale;          /* grid search: tmp_r2 to recompute after a heap sort */
     size_t maxdeg;
-    /* agent i's rows for the controller calls (row_view): pointers into the CSR */
+    /* agent i's rows for the controller calls (row_view) */
     const double *rel_x, *rel_v;
     const int *rel_init, *rel_nb;
+    double *rxb, *rvb;     /* maxdeg * m: agent i's x_i - x_j, v_i - v_j (row_view) */
     double *zrow;          /* maxdeg * m zeros: rel_v of the single integrator */
     double *gbuf;          /* maxdeg * m: dV_ij/dx_i of agent i's rows (compute_u) */
     double esg_hb;         /* h beta of the step: the counting floor of esg */
@@ -321,14 +323,12 @@ static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m
     TVS_TAKE(adj_ptr, int, (size_t)n + 1);
     TVS_TAKE(adj_e, int, 2 * E);
     TVS_TAKE(adj_fill, int, n);
-    TVS_TAKE(crx, double, 2 * E * (size_t)m);
-    TVS_TAKE(crv, double, TVS_HAS_RV ? 2 * E * (size_t)m : 1u);
     TVS_TAKE(cinit, int, 2 * E);
     TVS_TAKE(cnb, int, 2 * E);
-    TVS_TAKE(epa, int, E);
-    TVS_TAKE(epb, int, E);
     TVS_TAKE(tmp_j, int, n);
     TVS_TAKE(tmp_r2, double, n);
+    TVS_TAKE(rxb, double, maxdeg * (size_t)m);
+    TVS_TAKE(rvb, double, maxdeg * (size_t)m);
     TVS_TAKE(zrow, double, maxdeg * (size_t)m);
     TVS_TAKE(gbuf, double, maxdeg * (size_t)m);
     TVS_TAKE(x, double, nm);
@@ -801,19 +801,17 @@ static int near_step(tvs_ws *w, const double *x, int have_init)
 }
 #undef TVS_EMIT_PAIR
 
-/* The neighbour rows of every agent as CSR over adj_ptr (both directions of each near
-   pair, each row ascending in j): j (1-based), the initial flag, x_i - x_j and (v not
-   NULL) v_i - v_j, each difference computed as written (not negated: -(a - b) is -0
-   where b - a is +0).  The rows' layout (adj_ptr, cnb, cinit, adj_e and the slots
-   epa, epb of each pair) depends only on the pair list: it is kept when the near
-   pairs are those of the previous step (same_pairs, the common case), and only the
-   differences are written.  With v also the switch-counting signs of the sgn argument
-   v_i - v_j of each pair i < j (esg, floor 1e-9 (|v_i| + |v_j| + h beta)); with the
-   same pairs, their switches against the previous step's signs (sw_fused). */
-static void build_rows(tvs_ws *w, const double *x, const double *v)
+/* The layout of every agent's neighbour rows, CSR over adj_ptr (both directions of
+   each near pair, each row ascending in j): j (1-based, cnb), the initial flag (cinit)
+   and the pair (adj_e).  It depends only on the pair list, so it is kept while the
+   near pairs are those of the previous step (same_pairs, the common case).  v (not
+   NULL: double integrator, law extension): row_view also forms the switch-counting
+   signs of v_i - v_j (esg) with the floor bound B_d of this step, and with the same
+   pairs counts their switches against the previous step's (sw_fused). */
+static void build_rows(tvs_ws *w, const double *v)
 {
     int n = w->n, i, d;
-    int64_t e, sw = 0;
+    int64_t e;
     w->same_pairs = w->rows_valid && w->pne == w->ne &&
                     memcmp(w->pei, w->ei, (size_t)w->ne * sizeof(int)) == 0 &&
                     memcmp(w->pej, w->ej, (size_t)w->ne * sizeof(int)) == 0;
@@ -827,8 +825,6 @@ static void build_rows(tvs_ws *w, const double *x, const double *v)
         for (i = 0; i < n; ++i) w->adj_fill[i] = w->adj_ptr[i];
         for (e = 0; e < w->ne; ++e) {
             int a = w->ei[e], b = w->ej[e], pa = w->adj_fill[a]++, pb = w->adj_fill[b]++;
-            w->epa[e] = pa;
-            w->epb[e] = pb;
             w->cnb[pa] = b + 1;
             w->cnb[pb] = a + 1;
             w->cinit[pa] = w->cinit[pb] = w->einit[e];
@@ -836,56 +832,66 @@ static void build_rows(tvs_ws *w, const double *x, const double *v)
         }
         w->rows_valid = 1;
     }
-    for (e = 0; e < w->ne; ++e) {
-        int a = w->ei[e], b = w->ej[e];
-        const double *xa = &x[(size_t)a * TVS_MM], *xc = &x[(size_t)b * TVS_MM];
-        double *ra = &w->crx[(size_t)w->epa[e] * TVS_MM], *rb = &w->crx[(size_t)w->epb[e] * TVS_MM];
-        for (d = 0; d < TVS_MM; ++d) {
-            ra[d] = xa[d] - xc[d];
-            rb[d] = xc[d] - xa[d];
-        }
-    }
-    w->sw_fused = -1;
-    if (TVS_HAS_RV && v != NULL) {
-        /* B_d >= every pair's floor (rounding is monotone and |v_i|, |v_j| <= vmax_d):
-           |v_i - v_j| > B_d decides the sign without the pair's own floor */
-        double B[TVS_MM];
+    w->gv = TVS_HAS_RV ? v : NULL;
+    w->sw_acc = 0;
+    if (w->gv != NULL)
+        /* B_d >= every pair's floor 1e-9 (|v_i| + |v_j| + h beta) (rounding is monotone
+           and |v_i|, |v_j| <= vmax_d): |v_i - v_j| > B_d decides the sign alone */
         for (d = 0; d < TVS_MM; ++d) {
             double mx = 0.0;
             for (i = 0; i < n; ++i) {
                 double c = fabs(v[(size_t)i * TVS_MM + d]);
                 mx = c > mx ? c : mx;
             }
-            B[d] = TVS_SWITCH_FLOOR * (mx + mx + w->esg_hb);
+            w->esg_B[d] = TVS_SWITCH_FLOOR * (mx + mx + w->esg_hb);
         }
-        for (e = 0; e < w->ne; ++e) {
-            int a = w->ei[e], b = w->ej[e];
-            const double *va = &v[(size_t)a * TVS_MM], *vc = &v[(size_t)b * TVS_MM];
-            double *sa = &w->crv[(size_t)w->epa[e] * TVS_MM], *sb = &w->crv[(size_t)w->epb[e] * TVS_MM];
-            signed char *sg = &w->esg[(size_t)e * TVS_MM];
-            const signed char *psg = &w->pesg[(size_t)e * TVS_MM];
-            for (d = 0; d < TVS_MM; ++d) {
-                double y = va[d] - vc[d];
-                sa[d] = y;
-                sb[d] = vc[d] - va[d];
-                sg[d] = fabs(y) > B[d] ? (signed char)((y > 0.0) - (y < 0.0))
-                                       : sgn_c(y, TVS_SWITCH_FLOOR * (fabs(va[d]) + fabs(vc[d]) + w->esg_hb));
-                sw += sg[d] * psg[d] < 0;
-            }
-        }
-        if (w->same_pairs) w->sw_fused = sw;
-    }
 }
 
-/* points rel_x, rel_v, rel_init, rel_nb at agent i's rows; returns their count */
-static int row_view(tvs_ws *w, int i)
+/* Agent i's rows for the controller (rel_x, rel_v, rel_init, rel_nb), in ascending j:
+   x_i - x_j and (double) v_i - v_j formed into small buffers the calls read at once
+   (each difference as written: -(a - b) is -0 where b - a is +0); for j > i the
+   switch-counting sign of the pair's v_i - v_j (esg) and, with the same pairs, its
+   switch against the previous step.  Returns the count. */
+static int row_view(tvs_ws *w, int i, const double *x)
 {
     size_t o = (size_t)w->adj_ptr[i];
-    w->rel_x = &w->crx[o * TVS_MM];
-    w->rel_v = TVS_HAS_RV ? &w->crv[o * TVS_MM] : w->zrow;
+    int cnt = w->adj_ptr[i + 1] - w->adj_ptr[i], k, d;
+    const double *xi = &x[(size_t)i * TVS_MM];
+    const int *nb = &w->cnb[o];
+    double *rx = w->rxb;
+    for (k = 0; k < cnt; ++k, rx += TVS_MM) {
+        const double *xj = &x[(size_t)(nb[k] - 1) * TVS_MM];
+        for (d = 0; d < TVS_MM; ++d) rx[d] = xi[d] - xj[d];
+    }
+    if (TVS_HAS_RV && w->gv != NULL) {
+        const double *vi = &w->gv[(size_t)i * TVS_MM];
+        double *rv = w->rvb;
+        int64_t sw = 0;
+        for (k = 0; k < cnt; ++k, rv += TVS_MM) {
+            int j = nb[k] - 1;
+            const double *vj = &w->gv[(size_t)j * TVS_MM];
+            for (d = 0; d < TVS_MM; ++d) rv[d] = vi[d] - vj[d];
+            if (j > i) { /* pair (i, j), i < j: the sgn argument v_i - v_j */
+                size_t e = (size_t)w->adj_e[o + (size_t)k];
+                signed char *sg = &w->esg[e * TVS_MM];
+                const signed char *psg = &w->pesg[e * TVS_MM];
+                for (d = 0; d < TVS_MM; ++d) {
+                    double y = rv[d];
+                    sg[d] = fabs(y) > w->esg_B[d]
+                                ? (signed char)((y > 0.0) - (y < 0.0))
+                                : sgn_c(y, TVS_SWITCH_FLOOR * (fabs(vi[d]) + fabs(vj[d]) + w->esg_hb));
+                    sw += sg[d] * psg[d] < 0;
+                }
+            }
+        }
+        w->sw_acc += sw;
+        w->rel_v = w->rvb;
+    } else
+        w->rel_v = w->zrow;
+    w->rel_x = w->rxb;
     w->rel_init = &w->cinit[o];
-    w->rel_nb = &w->cnb[o];
-    return w->adj_ptr[i + 1] - w->adj_ptr[i];
+    w->rel_nb = nb;
+    return cnt;
 }
 
 /* ------------------------------------------------------------------------- */
@@ -1020,9 +1026,9 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
     /* every agent's rows at once; double (and law extension): with the
        switch-counting signs of v_i - v_j (esg, counted by count_switches) */
     w->esg_hb = h * beta;
-    build_rows(w, w->x, dynamics == 2 || TVS_EXT ? vv : NULL);
+    build_rows(w, dynamics == 2 || TVS_EXT ? vv : NULL);
     for (i = 0; i < n; ++i) {
-        int cnt = row_view(w, i);
+        int cnt = row_view(w, i, w->x);
         const double *xi = &w->x[(size_t)i * m], *vi = &vv[(size_t)i * m];
         double *ui = &w->u[(size_t)i * m];
         double s[TVS_MM], g[TVS_MM], sabs[TVS_MM], sig[TVS_MM];
@@ -1130,6 +1136,7 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
             tvs_f_control_assemble(s, sv, sig, ph, alpha, beta, ui);
         }
     }
+    w->sw_fused = w->same_pairs && w->gv != NULL ? w->sw_acc : -1;
     if (dynamics == 2 && integrator == TVS_IMPLICIT_SGN_COUPLED) pgs_solve(w, h, alpha, beta);
 }
 
@@ -1144,7 +1151,7 @@ static int64_t count_switches(const tvs_ws *w, int dynamics)
         for (k = 0; k < nm; ++k) cnt += w->ssg[k] * w->pssg[k] < 0;
         return cnt;
     }
-    if (w->sw_fused >= 0) return w->sw_fused; /* counted as build_rows formed esg */
+    if (w->sw_fused >= 0) return w->sw_fused; /* counted as row_view formed esg */
     if (w->same_pairs) { /* the same pairs as the previous step: sign by sign */
         int64_t k, len = w->ne * m;
         for (k = 0; k < len; ++k) cnt += w->pesg[k] * w->esg[k] < 0;
