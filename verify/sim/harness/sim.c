@@ -182,8 +182,9 @@ typedef struct { int unused; } tvs_params;
    own NAME_potential_grad calls; off for a float controller (its s is float) and for
    laws (NAME_control_law), which keep the call plus a counting pass. */
 #if defined(TVS_FLOAT) || defined(TVS_LAW)
+#undef TVS_FUSED
 #define TVS_FUSED 0
-#else
+#elif !defined(TVS_FUSED) /* -DTVS_FUSED=0: the NAME_control call (tests compare) */
 #define TVS_FUSED 1
 #endif
 #if TVS_RT
