@@ -9,20 +9,29 @@
  * initial = 1 (barrier potential) and must stay at r < R; one reaching r >= R stops
  * the run (TVS_EDGE_LOST).
  *
- * Neighbour search: uniform cell grid over the first min(m, 3) coordinates with
- * cell size h >= R (h = R unless the swarm's bounding box would need more than
- * 2n + 8 cells, then h grows), counting sort of agents into cells, 3^D neighbour
- * cells per agent: O(n) work per step at fixed density.  Near pairs (i < j) are
- * kept sorted by (i, j); each agent's neighbours are handed over in ascending j.
- * The initial pairs are stored once as a CSR adjacency (sorted rows).
+ * Neighbour search (near_step): each step the near pairs are filtered from candidate
+ * pairs, sorted by (i, j): all n(n-1)/2 pairs below 48 agents, else a Verlet list,
+ * the pairs within R + skin (skin = TVS_SKIN R, 0.1) found by a uniform cell grid over
+ * the first min(m, 3) coordinates (cell size h >= R + skin, h grows if the bounding
+ * box would need more than 2n + 8 cells; counting sort of agents into cells, 3^D
+ * neighbour cells per agent: O(n) work at fixed density), rebuilt when an agent has
+ * moved more than 0.49 skin since (exact: a pair at r < R now was within R + skin
+ * then).  The test sqrt(r^2) < R is r^2 <= near2, the largest double whose sqrt is
+ * below R (sqrt is correctly rounded, so monotone): the pairs of a search at every
+ * step, bit for bit.  The same pass keeps the failure checks' least r^2 and count of
+ * initial pairs.  Each agent's neighbours are handed over in ascending j: a CSR
+ * layout of the rows (rebuilt only when the pairs change) and the relative states
+ * formed per agent.  The initial pairs are stored once as a CSR adjacency.
  *
  * Integrators (h_k = t_{k+1} - t_k):
  *   TVS_EULER (0): u_k = NAME_control(...) exactly as an embedded agent calls it;
  *                  single x += h u;  double v += h u, x += h v (semi-implicit Euler).
- *                  Single integrator (TVS_FUSED): the harness runs NAME_control_gains'
- *                  own steps (NAME_potential_grad per row summed from 0 in order, sgn,
- *                  NAME_phi, NAME_control_assemble), the same u bit for bit, so the
- *                  switch counter's s_i and floor need no second potential_grad pass.
+ *                  TVS_FUSED (double controllers, not laws): the harness runs
+ *                  NAME_control_gains' own steps (NAME_potential_grad per row, the rows'
+ *                  sums from 0 in order, sgn, NAME_phi, NAME_control_assemble), the
+ *                  same u bit for bit (tests/test_harness_neighbours.py against
+ *                  -DTVS_FUSED=0), so the single integrator's switch counter takes s_i
+ *                  and its floor from the same potential_grad calls.
  *   TVS_IMPLICIT_SGN (1): same update, but the set-valued sign is discretised
  *                  implicitly (Acary-Brogliato), in a decoupled per-variable form:
  *     double: for each edge y = v_i - v_j the own sign terms give y' = -2 beta Sgn(y);
@@ -177,10 +186,12 @@ typedef struct { int unused; } tvs_params;
 #ifdef TVS_FLOAT
 #include "float_shim.h"
 #endif
-/* TVS_FUSED: single-integrator TVS_EULER evaluates NAME_control_gains' steps itself
-   (compute_u) so the sgn argument s_i and its counting floor come from the control's
-   own NAME_potential_grad calls; off for a float controller (its s is float) and for
-   laws (NAME_control_law), which keep the call plus a counting pass. */
+/* TVS_FUSED: TVS_EULER evaluates NAME_control_gains' steps itself (compute_u), so the
+   single integrator's sgn argument s_i and its counting floor come from the control's
+   own NAME_potential_grad calls, the gradients are summed after the calls (no
+   store-forwarding stall) and d_ij of a uniform spacing is read once; off for a float
+   controller (its s is float) and for laws (NAME_control_law), which keep the call
+   plus a counting pass. */
 #if defined(TVS_FLOAT) || defined(TVS_LAW)
 #undef TVS_FUSED
 #define TVS_FUSED 0
