@@ -7,9 +7,12 @@ fixed density.
 Controller-only limit (issue 15 goal 2): 1 / (s per NAME_control call) with the same
 neighbours, i.e. tvs_control_loop (verify/sim/harness/sim.c) calling NAME_control for
 every agent at the start state, no neighbour search, no records.  The ratio harness
-agent-steps/s / that limit is measured alternately REPEATS times (best of each: the
-machine is shared) for paper_single, paper_double (Euler) and the scaling cost at
-N = 10^4 (10^3 with --quick) with the cell grid; aims >= 0.7x and >= 0.5x.
+agent-steps/s / that limit (the same number of agent-steps each) is measured
+alternately REPEATS times (best of each: the machine is shared) for paper_single,
+paper_double (Euler) and the scaling cost at N = 10^4 (10^3 with --quick) with the
+cell grid, by the calling thread's CPU time (the aims, >= 0.7x and >= 0.5x, are
+judged on it: a wall clock of a run preempted by another session counts that
+session's work) and, for reference, by the wall clock.
 
 Scaling uses a paper-like cost shared by all agents, f = (rx - sin .2t)^2 +
 (ry - cos .2t)^2 (so one generated function serves every agent), R = 1.6, d = 0.5,
@@ -80,24 +83,30 @@ def c_vs_reference(work: Path, steps: int) -> dict:
 
 
 #: harness and controller-only loop run alternately this many times; the best of each
-REPEATS = 3
+REPEATS = 5
 #: aims of issue 15 goal 2: harness agent-steps/s over the controller-only limit
 LIMIT_AIM = {"paper_single": 0.7, "paper_double": 0.7, "grid": 0.5}
 
 
 def vs_limit(lib, case: str, x0, v0, steps: int) -> dict:
     """Harness agent-steps/s (Euler, records only at the ends) over the controller-only
-    limit at the start state, best of REPEATS alternate runs each."""
+    limit at the start state (the same number of agent-steps), best of REPEATS
+    alternate runs each, by this thread's CPU time (what the aims are judged on: on the
+    shared machine a preempted run's wall clock counts other sessions' work) and by
+    the wall clock."""
     N = x0.shape[0]
-    harness = limit = 0.0
-    reps = max(1, steps // 4)
+    h_cpu = h_wall = l_cpu = l_wall = 0.0
     for _ in range(REPEATS):
         tr = simulate(lib, x0, v0, steps * 1e-4, 1e-4, steps, "euler")
-        harness = max(harness, N * tr.steps / tr.wall_seconds)
-        _, wall = control_loop(lib, x0, v0, 0.0, reps)
-        limit = max(limit, N * reps / wall)
-    return {"case": case, "N": N, "steps": steps, "harness_agent_steps_per_s": harness,
-            "limit_agent_steps_per_s": limit, "ratio": harness / limit,
+        h_wall = max(h_wall, N * tr.steps / tr.wall_seconds)
+        h_cpu = max(h_cpu, N * tr.steps / max(tr.extra["cpu_seconds"], 1e-9))
+        _, cpu = control_loop(lib, x0, v0, 0.0, steps, clock="cpu")
+        l_cpu = max(l_cpu, N * steps / max(cpu, 1e-9))
+        _, wall = control_loop(lib, x0, v0, 0.0, steps)
+        l_wall = max(l_wall, N * steps / wall)
+    return {"case": case, "N": N, "steps": steps, "harness_agent_steps_per_s": h_cpu,
+            "limit_agent_steps_per_s": l_cpu, "ratio": h_cpu / l_cpu,
+            "wall_ratio": h_wall / l_wall,
             "aim": LIMIT_AIM[case if case in LIMIT_AIM else "grid"]}
 
 
@@ -162,10 +171,11 @@ def report(res: dict) -> str:
              f"| C harness agent-steps/s (paper_single) | {c['c_agent_steps_per_s']:.3g} |",
              f"| NumPy reference agent-steps/s | {c['ref_agent_steps_per_s']:.3g} |",
              f"| ratio C / reference | {c['ratio']:.0f}x |", "",
-             "| case | N | steps | harness agent-steps/s | controller-only limit | "
-             "harness / limit | aim |", "|---|---|---|---|---|---|---|",
+             "| case | N | steps | harness agent-steps/s (CPU) | controller-only limit (CPU) | "
+             "harness / limit (CPU) | (wall clock) | aim |", "|---|---|---|---|---|---|---|---|",
              *[f"| {r['case']} | {r['N']} | {r['steps']} | {r['harness_agent_steps_per_s']:.3g} "
-               f"| {r['limit_agent_steps_per_s']:.3g} | {r['ratio']:.2f}x | >= {r['aim']}x |"
+               f"| {r['limit_agent_steps_per_s']:.3g} | {r['ratio']:.2f}x "
+               f"| {r['wall_ratio']:.2f}x | >= {r['aim']}x |"
                for r in res.get("limit", [])], "",
              "| N | steps | s/step | s/step/N | neighbour pairs | status |", "|---|---|---|---|---|---|"]
     for r in res["scaling"]:
@@ -205,7 +215,8 @@ def main(argv=None) -> int:
         f"`python -m bench.harness{' --quick' if args.quick else ''} --write` on "
         f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, {wall:.0f} s; load average (1 min) "
         f"before / after: {load0[0]:.2f} / {load1[0]:.2f} (the machine is shared: harness "
-        f"and controller-only loop alternate, best of {REPEATS} each).", "",
+        f"and controller-only loop alternate, best of {REPEATS} each; the ratios by CPU "
+        f"time of the calling thread, the wall clock's alongside).", "",
         report(res), "", *[f"- {v}" for v in verdicts(res)], ""])
     print(md)
     if args.write:

@@ -284,7 +284,7 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
         if nbytes < 0:
             raise ValueError(f"cannot size a workspace for N={N}, m={m}, edge_capacity={ecap}")
         work = np.empty(nbytes, dtype=np.uint8)
-        start = time.perf_counter()
+        start, cpu0 = time.perf_counter(), time.thread_time()
         fn, extra_args = ((lib.lib.tvs_simulate, ()) if gains is None
                           else (lib.lib.tvs_simulate_gains, gains))
         if lib.law and params is None:
@@ -299,7 +299,7 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
             _ptr(rec["W"]), _ptr(rec["W1"]), _ptr(rec["max_phi_l1"]), _ptr(rec["pi_phi_norm"]),
             _ptr(rec["sign_switches"], _pi64), _ptr(rec["edges"], _pi64),
             _ptr(iout, _pi64), _ptr(dout), *extra_args))
-        wall = time.perf_counter() - start
+        wall, cpu = time.perf_counter() - start, time.thread_time() - cpu0
         if rc == _ERR_CAPACITY and ecap < npairs:
             ecap = min(npairs, 4 * ecap)   # more neighbour pairs than expected: rerun
             continue
@@ -328,7 +328,10 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
                       extra={"n_initial_edges": int(iout[5]), "collision_tol": tol,
                              "edge_capacity": ecap, "gauss_seidel_sweeps": int(iout[6]),
                              "gauss_seidel_capped_steps": int(iout[7]),
-                             "neighbour_list_builds": int(iout[8]), **extra_law})
+                             "neighbour_list_builds": int(iout[8]),
+                             # CPU seconds of this thread in the C call (None: the call
+                             # ran in a progress thread); bench.harness compares these
+                             "cpu_seconds": None if progress else cpu, **extra_law})
 
 
 PROGRESS_AFTER_S = 2.0   # show a progress bar only for runs longer than this
@@ -377,10 +380,11 @@ def _error(rc: int, lib: Harness, a: int, b: int, what: int, value: float, tol: 
 
 
 def control_loop(lib: Harness, x, v=None, t: float = 0.0, reps: int = 1,
-                 dt: float = 1e-4) -> tuple[np.ndarray, float]:
+                 dt: float = 1e-4, clock: str = "wall") -> tuple[np.ndarray, float]:
     """NAME_control for every agent at (t + r dt, x, v), r < `reps`, in C (tvs_control_loop),
     with the neighbours of x (r < R, ascending j, all initial: the pairs of a start);
-    returns u (N, m) of the last repetition and the wall seconds of the C call.  The
+    returns u (N, m) of the last repetition and the seconds of the C call, wall clock or
+    (``clock="cpu"``) this thread's CPU time.  The
     controller-only work of one harness step, without neighbour search or records:
     bench.harness times it as the limit."""
     x = _state(x, "x", lib.N, lib.m)
@@ -402,11 +406,14 @@ def control_loop(lib: Harness, x, v=None, t: float = 0.0, reps: int = 1,
     init = np.ones(len(ii), np.intc)
     u = np.zeros_like(x)
     pi = C.POINTER(C.c_int)
-    start = time.perf_counter()
+    if clock not in ("wall", "cpu"):
+        raise ValueError(f"clock must be 'wall' or 'cpu', got {clock!r}")
+    timer = time.perf_counter if clock == "wall" else time.thread_time
+    start = timer()
     rc = lib.lib.tvs_control_loop(lib.N, lib.m, float(t), float(dt), _ptr(x), _ptr(v),
                                   _ptr(ptr, pi), _ptr(nbr, pi), _ptr(rel_x), _ptr(rel_v), _ptr(init, pi),
                                   int(reps), _ptr(u))
-    wall = time.perf_counter() - start
+    wall = timer() - start
     if rc != 0:
         raise ValueError(f"tvs_control_loop failed ({rc})")
     return u, wall
