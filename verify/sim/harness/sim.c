@@ -9,20 +9,29 @@
  * initial = 1 (barrier potential) and must stay at r < R; one reaching r >= R stops
  * the run (TVS_EDGE_LOST).
  *
- * Neighbour search: uniform cell grid over the first min(m, 3) coordinates with
- * cell size h >= R (h = R unless the swarm's bounding box would need more than
- * 2n + 8 cells, then h grows), counting sort of agents into cells, 3^D neighbour
- * cells per agent: O(n) work per step at fixed density.  Near pairs (i < j) are
- * kept sorted by (i, j); each agent's neighbours are handed over in ascending j.
- * The initial pairs are stored once as a CSR adjacency (sorted rows).
+ * Neighbour search (near_step): each step the near pairs are filtered from candidate
+ * pairs, sorted by (i, j): all n(n-1)/2 pairs below 48 agents, else a Verlet list,
+ * the pairs within R + skin (skin = TVS_SKIN R, 0.1) found by a uniform cell grid over
+ * the first min(m, 3) coordinates (cell size h >= R + skin, h grows if the bounding
+ * box would need more than 2n + 8 cells; counting sort of agents into cells, 3^D
+ * neighbour cells per agent: O(n) work at fixed density), rebuilt when an agent has
+ * moved more than 0.49 skin since (exact: a pair at r < R now was within R + skin
+ * then).  The test sqrt(r^2) < R is r^2 <= near2, the largest double whose sqrt is
+ * below R (sqrt is correctly rounded, so monotone): the pairs of a search at every
+ * step, bit for bit.  The same pass keeps the failure checks' least r^2 and count of
+ * initial pairs.  Each agent's neighbours are handed over in ascending j: a CSR
+ * layout of the rows (rebuilt only when the pairs change) and the relative states
+ * formed per agent.  The initial pairs are stored once as a CSR adjacency.
  *
  * Integrators (h_k = t_{k+1} - t_k):
  *   TVS_EULER (0): u_k = NAME_control(...) exactly as an embedded agent calls it;
  *                  single x += h u;  double v += h u, x += h v (semi-implicit Euler).
- *                  Single integrator (TVS_FUSED): the harness runs NAME_control_gains'
- *                  own steps (NAME_potential_grad per row summed from 0 in order, sgn,
- *                  NAME_phi, NAME_control_assemble), the same u bit for bit, so the
- *                  switch counter's s_i and floor need no second potential_grad pass.
+ *                  TVS_FUSED (double controllers, not laws): the harness runs
+ *                  NAME_control_gains' own steps (NAME_potential_grad per row, the rows'
+ *                  sums from 0 in order, sgn, NAME_phi, NAME_control_assemble), the
+ *                  same u bit for bit (tests/test_harness_neighbours.py against
+ *                  -DTVS_FUSED=0), so the single integrator's switch counter takes s_i
+ *                  and its floor from the same potential_grad calls.
  *   TVS_IMPLICIT_SGN (1): same update, but the set-valued sign is discretised
  *                  implicitly (Acary-Brogliato), in a decoupled per-variable form:
  *     double: for each edge y = v_i - v_j the own sign terms give y' = -2 beta Sgn(y);
@@ -83,6 +92,7 @@
  * r <= collision_tol; an initial pair with r >= R; non-finite u.  The failing state is
  * written as the last record (diagnostics that cannot be evaluated are NaN).
  */
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -176,13 +186,16 @@ typedef struct { int unused; } tvs_params;
 #ifdef TVS_FLOAT
 #include "float_shim.h"
 #endif
-/* TVS_FUSED: single-integrator TVS_EULER evaluates NAME_control_gains' steps itself
-   (compute_u) so the sgn argument s_i and its counting floor come from the control's
-   own NAME_potential_grad calls; off for a float controller (its s is float) and for
-   laws (NAME_control_law), which keep the call plus a counting pass. */
+/* TVS_FUSED: TVS_EULER evaluates NAME_control_gains' steps itself (compute_u), so the
+   single integrator's sgn argument s_i and its counting floor come from the control's
+   own NAME_potential_grad calls, the gradients are summed after the calls (no
+   store-forwarding stall) and d_ij of a uniform spacing is read once; off for a float
+   controller (its s is float) and for laws (NAME_control_law), which keep the call
+   plus a counting pass. */
 #if defined(TVS_FLOAT) || defined(TVS_LAW)
+#undef TVS_FUSED
 #define TVS_FUSED 0
-#else
+#elif !defined(TVS_FUSED) /* -DTVS_FUSED=0: the NAME_control call (tests compare) */
 #define TVS_FUSED 1
 #endif
 #if TVS_RT
@@ -211,29 +224,55 @@ typedef struct {
     int64_t n_init;
     int *ei, *ej;          /* ecap: near pairs i < j, sorted */
     int *pei, *pej;        /* ecap: previous step's near pairs */
-    double *er;            /* ecap: distance */
+    double *er2;           /* ecap: squared distance r^2 (r = sqrt(r^2) where needed) */
     unsigned char *einit;  /* ecap: initial pair? */
+    int64_t best;          /* near_step: first pair of least r^2 (-1: none) */
+    int64_t init_found;    /* near_step: initial pairs among the near pairs */
     signed char *esg, *pesg; /* ecap * m: sign of v_i - v_j (double), dV_ij/dx_i (pairwise) */
-    int esg_on;            /* gather fills esg (compute_u) */
-    double esg_hb;         /* h beta of the step: the counting floor of esg */
     int64_t ne, pne;
+    /* candidate pairs (i < j, sorted) the near pairs are filtered from each step: all
+       pairs below TVS_ALL_PAIRS_N agents (built once), else a Verlet list */
+    int *vi, *vj;          /* vcap */
+    unsigned char *vinit;  /* vcap: initial pair? */
+    int64_t vcap, vn;
+    double *xb;            /* n * m: positions at the last Verlet build */
+    double vcut;           /* Verlet: candidate radius R + skin (R: no skin) */
+    double vtrig2;         /* Verlet: rebuild when some |x_i - xb_i|^2 > vtrig2 */
+    int vnoskin;           /* Verlet list overflowed vcap: skin 0 for the rest of the run */
+    double near2;          /* sqrt(r2) < R  iff  r2 <= near2 (near2_exact), see sqrt_below */
+    int near2_exact;
+    double R;
+    /* layout of every agent's neighbour rows (CSR over adj_ptr, ascending j), built
+       by build_rows when the near pairs change */
     int *adj_ptr;          /* n + 1 */
-    int *adj_nb;           /* 2 * ecap */
     int *adj_e;            /* 2 * ecap: edge index */
     int *adj_fill;         /* n */
+    int *cinit, *cnb;      /* 2 * ecap: initial flag, agent index j (1-based) */
+    int rows_valid;        /* the layout above is that of the pairs pei, pej */
+    int same_pairs;        /* build_rows: the near pairs are the previous step's */
+    int64_t sw_fused;      /* compute_u: switches of esg vs pesg (same pairs), else -1 */
+    int64_t sw_acc;        /* row_view: switches so far this step */
+    const double *gv;      /* velocities row_view forms rel_v from (NULL: none) */
+    double esg_B[TVS_MM];  /* floor bound of esg this step (build_rows) */
     int *tmp_j;            /* n */
     double *tmp_r2;        /* n: r^2 of tmp_j's pairs */
-    int r2_stale;          /* near_search: tmp_r2 to recompute after a heap sort */
+    int r2_stale;          /* grid search: tmp_r2 to recompute after a heap sort */
     size_t maxdeg;
-    double *rel_x, *rel_v; /* maxdeg * m (rel_v stays 0 for the single integrator) */
-    int *rel_init;         /* maxdeg */
-    int *rel_nb;           /* maxdeg: agent index j (1-based) of each row (NAME_control_law) */
+    /* agent i's rows for the controller calls (row_view) */
+    const double *rel_x, *rel_v;
+    const int *rel_init, *rel_nb;
+    double *rxb, *rvb;     /* maxdeg * m: agent i's x_i - x_j, v_i - v_j (row_view) */
+    double *zrow;          /* maxdeg * m zeros: rel_v of the single integrator */
+    double *gbuf;          /* maxdeg * m: dV_ij/dx_i of agent i's rows (compute_u) */
+    double esg_hb;         /* h beta of the step: the counting floor of esg */
+    double dsp;            /* uniform spacing: d of every pair (pair_spacing(1, 2)) */
     double *x, *v, *u, *phi, *zero; /* n * m */
     signed char *ssg, *pssg; /* n * m: sign of s_i (single) */
     int *uf;               /* n */
     double *sig, *psig;    /* ecap * m: implicit sign values of the coupled solve */
     double *z, *wsum;      /* n * m: predictor v + h u_smooth, and (D sigma)_i */
     int64_t sweeps, capped; /* coupled solve: total sweeps, steps that hit the cap */
+    int64_t builds;        /* candidate list builds (TVS_IOUT_BUILDS) */
     double *lz, *ldz;      /* n * max(TVS_Z, 1): law state z_i and dz_i/dt */
     tvs_params *prm;       /* the controller's run-time parameters (TVS_RT) */
 } tvs_ws;
@@ -246,17 +285,31 @@ static void *ws_take(unsigned char *base, size_t cap, size_t *off, size_t bytes)
     return base + o;
 }
 
+/* below this many agents the near pairs come from all n(n-1)/2 pairs (no grid: the
+   same pairs in the same order, cheaper for small swarms) */
+#define TVS_ALL_PAIRS_N 48
+/* Verlet skin of the cell-grid search, relative to R (-DTVS_SKIN=0: the grid is
+   searched again at every step an agent moved, the list holding only near pairs) */
+#ifndef TVS_SKIN
+#define TVS_SKIN 0.1
+#endif
+/* relative velocities in the rows: the double integrator and law extension */
+#define TVS_HAS_RV (TVS_DYN == 2 || TVS_EXT)
+
 /* Lays out the workspace at base (NULL: only count); returns the bytes needed. */
 static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m,
                         int64_t ecap)
 {
     size_t off = 0, nm = (size_t)n * (size_t)m, E = (size_t)ecap;
-    size_t maxdeg = (size_t)(n > 1 ? n - 1 : 1);
+    size_t maxdeg = (size_t)(n > 1 ? n - 1 : 1), V = E;
     if ((size_t)ecap < maxdeg) maxdeg = (size_t)ecap;
+    if (n <= TVS_ALL_PAIRS_N && (size_t)n * (size_t)(n > 1 ? n - 1 : 1) / 2u > V)
+        V = (size_t)n * (size_t)(n - 1) / 2u; /* all pairs are the candidates */
     w->n = n;
     w->m = m;
     w->D = m < 3 ? m : 3;
     w->ecap = ecap;
+    w->vcap = (int64_t)V;
     w->maxdeg = maxdeg;
     w->ncell_cap = 2 * n + 8;
 #define TVS_TAKE(ptr, type, count) \
@@ -271,20 +324,25 @@ static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m
     TVS_TAKE(ej, int, E);
     TVS_TAKE(pei, int, E);
     TVS_TAKE(pej, int, E);
-    TVS_TAKE(er, double, E);
+    TVS_TAKE(er2, double, E);
     TVS_TAKE(einit, unsigned char, E);
     TVS_TAKE(esg, signed char, E * (size_t)m);
     TVS_TAKE(pesg, signed char, E * (size_t)m);
+    TVS_TAKE(vi, int, V);
+    TVS_TAKE(vj, int, V);
+    TVS_TAKE(vinit, unsigned char, V);
+    TVS_TAKE(xb, double, nm);
     TVS_TAKE(adj_ptr, int, (size_t)n + 1);
-    TVS_TAKE(adj_nb, int, 2 * E);
     TVS_TAKE(adj_e, int, 2 * E);
     TVS_TAKE(adj_fill, int, n);
+    TVS_TAKE(cinit, int, 2 * E);
+    TVS_TAKE(cnb, int, 2 * E);
     TVS_TAKE(tmp_j, int, n);
     TVS_TAKE(tmp_r2, double, n);
-    TVS_TAKE(rel_x, double, maxdeg * (size_t)m);
-    TVS_TAKE(rel_v, double, maxdeg * (size_t)m);
-    TVS_TAKE(rel_init, int, maxdeg);
-    TVS_TAKE(rel_nb, int, maxdeg);
+    TVS_TAKE(rxb, double, maxdeg * (size_t)m);
+    TVS_TAKE(rvb, double, maxdeg * (size_t)m);
+    TVS_TAKE(zrow, double, maxdeg * (size_t)m);
+    TVS_TAKE(gbuf, double, maxdeg * (size_t)m);
     TVS_TAKE(x, double, nm);
     TVS_TAKE(v, double, nm);
     TVS_TAKE(u, double, nm);
@@ -310,11 +368,18 @@ static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m
 
 /* NAME_potential_grad / NAME_potential of the pair (i, j) (1-based): with run-time
    parameters R and d_ij come from w->prm */
+#if TVS_RT
+/* a uniform spacing is the scalar field d (codegen/c/params.py: every pair's d_ij, what
+   NAME_pair_spacing returns for any pair), a per-pair one the N x N table */
+#define TVS_UNIFORM_D (sizeof(((tvs_params *)0)->d) == sizeof(((tvs_params *)0)->alpha))
+#endif
+
 static void potgrad_ij(const tvs_ws *w, int i, int j, const double *rel, int initial,
                        double *g)
 {
 #if TVS_RT
-    tvs_f_potgrad(rel, initial, w->prm->R, TVS_SYM(pair_spacing)(w->prm, i, j), g);
+    tvs_f_potgrad(rel, initial, w->prm->R,
+                  TVS_UNIFORM_D ? w->dsp : (double)TVS_SYM(pair_spacing)(w->prm, i, j), g);
 #else
     (void)w;
     (void)i;
@@ -346,14 +411,15 @@ static double dist(const double *a, const double *b, int m)
     return sqrt(s);
 }
 
-static double sgn(double a) { return a > 0.0 ? 1.0 : (a < 0.0 ? -1.0 : 0.0); }
+/* sgn(a) in {-1, 0, 1}, sgn(0) = sgn(NaN) = 0, branch free (the generated NAME_sgn) */
+static double sgn(double a) { return (double)((a > 0.0) - (a < 0.0)); }
 /* Relative round-off floor below which a sgn argument counts as 0 for the switch
    counter (never for the control itself). */
 #define TVS_SWITCH_FLOOR 1e-9
 /* sign for counting switches: 0 inside the round-off floor |a| <= floor */
 static signed char sgn_c(double a, double floor_)
 {
-    return (signed char)(a > floor_ ? 1 : (a < -floor_ ? -1 : 0));
+    return (signed char)((a > floor_) - (a < -floor_)); /* branch free: signs chatter */
 }
 
 static double proj1(double a)
@@ -364,6 +430,25 @@ static double proj1(double a)
 }
 
 static int is_finite(double a) { return isfinite(a) != 0; }
+
+/* every entry finite: no exponent field all ones (IEEE 754 binary64; branch free) */
+static int all_finite(const double *a, size_t len)
+{
+    const uint64_t expo = (uint64_t)0x7ff00000u << 32;
+    uint64_t mx = 0, b;
+    size_t k;
+    if (sizeof(double) != sizeof(uint64_t) || DBL_MANT_DIG != 53 || DBL_MAX_EXP != 1024) {
+        int ok = 1; /* not binary64: by value (|a| <= DBL_MAX fails for inf and NaN) */
+        for (k = 0; k < len; ++k) ok &= fabs(a[k]) <= DBL_MAX;
+        return ok;
+    }
+    for (k = 0; k < len; ++k) {
+        memcpy(&b, &a[k], sizeof b);
+        b &= expo;
+        mx = b > mx ? b : mx;
+    }
+    return mx != expo;
+}
 
 /* index of the first non-finite entry, -1 if none */
 static int64_t first_nonfinite(const double *a, int64_t len)
@@ -483,28 +568,6 @@ static void grid_build(tvs_ws *w, const double *x, double R)
     w->cell_start[0] = 0;
 }
 
-/* Appends the near pairs (i, j) of agent i, tmp_j[0..cnt) ascending (with their r^2 in
-   tmp_r2 when have_r2, else recomputed), to the pair list; the initial flag by a merge
-   along i's sorted CSR row of initial pairs.  Returns 0 or TVS_ERR_CAPACITY. */
-static int emit_pairs(tvs_ws *w, int i, int cnt, int64_t *ne, int have_init)
-{
-    int k, p = w->init_ptr[i], pend = w->init_ptr[i + 1];
-    for (k = 0; k < cnt; ++k) {
-        int j = w->tmp_j[k];
-        if (*ne >= w->ecap) return TVS_ERR_CAPACITY;
-        w->ei[*ne] = i;
-        w->ej[*ne] = j;
-        w->er[*ne] = sqrt(w->tmp_r2[k]);
-        if (have_init) {
-            while (p < pend && w->init_col[p] < j) ++p;
-            w->einit[*ne] = (unsigned char)(p < pend && w->init_col[p] == j);
-        } else
-            w->einit[*ne] = 1;
-        ++*ne;
-    }
-    return 0;
-}
-
 /* insertion sort of tmp_j[0..len) with tmp_r2 alongside (rows are short; heap sort
    beyond 32, no allocation: glibc's qsort may malloc) */
 static void sort_rows(tvs_ws *w, int len)
@@ -530,51 +593,56 @@ static void sort_rows(tvs_ws *w, int len)
     }
 }
 
-/* squared distance, summed over d in order (dist() is its sqrt, bit for bit) */
-static double dist2(const double *a, const double *b, int m)
+/* squared distance over the M coordinates, summed over d in order (dist() is its
+   sqrt, bit for bit) */
+static double dist2(const double *a, const double *b)
 {
     double s = 0.0;
     int d;
-    for (d = 0; d < m; ++d) {
+    for (d = 0; d < TVS_MM; ++d) {
         double t = a[d] - b[d];
         s += t * t;
     }
     return s;
 }
 
-/* below this many agents the near pairs come from all n(n-1)/2 pairs (no grid: the
-   same pairs in the same order, cheaper for small swarms) */
-#define TVS_ALL_PAIRS_N 48
-
-/* Near pairs at x: sorted (i < j), distance, initial flag (if have_init).
-   Returns 0 or TVS_ERR_CAPACITY. */
-static int near_search(tvs_ws *w, const double *x, double R, int have_init)
+/* The largest t >= 0 with sqrt(t) < R.  sqrt is correctly rounded, hence monotone, so
+   the neighbour test sqrt(r2) < R of Definition 1 (as the reference evaluates it)
+   holds iff r2 <= t: no square root per pair.  *exact = 0 if the search did not
+   settle (R^2 in the subnormal range): the test then keeps the sqrt. */
+static double sqrt_below(double R, int *exact)
 {
-    int n = w->n, m = w->m, i;
-    int64_t ne = 0;
-    const double R2hi = R * R * (1.0 + 1e-12); /* > R^2 by far more than rounding */
-    if (n <= TVS_ALL_PAIRS_N) {
-        for (i = 0; i < n; ++i) {
-            const double *xi = &x[(size_t)i * m];
-            int cnt = 0, j;
-            for (j = i + 1; j < n; ++j) {
-                double r2 = dist2(xi, &x[(size_t)j * m], m);
-                /* the sqrt decides (as in the reference); r2 only prefilters */
-                if (r2 <= R2hi && sqrt(r2) < R) {
-                    w->tmp_j[cnt] = j;
-                    w->tmp_r2[cnt++] = r2;
-                }
-            }
-            if (emit_pairs(w, i, cnt, &ne, have_init) != 0) return TVS_ERR_CAPACITY;
-        }
-        w->ne = ne;
-        return 0;
+    double t = R * R, up;
+    int k;
+    for (k = 0; k < 64 && t > 0.0 && !(sqrt(t) < R); ++k) t = nextafter(t, 0.0);
+    for (k = 0; k < 64; ++k) {
+        up = nextafter(t, HUGE_VAL);
+        if (!(sqrt(up) < R)) break;
+        t = up;
     }
-    grid_build(w, x, R);
+    *exact = sqrt(t) < R && !(sqrt(nextafter(t, HUGE_VAL)) < R);
+    return t;
+}
+
+/* r = sqrt(r2) < R, the neighbour relation (Definition 1) */
+static int is_near(const tvs_ws *w, double r2)
+{
+    return w->near2_exact ? r2 <= w->near2 : sqrt(r2) < w->R;
+}
+
+/* Candidate pairs by the cell grid (cell size >= cut): every pair i < j with
+   r^2 <= cut2 (with w->vnoskin: every near pair), sorted by (i, j), and its initial
+   flag (have_init: by a merge along i's sorted CSR row of initial pairs; at the start
+   every near pair is initial).  Returns 0 or TVS_ERR_CAPACITY (more than vcap). */
+static int grid_candidates(tvs_ws *w, const double *x, double cut, double cut2, int have_init)
+{
+    int n = w->n, i;
+    int64_t nc = 0;
+    grid_build(w, x, cut);
     for (i = 0; i < n; ++i) {
         const int *c = &w->cell_coord[3 * (size_t)i];
-        const double *xi = &x[(size_t)i * m];
-        int cnt = 0, o0, o1, o2, k;
+        const double *xi = &x[(size_t)i * TVS_MM];
+        int cnt = 0, o0, o1, o2, k, p = w->init_ptr[i], pend = w->init_ptr[i + 1];
         for (o0 = -1; o0 <= 1; ++o0) {
             int c0 = c[0] + o0;
             if (c0 < 0 || c0 >= w->G[0]) continue;
@@ -589,12 +657,11 @@ static int near_search(tvs_ws *w, const double *x, double R, int have_init)
                         int j = w->cell_items[q];
                         double r2;
                         if (j <= i) continue;
-                        r2 = dist2(xi, &x[(size_t)j * m], m);
-                        /* the sqrt decides (as in the reference); r2 only prefilters */
-                        if (r2 <= R2hi && sqrt(r2) < R) {
-                            w->tmp_j[cnt] = j;
-                            w->tmp_r2[cnt++] = r2;
-                        }
+                        r2 = dist2(xi, &x[(size_t)j * TVS_MM]);
+                        /* branch free: the slot is overwritten unless kept */
+                        w->tmp_j[cnt] = j;
+                        w->tmp_r2[cnt] = r2;
+                        cnt += w->vnoskin ? is_near(w, r2) : r2 <= cut2;
                     }
                 }
             }
@@ -602,57 +669,240 @@ static int near_search(tvs_ws *w, const double *x, double R, int have_init)
         w->r2_stale = 0;
         sort_rows(w, cnt);
         if (w->r2_stale)
-            for (k = 0; k < cnt; ++k) w->tmp_r2[k] = dist2(xi, &x[(size_t)w->tmp_j[k] * m], m);
-        if (emit_pairs(w, i, cnt, &ne, have_init) != 0) return TVS_ERR_CAPACITY;
+            for (k = 0; k < cnt; ++k) w->tmp_r2[k] = dist2(xi, &x[(size_t)w->tmp_j[k] * TVS_MM]);
+        if (nc + cnt > w->vcap) return TVS_ERR_CAPACITY;
+        for (k = 0; k < cnt; ++k, ++nc) {
+            int j = w->tmp_j[k];
+            w->vi[nc] = i;
+            w->vj[nc] = j;
+            if (have_init) {
+                while (p < pend && w->init_col[p] < j) ++p;
+                w->vinit[nc] = (unsigned char)(p < pend && w->init_col[p] == j);
+            } else
+                w->vinit[nc] = (unsigned char)is_near(w, w->tmp_r2[k]);
+        }
+    }
+    w->vn = nc;
+    return 0;
+}
+
+/* (Re)builds the Verlet list at x: the pairs within vcut = R + skin, skin = TVS_SKIN R,
+   and the positions xb it was built at.  A pair near at a later x (r < R) was within
+   R + |x_i - xb_i| + |x_j - xb_j| at xb, so the list holds every near pair while no
+   agent has moved more than skin/2 (near_step rebuilds at 0.49 skin: the 2% absorb
+   the rounding of the distances).  A list that does not fit vcap falls back to skin 0
+   (the near pairs only, rebuilt whenever an agent moved) for the rest of the run. */
+static int verlet_build(tvs_ws *w, const double *x, int have_init)
+{
+    for (;;) {
+        double skin = w->vnoskin ? 0.0 : TVS_SKIN * w->R, cut = w->R + skin;
+        int rc = grid_candidates(w, x, cut, cut * cut, have_init);
+        w->builds += 1;
+        if (rc == 0) {
+            w->vcut = cut;
+            w->vtrig2 = (0.49 * skin) * (0.49 * skin);
+            memcpy(w->xb, x, (size_t)w->n * TVS_MM * sizeof(double));
+            return 0;
+        }
+        if (w->vnoskin) return rc;
+        w->vnoskin = 1;
+    }
+}
+
+/* some agent moved more than the Verlet trigger since the list was built */
+static int verlet_stale(const tvs_ws *w, const double *x)
+{
+    size_t i, n = (size_t)w->n;
+    for (i = 0; i < n; ++i)
+        if (dist2(&x[i * TVS_MM], &w->xb[i * TVS_MM]) > w->vtrig2) return 1;
+    return 0;
+}
+
+/* appends the near pair (i, j) with r^2 and initial flag; keeps best, init_found */
+#define TVS_EMIT_PAIR(w, ne, i, j, r2, fl)                          \
+    do {                                                            \
+        if ((ne) >= (w)->ecap) return TVS_ERR_CAPACITY;             \
+        (w)->ei[ne] = (i);                                          \
+        (w)->ej[ne] = (j);                                          \
+        (w)->er2[ne] = (r2);                                        \
+        (w)->einit[ne] = (fl);                                      \
+        (w)->init_found += (fl);                                    \
+        if ((w)->best < 0 || (r2) < (w)->er2[(w)->best]) (w)->best = (ne); \
+        ++(ne);                                                     \
+    } while (0)
+
+/* The same, branch free (a candidate is near or not at random), for a list with room
+   for every candidate: the pair is written at f->ne, which advances if it is near. */
+typedef struct {
+    double least; /* r^2 of best (+inf: none yet) */
+    int64_t best, found, ne;
+} tvs_filter;
+
+static inline void filter_pair(tvs_ws *w, tvs_filter *f, int i, int j, double r2,
+                               unsigned char initial)
+{
+    int near = is_near(w, r2);
+    w->ei[f->ne] = i;
+    w->ej[f->ne] = j;
+    w->er2[f->ne] = r2;
+    w->einit[f->ne] = initial;
+    f->found += initial & near;
+    if (near & (r2 < f->least)) {
+        f->least = r2;
+        f->best = f->ne;
+    }
+    f->ne += near;
+}
+
+/* Near pairs at x: sorted (i < j), r^2, initial flag (have_init = 0 at the start: every
+   near pair is initial), and the first pair of least r^2 (best) and the number of
+   initial pairs among them (init_found), the step's failure checks.  The pairs are
+   filtered from the candidates: all pairs below TVS_ALL_PAIRS_N agents (the same
+   pairs in the same order as a search of all pairs), else the Verlet list (rebuilt
+   when stale): the same near pairs in the same order as a cell-grid search at x.
+   Returns 0 or TVS_ERR_CAPACITY. */
+static int near_step(tvs_ws *w, const double *x, int have_init)
+{
+    int n = w->n, i, j;
+    int64_t ne = 0, c;
+    w->best = -1;
+    w->init_found = 0;
+    if (n <= TVS_ALL_PAIRS_N && have_init && (int64_t)n * (n - 1) / 2 <= w->ecap) {
+        tvs_filter f = {HUGE_VAL, -1, 0, 0}; /* all pairs fit the near-pair list */
+        for (i = 0, c = 0; i < n; ++i) {
+            const double *xi = &x[(size_t)i * TVS_MM];
+            for (j = i + 1; j < n; ++j, ++c)
+                filter_pair(w, &f, i, j, dist2(xi, &x[(size_t)j * TVS_MM]), w->vinit[c]);
+        }
+        w->best = f.best;
+        w->init_found = f.found;
+        w->ne = f.ne;
+        return 0;
+    }
+    if (n <= TVS_ALL_PAIRS_N) {
+        for (i = 0, c = 0; i < n; ++i) {
+            const double *xi = &x[(size_t)i * TVS_MM];
+            for (j = i + 1; j < n; ++j, ++c) {
+                double r2 = dist2(xi, &x[(size_t)j * TVS_MM]);
+                int near = is_near(w, r2);
+                if (!have_init) w->vinit[c] = (unsigned char)near;
+                if (near) TVS_EMIT_PAIR(w, ne, i, j, r2, w->vinit[c]);
+            }
+        }
+        w->ne = ne;
+        return 0;
+    }
+    if (!have_init || verlet_stale(w, x)) {
+        int rc = verlet_build(w, x, have_init);
+        if (rc != 0) return rc;
+    }
+    {   /* ne <= c < vn <= vcap = ecap: room for every candidate */
+        tvs_filter f = {HUGE_VAL, -1, 0, 0};
+        for (c = 0; c < w->vn; ++c) {
+            i = w->vi[c];
+            j = w->vj[c];
+            filter_pair(w, &f, i, j, dist2(&x[(size_t)i * TVS_MM], &x[(size_t)j * TVS_MM]),
+                        w->vinit[c]);
+        }
+        w->best = f.best;
+        w->init_found = f.found;
+        ne = f.ne;
     }
     w->ne = ne;
     return 0;
 }
+#undef TVS_EMIT_PAIR
 
-/* adjacency (both directions) of the current near pairs; rows ascending in j */
-static void build_adjacency(tvs_ws *w)
+/* The layout of every agent's neighbour rows, CSR over adj_ptr (both directions of
+   each near pair, each row ascending in j): j (1-based, cnb), the initial flag (cinit)
+   and the pair (adj_e).  It depends only on the pair list, so it is kept while the
+   near pairs are those of the previous step (same_pairs, the common case).  v (not
+   NULL: double integrator, law extension): row_view also forms the switch-counting
+   signs of v_i - v_j (esg) with the floor bound B_d of this step, and with the same
+   pairs counts their switches against the previous step's (sw_fused). */
+static void build_rows(tvs_ws *w, const double *v)
 {
-    int n = w->n, i;
+    int n = w->n, i, d;
     int64_t e;
-    for (i = 0; i <= n; ++i) w->adj_ptr[i] = 0;
-    for (e = 0; e < w->ne; ++e) {
-        w->adj_ptr[w->ei[e] + 1] += 1;
-        w->adj_ptr[w->ej[e] + 1] += 1;
+    w->same_pairs = w->rows_valid && w->pne == w->ne &&
+                    memcmp(w->pei, w->ei, (size_t)w->ne * sizeof(int)) == 0 &&
+                    memcmp(w->pej, w->ej, (size_t)w->ne * sizeof(int)) == 0;
+    if (!w->same_pairs) {
+        for (i = 0; i <= n; ++i) w->adj_ptr[i] = 0;
+        for (e = 0; e < w->ne; ++e) {
+            w->adj_ptr[w->ei[e] + 1] += 1;
+            w->adj_ptr[w->ej[e] + 1] += 1;
+        }
+        for (i = 0; i < n; ++i) w->adj_ptr[i + 1] += w->adj_ptr[i];
+        for (i = 0; i < n; ++i) w->adj_fill[i] = w->adj_ptr[i];
+        for (e = 0; e < w->ne; ++e) {
+            int a = w->ei[e], b = w->ej[e], pa = w->adj_fill[a]++, pb = w->adj_fill[b]++;
+            w->cnb[pa] = b + 1;
+            w->cnb[pb] = a + 1;
+            w->cinit[pa] = w->cinit[pb] = w->einit[e];
+            w->adj_e[pa] = w->adj_e[pb] = (int)e;
+        }
+        w->rows_valid = 1;
     }
-    for (i = 0; i < n; ++i) w->adj_ptr[i + 1] += w->adj_ptr[i];
-    for (i = 0; i < n; ++i) w->adj_fill[i] = w->adj_ptr[i];
-    for (e = 0; e < w->ne; ++e) {
-        int a = w->ei[e], b = w->ej[e];
-        w->adj_nb[w->adj_fill[a]] = b;
-        w->adj_e[w->adj_fill[a]++] = (int)e;
-        w->adj_nb[w->adj_fill[b]] = a;
-        w->adj_e[w->adj_fill[b]++] = (int)e;
-    }
+    w->gv = TVS_HAS_RV ? v : NULL;
+    w->sw_acc = 0;
+    if (w->gv != NULL)
+        /* B_d >= every pair's floor 1e-9 (|v_i| + |v_j| + h beta) (rounding is monotone
+           and |v_i|, |v_j| <= vmax_d): |v_i - v_j| > B_d decides the sign alone */
+        for (d = 0; d < TVS_MM; ++d) {
+            double mx = 0.0;
+            for (i = 0; i < n; ++i) {
+                double c = fabs(v[(size_t)i * TVS_MM + d]);
+                mx = c > mx ? c : mx;
+            }
+            w->esg_B[d] = TVS_SWITCH_FLOOR * (mx + mx + w->esg_hb);
+        }
 }
 
-/* relative states of agent i's neighbours, ascending j, in one pass; returns the count.
-   v == NULL: rel_v is left as it is (all zero: the single integrator's v - v). */
-static int gather(tvs_ws *w, int i, const double *x, const double *v)
+/* Agent i's rows for the controller (rel_x, rel_v, rel_init, rel_nb), in ascending j:
+   x_i - x_j and (double) v_i - v_j formed into small buffers the calls read at once
+   (each difference as written: -(a - b) is -0 where b - a is +0); for j > i the
+   switch-counting sign of the pair's v_i - v_j (esg) and, with the same pairs, its
+   switch against the previous step.  Returns the count. */
+static int row_view(tvs_ws *w, int i, const double *x)
 {
-    int m = w->m, k, d, cnt = 0;
-    const double *xi = &x[(size_t)i * m];
-    double *rx = w->rel_x, *rv = w->rel_v;
-    for (k = w->adj_ptr[i]; k < w->adj_ptr[i + 1]; ++k, ++cnt, rx += m, rv += m) {
-        int j = w->adj_nb[k];
-        const double *xj = &x[(size_t)j * m];
-        for (d = 0; d < m; ++d) rx[d] = xi[d] - xj[d];
-        if (v != NULL) {
-            const double *vi = &v[(size_t)i * m], *vj = &v[(size_t)j * m];
-            for (d = 0; d < m; ++d) rv[d] = vi[d] - vj[d];
-            if (w->esg_on && j > i) { /* pair (i, j), i < j: the sgn argument v_i - v_j */
-                signed char *sg = &w->esg[(size_t)w->adj_e[k] * m];
-                for (d = 0; d < m; ++d)
-                    sg[d] = sgn_c(rv[d], TVS_SWITCH_FLOOR * (fabs(vi[d]) + fabs(vj[d]) + w->esg_hb));
+    size_t o = (size_t)w->adj_ptr[i];
+    int cnt = w->adj_ptr[i + 1] - w->adj_ptr[i], k, d;
+    const double *xi = &x[(size_t)i * TVS_MM];
+    const int *nb = &w->cnb[o];
+    double *rx = w->rxb;
+    for (k = 0; k < cnt; ++k, rx += TVS_MM) {
+        const double *xj = &x[(size_t)(nb[k] - 1) * TVS_MM];
+        for (d = 0; d < TVS_MM; ++d) rx[d] = xi[d] - xj[d];
+    }
+    if (TVS_HAS_RV && w->gv != NULL) {
+        const double *vi = &w->gv[(size_t)i * TVS_MM];
+        double *rv = w->rvb;
+        int64_t sw = 0;
+        for (k = 0; k < cnt; ++k, rv += TVS_MM) {
+            int j = nb[k] - 1;
+            const double *vj = &w->gv[(size_t)j * TVS_MM];
+            for (d = 0; d < TVS_MM; ++d) rv[d] = vi[d] - vj[d];
+            if (j > i) { /* pair (i, j), i < j: the sgn argument v_i - v_j */
+                size_t e = (size_t)w->adj_e[o + (size_t)k];
+                signed char *sg = &w->esg[e * TVS_MM];
+                const signed char *psg = &w->pesg[e * TVS_MM];
+                for (d = 0; d < TVS_MM; ++d) {
+                    double y = rv[d];
+                    sg[d] = fabs(y) > w->esg_B[d]
+                                ? (signed char)((y > 0.0) - (y < 0.0))
+                                : sgn_c(y, TVS_SWITCH_FLOOR * (fabs(vi[d]) + fabs(vj[d]) + w->esg_hb));
+                    sw += sg[d] * psg[d] < 0;
+                }
             }
         }
-        w->rel_init[cnt] = w->einit[w->adj_e[k]];
-        w->rel_nb[cnt] = j + 1;
-    }
+        w->sw_acc += sw;
+        w->rel_v = w->rvb;
+    } else
+        w->rel_v = w->zrow;
+    w->rel_x = w->rxb;
+    w->rel_init = &w->cinit[o];
+    w->rel_nb = nb;
     return cnt;
 }
 
@@ -713,7 +963,8 @@ static double kappa_term(const tvs_ws *w, int i, int j, const double *rel, int i
    for new pairs.  Stops when no sigma changes by more than TVS_PGS_TOL. */
 static void pgs_solve(tvs_ws *w, double h, double alpha, double beta)
 {
-    int n = w->n, m = w->m, i, d, it, converged = 0;
+    const int m = TVS_MM;
+    int n = w->n, i, d, it, converged = 0;
     int64_t e, a = 0, p, nm = (int64_t)n * m;
     const double hb = h * beta;
     for (p = 0; p < nm; ++p) {
@@ -776,19 +1027,20 @@ static void pgs_solve(tvs_ws *w, double h, double alpha, double beta)
 static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double h,
                       double R, double alpha, double beta, int runtime)
 {
-    int n = w->n, m = w->m, i, d, k;
+    const int m = TVS_MM;
+    int n = w->n, i, d, k;
     const double *vv = dynamics == 2 || TVS_EXT ? w->v : w->zero;
 #ifdef TVS_LAW
     if (TVS_EXT) /* the internal velocities: rel_v = z_i - z_j */
         for (i = 0; i < n; ++i)
             for (d = 0; d < m; ++d) w->v[(size_t)i * m + d] = w->lz[(size_t)i * TVS_Z + d];
 #endif
-    /* double (and law extension): gather also takes the switch-counting signs of
-       v_i - v_j from the rows it forms (esg, counted by count_switches) */
-    w->esg_on = dynamics == 2 || TVS_EXT;
+    /* every agent's rows at once; double (and law extension): with the
+       switch-counting signs of v_i - v_j (esg, counted by count_switches) */
     w->esg_hb = h * beta;
+    build_rows(w, dynamics == 2 || TVS_EXT ? vv : NULL);
     for (i = 0; i < n; ++i) {
-        int cnt = gather(w, i, w->x, dynamics == 2 || TVS_EXT ? vv : NULL);
+        int cnt = row_view(w, i, w->x);
         const double *xi = &w->x[(size_t)i * m], *vi = &vv[(size_t)i * m];
         double *ui = &w->u[(size_t)i * m];
         double s[TVS_MM], g[TVS_MM], sabs[TVS_MM], sig[TVS_MM];
@@ -800,27 +1052,46 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
                               w->rel_v, w->rel_init, w->rel_nb, alpha, beta, ui,
                               &w->ldz[(size_t)i * TVS_Z]);
 #else
-            if (TVS_FUSED && dynamics == 1) {
-                /* NAME_control_gains, unrolled: s = NAME_control_sums (its loop: rows in
-                   order, sum from 0), sigma = sgn(s), u = NAME_control_assemble(s, 0,
-                   sigma, NAME_phi) -- the same operations in the same order, so u is
-                   NAME_control's bit for bit; the sgn argument s and the counting floor
-                   sum_j |dV_ij/dx_i| come from the same NAME_potential_grad calls
-                   instead of a second pass */
-                double *ph = &w->phi[(size_t)i * m];
-                for (k = 0; k < cnt; ++k) {
-                    potgrad_ij(w, i + 1, w->rel_nb[k], &w->rel_x[(size_t)k * m], w->rel_init[k], g);
+            if (TVS_FUSED) {
+                /* NAME_control_gains, unrolled: s (and w, double) = NAME_control_sums
+                   (its loop: rows in order, sums from 0), sigma = sgn(s) (single) or
+                   sum_k sgn(rel_v[k]) in row order (double), u =
+                   NAME_control_assemble(s, w, sigma, NAME_phi) -- the same operations
+                   in the same order, so u is NAME_control's bit for bit
+                   (tests/test_harness_fused.py); single: the sgn argument s and the
+                   counting floor sum_j |dV_ij/dx_i| come from the same
+                   NAME_potential_grad calls instead of a second pass */
+                double *ph = &w->phi[(size_t)i * m], *gb = w->gbuf, wv[TVS_MM];
+                /* the rows' gradients first, then their sums (in row order, as
+                   NAME_control_sums): summing right after each call would load g
+                   while its stores are still in flight (a store-forwarding stall) */
+                for (k = 0; k < cnt; ++k)
+                    potgrad_ij(w, i + 1, w->rel_nb[k], &w->rel_x[(size_t)k * m], w->rel_init[k],
+                               &gb[(size_t)k * m]);
+                if (dynamics == 1) {
+                    for (k = 0; k < cnt; ++k)
+                        for (d = 0; d < m; ++d) {
+                            s[d] += gb[(size_t)k * m + d];
+                            sabs[d] += fabs(gb[(size_t)k * m + d]);
+                        }
                     for (d = 0; d < m; ++d) {
-                        s[d] += g[d];
-                        sabs[d] += fabs(g[d]);
+                        sig[d] = sgn(s[d]);
+                        w->ssg[(size_t)i * m + d] = sgn_c(s[d], TVS_SWITCH_FLOOR * sabs[d]);
                     }
-                }
-                for (d = 0; d < m; ++d) {
-                    sig[d] = sgn(s[d]);
-                    w->ssg[(size_t)i * m + d] = sgn_c(s[d], TVS_SWITCH_FLOOR * sabs[d]);
+                } else {
+                    const double *rv = w->rel_v;
+                    for (d = 0; d < m; ++d) wv[d] = sig[d] = 0.0;
+                    for (k = 0; k < cnt; ++k)
+                        for (d = 0; d < m; ++d) {
+                            s[d] += gb[(size_t)k * m + d];
+                            wv[d] += rv[(size_t)k * m + d];
+                        }
+                    for (k = 0; k < cnt; ++k)
+                        for (d = 0; d < m; ++d) sig[d] += sgn(rv[(size_t)k * m + d]);
                 }
                 tvs_f_phi(TVS_P(w) i + 1, t, xi, vi, ph);
-                tvs_f_control_assemble(s, 0, sig, ph, runtime ? alpha : TVS_CTRL_ALPHA(w),
+                tvs_f_control_assemble(s, dynamics == 2 ? wv : 0, sig, ph,
+                                       runtime ? alpha : TVS_CTRL_ALPHA(w),
                                        runtime ? beta : TVS_CTRL_BETA(w), ui);
                 continue;
             }
@@ -877,26 +1148,32 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
             tvs_f_control_assemble(s, sv, sig, ph, alpha, beta, ui);
         }
     }
+    w->sw_fused = w->same_pairs && w->gv != NULL ? w->sw_acc : -1;
     if (dynamics == 2 && integrator == TVS_IMPLICIT_SGN_COUPLED) pgs_solve(w, h, alpha, beta);
-    w->esg_on = 0;
 }
 
 /* sign switches between the previous and the current step */
 static int64_t count_switches(const tvs_ws *w, int dynamics)
 {
     int64_t cnt = 0, a = 0, b = 0;
-    int m = w->m, d;
+    const int m = TVS_MM;
+    int d;
     if (dynamics == 1) {
         int64_t k, nm = (int64_t)w->n * m;
-        for (k = 0; k < nm; ++k)
-            if (w->ssg[k] * w->pssg[k] < 0) ++cnt;
+        for (k = 0; k < nm; ++k) cnt += w->ssg[k] * w->pssg[k] < 0;
+        return cnt;
+    }
+    if (w->sw_fused >= 0) return w->sw_fused; /* counted as row_view formed esg */
+    if (w->same_pairs) { /* the same pairs as the previous step: sign by sign */
+        int64_t k, len = w->ne * m;
+        for (k = 0; k < len; ++k) cnt += w->pesg[k] * w->esg[k] < 0;
         return cnt;
     }
     while (a < w->pne && b < w->ne) { /* merge of two sorted pair lists */
         if (w->pei[a] < w->ei[b] || (w->pei[a] == w->ei[b] && w->pej[a] < w->ej[b])) ++a;
         else if (w->pei[a] == w->ei[b] && w->pej[a] == w->ej[b]) {
             for (d = 0; d < m; ++d)
-                if (w->pesg[(size_t)a * m + d] * w->esg[(size_t)b * m + d] < 0) ++cnt;
+                cnt += w->pesg[(size_t)a * m + d] * w->esg[(size_t)b * m + d] < 0;
             ++a;
             ++b;
         } else ++b;
@@ -949,7 +1226,8 @@ static void write_record(tvs_ws *w, const tvs_rec *rc, int64_t q, int dynamics, 
     for (e = 0; e < w->ne; ++e) init_found += w->einit[e];
     if (rc->min_dist) {
         double mn = HUGE_VAL;
-        for (e = 0; e < w->ne; ++e) if (w->er[e] < mn) mn = w->er[e];
+        for (e = 0; e < w->ne; ++e) if (w->er2[e] < mn) mn = w->er2[e];
+        mn = sqrt(mn); /* sqrt is monotone: the least distance, bit for bit */
         rc->min_dist[q] = have_nb ? mn : nan;
     }
     if (rc->edges_lost) rc->edges_lost[q] = have_nb ? w->n_init - init_found : -1;
@@ -1114,7 +1392,7 @@ static int simulate_impl(int n, int m, int dynamics,
     tvs_rec rc;
     unsigned char *base;
     size_t need, cap, nm;
-    int64_t nsteps, k, q = 0, sw = 0, bad, e;
+    int64_t nsteps, k, q = 0, sw = 0, bad, e, next_rec = 0;
     int i, status = TVS_OK, have_nb = 0, have_u = 0, have_phi = 0;
     double tol, t = 0.0;
 
@@ -1151,7 +1429,7 @@ static int simulate_impl(int n, int m, int dynamics,
     (void)params;
 #endif
     tol = collision_tol > 0.0 ? collision_tol : 1e-9 * (double)TVS_D;
-    nm = (size_t)n * (size_t)m;
+    nm = (size_t)TVS_N * (size_t)TVS_MM; /* n * m (checked above), a constant for the loops */
     rc.t = rec_t; rc.x = rec_x; rc.v = rec_v; rc.min_dist = rec_min_dist;
     rc.W = rec_W; rc.W1 = rec_W1; rc.max_phi_l1 = rec_max_phi_l1; rc.pi_phi = rec_pi_phi;
     rc.edges_lost = rec_edges_lost; rc.switches = rec_switches; rc.edges = rec_edges;
@@ -1169,7 +1447,7 @@ static int simulate_impl(int n, int m, int dynamics,
     }
     memcpy(w.x, x0, nm * sizeof(double));
     memset(w.zero, 0, nm * sizeof(double));
-    memset(w.rel_v, 0, w.maxdeg * (size_t)m * sizeof(double));
+    memset(w.zrow, 0, w.maxdeg * (size_t)m * sizeof(double));
     if (dynamics == 2) memcpy(w.v, v0, nm * sizeof(double));
     else memset(w.v, 0, nm * sizeof(double));
     memset(w.u, 0, nm * sizeof(double));
@@ -1183,8 +1461,18 @@ static int simulate_impl(int n, int m, int dynamics,
 #endif
     w.n_init = 0;
     for (i = 0; i <= n; ++i) w.init_ptr[i] = 0;
-    if (near_search(&w, w.x, R, 0) != 0) return TVS_ERR_CAPACITY;
-    /* initial pairs as CSR (rows sorted: see build_adjacency) */
+    w.R = R;
+    w.near2 = sqrt_below(R, &w.near2_exact);
+    w.vnoskin = !(TVS_SKIN > 0.0);
+    w.vn = 0;
+    w.builds = n <= TVS_ALL_PAIRS_N ? 1 : 0;
+#if TVS_RT
+    w.dsp = n >= 2 ? (double)TVS_SYM(pair_spacing)(w.prm, 1, 2) : 0.0;
+#else
+    w.dsp = 0.0;
+#endif
+    if (near_step(&w, w.x, 0) != 0) return TVS_ERR_CAPACITY;
+    /* initial pairs as CSR (rows sorted, as build_rows') */
     w.n_init = w.ne;
     for (e = 0; e < w.ne; ++e) {
         w.init_ptr[w.ei[e] + 1] += 1;
@@ -1200,11 +1488,12 @@ static int simulate_impl(int n, int m, int dynamics,
     {   /* coincident start */
         int64_t best = -1;
         for (e = 0; e < w.ne; ++e)
-            if (w.er[e] <= tol && (best < 0 || w.er[e] < w.er[best])) best = e;
+            if (sqrt(w.er2[e]) <= tol && (best < 0 || sqrt(w.er2[e]) < sqrt(w.er2[best])))
+                best = e;
         if (best >= 0) {
             iout[TVS_IOUT_AGENT_A] = w.ei[best] + 1;
             iout[TVS_IOUT_AGENT_B] = w.ej[best] + 1;
-            dout[TVS_DOUT_FAIL_VALUE] = w.er[best];
+            dout[TVS_DOUT_FAIL_VALUE] = sqrt(w.er2[best]);
             return TVS_ERR_COINCIDENT;
         }
     }
@@ -1230,17 +1519,20 @@ static int simulate_impl(int n, int m, int dynamics,
     }
     w.pne = 0;
     w.sweeps = w.capped = 0;
+    w.rows_valid = w.same_pairs = 0;
+    memset(w.esg, 0, (size_t)edge_cap * (size_t)m);
+    memset(w.pesg, 0, (size_t)edge_cap * (size_t)m);
+    w.sw_fused = -1;
 
     /* ---- time loop ---------------------------------------------------------- */
     for (k = 0;; ++k) {
         double h, tn;
-        int64_t init_found = 0, best = -1;
         t = k == nsteps ? t_end : (double)k * dt;
         tn = k + 1 >= nsteps ? t_end : (double)(k + 1) * dt;
         h = k == nsteps ? dt : tn - t;
         have_nb = have_u = have_phi = 0;
-        bad = first_nonfinite(w.x, (int64_t)nm);
-        if (bad < 0 && dynamics == 2) {
+        bad = all_finite(w.x, nm) ? -1 : first_nonfinite(w.x, (int64_t)nm);
+        if (bad < 0 && dynamics == 2 && !all_finite(w.v, nm)) {
             bad = first_nonfinite(w.v, (int64_t)nm);
             if (bad >= 0) iout[TVS_IOUT_WHAT] = 1;
         }
@@ -1249,24 +1541,24 @@ static int simulate_impl(int n, int m, int dynamics,
             iout[TVS_IOUT_AGENT_A] = bad / m + 1;
             break;
         }
-        if (k > 0 && near_search(&w, w.x, R, 1) != 0) {
+        if (k > 0 && near_step(&w, w.x, 1) != 0) {
             iout[TVS_IOUT_STEPS] = k;
             dout[TVS_DOUT_FAIL_TIME] = t;
             return TVS_ERR_CAPACITY;
         }
         have_nb = 1;
-        for (e = 0; e < w.ne; ++e) {
-            init_found += w.einit[e];
-            if (best < 0 || w.er[e] < w.er[best]) best = e;
-        }
-        if (best >= 0 && w.er[best] <= tol) {
+        /* near_step kept the first pair of least r^2; sqrt is monotone, so its r is the
+           least distance; the first pair at that distance is the one reported */
+        if (w.best >= 0 && sqrt(w.er2[w.best]) <= tol) {
+            double rmin = sqrt(w.er2[w.best]);
+            for (e = 0; sqrt(w.er2[e]) != rmin; ++e) {}
             status = TVS_COLLISION;
-            iout[TVS_IOUT_AGENT_A] = w.ei[best] + 1;
-            iout[TVS_IOUT_AGENT_B] = w.ej[best] + 1;
-            dout[TVS_DOUT_FAIL_VALUE] = w.er[best];
+            iout[TVS_IOUT_AGENT_A] = w.ei[e] + 1;
+            iout[TVS_IOUT_AGENT_B] = w.ej[e] + 1;
+            dout[TVS_DOUT_FAIL_VALUE] = rmin;
             break;
         }
-        if (init_found < w.n_init) {
+        if (w.init_found < w.n_init) {
             int a, p, found = 0;
             status = TVS_EDGE_LOST;
             for (a = 0; a < n && !found; ++a)
@@ -1285,10 +1577,9 @@ static int simulate_impl(int n, int m, int dynamics,
                 }
             break;
         }
-        build_adjacency(&w);
         compute_u(&w, dynamics, integrator, t, h, R, alpha, beta, runtime);
-        have_phi = integrator != TVS_EULER || (TVS_FUSED && dynamics == 1);
-        bad = first_nonfinite(w.u, (int64_t)nm);
+        have_phi = integrator != TVS_EULER || TVS_FUSED;
+        bad = all_finite(w.u, nm) ? -1 : first_nonfinite(w.u, (int64_t)nm);
         if (bad >= 0) {
             status = TVS_NONFINITE;
             iout[TVS_IOUT_AGENT_A] = bad / m + 1;
@@ -1297,7 +1588,8 @@ static int simulate_impl(int n, int m, int dynamics,
         }
         have_u = 1;
         if (k > 0) sw += count_switches(&w, TVS_EXT || TVS_PW ? 2 : dynamics);
-        if (k % record_every == 0 || k == nsteps) {
+        if (k == next_rec || k == nsteps) { /* k % record_every == 0 */
+            next_rec += record_every;
             write_record(&w, &rc, q++, dynamics, t, R, 1, 1, have_phi, sw);
             sw = 0;
             /* live progress for a caller polling from another thread */
@@ -1331,6 +1623,7 @@ static int simulate_impl(int n, int m, int dynamics,
     iout[TVS_IOUT_RECORDS] = q;
     iout[TVS_IOUT_SWEEPS] = w.sweeps;
     iout[TVS_IOUT_CAPPED] = w.capped;
+    iout[TVS_IOUT_BUILDS] = w.builds;
     return status;
 }
 
