@@ -137,9 +137,14 @@ dt = 1.0e-3
 """
 
 
-def test_refused_by_the_checks_leaves_no_generated_file(tmp_path):
+def test_refused_by_the_checks_leaves_no_generated_file(tmp_path, monkeypatch):
     """g_i(t) with a pole on the horizon is found by the assumption checks, which run
-    while the C compiles: the refusal still leaves nothing generated behind."""
+    while the C compiles: the refusal still leaves nothing generated behind.  (A cold
+    assumption cache, on disk and in this process: with a warm one the refusal comes
+    before any C is generated, which another test of the same session may have caused.)"""
+    from symbolic import check_cache
+    monkeypatch.setenv("TVSWARM_CACHE", str(tmp_path / "cache"))
+    check_cache.clear_memory()
     out, logs = tmp_path / "run", []
     with pytest.raises(UndefinedControllerError, match="pole at t = 5"):
         run_spec(parse_spec(POLE), out, log=logs.append)
