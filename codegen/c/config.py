@@ -38,6 +38,14 @@ SHARED_TEMPLATES = Path(__file__).resolve().parent / "templates"
 HEADER_FIELDS: tuple[str, ...] = ("cost_lines", "backend_notes")
 
 
+#: The state dimension from which both backends print the agents of a cost that uses the
+#: agent index i as one kernel set with i a run-time value (one CSE / CasADi graph per
+#: cost instead of one per agent); below it each agent keeps its kernels with i folded
+#: in, where a product by i is a constant (the paper examples, m = 2: paper_single φ_i
+#: 19 ops instead of 24).  ``SympyConfig.shared_index_min_m`` defaults to it.
+SHARED_INDEX_MIN_M = 6
+
+
 def check_constants(constants: str) -> None:
     """ValueError unless ``constants`` is ``"runtime"`` or ``"compiled"`` (the option every
     backend config carries, :mod:`codegen.c.params`)."""

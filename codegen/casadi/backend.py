@@ -48,6 +48,7 @@ from symbolic.casadi_terms import (AgentSX, agent_key, agent_sx, crosscheck, pot
 from symbolic.spec import Problem
 
 from codegen import CodegenError as _SharedCodegenError
+from codegen.c.config import SHARED_INDEX_MIN_M  # the rule both backends share
 from codegen.c.layer import render_files, write_files
 from codegen.c.literals import DOUBLE, Scalar
 from codegen.c.literals import comment_text as _comment_text
@@ -74,12 +75,6 @@ CASADI_OPTIONS: dict[str, object] = {
     "include_math": True,
 }
 
-#: Below this state dimension the agents of a cost that uses i keep their own kernels
-#: with i folded in: a product by i is then a constant (the paper examples, m = 2: the
-#: shared φ_i kernel counts 33 / 64 CasADi instructions against 25-31 / 52-57 per agent);
-#: from it on one kernel set with i an input (the sympy backend's
-#: ``SympyConfig.shared_index_min_m`` rule)
-SHARED_INDEX_MIN_M = 6
 
 #: Up to this many runs of consecutive agents with the same class, the class
 #: lookup is a chain of range tests; beyond, a static const table.

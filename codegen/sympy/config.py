@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import ClassVar
 
-from codegen.c.config import BackendConfig, check_constants
+from codegen.c.config import SHARED_INDEX_MIN_M, BackendConfig, check_constants
 
 
 @dataclass(frozen=True)
@@ -67,7 +67,7 @@ class SympyConfig(BackendConfig):
     constants: str = "runtime"
     structure: bool = True
     loop_min_m: int = 6
-    shared_index_min_m: int = 6
+    shared_index_min_m: int = SHARED_INDEX_MIN_M
 
     def __post_init__(self) -> None:
         super().__post_init__()
