@@ -27,7 +27,7 @@ Products with H⁻¹ are straight-line :class:`~symbolic.program.Program` object
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import sympy as sp
@@ -67,22 +67,174 @@ class Symbols:
         return sp.ImmutableMatrix(self.v)
 
 
-@dataclass(frozen=True)
+class _Term:
+    """A term of :class:`AgentTerms` read from its memo (``AgentTerms._lazy``)."""
+
+    def __set_name__(self, owner, name: str) -> None:
+        self.name = name
+
+    def __get__(self, obj, owner=None):
+        return self if obj is None else obj._lazy.get(self.name)
+
+
+@dataclass(frozen=True, eq=False)
 class AgentTerms:
+    """The terms of agent ``i`` (module docstring) of its cost ``f``.  Every term but
+    ``i`` and ``f`` is derived on first access and kept (``_lazy``, a :class:`_Terms`):
+    a spec reads only what its dynamics and backend use, e.g. a single-integrator
+    generate never derives φ_i and S_i of the double integrator.  A term is the same
+    expression whenever, and in whichever order, it is read (each is a pure function of
+    ``f``, or of the template's term and the agent index).  ``dataclasses.replace``
+    (e.g. ``i``) shares the memo, so nothing is derived twice.  Equality compares every
+    term (which derives them)."""
+
     i: int
     f: sp.Expr
-    grad: sp.ImmutableMatrix
-    hessian: sp.ImmutableMatrix
-    grad_t: sp.ImmutableMatrix
-    dgrad_dt: sp.ImmutableMatrix
-    grad_tt: sp.ImmutableMatrix
-    hessian_dot: sp.ImmutableMatrix
-    phi_single: Program
-    phi_double: Program
-    S: Program
+    _lazy: "_Terms" = field(repr=False)
+
+    grad = _Term()          #: sp.ImmutableMatrix ∇f_i
+    hessian = _Term()       #: sp.ImmutableMatrix H_i
+    grad_t = _Term()        #: sp.ImmutableMatrix ∂∇f_i/∂t
+    dgrad_dt = _Term()      #: sp.ImmutableMatrix d∇f_i/dt
+    grad_tt = _Term()       #: sp.ImmutableMatrix ∂/∂t (d∇f_i/dt)
+    hessian_dot = _Term()   #: sp.ImmutableMatrix dH_i/dt
+    phi_single = _Term()    #: Program φ_i (Eq. usingleswarm)
+    phi_double = _Term()    #: Program φ_i (Eq. uswarm)
+    S = _Term()             #: Program S_i
 
     def phi(self, dynamics: str) -> Program:
         return self.phi_single if dynamics == "single" else self.phi_double
+
+    def derived(self) -> frozenset[str]:
+        """The names of the terms derived so far (for tests and profiling)."""
+        return self._lazy.derived()
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, AgentTerms):
+            return NotImplemented
+        return self.i == other.i and self.f == other.f and all(
+            getattr(self, k) == getattr(other, k) for k in TERM_NAMES)
+
+    def __hash__(self) -> int:
+        return hash((self.i, self.f))
+
+
+#: the derived terms of :class:`AgentTerms`, in the order of the module docstring
+TERM_NAMES = ("grad", "hessian", "grad_t", "dgrad_dt", "grad_tt", "hessian_dot",
+              "phi_single", "phi_double", "S")
+
+
+class _Terms:
+    """A memo of terms: ``get(name)`` derives ``name`` on its first call (``_make``,
+    which may return several terms derived together) and keeps it."""
+
+    def __init__(self) -> None:
+        self._done: dict[str, object] = {}
+
+    def get(self, name: str):
+        got = self._done.get(name)
+        if got is None:
+            self._done.update(self._make(name))
+            got = self._done[name]
+        return got
+
+    def _make(self, name: str) -> dict[str, object]:
+        raise NotImplementedError
+
+    def derived(self) -> frozenset[str]:
+        return frozenset(k for k in self._done if k in TERM_NAMES)
+
+
+class _Derived(_Terms):
+    """The terms of one cost f (:func:`agent_terms`), each from the ones it needs."""
+
+    def __init__(self, f: sp.Expr, symbols: Symbols, tag: int, tau, cancelled: bool):
+        super().__init__()
+        self.f, self.sy, self.tag, self.tau, self.cancelled = f, symbols, tag, tau, cancelled
+
+    def _make(self, name: str) -> dict[str, object]:
+        # φ_i and S_i of the double integrator share their steps: derived together
+        return getattr(self, "_double" if name in ("phi_double", "S") else "_" + name)()
+
+    def _diff_t(self, M: sp.ImmutableMatrix) -> sp.ImmutableMatrix:
+        return M.applyfunc(lambda e: _diff(e, self.sy.t))
+
+    def _grad(self):
+        return {"grad": sp.ImmutableMatrix(_jacobian_row(self.f, self.sy.x))}
+
+    def _hessian(self):
+        return {"hessian": sp.ImmutableMatrix([_jacobian_row(g, self.sy.x)
+                                               for g in self.get("grad")])}
+
+    def _grad_t(self):
+        return {"grad_t": self._diff_t(self.get("grad"))}
+
+    def _H_t(self):
+        return {"H_t": self._diff_t(self.get("hessian"))}
+
+    def _dgrad_dt(self):
+        dgrad_dt = _matvec(self.get("hessian"), self.sy.vvec) + self.get("grad_t")
+        return {"dgrad_dt": sp.ImmutableMatrix(dgrad_dt)}
+
+    def _grad_tt(self):
+        grad_tt = _matvec(self.get("H_t"), self.sy.vvec) + self._diff_t(self.get("grad_t"))
+        return {"grad_tt": sp.ImmutableMatrix(grad_tt)}
+
+    def _hessian_dot(self):
+        H, H_t, sy = self.get("hessian"), self.get("H_t"), self.sy
+        m = len(sy.x)
+        hessian_dot = sp.Matrix(m, m, lambda r, c: H_t[r, c] + sp.Add(
+            *[d * vk for d, vk in zip(_jacobian_row(H[r, c], sy.x), sy.v) if d != 0]))
+        return {"hessian_dot": sp.ImmutableMatrix(hessian_dot)}
+
+    def _phi_single(self):
+        # single integrator: phi = -H^{-1}(tau grad + grad_t)
+        tau_r = sp.nsimplify(self.tau, rational=True) if self.tau is not None else sp.Integer(1)
+        steps: list = []
+        solve = ldl_solver(self.get("hessian"), Binder(f"s{self.tag}_", steps))
+        y = solve(list(tau_r * self.get("grad") + self.get("grad_t")))
+        return {"phi_single": Program(tuple(steps), sp.ImmutableMatrix([-yk for yk in y]))}
+
+    def _double(self):
+        # double integrator: one factorisation shared by its solves; the gradient is
+        # bound to symbols first so that H * grad stays cheap for large m
+        H = self.get("hessian")
+        steps: list = []
+        bind = Binder(f"d{self.tag}_", steps)
+        solve = ldl_solver(H, bind)
+        g = sp.Matrix([bind(e) for e in self.get("grad")])
+        gt = sp.Matrix([bind(e) for e in self.get("grad_t")])
+        phi, y2 = phi_double_terms(H, self.sy.vvec, g, gt, sp.Matrix(self.get("grad_tt")),
+                                   sp.Matrix(self.get("hessian_dot")), solve, self.cancelled)
+        shared = tuple(steps)      # one tuple: substituted once (program.subs_programs)
+        return {"phi_double": Program(shared, sp.ImmutableMatrix(phi)),
+                "S": Program(shared, sp.ImmutableMatrix(y2))}
+
+
+class _Substituted(_Terms):
+    """The terms of ``parent`` with ``mapping`` substituted (the agent index, the cost
+    parameters' values), each when first read, through one :class:`Substitution` memo
+    (the terms share sub-expressions)."""
+
+    def __init__(self, parent: _Terms, mapping: dict, sub: Substitution):
+        super().__init__()
+        self.parent, self.mapping, self.sub = parent, mapping, sub
+
+    def _make(self, name: str) -> dict[str, object]:
+        parent = self.parent
+        if name == "phi_single":
+            return {name: subs_programs((parent.get(name),), self.mapping, self.sub)[0]}
+        if name in ("phi_double", "S"):
+            pd, S = subs_programs((parent.get("phi_double"), parent.get("S")),
+                                  self.mapping, self.sub)
+            return {"phi_double": pd, "S": S}
+        return {name: self.sub.matrix(parent.get(name))}
+
+
+def _substituted(a: AgentTerms, i: int, mapping: dict) -> AgentTerms:
+    """Agent ``i`` of ``a``'s terms with ``mapping`` substituted (when read)."""
+    sub = Substitution(mapping)
+    return AgentTerms(i, sub(a.f), _Substituted(a._lazy, mapping, sub))
 
 
 @dataclass(frozen=True)
@@ -139,17 +291,8 @@ def substitute_parameters(derivation: "Derivation", values: dict | None = None) 
     if not problem.parameters:
         return derivation
     sy = derivation.symbols
-    agents = []
-    for a in derivation.agents:
-        env = parameter_values(problem, sy, a.i, values)
-
-        def mat(m):
-            return sp.ImmutableMatrix(m.xreplace(env))
-
-        agents.append(AgentTerms(
-            a.i, a.f.xreplace(env), mat(a.grad), mat(a.hessian), mat(a.grad_t),
-            mat(a.dgrad_dt), mat(a.grad_tt), mat(a.hessian_dot),
-            *subs_programs((a.phi_single, a.phi_double, a.S), env)))
+    agents = [_substituted(a, a.i, parameter_values(problem, sy, a.i, values))
+              for a in derivation.agents]
     return replace(derivation, agents=tuple(agents), templates=(), template_of=())
 
 
@@ -185,41 +328,7 @@ def agent_terms(f: sp.Expr, symbols: Symbols, tag: int, tau: float | None,
     the program's intermediate symbols; the returned ``i`` is ``tag``.
     ``cancelled=False`` derives φ_i of the double integrator as printed in the paper
     (three solves, H⁻¹H v not cancelled): the reference of the differential tests."""
-    i = tag
-    x, v, t = symbols.xvec, symbols.vvec, symbols.t
-    m = len(symbols.x)
-    grad = sp.ImmutableMatrix(_jacobian_row(f, symbols.x))
-    H = sp.ImmutableMatrix([_jacobian_row(g, symbols.x) for g in grad])
-    grad_t = grad.applyfunc(lambda e: _diff(e, t))
-    H_t = H.applyfunc(lambda e: _diff(e, t))
-    dgrad_dt = _matvec(H, v) + grad_t
-    grad_tt = _matvec(H_t, v) + grad_t.applyfunc(lambda e: _diff(e, t))
-    hessian_dot = sp.Matrix(m, m, lambda r, c: H_t[r, c] + sp.Add(
-        *[d * vk for d, vk in zip(_jacobian_row(H[r, c], symbols.x), symbols.v) if d != 0]))
-
-    # single integrator: phi = -H^{-1}(tau grad + grad_t)
-    tau_r = sp.nsimplify(tau, rational=True) if tau is not None else sp.Integer(1)
-    steps: list = []
-    solve = ldl_solver(H, Binder(f"s{tag}_", steps))
-    y = solve(list(tau_r * grad + grad_t))
-    phi_single = Program(tuple(steps), sp.ImmutableMatrix([-yk for yk in y]))
-
-    # double integrator: one factorisation shared by its solves; the gradient is
-    # bound to symbols first so that H * grad stays cheap for large m
-    steps = []
-    bind = Binder(f"d{tag}_", steps)
-    solve = ldl_solver(H, bind)
-    g = sp.Matrix([bind(e) for e in grad])
-    gt = sp.Matrix([bind(e) for e in grad_t])
-    phi, y2 = phi_double_terms(H, v, g, gt, sp.Matrix(grad_tt), sp.Matrix(hessian_dot),
-                               solve, cancelled)
-    shared = tuple(steps)      # one tuple: substituted once (program.subs_programs)
-    phi_double = Program(shared, sp.ImmutableMatrix(phi))
-    S = Program(shared, sp.ImmutableMatrix(y2))
-
-    return AgentTerms(i, f, grad, H, grad_t, sp.ImmutableMatrix(dgrad_dt),
-                      sp.ImmutableMatrix(grad_tt), sp.ImmutableMatrix(hessian_dot),
-                      phi_single, phi_double, S)
+    return AgentTerms(tag, f, _Derived(f, symbols, tag, tau, cancelled))
 
 
 def phi_double_terms(H, v, g, gt, grad_tt, hessian_dot, solve: Callable[[list], list],
@@ -374,14 +483,8 @@ def constant_hessians(problem: Problem, symbols: Symbols, agents) -> tuple[sp.Im
 
 
 def _instantiate(template: AgentTerms, i: int, uses_index: bool) -> AgentTerms:
-    """The terms of agent ``i`` from a template derived with symbolic index."""
+    """The terms of agent ``i`` from a template derived with symbolic index (each
+    substituted when first read)."""
     if not uses_index:
         return replace(template, i=i)
-    env = {AGENT_INDEX: sp.Integer(i)}
-    sub = Substitution(env)      # one memo: the terms share sub-expressions
-    mat = sub.matrix
-    return AgentTerms(
-        i, sub(template.f), mat(template.grad), mat(template.hessian),
-        mat(template.grad_t), mat(template.dgrad_dt), mat(template.grad_tt),
-        mat(template.hessian_dot),
-        *subs_programs((template.phi_single, template.phi_double, template.S), env, sub))
+    return _substituted(template, i, {AGENT_INDEX: sp.Integer(i)})

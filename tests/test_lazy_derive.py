@@ -1,0 +1,284 @@
+"""The lazy derivation (symbolic/derive.py: :class:`AgentTerms` derives each term on first
+access) returns exactly what the eager one returned, in whichever order and however late
+the terms are read; and generating C derives only the terms the C uses.
+
+The reference :func:`eager_derive` is the eager code that preceded the lazy one, written
+out from the same building blocks (differentiation, LDLᵀ solver, φ_i of the double
+integrator, substitution of the agent index): every term of every agent and template is
+derived at once, in the documented order.  Equality is SymPy's exact ``==`` (a Program's
+steps, their symbol names and its output matrix)."""
+
+from __future__ import annotations
+
+import random
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import pytest
+import sympy as sp
+
+import symbolic  # noqa: F401  (binds symbolic.derive the function; the module is below)
+from bench import specs
+from codegen.emit import generate
+from symbolic.program import Binder, Program, Substitution, ldl_solver, subs_programs
+from symbolic.spec import load_spec, parse_spec
+
+D = sys.modules["symbolic.derive"]
+ROOT = Path(__file__).resolve().parents[1]
+TERMS = D.TERM_NAMES
+
+OVERRIDES = '''name = "overrides"
+dynamics = "double"
+agents = 4
+state = ["rx", "ry"]
+cost = "w*(rx - i*sin(t))**2 + (ry + i)**2 + rx**4/(i + 3)"
+[parameters]
+w = {value = [1.0, 2.0, 3.0, 4.0], min = 0.5, max = 5.0}
+[agent.2]
+cost = "rx**2 + (ry - cos(t))**2 + exp(rx*ry/4)"
+[agent.4]
+cost = "rx**2 + (ry - cos(t))**2 + exp(rx*ry/4)"
+[gains]
+alpha = 1.0
+beta = 2.0
+[swarm]
+radius = 5.0
+spacing = 0.5
+'''
+
+
+def _spec_texts() -> dict[str, str]:
+    out = {p.stem: p.read_text() for p in sorted((ROOT / "examples").glob("*.toml"))}
+    for m in (2, 6):
+        for dyn in ("single", "double"):
+            for nq in (False, True):
+                out[f"dense{m}_{dyn}_{'nq' if nq else 'q'}"] = specs.dense(
+                    m, dynamics=dyn, nonquadratic=nq)
+    out["overrides"] = OVERRIDES
+    return out
+
+
+SPECS = _spec_texts()
+
+
+# -- the eager reference ---------------------------------------------------------------
+
+def eager_terms(f, sy, tag, tau, cancelled=True) -> dict:
+    """Every term of one cost f, derived at once (the eager ``agent_terms``)."""
+    x, v, t = sy.xvec, sy.vvec, sy.t
+    m = len(sy.x)
+    grad = sp.ImmutableMatrix(D._jacobian_row(f, sy.x))
+    H = sp.ImmutableMatrix([D._jacobian_row(g, sy.x) for g in grad])
+    grad_t = grad.applyfunc(lambda e: D._diff(e, t))
+    H_t = H.applyfunc(lambda e: D._diff(e, t))
+    dgrad_dt = D._matvec(H, v) + grad_t
+    grad_tt = D._matvec(H_t, v) + grad_t.applyfunc(lambda e: D._diff(e, t))
+    hessian_dot = sp.Matrix(m, m, lambda r, c: H_t[r, c] + sp.Add(
+        *[d * vk for d, vk in zip(D._jacobian_row(H[r, c], sy.x), sy.v) if d != 0]))
+    tau_r = sp.nsimplify(tau, rational=True) if tau is not None else sp.Integer(1)
+    steps: list = []
+    solve = ldl_solver(H, Binder(f"s{tag}_", steps))
+    y = solve(list(tau_r * grad + grad_t))
+    phi_single = Program(tuple(steps), sp.ImmutableMatrix([-yk for yk in y]))
+    steps = []
+    bind = Binder(f"d{tag}_", steps)
+    solve = ldl_solver(H, bind)
+    g = sp.Matrix([bind(e) for e in grad])
+    gt = sp.Matrix([bind(e) for e in grad_t])
+    phi, y2 = D.phi_double_terms(H, v, g, gt, sp.Matrix(grad_tt), sp.Matrix(hessian_dot),
+                                 solve, cancelled)
+    shared = tuple(steps)
+    return {"i": tag, "f": f, "grad": grad, "hessian": H, "grad_t": grad_t,
+            "dgrad_dt": sp.ImmutableMatrix(dgrad_dt), "grad_tt": sp.ImmutableMatrix(grad_tt),
+            "hessian_dot": sp.ImmutableMatrix(hessian_dot),
+            "phi_single": phi_single,
+            "phi_double": Program(shared, sp.ImmutableMatrix(phi)),
+            "S": Program(shared, sp.ImmutableMatrix(y2))}
+
+
+def eager_substitute(terms: dict, i: int, env: dict) -> dict:
+    """A template's terms with ``env`` substituted (the eager ``_instantiate``)."""
+    sub = Substitution(env)
+    out = {"i": i, "f": sub(terms["f"])}
+    out.update({k: sub.matrix(terms[k]) for k in TERMS[:6]})
+    out.update(zip(("phi_single", "phi_double", "S"), subs_programs(
+        (terms["phi_single"], terms["phi_double"], terms["S"]), env, sub)))
+    return out
+
+
+def eager_derive(problem, cancelled=True) -> tuple[list[dict], list[dict]]:
+    """(agents, templates) of the eager ``derive``, each a dict of every term."""
+    sy = D.Symbols.of(problem)
+    templates: dict[int, dict] = {}
+    indexed: list[int] = []
+    agents = []
+    for i in range(1, problem.N + 1):
+        parsed = problem.costs[i - 1]
+        key = id(parsed)
+        if key not in templates:
+            f = D.cost_expr(problem, sy, i, D.AGENT_INDEX)
+            templates[key] = eager_terms(f, sy, len(templates), problem.gains.tau, cancelled)
+        uses_index = "i" in parsed.names
+        if uses_index and key not in indexed:
+            indexed.append(key)
+        agents.append(eager_substitute(templates[key], i, {D.AGENT_INDEX: sp.Integer(i)})
+                      if uses_index else {**templates[key], "i": i})
+    return agents, [templates[k] for k in indexed]
+
+
+def eager_parameters(problem, agents: list[dict]) -> list[dict]:
+    """The eager ``substitute_parameters``: one xreplace per term."""
+    sy = D.Symbols.of(problem)
+    out = []
+    for a in agents:
+        env = D.parameter_values(problem, sy, a["i"])
+        new = {"i": a["i"], "f": a["f"].xreplace(env)}
+        new.update({k: sp.ImmutableMatrix(a[k].xreplace(env)) for k in TERMS[:6]})
+        new.update(zip(("phi_single", "phi_double", "S"), subs_programs(
+            (a["phi_single"], a["phi_double"], a["S"]), env)))
+        out.append(new)
+    return out
+
+
+# -- lazy == eager -----------------------------------------------------------------------
+
+def _orders(n_agents: int, n_templates: int):
+    """Reading orders of every (object, term) pair: an object is an agent (0-based) or a
+    template (negative, from the end of ``Derivation.templates``)."""
+    pairs = [(o, k) for o in range(-n_templates, n_agents) for k in TERMS]
+    rng = random.Random(15)
+    shuffled = pairs[:]
+    rng.shuffle(shuffled)
+    return {
+        "documented": pairs,
+        "reversed": pairs[::-1],
+        "agents first, last term first": sorted(pairs, key=lambda p: (p[0] < 0, -TERMS.index(p[1]))),
+        "shuffled": shuffled,
+    }
+
+
+def _read(der, o: int, k: str):
+    return getattr(der.templates[o] if o < 0 else der.agents[o], k)
+
+
+def _check(der, agents: list[dict], templates: list[dict], order) -> None:
+    assert len(der.agents) == len(agents) and len(der.templates) == len(templates)
+    for o, k in order:
+        want = (templates[o] if o < 0 else agents[o])[k]
+        got = _read(der, o, k)
+        assert type(got) is type(want), (o, k)
+        assert got == want, (o, k)
+    for a, want in zip(der.agents, agents):
+        assert (a.i, a.f) == (want["i"], want["f"])
+        assert a.derived() == frozenset(TERMS)
+
+
+@pytest.mark.parametrize("name", sorted(SPECS))
+def test_lazy_terms_equal_the_eager_ones_in_any_reading_order(name):
+    problem = parse_spec(SPECS[name])
+    agents, templates = eager_derive(problem)
+    n_t = len(templates)
+    for label, order in _orders(len(agents), n_t).items():
+        der = D.derive(problem)
+        # law weighted checks the constant Hessians A_i in derive(); else nothing is read
+        eager = {"grad", "hessian"} if problem.law.weighted else set()
+        assert all(a.derived() <= eager for a in (*der.agents, *der.templates)), label
+        _check(der, agents, templates, order)
+
+
+@pytest.mark.parametrize("name", ["weighted_params", "overrides"])
+def test_substituted_parameters_equal_the_eager_ones(name):
+    problem = parse_spec(SPECS[name])
+    agents, _ = eager_derive(problem)
+    want = eager_parameters(problem, agents)
+    for read_template_first in (False, True):
+        der = D.derive(problem)
+        if read_template_first:          # the template's terms exist before substitution
+            for a in der.agents:
+                a.phi_double, a.grad_tt
+        sub = D.substitute_parameters(der)
+        order = [(o, k) for o in range(len(want)) for k in reversed(TERMS)]
+        _check(sub, want, [], order)
+
+
+def test_cancelled_false_is_the_eager_reference_too():
+    problem = parse_spec(SPECS["dense2_double_nq"])
+    agents, templates = eager_derive(problem, cancelled=False)
+    _check(D.derive(problem, cancelled=False), agents, templates,
+           [(o, k) for o in range(len(agents)) for k in TERMS])
+
+
+def test_replace_shares_what_was_derived():
+    der = D.derive(parse_spec(SPECS["overrides"]))
+    a = der.agent(2)                     # agent 2's own cost (no i): the template, i = 2
+    S = a.S
+    b = replace(a, i=7)
+    assert b.derived() == a.derived() and b.S is S and b.phi_double is a.phi_double
+    assert "S" not in der.agent(4).derived()   # an override of its own (same text)
+
+
+def test_equality_compares_every_term():
+    p = parse_spec(SPECS["dense2_double_nq"])
+    a, b = D.derive(p).agent(1), D.derive(p).agent(1)
+    assert a == b and hash(a) == hash(b)
+    other = D.derive(replace(p, gains=replace(p.gains, tau=0.5))).agent(1)
+    assert (other.i, other.f) == (a.i, a.f) and other != a      # differs only in φ_i
+
+
+# -- what generating C derives --------------------------------------------------------------
+
+SINGLE_SPECS = ["paper_single", "hexagon_single", "weighted_single", "weighted_params",
+                "dense2_single_nq", "dense6_single_q", "dense6_single_nq"]
+DOUBLE_SPECS = ["paper_double", "dense2_double_nq", "dense6_double_q", "dense6_double_nq"]
+
+
+@pytest.fixture
+def counted(monkeypatch):
+    """Calls of the double integrator's φ_i / S_i derivation (phi_double_terms)."""
+    calls = []
+    real = D.phi_double_terms
+
+    def spy(*args, **kw):
+        calls.append(args)
+        return real(*args, **kw)
+
+    monkeypatch.setattr(D, "phi_double_terms", spy)
+    return calls
+
+
+def _derived(der) -> frozenset[str]:
+    return frozenset().union(*(a.derived() for a in (*der.agents, *der.templates)))
+
+
+@pytest.mark.parametrize("name", SINGLE_SPECS)
+def test_single_integrator_generate_never_derives_the_double_terms(name, counted, tmp_path):
+    der = D.derive(parse_spec(SPECS[name]))
+    generate(der, tmp_path / "out", backend="sympy")
+    assert counted == []
+    assert not _derived(der) & {"phi_double", "S", "grad_tt", "hessian_dot", "dgrad_dt"}
+    # the check can fail: reading φ_i of the double integrator calls it
+    der.agent(1).phi_double
+    assert len(counted) == 1 and "S" in der.agent(1).derived()
+
+
+@pytest.mark.parametrize("name", DOUBLE_SPECS)
+def test_double_integrator_generate_never_derives_the_single_phi(name, counted, tmp_path):
+    der = D.derive(parse_spec(SPECS[name]))
+    generate(der, tmp_path / "out", backend="sympy")
+    assert "phi_single" not in _derived(der)
+    # one derivation of φ_i and S_i per distinct cost (the template), none per agent
+    assert len(counted) == len({id(c) for c in der.problem.costs})
+
+
+@pytest.mark.parametrize("name", ["paper_single", "paper_double", "dense6_double_nq"])
+def test_casadi_generate_derives_no_sympy_term(name, tmp_path):
+    der = D.derive(parse_spec(SPECS[name]))
+    generate(der, tmp_path / "out", backend="casadi")
+    assert _derived(der) == frozenset()
+
+
+def test_shipped_examples_load_through_load_spec():
+    """SPECS reads the examples as text; the file loader gives the same derivation."""
+    p = ROOT / "examples" / "paper_double.toml"
+    assert D.derive(load_spec(p)).agent(3) == D.derive(parse_spec(p.read_text())).agent(3)
