@@ -79,19 +79,20 @@ class _Term:
 
 @dataclass(frozen=True, eq=False)
 class AgentTerms:
-    """The terms of agent ``i`` (module docstring) of its cost ``f``.  Every term but
-    ``i`` and ``f`` is derived on first access and kept (``_lazy``, a :class:`_Terms`):
-    a spec reads only what its dynamics and backend use, e.g. a single-integrator
-    generate never derives φ_i and S_i of the double integrator.  A term is the same
-    expression whenever, and in whichever order, it is read (each is a pure function of
-    ``f``, or of the template's term and the agent index).  ``dataclasses.replace``
-    (e.g. ``i``) shares the memo, so nothing is derived twice.  Equality compares every
-    term (which derives them)."""
+    """The terms of agent ``i`` (module docstring).  Every term is derived on first
+    access and kept (``_lazy``, a :class:`_Terms`): a spec reads only what its dynamics
+    and backend use, e.g. a single-integrator generate never derives φ_i and S_i of the
+    double integrator, and an agent whose C is printed from the shared template (i
+    symbolic) never has its own terms substituted.  A term is the same expression
+    whenever, and in whichever order, it is read (each is a pure function of the cost
+    f_i, or of the template's term and the agent index).  ``dataclasses.replace(a,
+    i=...)`` shares the memo, so nothing is derived twice.  Equality compares every term
+    (which derives them)."""
 
     i: int
-    f: sp.Expr
     _lazy: "_Terms" = field(repr=False)
 
+    f = _Term()             #: sp.Expr the cost f_i
     grad = _Term()          #: sp.ImmutableMatrix ∇f_i
     hessian = _Term()       #: sp.ImmutableMatrix H_i
     grad_t = _Term()        #: sp.ImmutableMatrix ∂∇f_i/∂t
@@ -112,15 +113,18 @@ class AgentTerms:
     def __eq__(self, other) -> bool:
         if not isinstance(other, AgentTerms):
             return NotImplemented
-        return self.i == other.i and self.f == other.f and all(
-            getattr(self, k) == getattr(other, k) for k in TERM_NAMES)
+        return self.i == other.i and all(getattr(self, k) == getattr(other, k)
+                                         for k in TERM_NAMES)
 
     def __hash__(self) -> int:
         return hash((self.i, self.f))
 
+    def __repr__(self) -> str:
+        return f"AgentTerms(i={self.i}, f={self.f})"
 
-#: the derived terms of :class:`AgentTerms`, in the order of the module docstring
-TERM_NAMES = ("grad", "hessian", "grad_t", "dgrad_dt", "grad_tt", "hessian_dot",
+
+#: the terms of :class:`AgentTerms` (f_i, then the module docstring's order)
+TERM_NAMES = ("f", "grad", "hessian", "grad_t", "dgrad_dt", "grad_tt", "hessian_dot",
               "phi_single", "phi_double", "S")
 
 
@@ -150,6 +154,7 @@ class _Derived(_Terms):
 
     def __init__(self, f: sp.Expr, symbols: Symbols, tag: int, tau, cancelled: bool):
         super().__init__()
+        self._done["f"] = f
         self.f, self.sy, self.tag, self.tau, self.cancelled = f, symbols, tag, tau, cancelled
 
     def _make(self, name: str) -> dict[str, object]:
@@ -228,13 +233,14 @@ class _Substituted(_Terms):
             pd, S = subs_programs((parent.get("phi_double"), parent.get("S")),
                                   self.mapping, self.sub)
             return {"phi_double": pd, "S": S}
+        if name == "f":
+            return {name: self.sub(parent.get(name))}
         return {name: self.sub.matrix(parent.get(name))}
 
 
 def _substituted(a: AgentTerms, i: int, mapping: dict) -> AgentTerms:
     """Agent ``i`` of ``a``'s terms with ``mapping`` substituted (when read)."""
-    sub = Substitution(mapping)
-    return AgentTerms(i, sub(a.f), _Substituted(a._lazy, mapping, sub))
+    return AgentTerms(i, _Substituted(a._lazy, mapping, Substitution(mapping)))
 
 
 @dataclass(frozen=True)
@@ -328,7 +334,7 @@ def agent_terms(f: sp.Expr, symbols: Symbols, tag: int, tau: float | None,
     the program's intermediate symbols; the returned ``i`` is ``tag``.
     ``cancelled=False`` derives φ_i of the double integrator as printed in the paper
     (three solves, H⁻¹H v not cancelled): the reference of the differential tests."""
-    return AgentTerms(tag, f, _Derived(f, symbols, tag, tau, cancelled))
+    return AgentTerms(tag, _Derived(f, symbols, tag, tau, cancelled))
 
 
 def phi_double_terms(H, v, g, gt, grad_tt, hessian_dot, solve: Callable[[list], list],

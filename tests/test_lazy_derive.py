@@ -101,7 +101,7 @@ def eager_substitute(terms: dict, i: int, env: dict) -> dict:
     """A template's terms with ``env`` substituted (the eager ``_instantiate``)."""
     sub = Substitution(env)
     out = {"i": i, "f": sub(terms["f"])}
-    out.update({k: sub.matrix(terms[k]) for k in TERMS[:6]})
+    out.update({k: sub.matrix(terms[k]) for k in TERMS[1:7]})
     out.update(zip(("phi_single", "phi_double", "S"), subs_programs(
         (terms["phi_single"], terms["phi_double"], terms["S"]), env, sub)))
     return out
@@ -134,7 +134,7 @@ def eager_parameters(problem, agents: list[dict]) -> list[dict]:
     for a in agents:
         env = D.parameter_values(problem, sy, a["i"])
         new = {"i": a["i"], "f": a["f"].xreplace(env)}
-        new.update({k: sp.ImmutableMatrix(a[k].xreplace(env)) for k in TERMS[:6]})
+        new.update({k: sp.ImmutableMatrix(a[k].xreplace(env)) for k in TERMS[1:7]})
         new.update(zip(("phi_single", "phi_double", "S"), subs_programs(
             (a["phi_single"], a["phi_double"], a["S"]), env)))
         out.append(new)
@@ -170,8 +170,7 @@ def _check(der, agents: list[dict], templates: list[dict], order) -> None:
         assert type(got) is type(want), (o, k)
         assert got == want, (o, k)
     for a, want in zip(der.agents, agents):
-        assert (a.i, a.f) == (want["i"], want["f"])
-        assert a.derived() == frozenset(TERMS)
+        assert a.i == want["i"] and a.derived() == frozenset(TERMS)
 
 
 @pytest.mark.parametrize("name", sorted(SPECS))
@@ -181,9 +180,12 @@ def test_lazy_terms_equal_the_eager_ones_in_any_reading_order(name):
     n_t = len(templates)
     for label, order in _orders(len(agents), n_t).items():
         der = D.derive(problem)
-        # law weighted checks the constant Hessians A_i in derive(); else nothing is read
+        # law weighted checks the constant Hessians A_i in derive(); else nothing but
+        # the costs of the templates (agents with i substituted: not even f_i)
         eager = {"grad", "hessian"} if problem.law.weighted else set()
-        assert all(a.derived() <= eager for a in (*der.agents, *der.templates)), label
+        for a, k in zip(der.agents, der.template_of):
+            assert a.derived() <= (eager if k is not None else eager | {"f"}), label
+        assert all(t.derived() <= eager | {"f"} for t in der.templates), label
         _check(der, agents, templates, order)
 
 
@@ -223,7 +225,8 @@ def test_equality_compares_every_term():
     a, b = D.derive(p).agent(1), D.derive(p).agent(1)
     assert a == b and hash(a) == hash(b)
     other = D.derive(replace(p, gains=replace(p.gains, tau=0.5))).agent(1)
-    assert (other.i, other.f) == (a.i, a.f) and other != a      # differs only in φ_i
+    assert all(getattr(other, k) == getattr(a, k) for k in TERMS if k != "phi_single")
+    assert other != a                    # differs only in φ_i (tau)
 
 
 # -- what generating C derives --------------------------------------------------------------
@@ -275,7 +278,8 @@ def test_double_integrator_generate_never_derives_the_single_phi(name, counted, 
 def test_casadi_generate_derives_no_sympy_term(name, tmp_path):
     der = D.derive(parse_spec(SPECS[name]))
     generate(der, tmp_path / "out", backend="casadi")
-    assert _derived(der) == frozenset()
+    assert _derived(der) <= {"f"}        # the templates' costs, given to derive()
+    assert all(not a.derived() for a, k in zip(der.agents, der.template_of) if k is not None)
 
 
 def test_shipped_examples_load_through_load_spec():
