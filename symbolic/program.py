@@ -173,24 +173,33 @@ def ldl_solver(H: sp.MatrixBase, bind: "Binder") -> Callable[[Sequence[sp.Expr]]
         A = [[bind(H[r, c]) for c in range(r + 1)] for r in range(m)]
         L = [[sp.S.Zero] * m for _ in range(m)]
         D = [sp.S.Zero] * m
-        # sums are built with one Add (not sum(): m re-flattenings of a growing Add)
         for j in range(m):
-            D[j] = bind(A[j][j] - sp.Add(*[L[j][k] ** 2 * D[k] for k in range(j)]))
+            D[j] = bind(_minus_sum(A[j][j], [(L[j][k] ** 2, D[k]) for k in range(j)]))
             for r in range(j + 1, m):
-                L[r][j] = bind((A[r][j] - sp.Add(*[L[r][k] * L[j][k] * D[k]
-                                                   for k in range(j)])) / D[j])
+                L[r][j] = bind(_minus_sum(A[r][j], [(L[r][k], L[j][k], D[k])
+                                                    for k in range(j)]) / D[j])
 
     def solve(b: Sequence[sp.Expr]) -> list:
         z = []
         for r in range(m):
-            z.append(bind(b[r] - sp.Add(*[L[r][k] * z[k] for k in range(r)])))
+            z.append(bind(_minus_sum(b[r], [(L[r][k], z[k]) for k in range(r)])))
         y = [bind(z[r] / D[r]) for r in range(m)]
         x = [sp.S.Zero] * m
         for r in reversed(range(m)):
-            x[r] = bind(y[r] - sp.Add(*[L[k][r] * x[k] for k in range(r + 1, m)]))
+            x[r] = bind(_minus_sum(y[r], [(L[k][r], x[k]) for k in range(r + 1, m)]))
         return x
 
     return solve
+
+
+def _minus_sum(a: sp.Expr, products: Sequence[tuple]) -> sp.Expr:
+    """``a - sp.Add(*[sp.Mul(*p) for p in products])``, the same expression (−1
+    distributes over the sum's terms, and a nested Add flattens) built with one Mul per
+    term and one Add: the binary operators build each product twice and negate the whole
+    sum term by term again, which made the symbolic LDLᵀ of a dense m = 24 Hessian twice
+    as slow.  The factors are numbers and bound symbols (no Add, which a bare number
+    would distribute over).  tests/test_lazy_derive.py checks the identity."""
+    return sp.Add(a, *[sp.Mul(sp.S.NegativeOne, *p) for p in products])
 
 
 def _rational_ldl(H: sp.MatrixBase):

@@ -6,7 +6,9 @@ The reference :func:`eager_derive` is the eager code that preceded the lazy one,
 out from the same building blocks (differentiation, LDLᵀ solver, φ_i of the double
 integrator, substitution of the agent index): every term of every agent and template is
 derived at once, in the documented order.  Equality is SymPy's exact ``==`` (a Program's
-steps, their symbol names and its output matrix)."""
+steps, their symbol names and its output matrix).  The LDLᵀ solver's sums built as one
+Add (symbolic/program.py ``_minus_sum``) are checked against the binary-operator
+recurrence they replace."""
 
 from __future__ import annotations
 
@@ -227,6 +229,53 @@ def test_equality_compares_every_term():
     other = D.derive(replace(p, gains=replace(p.gains, tau=0.5))).agent(1)
     assert all(getattr(other, k) == getattr(a, k) for k in TERMS if k != "phi_single")
     assert other != a                    # differs only in φ_i (tau)
+
+
+# -- the LDLᵀ recurrence: one Add per sum is the binary-operator one ---------------------
+
+def ldl_reference(H, bind):
+    """:func:`symbolic.program.ldl_solver`'s symbolic recurrence with binary operators."""
+    m = H.rows
+    A = [[bind(H[r, c]) for c in range(r + 1)] for r in range(m)]
+    L = [[sp.S.Zero] * m for _ in range(m)]
+    Dg = [sp.S.Zero] * m
+    for j in range(m):
+        Dg[j] = bind(A[j][j] - sp.Add(*[L[j][k] ** 2 * Dg[k] for k in range(j)]))
+        for r in range(j + 1, m):
+            L[r][j] = bind((A[r][j] - sp.Add(*[L[r][k] * L[j][k] * Dg[k]
+                                               for k in range(j)])) / Dg[j])
+
+    def solve(b):
+        z = []
+        for r in range(m):
+            z.append(bind(b[r] - sp.Add(*[L[r][k] * z[k] for k in range(r)])))
+        y = [bind(z[r] / Dg[r]) for r in range(m)]
+        x = [sp.S.Zero] * m
+        for r in reversed(range(m)):
+            x[r] = bind(y[r] - sp.Add(*[L[k][r] * x[k] for k in range(r + 1, m)]))
+        return x
+
+    return solve
+
+
+def _ldl_cases():
+    a = sp.symbols("a0:16", real=True)
+    yield "symbolic 4x4", sp.Matrix(4, 4, lambda r, c: a[4 * min(r, c) + max(r, c)]), \
+        [a[0] - 2 * a[5], sp.sin(a[1]) + 3, sp.Rational(1, 3), a[2] * a[3] + 1]
+    yield "zero pivot", sp.Matrix([[a[0], 1], [1, 0]]), [a[1], 2]
+    for name in ("dense6_double_nq", "dense6_single_nq", "paper_double", "overrides"):
+        der = D.derive(parse_spec(SPECS[name]))
+        for t in der.templates or der.agents[:1]:
+            yield name, t.hessian, list(t.grad + t.grad_t)
+
+
+@pytest.mark.parametrize("case", list(_ldl_cases()), ids=lambda c: c[0])
+def test_ldl_solver_is_the_binary_operator_recurrence(case):
+    _, H, b = case
+    s1, s2 = [], []
+    want = ldl_reference(H, Binder("q", s1))(b)
+    got = ldl_solver(H, Binder("q", s2))(b)
+    assert got == want and s1 == s2
 
 
 # -- what generating C derives --------------------------------------------------------------
