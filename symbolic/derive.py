@@ -373,7 +373,8 @@ def _jacobian_row(e: sp.Expr, syms) -> list[sp.Expr]:
     """[∂e/∂s for s in syms] (each as :func:`_diff`), the terms of a sum scanned for
     their free symbols once for all ``syms`` rather than once per symbol."""
     if not e.is_Add:
-        return [_diff(e, s) if e.has_free(s) else sp.S.Zero for s in syms]
+        free = e.free_symbols        # once, not a has_free walk per symbol (dH/dt: m³)
+        return [_diff(e, s) if s in free else sp.S.Zero for s in syms]
     free = [a.free_symbols for a in e.args]
     out = []
     for s in syms:
