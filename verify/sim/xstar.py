@@ -3,9 +3,10 @@ independently of the controller.
 
 * closed form when ∇f_i = σ x + g_i(t) for all i (Eq. xvoptimal):
   x* = −Σ g_i / (N σ),  v* = −Σ ġ_i / (N σ);
-* otherwise Newton's method on F(x, t) = Σ_i ∇f_i(x, t) = 0 at each time, warm-started
-  from the previous time, with v* = dx*/dt = −(Σ H_i)⁻¹ Σ ∂∇f_i/∂t (implicit function
-  theorem).
+* otherwise Newton's method on F(x, t) = Σ_i ∇f_i(x, t) = 0, at all record times at
+  once (vectorised, from x = 0); a time where that does not converge is solved again
+  time by time, warm-started from the previous time.  v* = dx*/dt = −(Σ H_i)⁻¹ Σ ∂∇f_i/∂t
+  (implicit function theorem).
 """
 
 from __future__ import annotations
@@ -58,23 +59,77 @@ def optimal_trajectory(der: Derivation, assumptions: AssumptionReport | None,
         J += a.hessian
         Ft += a.grad_t
     args = (*der.symbols.x, t)
-    fF = sp.lambdify(args, F, "numpy")
-    fJ = sp.lambdify(args, J, "numpy")
-    fFt = sp.lambdify(args, Ft, "numpy")
+    fF, fJ, fFt = (_batched(E, args) for E in (F, J, Ft))
+    X = _newton_batched(fF, fJ, times, m)
+    lost = ~np.isfinite(X).all(axis=1)
+    if lost.any():
+        X[lost] = _newton_sequential(fF, fJ, times[lost], m)
+    cols = (*X.T, times)
+    Jk = fJ(*cols).reshape(-1, m, m)
+    V = -np.linalg.solve(Jk, fFt(*cols)[..., None])[..., 0]
+    return OptimalTrajectory(times, X, V, "newton")
+
+
+#: Newton stops when the step is below this, relative to max(1, |x|)
+_TOL = 1e-13
+_ITERATIONS = 50
+
+
+def _batched(E: sp.MatrixBase, args):
+    """``f(*columns) -> (K, len(E))`` for columns of K values each: E's entries
+    lambdified once, constant entries broadcast to K rows."""
+    f = sp.lambdify(args, list(E), "numpy")
+
+    def call(*cols):
+        k = np.shape(cols[-1])
+        return np.stack([np.broadcast_to(np.asarray(v, dtype=float), k) for v in f(*cols)],
+                        axis=-1)
+    return call
+
+
+def _newton_batched(fF, fJ, times: np.ndarray, m: int) -> np.ndarray:
+    """Newton's method on Σ ∇f_i(x, t) = 0 at every time at once, from x = 0.  Rows
+    that do not meet the stopping test within the iteration budget (or whose iterate is
+    not finite) come back as NaN, for :func:`_newton_sequential`: the team cost is
+    strongly convex, so its root is unique and any converged start finds the same x*."""
+    K = times.size
+    x = np.zeros((K, m))
+    done = np.zeros(K, dtype=bool)
+    with np.errstate(all="ignore"):
+        for _ in range(_ITERATIONS):
+            live = ~done
+            if not live.any():
+                break
+            cols = (*x[live].T, times[live])
+            Jk = fJ(*cols).reshape(-1, m, m)
+            Fk = fF(*cols)
+            try:
+                step = np.linalg.solve(Jk, Fk[..., None])[..., 0]
+            except np.linalg.LinAlgError:     # a singular row: leave all to the fallback
+                break
+            xl = x[live] - step
+            x[live] = xl
+            ok = (np.linalg.norm(step, axis=1)
+                  <= _TOL * np.maximum(1.0, np.linalg.norm(xl, axis=1)))
+            ok &= np.isfinite(xl).all(axis=1)
+            done[np.flatnonzero(live)[ok]] = True
+    x[~done] = np.nan
+    return x
+
+
+def _newton_sequential(fF, fJ, times: np.ndarray, m: int) -> np.ndarray:
+    """Newton's method time by time, warm-started from the previous time's x*."""
     x = np.zeros(m)
-    X, V = [], []
+    X = []
     for tk in times:
-        for _ in range(50):
-            Fk = _vec(fF, *x, tk, m=m)
-            Jk = np.asarray(fJ(*x, tk), dtype=float).reshape(m, m)
-            step = np.linalg.solve(Jk, Fk)
+        for _ in range(_ITERATIONS):
+            cols = (*x[:, None], np.array([tk]))
+            step = np.linalg.solve(fJ(*cols).reshape(m, m), fF(*cols)[0])
             x = x - step
-            if np.linalg.norm(step) <= 1e-13 * max(1.0, np.linalg.norm(x)):
+            if np.linalg.norm(step) <= _TOL * max(1.0, np.linalg.norm(x)):
                 break
         else:
             raise RuntimeError(f"x*(t): Newton did not converge at t = {tk:.6g} "
                                f"(is the team cost strongly convex there?)")
-        Jk = np.asarray(fJ(*x, tk), dtype=float).reshape(m, m)
         X.append(x.copy())
-        V.append(-np.linalg.solve(Jk, _vec(fFt, *x, tk, m=m)))
-    return OptimalTrajectory(times, np.array(X), np.array(V), "newton")
+    return np.array(X)
