@@ -309,8 +309,9 @@ class CompiledController(ControllerTerms):
         if not n:
             return (None,)
         if not self.problem.swarm.uniform:
-            raise ValueError("control: a per-pair spacing table needs the neighbours' agent "
-                             "indices; use control_law(..., nb=...)")
+            raise ValueError("nb: a per-pair spacing table needs the neighbours' agent "
+                             "indices: control(..., nb=[j, ...]) (or control_gains / "
+                             "control_law with nb=)")
         j = 2 if i == 1 else 1
         return ((C.c_int * n)(*([j] * n)),)
 
@@ -334,14 +335,29 @@ class CompiledController(ControllerTerms):
                self._ptr(out[k]))
         return out.astype(float)
 
-    def control_batch(self, t, X, V=None) -> np.ndarray:
+    def control_batch(self, t, X, V=None, initial=None) -> np.ndarray:
         """u_i of every agent (NAME_control) with the neighbours N_i = {j : |x_i - x_j| <
-        R} taken from X (N, m) (and V), every pair treated as an initial pair (barrier
-        potential): shape (N, m)."""
+        R} taken from X (N, m) (and V): shape (N, m).  ``initial`` (N, N) booleans:
+        initial[i-1][j-1] when (i, j) were neighbours at t = 0 (barrier potential);
+        None: every current neighbour is taken as an initial pair (right at t = 0).
+        Each pair's d_ij is read with the neighbour's index."""
         X = np.asarray(X, dtype=float)
         if X.shape != (self.N, self.m):
             raise ValueError(f"X: expected shape ({self.N}, {self.m}), got {X.shape}")
         V = np.zeros_like(X) if V is None else np.asarray(V, dtype=float)
+        if V.shape != X.shape:
+            raise ValueError(f"V: expected shape {X.shape}, got {V.shape}")
+        if initial is None:
+            ini_m = np.ones((self.N, self.N), dtype=bool)
+        else:
+            ini_m = np.asarray(initial)
+            if ini_m.shape != (self.N, self.N) or ini_m.dtype != bool:
+                raise ValueError(f"initial: expected ({self.N}, {self.N}) booleans (pairs "
+                                 f"that were neighbours at t = 0), got shape "
+                                 f"{ini_m.shape} of {ini_m.dtype}")
+            if not np.array_equal(ini_m, ini_m.T):
+                raise ValueError("initial: must be symmetric (a pair is initial for both "
+                                 "agents)")
         R = self._params.R if self.runtime else self.problem.swarm.R
         out = np.empty_like(X)
         for k in range(self.N):
@@ -350,7 +366,7 @@ class CompiledController(ControllerTerms):
             nb = [j for j in range(self.N) if j != k and r[j] < R]
             rx = self._in(rel[nb]) if nb else None
             rv = self._in((V[k] - V)[nb]) if nb else None
-            ini = (C.c_int * len(nb))(*([1] * len(nb))) if nb else None
+            ini = (C.c_int * len(nb))(*[int(ini_m[k, j]) for j in nb]) if nb else None
             ids = ((C.c_int * len(nb))(*[j + 1 for j in nb]),) if self.runtime and nb else \
                 ((None,) if self.runtime else ())
             o = self._out(self.m)
@@ -478,13 +494,26 @@ class CompiledController(ControllerTerms):
         d = self._params.d
         return (self._params.R, d if isinstance(d, float) else self.problem.swarm.d)
 
-    def _control(self, i, t, x, v, n, rx, rv, flags, gains=None):
-        """NAME_control (compiled-in gains) or, with ``gains``, NAME_control_gains."""
+    @property
+    def _per_pair_spacing(self) -> bool:
+        """The run-time C reads d_ij = NAME_pair_spacing(p, i, nbr[k]) per neighbour."""
+        return self.runtime
+
+    def _control(self, i, t, x, v, n, rx, rv, flags, gains=None, nb=None):
+        """NAME_control (compiled-in gains) or, with ``gains``, NAME_control_gains;
+        ``nb`` the neighbours' agent indices (validated by ControllerTerms), else
+        :meth:`_nbr`'s stand-ins for a uniform spacing."""
         out = self._out(self.m)
         ini = (C.c_int * n)(*[int(b) for b in flags]) if n else None
         keep = [self._in(a) for a in (x, v, rx, rv)]     # alive during the call
+        if not self.runtime:
+            ids = ()
+        elif nb is not None and n:
+            ids = ((C.c_int * n)(*nb),)
+        else:
+            ids = self._nbr(i, n)
         args = (*self._p(), i, t, *(self._ptr(a) for a in keep[:2]), n,
-                *self._nbr(i, n), *(self._ptr(a) for a in keep[2:]), ini)
+                *ids, *(self._ptr(a) for a in keep[2:]), ini)
         if gains is None:
             self._c["control"](*args, self._ptr(out))
         else:

@@ -213,10 +213,12 @@ class ControllerTerms:
         rv = rows("rel_v", rel_v, self.dynamics == "single")
         return n, rx, rv, flags
 
-    def control(self, i, t, x, v, rel_x, rel_v, initial) -> np.ndarray:
+    def control(self, i, t, x, v, rel_x, rel_v, initial, nb=None) -> np.ndarray:
         """u_i of Eq. (usingleswarm) (single: v and rel_v unused, may be None) or
         Eq. (uswarm), for the neighbours given as rows (n = len(initial), n = 0 with
-        None or empty rows); shape (m,)."""
+        None or empty rows); shape (m,).  ``nb``: the neighbours' agent indices (n
+        integers in 1..N, none equal to i), which select each pair's spacing d_ij of a
+        per-pair ``[swarm] spacing`` table; None: every pair at the uniform d."""
         i = self._index(i)
         x = self._vector("x", x)
         v = self._vector("v", v, allow_none=self.dynamics == "single")
@@ -225,11 +227,13 @@ class ControllerTerms:
                              f"({self.m},)), got shapes {np.shape(t)}, {x.shape}, "
                              f"{None if v is None else v.shape}")
         n, rx, rv, flags = self._neighbours(rel_x, rel_v, initial)
-        return self._control(i, float(t), x, v, n, rx, rv, flags)
+        ids = self._pair_ids(i, nb, n)
+        return self._control(i, float(t), x, v, n, rx, rv, flags, nb=ids)
 
-    def control_gains(self, i, t, x, v, rel_x, rel_v, initial, alpha, beta) -> np.ndarray:
+    def control_gains(self, i, t, x, v, rel_x, rel_v, initial, alpha, beta,
+                      nb=None) -> np.ndarray:
         """:meth:`control` with the gains α, β given at run time (NAME_control_gains;
-        τ is folded into φ_i)."""
+        τ is folded into φ_i); ``nb`` as in :meth:`control`."""
         gains = []
         for name, val in (("alpha", alpha), ("beta", beta)):
             if isinstance(val, bool) or not isinstance(val, (int, float, np.floating, np.integer)):
@@ -243,9 +247,31 @@ class ControllerTerms:
                              f"({self.m},)), got shapes {np.shape(t)}, {x.shape}, "
                              f"{None if v is None else v.shape}")
         n, rx, rv, flags = self._neighbours(rel_x, rel_v, initial)
-        return self._control(i, float(t), x, v, n, rx, rv, flags, gains=tuple(gains))
+        ids = self._pair_ids(i, nb, n)
+        return self._control(i, float(t), x, v, n, rx, rv, flags, gains=tuple(gains), nb=ids)
 
-    def _control(self, i, t, x, v, n, rx, rv, flags, gains=None, edge=None) -> np.ndarray:
+    def _pair_ids(self, i: int, nb, n: int) -> list[int] | None:
+        """``nb`` of :meth:`control`, validated: n agent indices in 1..N other than i
+        (None stays None); an error names the entry."""
+        ids = self._neighbour_ids(nb, n)
+        if ids is None:
+            return None
+        for k, j in enumerate(ids):
+            if not 1 <= j <= self.N or j == i:
+                raise ValueError(f"nb[{k}]: expected an agent index in 1..{self.N} other "
+                                 f"than i = {i}, got {j}")
+        if not self.problem.swarm.uniform and not self._per_pair_spacing:
+            raise ValueError(f"nb: {type(self).__name__} evaluates V_ij at one spacing d "
+                             f"(= {self.problem.swarm.d:g}); this spec's per-pair spacing "
+                             f"table needs a per-pair evaluation (CompiledController with "
+                             f"run-time constants, or verify.sim.pair_terms.PairTerms)")
+        return ids
+
+    #: this object evaluates V_ij at each pair's own d_ij given the neighbours' ids
+    _per_pair_spacing = False
+
+    def _control(self, i, t, x, v, n, rx, rv, flags, gains=None, edge=None,
+                 nb=None) -> np.ndarray:
         """Eq. (usingleswarm) / Eq. (uswarm) assembled from this object's terms, with the
         spec's gains or ``gains`` = (α, β), under the spec's law (symbolic.law):
         sign placement, smoothing and Hessian weighting.  ``edge`` (n,): per-edge gains
@@ -297,7 +323,12 @@ class ControllerTerms:
         """``nb`` as n agent indices (None stays None: the C reads NaN gains then)."""
         if nb is None:
             return None
-        ids = [int(j) for j in np.asarray(nb).reshape(-1)]
+        arr = np.asarray(nb).reshape(-1)
+        ids = []
+        for k, j in enumerate(arr.tolist()):
+            if isinstance(j, bool) or not float(j).is_integer():
+                raise ValueError(f"nb[{k}]: expected an integer agent index, got {j!r}")
+            ids.append(int(j))
         if len(ids) != n:
             raise ValueError(f"nb: expected {n} agent indices (one per row), got {len(ids)}")
         return ids

@@ -69,3 +69,90 @@ def test_batches_match_points(impls):
             np.testing.assert_array_equal(batch[k], c.phi(3, t[k], x[k], v[k]))
         assert c.hessian(2, t, x).shape == (4, 2, 2)
         assert np.shape(c.potential(x, True)) == (4,)
+
+
+# ---------------------------------------------------------------------------
+# neighbours' indices (nb) and initial pairs of the batched form
+# ---------------------------------------------------------------------------
+
+def _hexagon(tmp_path_factory):
+    der = derive(load_spec(ROOT / "examples" / "hexagon_single.toml"))
+    return der, CompiledController(der, "sympy", build_dir=tmp_path_factory.mktemp("hex"))
+
+
+@pytest.fixture(scope="module")
+def hexagon(tmp_path_factory):
+    return _hexagon(tmp_path_factory)
+
+
+def test_control_with_nb_reads_each_pairs_spacing(hexagon):
+    """examples/hexagon_single.toml has a per-pair spacing table: u_i with nb equals
+    the sum over the neighbours of the potential gradient at each pair's own d_ij
+    (NAME_potential_grad with that d), plus phi_i."""
+    import ctypes as C
+    der, c = hexagon
+    table = np.asarray(der.problem.swarm.spacing_matrix(der.problem.N))
+    assert len(set(table[np.triu_indices(der.problem.N, 1)])) > 1     # really per pair
+    x = np.array([0.3, -0.2])
+    rel = np.array([[0.9, 0.1], [-0.4, 1.1]])
+    N = der.problem.N
+    i, j1, j2 = next((i, j1, j2) for i in range(1, N + 1) for j1 in range(1, N + 1)
+                     for j2 in range(1, N + 1) if len({i, j1, j2}) == 3
+                     and table[i - 1, j1 - 1] != table[i - 1, j2 - 1])
+    nb, initial = [j1, j2], [True, True]
+    u = c.control(i, 0.5, x, None, rel, None, initial, nb=nb)
+    g = c.problem.gains
+    s = np.zeros(2)
+    R = c.params.R
+    for k, j in enumerate(nb):
+        out = np.empty(2)
+        r = np.ascontiguousarray(rel[k])
+        c._c["potential_grad"](r.ctypes.data_as(c._pr), 1, R, float(table[i - 1, j - 1]),
+                               out.ctypes.data_as(c._pr))
+        s += out
+    sig = np.sign(s)
+    want = -g.alpha * s - g.beta * sig + c.phi(i, 0.5, x)
+    assert np.allclose(u, want, rtol=1e-13, atol=1e-13)
+    # the two neighbours' spacings differ, so swapping their indices changes u
+    assert not np.allclose(c.control(i, 0.5, x, None, rel, None, initial, nb=[j2, j1]), u)
+    assert np.array_equal(c.control_gains(i, 0.5, x, None, rel, None, initial,
+                                          g.alpha, g.beta, nb=nb), u)
+
+
+def test_nb_is_validated_by_name(hexagon):
+    der, c = hexagon
+    x, rel = np.zeros(2), np.array([[0.9, 0.1]])
+    with pytest.raises(ValueError, match=r"nb: a per-pair spacing table needs"):
+        c.control(1, 0.0, x, None, rel, None, [True])
+    for bad, msg in (([1], r"nb\[0\]: expected an agent index in 1\.\.7 other than i = 1"),
+                     ([9], r"nb\[0\]"), ([2.5], r"nb\[0\]: expected an integer"),
+                     ([2, 3], r"nb: expected 1 agent indices")):
+        with pytest.raises(ValueError, match=msg):
+            c.control(1, 0.0, x, None, rel, None, [True], nb=bad)
+    with pytest.raises(ValueError, match=r"nb: NumericTerms evaluates V_ij at one spacing"):
+        NumericTerms(der).control(1, 0.0, x, None, rel, None, [True], nb=[2])
+
+
+def test_control_batch_takes_the_initial_pairs(hexagon):
+    der, c = hexagon
+    N = der.problem.N
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-1.5, 1.5, (N, 2))
+    ini = rng.random((N, N)) < 0.5
+    ini = np.triu(ini, 1)
+    ini = ini | ini.T
+    U = c.control_batch(0.2, X, initial=ini)
+    R = c.params.R
+    for i in range(1, N + 1):
+        nb = [j for j in range(N) if j != i - 1 and np.linalg.norm(X[i - 1] - X[j]) < R]
+        rel = np.array([X[i - 1] - X[j] for j in nb]) if nb else None
+        u = c.control(i, 0.2, X[i - 1], None, rel, None, [bool(ini[i - 1, j]) for j in nb],
+                      nb=[j + 1 for j in nb] if nb else None)
+        assert np.array_equal(U[i - 1], u)
+    assert not np.array_equal(U, c.control_batch(0.2, X))     # all-initial differs
+    with pytest.raises(ValueError, match="initial: expected"):
+        c.control_batch(0.2, X, initial=np.ones((N, N)))
+    asym = np.zeros((N, N), dtype=bool)
+    asym[0, 1] = True
+    with pytest.raises(ValueError, match="initial: must be symmetric"):
+        c.control_batch(0.2, X, initial=asym)
