@@ -8,14 +8,18 @@ m = 6, 12, 24 and both dynamics (single integrator, Eq. usingleswarm; double, Eq
 * sympy: ``parse_spec`` + ``symbolic.derive`` + ``codegen.emit.generate(backend="sympy")``
   (the whole artifact: every kernel and the control layer);
 * casadi: ``parse_spec`` + ``codegen.emit.generate(problem, backend="casadi")`` (no SymPy
-  derivation).
+  derivation);
+* plain SymPy: ``bench.sympy_plain.generate`` (the same kernels derived by a careful
+  hand-written SymPy script, ``cse`` + ``ccode``): what SymPy itself needs for this work,
+  the peer of the sympy backend as the plain CasADi script is of the casadi backend.
 
 SymPy's cache is cleared before each tvswarm side, so each starts cold.  The aim is
 sympy / plain <= 3x (and casadi / plain) for m = 6 .. 24.  Both sides are warmed up once
 (imports, CasADi's first calls) before the first row; the plain script and the casadi
-backend are timed ``REPEATS`` times, interleaved, and the fastest of each is kept (the
-machine is shared: a run-to-run spread of 2x on tens of milliseconds is common); the
-SymPy side (seconds) is timed once.
+backend are timed ``REPEATS`` times (up to ``MAX_REPEATS`` for rows of tens of
+milliseconds), interleaved, and the fastest of each is kept (the machine is shared: a
+run-to-run spread of 2x on tens of milliseconds is common); the SymPy sides (seconds)
+are timed once.
 
 Goal 4 (compile): for the m = 24 rows (m = 6 with ``--quick``) the whole generated
 ``NAME.c`` of each backend is compiled to an object with :func:`codegen.toolchain.compiler`
@@ -41,7 +45,7 @@ from pathlib import Path
 
 from sympy.core.cache import clear_cache
 
-from bench import casadi_plain, specs
+from bench import casadi_plain, specs, sympy_plain
 from codegen.emit import generate
 from codegen.toolchain import STRICT_CFLAGS, compiler
 from symbolic.derive import derive
@@ -54,8 +58,12 @@ DYNAMICS = ("single", "double")
 AIM = 3.0
 #: goal 4: derive + generate + compile of the m = 24 artifact, seconds
 COMPILE_AIM = 5.0
-#: timed runs of the plain script and of the casadi backend per row (fastest kept)
+#: timed runs of the plain script and of the casadi backend per row (fastest kept):
+#: at least REPEATS, more (up to MAX_REPEATS) while both sides together stay under
+#: SHORT_S seconds a run, since a shared machine's spread on tens of ms is large
 REPEATS = 3
+MAX_REPEATS = 15
+SHORT_S = 1.0
 SECTION = "## Generation (issue 15 goal 3)"
 
 
@@ -88,14 +96,24 @@ def _plain_side(m: int, out: Path, dynamics: str, nonquadratic: bool) -> float:
     return time.perf_counter() - t0
 
 
+def _sympy_plain_side(m: int, out: Path, dynamics: str, nonquadratic: bool) -> float:
+    clear_cache()
+    t0 = time.perf_counter()
+    sympy_plain.generate(m, out, dynamics, nonquadratic)
+    return time.perf_counter() - t0
+
+
 def measure(m: int, dynamics: str, nonquadratic: bool, work: Path,
             with_compile: bool = False) -> dict:
     text = specs.dense(m, dynamics=dynamics, nonquadratic=nonquadratic)
     tag = f"{dynamics}_{'nq' if nonquadratic else 'q'}{m}"
     plain, cas = [], []
-    for _ in range(REPEATS):
+    runs = REPEATS
+    while len(plain) < runs:
         plain.append(_plain_side(m, work / f"plain_{tag}", dynamics, nonquadratic))
         cas.append(_casadi_side(text, work / f"casadi_{tag}"))
+        if len(plain) == 1:     # short sides (tens of ms) are run more often
+            runs = max(REPEATS, min(MAX_REPEATS, int(SHORT_S / (plain[0] + cas[0]))))
     clear_cache()
     t0 = time.perf_counter()
     problem = parse_spec(text)
@@ -105,6 +123,8 @@ def measure(m: int, dynamics: str, nonquadratic: bool, work: Path,
     t2 = time.perf_counter()
     row = {"m": m, "dynamics": dynamics, "plain_s": min(plain), "derive_s": t1 - t0,
            "generate_s": t2 - t1, "sympy_s": t2 - t0, "casadi_s": min(cas),
+           "sympy_plain_s": _sympy_plain_side(m, work / f"sympy_plain_{tag}", dynamics,
+                                              nonquadratic),
            "plain_runs_s": plain, "casadi_runs_s": cas}
     if with_compile:
         name = problem.name
@@ -120,6 +140,7 @@ def _warm_up(work: Path) -> None:
     """One small run of each side (imports and CasADi's first calls are not timed)."""
     text = specs.dense(2)
     casadi_plain.generate(2, work / "warm_plain", "double", False)
+    sympy_plain.generate(2, work / "warm_sympy_plain", "double", False)
     generate(parse_spec(text), work / "warm_casadi", backend="casadi")
     generate(derive(parse_spec(text)), work / "warm_sympy", backend="sympy")
 
@@ -141,13 +162,17 @@ def run(quick: bool = False) -> dict:
 
 def table(res: dict) -> str:
     lines = ["| cost | dynamics | m | plain CasADi s | sympy: derive s | generate s | total s | "
-             "sympy / plain | casadi backend s | casadi / plain |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "sympy / plain | casadi backend s | casadi / plain | plain SymPy s | "
+             "plain SymPy / plain | sympy / plain SymPy |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in res["rows"]:
+        sp_ = r.get("sympy_plain_s")
+        peer = (f"{sp_:.3f} | {sp_ / r['plain_s']:.1f}x | {r['sympy_s'] / sp_:.2f}x"
+                if sp_ else "- | - | -")
         lines.append(f"| {r['cost']} | {r['dynamics']} | {r['m']} | {r['plain_s']:.3f} | "
                      f"{r['derive_s']:.3f} | {r['generate_s']:.3f} | {r['sympy_s']:.3f} | "
                      f"{r['sympy_s'] / r['plain_s']:.1f}x | {r['casadi_s']:.3f} | "
-                     f"{r['casadi_s'] / r['plain_s']:.1f}x |")
+                     f"{r['casadi_s'] / r['plain_s']:.1f}x | {peer} |")
     return "\n".join(lines)
 
 
@@ -172,9 +197,13 @@ def verdicts(res: dict) -> list[str]:
         for side in ("sympy", "casadi"):
             ratio = r[f"{side}_s"] / r["plain_s"]
             if ratio > AIM:
+                floor = ""
+                if side == "sympy" and r.get("sympy_plain_s"):
+                    floor = (f"; a plain SymPy script for the same kernels takes "
+                             f"{r['sympy_plain_s'] / r['plain_s']:.1f}x")
                 out.append(f"MISSED (generation, {r['cost']} {r['dynamics']} m={r['m']}): "
                            f"{side} derive+generate {ratio:.1f}x the plain CasADi script "
-                           f"(> {AIM:g}x)")
+                           f"(> {AIM:g}x{floor})")
             if f"{side}_cc_s" in r and r[f"{side}_s"] + r[f"{side}_cc_s"] > COMPILE_AIM:
                 out.append(f"MISSED (compile, {r['cost']} {r['dynamics']} m={r['m']}): {side} "
                            f"derive+generate+compile {r[f'{side}_s'] + r[f'{side}_cc_s']:.1f} s "
@@ -219,8 +248,11 @@ def main(argv=None) -> int:
         "ran one after the other in the same process).  plain = bench/casadi_plain.py "
         "(∇f, H, φ and S of one agent, i an input); sympy = parse + derive + the whole "
         "artifact; casadi = the casadi backend from the Problem (the whole artifact, no "
-        f"SymPy).  plain and casadi: fastest of {REPEATS} interleaved runs after a "
-        "warm-up; sympy: one cold run.", "",
+        "SymPy); plain SymPy = bench/sympy_plain.py (the same kernels as the plain "
+        "CasADi script, derived and printed by a hand-written SymPy script: what SymPy "
+        "itself takes for this work).  plain and casadi: fastest of "
+        f"{REPEATS}-{MAX_REPEATS} interleaved runs (more for short rows) after a warm-up; "
+        "sympy and plain SymPy: one cold run each.", "",
         table(res), "",
         "Compile (issue 15 goal 4): the whole NAME.c, "
         f"`{' '.join(compiler())} {' '.join(STRICT_CFLAGS)} -c`, after derive + generate "
