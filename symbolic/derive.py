@@ -23,6 +23,9 @@ Per agent i (Section III and IV):
 
 Products with H⁻¹ are straight-line :class:`~symbolic.program.Program` objects
 (an LDLᵀ solve on common-subexpression symbols), never a symbolic inverse.
+Each term is derived when first read and kept (:class:`AgentTerms`), so a consumer
+pays only for what it uses; the value does not depend on when or in which order the
+terms are read (tests/test_lazy_derive.py).
 """
 
 from __future__ import annotations
@@ -434,8 +437,10 @@ def _matvec(A: sp.MatrixBase, b: sp.MatrixBase) -> sp.Matrix:
 
 
 def derive(problem: Problem, cancelled: bool = True) -> Derivation:
-    """Derive every term of every agent and of the potential (``cancelled``: see
-    :func:`phi_double_terms`; False only for the differential tests' reference).
+    """Every term of every agent and the potential (``cancelled``: see
+    :func:`phi_double_terms`; False only for the differential tests' reference).  The
+    agents' terms are derived when first read (:class:`AgentTerms`): here only the costs
+    are built (and, for law ``weighted``, the Hessians checked).
 
     Agents whose cost comes from the same expression (the spec's ``cost`` or one
     ``[agent.K]`` override) share one derivation with the agent index ``i`` kept
