@@ -30,6 +30,7 @@ terms are read (tests/test_lazy_derive.py).
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field, replace
 from typing import Callable
 
@@ -131,6 +132,12 @@ TERM_NAMES = ("f", "grad", "hessian", "grad_t", "dgrad_dt", "grad_tt", "hessian_
               "phi_single", "phi_double", "S")
 
 
+#: held while a term is derived (re-entrant: a term derives the terms it needs), so
+#: that threads reading one derivation (the pipeline compiles the C while the assumption
+#: checks run) never derive a term twice into two distinct objects
+_DERIVING = threading.RLock()
+
+
 class _Terms:
     """A memo of terms: ``get(name)`` derives ``name`` on its first call (``_make``,
     which may return several terms derived together) and keeps it."""
@@ -141,8 +148,11 @@ class _Terms:
     def get(self, name: str):
         got = self._done.get(name)
         if got is None:
-            self._done.update(self._make(name))
-            got = self._done[name]
+            with _DERIVING:      # one thread derives a term; the others then read it
+                got = self._done.get(name)
+                if got is None:
+                    self._done.update(self._make(name))
+                    got = self._done[name]
         return got
 
     def _make(self, name: str) -> dict[str, object]:

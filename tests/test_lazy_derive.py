@@ -335,3 +335,29 @@ def test_shipped_examples_load_through_load_spec():
     """SPECS reads the examples as text; the file loader gives the same derivation."""
     p = ROOT / "examples" / "paper_double.toml"
     assert D.derive(load_spec(p)).agent(3) == D.derive(parse_spec(p.read_text())).agent(3)
+
+
+def test_threads_reading_one_derivation_get_the_same_objects():
+    """The pipeline reads one Derivation from two threads (C generation beside the
+    assumption checks): each term is derived once, so both see the same object."""
+    import threading
+    der = D.derive(load_spec(ROOT / "examples" / "paper_double.toml"))
+    got: dict[int, list] = {0: [], 1: []}
+    start = threading.Barrier(2)
+
+    def read(k):
+        start.wait()
+        for a in der.agents:
+            got[k].append((a.hessian, a.phi_double, a.S))
+
+    threads = [threading.Thread(target=read, args=(k,)) for k in (0, 1)]
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)         # switch threads often: a race would show
+    try:
+        for th in threads:
+            th.start()
+        for th in threads:
+            th.join()
+    finally:
+        sys.setswitchinterval(interval)
+    assert all(x is y for row0, row1 in zip(got[0], got[1]) for x, y in zip(row0, row1))
