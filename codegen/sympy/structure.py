@@ -43,7 +43,7 @@ from fractions import Fraction
 from typing import Mapping, Sequence
 
 import sympy as sp
-from flint import fmpq
+from flint import fmpq, fmpz, fmpz_mat
 
 from .body import build_body, count_ops
 from .config import SympyConfig
@@ -51,6 +51,8 @@ from .printer import TvswarmC99Printer
 
 _ONE = sp.S.One
 _FONE = fmpq(1)
+_ZONE = fmpz(1)
+_ZZERO = fmpz(0)
 
 
 class _NotAffine(Exception):
@@ -65,14 +67,20 @@ def constant_hessian(hessian: sp.MatrixBase) -> bool:
 
 @dataclass(frozen=True)
 class Affine:
-    """``out[r] = Σ_c coef[r][c] · column_c + offset[r]``; the columns are ``inputs``
-    (state symbols) followed by ``atoms`` (run-time scalars of t).  Coefficients are
-    exact (Fractions)."""
+    """``out[r] = Σ_c coef[r][c] · column_c + offset[r]
+    + scalar · (Σ_c scaled[r][c] · column_c + scaled_offset[r])``; the columns are
+    ``inputs`` (state symbols) followed by ``atoms`` (run-time scalars of t).
+    Coefficients are exact (Fractions).  ``scalar`` is None (and ``scaled`` empty)
+    unless some coefficient depends on the run-time scalar (τ of Eq. usingleswarm
+    with run-time constants)."""
 
     inputs: tuple[sp.Symbol, ...]
     atoms: tuple[sp.Expr, ...]
     coef: tuple[tuple[Fraction, ...], ...]
     offset: tuple[Fraction, ...]
+    scalar: sp.Symbol | None = None
+    scaled: tuple[tuple[Fraction, ...], ...] = ()
+    scaled_offset: tuple[Fraction, ...] = ()
 
     @property
     def columns(self) -> tuple[sp.Expr, ...]:
@@ -81,8 +89,15 @@ class Affine:
     def expressions(self) -> list[sp.Expr]:
         """The outputs as SymPy expressions (exact rational coefficients)."""
         cols = self.columns
-        return [sp.Add(*[_rat(c) * s for c, s in zip(row, cols) if c], _rat(d))
-                for row, d in zip(self.coef, self.offset)]
+
+        def part(row, d):
+            return sp.Add(*[_rat(c) * s for c, s in zip(row, cols) if c], _rat(d))
+
+        out = [part(row, d) for row, d in zip(self.coef, self.offset)]
+        if self.scalar is not None:
+            out = [e + self.scalar * part(row, d)
+                   for e, row, d in zip(out, self.scaled, self.scaled_offset)]
+        return out
 
 
 def _rat(q: Fraction) -> sp.Rational:
@@ -103,18 +118,24 @@ def _const(e: sp.Expr) -> fmpq:
 
 
 class _Linearizer:
-    """Linear forms {column: fmpq} of expressions over the inputs, the step
-    symbols (substituted by their forms) and time atoms."""
+    """Pass 1 of :func:`affine_form`: each expression as a *local* linear form
+    ``{(ref, k): fmpq}`` — ``ref`` an input, an earlier step symbol (not substituted:
+    the composition is pass 2's, in FLINT row vectors), a time atom or ``_ONE`` — times
+    ``scalar**k`` (k = 0, 1: the run-time scalar, e.g. τ, may multiply a term once,
+    never sit in a denominator or inside a function)."""
 
-    def __init__(self, inputs: Sequence[sp.Symbol]):
+    def __init__(self, inputs: Sequence[sp.Symbol], scalar: sp.Symbol | None = None):
         self.inputs = set(inputs)
-        self.forms: dict[sp.Symbol, dict] = {}
+        self.steps: set[sp.Symbol] = set()
         self.live = set(inputs)
+        self.scalar = scalar
         self.memo: dict[sp.Basic, dict] = {}
 
-    def add_step(self, sym: sp.Symbol, expr: sp.Expr) -> None:
-        self.forms[sym] = self(expr)
+    def add_step(self, sym: sp.Symbol, expr: sp.Expr) -> dict:
+        form = self(expr)
+        self.steps.add(sym)
         self.live.add(sym)
+        return form
 
     def __call__(self, e: sp.Expr) -> dict:
         got = self.memo.get(e)
@@ -123,22 +144,32 @@ class _Linearizer:
             self.memo[e] = got
         return got
 
+    def _power(self, f: sp.Expr) -> int | None:
+        """k if the factor ``f`` is ``scalar**k`` (k a positive integer), else None;
+        any other factor containing the scalar is refused."""
+        s = self.scalar
+        if s is None or s not in f.free_symbols:
+            return None
+        if f == s:
+            return 1
+        if f.is_Pow and f.base == s and f.exp.is_Integer and f.exp > 0:
+            return int(f.exp)
+        raise _NotAffine      # the scalar in a denominator or a function
+
     def _lin(self, e: sp.Expr) -> dict:
         if not isinstance(e, sp.Expr):
             raise _NotAffine
         fs = e.free_symbols
         if not fs:
-            return {_ONE: _const(e)} if e != 0 else {}
+            return {(_ONE, 0): _const(e)} if e != 0 else {}
         if not fs & self.live:
             return self._time(e)
         if e.is_Symbol:
-            if e in self.forms:
-                return self.forms[e]
-            return {e: _FONE}
+            return {(e, 0): _FONE}
         if e.is_Add:
             return _sum(self(a) for a in e.args)
         if e.is_Mul:
-            coef = _FONE
+            coef, deg = _FONE, 0
             live = []
             for f in e.args:
                 if not f.free_symbols:
@@ -146,28 +177,41 @@ class _Linearizer:
                 elif f.free_symbols & self.live:
                     live.append(f)
                 else:
-                    raise _NotAffine     # a run-time factor times the state
+                    k = self._power(f)
+                    if k is None:
+                        raise _NotAffine     # a run-time factor times the state
+                    deg += k
             if len(live) != 1:
                 raise _NotAffine
-            return _scale(self(live[0]), coef)
+            return _scale(self(live[0]), coef, deg)
         raise _NotAffine
 
     def _time(self, e: sp.Expr) -> dict:
-        """A term free of the inputs: numeric coefficients times atoms."""
+        """A term free of the inputs and steps: numeric coefficients times atoms (and
+        the scalar's powers)."""
         if e.is_Add:
             return _sum(self._time(a) for a in e.args)
         if e.is_Mul:
-            coef = _FONE
+            coef, deg = _FONE, 0
             rest = []
             for f in e.args:
-                if f.free_symbols:
+                if not f.free_symbols:
+                    coef *= _const(f)
+                    continue
+                k = self._power(f)
+                if k is None:
                     rest.append(f)
                 else:
-                    coef *= _const(f)
+                    deg += k
+            if not rest:
+                return _scale({(_ONE, 0): _FONE}, coef, deg)
             if len(rest) == 1 and rest[0].is_Add:
-                return _scale(self._time(rest[0]), coef)
-            return {sp.Mul(*rest): coef}
-        return {e: _FONE}
+                return _scale(self._time(rest[0]), coef, deg)
+            return _scale({(sp.Mul(*rest), 0): _FONE}, coef, deg)
+        k = self._power(e)
+        if k is not None:
+            return _scale({(_ONE, 0): _FONE}, _FONE, k)
+        return {(e, 0): _FONE}
 
 
 def _sum(forms) -> dict:
@@ -182,37 +226,130 @@ def _sum(forms) -> dict:
     return out
 
 
-def _scale(form: dict, c: fmpq) -> dict:
-    if c == 1:
-        return form
+def _scale(form: dict, c: fmpq, deg: int = 0) -> dict:
     if not c:
         return {}
+    if deg:
+        if any(k + deg > 1 for _, k in form):
+            raise _NotAffine          # scalar**2 or higher: not affine in it
+        return {(r, k + deg): v * c for (r, k), v in form.items()}
+    if c == 1:
+        return form
     return {k: v * c for k, v in form.items()}
 
 
 def affine_form(steps: Sequence[tuple[sp.Symbol, sp.Expr]], outputs: Sequence[sp.Expr],
-                inputs: Sequence[sp.Symbol]) -> Affine | None:
+                inputs: Sequence[sp.Symbol], scalar: sp.Symbol | None = None) -> Affine | None:
     """The outputs of the program (``steps`` then ``outputs``) as one fused affine map
     of ``inputs`` and time atoms, or None if they are not affine in ``inputs`` with
-    numeric coefficients (exact: no coefficient is rounded before printing)."""
-    lin = _Linearizer(inputs)
+    numeric coefficients (exact: no coefficient is rounded before printing).
+
+    ``scalar`` (τ of Eq. usingleswarm with run-time constants): a run-time scalar the
+    coefficients may depend on *affinely* — the result is then ``W0 col + d0 +
+    scalar (W1 col + d1)``, still exact; a product of two terms that carry the scalar,
+    the scalar in a denominator or inside a function is refused (None).
+
+    Pass 1 reads each step once into a local form over earlier steps (:class:`_Linearizer`);
+    pass 2 composes them as dense FLINT integer row vectors over a common denominator
+    (:func:`_compose`: one C call per step reference instead of one Python operation,
+    and one gcd, per coefficient)."""
+    lin = _Linearizer(inputs, scalar)
     try:
-        for sym, expr in steps:
-            lin.add_step(sym, expr)
-        forms = [lin(sp.sympify(e)) for e in outputs]
+        local = [(sym, lin.add_step(sym, expr)) for sym, expr in steps]
+        out_local = [lin(sp.sympify(e)) for e in outputs]
     except _NotAffine:
         return None
     inputs = tuple(inputs)
-    atoms = sorted({k for f in forms for k in f if k is not _ONE and k not in lin.inputs},
-                   key=sp.default_sort_key)
-    cols = inputs + tuple(atoms)
-    coef = tuple(tuple(_fraction(f.get(c)) for c in cols) for f in forms)
-    offset = tuple(_fraction(f.get(_ONE)) for f in forms)
-    return Affine(inputs, tuple(atoms), coef, offset)
+    found = {r for form in [f for _, f in local] + out_local for r, _ in form
+             if r is not _ONE and r not in lin.inputs and r not in lin.steps}
+    cand = inputs + tuple(sorted(found, key=sp.default_sort_key))
+    col = {c: k for k, c in enumerate(cand)}
+    n = len(cand) + 1                       # the last column: the constant 1
+    col[_ONE] = n - 1
+    vecs: dict[sp.Symbol, tuple] = {}       # step -> (τ⁰ row, τ¹ row); a row: None = 0
+    try:
+        for sym, form in local:
+            vecs[sym] = _compose(form, vecs, col, n)
+        rows = [_compose(form, vecs, col, n) for form in out_local]
+    except _NotAffine:
+        return None
+    parts = [[_row_fractions(r[deg], n) for r in rows] for deg in (0, 1)]
+    if all(r[1] is None for r in rows):
+        parts[1] = []
+    keep = [k for k in range(len(cand)) if k < len(inputs)
+            or any(row[k] for part in parts for row in part)]
+    atoms = tuple(cand[k] for k in keep[len(inputs):])
+
+    def table(part):
+        return (tuple(tuple(row[k] for k in keep) for row in part),
+                tuple(row[n - 1] for row in part))
+
+    coef, offset = table(parts[0])
+    if not parts[1]:
+        return Affine(inputs, atoms, coef, offset)
+    return Affine(inputs, atoms, coef, offset, scalar, *table(parts[1]))
 
 
-def _fraction(q: fmpq | None) -> Fraction:
-    return Fraction(0) if q is None else Fraction(int(q.p), int(q.q))
+def _compose(form: dict, vecs: dict, col: dict, n: int) -> tuple:
+    """The (τ⁰, τ¹) rows of a local form: ``Σ c · row(step) + direct columns``.  A row
+    is ``(numerators, denominator)`` — an ``fmpz_mat`` 1 × n and one ``fmpz`` — or None
+    (zero): each term is one C-level integer axpy scaled to the common denominator
+    (no gcd per coefficient); the sum is reduced by its content once."""
+    terms: list[list] = [[], []]            # per degree: (numerators, p, q·d)
+    direct: list[list] = [[], []]           # per degree: (column, fmpq)
+    for (ref, k), c in form.items():
+        got = vecs.get(ref)
+        if got is None:
+            if ref not in col:
+                raise _NotAffine            # a step symbol used before its step
+            direct[k].append((col[ref], c))
+            continue
+        for deg, row in ((k, got[0]), (k + 1, got[1])):
+            if row is None:
+                continue
+            if deg > 1:
+                raise _NotAffine            # the scalar times a step that carries it
+            terms[deg].append((row[0], c.p, c.q * row[1]))
+    return _row(terms[0], direct[0], n), _row(terms[1], direct[1], n)
+
+
+def _row(terms: list, direct: list, n: int):
+    """``Σ p/q · numerators + direct`` as a reduced row (None if exactly zero)."""
+    if not terms and not direct:
+        return None
+    den = _ZONE
+    for _, _, q in terms:
+        den = den.lcm(q)
+    for _, c in direct:
+        den = den.lcm(c.q)
+    acc = None
+    for num, p, q in terms:
+        t = num * (p * (den // q))
+        acc = t if acc is None else acc + t
+    if direct:
+        entries = [_ZZERO] * n
+        for j, c in direct:
+            entries[j] += c.p * (den // c.q)
+        t = fmpz_mat(1, n, entries)
+        acc = t if acc is None else acc + t
+    if acc.is_zero():
+        return None
+    g = den
+    for e in acc.entries():
+        if e:
+            g = g.gcd(e)
+            if g == 1:
+                break
+    if g != 1:
+        acc, den = acc / g, den // g
+    return acc, den
+
+
+def _row_fractions(row, n: int) -> list[Fraction]:
+    if row is None:
+        return [Fraction(0)] * n
+    d = int(row[1])
+    return [Fraction(int(e), d) for e in row[0].entries()]
 
 
 # ---------------------------------------------------------------------------
