@@ -251,8 +251,11 @@ class _Emitter:
                     lines += list(fused.lines)
                     extra.append("Constant Hessian: one affine map of (x, v) and the "
                                  "time terms, H_i^{-1} and the matrix products fused at "
-                                 "generation time" + (" (dense blocks as loops over static "
-                                                      "arrays)" if fused.loops else "") + ".")
+                                 "generation time" + ("; tau at run time: the map's tau^0 "
+                                                      "part plus tau times its tau^1 part"
+                                                      if "prm_tau" in fused.used else "")
+                                 + (" (dense blocks as loops over static "
+                                    "arrays)" if fused.loops else "") + ".")
                     if fused.statics:
                         chunks.append(fused.statics)
                 else:
@@ -274,27 +277,33 @@ class _Emitter:
         return chunks
 
     def _fused(self, kind, rep, steps, outs, fname, arr):
-        """The fused affine kernel of φ_i / S_i for a constant Hessian, else None."""
+        """The fused affine kernel of φ_i / S_i for a constant Hessian, else None.  With
+        run-time constants τ stays a run-time scalar of the map (φ_i of Eq.
+        usingleswarm is affine in it: ``structure.affine_form``'s ``scalar``); any other
+        run-time parameter makes the kernel generic."""
         if not self.cfg.structure or kind not in ("phi", "S") \
                 or not constant_hessian(self.d.agent(rep).hessian):
             return None
         sy = self.d.symbols
         free = set().union(*(sp.sympify(e).free_symbols for _, e in steps),
                            *(sp.sympify(e).free_symbols for e in outs))
-        if any(self.state_names.get(s) in self.param_src for s in free - {AGENT_INDEX}):
-            return None       # a run-time parameter (tau, a cost parameter): not constant
-        aff = affine_form(steps, outs, tuple(sy.x) + tuple(sy.v))
+        scalar = TAU if self.rt else None
+        if any(self.state_names.get(s) in self.param_src for s in free - {AGENT_INDEX, scalar}):
+            return None       # a run-time cost parameter: not constant
+        aff = affine_form(steps, outs, tuple(sy.x) + tuple(sy.v), scalar)
         if aff is None:
             return None
         kernel = emit_affine(aff, fname, arr, self.state_names, self.cfg, self.shared_arrays)
-        if "prm_i" not in kernel.used:
-            return kernel
-        # the agent index in the time terms (a shared kernel): read once, as a parameter
-        prologue = f"{self.I}const {self.R} prm_i = {self.param_src['prm_i']};"
-        lines = list(kernel.lines)
-        at = next(k for k, ln in enumerate(lines) if "prm_i" in ln)
-        return replace(kernel, lines=tuple(lines[:at] + [prologue] + lines[at:]),
-                       used=kernel.used | {"i"})
+        # run-time scalars the map reads (tau; the agent index in the time terms of a
+        # shared kernel): each read once into its local, before its first use
+        lines, used = list(kernel.lines), set(kernel.used)
+        for local, src in self.param_src.items():
+            if local not in kernel.used:
+                continue
+            at = next(k for k, ln in enumerate(lines) if re.search(rf"\b{local}\b", ln))
+            lines.insert(at, f"{self.I}const {self.R} {local} = {src};")
+            used |= set(re.findall(r"[A-Za-z_]\w*", src)) - {self.R}
+        return replace(kernel, lines=tuple(lines), used=frozenset(used))
 
     def _dispatcher(self, kind, arr, arr_doc, length, with_v, title, table) -> str:
         n = self.name

@@ -369,19 +369,33 @@ class AffineKernel:
     loops: bool
 
 
-def _blocks(aff: Affine, block_of: Mapping[sp.Symbol, str]) -> dict[str, list[int]]:
-    """Column indices per block (state arrays by C name, atoms as ``u``)."""
-    out: dict[str, list[int]] = {}
-    for k, c in enumerate(aff.columns):
-        out.setdefault(block_of.get(c, "u"), []).append(k)
+def _blocks(aff: Affine, block_of: Mapping[sp.Symbol, str]) -> dict[str, list[tuple[int, int]]]:
+    """Columns ``(degree in the scalar, index)`` per block: the state arrays by C name
+    (every column of the array: a dense block's loop reads it in place), the atoms as
+    ``u`` (the columns with a coefficient in that degree: ``u`` is a local array);
+    degree 1 (the scalar's part) as ``tau_x``, ``tau_v``, ``tau_u``: local arrays of
+    the scalar times the column, again only the columns it has a coefficient for."""
+    out: dict[str, list[tuple[int, int]]] = {}
+    for deg, mat in _parts(aff):
+        for k, c in enumerate(aff.columns):
+            b = block_of.get(c, "u")
+            if deg == 0 and b != "u" or any(row[k] for row in mat):
+                out.setdefault(b if deg == 0 else f"tau_{b}", []).append((deg, k))
     return out
+
+
+def _parts(aff: Affine) -> list[tuple[int, tuple]]:
+    return [(0, aff.coef)] + ([(1, aff.scaled)] if aff.scalar is not None else [])
 
 
 def emit_affine(aff: Affine, fname: str, out: str, names: Mapping[sp.Symbol, str],
                 config: SympyConfig, shared: dict[str, str] | None = None) -> AffineKernel:
     """C for ``out[r] = ...`` of the fused map (see the module docstring).  ``shared``
     maps the initialiser text of arrays already emitted (by other agents' kernels of the
-    same file) to their names, so identical coefficient arrays are emitted once."""
+    same file) to their names, so identical coefficient arrays are emitted once.
+    With a run-time scalar (``aff.scalar``, named in ``names``, e.g. ``prm_tau``) an
+    unrolled row prints as ``a0 + prm_tau*(a1)``; a dense block of its part reads a
+    local array of ``prm_tau`` times the columns (one multiply per column)."""
     shared = {} if shared is None else shared
     I, M = config.indent, len(aff.coef)
     real = config.real                      # the C scalar type (``--scalar``)
@@ -413,22 +427,33 @@ def emit_affine(aff: Affine, fname: str, out: str, names: Mapping[sp.Symbol, str
     cols = list(aff.inputs) + atom_syms
     block_of = {s: names[s].split("[")[0] for s in aff.inputs}
     blocks = _blocks(aff, block_of)
+    mats = dict(_parts(aff))
     dense = set()
     if M >= config.loop_min_m:
         for b, idx in blocks.items():
-            nnz = sum(1 for row in aff.coef for k in idx if row[k])
+            nnz = sum(1 for row in range(M) for deg, k in idx if mats[deg][row][k])
             if nnz > 2 * M:
                 dense.add(b)
-    loop_cols = {k for b in dense for k in blocks[b]}
+    if {"u", "tau_u"} <= dense:       # one local array, one pass over acc for all atoms
+        blocks["u"] = blocks["u"] + blocks.pop("tau_u")
+        dense.discard("tau_u")
+    loop_cols = {dk for b in dense for dk in blocks[b]}
     pr = TvswarmC99Printer(temps, real=real)
     used = {names[s].split("[")[0] for a in aff.atoms for s in a.free_symbols}
     for b, idx in blocks.items():
-        if b != "u" and any(row[k] for row in aff.coef for k in idx):
-            used.add(b)
-    rows = []
-    for r, (row, d) in enumerate(zip(aff.coef, aff.offset)):
-        terms = [_rat(c) * cols[k] for k, c in enumerate(row) if c and k not in loop_cols]
-        rows.append(sp.Add(*terms, _rat(d)))
+        if not b.endswith("u") and any(mats[deg][row][k] for row in range(M) for deg, k in idx):
+            used.add(b.removeprefix("tau_"))
+    tau = aff.scalar
+    if tau is not None and (any(c for row in aff.scaled for c in row) or any(aff.scaled_offset)):
+        used.add(names[tau])
+
+    def part(deg, r, d):
+        return sp.Add(*[_rat(c) * cols[k] for k, c in enumerate(mats[deg][r])
+                        if c and (deg, k) not in loop_cols], _rat(d))
+
+    rows = [part(0, r, d) for r, d in enumerate(aff.offset)]
+    if tau is not None:
+        rows = [e + tau * part(1, r, d) for (r, d), e in zip(enumerate(aff.scaled_offset), rows)]
     if not dense:
         for r, e in enumerate(rows):
             lines.append(f"{I}{out}[{r}] = {pr.expr(e)};")
@@ -437,29 +462,35 @@ def emit_affine(aff: Affine, fname: str, out: str, names: Mapping[sp.Symbol, str
 
     statics = []
     decl = [f"{I}{R} acc[{M}];"]
-    if "u" in dense:
-        decl.append(f"{I}{R} u[{len(blocks['u'])}];")
+    local = sorted(dense - {"x", "v"})
+    for b in local:
+        decl.append(f"{I}{R} {b}[{len(blocks[b])}];")
     decl.append(f"{I}int r, c;")
     lines = decl + lines
-    if "u" in dense:
-        for j, k in enumerate(blocks["u"]):
-            lines.append(f"{I}u[{j}] = {pr.expr(cols[k])};")
+    for b in local:
+        for j, (deg, k) in enumerate(blocks[b]):
+            val = cols[k] if deg == 0 else tau * cols[k]
+            lines.append(f"{I}{b}[{j}] = {pr.expr(val)};")
+            ops += count_ops(val)
     for r, e in enumerate(rows):
         lines.append(f"{I}acc[{r}] = {pr.expr(e)};")
         ops += count_ops(e)
     for b in sorted(dense):
         idx = blocks[b]
         body = ",\n".join(
-            "  {" + ", ".join(real.literal(aff.coef[r][k]) for r in range(M)) + "}"
-            for k in idx)
+            "  {" + ", ".join(real.literal(mats[deg][r][k]) for r in range(M)) + "}"
+            for deg, k in idx)
         key = f"[{len(idx)}][{M}] = {{\n{body}\n}};"
         arr = shared.get(key)
         if arr is None:
             arr = shared[key] = f"{fname}_W{b}"
-            statics.append(f"/* {fname}: coefficient of {b}[c] in {out}[r] is {arr}[c][r] "
+            what = (f"{b}[c]" if all(deg == 0 for deg, _ in idx) else
+                    f"{b}[c] (tau times a column of {b[4:]})" if b.startswith("tau_") else
+                    f"{b}[c] (a time term, or tau times one)")
+            statics.append(f"/* {fname}: coefficient of {what} in {out}[r] is {arr}[c][r] "
                            f"(fused at generation time) */\n"
                            f"static const {R} {arr}{key}\n")
-        lines += _axpy_lines(I, arr, "u" if b == "u" else b, len(idx), M, R)
+        lines += _axpy_lines(I, arr, b, len(idx), M, R)
         ops += 2 * M * len(idx)
     lines += [f"{I}for (r = 0; r < {M}; ++r) {{", f"{I}{I}{out}[r] = acc[r];", f"{I}}}"]
     if not any(ln.lstrip().startswith("for (c = 0;") for ln in lines):

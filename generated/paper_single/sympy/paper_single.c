@@ -344,21 +344,20 @@ void paper_single_hessian(const paper_single_params *p, int i, double t, const d
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - sin(t/5))**2 + (ry - cos(t/5))**2
- * Total ops: 19
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time; tau at run time: the map's tau^0 part
+ *    plus tau times its tau^1 part.
+ * Total ops: 13
  */
 static void paper_single_phi_agent1(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
   (void)i;
-  const double prm_tau = p->tau;
   const double tmp0 = 0.2*t;
-  const double tmp1 = cos(tmp0);
-  const double tmp2 = sin(tmp0);
-  const double tmp3 = -0.4*tmp1 + prm_tau*(-2.0*tmp2 + 2.0*x[0]);
-  const double tmp4 = 0.5*tmp3;
-  const double tmp5 = 0.4*tmp2 + prm_tau*(-2.0*tmp1 + 2.0*x[1]);
-  const double tmp6 = 0.5*tmp5;
-  phi[0] = -tmp4;
-  phi[1] = -tmp6;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = cos(tmp0);
+  const double prm_tau = p->tau;
+  phi[0] = 0.2*tmp2 + prm_tau*(tmp1 - x[0]);
+  phi[1] = -0.2*tmp1 + prm_tau*(tmp2 - x[1]);
 }
 
 /*
@@ -369,21 +368,20 @@ static void paper_single_phi_agent1(const paper_single_params *p, int i, double 
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - 2*sin(t/5))**2 + (ry - 2*cos(t/5))**2
- * Total ops: 19
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time; tau at run time: the map's tau^0 part
+ *    plus tau times its tau^1 part.
+ * Total ops: 15
  */
 static void paper_single_phi_agent2(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
   (void)i;
-  const double prm_tau = p->tau;
   const double tmp0 = 0.2*t;
-  const double tmp1 = cos(tmp0);
-  const double tmp2 = sin(tmp0);
-  const double tmp3 = -0.8*tmp1 + prm_tau*(-4.0*tmp2 + 2.0*x[0]);
-  const double tmp4 = 0.5*tmp3;
-  const double tmp5 = 0.8*tmp2 + prm_tau*(-4.0*tmp1 + 2.0*x[1]);
-  const double tmp6 = 0.5*tmp5;
-  phi[0] = -tmp4;
-  phi[1] = -tmp6;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = cos(tmp0);
+  const double prm_tau = p->tau;
+  phi[0] = 0.4*tmp2 + prm_tau*(-x[0] + 2.0*tmp1);
+  phi[1] = -0.4*tmp1 + prm_tau*(-x[1] + 2.0*tmp2);
 }
 
 /*
@@ -394,21 +392,20 @@ static void paper_single_phi_agent2(const paper_single_params *p, int i, double 
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - 3*sin(t/5))**2 + (ry - 3*cos(t/5))**2
- * Total ops: 19
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time; tau at run time: the map's tau^0 part
+ *    plus tau times its tau^1 part.
+ * Total ops: 15
  */
 static void paper_single_phi_agent3(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
   (void)i;
-  const double prm_tau = p->tau;
   const double tmp0 = 0.2*t;
-  const double tmp1 = cos(tmp0);
-  const double tmp2 = sin(tmp0);
-  const double tmp3 = -1.2*tmp1 + prm_tau*(-6.0*tmp2 + 2.0*x[0]);
-  const double tmp4 = 0.5*tmp3;
-  const double tmp5 = 1.2*tmp2 + prm_tau*(-6.0*tmp1 + 2.0*x[1]);
-  const double tmp6 = 0.5*tmp5;
-  phi[0] = -tmp4;
-  phi[1] = -tmp6;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = cos(tmp0);
+  const double prm_tau = p->tau;
+  phi[0] = 0.6*tmp2 + prm_tau*(-x[0] + 3.0*tmp1);
+  phi[1] = -0.6*tmp1 + prm_tau*(-x[1] + 3.0*tmp2);
 }
 
 /*
@@ -419,21 +416,20 @@ static void paper_single_phi_agent3(const paper_single_params *p, int i, double 
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - 4*sin(t/5))**2 + (ry - 4*cos(t/5))**2
- * Total ops: 19
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time; tau at run time: the map's tau^0 part
+ *    plus tau times its tau^1 part.
+ * Total ops: 15
  */
 static void paper_single_phi_agent4(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
   (void)i;
-  const double prm_tau = p->tau;
   const double tmp0 = 0.2*t;
-  const double tmp1 = cos(tmp0);
-  const double tmp2 = sin(tmp0);
-  const double tmp3 = -1.6*tmp1 + prm_tau*(-8.0*tmp2 + 2.0*x[0]);
-  const double tmp4 = 0.5*tmp3;
-  const double tmp5 = 1.6*tmp2 + prm_tau*(-8.0*tmp1 + 2.0*x[1]);
-  const double tmp6 = 0.5*tmp5;
-  phi[0] = -tmp4;
-  phi[1] = -tmp6;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = cos(tmp0);
+  const double prm_tau = p->tau;
+  phi[0] = 0.8*tmp2 + prm_tau*(-x[0] + 4.0*tmp1);
+  phi[1] = -0.8*tmp1 + prm_tau*(-x[1] + 4.0*tmp2);
 }
 
 /*
@@ -444,21 +440,20 @@ static void paper_single_phi_agent4(const paper_single_params *p, int i, double 
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - 5*sin(t/5))**2 + (ry - 5*cos(t/5))**2
- * Total ops: 19
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time; tau at run time: the map's tau^0 part
+ *    plus tau times its tau^1 part.
+ * Total ops: 14
  */
 static void paper_single_phi_agent5(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
   (void)i;
-  const double prm_tau = p->tau;
   const double tmp0 = 0.2*t;
-  const double tmp1 = cos(tmp0);
-  const double tmp2 = sin(tmp0);
-  const double tmp3 = -2.0*tmp1 + prm_tau*(-10.0*tmp2 + 2.0*x[0]);
-  const double tmp4 = 0.5*tmp3;
-  const double tmp5 = 2.0*tmp2 + prm_tau*(-10.0*tmp1 + 2.0*x[1]);
-  const double tmp6 = 0.5*tmp5;
-  phi[0] = -tmp4;
-  phi[1] = -tmp6;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = cos(tmp0);
+  const double prm_tau = p->tau;
+  phi[0] = tmp2 + prm_tau*(-x[0] + 5.0*tmp1);
+  phi[1] = -tmp1 + prm_tau*(-x[1] + 5.0*tmp2);
 }
 
 /*
@@ -469,21 +464,20 @@ static void paper_single_phi_agent5(const paper_single_params *p, int i, double 
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
  * f_i = (rx - 6*sin(t/5))**2 + (ry - 6*cos(t/5))**2
- * Total ops: 19
+ * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
+ *    matrix products fused at generation time; tau at run time: the map's tau^0 part
+ *    plus tau times its tau^1 part.
+ * Total ops: 15
  */
 static void paper_single_phi_agent6(const paper_single_params *p, int i, double t, const double *x, double *phi)
 {
   (void)i;
-  const double prm_tau = p->tau;
   const double tmp0 = 0.2*t;
-  const double tmp1 = cos(tmp0);
-  const double tmp2 = sin(tmp0);
-  const double tmp3 = -2.4*tmp1 + prm_tau*(-12.0*tmp2 + 2.0*x[0]);
-  const double tmp4 = 0.5*tmp3;
-  const double tmp5 = 2.4*tmp2 + prm_tau*(-12.0*tmp1 + 2.0*x[1]);
-  const double tmp6 = 0.5*tmp5;
-  phi[0] = -tmp4;
-  phi[1] = -tmp6;
+  const double tmp1 = sin(tmp0);
+  const double tmp2 = cos(tmp0);
+  const double prm_tau = p->tau;
+  phi[0] = 1.2*tmp2 + prm_tau*(-x[0] + 6.0*tmp1);
+  phi[1] = -1.2*tmp1 + prm_tau*(-x[1] + 6.0*tmp2);
 }
 
 /*
@@ -498,7 +492,7 @@ static void paper_single_phi_agent6(const paper_single_params *p, int i, double 
  * Agents -> functions: 1 -> paper_single_phi_agent1; 2 -> paper_single_phi_agent2; 3
  *    -> paper_single_phi_agent3; 4 -> paper_single_phi_agent4; 5 ->
  *    paper_single_phi_agent5; 6 -> paper_single_phi_agent6.
- * Total ops: 19
+ * Total ops: 15
  */
 void paper_single_phi(const paper_single_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
