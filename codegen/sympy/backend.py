@@ -32,7 +32,7 @@ from symbolic.potential import potential_terms
 from .body import Body, build_body
 from .config import SympyConfig
 from .printer import TvswarmC99Printer
-from .structure import affine_form, constant_hessian, emit_affine
+from .structure import AffineProgram, constant_hessian, emit_affine
 
 
 @dataclass(frozen=True)
@@ -98,6 +98,7 @@ class _Emitter:
         self.R = self.real.ctype
         self.max_ops: dict[str, int] = {}
         self.shared_arrays: dict[str, str] = {}   # fused coefficient arrays, by content
+        self._affine: dict[int, tuple] = {}       # id(steps) -> (steps, AffineProgram)
         self._cost_texts: dict[int, str] = {}     # agent -> printed f_i (for the docs)
 
     def _cost_text(self, i: int) -> str:
@@ -290,7 +291,12 @@ class _Emitter:
         scalar = TAU if self.rt else None
         if any(self.state_names.get(s) in self.param_src for s in free - {AGENT_INDEX, scalar}):
             return None       # a run-time cost parameter: not constant
-        aff = affine_form(steps, outs, tuple(sy.x) + tuple(sy.v), scalar)
+        # φ_i and S_i of the double integrator share one Program's steps: linearized once
+        got = self._affine.get(id(steps))
+        if got is None or got[0] is not steps:
+            got = self._affine[id(steps)] = (steps, AffineProgram(
+                steps, tuple(sy.x) + tuple(sy.v), scalar))
+        aff = got[1].map(outs)
         if aff is None:
             return None
         kernel = emit_affine(aff, fname, arr, self.state_names, self.cfg, self.shared_arrays)

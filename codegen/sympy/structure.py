@@ -248,46 +248,91 @@ def affine_form(steps: Sequence[tuple[sp.Symbol, sp.Expr]], outputs: Sequence[sp
     coefficients may depend on *affinely* — the result is then ``W0 col + d0 +
     scalar (W1 col + d1)``, still exact; a product of two terms that carry the scalar,
     the scalar in a denominator or inside a function is refused (None).
+    (:class:`AffineProgram` keeps the linearized steps for several output sets.)"""
+    return AffineProgram(steps, inputs, scalar).map(outputs)
+
+
+class AffineProgram:
+    """The steps of a straight-line program linearized once, for the maps of several
+    output sets that share them (φ_i and S_i of the double integrator share one
+    Program's steps).
 
     Pass 1 reads each step once into a local form over earlier steps (:class:`_Linearizer`);
     pass 2 composes them as dense FLINT integer row vectors over a common denominator
     (:func:`_compose`: one C call per step reference instead of one Python operation,
     and one gcd, per coefficient)."""
-    lin = _Linearizer(inputs, scalar)
-    try:
-        local = [(sym, lin.add_step(sym, expr)) for sym, expr in steps]
-        out_local = [lin(sp.sympify(e)) for e in outputs]
-    except _NotAffine:
-        return None
-    inputs = tuple(inputs)
-    found = {r for form in [f for _, f in local] + out_local for r, _ in form
-             if r is not _ONE and r not in lin.inputs and r not in lin.steps}
-    cand = inputs + tuple(sorted(found, key=sp.default_sort_key))
-    col = {c: k for k, c in enumerate(cand)}
-    n = len(cand) + 1                       # the last column: the constant 1
-    col[_ONE] = n - 1
-    vecs: dict[sp.Symbol, tuple] = {}       # step -> (τ⁰ row, τ¹ row); a row: None = 0
-    try:
-        for sym, form in local:
-            vecs[sym] = _compose(form, vecs, col, n)
-        rows = [_compose(form, vecs, col, n) for form in out_local]
-    except _NotAffine:
-        return None
-    parts = [[_row_fractions(r[deg], n) for r in rows] for deg in (0, 1)]
-    if all(r[1] is None for r in rows):
-        parts[1] = []
-    keep = [k for k in range(len(cand)) if k < len(inputs)
-            or any(row[k] for part in parts for row in part)]
-    atoms = tuple(cand[k] for k in keep[len(inputs):])
 
-    def table(part):
-        return (tuple(tuple(row[k] for k in keep) for row in part),
-                tuple(row[n - 1] for row in part))
+    def __init__(self, steps: Sequence[tuple[sp.Symbol, sp.Expr]], inputs: Sequence[sp.Symbol],
+                 scalar: sp.Symbol | None = None):
+        self.inputs = tuple(inputs)
+        self.scalar = scalar
+        self._lin = lin = _Linearizer(inputs, scalar)
+        self._vecs: dict | None = None      # None: the steps are not affine
+        try:
+            local = [(sym, lin.add_step(sym, expr)) for sym, expr in steps]
+        except _NotAffine:
+            return
+        found = dict.fromkeys(r for _, form in local for r, _ in form
+                              if r is not _ONE and r not in lin.inputs and r not in lin.steps)
+        self._cols = self.inputs + tuple(found)         # internal order (sorted in map)
+        self._col = {c: k for k, c in enumerate(self._cols)}
+        self._n = n = len(self._cols) + 1               # the last column: the constant 1
+        self._col[_ONE] = n - 1
+        vecs: dict[sp.Symbol, tuple] = {}   # step -> (τ⁰ row, τ¹ row); a row: None = 0
+        try:
+            for sym, form in local:
+                vecs[sym] = _compose(form, vecs, self._col, n)
+        except _NotAffine:
+            return
+        self._vecs = vecs
 
-    coef, offset = table(parts[0])
-    if not parts[1]:
-        return Affine(inputs, atoms, coef, offset)
-    return Affine(inputs, atoms, coef, offset, scalar, *table(parts[1]))
+    def map(self, outputs: Sequence[sp.Expr]) -> Affine | None:
+        """The outputs as one :class:`Affine` (atoms: those with a nonzero coefficient,
+        sorted by ``sympy.default_sort_key``), or None if not affine."""
+        if self._vecs is None:
+            return None
+        lin, col, n = self._lin, self._col, self._n
+        try:
+            out_local = [lin(sp.sympify(e)) for e in outputs]
+        except _NotAffine:
+            return None
+        extra = dict.fromkeys(r for form in out_local for r, _ in form
+                              if r not in col and r not in lin.steps)
+        where = {a: n + j for j, a in enumerate(extra)}
+        parts: list[list[list[Fraction]]] = [[], []]
+        scaled = False
+        try:
+            for form in out_local:
+                known = {key: c for key, c in form.items() if key[0] not in where}
+                rows = _compose(known, self._vecs, col, n)
+                scaled = scaled or rows[1] is not None
+                for deg in (0, 1):
+                    full = _row_fractions(rows[deg], n) + [Fraction(0)] * len(extra)
+                    for (r, k), c in form.items():
+                        if r in where and k == deg:
+                            full[where[r]] += Fraction(int(c.p), int(c.q))
+                    scaled = scaled or deg == 1 and any(full[n:])
+                    parts[deg].append(full)
+        except _NotAffine:
+            return None
+        if not scaled:
+            parts[1] = []
+        cols = self._cols + tuple(extra)
+        ni = len(self.inputs)
+        atoms = sorted((k for k in list(range(ni, n - 1)) + list(range(n, n + len(extra)))
+                        if any(row[k] for part in parts for row in part)),
+                       key=lambda k: sp.default_sort_key(cols[k if k < n else k - 1]))
+        keep = list(range(ni)) + atoms
+
+        def table(part):
+            return (tuple(tuple(row[k] for k in keep) for row in part),
+                    tuple(row[n - 1] for row in part))
+
+        atoms_t = tuple(cols[k if k < n else k - 1] for k in atoms)
+        coef, offset = table(parts[0])
+        if not parts[1]:
+            return Affine(self.inputs, atoms_t, coef, offset)
+        return Affine(self.inputs, atoms_t, coef, offset, self.scalar, *table(parts[1]))
 
 
 def _compose(form: dict, vecs: dict, col: dict, n: int) -> tuple:
