@@ -19,6 +19,11 @@ run-time *atoms* u(t) — the distinct non-numeric products of the time-only par
 
 with H⁻¹ and every matrix product (H², H⁻¹K, ...) folded at generation time into
 exact rationals, printed once as correctly rounded literals of the scalar type.
+With τ a run-time value (``--constants runtime``) the single integrator's φ_i is
+exactly affine in τ: ``affine_form(..., scalar=TAU)`` carries each coefficient as an
+exact polynomial of degree <= 1 in τ (refusing τ², 1/τ, τ inside a function), giving
+
+    out = W⁰ col + d⁰ + τ (W¹ col + d¹).
 
 Detection (:func:`constant_hessian`) treats any free symbol of H_i — x, t, or any
 other symbol such as a run-time cost parameter — as non-constant; :func:`affine_form`
@@ -32,8 +37,11 @@ blocks are applied by loops over ``static const`` arrays (of the scalar type) (c
 of four columns at a time into a local accumulator, the sum order written out, so the
 compiler may vectorise over rows without reassociating), everything else (diagonal blocks such as −v or −τ x, sparse
 blocks, the offset) is unrolled.  Below the threshold every row is unrolled with
-zero coefficients skipped.  The ops count is that of the printed code, loops
-included (2 per dense-block entry, zeros too).
+zero coefficients skipped.  With τ, an unrolled row prints as ``a0 + prm_tau*(a1)``
+and a dense block of the τ¹ part reads a local array of τ times its columns (the time
+terms of both parts share one ``u`` array when both are dense).  The ops count is that
+of the printed code, loops included (2 per dense-block entry, zeros too) and the
+multiplies by τ filling local arrays.
 """
 
 from __future__ import annotations
