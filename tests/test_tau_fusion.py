@@ -327,4 +327,6 @@ def test_fused_tau_c_is_deterministic(tmp_path):
         generate(der, folder, backend=SympyConfig())
         outs.append({p.name: p.read_bytes() for p in folder.iterdir()})
     assert outs[0] == outs[1]
-    assert b"_Wu[12][6]" in outs[0]["dense6.c"]       # τ⁰ and τ·(time terms): one loop
+    # τ⁰ and τ·(time terms) in one loop, and τ c_k and c_k' enter through the same
+    # column H⁻¹ e_k: 6 columns (u[k] = cos_k + w_k τ sin_k), not 12
+    assert b"dense6_phi_agent1_Wu[6][6]" in outs[0]["dense6.c"]

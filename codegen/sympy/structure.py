@@ -514,32 +514,39 @@ def emit_affine(aff: Affine, fname: str, out: str, names: Mapping[sp.Symbol, str
         return AffineKernel("", tuple(lines), ops, frozenset(used), False)
 
     statics = []
+    # each dense block's columns; the time terms' columns whose coefficient vectors are
+    # exactly proportional (φ_i of the single integrator: τ c_k and c_k' both enter
+    # through H⁻¹ e_k) share one entry, the local array holding their combination
+    groups = {b: (_proportional(blocks[b], mats, M) if b in ("u", "tau_u")
+                  else [[(deg, k, Fraction(1))] for deg, k in blocks[b]]) for b in dense}
     decl = [f"{I}{R} acc[{M}];"]
     local = sorted(dense - {"x", "v"})
     for b in local:
-        decl.append(f"{I}{R} {b}[{len(blocks[b])}];")
+        decl.append(f"{I}{R} {b}[{len(groups[b])}];")
     decl.append(f"{I}int r, c;")
     lines = decl + lines
     for b in local:
-        for j, (deg, k) in enumerate(blocks[b]):
-            val = cols[k] if deg == 0 else tau * cols[k]
+        for j, group in enumerate(groups[b]):
+            val = sp.Add(*[_rat(w) * (cols[k] if deg == 0 else tau * cols[k])
+                           for deg, k, w in group])
             lines.append(f"{I}{b}[{j}] = {pr.expr(val)};")
             ops += count_ops(val)
     for r, e in enumerate(rows):
         lines.append(f"{I}acc[{r}] = {pr.expr(e)};")
         ops += count_ops(e)
     for b in sorted(dense):
-        idx = blocks[b]
+        idx = [g[0] for g in groups[b]]
         body = ",\n".join(
             "  {" + ", ".join(real.literal(mats[deg][r][k]) for r in range(M)) + "}"
-            for deg, k in idx)
+            for deg, k, _ in idx)
         key = f"[{len(idx)}][{M}] = {{\n{body}\n}};"
         arr = shared.get(key)
         if arr is None:
             arr = shared[key] = f"{fname}_W{b}"
-            what = (f"{b}[c]" if all(deg == 0 for deg, _ in idx) else
+            what = (f"{b}[c]" if all(len(g) == 1 and g[0][0] == 0 for g in groups[b]) else
                     f"{b}[c] (tau times a column of {b[4:]})" if b.startswith("tau_") else
-                    f"{b}[c] (a time term, or tau times one)")
+                    f"{b}[c] (time terms, or tau times them, summed where their "
+                    f"coefficients are proportional)")
             statics.append(f"/* {fname}: coefficient of {what} in {out}[r] is {arr}[c][r] "
                            f"(fused at generation time) */\n"
                            f"static const {R} {arr}{key}\n")
@@ -549,6 +556,25 @@ def emit_affine(aff: Affine, fname: str, out: str, names: Mapping[sp.Symbol, str
     if not any(ln.lstrip().startswith("for (c = 0;") for ln in lines):
         lines = [f"{I}int r;" if ln == f"{I}int r, c;" else ln for ln in lines]
     return AffineKernel("\n".join(statics), tuple(lines), ops, frozenset(used), True)
+
+
+def _proportional(idx: list[tuple[int, int]], mats: dict, M: int) -> list[list[tuple]]:
+    """The columns ``(degree, index)`` grouped by exactly proportional coefficient
+    vectors (over the rows, in that degree's matrix): ``[(deg, k, w), ...]`` per group,
+    the first column's own vector kept (w = 1) and each other column's w its exact ratio
+    to it, so that Σ_g W_g col_g = W_first (Σ_g w_g col_g).  Groups in order of their
+    first column."""
+    out: dict[tuple, list[tuple]] = {}
+    for deg, k in idx:
+        vec = [mats[deg][r][k] for r in range(M)]
+        piv = next(v for v in vec if v)
+        key = tuple(v / piv for v in vec)
+        group = out.get(key)
+        if group is None:
+            out[key] = [(deg, k, Fraction(1), piv)]
+        else:
+            group.append((deg, k, piv / group[0][3], piv))
+    return [[(deg, k, w) for deg, k, w, _ in g] for g in out.values()]
 
 
 GROUP = 4   #: columns per pass over the accumulator in the loop form
