@@ -39,7 +39,9 @@ compiler may vectorise over rows without reassociating), everything else (diagon
 blocks, the offset) is unrolled.  Below the threshold every row is unrolled with
 zero coefficients skipped.  With τ, an unrolled row prints as ``a0 + prm_tau*(a1)``
 and a dense block of the τ¹ part reads a local array of τ times its columns (the time
-terms of both parts share one ``u`` array when both are dense).  The ops count is that
+terms of both parts share one ``u`` array when both are dense).  Dense time-term
+columns with exactly proportional coefficient vectors share one array column, the local
+array holding their combination (:func:`_proportional`).  The ops count is that
 of the printed code, loops included (2 per dense-block entry, zeros too) and the
 multiplies by τ filling local arrays.
 """
