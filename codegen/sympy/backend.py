@@ -32,7 +32,7 @@ from symbolic.potential import potential_terms
 from .body import Body, build_body
 from .config import SympyConfig
 from .printer import TvswarmC99Printer
-from .structure import affine_form, constant_hessian, emit_affine
+from .structure import AffineProgram, constant_hessian, emit_affine
 
 
 @dataclass(frozen=True)
@@ -98,6 +98,7 @@ class _Emitter:
         self.R = self.real.ctype
         self.max_ops: dict[str, int] = {}
         self.shared_arrays: dict[str, str] = {}   # fused coefficient arrays, by content
+        self._affine: dict[int, tuple] = {}       # id(steps) -> (steps, AffineProgram)
         self._cost_texts: dict[int, str] = {}     # agent -> printed f_i (for the docs)
 
     def _cost_text(self, i: int) -> str:
@@ -251,8 +252,11 @@ class _Emitter:
                     lines += list(fused.lines)
                     extra.append("Constant Hessian: one affine map of (x, v) and the "
                                  "time terms, H_i^{-1} and the matrix products fused at "
-                                 "generation time" + (" (dense blocks as loops over static "
-                                                      "arrays)" if fused.loops else "") + ".")
+                                 "generation time" + ("; tau at run time: the map's tau^0 "
+                                                      "part plus tau times its tau^1 part"
+                                                      if "prm_tau" in fused.used else "")
+                                 + (" (dense blocks as loops over static "
+                                    "arrays)" if fused.loops else "") + ".")
                     if fused.statics:
                         chunks.append(fused.statics)
                 else:
@@ -274,27 +278,38 @@ class _Emitter:
         return chunks
 
     def _fused(self, kind, rep, steps, outs, fname, arr):
-        """The fused affine kernel of φ_i / S_i for a constant Hessian, else None."""
+        """The fused affine kernel of φ_i / S_i for a constant Hessian, else None.  With
+        run-time constants τ stays a run-time scalar of the map (φ_i of Eq.
+        usingleswarm is affine in it: ``structure.affine_form``'s ``scalar``); any other
+        run-time parameter makes the kernel generic."""
         if not self.cfg.structure or kind not in ("phi", "S") \
                 or not constant_hessian(self.d.agent(rep).hessian):
             return None
         sy = self.d.symbols
         free = set().union(*(sp.sympify(e).free_symbols for _, e in steps),
                            *(sp.sympify(e).free_symbols for e in outs))
-        if any(self.state_names.get(s) in self.param_src for s in free - {AGENT_INDEX}):
-            return None       # a run-time parameter (tau, a cost parameter): not constant
-        aff = affine_form(steps, outs, tuple(sy.x) + tuple(sy.v))
+        scalar = TAU if self.rt else None
+        if any(self.state_names.get(s) in self.param_src for s in free - {AGENT_INDEX, scalar}):
+            return None       # a run-time cost parameter: not constant
+        # φ_i and S_i of the double integrator share one Program's steps: linearized once
+        got = self._affine.get(id(steps))
+        if got is None or got[0] is not steps:
+            got = self._affine[id(steps)] = (steps, AffineProgram(
+                steps, tuple(sy.x) + tuple(sy.v), scalar))
+        aff = got[1].map(outs)
         if aff is None:
             return None
         kernel = emit_affine(aff, fname, arr, self.state_names, self.cfg, self.shared_arrays)
-        if "prm_i" not in kernel.used:
-            return kernel
-        # the agent index in the time terms (a shared kernel): read once, as a parameter
-        prologue = f"{self.I}const {self.R} prm_i = {self.param_src['prm_i']};"
-        lines = list(kernel.lines)
-        at = next(k for k, ln in enumerate(lines) if "prm_i" in ln)
-        return replace(kernel, lines=tuple(lines[:at] + [prologue] + lines[at:]),
-                       used=kernel.used | {"i"})
+        # run-time scalars the map reads (tau; the agent index in the time terms of a
+        # shared kernel): each read once into its local, before its first use
+        lines, used = list(kernel.lines), set(kernel.used)
+        for local, src in self.param_src.items():
+            if local not in kernel.used:
+                continue
+            at = next(k for k, ln in enumerate(lines) if re.search(rf"\b{local}\b", ln))
+            lines.insert(at, f"{self.I}const {self.R} {local} = {src};")
+            used |= set(re.findall(r"[A-Za-z_]\w*", src)) - {self.R}
+        return replace(kernel, lines=tuple(lines), used=frozenset(used))
 
     def _dispatcher(self, kind, arr, arr_doc, length, with_v, title, table) -> str:
         n = self.name
