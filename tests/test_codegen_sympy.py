@@ -265,6 +265,10 @@ def test_potential_matches_exact(build, family, data):
     R = float(b.d.potential.R)
     initial = data.draw(st.booleans(), label="initial")
     rel = data.draw(vectors_at_radius(b.p.m, 0.1, 0.95 * R if initial else 2.0 * R), label="rel")
+    # other pairs: V is cut off at r = R, where a spec's own V may have a kink (dV/dr
+    # jumps to 0); within rounding of |rel| the C and the exact side may sit on either
+    # side of it (found by Hypothesis: rel = [0, 0, 5, 1e-59] at R = 5)
+    assume(initial or abs(float(np.linalg.norm(rel)) - R) > 1e-9 * R)
     check_potential(b, rel, initial)
 
 
