@@ -1,10 +1,12 @@
-/* Hand-written phi_i of Eq. (uswarm) for bench.specs.dense(m) (double integrator,
- * f_i = x^T Q x + sum_k x_k sin(w_k t + i), w_k = k + 1, H = 2 Q constant):
+/* Hand-written phi_i for bench.specs.dense(m) (f_i = x^T Q x + sum_k x_k sin(w_k t + i),
+ * w_k = k + 1, H = 2 Q constant), s_k = sin(w_k t + i), c_k = cos(w_k t + i), W = diag(w):
  *
- *   phi_i = -v - H^2 x - (H - H^{-1} W^2) s - H^{-1} W c,
- *   s_k = sin(w_k t + i), c_k = cos(w_k t + i), W = diag(w),
+ *   double integrator, Eq. (uswarm):       phi_i = -v - H^2 x - (H - H^{-1} W^2) s - H^{-1} W c
+ *   single integrator, Eq. (usingleswarm): phi_i = -tau x - tau H^{-1} s - H^{-1} W c
+ *                                                = -tau x - G u,  G = tau H^{-1},
+ *                                                  u_k = s_k + (w_k / tau) c_k    (-DOPT_SINGLE)
  *
- * with the three matrices precomputed by bench/structure.py (NumPy, from Q alone: an
+ * with the matrices precomputed by bench/structure.py (NumPy, from Q alone: an
  * independent derivation) and included from OPT_DATA as column-major arrays
  * (AT[c][r] = A[r][c], so each column is an axpy over the rows).  The timing loop is
  * driver.c's phi loop: same inputs, same agent cycle, a checksum keeps results live.
@@ -14,8 +16,28 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
-#include OPT_DATA   /* OPT_M, OPT_N, opt_w[OPT_M], opt_AT, opt_BsT, opt_BcT [OPT_M][OPT_M] */
+#include OPT_DATA   /* OPT_M, OPT_N, opt_w[OPT_M], opt_AT, opt_BsT, opt_BcT [OPT_M][OPT_M];
+                        single: opt_mtau = -tau, opt_q[OPT_M], opt_GT = -G^T [OPT_M][OPT_M] */
 
+#ifdef OPT_SINGLE
+static void optimal_phi(int i, double t, const double *x, const double *v, double *phi)
+{
+    double acc[OPT_M], u[OPT_M];
+    int r, k;
+    (void)v;
+    for (k = 0; k < OPT_M; ++k) {
+        const double a = opt_w[k] * t + (double)i;
+        u[k] = sin(a) + opt_q[k] * cos(a);
+    }
+    for (r = 0; r < OPT_M; ++r) acc[r] = opt_mtau * x[r];
+    for (k = 0; k < OPT_M; ++k) {
+        const double uk = u[k];
+        for (r = 0; r < OPT_M; ++r)
+            acc[r] += opt_GT[k][r] * uk;
+    }
+    for (r = 0; r < OPT_M; ++r) phi[r] = acc[r];
+}
+#else
 static void optimal_phi(int i, double t, const double *x, const double *v, double *phi)
 {
     double acc[OPT_M], s[OPT_M], c[OPT_M];
@@ -33,6 +55,7 @@ static void optimal_phi(int i, double t, const double *x, const double *v, doubl
     }
     for (r = 0; r < OPT_M; ++r) phi[r] = acc[r];
 }
+#endif
 
 static double now(void) {
     struct timespec ts;

@@ -1,8 +1,8 @@
 """φ arithmetic benchmark (issue 15 goal 1): generated φ_i vs a hand-written optimal
 routine, and op counts against the minimal count and against CasADi.
 
-Constant Hessian (bench.specs.dense(m), double integrator, m = 6, 12, 24): ns per
-NAME_phi call of
+Constant Hessian (bench.specs.dense(m), m = 6, 12, 24, double integrator and single
+integrator, τ compiled in): ns per NAME_phi call of
 
 * the generated C (default config: fused affine map, loops over static arrays for
   m >= SympyConfig.loop_min_m), and the same map forced unrolled / forced to loops,
@@ -18,7 +18,11 @@ the default's is not timed twice (the table says which).
 The minimal op count is that of the hand-written routine: per agent call, each
 argument w_k t + i (1 op for w_k = 1, else 2), one sin and one cos per k, and per row
 the negation of v_r and one multiply and one add per nonzero entry of the fused
-matrices H², H − H⁻¹W², H⁻¹W.
+matrices H², H − H⁻¹W², H⁻¹W (double integrator); for the single integrator
+φ = −τx − G u with G = τH⁻¹ and u_k = s_k + (w_k/τ) c_k (the two time columns of each k
+are proportional: one column of G), so per k one multiply (none for q_k = 1) and one add
+for u_k, per row
+one multiply for −τ x_r, and one multiply and one add per nonzero entry of G.
 
 Non-constant Hessian (bench.specs.dense(m, nonquadratic=True), m = 6, 12): the
 "Total ops" of our φ_i before (uncancelled) and after (cancelled) against CasADi's
@@ -54,6 +58,7 @@ from symbolic.spec import parse_spec
 HERE = Path(__file__).resolve().parent
 CFLAGS = ["-std=c99", "-O2", "-pedantic", "-Wall", "-Wextra", "-Werror"]
 DENSE_M = (6, 12, 24)
+DYNAMICS = ("double", "single")
 NQ_M = (6, 12)
 SECTION = "## Phi arithmetic (issue 15)"
 #: the compiled-in form (``--constants compiled``): the same signature as the
@@ -102,6 +107,10 @@ def generated_build(der, config, work: Path) -> tuple[Path, int, float]:
     return exe, phi_ops((work / f"{name}.c").read_text(), name), cc_s
 
 
+#: τ of bench.specs.dense's single integrator (its [gains] tau)
+TAU = 1.0
+
+
 def fused_matrices(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(A, Bs, Bc, w): φ = −v + A x + Bs s + Bc c for bench.specs.dense(m) (module doc)."""
     H = 2.0 * specs.dense_matrix(m).astype(float)
@@ -110,10 +119,26 @@ def fused_matrices(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
     return -H @ H, -(H - Hinv @ np.diag(w ** 2)), -(Hinv @ np.diag(w)), w
 
 
-def minimal_ops(m: int) -> int:
+def fused_single(m: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(G, q, w): φ = −τ x − G u, u_k = s_k + q_k c_k for bench.specs.dense(m,
+    dynamics="single") (module doc)."""
+    H = 2.0 * specs.dense_matrix(m).astype(float)
+    w = np.arange(1, m + 1, dtype=float)
+    return TAU * np.linalg.inv(H), w / TAU, w
+
+
+def _argument_ops(w) -> int:
+    return sum(1 if wk == 1 else 2 for wk in w)
+
+
+def minimal_ops(m: int, dynamics: str = "double") -> int:
+    if dynamics == "single":
+        G, q, w = fused_single(m)
+        combine = sum(1 if qk == 1 else 2 for qk in q)      # u_k = s_k + q_k c_k
+        return _argument_ops(w) + 2 * m + combine + m + 2 * int(np.count_nonzero(G))
     A, Bs, Bc, w = fused_matrices(m)
     nnz = sum(int(np.count_nonzero(B)) for B in (A, Bs, Bc))
-    return sum(1 if wk == 1 else 2 for wk in w) + 2 * m + m + 2 * nnz
+    return _argument_ops(w) + 2 * m + m + 2 * nnz
 
 
 def _array(name: str, M: np.ndarray) -> str:
@@ -121,15 +146,26 @@ def _array(name: str, M: np.ndarray) -> str:
     return f"static const double {name}[{M.shape[0]}][{M.shape[1]}] = {{\n{rows}\n}};\n"
 
 
-def optimal_build(m: int, agents: int, work: Path) -> Path:
-    A, Bs, Bc, w = fused_matrices(m)
+def _vector(name: str, v) -> str:
+    return f"static const double {name}[{len(v)}] = {{{', '.join(repr(float(x)) for x in v)}}};\n"
+
+
+def optimal_build(m: int, agents: int, work: Path, dynamics: str = "double") -> Path:
     work.mkdir(parents=True, exist_ok=True)
-    data = (f"#define OPT_M {m}\n#define OPT_N {agents}\n"
-            f"static const double opt_w[{m}] = {{{', '.join(repr(float(v)) for v in w)}}};\n"
-            + _array("opt_AT", A.T) + _array("opt_BsT", Bs.T) + _array("opt_BcT", Bc.T))
+    head = f"#define OPT_M {m}\n#define OPT_N {agents}\n"
+    if dynamics == "single":
+        G, q, w = fused_single(m)
+        data = (head + _vector("opt_w", w) + _vector("opt_q", q)
+                + f"static const double opt_mtau = {-TAU!r};\n" + _array("opt_GT", -G.T))
+        extra = ["-DOPT_SINGLE"]
+    else:
+        A, Bs, Bc, w = fused_matrices(m)
+        data = (head + _vector("opt_w", w)
+                + _array("opt_AT", A.T) + _array("opt_BsT", Bs.T) + _array("opt_BcT", Bc.T))
+        extra = []
     (work / "optimal_data.h").write_text(data)
     exe = work / "optimal"
-    subprocess.run(["cc", *CFLAGS, f"-I{work}", '-DOPT_DATA="optimal_data.h"',
+    subprocess.run(["cc", *CFLAGS, *extra, f"-I{work}", '-DOPT_DATA="optimal_data.h"',
                     str(HERE / "optimal_phi.c"), "-o", str(exe), "-lm"],
                    check=True, capture_output=True)
     return exe
@@ -167,15 +203,15 @@ def run(quick: bool = False) -> dict:
     dense_rows, nq_rows = [], []
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        for m in DENSE_M:
-            print(f"  structure: dense m={m} ...", file=sys.stderr, flush=True)
-            text = specs.dense(m)
+        for dyn, m in [(d, m) for d in DYNAMICS for m in DENSE_M]:
+            print(f"  structure: dense {dyn} m={m} ...", file=sys.stderr, flush=True)
+            text = specs.dense(m, dynamics=dyn)
             der = derive(parse_spec(text))
             old = derive(parse_spec(text), cancelled=False)
-            row = {"m": m, "minimal_ops": minimal_ops(m)}
+            row = {"m": m, "dynamics": dyn, "minimal_ops": minimal_ops(m, dyn)}
             exes, same, texts = {}, {}, {}
             for label, cfg in VARIANTS.items():
-                work = root / f"d{m}" / label
+                work = root / f"{dyn}{m}" / label
                 exe, ops, cc_s = generated_build(old if label == "previous" else der, cfg, work)
                 row[f"{label}_ops"], row[f"{label}_cc_s"] = ops, cc_s
                 text = (work / f"{der.problem.name}.c").read_text()
@@ -184,7 +220,7 @@ def run(quick: bool = False) -> dict:
                 else:
                     texts[text] = label
                     exes[label] = [str(exe)]
-            exe = optimal_build(m, der.problem.N, root / f"d{m}" / "optimal")
+            exe = optimal_build(m, der.problem.N, root / f"{dyn}{m}" / "optimal", dyn)
             exes["optimal"] = [str(exe)]
             row["optimal_rel_diff"] = optimal_agrees(exe, der)
             for label, ns in _timed(exes, iters, reps).items():
@@ -209,22 +245,22 @@ def run(quick: bool = False) -> dict:
 
 
 def table(res: dict) -> str:
-    head = ("m", "generated ns", "hand-written ns", "generated / hand-written",
+    head = ("dynamics", "m", "generated ns", "hand-written ns", "generated / hand-written",
             "unrolled ns", "loops ns", "previous ns", "previous / generated",
             "generated ops", "minimal ops", "ops / minimal", "previous ops",
             "generated cc s", "previous cc s", "hand-written vs NumericTerms (rel)")
-    lines = ["Constant Hessian, bench.specs.dense(m), double integrator:", "",
+    lines = ["Constant Hessian, bench.specs.dense(m) (τ compiled in):", "",
              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in res["dense"]:
         g = r["generated_ns"]
         lines.append("| " + " | ".join([
-            str(r["m"]), f"{g:.1f}", f"{r['optimal_ns']:.1f}", f"{g / r['optimal_ns']:.2f}x",
+            r.get("dynamics", "double"), str(r["m"]), f"{g:.1f}", f"{r['optimal_ns']:.1f}", f"{g / r['optimal_ns']:.2f}x",
             f"{r['unrolled_ns']:.1f}", f"{r['loops_ns']:.1f}", f"{r['previous_ns']:.1f}",
             f"{r['previous_ns'] / g:.2f}x", str(r["generated_ops"]), str(r["minimal_ops"]),
             f"{r['generated_ops'] / r['minimal_ops']:.3f}x", str(r["previous_ops"]),
             f"{r['generated_cc_s']:.2f}", f"{r['previous_cc_s']:.2f}",
             f"{r['optimal_rel_diff']:.1e}"]) + " |")
-    same = [f"m={r['m']}: {', '.join(r['same_as_generated'])}" for r in res["dense"]
+    same = [f"{_tag(r)}: {', '.join(r['same_as_generated'])}" for r in res["dense"]
             if r.get("same_as_generated")]
     if same:
         lines += ["", "Variants whose C is the default's (timed once, same figure): "
@@ -239,18 +275,25 @@ def table(res: dict) -> str:
     return "\n".join(lines)
 
 
+def _tag(r: dict) -> str:
+    """``m=6`` (double integrator, the rows' first form) or ``single m=6``."""
+    dyn = r.get("dynamics", "double")
+    return f"m={r['m']}" if dyn == "double" else f"{dyn} m={r['m']}"
+
+
 def verdicts(res: dict) -> list[str]:
     out = []
     for r in res["dense"]:
         q = r["generated_ops"] / r["minimal_ops"]
         if q > 1.1:
-            out.append(f"MISSED (dense m={r['m']}): phi ops {q:.2f}x the minimal count (aim <= 1.1x)")
+            out.append(f"MISSED (dense {_tag(r)}): phi ops {q:.2f}x the minimal count "
+                       f"(aim <= 1.1x)")
         s = r["generated_ns"] / r["optimal_ns"]
         if s > 1.2:
-            out.append(f"MISSED (dense m={r['m']}): phi {s:.2f}x the hand-written routine's "
+            out.append(f"MISSED (dense {_tag(r)}): phi {s:.2f}x the hand-written routine's "
                        f"ns per call (aim <= 1.2x)")
         if r["optimal_rel_diff"] > 1e-9:
-            out.append(f"MISSED (dense m={r['m']}): the hand-written phi differs from the "
+            out.append(f"MISSED (dense {_tag(r)}): the hand-written phi differs from the "
                        f"derivation by {r['optimal_rel_diff']:.1e} (relative)")
     return out or ["all phi arithmetic aims met (ops <= 1.1x minimal, ns <= 1.2x hand-written)"]
 
@@ -261,11 +304,11 @@ def rows(res: dict) -> list[tuple]:
     for r in res["dense"]:
         q = r["generated_ops"] / r["minimal_ops"]
         s = r["generated_ns"] / r["optimal_ns"]
-        out.append(("structure", f"dense m={r['m']}: generated / hand-written, ns per NAME_phi "
+        out.append(("structure", f"dense {_tag(r)}: generated / hand-written, ns per NAME_phi "
                     f"call", f"{s:.2f}x", "<= 1.2x", s <= 1.2))
-        out.append(("structure", f"dense m={r['m']}: generated phi ops / minimal count "
+        out.append(("structure", f"dense {_tag(r)}: generated phi ops / minimal count "
                     f"({r['generated_ops']} / {r['minimal_ops']})", f"{q:.3f}x", "<= 1.1x", q <= 1.1))
-        out.append(("structure", f"dense m={r['m']}: previous generator / generated, ns per "
+        out.append(("structure", f"dense {_tag(r)}: previous generator / generated, ns per "
                     f"NAME_phi call", f"{r['previous_ns'] / r['generated_ns']:.2f}x", "", None))
     for r in res["nonquadratic"]:
         out.append(("structure", f"non-quadratic m={r['m']}: phi ops ours / CasADi's "
