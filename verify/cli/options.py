@@ -60,7 +60,10 @@ def add_integrator(p: argparse.ArgumentParser) -> None:
 
 def add_backend(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backend", choices=BACKENDS, default="sympy",
-                   help="C backend for the controller (default sympy)")
+                   help="C backend for the controller (default sympy: fused constant-"
+                        "Hessian kernels, smaller C that compiles faster; casadi: C "
+                        "source in a fraction of the time, no SymPy derivation for the "
+                        "kernels)")
 
 
 def add_scalar(p: argparse.ArgumentParser) -> None:
