@@ -278,12 +278,14 @@ class _Emitter:
         return chunks
 
     def _fused(self, kind, rep, steps, outs, fname, arr):
-        """The fused affine kernel of φ_i / S_i for a constant Hessian, else None.  With
+        """The fused affine kernel of φ_i / S_i for a constant Hessian, else None (H_i
+        read from the terms the kernel is printed from: a shared template's H_i is free
+        of i, so it is the agent's, and no agent's terms are substituted for it).  With
         run-time constants τ stays a run-time scalar of the map (φ_i of Eq.
         usingleswarm is affine in it: ``structure.affine_form``'s ``scalar``); any other
         run-time parameter makes the kernel generic."""
         if not self.cfg.structure or kind not in ("phi", "S") \
-                or not constant_hessian(self.d.agent(rep).hessian):
+                or not constant_hessian(self.source[rep].hessian):
             return None
         sy = self.d.symbols
         free = set().union(*(sp.sympify(e).free_symbols for _, e in steps),
