@@ -2,7 +2,7 @@
 may carry arguments, e.g. "ccache gcc", else ``cc``) and the cross targets of issue 13
 item 4, a Cortex-M4F microcontroller (arm-none-eabi-gcc, Debian gcc-arm-none-eabi) and
 32-bit ARM Linux (arm-linux-gnueabihf-gcc, run under qemu-arm from qemu-user-static).
-DESIGN.md: generated C and the harness compile warning-free with :data:`STRICT_CFLAGS`,
+docs/design.md: generated C and the harness compile warning-free with :data:`STRICT_CFLAGS`,
 on every target (the cross builds add :data:`WARNING_CFLAGS` to their own flags)."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ import shutil
 from dataclasses import dataclass
 
 DEFAULT_CFLAGS: tuple[str, ...] = ("-std=c99", "-O2")
-#: DESIGN.md: generated C (and the harness) must compile cleanly with these.
+#: docs/design.md: generated C (and the harness) must compile cleanly with these.
 STRICT_CFLAGS: tuple[str, ...] = ("-std=c99", "-O2", "-pedantic", "-Wall", "-Wextra", "-Werror")
 #: STRICT_CFLAGS without the optimisation level (each target brings its own).
 WARNING_CFLAGS: tuple[str, ...] = tuple(f for f in STRICT_CFLAGS if not f.startswith("-O"))

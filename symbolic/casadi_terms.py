@@ -26,7 +26,7 @@ No inverse is ever formed; the solves of one agent share one factorisation of H_
 terms τ is not used; for ``phi_single`` of a double-integrator spec τ = 1 (as in
 :mod:`symbolic.derive`).
 
-The potential (DESIGN.md "Default potential", or the user's V(r) trees in r, d, R)
+The potential (docs/design.md "Default potential", or the user's V(r) trees in r, d, R)
 is built the same way; V'(r) comes from CasADi AD of V(r) (for the default
 "other" branch, AD of its antiderivative), ∂V_ij/∂x_i = V'(r) rel / r, and the
 far branch of non-initial pairs (r >= R) is selected with ``ca.if_else``: value
@@ -297,7 +297,7 @@ class PotentialSX:
 
 
 def _barrier_sx(R: float, d: float, r: ca.SX) -> tuple[ca.SX, ca.SX]:
-    """DESIGN.md's default potential: V for initial pairs and the antiderivative
+    """docs/design.md's default potential: V for initial pairs and the antiderivative
     whose derivative is (r − d)(R − r)²/r² for the other pairs (V(d) = 0)."""
     Vi = (r - d) ** 2 / (r * (R - r))
 

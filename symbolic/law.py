@@ -1,6 +1,6 @@
 """Control laws as data: the ``[law]`` table of a spec as a frozen :class:`Law`.
 
-A law is a composition of named building blocks (DESIGN.md, "Laws as data"):
+A law is a composition of named building blocks (docs/design.md, "Laws as data"):
 
 * sign placement (at most one; default ``paper``)
     - ``paper``      the printed law: single integrator ``-beta sgn(sum_j dV_ij/dx_i)``

@@ -1,6 +1,6 @@
 """The potential V_ij of Definition (defswarm) and its gradient ∂V_ij/∂x_i.
 
-tvswarm's default ("barrier", see DESIGN.md; the paper's own choice, Eqs. (36)-(37)
+tvswarm's default ("barrier", see docs/design.md; the paper's own choice, Eqs. (36)-(37)
 of Cao & Ren 2012, is not in the paper's source).  With r = ‖x_i − x_j‖, 0 < d < R:
 
 * initial neighbours, 0 < r < R:   V(r) = (r − d)² / (r (R − r))
@@ -66,7 +66,7 @@ def _rational(x: float) -> sp.Rational:
 
 
 def barrier(R: sp.Rational, d: sp.Rational, r: sp.Symbol) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:
-    """The default potential of DESIGN.md: (V_initial, V'_initial, V_other, V'_other)."""
+    """The default potential of docs/design.md: (V_initial, V'_initial, V_other, V'_other)."""
     Vi = (r - d) ** 2 / (r * (R - r))
     dVi = (r - d) * (R * (r + d) - 2 * d * r) / (r ** 2 * (R - r) ** 2)
     dVo = (r - d) * (R - r) ** 2 / r ** 2

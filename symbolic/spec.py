@@ -60,7 +60,7 @@ class Gains:
 
 @dataclass(frozen=True)
 class Potential:
-    """``kind == "barrier"``: the default of DESIGN.md.  ``kind == "user"``: V(r) for
+    """``kind == "barrier"``: the default of docs/design.md.  ``kind == "user"``: V(r) for
     initial pairs and for other pairs (0 < r < R) as parsed expressions in r, d, R."""
 
     kind: str

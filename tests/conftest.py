@@ -74,3 +74,42 @@ LONGEST_FIRST = (
 def pytest_collection_modifyitems(session, config, items):
     rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
     items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable
+
+
+# --- golden files of the CasADi backend ------------------------------------------------
+import re  # noqa: E402
+
+_CASADI_STAMP = re.compile(rb"CasADi backend, CasADi ([0-9][0-9A-Za-z.+-]*)\)")
+
+
+def golden_casadi_mismatch(folder) -> str | None:
+    """None when the CasADi that wrote the committed C in ``folder`` (its header says
+    which) is the installed one, else a message naming both versions."""
+    import casadi
+    from pathlib import Path
+    stamps = {m.group(1).decode() for f in sorted(Path(folder).rglob("*.c"))
+              for m in [_CASADI_STAMP.search(f.read_bytes())] if m}
+    if not stamps or stamps == {casadi.__version__}:
+        return None
+    return (f"{folder}: golden C written by CasADi {', '.join(sorted(stamps))}, "
+            f"CasADi {casadi.__version__} installed (requirements/test.lock pins the former)")
+
+
+def require_golden_casadi(folder) -> None:
+    """Return when the committed CasADi-backend C in ``folder`` was written by the
+    installed CasADi.  CasADi's generated C differs between its releases, so the golden
+    bytes hold for the locked version only: another version (``make test-oldest``)
+    skips with both versions named, and under CI, which installs the lock, a mismatch
+    fails."""
+    msg = golden_casadi_mismatch(folder)
+    if msg is None:
+        return
+    if in_ci():
+        pytest.fail(msg, pytrace=False)
+    pytest.skip(msg)
+
+
+@pytest.fixture
+def need_golden_casadi():
+    """``need_golden_casadi(folder)``: :func:`require_golden_casadi` as a fixture."""
+    return require_golden_casadi

@@ -1,4 +1,4 @@
-"""The house rules of DESIGN.md: layers enforced by import-linter (pyproject.toml
+"""The house rules of docs/design.md: layers enforced by import-linter (pyproject.toml
 [tool.importlinter]), modules small enough to hold one concept."""
 
 from __future__ import annotations
@@ -49,3 +49,119 @@ def test_no_module_over_700_lines():
             if n > MAX_LINES:
                 big.append(f"{f.relative_to(ROOT)} ({n} lines)")
     assert not big, "split these modules by concept: " + ", ".join(big)
+
+
+# --- public APIs of dependencies only -------------------------------------------------
+#
+# Two patterns broke a fresh clone before and are refused here:
+# * inside ``@composite`` the ``draw`` argument is Hypothesis' internal
+#   ``ConjectureData.draw``: it takes the strategy and nothing else (the labelled draw is
+#   ``st.data()`` then ``data.draw(strategy, label=...)``);
+# * a dependency's private (``_x``) or ``internal`` module, or a private attribute of a
+#   dependency module, is no API: it can move in any release.
+
+import ast  # noqa: E402
+
+DEPENDENCIES = frozenset({
+    "sympy", "casadi", "numpy", "flint", "dask", "distributed", "matplotlib", "hypothesis",
+    "mpmath", "tqdm", "pytest", "xdist", "atheris", "importlinter", "grimp"})
+SCANNED = (*PACKAGES, "tests", "bench", "examples")
+
+
+def _private(name: str) -> bool:
+    return name == "internal" or (name.startswith("_") and not name.startswith("__"))
+
+
+def _composite(fn: ast.AST) -> bool:
+    for dec in getattr(fn, "decorator_list", ()):
+        target = dec.func if isinstance(dec, ast.Call) else dec
+        name = target.attr if isinstance(target, ast.Attribute) else getattr(target, "id", "")
+        if name == "composite":
+            return True
+    return False
+
+
+def public_api_violations(source: str, filename: str = "<source>") -> list[str]:
+    """Where ``source`` passes anything but the strategy to a composite's ``draw``, or
+    reaches into a dependency's private or internal module or attribute."""
+    tree = ast.parse(source, filename)
+    found: list[str] = []
+    aliases: dict[str, str] = {}             # local name -> dependency module path
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                top = a.name.split(".")[0]
+                if top in DEPENDENCIES:
+                    aliases[a.asname or top] = a.name if a.asname else top
+                    if any(map(_private, a.name.split("."))):
+                        found.append(f"{filename}:{node.lineno}: import {a.name}")
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            parts = node.module.split(".")
+            if parts[0] in DEPENDENCIES:
+                if any(map(_private, parts)):
+                    found.append(f"{filename}:{node.lineno}: from {node.module} import ...")
+                for a in node.names:
+                    if _private(a.name):
+                        found.append(f"{filename}:{node.lineno}: from {node.module} import {a.name}")
+                    else:
+                        aliases.setdefault(a.asname or a.name, f"{node.module}.{a.name}")
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and _private(node.attr):
+            base = node.value
+            while isinstance(base, ast.Attribute):
+                base = base.value
+            if isinstance(base, ast.Name) and base.id in aliases and _is_module_path(aliases[base.id]):
+                found.append(f"{filename}:{node.lineno}: {ast.unparse(node)}")
+        if _composite(node) and node.args.args:
+            draw = node.args.args[0].arg
+            for call in ast.walk(node):
+                if (isinstance(call, ast.Call) and isinstance(call.func, ast.Name)
+                        and call.func.id == draw and (call.keywords or len(call.args) != 1)):
+                    found.append(f"{filename}:{call.lineno}: {draw}() inside @composite "
+                                 f"takes one strategy and nothing else: {ast.unparse(call)}")
+    return found
+
+
+def _is_module_path(path: str) -> bool:
+    """True for the import path of a module (``numpy``, ``sympy.core.function``), false
+    for a name imported from one (``hypothesis.strategies.composite`` is a module, so
+    ``st`` counts; ``flint.arb`` is a class, whose ``_mpf_``-style slots we never read
+    through the class name either way)."""
+    import importlib.util
+    try:
+        return importlib.util.find_spec(path) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def test_dependencies_are_used_through_public_apis_only():
+    found = []
+    for folder in SCANNED:
+        for f in sorted((ROOT / folder).rglob("*.py")):
+            found += public_api_violations(f.read_text(encoding="utf-8"), str(f.relative_to(ROOT)))
+    assert not found, "private or internal use of a dependency:\n" + "\n".join(found)
+
+
+def test_the_public_api_scan_can_fail():
+    """Each pattern the scan refuses is caught, and the public spellings pass."""
+    bad = {
+        "labelled composite draw": (
+            "from hypothesis import strategies as st\n"
+            "@st.composite\ndef s(draw):\n    return draw(st.integers(), label='n')\n"),
+        "bare composite decorator": (
+            "from hypothesis.strategies import composite, integers\n"
+            "@composite\ndef s(d):\n    return d(integers(), 'n')\n"),
+        "internal module": "from hypothesis.internal.conjecture.data import ConjectureData\n",
+        "private module": "import numpy._core.multiarray\n",
+        "private name": "from sympy.core.numbers import _illegal\n",
+        "private attribute": "import sympy as sp\nx = sp.core.numbers._illegal\n",
+    }
+    for what, src in bad.items():
+        assert public_api_violations(src), what
+    good = ("from hypothesis import strategies as st\n"
+            "@st.composite\ndef s(draw):\n    return draw(st.integers())\n"
+            "@st.composite\ndef t(draw):\n    return draw(s())\n"
+            "def u(data):\n    return data.draw(st.integers(), label='n')\n"
+            "import sympy as sp\nclass P(sp.Basic):\n    def _print_Add(self):\n        return self._x\n"
+            "v = sp.__version__\n")
+    assert public_api_violations(good) == []

@@ -360,7 +360,12 @@ def test_interrupted_regenerate_never_partly_overwrites_generated(tmp_path):
     assert proc.returncode == 0, proc.stderr
     after = snapshot(gen)
     committed = snapshot(ROOT / "generated")
-    assert {k: v for k, v in after.items() if not k.endswith(".o")} == committed
+    from conftest import golden_casadi_mismatch, in_ci
+    # the CasADi backend's golden C holds for the locked CasADi only (conftest)
+    same = golden_casadi_mismatch(ROOT / "generated") is None or in_ci()
+    golden = (lambda k: not k.endswith(".o") and (same or not k.split("/")[1].startswith("casadi")))
+    assert {k: v for k, v in after.items() if golden(k)} == {k: v for k, v in committed.items()
+                                                             if golden(k)}
     assert after["paper_single/sympy/paper_single.o"] == b"obj"
     assert leftovers(gen) == []
 

@@ -285,7 +285,7 @@ def test_pinned_counterexamples(build):
 
 
 def _dV_numpy(rel: np.ndarray, initial: bool, R: float, d: float) -> np.ndarray:
-    """∂V_ij/∂x_i of DESIGN.md's default barrier, straight from its formulas."""
+    """∂V_ij/∂x_i of docs/design.md's default barrier, straight from its formulas."""
     r = float(np.linalg.norm(rel))
     if initial:
         dv = (r - d) * (R * (r + d) - 2 * d * r) / (r ** 2 * (R - r) ** 2)

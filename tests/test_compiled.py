@@ -62,11 +62,16 @@ def test_batches_match_points(impls):
     rng = np.random.default_rng(0)
     t = rng.uniform(0, 5, 4)
     x, v = rng.uniform(-2, 2, (4, 2)), rng.uniform(-1, 1, (4, 2))
-    for c in got.values():
+    for name, c in got.items():
         batch = c.phi(3, t, x, v)
         assert batch.shape == (4, 2)
         for k in range(4):
-            np.testing.assert_array_equal(batch[k], c.phi(3, t[k], x[k], v[k]))
+            if name == "numeric":
+                # NumPy's array loops (SIMD) and its scalar path may round sin/cos
+                # differently by an ulp (NumPy 1.26); the compiled C is bit-exact
+                np.testing.assert_array_max_ulp(batch[k], c.phi(3, t[k], x[k], v[k]), maxulp=1)
+            else:
+                np.testing.assert_array_equal(batch[k], c.phi(3, t[k], x[k], v[k]))
         assert c.hessian(2, t, x).shape == (4, 2, 2)
         assert np.shape(c.potential(x, True)) == (4,)
 

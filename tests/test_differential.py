@@ -271,11 +271,11 @@ def test_implementations_agree_with_exact_sympy(name, data):
 
 @st.composite
 def small_specs(draw):
-    m = draw(S.dimensions((1, 2)), label="m")
-    N = draw(S.swarm_sizes(2, 4), label="N")
-    dyn = draw(st.sampled_from(("single", "double")), label="dynamics")
-    inside = draw(st.booleans(), label="in_class")
-    costs = draw((S.costs_in_class if inside else S.costs_outside_class)(m, N), label="costs")
+    m = draw(S.dimensions((1, 2)))
+    N = draw(S.swarm_sizes(2, 4))
+    dyn = draw(st.sampled_from(("single", "double")))
+    inside = draw(st.booleans())
+    costs = draw((S.costs_in_class if inside else S.costs_outside_class)(m, N))
     return S.spec_text(dynamics=dyn, costs=costs, R=3.0, d=0.5, alpha=1.0, beta=3.0,
                        tau=1.0 if dyn == "single" else None, t_end=1.0, dt=1e-3)
 

@@ -32,11 +32,13 @@ def _derivation(example: str):
 
 
 @pytest.mark.parametrize("target", targets(), ids=lambda t: t.folder.relative_to(ROOT).as_posix())
-def test_generated_matches_golden(target) -> None:
+def test_generated_matches_golden(target, need_golden_casadi) -> None:
     """Every committed folder: the run-time form of each example (one of them,
     weighted_params, has cost parameters) and the compiled-in form of the paper's."""
     example, backend = target.example, target.backend
     backend_config(backend)  # both backends ship with tvswarm: a missing one is a failure
+    if backend == "casadi" and not UPDATE:
+        need_golden_casadi(target.folder)
     files = render(_derivation(example), backend, target.constants)
     folder = target.folder
     if UPDATE:

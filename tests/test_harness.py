@@ -141,7 +141,7 @@ def build_dir(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="session")
 def libs(build_dir):
-    """Every handwritten controller, compiled with the strict flags of DESIGN.md."""
+    """Every handwritten controller, compiled with the strict flags of docs/design.md."""
     out = {}
     for name in ("paper_single", "paper_double"):
         out[name] = load_harness(build_harness(HAND, name, build_dir, cflags=STRICT_CFLAGS), name)

@@ -197,7 +197,7 @@ def test_gradient_enclosure(expr, bp):
 @given(st.floats(-5, 5), st.floats(0.01, 5), st.integers(1, 4), st.floats(-3, 3))
 def test_even_powers_are_nonnegative(lo, width, k, shift):
     hi = lo + width
-    e = (X - shift) ** (2 * k)
+    e = (X - sp.Rational(shift)) ** (2 * k)   # exact (SymPy 1.13 rewrites a Float base c^n (x/c - 1)^n)
     iv = compile_interval(e, [X]).evaluate([(lo, hi)])
     assert iv.lo >= 0
     if lo <= shift <= hi:  # straddles the root: the lower endpoint is exactly 0

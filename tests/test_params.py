@@ -276,7 +276,7 @@ def test_harness_flies_per_pair_spacings_as_the_numpy_reference(tmp_path):
     assert np.allclose(c.W, ref.W, rtol=1e-10, atol=1e-12)
 
 
-def test_cli_constants_compiled_is_the_former_api(tmp_path):
+def test_cli_constants_compiled_is_the_former_api(tmp_path, need_golden_casadi):
     """``tvswarm codegen --constants compiled`` writes the compiled-in form, byte for
     byte the committed generated/paper_single/<backend>-compiled/ (the golden files of
     before run-time parameters); the default writes the run-time form."""
@@ -285,6 +285,8 @@ def test_cli_constants_compiled_is_the_former_api(tmp_path):
         assert main(["codegen", str(ROOT / "examples/paper_single.toml"), "-o", str(out),
                      "--backend", backend, "--constants", "compiled"]) == 0
         gold = ROOT / "generated" / "paper_single" / f"{backend}-compiled"
+        if backend == "casadi":
+            need_golden_casadi(gold)
         for f in gold.iterdir():
             assert (out / f.name).read_bytes() == f.read_bytes(), f.name
         rt = tmp_path / f"{backend}-rt"

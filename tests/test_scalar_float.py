@@ -129,7 +129,7 @@ def test_float_literal_reads_back_as_the_nearest_float(q):
 
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("example", EXAMPLES)
-def test_float_output_compiles_strictly(example, backend, tmp_path):
+def test_float_output_compiles_strictly(example, backend, tmp_path, need_golden_casadi):
     der = derive(load_spec(ROOT / "examples" / f"{example}.toml"))
     files = render(der, backend_config(backend, scalar="float"))
     _check_single_precision(files)
@@ -139,6 +139,8 @@ def test_float_output_compiles_strictly(example, backend, tmp_path):
     assert dbl == render(der, backend_config(backend))       # double stays the default
     golden = ROOT / "generated" / example / backend
     if golden.is_dir():                                      # the goldens: unchanged
+        if backend == "casadi":
+            need_golden_casadi(golden)
         assert all(dbl[f] == (golden / f).read_text() for f in dbl)
 
 

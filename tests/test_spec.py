@@ -109,7 +109,7 @@ import math  # noqa: E402
 
 from hypothesis import HealthCheck, example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
-from hypothesis.control import reject  # noqa: E402
+from hypothesis import reject  # noqa: E402
 from symbolic.spacing import SpacingError, formation_spacing  # noqa: E402
 
 from symbolic.spec import (MAX_DERIVE_WORK, dump_spec, problem_from_dict,  # noqa: E402

@@ -44,7 +44,7 @@ def _defines(name: str, rows) -> str:
 def _potential_doc(problem) -> str:
     pot = problem.swarm.potential
     if pot.kind == "barrier":
-        text = ("the default barrier of DESIGN.md: initial pairs V = (r-d)^2/(r(R-r)) for "
+        text = ("the default barrier of docs/design.md: initial pairs V = (r-d)^2/(r(R-r)) for "
                 "0 < r < R (the formula is evaluated as is outside); other pairs "
                 "V' = (r-d)(R-r)^2/r^2 with V(d) = 0 for r < R and V = V(R) for r >= R.")
     else:

@@ -54,7 +54,8 @@ _CONST = re.compile(r"static const casadi_(?:int|real) (casadi_[a-z]+\d+)\[")
 _DEF_NAME = re.compile(r"(?:CASADI_SYMBOL_EXPORT )?[A-Za-z_][\w ]*?[\s*]+(\w+)\(")
 _WORK = re.compile(r"\s*if \(sz_(arg|res|iw|w)\) \*sz_\1 = (\d+);\Z")
 _META_SUFFIXES = ("checkout", "release", "incref", "decref", "n_in", "n_out", "default_in",
-                  "name_in", "name_out", "sparsity_in", "sparsity_out", "work", "work_bytes")
+                  "name_in", "name_out", "sparsity_in", "sparsity_out", "work", "work_bytes",
+                  "alloc_mem", "init_mem", "free_mem")   # the last three: written by CasADi 3.6.0
 _DROP_COMMENTS = ("/* Configuration this file was compiled with */",)
 
 

@@ -419,7 +419,7 @@ class _Emitter:
         params = [_Param(f"const {T} *", "rel", rel_doc),
                   _Param("int", "initial", "nonzero: (i, j) were neighbours at t = 0")] + rd
         ra = ", R, d" if self.rt else ""
-        doc = self._doc(f"{n}_potential: V_ij at r = |rel| (the default barrier of DESIGN.md "
+        doc = self._doc(f"{n}_potential: V_ij at r = |rel| (the default barrier of docs/design.md "
                         f"or the spec's own V). For initial pairs the formula is meant for "
                         f"0 < r < R.", params, f"{norm.ops} + V")
         chunks.append(doc + "\n" + self._signature(T, f"{n}_potential", params, False)

@@ -387,7 +387,7 @@ def _row(terms: list, direct: list, n: int):
             entries[j] += c.p * (den // c.q)
         t = fmpz_mat(1, n, entries)
         acc = t if acc is None else acc + t
-    if acc.is_zero():
+    if not any(acc.entries()):
         return None
     g = den
     for e in acc.entries():

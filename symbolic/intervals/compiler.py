@@ -11,9 +11,9 @@ from collections.abc import Sequence
 from typing import Callable
 
 import sympy as sp
-from flint import arb, fmpz
+from flint import arb, fmpq, fmpz
 
-from .primitives import _ball_iv, _EMPTY, _iv_mul, _TWO, _UNDEF, _UNDEF_D, _ZERO
+from .primitives import _ball_iv, _EMPTY, _iv_mul, _UNDEF, _UNDEF_D, _ZERO
 from .dual import (
     _c_and,
     _c_not,
@@ -89,13 +89,14 @@ class _Compiler:
 
 
 def _float_to_arb(x: sp.Float) -> arb:
-    sign, man, exp, bc = x._mpf_
-    if man == 0:
-        if x.is_zero:
-            return _ZERO
+    """The binary value of a finite SymPy Float as an arb ball, through the public
+    exact conversion ``sp.Rational(x)`` = p / 2**k (a Float is a dyadic rational):
+    ``arb(fmpq)`` rounds outward only when p is wider than the working precision
+    (``arb ** negative fmpz`` would not be exact even then)."""
+    if not x.is_finite:
         raise TypeError(f"unsupported SymPy node type 'Float' (special value {x})")
-    v = arb(fmpz(man)) * (_TWO ** fmpz(exp))  # exact unless man > prec bits
-    return -v if sign else v
+    r = sp.Rational(x)
+    return arb(fmpq(int(r.p), int(r.q)))   # exact unless p has more bits than ctx.prec
 
 
 @_handles(sp.Symbol)

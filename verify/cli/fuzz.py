@@ -12,16 +12,12 @@ from symbolic.derive import derive
 from symbolic.spec import load_spec
 from verify.sim.pipeline import UndefinedControllerError, refuse_undefined
 from verify.testing.fuzz import (DEFAULT_DT, DEFAULT_EXAMPLES, DEFAULT_T_END, HORIZON_FACTORS,
-                                 fuzz, replay, report)   # Hypothesis itself is imported lazily
+                                 fuzz, replay, report)   # Hypothesis (a dependency) is imported lazily
 
 from .options import UsageError, add_backend, add_horizon, add_spec, require_positive
 
 
 def run(args) -> int:
-    try:
-        import hypothesis  # noqa: F401
-    except ImportError:
-        raise UsageError("tvswarm fuzz needs hypothesis (install tvswarm[test])") from None
     path = Path(args.spec)
     problem = load_spec(path)                    # SpecError -> exit 2 with the key
     try:

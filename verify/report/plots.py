@@ -115,7 +115,7 @@ def plot_trajectories_3d(traj: Trajectory, opt: OptimalTrajectory, title: str, p
     for k in range(N):
         ax.plot(traj.x[:, k, 0], traj.x[:, k, 1], traj.x[:, k, 2], lw=0.8, color=colors[k],
                 label=f"agent {k + 1}" if N <= LEGEND_AGENTS else None)
-        ax.scatter(*traj.x[-1, k, :3], s=10, color=colors[k], marker="s")
+        ax.scatter(*traj.x[-1, k, :3], s=10, color=tuple(colors[k]), marker="s")
     c = traj.center()
     ax.plot(c[:, 0], c[:, 1], c[:, 2], "k--", lw=1.2, label="centre of the agents")
     ax.plot(opt.x[:, 0], opt.x[:, 1], opt.x[:, 2], color="0.5", lw=2.5, alpha=0.5,

@@ -98,36 +98,36 @@ def _kappa_term(potential_grad: PotGradFn, rel: np.ndarray, initial: bool, R: fl
 def _dual_prox(z: np.ndarray, ei: np.ndarray, ej: np.ndarray, hb: float,
                sigma0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """v+ = argmin_v 1/2||v - z||^2 + hb sum_e ||v_i - v_j||_1 (per component), by
-    FISTA on the dual over sigma in [-1, 1]^(E x m).  Returns (v+, sigma)."""
+    FISTA with adaptive restart on the dual over sigma in [-1, 1]^(E x m), through the
+    dense incidence matrix (np.add.at cost 1.5x more per iteration).  Returns (v+, sigma)."""
     N = z.shape[0]
     if ei.size == 0:
         return z.copy(), sigma0
-
-    def Dsig(sig):
-        out = np.zeros_like(z)
-        np.add.at(out, ei, sig)
-        np.subtract.at(out, ej, sig)
-        return out
-
-    L = np.zeros((N, N))
-    np.add.at(L, (ei, ej), -1.0)
-    np.add.at(L, (ej, ei), -1.0)
-    np.fill_diagonal(L, -L.sum(axis=1))
-    lam = float(np.linalg.eigvalsh(L)[-1])
+    cols = np.arange(ei.size)
+    D = np.zeros((N, ei.size))          # incidence: (D sigma)_i = sum_e [i = e_i] - [i = e_j]
+    D[ei, cols] = 1.0
+    D[ej, cols] = -1.0
+    Dt = np.ascontiguousarray(D.T)      # (Dt v)_e = v_{e_i} - v_{e_j}
+    lam = float(np.linalg.eigvalsh(D @ Dt)[-1])   # largest eigenvalue of the Laplacian
     step = 1.0 / (hb * lam)
     sig = np.clip(sigma0, -1.0, 1.0)
     y = sig.copy()
     tk = 1.0
     for _ in range(_DUAL_MAX_ITER):
-        vy = z - hb * Dsig(y)
-        new = np.clip(y + step * (vy[ei] - vy[ej]), -1.0, 1.0)
+        vy = z - hb * (D @ y)
+        new = np.clip(y + step * (Dt @ vy), -1.0, 1.0)
+        if float(np.sum((y - new) * (new - sig))) > 0.0:
+            # adaptive restart (O'Donoghue & Candes 2015): the momentum points uphill,
+            # so drop it and take a plain projected-gradient step from sig
+            tk, y = 1.0, sig
+            new = np.clip(y + step * (Dt @ (z - hb * (D @ y))), -1.0, 1.0)
         t_next = 0.5 * (1.0 + math.sqrt(1.0 + 4.0 * tk * tk))
         change = float(np.max(np.abs(new - sig)))
         y = new + ((tk - 1.0) / t_next) * (new - sig)
         sig, tk = new, t_next
         if change < _DUAL_TOL:
             break
-    return z - hb * Dsig(sig), sig
+    return z - hb * (D @ sig), sig
 
 
 def simulate_reference(phi: PhiFn, potential_grad: PotGradFn, x0, v0, t_end: float, dt: float,

@@ -1,4 +1,4 @@
-"""`Trajectory`: what one closed-loop run produced (DESIGN.md, "Data passed between stages").
+"""`Trajectory`: what one closed-loop run produced (docs/design.md, "Data passed between stages").
 
 Produced by the C harness (`verify.sim.harness.loader.simulate`) and by the independent NumPy
 reference (`verify.sim.reference.simulate_reference`); both fill the same fields so the two

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 from hypothesis import strategies as st
-from hypothesis.control import reject
+from hypothesis import reject
 
 from symbolic.spacing import MAX_PAIR_AGENTS
 from symbolic.spec import Problem, problem_from_dict
@@ -38,7 +38,7 @@ def formations(draw, N: int, m: int, R: float, *, spread: float = 0.8,
     pts[:, 0] = h * np.arange(N)
     for k in range(N):
         for c in range(m):
-            pts[k, c] += draw(step, label=f"c_{k}_{c}")
+            pts[k, c] += draw(step)
     pts = np.round(pts - pts.mean(axis=0), decimals) + 0.0
     dist = np.linalg.norm(pts[:, None, :] - pts[None, :, :], axis=-1)
     off = dist[~np.eye(N, dtype=bool)]
@@ -62,9 +62,9 @@ def formation_problems(draw, dynamics: str = "single", N: int = 4, m: int = 2,
     a target moving on a circle (f_i = ‖x − a(t)‖², one cost for all agents), started
     at its formation shrunk by a drawn factor in [0.5, 1] (every pair an initial
     neighbour).  Shrinks towards the even chain, started unshrunk, with a slow target."""
-    pos = draw(formations(N, m, R), label="formation")
-    scale = draw(st.sampled_from((1.0, 0.9, 0.75, 0.5)), label="scale")
-    w = draw(st.sampled_from((0.1, 0.2, 0.5)), label="omega")
+    pos = draw(formations(N, m, R))
+    scale = draw(st.sampled_from((1.0, 0.9, 0.75, 0.5)))
+    w = draw(st.sampled_from((0.1, 0.2, 0.5)))
     names = list(STATE_NAMES[:m])
     target = [f"sin({w}*t)", f"cos({w}*t)"] + ["0"] * max(m - 2, 0)
     cost = " + ".join(f"({s} - {a})**2" for s, a in zip(names, target))

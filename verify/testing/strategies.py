@@ -54,7 +54,7 @@ from typing import Sequence
 
 import numpy as np
 from hypothesis import strategies as st
-from hypothesis.control import reject
+from hypothesis import reject
 
 from hypothesis.errors import InvalidArgument
 
@@ -157,15 +157,14 @@ def costs_in_class(draw, m: int, N: int, *, max_terms: int = 2,
     shared cost) plus up to ``max_overrides`` agents with their own c (``[agent.K]``).
     Shrinks towards the first σ (2), one term of the menus' first entries per
     coordinate (by default c_i = i) and no overrides."""
-    sigma = draw(st.sampled_from(tuple(sigmas)), label="sigma")
+    sigma = draw(st.sampled_from(tuple(sigmas)))
     shape = SIGMAS[sigma]
     sig = signals(max_terms, coefs, bases)
-    base = tuple(Coordinate(shape, draw(sig, label=f"c_{k}")) for k in range(m))
-    n_over = draw(st.integers(0, min(max_overrides, N)), label="n_overrides")
-    agents = draw(st.lists(st.integers(1, N), min_size=n_over, max_size=n_over, unique=True),
-                  label="override_agents")
+    base = tuple(Coordinate(shape, draw(sig)) for _ in range(m))
+    n_over = draw(st.integers(0, min(max_overrides, N)))
+    agents = draw(st.lists(st.integers(1, N), min_size=n_over, max_size=n_over, unique=True))
     overrides = tuple(sorted(
-        (a, tuple(Coordinate(shape, draw(sig, label=f"c_{a}_{k}")) for k in range(m)))
+        (a, tuple(Coordinate(shape, draw(sig)) for _ in range(m)))
         for a in agents))
     return Costs(state_names(m), N, base, overrides, False, True, sigma)
 
@@ -190,9 +189,9 @@ def costs_outside_class(draw, m: int, N: int, *, max_terms: int = 1,
     near the origin.  ``shapes`` are templates in ``{U}`` (and ``{i}``).  Shrinks
     towards the first shape, the menus' first term (by default c = 1) and no coupling."""
     sig = signals(max_terms, coefs, bases)
-    base = tuple(Coordinate(draw(st.sampled_from(tuple(shapes)), label=f"shape_{k}"),
-                            draw(sig, label=f"c_{k}")) for k in range(m))
-    coupling = m >= 2 and draw(st.booleans(), label="coupling")
+    base = tuple(Coordinate(draw(st.sampled_from(tuple(shapes))),
+                            draw(sig)) for _ in range(m))
+    coupling = m >= 2 and draw(st.booleans())
     return Costs(state_names(m), N, base, (), coupling, False, None)
 
 
@@ -235,16 +234,15 @@ def initial_configurations(draw, N: int, m: int, R: float, d: float,
     angle = st.floats(0.0, 2 * math.pi, exclude_max=True)
     for k in range(1, N):
         for _attempt in range(8):
-            back = draw(st.integers(1, k), label="parent")
-            r = draw(st.floats(lo, hi), label="distance")
+            back = draw(st.integers(1, k))
+            r = draw(st.floats(lo, hi))
             if m == 1:
-                u = np.array([-1.0 if draw(st.booleans(), label="left") else 1.0])
+                u = np.array([-1.0 if draw(st.booleans()) else 1.0])
             elif m == 2:
-                a = draw(angle, label="angle")
+                a = draw(angle)
                 u = np.array([math.cos(a), math.sin(a)])
             else:
-                a, b = draw(angle, label="azimuth"), draw(st.floats(-math.pi / 2, math.pi / 2),
-                                                          label="elevation")
+                a, b = draw(angle), draw(st.floats(-math.pi / 2, math.pi / 2))
                 u = np.array([math.cos(a) * math.cos(b), math.sin(a) * math.cos(b), math.sin(b)])
                 u = np.concatenate([u, np.zeros(m - 3)])
             p = pts[k - back] + r * u
@@ -469,15 +467,15 @@ def gains(draw, dynamics: str, costs: Costs, R: float, d: float, t_end: float, *
     misses the condition (``st.booleans()`` shrinks to False)."""
     if alphas is None:
         alphas = (1.0, 0.0, 2.0) if dynamics == "single" else (1.0, 2.0, 10.0)
-    alpha = draw(st.sampled_from(tuple(alphas)), label="alpha")
-    tau = draw(st.sampled_from(tuple(taus)), label="tau") if dynamics == "single" else None
+    alpha = draw(st.sampled_from(tuple(alphas)))
+    tau = draw(st.sampled_from(tuple(taus))) if dynamics == "single" else None
     required, region = required_beta(dynamics, costs, R, d, tau, t_end)
     if not math.isfinite(required):
         reject()     # no finite certified bound over the region (e.g. phi_double of
         #              exponential costs over a box): the draw cannot meet the condition
     if meets is None:
-        meets = draw(st.booleans(), label="meets")
-    factor = draw(st.sampled_from(tuple(margins if meets else shortfalls)), label="factor")
+        meets = draw(st.booleans())
+    factor = draw(st.sampled_from(tuple(margins if meets else shortfalls)))
     beta = _sig3_up(required * factor)
     return GainChoice(alpha, beta, tau, required, region, beta >= required)
 
@@ -568,24 +566,23 @@ def problems(draw, dynamics="single", *, in_class: bool = True, sizes=None, dims
     for large β unless ``resolve_dt=False``.  Shrinks towards the first option of each
     (by default the single integrator, N = 2, m = 1, R = 3, d = 0.5), the simplest
     costs (see the cost strategies), no offset, a chain start and rest."""
-    dyn = draw(_strategy(dynamics, st.sampled_from(("single", "double"))), label="dynamics")
-    m = draw(_strategy(dims, dimensions()), label="m")
-    N = draw(_strategy(sizes, swarm_sizes()), label="N")
-    R, d = draw(_strategy(geometries, swarm_geometries()), label="R, d")
+    dyn = draw(_strategy(dynamics, st.sampled_from(("single", "double"))))
+    m = draw(_strategy(dims, dimensions()))
+    N = draw(_strategy(sizes, swarm_sizes()))
+    R, d = draw(_strategy(geometries, swarm_geometries()))
     family = costs or (costs_in_class if in_class else costs_outside_class)
-    cst = draw(family(m, N), label="costs")
-    g = draw(gains(dyn, cst, R, d, t_end, meets=meets, **(gain_options or {})), label="gains")
+    cst = draw(family(m, N))
+    g = draw(gains(dyn, cst, R, d, t_end, meets=meets, **(gain_options or {})))
     centre = cst.xstar0()
     if offset:
-        off = draw(st.tuples(*[st.floats(-R, R).map(lambda v: round(v, 2) + 0.0)] * m),
-                   label="offset")
+        off = draw(st.tuples(*[st.floats(-R, R).map(lambda v: round(v, 2) + 0.0)] * m))
         centre = centre + np.array(off)
-    x0 = draw(initial_configurations(N, m, R, d, centre), label="positions")
+    x0 = draw(initial_configurations(N, m, R, d, centre))
     if resolve_dt:
         dt = resolving_dt(dyn, g.beta, N, m, d, dt)
     v0 = None
     if dyn == "double" and moving_start:
-        v0 = draw(initial_velocities(N, m), label="velocities")
+        v0 = draw(initial_velocities(N, m))
     comments = [f"drawn by verify.testing.strategies.problems: {'in' if cst.in_class else 'outside'} "
                 f"the theorems' class of costs",
                 f"beta = {g.beta:g} {'meets' if g.meets else 'MISSES'} the certified condition "

@@ -88,8 +88,8 @@ static void paper_double_potential_grad_other(const double *rel, double *out)
 }
 
 /*
- * paper_double_potential: V_ij at r = |rel| (the default barrier of DESIGN.md or the
- * spec's own V). For initial pairs the formula is meant for 0 < r < R.
+ * paper_double_potential: V_ij at r = |rel| (the default barrier of docs/design.md or
+ * the spec's own V). For initial pairs the formula is meant for 0 < r < R.
  *   rel      [M] x_i - x_j, coordinates (rx, ry)
  *   initial  nonzero: (i, j) were neighbours at t = 0
  * Total ops: 4 + V

@@ -15,9 +15,9 @@
  *   class 5 (1 agent: 5): f = (rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2 with i = 5
  *   class 6 (1 agent: 6): f = (rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2 with i = 6
  *
- * Potential V_ij, the default barrier of DESIGN.md: initial pairs V = (r-d)^2/(r(R-r)) for 0 < r <
- *   R (the formula is evaluated as is outside); other pairs V' = (r-d)(R-r)^2/r^2
- *   with V(d) = 0 for r < R and V = V(R) for r >= R.
+ * Potential V_ij, the default barrier of docs/design.md: initial pairs V = (r-d)^2/(r(R-r)) for 0
+ *   < r < R (the formula is evaluated as is outside); other pairs V' =
+ *   (r-d)(R-r)^2/r^2 with V(d) = 0 for r < R and V = V(R) for r >= R.
  *
  * Two layers
  *   - kernels, emitted by the casadi backend:

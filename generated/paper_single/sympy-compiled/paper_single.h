@@ -10,9 +10,9 @@
  * Cost of agent i:
  *   f_i(x, t) = (rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2   (i = 1..6)
  *
- * Potential V_ij, the default barrier of DESIGN.md: initial pairs V = (r-d)^2/(r(R-r)) for 0 < r <
- *   R (the formula is evaluated as is outside); other pairs V' = (r-d)(R-r)^2/r^2
- *   with V(d) = 0 for r < R and V = V(R) for r >= R.
+ * Potential V_ij, the default barrier of docs/design.md: initial pairs V = (r-d)^2/(r(R-r)) for 0
+ *   < r < R (the formula is evaluated as is outside); other pairs V' =
+ *   (r-d)(R-r)^2/r^2 with V(d) = 0 for r < R and V = V(R) for r >= R.
  *
  * Two layers
  *   - kernels, emitted by the sympy backend:

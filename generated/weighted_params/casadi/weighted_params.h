@@ -21,9 +21,9 @@
  *   class 6 (1 agent: 6): f = w*((rx - i*sin(omega*t))**2 + (ry - i*cos(omega*t))**2) with
  *   i = 6
  *
- * Potential V_ij, the default barrier of DESIGN.md: initial pairs V = (r-d)^2/(r(R-r)) for 0 < r <
- *   R (the formula is evaluated as is outside); other pairs V' = (r-d)(R-r)^2/r^2
- *   with V(d) = 0 for r < R and V = V(R) for r >= R.
+ * Potential V_ij, the default barrier of docs/design.md: initial pairs V = (r-d)^2/(r(R-r)) for 0
+ *   < r < R (the formula is evaluated as is outside); other pairs V' =
+ *   (r-d)(R-r)^2/r^2 with V(d) = 0 for r < R and V = V(R) for r >= R.
  *
  * Two layers
  *   - kernels, emitted by the casadi backend:

@@ -106,8 +106,8 @@ static void weighted_params_potential_grad_other(const double *rel, double R, do
 }
 
 /*
- * weighted_params_potential: V_ij at r = |rel| (the default barrier of DESIGN.md or
- * the spec's own V). For initial pairs the formula is meant for 0 < r < R.
+ * weighted_params_potential: V_ij at r = |rel| (the default barrier of docs/design.md
+ * or the spec's own V). For initial pairs the formula is meant for 0 < r < R.
  *   rel      [M] x_i - x_j, coordinates (rx, ry)
  *   initial  nonzero: (i, j) were neighbours at t = 0
  *   R        neighbour radius R

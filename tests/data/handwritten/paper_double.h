@@ -2,7 +2,7 @@
  * HAND-WRITTEN test fixture (not generated): the paper's second example, Section V,
  * Eq. (costfunc3), controller Eq. (uswarm), double-integrator dynamics.
  * f_i = (rx + 2 i sin(0.5 t)/(t + 1))^2 + (ry + i sin(0.1 t))^2, i = 1..6
- * alpha = 10, beta = 20, R = 5, d = 0.5, default barrier potential (DESIGN.md).
+ * alpha = 10, beta = 20, R = 5, d = 0.5, default barrier potential (docs/design.md).
  * It implements the API the code generator emits, so tests/test_harness.py can
  * exercise verify/harness/sim.c before the generator exists.
  */

@@ -2,7 +2,7 @@
  * HAND-WRITTEN test fixture (not generated): the paper's first example, Section V,
  * Eq. (costfunc1), controller Eq. (usingleswarm), single-integrator dynamics.
  * f_i = (rx - i sin(0.2 t))^2 + (ry - i cos(0.2 t))^2, i = 1..6
- * alpha = 2, beta = 5, tau = 1, R = 5, d = 0.5, default barrier potential (DESIGN.md).
+ * alpha = 2, beta = 5, tau = 1, R = 5, d = 0.5, default barrier potential (docs/design.md).
  * It implements the API the code generator emits, so tests/test_harness.py can
  * exercise verify/harness/sim.c before the generator exists.
  */

@@ -4,7 +4,7 @@
  * Model (paper Sections III-IV):
  *   single:  x_i' = u_i,             u_i from Eq. (usingleswarm)
  *   double:  x_i' = v_i, v_i' = u_i, u_i from Eq. (uswarm)
- * Neighbours (Definition 1, DESIGN.md): j is a neighbour of i when ||x_i - x_j|| < R.
+ * Neighbours (Definition 1, docs/design.md): j is a neighbour of i when ||x_i - x_j|| < R.
  * Pairs with ||x_i(0) - x_j(0)|| < R are "initial" pairs: they are always passed with
  * initial = 1 (barrier potential) and must stay at r < R; one reaching r >= R stops
  * the run (TVS_EDGE_LOST).

@@ -91,7 +91,7 @@ def b_gain_single(model, **_):
 
 
 def default_potential_terms():
-    """The default barrier (DESIGN.md) as :class:`symbolic.potential.PotentialTerms`."""
+    """The default barrier (docs/design.md) as :class:`symbolic.potential.PotentialTerms`."""
     Vi, dVi, Vo, dVo = barrier(DEFAULT_R, DEFAULT_D, RVAR)
     return PotentialTerms(RVAR, (), DEFAULT_R, DEFAULT_D, Vi, dVi, Vo, dVo, "barrier")
 

@@ -78,7 +78,7 @@ class Potential:
 
 
 def default_potential() -> Potential:
-    """DESIGN.md's default barrier for initial neighbours, R = 5, d = 1/2."""
+    """docs/design.md's default barrier for initial neighbours, R = 5, d = 1/2."""
     from symbolic.potential import barrier
     R, d, r = DEFAULT_R, DEFAULT_D, RVAR
     return Potential((r - d) ** 2 / (r * (R - r)), R, d,
