@@ -64,7 +64,12 @@ class _ProblemOnly:
 
 def render(source, config: BackendConfig) -> dict[str, str]:
     """The files ``config``'s backend generates for ``source`` (a Derivation, or a
-    Problem, see :func:`generate`): {name: text}."""
+    Problem, see :func:`generate`): {name: text}.  A spec with a state no cost uses is
+    refused first (:class:`~symbolic.spec.SpecError`, the message of
+    :func:`symbolic.diagnostics.refuse_unused_state`): its φ_i is undefined, and the C
+    would only return inf/NaN."""
+    from symbolic.diagnostics import refuse_unused_state
+    refuse_unused_state(source if isinstance(source, Problem) else source.problem)
     derivation = _source(source, config)
     return render_files(derivation.problem, config, config.kernel_fields(derivation))
 

@@ -47,6 +47,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from symbolic import guard
 from .derive import AGENT_INDEX, AgentTerms, Derivation, Symbols, agent_terms, cost_expr
 from .program import Program
 from .spec import Problem
@@ -115,7 +116,9 @@ def _plain(value, what: str, i, max_ops: int):
         raise ValueError(f"agent {i}: {what} has more than {max_ops} operations written out "
                          f"(a program of {len(value.steps)} steps); evaluate it with "
                          f"symbolic.numeric.NumericTerms or raise max_ops")
-    return sp.ImmutableMatrix(ex.applyfunc(sp.simplify) if sp.count_ops(ex) < 400 else ex)
+    # a nicer form for the user (guarded: each entry as it is when simplify runs out)
+    return sp.ImmutableMatrix(ex.applyfunc(lambda e: guard.simplify(e, fallback=e))
+                              if sp.count_ops(ex) < 400 else ex)
 
 
 def _from_terms(a: AgentTerms, i, dynamics: str, sy: Symbols, max_ops: int) -> PlainTerms:

@@ -20,13 +20,17 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 import sympy as sp
 
+from symbolic import guard
 from .defswarm import per_spacing, per_spacing_summary
 from .derive import Derivation
 from .convexity import region_lambda_min, rewrite_hyperbolic, uniform_modulus
 from .intervals import Box, maximize
-from .reporting import TextAsMarkdown
+from .reporting import TextAsMarkdown, budget_text
 
 N_SAMPLES = 200
+#: own deadline (s) of each guarded step that can only refute (x*-exists, limits): one
+#: that runs out forgoes the refutation, the verdict stays "not established"
+XSTAR_SECONDS = 1.0
 
 #: in-process caches: as1 per distinct (Hessian, region), g-bounded per distinct (g, horizon)
 _AS1_CACHE: dict = {}
@@ -121,8 +125,19 @@ def _strong_convexity(der: Derivation, a) -> Verdict:
     key = (a.hessian, _region_key(der))
     v = _AS1_CACHE.get(key)
     if v is None:
-        v = _AS1_CACHE[key] = _strong_convexity_uncached(der, a)
+        v = _kept(_AS1_CACHE, key, lambda: _strong_convexity_uncached(der, a))
     return v if v.agent == a.i else replace(v, agent=a.i)
+
+
+def _kept(cache: dict, key, compute):
+    """``compute()``, kept in ``cache`` unless a guarded step ran out meanwhile
+    (:func:`symbolic.guard.unknown_count`): a verdict cut short by one command's budget
+    is not the answer for the next call."""
+    before = guard.unknown_count()
+    v = compute()
+    if guard.unknown_count() == before:
+        cache[key] = v
+    return v
 
 
 def _strong_convexity_uncached(der: Derivation, a) -> Verdict:
@@ -137,11 +152,18 @@ def _strong_convexity_uncached(der: Derivation, a) -> Verdict:
             return Verdict("as1", a.i, True, "exact", f"constant Hessian, modulus = {mu:.6g}")
         return Verdict("as1", a.i, False, "exact",
                        f"constant Hessian with smallest eigenvalue {mu:.6g} (not strongly convex)")
-    uniform, why = uniform_modulus(H, (*xs, t))
+    # the certificates run guarded (symbolic.guard): one that runs out is "not
+    # established (budget)", never a modulus; a branch and bound cut short by the
+    # command's budget still returns a rigorous (if loose) bound
+    uniform = guard.guarded(uniform_modulus, H, (*xs, t), op="uniform modulus")
+    uniform, why = (None, budget_text(uniform)) if isinstance(uniform, guard.Unknown) else uniform
     if uniform is not None and uniform.lower > 0:
         return Verdict("as1", a.i, True, "certified",
                        f"uniform modulus >= {uniform.lower:.6g} for all x, t ({uniform.how})")
-    lower = _certified_lambda_min(der, H)
+    lower = guard.guarded(_certified_lambda_min, der, H, op="region bound")
+    region_note = ""
+    if isinstance(lower, guard.Unknown):
+        lower, region_note = None, f"; a certified bound on the region: {budget_text(lower)}"
     no_mu = _uniform_modulus_fails(der, H)
     if no_mu is not None:
         extra = "" if lower is None or lower <= 0 else \
@@ -168,7 +190,8 @@ def _strong_convexity_uncached(der: Derivation, a) -> Verdict:
                        f"Hessian has eigenvalue {worst:.6g} <= 0 at {_fmt_point(syms, where)}")
     note = "" if lower is None else f"; certified Gershgorin bound only {lower:.3g}"
     return Verdict("as1", a.i, None, "sampled",
-                   f"smallest eigenvalue {worst:.6g} over {len(pts)} points, not certified{note}")
+                   f"smallest eigenvalue {worst:.6g} over {len(pts)} points, not "
+                   f"certified{note}{region_note}")
 
 
 def _fmt_point(syms, p) -> str:
@@ -192,37 +215,56 @@ def _affine_form(der: Derivation):
     for a in der.agents:
         if a.hessian not in seen:
             seen[a.hessian] = _affine_hessian(der, a.hessian)
-        bad, sigma = seen[a.hessian]
-        if bad:
-            verdicts.append(Verdict("affine-gradient", a.i, False, "exact", bad))
-        else:
+        holds, why, sigma = seen[a.hessian]
+        if holds:
             verdicts.append(Verdict("affine-gradient", a.i, True, "exact",
                                     f"grad f = {sigma} x + g_{a.i}(t)"))
+        else:   # False: the entry that breaks it; None: a guarded step ran out
+            verdicts.append(Verdict("affine-gradient", a.i, holds,
+                                    "exact" if holds is False else "open", why))
         sigmas.append(sigma)
     return verdicts, sigmas
 
 
+def _simplified(e):
+    """``e`` simplified (exact), or the :class:`~symbolic.guard.Unknown` when the guarded
+    simplify ran out; numbers are returned as they are."""
+    return e if e.is_Number else guard.simplify(e, fallback=lambda u: u)
+
+
 def _affine_hessian(der: Derivation, H):
-    """(reason H is not σI with σ constant, None) or (None, σ)."""
+    """(True, "", σ) when H = σI with σ constant; (False, the entry that breaks it,
+    None); or (None, what was not established, None) when a guarded simplify that
+    decides an entry ran out (:mod:`symbolic.guard`)."""
     xs, t = der.symbols.x, der.symbols.t
     m = len(xs)
+    h11 = None
     for r in range(m):
         for c in range(m):
             e = H[r, c]
             dep = _varies_in(e, (*xs, t))
             if dep is None:      # the cheap test could not decide: simplify (slow, exact)
-                e = sp.simplify(e)
+                e = _simplified(e)
+                if isinstance(e, guard.Unknown):
+                    return None, (f"whether H[{r + 1},{c + 1}] depends on x or t: "
+                                  f"{budget_text(e)}"), None
                 dep = sorted((s for s in e.free_symbols & (set(xs) | {t})), key=str)
             if dep:
                 shown = rewrite_hyperbolic(e)
-                return (f"H[{r + 1},{c + 1}] = {shown} depends on "
-                        f"{', '.join(map(str, dep))}"), None
-            e = sp.simplify(e)
+                return False, (f"H[{r + 1},{c + 1}] = {shown} depends on "
+                               f"{', '.join(map(str, dep))}"), None
+            e = _simplified(e)
+            if isinstance(e, guard.Unknown):
+                return None, f"the constant H[{r + 1},{c + 1}]: {budget_text(e)}", None
             if r != c and e != 0:
-                return f"H[{r + 1},{c + 1}] = {e} (must be 0 for grad = sigma x + g(t))", None
-            if r == c and e != sp.simplify(H[0, 0]):
-                return f"H[{r + 1},{r + 1}] = {e} differs from H[1,1] = {H[0, 0]}", None
-    return None, sp.nsimplify(sp.simplify(H[0, 0]))
+                return False, f"H[{r + 1},{c + 1}] = {e} (must be 0 for grad = sigma x + g(t))", None
+            if r == c:
+                h11 = e if h11 is None else h11     # (1, 1) comes first
+                if e != h11:
+                    return False, f"H[{r + 1},{r + 1}] = {e} differs from H[1,1] = {H[0, 0]}", None
+    # σ exact: a rational as it is (nsimplify would round 50000001/50000000 to 1, a
+    # different σ); another constant in a simpler exact form if nsimplify finds one
+    return True, "", h11 if h11.is_Rational else guard.nsimplify(h11, fallback=h11)
 
 
 #: two points per variable at which a Hessian entry is compared (exact rationals)
@@ -251,12 +293,21 @@ def _varies_in(e, variables):
     return found or None
 
 
-def _g_bounded(der: Derivation, i: int, g: sp.ImmutableMatrix) -> Verdict:
-    """Remark Remarkboundsingle's premise for agent i (once per distinct g and horizon)."""
+def _g_bounded(der: Derivation, i: int, g: sp.ImmutableMatrix, ran_out: bool = False) -> Verdict:
+    """Remark Remarkboundsingle's premise for agent i (once per distinct g and horizon).
+    ``ran_out``: a guarded simplification of g_i = ∇f_i − σx ran out (:func:`_sigma_g`);
+    if x then still shows in g_i, its bound is "not established (budget)"."""
+    left = sorted(map(str, g.free_symbols & set(der.symbols.x)))
+    if left:           # x cancels in grad f_i - sigma x, but its simplification did not show it
+        why = ("not established (budget): its simplification ran out" if ran_out else
+               "not established: the simplification did not cancel it")
+        return Verdict("g-bounded", i, None, "open",
+                       f"g_{i}(t) = grad f_i - sigma x still shows {', '.join(left)}: {why}")
     key = (g, der.symbols.t, der.problem.simulation.t_end)
-    if key not in _G_CACHE:
-        _G_CACHE[key] = _g_bounded_uncached(der, g)
-    holds, method, detail = _G_CACHE[key]
+    got = _G_CACHE.get(key)
+    if got is None:
+        got = _kept(_G_CACHE, key, lambda: _g_bounded_uncached(der, g))
+    holds, method, detail = got
     return Verdict("g-bounded", i, holds, method, detail.replace("{i}", str(i)))
 
 
@@ -266,8 +317,15 @@ def _g_bounded_uncached(der: Derivation, g: sp.ImmutableMatrix):
     parts = {"g": g, "g'": g.diff(t), "g''": g.diff(t, 2)}
     bounds = {}
     method = "certified"
+    partial = False
     for name, expr in parts.items():
         b = _certified_sup_abs(expr, t, T)
+        if isinstance(b, tuple):          # a rigorous bound, the search cut by the budget
+            b, partial = b[0], True
+            if not math.isfinite(b):
+                return None, "open", (f"|{name}_{{i}}(t)| over [0, {T:g}]: not established "
+                                      "(budget): the branch and bound was cut before a "
+                                      "finite bound")
         if b is None:
             method = "sampled"
             ts = np.linspace(0.0, T, 2001)
@@ -281,16 +339,19 @@ def _g_bounded_uncached(der: Derivation, g: sp.ImmutableMatrix):
             return False, "certified", f"no finite bound on |{name}_{{i}}(t)| over [0, {T:g}]"
         bounds[name] = b
     detail = ", ".join(f"max|{k}| <= {v:.4g}" for k, v in bounds.items())
-    return True, method, f"{detail} on [0, {T:g}]"
+    note = " (rigorous, not tight: the branch and bound was cut by the budget)" if partial else ""
+    return True, method, f"{detail} on [0, {T:g}]{note}"
 
 
-def _certified_sup_abs(expr, t, T) -> float | None:
+def _certified_sup_abs(expr, t, T):
+    """A rigorous upper bound on max |expr| over [0, T] (branch and bound), ``(bound,)``
+    when the command's budget cut the search short (still rigorous), or None."""
     try:
         res = maximize(list(expr), Box((t,), ((0.0, T),)), tol=1e-3, max_boxes=4000,
                        combine="max_abs")
     except (TypeError, NotImplementedError, ValueError):
         return None
-    return float(res.upper)
+    return (float(res.upper),) if res.budget else float(res.upper)
 
 
 def _defswarm(der: Derivation) -> list[Verdict]:
@@ -336,9 +397,12 @@ def _uniform_modulus_fails(der: Derivation, H) -> str | None:
             for direction in (sp.oo, -sp.oo):
                 if not _may_tend_to_nonpositive(e1, x, direction):
                     continue      # sp.limit is slow; skipping it only forgoes a refutation
-                try:
-                    lim = sp.limit(e1, x, direction)
+                try:              # guarded: one that runs out only forgoes a refutation
+                    lim = guard.guarded(sp.limit, e1, x, direction, op="limit",
+                                        seconds=XSTAR_SECONDS)
                 except (NotImplementedError, ValueError, TypeError):
+                    continue
+                if isinstance(lim, guard.Unknown):
                     continue
                 if lim.is_number and lim.is_real and lim <= 0:
                     return (f"H[{k + 1},{k + 1}] = {e} tends to {lim} as {x} → {direction} "
@@ -384,15 +448,35 @@ def x_star_exists(der: Derivation, report_verdicts, sigma) -> Verdict:
     G = sp.zeros(len(der.symbols.x), 1)
     for a in der.agents:
         G += a.grad
+    ran_out = []
     for k in range(G.shape[0]):
-        e = sp.simplify(G[k])
-        if e.is_positive or e.is_negative:
+        # each step guarded (XSTAR_SECONDS): one that runs out only forgoes a refutation.
+        # The sign is SymPy's proof on the simplified component, or on the component as
+        # it is when simplify ran out (sound either way, only less often found)
+        e = guard.simplify(G[k], fallback=lambda u: u, seconds=XSTAR_SECONDS)
+        if isinstance(e, guard.Unknown):
+            ran_out.append((k, e))
+            e = G[k]
+        sign = guard.guarded(_fixed_sign, e, op="sign", seconds=XSTAR_SECONDS)
+        if isinstance(sign, guard.Unknown):
+            ran_out.append((k, sign))
+        elif sign:
             return Verdict("x*-exists", None, False, "exact",
                            f"component {k + 1} of sum_j grad f_j(x, t) = {e} is never 0 "
                            "(sign fixed for all real x, t): no minimiser x*(t) exists")
+    why = ""
+    if ran_out:
+        k, u = ran_out[0]
+        why = (f"; whether component {k + 1} of sum_j grad f_j has a fixed sign: "
+               f"{budget_text(u)}")
     return Verdict("x*-exists", None, None, "open",
                    "the team cost has no certified uniform modulus and sum_j grad f_j = 0 was "
-                   "not solved: existence of x*(t) is not established")
+                   "not solved: existence of x*(t) is not established" + why)
+
+
+def _fixed_sign(e) -> bool:
+    """True when SymPy proves ``e`` > 0 or < 0 for all real values of its symbols."""
+    return bool(e.is_positive or e.is_negative)
 
 
 def check_assumptions(der: Derivation, *, cache: bool = True) -> AssumptionReport:
@@ -419,11 +503,16 @@ def skipped_report(der: Derivation) -> AssumptionReport:
 
 
 def _sigma_g(der: Derivation, sigmas):
-    """(σ, g_i) when every agent has H_i = σI with one σ, else (None, None)."""
+    """(σ, g_i) when every agent has H_i = σI with one σ, else (None, None).  g_i =
+    ∇f_i − σx simplified (guarded: expanded, or as it is, when simplify runs out; x then
+    cancels only if the expansion shows it, and :func:`_g_bounded` says so)."""
     if any(s is None for s in sigmas) or len(set(sigmas)) != 1:
         return None, None
     sigma, xs = sigmas[0], der.symbols.xvec
-    return sigma, tuple(sp.ImmutableMatrix((a.grad - sigma * xs).applyfunc(sp.simplify))
+
+    def tidy(e):
+        return guard.simplify(e, fallback=lambda u: guard.expand(e, fallback=e))
+    return sigma, tuple(sp.ImmutableMatrix((a.grad - sigma * xs).applyfunc(tidy))
                         for a in der.agents)
 
 
@@ -502,10 +591,12 @@ def _check_uncached(der: Derivation) -> AssumptionReport:
             verdicts.append(Verdict("shared-sigma", odd, False, "exact", msg))
             reasons.append(msg)
         else:
+            before = guard.unknown_count()
             sigma, g = _sigma_g(der, sigmas)
+            ran_out = guard.unknown_count() != before
             verdicts.append(Verdict("shared-sigma", None, True, "exact", f"sigma = {sigma}"))
             for i, gi in enumerate(g, start=1):
-                verdicts.append(_g_bounded(der, i, gi))
+                verdicts.append(_g_bounded(der, i, gi, ran_out))
             if sigma <= 0:
                 reasons.append(f"sigma = {sigma} is not positive")
     verdicts += _defswarm(der)

@@ -202,7 +202,12 @@ def cached_report(der, compute, to_payload, revive):
                   f"({type(exc).__name__}); recomputing", file=sys.stderr)
             rep = None
     if rep is None:
+        from .guard import unknown_count
+        before = unknown_count()
         rep = compute(der)
-        store(key, to_payload(rep))
+        if unknown_count() == before:
+            store(key, to_payload(rep))
+        # else a guarded step ran out (budget, size): kept for this process (one command,
+        # one budget), never on disk as the answer for the next command
     _remember(key, rep)
     return rep

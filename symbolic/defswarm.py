@@ -26,6 +26,9 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from symbolic import guard
+from .reporting import budget_text
+
 SAMPLES = 40
 
 
@@ -45,12 +48,24 @@ class DefItem:
 
 
 def _lim(expr, r, at, side):
+    """The one-sided limit of ``expr`` at r = ``at`` (guarded, :mod:`symbolic.guard`):
+    a SymPy value, None when SymPy cannot compute it, or the :class:`~symbolic.guard.Unknown`
+    when it ran out of time."""
     u = sp.Symbol("u_lim", positive=True)
     e = expr.xreplace({r: at + u if side == "+" else at - u})
     try:
-        return sp.limit(e, u, 0, "+")
+        return guard.guarded(sp.limit, e, u, 0, "+", op="limit")
     except (NotImplementedError, ValueError, TypeError):  # pragma: no cover - exotic V
         return None
+
+
+def _lim_item(lim, want, what: str) -> tuple[bool | None, str, str]:
+    """(holds, method, detail) of an item decided by the limit ``lim`` (from
+    :func:`_lim`) being ``want``: None (undecided) when there is no limit, and "open"
+    when its computation ran out."""
+    if isinstance(lim, guard.Unknown):
+        return None, "open", f"{what}: {budget_text(lim)}"
+    return (None if lim is None else lim == want), "limit", f"{what} = {lim}"
 
 
 def _roots_inside(poly_expr, r, R) -> int | None:
@@ -67,15 +82,31 @@ def _roots_inside(poly_expr, r, R) -> int | None:
 
 
 def unique_minimum(V, dV, r, R, d) -> tuple[bool | None, str, str]:
-    """Item 1: V'(r)(r − d) > 0 on (0, R) \\ {d} and V(d) ≥ 0.  (holds, method, detail)."""
-    Vd = sp.simplify(V.subs(r, d))
+    """Item 1: V'(r)(r − d) > 0 on (0, R) \\ {d} and V(d) ≥ 0.  (holds, method, detail).
+
+    The simplifications run through :mod:`symbolic.guard`: when one that decides V(d)
+    or V' ≡ 0 runs out, the item is undecided ("open", "not established (budget)");
+    when the one behind the exact (Sturm) test runs out, the item is sampled."""
+    Vd = guard.simplify(V.subs(r, d), fallback=lambda u: u)
+    if isinstance(Vd, guard.Unknown):
+        return None, "open", f"V(d): {budget_text(Vd)}"
     if Vd.is_number and Vd.is_negative:
         return False, "exact", f"V(d) = {Vd} < 0 (V is not nonnegative)"
-    if sp.simplify(dV) == 0:
+    zero = guard.simplify(dV, fallback=lambda u: u)
+    if isinstance(zero, guard.Unknown):
+        return None, "open", f"whether V' ≡ 0: {budget_text(zero)}"
+    if zero == 0:
         return False, "exact", "V' ≡ 0: V is constant, its minimum is not unique"
-    q = sp.cancel(sp.together(dV / (r - d)))
-    num, den = sp.fraction(q)
-    rn, rd = _roots_inside(num, r, R), _roots_inside(den, r, R)
+    q = guard.together(dV / (r - d), fallback=lambda u: u)
+    if not isinstance(q, guard.Unknown):
+        q = guard.cancel(q, fallback=lambda u: u)
+    exact_note = ""
+    if isinstance(q, guard.Unknown):
+        exact_note = f"; the exact test was not run: {budget_text(q)}"
+        rn = rd = None
+    else:
+        num, den = sp.fraction(q)
+        rn, rd = _roots_inside(num, r, R), _roots_inside(den, r, R)
     if rn is not None and rd is not None:
         if rn == 0 and rd == 0:
             mid = R / 2 if R / 2 != d else R / 3
@@ -95,6 +126,10 @@ def unique_minimum(V, dV, r, R, d) -> tuple[bool | None, str, str]:
         rv = R * sp.Rational(k, SAMPLES)
         if rv == d:
             continue
+        try:
+            guard.checkpoint("sampling V'(r)(r − d)")
+        except guard.Undecided as exc:
+            return None, "open", f"V'(r)(r − d) > 0: {budget_text(exc.unknown)}"
         val = sp.N(dV.subs(r, rv) * (rv - d), 30)
         if not (val.is_number and val > 0):
             bad.append(rv)
@@ -103,7 +138,7 @@ def unique_minimum(V, dV, r, R, d) -> tuple[bool | None, str, str]:
     if Vd.is_number and Vd.is_negative:  # pragma: no cover - caught above
         return False, "exact", f"V(d) = {Vd} < 0"
     return None, "sampled", (f"V'(r)(r − d) > 0 at {SAMPLES - 1} exact points of (0, R), "
-                             f"V(d) = {Vd}; not decided exactly")
+                             f"V(d) = {Vd}; not decided exactly{exact_note}")
 
 
 def items(pt) -> tuple[DefItem, ...]:
@@ -114,26 +149,19 @@ def items(pt) -> tuple[DefItem, ...]:
                         ("other", pt.V_other, pt.dV_other)):
         ok, method, detail = unique_minimum(V, dV, r, R, d)
         out.append(DefItem(pair, "1", "V ≥ 0 with a unique minimum at r = d", ok, method, detail))
-        lim0 = _lim(V, r, 0, "+")
         out.append(DefItem(pair, "2", "V → ∞ as r → 0+ (no collision)",
-                           None if lim0 is None else lim0 == sp.oo, "limit",
-                           f"lim_(r→0+) V = {lim0}"))
+                           *_lim_item(_lim(V, r, 0, "+"), sp.oo, "lim_(r→0+) V")))
         if pair == "initial":
-            limd = _lim(dV, r, R, "-")
             out.append(DefItem(pair, "4", "∂V/∂r → ∞ as r → R−",
-                               None if limd is None else limd == sp.oo, "limit",
-                               f"lim_(r→R−) V' = {limd}"))
-            limR = _lim(V, r, R, "-")
+                               *_lim_item(_lim(dV, r, R, "-"), sp.oo, "lim_(r→R−) V'")))
             out.append(DefItem(pair, "connectivity", "V → ∞ as r → R− (not printed; needed "
                                "to keep initial neighbours within R from bounded V)",
-                               None if limR is None else limR == sp.oo, "limit",
-                               f"lim_(r→R−) V = {limR}", printed=False))
+                               *_lim_item(_lim(V, r, R, "-"), sp.oo, "lim_(r→R−) V"),
+                               printed=False))
         else:
-            limd = _lim(dV, r, R, "-")
             out.append(DefItem(pair, "4", "∂V/∂r = 0 for r ≥ R (constant beyond R; "
                                "differentiable at R: V' → 0 as r → R−)",
-                               None if limd is None else limd == 0, "limit",
-                               f"lim_(r→R−) V' = {limd}"))
+                               *_lim_item(_lim(dV, r, R, "-"), 0, "lim_(r→R−) V'")))
     return tuple(out)
 
 

@@ -36,7 +36,8 @@ from typing import Callable
 
 import sympy as sp
 
-from .expr import to_sympy
+from symbolic import guard
+from .expr import exact_rational, to_sympy
 from .potential import PotentialTerms, potential_terms
 from .program import Binder, Program, Substitution, ldl_solver, subs_programs
 from .spec import Problem, SpecError
@@ -207,7 +208,7 @@ class _Derived(_Terms):
 
     def _phi_single(self):
         # single integrator: phi = -H^{-1}(tau grad + grad_t)
-        tau_r = sp.nsimplify(self.tau, rational=True) if self.tau is not None else sp.Integer(1)
+        tau_r = exact_rational(self.tau) if self.tau is not None else sp.Integer(1)
         steps: list = []
         solve = ldl_solver(self.get("hessian"), Binder(f"s{self.tag}_", steps))
         y = solve(list(tau_r * self.get("grad") + self.get("grad_t")))
@@ -298,7 +299,7 @@ def parameter_values(problem: Problem, symbols: Symbols, i: int,
         v = par.value if values is None or par.name not in values else values[par.name]
         if not isinstance(v, (int, float)):
             v = list(v)[i - 1]
-        out[sym] = sp.nsimplify(float(v), rational=True)
+        out[sym] = exact_rational(v)
     return out
 
 
@@ -495,7 +496,10 @@ def constant_hessians(problem: Problem, symbols: Symbols, agents) -> tuple[sp.Im
                                           f"A_i x + g_i(t)); agent {a.i}'s Hessian depends on "
                                           f"{names}")
         for k in range(1, H.rows + 1):
-            minor = sp.nsimplify(H[:k, :k].det())
+            minor = H[:k, :k].det()
+            if not minor.is_Rational:      # e.g. pi: a simpler exact form if one is found
+                with guard.exempt():       # part of the derivation, not of a check
+                    minor = guard.nsimplify(minor, fallback=minor)
             if not minor > 0:
                 raise SpecError("law.blocks", f"'weighted' needs a positive definite A_i; "
                                               f"agent {a.i}'s Hessian has leading minor "

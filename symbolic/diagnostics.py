@@ -34,6 +34,7 @@ from typing import Iterable
 import numpy as np
 import sympy as sp
 
+from symbolic import guard
 from .geometry import MIN_SEPARATION, closest_between, initial_graph
 from .derive import AGENT_INDEX, Derivation, Symbols, cost_expr
 
@@ -201,18 +202,20 @@ def _search(fn: _HessianFn, P0: np.ndarray, lo, hi, I=None, what="lam"):
 
 
 def _nice(v: float, lo: float, hi: float, is_t: bool) -> list:
-    """Simple exact numbers near v (tried in this order), inside [lo, hi]."""
+    """Simple exact numbers near v (tried in this order), inside [lo, hi].  (The
+    rationals are SymPy's ``nsimplify(v, tolerance=tol, rational=True)``, which is
+    ``Rational(v).limit_denominator(ceil(1/tol))``, written out: exact and cheap.)"""
     cands = []
     for c in (0, round(v), round(2 * v) / 2):
-        cands.append(sp.nsimplify(c))
+        cands.append(sp.Rational(c))      # integers and halves: exact
     try:
-        q = sp.nsimplify(v, tolerance=1e-6, rational=True)
+        q = sp.Rational(float(v)).limit_denominator(10**6)
         if q.q <= 100:
             cands.append(q)
     except (ValueError, TypeError):  # pragma: no cover
         pass
     if is_t or abs(v) > 0.1:
-        k = sp.nsimplify(v / math.pi, tolerance=1e-7, rational=True)
+        k = sp.Rational(float(v / math.pi)).limit_denominator(10**7)
         if k.q <= 12:
             cands.append(k * sp.pi)
     out = []
@@ -238,8 +241,9 @@ def _snap(H, syms, p, lo, hi, t, want) -> tuple[list, bool]:
         for q in tries[:20]:
             Hs = sp.Matrix(H.xreplace(dict(zip(syms, q))))
             try:
-                if want == "singular":
-                    if sp.simplify(Hs.det()) == 0:
+                if want == "singular":       # exactly singular (else: the next point)
+                    det = Hs.det()
+                    if det == 0 or guard.simplify(det, fallback=None) == 0:
                         return q, True
                 else:
                     ev = np.linalg.eigvalsh(np.array(Hs.evalf(30).tolist(), dtype=float))
@@ -307,6 +311,18 @@ def hessian_diagnoses(der: Derivation) -> list[Diagnosis]:
     return out
 
 
+def _exactly_singular(H) -> bool | None:
+    """Whether det H = 0 exactly, for a constant H (exact entries).  A rational H: its
+    det is exact as computed (no simplification needed).  Otherwise the guarded
+    simplify of the det decides; None when it runs out (:mod:`symbolic.guard`): then H
+    is not claimed singular, and only an eigenvalue clearly < 0 is reported."""
+    d = H.det()
+    if d == 0 or all(e.is_Rational for e in H):
+        return d == 0
+    s = guard.simplify(d, fallback=None)
+    return None if s is None else s == 0
+
+
 def _constant_hessian(who, H, uses_i) -> list[Diagnosis]:
     subject, name = _who(who, uses_i)
     Hn = np.array(H.evalf(30).tolist(), dtype=float)
@@ -315,14 +331,13 @@ def _constant_hessian(who, H, uses_i) -> list[Diagnosis]:
     if H.rows <= 3:
         ev = sorted(H.eigenvals(multiple=True), key=lambda e: float(sp.re(e)))
         lam, lam_f = ev[0], float(sp.re(ev[0]))
-        exact_zero = sp.simplify(H.det()) == 0
     else:
         lam_f = float(np.linalg.eigvalsh(0.5 * (Hn + Hn.T))[0])
         lam = lam_f
-        exact_zero = sp.simplify(H.det()) == 0
+    exact_zero = _exactly_singular(H)
     out = []
     lam_s = _num(lam) if isinstance(lam, sp.Basic) else _lam_text(lam_f)
-    if lam_f < 0 and not exact_zero or (lam_f < 0 and lam_f < -1e-12 * float(np.abs(Hn).max())):
+    if lam_f < 0 and exact_zero is False or (lam_f < 0 and lam_f < -1e-12 * float(np.abs(Hn).max())):
         out.append(Diagnosis("nonconvex", "error", tuple(who),
                              f"{subject}: the cost is not convex: the constant Hessian {name} = "
                              f"{_matrix_text(H)} has eigenvalue {lam_s} < 0"))
@@ -429,6 +444,43 @@ def _singular(H, syms, p, lo, hi, t, subject, name, who) -> Diagnosis:
                      f"{subject}: {name} is singular at {where} (det {name} = 0): {name.replace('H', 'phi')} needs "
                      f"{name}^-1, so the controller is undefined there and the generated C "
                      f"returns inf/NaN")
+
+
+# ---------------------------------------------------------------------------
+# a state no cost uses (H_i has a zero row and column: singular everywhere)
+# ---------------------------------------------------------------------------
+
+
+def unused_state(problem) -> tuple[str, ...]:
+    """State names that no agent's cost uses (H_i then has a zero row: singular, and
+    φ_i = −H_i⁻¹(…) of Eqs. usingleswarm / uswarm is undefined).  From the parse only:
+    instant, before anything is derived."""
+    used = set().union(*(c.names for c in problem.costs))
+    return tuple(s for s in problem.state if s not in used)
+
+
+def unused_state_message(problem) -> str | None:
+    """The one sentence every command gives for :func:`unused_state` (``state: y is used
+    by no cost, ...``), or None when every state is used."""
+    unused = unused_state(problem)
+    if not unused:
+        return None
+    names = ", ".join(unused)
+    one = len(unused) == 1
+    return (f"state: {names} {'is' if one else 'are'} used by no cost, so H_i is singular and "
+            f"phi_i = -H_i^-1(...) is undefined; drop {names} from state or use "
+            f"{'it' if one else 'them'} in a cost")
+
+
+def refuse_unused_state(problem):
+    """``problem`` itself, or :class:`symbolic.spec.SpecError` (key ``state``; exit code
+    2 on the command line) with :func:`unused_state_message` when a state is used by no
+    cost: the controller is undefined, so there is nothing to derive, check or generate."""
+    msg = unused_state_message(problem)
+    if msg is not None:
+        from .spec import SpecError
+        raise SpecError("state", msg.removeprefix("state: "))
+    return problem
 
 
 # ---------------------------------------------------------------------------

@@ -414,6 +414,24 @@ _SYMPY_FUNCS = {
 }
 
 
+def exact_rational(x) -> sp.Expr:
+    """A spec number (a float) as the exact rational SymPy's ``nsimplify(x,
+    rational=True)`` gives (its shortest decimal, or a simple fraction it is within 15
+    digits of: 1/3 for 0.3333333333333333), through :func:`symbolic.guard.nsimplify`
+    and exempt from the command's budget (it is part of the derivation, not of a
+    check).  Should it still not finish (its own deadline): the decimal of ``repr(x)``,
+    exact too.  A SymPy expression (e.g. the symbol tau) gets its floats made rational
+    the same way, or is returned as it is."""
+    from symbolic import guard
+    if isinstance(x, sp.Basic) and not x.is_Float:
+        fallback = x
+    else:
+        x = float(x)
+        fallback = sp.Rational(repr(x))
+    with guard.exempt():
+        return guard.nsimplify(x, rational=True, fallback=fallback)
+
+
 def to_sympy(node: Node, env: Mapping[str, sp.Expr]) -> sp.Expr:
     """Build the SymPy expression of ``node``; ``env`` maps every name to a SymPy
     object (symbols, or numbers such as the agent index ``i``)."""

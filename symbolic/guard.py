@@ -41,8 +41,8 @@ from typing import Any, Callable
 
 import sympy as sp
 
-__all__ = ["Unknown", "Undecided", "SizeExceeded", "guarded", "budget", "remaining",
-           "exhausted", "checkpoint", "simplify", "cancel", "expand", "factor", "together",
+__all__ = ["Unknown", "Undecided", "SizeExceeded", "guarded", "budget", "exempt", "remaining",
+           "exhausted", "checkpoint", "unknown_count", "simplify", "cancel", "expand", "factor", "together",
            "trigsimp", "nsimplify", "factor_terms", "is_unknown", "DEFAULT_SECONDS",
            "DEFAULT_MAX_NODES", "DEFAULT_MAX_TERMS", "DEFAULT_MAX_BYTES", "MEMORY_CAP"]
 
@@ -103,6 +103,20 @@ def is_unknown(x) -> bool:
     return isinstance(x, Unknown)
 
 
+_UNKNOWNS = [0]
+
+
+def _unknown(op: str, reason: str) -> Unknown:
+    _UNKNOWNS[0] += 1                      # under the GIL; only ever compared for change
+    return Unknown(op, reason)
+
+
+def unknown_count() -> int:
+    """How many Unknowns guarded calls have returned in this process so far: a result
+    computed while it changed may be cut short by a budget (caches must not keep it)."""
+    return _UNKNOWNS[0]
+
+
 # ---------------------------------------------------------------------------
 # the command's budget (process-wide)
 # ---------------------------------------------------------------------------
@@ -129,7 +143,26 @@ def budget(seconds: float | None):
             _DEADLINES.remove(end)
 
 
+_EXEMPT = threading.local()
+
+
+@contextlib.contextmanager
+def exempt():
+    """Guarded calls of the current thread ignore the command's budget while the block
+    runs (their own deadline, size and memory limits still hold): for the command's
+    main output (the derivation, the C, the run), which a budget for the checks must
+    not stop."""
+    before = getattr(_EXEMPT, "on", False)
+    _EXEMPT.on = True
+    try:
+        yield
+    finally:
+        _EXEMPT.on = before
+
+
 def _command_deadline() -> float | None:
+    if getattr(_EXEMPT, "on", False):
+        return None
     with _BUDGET_LOCK:
         return min(_DEADLINES) if _DEADLINES else None
 
@@ -149,7 +182,7 @@ def checkpoint(what: str = "work") -> None:
     """For tvswarm's own long loops (branch and bound, sampling): raise
     :class:`Undecided` when the command's budget is exhausted."""
     if exhausted():
-        raise Undecided(Unknown(what, "command budget exhausted"))
+        raise Undecided(_unknown(what, "command budget exhausted"))
 
 
 # ---------------------------------------------------------------------------
@@ -300,9 +333,9 @@ def guarded(fn: Callable, *args, op: str, seconds: float | None = None,
     :data:`DEFAULT_MAX_BYTES`), both within the command's :func:`budget` and
     :data:`MEMORY_CAP`."""
     if exhausted():
-        return Unknown(op, "command budget exhausted")
+        return _unknown(op, "command budget exhausted")
     if max_nodes is not None and args and _nodes_over(args[0], max_nodes):
-        return Unknown(op, f"size: the input has more than {max_nodes} nodes")
+        return _unknown(op, f"size: the input has more than {max_nodes} nodes")
     call = _register(op, seconds, max_bytes)
     box = [_RUNNING]
     while True:
@@ -320,7 +353,7 @@ def guarded(fn: Callable, *args, op: str, seconds: float | None = None,
     if box[0] is _INTERRUPTED:
         if not call.fired:                 # an outer guarded call's overrun: its own
             raise Overrun()
-        return Unknown(op, call.fired)
+        return _unknown(op, call.fired)
     return box[0]
 
 
@@ -334,11 +367,11 @@ def _call(fn, args, kwargs, op):
     try:
         return fn(*args, **kwargs)
     except SizeExceeded as exc:
-        return Unknown(op, f"size: {exc}")
+        return _unknown(op, f"size: {exc}")
     except Undecided as exc:
         return exc.unknown
     except MemoryError:
-        return Unknown(op, "memory: the allocator refused")
+        return _unknown(op, "memory: the allocator refused")
 
 
 _RAISE = object()
@@ -390,7 +423,7 @@ def expand(e, *, fallback=_RAISE, seconds=None, max_terms: int = DEFAULT_MAX_TER
     refused before it starts when the expansion would have more than ``max_terms``
     terms."""
     if max_terms is not None and _term_estimate(e, max_terms) > max_terms:
-        value: Any = Unknown("expand", f"size: the expansion would have more than {max_terms} terms")
+        value: Any = _unknown("expand", f"size: the expansion would have more than {max_terms} terms")
     else:
         value = guarded(_expand, e, hints, op="expand", seconds=seconds)
     return _strict("expand", value, fallback)

@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from .expr import to_sympy
+from symbolic import guard
+from .expr import exact_rational, to_sympy
 from .spec import Problem
 
 
@@ -39,8 +40,13 @@ class PotentialTerms:
     def V_other_far(self) -> sp.Expr:
         """The constant value of V for a non-initial pair at r >= R."""
         far = self.V_other.subs(self.r, self.R)
-        # simplify would merge symbolic R, d into log(R**(R*(R + 2*d))/...) (overflows)
-        return far if far.free_symbols else sp.simplify(far)
+        # simplify would merge symbolic R, d into log(R**(R*(R + 2*d))/...) (overflows).
+        # A nicer form only, of the derivation (the C prints it): exempt from the checks'
+        # budget, and the unsimplified value should its own deadline pass
+        if far.free_symbols:
+            return far
+        with guard.exempt():
+            return guard.simplify(far, fallback=far)
 
     def norm(self) -> sp.Expr:
         return sp.sqrt(sum(e ** 2 for e in self.rel))
@@ -62,7 +68,7 @@ class PotentialTerms:
 
 
 def _rational(x: float) -> sp.Rational:
-    return sp.nsimplify(x, rational=True)
+    return exact_rational(x)
 
 
 def barrier(R: sp.Rational, d: sp.Rational, r: sp.Symbol) -> tuple[sp.Expr, sp.Expr, sp.Expr, sp.Expr]:

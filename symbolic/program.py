@@ -31,14 +31,29 @@ class Program:
 
     def explicit(self, max_ops: int = 20000) -> sp.ImmutableMatrix | None:
         """The output with every intermediate substituted, or None if that would
-        exceed ``max_ops`` operations (a display aid, not used for evaluation)."""
+        exceed ``max_ops`` operations (a display aid, not used for evaluation).
+
+        Each step's value is written out once, in program order (its expression with
+        the earlier values substituted), and the output takes them all in one
+        substitution: linear in the written-out size.  (Substituting the steps one at
+        a time into the output and counting its operations after each made this
+        quadratic: minutes for a dense m = 24 cost; the result is the same expression,
+        tests/test_budget_symbolic.py.)  ``sp.count_ops`` of the output decides; on
+        the way the swell is watched by tree sizes (:func:`_tree_size`, memoised on
+        shared sub-expressions): a step value with more than :data:`SWELL` *
+        ``max_ops`` nodes stops it."""
         if not self.steps:
             return self.out
-        out = self.out
-        for sym, expr in reversed(self.steps):
-            out = out.xreplace({sym: expr})
-            if sp.count_ops(out) > max_ops:
+        values: dict = {}
+        sizes: dict = {}
+        for sym, expr in self.steps:
+            value = expr.xreplace(values)
+            if _tree_size(value, sizes) > SWELL * max_ops:
                 return None
+            values[sym] = value
+        out = self.out.xreplace(values)
+        if sum(_tree_size(e, sizes) for e in out) > SWELL * max_ops or sp.count_ops(out) > max_ops:
+            return None
         return sp.ImmutableMatrix(out)
 
     def evaluate(self, values: Mapping[sp.Symbol, sp.Expr], digits: int = 30) -> sp.ImmutableMatrix:
@@ -75,6 +90,30 @@ class Program:
 
     def ops(self) -> int:
         return sum(sp.count_ops(e) for _, e in self.steps) + sp.count_ops(self.out)
+
+
+#: :meth:`Program.explicit` stops substituting once the tree has more than SWELL times
+#: ``max_ops`` nodes (a tree has about 1-3 nodes per operation: x*y is 3 nodes, 1 op)
+SWELL = 4
+
+
+def _tree_size(e, memo: dict) -> int:
+    """Nodes of ``e`` as a tree (shared sub-expressions counted at each use), memoised
+    in ``memo`` on the sub-expressions: linear in the DAG, not in the tree."""
+    got = memo.get(e)
+    if got is not None:
+        return got
+    stack = [(e, False)]
+    while stack:
+        node, done = stack.pop()
+        if node in memo:
+            continue
+        if done or not node.args:
+            memo[node] = 1 + sum(memo[a] for a in node.args)
+            continue
+        stack.append((node, True))
+        stack.extend((a, False) for a in node.args if a not in memo)
+    return memo[e]
 
 
 class Substitution:

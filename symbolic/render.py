@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from symbolic import guard
 from .api import latex
 from .derive import AgentTerms, Derivation
 from .program import Program
@@ -31,9 +32,20 @@ def _terms_for(dynamics: str):
     return [t for t in TERMS if t[3] in (None, dynamics)]
 
 
+#: a program is printed written out when that has at most this many operations
+SHOWN_OPS = 4000
+
+
 def _matrix_or_program(value) -> tuple[sp.Basic | None, Program | None]:
+    """A term as a matrix (written out, tidied) or as its program.  A program whose own
+    steps already have more than :data:`SHOWN_OPS` operations is printed as a program
+    without trying to write it out (the written-out form of a straight-line program is
+    about as large or larger: dense m = 24 costs 3000-6000 operations in the program,
+    7000-8000 written out, and writing them out took most of ``derive``)."""
     if isinstance(value, Program):
-        ex = value.explicit(max_ops=4000)
+        if value.ops() > SHOWN_OPS:
+            return None, value
+        ex = value.explicit(max_ops=SHOWN_OPS)
         if ex is not None:
             return _tidy(ex), None
         return None, value
@@ -41,11 +53,18 @@ def _matrix_or_program(value) -> tuple[sp.Basic | None, Program | None]:
 
 
 def _tidy(e):
+    """A nicer form for printing (common factors pulled out), guarded: ``e`` itself when
+    it is large or the factoring runs out (:mod:`symbolic.guard`)."""
     if isinstance(e, sp.MatrixBase):
         return sp.ImmutableMatrix(e.applyfunc(_tidy))
-    if sp.count_ops(e) < 400:
-        return sp.factor_terms(e)
-    return e
+    if e.is_Atom or sp.count_ops(e) >= 400:
+        return e
+    return guard.factor_terms(e, fallback=e)
+
+
+def _factored(e):
+    """``factor(e)`` for printing; ``e`` when the guarded factor runs out."""
+    return guard.factor(e, fallback=e)
 
 
 def _str(e) -> str:
@@ -87,9 +106,9 @@ def render_text(der: Derivation, assumptions=None) -> str:
     pt = der.potential
     lines += ["potential (r = |x_i - x_j|, rel = x_i - x_j):",
               f"  V initial pairs, 0<r<R:   {pt.V_initial}",
-              f"  V' initial pairs:         {sp.factor(pt.dV_initial)}",
+              f"  V' initial pairs:         {_factored(pt.dV_initial)}",
               f"  V other pairs, 0<r<R:     {pt.V_other}   (constant {pt.V_other_far} for r >= R)",
-              f"  V' other pairs, 0<r<R:    {sp.factor(pt.dV_other)}   (0 for r >= R)",
+              f"  V' other pairs, 0<r<R:    {_factored(pt.dV_other)}   (0 for r >= R)",
               f"  dV_ij/dx_i initial:       {_str(pt.grad(True))}",
               f"  dV_ij/dx_i other:         {_str(pt.grad(False))}", ""]
     if assumptions is not None:

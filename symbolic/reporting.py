@@ -23,3 +23,9 @@ class TextAsMarkdown:
 
     def to_markdown(self) -> str:
         return "```\n" + self.to_text() + "\n```"   # type: ignore[attr-defined]
+
+
+def budget_text(unknown) -> str:
+    """How a verdict reads when a guarded step (:mod:`symbolic.guard`) did not finish:
+    ``"not established (budget): simplify ran out (deadline 5 s)"`` -- never a success."""
+    return f"not established (budget): {unknown.op} ran out ({unknown.reason})"

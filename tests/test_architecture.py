@@ -165,3 +165,83 @@ def test_the_public_api_scan_can_fail():
             "import sympy as sp\nclass P(sp.Basic):\n    def _print_Add(self):\n        return self._x\n"
             "v = sp.__version__\n")
     assert public_api_violations(good) == []
+
+
+# --- one guarded door for expensive symbolic work (symbolic/guard.py) ------------------
+
+#: SymPy functions that may run without end or without memory bound on user input:
+#: only symbolic/guard.py calls them, under a deadline and a size limit
+GUARDED = frozenset({"simplify", "cancel", "expand", "factor", "together", "trigsimp",
+                     "nsimplify", "factor_terms", "ratsimp", "powsimp", "radsimp", "apart",
+                     "expand_mul", "expand_power_base", "expand_log", "expand_trig",
+                     "expand_func", "expand_complex", "combsimp", "gammasimp", "logcombine"})
+#: method names that are SymPy's only (``cancel`` is also a Future's, so it is matched
+#: only as ``sp.cancel`` / ``from sympy import cancel``)
+GUARDED_METHODS = GUARDED - {"cancel", "apart"}
+GUARD_HOME = "symbolic/guard.py"
+#: the benchmark's plain-SymPy peer is, on purpose, the script a user would write
+UNGUARDED_ON_PURPOSE = frozenset({"bench/sympy_plain.py"})
+
+
+def unguarded_calls(source: str, filename: str = "<source>") -> list[str]:
+    """Where ``source`` calls or names an expensive SymPy function directly instead of
+    through :mod:`symbolic.guard`."""
+    tree = ast.parse(source, filename)
+    found: list[str] = []
+    sympy_names = set()
+    guard_names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                if a.name == "sympy" or a.name.startswith("sympy."):
+                    sympy_names.add(a.asname or "sympy")
+                if a.name == "symbolic.guard":
+                    guard_names.add(a.asname or "symbolic")
+        elif isinstance(node, ast.ImportFrom) and node.module:
+            if node.module == "sympy" or node.module.startswith("sympy."):
+                for a in node.names:
+                    if a.name in GUARDED:
+                        found.append(f"{filename}:{node.lineno}: from {node.module} import {a.name}")
+            if node.module.endswith("guard") or any(a.name == "guard" for a in node.names):
+                guard_names.update(a.asname or a.name for a in node.names)
+    for node in ast.walk(tree):
+        if not isinstance(node, ast.Attribute) or node.attr not in GUARDED:
+            continue
+        base = node.value
+        root = base
+        while isinstance(root, ast.Attribute):
+            root = root.value
+        if isinstance(root, ast.Name) and root.id in guard_names:
+            continue                                     # guard.simplify(...): the door
+        if isinstance(root, ast.Name) and root.id in sympy_names:
+            found.append(f"{filename}:{node.lineno}: {ast.unparse(node)}")
+        elif node.attr in GUARDED_METHODS:
+            found.append(f"{filename}:{node.lineno}: .{node.attr}(...) method")
+    return found
+
+
+def test_expensive_sympy_goes_through_the_guard():
+    found = []
+    for pkg in (*PACKAGES, "bench"):
+        for f in sorted((ROOT / pkg).rglob("*.py")):
+            rel = f.relative_to(ROOT).as_posix()
+            if rel == GUARD_HOME or rel in UNGUARDED_ON_PURPOSE:
+                continue
+            found += unguarded_calls(f.read_text(encoding="utf-8"), rel)
+    assert not found, ("call these through symbolic.guard (a deadline and a size limit):\n"
+                       + "\n".join(found))
+
+
+def test_the_guard_scan_can_fail():
+    bad = ["import sympy as sp\ny = sp.simplify(x)\n",
+           "import sympy\ny = sympy.expand(x)\n",
+           "from sympy import factor\n",
+           "import sympy as sp\nM = A.applyfunc(sp.cancel)\n",
+           "y = (x + 1).expand()\n",
+           "import sympy as sp\ny = sp.polys.polytools.together(x)\n"]
+    for src in bad:
+        assert unguarded_calls(src), src
+    good = ("import sympy as sp\nfrom symbolic import guard\n"
+            "y = guard.simplify(x, fallback=x)\nz = guard.expand(x)\nfut.cancel()\n"
+            "from symbolic.guard import simplify\n")
+    assert unguarded_calls(good) == []

@@ -38,7 +38,7 @@ initial_box = 1.0
 """
 
 PROOF_KEYS = {"proved", "checked", "refuted", "numerical", "assumed", "not_applicable", "open",
-              "refuted_steps", "conclusions", "needs"}
+              "budget", "refuted_steps", "conclusions", "needs"}
 
 
 def run(capsys, *argv):
@@ -143,3 +143,38 @@ def test_compare_bad_epsilon_exit_2_names_the_option(capsys, spec, tmp_path, val
                        "--out", tmp_path / "bad")
     assert code == 2 and "--epsilon" in err and "Traceback" not in err
     assert not (tmp_path / "bad").exists()
+
+
+def test_law_proofs_are_cached_by_law_and_spec_and_a_budget_cut_is_not(capsys, spec, tmp_path):
+    """A second compare of the same spec reuses each law's proof (same summary); a budget
+    that cuts the proofs short still gives every run and lists the cut steps, and such a
+    partial proof is never cached."""
+    from verify.report import law_proofs
+    law_proofs._MEMO.clear()
+    # a spec of its own: a complete proof of the module's spec may be cached already
+    # (and would rightly be reused even under a tiny budget)
+    spec = tmp_path / "own.toml"
+    spec.write_text(SPEC.replace('name = "cmp_small"', 'name = "cmp_cache"')
+                    .replace("i*sin(0.2*t)", "i*sin(0.3*t)"))
+    code, _, err = run(capsys, "compare", spec, "--laws", "paper,pairwise", "--out",
+                       tmp_path / "a", "--budget", "0.001")
+    assert code == 0, err
+    cut = json.loads((tmp_path / "a" / "compare.json").read_text())
+    for name, e in cut["laws"].items():
+        assert e["status"] == "ok", name                       # the runs always finish
+        assert e["proof"]["budget"] and set(e["proof"]["budget"]) <= set(e["proof"]["open"])
+    assert law_proofs._MEMO == {}
+    code, _, err = run(capsys, "compare", spec, "--laws", "paper,pairwise", "--out", tmp_path / "b")
+    assert code == 0 and "cached" not in err
+    first = json.loads((tmp_path / "b" / "compare.json").read_text())
+    code, _, err = run(capsys, "compare", spec, "--laws", "paper,pairwise", "--out", tmp_path / "c")
+    assert code == 0 and err.count("cached") == 2, err
+    again = json.loads((tmp_path / "c" / "compare.json").read_text())
+    for name in ("paper", "pairwise"):
+        assert again["laws"][name]["proof"] == first["laws"][name]["proof"]
+        assert first["laws"][name]["proof"]["budget"] == []
+        # what the wall cut is missing from the partial proof, not claimed there
+        assert cut["laws"][name]["proof"]["proved"] < first["laws"][name]["proof"]["proved"]
+    code, _, err = run(capsys, "compare", spec, "--laws", "paper", "--out", tmp_path / "d",
+                       "--budget", "-3")
+    assert code == 2 and "--budget" in err

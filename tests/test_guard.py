@@ -33,7 +33,7 @@ def test_deadline_stops_pure_python_work():
 def test_fast_work_returns_its_value_and_leaves_no_interrupt_behind():
     for _ in range(300):                           # many calls that end near their deadline
         r = guard.guarded(sum, range(2000), op="sum", seconds=0.001)
-        assert r == 1999000 or (isinstance(r, guard.Unknown) and r.reason.startswith("deadline"))
+        assert r == 1999000 or (isinstance(r, guard.Unknown) and r.reason.startswith("deadline")), r
     assert guard.guarded(sp.expand, (X + 1) ** 2, op="expand") == X**2 + 2 * X + 1
     assert _spin(0.05) == "finished"               # no stray Overrun lands afterwards
 
@@ -112,3 +112,15 @@ def test_input_size_is_checked_first():
     big = sp.Add(*sp.symbols("a0:300"))
     r = guard.guarded(sp.simplify, big, op="simplify", max_nodes=100)
     assert isinstance(r, guard.Unknown) and "more than 100 nodes" in r.reason
+
+
+def test_exempt_threads_ignore_the_command_budget_only():
+    with guard.budget(0.05):
+        time.sleep(0.1)
+        assert isinstance(guard.guarded(sum, [1], op="sum"), guard.Unknown)
+        with guard.exempt():
+            assert not guard.exhausted()
+            assert guard.guarded(sum, [1, 2], op="sum") == 3
+            r = guard.guarded(_spin, op="spin", seconds=0.2)     # its own deadline holds
+            assert isinstance(r, guard.Unknown) and r.reason.startswith("deadline")
+        assert guard.exhausted()

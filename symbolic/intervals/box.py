@@ -95,6 +95,9 @@ class BoundResult:
     ``argmax``.  minimize: ``lower`` is the rigorous bound on the min and
     ``upper`` the value attained at ``argmax`` (which then holds the
     minimiser).  ``gap = upper - lower`` (float arithmetic, informational).
+    ``budget``: the search stopped because the command's budget
+    (:func:`symbolic.guard.budget`) ran out; the bounds are then the sound partial
+    result at that point (``converged`` is False).
     """
 
     upper: float
@@ -103,6 +106,7 @@ class BoundResult:
     boxes: int
     converged: bool
     gap: float
+    budget: bool = False
 
     @property
     def point(self) -> dict:

@@ -5,6 +5,11 @@ A priority queue on the upper bound; boxes are pruned only with rigorous
 enclosures: the natural interval extension intersected with the mean-value form
 ``f(c) + grad f(X) . (X - c)`` (Lebourg's mean value theorem), and monotonicity
 reduction to a face when a partial derivative has a sign.
+
+The loop is one of tvswarm's own long loops: it calls :func:`symbolic.guard.checkpoint`
+before each split, and when the command's budget (:func:`symbolic.guard.budget`) is
+exhausted it stops and returns the sound partial result (the rigorous bound over the
+boxes still queued, ``converged`` False, ``budget`` True) instead of raising.
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ from typing import Any, Callable
 
 from flint import arb, ctx
 
+from symbolic import guard
 from .primitives import (
     DEFAULT_PREC,
     _intersect,
@@ -168,13 +174,18 @@ def _branch_and_bound(obj: _Objective, box: Box, tol: float, max_boxes: int) -> 
 
     root_widths = box.widths()
     push(*assess(box.bounds))
-    converged = False
+    converged = cut = False
     while heap and not undefined:
         ub = -heap[0][0]
         if ub - best <= tol * max(1.0, abs(best)):
             converged = True
             break
         if n_boxes >= max_boxes:
+            break
+        try:
+            guard.checkpoint("branch and bound")
+        except guard.Undecided:
+            cut = True       # the command's budget: the queued boxes still bound the rest
             break
         _, _, top, dim = heap[0]
         if not math.isfinite(ub) and all(
@@ -197,7 +208,7 @@ def _branch_and_bound(obj: _Objective, box: Box, tol: float, max_boxes: int) -> 
         if not math.isfinite(upper):
             converged = False
     argmax = {} if best_pt is None else dict(zip(box.symbols, best_pt))
-    return BoundResult(upper, best, argmax, n_boxes, converged, upper - best)
+    return BoundResult(upper, best, argmax, n_boxes, converged, upper - best, cut)
 
 
 def _resolve(expr_or_exprs, box: Box, prec: int) -> IntervalEvaluator:
@@ -250,4 +261,5 @@ def minimize(expr_or_exprs, box, *, tol: float = 1e-6, max_boxes: int = 20000,
     ev = _resolve(expr_or_exprs, box, prec)
     with ctx.workprec(ev.prec):
         r = _branch_and_bound(_Objective(ev, _combination(combine), True), box, tol, max_boxes)
-    return BoundResult(-r.lower + 0.0, -r.upper + 0.0, r.argmax, r.boxes, r.converged, r.gap)
+    return BoundResult(-r.lower + 0.0, -r.upper + 0.0, r.argmax, r.boxes, r.converged, r.gap,
+                       r.budget)

@@ -16,6 +16,8 @@ import numpy as np
 import sympy as sp
 from flint import arb, ctx, fmpq, fmpz
 
+from symbolic import guard
+from ..reporting import budget_text
 from .primitives import DEFAULT_PREC, _dn, _ZERO
 from .dual import _d_abs, _d_add, _d_min, _d_neg
 from .box import _as_box, BoundResult
@@ -36,12 +38,20 @@ def _gershgorin_combination(n: int, index: dict) -> Callable:
 
 
 def _check_symmetric(H: sp.MatrixBase) -> None:
+    """ValueError unless H is (provably) symmetric: also when the guarded expand and
+    simplify that decide an entry ran out (:mod:`symbolic.guard`), then the message says
+    "not established (budget)" -- no certificate is built on an unproved symmetry."""
     if H.rows != H.cols:
         raise ValueError("matrix must be square")
     for k in range(H.rows):
         for l in range(k + 1, H.cols):
             d = H[k, l] - H[l, k]
-            if d != 0 and sp.expand(d) != 0 and sp.simplify(d) != 0:
+            if d == 0 or guard.expand(d, fallback=None) == 0:
+                continue
+            s = guard.simplify(d, fallback=lambda u: u)
+            if isinstance(s, guard.Unknown):
+                raise ValueError(f"symmetry of the matrix at ({k}, {l}): {budget_text(s)}")
+            if s != 0:
                 raise ValueError(f"matrix is not symmetric at ({k}, {l})")
 
 
@@ -78,7 +88,8 @@ def gershgorin_lower(H, box, *, tol: float = 1e-6, max_boxes: int = 20000,
         r = _branch_and_bound(
             _Objective(ev, _gershgorin_combination(n, index), True), box, tol, max_boxes
         )
-    return BoundResult(-r.lower + 0.0, -r.upper + 0.0, r.argmax, r.boxes, r.converged, r.gap)
+    return BoundResult(-r.lower + 0.0, -r.upper + 0.0, r.argmax, r.boxes, r.converged, r.gap,
+                       r.budget)
 
 
 def _ball_cholesky_pd(A: list, t: arb) -> bool:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import json
 import sys
 
+from symbolic import guard
 from symbolic.assumptions import check_assumptions, skipped_report
 from symbolic.derive import derive
 from symbolic.spec import load_spec
@@ -24,7 +25,8 @@ from verify.sim.pipeline import UndefinedControllerError, refuse_undefined, stde
 from verify.theory.check_report import run_check
 from verify.theory.gains import default_region
 
-from .options import CheckFailed, UsageError, add_no_checks, add_region, add_spec, parse_region
+from .options import (CheckFailed, UsageError, add_budget, add_no_checks, add_region, add_spec,
+                      budget_seconds, parse_region)
 
 #: seconds after which unfinished proof steps are "not established" (``--budget``)
 DEFAULT_BUDGET = 600.0
@@ -77,20 +79,18 @@ def run(args) -> int:
             region = default_region(der, kind, radius, args.v_radius)
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    if not args.budget >= 0 or args.budget == float("inf"):
-        raise UsageError(f"--budget: must be a finite number of seconds >= 0 (0: no limit), "
-                         f"got {args.budget}")
-    budget = args.budget or None
+    budget = budget_seconds(args)
     quiet = args.json or args.no_progress
     log = stderr_log if not args.json else (lambda m: None)
     try:
         refuse_undefined(der)        # cheap: before proofs, simulation and certification
-        assumptions = skipped_report(der) if args.no_checks else check_assumptions(der)
-        if not assumptions.skipped:  # the first result, before the proof steps (seconds)
-            log(f"[{problem.name}] {assumption_line(assumptions)}")
-        rep = run_check(problem, der=der, region=region, simulate=not args.no_simulate,
-                        log=log, budget=budget, progress=None if quiet else _progress(),
-                        assumptions=assumptions, progress_bar=not quiet)
+        with guard.budget(budget):   # one wall for the whole check (symbolic.guard)
+            assumptions = skipped_report(der) if args.no_checks else check_assumptions(der)
+            if not assumptions.skipped:  # the first result, before the proof steps (seconds)
+                log(f"[{problem.name}] {assumption_line(assumptions)}")
+            rep = run_check(problem, der=der, region=region, simulate=not args.no_simulate,
+                            log=log, budget=budget, progress=None if quiet else _progress(),
+                            assumptions=assumptions, progress_bar=not quiet)
     except UndefinedControllerError as exc:
         raise UsageError(str(exc)) from None
     fails = failures(rep)
@@ -166,10 +166,8 @@ def add_parser(sub) -> None:
                    help="double integrator: |v_i - v*(t)| <= W in the region (default R)")
     c.add_argument("--no-simulate", action="store_true",
                    help="skip the simulated run (no sampled gain values)")
-    c.add_argument("--budget", type=float, default=DEFAULT_BUDGET, metavar="SECONDS",
-                   help=f"time budget (default {DEFAULT_BUDGET:g} s; 0: no limit): checks not "
-                        f"finished in time are reported as 'not established' (partial results), "
-                        f"so a check never runs without end")
+    add_budget(c, DEFAULT_BUDGET, "the whole check (assumptions, proof steps, the simulated "
+                                  "run and the certificate)")
     c.add_argument("--no-progress", action="store_true",
                    help="do not print one progress line per step check on stderr")
     add_no_checks(c)

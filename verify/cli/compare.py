@@ -7,13 +7,17 @@ import math
 from pathlib import Path
 
 from codegen.atomic import OutputError, atomic_output
+from symbolic import guard
 from symbolic.spec import load_spec
 from verify.report.compare import compare_laws
 from verify.sim.initial import InitialStateError
 from verify.sim.pipeline import stderr_log, with_overrides
 
-from .options import (UsageError, add_backend, add_force, add_horizon, add_spec, floats,
-                      require_positive)
+from .options import (UsageError, add_backend, add_budget, add_force, add_horizon, add_spec,
+                      budget_seconds, floats, require_positive)
+
+#: default ``--budget`` (seconds) shared by the per-law proofs
+DEFAULT_BUDGET = 60.0
 
 
 def run(args) -> int:
@@ -32,8 +36,9 @@ def run(args) -> int:
                              f"> 0, got {bad[0]:g}")
         if len(set(epsilons)) != len(epsilons):
             raise UsageError("--epsilon: a width is given twice")
+    budget = budget_seconds(args)
     try:
-        with atomic_output(Path(args.out), force=args.force) as tmp:
+        with atomic_output(Path(args.out), force=args.force) as tmp, guard.budget(budget):
             doc = compare_laws(problem, laws, tmp, backend=args.backend, log=stderr_log,
                                proofs=not args.no_proof, epsilons=epsilons)
     except OutputError as exc:
@@ -68,4 +73,6 @@ def add_parser(sub) -> None:
                         "compare.md gets the tracking error against ε")
     s.add_argument("--no-proof", action="store_true",
                    help="skip the per-law proof check (compare.json 'proof' says so)")
+    add_budget(s, DEFAULT_BUDGET, "the per-law proofs (they run beside the simulations, "
+                                  "which always finish)")
     s.set_defaults(func=run)

@@ -2,19 +2,26 @@
 
 from __future__ import annotations
 
+from symbolic import guard
 from symbolic.assumptions import check_assumptions, skipped_report
 from symbolic.derive import derive
+from symbolic.diagnostics import refuse_unused_state
 from symbolic.render import render_json, render_latex, render_text
 from symbolic.spec import load_spec
 
-from .options import add_no_checks, add_spec
+from .options import CHECKS_BUDGET, add_budget, add_no_checks, add_spec, budget_seconds
 
 RENDERERS = {"text": render_text, "latex": render_latex, "json": render_json}
 
 
 def run(args) -> int:
-    der = derive(load_spec(args.spec))
-    rep = skipped_report(der) if args.no_checks else check_assumptions(der)
+    budget = budget_seconds(args)
+    der = derive(refuse_unused_state(load_spec(args.spec)))   # phi_i undefined: exit 2
+    if args.no_checks:
+        rep = skipped_report(der)
+    else:
+        with guard.budget(budget):       # the checks only: the terms are printed regardless
+            rep = check_assumptions(der)
     print(RENDERERS[args.format](der, rep))
     return 0
 
@@ -26,4 +33,5 @@ def add_parser(sub) -> None:
     add_spec(d)
     d.add_argument("--format", choices=tuple(RENDERERS), default="text")
     add_no_checks(d)
+    add_budget(d, CHECKS_BUDGET, "the assumption checks")
     d.set_defaults(func=run)

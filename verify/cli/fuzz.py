@@ -8,13 +8,18 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from symbolic import guard
 from symbolic.derive import derive
 from symbolic.spec import load_spec
 from verify.sim.pipeline import UndefinedControllerError, refuse_undefined
 from verify.testing.fuzz import (DEFAULT_DT, DEFAULT_EXAMPLES, DEFAULT_T_END, HORIZON_FACTORS,
                                  fuzz, replay, report)   # Hypothesis (a dependency) is imported lazily
 
-from .options import UsageError, add_backend, add_horizon, add_spec, require_positive
+from .options import (UsageError, add_backend, add_budget, add_horizon, add_spec, budget_seconds,
+                      require_positive)
+
+#: default ``--budget`` (seconds) of the symbolic checks the properties rest on
+DEFAULT_BUDGET = 60.0
 
 
 def run(args) -> int:
@@ -38,8 +43,10 @@ def run(args) -> int:
         if dt > t_end * min(HORIZON_FACTORS):
             raise UsageError(f"--dt: larger than the shortest horizon {t_end * min(HORIZON_FACTORS):g}")
         log = (lambda m: print(m, file=sys.stderr, flush=True))
-        fz, shrunk = fuzz(text, examples=args.examples, seed=args.seed, t_end=t_end, dt=dt,
-                          backend=args.backend, limit=not args.no_limit, progress=log)
+        with guard.budget(budget_seconds(args)):
+            fz, shrunk = fuzz(text, examples=args.examples, seed=args.seed, t_end=t_end,
+                              dt=dt, backend=args.backend, limit=not args.no_limit,
+                              progress=log)
     except ValueError as exc:       # e.g. an excluded start (coincident / disconnected)
         if isinstance(exc, UsageError):
             raise
@@ -91,4 +98,6 @@ def add_parser(sub) -> None:
                         "centre envelope (3 extra runs at h, h/4, h/16)")
     f.add_argument("--replay", action="store_true",
                    help="check exactly SPEC (its own start, gains, horizon, step) and exit")
+    add_budget(f, DEFAULT_BUDGET, "the symbolic checks the properties rest on (a property "
+                                  "whose premise was not established is skipped, with the reason)")
     f.set_defaults(func=run)

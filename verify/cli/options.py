@@ -102,3 +102,27 @@ def add_no_checks(p) -> None:
     """``--no-checks``: skip the assumption checks (never reported as holding)."""
     p.add_argument("--no-checks", action="store_true",
                    help="skip the assumption checks (as1, premise, g_i, defswarm, x*): faster; the output says that no verdict was computed")
+
+
+#: default ``--budget`` (seconds) of the checks that run beside a command's main output
+#: (derive, simulate, fuzz); ``check``, ``compare`` and ``paper`` set their own
+CHECKS_BUDGET = 5.0
+
+
+def add_budget(p, default: float, what: str) -> None:
+    """``--budget SECONDS``: the wall for ``what`` (symbolic.guard); 0: no limit."""
+    p.add_argument("--budget", type=float, default=default, metavar="SECONDS",
+                   help=f"time budget for {what} (default {default:g} s; 0: no limit): what "
+                        f"has not finished by then is 'not established (budget)', the rest "
+                        f"stands, and the command's main output is produced anyway")
+
+
+def budget_seconds(args) -> float | None:
+    """``--budget`` checked: None for no limit (0), else the seconds."""
+    b = getattr(args, "budget", None)
+    if b is None:
+        return None
+    if not (b >= 0) or b == float("inf"):
+        raise UsageError(f"--budget: must be a finite number of seconds >= 0 (0: no limit), "
+                         f"got {b}")
+    return b or None

@@ -5,14 +5,20 @@ from __future__ import annotations
 from pathlib import Path
 
 from codegen.atomic import OutputError
+from symbolic import guard
 from verify.report.paper import run_paper
 
-from .options import UsageError, add_force
+from .options import UsageError, add_budget, add_force, budget_seconds
+
+#: default ``--budget`` (seconds) of the checks and proofs of both examples
+DEFAULT_BUDGET = 300.0
 
 
 def run(args) -> int:
+    budget = budget_seconds(args)
     try:
-        return run_paper(Path(args.out), quick=args.quick, force=args.force)
+        with guard.budget(budget):
+            return run_paper(Path(args.out), quick=args.quick, force=args.force)
     except OutputError as exc:
         raise UsageError(f"--out: {exc}") from None
 
@@ -24,4 +30,6 @@ def add_parser(sub) -> None:
     pp.add_argument("--out", default="out/paper", help="output directory (default out/paper)")
     pp.add_argument("--quick", action="store_true", help="short horizon (for smoke tests)")
     add_force(pp, "the output directory")
+    add_budget(pp, DEFAULT_BUDGET, "the checks and proofs of both examples (the runs, figures "
+                                   "and report are always produced)")
     pp.set_defaults(func=run)

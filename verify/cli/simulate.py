@@ -24,8 +24,9 @@ from verify.report.plots import plot_result
 from verify.sim.initial import InitialStateError
 from verify.sim.pipeline import run_spec, stderr_log, with_overrides
 
-from .options import (UsageError, add_backend, add_force, add_horizon, add_integrator, add_no_checks,
-                      add_scalar, add_spec, require_positive)
+from .options import (CHECKS_BUDGET, UsageError, add_backend, add_budget, add_force, add_horizon,
+                      add_integrator, add_no_checks, add_scalar, add_spec, budget_seconds,
+                      require_positive)
 
 
 def _certified(r):
@@ -55,6 +56,7 @@ def _float_reference(r, backend: str, out: Path):
 
 
 def run(args) -> int:
+    budget = budget_seconds(args)
     problem = load_spec(args.spec)
     require_positive(args, "t_end", "dt")
     problem = with_overrides(problem, t_end=args.t_end, dt=args.dt, integrator=args.integrator)
@@ -63,7 +65,8 @@ def run(args) -> int:
     try:
         with atomic_output(Path(args.out), force=args.force) as tmp:   # all files or none
             r = run_spec(problem, tmp, backend=args.backend, log=stderr_log,
-                         checks=not args.no_checks, scalar=args.scalar)
+                         checks=not args.no_checks, scalar=args.scalar,
+                         checks_budget=budget)
             # the result first: the metrics table does not wait for the plots (seconds)
             if flt:
                 print("closed loop, float controller (this run's files):")
@@ -119,6 +122,8 @@ def add_parser(sub) -> None:
     add_scalar(s)
     add_force(s)
     add_no_checks(s)
+    add_budget(s, CHECKS_BUDGET, "the assumption checks beside the C generation (the run "
+                                 "does not wait for them)")
     s.add_argument("--certify", action="store_true",
                    help="also certify the required beta over the region of tvswarm check "
                         "(interval branch and bound; can take a while)")

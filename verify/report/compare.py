@@ -9,9 +9,11 @@ summary of ``tvswarm check`` for that law's own proof (issue 12, "Proofs per law
 closed loop), run on the same simulated run (its sampled gain values; no second
 simulation, no interval certificate): ``{"proved": n, "checked": n, "refuted": n,
 "numerical": n, "assumed": n, "not_applicable": n, "open": [ids of steps "not
-established"], "refuted_steps": [ids], "conclusions": {name: status}, "needs": {block:
-obligation}}``.  With ``proofs=False`` (``--no-proof``) it is ``{"status": "not
-checked (--no-proof)", "needs": ...}``.
+established"], "budget": [ids of those the budget cut short], "refuted_steps": [ids],
+"conclusions": {name: status}, "needs": {block: obligation}}``.  With ``proofs=False``
+(``--no-proof``) it is ``{"status": "not checked (--no-proof)", "needs": ...}``.
+The proofs run beside the simulations, within the command's budget, and are cached by
+law and spec (:mod:`verify.report.law_proofs`).
 """
 
 from __future__ import annotations
@@ -22,10 +24,13 @@ from pathlib import Path
 
 import numpy as np
 
-from symbolic.law import Law, LawError, information, law_from_names, proof_needs
+from symbolic import guard
+from symbolic.law import LawError, information, law_from_names
 from symbolic.spec import Problem, SpecError, dump_spec, parse_spec
 from verify.report.plots import pyplot
 from verify.sim.pipeline import RunResult, run_spec
+
+from .law_proofs import ProofRunner, proof_status
 
 #: the scalar metrics compared (when present)
 KEYS = ("center_error_tail_max", "weighted_center_error_tail_max", "velocity_error_tail_max",
@@ -65,39 +70,6 @@ def expand_epsilons(problem: Problem, laws: list[str],
     return out
 
 
-def proof_status(law: Law, why: str = "--no-proof") -> dict:
-    """The proof entry when the per-law check is skipped (``--no-proof``)."""
-    return {"status": f"not checked ({why})", "needs": proof_needs(law)}
-
-
-def proof_summary(report, law: Law) -> dict:
-    """compare.json's ``proof`` from a :class:`verify.theory.check_report.CheckReport`
-    of the law's own proof (verdict counts, open and refuted step ids, conclusions)."""
-    claims = report.claims
-    count = lambda v: sum(1 for c in claims if c.verdict == v)
-    return {"proved": count("proved"), "checked": count("checked"),
-            "refuted": count("refuted"), "numerical": count("numerical"),
-            "assumed": count("assumed"), "not_applicable": count("not applicable"),
-            "open": [c.id for c in claims if c.verdict == "not established"],
-            "refuted_steps": [c.id for c in claims if c.verdict == "refuted"],
-            "conclusions": {k.name: k.status.level for k in report.conclusions},
-            "needs": proof_needs(law)}
-
-
-def law_proof(r: RunResult, log=print) -> dict:
-    """The per-law check on the run ``r`` (its sampled gain values, no new simulation,
-    no interval certificate); a failure is reported in the entry, never raised."""
-    from verify.theory.check_report import run_check
-    log(f"[{r.problem.name}] checking the proof of law {r.problem.law.label} ...")
-    try:
-        rep = run_check(r.problem, der=r.derivation, metrics=r.metrics.values,
-                        x0=r.trajectory.x[0], simulate=False, certify=False)
-    except (ValueError, ArithmeticError, RuntimeError, NotImplementedError, TypeError) as exc:
-        return {"status": f"check failed ({type(exc).__name__}: {exc})",
-                "needs": proof_needs(r.problem.law)}
-    return proof_summary(rep, r.problem.law)
-
-
 def compare_laws(problem: Problem, laws: list[str], out: Path, *, backend: str = "sympy",
                  log=print, proofs: bool = True, runs: dict | None = None,
                  proof_entries: dict | None = None, skipped: str = "--no-proof",
@@ -113,18 +85,22 @@ def compare_laws(problem: Problem, laws: list[str], out: Path, *, backend: str =
     runs, proof_entries = dict(runs or {}), dict(proof_entries or {})
     problems = expand_epsilons(problem, laws, epsilons)             # all errors first
     results: dict[str, RunResult] = {}
-    for name, p in problems.items():
-        d = name.replace("+", "_").replace("@eps=", "_eps")
-        results[name] = runs.get(name) or run_spec(p, out / d, backend=backend,
-                                                   label=f"{problem.name}:{name}", log=log)
-    doc = {"spec": problem.name, "laws": {}}
-    for name, r in results.items():
-        m = r.metrics.to_dict()
-        proof = proof_entries.get(name) or (law_proof(r, log) if proofs
-                                            else proof_status(r.problem.law, skipped))
-        doc["laws"][name] = {"status": r.trajectory.status,
-                             "metrics": {k: m[k] for k in KEYS if k in m}, "proof": proof,
-                             "uses": information(r.problem.law)}
+    with ProofRunner(log) as prover:
+        for name, p in problems.items():
+            d = name.replace("+", "_").replace("@eps=", "_eps")
+            with guard.exempt():          # the runs are the main output: no budget stops them
+                results[name] = runs.get(name) or run_spec(p, out / d, backend=backend,
+                                                           label=f"{problem.name}:{name}", log=log)
+            if proofs and name not in proof_entries:
+                prover.submit(name, results[name])    # proved while the next law simulates
+        doc = {"spec": problem.name, "laws": {}}
+        for name, r in results.items():
+            m = r.metrics.to_dict()
+            proof = proof_entries.get(name) or (prover.result(name) if proofs
+                                                else proof_status(r.problem.law, skipped))
+            doc["laws"][name] = {"status": r.trajectory.status,
+                                 "metrics": {k: m[k] for k in KEYS if k in m}, "proof": proof,
+                                 "uses": information(r.problem.law)}
     (out / "compare.json").write_text(json.dumps(doc, indent=1))
     figs = _figures(results, out)
     if epsilons:

@@ -8,7 +8,8 @@ from symbolic.spec import load_spec
 from verify.sim.pipeline import run_spec, stderr_log, with_overrides
 from verify.report.plots import plot_result
 from verify.report.markdown import findings_text, run_section, summary_table
-from verify.report.compare import compare_laws, compare_markdown, proof_summary
+from verify.report.compare import compare_laws, compare_markdown
+from verify.report.law_proofs import proof_summary
 from verify.theory.check_report import run_check
 
 EXAMPLES = (

@@ -19,6 +19,7 @@ import sys
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from symbolic import guard
 from symbolic.assumptions import (AssumptionReport, cached_assumptions, check_assumptions,
                                   skipped_report)
 from symbolic.derive import Derivation, derive
@@ -151,7 +152,8 @@ def generate_and_build(der: Derivation, out: Path, backend: str = "sympy",
 def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str | None = None,
              log=print, der: Derivation | None = None, allow_undefined: bool = False,
              write_files: bool = True, assumptions: AssumptionReport | None = None,
-             checks: bool = True, scalar: str = "double") -> RunResult:
+             checks: bool = True, scalar: str = "double",
+             checks_budget: float | None = None) -> RunResult:
     """Simulate ``problem`` in C; write ``out/metrics.json`` and ``out/trajectory.npz`` /
     ``.csv`` (unless ``write_files`` is False).  Refuses a spec whose φ_i is undefined
     (:func:`refuse_undefined`) unless ``allow_undefined``.
@@ -161,7 +163,10 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
     ``checks=False`` (``--no-checks``): no assumption verdicts at all
     (:func:`symbolic.assumptions.skipped_report`; only the cheap Hessian diagnoses guard
     the run).  ``scalar="float"``: the controller in the loop is the single-precision
-    C (``--scalar float``); plant, integrator and metrics stay double."""
+    C (``--scalar float``); plant, integrator and metrics stay double.
+    ``checks_budget`` (seconds, ``tvswarm simulate --budget``): the wall of the
+    assumption checks (:func:`symbolic.guard.budget`); what they did not finish is "not
+    established (budget)" and the run goes ahead without waiting for it."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     label = label or problem.name
@@ -184,7 +189,8 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
         build, paths = start_generate_and_build(der, out, backend, scalar)
         with build:                               # stops the compiles on any exception
             try:
-                assumptions = check_assumptions(der)
+                with guard.budget(checks_budget):
+                    assumptions = check_assumptions(der)
                 if not allow_undefined:
                     refuse_undefined(der, assumptions)    # also g_i(t) on the horizon
             except BaseException:

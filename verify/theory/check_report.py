@@ -17,13 +17,13 @@ certificate (:func:`gain_claim`), the same way for both theorems.
 from __future__ import annotations
 
 import math
-import signal
 import tempfile
 import threading
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from symbolic import guard
 from symbolic.assumptions import AssumptionReport, check_assumptions
 from symbolic.derive import Derivation, derive
 from symbolic.spec import Problem
@@ -393,33 +393,6 @@ def certify_bar(stream=None) -> _CertifyBar | None:
     return _CertifyBar(stream) if isatty is not None and isatty() else None
 
 
-class _Alarm:
-    """``--budget``: SIGALRM interrupts a long check (main thread, POSIX only); checks
-    started after the deadline are "not established" anyway."""
-
-    def __init__(self, seconds):
-        self.seconds = seconds
-        self.old = None
-
-    def __enter__(self):
-        if self.seconds is None or threading.current_thread() is not threading.main_thread() \
-                or not hasattr(signal, "setitimer"):
-            return self
-        from verify.theory.proofs.checks import BudgetExceeded
-
-        def handler(signum, frame):
-            raise BudgetExceeded()
-        self.old = signal.signal(signal.SIGALRM, handler)
-        signal.setitimer(signal.ITIMER_REAL, max(self.seconds, 0.01))
-        return self
-
-    def __exit__(self, *exc):
-        if self.old is not None:
-            signal.setitimer(signal.ITIMER_REAL, 0)
-            signal.signal(signal.SIGALRM, self.old)
-        return False
-
-
 def run_check(problem: Problem, *, region: Region | None = None, simulate: bool = True,
               der: Derivation | None = None, metrics: dict | None = None, x0=None,
               log=lambda msg: None, budget: float | None = None,
@@ -428,66 +401,154 @@ def run_check(problem: Problem, *, region: Region | None = None, simulate: bool 
     """All claims of both proofs on the spec's costs, and the gain report (sampled
     along a simulated run of the spec unless ``simulate`` is False or ``metrics`` are
     given; ``certify=False`` skips the interval certificate of the gain condition, as
-    ``tvswarm compare`` does).  ``budget`` (seconds): checks not finished in time are "not established"
-    and the report says so; ``progress(name)`` is called before each step check;
+    ``tvswarm compare`` does).  ``progress(name)`` is called before each step check;
     ``progress_bar``: a tqdm bar on stderr for the interval certificate, shown only when
     stderr is a terminal (:func:`certify_bar`).  ``assumptions``: a report computed
     before (or ``skipped_report`` for --no-checks).
     A failed simulation (e.g. the x* Newton solve for a non-quadratic cost) is reported,
-    never raised."""
+    never raised.
+
+    ``budget`` (seconds; None or 0: none): everything runs inside
+    :func:`symbolic.guard.budget` — the proof steps, the simulated run and the interval
+    certificate honour the one deadline in any thread (``tvswarm compare`` runs the law
+    proofs in a worker thread).  A step the budget (or a size limit, or the memory wall)
+    stops is "not established (budget: ...)" / "(size: ...)", the steps after it too,
+    and the rest of the report stands; a run not finished by then is left behind (no
+    sampled values) and the certificate is skipped or stopped (the notes say which).
+    Work after the deadline is the report itself (claim propagation, the sampled gain
+    values): the report returns within seconds of it.  Safe to call from worker threads;
+    an enclosing command budget, if earlier, holds (:func:`symbolic.guard.budget`)."""
     start = time.monotonic()
-    deadline = None if budget is None else start + budget
-    notes = []
-    der = der or derive(problem)
-    assumptions = assumptions if assumptions is not None else check_assumptions(der)
-    if assumptions.skipped:
-        notes.append("assumption checks skipped (--no-checks): no verdict on as1, the "
-                     "premise, g_i or x* was computed; the claims resting on them are not "
-                     "established")
-    log(f"[{problem.name}] checking proof steps ...")
-    from verify.theory.proofs.checks import BudgetExceeded
-    with _Alarm(budget):
+    deadline = None if not budget else start + budget
+    notes: list[str] = []
+    with guard.budget(budget or None):
+        der = der or derive(problem)
+        assumptions = assumptions if assumptions is not None else check_assumptions(der)
+        if assumptions.skipped:
+            notes.append("assumption checks skipped (--no-checks): no verdict on as1, the "
+                         "premise, g_i or x* was computed; the claims resting on them are not "
+                         "established")
+        log(f"[{problem.name}] checking proof steps ...")
         try:
             claims = proof_claims(der, assumptions, deadline, progress)
-        except BudgetExceeded:   # pragma: no cover - the alarm fired outside a check
+        except guard.Undecided as exc:     # outside any step: no claim list to keep
             claims = ()
-            notes.append("time budget exhausted while checking the proof steps")
-    if deadline is not None and time.monotonic() > deadline:
-        notes.append(f"time budget of {budget:g} s exhausted: the checks that did not run "
-                     "are 'not established'")
-    if simulate and metrics is None and (deadline is None or time.monotonic() < deadline):
-        from verify.sim.pipeline import run_spec
-        log(f"[{problem.name}] simulating for the sampled gain condition ...")
-        try:
-            with tempfile.TemporaryDirectory() as tmp:
-                r = run_spec(problem, Path(tmp), der=der, log=log, assumptions=assumptions)
-            metrics, x0 = r.metrics.values, r.trajectory.x[0]
-        except (RuntimeError, ValueError, ArithmeticError, FloatingPointError) as exc:
-            notes.append(f"the simulation failed ({type(exc).__name__}: {exc}); no sampled "
-                         "gain values (the gain hypothesis is not established by a run)")
-            metrics = None
-    gains = None
-    connectivity = connectivity_given_gain(claims)
-    if deadline is None or time.monotonic() < deadline:
-        log(f"[{problem.name}] certifying the gain condition (interval branch and bound) ...")
-        bar = certify_bar() if progress_bar and certify else None
-        try:
-            gains = gain_report(der, assumptions, region=region or default_region(der),
-                                metrics=metrics, x0=x0, certify=certify,
-                                connectivity=connectivity,
-                                progress=None if bar is None else bar.update_to)
-        except (ValueError, ArithmeticError, NotImplementedError, TypeError) as exc:
-            notes.append(f"the gain certificate failed ({type(exc).__name__}: {exc})")
-        finally:
-            if bar is not None:
-                bar.close()
-    else:
-        notes.append("gain report skipped: time budget exhausted")
+            notes.append(f"the proof steps were not checked: {exc.unknown}")
+        if _out_of_time(deadline):
+            notes.append(f"time budget{f' of {budget:g} s' if budget else ''} exhausted: the "
+                         "checks that did not finish are 'not established (budget)'")
+        if simulate and metrics is None and not _out_of_time(deadline):
+            log(f"[{problem.name}] simulating for the sampled gain condition ...")
+            metrics, x0 = _simulate(problem, der, assumptions, log, notes)
+        connectivity = connectivity_given_gain(claims)
+        if not _out_of_time(deadline):
+            gains = _gains(problem, der, assumptions, region, metrics, x0, certify,
+                           connectivity, progress_bar, log, notes)
+        else:
+            if certify:
+                notes.append("gain certificate skipped: time budget exhausted (the sampled "
+                             "gain values are reported)")
+            gains = _sampled_gains(der, assumptions, region, metrics, x0, notes)
     claims = tuple(law_gain_claim(c, problem, gains, metrics)
                    if c.id in ("T1.H.gain", "T2.H.gain") else c for c in claims)
     from verify.theory.proofs.status import propagate
     claims = propagate(claims)
     return CheckReport(problem, claims, gains, assumptions, tuple(notes))
+
+
+def _out_of_time(deadline: float | None) -> bool:
+    return guard.exhausted() or (deadline is not None and time.monotonic() >= deadline)
+
+
+def _simulate(problem, der, assumptions, log, notes):
+    """(metrics, x0) of a simulated run, or (None, None) with a note: a failed run, or
+    one not finished within the command's budget.  Under a budget the run (C, compiler,
+    the C loop) happens in a daemon thread the report waits for until the budget ends
+    (a C loop cannot be interrupted; a run not finished then is left to end on its own,
+    its result unused, its folder removed at exit)."""
+    import atexit
+    import shutil
+    from verify.sim.pipeline import run_spec
+    box: dict = {}
+    tmp = tempfile.mkdtemp(prefix="tvswarm-check-")
+
+    def cleanup():
+        shutil.rmtree(tmp, ignore_errors=True)
+    atexit.register(cleanup)                       # also for a run left behind
+
+    def work():
+        try:
+            r = run_spec(problem, Path(tmp), der=der, log=log, assumptions=assumptions)
+            box["value"] = (r.metrics.values, r.trajectory.x[0])
+        except BaseException as exc:       # noqa: BLE001 - reported below, never raised
+            box["error"] = exc
+        finally:
+            cleanup()
+    left = guard.remaining()
+    if left is None:                               # no budget: the run in this thread
+        work()
+        th = None
+    else:
+        th = threading.Thread(target=work, name="tvswarm-check-run", daemon=True)
+        th.start()
+        th.join(left)
+    if th is None or not th.is_alive():
+        atexit.unregister(cleanup)
+    exc = box.get("error")
+    if (th is not None and th.is_alive()) or isinstance(exc, guard.Undecided):
+        why = ("did not finish within the time budget" if th is not None and th.is_alive()
+               else f"was stopped ({exc.unknown})")
+        notes.append(f"the simulated run {why}: no sampled gain values (the gain hypothesis "
+                     "is not established by a run)")
+        return None, None
+    if isinstance(exc, (RuntimeError, ValueError, ArithmeticError, FloatingPointError)):
+        notes.append(f"the simulation failed ({type(exc).__name__}: {exc}); no sampled "
+                     "gain values (the gain hypothesis is not established by a run)")
+        return None, None
+    if exc is not None:
+        raise exc
+    return box["value"]
+
+
+def _gains(problem, der, assumptions, region, metrics, x0, certify, connectivity,
+           progress_bar, log, notes):
+    """The gain report; the interval certificate runs under :mod:`symbolic.guard` (the
+    command's budget, the memory wall): stopped, it is "not established (budget: ...)"
+    and the report keeps the sampled values."""
+    from verify.theory.proofs.bounded import run_bounded, stopped_text
+    log(f"[{problem.name}] certifying the gain condition (interval branch and bound) ...")
+    bar = certify_bar() if progress_bar and certify else None
+    try:
+        gains = run_bounded(gain_report, der, assumptions, region=region or default_region(der),
+                            metrics=metrics, x0=x0, certify=certify,
+                            connectivity=connectivity,
+                            progress=None if bar is None else bar.update_to,
+                            op="gain certificate")
+    except (ValueError, ArithmeticError, NotImplementedError, TypeError) as exc:
+        notes.append(f"the gain certificate failed ({type(exc).__name__}: {exc})")
+        return None
+    finally:
+        if bar is not None:
+            bar.close()
+    if isinstance(gains, guard.Unknown):
+        notes.append(f"gain certificate {stopped_text(gains)}; the sampled gain values are "
+                     "reported")
+        return _sampled_gains(der, assumptions, region, metrics, x0, notes)
+    return gains
+
+
+def _sampled_gains(der, assumptions, region, metrics, x0, notes):
+    """The gain report without the certificate (the run's sampled values, λ₂ bounds):
+    cheap, computed past the budget (:func:`symbolic.guard.exempt`; each guarded call's
+    own limits hold)."""
+    try:
+        with guard.exempt():
+            return gain_report(der, assumptions, region=region or default_region(der),
+                               metrics=metrics, x0=x0, certify=False)
+    except (ValueError, ArithmeticError, NotImplementedError, TypeError,
+            guard.Undecided) as exc:
+        notes.append(f"the gain report failed ({type(exc).__name__}: {exc})")
+        return None
 
 
 def check_report_markdown(der: Derivation, result) -> str:

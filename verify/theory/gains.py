@@ -27,12 +27,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import sympy as sp
 
+from symbolic import guard
 from symbolic.assumptions import AssumptionReport
 from symbolic.convexity import rewrite_hyperbolic
 from symbolic.derive import Derivation
 from symbolic.geometry import adjacency
 from symbolic.reporting import TextAsMarkdown
 from symbolic.intervals import Box, certify_lambda2_lower, maximize, path_graph_lambda2
+from verify.theory.proofs.bounded import keep
 
 TOL = 1e-3            # relative tolerance asked of branch and bound
 MAX_BOXES = 6000
@@ -207,7 +209,10 @@ def _phi_explicit(a, dynamics):
 def certify_single(der: Derivation, assumptions, region: Region, tol=TOL, max_boxes=MAX_BOXES,
                    progress=None):
     """Certified max over agents, horizon and region of ‖φ_i‖₁ and ‖φ_i‖_∞.
-    ``progress(done, total)`` is called after each agent (total = N)."""
+    ``progress(done, total)`` is called after each agent (total = N).  Past the
+    command's budget (:func:`symbolic.guard.budget`) it raises
+    :class:`symbolic.guard.Undecided` (:func:`verify.theory.check_report.run_check` runs
+    it guarded: "not established (budget)")."""
     sy, T = der.symbols, der.problem.simulation.t_end
     xs, _, note = _centre(der, assumptions, region)
     notes = [note] if note else []
@@ -221,6 +226,7 @@ def certify_single(der: Derivation, assumptions, region: Region, tol=TOL, max_bo
     seen = {}
     tick = progress or (lambda done, total: None)
     for done, a in enumerate(der.agents, 1):
+        guard.checkpoint("gain certificate")     # the command's budget (symbolic.guard)
         phi = _phi_explicit(a, "single").xreplace(sub)
         key = phi
         if key in seen:
@@ -243,8 +249,10 @@ def _component(c: sp.Expr, state) -> sp.Expr:
     cancels the agents' shared terms, so the enclosure is tight), else kept as built — the
     expansion of a rational φ_i (H_i⁻¹ of a non-quadratic cost) multiplies out its
     numerators into thousands of terms (9927 operations per component for a quartic cost,
-    against a few hundred unexpanded) whose interval enclosure is slower and looser."""
-    return sp.expand(c) if c.is_polynomial(*state) else c
+    against a few hundred unexpanded) whose interval enclosure is slower and looser.
+    An expansion that overruns its guard (:mod:`symbolic.guard`) keeps the component as
+    built (the same function: the bound stays valid)."""
+    return guard.expand(c, fallback=keep(c)) if c.is_polynomial(*state) else c
 
 
 def double_components(der: Derivation, assumptions, region: Region):
@@ -282,7 +290,9 @@ def certify_double(der: Derivation, assumptions, region: Region, tol=TOL, max_bo
     best of the branch-and-bound midpoints and of a local optimiser
     (:func:`verify.theory.witness.optimise_witness`) started from them and from seeded
     random points; ``point`` reports it.
-    ``progress(done, total)`` is called after each component (total = N m)."""
+    ``progress(done, total)`` is called after each component (total = N m); past the
+    command's budget it raises :class:`symbolic.guard.Undecided`, as
+    :func:`certify_single`."""
     sy = der.symbols
     N, m = len(der.agents), len(sy.x)
     comps, syms, bounds, xs, vs, region, notes = double_components(der, assumptions, region)
@@ -292,6 +302,7 @@ def certify_double(der: Derivation, assumptions, region: Region, tol=TOL, max_bo
     converged = True
     starts = []
     for n, (i, k, c) in enumerate(comps):
+        guard.checkpoint("gain certificate")     # the command's budget (symbolic.guard)
         csyms = sorted(c.free_symbols - {sy.t}, key=str)
         box = Box((*csyms, sy.t), (*[bnd[s] for s in csyms], bnd[sy.t]))
         r = maximize([c], box, tol=tol, max_boxes=max_boxes, combine="max_abs")

@@ -21,6 +21,7 @@ import numpy as np
 import sympy as sp
 from flint import arb, ctx
 
+from symbolic import guard
 from symbolic.intervals import compile_interval
 
 PREC = 170              # bits for the evaluation at the reported point (~ 50 digits)
@@ -132,6 +133,7 @@ def optimise_witness(comps, symbols, bounds, starts=(), seed: int = 0,
     x0s += [lo + (hi - lo) * rng.random(len(symbols)) for _ in range(n_random)]
     best = None
     for x0 in x0s:
+        guard.checkpoint("gain witness")          # the command's budget (symbolic.guard)
         cands = [x0]
         try:
             sol = solver(x0=x0, lbx=lo, ubx=hi)

@@ -22,6 +22,7 @@ import numpy as np
 import sympy as sp
 
 from codegen.compiled import CompiledController, generated_sources
+from symbolic import guard
 from symbolic.assumptions import AssumptionReport, check_assumptions
 from symbolic.derive import Derivation, derive
 from symbolic.spec import Problem
@@ -82,7 +83,8 @@ def class_form(der: Derivation):
     ∇f_i − σx expanded (check_assumptions simplifies it, which dominates its run time
     and is not needed here).  A Hessian that depends on x or t only until it is
     simplified is treated as outside the class (the centre property then does not
-    apply: conservative)."""
+    apply: conservative), and so is one whose simplification overran its guard
+    (:mod:`symbolic.guard`)."""
     xs = der.symbols.x
     dep = set(xs) | {der.symbols.t}
     m = len(xs)
@@ -98,13 +100,16 @@ def class_form(der: Derivation):
         s0 = Hn[0, 0]
         if not np.array_equal(Hn, s0 * np.eye(m)) or s0 <= 0:
             return None, None
-        cand = sp.nsimplify(H[0, 0])
+        cand = guard.nsimplify(H[0, 0], fallback=H[0, 0])
         if sigma is None:
             sigma = cand
-        elif sp.simplify(cand - sigma) != 0:
-            return None, None
+        elif guard.simplify(cand - sigma, fallback=None) != 0:
+            return None, None            # not shown equal (or not decided): outside the class
     xv = der.symbols.xvec
-    g = tuple(sp.ImmutableMatrix((a.grad - sigma * xv).applyfunc(sp.expand)) for a in der.agents)
+    # an entry left unexpanded (guard overran) may still show x: outside the class
+    g = tuple(sp.ImmutableMatrix(guard.expand(sp.ImmutableMatrix(a.grad - sigma * xv),
+                                              fallback=sp.ImmutableMatrix(a.grad - sigma * xv)))
+              for a in der.agents)
     if any(e.free_symbols & set(xs) for gi in g for e in gi):
         return None, None
     return sigma, g

@@ -6,12 +6,21 @@ structurally, sgn(−y) → −sgn(y), x·x⁻¹ = 1); if they differ, :func:`ca
 derivatives of V become named functions, sgn made odd, ``expand``) followed by
 ``cancel``/``trigsimp`` decides (this path also knows sqrt(P)² = P).  sgn terms are
 otherwise left symbolic.
+
+Every expansion and simplification goes through :mod:`symbolic.guard`: a canonical form
+whose expansion overran its limits keeps the unexpanded term (still an identity, so a
+comparison can only fail to reduce; such a form is not memoised), and a simplification
+that overran decides nothing ("not reduced").  Past the command's budget
+:class:`symbolic.guard.Undecided` stops the step (:mod:`.bounded`).
 """
 
 from __future__ import annotations
 
 import sympy as sp
 
+from symbolic import guard
+
+from .bounded import attempt, stop_if_exhausted
 from .fast import poly_equal
 from .symbols import as_expr, _is_subs_of_derivative, _subs_to_func
 
@@ -23,9 +32,14 @@ def _canon_sign(e: sp.Expr) -> sp.Expr:
     hit = _SIGN.get(e)
     if hit is not None:
         return hit
-    arg = sp.expand(e.args[0])
-    out = -sp.sign(sp.expand(-arg)) if arg.could_extract_minus_sign() else sp.sign(arg)
-    _SIGN[e] = out
+    arg, done = attempt(guard.expand, e.args[0])
+    if arg.could_extract_minus_sign():
+        neg, ok = attempt(guard.expand, -arg)
+        out, done = -sp.sign(neg), done and ok
+    else:
+        out = sp.sign(arg)
+    if done:
+        _SIGN[e] = out
     return out
 
 
@@ -60,15 +74,23 @@ def canon(expr):
     if hit is not None:
         return hit
     out = tidy(expr)
-    out = sp.expand(out)
+    out, done = attempt(guard.expand, out)
     if out.has(sp.sign):
         out2 = _fix_signs(out)
         if out2 is not out:
-            out = sp.expand(out2)
+            out, ok = attempt(guard.expand, out2)
+            done = done and ok
     if len(_CANON) > 200000:   # pragma: no cover - bound the memo
         _CANON.clear()
-    _CANON[expr] = out
+    if done:
+        _CANON[expr] = out
     return out
+
+
+def clear_memos() -> None:
+    """Forget the memoised canonical forms (:func:`verify.theory.proofs.bounded.clear_memos`)."""
+    _CANON.clear()
+    _SIGN.clear()
 
 
 def is_zero(expr) -> bool:
@@ -121,15 +143,31 @@ def _scalar_zero(e: sp.Expr) -> bool:
         return True
     ops = sp.count_ops(e)
     if e.has(sp.sign, sp.Abs, sp.Max, sp.Min):
-        return ops < 30 and sp.simplify(e) == 0
+        return ops < 30 and _reduces(guard.simplify, e)
     if e.has(sp.Subs) or ops > 1500:
         return False
     try:
-        c = sp.cancel(sp.together(e))
+        c = guard.together(e, fallback=_undecided)
+        c = None if c is None else guard.cancel(c, fallback=_undecided)
+        if c is None:
+            return False
         if c == 0:
             return True
         if c.has(sp.sin, sp.cos, sp.tan, sp.exp, sp.sinh, sp.cosh, sp.tanh) and ops < 600:
-            return canon(sp.trigsimp(c)) == 0
+            t = guard.trigsimp(c, fallback=_undecided)
+            return t is not None and canon(t) == 0
     except (sp.PolynomialError, TypeError):  # pragma: no cover
         return False
     return False
+
+
+def _undecided(unknown):
+    """A decision's fallback: not reduced (None), or Undecided past the command's budget."""
+    stop_if_exhausted(unknown)
+    return None
+
+
+def _reduces(op, e) -> bool:
+    """``op(e) == 0`` (guarded); a call that overran decides nothing: False."""
+    r = op(e, fallback=_undecided)
+    return r is not None and r == 0

@@ -9,6 +9,12 @@ the printed expression, so calling a builder with another variant is how a
 deliberately wrong (or a corrected) claim is checked.  Builders are registered by
 name so that a :class:`~verify.theory.proofs.claims.Counterexample` can be rebuilt and
 re-evaluated exactly (:func:`recheck`).
+
+Every step runs under :mod:`symbolic.guard` (:func:`run_check`): a step whose symbolic
+work passes the command's budget (``tvswarm check --budget``, :func:`symbolic.guard.budget`,
+in any thread), its size limits (e.g. a polynomial product, :data:`.fast.MAX_TERMS`) or
+the memory wall is "not established (budget: ...)" / "not established (size: ...)";
+the other steps keep their verdicts.
 """
 
 from __future__ import annotations
@@ -22,6 +28,9 @@ import mpmath
 import sympy as sp
 from sympy.core.function import AppliedUndef
 
+from symbolic import guard
+
+from .bounded import BUDGET_REASON, keep, run_bounded, stopped_text
 from .symbols import as_expr, T
 from .canon import full_equal, is_equal
 from .model import generic_model, user_model
@@ -76,8 +85,13 @@ def _imm(e):
     return sp.ImmutableMatrix(e) if isinstance(e, sp.MatrixBase) else e
 
 
-class BudgetExceeded(Exception):
-    """The time budget of ``tvswarm check --budget`` ran out (raised by the alarm)."""
+class BudgetExceeded(guard.Undecided):
+    """The time budget of ``tvswarm check --budget`` ran out: the
+    :class:`symbolic.guard.Undecided` of the command's budget (raise it from a loop of
+    one's own; :func:`symbolic.guard.checkpoint` does the same)."""
+
+    def __init__(self, unknown: guard.Unknown | None = None):
+        super().__init__(unknown or guard.Unknown("check", BUDGET_REASON))
 
 
 class NotApplicable(Exception):
@@ -125,8 +139,11 @@ class Ctx:
     truncation; a check that cannot be completed is "not established").
 
     ``deadline`` (``time.monotonic()`` value) makes checks started after it return
-    "not established" (``tvswarm check --budget``); ``progress(name)`` is called before
-    each check runs."""
+    "not established" (``tvswarm check --budget``); the running step is stopped by the
+    command's budget (:func:`symbolic.guard.budget`, which
+    :func:`verify.theory.proofs.engine.check_proofs` opens for a ``deadline``), and a
+    check started once that budget is exhausted is "not established" too.
+    ``progress(name)`` is called before each check runs."""
 
     def __init__(self, derivation=None, cases=None, seed: int = 0, samples: int = 8,
                  deadline: float | None = None, progress=None):
@@ -143,7 +160,8 @@ class Ctx:
         self.results: dict = {}
 
     def out_of_time(self) -> bool:
-        return self.deadline is not None and time.monotonic() > self.deadline
+        return guard.exhausted() or (self.deadline is not None
+                                     and time.monotonic() > self.deadline)
 
     @property
     def generic(self) -> bool:
@@ -306,23 +324,30 @@ def _passed(log) -> str:
     return f"holds for {cases_text(ok)}; " if ok else ""
 
 
+#: a step stopped before it started (the budget was exhausted by then)
+NOT_STARTED = ("not established (budget: the time budget (--budget) ran out before this "
+               "check started)")
+
+
 def run_check(ctx: Ctx, name: str, variant: dict | None = None, cases=None,
               what: str = "") -> CheckResult:
-    """Check builder ``name`` with ``variant`` on every case of ``ctx``."""
+    """Check builder ``name`` with ``variant`` on every case of ``ctx``, under
+    :mod:`symbolic.guard`: a step stopped by the command's budget, a size limit or the
+    memory wall (an :class:`~symbolic.guard.Undecided` or
+    :class:`~symbolic.guard.SizeExceeded` inside it, or the watchdog's interrupt) is
+    "not established (budget: ...)" / "(size: ...)" and not memoised."""
     variant = dict(variant or {})
     key = (name, tuple(sorted(variant.items())), tuple(cases or ctx.cases))
     if key in ctx.results:
         return ctx.results[key]
     if ctx.out_of_time():
-        return CheckResult(NOT_ESTABLISHED, "not established: the time budget (--budget) ran "
-                                            "out before this check started")
+        return CheckResult(NOT_ESTABLISHED, NOT_STARTED)
     if ctx.progress is not None:
         ctx.progress(name)
-    try:
-        res = _run(ctx, name, variant, tuple(cases or ctx.cases), what)
-    except BudgetExceeded:
-        return CheckResult(NOT_ESTABLISHED, "not established: the time budget (--budget) ran "
-                                            "out during this check")
+    res = run_bounded(_run, ctx, name, variant, tuple(cases or ctx.cases), what,
+                      op=f"step {name}")
+    if isinstance(res, guard.Unknown):
+        return CheckResult(NOT_ESTABLISHED, stopped_text(res, "during this check"))
     ctx.results[key] = res
     return res
 
@@ -420,6 +445,7 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
         rng = random.Random(seed + 1)
         good = 0
         for n in range(0 if status == "certified" else ctx.samples):
+            guard.checkpoint("sampling")                  # the command's budget
             p = random_point(model, rng, close=(n % 3 == 2))
             if built.fix is not None:
                 p = built.fix(p)
@@ -496,7 +522,7 @@ def _positive_by_assumptions(built: Built) -> bool:
         d = as_expr(b - a)
         if sp.count_ops(d) > 40:
             return False
-        d = sp.factor(d)
+        d = guard.factor(d, fallback=keep(d))      # factoring only helps the sign test
         ok = d.is_positive if built.rel == "<" else d.is_nonnegative
         if not ok:
             return False

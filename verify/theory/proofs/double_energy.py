@@ -11,6 +11,9 @@ import math
 import numpy as np
 import sympy as sp
 
+from symbolic import guard
+
+from .bounded import keep
 from .symbols import ALPHA, BETA, CONST, SIGMA
 from .canon import is_zero, tidy
 from .matrices import dot, kron, norm1, norm2, Pi, sgn_vec, stack
@@ -206,9 +209,15 @@ _EIGS: dict = {}
 def lap_eigs(G) -> list:
     """Exact eigenvalues of L, ascending (cached per graph)."""
     if G not in _EIGS:
-        ev = [sp.nsimplify(z) if z.is_number else z for z in G.L.eigenvals(multiple=True)]
+        ev = [guard.nsimplify(z, fallback=keep(z)) if z.is_number else z
+              for z in G.L.eigenvals(multiple=True)]
         _EIGS[G] = sorted(ev, key=lambda z: float(sp.N(z)))
     return _EIGS[G]
+
+
+def _expanded(e):
+    """e_Vᵀ(M⊗I)e_V expanded (guarded; unexpanded when that overran: the same value)."""
+    return guard.expand(e, fallback=keep(e))
 
 
 def lambda2(G) -> sp.Expr:
@@ -224,7 +233,8 @@ def eigvalue_min(G, lam) -> sp.Expr:
     eigenvector 1 (eigenvalue 0 for both), so the spectrum is {0} ∪ {λ_k − λ, k ≥ 2}."""
     if not is_zero(G.L * Pi(G.N) - Pi(G.N) * G.L) or not is_zero(G.L * sp.ones(G.N, 1)):
         raise ValueError("L and Π do not commute")  # pragma: no cover
-    return min([sp.S.Zero] + [sp.simplify(z - lam) for z in lap_eigs(G)[1:]],
+    return min([sp.S.Zero] + [guard.simplify(z - lam, fallback=keep(z - lam))
+                              for z in lap_eigs(G)[1:]],
                key=lambda z: float(sp.N(z)))
 
 
@@ -268,7 +278,7 @@ def b_sgnnorm2(model, sqrt_form=True, graph="path", **_):
     """−β‖y‖₁ ≤ −β sqrt(e_Vᵀ(DDᵀ⊗I)e_V)  (‖y‖₁ ≥ ‖y‖₂)."""
     G = graph_of(model, graph)
     e, Dm, y, PPhi, ne, nP = _sgnnorm_parts(model, G)
-    q = sp.expand(dot(e, kron(G.D * G.D.T, sp.eye(model.m)) * e))
+    q = _expanded(dot(e, kron(G.D * G.D.T, sp.eye(model.m)) * e))
     lhs = ne * nP - model.beta * norm1(y)
     rhs = ne * nP - model.beta * (sp.sqrt(q) if sqrt_form else q)
     cert = ((model.beta * (norm1(y) - norm2(y)), "‖y‖₁ ≥ ‖y‖₂"),) if sqrt_form else ()
@@ -281,7 +291,7 @@ def b_sgnnorm3(model, lam="lambda2", graph="path", **_):
     G = graph_of(model, graph)
     e, Dm, y, PPhi, ne, nP = _sgnnorm_parts(model, G)
     lv = lambda2(G) if lam == "lambda2" else lambdaN(G)
-    q = sp.expand(dot(e, kron(G.L, sp.eye(model.m)) * e))
+    q = _expanded(dot(e, kron(G.L, sp.eye(model.m)) * e))
     lhs = ne * nP - model.beta * sp.sqrt(q)
     rhs = ne * nP - model.beta * sp.sqrt(lv) * ne
     cert = ()
@@ -304,7 +314,7 @@ def b_gain(model, W_factor=None, **_):
     f = sp.Rational(1, model.N) if W_factor is None else W_factor
     cert = ()
     if f == sp.Rational(1, 2):
-        q = sp.expand(dot(e, kron(G.L, sp.eye(model.m)) * e))
+        q = _expanded(dot(e, kron(G.L, sp.eye(model.m)) * e))
         cert = ((model.alpha * q, "α ≥ 0, L ⪰ 0"),
                 (ne * nP - dot(e, PPhi), "Cauchy–Schwarz"),
                 (model.beta * (dot(e, Dm * sgn_vec(y)) - norm1(y)), "yᵀsgn(y) = ‖y‖₁"),

@@ -14,9 +14,12 @@ costs are not of that form.
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 import sympy as sp
+
+from symbolic import guard
 
 from . import double, remarks, single
 from .symbols import DEFAULT_D, DEFAULT_R, RVAR, T
@@ -30,6 +33,7 @@ from symbolic.defswarm import summary as defswarm_summary
 from symbolic.defswarm import MAX_SPACINGS, per_spacing
 from symbolic.potential import PotentialTerms, barrier, potential_terms
 
+from .bounded import keep, run_bounded, stopped_text
 from .index import premise_by_index
 from .claims import (ASSUMED, MIN_SAMPLES, NOT_ESTABLISHED, NUMERICAL, PROVED, REFUTED,
                      CheckResult, Claim)
@@ -60,7 +64,8 @@ def b_gradzero(model, sign=1, **_):
     """Lemma lem-intro-gradzero applies: the team cost Σf_j(x, t) is strictly convex
     (leading minors of ΣH_j(x, t) > 0), so Σ∇f_j(x*) = 0 characterises the minimiser."""
     H = sign * sum(model.hessian, sp.zeros(model.m, model.m))
-    minors = sp.ImmutableMatrix([sp.factor(H[:k, :k].det()) for k in range(1, model.m + 1)])
+    dets = [H[:k, :k].det() for k in range(1, model.m + 1)]
+    minors = sp.ImmutableMatrix([guard.factor(d, fallback=keep(d)) for d in dets])
     return Built(sp.S.Zero, minors, "<", symbolic=False)
 
 
@@ -177,8 +182,10 @@ def check_neighbour_sums(potential_terms) -> CheckResult:
     for dist in (pt.R, 2 * pt.R):
         at = {s: 0 for s in pt.rel}
         at[pt.rel[0]] = dist
-        vals += [sp.simplify(e.xreplace(at)) for e in grad]
-    jump = sp.simplify(pt.dV_other.subs(pt.r, pt.R))
+        # a decision (= 0 or not): no fallback, Undecided makes the check not established
+        vals += [guard.simplify(e.xreplace(at)) for e in grad]
+    jump = pt.dV_other.subs(pt.r, pt.R)
+    jump = guard.simplify(jump, fallback=keep(jump))          # shown in the evidence only
     if all(v == 0 for v in vals):
         extra = "" if jump == 0 else (f" (but ∂V/∂r → {jump} as r → R−: the potential of "
                                       "non-initial pairs is not differentiable at R, see defswarm)")
@@ -186,6 +193,19 @@ def check_neighbour_sums(potential_terms) -> CheckResult:
                                    "beyond (exact), so the sum over N_i equals the sum over all j"
                                    + extra)
     return CheckResult(REFUTED, f"the spec's gradient for non-initial pairs at r = R, 2R is {vals}")
+
+
+def bounded_result(check, *args, op: str) -> CheckResult:
+    """``check(*args)`` (a :class:`CheckResult`) under :mod:`symbolic.guard`: "not
+    established (budget: ...)" / "(size: ...)" when it is stopped or undecided."""
+    if guard.exhausted():
+        return CheckResult(NOT_ESTABLISHED, stopped_text(guard.Unknown(op, "command budget "
+                                                                          "exhausted"),
+                                                         "before this check started"))
+    res = run_bounded(check, *args, op=op)
+    if isinstance(res, guard.Unknown):
+        return CheckResult(NOT_ESTABLISHED, stopped_text(res))
+    return res
 
 
 def as1_result(report) -> CheckResult:
@@ -253,20 +273,23 @@ def hypotheses(ctx: Ctx, theorem: str, prefix: str) -> list[Claim]:
     prob = None if gen else ctx.derivation.problem
     out.append(custom_claim(f"{prefix}.H.G0", theorem, "G0-connected",
                             "The graph G(0) is connected",
-                            CheckResult(ASSUMED, "") if gen else check_G0(prob), generic=gen,
+                            CheckResult(ASSUMED, "") if gen
+                            else bounded_result(check_G0, prob, op="G(0)"), generic=gen,
                             spec_test="check_G0"))
     out.append(custom_claim(
         f"{prefix}.H.defswarm", theorem, "defswarm",
         "The potential meets Definition defswarm (V ≥ 0, V_ij = V_ji radial with unique minimum "
         "at d, V → ∞ as r → 0, V_ii = c, item 4)",
-        check_defswarm(default_potential_terms()) if gen
-        else per_spacing_check(ctx.derivation, check_defswarm), generic=gen,
+        bounded_result(check_defswarm, default_potential_terms(), op="defswarm") if gen
+        else bounded_result(per_spacing_check, ctx.derivation, check_defswarm, op="defswarm"),
+        generic=gen,
         spec_test="check_defswarm"))
     out.append(custom_claim(
         f"{prefix}.H.nbrsums", theorem, "defswarm item 4 (sums over N_i)",
         "Σ_{j∈N_i} ∂V_ij/∂x_i = Σ_{j=1}^N ∂V_ij/∂x_i (the proof's sums over all j)",
         CheckResult(ASSUMED, "follows from Definition defswarm item 4") if gen
-        else per_spacing_check(ctx.derivation, check_neighbour_sums), generic=gen,
+        else bounded_result(per_spacing_check, ctx.derivation, check_neighbour_sums,
+                            op="neighbour sums"), generic=gen,
         spec_test="check_neighbour_sums"))
     out.append(assumed_claim(f"{prefix}.H.solutions", theorem, "solutions",
                              "Solutions of the discontinuous (sgn) closed loop exist and the "
@@ -332,7 +355,16 @@ def check_proofs(derivation=None, assumptions=None, deadline: float | None = Non
 
     ``assumptions``: the spec's :class:`symbolic.assumptions.AssumptionReport` (computed
     if not given) — as1, x* and Definition defswarm come from it, one computation.
-    ``deadline`` (time.monotonic()): checks not started by then are "not established"."""
+    ``deadline`` (time.monotonic()): the command's budget (:func:`symbolic.guard.budget`)
+    ends then, in every thread: the running step is stopped and the steps not finished
+    by then are "not established (budget: ...)"; the others keep their verdicts."""
+    if deadline is None:
+        return _check_proofs(derivation, assumptions, None, progress)
+    with guard.budget(max(deadline - time.monotonic(), 1e-6)):
+        return _check_proofs(derivation, assumptions, deadline, progress)
+
+
+def _check_proofs(derivation, assumptions, deadline, progress) -> tuple[Claim, ...]:
     if derivation is None:
         ctx = generic_ctx()
         out = hypotheses(ctx, "theoremswarm", "T1") + single.claims(ctx) + \

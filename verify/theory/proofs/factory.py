@@ -8,6 +8,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from symbolic import guard
+
+from .bounded import run_bounded, stopped_text
 from .checks import Ctx, run_check, try_corrections
 from .claims import ASSUMED, REFUTED, CheckResult, Claim
 
@@ -53,14 +56,17 @@ def claim(ctx: Ctx, cid: str, theorem: str, step: str, text: str, hyps: tuple, b
     assumptions (as1, the premise, Definition defswarm)?
     ``index(derivation) -> (CheckResult | None, why)``: on a spec, the check of a
     per-agent statement once with a symbolic agent index (:mod:`.index`); when it does
-    not conclude (None) the builder runs on every agent, and the evidence says so."""
+    not conclude (None) the builder runs on every agent, and the evidence says so (also
+    when it is stopped by :mod:`symbolic.guard`: budget or size)."""
     if cid in getattr(ctx, "skip", ()):
         return Skipped(cid)      # re-derived for the spec's law (verify.theory.proofs.laws)
     use = generic_ctx() if (generic_only and not ctx.generic) else ctx
     res = None
     index_note = ""
     if index is not None and not ctx.generic:
-        res, why = index(ctx.derivation)
+        got = ((None, "the time budget (--budget) ran out") if ctx.out_of_time()
+               else run_bounded(index, ctx.derivation, op=f"symbolic-i {cid}"))
+        res, why = (None, stopped_text(got)) if isinstance(got, guard.Unknown) else got
         if res is None:
             index_note = f" (checked per agent: the symbolic-i check did not conclude: {why})"
     if res is None:

@@ -8,7 +8,11 @@
   are expanded by polynomial arithmetic, x·x⁻¹ cancels.  Equal polynomials mean equal
   expressions (every step is an identity); different polynomials are re-checked by the
   slow path (which also knows r_P² = P).  Results are memoised per node, so the common
-  sub-expressions of the many checks are converted once.
+  sub-expressions of the many checks are converted once.  A product counts its terms as
+  it grows and stops past :data:`MAX_TERMS` (:class:`symbolic.guard.SizeExceeded`,
+  which the step's runner reports "not established (size: ...)"); the expansions of
+  atom arguments go through :mod:`symbolic.guard` (an argument left unexpanded only
+  gives another generator: a comparison then fails to reduce, never a wrong "equal").
 * :func:`num_eval` walks the expression DAG once with mpmath at 50 digits (no code
   generation); a failure it finds is always confirmed exactly before it is reported.
 """
@@ -21,11 +25,19 @@ import mpmath
 import sympy as sp
 from sympy.core.function import AppliedUndef
 
+from symbolic import guard
+
+from .bounded import attempt
 from .symbols import _is_subs_of_derivative, _subs_to_func
+
+#: the most terms a polynomial product may build (a 3-agent softplus spec's
+#: ``extension`` proof grew one past 24 GB); past it :class:`symbolic.guard.SizeExceeded`
+MAX_TERMS = 200_000
 
 _GEN: dict = {}       # atom -> generator index
 _POLY: dict = {}      # node -> polynomial
 _ATOM: dict = {}      # node -> canonical atom (or (sign, atom) for sgn)
+_TOO_BIG: dict = {}   # node -> (MAX_TERMS, why) its polynomial passed (kept by clear_memos)
 
 
 def _gen(atom) -> int:
@@ -63,9 +75,15 @@ def p_add(p: dict, q: dict) -> dict:
     return out
 
 
-def p_mul(p: dict, q: dict) -> dict:
+def p_mul(p: dict, q: dict, limit: int | None = None) -> dict:
+    """The product of two polynomials; raises :class:`symbolic.guard.SizeExceeded` as
+    soon as it holds more than ``limit`` (default :data:`MAX_TERMS`) terms, and
+    :class:`symbolic.guard.Undecided` once the command's budget is exhausted."""
+    limit = MAX_TERMS if limit is None else limit
     out: dict = {}
-    for m1, c1 in p.items():
+    for row, (m1, c1) in enumerate(p.items()):
+        if not row & 63:
+            guard.checkpoint("p_mul")         # the command's budget, also in a long product
         for m2, c2 in q.items():
             m = _mono_mul(m1, m2)
             v = out.get(m, 0) + c1 * c2
@@ -73,6 +91,9 @@ def p_mul(p: dict, q: dict) -> dict:
                 out[m] = v
             else:
                 out.pop(m, None)
+        if len(out) > limit:
+            raise guard.SizeExceeded(f"a polynomial product (fast.p_mul) passed {limit} "
+                                     f"terms ({len(p)} x {len(q)} factors)")
     return out
 
 
@@ -92,39 +113,70 @@ def _gen_poly(atom, exp: int = 1) -> dict:
     return {((_gen(atom), exp),): Fraction(1)}
 
 
+def _expanded(args) -> tuple[list, bool]:
+    """The arguments expanded (guarded; one left as it is when its expansion overran:
+    ``False``, so the atom is not memoised)."""
+    out, done = [], True
+    for x in args:
+        v, ok = attempt(guard.expand, x)
+        out.append(v)
+        done &= ok
+    return out, done
+
+
 def _canon_atom(e):
     """(coefficient sign, canonical atom) for a non-arithmetic node."""
     hit = _ATOM.get(e)
     if hit is not None:
         return hit
-    s = 1
+    s, done = 1, True
     if isinstance(e, sp.Subs):
         if _is_subs_of_derivative(e):
             a = _subs_to_func(e)
-            out = (1, a.func(*[sp.expand(x) for x in a.args]))
+            args, done = _expanded(a.args)
+            out = (1, a.func(*args))
         else:
             out = (1, e)
     elif isinstance(e, sp.sign):
-        arg = sp.expand(e.args[0])
+        (arg,), done = _expanded(e.args)
         if arg.could_extract_minus_sign():
-            s, arg = -1, sp.expand(-arg)
+            (arg,), ok = _expanded([-arg])
+            s, done = -1, done and ok
         out = (s, sp.sign(arg))
     elif isinstance(e, (sp.Abs, sp.Max, sp.Min)) or isinstance(e, sp.Function) or \
             isinstance(e, AppliedUndef):
-        out = (1, e.func(*[sp.expand(x) for x in e.args]))
+        args, done = _expanded(e.args)
+        out = (1, e.func(*args))
     else:
         out = (1, e)
-    _ATOM[e] = out
+    if done:
+        _ATOM[e] = out
     return out
 
 
 def to_poly(e) -> dict:
-    """The Laurent-polynomial view of ``e`` (memoised)."""
+    """The Laurent-polynomial view of ``e`` (memoised; a node whose polynomial passed
+    the size limit fails again at once under the same or a smaller limit)."""
     hit = _POLY.get(e)
     if hit is not None:
         return hit
+    over = _TOO_BIG.get(e)
+    if over is not None and MAX_TERMS <= over[0]:
+        raise guard.SizeExceeded(over[1])
     if len(_POLY) > 400000:   # pragma: no cover - bound the memo
         _POLY.clear()
+    try:
+        val = _to_poly(e)
+    except guard.SizeExceeded as exc:
+        if len(_TOO_BIG) > 10000:   # pragma: no cover - bound the memo
+            _TOO_BIG.clear()
+        _TOO_BIG[e] = (MAX_TERMS, str(exc))
+        raise
+    _POLY[e] = val
+    return val
+
+
+def _to_poly(e) -> dict:
     if e.is_Rational:
         val = {(): Fraction(int(e.p), int(e.q))} if e != 0 else {}
     elif e.is_Add:
@@ -156,7 +208,7 @@ def to_poly(e) -> dict:
                 (mono, c), = bp.items()
                 val = {tuple((g, ex * n) for g, ex in mono): Fraction(1) / c ** (-n)}
             else:   # pragma: no cover - a non-monomial non-sum base
-                val = _gen_poly(("inv", sp.expand(base)), -n)
+                val = _gen_poly(("inv", _expanded([base])[0][0]), -n)
     elif e.is_Pow and e.exp.is_Rational and e.exp.q == 2 and not e.base.is_number:
         val = _gen_poly(("sqrt", _sqrt_key(e.base)), int(2 * e.exp))
     elif e.is_Symbol:
@@ -166,7 +218,6 @@ def to_poly(e) -> dict:
         val = _gen_poly(atom)
         if s < 0:
             val = {m: -c for m, c in val.items()}
-    _POLY[e] = val
     return val
 
 
@@ -175,14 +226,14 @@ def _inv_poly(base, k: int) -> dict:
     denominator D (1/(P/D) = D/P, where D ≠ 0 already) made primitive (integer content
     and sign taken out), so 1/(2x + 2) = ½·1/(x + 1) and 1/(x + s/(t + 1)) =
     (t + 1)·1/(x t + x + s)."""
-    e = sp.expand(base)
+    e, _ = attempt(guard.expand, base)     # kept as it is: another generator, still 1/P
     if not e.is_Add:
         return to_poly(e ** -k)
-    num, den = sp.fraction(sp.together(e))
+    num, den = sp.fraction(attempt(guard.together, e)[0])
     if den != 1:
-        num = sp.expand(num)
-        return p_mul(to_poly(sp.expand(den ** k)), to_poly(num ** -k) if not num.is_Add
-                     else _inv_poly(num, k))
+        num = attempt(guard.expand, num)[0]
+        return p_mul(to_poly(attempt(guard.expand, den ** k)[0]),
+                     to_poly(num ** -k) if not num.is_Add else _inv_poly(num, k))
     c, prim = e.primitive()
     if not c.is_Rational:
         c, prim = sp.Integer(1), e
@@ -203,7 +254,13 @@ def _sqrt_key(base):
     from .matrices import EXPAND_OPS
     if base.is_Add and sp.count_ops(base) > EXPAND_OPS:
         return base
-    return sp.expand(base)
+    return attempt(guard.expand, base)[0]
+
+
+def clear_memos() -> None:
+    """Forget the memoised polynomials and atoms (generators stay: they are small)."""
+    _POLY.clear()
+    _ATOM.clear()
 
 
 def poly_equal(lhs, rhs) -> bool:

@@ -24,6 +24,9 @@ import sympy as sp
 
 from symbolic.derive import AGENT_INDEX, Symbols, agent_terms, cost_expr
 
+from symbolic import guard
+
+from .bounded import keep
 from .canon import is_equal
 from .claims import PROVED, CheckResult
 
@@ -71,7 +74,7 @@ def _const_conditions(H, sy) -> list:
 
 
 def _zero(exprs) -> bool:
-    return all(is_equal(sp.expand(e), sp.S.Zero) for e in exprs)
+    return all(is_equal(guard.expand(e, fallback=keep(e)), sp.S.Zero) for e in exprs)
 
 
 def equal_constant_hessians(derivation) -> tuple[bool, str]:

@@ -22,6 +22,9 @@ from __future__ import annotations
 
 import sympy as sp
 
+from symbolic import guard
+
+from .bounded import keep, rational
 from .checks import Built, NotApplicable, builder
 from .matrices import dot, norm1, norm2sq
 from .model import _cached
@@ -34,7 +37,7 @@ KEYS = ("placement", "smooth", "eps", "adaptive", "weighted")
 def law_variant(law) -> dict:
     """The builders' variant for a :class:`symbolic.law.Law` (single integrator)."""
     return {"placement": law.placement, "smooth": law.smoothing or "sgn",
-            "eps": sp.nsimplify(law.epsilon, rational=True) if law.epsilon else sp.S.Zero,
+            "eps": rational(law.epsilon) if law.epsilon else sp.S.Zero,
             "adaptive": bool(law.adaptive), "weighted": bool(law.weighted)}
 
 
@@ -108,7 +111,8 @@ def _adaptive_fix(model, v):
     one symbol per edge) and β* (a point's own values are kept)."""
     def fix(p):
         if v.get("adaptive"):
-            base = sp.nsimplify(p.sym.get(BETA, model.beta))
+            base = p.sym.get(BETA, model.beta)
+            base = guard.nsimplify(base, fallback=keep(base))
             p.sym.setdefault(BETA_STAR, base)
             for i in range(model.N):
                 for j in range(i + 1, model.N):
@@ -153,7 +157,8 @@ def b_weighted_centre(model, **_):
     A = [model.hessian[i] for i in range(N)]
     if any(a.free_symbols - {SIGMA} for a in A):
         raise NotApplicable("needs constant Hessians A_i")
-    g = [sp.ImmutableMatrix(sp.expand(model.grad[i] - A[i] * model.xvec(i))) for i in range(N)]
+    # a decision (does ∇f_i − A_i x_i depend on x?): no fallback, Undecided stops the step
+    g = [sp.ImmutableMatrix(guard.expand(model.grad[i] - A[i] * model.xvec(i))) for i in range(N)]
     if any(gi.free_symbols & {s for row in model.x for s in row} for gi in g):
         raise NotApplicable("∇f_i − A_i x_i depends on x: the gradient is not A_i x_i + g_i(t)")
     S = sum(A, sp.zeros(m, m))
@@ -254,10 +259,15 @@ def b_smooth_gap(model, smooth="sat", eps=sp.Rational(1, 20), kappa=None, **_):
     else:
         f = 2 * y * sp.exp(-2 * y / eps)
         crit = [c for c in sp.solve(sp.diff(f, y), y) if c >= 0]
-        top = sp.Max(*[sp.simplify(f.subs(y, c)) for c in crit + [sp.S.Zero]])
+        top = sp.Max(*[_simplified(f.subs(y, c)) for c in crit + [sp.S.Zero]])
         # the first step: 2y/(e^(2y/ε)+1) ≤ 2y e^(−2y/ε) since e^(2y/ε)+1 ≥ e^(2y/ε)
-    return Built(sp.simplify(top), kap, "<=", note=f"max over y ≥ 0 of the gap majorant "
-                 f"{sp.sstr(f)} is {sp.sstr(sp.simplify(top))} (critical points {crit})")
+    top = _simplified(top)          # a constant: the relation is evaluated exactly either way
+    return Built(top, kap, "<=", note=f"max over y ≥ 0 of the gap majorant "
+                 f"{sp.sstr(f)} is {sp.sstr(top)} (critical points {crit})")
+
+
+def _simplified(e):
+    return guard.simplify(e, fallback=keep(e))
 
 
 @builder("law.Wdot_bound_layer")

@@ -36,6 +36,8 @@ from dataclasses import replace
 
 import sympy as sp
 
+from symbolic import guard
+
 from . import double, law_steps, remarks, single  # noqa: F401  (law_steps: builders)
 from .claims import NOT_APPLICABLE, NOT_ESTABLISHED, PROVED, REFUTED, CheckResult, Claim
 from .factory import Skipped, claim, custom_claim, generic_ctx
@@ -223,7 +225,8 @@ def _layer(ctx, law, v, tag):
                 generic_only=True)
     bound = claim(ctx, "T1.Wdot.bound.eps", T1, "Wdot bound (boundary layer)",
                   tag + "Ẇ ≤ Σᵢ‖s_i‖₁(‖φ_i‖₁ − β) + βNmκε: with β ≥ ‖φ_i‖₁, Ẇ ≤ βNmκε "
-                        f"= {sp.sstr(sp.nsimplify(kap * N * m))}·β, and Ẇ ≤ 0 wherever "
+                        f"= {sp.sstr(guard.nsimplify(kap * N * m, fallback=kap * N * m))}·β, "
+                        "and Ẇ ≤ 0 wherever "
                         "Σ‖s_i‖₁(β − ‖φ_i‖₁) ≥ βNmκε (outside the layer)",
                   ("alpha>=0", "L.smooth"), "law.Wdot_bound_layer", v, downstream=("T1.W.ub",))
     ub = Claim(T1, "ultimate boundedness (boundary layer)",

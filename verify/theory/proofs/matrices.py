@@ -8,6 +8,10 @@ from typing import Iterable
 
 import sympy as sp
 
+from symbolic import guard
+
+from .bounded import keep
+
 
 _KRON: dict = {}
 
@@ -67,4 +71,4 @@ def norm2(vec) -> sp.Expr:
     sq = norm2sq(vec)
     if sq.is_Add and sp.count_ops(sq) > EXPAND_OPS:
         return sp.sqrt(sq)
-    return sp.sqrt(sp.expand(sq))
+    return sp.sqrt(guard.expand(sq, fallback=keep(sq)))

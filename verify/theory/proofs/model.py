@@ -41,6 +41,9 @@ from .symbols import (
     T,
     TAU,
 )
+from symbolic import guard
+
+from .bounded import keep, rational
 from .canon import tidy
 from .matrices import stack
 
@@ -138,7 +141,8 @@ class Model:
 
     def sqdist(self, i: int, j: int, coords=None) -> sp.Expr:
         c = coords if coords is not None else self.x
-        return sp.expand(sum((c[i][k] - c[j][k]) ** 2 for k in range(self.m)))
+        sq = sum((c[i][k] - c[j][k]) ** 2 for k in range(self.m))
+        return guard.expand(sq, fallback=keep(sq))
 
     def V(self, i: int, j: int, coords=None) -> sp.Expr:
         """V_ij as a function of the positions (or of ``coords``, e.g. e_X)."""
@@ -251,8 +255,13 @@ def _explicit(program) -> sp.ImmutableMatrix:
     return sp.ImmutableMatrix(out)
 
 
+def _expanded(e):
+    """``e`` expanded (guarded; as it is when that overran: the same value)."""
+    return guard.expand(e, fallback=keep(e))
+
+
 def _rational(x) -> sp.Rational:
-    return sp.nsimplify(x, rational=True)
+    return rational(x)
 
 
 def user_model(derivation, N: int | None = None, symmetric: bool = True) -> Model:
@@ -334,6 +343,6 @@ def _premise(grads, hessians, x, m):
                 None, None
     if not (sigma.is_positive):
         return False, f"σ = {sigma} is not positive", None, None
-    g = tuple(sp.ImmutableMatrix(sp.expand(G - sigma * sp.ImmutableMatrix(x[i])))
+    g = tuple(sp.ImmutableMatrix(_expanded(G - sigma * sp.ImmutableMatrix(x[i])))
               for i, G in enumerate(grads))
     return True, f"∇f_i = {sigma} x_i + g_i(t) with H_i = {sigma} I for every agent", sigma, g

@@ -19,6 +19,8 @@ import mpmath
 import sympy as sp
 from sympy.core.function import AppliedUndef
 
+from symbolic import guard
+
 from .fast import num_eval
 from .symbols import (
     A_COEF,
@@ -238,6 +240,7 @@ def search(residual: Callable[[Point], bool], model: Model, seed: int = 0, tries
     rng = random.Random(seed)
     for prop in proposals:
         for _ in range(6):
+            guard.checkpoint("counterexample search")     # the command's budget
             try:
                 p = prop(rng)
             except (ValueError, ZeroDivisionError, RuntimeError):
@@ -245,6 +248,7 @@ def search(residual: Callable[[Point], bool], model: Model, seed: int = 0, tries
             if p is not None and _safe(residual, p):
                 return p
     for n in range(tries):
+        guard.checkpoint("counterexample search")
         p = random_point(model, rng, close=(n % 3 == 2), line=(n % 2 == 0))
         if _safe(residual, p):
             return p

@@ -8,6 +8,9 @@ import sympy as sp
 
 from symbolic.derive import Symbols, agent_terms
 
+from symbolic import guard
+
+from .bounded import keep
 from .symbols import A_COEF, T, TAU
 from .matrices import dot, kron, norm1, norm2, norm2sq, Pi, stack
 from .model import _explicit
@@ -171,7 +174,8 @@ def b_phi_bounded(model, convexity="none", **_):
         x = model.x[0][0]
         f = sp.sqrt(1 + x ** 2)
         at = _m1_terms(f, model)
-        phi = sp.simplify(_explicit(at.phi_single)[0])
+        phi = _explicit(at.phi_single)[0]
+        phi = guard.simplify(phi, fallback=keep(phi))
         sup_grad = sp.limit(at.grad[0], x, sp.oo)
         lim = sp.limit(sp.Abs(phi).xreplace({x: U}), U, sp.oo)
         return Built(lim, None, "finite",
@@ -269,7 +273,8 @@ def b_power_gbound(model, bound_x=False, **_):
         lim = sp.limit(norm1(ph).xreplace({model.x[0][0]: U}).xreplace(
             {xk: 0 for xk in model.x[0][1:]}).subs(A_COEF, 1), U, sp.oo)
         return Built(lim, None, "finite",
-                     note=f"φ_1 = {sp.sstr(sp.simplify(phi.T))}; with g ≡ ġ ≡ 0, a = 1: "
+                     note=f"φ_1 = {sp.sstr(guard.simplify(phi.T, fallback=keep(phi.T)))}; "
+                          f"with g ≡ ġ ≡ 0, a = 1: "
                           f"φ_1 = {sp.sstr(ph.subs(A_COEF, 1).T)}")
     g = model.g_funcs[0]
     gd = [sp.diff(e, T) for e in g]

@@ -14,6 +14,9 @@ from __future__ import annotations
 
 import sympy as sp
 
+from symbolic import guard
+
+from .bounded import keep
 from .symbols import ALPHA, BETA, CONST, DEFAULT_D, DEFAULT_R, RVAR, SIGMA, T, TAU
 from .canon import tidy
 from .matrices import dot, norm1, norm2sq, sgn_vec, stack
@@ -489,7 +492,8 @@ def b_as1(model, **_):
     minors = []
     for H in model.hessian:
         for k in range(1, model.m + 1):
-            minors.append(sp.factor(H[:k, :k].det()))
+            det = H[:k, :k].det()
+            minors.append(guard.factor(det, fallback=keep(det)))
     return Built(sp.S.Zero, sp.ImmutableMatrix(minors), "<", symbolic=False,
                  note="leading principal minors of H_i must be > 0",
                  proposals=(_minor_root_proposal(model),))

@@ -16,6 +16,10 @@ from fractions import Fraction
 import sympy as sp
 from sympy.core.function import AppliedUndef
 
+from symbolic import guard
+
+from .bounded import keep
+
 
 T = sp.Symbol("t", real=True)
 SIGMA = sp.Symbol("sigma", positive=True)
@@ -84,4 +88,4 @@ def _subs_to_func(e: sp.Subs) -> sp.Expr:
     f = e.expr.expr.func
     order = sum(c for _, c in e.expr.variable_count)
     base, k = base_and_order(f.__name__)
-    return dfun(base, k + order)(sp.expand(e.point[0]))
+    return dfun(base, k + order)(guard.expand(e.point[0], fallback=keep(e.point[0])))
