@@ -295,15 +295,30 @@ def _register(op: str, seconds: float | None, max_bytes: float | None) -> _Call:
     return call
 
 
-def _unregister(call: _Call) -> None:
+def _unregister(call: _Call) -> bool:
+    """Take ``call`` off the watchdog's list; True when an interrupt was sent for it and
+    has not been delivered yet (the caller then lets it land, :func:`_drain`)."""
     with _LOCK:
         calls = _ACTIVE.get(call.tid, [])
         if call in calls:
             calls.remove(call)
         if not calls:
             _ACTIVE.pop(call.tid, None)
-        if not any(c.fired for c in calls):
-            _clear_pending(call.tid)       # an interrupt not yet delivered: drop it
+        return bool(call.sent) and not call.delivered
+
+
+def _drain(call: _Call) -> None:
+    """Run bytecode until the interrupt sent for ``call`` lands (CPython delivers a
+    pending asynchronous exception within a few bytecodes), so none is left to land in
+    the caller's code.  Clearing it with ``PyThreadState_SetAsyncExc(tid, NULL)`` instead
+    would leave the interpreter's "async exception pending" flag set, and every thread
+    would then run the slow path of the eval loop from there on; that is done only if the
+    interrupt did not land within a second (it always does in pure Python)."""
+    end = time.monotonic() + 1.0
+    while not call.delivered and time.monotonic() < end:
+        pass
+    if not call.delivered:             # pragma: no cover - see the docstring
+        _clear_pending(call.tid)
 
 
 def _nodes_over(e, limit: int) -> bool:
@@ -338,15 +353,21 @@ def guarded(fn: Callable, *args, op: str, seconds: float | None = None,
         return _unknown(op, f"size: the input has more than {max_nodes} nodes")
     call = _register(op, seconds, max_bytes)
     box = [_RUNNING]
+    pending = True
     while True:
-        # An interrupt can land at any bytecode until _unregister has run, so the
-        # whole exit path is inside the loop: the call's own value is kept once set.
+        # An interrupt can land at any bytecode until it is delivered or the call is
+        # off the watchdog's list, so the whole exit path is inside the loop: the
+        # call's own value is kept once set.
         try:
             if box[0] is _RUNNING:
                 box[0] = _call(fn, args, kwargs, op)
-            _unregister(call)
+            if pending:
+                pending = _unregister(call)
+            if pending:
+                _drain(call)
             break
         except Overrun:
+            call.delivered = True
             _caught(call.tid)
             if box[0] is _RUNNING:
                 box[0] = _INTERRUPTED

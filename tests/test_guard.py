@@ -124,3 +124,34 @@ def test_exempt_threads_ignore_the_command_budget_only():
             r = guard.guarded(_spin, op="spin", seconds=0.2)     # its own deadline holds
             assert isinstance(r, guard.Unknown) and r.reason.startswith("deadline")
         assert guard.exhausted()
+
+
+def test_no_interpreter_state_is_left_behind():
+    """After guarded calls (finished, stopped, nested) the interpreter runs normally:
+    clearing a pending interrupt with PyThreadState_SetAsyncExc(tid, NULL) used to leave
+    CPython's "async exception pending" flag set, and Hypothesis' ``find`` then never
+    returned.  Run in a fresh interpreter, with a wall clock far above its second."""
+    import subprocess
+    import sys
+    code = "\n".join([
+        "import time",
+        "from hypothesis import find, strategies as st",
+        "from symbolic import guard",
+        "def spin(s):",
+        "    end = time.monotonic() + s",
+        "    while time.monotonic() < end: pass",
+        "    return 'done'",
+        "for _ in range(50): assert guard.guarded(sum, [1, 2], op='sum') == 3",
+        "assert isinstance(guard.guarded(spin, 60, op='spin', seconds=0.1), guard.Unknown)",
+        "assert isinstance(guard.guarded(lambda: guard.guarded(spin, 60, op='in', seconds=60),",
+        "                                op='out', seconds=0.1), guard.Unknown)",
+        "for _ in range(100): guard.guarded(spin, 0.002, op='near', seconds=0.002)",
+        "assert find(st.integers(3, 9), lambda n: True) == 3",
+        "assert spin(0.05) == 'done'",
+        "print('ok')",
+    ])
+    import os
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True,
+                         text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == "ok", out.stderr[-2000:]

@@ -117,10 +117,15 @@ def check_defswarm(potential_terms, V=None, R=None, d=None) -> CheckResult:
         return CheckResult(REFUTED, f"refuted (definition as printed): {text} | items: {listing}")
     if holds is None:
         n = defswarm_samples()
+        # sampling decides item 1 only: an item left open (budget) or a limit SymPy
+        # could not compute is not established, whatever was sampled
+        unsampled = [i for i in its if i.printed and i.holds is None and i.method != "sampled"]
+        if unsampled:
+            return CheckResult(NOT_ESTABLISHED, f"{text} | items: {listing}")
         if n >= MIN_SAMPLES:
             return CheckResult(NUMERICAL, f"not decided exactly: {text} ({n} exact sample points) "
                                           f"| items: {listing}", scope="sampled")
-        return CheckResult(NOT_ESTABLISHED, f"not established: {text} | items: {listing}")
+        return CheckResult(NOT_ESTABLISHED, f"{text} | items: {listing}")
     return CheckResult(PROVED, f"{text} (exact: Sturm root counts and SymPy limits) | items: "
                                f"{listing}", scope="the spec's potential, both pair classes")
 
