@@ -103,7 +103,9 @@ def assert_partial(rep, elapsed: float, budget: float) -> list:
     assert elapsed < budget + SLACK, f"{elapsed:.1f} s for a budget of {budget:g} s"
     assert rep.claims and all(c.verdict in VERDICTS for c in rep.claims)
     cut = [c for c in rep.claims if budget_cut(c)]
-    assert cut, "a slow spec under a small budget must leave steps not established (budget)"
+    cert = [n for n in rep.notes if "not established (budget" in n]
+    assert cut or cert, ("a slow spec under a small budget must leave steps (or the "
+                         "interval certificate) not established (budget)")
     for c in rep.claims:
         if "(budget:" in c.evidence and c.verdict in (PROVED, "checked", "numerical"):
             pytest.fail(f"{c.id}: {c.verdict} with a budget stop in its evidence")

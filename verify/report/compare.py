@@ -85,7 +85,8 @@ def compare_laws(problem: Problem, laws: list[str], out: Path, *, backend: str =
     runs, proof_entries = dict(runs or {}), dict(proof_entries or {})
     problems = expand_epsilons(problem, laws, epsilons)             # all errors first
     results: dict[str, RunResult] = {}
-    with ProofRunner(log) as prover:
+    todo = [n for n in problems if proofs and n not in proof_entries]
+    with ProofRunner(log, total=len(todo)) as prover:
         for name, p in problems.items():
             d = name.replace("+", "_").replace("@eps=", "_eps")
             with guard.exempt():          # the runs are the main output: no budget stops them

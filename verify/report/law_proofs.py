@@ -78,9 +78,11 @@ def proof_key(r: RunResult) -> str:
     return "proof-" + hashlib.sha256(doc.encode()).hexdigest()
 
 
-def law_proof(r: RunResult, log=print) -> dict:
+def law_proof(r: RunResult, log=print, share: int = 1) -> dict:
     """The per-law check on the run ``r`` (cached; a failure is reported in the entry,
-    never raised)."""
+    never raised), within ``1/share`` of what is left of the command's budget (``share``:
+    the proofs not yet started, this one included), so the first law cannot spend the
+    time of the others."""
     from verify.theory.check_report import run_check
     key = proof_key(r)
     hit = _MEMO.get(key) or check_cache.load(key)
@@ -89,10 +91,11 @@ def law_proof(r: RunResult, log=print) -> dict:
         return hit
     log(f"[{r.problem.name}] checking the proof of law {r.problem.law.label} ...")
     before = guard.unknown_count()
+    left = guard.remaining()
     try:
         rep = run_check(r.problem, der=r.derivation, metrics=r.metrics.values,
                         x0=r.trajectory.x[0], simulate=False, certify=False,
-                        budget=guard.remaining())
+                        budget=None if left is None else max(left / max(share, 1), 1e-3))
     except guard.Undecided as exc:
         return {"status": f"not established ({exc.unknown.reason})",
                 "needs": proof_needs(r.problem.law)}
@@ -110,13 +113,20 @@ class ProofRunner:
     """Law proofs in one worker thread, beside the simulations of the main thread
     (which run :func:`symbolic.guard.exempt`: the budget is the proofs')."""
 
-    def __init__(self, log=print):
+    def __init__(self, log=print, total: int = 1):
         self.log = log
+        self.total = total                 # proofs this runner will be given
+        self._started = 0
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="tvswarm-proof")
         self._jobs: dict[str, Future] = {}
 
+    def _prove(self, r: RunResult) -> dict:
+        share = max(self.total - self._started, 1)     # one worker: no race on the count
+        self._started += 1
+        return law_proof(r, self.log, share)
+
     def submit(self, name: str, r: RunResult) -> None:
-        self._jobs[name] = self._pool.submit(law_proof, r, self.log)
+        self._jobs[name] = self._pool.submit(self._prove, r)
 
     def result(self, name: str) -> dict:
         return self._jobs[name].result()
