@@ -13,12 +13,14 @@ results (``bench/latency_specs/``) so any row can be rerun by hand.
 For every spec, each command runs in its own process (``python -m verify.cli``) and is
 timed to its **first result**:
 
-* ``derive SPEC`` (checks included, default budget): until it exits;
+* ``derive SPEC`` (checks included, default budget): until every term is printed (the
+  terms come first, the assumption verdicts after them); the table also gives the time
+  until it exits, checks done;
 * ``simulate SPEC --t-end 1``: until its summary table is printed (then it draws plots);
 * ``check SPEC`` (default budget): until the assumption verdicts are printed, its first
   result; the process is then stopped (the proof steps would run to the budget);
-* ``compare SPEC --laws paper,pairwise,extension --t-end 1`` (proofs, default budget):
-  until it exits.
+* ``compare SPEC --laws L --t-end 1`` (proofs, default budget), L = paper,pairwise,extension
+  for a single integrator and paper,boundary-tanh,adaptive for a double: until it exits.
 
 and its peak RSS (``os.wait4``: the process and the children it waited for).  A
 command that exits 2 (a spec refused with a diagnosis) has given its first result.
@@ -179,13 +181,22 @@ def _kill(proc) -> None:
         pass
 
 
+#: the 3 laws ``compare`` runs, by dynamics (pairwise and extension are single-integrator laws)
+LAWS = {"single": "paper,pairwise,extension", "double": "paper,boundary-tanh,adaptive"}
+
+
+def _dynamics(spec: Path) -> str:
+    m = re.search(r'^dynamics\s*=\s*"(\w+)"', spec.read_text(encoding="utf-8"), re.M)
+    return m.group(1) if m else "single"
+
+
 def measure(name: str, spec: Path, out: Path, timeout: float) -> dict[str, Timed]:
     res = {}
-    res["derive"] = _run(["derive", str(spec)], "exit", timeout)
+    res["derive"] = _run(["derive", str(spec)], r"^potential \(r = ", timeout)
     res["simulate"] = _run(["simulate", str(spec), "--out", str(out / "sim"), "--t-end", "1",
                             "--force"], r"^\s*(spec|name|\|)", timeout)
     res["check"] = _run(["check", str(spec)], rf"^\[{name}\] ", timeout, stop_after_first=True)
-    res["compare"] = _run(["compare", str(spec), "--laws", "paper,pairwise,extension",
+    res["compare"] = _run(["compare", str(spec), "--laws", LAWS[_dynamics(spec)],
                            "--out", str(out / "cmp"), "--t-end", "1", "--force"], "exit", timeout)
     return res
 
@@ -220,11 +231,15 @@ def markdown(rows: list[Row], wall: float, previous: dict[str, str]) -> str:
     rss = max((max(t.rss_mb for t in r.results.values()), r.name) for r in rows)
     lines.append(f"| peak RSS, any command | {rss[0]:.0f} MB | {rss[1]} | <= {TARGETS['rss_mb']:g} MB | "
                  f"{'yes' if rss[0] <= TARGETS['rss_mb'] else '**no**'} | {previous.get('rss', '')} |")
-    lines += ["", "| spec | dynamics | N | m | atoms | derive s | simulate s | check s | compare s | peak RSS MB |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+    done = max((r.results["derive"].total, r.name) for r in rows)
+    lines.append(f"| `derive` with its checks done | {done[0]:.1f} s | {done[1]} | | | |")
+    lines += ["", "| spec | dynamics | N | m | atoms | derive s | derive, checks done s | simulate s "
+                  "| check s | compare s | peak RSS MB |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         lines.append(f"| {r.name} | {r.dynamics} | {r.N} | {r.m} | {r.atoms} | "
-                     + " | ".join(_fmt(r.results[c]) for c in ("derive", "simulate", "check", "compare"))
+                     + _fmt(r.results["derive"]) + f" | {r.results['derive'].total:.1f} | "
+                     + " | ".join(_fmt(r.results[c]) for c in ("simulate", "check", "compare"))
                      + f" | {max(t.rss_mb for t in r.results.values()):.0f} |")
     return "\n".join(lines) + "\n"
 

@@ -371,7 +371,8 @@ def _defswarm(der: Derivation) -> list[Verdict]:
                 for i in g.items]
     holds, text = per_spacing_summary(groups)
     its = [i for g in groups for i in g.items if i.printed]
-    method = "exact" if all(i.method != "sampled" for i in its) else "sampled"
+    methods = {i.method for i in its if i.holds is not True}
+    method = "open" if "open" in methods else "sampled" if "sampled" in methods else "exact"
     out.append(Verdict("defswarm", None, holds, method, f"{der.potential.kind} potential: {text}"))
     return out
 
@@ -563,12 +564,20 @@ def _with_defaults(der: Derivation) -> tuple[Derivation, tuple[str, ...]]:
 
 def _check_uncached(der: Derivation) -> AssumptionReport:
     der, notes = _with_defaults(der)
+    # Definition defswarm reads the potential only (cheap, the same for every cost):
+    # decided first, so the agents' certificates cannot spend its share of the budget
+    defswarm = _defswarm(der)
     seen: dict = {}
     verdicts = []
+    distinct = list(dict.fromkeys(a.hessian for a in der.agents))
     for a in der.agents:      # agents with the same Hessian are checked once
         key = a.hessian
         if key not in seen:
-            seen[key] = _strong_convexity(der, a)
+            # each distinct Hessian gets its share of what is left of the budget
+            left = guard.remaining()
+            share = None if left is None else left / max(len(distinct) - len(seen), 1)
+            with guard.budget(share if share is None else max(share, 1e-3)):
+                seen[key] = _strong_convexity(der, a)
         v = seen[key]
         verdicts.append(v if v.agent == a.i else replace(
             v, agent=a.i, detail=v.detail + f" (same Hessian as agent {v.agent})"))
@@ -599,7 +608,7 @@ def _check_uncached(der: Derivation) -> AssumptionReport:
                 verdicts.append(_g_bounded(der, i, gi, ran_out))
             if sigma <= 0:
                 reasons.append(f"sigma = {sigma} is not positive")
-    verdicts += _defswarm(der)
+    verdicts += defswarm
     verdicts.append(x_star_exists(der, verdicts, sigma))
     if any(v.label == "defswarm" and v.holds is False for v in verdicts):
         reasons.append("the potential violates Definition defswarm")

@@ -16,8 +16,9 @@ from verify.sim.pipeline import stderr_log, with_overrides
 from .options import (UsageError, add_backend, add_budget, add_force, add_horizon, add_spec,
                       budget_seconds, floats, require_positive)
 
-#: default ``--budget`` (seconds) shared by the per-law proofs
-DEFAULT_BUDGET = 60.0
+#: default ``--budget`` (seconds) shared by the per-law proofs: with the runs beside
+#: them and the report after them, 3 laws end within a minute (bench/latency.py)
+DEFAULT_BUDGET = 40.0
 
 
 def run(args) -> int:

@@ -17,12 +17,18 @@ RENDERERS = {"text": render_text, "latex": render_latex, "json": render_json}
 def run(args) -> int:
     budget = budget_seconds(args)
     der = derive(refuse_unused_state(load_spec(args.spec)))   # phi_i undefined: exit 2
+    if args.format == "text" and not args.no_checks:
+        # the terms are the first result: printed before the checks run (the same text)
+        print(render_text(der, None), end="", flush=True)
     if args.no_checks:
         rep = skipped_report(der)
     else:
         with guard.budget(budget):       # the checks only: the terms are printed regardless
             rep = check_assumptions(der)
-    print(RENDERERS[args.format](der, rep))
+    if args.format == "text" and not args.no_checks:
+        print(rep.to_text())
+    else:
+        print(RENDERERS[args.format](der, rep))
     return 0
 
 
