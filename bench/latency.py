@@ -31,6 +31,7 @@ case of each column against its target and the previous run's worst cases (the t
 from __future__ import annotations
 
 import argparse
+import math
 import datetime as _dt
 import os
 import re
@@ -61,7 +62,7 @@ ATOMS: dict[str, str] = {
 }
 
 #: targets (seconds, MB) of the worst case over the corpus
-TARGETS = {"derive": 5.0, "simulate": 10.0, "compare": 60.0, "rss_mb": 2048.0}
+TARGETS = {"derive": 5.0, "simulate": 10.0, "compare": 60.0, "rss_mb": 2048.0, "dense24": 10.0}
 
 
 @dataclass
@@ -110,28 +111,51 @@ def corpus(n: int) -> list[tuple[str, str, object]]:
     names = list(ATOMS)
     R, d = 5.0, 0.5
     out = []
+    from symbolic.spec import SpecError
     for k in range(n):
         dyn = ("single", "double")[k % 2]
         m = 1 + k % 3
-        N = 2 + (k * 5) % 9                      # 2..10
+        wanted = 2 + (k * 5) % 9                 # 2..10
         pair = (names[k % len(names)], names[(k + 3) % len(names)])
         shapes = tuple(ATOMS[a] for a in pair)
-
-        @hst.composite
-        def problem(draw, m=m, N=N, shapes=shapes):
-            costs = draw(S.costs_outside_class(m, N, shapes=shapes))
-            x0 = draw(S.initial_configurations(N, m, R, d, costs.xstar0()))
-            return costs, x0
-        costs, x0 = _draw(problem(), 1000 + k)
-        beta = 20.0
         name = f"lat{k:02d}"
-        text = S.spec_text(dynamics=dyn, costs=costs, R=R, d=d, alpha=2.0, beta=beta,
-                           tau=1.0 if dyn == "single" else None, t_end=1.0,
-                           dt=S.resolving_dt(dyn, beta, N, m, d), positions=x0,
-                           x_box=S.default_x_box(costs, R, d), name=name,
-                           comments=[f"bench.latency corpus, seed {1000 + k}"])
-        out.append((name, text, (dyn, N, m, "+".join(sorted(set(pair))))))
+        # a per-agent cost is derived agent by agent, and the spec parser refuses
+        # "derivation too large" past its work limit (in about a second): such a draw is
+        # kept with fewer agents, and its row says so
+        for N in range(wanted, 1, -1):
+            @hst.composite
+            def problem(draw, m=m, N=N, shapes=shapes):
+                costs = draw(S.costs_outside_class(m, N, shapes=shapes))
+                x0 = draw(S.initial_configurations(N, m, R, d, costs.xstar0()))
+                return costs, x0
+            costs, x0 = _draw(problem(), 1000 + k)
+            beta = 20.0
+            try:
+                text = S.spec_text(dynamics=dyn, costs=costs, R=R, d=d, alpha=2.0, beta=beta,
+                                   tau=1.0 if dyn == "single" else None, t_end=1.0,
+                                   dt=S.resolving_dt(dyn, beta, N, m, d), positions=x0,
+                                   x_box=S.default_x_box(costs, R, d), name=name,
+                                   comments=[f"bench.latency corpus, seed {1000 + k}"])
+            except SpecError as exc:
+                if "derivation too large" not in str(exc):
+                    raise
+                continue
+            break
+        atoms = "+".join(sorted(set(pair)))
+        if N != wanted:
+            atoms += f" (N = {wanted} refused: derivation too large)"
+        out.append((name, text, (dyn, N, m, atoms)))
     return out
+
+
+def dense_derive(timeout: float) -> Timed:
+    """``derive`` of the dense m = 24 quadratic (bench.specs.dense), checks included,
+    default budget: until it exits."""
+    from bench.specs import dense
+    SPECS_DIR.mkdir(exist_ok=True)
+    spec = SPECS_DIR / "dense24.toml"
+    spec.write_text(dense(24), encoding="utf-8")
+    return _run(["derive", str(spec)], "exit", timeout)
 
 
 def _run(argv: list[str], first: str, timeout: float, stop_after_first: bool = False) -> Timed:
@@ -213,7 +237,7 @@ def _worst(rows: list[Row], col: str) -> tuple[float, str]:
     return max(vals)
 
 
-def markdown(rows: list[Row], wall: float, previous: dict[str, str]) -> str:
+def markdown(rows: list[Row], wall: float, previous: dict[str, str], dense: Timed | None = None) -> str:
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     lines = [SECTION, "",
@@ -229,10 +253,17 @@ def markdown(rows: list[Row], wall: float, previous: dict[str, str]) -> str:
         lines.append(f"| `{col}` first result | {v:.1f} s | {who} | "
                      f"{'' if tgt is None else f'<= {tgt:g} s'} | {met} | {previous.get(col, '')} |")
     rss = max((max(t.rss_mb for t in r.results.values()), r.name) for r in rows)
+    if dense is not None:
+        rss = max(rss, (dense.rss_mb, "dense24"))
     lines.append(f"| peak RSS, any command | {rss[0]:.0f} MB | {rss[1]} | <= {TARGETS['rss_mb']:g} MB | "
                  f"{'yes' if rss[0] <= TARGETS['rss_mb'] else '**no**'} | {previous.get('rss', '')} |")
     done = max((r.results["derive"].total, r.name) for r in rows)
     lines.append(f"| `derive` with its checks done | {done[0]:.1f} s | {done[1]} | | | |")
+    if dense is not None:
+        v = math.inf if dense.seconds is None else dense.seconds
+        lines.append(f"| dense m = 24 `derive`, checks included | {_fmt(dense)} s | dense24 | "
+                     f"<= {TARGETS['dense24']:g} s | {'yes' if v <= TARGETS['dense24'] else '**no**'} "
+                     f"| {previous.get('dense24', '')} |")
     lines += ["", "| spec | dynamics | N | m | atoms | derive s | derive, checks done s | simulate s "
                   "| check s | compare s | peak RSS MB |",
               "|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -254,6 +285,9 @@ def previous_worst(text: str) -> dict[str, str]:
         m = re.search(rf"\| `{col}` first result \| ([^|]+) \|", sec)
         if m:
             out[col] = m.group(1).strip()
+    m = re.search(r"\| dense m = 24 `derive`, checks included \| ([^|]+) \|", sec)
+    if m:
+        out["dense24"] = m.group(1).strip()
     m = re.search(r"\| peak RSS, any command \| ([^|]+) \|", sec)
     if m:
         out["rss"] = m.group(1).strip()
@@ -296,8 +330,11 @@ def main(argv=None) -> int:
               + ", ".join(f"{c} {_fmt(t)}" for c, t in row.results.items())
               + f", peak {max(t.rss_mb for t in row.results.values()):.0f} MB",
               file=sys.stderr, flush=True)
+    dense = dense_derive(args.timeout)
+    print(f"bench.latency: dense m = 24 derive, checks included: {_fmt(dense)}, "
+          f"peak {dense.rss_mb:.0f} MB", file=sys.stderr, flush=True)
     prev = previous_worst(RESULTS.read_text(encoding="utf-8")) if RESULTS.exists() else {}
-    section = markdown(rows, time.monotonic() - start, prev)
+    section = markdown(rows, time.monotonic() - start, prev, dense)
     if args.no_write:
         print(section)
     else:

@@ -31,9 +31,11 @@ def test_the_corpus_is_user_like(slice_):
     _, specs = slice_
     (_, _, a), (_, _, b) = specs
     assert {a[0], b[0]} == {"single", "double"}
+    import re
     for _, spec, (dyn, N, m, atoms) in specs:
-        text = spec.read_text()
-        assert "{" not in text and "i" in text          # the per-agent coefficient is in
+        cost = re.search(r'^cost = "(.*)"$', spec.read_text(), re.M).group(1)
+        assert re.search(r"\bi\b", cost), cost          # a per-agent coefficient
+        assert re.search(r"\b(exp|log|cosh|sqrt)\(|\*\*4", cost), cost   # not quadratic
         assert any(atom in atoms for atom in latency.ATOMS), atoms
 
 
