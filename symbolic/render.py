@@ -34,6 +34,10 @@ def _terms_for(dynamics: str):
 
 #: a program is printed written out when that has at most this many operations
 SHOWN_OPS = 4000
+#: terms with at least this many operations are printed as derived, without pulling out
+#: common factors (above it the factoring costs more than it makes readable: 1.2 s of
+#: the 2.4 s that printing a 3-agent log-sum-exp + quartic spec took at 400)
+TIDY_OPS = 150
 
 
 def _matrix_or_program(value) -> tuple[sp.Basic | None, Program | None]:
@@ -57,7 +61,7 @@ def _tidy(e):
     it is large or the factoring runs out (:mod:`symbolic.guard`)."""
     if isinstance(e, sp.MatrixBase):
         return sp.ImmutableMatrix(e.applyfunc(_tidy))
-    if e.is_Atom or sp.count_ops(e) >= 400:
+    if e.is_Atom or sp.count_ops(e) >= TIDY_OPS:
         return e
     return guard.factor_terms(e, fallback=e)
 

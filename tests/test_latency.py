@@ -139,7 +139,7 @@ dt = 1.0e-3
 
 def test_refused_by_the_checks_leaves_no_generated_file(tmp_path, monkeypatch):
     """g_i(t) with a pole on the horizon is found by the assumption checks, which run
-    while the C compiles: the refusal still leaves nothing generated behind.  (A cold
+    while the C compiles and runs: the refusal still leaves nothing generated behind.  (A cold
     assumption cache, on disk and in this process: with a warm one the refusal comes
     before any C is generated, which another test of the same session may have caused.)"""
     from symbolic import check_cache
@@ -148,7 +148,8 @@ def test_refused_by_the_checks_leaves_no_generated_file(tmp_path, monkeypatch):
     out, logs = tmp_path / "run", []
     with pytest.raises(UndefinedControllerError, match="pole at t = 5"):
         run_spec(parse_spec(POLE), out, log=logs.append)
-    assert "while the assumptions are checked" in logs[-1]     # generated, then refused
+    assert any("while the assumptions are checked" in m for m in logs)   # generated,
+    assert not any("[pole] warning" in m for m in logs)                  # then refused
     assert not (out / "c").exists()
     assert [p for p in out.rglob("*") if p.is_file() and p.suffix != ".o"] == []
 

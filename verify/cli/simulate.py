@@ -24,7 +24,7 @@ from verify.report.plots import plot_result
 from verify.sim.initial import InitialStateError
 from verify.sim.pipeline import run_spec, stderr_log, with_overrides
 
-from .options import (CHECKS_BUDGET, UsageError, add_backend, add_budget, add_force, add_horizon,
+from .options import (UsageError, add_backend, add_budget, add_force, add_horizon,
                       add_integrator, add_no_checks, add_scalar, add_spec, budget_seconds,
                       require_positive)
 
@@ -53,6 +53,12 @@ def _float_reference(r, backend: str, out: Path):
         {"phi": prec.to_dict() if prec else {"not_compared": note},
          "double_metrics": rd.metrics.to_dict()}, indent=1))
     return rd, prec, note
+
+
+#: default ``--budget`` (seconds) of simulate's assumption checks: they run beside the C
+#: compilation (about as long, cold) and the run, and the summary table reads their
+#: verdicts, so they bound the first result (bench/latency.py)
+SIMULATE_BUDGET = 3.0
 
 
 def run(args) -> int:
@@ -122,8 +128,8 @@ def add_parser(sub) -> None:
     add_scalar(s)
     add_force(s)
     add_no_checks(s)
-    add_budget(s, CHECKS_BUDGET, "the assumption checks beside the C generation (the run "
-                                 "does not wait for them)")
+    add_budget(s, SIMULATE_BUDGET, "the assumption checks beside the C generation and the run ("
+                                 "which does not wait for them)")
     s.add_argument("--certify", action="store_true",
                    help="also certify the required beta over the region of tvswarm check "
                         "(interval branch and bound; can take a while)")

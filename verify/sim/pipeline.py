@@ -14,8 +14,10 @@ removed again.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
+import threading
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -181,29 +183,42 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
         log(f"[{label}] assumption checks skipped (--no-checks): no verdicts computed")
     generating = (f"generating C ({backend}{', float' if scalar == 'float' else ''}) and "
                   f"compiling the harness")
-    so = None
     if assumptions is None:
-        # the C compiles (in compiler processes) while the checks run in this one; a spec
-        # the checks refuse leaves no generated file behind
+        # the C compiles (in compiler processes) and then runs while the checks run in a
+        # thread beside it: the run never waits on a check.  A spec the checks refuse
+        # leaves no generated file behind and writes no run.
         log(f"[{label}] {generating} while the assumptions are checked ...")
         build, paths = start_generate_and_build(der, out, backend, scalar)
-        with build:                               # stops the compiles on any exception
-            try:
-                with guard.budget(checks_budget):
-                    assumptions = check_assumptions(der)
-                if not allow_undefined:
-                    refuse_undefined(der, assumptions)    # also g_i(t) on the horizon
-            except BaseException:
-                _remove(paths)
-                raise
-            _warn(assumptions, label, log)
-            so = build.result()
-    elif not allow_undefined and not assumptions.skipped:
-        refuse_undefined(der, assumptions)        # also g_i(t) on the horizon
-    if so is None:
+        checks_job = _Checks(der, checks_budget)
+        so = None
+        try:
+            with build:                           # stops the compiles on any exception
+                so = build.result()
+            traj = _run(problem, so, label, log)
+            assumptions = checks_job.result()
+            if not allow_undefined:
+                refuse_undefined(der, assumptions)    # also g_i(t) on the horizon
+        except BaseException:
+            checks_job.wait()                     # within its budget; its answer is moot
+            _remove([*paths, *([so] if so is not None else [])])
+            raise
+        _warn(assumptions, label, log)
+    else:
+        if not allow_undefined and not assumptions.skipped:
+            refuse_undefined(der, assumptions)    # also g_i(t) on the horizon
         _warn(assumptions, label, log)
         log(f"[{label}] {generating} ...")
-        so = generate_and_build(der, out, backend, scalar)
+        traj = _run(problem, generate_and_build(der, out, backend, scalar), label, log)
+    opt = optimal_trajectory(der, assumptions, traj.t)
+    metrics = compute_metrics(der, traj, opt)
+    if write_files:
+        (out / "metrics.json").write_text(json.dumps(metrics.to_dict(), indent=1))
+        write_trajectory(out, traj, problem.state, opt)
+    return RunResult(problem, der, assumptions, traj, opt, metrics, out)
+
+
+def _run(problem: Problem, so: Path, label: str, log) -> Trajectory:
+    """Load the compiled harness ``so`` and simulate ``problem`` from its start."""
     lib = load_harness(so, problem.name)
     require_pair_spacing(lib, problem)
     x0, v0 = initial_state(problem)
@@ -214,12 +229,39 @@ def run_spec(problem: Problem, out: Path, *, backend: str = "sympy", label: str 
     traj = simulate(lib, x0, v0 if problem.dynamics == "double" else None, sim.t_end, sim.dt,
                     sim.record_every, sim.integrator, progress=sys.stderr.isatty())
     log(f"[{label}] {traj.message} ({traj.wall_seconds:.2f} s)")
-    opt = optimal_trajectory(der, assumptions, traj.t)
-    metrics = compute_metrics(der, traj, opt)
-    if write_files:
-        (out / "metrics.json").write_text(json.dumps(metrics.to_dict(), indent=1))
-        write_trajectory(out, traj, problem.state, opt)
-    return RunResult(problem, der, assumptions, traj, opt, metrics, out)
+    return traj
+
+
+class _Checks:
+    """:func:`check_assumptions` of ``der`` in a thread of its own, within ``budget``
+    seconds (:func:`symbolic.guard.budget`), started at once; the caller's
+    :func:`symbolic.guard.exempt` carries over.  :meth:`result` waits for it (its
+    exception is raised there)."""
+
+    def __init__(self, der: Derivation, budget: float | None):
+        self._box: dict = {}
+        exempt = guard.is_exempt()
+
+        def work():
+            try:
+                with guard.exempt() if exempt else contextlib.nullcontext():
+                    with guard.budget(budget):
+                        self._box["rep"] = check_assumptions(der)
+            except BaseException as exc:          # noqa: BLE001 - re-raised in result()
+                self._box["exc"] = exc
+        self._thread = threading.Thread(target=work, name="tvswarm-checks", daemon=True)
+        self._thread.start()
+
+    def result(self) -> AssumptionReport:
+        self._thread.join()
+        if "exc" in self._box:
+            raise self._box["exc"]
+        return self._box["rep"]
+
+    def wait(self) -> None:
+        """Wait for the thread and drop its answer (the command failed): its budget,
+        which holds process-wide, ends with it."""
+        self._thread.join()
 
 
 def _warn(assumptions: AssumptionReport, label: str, log) -> None:
