@@ -207,11 +207,18 @@ _EIGS: dict = {}
 
 
 def lap_eigs(G) -> list:
-    """Exact eigenvalues of L, ascending (cached per graph)."""
+    """Exact eigenvalues of L, ascending, with multiplicity (cached per graph).
+
+    L is symmetric with integer entries, so its characteristic polynomial has integer
+    coefficients and only real roots: they are isolated exactly as real roots (radicals
+    where SymPy has them, else ``CRootOf``, sorted by SymPy's exact isolation), never
+    through ``eigenvals``, whose radical formulas for N ≥ 5 carry complex intermediates
+    (casus irreducibilis) that cannot be ordered."""
     if G not in _EIGS:
-        ev = [guard.nsimplify(z, fallback=keep(z)) if z.is_number else z
-              for z in G.L.eigenvals(multiple=True)]
-        _EIGS[G] = sorted(ev, key=lambda z: float(sp.N(z)))
+        roots = G.L.charpoly().real_roots()       # a PurePoly: exact real roots, sorted
+        if len(roots) != G.N:          # pragma: no cover - a symmetric L has N real roots
+            raise ValueError(f"L has {len(roots)} real eigenvalues, not {G.N}")
+        _EIGS[G] = roots
     return _EIGS[G]
 
 
