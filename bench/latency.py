@@ -214,14 +214,24 @@ def _dynamics(spec: Path) -> str:
     return m.group(1) if m else "single"
 
 
-def measure(name: str, spec: Path, out: Path, timeout: float) -> dict[str, Timed]:
+def measure(name: str, spec: Path, out: Path, timeout: float,
+            commands=("derive", "simulate", "check", "compare"),
+            compare_budget: float | None = None) -> dict[str, Timed]:
+    """Each of ``commands`` on ``spec`` (``compare_budget``: its --budget, default its
+    own)."""
     res = {}
-    res["derive"] = _run(["derive", str(spec)], r"^potential \(r = ", timeout)
-    res["simulate"] = _run(["simulate", str(spec), "--out", str(out / "sim"), "--t-end", "1",
+    if "derive" in commands:
+        res["derive"] = _run(["derive", str(spec)], r"^potential \(r = ", timeout)
+    if "simulate" in commands:
+        res["simulate"] = _run(["simulate", str(spec), "--out", str(out / "sim"), "--t-end", "1",
                             "--force"], r"^\s*(spec|name|\|)", timeout)
-    res["check"] = _run(["check", str(spec)], rf"^\[{name}\] ", timeout, stop_after_first=True)
-    res["compare"] = _run(["compare", str(spec), "--laws", LAWS[_dynamics(spec)],
-                           "--out", str(out / "cmp"), "--t-end", "1", "--force"], "exit", timeout)
+    if "check" in commands:
+        res["check"] = _run(["check", str(spec)], rf"^\[{name}\] ", timeout, stop_after_first=True)
+    if "compare" in commands:
+        extra = [] if compare_budget is None else ["--budget", f"{compare_budget:g}"]
+        res["compare"] = _run(["compare", str(spec), "--laws", LAWS[_dynamics(spec)],
+                               "--out", str(out / "cmp"), "--t-end", "1", "--force", *extra],
+                              "exit", timeout)
     return res
 
 

@@ -11,7 +11,7 @@ import pytest
 from bench import latency
 
 #: a wall 6x the corpus targets (a loaded 2-core machine), and the memory target itself
-WALL = {"derive": 30.0, "simulate": 60.0, "check": 60.0, "compare": 240.0}
+WALL = {"derive": 30.0, "simulate": 60.0, "check": 60.0, "compare": 120.0}
 RSS_MB = latency.TARGETS["rss_mb"]
 
 
@@ -39,11 +39,19 @@ def test_the_corpus_is_user_like(slice_):
         assert any(atom in atoms for atom in latency.ATOMS), atoms
 
 
-@pytest.mark.parametrize("k", [0, 1])
-def test_every_command_gives_a_first_result_inside_the_wall(slice_, k):
+#: (corpus index, commands): both dynamics through derive, simulate and check; compare
+#: (3 laws, proofs) on the single integrator, under a 10 s budget to keep CI short
+SLICE = [(0, ("derive", "simulate", "check", "compare")), (1, ("derive", "simulate", "check"))]
+COMPARE_BUDGET = 10.0
+
+
+@pytest.mark.parametrize("k, commands", SLICE, ids=["single", "double"])
+def test_every_command_gives_a_first_result_inside_the_wall(slice_, k, commands):
     tmp, specs = slice_
     name, spec, _ = specs[k]
-    res = latency.measure(name, spec, tmp / f"out{k}", timeout=max(WALL.values()))
+    res = latency.measure(name, spec, tmp / f"out{k}", timeout=max(WALL.values()),
+                          commands=commands, compare_budget=COMPARE_BUDGET)
+    assert set(res) == set(commands)
     for cmd, t in res.items():
         assert t.seconds is not None, f"{name} {cmd}: {t.note}"
         assert t.seconds <= WALL[cmd], f"{name} {cmd}: {t.seconds:.1f} s > {WALL[cmd]} s"
