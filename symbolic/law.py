@@ -174,8 +174,10 @@ def make_law(blocks, epsilon=None, gamma=None, dynamics: str = "single") -> Law:
         eps = None
     if "adaptive" in canon:
         gam = DEFAULT_GAMMA if gamma is None else _num("law.gamma", gamma)
-        if not gam >= 0:
-            raise LawError("law.gamma", f"must be >= 0 (adaptation rate), got {gam:g}")
+        if not gam > 0:
+            raise LawError("law.gamma", f"must be > 0 (adaptation rate), got {gam:g}"
+                           + ("; with gamma = 0 the gains never adapt: drop 'adaptive' from "
+                              "law.blocks for fixed gains" if gam == 0 else ""))
         if dynamics == "single" and not ({"pairwise", "extension"} & set(canon)):
             raise LawError("law.blocks", "'adaptive' adapts one gain per edge beta_ij and needs "
                                          "per-edge sign terms: use it with 'pairwise' or "

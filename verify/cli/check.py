@@ -3,9 +3,11 @@
 Exit codes (README, "Errors and what they mean"):
 
 * 0 — no failure below (or ``--report-only``);
-* 1 — a check failed: the gain condition on β is violated along the simulated run, or a
+* 1 — a check failed under ``--fail-on`` (default ``gains,conclusions,steps``): the gain
+  condition on β is violated along the simulated run, a theorem conclusion fails, or a
   claim is refuted on the spec's own terms (its counterexample is built from the spec's
-  costs, gains or potential, not from the paper's generic setting);
+  costs, gains or potential, not from the paper's generic setting) and its stated
+  correction does not repair it (``corrected`` counts those too);
 * 2 — bad input, or a spec whose φ_i is undefined (ERROR diagnoses: refused up front).
 
 The rule reads only the report's data (``claims[k].verdict``, ``gains.verdict``) through
@@ -55,15 +57,57 @@ def on_spec(claim) -> bool:
     return ce is None or str(getattr(ce, "source", "spec")) != "generic"
 
 
-def failures(rep) -> list[str]:
-    """One line per reason for exit code 1 (empty: exit 0)."""
+#: what ``--fail-on`` can name (README "check as a CI gate")
+FAIL_ON = {
+    "gains": "the gain condition on beta is VIOLATED along the simulated run",
+    "conclusions": "a theorem conclusion FAILS for the spec (its chain has a refuted step "
+                   "that no stated correction repairs)",
+    "steps": "a step is refuted on the spec's own terms and its stated correction does not "
+             "repair it and every step after it",
+    "corrected": "also a step refuted as printed that holds under its stated correction "
+                 "(the paper's typos: the strictest gate)",
+}
+#: the default gate: the user's spec fails, the paper's corrected typos do not
+DEFAULT_FAIL_ON = ("gains", "conclusions", "steps")
+
+
+def parse_fail_on(text: str) -> tuple[str, ...]:
+    """``--fail-on`` as a tuple of :data:`FAIL_ON` names ("none": nothing fails)."""
+    names = [w.strip() for w in str(text).split(",") if w.strip()]
+    if names == ["none"]:
+        return ()
+    bad = [w for w in names if w not in FAIL_ON]
+    if bad or not names:
+        raise UsageError(f"--fail-on: unknown {', '.join(map(repr, bad)) or 'empty list'}; "
+                         f"give a comma-separated list of {', '.join(FAIL_ON)}, or none")
+    return tuple(dict.fromkeys(names))
+
+
+def _corrected(c) -> bool:
+    corr = getattr(c, "correction", None)
+    return corr is not None and bool(corr.complete)
+
+
+def failures(rep, fail_on=DEFAULT_FAIL_ON) -> list[str]:
+    """One line per reason for exit code 1 under the gate ``fail_on`` (names of
+    :data:`FAIL_ON`; empty list: exit 0)."""
     out = []
     g = rep.gains
-    if g is not None and verdict_fails(g.verdict):
+    if "gains" in fail_on and g is not None and verdict_fails(g.verdict):
         out.append(f"gains.beta = {g.beta:g}: {g.verdict} (required beta sampled "
                    f"{g.sampled:.6g})" if g.sampled is not None else f"gains.beta: {g.verdict}")
+    if "conclusions" in fail_on:
+        for k in rep.conclusions:
+            if k.status.level == "fails":
+                out.append(f"{k.theorem}, conclusion {k.name!r}: FAILS ({k.status.reason})")
     for c in rep.claims:
-        if verdict_fails(c.verdict) and on_spec(c):
+        if not (verdict_fails(c.verdict) and on_spec(c)):
+            continue
+        if _corrected(c):
+            if "corrected" in fail_on:
+                out.append(f"{c.theorem}, step {c.step!r}: {c.verdict} as printed on the spec's "
+                           f"own terms (holds if corrected: {c.correction.change})")
+        elif "steps" in fail_on or "corrected" in fail_on:
             out.append(f"{c.theorem}, step {c.step!r}: {c.verdict} on the spec's own terms")
     return out
 
@@ -80,6 +124,7 @@ def run(args) -> int:
     except ValueError as exc:
         raise UsageError(str(exc)) from None
     budget = budget_seconds(args)
+    fail_on = parse_fail_on(args.fail_on)
     quiet = args.json or args.no_progress
     log = stderr_log if not args.json else (lambda m: None)
     try:
@@ -93,17 +138,18 @@ def run(args) -> int:
                             assumptions=assumptions, progress_bar=not quiet)
     except UndefinedControllerError as exc:
         raise UsageError(str(exc)) from None
-    fails = failures(rep)
+    fails = failures(rep, fail_on)
     if args.json:
         doc = rep.to_dict()
         doc["failures"] = fails
+        doc["fail_on"] = list(fail_on)
         doc["exit_code"] = 0 if args.report_only or not fails else 1
         print(json.dumps(doc, indent=1))
     else:
         print(rep.to_text(verbose=args.verbose))
         if fails:
-            print("\ncheck failed (exit code 1" + (", --report-only: 0" if args.report_only
-                                                  else "") + "):")
+            print(f"\ncheck failed (--fail-on {','.join(fail_on)}; exit code "
+                  + ("0: --report-only" if args.report_only else "1") + "):")
             print("\n".join(f"  {f}" for f in fails))
     if fails and not args.report_only:
         raise CheckFailed(f"{len(fails)} failure(s): {fails[0]}"
@@ -174,6 +220,11 @@ def add_parser(sub) -> None:
     c.add_argument("--verbose", action="store_true",
                    help="print counterexamples, evidence and the conclusions' chains in full "
                         "(default: shortened, with a note saying so)")
+    c.add_argument("--fail-on", default=",".join(DEFAULT_FAIL_ON), metavar="WHAT",
+                   help="what makes check exit 1, comma-separated (default "
+                        f"{','.join(DEFAULT_FAIL_ON)}; none: never): "
+                        + "; ".join(f"{k}: {v}" for k, v in FAIL_ON.items()))
     c.add_argument("--report-only", action="store_true",
-                   help="exit 0 even when a check fails (the report still lists the failures)")
+                   help="exit 0 even when a check fails, the same as --fail-on none (the "
+                        "report still lists what failed)")
     c.set_defaults(func=run)

@@ -273,7 +273,8 @@ def proof_claims(der: Derivation, assumptions=None, deadline=None, progress=None
     return check_proofs(der, assumptions, deadline=deadline, progress=progress)
 
 
-def gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict | None):
+def gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict | None,
+               no_run: str = "--no-simulate"):
     """The verdict of the gain hypothesis (``T1.H.gain`` β ≥ ‖φ_i‖₁, ``T2.H.gain``
     β ≥ ‖(Π⊗I_m)Φ‖₂/√λ₂(L)) from the run and the certificate, for both theorems alike:
 
@@ -300,7 +301,7 @@ def gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict | No
         else:
             parts.append(f"only {n} recorded samples (at least {MIN_SAMPLES} needed)")
     elif metrics is None:
-        parts.append("no simulated run (--no-simulate)")
+        parts.append(f"no simulated run ({no_run})")
     else:
         parts.append("the run gave no finite sampled value")
     if gains is not None and gains.certified is not None:
@@ -336,7 +337,8 @@ def connectivity_given_gain(claims) -> tuple[str, str, str] | None:
     return None
 
 
-def law_gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict | None):
+def law_gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict | None,
+                   no_run: str = "--no-simulate"):
     """:func:`gain_claim` for the spec's law (issue 12, "Proofs per law"):
 
     * printed law and laws that keep the printed gain condition: :func:`gain_claim`;
@@ -352,7 +354,7 @@ def law_gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict 
     if law.placement == "extension" and c.id == "T2.H.gain":
         c = replace(c, claim=c.claim + " (law extension: Φ of the double-integrator φ_i at the "
                                        "internal velocity z_i)")
-        return gain_claim(c, problem, gains, metrics)
+        return gain_claim(c, problem, gains, metrics, no_run)
     if law.adaptive and (law.gamma or 0) > 0 and c.id == "T1.H.gain":
         sampled = None if gains is None else gains.sampled
         n = 0 if metrics is None or "t" not in metrics else len(metrics["t"])
@@ -363,8 +365,8 @@ def law_gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict 
                 "known); not proved for all t"))
         return replace(c, verdict=NOT_ESTABLISHED, scope="", evidence=(
             "not established: needs a bound β* on ‖φ_i‖₁ along the trajectories; "
-            + ("no simulated run" if metrics is None else f"{n} recorded samples")))
-    return gain_claim(c, problem, gains, metrics)
+            + (f"no simulated run ({no_run})" if metrics is None else f"{n} recorded samples")))
+    return gain_claim(c, problem, gains, metrics, no_run)
 
 
 class _CertifyBar:
@@ -421,6 +423,7 @@ def run_check(problem: Problem, *, region: Region | None = None, simulate: bool 
     start = time.monotonic()
     deadline = None if not budget else start + budget
     notes: list[str] = []
+    no_run = "--no-simulate" if not simulate else "none was given"   # why there is no run
     with guard.budget(budget or None):
         der = der or derive(problem)
         assumptions = assumptions if assumptions is not None else check_assumptions(der)
@@ -437,9 +440,16 @@ def run_check(problem: Problem, *, region: Region | None = None, simulate: bool 
         if _out_of_time(deadline):
             notes.append(f"time budget{f' of {budget:g} s' if budget else ''} exhausted: the "
                          "checks that did not finish are 'not established (budget)'")
+        if not simulate:
+            no_run = "--no-simulate"
+        elif metrics is None and _out_of_time(deadline):
+            no_run = "the time budget ran out before it"
         if simulate and metrics is None and not _out_of_time(deadline):
             log(f"[{problem.name}] simulating for the sampled gain condition ...")
+            before = len(notes)
             metrics, x0 = _simulate(problem, der, assumptions, log, notes)
+            if metrics is None:
+                no_run = notes[-1] if len(notes) > before else "the run gave no values"
         connectivity = connectivity_given_gain(claims)
         if not _out_of_time(deadline):
             gains = _gains(problem, der, assumptions, region, metrics, x0, certify,
@@ -449,7 +459,7 @@ def run_check(problem: Problem, *, region: Region | None = None, simulate: bool 
                 notes.append("gain certificate skipped: time budget exhausted (the sampled "
                              "gain values are reported)")
             gains = _sampled_gains(der, assumptions, region, metrics, x0, notes)
-    claims = tuple(law_gain_claim(c, problem, gains, metrics)
+    claims = tuple(law_gain_claim(c, problem, gains, metrics, no_run)
                    if c.id in ("T1.H.gain", "T2.H.gain") else c for c in claims)
     from verify.theory.proofs.status import propagate
     claims = propagate(claims)
