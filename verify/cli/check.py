@@ -8,7 +8,9 @@ Exit codes (README, "Errors and what they mean"):
   claim is refuted on the spec's own terms (its counterexample is built from the spec's
   costs, gains or potential, not from the paper's generic setting) and its stated
   correction does not repair it (``corrected`` counts those too);
-* 2 — bad input, or a spec whose φ_i is undefined (ERROR diagnoses: refused up front).
+* 2 — bad input, a start-state error (coincident agents, a disconnected initial
+  neighbour graph: the same rule as ``simulate`` and ``compare``), or a spec whose φ_i is
+  undefined (ERROR diagnoses: refused up front).
 
 The rule reads only the report's data (``claims[k].verdict``, ``gains.verdict``) through
 :func:`verdict_fails`, so a change of the verdict vocabulary is one edit here.
@@ -23,6 +25,7 @@ from symbolic import guard
 from symbolic.assumptions import check_assumptions, skipped_report
 from symbolic.derive import derive
 from symbolic.spec import load_spec
+from verify.sim.initial import InitialStateError, initial_state
 from verify.sim.pipeline import UndefinedControllerError, refuse_undefined, stderr_log
 from verify.theory.check_report import run_check
 from verify.theory.gains import default_region
@@ -129,6 +132,8 @@ def run(args) -> int:
     log = stderr_log if not args.json else (lambda m: None)
     try:
         refuse_undefined(der)        # cheap: before proofs, simulation and certification
+        if not args.no_simulate:
+            initial_state(problem)   # a start-state error is bad input (exit 2), as compare
         with guard.budget(budget):   # one wall for the whole check (symbolic.guard)
             assumptions = skipped_report(der) if args.no_checks else check_assumptions(der)
             if not assumptions.skipped:  # the first result, before the proof steps (seconds)
@@ -136,7 +141,7 @@ def run(args) -> int:
             rep = run_check(problem, der=der, region=region, simulate=not args.no_simulate,
                             log=log, budget=budget, progress=None if quiet else _progress(),
                             assumptions=assumptions, progress_bar=not quiet)
-    except UndefinedControllerError as exc:
+    except (UndefinedControllerError, InitialStateError) as exc:
         raise UsageError(str(exc)) from None
     fails = failures(rep, fail_on)
     if args.json:
