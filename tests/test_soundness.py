@@ -138,7 +138,10 @@ def test_finding4_verdicts_propagate():
     neg = by_id(claims_of(spec(pot=user_pot("(r - d)**2/(r*(R - r)) - 1/10",
                                             "(r - d)**2/(r*(R - r)) - 1/10"))))
     assert neg["T1.H.defswarm"].verdict == REFUTED
-    assert neg["T1.W"].status.level == OPEN
+    # V ≥ 0 fails for the spec: W ≥ 0 is refuted by a configuration (issue 27 item 1),
+    # whose counterexample does not meet the standing assumption defswarm
+    assert neg["T1.W"].verdict == REFUTED and neg["T1.W"].standing is False
+    assert neg["T1.W"].status.level == FAILS
     quart = by_id(claims_of(spec(cost="(x - i)**4 + x**2")))
     assert quart["T1.W1dot.loop"].verdict == NOT_APPLICABLE
     for k in ("T1.W1.conv", "R1.xstar"):
@@ -277,9 +280,9 @@ BAR_O = _PRIM.format(r="r") + " - (" + _PRIM.format(r="d") + ")"
 CATALOGUE = {
     "baseline": ({}, {"T1.H.defswarm": PROVED, "T1.H.premise": PROVED, "T1.H.as1": PROVED}, {}),
     "initial V(d) < 0": ({"pot": user_pot(BAR_I + " - 1/10", BAR_O)},
-                         {"T1.H.defswarm": REFUTED}, {"T1.W": OPEN}),
+                         {"T1.H.defswarm": REFUTED, "T1.W": REFUTED}, {"T1.W": FAILS}),
     "other V(d) < 0": ({"pot": user_pot(BAR_I, BAR_O + " - 1/10")},
-                       {"T1.H.defswarm": REFUTED}, {"T1.W": OPEN}),
+                       {"T1.H.defswarm": REFUTED, "T1.W": NOT_ESTABLISHED}, {"T1.W": OPEN}),
     "initial min not at d": ({"pot": user_pot("(r - 1)**2/(r*(R - r))", BAR_O)},
                              {"T1.H.defswarm": REFUTED}, {"T1.collision": OPEN}),
     "other min not at d": ({"pot": user_pot(BAR_I, "(r - 1)**2/r")},

@@ -65,3 +65,200 @@ def test_double_integrator_with_nine_agents_is_checked_without_a_crash():
     assert by_id["T2.sgn3"].verdict in ("proved", "checked", "numerical", "not established",
                                         "refuted")
     assert "Cannot convert complex" not in by_id["T2.sgn3"].evidence
+
+
+# ---------------------------------------------------------------------------
+# issue 27 item 1: "W ≥ 0" is never proved from a potential that is negative somewhere
+# ---------------------------------------------------------------------------
+
+# the default barrier's potential of non-initial pairs (V' = (r − d)(R − r)²/r², V(d) = 0),
+# written out: it meets every printed item of Definition defswarm
+_P = "{r}**2/2 - (2*R + d)*{r} + (R**2 + 2*d*R)*log({r}) + d*R**2/{r}"
+OTHER_OK = _P.format(r="r") + " - (" + _P.format(r="d") + ")"
+
+SWARM_SPEC = """
+name = "{name}"
+dynamics = "{dyn}"
+agents = {N}
+state = {state}
+cost = "{cost}"
+
+[gains]
+alpha = 1.0
+beta = 4.0
+{tau}
+
+[swarm]
+radius = {R}
+spacing = {d}
+
+[swarm.potential]
+initial = "{initial}"
+other = "{other}"
+
+[simulation]
+t_end = 1.0
+dt = 1.0e-3
+"""
+
+
+def swarm_spec(initial, other=OTHER_OK, dyn="single", N=5, m=2, R=4.0, d=0.8, name="v"):
+    state = '["x"]' if m == 1 else '["x", "y"]'
+    cost = "(x - i)**2" if m == 1 else "(x - i)**2 + (y - cos(t))**2"
+    return parse_spec(SWARM_SPEC.format(name=name, dyn=dyn, N=N, state=state, cost=cost, R=R,
+                                        d=d, initial=initial, other=other,
+                                        tau="tau = 1.0" if dyn == "single" else ""))
+
+
+BARRIER_I = "(r - d)**2/(r*(R - r))"
+
+
+def _W_at(problem, cx) -> sp.Expr:
+    """Σ_{i<j} V(‖x_i − x_j‖) at the counterexample's positions, from the spec's own
+    potential (V_ii = c = 0), computed here independently of the proof model."""
+    from fractions import Fraction
+
+    from symbolic.potential import potential_terms
+    pt = potential_terms(problem)
+    vals = dict(cx.values)
+    N, m = cx.N, cx.m
+    x = [[sp.Rational(Fraction(vals[f"x{i + 1}_{k + 1}"])) for k in range(m)] for i in range(N)]
+    return sum(pt.V_initial.subs(pt.r, sp.sqrt(sum((x[i][k] - x[j][k]) ** 2 for k in range(m))))
+               for i in range(N) for j in range(i + 1, N))
+
+
+@pytest.mark.parametrize("dyn, builder", [("single", "single.W_nonneg"),
+                                          ("double", "double.W_nonneg")])
+def test_W_nonneg_is_refuted_when_the_potential_is_negative_at_d(dyn, builder):
+    """Theorem theoremswarm (and theoremswarmdouble) starts from "W ≥ 0", a sum of V_ij
+    that are ≥ 0 by Definition defswarm ("a differentiable nonnegative function").  Here
+    V(d) = −1/40 < 0 and every other printed item holds: the certificate's premise V ≥ 0
+    is decided for the spec's own potential, fails, and a configuration with W < 0 (a
+    polygon at the spacing where V < 0) refutes the step — before, it was "proved (the
+    spec: all 5 agents)"."""
+    from symbolic.defswarm import nonnegative
+    from symbolic.potential import potential_terms
+    from verify.theory.proofs.checks import recheck
+    from verify.theory.proofs.claims import REFUTED
+    from verify.theory.proofs.engine import check_step
+    p = swarm_spec(BARRIER_I + " - 1/40", dyn=dyn)
+    der = derive(p)
+    res = check_step(builder, der)
+    assert res.verdict == REFUTED, res.evidence
+    assert "premise V ≥ 0 (defswarm) fails" in res.evidence
+    cx = res.counterexample
+    assert cx is not None and recheck(cx, der)[2]
+    assert sp.N(_W_at(p, cx), 30) < 0           # W < 0, independently of the proof model
+    # the premise itself, decided exactly, with a distance where V < 0
+    pt = potential_terms(p)
+    ok, _, detail, witness = nonnegative(pt.V_initial, pt.dV_initial, pt.r, pt.R)
+    assert ok is False and witness is not None
+    assert pt.V_initial.subs(pt.r, witness) < 0
+    # the same spec with V ≥ 0 (the barrier itself): proved, as before
+    good = check_step(builder, derive(swarm_spec(BARRIER_I, dyn=dyn, name="ok")))
+    assert good.verdict == "proved" and "reduced to known inequalities" in good.evidence
+
+
+def test_W_bound_is_never_proved_when_the_premise_fails_without_a_configuration():
+    """The proof model evaluates every pair with the initial-pair potential, so a
+    potential of *non-initial* pairs with V(d) < 0 breaks the premise V ≥ 0 of
+    "W ≥ 0" and of "V_ij ≤ W(0) − Nc/2" (Theorem theoremswarm) without a configuration
+    the model can show: "not established", naming the failed premise — never proved."""
+    from verify.theory.proofs.claims import NOT_ESTABLISHED
+    from verify.theory.proofs.engine import check_step
+    der = derive(swarm_spec(BARRIER_I, OTHER_OK + " - 1/40", N=3))
+    for builder in ("single.W_nonneg", "single.V_bounded"):
+        res = check_step(builder, der)
+        assert res.verdict == NOT_ESTABLISHED, (builder, res.verdict, res.evidence)
+        assert "premise V ≥ 0 (defswarm) fails" in res.evidence
+        assert "other pairs" in res.evidence and res.counterexample is None
+
+
+def test_W_nonneg_is_not_proved_when_V_nonneg_is_only_sampled():
+    """V' with a sqrt (the potential meets Definition defswarm, but V ≥ 0 is decided on
+    samples only): the certificate of "W ≥ 0" is not used, the step is at best
+    numerical, and the evidence says which premise was not decided."""
+    from verify.theory.proofs.claims import NUMERICAL
+    from verify.theory.proofs.engine import check_step
+    der = derive(swarm_spec("(r - d)**2*(1/r + 1 - sqrt(1 - r/R))", N=4, name="sq"))
+    res = check_step("single.W_nonneg", der)
+    assert res.verdict == NUMERICAL, (res.verdict, res.evidence)
+    assert "premise V ≥ 0 (defswarm) is not decided" in res.evidence
+
+
+def test_W_nonneg_generic_verdict_is_unchanged():
+    """On the generic model V_ij is undefined and V ≥ 0 is the hypothesis defswarm
+    itself: the certificate stands (checked for N ≤ 4, m ≤ 2, as before)."""
+    from verify.theory.proofs.checks import run_check
+    from verify.theory.proofs.claims import CHECKED
+    from verify.theory.proofs.engine import generic_ctx
+    res = run_check(generic_ctx(), "single.W_nonneg", {})
+    assert res.verdict == CHECKED and "reduced to known inequalities" in res.evidence
+    assert "premise" not in res.evidence
+
+
+# ---------------------------------------------------------------------------
+# issue 27 item 5: defswarm item 1 read literally ("a unique minimum" = the unique
+# global minimum); the stricter "monotone on each side of d" is labelled, not refuted
+# ---------------------------------------------------------------------------
+
+# V ≥ 0, V(d) = 0 its unique global minimum, and a second, higher local minimum near
+# r = 3.34 in (d, R): V' changes sign three times in (0, R)
+TWO_MINIMA = "(r - d)**2*((r - 3.5)**2 + 0.25)/(r*(R - r))"
+
+
+def test_a_second_higher_local_minimum_does_not_refute_defswarm():
+    """Definition defswarm item 1 ("V_ij = V_ji has a unique minimum in ‖x_i − x_j‖ =
+    d_ij"), read literally, asks V(r) > V(d) for r ≠ d: a second, higher local minimum
+    is allowed.  The item holds exactly (critical points by exact real-root isolation)
+    and says which reading it used; the stricter reading (V monotone on each side of d)
+    is reported as failing, in the detail only — before, item 1 was "FAILS" and the
+    hypothesis "refuted (definition as printed)"."""
+    from symbolic.assumptions import check_assumptions
+    from symbolic.defswarm import GLOBAL_READING, STRICT_READING, items
+    from symbolic.potential import potential_terms
+    from verify.theory.proofs.claims import PROVED, REFUTED
+    from verify.theory.proofs.engine import check_defswarm
+    p = swarm_spec(TWO_MINIMA, R=5.0, d=1.0)
+    pt = potential_terms(p)
+    one = next(i for i in items(pt) if i.pair == "initial" and i.item == "1")
+    assert one.holds is True and one.method == "exact" and one.printed
+    assert GLOBAL_READING in one.detail
+    assert f"{STRICT_READING}: fails" in one.detail
+    assert "other local minimum at r ≈ 3.34" in one.detail
+    res = check_defswarm(pt)
+    assert res.verdict == PROVED and res.verdict != REFUTED, res.evidence
+    table = next(v for v in check_assumptions(derive(p)).verdicts if v.label == "defswarm")
+    assert table.holds is True
+
+
+@pytest.mark.parametrize("initial, why", [
+    # the second local minimum lies below V(d) (V stays ≥ 0: V(d) = 1/10)
+    ("(r - d)**2*((r - 3.5)**2 - 0.05)/(r*(R - r)) + 0.1", "< V(d)"),
+    # the two minima are equal: the minimum at d is not unique
+    ("(r - d)**2*(r - 3.5)**2/(r*(R - r))", "= V(d)"),
+])
+def test_what_the_printed_item_excludes_is_still_refuted(initial, why):
+    """A local minimum at or below V(d) is what item 1 of Definition defswarm, read
+    literally, excludes: still "refuted (definition as printed)", exactly."""
+    from symbolic.defswarm import items
+    from symbolic.potential import potential_terms
+    from verify.theory.proofs.claims import REFUTED
+    from verify.theory.proofs.engine import check_defswarm
+    pt = potential_terms(swarm_spec(initial, R=5.0, d=1.0))
+    one = next(i for i in items(pt) if i.pair == "initial" and i.item == "1")
+    assert one.holds is False and one.method == "exact" and why in one.detail
+    assert check_defswarm(pt).verdict == REFUTED
+
+
+def test_a_sampled_stricter_failure_is_not_a_refutation():
+    """When V' is not rational (a sqrt: sampled, not exact), V'(r)(r − d) ≤ 0 at a sample
+    point only breaks the stricter reading; item 1 of Definition defswarm as printed is
+    then undecided (sampled), not FAILS."""
+    from symbolic.defswarm import STRICT_READING, unique_minimum
+    r = sp.Symbol("r", positive=True)
+    R, d = sp.Integer(5), sp.Integer(1)
+    V = (r - d) ** 2 * ((r - sp.Rational(7, 2)) ** 2 + sp.Rational(1, 4)) / (r * sp.sqrt(R - r))
+    holds, method, detail = unique_minimum(V, sp.diff(V, r), r, R, d)
+    assert holds is None and method == "sampled"
+    assert f"{STRICT_READING}: fails (sampled" in detail

@@ -20,7 +20,7 @@ from .matrices import dot, kron, norm1, norm2, Pi, sgn_vec, stack
 from .graphs import all_connected_graphs, Graph, path_graph
 from .model import _cached
 from .points import evaluate, fast_values, positive, random_point, rational_upper
-from .checks import Built, builder
+from .checks import V_NONNEG, Built, builder
 from .double_loop import (
     _beta_term,
     eV,
@@ -66,7 +66,7 @@ def b_W_nonneg(model, W_factor=None, **_):
     e = eV(model)
     terms = ()
     if f > 0:
-        terms = tuple((f * (model.V(i, j) + model.V(j, i)), "V ≥ 0") for i in range(model.N)
+        terms = tuple((f * (model.V(i, j) + model.V(j, i)), V_NONNEG) for i in range(model.N)
                       for j in range(i + 1, model.N)) + \
             ((f * model.N * CONST, "c ≥ 0"),) + tuple((ek ** 2 / 2, "square") for ek in e)
     return Built(sp.S.Zero, W, "<=", certificate=terms)
@@ -102,8 +102,8 @@ def b_V_bounded(model, W_factor=None, bound_scale=1, **_):
         return Built(lhs[0] + lhs[1], rhs[0] + rhs[1], "<=")
     others = [model.V(i, j) for i in range(model.N) for j in range(i + 1, model.N) if (i, j) != (0, 1)]
     # one certificate for the sum of both inequalities' slacks, each slack a sum of terms ≥ 0
-    terms = tuple((v, "V ≥ 0") for v in others) + tuple((ek ** 2 / (4 * f), "square") for ek in e) \
-        + tuple((2 * f * model.V(i, j), "V ≥ 0") for i in range(model.N) for j in range(i + 1, model.N)) \
+    terms = tuple((v, V_NONNEG) for v in others) + tuple((ek ** 2 / (4 * f), "square") for ek in e) \
+        + tuple((2 * f * model.V(i, j), V_NONNEG) for i in range(model.N) for j in range(i + 1, model.N)) \
         + ((f * model.N * CONST, "c ≥ 0"),)
     return Built(lhs[0] + lhs[1], rhs[0] + rhs[1], "<=", certificate=terms,
                  note="sum of the two bounds; each slack is a sum of the listed terms")

@@ -104,7 +104,10 @@ def default_potential_terms():
 def check_defswarm(potential_terms, V=None, R=None, d=None) -> CheckResult:
     """Definition defswarm, item by item for initial and non-initial pairs: the items of
     :func:`symbolic.defswarm.items`, the same computation as the assumption table.
-    Refuted only by an item of the definition *as printed*; V → ∞ as r → R− (which the
+    Refuted only by an item of the definition *as printed*, read literally: item 1's
+    "a unique minimum at d" is the unique global minimum (V(r) > V(d) for r ≠ d; a second,
+    higher local minimum is allowed), the stricter "V monotone on each side of d" is
+    stated in the item's detail and never refutes; V → ∞ as r → R− (which the
     connectivity step needs) is reported, not required."""
     if potential_terms is None:      # a bare V(r): used for both pair classes
         dV = sp.diff(V, RVAR)
@@ -283,8 +286,8 @@ def hypotheses(ctx: Ctx, theorem: str, prefix: str) -> list[Claim]:
                             spec_test="check_G0"))
     out.append(custom_claim(
         f"{prefix}.H.defswarm", theorem, "defswarm",
-        "The potential meets Definition defswarm (V ≥ 0, V_ij = V_ji radial with unique minimum "
-        "at d, V → ∞ as r → 0, V_ii = c, item 4)",
+        "The potential meets Definition defswarm (V ≥ 0, V_ij = V_ji radial with a unique "
+        "(global) minimum at d, V → ∞ as r → 0, V_ii = c, item 4)",
         bounded_result(check_defswarm, default_potential_terms(), op="defswarm") if gen
         else bounded_result(per_spacing_check, ctx.derivation, check_defswarm, op="defswarm"),
         generic=gen,

@@ -290,3 +290,71 @@ def fast_values(expr, model, point, potential=None):
         return _pot_callable(pot, name) if name.startswith("V") else None
     items = list(expr) if isinstance(expr, sp.MatrixBase) else [as_expr(expr)]
     return num_eval(items, env, funcs)
+
+
+# ---------------------------------------------------------------------------
+# configurations at a given spacing (counterexamples to sums of V_ij)
+# ---------------------------------------------------------------------------
+
+#: shapes of :func:`spacing_proposals`; all but "line" need m ≥ 2
+SHAPES = ("line", "polygon", "polygon+centre (radius)", "polygon+centre (side)", "lattice")
+
+
+def shape_points(shape: str, N: int, s: float) -> list[tuple[float, float]]:
+    """N points in the plane whose nearest pairs are at distance ``s``: a line with
+    spacing s; a regular N-gon with side s; a regular (N − 1)-gon of radius s (or of side
+    s) with one agent at its centre; the N points of the triangular lattice of spacing s
+    nearest the origin."""
+    import math
+    if shape == "line":
+        return [(k * s, 0.0) for k in range(N)]
+    if shape == "polygon":
+        if N < 3:
+            return [(0.0, 0.0), (s, 0.0)][:N]
+        rho = s / (2 * math.sin(math.pi / N))
+        return [(rho * math.cos(2 * math.pi * k / N), rho * math.sin(2 * math.pi * k / N))
+                for k in range(N)]
+    if shape.startswith("polygon+centre"):
+        n = N - 1
+        if n < 2:
+            raise ValueError("a polygon with a centre needs N ≥ 3")
+        rho = s if shape.endswith("(radius)") else s / (2 * math.sin(math.pi / n))
+        return [(0.0, 0.0)] + [(rho * math.cos(2 * math.pi * k / n),
+                                rho * math.sin(2 * math.pi * k / n)) for k in range(n)]
+    if shape == "lattice":
+        k = int(math.isqrt(N)) + 2
+        pts = [(s * (a + b / 2), s * b * math.sqrt(3) / 2)
+               for a in range(-k, k + 1) for b in range(-k, k + 1)]
+        pts.sort(key=lambda p: (p[0] ** 2 + p[1] ** 2, p[1], p[0]))
+        return pts[:N]
+    raise ValueError(shape)
+
+
+def spacing_proposals(model: Model, spacings: Iterable) -> tuple:
+    """Proposals for :func:`search`: the agents in one of :data:`SHAPES` (first two
+    coordinates; the others 0) with its spacing a random factor in [0.9, 1.1] times one of
+    ``spacings`` (exact rationals, e.g. where V is negative), velocities at consensus
+    (v_i = 0), every pairwise distance in (0, R), rational coordinates (exact
+    evaluation)."""
+    R = model.potential.R
+    factors = (100, 100, 98, 102, 95, 105, 90, 110)
+
+    def make(shape, s):
+        def prop(rng):
+            scale = float(s) * rng.choice(factors) / 100
+            xy = shape_points(shape, model.N, scale)
+            p = random_point(model, rng)
+            pos = [tuple(sp.Rational(round(c * 10 ** 6), 10 ** 6) for c in q) for q in xy]
+            for a, b in itertools.combinations(pos, 2):
+                d2 = sum((u - w) ** 2 for u, w in zip(a, b))
+                if d2 == 0 or d2 >= R * R:
+                    raise ValueError("a distance outside (0, R)")
+            for i in range(model.N):
+                for k in range(model.m):
+                    p.sym[model.x[i][k]] = pos[i][k] if k < 2 else sp.Integer(0)
+                for s_ in model.v[i]:
+                    p.sym[s_] = sp.Integer(0)
+            return p
+        return prop
+    return tuple(make(shape, s) for s in spacings for shape in SHAPES
+                 if shape == "line" or model.m >= 2)

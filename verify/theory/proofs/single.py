@@ -24,7 +24,7 @@ from .model import _cached
 from .points import evaluate, Point, random_point, rational_upper
 from .factory import claim
 from .index import premise_by_index
-from .checks import Built, Candidate, NotApplicable, builder
+from .checks import V_NONNEG, Built, Candidate, NotApplicable, builder
 
 U = sp.Symbol("u", positive=True)
 
@@ -79,9 +79,12 @@ def W1(model, factor=sp.Rational(1, 2)):
 
 @builder("single.W_nonneg")
 def b_W_nonneg(model, factor=sp.Rational(1, 2), **_):
-    """W = ½ΣΣV_ij ≥ 0: W = Σ_{i<j} ½(V_ij + V_ji) + N c/2, a sum of terms ≥ 0."""
+    """W = ½ΣΣV_ij ≥ 0: W = Σ_{i<j} ½(V_ij + V_ji) + N c/2, a sum of terms ≥ 0 — the
+    first by Definition defswarm's "nonnegative", which on a spec is decided for its own
+    potential (:data:`~verify.theory.proofs.checks.V_NONNEG`): where V < 0 somewhere the
+    step is refuted by a configuration with W < 0, or not established."""
     W = W_single(model, factor)
-    terms = [(sp.Rational(1, 2) * (model.V(i, j) + model.V(j, i)), "V ≥ 0 (defswarm)")
+    terms = [(sp.Rational(1, 2) * (model.V(i, j) + model.V(j, i)), V_NONNEG)
              for i in range(model.N) for j in range(i + 1, model.N)]
     terms.append((model.N * CONST / 2, "V_ii = c ≥ 0 (defswarm item 3)"))
     return Built(sp.S.Zero, W, "<=", certificate=tuple(terms) if factor > 0 else ())
@@ -244,7 +247,7 @@ def b_V_bounded(model, bound_scale=1, **_):
     rhs = bound_scale * (W - model.N * CONST / 2)
     terms = []
     if model.symmetric and bound_scale == 1:
-        terms = [(model.V(i, j), "V ≥ 0") for i in range(model.N) for j in range(i + 1, model.N)
+        terms = [(model.V(i, j), V_NONNEG) for i in range(model.N) for j in range(i + 1, model.N)
                  if (i, j) != (0, 1)]
     return Built(lhs, rhs, "<=", certificate=tuple(terms))
 
