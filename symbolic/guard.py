@@ -41,7 +41,7 @@ from typing import Any, Callable
 
 import sympy as sp
 
-__all__ = ["Unknown", "Undecided", "SizeExceeded", "guarded", "budget", "exempt", "is_exempt", "remaining",
+__all__ = ["Unknown", "Undecided", "SizeExceeded", "guarded", "budget", "exempt", "remaining",
            "exhausted", "checkpoint", "unknown_count", "simplify", "cancel", "expand", "factor", "together",
            "trigsimp", "nsimplify", "factor_terms", "is_unknown", "DEFAULT_SECONDS",
            "DEFAULT_MAX_NODES", "DEFAULT_MAX_TERMS", "DEFAULT_MAX_BYTES", "MEMORY_CAP"]
@@ -158,12 +158,6 @@ def exempt():
         yield
     finally:
         _EXEMPT.on = before
-
-
-def is_exempt() -> bool:
-    """True inside :func:`exempt` in the current thread (a worker thread started there
-    can carry it over)."""
-    return getattr(_EXEMPT, "on", False)
 
 
 def _command_deadline() -> float | None:

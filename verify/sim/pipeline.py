@@ -14,7 +14,6 @@ removed again.
 
 from __future__ import annotations
 
-import contextlib
 import json
 import sys
 import threading
@@ -234,19 +233,17 @@ def _run(problem: Problem, so: Path, label: str, log) -> Trajectory:
 
 class _Checks:
     """:func:`check_assumptions` of ``der`` in a thread of its own, within ``budget``
-    seconds (:func:`symbolic.guard.budget`), started at once; the caller's
-    :func:`symbolic.guard.exempt` carries over.  :meth:`result` waits for it (its
-    exception is raised there)."""
+    seconds (:func:`symbolic.guard.budget`) and any enclosing command budget, started at
+    once (a caller's :func:`symbolic.guard.exempt` is for the run, not for its checks).
+    :meth:`result` waits for it (its exception is raised there)."""
 
     def __init__(self, der: Derivation, budget: float | None):
         self._box: dict = {}
-        exempt = guard.is_exempt()
 
         def work():
             try:
-                with guard.exempt() if exempt else contextlib.nullcontext():
-                    with guard.budget(budget):
-                        self._box["rep"] = check_assumptions(der)
+                with guard.budget(budget):
+                    self._box["rep"] = check_assumptions(der)
             except BaseException as exc:          # noqa: BLE001 - re-raised in result()
                 self._box["exc"] = exc
         self._thread = threading.Thread(target=work, name="tvswarm-checks", daemon=True)
