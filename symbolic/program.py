@@ -88,8 +88,42 @@ class Program:
 
         return f
 
-    def ops(self) -> int:
-        return sum(sp.count_ops(e) for _, e in self.steps) + sp.count_ops(self.out)
+    def ops(self, stop: int | None = None) -> int:
+        """Operations of the steps and the output (:func:`tree_ops`; counting stops past
+        ``stop``)."""
+        n = 0
+        for e in [e for _, e in self.steps] + list(self.out):
+            n += tree_ops(e, None if stop is None else stop - n)
+            if stop is not None and n > stop:
+                break
+        return n
+
+
+def tree_ops(e, stop: int | None = None) -> int:
+    """Operations of ``e`` read off its tree (an n-ary sum or product: n − 1, a power or
+    a function: 1), each shared sub-expression counted at each use; counting stops once
+    it passes ``stop``.  Linear in the tree, where ``sp.count_ops`` rebuilds numerators
+    and denominators (``as_numer_denom``) at every node: most of the time of printing a
+    log-sum-exp spec's terms went into it.  A display measure, not the C's operation
+    count (codegen.sympy.body.count_ops)."""
+    if isinstance(e, sp.MatrixBase):
+        n = 0
+        for x in e:
+            n += tree_ops(x, None if stop is None else stop - n)
+            if stop is not None and n > stop:
+                break
+        return n
+    n = 0
+    todo = [e]
+    while todo:
+        node = todo.pop()
+        if not isinstance(node, sp.Basic) or node.is_Atom:
+            continue
+        n += len(node.args) - 1 if (node.is_Add or node.is_Mul) else 1
+        if stop is not None and n > stop:
+            return n
+        todo.extend(node.args)
+    return n
 
 
 #: :meth:`Program.explicit` stops substituting once the tree has more than SWELL times

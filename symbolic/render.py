@@ -10,7 +10,7 @@ import sympy as sp
 from symbolic import guard
 from .api import latex
 from .derive import AgentTerms, Derivation
-from .program import Program
+from .program import Program, tree_ops
 from .spacing import spacing_text
 
 # (attribute, label, LaTeX label, dynamics it belongs to or None for both)
@@ -47,7 +47,7 @@ def _matrix_or_program(value) -> tuple[sp.Basic | None, Program | None]:
     about as large or larger: dense m = 24 costs 3000-6000 operations in the program,
     7000-8000 written out, and writing them out took most of ``derive``)."""
     if isinstance(value, Program):
-        if value.ops() > SHOWN_OPS:
+        if value.ops(stop=SHOWN_OPS) > SHOWN_OPS:
             return None, value
         ex = value.explicit(max_ops=SHOWN_OPS)
         if ex is not None:
@@ -61,7 +61,7 @@ def _tidy(e):
     it is large or the factoring runs out (:mod:`symbolic.guard`)."""
     if isinstance(e, sp.MatrixBase):
         return sp.ImmutableMatrix(e.applyfunc(_tidy))
-    if e.is_Atom or sp.count_ops(e) >= TIDY_OPS:
+    if e.is_Atom or tree_ops(e, stop=TIDY_OPS) >= TIDY_OPS:
         return e
     return guard.factor_terms(e, fallback=e)
 
