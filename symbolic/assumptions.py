@@ -446,6 +446,12 @@ def x_star_exists(der: Derivation, report_verdicts, sigma) -> Verdict:
                         "every H_i has a certified uniform modulus > 0 for all x, t")
                        + ": the team cost is strongly convex (coercive), so a unique minimiser "
                        "exists for every t")
+    team = _team_modulus(der)
+    if team is not None:
+        return Verdict("x*-exists", None, True, "certified",
+                       f"the team Hessian sum_j H_j has a certified uniform modulus >= "
+                       f"{team.lower:.6g} for all x, t ({team.how}): the team cost is strongly "
+                       "convex (coercive), so a unique minimiser exists for every t")
     G = sp.zeros(len(der.symbols.x), 1)
     for a in der.agents:
         G += a.grad
@@ -473,6 +479,21 @@ def x_star_exists(der: Derivation, report_verdicts, sigma) -> Verdict:
     return Verdict("x*-exists", None, None, "open",
                    "the team cost has no certified uniform modulus and sum_j grad f_j = 0 was "
                    "not solved: existence of x*(t) is not established" + why)
+
+
+def _team_modulus(der: Derivation):
+    """A certified uniform modulus μ > 0 of the team Hessian Σ_j H_j(x, t) for all x, t
+    (:func:`symbolic.convexity.uniform_modulus`, guarded), or None: the team cost may be
+    strongly convex when some f_i alone is not (a sum strongly convex only jointly)."""
+    xs, t = der.symbols.x, der.symbols.t
+    H = sp.zeros(len(xs), len(xs))
+    for a in der.agents:
+        H += a.hessian
+    got = guard.guarded(uniform_modulus, sp.ImmutableMatrix(H), (*xs, t), op="uniform modulus")
+    if isinstance(got, guard.Unknown):
+        return None
+    mod, _why = got
+    return mod if mod is not None and mod.lower > 0 else None
 
 
 def _fixed_sign(e) -> bool:

@@ -13,6 +13,7 @@ from typing import Callable
 import sympy as sp
 from flint import arb, fmpq, fmpz
 
+from .logistic import logistic_groups
 from .primitives import _ball_iv, _EMPTY, _iv_mul, _UNDEF, _UNDEF_D, _ZERO
 from .dual import (
     _c_and,
@@ -21,6 +22,7 @@ from .dual import (
     _d_add,
     _d_exp,
     _d_log,
+    _d_logistic_pow,
     _d_max,
     _d_min,
     _d_mul,
@@ -163,7 +165,22 @@ def _h_mul(c, e):
     if coeff is not sp.S.One and rest is not sp.S.One and isinstance(coeff, sp.Rational):
         civ = _rational_iv(coeff)
         return c.emit(_d_cmul(civ), c.reg(rest))
+    regs = _logistic_regs(c, e)
+    if regs is not None:
+        return regs[0] if len(regs) == 1 else c.emit(_d_mul, *regs)
     return c.emit(_d_mul, *[c.reg(a) for a in e.args])
+
+
+def _logistic_regs(c, e):
+    """Registers of the factors of ``e`` with each e^{ju} (1 + e^u)^-k group as one
+    σ(u)^a σ(−u)^b (:mod:`.logistic`: u enters once, so the enclosure is tight), or
+    None when ``e`` has no such factor."""
+    found = logistic_groups(e)
+    if found is None:
+        return None
+    groups, rest = found
+    regs = [c.emit(_d_logistic_pow(a, b), c.reg(u)) for u, a, b in groups if a or b]
+    return regs + [c.reg(f) for f in rest] or [c.const(_rational_iv(sp.S.One))]
 
 
 @_handles(sp.Pow)
@@ -172,6 +189,9 @@ def _h_pow(c, e):
     if isinstance(ex, sp.Float):
         ex = sp.Rational(ex)  # exact binary value of the float exponent
     if isinstance(ex, sp.Integer):
+        regs = _logistic_regs(c, e) if ex < 0 else None
+        if regs is not None and len(regs) == 1:
+            return regs[0]
         return c.emit(_d_powi(int(ex)), c.reg(base))
     if isinstance(ex, sp.Rational):
         return c.emit(_d_powq(int(ex.p), int(ex.q)), c.reg(base))

@@ -29,6 +29,7 @@ from .primitives import (
     _iv_exp,
     _iv_inv,
     _iv_log,
+    _iv_logistic_pow,
     _iv_mul,
     _iv_neg,
     _iv_powi,
@@ -258,6 +259,22 @@ _UNARY_OPS: dict[type, Callable] = {
     sp.Abs: _d_abs,
     sp.sign: _lift(_iv_sign, _locally_constant),
 }
+
+
+_IV_SIGMA = _iv_logistic_pow(1, 0)
+_IV_SIGMA_NEG = _iv_logistic_pow(0, 1)
+
+
+def _d_logistic_pow(a: int, b: int):
+    """u -> sigma(u)^a sigma(-u)^b (:func:`~.primitives._iv_logistic_pow`); its
+    derivative is f(u) (a sigma(-u) - b sigma(u))."""
+    value = _iv_logistic_pow(a, b)
+    ca, cb = _ball_iv(arb(a)), _ball_iv(arb(b))
+
+    def deriv(u, v):
+        return _iv_mul(v, _iv_sub(_iv_mul(ca, _IV_SIGMA_NEG(u)), _iv_mul(cb, _IV_SIGMA(u))))
+
+    return _lift(value, deriv)
 
 
 def _d_powi(n: int):

@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Any, Callable
 
-from flint import arb, ctx, fmpz
+from flint import arb, ctx, fmpq, fmpz
 
 DEFAULT_PREC = 64
 
@@ -306,3 +306,66 @@ def _iv_sign(a):
 
 def _strictly_nonzero(a) -> bool:
     return a[0] > _ZERO or a[1] < _ZERO
+
+
+# --- the logistic family: sigma(u)^a sigma(-u)^b, sigma(u) = 1/(1 + e^-u) ------------
+# e^u/(1 + e^u) = sigma(u), e^u/(1 + e^u)^2 = sigma(u) sigma(-u) = sigma'(u) (the second
+# derivative of softplus log(1 + e^u)), 1/(1 + e^u)^k = sigma(-u)^k: with u entering
+# ONCE the enclosure is tight, as tanh's is (the quotient e^u/(1 + e^u)^2 evaluated
+# factor by factor over u in [-10, 10] is [~0, ~1], not [~0, 1/4]).
+
+def _sigma(x: arb) -> arb:
+    """sigma(x) = 1/(1 + e^-x) as a ball, for an exact x (possibly +-inf)."""
+    if not x.is_finite():
+        return _ONE if x > _ZERO else _ZERO
+    if x >= _ZERO:
+        return _ONE / (_ONE + (-x).exp())
+    e = x.exp()                           # no overflow of e^-x for very negative x
+    return e / (_ONE + e)
+
+
+def _logistic_pow_at(x: arb, a: int, b: int) -> arb:
+    p = _sigma(x)
+    q = _sigma(-x)
+    out = _ONE
+    if a:
+        out = out * p ** fmpz(a)
+    if b:
+        out = out * q ** fmpz(b)
+    return out
+
+
+def _logistic_peak(a: int, b: int) -> arb:
+    """max over u of sigma(u)^a sigma(-u)^b (a, b > 0): a^a b^b / (a + b)^(a + b), at
+    u* = log(a/b) (log-concave, so unimodal)."""
+    return arb(fmpq(a ** a * b ** b, (a + b) ** (a + b)))
+
+
+def _iv_logistic_pow(a_: int, b_: int):
+    """Interval op for u -> sigma(u)^a sigma(-u)^b (integers a, b >= 0, not both 0):
+    increasing (b = 0), decreasing (a = 0), else unimodal with its peak at
+    u* = log(a/b); values in [0, 1] always (clipped)."""
+    if a_ < 0 or b_ < 0 or a_ + b_ == 0:
+        raise ValueError("logistic powers must be >= 0 and not both 0")
+
+    def op(iv):
+        lo, hi = iv
+        f_lo, f_hi = _logistic_pow_at(lo, a_, b_), _logistic_pow_at(hi, a_, b_)
+        if b_ == 0:
+            out_lo, out_hi = _dn(f_lo), _up(f_hi)
+        elif a_ == 0:
+            out_lo, out_hi = _dn(f_hi), _up(f_lo)
+        else:
+            peak = (arb(a_) / arb(b_)).log()          # a ball around u*
+            if _up(peak) < lo:                        # u* left of the box: decreasing
+                out_lo, out_hi = _dn(f_hi), _up(f_lo)
+            elif _dn(peak) > hi:                      # right of it: increasing
+                out_lo, out_hi = _dn(f_lo), _up(f_hi)
+            else:                                     # u* may lie inside
+                out_lo = _min2(_dn(f_lo), _dn(f_hi))
+                out_hi = _up(_logistic_peak(a_, b_))
+        out_lo = _min2(_max2(out_lo, _ZERO), _ONE)
+        out_hi = _min2(_max2(out_hi, _ZERO), _ONE)
+        return (out_lo, out_hi)
+
+    return op
