@@ -224,7 +224,7 @@ def law_tables(draw, dyn, alpha_positive):
     if smooth and draw(st.booleans()):
         table["epsilon"] = draw(st.one_of(EXTREMES, POSITIVE))
     if "adaptive" in blocks and draw(st.booleans()):
-        table["gamma"] = draw(st.one_of(EXTREMES, st.just(0.0), POSITIVE))
+        table["gamma"] = draw(st.one_of(EXTREMES, POSITIVE))    # 0 never adapts: refused
     return table
 
 

@@ -100,7 +100,7 @@ def failures(rep, fail_on=DEFAULT_FAIL_ON) -> list[str]:
         out.append(f"gains.beta = {g.beta:g}: {g.verdict} (required beta sampled "
                    f"{g.sampled:.6g})" if g.sampled is not None else f"gains.beta: {g.verdict}")
     if "conclusions" in fail_on:
-        for k in rep.conclusions:
+        for k in getattr(rep, "conclusions", ()):
             if k.status.level == "fails":
                 out.append(f"{k.theorem}, conclusion {k.name!r}: FAILS ({k.status.reason})")
     for c in rep.claims:
@@ -153,8 +153,9 @@ def run(args) -> int:
     else:
         print(rep.to_text(verbose=args.verbose))
         if fails:
-            print(f"\ncheck failed (--fail-on {','.join(fail_on)}; exit code "
-                  + ("0: --report-only" if args.report_only else "1") + "):")
+            print("\ncheck failed (exit code " + ("1" if not args.report_only else
+                                              "1, --report-only: 0")
+                  + f") under --fail-on {','.join(fail_on)}:")
             print("\n".join(f"  {f}" for f in fails))
     if fails and not args.report_only:
         raise CheckFailed(f"{len(fails)} failure(s): {fails[0]}"

@@ -10,14 +10,8 @@ deliberately wrong (or a corrected) claim is checked.  Builders are registered b
 name so that a :class:`~verify.theory.proofs.claims.Counterexample` can be rebuilt and
 re-evaluated exactly (:func:`recheck`).
 
-A certificate (``Built.certificate``: rhs − lhs is a sum of terms, each ≥ 0 by a named
-fact) whose terms rest on a premise about the potential — a term holding a value of V_ij
-rests on V ≥ 0 (Definition defswarm, "nonnegative") — counts on a spec only once that
-premise is decided for the spec's own potential (:data:`POTENTIAL_PREMISES`); where it
-fails the step is refuted by a configuration found by the search (proposals at the
-distances where V < 0, :func:`~verify.theory.proofs.points.spacing_proposals`) or not
-established, naming the premise; never proved.  On the generic model V_ij is undefined
-and the premise is the hypothesis itself.
+A certificate whose terms rest on a premise about the spec's potential (V ≥ 0) counts on
+a spec only once the premise is decided (:mod:`.premises`); else refuted or not established.
 
 Every step runs under :mod:`symbolic.guard` (:func:`run_check`): a step whose symbolic
 work passes the command's budget (``tvswarm check --budget``, :func:`symbolic.guard.budget`,
@@ -40,7 +34,8 @@ from sympy.core.function import AppliedUndef
 from symbolic import guard
 
 from .bounded import BUDGET_REASON, keep, run_bounded, stopped_text
-from .symbols import as_expr, base_and_order, T
+from .premises import POTENTIAL_PREMISES, SEARCH_TEXT, V_NONNEG, PremiseCheck, _broken_premise  # noqa: F401
+from .symbols import as_expr, T
 from .canon import full_equal, is_equal
 from .model import generic_model, user_model
 from .points import (as_str, evaluate, fast_values, nonzero, Point, positive, random_point, search,
@@ -119,15 +114,12 @@ class Built:
     rel: str = "=="
     hyps: tuple = ()                 # expressions that must be >= 0 at a sample point
     fix: Callable | None = None      # (point, rng) -> point satisfying hyps
-    # ((term, why), ...): rhs - lhs == Σ term, each term >= 0; on a spec a term holding a
-    # value of V_ij (or naming a premise of POTENTIAL_PREMISES) needs that premise decided
-    certificate: tuple = ()
+    certificate: tuple = ()          # ((term, why), ...): rhs - lhs == Σ term >= 0 (.premises)
     proposals: tuple = ()            # (rng) -> Point, tried first in the search
     symbolic: bool = True            # try the "reduces to 0" test
     note: str = ""
-    # (lhs, rhs − Σ certificate) of the same certificate with a sub-expression (e.g. Φ)
-    # replaced by free symbols: an identity there holds for every value of it, so also
-    # for the instance; checked instead of the (much larger) instance
+    # (lhs, rhs − Σ certificate) with a sub-expression (e.g. Φ) as free symbols: an identity
+    # there holds for every value, so for the instance (checked instead of the instance)
     free: tuple = ()
 
     def certificate_total(self):
@@ -220,101 +212,6 @@ def cases_text(cases) -> str:
     Ns = sorted({N for N, _ in cases})
     ms = sorted({m for _, m in cases})
     return f"N={','.join(map(str, Ns))}, m={','.join(map(str, ms))}"
-
-
-# ---------------------------------------------------------------------------
-# premises about the spec's potential
-# ---------------------------------------------------------------------------
-
-#: the justification of a certificate term that is ≥ 0 because V_ij is (Definition
-#: defswarm: "a differentiable nonnegative function"); a term holding a value of V_ij
-#: (not only of its derivatives) rests on it whatever its stated justification
-V_NONNEG = "V ≥ 0 (defswarm)"
-
-SEARCH_TEXT = ("searched: the agents on a line, a regular polygon, a regular polygon with "
-               "its centre and a triangular lattice at the spacings where V < 0, and random "
-               "points")
-
-
-@dataclass(frozen=True)
-class PremiseCheck:
-    """A premise of a certificate decided for the spec's potential: ``holds`` False
-    (fails: ``witnesses`` are distances r with V(r) < 0 for the pairs the proof model
-    evaluates, the spec's initial-pair potential), None (not decided)."""
-
-    premise: str
-    holds: bool | None
-    text: str
-    witnesses: tuple = ()
-
-    def to_text(self) -> str:
-        word = "fails" if self.holds is False else "is not decided"
-        return (f"the certificate's premise {self.premise} {word} for the spec's potential: "
-                f"{self.text}")
-
-
-def _holds_V_value(term) -> bool:
-    return isinstance(term, sp.Basic) and any(
-        a.func.__name__.startswith("V") and base_and_order(a.func.__name__)[1] == 0
-        for a in term.atoms(AppliedUndef))
-
-
-def _check_V_nonneg(problem) -> PremiseCheck:
-    """V ≥ 0 on (0, R) for both pair classes and every distinct d_ij
-    (:func:`symbolic.defswarm.nonnegative`; beyond R a non-initial pair's V is its value
-    at R, covered by continuity)."""
-    from symbolic.defswarm import MAX_SPACINGS, nonnegative
-    from symbolic.potential import potential_terms
-    from symbolic.spacing import distinct
-    ds = [None] if problem.swarm.pairs is None else list(distinct(problem.swarm.pairs))
-    fails, undecided, witnesses = [], [], []
-    if len(ds) > MAX_SPACINGS:
-        undecided.append(f"{len(ds) - MAX_SPACINGS} distinct d_ij not checked (limit "
-                         f"{MAX_SPACINGS} values)")
-    for d in ds[:MAX_SPACINGS]:
-        pt = potential_terms(problem, d)
-        for pair, V, dV in (("initial", pt.V_initial, pt.dV_initial),
-                            ("other", pt.V_other, pt.dV_other)):
-            ok, method, detail, w = nonnegative(V, dV, pt.r, pt.R)
-            where = f"{pair} pairs" + ("" if d is None else f" at d_ij = {d:g}")
-            if ok is False:
-                fails.append(f"{where}: {detail} ({method})")
-                if w is not None and pair == "initial" and w not in witnesses:
-                    witnesses.append(w)
-            elif ok is None:
-                undecided.append(f"{where}: {detail} ({method})")
-    if fails:
-        return PremiseCheck(V_NONNEG, False, "; ".join(fails + undecided), tuple(witnesses))
-    if undecided:
-        return PremiseCheck(V_NONNEG, None, "; ".join(undecided))
-    return PremiseCheck(V_NONNEG, True, "V ≥ 0 on (0, R) for both pair classes (exact)")
-
-
-#: premise → its decision for a spec's Problem (a premise about V(d) = 0, V' ... would be
-#: registered here, its certificate terms naming it as their justification)
-POTENTIAL_PREMISES: dict[str, Callable] = {V_NONNEG: _check_V_nonneg}
-
-
-def _broken_premise(ctx, model, built: Built) -> PremiseCheck | None:
-    """The first premise about the potential that ``built``'s certificate rests on and
-    that does not hold (fails, or is not decided) for the spec's potential; None when
-    every such premise holds, or on the generic model (its V_ij is undefined: the
-    premise is the hypothesis defswarm itself, checked separately)."""
-    if ctx.derivation is None or model.source == "generic":
-        return None
-    needed = []
-    for term, why in built.certificate:
-        key = why if why in POTENTIAL_PREMISES else V_NONNEG if _holds_V_value(term) else None
-        if key is not None and key not in needed:
-            needed.append(key)
-    for key in needed:
-        memo = ("potential premise", key)
-        if memo not in ctx.results:
-            ctx.results[memo] = POTENTIAL_PREMISES[key](ctx.derivation.problem)
-        res = ctx.results[memo]
-        if res.holds is not True:
-            return res
-    return None
 
 
 # ---------------------------------------------------------------------------
@@ -551,9 +448,9 @@ def _run(ctx, name, variant, cases, what) -> CheckResult:
                                         f"exactly / to 50 digits): {cx.to_text()}{why}", cx,
                                tuple(log))
         if broken is not None and broken.holds is False:
-            return CheckResult(NOT_ESTABLISHED, f"{_passed(log)}not established at N={N}, "
-                                                f"m={m}: {broken.to_text()}; no counterexample "
-                                                f"found ({SEARCH_TEXT})", None, tuple(log))
+            return CheckResult(NOT_ESTABLISHED, f"{_passed(log)}not established at N={N}, m={m}: "
+                               f"{broken.to_text()}; no counterexample found ({SEARCH_TEXT})",
+                               None, tuple(log))
         if broken is not None:
             notes[f"the certificate was not used: {broken.to_text()}"] = None
         if slow is not None and full_equal(slow[1], slow[2]):
@@ -652,8 +549,7 @@ def _positive_by_assumptions(built: Built) -> bool:
 
 
 def _search(residual, model, built, seed, extra=()):
-    return search(residual, model, seed=seed, tries=24,
-                  proposals=tuple(extra) + tuple(built.proposals))
+    return search(residual, model, seed=seed, tries=24, proposals=(*extra, *built.proposals))
 
 
 def _summarise(ctx, log, what, cases, general=False) -> CheckResult:
