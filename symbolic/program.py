@@ -88,15 +88,8 @@ class Program:
 
         return f
 
-    def ops(self, stop: int | None = None) -> int:
-        """Operations of the steps and the output (:func:`tree_ops`; counting stops past
-        ``stop``)."""
-        n = 0
-        for e in [e for _, e in self.steps] + list(self.out):
-            n += tree_ops(e, None if stop is None else stop - n)
-            if stop is not None and n > stop:
-                break
-        return n
+    def ops(self) -> int:
+        return sum(sp.count_ops(e) for _, e in self.steps) + sp.count_ops(self.out)
 
 
 def tree_ops(e, stop: int | None = None) -> int:

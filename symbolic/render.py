@@ -47,7 +47,7 @@ def _matrix_or_program(value) -> tuple[sp.Basic | None, Program | None]:
     about as large or larger: dense m = 24 costs 3000-6000 operations in the program,
     7000-8000 written out, and writing them out took most of ``derive``)."""
     if isinstance(value, Program):
-        if value.ops(stop=SHOWN_OPS) > SHOWN_OPS:
+        if value.ops() > SHOWN_OPS:       # sp.count_ops: the scale SHOWN_OPS was set on
             return None, value
         ex = value.explicit(max_ops=SHOWN_OPS)
         if ex is not None:
