@@ -50,6 +50,7 @@ from symbolic import guard
 from .intervals import Box, compile_interval, gershgorin_lower, symmetric_lambda_min_bounds
 from .intervals.logistic import logistic_groups, one_plus_exp as _one_plus_exp
 from .intervals.logistic import peak as logistic_peak
+from .intervals.box import _split as _split_bounds    # widest coordinate halved
 
 #: functions whose value lies in a fixed interval for every real argument
 _RANGES = {sp.sin: (-1.0, 1.0), sp.cos: (-1.0, 1.0), sp.tanh: (-1.0, 1.0),
@@ -446,19 +447,6 @@ def _ball_matrix_lambda_min(M, box: Box, max_boxes: int = BALL_BOXES) -> float:
             count += 1
             heapq.heappush(heap, (bound(h), count, h))
     return heap[0][0]
-
-
-def _split_bounds(bounds):
-    j = max(range(len(bounds)), key=lambda i: bounds[i][1] - bounds[i][0], default=None)
-    if j is None:
-        return None
-    lo, hi = bounds[j]
-    mid = 0.5 * lo + 0.5 * hi
-    if not lo < mid < hi:
-        return None
-    left, right = list(bounds), list(bounds)
-    left[j], right[j] = (lo, mid), (mid, hi)
-    return tuple(left), tuple(right)
 
 
 #: the splits :func:`uniform_modulus` tries, in order: the softplus family as products
