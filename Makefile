@@ -26,10 +26,13 @@ define venv
 	  -r $(UVLOCK) || echo "make: uv could not be installed; using pip" >&2
 endef
 
-# $(call install,DIR,REQUIREMENTS...): uv pip install into DIR's venv, else pip
+# $(call install,DIR,REQUIREMENTS...): uv pip install into DIR's venv, else pip.  Both
+# write the bytecode at install time (pip does by default, uv with --compile-bytecode):
+# where PYTHONDONTWRITEBYTECODE is set, as on CI machines, every tvswarm command would
+# otherwise compile SymPy from source again, about 2 s before its first result.
 define install
 	if [ -x $(1)/bin/uv ]; then \
-	  $(1)/bin/uv pip install --quiet --python $(1)/bin/python $(2); \
+	  $(1)/bin/uv pip install --quiet --compile-bytecode --python $(1)/bin/python $(2); \
 	else \
 	  $(1)/bin/python -m pip install --quiet --disable-pip-version-check $(2); \
 	fi
@@ -41,6 +44,7 @@ $(BIN)/python:
 $(STAMP): $(BIN)/python $(LOCK) pyproject.toml
 	$(call install,$(VENV),--require-hashes -r $(LOCK))
 	$(call install,$(VENV),--no-deps -e .)
+	$(BIN)/python -m compileall -q symbolic codegen verify > /dev/null
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -72,7 +76,7 @@ test-oldest:
 	rm -rf .venv-oldest
 	$(call venv,.venv-oldest)
 	@[ -x .venv-oldest/bin/uv ] || { echo "make test-oldest needs uv (--resolution lowest-direct)" >&2; exit 1; }
-	.venv-oldest/bin/uv pip install --quiet --python .venv-oldest/bin/python \
+	.venv-oldest/bin/uv pip install --quiet --compile-bytecode --python .venv-oldest/bin/python \
 	  --resolution lowest-direct -e '.[test]'
 	.venv-oldest/bin/python -m pip list --disable-pip-version-check 2>/dev/null | \
 	  grep -iE '^(sympy|casadi|numpy|python-flint|matplotlib|tqdm|dask|distributed|hypothesis|pytest|atheris|import-linter) '

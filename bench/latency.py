@@ -247,12 +247,22 @@ def _worst(rows: list[Row], col: str) -> tuple[float, str]:
     return max(vals)
 
 
+def _bytecode_state() -> str:
+    """Whether SymPy's bytecode is on disk for this interpreter (``make`` writes it at
+    install time).  Without it, and with PYTHONDONTWRITEBYTECODE set, each command
+    compiles SymPy from source first: about 2 s more on every first result."""
+    import importlib.util
+    spec = importlib.util.find_spec("sympy")
+    cached = spec is not None and spec.cached is not None and Path(spec.cached).exists()
+    return "SymPy bytecode " + ("installed" if cached else "**not** installed (every command compiles it)")
+
+
 def markdown(rows: list[Row], wall: float, previous: dict[str, str], dense: Timed | None = None) -> str:
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     lines = [SECTION, "",
              f"Written by `python -m bench.latency` on {now} ({len(rows)} specs, {wall:.0f} s; "
-             f"load average {load:.2f} at the end).  Seconds to each command's first result "
+             f"load average {load:.2f} at the end; {_bytecode_state()}).  Seconds to each command's first result "
              "(module docstring), peak RSS of the largest command; specs in "
              "`bench/latency_specs/`.", "",
              "| worst case | value | spec | target | met | previous run |", "|---|---|---|---|---|---|"]

@@ -341,3 +341,115 @@ def test_a_sampled_stricter_failure_is_not_a_refutation():
     holds, method, detail = unique_minimum(V, sp.diff(V, r), r, R, d)
     assert holds is None and method == "sampled"
     assert f"{STRICT_READING}: fails (sampled" in detail
+
+
+# ---------------------------------------------------------------------------
+# item 7: certified numbers a user can tune with
+# ---------------------------------------------------------------------------
+
+def _tracking(dyn: str) -> str:
+    """A quadratic tracking spec of this file (identical Hessians, so the theorems'
+    class), started near the optimum: the Remark's region N R is far wider than the run."""
+    return f"""
+name = "tune_{dyn}"
+dynamics = "{dyn}"
+agents = 4
+state = ["x", "y"]
+cost = "(x - i*cos(t/3)/2)**2 + (y + i*sin(t/2)/4)**2"
+
+[gains]
+alpha = 4.0
+beta = 30.0
+{'tau = 1.0' if dyn == 'single' else ''}
+
+[swarm]
+radius = 4.0
+spacing = 0.5
+potential = "barrier"
+
+[simulation]
+t_end = 3.0
+dt = 1.0e-3
+positions = [[0.2, 0.0], [1.0, 0.1], [0.6, 0.8], [1.4, 0.9]]
+"""
+
+
+def test_run_envelope_is_the_largest_offset_from_the_optimum():
+    """run_envelope: max over samples and agents of |x_i(t) − x*(t)|_∞ (and of the
+    velocities from v*(t)), x*(t) the closed form of the assumption checks."""
+    from symbolic.assumptions import check_assumptions
+    from verify.theory.gains import envelope_region, run_envelope
+    p = parse_spec(_tracking("double"))
+    der = derive(p)
+    rep = check_assumptions(der)
+    t = np.linspace(0.0, 3.0, 31)
+    idx = np.arange(1, 5)                                    # agents i = 1..4
+    xs = np.stack([np.mean(idx) * np.cos(t / 3) / 2, -np.mean(idx) * np.sin(t / 2) / 4], -1)
+    vs = np.stack([-np.mean(idx) * np.sin(t / 3) / 6, -np.mean(idx) * np.cos(t / 2) / 8], -1)
+    off = np.zeros((t.size, 4, 2))
+    off[7, 2, 1] = -0.75                                     # the largest position offset
+    voff = np.zeros_like(off)
+    voff[20, 0, 0] = 0.3
+    env = run_envelope(der, rep, t, xs[:, None, :] + off, vs[:, None, :] + voff)
+    assert env.kind == "ball" and env.samples == 31
+    assert env.radius == pytest.approx(0.75, abs=1e-9)
+    assert env.v_radius == pytest.approx(0.3, abs=1e-9)
+    reg = envelope_region(env, 2.0)
+    assert reg.radius == pytest.approx(1.5) and reg.v_radius == pytest.approx(0.6)
+    assert "envelope" in reg.describe(4, 4.0) and "invariant" in reg.describe(4, 4.0)
+    # without the closed form x*(t) (checks skipped) the envelope is the box |x_k|
+    from symbolic.assumptions import skipped_report
+    env = run_envelope(der, skipped_report(der), t, xs[:, None, :] + off, None)
+    assert env.kind == "box" and env.v_radius == 0.0
+    assert env.radius == pytest.approx(np.max(np.abs(xs[:, None, :] + off)))
+
+
+def test_gap_note_names_the_region_or_the_bound():
+    from verify.theory.gains import Bound, Region, _gap_note
+    region = Region("ball", 16.0, 4.0)
+    assert _gap_note(Bound(50.0, 40.0, 1, 0.0, True), 10.0, region, None) is None
+    region_gap = _gap_note(Bound(500.0, 300.0, 1, 0.0, True), 10.0, region, None)
+    assert "the region's" in region_gap and "missing fact" in region_gap
+    loose = _gap_note(Bound(500.0, 20.0, 1, 0.0, True), 10.0, region, None)
+    assert "looseness" in loose and "missing fact" not in loose
+
+
+@pytest.mark.parametrize("dyn", ["single", "double"])
+def test_certified_beta_over_the_run_envelope_is_within_ten_times_the_sampled(dyn):
+    """Over the Remark's region (N R) the certificate is > 10 x the sampled requirement,
+    and the witness shows the region, not the bound, forces it; the report says so and
+    certifies β again over the run's envelope: that number bounds every sample of the
+    run (the run lies inside the region it is certified over) and is within 10 x."""
+    p = parse_spec(_tracking(dyn))
+    rep = run_check(p, der=derive(p), simulate=True, budget=300.0)
+    g = rep.gains
+    assert g is not None and g.sampled is not None and g.certified is not None
+    assert g.certified.upper >= g.sampled * (1 - 1e-9)     # the run is inside N R too
+    assert g.certified.upper > 10 * g.sampled, "the premise: a region far wider than the run"
+    note = next(n for n in g.notes if n.startswith("certified / sampled"))
+    assert ("the region's" in note) == (g.certified.attained > 10 * g.sampled)
+    c = g.run_certified
+    assert c is not None and "envelope" in g.run_region
+    assert g.sampled <= c.upper * (1 + 1e-9)
+    assert c.upper <= 10 * g.sampled
+    assert g.to_dict()["required_certified_run_envelope"]["upper"] == c.upper
+    assert "certified over the run's envelope" in g.to_text()
+
+
+def test_region_run_on_the_command_line(capsys, tmp_path):
+    from verify.cli import main
+    spec = tmp_path / "s.toml"
+    spec.write_text(_tracking("double"))
+    code, doc = _check(capsys, spec, "--region", "run:1.5", "--fail-on", "none")
+    assert code == 0
+    g = doc["gains"]
+    assert "1.5 x the simulated run's envelope" in g["region"]
+    assert g["required_sampled"] <= g["required_certified"]["upper"] * (1 + 1e-9)
+    assert g["required_certified_run_envelope"] is None      # the region is the envelope
+    for argv, what in ((["--region", "run", "--no-simulate"], "--no-simulate"),
+                       (["--region", "run:0.5"], "must be >= 1"),
+                       (["--region", "run", "--v-radius", "2"], "--v-radius"),
+                       (["--region", "ring"], "run[:FACTOR]")):
+        assert main(["check", str(spec), *argv]) == 2
+        err = capsys.readouterr().err
+        assert what in err and "Traceback" not in err

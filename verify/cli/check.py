@@ -28,7 +28,7 @@ from symbolic.spec import load_spec
 from verify.sim.initial import InitialStateError, initial_state
 from verify.sim.pipeline import UndefinedControllerError, refuse_undefined, stderr_log
 from verify.theory.check_report import run_check
-from verify.theory.gains import default_region
+from verify.theory.gains import RUN_FACTOR, RunRegion, default_region
 
 from .options import (CheckFailed, UsageError, add_budget, add_no_checks, add_region, add_spec,
                       budget_seconds, parse_region)
@@ -119,9 +119,19 @@ def run(args) -> int:
     problem = load_spec(args.spec)
     der = derive(problem)
     region = None
-    spec_region = parse_region(args.region)
+    spec_region = parse_region(args.region, run=True)
     try:
-        if spec_region is not None or args.v_radius is not None:
+        if spec_region is not None and spec_region[0] == "run":
+            if args.no_simulate:
+                raise UsageError("--region run: needs the simulated run (drop --no-simulate)")
+            if args.v_radius is not None:
+                raise UsageError("--v-radius: not with --region run (the run's envelope gives "
+                                 "the velocity radius too)")
+            if spec_region[1] is not None and spec_region[1] < 1:
+                raise UsageError(f"--region run:{spec_region[1]:g}: the factor must be >= 1 "
+                                 "(the region must contain the run)")
+            region = RunRegion(spec_region[1] or RUN_FACTOR)
+        elif spec_region is not None or args.v_radius is not None:
             kind, radius = spec_region if spec_region is not None else ("ball", None)
             region = default_region(der, kind, radius, args.v_radius)
     except ValueError as exc:
@@ -213,7 +223,12 @@ def add_parser(sub) -> None:
     c.add_argument("--json", action="store_true",
                    help="print one JSON object (claims, gains, failures, exit_code)")
     add_region(c, "state region for the certified bound: ball of radius RADIUS around "
-                  "x*(t) (default N*R) or the box |x_k| <= HALF (default checks.x_box)")
+                  "x*(t) (default N*R), the box |x_k| <= HALF (default checks.x_box), or "
+                  "run: FACTOR (default 1.25) x the envelope of the simulated run (positions "
+                  "and velocities; a region the run stays in, not one a theorem makes "
+                  "invariant). When the certified beta is over 10 x the sampled one, the "
+                  "report says why and certifies it over the run's envelope as well",
+               run=True)
     c.add_argument("--v-radius", type=float, default=None, metavar="W",
                    help="double integrator: |v_i - v*(t)| <= W in the region (default R)")
     c.add_argument("--no-simulate", action="store_true",

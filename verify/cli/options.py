@@ -80,21 +80,27 @@ def add_force(p: argparse.ArgumentParser, what: str = "DIR") -> None:
                    help=f"replace {what} if it exists and is not empty (build caches never need it)")
 
 
-def add_region(p: argparse.ArgumentParser, help: str) -> None:
-    p.add_argument("--region", default=None, metavar="ball[:RADIUS]|box[:HALF]", help=help)
+def add_region(p: argparse.ArgumentParser, help: str, run: bool = False) -> None:
+    p.add_argument("--region", default=None,
+                   metavar="ball[:RADIUS]|box[:HALF]" + ("|run[:FACTOR]" if run else ""), help=help)
 
 
-def parse_region(text: str | None) -> tuple[str, float | None] | None:
-    """``--region``: ("ball" | "box", radius or None), or None when not given."""
+def parse_region(text: str | None, run: bool = False) -> tuple[str, float | None] | None:
+    """``--region``: ("ball" | "box" | "run" where ``run`` allows it, the radius or
+    factor, or None for the default), or None when not given."""
     if text is None:
         return None
     kind, _, value = text.partition(":")
-    if kind not in ("ball", "box"):
-        raise UsageError(f"--region: expected ball[:RADIUS] or box[:HALF_WIDTH], got {text!r}")
+    kinds = ("ball", "box", "run") if run else ("ball", "box")
+    if kind not in kinds:
+        raise UsageError("--region: expected ball[:RADIUS], box[:HALF_WIDTH]"
+                         + (" or run[:FACTOR]" if run else "") + f", got {text!r}")
     try:
         radius = float(value) if value else None
     except ValueError:
         raise UsageError(f"--region: {value!r} is not a number") from None
+    if radius is not None and not (math.isfinite(radius) and radius > 0):
+        raise UsageError(f"--region: {value!r} must be a finite number > 0")
     return kind, radius
 
 

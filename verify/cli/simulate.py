@@ -30,9 +30,10 @@ from .options import (UsageError, add_backend, add_budget, add_force, add_horizo
 
 
 def _certified(r):
-    from verify.theory.gains import gain_report
-    return gain_report(r.derivation, r.assumptions, metrics=r.metrics.values,
-                       x0=r.trajectory.x[0])
+    from verify.theory.gains import gain_report, run_envelope
+    tr = r.trajectory
+    return gain_report(r.derivation, r.assumptions, metrics=r.metrics.values, x0=tr.x[0],
+                       envelope=run_envelope(r.derivation, r.assumptions, tr.t, tr.x, tr.v))
 
 
 def _float_reference(r, backend: str, out: Path):

@@ -27,7 +27,8 @@ from symbolic import guard
 from symbolic.assumptions import AssumptionReport, check_assumptions
 from symbolic.derive import Derivation, derive
 from symbolic.spec import Problem
-from verify.theory.gains import GainReport, Region, default_region, gain_report
+from verify.theory.gains import (Envelope, GainReport, Region, RunRegion, default_region,
+                                 envelope_region, gain_report, run_envelope)
 
 
 @dataclass(frozen=True)
@@ -399,7 +400,8 @@ def run_check(problem: Problem, *, region: Region | None = None, simulate: bool 
               der: Derivation | None = None, metrics: dict | None = None, x0=None,
               log=lambda msg: None, budget: float | None = None,
               progress=None, certify: bool = True, progress_bar: bool = False,
-              assumptions: AssumptionReport | None = None) -> CheckReport:
+              assumptions: AssumptionReport | None = None,
+              envelope: Envelope | None = None) -> CheckReport:
     """All claims of both proofs on the spec's costs, and the gain report (sampled
     along a simulated run of the spec unless ``simulate`` is False or ``metrics`` are
     given; ``certify=False`` skips the interval certificate of the gain condition, as
@@ -419,7 +421,11 @@ def run_check(problem: Problem, *, region: Region | None = None, simulate: bool 
     sampled values) and the certificate is skipped or stopped (the notes say which).
     Work after the deadline is the report itself (claim propagation, the sampled gain
     values): the report returns within seconds of it.  Safe to call from worker threads;
-    an enclosing command budget, if earlier, holds (:func:`symbolic.guard.budget`)."""
+    an enclosing command budget, if earlier, holds (:func:`symbolic.guard.budget`).
+
+    ``region`` may be :class:`~verify.theory.gains.RunRegion` (``--region run``): the
+    certificate's region is then the simulated run's envelope (``envelope``, or the run
+    made here), widened by its factor."""
     start = time.monotonic()
     deadline = None if not budget else start + budget
     notes: list[str] = []
@@ -447,18 +453,20 @@ def run_check(problem: Problem, *, region: Region | None = None, simulate: bool 
         if simulate and metrics is None and not _out_of_time(deadline):
             log(f"[{problem.name}] simulating for the sampled gain condition ...")
             before = len(notes)
-            metrics, x0 = _simulate(problem, der, assumptions, log, notes)
+            metrics, x0, envelope = _simulate(problem, der, assumptions, log, notes)
             if metrics is None:
                 no_run = notes[-1] if len(notes) > before else "the run gave no values"
         connectivity = connectivity_given_gain(claims)
         if not _out_of_time(deadline):
+            region = _region_of_run(region, envelope, notes)
             gains = _gains(problem, der, assumptions, region, metrics, x0, certify,
-                           connectivity, progress_bar, log, notes)
+                           connectivity, progress_bar, log, notes, envelope)
         else:
             if certify:
                 notes.append("gain certificate skipped: time budget exhausted (the sampled "
                              "gain values are reported)")
-            gains = _sampled_gains(der, assumptions, region, metrics, x0, notes)
+            gains = _sampled_gains(der, assumptions, _region_of_run(region, None, notes),
+                                   metrics, x0, notes)
     claims = tuple(law_gain_claim(c, problem, gains, metrics, no_run)
                    if c.id in ("T1.H.gain", "T2.H.gain") else c for c in claims)
     from verify.theory.proofs.status import propagate
@@ -471,7 +479,7 @@ def _out_of_time(deadline: float | None) -> bool:
 
 
 def _simulate(problem, der, assumptions, log, notes):
-    """(metrics, x0) of a simulated run, or (None, None) with a note: a failed run, or
+    """(metrics, x0, envelope) of a simulated run, or (None, None, None) with a note: a failed run, or
     one not finished within the command's budget.  Under a budget the run (C, compiler,
     the C loop) happens in a daemon thread the report waits for until the budget ends
     (a C loop cannot be interrupted; a run not finished then is left to end on its own,
@@ -489,7 +497,9 @@ def _simulate(problem, der, assumptions, log, notes):
     def work():
         try:
             r = run_spec(problem, Path(tmp), der=der, log=log, assumptions=assumptions)
-            box["value"] = (r.metrics.values, r.trajectory.x[0])
+            tr = r.trajectory
+            box["value"] = (r.metrics.values, tr.x[0],
+                            run_envelope(der, assumptions, tr.t, tr.x, tr.v))
         except BaseException as exc:       # noqa: BLE001 - reported below, never raised
             box["error"] = exc
         finally:
@@ -510,18 +520,29 @@ def _simulate(problem, der, assumptions, log, notes):
                else f"was stopped ({exc.unknown})")
         notes.append(f"the simulated run {why}: no sampled gain values (the gain hypothesis "
                      "is not established by a run)")
-        return None, None
+        return None, None, None
     if isinstance(exc, (RuntimeError, ValueError, ArithmeticError, FloatingPointError)):
         notes.append(f"the simulation failed ({type(exc).__name__}: {exc}); no sampled "
                      "gain values (the gain hypothesis is not established by a run)")
-        return None, None
+        return None, None, None
     if exc is not None:
         raise exc
     return box["value"]
 
 
+def _region_of_run(region, envelope, notes):
+    """``region``, with a :class:`RunRegion` request replaced by the run's envelope
+    region (or, without a run, by the default region, with a note saying so)."""
+    if not isinstance(region, RunRegion):
+        return region
+    if envelope is None:
+        notes.append("--region run: no simulated run, so the default region is used")
+        return None
+    return envelope_region(envelope, region.factor)
+
+
 def _gains(problem, der, assumptions, region, metrics, x0, certify, connectivity,
-           progress_bar, log, notes):
+           progress_bar, log, notes, envelope=None):
     """The gain report; the interval certificate runs under :mod:`symbolic.guard` (the
     command's budget, the memory wall): stopped, it is "not established (budget: ...)"
     and the report keeps the sampled values."""
@@ -531,7 +552,7 @@ def _gains(problem, der, assumptions, region, metrics, x0, certify, connectivity
     try:
         gains = run_bounded(gain_report, der, assumptions, region=region or default_region(der),
                             metrics=metrics, x0=x0, certify=certify,
-                            connectivity=connectivity,
+                            connectivity=connectivity, envelope=envelope,
                             progress=None if bar is None else bar.update_to,
                             op="gain certificate")
     except (ValueError, ArithmeticError, NotImplementedError, TypeError) as exc:
@@ -563,6 +584,8 @@ def _sampled_gains(der, assumptions, region, metrics, x0, notes):
 
 def check_report_markdown(der: Derivation, result) -> str:
     """The check section of `report.md` for one run of `tvswarm paper`."""
+    tr = result.trajectory
     rep = run_check(result.problem, der=der, metrics=result.metrics.values,
-                    x0=result.trajectory.x[0], simulate=False)
+                    x0=tr.x[0], simulate=False,
+                    envelope=run_envelope(der, result.assumptions, tr.t, tr.x, tr.v))
     return rep.to_markdown()

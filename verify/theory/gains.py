@@ -45,9 +45,13 @@ class Region:
     kind: str                 # "ball" (around x*) | "box" (around 0)
     radius: float             # half-width for x
     v_radius: float           # half-width for v (double)
+    origin: str = ""          # "" (named by the user or the default) | why it was chosen
 
     def describe(self, N: int, R: float) -> str:
         """The region in words, with the radius actually used."""
+        if self.origin:
+            centre = "|x_i - x*(t)|_inf" if self.kind == "ball" else "|x_k|"
+            return f"{centre} <= {self.radius:.6g} ({self.origin})"
         if self.kind == "ball" and self.radius == N * R:
             return (f"|x_i - x*(t)|_inf <= {self.radius:g} (box around the ball of radius "
                     f"N R = {N * R:g} of the Remark after Theorem theoremswarm)")
@@ -70,6 +74,67 @@ def default_region(der: Derivation, kind: str = "ball", radius: float | None = N
         if not (math.isfinite(val) and val > 0):
             raise ValueError(f"{name}: must be a finite number > 0, got {val}")
     return Region(kind, float(radius), float(v_radius))
+
+
+#: ``--region run``: the run's envelope is widened by this factor (a margin for runs
+#: from nearby initial states; the region is still only sampled to contain the runs)
+RUN_FACTOR = 1.25
+#: a certified β more than this many times the sampled one is explained (region or bound)
+#: and, when a run is at hand, certified again over the run's envelope
+GAP_RATIO = 10.0
+
+
+@dataclass(frozen=True)
+class RunRegion:
+    """``--region run[:FACTOR]``: the region is the simulated run's envelope × factor,
+    known only once the run is done (:func:`envelope_region`)."""
+
+    factor: float = RUN_FACTOR
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """How far one simulated run strayed from the region's centre: the largest
+    |x_i(t) − c(t)|_∞ and |v_i(t) − ċ(t)|_∞ over its recorded samples, c = x*(t) (kind
+    "ball", where x*(t) has a closed form) or 0 (kind "box")."""
+
+    kind: str
+    radius: float
+    v_radius: float
+    samples: int
+
+
+def run_envelope(der: Derivation, assumptions, t, x, v) -> Envelope | None:
+    """The :class:`Envelope` of a run recorded at times ``t`` (shape (T,)) with positions
+    ``x`` and velocities ``v`` (shape (T, N, m)); None for a run without finite samples.
+    The centre is the one the region would use (:func:`_centre`)."""
+    t, x = np.asarray(t, float), np.asarray(x, float)
+    v = np.zeros_like(x) if v is None or np.size(v) != np.size(x) else np.asarray(v, float)
+    ok = np.isfinite(t) & np.isfinite(x).all(axis=(1, 2)) & np.isfinite(v).all(axis=(1, 2))
+    if not ok.any():
+        return None
+    t, x, v = t[ok], x[ok], v[ok]
+    xs, vs, _ = _centre(der, assumptions, Region("ball", 1.0, 1.0))
+    kind = "ball"
+    if xs is None:
+        kind, xs, vs = "box", sp.zeros(x.shape[2], 1), sp.zeros(x.shape[2], 1)
+    tt = der.symbols.t
+    c = np.stack([np.broadcast_to(sp.lambdify(tt, e, "numpy")(t), t.shape) for e in xs], -1)
+    cv = np.stack([np.broadcast_to(sp.lambdify(tt, e, "numpy")(t), t.shape) for e in vs], -1)
+    rx = float(np.max(np.abs(x - c[:, None, :])))
+    rv = float(np.max(np.abs(v - cv[:, None, :])))
+    return Envelope(kind, rx, rv, int(t.size))
+
+
+def envelope_region(env: Envelope, factor: float = RUN_FACTOR) -> Region:
+    """The region ``factor`` × the run's envelope (a floor keeps it a box of positive
+    width for a run that sat at its centre).  Its description says what it is: a region
+    the run was *sampled* to stay in, which no theorem makes invariant."""
+    rx = max(factor * env.radius, 1e-6)
+    rv = max(factor * env.v_radius, 1e-6)
+    origin = (f"{factor:g} x the simulated run's envelope, {env.radius:.6g} over its "
+              f"{env.samples} samples: the run stays inside, no theorem makes it invariant")
+    return Region(env.kind, rx, rv, origin)
 
 
 @dataclass(frozen=True)
@@ -102,6 +167,8 @@ class GainReport(TextAsMarkdown):
     lambda2_path: float | None         # worst connected graph on N nodes
     certified_path: float | None       # double: bound with the path-graph λ₂
     notes: tuple[str, ...] = field(default_factory=tuple)
+    run_region: str | None = None      # the run's envelope × RUN_FACTOR (see _gap_note)
+    run_certified: Bound | None = None  # required β certified over run_region
 
     @property
     def margin(self) -> float | None:
@@ -114,6 +181,11 @@ class GainReport(TextAsMarkdown):
             return "meets the certified condition"
         if self.sampled is not None and self.beta < self.sampled:
             return "VIOLATED along the simulated trajectory"
+        if self.sampled is not None and self.run_certified is not None \
+                and math.isfinite(self.run_certified.upper) \
+                and self.beta >= self.run_certified.upper:
+            return ("holds along the simulated trajectory and meets the bound certified over "
+                    "the run's envelope, but not certified over the region")
         if self.sampled is not None:
             return "holds along the simulated trajectory but not certified over the region"
         return "not certified over the region"
@@ -130,7 +202,8 @@ class GainReport(TextAsMarkdown):
                 "lambda2_initial_lower": _num(self.lambda2_initial),
                 "lambda2_path_graph": _num(self.lambda2_path),
                 "required_certified_path_graph": _num(self.certified_path),
-                "margin": _num(self.margin), "verdict": self.verdict, "notes": list(self.notes)}
+                "margin": _num(self.margin), "verdict": self.verdict, "notes": list(self.notes),
+                "run_region": self.run_region, "required_certified_run_envelope": b(self.run_certified)}
 
     def to_text(self) -> str:
         lines = [f"gain condition ({self.dynamics} integrator): {self.condition}",
@@ -150,6 +223,11 @@ class GainReport(TextAsMarkdown):
                                              for r in rows)
                 lines.append(f"    witness point: t = {c.point['t']:.10g}, x = {fmt(c.point['x'])}")
                 lines.append(f"                   v = {fmt(c.point['v'])}")
+        if self.run_certified is not None:
+            c = self.run_certified
+            lines.append(f"  required beta, certified over the run's envelope: <= {c.upper:.6g} "
+                         f"(attained {c.attained:.6g}{'' if c.converged else ', box budget exhausted'})")
+            lines.append(f"    envelope region: {self.run_region}")
         if self.weaker is not None:
             w = self.weaker
             lines.append(f"  weaker condition the proof needs (|phi_i|_inf), certified: <= "
@@ -395,12 +473,17 @@ def choose_lambda2(lam0: float | None, lam_path: float,
 
 
 def gain_report(der: Derivation, assumptions: AssumptionReport | None, *,
-                region: Region | None = None, trajectory=None, metrics: dict | None = None,
+                region: Region | None = None, envelope: Envelope | None = None,
+                metrics: dict | None = None,
                 x0: np.ndarray | None = None, certify: bool = True,
                 progress=None, connectivity: tuple[str, str, str] | None = None) -> GainReport:
     """The gain report; ``progress(done, total)`` follows the interval certificate.
     ``connectivity`` = (claim id, status, reason) of connectivity maintenance from the
-    claim graph (see :func:`choose_lambda2`)."""
+    claim graph (see :func:`choose_lambda2`).  ``envelope``: the simulated run's
+    (:func:`run_envelope`); when the certified β is more than :data:`GAP_RATIO` × the
+    sampled one, the report says why (:func:`_gap_note`) and certifies β again over
+    :func:`envelope_region` (``run_certified``: a number to tune β with, certified over
+    a region the run was only sampled to stay in)."""
     der = _substitute_parameters(der)   # [parameters] at the spec's values
     p = der.problem
     region = region or default_region(der)
@@ -426,28 +509,95 @@ def gain_report(der: Derivation, assumptions: AssumptionReport | None, *,
                           " (Theorem theoremswarmdouble, law extension)",
                           region.describe(p.N, p.swarm.R), None, None, sampled, None, lam0,
                           lam_path, None, tuple(notes))
-    if p.dynamics == "single":
-        cond = "beta >= |phi_i|_1 for all i, t (Theorem theoremswarm)"
-        cert = weak = None
-        if certify:
-            cert, weak, region, extra = certify_single(der, assumptions, region, progress=progress)
-            notes += extra
-        return GainReport("single", p.gains.beta, cond, region.describe(p.N, p.swarm.R), cert,
-                          weak, sampled, sampled_weaker, lam0, lam_path, None, tuple(notes))
-    cond = "beta >= |(Pi x I_m) Phi|_2 / sqrt(lambda_2(L)) (Theorem theoremswarmdouble)"
-    cert = cert_path = None
-    if certify:
-        num, region, extra = certify_double(der, assumptions, region, progress=progress)
-        notes += extra
+    lam = None
+    if p.dynamics == "double" and certify:
         lam, why = choose_lambda2(lam0, lam_path, connectivity)
-        cert = Bound(num.upper / math.sqrt(lam) * (1 + 1e-12),
-                     num.attained / math.sqrt(lam) * (1 - 1e-12), num.agent, num.t,
-                     num.converged, num.point)
-        cert_path = num.upper / math.sqrt(lam_path) * (1 + 1e-12)
-        notes.append(why)
-        if lam0 is not None and lam0 > 0 and lam != lam0:
-            notes.append(f"with lambda2(G(0)) = {lam0:.6g} (not used, see above) the bound "
-                         f"would be <= {num.upper / math.sqrt(lam0) * (1 + 1e-12):.6g}")
-    desc = region.describe(p.N, p.swarm.R) + f", |v_i - v*(t)|_inf <= {region.v_radius:g}"
-    return GainReport("double", p.gains.beta, cond, desc, cert, None, sampled, None, lam0,
-                      lam_path, cert_path, tuple(notes))
+
+    def certified(reg: Region, progress=None):
+        """(required β certified over ``reg``, aux, the region used, notes): aux is the
+        weaker bound |φ_i|_∞ (single) or the numerator sup ‖(Π⊗I)Φ‖₂ (double, whose
+        requirement divides it by √λ chosen above)."""
+        if p.dynamics == "single":
+            cert, weak, reg, extra = certify_single(der, assumptions, reg, progress=progress)
+            return cert, weak, reg, extra
+        num, reg, extra = certify_double(der, assumptions, reg, progress=progress)
+        return (Bound(num.upper / math.sqrt(lam) * (1 + 1e-12),
+                      num.attained / math.sqrt(lam) * (1 - 1e-12), num.agent, num.t,
+                      num.converged, num.point), num, reg, extra)
+
+    cert = weak = cert_path = None
+    if certify:
+        cert, aux, region, extra = certified(region, progress)
+        notes += extra
+        weak = aux if p.dynamics == "single" else None
+        if p.dynamics == "double":
+            num = aux
+            cert_path = num.upper / math.sqrt(lam_path) * (1 + 1e-12)
+            notes.append(why)
+            if lam0 is not None and lam0 > 0 and lam != lam0:
+                notes.append(f"with lambda2(G(0)) = {lam0:.6g} (not used, see above) the bound "
+                             f"would be <= {num.upper / math.sqrt(lam0) * (1 + 1e-12):.6g}")
+    run_desc = run_cert = None
+    gap = _gap_note(cert, sampled, region, envelope)
+    if gap is not None:
+        notes.append(gap)
+        if envelope is not None and not region.origin:
+            guard.checkpoint("gain certificate over the run's envelope")
+            env_region = envelope_region(envelope)
+            run_cert, _, env_region, extra = certified(env_region)
+            run_desc = _describe(env_region, p)
+            notes += [f"run envelope: {n}" for n in extra
+                      if not n.startswith("components of") and not n.startswith("witness")]
+    return GainReport(p.dynamics, p.gains.beta, cond_for(p.dynamics), _describe(region, p),
+                      cert, weak, sampled, sampled_weaker, lam0, lam_path, cert_path,
+                      tuple(notes), run_desc, run_cert)
+
+
+def cond_for(dynamics: str) -> str:
+    """The gain condition the report checks, in words."""
+    if dynamics == "single":
+        return "beta >= |phi_i|_1 for all i, t (Theorem theoremswarm)"
+    return "beta >= |(Pi x I_m) Phi|_2 / sqrt(lambda_2(L)) (Theorem theoremswarmdouble)"
+
+
+def _describe(region: Region, p) -> str:
+    desc = region.describe(p.N, p.swarm.R)
+    if p.dynamics == "double":
+        desc += f", |v_i - v*(t)|_inf <= {region.v_radius:.6g}"
+    return desc
+
+
+def _gap_note(cert: Bound | None, sampled: float | None, region: Region,
+              envelope: Envelope | None) -> str | None:
+    """Why the certified β is more than :data:`GAP_RATIO` × the sampled one, or None.
+
+    The witness value ``cert.attained`` is the requirement evaluated (in interval
+    arithmetic) at a point of the region, a rigorous lower bound on its sup there: when
+    it too is above GAP_RATIO × sampled, no certificate over this region can close the
+    gap; what is missing is a smaller region that every run stays in, which the paper
+    does not give (positions: N R, the Remark after Theorem theoremswarm; velocities:
+    none).  Otherwise the gap is the bound's own looseness."""
+    if cert is None or sampled is None or not sampled > 0 or not math.isfinite(cert.upper) \
+            or cert.upper <= GAP_RATIO * sampled:
+        return None
+    ratio = cert.upper / sampled
+    if cert.attained > GAP_RATIO * sampled:
+        text = (f"certified / sampled = {ratio:.3g}: the gap is the region's, not the bound's: "
+                f"the requirement is {cert.attained:.6g} at a point of the region (the witness, "
+                f"{cert.attained / sampled:.3g} x the sampled value), so no certificate over "
+                f"this region can be below it.  The missing fact is a smaller region that every "
+                f"run stays in: the paper gives none (positions: |x_i - x*| < N R from the "
+                f"Remark after Theorem theoremswarm; velocities: no bound)"
+                + (f"; this region is the box |x_k| <= {region.radius:g}, not even that ball"
+                   if region.kind == "box" else ""))
+    else:
+        text = (f"certified / sampled = {ratio:.3g} while the witness attains "
+                f"{cert.attained:.6g}: the gap is mostly the bound's looseness (interval "
+                f"enclosures, components bounded separately)")
+    if envelope is not None and not region.origin:
+        text += ("; so it is certified again over the simulated run's envelope "
+                 f"(x {RUN_FACTOR:g}, the line 'certified over the run's envelope'; "
+                 "`--region run` certifies over it alone)")
+    elif envelope is None:
+        text += "; with a simulated run, `--region run` certifies over the run's envelope"
+    return text
