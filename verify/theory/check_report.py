@@ -538,7 +538,7 @@ def _region_of_run(region, envelope, notes):
     if envelope is None:
         notes.append("--region run: no simulated run, so the default region is used")
         return None
-    return envelope_region(envelope, region.factor)
+    return envelope_region(envelope, region.scale)
 
 
 def _gains(problem, der, assumptions, region, metrics, x0, certify, connectivity,

@@ -86,10 +86,10 @@ GAP_RATIO = 10.0
 
 @dataclass(frozen=True)
 class RunRegion:
-    """``--region run[:FACTOR]``: the region is the simulated run's envelope × factor,
-    known only once the run is done (:func:`envelope_region`)."""
+    """``--region run[:FACTOR]``: the region is the simulated run's envelope × ``scale``
+    (FACTOR), known only once the run is done (:func:`envelope_region`)."""
 
-    factor: float = RUN_FACTOR
+    scale: float = RUN_FACTOR
 
 
 @dataclass(frozen=True)
