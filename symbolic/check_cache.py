@@ -38,7 +38,7 @@ _CODE_HASH: str | None = None
 #: modules whose source decides the verdicts (relative to the symbolic package)
 CODE_FILES = ("assumptions.py", "convexity.py", "check_cache.py", "diagnostics.py",
               "defswarm.py", "derive.py", "potential.py", "spacing.py", "geometry.py", "spec.py",
-              "expr.py", "law.py", "program.py", "intervals")
+              "expr.py", "law", "program.py", "intervals")
 
 #: simulation / gain fields the checks never read (changing them keeps the cache entry)
 _IGNORED_SIM = {"dt": 0.0, "seed": 0, "initial_box": 0.0, "velocities": None,

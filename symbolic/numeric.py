@@ -45,6 +45,7 @@ function.  The 30-digit reference is :func:`symbolic.evaluate.evaluate_agent`.
 
 from __future__ import annotations
 
+import functools
 import numbers
 import weakref
 from typing import Callable
@@ -369,14 +370,21 @@ class ControllerTerms:
         return u, dz
 
 
+@functools.lru_cache(maxsize=64)
 def _sign_block(law) -> Callable:
-    """sgn, or the boundary layer of law boundary-sat / boundary-tanh (NaN -> 0 as sgn)."""
-    if law.smoothing == "sat":
-        return lambda a: np.where(np.abs(np.asarray(a) / law.epsilon) < 1.0,
-                                  np.asarray(a) / law.epsilon, sgn(np.asarray(a) / law.epsilon))
-    if law.smoothing == "tanh":
-        return lambda a: np.where(np.isnan(a), 0.0, np.tanh(np.asarray(a) / law.epsilon))
-    return sgn
+    """sgn, or σ(a/ε) of the law's smoothing block (symbolic.law.blocks, lambdified);
+    NaN -> 0 as sgn."""
+    block = law.smoothing_block
+    if block is None:
+        return sgn
+    from symbolic.law.blocks import Y
+    sigma = sp.lambdify(Y, block.sigma, "numpy")
+
+    def smooth(a):
+        q = np.asarray(a, dtype=float) / law.epsilon
+        with np.errstate(invalid="ignore"):
+            return np.where(np.isnan(q), 0.0, np.broadcast_to(sigma(q), q.shape))
+    return smooth
 
 
 _MEMO: dict[int, "NumericTerms"] = {}

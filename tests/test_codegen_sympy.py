@@ -32,7 +32,7 @@ from codegen.compiled import CompiledController
 from codegen.emit import generate as emit_generate
 from codegen.sympy import SympyConfig, generate
 from codegen.sympy.body import build_body
-from codegen.sympy.printer import TvswarmC99Printer, double_literal
+from codegen.c.printer import TvswarmC99Printer, double_literal
 from symbolic.derive import derive
 from symbolic.spec import dump_spec, load_spec, parse_spec, problem_from_dict
 

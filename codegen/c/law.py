@@ -6,8 +6,8 @@ generated C of a spec without ``[law]`` is byte-identical to before.  For anothe
 
 * sign placement ``pairwise`` (single): sigma = sum_j sgn(dV_ij/dx_i) in
   ``NAME_control_gains`` instead of sgn(sum_j dV_ij/dx_i) (Eq. usingleswarm);
-* smoothing ``boundary-sat`` / ``boundary-tanh``: every sgn of the law is
-  ``NAME_smooth`` = sat(a/eps) or tanh(a/eps);
+* smoothing (a ``boundary-*`` block of symbolic.law.blocks): every sgn of the law is
+  ``NAME_smooth`` = σ(a/eps), σ printed from the block's SymPy expression;
 * ``weighted``: the swarm terms handed to ``NAME_control_assemble`` are premultiplied by
   A_i^{-1} (A_i = ``NAME_hessian``, constant for this law; LDL^T solve in the layer), so
   assemble gives u_i = phi_i + A_i^{-1}(swarm terms) (the sum is linear);
@@ -64,10 +64,9 @@ def law_text(problem) -> str:
                      "u_i = z_i and integrates dz_i/dt = Eq. (uswarm) (with the "
                      "double-integrator phi_i); rel_v rows are z_i - z_j, the differences of "
                      "the applied inputs u_i - u_j")
-    if law.smoothing == "sat":
-        parts.append(f"boundary layer: sgn(a) -> sat(a/epsilon), epsilon = {law.epsilon!r}")
-    if law.smoothing == "tanh":
-        parts.append(f"boundary layer: sgn(a) -> tanh(a/epsilon), epsilon = {law.epsilon!r}")
+    if law.smoothing_block is not None:
+        parts.append(f"boundary layer: sgn(a) -> {law.smoothing_block.formula}, "
+                     f"epsilon = {law.epsilon!r}")
     if law.adaptive:
         parts.append(f"adaptive per-edge gains beta_ij = beta_ji (z_i[BETA_OFFSET + j - 1]) "
                      f"in place of beta in the sign term of edge (i, j), dbeta_ij/dt = gamma * "
@@ -85,28 +84,9 @@ def _helpers(problem, sp: Spelling) -> str:
     eps = "eps" if sp.runtime else f"{n}_EPSILON"
     r, fs = sp.real.ctype, sp.real.suffix
     arg = f"{r} a, {r} eps" if sp.runtime else f"{r} a"
-    if law.smoothing == "sat":
-        out.append(f"""/*
- * {n}_smooth: sat(a / {eps}) = clip(a / epsilon, -1, 1), the boundary layer
- * that replaces sgn (law boundary-sat); NaN gives 0, as sgn(NaN).
- * Total ops: 3
- */
-static {r} {n}_smooth({arg})
-{{
-  {r} q = a / {eps};
-  return fabs{fs}(q) < 1.0{fs} ? q : {n}_sgn(q);
-}}""")
-    if law.smoothing == "tanh":
-        out.append(f"""/*
- * {n}_smooth: tanh(a / {eps}), the boundary layer that replaces sgn
- * (law boundary-tanh); NaN gives 0, as sgn(NaN).
- * Total ops: 3
- */
-static {r} {n}_smooth({arg})
-{{
-  {r} q = a / {eps};
-  return q == q ? tanh{fs}(q) : {n}_sgn(q);
-}}""")
+    block = law.smoothing_block
+    if block is not None:
+        out.append(_smooth_helper(problem, block, sp))
     if law.weighted:
         out.append(f"""/*
  * {n}_ldl_factor: in place LDL^T factorisation of the SPD matrix A (M x M, row-major):
@@ -152,6 +132,26 @@ static void {n}_ldl_solve(const {r} *F, {r} *b)
   }}
 }}""")
     return "\n" + "\n\n".join(out) + "\n" if out else ""
+
+
+def _smooth_helper(problem, block, sp: Spelling) -> str:
+    """``NAME_smooth(a)`` = σ(a/ε) of the smoothing block (symbolic.law.blocks), σ printed
+    by the kernels' printer in the C type ``sp.real``; NaN gives 0, as sgn(NaN)."""
+    from .printer import TvswarmC99Printer
+    from symbolic.law.blocks import Y
+    n, r, fs = problem.name, sp.real.ctype, sp.real.suffix
+    eps = "eps" if sp.runtime else f"{n}_EPSILON"
+    arg = f"{r} a, {r} eps" if sp.runtime else f"{r} a"
+    body = TvswarmC99Printer({Y: "q"}, real=sp.real).expr(block.sigma)
+    return f"""/*
+ * {n}_smooth: {block.formula.replace("epsilon", eps)}, the boundary layer
+ * that replaces sgn (law {block.name}); NaN gives 0, as sgn(NaN).
+ */
+static {r} {n}_smooth({arg})
+{{
+  {r} q = a / {eps};
+  return q == q ? {body} : {n}_sgn(q);
+}}"""
 
 
 def _gains_sigma(problem, sp: Spelling) -> str:

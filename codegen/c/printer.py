@@ -1,4 +1,5 @@
-"""C99 printer of the SymPy backend (subclasses SymPy's :class:`C99CodePrinter`).
+"""C99 printer of the SymPy kernels and of the shared control layer's law blocks
+(subclasses SymPy's :class:`C99CodePrinter`).
 
 Decisions (each keeps the output exact to the double, free of ``pow`` for integer
 exponents and valid ``-std=c99 -pedantic`` C):

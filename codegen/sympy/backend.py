@@ -31,7 +31,7 @@ from symbolic.potential import potential_terms
 
 from .body import Body, build_body
 from .config import SympyConfig
-from .printer import TvswarmC99Printer
+from codegen.c.printer import TvswarmC99Printer
 from .structure import AffineProgram, constant_hessian, emit_affine
 
 

@@ -14,7 +14,7 @@ from codegen.c.config import SHARED_INDEX_MIN_M, BackendConfig, check_constants
 @dataclass(frozen=True)
 class SympyConfig(BackendConfig):
     """Options of :mod:`codegen.sympy` (kernels printed from the SymPy derivation by
-    :class:`~codegen.sympy.printer.TvswarmC99Printer`, one CSE pool per function).
+    :class:`~codegen.c.printer.TvswarmC99Printer`, one CSE pool per function).
 
     ``max_chain_power``
         Integer powers ``b**n`` with ``2 <= |n| <= max_chain_power`` print as a chain of

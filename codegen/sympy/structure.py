@@ -57,7 +57,7 @@ from flint import fmpq, fmpz, fmpz_mat
 
 from .body import build_body, count_ops
 from .config import SympyConfig
-from .printer import TvswarmC99Printer
+from codegen.c.printer import TvswarmC99Printer
 
 _ONE = sp.S.One
 _FONE = fmpq(1)

@@ -16,12 +16,12 @@ A law is a composition of named building blocks (docs/design.md, "Laws as data")
                      relative internal velocities z_i - z_j, which are the differences of
                      the applied inputs u_i - u_j.  Proof needs: Theorem 2 verbatim for the
                      closed loop (x, z) (it is the double-integrator closed loop).
-* smoothing (at most one)
-    - ``boundary-sat``   sgn(a) -> sat(a / epsilon) = clip(a / epsilon, -1, 1)
-    - ``boundary-tanh``  sgn(a) -> tanh(a / epsilon)
-                     Proof needs: the sgn bound (Eq. sgnnorm / the beta ||s||_1 step) only
-                     outside the boundary layer: ultimate boundedness with an O(epsilon)
-                     residual instead of asymptotic convergence.
+* smoothing (at most one): ``boundary-*`` blocks, each defined once, symbolically, in
+  its own module of this package (:mod:`symbolic.law.blocks`: σ, κ, the gap majorant,
+  what the proof needs); e.g. ``boundary-sat`` sgn(a) -> sat(a / epsilon) and
+  ``boundary-tanh`` sgn(a) -> tanh(a / epsilon).  Proof needs: the sgn bound (Eq.
+  sgnnorm / the beta ||s||_1 step) only outside the boundary layer: ultimate
+  boundedness with an O(epsilon) residual instead of asymptotic convergence.
 * ``adaptive``      a gain per edge, beta_ij(t) = beta_ji(t), in place of beta in the
                     per-edge sign terms: ``-sum_j beta_ij sgn(v_i - v_j)`` (double,
                     extension; Eq. uswarm) or ``-sum_j beta_ij sgn(dV_ij/dx_i)``
@@ -54,11 +54,20 @@ law; :meth:`Law.is_default` says so and every shipped output stays byte-identica
 
 from __future__ import annotations
 
+import importlib
 import math
+import pkgutil
 from dataclasses import dataclass
 
+from .blocks import Smoothing, smoothing, smoothings
+
+# every module of the package registers its block (symbolic.law.blocks.register)
+for _mod in sorted(m.name for m in pkgutil.iter_modules(__path__)):
+    if _mod != "blocks":
+        importlib.import_module(f"{__name__}.{_mod}")
+
 PLACEMENTS = ("paper", "pairwise", "extension")
-SMOOTHINGS = ("boundary-sat", "boundary-tanh")
+SMOOTHINGS = tuple(b.name for b in smoothings())
 BLOCKS = PLACEMENTS + SMOOTHINGS + ("adaptive", "weighted")
 SINGLE_ONLY = ("pairwise", "extension")
 DEFAULT_EPSILON = 0.05
@@ -87,10 +96,16 @@ class Law:
 
     @property
     def smoothing(self) -> str | None:
-        """``"sat"``, ``"tanh"`` or None (sgn)."""
+        """The smoothing block's short name (``"sat"``, ``"tanh"``, ...) or None (sgn)."""
+        block = self.smoothing_block
+        return None if block is None else block.short
+
+    @property
+    def smoothing_block(self) -> Smoothing | None:
+        """The smoothing block (:mod:`symbolic.law.blocks`), or None (sgn)."""
         for b in SMOOTHINGS:
             if b in self.blocks:
-                return b.split("-")[1]
+                return smoothing(b)
         return None
 
     @property
@@ -169,7 +184,7 @@ def make_law(blocks, epsilon=None, gamma=None, dynamics: str = "single") -> Law:
         if not eps > 0:
             raise LawError("law.epsilon", f"must be > 0 (boundary-layer width), got {eps:g}")
     elif epsilon is not None:
-        raise LawError("law.epsilon", "only used by boundary-sat or boundary-tanh")
+        raise LawError("law.epsilon", f"only used by a smoothing block ({', '.join(SMOOTHINGS)})")
     else:
         eps = None
     if "adaptive" in canon:
@@ -223,9 +238,7 @@ PROOF_NEEDS: dict[str, str] = {
                 "needs a new bound, sum_i s_i . sum_j sgn(dV_ij/dx_i) is not ||s_i||_1.",
     "extension": "Theorem theoremswarmdouble for the closed loop (x, z): the same claims "
                  "with the internal velocity z in place of v.",
-    "boundary-sat": "the beta ||.||_1 bound (Eq. sgnnorm) only outside the layer |a| > "
-                    "epsilon: ultimate boundedness with an O(epsilon) residual.",
-    "boundary-tanh": "as boundary-sat, with tanh(a/eps) a >= |a| - eps log 2.",
+    **{b.name: b.proof_needs for b in smoothings()},
     "adaptive": "W + sum_{i<j} (beta_ij - beta*)^2 / (2 gamma) with a constant beta*; the W1 "
                 "step as at fixed beta (beta_ij = beta_ji keeps the sign terms antisymmetric: "
                 "checked, T1.sum). With pairwise the augmented W does not decrease (cross "
@@ -244,8 +257,7 @@ INFORMATION: dict[str, str] = {
     "extension": "own position, relative positions x_i - x_j, and the relative internal "
                  "velocities z_i - z_j, which are differences of the applied inputs "
                  "u_i - u_j (neighbours' applied inputs, or their measured velocities)",
-    "boundary-sat": "as the sign placement it smooths",
-    "boundary-tanh": "as the sign placement it smooths",
+    **{b.name: b.information for b in smoothings()},
     "adaptive": "as the sign placement, plus the edge's own gain beta_ij, which both agents "
                 "integrate from the same pair data (no extra communication)",
     "weighted": "as the sign placement, plus the agent's own constant Hessian A_i",

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from codegen.atomic import OutputError, atomic_output
 from symbolic import guard
+from symbolic.law import BLOCKS, SMOOTHINGS
 from symbolic.spec import load_spec
 from verify.report.compare import compare_laws
 from verify.sim.initial import InitialStateError
@@ -62,14 +63,13 @@ def add_parser(sub) -> None:
                                    "write DIR/compare.json, DIR/compare.md and figures.")
     add_spec(s)
     s.add_argument("--laws", required=True, metavar="LAWS",
-                   help="comma-separated laws: paper, pairwise, extension, boundary-sat, "
-                        "boundary-tanh, adaptive, weighted and '+' combinations")
+                   help=f"comma-separated laws: {', '.join(BLOCKS)} and '+' combinations")
     s.add_argument("--out", required=True, metavar="DIR")
     add_horizon(s)
     add_backend(s)
     add_force(s)
     s.add_argument("--epsilon", metavar="E1,E2,...",
-                   help="run every law with a boundary block (boundary-sat, boundary-tanh) at "
+                   help=f"run every law with a boundary block ({', '.join(SMOOTHINGS)}) at "
                         "each boundary-layer width ε (named LAW@eps=E in compare.json); "
                         "compare.md gets the tracking error against ε")
     s.add_argument("--no-proof", action="store_true",

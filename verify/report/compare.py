@@ -51,7 +51,7 @@ def law_problem(problem: Problem, names: str, epsilon: float | None = None) -> P
 
 
 def smoothed(problem: Problem, names: str) -> bool:
-    """Whether the law ``names`` has a boundary-layer block (boundary-sat / -tanh)."""
+    """Whether the law ``names`` has a boundary-layer (smoothing) block."""
     return law_problem(problem, names).law.smoothing is not None
 
 

@@ -1,10 +1,10 @@
 """``tvswarm compare --epsilon E1,E2,...``: the measured tracking error of each
-boundary-layer law (boundary-sat / boundary-tanh, issue 12 item 4) against ε, with the
+boundary-layer law (every smoothing block of symbolic.law.blocks) against ε, with the
 checker's bound beside it where it derives one.
 
 The only ε-dependent step the checker proves is ``T1.Wdot.bound.eps`` (single
-integrator, the printed sign placement): Ẇ ≤ Σ‖s_i‖₁(‖φ_i‖₁ − β) + βNmκε, κ = 1/4 (sat),
-1/e (tanh).  That is a residual on Ẇ, not a bound on the tracking error: the table says
+integrator, the printed sign placement): Ẇ ≤ Σ‖s_i‖₁(‖φ_i‖₁ − β) + βNmκε, κ the
+smoothing block's (sat 1/4, tanh 1/e).  That is a residual on Ẇ, not a bound on the tracking error: the table says
 so, and says "no bound derived" for every other law (double integrator, pairwise, ...).
 """
 
@@ -45,13 +45,19 @@ def bound_text(problem: Problem, law, eps: float) -> str:
     return f"Ẇ residual βNmκε = {r:.3g} (T1.Wdot.bound.eps; not a tracking bound)"
 
 
+def kappa_text() -> str:
+    """κ of every smoothing block, from the blocks (symbolic.law.blocks)."""
+    from symbolic.law.blocks import smoothings
+    return "; ".join(f"κ = {b.kappa} ≈ {float(b.kappa):.4g} ({b.short})" for b in smoothings())
+
+
 def eps_markdown(problem: Problem, doc: dict) -> str:
     """The table of centre tail error and sign switches per second against ε."""
     from .compare import law_problem
     rows = ["Each boundary-layer law at each ε of `--epsilon` (same start and horizon; "
             "tail = last 25 % of the horizon). The checker's only ε-dependent step is "
             "`T1.Wdot.bound.eps` (single integrator, printed sign placement): Ẇ ≤ "
-            "Σ‖s_i‖₁(‖φ_i‖₁ − β) + βNmκε, κ = 1/4 (sat), 1/e (tanh). That bounds a "
+            f"Σ‖s_i‖₁(‖φ_i‖₁ − β) + βNmκε, {kappa_text()}. That bounds a "
             "residual on Ẇ (W may grow at most that fast inside the layer), not the "
             "tracking error; for every other law no ε-dependent bound is derived.", "",
             "| law | ε | status | centre tail max | velocity spread tail max | min distance "

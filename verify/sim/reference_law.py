@@ -23,18 +23,33 @@ from __future__ import annotations
 import numpy as np
 
 
+#: σ(q) of each smoothing block, written here by hand, independently of the block's
+#: symbolic definition (symbolic.law.blocks): the oracle the differential tests compare
+#: the generated C and symbolic.numeric against.  A new block's test adds its own.
+ORACLES = {
+    "sat": lambda q: np.where(np.abs(q) < 1.0, q, np.sign(q)),
+    "tanh": np.tanh,
+}
+
+
 def smooth_fn(law):
-    """sgn (sgn(0) = 0), or the boundary layer of boundary-sat / boundary-tanh; NaN → 0."""
+    """sgn (sgn(0) = 0), or σ(·/ε) of the law's smoothing block (:data:`ORACLES`); NaN → 0."""
     eps = law.epsilon
 
     def sgn(a):
         return np.where(np.isnan(a), 0.0, np.sign(a))
 
-    if law.smoothing == "sat":
-        return lambda a: np.where(np.abs(a / eps) < 1.0, a / eps, sgn(a / eps))
-    if law.smoothing == "tanh":
-        return lambda a: np.where(np.isnan(a), 0.0, np.tanh(a / eps))
-    return sgn
+    if law.smoothing is None:
+        return sgn
+    if law.smoothing not in ORACLES:
+        raise KeyError(f"no hand-written oracle for smoothing block {law.smoothing!r} "
+                       "(add it to verify.sim.reference_law.ORACLES)")
+    sigma = ORACLES[law.smoothing]
+
+    def smooth(a):
+        q = np.asarray(a, dtype=float) / eps
+        return np.where(np.isnan(q), 0.0, sigma(np.where(np.isnan(q), 0.0, q)))
+    return smooth
 
 
 def state_init(law, N: int, m: int, beta0: float) -> np.ndarray:

@@ -6,8 +6,8 @@
 * σ_i = sm(s_i) (placement ``paper``, Eq. usingleswarm: sign of the sum) or
   Σ_j sm(∂V_ij/∂x_i) (placement ``pairwise``: a sum of signs, antisymmetric by Eq.
   rondVijrelation);
-* sm = sgn, or the boundary layer sat(a/ε) = (|a/ε + 1| − |a/ε − 1|)/2 (written with
-  Abs so SymPy sees that it is odd) or tanh(a/ε) (``boundary-sat`` / ``boundary-tanh``);
+* sm = sgn, or σ(a/ε) of the law's smoothing block, as the block defines it
+  (:mod:`symbolic.law.blocks`; ``smooth`` is its short name, ``sat``, ``tanh``, ...);
 * the gain β, or with ``adaptive`` (pairwise only: it needs per-edge sign terms) a gain
   per edge β_ij = β_ji (symbol ``b{i}_{j}``, :func:`.symbols.edge_beta`) inside the sum:
   σ_i = Σ_j β_ij sm(∂V_ij/∂x_i), β̇_ij = γ‖∂V_ij/∂x_i‖₁ (symmetric in i, j);
@@ -23,6 +23,8 @@ from __future__ import annotations
 import sympy as sp
 
 from symbolic import guard
+
+from symbolic.law.blocks import EPS, Y_NONNEG, smoothing
 
 from .bounded import keep, rational
 from .checks import Built, NotApplicable, builder
@@ -42,14 +44,10 @@ def law_variant(law) -> dict:
 
 
 def sm(a, smooth="sgn", eps=0):
-    """sgn(a) or its boundary layer (odd in a)."""
+    """sgn(a) or σ(a/ε) of the smoothing block named ``smooth`` (odd in a)."""
     if smooth == "sgn":
         return sp.sign(a)
-    if smooth == "sat":
-        return (sp.Abs(a / eps + 1) - sp.Abs(a / eps - 1)) / 2
-    if smooth == "tanh":
-        return sp.tanh(a / eps)
-    raise ValueError(smooth)
+    return smoothing(smooth).at(a, eps)
 
 
 def sm_vec(vec, smooth, eps):
@@ -240,30 +238,50 @@ def b_law_Wdot_negative(model, **v):
 
 
 def gap_bound(smooth, eps):
-    """κε with |y| − y·sm(y/ε) ≤ κε for all real y: sat ε/4, tanh ε/e (see
-    :func:`b_smooth_gap`)."""
-    return eps / 4 if smooth == "sat" else eps / sp.E
+    """κε with |y| − y·sm(y/ε) ≤ κε for all real y, κ the smoothing block's (sat 1/4,
+    tanh 1/e; see :func:`b_smooth_gap`)."""
+    return smoothing(smooth).kappa * eps
 
 
 @builder("law.smooth_gap", general=True)
 def b_smooth_gap(model, smooth="sat", eps=sp.Rational(1, 20), kappa=None, **_):
-    """|y| − y·sm(y/ε) ≤ κε for all y (even in y, so y ≥ 0): sat: y − y²/ε on [0, ε]
-    (maximum ε/4 at y = ε/2), 0 beyond; tanh: y(1 − tanh(y/ε)) = 2y/(e^(2y/ε) + 1) ≤
-    2y e^(−2y/ε), whose maximum over y ≥ 0 is ε/e (at y = ε/2)."""
-    y = sp.Symbol("y", nonnegative=True)
+    """|y| − y·sm(y/ε) ≤ κε for all y (even in y, so y ≥ 0): the block's gap majorant
+    f(y) ≥ y − y·σ(y/ε) (its ``majorant_reason``), whose sup over y ≥ 0 — critical
+    points and ends of each piece, and the limit y → ∞ — is compared with κε."""
+    block = smoothing(smooth)
+    y = Y_NONNEG
     kap = gap_bound(smooth, eps) if kappa is None else kappa * eps
-    if smooth == "sat":
-        f = y - y ** 2 / eps
-        crit = [c for c in sp.solve(sp.diff(f, y), y) if 0 <= c <= eps]
-        top = sp.Max(*[f.subs(y, c) for c in crit + [sp.S.Zero, eps]])
-    else:
-        f = 2 * y * sp.exp(-2 * y / eps)
-        crit = [c for c in sp.solve(sp.diff(f, y), y) if c >= 0]
-        top = sp.Max(*[_simplified(f.subs(y, c)) for c in crit + [sp.S.Zero]])
-        # the first step: 2y/(e^(2y/ε)+1) ≤ 2y e^(−2y/ε) since e^(2y/ε)+1 ≥ e^(2y/ε)
+    f = block.gap_majorant.xreplace({EPS: eps})
+    top, crit = _sup_nonneg(f, y)
     top = _simplified(top)          # a constant: the relation is evaluated exactly either way
-    return Built(top, kap, "<=", note=f"max over y ≥ 0 of the gap majorant "
-                 f"{sp.sstr(f)} is {sp.sstr(top)} (critical points {crit})")
+    return Built(top, kap, "<=", note=f"{block.majorant_reason}; sup over y ≥ 0 of the "
+                 f"majorant {sp.sstr(f)} is {sp.sstr(top)} (candidates {crit})")
+
+
+def _sup_nonneg(f, y):
+    """(sup of f over y ≥ 0, the candidate points): for each piece of a Piecewise (an
+    interval of y given by its condition and the earlier ones), its critical points
+    inside, its ends, and the limit at ∞ of the last piece."""
+    pieces = f.args if isinstance(f, sp.Piecewise) else ((f, sp.true),)
+    vals, cands, lo = [], [], sp.S.Zero
+    for expr, cond in pieces:
+        hi = sp.oo
+        if cond != sp.true:
+            rel = cond if isinstance(cond, sp.core.relational.Relational) else None
+            if rel is None or rel.lhs != y or not rel.rhs.is_number:
+                raise ValueError(f"gap majorant piece condition {cond} is not y < c")
+            hi = rel.rhs
+        crit = [c for c in sp.solve(sp.diff(expr, y), y) if c.is_real and lo <= c <= hi]
+        ends = [lo] + ([hi] if hi != sp.oo else [])
+        for c in crit + ends:
+            vals.append(expr.subs(y, c))
+            cands.append(c)
+        if hi == sp.oo:
+            vals.append(sp.limit(expr, y, sp.oo))
+            cands.append(sp.oo)
+            break
+        lo = hi
+    return sp.Max(*vals), cands
 
 
 def _simplified(e):
