@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
+from common import spec_text
 from symbolic.assumptions import check_assumptions
 from symbolic.convexity import uniform_modulus
 from symbolic.derive import derive
@@ -28,22 +29,7 @@ from symbolic.spec import parse_spec
 
 WALL = 60.0
 
-SPEC = """
-name = "as1"
-dynamics = "single"
-agents = {agents}
-state = {state}
-cost = "{cost}"
-[gains]
-alpha = 1.0
-beta = 1.0
-tau = 1.0
-[swarm]
-radius = 5.0
-spacing = 0.5
-"""
-
-X, AB = '["x"]', '["a", "b"]'
+X, AB = ("x",), ("a", "b")
 
 #: (state, cost, smallest modulus the certificate must give): as1 holds for all x, t
 HOLDS = {
@@ -81,8 +67,9 @@ NOT_AS1 = {
 }
 
 
-def spec(state: str, cost: str, agents: int = 2):
-    return derive(parse_spec(SPEC.format(agents=agents, state=state, cost=cost)))
+def spec(state: tuple[str, ...], cost: str, agents: int = 2):
+    return derive(parse_spec(spec_text(name="as1", dynamics="single", agents=agents, state=state,
+                                       cost=cost, alpha=1.0, beta=1.0, tau=1.0)))
 
 
 def as1_verdicts(der):

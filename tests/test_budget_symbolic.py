@@ -24,6 +24,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
+from common import spec_text
 from symbolic import assumptions as A
 from symbolic import guard
 from symbolic.check_cache import clear_memory
@@ -32,77 +33,21 @@ from symbolic.spec import SpecError, parse_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 
-SOFTPLUS = """
-name = "softplus3d"
-dynamics = "single"
-agents = 6
-state = ["px", "py", "pz"]
-cost = "log(1 + exp(px - sin(0.3*t))) + 0.5*px**2 + 0.7*py**2 + 0.9*pz**2 + 0.2*px*py"
-
-[agent.2]
-cost = "log(1 + exp(py - cos(0.2*t))) + 1.1*px**2 + 0.6*py**2 + 0.8*pz**2 + 0.3*py*pz"
-
-[agent.3]
-cost = "log(1 + exp(pz + px - t/10)) + 0.9*px**2 + 1.3*py**2 + 0.5*pz**2 - 0.1*px*pz"
-
-[agent.4]
-cost = "log(1 + exp(2*px - py)) + 0.4*px**2 + 0.4*py**2 + 1.2*pz**2 + 0.1*px*py"
-
-[agent.5]
-cost = "log(1 + exp(pz - sin(t))) + 1.5*px**2 + 0.7*py**2 + 0.6*pz**2"
-
-[agent.6]
-cost = "log(1 + exp(px + py + pz)) + 0.8*px**2 + 0.9*py**2 + 1.0*pz**2 + 0.25*py*pz"
-
-[gains]
-alpha = 2.0
-beta = 5.0
-tau = 1.0
-
-[swarm]
-radius = 5.0
-spacing = 0.5
-
-[simulation]
-t_end = 20.0
-dt = 1.0e-3
-"""
-
-UNUSED = """
-name = "unused_y"
-dynamics = "{dyn}"
-agents = 4
-state = ["x", "y"]
-cost = "{cost}"
-
-[gains]
-alpha = 2.0
-beta = 5.0
-{tau}
-
-[swarm]
-radius = 5.0
-spacing = 0.5
-"""
+SOFTPLUS = spec_text(
+    name="softplus3d", dynamics="single", agents=6, state=["px", "py", "pz"],
+    cost="log(1 + exp(px - sin(0.3*t))) + 0.5*px**2 + 0.7*py**2 + 0.9*pz**2 + 0.2*px*py",
+    agent_costs={
+        2: "log(1 + exp(py - cos(0.2*t))) + 1.1*px**2 + 0.6*py**2 + 0.8*pz**2 + 0.3*py*pz",
+        3: "log(1 + exp(pz + px - t/10)) + 0.9*px**2 + 1.3*py**2 + 0.5*pz**2 - 0.1*px*pz",
+        4: "log(1 + exp(2*px - py)) + 0.4*px**2 + 0.4*py**2 + 1.2*pz**2 + 0.1*px*py",
+        5: "log(1 + exp(pz - sin(t))) + 1.5*px**2 + 0.7*py**2 + 0.6*pz**2",
+        6: "log(1 + exp(px + py + pz)) + 0.8*px**2 + 0.9*py**2 + 1.0*pz**2 + 0.25*py*pz"},
+    alpha=2.0, beta=5.0, tau=1.0, radius=5.0, spacing=0.5, t_end=20.0, dt=1.0e-3)
 
 
-def simple(cost: str, state='["x", "y"]', N=3) -> str:
-    return f"""
-name = "b"
-dynamics = "single"
-agents = {N}
-state = {state}
-cost = "{cost}"
-[gains]
-alpha = 2.0
-beta = 5.0
-tau = 1.0
-[swarm]
-radius = 5.0
-spacing = 0.5
-[simulation]
-t_end = 10.0
-"""
+def simple(cost: str, state=("x", "y"), N=3) -> str:
+    return spec_text(name="b", dynamics="single", agents=N, state=state, cost=cost, alpha=2.0,
+                     beta=5.0, tau=1.0, radius=5.0, spacing=0.5, t_end=10.0)
 
 
 @pytest.fixture(autouse=True)
@@ -178,7 +123,9 @@ def test_x_star_under_an_exhausted_budget_is_open_with_the_reason():
 
 
 def _unused(dyn="single", cost="(x - i*sin(0.2*t))**2"):
-    return UNUSED.format(dyn=dyn, cost=cost, tau="tau = 1.0" if dyn == "single" else "")
+    return spec_text(name="unused_y", dynamics=dyn, agents=4, state=["x", "y"], cost=cost,
+                     alpha=2.0, beta=5.0, tau=1.0 if dyn == "single" else None, radius=5.0,
+                     spacing=0.5)
 
 
 def _simulate_message(text: str) -> str:
@@ -264,7 +211,7 @@ def test_explicit_is_the_step_by_step_substitution():
 
 
 def test_affine_hessian_undecided_when_simplify_runs_out():
-    der = derive(parse_spec(simple("x**2", state='["x"]')))
+    der = derive(parse_spec(simple("x**2", state=("x",))))
     x = der.symbols.x[0]
     H = sp.ImmutableMatrix([[2 + sp.sin(x) ** 2 + sp.cos(x) ** 2]])  # constant 3, not plainly
     assert A._affine_hessian(der, H) == (True, "", 3)

@@ -7,6 +7,7 @@ import pytest
 import sympy as sp
 
 import symbolic.assumptions as A
+from common import spec_text
 from symbolic import check_cache
 from symbolic.convexity import uniform_modulus
 from symbolic.derive import derive
@@ -17,23 +18,9 @@ LOGCOSH = "log(cosh(rx - i*sin(0.2*t))) + log(cosh(ry)) + 0.25*(rx**2 + ry**2)"
 
 
 def spec(cost=LOGCOSH, agents=2, beta=5.0):
-    return parse_spec(f'''
-name = "lc"
-dynamics = "single"
-agents = {agents}
-state = ["rx", "ry"]
-cost = "{cost}"
-[gains]
-alpha = 2.0
-beta = {beta}
-tau = 1.0
-[swarm]
-radius = 5.0
-spacing = 0.5
-[simulation]
-t_end = 10.0
-dt = 1.0e-3
-''')
+    return parse_spec(spec_text(name="lc", dynamics="single", agents=agents, state=["rx", "ry"],
+                                cost=cost, alpha=2.0, beta=beta, tau=1.0, radius=5.0,
+                                spacing=0.5, t_end=10.0, dt=1.0e-3))
 
 
 @pytest.fixture

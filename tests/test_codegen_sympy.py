@@ -27,6 +27,7 @@ import sympy as sp
 from hypothesis import HealthCheck, assume, example, given, settings
 from hypothesis import strategies as st
 
+from common import spec_text
 from codegen import CodegenError
 from codegen.compiled import CompiledController
 from codegen.emit import generate as emit_generate
@@ -34,7 +35,7 @@ from codegen.sympy import SympyConfig, generate
 from codegen.sympy.body import build_body
 from codegen.c.printer import TvswarmC99Printer, double_literal
 from symbolic.derive import derive
-from symbolic.spec import dump_spec, load_spec, parse_spec, problem_from_dict
+from symbolic.spec import load_spec, parse_spec
 
 ROOT = Path(__file__).resolve().parent.parent
 CC = shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
@@ -54,18 +55,11 @@ HYP = settings(deadline=None, max_examples=int(os.environ.get("TVSWARM_CODEGEN_E
 
 def _spec(name: str, dynamics: str, state: list[str], cost: str, agents: int = 3,
           agent_costs: dict[int, str] | None = None, potential: dict | None = None) -> str:
-    """A family's spec as TOML, written by the one spec writer (symbolic.spec.dump_spec)."""
-    gains = {"alpha": 1.5, "beta": 2.5}
-    if dynamics == "single":
-        gains["tau"] = 0.7
-    swarm = {"radius": 5.0, "spacing": 0.5}
-    if potential:
-        swarm["potential"] = potential
-    data = {"name": name, "dynamics": dynamics, "agents": agents, "state": list(state),
-            "cost": cost, "gains": gains, "swarm": swarm}
-    if agent_costs:
-        data["agent"] = {str(k): {"cost": c} for k, c in agent_costs.items()}
-    return dump_spec(problem_from_dict(data))
+    """A family's spec as TOML (:func:`common.spec_text`, written by symbolic.spec.dump_spec)."""
+    return spec_text(name=name, dynamics=dynamics, agents=agents, state=state, cost=cost,
+                     agent_costs=agent_costs, alpha=1.5, beta=2.5,
+                     tau=0.7 if dynamics == "single" else None, radius=5.0, spacing=0.5,
+                     potential=potential or None)
 
 
 FAMILIES: dict[str, str | Path] = {

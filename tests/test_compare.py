@@ -8,34 +8,16 @@ from pathlib import Path
 
 import pytest
 
+from common import spec_text
 from verify.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 DOUBLE = str(ROOT / "examples/paper_double.toml")
 
-SPEC = """
-name = "cmp_small"
-dynamics = "single"
-agents = 3
-state = ["rx"]
-cost = "(rx - i*sin(0.2*t))**2"
-
-[gains]
-alpha = 2.0
-beta = 5.0
-tau = 1.0
-
-[swarm]
-radius = 5.0
-spacing = 0.5
-potential = "barrier"
-
-[simulation]
-t_end = 0.5
-dt = 1.0e-3
-seed = 0
-initial_box = 1.0
-"""
+SMALL = dict(name="cmp_small", dynamics="single", agents=3, state=["rx"],
+             cost="(rx - i*sin(0.2*t))**2", alpha=2.0, beta=5.0, tau=1.0, radius=5.0,
+             spacing=0.5, potential="barrier", t_end=0.5, dt=1.0e-3, seed=0, initial_box=1.0)
+SPEC = spec_text(**SMALL)
 
 PROOF_KEYS = {"proved", "checked", "refuted", "numerical", "assumed", "not_applicable", "open",
               "budget", "refuted_steps", "conclusions", "needs"}
@@ -154,8 +136,7 @@ def test_law_proofs_are_cached_by_law_and_spec_and_a_budget_cut_is_not(capsys, s
     # a spec of its own: a complete proof of the module's spec may be cached already
     # (and would rightly be reused even under a tiny budget)
     spec = tmp_path / "own.toml"
-    spec.write_text(SPEC.replace('name = "cmp_small"', 'name = "cmp_cache"')
-                    .replace("i*sin(0.2*t)", "i*sin(0.3*t)"))
+    spec.write_text(spec_text(**(SMALL | dict(name="cmp_cache", cost="(rx - i*sin(0.3*t))**2"))))
     code, _, err = run(capsys, "compare", spec, "--laws", "paper,pairwise", "--out",
                        tmp_path / "a", "--budget", "0.001")
     assert code == 0, err

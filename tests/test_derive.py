@@ -9,6 +9,7 @@ import pytest
 import sympy as sp
 from hypothesis import given, strategies as st
 
+from common import spec_text
 from symbolic.derive import derive
 from symbolic.evaluate import evaluate_agent, evaluate_potential_grad
 from symbolic.potential import barrier
@@ -97,18 +98,12 @@ def test_far_non_initial_pairs_have_zero_gradient():
     assert evaluate_potential_grad(SINGLE, [3.0, 4.0], False) == [0.0, 0.0]
 
 
-NONQUAD = '''name = "nq"
-dynamics = "double"
-agents = 2
-state = ["a", "b", "c"]
-cost = "a**4 + log(1 + exp(a + b)) + cosh(c - t) + (1 + i)*(a**2 + b**2 + c**2) + a*b*sin(t)/4 + exp(0.1*c*t)"
-[gains]
-alpha = 1.0
-beta = 1.0
-[swarm]
-radius = 5.0
-spacing = 0.5
-'''
+NONQUAD_KEYS = dict(
+    name="nq", dynamics="double", agents=2, state=["a", "b", "c"],
+    cost="a**4 + log(1 + exp(a + b)) + cosh(c - t) + (1 + i)*(a**2 + b**2 + c**2) "
+         "+ a*b*sin(t)/4 + exp(0.1*c*t)",
+    alpha=1.0, beta=1.0, radius=5.0, spacing=0.5)
+NONQUAD = spec_text(**NONQUAD_KEYS)
 
 
 @given(st.floats(-2, 2), st.floats(-2, 2), st.floats(-2, 2), st.floats(0, 5), st.floats(-1, 1),
@@ -141,8 +136,7 @@ def test_dense_24_dimensional_quadratic_derives():
     terms = [f"{Q[a, b] * (1 if a == b else 2)}*{names[a]}*{names[b]}"
              for a in range(m) for b in range(a, m) if Q[a, b]]
     terms += [f"{names[k]}*sin({k + 1}*t + i)" for k in range(m)]
-    text = NONQUAD.replace('["a", "b", "c"]', str(names).replace("'", '"')).replace(
-        NONQUAD.split("\n")[4], 'cost = "' + " + ".join(terms) + '"')
+    text = spec_text(**(NONQUAD_KEYS | dict(state=names, cost=" + ".join(terms))))
     der = derive(parse_spec(text))
     x = rng.normal(size=m)
     got = evaluate_agent(der, 1, 0.7, list(x), [0.0] * m, terms=("grad", "S"))
@@ -154,7 +148,8 @@ def test_dense_24_dimensional_quadratic_derives():
 
 
 def test_agents_with_index_free_costs_share_terms():
-    der = derive(parse_spec(NONQUAD.replace("(1 + i)", "2")))
+    der = derive(parse_spec(spec_text(
+        **(NONQUAD_KEYS | dict(cost=NONQUAD_KEYS["cost"].replace("(1 + i)", "2"))))))
     assert der.agent(1).phi_double == der.agent(2).phi_double
     assert der.agent(2).i == 2
 

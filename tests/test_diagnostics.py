@@ -9,31 +9,32 @@ from pathlib import Path
 
 import pytest
 
+import common
 from symbolic.assumptions import check_assumptions
 from symbolic.derive import derive
 from symbolic.diagnostics import (Diagnosis, agents_text, diagnose, gain_warning,
                                   initial_diagnoses)
-from symbolic.spec import SpecError, dump_spec, load_spec, parse_spec, problem_from_dict
+from symbolic.spec import SpecError, load_spec, parse_spec, problem_from_dict
 from verify.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def spec_data(cost, state=("x", "y"), N=3, dynamics="single", positions=None, t_end=10.0,
-              radius=5.0, spacing=0.5) -> dict:
-    gains = {"alpha": 1.0, "beta": 2.0}
-    if dynamics == "single":
-        gains["tau"] = 1.0
-    sim = {"t_end": t_end}
-    if positions is not None:
-        sim["positions"] = positions
-    return {"name": "dg", "dynamics": dynamics, "agents": N, "state": list(state), "cost": cost,
-            "gains": gains, "swarm": {"radius": radius, "spacing": spacing}, "simulation": sim}
+def _keys(cost, state=("x", "y"), N=3, dynamics="single", positions=None, t_end=10.0,
+          radius=5.0, spacing=0.5) -> dict:
+    return dict(name="dg", dynamics=dynamics, agents=N, state=state, cost=cost, alpha=1.0,
+                beta=2.0, tau=1.0 if dynamics == "single" else None, radius=radius,
+                spacing=spacing, t_end=t_end, positions=positions)
+
+
+def spec_data(cost, **kw) -> dict:
+    """The spec as a dict (:func:`common.spec_data`), for a spec that must fail validation."""
+    return common.spec_data(**_keys(cost, **kw))
 
 
 def spec_text(cost, **kw) -> str:
-    """The spec as TOML, written by the one spec writer (symbolic.spec.dump_spec)."""
-    return dump_spec(problem_from_dict(spec_data(cost, **kw)))
+    """The spec as TOML (:func:`common.spec_text`, written by symbolic.spec.dump_spec)."""
+    return common.spec_text(**_keys(cost, **kw))
 
 
 def diagnoses(cost, **kw) -> list[Diagnosis]:

@@ -39,6 +39,7 @@ import sympy as sp
 from hypothesis import HealthCheck, Phase, assume, given, note, settings
 from hypothesis import strategies as st
 
+import common as C
 from codegen.compiled import CompiledController
 from codegen.emit import generate
 from symbolic.derive import derive
@@ -77,14 +78,11 @@ def _params_spec(dynamics: str) -> str:
     scalars c, k; non-quadratic, coupled, agent-specific H."""
     state, cost = ((["x1", "x2"], "w*(x1 - c*sin(t))**2 + w*cosh(x2 - i*t/3) + k*x1*x2/10")
                    if dynamics == "single" else (["y"], "w*(y - c*t)**2 + exp(y)/10 + k*y"))
-    tau = "tau = 0.7\n" if dynamics == "single" else ""
-    return (f'name = "params_{dynamics}"\ndynamics = "{dynamics}"\nagents = 3\n'
-            f'state = {state!r}\ncost = "{cost}"\n'.replace("'", '"')
-            + "[parameters]\nw = {value = [1.0, 2.0, 0.5], min = 0.5, max = 4.0}\n"
-              "c = 1.5\nk = 0.5\n"
-            + f"[gains]\nalpha = 1.5\nbeta = 2.5\n{tau}"
-            + "[swarm]\nradius = 3.0\nspacing = 0.5\n"
-            + "[simulation]\nt_end = 1.0\ndt = 1e-3\n")
+    return C.spec_text(name=f"params_{dynamics}", dynamics=dynamics, agents=3, state=state,
+                       cost=cost, parameters={"w": {"value": [1.0, 2.0, 0.5], "min": 0.5,
+                                                    "max": 4.0}, "c": 1.5, "k": 0.5},
+                       alpha=1.5, beta=2.5, tau=0.7 if dynamics == "single" else None,
+                       radius=3.0, spacing=0.5, t_end=1.0, dt=1e-3)
 
 
 def draw_params(data, problem) -> dict:

@@ -10,34 +10,18 @@ import json
 import numpy as np
 import pytest
 
+from common import spec_text
 from symbolic.spec import parse_spec
 from verify.report.markdown import summary_table
 from verify.report.plots import plot_result
 from verify.sim.metrics import FORMATION_TOL, formation_verdict
 from verify.sim.pipeline import run_spec
 
-SPEC = """
-name = "{name}"
-dynamics = "double"
-agents = 3
-state = ["px", "py", "pz"]
-cost = "0.01*((px - sin(0.5*t))**2 + py**2 + pz**2)"
-
-[gains]
-alpha = 1.0
-beta = {beta}
-
-[swarm]
-radius = 2.0
-spacing = 1.0
-potential = "barrier"
-
-[simulation]
-t_end = 6.0
-dt = 1.0e-3
-seed = 1
-positions = [[0.0, 0.0, 0.0], [0.4, 0.0, 0.0], [0.2, 0.3, 0.1]]
-"""
+def spec(name: str, beta: float) -> str:
+    return spec_text(name=name, dynamics="double", agents=3, state=["px", "py", "pz"],
+                     cost="0.01*((px - sin(0.5*t))**2 + py**2 + pz**2)", alpha=1.0, beta=beta,
+                     radius=2.0, spacing=1.0, potential="barrier", t_end=6.0, dt=1.0e-3, seed=1,
+                     positions=[[0.0, 0.0, 0.0], [0.4, 0.0, 0.0], [0.2, 0.3, 0.1]])
 
 
 def test_formation_verdict_definitions():
@@ -55,7 +39,7 @@ def test_formation_verdict_definitions():
 
 
 def _run(tmp_path, name, beta):
-    r = run_spec(parse_spec(SPEC.format(name=name, beta=beta)), tmp_path / name,
+    r = run_spec(parse_spec(spec(name, beta)), tmp_path / name,
                  log=lambda m: None)
     return plot_result(r)
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import pytest
 
+from common import spec_text
 from symbolic.spec import parse_spec
 from verify.cli import main
 from verify.sim.harness import build as hb
@@ -116,25 +117,9 @@ def test_prune_keeps_the_most_recent_objects(tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["keep.so", *names[2:], "user.o"]
 
 
-POLE = """name = "pole"
-dynamics = "single"
-agents = 3
-state = ["x", "y"]
-cost = "(x - 1/(t - 5))**2 + y**2"
-
-[gains]
-alpha = 2.0
-beta = 5.0
-tau = 1.0
-
-[swarm]
-radius = 5.0
-spacing = 0.5
-
-[simulation]
-t_end = 10.0
-dt = 1.0e-3
-"""
+POLE = spec_text(name="pole", dynamics="single", agents=3, state=["x", "y"],
+                 cost="(x - 1/(t - 5))**2 + y**2", alpha=2.0, beta=5.0, tau=1.0, radius=5.0,
+                 spacing=0.5, t_end=10.0, dt=1.0e-3)
 
 
 def test_refused_by_the_checks_leaves_no_generated_file(tmp_path, monkeypatch):

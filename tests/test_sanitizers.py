@@ -26,6 +26,7 @@ from pathlib import Path
 import pytest
 from hypothesis import given, settings, strategies as st
 
+from common import spec_text
 from verify.sim.harness.build import SIM_C, STRICT_CFLAGS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -40,18 +41,9 @@ SAN_ENV = {"ASAN_OPTIONS": "detect_leaks=1:halt_on_error=1:abort_on_error=0:exit
            "UBSAN_OPTIONS": "halt_on_error=1:print_stacktrace=1:exitcode=87"}
 COMPILERS = ["gcc"] + (["clang"] if shutil.which("clang") else [])
 
-NQ3 = '''name = "nq3"
-dynamics = "double"
-agents = 4
-state = ["x", "y", "z"]
-cost = "(x - i*sin(t))**2 + (y - cos(t))**2 + z**2 + 0.1*x**4 + exp(0.1*(x + y + z))"
-[gains]
-alpha = 1.0
-beta = 2.0
-[swarm]
-radius = 5.0
-spacing = 0.5
-'''
+NQ3 = spec_text(name="nq3", dynamics="double", agents=4, state=["x", "y", "z"],
+                cost="(x - i*sin(t))**2 + (y - cos(t))**2 + z**2 + 0.1*x**4 + exp(0.1*(x + y + z))",
+                alpha=1.0, beta=2.0, radius=5.0, spacing=0.5)
 
 DRIVER = r'''
 /* reads commands from stdin, calls one NAME_* function per command on heap buffers of

@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from common import spec_text
 from symbolic.derive import derive
 from symbolic.spec import load_spec, parse_spec
 from verify import sweep
@@ -20,23 +21,10 @@ from verify.sim.pipeline import generate_and_build
 
 ROOT = Path(__file__).resolve().parents[1]
 
-TINY = '''name = "tiny_sweep"
-dynamics = "single"
-agents = 3
-state = ["rx", "ry"]
-cost = "(rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2"
-[gains]
-alpha = 1.0
-beta = 3.0
-tau = 1.0
-[swarm]
-radius = 5.0
-spacing = 0.5
-[simulation]
-t_end = 1.0
-dt = 1.0e-3
-initial_box = 2.0
-'''
+TINY_KEYS = dict(name="tiny_sweep", dynamics="single", agents=3, state=["rx", "ry"],
+                 cost="(rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2", alpha=1.0, beta=3.0,
+                 tau=1.0, radius=5.0, spacing=0.5, t_end=1.0, dt=1.0e-3, initial_box=2.0)
+TINY = spec_text(**TINY_KEYS)
 
 FAST = dict(t_end=0.2, dt=2e-3, n_workers=1, processes=False, progress=False)
 
@@ -303,7 +291,7 @@ def test_a_law_spec_is_refused_not_swept_with_the_printed_law(tmp_path):
     """The sweep's run-time-gain loop is the printed law's: a spec with a [law] table is
     refused with the key, not silently swept under another law."""
     spec = tmp_path / "law.toml"
-    spec.write_text(TINY + '\n[law]\nblocks = ["pairwise"]\n')
+    spec.write_text(spec_text(**TINY_KEYS, law={"blocks": ["pairwise"]}))
     with pytest.raises(sweep.SweepError, match="law.blocks: tvswarm sweep runs the printed law"):
         sweep.run_sweep(spec, sweep.parse_grid("beta=1:2:2"), tmp_path / "out", seeds=1)
 
@@ -312,8 +300,7 @@ def test_certified_bound_says_which_lambda2_it_uses():
     """The sweep's certified β bound divides by the path-graph λ₂ (the seeds start from
     different graphs) and says so; `check` uses the spec's own start (issue 14, item 7)."""
     from verify.sweep.engine import _bounds
-    double = derive(parse_spec(TINY.replace('dynamics = "single"', 'dynamics = "double"')
-                               .replace("tau = 1.0\n", "")))
+    double = derive(parse_spec(spec_text(**(TINY_KEYS | dict(dynamics="double", tau=None)))))
     b = _bounds(double, None)
     assert b["lambda2"].startswith("path graph (worst connected graph on N nodes) =")
     assert _bounds(derive(parse_spec(TINY)), None)["lambda2"] is None

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from common import spec_text
 from symbolic.derive import derive
 from symbolic.spec import load_spec, parse_spec
 from verify.sim import xstar
@@ -15,20 +16,10 @@ from verify.sim import xstar
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLES = sorted(p.name for p in (ROOT / "examples").glob("*.toml"))
 
-NONQUADRATIC = """
-name = "nq"
-dynamics = "single"
-agents = 3
-state = ["a", "b"]
-cost = "log(1 + exp(a - i*sin(t))) + 0.5*(a - i)**2 + b**4 + b**2 + cos(t)*b"
-[gains]
-alpha = 1.0
-beta = 1.0
-tau = 1.0
-[swarm]
-radius = 5.0
-spacing = 0.5
-"""
+NONQUADRATIC = spec_text(
+    name="nq", dynamics="single", agents=3, state=["a", "b"],
+    cost="log(1 + exp(a - i*sin(t))) + 0.5*(a - i)**2 + b**4 + b**2 + cos(t)*b",
+    alpha=1.0, beta=1.0, tau=1.0, radius=5.0, spacing=0.5)
 
 
 def _team(der):

@@ -7,9 +7,10 @@ import math
 import numpy as np
 
 from .closed_loop import ROUNDOFF, ClosedLoopRun
-from .results import PropertyResult, _steps
+from .results import PropertyResult, _steps, prop
 
 
+@prop(rank=6, applies=lambda run: run.dynamics == "double")
 def velocity_consensus(run: ClosedLoopRun) -> PropertyResult:
     """Double integrator: the velocities reach consensus, e_V = (Π⊗I)V → 0 (and with
     the centre property v_i → v*), Theorem theoremswarmdouble.

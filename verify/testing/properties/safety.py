@@ -14,9 +14,10 @@ from verify.sim.trajectory import (STATUS_COLLISION, STATUS_EDGE_LOST, STATUS_NO
                                    Trajectory)
 
 from .closed_loop import ROUNDOFF, ClosedLoopRun
-from .results import PropertyResult, _steps, _thm
+from .results import PropertyResult, _steps, _thm, prop
 
 
+@prop(rank=1)
 def collision_avoidance(run: ClosedLoopRun) -> PropertyResult:
     """No inter-agent collision: min_{i≠j, t} ‖x_i − x_j‖ > 0.
 
@@ -44,6 +45,7 @@ def collision_avoidance(run: ClosedLoopRun) -> PropertyResult:
                           (None if k is None else float(tr.t[k])), run.premises())
 
 
+@prop(rank=2)
 def connectivity_maintained(run: ClosedLoopRun) -> PropertyResult:
     """No initial edge is lost: every pair with ‖x_i(0) − x_j(0)‖ < R stays closer than
     R, so G(t) ⊇ G(0) stays connected.
@@ -64,6 +66,7 @@ def connectivity_maintained(run: ClosedLoopRun) -> PropertyResult:
                           run.premises())
 
 
+@prop(rank=3)
 def gain_condition_along_run(run: ClosedLoopRun) -> PropertyResult:
     """The gain hypothesis, sampled at every step of the run.
 
@@ -105,6 +108,7 @@ def _prefix(tr: Trajectory, n: int) -> Trajectory:
         "sign_switches", "edges")})
 
 
+@prop(rank=4)
 def lyapunov_nonincreasing(run: ClosedLoopRun) -> PropertyResult:
     """W (the first Lyapunov function of each proof) is non-increasing.
 

@@ -2,24 +2,16 @@
 
 from __future__ import annotations
 
+# each module registers its properties with results.prop (rank and applicability)
+from . import consensus, safety, tracking  # noqa: F401
 from .closed_loop import ClosedLoopRun
-from .consensus import velocity_consensus
-from .results import PropertyResult
-from .safety import (collision_avoidance, connectivity_maintained, gain_condition_along_run,
-                     lyapunov_nonincreasing)
-from .tracking import center_tracks_optimum
-
+from .results import PropertyResult, always, registered
 
 #: every property, in report order
-PROPERTIES = (collision_avoidance, connectivity_maintained, gain_condition_along_run,
-              lyapunov_nonincreasing, center_tracks_optimum, velocity_consensus)
+PROPERTIES = registered()
 
 
 def check_run(run: ClosedLoopRun, properties=PROPERTIES) -> list[PropertyResult]:
-    """All applicable properties of one run (velocity consensus only for double)."""
-    out = []
-    for prop in properties:
-        if prop is velocity_consensus and run.dynamics != "double":
-            continue
-        out.append(prop(run))
-    return out
+    """All applicable properties of one run (each property's ``applies``, given by
+    :func:`~verify.testing.properties.results.prop`; velocity consensus only for double)."""
+    return [p(run) for p in properties if getattr(p, "applies", always)(run)]

@@ -11,7 +11,7 @@ import sympy as sp
 from verify.sim.pipeline import with_overrides
 
 from .closed_loop import ROUNDOFF, ClosedLoopRun, _problem_of, run_case
-from .results import PropertyResult, _thm
+from .results import PropertyResult, _thm, prop
 
 
 def _xstar_derivatives(run: ClosedLoopRun, t: np.ndarray, orders=(2, 3)) -> dict[int, np.ndarray]:
@@ -103,6 +103,7 @@ def _center_envelope(run: ClosedLoopRun):
     return t, err, bound, trans, np.maximum(band, ro), rate, asym
 
 
+@prop(rank=5)
 def center_tracks_optimum(run: ClosedLoopRun) -> PropertyResult:
     """The centre x̄ = (1/N)Σx_i tracks x*(t) = argmin Σf_i (Eq. xvbound).
 
