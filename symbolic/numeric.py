@@ -280,32 +280,28 @@ class ControllerTerms:
         Σ_k β_ik sgn(a_k), assembled with β = 1)."""
         g = self.problem.gains
         law = self.problem.law
+        prog = law.program(self.problem.dynamics)
         alpha, beta = (g.alpha, g.beta) if gains is None else gains
         phi = self._agent("phi", i, np.asarray(t), x, v)
-        sign = _sign_block(law)
+        f = _program_fns(law, self.problem.dynamics)
         s = np.zeros(self.m)
         grads = [self._potential_grad(rx[k], flags[k]) for k in range(n)]
         for gk in grads:
             s = s + gk
         eb = np.ones(n) if edge is None else np.asarray(edge, dtype=float)
         if edge is not None:
-            beta = 1.0
+            beta = 1.0                  # the gains are inside the sign terms (LawProgram)
         with np.errstate(all="ignore"):
-            if self.dynamics == "single":
-                sig = np.zeros(self.m)
-                if law.placement == "pairwise":
-                    for k, gk in enumerate(grads):
-                        sig = sig + (eb[k] * sign(gk) if edge is not None else sign(gk))
-                else:
-                    sig = sign(s)
-                swarm = -alpha * s - beta * sig
+            if prog.sign_site == "sum":
+                sig = f.sum_term(s)
             else:
-                w = rv.sum(axis=0) if n else np.zeros(self.m)
-                z = np.zeros(self.m)
-                for k in range(n):
-                    z = z + (eb[k] * sign(rv[k]) if edge is not None else sign(rv[k]))
-                swarm = -s - alpha * w - beta * z
-            if law.weighted:   # u_i = phi_i + A_i^{-1} (swarm terms)
+                args = grads if prog.edge_arg == "grad" else [rv[k] for k in range(n)]
+                sig = np.zeros(self.m)
+                for k, a in enumerate(args):
+                    sig = sig + f.edge_term(np.asarray(a, dtype=float), eb[k])
+            w = rv.sum(axis=0) if n and prog.kernel == "double" else np.zeros(self.m)
+            swarm = f.swarm(s, w, sig, alpha, beta)
+            if prog.weighted:   # u_i = phi_i + A_i^{-1} (swarm terms)
                 A = self._agent("hessian", i, np.asarray(t), x, None)
                 swarm = np.linalg.solve(A, swarm)
             return swarm + phi
@@ -314,10 +310,13 @@ class ControllerTerms:
         """z_i(0) of the law (NAME_state_init): extension 0 (internal velocity), adaptive
         β_ij(0) = gains.beta for j = 1..N; shape (law.state_dim(m, N),)."""
         i = self._index(i)
-        law = self.problem.law
-        z = np.zeros(law.state_dim(self.m, self.N))
-        if law.adaptive:
-            z[law.beta_offset(self.m):] = self.problem.gains.beta
+        prog = self.problem.law.program(self.problem.dynamics)
+        z = np.zeros(prog.state_dim(self.m, self.N))
+        from symbolic.law.program import BETA
+        for slot in prog.state:        # each slot's initial value (LawProgram.state)
+            off = prog.offset(slot.name, self.m, self.N)
+            size = self.m if slot.size == "m" else self.N
+            z[off:off + size] = float(sp.sympify(slot.init).subs(BETA, self.problem.gains.beta))
         return z
 
     def _neighbour_ids(self, nb, n: int) -> list[int] | None:
@@ -338,19 +337,21 @@ class ControllerTerms:
         """(u_i, dz_i/dt) of the spec's law (NAME_control_law), one point; ``nb`` the
         neighbours' agent indices (law adaptive)."""
         law = self.problem.law
-        zdim = law.state_dim(self.m, self.N)
+        prog = law.program(self.problem.dynamics)
+        zdim = prog.state_dim(self.m, self.N)
         z = np.zeros(0) if z is None else np.asarray(z, dtype=float).reshape(-1)
         if z.shape != (zdim,):
             raise ValueError(f"z: expected shape ({zdim},) (the law state), got {z.shape}")
-        ext = law.placement == "extension"
-        vel = z[:self.m] if ext else v
+        ext = prog.internal_velocity
+        zo = prog.offset("z", self.m, self.N) if ext else 0     # the internal velocity's slot
+        vel = z[zo:zo + self.m] if ext else v
         dz = np.zeros(zdim)
-        if not law.adaptive:
+        if not prog.edge_gains:
             out = self.control_gains(i, t, x, vel, rel_x, rel_v, initial, alpha, beta)
         else:
             n, rx, rv, flags = self._neighbours(rel_x, rel_v, initial)
             ids = self._neighbour_ids(nb, n)
-            off = law.beta_offset(self.m)
+            off = prog.offset("beta_edge", self.m, self.N)
             ok = [ids is not None and 1 <= j <= self.N for j in (ids or [0] * n)]
             edge = np.array([z[off + ids[k] - 1] if ok[k] else np.nan for k in range(n)])
             ii = self._index(i)
@@ -358,16 +359,36 @@ class ControllerTerms:
             vv = None if vel is None else self._vector("v", vel)
             out = self._control(ii, float(t), xx, vv, n, rx, rv, flags,
                                 gains=(float(alpha), float(beta)), edge=edge)
+            rate = _program_fns(law, self.problem.dynamics).edge_rate
             for k in range(n):
-                a = rv[k] if self.problem.kernel_dynamics == "double" else \
-                    self._potential_grad(rx[k], flags[k])
+                a = rv[k] if prog.edge_arg == "rel_v" else self._potential_grad(rx[k], flags[k])
                 if ok[k]:
-                    dz[off + ids[k] - 1] = law.gamma * float(np.sum(np.abs(a)))
+                    dz[off + ids[k] - 1] = float(rate(float(np.sum(np.abs(a))), law.gamma))
         u = out
         if ext:
-            dz[:self.m] = out
-            u = z[:self.m].copy()
+            dz[zo:zo + self.m] = out
+            u = z[zo:zo + self.m].copy()
         return u, dz
+
+
+class _ProgramFns:
+    """The LawProgram's expressions (symbolic.law.program) lambdified over NumPy arrays
+    of the m components, with SGN the law's sign function (:func:`_sign_block`)."""
+
+    def __init__(self, law, dynamics: str):
+        from symbolic.law.program import A, ALPHA, BE, BETA, GAMMA, L1, S, SIG, W
+        prog = law.program(dynamics)
+        mods = [{"sgn": _sign_block(law)}, "numpy"]
+        self.sum_term = sp.lambdify((S,), prog.sum_term, mods)
+        self.edge_term = sp.lambdify((A, BE), prog.edge_term, mods)
+        self.swarm = sp.lambdify((S, W, SIG, ALPHA, BETA), prog.swarm, mods)
+        self.edge_rate = (None if prog.edge_rate is None else
+                          sp.lambdify((L1, GAMMA), prog.edge_rate, mods))
+
+
+@functools.lru_cache(maxsize=64)
+def _program_fns(law, dynamics: str) -> _ProgramFns:
+    return _ProgramFns(law, dynamics)
 
 
 @functools.lru_cache(maxsize=64)

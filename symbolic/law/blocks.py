@@ -82,3 +82,46 @@ def smoothing(short_or_name: str) -> Smoothing:
     """The block named ``boundary-X`` or ``X``."""
     key = short_or_name if short_or_name.startswith("boundary-") else f"boundary-{short_or_name}"
     return _SMOOTHING[key]
+
+
+# --- structural blocks: sign placements and modifiers --------------------------------
+
+@dataclass(frozen=True)
+class Structural:
+    """A sign placement (``kind`` "placement", at most one per law) or a modifier
+    (``adaptive``, ``weighted``).  ``apply(program, law)`` returns the
+    :class:`~symbolic.law.program.LawProgram` with the block's change; ``state`` the
+    slots it adds to z_i; ``dynamics`` the spec dynamics it accepts; ``order`` its place
+    in the canonical ``Law.blocks``; ``text`` a phrase (``str.format`` with the law's
+    ``epsilon`` / ``gamma``) for comments and reports."""
+
+    name: str
+    kind: str
+    order: int
+    apply: object                  # Callable[[LawProgram, Law], LawProgram]
+    text: str
+    proof_needs: str
+    information: str
+    dynamics: tuple[str, ...] = ("single", "double")
+    state: tuple = ()
+    needs_edges: bool = False      # needs per-edge sign terms (a modifier)
+
+
+_STRUCTURAL: dict[str, Structural] = {}
+
+
+def register_structural(block: Structural) -> Structural:
+    if block.name in _STRUCTURAL or block.name in _SMOOTHING:
+        raise ValueError(f"law block {block.name!r} registered twice")
+    _STRUCTURAL[block.name] = block
+    return block
+
+
+def structural(name: str) -> Structural:
+    return _STRUCTURAL[name]
+
+
+def structurals(kind: str | None = None) -> tuple[Structural, ...]:
+    """The structural blocks (of ``kind``), in their canonical order."""
+    return tuple(sorted((b for b in _STRUCTURAL.values() if kind in (None, b.kind)),
+                        key=lambda b: (b.order, b.name)))
