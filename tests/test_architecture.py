@@ -41,14 +41,53 @@ def test_an_upward_import_breaks_the_contracts(tmp_path):
     assert "BROKEN" in r.stdout and "symbolic.geometry -> verify.cli" in r.stdout, r.stdout
 
 
-def test_no_module_over_700_lines():
+#: files under the same cap besides the Python modules: the C harness (sim.c and the
+#: parts it includes, sim.h, float_shim.h) and the C code generators' templates
+CAPPED_C = (("verify/sim/harness", ("*.c", "*.h")), ("codegen", ("*.tmpl",)))
+
+
+def capped_files(root: Path) -> list[Path]:
+    """The Python modules of PACKAGES and the C sources of CAPPED_C under ``root``."""
+    files = [f for pkg in PACKAGES for f in (root / pkg).rglob("*.py")]
+    for folder, patterns in CAPPED_C:
+        files += [f for pat in patterns for f in (root / folder).rglob(pat)]
+    return sorted(files)
+
+
+def over_the_cap(root: Path, limit: int = MAX_LINES) -> list[str]:
+    """``path (n lines)`` of every capped file under ``root`` longer than ``limit``."""
     big = []
-    for pkg in PACKAGES:
-        for f in (ROOT / pkg).rglob("*.py"):
-            n = len(f.read_text(encoding="utf-8").splitlines())
-            if n > MAX_LINES:
-                big.append(f"{f.relative_to(ROOT)} ({n} lines)")
-    assert not big, "split these modules by concept: " + ", ".join(big)
+    for f in capped_files(root):
+        n = len(f.read_text(encoding="utf-8").splitlines())
+        if n > limit:
+            big.append(f"{f.relative_to(root).as_posix()} ({n} lines)")
+    return big
+
+
+def test_no_module_over_700_lines():
+    files = {f.relative_to(ROOT).as_posix() for f in capped_files(ROOT)}
+    assert {"verify/sim/harness/sim.c", "verify/sim/harness/sim.h",
+            "verify/sim/harness/sim_integrators.c"} <= files        # C is covered
+    assert any(f.endswith(".tmpl") for f in files)
+    big = over_the_cap(ROOT)
+    assert not big, "split these files by concept: " + ", ".join(big)
+
+
+def test_the_line_cap_can_fail(tmp_path):
+    """A capped file one line over the cap is reported, Python and C alike; one at the cap
+    and files outside the capped folders are not."""
+    long, at_cap = "x = 1\n" * (MAX_LINES + 1), "x = 1\n" * MAX_LINES
+    files = {"verify/sim/harness/sim_big.c": long, "verify/sim/harness/big.h": long,
+             "codegen/c/templates/big.c.tmpl": long, "symbolic/big.py": long,
+             "verify/sim/harness/sim.c": at_cap, "codegen/ok.py": at_cap,
+             "generated/x/big.c": long, "bench/big.py": long}
+    for rel, text in files.items():
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_text(text)
+    assert over_the_cap(tmp_path) == [
+        f"{rel} ({MAX_LINES + 1} lines)" for rel in sorted(
+            ("codegen/c/templates/big.c.tmpl", "symbolic/big.py", "verify/sim/harness/big.h",
+             "verify/sim/harness/sim_big.c"))]
 
 
 # --- public APIs of dependencies only -------------------------------------------------

@@ -28,7 +28,8 @@ ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = ("paper_single", "paper_double")
 #: golden folder suffixes: the run-time form (default) and the compiled-in one
 VARIANTS = ("", "-compiled")
-SIM_C = ROOT / "verify" / "sim" / "harness" / "sim.c"
+#: sim.c and the parts it includes (one translation unit)
+SIM_SOURCES = sorted((ROOT / "verify" / "sim" / "harness").glob("sim*.c"))
 
 D = ctypes.c_double
 P = ctypes.POINTER(ctypes.c_double)
@@ -45,11 +46,12 @@ def _strip_comments(code: str) -> str:
 
 
 def test_harness_has_no_copy_of_the_law():
-    """sim.c never multiplies by alpha and never builds u from phi or beta itself:
-    every u it uses comes from NAME_control, NAME_control_gains or
-    NAME_control_assemble.  Re-adding a copy of either law (both have an alpha
+    """sim.c (and the parts it includes) never multiplies by alpha and never builds u
+    from phi or beta itself: every u it uses comes from NAME_control, NAME_control_gains
+    or NAME_control_assemble.  Re-adding a copy of either law (both have an alpha
     term) makes this fail."""
-    code = _strip_comments(SIM_C.read_text())
+    assert len(SIM_SOURCES) >= 2, SIM_SOURCES
+    code = _strip_comments("\n".join(f.read_text() for f in SIM_SOURCES))
     assert not re.search(r"\balpha\s*\*|\*\s*alpha\b", code), "alpha arithmetic in sim.c"
     for stmt in re.findall(r"\b(?:ui|u|w->u)\s*\[[^\]]*\]\s*[-+]?=[^;]*;", code):
         assert "beta" not in stmt and "ph" not in stmt and "alpha" not in stmt, stmt

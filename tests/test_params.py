@@ -240,7 +240,7 @@ def test_harness_takes_the_params_struct(tmp_path, weighted):
     same = simulate(h, x0, None, 0.05, 1e-3, params=ctl.params)
     assert np.array_equal(base.x, same.x)           # the defaults, bit for bit
     tuned = simulate(h, x0, None, 0.05, 1e-3, params=ctl.with_params(beta=1.0).params)
-    gains = simulate(h, x0, None, 0.05, 1e-3, beta=1.0)   # the same via tvs_simulate_gains
+    gains = simulate(h, x0, None, 0.05, 1e-3, beta=1.0)   # the same via run-time gains
     assert np.array_equal(tuned.x, gains.x)
     assert not np.array_equal(tuned.x, base.x)
     heavy = simulate(h, x0, None, 0.05, 1e-3, params=ctl.with_params(w=[4.0] * 6).params)

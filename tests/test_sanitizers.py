@@ -142,8 +142,9 @@ int main(void) {
     int dyn, integ, n, rc;
     long ecap_l, rec_every_l;
     double t_end, dt, *x0, *v0 = NULL;
-    int64_t steps, maxrec, ecap, wbytes, k, iout[TVS_IOUT_LEN];
-    double dout[TVS_DOUT_LEN];
+    int64_t steps, maxrec, ecap, wbytes, k;
+    tvs_run_args a = {0};
+    tvs_records r = {0};
     void *work;
     double *rt, *rx, *rv, *md, *W, *W1, *phi, *pp;
     int64_t *el, *sw, *ed;
@@ -158,7 +159,10 @@ int main(void) {
     steps = tvs_num_steps(t_end, dt);
     if (steps < 0) steps = 0;
     maxrec = steps / (rec_every_l > 0 ? rec_every_l : 1) + 3;
-    wbytes = tvs_workspace_bytes(n, M, ecap);
+    a.n = n; a.m = M; a.dynamics = dyn; a.integrator = integ; a.x0 = x0; a.v0 = v0;
+    a.t_end = t_end; a.dt = dt; a.record_every = rec_every_l; a.R = CAT(TVS_NAME, R);
+    a.collision_tol = 0.0; a.edge_cap = ecap;
+    wbytes = tvs_work_size(&a);
     work = malloc(wbytes > 0 ? (size_t)wbytes : 1);
     rt = malloc(sizeof(double) * (size_t)maxrec);
     rx = malloc(sizeof(double) * (size_t)(maxrec * n * M));
@@ -168,11 +172,12 @@ int main(void) {
     pp = malloc(sizeof(double) * (size_t)maxrec);
     el = malloc(sizeof(int64_t) * (size_t)maxrec); sw = malloc(sizeof(int64_t) * (size_t)maxrec);
     ed = malloc(sizeof(int64_t) * (size_t)maxrec);
-    rc = tvs_simulate(n, M, dyn, x0, v0, t_end, dt, rec_every_l, integ, CAT(TVS_NAME, R), 0.0,
-                      ecap, work, wbytes > 0 ? wbytes : 0, maxrec, rt, rx, rv, md, el, W, W1,
-                      phi, pp, sw, ed, iout, dout);
-    printf("rc %d records %ld steps %ld a %ld b %ld\n", rc, (long)iout[TVS_IOUT_RECORDS],
-           (long)iout[TVS_IOUT_STEPS], (long)iout[TVS_IOUT_AGENT_A], (long)iout[TVS_IOUT_AGENT_B]);
+    a.work = work; a.work_bytes = wbytes > 0 ? wbytes : 0;
+    r.max_records = maxrec; r.t = rt; r.x = rx; r.v = rv; r.min_dist = md; r.edges_lost = el;
+    r.W = W; r.W1 = W1; r.max_phi_l1 = phi; r.pi_phi = pp; r.switches = sw; r.edges = ed;
+    rc = tvs_run(&a, &r);
+    printf("rc %d records %ld steps %ld a %ld b %ld\n", rc, (long)r.records, (long)r.steps,
+           (long)r.agent_a, (long)r.agent_b);
     free(x0); free(v0); free(work); free(rt); free(rx); free(rv); free(md); free(W); free(W1);
     free(phi); free(pp); free(el); free(sw); free(ed);
     return 0;

@@ -11,11 +11,12 @@ hash of the command line and the sources) -- once per digest and machine; later 
 names and moved into place, so two worker processes sharing a temp dir never see a
 half-written file.
 
-The bundle also carries the SHA-256 of the client's sim.c and sim.h: a worker whose
-tvswarm has another harness refuses the bundle (:class:`WorkerSetupError`) instead of
-linking a controller against an interface it was not generated for.  Every failure to
-set a worker up (no C compiler, a compile error, another tvswarm version) raises
-:class:`WorkerSetupError` naming the worker, which stops the sweep on the client.
+The bundle also carries the SHA-256 of the client's harness sources (sim.c, the parts
+it includes, sim.h): a worker whose tvswarm has another harness refuses the bundle
+(:class:`WorkerSetupError`) instead of linking a controller against an interface it was
+not generated for.  Every failure to set a worker up (no C compiler, a compile error,
+another tvswarm version) raises :class:`WorkerSetupError` naming the worker, which stops
+the sweep on the client.
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ class CBundle:
     name: str                          # the C prefix NAME (the spec's name)
     files: tuple                       # ((file name, bytes), ...), sorted by name
     digest: str                        # SHA-256 of the names and bytes of ``files``
-    sim_digest: str                    # SHA-256 of the client's sim.c and sim.h
+    sim_digest: str                    # SHA-256 of the client's harness sources
 
     @property
     def size(self) -> int:
@@ -54,9 +55,10 @@ def _files_digest(files) -> str:
 
 
 def harness_digest() -> str:
-    """SHA-256 of this installation's sim.c and sim.h (the harness the C links with)."""
-    from verify.sim.harness.build import SIM_C, SIM_H
-    return _files_digest([(f.name, f.read_bytes()) for f in (SIM_C, SIM_H)])
+    """SHA-256 of this installation's harness sources, sim.c, its parts and sim.h (the
+    harness the C links with)."""
+    from verify.sim.harness.build import SIM_C, SIM_H, SIM_PARTS
+    return _files_digest([(f.name, f.read_bytes()) for f in (SIM_C, *SIM_PARTS, SIM_H)])
 
 
 def make_bundle(gen_dir: Path, name: str) -> CBundle:
@@ -116,7 +118,7 @@ def worker_library(bundle: CBundle, root: Path | None = None) -> Path:
     mine = harness_digest()
     if mine != bundle.sim_digest:
         raise WorkerSetupError(
-            f"worker {worker_name()}: its tvswarm harness (sim.c, sim.h; sha256 {mine[:12]}) "
+            f"worker {worker_name()}: its tvswarm harness (sim.c, its parts, sim.h; sha256 {mine[:12]}) "
             f"differs from the client's ({bundle.sim_digest[:12]}); install the same "
             f"tvswarm on every machine")
     try:

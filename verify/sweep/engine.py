@@ -2,7 +2,7 @@
 
 Every grid point x seed is one closed-loop simulation in the C harness
 (:mod:`verify.sim.harness`).  The harness is compiled ONCE per distinct τ and reused by
-every run: α and β are given at run time (``tvs_simulate_gains`` in sim.c, which
+every run: α and β are given at run time (``tvs_run_args.gains`` in sim.c, which
 assembles u of Eq. (usingleswarm) / Eq. (uswarm) from NAME_phi and NAME_potential_grad
 exactly as NAME_control does); τ is folded into φ_i (Eq. usingleswarm), so each τ value
 of the grid gets its own generated controller and library.

@@ -21,8 +21,8 @@ Two caches, both keyed by SHA-256 of content, never of time stamps:
   :mod:`symbolic.check_cache`; ``build_dir`` when ``TVSWARM_CACHE=off`` or the folder is
   not writable): by the compiler (its command, and the resolved path, size and mtime of
   its programs), the flags without the ``-I`` folder, the source and every header it can
-  include (the ``*.h`` of gen_dir; for sim.c also the harness's ``*.h``); on a miss, sim.c's
-  object is also looked up under a second key, of its preprocessed text (``cc -E -P``),
+  include (the ``*.h`` of gen_dir; for sim.c also the harness's ``*.h`` and the parts it
+  includes, :data:`SIM_PARTS`); on a miss, sim.c's object is also looked up under a second key, of its preprocessed text (``cc -E -P``),
   so a header that changed only in comments (it quotes the cost) keeps it.  So editing
   a spec's cost recompiles NAME.c only (sim.c, 60 kB, is most of the compile time), and a
   second output folder of the same spec only links.
@@ -51,6 +51,9 @@ from codegen.toolchain import DEFAULT_CFLAGS, STRICT_CFLAGS, compiler  # noqa: F
 HARNESS_DIR = Path(__file__).resolve().parent
 SIM_C = HARNESS_DIR / "sim.c"
 SIM_H = HARNESS_DIR / "sim.h"
+#: the parts sim.c #includes: one translation unit (static helpers), see sim.c's header
+SIM_PARTS = tuple(HARNESS_DIR / f for f in ("sim_workspace.c", "sim_neighbours.c",
+                                            "sim_integrators.c", "sim_records.c"))
 #: the double boundary of a float controller (sim.c includes it under -DTVS_FLOAT)
 FLOAT_SHIM = HARNESS_DIR / "float_shim.h"
 FLOAT_DEFINES: tuple[str, ...] = ("TVS_FLOAT",)
@@ -247,7 +250,7 @@ def start_build(gen_dir: Path, name: str, build_dir: Path, *,
     flags = compile_flags(gen_dir, name, cflags, defines)
     common = [_compiler_id(), *flags[:-1], *_files(sorted(gen_dir.glob("*.h")))]
     harness_h = _files(sorted(HARNESS_DIR.glob("*.h")))
-    keys = [_key("sim.c", *common, *harness_h, SIM_C.read_bytes()),
+    keys = [_key("sim.c", *common, *harness_h, *_files(SIM_PARTS), SIM_C.read_bytes()),
             _key(f"{name}.c", *common, src.read_bytes())]
     cache = object_dir(build_dir)
     objects = [cache / f"sim-{keys[0]}.o", cache / f"{name}-{keys[1]}.o"]

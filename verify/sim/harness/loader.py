@@ -1,8 +1,9 @@
 """Load a compiled harness (ctypes) and run the closed loop in C: `simulate`.
 
-The whole time loop runs inside `tvs_simulate` (sim.c); Python only validates the
-arguments, allocates the workspace and record buffers with NumPy, and wraps the result
-in a `Trajectory`.  Integrators:
+The whole time loop runs inside `tvs_run` (sim.c); Python only validates the
+arguments, fills one `RunArgs` (sim.h's tvs_run_args), allocates the workspace
+(`tvs_work_size`) and the record buffers of one `Records` (tvs_records) with NumPy, and
+wraps the result in a `Trajectory`.  Integrators:
 
 * "euler"        explicit Euler (single) / semi-implicit Euler (double, v += dt u;
                  x += dt v) with u from NAME_control, exactly as an embedded agent calls it;
@@ -36,13 +37,45 @@ _OK, _COLLISION, _EDGE_LOST, _NONFINITE = 0, 1, 2, 3
 _ERR_DIMS, _ERR_DYNAMICS, _ERR_ARGS, _ERR_WORKSPACE, _ERR_CAPACITY = -1, -2, -3, -4, -5
 _ERR_COINCIDENT, _ERR_DISCONNECTED, _ERR_NONFINITE_INPUT, _ERR_INTEGRATOR = -6, -7, -8, -9
 _ERR_RECORDS = -10
-_IOUT_LEN, _DOUT_LEN, _INFO_LEN = 9, 4, 7
+_INFO_LEN = 7
 _STATUS = {_OK: STATUS_OK, _COLLISION: STATUS_COLLISION, _EDGE_LOST: STATUS_EDGE_LOST,
            _NONFINITE: STATUS_NONFINITE}
 _INTEGRATOR_ID = {"euler": 0, "implicit-sgn": 1, "implicit-sgn-coupled": 2}
 
 _pd = C.POINTER(C.c_double)
 _pi64 = C.POINTER(C.c_int64)
+_i64 = C.c_int64
+
+
+class RunArgs(C.Structure):
+    """sim.h's ``tvs_run_args``: the inputs of one run (same fields, same order)."""
+
+    _fields_ = [("n", C.c_int), ("m", C.c_int), ("dynamics", C.c_int), ("integrator", C.c_int),
+                ("x0", _pd), ("v0", _pd), ("t_end", C.c_double), ("dt", C.c_double),
+                ("record_every", _i64), ("R", C.c_double), ("collision_tol", C.c_double),
+                ("edge_cap", _i64), ("work", C.c_void_p), ("work_bytes", _i64),
+                ("gains", C.c_int), ("alpha", C.c_double), ("beta", C.c_double),
+                ("params", C.c_void_p)]
+
+
+class Records(C.Structure):
+    """sim.h's ``tvs_records``: the record buffers of one run (NULL: not recorded), their
+    capacity and the run's status outputs (same fields, same order)."""
+
+    _fields_ = [("max_records", _i64), ("t", _pd), ("x", _pd), ("v", _pd), ("min_dist", _pd),
+                ("edges_lost", _pi64), ("W", _pd), ("W1", _pd), ("max_phi_l1", _pd),
+                ("pi_phi", _pd), ("switches", _pi64), ("edges", _pi64), ("z", _pd),
+                ("records", _i64), ("steps", _i64), ("agent_a", _i64), ("agent_b", _i64),
+                ("what", _i64), ("n_init", _i64), ("sweeps", _i64), ("capped", _i64),
+                ("builds", _i64), ("fail_time", C.c_double), ("fail_value", C.c_double)]
+
+
+#: Records buffer -> (Trajectory field, dtype)
+_RECORD_FIELDS = {"t": ("t", float), "x": ("x", float), "v": ("v", float),
+                  "min_dist": ("min_distance", float), "edges_lost": ("edges_lost", np.int64),
+                  "W": ("W", float), "W1": ("W1", float), "max_phi_l1": ("max_phi_l1", float),
+                  "pi_phi": ("pi_phi_norm", float), "switches": ("sign_switches", np.int64),
+                  "edges": ("edges", np.int64)}
 
 
 @dataclass(frozen=True)
@@ -60,7 +93,7 @@ class Harness:
     R: float
     d: float
     law_state: int = 0   # doubles of law state per agent (symbolic.law; 0: stateless)
-    law: bool = False    # built with -DTVS_LAW: u from NAME_control_law (tvs_simulate_law)
+    law: bool = False    # built with -DTVS_LAW: u from NAME_control_law
 
 
 def law_defines(problem) -> tuple[str, ...]:
@@ -82,42 +115,24 @@ def load_harness(so_path: Path, name: str) -> Harness:
     lib.tvs_info.restype = C.c_int
     lib.tvs_name.argtypes = []
     lib.tvs_name.restype = C.c_char_p
-    lib.tvs_num_steps.argtypes = [C.c_double, C.c_double]
-    lib.tvs_num_steps.restype = C.c_int64
-    lib.tvs_workspace_bytes.argtypes = [C.c_int, C.c_int, C.c_int64]
-    lib.tvs_workspace_bytes.restype = C.c_int64
-    lib.tvs_simulate.argtypes = [
-        C.c_int, C.c_int, C.c_int,            # n, m, dynamics
-        _pd, _pd,                              # x0, v0
-        C.c_double, C.c_double, C.c_int64, C.c_int,  # t_end, dt, record_every, integrator
-        C.c_double, C.c_double,                # R, collision_tol
-        C.c_int64, C.c_void_p, C.c_int64,      # edge_cap, work, work_bytes
-        C.c_int64,                             # max_records
-        _pd, _pd, _pd,                         # rec_t, rec_x, rec_v
-        _pd, _pi64,                            # rec_min_dist, rec_edges_lost
-        _pd, _pd,                              # rec_W, rec_W1
-        _pd, _pd,                              # rec_max_phi_l1, rec_pi_phi
-        _pi64, _pi64,                          # rec_switches, rec_edges
-        _pi64, _pd,                            # iout, dout
-    ]
-    lib.tvs_simulate.restype = C.c_int
-    if hasattr(lib, "tvs_simulate_gains"):    # run-time gains (sweeps)
-        lib.tvs_simulate_gains.argtypes = [*lib.tvs_simulate.argtypes, C.c_double, C.c_double]
-        lib.tvs_simulate_gains.restype = C.c_int
-    if hasattr(lib, "tvs_simulate_params"):   # run-time NAME_params (codegen.c.params)
-        lib.tvs_simulate_params.argtypes = [*lib.tvs_simulate.argtypes, _pd, C.c_void_p]
-        lib.tvs_simulate_params.restype = C.c_int
-        lib.tvs_params_bytes.argtypes = []
-        lib.tvs_params_bytes.restype = C.c_int64
-    law_state, has_law = 0, False
-    if hasattr(lib, "tvs_simulate_law"):
-        lib.tvs_simulate_law.argtypes = [*lib.tvs_simulate.argtypes, C.c_double, C.c_double,
-                                         _pd]
-        lib.tvs_simulate_law.restype = C.c_int
-        lib.tvs_law_state_dim.argtypes = []
-        lib.tvs_law_state_dim.restype = C.c_int
-        law_state = int(lib.tvs_law_state_dim())
-        has_law = hasattr(lib, f"{name}_control_law")
+    if not hasattr(lib, "tvs_run"):
+        raise ValueError(f"{so_path} has no tvs_run (built from an older sim.c)")
+    for fn, argtypes, restype in (
+            ("tvs_num_steps", [C.c_double, C.c_double], C.c_int64),
+            ("tvs_work_size", [C.POINTER(RunArgs)], C.c_int64),
+            ("tvs_run", [C.POINTER(RunArgs), C.POINTER(Records)], C.c_int),
+            ("tvs_params_bytes", [], C.c_int64),
+            ("tvs_law_state_dim", [], C.c_int),
+            ("tvs_run_args_bytes", [], C.c_int64),
+            ("tvs_records_bytes", [], C.c_int64)):
+        getattr(lib, fn).argtypes = argtypes
+        getattr(lib, fn).restype = restype
+    for struct, fn in ((RunArgs, lib.tvs_run_args_bytes), (Records, lib.tvs_records_bytes)):
+        if C.sizeof(struct) != fn():
+            raise ValueError(f"{so_path}: {struct.__name__} is {C.sizeof(struct)} bytes, the "
+                             f"library's struct {fn()} (sim.h and loader.py disagree)")
+    law_state = int(lib.tvs_law_state_dim())
+    has_law = hasattr(lib, f"{name}_control_law")
     if hasattr(lib, "tvs_control_loop"):      # controller-only limit (bench.harness)
         _pi = C.POINTER(C.c_int)
         lib.tvs_control_loop.argtypes = [C.c_int, C.c_int, C.c_double, C.c_double, _pd, _pd,
@@ -197,7 +212,7 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
     (collision, lost initial edge, non-finite value) is not an exception: it comes back
     with `status`, `failure_time`, `failure_agents` and `message` set.
 
-    alpha, beta: gains given at run time (``tvs_simulate_gains``) instead of the
+    alpha, beta: gains given at run time (``RunArgs.gains``) instead of the
     NAME_ALPHA, NAME_BETA compiled into the controller (one library for a gain sweep);
     None keeps the compiled value.  With "euler" the harness assembles u from NAME_phi
     and NAME_potential_grad exactly as NAME_control does, so the compiled values
@@ -206,7 +221,7 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
     params: a ``NAME_params`` (a ctypes Structure, e.g.
     ``CompiledController(...).with_params(beta=3.0, w=[...]).params``) for a controller
     generated with run-time parameters (the default): every constant of the run (alpha,
-    beta, tau, R, d_ij, cost parameters) is taken from it (``tvs_simulate_params``); R is
+    beta, tau, R, d_ij, cost parameters) is taken from it (``RunArgs.params``); R is
     then params.R.  None: the spec's values (NAME_params_default).
     """
     if not isinstance(lib, Harness):
@@ -220,9 +235,9 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
     if params is not None:
         if alpha is not None or beta is not None:
             raise ValueError("params: give the gains in params (alpha, beta fields), not both")
-        if not hasattr(lib.lib, "tvs_simulate_params") or lib.lib.tvs_params_bytes() <= 0:
+        if lib.lib.tvs_params_bytes() <= 0:
             raise ValueError(f"params: {lib.name} has its constants compiled in (generated with "
-                             f"--constants compiled) or was built from an older sim.c")
+                             f"--constants compiled)")
         if not isinstance(params, C.Structure) or C.sizeof(params) != lib.lib.tvs_params_bytes():
             raise ValueError(f"params: expected a {lib.name}_params ctypes Structure of "
                              f"{lib.lib.tvs_params_bytes()} bytes, got {type(params).__name__}")
@@ -243,7 +258,7 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
             raise ValueError(f"collision_tol must be a finite number > 0, got {collision_tol!r}")
         tol = float(collision_tol)
     gains = None
-    if lib.law and params is None:   # a law's library: tvs_simulate_law (u from NAME_control_law)
+    if lib.law and params is None:   # a law's library: u from NAME_control_law, run-time gains
         if integrator != "euler":
             raise ValueError(f"integrator={integrator!r}: the law of {lib.name} runs with "
                              f"'euler' only (the implicit schemes discretise the paper's sgn)")
@@ -252,8 +267,6 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
     if alpha is not None or beta is not None:
         gains = (_gain(lib.alpha if alpha is None else alpha, "alpha", False),
                  _gain(lib.beta if beta is None else beta, "beta", integrator != "euler"))
-        if not hasattr(lib.lib, "tvs_simulate_gains"):
-            raise ValueError(f"{lib.path} has no tvs_simulate_gains (built from an older sim.c)")
     x0a = _state(x0, "x0", N, m)
     if dyn == 2:
         v0a = np.zeros((N, m)) if v0 is None else _state(v0, "v0", N, m)
@@ -271,64 +284,57 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
     if ecap < 1:
         raise ValueError(f"edge_capacity must be >= 1, got {edge_capacity!r}")
 
-    rec = dict(t=np.empty(K), x=np.empty((K, N, m)), v=np.empty((K, N, m)),
-               min_distance=np.empty(K), edges_lost=np.empty(K, dtype=np.int64),
-               W=np.empty(K), W1=np.empty(K), max_phi_l1=np.empty(K), pi_phi_norm=np.empty(K),
-               sign_switches=np.empty(K, dtype=np.int64), edges=np.empty(K, dtype=np.int64))
+    rec = {f: np.empty((K, N, m) if f in ("x", "v") else K, dtype=kind)
+           for f, (_, kind) in _RECORD_FIELDS.items()}
     if lib.law:
         rec["z"] = np.zeros((K, N, max(lib.law_state, 0)))
-    iout = np.zeros(_IOUT_LEN, dtype=np.int64)
-    dout = np.zeros(_DOUT_LEN)
+    out = Records(max_records=K, **{f: _ptr(arr, _pi64 if arr.dtype == np.int64 else _pd)
+                                    for f, arr in rec.items()})
+    args = RunArgs(n=N, m=m, dynamics=dyn, integrator=_INTEGRATOR_ID[integrator],
+                   x0=_ptr(x0a), v0=_ptr(v0a), t_end=t_end, dt=dt, record_every=record_every,
+                   R=float(R), collision_tol=tol, gains=gains is not None,
+                   alpha=gains[0] if gains else 0.0, beta=gains[1] if gains else 0.0,
+                   params=None if params is None else C.addressof(params))
     while True:
-        nbytes = int(lib.lib.tvs_workspace_bytes(N, m, ecap))
+        args.edge_cap = ecap
+        nbytes = int(lib.lib.tvs_work_size(C.byref(args)))
         if nbytes < 0:
             raise ValueError(f"cannot size a workspace for N={N}, m={m}, edge_capacity={ecap}")
         work = np.empty(nbytes, dtype=np.uint8)
+        args.work, args.work_bytes = work.ctypes.data, nbytes
         start, cpu0 = time.perf_counter(), time.thread_time()
-        fn, extra_args = ((lib.lib.tvs_simulate, ()) if gains is None
-                          else (lib.lib.tvs_simulate_gains, gains))
-        if lib.law and params is None:
-            fn, extra_args = lib.lib.tvs_simulate_law, (*gains, _ptr(rec["z"]))
-        if params is not None:
-            fn, extra_args = lib.lib.tvs_simulate_params, (_ptr(rec.get("z")), C.byref(params))
-        rc = _call_with_progress(progress, nsteps, iout, lambda: fn(
-            N, m, dyn, _ptr(x0a), _ptr(v0a), t_end, dt, record_every, _INTEGRATOR_ID[integrator],
-            float(R), tol, ecap, work.ctypes.data_as(C.c_void_p), nbytes, K,
-            _ptr(rec["t"]), _ptr(rec["x"]), _ptr(rec["v"]),
-            _ptr(rec["min_distance"]), _ptr(rec["edges_lost"], _pi64),
-            _ptr(rec["W"]), _ptr(rec["W1"]), _ptr(rec["max_phi_l1"]), _ptr(rec["pi_phi_norm"]),
-            _ptr(rec["sign_switches"], _pi64), _ptr(rec["edges"], _pi64),
-            _ptr(iout, _pi64), _ptr(dout), *extra_args))
+        rc = _call_with_progress(progress, nsteps, lambda: out.steps,
+                                 lambda: lib.lib.tvs_run(C.byref(args), C.byref(out)))
         wall, cpu = time.perf_counter() - start, time.thread_time() - cpu0
         if rc == _ERR_CAPACITY and ecap < npairs:
             ecap = min(npairs, 4 * ecap)   # more neighbour pairs than expected: rerun
             continue
         break
 
-    a, b = int(iout[2]), int(iout[3])
+    a, b = int(out.agent_a), int(out.agent_b)
     if rc < 0:
-        raise _error(rc, lib, a, b, int(iout[4]), float(dout[1]), tol, float(R), x0a)
+        raise _error(rc, lib, a, b, int(out.what), float(out.fail_value), tol, float(R), x0a)
     status = _STATUS[rc]
-    q = int(iout[0])
-    steps = int(iout[1])
+    q = int(out.records)
+    steps = int(out.steps)
     agents: tuple[int, ...] = ()
     ftime = None
     if status != STATUS_OK:
-        ftime = float(dout[0])
+        ftime = float(out.fail_time)
         agents = (a,) if status == STATUS_NONFINITE else (a, b)
     msg = failure_message(status, ftime if ftime is not None else float(rec["t"][q - 1]),
-                          agents, float(dout[1]), R=float(R), tol=tol, what=int(iout[4]),
-                          steps=steps)
+                          agents, float(out.fail_value), R=float(R), tol=tol,
+                          what=int(out.what), steps=steps)
     law_z = rec.pop("z", None)
     extra_law = {} if law_z is None else {"law_state": law_z[:q]}
-    return Trajectory(**{k: arr[:q] for k, arr in rec.items()}, status=status,
-                      failure_time=ftime, failure_agents=agents, message=msg, steps=steps,
+    return Trajectory(**{_RECORD_FIELDS[f][0]: arr[:q] for f, arr in rec.items()},
+                      status=status, failure_time=ftime, failure_agents=agents, message=msg, steps=steps,
                       wall_seconds=wall, dynamics=dyn, integrator=integrator, dt=dt,
                       R=float(R), source=f"harness:{lib.name}",
-                      extra={"n_initial_edges": int(iout[5]), "collision_tol": tol,
-                             "edge_capacity": ecap, "gauss_seidel_sweeps": int(iout[6]),
-                             "gauss_seidel_capped_steps": int(iout[7]),
-                             "neighbour_list_builds": int(iout[8]),
+                      extra={"n_initial_edges": int(out.n_init), "collision_tol": tol,
+                             "edge_capacity": ecap, "gauss_seidel_sweeps": int(out.sweeps),
+                             "gauss_seidel_capped_steps": int(out.capped),
+                             "neighbour_list_builds": int(out.builds),
                              # CPU seconds of this thread in the C call (None: the call
                              # ran in a progress thread); bench.harness compares these
                              "cpu_seconds": None if progress else cpu, **extra_law})
@@ -337,10 +343,10 @@ def simulate(lib: Harness, x0, v0, t_end: float, dt: float, record_every: int = 
 PROGRESS_AFTER_S = 2.0   # show a progress bar only for runs longer than this
 
 
-def _call_with_progress(progress: bool, nsteps: int, iout: np.ndarray, call):
+def _call_with_progress(progress: bool, nsteps: int, steps, call):
     """Run ``call`` (the C loop; ctypes releases the GIL) and, if ``progress``, show a
-    tqdm bar on stderr once it has run PROGRESS_AFTER_S seconds, fed by the step
-    counter the C loop writes into iout at every record."""
+    tqdm bar on stderr once it has run PROGRESS_AFTER_S seconds, fed by ``steps()``, the
+    step counter the C loop writes into Records.steps at every record."""
     if not progress:
         return call()
     import threading
@@ -353,7 +359,7 @@ def _call_with_progress(progress: bool, nsteps: int, iout: np.ndarray, call):
         with tqdm(total=nsteps, unit="step", unit_scale=True, desc="simulating", leave=False) as bar:
             while th.is_alive():
                 th.join(0.25)
-                bar.update(max(0, int(iout[1]) - bar.n))
+                bar.update(max(0, int(steps()) - bar.n))
             bar.update(max(0, nsteps - bar.n))
     th.join()
     return box["rc"]
@@ -376,7 +382,7 @@ def _error(rc: int, lib: Harness, a: int, b: int, what: int, value: float, tol: 
         return ValueError(f"dynamics does not match {lib.name}")
     if rc == _ERR_CAPACITY:
         return RuntimeError("neighbour edge capacity exhausted at all pairs (internal error)")
-    return RuntimeError(f"tvs_simulate returned error code {rc} (internal error in {lib.path})")
+    return RuntimeError(f"tvs_run returned error code {rc} (internal error in {lib.path})")
 
 
 def control_loop(lib: Harness, x, v=None, t: float = 0.0, reps: int = 1,
