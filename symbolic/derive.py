@@ -473,7 +473,8 @@ def derive(problem: Problem, cancelled: bool = True) -> Derivation:
             indexed.append(key)
         template_of.append(indexed.index(key) if uses_index else None)
         agents.append(_instantiate(templates[key], i, uses_index))
-    weights = constant_hessians(problem, symbols, agents) if problem.law.weighted else None
+    weights = (constant_hessians(problem, symbols, agents)
+               if problem.law.program(problem.dynamics).weighted else None)
     return Derivation(problem, symbols, tuple(agents), potential_terms(problem), weights,
                       tuple(templates[k] for k in indexed), tuple(template_of))
 

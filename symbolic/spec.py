@@ -490,8 +490,9 @@ def _law(data: dict, dynamics: str, gains: Gains, integrator: str) -> Law:
         law = parse_law_table(_table(data, "law"), dynamics)
     except LawError as exc:
         raise SpecError(exc.key, str(exc).split(": ", 1)[1]) from None
-    if law.placement == "extension" and gains.alpha <= 0:
-        raise SpecError("gains.alpha", "must be > 0 for law extension (it runs Eq. uswarm)")
+    if law.program(dynamics).internal_velocity and gains.alpha <= 0:
+        raise SpecError("gains.alpha", f"must be > 0 for law {law.label} (its internal "
+                                       "velocity runs Eq. uswarm)")
     if not law.is_default and integrator != "euler":
         raise SpecError("simulation.integrator", f"the implicit sign integrators discretise the "
                                                  f"paper's sgn only; law {law.label!r} needs "

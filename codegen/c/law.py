@@ -25,8 +25,37 @@ from __future__ import annotations
 
 import textwrap
 
+from sympy import sstr as sp_sstr
+
 from .literals import DOUBLE, Scalar
 from .params import Spelling
+
+
+def _program(problem):
+    """The spec's law as symbolic data (symbolic.law.program.LawProgram)."""
+    return problem.law.program(problem.dynamics)
+
+
+def _printer(problem, sp: Spelling, names: dict):
+    """The kernels' printer for a law expression: ``names`` maps the LawProgram's
+    symbols to C, and SGN prints as the law's sign function (NAME_sgn or NAME_smooth,
+    with the run-time ε)."""
+    from .printer import TvswarmC99Printer
+    fn, eps, sgn = _sign_fn(problem), sp.eps_arg, _sym("SGN")
+
+    class LawPrinter(TvswarmC99Printer):
+        def _print_Function(self, e):      # SymPy dispatches an undefined function here
+            if e.func == sgn:
+                return f"{fn}({self._print(e.args[0])}{eps})"
+            return super()._print_Function(e)
+    return LawPrinter(names, real=sp.real)
+
+
+def _c(problem, sp: Spelling, expr, **names) -> str:
+    """``expr`` (in the LawProgram's symbols, given by name: ``A="g[k]"``) as C."""
+    from symbolic.law import program as lp
+    table = {getattr(lp, k): v for k, v in names.items()}
+    return _printer(problem, sp, table).expr(expr)
 
 
 def law_defines(problem, real: Scalar = DOUBLE) -> list[tuple[str, str, str]]:
@@ -34,10 +63,11 @@ def law_defines(problem, real: Scalar = DOUBLE) -> list[tuple[str, str, str]]:
     law = problem.law
     if law.is_default:
         return []
-    rows = [("LAW_STATE", str(law.state_dim(problem.m, problem.N)),
+    prog = _program(problem)
+    rows = [("LAW_STATE", str(prog.state_dim(problem.m, problem.N)),
              f"{real.ctype}s of per-agent law state z_i (0: stateless law)")]
-    if law.adaptive:
-        rows.append(("BETA_OFFSET", str(law.beta_offset(problem.m)),
+    if prog.edge_gains:
+        rows.append(("BETA_OFFSET", str(prog.offset("beta_edge", problem.m, problem.N)),
                      "z_i[BETA_OFFSET + j - 1] = beta_ij, the gain of edge (i, j)"))
     if law.epsilon is not None:
         rows.append(("EPSILON", real.literal(law.epsilon), "boundary-layer width epsilon"))
@@ -51,31 +81,11 @@ def _sign_fn(problem) -> str:
 
 
 def law_text(problem) -> str:
-    """A one-paragraph description of the law (header and docs)."""
+    """A one-paragraph description of the law (header and docs): the blocks' phrases."""
     law = problem.law
     if law.is_default:
         return ""
-    parts = []
-    if law.placement == "pairwise":
-        parts.append("sign placement pairwise: -beta sum_j sgn(dV_ij/dx_i) in place of "
-                     "-beta sgn(sum_j dV_ij/dx_i)")
-    if law.placement == "extension":
-        parts.append("dynamic extension: the agent keeps an internal velocity z_i, applies "
-                     "u_i = z_i and integrates dz_i/dt = Eq. (uswarm) (with the "
-                     "double-integrator phi_i); rel_v rows are z_i - z_j, the differences of "
-                     "the applied inputs u_i - u_j")
-    if law.smoothing_block is not None:
-        parts.append(f"boundary layer: sgn(a) -> {law.smoothing_block.formula}, "
-                     f"epsilon = {law.epsilon!r}")
-    if law.adaptive:
-        parts.append(f"adaptive per-edge gains beta_ij = beta_ji (z_i[BETA_OFFSET + j - 1]) "
-                     f"in place of beta in the sign term of edge (i, j), dbeta_ij/dt = gamma * "
-                     f"(l1 norm of that term's argument, symmetric in i, j), gamma = "
-                     f"{law.gamma!r}, beta_ij(0) = gains.beta")
-    if law.weighted:
-        parts.append("weighted: u_i = phi_i + A_i^{-1} (swarm terms), A_i the constant "
-                     "Hessian of f_i")
-    return f"Law [{law.label}]: " + "; ".join(parts) + "."
+    return f"Law [{law.label}]: " + "; ".join(_program(problem).texts) + "."
 
 
 def _helpers(problem, sp: Spelling) -> str:
@@ -87,7 +97,7 @@ def _helpers(problem, sp: Spelling) -> str:
     block = law.smoothing_block
     if block is not None:
         out.append(_smooth_helper(problem, block, sp))
-    if law.weighted:
+    if _program(problem).weighted:
         out.append(f"""/*
  * {n}_ldl_factor: in place LDL^T factorisation of the SPD matrix A (M x M, row-major):
  * afterwards A[r*M + c] (c < r) holds L and A[r*M + r] holds D (law weighted).
@@ -156,26 +166,32 @@ static {r} {n}_smooth({arg})
 
 def _gains_sigma(problem, sp: Spelling) -> str:
     """The sign term of the single-integrator NAME_control_gains."""
-    n, M, f = problem.name, f"{problem.name}_M", _sign_fn(problem)
-    e = sp.eps_arg
+    M = f"{problem.name}_M"
     fs = sp.real.suffix
-    if problem.law.placement == "pairwise":
+    prog = _program(problem)
+    if prog.sign_site == "edge":         # Σ_j edge term of a_ij = ∂V_ij/∂x_i (fixed gains)
+        term = _c(problem, sp, prog.edge_term.subs(_sym("BE"), 1), A="g[k]")
         return f"""  for (k = 0; k < {M}; ++k) {{
     sigma[k] = 0.0{fs};
   }}
   for (j = 0; j < n; ++j, row += {M}) {{
     {sp.potgrad("row", "initial[j]", "g", "j")}
     for (k = 0; k < {M}; ++k) {{
-      sigma[k] += {f}(g[k]{e});
+      sigma[k] += {term};
     }}
   }}"""
     return f"""  for (k = 0; k < {M}; ++k) {{
-    sigma[k] = {f}(s[k]{e});
+    sigma[k] = {_c(problem, sp, prog.sum_term, S="s[k]")};
   }}"""
 
 
+def _sym(name: str):
+    from symbolic.law import program as lp
+    return getattr(lp, name)
+
+
 def _weight(problem, dbl: bool, sp: Spelling) -> str:
-    if not problem.law.weighted:
+    if not _program(problem).weighted:
         return ""
     n = problem.name
     solves = "".join(f"\n  {n}_ldl_solve(A, {a});" for a in (("s", "w", "sigma") if dbl
@@ -189,17 +205,19 @@ def law_fields(problem, sp: Spelling) -> dict[str, str]:
     ``sp.real``."""
     law, n, M = problem.law, problem.name, f"{problem.name}_M"
     r = sp.real.ctype
-    dbl = problem.kernel_dynamics == "double"
+    prog = _program(problem)
+    dbl = prog.kernel == "double"
     locals_ = ""
-    if law.placement == "pairwise":
+    if prog.sign_site == "edge" and prog.edge_arg == "grad":
         locals_ += f"\n  {r} g[{M}];\n  const {r} *row = rel_x;\n  int j;"
-    if law.weighted:
+    if prog.weighted:
         locals_ += f"\n  {r} A[{M} * {M}];"
     fields = {
         "law_helpers": _helpers(problem, sp),
         "gains_locals": locals_,
         "gains_sigma": _gains_sigma(problem, sp),
         "sign_fn": _sign_fn(problem),
+        "edge_term": _c(problem, sp, prog.edge_term.subs(_sym("BE"), 1), A="vrow[k]"),
         "gains_weight": _weight(problem, dbl, sp),
         "law_functions": law_functions(problem, sp),
         "law_decls": law_decls(problem, sp),
@@ -213,26 +231,30 @@ def law_fields(problem, sp: Spelling) -> dict[str, str]:
     return fields
 
 
-def _adaptive_decl_body(problem, sp: Spelling) -> tuple[list[str], list[str]]:
-    """Locals and statements of NAME_control_law for law adaptive (symbolic.law): the
-    per-edge gains beta_ij = z[OFF + j - 1] weight the per-edge sign terms, assembled by
-    NAME_control_assemble with beta = 1 and sigma = sum_j beta_ij sgn(a_ij), and
-    dz[OFF + j - 1] = gamma ||a_ij||_1 (a_ij = v_i - v_j, or dV_ij/dx_i for pairwise)."""
-    law, n, M = problem.law, problem.name, f"{problem.name}_M"
+def _edge_gains_decl_body(problem, sp: Spelling) -> tuple[list[str], list[str]]:
+    """Locals and statements of NAME_control_law for a law with edge gains (the
+    LawProgram's state slot ``beta_edge``): the per-edge gains beta_ij = z[OFF + j - 1]
+    are the edge term's BE, assembled by NAME_control_assemble with beta = 1 and
+    sigma = sum_j edge_term(a_ij), and dz[OFF + j - 1] = edge_rate(||a_ij||_1) (a_ij the
+    program's edge argument: v_i - v_j, or dV_ij/dx_i)."""
+    n, M = problem.name, f"{problem.name}_M"
     r, fs = sp.real.ctype, sp.real.suffix
-    ext = law.placement == "extension"
-    dbl = problem.kernel_dynamics == "double"
+    prog = _program(problem)
+    ext = prog.internal_velocity
+    dbl = prog.kernel == "double"
     off = f"{n}_BETA_OFFSET"
-    f = _sign_fn(problem)
+    zo = _z_offset(problem)
     decl = [f"  {r} s[{M}];"] + ([f"  {r} w[{M}];"] if dbl else []) + \
         [f"  {r} sigma[{M}];", f"  {r} phi[{M}];"] + \
-        ([] if dbl else [f"  {r} g[{M}];"]) + \
-        ([f"  {r} A[{M} * {M}];"] if law.weighted else []) + \
+        ([] if prog.edge_arg == "rel_v" else [f"  {r} g[{M}];"]) + \
+        ([f"  {r} A[{M} * {M}];"] if prog.weighted else []) + \
         ["  int j, k;", "  (void)beta;   /* the gains are beta_ij of z */"] + \
         (["  (void)v;"] if ext else [])
-    arg = (f"    const {r} *a = &rel_v[j * {M}];" if dbl else
+    arg = (f"    const {r} *a = &rel_v[j * {M}];" if prog.edge_arg == "rel_v" else
            f"    const {r} *a = g;\n    "
            f"{sp.potgrad(f'&rel_x[j * {M}]', 'initial[j]', 'g', 'j', nbr='nb')}")
+    term = _c(problem, sp, prog.edge_term, A="a[k]", BE="b")
+    rate = _c(problem, sp, prog.edge_rate, L1="rate", GAMMA=sp.const("gamma"))
     body = [f"""  {n}_control_sums({sp.PA}{sp.IA}n, {sp.nbr_arg("nb")}rel_x, rel_v, initial, s, {"w" if dbl else "0"});
   for (k = 0; k < {M}; ++k) {{
     sigma[k] = 0.0{fs};
@@ -246,68 +268,95 @@ def _adaptive_decl_body(problem, sp: Spelling) -> tuple[list[str], list[str]]:
     {r} rate = 0.0{fs};
 {arg}
     for (k = 0; k < {M}; ++k) {{
-      sigma[k] += b * {f}(a[k]{sp.eps_arg});
+      sigma[k] += {term};
       rate += fabs{fs}(a[k]);
     }}
     if (q >= 0 && q < {n}_N) {{
-      dz[{off} + q] = {sp.const('gamma')} * rate;
+      dz[{off} + q] = {rate};
     }}
   }}
-  {n}_phi({sp.PA}i, t, x, {"z" if ext else "v"}, phi);{_weight(problem, dbl, sp)}
-  {n}_control_assemble(s, {"w" if dbl else "0"}, sigma, phi, alpha, 1.0{fs}, {"dz" if ext else "u"});"""]
+  {n}_phi({sp.PA}i, t, x, {f"&z[{zo}]" if ext and zo else ("z" if ext else "v")}, phi);{_weight(problem, dbl, sp)}
+  {n}_control_assemble(s, {"w" if dbl else "0"}, sigma, phi, alpha, 1.0{fs}, {_dz(problem)});"""]
     if ext:
-        body.append(f"  for (k = 0; k < {M}; ++k) {{\n    u[k] = z[k];\n  }}")
+        body.append(_applied_is_z(problem))
     return decl, body
 
 
+def _z_offset(problem) -> int:
+    """Offset of the internal velocity's slot in z_i (0 when the program has none)."""
+    prog = _program(problem)
+    return prog.offset("z", problem.m, problem.N) if prog.internal_velocity else 0
+
+
+def _dz(problem) -> str:
+    """Where the kernel's law goes: dz of the internal velocity, or u."""
+    zo = _z_offset(problem)
+    return (f"&dz[{zo}]" if zo else "dz") if _program(problem).internal_velocity else "u"
+
+
+def _applied_is_z(problem) -> str:
+    """u_i = z_i (the internal velocity is the applied input)."""
+    M, zo = f"{problem.name}_M", _z_offset(problem)
+    return f"  for (k = 0; k < {M}; ++k) {{\n    u[k] = z[{f'{zo} + ' if zo else ''}k];\n  }}"
+
+
 def law_functions(problem, sp: Spelling) -> str:
-    """NAME_state_init and NAME_control_law (empty for the default law)."""
+    """NAME_state_init and NAME_control_law (empty for the default law), from the
+    LawProgram: its state slots, edge gains, internal velocity."""
     law, n, M = problem.law, problem.name, f"{problem.name}_M"
     r, fs = sp.real.ctype, sp.real.suffix
     if law.is_default:
         return ""
-    ext = law.placement == "extension"
+    prog = _program(problem)
+    ext = prog.internal_velocity
     off = f"{n}_BETA_OFFSET"
-    init = []
-    if ext:
-        init.append(f"  for (k = 0; k < {M}; ++k) {{\n    z[k] = bad ? NAN : 0.0{fs};\n  }}")
-    if law.adaptive:
-        init.append(f"  for (k = 0; k < {n}_N; ++k) {{\n    z[{off} + k] = bad ? NAN : {sp.const('beta')};\n  }}")
+    from symbolic.law.program import BETA
+    init, state_doc = [], []
+    uses_p = False
+    for slot in prog.state:
+        o = prog.offset(slot.name, problem.m, problem.N)
+        size = M if slot.size == "m" else f"{n}_N"
+        at = off if slot.name == "beta_edge" else (str(o) if o else "")
+        idx = f"{at} + k" if at else "k"
+        val = _c(problem, sp, slot.init, BETA=sp.const("beta"))
+        uses_p |= BETA in slot.init.free_symbols
+        init.append(f"  for (k = 0; k < {size}; ++k) {{\n    z[{idx}] = bad ? NAN : {val};\n  }}")
+        where = (f"z[{at + ' + ' if at else ''}j - 1], j = 1..{n}_N" if slot.size == "N"
+                 else f"z[{at + ' + ' if at else ''}0..{n}_M-1]")
+        state_doc.append(" *   " + "\n *     ".join(textwrap.wrap(f"{where}:  {slot.doc}", 76)))
     init_body = ("\n".join(init) if init else "  (void)bad;\n  (void)z;")
-    state_doc = []
-    if ext:
-        state_doc.append(f" *   z[0..{n}_M-1]  internal velocity z_i (initially 0)")
-    if law.adaptive:
-        state_doc.append(f" *   z[{off} + j - 1]  beta_ij, j = 1..{n}_N: the gain of edge (i, j), "
-                         f"initially {n}_BETA\n *     (= gains.beta); the own slot j = i is unused")
     if not state_doc:
         state_doc.append(f" *   (none: this law is stateless, {n}_LAW_STATE is 0)")
-    if law.adaptive:
-        decl, body = _adaptive_decl_body(problem, sp)
+    if prog.edge_gains:
+        decl, body = _edge_gains_decl_body(problem, sp)
         voids = []
     else:
-        vel = "z" if ext else "v"
-        out_u = "dz" if ext else "u"
+        zo = _z_offset(problem)
+        vel = (f"&z[{zo}]" if zo else "z") if ext else "v"
+        out_u = _dz(problem)
         body = [f"  {n}_control_gains({sp.PA}i, t, x, {vel}, n, {sp.nbr_arg('nb')}rel_x, rel_v, "
                 f"initial, alpha, beta, {out_u});" if sp.runtime else
                 f"  {n}_control_gains(i, t, x, {vel}, n, rel_x, rel_v, initial, alpha, beta, {out_u});"]
         if ext:
-            body.append(f"  for (k = 0; k < {M}; ++k) {{\n    u[k] = z[k];\n  }}")
+            body.append(_applied_is_z(problem))
         decl = ["  int k;"] if ext else []
-        voids = ([] if sp.runtime else ["  (void)nb;"]) + ([] if law.stateful else ["  (void)z;", "  (void)dz;"]) + \
-            (["  (void)v;"] if ext else [])
-    kdoc = ("dz[0..M-1] = Eq. (uswarm) at (x_i, z_i) (NAME_control_gains of the internal "
+        voids = ([] if sp.runtime else ["  (void)nb;"]) + \
+            ([] if prog.state else ["  (void)z;", "  (void)dz;"]) + (["  (void)v;"] if ext else [])
+    kdoc = ("dz = Eq. (uswarm) at (x_i, z_i) (NAME_control_gains of the internal "
             "velocity), u_i = z_i" if ext else "u_i as NAME_control_gains")
-    if law.adaptive:
+    if prog.edge_gains:
         kdoc += (f", with the per-edge gains beta_ij = z[{off} + nb[k] - 1] in place of beta "
-                 f"in the k-th sign term, and dz[{off} + nb[k] - 1] = gamma * ||a_k||_1 (a_k "
-                 f"the k-th sign argument, {'rel_v row k' if problem.kernel_dynamics == 'double' else 'dV_ij/dx_i'}"
+                 f"in the k-th sign term, and dz[{off} + nb[k] - 1] = "
+                 f"{sp_sstr(prog.edge_rate)} with l1_a = ||a_k||_1 (a_k the k-th sign "
+                 f"argument, {'rel_v row k' if prog.edge_arg == 'rel_v' else 'dV_ij/dx_i'}"
                  f"; symmetric in i, j, so both ends keep equal copies of beta_ij); the "
                  f"other slots of dz are 0")
     kdoc = "\n *   ".join(textwrap.wrap(kdoc.replace("NAME", n), 78))
     nb_doc = ("[n] agent index j (1..N) of the k-th neighbour: selects beta_ij (NULL or "
-              "out of range: NaN)" if law.adaptive else "[n] agent index j of the k-th "
+              "out of range: NaN)" if prog.edge_gains else "[n] agent index j of the k-th "
               "neighbour (unused by this law; may be NULL)")
+    init_locals = "  int k;\n" if prog.state else ""
+    void_p = "\n  (void)p;" if sp.runtime and not uses_p else ""
     return f"""
 /*
  * {n}_state_init: the initial law state z_i of agent i ({n}_LAW_STATE {r}s):
@@ -318,7 +367,7 @@ def law_functions(problem, sp: Spelling) -> str:
 void {n}_state_init({sp.P}int i, const {r} *x, {r} *z)
 {{
   int bad = i < 1 || i > {n}_N;
-{"  int k;" + chr(10) if ext or law.adaptive else ""}  (void)x;{chr(10) + "  (void)p;" if sp.runtime and not law.adaptive else ""}
+{init_locals}  (void)x;{void_p}
 {init_body}
 }}
 

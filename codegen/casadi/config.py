@@ -31,7 +31,7 @@ class CasadiConfig(BackendConfig):
         """Only law ``weighted`` needs the SymPy derivation (its check that every H_i is
         constant and positive definite, ``Derivation.weights``); every kernel is
         re-derived by CasADi from the parsed trees."""
-        return bool(problem.law.weighted)
+        return problem.law.program(problem.dynamics).weighted
 
     def kernel_fields(self, derivation) -> dict[str, str]:
         from .backend import kernel_fields

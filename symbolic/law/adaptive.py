@@ -21,7 +21,7 @@ register_structural(Structural(
     information="as the sign placement, plus the edge's own gain beta_ij, which both agents "
                 "integrate from the same pair data (no extra communication)",
     state=(StateSlot("beta_edge", "N", BETA,
-                     "beta_ij, j = 1..N: the gain of edge (i, j), initially gains.beta; the "
-                     "own slot j = i is unused"),),
+                     "the gain beta_ij of edge (i, j), initially gains.beta; the own slot "
+                     "j = i is unused"),),
     needs_edges=True,
 ))

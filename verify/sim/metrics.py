@@ -292,8 +292,10 @@ def law_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory,
                    formation_tol=FORMATION_TOL * p.swarm.d, formation_reached_at=None,
                    formation_frozen_at=None)
     z = traj.extra.get("law_state")
-    if p.law.adaptive and z is not None and z.size:
-        beta = z[..., p.law.beta_offset(p.m):]     # beta_ij, (K, N, N)
+    prog = p.law.program(p.dynamics)
+    if prog.edge_gains and z is not None and z.size:
+        off = prog.offset("beta_edge", p.m, p.N)
+        beta = z[..., off:off + p.N]              # beta_ij, (K, N, N)
         out["beta_series"] = beta.max(axis=(1, 2))
         out["beta_max"] = float(np.nanmax(beta))
     else:

@@ -352,11 +352,12 @@ def law_gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict 
       finite required β (β* = its maximum), never refuted by the spec's β."""
     from verify.theory.proofs.claims import MIN_SAMPLES, NOT_ESTABLISHED, NUMERICAL
     law = problem.law
-    if law.placement == "extension" and c.id == "T2.H.gain":
+    prog = law.program(problem.dynamics)
+    if prog.internal_velocity and c.id == "T2.H.gain":
         c = replace(c, claim=c.claim + " (law extension: Φ of the double-integrator φ_i at the "
                                        "internal velocity z_i)")
         return gain_claim(c, problem, gains, metrics, no_run)
-    if law.adaptive and (law.gamma or 0) > 0 and c.id == "T1.H.gain":
+    if prog.edge_gains and (law.gamma or 0) > 0 and c.id == "T1.H.gain":
         sampled = None if gains is None else gains.sampled
         n = 0 if metrics is None or "t" not in metrics else len(metrics["t"])
         if sampled is not None and math.isfinite(sampled) and n >= MIN_SAMPLES:

@@ -100,11 +100,11 @@ def law_defines(problem) -> tuple[str, ...]:
     """The -D macros sim.c needs for ``problem``'s law (symbolic.law): none for the
     paper's law, ``TVS_LAW`` (and ``TVS_LAW_EXT`` for extension, ``TVS_LAW_PAIRWISE``
     for pairwise: switches counted per pair) otherwise."""
-    law = problem.law
-    if law.is_default:
+    if problem.law.is_default:
         return ()
-    return ("TVS_LAW",) + {"extension": ("TVS_LAW_EXT",),
-                           "pairwise": ("TVS_LAW_PAIRWISE",)}.get(law.placement, ())
+    prog = problem.law.program(problem.dynamics)
+    return ("TVS_LAW",) + (("TVS_LAW_EXT",) if prog.internal_velocity else ()) + \
+        (("TVS_LAW_PAIRWISE",) if prog.sign_site == "edge" and prog.edge_arg == "grad" else ())
 
 
 def load_harness(so_path: Path, name: str) -> Harness:

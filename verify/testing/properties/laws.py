@@ -47,18 +47,19 @@ def centre_invariant(run: ClosedLoopRun) -> PropertyResult:
     (t_k, x_k, q_k) from the SymPy terms.  value = max_k |residual| / (1 + Σ_i |A_i q̇_i|
     + Σ_i |A_i φ_i|), bound INVARIANT_TOL."""
     p, tr, n = run.problem, run.trajectory, run.n_valid
-    law = p.law
+    prog = p.law.program(p.dynamics)
     name = "centre_invariant"
-    if p.kernel_dynamics == "single" and law.placement != "pairwise":
+    if prog.kernel == "single" and prog.sign_site != "edge":
         return PropertyResult(name, _thm(run), None, math.nan, INVARIANT_TOL,
                               "n/a: the printed single law's sgn(sum) is not antisymmetric")
     terms = NumericTerms.of(run.derivation)
-    A = constant_weights(run.derivation) if law.weighted else None
+    A = constant_weights(run.derivation) if prog.weighted else None
     x = tr.x[:n]
     if p.kernel_dynamics == "single":
         q, rate, K = None, tr.v[:n], n
     else:
-        q = tr.extra["law_state"][:n, :, :p.m] if law.placement == "extension" else tr.v[:n]
+        zo = prog.offset("z", p.m, p.N) if prog.internal_velocity else 0
+        q = tr.extra["law_state"][:n, :, zo:zo + p.m] if prog.internal_velocity else tr.v[:n]
         rate, K = np.diff(q, axis=0) / np.diff(tr.t[:n])[:, None, None], n - 1
     if K < 1:
         return PropertyResult(name, _thm(run), None, math.nan, INVARIANT_TOL, "n/a: no step")
@@ -79,5 +80,5 @@ def centre_invariant(run: ClosedLoopRun) -> PropertyResult:
     holds = bool(value <= INVARIANT_TOL)
     what = "sum_i A_i q_i' = sum_i A_i phi_i" if A is not None else "sum_i q_i' = sum_i phi_i"
     return PropertyResult(name, _thm(run), holds, value, INVARIANT_TOL,
-                          f"law {law.label}: {what} to relative {value:.3g} over {K} steps",
+                          f"law {p.law.label}: {what} to relative {value:.3g} over {K} steps",
                           float(tr.t[k]), run.premises())

@@ -3,18 +3,20 @@
 
     u_i = φ_i + W_i(−α s_i − β_i σ_i),
 
-* σ_i = sm(s_i) (placement ``paper``, Eq. usingleswarm: sign of the sum) or
-  Σ_j sm(∂V_ij/∂x_i) (placement ``pairwise``: a sum of signs, antisymmetric by Eq.
-  rondVijrelation);
+* σ_i from the law's LawProgram (symbolic.law.program): its ``sum_term`` of s_i (sign
+  site ``sum``, the printed Eq. usingleswarm: sign of the sum) or Σ_j of its
+  ``edge_term`` of ∂V_ij/∂x_i (site ``edge``, e.g. placement ``pairwise``: a sum of
+  signs, antisymmetric by Eq. rondVijrelation);
 * sm = sgn, or σ(a/ε) of the law's smoothing block, as the block defines it
   (:mod:`symbolic.law.blocks`; ``smooth`` is its short name, ``sat``, ``tanh``, ...);
-* the gain β, or with ``adaptive`` (pairwise only: it needs per-edge sign terms) a gain
-  per edge β_ij = β_ji (symbol ``b{i}_{j}``, :func:`.symbols.edge_beta`) inside the sum:
+* the gain β, or with edge gains (``adaptive``; site ``edge`` only) a gain per edge
+  β_ij = β_ji (symbol ``b{i}_{j}``, :func:`.symbols.edge_beta`) as the edge term's BE:
   σ_i = Σ_j β_ij sm(∂V_ij/∂x_i), β̇_ij = γ‖∂V_ij/∂x_i‖₁ (symmetric in i, j);
 * W_i = I, or A_i⁻¹ with A_i the constant Hessian (``weighted``).
 
-The law's options are the builders' variant keys (``placement``, ``smooth``, ``eps``,
-``adaptive``, ``weighted``) so counterexamples rebuild exactly
+The law's options are the builders' variant keys (``site``, ``smooth``, ``eps``,
+``edge_gains``, ``weighted``, and the program's ``edge_term`` / ``sum_term``) so
+counterexamples rebuild exactly
 (:func:`verify.theory.proofs.checks.recheck`).  The claims are in :mod:`.laws`.
 """
 
@@ -25,6 +27,7 @@ import sympy as sp
 from symbolic import guard
 
 from symbolic.law.blocks import EPS, Y_NONNEG, smoothing
+from symbolic.law.program import A, BE, S, SGN
 
 from .bounded import keep, rational
 from .checks import Built, NotApplicable, builder
@@ -33,14 +36,17 @@ from .model import _cached
 from .points import evaluate, random_point
 from .symbols import ALPHA, BETA, BETA_STAR, GAMMA, SIGMA, edge_beta
 
-KEYS = ("placement", "smooth", "eps", "adaptive", "weighted")
+KEYS = ("site", "smooth", "eps", "edge_gains", "weighted", "edge_term", "sum_term")
 
 
-def law_variant(law) -> dict:
-    """The builders' variant for a :class:`symbolic.law.Law` (single integrator)."""
-    return {"placement": law.placement, "smooth": law.smoothing or "sgn",
+def law_variant(law, dynamics: str = "single") -> dict:
+    """The builders' variant for a :class:`symbolic.law.Law` (single integrator), read
+    from its LawProgram (no block names)."""
+    prog = law.program(dynamics)
+    return {"site": prog.sign_site, "smooth": law.smoothing or "sgn",
             "eps": rational(law.epsilon) if law.epsilon else sp.S.Zero,
-            "adaptive": bool(law.adaptive), "weighted": bool(law.weighted)}
+            "edge_gains": prog.edge_gains, "weighted": prog.weighted,
+            "edge_term": prog.edge_term, "sum_term": prog.sum_term}
 
 
 def sm(a, smooth="sgn", eps=0):
@@ -58,19 +64,26 @@ def _opts(v: dict) -> tuple:
     return tuple(v.get(k) for k in KEYS)
 
 
-def _need_edges(placement, adaptive):
-    if adaptive and placement != "pairwise":
+def _need_edges(site, edge_gains):
+    if edge_gains and site != "edge":
         raise NotApplicable("'adaptive' adapts one gain per edge and needs per-edge sign terms "
                             "(pairwise); the sign of the sum is one term per agent")
 
 
-def sign_terms(model, i, placement="paper", smooth="sgn", eps=0, adaptive=False, **_):
-    """σ_i: sm of the sum (paper) or the sum of sm (pairwise; adaptive: Σ_j β_ij sm(·))."""
-    _need_edges(placement, adaptive)
-    if placement == "pairwise":
-        return sum(((edge_beta(i, j) if adaptive else 1) * sm_vec(model.gradV(i, j, i), smooth, eps)
+def sign_terms(model, i, site="sum", smooth="sgn", eps=0, edge_gains=False,
+               edge_term=BE * SGN(A), sum_term=SGN(S), **_):
+    """σ_i: the program's sum term of s_i (site ``sum``) or Σ_j its edge term of
+    ∂V_ij/∂x_i (site ``edge``; edge gains: BE = β_ij), SGN as sm (the smoothing)."""
+    _need_edges(site, edge_gains)
+
+    def term(expr, subs):
+        return expr.xreplace(subs).replace(SGN, lambda a: sm(a, smooth, eps))
+    if site == "edge":
+        return sum((sp.ImmutableMatrix([term(edge_term, {A: g, BE: edge_beta(i, j) if edge_gains
+                                                         else sp.S.One})
+                                        for g in model.gradV(i, j, i)])
                     for j in range(model.N) if j != i), sp.zeros(model.m, 1))
-    return sm_vec(model.s(i), smooth, eps)
+    return sp.ImmutableMatrix([term(sum_term, {S: c}) for c in model.s(i)])
 
 
 def edge_rate(model, i, j):
@@ -88,7 +101,7 @@ def weight_inv(model, i, weighted=False, **_):
 
 
 def swarm_term(model, i, **v):
-    b = 1 if v.get("adaptive") else model.beta       # adaptive: β_ij inside σ_i
+    b = 1 if v.get("edge_gains") else model.beta       # adaptive: β_ij inside σ_i
     return sp.ImmutableMatrix(weight_inv(model, i, **v) *
                               (-model.alpha * model.s(i) - b * sign_terms(model, i, **v)))
 
@@ -108,7 +121,7 @@ def _adaptive_fix(model, v):
     """Values for the adaptive gains β_ij (distinct per edge, symmetric by construction:
     one symbol per edge) and β* (a point's own values are kept)."""
     def fix(p):
-        if v.get("adaptive"):
+        if v.get("edge_gains"):
             base = p.sym.get(BETA, model.beta)
             base = guard.nsimplify(base, fallback=keep(base))
             p.sym.setdefault(BETA_STAR, base)
@@ -209,7 +222,7 @@ def _line_proposal(model, v, alpha0=True):
                 p.gvals[(i, kk, 0)] = -sig * p.sym[model.x[i][kk]]
                 p.gvals[(i, kk, 1)] = -sig * k * sp.sign(sp.N(s_val[kk], 30))
         p.sym[BETA] = k * model.m
-        if v.get("adaptive"):          # every β_ij at β*: W_a's extra terms vanish
+        if v.get("edge_gains"):          # every β_ij at β*: W_a's extra terms vanish
             p.sym[BETA_STAR] = k * model.m
             for i in range(model.N):
                 for j in range(i + 1, model.N):
@@ -299,7 +312,7 @@ def b_law_Wdot_bound_layer(model, **v):
     rhs = sum((norm1(model.s(i)) * (norm1(model.phi_single[i]) - model.beta) for i in range(N)),
               sp.S.Zero) + model.beta * N * m * kap
     terms = []
-    if v.get("placement") == "paper" and not v.get("weighted") and not v.get("adaptive"):
+    if v.get("site") == "sum" and not v.get("weighted") and not v.get("edge_gains"):
         for i in range(N):
             s, phi = model.s(i), model.phi_single[i]
             terms.append((model.alpha * norm2sq(s), "α ≥ 0"))
@@ -323,7 +336,7 @@ def b_law_Wdot_bound_layer(model, **v):
 def adaptive_Wa_dot(model, **v):
     """d/dt[W + Σ_{i<j}(β_ij − β*)²/(2γ)] with β̇_ij = γ‖∂V_ij/∂x_i‖₁:
     Ẇ + Σ_{i<j}(β_ij − β*)‖∂V_ij/∂x_i‖₁ (γ cancels)."""
-    _need_edges(v.get("placement"), True)
+    _need_edges(v.get("site"), True)
     return true_Wdot(model, **v) + sum(
         ((edge_beta(i, j) - BETA_STAR) * edge_rate(model, i, j)
          for i in range(model.N) for j in range(i + 1, model.N)), sp.S.Zero)
@@ -336,7 +349,7 @@ def b_adaptive_Vdot(model, **v):
     but the cross terms −β_ij ∂V_ikᵀsgn(∂V_ij), k ≠ j, of s_iᵀσ_i are not signed (as
     at fixed β, law.Wdot_bound)."""
     _need_single(model)
-    if not v.get("adaptive"):
+    if not v.get("edge_gains"):
         raise NotApplicable("the augmented function is for law 'adaptive'")
     rhs = sum((norm1(model.s(i)) * (norm1(model.phi_single[i]) - BETA_STAR)
                for i in range(model.N)), sp.S.Zero)
@@ -349,7 +362,7 @@ def b_adaptive_negative(model, **v):
     """β* ≥ ‖φ_i‖₁ ∀i and α ≥ 0 ⇒ Ẇ_a ≤ 0 along the law's closed loop (the step the
     augmented argument needs; checked directly, not through the bound)."""
     _need_single(model)
-    if not v.get("adaptive"):
+    if not v.get("edge_gains"):
         raise NotApplicable("the augmented function is for law 'adaptive'")
     hyps = tuple(BETA_STAR - norm1(model.phi_single[i]) for i in range(model.N)) + (model.alpha,)
     return Built(adaptive_Wa_dot(model, **v), sp.S.Zero, "<=", hyps=hyps,

@@ -56,7 +56,7 @@ def law_claims(ctx, law, hypotheses) -> list:
     """The claims for the spec's non-default ``law`` (``hypotheses`` is
     :func:`verify.theory.proofs.engine.hypotheses`)."""
     dyn = ctx.derivation.problem.dynamics
-    if law.placement == "extension" or dyn == "double":
+    if law.program(dyn).kernel == "double":
         out = hypotheses(ctx, T2, "T2") + double.claims(ctx)
         return _double_open(ctx, law, out)
     return _single(ctx, law, hypotheses)
@@ -68,8 +68,9 @@ def layer_kappa(law, dynamics: str) -> float | None:
     (single integrator, the printed sign placement, smoothed, neither weighted nor
     adaptive), else None (no bound derived).  It bounds a residual on Ẇ, not the
     tracking error."""
-    if dynamics != "single" or law.placement != "paper" or not law.smoothing \
-            or law.weighted or law.adaptive:
+    prog = law.program(dynamics)
+    if prog.kernel != "single" or prog.sign_site != "sum" or prog.smoothing is None \
+            or prog.weighted or prog.edge_gains:
         return None
     return float(gap_bound(law.smoothing, sp.S.One))
 
@@ -81,21 +82,22 @@ def _tag(law) -> str:
 def _double_open(ctx, law, out):
     """Theorem theoremswarmdouble's claims; the blocks they do not re-derive are open."""
     tag = _tag(law)
-    if law.placement == "extension":
+    prog = law.program(ctx.derivation.problem.dynamics)
+    if prog.internal_velocity:
         out = [replace(c, claim=f"{tag}(v_i := the internal velocity z_i = ẋ_i) {c.claim}")
                if c.id.startswith("T2.") and not c.id.startswith("T2.H.") else c for c in out]
     changed, why = [], []
     if law.smoothing:
         changed += ["T2.cl.beta", "T2.dw.total", "T2.gain"]
         why.append(f"sgn replaced by {law.smoothing}(·/ε), ε = {law.epsilon:g}")
-    if law.adaptive and law.gamma:
+    if prog.edge_gains and law.gamma:
         changed += ["T2.cl.beta", "T2.dw.total", "T2.gain"]
         why.append(f"adaptive per-edge gains β_ij = β_ji (γ = {law.gamma:g}, β̇_ij = "
                    "γ‖v_i − v_j‖₁): the sign terms stay antisymmetric, so by hand Σ_iΣ_j "
                    "β_ij v_iᵀsgn(v_i − v_j) = Σ_{i<j}β_ij‖v_i − v_j‖₁ and W + Σ_{i<j}(β_ij − "
                    "β*)²/(2γ) has the fixed-β* derivative, but the checker does not encode "
                    "these steps")
-    if law.weighted:
+    if prog.weighted:
         changed += ["T2.cl.all", "T2.sumvdot", "T2.gain"]
         why.append("A_i⁻¹-weighted swarm terms")
     if changed:
@@ -128,8 +130,8 @@ def _both(ctx, cid, step, text, hyps, bname, v, downstream, reading=""):
 
 def _single(ctx, law, hypotheses) -> list:
     v = law_variant(law)
-    if law.adaptive and not (law.gamma and law.gamma > 0):
-        v["adaptive"] = False            # γ = 0: β_i(t) = β(0) = β, a fixed gain
+    if v["edge_gains"] and not (law.gamma and law.gamma > 0):
+        v["edge_gains"] = False          # γ = 0: β_i(t) = β(0) = β, a fixed gain
     tag = _tag(law)
     weighted = v["weighted"]
     skip = set(_LOOP_STEPS) | (set(_W1_STEPS) if weighted else set())
@@ -144,7 +146,7 @@ def _single(ctx, law, hypotheses) -> list:
         tag + "Along Eq. (single) with the law: Ẇ = −αΣs_iᵀW_is_i − Σβ_is_iᵀW_iσ_i + Σs_iᵀφ_i "
               "(σ_i the law's sign terms, W_i = I or A_i⁻¹)",
         ("law",), "law.Wdot_closed_loop", v, downstream=("T1.Wdot.bound",))]
-    if v["adaptive"]:
+    if v["edge_gains"]:
         wa = "W_a = W + Σ_{i<j}(β_ij − β*)²/(2γ) (β̇_ij = γ‖∂V_ij/∂x_i‖₁, β_ij = β_ji)"
         rep["T1.Wdot.bound"] = [_both(
             ctx, "T1.A.Vdot", "adaptive: Wa dot bound",
@@ -205,7 +207,7 @@ def _single(ctx, law, hypotheses) -> list:
     for c in base:
         if isinstance(c, Skipped):
             out += rep.get(c.id, [])
-        elif c.id == "T1.H.gain" and v["adaptive"]:
+        elif c.id == "T1.H.gain" and v["edge_gains"]:
             out.append(replace(c, claim="there is a constant β* ≥ ‖φ_i(x_i, t)‖₁ for all agents "
                                         "along the trajectories (adaptive: β* need not be known)",
                                step="gain (adaptive: β* exists)"))
