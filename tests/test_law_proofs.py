@@ -106,11 +106,15 @@ def test_weighted_sum_identity_and_weighted_centre():
     assert "centre tracks x*" not in concl
 
 
-def test_weighted_with_the_sign_of_the_sum_is_refuted():
-    by_id, concl, der = _check(["weighted"], WEIGHTED)
-    assert by_id["TW.sum"].verdict == "refuted"
-    assert _cx_holds(by_id["TW.sum"], der)
-    assert concl["weighted centre tracks x*"].status.level == "not established"
+def test_weighted_with_the_sign_of_the_sum_is_refused_with_a_hint():
+    """``weighted`` with the printed single law (one sgn of the sum per agent) would run
+    and miss x* (the checker refutes TW.sum for it): the spec is refused, naming the
+    key and the law to use instead (issue 26 item 5)."""
+    from symbolic.spec import SpecError
+    with pytest.raises(SpecError) as err:
+        _check(["weighted"], WEIGHTED)
+    assert err.value.key == "law.blocks"
+    assert "'pairwise+weighted'" in str(err.value) and "TW.sum" in str(err.value)
 
 
 def test_boundary_layer_names_the_open_step():

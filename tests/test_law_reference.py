@@ -36,7 +36,7 @@ LAWS = [("single", "pairwise"), ("single", "extension"), ("single", "boundary-sa
         ("single", "boundary-tanh"), ("single", "pairwise+adaptive"),
         ("single", "pairwise+boundary-tanh+adaptive"), ("single", "extension+boundary-sat"),
         ("single", "extension+adaptive"), ("weighted", "pairwise+weighted"),
-        ("weighted", "weighted+boundary-tanh"), ("double", "adaptive"),
+        ("weighted", "pairwise+weighted+boundary-tanh"), ("double", "adaptive"),
         ("double", "boundary-sat"), ("double", "boundary-tanh+adaptive"),
         ("double", "weighted+boundary-sat")]
 

@@ -88,9 +88,9 @@ def test_law_agrees_across_numpy_sympy_c_and_casadi_c(dyn, blocks, build_dir):
 
 
 def test_weighted_premultiplies_the_swarm_terms_by_the_inverse_hessian(build_dir):
-    text = law_spec("single", "weighted").replace('cost = "(', 'cost = "3*(', 1)
+    text = law_spec("single", "pairwise+weighted").replace('cost = "(', 'cost = "3*(', 1)
     der = derive(parse_spec(text))
-    paper = derive(parse_spec(text.split("\n[law]")[0]))
+    paper = derive(parse_spec(law_spec("single", "pairwise").replace('cost = "(', 'cost = "3*(', 1)))
     a, b = NumericTerms(der), NumericTerms(paper)
     rel_x, initial = [[0.7, -0.2], [-1.1, 0.4]], [True, False]
     x = [0.3, 0.1]

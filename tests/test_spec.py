@@ -217,8 +217,7 @@ def law_tables(draw, dyn, alpha_positive):
     smooth = draw(st.sampled_from([None, "boundary-sat", "boundary-tanh"]))
     blocks += [smooth] if smooth else []
     edge_signs = dyn == "double" or any(b in ("pairwise", "extension") for b in blocks)
-    blocks += [b for b in ("adaptive", "weighted") if draw(st.booleans())
-               and (b != "adaptive" or edge_signs)]
+    blocks += [b for b in ("adaptive", "weighted") if draw(st.booleans()) and edge_signs]
     blocks = draw(st.permutations(blocks))
     table = {"blocks": list(blocks)}
     if smooth and draw(st.booleans()):
@@ -366,7 +365,7 @@ def test_weighted_refuses_a_hessian_that_is_not_constant():
     from symbolic.derive import derive
     text = LAW_BASE.read_text().replace('cost = "', 'cost = "rx**4 + ', 1)
     with pytest.raises(SpecError, match="constant Hessian") as err:
-        derive(parse_spec(text + '\n[law]\nblocks = ["weighted"]\n'))
+        derive(parse_spec(text + '\n[law]\nblocks = ["pairwise", "weighted"]\n'))
     assert err.value.key == "law.blocks"
 
 

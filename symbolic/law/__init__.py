@@ -195,11 +195,14 @@ def make_law(blocks, epsilon=None, gamma=None, dynamics: str = "single") -> Law:
                          if dynamics in p.dynamics
                          and compose(Law((p.name,) if p.name != "paper" else ()),
                                      dynamics).sign_site == "edge"]
-                raise LawError("law.blocks", f"{b!r} adapts one gain per edge beta_ij and needs "
-                                             f"per-edge sign terms: use it with "
+                hint = " or ".join(repr("+".join(sorted({e, *canon} - {"paper"},
+                                                        key=BLOCKS.index)))
+                                   for e in edged)
+                raise LawError("law.blocks", f"{b!r} {structural(b).needs_edges}: use it with "
                                              f"{' or '.join(repr(e) for e in edged)} on a "
-                                             f"{dynamics} integrator (the printed law's "
-                                             f"sgn(sum_j dV_ij/dx_i) is one term per agent)")
+                                             f"{dynamics} integrator, e.g. {hint} (the "
+                                             f"printed law's sgn(sum_j dV_ij/dx_i) is one "
+                                             f"term per agent)")
     return law
 
 

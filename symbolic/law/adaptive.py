@@ -23,5 +23,5 @@ register_structural(Structural(
     state=(StateSlot("beta_edge", "N", BETA,
                      "the gain beta_ij of edge (i, j), initially gains.beta; the own slot "
                      "j = i is unused"),),
-    needs_edges=True,
+    needs_edges="adapts one gain per edge beta_ij and needs per-edge sign terms",
 ))

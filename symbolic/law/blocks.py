@@ -104,7 +104,7 @@ class Structural:
     information: str
     dynamics: tuple[str, ...] = ("single", "double")
     state: tuple = ()
-    needs_edges: bool = False      # needs per-edge sign terms (a modifier)
+    needs_edges: str = ""          # why it needs per-edge sign terms ("": it does not)
 
 
 _STRUCTURAL: dict[str, Structural] = {}

@@ -13,4 +13,7 @@ register_structural(Structural(
     proof_needs="W1 step with sum_i A_i x_i' = sum_i A_i phi_i (antisymmetric swarm terms) "
                 "and the weighted centre; W step in the metric A_i^{-1}.",
     information="as the sign placement, plus the agent's own constant Hessian A_i",
+    needs_edges="needs antisymmetric (per-edge) sign terms, so that sum_i A_i x_i' = "
+                "sum_i A_i phi_i and the weighted centre tracks x* (with the sign of the sum "
+                "the checker refutes that identity, step TW.sum)",
 ))
