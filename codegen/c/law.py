@@ -1,21 +1,22 @@
-"""The law blocks of the shared C control layer (symbolic.law): the template fields
-that turn the paper's control layer into the spec's law.
+"""The spec's law in the shared C control layer: the template fields printed from the
+law's LawProgram (symbolic.law.program; no branch on a block's name).
 
 Every field is empty (or the paper's exact text) for the default law, so the
-generated C of a spec without ``[law]`` is byte-identical to before.  For another law:
+generated C of a spec without ``[law]`` is byte-identical to before.  From the program:
 
-* sign placement ``pairwise`` (single): sigma = sum_j sgn(dV_ij/dx_i) in
-  ``NAME_control_gains`` instead of sgn(sum_j dV_ij/dx_i) (Eq. usingleswarm);
-* smoothing (a ``boundary-*`` block of symbolic.law.blocks): every sgn of the law is
-  ``NAME_smooth`` = σ(a/eps), σ printed from the block's SymPy expression;
+* the sign site: sigma = the sum term of s_i (sign of the sum, Eq. usingleswarm) or
+  sum_j the edge term of the edge argument, printed with the kernels' printer (the sign
+  placeholder as ``NAME_sgn``, or ``NAME_smooth`` = sigma(a/eps) printed from the
+  smoothing block's SymPy expression);
 * ``weighted``: the swarm terms handed to ``NAME_control_assemble`` are premultiplied by
-  A_i^{-1} (A_i = ``NAME_hessian``, constant for this law; LDL^T solve in the layer), so
-  assemble gives u_i = phi_i + A_i^{-1}(swarm terms) (the sum is linear);
-* ``extension`` (single): the double-integrator control layer (Eq. uswarm) runs on the
+  A_i^{-1} (A_i = ``NAME_hessian``, constant; LDL^T solve in the layer), so assemble
+  gives u_i = phi_i + A_i^{-1}(swarm terms) (the sum is linear);
+* ``internal_velocity``: the double-integrator control layer (Eq. uswarm) runs on the
   internal velocity z_i; ``NAME_control_law`` returns u_i = z_i and dz_i/dt;
-* ``adaptive``: per-edge gains beta_ij, z_i[NAME_BETA_OFFSET + j - 1] (one slot per
-  agent j; the neighbours are named by ``nb`` in NAME_control_law), dbeta_ij/dt =
-  gamma * (l1 norm of edge (i, j)'s sign argument), symmetric in (i, j).
+* edge gains: beta_ij, z_i[NAME_BETA_OFFSET + j - 1] (one slot per agent j; the
+  neighbours are named by ``nb`` in NAME_control_law) are the edge term's gain, and
+  dbeta_ij/dt is the program's edge rate of ||a_ij||_1, symmetric in (i, j);
+* the state slots: ``NAME_state_init`` writes each slot's initial value.
 
 ``NAME_control_law`` / ``NAME_state_init`` and ``NAME_LAW_STATE`` exist for every
 non-default law (stateless laws: ``NAME_LAW_STATE`` 0, z and dz unused).
