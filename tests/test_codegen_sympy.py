@@ -412,8 +412,10 @@ def test_code_shape(build, family):
     assert (f"void {n}_control({P}int i, double t, const double *x, const double *v, int n, "
             f"const int *nbr, const double *rel_x, const double *rel_v, const int *initial, "
             f"double *u);") in h
-    for macro in ("N", "M", "DYNAMICS", "ALPHA", "BETA", "TAU", "R", "D"):
+    for macro in ("N", "M", "DYNAMICS", "ALPHA", "BETA", "R", "D"):
         assert re.search(rf"^#define {n}_{macro} ", h, re.M), macro
+    # tau only where phi_i has it (single integrator)
+    assert bool(re.search(rf"^#define {n}_TAU ", h, re.M)) == (b.p.dynamics == "single")
 
 
 def test_shared_agents_share_one_function(build):

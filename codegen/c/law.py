@@ -29,6 +29,7 @@ import textwrap
 from sympy import sstr as sp_sstr
 
 from .literals import DOUBLE, Scalar
+from .paper import cite, cite_text
 from .params import Spelling
 
 
@@ -86,7 +87,7 @@ def law_text(problem) -> str:
     law = problem.law
     if law.is_default:
         return ""
-    return f"Law [{law.label}]: " + "; ".join(_program(problem).texts) + "."
+    return cite_text(f"Law [{law.label}]: " + "; ".join(_program(problem).texts) + ".")
 
 
 def _helpers(problem, sp: Spelling) -> str:
@@ -343,7 +344,7 @@ def law_functions(problem, sp: Spelling) -> str:
         decl = ["  int k;"] if ext else []
         voids = ([] if sp.runtime else ["  (void)nb;"]) + \
             ([] if prog.state else ["  (void)z;", "  (void)dz;"]) + (["  (void)v;"] if ext else [])
-    kdoc = ("dz = Eq. (uswarm) at (x_i, z_i) (NAME_control_gains of the internal "
+    kdoc = (f"dz = {cite('uswarm')} at (x_i, z_i) (NAME_control_gains of the internal "
             "velocity), u_i = z_i" if ext else "u_i as NAME_control_gains")
     if prog.edge_gains:
         kdoc += (f", with the per-edge gains beta_ij = z[{off} + nb[k] - 1] in place of beta "
@@ -398,17 +399,24 @@ def law_decls(problem, sp: Spelling) -> str:
     r = sp.real.ctype
     if law.is_default:
         return ""
+    prog = _program(problem)
+    text = ("the law in continuous time: the applied input u_i and the state derivative "
+            "dz_i/dt from the agent's state z_i"
+            + ("" if prog.state else f" (z, dz unused: {n}_LAW_STATE is 0)")
+            + "; nb[k] = agent index j (1..N) of the k-th neighbour row"
+            + (f" (selects the edge gain beta_ij = z[{n}_BETA_OFFSET + j - 1])"
+               if prog.edge_gains else " (unused by this law, may be NULL)")
+            + f"; the other arguments as {n}_control_gains"
+            + (" (rel_v = z_i - z_j, the internal velocities)" if prog.internal_velocity
+               else ""))
+    decl_doc = "\n * ".join(textwrap.wrap(text, 82))
     return f"""
 /* --- law [{law.label}] (shared C; symbolic.law) --- */
 
 /* initial law state z_i of agent i: {n}_LAW_STATE {r}s (see {n}.c) */
 void {n}_state_init({sp.P}int i, const {r} *x, {r} *z);
 
-/* the law in continuous time: the applied input u_i and the state derivative dz_i/dt
- * from the agent's state z_i (z, dz unused when {n}_LAW_STATE is 0); nb[k] = agent
- * index j (1..N) of the k-th neighbour row (law adaptive: selects the edge gain
- * beta_ij = z[{n}_BETA_OFFSET + j - 1]; other laws: unused, may be NULL); the other
- * arguments as {n}_control_gains (single with extension: rel_v = z_i - z_j) */
+/* {decl_doc} */
 void {n}_control_law({sp.P}int i, {r} t, const {r} *x, const {r} *v, const {r} *z,
     int n, const {r} *rel_x, const {r} *rel_v, const int *initial, const int *nb,
     {r} alpha, {r} beta, {r} *u, {r} *dz);

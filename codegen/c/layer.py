@@ -24,7 +24,8 @@ from codegen import CodegenError
 from .config import HEADER_FIELDS, BackendConfig
 from .law import law_defines, law_fields
 from .literals import DOUBLE, Scalar, comment_text
-from .params import params_fields, spelling
+from .paper import LAW_FORMULAS, cite, cite_text, law_label
+from .params import has_tau, params_fields, spelling
 
 #: first line of the control layer inside every generated ``NAME.c``
 CONTROL_MARKER = "/* The control layer: "
@@ -79,7 +80,7 @@ def shared_fields(problem, backend: str, constants: str = "compiled",
     n, m, g = problem.name, problem.m, problem.gains
     lit = real.literal
     dbl = problem.kernel_dynamics == "double"   # law extension: Eq. uswarm on z_i
-    eq = "uswarm" if dbl else "usingleswarm"
+    eq = law_label(problem)
     # operation counts of the control layer's own arithmetic (the kernels it calls
     # are counted in their own docstrings)
     sum_ops = 2 * m if dbl else m               # per neighbour in NAME_control_sums
@@ -91,7 +92,8 @@ def shared_fields(problem, backend: str, constants: str = "compiled",
         "name": n,
         "backend": backend,
         "guard": f"TVSWARM_{n.upper()}_H",
-        "equation": eq,
+        "eq_ref": cite(eq),
+        "law_formula": _formula_lines(LAW_FORMULAS[eq] + "."),
         "dynamics_text": ("double integrator dx_i/dt = v_i, dv_i/dt = u_i"
                           if problem.dynamics == "double" else
                           "single integrator dx_i/dt = u_i, u_i = z_i with internal velocity z_i"
@@ -103,12 +105,14 @@ def shared_fields(problem, backend: str, constants: str = "compiled",
             ("M", str(m), "dimension m of x_i"),
             ("DYNAMICS", "2" if problem.dynamics == "double" else "1",
              "1 single integrator, 2 double integrator"),
-            ("ALPHA", lit(g.alpha), f"gain alpha of Eq. ({eq})"),
+            ("ALPHA", lit(g.alpha), f"gain alpha of {cite(eq)}"),
             ("BETA", lit(g.beta), "gain beta (of the sgn terms)"),
-            ("TAU", lit(g.tau if g.tau is not None else 0.0),
-             "tau of phi_i (single integrator only, else 0.0)"),
+        ] + ([("TAU", lit(g.tau), "tau of phi_i")] if has_tau(problem) else []) + [
             ("R", lit(problem.swarm.R), "neighbour radius: j in N_i iff |x_i - x_j| < R"),
-            ("D", lit(problem.swarm.d), "desired spacing d_ij"),
+            ("D", lit(problem.swarm.d),
+             "desired spacing d_ij of every pair" if problem.swarm.uniform else
+             f"smallest desired spacing d_ij (each pair's: {n}_pair_spacing)"
+             if sp.runtime else "smallest desired spacing d_ij"),
         ] + law_defines(problem, real)),
         "phi_doc": ("phi_i of Eq. (uswarm): -H_i^{-1}(d/dt(d grad f_i/dt) + d grad f_i/dt) "
                     "- H_i grad f_i + H_i^{-1} (dH_i/dt) H_i^{-1} (d grad f_i/dt + grad f_i)"
@@ -136,8 +140,9 @@ def shared_fields(problem, backend: str, constants: str = "compiled",
                       "initial[k]); v and rel_v unused (may be NULL)")
                      + f". rel_x, rel_v: n rows of M {real.ctype}s (x_i - x_j, v_i - v_j) of the "
                        "neighbours j in N_i; every row passed is summed."
-                     + (" tau is p->tau (in phi_i); d_ij = " f"{n}_pair_spacing(p, i, nbr[k])."
-                        if sp.runtime else " tau is folded into phi_i."),
+                     + ((" tau is p->tau (in phi_i);" if has_tau(problem) else "")
+                        + f" d_ij = {n}_pair_spacing(p, i, nbr[k])." if sp.runtime else
+                        " tau is folded into phi_i." if has_tau(problem) else ""),
         "sum_ops": str(sum_ops),
         "assemble_ops": str(assemble_ops),
         "nb_ops": str(nb_ops),
@@ -146,6 +151,14 @@ def shared_fields(problem, backend: str, constants: str = "compiled",
         **params_fields(problem, sp),
         **scalar_fields(real),
     }
+
+
+def _formula_lines(formula: str, width: int = 76) -> str:
+    """A law formula in the header, broken before its beta term when too long."""
+    if len(formula) <= width:
+        return formula
+    head, tail = formula.split(" - beta ", 1)
+    return f"{head}\n *         - beta {tail}"
 
 
 def _wrap_doc(text: str, width: int = 84) -> str:
@@ -161,7 +174,7 @@ def render_files(problem, config: BackendConfig, kernel_fields: Mapping[str, str
     fields = shared_fields(problem, config.name, getattr(config, "constants", "compiled"),
                            config.real)
     for key in ("phi_doc", "S_doc", "sums_doc", "assemble_doc", "gains_doc"):
-        fields[key] = _wrap_doc(fields[key])
+        fields[key] = _wrap_doc(cite_text(fields[key]))
     clash = sorted(set(fields) & set(kernel_fields))
     if clash:
         raise CodegenError(f"backend {config.name!r} redefines shared fields {clash}")

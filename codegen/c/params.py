@@ -19,9 +19,11 @@ N^2.
 
 from __future__ import annotations
 
+import textwrap
 from dataclasses import dataclass
 
 from .literals import DOUBLE, Scalar, comment_text
+from .paper import cite, law_label
 
 CONSTANTS = ("runtime", "compiled")
 
@@ -76,6 +78,14 @@ class Spelling:
         return ", p->epsilon" if self.runtime and self.smoothing else ""
 
 
+def has_tau(problem) -> bool:
+    """Whether the controller has tau (``NAME_TAU``, ``p->tau``): only a spec whose
+    kernels are the single integrator's (phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt));
+    the double integrator's phi_i (also the internal velocity of law ``extension``) has
+    no tau."""
+    return problem.gains.tau is not None and problem.kernel_dynamics == "single"
+
+
 def spelling(problem, constants: str, real: Scalar = DOUBLE) -> Spelling:
     if constants not in CONSTANTS:
         raise ValueError(f"constants: must be one of {', '.join(CONSTANTS)}, got {constants!r}")
@@ -87,10 +97,9 @@ def param_rows(problem, real: Scalar = DOUBLE) -> list[tuple[str, str, str, str]
     in the C type ``real``."""
     n, g, law = problem.name, problem.gains, problem.law
     r, lit = real.ctype, real.literal
-    eq = "uswarm" if problem.kernel_dynamics == "double" else "usingleswarm"
-    rows = [(f"{r} alpha;", "alpha", lit(g.alpha), f"gain alpha of Eq. ({eq})"),
+    rows = [(f"{r} alpha;", "alpha", lit(g.alpha), f"gain alpha of {cite(law_label(problem))}"),
             (f"{r} beta;", "beta", lit(g.beta), "gain beta (of the sgn terms)")]
-    if g.tau is not None:
+    if has_tau(problem):
         rows.append((f"{r} tau;", "tau", lit(g.tau), "tau of phi_i"))
     rows.append((f"{r} R;", "R", lit(problem.swarm.R),
                  "neighbour radius: j in N_i iff |x_i - x_j| < R"))
@@ -138,6 +147,8 @@ def params_fields(problem, sp: Spelling) -> dict[str, str]:
         "alpha_arg": sp.const("alpha"), "beta_arg": sp.const("beta"),
         "sums_potgrad": sp.potgrad("row", "initial[j]", "g", "j"),
         "eps_arg": sp.eps_arg,
+        "gains_tau": (f"tau is p->tau, read by {n}_phi" if sp.runtime else
+                      f"tau is folded into {n}_phi"),
         "gains_src": "the gains p->alpha, p->beta" if sp.runtime else "the compiled-in gains",
         "control_head": (f" * {n}_control: {n}_control_gains with the gains of p, p->alpha,\n"
                          f" * p->beta" if sp.runtime else
@@ -150,8 +161,7 @@ def params_fields(problem, sp: Spelling) -> dict[str, str]:
                     "\n *   " if sp.runtime else ""),
     }
     if not sp.runtime:
-        fields.update(params_decls="", params_defs="", nbr_conv="", constants_doc=COMPILED_DOC
-                      .replace("${name}", n))
+        fields.update(params_decls="", params_defs="", nbr_conv="", constants_doc=compiled_doc(problem))
         return fields
     rows = param_rows(problem, sp.real)
     w = max(len(r[0]) for r in rows)
@@ -188,6 +198,9 @@ typedef struct {{
             assign.append(f"  p.{field} = {init};")
     loops = any("[" in r[0] for r in rows)
     d_expr = ("p->d" if problem.swarm.uniform else f"p->d[(i - 1) * {n}_N + (j - 1)]")
+    spacing_doc = "\n * ".join(textwrap.wrap(
+        f"{n}_pair_spacing: the desired spacing d_ij of the pair (i, j) ({cite('defswarm')}), "
+        f"1-based agent indices; NaN for i or j outside 1..{n}_N.", 82))
     fields["params_defs"] = f"""
 /*
  * {n}_params_default: the spec's values of every field of {n}_params.
@@ -202,8 +215,7 @@ typedef struct {{
 }}
 
 /*
- * {n}_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
- * defswarm), 1-based agent indices; NaN for i or j outside 1..{n}_N.
+ * {spacing_doc}
  * Total ops: {"0" if problem.swarm.uniform else "4"} (plus the range test)
  */
 {r} {n}_pair_spacing(const {n}_params *p, int i, int j)
@@ -217,23 +229,48 @@ typedef struct {{
     fields["nbr_conv"] = (f"\n *   - nbr[k] is the agent index j (1-based) of the k-th neighbour row; the"
                           f"\n *     control layer looks up d_ij = {n}_pair_spacing(p, i, nbr[k]) "
                           f"(nbr may\n *     be NULL only when n <= 0).")
-    fields["constants_doc"] = RUNTIME_DOC.replace("${name}", n)
+    fields["constants_doc"] = runtime_doc(problem)
     return fields
 
 
-COMPILED_DOC = """ * Compiled-in constants
- *   The #defines below are the spec's values.  tau, R and d are folded into the
- *   kernels (phi, the potential): editing their #define changes nothing.  ALPHA
- *   and BETA are the gains ${name}_control passes to ${name}_control_gains
- *   (for other gains call ${name}_control_gains).  For other tau, R, d or costs
- *   edit the spec and regenerate:"""
+def _and(items: list[str]) -> str:
+    """``a``, ``a and b``, ``a, b and c``."""
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " and " + items[-1]
 
-RUNTIME_DOC = """ * Run-time parameters
- *   alpha, beta, tau, R, the spacings d_ij, the law's epsilon and gamma and the
- *   cost parameters of the spec's [parameters] are fields of ${name}_params: start
- *   from p = ${name}_params_default() (the spec's values; the #defines below are
- *   the same defaults), change any field (e.g. p.beta = 3.0) and pass &p; nothing
- *   is regenerated.  ${name}_control uses p->alpha, p->beta; ${name}_control_gains
- *   takes alpha, beta explicitly.  Only the costs' form and N, M are compiled in;
- *   for other costs edit the spec and regenerate (tvswarm codegen --constants
- *   compiled gives the former API with every constant folded in):"""
+
+def _paragraph(title: str, text: str) -> str:
+    return f" * {title}\n *   " + "\n *   ".join(textwrap.wrap(text, 78))
+
+
+def compiled_doc(problem) -> str:
+    """The header's paragraph on the compiled-in constants (``--constants compiled``):
+    only the constants the spec has."""
+    n = problem.name
+    folded = (["tau"] if has_tau(problem) else []) + ["R", "d"]
+    return _paragraph("Compiled-in constants", (
+        f"The #defines below are the spec's values.  {_and(folded)} are folded into the "
+        f"kernels (phi, the potential): editing their #define changes nothing.  ALPHA "
+        f"and BETA are the gains {n}_control passes to {n}_control_gains (for other "
+        f"gains call {n}_control_gains).  For other {', '.join(folded)} or costs edit "
+        f"the spec and regenerate:"))
+
+
+def runtime_doc(problem) -> str:
+    """The header's paragraph on the run-time parameters: the fields of ``NAME_params``
+    this spec has."""
+    n, law = problem.name, problem.law
+    names = ["alpha", "beta"] + (["tau"] if has_tau(problem) else []) + ["R"]
+    names.append("the spacing d" if problem.swarm.uniform else "the spacings d_ij")
+    law_names = [k for k in ("epsilon", "gamma") if getattr(law, k) is not None]
+    if law_names:
+        names.append(f"the law's {_and(law_names)}")
+    if problem.parameters:
+        names.append("the cost parameters of the spec's [parameters]")
+    return _paragraph("Run-time parameters", (
+        f"{_and(names)} are fields of {n}_params: start from p = {n}_params_default() "
+        f"(the spec's values; the #defines below are the same defaults), change any "
+        f"field (e.g. p.beta = 3.0) and pass &p; nothing is regenerated.  {n}_control "
+        f"uses p->alpha, p->beta; {n}_control_gains takes alpha, beta explicitly.  Only "
+        f"the costs' form and N, M are compiled in; for other costs edit the spec and "
+        f"regenerate (tvswarm codegen --constants compiled gives the former API with "
+        f"every constant folded in):"))

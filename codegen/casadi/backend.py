@@ -51,6 +51,7 @@ from codegen import CodegenError as _SharedCodegenError
 from codegen.c.config import SHARED_INDEX_MIN_M  # the rule both backends share
 from codegen.c.layer import render_files, write_files
 from codegen.c.literals import DOUBLE, Scalar
+from codegen.c.params import has_tau
 from codegen.c.literals import comment_text as _comment_text
 
 from .postprocess import Cleaned, clean, to_scalar
@@ -367,14 +368,16 @@ def _runtime_fields(problem: Problem, rt: bool, real: Scalar = DOUBLE) -> dict[s
         return {"prm_fn": "", "prm_setup": "", "prm_setup_S": "", "rd_setup": "",
                 "rd_arg": ""}
     K = 1 + len(problem.parameters)
-    lines = [f"    prm[0] = {'p->tau' if problem.gains.tau is not None else '0.0' + real.suffix};"]
-    if problem.gains.tau is None and not problem.parameters:
+    tau = has_tau(problem)
+    lines = [f"    prm[0] = {'p->tau' if tau else '0.0' + real.suffix};"]
+    if not tau and not problem.parameters:
         lines.insert(0, "    (void)p;")
     for k, par in enumerate(problem.parameters, start=1):
         val = f"(ok ? p->{par.name}[i - 1] : NAN)" if par.per_agent else f"p->{par.name}"
         lines.append(f"    prm[{k}] = {val};")
     ok = any(par.per_agent for par in problem.parameters)
-    fn = (f"/* prm = [tau, the cost parameters of agent i] (NaN entries for i outside\n"
+    head = "tau" if tau else "0 (an unused slot)"
+    fn = (f"/* prm = [{head}, the cost parameters of agent i] (NaN entries for i outside\n"
           f" * 1..{n}_N), the run-time input of the agent kernels */\n"
           f"static void {n}_prm(const {n}_params *p, int i, {r} *prm)\n{{\n"
           + (f"    int ok = i >= 1 && i <= {n}_N;\n" if ok else "    (void)i;\n")

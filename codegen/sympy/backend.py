@@ -26,6 +26,7 @@ from codegen import CodegenError
 from codegen.c.layer import render_files, write_files
 from codegen.c.literals import comment_text as _comment_text
 from codegen.c.literals import double_literal
+from codegen.c.paper import cite_text
 from symbolic.derive import AGENT_INDEX, TAU, parameter_values, runtime_phi_single
 from symbolic.potential import potential_terms
 
@@ -149,10 +150,11 @@ class _Emitter:
     def _doc(self, title: str, params: Sequence[_Param], ops: int | str, extra: Sequence[str] = ()) -> str:
         width = max((len(p.name) for p in params), default=0)
         lines = ["/*"]
+        title, extra = cite_text(title), [cite_text(e) for e in extra]
         for chunk in textwrap.wrap(_comment_text(title), 84) or [""]:
             lines.append(f" * {chunk}")
         for p in params:
-            lines.append(f" *   {p.name.ljust(width)}  {_comment_text(p.doc)}")
+            lines.append(f" *   {p.name.ljust(width)}  {_comment_text(cite_text(p.doc))}")
         for e in extra:
             for chunk in textwrap.wrap(_comment_text(e), 84, subsequent_indent="   ") or [""]:
                 lines.append(f" * {chunk}")

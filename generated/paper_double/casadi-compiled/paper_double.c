@@ -1517,7 +1517,7 @@ void paper_double_potential_grad(const double *rel, int initial, double *out)
 }
 
 /* ------------------------------------------------------------------------- */
-/* The control layer: Eq. (uswarm), double integrator dx_i/dt = v_i,          */
+/* The control layer: Eq. (11), double integrator dx_i/dt = v_i,              */
 /* dv_i/dt = u_i.  tvswarm's shared C (codegen/c/templates/control_double.c.tmpl), */
 /* the same for every backend; it calls only the kernels above.               */
 /* ------------------------------------------------------------------------- */
@@ -1533,7 +1533,7 @@ static double paper_double_sgn(double a)
 }
 
 /*
- * paper_double_control_sums: the neighbour sums of Eq. (uswarm),
+ * paper_double_control_sums: the neighbour sums of Eq. (11),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]),   w = sum_k rel_v[k].
  *   n        number of neighbours j in N_i (n <= 0: none, s = w = 0)
  *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
@@ -1564,7 +1564,7 @@ void paper_double_control_sums(int n, const double *rel_x, const double *rel_v,
 }
 
 /*
- * paper_double_control_assemble: u_i of Eq. (uswarm) from its terms, the only place the
+ * paper_double_control_assemble: u_i of Eq. (11) from its terms, the only place the
  * law's arithmetic is written:
  *   u_i = -s - alpha w - beta sigma + phi_i          (componentwise)
  *   s      [M] sum_k dV_ij/dx_i (paper_double_control_sums)
@@ -1588,7 +1588,7 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
 }
 
 /*
- * paper_double_control_gains: u_i of Eq. (uswarm) with the gains alpha, beta given at
+ * paper_double_control_gains: u_i of Eq. (11) with the gains alpha, beta given at
  * run time:
  *   u_i = -sum_k dV_ij/dx_i (rel_x[k], initial[k]) - alpha sum_k rel_v[k]
  *         - beta sum_k sgn(rel_v[k]) + phi_i(x_i, v_i, t)  (sgn componentwise, sgn(0) = 0)
@@ -1631,7 +1631,7 @@ void paper_double_control_gains(int i, double t, const double *x, const double *
 
 /*
  * paper_double_control: paper_double_control_gains with the compiled-in gains paper_double_ALPHA,
- * paper_double_BETA (Eq. (uswarm)); arguments as there.
+ * paper_double_BETA (Eq. (11)); arguments as there.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
 void paper_double_control(int i, double t, const double *x, const double *v, int n,

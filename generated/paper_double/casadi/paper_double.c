@@ -1500,7 +1500,7 @@ static void paper_double_fill(double *out, int n, double value)
     int k;
     for (k = 0; k < n; ++k) out[k] = value;
 }
-/* prm = [tau, the cost parameters of agent i] (NaN entries for i outside
+/* prm = [0 (an unused slot), the cost parameters of agent i] (NaN entries for i outside
  * 1..paper_double_N), the run-time input of the agent kernels */
 static void paper_double_prm(const paper_double_params *p, int i, double *prm)
 {
@@ -1592,7 +1592,7 @@ void paper_double_potential_grad(const double *rel, int initial, double R, doubl
 }
 
 /* ------------------------------------------------------------------------- */
-/* The control layer: Eq. (uswarm), double integrator dx_i/dt = v_i,          */
+/* The control layer: Eq. (11), double integrator dx_i/dt = v_i,              */
 /* dv_i/dt = u_i.  tvswarm's shared C (codegen/c/templates/control_double.c.tmpl), */
 /* the same for every backend; it calls only the kernels above.               */
 /* ------------------------------------------------------------------------- */
@@ -1623,8 +1623,9 @@ paper_double_params paper_double_params_default(void)
 }
 
 /*
- * paper_double_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
- * defswarm), 1-based agent indices; NaN for i or j outside 1..paper_double_N.
+ * paper_double_pair_spacing: the desired spacing d_ij of the pair (i, j) (the
+ * paper's definition of V_ij, Sec. III), 1-based agent indices; NaN for i or j
+ * outside 1..paper_double_N.
  * Total ops: 0 (plus the range test)
  */
 double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
@@ -1636,7 +1637,7 @@ double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
 }
 
 /*
- * paper_double_control_sums: the neighbour sums of Eq. (uswarm),
+ * paper_double_control_sums: the neighbour sums of Eq. (11),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]),   w = sum_k rel_v[k].
  *   p        the run-time parameters (paper_double_params)
  *   i        agent index 1..paper_double_N of the agent (for d_ij)
@@ -1670,7 +1671,7 @@ void paper_double_control_sums(const paper_double_params *p, int i, int n, const
 }
 
 /*
- * paper_double_control_assemble: u_i of Eq. (uswarm) from its terms, the only place the
+ * paper_double_control_assemble: u_i of Eq. (11) from its terms, the only place the
  * law's arithmetic is written:
  *   u_i = -s - alpha w - beta sigma + phi_i          (componentwise)
  *   s      [M] sum_k dV_ij/dx_i (paper_double_control_sums)
@@ -1694,7 +1695,7 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
 }
 
 /*
- * paper_double_control_gains: u_i of Eq. (uswarm) with the gains alpha, beta given at
+ * paper_double_control_gains: u_i of Eq. (11) with the gains alpha, beta given at
  * run time:
  *   u_i = -sum_k dV_ij/dx_i (rel_x[k], initial[k]) - alpha sum_k rel_v[k]
  *         - beta sum_k sgn(rel_v[k]) + phi_i(x_i, v_i, t)  (sgn componentwise, sgn(0) = 0)
@@ -1739,7 +1740,7 @@ void paper_double_control_gains(const paper_double_params *p, int i, double t, c
 
 /*
  * paper_double_control: paper_double_control_gains with the gains of p, p->alpha,
- * p->beta (Eq. (uswarm)); arguments as there.
+ * p->beta (Eq. (11)); arguments as there.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
 void paper_double_control(const paper_double_params *p, int i, double t, const double *x, const double *v, int n,

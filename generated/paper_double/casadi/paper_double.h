@@ -5,7 +5,10 @@
  *
  * Paper: S. Rahili, W. Ren, S. Ghapani, "Distributed Convex Optimization of
  * Time-Varying Cost Functions with Swarm Tracking Behavior for Continuous-time
- * Dynamics".  Dynamics: double integrator dx_i/dt = v_i, dv_i/dt = u_i; control law Eq. (uswarm).
+ * Dynamics".  Dynamics: double integrator dx_i/dt = v_i, dv_i/dt = u_i.
+ * Control law, the paper's Eq. (11):
+ *   u_i = -sum_j dV_ij/dx_i - alpha sum_j (v_i - v_j)
+ *         - beta sum_j sgn(v_i - v_j) + phi_i.
  *
  * Cost of agent i:
  *   class 1 (1 agent: 1): f = (rx + 2*i*sin(0.5*t)/(t + 1))**2 + (ry + i*sin(0.1*t))**2
@@ -63,14 +66,14 @@
  *     is formed.
  *
  * Run-time parameters
- *   alpha, beta, tau, R, the spacings d_ij, the law's epsilon and gamma and the
- *   cost parameters of the spec's [parameters] are fields of paper_double_params: start
- *   from p = paper_double_params_default() (the spec's values; the #defines below are
+ *   alpha, beta, R and the spacing d are fields of paper_double_params: start from
+ *   p = paper_double_params_default() (the spec's values; the #defines below are
  *   the same defaults), change any field (e.g. p.beta = 3.0) and pass &p; nothing
- *   is regenerated.  paper_double_control uses p->alpha, p->beta; paper_double_control_gains
- *   takes alpha, beta explicitly.  Only the costs' form and N, M are compiled in;
- *   for other costs edit the spec and regenerate (tvswarm codegen --constants
- *   compiled gives the former API with every constant folded in):
+ *   is regenerated.  paper_double_control uses p->alpha, p->beta;
+ *   paper_double_control_gains takes alpha, beta explicitly.  Only the costs' form
+ *   and N, M are compiled in; for other costs edit the spec and regenerate
+ *   (tvswarm codegen --constants compiled gives the former API with every constant
+ *   folded in):
  *     python -m codegen.regenerate          (the shipped examples under generated/)
  *   or, for any spec,
  *     from symbolic.spec import load_spec
@@ -88,11 +91,10 @@ extern "C" {
 #define paper_double_N        6     /* number of agents */
 #define paper_double_M        2     /* dimension m of x_i */
 #define paper_double_DYNAMICS 2     /* 1 single integrator, 2 double integrator */
-#define paper_double_ALPHA    10.0  /* gain alpha of Eq. (uswarm) */
+#define paper_double_ALPHA    10.0  /* gain alpha of Eq. (11) */
 #define paper_double_BETA     20.0  /* gain beta (of the sgn terms) */
-#define paper_double_TAU      0.0   /* tau of phi_i (single integrator only, else 0.0) */
 #define paper_double_R        5.0   /* neighbour radius: j in N_i iff |x_i - x_j| < R */
-#define paper_double_D        0.5   /* desired spacing d_ij */
+#define paper_double_D        0.5   /* desired spacing d_ij of every pair */
 
 /* --- run-time parameters --- */
 
@@ -100,7 +102,7 @@ extern "C" {
 #define paper_double_PARAMS_RUNTIME 1  /* this controller takes paper_double_params at run time */
 
 typedef struct {
-  double alpha;  /* gain alpha of Eq. (uswarm) */
+  double alpha;  /* gain alpha of Eq. (11) */
   double beta;   /* gain beta (of the sgn terms) */
   double R;      /* neighbour radius: j in N_i iff |x_i - x_j| < R */
   double d;      /* desired spacing d_ij of every pair (i, j) */
@@ -120,11 +122,12 @@ void paper_double_grad(const paper_double_params *p, int i, double t, const doub
 /* Hessian H_i(x, t), row-major: hess[r*M + c] = d^2 f_i / dx_r dx_c */
 void paper_double_hessian(const paper_double_params *p, int i, double t, const double *x, double *hess);
 
-/* phi_i of Eq. (uswarm): -H_i^{-1}(d/dt(d grad f_i/dt) + d grad f_i/dt) - H_i grad f_i
- * + H_i^{-1} (dH_i/dt) H_i^{-1} (d grad f_i/dt + grad f_i) */
+/* phi_i of Eq. (11): -H_i^{-1}(d/dt(d grad f_i/dt) + d grad f_i/dt) - H_i grad f_i +
+ * H_i^{-1} (dH_i/dt) H_i^{-1} (d grad f_i/dt + grad f_i) */
 void paper_double_phi(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi);
 
-/* S_i = H_i^{-1}(d grad f_i / dt + grad f_i) (proof of Theorem theoremswarmdouble) */
+/* S_i = H_i^{-1}(d grad f_i / dt + grad f_i) (proof of the paper's double-integrator
+ * theorem, Sec. IV) */
 void paper_double_S(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S);
 
 /* V_ij at r = |rel|, rel = x_i - x_j; initial != 0 for pairs that were neighbours
@@ -135,26 +138,25 @@ double paper_double_potential(const double *rel, int initial, double R, double d
  * 0 for r >= R */
 void paper_double_potential_grad(const double *rel, int initial, double R, double d, double *out);
 
-/* --- control layer (shared C), Eq. (uswarm) --- */
+/* --- control layer (shared C), Eq. (11) --- */
 
 /* s = sum_k dV_ij/dx_i(rel_x[k], initial[k]), w = sum_k rel_v[k] (the neighbour sums
- * of Eq. (uswarm)) */
+ * of Eq. (11)) */
 void paper_double_control_sums(const paper_double_params *p, int i, int n, const int *nbr, const double *rel_x, const double *rel_v,
     const int *initial, double *s, double *w);
 
-/* u = -s - alpha w - beta sigma + phi (Eq. (uswarm) from its terms; sigma: the summed
- * sign term, sum_k sgn(rel_v[k]) or any selection of the set-valued Sgn) */
+/* u = -s - alpha w - beta sigma + phi (Eq. (11) from its terms; sigma: the summed sign
+ * term, sum_k sgn(rel_v[k]) or any selection of the set-valued Sgn) */
 void paper_double_control_assemble(const double *s, const double *w, const double *sigma,
     const double *phi, double alpha, double beta, double *u);
 
-/* u_i of Eq. (uswarm) with gains alpha, beta given at run time: -sum_k
- * dV/dx_i(rel_x[k], initial[k]) - alpha sum_k rel_v[k] - beta sum_k sgn(rel_v[k]) +
- * phi_i. rel_x, rel_v: n rows of M doubles (x_i - x_j, v_i - v_j) of the neighbours j
- * in N_i; every row passed is summed. tau is p->tau (in phi_i); d_ij =
- * paper_double_pair_spacing(p, i, nbr[k]). */
+/* u_i of Eq. (11) with gains alpha, beta given at run time: -sum_k dV/dx_i(rel_x[k],
+ * initial[k]) - alpha sum_k rel_v[k] - beta sum_k sgn(rel_v[k]) + phi_i. rel_x, rel_v:
+ * n rows of M doubles (x_i - x_j, v_i - v_j) of the neighbours j in N_i; every row
+ * passed is summed. d_ij = paper_double_pair_spacing(p, i, nbr[k]). */
 void paper_double_control_gains(const paper_double_params *p, int i, double t, const double *x, const double *v, int n, const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double alpha, double beta, double *u);
 
-/* paper_double_control_gains(..., p->alpha, p->beta, u): u_i of Eq. (uswarm)
+/* paper_double_control_gains(..., p->alpha, p->beta, u): u_i of Eq. (11)
  * with the gains p->alpha, p->beta */
 void paper_double_control(const paper_double_params *p, int i, double t, const double *x, const double *v, int n, const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double *u);
 

@@ -102,7 +102,7 @@ double paper_double_potential(const double *rel, int initial)
 
 /*
  * paper_double_potential_grad: dV_ij/dx_i = V'(r) (x_i - x_j) / r, r = |rel|, the term
- * summed in Eq. (usingleswarm) / (uswarm).
+ * summed in Eq. (5) / Eq. (11).
  *   rel      [M] x_i - x_j, coordinates (rx, ry)
  *   initial  nonzero: (i, j) were neighbours at t = 0
  *   out      [M] output: dV_ij/dx_i (= -dV_ij/dx_j)
@@ -280,11 +280,11 @@ void paper_double_hessian(int i, double t, const double *x, double *hess)
 }
 
 /*
- * paper_double_phi_agent1: phi_i of Eq. (uswarm) of agent(s) 1.
+ * paper_double_phi_agent1: phi_i of Eq. (11) of agent(s) 1.
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
- *   phi  [M] output: phi_i of Eq. (uswarm)
+ *   phi  [M] output: phi_i of Eq. (11)
  * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
  * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
  *    matrix products fused at generation time.
@@ -311,11 +311,11 @@ static void paper_double_phi_agent1(double t, const double *x, const double *v, 
 }
 
 /*
- * paper_double_phi_agent2: phi_i of Eq. (uswarm) of agent(s) 2.
+ * paper_double_phi_agent2: phi_i of Eq. (11) of agent(s) 2.
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
- *   phi  [M] output: phi_i of Eq. (uswarm)
+ *   phi  [M] output: phi_i of Eq. (11)
  * f_i = (rx + 4*sin(t/2)/(t + 1))**2 + (ry + 2*sin(t/10))**2
  * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
  *    matrix products fused at generation time.
@@ -342,11 +342,11 @@ static void paper_double_phi_agent2(double t, const double *x, const double *v, 
 }
 
 /*
- * paper_double_phi_agent3: phi_i of Eq. (uswarm) of agent(s) 3.
+ * paper_double_phi_agent3: phi_i of Eq. (11) of agent(s) 3.
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
- *   phi  [M] output: phi_i of Eq. (uswarm)
+ *   phi  [M] output: phi_i of Eq. (11)
  * f_i = (rx + 6*sin(t/2)/(t + 1))**2 + (ry + 3*sin(t/10))**2
  * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
  *    matrix products fused at generation time.
@@ -373,11 +373,11 @@ static void paper_double_phi_agent3(double t, const double *x, const double *v, 
 }
 
 /*
- * paper_double_phi_agent4: phi_i of Eq. (uswarm) of agent(s) 4.
+ * paper_double_phi_agent4: phi_i of Eq. (11) of agent(s) 4.
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
- *   phi  [M] output: phi_i of Eq. (uswarm)
+ *   phi  [M] output: phi_i of Eq. (11)
  * f_i = (rx + 8*sin(t/2)/(t + 1))**2 + (ry + 4*sin(t/10))**2
  * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
  *    matrix products fused at generation time.
@@ -404,11 +404,11 @@ static void paper_double_phi_agent4(double t, const double *x, const double *v, 
 }
 
 /*
- * paper_double_phi_agent5: phi_i of Eq. (uswarm) of agent(s) 5.
+ * paper_double_phi_agent5: phi_i of Eq. (11) of agent(s) 5.
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
- *   phi  [M] output: phi_i of Eq. (uswarm)
+ *   phi  [M] output: phi_i of Eq. (11)
  * f_i = (rx + 10*sin(t/2)/(t + 1))**2 + (ry + 5*sin(t/10))**2
  * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
  *    matrix products fused at generation time.
@@ -435,11 +435,11 @@ static void paper_double_phi_agent5(double t, const double *x, const double *v, 
 }
 
 /*
- * paper_double_phi_agent6: phi_i of Eq. (uswarm) of agent(s) 6.
+ * paper_double_phi_agent6: phi_i of Eq. (11) of agent(s) 6.
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
- *   phi  [M] output: phi_i of Eq. (uswarm)
+ *   phi  [M] output: phi_i of Eq. (11)
  * f_i = (rx + 12*sin(t/2)/(t + 1))**2 + (ry + 6*sin(t/10))**2
  * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
  *    matrix products fused at generation time.
@@ -466,13 +466,13 @@ static void paper_double_phi_agent6(double t, const double *x, const double *v, 
 }
 
 /*
- * paper_double_phi: phi_i of Eq. (uswarm) of agent i (dispatch on i). The ops count is
+ * paper_double_phi: phi_i of Eq. (11) of agent i (dispatch on i). The ops count is
  * that of the largest agent function.
  *   i    agent index 1..paper_double_N (outside: phi is all NaN)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
- *   phi  [M] output: phi_i of Eq. (uswarm)
+ *   phi  [M] output: phi_i of Eq. (11)
  * Agents -> functions: 1 -> paper_double_phi_agent1; 2 -> paper_double_phi_agent2; 3
  *    -> paper_double_phi_agent3; 4 -> paper_double_phi_agent4; 5 ->
  *    paper_double_phi_agent5; 6 -> paper_double_phi_agent6.
@@ -509,8 +509,8 @@ void paper_double_phi(int i, double t, const double *x, const double *v, double 
 }
 
 /*
- * paper_double_S_agent1: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
- * Theorem theoremswarmdouble) of agent(s) 1.
+ * paper_double_S_agent1: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of the
+ * paper's double-integrator theorem, Sec. IV) of agent(s) 1.
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
@@ -538,8 +538,8 @@ static void paper_double_S_agent1(double t, const double *x, const double *v, do
 }
 
 /*
- * paper_double_S_agent2: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
- * Theorem theoremswarmdouble) of agent(s) 2.
+ * paper_double_S_agent2: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of the
+ * paper's double-integrator theorem, Sec. IV) of agent(s) 2.
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
@@ -567,8 +567,8 @@ static void paper_double_S_agent2(double t, const double *x, const double *v, do
 }
 
 /*
- * paper_double_S_agent3: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
- * Theorem theoremswarmdouble) of agent(s) 3.
+ * paper_double_S_agent3: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of the
+ * paper's double-integrator theorem, Sec. IV) of agent(s) 3.
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
@@ -596,8 +596,8 @@ static void paper_double_S_agent3(double t, const double *x, const double *v, do
 }
 
 /*
- * paper_double_S_agent4: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
- * Theorem theoremswarmdouble) of agent(s) 4.
+ * paper_double_S_agent4: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of the
+ * paper's double-integrator theorem, Sec. IV) of agent(s) 4.
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
@@ -625,8 +625,8 @@ static void paper_double_S_agent4(double t, const double *x, const double *v, do
 }
 
 /*
- * paper_double_S_agent5: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
- * Theorem theoremswarmdouble) of agent(s) 5.
+ * paper_double_S_agent5: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of the
+ * paper's double-integrator theorem, Sec. IV) of agent(s) 5.
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
@@ -654,8 +654,8 @@ static void paper_double_S_agent5(double t, const double *x, const double *v, do
 }
 
 /*
- * paper_double_S_agent6: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
- * Theorem theoremswarmdouble) of agent(s) 6.
+ * paper_double_S_agent6: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of the
+ * paper's double-integrator theorem, Sec. IV) of agent(s) 6.
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
@@ -683,9 +683,9 @@ static void paper_double_S_agent6(double t, const double *x, const double *v, do
 }
 
 /*
- * paper_double_S: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of Theorem
- * theoremswarmdouble) of agent i (dispatch on i). The ops count is that of the largest
- * agent function.
+ * paper_double_S: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of the paper's
+ * double-integrator theorem, Sec. IV) of agent i (dispatch on i). The ops count is
+ * that of the largest agent function.
  *   i  agent index 1..paper_double_N (outside: S is all NaN)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
@@ -727,7 +727,7 @@ void paper_double_S(int i, double t, const double *x, const double *v, double *S
 }
 
 /* ------------------------------------------------------------------------- */
-/* The control layer: Eq. (uswarm), double integrator dx_i/dt = v_i,          */
+/* The control layer: Eq. (11), double integrator dx_i/dt = v_i,              */
 /* dv_i/dt = u_i.  tvswarm's shared C (codegen/c/templates/control_double.c.tmpl), */
 /* the same for every backend; it calls only the kernels above.               */
 /* ------------------------------------------------------------------------- */
@@ -743,7 +743,7 @@ static double paper_double_sgn(double a)
 }
 
 /*
- * paper_double_control_sums: the neighbour sums of Eq. (uswarm),
+ * paper_double_control_sums: the neighbour sums of Eq. (11),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]),   w = sum_k rel_v[k].
  *   n        number of neighbours j in N_i (n <= 0: none, s = w = 0)
  *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
@@ -774,7 +774,7 @@ void paper_double_control_sums(int n, const double *rel_x, const double *rel_v,
 }
 
 /*
- * paper_double_control_assemble: u_i of Eq. (uswarm) from its terms, the only place the
+ * paper_double_control_assemble: u_i of Eq. (11) from its terms, the only place the
  * law's arithmetic is written:
  *   u_i = -s - alpha w - beta sigma + phi_i          (componentwise)
  *   s      [M] sum_k dV_ij/dx_i (paper_double_control_sums)
@@ -798,7 +798,7 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
 }
 
 /*
- * paper_double_control_gains: u_i of Eq. (uswarm) with the gains alpha, beta given at
+ * paper_double_control_gains: u_i of Eq. (11) with the gains alpha, beta given at
  * run time:
  *   u_i = -sum_k dV_ij/dx_i (rel_x[k], initial[k]) - alpha sum_k rel_v[k]
  *         - beta sum_k sgn(rel_v[k]) + phi_i(x_i, v_i, t)  (sgn componentwise, sgn(0) = 0)
@@ -841,7 +841,7 @@ void paper_double_control_gains(int i, double t, const double *x, const double *
 
 /*
  * paper_double_control: paper_double_control_gains with the compiled-in gains paper_double_ALPHA,
- * paper_double_BETA (Eq. (uswarm)); arguments as there.
+ * paper_double_BETA (Eq. (11)); arguments as there.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
 void paper_double_control(int i, double t, const double *x, const double *v, int n,

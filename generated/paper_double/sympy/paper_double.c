@@ -121,7 +121,7 @@ double paper_double_potential(const double *rel, int initial, double R, double d
 
 /*
  * paper_double_potential_grad: dV_ij/dx_i = V'(r) (x_i - x_j) / r, r = |rel|, the term
- * summed in Eq. (usingleswarm) / (uswarm).
+ * summed in Eq. (5) / Eq. (11).
  *   rel      [M] x_i - x_j, coordinates (rx, ry)
  *   initial  nonzero: (i, j) were neighbours at t = 0
  *   R        neighbour radius R
@@ -331,13 +331,13 @@ void paper_double_hessian(const paper_double_params *p, int i, double t, const d
 }
 
 /*
- * paper_double_phi_agent1: phi_i of Eq. (uswarm) of agent(s) 1.
+ * paper_double_phi_agent1: phi_i of Eq. (11) of agent(s) 1.
  *   p    run-time parameters (paper_double_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
- *   phi  [M] output: phi_i of Eq. (uswarm)
+ *   phi  [M] output: phi_i of Eq. (11)
  * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
  * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
  *    matrix products fused at generation time.
@@ -366,13 +366,13 @@ static void paper_double_phi_agent1(const paper_double_params *p, int i, double 
 }
 
 /*
- * paper_double_phi_agent2: phi_i of Eq. (uswarm) of agent(s) 2.
+ * paper_double_phi_agent2: phi_i of Eq. (11) of agent(s) 2.
  *   p    run-time parameters (paper_double_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
- *   phi  [M] output: phi_i of Eq. (uswarm)
+ *   phi  [M] output: phi_i of Eq. (11)
  * f_i = (rx + 4*sin(t/2)/(t + 1))**2 + (ry + 2*sin(t/10))**2
  * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
  *    matrix products fused at generation time.
@@ -401,13 +401,13 @@ static void paper_double_phi_agent2(const paper_double_params *p, int i, double 
 }
 
 /*
- * paper_double_phi_agent3: phi_i of Eq. (uswarm) of agent(s) 3.
+ * paper_double_phi_agent3: phi_i of Eq. (11) of agent(s) 3.
  *   p    run-time parameters (paper_double_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
- *   phi  [M] output: phi_i of Eq. (uswarm)
+ *   phi  [M] output: phi_i of Eq. (11)
  * f_i = (rx + 6*sin(t/2)/(t + 1))**2 + (ry + 3*sin(t/10))**2
  * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
  *    matrix products fused at generation time.
@@ -436,13 +436,13 @@ static void paper_double_phi_agent3(const paper_double_params *p, int i, double 
 }
 
 /*
- * paper_double_phi_agent4: phi_i of Eq. (uswarm) of agent(s) 4.
+ * paper_double_phi_agent4: phi_i of Eq. (11) of agent(s) 4.
  *   p    run-time parameters (paper_double_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
- *   phi  [M] output: phi_i of Eq. (uswarm)
+ *   phi  [M] output: phi_i of Eq. (11)
  * f_i = (rx + 8*sin(t/2)/(t + 1))**2 + (ry + 4*sin(t/10))**2
  * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
  *    matrix products fused at generation time.
@@ -471,13 +471,13 @@ static void paper_double_phi_agent4(const paper_double_params *p, int i, double 
 }
 
 /*
- * paper_double_phi_agent5: phi_i of Eq. (uswarm) of agent(s) 5.
+ * paper_double_phi_agent5: phi_i of Eq. (11) of agent(s) 5.
  *   p    run-time parameters (paper_double_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
- *   phi  [M] output: phi_i of Eq. (uswarm)
+ *   phi  [M] output: phi_i of Eq. (11)
  * f_i = (rx + 10*sin(t/2)/(t + 1))**2 + (ry + 5*sin(t/10))**2
  * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
  *    matrix products fused at generation time.
@@ -506,13 +506,13 @@ static void paper_double_phi_agent5(const paper_double_params *p, int i, double 
 }
 
 /*
- * paper_double_phi_agent6: phi_i of Eq. (uswarm) of agent(s) 6.
+ * paper_double_phi_agent6: phi_i of Eq. (11) of agent(s) 6.
  *   p    run-time parameters (paper_double_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
- *   phi  [M] output: phi_i of Eq. (uswarm)
+ *   phi  [M] output: phi_i of Eq. (11)
  * f_i = (rx + 12*sin(t/2)/(t + 1))**2 + (ry + 6*sin(t/10))**2
  * Constant Hessian: one affine map of (x, v) and the time terms, H_i^{-1} and the
  *    matrix products fused at generation time.
@@ -541,14 +541,14 @@ static void paper_double_phi_agent6(const paper_double_params *p, int i, double 
 }
 
 /*
- * paper_double_phi: phi_i of Eq. (uswarm) of agent i (dispatch on i). The ops count is
+ * paper_double_phi: phi_i of Eq. (11) of agent i (dispatch on i). The ops count is
  * that of the largest agent function.
  *   p    run-time parameters (paper_double_params)
  *   i    agent index 1..paper_double_N (outside: phi is all NaN)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
- *   phi  [M] output: phi_i of Eq. (uswarm)
+ *   phi  [M] output: phi_i of Eq. (11)
  * Agents -> functions: 1 -> paper_double_phi_agent1; 2 -> paper_double_phi_agent2; 3
  *    -> paper_double_phi_agent3; 4 -> paper_double_phi_agent4; 5 ->
  *    paper_double_phi_agent5; 6 -> paper_double_phi_agent6.
@@ -585,8 +585,8 @@ void paper_double_phi(const paper_double_params *p, int i, double t, const doubl
 }
 
 /*
- * paper_double_S_agent1: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
- * Theorem theoremswarmdouble) of agent(s) 1.
+ * paper_double_S_agent1: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of the
+ * paper's double-integrator theorem, Sec. IV) of agent(s) 1.
  *   p  run-time parameters (paper_double_params)
  *   i  agent index (selects per-agent parameters)
  *   t  time
@@ -618,8 +618,8 @@ static void paper_double_S_agent1(const paper_double_params *p, int i, double t,
 }
 
 /*
- * paper_double_S_agent2: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
- * Theorem theoremswarmdouble) of agent(s) 2.
+ * paper_double_S_agent2: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of the
+ * paper's double-integrator theorem, Sec. IV) of agent(s) 2.
  *   p  run-time parameters (paper_double_params)
  *   i  agent index (selects per-agent parameters)
  *   t  time
@@ -651,8 +651,8 @@ static void paper_double_S_agent2(const paper_double_params *p, int i, double t,
 }
 
 /*
- * paper_double_S_agent3: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
- * Theorem theoremswarmdouble) of agent(s) 3.
+ * paper_double_S_agent3: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of the
+ * paper's double-integrator theorem, Sec. IV) of agent(s) 3.
  *   p  run-time parameters (paper_double_params)
  *   i  agent index (selects per-agent parameters)
  *   t  time
@@ -684,8 +684,8 @@ static void paper_double_S_agent3(const paper_double_params *p, int i, double t,
 }
 
 /*
- * paper_double_S_agent4: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
- * Theorem theoremswarmdouble) of agent(s) 4.
+ * paper_double_S_agent4: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of the
+ * paper's double-integrator theorem, Sec. IV) of agent(s) 4.
  *   p  run-time parameters (paper_double_params)
  *   i  agent index (selects per-agent parameters)
  *   t  time
@@ -717,8 +717,8 @@ static void paper_double_S_agent4(const paper_double_params *p, int i, double t,
 }
 
 /*
- * paper_double_S_agent5: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
- * Theorem theoremswarmdouble) of agent(s) 5.
+ * paper_double_S_agent5: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of the
+ * paper's double-integrator theorem, Sec. IV) of agent(s) 5.
  *   p  run-time parameters (paper_double_params)
  *   i  agent index (selects per-agent parameters)
  *   t  time
@@ -750,8 +750,8 @@ static void paper_double_S_agent5(const paper_double_params *p, int i, double t,
 }
 
 /*
- * paper_double_S_agent6: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of
- * Theorem theoremswarmdouble) of agent(s) 6.
+ * paper_double_S_agent6: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of the
+ * paper's double-integrator theorem, Sec. IV) of agent(s) 6.
  *   p  run-time parameters (paper_double_params)
  *   i  agent index (selects per-agent parameters)
  *   t  time
@@ -783,9 +783,9 @@ static void paper_double_S_agent6(const paper_double_params *p, int i, double t,
 }
 
 /*
- * paper_double_S: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of Theorem
- * theoremswarmdouble) of agent i (dispatch on i). The ops count is that of the largest
- * agent function.
+ * paper_double_S: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of the paper's
+ * double-integrator theorem, Sec. IV) of agent i (dispatch on i). The ops count is
+ * that of the largest agent function.
  *   p  run-time parameters (paper_double_params)
  *   i  agent index 1..paper_double_N (outside: S is all NaN)
  *   t  time
@@ -828,7 +828,7 @@ void paper_double_S(const paper_double_params *p, int i, double t, const double 
 }
 
 /* ------------------------------------------------------------------------- */
-/* The control layer: Eq. (uswarm), double integrator dx_i/dt = v_i,          */
+/* The control layer: Eq. (11), double integrator dx_i/dt = v_i,              */
 /* dv_i/dt = u_i.  tvswarm's shared C (codegen/c/templates/control_double.c.tmpl), */
 /* the same for every backend; it calls only the kernels above.               */
 /* ------------------------------------------------------------------------- */
@@ -859,8 +859,9 @@ paper_double_params paper_double_params_default(void)
 }
 
 /*
- * paper_double_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
- * defswarm), 1-based agent indices; NaN for i or j outside 1..paper_double_N.
+ * paper_double_pair_spacing: the desired spacing d_ij of the pair (i, j) (the
+ * paper's definition of V_ij, Sec. III), 1-based agent indices; NaN for i or j
+ * outside 1..paper_double_N.
  * Total ops: 0 (plus the range test)
  */
 double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
@@ -872,7 +873,7 @@ double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
 }
 
 /*
- * paper_double_control_sums: the neighbour sums of Eq. (uswarm),
+ * paper_double_control_sums: the neighbour sums of Eq. (11),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]),   w = sum_k rel_v[k].
  *   p        the run-time parameters (paper_double_params)
  *   i        agent index 1..paper_double_N of the agent (for d_ij)
@@ -906,7 +907,7 @@ void paper_double_control_sums(const paper_double_params *p, int i, int n, const
 }
 
 /*
- * paper_double_control_assemble: u_i of Eq. (uswarm) from its terms, the only place the
+ * paper_double_control_assemble: u_i of Eq. (11) from its terms, the only place the
  * law's arithmetic is written:
  *   u_i = -s - alpha w - beta sigma + phi_i          (componentwise)
  *   s      [M] sum_k dV_ij/dx_i (paper_double_control_sums)
@@ -930,7 +931,7 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
 }
 
 /*
- * paper_double_control_gains: u_i of Eq. (uswarm) with the gains alpha, beta given at
+ * paper_double_control_gains: u_i of Eq. (11) with the gains alpha, beta given at
  * run time:
  *   u_i = -sum_k dV_ij/dx_i (rel_x[k], initial[k]) - alpha sum_k rel_v[k]
  *         - beta sum_k sgn(rel_v[k]) + phi_i(x_i, v_i, t)  (sgn componentwise, sgn(0) = 0)
@@ -975,7 +976,7 @@ void paper_double_control_gains(const paper_double_params *p, int i, double t, c
 
 /*
  * paper_double_control: paper_double_control_gains with the gains of p, p->alpha,
- * p->beta (Eq. (uswarm)); arguments as there.
+ * p->beta (Eq. (11)); arguments as there.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
 void paper_double_control(const paper_double_params *p, int i, double t, const double *x, const double *v, int n,

@@ -973,7 +973,7 @@ void paper_single_potential_grad(const double *rel, int initial, double *out)
 }
 
 /* ------------------------------------------------------------------------- */
-/* The control layer: Eq. (usingleswarm), single integrator dx_i/dt = u_i.    */
+/* The control layer: Eq. (5), single integrator dx_i/dt = u_i.               */
 /* tvswarm's shared C (codegen/c/templates/control_single.c.tmpl), the same   */
 /* for every backend; it calls only the kernels above.                        */
 /* ------------------------------------------------------------------------- */
@@ -989,7 +989,7 @@ static double paper_single_sgn(double a)
 }
 
 /*
- * paper_single_control_sums: the neighbour sum of Eq. (usingleswarm),
+ * paper_single_control_sums: the neighbour sum of Eq. (5),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]).
  *   n        number of neighbours j in N_i (n <= 0: none, s = 0)
  *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
@@ -1019,7 +1019,7 @@ void paper_single_control_sums(int n, const double *rel_x, const double *rel_v,
 }
 
 /*
- * paper_single_control_assemble: u_i of Eq. (usingleswarm) from its terms, the only
+ * paper_single_control_assemble: u_i of Eq. (5) from its terms, the only
  * place the law's arithmetic is written:
  *   u_i = -alpha s - beta sigma + phi_i              (componentwise)
  *   s      [M] sum_k dV_ij/dx_i (paper_single_control_sums)
@@ -1043,7 +1043,7 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
 }
 
 /*
- * paper_single_control_gains: u_i of Eq. (usingleswarm) with the gains alpha, beta given
+ * paper_single_control_gains: u_i of Eq. (5) with the gains alpha, beta given
  * at run time (tau is folded into paper_single_phi):
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
@@ -1079,7 +1079,7 @@ void paper_single_control_gains(int i, double t, const double *x, const double *
 
 /*
  * paper_single_control: paper_single_control_gains with the compiled-in gains paper_single_ALPHA,
- * paper_single_BETA (Eq. (usingleswarm)); arguments as there.
+ * paper_single_BETA (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
 void paper_single_control(int i, double t, const double *x, const double *v, int n,

@@ -1059,7 +1059,7 @@ void paper_single_potential_grad(const double *rel, int initial, double R, doubl
 }
 
 /* ------------------------------------------------------------------------- */
-/* The control layer: Eq. (usingleswarm), single integrator dx_i/dt = u_i.    */
+/* The control layer: Eq. (5), single integrator dx_i/dt = u_i.               */
 /* tvswarm's shared C (codegen/c/templates/control_single.c.tmpl), the same   */
 /* for every backend; it calls only the kernels above.                        */
 /* ------------------------------------------------------------------------- */
@@ -1091,8 +1091,9 @@ paper_single_params paper_single_params_default(void)
 }
 
 /*
- * paper_single_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
- * defswarm), 1-based agent indices; NaN for i or j outside 1..paper_single_N.
+ * paper_single_pair_spacing: the desired spacing d_ij of the pair (i, j) (the
+ * paper's definition of V_ij, Sec. III), 1-based agent indices; NaN for i or j
+ * outside 1..paper_single_N.
  * Total ops: 0 (plus the range test)
  */
 double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
@@ -1104,7 +1105,7 @@ double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
 }
 
 /*
- * paper_single_control_sums: the neighbour sum of Eq. (usingleswarm),
+ * paper_single_control_sums: the neighbour sum of Eq. (5),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]).
  *   p        the run-time parameters (paper_single_params)
  *   i        agent index 1..paper_single_N of the agent (for d_ij)
@@ -1137,7 +1138,7 @@ void paper_single_control_sums(const paper_single_params *p, int i, int n, const
 }
 
 /*
- * paper_single_control_assemble: u_i of Eq. (usingleswarm) from its terms, the only
+ * paper_single_control_assemble: u_i of Eq. (5) from its terms, the only
  * place the law's arithmetic is written:
  *   u_i = -alpha s - beta sigma + phi_i              (componentwise)
  *   s      [M] sum_k dV_ij/dx_i (paper_single_control_sums)
@@ -1161,8 +1162,8 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
 }
 
 /*
- * paper_single_control_gains: u_i of Eq. (usingleswarm) with the gains alpha, beta given
- * at run time (tau is folded into paper_single_phi):
+ * paper_single_control_gains: u_i of Eq. (5) with the gains alpha, beta given
+ * at run time (tau is p->tau, read by paper_single_phi):
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
  *   p        the run-time parameters (paper_single_params)
@@ -1199,7 +1200,7 @@ void paper_single_control_gains(const paper_single_params *p, int i, double t, c
 
 /*
  * paper_single_control: paper_single_control_gains with the gains of p, p->alpha,
- * p->beta (Eq. (usingleswarm)); arguments as there.
+ * p->beta (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
 void paper_single_control(const paper_single_params *p, int i, double t, const double *x, const double *v, int n,

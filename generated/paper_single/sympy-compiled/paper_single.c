@@ -102,7 +102,7 @@ double paper_single_potential(const double *rel, int initial)
 
 /*
  * paper_single_potential_grad: dV_ij/dx_i = V'(r) (x_i - x_j) / r, r = |rel|, the term
- * summed in Eq. (usingleswarm) / (uswarm).
+ * summed in Eq. (5) / Eq. (11).
  *   rel      [M] x_i - x_j, coordinates (rx, ry)
  *   initial  nonzero: (i, j) were neighbours at t = 0
  *   out      [M] output: dV_ij/dx_i (= -dV_ij/dx_j)
@@ -286,7 +286,7 @@ void paper_single_hessian(int i, double t, const double *x, double *hess)
 }
 
 /*
- * paper_single_phi_agent1: phi_i of Eq. (usingleswarm) of agent(s) 1.
+ * paper_single_phi_agent1: phi_i of Eq. (5) of agent(s) 1.
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
@@ -305,7 +305,7 @@ static void paper_single_phi_agent1(double t, const double *x, double *phi)
 }
 
 /*
- * paper_single_phi_agent2: phi_i of Eq. (usingleswarm) of agent(s) 2.
+ * paper_single_phi_agent2: phi_i of Eq. (5) of agent(s) 2.
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
@@ -324,7 +324,7 @@ static void paper_single_phi_agent2(double t, const double *x, double *phi)
 }
 
 /*
- * paper_single_phi_agent3: phi_i of Eq. (usingleswarm) of agent(s) 3.
+ * paper_single_phi_agent3: phi_i of Eq. (5) of agent(s) 3.
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
@@ -343,7 +343,7 @@ static void paper_single_phi_agent3(double t, const double *x, double *phi)
 }
 
 /*
- * paper_single_phi_agent4: phi_i of Eq. (usingleswarm) of agent(s) 4.
+ * paper_single_phi_agent4: phi_i of Eq. (5) of agent(s) 4.
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
@@ -362,7 +362,7 @@ static void paper_single_phi_agent4(double t, const double *x, double *phi)
 }
 
 /*
- * paper_single_phi_agent5: phi_i of Eq. (usingleswarm) of agent(s) 5.
+ * paper_single_phi_agent5: phi_i of Eq. (5) of agent(s) 5.
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
@@ -381,7 +381,7 @@ static void paper_single_phi_agent5(double t, const double *x, double *phi)
 }
 
 /*
- * paper_single_phi_agent6: phi_i of Eq. (usingleswarm) of agent(s) 6.
+ * paper_single_phi_agent6: phi_i of Eq. (5) of agent(s) 6.
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   phi  [M] output: phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt)
@@ -400,8 +400,8 @@ static void paper_single_phi_agent6(double t, const double *x, double *phi)
 }
 
 /*
- * paper_single_phi: phi_i of Eq. (usingleswarm) of agent i (dispatch on i). The ops
- * count is that of the largest agent function.
+ * paper_single_phi: phi_i of Eq. (5) of agent i (dispatch on i). The ops count is that
+ * of the largest agent function.
  *   i    agent index 1..paper_single_N (outside: phi is all NaN)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
@@ -444,8 +444,8 @@ void paper_single_phi(int i, double t, const double *x, const double *v, double 
 }
 
 /*
- * paper_single_S: S_i is a term of the double integrator (Theorem theoremswarmdouble);
- * this spec is a single integrator, so S is zero.
+ * paper_single_S: S_i is a term of the double integrator (the paper's double-
+ * integrator theorem, Sec. IV); this spec is a single integrator, so S is zero.
  *   i  agent index 1..paper_single_N (outside: S is all NaN)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
@@ -462,7 +462,7 @@ void paper_single_S(int i, double t, const double *x, const double *v, double *S
 }
 
 /* ------------------------------------------------------------------------- */
-/* The control layer: Eq. (usingleswarm), single integrator dx_i/dt = u_i.    */
+/* The control layer: Eq. (5), single integrator dx_i/dt = u_i.               */
 /* tvswarm's shared C (codegen/c/templates/control_single.c.tmpl), the same   */
 /* for every backend; it calls only the kernels above.                        */
 /* ------------------------------------------------------------------------- */
@@ -478,7 +478,7 @@ static double paper_single_sgn(double a)
 }
 
 /*
- * paper_single_control_sums: the neighbour sum of Eq. (usingleswarm),
+ * paper_single_control_sums: the neighbour sum of Eq. (5),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]).
  *   n        number of neighbours j in N_i (n <= 0: none, s = 0)
  *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
@@ -508,7 +508,7 @@ void paper_single_control_sums(int n, const double *rel_x, const double *rel_v,
 }
 
 /*
- * paper_single_control_assemble: u_i of Eq. (usingleswarm) from its terms, the only
+ * paper_single_control_assemble: u_i of Eq. (5) from its terms, the only
  * place the law's arithmetic is written:
  *   u_i = -alpha s - beta sigma + phi_i              (componentwise)
  *   s      [M] sum_k dV_ij/dx_i (paper_single_control_sums)
@@ -532,7 +532,7 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
 }
 
 /*
- * paper_single_control_gains: u_i of Eq. (usingleswarm) with the gains alpha, beta given
+ * paper_single_control_gains: u_i of Eq. (5) with the gains alpha, beta given
  * at run time (tau is folded into paper_single_phi):
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
@@ -568,7 +568,7 @@ void paper_single_control_gains(int i, double t, const double *x, const double *
 
 /*
  * paper_single_control: paper_single_control_gains with the compiled-in gains paper_single_ALPHA,
- * paper_single_BETA (Eq. (usingleswarm)); arguments as there.
+ * paper_single_BETA (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
 void paper_single_control(int i, double t, const double *x, const double *v, int n,

@@ -5,7 +5,9 @@
  *
  * Paper: S. Rahili, W. Ren, S. Ghapani, "Distributed Convex Optimization of
  * Time-Varying Cost Functions with Swarm Tracking Behavior for Continuous-time
- * Dynamics".  Dynamics: single integrator dx_i/dt = u_i; control law Eq. (usingleswarm).
+ * Dynamics".  Dynamics: single integrator dx_i/dt = u_i.
+ * Control law, the paper's Eq. (5):
+ *   u_i = -alpha sum_j dV_ij/dx_i - beta sgn(sum_j dV_ij/dx_i) + phi_i.
  *
  * Cost of agent i:
  *   f_i(x, t) = (rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2   (i = 1..6)
@@ -44,9 +46,9 @@
  * Compiled-in constants
  *   The #defines below are the spec's values.  tau, R and d are folded into the
  *   kernels (phi, the potential): editing their #define changes nothing.  ALPHA
- *   and BETA are the gains paper_single_control passes to paper_single_control_gains
- *   (for other gains call paper_single_control_gains).  For other tau, R, d or costs
- *   edit the spec and regenerate:
+ *   and BETA are the gains paper_single_control passes to
+ *   paper_single_control_gains (for other gains call paper_single_control_gains).
+ *   For other tau, R, d or costs edit the spec and regenerate:
  *     python -m codegen.regenerate          (the shipped examples under generated/)
  *   or, for any spec,
  *     from symbolic.spec import load_spec
@@ -64,11 +66,11 @@ extern "C" {
 #define paper_single_N        6    /* number of agents */
 #define paper_single_M        2    /* dimension m of x_i */
 #define paper_single_DYNAMICS 1    /* 1 single integrator, 2 double integrator */
-#define paper_single_ALPHA    2.0  /* gain alpha of Eq. (usingleswarm) */
+#define paper_single_ALPHA    2.0  /* gain alpha of Eq. (5) */
 #define paper_single_BETA     5.0  /* gain beta (of the sgn terms) */
-#define paper_single_TAU      1.0  /* tau of phi_i (single integrator only, else 0.0) */
+#define paper_single_TAU      1.0  /* tau of phi_i */
 #define paper_single_R        5.0  /* neighbour radius: j in N_i iff |x_i - x_j| < R */
-#define paper_single_D        0.5  /* desired spacing d_ij */
+#define paper_single_D        0.5  /* desired spacing d_ij of every pair */
 
 /* --- kernels (sympy backend) --- */
 
@@ -78,8 +80,7 @@ void paper_single_grad(int i, double t, const double *x, double *grad);
 /* Hessian H_i(x, t), row-major: hess[r*M + c] = d^2 f_i / dx_r dx_c */
 void paper_single_hessian(int i, double t, const double *x, double *hess);
 
-/* phi_i = -H_i^{-1}(tau grad f_i + d grad f_i / dt) of Eq. (usingleswarm); v unused
- * (may be NULL) */
+/* phi_i = -H_i^{-1}(tau grad f_i + d grad f_i / dt) of Eq. (5); v unused (may be NULL) */
 void paper_single_phi(int i, double t, const double *x, const double *v, double *phi);
 
 /* zeros (S_i is a double-integrator term); v unused (may be NULL) */
@@ -93,25 +94,25 @@ double paper_single_potential(const double *rel, int initial);
  * 0 for r >= R */
 void paper_single_potential_grad(const double *rel, int initial, double *out);
 
-/* --- control layer (shared C), Eq. (usingleswarm) --- */
+/* --- control layer (shared C), Eq. (5) --- */
 
-/* s = sum_k dV_ij/dx_i(rel_x[k], initial[k]) (the neighbour sum of Eq.
- * (usingleswarm)); rel_v and w unused (may be NULL) */
+/* s = sum_k dV_ij/dx_i(rel_x[k], initial[k]) (the neighbour sum of Eq. (5)); rel_v and
+ * w unused (may be NULL) */
 void paper_single_control_sums(int n, const double *rel_x, const double *rel_v,
     const int *initial, double *s, double *w);
 
-/* u = -alpha s - beta sigma + phi (Eq. (usingleswarm) from its terms; sigma: the sign
- * term, sgn(s) or any selection of the set-valued Sgn(s)); w unused (may be NULL) */
+/* u = -alpha s - beta sigma + phi (Eq. (5) from its terms; sigma: the sign term,
+ * sgn(s) or any selection of the set-valued Sgn(s)); w unused (may be NULL) */
 void paper_single_control_assemble(const double *s, const double *w, const double *sigma,
     const double *phi, double alpha, double beta, double *u);
 
-/* u_i of Eq. (usingleswarm) with gains alpha, beta given at run time: -alpha s - beta
- * sgn(s) + phi_i, s = sum_k dV/dx_i(rel_x[k], initial[k]); v and rel_v unused (may be
- * NULL). rel_x, rel_v: n rows of M doubles (x_i - x_j, v_i - v_j) of the neighbours j
- * in N_i; every row passed is summed. tau is folded into phi_i. */
+/* u_i of Eq. (5) with gains alpha, beta given at run time: -alpha s - beta sgn(s) +
+ * phi_i, s = sum_k dV/dx_i(rel_x[k], initial[k]); v and rel_v unused (may be NULL).
+ * rel_x, rel_v: n rows of M doubles (x_i - x_j, v_i - v_j) of the neighbours j in N_i;
+ * every row passed is summed. tau is folded into phi_i. */
 void paper_single_control_gains(int i, double t, const double *x, const double *v, int n, const double *rel_x, const double *rel_v, const int *initial, double alpha, double beta, double *u);
 
-/* paper_single_control_gains(..., paper_single_ALPHA, paper_single_BETA, u): u_i of Eq. (usingleswarm)
+/* paper_single_control_gains(..., paper_single_ALPHA, paper_single_BETA, u): u_i of Eq. (5)
  * with the compiled-in gains */
 void paper_single_control(int i, double t, const double *x, const double *v, int n, const double *rel_x, const double *rel_v, const int *initial, double *u);
 

@@ -121,7 +121,7 @@ double paper_single_potential(const double *rel, int initial, double R, double d
 
 /*
  * paper_single_potential_grad: dV_ij/dx_i = V'(r) (x_i - x_j) / r, r = |rel|, the term
- * summed in Eq. (usingleswarm) / (uswarm).
+ * summed in Eq. (5) / Eq. (11).
  *   rel      [M] x_i - x_j, coordinates (rx, ry)
  *   initial  nonzero: (i, j) were neighbours at t = 0
  *   R        neighbour radius R
@@ -337,7 +337,7 @@ void paper_single_hessian(const paper_single_params *p, int i, double t, const d
 }
 
 /*
- * paper_single_phi_agent1: phi_i of Eq. (usingleswarm) of agent(s) 1.
+ * paper_single_phi_agent1: phi_i of Eq. (5) of agent(s) 1.
  *   p    run-time parameters (paper_single_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
@@ -361,7 +361,7 @@ static void paper_single_phi_agent1(const paper_single_params *p, int i, double 
 }
 
 /*
- * paper_single_phi_agent2: phi_i of Eq. (usingleswarm) of agent(s) 2.
+ * paper_single_phi_agent2: phi_i of Eq. (5) of agent(s) 2.
  *   p    run-time parameters (paper_single_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
@@ -385,7 +385,7 @@ static void paper_single_phi_agent2(const paper_single_params *p, int i, double 
 }
 
 /*
- * paper_single_phi_agent3: phi_i of Eq. (usingleswarm) of agent(s) 3.
+ * paper_single_phi_agent3: phi_i of Eq. (5) of agent(s) 3.
  *   p    run-time parameters (paper_single_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
@@ -409,7 +409,7 @@ static void paper_single_phi_agent3(const paper_single_params *p, int i, double 
 }
 
 /*
- * paper_single_phi_agent4: phi_i of Eq. (usingleswarm) of agent(s) 4.
+ * paper_single_phi_agent4: phi_i of Eq. (5) of agent(s) 4.
  *   p    run-time parameters (paper_single_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
@@ -433,7 +433,7 @@ static void paper_single_phi_agent4(const paper_single_params *p, int i, double 
 }
 
 /*
- * paper_single_phi_agent5: phi_i of Eq. (usingleswarm) of agent(s) 5.
+ * paper_single_phi_agent5: phi_i of Eq. (5) of agent(s) 5.
  *   p    run-time parameters (paper_single_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
@@ -457,7 +457,7 @@ static void paper_single_phi_agent5(const paper_single_params *p, int i, double 
 }
 
 /*
- * paper_single_phi_agent6: phi_i of Eq. (usingleswarm) of agent(s) 6.
+ * paper_single_phi_agent6: phi_i of Eq. (5) of agent(s) 6.
  *   p    run-time parameters (paper_single_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
@@ -481,8 +481,8 @@ static void paper_single_phi_agent6(const paper_single_params *p, int i, double 
 }
 
 /*
- * paper_single_phi: phi_i of Eq. (usingleswarm) of agent i (dispatch on i). The ops
- * count is that of the largest agent function.
+ * paper_single_phi: phi_i of Eq. (5) of agent i (dispatch on i). The ops count is that
+ * of the largest agent function.
  *   p    run-time parameters (paper_single_params)
  *   i    agent index 1..paper_single_N (outside: phi is all NaN)
  *   t    time
@@ -526,8 +526,8 @@ void paper_single_phi(const paper_single_params *p, int i, double t, const doubl
 }
 
 /*
- * paper_single_S: S_i is a term of the double integrator (Theorem theoremswarmdouble);
- * this spec is a single integrator, so S is zero.
+ * paper_single_S: S_i is a term of the double integrator (the paper's double-
+ * integrator theorem, Sec. IV); this spec is a single integrator, so S is zero.
  *   p  run-time parameters (paper_single_params)
  *   i  agent index 1..paper_single_N (outside: S is all NaN)
  *   t  time
@@ -546,7 +546,7 @@ void paper_single_S(const paper_single_params *p, int i, double t, const double 
 }
 
 /* ------------------------------------------------------------------------- */
-/* The control layer: Eq. (usingleswarm), single integrator dx_i/dt = u_i.    */
+/* The control layer: Eq. (5), single integrator dx_i/dt = u_i.               */
 /* tvswarm's shared C (codegen/c/templates/control_single.c.tmpl), the same   */
 /* for every backend; it calls only the kernels above.                        */
 /* ------------------------------------------------------------------------- */
@@ -578,8 +578,9 @@ paper_single_params paper_single_params_default(void)
 }
 
 /*
- * paper_single_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
- * defswarm), 1-based agent indices; NaN for i or j outside 1..paper_single_N.
+ * paper_single_pair_spacing: the desired spacing d_ij of the pair (i, j) (the
+ * paper's definition of V_ij, Sec. III), 1-based agent indices; NaN for i or j
+ * outside 1..paper_single_N.
  * Total ops: 0 (plus the range test)
  */
 double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
@@ -591,7 +592,7 @@ double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
 }
 
 /*
- * paper_single_control_sums: the neighbour sum of Eq. (usingleswarm),
+ * paper_single_control_sums: the neighbour sum of Eq. (5),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]).
  *   p        the run-time parameters (paper_single_params)
  *   i        agent index 1..paper_single_N of the agent (for d_ij)
@@ -624,7 +625,7 @@ void paper_single_control_sums(const paper_single_params *p, int i, int n, const
 }
 
 /*
- * paper_single_control_assemble: u_i of Eq. (usingleswarm) from its terms, the only
+ * paper_single_control_assemble: u_i of Eq. (5) from its terms, the only
  * place the law's arithmetic is written:
  *   u_i = -alpha s - beta sigma + phi_i              (componentwise)
  *   s      [M] sum_k dV_ij/dx_i (paper_single_control_sums)
@@ -648,8 +649,8 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
 }
 
 /*
- * paper_single_control_gains: u_i of Eq. (usingleswarm) with the gains alpha, beta given
- * at run time (tau is folded into paper_single_phi):
+ * paper_single_control_gains: u_i of Eq. (5) with the gains alpha, beta given
+ * at run time (tau is p->tau, read by paper_single_phi):
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
  *   p        the run-time parameters (paper_single_params)
@@ -686,7 +687,7 @@ void paper_single_control_gains(const paper_single_params *p, int i, double t, c
 
 /*
  * paper_single_control: paper_single_control_gains with the gains of p, p->alpha,
- * p->beta (Eq. (usingleswarm)); arguments as there.
+ * p->beta (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
 void paper_single_control(const paper_single_params *p, int i, double t, const double *x, const double *v, int n,

@@ -1129,7 +1129,7 @@ void weighted_params_potential_grad(const double *rel, int initial, double R, do
 }
 
 /* ------------------------------------------------------------------------- */
-/* The control layer: Eq. (usingleswarm), single integrator dx_i/dt = u_i.    */
+/* The control layer: Eq. (5), single integrator dx_i/dt = u_i.               */
 /* tvswarm's shared C (codegen/c/templates/control_single.c.tmpl), the same   */
 /* for every backend; it calls only the kernels above.                        */
 /* ------------------------------------------------------------------------- */
@@ -1169,8 +1169,9 @@ weighted_params_params weighted_params_params_default(void)
 }
 
 /*
- * weighted_params_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
- * defswarm), 1-based agent indices; NaN for i or j outside 1..weighted_params_N.
+ * weighted_params_pair_spacing: the desired spacing d_ij of the pair (i, j) (the
+ * paper's definition of V_ij, Sec. III), 1-based agent indices; NaN for i or j
+ * outside 1..weighted_params_N.
  * Total ops: 0 (plus the range test)
  */
 double weighted_params_pair_spacing(const weighted_params_params *p, int i, int j)
@@ -1182,7 +1183,7 @@ double weighted_params_pair_spacing(const weighted_params_params *p, int i, int 
 }
 
 /*
- * weighted_params_control_sums: the neighbour sum of Eq. (usingleswarm),
+ * weighted_params_control_sums: the neighbour sum of Eq. (5),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]).
  *   p        the run-time parameters (weighted_params_params)
  *   i        agent index 1..weighted_params_N of the agent (for d_ij)
@@ -1215,7 +1216,7 @@ void weighted_params_control_sums(const weighted_params_params *p, int i, int n,
 }
 
 /*
- * weighted_params_control_assemble: u_i of Eq. (usingleswarm) from its terms, the only
+ * weighted_params_control_assemble: u_i of Eq. (5) from its terms, the only
  * place the law's arithmetic is written:
  *   u_i = -alpha s - beta sigma + phi_i              (componentwise)
  *   s      [M] sum_k dV_ij/dx_i (weighted_params_control_sums)
@@ -1239,8 +1240,8 @@ void weighted_params_control_assemble(const double *s, const double *w, const do
 }
 
 /*
- * weighted_params_control_gains: u_i of Eq. (usingleswarm) with the gains alpha, beta given
- * at run time (tau is folded into weighted_params_phi):
+ * weighted_params_control_gains: u_i of Eq. (5) with the gains alpha, beta given
+ * at run time (tau is p->tau, read by weighted_params_phi):
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
  *   p        the run-time parameters (weighted_params_params)
@@ -1277,7 +1278,7 @@ void weighted_params_control_gains(const weighted_params_params *p, int i, doubl
 
 /*
  * weighted_params_control: weighted_params_control_gains with the gains of p, p->alpha,
- * p->beta (Eq. (usingleswarm)); arguments as there.
+ * p->beta (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus weighted_params_phi and n calls of weighted_params_potential_grad
  */
 void weighted_params_control(const weighted_params_params *p, int i, double t, const double *x, const double *v, int n,

@@ -5,7 +5,9 @@
  *
  * Paper: S. Rahili, W. Ren, S. Ghapani, "Distributed Convex Optimization of
  * Time-Varying Cost Functions with Swarm Tracking Behavior for Continuous-time
- * Dynamics".  Dynamics: single integrator dx_i/dt = u_i; control law Eq. (usingleswarm).
+ * Dynamics".  Dynamics: single integrator dx_i/dt = u_i.
+ * Control law, the paper's Eq. (5):
+ *   u_i = -alpha sum_j dV_ij/dx_i - beta sgn(sum_j dV_ij/dx_i) + phi_i.
  *
  * Cost of agent i:
  *   class 1 (1 agent: 1): f = w*((rx - i*sin(omega*t))**2 + (ry - i*cos(omega*t))**2) with
@@ -63,14 +65,15 @@
  *     is formed.
  *
  * Run-time parameters
- *   alpha, beta, tau, R, the spacings d_ij, the law's epsilon and gamma and the
- *   cost parameters of the spec's [parameters] are fields of weighted_params_params: start
- *   from p = weighted_params_params_default() (the spec's values; the #defines below are
+ *   alpha, beta, tau, R, the spacing d and the cost parameters of the spec's
+ *   [parameters] are fields of weighted_params_params: start from p =
+ *   weighted_params_params_default() (the spec's values; the #defines below are
  *   the same defaults), change any field (e.g. p.beta = 3.0) and pass &p; nothing
- *   is regenerated.  weighted_params_control uses p->alpha, p->beta; weighted_params_control_gains
- *   takes alpha, beta explicitly.  Only the costs' form and N, M are compiled in;
- *   for other costs edit the spec and regenerate (tvswarm codegen --constants
- *   compiled gives the former API with every constant folded in):
+ *   is regenerated.  weighted_params_control uses p->alpha, p->beta;
+ *   weighted_params_control_gains takes alpha, beta explicitly.  Only the costs'
+ *   form and N, M are compiled in; for other costs edit the spec and regenerate
+ *   (tvswarm codegen --constants compiled gives the former API with every constant
+ *   folded in):
  *     python -m codegen.regenerate          (the shipped examples under generated/)
  *   or, for any spec,
  *     from symbolic.spec import load_spec
@@ -88,11 +91,11 @@ extern "C" {
 #define weighted_params_N        6    /* number of agents */
 #define weighted_params_M        2    /* dimension m of x_i */
 #define weighted_params_DYNAMICS 1    /* 1 single integrator, 2 double integrator */
-#define weighted_params_ALPHA    2.0  /* gain alpha of Eq. (usingleswarm) */
+#define weighted_params_ALPHA    2.0  /* gain alpha of Eq. (5) */
 #define weighted_params_BETA     5.0  /* gain beta (of the sgn terms) */
-#define weighted_params_TAU      1.0  /* tau of phi_i (single integrator only, else 0.0) */
+#define weighted_params_TAU      1.0  /* tau of phi_i */
 #define weighted_params_R        5.0  /* neighbour radius: j in N_i iff |x_i - x_j| < R */
-#define weighted_params_D        0.5  /* desired spacing d_ij */
+#define weighted_params_D        0.5  /* desired spacing d_ij of every pair */
 
 /* --- run-time parameters --- */
 
@@ -100,7 +103,7 @@ extern "C" {
 #define weighted_params_PARAMS_RUNTIME 1  /* this controller takes weighted_params_params at run time */
 
 typedef struct {
-  double alpha;                 /* gain alpha of Eq. (usingleswarm) */
+  double alpha;                 /* gain alpha of Eq. (5) */
   double beta;                  /* gain beta (of the sgn terms) */
   double tau;                   /* tau of phi_i */
   double R;                     /* neighbour radius: j in N_i iff |x_i - x_j| < R */
@@ -123,8 +126,7 @@ void weighted_params_grad(const weighted_params_params *p, int i, double t, cons
 /* Hessian H_i(x, t), row-major: hess[r*M + c] = d^2 f_i / dx_r dx_c */
 void weighted_params_hessian(const weighted_params_params *p, int i, double t, const double *x, double *hess);
 
-/* phi_i = -H_i^{-1}(tau grad f_i + d grad f_i / dt) of Eq. (usingleswarm); v unused
- * (may be NULL) */
+/* phi_i = -H_i^{-1}(tau grad f_i + d grad f_i / dt) of Eq. (5); v unused (may be NULL) */
 void weighted_params_phi(const weighted_params_params *p, int i, double t, const double *x, const double *v, double *phi);
 
 /* zeros (S_i is a double-integrator term); v unused (may be NULL) */
@@ -138,26 +140,26 @@ double weighted_params_potential(const double *rel, int initial, double R, doubl
  * 0 for r >= R */
 void weighted_params_potential_grad(const double *rel, int initial, double R, double d, double *out);
 
-/* --- control layer (shared C), Eq. (usingleswarm) --- */
+/* --- control layer (shared C), Eq. (5) --- */
 
-/* s = sum_k dV_ij/dx_i(rel_x[k], initial[k]) (the neighbour sum of Eq.
- * (usingleswarm)); rel_v and w unused (may be NULL) */
+/* s = sum_k dV_ij/dx_i(rel_x[k], initial[k]) (the neighbour sum of Eq. (5)); rel_v and
+ * w unused (may be NULL) */
 void weighted_params_control_sums(const weighted_params_params *p, int i, int n, const int *nbr, const double *rel_x, const double *rel_v,
     const int *initial, double *s, double *w);
 
-/* u = -alpha s - beta sigma + phi (Eq. (usingleswarm) from its terms; sigma: the sign
- * term, sgn(s) or any selection of the set-valued Sgn(s)); w unused (may be NULL) */
+/* u = -alpha s - beta sigma + phi (Eq. (5) from its terms; sigma: the sign term,
+ * sgn(s) or any selection of the set-valued Sgn(s)); w unused (may be NULL) */
 void weighted_params_control_assemble(const double *s, const double *w, const double *sigma,
     const double *phi, double alpha, double beta, double *u);
 
-/* u_i of Eq. (usingleswarm) with gains alpha, beta given at run time: -alpha s - beta
- * sgn(s) + phi_i, s = sum_k dV/dx_i(rel_x[k], initial[k]); v and rel_v unused (may be
- * NULL). rel_x, rel_v: n rows of M doubles (x_i - x_j, v_i - v_j) of the neighbours j
- * in N_i; every row passed is summed. tau is p->tau (in phi_i); d_ij =
+/* u_i of Eq. (5) with gains alpha, beta given at run time: -alpha s - beta sgn(s) +
+ * phi_i, s = sum_k dV/dx_i(rel_x[k], initial[k]); v and rel_v unused (may be NULL).
+ * rel_x, rel_v: n rows of M doubles (x_i - x_j, v_i - v_j) of the neighbours j in N_i;
+ * every row passed is summed. tau is p->tau (in phi_i); d_ij =
  * weighted_params_pair_spacing(p, i, nbr[k]). */
 void weighted_params_control_gains(const weighted_params_params *p, int i, double t, const double *x, const double *v, int n, const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double alpha, double beta, double *u);
 
-/* weighted_params_control_gains(..., p->alpha, p->beta, u): u_i of Eq. (usingleswarm)
+/* weighted_params_control_gains(..., p->alpha, p->beta, u): u_i of Eq. (5)
  * with the gains p->alpha, p->beta */
 void weighted_params_control(const weighted_params_params *p, int i, double t, const double *x, const double *v, int n, const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double *u);
 

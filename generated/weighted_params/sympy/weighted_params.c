@@ -122,7 +122,7 @@ double weighted_params_potential(const double *rel, int initial, double R, doubl
 
 /*
  * weighted_params_potential_grad: dV_ij/dx_i = V'(r) (x_i - x_j) / r, r = |rel|, the
- * term summed in Eq. (usingleswarm) / (uswarm).
+ * term summed in Eq. (5) / Eq. (11).
  *   rel      [M] x_i - x_j, coordinates (rx, ry)
  *   initial  nonzero: (i, j) were neighbours at t = 0
  *   R        neighbour radius R
@@ -339,7 +339,7 @@ void weighted_params_hessian(const weighted_params_params *p, int i, double t, c
 }
 
 /*
- * weighted_params_phi_agent1: phi_i of Eq. (usingleswarm) of agent(s) 1.
+ * weighted_params_phi_agent1: phi_i of Eq. (5) of agent(s) 1.
  *   p    run-time parameters (weighted_params_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
@@ -367,7 +367,7 @@ static void weighted_params_phi_agent1(const weighted_params_params *p, int i, d
 }
 
 /*
- * weighted_params_phi_agent2: phi_i of Eq. (usingleswarm) of agent(s) 2.
+ * weighted_params_phi_agent2: phi_i of Eq. (5) of agent(s) 2.
  *   p    run-time parameters (weighted_params_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
@@ -395,7 +395,7 @@ static void weighted_params_phi_agent2(const weighted_params_params *p, int i, d
 }
 
 /*
- * weighted_params_phi_agent3: phi_i of Eq. (usingleswarm) of agent(s) 3.
+ * weighted_params_phi_agent3: phi_i of Eq. (5) of agent(s) 3.
  *   p    run-time parameters (weighted_params_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
@@ -423,7 +423,7 @@ static void weighted_params_phi_agent3(const weighted_params_params *p, int i, d
 }
 
 /*
- * weighted_params_phi_agent4: phi_i of Eq. (usingleswarm) of agent(s) 4.
+ * weighted_params_phi_agent4: phi_i of Eq. (5) of agent(s) 4.
  *   p    run-time parameters (weighted_params_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
@@ -451,7 +451,7 @@ static void weighted_params_phi_agent4(const weighted_params_params *p, int i, d
 }
 
 /*
- * weighted_params_phi_agent5: phi_i of Eq. (usingleswarm) of agent(s) 5.
+ * weighted_params_phi_agent5: phi_i of Eq. (5) of agent(s) 5.
  *   p    run-time parameters (weighted_params_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
@@ -479,7 +479,7 @@ static void weighted_params_phi_agent5(const weighted_params_params *p, int i, d
 }
 
 /*
- * weighted_params_phi_agent6: phi_i of Eq. (usingleswarm) of agent(s) 6.
+ * weighted_params_phi_agent6: phi_i of Eq. (5) of agent(s) 6.
  *   p    run-time parameters (weighted_params_params)
  *   i    agent index (selects per-agent parameters)
  *   t    time
@@ -507,8 +507,8 @@ static void weighted_params_phi_agent6(const weighted_params_params *p, int i, d
 }
 
 /*
- * weighted_params_phi: phi_i of Eq. (usingleswarm) of agent i (dispatch on i). The ops
- * count is that of the largest agent function.
+ * weighted_params_phi: phi_i of Eq. (5) of agent i (dispatch on i). The ops count is
+ * that of the largest agent function.
  *   p    run-time parameters (weighted_params_params)
  *   i    agent index 1..weighted_params_N (outside: phi is all NaN)
  *   t    time
@@ -553,8 +553,8 @@ void weighted_params_phi(const weighted_params_params *p, int i, double t, const
 }
 
 /*
- * weighted_params_S: S_i is a term of the double integrator (Theorem
- * theoremswarmdouble); this spec is a single integrator, so S is zero.
+ * weighted_params_S: S_i is a term of the double integrator (the paper's double-
+ * integrator theorem, Sec. IV); this spec is a single integrator, so S is zero.
  *   p  run-time parameters (weighted_params_params)
  *   i  agent index 1..weighted_params_N (outside: S is all NaN)
  *   t  time
@@ -573,7 +573,7 @@ void weighted_params_S(const weighted_params_params *p, int i, double t, const d
 }
 
 /* ------------------------------------------------------------------------- */
-/* The control layer: Eq. (usingleswarm), single integrator dx_i/dt = u_i.    */
+/* The control layer: Eq. (5), single integrator dx_i/dt = u_i.               */
 /* tvswarm's shared C (codegen/c/templates/control_single.c.tmpl), the same   */
 /* for every backend; it calls only the kernels above.                        */
 /* ------------------------------------------------------------------------- */
@@ -613,8 +613,9 @@ weighted_params_params weighted_params_params_default(void)
 }
 
 /*
- * weighted_params_pair_spacing: the desired spacing d_ij of the pair (i, j) (Definition
- * defswarm), 1-based agent indices; NaN for i or j outside 1..weighted_params_N.
+ * weighted_params_pair_spacing: the desired spacing d_ij of the pair (i, j) (the
+ * paper's definition of V_ij, Sec. III), 1-based agent indices; NaN for i or j
+ * outside 1..weighted_params_N.
  * Total ops: 0 (plus the range test)
  */
 double weighted_params_pair_spacing(const weighted_params_params *p, int i, int j)
@@ -626,7 +627,7 @@ double weighted_params_pair_spacing(const weighted_params_params *p, int i, int 
 }
 
 /*
- * weighted_params_control_sums: the neighbour sum of Eq. (usingleswarm),
+ * weighted_params_control_sums: the neighbour sum of Eq. (5),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]).
  *   p        the run-time parameters (weighted_params_params)
  *   i        agent index 1..weighted_params_N of the agent (for d_ij)
@@ -659,7 +660,7 @@ void weighted_params_control_sums(const weighted_params_params *p, int i, int n,
 }
 
 /*
- * weighted_params_control_assemble: u_i of Eq. (usingleswarm) from its terms, the only
+ * weighted_params_control_assemble: u_i of Eq. (5) from its terms, the only
  * place the law's arithmetic is written:
  *   u_i = -alpha s - beta sigma + phi_i              (componentwise)
  *   s      [M] sum_k dV_ij/dx_i (weighted_params_control_sums)
@@ -683,8 +684,8 @@ void weighted_params_control_assemble(const double *s, const double *w, const do
 }
 
 /*
- * weighted_params_control_gains: u_i of Eq. (usingleswarm) with the gains alpha, beta given
- * at run time (tau is folded into weighted_params_phi):
+ * weighted_params_control_gains: u_i of Eq. (5) with the gains alpha, beta given
+ * at run time (tau is p->tau, read by weighted_params_phi):
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
  *   p        the run-time parameters (weighted_params_params)
@@ -721,7 +722,7 @@ void weighted_params_control_gains(const weighted_params_params *p, int i, doubl
 
 /*
  * weighted_params_control: weighted_params_control_gains with the gains of p, p->alpha,
- * p->beta (Eq. (usingleswarm)); arguments as there.
+ * p->beta (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus weighted_params_phi and n calls of weighted_params_potential_grad
  */
 void weighted_params_control(const weighted_params_params *p, int i, double t, const double *x, const double *v, int n,

@@ -1,0 +1,163 @@
+"""The generated C reads like a careful embedded library (issue 25 item 5):
+
+* no macro, field or comment the spec does not have: a double-integrator controller
+  (and the internal velocity of law ``extension``) has no ``NAME_TAU``, no ``p->tau``
+  and no comment on tau; the law's EPSILON / GAMMA only where the [law] has them;
+* comments cite the paper by its printed equation numbers or plain text
+  (codegen.c.paper.CITATIONS), never by the LaTeX labels of its source (Eq. uswarm,
+  Theorem theoremswarmdouble, Definition defswarm), in the goldens under generated/
+  and in a few law variants generated here (run-time and compiled-in constants,
+  single precision, both backends).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+
+from codegen.c.paper import CITATIONS, LABELS, LAW_FORMULAS, cite_text
+from codegen.emit import backend_config
+from codegen.emit import render as emit_render
+from symbolic.spec import parse_spec
+
+ROOT = Path(__file__).resolve().parent.parent
+SEED = Path("/work/shared/seeds/000_c077b10e6d0fb343.txt")   # the paper's LaTeX, if present
+GOLDENS = sorted(p for p in (ROOT / "generated").rglob("*") if p.suffix in (".c", ".h"))
+
+#: labels that are also English or C words: only their reference forms are refused
+_WORDS = {"single", "double"}
+_LABEL_RE = re.compile(
+    "|".join([rf"(?<![\w:-]){re.escape(k)}(?![\w:-])" for k in LABELS
+              if k not in _WORDS and not k.startswith("sec:")]
+             + [rf"(?:Eq\.|Eqs\.|Theorem|Definition)\s*\(?{re.escape(k)}\b" for k in _WORDS]
+             + [r"\bsec:\w+", r"\\label\b", r"\\eqref\b", r"\\ref\b"]))
+
+SPEC = """
+name = "{name}"
+dynamics = "{dynamics}"
+agents = 4
+state = ["rx", "ry"]
+cost = "(rx - i*sin(0.2*t))**2 + (ry - i*cos(0.2*t))**2"
+
+[gains]
+alpha = 2.0
+beta = 5.0
+{tau}
+
+[swarm]
+radius = 5.0
+spacing = 0.5
+potential = "barrier"
+{law}
+"""
+
+#: (name, dynamics, [law] blocks or None)
+LAWS = [
+    ("hs_single", "single", None),
+    ("hs_double", "double", None),
+    ("hs_s_adapt", "single", ["pairwise", "boundary-tanh", "adaptive"]),
+    ("hs_s_ext", "single", ["extension", "boundary-sat"]),
+    ("hs_d_adapt", "double", ["boundary-tanh", "adaptive"]),
+]
+#: (backend, constants, scalar)
+MODES = [("sympy", "runtime", "double"), ("sympy", "compiled", "double"),
+         ("sympy", "runtime", "float"), ("casadi", "runtime", "double")]
+
+
+def _problem(name, dynamics, blocks):
+    law = "" if blocks is None else "\n[law]\nblocks = [" + ", ".join(f'"{b}"' for b in blocks) + "]\n"
+    return parse_spec(SPEC.format(name=name, dynamics=dynamics, law=law,
+                                  tau="tau = 1.0" if dynamics == "single" else ""))
+
+
+_CACHE: dict = {}
+
+
+def _files(case, mode) -> dict[str, str]:
+    key = (case[0], mode)
+    if key not in _CACHE:
+        backend, constants, scalar = mode
+        import dataclasses
+        cfg = dataclasses.replace(backend_config(backend, scalar), constants=constants)
+        _CACHE[key] = emit_render(_problem(*case), cfg)
+    return _CACHE[key]
+
+
+def _labels_in(text: str) -> list[str]:
+    return sorted({m.group(0) for m in _LABEL_RE.finditer(text)})
+
+
+def test_labels_are_the_papers():
+    """LABELS is every \\label of the paper's source (when the source is at hand)."""
+    if not SEED.exists():
+        pytest.skip("the paper's LaTeX source is not on this machine")
+    found = set(re.findall(r"\\label\{([^}]*)\}", SEED.read_text(encoding="utf-8", errors="replace")))
+    assert found == set(LABELS)
+    assert set(CITATIONS) <= set(LABELS) and set(LAW_FORMULAS) <= set(CITATIONS)
+
+
+def test_cite_text_rewrites_references_only():
+    assert cite_text("u_i of Eq. (uswarm); Eq. usingleswarm; (uswarm)") == \
+        "u_i of Eq. (11); Eq. (5); Eq. (11)"
+    assert "theoremswarmdouble" not in cite_text("proof of Theorem theoremswarmdouble")
+    assert "defswarm" not in cite_text("(Definition defswarm)")
+    assert cite_text("(double)x + (single)") == "(double)x + (single)"   # casts stay
+
+
+def test_the_label_pattern_finds_labels():
+    assert _labels_in("law Eq. (uswarm) and Theorem theoremswarmdouble") == \
+        ["theoremswarmdouble", "uswarm"]
+    assert _labels_in("(double)x; double integrator; Eq. (11)") == []
+    assert _labels_in("Eq. (double)") == ["Eq. (double"]
+
+
+@pytest.mark.parametrize("path", GOLDENS, ids=lambda p: str(p.relative_to(ROOT / "generated")))
+def test_golden_has_no_paper_label(path):
+    assert _labels_in(path.read_text(encoding="ascii")) == []
+
+
+@pytest.mark.parametrize("path", [p for p in GOLDENS if p.suffix == ".h"
+                                  and "paper_double" in p.parts],
+                         ids=lambda p: str(p.relative_to(ROOT / "generated")))
+def test_double_golden_header_has_no_tau(path):
+    h = path.read_text(encoding="ascii")
+    assert "TAU" not in h and not re.search(r"\btau\b", h)
+    c = path.with_suffix(".c").read_text(encoding="ascii")
+    assert "TAU" not in c and not re.search(r"\btau\b", c)
+
+
+def test_single_golden_header_has_tau():
+    h = (ROOT / "generated" / "paper_single" / "sympy" / "paper_single.h").read_text()
+    assert re.search(r"^#define paper_single_TAU +1\.0 ", h, re.M)
+    assert re.search(r"^  double tau; ", h, re.M)
+
+
+@pytest.mark.parametrize("mode", MODES, ids=lambda m: "-".join(m))
+@pytest.mark.parametrize("case", LAWS, ids=lambda c: c[0])
+def test_law_variant_style(case, mode):
+    name, dynamics, blocks = case
+    files = _files(case, mode)
+    h, c = files[f"{name}.h"], files[f"{name}.c"]
+    for text in (h, c):
+        assert _labels_in(text) == []
+    has_tau = dynamics == "single" and (blocks is None or "extension" not in blocks)
+    # tau: the macro, the field and every mention only where phi_i has it
+    assert bool(re.search(rf"^#define {name}_TAU ", h, re.M)) == has_tau
+    if not has_tau:
+        assert "TAU" not in h and not re.search(r"\btau\b", h)
+        assert "TAU" not in c and not re.search(r"\btau\b", c)
+    # the law's constants only where the law has them
+    smooth = blocks is not None and any(b.startswith("boundary-") for b in blocks)
+    adaptive = blocks is not None and "adaptive" in blocks
+    assert (f"{name}_EPSILON" in h) == smooth and (f"{name}_GAMMA" in h) == adaptive
+    assert bool(re.search(r"\bepsilon\b", h)) == smooth
+    assert bool(re.search(r"\bgamma\b", h)) == adaptive
+    assert (f"{name}_LAW_STATE" in h) == (blocks is not None)
+    assert (f"{name}_BETA_OFFSET" in h) == adaptive
+    if mode[1] == "runtime":
+        struct = h[h.index("typedef struct {"):h.index(f"}} {name}_params;")]
+        assert bool(re.search(r"\btau;", struct)) == has_tau
+        assert bool(re.search(r"\bepsilon;", struct)) == smooth
+        assert bool(re.search(r"\bgamma;", struct)) == adaptive
