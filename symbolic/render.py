@@ -74,15 +74,42 @@ def _factored(e):
 def _str(e) -> str:
     if isinstance(e, sp.MatrixBase):
         if e.cols == 1:
-            return "[" + ", ".join(str(x) for x in e) + "]"
-        return "[" + ", ".join("[" + ", ".join(str(x) for x in e.row(r)) + "]" for r in range(e.rows)) + "]"
+            return "[" + ", ".join(_one(x) for x in e) + "]"
+        return "[" + ", ".join("[" + ", ".join(_one(x) for x in e.row(r)) + "]" for r in range(e.rows)) + "]"
+    return _one(e)
+
+
+def _one(e) -> str:
+    """``str(e)``; an expression too large to tidy (:data:`TIDY_OPS`) is printed in its
+    arguments' canonical order instead of sorted term by term (the same text up to the
+    order of terms, deterministic; sorting was most of the printing time of a dense
+    m = 24 program)."""
+    if isinstance(e, sp.Basic) and not e.is_Atom and tree_ops(e, stop=TIDY_OPS) >= TIDY_OPS:
+        return sp.sstr(e, order="none")
     return str(e)
 
 
 def _program_text(p: Program) -> str:
-    lines = [f"    {s} = {e}" for s, e in p.steps]
+    lines = [f"    {s} = {_one(e)}" for s, e in p.steps]
     lines.append(f"    out = {_str(p.out)}")
     return "\n".join(lines)
+
+
+#: past this state dimension the potential gradient is printed as V'(r)/r · rel (written
+#: out, each of its m components repeats r = sqrt(rel_1² + ... + rel_m²) several times:
+#: at m = 24 printing it took 3 s of the 10 s of ``derive``, for text nobody reads)
+GRAD_WRITTEN_OUT_M = 3
+
+
+def _grad_text(pt, initial: bool) -> str:
+    """∂V_ij/∂x_i = V'(r) (x_i − x_j)/r, written out for small m (the convention of
+    docs/design.md; :meth:`symbolic.potential.Potential.grad`)."""
+    if len(pt.rel) <= GRAD_WRITTEN_OUT_M:
+        return _str(pt.grad(initial))
+    which = "initial" if initial else "other"
+    far = "" if initial else f" for r < R, 0 for r >= R"
+    return (f"V'(r)/r * rel{far}, r = |rel| (V' of the {which} pairs above; "
+            f"m = {len(pt.rel)}: not written out component by component)")
 
 
 def term_strings(terms: AgentTerms, dynamics: str) -> dict[str, str]:
@@ -113,8 +140,8 @@ def render_text(der: Derivation, assumptions=None) -> str:
               f"  V' initial pairs:         {_factored(pt.dV_initial)}",
               f"  V other pairs, 0<r<R:     {pt.V_other}   (constant {pt.V_other_far} for r >= R)",
               f"  V' other pairs, 0<r<R:    {_factored(pt.dV_other)}   (0 for r >= R)",
-              f"  dV_ij/dx_i initial:       {_str(pt.grad(True))}",
-              f"  dV_ij/dx_i other:         {_str(pt.grad(False))}", ""]
+              f"  dV_ij/dx_i initial:       {_grad_text(pt, True)}",
+              f"  dV_ij/dx_i other:         {_grad_text(pt, False)}", ""]
     if assumptions is not None:
         lines.append(assumptions.to_text())
     return "\n".join(lines)
