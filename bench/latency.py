@@ -1,6 +1,6 @@
 """First-result latency and peak memory over a corpus of user-like specs.
 
-    python -m bench.latency [--specs 30] [--quick] [--timeout 300] [--no-write]
+    python -m bench.latency [--specs 30] [--quick] [--timeout 300] [--no-write] [--dense-only]
 
 The corpus: ``--specs`` problems drawn with fixed seeds from tvswarm's own Hypothesis
 strategies (:func:`verify.testing.strategies.problems` with
@@ -332,7 +332,12 @@ def main(argv=None) -> int:
     ap.add_argument("--timeout", type=float, default=300.0,
                     help="seconds after which a command is stopped (default 300)")
     ap.add_argument("--no-write", action="store_true", help="print, do not write results.md")
+    ap.add_argument("--dense-only", action="store_true",
+                    help="measure only the dense m = 24 derive and replace that row of the "
+                         "written section (saying when it was measured)")
     args = ap.parse_args(argv)
+    if args.dense_only:
+        return _dense_only(args)
     n = 4 if args.quick else args.specs
     if n < 1:
         ap.error("--specs: must be >= 1")
@@ -360,6 +365,29 @@ def main(argv=None) -> int:
     else:
         write_section(section)
         print(f"bench.latency: wrote the '{SECTION[3:]}' section of {RESULTS}", file=sys.stderr)
+    return 0
+
+
+def _dense_only(args) -> int:
+    """``--dense-only``: the dense row again, written into the existing section."""
+    dense = dense_derive(args.timeout)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
+    now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    v = math.inf if dense.seconds is None else dense.seconds
+    row = (f"| dense m = 24 `derive`, checks included | {_fmt(dense)} s | dense24 | "
+           f"<= {TARGETS['dense24']:g} s | {'yes' if v <= TARGETS['dense24'] else '**no**'} "
+           f"| re-measured alone {now}, load average {load:.2f} |")
+    print(f"bench.latency: dense m = 24 derive, checks included: {_fmt(dense)}, "
+          f"peak {dense.rss_mb:.0f} MB", file=sys.stderr, flush=True)
+    text = RESULTS.read_text(encoding="utf-8") if RESULTS.exists() else ""
+    if args.no_write or SECTION not in text:
+        print(row)
+        return 0
+    head, sec = text.split(SECTION, 1)
+    body, sep, rest = sec.partition("\n## ")
+    body = re.sub(r"(?m)^\| dense m = 24 `derive`, checks included \|.*$", row.replace("\\", "\\\\"), body)
+    RESULTS.write_text(head + SECTION + body + sep + rest, encoding="utf-8")
+    print(f"bench.latency: replaced the dense row of {RESULTS}", file=sys.stderr)
     return 0
 
 
