@@ -48,7 +48,8 @@ class SpecError(ValueError):
 
     def __init__(self, key: str, message: str):
         self.key = key
-        super().__init__(f"{key}: {message}" if key else message)
+        shown = key if key.isprintable() else key.encode("unicode_escape").decode("ascii")
+        super().__init__(f"{shown}: {message}" if key else message)   # one line, always
 
 
 @dataclass(frozen=True)

@@ -215,7 +215,9 @@ def check(worker: Worker, op: str, text: str, names=NAMES) -> dict:
         msg = rep["message"]
         assert msg and "\n" not in msg and "Traceback" not in msg, msg
         if op == "spec" and status == "SpecError" and rep.get("key"):
-            assert msg.startswith(rep["key"] + ": "), msg
+            key = rep["key"]      # shown escaped when it holds a newline or another control
+            shown = key if key.isprintable() else key.encode("unicode_escape").decode("ascii")
+            assert msg.startswith(shown + ": "), msg
         RESULTS[_reason(rep)] += 1
     return rep
 

@@ -107,7 +107,7 @@ def test_user_potential_is_parsed():
 
 import math  # noqa: E402
 
-from hypothesis import HealthCheck, example, given, settings  # noqa: E402
+from hypothesis import HealthCheck, assume, example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 from hypothesis import reject  # noqa: E402
 from symbolic.spacing import SpacingError, formation_spacing  # noqa: E402
@@ -255,7 +255,14 @@ def assert_round_trip(p):
           "swarm": {"radius": 1.7976931348623157e308, "spacing": 5e-324},
           "simulation": {"positions": [[-0.0], [1e-300]], "t_end": 0.1, "dt": 0.1}})
 def test_dump_parse_round_trip(data):
-    assert_round_trip(problem_from_dict(data))
+    try:
+        problem = problem_from_dict(data)
+    except SpecError as exc:
+        # the drawn tree can divide by a constant zero, (0.1 - 0.1): refused with that
+        # reason, which is right; every other refusal of a drawn dict is a failure
+        assume("division by zero" not in str(exc))
+        raise
+    assert_round_trip(problem)
 
 
 def test_round_trip_of_the_shipped_examples():
