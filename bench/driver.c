@@ -1,7 +1,7 @@
 /* Benchmark driver: ns per NAME_phi and NAME_control call in a C loop.
  * Compiled with -DNAME=<prefix> -DHEADER='"<prefix>.h"' (and -DRUNTIME for a controller
- * generated with run-time parameters: the calls take &params from NAME_params_default()
- * and the neighbours' agent indices).  Inputs vary per call so that nothing is hoisted
+ * generated with run-time parameters: the calls take &params from NAME_params_default();
+ * NAME_control reads d_ij by the rows' agent indices nb.ids).  Inputs vary per call so that nothing is hoisted
  * out of the loop; a checksum keeps the results live. */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
@@ -16,10 +16,8 @@
 #define NNB 4
 #ifdef RUNTIME
 #define PARGS &prm,
-#define NBARGS nbr,
 #else
 #define PARGS
-#define NBARGS
 #endif
 
 static double now(void) {
@@ -35,11 +33,20 @@ int main(int argc, char **argv) {
     long k;
     int j;
     double t0, t1, t2;
-#ifdef RUNTIME
     int nbr[NNB];
+    CAT(NAME, _agent) ag;
+    CAT(NAME, _neighbours) nb;
+#ifdef RUNTIME
     CAT(NAME, _params) prm = CAT(NAME, _params_default)();
-    for (j = 0; j < NNB; ++j) nbr[j] = j % NAGENTS + 1;
 #endif
+    for (j = 0; j < NNB; ++j) nbr[j] = j % NAGENTS + 1;
+    ag.x = x;
+    ag.v = v;
+    nb.n = NNB;
+    nb.ids = nbr;
+    nb.rel_x = relx;
+    nb.rel_v = relv;
+    nb.initial = init;
     for (j = 0; j < M; ++j) { x[j] = 0.1 * (j + 1); v[j] = -0.05 * j; }
     for (j = 0; j < NNB * M; ++j) { relx[j] = 0.3 + 0.1 * (j % 5); relv[j] = 0.01 * (j % 3) - 0.01; }
     t0 = now();
@@ -51,8 +58,9 @@ int main(int argc, char **argv) {
     t1 = now();
     for (k = 0; k < iters; ++k) {
         x[k % M] += 1e-9;
-        CAT(NAME, _control)(PARGS (int)(k % NAGENTS) + 1, 1e-6 * (double)k, x, v, NNB, NBARGS
-                            relx, relv, init, out);
+        ag.i = (int)(k % NAGENTS) + 1;
+        ag.t = 1e-6 * (double)k;
+        CAT(NAME, _control)(PARGS &ag, &nb, out);
         sum += out[0];
     }
     t2 = now();

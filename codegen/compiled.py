@@ -59,12 +59,33 @@ CTYPES: dict[str, tuple[type, type]] = {"double": (C.c_double, np.float64),
                                         "float": (C.c_float, np.float32)}
 
 
+_STRUCTS: dict[str, tuple[type, type]] = {}
+
+
+def arg_structs(scalar: str = "double") -> tuple[type, type]:
+    """ctypes Structures mirroring ``NAME_agent`` and ``NAME_neighbours`` (the same
+    fields for every controller, codegen/c/layer.py ``struct_decls``) in the C type
+    ``scalar``; one pair per scalar type, so every binding shares the argtypes."""
+    if scalar not in _STRUCTS:
+        _D = CTYPES[scalar][0]
+        _PD = C.POINTER(_D)
+        agent = type(f"agent_{scalar}", (C.Structure,),
+                     {"_fields_": [("i", _I), ("t", _D), ("x", _PD), ("v", _PD)]})
+        nbrs = type(f"neighbours_{scalar}", (C.Structure,),
+                    {"_fields_": [("n", _I), ("ids", _PI), ("rel_x", _PD), ("rel_v", _PD),
+                                  ("initial", _PI)]})
+        _STRUCTS[scalar] = (agent, nbrs)
+    return _STRUCTS[scalar]
+
+
 def signatures(scalar: str = "double") -> tuple[dict, dict]:
     """ctypes signatures (argtypes, restype) of the C API, NAME_ prefix left out, in
     the C type ``scalar``: (the kernels and control layer, the law functions of a
-    non-default law (symbolic.law; codegen/c/law.py))."""
+    non-default law (symbolic.law; codegen/c/law.py)).  The control functions take
+    ``NAME_agent *`` and ``NAME_neighbours *`` (:func:`arg_structs`)."""
     _D = CTYPES[scalar][0]
     _PD = C.POINTER(_D)
+    _PA, _PN = (C.POINTER(t) for t in arg_structs(scalar))
     api = {
         "grad": ([_I, _D, _PD, _PD], None),
         "hessian": ([_I, _D, _PD, _PD], None),
@@ -72,12 +93,12 @@ def signatures(scalar: str = "double") -> tuple[dict, dict]:
         "S": ([_I, _D, _PD, _PD, _PD], None),
         "potential": ([_PD, _I], _D),
         "potential_grad": ([_PD, _I, _PD], None),
-        "control": ([_I, _D, _PD, _PD, _I, _PD, _PD, _PI, _PD], None),
-        "control_gains": ([_I, _D, _PD, _PD, _I, _PD, _PD, _PI, _D, _D, _PD], None),
+        "control": ([_PA, _PN, _PD], None),
+        "control_gains": ([_PA, _PN, _D, _D, _PD], None),
     }
     law = {
         "state_init": ([_I, _PD, _PD], None),
-        "control_law": ([_I, _D, _PD, _PD, _PD, _I, _PD, _PD, _PI, _PI, _D, _D, _PD, _PD], None),
+        "control_law": ([_PA, _PD, _PN, _D, _D, _PD, _PD], None),
     }
     return api, law
 
@@ -367,12 +388,11 @@ class CompiledController(ControllerTerms):
             rx = self._in(rel[nb]) if nb else None
             rv = self._in((V[k] - V)[nb]) if nb else None
             ini = (C.c_int * len(nb))(*[int(ini_m[k, j]) for j in nb]) if nb else None
-            ids = ((C.c_int * len(nb))(*[j + 1 for j in nb]),) if self.runtime and nb else \
-                ((None,) if self.runtime else ())
+            ids = (C.c_int * len(nb))(*[j + 1 for j in nb]) if nb else None
             o = self._out(self.m)
-            self._c["control"](*self._p(), k + 1, float(t), self._ptr(self._in(X[k])),
-                               self._ptr(self._in(V[k])), len(nb), *ids,
-                               self._ptr(rx), self._ptr(rv), ini, self._ptr(o))
+            xk, vk = self._in(X[k]), self._in(V[k])
+            ag, nbs = self._structs(k + 1, float(t), xk, vk, len(nb), ids, rx, rv, ini)
+            self._c["control"](*self._p(), C.byref(ag), C.byref(nbs), self._ptr(o))
             out[k] = o
         return out
 
@@ -422,9 +442,6 @@ class CompiledController(ControllerTerms):
                         + list(a), r) for k, (a, r) in sigs.items()}
             sigs["potential"] = ([_PD, _I, _D, _D], _D)
             sigs["potential_grad"] = ([_PD, _I, _D, _D, _PD], None)
-            for k in ("control", "control_gains"):
-                a = sigs[k][0]
-                sigs[k] = (a[:6] + [_PI] + a[6:], None)
             sigs["params_default"] = ([], self._ptype)
         for k, (args, res) in sigs.items():
             try:
@@ -506,19 +523,25 @@ class CompiledController(ControllerTerms):
         out = self._out(self.m)
         ini = (C.c_int * n)(*[int(b) for b in flags]) if n else None
         keep = [self._in(a) for a in (x, v, rx, rv)]     # alive during the call
-        if not self.runtime:
-            ids = ()
-        elif nb is not None and n:
-            ids = ((C.c_int * n)(*nb),)
+        if nb is not None and n:
+            ids = (C.c_int * n)(*nb)
         else:
-            ids = self._nbr(i, n)
-        args = (*self._p(), i, t, *(self._ptr(a) for a in keep[:2]), n,
-                *ids, *(self._ptr(a) for a in keep[2:]), ini)
+            ids = (self._nbr(i, n) or (None,))[0]
+        ag, nbs = self._structs(i, t, keep[0], keep[1], n, ids, keep[2], keep[3], ini)
         if gains is None:
-            self._c["control"](*args, self._ptr(out))
+            self._c["control"](*self._p(), C.byref(ag), C.byref(nbs), self._ptr(out))
         else:
-            self._c["control_gains"](*args, gains[0], gains[1], self._ptr(out))
+            self._c["control_gains"](*self._p(), C.byref(ag), C.byref(nbs), gains[0], gains[1],
+                                     self._ptr(out))
         return out.astype(float)
+
+    def _structs(self, i, t, x, v, n, ids, rx, rv, ini):
+        """The ``NAME_agent`` and ``NAME_neighbours`` of one call (the arrays must stay
+        alive until the call returns)."""
+        agent, nbrs = arg_structs(self.scalar)
+        ag = agent(i, t, self._ptr(x), self._ptr(v))
+        cast = (lambda a: None if a is None else C.cast(a, _PI))
+        return ag, nbrs(n, cast(ids), self._ptr(rx), self._ptr(rv), cast(ini))
 
     def state_init(self, i, x):
         """NAME_state_init (the default law: no state)."""
@@ -551,7 +574,7 @@ class CompiledController(ControllerTerms):
         u = self._out(self.m)
         dz = self._out(max(zdim, 1))
         rx, rv = self._in(rx), self._in(rv)
-        self._c["control_law"](*self._p(), i, float(t), self._ptr(x), self._ptr(vv), self._ptr(zz), n,
-                               self._ptr(rx), self._ptr(rv), ini, nba, float(alpha), float(beta),
-                               self._ptr(u), self._ptr(dz))
+        ag, nbs = self._structs(i, float(t), x, vv, n, nba, rx, rv, ini)
+        self._c["control_law"](*self._p(), C.byref(ag), self._ptr(zz), C.byref(nbs),
+                               float(alpha), float(beta), self._ptr(u), self._ptr(dz))
         return u.astype(float), dz[:zdim].astype(float)

@@ -19,6 +19,7 @@ import pytest
 
 from codegen.c import BackendConfig, CONTROL_MARKER, control_section
 from codegen.c.literals import comment_text, double_literal
+from codegen.compiled import arg_structs
 from codegen.emit import BACKENDS, backend_config
 from codegen.emit import render as emit_render
 from codegen.regenerate import targets
@@ -89,23 +90,17 @@ def test_backends_share_the_control_section(example):
         assert all(CONTROL_MARKER in s for s in sections.values())
         assert len(set(sections.values())) == 1, f"control sections differ between backends{var}"
     headers = {b: (ROOT / "generated" / example / b / f"{example}.h").read_text() for b in BACKENDS}
+    ag, nb = f"const {example}_agent *ag", f"const {example}_neighbours *nb"
     for h in headers.values():
-        assert (f"void {example}_control_gains(const {example}_params *p, int i, double t, "
-                f"const double *x, const double *v, int n, const int *nbr, const double *rel_x, "
-                f"const double *rel_v, const int *initial, double alpha, double beta, "
-                f"double *u);") in h
-        assert (f"void {example}_control(const {example}_params *p, int i, double t, "
-                f"const double *x, const double *v, int n, const int *nbr, const double *rel_x, "
-                f"const double *rel_v, const int *initial, double *u);") in h
+        assert (f"void {example}_control_gains(const {example}_params *p, {ag}, {nb}, "
+                f"double alpha, double beta, double *u);") in h
+        assert f"void {example}_control(const {example}_params *p, {ag}, {nb}, double *u);" in h
     headers = {b: (ROOT / "generated" / example / f"{b}-compiled" / f"{example}.h").read_text()
                for b in BACKENDS}
     for h in headers.values():
-        assert (f"void {example}_control_gains(int i, double t, const double *x, const double *v, "
-                f"int n, const double *rel_x, const double *rel_v, const int *initial, "
-                f"double alpha, double beta, double *u);") in h
-        assert (f"void {example}_control(int i, double t, const double *x, const double *v, "
-                f"int n, const double *rel_x, const double *rel_v, const int *initial, "
+        assert (f"void {example}_control_gains({ag}, {nb}, double alpha, double beta, "
                 f"double *u);") in h
+        assert f"void {example}_control({ag}, {nb}, double *u);" in h
 
 
 # ---------------------------------------------------------------------------
@@ -174,9 +169,10 @@ class _Lib:
               "control_assemble")}
         f["phi"].argtypes = [ctypes.c_int, D, P, P, P]
         f["potential_grad"].argtypes = [P, ctypes.c_int, P]
-        f["control"].argtypes = [ctypes.c_int, D, P, P, ctypes.c_int, P, P, IP, P]
-        f["control_gains"].argtypes = [ctypes.c_int, D, P, P, ctypes.c_int, P, P, IP, D, D, P]
-        f["control_sums"].argtypes = [ctypes.c_int, P, P, IP, P, P]
+        PA, PN = (ctypes.POINTER(t) for t in arg_structs("double"))
+        f["control"].argtypes = [PA, PN, P]
+        f["control_gains"].argtypes = [PA, PN, D, D, P]
+        f["control_sums"].argtypes = [PN, P, P]
         f["control_assemble"].argtypes = [P, P, P, P, D, D, P]
         for fn in f.values():
             fn.restype = None
@@ -230,10 +226,22 @@ def _inputs(rng, m, n):
     return x, v, rel_x, rel_v, initial
 
 
+def _rows(lib, rel_x, rel_v, initial):
+    """The NAME_neighbours of the rows (no ids: the compiled-in controllers ignore them);
+    the arrays are kept alive on the struct."""
+    keep = [np.ascontiguousarray(a, dtype=float) for a in (rel_x, rel_v)]
+    nb = arg_structs("double")[1](len(rel_x), None, *(a.ctypes.data_as(P) for a in keep),
+                                  initial.ctypes.data_as(IP))
+    nb._keep = (keep, initial)
+    return nb
+
+
 def _call(lib, which, i, t, x, v, rel_x, rel_v, initial, m, *gains):
     u = np.empty(m)
-    lib.f[which](i, t, lib.p(x), lib.p(v), len(rel_x), lib.p(rel_x), lib.p(rel_v),
-                 initial.ctypes.data_as(IP), *gains, lib.p(u))
+    xx, vv = (np.ascontiguousarray(a, dtype=float) for a in (x, v))
+    ag = arg_structs("double")[0](i, t, xx.ctypes.data_as(P), vv.ctypes.data_as(P))
+    lib.f[which](ctypes.byref(ag), ctypes.byref(_rows(lib, rel_x, rel_v, initial)), *gains,
+                 lib.p(u))
     return u
 
 
@@ -296,8 +304,8 @@ def test_assemble_with_a_supplied_sign_vector(libs, example):
         x, v, rel_x, rel_v, initial = _inputs(rng, m, 3)
         alpha, beta = float(rng.uniform(0, 5)), float(rng.uniform(0, 5))
         s, w, phi, u = np.empty(m), np.empty(m), np.empty(m), np.empty(m)
-        lib.f["control_sums"](3, lib.p(rel_x), lib.p(rel_v), initial.ctypes.data_as(IP),
-                              lib.p(s), lib.p(w))
+        nb = _rows(lib, rel_x, rel_v, initial)
+        lib.f["control_sums"](ctypes.byref(nb), lib.p(s), lib.p(w))
         lib.f["phi"](1, 0.5, lib.p(x), lib.p(v), lib.p(phi))
         sigma = rng.uniform(-1, 1, m) * (3 if dyn == 2 else 1)
         lib.f["control_assemble"](lib.p(s), lib.p(w), lib.p(sigma), lib.p(phi), alpha, beta,

@@ -409,8 +409,7 @@ def test_code_shape(build, family):
                   f"double *out);",
                   f"{n}_params {n}_params_default(void);"):
         assert proto in h, proto
-    assert (f"void {n}_control({P}int i, double t, const double *x, const double *v, int n, "
-            f"const int *nbr, const double *rel_x, const double *rel_v, const int *initial, "
+    assert (f"void {n}_control({P}const {n}_agent *ag, const {n}_neighbours *nb, "
             f"double *u);") in h
     for macro in ("N", "M", "DYNAMICS", "ALPHA", "BETA", "R", "D"):
         assert re.search(rf"^#define {n}_{macro} ", h, re.M), macro

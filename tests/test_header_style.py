@@ -7,7 +7,11 @@
   (codegen.c.paper.CITATIONS), never by the LaTeX labels of its source (Eq. uswarm,
   Theorem theoremswarmdouble, Definition defswarm), in the goldens under generated/
   and in a few law variants generated here (run-time and compiled-in constants,
-  single precision, both backends).
+  single precision, both backends);
+* the control functions take the agent and its neighbour rows as two structs,
+  ``NAME_agent`` and ``NAME_neighbours``, so that ``NAME_control`` has at most 6
+  parameters (p, ag, nb, u: 4 at run time, 3 compiled in) in the goldens and the law
+  variants.
 """
 
 from __future__ import annotations
@@ -161,3 +165,61 @@ def test_law_variant_style(case, mode):
         assert bool(re.search(r"\btau;", struct)) == has_tau
         assert bool(re.search(r"\bepsilon;", struct)) == smooth
         assert bool(re.search(r"\bgamma;", struct)) == adaptive
+
+
+#: the most parameters NAME_control may take (issue 25 item 5)
+MAX_CONTROL_PARAMS = 6
+
+
+def _params_of(h: str, fn: str) -> list[str]:
+    """The parameters of the prototype of ``fn`` in the header text ``h``."""
+    m = re.search(rf"^void {re.escape(fn)}\(([^)]*)\);", h, re.M)
+    assert m, f"no prototype of {fn}"
+    return [" ".join(a.split()) for a in m.group(1).split(",")]
+
+
+def _check_control_api(name: str, h: str, runtime: bool, law: bool) -> None:
+    real = "float" if re.search(r"^\s*const float \*x;", h, re.M) else "double"
+    ag, nb = f"const {name}_agent *ag", f"const {name}_neighbours *nb"
+    p = [f"const {name}_params *p"] if runtime else []
+    # the two typedefs, with their fields in this order
+    agent = re.search(rf"typedef struct {{([^}}]*)}} {name}_agent;", h)
+    rows = re.search(rf"typedef struct {{([^}}]*)}} {name}_neighbours;", h)
+    assert agent and rows, "no NAME_agent / NAME_neighbours typedef"
+    def fields(body):
+        code = re.sub(r"/\*.*?\*/", " ", body, flags=re.S)
+        return [" ".join(f.split()) + ";" for f in code.split(";") if f.strip()]
+    assert fields(agent.group(1)) == ["int i;", f"{real} t;", f"const {real} *x;",
+                                      f"const {real} *v;"]
+    assert fields(rows.group(1)) == ["int n;", "const int *ids;", f"const {real} *rel_x;",
+                                     f"const {real} *rel_v;", "const int *initial;"]
+    control = _params_of(h, f"{name}_control")
+    assert len(control) <= MAX_CONTROL_PARAMS, control
+    assert control == p + [ag, nb, f"{real} *u"]
+    assert _params_of(h, f"{name}_control_gains") == \
+        p + [ag, nb, f"{real} alpha", f"{real} beta", f"{real} *u"]
+    assert _params_of(h, f"{name}_control_sums") == \
+        p + (["int i"] if runtime else []) + [nb, f"{real} *s", f"{real} *w"]
+    if law:
+        assert _params_of(h, f"{name}_control_law") == \
+            p + [ag, f"const {real} *z", nb, f"{real} alpha", f"{real} beta", f"{real} *u",
+                 f"{real} *dz"]
+    else:
+        assert f"{name}_control_law" not in h
+
+
+@pytest.mark.parametrize("path", [p for p in GOLDENS if p.suffix == ".h"],
+                         ids=lambda p: str(p.relative_to(ROOT / "generated")))
+def test_golden_control_takes_at_most_six_parameters(path):
+    h = path.read_text(encoding="ascii")
+    name = path.stem
+    _check_control_api(name, h, runtime=not path.parent.name.endswith("-compiled"),
+                       law=f"{name}_control_law" in h)
+
+
+@pytest.mark.parametrize("mode", MODES, ids=lambda m: "-".join(m))
+@pytest.mark.parametrize("case", LAWS, ids=lambda c: c[0])
+def test_law_variant_control_takes_at_most_six_parameters(case, mode):
+    name, _, blocks = case
+    h = _files(case, mode)[f"{name}.h"]
+    _check_control_api(name, h, runtime=mode[1] == "runtime", law=blocks is not None)

@@ -56,17 +56,15 @@ DRIVER = r'''
 #define F(x) CAT(TVS_NAME, x)
 #define M CAT(TVS_NAME, M)
 /* run-time parameters (the default form, codegen/c/params.py): the spec's values from
- * NAME_params_default(), the neighbours' ids for d_ij; the compiled-in form takes none */
+ * NAME_params_default() (d_ij by the rows' ids); the compiled-in form takes none */
 #define RT CAT(TVS_NAME, PARAMS_RUNTIME)
 #if RT
 static F(params) prm;
 #define PA &prm,
 #define RDA , prm.R, F(pair_spacing)(&prm, 1, 2)
-#define NBA nbr,
 #else
 #define PA
 #define RDA
-#define NBA
 #endif
 
 static double rd(void) { char tok[80]; if (scanf("%79s", tok) != 1) exit(3); return strtod(tok, NULL); }
@@ -114,7 +112,11 @@ int main(void) {
                             nbr[k] = (int)(k % CAT(TVS_NAME, N)) + 1;   /* agent ids j */
                         } }
             o = outbuf(M);
-            F(control)(PA i, t, x, v, (int)n, NBA rx, rv, ini, o); put(o, M);
+            { F(agent) ag; F(neighbours) nb;
+              ag.i = i; ag.t = t; ag.x = x; ag.v = v;
+              nb.n = (int)n; nb.ids = nbr; nb.rel_x = rx; nb.rel_v = rv; nb.initial = ini;
+              F(control)(PA &ag, &nb, o); }
+            put(o, M);
             free(o); free(rx); free(rv); free(ini); free(nbr); break; }
         default: return 2;
         }

@@ -269,8 +269,10 @@ def test_cli_simulate_and_codegen_scalar_float(tmp_path):
                           capture_output=True, text=True, cwd=ROOT)
     assert proc.returncode == 0, proc.stderr
     header = (out / "paper_single.h").read_text()
-    assert re.search(r"void paper_single_control\((const paper_single_params \*p, )?int i, "
-                     r"float t, const float \*x", header), header[-1500:]
+    assert re.search(r"void paper_single_control\((const paper_single_params \*p, )?"
+                     r"const paper_single_agent \*ag, const paper_single_neighbours \*nb, "
+                     r"float \*u\);", header), header[-1500:]
+    assert re.search(r"^  float t; ", header, re.M)     # NAME_agent's time is a float
     sim = tmp_path / "sim"
     proc = subprocess.run([*env_py, "simulate", str(spec), "--out", str(sim), "--scalar", "float",
                            "--t-end", "1", "--no-checks"], capture_output=True, text=True, cwd=ROOT)

@@ -176,8 +176,8 @@ def _gains_sigma(problem, sp: Spelling) -> str:
         return f"""  for (k = 0; k < {M}; ++k) {{
     sigma[k] = 0.0{fs};
   }}
-  for (j = 0; j < n; ++j, row += {M}) {{
-    {sp.potgrad("row", "initial[j]", "g", "j")}
+  for (j = 0; j < nb->n; ++j, row += {M}) {{
+    {sp.potgrad("row", "nb->initial[j]", "g", "j", i="ag->i")}
     for (k = 0; k < {M}; ++k) {{
       sigma[k] += {term};
     }}
@@ -198,7 +198,7 @@ def _weight(problem, dbl: bool, sp: Spelling) -> str:
     n = problem.name
     solves = "".join(f"\n  {n}_ldl_solve(A, {a});" for a in (("s", "w", "sigma") if dbl
                                                              else ("s", "sigma")))
-    return (f"\n  {n}_hessian({sp.PA}i, t, x, A);   /* A_i, constant (law weighted) */"
+    return (f"\n  {n}_hessian({sp.PA}ag->i, ag->t, ag->x, A);   /* A_i, constant (law weighted) */"
             f"\n  {n}_ldl_factor(A);{solves}")
 
 
@@ -211,7 +211,7 @@ def law_fields(problem, sp: Spelling) -> dict[str, str]:
     dbl = prog.kernel == "double"
     locals_ = ""
     if prog.sign_site == "edge" and prog.edge_arg == "grad":
-        locals_ += f"\n  {r} g[{M}];\n  const {r} *row = rel_x;\n  int j;"
+        locals_ += f"\n  {r} g[{M}];\n  const {r} *row = nb->rel_x;\n  int j;"
     if prog.weighted:
         locals_ += f"\n  {r} A[{M} * {M}];"
     fields = {
@@ -250,22 +250,21 @@ def _edge_gains_decl_body(problem, sp: Spelling) -> tuple[list[str], list[str]]:
         [f"  {r} sigma[{M}];", f"  {r} phi[{M}];"] + \
         ([] if prog.edge_arg == "rel_v" else [f"  {r} g[{M}];"]) + \
         ([f"  {r} A[{M} * {M}];"] if prog.weighted else []) + \
-        ["  int j, k;", "  (void)beta;   /* the gains are beta_ij of z */"] + \
-        (["  (void)v;"] if ext else [])
-    arg = (f"    const {r} *a = &rel_v[j * {M}];" if prog.edge_arg == "rel_v" else
+        ["  int j, k;", "  (void)beta;   /* the gains are beta_ij of z */"]
+    arg = (f"    const {r} *a = &nb->rel_v[j * {M}];" if prog.edge_arg == "rel_v" else
            f"    const {r} *a = g;\n    "
-           f"{sp.potgrad(f'&rel_x[j * {M}]', 'initial[j]', 'g', 'j', nbr='nb')}")
+           f"{sp.potgrad(f'&nb->rel_x[j * {M}]', 'nb->initial[j]', 'g', 'j', i='ag->i')}")
     term = _c(problem, sp, prog.edge_term, A="a[k]", BE="b")
     rate = _c(problem, sp, prog.edge_rate, L1="rate", GAMMA=sp.const("gamma"))
-    body = [f"""  {n}_control_sums({sp.PA}{sp.IA}n, {sp.nbr_arg("nb")}rel_x, rel_v, initial, s, {"w" if dbl else "0"});
+    body = [f"""  {n}_control_sums({sp.PA}{sp.IA}nb, s, {"w" if dbl else "0"});
   for (k = 0; k < {M}; ++k) {{
     sigma[k] = 0.0{fs};
   }}
   for (j = 0; j < {n}_N; ++j) {{
     dz[{off} + j] = 0.0{fs};
   }}
-  for (j = 0; j < n; ++j) {{
-    int q = nb != 0 ? nb[j] - 1 : -1;
+  for (j = 0; j < nb->n; ++j) {{
+    int q = nb->ids != 0 ? nb->ids[j] - 1 : -1;
     {r} b = q >= 0 && q < {n}_N ? z[{off} + q] : NAN;
     {r} rate = 0.0{fs};
 {arg}
@@ -277,7 +276,7 @@ def _edge_gains_decl_body(problem, sp: Spelling) -> tuple[list[str], list[str]]:
       dz[{off} + q] = {rate};
     }}
   }}
-  {n}_phi({sp.PA}i, t, x, {f"&z[{zo}]" if ext and zo else ("z" if ext else "v")}, phi);{_weight(problem, dbl, sp)}
+  {n}_phi({sp.PA}ag->i, ag->t, ag->x, {f"&z[{zo}]" if ext and zo else ("z" if ext else "ag->v")}, phi);{_weight(problem, dbl, sp)}
   {n}_control_assemble(s, {"w" if dbl else "0"}, sigma, phi, alpha, 1.0{fs}, {_dz(problem)});"""]
     if ext:
         body.append(_applied_is_z(problem))
@@ -336,27 +335,29 @@ def law_functions(problem, sp: Spelling) -> str:
         zo = _z_offset(problem)
         vel = (f"&z[{zo}]" if zo else "z") if ext else "v"
         out_u = _dz(problem)
-        body = [f"  {n}_control_gains({sp.PA}i, t, x, {vel}, n, {sp.nbr_arg('nb')}rel_x, rel_v, "
-                f"initial, alpha, beta, {out_u});" if sp.runtime else
-                f"  {n}_control_gains(i, t, x, {vel}, n, rel_x, rel_v, initial, alpha, beta, {out_u});"]
-        if ext:
-            body.append(_applied_is_z(problem))
-        decl = ["  int k;"] if ext else []
-        voids = ([] if sp.runtime else ["  (void)nb;"]) + \
-            ([] if prog.state else ["  (void)z;", "  (void)dz;"]) + (["  (void)v;"] if ext else [])
+        if ext:    # NAME_control_gains of the internal velocity: the agent with v = z_i
+            body = [f"  za.v = {vel};",
+                    f"  {n}_control_gains({sp.PA}&za, nb, alpha, beta, {out_u});",
+                    _applied_is_z(problem)]
+            decl = [f"  {n}_agent za = *ag;", "  int k;"]
+        else:
+            body = [f"  {n}_control_gains({sp.PA}ag, nb, alpha, beta, {out_u});"]
+            decl = []
+        voids = [] if prog.state else ["  (void)z;", "  (void)dz;"]
     kdoc = (f"dz = {cite('uswarm')} at (x_i, z_i) (NAME_control_gains of the internal "
             "velocity), u_i = z_i" if ext else "u_i as NAME_control_gains")
     if prog.edge_gains:
-        kdoc += (f", with the per-edge gains beta_ij = z[{off} + nb[k] - 1] in place of beta "
-                 f"in the k-th sign term, and dz[{off} + nb[k] - 1] = "
+        kdoc += (f", with the per-edge gains beta_ij = z[{off} + nb->ids[k] - 1] in place of "
+                 f"beta in the k-th sign term, and dz[{off} + nb->ids[k] - 1] = "
                  f"{sp_sstr(prog.edge_rate)} with l1_a = ||a_k||_1 (a_k the k-th sign "
                  f"argument, {'rel_v row k' if prog.edge_arg == 'rel_v' else 'dV_ij/dx_i'}"
                  f"; symmetric in i, j, so both ends keep equal copies of beta_ij); the "
                  f"other slots of dz are 0")
     kdoc = "\n *   ".join(textwrap.wrap(kdoc.replace("NAME", n), 78))
-    nb_doc = ("[n] agent index j (1..N) of the k-th neighbour: selects beta_ij (NULL or "
-              "out of range: NaN)" if prog.edge_gains else "[n] agent index j of the k-th "
-              "neighbour (unused by this law; may be NULL)")
+    nb_doc = ("ids: agent index j (1..N) of row k, selects beta_ij (NULL or out of "
+              "range: NaN)" if prog.edge_gains else "ids as there")
+    if ext:
+        nb_doc += "; rel_v: z_i - z_j of the internal velocities (= u_i - u_j)"
     init_locals = "  int k;\n" if prog.state else ""
     void_p = "\n  (void)p;" if sp.runtime and not uses_p else ""
     return f"""
@@ -376,18 +377,18 @@ void {n}_state_init({sp.P}int i, const {r} *x, {r} *z)
 /*
  * {n}_control_law: the law [{law.label}] in continuous time, u_i and dz_i/dt:
  *   {kdoc}
- *   i, t, x, n, rel_x, initial, alpha, beta   as {n}_control_gains
- *   v      double integrator: v_i; single integrator: unused (may be NULL)
+ *   ag     the agent (i, t, x as {n}_control_gains; v: double integrator v_i,
+ *          single integrator unused, may be NULL)
  *   z      [{n}_LAW_STATE] the agent's law state ({n}_state_init; unused if 0)
- *   rel_v  [n*M] v_i - v_j{" of the internal velocities z (= u_i - u_j)" if ext else ""}
- *   nb     {nb_doc}
+ *   nb     the neighbour rows as {n}_control_gains;
+ *          {nb_doc}
+ *   alpha, beta   as {n}_control_gains
  *   u      [M] output: the applied input u_i
  *   dz     [{n}_LAW_STATE] output: dz_i/dt (unused if {n}_LAW_STATE is 0)
  * Allocation-free: the state lives in the caller's z (no static data).
  */
-void {n}_control_law({sp.P}int i, {r} t, const {r} *x, const {r} *v, const {r} *z,
-    int n, const {r} *rel_x, const {r} *rel_v, const int *initial, const int *nb,
-    {r} alpha, {r} beta, {r} *u, {r} *dz)
+void {n}_control_law({sp.P}{sp.AG_Z}, {r} alpha, {r} beta,
+    {r} *u, {r} *dz)
 {{
 {chr(10).join(decl + voids + body)}
 }}
@@ -403,9 +404,10 @@ def law_decls(problem, sp: Spelling) -> str:
     text = ("the law in continuous time: the applied input u_i and the state derivative "
             "dz_i/dt from the agent's state z_i"
             + ("" if prog.state else f" (z, dz unused: {n}_LAW_STATE is 0)")
-            + "; nb[k] = agent index j (1..N) of the k-th neighbour row"
+            + "; nb->ids[k] = agent index j (1..N) of the k-th neighbour row"
             + (f" (selects the edge gain beta_ij = z[{n}_BETA_OFFSET + j - 1])"
-               if prog.edge_gains else " (unused by this law, may be NULL)")
+               if prog.edge_gains else " (selects d_ij)" if sp.runtime else
+               " (unused by this law, may be NULL)")
             + f"; the other arguments as {n}_control_gains"
             + (" (rel_v = z_i - z_j, the internal velocities)" if prog.internal_velocity
                else ""))
@@ -417,7 +419,6 @@ def law_decls(problem, sp: Spelling) -> str:
 void {n}_state_init({sp.P}int i, const {r} *x, {r} *z);
 
 /* {decl_doc} */
-void {n}_control_law({sp.P}int i, {r} t, const {r} *x, const {r} *v, const {r} *z,
-    int n, const {r} *rel_x, const {r} *rel_v, const int *initial, const int *nb,
-    {r} alpha, {r} beta, {r} *u, {r} *dz);
+void {n}_control_law({sp.P}{sp.AG_Z}, {r} alpha, {r} beta,
+    {r} *u, {r} *dz);
 """

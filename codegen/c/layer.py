@@ -138,11 +138,11 @@ def shared_fields(problem, backend: str, constants: str = "compiled",
                       "u_i of Eq. (usingleswarm) with gains alpha, beta given at run time: "
                       "-alpha s - beta sgn(s) + phi_i, s = sum_k dV/dx_i(rel_x[k], "
                       "initial[k]); v and rel_v unused (may be NULL)")
-                     + f". rel_x, rel_v: n rows of M {real.ctype}s (x_i - x_j, v_i - v_j) of the "
-                       "neighbours j in N_i; every row passed is summed."
+                     + ". nb: the rows of the neighbours j in N_i; every row passed is summed."
                      + ((" tau is p->tau (in phi_i);" if has_tau(problem) else "")
-                        + f" d_ij = {n}_pair_spacing(p, i, nbr[k])." if sp.runtime else
+                        + f" d_ij = {n}_pair_spacing(p, ag->i, nb->ids[k])." if sp.runtime else
                         " tau is folded into phi_i." if has_tau(problem) else ""),
+        "struct_decls": struct_decls(problem, sp),
         "sum_ops": str(sum_ops),
         "assemble_ops": str(assemble_ops),
         "nb_ops": str(nb_ops),
@@ -151,6 +151,59 @@ def shared_fields(problem, backend: str, constants: str = "compiled",
         **params_fields(problem, sp),
         **scalar_fields(real),
     }
+
+
+def struct_decls(problem, sp) -> str:
+    """The header's ``NAME_agent`` and ``NAME_neighbours`` typedefs (in the C type
+    ``sp.real``): the arguments of NAME_control, _control_gains and _control_law, so
+    that NAME_control takes at most 4 parameters (p, ag, nb, u)."""
+    n, r = problem.name, sp.real.ctype
+    dbl = problem.kernel_dynamics == "double"
+    ext = dbl and problem.dynamics != "double"          # law extension
+    prog = None if problem.law.is_default else problem.law.program(problem.dynamics)
+    edge = prog is not None and prog.edge_gains
+    v_doc = ("[M] velocity v_i" if not ext and dbl else
+             "[M] the internal velocity z_i (_control_gains); unused by _control_law "
+             "(may be NULL)" if ext else
+             "unused by the single integrator (may be NULL)")
+    rv_doc = ("[n*M] v_i - v_j" if not ext and dbl else
+              "[n*M] z_i - z_j of the internal velocities" if ext else
+              "unused by the single integrator (may be NULL)")
+    uses = ([f"selects d_ij = {n}_pair_spacing(p, i, ids[k])"] if sp.runtime else []) + \
+        ([f"selects beta_ij of _control_law"] if edge else [])
+    ids_doc = ("[n] agent index j (1-based) of row k: " + "; ".join(uses) if uses else
+               "[n] agent index j (1-based) of row k (unused by this controller: may be "
+               "NULL)")
+    rows = [("int i;", f"agent index 1..{n}_N (outside: every output is NaN)"),
+            (f"{r} t;", "time"),
+            (f"const {r} *x;", "[M] position x_i"),
+            (f"const {r} *v;", v_doc)]
+    nrows = [("int n;", "number of neighbour rows (n <= 0: none; the pointers may then "
+              "be NULL)"),
+             ("const int *ids;", ids_doc),
+             (f"const {r} *rel_x;", "[n*M] row k = x_i - x_j"),
+             (f"const {r} *rel_v;", rv_doc),
+             ("const int *initial;", "[n] nonzero if (i, j) were neighbours at t = 0 "
+              "(barrier potential)")]
+
+    def body(items):
+        w = max(len(d) for d, _ in items)
+        out = []
+        for decl, doc in items:
+            lines = textwrap.wrap(doc, 76 - w)
+            out.append(f"  {decl.ljust(w)}  /* {lines[0]}"
+                       + "".join(f"\n  {' ' * w}     {ln}" for ln in lines[1:]) + " */")
+        return "\n".join(out)
+    return f"""/* agent i at time t: the agent's own arguments of the control functions */
+typedef struct {{
+{body(rows)}
+}} {n}_agent;
+
+/* the neighbour rows of agent i, row k for the k-th neighbour j in N_i */
+typedef struct {{
+{body(nrows)}
+}} {n}_neighbours;
+"""
 
 
 def _formula_lines(formula: str, width: int = 76) -> str:

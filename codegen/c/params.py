@@ -4,9 +4,9 @@
 ``constants = "runtime"`` (the default of :func:`codegen.emit.generate`): alpha, beta,
 tau (single integrator), R, the spacings d_ij, the law's epsilon and gamma and every
 cost parameter of ``[parameters]`` are fields of ``NAME_params``; the kernels and the
-control functions take ``const NAME_params *p``; the control layer takes the
-neighbours' agent indices ``nbr`` (1-based j, one per row) and looks up d_ij with
-``NAME_pair_spacing``.  ``constants = "compiled"``: today's API, the constants folded
+control functions take ``const NAME_params *p``; the control layer looks up d_ij
+with ``NAME_pair_spacing`` from the neighbours' agent indices ``nb->ids`` (1-based j,
+one per row of the ``NAME_neighbours`` struct, :mod:`codegen.c.layer`).  ``constants = "compiled"``: today's API, the constants folded
 into the code (every field here is then empty or the former text, so that output is
 byte-identical to the compiled-in generator).
 
@@ -48,25 +48,31 @@ class Spelling:
 
     @property
     def IA(self) -> str:
-        return "i, " if self.runtime else ""
+        """``ag->i, `` (the agent index NAME_control_sums takes at run time, for d_ij)."""
+        return "ag->i, " if self.runtime else ""
 
     @property
     def SI(self) -> str:
         return "int i, " if self.runtime else ""
 
     @property
-    def NBR(self) -> str:
-        return "const int *nbr, " if self.runtime else ""
+    def AG(self) -> str:
+        """The agent and neighbour parameters of NAME_control, _control_gains."""
+        return f"const {self.name}_agent *ag, const {self.name}_neighbours *nb"
 
-    def nbr_arg(self, nbr: str = "nbr") -> str:
-        return f"{nbr}, " if self.runtime else ""
+    @property
+    def AG_Z(self) -> str:
+        """The agent, law state and neighbour parameters of NAME_control_law."""
+        return (f"const {self.name}_agent *ag, const {self.real.ctype} *z, "
+                f"const {self.name}_neighbours *nb")
 
-    def potgrad(self, rel: str, initial: str, out: str, j: str, nbr: str = "nbr") -> str:
-        """A call of NAME_potential_grad for the j-th neighbour row."""
+    def potgrad(self, rel: str, initial: str, out: str, j: str, i: str = "i") -> str:
+        """A call of NAME_potential_grad for the j-th neighbour row (``nb->ids[j]`` is
+        its agent index j, ``i`` the agent's)."""
         if not self.runtime:
             return f"{self.name}_potential_grad({rel}, {initial}, {out});"
         return (f"{self.name}_potential_grad({rel}, {initial}, p->R, "
-                f"{self.name}_pair_spacing(p, i, {nbr}[{j}]), {out});")
+                f"{self.name}_pair_spacing(p, {i}, nb->ids[{j}]), {out});")
 
     def const(self, field: str) -> str:
         """A spec constant: ``p->beta`` or ``NAME_BETA``."""
@@ -142,10 +148,11 @@ def params_fields(problem, sp: Spelling) -> dict[str, str]:
     """The run-time-parameter fields of the shared templates (module docstring)."""
     n, r = problem.name, sp.real.ctype
     fields = {
-        "P_": sp.P, "PA": sp.PA, "IA": sp.IA, "SI": sp.SI, "NBR": sp.NBR,
-        "NBRA": sp.nbr_arg(), "RD": f", {r} R, {r} d" if sp.runtime else "",
+        "P_": sp.P, "PA": sp.PA, "IA": sp.IA, "SI": sp.SI, "AG": sp.AG,
+        "RD": f", {r} R, {r} d" if sp.runtime else "",
         "alpha_arg": sp.const("alpha"), "beta_arg": sp.const("beta"),
-        "sums_potgrad": sp.potgrad("row", "initial[j]", "g", "j"),
+        "sums_potgrad": sp.potgrad("row", "nb->initial[j]", "g", "j"),
+        "ids_used": ", ids (selects d_ij)" if sp.runtime else "; ids unused (may be NULL)",
         "eps_arg": sp.eps_arg,
         "gains_tau": (f"tau is p->tau, read by {n}_phi" if sp.runtime else
                       f"tau is folded into {n}_phi"),
@@ -157,11 +164,9 @@ def params_fields(problem, sp: Spelling) -> dict[str, str]:
         "doc_p": (f"p        the run-time parameters ({n}_params)\n *   " if sp.runtime else ""),
         "doc_pi": (f"p        the run-time parameters ({n}_params)\n *   i        agent "
                    f"index 1..{n}_N of the agent (for d_ij)\n *   " if sp.runtime else ""),
-        "doc_nbr": ("nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)"
-                    "\n *   " if sp.runtime else ""),
     }
     if not sp.runtime:
-        fields.update(params_decls="", params_defs="", nbr_conv="", constants_doc=compiled_doc(problem))
+        fields.update(params_decls="", params_defs="", constants_doc=compiled_doc(problem))
         return fields
     rows = param_rows(problem, sp.real)
     w = max(len(r[0]) for r in rows)
@@ -226,9 +231,6 @@ typedef struct {{
   return {d_expr};
 }}
 """
-    fields["nbr_conv"] = (f"\n *   - nbr[k] is the agent index j (1-based) of the k-th neighbour row; the"
-                          f"\n *     control layer looks up d_ij = {n}_pair_spacing(p, i, nbr[k]) "
-                          f"(nbr may\n *     be NULL only when n <= 0).")
     fields["constants_doc"] = runtime_doc(problem)
     return fields
 

@@ -24,14 +24,25 @@ int main(void) {
     const int nbr[2] = {1, 5};          /* the neighbours' agent indices j (for d_ij) */
     double u[paper_single_M], phi[paper_single_M];
     paper_single_params p = paper_single_params_default();   /* the spec's values */
+    paper_single_agent me;              /* agent 3 at t = 1.5 (v: unused, single integrator) */
+    paper_single_neighbours nb;         /* its two neighbour rows */
+    me.i = 3;
+    me.t = 1.5;
+    me.x = x;
+    me.v = NULL;
+    nb.n = 2;
+    nb.ids = nbr;
+    nb.rel_x = rel_x;
+    nb.rel_v = NULL;                    /* unused by the single integrator */
+    nb.initial = initial;
 
-    paper_single_control(&p, 3, 1.5, x, NULL, 2, nbr, rel_x, NULL, initial, u);
+    paper_single_control(&p, &me, &nb, u);
     paper_single_phi(&p, 3, 1.5, x, NULL, phi);
     printf("u = %.17g %.17g\n", u[0], u[1]);
     printf("phi = %.17g %.17g\n", phi[0], phi[1]);
 
     p.beta = 3.0;                       /* tuning on the robot: no regeneration */
-    paper_single_control(&p, 3, 1.5, x, NULL, 2, nbr, rel_x, NULL, initial, u);
+    paper_single_control(&p, &me, &nb, u);
     printf("u(beta=3) = %.17g %.17g\n", u[0], u[1]);
     p.tau = 2.0;
     paper_single_phi(&p, 3, 1.5, x, NULL, phi);

@@ -29,10 +29,12 @@
  *   - The agent index i is 1-based, as in the paper: 1..paper_double_N.  For i outside
  *     that range every output element is NaN (the potential functions take no i).
  *   - Vectors are arrays of paper_double_M doubles in the order of the spec's state
- *     (rx, ry); matrices are row-major; rel_x, rel_v are n rows of
- *     paper_double_M doubles, row k for the k-th neighbour j: rel_x[k] = x_i - x_j,
- *     rel_v[k] = v_i - v_j.  n <= 0 means no neighbours (rel_x, rel_v and initial
- *     may then be NULL).
+ *     (rx, ry); matrices are row-major.
+ *   - The control functions take the agent as a paper_double_agent (i, t, x_i, v_i) and
+ *     its neighbours as a paper_double_neighbours: n rows, row k for the k-th neighbour
+ *     j, ids[k] = j, rel_x[k] = x_i - x_j, rel_v[k] = v_i - v_j (rows of paper_double_M
+ *     doubles), initial[k].  n <= 0 means no neighbours (the row pointers may then
+ *     be NULL); the two struct pointers are never NULL.
  *   - Every function is reentrant: no global or static mutable state, no heap
  *     allocation (work memory is a few fixed-size local arrays); C99 and <math.h>
  *     only (link with -lm).
@@ -98,10 +100,29 @@ void paper_double_potential_grad(const double *rel, int initial, double *out);
 
 /* --- control layer (shared C), Eq. (11) --- */
 
+/* agent i at time t: the agent's own arguments of the control functions */
+typedef struct {
+  int i;            /* agent index 1..paper_double_N (outside: every output is NaN) */
+  double t;         /* time */
+  const double *x;  /* [M] position x_i */
+  const double *v;  /* [M] velocity v_i */
+} paper_double_agent;
+
+/* the neighbour rows of agent i, row k for the k-th neighbour j in N_i */
+typedef struct {
+  int n;                /* number of neighbour rows (n <= 0: none; the pointers may
+                           then be NULL) */
+  const int *ids;       /* [n] agent index j (1-based) of row k (unused by this
+                           controller: may be NULL) */
+  const double *rel_x;  /* [n*M] row k = x_i - x_j */
+  const double *rel_v;  /* [n*M] v_i - v_j */
+  const int *initial;   /* [n] nonzero if (i, j) were neighbours at t = 0 (barrier
+                           potential) */
+} paper_double_neighbours;
+
 /* s = sum_k dV_ij/dx_i(rel_x[k], initial[k]), w = sum_k rel_v[k] (the neighbour sums
  * of Eq. (11)) */
-void paper_double_control_sums(int n, const double *rel_x, const double *rel_v,
-    const int *initial, double *s, double *w);
+void paper_double_control_sums(const paper_double_neighbours *nb, double *s, double *w);
 
 /* u = -s - alpha w - beta sigma + phi (Eq. (11) from its terms; sigma: the summed sign
  * term, sum_k sgn(rel_v[k]) or any selection of the set-valued Sgn) */
@@ -109,14 +130,13 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
     const double *phi, double alpha, double beta, double *u);
 
 /* u_i of Eq. (11) with gains alpha, beta given at run time: -sum_k dV/dx_i(rel_x[k],
- * initial[k]) - alpha sum_k rel_v[k] - beta sum_k sgn(rel_v[k]) + phi_i. rel_x, rel_v:
- * n rows of M doubles (x_i - x_j, v_i - v_j) of the neighbours j in N_i; every row
- * passed is summed. */
-void paper_double_control_gains(int i, double t, const double *x, const double *v, int n, const double *rel_x, const double *rel_v, const int *initial, double alpha, double beta, double *u);
+ * initial[k]) - alpha sum_k rel_v[k] - beta sum_k sgn(rel_v[k]) + phi_i. nb: the rows
+ * of the neighbours j in N_i; every row passed is summed. */
+void paper_double_control_gains(const paper_double_agent *ag, const paper_double_neighbours *nb, double alpha, double beta, double *u);
 
-/* paper_double_control_gains(..., paper_double_ALPHA, paper_double_BETA, u): u_i of Eq. (11)
+/* paper_double_control_gains(ag, nb, paper_double_ALPHA, paper_double_BETA, u): u_i of Eq. (11)
  * with the compiled-in gains */
-void paper_double_control(int i, double t, const double *x, const double *v, int n, const double *rel_x, const double *rel_v, const int *initial, double *u);
+void paper_double_control(const paper_double_agent *ag, const paper_double_neighbours *nb, double *u);
 
 #ifdef __cplusplus
 }

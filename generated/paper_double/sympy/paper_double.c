@@ -877,28 +877,25 @@ double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]),   w = sum_k rel_v[k].
  *   p        the run-time parameters (paper_double_params)
  *   i        agent index 1..paper_double_N of the agent (for d_ij)
- *   n        number of neighbours j in N_i (n <= 0: none, s = w = 0)
- *   nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)
- *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
- *   rel_v    [n*M] row k = v_i - v_j of the k-th neighbour
- *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
+ *   nb       the neighbour rows (paper_double_neighbours; nb->n <= 0: none, s = w = 0):
+ *            rel_x, rel_v, initial, ids (selects d_ij)
  *   s        [M] output
  *   w        [M] output
  * Total ops: 4*n plus n calls of paper_double_potential_grad
  */
-void paper_double_control_sums(const paper_double_params *p, int i, int n, const int *nbr, const double *rel_x, const double *rel_v,
-    const int *initial, double *s, double *w)
+void paper_double_control_sums(const paper_double_params *p, int i, const paper_double_neighbours *nb, double *s, double *w)
 {
   double g[paper_double_M];
-  const double *row = rel_x;
-  const double *vrow = rel_v;
+  const double *row = nb->rel_x;
+  const double *vrow = nb->rel_v;
+  const int n = nb->n;
   int j, k;
   for (k = 0; k < paper_double_M; ++k) {
     s[k] = 0.0;
     w[k] = 0.0;
   }
   for (j = 0; j < n; ++j, row += paper_double_M, vrow += paper_double_M) {
-    paper_double_potential_grad(row, initial[j], p->R, paper_double_pair_spacing(p, i, nbr[j]), g);
+    paper_double_potential_grad(row, nb->initial[j], p->R, paper_double_pair_spacing(p, i, nb->ids[j]), g);
     for (k = 0; k < paper_double_M; ++k) {
       s[k] += g[k];
       w[k] += vrow[k];
@@ -936,32 +933,27 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
  *   u_i = -sum_k dV_ij/dx_i (rel_x[k], initial[k]) - alpha sum_k rel_v[k]
  *         - beta sum_k sgn(rel_v[k]) + phi_i(x_i, v_i, t)  (sgn componentwise, sgn(0) = 0)
  *   p        the run-time parameters (paper_double_params)
- *   i        agent index 1..paper_double_N (outside: u is NaN)
- *   t        time
- *   x        [M] position x_i
- *   v        [M] velocity v_i
- *   n        number of neighbours j in N_i (n <= 0: none)
- *   nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)
- *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
- *   rel_v    [n*M] row k = v_i - v_j of the k-th neighbour
- *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
+ *   ag       the agent (paper_double_agent): i (1..paper_double_N; outside: u is NaN), t,
+ *            x [M] position x_i, v [M] velocity v_i
+ *   nb       the neighbour rows (paper_double_neighbours; nb->n <= 0: none): rel_x,
+ *            rel_v, initial, ids (selects d_ij)
  *   alpha    gain alpha
  *   beta     gain beta
  *   u        [M] output
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
-void paper_double_control_gains(const paper_double_params *p, int i, double t, const double *x, const double *v, int n,
-    const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double alpha,
+void paper_double_control_gains(const paper_double_params *p, const paper_double_agent *ag, const paper_double_neighbours *nb, double alpha,
     double beta, double *u)
 {
   double s[paper_double_M];
   double w[paper_double_M];
   double sigma[paper_double_M];
   double phi[paper_double_M];
-  const double *vrow = rel_v;
+  const double *vrow = nb->rel_v;
+  const int n = nb->n;
   int j, k;
-  paper_double_control_sums(p, i, n, nbr, rel_x, rel_v, initial, s, w);
+  paper_double_control_sums(p, ag->i, nb, s, w);
   for (k = 0; k < paper_double_M; ++k) {
     sigma[k] = 0.0;
   }
@@ -970,7 +962,7 @@ void paper_double_control_gains(const paper_double_params *p, int i, double t, c
       sigma[k] += paper_double_sgn(vrow[k]);
     }
   }
-  paper_double_phi(p, i, t, x, v, phi);
+  paper_double_phi(p, ag->i, ag->t, ag->x, ag->v, phi);
   paper_double_control_assemble(s, w, sigma, phi, alpha, beta, u);
 }
 
@@ -979,8 +971,7 @@ void paper_double_control_gains(const paper_double_params *p, int i, double t, c
  * p->beta (Eq. (11)); arguments as there.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
-void paper_double_control(const paper_double_params *p, int i, double t, const double *x, const double *v, int n,
-    const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double *u)
+void paper_double_control(const paper_double_params *p, const paper_double_agent *ag, const paper_double_neighbours *nb, double *u)
 {
-  paper_double_control_gains(p, i, t, x, v, n, nbr, rel_x, rel_v, initial, p->alpha, p->beta, u);
+  paper_double_control_gains(p, ag, nb, p->alpha, p->beta, u);
 }

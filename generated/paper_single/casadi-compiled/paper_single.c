@@ -990,28 +990,25 @@ static double paper_single_sgn(double a)
 
 /*
  * paper_single_control_sums: the neighbour sum of Eq. (5),
- *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]).
- *   n        number of neighbours j in N_i (n <= 0: none, s = 0)
- *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
- *   rel_v    unused (may be NULL)
- *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
+ *   s = sum_k dV_ij/dx_i (nb->rel_x[k], nb->initial[k]).
+ *   nb       the neighbour rows (paper_single_neighbours; nb->n <= 0: none, s = 0):
+ *            rel_x, initial; ids unused (may be NULL); rel_v unused (may be NULL)
  *   s        [M] output
  *   w        unused (may be NULL; the velocity sum is a double-integrator term)
  * Total ops: 2*n plus n calls of paper_single_potential_grad
  */
-void paper_single_control_sums(int n, const double *rel_x, const double *rel_v,
-    const int *initial, double *s, double *w)
+void paper_single_control_sums(const paper_single_neighbours *nb, double *s, double *w)
 {
   double g[paper_single_M];
-  const double *row = rel_x;
+  const double *row = nb->rel_x;
+  const int n = nb->n;
   int j, k;
-  (void)rel_v;
   (void)w;
   for (k = 0; k < paper_single_M; ++k) {
     s[k] = 0.0;
   }
   for (j = 0; j < n; ++j, row += paper_single_M) {
-    paper_single_potential_grad(row, initial[j], g);
+    paper_single_potential_grad(row, nb->initial[j], g);
     for (k = 0; k < paper_single_M; ++k) {
       s[k] += g[k];
     }
@@ -1047,33 +1044,28 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
  * at run time (tau is folded into paper_single_phi):
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
- *   i        agent index 1..paper_single_N (outside: u is NaN)
- *   t        time
- *   x        [M] position x_i
- *   v        unused (may be NULL)
- *   n        number of neighbours j in N_i (n <= 0: none)
- *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
- *   rel_v    unused (may be NULL)
- *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
+ *   ag       the agent (paper_single_agent): i (1..paper_single_N; outside: u is NaN), t,
+ *            x [M] position x_i; v unused (may be NULL)
+ *   nb       the neighbour rows (paper_single_neighbours; nb->n <= 0: none): rel_x,
+ *            initial; ids unused (may be NULL); rel_v unused (may be NULL)
  *   alpha    gain alpha
  *   beta     gain beta
  *   u        [M] output
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control_gains(int i, double t, const double *x, const double *v, int n,
-    const double *rel_x, const double *rel_v, const int *initial, double alpha,
+void paper_single_control_gains(const paper_single_agent *ag, const paper_single_neighbours *nb, double alpha,
     double beta, double *u)
 {
   double s[paper_single_M];
   double sigma[paper_single_M];
   double phi[paper_single_M];
   int k;
-  paper_single_control_sums(n, rel_x, rel_v, initial, s, 0);
+  paper_single_control_sums(nb, s, 0);
   for (k = 0; k < paper_single_M; ++k) {
     sigma[k] = paper_single_sgn(s[k]);
   }
-  paper_single_phi(i, t, x, v, phi);
+  paper_single_phi(ag->i, ag->t, ag->x, ag->v, phi);
   paper_single_control_assemble(s, 0, sigma, phi, alpha, beta, u);
 }
 
@@ -1082,8 +1074,7 @@ void paper_single_control_gains(int i, double t, const double *x, const double *
  * paper_single_BETA (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control(int i, double t, const double *x, const double *v, int n,
-    const double *rel_x, const double *rel_v, const int *initial, double *u)
+void paper_single_control(const paper_single_agent *ag, const paper_single_neighbours *nb, double *u)
 {
-  paper_single_control_gains(i, t, x, v, n, rel_x, rel_v, initial, paper_single_ALPHA, paper_single_BETA, u);
+  paper_single_control_gains(ag, nb, paper_single_ALPHA, paper_single_BETA, u);
 }

@@ -1106,31 +1106,27 @@ double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
 
 /*
  * paper_single_control_sums: the neighbour sum of Eq. (5),
- *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]).
+ *   s = sum_k dV_ij/dx_i (nb->rel_x[k], nb->initial[k]).
  *   p        the run-time parameters (paper_single_params)
  *   i        agent index 1..paper_single_N of the agent (for d_ij)
- *   n        number of neighbours j in N_i (n <= 0: none, s = 0)
- *   nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)
- *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
- *   rel_v    unused (may be NULL)
- *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
+ *   nb       the neighbour rows (paper_single_neighbours; nb->n <= 0: none, s = 0):
+ *            rel_x, initial, ids (selects d_ij); rel_v unused (may be NULL)
  *   s        [M] output
  *   w        unused (may be NULL; the velocity sum is a double-integrator term)
  * Total ops: 2*n plus n calls of paper_single_potential_grad
  */
-void paper_single_control_sums(const paper_single_params *p, int i, int n, const int *nbr, const double *rel_x, const double *rel_v,
-    const int *initial, double *s, double *w)
+void paper_single_control_sums(const paper_single_params *p, int i, const paper_single_neighbours *nb, double *s, double *w)
 {
   double g[paper_single_M];
-  const double *row = rel_x;
+  const double *row = nb->rel_x;
+  const int n = nb->n;
   int j, k;
-  (void)rel_v;
   (void)w;
   for (k = 0; k < paper_single_M; ++k) {
     s[k] = 0.0;
   }
   for (j = 0; j < n; ++j, row += paper_single_M) {
-    paper_single_potential_grad(row, initial[j], p->R, paper_single_pair_spacing(p, i, nbr[j]), g);
+    paper_single_potential_grad(row, nb->initial[j], p->R, paper_single_pair_spacing(p, i, nb->ids[j]), g);
     for (k = 0; k < paper_single_M; ++k) {
       s[k] += g[k];
     }
@@ -1167,34 +1163,28 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
  *   p        the run-time parameters (paper_single_params)
- *   i        agent index 1..paper_single_N (outside: u is NaN)
- *   t        time
- *   x        [M] position x_i
- *   v        unused (may be NULL)
- *   n        number of neighbours j in N_i (n <= 0: none)
- *   nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)
- *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
- *   rel_v    unused (may be NULL)
- *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
+ *   ag       the agent (paper_single_agent): i (1..paper_single_N; outside: u is NaN), t,
+ *            x [M] position x_i; v unused (may be NULL)
+ *   nb       the neighbour rows (paper_single_neighbours; nb->n <= 0: none): rel_x,
+ *            initial, ids (selects d_ij); rel_v unused (may be NULL)
  *   alpha    gain alpha
  *   beta     gain beta
  *   u        [M] output
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control_gains(const paper_single_params *p, int i, double t, const double *x, const double *v, int n,
-    const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double alpha,
+void paper_single_control_gains(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, double alpha,
     double beta, double *u)
 {
   double s[paper_single_M];
   double sigma[paper_single_M];
   double phi[paper_single_M];
   int k;
-  paper_single_control_sums(p, i, n, nbr, rel_x, rel_v, initial, s, 0);
+  paper_single_control_sums(p, ag->i, nb, s, 0);
   for (k = 0; k < paper_single_M; ++k) {
     sigma[k] = paper_single_sgn(s[k]);
   }
-  paper_single_phi(p, i, t, x, v, phi);
+  paper_single_phi(p, ag->i, ag->t, ag->x, ag->v, phi);
   paper_single_control_assemble(s, 0, sigma, phi, alpha, beta, u);
 }
 
@@ -1203,8 +1193,7 @@ void paper_single_control_gains(const paper_single_params *p, int i, double t, c
  * p->beta (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control(const paper_single_params *p, int i, double t, const double *x, const double *v, int n,
-    const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double *u)
+void paper_single_control(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, double *u)
 {
-  paper_single_control_gains(p, i, t, x, v, n, nbr, rel_x, rel_v, initial, p->alpha, p->beta, u);
+  paper_single_control_gains(p, ag, nb, p->alpha, p->beta, u);
 }

@@ -39,13 +39,12 @@
  *   - The agent index i is 1-based, as in the paper: 1..weighted_params_N.  For i outside
  *     that range every output element is NaN (the potential functions take no i).
  *   - Vectors are arrays of weighted_params_M doubles in the order of the spec's state
- *     (rx, ry); matrices are row-major; rel_x, rel_v are n rows of
- *     weighted_params_M doubles, row k for the k-th neighbour j: rel_x[k] = x_i - x_j,
- *     rel_v[k] = v_i - v_j.  n <= 0 means no neighbours (rel_x, rel_v and initial
- *     may then be NULL).
- *   - nbr[k] is the agent index j (1-based) of the k-th neighbour row; the
- *     control layer looks up d_ij = weighted_params_pair_spacing(p, i, nbr[k]) (nbr may
- *     be NULL only when n <= 0).
+ *     (rx, ry); matrices are row-major.
+ *   - The control functions take the agent as a weighted_params_agent (i, t, x_i, v_i) and
+ *     its neighbours as a weighted_params_neighbours: n rows, row k for the k-th neighbour
+ *     j, ids[k] = j, rel_x[k] = x_i - x_j, rel_v[k] = v_i - v_j (rows of weighted_params_M
+ *     doubles), initial[k].  n <= 0 means no neighbours (the row pointers may then
+ *     be NULL); the two struct pointers are never NULL.
  *   - Every function is reentrant: no global or static mutable state, no heap
  *     allocation (work memory is a few fixed-size local arrays); C99 and <math.h>
  *     only (link with -lm).
@@ -142,10 +141,30 @@ void weighted_params_potential_grad(const double *rel, int initial, double R, do
 
 /* --- control layer (shared C), Eq. (5) --- */
 
+/* agent i at time t: the agent's own arguments of the control functions */
+typedef struct {
+  int i;            /* agent index 1..weighted_params_N (outside: every output is
+                       NaN) */
+  double t;         /* time */
+  const double *x;  /* [M] position x_i */
+  const double *v;  /* unused by the single integrator (may be NULL) */
+} weighted_params_agent;
+
+/* the neighbour rows of agent i, row k for the k-th neighbour j in N_i */
+typedef struct {
+  int n;                /* number of neighbour rows (n <= 0: none; the pointers may
+                           then be NULL) */
+  const int *ids;       /* [n] agent index j (1-based) of row k: selects d_ij =
+                           weighted_params_pair_spacing(p, i, ids[k]) */
+  const double *rel_x;  /* [n*M] row k = x_i - x_j */
+  const double *rel_v;  /* unused by the single integrator (may be NULL) */
+  const int *initial;   /* [n] nonzero if (i, j) were neighbours at t = 0 (barrier
+                           potential) */
+} weighted_params_neighbours;
+
 /* s = sum_k dV_ij/dx_i(rel_x[k], initial[k]) (the neighbour sum of Eq. (5)); rel_v and
  * w unused (may be NULL) */
-void weighted_params_control_sums(const weighted_params_params *p, int i, int n, const int *nbr, const double *rel_x, const double *rel_v,
-    const int *initial, double *s, double *w);
+void weighted_params_control_sums(const weighted_params_params *p, int i, const weighted_params_neighbours *nb, double *s, double *w);
 
 /* u = -alpha s - beta sigma + phi (Eq. (5) from its terms; sigma: the sign term,
  * sgn(s) or any selection of the set-valued Sgn(s)); w unused (may be NULL) */
@@ -154,14 +173,13 @@ void weighted_params_control_assemble(const double *s, const double *w, const do
 
 /* u_i of Eq. (5) with gains alpha, beta given at run time: -alpha s - beta sgn(s) +
  * phi_i, s = sum_k dV/dx_i(rel_x[k], initial[k]); v and rel_v unused (may be NULL).
- * rel_x, rel_v: n rows of M doubles (x_i - x_j, v_i - v_j) of the neighbours j in N_i;
- * every row passed is summed. tau is p->tau (in phi_i); d_ij =
- * weighted_params_pair_spacing(p, i, nbr[k]). */
-void weighted_params_control_gains(const weighted_params_params *p, int i, double t, const double *x, const double *v, int n, const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double alpha, double beta, double *u);
+ * nb: the rows of the neighbours j in N_i; every row passed is summed. tau is p->tau
+ * (in phi_i); d_ij = weighted_params_pair_spacing(p, ag->i, nb->ids[k]). */
+void weighted_params_control_gains(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, double alpha, double beta, double *u);
 
-/* weighted_params_control_gains(..., p->alpha, p->beta, u): u_i of Eq. (5)
+/* weighted_params_control_gains(p, ag, nb, p->alpha, p->beta, u): u_i of Eq. (5)
  * with the gains p->alpha, p->beta */
-void weighted_params_control(const weighted_params_params *p, int i, double t, const double *x, const double *v, int n, const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double *u);
+void weighted_params_control(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, double *u);
 
 #ifdef __cplusplus
 }

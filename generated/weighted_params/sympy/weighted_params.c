@@ -628,31 +628,27 @@ double weighted_params_pair_spacing(const weighted_params_params *p, int i, int 
 
 /*
  * weighted_params_control_sums: the neighbour sum of Eq. (5),
- *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]).
+ *   s = sum_k dV_ij/dx_i (nb->rel_x[k], nb->initial[k]).
  *   p        the run-time parameters (weighted_params_params)
  *   i        agent index 1..weighted_params_N of the agent (for d_ij)
- *   n        number of neighbours j in N_i (n <= 0: none, s = 0)
- *   nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)
- *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
- *   rel_v    unused (may be NULL)
- *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
+ *   nb       the neighbour rows (weighted_params_neighbours; nb->n <= 0: none, s = 0):
+ *            rel_x, initial, ids (selects d_ij); rel_v unused (may be NULL)
  *   s        [M] output
  *   w        unused (may be NULL; the velocity sum is a double-integrator term)
  * Total ops: 2*n plus n calls of weighted_params_potential_grad
  */
-void weighted_params_control_sums(const weighted_params_params *p, int i, int n, const int *nbr, const double *rel_x, const double *rel_v,
-    const int *initial, double *s, double *w)
+void weighted_params_control_sums(const weighted_params_params *p, int i, const weighted_params_neighbours *nb, double *s, double *w)
 {
   double g[weighted_params_M];
-  const double *row = rel_x;
+  const double *row = nb->rel_x;
+  const int n = nb->n;
   int j, k;
-  (void)rel_v;
   (void)w;
   for (k = 0; k < weighted_params_M; ++k) {
     s[k] = 0.0;
   }
   for (j = 0; j < n; ++j, row += weighted_params_M) {
-    weighted_params_potential_grad(row, initial[j], p->R, weighted_params_pair_spacing(p, i, nbr[j]), g);
+    weighted_params_potential_grad(row, nb->initial[j], p->R, weighted_params_pair_spacing(p, i, nb->ids[j]), g);
     for (k = 0; k < weighted_params_M; ++k) {
       s[k] += g[k];
     }
@@ -689,34 +685,28 @@ void weighted_params_control_assemble(const double *s, const double *w, const do
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
  *   p        the run-time parameters (weighted_params_params)
- *   i        agent index 1..weighted_params_N (outside: u is NaN)
- *   t        time
- *   x        [M] position x_i
- *   v        unused (may be NULL)
- *   n        number of neighbours j in N_i (n <= 0: none)
- *   nbr      [n] agent index j (1-based) of the k-th neighbour (selects d_ij)
- *   rel_x    [n*M] row k = x_i - x_j of the k-th neighbour
- *   rel_v    unused (may be NULL)
- *   initial  [n] nonzero if pair (i, j) were neighbours at t = 0 (barrier potential)
+ *   ag       the agent (weighted_params_agent): i (1..weighted_params_N; outside: u is NaN), t,
+ *            x [M] position x_i; v unused (may be NULL)
+ *   nb       the neighbour rows (weighted_params_neighbours; nb->n <= 0: none): rel_x,
+ *            initial, ids (selects d_ij); rel_v unused (may be NULL)
  *   alpha    gain alpha
  *   beta     gain beta
  *   u        [M] output
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 16 + 2*n plus weighted_params_phi and n calls of weighted_params_potential_grad
  */
-void weighted_params_control_gains(const weighted_params_params *p, int i, double t, const double *x, const double *v, int n,
-    const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double alpha,
+void weighted_params_control_gains(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, double alpha,
     double beta, double *u)
 {
   double s[weighted_params_M];
   double sigma[weighted_params_M];
   double phi[weighted_params_M];
   int k;
-  weighted_params_control_sums(p, i, n, nbr, rel_x, rel_v, initial, s, 0);
+  weighted_params_control_sums(p, ag->i, nb, s, 0);
   for (k = 0; k < weighted_params_M; ++k) {
     sigma[k] = weighted_params_sgn(s[k]);
   }
-  weighted_params_phi(p, i, t, x, v, phi);
+  weighted_params_phi(p, ag->i, ag->t, ag->x, ag->v, phi);
   weighted_params_control_assemble(s, 0, sigma, phi, alpha, beta, u);
 }
 
@@ -725,8 +715,7 @@ void weighted_params_control_gains(const weighted_params_params *p, int i, doubl
  * p->beta (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus weighted_params_phi and n calls of weighted_params_potential_grad
  */
-void weighted_params_control(const weighted_params_params *p, int i, double t, const double *x, const double *v, int n,
-    const int *nbr, const double *rel_x, const double *rel_v, const int *initial, double *u)
+void weighted_params_control(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, double *u)
 {
-  weighted_params_control_gains(p, i, t, x, v, n, nbr, rel_x, rel_v, initial, p->alpha, p->beta, u);
+  weighted_params_control_gains(p, ag, nb, p->alpha, p->beta, u);
 }

@@ -98,9 +98,11 @@ void paper_double_potential_grad(const double *rel, int initial, double *out)
 static double sgn(double a) { return a > 0.0 ? 1.0 : (a < 0.0 ? -1.0 : 0.0); }
 
 /* Hand-written control layer (the API of codegen/c's shared templates). */
-void paper_double_control_sums(int n, const double *rel_x, const double *rel_v,
-                       const int *initial, double *s, double *w)
+void paper_double_control_sums(const paper_double_neighbours *nb, double *s, double *w)
 {
+    const int n = nb->n;
+    const double *rel_x = nb->rel_x, *rel_v = nb->rel_v;
+    const int *initial = nb->initial;
     double g[paper_double_M];
     int k, d;
     for (d = 0; d < paper_double_M; ++d) {
@@ -130,29 +132,26 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
     }
 }
 
-void paper_double_control_gains(int i, double t, const double *x, const double *v, int n,
-                        const double *rel_x, const double *rel_v, const int *initial,
-                        double alpha, double beta, double *u)
+void paper_double_control_gains(const paper_double_agent *ag, const paper_double_neighbours *nb, double alpha,
+                        double beta, double *u)
 {
     double s[paper_double_M], w[paper_double_M], ss[paper_double_M], phi[paper_double_M];
     int k, d;
-    paper_double_control_sums(n, rel_x, rel_v, initial, s, w);
+    paper_double_control_sums(nb, s, w);
     for (d = 0; d < paper_double_M; ++d) {
 #if paper_double_DYNAMICS == 1
         ss[d] = sgn(s[d]);
 #else
         ss[d] = 0.0;
-        for (k = 0; k < n; ++k) ss[d] += sgn(rel_v[paper_double_M * k + d]);
+        for (k = 0; k < nb->n; ++k) ss[d] += sgn(nb->rel_v[paper_double_M * k + d]);
 #endif
     }
     (void)k;
-    paper_double_phi(i, t, x, v, phi);
+    paper_double_phi(ag->i, ag->t, ag->x, ag->v, phi);
     paper_double_control_assemble(s, w, ss, phi, alpha, beta, u);
 }
 
-void paper_double_control(int i, double t, const double *x, const double *v,
-                  int n, const double *rel_x, const double *rel_v,
-                  const int *initial, double *u)
+void paper_double_control(const paper_double_agent *ag, const paper_double_neighbours *nb, double *u)
 {
-    paper_double_control_gains(i, t, x, v, n, rel_x, rel_v, initial, paper_double_ALPHA, paper_double_BETA, u);
+    paper_double_control_gains(ag, nb, paper_double_ALPHA, paper_double_BETA, u);
 }

@@ -80,9 +80,11 @@ void paper_single_potential_grad(const double *rel, int initial, double *out)
 static double sgn(double a) { return a > 0.0 ? 1.0 : (a < 0.0 ? -1.0 : 0.0); }
 
 /* Hand-written control layer (the API of codegen/c's shared templates). */
-void paper_single_control_sums(int n, const double *rel_x, const double *rel_v,
-                       const int *initial, double *s, double *w)
+void paper_single_control_sums(const paper_single_neighbours *nb, double *s, double *w)
 {
+    const int n = nb->n;
+    const double *rel_x = nb->rel_x, *rel_v = nb->rel_v;
+    const int *initial = nb->initial;
     double g[paper_single_M];
     int k, d;
     for (d = 0; d < paper_single_M; ++d) {
@@ -112,29 +114,26 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
     }
 }
 
-void paper_single_control_gains(int i, double t, const double *x, const double *v, int n,
-                        const double *rel_x, const double *rel_v, const int *initial,
-                        double alpha, double beta, double *u)
+void paper_single_control_gains(const paper_single_agent *ag, const paper_single_neighbours *nb, double alpha,
+                        double beta, double *u)
 {
     double s[paper_single_M], w[paper_single_M], ss[paper_single_M], phi[paper_single_M];
     int k, d;
-    paper_single_control_sums(n, rel_x, rel_v, initial, s, w);
+    paper_single_control_sums(nb, s, w);
     for (d = 0; d < paper_single_M; ++d) {
 #if paper_single_DYNAMICS == 1
         ss[d] = sgn(s[d]);
 #else
         ss[d] = 0.0;
-        for (k = 0; k < n; ++k) ss[d] += sgn(rel_v[paper_single_M * k + d]);
+        for (k = 0; k < nb->n; ++k) ss[d] += sgn(nb->rel_v[paper_single_M * k + d]);
 #endif
     }
     (void)k;
-    paper_single_phi(i, t, x, v, phi);
+    paper_single_phi(ag->i, ag->t, ag->x, ag->v, phi);
     paper_single_control_assemble(s, w, ss, phi, alpha, beta, u);
 }
 
-void paper_single_control(int i, double t, const double *x, const double *v,
-                  int n, const double *rel_x, const double *rel_v,
-                  const int *initial, double *u)
+void paper_single_control(const paper_single_agent *ag, const paper_single_neighbours *nb, double *u)
 {
-    paper_single_control_gains(i, t, x, v, n, rel_x, rel_v, initial, paper_single_ALPHA, paper_single_BETA, u);
+    paper_single_control_gains(ag, nb, paper_single_ALPHA, paper_single_BETA, u);
 }

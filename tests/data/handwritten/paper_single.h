@@ -24,13 +24,25 @@ void paper_single_phi(int i, double t, const double *x, const double *v, double 
 void paper_single_S(int i, double t, const double *x, const double *v, double *S);
 double paper_single_potential(const double *rel, int initial);
 void paper_single_potential_grad(const double *rel, int initial, double *out);
-void paper_single_control_sums(int n, const double *rel_x, const double *rel_v,
-                       const int *initial, double *s, double *w);
+/* the control functions' arguments (the structs the generator emits) */
+typedef struct {
+    int i;            /* agent index 1..paper_single_N */
+    double t;         /* time */
+    const double *x;  /* [M] position x_i */
+    const double *v;  /* [M] velocity v_i (double integrator; single: may be NULL) */
+} paper_single_agent;
+typedef struct {
+    int n;                /* neighbour rows (n <= 0: none) */
+    const int *ids;       /* [n] agent index j of row k (unused here: may be NULL) */
+    const double *rel_x;  /* [n*M] x_i - x_j */
+    const double *rel_v;  /* [n*M] v_i - v_j */
+    const int *initial;   /* [n] 1 if (i, j) were neighbours at t = 0 */
+} paper_single_neighbours;
+void paper_single_control_sums(const paper_single_neighbours *nb, double *s, double *w);
 void paper_single_control_assemble(const double *s, const double *w, const double *sigma,
                            const double *phi, double alpha, double beta, double *u);
-void paper_single_control_gains(int i, double t, const double *x, const double *v, int n, const double *rel_x, const double *rel_v, const int *initial, double alpha, double beta, double *u);
-void paper_single_control(int i, double t, const double *x, const double *v,
-                          int n, const double *rel_x, const double *rel_v,
-                          const int *initial, double *u);
+void paper_single_control_gains(const paper_single_agent *ag, const paper_single_neighbours *nb, double alpha,
+                        double beta, double *u);
+void paper_single_control(const paper_single_agent *ag, const paper_single_neighbours *nb, double *u);
 
 #endif

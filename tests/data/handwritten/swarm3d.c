@@ -108,9 +108,11 @@ void swarm3d_potential_grad(const double *rel, int initial, double *out)
 static double sgn(double a) { return a > 0.0 ? 1.0 : (a < 0.0 ? -1.0 : 0.0); }
 
 /* Hand-written control layer (the API of codegen/c's shared templates). */
-void swarm3d_control_sums(int n, const double *rel_x, const double *rel_v,
-                       const int *initial, double *s, double *w)
+void swarm3d_control_sums(const swarm3d_neighbours *nb, double *s, double *w)
 {
+    const int n = nb->n;
+    const double *rel_x = nb->rel_x, *rel_v = nb->rel_v;
+    const int *initial = nb->initial;
     double g[swarm3d_M];
     int k, d;
     for (d = 0; d < swarm3d_M; ++d) {
@@ -140,29 +142,26 @@ void swarm3d_control_assemble(const double *s, const double *w, const double *si
     }
 }
 
-void swarm3d_control_gains(int i, double t, const double *x, const double *v, int n,
-                        const double *rel_x, const double *rel_v, const int *initial,
-                        double alpha, double beta, double *u)
+void swarm3d_control_gains(const swarm3d_agent *ag, const swarm3d_neighbours *nb, double alpha,
+                        double beta, double *u)
 {
     double s[swarm3d_M], w[swarm3d_M], ss[swarm3d_M], phi[swarm3d_M];
     int k, d;
-    swarm3d_control_sums(n, rel_x, rel_v, initial, s, w);
+    swarm3d_control_sums(nb, s, w);
     for (d = 0; d < swarm3d_M; ++d) {
 #if swarm3d_DYNAMICS == 1
         ss[d] = sgn(s[d]);
 #else
         ss[d] = 0.0;
-        for (k = 0; k < n; ++k) ss[d] += sgn(rel_v[swarm3d_M * k + d]);
+        for (k = 0; k < nb->n; ++k) ss[d] += sgn(nb->rel_v[swarm3d_M * k + d]);
 #endif
     }
     (void)k;
-    swarm3d_phi(i, t, x, v, phi);
+    swarm3d_phi(ag->i, ag->t, ag->x, ag->v, phi);
     swarm3d_control_assemble(s, w, ss, phi, alpha, beta, u);
 }
 
-void swarm3d_control(int i, double t, const double *x, const double *v,
-                  int n, const double *rel_x, const double *rel_v,
-                  const int *initial, double *u)
+void swarm3d_control(const swarm3d_agent *ag, const swarm3d_neighbours *nb, double *u)
 {
-    swarm3d_control_gains(i, t, x, v, n, rel_x, rel_v, initial, swarm3d_ALPHA, swarm3d_BETA, u);
+    swarm3d_control_gains(ag, nb, swarm3d_ALPHA, swarm3d_BETA, u);
 }

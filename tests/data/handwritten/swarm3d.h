@@ -29,13 +29,25 @@ void swarm3d_phi(int i, double t, const double *x, const double *v, double *phi)
 void swarm3d_S(int i, double t, const double *x, const double *v, double *S);
 double swarm3d_potential(const double *rel, int initial);
 void swarm3d_potential_grad(const double *rel, int initial, double *out);
-void swarm3d_control_sums(int n, const double *rel_x, const double *rel_v,
-                       const int *initial, double *s, double *w);
+/* the control functions' arguments (the structs the generator emits) */
+typedef struct {
+    int i;            /* agent index 1..swarm3d_N */
+    double t;         /* time */
+    const double *x;  /* [M] position x_i */
+    const double *v;  /* [M] velocity v_i (double integrator; single: may be NULL) */
+} swarm3d_agent;
+typedef struct {
+    int n;                /* neighbour rows (n <= 0: none) */
+    const int *ids;       /* [n] agent index j of row k (unused here: may be NULL) */
+    const double *rel_x;  /* [n*M] x_i - x_j */
+    const double *rel_v;  /* [n*M] v_i - v_j */
+    const int *initial;   /* [n] 1 if (i, j) were neighbours at t = 0 */
+} swarm3d_neighbours;
+void swarm3d_control_sums(const swarm3d_neighbours *nb, double *s, double *w);
 void swarm3d_control_assemble(const double *s, const double *w, const double *sigma,
                            const double *phi, double alpha, double beta, double *u);
-void swarm3d_control_gains(int i, double t, const double *x, const double *v, int n, const double *rel_x, const double *rel_v, const int *initial, double alpha, double beta, double *u);
-void swarm3d_control(int i, double t, const double *x, const double *v,
-                     int n, const double *rel_x, const double *rel_v,
-                     const int *initial, double *u);
+void swarm3d_control_gains(const swarm3d_agent *ag, const swarm3d_neighbours *nb, double alpha,
+                        double beta, double *u);
+void swarm3d_control(const swarm3d_agent *ag, const swarm3d_neighbours *nb, double *u);
 
 #endif

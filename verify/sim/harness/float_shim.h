@@ -22,8 +22,6 @@ enum { TVS_FL_ROWS = TVS_N * TVS_M, TVS_FL_Z = TVS_Z + 1 };
 #define TVS_FL_PC p,
 #define TVS_FL_ID int si,
 #define TVS_FL_IC si,
-#define TVS_FL_ND const int *nbr,
-#define TVS_FL_NC nbr,
 #define TVS_FL_RD , double R, double d
 #define TVS_FL_RC , (float)R, (float)d
 #else
@@ -31,8 +29,6 @@ enum { TVS_FL_ROWS = TVS_N * TVS_M, TVS_FL_Z = TVS_Z + 1 };
 #define TVS_FL_PC
 #define TVS_FL_ID
 #define TVS_FL_IC
-#define TVS_FL_ND
-#define TVS_FL_NC
 #define TVS_FL_RD
 #define TVS_FL_RC
 #endif
@@ -94,18 +90,42 @@ static void tvs_fl_potgrad(const double *rel, int initial TVS_FL_RD, double *out
     tvs_fl_out(out, of, TVS_M);
 }
 
-static void tvs_fl_control_sums(TVS_FL_PD TVS_FL_ID int n, TVS_FL_ND const double *rel_x,
-                                const double *rel_v, const int *initial, double *s, double *w)
+/* the controller's float NAME_neighbours of the double rows b: rx, rv hold the float
+   copies of rel_x, rel_v (at most NAME_N rows; the caller checks b->n) */
+static TVS_SYM(neighbours) tvs_fl_nbrs(const tvs_nbrs *b, float *rx, float *rv)
+{
+    TVS_SYM(neighbours) f;
+    int rows = b->n > 0 ? b->n * TVS_M : 0;
+    f.n = b->n;
+    f.ids = b->ids;
+    f.rel_x = tvs_fl_in(rx, b->rel_x, rows);
+    f.rel_v = tvs_fl_in(rv, b->rel_v, rows);
+    f.initial = b->initial;
+    return f;
+}
+
+/* the controller's float NAME_agent of the double agent a: xf, vf hold x, v */
+static TVS_SYM(agent) tvs_fl_agent(const tvs_agent *a, float *xf, float *vf)
+{
+    TVS_SYM(agent) f;
+    f.i = a->i;
+    f.t = (float)a->t;
+    f.x = tvs_fl_in(xf, a->x, TVS_M);
+    f.v = tvs_fl_in(vf, a->v, TVS_M);
+    return f;
+}
+
+static void tvs_fl_control_sums(TVS_FL_PD TVS_FL_ID const tvs_nbrs *nb, double *s, double *w)
 {
     float rx[TVS_FL_ROWS], rv[TVS_FL_ROWS], sf[TVS_MM], wf[TVS_MM];
-    int rows = n > 0 ? n * TVS_M : 0;
-    if (n > TVS_N) {
+    TVS_SYM(neighbours) fnb;
+    if (nb->n > TVS_N) {
         tvs_fl_nan(s, TVS_M);
         if (w) tvs_fl_nan(w, TVS_M);
         return;
     }
-    TVS_SYM(control_sums)(TVS_FL_PC TVS_FL_IC n, TVS_FL_NC tvs_fl_in(rx, rel_x, rows), tvs_fl_in(rv, rel_v, rows),
-                          initial, sf, w ? wf : 0);
+    fnb = tvs_fl_nbrs(nb, rx, rv);
+    TVS_SYM(control_sums)(TVS_FL_PC TVS_FL_IC &fnb, sf, w ? wf : 0);
     tvs_fl_out(s, sf, TVS_M);
     tvs_fl_out(w, wf, TVS_M);
 }
@@ -121,34 +141,34 @@ static void tvs_fl_control_assemble(const double *s, const double *w, const doub
 }
 
 #ifndef TVS_LAW   /* a law's loop calls NAME_control_law instead */
-static void tvs_fl_control_gains(TVS_FL_PD int i, double t, const double *x, const double *v,
-                                 int n, TVS_FL_ND const double *rel_x, const double *rel_v, const int *initial,
+static void tvs_fl_control_gains(TVS_FL_PD const tvs_agent *ag, const tvs_nbrs *nb,
                                  double alpha, double beta, double *u)
 {
     float xf[TVS_MM], vf[TVS_MM], rx[TVS_FL_ROWS], rv[TVS_FL_ROWS], uf[TVS_MM];
-    int rows = n > 0 ? n * TVS_M : 0;
-    if (n > TVS_N) {
+    TVS_SYM(agent) fag;
+    TVS_SYM(neighbours) fnb;
+    if (nb->n > TVS_N) {
         tvs_fl_nan(u, TVS_M);
         return;
     }
-    TVS_SYM(control_gains)(TVS_FL_PC i, (float)t, tvs_fl_in(xf, x, TVS_M),
-                           tvs_fl_in(vf, v, TVS_M), n, TVS_FL_NC tvs_fl_in(rx, rel_x, rows), tvs_fl_in(rv, rel_v, rows), initial,
-                           (float)alpha, (float)beta, uf);
+    fag = tvs_fl_agent(ag, xf, vf);
+    fnb = tvs_fl_nbrs(nb, rx, rv);
+    TVS_SYM(control_gains)(TVS_FL_PC &fag, &fnb, (float)alpha, (float)beta, uf);
     tvs_fl_out(u, uf, TVS_M);
 }
 
-static void tvs_fl_control(TVS_FL_PD int i, double t, const double *x, const double *v, int n,
-                           TVS_FL_ND const double *rel_x, const double *rel_v, const int *initial,
-                           double *u)
+static void tvs_fl_control(TVS_FL_PD const tvs_agent *ag, const tvs_nbrs *nb, double *u)
 {
     float xf[TVS_MM], vf[TVS_MM], rx[TVS_FL_ROWS], rv[TVS_FL_ROWS], uf[TVS_MM];
-    int rows = n > 0 ? n * TVS_M : 0;
-    if (n > TVS_N) {
+    TVS_SYM(agent) fag;
+    TVS_SYM(neighbours) fnb;
+    if (nb->n > TVS_N) {
         tvs_fl_nan(u, TVS_M);
         return;
     }
-    TVS_SYM(control)(TVS_FL_PC i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M), n,
-                     TVS_FL_NC tvs_fl_in(rx, rel_x, rows), tvs_fl_in(rv, rel_v, rows), initial, uf);
+    fag = tvs_fl_agent(ag, xf, vf);
+    fnb = tvs_fl_nbrs(nb, rx, rv);
+    TVS_SYM(control)(TVS_FL_PC &fag, &fnb, uf);
     tvs_fl_out(u, uf, TVS_M);
 }
 
@@ -162,23 +182,23 @@ static void tvs_fl_state_init(TVS_FL_PD int i, const double *x, double *z)
     tvs_fl_out(z, zf, TVS_Z);
 }
 
-static void tvs_fl_control_law(TVS_FL_PD int i, double t, const double *x, const double *v,
-                               const double *z, int n, const double *rel_x, const double *rel_v,
-                               const int *initial, const int *nb, double alpha, double beta,
+static void tvs_fl_control_law(TVS_FL_PD const tvs_agent *ag, const double *z,
+                               const tvs_nbrs *nb, double alpha, double beta,
                                double *u, double *dz)
 {
     float xf[TVS_MM], vf[TVS_MM], zf[TVS_FL_Z], rx[TVS_FL_ROWS], rv[TVS_FL_ROWS];
     float uf[TVS_MM], dzf[TVS_FL_Z];
-    int rows = n > 0 ? n * TVS_M : 0;
-    if (n > TVS_N) {
+    TVS_SYM(agent) fag;
+    TVS_SYM(neighbours) fnb;
+    if (nb->n > TVS_N) {
         tvs_fl_nan(u, TVS_M);
         tvs_fl_nan(dz, TVS_Z);
         return;
     }
-    TVS_SYM(control_law)(TVS_FL_PC i, (float)t, tvs_fl_in(xf, x, TVS_M), tvs_fl_in(vf, v, TVS_M),
-                         tvs_fl_in(zf, z, TVS_Z), n, tvs_fl_in(rx, rel_x, rows),
-                         tvs_fl_in(rv, rel_v, rows), initial, nb, (float)alpha, (float)beta,
-                         uf, dzf);
+    fag = tvs_fl_agent(ag, xf, vf);
+    fnb = tvs_fl_nbrs(nb, rx, rv);
+    TVS_SYM(control_law)(TVS_FL_PC &fag, tvs_fl_in(zf, z, TVS_Z), &fnb, (float)alpha,
+                         (float)beta, uf, dzf);
     tvs_fl_out(u, uf, TVS_M);
     tvs_fl_out(dz, dzf, TVS_Z);
 }

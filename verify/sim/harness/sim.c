@@ -68,21 +68,19 @@ enum { TVS_MM = TVS_M }; /* compile-time state dimension, for small stack arrays
 /* Run-time parameters (codegen/c/params.py): a controller generated with
    --constants runtime (the default) defines NAME_PARAMS_RUNTIME and takes a
    const NAME_params * (the workspace's prm: NAME_params_default() or the caller's
-   struct, tvs_run_args.params) plus the neighbours' agent indices (rel_nb); one
-   generated with --constants compiled has the constants folded in.  TVS_P(w) and
-   TVS_NB(w) expand to the extra arguments, or to nothing. */
+   struct, tvs_run_args.params), and NAME_control_sums the agent index (for d_ij);
+   one generated with --constants compiled has the constants folded in.  TVS_P(w)
+   and TVS_PI(w, i) expand to the extra arguments, or to nothing. */
 #define TVS_RT TVS_SYM(PARAMS_RUNTIME)
 #if TVS_RT
 #define TVS_RT_ON 1
 typedef TVS_SYM(params) tvs_params;
 #define TVS_P(w) (w)->prm,
-#define TVS_NB(w) (w)->rel_nb,
 #define TVS_PI(w, i) (w)->prm, (i),
 #else
 #define TVS_RT_ON 0
 typedef struct { int unused; } tvs_params;
 #define TVS_P(w)
-#define TVS_NB(w)
 #define TVS_PI(w, i)
 #endif
 
@@ -114,6 +112,42 @@ typedef struct { int unused; } tvs_params;
 /* -DTVS_FLOAT: the controller is single precision (tvswarm --scalar float); the plant,
    the integrator and the metrics stay double and every controller call converts at
    the boundary, as on an agent whose float controller reads double sensors. */
+/* The control functions' argument structs, NAME_agent (i, t, x_i, v_i) and
+   NAME_neighbours (n rows: ids, rel_x, rel_v, initial): the generated types, or for a
+   float controller the same fields in double (float_shim.h narrows them at the call,
+   as it does every other argument). */
+#ifdef TVS_FLOAT
+typedef struct { int i; double t; const double *x; const double *v; } tvs_agent;
+typedef struct {
+    int n;
+    const int *ids;
+    const double *rel_x, *rel_v;
+    const int *initial;
+} tvs_nbrs;
+#else
+typedef TVS_SYM(agent) tvs_agent;
+typedef TVS_SYM(neighbours) tvs_nbrs;
+#endif
+static tvs_agent tvs_make_agent(int i, double t, const double *x, const double *v)
+{
+    tvs_agent a;
+    a.i = i;
+    a.t = t;
+    a.x = x;
+    a.v = v;
+    return a;
+}
+static tvs_nbrs tvs_make_nbrs(int n, const int *ids, const double *rel_x,
+                              const double *rel_v, const int *initial)
+{
+    tvs_nbrs b;
+    b.n = n;
+    b.ids = ids;
+    b.rel_x = rel_x;
+    b.rel_v = rel_v;
+    b.initial = initial;
+    return b;
+}
 #ifdef TVS_FLOAT
 #include "float_shim.h"
 #endif
@@ -476,7 +510,7 @@ int tvs_control_loop(int n, int m, double t, double dt, const double *x, const d
     (void)rel_v; (void)initial; (void)reps; (void)u;
     return TVS_ERR_INTEGRATOR;
 #else
-    struct { tvs_params *prm; const int *rel_nb; } c;
+    struct { tvs_params *prm; } c;
     tvs_params prm;
     int64_t r;
     int i;
@@ -493,12 +527,13 @@ int tvs_control_loop(int n, int m, double t, double dt, const double *x, const d
     for (r = 0; r < reps; ++r)
         for (i = 0; i < n; ++i) {
             size_t o = (size_t)ptr[i], om = o * (size_t)m;
-            c.rel_nb = nbr + o;
-            tvs_f_control(TVS_P((&c)) i + 1, t + (double)r * dt, &x[(size_t)i * m], &v[(size_t)i * m],
-                          ptr[i + 1] - ptr[i], TVS_NB((&c)) &rel_x[om], &rel_v[om],
-                          &initial[o], &u[(size_t)i * m]);
+            const tvs_agent ag = tvs_make_agent(i + 1, t + (double)r * dt, &x[(size_t)i * m],
+                                                &v[(size_t)i * m]);
+            const tvs_nbrs nb = tvs_make_nbrs(ptr[i + 1] - ptr[i], nbr + o, &rel_x[om],
+                                              &rel_v[om], &initial[o]);
+            tvs_f_control(TVS_P((&c)) &ag, &nb, &u[(size_t)i * m]);
         }
-    (void)c; /* compiled-in controllers take neither prm nor rel_nb */
+    (void)c; /* compiled-in controllers take no prm */
     return 0;
 #endif
 }

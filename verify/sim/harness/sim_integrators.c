@@ -181,14 +181,15 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
     for (i = 0; i < n; ++i) {
         int cnt = row_view(w, i, w->x);
         const double *xi = &w->x[(size_t)i * m], *vi = &vv[(size_t)i * m];
+        const tvs_agent ag = tvs_make_agent(i + 1, t, xi, vi);
+        const tvs_nbrs nb = tvs_make_nbrs(cnt, w->rel_nb, w->rel_x, w->rel_v, w->rel_init);
         double *ui = &w->u[(size_t)i * m];
         double s[TVS_MM], g[TVS_MM], sabs[TVS_MM], sig[TVS_MM];
         for (d = 0; d < m; ++d) s[d] = sabs[d] = 0.0;
         if (integrator == TVS_EULER) {
 #ifdef TVS_LAW
             (void)runtime;
-            tvs_f_control_law(TVS_P(w) i + 1, t, xi, vi, &w->lz[(size_t)i * TVS_Z], cnt, w->rel_x,
-                              w->rel_v, w->rel_init, w->rel_nb, alpha, beta, ui,
+            tvs_f_control_law(TVS_P(w) &ag, &w->lz[(size_t)i * TVS_Z], &nb, alpha, beta, ui,
                               &w->ldz[(size_t)i * TVS_Z]);
 #else
             if (TVS_FUSED) {
@@ -235,10 +236,9 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
                 continue;
             }
             if (runtime)
-                tvs_f_control_gains(TVS_P(w) i + 1, t, xi, vi, cnt, TVS_NB(w) w->rel_x, w->rel_v, w->rel_init,
-                                    alpha, beta, ui);
+                tvs_f_control_gains(TVS_P(w) &ag, &nb, alpha, beta, ui);
             else
-                tvs_f_control(TVS_P(w) i + 1, t, xi, vi, cnt, TVS_NB(w) w->rel_x, w->rel_v, w->rel_init, ui);
+                tvs_f_control(TVS_P(w) &ag, &nb, ui);
 #endif
             if (dynamics == 1) { /* s_i only for counting sign switches */
                 for (k = 0; k < cnt; ++k) {
@@ -262,7 +262,7 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
             double kappa = 0.0, den;
             double *ph = &w->phi[(size_t)i * m];
             tvs_f_phi(TVS_P(w) i + 1, t, xi, vi, ph);
-            tvs_f_control_sums(TVS_PI(w, i + 1) cnt, TVS_NB(w) w->rel_x, w->rel_v, w->rel_init, s, 0);
+            tvs_f_control_sums(TVS_PI(w, i + 1) &nb, s, 0);
             for (k = 0; k < cnt; ++k)
                 kappa += kappa_term(w, i + 1, w->rel_nb[k], &w->rel_x[(size_t)k * m],
                                     w->rel_init[k], R, sabs);
@@ -276,7 +276,7 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
             double sv[TVS_MM];
             double *ph = &w->phi[(size_t)i * m];
             tvs_f_phi(TVS_P(w) i + 1, t, xi, vi, ph);
-            tvs_f_control_sums(TVS_PI(w, i + 1) cnt, TVS_NB(w) w->rel_x, w->rel_v, w->rel_init, s, sv);
+            tvs_f_control_sums(TVS_PI(w, i + 1) &nb, s, sv);
             for (d = 0; d < m; ++d) sig[d] = 0.0;
             /* coupled: sigma = 0 here (the smooth part of u); pgs_solve adds the sign term */
             if (integrator != TVS_IMPLICIT_SGN_COUPLED)
