@@ -385,6 +385,9 @@ def _dense_only(args) -> int:
         return 0
     head, sec = text.split(SECTION, 1)
     body, sep, rest = sec.partition("\n## ")
+    was = previous_worst(SECTION + body).get("dense24")
+    if was:      # the trend: the value the corpus run wrote
+        row = row.replace("| re-measured alone", f"| {was} in the corpus run; re-measured alone")
     body = re.sub(r"(?m)^\| dense m = 24 `derive`, checks included \|.*$", row.replace("\\", "\\\\"), body)
     RESULTS.write_text(head + SECTION + body + sep + rest, encoding="utf-8")
     print(f"bench.latency: replaced the dense row of {RESULTS}", file=sys.stderr)
