@@ -274,10 +274,21 @@ def test_simulate_and_paper_refuse_non_empty_without_force(tmp_path, capsys):
     assert snapshot(out) == before
 
 
+def _as_from_a_shell():
+    """In the child before exec: SIGINT and SIGTERM at their defaults and unblocked, as a
+    shell starts a command.  A test runner's worker may ignore SIGINT (seen under
+    pytest-xdist in the full suite), and an ignored signal stays ignored across exec, so
+    the child would never see the Ctrl-C these tests send."""
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+
+
 def _spawn(args, cwd):
     return subprocess.Popen([sys.executable, "-m", "verify.cli", *args], cwd=cwd,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=dict(os.environ, PYTHONPATH=str(ROOT)))
+                            env=dict(os.environ, PYTHONPATH=str(ROOT)),
+                            preexec_fn=_as_from_a_shell)
 
 
 def _wait_for(path: Path, proc, timeout=120.0):
@@ -347,7 +358,8 @@ def test_interrupted_regenerate_never_partly_overwrites_generated(tmp_path):
             "sys.exit(run(False, root=Path(sys.argv[1])))")
     proc = subprocess.Popen([sys.executable, "-c", code, str(root)], cwd=tmp_path,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env=dict(os.environ, PYTHONPATH=str(ROOT)))
+                            env=dict(os.environ, PYTHONPATH=str(ROOT)),
+                            preexec_fn=_as_from_a_shell)
     _wait_for(new, proc)
     proc.send_signal(signal.SIGINT)
     proc.communicate(timeout=120)
