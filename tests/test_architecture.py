@@ -284,3 +284,54 @@ def test_the_guard_scan_can_fail():
             "y = guard.simplify(x, fallback=x)\nz = guard.expand(x)\nfut.cancel()\n"
             "from symbolic.guard import simplify\n")
     assert unguarded_calls(good) == []
+
+
+# ---------------------------------------------------------------------------
+# laws: consumers read the LawProgram, never a block's name (issue 25 item 2)
+# ---------------------------------------------------------------------------
+
+#: where a block's name may decide something: the blocks themselves, and the NumPy
+#: reference, the hand-written oracle the differential tests compare against
+LAW_NAME_HOMES = ("symbolic/law/", "verify/sim/reference_law.py", "verify/sim/reference.py")
+
+
+def law_name_branches(source: str, filename: str = "<source>") -> list[str]:
+    """Where ``source`` reads a law's block by name to decide something: an attribute
+    ``placement`` / ``adaptive`` / ``weighted`` of an object named ``law`` (``law.x``,
+    ``p.law.x``), or a comparison with a block name."""
+    from symbolic.law import BLOCKS
+    tree = ast.parse(source, filename)
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute) and node.attr in ("placement", "adaptive", "weighted"):
+            base = node.value
+            name = base.attr if isinstance(base, ast.Attribute) else getattr(base, "id", "")
+            if name == "law":
+                found.append(f"{filename}:{node.lineno}: {ast.unparse(node)}")
+        elif isinstance(node, ast.Compare):
+            for c in (node.left, *node.comparators):
+                if isinstance(c, ast.Constant) and isinstance(c.value, str) and c.value in BLOCKS:
+                    found.append(f"{filename}:{node.lineno}: {ast.unparse(node)}")
+    return found
+
+
+def test_no_consumer_branches_on_a_law_block_name():
+    found = []
+    for pkg in PACKAGES:
+        for f in sorted((ROOT / pkg).rglob("*.py")):
+            rel = f.relative_to(ROOT).as_posix()
+            if rel.startswith(LAW_NAME_HOMES):
+                continue
+            found += law_name_branches(f.read_text(encoding="utf-8"), rel)
+    assert not found, "read the LawProgram (law.program(dynamics)) instead:\n  " + \
+        "\n  ".join(found)
+
+
+def test_the_law_name_scan_can_fail():
+    src = ("def f(problem, law):\n"
+           "    if problem.law.placement == 'pairwise':\n"
+           "        return 1\n"
+           "    return law.adaptive\n")
+    found = law_name_branches(src, "x.py")
+    assert len(found) == 3 and all(f.startswith("x.py:") for f in found)
+    assert law_name_branches("def f(law):\n    return law.program('single').weighted\n") == []
