@@ -11,6 +11,7 @@ from verify.report.markdown import findings_text, run_section, summary_table
 from verify.report.compare import compare_laws, compare_markdown
 from verify.report.law_proofs import proof_summary
 from verify.theory.check_report import run_check
+from verify.theory.gains import run_envelope
 
 EXAMPLES = (
     ("paper_single.toml", "Example 1 — single integrator, Eq. (costfunc1), algorithm Eq. (usingleswarm)"),
@@ -56,8 +57,10 @@ def _run_paper(out: Path, quick: bool) -> list:
             problem = with_overrides(problem, t_end=2.0, dt=1e-3)
         r = plot_result(run_spec(problem, out / problem.name, label=problem.name, log=stderr_log))
         results.append(r)
+        tr = r.trajectory
         rep = run_check(r.problem, der=r.derivation, metrics=r.metrics.values,
-                        x0=r.trajectory.x[0], simulate=False)
+                        x0=tr.x[0], simulate=False,
+                        envelope=run_envelope(r.derivation, r.assumptions, tr.t, tr.x, tr.v))
         sections.append(run_section(r, out, title, rep.to_markdown()))
         if problem.dynamics == "single":
             sections.append(_laws_section(problem, r, rep, out, quick))

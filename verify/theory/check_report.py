@@ -581,12 +581,3 @@ def _sampled_gains(der, assumptions, region, metrics, x0, notes):
             guard.Undecided) as exc:
         notes.append(f"the gain report failed ({type(exc).__name__}: {exc})")
         return None
-
-
-def check_report_markdown(der: Derivation, result) -> str:
-    """The check section of `report.md` for one run of `tvswarm paper`."""
-    tr = result.trajectory
-    rep = run_check(result.problem, der=der, metrics=result.metrics.values,
-                    x0=tr.x[0], simulate=False,
-                    envelope=run_envelope(der, result.assumptions, tr.t, tr.x, tr.v))
-    return rep.to_markdown()
