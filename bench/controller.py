@@ -42,7 +42,8 @@ def c_build(der, backend: str, work: Path, constants: str = "runtime") -> tuple[
     exe = gen / "bench"
     start = time.perf_counter()
     rt = ["-DRUNTIME"] if constants == "runtime" else []
-    subprocess.run(["cc", *CFLAGS, *rt, f"-DNAME={name}", f'-DHEADER="{name}.h"', f"-I{gen}",
+    subprocess.run(["cc", *CFLAGS, *rt, f"-DNAME={name}", f"-DUNAME={name.upper()}",
+                    f'-DHEADER="{name}.h"', f"-I{gen}",
                     str(HERE / "driver.c"), str(gen / f"{name}.c"), "-o", str(exe), "-lm"],
                    check=True, capture_output=True)
     compile_s = time.perf_counter() - start

@@ -1,5 +1,6 @@
 /* Benchmark driver: ns per NAME_phi and NAME_control call in a C loop.
- * Compiled with -DNAME=<prefix> -DHEADER='"<prefix>.h"' (and -DRUNTIME for a controller
+ * Compiled with -DNAME=<prefix> -DUNAME=<prefix upper-cased, the prefix of the macros>
+ * -DHEADER='"<prefix>.h"' (and -DRUNTIME for a controller
  * generated with run-time parameters: the calls take &params from NAME_params_default();
  * NAME_control reads d_ij by the rows' agent indices nb.ids).  Inputs vary per call so that nothing is hoisted
  * out of the loop; a checksum keeps the results live. */
@@ -11,8 +12,8 @@
 
 #define CAT_(a, b) a##b
 #define CAT(a, b) CAT_(a, b)
-#define M CAT(NAME, _M)
-#define NAGENTS CAT(NAME, _N)
+#define M CAT(UNAME, _M)
+#define NAGENTS CAT(UNAME, _N)
 #define NNB 4
 #ifdef RUNTIME
 #define PARGS &prm,

@@ -100,7 +100,8 @@ def generated_build(der, config, work: Path) -> tuple[Path, int, float]:
     generate(der, work, backend=config)
     exe = work / "bench"
     start = time.perf_counter()
-    subprocess.run(["cc", *CFLAGS, f"-DNAME={name}", f'-DHEADER="{name}.h"', f"-I{work}",
+    subprocess.run(["cc", *CFLAGS, f"-DNAME={name}", f"-DUNAME={name.upper()}",
+                    f'-DHEADER="{name}.h"', f"-I{work}",
                     str(HERE / "driver.c"), str(work / f"{name}.c"), "-o", str(exe), "-lm"],
                    check=True, capture_output=True)
     cc_s = time.perf_counter() - start

@@ -65,11 +65,12 @@ def test_law_written_once_per_generated_file(example):
     for backend in BACKENDS:
         c = _strip_comments((ROOT / "generated" / example / backend / f"{example}.c").read_text())
         assert len(re.findall(r"\balpha\s*\*", c)) == 1, backend  # in NAME_control_assemble
-        assert c.count("p->alpha") == 1 and f"{example}_ALPHA" not in c, backend  # NAME_control
+        assert c.count("p->alpha") == 1 and f"{example.upper()}_ALPHA" not in c, \
+            backend  # NAME_control
         c = _strip_comments((ROOT / "generated" / example / f"{backend}-compiled"
                              / f"{example}.c").read_text())
         assert len(re.findall(r"\balpha\s*\*", c)) == 1, backend
-        assert f"{example}_ALPHA" in c and c.count(f"{example}_ALPHA") == 1, backend
+        assert c.count(f"{example.upper()}_ALPHA") == 1, backend
 
 
 def test_backend_templates_hold_no_law():
@@ -211,7 +212,7 @@ def test_strict_compile_of_header_and_source(tmp_path, target):
 
 def _hdr(example, backend, key):
     h = (ROOT / "generated" / example / f"{backend}-compiled" / f"{example}.h").read_text()
-    return re.search(rf"^#define {example}_{key} +(\S+)", h, re.M).group(1)
+    return re.search(rf"^#define {example.upper()}_{key} +(\S+)", h, re.M).group(1)
 
 
 def _inputs(rng, m, n):

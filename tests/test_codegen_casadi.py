@@ -102,13 +102,14 @@ def test_files_and_strict_compilation(built, tmp_path):
         assert r.returncode == 0, r.stderr
     # a user translation unit that only sees the header
     user = tmp_path / "user.c"
-    tau = f" + {name}_TAU" if der.problem.dynamics == "single" else ""   # single only
+    N = name.upper()                                          # the macros' prefix
+    tau = f" + {N}_TAU" if der.problem.dynamics == "single" else ""   # single only
     user.write_text(
         f'#include "{name}.h"\n'
-        f"double use(void) {{ double x[{name}_M] = {{0}}, g[{name}_M];\n"
+        f"double use(void) {{ double x[{N}_M] = {{0}}, g[{N}_M];\n"
         f"  {name}_params p = {name}_params_default();\n"
-        f"  {name}_grad(&p, 1, 0.0, x, g); return g[0] + {name}_ALPHA + {name}_BETA{tau}"
-        f" + {name}_R + {name}_D + {name}_N + {name}_DYNAMICS; }}\n")
+        f"  {name}_grad(&p, 1, 0.0, x, g); return g[0] + {N}_ALPHA + {N}_BETA{tau}"
+        f" + {N}_R + {N}_D + {N}_N + {N}_DYNAMICS; }}\n")
     r = subprocess.run([CC, *STRICT, f"-I{out}", "-c", str(user), "-o", str(tmp_path / "u.o")],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
@@ -139,7 +140,7 @@ def test_header_defines(built):
     h = (out / f"{name}.h").read_text()
 
     def define(key):
-        return re.search(rf"#define {name}_{key} +(\S+)", h).group(1)
+        return re.search(rf"#define {name.upper()}_{key} +(\S+)", h).group(1)
 
     assert int(define("N")) == p.N and int(define("M")) == p.m
     assert int(define("DYNAMICS")) == (1 if p.dynamics == "single" else 2)
@@ -147,7 +148,7 @@ def test_header_defines(built):
     if p.dynamics == "single":
         assert float(define("TAU")) == p.gains.tau
     else:                      # the double integrator has no tau: no macro, no field
-        assert f"{name}_TAU" not in h and "tau" not in h
+        assert f"{name.upper()}_TAU" not in h and "tau" not in h
     assert float(define("R")) == p.swarm.R and float(define("D")) == p.swarm.d
     for k in API:
         assert re.search(rf"\b{name}_{k}\(", h)

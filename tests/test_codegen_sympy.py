@@ -200,7 +200,8 @@ def test_compiles_strict_and_makefile(build, family):
     assert names == sorted(["Makefile", f"{b.p.name}.c", f"{b.p.name}.h"])
     # the header compiles on its own (C99, pedantic)
     probe = b.folder / "probe.c"
-    probe.write_text(f'#include "{b.p.name}.h"\nint probe(void) {{ return {b.p.name}_N; }}\n')
+    probe.write_text(f'#include "{b.p.name}.h"\n'
+                     f'int probe(void) {{ return {b.p.name.upper()}_N; }}\n')
     _compile_strict(probe)
 
 
@@ -412,9 +413,9 @@ def test_code_shape(build, family):
     assert (f"void {n}_control({P}const {n}_agent *ag, const {n}_neighbours *nb, "
             f"double *u);") in h
     for macro in ("N", "M", "DYNAMICS", "ALPHA", "BETA", "R", "D"):
-        assert re.search(rf"^#define {n}_{macro} ", h, re.M), macro
+        assert re.search(rf"^#define {n.upper()}_{macro} ", h, re.M), macro
     # tau only where phi_i has it (single integrator)
-    assert bool(re.search(rf"^#define {n}_TAU ", h, re.M)) == (b.p.dynamics == "single")
+    assert bool(re.search(rf"^#define {n.upper()}_TAU ", h, re.M)) == (b.p.dynamics == "single")
 
 
 def test_shared_agents_share_one_function(build):

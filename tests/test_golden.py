@@ -74,12 +74,12 @@ def test_tampered_file_shows_a_unified_diff(tmp_path) -> None:
                     ignore=shutil.ignore_patterns("*.o", "*.a", "*.so"))
     target = root / "generated" / "paper_single" / "sympy" / "paper_single.h"
     lines = target.read_text().splitlines(keepends=True)
-    k = next(j for j, ln in enumerate(lines) if ln.startswith("#define paper_single_N "))
-    lines[k] = "#define paper_single_N 999 /* tampered */\n"
+    k = next(j for j, ln in enumerate(lines) if ln.startswith("#define PAPER_SINGLE_N "))
+    lines[k] = "#define PAPER_SINGLE_N 999 /* tampered */\n"
     target.write_text("".join(lines))
     out = io.StringIO()
     assert run(check=True, root=root, out=out) == 1
     report = out.getvalue()
     assert "generated/paper_single/sympy/paper_single.h (content differs)" in report
     assert "+++ generated/paper_single/sympy/paper_single.h (generated now)" in report
-    assert "-#define paper_single_N 999 /* tampered */" in report
+    assert "-#define PAPER_SINGLE_N 999 /* tampered */" in report

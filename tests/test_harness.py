@@ -34,7 +34,7 @@ from verify.sim.trajectory import Trajectory
 
 HAND = Path(__file__).parent / "data" / "handwritten"
 TOL = 1e-9
-N3D = 125          # swarm3d built with -Dswarm3d_N=125: a 5x5x5 lattice
+N3D = 125          # swarm3d built with -DSWARM3D_N=125: a 5x5x5 lattice
 
 
 # ---------------------------------------------------------------------------------
@@ -147,7 +147,7 @@ def libs(build_dir):
         out[name] = load_harness(build_harness(HAND, name, build_dir, cflags=STRICT_CFLAGS), name)
     for dyn in (1, 2):
         so = build_harness(HAND, "swarm3d", build_dir, cflags=STRICT_CFLAGS,
-                           defines=[f"swarm3d_DYNAMICS={dyn}", f"swarm3d_N={N3D}"])
+                           defines=[f"SWARM3D_DYNAMICS={dyn}", f"SWARM3D_N={N3D}"])
         out[f"swarm3d_{dyn}"] = load_harness(so, "swarm3d")
     return out
 

@@ -11,7 +11,12 @@
 * the control functions take the agent and its neighbour rows as two structs,
   ``NAME_agent`` and ``NAME_neighbours``, so that ``NAME_control`` has at most 6
   parameters (p, ag, nb, u: 4 at run time, 3 compiled in) in the goldens and the law
-  variants.
+  variants;
+* every macro is upper case, the spec's name upper-cased as prefix (``PAPER_SINGLE_N``,
+  ``NAME_LAW_STATE``), while functions and types keep the name as written
+  (``paper_single_control``, ``paper_single_params``), as in CasADi's generated code
+  (upper-case macros beside its ``casadi_real``): every ``#define`` of the goldens' and
+  the law variants' headers, and every one of their sources outside CasADi's own block.
 """
 
 from __future__ import annotations
@@ -134,7 +139,7 @@ def test_double_golden_header_has_no_tau(path):
 
 def test_single_golden_header_has_tau():
     h = (ROOT / "generated" / "paper_single" / "sympy" / "paper_single.h").read_text()
-    assert re.search(r"^#define paper_single_TAU +1\.0 ", h, re.M)
+    assert re.search(r"^#define PAPER_SINGLE_TAU +1\.0 ", h, re.M)
     assert re.search(r"^  double tau; ", h, re.M)
 
 
@@ -148,18 +153,19 @@ def test_law_variant_style(case, mode):
         assert _labels_in(text) == []
     has_tau = dynamics == "single" and (blocks is None or "extension" not in blocks)
     # tau: the macro, the field and every mention only where phi_i has it
-    assert bool(re.search(rf"^#define {name}_TAU ", h, re.M)) == has_tau
+    assert bool(re.search(rf"^#define {name.upper()}_TAU ", h, re.M)) == has_tau
     if not has_tau:
         assert "TAU" not in h and not re.search(r"\btau\b", h)
         assert "TAU" not in c and not re.search(r"\btau\b", c)
     # the law's constants only where the law has them
     smooth = blocks is not None and any(b.startswith("boundary-") for b in blocks)
     adaptive = blocks is not None and "adaptive" in blocks
-    assert (f"{name}_EPSILON" in h) == smooth and (f"{name}_GAMMA" in h) == adaptive
+    N = name.upper()                                          # the macros' prefix
+    assert (f"{N}_EPSILON" in h) == smooth and (f"{N}_GAMMA" in h) == adaptive
     assert bool(re.search(r"\bepsilon\b", h)) == smooth
     assert bool(re.search(r"\bgamma\b", h)) == adaptive
-    assert (f"{name}_LAW_STATE" in h) == (blocks is not None)
-    assert (f"{name}_BETA_OFFSET" in h) == adaptive
+    assert (f"{N}_LAW_STATE" in h) == (blocks is not None)
+    assert (f"{N}_BETA_OFFSET" in h) == adaptive
     if mode[1] == "runtime":
         struct = h[h.index("typedef struct {"):h.index(f"}} {name}_params;")]
         assert bool(re.search(r"\btau;", struct)) == has_tau
@@ -223,3 +229,85 @@ def test_law_variant_control_takes_at_most_six_parameters(case, mode):
     name, _, blocks = case
     h = _files(case, mode)[f"{name}.h"]
     _check_control_api(name, h, runtime=mode[1] == "runtime", law=blocks is not None)
+
+
+#: a ``#define`` at the start of a line (a comment's "#define" is not one)
+_DEFINE_RE = re.compile(r"^\s*#\s*define\s+([A-Za-z_]\w*)", re.M)
+
+
+def _defines_in(text: str, casadi: bool = False) -> list[str]:
+    """The names #define'd in ``text``; with ``casadi`` the names of CasADi's own
+    generated block (``casadi_real``, ``casadi_f0``, ``CASADI_PREFIX``) are left out:
+    they are CasADi's, not tvswarm's."""
+    names = _DEFINE_RE.findall(text)
+    if casadi:
+        names = [d for d in names if not d.lower().startswith(("casadi_", "_casadi_"))]
+    return names
+
+
+def _check_macros(name: str, files: dict[str, str]) -> None:
+    pre = name.upper() + "_"
+    texts = {f: t for f, t in files.items() if f.endswith((".c", ".h"))}
+    seen = set()
+    for fname, text in texts.items():
+        for d in _defines_in(text, casadi=True):
+            seen.add(d)
+            assert d == d.upper(), f"{fname}: macro {d} is not upper case"
+            assert d.startswith(pre) or d == f"TVSWARM_{pre}H", f"{fname}: macro {d}"
+    assert {f"{pre}N", f"{pre}M", f"{pre}DYNAMICS", f"TVSWARM_{pre}H"} <= seen
+    # no macro is used (code or comment) under the spec's name as written
+    for d in seen - {f"TVSWARM_{pre}H"}:
+        old = name + "_" + d[len(pre):]
+        if old != d:
+            for fname, text in texts.items():
+                assert not re.search(rf"\b{re.escape(old)}\b", text), f"{fname}: {old}"
+
+
+def test_define_pattern():
+    text = " * editing their #define changes nothing\n#define A_B 1\n  #  define C_D\n"
+    assert _defines_in(text) == ["A_B", "C_D"]
+    assert _defines_in("#define casadi_real double\n#define CASADI_PREFIX(ID) x\n"
+                       "#define X_N 1\n", casadi=True) == ["X_N"]
+
+
+@pytest.mark.parametrize("folder", sorted({p.parent for p in GOLDENS}),
+                         ids=lambda p: str(p.relative_to(ROOT / "generated")))
+def test_golden_macros_are_upper_case(folder):
+    name = folder.parent.name
+    _check_macros(name, {p.name: p.read_text(encoding="ascii") for p in folder.iterdir()})
+
+
+@pytest.mark.parametrize("mode", MODES, ids=lambda m: "-".join(m))
+@pytest.mark.parametrize("case", LAWS, ids=lambda c: c[0])
+def test_law_variant_macros_are_upper_case(case, mode):
+    name, _, blocks = case
+    files = _files(case, mode)
+    _check_macros(name, files)
+    h = files[f"{name}.h"]
+    if blocks is not None:
+        assert re.search(rf"^#define {name.upper()}_LAW_STATE ", h, re.M)
+
+
+def test_upper_case_spec_name(tmp_path):
+    """A spec whose name is already upper case: the macros and the functions share the
+    prefix, and the controller still compiles warning-free."""
+    import dataclasses
+    import shutil
+    import subprocess
+    files = emit_render(_problem("HS_UP", "single", ["pairwise", "boundary-tanh", "adaptive"]),
+                        dataclasses.replace(backend_config("sympy", "double"),
+                                            constants="runtime"))
+    h = files["HS_UP.h"]
+    assert re.search(r"^#define HS_UP_N +4 ", h, re.M)
+    assert re.search(r"^#define HS_UP_EPSILON ", h, re.M)
+    assert "void HS_UP_control(" in h and "} HS_UP_params;" in h
+    assert _defines_in(h) == [d.upper() for d in _defines_in(h)]
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    for fname, text in files.items():
+        (tmp_path / fname).write_text(text)
+    r = subprocess.run([cc, "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-c",
+                        "HS_UP.c", "-o", "HS_UP.o"], cwd=tmp_path, capture_output=True,
+                       text=True)
+    assert r.returncode == 0 and r.stderr == "", r.stderr

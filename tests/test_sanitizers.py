@@ -54,10 +54,10 @@ DRIVER = r'''
 #define CAT_(a, b) a##_##b
 #define CAT(a, b) CAT_(a, b)
 #define F(x) CAT(TVS_NAME, x)
-#define M CAT(TVS_NAME, M)
+#define M CAT(TVS_UNAME, M)
 /* run-time parameters (the default form, codegen/c/params.py): the spec's values from
  * NAME_params_default() (d_ij by the rows' ids); the compiled-in form takes none */
-#define RT CAT(TVS_NAME, PARAMS_RUNTIME)
+#define RT CAT(TVS_UNAME, PARAMS_RUNTIME)
 #if RT
 static F(params) prm;
 #define PA &prm,
@@ -109,7 +109,7 @@ int main(void) {
                         nbr = malloc(sizeof(int) * (size_t)rows); if (!nbr) exit(4);
                         for (k = 0; k < rows; ++k) {
                             ini[k] = (int)rdi();
-                            nbr[k] = (int)(k % CAT(TVS_NAME, N)) + 1;   /* agent ids j */
+                            nbr[k] = (int)(k % CAT(TVS_UNAME, N)) + 1;   /* agent ids j */
                         } }
             o = outbuf(M);
             { F(agent) ag; F(neighbours) nb;
@@ -136,7 +136,7 @@ SIM_DRIVER = r'''
 #include TVS_HEADER
 #define CAT_(a, b) a##_##b
 #define CAT(a, b) CAT_(a, b)
-#define M CAT(TVS_NAME, M)
+#define M CAT(TVS_UNAME, M)
 
 static double rd(void) { char tok[80]; if (scanf("%79s", tok) != 1) exit(3); return strtod(tok, NULL); }
 
@@ -162,7 +162,7 @@ int main(void) {
     if (steps < 0) steps = 0;
     maxrec = steps / (rec_every_l > 0 ? rec_every_l : 1) + 3;
     a.n = n; a.m = M; a.dynamics = dyn; a.integrator = integ; a.x0 = x0; a.v0 = v0;
-    a.t_end = t_end; a.dt = dt; a.record_every = rec_every_l; a.R = CAT(TVS_NAME, R);
+    a.t_end = t_end; a.dt = dt; a.record_every = rec_every_l; a.R = CAT(TVS_UNAME, R);
     a.collision_tol = 0.0; a.edge_cap = ecap;
     wbytes = tvs_work_size(&a);
     work = malloc(wbytes > 0 ? (size_t)wbytes : 1);
@@ -239,7 +239,8 @@ def _cc(cc: str, args: list, what: str) -> None:
 
 
 def _defs(c: Controller) -> list[str]:
-    return [f"-DTVS_NAME={c.name}", f'-DTVS_HEADER="{c.name}.h"', f"-I{c.folder}",
+    return [f"-DTVS_NAME={c.name}", f"-DTVS_UNAME={c.name.upper()}",
+            f'-DTVS_HEADER="{c.name}.h"', f"-I{c.folder}",
             f"-I{SIM_C.parent}"]
 
 

@@ -35,10 +35,18 @@ def _template(path: Path) -> Template:
     return Template(path.read_text(encoding="utf-8"))
 
 
+def macro_prefix(name: str) -> str:
+    """The prefix of the generated macros: the spec's name upper-cased (``NAME_N``,
+    as CasADi's upper-case macros beside its lower-case ``casadi_real``); functions
+    and types keep the spec's name as is (``name_control``, ``name_params``)."""
+    return name.upper()
+
+
 def _defines(name: str, rows) -> str:
-    w1 = max(len(f"{name}_{k}") for k, _, _ in rows)
+    pre = macro_prefix(name)
+    w1 = max(len(f"{pre}_{k}") for k, _, _ in rows)
     w2 = max(len(v) for _, v, _ in rows)
-    return "\n".join(f"#define {(name + '_' + k).ljust(w1)} {v.ljust(w2)}  /* {c} */"
+    return "\n".join(f"#define {(pre + '_' + k).ljust(w1)} {v.ljust(w2)}  /* {c} */"
                      for k, v, c in rows)
 
 
@@ -90,6 +98,7 @@ def shared_fields(problem, backend: str, constants: str = "compiled",
     st = ", ".join(problem.state)
     return {
         "name": n,
+        "NAME": macro_prefix(n),
         "backend": backend,
         "guard": f"TVSWARM_{n.upper()}_H",
         "eq_ref": cite(eq),
@@ -174,7 +183,7 @@ def struct_decls(problem, sp) -> str:
     ids_doc = ("[n] agent index j (1-based) of row k: " + "; ".join(uses) if uses else
                "[n] agent index j (1-based) of row k (unused by this controller: may be "
                "NULL)")
-    rows = [("int i;", f"agent index 1..{n}_N (outside: every output is NaN)"),
+    rows = [("int i;", f"agent index 1..{n.upper()}_N (outside: every output is NaN)"),
             (f"{r} t;", "time"),
             (f"const {r} *x;", "[M] position x_i"),
             (f"const {r} *v;", v_doc)]

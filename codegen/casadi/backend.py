@@ -285,7 +285,7 @@ def _cases(kind: str, name: str, classes: list[CostClass], dynamics: str,
             call = (f"{name}_run_p{c}(&t, x, {qi}phi);" if dynamics == "single"
                     else f"{name}_run_p{c}(&t, x, v, {qi}phi);")
         else:
-            call = (f"{name}_fill(S, {name}_M, 0.0{f});" if dynamics == "single"
+            call = (f"{name}_fill(S, {name.upper()}_M, 0.0{f});" if dynamics == "single"
                     else f"{name}_run_s{c}(&t, x, v, {qi}S);")
         out.append(f"    case {c}: {call} return;")
     return "\n".join(out)
@@ -378,9 +378,9 @@ def _runtime_fields(problem: Problem, rt: bool, real: Scalar = DOUBLE) -> dict[s
     ok = any(par.per_agent for par in problem.parameters)
     head = "tau" if tau else "0 (an unused slot)"
     fn = (f"/* prm = [{head}, the cost parameters of agent i] (NaN entries for i outside\n"
-          f" * 1..{n}_N), the run-time input of the agent kernels */\n"
+          f" * 1..{n.upper()}_N), the run-time input of the agent kernels */\n"
           f"static void {n}_prm(const {n}_params *p, int i, {r} *prm)\n{{\n"
-          + (f"    int ok = i >= 1 && i <= {n}_N;\n" if ok else "    (void)i;\n")
+          + (f"    int ok = i >= 1 && i <= {n.upper()}_N;\n" if ok else "    (void)i;\n")
           + "\n".join(lines) + "\n}\n")
     setup = f"\n    {r} prm[{K}];\n    {n}_prm(p, i, prm);"
     return {"prm_fn": fn, "prm_setup": setup, "prm_setup_S": setup,

@@ -317,15 +317,17 @@ class _Emitter:
 
     def _dispatcher(self, kind, arr, arr_doc, length, with_v, title, table) -> str:
         n = self.name
+        N = n.upper()   # the macros' prefix (NAME_N)
         v_used = with_v or kind in ("phi", "S")
-        params = self._rt_params() + [_Param("int", "i", f"agent index 1..{n}_N (outside: {arr} is all NaN)")]
+        params = self._rt_params() + [_Param("int", "i", f"agent index 1..{N}_N (outside: {arr} "
+                                                    f"is all NaN)")]
         params += self._agent_params(v_used, arr, arr_doc, v_used=with_v)[2 if self.rt else 0:]
         call_args = ("p, i, " if self.rt else "") + "t, x, " + ("v, " if with_v else "") + arr
         I = self.I
         lines = []
         if v_used and not with_v:
             lines.append(f"{I}(void)v;")
-        lines.append(f"{I}if (i < 1 || i > {n}_N) {{")
+        lines.append(f"{I}if (i < 1 || i > {N}_N) {{")
         lines.append(f"{I}{I}{n}_fill({arr}, {length}, NAN);")
         lines.append(f"{I}{I}return;")
         lines.append(f"{I}}}")
@@ -362,11 +364,13 @@ class _Emitter:
 
     def _zero_S(self) -> str:
         n, I = self.name, self.I
-        params = self._rt_params() + [_Param("int", "i", f"agent index 1..{n}_N (outside: S is all NaN)")]
+        N = n.upper()   # the macros' prefix (NAME_N)
+        params = self._rt_params() + [_Param("int", "i", f"agent index 1..{N}_N (outside: S is "
+                                                    f"all NaN)")]
         params += self._agent_params(True, "S", "[M] output: zeros (S_i belongs to the double "
                                                "integrator)", v_used=False)[2 if self.rt else 0:]
         body = ([f"{I}(void)p;"] if self.rt else []) + [f"{I}(void)t;", f"{I}(void)x;", f"{I}(void)v;",
-                f"{I}{n}_fill(S, {n}_M, (i < 1 || i > {n}_N) ? NAN : 0.0{self.real.suffix});"]
+                f"{I}{n}_fill(S, {N}_M, (i < 1 || i > {N}_N) ? NAN : 0.0{self.real.suffix});"]
         doc = self._doc(f"{n}_S: S_i is a term of the double integrator (Theorem "
                         f"theoremswarmdouble); this spec is a single integrator, so S is zero.",
                         params, 0)

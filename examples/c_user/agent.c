@@ -18,11 +18,11 @@
 #include "paper_single.h"
 
 int main(void) {
-    const double x[paper_single_M] = {0.2, -1.0};
-    const double rel_x[2 * paper_single_M] = {1.0, 0.5, -2.0, 0.3};
+    const double x[PAPER_SINGLE_M] = {0.2, -1.0};
+    const double rel_x[2 * PAPER_SINGLE_M] = {1.0, 0.5, -2.0, 0.3};
     const int initial[2] = {1, 0};
     const int nbr[2] = {1, 5};          /* the neighbours' agent indices j (for d_ij) */
-    double u[paper_single_M], phi[paper_single_M];
+    double u[PAPER_SINGLE_M], phi[PAPER_SINGLE_M];
     paper_single_params p = paper_single_params_default();   /* the spec's values */
     paper_single_agent me;              /* agent 3 at t = 1.5 (v: unused, single integrator) */
     paper_single_neighbours nb;         /* its two neighbour rows */

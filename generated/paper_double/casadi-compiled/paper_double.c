@@ -1457,7 +1457,7 @@ void paper_double_grad(int i, double t, const double *x, double *grad)
     case 4: paper_double_run_g4(&t, x, grad); return;
     case 5: paper_double_run_g5(&t, x, grad); return;
     case 6: paper_double_run_g6(&t, x, grad); return;
-    default: paper_double_fill(grad, paper_double_M, NAN); return;
+    default: paper_double_fill(grad, PAPER_DOUBLE_M, NAN); return;
     }
 }
 
@@ -1470,7 +1470,7 @@ void paper_double_hessian(int i, double t, const double *x, double *hess)
     case 4: paper_double_run_h4(&t, x, hess); return;
     case 5: paper_double_run_h5(&t, x, hess); return;
     case 6: paper_double_run_h6(&t, x, hess); return;
-    default: paper_double_fill(hess, paper_double_M * paper_double_M, NAN); return;
+    default: paper_double_fill(hess, PAPER_DOUBLE_M * PAPER_DOUBLE_M, NAN); return;
     }
 }
 
@@ -1484,7 +1484,7 @@ void paper_double_phi(int i, double t, const double *x, const double *v, double 
     case 4: paper_double_run_p4(&t, x, v, phi); return;
     case 5: paper_double_run_p5(&t, x, v, phi); return;
     case 6: paper_double_run_p6(&t, x, v, phi); return;
-    default: paper_double_fill(phi, paper_double_M, NAN); return;
+    default: paper_double_fill(phi, PAPER_DOUBLE_M, NAN); return;
     }
 }
 
@@ -1498,7 +1498,7 @@ void paper_double_S(int i, double t, const double *x, const double *v, double *S
     case 4: paper_double_run_s4(&t, x, v, S); return;
     case 5: paper_double_run_s5(&t, x, v, S); return;
     case 6: paper_double_run_s6(&t, x, v, S); return;
-    default: paper_double_fill(S, paper_double_M, NAN); return;
+    default: paper_double_fill(S, PAPER_DOUBLE_M, NAN); return;
     }
 }
 
@@ -1543,18 +1543,18 @@ static double paper_double_sgn(double a)
  */
 void paper_double_control_sums(const paper_double_neighbours *nb, double *s, double *w)
 {
-  double g[paper_double_M];
+  double g[PAPER_DOUBLE_M];
   const double *row = nb->rel_x;
   const double *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
-  for (k = 0; k < paper_double_M; ++k) {
+  for (k = 0; k < PAPER_DOUBLE_M; ++k) {
     s[k] = 0.0;
     w[k] = 0.0;
   }
-  for (j = 0; j < n; ++j, row += paper_double_M, vrow += paper_double_M) {
+  for (j = 0; j < n; ++j, row += PAPER_DOUBLE_M, vrow += PAPER_DOUBLE_M) {
     paper_double_potential_grad(row, nb->initial[j], g);
-    for (k = 0; k < paper_double_M; ++k) {
+    for (k = 0; k < PAPER_DOUBLE_M; ++k) {
       s[k] += g[k];
       w[k] += vrow[k];
     }
@@ -1580,7 +1580,7 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
     const double *phi, double alpha, double beta, double *u)
 {
   int k;
-  for (k = 0; k < paper_double_M; ++k) {
+  for (k = 0; k < PAPER_DOUBLE_M; ++k) {
     u[k] = -s[k] - alpha * w[k] - beta * sigma[k] + phi[k];
   }
 }
@@ -1590,7 +1590,7 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
  * run time:
  *   u_i = -sum_k dV_ij/dx_i (rel_x[k], initial[k]) - alpha sum_k rel_v[k]
  *         - beta sum_k sgn(rel_v[k]) + phi_i(x_i, v_i, t)  (sgn componentwise, sgn(0) = 0)
- *   ag       the agent (paper_double_agent): i (1..paper_double_N; outside: u is NaN), t,
+ *   ag       the agent (paper_double_agent): i (1..PAPER_DOUBLE_N; outside: u is NaN), t,
  *            x [M] position x_i, v [M] velocity v_i
  *   nb       the neighbour rows (paper_double_neighbours; nb->n <= 0: none): rel_x,
  *            rel_v, initial; ids unused (may be NULL)
@@ -1603,19 +1603,19 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
 void paper_double_control_gains(const paper_double_agent *ag, const paper_double_neighbours *nb, double alpha,
     double beta, double *u)
 {
-  double s[paper_double_M];
-  double w[paper_double_M];
-  double sigma[paper_double_M];
-  double phi[paper_double_M];
+  double s[PAPER_DOUBLE_M];
+  double w[PAPER_DOUBLE_M];
+  double sigma[PAPER_DOUBLE_M];
+  double phi[PAPER_DOUBLE_M];
   const double *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
   paper_double_control_sums(nb, s, w);
-  for (k = 0; k < paper_double_M; ++k) {
+  for (k = 0; k < PAPER_DOUBLE_M; ++k) {
     sigma[k] = 0.0;
   }
-  for (j = 0; j < n; ++j, vrow += paper_double_M) {
-    for (k = 0; k < paper_double_M; ++k) {
+  for (j = 0; j < n; ++j, vrow += PAPER_DOUBLE_M) {
+    for (k = 0; k < PAPER_DOUBLE_M; ++k) {
       sigma[k] += paper_double_sgn(vrow[k]);
     }
   }
@@ -1624,11 +1624,11 @@ void paper_double_control_gains(const paper_double_agent *ag, const paper_double
 }
 
 /*
- * paper_double_control: paper_double_control_gains with the compiled-in gains paper_double_ALPHA,
- * paper_double_BETA (Eq. (11)); arguments as there.
+ * paper_double_control: paper_double_control_gains with the compiled-in gains PAPER_DOUBLE_ALPHA,
+ * PAPER_DOUBLE_BETA (Eq. (11)); arguments as there.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
 void paper_double_control(const paper_double_agent *ag, const paper_double_neighbours *nb, double *u)
 {
-  paper_double_control_gains(ag, nb, paper_double_ALPHA, paper_double_BETA, u);
+  paper_double_control_gains(ag, nb, PAPER_DOUBLE_ALPHA, PAPER_DOUBLE_BETA, u);
 }

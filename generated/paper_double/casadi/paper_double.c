@@ -1501,7 +1501,7 @@ static void paper_double_fill(double *out, int n, double value)
     for (k = 0; k < n; ++k) out[k] = value;
 }
 /* prm = [0 (an unused slot), the cost parameters of agent i] (NaN entries for i outside
- * 1..paper_double_N), the run-time input of the agent kernels */
+ * 1..PAPER_DOUBLE_N), the run-time input of the agent kernels */
 static void paper_double_prm(const paper_double_params *p, int i, double *prm)
 {
     (void)i;
@@ -1520,7 +1520,7 @@ void paper_double_grad(const paper_double_params *p, int i, double t, const doub
     case 4: paper_double_run_g4(&t, x, prm, grad); return;
     case 5: paper_double_run_g5(&t, x, prm, grad); return;
     case 6: paper_double_run_g6(&t, x, prm, grad); return;
-    default: paper_double_fill(grad, paper_double_M, NAN); return;
+    default: paper_double_fill(grad, PAPER_DOUBLE_M, NAN); return;
     }
 }
 
@@ -1535,7 +1535,7 @@ void paper_double_hessian(const paper_double_params *p, int i, double t, const d
     case 4: paper_double_run_h4(&t, x, prm, hess); return;
     case 5: paper_double_run_h5(&t, x, prm, hess); return;
     case 6: paper_double_run_h6(&t, x, prm, hess); return;
-    default: paper_double_fill(hess, paper_double_M * paper_double_M, NAN); return;
+    default: paper_double_fill(hess, PAPER_DOUBLE_M * PAPER_DOUBLE_M, NAN); return;
     }
 }
 
@@ -1551,7 +1551,7 @@ void paper_double_phi(const paper_double_params *p, int i, double t, const doubl
     case 4: paper_double_run_p4(&t, x, v, prm, phi); return;
     case 5: paper_double_run_p5(&t, x, v, prm, phi); return;
     case 6: paper_double_run_p6(&t, x, v, prm, phi); return;
-    default: paper_double_fill(phi, paper_double_M, NAN); return;
+    default: paper_double_fill(phi, PAPER_DOUBLE_M, NAN); return;
     }
 }
 
@@ -1567,7 +1567,7 @@ void paper_double_S(const paper_double_params *p, int i, double t, const double 
     case 4: paper_double_run_s4(&t, x, v, prm, S); return;
     case 5: paper_double_run_s5(&t, x, v, prm, S); return;
     case 6: paper_double_run_s6(&t, x, v, prm, S); return;
-    default: paper_double_fill(S, paper_double_M, NAN); return;
+    default: paper_double_fill(S, PAPER_DOUBLE_M, NAN); return;
     }
 }
 
@@ -1625,12 +1625,12 @@ paper_double_params paper_double_params_default(void)
 /*
  * paper_double_pair_spacing: the desired spacing d_ij of the pair (i, j) (the
  * paper's definition of V_ij, Sec. III), 1-based agent indices; NaN for i or j
- * outside 1..paper_double_N.
+ * outside 1..PAPER_DOUBLE_N.
  * Total ops: 0 (plus the range test)
  */
 double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
 {
-  if (i < 1 || i > paper_double_N || j < 1 || j > paper_double_N) {
+  if (i < 1 || i > PAPER_DOUBLE_N || j < 1 || j > PAPER_DOUBLE_N) {
     return NAN;
   }
   return p->d;
@@ -1640,7 +1640,7 @@ double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
  * paper_double_control_sums: the neighbour sums of Eq. (11),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]),   w = sum_k rel_v[k].
  *   p        the run-time parameters (paper_double_params)
- *   i        agent index 1..paper_double_N of the agent (for d_ij)
+ *   i        agent index 1..PAPER_DOUBLE_N of the agent (for d_ij)
  *   nb       the neighbour rows (paper_double_neighbours; nb->n <= 0: none, s = w = 0):
  *            rel_x, rel_v, initial, ids (selects d_ij)
  *   s        [M] output
@@ -1649,18 +1649,18 @@ double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
  */
 void paper_double_control_sums(const paper_double_params *p, int i, const paper_double_neighbours *nb, double *s, double *w)
 {
-  double g[paper_double_M];
+  double g[PAPER_DOUBLE_M];
   const double *row = nb->rel_x;
   const double *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
-  for (k = 0; k < paper_double_M; ++k) {
+  for (k = 0; k < PAPER_DOUBLE_M; ++k) {
     s[k] = 0.0;
     w[k] = 0.0;
   }
-  for (j = 0; j < n; ++j, row += paper_double_M, vrow += paper_double_M) {
+  for (j = 0; j < n; ++j, row += PAPER_DOUBLE_M, vrow += PAPER_DOUBLE_M) {
     paper_double_potential_grad(row, nb->initial[j], p->R, paper_double_pair_spacing(p, i, nb->ids[j]), g);
-    for (k = 0; k < paper_double_M; ++k) {
+    for (k = 0; k < PAPER_DOUBLE_M; ++k) {
       s[k] += g[k];
       w[k] += vrow[k];
     }
@@ -1686,7 +1686,7 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
     const double *phi, double alpha, double beta, double *u)
 {
   int k;
-  for (k = 0; k < paper_double_M; ++k) {
+  for (k = 0; k < PAPER_DOUBLE_M; ++k) {
     u[k] = -s[k] - alpha * w[k] - beta * sigma[k] + phi[k];
   }
 }
@@ -1697,7 +1697,7 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
  *   u_i = -sum_k dV_ij/dx_i (rel_x[k], initial[k]) - alpha sum_k rel_v[k]
  *         - beta sum_k sgn(rel_v[k]) + phi_i(x_i, v_i, t)  (sgn componentwise, sgn(0) = 0)
  *   p        the run-time parameters (paper_double_params)
- *   ag       the agent (paper_double_agent): i (1..paper_double_N; outside: u is NaN), t,
+ *   ag       the agent (paper_double_agent): i (1..PAPER_DOUBLE_N; outside: u is NaN), t,
  *            x [M] position x_i, v [M] velocity v_i
  *   nb       the neighbour rows (paper_double_neighbours; nb->n <= 0: none): rel_x,
  *            rel_v, initial, ids (selects d_ij)
@@ -1710,19 +1710,19 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
 void paper_double_control_gains(const paper_double_params *p, const paper_double_agent *ag, const paper_double_neighbours *nb, double alpha,
     double beta, double *u)
 {
-  double s[paper_double_M];
-  double w[paper_double_M];
-  double sigma[paper_double_M];
-  double phi[paper_double_M];
+  double s[PAPER_DOUBLE_M];
+  double w[PAPER_DOUBLE_M];
+  double sigma[PAPER_DOUBLE_M];
+  double phi[PAPER_DOUBLE_M];
   const double *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
   paper_double_control_sums(p, ag->i, nb, s, w);
-  for (k = 0; k < paper_double_M; ++k) {
+  for (k = 0; k < PAPER_DOUBLE_M; ++k) {
     sigma[k] = 0.0;
   }
-  for (j = 0; j < n; ++j, vrow += paper_double_M) {
-    for (k = 0; k < paper_double_M; ++k) {
+  for (j = 0; j < n; ++j, vrow += PAPER_DOUBLE_M) {
+    for (k = 0; k < PAPER_DOUBLE_M; ++k) {
       sigma[k] += paper_double_sgn(vrow[k]);
     }
   }

@@ -14,7 +14,7 @@
  * paper_double_fill: out[k] = value for k = 0..count-1.
  *   out    [count] output
  *   count  number of elements
- *   value  value stored (NAN for an agent index outside 1..paper_double_N)
+ *   value  value stored (NAN for an agent index outside 1..PAPER_DOUBLE_N)
  * Total ops: 0 (count stores)
  */
 static void paper_double_fill(double *out, int count, double value)
@@ -204,7 +204,7 @@ static void paper_double_grad_agent6(double t, const double *x, double *grad)
 /*
  * paper_double_grad: gradient of the cost f_i of agent i (dispatch on i). The ops
  * count is that of the largest agent function.
- *   i     agent index 1..paper_double_N (outside: grad is all NaN)
+ *   i     agent index 1..PAPER_DOUBLE_N (outside: grad is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
@@ -215,7 +215,7 @@ static void paper_double_grad_agent6(double t, const double *x, double *grad)
  */
 void paper_double_grad(int i, double t, const double *x, double *grad)
 {
-  if (i < 1 || i > paper_double_N) {
+  if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(grad, 2, NAN);
     return;
   }
@@ -263,7 +263,7 @@ static void paper_double_hessian_agent1(double t, const double *x, double *hess)
 
 /*
  * paper_double_hessian: Hessian H_i of the cost f_i of agent i.
- *   i     agent index 1..paper_double_N (outside: hess is all NaN)
+ *   i     agent index 1..PAPER_DOUBLE_N (outside: hess is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   hess  [M*M] output: H_i(x, t), row-major, hess[r*M + c] = d^2 f_i / dx_r dx_c
@@ -272,7 +272,7 @@ static void paper_double_hessian_agent1(double t, const double *x, double *hess)
  */
 void paper_double_hessian(int i, double t, const double *x, double *hess)
 {
-  if (i < 1 || i > paper_double_N) {
+  if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(hess, 4, NAN);
     return;
   }
@@ -468,7 +468,7 @@ static void paper_double_phi_agent6(double t, const double *x, const double *v, 
 /*
  * paper_double_phi: phi_i of Eq. (11) of agent i (dispatch on i). The ops count is
  * that of the largest agent function.
- *   i    agent index 1..paper_double_N (outside: phi is all NaN)
+ *   i    agent index 1..PAPER_DOUBLE_N (outside: phi is all NaN)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
@@ -480,7 +480,7 @@ static void paper_double_phi_agent6(double t, const double *x, const double *v, 
  */
 void paper_double_phi(int i, double t, const double *x, const double *v, double *phi)
 {
-  if (i < 1 || i > paper_double_N) {
+  if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(phi, 2, NAN);
     return;
   }
@@ -686,7 +686,7 @@ static void paper_double_S_agent6(double t, const double *x, const double *v, do
  * paper_double_S: S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of the paper's
  * double-integrator theorem, Sec. IV) of agent i (dispatch on i). The ops count is
  * that of the largest agent function.
- *   i  agent index 1..paper_double_N (outside: S is all NaN)
+ *   i  agent index 1..PAPER_DOUBLE_N (outside: S is all NaN)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
@@ -698,7 +698,7 @@ static void paper_double_S_agent6(double t, const double *x, const double *v, do
  */
 void paper_double_S(int i, double t, const double *x, const double *v, double *S)
 {
-  if (i < 1 || i > paper_double_N) {
+  if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(S, 2, NAN);
     return;
   }
@@ -753,18 +753,18 @@ static double paper_double_sgn(double a)
  */
 void paper_double_control_sums(const paper_double_neighbours *nb, double *s, double *w)
 {
-  double g[paper_double_M];
+  double g[PAPER_DOUBLE_M];
   const double *row = nb->rel_x;
   const double *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
-  for (k = 0; k < paper_double_M; ++k) {
+  for (k = 0; k < PAPER_DOUBLE_M; ++k) {
     s[k] = 0.0;
     w[k] = 0.0;
   }
-  for (j = 0; j < n; ++j, row += paper_double_M, vrow += paper_double_M) {
+  for (j = 0; j < n; ++j, row += PAPER_DOUBLE_M, vrow += PAPER_DOUBLE_M) {
     paper_double_potential_grad(row, nb->initial[j], g);
-    for (k = 0; k < paper_double_M; ++k) {
+    for (k = 0; k < PAPER_DOUBLE_M; ++k) {
       s[k] += g[k];
       w[k] += vrow[k];
     }
@@ -790,7 +790,7 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
     const double *phi, double alpha, double beta, double *u)
 {
   int k;
-  for (k = 0; k < paper_double_M; ++k) {
+  for (k = 0; k < PAPER_DOUBLE_M; ++k) {
     u[k] = -s[k] - alpha * w[k] - beta * sigma[k] + phi[k];
   }
 }
@@ -800,7 +800,7 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
  * run time:
  *   u_i = -sum_k dV_ij/dx_i (rel_x[k], initial[k]) - alpha sum_k rel_v[k]
  *         - beta sum_k sgn(rel_v[k]) + phi_i(x_i, v_i, t)  (sgn componentwise, sgn(0) = 0)
- *   ag       the agent (paper_double_agent): i (1..paper_double_N; outside: u is NaN), t,
+ *   ag       the agent (paper_double_agent): i (1..PAPER_DOUBLE_N; outside: u is NaN), t,
  *            x [M] position x_i, v [M] velocity v_i
  *   nb       the neighbour rows (paper_double_neighbours; nb->n <= 0: none): rel_x,
  *            rel_v, initial; ids unused (may be NULL)
@@ -813,19 +813,19 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
 void paper_double_control_gains(const paper_double_agent *ag, const paper_double_neighbours *nb, double alpha,
     double beta, double *u)
 {
-  double s[paper_double_M];
-  double w[paper_double_M];
-  double sigma[paper_double_M];
-  double phi[paper_double_M];
+  double s[PAPER_DOUBLE_M];
+  double w[PAPER_DOUBLE_M];
+  double sigma[PAPER_DOUBLE_M];
+  double phi[PAPER_DOUBLE_M];
   const double *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
   paper_double_control_sums(nb, s, w);
-  for (k = 0; k < paper_double_M; ++k) {
+  for (k = 0; k < PAPER_DOUBLE_M; ++k) {
     sigma[k] = 0.0;
   }
-  for (j = 0; j < n; ++j, vrow += paper_double_M) {
-    for (k = 0; k < paper_double_M; ++k) {
+  for (j = 0; j < n; ++j, vrow += PAPER_DOUBLE_M) {
+    for (k = 0; k < PAPER_DOUBLE_M; ++k) {
       sigma[k] += paper_double_sgn(vrow[k]);
     }
   }
@@ -834,11 +834,11 @@ void paper_double_control_gains(const paper_double_agent *ag, const paper_double
 }
 
 /*
- * paper_double_control: paper_double_control_gains with the compiled-in gains paper_double_ALPHA,
- * paper_double_BETA (Eq. (11)); arguments as there.
+ * paper_double_control: paper_double_control_gains with the compiled-in gains PAPER_DOUBLE_ALPHA,
+ * PAPER_DOUBLE_BETA (Eq. (11)); arguments as there.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
 void paper_double_control(const paper_double_agent *ag, const paper_double_neighbours *nb, double *u)
 {
-  paper_double_control_gains(ag, nb, paper_double_ALPHA, paper_double_BETA, u);
+  paper_double_control_gains(ag, nb, PAPER_DOUBLE_ALPHA, PAPER_DOUBLE_BETA, u);
 }

@@ -26,13 +26,13 @@
  *     The law's arithmetic is written once, in paper_double_control_assemble.
  *
  * Conventions
- *   - The agent index i is 1-based, as in the paper: 1..paper_double_N.  For i outside
+ *   - The agent index i is 1-based, as in the paper: 1..PAPER_DOUBLE_N.  For i outside
  *     that range every output element is NaN (the potential functions take no i).
- *   - Vectors are arrays of paper_double_M doubles in the order of the spec's state
+ *   - Vectors are arrays of PAPER_DOUBLE_M doubles in the order of the spec's state
  *     (rx, ry); matrices are row-major.
  *   - The control functions take the agent as a paper_double_agent (i, t, x_i, v_i) and
  *     its neighbours as a paper_double_neighbours: n rows, row k for the k-th neighbour
- *     j, ids[k] = j, rel_x[k] = x_i - x_j, rel_v[k] = v_i - v_j (rows of paper_double_M
+ *     j, ids[k] = j, rel_x[k] = x_i - x_j, rel_v[k] = v_i - v_j (rows of PAPER_DOUBLE_M
  *     doubles), initial[k].  n <= 0 means no neighbours (the row pointers may then
  *     be NULL); the two struct pointers are never NULL.
  *   - Every function is reentrant: no global or static mutable state, no heap
@@ -66,13 +66,13 @@
 extern "C" {
 #endif
 
-#define paper_double_N        6     /* number of agents */
-#define paper_double_M        2     /* dimension m of x_i */
-#define paper_double_DYNAMICS 2     /* 1 single integrator, 2 double integrator */
-#define paper_double_ALPHA    10.0  /* gain alpha of Eq. (11) */
-#define paper_double_BETA     20.0  /* gain beta (of the sgn terms) */
-#define paper_double_R        5.0   /* neighbour radius: j in N_i iff |x_i - x_j| < R */
-#define paper_double_D        0.5   /* desired spacing d_ij of every pair */
+#define PAPER_DOUBLE_N        6     /* number of agents */
+#define PAPER_DOUBLE_M        2     /* dimension m of x_i */
+#define PAPER_DOUBLE_DYNAMICS 2     /* 1 single integrator, 2 double integrator */
+#define PAPER_DOUBLE_ALPHA    10.0  /* gain alpha of Eq. (11) */
+#define PAPER_DOUBLE_BETA     20.0  /* gain beta (of the sgn terms) */
+#define PAPER_DOUBLE_R        5.0   /* neighbour radius: j in N_i iff |x_i - x_j| < R */
+#define PAPER_DOUBLE_D        0.5   /* desired spacing d_ij of every pair */
 
 /* --- kernels (sympy backend) --- */
 
@@ -102,7 +102,7 @@ void paper_double_potential_grad(const double *rel, int initial, double *out);
 
 /* agent i at time t: the agent's own arguments of the control functions */
 typedef struct {
-  int i;            /* agent index 1..paper_double_N (outside: every output is NaN) */
+  int i;            /* agent index 1..PAPER_DOUBLE_N (outside: every output is NaN) */
   double t;         /* time */
   const double *x;  /* [M] position x_i */
   const double *v;  /* [M] velocity v_i */
@@ -134,7 +134,7 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
  * of the neighbours j in N_i; every row passed is summed. */
 void paper_double_control_gains(const paper_double_agent *ag, const paper_double_neighbours *nb, double alpha, double beta, double *u);
 
-/* paper_double_control_gains(ag, nb, paper_double_ALPHA, paper_double_BETA, u): u_i of Eq. (11)
+/* paper_double_control_gains(ag, nb, PAPER_DOUBLE_ALPHA, PAPER_DOUBLE_BETA, u): u_i of Eq. (11)
  * with the compiled-in gains */
 void paper_double_control(const paper_double_agent *ag, const paper_double_neighbours *nb, double *u);
 

@@ -14,7 +14,7 @@
  * paper_double_fill: out[k] = value for k = 0..count-1.
  *   out    [count] output
  *   count  number of elements
- *   value  value stored (NAN for an agent index outside 1..paper_double_N)
+ *   value  value stored (NAN for an agent index outside 1..PAPER_DOUBLE_N)
  * Total ops: 0 (count stores)
  */
 static void paper_double_fill(double *out, int count, double value)
@@ -250,7 +250,7 @@ static void paper_double_grad_agent6(const paper_double_params *p, int i, double
  * paper_double_grad: gradient of the cost f_i of agent i (dispatch on i). The ops
  * count is that of the largest agent function.
  *   p     run-time parameters (paper_double_params)
- *   i     agent index 1..paper_double_N (outside: grad is all NaN)
+ *   i     agent index 1..PAPER_DOUBLE_N (outside: grad is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
@@ -261,7 +261,7 @@ static void paper_double_grad_agent6(const paper_double_params *p, int i, double
  */
 void paper_double_grad(const paper_double_params *p, int i, double t, const double *x, double *grad)
 {
-  if (i < 1 || i > paper_double_N) {
+  if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(grad, 2, NAN);
     return;
   }
@@ -314,7 +314,7 @@ static void paper_double_hessian_agent1(const paper_double_params *p, int i, dou
 /*
  * paper_double_hessian: Hessian H_i of the cost f_i of agent i.
  *   p     run-time parameters (paper_double_params)
- *   i     agent index 1..paper_double_N (outside: hess is all NaN)
+ *   i     agent index 1..PAPER_DOUBLE_N (outside: hess is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   hess  [M*M] output: H_i(x, t), row-major, hess[r*M + c] = d^2 f_i / dx_r dx_c
@@ -323,7 +323,7 @@ static void paper_double_hessian_agent1(const paper_double_params *p, int i, dou
  */
 void paper_double_hessian(const paper_double_params *p, int i, double t, const double *x, double *hess)
 {
-  if (i < 1 || i > paper_double_N) {
+  if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(hess, 4, NAN);
     return;
   }
@@ -544,7 +544,7 @@ static void paper_double_phi_agent6(const paper_double_params *p, int i, double 
  * paper_double_phi: phi_i of Eq. (11) of agent i (dispatch on i). The ops count is
  * that of the largest agent function.
  *   p    run-time parameters (paper_double_params)
- *   i    agent index 1..paper_double_N (outside: phi is all NaN)
+ *   i    agent index 1..PAPER_DOUBLE_N (outside: phi is all NaN)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    [M] velocity v_i
@@ -556,7 +556,7 @@ static void paper_double_phi_agent6(const paper_double_params *p, int i, double 
  */
 void paper_double_phi(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
-  if (i < 1 || i > paper_double_N) {
+  if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(phi, 2, NAN);
     return;
   }
@@ -787,7 +787,7 @@ static void paper_double_S_agent6(const paper_double_params *p, int i, double t,
  * double-integrator theorem, Sec. IV) of agent i (dispatch on i). The ops count is
  * that of the largest agent function.
  *   p  run-time parameters (paper_double_params)
- *   i  agent index 1..paper_double_N (outside: S is all NaN)
+ *   i  agent index 1..PAPER_DOUBLE_N (outside: S is all NaN)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  [M] velocity v_i
@@ -799,7 +799,7 @@ static void paper_double_S_agent6(const paper_double_params *p, int i, double t,
  */
 void paper_double_S(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
 {
-  if (i < 1 || i > paper_double_N) {
+  if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(S, 2, NAN);
     return;
   }
@@ -861,12 +861,12 @@ paper_double_params paper_double_params_default(void)
 /*
  * paper_double_pair_spacing: the desired spacing d_ij of the pair (i, j) (the
  * paper's definition of V_ij, Sec. III), 1-based agent indices; NaN for i or j
- * outside 1..paper_double_N.
+ * outside 1..PAPER_DOUBLE_N.
  * Total ops: 0 (plus the range test)
  */
 double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
 {
-  if (i < 1 || i > paper_double_N || j < 1 || j > paper_double_N) {
+  if (i < 1 || i > PAPER_DOUBLE_N || j < 1 || j > PAPER_DOUBLE_N) {
     return NAN;
   }
   return p->d;
@@ -876,7 +876,7 @@ double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
  * paper_double_control_sums: the neighbour sums of Eq. (11),
  *   s = sum_k dV_ij/dx_i (rel_x[k], initial[k]),   w = sum_k rel_v[k].
  *   p        the run-time parameters (paper_double_params)
- *   i        agent index 1..paper_double_N of the agent (for d_ij)
+ *   i        agent index 1..PAPER_DOUBLE_N of the agent (for d_ij)
  *   nb       the neighbour rows (paper_double_neighbours; nb->n <= 0: none, s = w = 0):
  *            rel_x, rel_v, initial, ids (selects d_ij)
  *   s        [M] output
@@ -885,18 +885,18 @@ double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
  */
 void paper_double_control_sums(const paper_double_params *p, int i, const paper_double_neighbours *nb, double *s, double *w)
 {
-  double g[paper_double_M];
+  double g[PAPER_DOUBLE_M];
   const double *row = nb->rel_x;
   const double *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
-  for (k = 0; k < paper_double_M; ++k) {
+  for (k = 0; k < PAPER_DOUBLE_M; ++k) {
     s[k] = 0.0;
     w[k] = 0.0;
   }
-  for (j = 0; j < n; ++j, row += paper_double_M, vrow += paper_double_M) {
+  for (j = 0; j < n; ++j, row += PAPER_DOUBLE_M, vrow += PAPER_DOUBLE_M) {
     paper_double_potential_grad(row, nb->initial[j], p->R, paper_double_pair_spacing(p, i, nb->ids[j]), g);
-    for (k = 0; k < paper_double_M; ++k) {
+    for (k = 0; k < PAPER_DOUBLE_M; ++k) {
       s[k] += g[k];
       w[k] += vrow[k];
     }
@@ -922,7 +922,7 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
     const double *phi, double alpha, double beta, double *u)
 {
   int k;
-  for (k = 0; k < paper_double_M; ++k) {
+  for (k = 0; k < PAPER_DOUBLE_M; ++k) {
     u[k] = -s[k] - alpha * w[k] - beta * sigma[k] + phi[k];
   }
 }
@@ -933,7 +933,7 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
  *   u_i = -sum_k dV_ij/dx_i (rel_x[k], initial[k]) - alpha sum_k rel_v[k]
  *         - beta sum_k sgn(rel_v[k]) + phi_i(x_i, v_i, t)  (sgn componentwise, sgn(0) = 0)
  *   p        the run-time parameters (paper_double_params)
- *   ag       the agent (paper_double_agent): i (1..paper_double_N; outside: u is NaN), t,
+ *   ag       the agent (paper_double_agent): i (1..PAPER_DOUBLE_N; outside: u is NaN), t,
  *            x [M] position x_i, v [M] velocity v_i
  *   nb       the neighbour rows (paper_double_neighbours; nb->n <= 0: none): rel_x,
  *            rel_v, initial, ids (selects d_ij)
@@ -946,19 +946,19 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
 void paper_double_control_gains(const paper_double_params *p, const paper_double_agent *ag, const paper_double_neighbours *nb, double alpha,
     double beta, double *u)
 {
-  double s[paper_double_M];
-  double w[paper_double_M];
-  double sigma[paper_double_M];
-  double phi[paper_double_M];
+  double s[PAPER_DOUBLE_M];
+  double w[PAPER_DOUBLE_M];
+  double sigma[PAPER_DOUBLE_M];
+  double phi[PAPER_DOUBLE_M];
   const double *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
   paper_double_control_sums(p, ag->i, nb, s, w);
-  for (k = 0; k < paper_double_M; ++k) {
+  for (k = 0; k < PAPER_DOUBLE_M; ++k) {
     sigma[k] = 0.0;
   }
-  for (j = 0; j < n; ++j, vrow += paper_double_M) {
-    for (k = 0; k < paper_double_M; ++k) {
+  for (j = 0; j < n; ++j, vrow += PAPER_DOUBLE_M) {
+    for (k = 0; k < PAPER_DOUBLE_M; ++k) {
       sigma[k] += paper_double_sgn(vrow[k]);
     }
   }

@@ -26,13 +26,13 @@
  *     The law's arithmetic is written once, in paper_double_control_assemble.
  *
  * Conventions
- *   - The agent index i is 1-based, as in the paper: 1..paper_double_N.  For i outside
+ *   - The agent index i is 1-based, as in the paper: 1..PAPER_DOUBLE_N.  For i outside
  *     that range every output element is NaN (the potential functions take no i).
- *   - Vectors are arrays of paper_double_M doubles in the order of the spec's state
+ *   - Vectors are arrays of PAPER_DOUBLE_M doubles in the order of the spec's state
  *     (rx, ry); matrices are row-major.
  *   - The control functions take the agent as a paper_double_agent (i, t, x_i, v_i) and
  *     its neighbours as a paper_double_neighbours: n rows, row k for the k-th neighbour
- *     j, ids[k] = j, rel_x[k] = x_i - x_j, rel_v[k] = v_i - v_j (rows of paper_double_M
+ *     j, ids[k] = j, rel_x[k] = x_i - x_j, rel_v[k] = v_i - v_j (rows of PAPER_DOUBLE_M
  *     doubles), initial[k].  n <= 0 means no neighbours (the row pointers may then
  *     be NULL); the two struct pointers are never NULL.
  *   - Every function is reentrant: no global or static mutable state, no heap
@@ -69,18 +69,18 @@
 extern "C" {
 #endif
 
-#define paper_double_N        6     /* number of agents */
-#define paper_double_M        2     /* dimension m of x_i */
-#define paper_double_DYNAMICS 2     /* 1 single integrator, 2 double integrator */
-#define paper_double_ALPHA    10.0  /* gain alpha of Eq. (11) */
-#define paper_double_BETA     20.0  /* gain beta (of the sgn terms) */
-#define paper_double_R        5.0   /* neighbour radius: j in N_i iff |x_i - x_j| < R */
-#define paper_double_D        0.5   /* desired spacing d_ij of every pair */
+#define PAPER_DOUBLE_N        6     /* number of agents */
+#define PAPER_DOUBLE_M        2     /* dimension m of x_i */
+#define PAPER_DOUBLE_DYNAMICS 2     /* 1 single integrator, 2 double integrator */
+#define PAPER_DOUBLE_ALPHA    10.0  /* gain alpha of Eq. (11) */
+#define PAPER_DOUBLE_BETA     20.0  /* gain beta (of the sgn terms) */
+#define PAPER_DOUBLE_R        5.0   /* neighbour radius: j in N_i iff |x_i - x_j| < R */
+#define PAPER_DOUBLE_D        0.5   /* desired spacing d_ij of every pair */
 
 /* --- run-time parameters --- */
 
 /* The spec's constants as run-time inputs (the #defines above are their defaults). */
-#define paper_double_PARAMS_RUNTIME 1  /* this controller takes paper_double_params at run time */
+#define PAPER_DOUBLE_PARAMS_RUNTIME 1  /* this controller takes paper_double_params at run time */
 
 typedef struct {
   double alpha;  /* gain alpha of Eq. (11) */
@@ -92,7 +92,7 @@ typedef struct {
 /* the spec's values of every field */
 paper_double_params paper_double_params_default(void);
 
-/* d_ij of the pair (i, j) (1-based; NaN for i or j outside 1..paper_double_N) */
+/* d_ij of the pair (i, j) (1-based; NaN for i or j outside 1..PAPER_DOUBLE_N) */
 double paper_double_pair_spacing(const paper_double_params *p, int i, int j);
 
 /* --- kernels (sympy backend) --- */
@@ -123,7 +123,7 @@ void paper_double_potential_grad(const double *rel, int initial, double R, doubl
 
 /* agent i at time t: the agent's own arguments of the control functions */
 typedef struct {
-  int i;            /* agent index 1..paper_double_N (outside: every output is NaN) */
+  int i;            /* agent index 1..PAPER_DOUBLE_N (outside: every output is NaN) */
   double t;         /* time */
   const double *x;  /* [M] position x_i */
   const double *v;  /* [M] velocity v_i */

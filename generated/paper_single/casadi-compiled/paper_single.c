@@ -913,7 +913,7 @@ void paper_single_grad(int i, double t, const double *x, double *grad)
     case 4: paper_single_run_g4(&t, x, grad); return;
     case 5: paper_single_run_g5(&t, x, grad); return;
     case 6: paper_single_run_g6(&t, x, grad); return;
-    default: paper_single_fill(grad, paper_single_M, NAN); return;
+    default: paper_single_fill(grad, PAPER_SINGLE_M, NAN); return;
     }
 }
 
@@ -926,7 +926,7 @@ void paper_single_hessian(int i, double t, const double *x, double *hess)
     case 4: paper_single_run_h4(&t, x, hess); return;
     case 5: paper_single_run_h5(&t, x, hess); return;
     case 6: paper_single_run_h6(&t, x, hess); return;
-    default: paper_single_fill(hess, paper_single_M * paper_single_M, NAN); return;
+    default: paper_single_fill(hess, PAPER_SINGLE_M * PAPER_SINGLE_M, NAN); return;
     }
 }
 
@@ -940,7 +940,7 @@ void paper_single_phi(int i, double t, const double *x, const double *v, double 
     case 4: paper_single_run_p4(&t, x, phi); return;
     case 5: paper_single_run_p5(&t, x, phi); return;
     case 6: paper_single_run_p6(&t, x, phi); return;
-    default: paper_single_fill(phi, paper_single_M, NAN); return;
+    default: paper_single_fill(phi, PAPER_SINGLE_M, NAN); return;
     }
 }
 
@@ -948,13 +948,13 @@ void paper_single_S(int i, double t, const double *x, const double *v, double *S
 {
     (void)t; (void)x; (void)v;
     switch (paper_single_class_of(i)) {
-    case 1: paper_single_fill(S, paper_single_M, 0.0); return;
-    case 2: paper_single_fill(S, paper_single_M, 0.0); return;
-    case 3: paper_single_fill(S, paper_single_M, 0.0); return;
-    case 4: paper_single_fill(S, paper_single_M, 0.0); return;
-    case 5: paper_single_fill(S, paper_single_M, 0.0); return;
-    case 6: paper_single_fill(S, paper_single_M, 0.0); return;
-    default: paper_single_fill(S, paper_single_M, NAN); return;
+    case 1: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
+    case 2: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
+    case 3: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
+    case 4: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
+    case 5: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
+    case 6: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
+    default: paper_single_fill(S, PAPER_SINGLE_M, NAN); return;
     }
 }
 
@@ -999,17 +999,17 @@ static double paper_single_sgn(double a)
  */
 void paper_single_control_sums(const paper_single_neighbours *nb, double *s, double *w)
 {
-  double g[paper_single_M];
+  double g[PAPER_SINGLE_M];
   const double *row = nb->rel_x;
   const int n = nb->n;
   int j, k;
   (void)w;
-  for (k = 0; k < paper_single_M; ++k) {
+  for (k = 0; k < PAPER_SINGLE_M; ++k) {
     s[k] = 0.0;
   }
-  for (j = 0; j < n; ++j, row += paper_single_M) {
+  for (j = 0; j < n; ++j, row += PAPER_SINGLE_M) {
     paper_single_potential_grad(row, nb->initial[j], g);
-    for (k = 0; k < paper_single_M; ++k) {
+    for (k = 0; k < PAPER_SINGLE_M; ++k) {
       s[k] += g[k];
     }
   }
@@ -1034,7 +1034,7 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
 {
   int k;
   (void)w;
-  for (k = 0; k < paper_single_M; ++k) {
+  for (k = 0; k < PAPER_SINGLE_M; ++k) {
     u[k] = -alpha * s[k] - beta * sigma[k] + phi[k];
   }
 }
@@ -1044,7 +1044,7 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
  * at run time (tau is folded into paper_single_phi):
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
- *   ag       the agent (paper_single_agent): i (1..paper_single_N; outside: u is NaN), t,
+ *   ag       the agent (paper_single_agent): i (1..PAPER_SINGLE_N; outside: u is NaN), t,
  *            x [M] position x_i; v unused (may be NULL)
  *   nb       the neighbour rows (paper_single_neighbours; nb->n <= 0: none): rel_x,
  *            initial; ids unused (may be NULL); rel_v unused (may be NULL)
@@ -1057,12 +1057,12 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
 void paper_single_control_gains(const paper_single_agent *ag, const paper_single_neighbours *nb, double alpha,
     double beta, double *u)
 {
-  double s[paper_single_M];
-  double sigma[paper_single_M];
-  double phi[paper_single_M];
+  double s[PAPER_SINGLE_M];
+  double sigma[PAPER_SINGLE_M];
+  double phi[PAPER_SINGLE_M];
   int k;
   paper_single_control_sums(nb, s, 0);
-  for (k = 0; k < paper_single_M; ++k) {
+  for (k = 0; k < PAPER_SINGLE_M; ++k) {
     sigma[k] = paper_single_sgn(s[k]);
   }
   paper_single_phi(ag->i, ag->t, ag->x, ag->v, phi);
@@ -1070,11 +1070,11 @@ void paper_single_control_gains(const paper_single_agent *ag, const paper_single
 }
 
 /*
- * paper_single_control: paper_single_control_gains with the compiled-in gains paper_single_ALPHA,
- * paper_single_BETA (Eq. (5)); arguments as there.
+ * paper_single_control: paper_single_control_gains with the compiled-in gains PAPER_SINGLE_ALPHA,
+ * PAPER_SINGLE_BETA (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
 void paper_single_control(const paper_single_agent *ag, const paper_single_neighbours *nb, double *u)
 {
-  paper_single_control_gains(ag, nb, paper_single_ALPHA, paper_single_BETA, u);
+  paper_single_control_gains(ag, nb, PAPER_SINGLE_ALPHA, PAPER_SINGLE_BETA, u);
 }

@@ -969,7 +969,7 @@ static void paper_single_fill(double *out, int n, double value)
     for (k = 0; k < n; ++k) out[k] = value;
 }
 /* prm = [tau, the cost parameters of agent i] (NaN entries for i outside
- * 1..paper_single_N), the run-time input of the agent kernels */
+ * 1..PAPER_SINGLE_N), the run-time input of the agent kernels */
 static void paper_single_prm(const paper_single_params *p, int i, double *prm)
 {
     (void)i;
@@ -987,7 +987,7 @@ void paper_single_grad(const paper_single_params *p, int i, double t, const doub
     case 4: paper_single_run_g4(&t, x, prm, grad); return;
     case 5: paper_single_run_g5(&t, x, prm, grad); return;
     case 6: paper_single_run_g6(&t, x, prm, grad); return;
-    default: paper_single_fill(grad, paper_single_M, NAN); return;
+    default: paper_single_fill(grad, PAPER_SINGLE_M, NAN); return;
     }
 }
 
@@ -1002,7 +1002,7 @@ void paper_single_hessian(const paper_single_params *p, int i, double t, const d
     case 4: paper_single_run_h4(&t, x, prm, hess); return;
     case 5: paper_single_run_h5(&t, x, prm, hess); return;
     case 6: paper_single_run_h6(&t, x, prm, hess); return;
-    default: paper_single_fill(hess, paper_single_M * paper_single_M, NAN); return;
+    default: paper_single_fill(hess, PAPER_SINGLE_M * PAPER_SINGLE_M, NAN); return;
     }
 }
 
@@ -1018,7 +1018,7 @@ void paper_single_phi(const paper_single_params *p, int i, double t, const doubl
     case 4: paper_single_run_p4(&t, x, prm, phi); return;
     case 5: paper_single_run_p5(&t, x, prm, phi); return;
     case 6: paper_single_run_p6(&t, x, prm, phi); return;
-    default: paper_single_fill(phi, paper_single_M, NAN); return;
+    default: paper_single_fill(phi, PAPER_SINGLE_M, NAN); return;
     }
 }
 
@@ -1028,13 +1028,13 @@ void paper_single_S(const paper_single_params *p, int i, double t, const double 
     paper_single_prm(p, i, prm);
     (void)t; (void)x; (void)v;
     switch (paper_single_class_of(i)) {
-    case 1: paper_single_fill(S, paper_single_M, 0.0); return;
-    case 2: paper_single_fill(S, paper_single_M, 0.0); return;
-    case 3: paper_single_fill(S, paper_single_M, 0.0); return;
-    case 4: paper_single_fill(S, paper_single_M, 0.0); return;
-    case 5: paper_single_fill(S, paper_single_M, 0.0); return;
-    case 6: paper_single_fill(S, paper_single_M, 0.0); return;
-    default: paper_single_fill(S, paper_single_M, NAN); return;
+    case 1: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
+    case 2: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
+    case 3: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
+    case 4: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
+    case 5: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
+    case 6: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
+    default: paper_single_fill(S, PAPER_SINGLE_M, NAN); return;
     }
 }
 
@@ -1093,12 +1093,12 @@ paper_single_params paper_single_params_default(void)
 /*
  * paper_single_pair_spacing: the desired spacing d_ij of the pair (i, j) (the
  * paper's definition of V_ij, Sec. III), 1-based agent indices; NaN for i or j
- * outside 1..paper_single_N.
+ * outside 1..PAPER_SINGLE_N.
  * Total ops: 0 (plus the range test)
  */
 double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
 {
-  if (i < 1 || i > paper_single_N || j < 1 || j > paper_single_N) {
+  if (i < 1 || i > PAPER_SINGLE_N || j < 1 || j > PAPER_SINGLE_N) {
     return NAN;
   }
   return p->d;
@@ -1108,7 +1108,7 @@ double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
  * paper_single_control_sums: the neighbour sum of Eq. (5),
  *   s = sum_k dV_ij/dx_i (nb->rel_x[k], nb->initial[k]).
  *   p        the run-time parameters (paper_single_params)
- *   i        agent index 1..paper_single_N of the agent (for d_ij)
+ *   i        agent index 1..PAPER_SINGLE_N of the agent (for d_ij)
  *   nb       the neighbour rows (paper_single_neighbours; nb->n <= 0: none, s = 0):
  *            rel_x, initial, ids (selects d_ij); rel_v unused (may be NULL)
  *   s        [M] output
@@ -1117,17 +1117,17 @@ double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
  */
 void paper_single_control_sums(const paper_single_params *p, int i, const paper_single_neighbours *nb, double *s, double *w)
 {
-  double g[paper_single_M];
+  double g[PAPER_SINGLE_M];
   const double *row = nb->rel_x;
   const int n = nb->n;
   int j, k;
   (void)w;
-  for (k = 0; k < paper_single_M; ++k) {
+  for (k = 0; k < PAPER_SINGLE_M; ++k) {
     s[k] = 0.0;
   }
-  for (j = 0; j < n; ++j, row += paper_single_M) {
+  for (j = 0; j < n; ++j, row += PAPER_SINGLE_M) {
     paper_single_potential_grad(row, nb->initial[j], p->R, paper_single_pair_spacing(p, i, nb->ids[j]), g);
-    for (k = 0; k < paper_single_M; ++k) {
+    for (k = 0; k < PAPER_SINGLE_M; ++k) {
       s[k] += g[k];
     }
   }
@@ -1152,7 +1152,7 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
 {
   int k;
   (void)w;
-  for (k = 0; k < paper_single_M; ++k) {
+  for (k = 0; k < PAPER_SINGLE_M; ++k) {
     u[k] = -alpha * s[k] - beta * sigma[k] + phi[k];
   }
 }
@@ -1163,7 +1163,7 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
  *   p        the run-time parameters (paper_single_params)
- *   ag       the agent (paper_single_agent): i (1..paper_single_N; outside: u is NaN), t,
+ *   ag       the agent (paper_single_agent): i (1..PAPER_SINGLE_N; outside: u is NaN), t,
  *            x [M] position x_i; v unused (may be NULL)
  *   nb       the neighbour rows (paper_single_neighbours; nb->n <= 0: none): rel_x,
  *            initial, ids (selects d_ij); rel_v unused (may be NULL)
@@ -1176,12 +1176,12 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
 void paper_single_control_gains(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, double alpha,
     double beta, double *u)
 {
-  double s[paper_single_M];
-  double sigma[paper_single_M];
-  double phi[paper_single_M];
+  double s[PAPER_SINGLE_M];
+  double sigma[PAPER_SINGLE_M];
+  double phi[PAPER_SINGLE_M];
   int k;
   paper_single_control_sums(p, ag->i, nb, s, 0);
-  for (k = 0; k < paper_single_M; ++k) {
+  for (k = 0; k < PAPER_SINGLE_M; ++k) {
     sigma[k] = paper_single_sgn(s[k]);
   }
   paper_single_phi(p, ag->i, ag->t, ag->x, ag->v, phi);

@@ -14,7 +14,7 @@
  * paper_single_fill: out[k] = value for k = 0..count-1.
  *   out    [count] output
  *   count  number of elements
- *   value  value stored (NAN for an agent index outside 1..paper_single_N)
+ *   value  value stored (NAN for an agent index outside 1..PAPER_SINGLE_N)
  * Total ops: 0 (count stores)
  */
 static void paper_single_fill(double *out, int count, double value)
@@ -210,7 +210,7 @@ static void paper_single_grad_agent6(double t, const double *x, double *grad)
 /*
  * paper_single_grad: gradient of the cost f_i of agent i (dispatch on i). The ops
  * count is that of the largest agent function.
- *   i     agent index 1..paper_single_N (outside: grad is all NaN)
+ *   i     agent index 1..PAPER_SINGLE_N (outside: grad is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
@@ -221,7 +221,7 @@ static void paper_single_grad_agent6(double t, const double *x, double *grad)
  */
 void paper_single_grad(int i, double t, const double *x, double *grad)
 {
-  if (i < 1 || i > paper_single_N) {
+  if (i < 1 || i > PAPER_SINGLE_N) {
     paper_single_fill(grad, 2, NAN);
     return;
   }
@@ -269,7 +269,7 @@ static void paper_single_hessian_agent1(double t, const double *x, double *hess)
 
 /*
  * paper_single_hessian: Hessian H_i of the cost f_i of agent i.
- *   i     agent index 1..paper_single_N (outside: hess is all NaN)
+ *   i     agent index 1..PAPER_SINGLE_N (outside: hess is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   hess  [M*M] output: H_i(x, t), row-major, hess[r*M + c] = d^2 f_i / dx_r dx_c
@@ -278,7 +278,7 @@ static void paper_single_hessian_agent1(double t, const double *x, double *hess)
  */
 void paper_single_hessian(int i, double t, const double *x, double *hess)
 {
-  if (i < 1 || i > paper_single_N) {
+  if (i < 1 || i > PAPER_SINGLE_N) {
     paper_single_fill(hess, 4, NAN);
     return;
   }
@@ -402,7 +402,7 @@ static void paper_single_phi_agent6(double t, const double *x, double *phi)
 /*
  * paper_single_phi: phi_i of Eq. (5) of agent i (dispatch on i). The ops count is that
  * of the largest agent function.
- *   i    agent index 1..paper_single_N (outside: phi is all NaN)
+ *   i    agent index 1..PAPER_SINGLE_N (outside: phi is all NaN)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    unused (may be NULL)
@@ -415,7 +415,7 @@ static void paper_single_phi_agent6(double t, const double *x, double *phi)
 void paper_single_phi(int i, double t, const double *x, const double *v, double *phi)
 {
   (void)v;
-  if (i < 1 || i > paper_single_N) {
+  if (i < 1 || i > PAPER_SINGLE_N) {
     paper_single_fill(phi, 2, NAN);
     return;
   }
@@ -446,7 +446,7 @@ void paper_single_phi(int i, double t, const double *x, const double *v, double 
 /*
  * paper_single_S: S_i is a term of the double integrator (the paper's double-
  * integrator theorem, Sec. IV); this spec is a single integrator, so S is zero.
- *   i  agent index 1..paper_single_N (outside: S is all NaN)
+ *   i  agent index 1..PAPER_SINGLE_N (outside: S is all NaN)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  unused (may be NULL)
@@ -458,7 +458,7 @@ void paper_single_S(int i, double t, const double *x, const double *v, double *S
   (void)t;
   (void)x;
   (void)v;
-  paper_single_fill(S, paper_single_M, (i < 1 || i > paper_single_N) ? NAN : 0.0);
+  paper_single_fill(S, PAPER_SINGLE_M, (i < 1 || i > PAPER_SINGLE_N) ? NAN : 0.0);
 }
 
 /* ------------------------------------------------------------------------- */
@@ -488,17 +488,17 @@ static double paper_single_sgn(double a)
  */
 void paper_single_control_sums(const paper_single_neighbours *nb, double *s, double *w)
 {
-  double g[paper_single_M];
+  double g[PAPER_SINGLE_M];
   const double *row = nb->rel_x;
   const int n = nb->n;
   int j, k;
   (void)w;
-  for (k = 0; k < paper_single_M; ++k) {
+  for (k = 0; k < PAPER_SINGLE_M; ++k) {
     s[k] = 0.0;
   }
-  for (j = 0; j < n; ++j, row += paper_single_M) {
+  for (j = 0; j < n; ++j, row += PAPER_SINGLE_M) {
     paper_single_potential_grad(row, nb->initial[j], g);
-    for (k = 0; k < paper_single_M; ++k) {
+    for (k = 0; k < PAPER_SINGLE_M; ++k) {
       s[k] += g[k];
     }
   }
@@ -523,7 +523,7 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
 {
   int k;
   (void)w;
-  for (k = 0; k < paper_single_M; ++k) {
+  for (k = 0; k < PAPER_SINGLE_M; ++k) {
     u[k] = -alpha * s[k] - beta * sigma[k] + phi[k];
   }
 }
@@ -533,7 +533,7 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
  * at run time (tau is folded into paper_single_phi):
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
- *   ag       the agent (paper_single_agent): i (1..paper_single_N; outside: u is NaN), t,
+ *   ag       the agent (paper_single_agent): i (1..PAPER_SINGLE_N; outside: u is NaN), t,
  *            x [M] position x_i; v unused (may be NULL)
  *   nb       the neighbour rows (paper_single_neighbours; nb->n <= 0: none): rel_x,
  *            initial; ids unused (may be NULL); rel_v unused (may be NULL)
@@ -546,12 +546,12 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
 void paper_single_control_gains(const paper_single_agent *ag, const paper_single_neighbours *nb, double alpha,
     double beta, double *u)
 {
-  double s[paper_single_M];
-  double sigma[paper_single_M];
-  double phi[paper_single_M];
+  double s[PAPER_SINGLE_M];
+  double sigma[PAPER_SINGLE_M];
+  double phi[PAPER_SINGLE_M];
   int k;
   paper_single_control_sums(nb, s, 0);
-  for (k = 0; k < paper_single_M; ++k) {
+  for (k = 0; k < PAPER_SINGLE_M; ++k) {
     sigma[k] = paper_single_sgn(s[k]);
   }
   paper_single_phi(ag->i, ag->t, ag->x, ag->v, phi);
@@ -559,11 +559,11 @@ void paper_single_control_gains(const paper_single_agent *ag, const paper_single
 }
 
 /*
- * paper_single_control: paper_single_control_gains with the compiled-in gains paper_single_ALPHA,
- * paper_single_BETA (Eq. (5)); arguments as there.
+ * paper_single_control: paper_single_control_gains with the compiled-in gains PAPER_SINGLE_ALPHA,
+ * PAPER_SINGLE_BETA (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
 void paper_single_control(const paper_single_agent *ag, const paper_single_neighbours *nb, double *u)
 {
-  paper_single_control_gains(ag, nb, paper_single_ALPHA, paper_single_BETA, u);
+  paper_single_control_gains(ag, nb, PAPER_SINGLE_ALPHA, PAPER_SINGLE_BETA, u);
 }

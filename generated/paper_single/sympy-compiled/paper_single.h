@@ -25,13 +25,13 @@
  *     The law's arithmetic is written once, in paper_single_control_assemble.
  *
  * Conventions
- *   - The agent index i is 1-based, as in the paper: 1..paper_single_N.  For i outside
+ *   - The agent index i is 1-based, as in the paper: 1..PAPER_SINGLE_N.  For i outside
  *     that range every output element is NaN (the potential functions take no i).
- *   - Vectors are arrays of paper_single_M doubles in the order of the spec's state
+ *   - Vectors are arrays of PAPER_SINGLE_M doubles in the order of the spec's state
  *     (rx, ry); matrices are row-major.
  *   - The control functions take the agent as a paper_single_agent (i, t, x_i, v_i) and
  *     its neighbours as a paper_single_neighbours: n rows, row k for the k-th neighbour
- *     j, ids[k] = j, rel_x[k] = x_i - x_j, rel_v[k] = v_i - v_j (rows of paper_single_M
+ *     j, ids[k] = j, rel_x[k] = x_i - x_j, rel_v[k] = v_i - v_j (rows of PAPER_SINGLE_M
  *     doubles), initial[k].  n <= 0 means no neighbours (the row pointers may then
  *     be NULL); the two struct pointers are never NULL.
  *   - Every function is reentrant: no global or static mutable state, no heap
@@ -65,14 +65,14 @@
 extern "C" {
 #endif
 
-#define paper_single_N        6    /* number of agents */
-#define paper_single_M        2    /* dimension m of x_i */
-#define paper_single_DYNAMICS 1    /* 1 single integrator, 2 double integrator */
-#define paper_single_ALPHA    2.0  /* gain alpha of Eq. (5) */
-#define paper_single_BETA     5.0  /* gain beta (of the sgn terms) */
-#define paper_single_TAU      1.0  /* tau of phi_i */
-#define paper_single_R        5.0  /* neighbour radius: j in N_i iff |x_i - x_j| < R */
-#define paper_single_D        0.5  /* desired spacing d_ij of every pair */
+#define PAPER_SINGLE_N        6    /* number of agents */
+#define PAPER_SINGLE_M        2    /* dimension m of x_i */
+#define PAPER_SINGLE_DYNAMICS 1    /* 1 single integrator, 2 double integrator */
+#define PAPER_SINGLE_ALPHA    2.0  /* gain alpha of Eq. (5) */
+#define PAPER_SINGLE_BETA     5.0  /* gain beta (of the sgn terms) */
+#define PAPER_SINGLE_TAU      1.0  /* tau of phi_i */
+#define PAPER_SINGLE_R        5.0  /* neighbour radius: j in N_i iff |x_i - x_j| < R */
+#define PAPER_SINGLE_D        0.5  /* desired spacing d_ij of every pair */
 
 /* --- kernels (sympy backend) --- */
 
@@ -100,7 +100,7 @@ void paper_single_potential_grad(const double *rel, int initial, double *out);
 
 /* agent i at time t: the agent's own arguments of the control functions */
 typedef struct {
-  int i;            /* agent index 1..paper_single_N (outside: every output is NaN) */
+  int i;            /* agent index 1..PAPER_SINGLE_N (outside: every output is NaN) */
   double t;         /* time */
   const double *x;  /* [M] position x_i */
   const double *v;  /* unused by the single integrator (may be NULL) */
@@ -133,7 +133,7 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
  * into phi_i. */
 void paper_single_control_gains(const paper_single_agent *ag, const paper_single_neighbours *nb, double alpha, double beta, double *u);
 
-/* paper_single_control_gains(ag, nb, paper_single_ALPHA, paper_single_BETA, u): u_i of Eq. (5)
+/* paper_single_control_gains(ag, nb, PAPER_SINGLE_ALPHA, PAPER_SINGLE_BETA, u): u_i of Eq. (5)
  * with the compiled-in gains */
 void paper_single_control(const paper_single_agent *ag, const paper_single_neighbours *nb, double *u);
 

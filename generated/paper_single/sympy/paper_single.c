@@ -14,7 +14,7 @@
  * paper_single_fill: out[k] = value for k = 0..count-1.
  *   out    [count] output
  *   count  number of elements
- *   value  value stored (NAN for an agent index outside 1..paper_single_N)
+ *   value  value stored (NAN for an agent index outside 1..PAPER_SINGLE_N)
  * Total ops: 0 (count stores)
  */
 static void paper_single_fill(double *out, int count, double value)
@@ -256,7 +256,7 @@ static void paper_single_grad_agent6(const paper_single_params *p, int i, double
  * paper_single_grad: gradient of the cost f_i of agent i (dispatch on i). The ops
  * count is that of the largest agent function.
  *   p     run-time parameters (paper_single_params)
- *   i     agent index 1..paper_single_N (outside: grad is all NaN)
+ *   i     agent index 1..PAPER_SINGLE_N (outside: grad is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
@@ -267,7 +267,7 @@ static void paper_single_grad_agent6(const paper_single_params *p, int i, double
  */
 void paper_single_grad(const paper_single_params *p, int i, double t, const double *x, double *grad)
 {
-  if (i < 1 || i > paper_single_N) {
+  if (i < 1 || i > PAPER_SINGLE_N) {
     paper_single_fill(grad, 2, NAN);
     return;
   }
@@ -320,7 +320,7 @@ static void paper_single_hessian_agent1(const paper_single_params *p, int i, dou
 /*
  * paper_single_hessian: Hessian H_i of the cost f_i of agent i.
  *   p     run-time parameters (paper_single_params)
- *   i     agent index 1..paper_single_N (outside: hess is all NaN)
+ *   i     agent index 1..PAPER_SINGLE_N (outside: hess is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   hess  [M*M] output: H_i(x, t), row-major, hess[r*M + c] = d^2 f_i / dx_r dx_c
@@ -329,7 +329,7 @@ static void paper_single_hessian_agent1(const paper_single_params *p, int i, dou
  */
 void paper_single_hessian(const paper_single_params *p, int i, double t, const double *x, double *hess)
 {
-  if (i < 1 || i > paper_single_N) {
+  if (i < 1 || i > PAPER_SINGLE_N) {
     paper_single_fill(hess, 4, NAN);
     return;
   }
@@ -484,7 +484,7 @@ static void paper_single_phi_agent6(const paper_single_params *p, int i, double 
  * paper_single_phi: phi_i of Eq. (5) of agent i (dispatch on i). The ops count is that
  * of the largest agent function.
  *   p    run-time parameters (paper_single_params)
- *   i    agent index 1..paper_single_N (outside: phi is all NaN)
+ *   i    agent index 1..PAPER_SINGLE_N (outside: phi is all NaN)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    unused (may be NULL)
@@ -497,7 +497,7 @@ static void paper_single_phi_agent6(const paper_single_params *p, int i, double 
 void paper_single_phi(const paper_single_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
   (void)v;
-  if (i < 1 || i > paper_single_N) {
+  if (i < 1 || i > PAPER_SINGLE_N) {
     paper_single_fill(phi, 2, NAN);
     return;
   }
@@ -529,7 +529,7 @@ void paper_single_phi(const paper_single_params *p, int i, double t, const doubl
  * paper_single_S: S_i is a term of the double integrator (the paper's double-
  * integrator theorem, Sec. IV); this spec is a single integrator, so S is zero.
  *   p  run-time parameters (paper_single_params)
- *   i  agent index 1..paper_single_N (outside: S is all NaN)
+ *   i  agent index 1..PAPER_SINGLE_N (outside: S is all NaN)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  unused (may be NULL)
@@ -542,7 +542,7 @@ void paper_single_S(const paper_single_params *p, int i, double t, const double 
   (void)t;
   (void)x;
   (void)v;
-  paper_single_fill(S, paper_single_M, (i < 1 || i > paper_single_N) ? NAN : 0.0);
+  paper_single_fill(S, PAPER_SINGLE_M, (i < 1 || i > PAPER_SINGLE_N) ? NAN : 0.0);
 }
 
 /* ------------------------------------------------------------------------- */
@@ -580,12 +580,12 @@ paper_single_params paper_single_params_default(void)
 /*
  * paper_single_pair_spacing: the desired spacing d_ij of the pair (i, j) (the
  * paper's definition of V_ij, Sec. III), 1-based agent indices; NaN for i or j
- * outside 1..paper_single_N.
+ * outside 1..PAPER_SINGLE_N.
  * Total ops: 0 (plus the range test)
  */
 double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
 {
-  if (i < 1 || i > paper_single_N || j < 1 || j > paper_single_N) {
+  if (i < 1 || i > PAPER_SINGLE_N || j < 1 || j > PAPER_SINGLE_N) {
     return NAN;
   }
   return p->d;
@@ -595,7 +595,7 @@ double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
  * paper_single_control_sums: the neighbour sum of Eq. (5),
  *   s = sum_k dV_ij/dx_i (nb->rel_x[k], nb->initial[k]).
  *   p        the run-time parameters (paper_single_params)
- *   i        agent index 1..paper_single_N of the agent (for d_ij)
+ *   i        agent index 1..PAPER_SINGLE_N of the agent (for d_ij)
  *   nb       the neighbour rows (paper_single_neighbours; nb->n <= 0: none, s = 0):
  *            rel_x, initial, ids (selects d_ij); rel_v unused (may be NULL)
  *   s        [M] output
@@ -604,17 +604,17 @@ double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
  */
 void paper_single_control_sums(const paper_single_params *p, int i, const paper_single_neighbours *nb, double *s, double *w)
 {
-  double g[paper_single_M];
+  double g[PAPER_SINGLE_M];
   const double *row = nb->rel_x;
   const int n = nb->n;
   int j, k;
   (void)w;
-  for (k = 0; k < paper_single_M; ++k) {
+  for (k = 0; k < PAPER_SINGLE_M; ++k) {
     s[k] = 0.0;
   }
-  for (j = 0; j < n; ++j, row += paper_single_M) {
+  for (j = 0; j < n; ++j, row += PAPER_SINGLE_M) {
     paper_single_potential_grad(row, nb->initial[j], p->R, paper_single_pair_spacing(p, i, nb->ids[j]), g);
-    for (k = 0; k < paper_single_M; ++k) {
+    for (k = 0; k < PAPER_SINGLE_M; ++k) {
       s[k] += g[k];
     }
   }
@@ -639,7 +639,7 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
 {
   int k;
   (void)w;
-  for (k = 0; k < paper_single_M; ++k) {
+  for (k = 0; k < PAPER_SINGLE_M; ++k) {
     u[k] = -alpha * s[k] - beta * sigma[k] + phi[k];
   }
 }
@@ -650,7 +650,7 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
  *   p        the run-time parameters (paper_single_params)
- *   ag       the agent (paper_single_agent): i (1..paper_single_N; outside: u is NaN), t,
+ *   ag       the agent (paper_single_agent): i (1..PAPER_SINGLE_N; outside: u is NaN), t,
  *            x [M] position x_i; v unused (may be NULL)
  *   nb       the neighbour rows (paper_single_neighbours; nb->n <= 0: none): rel_x,
  *            initial, ids (selects d_ij); rel_v unused (may be NULL)
@@ -663,12 +663,12 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
 void paper_single_control_gains(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, double alpha,
     double beta, double *u)
 {
-  double s[paper_single_M];
-  double sigma[paper_single_M];
-  double phi[paper_single_M];
+  double s[PAPER_SINGLE_M];
+  double sigma[PAPER_SINGLE_M];
+  double phi[PAPER_SINGLE_M];
   int k;
   paper_single_control_sums(p, ag->i, nb, s, 0);
-  for (k = 0; k < paper_single_M; ++k) {
+  for (k = 0; k < PAPER_SINGLE_M; ++k) {
     sigma[k] = paper_single_sgn(s[k]);
   }
   paper_single_phi(p, ag->i, ag->t, ag->x, ag->v, phi);

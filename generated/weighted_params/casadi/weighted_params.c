@@ -1037,10 +1037,10 @@ static void weighted_params_fill(double *out, int n, double value)
     for (k = 0; k < n; ++k) out[k] = value;
 }
 /* prm = [tau, the cost parameters of agent i] (NaN entries for i outside
- * 1..weighted_params_N), the run-time input of the agent kernels */
+ * 1..WEIGHTED_PARAMS_N), the run-time input of the agent kernels */
 static void weighted_params_prm(const weighted_params_params *p, int i, double *prm)
 {
-    int ok = i >= 1 && i <= weighted_params_N;
+    int ok = i >= 1 && i <= WEIGHTED_PARAMS_N;
     prm[0] = p->tau;
     prm[1] = (ok ? p->w[i - 1] : NAN);
     prm[2] = p->omega;
@@ -1057,7 +1057,7 @@ void weighted_params_grad(const weighted_params_params *p, int i, double t, cons
     case 4: weighted_params_run_g4(&t, x, prm, grad); return;
     case 5: weighted_params_run_g5(&t, x, prm, grad); return;
     case 6: weighted_params_run_g6(&t, x, prm, grad); return;
-    default: weighted_params_fill(grad, weighted_params_M, NAN); return;
+    default: weighted_params_fill(grad, WEIGHTED_PARAMS_M, NAN); return;
     }
 }
 
@@ -1072,7 +1072,7 @@ void weighted_params_hessian(const weighted_params_params *p, int i, double t, c
     case 4: weighted_params_run_h4(&t, x, prm, hess); return;
     case 5: weighted_params_run_h5(&t, x, prm, hess); return;
     case 6: weighted_params_run_h6(&t, x, prm, hess); return;
-    default: weighted_params_fill(hess, weighted_params_M * weighted_params_M, NAN); return;
+    default: weighted_params_fill(hess, WEIGHTED_PARAMS_M * WEIGHTED_PARAMS_M, NAN); return;
     }
 }
 
@@ -1088,7 +1088,7 @@ void weighted_params_phi(const weighted_params_params *p, int i, double t, const
     case 4: weighted_params_run_p4(&t, x, prm, phi); return;
     case 5: weighted_params_run_p5(&t, x, prm, phi); return;
     case 6: weighted_params_run_p6(&t, x, prm, phi); return;
-    default: weighted_params_fill(phi, weighted_params_M, NAN); return;
+    default: weighted_params_fill(phi, WEIGHTED_PARAMS_M, NAN); return;
     }
 }
 
@@ -1098,13 +1098,13 @@ void weighted_params_S(const weighted_params_params *p, int i, double t, const d
     weighted_params_prm(p, i, prm);
     (void)t; (void)x; (void)v;
     switch (weighted_params_class_of(i)) {
-    case 1: weighted_params_fill(S, weighted_params_M, 0.0); return;
-    case 2: weighted_params_fill(S, weighted_params_M, 0.0); return;
-    case 3: weighted_params_fill(S, weighted_params_M, 0.0); return;
-    case 4: weighted_params_fill(S, weighted_params_M, 0.0); return;
-    case 5: weighted_params_fill(S, weighted_params_M, 0.0); return;
-    case 6: weighted_params_fill(S, weighted_params_M, 0.0); return;
-    default: weighted_params_fill(S, weighted_params_M, NAN); return;
+    case 1: weighted_params_fill(S, WEIGHTED_PARAMS_M, 0.0); return;
+    case 2: weighted_params_fill(S, WEIGHTED_PARAMS_M, 0.0); return;
+    case 3: weighted_params_fill(S, WEIGHTED_PARAMS_M, 0.0); return;
+    case 4: weighted_params_fill(S, WEIGHTED_PARAMS_M, 0.0); return;
+    case 5: weighted_params_fill(S, WEIGHTED_PARAMS_M, 0.0); return;
+    case 6: weighted_params_fill(S, WEIGHTED_PARAMS_M, 0.0); return;
+    default: weighted_params_fill(S, WEIGHTED_PARAMS_M, NAN); return;
     }
 }
 
@@ -1148,7 +1148,7 @@ static double weighted_params_sgn(double a)
  * weighted_params_params_default: the spec's values of every field of weighted_params_params.
  * Total ops: 0 (stores)
  */
-static const double weighted_params_w_default[weighted_params_N] = {
+static const double weighted_params_w_default[WEIGHTED_PARAMS_N] = {
   1.0, 1.5, 2.0, 2.5, 3.0, 3.5
 };
 
@@ -1171,12 +1171,12 @@ weighted_params_params weighted_params_params_default(void)
 /*
  * weighted_params_pair_spacing: the desired spacing d_ij of the pair (i, j) (the
  * paper's definition of V_ij, Sec. III), 1-based agent indices; NaN for i or j
- * outside 1..weighted_params_N.
+ * outside 1..WEIGHTED_PARAMS_N.
  * Total ops: 0 (plus the range test)
  */
 double weighted_params_pair_spacing(const weighted_params_params *p, int i, int j)
 {
-  if (i < 1 || i > weighted_params_N || j < 1 || j > weighted_params_N) {
+  if (i < 1 || i > WEIGHTED_PARAMS_N || j < 1 || j > WEIGHTED_PARAMS_N) {
     return NAN;
   }
   return p->d;
@@ -1186,7 +1186,7 @@ double weighted_params_pair_spacing(const weighted_params_params *p, int i, int 
  * weighted_params_control_sums: the neighbour sum of Eq. (5),
  *   s = sum_k dV_ij/dx_i (nb->rel_x[k], nb->initial[k]).
  *   p        the run-time parameters (weighted_params_params)
- *   i        agent index 1..weighted_params_N of the agent (for d_ij)
+ *   i        agent index 1..WEIGHTED_PARAMS_N of the agent (for d_ij)
  *   nb       the neighbour rows (weighted_params_neighbours; nb->n <= 0: none, s = 0):
  *            rel_x, initial, ids (selects d_ij); rel_v unused (may be NULL)
  *   s        [M] output
@@ -1195,17 +1195,17 @@ double weighted_params_pair_spacing(const weighted_params_params *p, int i, int 
  */
 void weighted_params_control_sums(const weighted_params_params *p, int i, const weighted_params_neighbours *nb, double *s, double *w)
 {
-  double g[weighted_params_M];
+  double g[WEIGHTED_PARAMS_M];
   const double *row = nb->rel_x;
   const int n = nb->n;
   int j, k;
   (void)w;
-  for (k = 0; k < weighted_params_M; ++k) {
+  for (k = 0; k < WEIGHTED_PARAMS_M; ++k) {
     s[k] = 0.0;
   }
-  for (j = 0; j < n; ++j, row += weighted_params_M) {
+  for (j = 0; j < n; ++j, row += WEIGHTED_PARAMS_M) {
     weighted_params_potential_grad(row, nb->initial[j], p->R, weighted_params_pair_spacing(p, i, nb->ids[j]), g);
-    for (k = 0; k < weighted_params_M; ++k) {
+    for (k = 0; k < WEIGHTED_PARAMS_M; ++k) {
       s[k] += g[k];
     }
   }
@@ -1230,7 +1230,7 @@ void weighted_params_control_assemble(const double *s, const double *w, const do
 {
   int k;
   (void)w;
-  for (k = 0; k < weighted_params_M; ++k) {
+  for (k = 0; k < WEIGHTED_PARAMS_M; ++k) {
     u[k] = -alpha * s[k] - beta * sigma[k] + phi[k];
   }
 }
@@ -1241,7 +1241,7 @@ void weighted_params_control_assemble(const double *s, const double *w, const do
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
  *   p        the run-time parameters (weighted_params_params)
- *   ag       the agent (weighted_params_agent): i (1..weighted_params_N; outside: u is NaN), t,
+ *   ag       the agent (weighted_params_agent): i (1..WEIGHTED_PARAMS_N; outside: u is NaN), t,
  *            x [M] position x_i; v unused (may be NULL)
  *   nb       the neighbour rows (weighted_params_neighbours; nb->n <= 0: none): rel_x,
  *            initial, ids (selects d_ij); rel_v unused (may be NULL)
@@ -1254,12 +1254,12 @@ void weighted_params_control_assemble(const double *s, const double *w, const do
 void weighted_params_control_gains(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, double alpha,
     double beta, double *u)
 {
-  double s[weighted_params_M];
-  double sigma[weighted_params_M];
-  double phi[weighted_params_M];
+  double s[WEIGHTED_PARAMS_M];
+  double sigma[WEIGHTED_PARAMS_M];
+  double phi[WEIGHTED_PARAMS_M];
   int k;
   weighted_params_control_sums(p, ag->i, nb, s, 0);
-  for (k = 0; k < weighted_params_M; ++k) {
+  for (k = 0; k < WEIGHTED_PARAMS_M; ++k) {
     sigma[k] = weighted_params_sgn(s[k]);
   }
   weighted_params_phi(p, ag->i, ag->t, ag->x, ag->v, phi);

@@ -14,7 +14,7 @@
  * weighted_params_fill: out[k] = value for k = 0..count-1.
  *   out    [count] output
  *   count  number of elements
- *   value  value stored (NAN for an agent index outside 1..weighted_params_N)
+ *   value  value stored (NAN for an agent index outside 1..WEIGHTED_PARAMS_N)
  * Total ops: 0 (count stores)
  */
 static void weighted_params_fill(double *out, int count, double value)
@@ -257,7 +257,7 @@ static void weighted_params_grad_agent6(const weighted_params_params *p, int i, 
  * weighted_params_grad: gradient of the cost f_i of agent i (dispatch on i). The ops
  * count is that of the largest agent function.
  *   p     run-time parameters (weighted_params_params)
- *   i     agent index 1..weighted_params_N (outside: grad is all NaN)
+ *   i     agent index 1..WEIGHTED_PARAMS_N (outside: grad is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   grad  [M] output: grad f_i(x, t), the gradient in (rx, ry)
@@ -269,7 +269,7 @@ static void weighted_params_grad_agent6(const weighted_params_params *p, int i, 
  */
 void weighted_params_grad(const weighted_params_params *p, int i, double t, const double *x, double *grad)
 {
-  if (i < 1 || i > weighted_params_N) {
+  if (i < 1 || i > WEIGHTED_PARAMS_N) {
     weighted_params_fill(grad, 2, NAN);
     return;
   }
@@ -322,7 +322,7 @@ static void weighted_params_hessian_agent1(const weighted_params_params *p, int 
 /*
  * weighted_params_hessian: Hessian H_i of the cost f_i of agent i.
  *   p     run-time parameters (weighted_params_params)
- *   i     agent index 1..weighted_params_N (outside: hess is all NaN)
+ *   i     agent index 1..WEIGHTED_PARAMS_N (outside: hess is all NaN)
  *   t     time
  *   x     [M] position x_i = (rx, ry)
  *   hess  [M*M] output: H_i(x, t), row-major, hess[r*M + c] = d^2 f_i / dx_r dx_c
@@ -331,7 +331,7 @@ static void weighted_params_hessian_agent1(const weighted_params_params *p, int 
  */
 void weighted_params_hessian(const weighted_params_params *p, int i, double t, const double *x, double *hess)
 {
-  if (i < 1 || i > weighted_params_N) {
+  if (i < 1 || i > WEIGHTED_PARAMS_N) {
     weighted_params_fill(hess, 4, NAN);
     return;
   }
@@ -510,7 +510,7 @@ static void weighted_params_phi_agent6(const weighted_params_params *p, int i, d
  * weighted_params_phi: phi_i of Eq. (5) of agent i (dispatch on i). The ops count is
  * that of the largest agent function.
  *   p    run-time parameters (weighted_params_params)
- *   i    agent index 1..weighted_params_N (outside: phi is all NaN)
+ *   i    agent index 1..WEIGHTED_PARAMS_N (outside: phi is all NaN)
  *   t    time
  *   x    [M] position x_i = (rx, ry)
  *   v    unused (may be NULL)
@@ -524,7 +524,7 @@ static void weighted_params_phi_agent6(const weighted_params_params *p, int i, d
 void weighted_params_phi(const weighted_params_params *p, int i, double t, const double *x, const double *v, double *phi)
 {
   (void)v;
-  if (i < 1 || i > weighted_params_N) {
+  if (i < 1 || i > WEIGHTED_PARAMS_N) {
     weighted_params_fill(phi, 2, NAN);
     return;
   }
@@ -556,7 +556,7 @@ void weighted_params_phi(const weighted_params_params *p, int i, double t, const
  * weighted_params_S: S_i is a term of the double integrator (the paper's double-
  * integrator theorem, Sec. IV); this spec is a single integrator, so S is zero.
  *   p  run-time parameters (weighted_params_params)
- *   i  agent index 1..weighted_params_N (outside: S is all NaN)
+ *   i  agent index 1..WEIGHTED_PARAMS_N (outside: S is all NaN)
  *   t  time
  *   x  [M] position x_i = (rx, ry)
  *   v  unused (may be NULL)
@@ -569,7 +569,7 @@ void weighted_params_S(const weighted_params_params *p, int i, double t, const d
   (void)t;
   (void)x;
   (void)v;
-  weighted_params_fill(S, weighted_params_M, (i < 1 || i > weighted_params_N) ? NAN : 0.0);
+  weighted_params_fill(S, WEIGHTED_PARAMS_M, (i < 1 || i > WEIGHTED_PARAMS_N) ? NAN : 0.0);
 }
 
 /* ------------------------------------------------------------------------- */
@@ -592,7 +592,7 @@ static double weighted_params_sgn(double a)
  * weighted_params_params_default: the spec's values of every field of weighted_params_params.
  * Total ops: 0 (stores)
  */
-static const double weighted_params_w_default[weighted_params_N] = {
+static const double weighted_params_w_default[WEIGHTED_PARAMS_N] = {
   1.0, 1.5, 2.0, 2.5, 3.0, 3.5
 };
 
@@ -615,12 +615,12 @@ weighted_params_params weighted_params_params_default(void)
 /*
  * weighted_params_pair_spacing: the desired spacing d_ij of the pair (i, j) (the
  * paper's definition of V_ij, Sec. III), 1-based agent indices; NaN for i or j
- * outside 1..weighted_params_N.
+ * outside 1..WEIGHTED_PARAMS_N.
  * Total ops: 0 (plus the range test)
  */
 double weighted_params_pair_spacing(const weighted_params_params *p, int i, int j)
 {
-  if (i < 1 || i > weighted_params_N || j < 1 || j > weighted_params_N) {
+  if (i < 1 || i > WEIGHTED_PARAMS_N || j < 1 || j > WEIGHTED_PARAMS_N) {
     return NAN;
   }
   return p->d;
@@ -630,7 +630,7 @@ double weighted_params_pair_spacing(const weighted_params_params *p, int i, int 
  * weighted_params_control_sums: the neighbour sum of Eq. (5),
  *   s = sum_k dV_ij/dx_i (nb->rel_x[k], nb->initial[k]).
  *   p        the run-time parameters (weighted_params_params)
- *   i        agent index 1..weighted_params_N of the agent (for d_ij)
+ *   i        agent index 1..WEIGHTED_PARAMS_N of the agent (for d_ij)
  *   nb       the neighbour rows (weighted_params_neighbours; nb->n <= 0: none, s = 0):
  *            rel_x, initial, ids (selects d_ij); rel_v unused (may be NULL)
  *   s        [M] output
@@ -639,17 +639,17 @@ double weighted_params_pair_spacing(const weighted_params_params *p, int i, int 
  */
 void weighted_params_control_sums(const weighted_params_params *p, int i, const weighted_params_neighbours *nb, double *s, double *w)
 {
-  double g[weighted_params_M];
+  double g[WEIGHTED_PARAMS_M];
   const double *row = nb->rel_x;
   const int n = nb->n;
   int j, k;
   (void)w;
-  for (k = 0; k < weighted_params_M; ++k) {
+  for (k = 0; k < WEIGHTED_PARAMS_M; ++k) {
     s[k] = 0.0;
   }
-  for (j = 0; j < n; ++j, row += weighted_params_M) {
+  for (j = 0; j < n; ++j, row += WEIGHTED_PARAMS_M) {
     weighted_params_potential_grad(row, nb->initial[j], p->R, weighted_params_pair_spacing(p, i, nb->ids[j]), g);
-    for (k = 0; k < weighted_params_M; ++k) {
+    for (k = 0; k < WEIGHTED_PARAMS_M; ++k) {
       s[k] += g[k];
     }
   }
@@ -674,7 +674,7 @@ void weighted_params_control_assemble(const double *s, const double *w, const do
 {
   int k;
   (void)w;
-  for (k = 0; k < weighted_params_M; ++k) {
+  for (k = 0; k < WEIGHTED_PARAMS_M; ++k) {
     u[k] = -alpha * s[k] - beta * sigma[k] + phi[k];
   }
 }
@@ -685,7 +685,7 @@ void weighted_params_control_assemble(const double *s, const double *w, const do
  *   s   = sum_k dV_ij/dx_i (rel_x[k], initial[k])
  *   u_i = -alpha s - beta sgn(s) + phi_i(x_i, t)     (sgn componentwise, sgn(0) = 0)
  *   p        the run-time parameters (weighted_params_params)
- *   ag       the agent (weighted_params_agent): i (1..weighted_params_N; outside: u is NaN), t,
+ *   ag       the agent (weighted_params_agent): i (1..WEIGHTED_PARAMS_N; outside: u is NaN), t,
  *            x [M] position x_i; v unused (may be NULL)
  *   nb       the neighbour rows (weighted_params_neighbours; nb->n <= 0: none): rel_x,
  *            initial, ids (selects d_ij); rel_v unused (may be NULL)
@@ -698,12 +698,12 @@ void weighted_params_control_assemble(const double *s, const double *w, const do
 void weighted_params_control_gains(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, double alpha,
     double beta, double *u)
 {
-  double s[weighted_params_M];
-  double sigma[weighted_params_M];
-  double phi[weighted_params_M];
+  double s[WEIGHTED_PARAMS_M];
+  double sigma[WEIGHTED_PARAMS_M];
+  double phi[WEIGHTED_PARAMS_M];
   int k;
   weighted_params_control_sums(p, ag->i, nb, s, 0);
-  for (k = 0; k < weighted_params_M; ++k) {
+  for (k = 0; k < WEIGHTED_PARAMS_M; ++k) {
     sigma[k] = weighted_params_sgn(s[k]);
   }
   weighted_params_phi(p, ag->i, ag->t, ag->x, ag->v, phi);

@@ -25,13 +25,13 @@
  *     The law's arithmetic is written once, in weighted_params_control_assemble.
  *
  * Conventions
- *   - The agent index i is 1-based, as in the paper: 1..weighted_params_N.  For i outside
+ *   - The agent index i is 1-based, as in the paper: 1..WEIGHTED_PARAMS_N.  For i outside
  *     that range every output element is NaN (the potential functions take no i).
- *   - Vectors are arrays of weighted_params_M doubles in the order of the spec's state
+ *   - Vectors are arrays of WEIGHTED_PARAMS_M doubles in the order of the spec's state
  *     (rx, ry); matrices are row-major.
  *   - The control functions take the agent as a weighted_params_agent (i, t, x_i, v_i) and
  *     its neighbours as a weighted_params_neighbours: n rows, row k for the k-th neighbour
- *     j, ids[k] = j, rel_x[k] = x_i - x_j, rel_v[k] = v_i - v_j (rows of weighted_params_M
+ *     j, ids[k] = j, rel_x[k] = x_i - x_j, rel_v[k] = v_i - v_j (rows of WEIGHTED_PARAMS_M
  *     doubles), initial[k].  n <= 0 means no neighbours (the row pointers may then
  *     be NULL); the two struct pointers are never NULL.
  *   - Every function is reentrant: no global or static mutable state, no heap
@@ -69,19 +69,19 @@
 extern "C" {
 #endif
 
-#define weighted_params_N        6    /* number of agents */
-#define weighted_params_M        2    /* dimension m of x_i */
-#define weighted_params_DYNAMICS 1    /* 1 single integrator, 2 double integrator */
-#define weighted_params_ALPHA    2.0  /* gain alpha of Eq. (5) */
-#define weighted_params_BETA     5.0  /* gain beta (of the sgn terms) */
-#define weighted_params_TAU      1.0  /* tau of phi_i */
-#define weighted_params_R        5.0  /* neighbour radius: j in N_i iff |x_i - x_j| < R */
-#define weighted_params_D        0.5  /* desired spacing d_ij of every pair */
+#define WEIGHTED_PARAMS_N        6    /* number of agents */
+#define WEIGHTED_PARAMS_M        2    /* dimension m of x_i */
+#define WEIGHTED_PARAMS_DYNAMICS 1    /* 1 single integrator, 2 double integrator */
+#define WEIGHTED_PARAMS_ALPHA    2.0  /* gain alpha of Eq. (5) */
+#define WEIGHTED_PARAMS_BETA     5.0  /* gain beta (of the sgn terms) */
+#define WEIGHTED_PARAMS_TAU      1.0  /* tau of phi_i */
+#define WEIGHTED_PARAMS_R        5.0  /* neighbour radius: j in N_i iff |x_i - x_j| < R */
+#define WEIGHTED_PARAMS_D        0.5  /* desired spacing d_ij of every pair */
 
 /* --- run-time parameters --- */
 
 /* The spec's constants as run-time inputs (the #defines above are their defaults). */
-#define weighted_params_PARAMS_RUNTIME 1  /* this controller takes weighted_params_params at run time */
+#define WEIGHTED_PARAMS_PARAMS_RUNTIME 1  /* this controller takes weighted_params_params at run time */
 
 typedef struct {
   double alpha;                 /* gain alpha of Eq. (5) */
@@ -89,14 +89,14 @@ typedef struct {
   double tau;                   /* tau of phi_i */
   double R;                     /* neighbour radius: j in N_i iff |x_i - x_j| < R */
   double d;                     /* desired spacing d_ij of every pair (i, j) */
-  double w[weighted_params_N];  /* cost parameter w: agent i's value is w[i-1], declared range [0.5, 4.0] */
+  double w[WEIGHTED_PARAMS_N];  /* cost parameter w: agent i's value is w[i-1], declared range [0.5, 4.0] */
   double omega;                 /* cost parameter omega */
 } weighted_params_params;
 
 /* the spec's values of every field */
 weighted_params_params weighted_params_params_default(void);
 
-/* d_ij of the pair (i, j) (1-based; NaN for i or j outside 1..weighted_params_N) */
+/* d_ij of the pair (i, j) (1-based; NaN for i or j outside 1..WEIGHTED_PARAMS_N) */
 double weighted_params_pair_spacing(const weighted_params_params *p, int i, int j);
 
 /* --- kernels (sympy backend) --- */
@@ -125,7 +125,7 @@ void weighted_params_potential_grad(const double *rel, int initial, double R, do
 
 /* agent i at time t: the agent's own arguments of the control functions */
 typedef struct {
-  int i;            /* agent index 1..weighted_params_N (outside: every output is
+  int i;            /* agent index 1..WEIGHTED_PARAMS_N (outside: every output is
                        NaN) */
   double t;         /* time */
   const double *x;  /* [M] position x_i */

@@ -14,8 +14,8 @@
 
 #include "paper_double.h"
 
-#define R_ paper_double_R
-#define D_ paper_double_D
+#define R_ PAPER_DOUBLE_R
+#define D_ PAPER_DOUBLE_D
 
 static void gfun(int i, double t, double *g, double *g1, double *g2)
 {
@@ -103,17 +103,17 @@ void paper_double_control_sums(const paper_double_neighbours *nb, double *s, dou
     const int n = nb->n;
     const double *rel_x = nb->rel_x, *rel_v = nb->rel_v;
     const int *initial = nb->initial;
-    double g[paper_double_M];
+    double g[PAPER_DOUBLE_M];
     int k, d;
-    for (d = 0; d < paper_double_M; ++d) {
+    for (d = 0; d < PAPER_DOUBLE_M; ++d) {
         s[d] = 0.0;
-        if (paper_double_DYNAMICS == 2) w[d] = 0.0;
+        if (PAPER_DOUBLE_DYNAMICS == 2) w[d] = 0.0;
     }
     for (k = 0; k < n; ++k) {
-        paper_double_potential_grad(&rel_x[paper_double_M * k], initial[k], g);
-        for (d = 0; d < paper_double_M; ++d) {
+        paper_double_potential_grad(&rel_x[PAPER_DOUBLE_M * k], initial[k], g);
+        for (d = 0; d < PAPER_DOUBLE_M; ++d) {
             s[d] += g[d];
-            if (paper_double_DYNAMICS == 2) w[d] += rel_v[paper_double_M * k + d];
+            if (PAPER_DOUBLE_DYNAMICS == 2) w[d] += rel_v[PAPER_DOUBLE_M * k + d];
         }
     }
 }
@@ -122,8 +122,8 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
                            const double *phi, double alpha, double beta, double *u)
 {
     int d;
-    for (d = 0; d < paper_double_M; ++d) {
-#if paper_double_DYNAMICS == 1
+    for (d = 0; d < PAPER_DOUBLE_M; ++d) {
+#if PAPER_DOUBLE_DYNAMICS == 1
         (void)w;
         u[d] = -alpha * s[d] - beta * sigma[d] + phi[d];
 #else
@@ -135,15 +135,15 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
 void paper_double_control_gains(const paper_double_agent *ag, const paper_double_neighbours *nb, double alpha,
                         double beta, double *u)
 {
-    double s[paper_double_M], w[paper_double_M], ss[paper_double_M], phi[paper_double_M];
+    double s[PAPER_DOUBLE_M], w[PAPER_DOUBLE_M], ss[PAPER_DOUBLE_M], phi[PAPER_DOUBLE_M];
     int k, d;
     paper_double_control_sums(nb, s, w);
-    for (d = 0; d < paper_double_M; ++d) {
-#if paper_double_DYNAMICS == 1
+    for (d = 0; d < PAPER_DOUBLE_M; ++d) {
+#if PAPER_DOUBLE_DYNAMICS == 1
         ss[d] = sgn(s[d]);
 #else
         ss[d] = 0.0;
-        for (k = 0; k < nb->n; ++k) ss[d] += sgn(nb->rel_v[paper_double_M * k + d]);
+        for (k = 0; k < nb->n; ++k) ss[d] += sgn(nb->rel_v[PAPER_DOUBLE_M * k + d]);
 #endif
     }
     (void)k;
@@ -153,5 +153,5 @@ void paper_double_control_gains(const paper_double_agent *ag, const paper_double
 
 void paper_double_control(const paper_double_agent *ag, const paper_double_neighbours *nb, double *u)
 {
-    paper_double_control_gains(ag, nb, paper_double_ALPHA, paper_double_BETA, u);
+    paper_double_control_gains(ag, nb, PAPER_DOUBLE_ALPHA, PAPER_DOUBLE_BETA, u);
 }

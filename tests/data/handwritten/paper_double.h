@@ -9,13 +9,13 @@
 #ifndef PAPER_DOUBLE_H
 #define PAPER_DOUBLE_H
 
-#define paper_double_N 6
-#define paper_double_M 2
-#define paper_double_DYNAMICS 2
-#define paper_double_ALPHA 10.0
-#define paper_double_BETA 20.0
-#define paper_double_R 5.0
-#define paper_double_D 0.5
+#define PAPER_DOUBLE_N 6
+#define PAPER_DOUBLE_M 2
+#define PAPER_DOUBLE_DYNAMICS 2
+#define PAPER_DOUBLE_ALPHA 10.0
+#define PAPER_DOUBLE_BETA 20.0
+#define PAPER_DOUBLE_R 5.0
+#define PAPER_DOUBLE_D 0.5
 
 void paper_double_grad(int i, double t, const double *x, double *grad);
 void paper_double_hessian(int i, double t, const double *x, double *hess);
@@ -25,7 +25,7 @@ double paper_double_potential(const double *rel, int initial);
 void paper_double_potential_grad(const double *rel, int initial, double *out);
 /* the control functions' arguments (the structs the generator emits) */
 typedef struct {
-    int i;            /* agent index 1..paper_double_N */
+    int i;            /* agent index 1..PAPER_DOUBLE_N */
     double t;         /* time */
     const double *x;  /* [M] position x_i */
     const double *v;  /* [M] velocity v_i (double integrator; single: may be NULL) */

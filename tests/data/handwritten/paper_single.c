@@ -9,8 +9,8 @@
 
 #include "paper_single.h"
 
-#define R_ paper_single_R
-#define D_ paper_single_D
+#define R_ PAPER_SINGLE_R
+#define D_ PAPER_SINGLE_D
 
 void paper_single_grad(int i, double t, const double *x, double *grad)
 {
@@ -33,8 +33,8 @@ void paper_single_phi(int i, double t, const double *x, const double *v, double 
 {
     double s = sin(0.2 * t), c = cos(0.2 * t);
     (void)v;
-    phi[0] = -paper_single_TAU * (x[0] - i * s) + 0.2 * i * c;
-    phi[1] = -paper_single_TAU * (x[1] - i * c) - 0.2 * i * s;
+    phi[0] = -PAPER_SINGLE_TAU * (x[0] - i * s) + 0.2 * i * c;
+    phi[1] = -PAPER_SINGLE_TAU * (x[1] - i * c) - 0.2 * i * s;
 }
 
 void paper_single_S(int i, double t, const double *x, const double *v, double *S)
@@ -85,17 +85,17 @@ void paper_single_control_sums(const paper_single_neighbours *nb, double *s, dou
     const int n = nb->n;
     const double *rel_x = nb->rel_x, *rel_v = nb->rel_v;
     const int *initial = nb->initial;
-    double g[paper_single_M];
+    double g[PAPER_SINGLE_M];
     int k, d;
-    for (d = 0; d < paper_single_M; ++d) {
+    for (d = 0; d < PAPER_SINGLE_M; ++d) {
         s[d] = 0.0;
-        if (paper_single_DYNAMICS == 2) w[d] = 0.0;
+        if (PAPER_SINGLE_DYNAMICS == 2) w[d] = 0.0;
     }
     for (k = 0; k < n; ++k) {
-        paper_single_potential_grad(&rel_x[paper_single_M * k], initial[k], g);
-        for (d = 0; d < paper_single_M; ++d) {
+        paper_single_potential_grad(&rel_x[PAPER_SINGLE_M * k], initial[k], g);
+        for (d = 0; d < PAPER_SINGLE_M; ++d) {
             s[d] += g[d];
-            if (paper_single_DYNAMICS == 2) w[d] += rel_v[paper_single_M * k + d];
+            if (PAPER_SINGLE_DYNAMICS == 2) w[d] += rel_v[PAPER_SINGLE_M * k + d];
         }
     }
 }
@@ -104,8 +104,8 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
                            const double *phi, double alpha, double beta, double *u)
 {
     int d;
-    for (d = 0; d < paper_single_M; ++d) {
-#if paper_single_DYNAMICS == 1
+    for (d = 0; d < PAPER_SINGLE_M; ++d) {
+#if PAPER_SINGLE_DYNAMICS == 1
         (void)w;
         u[d] = -alpha * s[d] - beta * sigma[d] + phi[d];
 #else
@@ -117,15 +117,15 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
 void paper_single_control_gains(const paper_single_agent *ag, const paper_single_neighbours *nb, double alpha,
                         double beta, double *u)
 {
-    double s[paper_single_M], w[paper_single_M], ss[paper_single_M], phi[paper_single_M];
+    double s[PAPER_SINGLE_M], w[PAPER_SINGLE_M], ss[PAPER_SINGLE_M], phi[PAPER_SINGLE_M];
     int k, d;
     paper_single_control_sums(nb, s, w);
-    for (d = 0; d < paper_single_M; ++d) {
-#if paper_single_DYNAMICS == 1
+    for (d = 0; d < PAPER_SINGLE_M; ++d) {
+#if PAPER_SINGLE_DYNAMICS == 1
         ss[d] = sgn(s[d]);
 #else
         ss[d] = 0.0;
-        for (k = 0; k < nb->n; ++k) ss[d] += sgn(nb->rel_v[paper_single_M * k + d]);
+        for (k = 0; k < nb->n; ++k) ss[d] += sgn(nb->rel_v[PAPER_SINGLE_M * k + d]);
 #endif
     }
     (void)k;
@@ -135,5 +135,5 @@ void paper_single_control_gains(const paper_single_agent *ag, const paper_single
 
 void paper_single_control(const paper_single_agent *ag, const paper_single_neighbours *nb, double *u)
 {
-    paper_single_control_gains(ag, nb, paper_single_ALPHA, paper_single_BETA, u);
+    paper_single_control_gains(ag, nb, PAPER_SINGLE_ALPHA, PAPER_SINGLE_BETA, u);
 }

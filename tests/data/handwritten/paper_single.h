@@ -9,14 +9,14 @@
 #ifndef PAPER_SINGLE_H
 #define PAPER_SINGLE_H
 
-#define paper_single_N 6
-#define paper_single_M 2
-#define paper_single_DYNAMICS 1
-#define paper_single_ALPHA 2.0
-#define paper_single_BETA 5.0
-#define paper_single_TAU 1.0
-#define paper_single_R 5.0
-#define paper_single_D 0.5
+#define PAPER_SINGLE_N 6
+#define PAPER_SINGLE_M 2
+#define PAPER_SINGLE_DYNAMICS 1
+#define PAPER_SINGLE_ALPHA 2.0
+#define PAPER_SINGLE_BETA 5.0
+#define PAPER_SINGLE_TAU 1.0
+#define PAPER_SINGLE_R 5.0
+#define PAPER_SINGLE_D 0.5
 
 void paper_single_grad(int i, double t, const double *x, double *grad);
 void paper_single_hessian(int i, double t, const double *x, double *hess);
@@ -26,7 +26,7 @@ double paper_single_potential(const double *rel, int initial);
 void paper_single_potential_grad(const double *rel, int initial, double *out);
 /* the control functions' arguments (the structs the generator emits) */
 typedef struct {
-    int i;            /* agent index 1..paper_single_N */
+    int i;            /* agent index 1..PAPER_SINGLE_N */
     double t;         /* time */
     const double *x;  /* [M] position x_i */
     const double *v;  /* [M] velocity v_i (double integrator; single: may be NULL) */

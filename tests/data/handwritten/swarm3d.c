@@ -9,8 +9,8 @@
 
 #include "swarm3d.h"
 
-#define R_ swarm3d_R
-#define D_ swarm3d_D
+#define R_ SWARM3D_R
+#define D_ SWARM3D_D
 
 static void cfun(int i, double t, double *c, double *c1, double *c2)
 {
@@ -48,9 +48,9 @@ void swarm3d_phi(int i, double t, const double *x, const double *v, double *phi)
     int d;
     cfun(i, t, c, c1, c2);
     for (d = 0; d < 3; ++d) {
-#if swarm3d_DYNAMICS == 1
+#if SWARM3D_DYNAMICS == 1
         (void)v;
-        phi[d] = -swarm3d_TAU * (x[d] - c[d]) + c1[d];
+        phi[d] = -SWARM3D_TAU * (x[d] - c[d]) + c1[d];
 #else
         phi[d] = c2[d] - v[d] + c1[d] - 4.0 * (x[d] - c[d]);
 #endif
@@ -64,7 +64,7 @@ void swarm3d_S(int i, double t, const double *x, const double *v, double *S)
     (void)v;
     cfun(i, t, c, c1, c2);
     for (d = 0; d < 3; ++d) {
-#if swarm3d_DYNAMICS == 1
+#if SWARM3D_DYNAMICS == 1
         (void)x;
         S[d] = 0.0;
 #else
@@ -113,17 +113,17 @@ void swarm3d_control_sums(const swarm3d_neighbours *nb, double *s, double *w)
     const int n = nb->n;
     const double *rel_x = nb->rel_x, *rel_v = nb->rel_v;
     const int *initial = nb->initial;
-    double g[swarm3d_M];
+    double g[SWARM3D_M];
     int k, d;
-    for (d = 0; d < swarm3d_M; ++d) {
+    for (d = 0; d < SWARM3D_M; ++d) {
         s[d] = 0.0;
-        if (swarm3d_DYNAMICS == 2) w[d] = 0.0;
+        if (SWARM3D_DYNAMICS == 2) w[d] = 0.0;
     }
     for (k = 0; k < n; ++k) {
-        swarm3d_potential_grad(&rel_x[swarm3d_M * k], initial[k], g);
-        for (d = 0; d < swarm3d_M; ++d) {
+        swarm3d_potential_grad(&rel_x[SWARM3D_M * k], initial[k], g);
+        for (d = 0; d < SWARM3D_M; ++d) {
             s[d] += g[d];
-            if (swarm3d_DYNAMICS == 2) w[d] += rel_v[swarm3d_M * k + d];
+            if (SWARM3D_DYNAMICS == 2) w[d] += rel_v[SWARM3D_M * k + d];
         }
     }
 }
@@ -132,8 +132,8 @@ void swarm3d_control_assemble(const double *s, const double *w, const double *si
                            const double *phi, double alpha, double beta, double *u)
 {
     int d;
-    for (d = 0; d < swarm3d_M; ++d) {
-#if swarm3d_DYNAMICS == 1
+    for (d = 0; d < SWARM3D_M; ++d) {
+#if SWARM3D_DYNAMICS == 1
         (void)w;
         u[d] = -alpha * s[d] - beta * sigma[d] + phi[d];
 #else
@@ -145,15 +145,15 @@ void swarm3d_control_assemble(const double *s, const double *w, const double *si
 void swarm3d_control_gains(const swarm3d_agent *ag, const swarm3d_neighbours *nb, double alpha,
                         double beta, double *u)
 {
-    double s[swarm3d_M], w[swarm3d_M], ss[swarm3d_M], phi[swarm3d_M];
+    double s[SWARM3D_M], w[SWARM3D_M], ss[SWARM3D_M], phi[SWARM3D_M];
     int k, d;
     swarm3d_control_sums(nb, s, w);
-    for (d = 0; d < swarm3d_M; ++d) {
-#if swarm3d_DYNAMICS == 1
+    for (d = 0; d < SWARM3D_M; ++d) {
+#if SWARM3D_DYNAMICS == 1
         ss[d] = sgn(s[d]);
 #else
         ss[d] = 0.0;
-        for (k = 0; k < nb->n; ++k) ss[d] += sgn(nb->rel_v[swarm3d_M * k + d]);
+        for (k = 0; k < nb->n; ++k) ss[d] += sgn(nb->rel_v[SWARM3D_M * k + d]);
 #endif
     }
     (void)k;
@@ -163,5 +163,5 @@ void swarm3d_control_gains(const swarm3d_agent *ag, const swarm3d_neighbours *nb
 
 void swarm3d_control(const swarm3d_agent *ag, const swarm3d_neighbours *nb, double *u)
 {
-    swarm3d_control_gains(ag, nb, swarm3d_ALPHA, swarm3d_BETA, u);
+    swarm3d_control_gains(ag, nb, SWARM3D_ALPHA, SWARM3D_BETA, u);
 }

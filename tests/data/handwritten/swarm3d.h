@@ -4,24 +4,24 @@
  * sets) against the all-pairs NumPy reference.  Not from the paper.
  *   f_i = ||x - c_i(t)||^2,  c_i(t) = (0.5 sin t + 0.001 i, 0.5 cos t, 0.1 sin 2t)
  *   alpha = 1, beta = 0.5, tau = 1, R = 1, d = 0.3, default barrier potential.
- * N and the dynamics can be overridden at compile time (-Dswarm3d_N=...,
- * -Dswarm3d_DYNAMICS=2) so one fixture serves both dynamics and large-N checks.
+ * N and the dynamics can be overridden at compile time (-DSWARM3D_N=...,
+ * -DSWARM3D_DYNAMICS=2) so one fixture serves both dynamics and large-N checks.
  */
 #ifndef SWARM3D_H
 #define SWARM3D_H
 
-#ifndef swarm3d_N
-#define swarm3d_N 294
+#ifndef SWARM3D_N
+#define SWARM3D_N 294
 #endif
-#define swarm3d_M 3
-#ifndef swarm3d_DYNAMICS
-#define swarm3d_DYNAMICS 1
+#define SWARM3D_M 3
+#ifndef SWARM3D_DYNAMICS
+#define SWARM3D_DYNAMICS 1
 #endif
-#define swarm3d_ALPHA 1.0
-#define swarm3d_BETA 0.5
-#define swarm3d_TAU 1.0
-#define swarm3d_R 1.0
-#define swarm3d_D 0.3
+#define SWARM3D_ALPHA 1.0
+#define SWARM3D_BETA 0.5
+#define SWARM3D_TAU 1.0
+#define SWARM3D_R 1.0
+#define SWARM3D_D 0.3
 
 void swarm3d_grad(int i, double t, const double *x, double *grad);
 void swarm3d_hessian(int i, double t, const double *x, double *hess);
@@ -31,7 +31,7 @@ double swarm3d_potential(const double *rel, int initial);
 void swarm3d_potential_grad(const double *rel, int initial, double *out);
 /* the control functions' arguments (the structs the generator emits) */
 typedef struct {
-    int i;            /* agent index 1..swarm3d_N */
+    int i;            /* agent index 1..SWARM3D_N */
     double t;         /* time */
     const double *x;  /* [M] position x_i */
     const double *v;  /* [M] velocity v_i (double integrator; single: may be NULL) */

@@ -4,10 +4,11 @@
     cc <flags> -c <gen_dir>/NAME.c -o <objects>/NAME-<key>.o    } side by side
     cc <cflags> -shared sim-<key>.o NAME-<key>.o -o <build_dir>/libtvsim_NAME-<hash>.so -lm
 
-with ``<flags>`` = ``<cflags> -fPIC -DTVS_NAME=NAME -DTVS_HEADER='"NAME.h"' <defines>
--I<gen_dir>`` (the same flags for both files, so the library is the one a single ``cc``
-call over both sources builds).  The compiler is `$CC` (may contain arguments, e.g.
-"ccache gcc") or `cc`.
+with ``<flags>`` = ``<cflags> -fPIC -DTVS_NAME=NAME -DTVS_UNAME=<NAME upper-cased>
+-DTVS_HEADER='"NAME.h"' <defines> -I<gen_dir>`` (TVS_UNAME: the prefix of the generated
+macros, NAME_N ...; functions and types keep NAME as is).  The same flags for both files,
+so the library is the one a single ``cc`` call over both sources builds.  The compiler is
+`$CC` (may contain arguments, e.g. "ccache gcc") or `cc`.
 
 Two caches, both keyed by SHA-256 of content, never of time stamps:
 
@@ -76,7 +77,8 @@ class HarnessBuildError(RuntimeError):
 def compile_flags(gen_dir: Path, name: str, cflags: Sequence[str] = DEFAULT_CFLAGS,
                   defines: Sequence[str] = ()) -> list[str]:
     """The flags both sources are compiled with (module docstring)."""
-    return [*cflags, "-fPIC", f"-DTVS_NAME={name}", f'-DTVS_HEADER="{name}.h"',
+    return [*cflags, "-fPIC", f"-DTVS_NAME={name}", f"-DTVS_UNAME={name.upper()}",
+            f'-DTVS_HEADER="{name}.h"',
             *(f"-D{d}" for d in defines), f"-I{gen_dir}"]
 
 

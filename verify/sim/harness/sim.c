@@ -34,6 +34,9 @@
 #ifndef TVS_NAME
 #error "compile sim.c with -DTVS_NAME=<prefix of the generated controller>"
 #endif
+#ifndef TVS_UNAME
+#error "compile sim.c with -DTVS_UNAME=<prefix of the generated macros, the name upper-cased>"
+#endif
 #ifndef TVS_HEADER
 #error "compile sim.c with -DTVS_HEADER='\"<prefix>.h\"'"
 #endif
@@ -42,17 +45,18 @@
 
 #define TVS_CAT_(a, b) a##_##b
 #define TVS_CAT(a, b) TVS_CAT_(a, b)
-#define TVS_SYM(suffix) TVS_CAT(TVS_NAME, suffix)
+#define TVS_SYM(suffix) TVS_CAT(TVS_NAME, suffix)   /* functions and types: name_x */
+#define TVS_MAC(suffix) TVS_CAT(TVS_UNAME, suffix)  /* macros: NAME_X */
 #define TVS_STR_(a) #a
 #define TVS_STR(a) TVS_STR_(a)
 
-#define TVS_N TVS_SYM(N)
-#define TVS_M TVS_SYM(M)
-#define TVS_DYN TVS_SYM(DYNAMICS)
-#define TVS_ALPHA TVS_SYM(ALPHA)
-#define TVS_BETA TVS_SYM(BETA)
-#define TVS_R TVS_SYM(R)
-#define TVS_D TVS_SYM(D)
+#define TVS_N TVS_MAC(N)
+#define TVS_M TVS_MAC(M)
+#define TVS_DYN TVS_MAC(DYNAMICS)
+#define TVS_ALPHA TVS_MAC(ALPHA)
+#define TVS_BETA TVS_MAC(BETA)
+#define TVS_R TVS_MAC(R)
+#define TVS_D TVS_MAC(D)
 #define tvs_f_grad TVS_SYM(grad)
 #define tvs_f_phi TVS_SYM(phi)
 #define tvs_f_S TVS_SYM(S)
@@ -71,7 +75,7 @@ enum { TVS_MM = TVS_M }; /* compile-time state dimension, for small stack arrays
    struct, tvs_run_args.params), and NAME_control_sums the agent index (for d_ij);
    one generated with --constants compiled has the constants folded in.  TVS_P(w)
    and TVS_PI(w, i) expand to the extra arguments, or to nothing. */
-#define TVS_RT TVS_SYM(PARAMS_RUNTIME)
+#define TVS_RT TVS_MAC(PARAMS_RUNTIME)
 #if TVS_RT
 #define TVS_RT_ON 1
 typedef TVS_SYM(params) tvs_params;
@@ -91,7 +95,7 @@ typedef struct { int unused; } tvs_params;
    from NAME_control_law and integrates z_i with explicit Euler, z += h dz, from the
    same step's values as x (TVS_EULER only). */
 #ifdef TVS_LAW
-#define TVS_Z TVS_SYM(LAW_STATE)
+#define TVS_Z TVS_MAC(LAW_STATE)
 #define tvs_f_control_law TVS_SYM(control_law)
 #define tvs_f_state_init TVS_SYM(state_init)
 #else

@@ -4,8 +4,8 @@
  * sim.c is ONE fixed source compiled together with ONE generated controller
  * (NAME.h / NAME.c, C prefix NAME):
  *
- *   cc -std=c99 -O2 -fPIC -shared -DTVS_NAME=NAME -DTVS_HEADER='"NAME.h"' \
- *      -I<gen_dir> sim.c <gen_dir>/NAME.c -o libtvsim_NAME.so -lm
+ *   cc -std=c99 -O2 -fPIC -shared -DTVS_NAME=NAME -DTVS_UNAME=<NAME upper-cased> \
+ *      -DTVS_HEADER='"NAME.h"' -I<gen_dir> sim.c <gen_dir>/NAME.c -o libtvsim_NAME.so -lm
  *
  * sim.c is one translation unit: it #includes sim_workspace.c, sim_neighbours.c,
  * sim_integrators.c and sim_records.c (static helpers, never compiled alone).
