@@ -381,7 +381,14 @@ class _ProgramFns:
         mods = [{"sgn": _sign_block(law)}, "numpy"]
         self.sum_term = sp.lambdify((S,), prog.sum_term, mods)
         self.edge_term = sp.lambdify((A, BE), prog.edge_term, mods)
-        self.swarm = sp.lambdify((S, W, SIG, ALPHA, BETA), prog.swarm, mods)
+        terms = [sp.lambdify((S, W, SIG, ALPHA, BETA), t, mods) for t in prog.swarm]
+
+        def swarm(*args):        # summed left to right, as the C does
+            acc = terms[0](*args)
+            for t in terms[1:]:
+                acc = acc + t(*args)
+            return acc
+        self.swarm = swarm
         self.edge_rate = (None if prog.edge_rate is None else
                           sp.lambdify((L1, GAMMA), prog.edge_rate, mods))
 

@@ -187,6 +187,23 @@ def _gains_sigma(problem, sp: Spelling) -> str:
   }}"""
 
 
+def _assemble(problem, sp: Spelling) -> str:
+    """The right-hand side of ``u[k] = ...`` in NAME_control_assemble: the program's
+    swarm terms in their order, then phi[k] (C evaluates left to right, as the
+    LawProgram and symbolic.numeric sum them)."""
+    out = ""
+    for term in _program(problem).swarm:
+        text = _c(problem, sp, term, S="s[k]", W="w[k]", SIG="sigma[k]", ALPHA="alpha",
+                  BETA="beta")
+        if not out:
+            out = text
+        elif text.startswith("-"):
+            out += " - " + text[1:]
+        else:
+            out += " + " + text
+    return out + " + phi[k]"
+
+
 def _sym(name: str):
     from symbolic.law import program as lp
     return getattr(lp, name)
@@ -220,6 +237,7 @@ def law_fields(problem, sp: Spelling) -> dict[str, str]:
         "gains_sigma": _gains_sigma(problem, sp),
         "sign_fn": _sign_fn(problem),
         "edge_term": _c(problem, sp, prog.edge_term.subs(_sym("BE"), 1), A="vrow[k]"),
+        "assemble": _assemble(problem, sp),
         "gains_weight": _weight(problem, dbl, sp),
         "law_functions": law_functions(problem, sp),
         "law_decls": law_decls(problem, sp),

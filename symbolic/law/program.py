@@ -20,8 +20,10 @@ The expressions are per component k of the state (the laws act componentwise):
           consumer substitutes (the C prints a call of ``NAME_smooth``, NumPy the
           lambdified σ, the checker σ itself).
 
-``swarm`` is the k-th component of the swarm terms, in S, W, SIG and the gains; the
-applied input is u_i = φ_i + swarm_i, premultiplied by A_i⁻¹ when ``weighted``
+``swarm`` is the k-th component of the swarm terms, in S, W, SIG and the gains, as
+an ordered tuple of terms summed left to right (the order the C evaluates, so every
+consumer that sums them in order gets the same bits); the applied input is
+u_i = swarm_i + φ_i, the swarm terms premultiplied by A_i⁻¹ when ``weighted``
 (Eq. usingleswarm / Eq. uswarm for the default law).
 """
 
@@ -62,7 +64,7 @@ class LawProgram:
     edge_arg: str | None            # "grad" | "rel_v": what an edge term reads as A
     sum_term: sp.Expr               # in S
     edge_term: sp.Expr              # in A, BE (BE: module docstring)
-    swarm: sp.Expr                  # in S, W, SIG, ALPHA, BETA (the k-th component)
+    swarm: tuple[sp.Expr, ...]      # terms in S, W, SIG, ALPHA, BETA, summed in order
     edge_rate: sp.Expr | None       # dβ_ij/dt in L1, GAMMA (adaptive), else None
     weighted: bool                  # u_i = φ_i + A_i⁻¹ swarm_i
     internal_velocity: bool         # extension: ẋ_i = u_i = z_i, ż_i = the kernel's law
@@ -107,9 +109,9 @@ def base_program(dynamics: str) -> LawProgram:
     β Σ_j sgn(v_i − v_j)."""
     if dynamics == "single":
         return LawProgram("paper", "single", "sum", None, SGN(S), BE * SGN(A),
-                          -ALPHA * S - BETA * SIG, None, False, False, (), None, ())
+                          (-ALPHA * S, -BETA * SIG), None, False, False, (), None, ())
     return LawProgram("paper", "double", "edge", "rel_v", SGN(S), BE * SGN(A),
-                      -S - ALPHA * W - BETA * SIG, None, False, False, (), None, ())
+                      (-S, -ALPHA * W, -BETA * SIG), None, False, False, (), None, ())
 
 
 @functools.lru_cache(maxsize=256)

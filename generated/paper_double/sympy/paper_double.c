@@ -923,7 +923,7 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
 {
   int k;
   for (k = 0; k < PAPER_DOUBLE_M; ++k) {
-    u[k] = -s[k] - alpha * w[k] - beta * sigma[k] + phi[k];
+    u[k] = -s[k] - alpha*w[k] - beta*sigma[k] + phi[k];
   }
 }
 

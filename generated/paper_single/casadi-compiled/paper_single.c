@@ -1035,7 +1035,7 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
   int k;
   (void)w;
   for (k = 0; k < PAPER_SINGLE_M; ++k) {
-    u[k] = -alpha * s[k] - beta * sigma[k] + phi[k];
+    u[k] = -alpha*s[k] - beta*sigma[k] + phi[k];
   }
 }
 

@@ -675,7 +675,7 @@ void weighted_params_control_assemble(const double *s, const double *w, const do
   int k;
   (void)w;
   for (k = 0; k < WEIGHTED_PARAMS_M; ++k) {
-    u[k] = -alpha * s[k] - beta * sigma[k] + phi[k];
+    u[k] = -alpha*s[k] - beta*sigma[k] + phi[k];
   }
 }
 
