@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import sympy as sp
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from codegen import CodegenError
@@ -279,6 +279,12 @@ def test_control_hypothesis(built, t, x, v, i, rel):
     rel_x = np.array([[a, b] for a, b, _ in rel]).reshape(-1, 2)
     initial = [int(c) for _, _, c in rel]
     rel_v = np.array([[b, -a] for a, b, _ in rel]).reshape(-1, 2)
+    # a sign argument within round-off of 0 has no sign to agree on: the exact
+    # reference and the double C may take sgn(s_k) on either side there (found: rel =
+    # (0.5, 5e-324) at r = d, where V'(r) is 0 in double and > 0 exactly)
+    s = sum((np.array(evaluate_potential_grad(der, list(r), bool(c))) for r, c in
+             zip(rel_x, initial)), np.zeros(p.m))
+    assume(not np.any((np.abs(s) < 1e-9) & (s != 0)))
     ref = _control_ref(der, i, t, x, v, rel_x, rel_v, initial)
     got = lib.control(i, t, np.array(x), np.array(v), rel_x if len(rel) else None,
                       (rel_v if len(rel) else None) if p.dynamics == "double" else None,
