@@ -136,9 +136,20 @@ def _roots_between(P, lo, hi):
     return out
 
 
+def _number(x) -> sp.Expr:
+    """``x`` as a SymPy number: SymPy objects as they are, Python ints and floats as
+    Integer and Float (what ``sympify`` gives them).  Only numbers reach this module
+    (roots, R, d, values of V); a string is refused, never evaluated."""
+    if isinstance(x, sp.Basic):
+        return x
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        raise TypeError(f"defswarm: expected a number, got {type(x).__name__}")
+    return sp.Integer(x) if isinstance(x, int) else sp.Float(x)
+
+
 def _approx(x) -> sp.Rational:
     """A rational within 10^-55 of the real algebraic number ``x`` (x itself if rational)."""
-    x = sp.sympify(x)
+    x = _number(x)
     return x if x.is_Rational else sp.Rational(sp.N(x, 60))
 
 
@@ -167,7 +178,7 @@ def _critical_structure(dV, r, R):
     crit = _roots_between(P, 0, R)
     if isinstance(crit, guard.Unknown):
         return crit
-    pts = [sp.S.Zero] + [_approx(c) for c in crit] + [sp.sympify(R)]
+    pts = [sp.S.Zero] + [_approx(c) for c in crit] + [_number(R)]
     signs = [_sign(P, Q, (a + b) / 2) for a, b in zip(pts, pts[1:])]
     return crit, pts, signs, P
 
@@ -219,7 +230,7 @@ def monotone_sides(dV, r, R, d) -> tuple[bool | None, str, str]:
 def _sign_of_number(x) -> tuple[int | None, str]:
     """(sign, how) of a real number: exact when SymPy's assumptions decide it, else from
     a 50-digit value with a margin; (None, ...) when it is within the margin of 0."""
-    x = sp.sympify(x)
+    x = _number(x)
     if x.is_zero:
         return 0, "exact"
     if x.is_positive:
@@ -261,7 +272,7 @@ def _global_minimum(V, r, R, d, Vd, far, cs):
         if c == d or not (signs[j] < 0 < signs[j + 1]):
             continue
         guard.checkpoint("comparing local minima of V")
-        if Fparts is not None and not sp.sympify(c).is_Rational:
+        if Fparts is not None and not _number(c).is_Rational:
             # V(c) = V(d) exactly iff c is a root of gcd(numerator of V − V(d), V')
             G = sp.gcd(Fparts[0], Pd)
             zs = _roots_between(G, 0, R) if G.degree() > 0 else []
@@ -397,7 +408,7 @@ def nonnegative(V, dV, r, R) -> tuple[bool | None, str, str, sp.Rational | None]
                 continue
             guard.checkpoint("V at its local minima")
             val = V.subs(r, c)
-            if sp.sympify(c).is_Rational:
+            if _number(c).is_Rational:
                 val = guard.simplify(val, fallback=lambda u: val)
             s, how = _sign_of_number(val)
             if s is None:

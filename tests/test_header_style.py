@@ -303,8 +303,7 @@ def test_upper_case_spec_name(tmp_path):
     assert "void HS_UP_control(" in h and "} HS_UP_params;" in h
     assert _defines_in(h) == [d.upper() for d in _defines_in(h)]
     cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        pytest.skip("no C compiler")
+    assert cc is not None, "tvswarm needs a C compiler (cc) on PATH; none was found"
     for fname, text in files.items():
         (tmp_path / fname).write_text(text)
     r = subprocess.run([cc, "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror", "-c",
