@@ -28,9 +28,12 @@ import textwrap
 
 from sympy import sstr as sp_sstr
 
+from symbolic.law import program as lp
+from symbolic.law.blocks import Y
+
 from .literals import DOUBLE, Scalar
 from .paper import cite, cite_text
-from .params import Spelling
+from .params import Spelling, macro_prefix
 
 
 def _program(problem):
@@ -43,7 +46,7 @@ def _printer(problem, sp: Spelling, names: dict):
     symbols to C, and SGN prints as the law's sign function (NAME_sgn or NAME_smooth,
     with the run-time ε)."""
     from .printer import TvswarmC99Printer
-    fn, eps, sgn = _sign_fn(problem), sp.eps_arg, _sym("SGN")
+    fn, eps, sgn = _sign_fn(problem), sp.eps_arg, lp.SGN
 
     class LawPrinter(TvswarmC99Printer):
         def _print_Function(self, e):      # SymPy dispatches an undefined function here
@@ -55,7 +58,6 @@ def _printer(problem, sp: Spelling, names: dict):
 
 def _c(problem, sp: Spelling, expr, **names) -> str:
     """``expr`` (in the LawProgram's symbols, given by name: ``A="g[k]"``) as C."""
-    from symbolic.law import program as lp
     table = {getattr(lp, k): v for k, v in names.items()}
     return _printer(problem, sp, table).expr(expr)
 
@@ -91,9 +93,9 @@ def law_text(problem) -> str:
 
 
 def _helpers(problem, sp: Spelling) -> str:
-    law, n, M = problem.law, problem.name, f"{problem.name.upper()}_M"
+    law, n, M = problem.law, problem.name, f"{macro_prefix(problem.name)}_M"
     out = []
-    eps = "eps" if sp.runtime else f"{n.upper()}_EPSILON"
+    eps = "eps" if sp.runtime else f"{macro_prefix(n)}_EPSILON"
     r, fs = sp.real.ctype, sp.real.suffix
     arg = f"{r} a, {r} eps" if sp.runtime else f"{r} a"
     block = law.smoothing_block
@@ -149,12 +151,10 @@ static void {n}_ldl_solve(const {r} *F, {r} *b)
 def _smooth_helper(problem, block, sp: Spelling) -> str:
     """``NAME_smooth(a)`` = σ(a/ε) of the smoothing block (symbolic.law.blocks), σ printed
     by the kernels' printer in the C type ``sp.real``; NaN gives 0, as sgn(NaN)."""
-    from .printer import TvswarmC99Printer
-    from symbolic.law.blocks import Y
     n, r, fs = problem.name, sp.real.ctype, sp.real.suffix
-    eps = "eps" if sp.runtime else f"{n.upper()}_EPSILON"
+    eps = "eps" if sp.runtime else f"{macro_prefix(n)}_EPSILON"
     arg = f"{r} a, {r} eps" if sp.runtime else f"{r} a"
-    body = TvswarmC99Printer({Y: "q"}, real=sp.real).expr(block.sigma)
+    body = _printer(problem, sp, {Y: "q"}).expr(block.sigma)
     return f"""/*
  * {n}_smooth: {block.formula.replace("epsilon", eps)}, the boundary layer
  * that replaces sgn (law {block.name}); NaN gives 0, as sgn(NaN).
@@ -168,11 +168,11 @@ static {r} {n}_smooth({arg})
 
 def _gains_sigma(problem, sp: Spelling) -> str:
     """The sign term of the single-integrator NAME_control_gains."""
-    M = f"{problem.name.upper()}_M"
+    M = f"{macro_prefix(problem.name)}_M"
     fs = sp.real.suffix
     prog = _program(problem)
     if prog.sign_site == "edge":         # Σ_j edge term of a_ij = ∂V_ij/∂x_i (fixed gains)
-        term = _c(problem, sp, prog.edge_term.subs(_sym("BE"), 1), A="g[k]")
+        term = _c(problem, sp, prog.edge_term.subs(lp.BE, 1), A="g[k]")
         return f"""  for (k = 0; k < {M}; ++k) {{
     sigma[k] = 0.0{fs};
   }}
@@ -204,11 +204,6 @@ def _assemble(problem, sp: Spelling) -> str:
     return out + " + phi[k]"
 
 
-def _sym(name: str):
-    from symbolic.law import program as lp
-    return getattr(lp, name)
-
-
 def _weight(problem, dbl: bool, sp: Spelling) -> str:
     if not _program(problem).weighted:
         return ""
@@ -222,7 +217,7 @@ def _weight(problem, dbl: bool, sp: Spelling) -> str:
 def law_fields(problem, sp: Spelling) -> dict[str, str]:
     """The law fields of the shared templates (module docstring), in the C type
     ``sp.real``."""
-    law, n, M = problem.law, problem.name, f"{problem.name.upper()}_M"
+    law, n, M = problem.law, problem.name, f"{macro_prefix(problem.name)}_M"
     r = sp.real.ctype
     prog = _program(problem)
     dbl = prog.kernel == "double"
@@ -236,7 +231,7 @@ def law_fields(problem, sp: Spelling) -> dict[str, str]:
         "gains_locals": locals_,
         "gains_sigma": _gains_sigma(problem, sp),
         "sign_fn": _sign_fn(problem),
-        "edge_term": _c(problem, sp, prog.edge_term.subs(_sym("BE"), 1), A="vrow[k]"),
+        "edge_term": _c(problem, sp, prog.edge_term.subs(lp.BE, 1), A="vrow[k]"),
         "assemble": _assemble(problem, sp),
         "gains_weight": _weight(problem, dbl, sp),
         "law_functions": law_functions(problem, sp),
@@ -257,12 +252,12 @@ def _edge_gains_decl_body(problem, sp: Spelling) -> tuple[list[str], list[str]]:
     are the edge term's BE, assembled by NAME_control_assemble with beta = 1 and
     sigma = sum_j edge_term(a_ij), and dz[OFF + j - 1] = edge_rate(||a_ij||_1) (a_ij the
     program's edge argument: v_i - v_j, or dV_ij/dx_i)."""
-    n, M = problem.name, f"{problem.name.upper()}_M"
+    n, M = problem.name, f"{macro_prefix(problem.name)}_M"
     r, fs = sp.real.ctype, sp.real.suffix
     prog = _program(problem)
     ext = prog.internal_velocity
     dbl = prog.kernel == "double"
-    off = f"{n.upper()}_BETA_OFFSET"
+    off = f"{macro_prefix(n)}_BETA_OFFSET"
     zo = _z_offset(problem)
     decl = [f"  {r} s[{M}];"] + ([f"  {r} w[{M}];"] if dbl else []) + \
         [f"  {r} sigma[{M}];", f"  {r} phi[{M}];"] + \
@@ -278,19 +273,19 @@ def _edge_gains_decl_body(problem, sp: Spelling) -> tuple[list[str], list[str]]:
   for (k = 0; k < {M}; ++k) {{
     sigma[k] = 0.0{fs};
   }}
-  for (j = 0; j < {n.upper()}_N; ++j) {{
+  for (j = 0; j < {macro_prefix(n)}_N; ++j) {{
     dz[{off} + j] = 0.0{fs};
   }}
   for (j = 0; j < nb->n; ++j) {{
     int q = nb->ids != 0 ? nb->ids[j] - 1 : -1;
-    {r} b = q >= 0 && q < {n.upper()}_N ? z[{off} + q] : NAN;
+    {r} b = q >= 0 && q < {macro_prefix(n)}_N ? z[{off} + q] : NAN;
     {r} rate = 0.0{fs};
 {arg}
     for (k = 0; k < {M}; ++k) {{
       sigma[k] += {term};
       rate += fabs{fs}(a[k]);
     }}
-    if (q >= 0 && q < {n.upper()}_N) {{
+    if (q >= 0 && q < {macro_prefix(n)}_N) {{
       dz[{off} + q] = {rate};
     }}
   }}
@@ -315,37 +310,36 @@ def _dz(problem) -> str:
 
 def _applied_is_z(problem) -> str:
     """u_i = z_i (the internal velocity is the applied input)."""
-    M, zo = f"{problem.name.upper()}_M", _z_offset(problem)
+    M, zo = f"{macro_prefix(problem.name)}_M", _z_offset(problem)
     return f"  for (k = 0; k < {M}; ++k) {{\n    u[k] = z[{f'{zo} + ' if zo else ''}k];\n  }}"
 
 
 def law_functions(problem, sp: Spelling) -> str:
     """NAME_state_init and NAME_control_law (empty for the default law), from the
     LawProgram: its state slots, edge gains, internal velocity."""
-    law, n, M = problem.law, problem.name, f"{problem.name.upper()}_M"
+    law, n, M = problem.law, problem.name, f"{macro_prefix(problem.name)}_M"
     r, fs = sp.real.ctype, sp.real.suffix
     if law.is_default:
         return ""
     prog = _program(problem)
     ext = prog.internal_velocity
-    off = f"{n.upper()}_BETA_OFFSET"
-    from symbolic.law.program import BETA
+    off = f"{macro_prefix(n)}_BETA_OFFSET"
     init, state_doc = [], []
     uses_p = False
     for slot in prog.state:
         o = prog.offset(slot.name, problem.m, problem.N)
-        size = M if slot.size == "m" else f"{n.upper()}_N"
+        size = M if slot.size == "m" else f"{macro_prefix(n)}_N"
         at = off if slot.name == "beta_edge" else (str(o) if o else "")
         idx = f"{at} + k" if at else "k"
         val = _c(problem, sp, slot.init, BETA=sp.const("beta"))
-        uses_p |= BETA in slot.init.free_symbols
+        uses_p |= lp.BETA in slot.init.free_symbols
         init.append(f"  for (k = 0; k < {size}; ++k) {{\n    z[{idx}] = bad ? NAN : {val};\n  }}")
-        where = (f"z[{at + ' + ' if at else ''}j - 1], j = 1..{n.upper()}_N" if slot.size == "N"
-                 else f"z[{at + ' + ' if at else ''}0..{n.upper()}_M-1]")
+        where = (f"z[{at + ' + ' if at else ''}j - 1], j = 1..{macro_prefix(n)}_N" if slot.size == "N"
+                 else f"z[{at + ' + ' if at else ''}0..{macro_prefix(n)}_M-1]")
         state_doc.append(" *   " + "\n *     ".join(textwrap.wrap(f"{where}:  {slot.doc}", 76)))
     init_body = ("\n".join(init) if init else "  (void)bad;\n  (void)z;")
     if not state_doc:
-        state_doc.append(f" *   (none: this law is stateless, {n.upper()}_LAW_STATE is 0)")
+        state_doc.append(f" *   (none: this law is stateless, {macro_prefix(n)}_LAW_STATE is 0)")
     if prog.edge_gains:
         decl, body = _edge_gains_decl_body(problem, sp)
         voids = []
@@ -380,14 +374,14 @@ def law_functions(problem, sp: Spelling) -> str:
     void_p = "\n  (void)p;" if sp.runtime and not uses_p else ""
     return f"""
 /*
- * {n}_state_init: the initial law state z_i of agent i ({n.upper()}_LAW_STATE {r}s):
+ * {n}_state_init: the initial law state z_i of agent i ({macro_prefix(n)}_LAW_STATE {r}s):
 {chr(10).join(state_doc)}
- *   i  agent index 1..{n.upper()}_N (outside: z is NaN)
+ *   i  agent index 1..{macro_prefix(n)}_N (outside: z is NaN)
  *   x  [M] x_i(0) (unused by the shipped blocks)
  */
 void {n}_state_init({sp.P}int i, const {r} *x, {r} *z)
 {{
-  int bad = i < 1 || i > {n.upper()}_N;
+  int bad = i < 1 || i > {macro_prefix(n)}_N;
 {init_locals}  (void)x;{void_p}
 {init_body}
 }}
@@ -397,12 +391,12 @@ void {n}_state_init({sp.P}int i, const {r} *x, {r} *z)
  *   {kdoc}
  *   ag     the agent (i, t, x as {n}_control_gains; v: double integrator v_i,
  *          single integrator unused, may be NULL)
- *   z      [{n.upper()}_LAW_STATE] the agent's law state ({n}_state_init; unused if 0)
+ *   z      [{macro_prefix(n)}_LAW_STATE] the agent's law state ({n}_state_init; unused if 0)
  *   nb     the neighbour rows as {n}_control_gains;
  *          {nb_doc}
  *   alpha, beta   as {n}_control_gains
  *   u      [M] output: the applied input u_i
- *   dz     [{n.upper()}_LAW_STATE] output: dz_i/dt (unused if {n.upper()}_LAW_STATE is 0)
+ *   dz     [{macro_prefix(n)}_LAW_STATE] output: dz_i/dt (unused if {macro_prefix(n)}_LAW_STATE is 0)
  * Allocation-free: the state lives in the caller's z (no static data).
  */
 void {n}_control_law({sp.P}{sp.AG_Z}, {r} alpha, {r} beta,
@@ -421,9 +415,9 @@ def law_decls(problem, sp: Spelling) -> str:
     prog = _program(problem)
     text = ("the law in continuous time: the applied input u_i and the state derivative "
             "dz_i/dt from the agent's state z_i"
-            + ("" if prog.state else f" (z, dz unused: {n.upper()}_LAW_STATE is 0)")
+            + ("" if prog.state else f" (z, dz unused: {macro_prefix(n)}_LAW_STATE is 0)")
             + "; nb->ids[k] = agent index j (1..N) of the k-th neighbour row"
-            + (f" (selects the edge gain beta_ij = z[{n.upper()}_BETA_OFFSET + j - 1])"
+            + (f" (selects the edge gain beta_ij = z[{macro_prefix(n)}_BETA_OFFSET + j - 1])"
                if prog.edge_gains else " (selects d_ij)" if sp.runtime else
                " (unused by this law, may be NULL)")
             + f"; the other arguments as {n}_control_gains"
@@ -433,7 +427,7 @@ def law_decls(problem, sp: Spelling) -> str:
     return f"""
 /* --- law [{law.label}] (shared C; symbolic.law) --- */
 
-/* initial law state z_i of agent i: {n.upper()}_LAW_STATE {r}s (see {n}.c) */
+/* initial law state z_i of agent i: {macro_prefix(n)}_LAW_STATE {r}s (see {n}.c) */
 void {n}_state_init({sp.P}int i, const {r} *x, {r} *z);
 
 /* {decl_doc} */

@@ -25,7 +25,7 @@ from .config import HEADER_FIELDS, BackendConfig
 from .law import law_defines, law_fields
 from .literals import DOUBLE, Scalar, comment_text
 from .paper import LAW_FORMULAS, cite, cite_text, law_label
-from .params import has_tau, params_fields, spelling
+from .params import has_tau, macro_prefix, params_fields, spelling
 
 #: first line of the control layer inside every generated ``NAME.c``
 CONTROL_MARKER = "/* The control layer: "
@@ -33,13 +33,6 @@ CONTROL_MARKER = "/* The control layer: "
 
 def _template(path: Path) -> Template:
     return Template(path.read_text(encoding="utf-8"))
-
-
-def macro_prefix(name: str) -> str:
-    """The prefix of the generated macros: the spec's name upper-cased (``NAME_N``,
-    as CasADi's upper-case macros beside its lower-case ``casadi_real``); functions
-    and types keep the spec's name as is (``name_control``, ``name_params``)."""
-    return name.upper()
 
 
 def _defines(name: str, rows) -> str:
@@ -100,7 +93,7 @@ def shared_fields(problem, backend: str, constants: str = "compiled",
         "name": n,
         "NAME": macro_prefix(n),
         "backend": backend,
-        "guard": f"TVSWARM_{n.upper()}_H",
+        "guard": f"TVSWARM_{macro_prefix(n)}_H",
         "eq_ref": cite(eq),
         "law_formula": _formula_lines(LAW_FORMULAS[eq] + "."),
         "dynamics_text": ("double integrator dx_i/dt = v_i, dv_i/dt = u_i"
@@ -183,7 +176,7 @@ def struct_decls(problem, sp) -> str:
     ids_doc = ("[n] agent index j (1-based) of row k: " + "; ".join(uses) if uses else
                "[n] agent index j (1-based) of row k (unused by this controller: may be "
                "NULL)")
-    rows = [("int i;", f"agent index 1..{n.upper()}_N (outside: every output is NaN)"),
+    rows = [("int i;", f"agent index 1..{macro_prefix(n)}_N (outside: every output is NaN)"),
             (f"{r} t;", "time"),
             (f"const {r} *x;", "[M] position x_i"),
             (f"const {r} *v;", v_doc)]

@@ -28,6 +28,13 @@ from .paper import cite, law_label
 CONSTANTS = ("runtime", "compiled")
 
 
+def macro_prefix(name: str) -> str:
+    """The prefix of the generated macros: the spec's name upper-cased (``NAME_N``,
+    as CasADi's upper-case macros beside its lower-case ``casadi_real``); functions
+    and types keep the spec's name as is (``name_control``, ``name_params``)."""
+    return name.upper()
+
+
 @dataclass(frozen=True)
 class Spelling:
     """How the control layer spells the constants and the run-time arguments."""
@@ -76,7 +83,7 @@ class Spelling:
 
     def const(self, field: str) -> str:
         """A spec constant: ``p->beta`` or ``NAME_BETA``."""
-        return f"p->{field}" if self.runtime else f"{self.name.upper()}_{field.upper()}"
+        return f"p->{field}" if self.runtime else f"{macro_prefix(self.name)}_{field.upper()}"
 
     @property
     def eps_arg(self) -> str:
@@ -113,7 +120,7 @@ def param_rows(problem, real: Scalar = DOUBLE) -> list[tuple[str, str, str, str]
         rows.append((f"{r} d;", "d", lit(problem.swarm.d),
                      "desired spacing d_ij of every pair (i, j)"))
     else:
-        rows.append((f"{r} d[{n.upper()}_N * {n.upper()}_N];", "d", f"{n}_d_default",
+        rows.append((f"{r} d[{macro_prefix(n)}_N * {macro_prefix(n)}_N];", "d", f"{n}_d_default",
                      "d[(i-1)*N + (j-1)] = d_ij (symmetric, diagonal 0)"))
     if law.epsilon is not None:
         rows.append((f"{r} epsilon;", "epsilon", lit(law.epsilon),
@@ -128,7 +135,7 @@ def param_rows(problem, real: Scalar = DOUBLE) -> list[tuple[str, str, str, str]
             hi = "inf" if par.max is None else repr(par.max)
             rng = f", declared range [{lo}, {hi}]"
         if par.per_agent:
-            rows.append((f"{r} {par.name}[{n.upper()}_N];", par.name, f"{n}_{par.name}_default",
+            rows.append((f"{r} {par.name}[{macro_prefix(n)}_N];", par.name, f"{n}_{par.name}_default",
                          comment_text(f"cost parameter {par.name}: agent i's value is "
                                       f"{par.name}[i-1]{rng}")))
         else:
@@ -160,10 +167,10 @@ def params_fields(problem, sp: Spelling) -> dict[str, str]:
         "control_head": (f" * {n}_control: {n}_control_gains with the gains of p, p->alpha,\n"
                          f" * p->beta" if sp.runtime else
                          f" * {n}_control: {n}_control_gains with the compiled-in gains "
-                         f"{n.upper()}_ALPHA,\n * {n.upper()}_BETA"),
+                         f"{macro_prefix(n)}_ALPHA,\n * {macro_prefix(n)}_BETA"),
         "doc_p": (f"p        the run-time parameters ({n}_params)\n *   " if sp.runtime else ""),
         "doc_pi": (f"p        the run-time parameters ({n}_params)\n *   i        agent "
-                   f"index 1..{n.upper()}_N of the agent (for d_ij)\n *   " if sp.runtime else ""),
+                   f"index 1..{macro_prefix(n)}_N of the agent (for d_ij)\n *   " if sp.runtime else ""),
     }
     if not sp.runtime:
         fields.update(params_decls="", params_defs="", constants_doc=compiled_doc(problem))
@@ -175,7 +182,7 @@ def params_fields(problem, sp: Spelling) -> dict[str, str]:
 /* --- run-time parameters --- */
 
 /* The spec's constants as run-time inputs (the #defines above are their defaults). */
-#define {n.upper()}_PARAMS_RUNTIME 1  /* this controller takes {n}_params at run time */
+#define {macro_prefix(n)}_PARAMS_RUNTIME 1  /* this controller takes {n}_params at run time */
 
 typedef struct {{
 {struct}
@@ -184,16 +191,16 @@ typedef struct {{
 /* the spec's values of every field */
 {n}_params {n}_params_default(void);
 
-/* d_ij of the pair (i, j) (1-based; NaN for i or j outside 1..{n.upper()}_N) */
+/* d_ij of the pair (i, j) (1-based; NaN for i or j outside 1..{macro_prefix(n)}_N) */
 {r} {n}_pair_spacing(const {n}_params *p, int i, int j);
 """
     tables = []
     if not problem.swarm.uniform:
         flat = [v for row in problem.swarm.spacing_matrix(problem.N) for v in row]
-        tables.append(_table(f"{n}_d_default", f"{n.upper()}_N * {n.upper()}_N", flat, sp.real))
+        tables.append(_table(f"{n}_d_default", f"{macro_prefix(n)}_N * {macro_prefix(n)}_N", flat, sp.real))
     for par in problem.parameters:
         if par.per_agent:
-            tables.append(_table(f"{n}_{par.name}_default", f"{n.upper()}_N", par.value,
+            tables.append(_table(f"{n}_{par.name}_default", f"{macro_prefix(n)}_N", par.value,
                                  sp.real))
     assign = []
     for decl, field, init, _ in rows:
@@ -203,10 +210,10 @@ typedef struct {{
         else:
             assign.append(f"  p.{field} = {init};")
     loops = any("[" in r[0] for r in rows)
-    d_expr = ("p->d" if problem.swarm.uniform else f"p->d[(i - 1) * {n.upper()}_N + (j - 1)]")
+    d_expr = ("p->d" if problem.swarm.uniform else f"p->d[(i - 1) * {macro_prefix(n)}_N + (j - 1)]")
     spacing_doc = "\n * ".join(textwrap.wrap(
         f"{n}_pair_spacing: the desired spacing d_ij of the pair (i, j) ({cite('defswarm')}), "
-        f"1-based agent indices; NaN for i or j outside 1..{n.upper()}_N.", 82))
+        f"1-based agent indices; NaN for i or j outside 1..{macro_prefix(n)}_N.", 82))
     fields["params_defs"] = f"""
 /*
  * {n}_params_default: the spec's values of every field of {n}_params.
@@ -226,7 +233,7 @@ typedef struct {{
  */
 {r} {n}_pair_spacing(const {n}_params *p, int i, int j)
 {{
-  if (i < 1 || i > {n.upper()}_N || j < 1 || j > {n.upper()}_N) {{
+  if (i < 1 || i > {macro_prefix(n)}_N || j < 1 || j > {macro_prefix(n)}_N) {{
     return NAN;
   }}
   return {d_expr};

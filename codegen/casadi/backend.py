@@ -51,7 +51,7 @@ from codegen import CodegenError as _SharedCodegenError
 from codegen.c.config import SHARED_INDEX_MIN_M  # the rule both backends share
 from codegen.c.layer import render_files, write_files
 from codegen.c.literals import DOUBLE, Scalar
-from codegen.c.params import has_tau
+from codegen.c.params import has_tau, macro_prefix
 from codegen.c.literals import comment_text as _comment_text
 
 from .postprocess import Cleaned, clean, to_scalar
@@ -285,7 +285,7 @@ def _cases(kind: str, name: str, classes: list[CostClass], dynamics: str,
             call = (f"{name}_run_p{c}(&t, x, {qi}phi);" if dynamics == "single"
                     else f"{name}_run_p{c}(&t, x, v, {qi}phi);")
         else:
-            call = (f"{name}_fill(S, {name.upper()}_M, 0.0{f});" if dynamics == "single"
+            call = (f"{name}_fill(S, {macro_prefix(name)}_M, 0.0{f});" if dynamics == "single"
                     else f"{name}_run_s{c}(&t, x, v, {qi}S);")
         out.append(f"    case {c}: {call} return;")
     return "\n".join(out)
@@ -378,9 +378,9 @@ def _runtime_fields(problem: Problem, rt: bool, real: Scalar = DOUBLE) -> dict[s
     ok = any(par.per_agent for par in problem.parameters)
     head = "tau" if tau else "0 (an unused slot)"
     fn = (f"/* prm = [{head}, the cost parameters of agent i] (NaN entries for i outside\n"
-          f" * 1..{n.upper()}_N), the run-time input of the agent kernels */\n"
+          f" * 1..{macro_prefix(n)}_N), the run-time input of the agent kernels */\n"
           f"static void {n}_prm(const {n}_params *p, int i, {r} *prm)\n{{\n"
-          + (f"    int ok = i >= 1 && i <= {n.upper()}_N;\n" if ok else "    (void)i;\n")
+          + (f"    int ok = i >= 1 && i <= {macro_prefix(n)}_N;\n" if ok else "    (void)i;\n")
           + "\n".join(lines) + "\n}\n")
     setup = f"\n    {r} prm[{K}];\n    {n}_prm(p, i, prm);"
     return {"prm_fn": fn, "prm_setup": setup, "prm_setup_S": setup,

@@ -27,6 +27,7 @@ from codegen.c.layer import render_files, write_files
 from codegen.c.literals import comment_text as _comment_text
 from codegen.c.literals import double_literal
 from codegen.c.paper import cite_text
+from codegen.c.params import macro_prefix
 from symbolic.derive import AGENT_INDEX, TAU, parameter_values, runtime_phi_single
 from symbolic.potential import potential_terms
 
@@ -317,7 +318,7 @@ class _Emitter:
 
     def _dispatcher(self, kind, arr, arr_doc, length, with_v, title, table) -> str:
         n = self.name
-        N = n.upper()   # the macros' prefix (NAME_N)
+        N = macro_prefix(n)
         v_used = with_v or kind in ("phi", "S")
         params = self._rt_params() + [_Param("int", "i", f"agent index 1..{N}_N (outside: {arr} "
                                                     f"is all NaN)")]
@@ -364,7 +365,7 @@ class _Emitter:
 
     def _zero_S(self) -> str:
         n, I = self.name, self.I
-        N = n.upper()   # the macros' prefix (NAME_N)
+        N = macro_prefix(n)
         params = self._rt_params() + [_Param("int", "i", f"agent index 1..{N}_N (outside: S is "
                                                     f"all NaN)")]
         params += self._agent_params(True, "S", "[M] output: zeros (S_i belongs to the double "

@@ -47,6 +47,7 @@ import subprocess
 from pathlib import Path
 from typing import Sequence
 
+from codegen.c.params import macro_prefix
 from codegen.toolchain import DEFAULT_CFLAGS, STRICT_CFLAGS, compiler  # noqa: F401 (re-exported)
 
 HARNESS_DIR = Path(__file__).resolve().parent
@@ -77,7 +78,7 @@ class HarnessBuildError(RuntimeError):
 def compile_flags(gen_dir: Path, name: str, cflags: Sequence[str] = DEFAULT_CFLAGS,
                   defines: Sequence[str] = ()) -> list[str]:
     """The flags both sources are compiled with (module docstring)."""
-    return [*cflags, "-fPIC", f"-DTVS_NAME={name}", f"-DTVS_UNAME={name.upper()}",
+    return [*cflags, "-fPIC", f"-DTVS_NAME={name}", f"-DTVS_UNAME={macro_prefix(name)}",
             f'-DTVS_HEADER="{name}.h"',
             *(f"-D{d}" for d in defines), f"-I{gen_dir}"]
 
