@@ -315,8 +315,7 @@ class ControllerTerms:
         from symbolic.law.program import BETA
         for slot in prog.state:        # each slot's initial value (LawProgram.state)
             off = prog.offset(slot.name, self.m, self.N)
-            size = self.m if slot.size == "m" else self.N
-            z[off:off + size] = float(slot.init.subs(BETA, self.problem.gains.beta))
+            z[off:off + slot.doubles(self.m, self.N)] = float(slot.init.subs(BETA, self.problem.gains.beta))
         return z
 
     def _neighbour_ids(self, nb, n: int) -> list[int] | None:

@@ -103,7 +103,7 @@ class Law:
         """Doubles of per-agent law state, the blocks' slots in order (extension: z_i,
         m; adaptive: beta_i1..beta_iN, one slot per agent j, slot j - 1, the own slot
         unused)."""
-        return sum(m if s.size == "m" else N for s in self._slots())
+        return sum(s.doubles(m, N) for s in self._slots())
 
     def beta_offset(self, m: int) -> int:
         """Index of beta_i1 in z_i (adaptive)."""

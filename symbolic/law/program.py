@@ -53,6 +53,10 @@ class StateSlot:
     init: sp.Expr
     doc: str
 
+    def doubles(self, m: int, N: int) -> int:
+        """How many doubles of z_i the slot takes."""
+        return m if self.size == "m" else N
+
 
 @dataclass(frozen=True)
 class LawProgram:
@@ -79,7 +83,7 @@ class LawProgram:
         return any(s.name == "beta_edge" for s in self.state)
 
     def state_dim(self, m: int, N: int) -> int:
-        return sum(m if s.size == "m" else N for s in self.state)
+        return sum(s.doubles(m, N) for s in self.state)
 
     def offset(self, name: str, m: int, N: int) -> int:
         """Index of the first double of state slot ``name`` in z_i."""
@@ -87,20 +91,8 @@ class LawProgram:
         for s in self.state:
             if s.name == name:
                 return off
-            off += m if s.size == "m" else N
+            off += s.doubles(m, N)
         raise KeyError(name)
-
-    def sign(self, expr: sp.Expr) -> sp.Expr:
-        """``expr`` with SGN(a) replaced by sgn(a) or σ(a/ε) written out (ε a symbol
-        ``epsilon`` unless the caller substitutes it)."""
-        return substitute_sign(expr, self.smoothing, sp.Symbol("epsilon", positive=True))
-
-
-def substitute_sign(expr: sp.Expr, smoothing: Smoothing | None, eps) -> sp.Expr:
-    """SGN(a) -> sgn(a), or σ(a/ε) of ``smoothing``."""
-    if smoothing is None:
-        return expr.replace(SGN, sp.sign)
-    return expr.replace(SGN, lambda a: smoothing.at(a, eps))
 
 
 def base_program(dynamics: str) -> LawProgram:
