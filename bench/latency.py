@@ -257,6 +257,14 @@ def _bytecode_state() -> str:
     return "SymPy bytecode " + ("installed" if cached else "**not** installed (every command compiles it)")
 
 
+def _dense_row(dense: Timed, trend: str) -> str:
+    """The dense m = 24 row of the worst-case table, ``trend`` in its last column."""
+    v = math.inf if dense.seconds is None else dense.seconds
+    return (f"| dense m = 24 `derive`, checks included | {_fmt(dense)} s | dense24 | "
+            f"<= {TARGETS['dense24']:g} s | {'yes' if v <= TARGETS['dense24'] else '**no**'} "
+            f"| {trend} |")
+
+
 def markdown(rows: list[Row], wall: float, previous: dict[str, str], dense: Timed | None = None) -> str:
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
@@ -280,10 +288,7 @@ def markdown(rows: list[Row], wall: float, previous: dict[str, str], dense: Time
     done = max((r.results["derive"].total, r.name) for r in rows)
     lines.append(f"| `derive` with its checks done | {done[0]:.1f} s | {done[1]} | | | |")
     if dense is not None:
-        v = math.inf if dense.seconds is None else dense.seconds
-        lines.append(f"| dense m = 24 `derive`, checks included | {_fmt(dense)} s | dense24 | "
-                     f"<= {TARGETS['dense24']:g} s | {'yes' if v <= TARGETS['dense24'] else '**no**'} "
-                     f"| {previous.get('dense24', '')} |")
+        lines.append(_dense_row(dense, previous.get("dense24", "")))
     lines += ["", "| spec | dynamics | N | m | atoms | derive s | derive, checks done s | simulate s "
                   "| check s | compare s | peak RSS MB |",
               "|---|---|---|---|---|---|---|---|---|---|---|"]
@@ -373,21 +378,17 @@ def _dense_only(args) -> int:
     dense = dense_derive(args.timeout)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     now = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    v = math.inf if dense.seconds is None else dense.seconds
-    row = (f"| dense m = 24 `derive`, checks included | {_fmt(dense)} s | dense24 | "
-           f"<= {TARGETS['dense24']:g} s | {'yes' if v <= TARGETS['dense24'] else '**no**'} "
-           f"| re-measured alone {now}, load average {load:.2f} |")
+    alone = f"re-measured alone {now}, load average {load:.2f}"
     print(f"bench.latency: dense m = 24 derive, checks included: {_fmt(dense)}, "
           f"peak {dense.rss_mb:.0f} MB", file=sys.stderr, flush=True)
     text = RESULTS.read_text(encoding="utf-8") if RESULTS.exists() else ""
     if args.no_write or SECTION not in text:
-        print(row)
+        print(_dense_row(dense, alone))
         return 0
     head, sec = text.split(SECTION, 1)
     body, sep, rest = sec.partition("\n## ")
-    was = previous_worst(SECTION + body).get("dense24")
-    if was:      # the trend: the value the corpus run wrote
-        row = row.replace("| re-measured alone", f"| {was} in the corpus run; re-measured alone")
+    was = previous_worst(SECTION + body).get("dense24")    # the corpus run's value
+    row = _dense_row(dense, f"{was} in the corpus run; {alone}" if was else alone)
     body = re.sub(r"(?m)^\| dense m = 24 `derive`, checks included \|.*$", row.replace("\\", "\\\\"), body)
     RESULTS.write_text(head + SECTION + body + sep + rest, encoding="utf-8")
     print(f"bench.latency: replaced the dense row of {RESULTS}", file=sys.stderr)

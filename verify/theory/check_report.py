@@ -480,8 +480,9 @@ def _out_of_time(deadline: float | None) -> bool:
 
 
 def _simulate(problem, der, assumptions, log, notes):
-    """(metrics, x0, envelope) of a simulated run, or (None, None, None) with a note: a failed run, or
-    one not finished within the command's budget.  Under a budget the run (C, compiler,
+    """(metrics, x0, envelope) of a simulated run (:func:`~verify.theory.gains.run_envelope`),
+    or (None, None, None) with a note: a failed run, or one not finished within the
+    command's budget.  Under a budget the run (C, compiler,
     the C loop) happens in a daemon thread the report waits for until the budget ends
     (a C loop cannot be interrupted; a run not finished then is left to end on its own,
     its result unused, its folder removed at exit)."""
