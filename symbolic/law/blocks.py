@@ -54,10 +54,6 @@ class Smoothing:
         """σ(a/ε) as a SymPy expression."""
         return self.sigma.xreplace({Y: a / eps})
 
-    def gap(self, y: sp.Expr = Y_NONNEG, eps=EPS) -> sp.Expr:
-        """y − y·σ(y/ε), the gap the majorant bounds."""
-        return y - y * self.at(y, eps)
-
 
 _SMOOTHING: dict[str, Smoothing] = {}
 
