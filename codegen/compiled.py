@@ -59,33 +59,36 @@ CTYPES: dict[str, tuple[type, type]] = {"double": (C.c_double, np.float64),
                                         "float": (C.c_float, np.float32)}
 
 
-_STRUCTS: dict[str, tuple[type, type]] = {}
+_STRUCTS: dict[tuple[str, bool], tuple[type, type]] = {}
 
 
-def arg_structs(scalar: str = "double") -> tuple[type, type]:
-    """ctypes Structures mirroring ``NAME_agent`` and ``NAME_neighbours`` (the same
-    fields for every controller, codegen/c/layer.py ``struct_decls``) in the C type
-    ``scalar``; one pair per scalar type, so every binding shares the argtypes."""
-    if scalar not in _STRUCTS:
+def arg_structs(scalar: str = "double", estimator: bool = False) -> tuple[type, type]:
+    """ctypes Structures mirroring ``NAME_agent`` and ``NAME_neighbours``
+    (codegen/c/layer.py ``struct_decls``: the same fields for every controller, plus
+    ``est`` for an estimator law) in the C type ``scalar``; one pair per scalar type and
+    kind, so every binding shares the argtypes."""
+    key = (scalar, estimator)
+    if key not in _STRUCTS:
         _D = CTYPES[scalar][0]
         _PD = C.POINTER(_D)
         agent = type(f"agent_{scalar}", (C.Structure,),
                      {"_fields_": [("i", _I), ("t", _D), ("x", _PD), ("v", _PD)]})
-        nbrs = type(f"neighbours_{scalar}", (C.Structure,),
-                    {"_fields_": [("n", _I), ("ids", _PI), ("rel_x", _PD), ("rel_v", _PD),
-                                  ("initial", _PI)]})
-        _STRUCTS[scalar] = (agent, nbrs)
-    return _STRUCTS[scalar]
+        fields = [("n", _I), ("ids", _PI), ("rel_x", _PD), ("rel_v", _PD), ("initial", _PI)]
+        nbrs = type(f"neighbours_{scalar}{'_est' if estimator else ''}", (C.Structure,),
+                    {"_fields_": fields + ([("est", _PD)] if estimator else [])})
+        _STRUCTS[key] = (agent, nbrs)
+    return _STRUCTS[key]
 
 
-def signatures(scalar: str = "double") -> tuple[dict, dict]:
+def signatures(scalar: str = "double", estimator: bool = False) -> tuple[dict, dict]:
     """ctypes signatures (argtypes, restype) of the C API, NAME_ prefix left out, in
     the C type ``scalar``: (the kernels and control layer, the law functions of a
-    non-default law (symbolic.law; codegen/c/law.py)).  The control functions take
-    ``NAME_agent *`` and ``NAME_neighbours *`` (:func:`arg_structs`)."""
+    non-default law (symbolic.law; codegen/c/law.py), with NAME_estimate for an
+    estimator law).  The control functions take ``NAME_agent *`` and
+    ``NAME_neighbours *`` (:func:`arg_structs`)."""
     _D = CTYPES[scalar][0]
     _PD = C.POINTER(_D)
-    _PA, _PN = (C.POINTER(t) for t in arg_structs(scalar))
+    _PA, _PN = (C.POINTER(t) for t in arg_structs(scalar, estimator))
     api = {
         "grad": ([_I, _D, _PD, _PD], None),
         "hessian": ([_I, _D, _PD, _PD], None),
@@ -100,6 +103,8 @@ def signatures(scalar: str = "double") -> tuple[dict, dict]:
         "state_init": ([_I, _PD, _PD], None),
         "control_law": ([_PA, _PD, _PN, _D, _D, _PD, _PD], None),
     }
+    if estimator:
+        law["estimate"] = ([_PA, _PD, _PD], None)
     return api, law
 
 
@@ -426,7 +431,8 @@ class CompiledController(ControllerTerms):
         self.lib = lib
         self._c = {}
         self._params = self._ptype = None
-        api, law = signatures(scalar)
+        self._est = problem.law.program(problem.dynamics).estimator
+        api, law = signatures(scalar, self._est is not None)
         sigs = dict(api)
         if not problem.law.is_default:
             sigs.update(law)
@@ -535,13 +541,26 @@ class CompiledController(ControllerTerms):
                                      self._ptr(out))
         return out.astype(float)
 
-    def _structs(self, i, t, x, v, n, ids, rx, rv, ini):
+    def _structs(self, i, t, x, v, n, ids, rx, rv, ini, est=None):
         """The ``NAME_agent`` and ``NAME_neighbours`` of one call (the arrays must stay
-        alive until the call returns)."""
-        agent, nbrs = arg_structs(self.scalar)
+        alive until the call returns); ``est`` the neighbours' estimates (estimator law)."""
+        agent, nbrs = arg_structs(self.scalar, self._est is not None)
         ag = agent(i, t, self._ptr(x), self._ptr(v))
         cast = (lambda a: None if a is None else C.cast(a, _PI))
-        return ag, nbrs(n, cast(ids), self._ptr(rx), self._ptr(rv), cast(ini))
+        extra = (self._ptr(est),) if self._est is not None else ()
+        return ag, nbrs(n, cast(ids), self._ptr(rx), self._ptr(rv), cast(ini), *extra)
+
+    def estimate(self, i, t, x, z):
+        """NAME_estimate: the agent's estimate ŷ_i (law estimator)."""
+        if self._est is None:
+            raise ValueError(f"estimate: law {self.problem.law.label!r} has no estimator")
+        i = self._index(i)
+        x = self._in(self._vector("x", x))
+        zz = self._in(self._law_state(z))
+        out = self._out(self._est.dim(self.m))
+        ag, _ = self._structs(i, float(t), x, None, 0, None, None, None, None)
+        self._c["estimate"](*self._p(), C.byref(ag), self._ptr(zz), self._ptr(out))
+        return out.astype(float)
 
     def state_init(self, i, x):
         """NAME_state_init (the default law: no state)."""
@@ -554,8 +573,10 @@ class CompiledController(ControllerTerms):
         self._c["state_init"](*self._p(), i, self._ptr(x), self._ptr(out))
         return out[:zdim].astype(float)
 
-    def control_law(self, i, t, x, v, z, rel_x, rel_v, initial, alpha, beta, nb=None):
-        """NAME_control_law: (u_i, dz_i/dt); the default law: (control_gains, empty)."""
+    def control_law(self, i, t, x, v, z, rel_x, rel_v, initial, alpha, beta, nb=None,
+                    est=None):
+        """NAME_control_law: (u_i, dz_i/dt); the default law: (control_gains, empty);
+        ``est`` (n, q): the neighbours' estimates (estimator law)."""
         if self.problem.law.is_default:
             return super().control_law(i, t, x, v, z, rel_x, rel_v, initial, alpha, beta, nb)
         i = self._index(i)
@@ -574,7 +595,15 @@ class CompiledController(ControllerTerms):
         u = self._out(self.m)
         dz = self._out(max(zdim, 1))
         rx, rv = self._in(rx), self._in(rv)
-        ag, nbs = self._structs(i, float(t), x, vv, n, nba, rx, rv, ini)
+        er = None
+        if self._est is not None:
+            q = self._est.dim(self.m)
+            er = np.zeros((0, q)) if est is None and n == 0 else np.asarray(est, dtype=float)
+            if er.reshape(-1, q).shape != (n, q) or er.size != n * q:
+                raise ValueError(f"est: expected shape ({n}, {q}) (one estimate per "
+                                 f"neighbour row), got {np.shape(est)}")
+            er = self._in(er.reshape(n, q)) if n else None
+        ag, nbs = self._structs(i, float(t), x, vv, n, nba, rx, rv, ini, er)
         self._c["control_law"](*self._p(), C.byref(ag), self._ptr(zz), C.byref(nbs),
                                float(alpha), float(beta), self._ptr(u), self._ptr(dz))
         return u.astype(float), dz[:zdim].astype(float)

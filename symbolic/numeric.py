@@ -285,7 +285,8 @@ class ControllerTerms:
         phi = self._agent("phi", i, np.asarray(t), x, v)
         f = _program_fns(law, self.problem.dynamics)
         s = np.zeros(self.m)
-        grads = [self._potential_grad(rx[k], flags[k]) for k in range(n)]
+        grads = ([rx[k] for k in range(n)] if prog.sums == "rel_x" else
+                 [self._potential_grad(rx[k], flags[k]) for k in range(n)])
         for gk in grads:
             s = s + gk
         eb = np.ones(n) if edge is None else np.asarray(edge, dtype=float)
@@ -332,15 +333,75 @@ class ControllerTerms:
             raise ValueError(f"nb: expected {n} agent indices (one per row), got {len(ids)}")
         return ids
 
-    def control_law(self, i, t, x, v, z, rel_x, rel_v, initial, alpha, beta, nb=None):
-        """(u_i, dz_i/dt) of the spec's law (NAME_control_law), one point; ``nb`` the
-        neighbours' agent indices (law adaptive)."""
-        law = self.problem.law
-        prog = law.program(self.problem.dynamics)
-        zdim = prog.state_dim(self.m, self.N)
+    def _law_state(self, z) -> np.ndarray:
+        zdim = self.problem.law.program(self.problem.dynamics).state_dim(self.m, self.N)
         z = np.zeros(0) if z is None else np.asarray(z, dtype=float).reshape(-1)
         if z.shape != (zdim,):
             raise ValueError(f"z: expected shape ({zdim},) (the law state), got {z.shape}")
+        return z
+
+    def estimate(self, i, t, x, z) -> np.ndarray:
+        """ŷ_i of law estimator (NAME_estimate): the law state ζ_i plus the agent's own
+        signals r_i (symbolic.law.program.Estimator), shape (Estimator.dim(m),)."""
+        est = self.problem.law.program(self.problem.dynamics).estimator
+        if est is None:
+            raise ValueError(f"estimate: law {self.problem.law.label!r} has no estimator")
+        i = self._index(i)
+        x = self._vector("x", x)
+        z = self._law_state(z)
+        m = self.m
+        c = x + z[:m] if est.centre else x
+        t = np.asarray(float(t))
+        H = self._agent("hessian", i, t, c, None)
+        p = -H @ self._agent("phi", i, t, c, None)
+        h0, p0 = est.offsets(m)
+        y = z.copy()
+        y[:h0] = c[:h0]
+        y[h0:p0] += H[np.triu_indices(m)]
+        y[p0:] += p
+        return y
+
+    def _estimator_law(self, i, t, x, z, rel_x, initial, est_rows, alpha, beta):
+        """(u_i, dζ_i/dt) of law estimator: u_i = −α s_i + φ̂_i, φ̂_i = −Ĥ_i⁻¹p̂_i, and
+        dζ_i/dt = Σ_j rate(ŷ_i − ŷ_j) (symbolic.law.program.Estimator)."""
+        prog = self.problem.law.program(self.problem.dynamics)
+        m, est = self.m, prog.estimator
+        y = self.estimate(i, t, x, z)
+        n, rx, _, flags = self._neighbours(rel_x, None, initial)
+        q = est.dim(m)
+        rows = np.zeros((0, q)) if n == 0 and est_rows is None else \
+            np.asarray(est_rows, dtype=float).reshape(-1, q)
+        if rows.shape != (n, q):
+            raise ValueError(f"est: expected shape ({n}, {q}) (one estimate per neighbour "
+                             f"row), got {np.shape(est_rows)}")
+        rate = _estimator_rate(self.problem.law, self.problem.dynamics)
+        dz = np.zeros(q)
+        for k in range(n):
+            dz = dz + rate(y - rows[k], float(beta))
+        h0, p0 = est.offsets(m)
+        Hh = np.zeros((m, m))
+        Hh[np.triu_indices(m)] = y[h0:p0]
+        Hh = Hh + np.triu(Hh, 1).T
+        with np.errstate(all="ignore"):
+            phat = _ldl_solve(Hh, -y[p0:])
+        s = np.zeros(m)
+        for k in range(n):
+            s = s + (rx[k] if prog.sums == "rel_x" else self._potential_grad(rx[k], flags[k]))
+        f = _program_fns(self.problem.law, self.problem.dynamics)
+        swarm = f.swarm(s, np.zeros(m), np.zeros(m), float(alpha), float(beta))
+        return swarm + phat, dz
+
+    def control_law(self, i, t, x, v, z, rel_x, rel_v, initial, alpha, beta, nb=None,
+                    est=None):
+        """(u_i, dz_i/dt) of the spec's law (NAME_control_law), one point; ``nb`` the
+        neighbours' agent indices (law adaptive); ``est`` (n, q) the neighbours'
+        estimates ŷ_j, one row per neighbour row (law estimator, :meth:`estimate`)."""
+        law = self.problem.law
+        prog = law.program(self.problem.dynamics)
+        zdim = prog.state_dim(self.m, self.N)
+        z = self._law_state(z)
+        if prog.estimator is not None:
+            return self._estimator_law(i, t, x, z, rel_x, initial, est, alpha, beta)
         ext = prog.internal_velocity
         zo = prog.offset("z", self.m, self.N) if ext else 0     # the internal velocity's slot
         vel = z[zo:zo + self.m] if ext else v
@@ -395,6 +456,38 @@ class _ProgramFns:
 @functools.lru_cache(maxsize=64)
 def _program_fns(law, dynamics: str) -> _ProgramFns:
     return _ProgramFns(law, dynamics)
+
+
+@functools.lru_cache(maxsize=64)
+def _estimator_rate(law, dynamics: str) -> Callable:
+    """The estimator's rate (symbolic.law.program.Estimator.rate) lambdified in (E, β)."""
+    from symbolic.law.program import BETA, E
+    rate = law.program(dynamics).estimator.rate
+    return sp.lambdify((E, BETA), rate, [{"sgn": _sign_block(law)}, "numpy"])
+
+
+def _ldl_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A⁻¹ b by the LDLᵀ factorisation without pivoting, in the order the C layer's
+    NAME_ldl_factor / NAME_ldl_solve use (a non-positive pivot gives ±inf or NaN, as
+    there)."""
+    m = len(b)
+    F = np.array(A, dtype=float)
+    for c in range(m):
+        d = F[c, c] - sum(F[c, k] * F[c, k] * F[k, k] for k in range(c))
+        F[c, c] = d
+        for r in range(c + 1, m):
+            e = F[r, c] - sum(F[r, k] * F[c, k] * F[k, k] for k in range(c))
+            F[r, c] = e / d
+    y = np.array(b, dtype=float)
+    for r in range(m):
+        for k in range(r):
+            y[r] -= F[r, k] * y[k]
+    for r in range(m):
+        y[r] /= F[r, r]
+    for r in range(m - 1, -1, -1):
+        for k in range(r + 1, m):
+            y[r] -= F[k, r] * y[k]
+    return y
 
 
 @functools.lru_cache(maxsize=64)

@@ -31,6 +31,7 @@ from sympy import sstr as sp_sstr
 from symbolic.law import program as lp
 from symbolic.law.blocks import Y
 
+from .estimator import est_decls, est_defines, est_functions
 from .literals import DOUBLE, Scalar
 from .paper import cite, cite_text
 from .params import Spelling, macro_prefix
@@ -77,7 +78,7 @@ def law_defines(problem, real: Scalar = DOUBLE) -> list[tuple[str, str, str]]:
         rows.append(("EPSILON", real.literal(law.epsilon), "boundary-layer width epsilon"))
     if law.gamma is not None:
         rows.append(("GAMMA", real.literal(law.gamma), "adaptation rate gamma of beta_ij"))
-    return rows
+    return rows + est_defines(problem, real)
 
 
 def _sign_fn(problem) -> str:
@@ -101,10 +102,11 @@ def _helpers(problem, sp: Spelling) -> str:
     block = law.smoothing_block
     if block is not None:
         out.append(_smooth_helper(problem, block, sp))
-    if _program(problem).weighted:
+    if _program(problem).weighted or _program(problem).estimator is not None:
         out.append(f"""/*
  * {n}_ldl_factor: in place LDL^T factorisation of the SPD matrix A (M x M, row-major):
- * afterwards A[r*M + c] (c < r) holds L and A[r*M + r] holds D (law weighted).
+ * afterwards A[r*M + c] (c < r) holds L and A[r*M + r] holds D (laws weighted,
+ * estimator).
  */
 static void {n}_ldl_factor({r} *A)
 {{
@@ -126,7 +128,8 @@ static void {n}_ldl_factor({r} *A)
 }}
 
 /*
- * {n}_ldl_solve: b <- A^{{-1}} b with the factors F of {n}_ldl_factor (law weighted).
+ * {n}_ldl_solve: b <- A^{{-1}} b with the factors F of {n}_ldl_factor (laws weighted,
+ * estimator).
  */
 static void {n}_ldl_solve(const {r} *F, {r} *b)
 {{
@@ -204,6 +207,14 @@ def _assemble(problem, sp: Spelling) -> str:
     return out + " + phi[k]"
 
 
+def _assemble_voids(prog) -> str:
+    """``(void)`` casts of NAME_control_assemble's parameters sigma and beta when the
+    program's swarm terms do not read them (law estimator)."""
+    used = set().union(*(t.free_symbols for t in prog.swarm))
+    return "".join(f"\n  (void){name};" for sym, name in ((lp.SIG, "sigma"), (lp.BETA, "beta"))
+                   if sym not in used)
+
+
 def _weight(problem, dbl: bool, sp: Spelling) -> str:
     if not _program(problem).weighted:
         return ""
@@ -233,6 +244,7 @@ def law_fields(problem, sp: Spelling) -> dict[str, str]:
         "sign_fn": _sign_fn(problem),
         "edge_term": _c(problem, sp, prog.edge_term.subs(lp.BE, 1), A="vrow[k]"),
         "assemble": _assemble(problem, sp),
+        "assemble_voids": _assemble_voids(prog),
         "gains_weight": _weight(problem, dbl, sp),
         "law_functions": law_functions(problem, sp),
         "law_decls": law_decls(problem, sp),
@@ -328,13 +340,15 @@ def law_functions(problem, sp: Spelling) -> str:
     uses_p = False
     for slot in prog.state:
         o = prog.offset(slot.name, problem.m, problem.N)
-        size = M if slot.size == "m" else f"{macro_prefix(n)}_N"
+        size = {"m": M, "N": f"{macro_prefix(n)}_N",
+                "tri": f"{M} * ({M} + 1) / 2"}[slot.size]
         at = off if slot.name == "beta_edge" else (str(o) if o else "")
         idx = f"{at} + k" if at else "k"
         val = _c(problem, sp, slot.init, BETA=sp.const("beta"))
         uses_p |= lp.BETA in slot.init.free_symbols
         init.append(f"  for (k = 0; k < {size}; ++k) {{\n    z[{idx}] = bad ? NAN : {val};\n  }}")
         where = (f"z[{at + ' + ' if at else ''}j - 1], j = 1..{macro_prefix(n)}_N" if slot.size == "N"
+                 else f"z[{at + ' + ' if at else ''}0..{size}-1]" if slot.size == "tri"
                  else f"z[{at + ' + ' if at else ''}0..{macro_prefix(n)}_M-1]")
         state_doc.append(" *   " + "\n *     ".join(textwrap.wrap(f"{where}:  {slot.doc}", 76)))
     init_body = ("\n".join(init) if init else "  (void)bad;\n  (void)z;")
@@ -372,6 +386,8 @@ def law_functions(problem, sp: Spelling) -> str:
         nb_doc += "; rel_v: z_i - z_j of the internal velocities (= u_i - u_j)"
     init_locals = "  int k;\n" if prog.state else ""
     void_p = "\n  (void)p;" if sp.runtime and not uses_p else ""
+    control_law = (est_functions(problem, sp, lambda e, **kw: _c(problem, sp, e, **kw))
+                   if prog.estimator is not None else None)
     return f"""
 /*
  * {n}_state_init: the initial law state z_i of agent i ({macro_prefix(n)}_LAW_STATE {r}s):
@@ -385,7 +401,7 @@ void {n}_state_init({sp.P}int i, const {r} *x, {r} *z)
 {init_locals}  (void)x;{void_p}
 {init_body}
 }}
-
+""" + (control_law or f"""
 /*
  * {n}_control_law: the law [{law.label}] in continuous time, u_i and dz_i/dt:
  *   {kdoc}
@@ -404,7 +420,7 @@ void {n}_control_law({sp.P}{sp.AG_Z}, {r} alpha, {r} beta,
 {{
 {chr(10).join(decl + voids + body)}
 }}
-"""
+""")
 
 
 def law_decls(problem, sp: Spelling) -> str:
@@ -424,7 +440,7 @@ def law_decls(problem, sp: Spelling) -> str:
             + (" (rel_v = z_i - z_j, the internal velocities)" if prog.internal_velocity
                else ""))
     decl_doc = "\n * ".join(textwrap.wrap(text, 82))
-    return f"""
+    return est_decls(problem, sp) + f"""
 /* --- law [{law.label}] (shared C; symbolic.law) --- */
 
 /* initial law state z_i of agent i: {macro_prefix(n)}_LAW_STATE {r}s (see {n}.c) */

@@ -187,6 +187,10 @@ def struct_decls(problem, sp) -> str:
              (f"const {r} *rel_v;", rv_doc),
              ("const int *initial;", "[n] nonzero if (i, j) were neighbours at t = 0 "
               "(barrier potential)")]
+    if prog is not None and prog.estimator is not None:
+        nrows.append((f"const {r} *est;", f"[n*{macro_prefix(n)}_EST_DIM] row k = the "
+                      f"estimate yhat_j of neighbour j ({n}_estimate; law "
+                      f"{problem.law.label})"))
 
     def body(items):
         w = max(len(d) for d, _ in items)

@@ -91,6 +91,11 @@ class Spelling:
         return ", p->epsilon" if self.runtime and self.smoothing else ""
 
 
+def _sums(problem) -> str:
+    """What the neighbour sum s_i adds up (symbolic.law.program.LawProgram.sums)."""
+    return "grad" if problem.law.is_default else problem.law.program(problem.dynamics).sums
+
+
 def has_tau(problem) -> bool:
     """Whether the controller has tau (``NAME_TAU``, ``p->tau``): only a spec whose
     kernels are the single integrator's (phi_i = -H_i^{-1}(tau grad f_i + d grad f_i/dt));
@@ -158,7 +163,12 @@ def params_fields(problem, sp: Spelling) -> dict[str, str]:
         "P_": sp.P, "PA": sp.PA, "IA": sp.IA, "SI": sp.SI, "AG": sp.AG,
         "RD": f", {r} R, {r} d" if sp.runtime else "",
         "alpha_arg": sp.const("alpha"), "beta_arg": sp.const("beta"),
-        "sums_potgrad": sp.potgrad("row", "nb->initial[j]", "g", "j"),
+        "sums_potgrad": (sp.potgrad("row", "nb->initial[j]", "g", "j")
+                         if _sums(problem) == "grad" else
+                         ("(void)p;   /* d_ij unused: the consensus potential */\n    (void)i;\n    "
+                          if sp.runtime else "")
+                         + f"for (k = 0; k < {macro_prefix(n)}_M; ++k) {{\n      g[k] = row[k];"
+                         f"   /* the consensus potential |x_i - x_j|^2 / 2 */\n    }}"),
         "ids_used": ", ids (selects d_ij)" if sp.runtime else "; ids unused (may be NULL)",
         "eps_arg": sp.eps_arg,
         "gains_tau": (f"tau is p->tau, read by {n}_phi" if sp.runtime else

@@ -9,13 +9,15 @@ The expressions are per component k of the state (the laws act componentwise):
 
 * ``A``   the k-th component of an edge's sign argument a_ij (``edge_arg``: the potential
           gradient ∂V_ij/∂x_i, or the relative velocity v_i − v_j);
-* ``S``   the k-th component of s_i = Σ_j ∂V_ij/∂x_i;
+* ``S``   the k-th component of s_i = Σ_j ∂V_ij/∂x_i (``sums`` "grad"), or of
+          Σ_j (x_i − x_j), the gradient of the consensus potential ½‖x_i − x_j‖² ("rel_x");
 * ``W``   the k-th component of w_i = Σ_j (v_i − v_j) (double kernel);
 * ``SIG`` the k-th component of the sign term σ_i (``sum_term`` or Σ_j ``edge_term``);
 * ``BE``  the edge's gain β_ij: with edge gains (``edge_gains``, law state slot
           ``beta_edge``) the state's β_ij, and the assembly's β is 1 (the gains are inside
           SIG, as in the C); without, 1;
 * ``L1``  ‖a_ij‖₁, the l1 norm of an edge's sign argument (in ``edge_rate``);
+* ``E``   the k-th component of an estimator difference ŷ_i − ŷ_j (``estimator``);
 * ``SGN`` the law's sign function: sgn, or the smoothing block's σ(·/ε), which each
           consumer substitutes (the C prints a call of ``NAME_smooth``, NumPy the
           lambdified σ, the checker σ itself).
@@ -36,26 +38,65 @@ import sympy as sp
 
 from .blocks import Smoothing
 
-A, S, W, SIG, BE = sp.symbols("a s w sigma beta_ij", real=True)
+A, S, W, SIG, BE, E = sp.symbols("a s w sigma beta_ij e", real=True)
 L1 = sp.Symbol("l1_a", nonnegative=True)
 ALPHA, BETA, GAMMA = sp.symbols("alpha beta gamma", real=True)
 SGN = sp.Function("sgn")
 
 
+#: the sizes a state slot may have: m, N, or m(m+1)/2 (the upper triangle of an m x m
+#: symmetric matrix, row by row)
+SLOT_SIZES = ("m", "N", "tri")
+
+
 @dataclass(frozen=True)
 class StateSlot:
-    """A block of the per-agent law state z_i: ``size`` ("m" or "N") doubles starting
-    at ``offset`` (in units resolved by :meth:`LawProgram.offset`), initially ``init``
-    (an expression in BETA, or a number)."""
+    """A block of the per-agent law state z_i: ``size`` (:data:`SLOT_SIZES`) doubles
+    starting at ``offset`` (in units resolved by :meth:`LawProgram.offset`), initially
+    ``init`` (an expression in BETA, or a number)."""
 
     name: str
     size: str
     init: sp.Expr
     doc: str
 
+    def __post_init__(self) -> None:
+        if self.size not in SLOT_SIZES:
+            raise ValueError(f"state slot {self.name!r}: size must be one of {SLOT_SIZES}")
+
     def doubles(self, m: int, N: int) -> int:
         """How many doubles of z_i the slot takes."""
-        return m if self.size == "m" else N
+        return {"m": m, "N": N, "tri": m * (m + 1) // 2}[self.size]
+
+
+@dataclass(frozen=True)
+class Estimator:
+    """Distributed average tracking (Chen, Cao & Ren 2012) of the terms of a Newton step
+    for Σ_j f_j (block ``estimator``, docs/design.md "Estimator laws").
+
+    Agent i's estimate is ŷ_i = ζ_i + r_i, ζ_i the law state (ζ_i(0) = 0, so Σ_i ζ_i = 0
+    for all time: the rate is antisymmetric) and r_i its own signal, in this order:
+
+    * ``centre``: ĉ_i = ζ^c_i + x_i, the estimate of the centre x̄ = (1/N) Σ_j x_j;
+    * the upper triangle of H_i(c_i, t) (row by row) and p_i(c_i, t) = τ∇f_i + ∂_t∇f_i =
+      −H_i φ_i (the single-integrator φ_i of Eq. usingleswarm), at c_i = ĉ_i with
+      ``centre`` and at c_i = x_i without.
+
+    Every component follows dζ_i/dt = Σ_j ``rate`` with E = ŷ_i − ŷ_j (that component),
+    and once the estimates agree, ŷ_i = (1/N) Σ_j r_j.  The Newton step
+    φ̂_i = −Ĥ_i⁻¹ p̂_i replaces φ_i in u_i = swarm_i + φ̂_i."""
+
+    centre: bool
+    rate: sp.Expr              # in E, BETA: −β SGN(E)
+
+    def dim(self, m: int) -> int:
+        """Doubles of ŷ_i: m (centre) + m(m+1)/2 + m."""
+        return (m if self.centre else 0) + m * (m + 1) // 2 + m
+
+    def offsets(self, m: int) -> tuple[int, int]:
+        """Where the Hessian's triangle and p̂ start in ŷ_i."""
+        h = m if self.centre else 0
+        return h, h + m * (m + 1) // 2
 
 
 @dataclass(frozen=True)
@@ -75,6 +116,8 @@ class LawProgram:
     state: tuple[StateSlot, ...]
     smoothing: Smoothing | None
     texts: tuple[str, ...]          # one phrase per block, for comments and reports
+    estimator: Estimator | None = None   # Newton step from estimated averages, else phi_i
+    sums: str = "grad"              # S is sum_j dV_ij/dx_i ("grad") or sum_j (x_i - x_j) ("rel_x")
 
     @property
     def edge_gains(self) -> bool:

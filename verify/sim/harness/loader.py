@@ -104,7 +104,8 @@ def law_defines(problem) -> tuple[str, ...]:
         return ()
     prog = problem.law.program(problem.dynamics)
     return ("TVS_LAW",) + (("TVS_LAW_EXT",) if prog.internal_velocity else ()) + \
-        (("TVS_LAW_PAIRWISE",) if prog.sign_site == "edge" and prog.edge_arg == "grad" else ())
+        (("TVS_LAW_PAIRWISE",) if prog.sign_site == "edge" and prog.edge_arg == "grad" else ()) + \
+        (("TVS_LAW_EST",) if prog.estimator is not None else ())
 
 
 def load_harness(so_path: Path, name: str) -> Harness:

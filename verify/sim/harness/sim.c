@@ -101,6 +101,15 @@ typedef struct { int unused; } tvs_params;
 #else
 #define TVS_Z 0
 #endif
+/* -DTVS_LAW_EST (law estimator): every agent's estimate yhat_i (NAME_estimate, TVS_Q =
+   NAME_EST_DIM reals) is computed first at each step; agent i's neighbour rows carry
+   the neighbours' estimates (nb.est), as the agents send them. */
+#ifdef TVS_LAW_EST
+#define TVS_Q TVS_MAC(EST_DIM)
+#define tvs_f_estimate TVS_SYM(estimate)
+#else
+#define TVS_Q 1
+#endif
 #ifdef TVS_LAW_EXT
 #define TVS_EXT 1
 #else

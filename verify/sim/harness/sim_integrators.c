@@ -178,11 +178,25 @@ static void compute_u(tvs_ws *w, int dynamics, int integrator, double t, double 
        switch-counting signs of v_i - v_j (esg, counted by count_switches) */
     w->esg_hb = h * beta;
     build_rows(w, dynamics == 2 || TVS_EXT ? vv : NULL);
+#ifdef TVS_LAW_EST
+    for (i = 0; i < n; ++i) { /* every agent's estimate, before any agent's control */
+        const tvs_agent ag = tvs_make_agent(i + 1, t, &w->x[(size_t)i * m], &vv[(size_t)i * m]);
+        tvs_f_estimate(TVS_P(w) &ag, &w->lz[(size_t)i * TVS_Z], &w->est[(size_t)i * TVS_Q]);
+    }
+#endif
     for (i = 0; i < n; ++i) {
         int cnt = row_view(w, i, w->x);
         const double *xi = &w->x[(size_t)i * m], *vi = &vv[(size_t)i * m];
         const tvs_agent ag = tvs_make_agent(i + 1, t, xi, vi);
+#ifdef TVS_LAW_EST
+        tvs_nbrs nb = tvs_make_nbrs(cnt, w->rel_nb, w->rel_x, w->rel_v, w->rel_init);
+        for (k = 0; k < cnt; ++k) /* the neighbours' estimates, as they send them */
+            memcpy(&w->erow[(size_t)k * TVS_Q], &w->est[(size_t)(w->rel_nb[k] - 1) * TVS_Q],
+                   sizeof(double) * (size_t)TVS_Q);
+        nb.est = w->erow;
+#else
         const tvs_nbrs nb = tvs_make_nbrs(cnt, w->rel_nb, w->rel_x, w->rel_v, w->rel_init);
+#endif
         double *ui = &w->u[(size_t)i * m];
         double s[TVS_MM], g[TVS_MM], sabs[TVS_MM], sig[TVS_MM];
         for (d = 0; d < m; ++d) s[d] = sabs[d] = 0.0;

@@ -78,6 +78,8 @@ typedef struct {
     int64_t sweeps, capped; /* coupled solve: total sweeps, steps that hit the cap */
     int64_t builds;        /* candidate list builds (tvs_records.builds) */
     double *lz, *ldz;      /* n * max(TVS_Z, 1): law state z_i and dz_i/dt */
+    double *est, *erow;    /* n * TVS_Q, maxdeg * TVS_Q: every agent's estimate yhat_i and
+                              agent i's neighbours' rows (law estimator) */
     tvs_params *prm;       /* the controller's run-time parameters (TVS_RT) */
 } tvs_ws;
 
@@ -161,6 +163,8 @@ static size_t ws_layout(tvs_ws *w, unsigned char *base, size_t cap, int n, int m
     TVS_TAKE(wsum, double, nm);
     TVS_TAKE(lz, double, (size_t)n * (size_t)(TVS_Z > 0 ? TVS_Z : 1));
     TVS_TAKE(ldz, double, (size_t)n * (size_t)(TVS_Z > 0 ? TVS_Z : 1));
+    TVS_TAKE(est, double, (size_t)n * (size_t)TVS_Q);
+    TVS_TAKE(erow, double, maxdeg * (size_t)TVS_Q);
     TVS_TAKE(prm, tvs_params, 1);
 #undef TVS_TAKE
     return off + 16u; /* slack for aligning the caller's base pointer */
