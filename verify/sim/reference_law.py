@@ -13,6 +13,7 @@ g_ij = ∂V_ij/∂x_i, and the sign function σ = sgn, sat(·/ε) or tanh(·/ε)
 * ``weighted``: swarm_i ← A_i⁻¹ swarm_i (A_i = hessian(i, t, x_i), constant);
 * u_i = swarm_i + φ_i(t, x_i, v_i); ``extension``: the applied input is z_i and
   dz_i/dt = that u_i;
+* ``estimator`` / ``estimator-consensus``: :func:`_estimator_controls`;
 * ``adaptive`` (per-edge gains): β_ij = z_i[off + j − 1] (off = m for extension, else 0)
   in place of β in edge (i, j)'s sign term, dβ_ij/dt = γ ‖a_ij‖₁ with a_ij the term's
   argument (v_i − v_j, or g_ij for pairwise), symmetric in (i, j); the own slot stays.
@@ -68,6 +69,9 @@ def controls(law, dyn: int, t: float, x: np.ndarray, v: np.ndarray, z: np.ndarra
     g_ij for each neighbour pair, 0 elsewhere (s, sabs, g: for counting sign switches).  ``dyn`` is the plant (1 single, 2 double); v the double integrator's
     velocities (ignored for the single integrator).  ``potential_grad(i, j, rel, initial)``
     is the pair's dV_ij/dx_i (0-based i, j: the pair's own d_ij)."""
+    if law.placement in ESTIMATORS:
+        return _estimator_controls(law, t, x, z, near, init, phi, potential_grad, hessian,
+                                   alpha, beta)
     N, m = x.shape
     ext = law.placement == "extension"
     kd_double = dyn == 2 or ext
@@ -119,4 +123,50 @@ def controls(law, dyn: int, t: float, x: np.ndarray, v: np.ndarray, z: np.ndarra
             u[i] = z[i, :m]
         else:
             u[i] = out
+    return u, dz, ph, s_all, sabs_all, g_all
+
+
+#: the estimator placements, and whether each also estimates the centre
+ESTIMATORS = {"estimator": True, "estimator-consensus": False}
+
+
+def _estimator_controls(law, t, x, z, near, init, phi, potential_grad, hessian, alpha, beta):
+    """The estimator laws, by hand: agent i's estimate is ŷ_i = z_i + (c_i if centre,
+    H_i(c_i)[upper triangle], −H_i(c_i) φ_i(c_i)) with c_i = x_i + z_i[:m] (the centre
+    estimate, ``estimator``) or x_i (``estimator-consensus``); dz_i = −β Σ_j σ(ŷ_i − ŷ_j);
+    u_i = −α s_i + Ĥ_i⁻¹(−p̂_i) (np.linalg.solve), s_i = Σ_j ∂V_ij/∂x_i or Σ_j (x_i − x_j)."""
+    N, m = x.shape
+    centre = ESTIMATORS[law.placement]
+    sign = smooth_fn(law)
+    iu = np.triu_indices(m)
+    yhat = np.zeros_like(z)
+    for i in range(N):
+        c = x[i] + z[i, :m] if centre else x[i]
+        H = np.asarray(hessian(i + 1, t, c), dtype=float).reshape(m, m)
+        p = -H @ np.asarray(phi(i + 1, t, c, np.zeros(m)), dtype=float)
+        yhat[i] = z[i] + np.concatenate(([c - z[i, :m]] if centre else []) + [H[iu], p])
+    h0 = m if centre else 0
+    p0 = h0 + len(iu[0])
+    u = np.zeros((N, m))
+    dz = np.zeros_like(z)
+    ph = np.zeros((N, m))
+    s_all = np.zeros((N, m))
+    sabs_all = np.zeros((N, m))
+    g_all = np.zeros((N, N, m))
+    for i in range(N):
+        s = np.zeros(m)
+        for j in np.nonzero(near[i])[0]:
+            dz[i] = dz[i] - beta * sign(yhat[i] - yhat[j])
+            g = (x[i] - x[j] if not centre else
+                 np.asarray(potential_grad(i, j, x[i] - x[j], bool(init[i, j])), dtype=float))
+            s = s + g
+            g_all[i, j] = g
+            sabs_all[i] = sabs_all[i] + np.abs(g)
+        s_all[i] = s
+        Hh = np.zeros((m, m))
+        Hh[iu] = yhat[i, h0:p0]
+        Hh = Hh + np.triu(Hh, 1).T
+        with np.errstate(all="ignore"):
+            ph[i] = np.linalg.solve(Hh, -yhat[i, p0:])
+        u[i] = -alpha * s + ph[i]
     return u, dz, ph, s_all, sabs_all, g_all

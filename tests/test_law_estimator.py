@@ -1,0 +1,127 @@
+"""Law ``estimator`` / ``estimator-consensus`` (symbolic.law.estimator): the generated C
+against the hand-written NumPy oracle (verify.sim.reference_law) and symbolic.numeric,
+and the estimator's own properties along a harness run, on costs whose Hessians differ
+between agents and vary with x and t (examples/logcosh_estimator.toml).
+
+Tolerances as tests/test_law_reference.py: the trajectories differ by round-off (the
+oracle solves with np.linalg.solve, the C by LDL^T), far from a sign flip's 2 beta dt."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from codegen.compiled import CompiledController
+from symbolic.derive import derive
+from symbolic.law import LawError, make_law
+from symbolic.numeric import NumericTerms
+from symbolic.spec import parse_spec
+from verify.sim.harness.loader import load_harness, simulate
+from verify.sim.initial import initial_state
+from verify.sim.pipeline import generate_and_build
+from verify.sim.reference import simulate_reference
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE = (ROOT / "examples/logcosh_estimator.toml").read_text().split("\n[law]")[0]
+LAWS = ["estimator", "estimator-consensus", "estimator+boundary-tanh",
+        "estimator-consensus+boundary-sat"]
+
+
+def spec(blocks: str) -> str:
+    names = ", ".join(f'"{b}"' for b in blocks.split("+"))
+    eps = "epsilon = 0.01\n" if "boundary" in blocks else ""
+    return BASE + f"\n[law]\nblocks = [{names}]\n{eps}"
+
+
+@pytest.fixture(scope="module", params=LAWS)
+def law_der(request):
+    return derive(parse_spec(spec(request.param)))
+
+
+def test_harness_and_oracle_agree(law_der, tmp_path):
+    p = law_der.problem
+    lib = load_harness(generate_and_build(law_der, tmp_path), p.name)
+    x0, _ = initial_state(p)
+    c = simulate(lib, x0, None, 0.3, 1e-3, 10, "euler")
+    terms = NumericTerms(law_der)
+    r = simulate_reference(terms.phi, terms.potential_grad, x0, None, 0.3, 1e-3, 10,
+                           p.gains.alpha, p.gains.beta, p.swarm.R, p.dynamics,
+                           grad=terms.grad, potential=terms.potential, d=p.swarm.d,
+                           law=p.law, hessian=terms.hessian)
+    assert c.status == r.status == "ok", (c.message, r.message)
+    np.testing.assert_allclose(c.x, r.x, rtol=1e-12, atol=1e-9)
+    zc, zr = c.extra["law_state"], r.extra["law_state"]
+    np.testing.assert_allclose(zc, zr, rtol=1e-12, atol=1e-9)
+    # the estimator states sum to 0 over the agents at every record (antisymmetric rates,
+    # zeta_i(0) = 0): the estimates' mean is the signals' mean
+    assert np.abs(zc.sum(axis=1)).max() < 1e-9
+    assert np.abs(zc).max() > 1e-3           # the estimator did move
+
+
+@settings(max_examples=25, deadline=None)
+@given(data=st.data())
+def test_c_and_numeric_agree_on_random_points(law_der, data):
+    p = law_der.problem
+    prog = p.law.program(p.dynamics)
+    q, zdim = prog.estimator.dim(p.m), prog.state_dim(p.m, p.N)
+    cc, nt = _controllers(law_der)
+    fl = st.floats(-3, 3, allow_nan=False)
+    i = data.draw(st.integers(1, p.N))
+    t = data.draw(st.floats(0, 20))
+    x = np.array(data.draw(st.lists(fl, min_size=p.m, max_size=p.m)))
+    z = 0.2 * np.array(data.draw(st.lists(fl, min_size=zdim, max_size=zdim)))
+    n = data.draw(st.integers(0, p.N - 1))
+    rx = np.array(data.draw(st.lists(st.lists(fl, min_size=p.m, max_size=p.m),
+                                     min_size=n, max_size=n))).reshape(n, p.m)
+    y = nt.estimate(i, t, x, z)
+    np.testing.assert_allclose(cc.estimate(i, t, x, z), y, rtol=1e-12, atol=1e-12)
+    # neighbours' estimates away from the agent's own by more than round-off (at e = 0
+    # the two implementations' sgn may differ by their estimates' last bit)
+    off = st.floats(0.01, 0.3).flatmap(lambda a: st.sampled_from([-a, a]))
+    est = y + np.array(data.draw(st.lists(off, min_size=n * q, max_size=n * q))).reshape(n, q)
+    nb = [j for j in range(1, p.N + 1) if j != i][:n]
+    a = nt.control_law(i, t, x, None, z, rx + 0.5, None, [True] * n, 2.0, 5.0, nb=nb, est=est)
+    b = cc.control_law(i, t, x, None, z, rx + 0.5, None, [True] * n, 2.0, 5.0, nb=nb, est=est)
+    for u, v in zip(a, b):
+        np.testing.assert_allclose(v, u, rtol=1e-10, atol=1e-10)
+
+
+_CC: dict = {}
+
+
+def _controllers(der):
+    key = der.problem.law.label
+    if key not in _CC:
+        _CC[key] = (CompiledController(der, "sympy"), NumericTerms(der))
+    return _CC[key]
+
+
+def test_estimates_agree_and_track_the_averages(tmp_path):
+    """After the estimator's finite-time transient every agent's estimate equals the
+    average of the agents' signals (Chen, Cao & Ren 2012), here along a 2 s run."""
+    der = derive(parse_spec(spec("estimator")))
+    p = der.problem
+    lib = load_harness(generate_and_build(der, tmp_path), p.name)
+    x0, _ = initial_state(p)
+    c = simulate(lib, x0, None, 2.0, 1e-4, 1000, "euler")
+    assert c.status == "ok", c.message
+    nt = NumericTerms(der)
+    k = len(c.t) - 1
+    Y = np.array([nt.estimate(i + 1, c.t[k], c.x[k, i], c.extra["law_state"][k, i])
+                  for i in range(p.N)])
+    assert np.ptp(Y, axis=0).max() < 0.05                 # the estimates agree ...
+    mean_x = c.x[k].mean(axis=0)
+    np.testing.assert_allclose(Y[:, :p.m].mean(axis=0), mean_x, atol=1e-9)   # exact mean
+    assert np.abs(Y[:, :p.m] - mean_x).max() < 0.05       # ... and each is the centre
+
+
+def test_estimator_laws_refuse_what_they_cannot_run():
+    with pytest.raises(LawError, match="single-integrator law"):
+        make_law(["estimator"], dynamics="double")
+    with pytest.raises(LawError, match="at most one sign placement"):
+        make_law(["estimator", "pairwise"])
+    with pytest.raises(LawError, match="adaptive"):
+        make_law(["estimator", "adaptive"])
