@@ -125,3 +125,38 @@ def test_estimator_laws_refuse_what_they_cannot_run():
         make_law(["estimator", "pairwise"])
     with pytest.raises(LawError, match="adaptive"):
         make_law(["estimator", "adaptive"])
+
+
+def test_the_gain_hypothesis_is_judged_along_the_run():
+    """E.H.gain from a run's metrics: numerical when the sampled requirement stays below β
+    over the run's second half, refuted when it does not, not established without a run;
+    and the refutation makes the tracking conclusion "not established", naming the step."""
+    from verify.theory.proofs import estimator as E
+    from verify.theory.proofs.claims import NOT_ESTABLISHED, NUMERICAL, REFUTED
+    from verify.theory.proofs.status import conclusions, propagate
+    p = parse_spec(spec("estimator"))
+    base = E._run("E.H.gain", "gain-estimator", "beta > ...")
+    run = {"t": list(range(10)), "status": "ok", "estimator_beta_required": 1.0,
+           "estimator_beta_required_all": 9.0, "estimator_gain_holds_from": 0.1}
+    assert E.run_claim(base, p, run, "").verdict == NUMERICAL
+    low = dict(run, estimator_beta_required=p.gains.beta + 1)
+    refuted = E.run_claim(base, p, low, "")
+    assert refuted.verdict == REFUTED and "violated" in refuted.evidence
+    assert E.run_claim(base, p, None, "--no-simulate").verdict == NOT_ESTABLISHED
+    chain = [E._claim("E.sum", "s", "", E._odd_rate(p.law, p.dynamics)),
+             E._claim("E.dat", "d", "", E._dat_lemma(samples=50)),
+             E._claim("E.finite", "f", "", E._comparison()), refuted]
+    finite = next(c for c in propagate(tuple(chain)) if c.id == "E.finite")
+    assert finite.status.level == "not established" and "E.H.gain" in finite.status.reason
+    assert not conclusions(tuple(chain))      # no conclusion claim in this partial chain
+
+
+def test_the_estimator_steps_hold_where_they_should():
+    from verify.theory.proofs import estimator as E
+    from verify.theory.proofs.claims import CHECKED, NUMERICAL, PROVED
+    law = make_law(["estimator", "boundary-tanh"], epsilon=0.1)
+    assert E._odd_rate(law, "single").verdict == PROVED
+    assert E._dat_lemma(samples=100).verdict == NUMERICAL
+    assert E._comparison().verdict == PROVED
+    assert E._track().verdict == CHECKED
+    assert E._rond(True).verdict == CHECKED and E._swarm().verdict == CHECKED

@@ -55,7 +55,9 @@ def _formation_short(m: dict) -> str:
 
 def sampled_requirement(m: dict) -> float:
     """The β the theorem requires, sampled along the run (single: max_i,t ‖φ_i‖₁;
-    double: max_t ‖(Π⊗I)Φ‖₂/√λ₂)."""
+    double: max_t ‖(Π⊗I)Φ‖₂/√λ₂; law estimator: the estimator's ½ Σ_i |ṙ_i − mean ṙ|)."""
+    if "estimator_beta_required" in m:
+        return m["estimator_beta_required"]
     return max(m["max_phi_l1"]) if m["dynamics"] == "single" else m["gain_ratio_max"]
 
 
@@ -66,9 +68,10 @@ def run_warnings(r: RunResult, gains=None) -> list[str]:
     m = r.metrics.values
     out = [f"{r.problem.name}: Theorem {thm} does not apply to these costs "
            f"({'; '.join(reasons)}): the run explores, it does not test the theorem"
-           for thm, (ok, reasons) in r.assumptions.applies.items() if not ok]
+           for thm, (ok, reasons) in _applies_map(r).items() if not ok]
     need = sampled_requirement(m)
-    thm = "theoremswarm" if m["dynamics"] == "single" else "theoremswarmdouble"
+    thm = ("theoremswarm" if m["dynamics"] == "single" else "theoremswarmdouble") \
+        if "estimator_beta_required" not in m else ESTIMATOR_THEOREM
     if math.isfinite(need) and m["beta"] < need:
         out.append(f"{r.problem.name}: gains.beta = {m['beta']:g} is below the requirement "
                    f"sampled along this run ({need:.4g}): the gain condition of Theorem "
@@ -84,10 +87,27 @@ def run_warnings(r: RunResult, gains=None) -> list[str]:
     return out
 
 
+#: the estimator laws' theorem (docs/design.md, "Estimator laws"; not in the paper)
+ESTIMATOR_THEOREM = "estimator"
+
+
+def _applies_map(r: RunResult) -> dict:
+    """Theorem → (applies, reasons) for the run's law: the paper's theorems from the
+    assumption report, or for an estimator law its own hypotheses (as1 and x*: no shared
+    Hessian needed)."""
+    a = r.assumptions
+    if r.problem.law.program(r.problem.dynamics).estimator is None or getattr(a, "skipped", False):
+        return a.applies
+    bad = [f"{'agent ' + str(v.agent) + ': ' if v.agent is not None else ''}{v.label} "
+           f"{'fails' if v.holds is False else 'not decided'}"
+           for v in a.verdicts if v.label in ("as1", "x*-exists") and v.holds is not True]
+    return {ESTIMATOR_THEOREM: (not bad, bad)}
+
+
 def _applies(r: RunResult) -> str:
     if getattr(r.assumptions, "skipped", False) or not r.assumptions.applies:
         return "not checked"
-    return "yes" if all(ok for ok, _ in r.assumptions.applies.values()) else "NO"
+    return "yes" if all(ok for ok, _ in _applies_map(r).values()) else "NO"
 
 
 def summary_table(results: list[RunResult], warnings: bool = True) -> str:

@@ -300,4 +300,85 @@ def law_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory,
         out["beta_max"] = float(np.nanmax(beta))
     else:
         out["beta_max"] = p.gains.beta
+    if prog.estimator is not None and z is not None and z.size:
+        out.update(estimator_metrics(der, traj, opt, tail))
     return out
+
+
+def estimator_signals(der: Derivation, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
+    """(r, yhat), each (K, N, q): every agent's own signal r_i and estimate ŷ_i = ζ_i + r_i
+    at every record (law estimator; symbolic.law.program.Estimator), evaluated with the
+    lambdified terms (symbolic.numeric) in a batch per agent."""
+    from symbolic.numeric import NumericTerms
+    p = der.problem
+    est = p.law.program(p.dynamics).estimator
+    terms = NumericTerms.of(der)
+    z = traj.extra["law_state"]
+    K, N, m = traj.x.shape
+    h0, p0 = est.offsets(m)
+    iu = np.triu_indices(m)
+    r = np.zeros_like(z)
+    with np.errstate(all="ignore"):
+        for i in range(N):
+            c = traj.x[:, i] + z[:, i, :m] if est.centre else traj.x[:, i]
+            H = terms._agent("hessian", i + 1, traj.t, c, None).reshape(K, m, m)
+            ph = terms._agent("phi", i + 1, traj.t, c, None).reshape(K, m)
+            if est.centre:
+                r[:, i, :m] = traj.x[:, i]
+            r[:, i, h0:p0] = H[:, iu[0], iu[1]]
+            r[:, i, p0:] = -np.einsum("kab,kb->ka", H, ph)
+    return r, z + r
+
+
+def estimator_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory,
+                      tail: np.ndarray) -> dict:
+    """The estimator's metrics (law estimator): its spread max_q (max_i ŷ_iq − min_i ŷ_iq)
+    per record, every agent's error max_i ‖x_i − x*‖ (the consensus goal), and the gain
+    the estimator needs, sampled: β > ½ Σ_i |ṙ_iq − mean_j ṙ_jq| (componentwise; the
+    checker's step E.H.gain), with ṙ by finite differences of the records (so a sampled,
+    noisy estimate, never a bound), over the run's second half, and since when it holds."""
+    p = der.problem
+    est = p.law.program(p.dynamics).estimator
+    r, y = estimator_signals(der, traj)
+    t = traj.t
+    m = p.m
+    c = m if est.centre else 0          # the centre estimate's components come first
+    agreed_at = None
+    with np.errstate(all="ignore"):
+        spread = np.nanmax(np.ptp(y, axis=1), axis=1)
+        agent_err = np.linalg.norm(traj.x - opt.x[:, None, :], axis=2).max(axis=1)
+        dt = np.diff(t)
+        need = math.nan
+        if dt.size and np.all(dt > 0):
+            rd = np.diff(r, axis=0) / dt[:, None, None]
+            dev = np.abs(rd - rd.mean(axis=1, keepdims=True)).sum(axis=1) / 2.0   # (K-1, q)
+            rest = np.ones(len(dev), bool)
+            if c:
+                # the cascade: the Hessian and drive signals are evaluated at the centre
+                # estimates, which move at up to beta * (N - 1) until they agree; their
+                # requirement counts from then on (the centre's own from t = 0)
+                floor = 10.0 * p.gains.beta * traj.dt * p.N
+                ok = np.nanmax(np.ptp(y[:, :, :c], axis=1), axis=1) <= floor
+                first = int(np.argmax(ok)) if ok.any() else len(t)
+                agreed_at = float(t[first]) if first < len(t) else None
+                rest = np.arange(len(dev)) >= first
+            dev[~rest, c:] = 0.0
+            series = np.nanmax(dev, axis=1)                 # per record interval
+            half = t[:-1] >= t[0] + 0.5 * (t[-1] - t[0])
+            need = float(np.nanmax(series[half])) if half.any() else math.nan
+            bad = np.nonzero(series > p.gains.beta)[0]
+            holds_from = float(t[bad[-1] + 1]) if bad.size else float(t[0])
+            need_all = float(np.nanmax(series))
+    return {
+        "estimator_centre_agreed_at": agreed_at,
+        # the estimator's argument needs the condition only from some time t0 on (its
+        # Lyapunov function is finite at t0); the report's requirement is the second
+        # half's, and holds_from the time after the last recorded violation
+        "estimator_beta_required_all": need_all if dt.size else math.nan,
+        "estimator_gain_holds_from": holds_from if dt.size else math.nan,
+        "estimator_spread": spread,
+        "estimator_spread_tail_max": float(np.nanmax(spread[tail])) if tail.any() else math.nan,
+        "agent_error": agent_err,
+        "agent_error_tail_max": float(np.nanmax(agent_err[tail])) if tail.any() else math.nan,
+        "estimator_beta_required": need,
+    }

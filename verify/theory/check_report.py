@@ -470,6 +470,14 @@ def run_check(problem: Problem, *, region: Region | None = None, simulate: bool 
                                    metrics, x0, notes)
     claims = tuple(law_gain_claim(c, problem, gains, metrics, no_run)
                    if c.id in ("T1.H.gain", "T2.H.gain") else c for c in claims)
+    if problem.law.program(problem.dynamics).estimator is not None:
+        # the estimator's own gain hypotheses decide; the paper's gain report is not
+        # about this law (verify.theory.proofs.estimator)
+        from verify.theory.proofs.estimator import run_claim
+        claims = tuple(run_claim(c, problem, metrics, no_run) for c in claims)
+        gains = None
+        notes.append("law estimator: the paper's gain condition (beta >= |phi_i|_1) is not "
+                     "this law's; its own, E.H.gain, is judged along the run")
     from verify.theory.proofs.status import propagate
     claims = propagate(claims)
     return CheckReport(problem, claims, gains, assumptions, tuple(notes))

@@ -56,6 +56,9 @@ def law_claims(ctx, law, hypotheses) -> list:
     """The claims for the spec's non-default ``law`` (``hypotheses`` is
     :func:`verify.theory.proofs.engine.hypotheses`)."""
     dyn = ctx.derivation.problem.dynamics
+    if law.program(dyn).estimator is not None:     # its own theorem (.estimator)
+        from . import estimator
+        return estimator.claims(ctx, law)
     if law.program(dyn).kernel == "double":
         out = hypotheses(ctx, T2, "T2") + double.claims(ctx)
         return _double_open(ctx, law, out)

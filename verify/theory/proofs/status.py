@@ -26,6 +26,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 from .claims import ASSUMED, CHECKED, NOT_APPLICABLE, NOT_ESTABLISHED, NUMERICAL, PROVED, REFUTED
+from .estimator_graph import CONCLUSIONS as _ESTIMATOR_CONCLUSIONS
+from .estimator_graph import PREMISES as _ESTIMATOR_PREMISES
 
 HOLDS = "holds"
 CORRECTED = "holds if corrected"
@@ -96,6 +98,8 @@ PREMISES: dict[str, tuple[str, ...]] = {
     "TW.sum": ("T1.rond", "TW.H.hessian"),
     "TW.W1dot": ("TW.sum", "TW.H.hessian", "T1.H.solutions"),
     "TW.xvbound": ("T1.W1.conv", "TW.H.hessian", "T1.H.gradzero"),
+    # the estimator laws' theorem (verify.theory.proofs.estimator.PREMISES)
+    **_ESTIMATOR_PREMISES,
 }
 
 #: theorem → ((conclusion, claim id), ...): the statements of Theorems theoremswarm and
@@ -109,6 +113,7 @@ CONCLUSIONS = {
                            ("velocities track v*", "T2.consensus"),
                            ("connectivity maintained", "T2.connectivity"),
                            ("collision avoidance", "T2.collision")),
+    "estimator": _ESTIMATOR_CONCLUSIONS,
 }
 
 
