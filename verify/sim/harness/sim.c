@@ -229,10 +229,23 @@ int64_t tvs_work_size(const tvs_run_args *args)
 
 int tvs_law_state_dim(void) { return TVS_Z; }
 
-/* the time loop of tvs_run: alpha, beta the gains of the run (compiled, params' or
-   run-time), runtime != 0 when they were given at run time (args->gains) */
-static int simulate_impl(const tvs_run_args *args, tvs_records *out, double alpha, double beta,
-                         int runtime)
+/* A run between its steps: what tvs_run's time loop carries from one step to the next
+   (tvs_start / tvs_step_to step it from outside, sim.h) */
+typedef struct {
+    tvs_ws w;
+    tvs_records *out;
+    int n, m, dynamics, integrator, runtime, status, have_nb, have_u, have_phi, ended;
+    double alpha, beta, t_end, dt, R, tol, t, h;
+    int64_t nsteps, k, q, sw, next_rec, record_every;
+    size_t nm;
+} tvs_state;
+
+/* the start of tvs_run: alpha, beta the gains of the run (compiled, params' or
+   run-time), runtime != 0 when they were given at run time (args->gains); checks the
+   arguments and the start, lays out the workspace; step 0 is then evaluated by
+   run_eval.  0 or an error < 0. */
+static int run_begin(tvs_state *s, const tvs_run_args *args, tvs_records *out, double alpha,
+                     double beta, int runtime)
 {
     const int n = args->n, m = args->m, dynamics = args->dynamics, integrator = args->integrator;
     const double *x0 = args->x0, *v0 = args->v0;
@@ -240,12 +253,11 @@ static int simulate_impl(const tvs_run_args *args, tvs_records *out, double alph
     const int64_t record_every = args->record_every, edge_cap = args->edge_cap;
     const int64_t work_bytes = args->work_bytes;
     void *work = args->work;
-    tvs_ws w;
+    tvs_ws *w = &s->w;
     unsigned char *base;
     size_t need, cap, nm;
-    int64_t nsteps, k, q = 0, sw = 0, bad, e, next_rec = 0;
-    int i, status = TVS_OK, have_nb = 0, have_u = 0, have_phi = 0;
-    double tol, t = 0.0;
+    int64_t nsteps, bad, e;
+    int i;
 
     if (n != TVS_N || m != TVS_M) return TVS_ERR_DIMS;
     if (dynamics != TVS_DYN || (dynamics != 1 && dynamics != 2)) return TVS_ERR_DYNAMICS;
@@ -270,13 +282,30 @@ static int simulate_impl(const tvs_run_args *args, tvs_records *out, double alph
         base = (unsigned char *)work + (al - raw);
         cap = (size_t)work_bytes - (size_t)(al - raw);
     }
-    ws_layout(&w, base, cap, n, m, edge_cap);
+    ws_layout(w, base, cap, n, m, edge_cap);
 #if TVS_RT
-    *w.prm = args->params != NULL ? *(const tvs_params *)args->params : TVS_SYM(params_default)();
+    *w->prm = args->params != NULL ? *(const tvs_params *)args->params : TVS_SYM(params_default)();
 #else
 #endif
-    tol = collision_tol > 0.0 ? collision_tol : 1e-9 * (double)TVS_D;
-    nm = (size_t)TVS_N * (size_t)TVS_MM; /* n * m (checked above), a constant for the loops */
+    s->out = out;
+    s->n = n;
+    s->m = m;
+    s->dynamics = dynamics;
+    s->integrator = integrator;
+    s->runtime = runtime;
+    s->alpha = alpha;
+    s->beta = beta;
+    s->t_end = t_end;
+    s->dt = dt;
+    s->R = R;
+    s->nsteps = nsteps;
+    s->record_every = record_every;
+    s->tol = collision_tol > 0.0 ? collision_tol : 1e-9 * (double)TVS_D;
+    s->nm = nm = (size_t)TVS_N * (size_t)TVS_MM; /* n * m (checked above), a constant for the loops */
+    s->k = s->q = s->sw = s->next_rec = 0;
+    s->status = TVS_OK;
+    s->have_nb = s->have_u = s->have_phi = s->ended = 0;
+    s->t = s->h = 0.0;
 
     /* ---- initial state checks --------------------------------------------- */
     bad = first_nonfinite(x0, (int64_t)nm);
@@ -288,192 +317,237 @@ static int simulate_impl(const tvs_run_args *args, tvs_records *out, double alph
         out->agent_a = bad / m + 1;
         return TVS_ERR_NONFINITE_INPUT;
     }
-    memcpy(w.x, x0, nm * sizeof(double));
-    memset(w.zero, 0, nm * sizeof(double));
-    memset(w.zrow, 0, w.maxdeg * (size_t)m * sizeof(double));
-    if (dynamics == 2) memcpy(w.v, v0, nm * sizeof(double));
-    else memset(w.v, 0, nm * sizeof(double));
-    memset(w.u, 0, nm * sizeof(double));
-    memset(w.phi, 0, nm * sizeof(double));
+    memcpy(w->x, x0, nm * sizeof(double));
+    memset(w->zero, 0, nm * sizeof(double));
+    memset(w->zrow, 0, w->maxdeg * (size_t)m * sizeof(double));
+    if (dynamics == 2) memcpy(w->v, v0, nm * sizeof(double));
+    else memset(w->v, 0, nm * sizeof(double));
+    memset(w->u, 0, nm * sizeof(double));
+    memset(w->phi, 0, nm * sizeof(double));
 #ifdef TVS_LAW
     for (i = 0; i < n; ++i)
-        tvs_f_state_init(TVS_P((&w)) i + 1, &w.x[(size_t)i * m], &w.lz[(size_t)i * TVS_Z]);
+        tvs_f_state_init(TVS_P(w) i + 1, &w->x[(size_t)i * m], &w->lz[(size_t)i * TVS_Z]);
     if (TVS_EXT) /* v holds the internal velocity (for rel_v and the records) */
-        for (i = 0; i < n; ++i)
-            for (k = 0; k < m; ++k) w.v[(size_t)i * m + k] = w.lz[(size_t)i * TVS_Z + k];
+        for (i = 0; i < n; ++i) {
+            int d;
+            for (d = 0; d < m; ++d) w->v[(size_t)i * m + d] = w->lz[(size_t)i * TVS_Z + d];
+        }
 #endif
-    w.n_init = 0;
-    for (i = 0; i <= n; ++i) w.init_ptr[i] = 0;
-    w.R = R;
-    w.near2 = sqrt_below(R, &w.near2_exact);
-    w.vnoskin = !(TVS_SKIN > 0.0);
-    w.vn = 0;
-    w.builds = n <= TVS_ALL_PAIRS_N ? 1 : 0;
+    w->n_init = 0;
+    for (i = 0; i <= n; ++i) w->init_ptr[i] = 0;
+    w->R = R;
+    w->near2 = sqrt_below(R, &w->near2_exact);
+    w->vnoskin = !(TVS_SKIN > 0.0);
+    w->vn = 0;
+    w->builds = n <= TVS_ALL_PAIRS_N ? 1 : 0;
 #if TVS_RT
-    w.dsp = n >= 2 ? (double)TVS_SYM(pair_spacing)(w.prm, 1, 2) : 0.0;
+    w->dsp = n >= 2 ? (double)TVS_SYM(pair_spacing)(w->prm, 1, 2) : 0.0;
 #else
-    w.dsp = 0.0;
+    w->dsp = 0.0;
 #endif
-    if (near_step(&w, w.x, 0) != 0) return TVS_ERR_CAPACITY;
+    if (near_step(w, w->x, 0) != 0) return TVS_ERR_CAPACITY;
     /* initial pairs as CSR (rows sorted, as build_rows') */
-    w.n_init = w.ne;
-    for (e = 0; e < w.ne; ++e) {
-        w.init_ptr[w.ei[e] + 1] += 1;
-        w.init_ptr[w.ej[e] + 1] += 1;
+    w->n_init = w->ne;
+    for (e = 0; e < w->ne; ++e) {
+        w->init_ptr[w->ei[e] + 1] += 1;
+        w->init_ptr[w->ej[e] + 1] += 1;
     }
-    for (i = 0; i < n; ++i) w.init_ptr[i + 1] += w.init_ptr[i];
-    for (i = 0; i < n; ++i) w.adj_fill[i] = w.init_ptr[i];
-    for (e = 0; e < w.ne; ++e) {
-        w.init_col[w.adj_fill[w.ei[e]]++] = w.ej[e];
-        w.init_col[w.adj_fill[w.ej[e]]++] = w.ei[e];
+    for (i = 0; i < n; ++i) w->init_ptr[i + 1] += w->init_ptr[i];
+    for (i = 0; i < n; ++i) w->adj_fill[i] = w->init_ptr[i];
+    for (e = 0; e < w->ne; ++e) {
+        w->init_col[w->adj_fill[w->ei[e]]++] = w->ej[e];
+        w->init_col[w->adj_fill[w->ej[e]]++] = w->ei[e];
     }
-    out->n_init = w.n_init;
+    out->n_init = w->n_init;
     {   /* coincident start */
         int64_t best = -1;
-        for (e = 0; e < w.ne; ++e)
-            if (sqrt(w.er2[e]) <= tol && (best < 0 || sqrt(w.er2[e]) < sqrt(w.er2[best])))
+        for (e = 0; e < w->ne; ++e)
+            if (sqrt(w->er2[e]) <= s->tol && (best < 0 || sqrt(w->er2[e]) < sqrt(w->er2[best])))
                 best = e;
         if (best >= 0) {
-            out->agent_a = w.ei[best] + 1;
-            out->agent_b = w.ej[best] + 1;
-            out->fail_value = sqrt(w.er2[best]);
+            out->agent_a = w->ei[best] + 1;
+            out->agent_b = w->ej[best] + 1;
+            out->fail_value = sqrt(w->er2[best]);
             return TVS_ERR_COINCIDENT;
         }
     }
     {   /* connectivity of the initial graph */
         int comps = n, r0, other = -1;
-        for (i = 0; i < n; ++i) w.uf[i] = i;
-        for (e = 0; e < w.ne; ++e) {
-            int a = uf_find(w.uf, w.ei[e]), b = uf_find(w.uf, w.ej[e]);
+        for (i = 0; i < n; ++i) w->uf[i] = i;
+        for (e = 0; e < w->ne; ++e) {
+            int a = uf_find(w->uf, w->ei[e]), b = uf_find(w->uf, w->ej[e]);
             if (a != b) {
-                w.uf[a < b ? b : a] = a < b ? a : b;
+                w->uf[a < b ? b : a] = a < b ? a : b;
                 --comps;
             }
         }
         if (comps > 1) {
-            r0 = uf_find(w.uf, 0);
+            r0 = uf_find(w->uf, 0);
             for (i = 1; i < n && other < 0; ++i)
-                if (uf_find(w.uf, i) != r0) other = i;
+                if (uf_find(w->uf, i) != r0) other = i;
             out->agent_a = 1;
             out->agent_b = other + 1;
             out->what = comps;
             return TVS_ERR_DISCONNECTED;
         }
     }
-    w.pne = 0;
-    w.sweeps = w.capped = 0;
-    w.rows_valid = w.same_pairs = 0;
-    memset(w.esg, 0, (size_t)edge_cap * (size_t)m);
-    memset(w.pesg, 0, (size_t)edge_cap * (size_t)m);
-    w.sw_fused = -1;
+    w->pne = 0;
+    w->sweeps = w->capped = 0;
+    w->rows_valid = w->same_pairs = 0;
+    memset(w->esg, 0, (size_t)edge_cap * (size_t)m);
+    memset(w->pesg, 0, (size_t)edge_cap * (size_t)m);
+    w->sw_fused = -1;
+    return 0;
+}
 
-    /* ---- time loop ---------------------------------------------------------- */
-    for (k = 0;; ++k) {
-        double h, tn;
-        t = k == nsteps ? t_end : (double)k * dt;
-        tn = k + 1 >= nsteps ? t_end : (double)(k + 1) * dt;
-        h = k == nsteps ? dt : tn - t;
-        have_nb = have_u = have_phi = 0;
-        bad = all_finite(w.x, nm) ? -1 : first_nonfinite(w.x, (int64_t)nm);
-        if (bad < 0 && dynamics == 2 && !all_finite(w.v, nm)) {
-            bad = first_nonfinite(w.v, (int64_t)nm);
-            if (bad >= 0) out->what = 1;
-        }
-        if (bad >= 0) {
-            status = TVS_NONFINITE;
-            out->agent_a = bad / m + 1;
-            break;
-        }
-        if (k > 0 && near_step(&w, w.x, 1) != 0) {
-            out->steps = k;
-            out->fail_time = t;
-            return TVS_ERR_CAPACITY;
-        }
-        have_nb = 1;
-        /* near_step kept the first pair of least r^2; sqrt is monotone, so its r is the
-           least distance; the first pair at that distance is the one reported */
-        if (w.best >= 0 && sqrt(w.er2[w.best]) <= tol) {
-            double rmin = sqrt(w.er2[w.best]);
-            for (e = 0; sqrt(w.er2[e]) != rmin; ++e) {}
-            status = TVS_COLLISION;
-            out->agent_a = w.ei[e] + 1;
-            out->agent_b = w.ej[e] + 1;
-            out->fail_value = rmin;
-            break;
-        }
-        if (w.init_found < w.n_init) {
-            int a, p, found = 0;
-            status = TVS_EDGE_LOST;
-            for (a = 0; a < n && !found; ++a)
-                for (p = w.init_ptr[a]; p < w.init_ptr[a + 1]; ++p) {
-                    int b = w.init_col[p];
-                    double r;
-                    if (b <= a) continue;
-                    r = dist(&w.x[(size_t)a * m], &w.x[(size_t)b * m], m);
-                    if (!(r < R)) {
-                        out->agent_a = a + 1;
-                        out->agent_b = b + 1;
-                        out->fail_value = r;
-                        found = 1;
-                        break;
-                    }
-                }
-            break;
-        }
-        compute_u(&w, dynamics, integrator, t, h, R, alpha, beta, runtime);
-        have_phi = integrator != TVS_EULER || TVS_FUSED;
-        bad = all_finite(w.u, nm) ? -1 : first_nonfinite(w.u, (int64_t)nm);
-        if (bad >= 0) {
-            status = TVS_NONFINITE;
-            out->agent_a = bad / m + 1;
-            out->what = 2;
-            break;
-        }
-        have_u = 1;
-        if (k > 0) sw += count_switches(&w, TVS_EXT || TVS_PW ? 2 : dynamics);
-        if (k == next_rec || k == nsteps) { /* k % record_every == 0 */
-            next_rec += record_every;
-            write_record(&w, out, q++, dynamics, t, R, 1, 1, have_phi, sw);
-            sw = 0;
-            /* live progress for a caller polling from another thread */
-            *(volatile int64_t *)&out->steps = k;
-        }
-        swap_prev(&w); /* this step's pairs/signs become "previous"; ne stays valid */
-        if (k == nsteps) break;
-#ifdef TVS_LAW
-        {
-            size_t p, nz = (size_t)n * (size_t)TVS_Z;
-            for (p = 0; p < nz; ++p) w.lz[p] += h * w.ldz[p];
-        }
-#endif
-        if (dynamics == 1) {
-            size_t p;
-            for (p = 0; p < nm; ++p) w.x[p] += h * w.u[p];
-        } else {
-            size_t p;
-            for (p = 0; p < nm; ++p) {
-                w.v[p] += h * w.u[p];
-                w.x[p] += h * w.v[p];
-            }
-        }
+/* step k of the time loop at t_k: failure checks, u, the record; 1 when the run ends
+   here (a failure, s->status, or the last step), else 0 (run_move goes on) */
+static int run_eval(tvs_state *s)
+{
+    tvs_ws *w = &s->w;
+    tvs_records *out = s->out;
+    const int n = s->n, m = s->m, dynamics = s->dynamics;
+    const int64_t k = s->k, nsteps = s->nsteps;
+    const size_t nm = s->nm;
+    const double R = s->R;
+    int64_t bad, e;
+    double tn, t;
+    t = s->t = k == nsteps ? s->t_end : (double)k * s->dt;
+    tn = k + 1 >= nsteps ? s->t_end : (double)(k + 1) * s->dt;
+    s->h = k == nsteps ? s->dt : tn - t;
+    s->have_nb = s->have_u = s->have_phi = 0;
+    bad = all_finite(w->x, nm) ? -1 : first_nonfinite(w->x, (int64_t)nm);
+    if (bad < 0 && dynamics == 2 && !all_finite(w->v, nm)) {
+        bad = first_nonfinite(w->v, (int64_t)nm);
+        if (bad >= 0) out->what = 1;
     }
-    out->steps = k;
-    if (status != TVS_OK) {
+    if (bad >= 0) {
+        s->status = TVS_NONFINITE;
+        out->agent_a = bad / m + 1;
+        return 1;
+    }
+    if (k > 0 && near_step(w, w->x, 1) != 0) {
+        out->steps = k;
         out->fail_time = t;
-        if (!have_nb) w.ne = 0;
-        write_record(&w, out, q++, dynamics, t, R, have_nb, have_u, have_phi, sw);
+        s->status = TVS_ERR_CAPACITY;
+        return 1;
     }
-    out->records = q;
-    out->sweeps = w.sweeps;
-    out->capped = w.capped;
-    out->builds = w.builds;
-    return status;
+    s->have_nb = 1;
+    /* near_step kept the first pair of least r^2; sqrt is monotone, so its r is the
+       least distance; the first pair at that distance is the one reported */
+    if (w->best >= 0 && sqrt(w->er2[w->best]) <= s->tol) {
+        double rmin = sqrt(w->er2[w->best]);
+        for (e = 0; sqrt(w->er2[e]) != rmin; ++e) {}
+        s->status = TVS_COLLISION;
+        out->agent_a = w->ei[e] + 1;
+        out->agent_b = w->ej[e] + 1;
+        out->fail_value = rmin;
+        return 1;
+    }
+    if (w->init_found < w->n_init) {
+        int a, p, found = 0;
+        s->status = TVS_EDGE_LOST;
+        for (a = 0; a < n && !found; ++a)
+            for (p = w->init_ptr[a]; p < w->init_ptr[a + 1]; ++p) {
+                int b = w->init_col[p];
+                double r;
+                if (b <= a) continue;
+                r = dist(&w->x[(size_t)a * m], &w->x[(size_t)b * m], m);
+                if (!(r < R)) {
+                    out->agent_a = a + 1;
+                    out->agent_b = b + 1;
+                    out->fail_value = r;
+                    found = 1;
+                    break;
+                }
+            }
+        return 1;
+    }
+    compute_u(w, dynamics, s->integrator, t, s->h, R, s->alpha, s->beta, s->runtime);
+    s->have_phi = s->integrator != TVS_EULER || TVS_FUSED;
+    bad = all_finite(w->u, nm) ? -1 : first_nonfinite(w->u, (int64_t)nm);
+    if (bad >= 0) {
+        s->status = TVS_NONFINITE;
+        out->agent_a = bad / m + 1;
+        out->what = 2;
+        return 1;
+    }
+    s->have_u = 1;
+    if (k > 0) s->sw += count_switches(w, TVS_EXT || TVS_PW ? 2 : dynamics);
+    if (k == s->next_rec || k == nsteps) { /* k % record_every == 0 */
+        s->next_rec += s->record_every;
+        write_record(w, out, s->q++, dynamics, t, R, 1, 1, s->have_phi, s->sw);
+        s->sw = 0;
+        /* live progress for a caller polling from another thread */
+        *(volatile int64_t *)&out->steps = k;
+    }
+    swap_prev(w); /* this step's pairs/signs become "previous"; ne stays valid */
+    return k == nsteps;
+}
+
+/* from t_k to t_{k+1}: z += h dz (laws), then x (and v) by the step's scheme */
+static void run_move(tvs_state *s)
+{
+    tvs_ws *w = &s->w;
+    const size_t nm = s->nm;
+    const double h = s->h;
+    size_t p;
+#ifdef TVS_LAW
+    {
+        size_t nz = (size_t)s->n * (size_t)TVS_Z;
+        for (p = 0; p < nz; ++p) w->lz[p] += h * w->ldz[p];
+    }
+#endif
+    if (s->dynamics == 1) {
+        for (p = 0; p < nm; ++p) w->x[p] += h * w->u[p];
+    } else {
+        for (p = 0; p < nm; ++p) {
+            w->v[p] += h * w->u[p];
+            w->x[p] += h * w->v[p];
+        }
+    }
+    s->k += 1;
+}
+
+/* the end of a run at step s->k: the failing state as the last record, the status
+   outputs; the run's status (an error < 0 for a capacity overflow) */
+static int run_end(tvs_state *s)
+{
+    tvs_ws *w = &s->w;
+    tvs_records *out = s->out;
+    s->ended = 1;
+    if (s->status == TVS_ERR_CAPACITY) return s->status;
+    out->steps = s->k;
+    if (s->status != TVS_OK) {
+        out->fail_time = s->t;
+        if (!s->have_nb) w->ne = 0;
+        write_record(w, out, s->q++, s->dynamics, s->t, s->R, s->have_nb, s->have_u,
+                     s->have_phi, s->sw);
+    }
+    out->records = s->q;
+    out->sweeps = w->sweeps;
+    out->capped = w->capped;
+    out->builds = w->builds;
+    return s->status;
+}
+
+/* the time loop of tvs_run (run_begin, then run_eval / run_move to the end) */
+static int simulate_impl(const tvs_run_args *args, tvs_records *out, double alpha, double beta,
+                         int runtime)
+{
+    tvs_state s;
+    int rc = run_begin(&s, args, out, alpha, beta, runtime);
+    if (rc < 0) return rc;
+    while (!run_eval(&s)) run_move(&s);
+    return run_end(&s);
 }
 
 
-int tvs_run(const tvs_run_args *args, tvs_records *out)
+/* the gains of a run (compiled, params' or args'): 0, or TVS_ERR_ARGS */
+static int run_gains(const tvs_run_args *args, tvs_records *out, double *alpha, double *beta)
 {
-    double alpha = TVS_ALPHA, beta = TVS_BETA;
+    *alpha = TVS_ALPHA;
+    *beta = TVS_BETA;
     if (out == NULL) return TVS_ERR_ARGS;
     out->records = out->steps = out->agent_a = out->agent_b = out->what = out->n_init = 0;
     out->sweeps = out->capped = out->builds = 0;
@@ -481,8 +555,8 @@ int tvs_run(const tvs_run_args *args, tvs_records *out)
     if (args == NULL) return TVS_ERR_ARGS;
 #if TVS_RT
     if (args->params != NULL) { /* the run's constants, the gains among them */
-        alpha = ((const tvs_params *)args->params)->alpha;
-        beta = ((const tvs_params *)args->params)->beta;
+        *alpha = ((const tvs_params *)args->params)->alpha;
+        *beta = ((const tvs_params *)args->params)->beta;
     }
 #else
     if (args->params != NULL) return TVS_ERR_ARGS; /* compiled-in: no NAME_params */
@@ -491,10 +565,64 @@ int tvs_run(const tvs_run_args *args, tvs_records *out)
         if (!(args->alpha >= 0.0) || !is_finite(args->alpha) || !(args->beta >= 0.0) ||
             !is_finite(args->beta) || (args->integrator != TVS_EULER && !(args->beta > 0.0)))
             return TVS_ERR_ARGS;
-        alpha = args->alpha;
-        beta = args->beta;
+        *alpha = args->alpha;
+        *beta = args->beta;
     }
-    return simulate_impl(args, out, alpha, beta, args->gains != 0);
+    return 0;
+}
+
+int tvs_run(const tvs_run_args *args, tvs_records *out)
+{
+    double alpha, beta;
+    int rc = run_gains(args, out, &alpha, &beta);
+    return rc < 0 ? rc : simulate_impl(args, out, alpha, beta, args->gains != 0);
+}
+
+/* --- a run stepped from outside (sim.h) ------------------------------------ */
+
+int64_t tvs_state_bytes(void) { return (int64_t)sizeof(tvs_state); }
+
+int tvs_start(void *state, const tvs_run_args *args, tvs_records *rec)
+{
+    tvs_state *s = (tvs_state *)state;
+    double alpha, beta;
+    int rc;
+    if (s == NULL) return TVS_ERR_ARGS;
+    s->ended = 1;
+    s->status = TVS_ERR_ARGS;
+    rc = run_gains(args, rec, &alpha, &beta);
+    if (rc == 0) rc = run_begin(s, args, rec, alpha, beta, args->gains != 0);
+    if (rc < 0) {
+        s->ended = 1;
+        s->status = rc;
+        return rc;
+    }
+    return run_eval(s) ? run_end(s) : TVS_OK;
+}
+
+int tvs_step_to(void *state, int64_t k)
+{
+    tvs_state *s = (tvs_state *)state;
+    if (s == NULL) return TVS_ERR_ARGS;
+    while (!s->ended && s->k < k) {
+        run_move(s);
+        if (run_eval(s)) return run_end(s);
+    }
+    return s->status;
+}
+
+int64_t tvs_step_index(const void *state)
+{
+    return state == NULL ? -1 : ((const tvs_state *)state)->k;
+}
+
+int tvs_observe(void *state, tvs_records *rec)
+{
+    tvs_state *s = (tvs_state *)state;
+    if (s == NULL || rec == NULL || rec->t == NULL || rec->x == NULL || rec->max_records < 1)
+        return TVS_ERR_ARGS;
+    write_record(&s->w, rec, 0, s->dynamics, s->t, s->R, s->have_nb, s->have_u, s->have_phi, 0);
+    return s->status;
 }
 
 /* The controller-only loop, the limit bench.harness measures the harness against:
