@@ -206,6 +206,26 @@ def make_law(blocks, epsilon=None, gamma=None, dynamics: str = "single") -> Law:
     return law
 
 
+def every_law(dynamics: str) -> tuple[Law, ...]:
+    """Every law the registered blocks compose to on ``dynamics`` (each placement the
+    dynamics accepts, with or without each smoothing, with each set of modifiers, that
+    :func:`make_law` accepts), in canonical order, the default first."""
+    import itertools
+    out: list[Law] = []
+    for place in PLACEMENTS:
+        for smooth in (None, *SMOOTHINGS):
+            for k in range(len(MODIFIERS) + 1):
+                for mods in itertools.combinations(MODIFIERS, k):
+                    try:
+                        law = make_law([place, *([smooth] if smooth else []), *mods],
+                                       dynamics=dynamics)
+                    except LawError:
+                        continue
+                    if law not in out:
+                        out.append(law)
+    return tuple(out)
+
+
 def _num(key: str, v) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise LawError(key, f"must be a number, got {type(v).__name__}")
