@@ -1,7 +1,7 @@
 """The ``tvswarm`` command line: the only place that parses argv.
 
 One module per command (``derive``, ``evaluate`` for ``eval``, ``codegen``, ``simulate``,
-``compare``, ``check``, ``paper``, ``sweep``, ``fuzz``), each with ``add_parser(subparsers)`` and
+``compare``, ``check``, ``paper``, ``sweep``, ``fuzz``, ``export``), each with ``add_parser(subparsers)`` and
 ``run(args) -> exit code``; the options they share live in :mod:`verify.cli.options`.
 
 Exit codes: 0 success, 1 a check failed (e.g. SymPy and CasADi disagree, a golden
@@ -26,7 +26,7 @@ from .options import CheckFailed, UsageError
 #: command's first result should not wait for the other commands' imports)
 COMMANDS = {"derive": "derive", "eval": "evaluate", "codegen": "codegen",
             "simulate": "simulate", "compare": "compare", "check": "check",
-            "paper": "paper", "sweep": "sweep", "fuzz": "fuzz"}
+            "paper": "paper", "sweep": "sweep", "fuzz": "fuzz", "export": "export"}
 
 __all__ = ["CheckFailed", "UsageError", "build_parser", "main"]
 
