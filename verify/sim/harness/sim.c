@@ -611,11 +611,6 @@ int tvs_step_to(void *state, int64_t k)
     return s->status;
 }
 
-int64_t tvs_step_index(const void *state)
-{
-    return state == NULL ? -1 : ((const tvs_state *)state)->k;
-}
-
 int tvs_observe(void *state, tvs_records *rec)
 {
     tvs_state *s = (tvs_state *)state;

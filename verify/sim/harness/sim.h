@@ -155,14 +155,12 @@ int tvs_run(const tvs_run_args *args, tvs_records *rec);
  *                an error < 0, else the status (TVS_OK while the run goes on)
  *   tvs_step_to  integrate until step k (t_k = k dt, t_{n_steps} = t_end) or the end:
  *                the status (a failure ends the run, as in tvs_run)
- *   tvs_step_index  the current step k
  *   tvs_observe  the current state as record 0 of rec (t and x required, every other
  *                pointer may be NULL): the status
  */
 int64_t tvs_state_bytes(void);
 int tvs_start(void *state, const tvs_run_args *args, tvs_records *rec);
 int tvs_step_to(void *state, int64_t k);
-int64_t tvs_step_index(const void *state);
 int tvs_observe(void *state, tvs_records *rec);
 
 /* sizeof(tvs_run_args), sizeof(tvs_records): a caller mirroring the structs (the
