@@ -71,6 +71,10 @@ def test_every_law_agrees_with_the_numpy_law(dynamics):
     assert len(laws) >= (30 if dynamics == "single" else 12)      # the registry, not a list
     for law in laws:
         p = _law_problem(dynamics, law)
+        if law.program(dynamics).estimator is not None:   # not printed by this target yet
+            with pytest.raises(ExportError, match="'estimator'"):
+                control_function(p)
+            continue
         f = control_function(p)
         ref = NumericTerms(derive(p))
         N, m = p.N, p.m
@@ -203,13 +207,13 @@ def test_casadi_differentiates_the_saved_function(compiled, key):
 
 def test_a_program_field_the_target_does_not_print_is_refused_naming_the_law():
     from codegen.casadi_export import function as cf
-    Extended = dataclasses.make_dataclass("Extended", [("estimator", object, None)],
+    Extended = dataclasses.make_dataclass("Extended", [("observer", object, None)],
                                           bases=(LawProgram,), frozen=True)
     p = BASES["single"]
     prog = p.law.program("single")
     ext = Extended(**{f.name: getattr(prog, f.name) for f in dataclasses.fields(prog)},
-                   estimator="observer")
-    with pytest.raises(ExportError, match=r"law \[paper\].*'estimator'"):
+                   observer="luenberger")
+    with pytest.raises(ExportError, match=r"law \[paper\].*'observer'"):
         cf._refuse_unprinted(ext, p)
     cf._refuse_unprinted(prog, p)                      # the printed fields pass
 

@@ -72,7 +72,9 @@ def param_sizes(problem: Problem) -> dict[str, int]:
 def _refuse_unprinted(prog: lp.LawProgram, problem: Problem) -> None:
     what = f"law [{prog.label}] of {problem.name!r}"
     for f in dataclasses.fields(prog):
-        if f.name not in PRINTED_FIELDS and getattr(prog, f.name) not in (None, False, (), 0):
+        value = getattr(prog, f.name)
+        if f.name not in PRINTED_FIELDS and value not in (None, False, (), 0) \
+                and not (f.default is not dataclasses.MISSING and value == f.default):
             raise ExportError(f"{what}: the CasADi target does not print the law's "
                               f"{f.name!r} yet (LawProgram.{f.name})")
     for slot in prog.state:
