@@ -71,11 +71,8 @@ def test_every_law_agrees_with_the_numpy_law(dynamics):
     assert len(laws) >= (30 if dynamics == "single" else 12)      # the registry, not a list
     for law in laws:
         p = _law_problem(dynamics, law)
-        if law.program(dynamics).estimator is not None:   # not printed by this target yet
-            with pytest.raises(ExportError, match="'estimator'"):
-                control_function(p)
-            continue
         f = control_function(p)
+        est = law.program(dynamics).estimator
         ref = NumericTerms(derive(p))
         N, m = p.N, p.m
         for _ in range(3):
@@ -88,11 +85,18 @@ def test_every_law_agrees_with_the_numpy_law(dynamics):
             ini = [bool(b) for b in rng.integers(0, 2, n)]
             z = ref.state_init(i, x) + rng.uniform(0.1, 1.0, law.state_dim(m, N))
             vv = v if p.kernel_dynamics == "double" else None
-            u, dz = ref.control_law(i, 0.7, x, vv, z, rx, rv, ini, 1.5, 2.5, nb)
+            extra, rows = {}, None
+            if est is not None:    # the neighbours' estimates, off the agent's own
+                q = est.dim(m)
+                rows = ref.estimate(i, 0.7, x, z) + rng.choice([-1, 1], (n, q)) * \
+                    rng.uniform(0.01, 0.3, (n, q))
+                extra = {"est": np.vstack([rows, np.zeros((N - 1 - n, q))])}
+            u, dz = ref.control_law(i, 0.7, x, vv, z, rx, rv, ini, 1.5, 2.5, nb,
+                                    **({"est": rows} if est is not None else {}))
             prm = {"R": p.swarm.R, "d": p.swarm.d, "tau": p.gains.tau, "alpha": 1.5, "beta": 2.5,
                    "epsilon": law.epsilon, "gamma": law.gamma}
-            out = f(**{k: v for k, v in call_args(p, _Params(prm), i, 0.7, x, v, z, rx, rv,
-                                                  ini, nb, 1.5, 2.5).items()})
+            out = f(**call_args(p, _Params(prm), i, 0.7, x, v, z, rx, rv, ini, nb, 1.5, 2.5),
+                    **extra)
             assert close(out["u"], u, 1e-11), (law.label, np.array(out["u"]).ravel(), u)
             assert close(out["dz"], dz, 1e-11), (law.label, np.array(out["dz"]).ravel(), dz)
 

@@ -41,7 +41,8 @@ ROOT = Path(__file__).resolve().parents[1]
 T_END = 0.3
 #: (spec, law blocks): the paper's single-integrator law and a double-integrator law
 #: with state (per-edge gains) and a boundary layer
-CASES = {"single": ("paper_single", ()), "double": ("paper_double", ("boundary-tanh", "adaptive"))}
+CASES = {"single": ("paper_single", ()), "double": ("paper_double", ("boundary-tanh", "adaptive")),
+         "estimator": ("logcosh_estimator", ())}
 
 
 def _problem(spec, blocks):
@@ -178,11 +179,22 @@ def test_the_controller_fmu_answers_the_generated_c(built, key):
     vv = v if p.kernel_dynamics == "double" else None
     g = p.gains
     z = c.state_init(i, x)
-    u, dz = c.control_law(i, 0.0, x, vv, z, rx, rv, ini, g.alpha, g.beta, nb=nb)
+    est = p.law.program(p.dynamics).estimator
+    kw = {}
+    if est is not None:    # the neighbours' estimates in, the agent's own out
+        q = est.dim(m)
+        rows = c.estimate(i, 0.0, x, z) + rng.uniform(-0.3, 0.3, (3, q))
+        fmu.setFloat64([vr[f"nb[{k + 1}].est[{d + 1}]"] for k in range(3) for d in range(q)],
+                       list(rows.ravel()))
+        kw = {"est": rows}
+    u, dz = c.control_law(i, 0.0, x, vv, z, rx, rv, ini, g.alpha, g.beta, nb=nb, **kw)
     assert np.array_equal(fmu.getFloat64(u_vrs), u)
+    if est is not None:
+        assert np.array_equal(fmu.getFloat64([vr[f"yhat[{d + 1}]"] for d in range(q)]),
+                              c.estimate(i, 0.0, x, z))
     h = 0.01
     fmu.doStep(0.0, h)
-    u2, _ = c.control_law(i, h, x, vv, z + h * dz, rx, rv, ini, g.alpha, g.beta, nb=nb)
+    u2, _ = c.control_law(i, h, x, vv, z + h * dz, rx, rv, ini, g.alpha, g.beta, nb=nb, **kw)
     assert np.array_equal(fmu.getFloat64(u_vrs), u2)
     assert N - 1 == sum(1 for name in vr if name.endswith(".id"))
     fmu.terminate()

@@ -21,6 +21,8 @@ Inputs (dense column vectors unless said; ``nmax = N - 1`` padded neighbour rows
 ``rel_x``  nmax × m      row k: x_i − x_j
 ``rel_v``  nmax × m      row k: v_i − v_j (law with an internal velocity: z_i − z_j)
 ``initial`` nmax         1 where the pair were neighbours at t = 0, else 0
+``est``    nmax × q      estimator laws only: row k = the k-th neighbour's estimate ŷ_j
+                         (q = NAME_EST_DIM; ``NAME_estimate`` of agent j)
 params     as NAME_params  every field of the run-time C's ``NAME_params`` under its
                          own name and size (alpha, beta, tau, R, d (1, or N·N
                          row-major), epsilon, gamma, the cost parameters (1 or N))
@@ -58,9 +60,10 @@ OUTPUTS = ("u", "dz")
 #: this printer does not know yet) is refused, naming the law and the field
 PRINTED_FIELDS = frozenset({"label", "kernel", "sign_site", "edge_arg", "sum_term",
                             "edge_term", "swarm", "edge_rate", "weighted",
-                            "internal_velocity", "state", "smoothing", "texts"})
+                            "internal_velocity", "state", "smoothing", "texts",
+                            "estimator", "sums"})
 #: the state slots whose rates this target writes
-PRINTED_SLOTS = ("z", "beta_edge")
+PRINTED_SLOTS = ("z", "beta_edge", "est_centre", "est_hessian", "est_drive")
 
 
 def param_sizes(problem: Problem) -> dict[str, int]:
@@ -119,6 +122,11 @@ def control_function(problem: Problem) -> ca.Function:
     vel = z[zo:zo + m] if prog.internal_velocity else v
     phi, H = _phi_hessian(problem, prog, P, i, t, x, vel)
 
+    est = prog.estimator
+    if est is not None:            # the Newton step from the estimates replaces φ_i
+        q = est.dim(m)
+        est_rows = ca.SX.sym("est", nmax, q)
+        yhat, phi = _estimate(problem, prog, P, i, t, x, z)
     pot = potential_sx(problem, runtime=True)
     flag = ca.SX.sym("initial")
     dV = ca.Function("dV", [pot.rel, pot.Rd, flag],
@@ -129,8 +137,9 @@ def control_function(problem: Problem) -> ca.Function:
         d_k = (P["d"] if sizes["d"] == 1 else
                sum((ca.if_else(ids[k] == j + 1, _select(i, P["d"], N, j, N), 0.0)
                     for j in range(N)), ca.SX(0.0)))
-        grads.append(ca.if_else(valid[k], dV(rel_x[k, :].T, ca.vertcat(P["R"], d_k),
-                                             initial[k]), ca.SX.zeros(m)))
+        g_k = (rel_x[k, :].T if prog.sums == "rel_x" else       # the consensus potential
+               dV(rel_x[k, :].T, ca.vertcat(P["R"], d_k), initial[k]))
+        grads.append(ca.if_else(valid[k], g_k, ca.SX.zeros(m)))
     s = sum(grads[1:], grads[0])
     w = sum((ca.if_else(valid[k], rel_v[k, :].T, ca.SX.zeros(m)) for k in range(nmax)),
             ca.SX.zeros(m))
@@ -164,14 +173,20 @@ def control_function(problem: Problem) -> ca.Function:
             for q in range(N):
                 dz[off + q] = dz[off + q] + ca.if_else(
                     ca.logic_and(valid[k], ids[k] == q + 1), rate, 0.0)
+    if est is not None:            # dζ_i/dt = Σ_k rate(ŷ_i − ŷ_k)
+        for c in range(q):
+            dz[c] = sum((ca.if_else(valid[k], printer({lp.E: yhat[c] - est_rows[k, c],
+                                                       lp.BETA: P["beta"]})(est.rate), 0.0)
+                         for k in range(nmax)), ca.SX(0.0))
     if prog.internal_velocity:     # ẋ_i = u_i = z_i, ż_i = the kernel's law
         for c in range(m):
             dz[zo + c] = law_u[c]
         u = vel
     else:
         u = law_u
-    inputs = [i, t, x, v, z, n, ids, rel_x, rel_v, initial, *P.values()]
-    names = [*AGENT_INPUTS, *NEIGHBOUR_INPUTS, *P]
+    extra = [est_rows] if est is not None else []
+    inputs = [i, t, x, v, z, n, ids, rel_x, rel_v, initial, *extra, *P.values()]
+    names = [*AGENT_INPUTS, *NEIGHBOUR_INPUTS, *(["est"] if extra else []), *P]
     return ca.Function(f"{problem.name}_control", inputs,
                        [ca.densify(u), ca.densify(ca.vertcat(*dz) if Z else ca.SX(0, 1))],
                        names, list(OUTPUTS))
@@ -210,3 +225,25 @@ def _phi_hessian(problem: Problem, prog: lp.LawProgram, P: dict, i, t, x, vel):
         phi = ca.if_else(member, p_c, phi)
         H = ca.if_else(member, H_c, H)
     return phi, H
+
+
+def _estimate(problem: Problem, prog: lp.LawProgram, P: dict, i, t, x, z):
+    """(ŷ_i, φ̂_i) of an estimator law (symbolic.law.program.Estimator): ŷ_i = ζ_i + r_i
+    with r_i = (ĉ_i if centre, H_i(c_i) upper triangle, −H_i(c_i) φ_i(c_i)), and the
+    Newton step φ̂_i = −Ĥ_i⁻¹ p̂_i from ŷ_i."""
+    m, est = problem.m, prog.estimator
+    h0, p0 = est.offsets(m)
+    c = x + z[:m] if est.centre else x
+    phi_c, H_c = _phi_hessian(problem, prog, P, i, t, c, ca.SX.zeros(m))
+    parts = ([c] if est.centre else []) + \
+        [ca.vertcat(*[z[h0 + k] + H_c[a, b] for k, (a, b) in enumerate(
+            (a, b) for a in range(m) for b in range(a, m))])] + [z[p0:p0 + m] - H_c @ phi_c]
+    yhat = ca.vertcat(*parts)
+    Hh = ca.SX.zeros(m, m)
+    k = h0
+    for a in range(m):
+        for b in range(a, m):
+            Hh[a, b] = yhat[k]
+            Hh[b, a] = yhat[k]
+            k += 1
+    return yhat, ca.solve(Hh, -yhat[p0:p0 + m])

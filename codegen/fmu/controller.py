@@ -11,7 +11,9 @@ Variables (structured names; N − 1 padded neighbour rows, row k = 1..N−1):
   x_i − x_j, ``nb[k].rel_v[c]`` = v_i − v_j (a law with an internal velocity: z_i −
   z_j), ``nb[k].initial`` (Int32, 1 if the pair were neighbours at t = 0);
 * outputs: ``u[c]``, the applied input u_i, and ``z[q]``, the law state (a law with
-  state only).
+  state only);
+* estimator laws: inputs ``nb[k].est[q]`` (the neighbours' estimates ŷ_j) and outputs
+  ``yhat[q]`` (the agent's own, which it sends).
 
 The law is the generated C's (``NAME_control`` for the paper's law, else
 ``NAME_control_law`` with the state integrated by explicit Euler over each step).
@@ -58,6 +60,14 @@ def controller_model(der) -> FmuModel:
                     + (" (z_i - z_j, the internal velocities)" if prog.internal_velocity
                        else "") + f", {comp[c]}", 0.0, "m/s")
            for k in range(nmax) for c in range(m)]
+    est = prog.estimator
+    Q = est.dim(m) if est is not None else 0
+    if est is not None:    # law estimator: the neighbours' estimates in, the agent's out
+        vr["EST"] = len(vs)
+        vs += [Variable(f"nb[{k + 1}].est[{q + 1}]", "Float64", "input", "continuous",
+                        f"neighbour row {k + 1}: its estimate yhat_j[{q}] "
+                        f"({p.name}_estimate of agent j)", 0.0)
+               for k in range(nmax) for q in range(Q)]
     vr["U"] = len(vs)
     vs += [Variable(f"u[{c + 1}]", "Float64", "output", "continuous",
                     f"applied input u_i, {comp[c]}", None,
@@ -66,6 +76,11 @@ def controller_model(der) -> FmuModel:
     vs += [Variable(f"z[{q + 1}]", "Float64", "output", "continuous",
                     f"law state z_i[{q}] ({', '.join(s.doc for s in prog.state)})", None)
            for q in range(Z)]
+    if est is not None:
+        vr["YHAT"] = len(vs)
+        vs += [Variable(f"yhat[{q + 1}]", "Float64", "output", "continuous",
+                        f"the agent's estimate yhat_i[{q}], to send to its neighbours", None)
+               for q in range(Q)]
     vr["I"] = len(vs)
     vs.append(Variable("i", "Int32", "parameter", "fixed", f"agent index i (1..{N})", 1))
     vr["N"] = len(vs)
@@ -96,6 +111,8 @@ def export_controller_fmu(der, out: str | Path, backend: str = "sympy",
     model = controller_model(der)
     with generated_c(der, backend) as gen:
         defines = [f"TVS_NAME={p.name}", f"TVS_UNAME={macro_prefix(p.name)}",
-                   f'TVS_HEADER="{p.name}.h"', *(() if p.law.is_default else ("TVS_LAW",))]
+                   f'TVS_HEADER="{p.name}.h"', *(() if p.law.is_default else ("TVS_LAW",)),
+                   *(("TVS_LAW_EST",) if p.law.program(p.dynamics).estimator is not None
+                     else ())]
         return build_fmu(model, Path(out) / f"{model.identifier}.fmu", [gen / f"{p.name}.c"],
                          include_dirs=(gen,), defines=defines)

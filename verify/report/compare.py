@@ -137,6 +137,19 @@ def _figures(results: dict[str, RunResult], out: Path) -> dict[str, str]:
     fig.savefig(out / "compare_distance.png", dpi=110)
     plt.close(fig)
     figs["distance"] = "compare_distance.png"
+    est = {n: r for n, r in results.items() if "estimator_spread" in r.metrics.values}
+    if est:    # law estimator: how far the agents' estimates are apart, over time
+        fig, ax = plt.subplots(figsize=(7, 3.6))
+        for name, r in est.items():
+            ax.semilogy(r.metrics.values["t"],
+                        np.maximum(r.metrics.values["estimator_spread"], 1e-16), label=name)
+        ax.set_xlabel("t")
+        ax.set_ylabel("estimate spread max_q (max_i - min_i) yhat_iq")
+        ax.legend(fontsize=8)
+        fig.tight_layout()
+        fig.savefig(out / "compare_estimator.png", dpi=110)
+        plt.close(fig)
+        figs["estimator"] = "compare_estimator.png"
     return figs
 
 

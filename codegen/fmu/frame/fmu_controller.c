@@ -71,6 +71,10 @@ int tvs_model_update(void *model, double *f64, int32_t *i32, double t, char *msg
     nb.rel_x = s->rel_x;
     nb.rel_v = s->rel_v;
     nb.initial = s->initial;
+#ifdef TVS_LAW_EST
+    nb.est = &f64[TVS_VR_EST];   /* the neighbours' estimates, row k = yhat_j */
+    TVS_SYM(estimate)(&s->prm, &ag, s->z, &f64[TVS_VR_YHAT]);
+#endif
 #ifdef TVS_LAW
     TVS_SYM(control_law)(&s->prm, &ag, s->z, &nb, s->prm.alpha, s->prm.beta, u, s->dz);
     for (k = 0; k < Z_; ++k) f64[TVS_VR_Z + k] = s->z[k];
