@@ -21,8 +21,9 @@ of the generated header.  :meth:`CompiledController.from_library` binds the same
 a library that already contains the controller (e.g. the simulation harness, which
 links sim.c with the generated C).
 
-``scalar="float"`` binds a single-precision controller (``--scalar float``): it is
-compiled with :data:`codegen.toolchain.FLOAT_CFLAGS` (the strict flags plus
+``scalar="float"`` binds a single-precision controller (``--scalar float``): the same
+generated C compiled with ``-DNAME_FLOAT`` (:mod:`codegen.c.real`) and
+:data:`codegen.toolchain.FLOAT_CFLAGS` (the strict flags plus
 ``-Wdouble-promotion -Wfloat-conversion``), its arguments are passed as ``c_float``
 scalars and float32 arrays (the inputs rounded to the nearest float; ``NAME_params``
 has float fields), and every result comes back as float64 arrays holding the float
@@ -47,6 +48,7 @@ from typing import Sequence
 import numpy as np
 
 from codegen import CodegenError
+from codegen.c.real import float_define
 from codegen.emit import generate
 from codegen.toolchain import FLOAT_CFLAGS, STRICT_CFLAGS, compiler
 from symbolic.derive import Derivation
@@ -184,9 +186,9 @@ def default_build_dir() -> Path:
 def generated_sources(derivation: Derivation, backend: str = "sympy",
                       root: str | Path | None = None,
                       constants: str = "runtime", scalar: str = "double") -> GeneratedSources:
-    """Generate the C of ``derivation`` (C type ``scalar``) and move it to
-    ``root/src/NAME-BACKEND-DIGEST`` (kept if that folder already exists: same
-    digest, same bytes)."""
+    """Generate the C of ``derivation`` (its Makefile building the type ``scalar``; the
+    .h and .c serve both) and move it to ``root/src/NAME-BACKEND-DIGEST`` (kept if that
+    folder already exists: same digest, same bytes)."""
     if scalar not in CTYPES:
         raise ValueError(f"scalar: must be one of {', '.join(CTYPES)}, got {scalar!r}")
     if not isinstance(derivation, Derivation):
@@ -201,8 +203,7 @@ def generated_sources(derivation: Derivation, backend: str = "sympy",
     tmp = Path(tempfile.mkdtemp(prefix=f".{name}-", dir=src_root))
     try:
         generate(derivation, tmp, backend=backend, constants=constants, scalar=scalar)
-        digest = hashlib.sha256(f"{backend}\0{constants}".encode()
-                                + (b"" if scalar == "double" else b"\0" + scalar.encode()))
+        digest = hashlib.sha256(f"{backend}\0{constants}".encode())
         for f in sorted(p for p in tmp.iterdir() if p.is_file()):
             digest.update(b"\0" + f.name.encode() + b"\0" + f.read_bytes())
         hexd = digest.hexdigest()
@@ -220,7 +221,10 @@ def generated_sources(derivation: Derivation, backend: str = "sympy",
 
 def compile_command(sources: GeneratedSources, out: Path,
                     cflags: Sequence[str] = STRICT_CFLAGS) -> list[str]:
-    return [*compiler(), *cflags, "-fPIC", "-shared", f"-I{sources.folder}",
+    """The compile of ``sources`` into the shared library ``out`` (``-DNAME_FLOAT`` for
+    a float controller, whatever ``cflags``)."""
+    real = [f"-D{float_define(sources.name)}"] if sources.scalar == "float" else []
+    return [*compiler(), *cflags, *real, "-fPIC", "-shared", f"-I{sources.folder}",
             str(sources.folder / f"{sources.name}.c"), "-o", str(out), "-lm"]
 
 

@@ -2,7 +2,7 @@
 
     from codegen.emit import generate
     paths = generate(derivation, "out/my_spec", backend="sympy")   # or "casadi"
-    paths = generate(derivation, "out/my_spec_f32", scalar="float")  # single precision
+    paths = generate(derivation, "out/my_spec_f32", scalar="float")  # a float Makefile
 
 Every backend is a :class:`codegen.c.config.BackendConfig` subclass registered in
 :data:`BACKENDS`; it emits the kernels (``NAME_grad``, ``NAME_hessian``,
@@ -32,8 +32,8 @@ BACKENDS: tuple[str, ...] = tuple(REGISTRY)
 
 
 def backend_config(backend: str, scalar: str = "double") -> BackendConfig:
-    """The default config of the backend named ``backend`` with the C scalar type
-    ``scalar`` (``"double"`` or ``"float"``)."""
+    """The default config of the backend named ``backend`` with the build type
+    ``scalar`` (``"double"`` or ``"float"``: the Makefile's flags)."""
     if not isinstance(backend, str) or backend not in REGISTRY:
         raise ValueError(f"backend: must be one of {', '.join(BACKENDS)}, got {backend!r}")
     modname, _, clsname = REGISTRY[backend].partition(":")
@@ -82,8 +82,10 @@ def generate(derivation, out_dir: str | Path, backend: str | BackendConfig = "sy
     the named backend (or a config instance, for non-default options); return the
     paths written.  ``constants``: ``"runtime"`` (the default: the spec's constants are
     fields of ``NAME_params``) or ``"compiled"`` (folded in; :mod:`codegen.c.params`).
-    ``scalar`` (``"double"``, the default, or ``"float"``) overrides the config's C
-    scalar type."""
+    ``scalar`` (``"double"``, the default, or ``"float"``) overrides the config's build
+    type: the .h and .c serve both (``NAME_real``, :mod:`codegen.c.real`); a float
+    build's Makefile adds ``-DNAME_FLOAT`` and the float warnings, and a constant no float
+    holds is refused."""
     config = backend if isinstance(backend, BackendConfig) else backend_config(backend)
     if constants is not None:
         config = dataclasses.replace(config, constants=constants)

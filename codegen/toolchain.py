@@ -21,10 +21,10 @@ WARNING_CFLAGS: tuple[str, ...] = tuple(f for f in STRICT_CFLAGS if not f.starts
 #: for size (issue 13 item 4)
 CORTEX_M4F_CFLAGS: tuple[str, ...] = ("-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard",
                                       "-mfpu=fpv4-sp-d16", "-Os")
-#: single-precision C (``--scalar float``): the strict flags and no implicit
-#: float -> double promotion or lossy float conversion
-#: the two float warnings alone (added to a target's flags, e.g. the footprint report)
+#: the two float warnings alone: no implicit float -> double promotion or lossy float
+#: conversion (a float build adds them and -DNAME_FLOAT, codegen.c.real.float_cflags)
 FLOAT_WARNINGS: tuple[str, ...] = ("-Wdouble-promotion", "-Wfloat-conversion")
+#: single-precision C (``--scalar float``): the strict flags and the float warnings
 FLOAT_CFLAGS: tuple[str, ...] = STRICT_CFLAGS + FLOAT_WARNINGS
 
 

@@ -11,8 +11,10 @@
   ``tvswarm codegen --report`` output.
 
 Missing toolchains: a skip with the reason locally, a failure under CI (conftest
-``require_toolchain``).  Every case runs in double and in float (``generate(...,
-scalar="float")``, with codegen.toolchain.FLOAT_WARNINGS; float within :data:`TOL`).
+``require_toolchain``).  Every case runs in double and in float: the same generated
+file (and the same examples/c_user source) built with ``-DNAME_FLOAT``, the generated
+file also with codegen.toolchain.FLOAT_WARNINGS (codegen.c.real.float_cflags); float
+within :data:`TOL`.
 """
 
 from __future__ import annotations
@@ -25,9 +27,10 @@ from pathlib import Path
 
 import pytest
 
+from codegen.c.real import float_cflags, float_define
 from codegen.emit import generate
 from codegen.footprint import LIBM_DOUBLE, footprints, is_libm_or_runtime, measure, render
-from codegen.toolchain import ARM_LINUX, CORTEX_M4F, FLOAT_WARNINGS, HOST, STRICT_CFLAGS, Target, compiler
+from codegen.toolchain import ARM_LINUX, CORTEX_M4F, HOST, STRICT_CFLAGS, Target, compiler
 from symbolic.derive import derive
 from symbolic.spec import load_spec
 from verify.cli import CheckFailed, main
@@ -38,8 +41,6 @@ BACKENDS = ("sympy", "casadi")
 #: |arm - host| <= TOL * max(1, |arm|, |host|): relative for |x| > 1, absolute below
 TOL = {"double": 1e-12, "float": 1e-5}
 SCALARS = ["double", "float"]
-#: issue 13 item 3: single-precision C is also warning-free with these
-SCALAR_CFLAGS = {"double": (), "float": FLOAT_WARNINGS}
 
 
 @functools.lru_cache(maxsize=None)
@@ -73,7 +74,9 @@ def test_cortex_m4f_build_needs_nothing_beyond_libm(tmp_path, need_toolchain, ex
                                                     scalar):
     need_toolchain(CORTEX_M4F)
     c_file = _generate(example, backend, scalar, tmp_path / "gen")
-    fp = measure(c_file, CORTEX_M4F, tmp_path, link=True, extra_cflags=SCALAR_CFLAGS[scalar])
+    # issue 13 item 3: single-precision C is also warning-free with the float warnings
+    extra = float_cflags(example) if scalar == "float" else ()
+    fp = measure(c_file, CORTEX_M4F, tmp_path, link=True, extra_cflags=extra)
     assert fp.undefined, "the controller calls libm (sin, sqrt ...)"
     assert fp.beyond_libm == (), fp.undefined
     assert all(is_libm_or_runtime(s) for s in fp.undefined)
@@ -101,18 +104,6 @@ def _numbers(text: str) -> list[tuple[str, list[float]]]:
     return out
 
 
-def _user_sources(scalar: str, work: Path) -> list[Path]:
-    """examples/c_user/*.c; for float, a copy with every ``double`` made ``float`` (the
-    example is written for the double API)."""
-    sources = sorted((ROOT / "examples" / "c_user").glob("*.c"))
-    if scalar == "double":
-        return sources
-    work.mkdir(exist_ok=True)
-    for src in sources:
-        (work / src.name).write_text(re.sub(r"\bdouble\b", "float", src.read_text()))
-    return [work / s.name for s in sources]
-
-
 def _build_user_example(cc: list[str], flags: list[str], sources: list[Path], gen: Path,
                         exe: Path) -> None:
     cmd = [*cc, *flags, f"-I{gen}", *map(str, sources), *map(str, sorted(gen.glob("*.c"))),
@@ -128,9 +119,10 @@ def test_c_user_example_on_arm_linux_equals_host(tmp_path, need_toolchain, backe
     gen = tmp_path / "gen"
     _generate("paper_single", backend, scalar, gen)
     host_exe, arm_exe = tmp_path / "agent-host", tmp_path / "agent-arm"
-    sources = _user_sources(scalar, tmp_path / "user")
-    _build_user_example(compiler(), list(STRICT_CFLAGS), sources, gen, host_exe)
-    _build_user_example(ARM_LINUX.cc(), [*ARM_LINUX.cflags_strict(), *ARM_LINUX.ldflags],
+    sources = sorted((ROOT / "examples" / "c_user").glob("*.c"))   # paper_single_real
+    real = [f"-D{float_define('paper_single')}"] if scalar == "float" else []
+    _build_user_example(compiler(), [*STRICT_CFLAGS, *real], sources, gen, host_exe)
+    _build_user_example(ARM_LINUX.cc(), [*ARM_LINUX.cflags_strict(), *real, *ARM_LINUX.ldflags],
                         sources, gen, arm_exe)
     head = arm_exe.read_bytes()[:20]
     assert head[:4] == b"\x7fELF" and head[4] == 1 and int.from_bytes(head[18:20], "little") == 40, \

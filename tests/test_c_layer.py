@@ -92,16 +92,17 @@ def test_backends_share_the_control_section(example):
         assert len(set(sections.values())) == 1, f"control sections differ between backends{var}"
     headers = {b: (ROOT / "generated" / example / b / f"{example}.h").read_text() for b in BACKENDS}
     ag, nb = f"const {example}_agent *ag", f"const {example}_neighbours *nb"
+    r = f"{example}_real"
     for h in headers.values():
         assert (f"void {example}_control_gains(const {example}_params *p, {ag}, {nb}, "
-                f"double alpha, double beta, double *u);") in h
-        assert f"void {example}_control(const {example}_params *p, {ag}, {nb}, double *u);" in h
+                f"{r} alpha, {r} beta, {r} *u);") in h
+        assert f"void {example}_control(const {example}_params *p, {ag}, {nb}, {r} *u);" in h
     headers = {b: (ROOT / "generated" / example / f"{b}-compiled" / f"{example}.h").read_text()
                for b in BACKENDS}
     for h in headers.values():
-        assert (f"void {example}_control_gains({ag}, {nb}, double alpha, double beta, "
-                f"double *u);") in h
-        assert f"void {example}_control({ag}, {nb}, double *u);" in h
+        assert (f"void {example}_control_gains({ag}, {nb}, {r} alpha, {r} beta, "
+                f"{r} *u);") in h
+        assert f"void {example}_control({ag}, {nb}, {r} *u);" in h
 
 
 # ---------------------------------------------------------------------------
@@ -211,8 +212,10 @@ def test_strict_compile_of_header_and_source(tmp_path, target):
 
 
 def _hdr(example, backend, key):
+    """The value of ``#define NAME_KEY``: an integer, or the decimal of NAME_REAL_C(...)."""
     h = (ROOT / "generated" / example / f"{backend}-compiled" / f"{example}.h").read_text()
-    return re.search(rf"^#define {example.upper()}_{key} +(\S+)", h, re.M).group(1)
+    text = re.search(rf"^#define {example.upper()}_{key} +(\S+)", h, re.M).group(1)
+    return re.sub(rf"^{example.upper()}_REAL_C\((.*)\)$", r"\1", text)
 
 
 def _inputs(rng, m, n):

@@ -139,8 +139,9 @@ def test_header_defines(built):
     p, name = der.problem, der.problem.name
     h = (out / f"{name}.h").read_text()
 
-    def define(key):
-        return re.search(rf"#define {name.upper()}_{key} +(\S+)", h).group(1)
+    def define(key):      # an integer, or the decimal of a NAME_REAL_C(...) literal
+        text = re.search(rf"#define {name.upper()}_{key} +(\S+)", h).group(1)
+        return re.sub(rf"^{name.upper()}_REAL_C\((.*)\)$", r"\1", text)
 
     assert int(define("N")) == p.N and int(define("M")) == p.m
     assert int(define("DYNAMICS")) == (1 if p.dynamics == "single" else 2)

@@ -34,6 +34,7 @@ from codegen.emit import generate as emit_generate
 from codegen.sympy import SympyConfig, generate
 from codegen.sympy.body import build_body
 from codegen.c.printer import TvswarmC99Printer, double_literal
+from codegen.c.real import Real
 from symbolic.derive import derive
 from symbolic.spec import load_spec, parse_spec
 
@@ -392,7 +393,7 @@ def test_code_shape(build, family):
         if line and not line[0].isspace() and not line.startswith(("/*", " *", "#", "{", "}")):
             assert "(" in line and not line.rstrip().endswith(";"), line
     # every function has a docstring with its ops count just above it
-    defs = [mo.start() for mo in re.finditer(r"^(?:static )?(?:void|double) \w+\(", c, re.M)]
+    defs = [mo.start() for mo in re.finditer(rf"^(?:static )?(?:void|{n}_real) \w+\(", c, re.M)]
     assert defs
     for pos in defs:
         before = c[:pos].rstrip()
@@ -409,9 +410,10 @@ def test_code_shape(build, family):
                   f"void {n}_potential_grad(const double *rel, int initial, double R, double d, "
                   f"double *out);",
                   f"{n}_params {n}_params_default(void);"):
+        proto = re.sub(r"\bdouble\b", f"{n}_real", proto)     # the spec's real type
         assert proto in h, proto
     assert (f"void {n}_control({P}const {n}_agent *ag, const {n}_neighbours *nb, "
-            f"double *u);") in h
+            f"{n}_real *u);") in h
     for macro in ("N", "M", "DYNAMICS", "ALPHA", "BETA", "R", "D"):
         assert re.search(rf"^#define {n.upper()}_{macro} ", h, re.M), macro
     # tau only where phi_i has it (single integrator)
@@ -499,40 +501,51 @@ X, Y = sp.symbols("X Y", real=True)
 
 
 def _p(e, **extra) -> str:
+    """``e`` printed for a spec named ``t`` (real type ``t_real``, literals ``T_REAL_C``)."""
     names = {X: "x[0]", Y: "x[1]"}
     names.update(extra)
-    return TvswarmC99Printer(names).expr(e)
+    return TvswarmC99Printer(names, real=Real("t")).expr(e)
+
+
+def _num(text: str) -> float:
+    """The value of a printed literal ``T_REAL_C(0.2)`` / ``-T_REAL_C(0.2)``."""
+    m = re.fullmatch(r"(-?)T_REAL_C\(([0-9.e+-]+)\)", text)
+    assert m, text
+    return float(m.group(1) + m.group(2))
 
 
 def test_printer_powers():
     assert _p(X ** 2) == "x[0]*x[0]"
     assert _p(X ** 3) == "x[0]*x[0]*x[0]"
-    assert _p(X ** -2) == "1.0/(x[0]*x[0])"
-    assert _p(X ** -1) == "1.0/x[0]"
-    assert _p(sp.sqrt(X)) == "sqrt(x[0])"
-    assert _p(1 / sp.sqrt(X)) == "1.0/sqrt(x[0])"
-    assert _p(X ** sp.Rational(3, 2)) == "x[0]*sqrt(x[0])"
+    assert _p(X ** -2) == "T_REAL_C(1.0)/(x[0]*x[0])"
+    assert _p(X ** -1) == "T_REAL_C(1.0)/x[0]"
+    assert _p(sp.sqrt(X)) == "T_SQRT(x[0])"
+    assert _p(1 / sp.sqrt(X)) == "T_REAL_C(1.0)/T_SQRT(x[0])"
+    assert _p(X ** sp.Rational(3, 2)) == "x[0]*T_SQRT(x[0])"
     assert _p(Y / X ** 2) == "x[1]/(x[0]*x[0])"
-    assert _p(X ** sp.Rational(1, 3)) == "pow(x[0], 0.3333333333333333)"
-    assert _p(X ** Y) == "pow(x[0], x[1])"
+    assert _p(X ** sp.Rational(1, 3)) == "T_POW(x[0], T_REAL_C(0.3333333333333333))"
+    assert _p(X ** Y) == "T_POW(x[0], x[1])"
 
 
 def test_printer_numbers_exact_to_the_double():
-    assert _p(sp.Rational(1, 5) * X) == "0.2*x[0]"
-    assert _p(-sp.Rational(1, 5) * X) == "-0.2*x[0]"
-    assert _p(sp.Rational(25, 2) / X) == "12.5/x[0]"
-    assert _p(2 * X) == "2.0*x[0]"
+    assert _p(sp.Rational(1, 5) * X) == "T_REAL_C(0.2)*x[0]"
+    assert _p(-sp.Rational(1, 5) * X) == "-T_REAL_C(0.2)*x[0]"
+    assert _p(sp.Rational(25, 2) / X) == "T_REAL_C(12.5)/x[0]"
+    assert _p(2 * X) == "T_REAL_C(2.0)*x[0]"
     big = sp.Rational(2 ** 70 + 1, 3)
-    assert float(_p(big)) == float(Fraction(2 ** 70 + 1, 3))
+    assert _num(_p(big)) == float(Fraction(2 ** 70 + 1, 3))
     for q in (sp.Rational(1, 3), sp.Rational(-7, 11), sp.Rational(10 ** 20, 7)):
-        assert float(_p(q)) == float(Fraction(int(q.p), int(q.q)))
+        assert _num(_p(q)) == float(Fraction(int(q.p), int(q.q)))
     assert double_literal(Fraction(1, 10)) == "0.1"
 
 
 def test_printer_sign_abs_piecewise():
-    assert _p(sp.sign(X)) == "((double)((x[0] > 0) - (x[0] < 0)))"
-    assert _p(sp.Abs(X)) == "fabs(x[0])"
-    assert _p(sp.Piecewise((X, X < 1), (0, True))) == "((x[0] < 1.0) ? (x[0]) : (0.0))"
+    assert _p(sp.sign(X)) == "((t_real)((x[0] > 0) - (x[0] < 0)))"
+    assert _p(sp.Abs(X)) == "T_FABS(x[0])"
+    assert _p(sp.Piecewise((X, X < 1), (0, True))) == \
+        "((x[0] < T_REAL_C(1.0)) ? (x[0]) : (T_REAL_C(0.0)))"
+    assert _p(sp.Max(X, Y, 1)) == "T_FMAX(T_REAL_C(1.0), T_FMAX(x[0], x[1]))"
+    assert _p(sp.sin(X) + sp.atan2(X, Y)) == "T_ATAN2(x[0], x[1]) + T_SIN(x[0])"
 
 
 def test_printer_rejects_what_would_not_compile():
@@ -548,10 +561,10 @@ def test_body_builder_folds_constants_and_squares():
     body = build_body((), [sp.log(2) * X + sp.pi, X ** 20, sp.sign(X + Y)], SympyConfig())
     names = {X: "x[0]", Y: "x[1]"}
     names.update({s: s.name for s, _ in body.assignments})
-    pr = TvswarmC99Printer(names)
+    pr = TvswarmC99Printer(names, real=Real("t"))
     text = "\n".join([pr.expr(e) for _, e in body.assignments] + [pr.expr(e) for e in body.outputs])
-    assert "log(2" not in text and "3.14159" in text
-    assert "pow" not in text
+    assert "LOG(2" not in text and "T_REAL_C(3.14159" in text
+    assert "POW" not in text
     assert body.ops > 0
 
 

@@ -16,7 +16,15 @@
   ``NAME_LAW_STATE``), while functions and types keep the name as written
   (``paper_single_control``, ``paper_single_params``), as in CasADi's generated code
   (upper-case macros beside its ``casadi_real``): every ``#define`` of the goldens' and
-  the law variants' headers, and every one of their sources outside CasADi's own block.
+  the law variants' headers, and every one of their sources outside CasADi's own block;
+* one file serves double and float, after CasADi's ``casadi_real``: the header defines
+  ``NAME_real`` (double, or float under ``-DNAME_FLOAT``, a default set under
+  ``#ifndef``) and the literal macro ``NAME_REAL_C``; no scalar of the generated C is a
+  bare ``double`` or ``float``, no floating literal is outside ``NAME_REAL_C(...)`` and
+  no <math.h> function is called by its own name (``NAME_SQRT``, defined in the .c for
+  the functions it calls, sorted); ``--scalar float`` changes only the Makefile; every
+  file compiles warning-free both ways, float with -Wdouble-promotion
+  -Wfloat-conversion.
 """
 
 from __future__ import annotations
@@ -139,8 +147,8 @@ def test_double_golden_header_has_no_tau(path):
 
 def test_single_golden_header_has_tau():
     h = (ROOT / "generated" / "paper_single" / "sympy" / "paper_single.h").read_text()
-    assert re.search(r"^#define PAPER_SINGLE_TAU +1\.0 ", h, re.M)
-    assert re.search(r"^  double tau; ", h, re.M)
+    assert re.search(r"^#define PAPER_SINGLE_TAU +PAPER_SINGLE_REAL_C\(1\.0\) ", h, re.M)
+    assert re.search(r"^  paper_single_real tau; ", h, re.M)
 
 
 @pytest.mark.parametrize("mode", MODES, ids=lambda m: "-".join(m))
@@ -185,7 +193,7 @@ def _params_of(h: str, fn: str) -> list[str]:
 
 
 def _check_control_api(name: str, h: str, runtime: bool, law: bool) -> None:
-    real = "float" if re.search(r"^\s*const float \*x;", h, re.M) else "double"
+    real = f"{name}_real"
     ag, nb = f"const {name}_agent *ag", f"const {name}_neighbours *nb"
     p = [f"const {name}_params *p"] if runtime else []
     # the two typedefs, with their fields in this order
@@ -272,17 +280,21 @@ def test_define_pattern():
 
 @pytest.mark.parametrize("folder", sorted({p.parent for p in GOLDENS}),
                          ids=lambda p: str(p.relative_to(ROOT / "generated")))
-def test_golden_macros_are_upper_case(folder):
+def test_golden_macros_and_real_type(folder):
     name = folder.parent.name
-    _check_macros(name, {p.name: p.read_text(encoding="ascii") for p in folder.iterdir()})
+    files = {p.name: p.read_text(encoding="ascii") for p in folder.iterdir()}
+    _check_macros(name, files)
+    _check_real_type(name, files)
 
 
 @pytest.mark.parametrize("mode", MODES, ids=lambda m: "-".join(m))
 @pytest.mark.parametrize("case", LAWS, ids=lambda c: c[0])
-def test_law_variant_macros_are_upper_case(case, mode):
+def test_law_variant_macros_and_real_type(case, mode):
     name, _, blocks = case
     files = _files(case, mode)
     _check_macros(name, files)
+    _check_real_type(name, files)
+    _check_float_build(case, mode, files)
     h = files[f"{name}.h"]
     if blocks is not None:
         assert re.search(rf"^#define {name.upper()}_LAW_STATE ", h, re.M)
@@ -310,3 +322,96 @@ def test_upper_case_spec_name(tmp_path):
                         "HS_UP.c", "-o", "HS_UP.o"], cwd=tmp_path, capture_output=True,
                        text=True)
     assert r.returncode == 0 and r.stderr == "", r.stderr
+
+
+# ---------------------------------------------------------------------------
+# one file for double and float (NAME_real, NAME_REAL_C, the math macros)
+# ---------------------------------------------------------------------------
+
+#: a floating literal of C (``2.``, ``0.5``, ``1e-07``, ``.5f``), not inside a name
+_FLOAT_LIT = re.compile(r"(?<![\w.])(?:\d+\.\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?"
+                        r"|\d+[eE][+-]?\d+)[fFlL]?(?![\w.])")
+
+
+def _code(text: str) -> str:
+    """C without its comments and preprocessor lines."""
+    text = re.sub(r"/\*.*?\*/", " ", text, flags=re.S)
+    return "\n".join(ln for ln in text.split("\n") if not ln.lstrip().startswith("#"))
+
+
+def _check_real_type(name: str, files: dict[str, str]) -> None:
+    from codegen.c.literals import MATH_FUNCTIONS
+    N, h, c = name.upper(), files[f"{name}.h"], files[f"{name}.c"]
+    # the header's block: the #ifndef'd default, then the two typedefs and literal macros
+    block = re.search(
+        rf"^#ifndef {N}_FLOAT\n#define {N}_FLOAT 0\n#endif\n#if {N}_FLOAT\n"
+        rf"typedef float {name}_real;\n#define {N}_REAL_C\(x\) x##f\b.*\n#else\n"
+        rf"typedef double {name}_real;\n#define {N}_REAL_C\(x\) x\n#endif$", h, re.M)
+    assert block, "no overridable NAME_real block"
+    assert f"-D{N}_FLOAT" in h[:block.start()]          # the header says how to get float
+    assert h.index(block.group(0)) < h.index(f"#define {N}_N ")
+    for fname, text in ((f"{name}.h", h.replace(block.group(0), "")), (f"{name}.c", c)):
+        code = _code(text)
+        if "casadi" in code:    # CasADi's own configuration lines are preprocessor lines
+            assert f"#define casadi_real {name}_real" in text
+        assert not re.search(r"\b(double|float)\b", code), (fname, re.findall(
+            r".*\b(?:double|float)\b.*", code)[:3])
+        bare = [m.group(0) for m in _FLOAT_LIT.finditer(code)
+                if not code[:m.start()].endswith(f"{N}_REAL_C(")]
+        assert not bare, (fname, bare[:5])
+        calls = re.findall(r"\b(" + "|".join(MATH_FUNCTIONS) + r")f?\s*\(", code)
+        assert not calls, (fname, sorted(set(calls)))
+    # the math macros: in the .c, exactly the functions it calls, sorted, float and double
+    used = sorted({m.lower() for m in re.findall(
+        rf"\b{N}_({'|'.join(f.upper() for f in MATH_FUNCTIONS)})\(", _code(c))})
+    if used:
+        w = max(len(f"{N}_{f.upper()}") for f in used)
+        rows = [f"#define {(N + '_' + f.upper()).ljust(w)} {f}" for f in used]
+        assert (f"#if {N}_FLOAT\n" + "\n".join(r + "f" for r in rows) + "\n#else\n"
+                + "\n".join(rows) + "\n#endif\n") in c
+    else:
+        assert f"#if {N}_FLOAT" not in c
+    assert not re.search(rf"#define {N}_(SQRT|FABS|SIN)\b", h)
+    # the math macros never collide with the spec's other macros
+    assert not {f"{N}_{f.upper()}" for f in MATH_FUNCTIONS} & set(_defines_in(h))
+
+
+def _check_float_build(case, mode, files: dict[str, str]) -> None:
+    """--scalar float: the same sources as double, another Makefile."""
+    name = case[0]
+    if mode[2] == "float":
+        other = _files(case, (mode[0], mode[1], "double"))
+        assert {f: t for f, t in files.items() if f != "Makefile"} == \
+            {f: t for f, t in other.items() if f != "Makefile"}
+        assert f"-D{name.upper()}_FLOAT -Wdouble-promotion -Wfloat-conversion" in files["Makefile"]
+        assert "FLOAT" not in other["Makefile"]
+
+
+def _compile(cc: str, folder: Path, name: str, flags: list[str]) -> None:
+    import subprocess
+    from codegen.toolchain import STRICT_CFLAGS
+    r = subprocess.run([cc, *STRICT_CFLAGS, *flags, "-c", f"{name}.c", "-o", f"{name}.o"],
+                       cwd=folder, capture_output=True, text=True)
+    assert r.returncode == 0 and r.stderr == "", (flags, r.stderr[:2000])
+
+
+@pytest.mark.parametrize("case", [LAWS[0], LAWS[2], LAWS[4]], ids=lambda c: c[0])
+@pytest.mark.parametrize("backend", ["sympy", "casadi"])
+def test_one_file_compiles_as_double_and_as_float(case, backend, tmp_path):
+    """The same .h/.c compile warning-free in double and, with -DNAME_FLOAT, in float
+    under -Wdouble-promotion -Wfloat-conversion; the objects differ (float code)."""
+    import shutil
+    from codegen.c.real import float_cflags
+    cc = shutil.which("cc") or shutil.which("gcc")
+    assert cc is not None, "tvswarm needs a C compiler (cc) on PATH; none was found"
+    name = case[0]
+    files = _files(case, (backend, "runtime", "double"))
+    objs = []
+    for sub, flags in (("d", []), ("f", list(float_cflags(name)))):
+        d = tmp_path / sub
+        d.mkdir()
+        for fname, text in files.items():
+            (d / fname).write_text(text)
+        _compile(cc, d, name, flags)
+        objs.append((d / f"{name}.o").read_bytes())
+    assert objs[0] != objs[1]

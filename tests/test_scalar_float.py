@@ -1,13 +1,16 @@
-"""``--scalar float``: single-precision C from both backends (issue 13, item 3).
+"""``--scalar float``: single-precision C from both backends (issue 13, item 3), now
+the same .h/.c as double built with ``-DNAME_FLOAT`` (issue 25 item 5, codegen.c.real).
 
-The float output compiles under the strict flags plus ``-Wdouble-promotion
--Wfloat-conversion`` (gcc, and clang when installed) for the shipped examples, every
-law, a cost using every function symbolic/expr.py allows, and random specs of the
-Hypothesis strategies; its literals are correctly rounded floats; the float φ_i agrees
-with double within :data:`verify.sim.precision.TOLERANCE` along a simulated run; the
-harness runs the float controller behind its double boundary; the double output is
-unchanged (the goldens, tests/test_golden.py, and the explicit ``scalar="double"``
-here)."""
+Compiled with -DNAME_FLOAT, the one file is single precision: its preprocessed text has
+no ``double``, only ``f`` literals and float math calls, and it compiles under the
+strict flags plus ``-Wdouble-promotion -Wfloat-conversion`` (gcc, and clang when
+installed) for the shipped examples, every law, a cost using every function
+symbolic/expr.py allows, and random specs of the Hypothesis strategies.  Its literals
+read back as the correctly rounded double and float of the exact constant
+(:func:`codegen.c.literals.real_literal`); the float φ_i agrees with double within
+:data:`verify.sim.precision.TOLERANCE` along a simulated run; the harness runs the
+float controller behind its double boundary; ``--scalar float`` changes the Makefile
+only (the .h/.c are the goldens, tests/test_golden.py)."""
 
 from __future__ import annotations
 
@@ -15,6 +18,7 @@ import re
 import shutil
 import subprocess
 import sys
+from decimal import ROUND_CEILING, ROUND_FLOOR, Decimal, localcontext
 from fractions import Fraction
 from pathlib import Path
 
@@ -24,10 +28,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from codegen import CodegenError
-from codegen.c.literals import MATH_FUNCTIONS, FLOAT, c_literal, float_literal, scalar_of
+from codegen.c.literals import MATH_FUNCTIONS, check_scalar, double_literal, fits_float, real_literal
+from codegen.c.real import Real, float_cflags
 from codegen.compiled import CompiledController
 from codegen.emit import BACKENDS, backend_config, render
-from codegen.toolchain import FLOAT_CFLAGS, compiler
+from codegen.toolchain import STRICT_CFLAGS, compiler
 from symbolic.derive import derive
 from symbolic.spec import load_spec, parse_spec
 from verify.sim.pipeline import run_spec, with_overrides
@@ -53,33 +58,53 @@ def _compilers() -> list[list[str]]:
     return ccs
 
 
-def _code(text: str) -> str:
-    """C without comments and #include lines."""
-    text = re.sub(r"/\*.*?\*/", " ", text, flags=re.S)
-    return "\n".join(ln for ln in text.split("\n") if not ln.lstrip().startswith("#include"))
+def _name(files: dict[str, str]) -> str:
+    return next(f[:-2] for f in files if f.endswith(".c"))
+
+
+def _write(files: dict[str, str], tmp: Path) -> Path:
+    for fname, text in files.items():
+        (tmp / fname).write_text(text)
+    return tmp / f"{_name(files)}.c"
 
 
 def _strict_compile(files: dict[str, str], tmp: Path) -> None:
-    for fname, text in files.items():
-        (tmp / fname).write_text(text)
-    src = next(tmp / f for f in files if f.endswith(".c"))
+    """The one file compiles warning-free in float (-DNAME_FLOAT and the float
+    warnings) with every compiler at hand."""
+    src = _write(files, tmp)
     for cc in _compilers():
-        proc = subprocess.run([*cc, *FLOAT_CFLAGS, "-c", str(src), "-o", str(tmp / "out.o")],
+        proc = subprocess.run([*cc, *STRICT_CFLAGS, *float_cflags(_name(files)),
+                               "-c", str(src), "-o", str(tmp / "out.o")],
                               capture_output=True, text=True)
         assert proc.returncode == 0 and not proc.stderr.strip(), (cc, proc.stderr[:3000])
 
 
-def _check_single_precision(files: dict[str, str]) -> None:
-    """No double, no unsuffixed floating literal and no double math call left."""
-    for fname, text in files.items():
-        if not fname.endswith((".c", ".h")):
-            continue
-        code = _code(text)
-        assert not re.search(r"\bdouble\b", code), fname
-        lits = re.findall(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(f?)(?![\w.])", code)
-        assert lits and all(f == "f" for _, f in lits), (fname, [l for l, f in lits if not f][:5])
-        calls = set(re.findall(r"\b(" + "|".join(MATH_FUNCTIONS) + r")\s*\(", code))
-        assert not calls, (fname, calls)
+def _float_code(files: dict[str, str], tmp: Path) -> str:
+    """The generated files' own lines of the preprocessed float build (``cc -E``
+    -DNAME_FLOAT; <math.h>'s declarations left out)."""
+    src = _write(files, tmp)
+    out = subprocess.run([*compiler(), "-std=c99", *float_cflags(_name(files))[:1], "-E",
+                          f"-I{tmp}", str(src)], capture_output=True, text=True, check=True).stdout
+    keep, mine = [], False
+    for line in out.split("\n"):
+        m = re.match(r'# \d+ "([^"]*)"', line)
+        if m:
+            mine = Path(m.group(1)).resolve().parent == tmp.resolve()
+        elif mine:
+            keep.append(line)
+    return "\n".join(keep)
+
+
+def _check_single_precision(files: dict[str, str], tmp: Path) -> str:
+    """In the float build: no double, no unsuffixed floating literal and no double math
+    call left.  Returns the preprocessed code."""
+    code = _float_code(files, tmp)
+    assert not re.search(r"\bdouble\b", code)
+    lits = re.findall(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?|\d+[eE][+-]?\d+)(f?)(?![\w.])", code)
+    assert lits and all(f == "f" for _, f in lits), [l for l, f in lits if not f][:5]
+    calls = set(re.findall(r"\b(" + "|".join(MATH_FUNCTIONS) + r")\s*\(", code))
+    assert not calls, calls
+    return code
 
 
 def _law_spec(dyn: str, blocks: str) -> str:
@@ -94,32 +119,91 @@ def _law_spec(dyn: str, blocks: str) -> str:
 # ---------------------------------------------------------------------------
 
 
-def test_float_literal_is_the_correctly_rounded_float_with_suffix():
-    assert float_literal(Fraction(1, 5)) == "0.2f" and float_literal(2) == "2.0f"
-    assert float_literal(Fraction(1, 3)) == "0.33333334f" and float_literal(-1.5) == "-1.5f"
-    # 1 + 2^-24 + 2^-60 is above the midpoint of 1 and 1 + 2^-23, but its double is the
-    # midpoint itself: rounding through a double would give 1.0f
-    assert float_literal(1 + Fraction(1, 2 ** 24) + Fraction(1, 2 ** 60)) == "1.0000001f"
-    assert float_literal(1 + Fraction(1, 2 ** 24)) == "1.0f"          # tie: to even
-    for bad in (float("inf"), float("nan"), Fraction(10) ** 39, Fraction(1, 10 ** 50)):
+def _nearest_f32(q: Fraction) -> np.float32:
+    """The float nearest to q (ties to even) by brute force over the two floats next to
+    the float of q's double."""
+    g = np.float32(float(q))
+    cands = [g, np.nextafter(g, np.float32(np.inf)), np.nextafter(g, np.float32(-np.inf))]
+    return min(cands, key=lambda f: (abs(Fraction(float(f)) - q), int(f.view(np.uint32)) % 2))
+
+
+def _reads_back(text: str, q: Fraction) -> None:
+    """``text`` (unsigned) is a C floating literal whose double is the double nearest
+    to |q| and whose float (the literal with suffix f, as C reads it: correctly
+    rounded from the decimal) is the float nearest to |q|."""
+    assert re.fullmatch(r"\d+\.\d*(e[+-]\d+)?|\d+e[+-]\d+", text), text
+    exact = Fraction(text)
+    assert float(exact) == float(abs(q))                       # Fraction -> double: exact
+    assert _nearest_f32(exact) == _nearest_f32(abs(q))
+
+
+def _right(cand: Fraction, q: Fraction) -> bool:
+    return float(cand) == float(abs(q)) and _nearest_f32(cand) == _nearest_f32(abs(q))
+
+
+def _shortest(text: str, q: Fraction) -> None:
+    """No decimal with fewer significant digits reads back right in both types: the
+    right ones form an interval around |q|, so it is enough that the p-digit decimals
+    just below and just above |q| (decimal's correctly rounded division, rounding
+    down and up) are wrong for every shorter p."""
+    a = abs(q)
+    digits = len(re.sub(r"e.*", "", text).replace(".", "").strip("0"))
+    for p in range(1, digits):
+        for rnd in (ROUND_FLOOR, ROUND_CEILING):
+            with localcontext() as ctx:
+                ctx.prec, ctx.rounding = p, rnd
+                cand = Fraction(Decimal(a.numerator) / Decimal(a.denominator))
+            assert not _right(cand, q), (text, cand)
+
+
+def test_real_literal_reads_back_in_double_and_in_float():
+    assert real_literal(Fraction(1, 5)) == "0.2" and real_literal(2) == "2.0"
+    assert real_literal(-1.5) == "1.5" and real_literal(0) == "0.0"           # unsigned
+    assert real_literal(Fraction(1, 3)) == "0.3333333333333333"     # repr: also the float
+    # 1 + 2^-24 - 2^-60 is below the midpoint m = 1 + 2^-24 of 1 and 1 + 2^-23 (its
+    # float is 1), but its double is m itself, whose repr 1.0000000596046448 is above m
+    # (a float 1 + 2^-23): one more digit, below m and still m's double
+    q = 1 + Fraction(1, 2 ** 24) - Fraction(1, 2 ** 60)
+    assert repr(float(q)) == "1.0000000596046448" and not _right(Fraction("1.0000000596046448"), q)
+    assert real_literal(q) == "1.0000000596046447"
+    _reads_back(real_literal(q), q)
+    assert real_literal(1 + Fraction(1, 2 ** 24)) == "1.0000000596046447"  # m: ties to even
+    assert real_literal(1 + Fraction(1, 2 ** 24) + Fraction(1, 2 ** 60)) == "1.0000000596046448"
+    assert Real("n").literal(Fraction(-1, 5)) == "-N_REAL_C(0.2)"
+    assert Real("n").literal(-0.0) == "-N_REAL_C(0.0)"                       # -0.0 kept
+    assert real_literal(1e300) == "1e+300" and not fits_float(1e300)         # double only
+    assert not fits_float(Fraction(1, 10 ** 50)) and fits_float(1e-40)     # subnormal: fits
+    for bad in (float("inf"), float("nan"), Fraction(10) ** 400):
         with pytest.raises(CodegenError):
-            float_literal(bad)
-    assert c_literal(0.1, "double") == "0.1" and c_literal(0.1, "float") == "0.1f"
+            real_literal(bad)
+    assert check_scalar("float") == "float"
     with pytest.raises(ValueError, match="scalar"):
-        scalar_of("half")
+        check_scalar("half")
     with pytest.raises(ValueError, match="scalar"):
         backend_config("sympy", scalar="long double")
 
 
-@given(st.fractions(min_value=-1e30, max_value=1e30).filter(lambda q: abs(q) > 1e-30 or q == 0))
-@settings(max_examples=200)
-def test_float_literal_reads_back_as_the_nearest_float(q):
-    text = float_literal(q)
-    assert text.endswith("f")
-    f = np.float32(float(text[:-1]))
-    err = abs(Fraction(float(f)) - q)
-    for nb in (np.nextafter(f, np.float32(np.inf)), np.nextafter(f, np.float32(-np.inf))):
-        assert err <= abs(Fraction(float(nb)) - q)
+#: fractions near a float's rounding midpoint: (f + k * ulp/2) * (1 + tiny), with the
+#: tiny offset below, at or above the double's resolution
+@st.composite
+def _near_float_midpoints(draw):
+    f = draw(st.floats(min_value=2.0 ** -100, max_value=2.0 ** 100, width=32))
+    ulp = Fraction(float(np.spacing(np.float32(f))))
+    mid = Fraction(float(f)) + ulp / 2
+    tiny = Fraction(draw(st.integers(-3, 3)), 2 ** draw(st.integers(40, 80)))
+    return mid * (1 + tiny) * draw(st.sampled_from((1, -1)))
+
+
+@given(st.one_of(st.fractions(min_value=-1e30, max_value=1e30).filter(
+                     lambda q: abs(q) > 1e-30 or q == 0),
+                 _near_float_midpoints()))
+@settings(max_examples=300, deadline=None)
+def test_real_literal_is_shortest_and_right_in_both_types(q):
+    text = real_literal(q)
+    _reads_back(text, q)
+    _shortest(text, q)
+    if _right(Fraction(repr(float(abs(q)))), q):        # the double's repr, when right
+        assert text == double_literal(abs(q))
 
 
 # ---------------------------------------------------------------------------
@@ -132,13 +216,17 @@ def test_float_literal_reads_back_as_the_nearest_float(q):
 def test_float_output_compiles_strictly(example, backend, tmp_path, need_golden_casadi):
     der = derive(load_spec(ROOT / "examples" / f"{example}.toml"))
     files = render(der, backend_config(backend, scalar="float"))
-    _check_single_precision(files)
-    assert "-Wdouble-promotion -Wfloat-conversion" in files["Makefile"]
+    _check_single_precision(files, tmp_path)
+    N = example.upper()
+    assert f"-D{N}_FLOAT -Wdouble-promotion -Wfloat-conversion" in files["Makefile"]
     _strict_compile(files, tmp_path)
     dbl = render(der, backend_config(backend, scalar="double"))
     assert dbl == render(der, backend_config(backend))       # double stays the default
+    assert "FLOAT" not in dbl["Makefile"]
+    assert {f: t for f, t in files.items() if f != "Makefile"} == \
+        {f: t for f, t in dbl.items() if f != "Makefile"}     # one .h/.c for both
     golden = ROOT / "generated" / example / backend
-    if golden.is_dir():                                      # the goldens: unchanged
+    if golden.is_dir():                                      # the goldens
         if backend == "casadi":
             need_golden_casadi(golden)
         assert all(dbl[f] == (golden / f).read_text() for f in dbl)
@@ -149,9 +237,9 @@ def test_float_output_of_every_law_compiles_strictly(dyn, blocks, tmp_path):
     der = derive(parse_spec(_law_spec(dyn, blocks)))
     for backend in BACKENDS:
         files = render(der, backend_config(backend, scalar="float"))
-        _check_single_precision(files)
         sub = tmp_path / backend
         sub.mkdir()
+        _check_single_precision(files, sub)
         _strict_compile(files, sub)
 
 
@@ -161,12 +249,12 @@ def test_every_allowed_function_has_its_float_name(tmp_path):
     der = derive(parse_spec(text))
     for backend in BACKENDS:
         files = render(der, backend_config(backend, scalar="float"))
-        _check_single_precision(files)
-        code = _code(files["paper_single.c"])
-        for fn in ("sin", "cos", "tan", "exp", "log", "sqrt", "tanh", "sinh", "cosh", "fabs"):
-            assert re.search(rf"\b{fn}f\(", code), (backend, fn)
         sub = tmp_path / backend
         sub.mkdir()
+        code = _check_single_precision(files, sub)
+        for fn in ("sin", "cos", "tan", "exp", "log", "sqrt", "tanh", "sinh", "cosh", "fabs"):
+            assert re.search(rf"\b{fn}f\(", code), (backend, fn)
+            assert f"#define PAPER_SINGLE_{fn.upper()} " in files["paper_single.c"]
         _strict_compile(files, sub)
 
 
@@ -188,9 +276,9 @@ def test_float_output_of_random_specs_compiles_strictly(text, tmp_path_factory):
     tmp = tmp_path_factory.mktemp("rand")
     for backend in BACKENDS:
         files = render(der, backend_config(backend, scalar="float"))
-        _check_single_precision(files)
         sub = tmp / backend
         sub.mkdir()
+        _check_single_precision(files, sub)
         _strict_compile(files, sub)
 
 
@@ -239,7 +327,7 @@ def test_float_phi_agrees_with_double_along_a_run(example, backend, build_dir, t
 
 
 def test_harness_runs_the_float_controller(build_dir, tmp_path):
-    """sim.c -DTVS_FLOAT: the single integrator records the commanded u, which must be
+    """sim.c with a float controller: the single integrator records the commanded u, which must be
     the float controller's u at x(0), widened exactly (float_shim.h), and the closed loop
     stays close to the double one."""
     p = with_overrides(load_spec(ROOT / "examples/paper_single.toml"), t_end=2.0)
@@ -271,8 +359,10 @@ def test_cli_simulate_and_codegen_scalar_float(tmp_path):
     header = (out / "paper_single.h").read_text()
     assert re.search(r"void paper_single_control\((const paper_single_params \*p, )?"
                      r"const paper_single_agent \*ag, const paper_single_neighbours \*nb, "
-                     r"float \*u\);", header), header[-1500:]
-    assert re.search(r"^  float t; ", header, re.M)     # NAME_agent's time is a float
+                     r"paper_single_real \*u\);", header), header[-1500:]
+    assert re.search(r"^  paper_single_real t; ", header, re.M)     # NAME_agent's time
+    assert header == (ROOT / "generated/paper_single/sympy/paper_single.h").read_text()
+    assert "-DPAPER_SINGLE_FLOAT" in (out / "Makefile").read_text()
     sim = tmp_path / "sim"
     proc = subprocess.run([*env_py, "simulate", str(spec), "--out", str(sim), "--scalar", "float",
                            "--t-end", "1", "--no-checks"], capture_output=True, text=True, cwd=ROOT)
@@ -280,25 +370,35 @@ def test_cli_simulate_and_codegen_scalar_float(tmp_path):
     assert "phi float vs double: max rel error" in proc.stdout
     assert "closed loop, float controller" in proc.stdout
     assert (sim / "precision.json").is_file() and (sim / "metrics.json").is_file()
-    assert "float" in (sim / "c" / "paper_single.h").read_text()
+    assert "-DPAPER_SINGLE_FLOAT" in (sim / "c" / "Makefile").read_text()
 
 
 @pytest.mark.parametrize("dyn, blocks", [(None, None), ("single", "extension+adaptive"),
                                          ("single", "pairwise"), ("double", "boundary-sat+weighted")])
 def test_float_harness_builds_strictly(dyn, blocks, tmp_path):
-    """sim.c with float_shim.h (-DTVS_FLOAT, and the law's -D macros) compiles under the
-    strict flags, and the built library runs the float loop."""
+    """sim.c with float_shim.h (-DNAME_FLOAT, which sets TVS_FLOAT, and the law's -D
+    macros) compiles under the strict flags, and the built library runs the float loop."""
     from codegen.emit import generate
-    from codegen.toolchain import STRICT_CFLAGS
-    from verify.sim.harness.build import FLOAT_DEFINES, build_harness
+    from verify.sim.harness.build import build_harness, float_defines
     from verify.sim.harness.loader import law_defines, load_harness
     text = (ROOT / "examples/paper_double.toml").read_text() if dyn is None else _law_spec(dyn, blocks)
     p = with_overrides(parse_spec(text), t_end=0.2)
     der = derive(p)
     generate(der, tmp_path / "c", "sympy", scalar="float")
     so = build_harness(tmp_path / "c", p.name, tmp_path / "build", cflags=STRICT_CFLAGS,
-                       defines=law_defines(p) + FLOAT_DEFINES)
+                       defines=law_defines(p) + float_defines(p.name))
     assert load_harness(so, p.name).N == p.N
     r = run_spec(p, tmp_path / "run", log=lambda m: None, checks=False, write_files=False,
                  scalar="float", der=der)
     assert r.trajectory.ok, r.trajectory.message
+
+
+def test_a_constant_no_float_holds_is_refused_for_a_float_build_only():
+    """One file serves both types, so a constant outside float's range still prints
+    for double; ``--scalar float`` refuses it, naming it (instead of a compiler error)."""
+    der = derive(parse_spec(SINGLE.replace("beta = 5.0", "beta = 1e300")))
+    files = render(der, backend_config("sympy"))
+    assert re.search(r"^#define PAPER_SINGLE_BETA +PAPER_SINGLE_REAL_C\(1e\+300\) ",
+                     files["paper_single.h"], re.M)
+    with pytest.raises(CodegenError, match=r"constant 1e\+300 does not fit in a float"):
+        render(der, backend_config("sympy", scalar="float"))

@@ -295,10 +295,10 @@ def _perturb_first_coefficient(text: str, fname_part: str) -> str:
     """``text`` with the first numeric literal of the fused φ kernel's coefficients (a
     ``static const`` array's first entry, or the first literal of ``phi[0] = ...``)
     multiplied by 1 + 1e-9."""
-    m = re.search(r"static const double \w*" + fname_part + r"\w*\[\d+\]\[\d+\] = \{\n  \{"
-                  r"(-?[0-9.e+-]+)", text)
+    m = re.search(r"static const \w+_real \w*" + fname_part + r"\w*\[\d+\]\[\d+\] = \{\n  \{"
+                  r"-?\w+_REAL_C\(([0-9.e+-]+)\)", text)
     if m is None:
-        m = re.search(r"\n  phi\[0\] = [^;]*?(-?\d+\.\d+(?:e[+-]?\d+)?)", text)
+        m = re.search(r"\n  phi\[0\] = [^;]*?_REAL_C\((\d+\.\d+(?:e[+-]?\d+)?)\)", text)
     assert m is not None
     lit = m.group(1)
     new = repr(float(lit) * (1 + 1e-9))

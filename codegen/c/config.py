@@ -9,10 +9,11 @@ A C backend is a sub-package of :mod:`codegen` with one subclass of
 * :meth:`kernel_fields`         its kernel emitter: derivation -> the fields of
                                 ``kernel_template`` plus the backend's header fields
                                 (:data:`HEADER_FIELDS`);
-* ``scalar``                    (inherited field) the C floating type, ``"double"``
-                                or ``"float"`` (:class:`codegen.c.literals.Scalar`):
-                                the kernels print their literals, math functions
-                                and types in it;
+* ``scalar``                    (inherited field) the build type, ``"double"`` or
+                                ``"float"``: the generated Makefile's flags.  The
+                                sources are the same for both: the kernels print
+                                their types, literals and math calls through the
+                                spec's real type (:class:`codegen.c.real.Real`);
 
 and inherits :meth:`templates_to_render`, which pairs its kernel template with the
 shared templates of :mod:`codegen.c` (header, control layer, Makefile).  The shared
@@ -27,7 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import ClassVar, Mapping
 
-from .literals import Scalar, scalar_of
+from .literals import check_scalar
 
 #: Where the shared templates live.
 SHARED_TEMPLATES = Path(__file__).resolve().parent / "templates"
@@ -67,18 +68,13 @@ class RenderItem:
 class BackendConfig(abc.ABC):
     """Base class of a backend's configuration (subclasses are frozen dataclasses
     holding the backend's printer options).  ``scalar`` (keyword only, every
-    backend): ``"double"`` (default) or ``"float"``, the C type of the generated
-    controller."""
+    backend): ``"double"`` (default) or ``"float"``, the type the generated Makefile
+    builds (:mod:`codegen.c.real`: the .h and .c serve both)."""
 
     scalar: str = field(default="double", kw_only=True)
 
     def __post_init__(self) -> None:
-        scalar_of(self.scalar)          # ValueError naming ``scalar``
-
-    @property
-    def real(self) -> Scalar:
-        """The :class:`codegen.c.literals.Scalar` of :attr:`scalar`."""
-        return scalar_of(self.scalar)
+        check_scalar(self.scalar)          # ValueError naming ``scalar``
 
     #: the backend's name, unique among :data:`codegen.emit.BACKENDS`
     name: ClassVar[str]

@@ -31,9 +31,9 @@ from sympy import sstr as sp_sstr
 from symbolic.law import program as lp
 from symbolic.law.blocks import Y
 
-from .literals import DOUBLE, Scalar
 from .paper import cite, cite_text
 from .params import Spelling, macro_prefix
+from .real import Real
 
 
 def _program(problem):
@@ -62,11 +62,12 @@ def _c(problem, sp: Spelling, expr, **names) -> str:
     return _printer(problem, sp, table).expr(expr)
 
 
-def law_defines(problem, real: Scalar = DOUBLE) -> list[tuple[str, str, str]]:
-    """Extra ``#define`` rows of a non-default law (constants in the type ``real``)."""
+def law_defines(problem) -> list[tuple[str, str, str]]:
+    """Extra ``#define`` rows of a non-default law (constants in the spec's real type)."""
     law = problem.law
     if law.is_default:
         return []
+    real = Real(problem.name)
     prog = _program(problem)
     rows = [("LAW_STATE", str(prog.state_dim(problem.m, problem.N)),
              f"{real.ctype}s of per-agent law state z_i (0: stateless law)")]
@@ -95,9 +96,7 @@ def law_text(problem) -> str:
 def _helpers(problem, sp: Spelling) -> str:
     law, n, M = problem.law, problem.name, f"{macro_prefix(problem.name)}_M"
     out = []
-    eps = "eps" if sp.runtime else f"{macro_prefix(n)}_EPSILON"
-    r, fs = sp.real.ctype, sp.real.suffix
-    arg = f"{r} a, {r} eps" if sp.runtime else f"{r} a"
+    r = sp.real.ctype
     block = law.smoothing_block
     if block is not None:
         out.append(_smooth_helper(problem, block, sp))
@@ -151,7 +150,7 @@ static void {n}_ldl_solve(const {r} *F, {r} *b)
 def _smooth_helper(problem, block, sp: Spelling) -> str:
     """``NAME_smooth(a)`` = σ(a/ε) of the smoothing block (symbolic.law.blocks), σ printed
     by the kernels' printer in the C type ``sp.real``; NaN gives 0, as sgn(NaN)."""
-    n, r, fs = problem.name, sp.real.ctype, sp.real.suffix
+    n, r = problem.name, sp.real.ctype
     eps = "eps" if sp.runtime else f"{macro_prefix(n)}_EPSILON"
     arg = f"{r} a, {r} eps" if sp.runtime else f"{r} a"
     body = _printer(problem, sp, {Y: "q"}).expr(block.sigma)
@@ -169,12 +168,12 @@ static {r} {n}_smooth({arg})
 def _gains_sigma(problem, sp: Spelling) -> str:
     """The sign term of the single-integrator NAME_control_gains."""
     M = f"{macro_prefix(problem.name)}_M"
-    fs = sp.real.suffix
+    zero = sp.real.literal(0)
     prog = _program(problem)
     if prog.sign_site == "edge":         # Σ_j edge term of a_ij = ∂V_ij/∂x_i (fixed gains)
         term = _c(problem, sp, prog.edge_term.subs(lp.BE, 1), A="g[k]")
         return f"""  for (k = 0; k < {M}; ++k) {{
-    sigma[k] = 0.0{fs};
+    sigma[k] = {zero};
   }}
   for (j = 0; j < nb->n; ++j, row += {M}) {{
     {sp.potgrad("row", "nb->initial[j]", "g", "j", i="ag->i")}
@@ -253,7 +252,7 @@ def _edge_gains_decl_body(problem, sp: Spelling) -> tuple[list[str], list[str]]:
     sigma = sum_j edge_term(a_ij), and dz[OFF + j - 1] = edge_rate(||a_ij||_1) (a_ij the
     program's edge argument: v_i - v_j, or dV_ij/dx_i)."""
     n, M = problem.name, f"{macro_prefix(problem.name)}_M"
-    r, fs = sp.real.ctype, sp.real.suffix
+    r, zero = sp.real.ctype, sp.real.literal(0)
     prog = _program(problem)
     ext = prog.internal_velocity
     dbl = prog.kernel == "double"
@@ -271,26 +270,26 @@ def _edge_gains_decl_body(problem, sp: Spelling) -> tuple[list[str], list[str]]:
     rate = _c(problem, sp, prog.edge_rate, L1="rate", GAMMA=sp.const("gamma"))
     body = [f"""  {n}_control_sums({sp.PA}{sp.IA}nb, s, {"w" if dbl else "0"});
   for (k = 0; k < {M}; ++k) {{
-    sigma[k] = 0.0{fs};
+    sigma[k] = {zero};
   }}
   for (j = 0; j < {macro_prefix(n)}_N; ++j) {{
-    dz[{off} + j] = 0.0{fs};
+    dz[{off} + j] = {zero};
   }}
   for (j = 0; j < nb->n; ++j) {{
     int q = nb->ids != 0 ? nb->ids[j] - 1 : -1;
     {r} b = q >= 0 && q < {macro_prefix(n)}_N ? z[{off} + q] : NAN;
-    {r} rate = 0.0{fs};
+    {r} rate = {zero};
 {arg}
     for (k = 0; k < {M}; ++k) {{
       sigma[k] += {term};
-      rate += fabs{fs}(a[k]);
+      rate += {sp.real.fn("fabs")}(a[k]);
     }}
     if (q >= 0 && q < {macro_prefix(n)}_N) {{
       dz[{off} + q] = {rate};
     }}
   }}
   {n}_phi({sp.PA}ag->i, ag->t, ag->x, {f"&z[{zo}]" if ext and zo else ("z" if ext else "ag->v")}, phi);{_weight(problem, dbl, sp)}
-  {n}_control_assemble(s, {"w" if dbl else "0"}, sigma, phi, alpha, 1.0{fs}, {_dz(problem)});"""]
+  {n}_control_assemble(s, {"w" if dbl else "0"}, sigma, phi, alpha, {sp.real.literal(1)}, {_dz(problem)});"""]
     if ext:
         body.append(_applied_is_z(problem))
     return decl, body
@@ -318,7 +317,7 @@ def law_functions(problem, sp: Spelling) -> str:
     """NAME_state_init and NAME_control_law (empty for the default law), from the
     LawProgram: its state slots, edge gains, internal velocity."""
     law, n, M = problem.law, problem.name, f"{macro_prefix(problem.name)}_M"
-    r, fs = sp.real.ctype, sp.real.suffix
+    r = sp.real.ctype
     if law.is_default:
         return ""
     prog = _program(problem)

@@ -23,9 +23,11 @@ from codegen import CodegenError
 
 from .config import HEADER_FIELDS, BackendConfig
 from .law import law_defines, law_fields
-from .literals import DOUBLE, Scalar, comment_text
+from .literals import comment_text
 from .paper import LAW_FORMULAS, cite, cite_text, law_label
 from .params import has_tau, macro_prefix, params_fields, spelling
+from .real import (Real, float_cflags, float_define, float_misfits, math_used, scalar_block,
+                   with_math_block)
 
 #: first line of the control layer inside every generated ``NAME.c``
 CONTROL_MARKER = "/* The control layer: "
@@ -55,31 +57,34 @@ def _potential_doc(problem) -> str:
     return "\n *   ".join(textwrap.wrap(comment_text(" ".join(text.split())), 80))
 
 
-#: the header's convention line of a single-precision controller (``--scalar float``)
-_FLOAT_NOTE = ("\n *   - Single precision (tvswarm --scalar float): every real is a float, every"
-               "\n *     literal has the suffix f and every <math.h> call is the float one"
-               "\n *     (sinf, sqrtf, fabsf, powf, ...); nothing is promoted to double, so the"
-               "\n *     file compiles under -Wdouble-promotion -Wfloat-conversion -Werror.  The"
-               "\n *     #defines below are the spec's values rounded to the nearest float.")
+def _scalar_note(name: str) -> str:
+    """The header's convention line on the real type (:mod:`codegen.c.real`)."""
+    F, N = float_define(name), macro_prefix(name)
+    text = (f"One file serves double and float.  Every real is a {Real(name).ctype}: double, "
+            f"or float when compiled with -D{F} (the Makefile of tvswarm codegen --scalar "
+            f"float adds it).  Literals are {N}_REAL_C(...) and <math.h> calls are macros "
+            f"of the real type ({N}_SQRT: sqrt or sqrtf), so a float build promotes "
+            f"nothing to double (-Wdouble-promotion -Wfloat-conversion).  Build the "
+            f"library and its callers with the same {F}.")
+    return " *   - " + "\n *     ".join(textwrap.wrap(text, 78, break_on_hyphens=False))
 
 
-def scalar_fields(real: Scalar) -> dict[str, str]:
-    """The scalar fields of every template: ``real`` (the C type), ``f`` (the
-    suffix of literals and math functions), the header note and Makefile flags."""
-    flt = real.name == "float"
-    return {**real.fields(),
-            "scalar_note": _FLOAT_NOTE if flt else "",
-            "scalar_cflags": " -Wdouble-promotion -Wfloat-conversion" if flt else "",
-            "scalar_arg": ', scalar="float"' if flt else ""}
+def scalar_fields(name: str, scalar: str = "double") -> dict[str, str]:
+    """The real-type fields of every template (:mod:`codegen.c.real`): ``real`` (the
+    typedef ``name_real``), ``scalar_block`` (its definition), ``scalar_note`` (the
+    header's convention line) and the Makefile's flags of the build type ``scalar``."""
+    return {"real": Real(name).ctype, "scalar_block": scalar_block(name),
+            "scalar_note": _scalar_note(name),
+            "scalar_cflags": " " + " ".join(float_cflags(name)) if scalar == "float" else ""}
 
 
 def shared_fields(problem, backend: str, constants: str = "compiled",
-                  real: Scalar = DOUBLE) -> dict[str, str]:
+                  scalar: str = "double") -> dict[str, str]:
     """The fields of the shared templates that depend on the problem (and on the
-    ``constants`` mode, :mod:`codegen.c.params`, and the scalar type ``real``) only."""
-    sp = spelling(problem, constants, real)
+    ``constants`` mode, :mod:`codegen.c.params`, and the build type ``scalar``) only."""
+    sp = spelling(problem, constants)
     n, m, g = problem.name, problem.m, problem.gains
-    lit = real.literal
+    lit = sp.real.literal
     dbl = problem.kernel_dynamics == "double"   # law extension: Eq. uswarm on z_i
     eq = law_label(problem)
     # operation counts of the control layer's own arithmetic (the kernels it calls
@@ -115,7 +120,7 @@ def shared_fields(problem, backend: str, constants: str = "compiled",
              "desired spacing d_ij of every pair" if problem.swarm.uniform else
              f"smallest desired spacing d_ij (each pair's: {n}_pair_spacing)"
              if sp.runtime else "smallest desired spacing d_ij"),
-        ] + law_defines(problem, real)),
+        ] + law_defines(problem)),
         "phi_doc": ("phi_i of Eq. (uswarm): -H_i^{-1}(d/dt(d grad f_i/dt) + d grad f_i/dt) "
                     "- H_i grad f_i + H_i^{-1} (dH_i/dt) H_i^{-1} (d grad f_i/dt + grad f_i)"
                     if dbl else
@@ -151,7 +156,7 @@ def shared_fields(problem, backend: str, constants: str = "compiled",
         "gains_ops": str(gains_ops),
         **law_fields(problem, sp),
         **params_fields(problem, sp),
-        **scalar_fields(real),
+        **scalar_fields(n, scalar),
     }
 
 
@@ -227,7 +232,7 @@ def render_files(problem, config: BackendConfig, kernel_fields: Mapping[str, str
     if missing:
         raise CodegenError(f"backend {config.name!r} did not provide {', '.join(missing)}")
     fields = shared_fields(problem, config.name, getattr(config, "constants", "compiled"),
-                           config.real)
+                           config.scalar)
     for key in ("phi_doc", "S_doc", "sums_doc", "assemble_doc", "gains_doc"):
         fields[key] = _wrap_doc(cite_text(fields[key]))
     clash = sorted(set(fields) & set(kernel_fields))
@@ -238,9 +243,25 @@ def render_files(problem, config: BackendConfig, kernel_fields: Mapping[str, str
     for item in config.templates_to_render(problem.kernel_dynamics):
         text = "\n".join(_template(p).substitute(fields) for p in item.templates)
         out[item.output.format(name=problem.name)] = tidy(text)
+    n = problem.name
+    if math_used(n, out[f"{n}.h"]):
+        raise CodegenError(f"{n}.h calls math functions; their macros are defined in {n}.c")
+    out[f"{n}.c"] = with_math_block(n, out[f"{n}.c"])
+    if config.scalar == "float":
+        check_float(n, out)
     for fname, text in out.items():
         check_output(fname, text)
     return out
+
+
+def check_float(name: str, files: Mapping[str, str]) -> None:
+    """Refuse a float build (``--scalar float``) of files with a constant no float
+    holds (too large, or nonzero and rounding to 0): CodegenError naming them."""
+    bad = sorted({v for text in files.values() for v in float_misfits(name, text)})
+    if bad:
+        raise CodegenError(f"constant {bad[0]} does not fit in a float"
+                           + (f" (nor {', '.join(bad[1:])})" if bad[1:] else "")
+                           + "; build this controller in double")
 
 
 _FORBIDDEN = re.compile(r"\b(malloc|calloc|realloc|free|alloca)\b\s*\(|\b(malloc|calloc)")

@@ -1,22 +1,19 @@
 """The one C literal printer and the one C-comment escaper of tvswarm.
 
-Every backend and the shared C layer print constants with :func:`c_literal` (or its
-double form :func:`double_literal`) and put user text (cost sources, potential
-formulas) into block comments with :func:`comment_text`, so the same value or text
-prints the same way everywhere.
+Every backend and the shared C layer print constants with :func:`real_literal`
+(inside the spec's literal macro, :class:`codegen.c.real.Real`) and put user text
+(cost sources, potential formulas) into block comments with :func:`comment_text`, so
+the same value or text prints the same way everywhere.
 
-The scalar type of generated C (``--scalar``) is a :class:`Scalar`: ``double``
-(the default) or ``float`` (single precision: ``f``-suffixed literals and the
-``f``-suffixed C99 <math.h> functions ``sinf``, ``fabsf``, ``powf``, ...).  The shared
-templates carry it as two fields, ``${real}`` (the C type) and ``${f}`` (the suffix of
-literals and math functions: ``0.0${f}``, ``fabs${f}``), so a double controller is
-byte-identical to one generated before the option existed.
+One generated file serves double and float (``-DNAME_FLOAT``): a literal's decimal is
+chosen to read back as the correctly rounded value in both types
+(:func:`real_literal`); :func:`fits_float` says whether a float build can have it.
+:func:`double_literal` is the double's shortest form, for comments.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
@@ -24,64 +21,45 @@ import numpy as np
 from codegen import CodegenError
 
 #: the <math.h> functions generated C may call (everything symbolic/expr.py allows,
-#: their derivatives, and the helpers the printers and templates write); in single
-#: precision each is called with the C99 suffix ``f`` (``sin`` -> ``sinf``)
+#: their derivatives, the other C99 functions SymPy's C printer knows, and the helpers
+#: the printers and templates write); each is called through a macro of the spec
+#: (``sqrt`` -> ``NAME_SQRT``, :mod:`codegen.c.real`), the float or the double one
 MATH_FUNCTIONS: tuple[str, ...] = (
     "sin", "cos", "tan", "exp", "log", "sqrt", "tanh", "atan", "sinh", "cosh",
     "fabs", "pow", "asin", "acos", "atan2", "fmin", "fmax", "floor", "ceil", "fmod",
     "copysign", "erf", "expm1", "log1p", "cbrt", "hypot", "asinh", "acosh", "atanh",
+    "log10", "log2", "exp2", "fma", "erfc", "lgamma", "tgamma",
 )
 
-
-@dataclass(frozen=True)
-class Scalar:
-    """The floating type of generated C: ``name`` is ``"double"`` or ``"float"``."""
-
-    name: str = "double"
-
-    def __post_init__(self) -> None:
-        if self.name not in SCALARS:
-            raise ValueError(f"scalar: must be one of {', '.join(SCALARS)}, got {self.name!r}")
-
-    @property
-    def ctype(self) -> str:
-        """The C type (``double`` / ``float``), the template field ``${real}``."""
-        return self.name
-
-    @property
-    def suffix(self) -> str:
-        """The literal and math-function suffix, the template field ``${f}``."""
-        return "f" if self.name == "float" else ""
-
-    def literal(self, value: Fraction | float | int) -> str:
-        """:func:`c_literal` of ``value`` in this type."""
-        return c_literal(value, self.name)
-
-    def fn(self, name: str) -> str:
-        """The C name of the <math.h> function ``name`` in this type (``sinf``)."""
-        if name not in MATH_FUNCTIONS:
-            raise CodegenError(f"no C spelling of the math function {name!r}")
-        return name + self.suffix
-
-    def fields(self) -> dict[str, str]:
-        """The template fields ``real`` and ``f``."""
-        return {"real": self.ctype, "f": self.suffix}
-
-
-#: the scalar types of ``--scalar``
+#: the build types of generated C (``--scalar``): one file serves both, the build
+#: chooses (``-DNAME_FLOAT``, :mod:`codegen.c.real`)
 SCALARS: tuple[str, ...] = ("double", "float")
-DOUBLE = Scalar("double")
-FLOAT = Scalar("float")
 
 
-def scalar_of(value: "Scalar | str") -> Scalar:
-    """``value`` as a :class:`Scalar` (``"float"`` -> ``FLOAT``); ValueError naming
-    ``scalar`` otherwise."""
-    if isinstance(value, Scalar):
-        return value
-    if not isinstance(value, str):
+def check_scalar(value) -> str:
+    """``value`` if it is one of :data:`SCALARS`; ValueError naming ``scalar`` otherwise."""
+    if not isinstance(value, str) or value not in SCALARS:
         raise ValueError(f"scalar: must be one of {', '.join(SCALARS)}, got {value!r}")
-    return Scalar(value)
+    return value
+
+
+def _exact(value: Fraction | float | int) -> Fraction:
+    """``value`` as an exact Fraction; CodegenError for inf or NaN."""
+    if isinstance(value, float) and not math.isfinite(value):
+        raise CodegenError(f"constant {value} is not a finite double")
+    return value if isinstance(value, Fraction) else Fraction(value)
+
+
+def _nearest_double(exact: Fraction) -> float:
+    """The double nearest to ``exact`` (``Fraction.__float__`` rounds correctly, ties to
+    even); CodegenError when it does not fit."""
+    try:
+        f = float(exact)
+    except OverflowError:
+        raise CodegenError(f"constant {exact} does not fit in a double") from None
+    if not math.isfinite(f):
+        raise CodegenError(f"constant {exact} is not a finite double")
+    return f
 
 
 def double_literal(value: Fraction | float | int) -> str:
@@ -90,22 +68,19 @@ def double_literal(value: Fraction | float | int) -> str:
     exponent so C reads it as a double: ``Fraction(1, 5)`` -> ``0.2``, ``2`` ->
     ``2.0``.  Raises :class:`~codegen.CodegenError` for a value that is not a finite
     double (``inf``, ``nan``, or too large)."""
-    try:
-        f = float(value)
-    except OverflowError:
-        raise CodegenError(f"constant {value} does not fit in a double") from None
-    if not math.isfinite(f):
-        raise CodegenError(f"constant {value} is not a finite double")
-    text = repr(f)
-    if "e" not in text and "." not in text:  # repr(float) always has one; keep it safe
-        text += ".0"
-    return text
+    return _c_text(repr(_nearest_double(_exact(value))))
+
+
+def _c_text(text: str) -> str:
+    """A decimal made a C floating literal: a ``.`` or an exponent (``2`` -> ``2.0``)."""
+    return text if ("e" in text or "." in text) else text + ".0"
 
 
 def _nearest_float32(value: Fraction | float | int) -> np.float32:
     """The float nearest to ``value``, correctly rounded from the exact value (ties
-    to even), not through a double."""
-    exact = Fraction(value) if not isinstance(value, Fraction) else value
+    to even), not through a double.  CodegenError when it does not fit in a float or
+    a nonzero value rounds to 0."""
+    exact = _exact(value)
     with np.errstate(over="ignore"):
         guess = np.float32(float(exact))
     if not np.isfinite(guess):
@@ -122,31 +97,73 @@ def _nearest_float32(value: Fraction | float | int) -> np.float32:
     return best
 
 
-def float_literal(value: Fraction | float | int) -> str:
-    """The C literal of the float nearest to ``value`` (correctly rounded from the
-    exact value), in its shortest round-trip form with the suffix ``f``:
-    ``Fraction(1, 5)`` -> ``0.2f``, ``2`` -> ``2.0f``, ``1/3`` -> ``0.33333334f``.
-    Raises :class:`~codegen.CodegenError` for a value that is not finite, does not
-    fit in a float, or is nonzero and rounds to 0."""
-    if isinstance(value, float) and not math.isfinite(value):
-        raise CodegenError(f"constant {value} is not a finite float")
+def fits_float(value: Fraction | float | int) -> bool:
+    """Whether ``value`` has a finite float that is 0 only for 0 (what a float build
+    of the one generated file needs of each literal)."""
     try:
-        f = _nearest_float32(value)
-    except (OverflowError, ValueError):
-        raise CodegenError(f"constant {value} is not a finite float") from None
-    text = str(f)   # numpy: shortest repr that reads back as this float
-    if "e" not in text and "." not in text:
-        text += ".0"
-    return ("-" if text.startswith("-") else "") + text.lstrip("-") + "f"
+        _nearest_float32(value)
+    except (CodegenError, OverflowError):
+        return False
+    return True
 
 
-def c_literal(value: Fraction | float | int, scalar: str = "double") -> str:
-    """The one literal printer: :func:`double_literal` or :func:`float_literal`."""
-    if scalar == "double":
-        return double_literal(value)
-    if scalar == "float":
-        return float_literal(value)
-    raise ValueError(f"scalar: must be one of {', '.join(SCALARS)}, got {scalar!r}")
+def _digits(exact: Fraction, p: int) -> tuple[int, int, int]:
+    """(lower, upper, e): the p-significant-digit decimals ``lower * 10**e`` and
+    ``upper * 10**e`` next to ``exact`` > 0 (equal when it has at most p digits)."""
+    x = len(str(exact.numerator)) - len(str(exact.denominator))   # floor(log10(exact)),
+    while Fraction(10) ** x > exact:                              # give or take one
+        x -= 1
+    while Fraction(10) ** (x + 1) <= exact:
+        x += 1
+    e = x - (p - 1)
+    scaled = exact / Fraction(10) ** e
+    lo = scaled.numerator // scaled.denominator
+    return lo, (lo if lo == scaled else lo + 1), e
+
+
+def _text(mantissa: int, e: int) -> str:
+    """``mantissa * 10**e`` in the style of Python's ``repr(float)`` (positional for
+    exponents -4 <= x < 16, else ``d.ddde-XX``)."""
+    ds = str(mantissa).rstrip("0") or "0"
+    e += len(str(mantissa)) - len(ds)
+    x = e + len(ds) - 1                  # decimal exponent of the leading digit
+    if -4 <= x < 16:
+        if e >= 0:
+            return ds + "0" * e + ".0"
+        point = len(ds) + e
+        return (ds[:point] + "." + ds[point:]) if point > 0 else "0." + "0" * -point + ds
+    frac = ds[1:]
+    return f"{ds[0]}{'.' + frac if frac else ''}e{'-' if x < 0 else '+'}{abs(x):02d}"
+
+
+def real_literal(value: Fraction | float | int) -> str:
+    """The decimal of a literal of the one file that serves double and float
+    (``NAME_REAL_C(<this>)``, :mod:`codegen.c.real`): the shortest decimal s that reads
+    back as the double nearest to ``value`` AND as the float nearest to it, each
+    correctly rounded from the exact ``value`` (not the float of the double).  It is
+    Python's ``repr`` of the double when that also reads back as the right float
+    (``Fraction(1, 5)`` -> ``0.2``); else the p-digit decimals next to ``value`` for
+    p = that length, then more digits (there is one: the exact value lies inside both
+    rounding intervals, or is a decimal itself).  Unsigned: the sign is printed outside
+    the macro.  A value with no float (:func:`fits_float` False) gets the double's
+    ``repr`` (a float build refuses it).  CodegenError for a value that is not a finite
+    double."""
+    exact = abs(_exact(value))
+    d = _nearest_double(exact)
+    text = _c_text(repr(d))
+    if exact == 0 or not fits_float(exact):
+        return text
+    f32 = _nearest_float32(exact)
+    if _nearest_float32(Fraction(text)) == f32:
+        return text
+    p = len(repr(d).split("e")[0].replace(".", "").lstrip("0").rstrip("0")) or 1
+    while True:
+        lo, hi, e = _digits(exact, p)
+        for m in sorted({lo, hi}, key=lambda m: (abs(m * Fraction(10) ** e - exact), m)):
+            q = m * Fraction(10) ** e
+            if float(q) == d and _nearest_float32(q) == f32:
+                return _text(m, e)
+        p += 1
 
 
 def comment_text(text: str) -> str:

@@ -10,8 +10,8 @@ one per row of the ``NAME_neighbours`` struct, :mod:`codegen.c.layer`).  ``const
 into the code (every field here is then empty or the former text, so that output is
 byte-identical to the compiled-in generator).
 
-d is the N x N table ``double d[NAME_N * NAME_N]`` (row-major, d[(i-1)*N + j-1] =
-d_ij) when the spec has per-pair spacings (``Swarm.pairs``), and the scalar ``double d``
+d is the N x N table ``name_real d[NAME_N * NAME_N]`` (row-major, d[(i-1)*N + j-1] =
+d_ij) when the spec has per-pair spacings (``Swarm.pairs``), and the scalar ``name_real d``
 (every pair's spacing) for a uniform ``[swarm] spacing``: an N x N copy of one number
 would make the struct (and ``NAME_params_default``, which returns it by value) grow as
 N^2.
@@ -22,17 +22,11 @@ from __future__ import annotations
 import textwrap
 from dataclasses import dataclass
 
-from .literals import DOUBLE, Scalar, comment_text
+from .literals import comment_text
 from .paper import cite, law_label
+from .real import Real, macro_prefix  # noqa: F401 (macro_prefix re-exported)
 
 CONSTANTS = ("runtime", "compiled")
-
-
-def macro_prefix(name: str) -> str:
-    """The prefix of the generated macros: the spec's name upper-cased (``NAME_N``,
-    as CasADi's upper-case macros beside its lower-case ``casadi_real``); functions
-    and types keep the spec's name as is (``name_control``, ``name_params``)."""
-    return name.upper()
 
 
 @dataclass(frozen=True)
@@ -42,7 +36,11 @@ class Spelling:
     name: str
     runtime: bool
     smoothing: bool = False
-    real: Scalar = DOUBLE          # the C scalar type (``--scalar``)
+
+    @property
+    def real(self) -> Real:
+        """The spelling of the real type (``name_real``, literals, math calls)."""
+        return Real(self.name)
 
     @property
     def P(self) -> str:
@@ -99,16 +97,16 @@ def has_tau(problem) -> bool:
     return problem.gains.tau is not None and problem.kernel_dynamics == "single"
 
 
-def spelling(problem, constants: str, real: Scalar = DOUBLE) -> Spelling:
+def spelling(problem, constants: str) -> Spelling:
     if constants not in CONSTANTS:
         raise ValueError(f"constants: must be one of {', '.join(CONSTANTS)}, got {constants!r}")
-    return Spelling(problem.name, constants == "runtime", bool(problem.law.smoothing), real)
+    return Spelling(problem.name, constants == "runtime", bool(problem.law.smoothing))
 
 
-def param_rows(problem, real: Scalar = DOUBLE) -> list[tuple[str, str, str, str]]:
-    """(C declaration, field, default initialiser, comment) of every field, in order,
-    in the C type ``real``."""
+def param_rows(problem) -> list[tuple[str, str, str, str]]:
+    """(C declaration, field, default initialiser, comment) of every field, in order."""
     n, g, law = problem.name, problem.gains, problem.law
+    real = Real(n)
     r, lit = real.ctype, real.literal
     rows = [(f"{r} alpha;", "alpha", lit(g.alpha), f"gain alpha of {cite(law_label(problem))}"),
             (f"{r} beta;", "beta", lit(g.beta), "gain beta (of the sgn terms)")]
@@ -144,7 +142,7 @@ def param_rows(problem, real: Scalar = DOUBLE) -> list[tuple[str, str, str, str]
     return rows
 
 
-def _table(name: str, length: str, values, real: Scalar = DOUBLE) -> str:
+def _table(name: str, length: str, values, real: Real) -> str:
     vals = [real.literal(v) for v in values]
     lines = [", ".join(vals[k:k + 6]) for k in range(0, len(vals), 6)]
     return (f"static const {real.ctype} {name}[{length}] = {{\n  " + ",\n  ".join(lines)
@@ -175,7 +173,7 @@ def params_fields(problem, sp: Spelling) -> dict[str, str]:
     if not sp.runtime:
         fields.update(params_decls="", params_defs="", constants_doc=compiled_doc(problem))
         return fields
-    rows = param_rows(problem, sp.real)
+    rows = param_rows(problem)
     w = max(len(r[0]) for r in rows)
     struct = "\n".join(f"  {decl.ljust(w)}  /* {doc} */" for decl, _, _, doc in rows)
     fields["params_decls"] = f"""

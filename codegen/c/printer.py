@@ -4,23 +4,26 @@
 Decisions (each keeps the output exact to the double, free of ``pow`` for integer
 exponents and valid ``-std=c99 -pedantic`` C):
 
-* Numbers print as double literals (:func:`codegen.c.literals.double_literal`): an Integer ``2`` as ``2.0``, a Rational ``p/q``
-  as the shortest decimal that reads back as the double nearest to ``p/q``
-  (Python's ``repr(float(Fraction(p, q)))``, correctly rounded), e.g. ``1/5`` ->
-  ``0.2``.  A Rational coefficient of a product prints as one literal
-  (``0.2*x[0]``), never as ``1.0/5.0``.  Floats print the same way.
+* The spec's real type (:class:`codegen.c.real.Real`, one file for double and float):
+  numbers print as its literals, ``NAME_REAL_C(<decimal>)``
+  (:func:`codegen.c.literals.real_literal`): an Integer ``2`` as ``NAME_REAL_C(2.0)``, a
+  Rational ``p/q`` as the shortest decimal that reads back as the double nearest to
+  ``p/q`` and as the float nearest to it (usually Python's
+  ``repr(float(Fraction(p, q)))``), e.g. ``1/5`` -> ``NAME_REAL_C(0.2)``; the sign
+  stays outside the macro.  A Rational coefficient of a product prints as one literal
+  (``NAME_REAL_C(0.2)*x[0]``), never as a quotient.  Floats print the same way.  Every
+  <math.h> call is the spec's macro (``NAME_SQRT``, ``NAME_FABS``, ``NAME_POW``; the
+  float or the double function), the sign cast ``(name_real)``.
 * ``b**n`` for integer ``n``: ``b*b*...*b`` (``1.0/(b*b)`` for ``n < 0``); the body
   builder (:mod:`codegen.sympy.body`) makes ``b`` a temporary first and turns
   large ``n`` into repeated squaring, so the chain is short.  ``b**(1/2)`` ->
-  ``sqrt(b)``, ``b**(-1/2)`` -> ``1.0/sqrt(b)``, ``b**(k + 1/2)`` -> ``b*...*b*sqrt(b)``.
-  Every other exponent prints as ``pow(b, e)``.
-* ``sign(a)`` -> ``((double)((a > 0) - (a < 0)))``: branch free, sgn(0) = 0 (and
+  ``sqrt(b)``, ``b**(-1/2)`` -> ``1.0/sqrt(b)``, ``b**(k + 1/2)`` -> ``b*...*b*sqrt(b)``
+  (in the macros above).  Every other exponent prints as ``pow(b, e)``.
+* ``sign(a)`` -> ``((name_real)((a > 0) - (a < 0)))``: branch free, sgn(0) = 0 (and
   sgn(NaN) = 0, since comparisons with NaN are false).
 * ``Abs`` -> ``fabs``; ``Piecewise`` -> nested ternaries ``((c) ? (a) : (b))``.
-* Single precision (``real=FLOAT``, ``--scalar float``): the same text with every
-  literal printed by :func:`codegen.c.literals.float_literal` (``0.2f``), every
-  <math.h> call the float one (``sinf``, ``sqrtf``, ``fabsf``, ``powf``) and the sign
-  cast ``(float)``, so no operand is promoted to double.
+* In a float build (``-DNAME_FLOAT``) the same text has float literals and float
+  calls, so no operand is promoted to double.
 * Constants such as ``pi`` are folded before printing (never ``M_PI``, which is not
   C99); any left over print as literals.
 * Every Symbol must be in the name map given to the printer (argument elements
@@ -35,11 +38,12 @@ from fractions import Fraction
 from typing import Mapping
 
 import sympy as sp
-from sympy.printing.c import C99CodePrinter
+from sympy.printing.c import C99CodePrinter, known_functions_C99
 from sympy.printing.precedence import PRECEDENCE, precedence
 
 from codegen import CodegenError
-from codegen.c.literals import DOUBLE, Scalar, double_literal  # the one literal printer (re-exported)
+from codegen.c.literals import MATH_FUNCTIONS, double_literal  # noqa: F401 (re-exported)
+from codegen.c.real import Real
 
 _MUL = PRECEDENCE["Mul"]
 _ATOM = PRECEDENCE["Atom"]
@@ -47,26 +51,24 @@ _ATOM = PRECEDENCE["Atom"]
 
 class TvswarmC99Printer(C99CodePrinter):
     """C99 printer with the conventions above.  ``names`` maps SymPy symbols to
-    their C spelling (``x[0]``, ``tmp3``, ``t``); ``real`` is the C scalar type
-    (:class:`codegen.c.literals.Scalar`, default double)."""
+    their C spelling (``x[0]``, ``tmp3``, ``t``); ``real`` is the spelling of the
+    spec's real type (:class:`codegen.c.real.Real`)."""
 
     printmethod = "_tvswarm_c99"
 
-    def __init__(self, names: Mapping[sp.Symbol, str], settings: dict | None = None,
-                 real: Scalar = DOUBLE):
+    def __init__(self, names: Mapping[sp.Symbol, str], settings: dict | None = None, *,
+                 real: Real):
         # order="none": terms in SymPy's canonical argument order (deterministic,
-        # hash-seed independent, and much faster than sorting every Add again)
-        s = {"strict": True, "order": "none"}
-        if real.name == "float":    # SymPy's own float spelling of math calls (sinf)
-            from sympy.codegen.ast import float32
-            from sympy.codegen.ast import real as sp_real
-            s["type_aliases"] = {sp_real: float32}
+        # hash-seed independent, and much faster than sorting every Add again);
+        # user_functions: SymPy's C name of each math function -> the spec's macro
+        s = {"strict": True, "order": "none",
+             "user_functions": {k: real.fn(c) for k, c in known_functions_C99.items()
+                                if isinstance(c, str) and c in MATH_FUNCTIONS}}
         s.update(settings or {})
         super().__init__(s)
         self._names = dict(names)
         self._real = real
         self._lit = real.literal
-        self._f = real.suffix
 
     # -- entry point ---------------------------------------------------------------
 
@@ -138,16 +140,16 @@ class TvswarmC99Printer(C99CodePrinter):
         return self._lit(float(expr))
 
     def _print_Zero(self, expr):
-        return "0.0" + self._f
+        return self._lit(0)
 
     def _print_One(self, expr):
-        return "1.0" + self._f
+        return self._lit(1)
 
     def _print_NegativeOne(self, expr):
-        return "-1.0" + self._f
+        return self._lit(-1)
 
     def _print_Half(self, expr):
-        return "0.5" + self._f
+        return self._lit(Fraction(1, 2))
 
     def _print_NumberSymbol(self, expr):
         return self._lit(float(expr.evalf(40)))
@@ -200,21 +202,22 @@ class TvswarmC99Printer(C99CodePrinter):
         b, e = expr.base, expr.exp
         if e.is_Integer:
             n = int(e)
+            one = self._lit(1)
             if n == 0:
-                return "1.0" + self._f
+                return one
             if n == 1:
                 return self._print(b)
             if n > 0:
                 return self._chain(b, n)
             if n == -1:
-                return "1.0%s/%s" % (self._f, self.parenthesize(b, _MUL))
-            return "1.0%s/(%s)" % (self._f, self._chain(b, -n))
+                return "%s/%s" % (one, self.parenthesize(b, _MUL))
+            return "%s/(%s)" % (one, self._chain(b, -n))
         if e.is_Rational and e.q == 2:
             n = int(e.p)
             root = "%s(%s)" % (self._real.fn("sqrt"), self._print(b))
             k = (abs(n) - 1) // 2
             body = root if k == 0 else "%s*%s" % (self._chain(b, k), root)
-            one = "1.0" + self._f
+            one = self._lit(1)
             return body if n > 0 else ("%s/%s" % (one, body) if k == 0 else "%s/(%s)" % (one, body))
         return "%s(%s, %s)" % (self._real.fn("pow"), self._print(b), self._print(e))
 

@@ -50,11 +50,11 @@ from symbolic.spec import Problem
 from codegen import CodegenError as _SharedCodegenError
 from codegen.c.config import SHARED_INDEX_MIN_M  # the rule both backends share
 from codegen.c.layer import render_files, write_files
-from codegen.c.literals import DOUBLE, Scalar
 from codegen.c.params import has_tau, macro_prefix
+from codegen.c.real import Real
 from codegen.c.literals import comment_text as _comment_text
 
-from .postprocess import Cleaned, clean, to_scalar
+from .postprocess import Cleaned, clean, to_real
 
 TEMPLATES = Path(__file__).resolve().parent / "templates"
 
@@ -66,7 +66,7 @@ TEMPLATES = Path(__file__).resolve().parent / "templates"
 CASADI_OPTIONS: dict[str, object] = {
     "with_header": False,
     "casadi_int": "int",
-    "casadi_real": "double",            # set to the config's scalar type
+    "casadi_real": "double",            # set to the spec's real type, name_real
     "with_export": False,
     "with_mem": False,
     "verbose": False,
@@ -247,7 +247,7 @@ def _kernels(problem: Problem, classes: list[CostClass], runtime: bool = False
     return kernels, pot
 
 
-def _runner(name: str, k: _Kernel, cleaned: Cleaned, real: str = "double") -> str:
+def _runner(name: str, k: _Kernel, cleaned: Cleaned, real: str) -> str:
     info = cleaned.kernels[k.entry]
     n_in, n_out = k.function.n_in(), k.function.n_out()
     if info.sz_arg < n_in or info.sz_res < n_out:
@@ -272,7 +272,7 @@ def _runner(name: str, k: _Kernel, cleaned: Cleaned, real: str = "double") -> st
 
 
 def _cases(kind: str, name: str, classes: list[CostClass], dynamics: str,
-           runtime: bool = False, f: str = "") -> str:
+           runtime: bool = False) -> str:
     out = []
     q = "prm, " if runtime else ""
     for c, cls in enumerate(classes, start=1):
@@ -285,7 +285,8 @@ def _cases(kind: str, name: str, classes: list[CostClass], dynamics: str,
             call = (f"{name}_run_p{c}(&t, x, {qi}phi);" if dynamics == "single"
                     else f"{name}_run_p{c}(&t, x, v, {qi}phi);")
         else:
-            call = (f"{name}_fill(S, {macro_prefix(name)}_M, 0.0{f});" if dynamics == "single"
+            call = (f"{name}_fill(S, {macro_prefix(name)}_M, {Real(name).literal(0)});"
+                    if dynamics == "single"
                     else f"{name}_run_s{c}(&t, x, v, {qi}S);")
         out.append(f"    case {c}: {call} return;")
     return "\n".join(out)
@@ -318,13 +319,13 @@ _NOTES = ("\n *   - Kernels read a NULL input pointer as zeros (CasADi semantics
           "\n *     is formed.")
 
 
-def kernel_fields(problem: Problem, constants: str = "runtime",
-                  real: Scalar = DOUBLE) -> dict[str, str]:
+def kernel_fields(problem: Problem, constants: str = "runtime") -> dict[str, str]:
     """The kernel emitter of this backend (:meth:`CasadiConfig.kernel_fields`): the
     fields of ``templates/source.c.tmpl`` and the shared header's backend fields,
-    in the C type ``real`` (CasADi's ``casadi_real``, then
-    :func:`~codegen.casadi.postprocess.to_scalar`)."""
+    in the spec's real type (CasADi's ``casadi_real`` is ``name_real``, then
+    :func:`~codegen.casadi.postprocess.to_real` spells its literals and math calls)."""
     name = problem.name
+    real = Real(name)
     rt = constants == "runtime"
     classes = cost_classes(problem, rt)
     of_agent = _class_of_agents(problem, classes)
@@ -335,7 +336,7 @@ def kernel_fields(problem: Problem, constants: str = "runtime",
     for k in kernels:
         cg.add(k.function)
     cleaned = clean(cg.dump(), f"{name}_cas")
-    code = to_scalar(cleaned.code, real)
+    code = to_real(cleaned.code, real)
 
     class_body, class_table = _class_of_body(name, of_agent)
     runners = "\n".join(_runner(name, k, cleaned, real.ctype) for k in kernels)
@@ -352,14 +353,14 @@ def kernel_fields(problem: Problem, constants: str = "runtime",
         "grad_cases": _cases("grad", name, classes, problem.kernel_dynamics, rt),
         "hessian_cases": _cases("hessian", name, classes, problem.kernel_dynamics, rt),
         "phi_cases": _cases("phi", name, classes, problem.kernel_dynamics, rt),
-        "S_cases": _cases("S", name, classes, problem.kernel_dynamics, rt, real.suffix),
+        "S_cases": _cases("S", name, classes, problem.kernel_dynamics, rt),
         **pot,
         **_runtime_fields(problem, rt, real),
     }
     return fields
 
 
-def _runtime_fields(problem: Problem, rt: bool, real: Scalar = DOUBLE) -> dict[str, str]:
+def _runtime_fields(problem: Problem, rt: bool, real: Real) -> dict[str, str]:
     """The run-time-parameter pieces of ``templates/source.c.tmpl``: ``NAME_prm`` packs
     [tau, agent i's cost parameters] for the agent kernels; the potential kernels get
     [R, d]."""
@@ -369,7 +370,7 @@ def _runtime_fields(problem: Problem, rt: bool, real: Scalar = DOUBLE) -> dict[s
                 "rd_arg": ""}
     K = 1 + len(problem.parameters)
     tau = has_tau(problem)
-    lines = [f"    prm[0] = {'p->tau' if tau else '0.0' + real.suffix};"]
+    lines = [f"    prm[0] = {'p->tau' if tau else real.literal(0)};"]
     if not tau and not problem.parameters:
         lines.insert(0, "    (void)p;")
     for k, par in enumerate(problem.parameters, start=1):
@@ -393,7 +394,7 @@ def render(problem: Problem, constants: str = "runtime", scalar: str = "double")
     as :class:`~codegen.casadi.config.CasadiConfig`."""
     from .config import CasadiConfig
     config = CasadiConfig(constants, scalar=scalar)
-    return render_files(problem, config, kernel_fields(problem, constants, config.real))
+    return render_files(problem, config, kernel_fields(problem, constants))
 
 
 def generate(derivation, out_dir: Path, *, verify: bool = False) -> list[Path]:

@@ -35,4 +35,4 @@ class CasadiConfig(BackendConfig):
 
     def kernel_fields(self, derivation) -> dict[str, str]:
         from .backend import kernel_fields
-        return kernel_fields(derivation.problem, self.constants, self.real)
+        return kernel_fields(derivation.problem, self.constants)

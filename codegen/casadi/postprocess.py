@@ -19,16 +19,17 @@ and compile with ``-std=c99 -pedantic -Wall -Wextra -Werror``, so this module:
 * refuses (:class:`CasadiOutputError`) any top-level construct it does not
   recognise, so a change in CasADi's output cannot slip through silently.
 
-:func:`to_scalar` then makes the cleaned code single precision when asked
-(``--scalar float``): CasADi's ``casadi_real`` option only changes the type, its
-literals (``2.``, ``5.0000000000000000e-01``) stay double and its math calls
-(``sin``, ``sqrt``, ``fabs``, ``pow``, ...) stay the double ones, which would promote
-every operand to double.  Every literal is reprinted by
-:func:`codegen.c.literals.c_literal`, every call of
-:data:`codegen.c.literals.MATH_FUNCTIONS` gets its ``f`` name, and a real used as
-a truth value (CasADi's ``(a2?a0:0)``, ``(!a2)``, ``a1&&a2``; clang's
-``-Wfloat-conversion`` flags them) is compared with 0 explicitly (``(a2!=0)?``,
-``(a2==0)``), which is the same truth value for every float, NaN included.
+:func:`to_real` then spells the cleaned code in the spec's real type, so that the one
+file serves double and float (:mod:`codegen.c.real`): CasADi's ``casadi_real`` option
+(``name_real``) only changes the type, its literals (``2.``,
+``5.0000000000000000e-01``) and its math calls (``sin``, ``sqrt``, ``fabs``, ``pow``,
+...) are the double ones, which would promote every operand of a float build to
+double.  Every literal is reprinted as the spec's literal (``NAME_REAL_C(0.5)``, of
+the double CasADi holds), every call of :data:`codegen.c.literals.MATH_FUNCTIONS` is
+the spec's macro (``NAME_SIN``), and a real used as a truth value (CasADi's
+``(a2?a0:0)``, ``(!a2)``, ``a1&&a2``; clang's ``-Wfloat-conversion`` flags them) is
+compared with 0 explicitly (``(a2!=0)?``, ``(a2==0)``), which is the same truth value
+for every double and float, NaN included.
 """
 
 from __future__ import annotations
@@ -37,7 +38,8 @@ import re
 from dataclasses import dataclass
 
 from codegen import CodegenError
-from codegen.c.literals import MATH_FUNCTIONS, Scalar
+from codegen.c.literals import MATH_FUNCTIONS
+from codegen.c.real import Real
 
 
 class CasadiOutputError(CodegenError):
@@ -266,13 +268,10 @@ _LOGIC = re.compile(r"\b(a\d+)(&&|\|\|)(a\d+)\b")
 _MATH_CALL = re.compile(r"\b(" + "|".join(MATH_FUNCTIONS) + r")\s*\(")
 
 
-def to_scalar(code: str, real: Scalar) -> str:
-    """Cleaned CasADi code in the C type ``real``: unchanged for double; for float,
-    literals and math calls of every non-comment, non-preprocessor line rewritten
-    (module docstring).  Refuses (:class:`CasadiOutputError`) code that still names
-    ``double`` afterwards."""
-    if real.name == "double":
-        return code
+def to_real(code: str, real: Real) -> str:
+    """Cleaned CasADi code in the spec's real type ``real``: the literals and math
+    calls of every non-comment, non-preprocessor line rewritten (module docstring).
+    Refuses (:class:`CasadiOutputError`) code that still names ``double`` afterwards."""
     out = []
     for line in code.split("\n"):
         s = line.strip()
@@ -285,7 +284,7 @@ def to_scalar(code: str, real: Scalar) -> str:
         line = _COND.sub(r"(\1!=0)?", line)
         line = _LOGIC.sub(lambda m: f"{m.group(1)}!=0{m.group(2)}{m.group(3)}!=0", line)
         if re.search(r"\bdouble\b", line):
-            raise CasadiOutputError(f"CasADi output names double in a {real.name} "
-                                    f"controller: {line.strip()!r}")
+            raise CasadiOutputError(f"CasADi output names double, not {real.ctype}: "
+                                    f"{line.strip()!r}")
         out.append(line)
     return "\n".join(out)

@@ -28,6 +28,7 @@ from codegen.c.literals import comment_text as _comment_text
 from codegen.c.literals import double_literal
 from codegen.c.paper import cite_text
 from codegen.c.params import macro_prefix
+from codegen.c.real import Real
 from symbolic.derive import AGENT_INDEX, TAU, parameter_values, runtime_phi_single
 from symbolic.potential import potential_terms
 
@@ -39,7 +40,7 @@ from .structure import AffineProgram, constant_hessian, emit_affine
 
 @dataclass(frozen=True)
 class _Param:
-    ctype: str      # "double", "const double *", "int", "double *" (or float)
+    ctype: str      # "name_real", "const name_real *", "int", "name_real *"
     name: str
     doc: str
 
@@ -82,7 +83,7 @@ class _Emitter:
         self.source: dict[int, object] = {a.i: a for a in derivation.agents}
         if self.rt and self.p.m >= config.shared_index_min_m and derivation.templates:
             self.state_names[AGENT_INDEX] = "prm_i"
-            self.param_src["prm_i"] = f"({config.real.ctype})i"
+            self.param_src["prm_i"] = f"({Real(self.name).ctype})i"
             for a, k in zip(derivation.agents, derivation.template_of):
                 tpl = None if k is None else derivation.templates[k]
                 if tpl is not None and AGENT_INDEX not in tpl.hessian.free_symbols:
@@ -96,7 +97,7 @@ class _Emitter:
             self.pot_names[pot.d] = "d"
         self._rt_phi: dict[tuple, object] = {}
         self.I = self.cfg.indent
-        self.real = self.cfg.real          # the C scalar type (codegen.c.literals.Scalar)
+        self.real = Real(self.name)        # the spec's real type (codegen.c.real)
         self.R = self.real.ctype
         self.max_ops: dict[str, int] = {}
         self.shared_arrays: dict[str, str] = {}   # fused coefficient arrays, by content
@@ -137,7 +138,7 @@ class _Emitter:
                 if p.ctype != f"{self.R} *" and p.name not in used_c]
 
     def _param_prologue(self, body: Body) -> list[str]:
-        """``const double prm_w = p->w[i - 1];`` (in the scalar type) for each run-time
+        """``const name_real prm_w = p->w[i - 1];`` (in the real type) for each run-time
         parameter the body uses (tau first, then the spec's order)."""
         used = {self.state_names[s] for s in body.free_symbols() if s in self.state_names}
         return [f"{self.I}const {self.R} {local} = {src};"
@@ -304,7 +305,8 @@ class _Emitter:
         aff = got[1].map(outs)
         if aff is None:
             return None
-        kernel = emit_affine(aff, fname, arr, self.state_names, self.cfg, self.shared_arrays)
+        kernel = emit_affine(aff, fname, arr, self.state_names, self.cfg, self.shared_arrays,
+                             real=self.real)
         # run-time scalars the map reads (tau; the agent index in the time terms of a
         # shared kernel): each read once into its local, before its first use
         lines, used = list(kernel.lines), set(kernel.used)
@@ -371,7 +373,7 @@ class _Emitter:
         params += self._agent_params(True, "S", "[M] output: zeros (S_i belongs to the double "
                                                "integrator)", v_used=False)[2 if self.rt else 0:]
         body = ([f"{I}(void)p;"] if self.rt else []) + [f"{I}(void)t;", f"{I}(void)x;", f"{I}(void)v;",
-                f"{I}{n}_fill(S, {N}_M, (i < 1 || i > {N}_N) ? NAN : 0.0{self.real.suffix});"]
+                f"{I}{n}_fill(S, {N}_M, (i < 1 || i > {N}_N) ? NAN : {self.real.literal(0)});"]
         doc = self._doc(f"{n}_S: S_i is a term of the double integrator (Theorem "
                         f"theoremswarmdouble); this spec is a single integrator, so S is zero.",
                         params, 0)
@@ -443,8 +445,8 @@ class _Emitter:
         return chunks, max_grad_ops
 
 def _assignment_lines(pr: TvswarmC99Printer, body: Body, indent: str,
-                      real: str = "double") -> list[str]:
-    """``const double tmpK = ...;`` (``real`` is the scalar type; ``const int`` for a
+                      real: str) -> list[str]:
+    """``const name_real tmpK = ...;`` (``real`` is the real type; ``const int`` for a
     comparison CSE pulled out)."""
     out = []
     for s, e in body.assignments:

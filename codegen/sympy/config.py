@@ -41,12 +41,12 @@ class SympyConfig(BackendConfig):
         generation time).  Off: the generic CSE path for every cost.
     ``loop_min_m``
         With ``structure``, state dimensions M >= this apply the dense blocks of the
-        fused map by loops over ``static const double`` arrays; smaller M unrolls.
+        fused map by loops over ``static const name_real`` arrays; smaller M unrolls.
     ``shared_index_min_m``
         With run-time constants and M >= this: the agents of one cost that uses the
         agent index i share one static function per kernel, printed from the
-        derivation's template with i a run-time value (``const double prm_i =
-        (double)i;``): one CSE (or fused map) per cost instead of one per agent, which is
+        derivation's template with i a run-time value (``const name_real prm_i =
+        (name_real)i;``): one CSE (or fused map) per cost instead of one per agent, which is
         most of the generation time of a large artifact.  Below it (the paper examples,
         M = 2) each agent's kernels have i folded in: a product by i is then a constant
         (paper_single φ_i: 19 ops instead of 24).  Never when H_i itself depends on i.

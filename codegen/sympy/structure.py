@@ -58,6 +58,7 @@ from flint import fmpq, fmpz, fmpz_mat
 from .body import build_body, count_ops
 from .config import SympyConfig
 from codegen.c.printer import TvswarmC99Printer
+from codegen.c.real import Real
 
 _ONE = sp.S.One
 _FONE = fmpq(1)
@@ -444,7 +445,8 @@ def _parts(aff: Affine) -> list[tuple[int, tuple]]:
 
 
 def emit_affine(aff: Affine, fname: str, out: str, names: Mapping[sp.Symbol, str],
-                config: SympyConfig, shared: dict[str, str] | None = None) -> AffineKernel:
+                config: SympyConfig, shared: dict[str, str] | None = None, *,
+                real: Real) -> AffineKernel:
     """C for ``out[r] = ...`` of the fused map (see the module docstring).  ``shared``
     maps the initialiser text of arrays already emitted (by other agents' kernels of the
     same file) to their names, so identical coefficient arrays are emitted once.
@@ -453,8 +455,7 @@ def emit_affine(aff: Affine, fname: str, out: str, names: Mapping[sp.Symbol, str
     local array of ``prm_tau`` times the columns (one multiply per column)."""
     shared = {} if shared is None else shared
     I, M = config.indent, len(aff.coef)
-    real = config.real                      # the C scalar type (``--scalar``)
-    R = real.ctype
+    R = real.ctype                          # the spec's real type (codegen.c.real)
     # atoms: one CSE pool, every atom bound to a temporary
     atom_body = build_body((), list(aff.atoms), config) if aff.atoms else None
     temps = dict(names)
@@ -582,7 +583,7 @@ def _proportional(idx: list[tuple[int, int]], mats: dict, M: int) -> list[list[t
 GROUP = 4   #: columns per pass over the accumulator in the loop form
 
 
-def _axpy_lines(I: str, arr: str, src: str, n: int, M: int, R: str = "double") -> list[str]:
+def _axpy_lines(I: str, arr: str, src: str, n: int, M: int, R: str) -> list[str]:
     """acc[r] += Σ_c arr[c][r] src[c], ``GROUP`` columns per pass over acc (fewer loads
     and stores of acc; the sum order is written out, so no reassociation is needed
     for the compiler to vectorise over r), then the remaining columns one by one."""

@@ -13,16 +13,18 @@
  * relative position x_3 - x_1 = (1.0, 0.5), a neighbour since t = 0, and agent 5 at
  * x_3 - x_5 = (-2.0, 0.3), which came within R later.  It prints u_3 and phi_3 with
  * the spec's values, then u_3 with beta = 3 and phi_3 with tau = 2 (tuned at run
- * time). */
+ * time).  Its reals are paper_single_real: double, or float when this file and the
+ * library are both compiled with -DPAPER_SINGLE_FLOAT (tvswarm codegen --scalar float
+ * writes that into the Makefile). */
 #include <stdio.h>
 #include "paper_single.h"
 
 int main(void) {
-    const double x[PAPER_SINGLE_M] = {0.2, -1.0};
-    const double rel_x[2 * PAPER_SINGLE_M] = {1.0, 0.5, -2.0, 0.3};
+    const paper_single_real x[PAPER_SINGLE_M] = {0.2, -1.0};
+    const paper_single_real rel_x[2 * PAPER_SINGLE_M] = {1.0, 0.5, -2.0, 0.3};
     const int initial[2] = {1, 0};
     const int nbr[2] = {1, 5};          /* the neighbours' agent indices j (for d_ij) */
-    double u[PAPER_SINGLE_M], phi[PAPER_SINGLE_M];
+    paper_single_real u[PAPER_SINGLE_M], phi[PAPER_SINGLE_M];
     paper_single_params p = paper_single_params_default();   /* the spec's values */
     paper_single_agent me;              /* agent 3 at t = 1.5 (v: unused, single integrator) */
     paper_single_neighbours nb;         /* its two neighbour rows */

@@ -8,9 +8,9 @@ from pathlib import Path
 
 from codegen import CodegenError
 from codegen.atomic import OutputError, atomic_output
+from codegen.c.real import float_cflags
 from codegen.emit import generate
 from codegen.footprint import FootprintError, footprints, render, to_json
-from codegen.toolchain import FLOAT_WARNINGS
 from symbolic.spec import load_spec
 
 from .options import CheckFailed, UsageError, add_backend, add_force, add_scalar, add_spec
@@ -39,7 +39,7 @@ def run(args) -> int:
         return report(out / f"{problem.name}.c",
                       f"{problem.name} ({args.backend} backend, {args.scalar})",
                       args.report, report_json,
-                      FLOAT_WARNINGS if args.scalar == "float" else ())
+                      float_cflags(problem.name) if args.scalar == "float" else ())
     return 0
 
 

@@ -67,12 +67,12 @@ def add_backend(p: argparse.ArgumentParser) -> None:
 
 
 def add_scalar(p: argparse.ArgumentParser) -> None:
-    """``--scalar {double,float}``: the C type of the generated controller."""
+    """``--scalar {double,float}``: the C type the controller is built in."""
     from codegen.c.literals import SCALARS
     p.add_argument("--scalar", choices=SCALARS, default="double",
-                   help="C scalar type of the controller (default double; float: "
-                        "single-precision C with f literals and sinf/sqrtf/..., no "
-                        "promotion to double)")
+                   help="C scalar type the controller is built in (default double; "
+                        "float: the same .h/.c compiled with -DNAME_FLOAT, float "
+                        "literals and sinf/sqrtf/..., no promotion to double)")
 
 
 def add_force(p: argparse.ArgumentParser, what: str = "DIR") -> None:

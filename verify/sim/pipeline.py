@@ -25,7 +25,7 @@ from symbolic.assumptions import (AssumptionReport, cached_assumptions, check_as
                                   skipped_report)
 from symbolic.derive import Derivation, derive
 from symbolic.spec import Problem
-from verify.sim.harness.build import FLOAT_DEFINES, start_build
+from verify.sim.harness.build import float_defines, start_build
 from verify.sim.harness.loader import law_defines, load_harness, simulate
 from verify.sim.initial import initial_state
 from verify.sim.metrics import Metrics, compute_metrics
@@ -138,7 +138,7 @@ def start_generate_and_build(der: Derivation, out: Path, backend: str = "sympy",
     paths = generate(der, gen_dir, backend=backend, scalar=scalar)
     build = start_build(gen_dir, der.problem.name, out / "build",
                         defines=law_defines(der.problem)
-                        + (FLOAT_DEFINES if scalar == "float" else ()))
+                        + (float_defines(der.problem.name) if scalar == "float" else ()))
     return build, paths
 
 

@@ -15,8 +15,8 @@
 #include "weighted_params.h"
 
 int main(void) {
-    const double x[WEIGHTED_PARAMS_M] = {0.2, -1.0};
-    double g[WEIGHTED_PARAMS_M], phi[WEIGHTED_PARAMS_M];
+    const weighted_params_real x[WEIGHTED_PARAMS_M] = {0.2, -1.0};
+    weighted_params_real g[WEIGHTED_PARAMS_M], phi[WEIGHTED_PARAMS_M];
     weighted_params_params p = weighted_params_params_default();
 
     weighted_params_grad(&p, 3, 1.5, x, g);

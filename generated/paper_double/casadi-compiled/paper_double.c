@@ -27,6 +27,19 @@
  */
 #include "paper_double.h"
 
+/* the <math.h> functions this file calls, in the real type of paper_double.h */
+#if PAPER_DOUBLE_FLOAT
+#define PAPER_DOUBLE_COS  cosf
+#define PAPER_DOUBLE_LOG  logf
+#define PAPER_DOUBLE_SIN  sinf
+#define PAPER_DOUBLE_SQRT sqrtf
+#else
+#define PAPER_DOUBLE_COS  cos
+#define PAPER_DOUBLE_LOG  log
+#define PAPER_DOUBLE_SIN  sin
+#define PAPER_DOUBLE_SQRT sqrt
+#endif
+
 #include <math.h>
 
 /* ------------------------------------------------------------------------- */
@@ -45,7 +58,7 @@
 #include <math.h>
 
 #ifndef casadi_real
-#define casadi_real double
+#define casadi_real paper_double_real
 #endif
 
 #ifndef casadi_int
@@ -93,23 +106,23 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a1=sin(a1);
-  a1=(2.*a1);
-  a3=1.;
+  a1=PAPER_DOUBLE_SIN(a1);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
+  a3=PAPER_DOUBLE_REAL_C(1.0);
   a3=(a2+a3);
   a1=(a1/a3);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=1.0000000000000001e-01;
+  a1=PAPER_DOUBLE_REAL_C(0.1);
   a1=(a1*a2);
-  a1=sin(a1);
+  a1=PAPER_DOUBLE_SIN(a1);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -118,9 +131,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_DOUBLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_DOUBLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -132,19 +145,19 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
-  a1=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a3=(a1*a2);
-  a4=sin(a3);
+  a4=PAPER_DOUBLE_SIN(a3);
   a1=(a1*a4);
-  a5=1.;
+  a5=PAPER_DOUBLE_REAL_C(1.0);
   a5=(a2+a5);
   a1=(a1/a5);
-  a3=cos(a3);
+  a3=PAPER_DOUBLE_COS(a3);
   a3=(a3/a5);
   a6=(a3/a5);
   a1=(a1+a6);
-  a4=(2.*a4);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a4);
   a4=(a4/a5);
   a6=(a4/a5);
   a3=(a3-a6);
@@ -153,26 +166,26 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a7=(a7-a6);
   a1=(a1+a7);
   a1=(-a1);
-  a1=(2.*a1);
-  a3=(2.*a3);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a1=(a1+a3);
-  a3=2.;
+  a3=PAPER_DOUBLE_REAL_C(2.0);
   a1=(a1/a3);
   a0=(a0+a1);
-  a1=4.;
+  a1=PAPER_DOUBLE_REAL_C(4.0);
   a7=arg[1]? arg[1][0] : 0;
   a7=(a7+a4);
   a7=(a1*a7);
   a0=(a0+a7);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
-  a0=2.0000000000000004e-02;
-  a7=1.0000000000000001e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.020000000000000004);
+  a7=PAPER_DOUBLE_REAL_C(0.1);
   a7=(a7*a2);
-  a2=sin(a7);
+  a2=PAPER_DOUBLE_SIN(a7);
   a0=(a0*a2);
-  a4=2.0000000000000001e-01;
-  a7=cos(a7);
+  a4=PAPER_DOUBLE_REAL_C(0.2);
+  a7=PAPER_DOUBLE_COS(a7);
   a4=(a4*a7);
   a0=(a0-a4);
   a0=(a0/a3);
@@ -190,35 +203,35 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=5.0000000000000000e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.5);
   a1=arg[0]? arg[0][0] : 0;
   a0=(a0*a1);
-  a2=cos(a0);
-  a3=1.;
+  a2=PAPER_DOUBLE_COS(a0);
+  a3=PAPER_DOUBLE_REAL_C(1.0);
   a3=(a1+a3);
   a2=(a2/a3);
-  a0=sin(a0);
-  a0=(2.*a0);
+  a0=PAPER_DOUBLE_SIN(a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   a0=(a0/a3);
   a3=(a0/a3);
   a2=(a2-a3);
-  a2=(2.*a2);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a3=arg[1]? arg[1][0] : 0;
   a3=(a3+a0);
-  a3=(2.*a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a2=(a2+a3);
-  a3=2.;
+  a3=PAPER_DOUBLE_REAL_C(2.0);
   a2=(a2/a3);
   if (res[0]!=0) res[0][0]=a2;
-  a2=2.0000000000000001e-01;
-  a0=1.0000000000000001e-01;
+  a2=PAPER_DOUBLE_REAL_C(0.2);
+  a0=PAPER_DOUBLE_REAL_C(0.1);
   a0=(a0*a1);
-  a1=cos(a0);
+  a1=PAPER_DOUBLE_COS(a0);
   a2=(a2*a1);
   a1=arg[1]? arg[1][1] : 0;
-  a0=sin(a0);
+  a0=PAPER_DOUBLE_SIN(a0);
   a1=(a1+a0);
-  a1=(2.*a1);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
   a2=(a2+a1);
   a2=(a2/a3);
   if (res[0]!=0) res[0][1]=a2;
@@ -230,25 +243,25 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=4.;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(4.0);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
-  a2=1.;
+  a2=PAPER_DOUBLE_REAL_C(1.0);
   a2=(a3+a2);
   a1=(a1/a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=1.0000000000000001e-01;
+  a1=PAPER_DOUBLE_REAL_C(0.1);
   a1=(a1*a3);
-  a1=sin(a1);
-  a1=(2.*a1);
+  a1=PAPER_DOUBLE_SIN(a1);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -257,9 +270,9 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_DOUBLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_DOUBLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -271,22 +284,22 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
-  a1=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a3=(a1*a2);
-  a4=sin(a3);
+  a4=PAPER_DOUBLE_SIN(a3);
   a1=(a1*a4);
   a1=(-a1);
-  a1=(2.*a1);
-  a5=1.;
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
+  a5=PAPER_DOUBLE_REAL_C(1.0);
   a5=(a2+a5);
   a1=(a1/a5);
-  a3=cos(a3);
-  a3=(2.*a3);
+  a3=PAPER_DOUBLE_COS(a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a3=(a3/a5);
   a6=(a3/a5);
   a1=(a1-a6);
-  a6=4.;
+  a6=PAPER_DOUBLE_REAL_C(4.0);
   a4=(a6*a4);
   a4=(a4/a5);
   a7=(a4/a5);
@@ -295,10 +308,10 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a7=(a7/a5);
   a8=(a8-a7);
   a1=(a1-a8);
-  a1=(2.*a1);
-  a3=(2.*a3);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a1=(a1+a3);
-  a3=2.;
+  a3=PAPER_DOUBLE_REAL_C(2.0);
   a1=(a1/a3);
   a0=(a0+a1);
   a1=arg[1]? arg[1][0] : 0;
@@ -307,20 +320,20 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a0=(a0+a1);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
-  a0=4.0000000000000008e-02;
-  a1=1.0000000000000001e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.04000000000000001);
+  a1=PAPER_DOUBLE_REAL_C(0.1);
   a1=(a1*a2);
-  a2=sin(a1);
+  a2=PAPER_DOUBLE_SIN(a1);
   a0=(a0*a2);
-  a4=4.0000000000000002e-01;
-  a1=cos(a1);
+  a4=PAPER_DOUBLE_REAL_C(0.4);
+  a1=PAPER_DOUBLE_COS(a1);
   a4=(a4*a1);
   a0=(a0-a4);
   a0=(a0/a3);
   a3=arg[2]? arg[2][1] : 0;
   a0=(a0-a3);
   a3=arg[1]? arg[1][1] : 0;
-  a2=(2.*a2);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a3=(a3+a2);
   a6=(a6*a3);
   a0=(a0-a6);
@@ -332,38 +345,38 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=5.0000000000000000e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.5);
   a1=arg[0]? arg[0][0] : 0;
   a0=(a0*a1);
-  a2=cos(a0);
-  a2=(2.*a2);
-  a3=1.;
+  a2=PAPER_DOUBLE_COS(a0);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
+  a3=PAPER_DOUBLE_REAL_C(1.0);
   a3=(a1+a3);
   a2=(a2/a3);
-  a4=4.;
-  a0=sin(a0);
+  a4=PAPER_DOUBLE_REAL_C(4.0);
+  a0=PAPER_DOUBLE_SIN(a0);
   a4=(a4*a0);
   a4=(a4/a3);
   a3=(a4/a3);
   a2=(a2-a3);
-  a2=(2.*a2);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a3=arg[1]? arg[1][0] : 0;
   a3=(a3+a4);
-  a3=(2.*a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a2=(a2+a3);
-  a3=2.;
+  a3=PAPER_DOUBLE_REAL_C(2.0);
   a2=(a2/a3);
   if (res[0]!=0) res[0][0]=a2;
-  a2=4.0000000000000002e-01;
-  a4=1.0000000000000001e-01;
+  a2=PAPER_DOUBLE_REAL_C(0.4);
+  a4=PAPER_DOUBLE_REAL_C(0.1);
   a4=(a4*a1);
-  a1=cos(a4);
+  a1=PAPER_DOUBLE_COS(a4);
   a2=(a2*a1);
   a1=arg[1]? arg[1][1] : 0;
-  a4=sin(a4);
-  a4=(2.*a4);
+  a4=PAPER_DOUBLE_SIN(a4);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a4);
   a1=(a1+a4);
-  a1=(2.*a1);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
   a2=(a2+a1);
   a2=(a2/a3);
   if (res[0]!=0) res[0][1]=a2;
@@ -375,26 +388,26 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=6.;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(6.0);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
-  a2=1.;
+  a2=PAPER_DOUBLE_REAL_C(1.0);
   a2=(a3+a2);
   a1=(a1/a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=3.;
-  a2=1.0000000000000001e-01;
+  a1=PAPER_DOUBLE_REAL_C(3.0);
+  a2=PAPER_DOUBLE_REAL_C(0.1);
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -403,9 +416,9 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_DOUBLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_DOUBLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -417,22 +430,22 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
-  a1=1.5000000000000000e+00;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(1.5);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a4=sin(a2);
+  a4=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a4);
-  a5=1.;
+  a5=PAPER_DOUBLE_REAL_C(1.0);
   a5=(a3+a5);
   a1=(a1/a5);
-  a6=3.;
-  a2=cos(a2);
+  a6=PAPER_DOUBLE_REAL_C(3.0);
+  a2=PAPER_DOUBLE_COS(a2);
   a2=(a6*a2);
   a2=(a2/a5);
   a7=(a2/a5);
   a1=(a1+a7);
-  a7=6.;
+  a7=PAPER_DOUBLE_REAL_C(6.0);
   a7=(a7*a4);
   a7=(a7/a5);
   a4=(a7/a5);
@@ -442,26 +455,26 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a8=(a8-a4);
   a1=(a1+a8);
   a1=(-a1);
-  a1=(2.*a1);
-  a2=(2.*a2);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a1=(a1+a2);
-  a2=2.;
+  a2=PAPER_DOUBLE_REAL_C(2.0);
   a1=(a1/a2);
   a0=(a0+a1);
-  a1=4.;
+  a1=PAPER_DOUBLE_REAL_C(4.0);
   a8=arg[1]? arg[1][0] : 0;
   a8=(a8+a7);
   a8=(a1*a8);
   a0=(a0+a8);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
-  a0=6.0000000000000012e-02;
-  a8=1.0000000000000001e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.06000000000000001);
+  a8=PAPER_DOUBLE_REAL_C(0.1);
   a8=(a8*a3);
-  a3=sin(a8);
+  a3=PAPER_DOUBLE_SIN(a8);
   a0=(a0*a3);
-  a7=6.0000000000000009e-01;
-  a8=cos(a8);
+  a7=PAPER_DOUBLE_REAL_C(0.6000000000000001);
+  a8=PAPER_DOUBLE_COS(a8);
   a7=(a7*a8);
   a0=(a0-a7);
   a0=(a0/a2);
@@ -480,39 +493,39 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=3.;
-  a1=5.0000000000000000e-01;
+  a0=PAPER_DOUBLE_REAL_C(3.0);
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a3=cos(a1);
+  a3=PAPER_DOUBLE_COS(a1);
   a3=(a0*a3);
-  a4=1.;
+  a4=PAPER_DOUBLE_REAL_C(1.0);
   a4=(a2+a4);
   a3=(a3/a4);
-  a5=6.;
-  a1=sin(a1);
+  a5=PAPER_DOUBLE_REAL_C(6.0);
+  a1=PAPER_DOUBLE_SIN(a1);
   a5=(a5*a1);
   a5=(a5/a4);
   a4=(a5/a4);
   a3=(a3-a4);
-  a3=(2.*a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a4=arg[1]? arg[1][0] : 0;
   a4=(a4+a5);
-  a4=(2.*a4);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a4);
   a3=(a3+a4);
-  a4=2.;
+  a4=PAPER_DOUBLE_REAL_C(2.0);
   a3=(a3/a4);
   if (res[0]!=0) res[0][0]=a3;
-  a3=6.0000000000000009e-01;
-  a5=1.0000000000000001e-01;
+  a3=PAPER_DOUBLE_REAL_C(0.6000000000000001);
+  a5=PAPER_DOUBLE_REAL_C(0.1);
   a5=(a5*a2);
-  a2=cos(a5);
+  a2=PAPER_DOUBLE_COS(a5);
   a3=(a3*a2);
   a2=arg[1]? arg[1][1] : 0;
-  a5=sin(a5);
+  a5=PAPER_DOUBLE_SIN(a5);
   a0=(a0*a5);
   a2=(a2+a0);
-  a2=(2.*a2);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a3=(a3+a2);
   a3=(a3/a4);
   if (res[0]!=0) res[0][1]=a3;
@@ -524,26 +537,26 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=8.;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(8.0);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
-  a2=1.;
+  a2=PAPER_DOUBLE_REAL_C(1.0);
   a2=(a3+a2);
   a1=(a1/a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=4.;
-  a2=1.0000000000000001e-01;
+  a1=PAPER_DOUBLE_REAL_C(4.0);
+  a2=PAPER_DOUBLE_REAL_C(0.1);
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -552,9 +565,9 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_DOUBLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_DOUBLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -566,21 +579,21 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
-  a1=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a3=sin(a1);
-  a4=(2.*a3);
-  a5=1.;
+  a3=PAPER_DOUBLE_SIN(a1);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a3);
+  a5=PAPER_DOUBLE_REAL_C(1.0);
   a5=(a2+a5);
   a4=(a4/a5);
-  a6=4.;
-  a1=cos(a1);
+  a6=PAPER_DOUBLE_REAL_C(4.0);
+  a1=PAPER_DOUBLE_COS(a1);
   a1=(a6*a1);
   a1=(a1/a5);
   a7=(a1/a5);
   a4=(a4+a7);
-  a7=8.;
+  a7=PAPER_DOUBLE_REAL_C(8.0);
   a7=(a7*a3);
   a7=(a7/a5);
   a3=(a7/a5);
@@ -590,10 +603,10 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a8=(a8-a3);
   a4=(a4+a8);
   a4=(-a4);
-  a4=(2.*a4);
-  a1=(2.*a1);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a4);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
   a4=(a4+a1);
-  a1=2.;
+  a1=PAPER_DOUBLE_REAL_C(2.0);
   a4=(a4/a1);
   a0=(a0+a4);
   a4=arg[1]? arg[1][0] : 0;
@@ -602,13 +615,13 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a0=(a0+a4);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
-  a0=8.0000000000000016e-02;
-  a4=1.0000000000000001e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.08000000000000002);
+  a4=PAPER_DOUBLE_REAL_C(0.1);
   a4=(a4*a2);
-  a2=sin(a4);
+  a2=PAPER_DOUBLE_SIN(a4);
   a0=(a0*a2);
-  a7=8.0000000000000004e-01;
-  a4=cos(a4);
+  a7=PAPER_DOUBLE_REAL_C(0.8);
+  a4=PAPER_DOUBLE_COS(a4);
   a7=(a7*a4);
   a0=(a0-a7);
   a0=(a0/a1);
@@ -627,39 +640,39 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=4.;
-  a1=5.0000000000000000e-01;
+  a0=PAPER_DOUBLE_REAL_C(4.0);
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a3=cos(a1);
+  a3=PAPER_DOUBLE_COS(a1);
   a3=(a0*a3);
-  a4=1.;
+  a4=PAPER_DOUBLE_REAL_C(1.0);
   a4=(a2+a4);
   a3=(a3/a4);
-  a5=8.;
-  a1=sin(a1);
+  a5=PAPER_DOUBLE_REAL_C(8.0);
+  a1=PAPER_DOUBLE_SIN(a1);
   a5=(a5*a1);
   a5=(a5/a4);
   a4=(a5/a4);
   a3=(a3-a4);
-  a3=(2.*a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a4=arg[1]? arg[1][0] : 0;
   a4=(a4+a5);
-  a4=(2.*a4);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a4);
   a3=(a3+a4);
-  a4=2.;
+  a4=PAPER_DOUBLE_REAL_C(2.0);
   a3=(a3/a4);
   if (res[0]!=0) res[0][0]=a3;
-  a3=8.0000000000000004e-01;
-  a5=1.0000000000000001e-01;
+  a3=PAPER_DOUBLE_REAL_C(0.8);
+  a5=PAPER_DOUBLE_REAL_C(0.1);
   a5=(a5*a2);
-  a2=cos(a5);
+  a2=PAPER_DOUBLE_COS(a5);
   a3=(a3*a2);
   a2=arg[1]? arg[1][1] : 0;
-  a5=sin(a5);
+  a5=PAPER_DOUBLE_SIN(a5);
   a0=(a0*a5);
   a2=(a2+a0);
-  a2=(2.*a2);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a3=(a3+a2);
   a3=(a3/a4);
   if (res[0]!=0) res[0][1]=a3;
@@ -671,26 +684,26 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=10.;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(10.0);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
-  a2=1.;
+  a2=PAPER_DOUBLE_REAL_C(1.0);
   a2=(a3+a2);
   a1=(a1/a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=5.;
-  a2=1.0000000000000001e-01;
+  a1=PAPER_DOUBLE_REAL_C(5.0);
+  a2=PAPER_DOUBLE_REAL_C(0.1);
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -699,9 +712,9 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_DOUBLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_DOUBLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -713,22 +726,22 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
-  a1=2.5000000000000000e+00;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(2.5);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a4=sin(a2);
+  a4=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a4);
-  a5=1.;
+  a5=PAPER_DOUBLE_REAL_C(1.0);
   a5=(a3+a5);
   a1=(a1/a5);
-  a6=5.;
-  a2=cos(a2);
+  a6=PAPER_DOUBLE_REAL_C(5.0);
+  a2=PAPER_DOUBLE_COS(a2);
   a2=(a6*a2);
   a2=(a2/a5);
   a7=(a2/a5);
   a1=(a1+a7);
-  a7=10.;
+  a7=PAPER_DOUBLE_REAL_C(10.0);
   a7=(a7*a4);
   a7=(a7/a5);
   a4=(a7/a5);
@@ -738,24 +751,24 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a8=(a8-a4);
   a1=(a1+a8);
   a1=(-a1);
-  a1=(2.*a1);
-  a2=(2.*a2);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a1=(a1+a2);
-  a2=2.;
+  a2=PAPER_DOUBLE_REAL_C(2.0);
   a1=(a1/a2);
   a0=(a0+a1);
-  a1=4.;
+  a1=PAPER_DOUBLE_REAL_C(4.0);
   a8=arg[1]? arg[1][0] : 0;
   a8=(a8+a7);
   a8=(a1*a8);
   a0=(a0+a8);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
-  a0=1.0000000000000001e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.1);
   a3=(a0*a3);
-  a8=sin(a3);
+  a8=PAPER_DOUBLE_SIN(a3);
   a0=(a0*a8);
-  a3=cos(a3);
+  a3=PAPER_DOUBLE_COS(a3);
   a0=(a0-a3);
   a0=(a0/a2);
   a2=arg[2]? arg[2][1] : 0;
@@ -773,37 +786,37 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=5.;
-  a1=5.0000000000000000e-01;
+  a0=PAPER_DOUBLE_REAL_C(5.0);
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a3=cos(a1);
+  a3=PAPER_DOUBLE_COS(a1);
   a3=(a0*a3);
-  a4=1.;
+  a4=PAPER_DOUBLE_REAL_C(1.0);
   a4=(a2+a4);
   a3=(a3/a4);
-  a5=10.;
-  a1=sin(a1);
+  a5=PAPER_DOUBLE_REAL_C(10.0);
+  a1=PAPER_DOUBLE_SIN(a1);
   a5=(a5*a1);
   a5=(a5/a4);
   a4=(a5/a4);
   a3=(a3-a4);
-  a3=(2.*a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a4=arg[1]? arg[1][0] : 0;
   a4=(a4+a5);
-  a4=(2.*a4);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a4);
   a3=(a3+a4);
-  a4=2.;
+  a4=PAPER_DOUBLE_REAL_C(2.0);
   a3=(a3/a4);
   if (res[0]!=0) res[0][0]=a3;
-  a3=1.0000000000000001e-01;
+  a3=PAPER_DOUBLE_REAL_C(0.1);
   a3=(a3*a2);
-  a2=cos(a3);
+  a2=PAPER_DOUBLE_COS(a3);
   a5=arg[1]? arg[1][1] : 0;
-  a3=sin(a3);
+  a3=PAPER_DOUBLE_SIN(a3);
   a0=(a0*a3);
   a5=(a5+a0);
-  a5=(2.*a5);
+  a5=(PAPER_DOUBLE_REAL_C(2.0)*a5);
   a2=(a2+a5);
   a2=(a2/a4);
   if (res[0]!=0) res[0][1]=a2;
@@ -815,26 +828,26 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=12.;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(12.0);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
-  a2=1.;
+  a2=PAPER_DOUBLE_REAL_C(1.0);
   a2=(a3+a2);
   a1=(a1/a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=6.;
-  a2=1.0000000000000001e-01;
+  a1=PAPER_DOUBLE_REAL_C(6.0);
+  a2=PAPER_DOUBLE_REAL_C(0.1);
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -843,9 +856,9 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_DOUBLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_DOUBLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -857,22 +870,22 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
-  a1=3.;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(3.0);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a4=sin(a2);
+  a4=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a4);
-  a5=1.;
+  a5=PAPER_DOUBLE_REAL_C(1.0);
   a5=(a3+a5);
   a1=(a1/a5);
-  a6=6.;
-  a2=cos(a2);
+  a6=PAPER_DOUBLE_REAL_C(6.0);
+  a2=PAPER_DOUBLE_COS(a2);
   a2=(a6*a2);
   a2=(a2/a5);
   a7=(a2/a5);
   a1=(a1+a7);
-  a7=12.;
+  a7=PAPER_DOUBLE_REAL_C(12.0);
   a7=(a7*a4);
   a7=(a7/a5);
   a4=(a7/a5);
@@ -882,26 +895,26 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a8=(a8-a4);
   a1=(a1+a8);
   a1=(-a1);
-  a1=(2.*a1);
-  a2=(2.*a2);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a1=(a1+a2);
-  a2=2.;
+  a2=PAPER_DOUBLE_REAL_C(2.0);
   a1=(a1/a2);
   a0=(a0+a1);
-  a1=4.;
+  a1=PAPER_DOUBLE_REAL_C(4.0);
   a8=arg[1]? arg[1][0] : 0;
   a8=(a8+a7);
   a8=(a1*a8);
   a0=(a0+a8);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
-  a0=1.2000000000000002e-01;
-  a8=1.0000000000000001e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.12000000000000002);
+  a8=PAPER_DOUBLE_REAL_C(0.1);
   a8=(a8*a3);
-  a3=sin(a8);
+  a3=PAPER_DOUBLE_SIN(a8);
   a0=(a0*a3);
-  a7=1.2000000000000002e+00;
-  a8=cos(a8);
+  a7=PAPER_DOUBLE_REAL_C(1.2000000000000002);
+  a8=PAPER_DOUBLE_COS(a8);
   a7=(a7*a8);
   a0=(a0-a7);
   a0=(a0/a2);
@@ -920,39 +933,39 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=6.;
-  a1=5.0000000000000000e-01;
+  a0=PAPER_DOUBLE_REAL_C(6.0);
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a3=cos(a1);
+  a3=PAPER_DOUBLE_COS(a1);
   a3=(a0*a3);
-  a4=1.;
+  a4=PAPER_DOUBLE_REAL_C(1.0);
   a4=(a2+a4);
   a3=(a3/a4);
-  a5=12.;
-  a1=sin(a1);
+  a5=PAPER_DOUBLE_REAL_C(12.0);
+  a1=PAPER_DOUBLE_SIN(a1);
   a5=(a5*a1);
   a5=(a5/a4);
   a4=(a5/a4);
   a3=(a3-a4);
-  a3=(2.*a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a4=arg[1]? arg[1][0] : 0;
   a4=(a4+a5);
-  a4=(2.*a4);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a4);
   a3=(a3+a4);
-  a4=2.;
+  a4=PAPER_DOUBLE_REAL_C(2.0);
   a3=(a3/a4);
   if (res[0]!=0) res[0][0]=a3;
-  a3=1.2000000000000002e+00;
-  a5=1.0000000000000001e-01;
+  a3=PAPER_DOUBLE_REAL_C(1.2000000000000002);
+  a5=PAPER_DOUBLE_REAL_C(0.1);
   a5=(a5*a2);
-  a2=cos(a5);
+  a2=PAPER_DOUBLE_COS(a5);
   a3=(a3*a2);
   a2=arg[1]? arg[1][1] : 0;
-  a5=sin(a5);
+  a5=PAPER_DOUBLE_SIN(a5);
   a0=(a0*a5);
   a2=(a2+a0);
-  a2=(2.*a2);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a3=(a3+a2);
   a3=(a3/a4);
   if (res[0]!=0) res[0][1]=a3;
@@ -968,11 +981,11 @@ static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a1=arg[0]? arg[0][1] : 0;
   a1=casadi_sq(a1);
   a0=(a0+a1);
-  a0=sqrt(a0);
-  a1=5.0000000000000000e-01;
+  a0=PAPER_DOUBLE_SQRT(a0);
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a1=(a0-a1);
   a1=casadi_sq(a1);
-  a2=5.;
+  a2=PAPER_DOUBLE_REAL_C(5.0);
   a2=(a2-a0);
   a0=(a0*a2);
   a1=(a1/a0);
@@ -989,27 +1002,27 @@ static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a1=arg[0]? arg[0][1] : 0;
   a1=casadi_sq(a1);
   a0=(a0+a1);
-  a1=sqrt(a0);
-  a2=5.;
+  a1=PAPER_DOUBLE_SQRT(a0);
+  a2=PAPER_DOUBLE_REAL_C(5.0);
   a2=(a1<a2);
-  a3=2.;
+  a3=PAPER_DOUBLE_REAL_C(2.0);
   a0=(a0/a3);
-  a3=1.0500000000000000e+01;
+  a3=PAPER_DOUBLE_REAL_C(10.5);
   a3=(a3*a1);
   a0=(a0-a3);
-  a3=30.;
-  a4=log(a1);
+  a3=PAPER_DOUBLE_REAL_C(30.0);
+  a4=PAPER_DOUBLE_LOG(a1);
   a3=(a3*a4);
   a0=(a0+a3);
-  a3=1.2500000000000000e+01;
+  a3=PAPER_DOUBLE_REAL_C(12.5);
   a3=(a3/a1);
   a0=(a0+a3);
-  a3=-9.1941541679835836e-01;
+  a3=-PAPER_DOUBLE_REAL_C(0.9194154167983584);
   a0=(a0-a3);
-  a0=(a2?a0:0);
-  a2=(!a2);
-  a3=1.1702552789821368e+01;
-  a2=(a2?a3:0);
+  a0=((a2!=0)?a0:0);
+  a2=(a2==0);
+  a3=PAPER_DOUBLE_REAL_C(11.702552789821368);
+  a2=((a2!=0)?a3:0);
   a0=(a0+a2);
   if (res[0]!=0) res[0][0]=a0;
   return 0;
@@ -1024,11 +1037,11 @@ static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a2=arg[0]? arg[0][1] : 0;
   a3=casadi_sq(a2);
   a1=(a1+a3);
-  a1=sqrt(a1);
-  a3=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_SQRT(a1);
+  a3=PAPER_DOUBLE_REAL_C(0.5);
   a3=(a1-a3);
   a4=casadi_sq(a3);
-  a5=5.;
+  a5=PAPER_DOUBLE_REAL_C(5.0);
   a5=(a5-a1);
   a6=(a1*a5);
   a4=(a4/a6);
@@ -1036,7 +1049,7 @@ static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a7=(a1*a4);
   a5=(a5*a4);
   a7=(a7-a5);
-  a3=(2.*a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a3=(a3/a6);
   a7=(a7+a3);
   a0=(a7*a0);
@@ -1057,25 +1070,25 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a2=arg[0]? arg[0][1] : 0;
   a3=casadi_sq(a2);
   a1=(a1+a3);
-  a1=sqrt(a1);
-  a3=5.;
+  a1=PAPER_DOUBLE_SQRT(a1);
+  a3=PAPER_DOUBLE_REAL_C(5.0);
   a3=(a1<a3);
-  a4=30.;
+  a4=PAPER_DOUBLE_REAL_C(30.0);
   a4=(a4/a1);
-  a5=1.2500000000000000e+01;
+  a5=PAPER_DOUBLE_REAL_C(12.5);
   a5=(a5/a1);
   a5=(a5/a1);
   a4=(a4-a5);
-  a5=-1.0500000000000000e+01;
+  a5=-PAPER_DOUBLE_REAL_C(10.5);
   a4=(a4+a5);
   a4=(a4+a1);
   a0=(a4*a0);
   a0=(a0/a1);
-  a0=(a3?a0:0);
+  a0=((a3!=0)?a0:0);
   if (res[0]!=0) res[0][0]=a0;
   a4=(a4*a2);
   a4=(a4/a1);
-  a3=(a3?a4:0);
+  a3=((a3!=0)?a4:0);
   if (res[0]!=0) res[0][1]=a3;
   return 0;
 }
@@ -1086,7 +1099,7 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 /* Kernel runners: the argument, result and work arrays are locals sized from
  * CasADi's own work-size report for each kernel. */
-static void paper_double_run_g1(const double *t, const double *x, double *grad)
+static void paper_double_run_g1(const paper_double_real *t, const paper_double_real *x, paper_double_real *grad)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1098,7 +1111,7 @@ static void paper_double_run_g1(const double *t, const double *x, double *grad)
     casadi_f0(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h1(const double *t, const double *x, double *hess)
+static void paper_double_run_h1(const paper_double_real *t, const paper_double_real *x, paper_double_real *hess)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1110,7 +1123,7 @@ static void paper_double_run_h1(const double *t, const double *x, double *hess)
     casadi_f1(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p1(const double *t, const double *x, const double *v, double *phi)
+static void paper_double_run_p1(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1123,7 +1136,7 @@ static void paper_double_run_p1(const double *t, const double *x, const double *
     casadi_f2(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s1(const double *t, const double *x, const double *v, double *S)
+static void paper_double_run_s1(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1136,7 +1149,7 @@ static void paper_double_run_s1(const double *t, const double *x, const double *
     casadi_f3(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_g2(const double *t, const double *x, double *grad)
+static void paper_double_run_g2(const paper_double_real *t, const paper_double_real *x, paper_double_real *grad)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1148,7 +1161,7 @@ static void paper_double_run_g2(const double *t, const double *x, double *grad)
     casadi_f4(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h2(const double *t, const double *x, double *hess)
+static void paper_double_run_h2(const paper_double_real *t, const paper_double_real *x, paper_double_real *hess)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1160,7 +1173,7 @@ static void paper_double_run_h2(const double *t, const double *x, double *hess)
     casadi_f5(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p2(const double *t, const double *x, const double *v, double *phi)
+static void paper_double_run_p2(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1173,7 +1186,7 @@ static void paper_double_run_p2(const double *t, const double *x, const double *
     casadi_f6(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s2(const double *t, const double *x, const double *v, double *S)
+static void paper_double_run_s2(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1186,7 +1199,7 @@ static void paper_double_run_s2(const double *t, const double *x, const double *
     casadi_f7(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_g3(const double *t, const double *x, double *grad)
+static void paper_double_run_g3(const paper_double_real *t, const paper_double_real *x, paper_double_real *grad)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1198,7 +1211,7 @@ static void paper_double_run_g3(const double *t, const double *x, double *grad)
     casadi_f8(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h3(const double *t, const double *x, double *hess)
+static void paper_double_run_h3(const paper_double_real *t, const paper_double_real *x, paper_double_real *hess)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1210,7 +1223,7 @@ static void paper_double_run_h3(const double *t, const double *x, double *hess)
     casadi_f9(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p3(const double *t, const double *x, const double *v, double *phi)
+static void paper_double_run_p3(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1223,7 +1236,7 @@ static void paper_double_run_p3(const double *t, const double *x, const double *
     casadi_f10(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s3(const double *t, const double *x, const double *v, double *S)
+static void paper_double_run_s3(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1236,7 +1249,7 @@ static void paper_double_run_s3(const double *t, const double *x, const double *
     casadi_f11(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_g4(const double *t, const double *x, double *grad)
+static void paper_double_run_g4(const paper_double_real *t, const paper_double_real *x, paper_double_real *grad)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1248,7 +1261,7 @@ static void paper_double_run_g4(const double *t, const double *x, double *grad)
     casadi_f12(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h4(const double *t, const double *x, double *hess)
+static void paper_double_run_h4(const paper_double_real *t, const paper_double_real *x, paper_double_real *hess)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1260,7 +1273,7 @@ static void paper_double_run_h4(const double *t, const double *x, double *hess)
     casadi_f13(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p4(const double *t, const double *x, const double *v, double *phi)
+static void paper_double_run_p4(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1273,7 +1286,7 @@ static void paper_double_run_p4(const double *t, const double *x, const double *
     casadi_f14(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s4(const double *t, const double *x, const double *v, double *S)
+static void paper_double_run_s4(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1286,7 +1299,7 @@ static void paper_double_run_s4(const double *t, const double *x, const double *
     casadi_f15(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_g5(const double *t, const double *x, double *grad)
+static void paper_double_run_g5(const paper_double_real *t, const paper_double_real *x, paper_double_real *grad)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1298,7 +1311,7 @@ static void paper_double_run_g5(const double *t, const double *x, double *grad)
     casadi_f16(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h5(const double *t, const double *x, double *hess)
+static void paper_double_run_h5(const paper_double_real *t, const paper_double_real *x, paper_double_real *hess)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1310,7 +1323,7 @@ static void paper_double_run_h5(const double *t, const double *x, double *hess)
     casadi_f17(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p5(const double *t, const double *x, const double *v, double *phi)
+static void paper_double_run_p5(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1323,7 +1336,7 @@ static void paper_double_run_p5(const double *t, const double *x, const double *
     casadi_f18(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s5(const double *t, const double *x, const double *v, double *S)
+static void paper_double_run_s5(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1336,7 +1349,7 @@ static void paper_double_run_s5(const double *t, const double *x, const double *
     casadi_f19(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_g6(const double *t, const double *x, double *grad)
+static void paper_double_run_g6(const paper_double_real *t, const paper_double_real *x, paper_double_real *grad)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1348,7 +1361,7 @@ static void paper_double_run_g6(const double *t, const double *x, double *grad)
     casadi_f20(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h6(const double *t, const double *x, double *hess)
+static void paper_double_run_h6(const paper_double_real *t, const paper_double_real *x, paper_double_real *hess)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1360,7 +1373,7 @@ static void paper_double_run_h6(const double *t, const double *x, double *hess)
     casadi_f21(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p6(const double *t, const double *x, const double *v, double *phi)
+static void paper_double_run_p6(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1373,7 +1386,7 @@ static void paper_double_run_p6(const double *t, const double *x, const double *
     casadi_f22(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s6(const double *t, const double *x, const double *v, double *S)
+static void paper_double_run_s6(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1386,7 +1399,7 @@ static void paper_double_run_s6(const double *t, const double *x, const double *
     casadi_f23(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_vi(const double *rel, double *value)
+static void paper_double_run_vi(const paper_double_real *rel, paper_double_real *value)
 {
     const casadi_real *arg[1];
     casadi_real *res[1];
@@ -1397,7 +1410,7 @@ static void paper_double_run_vi(const double *rel, double *value)
     casadi_f24(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_vo(const double *rel, double *value)
+static void paper_double_run_vo(const paper_double_real *rel, paper_double_real *value)
 {
     const casadi_real *arg[1];
     casadi_real *res[1];
@@ -1408,7 +1421,7 @@ static void paper_double_run_vo(const double *rel, double *value)
     casadi_f25(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_dvi(const double *rel, double *out)
+static void paper_double_run_dvi(const paper_double_real *rel, paper_double_real *out)
 {
     const casadi_real *arg[1];
     casadi_real *res[1];
@@ -1419,7 +1432,7 @@ static void paper_double_run_dvi(const double *rel, double *out)
     casadi_f26(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_dvo(const double *rel, double *out)
+static void paper_double_run_dvo(const paper_double_real *rel, paper_double_real *out)
 {
     const casadi_real *arg[1];
     casadi_real *res[1];
@@ -1442,13 +1455,13 @@ static int paper_double_class_of(int i)
     return 0;
 }
 
-static void paper_double_fill(double *out, int n, double value)
+static void paper_double_fill(paper_double_real *out, int n, paper_double_real value)
 {
     int k;
     for (k = 0; k < n; ++k) out[k] = value;
 }
 
-void paper_double_grad(int i, double t, const double *x, double *grad)
+void paper_double_grad(int i, paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
     switch (paper_double_class_of(i)) {
     case 1: paper_double_run_g1(&t, x, grad); return;
@@ -1461,7 +1474,7 @@ void paper_double_grad(int i, double t, const double *x, double *grad)
     }
 }
 
-void paper_double_hessian(int i, double t, const double *x, double *hess)
+void paper_double_hessian(int i, paper_double_real t, const paper_double_real *x, paper_double_real *hess)
 {
     switch (paper_double_class_of(i)) {
     case 1: paper_double_run_h1(&t, x, hess); return;
@@ -1474,7 +1487,7 @@ void paper_double_hessian(int i, double t, const double *x, double *hess)
     }
 }
 
-void paper_double_phi(int i, double t, const double *x, const double *v, double *phi)
+void paper_double_phi(int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
     (void)v;
     switch (paper_double_class_of(i)) {
@@ -1488,7 +1501,7 @@ void paper_double_phi(int i, double t, const double *x, const double *v, double 
     }
 }
 
-void paper_double_S(int i, double t, const double *x, const double *v, double *S)
+void paper_double_S(int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
     (void)t; (void)x; (void)v;
     switch (paper_double_class_of(i)) {
@@ -1502,15 +1515,15 @@ void paper_double_S(int i, double t, const double *x, const double *v, double *S
     }
 }
 
-double paper_double_potential(const double *rel, int initial)
+paper_double_real paper_double_potential(const paper_double_real *rel, int initial)
 {
-    double value;
+    paper_double_real value;
     if (initial) paper_double_run_vi(rel, &value);
     else paper_double_run_vo(rel, &value);
     return value;
 }
 
-void paper_double_potential_grad(const double *rel, int initial, double *out)
+void paper_double_potential_grad(const paper_double_real *rel, int initial, paper_double_real *out)
 {
     if (initial) paper_double_run_dvi(rel, out);
     else paper_double_run_dvo(rel, out);
@@ -1527,9 +1540,9 @@ void paper_double_potential_grad(const double *rel, int initial, double *out)
  *   a  argument
  * Total ops: 3
  */
-static double paper_double_sgn(double a)
+static paper_double_real paper_double_sgn(paper_double_real a)
 {
-  return (double)((a > 0.0) - (a < 0.0));
+  return (paper_double_real)((a > 0) - (a < 0));
 }
 
 /*
@@ -1541,16 +1554,16 @@ static double paper_double_sgn(double a)
  *   w        [M] output
  * Total ops: 4*n plus n calls of paper_double_potential_grad
  */
-void paper_double_control_sums(const paper_double_neighbours *nb, double *s, double *w)
+void paper_double_control_sums(const paper_double_neighbours *nb, paper_double_real *s, paper_double_real *w)
 {
-  double g[PAPER_DOUBLE_M];
-  const double *row = nb->rel_x;
-  const double *vrow = nb->rel_v;
+  paper_double_real g[PAPER_DOUBLE_M];
+  const paper_double_real *row = nb->rel_x;
+  const paper_double_real *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
   for (k = 0; k < PAPER_DOUBLE_M; ++k) {
-    s[k] = 0.0;
-    w[k] = 0.0;
+    s[k] = PAPER_DOUBLE_REAL_C(0.0);
+    w[k] = PAPER_DOUBLE_REAL_C(0.0);
   }
   for (j = 0; j < n; ++j, row += PAPER_DOUBLE_M, vrow += PAPER_DOUBLE_M) {
     paper_double_potential_grad(row, nb->initial[j], g);
@@ -1576,8 +1589,8 @@ void paper_double_control_sums(const paper_double_neighbours *nb, double *s, dou
  *   u      [M] output
  * Total ops: 12
  */
-void paper_double_control_assemble(const double *s, const double *w, const double *sigma,
-    const double *phi, double alpha, double beta, double *u)
+void paper_double_control_assemble(const paper_double_real *s, const paper_double_real *w, const paper_double_real *sigma,
+    const paper_double_real *phi, paper_double_real alpha, paper_double_real beta, paper_double_real *u)
 {
   int k;
   for (k = 0; k < PAPER_DOUBLE_M; ++k) {
@@ -1600,19 +1613,19 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
-void paper_double_control_gains(const paper_double_agent *ag, const paper_double_neighbours *nb, double alpha,
-    double beta, double *u)
+void paper_double_control_gains(const paper_double_agent *ag, const paper_double_neighbours *nb, paper_double_real alpha,
+    paper_double_real beta, paper_double_real *u)
 {
-  double s[PAPER_DOUBLE_M];
-  double w[PAPER_DOUBLE_M];
-  double sigma[PAPER_DOUBLE_M];
-  double phi[PAPER_DOUBLE_M];
-  const double *vrow = nb->rel_v;
+  paper_double_real s[PAPER_DOUBLE_M];
+  paper_double_real w[PAPER_DOUBLE_M];
+  paper_double_real sigma[PAPER_DOUBLE_M];
+  paper_double_real phi[PAPER_DOUBLE_M];
+  const paper_double_real *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
   paper_double_control_sums(nb, s, w);
   for (k = 0; k < PAPER_DOUBLE_M; ++k) {
-    sigma[k] = 0.0;
+    sigma[k] = PAPER_DOUBLE_REAL_C(0.0);
   }
   for (j = 0; j < n; ++j, vrow += PAPER_DOUBLE_M) {
     for (k = 0; k < PAPER_DOUBLE_M; ++k) {
@@ -1628,7 +1641,7 @@ void paper_double_control_gains(const paper_double_agent *ag, const paper_double
  * PAPER_DOUBLE_BETA (Eq. (11)); arguments as there.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
-void paper_double_control(const paper_double_agent *ag, const paper_double_neighbours *nb, double *u)
+void paper_double_control(const paper_double_agent *ag, const paper_double_neighbours *nb, paper_double_real *u)
 {
   paper_double_control_gains(ag, nb, PAPER_DOUBLE_ALPHA, PAPER_DOUBLE_BETA, u);
 }

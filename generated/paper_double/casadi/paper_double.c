@@ -27,6 +27,19 @@
  */
 #include "paper_double.h"
 
+/* the <math.h> functions this file calls, in the real type of paper_double.h */
+#if PAPER_DOUBLE_FLOAT
+#define PAPER_DOUBLE_COS  cosf
+#define PAPER_DOUBLE_LOG  logf
+#define PAPER_DOUBLE_SIN  sinf
+#define PAPER_DOUBLE_SQRT sqrtf
+#else
+#define PAPER_DOUBLE_COS  cos
+#define PAPER_DOUBLE_LOG  log
+#define PAPER_DOUBLE_SIN  sin
+#define PAPER_DOUBLE_SQRT sqrt
+#endif
+
 #include <math.h>
 
 /* ------------------------------------------------------------------------- */
@@ -45,7 +58,7 @@
 #include <math.h>
 
 #ifndef casadi_real
-#define casadi_real double
+#define casadi_real paper_double_real
 #endif
 
 #ifndef casadi_int
@@ -93,23 +106,23 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a1=sin(a1);
-  a1=(2.*a1);
-  a3=1.;
+  a1=PAPER_DOUBLE_SIN(a1);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
+  a3=PAPER_DOUBLE_REAL_C(1.0);
   a3=(a2+a3);
   a1=(a1/a3);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=1.0000000000000001e-01;
+  a1=PAPER_DOUBLE_REAL_C(0.1);
   a1=(a1*a2);
-  a1=sin(a1);
+  a1=PAPER_DOUBLE_SIN(a1);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -118,9 +131,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_DOUBLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_DOUBLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -132,19 +145,19 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
-  a1=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a3=(a1*a2);
-  a4=sin(a3);
+  a4=PAPER_DOUBLE_SIN(a3);
   a1=(a1*a4);
-  a5=1.;
+  a5=PAPER_DOUBLE_REAL_C(1.0);
   a5=(a2+a5);
   a1=(a1/a5);
-  a3=cos(a3);
+  a3=PAPER_DOUBLE_COS(a3);
   a3=(a3/a5);
   a6=(a3/a5);
   a1=(a1+a6);
-  a4=(2.*a4);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a4);
   a4=(a4/a5);
   a6=(a4/a5);
   a3=(a3-a6);
@@ -153,26 +166,26 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a7=(a7-a6);
   a1=(a1+a7);
   a1=(-a1);
-  a1=(2.*a1);
-  a3=(2.*a3);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a1=(a1+a3);
-  a3=2.;
+  a3=PAPER_DOUBLE_REAL_C(2.0);
   a1=(a1/a3);
   a0=(a0+a1);
-  a1=4.;
+  a1=PAPER_DOUBLE_REAL_C(4.0);
   a7=arg[1]? arg[1][0] : 0;
   a7=(a7+a4);
   a7=(a1*a7);
   a0=(a0+a7);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
-  a0=2.0000000000000004e-02;
-  a7=1.0000000000000001e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.020000000000000004);
+  a7=PAPER_DOUBLE_REAL_C(0.1);
   a7=(a7*a2);
-  a2=sin(a7);
+  a2=PAPER_DOUBLE_SIN(a7);
   a0=(a0*a2);
-  a4=2.0000000000000001e-01;
-  a7=cos(a7);
+  a4=PAPER_DOUBLE_REAL_C(0.2);
+  a7=PAPER_DOUBLE_COS(a7);
   a4=(a4*a7);
   a0=(a0-a4);
   a0=(a0/a3);
@@ -190,35 +203,35 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=5.0000000000000000e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.5);
   a1=arg[0]? arg[0][0] : 0;
   a0=(a0*a1);
-  a2=cos(a0);
-  a3=1.;
+  a2=PAPER_DOUBLE_COS(a0);
+  a3=PAPER_DOUBLE_REAL_C(1.0);
   a3=(a1+a3);
   a2=(a2/a3);
-  a0=sin(a0);
-  a0=(2.*a0);
+  a0=PAPER_DOUBLE_SIN(a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   a0=(a0/a3);
   a3=(a0/a3);
   a2=(a2-a3);
-  a2=(2.*a2);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a3=arg[1]? arg[1][0] : 0;
   a3=(a3+a0);
-  a3=(2.*a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a2=(a2+a3);
-  a3=2.;
+  a3=PAPER_DOUBLE_REAL_C(2.0);
   a2=(a2/a3);
   if (res[0]!=0) res[0][0]=a2;
-  a2=2.0000000000000001e-01;
-  a0=1.0000000000000001e-01;
+  a2=PAPER_DOUBLE_REAL_C(0.2);
+  a0=PAPER_DOUBLE_REAL_C(0.1);
   a0=(a0*a1);
-  a1=cos(a0);
+  a1=PAPER_DOUBLE_COS(a0);
   a2=(a2*a1);
   a1=arg[1]? arg[1][1] : 0;
-  a0=sin(a0);
+  a0=PAPER_DOUBLE_SIN(a0);
   a1=(a1+a0);
-  a1=(2.*a1);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
   a2=(a2+a1);
   a2=(a2/a3);
   if (res[0]!=0) res[0][1]=a2;
@@ -230,25 +243,25 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=4.;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(4.0);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
-  a2=1.;
+  a2=PAPER_DOUBLE_REAL_C(1.0);
   a2=(a3+a2);
   a1=(a1/a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=1.0000000000000001e-01;
+  a1=PAPER_DOUBLE_REAL_C(0.1);
   a1=(a1*a3);
-  a1=sin(a1);
-  a1=(2.*a1);
+  a1=PAPER_DOUBLE_SIN(a1);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -257,9 +270,9 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_DOUBLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_DOUBLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -271,22 +284,22 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
-  a1=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a3=(a1*a2);
-  a4=sin(a3);
+  a4=PAPER_DOUBLE_SIN(a3);
   a1=(a1*a4);
   a1=(-a1);
-  a1=(2.*a1);
-  a5=1.;
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
+  a5=PAPER_DOUBLE_REAL_C(1.0);
   a5=(a2+a5);
   a1=(a1/a5);
-  a3=cos(a3);
-  a3=(2.*a3);
+  a3=PAPER_DOUBLE_COS(a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a3=(a3/a5);
   a6=(a3/a5);
   a1=(a1-a6);
-  a6=4.;
+  a6=PAPER_DOUBLE_REAL_C(4.0);
   a4=(a6*a4);
   a4=(a4/a5);
   a7=(a4/a5);
@@ -295,10 +308,10 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a7=(a7/a5);
   a8=(a8-a7);
   a1=(a1-a8);
-  a1=(2.*a1);
-  a3=(2.*a3);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a1=(a1+a3);
-  a3=2.;
+  a3=PAPER_DOUBLE_REAL_C(2.0);
   a1=(a1/a3);
   a0=(a0+a1);
   a1=arg[1]? arg[1][0] : 0;
@@ -307,20 +320,20 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a0=(a0+a1);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
-  a0=4.0000000000000008e-02;
-  a1=1.0000000000000001e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.04000000000000001);
+  a1=PAPER_DOUBLE_REAL_C(0.1);
   a1=(a1*a2);
-  a2=sin(a1);
+  a2=PAPER_DOUBLE_SIN(a1);
   a0=(a0*a2);
-  a4=4.0000000000000002e-01;
-  a1=cos(a1);
+  a4=PAPER_DOUBLE_REAL_C(0.4);
+  a1=PAPER_DOUBLE_COS(a1);
   a4=(a4*a1);
   a0=(a0-a4);
   a0=(a0/a3);
   a3=arg[2]? arg[2][1] : 0;
   a0=(a0-a3);
   a3=arg[1]? arg[1][1] : 0;
-  a2=(2.*a2);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a3=(a3+a2);
   a6=(a6*a3);
   a0=(a0-a6);
@@ -332,38 +345,38 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=5.0000000000000000e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.5);
   a1=arg[0]? arg[0][0] : 0;
   a0=(a0*a1);
-  a2=cos(a0);
-  a2=(2.*a2);
-  a3=1.;
+  a2=PAPER_DOUBLE_COS(a0);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
+  a3=PAPER_DOUBLE_REAL_C(1.0);
   a3=(a1+a3);
   a2=(a2/a3);
-  a4=4.;
-  a0=sin(a0);
+  a4=PAPER_DOUBLE_REAL_C(4.0);
+  a0=PAPER_DOUBLE_SIN(a0);
   a4=(a4*a0);
   a4=(a4/a3);
   a3=(a4/a3);
   a2=(a2-a3);
-  a2=(2.*a2);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a3=arg[1]? arg[1][0] : 0;
   a3=(a3+a4);
-  a3=(2.*a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a2=(a2+a3);
-  a3=2.;
+  a3=PAPER_DOUBLE_REAL_C(2.0);
   a2=(a2/a3);
   if (res[0]!=0) res[0][0]=a2;
-  a2=4.0000000000000002e-01;
-  a4=1.0000000000000001e-01;
+  a2=PAPER_DOUBLE_REAL_C(0.4);
+  a4=PAPER_DOUBLE_REAL_C(0.1);
   a4=(a4*a1);
-  a1=cos(a4);
+  a1=PAPER_DOUBLE_COS(a4);
   a2=(a2*a1);
   a1=arg[1]? arg[1][1] : 0;
-  a4=sin(a4);
-  a4=(2.*a4);
+  a4=PAPER_DOUBLE_SIN(a4);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a4);
   a1=(a1+a4);
-  a1=(2.*a1);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
   a2=(a2+a1);
   a2=(a2/a3);
   if (res[0]!=0) res[0][1]=a2;
@@ -375,26 +388,26 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=6.;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(6.0);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
-  a2=1.;
+  a2=PAPER_DOUBLE_REAL_C(1.0);
   a2=(a3+a2);
   a1=(a1/a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=3.;
-  a2=1.0000000000000001e-01;
+  a1=PAPER_DOUBLE_REAL_C(3.0);
+  a2=PAPER_DOUBLE_REAL_C(0.1);
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -403,9 +416,9 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_DOUBLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_DOUBLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -417,22 +430,22 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
-  a1=1.5000000000000000e+00;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(1.5);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a4=sin(a2);
+  a4=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a4);
-  a5=1.;
+  a5=PAPER_DOUBLE_REAL_C(1.0);
   a5=(a3+a5);
   a1=(a1/a5);
-  a6=3.;
-  a2=cos(a2);
+  a6=PAPER_DOUBLE_REAL_C(3.0);
+  a2=PAPER_DOUBLE_COS(a2);
   a2=(a6*a2);
   a2=(a2/a5);
   a7=(a2/a5);
   a1=(a1+a7);
-  a7=6.;
+  a7=PAPER_DOUBLE_REAL_C(6.0);
   a7=(a7*a4);
   a7=(a7/a5);
   a4=(a7/a5);
@@ -442,26 +455,26 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a8=(a8-a4);
   a1=(a1+a8);
   a1=(-a1);
-  a1=(2.*a1);
-  a2=(2.*a2);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a1=(a1+a2);
-  a2=2.;
+  a2=PAPER_DOUBLE_REAL_C(2.0);
   a1=(a1/a2);
   a0=(a0+a1);
-  a1=4.;
+  a1=PAPER_DOUBLE_REAL_C(4.0);
   a8=arg[1]? arg[1][0] : 0;
   a8=(a8+a7);
   a8=(a1*a8);
   a0=(a0+a8);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
-  a0=6.0000000000000012e-02;
-  a8=1.0000000000000001e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.06000000000000001);
+  a8=PAPER_DOUBLE_REAL_C(0.1);
   a8=(a8*a3);
-  a3=sin(a8);
+  a3=PAPER_DOUBLE_SIN(a8);
   a0=(a0*a3);
-  a7=6.0000000000000009e-01;
-  a8=cos(a8);
+  a7=PAPER_DOUBLE_REAL_C(0.6000000000000001);
+  a8=PAPER_DOUBLE_COS(a8);
   a7=(a7*a8);
   a0=(a0-a7);
   a0=(a0/a2);
@@ -480,39 +493,39 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=3.;
-  a1=5.0000000000000000e-01;
+  a0=PAPER_DOUBLE_REAL_C(3.0);
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a3=cos(a1);
+  a3=PAPER_DOUBLE_COS(a1);
   a3=(a0*a3);
-  a4=1.;
+  a4=PAPER_DOUBLE_REAL_C(1.0);
   a4=(a2+a4);
   a3=(a3/a4);
-  a5=6.;
-  a1=sin(a1);
+  a5=PAPER_DOUBLE_REAL_C(6.0);
+  a1=PAPER_DOUBLE_SIN(a1);
   a5=(a5*a1);
   a5=(a5/a4);
   a4=(a5/a4);
   a3=(a3-a4);
-  a3=(2.*a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a4=arg[1]? arg[1][0] : 0;
   a4=(a4+a5);
-  a4=(2.*a4);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a4);
   a3=(a3+a4);
-  a4=2.;
+  a4=PAPER_DOUBLE_REAL_C(2.0);
   a3=(a3/a4);
   if (res[0]!=0) res[0][0]=a3;
-  a3=6.0000000000000009e-01;
-  a5=1.0000000000000001e-01;
+  a3=PAPER_DOUBLE_REAL_C(0.6000000000000001);
+  a5=PAPER_DOUBLE_REAL_C(0.1);
   a5=(a5*a2);
-  a2=cos(a5);
+  a2=PAPER_DOUBLE_COS(a5);
   a3=(a3*a2);
   a2=arg[1]? arg[1][1] : 0;
-  a5=sin(a5);
+  a5=PAPER_DOUBLE_SIN(a5);
   a0=(a0*a5);
   a2=(a2+a0);
-  a2=(2.*a2);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a3=(a3+a2);
   a3=(a3/a4);
   if (res[0]!=0) res[0][1]=a3;
@@ -524,26 +537,26 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=8.;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(8.0);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
-  a2=1.;
+  a2=PAPER_DOUBLE_REAL_C(1.0);
   a2=(a3+a2);
   a1=(a1/a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=4.;
-  a2=1.0000000000000001e-01;
+  a1=PAPER_DOUBLE_REAL_C(4.0);
+  a2=PAPER_DOUBLE_REAL_C(0.1);
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -552,9 +565,9 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_DOUBLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_DOUBLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -566,21 +579,21 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
-  a1=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a3=sin(a1);
-  a4=(2.*a3);
-  a5=1.;
+  a3=PAPER_DOUBLE_SIN(a1);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a3);
+  a5=PAPER_DOUBLE_REAL_C(1.0);
   a5=(a2+a5);
   a4=(a4/a5);
-  a6=4.;
-  a1=cos(a1);
+  a6=PAPER_DOUBLE_REAL_C(4.0);
+  a1=PAPER_DOUBLE_COS(a1);
   a1=(a6*a1);
   a1=(a1/a5);
   a7=(a1/a5);
   a4=(a4+a7);
-  a7=8.;
+  a7=PAPER_DOUBLE_REAL_C(8.0);
   a7=(a7*a3);
   a7=(a7/a5);
   a3=(a7/a5);
@@ -590,10 +603,10 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a8=(a8-a3);
   a4=(a4+a8);
   a4=(-a4);
-  a4=(2.*a4);
-  a1=(2.*a1);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a4);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
   a4=(a4+a1);
-  a1=2.;
+  a1=PAPER_DOUBLE_REAL_C(2.0);
   a4=(a4/a1);
   a0=(a0+a4);
   a4=arg[1]? arg[1][0] : 0;
@@ -602,13 +615,13 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a0=(a0+a4);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
-  a0=8.0000000000000016e-02;
-  a4=1.0000000000000001e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.08000000000000002);
+  a4=PAPER_DOUBLE_REAL_C(0.1);
   a4=(a4*a2);
-  a2=sin(a4);
+  a2=PAPER_DOUBLE_SIN(a4);
   a0=(a0*a2);
-  a7=8.0000000000000004e-01;
-  a4=cos(a4);
+  a7=PAPER_DOUBLE_REAL_C(0.8);
+  a4=PAPER_DOUBLE_COS(a4);
   a7=(a7*a4);
   a0=(a0-a7);
   a0=(a0/a1);
@@ -627,39 +640,39 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=4.;
-  a1=5.0000000000000000e-01;
+  a0=PAPER_DOUBLE_REAL_C(4.0);
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a3=cos(a1);
+  a3=PAPER_DOUBLE_COS(a1);
   a3=(a0*a3);
-  a4=1.;
+  a4=PAPER_DOUBLE_REAL_C(1.0);
   a4=(a2+a4);
   a3=(a3/a4);
-  a5=8.;
-  a1=sin(a1);
+  a5=PAPER_DOUBLE_REAL_C(8.0);
+  a1=PAPER_DOUBLE_SIN(a1);
   a5=(a5*a1);
   a5=(a5/a4);
   a4=(a5/a4);
   a3=(a3-a4);
-  a3=(2.*a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a4=arg[1]? arg[1][0] : 0;
   a4=(a4+a5);
-  a4=(2.*a4);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a4);
   a3=(a3+a4);
-  a4=2.;
+  a4=PAPER_DOUBLE_REAL_C(2.0);
   a3=(a3/a4);
   if (res[0]!=0) res[0][0]=a3;
-  a3=8.0000000000000004e-01;
-  a5=1.0000000000000001e-01;
+  a3=PAPER_DOUBLE_REAL_C(0.8);
+  a5=PAPER_DOUBLE_REAL_C(0.1);
   a5=(a5*a2);
-  a2=cos(a5);
+  a2=PAPER_DOUBLE_COS(a5);
   a3=(a3*a2);
   a2=arg[1]? arg[1][1] : 0;
-  a5=sin(a5);
+  a5=PAPER_DOUBLE_SIN(a5);
   a0=(a0*a5);
   a2=(a2+a0);
-  a2=(2.*a2);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a3=(a3+a2);
   a3=(a3/a4);
   if (res[0]!=0) res[0][1]=a3;
@@ -671,26 +684,26 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=10.;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(10.0);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
-  a2=1.;
+  a2=PAPER_DOUBLE_REAL_C(1.0);
   a2=(a3+a2);
   a1=(a1/a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=5.;
-  a2=1.0000000000000001e-01;
+  a1=PAPER_DOUBLE_REAL_C(5.0);
+  a2=PAPER_DOUBLE_REAL_C(0.1);
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -699,9 +712,9 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_DOUBLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_DOUBLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -713,22 +726,22 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
-  a1=2.5000000000000000e+00;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(2.5);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a4=sin(a2);
+  a4=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a4);
-  a5=1.;
+  a5=PAPER_DOUBLE_REAL_C(1.0);
   a5=(a3+a5);
   a1=(a1/a5);
-  a6=5.;
-  a2=cos(a2);
+  a6=PAPER_DOUBLE_REAL_C(5.0);
+  a2=PAPER_DOUBLE_COS(a2);
   a2=(a6*a2);
   a2=(a2/a5);
   a7=(a2/a5);
   a1=(a1+a7);
-  a7=10.;
+  a7=PAPER_DOUBLE_REAL_C(10.0);
   a7=(a7*a4);
   a7=(a7/a5);
   a4=(a7/a5);
@@ -738,24 +751,24 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a8=(a8-a4);
   a1=(a1+a8);
   a1=(-a1);
-  a1=(2.*a1);
-  a2=(2.*a2);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a1=(a1+a2);
-  a2=2.;
+  a2=PAPER_DOUBLE_REAL_C(2.0);
   a1=(a1/a2);
   a0=(a0+a1);
-  a1=4.;
+  a1=PAPER_DOUBLE_REAL_C(4.0);
   a8=arg[1]? arg[1][0] : 0;
   a8=(a8+a7);
   a8=(a1*a8);
   a0=(a0+a8);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
-  a0=1.0000000000000001e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.1);
   a3=(a0*a3);
-  a8=sin(a3);
+  a8=PAPER_DOUBLE_SIN(a3);
   a0=(a0*a8);
-  a3=cos(a3);
+  a3=PAPER_DOUBLE_COS(a3);
   a0=(a0-a3);
   a0=(a0/a2);
   a2=arg[2]? arg[2][1] : 0;
@@ -773,37 +786,37 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=5.;
-  a1=5.0000000000000000e-01;
+  a0=PAPER_DOUBLE_REAL_C(5.0);
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a3=cos(a1);
+  a3=PAPER_DOUBLE_COS(a1);
   a3=(a0*a3);
-  a4=1.;
+  a4=PAPER_DOUBLE_REAL_C(1.0);
   a4=(a2+a4);
   a3=(a3/a4);
-  a5=10.;
-  a1=sin(a1);
+  a5=PAPER_DOUBLE_REAL_C(10.0);
+  a1=PAPER_DOUBLE_SIN(a1);
   a5=(a5*a1);
   a5=(a5/a4);
   a4=(a5/a4);
   a3=(a3-a4);
-  a3=(2.*a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a4=arg[1]? arg[1][0] : 0;
   a4=(a4+a5);
-  a4=(2.*a4);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a4);
   a3=(a3+a4);
-  a4=2.;
+  a4=PAPER_DOUBLE_REAL_C(2.0);
   a3=(a3/a4);
   if (res[0]!=0) res[0][0]=a3;
-  a3=1.0000000000000001e-01;
+  a3=PAPER_DOUBLE_REAL_C(0.1);
   a3=(a3*a2);
-  a2=cos(a3);
+  a2=PAPER_DOUBLE_COS(a3);
   a5=arg[1]? arg[1][1] : 0;
-  a3=sin(a3);
+  a3=PAPER_DOUBLE_SIN(a3);
   a0=(a0*a3);
   a5=(a5+a0);
-  a5=(2.*a5);
+  a5=(PAPER_DOUBLE_REAL_C(2.0)*a5);
   a2=(a2+a5);
   a2=(a2/a4);
   if (res[0]!=0) res[0][1]=a2;
@@ -815,26 +828,26 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=12.;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(12.0);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
-  a2=1.;
+  a2=PAPER_DOUBLE_REAL_C(1.0);
   a2=(a3+a2);
   a1=(a1/a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=6.;
-  a2=1.0000000000000001e-01;
+  a1=PAPER_DOUBLE_REAL_C(6.0);
+  a2=PAPER_DOUBLE_REAL_C(0.1);
   a2=(a2*a3);
-  a2=sin(a2);
+  a2=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a2);
   a0=(a0+a1);
-  a0=(2.*a0);
+  a0=(PAPER_DOUBLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -843,9 +856,9 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_DOUBLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_DOUBLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -857,22 +870,22 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
-  a1=3.;
-  a2=5.0000000000000000e-01;
+  a1=PAPER_DOUBLE_REAL_C(3.0);
+  a2=PAPER_DOUBLE_REAL_C(0.5);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a4=sin(a2);
+  a4=PAPER_DOUBLE_SIN(a2);
   a1=(a1*a4);
-  a5=1.;
+  a5=PAPER_DOUBLE_REAL_C(1.0);
   a5=(a3+a5);
   a1=(a1/a5);
-  a6=6.;
-  a2=cos(a2);
+  a6=PAPER_DOUBLE_REAL_C(6.0);
+  a2=PAPER_DOUBLE_COS(a2);
   a2=(a6*a2);
   a2=(a2/a5);
   a7=(a2/a5);
   a1=(a1+a7);
-  a7=12.;
+  a7=PAPER_DOUBLE_REAL_C(12.0);
   a7=(a7*a4);
   a7=(a7/a5);
   a4=(a7/a5);
@@ -882,26 +895,26 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a8=(a8-a4);
   a1=(a1+a8);
   a1=(-a1);
-  a1=(2.*a1);
-  a2=(2.*a2);
+  a1=(PAPER_DOUBLE_REAL_C(2.0)*a1);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a1=(a1+a2);
-  a2=2.;
+  a2=PAPER_DOUBLE_REAL_C(2.0);
   a1=(a1/a2);
   a0=(a0+a1);
-  a1=4.;
+  a1=PAPER_DOUBLE_REAL_C(4.0);
   a8=arg[1]? arg[1][0] : 0;
   a8=(a8+a7);
   a8=(a1*a8);
   a0=(a0+a8);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
-  a0=1.2000000000000002e-01;
-  a8=1.0000000000000001e-01;
+  a0=PAPER_DOUBLE_REAL_C(0.12000000000000002);
+  a8=PAPER_DOUBLE_REAL_C(0.1);
   a8=(a8*a3);
-  a3=sin(a8);
+  a3=PAPER_DOUBLE_SIN(a8);
   a0=(a0*a3);
-  a7=1.2000000000000002e+00;
-  a8=cos(a8);
+  a7=PAPER_DOUBLE_REAL_C(1.2000000000000002);
+  a8=PAPER_DOUBLE_COS(a8);
   a7=(a7*a8);
   a0=(a0-a7);
   a0=(a0/a2);
@@ -920,39 +933,39 @@ static int casadi_f22(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f23(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=6.;
-  a1=5.0000000000000000e-01;
+  a0=PAPER_DOUBLE_REAL_C(6.0);
+  a1=PAPER_DOUBLE_REAL_C(0.5);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a3=cos(a1);
+  a3=PAPER_DOUBLE_COS(a1);
   a3=(a0*a3);
-  a4=1.;
+  a4=PAPER_DOUBLE_REAL_C(1.0);
   a4=(a2+a4);
   a3=(a3/a4);
-  a5=12.;
-  a1=sin(a1);
+  a5=PAPER_DOUBLE_REAL_C(12.0);
+  a1=PAPER_DOUBLE_SIN(a1);
   a5=(a5*a1);
   a5=(a5/a4);
   a4=(a5/a4);
   a3=(a3-a4);
-  a3=(2.*a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a4=arg[1]? arg[1][0] : 0;
   a4=(a4+a5);
-  a4=(2.*a4);
+  a4=(PAPER_DOUBLE_REAL_C(2.0)*a4);
   a3=(a3+a4);
-  a4=2.;
+  a4=PAPER_DOUBLE_REAL_C(2.0);
   a3=(a3/a4);
   if (res[0]!=0) res[0][0]=a3;
-  a3=1.2000000000000002e+00;
-  a5=1.0000000000000001e-01;
+  a3=PAPER_DOUBLE_REAL_C(1.2000000000000002);
+  a5=PAPER_DOUBLE_REAL_C(0.1);
   a5=(a5*a2);
-  a2=cos(a5);
+  a2=PAPER_DOUBLE_COS(a5);
   a3=(a3*a2);
   a2=arg[1]? arg[1][1] : 0;
-  a5=sin(a5);
+  a5=PAPER_DOUBLE_SIN(a5);
   a0=(a0*a5);
   a2=(a2+a0);
-  a2=(2.*a2);
+  a2=(PAPER_DOUBLE_REAL_C(2.0)*a2);
   a3=(a3+a2);
   a3=(a3/a4);
   if (res[0]!=0) res[0][1]=a3;
@@ -968,7 +981,7 @@ static int casadi_f24(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a1=arg[0]? arg[0][1] : 0;
   a1=casadi_sq(a1);
   a0=(a0+a1);
-  a0=sqrt(a0);
+  a0=PAPER_DOUBLE_SQRT(a0);
   a1=arg[1]? arg[1][1] : 0;
   a1=(a0-a1);
   a1=casadi_sq(a1);
@@ -989,21 +1002,21 @@ static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a01=arg[0]? arg[0][1] : 0;
   a01=casadi_sq(a01);
   a00=(a00+a01);
-  a01=sqrt(a00);
+  a01=PAPER_DOUBLE_SQRT(a00);
   a02=arg[1]? arg[1][0] : 0;
   a03=(a01<a02);
-  a04=2.;
+  a04=PAPER_DOUBLE_REAL_C(2.0);
   a00=(a00/a04);
-  a05=(2.*a02);
+  a05=(PAPER_DOUBLE_REAL_C(2.0)*a02);
   a06=arg[1]? arg[1][1] : 0;
   a05=(a05+a06);
   a07=(a05*a01);
   a00=(a00-a07);
   a07=casadi_sq(a02);
-  a08=(2.*a06);
+  a08=(PAPER_DOUBLE_REAL_C(2.0)*a06);
   a08=(a08*a02);
   a08=(a07+a08);
-  a09=log(a01);
+  a09=PAPER_DOUBLE_LOG(a01);
   a09=(a08*a09);
   a00=(a00+a09);
   a09=(a06*a07);
@@ -1013,23 +1026,23 @@ static int casadi_f25(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a01=(a01/a04);
   a10=(a05*a06);
   a01=(a01-a10);
-  a06=log(a06);
+  a06=PAPER_DOUBLE_LOG(a06);
   a06=(a08*a06);
   a01=(a01+a06);
   a01=(a01+a07);
   a00=(a00-a01);
-  a00=(a03?a00:0);
-  a03=(!a03);
+  a00=((a03!=0)?a00:0);
+  a03=(a03==0);
   a07=(a07/a04);
   a05=(a05*a02);
   a07=(a07-a05);
-  a05=log(a02);
+  a05=PAPER_DOUBLE_LOG(a02);
   a08=(a08*a05);
   a07=(a07+a08);
   a09=(a09/a02);
   a07=(a07+a09);
   a07=(a07-a01);
-  a03=(a03?a07:0);
+  a03=((a03!=0)?a07:0);
   a00=(a00+a03);
   if (res[0]!=0) res[0][0]=a00;
   return 0;
@@ -1044,7 +1057,7 @@ static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a2=arg[0]? arg[0][1] : 0;
   a3=casadi_sq(a2);
   a1=(a1+a3);
-  a1=sqrt(a1);
+  a1=PAPER_DOUBLE_SQRT(a1);
   a3=arg[1]? arg[1][1] : 0;
   a3=(a1-a3);
   a4=casadi_sq(a3);
@@ -1056,7 +1069,7 @@ static int casadi_f26(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a7=(a1*a4);
   a5=(a5*a4);
   a7=(a7-a5);
-  a3=(2.*a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a3=(a3/a6);
   a7=(a7+a3);
   a0=(a7*a0);
@@ -1077,12 +1090,12 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a2=arg[0]? arg[0][1] : 0;
   a3=casadi_sq(a2);
   a1=(a1+a3);
-  a1=sqrt(a1);
+  a1=PAPER_DOUBLE_SQRT(a1);
   a3=arg[1]? arg[1][0] : 0;
   a4=(a1<a3);
   a5=casadi_sq(a3);
   a6=arg[1]? arg[1][1] : 0;
-  a7=(2.*a6);
+  a7=(PAPER_DOUBLE_REAL_C(2.0)*a6);
   a7=(a7*a3);
   a7=(a5+a7);
   a7=(a7/a1);
@@ -1090,17 +1103,17 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a5=(a5/a1);
   a5=(a5/a1);
   a7=(a7-a5);
-  a3=(2.*a3);
+  a3=(PAPER_DOUBLE_REAL_C(2.0)*a3);
   a3=(a3+a6);
   a7=(a7-a3);
   a7=(a7+a1);
   a0=(a7*a0);
   a0=(a0/a1);
-  a0=(a4?a0:0);
+  a0=((a4!=0)?a0:0);
   if (res[0]!=0) res[0][0]=a0;
   a7=(a7*a2);
   a7=(a7/a1);
-  a4=(a4?a7:0);
+  a4=((a4!=0)?a7:0);
   if (res[0]!=0) res[0][1]=a4;
   return 0;
 }
@@ -1111,7 +1124,7 @@ static int casadi_f27(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 /* Kernel runners: the argument, result and work arrays are locals sized from
  * CasADi's own work-size report for each kernel. */
-static void paper_double_run_g1(const double *t, const double *x, const double *prm, double *grad)
+static void paper_double_run_g1(const paper_double_real *t, const paper_double_real *x, const paper_double_real *prm, paper_double_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1124,7 +1137,7 @@ static void paper_double_run_g1(const double *t, const double *x, const double *
     casadi_f0(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h1(const double *t, const double *x, const double *prm, double *hess)
+static void paper_double_run_h1(const paper_double_real *t, const paper_double_real *x, const paper_double_real *prm, paper_double_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1137,7 +1150,7 @@ static void paper_double_run_h1(const double *t, const double *x, const double *
     casadi_f1(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p1(const double *t, const double *x, const double *v, const double *prm, double *phi)
+static void paper_double_run_p1(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, const paper_double_real *prm, paper_double_real *phi)
 {
     const casadi_real *arg[4];
     casadi_real *res[1];
@@ -1151,7 +1164,7 @@ static void paper_double_run_p1(const double *t, const double *x, const double *
     casadi_f2(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s1(const double *t, const double *x, const double *v, const double *prm, double *S)
+static void paper_double_run_s1(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, const paper_double_real *prm, paper_double_real *S)
 {
     const casadi_real *arg[4];
     casadi_real *res[1];
@@ -1165,7 +1178,7 @@ static void paper_double_run_s1(const double *t, const double *x, const double *
     casadi_f3(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_g2(const double *t, const double *x, const double *prm, double *grad)
+static void paper_double_run_g2(const paper_double_real *t, const paper_double_real *x, const paper_double_real *prm, paper_double_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1178,7 +1191,7 @@ static void paper_double_run_g2(const double *t, const double *x, const double *
     casadi_f4(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h2(const double *t, const double *x, const double *prm, double *hess)
+static void paper_double_run_h2(const paper_double_real *t, const paper_double_real *x, const paper_double_real *prm, paper_double_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1191,7 +1204,7 @@ static void paper_double_run_h2(const double *t, const double *x, const double *
     casadi_f5(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p2(const double *t, const double *x, const double *v, const double *prm, double *phi)
+static void paper_double_run_p2(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, const paper_double_real *prm, paper_double_real *phi)
 {
     const casadi_real *arg[4];
     casadi_real *res[1];
@@ -1205,7 +1218,7 @@ static void paper_double_run_p2(const double *t, const double *x, const double *
     casadi_f6(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s2(const double *t, const double *x, const double *v, const double *prm, double *S)
+static void paper_double_run_s2(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, const paper_double_real *prm, paper_double_real *S)
 {
     const casadi_real *arg[4];
     casadi_real *res[1];
@@ -1219,7 +1232,7 @@ static void paper_double_run_s2(const double *t, const double *x, const double *
     casadi_f7(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_g3(const double *t, const double *x, const double *prm, double *grad)
+static void paper_double_run_g3(const paper_double_real *t, const paper_double_real *x, const paper_double_real *prm, paper_double_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1232,7 +1245,7 @@ static void paper_double_run_g3(const double *t, const double *x, const double *
     casadi_f8(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h3(const double *t, const double *x, const double *prm, double *hess)
+static void paper_double_run_h3(const paper_double_real *t, const paper_double_real *x, const paper_double_real *prm, paper_double_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1245,7 +1258,7 @@ static void paper_double_run_h3(const double *t, const double *x, const double *
     casadi_f9(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p3(const double *t, const double *x, const double *v, const double *prm, double *phi)
+static void paper_double_run_p3(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, const paper_double_real *prm, paper_double_real *phi)
 {
     const casadi_real *arg[4];
     casadi_real *res[1];
@@ -1259,7 +1272,7 @@ static void paper_double_run_p3(const double *t, const double *x, const double *
     casadi_f10(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s3(const double *t, const double *x, const double *v, const double *prm, double *S)
+static void paper_double_run_s3(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, const paper_double_real *prm, paper_double_real *S)
 {
     const casadi_real *arg[4];
     casadi_real *res[1];
@@ -1273,7 +1286,7 @@ static void paper_double_run_s3(const double *t, const double *x, const double *
     casadi_f11(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_g4(const double *t, const double *x, const double *prm, double *grad)
+static void paper_double_run_g4(const paper_double_real *t, const paper_double_real *x, const paper_double_real *prm, paper_double_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1286,7 +1299,7 @@ static void paper_double_run_g4(const double *t, const double *x, const double *
     casadi_f12(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h4(const double *t, const double *x, const double *prm, double *hess)
+static void paper_double_run_h4(const paper_double_real *t, const paper_double_real *x, const paper_double_real *prm, paper_double_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1299,7 +1312,7 @@ static void paper_double_run_h4(const double *t, const double *x, const double *
     casadi_f13(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p4(const double *t, const double *x, const double *v, const double *prm, double *phi)
+static void paper_double_run_p4(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, const paper_double_real *prm, paper_double_real *phi)
 {
     const casadi_real *arg[4];
     casadi_real *res[1];
@@ -1313,7 +1326,7 @@ static void paper_double_run_p4(const double *t, const double *x, const double *
     casadi_f14(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s4(const double *t, const double *x, const double *v, const double *prm, double *S)
+static void paper_double_run_s4(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, const paper_double_real *prm, paper_double_real *S)
 {
     const casadi_real *arg[4];
     casadi_real *res[1];
@@ -1327,7 +1340,7 @@ static void paper_double_run_s4(const double *t, const double *x, const double *
     casadi_f15(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_g5(const double *t, const double *x, const double *prm, double *grad)
+static void paper_double_run_g5(const paper_double_real *t, const paper_double_real *x, const paper_double_real *prm, paper_double_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1340,7 +1353,7 @@ static void paper_double_run_g5(const double *t, const double *x, const double *
     casadi_f16(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h5(const double *t, const double *x, const double *prm, double *hess)
+static void paper_double_run_h5(const paper_double_real *t, const paper_double_real *x, const paper_double_real *prm, paper_double_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1353,7 +1366,7 @@ static void paper_double_run_h5(const double *t, const double *x, const double *
     casadi_f17(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p5(const double *t, const double *x, const double *v, const double *prm, double *phi)
+static void paper_double_run_p5(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, const paper_double_real *prm, paper_double_real *phi)
 {
     const casadi_real *arg[4];
     casadi_real *res[1];
@@ -1367,7 +1380,7 @@ static void paper_double_run_p5(const double *t, const double *x, const double *
     casadi_f18(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s5(const double *t, const double *x, const double *v, const double *prm, double *S)
+static void paper_double_run_s5(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, const paper_double_real *prm, paper_double_real *S)
 {
     const casadi_real *arg[4];
     casadi_real *res[1];
@@ -1381,7 +1394,7 @@ static void paper_double_run_s5(const double *t, const double *x, const double *
     casadi_f19(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_g6(const double *t, const double *x, const double *prm, double *grad)
+static void paper_double_run_g6(const paper_double_real *t, const paper_double_real *x, const paper_double_real *prm, paper_double_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1394,7 +1407,7 @@ static void paper_double_run_g6(const double *t, const double *x, const double *
     casadi_f20(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_h6(const double *t, const double *x, const double *prm, double *hess)
+static void paper_double_run_h6(const paper_double_real *t, const paper_double_real *x, const paper_double_real *prm, paper_double_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -1407,7 +1420,7 @@ static void paper_double_run_h6(const double *t, const double *x, const double *
     casadi_f21(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_p6(const double *t, const double *x, const double *v, const double *prm, double *phi)
+static void paper_double_run_p6(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, const paper_double_real *prm, paper_double_real *phi)
 {
     const casadi_real *arg[4];
     casadi_real *res[1];
@@ -1421,7 +1434,7 @@ static void paper_double_run_p6(const double *t, const double *x, const double *
     casadi_f22(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_s6(const double *t, const double *x, const double *v, const double *prm, double *S)
+static void paper_double_run_s6(const paper_double_real *t, const paper_double_real *x, const paper_double_real *v, const paper_double_real *prm, paper_double_real *S)
 {
     const casadi_real *arg[4];
     casadi_real *res[1];
@@ -1435,7 +1448,7 @@ static void paper_double_run_s6(const double *t, const double *x, const double *
     casadi_f23(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_vi(const double *rel, const double *rd, double *value)
+static void paper_double_run_vi(const paper_double_real *rel, const paper_double_real *rd, paper_double_real *value)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1447,7 +1460,7 @@ static void paper_double_run_vi(const double *rel, const double *rd, double *val
     casadi_f24(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_vo(const double *rel, const double *rd, double *value)
+static void paper_double_run_vo(const paper_double_real *rel, const paper_double_real *rd, paper_double_real *value)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1459,7 +1472,7 @@ static void paper_double_run_vo(const double *rel, const double *rd, double *val
     casadi_f25(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_dvi(const double *rel, const double *rd, double *out)
+static void paper_double_run_dvi(const paper_double_real *rel, const paper_double_real *rd, paper_double_real *out)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1471,7 +1484,7 @@ static void paper_double_run_dvi(const double *rel, const double *rd, double *ou
     casadi_f26(arg, res, iw, w, 0);
 }
 
-static void paper_double_run_dvo(const double *rel, const double *rd, double *out)
+static void paper_double_run_dvo(const paper_double_real *rel, const paper_double_real *rd, paper_double_real *out)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1495,23 +1508,23 @@ static int paper_double_class_of(int i)
     return 0;
 }
 
-static void paper_double_fill(double *out, int n, double value)
+static void paper_double_fill(paper_double_real *out, int n, paper_double_real value)
 {
     int k;
     for (k = 0; k < n; ++k) out[k] = value;
 }
 /* prm = [0 (an unused slot), the cost parameters of agent i] (NaN entries for i outside
  * 1..PAPER_DOUBLE_N), the run-time input of the agent kernels */
-static void paper_double_prm(const paper_double_params *p, int i, double *prm)
+static void paper_double_prm(const paper_double_params *p, int i, paper_double_real *prm)
 {
     (void)i;
     (void)p;
-    prm[0] = 0.0;
+    prm[0] = PAPER_DOUBLE_REAL_C(0.0);
 }
 
-void paper_double_grad(const paper_double_params *p, int i, double t, const double *x, double *grad)
+void paper_double_grad(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
-    double prm[1];
+    paper_double_real prm[1];
     paper_double_prm(p, i, prm);
     switch (paper_double_class_of(i)) {
     case 1: paper_double_run_g1(&t, x, prm, grad); return;
@@ -1524,9 +1537,9 @@ void paper_double_grad(const paper_double_params *p, int i, double t, const doub
     }
 }
 
-void paper_double_hessian(const paper_double_params *p, int i, double t, const double *x, double *hess)
+void paper_double_hessian(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, paper_double_real *hess)
 {
-    double prm[1];
+    paper_double_real prm[1];
     paper_double_prm(p, i, prm);
     switch (paper_double_class_of(i)) {
     case 1: paper_double_run_h1(&t, x, prm, hess); return;
@@ -1539,9 +1552,9 @@ void paper_double_hessian(const paper_double_params *p, int i, double t, const d
     }
 }
 
-void paper_double_phi(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
+void paper_double_phi(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
-    double prm[1];
+    paper_double_real prm[1];
     paper_double_prm(p, i, prm);
     (void)v;
     switch (paper_double_class_of(i)) {
@@ -1555,9 +1568,9 @@ void paper_double_phi(const paper_double_params *p, int i, double t, const doubl
     }
 }
 
-void paper_double_S(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
+void paper_double_S(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
-    double prm[1];
+    paper_double_real prm[1];
     paper_double_prm(p, i, prm);
     (void)t; (void)x; (void)v;
     switch (paper_double_class_of(i)) {
@@ -1571,10 +1584,10 @@ void paper_double_S(const paper_double_params *p, int i, double t, const double 
     }
 }
 
-double paper_double_potential(const double *rel, int initial, double R, double d)
+paper_double_real paper_double_potential(const paper_double_real *rel, int initial, paper_double_real R, paper_double_real d)
 {
-    double value;
-    double rd[2];
+    paper_double_real value;
+    paper_double_real rd[2];
     rd[0] = R;
     rd[1] = d;
     if (initial) paper_double_run_vi(rel, rd, &value);
@@ -1582,9 +1595,9 @@ double paper_double_potential(const double *rel, int initial, double R, double d
     return value;
 }
 
-void paper_double_potential_grad(const double *rel, int initial, double R, double d, double *out)
+void paper_double_potential_grad(const paper_double_real *rel, int initial, paper_double_real R, paper_double_real d, paper_double_real *out)
 {
-    double rd[2];
+    paper_double_real rd[2];
     rd[0] = R;
     rd[1] = d;
     if (initial) paper_double_run_dvi(rel, rd, out);
@@ -1602,9 +1615,9 @@ void paper_double_potential_grad(const double *rel, int initial, double R, doubl
  *   a  argument
  * Total ops: 3
  */
-static double paper_double_sgn(double a)
+static paper_double_real paper_double_sgn(paper_double_real a)
 {
-  return (double)((a > 0.0) - (a < 0.0));
+  return (paper_double_real)((a > 0) - (a < 0));
 }
 
 /*
@@ -1615,10 +1628,10 @@ static double paper_double_sgn(double a)
 paper_double_params paper_double_params_default(void)
 {
   paper_double_params p;
-  p.alpha = 10.0;
-  p.beta = 20.0;
-  p.R = 5.0;
-  p.d = 0.5;
+  p.alpha = PAPER_DOUBLE_REAL_C(10.0);
+  p.beta = PAPER_DOUBLE_REAL_C(20.0);
+  p.R = PAPER_DOUBLE_REAL_C(5.0);
+  p.d = PAPER_DOUBLE_REAL_C(0.5);
   return p;
 }
 
@@ -1628,7 +1641,7 @@ paper_double_params paper_double_params_default(void)
  * outside 1..PAPER_DOUBLE_N.
  * Total ops: 0 (plus the range test)
  */
-double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
+paper_double_real paper_double_pair_spacing(const paper_double_params *p, int i, int j)
 {
   if (i < 1 || i > PAPER_DOUBLE_N || j < 1 || j > PAPER_DOUBLE_N) {
     return NAN;
@@ -1647,16 +1660,16 @@ double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
  *   w        [M] output
  * Total ops: 4*n plus n calls of paper_double_potential_grad
  */
-void paper_double_control_sums(const paper_double_params *p, int i, const paper_double_neighbours *nb, double *s, double *w)
+void paper_double_control_sums(const paper_double_params *p, int i, const paper_double_neighbours *nb, paper_double_real *s, paper_double_real *w)
 {
-  double g[PAPER_DOUBLE_M];
-  const double *row = nb->rel_x;
-  const double *vrow = nb->rel_v;
+  paper_double_real g[PAPER_DOUBLE_M];
+  const paper_double_real *row = nb->rel_x;
+  const paper_double_real *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
   for (k = 0; k < PAPER_DOUBLE_M; ++k) {
-    s[k] = 0.0;
-    w[k] = 0.0;
+    s[k] = PAPER_DOUBLE_REAL_C(0.0);
+    w[k] = PAPER_DOUBLE_REAL_C(0.0);
   }
   for (j = 0; j < n; ++j, row += PAPER_DOUBLE_M, vrow += PAPER_DOUBLE_M) {
     paper_double_potential_grad(row, nb->initial[j], p->R, paper_double_pair_spacing(p, i, nb->ids[j]), g);
@@ -1682,8 +1695,8 @@ void paper_double_control_sums(const paper_double_params *p, int i, const paper_
  *   u      [M] output
  * Total ops: 12
  */
-void paper_double_control_assemble(const double *s, const double *w, const double *sigma,
-    const double *phi, double alpha, double beta, double *u)
+void paper_double_control_assemble(const paper_double_real *s, const paper_double_real *w, const paper_double_real *sigma,
+    const paper_double_real *phi, paper_double_real alpha, paper_double_real beta, paper_double_real *u)
 {
   int k;
   for (k = 0; k < PAPER_DOUBLE_M; ++k) {
@@ -1707,19 +1720,19 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
-void paper_double_control_gains(const paper_double_params *p, const paper_double_agent *ag, const paper_double_neighbours *nb, double alpha,
-    double beta, double *u)
+void paper_double_control_gains(const paper_double_params *p, const paper_double_agent *ag, const paper_double_neighbours *nb, paper_double_real alpha,
+    paper_double_real beta, paper_double_real *u)
 {
-  double s[PAPER_DOUBLE_M];
-  double w[PAPER_DOUBLE_M];
-  double sigma[PAPER_DOUBLE_M];
-  double phi[PAPER_DOUBLE_M];
-  const double *vrow = nb->rel_v;
+  paper_double_real s[PAPER_DOUBLE_M];
+  paper_double_real w[PAPER_DOUBLE_M];
+  paper_double_real sigma[PAPER_DOUBLE_M];
+  paper_double_real phi[PAPER_DOUBLE_M];
+  const paper_double_real *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
   paper_double_control_sums(p, ag->i, nb, s, w);
   for (k = 0; k < PAPER_DOUBLE_M; ++k) {
-    sigma[k] = 0.0;
+    sigma[k] = PAPER_DOUBLE_REAL_C(0.0);
   }
   for (j = 0; j < n; ++j, vrow += PAPER_DOUBLE_M) {
     for (k = 0; k < PAPER_DOUBLE_M; ++k) {
@@ -1735,7 +1748,7 @@ void paper_double_control_gains(const paper_double_params *p, const paper_double
  * p->beta (Eq. (11)); arguments as there.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
-void paper_double_control(const paper_double_params *p, const paper_double_agent *ag, const paper_double_neighbours *nb, double *u)
+void paper_double_control(const paper_double_params *p, const paper_double_agent *ag, const paper_double_neighbours *nb, paper_double_real *u)
 {
   paper_double_control_gains(p, ag, nb, p->alpha, p->beta, u);
 }

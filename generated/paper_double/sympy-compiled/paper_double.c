@@ -10,6 +10,19 @@
 
 #include "paper_double.h"
 
+/* the <math.h> functions this file calls, in the real type of paper_double.h */
+#if PAPER_DOUBLE_FLOAT
+#define PAPER_DOUBLE_COS  cosf
+#define PAPER_DOUBLE_LOG  logf
+#define PAPER_DOUBLE_SIN  sinf
+#define PAPER_DOUBLE_SQRT sqrtf
+#else
+#define PAPER_DOUBLE_COS  cos
+#define PAPER_DOUBLE_LOG  log
+#define PAPER_DOUBLE_SIN  sin
+#define PAPER_DOUBLE_SQRT sqrt
+#endif
+
 /*
  * paper_double_fill: out[k] = value for k = 0..count-1.
  *   out    [count] output
@@ -17,7 +30,7 @@
  *   value  value stored (NAN for an agent index outside 1..PAPER_DOUBLE_N)
  * Total ops: 0 (count stores)
  */
-static void paper_double_fill(double *out, int count, double value)
+static void paper_double_fill(paper_double_real *out, int count, paper_double_real value)
 {
   int k;
   for (k = 0; k < count; ++k) {
@@ -32,10 +45,10 @@ static void paper_double_fill(double *out, int count, double value)
  * V(r) = (r - 1/2)**2/(r*(5 - r))
  * Total ops: 6
  */
-static double paper_double_potential_initial(double r)
+static paper_double_real paper_double_potential_initial(paper_double_real r)
 {
-  const double tmp0 = -0.5 + r;
-  return (tmp0*tmp0)/(r*(5.0 - r));
+  const paper_double_real tmp0 = -PAPER_DOUBLE_REAL_C(0.5) + r;
+  return (tmp0*tmp0)/(r*(PAPER_DOUBLE_REAL_C(5.0) - r));
 }
 
 /*
@@ -46,12 +59,12 @@ static double paper_double_potential_initial(double r)
  * V'(r) = (r - 1/2)*(4*r + 5/2)/(r**2*(5 - r)**2)
  * Total ops: 17
  */
-static void paper_double_potential_grad_initial(const double *rel, double *out)
+static void paper_double_potential_grad_initial(const paper_double_real *rel, paper_double_real *out)
 {
-  const double tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
-  const double tmp1 = sqrt(tmp0);
-  const double tmp2 = 5.0 - tmp1;
-  const double tmp3 = (-0.5 + tmp1)*(2.5 + 4.0*tmp1)/((tmp0*sqrt(tmp0))*(tmp2*tmp2));
+  const paper_double_real tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
+  const paper_double_real tmp1 = PAPER_DOUBLE_SQRT(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(5.0) - tmp1;
+  const paper_double_real tmp3 = (-PAPER_DOUBLE_REAL_C(0.5) + tmp1)*(PAPER_DOUBLE_REAL_C(2.5) + PAPER_DOUBLE_REAL_C(4.0)*tmp1)/((tmp0*PAPER_DOUBLE_SQRT(tmp0))*(tmp2*tmp2));
   out[0] = tmp3*rel[0];
   out[1] = tmp3*rel[1];
 }
@@ -63,9 +76,9 @@ static void paper_double_potential_grad_initial(const double *rel, double *out)
  *    5), (-459/8 + log(1000000000000000000000000000000), True))
  * Total ops: 12
  */
-static double paper_double_potential_other(double r)
+static paper_double_real paper_double_potential_other(paper_double_real r)
 {
-  return ((r < 5.0) ? (0.9194154167983593 + 0.5*(r*r) + 30.0*log(r) - 10.5*r + 12.5/r) : (11.70255278982137));
+  return ((r < PAPER_DOUBLE_REAL_C(5.0)) ? (PAPER_DOUBLE_REAL_C(0.9194154167983593) + PAPER_DOUBLE_REAL_C(0.5)*(r*r) + PAPER_DOUBLE_REAL_C(30.0)*PAPER_DOUBLE_LOG(r) - PAPER_DOUBLE_REAL_C(10.5)*r + PAPER_DOUBLE_REAL_C(12.5)/r) : (PAPER_DOUBLE_REAL_C(11.70255278982137)));
 }
 
 /*
@@ -76,15 +89,15 @@ static double paper_double_potential_other(double r)
  * V'(r) = (5 - r)**2*(r - 1/2)/r**2
  * Total ops: 17
  */
-static void paper_double_potential_grad_other(const double *rel, double *out)
+static void paper_double_potential_grad_other(const paper_double_real *rel, paper_double_real *out)
 {
-  const double tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
-  const double tmp1 = sqrt(tmp0);
-  const double tmp2 = 5.0 - tmp1;
-  const double tmp3 = (tmp2*tmp2)*(-0.5 + tmp1)/(tmp0*sqrt(tmp0));
-  const int tmp4 = tmp1 < 5.0;
-  out[0] = ((tmp4) ? (tmp3*rel[0]) : (0.0));
-  out[1] = ((tmp4) ? (tmp3*rel[1]) : (0.0));
+  const paper_double_real tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
+  const paper_double_real tmp1 = PAPER_DOUBLE_SQRT(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(5.0) - tmp1;
+  const paper_double_real tmp3 = (tmp2*tmp2)*(-PAPER_DOUBLE_REAL_C(0.5) + tmp1)/(tmp0*PAPER_DOUBLE_SQRT(tmp0));
+  const int tmp4 = tmp1 < PAPER_DOUBLE_REAL_C(5.0);
+  out[0] = ((tmp4) ? (tmp3*rel[0]) : (PAPER_DOUBLE_REAL_C(0.0)));
+  out[1] = ((tmp4) ? (tmp3*rel[1]) : (PAPER_DOUBLE_REAL_C(0.0)));
 }
 
 /*
@@ -94,9 +107,9 @@ static void paper_double_potential_grad_other(const double *rel, double *out)
  *   initial  nonzero: (i, j) were neighbours at t = 0
  * Total ops: 4 + V
  */
-double paper_double_potential(const double *rel, int initial)
+paper_double_real paper_double_potential(const paper_double_real *rel, int initial)
 {
-  const double r = sqrt(rel[0]*rel[0] + rel[1]*rel[1]);
+  const paper_double_real r = PAPER_DOUBLE_SQRT(rel[0]*rel[0] + rel[1]*rel[1]);
   return initial ? paper_double_potential_initial(r) : paper_double_potential_other(r);
 }
 
@@ -108,7 +121,7 @@ double paper_double_potential(const double *rel, int initial)
  *   out      [M] output: dV_ij/dx_i (= -dV_ij/dx_j)
  * Total ops: 17
  */
-void paper_double_potential_grad(const double *rel, int initial, double *out)
+void paper_double_potential_grad(const paper_double_real *rel, int initial, paper_double_real *out)
 {
   if (initial) {
     paper_double_potential_grad_initial(rel, out);
@@ -125,10 +138,10 @@ void paper_double_potential_grad(const double *rel, int initial, double *out)
  * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent1(double t, const double *x, double *grad)
+static void paper_double_grad_agent1(paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
-  grad[0] = 2.0*x[0] + 4.0*sin(0.5*t)/(1.0 + t);
-  grad[1] = 2.0*x[1] + 2.0*sin(0.1*t);
+  grad[0] = PAPER_DOUBLE_REAL_C(2.0)*x[0] + PAPER_DOUBLE_REAL_C(4.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.5)*t)/(PAPER_DOUBLE_REAL_C(1.0) + t);
+  grad[1] = PAPER_DOUBLE_REAL_C(2.0)*x[1] + PAPER_DOUBLE_REAL_C(2.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.1)*t);
 }
 
 /*
@@ -139,10 +152,10 @@ static void paper_double_grad_agent1(double t, const double *x, double *grad)
  * f_i = (rx + 4*sin(t/2)/(t + 1))**2 + (ry + 2*sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent2(double t, const double *x, double *grad)
+static void paper_double_grad_agent2(paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
-  grad[0] = 2.0*x[0] + 8.0*sin(0.5*t)/(1.0 + t);
-  grad[1] = 2.0*x[1] + 4.0*sin(0.1*t);
+  grad[0] = PAPER_DOUBLE_REAL_C(2.0)*x[0] + PAPER_DOUBLE_REAL_C(8.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.5)*t)/(PAPER_DOUBLE_REAL_C(1.0) + t);
+  grad[1] = PAPER_DOUBLE_REAL_C(2.0)*x[1] + PAPER_DOUBLE_REAL_C(4.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.1)*t);
 }
 
 /*
@@ -153,10 +166,10 @@ static void paper_double_grad_agent2(double t, const double *x, double *grad)
  * f_i = (rx + 6*sin(t/2)/(t + 1))**2 + (ry + 3*sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent3(double t, const double *x, double *grad)
+static void paper_double_grad_agent3(paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
-  grad[0] = 2.0*x[0] + 12.0*sin(0.5*t)/(1.0 + t);
-  grad[1] = 2.0*x[1] + 6.0*sin(0.1*t);
+  grad[0] = PAPER_DOUBLE_REAL_C(2.0)*x[0] + PAPER_DOUBLE_REAL_C(12.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.5)*t)/(PAPER_DOUBLE_REAL_C(1.0) + t);
+  grad[1] = PAPER_DOUBLE_REAL_C(2.0)*x[1] + PAPER_DOUBLE_REAL_C(6.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.1)*t);
 }
 
 /*
@@ -167,10 +180,10 @@ static void paper_double_grad_agent3(double t, const double *x, double *grad)
  * f_i = (rx + 8*sin(t/2)/(t + 1))**2 + (ry + 4*sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent4(double t, const double *x, double *grad)
+static void paper_double_grad_agent4(paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
-  grad[0] = 2.0*x[0] + 16.0*sin(0.5*t)/(1.0 + t);
-  grad[1] = 2.0*x[1] + 8.0*sin(0.1*t);
+  grad[0] = PAPER_DOUBLE_REAL_C(2.0)*x[0] + PAPER_DOUBLE_REAL_C(16.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.5)*t)/(PAPER_DOUBLE_REAL_C(1.0) + t);
+  grad[1] = PAPER_DOUBLE_REAL_C(2.0)*x[1] + PAPER_DOUBLE_REAL_C(8.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.1)*t);
 }
 
 /*
@@ -181,10 +194,10 @@ static void paper_double_grad_agent4(double t, const double *x, double *grad)
  * f_i = (rx + 10*sin(t/2)/(t + 1))**2 + (ry + 5*sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent5(double t, const double *x, double *grad)
+static void paper_double_grad_agent5(paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
-  grad[0] = 2.0*x[0] + 20.0*sin(0.5*t)/(1.0 + t);
-  grad[1] = 2.0*x[1] + 10.0*sin(0.1*t);
+  grad[0] = PAPER_DOUBLE_REAL_C(2.0)*x[0] + PAPER_DOUBLE_REAL_C(20.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.5)*t)/(PAPER_DOUBLE_REAL_C(1.0) + t);
+  grad[1] = PAPER_DOUBLE_REAL_C(2.0)*x[1] + PAPER_DOUBLE_REAL_C(10.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.1)*t);
 }
 
 /*
@@ -195,10 +208,10 @@ static void paper_double_grad_agent5(double t, const double *x, double *grad)
  * f_i = (rx + 12*sin(t/2)/(t + 1))**2 + (ry + 6*sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent6(double t, const double *x, double *grad)
+static void paper_double_grad_agent6(paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
-  grad[0] = 2.0*x[0] + 24.0*sin(0.5*t)/(1.0 + t);
-  grad[1] = 2.0*x[1] + 12.0*sin(0.1*t);
+  grad[0] = PAPER_DOUBLE_REAL_C(2.0)*x[0] + PAPER_DOUBLE_REAL_C(24.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.5)*t)/(PAPER_DOUBLE_REAL_C(1.0) + t);
+  grad[1] = PAPER_DOUBLE_REAL_C(2.0)*x[1] + PAPER_DOUBLE_REAL_C(12.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.1)*t);
 }
 
 /*
@@ -213,7 +226,7 @@ static void paper_double_grad_agent6(double t, const double *x, double *grad)
  *    paper_double_grad_agent5; 6 -> paper_double_grad_agent6.
  * Total ops: 12
  */
-void paper_double_grad(int i, double t, const double *x, double *grad)
+void paper_double_grad(int i, paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
   if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(grad, 2, NAN);
@@ -251,14 +264,14 @@ void paper_double_grad(int i, double t, const double *x, double *grad)
  * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
  * Total ops: 0
  */
-static void paper_double_hessian_agent1(double t, const double *x, double *hess)
+static void paper_double_hessian_agent1(paper_double_real t, const paper_double_real *x, paper_double_real *hess)
 {
   (void)t;
   (void)x;
-  hess[0] = 2.0;
-  hess[1] = 0.0;
-  hess[2] = 0.0;
-  hess[3] = 2.0;
+  hess[0] = PAPER_DOUBLE_REAL_C(2.0);
+  hess[1] = PAPER_DOUBLE_REAL_C(0.0);
+  hess[2] = PAPER_DOUBLE_REAL_C(0.0);
+  hess[3] = PAPER_DOUBLE_REAL_C(2.0);
 }
 
 /*
@@ -270,7 +283,7 @@ static void paper_double_hessian_agent1(double t, const double *x, double *hess)
  * All agents share paper_double_hessian_agent1.
  * Total ops: 0
  */
-void paper_double_hessian(int i, double t, const double *x, double *hess)
+void paper_double_hessian(int i, paper_double_real t, const paper_double_real *x, paper_double_real *hess)
 {
   if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(hess, 4, NAN);
@@ -290,24 +303,24 @@ void paper_double_hessian(int i, double t, const double *x, double *hess)
  *    matrix products fused at generation time.
  * Total ops: 37
  */
-static void paper_double_phi_agent1(double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent1(paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/(tmp2*tmp2);
-  const double tmp4 = cos(tmp0);
-  const double tmp5 = 1.0/tmp2;
-  const double tmp6 = 0.1*t;
-  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
-  const double tmp8 = tmp1*tmp3;
-  const double tmp9 = tmp3*tmp4;
-  const double tmp10 = tmp1*tmp5;
-  const double tmp11 = tmp4*tmp5;
-  const double tmp12 = sin(tmp6);
-  const double tmp13 = cos(tmp6);
-  phi[0] = -tmp11 - v[0] - 4.0*tmp7 - 4.0*x[0] + 2.0*tmp8 + 2.0*tmp9 - 7.5*tmp10;
-  phi[1] = -v[1] - 4.0*x[1] - 3.99*tmp12 - 0.1*tmp13;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/(tmp2*tmp2);
+  const paper_double_real tmp4 = PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp5 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp6 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const paper_double_real tmp8 = tmp1*tmp3;
+  const paper_double_real tmp9 = tmp3*tmp4;
+  const paper_double_real tmp10 = tmp1*tmp5;
+  const paper_double_real tmp11 = tmp4*tmp5;
+  const paper_double_real tmp12 = PAPER_DOUBLE_SIN(tmp6);
+  const paper_double_real tmp13 = PAPER_DOUBLE_COS(tmp6);
+  phi[0] = -tmp11 - v[0] - PAPER_DOUBLE_REAL_C(4.0)*tmp7 - PAPER_DOUBLE_REAL_C(4.0)*x[0] + PAPER_DOUBLE_REAL_C(2.0)*tmp8 + PAPER_DOUBLE_REAL_C(2.0)*tmp9 - PAPER_DOUBLE_REAL_C(7.5)*tmp10;
+  phi[1] = -v[1] - PAPER_DOUBLE_REAL_C(4.0)*x[1] - PAPER_DOUBLE_REAL_C(3.99)*tmp12 - PAPER_DOUBLE_REAL_C(0.1)*tmp13;
 }
 
 /*
@@ -321,24 +334,24 @@ static void paper_double_phi_agent1(double t, const double *x, const double *v, 
  *    matrix products fused at generation time.
  * Total ops: 37
  */
-static void paper_double_phi_agent2(double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent2(paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/(tmp2*tmp2);
-  const double tmp4 = cos(tmp0);
-  const double tmp5 = 1.0/tmp2;
-  const double tmp6 = 0.1*t;
-  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
-  const double tmp8 = tmp1*tmp3;
-  const double tmp9 = tmp3*tmp4;
-  const double tmp10 = tmp1*tmp5;
-  const double tmp11 = tmp4*tmp5;
-  const double tmp12 = sin(tmp6);
-  const double tmp13 = cos(tmp6);
-  phi[0] = -v[0] - 15.0*tmp10 - 8.0*tmp7 - 4.0*x[0] - 2.0*tmp11 + 4.0*tmp8 + 4.0*tmp9;
-  phi[1] = -v[1] - 4.0*x[1] - 7.98*tmp12 - 0.2*tmp13;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/(tmp2*tmp2);
+  const paper_double_real tmp4 = PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp5 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp6 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const paper_double_real tmp8 = tmp1*tmp3;
+  const paper_double_real tmp9 = tmp3*tmp4;
+  const paper_double_real tmp10 = tmp1*tmp5;
+  const paper_double_real tmp11 = tmp4*tmp5;
+  const paper_double_real tmp12 = PAPER_DOUBLE_SIN(tmp6);
+  const paper_double_real tmp13 = PAPER_DOUBLE_COS(tmp6);
+  phi[0] = -v[0] - PAPER_DOUBLE_REAL_C(15.0)*tmp10 - PAPER_DOUBLE_REAL_C(8.0)*tmp7 - PAPER_DOUBLE_REAL_C(4.0)*x[0] - PAPER_DOUBLE_REAL_C(2.0)*tmp11 + PAPER_DOUBLE_REAL_C(4.0)*tmp8 + PAPER_DOUBLE_REAL_C(4.0)*tmp9;
+  phi[1] = -v[1] - PAPER_DOUBLE_REAL_C(4.0)*x[1] - PAPER_DOUBLE_REAL_C(7.98)*tmp12 - PAPER_DOUBLE_REAL_C(0.2)*tmp13;
 }
 
 /*
@@ -352,24 +365,24 @@ static void paper_double_phi_agent2(double t, const double *x, const double *v, 
  *    matrix products fused at generation time.
  * Total ops: 37
  */
-static void paper_double_phi_agent3(double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent3(paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/(tmp2*tmp2);
-  const double tmp4 = cos(tmp0);
-  const double tmp5 = 1.0/tmp2;
-  const double tmp6 = 0.1*t;
-  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
-  const double tmp8 = tmp1*tmp3;
-  const double tmp9 = tmp3*tmp4;
-  const double tmp10 = tmp1*tmp5;
-  const double tmp11 = tmp4*tmp5;
-  const double tmp12 = sin(tmp6);
-  const double tmp13 = cos(tmp6);
-  phi[0] = -v[0] - 12.0*tmp7 - 4.0*x[0] - 3.0*tmp11 + 6.0*tmp8 + 6.0*tmp9 - 22.5*tmp10;
-  phi[1] = -v[1] - 4.0*x[1] - 11.97*tmp12 - 0.3*tmp13;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/(tmp2*tmp2);
+  const paper_double_real tmp4 = PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp5 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp6 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const paper_double_real tmp8 = tmp1*tmp3;
+  const paper_double_real tmp9 = tmp3*tmp4;
+  const paper_double_real tmp10 = tmp1*tmp5;
+  const paper_double_real tmp11 = tmp4*tmp5;
+  const paper_double_real tmp12 = PAPER_DOUBLE_SIN(tmp6);
+  const paper_double_real tmp13 = PAPER_DOUBLE_COS(tmp6);
+  phi[0] = -v[0] - PAPER_DOUBLE_REAL_C(12.0)*tmp7 - PAPER_DOUBLE_REAL_C(4.0)*x[0] - PAPER_DOUBLE_REAL_C(3.0)*tmp11 + PAPER_DOUBLE_REAL_C(6.0)*tmp8 + PAPER_DOUBLE_REAL_C(6.0)*tmp9 - PAPER_DOUBLE_REAL_C(22.5)*tmp10;
+  phi[1] = -v[1] - PAPER_DOUBLE_REAL_C(4.0)*x[1] - PAPER_DOUBLE_REAL_C(11.97)*tmp12 - PAPER_DOUBLE_REAL_C(0.3)*tmp13;
 }
 
 /*
@@ -383,24 +396,24 @@ static void paper_double_phi_agent3(double t, const double *x, const double *v, 
  *    matrix products fused at generation time.
  * Total ops: 37
  */
-static void paper_double_phi_agent4(double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent4(paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/(tmp2*tmp2);
-  const double tmp4 = cos(tmp0);
-  const double tmp5 = 1.0/tmp2;
-  const double tmp6 = 0.1*t;
-  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
-  const double tmp8 = tmp1*tmp3;
-  const double tmp9 = tmp3*tmp4;
-  const double tmp10 = tmp1*tmp5;
-  const double tmp11 = tmp4*tmp5;
-  const double tmp12 = sin(tmp6);
-  const double tmp13 = cos(tmp6);
-  phi[0] = -v[0] - 30.0*tmp10 - 16.0*tmp7 - 4.0*tmp11 - 4.0*x[0] + 8.0*tmp8 + 8.0*tmp9;
-  phi[1] = -v[1] - 4.0*x[1] - 15.96*tmp12 - 0.4*tmp13;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/(tmp2*tmp2);
+  const paper_double_real tmp4 = PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp5 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp6 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const paper_double_real tmp8 = tmp1*tmp3;
+  const paper_double_real tmp9 = tmp3*tmp4;
+  const paper_double_real tmp10 = tmp1*tmp5;
+  const paper_double_real tmp11 = tmp4*tmp5;
+  const paper_double_real tmp12 = PAPER_DOUBLE_SIN(tmp6);
+  const paper_double_real tmp13 = PAPER_DOUBLE_COS(tmp6);
+  phi[0] = -v[0] - PAPER_DOUBLE_REAL_C(30.0)*tmp10 - PAPER_DOUBLE_REAL_C(16.0)*tmp7 - PAPER_DOUBLE_REAL_C(4.0)*tmp11 - PAPER_DOUBLE_REAL_C(4.0)*x[0] + PAPER_DOUBLE_REAL_C(8.0)*tmp8 + PAPER_DOUBLE_REAL_C(8.0)*tmp9;
+  phi[1] = -v[1] - PAPER_DOUBLE_REAL_C(4.0)*x[1] - PAPER_DOUBLE_REAL_C(15.96)*tmp12 - PAPER_DOUBLE_REAL_C(0.4)*tmp13;
 }
 
 /*
@@ -414,24 +427,24 @@ static void paper_double_phi_agent4(double t, const double *x, const double *v, 
  *    matrix products fused at generation time.
  * Total ops: 37
  */
-static void paper_double_phi_agent5(double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent5(paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/(tmp2*tmp2);
-  const double tmp4 = cos(tmp0);
-  const double tmp5 = 1.0/tmp2;
-  const double tmp6 = 0.1*t;
-  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
-  const double tmp8 = tmp1*tmp3;
-  const double tmp9 = tmp3*tmp4;
-  const double tmp10 = tmp1*tmp5;
-  const double tmp11 = tmp4*tmp5;
-  const double tmp12 = sin(tmp6);
-  const double tmp13 = cos(tmp6);
-  phi[0] = -v[0] - 20.0*tmp7 - 5.0*tmp11 - 4.0*x[0] + 10.0*tmp8 + 10.0*tmp9 - 37.5*tmp10;
-  phi[1] = -v[1] - 4.0*x[1] - 19.95*tmp12 - 0.5*tmp13;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/(tmp2*tmp2);
+  const paper_double_real tmp4 = PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp5 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp6 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const paper_double_real tmp8 = tmp1*tmp3;
+  const paper_double_real tmp9 = tmp3*tmp4;
+  const paper_double_real tmp10 = tmp1*tmp5;
+  const paper_double_real tmp11 = tmp4*tmp5;
+  const paper_double_real tmp12 = PAPER_DOUBLE_SIN(tmp6);
+  const paper_double_real tmp13 = PAPER_DOUBLE_COS(tmp6);
+  phi[0] = -v[0] - PAPER_DOUBLE_REAL_C(20.0)*tmp7 - PAPER_DOUBLE_REAL_C(5.0)*tmp11 - PAPER_DOUBLE_REAL_C(4.0)*x[0] + PAPER_DOUBLE_REAL_C(10.0)*tmp8 + PAPER_DOUBLE_REAL_C(10.0)*tmp9 - PAPER_DOUBLE_REAL_C(37.5)*tmp10;
+  phi[1] = -v[1] - PAPER_DOUBLE_REAL_C(4.0)*x[1] - PAPER_DOUBLE_REAL_C(19.95)*tmp12 - PAPER_DOUBLE_REAL_C(0.5)*tmp13;
 }
 
 /*
@@ -445,24 +458,24 @@ static void paper_double_phi_agent5(double t, const double *x, const double *v, 
  *    matrix products fused at generation time.
  * Total ops: 37
  */
-static void paper_double_phi_agent6(double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent6(paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/(tmp2*tmp2);
-  const double tmp4 = cos(tmp0);
-  const double tmp5 = 1.0/tmp2;
-  const double tmp6 = 0.1*t;
-  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
-  const double tmp8 = tmp1*tmp3;
-  const double tmp9 = tmp3*tmp4;
-  const double tmp10 = tmp1*tmp5;
-  const double tmp11 = tmp4*tmp5;
-  const double tmp12 = sin(tmp6);
-  const double tmp13 = cos(tmp6);
-  phi[0] = -v[0] - 45.0*tmp10 - 24.0*tmp7 - 6.0*tmp11 - 4.0*x[0] + 12.0*tmp8 + 12.0*tmp9;
-  phi[1] = -v[1] - 4.0*x[1] - 23.94*tmp12 - 0.6*tmp13;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/(tmp2*tmp2);
+  const paper_double_real tmp4 = PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp5 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp6 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const paper_double_real tmp8 = tmp1*tmp3;
+  const paper_double_real tmp9 = tmp3*tmp4;
+  const paper_double_real tmp10 = tmp1*tmp5;
+  const paper_double_real tmp11 = tmp4*tmp5;
+  const paper_double_real tmp12 = PAPER_DOUBLE_SIN(tmp6);
+  const paper_double_real tmp13 = PAPER_DOUBLE_COS(tmp6);
+  phi[0] = -v[0] - PAPER_DOUBLE_REAL_C(45.0)*tmp10 - PAPER_DOUBLE_REAL_C(24.0)*tmp7 - PAPER_DOUBLE_REAL_C(6.0)*tmp11 - PAPER_DOUBLE_REAL_C(4.0)*x[0] + PAPER_DOUBLE_REAL_C(12.0)*tmp8 + PAPER_DOUBLE_REAL_C(12.0)*tmp9;
+  phi[1] = -v[1] - PAPER_DOUBLE_REAL_C(4.0)*x[1] - PAPER_DOUBLE_REAL_C(23.94)*tmp12 - PAPER_DOUBLE_REAL_C(0.6)*tmp13;
 }
 
 /*
@@ -478,7 +491,7 @@ static void paper_double_phi_agent6(double t, const double *x, const double *v, 
  *    paper_double_phi_agent5; 6 -> paper_double_phi_agent6.
  * Total ops: 37
  */
-void paper_double_phi(int i, double t, const double *x, const double *v, double *phi)
+void paper_double_phi(int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
   if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(phi, 2, NAN);
@@ -520,21 +533,21 @@ void paper_double_phi(int i, double t, const double *x, const double *v, double 
  *    matrix products fused at generation time.
  * Total ops: 20
  */
-static void paper_double_S_agent1(double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent1(paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
   (void)v;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/tmp2;
-  const double tmp4 = 0.1*t;
-  const double tmp5 = tmp1/(tmp2*tmp2);
-  const double tmp6 = tmp1*tmp3;
-  const double tmp7 = tmp3*cos(tmp0);
-  const double tmp8 = sin(tmp4);
-  const double tmp9 = cos(tmp4);
-  S[0] = tmp7 + x[0] - 2.0*tmp5 + 2.0*tmp6;
-  S[1] = tmp8 + x[1] + 0.1*tmp9;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp4 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp5 = tmp1/(tmp2*tmp2);
+  const paper_double_real tmp6 = tmp1*tmp3;
+  const paper_double_real tmp7 = tmp3*PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp8 = PAPER_DOUBLE_SIN(tmp4);
+  const paper_double_real tmp9 = PAPER_DOUBLE_COS(tmp4);
+  S[0] = tmp7 + x[0] - PAPER_DOUBLE_REAL_C(2.0)*tmp5 + PAPER_DOUBLE_REAL_C(2.0)*tmp6;
+  S[1] = tmp8 + x[1] + PAPER_DOUBLE_REAL_C(0.1)*tmp9;
 }
 
 /*
@@ -549,21 +562,21 @@ static void paper_double_S_agent1(double t, const double *x, const double *v, do
  *    matrix products fused at generation time.
  * Total ops: 22
  */
-static void paper_double_S_agent2(double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent2(paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
   (void)v;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/tmp2;
-  const double tmp4 = 0.1*t;
-  const double tmp5 = tmp1/(tmp2*tmp2);
-  const double tmp6 = tmp1*tmp3;
-  const double tmp7 = tmp3*cos(tmp0);
-  const double tmp8 = sin(tmp4);
-  const double tmp9 = cos(tmp4);
-  S[0] = x[0] - 4.0*tmp5 + 2.0*tmp7 + 4.0*tmp6;
-  S[1] = x[1] + 2.0*tmp8 + 0.2*tmp9;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp4 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp5 = tmp1/(tmp2*tmp2);
+  const paper_double_real tmp6 = tmp1*tmp3;
+  const paper_double_real tmp7 = tmp3*PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp8 = PAPER_DOUBLE_SIN(tmp4);
+  const paper_double_real tmp9 = PAPER_DOUBLE_COS(tmp4);
+  S[0] = x[0] - PAPER_DOUBLE_REAL_C(4.0)*tmp5 + PAPER_DOUBLE_REAL_C(2.0)*tmp7 + PAPER_DOUBLE_REAL_C(4.0)*tmp6;
+  S[1] = x[1] + PAPER_DOUBLE_REAL_C(2.0)*tmp8 + PAPER_DOUBLE_REAL_C(0.2)*tmp9;
 }
 
 /*
@@ -578,21 +591,21 @@ static void paper_double_S_agent2(double t, const double *x, const double *v, do
  *    matrix products fused at generation time.
  * Total ops: 22
  */
-static void paper_double_S_agent3(double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent3(paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
   (void)v;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/tmp2;
-  const double tmp4 = 0.1*t;
-  const double tmp5 = tmp1/(tmp2*tmp2);
-  const double tmp6 = tmp1*tmp3;
-  const double tmp7 = tmp3*cos(tmp0);
-  const double tmp8 = sin(tmp4);
-  const double tmp9 = cos(tmp4);
-  S[0] = x[0] - 6.0*tmp5 + 3.0*tmp7 + 6.0*tmp6;
-  S[1] = x[1] + 3.0*tmp8 + 0.3*tmp9;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp4 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp5 = tmp1/(tmp2*tmp2);
+  const paper_double_real tmp6 = tmp1*tmp3;
+  const paper_double_real tmp7 = tmp3*PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp8 = PAPER_DOUBLE_SIN(tmp4);
+  const paper_double_real tmp9 = PAPER_DOUBLE_COS(tmp4);
+  S[0] = x[0] - PAPER_DOUBLE_REAL_C(6.0)*tmp5 + PAPER_DOUBLE_REAL_C(3.0)*tmp7 + PAPER_DOUBLE_REAL_C(6.0)*tmp6;
+  S[1] = x[1] + PAPER_DOUBLE_REAL_C(3.0)*tmp8 + PAPER_DOUBLE_REAL_C(0.3)*tmp9;
 }
 
 /*
@@ -607,21 +620,21 @@ static void paper_double_S_agent3(double t, const double *x, const double *v, do
  *    matrix products fused at generation time.
  * Total ops: 22
  */
-static void paper_double_S_agent4(double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent4(paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
   (void)v;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/tmp2;
-  const double tmp4 = 0.1*t;
-  const double tmp5 = tmp1/(tmp2*tmp2);
-  const double tmp6 = tmp1*tmp3;
-  const double tmp7 = tmp3*cos(tmp0);
-  const double tmp8 = sin(tmp4);
-  const double tmp9 = cos(tmp4);
-  S[0] = x[0] - 8.0*tmp5 + 4.0*tmp7 + 8.0*tmp6;
-  S[1] = x[1] + 4.0*tmp8 + 0.4*tmp9;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp4 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp5 = tmp1/(tmp2*tmp2);
+  const paper_double_real tmp6 = tmp1*tmp3;
+  const paper_double_real tmp7 = tmp3*PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp8 = PAPER_DOUBLE_SIN(tmp4);
+  const paper_double_real tmp9 = PAPER_DOUBLE_COS(tmp4);
+  S[0] = x[0] - PAPER_DOUBLE_REAL_C(8.0)*tmp5 + PAPER_DOUBLE_REAL_C(4.0)*tmp7 + PAPER_DOUBLE_REAL_C(8.0)*tmp6;
+  S[1] = x[1] + PAPER_DOUBLE_REAL_C(4.0)*tmp8 + PAPER_DOUBLE_REAL_C(0.4)*tmp9;
 }
 
 /*
@@ -636,21 +649,21 @@ static void paper_double_S_agent4(double t, const double *x, const double *v, do
  *    matrix products fused at generation time.
  * Total ops: 22
  */
-static void paper_double_S_agent5(double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent5(paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
   (void)v;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/tmp2;
-  const double tmp4 = 0.1*t;
-  const double tmp5 = tmp1/(tmp2*tmp2);
-  const double tmp6 = tmp1*tmp3;
-  const double tmp7 = tmp3*cos(tmp0);
-  const double tmp8 = sin(tmp4);
-  const double tmp9 = cos(tmp4);
-  S[0] = x[0] - 10.0*tmp5 + 5.0*tmp7 + 10.0*tmp6;
-  S[1] = x[1] + 0.5*tmp9 + 5.0*tmp8;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp4 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp5 = tmp1/(tmp2*tmp2);
+  const paper_double_real tmp6 = tmp1*tmp3;
+  const paper_double_real tmp7 = tmp3*PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp8 = PAPER_DOUBLE_SIN(tmp4);
+  const paper_double_real tmp9 = PAPER_DOUBLE_COS(tmp4);
+  S[0] = x[0] - PAPER_DOUBLE_REAL_C(10.0)*tmp5 + PAPER_DOUBLE_REAL_C(5.0)*tmp7 + PAPER_DOUBLE_REAL_C(10.0)*tmp6;
+  S[1] = x[1] + PAPER_DOUBLE_REAL_C(0.5)*tmp9 + PAPER_DOUBLE_REAL_C(5.0)*tmp8;
 }
 
 /*
@@ -665,21 +678,21 @@ static void paper_double_S_agent5(double t, const double *x, const double *v, do
  *    matrix products fused at generation time.
  * Total ops: 22
  */
-static void paper_double_S_agent6(double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent6(paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
   (void)v;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/tmp2;
-  const double tmp4 = 0.1*t;
-  const double tmp5 = tmp1/(tmp2*tmp2);
-  const double tmp6 = tmp1*tmp3;
-  const double tmp7 = tmp3*cos(tmp0);
-  const double tmp8 = sin(tmp4);
-  const double tmp9 = cos(tmp4);
-  S[0] = x[0] - 12.0*tmp5 + 6.0*tmp7 + 12.0*tmp6;
-  S[1] = x[1] + 6.0*tmp8 + 0.6*tmp9;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp4 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp5 = tmp1/(tmp2*tmp2);
+  const paper_double_real tmp6 = tmp1*tmp3;
+  const paper_double_real tmp7 = tmp3*PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp8 = PAPER_DOUBLE_SIN(tmp4);
+  const paper_double_real tmp9 = PAPER_DOUBLE_COS(tmp4);
+  S[0] = x[0] - PAPER_DOUBLE_REAL_C(12.0)*tmp5 + PAPER_DOUBLE_REAL_C(6.0)*tmp7 + PAPER_DOUBLE_REAL_C(12.0)*tmp6;
+  S[1] = x[1] + PAPER_DOUBLE_REAL_C(6.0)*tmp8 + PAPER_DOUBLE_REAL_C(0.6)*tmp9;
 }
 
 /*
@@ -696,7 +709,7 @@ static void paper_double_S_agent6(double t, const double *x, const double *v, do
  *    -> paper_double_S_agent6.
  * Total ops: 22
  */
-void paper_double_S(int i, double t, const double *x, const double *v, double *S)
+void paper_double_S(int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
   if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(S, 2, NAN);
@@ -737,9 +750,9 @@ void paper_double_S(int i, double t, const double *x, const double *v, double *S
  *   a  argument
  * Total ops: 3
  */
-static double paper_double_sgn(double a)
+static paper_double_real paper_double_sgn(paper_double_real a)
 {
-  return (double)((a > 0.0) - (a < 0.0));
+  return (paper_double_real)((a > 0) - (a < 0));
 }
 
 /*
@@ -751,16 +764,16 @@ static double paper_double_sgn(double a)
  *   w        [M] output
  * Total ops: 4*n plus n calls of paper_double_potential_grad
  */
-void paper_double_control_sums(const paper_double_neighbours *nb, double *s, double *w)
+void paper_double_control_sums(const paper_double_neighbours *nb, paper_double_real *s, paper_double_real *w)
 {
-  double g[PAPER_DOUBLE_M];
-  const double *row = nb->rel_x;
-  const double *vrow = nb->rel_v;
+  paper_double_real g[PAPER_DOUBLE_M];
+  const paper_double_real *row = nb->rel_x;
+  const paper_double_real *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
   for (k = 0; k < PAPER_DOUBLE_M; ++k) {
-    s[k] = 0.0;
-    w[k] = 0.0;
+    s[k] = PAPER_DOUBLE_REAL_C(0.0);
+    w[k] = PAPER_DOUBLE_REAL_C(0.0);
   }
   for (j = 0; j < n; ++j, row += PAPER_DOUBLE_M, vrow += PAPER_DOUBLE_M) {
     paper_double_potential_grad(row, nb->initial[j], g);
@@ -786,8 +799,8 @@ void paper_double_control_sums(const paper_double_neighbours *nb, double *s, dou
  *   u      [M] output
  * Total ops: 12
  */
-void paper_double_control_assemble(const double *s, const double *w, const double *sigma,
-    const double *phi, double alpha, double beta, double *u)
+void paper_double_control_assemble(const paper_double_real *s, const paper_double_real *w, const paper_double_real *sigma,
+    const paper_double_real *phi, paper_double_real alpha, paper_double_real beta, paper_double_real *u)
 {
   int k;
   for (k = 0; k < PAPER_DOUBLE_M; ++k) {
@@ -810,19 +823,19 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
-void paper_double_control_gains(const paper_double_agent *ag, const paper_double_neighbours *nb, double alpha,
-    double beta, double *u)
+void paper_double_control_gains(const paper_double_agent *ag, const paper_double_neighbours *nb, paper_double_real alpha,
+    paper_double_real beta, paper_double_real *u)
 {
-  double s[PAPER_DOUBLE_M];
-  double w[PAPER_DOUBLE_M];
-  double sigma[PAPER_DOUBLE_M];
-  double phi[PAPER_DOUBLE_M];
-  const double *vrow = nb->rel_v;
+  paper_double_real s[PAPER_DOUBLE_M];
+  paper_double_real w[PAPER_DOUBLE_M];
+  paper_double_real sigma[PAPER_DOUBLE_M];
+  paper_double_real phi[PAPER_DOUBLE_M];
+  const paper_double_real *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
   paper_double_control_sums(nb, s, w);
   for (k = 0; k < PAPER_DOUBLE_M; ++k) {
-    sigma[k] = 0.0;
+    sigma[k] = PAPER_DOUBLE_REAL_C(0.0);
   }
   for (j = 0; j < n; ++j, vrow += PAPER_DOUBLE_M) {
     for (k = 0; k < PAPER_DOUBLE_M; ++k) {
@@ -838,7 +851,7 @@ void paper_double_control_gains(const paper_double_agent *ag, const paper_double
  * PAPER_DOUBLE_BETA (Eq. (11)); arguments as there.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
-void paper_double_control(const paper_double_agent *ag, const paper_double_neighbours *nb, double *u)
+void paper_double_control(const paper_double_agent *ag, const paper_double_neighbours *nb, paper_double_real *u)
 {
   paper_double_control_gains(ag, nb, PAPER_DOUBLE_ALPHA, PAPER_DOUBLE_BETA, u);
 }

@@ -28,12 +28,12 @@
  * Conventions
  *   - The agent index i is 1-based, as in the paper: 1..PAPER_DOUBLE_N.  For i outside
  *     that range every output element is NaN (the potential functions take no i).
- *   - Vectors are arrays of PAPER_DOUBLE_M doubles in the order of the spec's state
+ *   - Vectors are arrays of PAPER_DOUBLE_M reals in the order of the spec's state
  *     (rx, ry); matrices are row-major.
  *   - The control functions take the agent as a paper_double_agent (i, t, x_i, v_i) and
  *     its neighbours as a paper_double_neighbours: n rows, row k for the k-th neighbour
  *     j, ids[k] = j, rel_x[k] = x_i - x_j, rel_v[k] = v_i - v_j (rows of PAPER_DOUBLE_M
- *     doubles), initial[k].  n <= 0 means no neighbours (the row pointers may then
+ *     reals), initial[k].  n <= 0 means no neighbours (the row pointers may then
  *     be NULL); the two struct pointers are never NULL.
  *   - Every function is reentrant: no global or static mutable state, no heap
  *     allocation (work memory is a few fixed-size local arrays); C99 and <math.h>
@@ -45,6 +45,13 @@
  *     the non-initial potential gradient at a NaN rel is 0).
  *   - rel = 0 (coincident agents, r = 0, where V is singular) gives a non-finite
  *     potential (+inf or NaN) and a NaN potential gradient; never a crash.
+ *   - One file serves double and float.  Every real is a paper_double_real: double,
+ *     or float when compiled with -DPAPER_DOUBLE_FLOAT (the Makefile of tvswarm
+ *     codegen --scalar float adds it).  Literals are PAPER_DOUBLE_REAL_C(...) and
+ *     <math.h> calls are macros of the real type (PAPER_DOUBLE_SQRT: sqrt or sqrtf),
+ *     so a float build promotes nothing to double (-Wdouble-promotion
+ *     -Wfloat-conversion).  Build the library and its callers with the same
+ *     PAPER_DOUBLE_FLOAT.
  *
  * Compiled-in constants
  *   The #defines below are the spec's values.  R and d are folded into the kernels
@@ -66,77 +73,91 @@
 extern "C" {
 #endif
 
-#define PAPER_DOUBLE_N        6     /* number of agents */
-#define PAPER_DOUBLE_M        2     /* dimension m of x_i */
-#define PAPER_DOUBLE_DYNAMICS 2     /* 1 single integrator, 2 double integrator */
-#define PAPER_DOUBLE_ALPHA    10.0  /* gain alpha of Eq. (11) */
-#define PAPER_DOUBLE_BETA     20.0  /* gain beta (of the sgn terms) */
-#define PAPER_DOUBLE_R        5.0   /* neighbour radius: j in N_i iff |x_i - x_j| < R */
-#define PAPER_DOUBLE_D        0.5   /* desired spacing d_ij of every pair */
+/* The real type of every scalar and literal: double, or float when compiled with
+ * -DPAPER_DOUBLE_FLOAT (the Conventions above) */
+#ifndef PAPER_DOUBLE_FLOAT
+#define PAPER_DOUBLE_FLOAT 0
+#endif
+#if PAPER_DOUBLE_FLOAT
+typedef float paper_double_real;
+#define PAPER_DOUBLE_REAL_C(x) x##f  /* a literal of paper_double_real */
+#else
+typedef double paper_double_real;
+#define PAPER_DOUBLE_REAL_C(x) x
+#endif
+
+#define PAPER_DOUBLE_N        6                          /* number of agents */
+#define PAPER_DOUBLE_M        2                          /* dimension m of x_i */
+#define PAPER_DOUBLE_DYNAMICS 2                          /* 1 single integrator, 2 double integrator */
+#define PAPER_DOUBLE_ALPHA    PAPER_DOUBLE_REAL_C(10.0)  /* gain alpha of Eq. (11) */
+#define PAPER_DOUBLE_BETA     PAPER_DOUBLE_REAL_C(20.0)  /* gain beta (of the sgn terms) */
+#define PAPER_DOUBLE_R        PAPER_DOUBLE_REAL_C(5.0)   /* neighbour radius: j in N_i iff |x_i - x_j| < R */
+#define PAPER_DOUBLE_D        PAPER_DOUBLE_REAL_C(0.5)   /* desired spacing d_ij of every pair */
 
 /* --- kernels (sympy backend) --- */
 
 /* gradient of agent i's cost: grad[k] = d f_i / d x[k] at (x, t) */
-void paper_double_grad(int i, double t, const double *x, double *grad);
+void paper_double_grad(int i, paper_double_real t, const paper_double_real *x, paper_double_real *grad);
 
 /* Hessian H_i(x, t), row-major: hess[r*M + c] = d^2 f_i / dx_r dx_c */
-void paper_double_hessian(int i, double t, const double *x, double *hess);
+void paper_double_hessian(int i, paper_double_real t, const paper_double_real *x, paper_double_real *hess);
 
 /* phi_i of Eq. (11): -H_i^{-1}(d/dt(d grad f_i/dt) + d grad f_i/dt) - H_i grad f_i +
  * H_i^{-1} (dH_i/dt) H_i^{-1} (d grad f_i/dt + grad f_i) */
-void paper_double_phi(int i, double t, const double *x, const double *v, double *phi);
+void paper_double_phi(int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi);
 
 /* S_i = H_i^{-1}(d grad f_i / dt + grad f_i) (proof of the paper's double-integrator
  * theorem, Sec. IV) */
-void paper_double_S(int i, double t, const double *x, const double *v, double *S);
+void paper_double_S(int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S);
 
 /* V_ij at r = |rel|, rel = x_i - x_j; initial != 0 for pairs that were neighbours
  * at t = 0 (barrier, meant for 0 < r < R) */
-double paper_double_potential(const double *rel, int initial);
+paper_double_real paper_double_potential(const paper_double_real *rel, int initial);
 
 /* dV_ij / dx_i = V'(r) rel / r (dV_ij/dx_j is its negative); non-initial pairs:
  * 0 for r >= R */
-void paper_double_potential_grad(const double *rel, int initial, double *out);
+void paper_double_potential_grad(const paper_double_real *rel, int initial, paper_double_real *out);
 
 /* --- control layer (shared C), Eq. (11) --- */
 
 /* agent i at time t: the agent's own arguments of the control functions */
 typedef struct {
-  int i;            /* agent index 1..PAPER_DOUBLE_N (outside: every output is NaN) */
-  double t;         /* time */
-  const double *x;  /* [M] position x_i */
-  const double *v;  /* [M] velocity v_i */
+  int i;                       /* agent index 1..PAPER_DOUBLE_N (outside: every
+                                  output is NaN) */
+  paper_double_real t;         /* time */
+  const paper_double_real *x;  /* [M] position x_i */
+  const paper_double_real *v;  /* [M] velocity v_i */
 } paper_double_agent;
 
 /* the neighbour rows of agent i, row k for the k-th neighbour j in N_i */
 typedef struct {
-  int n;                /* number of neighbour rows (n <= 0: none; the pointers may
-                           then be NULL) */
-  const int *ids;       /* [n] agent index j (1-based) of row k (unused by this
-                           controller: may be NULL) */
-  const double *rel_x;  /* [n*M] row k = x_i - x_j */
-  const double *rel_v;  /* [n*M] v_i - v_j */
-  const int *initial;   /* [n] nonzero if (i, j) were neighbours at t = 0 (barrier
-                           potential) */
+  int n;                           /* number of neighbour rows (n <= 0: none; the
+                                      pointers may then be NULL) */
+  const int *ids;                  /* [n] agent index j (1-based) of row k (unused
+                                      by this controller: may be NULL) */
+  const paper_double_real *rel_x;  /* [n*M] row k = x_i - x_j */
+  const paper_double_real *rel_v;  /* [n*M] v_i - v_j */
+  const int *initial;              /* [n] nonzero if (i, j) were neighbours at t =
+                                      0 (barrier potential) */
 } paper_double_neighbours;
 
 /* s = sum_k dV_ij/dx_i(rel_x[k], initial[k]), w = sum_k rel_v[k] (the neighbour sums
  * of Eq. (11)) */
-void paper_double_control_sums(const paper_double_neighbours *nb, double *s, double *w);
+void paper_double_control_sums(const paper_double_neighbours *nb, paper_double_real *s, paper_double_real *w);
 
 /* u = -s - alpha w - beta sigma + phi (Eq. (11) from its terms; sigma: the summed sign
  * term, sum_k sgn(rel_v[k]) or any selection of the set-valued Sgn) */
-void paper_double_control_assemble(const double *s, const double *w, const double *sigma,
-    const double *phi, double alpha, double beta, double *u);
+void paper_double_control_assemble(const paper_double_real *s, const paper_double_real *w, const paper_double_real *sigma,
+    const paper_double_real *phi, paper_double_real alpha, paper_double_real beta, paper_double_real *u);
 
 /* u_i of Eq. (11) with gains alpha, beta given at run time: -sum_k dV/dx_i(rel_x[k],
  * initial[k]) - alpha sum_k rel_v[k] - beta sum_k sgn(rel_v[k]) + phi_i. nb: the rows
  * of the neighbours j in N_i; every row passed is summed. */
-void paper_double_control_gains(const paper_double_agent *ag, const paper_double_neighbours *nb, double alpha, double beta, double *u);
+void paper_double_control_gains(const paper_double_agent *ag, const paper_double_neighbours *nb, paper_double_real alpha, paper_double_real beta, paper_double_real *u);
 
 /* paper_double_control_gains(ag, nb, PAPER_DOUBLE_ALPHA, PAPER_DOUBLE_BETA, u): u_i of Eq. (11)
  * with the compiled-in gains */
-void paper_double_control(const paper_double_agent *ag, const paper_double_neighbours *nb, double *u);
+void paper_double_control(const paper_double_agent *ag, const paper_double_neighbours *nb, paper_double_real *u);
 
 #ifdef __cplusplus
 }

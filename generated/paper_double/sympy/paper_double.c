@@ -10,6 +10,19 @@
 
 #include "paper_double.h"
 
+/* the <math.h> functions this file calls, in the real type of paper_double.h */
+#if PAPER_DOUBLE_FLOAT
+#define PAPER_DOUBLE_COS  cosf
+#define PAPER_DOUBLE_LOG  logf
+#define PAPER_DOUBLE_SIN  sinf
+#define PAPER_DOUBLE_SQRT sqrtf
+#else
+#define PAPER_DOUBLE_COS  cos
+#define PAPER_DOUBLE_LOG  log
+#define PAPER_DOUBLE_SIN  sin
+#define PAPER_DOUBLE_SQRT sqrt
+#endif
+
 /*
  * paper_double_fill: out[k] = value for k = 0..count-1.
  *   out    [count] output
@@ -17,7 +30,7 @@
  *   value  value stored (NAN for an agent index outside 1..PAPER_DOUBLE_N)
  * Total ops: 0 (count stores)
  */
-static void paper_double_fill(double *out, int count, double value)
+static void paper_double_fill(paper_double_real *out, int count, paper_double_real value)
 {
   int k;
   for (k = 0; k < count; ++k) {
@@ -34,10 +47,10 @@ static void paper_double_fill(double *out, int count, double value)
  * V(r) = (-d + r)**2/(r*(R - r))
  * Total ops: 8
  */
-static double paper_double_potential_initial(double r, double R, double d)
+static paper_double_real paper_double_potential_initial(paper_double_real r, paper_double_real R, paper_double_real d)
 {
-  const double tmp0 = -r;
-  const double tmp1 = -tmp0 - d;
+  const paper_double_real tmp0 = -r;
+  const paper_double_real tmp1 = -tmp0 - d;
   return (tmp1*tmp1)/(r*(tmp0 + R));
 }
 
@@ -51,13 +64,13 @@ static double paper_double_potential_initial(double r, double R, double d)
  * V'(r) = (-d + r)*(R*(d + r) - 2*d*r)/(r**2*(R - r)**2)
  * Total ops: 22
  */
-static void paper_double_potential_grad_initial(const double *rel, double R, double d, double *out)
+static void paper_double_potential_grad_initial(const paper_double_real *rel, paper_double_real R, paper_double_real d, paper_double_real *out)
 {
-  const double tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
-  const double tmp1 = sqrt(tmp0);
-  const double tmp2 = -tmp1;
-  const double tmp3 = tmp2 + R;
-  const double tmp4 = (-tmp2 - d)*(R*(tmp1 + d) - 2.0*tmp1*d)/((tmp0*sqrt(tmp0))*(tmp3*tmp3));
+  const paper_double_real tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
+  const paper_double_real tmp1 = PAPER_DOUBLE_SQRT(tmp0);
+  const paper_double_real tmp2 = -tmp1;
+  const paper_double_real tmp3 = tmp2 + R;
+  const paper_double_real tmp4 = (-tmp2 - d)*(R*(tmp1 + d) - PAPER_DOUBLE_REAL_C(2.0)*tmp1*d)/((tmp0*PAPER_DOUBLE_SQRT(tmp0))*(tmp3*tmp3));
   out[0] = tmp4*rel[0];
   out[1] = tmp4*rel[1];
 }
@@ -72,15 +85,15 @@ static void paper_double_potential_grad_initial(const double *rel, double R, dou
  *    d) - d**2/2 + d*(2*R + d) + (R**2 + 2*R*d)*log(R) - (R**2 + 2*R*d)*log(d), True))
  * Total ops: 45
  */
-static double paper_double_potential_other(double r, double R, double d)
+static paper_double_real paper_double_potential_other(paper_double_real r, paper_double_real R, paper_double_real d)
 {
-  const double tmp0 = R*R;
-  const double tmp1 = 0.5*(d*d);
-  const double tmp2 = 2.0*R;
-  const double tmp3 = tmp2 + d;
-  const double tmp4 = tmp0 + tmp2*d;
-  const double tmp5 = tmp4*log(d);
-  return ((R > r) ? (0.5*(r*r) - tmp0 - tmp1 - tmp5 + tmp3*d + tmp4*log(r) - tmp3*r + tmp0*d/r) : (-tmp1 - tmp5 - 0.5*tmp0 + tmp3*d + tmp4*log(R) + R*d - tmp3*R));
+  const paper_double_real tmp0 = R*R;
+  const paper_double_real tmp1 = PAPER_DOUBLE_REAL_C(0.5)*(d*d);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(2.0)*R;
+  const paper_double_real tmp3 = tmp2 + d;
+  const paper_double_real tmp4 = tmp0 + tmp2*d;
+  const paper_double_real tmp5 = tmp4*PAPER_DOUBLE_LOG(d);
+  return ((R > r) ? (PAPER_DOUBLE_REAL_C(0.5)*(r*r) - tmp0 - tmp1 - tmp5 + tmp3*d + tmp4*PAPER_DOUBLE_LOG(r) - tmp3*r + tmp0*d/r) : (-tmp1 - tmp5 - PAPER_DOUBLE_REAL_C(0.5)*tmp0 + tmp3*d + tmp4*PAPER_DOUBLE_LOG(R) + R*d - tmp3*R));
 }
 
 /*
@@ -92,16 +105,16 @@ static double paper_double_potential_other(double r, double R, double d)
  * V'(r) = (R - r)**2*(-d + r)/r**2
  * Total ops: 19
  */
-static void paper_double_potential_grad_other(const double *rel, double R, double d, double *out)
+static void paper_double_potential_grad_other(const paper_double_real *rel, paper_double_real R, paper_double_real d, paper_double_real *out)
 {
-  const double tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
-  const double tmp1 = sqrt(tmp0);
-  const double tmp2 = -tmp1;
-  const double tmp3 = tmp2 + R;
-  const double tmp4 = (tmp3*tmp3)*(-tmp2 - d)/(tmp0*sqrt(tmp0));
+  const paper_double_real tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
+  const paper_double_real tmp1 = PAPER_DOUBLE_SQRT(tmp0);
+  const paper_double_real tmp2 = -tmp1;
+  const paper_double_real tmp3 = tmp2 + R;
+  const paper_double_real tmp4 = (tmp3*tmp3)*(-tmp2 - d)/(tmp0*PAPER_DOUBLE_SQRT(tmp0));
   const int tmp5 = R > tmp1;
-  out[0] = ((tmp5) ? (tmp4*rel[0]) : (0.0));
-  out[1] = ((tmp5) ? (tmp4*rel[1]) : (0.0));
+  out[0] = ((tmp5) ? (tmp4*rel[0]) : (PAPER_DOUBLE_REAL_C(0.0)));
+  out[1] = ((tmp5) ? (tmp4*rel[1]) : (PAPER_DOUBLE_REAL_C(0.0)));
 }
 
 /*
@@ -113,9 +126,9 @@ static void paper_double_potential_grad_other(const double *rel, double R, doubl
  *   d        desired spacing d_ij of the pair
  * Total ops: 4 + V
  */
-double paper_double_potential(const double *rel, int initial, double R, double d)
+paper_double_real paper_double_potential(const paper_double_real *rel, int initial, paper_double_real R, paper_double_real d)
 {
-  const double r = sqrt(rel[0]*rel[0] + rel[1]*rel[1]);
+  const paper_double_real r = PAPER_DOUBLE_SQRT(rel[0]*rel[0] + rel[1]*rel[1]);
   return initial ? paper_double_potential_initial(r, R, d) : paper_double_potential_other(r, R, d);
 }
 
@@ -129,7 +142,7 @@ double paper_double_potential(const double *rel, int initial, double R, double d
  *   out      [M] output: dV_ij/dx_i (= -dV_ij/dx_j)
  * Total ops: 22
  */
-void paper_double_potential_grad(const double *rel, int initial, double R, double d, double *out)
+void paper_double_potential_grad(const paper_double_real *rel, int initial, paper_double_real R, paper_double_real d, paper_double_real *out)
 {
   if (initial) {
     paper_double_potential_grad_initial(rel, R, d, out);
@@ -148,12 +161,12 @@ void paper_double_potential_grad(const double *rel, int initial, double R, doubl
  * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent1(const paper_double_params *p, int i, double t, const double *x, double *grad)
+static void paper_double_grad_agent1(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
   (void)p;
   (void)i;
-  grad[0] = 2.0*x[0] + 4.0*sin(0.5*t)/(1.0 + t);
-  grad[1] = 2.0*x[1] + 2.0*sin(0.1*t);
+  grad[0] = PAPER_DOUBLE_REAL_C(2.0)*x[0] + PAPER_DOUBLE_REAL_C(4.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.5)*t)/(PAPER_DOUBLE_REAL_C(1.0) + t);
+  grad[1] = PAPER_DOUBLE_REAL_C(2.0)*x[1] + PAPER_DOUBLE_REAL_C(2.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.1)*t);
 }
 
 /*
@@ -166,12 +179,12 @@ static void paper_double_grad_agent1(const paper_double_params *p, int i, double
  * f_i = (rx + 4*sin(t/2)/(t + 1))**2 + (ry + 2*sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent2(const paper_double_params *p, int i, double t, const double *x, double *grad)
+static void paper_double_grad_agent2(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
   (void)p;
   (void)i;
-  grad[0] = 2.0*x[0] + 8.0*sin(0.5*t)/(1.0 + t);
-  grad[1] = 2.0*x[1] + 4.0*sin(0.1*t);
+  grad[0] = PAPER_DOUBLE_REAL_C(2.0)*x[0] + PAPER_DOUBLE_REAL_C(8.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.5)*t)/(PAPER_DOUBLE_REAL_C(1.0) + t);
+  grad[1] = PAPER_DOUBLE_REAL_C(2.0)*x[1] + PAPER_DOUBLE_REAL_C(4.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.1)*t);
 }
 
 /*
@@ -184,12 +197,12 @@ static void paper_double_grad_agent2(const paper_double_params *p, int i, double
  * f_i = (rx + 6*sin(t/2)/(t + 1))**2 + (ry + 3*sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent3(const paper_double_params *p, int i, double t, const double *x, double *grad)
+static void paper_double_grad_agent3(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
   (void)p;
   (void)i;
-  grad[0] = 2.0*x[0] + 12.0*sin(0.5*t)/(1.0 + t);
-  grad[1] = 2.0*x[1] + 6.0*sin(0.1*t);
+  grad[0] = PAPER_DOUBLE_REAL_C(2.0)*x[0] + PAPER_DOUBLE_REAL_C(12.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.5)*t)/(PAPER_DOUBLE_REAL_C(1.0) + t);
+  grad[1] = PAPER_DOUBLE_REAL_C(2.0)*x[1] + PAPER_DOUBLE_REAL_C(6.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.1)*t);
 }
 
 /*
@@ -202,12 +215,12 @@ static void paper_double_grad_agent3(const paper_double_params *p, int i, double
  * f_i = (rx + 8*sin(t/2)/(t + 1))**2 + (ry + 4*sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent4(const paper_double_params *p, int i, double t, const double *x, double *grad)
+static void paper_double_grad_agent4(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
   (void)p;
   (void)i;
-  grad[0] = 2.0*x[0] + 16.0*sin(0.5*t)/(1.0 + t);
-  grad[1] = 2.0*x[1] + 8.0*sin(0.1*t);
+  grad[0] = PAPER_DOUBLE_REAL_C(2.0)*x[0] + PAPER_DOUBLE_REAL_C(16.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.5)*t)/(PAPER_DOUBLE_REAL_C(1.0) + t);
+  grad[1] = PAPER_DOUBLE_REAL_C(2.0)*x[1] + PAPER_DOUBLE_REAL_C(8.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.1)*t);
 }
 
 /*
@@ -220,12 +233,12 @@ static void paper_double_grad_agent4(const paper_double_params *p, int i, double
  * f_i = (rx + 10*sin(t/2)/(t + 1))**2 + (ry + 5*sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent5(const paper_double_params *p, int i, double t, const double *x, double *grad)
+static void paper_double_grad_agent5(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
   (void)p;
   (void)i;
-  grad[0] = 2.0*x[0] + 20.0*sin(0.5*t)/(1.0 + t);
-  grad[1] = 2.0*x[1] + 10.0*sin(0.1*t);
+  grad[0] = PAPER_DOUBLE_REAL_C(2.0)*x[0] + PAPER_DOUBLE_REAL_C(20.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.5)*t)/(PAPER_DOUBLE_REAL_C(1.0) + t);
+  grad[1] = PAPER_DOUBLE_REAL_C(2.0)*x[1] + PAPER_DOUBLE_REAL_C(10.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.1)*t);
 }
 
 /*
@@ -238,12 +251,12 @@ static void paper_double_grad_agent5(const paper_double_params *p, int i, double
  * f_i = (rx + 12*sin(t/2)/(t + 1))**2 + (ry + 6*sin(t/10))**2
  * Total ops: 12
  */
-static void paper_double_grad_agent6(const paper_double_params *p, int i, double t, const double *x, double *grad)
+static void paper_double_grad_agent6(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
   (void)p;
   (void)i;
-  grad[0] = 2.0*x[0] + 24.0*sin(0.5*t)/(1.0 + t);
-  grad[1] = 2.0*x[1] + 12.0*sin(0.1*t);
+  grad[0] = PAPER_DOUBLE_REAL_C(2.0)*x[0] + PAPER_DOUBLE_REAL_C(24.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.5)*t)/(PAPER_DOUBLE_REAL_C(1.0) + t);
+  grad[1] = PAPER_DOUBLE_REAL_C(2.0)*x[1] + PAPER_DOUBLE_REAL_C(12.0)*PAPER_DOUBLE_SIN(PAPER_DOUBLE_REAL_C(0.1)*t);
 }
 
 /*
@@ -259,7 +272,7 @@ static void paper_double_grad_agent6(const paper_double_params *p, int i, double
  *    paper_double_grad_agent5; 6 -> paper_double_grad_agent6.
  * Total ops: 12
  */
-void paper_double_grad(const paper_double_params *p, int i, double t, const double *x, double *grad)
+void paper_double_grad(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, paper_double_real *grad)
 {
   if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(grad, 2, NAN);
@@ -299,16 +312,16 @@ void paper_double_grad(const paper_double_params *p, int i, double t, const doub
  * f_i = (rx + 2*sin(t/2)/(t + 1))**2 + (ry + sin(t/10))**2
  * Total ops: 0
  */
-static void paper_double_hessian_agent1(const paper_double_params *p, int i, double t, const double *x, double *hess)
+static void paper_double_hessian_agent1(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, paper_double_real *hess)
 {
   (void)p;
   (void)i;
   (void)t;
   (void)x;
-  hess[0] = 2.0;
-  hess[1] = 0.0;
-  hess[2] = 0.0;
-  hess[3] = 2.0;
+  hess[0] = PAPER_DOUBLE_REAL_C(2.0);
+  hess[1] = PAPER_DOUBLE_REAL_C(0.0);
+  hess[2] = PAPER_DOUBLE_REAL_C(0.0);
+  hess[3] = PAPER_DOUBLE_REAL_C(2.0);
 }
 
 /*
@@ -321,7 +334,7 @@ static void paper_double_hessian_agent1(const paper_double_params *p, int i, dou
  * All agents share paper_double_hessian_agent1.
  * Total ops: 0
  */
-void paper_double_hessian(const paper_double_params *p, int i, double t, const double *x, double *hess)
+void paper_double_hessian(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, paper_double_real *hess)
 {
   if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(hess, 4, NAN);
@@ -343,26 +356,26 @@ void paper_double_hessian(const paper_double_params *p, int i, double t, const d
  *    matrix products fused at generation time.
  * Total ops: 37
  */
-static void paper_double_phi_agent1(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent1(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
   (void)p;
   (void)i;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/(tmp2*tmp2);
-  const double tmp4 = cos(tmp0);
-  const double tmp5 = 1.0/tmp2;
-  const double tmp6 = 0.1*t;
-  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
-  const double tmp8 = tmp1*tmp3;
-  const double tmp9 = tmp3*tmp4;
-  const double tmp10 = tmp1*tmp5;
-  const double tmp11 = tmp4*tmp5;
-  const double tmp12 = sin(tmp6);
-  const double tmp13 = cos(tmp6);
-  phi[0] = -tmp11 - v[0] - 4.0*tmp7 - 4.0*x[0] + 2.0*tmp8 + 2.0*tmp9 - 7.5*tmp10;
-  phi[1] = -v[1] - 4.0*x[1] - 3.99*tmp12 - 0.1*tmp13;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/(tmp2*tmp2);
+  const paper_double_real tmp4 = PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp5 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp6 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const paper_double_real tmp8 = tmp1*tmp3;
+  const paper_double_real tmp9 = tmp3*tmp4;
+  const paper_double_real tmp10 = tmp1*tmp5;
+  const paper_double_real tmp11 = tmp4*tmp5;
+  const paper_double_real tmp12 = PAPER_DOUBLE_SIN(tmp6);
+  const paper_double_real tmp13 = PAPER_DOUBLE_COS(tmp6);
+  phi[0] = -tmp11 - v[0] - PAPER_DOUBLE_REAL_C(4.0)*tmp7 - PAPER_DOUBLE_REAL_C(4.0)*x[0] + PAPER_DOUBLE_REAL_C(2.0)*tmp8 + PAPER_DOUBLE_REAL_C(2.0)*tmp9 - PAPER_DOUBLE_REAL_C(7.5)*tmp10;
+  phi[1] = -v[1] - PAPER_DOUBLE_REAL_C(4.0)*x[1] - PAPER_DOUBLE_REAL_C(3.99)*tmp12 - PAPER_DOUBLE_REAL_C(0.1)*tmp13;
 }
 
 /*
@@ -378,26 +391,26 @@ static void paper_double_phi_agent1(const paper_double_params *p, int i, double 
  *    matrix products fused at generation time.
  * Total ops: 37
  */
-static void paper_double_phi_agent2(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent2(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
   (void)p;
   (void)i;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/(tmp2*tmp2);
-  const double tmp4 = cos(tmp0);
-  const double tmp5 = 1.0/tmp2;
-  const double tmp6 = 0.1*t;
-  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
-  const double tmp8 = tmp1*tmp3;
-  const double tmp9 = tmp3*tmp4;
-  const double tmp10 = tmp1*tmp5;
-  const double tmp11 = tmp4*tmp5;
-  const double tmp12 = sin(tmp6);
-  const double tmp13 = cos(tmp6);
-  phi[0] = -v[0] - 15.0*tmp10 - 8.0*tmp7 - 4.0*x[0] - 2.0*tmp11 + 4.0*tmp8 + 4.0*tmp9;
-  phi[1] = -v[1] - 4.0*x[1] - 7.98*tmp12 - 0.2*tmp13;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/(tmp2*tmp2);
+  const paper_double_real tmp4 = PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp5 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp6 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const paper_double_real tmp8 = tmp1*tmp3;
+  const paper_double_real tmp9 = tmp3*tmp4;
+  const paper_double_real tmp10 = tmp1*tmp5;
+  const paper_double_real tmp11 = tmp4*tmp5;
+  const paper_double_real tmp12 = PAPER_DOUBLE_SIN(tmp6);
+  const paper_double_real tmp13 = PAPER_DOUBLE_COS(tmp6);
+  phi[0] = -v[0] - PAPER_DOUBLE_REAL_C(15.0)*tmp10 - PAPER_DOUBLE_REAL_C(8.0)*tmp7 - PAPER_DOUBLE_REAL_C(4.0)*x[0] - PAPER_DOUBLE_REAL_C(2.0)*tmp11 + PAPER_DOUBLE_REAL_C(4.0)*tmp8 + PAPER_DOUBLE_REAL_C(4.0)*tmp9;
+  phi[1] = -v[1] - PAPER_DOUBLE_REAL_C(4.0)*x[1] - PAPER_DOUBLE_REAL_C(7.98)*tmp12 - PAPER_DOUBLE_REAL_C(0.2)*tmp13;
 }
 
 /*
@@ -413,26 +426,26 @@ static void paper_double_phi_agent2(const paper_double_params *p, int i, double 
  *    matrix products fused at generation time.
  * Total ops: 37
  */
-static void paper_double_phi_agent3(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent3(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
   (void)p;
   (void)i;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/(tmp2*tmp2);
-  const double tmp4 = cos(tmp0);
-  const double tmp5 = 1.0/tmp2;
-  const double tmp6 = 0.1*t;
-  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
-  const double tmp8 = tmp1*tmp3;
-  const double tmp9 = tmp3*tmp4;
-  const double tmp10 = tmp1*tmp5;
-  const double tmp11 = tmp4*tmp5;
-  const double tmp12 = sin(tmp6);
-  const double tmp13 = cos(tmp6);
-  phi[0] = -v[0] - 12.0*tmp7 - 4.0*x[0] - 3.0*tmp11 + 6.0*tmp8 + 6.0*tmp9 - 22.5*tmp10;
-  phi[1] = -v[1] - 4.0*x[1] - 11.97*tmp12 - 0.3*tmp13;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/(tmp2*tmp2);
+  const paper_double_real tmp4 = PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp5 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp6 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const paper_double_real tmp8 = tmp1*tmp3;
+  const paper_double_real tmp9 = tmp3*tmp4;
+  const paper_double_real tmp10 = tmp1*tmp5;
+  const paper_double_real tmp11 = tmp4*tmp5;
+  const paper_double_real tmp12 = PAPER_DOUBLE_SIN(tmp6);
+  const paper_double_real tmp13 = PAPER_DOUBLE_COS(tmp6);
+  phi[0] = -v[0] - PAPER_DOUBLE_REAL_C(12.0)*tmp7 - PAPER_DOUBLE_REAL_C(4.0)*x[0] - PAPER_DOUBLE_REAL_C(3.0)*tmp11 + PAPER_DOUBLE_REAL_C(6.0)*tmp8 + PAPER_DOUBLE_REAL_C(6.0)*tmp9 - PAPER_DOUBLE_REAL_C(22.5)*tmp10;
+  phi[1] = -v[1] - PAPER_DOUBLE_REAL_C(4.0)*x[1] - PAPER_DOUBLE_REAL_C(11.97)*tmp12 - PAPER_DOUBLE_REAL_C(0.3)*tmp13;
 }
 
 /*
@@ -448,26 +461,26 @@ static void paper_double_phi_agent3(const paper_double_params *p, int i, double 
  *    matrix products fused at generation time.
  * Total ops: 37
  */
-static void paper_double_phi_agent4(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent4(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
   (void)p;
   (void)i;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/(tmp2*tmp2);
-  const double tmp4 = cos(tmp0);
-  const double tmp5 = 1.0/tmp2;
-  const double tmp6 = 0.1*t;
-  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
-  const double tmp8 = tmp1*tmp3;
-  const double tmp9 = tmp3*tmp4;
-  const double tmp10 = tmp1*tmp5;
-  const double tmp11 = tmp4*tmp5;
-  const double tmp12 = sin(tmp6);
-  const double tmp13 = cos(tmp6);
-  phi[0] = -v[0] - 30.0*tmp10 - 16.0*tmp7 - 4.0*tmp11 - 4.0*x[0] + 8.0*tmp8 + 8.0*tmp9;
-  phi[1] = -v[1] - 4.0*x[1] - 15.96*tmp12 - 0.4*tmp13;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/(tmp2*tmp2);
+  const paper_double_real tmp4 = PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp5 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp6 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const paper_double_real tmp8 = tmp1*tmp3;
+  const paper_double_real tmp9 = tmp3*tmp4;
+  const paper_double_real tmp10 = tmp1*tmp5;
+  const paper_double_real tmp11 = tmp4*tmp5;
+  const paper_double_real tmp12 = PAPER_DOUBLE_SIN(tmp6);
+  const paper_double_real tmp13 = PAPER_DOUBLE_COS(tmp6);
+  phi[0] = -v[0] - PAPER_DOUBLE_REAL_C(30.0)*tmp10 - PAPER_DOUBLE_REAL_C(16.0)*tmp7 - PAPER_DOUBLE_REAL_C(4.0)*tmp11 - PAPER_DOUBLE_REAL_C(4.0)*x[0] + PAPER_DOUBLE_REAL_C(8.0)*tmp8 + PAPER_DOUBLE_REAL_C(8.0)*tmp9;
+  phi[1] = -v[1] - PAPER_DOUBLE_REAL_C(4.0)*x[1] - PAPER_DOUBLE_REAL_C(15.96)*tmp12 - PAPER_DOUBLE_REAL_C(0.4)*tmp13;
 }
 
 /*
@@ -483,26 +496,26 @@ static void paper_double_phi_agent4(const paper_double_params *p, int i, double 
  *    matrix products fused at generation time.
  * Total ops: 37
  */
-static void paper_double_phi_agent5(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent5(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
   (void)p;
   (void)i;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/(tmp2*tmp2);
-  const double tmp4 = cos(tmp0);
-  const double tmp5 = 1.0/tmp2;
-  const double tmp6 = 0.1*t;
-  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
-  const double tmp8 = tmp1*tmp3;
-  const double tmp9 = tmp3*tmp4;
-  const double tmp10 = tmp1*tmp5;
-  const double tmp11 = tmp4*tmp5;
-  const double tmp12 = sin(tmp6);
-  const double tmp13 = cos(tmp6);
-  phi[0] = -v[0] - 20.0*tmp7 - 5.0*tmp11 - 4.0*x[0] + 10.0*tmp8 + 10.0*tmp9 - 37.5*tmp10;
-  phi[1] = -v[1] - 4.0*x[1] - 19.95*tmp12 - 0.5*tmp13;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/(tmp2*tmp2);
+  const paper_double_real tmp4 = PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp5 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp6 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const paper_double_real tmp8 = tmp1*tmp3;
+  const paper_double_real tmp9 = tmp3*tmp4;
+  const paper_double_real tmp10 = tmp1*tmp5;
+  const paper_double_real tmp11 = tmp4*tmp5;
+  const paper_double_real tmp12 = PAPER_DOUBLE_SIN(tmp6);
+  const paper_double_real tmp13 = PAPER_DOUBLE_COS(tmp6);
+  phi[0] = -v[0] - PAPER_DOUBLE_REAL_C(20.0)*tmp7 - PAPER_DOUBLE_REAL_C(5.0)*tmp11 - PAPER_DOUBLE_REAL_C(4.0)*x[0] + PAPER_DOUBLE_REAL_C(10.0)*tmp8 + PAPER_DOUBLE_REAL_C(10.0)*tmp9 - PAPER_DOUBLE_REAL_C(37.5)*tmp10;
+  phi[1] = -v[1] - PAPER_DOUBLE_REAL_C(4.0)*x[1] - PAPER_DOUBLE_REAL_C(19.95)*tmp12 - PAPER_DOUBLE_REAL_C(0.5)*tmp13;
 }
 
 /*
@@ -518,26 +531,26 @@ static void paper_double_phi_agent5(const paper_double_params *p, int i, double 
  *    matrix products fused at generation time.
  * Total ops: 37
  */
-static void paper_double_phi_agent6(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
+static void paper_double_phi_agent6(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
   (void)p;
   (void)i;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/(tmp2*tmp2);
-  const double tmp4 = cos(tmp0);
-  const double tmp5 = 1.0/tmp2;
-  const double tmp6 = 0.1*t;
-  const double tmp7 = tmp1/(tmp2*tmp2*tmp2);
-  const double tmp8 = tmp1*tmp3;
-  const double tmp9 = tmp3*tmp4;
-  const double tmp10 = tmp1*tmp5;
-  const double tmp11 = tmp4*tmp5;
-  const double tmp12 = sin(tmp6);
-  const double tmp13 = cos(tmp6);
-  phi[0] = -v[0] - 45.0*tmp10 - 24.0*tmp7 - 6.0*tmp11 - 4.0*x[0] + 12.0*tmp8 + 12.0*tmp9;
-  phi[1] = -v[1] - 4.0*x[1] - 23.94*tmp12 - 0.6*tmp13;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/(tmp2*tmp2);
+  const paper_double_real tmp4 = PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp5 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp6 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp7 = tmp1/(tmp2*tmp2*tmp2);
+  const paper_double_real tmp8 = tmp1*tmp3;
+  const paper_double_real tmp9 = tmp3*tmp4;
+  const paper_double_real tmp10 = tmp1*tmp5;
+  const paper_double_real tmp11 = tmp4*tmp5;
+  const paper_double_real tmp12 = PAPER_DOUBLE_SIN(tmp6);
+  const paper_double_real tmp13 = PAPER_DOUBLE_COS(tmp6);
+  phi[0] = -v[0] - PAPER_DOUBLE_REAL_C(45.0)*tmp10 - PAPER_DOUBLE_REAL_C(24.0)*tmp7 - PAPER_DOUBLE_REAL_C(6.0)*tmp11 - PAPER_DOUBLE_REAL_C(4.0)*x[0] + PAPER_DOUBLE_REAL_C(12.0)*tmp8 + PAPER_DOUBLE_REAL_C(12.0)*tmp9;
+  phi[1] = -v[1] - PAPER_DOUBLE_REAL_C(4.0)*x[1] - PAPER_DOUBLE_REAL_C(23.94)*tmp12 - PAPER_DOUBLE_REAL_C(0.6)*tmp13;
 }
 
 /*
@@ -554,7 +567,7 @@ static void paper_double_phi_agent6(const paper_double_params *p, int i, double 
  *    paper_double_phi_agent5; 6 -> paper_double_phi_agent6.
  * Total ops: 37
  */
-void paper_double_phi(const paper_double_params *p, int i, double t, const double *x, const double *v, double *phi)
+void paper_double_phi(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *phi)
 {
   if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(phi, 2, NAN);
@@ -598,23 +611,23 @@ void paper_double_phi(const paper_double_params *p, int i, double t, const doubl
  *    matrix products fused at generation time.
  * Total ops: 20
  */
-static void paper_double_S_agent1(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent1(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
   (void)p;
   (void)i;
   (void)v;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/tmp2;
-  const double tmp4 = 0.1*t;
-  const double tmp5 = tmp1/(tmp2*tmp2);
-  const double tmp6 = tmp1*tmp3;
-  const double tmp7 = tmp3*cos(tmp0);
-  const double tmp8 = sin(tmp4);
-  const double tmp9 = cos(tmp4);
-  S[0] = tmp7 + x[0] - 2.0*tmp5 + 2.0*tmp6;
-  S[1] = tmp8 + x[1] + 0.1*tmp9;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp4 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp5 = tmp1/(tmp2*tmp2);
+  const paper_double_real tmp6 = tmp1*tmp3;
+  const paper_double_real tmp7 = tmp3*PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp8 = PAPER_DOUBLE_SIN(tmp4);
+  const paper_double_real tmp9 = PAPER_DOUBLE_COS(tmp4);
+  S[0] = tmp7 + x[0] - PAPER_DOUBLE_REAL_C(2.0)*tmp5 + PAPER_DOUBLE_REAL_C(2.0)*tmp6;
+  S[1] = tmp8 + x[1] + PAPER_DOUBLE_REAL_C(0.1)*tmp9;
 }
 
 /*
@@ -631,23 +644,23 @@ static void paper_double_S_agent1(const paper_double_params *p, int i, double t,
  *    matrix products fused at generation time.
  * Total ops: 22
  */
-static void paper_double_S_agent2(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent2(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
   (void)p;
   (void)i;
   (void)v;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/tmp2;
-  const double tmp4 = 0.1*t;
-  const double tmp5 = tmp1/(tmp2*tmp2);
-  const double tmp6 = tmp1*tmp3;
-  const double tmp7 = tmp3*cos(tmp0);
-  const double tmp8 = sin(tmp4);
-  const double tmp9 = cos(tmp4);
-  S[0] = x[0] - 4.0*tmp5 + 2.0*tmp7 + 4.0*tmp6;
-  S[1] = x[1] + 2.0*tmp8 + 0.2*tmp9;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp4 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp5 = tmp1/(tmp2*tmp2);
+  const paper_double_real tmp6 = tmp1*tmp3;
+  const paper_double_real tmp7 = tmp3*PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp8 = PAPER_DOUBLE_SIN(tmp4);
+  const paper_double_real tmp9 = PAPER_DOUBLE_COS(tmp4);
+  S[0] = x[0] - PAPER_DOUBLE_REAL_C(4.0)*tmp5 + PAPER_DOUBLE_REAL_C(2.0)*tmp7 + PAPER_DOUBLE_REAL_C(4.0)*tmp6;
+  S[1] = x[1] + PAPER_DOUBLE_REAL_C(2.0)*tmp8 + PAPER_DOUBLE_REAL_C(0.2)*tmp9;
 }
 
 /*
@@ -664,23 +677,23 @@ static void paper_double_S_agent2(const paper_double_params *p, int i, double t,
  *    matrix products fused at generation time.
  * Total ops: 22
  */
-static void paper_double_S_agent3(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent3(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
   (void)p;
   (void)i;
   (void)v;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/tmp2;
-  const double tmp4 = 0.1*t;
-  const double tmp5 = tmp1/(tmp2*tmp2);
-  const double tmp6 = tmp1*tmp3;
-  const double tmp7 = tmp3*cos(tmp0);
-  const double tmp8 = sin(tmp4);
-  const double tmp9 = cos(tmp4);
-  S[0] = x[0] - 6.0*tmp5 + 3.0*tmp7 + 6.0*tmp6;
-  S[1] = x[1] + 3.0*tmp8 + 0.3*tmp9;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp4 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp5 = tmp1/(tmp2*tmp2);
+  const paper_double_real tmp6 = tmp1*tmp3;
+  const paper_double_real tmp7 = tmp3*PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp8 = PAPER_DOUBLE_SIN(tmp4);
+  const paper_double_real tmp9 = PAPER_DOUBLE_COS(tmp4);
+  S[0] = x[0] - PAPER_DOUBLE_REAL_C(6.0)*tmp5 + PAPER_DOUBLE_REAL_C(3.0)*tmp7 + PAPER_DOUBLE_REAL_C(6.0)*tmp6;
+  S[1] = x[1] + PAPER_DOUBLE_REAL_C(3.0)*tmp8 + PAPER_DOUBLE_REAL_C(0.3)*tmp9;
 }
 
 /*
@@ -697,23 +710,23 @@ static void paper_double_S_agent3(const paper_double_params *p, int i, double t,
  *    matrix products fused at generation time.
  * Total ops: 22
  */
-static void paper_double_S_agent4(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent4(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
   (void)p;
   (void)i;
   (void)v;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/tmp2;
-  const double tmp4 = 0.1*t;
-  const double tmp5 = tmp1/(tmp2*tmp2);
-  const double tmp6 = tmp1*tmp3;
-  const double tmp7 = tmp3*cos(tmp0);
-  const double tmp8 = sin(tmp4);
-  const double tmp9 = cos(tmp4);
-  S[0] = x[0] - 8.0*tmp5 + 4.0*tmp7 + 8.0*tmp6;
-  S[1] = x[1] + 4.0*tmp8 + 0.4*tmp9;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp4 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp5 = tmp1/(tmp2*tmp2);
+  const paper_double_real tmp6 = tmp1*tmp3;
+  const paper_double_real tmp7 = tmp3*PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp8 = PAPER_DOUBLE_SIN(tmp4);
+  const paper_double_real tmp9 = PAPER_DOUBLE_COS(tmp4);
+  S[0] = x[0] - PAPER_DOUBLE_REAL_C(8.0)*tmp5 + PAPER_DOUBLE_REAL_C(4.0)*tmp7 + PAPER_DOUBLE_REAL_C(8.0)*tmp6;
+  S[1] = x[1] + PAPER_DOUBLE_REAL_C(4.0)*tmp8 + PAPER_DOUBLE_REAL_C(0.4)*tmp9;
 }
 
 /*
@@ -730,23 +743,23 @@ static void paper_double_S_agent4(const paper_double_params *p, int i, double t,
  *    matrix products fused at generation time.
  * Total ops: 22
  */
-static void paper_double_S_agent5(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent5(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
   (void)p;
   (void)i;
   (void)v;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/tmp2;
-  const double tmp4 = 0.1*t;
-  const double tmp5 = tmp1/(tmp2*tmp2);
-  const double tmp6 = tmp1*tmp3;
-  const double tmp7 = tmp3*cos(tmp0);
-  const double tmp8 = sin(tmp4);
-  const double tmp9 = cos(tmp4);
-  S[0] = x[0] - 10.0*tmp5 + 5.0*tmp7 + 10.0*tmp6;
-  S[1] = x[1] + 0.5*tmp9 + 5.0*tmp8;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp4 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp5 = tmp1/(tmp2*tmp2);
+  const paper_double_real tmp6 = tmp1*tmp3;
+  const paper_double_real tmp7 = tmp3*PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp8 = PAPER_DOUBLE_SIN(tmp4);
+  const paper_double_real tmp9 = PAPER_DOUBLE_COS(tmp4);
+  S[0] = x[0] - PAPER_DOUBLE_REAL_C(10.0)*tmp5 + PAPER_DOUBLE_REAL_C(5.0)*tmp7 + PAPER_DOUBLE_REAL_C(10.0)*tmp6;
+  S[1] = x[1] + PAPER_DOUBLE_REAL_C(0.5)*tmp9 + PAPER_DOUBLE_REAL_C(5.0)*tmp8;
 }
 
 /*
@@ -763,23 +776,23 @@ static void paper_double_S_agent5(const paper_double_params *p, int i, double t,
  *    matrix products fused at generation time.
  * Total ops: 22
  */
-static void paper_double_S_agent6(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
+static void paper_double_S_agent6(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
   (void)p;
   (void)i;
   (void)v;
-  const double tmp0 = 0.5*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = 1.0 + t;
-  const double tmp3 = 1.0/tmp2;
-  const double tmp4 = 0.1*t;
-  const double tmp5 = tmp1/(tmp2*tmp2);
-  const double tmp6 = tmp1*tmp3;
-  const double tmp7 = tmp3*cos(tmp0);
-  const double tmp8 = sin(tmp4);
-  const double tmp9 = cos(tmp4);
-  S[0] = x[0] - 12.0*tmp5 + 6.0*tmp7 + 12.0*tmp6;
-  S[1] = x[1] + 6.0*tmp8 + 0.6*tmp9;
+  const paper_double_real tmp0 = PAPER_DOUBLE_REAL_C(0.5)*t;
+  const paper_double_real tmp1 = PAPER_DOUBLE_SIN(tmp0);
+  const paper_double_real tmp2 = PAPER_DOUBLE_REAL_C(1.0) + t;
+  const paper_double_real tmp3 = PAPER_DOUBLE_REAL_C(1.0)/tmp2;
+  const paper_double_real tmp4 = PAPER_DOUBLE_REAL_C(0.1)*t;
+  const paper_double_real tmp5 = tmp1/(tmp2*tmp2);
+  const paper_double_real tmp6 = tmp1*tmp3;
+  const paper_double_real tmp7 = tmp3*PAPER_DOUBLE_COS(tmp0);
+  const paper_double_real tmp8 = PAPER_DOUBLE_SIN(tmp4);
+  const paper_double_real tmp9 = PAPER_DOUBLE_COS(tmp4);
+  S[0] = x[0] - PAPER_DOUBLE_REAL_C(12.0)*tmp5 + PAPER_DOUBLE_REAL_C(6.0)*tmp7 + PAPER_DOUBLE_REAL_C(12.0)*tmp6;
+  S[1] = x[1] + PAPER_DOUBLE_REAL_C(6.0)*tmp8 + PAPER_DOUBLE_REAL_C(0.6)*tmp9;
 }
 
 /*
@@ -797,7 +810,7 @@ static void paper_double_S_agent6(const paper_double_params *p, int i, double t,
  *    -> paper_double_S_agent6.
  * Total ops: 22
  */
-void paper_double_S(const paper_double_params *p, int i, double t, const double *x, const double *v, double *S)
+void paper_double_S(const paper_double_params *p, int i, paper_double_real t, const paper_double_real *x, const paper_double_real *v, paper_double_real *S)
 {
   if (i < 1 || i > PAPER_DOUBLE_N) {
     paper_double_fill(S, 2, NAN);
@@ -838,9 +851,9 @@ void paper_double_S(const paper_double_params *p, int i, double t, const double 
  *   a  argument
  * Total ops: 3
  */
-static double paper_double_sgn(double a)
+static paper_double_real paper_double_sgn(paper_double_real a)
 {
-  return (double)((a > 0.0) - (a < 0.0));
+  return (paper_double_real)((a > 0) - (a < 0));
 }
 
 /*
@@ -851,10 +864,10 @@ static double paper_double_sgn(double a)
 paper_double_params paper_double_params_default(void)
 {
   paper_double_params p;
-  p.alpha = 10.0;
-  p.beta = 20.0;
-  p.R = 5.0;
-  p.d = 0.5;
+  p.alpha = PAPER_DOUBLE_REAL_C(10.0);
+  p.beta = PAPER_DOUBLE_REAL_C(20.0);
+  p.R = PAPER_DOUBLE_REAL_C(5.0);
+  p.d = PAPER_DOUBLE_REAL_C(0.5);
   return p;
 }
 
@@ -864,7 +877,7 @@ paper_double_params paper_double_params_default(void)
  * outside 1..PAPER_DOUBLE_N.
  * Total ops: 0 (plus the range test)
  */
-double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
+paper_double_real paper_double_pair_spacing(const paper_double_params *p, int i, int j)
 {
   if (i < 1 || i > PAPER_DOUBLE_N || j < 1 || j > PAPER_DOUBLE_N) {
     return NAN;
@@ -883,16 +896,16 @@ double paper_double_pair_spacing(const paper_double_params *p, int i, int j)
  *   w        [M] output
  * Total ops: 4*n plus n calls of paper_double_potential_grad
  */
-void paper_double_control_sums(const paper_double_params *p, int i, const paper_double_neighbours *nb, double *s, double *w)
+void paper_double_control_sums(const paper_double_params *p, int i, const paper_double_neighbours *nb, paper_double_real *s, paper_double_real *w)
 {
-  double g[PAPER_DOUBLE_M];
-  const double *row = nb->rel_x;
-  const double *vrow = nb->rel_v;
+  paper_double_real g[PAPER_DOUBLE_M];
+  const paper_double_real *row = nb->rel_x;
+  const paper_double_real *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
   for (k = 0; k < PAPER_DOUBLE_M; ++k) {
-    s[k] = 0.0;
-    w[k] = 0.0;
+    s[k] = PAPER_DOUBLE_REAL_C(0.0);
+    w[k] = PAPER_DOUBLE_REAL_C(0.0);
   }
   for (j = 0; j < n; ++j, row += PAPER_DOUBLE_M, vrow += PAPER_DOUBLE_M) {
     paper_double_potential_grad(row, nb->initial[j], p->R, paper_double_pair_spacing(p, i, nb->ids[j]), g);
@@ -918,8 +931,8 @@ void paper_double_control_sums(const paper_double_params *p, int i, const paper_
  *   u      [M] output
  * Total ops: 12
  */
-void paper_double_control_assemble(const double *s, const double *w, const double *sigma,
-    const double *phi, double alpha, double beta, double *u)
+void paper_double_control_assemble(const paper_double_real *s, const paper_double_real *w, const paper_double_real *sigma,
+    const paper_double_real *phi, paper_double_real alpha, paper_double_real beta, paper_double_real *u)
 {
   int k;
   for (k = 0; k < PAPER_DOUBLE_M; ++k) {
@@ -943,19 +956,19 @@ void paper_double_control_assemble(const double *s, const double *w, const doubl
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
-void paper_double_control_gains(const paper_double_params *p, const paper_double_agent *ag, const paper_double_neighbours *nb, double alpha,
-    double beta, double *u)
+void paper_double_control_gains(const paper_double_params *p, const paper_double_agent *ag, const paper_double_neighbours *nb, paper_double_real alpha,
+    paper_double_real beta, paper_double_real *u)
 {
-  double s[PAPER_DOUBLE_M];
-  double w[PAPER_DOUBLE_M];
-  double sigma[PAPER_DOUBLE_M];
-  double phi[PAPER_DOUBLE_M];
-  const double *vrow = nb->rel_v;
+  paper_double_real s[PAPER_DOUBLE_M];
+  paper_double_real w[PAPER_DOUBLE_M];
+  paper_double_real sigma[PAPER_DOUBLE_M];
+  paper_double_real phi[PAPER_DOUBLE_M];
+  const paper_double_real *vrow = nb->rel_v;
   const int n = nb->n;
   int j, k;
   paper_double_control_sums(p, ag->i, nb, s, w);
   for (k = 0; k < PAPER_DOUBLE_M; ++k) {
-    sigma[k] = 0.0;
+    sigma[k] = PAPER_DOUBLE_REAL_C(0.0);
   }
   for (j = 0; j < n; ++j, vrow += PAPER_DOUBLE_M) {
     for (k = 0; k < PAPER_DOUBLE_M; ++k) {
@@ -971,7 +984,7 @@ void paper_double_control_gains(const paper_double_params *p, const paper_double
  * p->beta (Eq. (11)); arguments as there.
  * Total ops: 12 + 12*n plus paper_double_phi and n calls of paper_double_potential_grad
  */
-void paper_double_control(const paper_double_params *p, const paper_double_agent *ag, const paper_double_neighbours *nb, double *u)
+void paper_double_control(const paper_double_params *p, const paper_double_agent *ag, const paper_double_neighbours *nb, paper_double_real *u)
 {
   paper_double_control_gains(p, ag, nb, p->alpha, p->beta, u);
 }

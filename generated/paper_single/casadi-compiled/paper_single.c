@@ -21,6 +21,19 @@
  */
 #include "paper_single.h"
 
+/* the <math.h> functions this file calls, in the real type of paper_single.h */
+#if PAPER_SINGLE_FLOAT
+#define PAPER_SINGLE_COS  cosf
+#define PAPER_SINGLE_LOG  logf
+#define PAPER_SINGLE_SIN  sinf
+#define PAPER_SINGLE_SQRT sqrtf
+#else
+#define PAPER_SINGLE_COS  cos
+#define PAPER_SINGLE_LOG  log
+#define PAPER_SINGLE_SIN  sin
+#define PAPER_SINGLE_SQRT sqrt
+#endif
+
 #include <math.h>
 
 /* ------------------------------------------------------------------------- */
@@ -39,7 +52,7 @@
 #include <math.h>
 
 #ifndef casadi_real
-#define casadi_real double
+#define casadi_real paper_single_real
 #endif
 
 #ifndef casadi_int
@@ -81,17 +94,17 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(0.2);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a2=sin(a1);
+  a2=PAPER_SINGLE_SIN(a1);
   a0=(a0-a2);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=cos(a1);
+  a1=PAPER_SINGLE_COS(a1);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -100,9 +113,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_SINGLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_SINGLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -114,25 +127,25 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(0.2);
   a2=arg[0]? arg[0][0] : 0;
   a2=(a1*a2);
-  a3=sin(a2);
+  a3=PAPER_SINGLE_SIN(a2);
   a0=(a0-a3);
-  a0=(2.*a0);
-  a2=cos(a2);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
+  a2=PAPER_SINGLE_COS(a2);
   a1=(a1*a2);
   a1=(-a1);
-  a1=(2.*a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a0=(a0+a1);
-  a1=2.;
+  a1=PAPER_SINGLE_REAL_C(2.0);
   a0=(a0/a1);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
   a0=(a0-a2);
-  a0=(2.*a0);
-  a2=4.0000000000000002e-01;
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
+  a2=PAPER_SINGLE_REAL_C(0.4);
   a2=(a2*a3);
   a0=(a0+a2);
   a0=(a0/a1);
@@ -146,19 +159,19 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(0.2);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a2=sin(a1);
-  a2=(2.*a2);
+  a2=PAPER_SINGLE_SIN(a1);
+  a2=(PAPER_SINGLE_REAL_C(2.0)*a2);
   a0=(a0-a2);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=cos(a1);
-  a1=(2.*a1);
+  a1=PAPER_SINGLE_COS(a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -167,9 +180,9 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_SINGLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_SINGLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -181,32 +194,32 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3, a4;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(0.2);
   a2=arg[0]? arg[0][0] : 0;
   a2=(a1*a2);
-  a3=sin(a2);
-  a4=(2.*a3);
+  a3=PAPER_SINGLE_SIN(a2);
+  a4=(PAPER_SINGLE_REAL_C(2.0)*a3);
   a0=(a0-a4);
-  a0=(2.*a0);
-  a4=4.0000000000000002e-01;
-  a2=cos(a2);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
+  a4=PAPER_SINGLE_REAL_C(0.4);
+  a2=PAPER_SINGLE_COS(a2);
   a4=(a4*a2);
   a4=(-a4);
-  a4=(2.*a4);
+  a4=(PAPER_SINGLE_REAL_C(2.0)*a4);
   a0=(a0+a4);
-  a4=2.;
+  a4=PAPER_SINGLE_REAL_C(2.0);
   a0=(a0/a4);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a2=(2.*a2);
+  a2=(PAPER_SINGLE_REAL_C(2.0)*a2);
   a0=(a0-a2);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   a1=(a1*a3);
   a1=(-a1);
-  a1=(2.*a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a1=(-a1);
-  a1=(2.*a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a0=(a0+a1);
   a0=(a0/a4);
   a0=(-a0);
@@ -219,20 +232,20 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=3.;
-  a2=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(3.0);
+  a2=PAPER_SINGLE_REAL_C(0.2);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=PAPER_SINGLE_SIN(a2);
   a3=(a1*a3);
   a0=(a0-a3);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a2=cos(a2);
+  a2=PAPER_SINGLE_COS(a2);
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -241,9 +254,9 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_SINGLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_SINGLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -255,29 +268,29 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3, a4;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=3.;
-  a2=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(3.0);
+  a2=PAPER_SINGLE_REAL_C(0.2);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=PAPER_SINGLE_SIN(a2);
   a4=(a1*a3);
   a0=(a0-a4);
-  a0=(2.*a0);
-  a4=6.0000000000000009e-01;
-  a2=cos(a2);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
+  a4=PAPER_SINGLE_REAL_C(0.6000000000000001);
+  a2=PAPER_SINGLE_COS(a2);
   a4=(a4*a2);
   a4=(-a4);
-  a4=(2.*a4);
+  a4=(PAPER_SINGLE_REAL_C(2.0)*a4);
   a0=(a0+a4);
-  a4=2.;
+  a4=PAPER_SINGLE_REAL_C(2.0);
   a0=(a0/a4);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
-  a1=1.2000000000000002e+00;
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
+  a1=PAPER_SINGLE_REAL_C(1.2000000000000002);
   a1=(a1*a3);
   a0=(a0+a1);
   a0=(a0/a4);
@@ -291,20 +304,20 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=4.;
-  a2=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(4.0);
+  a2=PAPER_SINGLE_REAL_C(0.2);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=PAPER_SINGLE_SIN(a2);
   a3=(a1*a3);
   a0=(a0-a3);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a2=cos(a2);
+  a2=PAPER_SINGLE_COS(a2);
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -313,9 +326,9 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_SINGLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_SINGLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -327,29 +340,29 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3, a4;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=4.;
-  a2=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(4.0);
+  a2=PAPER_SINGLE_REAL_C(0.2);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=PAPER_SINGLE_SIN(a2);
   a4=(a1*a3);
   a0=(a0-a4);
-  a0=(2.*a0);
-  a4=8.0000000000000004e-01;
-  a2=cos(a2);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
+  a4=PAPER_SINGLE_REAL_C(0.8);
+  a2=PAPER_SINGLE_COS(a2);
   a4=(a4*a2);
   a4=(-a4);
-  a4=(2.*a4);
+  a4=(PAPER_SINGLE_REAL_C(2.0)*a4);
   a0=(a0+a4);
-  a4=2.;
+  a4=PAPER_SINGLE_REAL_C(2.0);
   a0=(a0/a4);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
-  a1=1.6000000000000001e+00;
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
+  a1=PAPER_SINGLE_REAL_C(1.6);
   a1=(a1*a3);
   a0=(a0+a1);
   a0=(a0/a4);
@@ -363,20 +376,20 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=5.;
-  a2=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(5.0);
+  a2=PAPER_SINGLE_REAL_C(0.2);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=PAPER_SINGLE_SIN(a2);
   a3=(a1*a3);
   a0=(a0-a3);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a2=cos(a2);
+  a2=PAPER_SINGLE_COS(a2);
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -385,9 +398,9 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_SINGLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_SINGLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -399,27 +412,27 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3, a4;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=5.;
-  a2=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(5.0);
+  a2=PAPER_SINGLE_REAL_C(0.2);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=PAPER_SINGLE_SIN(a2);
   a4=(a1*a3);
   a0=(a0-a4);
-  a0=(2.*a0);
-  a2=cos(a2);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
+  a2=PAPER_SINGLE_COS(a2);
   a4=(-a2);
-  a4=(2.*a4);
+  a4=(PAPER_SINGLE_REAL_C(2.0)*a4);
   a0=(a0+a4);
-  a4=2.;
+  a4=PAPER_SINGLE_REAL_C(2.0);
   a0=(a0/a4);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
-  a3=(2.*a3);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
+  a3=(PAPER_SINGLE_REAL_C(2.0)*a3);
   a0=(a0+a3);
   a0=(a0/a4);
   a0=(-a0);
@@ -432,20 +445,20 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=6.;
-  a2=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(6.0);
+  a2=PAPER_SINGLE_REAL_C(0.2);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=PAPER_SINGLE_SIN(a2);
   a3=(a1*a3);
   a0=(a0-a3);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a2=cos(a2);
+  a2=PAPER_SINGLE_COS(a2);
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -454,9 +467,9 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_SINGLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_SINGLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -468,29 +481,29 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3, a4;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=6.;
-  a2=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(6.0);
+  a2=PAPER_SINGLE_REAL_C(0.2);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=PAPER_SINGLE_SIN(a2);
   a4=(a1*a3);
   a0=(a0-a4);
-  a0=(2.*a0);
-  a4=1.2000000000000002e+00;
-  a2=cos(a2);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
+  a4=PAPER_SINGLE_REAL_C(1.2000000000000002);
+  a2=PAPER_SINGLE_COS(a2);
   a4=(a4*a2);
   a4=(-a4);
-  a4=(2.*a4);
+  a4=(PAPER_SINGLE_REAL_C(2.0)*a4);
   a0=(a0+a4);
-  a4=2.;
+  a4=PAPER_SINGLE_REAL_C(2.0);
   a0=(a0/a4);
   a0=(-a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
-  a1=2.4000000000000004e+00;
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
+  a1=PAPER_SINGLE_REAL_C(2.4000000000000004);
   a1=(a1*a3);
   a0=(a0+a1);
   a0=(a0/a4);
@@ -508,11 +521,11 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a1=arg[0]? arg[0][1] : 0;
   a1=casadi_sq(a1);
   a0=(a0+a1);
-  a0=sqrt(a0);
-  a1=5.0000000000000000e-01;
+  a0=PAPER_SINGLE_SQRT(a0);
+  a1=PAPER_SINGLE_REAL_C(0.5);
   a1=(a0-a1);
   a1=casadi_sq(a1);
-  a2=5.;
+  a2=PAPER_SINGLE_REAL_C(5.0);
   a2=(a2-a0);
   a0=(a0*a2);
   a1=(a1/a0);
@@ -529,27 +542,27 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a1=arg[0]? arg[0][1] : 0;
   a1=casadi_sq(a1);
   a0=(a0+a1);
-  a1=sqrt(a0);
-  a2=5.;
+  a1=PAPER_SINGLE_SQRT(a0);
+  a2=PAPER_SINGLE_REAL_C(5.0);
   a2=(a1<a2);
-  a3=2.;
+  a3=PAPER_SINGLE_REAL_C(2.0);
   a0=(a0/a3);
-  a3=1.0500000000000000e+01;
+  a3=PAPER_SINGLE_REAL_C(10.5);
   a3=(a3*a1);
   a0=(a0-a3);
-  a3=30.;
-  a4=log(a1);
+  a3=PAPER_SINGLE_REAL_C(30.0);
+  a4=PAPER_SINGLE_LOG(a1);
   a3=(a3*a4);
   a0=(a0+a3);
-  a3=1.2500000000000000e+01;
+  a3=PAPER_SINGLE_REAL_C(12.5);
   a3=(a3/a1);
   a0=(a0+a3);
-  a3=-9.1941541679835836e-01;
+  a3=-PAPER_SINGLE_REAL_C(0.9194154167983584);
   a0=(a0-a3);
-  a0=(a2?a0:0);
-  a2=(!a2);
-  a3=1.1702552789821368e+01;
-  a2=(a2?a3:0);
+  a0=((a2!=0)?a0:0);
+  a2=(a2==0);
+  a3=PAPER_SINGLE_REAL_C(11.702552789821368);
+  a2=((a2!=0)?a3:0);
   a0=(a0+a2);
   if (res[0]!=0) res[0][0]=a0;
   return 0;
@@ -564,11 +577,11 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a2=arg[0]? arg[0][1] : 0;
   a3=casadi_sq(a2);
   a1=(a1+a3);
-  a1=sqrt(a1);
-  a3=5.0000000000000000e-01;
+  a1=PAPER_SINGLE_SQRT(a1);
+  a3=PAPER_SINGLE_REAL_C(0.5);
   a3=(a1-a3);
   a4=casadi_sq(a3);
-  a5=5.;
+  a5=PAPER_SINGLE_REAL_C(5.0);
   a5=(a5-a1);
   a6=(a1*a5);
   a4=(a4/a6);
@@ -576,7 +589,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a7=(a1*a4);
   a5=(a5*a4);
   a7=(a7-a5);
-  a3=(2.*a3);
+  a3=(PAPER_SINGLE_REAL_C(2.0)*a3);
   a3=(a3/a6);
   a7=(a7+a3);
   a0=(a7*a0);
@@ -597,25 +610,25 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a2=arg[0]? arg[0][1] : 0;
   a3=casadi_sq(a2);
   a1=(a1+a3);
-  a1=sqrt(a1);
-  a3=5.;
+  a1=PAPER_SINGLE_SQRT(a1);
+  a3=PAPER_SINGLE_REAL_C(5.0);
   a3=(a1<a3);
-  a4=30.;
+  a4=PAPER_SINGLE_REAL_C(30.0);
   a4=(a4/a1);
-  a5=1.2500000000000000e+01;
+  a5=PAPER_SINGLE_REAL_C(12.5);
   a5=(a5/a1);
   a5=(a5/a1);
   a4=(a4-a5);
-  a5=-1.0500000000000000e+01;
+  a5=-PAPER_SINGLE_REAL_C(10.5);
   a4=(a4+a5);
   a4=(a4+a1);
   a0=(a4*a0);
   a0=(a0/a1);
-  a0=(a3?a0:0);
+  a0=((a3!=0)?a0:0);
   if (res[0]!=0) res[0][0]=a0;
   a4=(a4*a2);
   a4=(a4/a1);
-  a3=(a3?a4:0);
+  a3=((a3!=0)?a4:0);
   if (res[0]!=0) res[0][1]=a3;
   return 0;
 }
@@ -626,7 +639,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 /* Kernel runners: the argument, result and work arrays are locals sized from
  * CasADi's own work-size report for each kernel. */
-static void paper_single_run_g1(const double *t, const double *x, double *grad)
+static void paper_single_run_g1(const paper_single_real *t, const paper_single_real *x, paper_single_real *grad)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -638,7 +651,7 @@ static void paper_single_run_g1(const double *t, const double *x, double *grad)
     casadi_f0(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h1(const double *t, const double *x, double *hess)
+static void paper_single_run_h1(const paper_single_real *t, const paper_single_real *x, paper_single_real *hess)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -650,7 +663,7 @@ static void paper_single_run_h1(const double *t, const double *x, double *hess)
     casadi_f1(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p1(const double *t, const double *x, double *phi)
+static void paper_single_run_p1(const paper_single_real *t, const paper_single_real *x, paper_single_real *phi)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -662,7 +675,7 @@ static void paper_single_run_p1(const double *t, const double *x, double *phi)
     casadi_f2(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_g2(const double *t, const double *x, double *grad)
+static void paper_single_run_g2(const paper_single_real *t, const paper_single_real *x, paper_single_real *grad)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -674,7 +687,7 @@ static void paper_single_run_g2(const double *t, const double *x, double *grad)
     casadi_f3(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h2(const double *t, const double *x, double *hess)
+static void paper_single_run_h2(const paper_single_real *t, const paper_single_real *x, paper_single_real *hess)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -686,7 +699,7 @@ static void paper_single_run_h2(const double *t, const double *x, double *hess)
     casadi_f4(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p2(const double *t, const double *x, double *phi)
+static void paper_single_run_p2(const paper_single_real *t, const paper_single_real *x, paper_single_real *phi)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -698,7 +711,7 @@ static void paper_single_run_p2(const double *t, const double *x, double *phi)
     casadi_f5(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_g3(const double *t, const double *x, double *grad)
+static void paper_single_run_g3(const paper_single_real *t, const paper_single_real *x, paper_single_real *grad)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -710,7 +723,7 @@ static void paper_single_run_g3(const double *t, const double *x, double *grad)
     casadi_f6(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h3(const double *t, const double *x, double *hess)
+static void paper_single_run_h3(const paper_single_real *t, const paper_single_real *x, paper_single_real *hess)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -722,7 +735,7 @@ static void paper_single_run_h3(const double *t, const double *x, double *hess)
     casadi_f7(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p3(const double *t, const double *x, double *phi)
+static void paper_single_run_p3(const paper_single_real *t, const paper_single_real *x, paper_single_real *phi)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -734,7 +747,7 @@ static void paper_single_run_p3(const double *t, const double *x, double *phi)
     casadi_f8(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_g4(const double *t, const double *x, double *grad)
+static void paper_single_run_g4(const paper_single_real *t, const paper_single_real *x, paper_single_real *grad)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -746,7 +759,7 @@ static void paper_single_run_g4(const double *t, const double *x, double *grad)
     casadi_f9(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h4(const double *t, const double *x, double *hess)
+static void paper_single_run_h4(const paper_single_real *t, const paper_single_real *x, paper_single_real *hess)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -758,7 +771,7 @@ static void paper_single_run_h4(const double *t, const double *x, double *hess)
     casadi_f10(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p4(const double *t, const double *x, double *phi)
+static void paper_single_run_p4(const paper_single_real *t, const paper_single_real *x, paper_single_real *phi)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -770,7 +783,7 @@ static void paper_single_run_p4(const double *t, const double *x, double *phi)
     casadi_f11(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_g5(const double *t, const double *x, double *grad)
+static void paper_single_run_g5(const paper_single_real *t, const paper_single_real *x, paper_single_real *grad)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -782,7 +795,7 @@ static void paper_single_run_g5(const double *t, const double *x, double *grad)
     casadi_f12(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h5(const double *t, const double *x, double *hess)
+static void paper_single_run_h5(const paper_single_real *t, const paper_single_real *x, paper_single_real *hess)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -794,7 +807,7 @@ static void paper_single_run_h5(const double *t, const double *x, double *hess)
     casadi_f13(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p5(const double *t, const double *x, double *phi)
+static void paper_single_run_p5(const paper_single_real *t, const paper_single_real *x, paper_single_real *phi)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -806,7 +819,7 @@ static void paper_single_run_p5(const double *t, const double *x, double *phi)
     casadi_f14(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_g6(const double *t, const double *x, double *grad)
+static void paper_single_run_g6(const paper_single_real *t, const paper_single_real *x, paper_single_real *grad)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -818,7 +831,7 @@ static void paper_single_run_g6(const double *t, const double *x, double *grad)
     casadi_f15(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h6(const double *t, const double *x, double *hess)
+static void paper_single_run_h6(const paper_single_real *t, const paper_single_real *x, paper_single_real *hess)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -830,7 +843,7 @@ static void paper_single_run_h6(const double *t, const double *x, double *hess)
     casadi_f16(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p6(const double *t, const double *x, double *phi)
+static void paper_single_run_p6(const paper_single_real *t, const paper_single_real *x, paper_single_real *phi)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -842,7 +855,7 @@ static void paper_single_run_p6(const double *t, const double *x, double *phi)
     casadi_f17(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_vi(const double *rel, double *value)
+static void paper_single_run_vi(const paper_single_real *rel, paper_single_real *value)
 {
     const casadi_real *arg[1];
     casadi_real *res[1];
@@ -853,7 +866,7 @@ static void paper_single_run_vi(const double *rel, double *value)
     casadi_f18(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_vo(const double *rel, double *value)
+static void paper_single_run_vo(const paper_single_real *rel, paper_single_real *value)
 {
     const casadi_real *arg[1];
     casadi_real *res[1];
@@ -864,7 +877,7 @@ static void paper_single_run_vo(const double *rel, double *value)
     casadi_f19(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_dvi(const double *rel, double *out)
+static void paper_single_run_dvi(const paper_single_real *rel, paper_single_real *out)
 {
     const casadi_real *arg[1];
     casadi_real *res[1];
@@ -875,7 +888,7 @@ static void paper_single_run_dvi(const double *rel, double *out)
     casadi_f20(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_dvo(const double *rel, double *out)
+static void paper_single_run_dvo(const paper_single_real *rel, paper_single_real *out)
 {
     const casadi_real *arg[1];
     casadi_real *res[1];
@@ -898,13 +911,13 @@ static int paper_single_class_of(int i)
     return 0;
 }
 
-static void paper_single_fill(double *out, int n, double value)
+static void paper_single_fill(paper_single_real *out, int n, paper_single_real value)
 {
     int k;
     for (k = 0; k < n; ++k) out[k] = value;
 }
 
-void paper_single_grad(int i, double t, const double *x, double *grad)
+void paper_single_grad(int i, paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
     switch (paper_single_class_of(i)) {
     case 1: paper_single_run_g1(&t, x, grad); return;
@@ -917,7 +930,7 @@ void paper_single_grad(int i, double t, const double *x, double *grad)
     }
 }
 
-void paper_single_hessian(int i, double t, const double *x, double *hess)
+void paper_single_hessian(int i, paper_single_real t, const paper_single_real *x, paper_single_real *hess)
 {
     switch (paper_single_class_of(i)) {
     case 1: paper_single_run_h1(&t, x, hess); return;
@@ -930,7 +943,7 @@ void paper_single_hessian(int i, double t, const double *x, double *hess)
     }
 }
 
-void paper_single_phi(int i, double t, const double *x, const double *v, double *phi)
+void paper_single_phi(int i, paper_single_real t, const paper_single_real *x, const paper_single_real *v, paper_single_real *phi)
 {
     (void)v;
     switch (paper_single_class_of(i)) {
@@ -944,29 +957,29 @@ void paper_single_phi(int i, double t, const double *x, const double *v, double 
     }
 }
 
-void paper_single_S(int i, double t, const double *x, const double *v, double *S)
+void paper_single_S(int i, paper_single_real t, const paper_single_real *x, const paper_single_real *v, paper_single_real *S)
 {
     (void)t; (void)x; (void)v;
     switch (paper_single_class_of(i)) {
-    case 1: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
-    case 2: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
-    case 3: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
-    case 4: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
-    case 5: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
-    case 6: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
+    case 1: paper_single_fill(S, PAPER_SINGLE_M, PAPER_SINGLE_REAL_C(0.0)); return;
+    case 2: paper_single_fill(S, PAPER_SINGLE_M, PAPER_SINGLE_REAL_C(0.0)); return;
+    case 3: paper_single_fill(S, PAPER_SINGLE_M, PAPER_SINGLE_REAL_C(0.0)); return;
+    case 4: paper_single_fill(S, PAPER_SINGLE_M, PAPER_SINGLE_REAL_C(0.0)); return;
+    case 5: paper_single_fill(S, PAPER_SINGLE_M, PAPER_SINGLE_REAL_C(0.0)); return;
+    case 6: paper_single_fill(S, PAPER_SINGLE_M, PAPER_SINGLE_REAL_C(0.0)); return;
     default: paper_single_fill(S, PAPER_SINGLE_M, NAN); return;
     }
 }
 
-double paper_single_potential(const double *rel, int initial)
+paper_single_real paper_single_potential(const paper_single_real *rel, int initial)
 {
-    double value;
+    paper_single_real value;
     if (initial) paper_single_run_vi(rel, &value);
     else paper_single_run_vo(rel, &value);
     return value;
 }
 
-void paper_single_potential_grad(const double *rel, int initial, double *out)
+void paper_single_potential_grad(const paper_single_real *rel, int initial, paper_single_real *out)
 {
     if (initial) paper_single_run_dvi(rel, out);
     else paper_single_run_dvo(rel, out);
@@ -983,9 +996,9 @@ void paper_single_potential_grad(const double *rel, int initial, double *out)
  *   a  argument
  * Total ops: 3
  */
-static double paper_single_sgn(double a)
+static paper_single_real paper_single_sgn(paper_single_real a)
 {
-  return (double)((a > 0.0) - (a < 0.0));
+  return (paper_single_real)((a > 0) - (a < 0));
 }
 
 /*
@@ -997,15 +1010,15 @@ static double paper_single_sgn(double a)
  *   w        unused (may be NULL; the velocity sum is a double-integrator term)
  * Total ops: 2*n plus n calls of paper_single_potential_grad
  */
-void paper_single_control_sums(const paper_single_neighbours *nb, double *s, double *w)
+void paper_single_control_sums(const paper_single_neighbours *nb, paper_single_real *s, paper_single_real *w)
 {
-  double g[PAPER_SINGLE_M];
-  const double *row = nb->rel_x;
+  paper_single_real g[PAPER_SINGLE_M];
+  const paper_single_real *row = nb->rel_x;
   const int n = nb->n;
   int j, k;
   (void)w;
   for (k = 0; k < PAPER_SINGLE_M; ++k) {
-    s[k] = 0.0;
+    s[k] = PAPER_SINGLE_REAL_C(0.0);
   }
   for (j = 0; j < n; ++j, row += PAPER_SINGLE_M) {
     paper_single_potential_grad(row, nb->initial[j], g);
@@ -1029,8 +1042,8 @@ void paper_single_control_sums(const paper_single_neighbours *nb, double *s, dou
  *   u      [M] output
  * Total ops: 10
  */
-void paper_single_control_assemble(const double *s, const double *w, const double *sigma,
-    const double *phi, double alpha, double beta, double *u)
+void paper_single_control_assemble(const paper_single_real *s, const paper_single_real *w, const paper_single_real *sigma,
+    const paper_single_real *phi, paper_single_real alpha, paper_single_real beta, paper_single_real *u)
 {
   int k;
   (void)w;
@@ -1054,12 +1067,12 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control_gains(const paper_single_agent *ag, const paper_single_neighbours *nb, double alpha,
-    double beta, double *u)
+void paper_single_control_gains(const paper_single_agent *ag, const paper_single_neighbours *nb, paper_single_real alpha,
+    paper_single_real beta, paper_single_real *u)
 {
-  double s[PAPER_SINGLE_M];
-  double sigma[PAPER_SINGLE_M];
-  double phi[PAPER_SINGLE_M];
+  paper_single_real s[PAPER_SINGLE_M];
+  paper_single_real sigma[PAPER_SINGLE_M];
+  paper_single_real phi[PAPER_SINGLE_M];
   int k;
   paper_single_control_sums(nb, s, 0);
   for (k = 0; k < PAPER_SINGLE_M; ++k) {
@@ -1074,7 +1087,7 @@ void paper_single_control_gains(const paper_single_agent *ag, const paper_single
  * PAPER_SINGLE_BETA (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control(const paper_single_agent *ag, const paper_single_neighbours *nb, double *u)
+void paper_single_control(const paper_single_agent *ag, const paper_single_neighbours *nb, paper_single_real *u)
 {
   paper_single_control_gains(ag, nb, PAPER_SINGLE_ALPHA, PAPER_SINGLE_BETA, u);
 }

@@ -21,6 +21,19 @@
  */
 #include "paper_single.h"
 
+/* the <math.h> functions this file calls, in the real type of paper_single.h */
+#if PAPER_SINGLE_FLOAT
+#define PAPER_SINGLE_COS  cosf
+#define PAPER_SINGLE_LOG  logf
+#define PAPER_SINGLE_SIN  sinf
+#define PAPER_SINGLE_SQRT sqrtf
+#else
+#define PAPER_SINGLE_COS  cos
+#define PAPER_SINGLE_LOG  log
+#define PAPER_SINGLE_SIN  sin
+#define PAPER_SINGLE_SQRT sqrt
+#endif
+
 #include <math.h>
 
 /* ------------------------------------------------------------------------- */
@@ -39,7 +52,7 @@
 #include <math.h>
 
 #ifndef casadi_real
-#define casadi_real double
+#define casadi_real paper_single_real
 #endif
 
 #ifndef casadi_int
@@ -81,17 +94,17 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(0.2);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a2=sin(a1);
+  a2=PAPER_SINGLE_SIN(a1);
   a0=(a0-a2);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=cos(a1);
+  a1=PAPER_SINGLE_COS(a1);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -100,9 +113,9 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_SINGLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_SINGLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -115,27 +128,27 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
   a1=arg[1]? arg[1][0] : 0;
-  a2=2.0000000000000001e-01;
+  a2=PAPER_SINGLE_REAL_C(0.2);
   a3=arg[0]? arg[0][0] : 0;
   a3=(a2*a3);
-  a4=sin(a3);
+  a4=PAPER_SINGLE_SIN(a3);
   a1=(a1-a4);
-  a1=(2.*a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a1=(a0*a1);
-  a3=cos(a3);
+  a3=PAPER_SINGLE_COS(a3);
   a2=(a2*a3);
   a2=(-a2);
-  a2=(2.*a2);
+  a2=(PAPER_SINGLE_REAL_C(2.0)*a2);
   a1=(a1+a2);
-  a2=2.;
+  a2=PAPER_SINGLE_REAL_C(2.0);
   a1=(a1/a2);
   a1=(-a1);
   if (res[0]!=0) res[0][0]=a1;
   a1=arg[1]? arg[1][1] : 0;
   a1=(a1-a3);
-  a1=(2.*a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a0=(a0*a1);
-  a1=4.0000000000000002e-01;
+  a1=PAPER_SINGLE_REAL_C(0.4);
   a1=(a1*a4);
   a0=(a0+a1);
   a0=(a0/a2);
@@ -149,19 +162,19 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(0.2);
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a2=sin(a1);
-  a2=(2.*a2);
+  a2=PAPER_SINGLE_SIN(a1);
+  a2=(PAPER_SINGLE_REAL_C(2.0)*a2);
   a0=(a0-a2);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=cos(a1);
-  a1=(2.*a1);
+  a1=PAPER_SINGLE_COS(a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -170,9 +183,9 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_SINGLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_SINGLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -185,34 +198,34 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
   a1=arg[1]? arg[1][0] : 0;
-  a2=2.0000000000000001e-01;
+  a2=PAPER_SINGLE_REAL_C(0.2);
   a3=arg[0]? arg[0][0] : 0;
   a3=(a2*a3);
-  a4=sin(a3);
-  a5=(2.*a4);
+  a4=PAPER_SINGLE_SIN(a3);
+  a5=(PAPER_SINGLE_REAL_C(2.0)*a4);
   a1=(a1-a5);
-  a1=(2.*a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a1=(a0*a1);
-  a5=4.0000000000000002e-01;
-  a3=cos(a3);
+  a5=PAPER_SINGLE_REAL_C(0.4);
+  a3=PAPER_SINGLE_COS(a3);
   a5=(a5*a3);
   a5=(-a5);
-  a5=(2.*a5);
+  a5=(PAPER_SINGLE_REAL_C(2.0)*a5);
   a1=(a1+a5);
-  a5=2.;
+  a5=PAPER_SINGLE_REAL_C(2.0);
   a1=(a1/a5);
   a1=(-a1);
   if (res[0]!=0) res[0][0]=a1;
   a1=arg[1]? arg[1][1] : 0;
-  a3=(2.*a3);
+  a3=(PAPER_SINGLE_REAL_C(2.0)*a3);
   a1=(a1-a3);
-  a1=(2.*a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a0=(a0*a1);
   a2=(a2*a4);
   a2=(-a2);
-  a2=(2.*a2);
+  a2=(PAPER_SINGLE_REAL_C(2.0)*a2);
   a2=(-a2);
-  a2=(2.*a2);
+  a2=(PAPER_SINGLE_REAL_C(2.0)*a2);
   a0=(a0+a2);
   a0=(a0/a5);
   a0=(-a0);
@@ -225,20 +238,20 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=3.;
-  a2=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(3.0);
+  a2=PAPER_SINGLE_REAL_C(0.2);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=PAPER_SINGLE_SIN(a2);
   a3=(a1*a3);
   a0=(a0-a3);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a2=cos(a2);
+  a2=PAPER_SINGLE_COS(a2);
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -247,9 +260,9 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_SINGLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_SINGLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -262,31 +275,31 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
   a1=arg[1]? arg[1][0] : 0;
-  a2=3.;
-  a3=2.0000000000000001e-01;
+  a2=PAPER_SINGLE_REAL_C(3.0);
+  a3=PAPER_SINGLE_REAL_C(0.2);
   a4=arg[0]? arg[0][0] : 0;
   a3=(a3*a4);
-  a4=sin(a3);
+  a4=PAPER_SINGLE_SIN(a3);
   a5=(a2*a4);
   a1=(a1-a5);
-  a1=(2.*a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a1=(a0*a1);
-  a5=6.0000000000000009e-01;
-  a3=cos(a3);
+  a5=PAPER_SINGLE_REAL_C(0.6000000000000001);
+  a3=PAPER_SINGLE_COS(a3);
   a5=(a5*a3);
   a5=(-a5);
-  a5=(2.*a5);
+  a5=(PAPER_SINGLE_REAL_C(2.0)*a5);
   a1=(a1+a5);
-  a5=2.;
+  a5=PAPER_SINGLE_REAL_C(2.0);
   a1=(a1/a5);
   a1=(-a1);
   if (res[0]!=0) res[0][0]=a1;
   a1=arg[1]? arg[1][1] : 0;
   a2=(a2*a3);
   a1=(a1-a2);
-  a1=(2.*a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a0=(a0*a1);
-  a1=1.2000000000000002e+00;
+  a1=PAPER_SINGLE_REAL_C(1.2000000000000002);
   a1=(a1*a4);
   a0=(a0+a1);
   a0=(a0/a5);
@@ -300,20 +313,20 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=4.;
-  a2=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(4.0);
+  a2=PAPER_SINGLE_REAL_C(0.2);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=PAPER_SINGLE_SIN(a2);
   a3=(a1*a3);
   a0=(a0-a3);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a2=cos(a2);
+  a2=PAPER_SINGLE_COS(a2);
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -322,9 +335,9 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
 static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_SINGLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_SINGLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -337,31 +350,31 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
   a1=arg[1]? arg[1][0] : 0;
-  a2=4.;
-  a3=2.0000000000000001e-01;
+  a2=PAPER_SINGLE_REAL_C(4.0);
+  a3=PAPER_SINGLE_REAL_C(0.2);
   a4=arg[0]? arg[0][0] : 0;
   a3=(a3*a4);
-  a4=sin(a3);
+  a4=PAPER_SINGLE_SIN(a3);
   a5=(a2*a4);
   a1=(a1-a5);
-  a1=(2.*a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a1=(a0*a1);
-  a5=8.0000000000000004e-01;
-  a3=cos(a3);
+  a5=PAPER_SINGLE_REAL_C(0.8);
+  a3=PAPER_SINGLE_COS(a3);
   a5=(a5*a3);
   a5=(-a5);
-  a5=(2.*a5);
+  a5=(PAPER_SINGLE_REAL_C(2.0)*a5);
   a1=(a1+a5);
-  a5=2.;
+  a5=PAPER_SINGLE_REAL_C(2.0);
   a1=(a1/a5);
   a1=(-a1);
   if (res[0]!=0) res[0][0]=a1;
   a1=arg[1]? arg[1][1] : 0;
   a2=(a2*a3);
   a1=(a1-a2);
-  a1=(2.*a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a0=(a0*a1);
-  a1=1.6000000000000001e+00;
+  a1=PAPER_SINGLE_REAL_C(1.6);
   a1=(a1*a4);
   a0=(a0+a1);
   a0=(a0/a5);
@@ -375,20 +388,20 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=5.;
-  a2=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(5.0);
+  a2=PAPER_SINGLE_REAL_C(0.2);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=PAPER_SINGLE_SIN(a2);
   a3=(a1*a3);
   a0=(a0-a3);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a2=cos(a2);
+  a2=PAPER_SINGLE_COS(a2);
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -397,9 +410,9 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_SINGLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_SINGLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -412,29 +425,29 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
   a1=arg[1]? arg[1][0] : 0;
-  a2=5.;
-  a3=2.0000000000000001e-01;
+  a2=PAPER_SINGLE_REAL_C(5.0);
+  a3=PAPER_SINGLE_REAL_C(0.2);
   a4=arg[0]? arg[0][0] : 0;
   a3=(a3*a4);
-  a4=sin(a3);
+  a4=PAPER_SINGLE_SIN(a3);
   a5=(a2*a4);
   a1=(a1-a5);
-  a1=(2.*a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a1=(a0*a1);
-  a3=cos(a3);
+  a3=PAPER_SINGLE_COS(a3);
   a5=(-a3);
-  a5=(2.*a5);
+  a5=(PAPER_SINGLE_REAL_C(2.0)*a5);
   a1=(a1+a5);
-  a5=2.;
+  a5=PAPER_SINGLE_REAL_C(2.0);
   a1=(a1/a5);
   a1=(-a1);
   if (res[0]!=0) res[0][0]=a1;
   a1=arg[1]? arg[1][1] : 0;
   a2=(a2*a3);
   a1=(a1-a2);
-  a1=(2.*a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a0=(a0*a1);
-  a4=(2.*a4);
+  a4=(PAPER_SINGLE_REAL_C(2.0)*a4);
   a0=(a0+a4);
   a0=(a0/a5);
   a0=(-a0);
@@ -447,20 +460,20 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=6.;
-  a2=2.0000000000000001e-01;
+  a1=PAPER_SINGLE_REAL_C(6.0);
+  a2=PAPER_SINGLE_REAL_C(0.2);
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=PAPER_SINGLE_SIN(a2);
   a3=(a1*a3);
   a0=(a0-a3);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a2=cos(a2);
+  a2=PAPER_SINGLE_COS(a2);
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(PAPER_SINGLE_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
 }
@@ -469,9 +482,9 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
 static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
-  a0=2.;
+  a0=PAPER_SINGLE_REAL_C(2.0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=PAPER_SINGLE_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -484,31 +497,31 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
   a1=arg[1]? arg[1][0] : 0;
-  a2=6.;
-  a3=2.0000000000000001e-01;
+  a2=PAPER_SINGLE_REAL_C(6.0);
+  a3=PAPER_SINGLE_REAL_C(0.2);
   a4=arg[0]? arg[0][0] : 0;
   a3=(a3*a4);
-  a4=sin(a3);
+  a4=PAPER_SINGLE_SIN(a3);
   a5=(a2*a4);
   a1=(a1-a5);
-  a1=(2.*a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a1=(a0*a1);
-  a5=1.2000000000000002e+00;
-  a3=cos(a3);
+  a5=PAPER_SINGLE_REAL_C(1.2000000000000002);
+  a3=PAPER_SINGLE_COS(a3);
   a5=(a5*a3);
   a5=(-a5);
-  a5=(2.*a5);
+  a5=(PAPER_SINGLE_REAL_C(2.0)*a5);
   a1=(a1+a5);
-  a5=2.;
+  a5=PAPER_SINGLE_REAL_C(2.0);
   a1=(a1/a5);
   a1=(-a1);
   if (res[0]!=0) res[0][0]=a1;
   a1=arg[1]? arg[1][1] : 0;
   a2=(a2*a3);
   a1=(a1-a2);
-  a1=(2.*a1);
+  a1=(PAPER_SINGLE_REAL_C(2.0)*a1);
   a0=(a0*a1);
-  a1=2.4000000000000004e+00;
+  a1=PAPER_SINGLE_REAL_C(2.4000000000000004);
   a1=(a1*a4);
   a0=(a0+a1);
   a0=(a0/a5);
@@ -526,7 +539,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a1=arg[0]? arg[0][1] : 0;
   a1=casadi_sq(a1);
   a0=(a0+a1);
-  a0=sqrt(a0);
+  a0=PAPER_SINGLE_SQRT(a0);
   a1=arg[1]? arg[1][1] : 0;
   a1=(a0-a1);
   a1=casadi_sq(a1);
@@ -547,21 +560,21 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a01=arg[0]? arg[0][1] : 0;
   a01=casadi_sq(a01);
   a00=(a00+a01);
-  a01=sqrt(a00);
+  a01=PAPER_SINGLE_SQRT(a00);
   a02=arg[1]? arg[1][0] : 0;
   a03=(a01<a02);
-  a04=2.;
+  a04=PAPER_SINGLE_REAL_C(2.0);
   a00=(a00/a04);
-  a05=(2.*a02);
+  a05=(PAPER_SINGLE_REAL_C(2.0)*a02);
   a06=arg[1]? arg[1][1] : 0;
   a05=(a05+a06);
   a07=(a05*a01);
   a00=(a00-a07);
   a07=casadi_sq(a02);
-  a08=(2.*a06);
+  a08=(PAPER_SINGLE_REAL_C(2.0)*a06);
   a08=(a08*a02);
   a08=(a07+a08);
-  a09=log(a01);
+  a09=PAPER_SINGLE_LOG(a01);
   a09=(a08*a09);
   a00=(a00+a09);
   a09=(a06*a07);
@@ -571,23 +584,23 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a01=(a01/a04);
   a10=(a05*a06);
   a01=(a01-a10);
-  a06=log(a06);
+  a06=PAPER_SINGLE_LOG(a06);
   a06=(a08*a06);
   a01=(a01+a06);
   a01=(a01+a07);
   a00=(a00-a01);
-  a00=(a03?a00:0);
-  a03=(!a03);
+  a00=((a03!=0)?a00:0);
+  a03=(a03==0);
   a07=(a07/a04);
   a05=(a05*a02);
   a07=(a07-a05);
-  a05=log(a02);
+  a05=PAPER_SINGLE_LOG(a02);
   a08=(a08*a05);
   a07=(a07+a08);
   a09=(a09/a02);
   a07=(a07+a09);
   a07=(a07-a01);
-  a03=(a03?a07:0);
+  a03=((a03!=0)?a07:0);
   a00=(a00+a03);
   if (res[0]!=0) res[0][0]=a00;
   return 0;
@@ -602,7 +615,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a2=arg[0]? arg[0][1] : 0;
   a3=casadi_sq(a2);
   a1=(a1+a3);
-  a1=sqrt(a1);
+  a1=PAPER_SINGLE_SQRT(a1);
   a3=arg[1]? arg[1][1] : 0;
   a3=(a1-a3);
   a4=casadi_sq(a3);
@@ -614,7 +627,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a7=(a1*a4);
   a5=(a5*a4);
   a7=(a7-a5);
-  a3=(2.*a3);
+  a3=(PAPER_SINGLE_REAL_C(2.0)*a3);
   a3=(a3/a6);
   a7=(a7+a3);
   a0=(a7*a0);
@@ -635,12 +648,12 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a2=arg[0]? arg[0][1] : 0;
   a3=casadi_sq(a2);
   a1=(a1+a3);
-  a1=sqrt(a1);
+  a1=PAPER_SINGLE_SQRT(a1);
   a3=arg[1]? arg[1][0] : 0;
   a4=(a1<a3);
   a5=casadi_sq(a3);
   a6=arg[1]? arg[1][1] : 0;
-  a7=(2.*a6);
+  a7=(PAPER_SINGLE_REAL_C(2.0)*a6);
   a7=(a7*a3);
   a7=(a5+a7);
   a7=(a7/a1);
@@ -648,17 +661,17 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a5=(a5/a1);
   a5=(a5/a1);
   a7=(a7-a5);
-  a3=(2.*a3);
+  a3=(PAPER_SINGLE_REAL_C(2.0)*a3);
   a3=(a3+a6);
   a7=(a7-a3);
   a7=(a7+a1);
   a0=(a7*a0);
   a0=(a0/a1);
-  a0=(a4?a0:0);
+  a0=((a4!=0)?a0:0);
   if (res[0]!=0) res[0][0]=a0;
   a7=(a7*a2);
   a7=(a7/a1);
-  a4=(a4?a7:0);
+  a4=((a4!=0)?a7:0);
   if (res[0]!=0) res[0][1]=a4;
   return 0;
 }
@@ -669,7 +682,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 /* Kernel runners: the argument, result and work arrays are locals sized from
  * CasADi's own work-size report for each kernel. */
-static void paper_single_run_g1(const double *t, const double *x, const double *prm, double *grad)
+static void paper_single_run_g1(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -682,7 +695,7 @@ static void paper_single_run_g1(const double *t, const double *x, const double *
     casadi_f0(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h1(const double *t, const double *x, const double *prm, double *hess)
+static void paper_single_run_h1(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -695,7 +708,7 @@ static void paper_single_run_h1(const double *t, const double *x, const double *
     casadi_f1(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p1(const double *t, const double *x, const double *prm, double *phi)
+static void paper_single_run_p1(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -708,7 +721,7 @@ static void paper_single_run_p1(const double *t, const double *x, const double *
     casadi_f2(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_g2(const double *t, const double *x, const double *prm, double *grad)
+static void paper_single_run_g2(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -721,7 +734,7 @@ static void paper_single_run_g2(const double *t, const double *x, const double *
     casadi_f3(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h2(const double *t, const double *x, const double *prm, double *hess)
+static void paper_single_run_h2(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -734,7 +747,7 @@ static void paper_single_run_h2(const double *t, const double *x, const double *
     casadi_f4(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p2(const double *t, const double *x, const double *prm, double *phi)
+static void paper_single_run_p2(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -747,7 +760,7 @@ static void paper_single_run_p2(const double *t, const double *x, const double *
     casadi_f5(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_g3(const double *t, const double *x, const double *prm, double *grad)
+static void paper_single_run_g3(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -760,7 +773,7 @@ static void paper_single_run_g3(const double *t, const double *x, const double *
     casadi_f6(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h3(const double *t, const double *x, const double *prm, double *hess)
+static void paper_single_run_h3(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -773,7 +786,7 @@ static void paper_single_run_h3(const double *t, const double *x, const double *
     casadi_f7(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p3(const double *t, const double *x, const double *prm, double *phi)
+static void paper_single_run_p3(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -786,7 +799,7 @@ static void paper_single_run_p3(const double *t, const double *x, const double *
     casadi_f8(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_g4(const double *t, const double *x, const double *prm, double *grad)
+static void paper_single_run_g4(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -799,7 +812,7 @@ static void paper_single_run_g4(const double *t, const double *x, const double *
     casadi_f9(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h4(const double *t, const double *x, const double *prm, double *hess)
+static void paper_single_run_h4(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -812,7 +825,7 @@ static void paper_single_run_h4(const double *t, const double *x, const double *
     casadi_f10(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p4(const double *t, const double *x, const double *prm, double *phi)
+static void paper_single_run_p4(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -825,7 +838,7 @@ static void paper_single_run_p4(const double *t, const double *x, const double *
     casadi_f11(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_g5(const double *t, const double *x, const double *prm, double *grad)
+static void paper_single_run_g5(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -838,7 +851,7 @@ static void paper_single_run_g5(const double *t, const double *x, const double *
     casadi_f12(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h5(const double *t, const double *x, const double *prm, double *hess)
+static void paper_single_run_h5(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -851,7 +864,7 @@ static void paper_single_run_h5(const double *t, const double *x, const double *
     casadi_f13(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p5(const double *t, const double *x, const double *prm, double *phi)
+static void paper_single_run_p5(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -864,7 +877,7 @@ static void paper_single_run_p5(const double *t, const double *x, const double *
     casadi_f14(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_g6(const double *t, const double *x, const double *prm, double *grad)
+static void paper_single_run_g6(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -877,7 +890,7 @@ static void paper_single_run_g6(const double *t, const double *x, const double *
     casadi_f15(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_h6(const double *t, const double *x, const double *prm, double *hess)
+static void paper_single_run_h6(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -890,7 +903,7 @@ static void paper_single_run_h6(const double *t, const double *x, const double *
     casadi_f16(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_p6(const double *t, const double *x, const double *prm, double *phi)
+static void paper_single_run_p6(const paper_single_real *t, const paper_single_real *x, const paper_single_real *prm, paper_single_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -903,7 +916,7 @@ static void paper_single_run_p6(const double *t, const double *x, const double *
     casadi_f17(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_vi(const double *rel, const double *rd, double *value)
+static void paper_single_run_vi(const paper_single_real *rel, const paper_single_real *rd, paper_single_real *value)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -915,7 +928,7 @@ static void paper_single_run_vi(const double *rel, const double *rd, double *val
     casadi_f18(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_vo(const double *rel, const double *rd, double *value)
+static void paper_single_run_vo(const paper_single_real *rel, const paper_single_real *rd, paper_single_real *value)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -927,7 +940,7 @@ static void paper_single_run_vo(const double *rel, const double *rd, double *val
     casadi_f19(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_dvi(const double *rel, const double *rd, double *out)
+static void paper_single_run_dvi(const paper_single_real *rel, const paper_single_real *rd, paper_single_real *out)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -939,7 +952,7 @@ static void paper_single_run_dvi(const double *rel, const double *rd, double *ou
     casadi_f20(arg, res, iw, w, 0);
 }
 
-static void paper_single_run_dvo(const double *rel, const double *rd, double *out)
+static void paper_single_run_dvo(const paper_single_real *rel, const paper_single_real *rd, paper_single_real *out)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -963,22 +976,22 @@ static int paper_single_class_of(int i)
     return 0;
 }
 
-static void paper_single_fill(double *out, int n, double value)
+static void paper_single_fill(paper_single_real *out, int n, paper_single_real value)
 {
     int k;
     for (k = 0; k < n; ++k) out[k] = value;
 }
 /* prm = [tau, the cost parameters of agent i] (NaN entries for i outside
  * 1..PAPER_SINGLE_N), the run-time input of the agent kernels */
-static void paper_single_prm(const paper_single_params *p, int i, double *prm)
+static void paper_single_prm(const paper_single_params *p, int i, paper_single_real *prm)
 {
     (void)i;
     prm[0] = p->tau;
 }
 
-void paper_single_grad(const paper_single_params *p, int i, double t, const double *x, double *grad)
+void paper_single_grad(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
-    double prm[1];
+    paper_single_real prm[1];
     paper_single_prm(p, i, prm);
     switch (paper_single_class_of(i)) {
     case 1: paper_single_run_g1(&t, x, prm, grad); return;
@@ -991,9 +1004,9 @@ void paper_single_grad(const paper_single_params *p, int i, double t, const doub
     }
 }
 
-void paper_single_hessian(const paper_single_params *p, int i, double t, const double *x, double *hess)
+void paper_single_hessian(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *hess)
 {
-    double prm[1];
+    paper_single_real prm[1];
     paper_single_prm(p, i, prm);
     switch (paper_single_class_of(i)) {
     case 1: paper_single_run_h1(&t, x, prm, hess); return;
@@ -1006,9 +1019,9 @@ void paper_single_hessian(const paper_single_params *p, int i, double t, const d
     }
 }
 
-void paper_single_phi(const paper_single_params *p, int i, double t, const double *x, const double *v, double *phi)
+void paper_single_phi(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, const paper_single_real *v, paper_single_real *phi)
 {
-    double prm[1];
+    paper_single_real prm[1];
     paper_single_prm(p, i, prm);
     (void)v;
     switch (paper_single_class_of(i)) {
@@ -1022,26 +1035,26 @@ void paper_single_phi(const paper_single_params *p, int i, double t, const doubl
     }
 }
 
-void paper_single_S(const paper_single_params *p, int i, double t, const double *x, const double *v, double *S)
+void paper_single_S(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, const paper_single_real *v, paper_single_real *S)
 {
-    double prm[1];
+    paper_single_real prm[1];
     paper_single_prm(p, i, prm);
     (void)t; (void)x; (void)v;
     switch (paper_single_class_of(i)) {
-    case 1: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
-    case 2: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
-    case 3: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
-    case 4: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
-    case 5: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
-    case 6: paper_single_fill(S, PAPER_SINGLE_M, 0.0); return;
+    case 1: paper_single_fill(S, PAPER_SINGLE_M, PAPER_SINGLE_REAL_C(0.0)); return;
+    case 2: paper_single_fill(S, PAPER_SINGLE_M, PAPER_SINGLE_REAL_C(0.0)); return;
+    case 3: paper_single_fill(S, PAPER_SINGLE_M, PAPER_SINGLE_REAL_C(0.0)); return;
+    case 4: paper_single_fill(S, PAPER_SINGLE_M, PAPER_SINGLE_REAL_C(0.0)); return;
+    case 5: paper_single_fill(S, PAPER_SINGLE_M, PAPER_SINGLE_REAL_C(0.0)); return;
+    case 6: paper_single_fill(S, PAPER_SINGLE_M, PAPER_SINGLE_REAL_C(0.0)); return;
     default: paper_single_fill(S, PAPER_SINGLE_M, NAN); return;
     }
 }
 
-double paper_single_potential(const double *rel, int initial, double R, double d)
+paper_single_real paper_single_potential(const paper_single_real *rel, int initial, paper_single_real R, paper_single_real d)
 {
-    double value;
-    double rd[2];
+    paper_single_real value;
+    paper_single_real rd[2];
     rd[0] = R;
     rd[1] = d;
     if (initial) paper_single_run_vi(rel, rd, &value);
@@ -1049,9 +1062,9 @@ double paper_single_potential(const double *rel, int initial, double R, double d
     return value;
 }
 
-void paper_single_potential_grad(const double *rel, int initial, double R, double d, double *out)
+void paper_single_potential_grad(const paper_single_real *rel, int initial, paper_single_real R, paper_single_real d, paper_single_real *out)
 {
-    double rd[2];
+    paper_single_real rd[2];
     rd[0] = R;
     rd[1] = d;
     if (initial) paper_single_run_dvi(rel, rd, out);
@@ -1069,9 +1082,9 @@ void paper_single_potential_grad(const double *rel, int initial, double R, doubl
  *   a  argument
  * Total ops: 3
  */
-static double paper_single_sgn(double a)
+static paper_single_real paper_single_sgn(paper_single_real a)
 {
-  return (double)((a > 0.0) - (a < 0.0));
+  return (paper_single_real)((a > 0) - (a < 0));
 }
 
 /*
@@ -1082,11 +1095,11 @@ static double paper_single_sgn(double a)
 paper_single_params paper_single_params_default(void)
 {
   paper_single_params p;
-  p.alpha = 2.0;
-  p.beta = 5.0;
-  p.tau = 1.0;
-  p.R = 5.0;
-  p.d = 0.5;
+  p.alpha = PAPER_SINGLE_REAL_C(2.0);
+  p.beta = PAPER_SINGLE_REAL_C(5.0);
+  p.tau = PAPER_SINGLE_REAL_C(1.0);
+  p.R = PAPER_SINGLE_REAL_C(5.0);
+  p.d = PAPER_SINGLE_REAL_C(0.5);
   return p;
 }
 
@@ -1096,7 +1109,7 @@ paper_single_params paper_single_params_default(void)
  * outside 1..PAPER_SINGLE_N.
  * Total ops: 0 (plus the range test)
  */
-double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
+paper_single_real paper_single_pair_spacing(const paper_single_params *p, int i, int j)
 {
   if (i < 1 || i > PAPER_SINGLE_N || j < 1 || j > PAPER_SINGLE_N) {
     return NAN;
@@ -1115,15 +1128,15 @@ double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
  *   w        unused (may be NULL; the velocity sum is a double-integrator term)
  * Total ops: 2*n plus n calls of paper_single_potential_grad
  */
-void paper_single_control_sums(const paper_single_params *p, int i, const paper_single_neighbours *nb, double *s, double *w)
+void paper_single_control_sums(const paper_single_params *p, int i, const paper_single_neighbours *nb, paper_single_real *s, paper_single_real *w)
 {
-  double g[PAPER_SINGLE_M];
-  const double *row = nb->rel_x;
+  paper_single_real g[PAPER_SINGLE_M];
+  const paper_single_real *row = nb->rel_x;
   const int n = nb->n;
   int j, k;
   (void)w;
   for (k = 0; k < PAPER_SINGLE_M; ++k) {
-    s[k] = 0.0;
+    s[k] = PAPER_SINGLE_REAL_C(0.0);
   }
   for (j = 0; j < n; ++j, row += PAPER_SINGLE_M) {
     paper_single_potential_grad(row, nb->initial[j], p->R, paper_single_pair_spacing(p, i, nb->ids[j]), g);
@@ -1147,8 +1160,8 @@ void paper_single_control_sums(const paper_single_params *p, int i, const paper_
  *   u      [M] output
  * Total ops: 10
  */
-void paper_single_control_assemble(const double *s, const double *w, const double *sigma,
-    const double *phi, double alpha, double beta, double *u)
+void paper_single_control_assemble(const paper_single_real *s, const paper_single_real *w, const paper_single_real *sigma,
+    const paper_single_real *phi, paper_single_real alpha, paper_single_real beta, paper_single_real *u)
 {
   int k;
   (void)w;
@@ -1173,12 +1186,12 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control_gains(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, double alpha,
-    double beta, double *u)
+void paper_single_control_gains(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, paper_single_real alpha,
+    paper_single_real beta, paper_single_real *u)
 {
-  double s[PAPER_SINGLE_M];
-  double sigma[PAPER_SINGLE_M];
-  double phi[PAPER_SINGLE_M];
+  paper_single_real s[PAPER_SINGLE_M];
+  paper_single_real sigma[PAPER_SINGLE_M];
+  paper_single_real phi[PAPER_SINGLE_M];
   int k;
   paper_single_control_sums(p, ag->i, nb, s, 0);
   for (k = 0; k < PAPER_SINGLE_M; ++k) {
@@ -1193,7 +1206,7 @@ void paper_single_control_gains(const paper_single_params *p, const paper_single
  * p->beta (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, double *u)
+void paper_single_control(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, paper_single_real *u)
 {
   paper_single_control_gains(p, ag, nb, p->alpha, p->beta, u);
 }

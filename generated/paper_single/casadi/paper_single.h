@@ -32,12 +32,12 @@
  * Conventions
  *   - The agent index i is 1-based, as in the paper: 1..PAPER_SINGLE_N.  For i outside
  *     that range every output element is NaN (the potential functions take no i).
- *   - Vectors are arrays of PAPER_SINGLE_M doubles in the order of the spec's state
+ *   - Vectors are arrays of PAPER_SINGLE_M reals in the order of the spec's state
  *     (rx, ry); matrices are row-major.
  *   - The control functions take the agent as a paper_single_agent (i, t, x_i, v_i) and
  *     its neighbours as a paper_single_neighbours: n rows, row k for the k-th neighbour
  *     j, ids[k] = j, rel_x[k] = x_i - x_j, rel_v[k] = v_i - v_j (rows of PAPER_SINGLE_M
- *     doubles), initial[k].  n <= 0 means no neighbours (the row pointers may then
+ *     reals), initial[k].  n <= 0 means no neighbours (the row pointers may then
  *     be NULL); the two struct pointers are never NULL.
  *   - Every function is reentrant: no global or static mutable state, no heap
  *     allocation (work memory is a few fixed-size local arrays); C99 and <math.h>
@@ -56,6 +56,13 @@
  *   - Every H_i^{-1} in phi_i and S_i is a linear solve (CasADi's symbolic
  *     ca.solve, its factorisation of H_i built once per kernel); no inverse
  *     is formed.
+ *   - One file serves double and float.  Every real is a paper_single_real: double,
+ *     or float when compiled with -DPAPER_SINGLE_FLOAT (the Makefile of tvswarm
+ *     codegen --scalar float adds it).  Literals are PAPER_SINGLE_REAL_C(...) and
+ *     <math.h> calls are macros of the real type (PAPER_SINGLE_SQRT: sqrt or sqrtf),
+ *     so a float build promotes nothing to double (-Wdouble-promotion
+ *     -Wfloat-conversion).  Build the library and its callers with the same
+ *     PAPER_SINGLE_FLOAT.
  *
  * Run-time parameters
  *   alpha, beta, tau, R and the spacing d are fields of paper_single_params: start
@@ -80,14 +87,27 @@
 extern "C" {
 #endif
 
-#define PAPER_SINGLE_N        6    /* number of agents */
-#define PAPER_SINGLE_M        2    /* dimension m of x_i */
-#define PAPER_SINGLE_DYNAMICS 1    /* 1 single integrator, 2 double integrator */
-#define PAPER_SINGLE_ALPHA    2.0  /* gain alpha of Eq. (5) */
-#define PAPER_SINGLE_BETA     5.0  /* gain beta (of the sgn terms) */
-#define PAPER_SINGLE_TAU      1.0  /* tau of phi_i */
-#define PAPER_SINGLE_R        5.0  /* neighbour radius: j in N_i iff |x_i - x_j| < R */
-#define PAPER_SINGLE_D        0.5  /* desired spacing d_ij of every pair */
+/* The real type of every scalar and literal: double, or float when compiled with
+ * -DPAPER_SINGLE_FLOAT (the Conventions above) */
+#ifndef PAPER_SINGLE_FLOAT
+#define PAPER_SINGLE_FLOAT 0
+#endif
+#if PAPER_SINGLE_FLOAT
+typedef float paper_single_real;
+#define PAPER_SINGLE_REAL_C(x) x##f  /* a literal of paper_single_real */
+#else
+typedef double paper_single_real;
+#define PAPER_SINGLE_REAL_C(x) x
+#endif
+
+#define PAPER_SINGLE_N        6                         /* number of agents */
+#define PAPER_SINGLE_M        2                         /* dimension m of x_i */
+#define PAPER_SINGLE_DYNAMICS 1                         /* 1 single integrator, 2 double integrator */
+#define PAPER_SINGLE_ALPHA    PAPER_SINGLE_REAL_C(2.0)  /* gain alpha of Eq. (5) */
+#define PAPER_SINGLE_BETA     PAPER_SINGLE_REAL_C(5.0)  /* gain beta (of the sgn terms) */
+#define PAPER_SINGLE_TAU      PAPER_SINGLE_REAL_C(1.0)  /* tau of phi_i */
+#define PAPER_SINGLE_R        PAPER_SINGLE_REAL_C(5.0)  /* neighbour radius: j in N_i iff |x_i - x_j| < R */
+#define PAPER_SINGLE_D        PAPER_SINGLE_REAL_C(0.5)  /* desired spacing d_ij of every pair */
 
 /* --- run-time parameters --- */
 
@@ -95,81 +115,83 @@ extern "C" {
 #define PAPER_SINGLE_PARAMS_RUNTIME 1  /* this controller takes paper_single_params at run time */
 
 typedef struct {
-  double alpha;  /* gain alpha of Eq. (5) */
-  double beta;   /* gain beta (of the sgn terms) */
-  double tau;    /* tau of phi_i */
-  double R;      /* neighbour radius: j in N_i iff |x_i - x_j| < R */
-  double d;      /* desired spacing d_ij of every pair (i, j) */
+  paper_single_real alpha;  /* gain alpha of Eq. (5) */
+  paper_single_real beta;   /* gain beta (of the sgn terms) */
+  paper_single_real tau;    /* tau of phi_i */
+  paper_single_real R;      /* neighbour radius: j in N_i iff |x_i - x_j| < R */
+  paper_single_real d;      /* desired spacing d_ij of every pair (i, j) */
 } paper_single_params;
 
 /* the spec's values of every field */
 paper_single_params paper_single_params_default(void);
 
 /* d_ij of the pair (i, j) (1-based; NaN for i or j outside 1..PAPER_SINGLE_N) */
-double paper_single_pair_spacing(const paper_single_params *p, int i, int j);
+paper_single_real paper_single_pair_spacing(const paper_single_params *p, int i, int j);
 
 /* --- kernels (casadi backend) --- */
 
 /* gradient of agent i's cost: grad[k] = d f_i / d x[k] at (x, t) */
-void paper_single_grad(const paper_single_params *p, int i, double t, const double *x, double *grad);
+void paper_single_grad(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *grad);
 
 /* Hessian H_i(x, t), row-major: hess[r*M + c] = d^2 f_i / dx_r dx_c */
-void paper_single_hessian(const paper_single_params *p, int i, double t, const double *x, double *hess);
+void paper_single_hessian(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *hess);
 
 /* phi_i = -H_i^{-1}(tau grad f_i + d grad f_i / dt) of Eq. (5); v unused (may be NULL) */
-void paper_single_phi(const paper_single_params *p, int i, double t, const double *x, const double *v, double *phi);
+void paper_single_phi(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, const paper_single_real *v, paper_single_real *phi);
 
 /* zeros (S_i is a double-integrator term); v unused (may be NULL) */
-void paper_single_S(const paper_single_params *p, int i, double t, const double *x, const double *v, double *S);
+void paper_single_S(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, const paper_single_real *v, paper_single_real *S);
 
 /* V_ij at r = |rel|, rel = x_i - x_j; initial != 0 for pairs that were neighbours
  * at t = 0 (barrier, meant for 0 < r < R) */
-double paper_single_potential(const double *rel, int initial, double R, double d);
+paper_single_real paper_single_potential(const paper_single_real *rel, int initial, paper_single_real R, paper_single_real d);
 
 /* dV_ij / dx_i = V'(r) rel / r (dV_ij/dx_j is its negative); non-initial pairs:
  * 0 for r >= R */
-void paper_single_potential_grad(const double *rel, int initial, double R, double d, double *out);
+void paper_single_potential_grad(const paper_single_real *rel, int initial, paper_single_real R, paper_single_real d, paper_single_real *out);
 
 /* --- control layer (shared C), Eq. (5) --- */
 
 /* agent i at time t: the agent's own arguments of the control functions */
 typedef struct {
-  int i;            /* agent index 1..PAPER_SINGLE_N (outside: every output is NaN) */
-  double t;         /* time */
-  const double *x;  /* [M] position x_i */
-  const double *v;  /* unused by the single integrator (may be NULL) */
+  int i;                       /* agent index 1..PAPER_SINGLE_N (outside: every
+                                  output is NaN) */
+  paper_single_real t;         /* time */
+  const paper_single_real *x;  /* [M] position x_i */
+  const paper_single_real *v;  /* unused by the single integrator (may be NULL) */
 } paper_single_agent;
 
 /* the neighbour rows of agent i, row k for the k-th neighbour j in N_i */
 typedef struct {
-  int n;                /* number of neighbour rows (n <= 0: none; the pointers may
-                           then be NULL) */
-  const int *ids;       /* [n] agent index j (1-based) of row k: selects d_ij =
-                           paper_single_pair_spacing(p, i, ids[k]) */
-  const double *rel_x;  /* [n*M] row k = x_i - x_j */
-  const double *rel_v;  /* unused by the single integrator (may be NULL) */
-  const int *initial;   /* [n] nonzero if (i, j) were neighbours at t = 0 (barrier
-                           potential) */
+  int n;                           /* number of neighbour rows (n <= 0: none; the
+                                      pointers may then be NULL) */
+  const int *ids;                  /* [n] agent index j (1-based) of row k: selects
+                                      d_ij = paper_single_pair_spacing(p, i,
+                                      ids[k]) */
+  const paper_single_real *rel_x;  /* [n*M] row k = x_i - x_j */
+  const paper_single_real *rel_v;  /* unused by the single integrator (may be NULL) */
+  const int *initial;              /* [n] nonzero if (i, j) were neighbours at t =
+                                      0 (barrier potential) */
 } paper_single_neighbours;
 
 /* s = sum_k dV_ij/dx_i(rel_x[k], initial[k]) (the neighbour sum of Eq. (5)); rel_v and
  * w unused (may be NULL) */
-void paper_single_control_sums(const paper_single_params *p, int i, const paper_single_neighbours *nb, double *s, double *w);
+void paper_single_control_sums(const paper_single_params *p, int i, const paper_single_neighbours *nb, paper_single_real *s, paper_single_real *w);
 
 /* u = -alpha s - beta sigma + phi (Eq. (5) from its terms; sigma: the sign term,
  * sgn(s) or any selection of the set-valued Sgn(s)); w unused (may be NULL) */
-void paper_single_control_assemble(const double *s, const double *w, const double *sigma,
-    const double *phi, double alpha, double beta, double *u);
+void paper_single_control_assemble(const paper_single_real *s, const paper_single_real *w, const paper_single_real *sigma,
+    const paper_single_real *phi, paper_single_real alpha, paper_single_real beta, paper_single_real *u);
 
 /* u_i of Eq. (5) with gains alpha, beta given at run time: -alpha s - beta sgn(s) +
  * phi_i, s = sum_k dV/dx_i(rel_x[k], initial[k]); v and rel_v unused (may be NULL).
  * nb: the rows of the neighbours j in N_i; every row passed is summed. tau is p->tau
  * (in phi_i); d_ij = paper_single_pair_spacing(p, ag->i, nb->ids[k]). */
-void paper_single_control_gains(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, double alpha, double beta, double *u);
+void paper_single_control_gains(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, paper_single_real alpha, paper_single_real beta, paper_single_real *u);
 
 /* paper_single_control_gains(p, ag, nb, p->alpha, p->beta, u): u_i of Eq. (5)
  * with the gains p->alpha, p->beta */
-void paper_single_control(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, double *u);
+void paper_single_control(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, paper_single_real *u);
 
 #ifdef __cplusplus
 }

@@ -10,6 +10,19 @@
 
 #include "paper_single.h"
 
+/* the <math.h> functions this file calls, in the real type of paper_single.h */
+#if PAPER_SINGLE_FLOAT
+#define PAPER_SINGLE_COS  cosf
+#define PAPER_SINGLE_LOG  logf
+#define PAPER_SINGLE_SIN  sinf
+#define PAPER_SINGLE_SQRT sqrtf
+#else
+#define PAPER_SINGLE_COS  cos
+#define PAPER_SINGLE_LOG  log
+#define PAPER_SINGLE_SIN  sin
+#define PAPER_SINGLE_SQRT sqrt
+#endif
+
 /*
  * paper_single_fill: out[k] = value for k = 0..count-1.
  *   out    [count] output
@@ -17,7 +30,7 @@
  *   value  value stored (NAN for an agent index outside 1..PAPER_SINGLE_N)
  * Total ops: 0 (count stores)
  */
-static void paper_single_fill(double *out, int count, double value)
+static void paper_single_fill(paper_single_real *out, int count, paper_single_real value)
 {
   int k;
   for (k = 0; k < count; ++k) {
@@ -32,10 +45,10 @@ static void paper_single_fill(double *out, int count, double value)
  * V(r) = (r - 1/2)**2/(r*(5 - r))
  * Total ops: 6
  */
-static double paper_single_potential_initial(double r)
+static paper_single_real paper_single_potential_initial(paper_single_real r)
 {
-  const double tmp0 = -0.5 + r;
-  return (tmp0*tmp0)/(r*(5.0 - r));
+  const paper_single_real tmp0 = -PAPER_SINGLE_REAL_C(0.5) + r;
+  return (tmp0*tmp0)/(r*(PAPER_SINGLE_REAL_C(5.0) - r));
 }
 
 /*
@@ -46,12 +59,12 @@ static double paper_single_potential_initial(double r)
  * V'(r) = (r - 1/2)*(4*r + 5/2)/(r**2*(5 - r)**2)
  * Total ops: 17
  */
-static void paper_single_potential_grad_initial(const double *rel, double *out)
+static void paper_single_potential_grad_initial(const paper_single_real *rel, paper_single_real *out)
 {
-  const double tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
-  const double tmp1 = sqrt(tmp0);
-  const double tmp2 = 5.0 - tmp1;
-  const double tmp3 = (-0.5 + tmp1)*(2.5 + 4.0*tmp1)/((tmp0*sqrt(tmp0))*(tmp2*tmp2));
+  const paper_single_real tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
+  const paper_single_real tmp1 = PAPER_SINGLE_SQRT(tmp0);
+  const paper_single_real tmp2 = PAPER_SINGLE_REAL_C(5.0) - tmp1;
+  const paper_single_real tmp3 = (-PAPER_SINGLE_REAL_C(0.5) + tmp1)*(PAPER_SINGLE_REAL_C(2.5) + PAPER_SINGLE_REAL_C(4.0)*tmp1)/((tmp0*PAPER_SINGLE_SQRT(tmp0))*(tmp2*tmp2));
   out[0] = tmp3*rel[0];
   out[1] = tmp3*rel[1];
 }
@@ -63,9 +76,9 @@ static void paper_single_potential_grad_initial(const double *rel, double *out)
  *    5), (-459/8 + log(1000000000000000000000000000000), True))
  * Total ops: 12
  */
-static double paper_single_potential_other(double r)
+static paper_single_real paper_single_potential_other(paper_single_real r)
 {
-  return ((r < 5.0) ? (0.9194154167983593 + 0.5*(r*r) + 30.0*log(r) - 10.5*r + 12.5/r) : (11.70255278982137));
+  return ((r < PAPER_SINGLE_REAL_C(5.0)) ? (PAPER_SINGLE_REAL_C(0.9194154167983593) + PAPER_SINGLE_REAL_C(0.5)*(r*r) + PAPER_SINGLE_REAL_C(30.0)*PAPER_SINGLE_LOG(r) - PAPER_SINGLE_REAL_C(10.5)*r + PAPER_SINGLE_REAL_C(12.5)/r) : (PAPER_SINGLE_REAL_C(11.70255278982137)));
 }
 
 /*
@@ -76,15 +89,15 @@ static double paper_single_potential_other(double r)
  * V'(r) = (5 - r)**2*(r - 1/2)/r**2
  * Total ops: 17
  */
-static void paper_single_potential_grad_other(const double *rel, double *out)
+static void paper_single_potential_grad_other(const paper_single_real *rel, paper_single_real *out)
 {
-  const double tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
-  const double tmp1 = sqrt(tmp0);
-  const double tmp2 = 5.0 - tmp1;
-  const double tmp3 = (tmp2*tmp2)*(-0.5 + tmp1)/(tmp0*sqrt(tmp0));
-  const int tmp4 = tmp1 < 5.0;
-  out[0] = ((tmp4) ? (tmp3*rel[0]) : (0.0));
-  out[1] = ((tmp4) ? (tmp3*rel[1]) : (0.0));
+  const paper_single_real tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
+  const paper_single_real tmp1 = PAPER_SINGLE_SQRT(tmp0);
+  const paper_single_real tmp2 = PAPER_SINGLE_REAL_C(5.0) - tmp1;
+  const paper_single_real tmp3 = (tmp2*tmp2)*(-PAPER_SINGLE_REAL_C(0.5) + tmp1)/(tmp0*PAPER_SINGLE_SQRT(tmp0));
+  const int tmp4 = tmp1 < PAPER_SINGLE_REAL_C(5.0);
+  out[0] = ((tmp4) ? (tmp3*rel[0]) : (PAPER_SINGLE_REAL_C(0.0)));
+  out[1] = ((tmp4) ? (tmp3*rel[1]) : (PAPER_SINGLE_REAL_C(0.0)));
 }
 
 /*
@@ -94,9 +107,9 @@ static void paper_single_potential_grad_other(const double *rel, double *out)
  *   initial  nonzero: (i, j) were neighbours at t = 0
  * Total ops: 4 + V
  */
-double paper_single_potential(const double *rel, int initial)
+paper_single_real paper_single_potential(const paper_single_real *rel, int initial)
 {
-  const double r = sqrt(rel[0]*rel[0] + rel[1]*rel[1]);
+  const paper_single_real r = PAPER_SINGLE_SQRT(rel[0]*rel[0] + rel[1]*rel[1]);
   return initial ? paper_single_potential_initial(r) : paper_single_potential_other(r);
 }
 
@@ -108,7 +121,7 @@ double paper_single_potential(const double *rel, int initial)
  *   out      [M] output: dV_ij/dx_i (= -dV_ij/dx_j)
  * Total ops: 17
  */
-void paper_single_potential_grad(const double *rel, int initial, double *out)
+void paper_single_potential_grad(const paper_single_real *rel, int initial, paper_single_real *out)
 {
   if (initial) {
     paper_single_potential_grad_initial(rel, out);
@@ -125,11 +138,11 @@ void paper_single_potential_grad(const double *rel, int initial, double *out)
  * f_i = (rx - sin(t/5))**2 + (ry - cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent1(double t, const double *x, double *grad)
+static void paper_single_grad_agent1(paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
-  const double tmp0 = 0.2*t;
-  grad[0] = -2.0*sin(tmp0) + 2.0*x[0];
-  grad[1] = -2.0*cos(tmp0) + 2.0*x[1];
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  grad[0] = -PAPER_SINGLE_REAL_C(2.0)*PAPER_SINGLE_SIN(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[0];
+  grad[1] = -PAPER_SINGLE_REAL_C(2.0)*PAPER_SINGLE_COS(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[1];
 }
 
 /*
@@ -140,11 +153,11 @@ static void paper_single_grad_agent1(double t, const double *x, double *grad)
  * f_i = (rx - 2*sin(t/5))**2 + (ry - 2*cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent2(double t, const double *x, double *grad)
+static void paper_single_grad_agent2(paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
-  const double tmp0 = 0.2*t;
-  grad[0] = -4.0*sin(tmp0) + 2.0*x[0];
-  grad[1] = -4.0*cos(tmp0) + 2.0*x[1];
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  grad[0] = -PAPER_SINGLE_REAL_C(4.0)*PAPER_SINGLE_SIN(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[0];
+  grad[1] = -PAPER_SINGLE_REAL_C(4.0)*PAPER_SINGLE_COS(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[1];
 }
 
 /*
@@ -155,11 +168,11 @@ static void paper_single_grad_agent2(double t, const double *x, double *grad)
  * f_i = (rx - 3*sin(t/5))**2 + (ry - 3*cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent3(double t, const double *x, double *grad)
+static void paper_single_grad_agent3(paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
-  const double tmp0 = 0.2*t;
-  grad[0] = -6.0*sin(tmp0) + 2.0*x[0];
-  grad[1] = -6.0*cos(tmp0) + 2.0*x[1];
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  grad[0] = -PAPER_SINGLE_REAL_C(6.0)*PAPER_SINGLE_SIN(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[0];
+  grad[1] = -PAPER_SINGLE_REAL_C(6.0)*PAPER_SINGLE_COS(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[1];
 }
 
 /*
@@ -170,11 +183,11 @@ static void paper_single_grad_agent3(double t, const double *x, double *grad)
  * f_i = (rx - 4*sin(t/5))**2 + (ry - 4*cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent4(double t, const double *x, double *grad)
+static void paper_single_grad_agent4(paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
-  const double tmp0 = 0.2*t;
-  grad[0] = -8.0*sin(tmp0) + 2.0*x[0];
-  grad[1] = -8.0*cos(tmp0) + 2.0*x[1];
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  grad[0] = -PAPER_SINGLE_REAL_C(8.0)*PAPER_SINGLE_SIN(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[0];
+  grad[1] = -PAPER_SINGLE_REAL_C(8.0)*PAPER_SINGLE_COS(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[1];
 }
 
 /*
@@ -185,11 +198,11 @@ static void paper_single_grad_agent4(double t, const double *x, double *grad)
  * f_i = (rx - 5*sin(t/5))**2 + (ry - 5*cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent5(double t, const double *x, double *grad)
+static void paper_single_grad_agent5(paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
-  const double tmp0 = 0.2*t;
-  grad[0] = -10.0*sin(tmp0) + 2.0*x[0];
-  grad[1] = -10.0*cos(tmp0) + 2.0*x[1];
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  grad[0] = -PAPER_SINGLE_REAL_C(10.0)*PAPER_SINGLE_SIN(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[0];
+  grad[1] = -PAPER_SINGLE_REAL_C(10.0)*PAPER_SINGLE_COS(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[1];
 }
 
 /*
@@ -200,11 +213,11 @@ static void paper_single_grad_agent5(double t, const double *x, double *grad)
  * f_i = (rx - 6*sin(t/5))**2 + (ry - 6*cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent6(double t, const double *x, double *grad)
+static void paper_single_grad_agent6(paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
-  const double tmp0 = 0.2*t;
-  grad[0] = -12.0*sin(tmp0) + 2.0*x[0];
-  grad[1] = -12.0*cos(tmp0) + 2.0*x[1];
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  grad[0] = -PAPER_SINGLE_REAL_C(12.0)*PAPER_SINGLE_SIN(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[0];
+  grad[1] = -PAPER_SINGLE_REAL_C(12.0)*PAPER_SINGLE_COS(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[1];
 }
 
 /*
@@ -219,7 +232,7 @@ static void paper_single_grad_agent6(double t, const double *x, double *grad)
  *    paper_single_grad_agent5; 6 -> paper_single_grad_agent6.
  * Total ops: 9
  */
-void paper_single_grad(int i, double t, const double *x, double *grad)
+void paper_single_grad(int i, paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
   if (i < 1 || i > PAPER_SINGLE_N) {
     paper_single_fill(grad, 2, NAN);
@@ -257,14 +270,14 @@ void paper_single_grad(int i, double t, const double *x, double *grad)
  * f_i = (rx - sin(t/5))**2 + (ry - cos(t/5))**2
  * Total ops: 0
  */
-static void paper_single_hessian_agent1(double t, const double *x, double *hess)
+static void paper_single_hessian_agent1(paper_single_real t, const paper_single_real *x, paper_single_real *hess)
 {
   (void)t;
   (void)x;
-  hess[0] = 2.0;
-  hess[1] = 0.0;
-  hess[2] = 0.0;
-  hess[3] = 2.0;
+  hess[0] = PAPER_SINGLE_REAL_C(2.0);
+  hess[1] = PAPER_SINGLE_REAL_C(0.0);
+  hess[2] = PAPER_SINGLE_REAL_C(0.0);
+  hess[3] = PAPER_SINGLE_REAL_C(2.0);
 }
 
 /*
@@ -276,7 +289,7 @@ static void paper_single_hessian_agent1(double t, const double *x, double *hess)
  * All agents share paper_single_hessian_agent1.
  * Total ops: 0
  */
-void paper_single_hessian(int i, double t, const double *x, double *hess)
+void paper_single_hessian(int i, paper_single_real t, const paper_single_real *x, paper_single_real *hess)
 {
   if (i < 1 || i > PAPER_SINGLE_N) {
     paper_single_fill(hess, 4, NAN);
@@ -295,13 +308,13 @@ void paper_single_hessian(int i, double t, const double *x, double *hess)
  *    matrix products fused at generation time.
  * Total ops: 11
  */
-static void paper_single_phi_agent1(double t, const double *x, double *phi)
+static void paper_single_phi_agent1(paper_single_real t, const paper_single_real *x, paper_single_real *phi)
 {
-  const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  phi[0] = tmp1 - x[0] + 0.2*tmp2;
-  phi[1] = tmp2 - x[1] - 0.2*tmp1;
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  const paper_single_real tmp1 = PAPER_SINGLE_SIN(tmp0);
+  const paper_single_real tmp2 = PAPER_SINGLE_COS(tmp0);
+  phi[0] = tmp1 - x[0] + PAPER_SINGLE_REAL_C(0.2)*tmp2;
+  phi[1] = tmp2 - x[1] - PAPER_SINGLE_REAL_C(0.2)*tmp1;
 }
 
 /*
@@ -314,13 +327,13 @@ static void paper_single_phi_agent1(double t, const double *x, double *phi)
  *    matrix products fused at generation time.
  * Total ops: 13
  */
-static void paper_single_phi_agent2(double t, const double *x, double *phi)
+static void paper_single_phi_agent2(paper_single_real t, const paper_single_real *x, paper_single_real *phi)
 {
-  const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  phi[0] = -x[0] + 2.0*tmp1 + 0.4*tmp2;
-  phi[1] = -x[1] + 2.0*tmp2 - 0.4*tmp1;
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  const paper_single_real tmp1 = PAPER_SINGLE_SIN(tmp0);
+  const paper_single_real tmp2 = PAPER_SINGLE_COS(tmp0);
+  phi[0] = -x[0] + PAPER_SINGLE_REAL_C(2.0)*tmp1 + PAPER_SINGLE_REAL_C(0.4)*tmp2;
+  phi[1] = -x[1] + PAPER_SINGLE_REAL_C(2.0)*tmp2 - PAPER_SINGLE_REAL_C(0.4)*tmp1;
 }
 
 /*
@@ -333,13 +346,13 @@ static void paper_single_phi_agent2(double t, const double *x, double *phi)
  *    matrix products fused at generation time.
  * Total ops: 13
  */
-static void paper_single_phi_agent3(double t, const double *x, double *phi)
+static void paper_single_phi_agent3(paper_single_real t, const paper_single_real *x, paper_single_real *phi)
 {
-  const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  phi[0] = -x[0] + 3.0*tmp1 + 0.6*tmp2;
-  phi[1] = -x[1] + 3.0*tmp2 - 0.6*tmp1;
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  const paper_single_real tmp1 = PAPER_SINGLE_SIN(tmp0);
+  const paper_single_real tmp2 = PAPER_SINGLE_COS(tmp0);
+  phi[0] = -x[0] + PAPER_SINGLE_REAL_C(3.0)*tmp1 + PAPER_SINGLE_REAL_C(0.6)*tmp2;
+  phi[1] = -x[1] + PAPER_SINGLE_REAL_C(3.0)*tmp2 - PAPER_SINGLE_REAL_C(0.6)*tmp1;
 }
 
 /*
@@ -352,13 +365,13 @@ static void paper_single_phi_agent3(double t, const double *x, double *phi)
  *    matrix products fused at generation time.
  * Total ops: 13
  */
-static void paper_single_phi_agent4(double t, const double *x, double *phi)
+static void paper_single_phi_agent4(paper_single_real t, const paper_single_real *x, paper_single_real *phi)
 {
-  const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  phi[0] = -x[0] + 4.0*tmp1 + 0.8*tmp2;
-  phi[1] = -x[1] + 4.0*tmp2 - 0.8*tmp1;
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  const paper_single_real tmp1 = PAPER_SINGLE_SIN(tmp0);
+  const paper_single_real tmp2 = PAPER_SINGLE_COS(tmp0);
+  phi[0] = -x[0] + PAPER_SINGLE_REAL_C(4.0)*tmp1 + PAPER_SINGLE_REAL_C(0.8)*tmp2;
+  phi[1] = -x[1] + PAPER_SINGLE_REAL_C(4.0)*tmp2 - PAPER_SINGLE_REAL_C(0.8)*tmp1;
 }
 
 /*
@@ -371,13 +384,13 @@ static void paper_single_phi_agent4(double t, const double *x, double *phi)
  *    matrix products fused at generation time.
  * Total ops: 12
  */
-static void paper_single_phi_agent5(double t, const double *x, double *phi)
+static void paper_single_phi_agent5(paper_single_real t, const paper_single_real *x, paper_single_real *phi)
 {
-  const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  phi[0] = tmp2 - x[0] + 5.0*tmp1;
-  phi[1] = -tmp1 - x[1] + 5.0*tmp2;
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  const paper_single_real tmp1 = PAPER_SINGLE_SIN(tmp0);
+  const paper_single_real tmp2 = PAPER_SINGLE_COS(tmp0);
+  phi[0] = tmp2 - x[0] + PAPER_SINGLE_REAL_C(5.0)*tmp1;
+  phi[1] = -tmp1 - x[1] + PAPER_SINGLE_REAL_C(5.0)*tmp2;
 }
 
 /*
@@ -390,13 +403,13 @@ static void paper_single_phi_agent5(double t, const double *x, double *phi)
  *    matrix products fused at generation time.
  * Total ops: 13
  */
-static void paper_single_phi_agent6(double t, const double *x, double *phi)
+static void paper_single_phi_agent6(paper_single_real t, const paper_single_real *x, paper_single_real *phi)
 {
-  const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  phi[0] = -x[0] + 6.0*tmp1 + 1.2*tmp2;
-  phi[1] = -x[1] + 6.0*tmp2 - 1.2*tmp1;
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  const paper_single_real tmp1 = PAPER_SINGLE_SIN(tmp0);
+  const paper_single_real tmp2 = PAPER_SINGLE_COS(tmp0);
+  phi[0] = -x[0] + PAPER_SINGLE_REAL_C(6.0)*tmp1 + PAPER_SINGLE_REAL_C(1.2)*tmp2;
+  phi[1] = -x[1] + PAPER_SINGLE_REAL_C(6.0)*tmp2 - PAPER_SINGLE_REAL_C(1.2)*tmp1;
 }
 
 /*
@@ -412,7 +425,7 @@ static void paper_single_phi_agent6(double t, const double *x, double *phi)
  *    paper_single_phi_agent5; 6 -> paper_single_phi_agent6.
  * Total ops: 13
  */
-void paper_single_phi(int i, double t, const double *x, const double *v, double *phi)
+void paper_single_phi(int i, paper_single_real t, const paper_single_real *x, const paper_single_real *v, paper_single_real *phi)
 {
   (void)v;
   if (i < 1 || i > PAPER_SINGLE_N) {
@@ -453,12 +466,12 @@ void paper_single_phi(int i, double t, const double *x, const double *v, double 
  *   S  [M] output: zeros (S_i belongs to the double integrator)
  * Total ops: 0
  */
-void paper_single_S(int i, double t, const double *x, const double *v, double *S)
+void paper_single_S(int i, paper_single_real t, const paper_single_real *x, const paper_single_real *v, paper_single_real *S)
 {
   (void)t;
   (void)x;
   (void)v;
-  paper_single_fill(S, PAPER_SINGLE_M, (i < 1 || i > PAPER_SINGLE_N) ? NAN : 0.0);
+  paper_single_fill(S, PAPER_SINGLE_M, (i < 1 || i > PAPER_SINGLE_N) ? NAN : PAPER_SINGLE_REAL_C(0.0));
 }
 
 /* ------------------------------------------------------------------------- */
@@ -472,9 +485,9 @@ void paper_single_S(int i, double t, const double *x, const double *v, double *S
  *   a  argument
  * Total ops: 3
  */
-static double paper_single_sgn(double a)
+static paper_single_real paper_single_sgn(paper_single_real a)
 {
-  return (double)((a > 0.0) - (a < 0.0));
+  return (paper_single_real)((a > 0) - (a < 0));
 }
 
 /*
@@ -486,15 +499,15 @@ static double paper_single_sgn(double a)
  *   w        unused (may be NULL; the velocity sum is a double-integrator term)
  * Total ops: 2*n plus n calls of paper_single_potential_grad
  */
-void paper_single_control_sums(const paper_single_neighbours *nb, double *s, double *w)
+void paper_single_control_sums(const paper_single_neighbours *nb, paper_single_real *s, paper_single_real *w)
 {
-  double g[PAPER_SINGLE_M];
-  const double *row = nb->rel_x;
+  paper_single_real g[PAPER_SINGLE_M];
+  const paper_single_real *row = nb->rel_x;
   const int n = nb->n;
   int j, k;
   (void)w;
   for (k = 0; k < PAPER_SINGLE_M; ++k) {
-    s[k] = 0.0;
+    s[k] = PAPER_SINGLE_REAL_C(0.0);
   }
   for (j = 0; j < n; ++j, row += PAPER_SINGLE_M) {
     paper_single_potential_grad(row, nb->initial[j], g);
@@ -518,8 +531,8 @@ void paper_single_control_sums(const paper_single_neighbours *nb, double *s, dou
  *   u      [M] output
  * Total ops: 10
  */
-void paper_single_control_assemble(const double *s, const double *w, const double *sigma,
-    const double *phi, double alpha, double beta, double *u)
+void paper_single_control_assemble(const paper_single_real *s, const paper_single_real *w, const paper_single_real *sigma,
+    const paper_single_real *phi, paper_single_real alpha, paper_single_real beta, paper_single_real *u)
 {
   int k;
   (void)w;
@@ -543,12 +556,12 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control_gains(const paper_single_agent *ag, const paper_single_neighbours *nb, double alpha,
-    double beta, double *u)
+void paper_single_control_gains(const paper_single_agent *ag, const paper_single_neighbours *nb, paper_single_real alpha,
+    paper_single_real beta, paper_single_real *u)
 {
-  double s[PAPER_SINGLE_M];
-  double sigma[PAPER_SINGLE_M];
-  double phi[PAPER_SINGLE_M];
+  paper_single_real s[PAPER_SINGLE_M];
+  paper_single_real sigma[PAPER_SINGLE_M];
+  paper_single_real phi[PAPER_SINGLE_M];
   int k;
   paper_single_control_sums(nb, s, 0);
   for (k = 0; k < PAPER_SINGLE_M; ++k) {
@@ -563,7 +576,7 @@ void paper_single_control_gains(const paper_single_agent *ag, const paper_single
  * PAPER_SINGLE_BETA (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control(const paper_single_agent *ag, const paper_single_neighbours *nb, double *u)
+void paper_single_control(const paper_single_agent *ag, const paper_single_neighbours *nb, paper_single_real *u)
 {
   paper_single_control_gains(ag, nb, PAPER_SINGLE_ALPHA, PAPER_SINGLE_BETA, u);
 }

@@ -10,6 +10,19 @@
 
 #include "paper_single.h"
 
+/* the <math.h> functions this file calls, in the real type of paper_single.h */
+#if PAPER_SINGLE_FLOAT
+#define PAPER_SINGLE_COS  cosf
+#define PAPER_SINGLE_LOG  logf
+#define PAPER_SINGLE_SIN  sinf
+#define PAPER_SINGLE_SQRT sqrtf
+#else
+#define PAPER_SINGLE_COS  cos
+#define PAPER_SINGLE_LOG  log
+#define PAPER_SINGLE_SIN  sin
+#define PAPER_SINGLE_SQRT sqrt
+#endif
+
 /*
  * paper_single_fill: out[k] = value for k = 0..count-1.
  *   out    [count] output
@@ -17,7 +30,7 @@
  *   value  value stored (NAN for an agent index outside 1..PAPER_SINGLE_N)
  * Total ops: 0 (count stores)
  */
-static void paper_single_fill(double *out, int count, double value)
+static void paper_single_fill(paper_single_real *out, int count, paper_single_real value)
 {
   int k;
   for (k = 0; k < count; ++k) {
@@ -34,10 +47,10 @@ static void paper_single_fill(double *out, int count, double value)
  * V(r) = (-d + r)**2/(r*(R - r))
  * Total ops: 8
  */
-static double paper_single_potential_initial(double r, double R, double d)
+static paper_single_real paper_single_potential_initial(paper_single_real r, paper_single_real R, paper_single_real d)
 {
-  const double tmp0 = -r;
-  const double tmp1 = -tmp0 - d;
+  const paper_single_real tmp0 = -r;
+  const paper_single_real tmp1 = -tmp0 - d;
   return (tmp1*tmp1)/(r*(tmp0 + R));
 }
 
@@ -51,13 +64,13 @@ static double paper_single_potential_initial(double r, double R, double d)
  * V'(r) = (-d + r)*(R*(d + r) - 2*d*r)/(r**2*(R - r)**2)
  * Total ops: 22
  */
-static void paper_single_potential_grad_initial(const double *rel, double R, double d, double *out)
+static void paper_single_potential_grad_initial(const paper_single_real *rel, paper_single_real R, paper_single_real d, paper_single_real *out)
 {
-  const double tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
-  const double tmp1 = sqrt(tmp0);
-  const double tmp2 = -tmp1;
-  const double tmp3 = tmp2 + R;
-  const double tmp4 = (-tmp2 - d)*(R*(tmp1 + d) - 2.0*tmp1*d)/((tmp0*sqrt(tmp0))*(tmp3*tmp3));
+  const paper_single_real tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
+  const paper_single_real tmp1 = PAPER_SINGLE_SQRT(tmp0);
+  const paper_single_real tmp2 = -tmp1;
+  const paper_single_real tmp3 = tmp2 + R;
+  const paper_single_real tmp4 = (-tmp2 - d)*(R*(tmp1 + d) - PAPER_SINGLE_REAL_C(2.0)*tmp1*d)/((tmp0*PAPER_SINGLE_SQRT(tmp0))*(tmp3*tmp3));
   out[0] = tmp4*rel[0];
   out[1] = tmp4*rel[1];
 }
@@ -72,15 +85,15 @@ static void paper_single_potential_grad_initial(const double *rel, double R, dou
  *    d) - d**2/2 + d*(2*R + d) + (R**2 + 2*R*d)*log(R) - (R**2 + 2*R*d)*log(d), True))
  * Total ops: 45
  */
-static double paper_single_potential_other(double r, double R, double d)
+static paper_single_real paper_single_potential_other(paper_single_real r, paper_single_real R, paper_single_real d)
 {
-  const double tmp0 = R*R;
-  const double tmp1 = 0.5*(d*d);
-  const double tmp2 = 2.0*R;
-  const double tmp3 = tmp2 + d;
-  const double tmp4 = tmp0 + tmp2*d;
-  const double tmp5 = tmp4*log(d);
-  return ((R > r) ? (0.5*(r*r) - tmp0 - tmp1 - tmp5 + tmp3*d + tmp4*log(r) - tmp3*r + tmp0*d/r) : (-tmp1 - tmp5 - 0.5*tmp0 + tmp3*d + tmp4*log(R) + R*d - tmp3*R));
+  const paper_single_real tmp0 = R*R;
+  const paper_single_real tmp1 = PAPER_SINGLE_REAL_C(0.5)*(d*d);
+  const paper_single_real tmp2 = PAPER_SINGLE_REAL_C(2.0)*R;
+  const paper_single_real tmp3 = tmp2 + d;
+  const paper_single_real tmp4 = tmp0 + tmp2*d;
+  const paper_single_real tmp5 = tmp4*PAPER_SINGLE_LOG(d);
+  return ((R > r) ? (PAPER_SINGLE_REAL_C(0.5)*(r*r) - tmp0 - tmp1 - tmp5 + tmp3*d + tmp4*PAPER_SINGLE_LOG(r) - tmp3*r + tmp0*d/r) : (-tmp1 - tmp5 - PAPER_SINGLE_REAL_C(0.5)*tmp0 + tmp3*d + tmp4*PAPER_SINGLE_LOG(R) + R*d - tmp3*R));
 }
 
 /*
@@ -92,16 +105,16 @@ static double paper_single_potential_other(double r, double R, double d)
  * V'(r) = (R - r)**2*(-d + r)/r**2
  * Total ops: 19
  */
-static void paper_single_potential_grad_other(const double *rel, double R, double d, double *out)
+static void paper_single_potential_grad_other(const paper_single_real *rel, paper_single_real R, paper_single_real d, paper_single_real *out)
 {
-  const double tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
-  const double tmp1 = sqrt(tmp0);
-  const double tmp2 = -tmp1;
-  const double tmp3 = tmp2 + R;
-  const double tmp4 = (tmp3*tmp3)*(-tmp2 - d)/(tmp0*sqrt(tmp0));
+  const paper_single_real tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
+  const paper_single_real tmp1 = PAPER_SINGLE_SQRT(tmp0);
+  const paper_single_real tmp2 = -tmp1;
+  const paper_single_real tmp3 = tmp2 + R;
+  const paper_single_real tmp4 = (tmp3*tmp3)*(-tmp2 - d)/(tmp0*PAPER_SINGLE_SQRT(tmp0));
   const int tmp5 = R > tmp1;
-  out[0] = ((tmp5) ? (tmp4*rel[0]) : (0.0));
-  out[1] = ((tmp5) ? (tmp4*rel[1]) : (0.0));
+  out[0] = ((tmp5) ? (tmp4*rel[0]) : (PAPER_SINGLE_REAL_C(0.0)));
+  out[1] = ((tmp5) ? (tmp4*rel[1]) : (PAPER_SINGLE_REAL_C(0.0)));
 }
 
 /*
@@ -113,9 +126,9 @@ static void paper_single_potential_grad_other(const double *rel, double R, doubl
  *   d        desired spacing d_ij of the pair
  * Total ops: 4 + V
  */
-double paper_single_potential(const double *rel, int initial, double R, double d)
+paper_single_real paper_single_potential(const paper_single_real *rel, int initial, paper_single_real R, paper_single_real d)
 {
-  const double r = sqrt(rel[0]*rel[0] + rel[1]*rel[1]);
+  const paper_single_real r = PAPER_SINGLE_SQRT(rel[0]*rel[0] + rel[1]*rel[1]);
   return initial ? paper_single_potential_initial(r, R, d) : paper_single_potential_other(r, R, d);
 }
 
@@ -129,7 +142,7 @@ double paper_single_potential(const double *rel, int initial, double R, double d
  *   out      [M] output: dV_ij/dx_i (= -dV_ij/dx_j)
  * Total ops: 22
  */
-void paper_single_potential_grad(const double *rel, int initial, double R, double d, double *out)
+void paper_single_potential_grad(const paper_single_real *rel, int initial, paper_single_real R, paper_single_real d, paper_single_real *out)
 {
   if (initial) {
     paper_single_potential_grad_initial(rel, R, d, out);
@@ -148,13 +161,13 @@ void paper_single_potential_grad(const double *rel, int initial, double R, doubl
  * f_i = (rx - sin(t/5))**2 + (ry - cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent1(const paper_single_params *p, int i, double t, const double *x, double *grad)
+static void paper_single_grad_agent1(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
   (void)p;
   (void)i;
-  const double tmp0 = 0.2*t;
-  grad[0] = -2.0*sin(tmp0) + 2.0*x[0];
-  grad[1] = -2.0*cos(tmp0) + 2.0*x[1];
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  grad[0] = -PAPER_SINGLE_REAL_C(2.0)*PAPER_SINGLE_SIN(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[0];
+  grad[1] = -PAPER_SINGLE_REAL_C(2.0)*PAPER_SINGLE_COS(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[1];
 }
 
 /*
@@ -167,13 +180,13 @@ static void paper_single_grad_agent1(const paper_single_params *p, int i, double
  * f_i = (rx - 2*sin(t/5))**2 + (ry - 2*cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent2(const paper_single_params *p, int i, double t, const double *x, double *grad)
+static void paper_single_grad_agent2(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
   (void)p;
   (void)i;
-  const double tmp0 = 0.2*t;
-  grad[0] = -4.0*sin(tmp0) + 2.0*x[0];
-  grad[1] = -4.0*cos(tmp0) + 2.0*x[1];
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  grad[0] = -PAPER_SINGLE_REAL_C(4.0)*PAPER_SINGLE_SIN(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[0];
+  grad[1] = -PAPER_SINGLE_REAL_C(4.0)*PAPER_SINGLE_COS(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[1];
 }
 
 /*
@@ -186,13 +199,13 @@ static void paper_single_grad_agent2(const paper_single_params *p, int i, double
  * f_i = (rx - 3*sin(t/5))**2 + (ry - 3*cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent3(const paper_single_params *p, int i, double t, const double *x, double *grad)
+static void paper_single_grad_agent3(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
   (void)p;
   (void)i;
-  const double tmp0 = 0.2*t;
-  grad[0] = -6.0*sin(tmp0) + 2.0*x[0];
-  grad[1] = -6.0*cos(tmp0) + 2.0*x[1];
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  grad[0] = -PAPER_SINGLE_REAL_C(6.0)*PAPER_SINGLE_SIN(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[0];
+  grad[1] = -PAPER_SINGLE_REAL_C(6.0)*PAPER_SINGLE_COS(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[1];
 }
 
 /*
@@ -205,13 +218,13 @@ static void paper_single_grad_agent3(const paper_single_params *p, int i, double
  * f_i = (rx - 4*sin(t/5))**2 + (ry - 4*cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent4(const paper_single_params *p, int i, double t, const double *x, double *grad)
+static void paper_single_grad_agent4(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
   (void)p;
   (void)i;
-  const double tmp0 = 0.2*t;
-  grad[0] = -8.0*sin(tmp0) + 2.0*x[0];
-  grad[1] = -8.0*cos(tmp0) + 2.0*x[1];
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  grad[0] = -PAPER_SINGLE_REAL_C(8.0)*PAPER_SINGLE_SIN(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[0];
+  grad[1] = -PAPER_SINGLE_REAL_C(8.0)*PAPER_SINGLE_COS(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[1];
 }
 
 /*
@@ -224,13 +237,13 @@ static void paper_single_grad_agent4(const paper_single_params *p, int i, double
  * f_i = (rx - 5*sin(t/5))**2 + (ry - 5*cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent5(const paper_single_params *p, int i, double t, const double *x, double *grad)
+static void paper_single_grad_agent5(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
   (void)p;
   (void)i;
-  const double tmp0 = 0.2*t;
-  grad[0] = -10.0*sin(tmp0) + 2.0*x[0];
-  grad[1] = -10.0*cos(tmp0) + 2.0*x[1];
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  grad[0] = -PAPER_SINGLE_REAL_C(10.0)*PAPER_SINGLE_SIN(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[0];
+  grad[1] = -PAPER_SINGLE_REAL_C(10.0)*PAPER_SINGLE_COS(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[1];
 }
 
 /*
@@ -243,13 +256,13 @@ static void paper_single_grad_agent5(const paper_single_params *p, int i, double
  * f_i = (rx - 6*sin(t/5))**2 + (ry - 6*cos(t/5))**2
  * Total ops: 9
  */
-static void paper_single_grad_agent6(const paper_single_params *p, int i, double t, const double *x, double *grad)
+static void paper_single_grad_agent6(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
   (void)p;
   (void)i;
-  const double tmp0 = 0.2*t;
-  grad[0] = -12.0*sin(tmp0) + 2.0*x[0];
-  grad[1] = -12.0*cos(tmp0) + 2.0*x[1];
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  grad[0] = -PAPER_SINGLE_REAL_C(12.0)*PAPER_SINGLE_SIN(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[0];
+  grad[1] = -PAPER_SINGLE_REAL_C(12.0)*PAPER_SINGLE_COS(tmp0) + PAPER_SINGLE_REAL_C(2.0)*x[1];
 }
 
 /*
@@ -265,7 +278,7 @@ static void paper_single_grad_agent6(const paper_single_params *p, int i, double
  *    paper_single_grad_agent5; 6 -> paper_single_grad_agent6.
  * Total ops: 9
  */
-void paper_single_grad(const paper_single_params *p, int i, double t, const double *x, double *grad)
+void paper_single_grad(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *grad)
 {
   if (i < 1 || i > PAPER_SINGLE_N) {
     paper_single_fill(grad, 2, NAN);
@@ -305,16 +318,16 @@ void paper_single_grad(const paper_single_params *p, int i, double t, const doub
  * f_i = (rx - sin(t/5))**2 + (ry - cos(t/5))**2
  * Total ops: 0
  */
-static void paper_single_hessian_agent1(const paper_single_params *p, int i, double t, const double *x, double *hess)
+static void paper_single_hessian_agent1(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *hess)
 {
   (void)p;
   (void)i;
   (void)t;
   (void)x;
-  hess[0] = 2.0;
-  hess[1] = 0.0;
-  hess[2] = 0.0;
-  hess[3] = 2.0;
+  hess[0] = PAPER_SINGLE_REAL_C(2.0);
+  hess[1] = PAPER_SINGLE_REAL_C(0.0);
+  hess[2] = PAPER_SINGLE_REAL_C(0.0);
+  hess[3] = PAPER_SINGLE_REAL_C(2.0);
 }
 
 /*
@@ -327,7 +340,7 @@ static void paper_single_hessian_agent1(const paper_single_params *p, int i, dou
  * All agents share paper_single_hessian_agent1.
  * Total ops: 0
  */
-void paper_single_hessian(const paper_single_params *p, int i, double t, const double *x, double *hess)
+void paper_single_hessian(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *hess)
 {
   if (i < 1 || i > PAPER_SINGLE_N) {
     paper_single_fill(hess, 4, NAN);
@@ -349,15 +362,15 @@ void paper_single_hessian(const paper_single_params *p, int i, double t, const d
  *    plus tau times its tau^1 part.
  * Total ops: 13
  */
-static void paper_single_phi_agent1(const paper_single_params *p, int i, double t, const double *x, double *phi)
+static void paper_single_phi_agent1(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *phi)
 {
   (void)i;
-  const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  const double prm_tau = p->tau;
-  phi[0] = 0.2*tmp2 + prm_tau*(tmp1 - x[0]);
-  phi[1] = -0.2*tmp1 + prm_tau*(tmp2 - x[1]);
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  const paper_single_real tmp1 = PAPER_SINGLE_SIN(tmp0);
+  const paper_single_real tmp2 = PAPER_SINGLE_COS(tmp0);
+  const paper_single_real prm_tau = p->tau;
+  phi[0] = PAPER_SINGLE_REAL_C(0.2)*tmp2 + prm_tau*(tmp1 - x[0]);
+  phi[1] = -PAPER_SINGLE_REAL_C(0.2)*tmp1 + prm_tau*(tmp2 - x[1]);
 }
 
 /*
@@ -373,15 +386,15 @@ static void paper_single_phi_agent1(const paper_single_params *p, int i, double 
  *    plus tau times its tau^1 part.
  * Total ops: 15
  */
-static void paper_single_phi_agent2(const paper_single_params *p, int i, double t, const double *x, double *phi)
+static void paper_single_phi_agent2(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *phi)
 {
   (void)i;
-  const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  const double prm_tau = p->tau;
-  phi[0] = 0.4*tmp2 + prm_tau*(-x[0] + 2.0*tmp1);
-  phi[1] = -0.4*tmp1 + prm_tau*(-x[1] + 2.0*tmp2);
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  const paper_single_real tmp1 = PAPER_SINGLE_SIN(tmp0);
+  const paper_single_real tmp2 = PAPER_SINGLE_COS(tmp0);
+  const paper_single_real prm_tau = p->tau;
+  phi[0] = PAPER_SINGLE_REAL_C(0.4)*tmp2 + prm_tau*(-x[0] + PAPER_SINGLE_REAL_C(2.0)*tmp1);
+  phi[1] = -PAPER_SINGLE_REAL_C(0.4)*tmp1 + prm_tau*(-x[1] + PAPER_SINGLE_REAL_C(2.0)*tmp2);
 }
 
 /*
@@ -397,15 +410,15 @@ static void paper_single_phi_agent2(const paper_single_params *p, int i, double 
  *    plus tau times its tau^1 part.
  * Total ops: 15
  */
-static void paper_single_phi_agent3(const paper_single_params *p, int i, double t, const double *x, double *phi)
+static void paper_single_phi_agent3(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *phi)
 {
   (void)i;
-  const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  const double prm_tau = p->tau;
-  phi[0] = 0.6*tmp2 + prm_tau*(-x[0] + 3.0*tmp1);
-  phi[1] = -0.6*tmp1 + prm_tau*(-x[1] + 3.0*tmp2);
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  const paper_single_real tmp1 = PAPER_SINGLE_SIN(tmp0);
+  const paper_single_real tmp2 = PAPER_SINGLE_COS(tmp0);
+  const paper_single_real prm_tau = p->tau;
+  phi[0] = PAPER_SINGLE_REAL_C(0.6)*tmp2 + prm_tau*(-x[0] + PAPER_SINGLE_REAL_C(3.0)*tmp1);
+  phi[1] = -PAPER_SINGLE_REAL_C(0.6)*tmp1 + prm_tau*(-x[1] + PAPER_SINGLE_REAL_C(3.0)*tmp2);
 }
 
 /*
@@ -421,15 +434,15 @@ static void paper_single_phi_agent3(const paper_single_params *p, int i, double 
  *    plus tau times its tau^1 part.
  * Total ops: 15
  */
-static void paper_single_phi_agent4(const paper_single_params *p, int i, double t, const double *x, double *phi)
+static void paper_single_phi_agent4(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *phi)
 {
   (void)i;
-  const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  const double prm_tau = p->tau;
-  phi[0] = 0.8*tmp2 + prm_tau*(-x[0] + 4.0*tmp1);
-  phi[1] = -0.8*tmp1 + prm_tau*(-x[1] + 4.0*tmp2);
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  const paper_single_real tmp1 = PAPER_SINGLE_SIN(tmp0);
+  const paper_single_real tmp2 = PAPER_SINGLE_COS(tmp0);
+  const paper_single_real prm_tau = p->tau;
+  phi[0] = PAPER_SINGLE_REAL_C(0.8)*tmp2 + prm_tau*(-x[0] + PAPER_SINGLE_REAL_C(4.0)*tmp1);
+  phi[1] = -PAPER_SINGLE_REAL_C(0.8)*tmp1 + prm_tau*(-x[1] + PAPER_SINGLE_REAL_C(4.0)*tmp2);
 }
 
 /*
@@ -445,15 +458,15 @@ static void paper_single_phi_agent4(const paper_single_params *p, int i, double 
  *    plus tau times its tau^1 part.
  * Total ops: 14
  */
-static void paper_single_phi_agent5(const paper_single_params *p, int i, double t, const double *x, double *phi)
+static void paper_single_phi_agent5(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *phi)
 {
   (void)i;
-  const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  const double prm_tau = p->tau;
-  phi[0] = tmp2 + prm_tau*(-x[0] + 5.0*tmp1);
-  phi[1] = -tmp1 + prm_tau*(-x[1] + 5.0*tmp2);
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  const paper_single_real tmp1 = PAPER_SINGLE_SIN(tmp0);
+  const paper_single_real tmp2 = PAPER_SINGLE_COS(tmp0);
+  const paper_single_real prm_tau = p->tau;
+  phi[0] = tmp2 + prm_tau*(-x[0] + PAPER_SINGLE_REAL_C(5.0)*tmp1);
+  phi[1] = -tmp1 + prm_tau*(-x[1] + PAPER_SINGLE_REAL_C(5.0)*tmp2);
 }
 
 /*
@@ -469,15 +482,15 @@ static void paper_single_phi_agent5(const paper_single_params *p, int i, double 
  *    plus tau times its tau^1 part.
  * Total ops: 15
  */
-static void paper_single_phi_agent6(const paper_single_params *p, int i, double t, const double *x, double *phi)
+static void paper_single_phi_agent6(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, paper_single_real *phi)
 {
   (void)i;
-  const double tmp0 = 0.2*t;
-  const double tmp1 = sin(tmp0);
-  const double tmp2 = cos(tmp0);
-  const double prm_tau = p->tau;
-  phi[0] = 1.2*tmp2 + prm_tau*(-x[0] + 6.0*tmp1);
-  phi[1] = -1.2*tmp1 + prm_tau*(-x[1] + 6.0*tmp2);
+  const paper_single_real tmp0 = PAPER_SINGLE_REAL_C(0.2)*t;
+  const paper_single_real tmp1 = PAPER_SINGLE_SIN(tmp0);
+  const paper_single_real tmp2 = PAPER_SINGLE_COS(tmp0);
+  const paper_single_real prm_tau = p->tau;
+  phi[0] = PAPER_SINGLE_REAL_C(1.2)*tmp2 + prm_tau*(-x[0] + PAPER_SINGLE_REAL_C(6.0)*tmp1);
+  phi[1] = -PAPER_SINGLE_REAL_C(1.2)*tmp1 + prm_tau*(-x[1] + PAPER_SINGLE_REAL_C(6.0)*tmp2);
 }
 
 /*
@@ -494,7 +507,7 @@ static void paper_single_phi_agent6(const paper_single_params *p, int i, double 
  *    paper_single_phi_agent5; 6 -> paper_single_phi_agent6.
  * Total ops: 15
  */
-void paper_single_phi(const paper_single_params *p, int i, double t, const double *x, const double *v, double *phi)
+void paper_single_phi(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, const paper_single_real *v, paper_single_real *phi)
 {
   (void)v;
   if (i < 1 || i > PAPER_SINGLE_N) {
@@ -536,13 +549,13 @@ void paper_single_phi(const paper_single_params *p, int i, double t, const doubl
  *   S  [M] output: zeros (S_i belongs to the double integrator)
  * Total ops: 0
  */
-void paper_single_S(const paper_single_params *p, int i, double t, const double *x, const double *v, double *S)
+void paper_single_S(const paper_single_params *p, int i, paper_single_real t, const paper_single_real *x, const paper_single_real *v, paper_single_real *S)
 {
   (void)p;
   (void)t;
   (void)x;
   (void)v;
-  paper_single_fill(S, PAPER_SINGLE_M, (i < 1 || i > PAPER_SINGLE_N) ? NAN : 0.0);
+  paper_single_fill(S, PAPER_SINGLE_M, (i < 1 || i > PAPER_SINGLE_N) ? NAN : PAPER_SINGLE_REAL_C(0.0));
 }
 
 /* ------------------------------------------------------------------------- */
@@ -556,9 +569,9 @@ void paper_single_S(const paper_single_params *p, int i, double t, const double 
  *   a  argument
  * Total ops: 3
  */
-static double paper_single_sgn(double a)
+static paper_single_real paper_single_sgn(paper_single_real a)
 {
-  return (double)((a > 0.0) - (a < 0.0));
+  return (paper_single_real)((a > 0) - (a < 0));
 }
 
 /*
@@ -569,11 +582,11 @@ static double paper_single_sgn(double a)
 paper_single_params paper_single_params_default(void)
 {
   paper_single_params p;
-  p.alpha = 2.0;
-  p.beta = 5.0;
-  p.tau = 1.0;
-  p.R = 5.0;
-  p.d = 0.5;
+  p.alpha = PAPER_SINGLE_REAL_C(2.0);
+  p.beta = PAPER_SINGLE_REAL_C(5.0);
+  p.tau = PAPER_SINGLE_REAL_C(1.0);
+  p.R = PAPER_SINGLE_REAL_C(5.0);
+  p.d = PAPER_SINGLE_REAL_C(0.5);
   return p;
 }
 
@@ -583,7 +596,7 @@ paper_single_params paper_single_params_default(void)
  * outside 1..PAPER_SINGLE_N.
  * Total ops: 0 (plus the range test)
  */
-double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
+paper_single_real paper_single_pair_spacing(const paper_single_params *p, int i, int j)
 {
   if (i < 1 || i > PAPER_SINGLE_N || j < 1 || j > PAPER_SINGLE_N) {
     return NAN;
@@ -602,15 +615,15 @@ double paper_single_pair_spacing(const paper_single_params *p, int i, int j)
  *   w        unused (may be NULL; the velocity sum is a double-integrator term)
  * Total ops: 2*n plus n calls of paper_single_potential_grad
  */
-void paper_single_control_sums(const paper_single_params *p, int i, const paper_single_neighbours *nb, double *s, double *w)
+void paper_single_control_sums(const paper_single_params *p, int i, const paper_single_neighbours *nb, paper_single_real *s, paper_single_real *w)
 {
-  double g[PAPER_SINGLE_M];
-  const double *row = nb->rel_x;
+  paper_single_real g[PAPER_SINGLE_M];
+  const paper_single_real *row = nb->rel_x;
   const int n = nb->n;
   int j, k;
   (void)w;
   for (k = 0; k < PAPER_SINGLE_M; ++k) {
-    s[k] = 0.0;
+    s[k] = PAPER_SINGLE_REAL_C(0.0);
   }
   for (j = 0; j < n; ++j, row += PAPER_SINGLE_M) {
     paper_single_potential_grad(row, nb->initial[j], p->R, paper_single_pair_spacing(p, i, nb->ids[j]), g);
@@ -634,8 +647,8 @@ void paper_single_control_sums(const paper_single_params *p, int i, const paper_
  *   u      [M] output
  * Total ops: 10
  */
-void paper_single_control_assemble(const double *s, const double *w, const double *sigma,
-    const double *phi, double alpha, double beta, double *u)
+void paper_single_control_assemble(const paper_single_real *s, const paper_single_real *w, const paper_single_real *sigma,
+    const paper_single_real *phi, paper_single_real alpha, paper_single_real beta, paper_single_real *u)
 {
   int k;
   (void)w;
@@ -660,12 +673,12 @@ void paper_single_control_assemble(const double *s, const double *w, const doubl
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control_gains(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, double alpha,
-    double beta, double *u)
+void paper_single_control_gains(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, paper_single_real alpha,
+    paper_single_real beta, paper_single_real *u)
 {
-  double s[PAPER_SINGLE_M];
-  double sigma[PAPER_SINGLE_M];
-  double phi[PAPER_SINGLE_M];
+  paper_single_real s[PAPER_SINGLE_M];
+  paper_single_real sigma[PAPER_SINGLE_M];
+  paper_single_real phi[PAPER_SINGLE_M];
   int k;
   paper_single_control_sums(p, ag->i, nb, s, 0);
   for (k = 0; k < PAPER_SINGLE_M; ++k) {
@@ -680,7 +693,7 @@ void paper_single_control_gains(const paper_single_params *p, const paper_single
  * p->beta (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus paper_single_phi and n calls of paper_single_potential_grad
  */
-void paper_single_control(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, double *u)
+void paper_single_control(const paper_single_params *p, const paper_single_agent *ag, const paper_single_neighbours *nb, paper_single_real *u)
 {
   paper_single_control_gains(p, ag, nb, p->alpha, p->beta, u);
 }

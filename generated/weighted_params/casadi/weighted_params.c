@@ -27,6 +27,19 @@
  */
 #include "weighted_params.h"
 
+/* the <math.h> functions this file calls, in the real type of weighted_params.h */
+#if WEIGHTED_PARAMS_FLOAT
+#define WEIGHTED_PARAMS_COS  cosf
+#define WEIGHTED_PARAMS_LOG  logf
+#define WEIGHTED_PARAMS_SIN  sinf
+#define WEIGHTED_PARAMS_SQRT sqrtf
+#else
+#define WEIGHTED_PARAMS_COS  cos
+#define WEIGHTED_PARAMS_LOG  log
+#define WEIGHTED_PARAMS_SIN  sin
+#define WEIGHTED_PARAMS_SQRT sqrt
+#endif
+
 #include <math.h>
 
 /* ------------------------------------------------------------------------- */
@@ -45,7 +58,7 @@
 #include <math.h>
 
 #ifndef casadi_real
-#define casadi_real double
+#define casadi_real weighted_params_real
 #endif
 
 #ifndef casadi_int
@@ -91,16 +104,16 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a1=arg[2]? arg[2][2] : 0;
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a2=sin(a1);
+  a2=WEIGHTED_PARAMS_SIN(a1);
   a0=(a0-a2);
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   a2=arg[2]? arg[2][1] : 0;
   a0=(a0*a2);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=cos(a1);
+  a1=WEIGHTED_PARAMS_COS(a1);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   a0=(a0*a2);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
@@ -111,9 +124,9 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][1] : 0;
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=WEIGHTED_PARAMS_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -129,29 +142,29 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a2=arg[2]? arg[2][2] : 0;
   a3=arg[0]? arg[0][0] : 0;
   a3=(a2*a3);
-  a4=sin(a3);
+  a4=WEIGHTED_PARAMS_SIN(a3);
   a1=(a1-a4);
-  a1=(2.*a1);
+  a1=(WEIGHTED_PARAMS_REAL_C(2.0)*a1);
   a5=arg[2]? arg[2][1] : 0;
   a1=(a1*a5);
   a1=(a0*a1);
-  a3=cos(a3);
+  a3=WEIGHTED_PARAMS_COS(a3);
   a6=(a3*a2);
   a6=(-a6);
-  a6=(2.*a6);
+  a6=(WEIGHTED_PARAMS_REAL_C(2.0)*a6);
   a6=(a5*a6);
   a1=(a1+a6);
-  a6=(2.*a5);
+  a6=(WEIGHTED_PARAMS_REAL_C(2.0)*a5);
   a1=(a1/a6);
   a1=(-a1);
   if (res[0]!=0) res[0][0]=a1;
   a1=arg[1]? arg[1][1] : 0;
   a1=(a1-a3);
-  a1=(2.*a1);
+  a1=(WEIGHTED_PARAMS_REAL_C(2.0)*a1);
   a1=(a1*a5);
   a0=(a0*a1);
   a4=(a4*a2);
-  a4=(2.*a4);
+  a4=(WEIGHTED_PARAMS_REAL_C(2.0)*a4);
   a5=(a5*a4);
   a0=(a0+a5);
   a0=(a0/a6);
@@ -168,18 +181,18 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a1=arg[2]? arg[2][2] : 0;
   a2=arg[0]? arg[0][0] : 0;
   a1=(a1*a2);
-  a2=sin(a1);
-  a2=(2.*a2);
+  a2=WEIGHTED_PARAMS_SIN(a1);
+  a2=(WEIGHTED_PARAMS_REAL_C(2.0)*a2);
   a0=(a0-a2);
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   a2=arg[2]? arg[2][1] : 0;
   a0=(a0*a2);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a1=cos(a1);
-  a1=(2.*a1);
+  a1=WEIGHTED_PARAMS_COS(a1);
+  a1=(WEIGHTED_PARAMS_REAL_C(2.0)*a1);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   a0=(a0*a2);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
@@ -190,9 +203,9 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][1] : 0;
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=WEIGHTED_PARAMS_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -208,35 +221,35 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a2=arg[2]? arg[2][2] : 0;
   a3=arg[0]? arg[0][0] : 0;
   a3=(a2*a3);
-  a4=sin(a3);
-  a5=(2.*a4);
+  a4=WEIGHTED_PARAMS_SIN(a3);
+  a5=(WEIGHTED_PARAMS_REAL_C(2.0)*a4);
   a1=(a1-a5);
-  a1=(2.*a1);
+  a1=(WEIGHTED_PARAMS_REAL_C(2.0)*a1);
   a5=arg[2]? arg[2][1] : 0;
   a1=(a1*a5);
   a1=(a0*a1);
-  a3=cos(a3);
+  a3=WEIGHTED_PARAMS_COS(a3);
   a6=(a3*a2);
-  a6=(2.*a6);
+  a6=(WEIGHTED_PARAMS_REAL_C(2.0)*a6);
   a6=(-a6);
-  a6=(2.*a6);
+  a6=(WEIGHTED_PARAMS_REAL_C(2.0)*a6);
   a6=(a5*a6);
   a1=(a1+a6);
-  a6=(2.*a5);
+  a6=(WEIGHTED_PARAMS_REAL_C(2.0)*a5);
   a1=(a1/a6);
   a1=(-a1);
   if (res[0]!=0) res[0][0]=a1;
   a1=arg[1]? arg[1][1] : 0;
-  a3=(2.*a3);
+  a3=(WEIGHTED_PARAMS_REAL_C(2.0)*a3);
   a1=(a1-a3);
-  a1=(2.*a1);
+  a1=(WEIGHTED_PARAMS_REAL_C(2.0)*a1);
   a1=(a1*a5);
   a0=(a0*a1);
   a4=(a4*a2);
   a4=(-a4);
-  a4=(2.*a4);
+  a4=(WEIGHTED_PARAMS_REAL_C(2.0)*a4);
   a4=(-a4);
-  a4=(2.*a4);
+  a4=(WEIGHTED_PARAMS_REAL_C(2.0)*a4);
   a5=(a5*a4);
   a0=(a0+a5);
   a0=(a0/a6);
@@ -250,22 +263,22 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=3.;
+  a1=WEIGHTED_PARAMS_REAL_C(3.0);
   a2=arg[2]? arg[2][2] : 0;
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=WEIGHTED_PARAMS_SIN(a2);
   a3=(a1*a3);
   a0=(a0-a3);
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   a3=arg[2]? arg[2][1] : 0;
   a0=(a0*a3);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a2=cos(a2);
+  a2=WEIGHTED_PARAMS_COS(a2);
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   a0=(a0*a3);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
@@ -276,9 +289,9 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][1] : 0;
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=WEIGHTED_PARAMS_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -291,35 +304,35 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
   a1=arg[1]? arg[1][0] : 0;
-  a2=3.;
+  a2=WEIGHTED_PARAMS_REAL_C(3.0);
   a3=arg[2]? arg[2][2] : 0;
   a4=arg[0]? arg[0][0] : 0;
   a4=(a3*a4);
-  a5=sin(a4);
+  a5=WEIGHTED_PARAMS_SIN(a4);
   a6=(a2*a5);
   a1=(a1-a6);
-  a1=(2.*a1);
+  a1=(WEIGHTED_PARAMS_REAL_C(2.0)*a1);
   a6=arg[2]? arg[2][1] : 0;
   a1=(a1*a6);
   a1=(a0*a1);
-  a4=cos(a4);
+  a4=WEIGHTED_PARAMS_COS(a4);
   a7=(a4*a3);
   a7=(a2*a7);
   a7=(-a7);
-  a7=(2.*a7);
+  a7=(WEIGHTED_PARAMS_REAL_C(2.0)*a7);
   a7=(a6*a7);
   a1=(a1+a7);
-  a7=(2.*a6);
+  a7=(WEIGHTED_PARAMS_REAL_C(2.0)*a6);
   a1=(a1/a7);
   a1=(-a1);
   if (res[0]!=0) res[0][0]=a1;
   a1=arg[1]? arg[1][1] : 0;
   a2=(a2*a4);
   a1=(a1-a2);
-  a1=(2.*a1);
+  a1=(WEIGHTED_PARAMS_REAL_C(2.0)*a1);
   a1=(a1*a6);
   a0=(a0*a1);
-  a1=6.;
+  a1=WEIGHTED_PARAMS_REAL_C(6.0);
   a5=(a5*a3);
   a1=(a1*a5);
   a6=(a6*a1);
@@ -335,22 +348,22 @@ static int casadi_f9(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=4.;
+  a1=WEIGHTED_PARAMS_REAL_C(4.0);
   a2=arg[2]? arg[2][2] : 0;
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=WEIGHTED_PARAMS_SIN(a2);
   a3=(a1*a3);
   a0=(a0-a3);
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   a3=arg[2]? arg[2][1] : 0;
   a0=(a0*a3);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a2=cos(a2);
+  a2=WEIGHTED_PARAMS_COS(a2);
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   a0=(a0*a3);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
@@ -361,9 +374,9 @@ static int casadi_f10(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][1] : 0;
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=WEIGHTED_PARAMS_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -376,35 +389,35 @@ static int casadi_f11(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
   a1=arg[1]? arg[1][0] : 0;
-  a2=4.;
+  a2=WEIGHTED_PARAMS_REAL_C(4.0);
   a3=arg[2]? arg[2][2] : 0;
   a4=arg[0]? arg[0][0] : 0;
   a4=(a3*a4);
-  a5=sin(a4);
+  a5=WEIGHTED_PARAMS_SIN(a4);
   a6=(a2*a5);
   a1=(a1-a6);
-  a1=(2.*a1);
+  a1=(WEIGHTED_PARAMS_REAL_C(2.0)*a1);
   a6=arg[2]? arg[2][1] : 0;
   a1=(a1*a6);
   a1=(a0*a1);
-  a4=cos(a4);
+  a4=WEIGHTED_PARAMS_COS(a4);
   a7=(a4*a3);
   a7=(a2*a7);
   a7=(-a7);
-  a7=(2.*a7);
+  a7=(WEIGHTED_PARAMS_REAL_C(2.0)*a7);
   a7=(a6*a7);
   a1=(a1+a7);
-  a7=(2.*a6);
+  a7=(WEIGHTED_PARAMS_REAL_C(2.0)*a6);
   a1=(a1/a7);
   a1=(-a1);
   if (res[0]!=0) res[0][0]=a1;
   a1=arg[1]? arg[1][1] : 0;
   a2=(a2*a4);
   a1=(a1-a2);
-  a1=(2.*a1);
+  a1=(WEIGHTED_PARAMS_REAL_C(2.0)*a1);
   a1=(a1*a6);
   a0=(a0*a1);
-  a1=8.;
+  a1=WEIGHTED_PARAMS_REAL_C(8.0);
   a5=(a5*a3);
   a1=(a1*a5);
   a6=(a6*a1);
@@ -420,22 +433,22 @@ static int casadi_f12(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=5.;
+  a1=WEIGHTED_PARAMS_REAL_C(5.0);
   a2=arg[2]? arg[2][2] : 0;
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=WEIGHTED_PARAMS_SIN(a2);
   a3=(a1*a3);
   a0=(a0-a3);
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   a3=arg[2]? arg[2][1] : 0;
   a0=(a0*a3);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a2=cos(a2);
+  a2=WEIGHTED_PARAMS_COS(a2);
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   a0=(a0*a3);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
@@ -446,9 +459,9 @@ static int casadi_f13(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][1] : 0;
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=WEIGHTED_PARAMS_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -461,35 +474,35 @@ static int casadi_f14(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
   a1=arg[1]? arg[1][0] : 0;
-  a2=5.;
+  a2=WEIGHTED_PARAMS_REAL_C(5.0);
   a3=arg[2]? arg[2][2] : 0;
   a4=arg[0]? arg[0][0] : 0;
   a4=(a3*a4);
-  a5=sin(a4);
+  a5=WEIGHTED_PARAMS_SIN(a4);
   a6=(a2*a5);
   a1=(a1-a6);
-  a1=(2.*a1);
+  a1=(WEIGHTED_PARAMS_REAL_C(2.0)*a1);
   a6=arg[2]? arg[2][1] : 0;
   a1=(a1*a6);
   a1=(a0*a1);
-  a4=cos(a4);
+  a4=WEIGHTED_PARAMS_COS(a4);
   a7=(a4*a3);
   a7=(a2*a7);
   a7=(-a7);
-  a7=(2.*a7);
+  a7=(WEIGHTED_PARAMS_REAL_C(2.0)*a7);
   a7=(a6*a7);
   a1=(a1+a7);
-  a7=(2.*a6);
+  a7=(WEIGHTED_PARAMS_REAL_C(2.0)*a6);
   a1=(a1/a7);
   a1=(-a1);
   if (res[0]!=0) res[0][0]=a1;
   a1=arg[1]? arg[1][1] : 0;
   a2=(a2*a4);
   a1=(a1-a2);
-  a1=(2.*a1);
+  a1=(WEIGHTED_PARAMS_REAL_C(2.0)*a1);
   a1=(a1*a6);
   a0=(a0*a1);
-  a1=10.;
+  a1=WEIGHTED_PARAMS_REAL_C(10.0);
   a5=(a5*a3);
   a1=(a1*a5);
   a6=(a6*a1);
@@ -505,22 +518,22 @@ static int casadi_f15(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1, a2, a3;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[1]? arg[1][0] : 0;
-  a1=6.;
+  a1=WEIGHTED_PARAMS_REAL_C(6.0);
   a2=arg[2]? arg[2][2] : 0;
   a3=arg[0]? arg[0][0] : 0;
   a2=(a2*a3);
-  a3=sin(a2);
+  a3=WEIGHTED_PARAMS_SIN(a2);
   a3=(a1*a3);
   a0=(a0-a3);
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   a3=arg[2]? arg[2][1] : 0;
   a0=(a0*a3);
   if (res[0]!=0) res[0][0]=a0;
   a0=arg[1]? arg[1][1] : 0;
-  a2=cos(a2);
+  a2=WEIGHTED_PARAMS_COS(a2);
   a1=(a1*a2);
   a0=(a0-a1);
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   a0=(a0*a3);
   if (res[0]!=0) res[0][1]=a0;
   return 0;
@@ -531,9 +544,9 @@ static int casadi_f16(const casadi_real** arg, casadi_real** res, casadi_int* iw
   casadi_real a0, a1;
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][1] : 0;
-  a0=(2.*a0);
+  a0=(WEIGHTED_PARAMS_REAL_C(2.0)*a0);
   if (res[0]!=0) res[0][0]=a0;
-  a1=0.;
+  a1=WEIGHTED_PARAMS_REAL_C(0.0);
   if (res[0]!=0) res[0][1]=a1;
   if (res[0]!=0) res[0][2]=a1;
   if (res[0]!=0) res[0][3]=a0;
@@ -546,35 +559,35 @@ static int casadi_f17(const casadi_real** arg, casadi_real** res, casadi_int* iw
   (void)arg; (void)res; (void)iw; (void)w; (void)mem;
   a0=arg[2]? arg[2][0] : 0;
   a1=arg[1]? arg[1][0] : 0;
-  a2=6.;
+  a2=WEIGHTED_PARAMS_REAL_C(6.0);
   a3=arg[2]? arg[2][2] : 0;
   a4=arg[0]? arg[0][0] : 0;
   a4=(a3*a4);
-  a5=sin(a4);
+  a5=WEIGHTED_PARAMS_SIN(a4);
   a6=(a2*a5);
   a1=(a1-a6);
-  a1=(2.*a1);
+  a1=(WEIGHTED_PARAMS_REAL_C(2.0)*a1);
   a6=arg[2]? arg[2][1] : 0;
   a1=(a1*a6);
   a1=(a0*a1);
-  a4=cos(a4);
+  a4=WEIGHTED_PARAMS_COS(a4);
   a7=(a4*a3);
   a7=(a2*a7);
   a7=(-a7);
-  a7=(2.*a7);
+  a7=(WEIGHTED_PARAMS_REAL_C(2.0)*a7);
   a7=(a6*a7);
   a1=(a1+a7);
-  a7=(2.*a6);
+  a7=(WEIGHTED_PARAMS_REAL_C(2.0)*a6);
   a1=(a1/a7);
   a1=(-a1);
   if (res[0]!=0) res[0][0]=a1;
   a1=arg[1]? arg[1][1] : 0;
   a2=(a2*a4);
   a1=(a1-a2);
-  a1=(2.*a1);
+  a1=(WEIGHTED_PARAMS_REAL_C(2.0)*a1);
   a1=(a1*a6);
   a0=(a0*a1);
-  a1=12.;
+  a1=WEIGHTED_PARAMS_REAL_C(12.0);
   a5=(a5*a3);
   a1=(a1*a5);
   a6=(a6*a1);
@@ -594,7 +607,7 @@ static int casadi_f18(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a1=arg[0]? arg[0][1] : 0;
   a1=casadi_sq(a1);
   a0=(a0+a1);
-  a0=sqrt(a0);
+  a0=WEIGHTED_PARAMS_SQRT(a0);
   a1=arg[1]? arg[1][1] : 0;
   a1=(a0-a1);
   a1=casadi_sq(a1);
@@ -615,21 +628,21 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a01=arg[0]? arg[0][1] : 0;
   a01=casadi_sq(a01);
   a00=(a00+a01);
-  a01=sqrt(a00);
+  a01=WEIGHTED_PARAMS_SQRT(a00);
   a02=arg[1]? arg[1][0] : 0;
   a03=(a01<a02);
-  a04=2.;
+  a04=WEIGHTED_PARAMS_REAL_C(2.0);
   a00=(a00/a04);
-  a05=(2.*a02);
+  a05=(WEIGHTED_PARAMS_REAL_C(2.0)*a02);
   a06=arg[1]? arg[1][1] : 0;
   a05=(a05+a06);
   a07=(a05*a01);
   a00=(a00-a07);
   a07=casadi_sq(a02);
-  a08=(2.*a06);
+  a08=(WEIGHTED_PARAMS_REAL_C(2.0)*a06);
   a08=(a08*a02);
   a08=(a07+a08);
-  a09=log(a01);
+  a09=WEIGHTED_PARAMS_LOG(a01);
   a09=(a08*a09);
   a00=(a00+a09);
   a09=(a06*a07);
@@ -639,23 +652,23 @@ static int casadi_f19(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a01=(a01/a04);
   a10=(a05*a06);
   a01=(a01-a10);
-  a06=log(a06);
+  a06=WEIGHTED_PARAMS_LOG(a06);
   a06=(a08*a06);
   a01=(a01+a06);
   a01=(a01+a07);
   a00=(a00-a01);
-  a00=(a03?a00:0);
-  a03=(!a03);
+  a00=((a03!=0)?a00:0);
+  a03=(a03==0);
   a07=(a07/a04);
   a05=(a05*a02);
   a07=(a07-a05);
-  a05=log(a02);
+  a05=WEIGHTED_PARAMS_LOG(a02);
   a08=(a08*a05);
   a07=(a07+a08);
   a09=(a09/a02);
   a07=(a07+a09);
   a07=(a07-a01);
-  a03=(a03?a07:0);
+  a03=((a03!=0)?a07:0);
   a00=(a00+a03);
   if (res[0]!=0) res[0][0]=a00;
   return 0;
@@ -670,7 +683,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a2=arg[0]? arg[0][1] : 0;
   a3=casadi_sq(a2);
   a1=(a1+a3);
-  a1=sqrt(a1);
+  a1=WEIGHTED_PARAMS_SQRT(a1);
   a3=arg[1]? arg[1][1] : 0;
   a3=(a1-a3);
   a4=casadi_sq(a3);
@@ -682,7 +695,7 @@ static int casadi_f20(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a7=(a1*a4);
   a5=(a5*a4);
   a7=(a7-a5);
-  a3=(2.*a3);
+  a3=(WEIGHTED_PARAMS_REAL_C(2.0)*a3);
   a3=(a3/a6);
   a7=(a7+a3);
   a0=(a7*a0);
@@ -703,12 +716,12 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a2=arg[0]? arg[0][1] : 0;
   a3=casadi_sq(a2);
   a1=(a1+a3);
-  a1=sqrt(a1);
+  a1=WEIGHTED_PARAMS_SQRT(a1);
   a3=arg[1]? arg[1][0] : 0;
   a4=(a1<a3);
   a5=casadi_sq(a3);
   a6=arg[1]? arg[1][1] : 0;
-  a7=(2.*a6);
+  a7=(WEIGHTED_PARAMS_REAL_C(2.0)*a6);
   a7=(a7*a3);
   a7=(a5+a7);
   a7=(a7/a1);
@@ -716,17 +729,17 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
   a5=(a5/a1);
   a5=(a5/a1);
   a7=(a7-a5);
-  a3=(2.*a3);
+  a3=(WEIGHTED_PARAMS_REAL_C(2.0)*a3);
   a3=(a3+a6);
   a7=(a7-a3);
   a7=(a7+a1);
   a0=(a7*a0);
   a0=(a0/a1);
-  a0=(a4?a0:0);
+  a0=((a4!=0)?a0:0);
   if (res[0]!=0) res[0][0]=a0;
   a7=(a7*a2);
   a7=(a7/a1);
-  a4=(a4?a7:0);
+  a4=((a4!=0)?a7:0);
   if (res[0]!=0) res[0][1]=a4;
   return 0;
 }
@@ -737,7 +750,7 @@ static int casadi_f21(const casadi_real** arg, casadi_real** res, casadi_int* iw
 
 /* Kernel runners: the argument, result and work arrays are locals sized from
  * CasADi's own work-size report for each kernel. */
-static void weighted_params_run_g1(const double *t, const double *x, const double *prm, double *grad)
+static void weighted_params_run_g1(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -750,7 +763,7 @@ static void weighted_params_run_g1(const double *t, const double *x, const doubl
     casadi_f0(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_h1(const double *t, const double *x, const double *prm, double *hess)
+static void weighted_params_run_h1(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -763,7 +776,7 @@ static void weighted_params_run_h1(const double *t, const double *x, const doubl
     casadi_f1(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_p1(const double *t, const double *x, const double *prm, double *phi)
+static void weighted_params_run_p1(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -776,7 +789,7 @@ static void weighted_params_run_p1(const double *t, const double *x, const doubl
     casadi_f2(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_g2(const double *t, const double *x, const double *prm, double *grad)
+static void weighted_params_run_g2(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -789,7 +802,7 @@ static void weighted_params_run_g2(const double *t, const double *x, const doubl
     casadi_f3(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_h2(const double *t, const double *x, const double *prm, double *hess)
+static void weighted_params_run_h2(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -802,7 +815,7 @@ static void weighted_params_run_h2(const double *t, const double *x, const doubl
     casadi_f4(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_p2(const double *t, const double *x, const double *prm, double *phi)
+static void weighted_params_run_p2(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -815,7 +828,7 @@ static void weighted_params_run_p2(const double *t, const double *x, const doubl
     casadi_f5(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_g3(const double *t, const double *x, const double *prm, double *grad)
+static void weighted_params_run_g3(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -828,7 +841,7 @@ static void weighted_params_run_g3(const double *t, const double *x, const doubl
     casadi_f6(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_h3(const double *t, const double *x, const double *prm, double *hess)
+static void weighted_params_run_h3(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -841,7 +854,7 @@ static void weighted_params_run_h3(const double *t, const double *x, const doubl
     casadi_f7(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_p3(const double *t, const double *x, const double *prm, double *phi)
+static void weighted_params_run_p3(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -854,7 +867,7 @@ static void weighted_params_run_p3(const double *t, const double *x, const doubl
     casadi_f8(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_g4(const double *t, const double *x, const double *prm, double *grad)
+static void weighted_params_run_g4(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -867,7 +880,7 @@ static void weighted_params_run_g4(const double *t, const double *x, const doubl
     casadi_f9(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_h4(const double *t, const double *x, const double *prm, double *hess)
+static void weighted_params_run_h4(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -880,7 +893,7 @@ static void weighted_params_run_h4(const double *t, const double *x, const doubl
     casadi_f10(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_p4(const double *t, const double *x, const double *prm, double *phi)
+static void weighted_params_run_p4(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -893,7 +906,7 @@ static void weighted_params_run_p4(const double *t, const double *x, const doubl
     casadi_f11(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_g5(const double *t, const double *x, const double *prm, double *grad)
+static void weighted_params_run_g5(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -906,7 +919,7 @@ static void weighted_params_run_g5(const double *t, const double *x, const doubl
     casadi_f12(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_h5(const double *t, const double *x, const double *prm, double *hess)
+static void weighted_params_run_h5(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -919,7 +932,7 @@ static void weighted_params_run_h5(const double *t, const double *x, const doubl
     casadi_f13(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_p5(const double *t, const double *x, const double *prm, double *phi)
+static void weighted_params_run_p5(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -932,7 +945,7 @@ static void weighted_params_run_p5(const double *t, const double *x, const doubl
     casadi_f14(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_g6(const double *t, const double *x, const double *prm, double *grad)
+static void weighted_params_run_g6(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *grad)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -945,7 +958,7 @@ static void weighted_params_run_g6(const double *t, const double *x, const doubl
     casadi_f15(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_h6(const double *t, const double *x, const double *prm, double *hess)
+static void weighted_params_run_h6(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *hess)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -958,7 +971,7 @@ static void weighted_params_run_h6(const double *t, const double *x, const doubl
     casadi_f16(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_p6(const double *t, const double *x, const double *prm, double *phi)
+static void weighted_params_run_p6(const weighted_params_real *t, const weighted_params_real *x, const weighted_params_real *prm, weighted_params_real *phi)
 {
     const casadi_real *arg[3];
     casadi_real *res[1];
@@ -971,7 +984,7 @@ static void weighted_params_run_p6(const double *t, const double *x, const doubl
     casadi_f17(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_vi(const double *rel, const double *rd, double *value)
+static void weighted_params_run_vi(const weighted_params_real *rel, const weighted_params_real *rd, weighted_params_real *value)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -983,7 +996,7 @@ static void weighted_params_run_vi(const double *rel, const double *rd, double *
     casadi_f18(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_vo(const double *rel, const double *rd, double *value)
+static void weighted_params_run_vo(const weighted_params_real *rel, const weighted_params_real *rd, weighted_params_real *value)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -995,7 +1008,7 @@ static void weighted_params_run_vo(const double *rel, const double *rd, double *
     casadi_f19(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_dvi(const double *rel, const double *rd, double *out)
+static void weighted_params_run_dvi(const weighted_params_real *rel, const weighted_params_real *rd, weighted_params_real *out)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1007,7 +1020,7 @@ static void weighted_params_run_dvi(const double *rel, const double *rd, double 
     casadi_f20(arg, res, iw, w, 0);
 }
 
-static void weighted_params_run_dvo(const double *rel, const double *rd, double *out)
+static void weighted_params_run_dvo(const weighted_params_real *rel, const weighted_params_real *rd, weighted_params_real *out)
 {
     const casadi_real *arg[2];
     casadi_real *res[1];
@@ -1031,14 +1044,14 @@ static int weighted_params_class_of(int i)
     return 0;
 }
 
-static void weighted_params_fill(double *out, int n, double value)
+static void weighted_params_fill(weighted_params_real *out, int n, weighted_params_real value)
 {
     int k;
     for (k = 0; k < n; ++k) out[k] = value;
 }
 /* prm = [tau, the cost parameters of agent i] (NaN entries for i outside
  * 1..WEIGHTED_PARAMS_N), the run-time input of the agent kernels */
-static void weighted_params_prm(const weighted_params_params *p, int i, double *prm)
+static void weighted_params_prm(const weighted_params_params *p, int i, weighted_params_real *prm)
 {
     int ok = i >= 1 && i <= WEIGHTED_PARAMS_N;
     prm[0] = p->tau;
@@ -1046,9 +1059,9 @@ static void weighted_params_prm(const weighted_params_params *p, int i, double *
     prm[2] = p->omega;
 }
 
-void weighted_params_grad(const weighted_params_params *p, int i, double t, const double *x, double *grad)
+void weighted_params_grad(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *grad)
 {
-    double prm[3];
+    weighted_params_real prm[3];
     weighted_params_prm(p, i, prm);
     switch (weighted_params_class_of(i)) {
     case 1: weighted_params_run_g1(&t, x, prm, grad); return;
@@ -1061,9 +1074,9 @@ void weighted_params_grad(const weighted_params_params *p, int i, double t, cons
     }
 }
 
-void weighted_params_hessian(const weighted_params_params *p, int i, double t, const double *x, double *hess)
+void weighted_params_hessian(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *hess)
 {
-    double prm[3];
+    weighted_params_real prm[3];
     weighted_params_prm(p, i, prm);
     switch (weighted_params_class_of(i)) {
     case 1: weighted_params_run_h1(&t, x, prm, hess); return;
@@ -1076,9 +1089,9 @@ void weighted_params_hessian(const weighted_params_params *p, int i, double t, c
     }
 }
 
-void weighted_params_phi(const weighted_params_params *p, int i, double t, const double *x, const double *v, double *phi)
+void weighted_params_phi(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, const weighted_params_real *v, weighted_params_real *phi)
 {
-    double prm[3];
+    weighted_params_real prm[3];
     weighted_params_prm(p, i, prm);
     (void)v;
     switch (weighted_params_class_of(i)) {
@@ -1092,26 +1105,26 @@ void weighted_params_phi(const weighted_params_params *p, int i, double t, const
     }
 }
 
-void weighted_params_S(const weighted_params_params *p, int i, double t, const double *x, const double *v, double *S)
+void weighted_params_S(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, const weighted_params_real *v, weighted_params_real *S)
 {
-    double prm[3];
+    weighted_params_real prm[3];
     weighted_params_prm(p, i, prm);
     (void)t; (void)x; (void)v;
     switch (weighted_params_class_of(i)) {
-    case 1: weighted_params_fill(S, WEIGHTED_PARAMS_M, 0.0); return;
-    case 2: weighted_params_fill(S, WEIGHTED_PARAMS_M, 0.0); return;
-    case 3: weighted_params_fill(S, WEIGHTED_PARAMS_M, 0.0); return;
-    case 4: weighted_params_fill(S, WEIGHTED_PARAMS_M, 0.0); return;
-    case 5: weighted_params_fill(S, WEIGHTED_PARAMS_M, 0.0); return;
-    case 6: weighted_params_fill(S, WEIGHTED_PARAMS_M, 0.0); return;
+    case 1: weighted_params_fill(S, WEIGHTED_PARAMS_M, WEIGHTED_PARAMS_REAL_C(0.0)); return;
+    case 2: weighted_params_fill(S, WEIGHTED_PARAMS_M, WEIGHTED_PARAMS_REAL_C(0.0)); return;
+    case 3: weighted_params_fill(S, WEIGHTED_PARAMS_M, WEIGHTED_PARAMS_REAL_C(0.0)); return;
+    case 4: weighted_params_fill(S, WEIGHTED_PARAMS_M, WEIGHTED_PARAMS_REAL_C(0.0)); return;
+    case 5: weighted_params_fill(S, WEIGHTED_PARAMS_M, WEIGHTED_PARAMS_REAL_C(0.0)); return;
+    case 6: weighted_params_fill(S, WEIGHTED_PARAMS_M, WEIGHTED_PARAMS_REAL_C(0.0)); return;
     default: weighted_params_fill(S, WEIGHTED_PARAMS_M, NAN); return;
     }
 }
 
-double weighted_params_potential(const double *rel, int initial, double R, double d)
+weighted_params_real weighted_params_potential(const weighted_params_real *rel, int initial, weighted_params_real R, weighted_params_real d)
 {
-    double value;
-    double rd[2];
+    weighted_params_real value;
+    weighted_params_real rd[2];
     rd[0] = R;
     rd[1] = d;
     if (initial) weighted_params_run_vi(rel, rd, &value);
@@ -1119,9 +1132,9 @@ double weighted_params_potential(const double *rel, int initial, double R, doubl
     return value;
 }
 
-void weighted_params_potential_grad(const double *rel, int initial, double R, double d, double *out)
+void weighted_params_potential_grad(const weighted_params_real *rel, int initial, weighted_params_real R, weighted_params_real d, weighted_params_real *out)
 {
-    double rd[2];
+    weighted_params_real rd[2];
     rd[0] = R;
     rd[1] = d;
     if (initial) weighted_params_run_dvi(rel, rd, out);
@@ -1139,32 +1152,32 @@ void weighted_params_potential_grad(const double *rel, int initial, double R, do
  *   a  argument
  * Total ops: 3
  */
-static double weighted_params_sgn(double a)
+static weighted_params_real weighted_params_sgn(weighted_params_real a)
 {
-  return (double)((a > 0.0) - (a < 0.0));
+  return (weighted_params_real)((a > 0) - (a < 0));
 }
 
 /*
  * weighted_params_params_default: the spec's values of every field of weighted_params_params.
  * Total ops: 0 (stores)
  */
-static const double weighted_params_w_default[WEIGHTED_PARAMS_N] = {
-  1.0, 1.5, 2.0, 2.5, 3.0, 3.5
+static const weighted_params_real weighted_params_w_default[WEIGHTED_PARAMS_N] = {
+  WEIGHTED_PARAMS_REAL_C(1.0), WEIGHTED_PARAMS_REAL_C(1.5), WEIGHTED_PARAMS_REAL_C(2.0), WEIGHTED_PARAMS_REAL_C(2.5), WEIGHTED_PARAMS_REAL_C(3.0), WEIGHTED_PARAMS_REAL_C(3.5)
 };
 
 weighted_params_params weighted_params_params_default(void)
 {
   weighted_params_params p;
   int k;
-  p.alpha = 2.0;
-  p.beta = 5.0;
-  p.tau = 1.0;
-  p.R = 5.0;
-  p.d = 0.5;
+  p.alpha = WEIGHTED_PARAMS_REAL_C(2.0);
+  p.beta = WEIGHTED_PARAMS_REAL_C(5.0);
+  p.tau = WEIGHTED_PARAMS_REAL_C(1.0);
+  p.R = WEIGHTED_PARAMS_REAL_C(5.0);
+  p.d = WEIGHTED_PARAMS_REAL_C(0.5);
   for (k = 0; k < (int)(sizeof p.w / sizeof p.w[0]); ++k) {
     p.w[k] = weighted_params_w_default[k];
   }
-  p.omega = 0.2;
+  p.omega = WEIGHTED_PARAMS_REAL_C(0.2);
   return p;
 }
 
@@ -1174,7 +1187,7 @@ weighted_params_params weighted_params_params_default(void)
  * outside 1..WEIGHTED_PARAMS_N.
  * Total ops: 0 (plus the range test)
  */
-double weighted_params_pair_spacing(const weighted_params_params *p, int i, int j)
+weighted_params_real weighted_params_pair_spacing(const weighted_params_params *p, int i, int j)
 {
   if (i < 1 || i > WEIGHTED_PARAMS_N || j < 1 || j > WEIGHTED_PARAMS_N) {
     return NAN;
@@ -1193,15 +1206,15 @@ double weighted_params_pair_spacing(const weighted_params_params *p, int i, int 
  *   w        unused (may be NULL; the velocity sum is a double-integrator term)
  * Total ops: 2*n plus n calls of weighted_params_potential_grad
  */
-void weighted_params_control_sums(const weighted_params_params *p, int i, const weighted_params_neighbours *nb, double *s, double *w)
+void weighted_params_control_sums(const weighted_params_params *p, int i, const weighted_params_neighbours *nb, weighted_params_real *s, weighted_params_real *w)
 {
-  double g[WEIGHTED_PARAMS_M];
-  const double *row = nb->rel_x;
+  weighted_params_real g[WEIGHTED_PARAMS_M];
+  const weighted_params_real *row = nb->rel_x;
   const int n = nb->n;
   int j, k;
   (void)w;
   for (k = 0; k < WEIGHTED_PARAMS_M; ++k) {
-    s[k] = 0.0;
+    s[k] = WEIGHTED_PARAMS_REAL_C(0.0);
   }
   for (j = 0; j < n; ++j, row += WEIGHTED_PARAMS_M) {
     weighted_params_potential_grad(row, nb->initial[j], p->R, weighted_params_pair_spacing(p, i, nb->ids[j]), g);
@@ -1225,8 +1238,8 @@ void weighted_params_control_sums(const weighted_params_params *p, int i, const 
  *   u      [M] output
  * Total ops: 10
  */
-void weighted_params_control_assemble(const double *s, const double *w, const double *sigma,
-    const double *phi, double alpha, double beta, double *u)
+void weighted_params_control_assemble(const weighted_params_real *s, const weighted_params_real *w, const weighted_params_real *sigma,
+    const weighted_params_real *phi, weighted_params_real alpha, weighted_params_real beta, weighted_params_real *u)
 {
   int k;
   (void)w;
@@ -1251,12 +1264,12 @@ void weighted_params_control_assemble(const double *s, const double *w, const do
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 16 + 2*n plus weighted_params_phi and n calls of weighted_params_potential_grad
  */
-void weighted_params_control_gains(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, double alpha,
-    double beta, double *u)
+void weighted_params_control_gains(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, weighted_params_real alpha,
+    weighted_params_real beta, weighted_params_real *u)
 {
-  double s[WEIGHTED_PARAMS_M];
-  double sigma[WEIGHTED_PARAMS_M];
-  double phi[WEIGHTED_PARAMS_M];
+  weighted_params_real s[WEIGHTED_PARAMS_M];
+  weighted_params_real sigma[WEIGHTED_PARAMS_M];
+  weighted_params_real phi[WEIGHTED_PARAMS_M];
   int k;
   weighted_params_control_sums(p, ag->i, nb, s, 0);
   for (k = 0; k < WEIGHTED_PARAMS_M; ++k) {
@@ -1271,7 +1284,7 @@ void weighted_params_control_gains(const weighted_params_params *p, const weight
  * p->beta (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus weighted_params_phi and n calls of weighted_params_potential_grad
  */
-void weighted_params_control(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, double *u)
+void weighted_params_control(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, weighted_params_real *u)
 {
   weighted_params_control_gains(p, ag, nb, p->alpha, p->beta, u);
 }

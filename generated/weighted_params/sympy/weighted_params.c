@@ -10,6 +10,19 @@
 
 #include "weighted_params.h"
 
+/* the <math.h> functions this file calls, in the real type of weighted_params.h */
+#if WEIGHTED_PARAMS_FLOAT
+#define WEIGHTED_PARAMS_COS  cosf
+#define WEIGHTED_PARAMS_LOG  logf
+#define WEIGHTED_PARAMS_SIN  sinf
+#define WEIGHTED_PARAMS_SQRT sqrtf
+#else
+#define WEIGHTED_PARAMS_COS  cos
+#define WEIGHTED_PARAMS_LOG  log
+#define WEIGHTED_PARAMS_SIN  sin
+#define WEIGHTED_PARAMS_SQRT sqrt
+#endif
+
 /*
  * weighted_params_fill: out[k] = value for k = 0..count-1.
  *   out    [count] output
@@ -17,7 +30,7 @@
  *   value  value stored (NAN for an agent index outside 1..WEIGHTED_PARAMS_N)
  * Total ops: 0 (count stores)
  */
-static void weighted_params_fill(double *out, int count, double value)
+static void weighted_params_fill(weighted_params_real *out, int count, weighted_params_real value)
 {
   int k;
   for (k = 0; k < count; ++k) {
@@ -34,10 +47,10 @@ static void weighted_params_fill(double *out, int count, double value)
  * V(r) = (-d + r)**2/(r*(R - r))
  * Total ops: 8
  */
-static double weighted_params_potential_initial(double r, double R, double d)
+static weighted_params_real weighted_params_potential_initial(weighted_params_real r, weighted_params_real R, weighted_params_real d)
 {
-  const double tmp0 = -r;
-  const double tmp1 = -tmp0 - d;
+  const weighted_params_real tmp0 = -r;
+  const weighted_params_real tmp1 = -tmp0 - d;
   return (tmp1*tmp1)/(r*(tmp0 + R));
 }
 
@@ -51,13 +64,13 @@ static double weighted_params_potential_initial(double r, double R, double d)
  * V'(r) = (-d + r)*(R*(d + r) - 2*d*r)/(r**2*(R - r)**2)
  * Total ops: 22
  */
-static void weighted_params_potential_grad_initial(const double *rel, double R, double d, double *out)
+static void weighted_params_potential_grad_initial(const weighted_params_real *rel, weighted_params_real R, weighted_params_real d, weighted_params_real *out)
 {
-  const double tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
-  const double tmp1 = sqrt(tmp0);
-  const double tmp2 = -tmp1;
-  const double tmp3 = tmp2 + R;
-  const double tmp4 = (-tmp2 - d)*(R*(tmp1 + d) - 2.0*tmp1*d)/((tmp0*sqrt(tmp0))*(tmp3*tmp3));
+  const weighted_params_real tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
+  const weighted_params_real tmp1 = WEIGHTED_PARAMS_SQRT(tmp0);
+  const weighted_params_real tmp2 = -tmp1;
+  const weighted_params_real tmp3 = tmp2 + R;
+  const weighted_params_real tmp4 = (-tmp2 - d)*(R*(tmp1 + d) - WEIGHTED_PARAMS_REAL_C(2.0)*tmp1*d)/((tmp0*WEIGHTED_PARAMS_SQRT(tmp0))*(tmp3*tmp3));
   out[0] = tmp4*rel[0];
   out[1] = tmp4*rel[1];
 }
@@ -72,15 +85,15 @@ static void weighted_params_potential_grad_initial(const double *rel, double R, 
  *    d) - d**2/2 + d*(2*R + d) + (R**2 + 2*R*d)*log(R) - (R**2 + 2*R*d)*log(d), True))
  * Total ops: 45
  */
-static double weighted_params_potential_other(double r, double R, double d)
+static weighted_params_real weighted_params_potential_other(weighted_params_real r, weighted_params_real R, weighted_params_real d)
 {
-  const double tmp0 = R*R;
-  const double tmp1 = 0.5*(d*d);
-  const double tmp2 = 2.0*R;
-  const double tmp3 = tmp2 + d;
-  const double tmp4 = tmp0 + tmp2*d;
-  const double tmp5 = tmp4*log(d);
-  return ((R > r) ? (0.5*(r*r) - tmp0 - tmp1 - tmp5 + tmp3*d + tmp4*log(r) - tmp3*r + tmp0*d/r) : (-tmp1 - tmp5 - 0.5*tmp0 + tmp3*d + tmp4*log(R) + R*d - tmp3*R));
+  const weighted_params_real tmp0 = R*R;
+  const weighted_params_real tmp1 = WEIGHTED_PARAMS_REAL_C(0.5)*(d*d);
+  const weighted_params_real tmp2 = WEIGHTED_PARAMS_REAL_C(2.0)*R;
+  const weighted_params_real tmp3 = tmp2 + d;
+  const weighted_params_real tmp4 = tmp0 + tmp2*d;
+  const weighted_params_real tmp5 = tmp4*WEIGHTED_PARAMS_LOG(d);
+  return ((R > r) ? (WEIGHTED_PARAMS_REAL_C(0.5)*(r*r) - tmp0 - tmp1 - tmp5 + tmp3*d + tmp4*WEIGHTED_PARAMS_LOG(r) - tmp3*r + tmp0*d/r) : (-tmp1 - tmp5 - WEIGHTED_PARAMS_REAL_C(0.5)*tmp0 + tmp3*d + tmp4*WEIGHTED_PARAMS_LOG(R) + R*d - tmp3*R));
 }
 
 /*
@@ -93,16 +106,16 @@ static double weighted_params_potential_other(double r, double R, double d)
  * V'(r) = (R - r)**2*(-d + r)/r**2
  * Total ops: 19
  */
-static void weighted_params_potential_grad_other(const double *rel, double R, double d, double *out)
+static void weighted_params_potential_grad_other(const weighted_params_real *rel, weighted_params_real R, weighted_params_real d, weighted_params_real *out)
 {
-  const double tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
-  const double tmp1 = sqrt(tmp0);
-  const double tmp2 = -tmp1;
-  const double tmp3 = tmp2 + R;
-  const double tmp4 = (tmp3*tmp3)*(-tmp2 - d)/(tmp0*sqrt(tmp0));
+  const weighted_params_real tmp0 = rel[0]*rel[0] + rel[1]*rel[1];
+  const weighted_params_real tmp1 = WEIGHTED_PARAMS_SQRT(tmp0);
+  const weighted_params_real tmp2 = -tmp1;
+  const weighted_params_real tmp3 = tmp2 + R;
+  const weighted_params_real tmp4 = (tmp3*tmp3)*(-tmp2 - d)/(tmp0*WEIGHTED_PARAMS_SQRT(tmp0));
   const int tmp5 = R > tmp1;
-  out[0] = ((tmp5) ? (tmp4*rel[0]) : (0.0));
-  out[1] = ((tmp5) ? (tmp4*rel[1]) : (0.0));
+  out[0] = ((tmp5) ? (tmp4*rel[0]) : (WEIGHTED_PARAMS_REAL_C(0.0)));
+  out[1] = ((tmp5) ? (tmp4*rel[1]) : (WEIGHTED_PARAMS_REAL_C(0.0)));
 }
 
 /*
@@ -114,9 +127,9 @@ static void weighted_params_potential_grad_other(const double *rel, double R, do
  *   d        desired spacing d_ij of the pair
  * Total ops: 4 + V
  */
-double weighted_params_potential(const double *rel, int initial, double R, double d)
+weighted_params_real weighted_params_potential(const weighted_params_real *rel, int initial, weighted_params_real R, weighted_params_real d)
 {
-  const double r = sqrt(rel[0]*rel[0] + rel[1]*rel[1]);
+  const weighted_params_real r = WEIGHTED_PARAMS_SQRT(rel[0]*rel[0] + rel[1]*rel[1]);
   return initial ? weighted_params_potential_initial(r, R, d) : weighted_params_potential_other(r, R, d);
 }
 
@@ -130,7 +143,7 @@ double weighted_params_potential(const double *rel, int initial, double R, doubl
  *   out      [M] output: dV_ij/dx_i (= -dV_ij/dx_j)
  * Total ops: 22
  */
-void weighted_params_potential_grad(const double *rel, int initial, double R, double d, double *out)
+void weighted_params_potential_grad(const weighted_params_real *rel, int initial, weighted_params_real R, weighted_params_real d, weighted_params_real *out)
 {
   if (initial) {
     weighted_params_potential_grad_initial(rel, R, d, out);
@@ -149,13 +162,13 @@ void weighted_params_potential_grad(const double *rel, int initial, double R, do
  * f_i = w*((rx - sin(omega*t))**2 + (ry - cos(omega*t))**2)
  * Total ops: 11
  */
-static void weighted_params_grad_agent1(const weighted_params_params *p, int i, double t, const double *x, double *grad)
+static void weighted_params_grad_agent1(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *grad)
 {
-  const double prm_w = p->w[i - 1];
-  const double prm_omega = p->omega;
-  const double tmp0 = prm_omega*t;
-  grad[0] = prm_w*(-2.0*sin(tmp0) + 2.0*x[0]);
-  grad[1] = prm_w*(-2.0*cos(tmp0) + 2.0*x[1]);
+  const weighted_params_real prm_w = p->w[i - 1];
+  const weighted_params_real prm_omega = p->omega;
+  const weighted_params_real tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-WEIGHTED_PARAMS_REAL_C(2.0)*WEIGHTED_PARAMS_SIN(tmp0) + WEIGHTED_PARAMS_REAL_C(2.0)*x[0]);
+  grad[1] = prm_w*(-WEIGHTED_PARAMS_REAL_C(2.0)*WEIGHTED_PARAMS_COS(tmp0) + WEIGHTED_PARAMS_REAL_C(2.0)*x[1]);
 }
 
 /*
@@ -168,13 +181,13 @@ static void weighted_params_grad_agent1(const weighted_params_params *p, int i, 
  * f_i = w*((rx - 2*sin(omega*t))**2 + (ry - 2*cos(omega*t))**2)
  * Total ops: 11
  */
-static void weighted_params_grad_agent2(const weighted_params_params *p, int i, double t, const double *x, double *grad)
+static void weighted_params_grad_agent2(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *grad)
 {
-  const double prm_w = p->w[i - 1];
-  const double prm_omega = p->omega;
-  const double tmp0 = prm_omega*t;
-  grad[0] = prm_w*(-4.0*sin(tmp0) + 2.0*x[0]);
-  grad[1] = prm_w*(-4.0*cos(tmp0) + 2.0*x[1]);
+  const weighted_params_real prm_w = p->w[i - 1];
+  const weighted_params_real prm_omega = p->omega;
+  const weighted_params_real tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-WEIGHTED_PARAMS_REAL_C(4.0)*WEIGHTED_PARAMS_SIN(tmp0) + WEIGHTED_PARAMS_REAL_C(2.0)*x[0]);
+  grad[1] = prm_w*(-WEIGHTED_PARAMS_REAL_C(4.0)*WEIGHTED_PARAMS_COS(tmp0) + WEIGHTED_PARAMS_REAL_C(2.0)*x[1]);
 }
 
 /*
@@ -187,13 +200,13 @@ static void weighted_params_grad_agent2(const weighted_params_params *p, int i, 
  * f_i = w*((rx - 3*sin(omega*t))**2 + (ry - 3*cos(omega*t))**2)
  * Total ops: 11
  */
-static void weighted_params_grad_agent3(const weighted_params_params *p, int i, double t, const double *x, double *grad)
+static void weighted_params_grad_agent3(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *grad)
 {
-  const double prm_w = p->w[i - 1];
-  const double prm_omega = p->omega;
-  const double tmp0 = prm_omega*t;
-  grad[0] = prm_w*(-6.0*sin(tmp0) + 2.0*x[0]);
-  grad[1] = prm_w*(-6.0*cos(tmp0) + 2.0*x[1]);
+  const weighted_params_real prm_w = p->w[i - 1];
+  const weighted_params_real prm_omega = p->omega;
+  const weighted_params_real tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-WEIGHTED_PARAMS_REAL_C(6.0)*WEIGHTED_PARAMS_SIN(tmp0) + WEIGHTED_PARAMS_REAL_C(2.0)*x[0]);
+  grad[1] = prm_w*(-WEIGHTED_PARAMS_REAL_C(6.0)*WEIGHTED_PARAMS_COS(tmp0) + WEIGHTED_PARAMS_REAL_C(2.0)*x[1]);
 }
 
 /*
@@ -206,13 +219,13 @@ static void weighted_params_grad_agent3(const weighted_params_params *p, int i, 
  * f_i = w*((rx - 4*sin(omega*t))**2 + (ry - 4*cos(omega*t))**2)
  * Total ops: 11
  */
-static void weighted_params_grad_agent4(const weighted_params_params *p, int i, double t, const double *x, double *grad)
+static void weighted_params_grad_agent4(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *grad)
 {
-  const double prm_w = p->w[i - 1];
-  const double prm_omega = p->omega;
-  const double tmp0 = prm_omega*t;
-  grad[0] = prm_w*(-8.0*sin(tmp0) + 2.0*x[0]);
-  grad[1] = prm_w*(-8.0*cos(tmp0) + 2.0*x[1]);
+  const weighted_params_real prm_w = p->w[i - 1];
+  const weighted_params_real prm_omega = p->omega;
+  const weighted_params_real tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-WEIGHTED_PARAMS_REAL_C(8.0)*WEIGHTED_PARAMS_SIN(tmp0) + WEIGHTED_PARAMS_REAL_C(2.0)*x[0]);
+  grad[1] = prm_w*(-WEIGHTED_PARAMS_REAL_C(8.0)*WEIGHTED_PARAMS_COS(tmp0) + WEIGHTED_PARAMS_REAL_C(2.0)*x[1]);
 }
 
 /*
@@ -225,13 +238,13 @@ static void weighted_params_grad_agent4(const weighted_params_params *p, int i, 
  * f_i = w*((rx - 5*sin(omega*t))**2 + (ry - 5*cos(omega*t))**2)
  * Total ops: 11
  */
-static void weighted_params_grad_agent5(const weighted_params_params *p, int i, double t, const double *x, double *grad)
+static void weighted_params_grad_agent5(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *grad)
 {
-  const double prm_w = p->w[i - 1];
-  const double prm_omega = p->omega;
-  const double tmp0 = prm_omega*t;
-  grad[0] = prm_w*(-10.0*sin(tmp0) + 2.0*x[0]);
-  grad[1] = prm_w*(-10.0*cos(tmp0) + 2.0*x[1]);
+  const weighted_params_real prm_w = p->w[i - 1];
+  const weighted_params_real prm_omega = p->omega;
+  const weighted_params_real tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-WEIGHTED_PARAMS_REAL_C(10.0)*WEIGHTED_PARAMS_SIN(tmp0) + WEIGHTED_PARAMS_REAL_C(2.0)*x[0]);
+  grad[1] = prm_w*(-WEIGHTED_PARAMS_REAL_C(10.0)*WEIGHTED_PARAMS_COS(tmp0) + WEIGHTED_PARAMS_REAL_C(2.0)*x[1]);
 }
 
 /*
@@ -244,13 +257,13 @@ static void weighted_params_grad_agent5(const weighted_params_params *p, int i, 
  * f_i = w*((rx - 6*sin(omega*t))**2 + (ry - 6*cos(omega*t))**2)
  * Total ops: 11
  */
-static void weighted_params_grad_agent6(const weighted_params_params *p, int i, double t, const double *x, double *grad)
+static void weighted_params_grad_agent6(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *grad)
 {
-  const double prm_w = p->w[i - 1];
-  const double prm_omega = p->omega;
-  const double tmp0 = prm_omega*t;
-  grad[0] = prm_w*(-12.0*sin(tmp0) + 2.0*x[0]);
-  grad[1] = prm_w*(-12.0*cos(tmp0) + 2.0*x[1]);
+  const weighted_params_real prm_w = p->w[i - 1];
+  const weighted_params_real prm_omega = p->omega;
+  const weighted_params_real tmp0 = prm_omega*t;
+  grad[0] = prm_w*(-WEIGHTED_PARAMS_REAL_C(12.0)*WEIGHTED_PARAMS_SIN(tmp0) + WEIGHTED_PARAMS_REAL_C(2.0)*x[0]);
+  grad[1] = prm_w*(-WEIGHTED_PARAMS_REAL_C(12.0)*WEIGHTED_PARAMS_COS(tmp0) + WEIGHTED_PARAMS_REAL_C(2.0)*x[1]);
 }
 
 /*
@@ -267,7 +280,7 @@ static void weighted_params_grad_agent6(const weighted_params_params *p, int i, 
  *    weighted_params_grad_agent6.
  * Total ops: 11
  */
-void weighted_params_grad(const weighted_params_params *p, int i, double t, const double *x, double *grad)
+void weighted_params_grad(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *grad)
 {
   if (i < 1 || i > WEIGHTED_PARAMS_N) {
     weighted_params_fill(grad, 2, NAN);
@@ -307,15 +320,15 @@ void weighted_params_grad(const weighted_params_params *p, int i, double t, cons
  * f_i = w*((rx - sin(omega*t))**2 + (ry - cos(omega*t))**2)
  * Total ops: 1
  */
-static void weighted_params_hessian_agent1(const weighted_params_params *p, int i, double t, const double *x, double *hess)
+static void weighted_params_hessian_agent1(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *hess)
 {
   (void)t;
   (void)x;
-  const double prm_w = p->w[i - 1];
-  const double tmp0 = 2.0*prm_w;
+  const weighted_params_real prm_w = p->w[i - 1];
+  const weighted_params_real tmp0 = WEIGHTED_PARAMS_REAL_C(2.0)*prm_w;
   hess[0] = tmp0;
-  hess[1] = 0.0;
-  hess[2] = 0.0;
+  hess[1] = WEIGHTED_PARAMS_REAL_C(0.0);
+  hess[2] = WEIGHTED_PARAMS_REAL_C(0.0);
   hess[3] = tmp0;
 }
 
@@ -329,7 +342,7 @@ static void weighted_params_hessian_agent1(const weighted_params_params *p, int 
  * All agents share weighted_params_hessian_agent1.
  * Total ops: 1
  */
-void weighted_params_hessian(const weighted_params_params *p, int i, double t, const double *x, double *hess)
+void weighted_params_hessian(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *hess)
 {
   if (i < 1 || i > WEIGHTED_PARAMS_N) {
     weighted_params_fill(hess, 4, NAN);
@@ -348,20 +361,20 @@ void weighted_params_hessian(const weighted_params_params *p, int i, double t, c
  * f_i = w*((rx - sin(omega*t))**2 + (ry - cos(omega*t))**2)
  * Total ops: 24
  */
-static void weighted_params_phi_agent1(const weighted_params_params *p, int i, double t, const double *x, double *phi)
+static void weighted_params_phi_agent1(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *phi)
 {
-  const double prm_tau = p->tau;
-  const double prm_w = p->w[i - 1];
-  const double prm_omega = p->omega;
-  const double tmp0 = 2.0*prm_w;
-  const double tmp1 = prm_omega*t;
-  const double tmp2 = cos(tmp1);
-  const double tmp3 = tmp0*prm_omega;
-  const double tmp4 = sin(tmp1);
-  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-2.0*tmp4 + 2.0*x[0]);
-  const double tmp6 = tmp5/tmp0;
-  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-2.0*tmp2 + 2.0*x[1]);
-  const double tmp8 = tmp7/tmp0;
+  const weighted_params_real prm_tau = p->tau;
+  const weighted_params_real prm_w = p->w[i - 1];
+  const weighted_params_real prm_omega = p->omega;
+  const weighted_params_real tmp0 = WEIGHTED_PARAMS_REAL_C(2.0)*prm_w;
+  const weighted_params_real tmp1 = prm_omega*t;
+  const weighted_params_real tmp2 = WEIGHTED_PARAMS_COS(tmp1);
+  const weighted_params_real tmp3 = tmp0*prm_omega;
+  const weighted_params_real tmp4 = WEIGHTED_PARAMS_SIN(tmp1);
+  const weighted_params_real tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-WEIGHTED_PARAMS_REAL_C(2.0)*tmp4 + WEIGHTED_PARAMS_REAL_C(2.0)*x[0]);
+  const weighted_params_real tmp6 = tmp5/tmp0;
+  const weighted_params_real tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-WEIGHTED_PARAMS_REAL_C(2.0)*tmp2 + WEIGHTED_PARAMS_REAL_C(2.0)*x[1]);
+  const weighted_params_real tmp8 = tmp7/tmp0;
   phi[0] = -tmp6;
   phi[1] = -tmp8;
 }
@@ -376,20 +389,20 @@ static void weighted_params_phi_agent1(const weighted_params_params *p, int i, d
  * f_i = w*((rx - 2*sin(omega*t))**2 + (ry - 2*cos(omega*t))**2)
  * Total ops: 26
  */
-static void weighted_params_phi_agent2(const weighted_params_params *p, int i, double t, const double *x, double *phi)
+static void weighted_params_phi_agent2(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *phi)
 {
-  const double prm_tau = p->tau;
-  const double prm_w = p->w[i - 1];
-  const double prm_omega = p->omega;
-  const double tmp0 = 2.0*prm_w;
-  const double tmp1 = prm_omega*t;
-  const double tmp2 = 4.0*cos(tmp1);
-  const double tmp3 = prm_omega*prm_w;
-  const double tmp4 = 4.0*sin(tmp1);
-  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + 2.0*x[0]);
-  const double tmp6 = tmp5/tmp0;
-  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + 2.0*x[1]);
-  const double tmp8 = tmp7/tmp0;
+  const weighted_params_real prm_tau = p->tau;
+  const weighted_params_real prm_w = p->w[i - 1];
+  const weighted_params_real prm_omega = p->omega;
+  const weighted_params_real tmp0 = WEIGHTED_PARAMS_REAL_C(2.0)*prm_w;
+  const weighted_params_real tmp1 = prm_omega*t;
+  const weighted_params_real tmp2 = WEIGHTED_PARAMS_REAL_C(4.0)*WEIGHTED_PARAMS_COS(tmp1);
+  const weighted_params_real tmp3 = prm_omega*prm_w;
+  const weighted_params_real tmp4 = WEIGHTED_PARAMS_REAL_C(4.0)*WEIGHTED_PARAMS_SIN(tmp1);
+  const weighted_params_real tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + WEIGHTED_PARAMS_REAL_C(2.0)*x[0]);
+  const weighted_params_real tmp6 = tmp5/tmp0;
+  const weighted_params_real tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + WEIGHTED_PARAMS_REAL_C(2.0)*x[1]);
+  const weighted_params_real tmp8 = tmp7/tmp0;
   phi[0] = -tmp6;
   phi[1] = -tmp8;
 }
@@ -404,20 +417,20 @@ static void weighted_params_phi_agent2(const weighted_params_params *p, int i, d
  * f_i = w*((rx - 3*sin(omega*t))**2 + (ry - 3*cos(omega*t))**2)
  * Total ops: 26
  */
-static void weighted_params_phi_agent3(const weighted_params_params *p, int i, double t, const double *x, double *phi)
+static void weighted_params_phi_agent3(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *phi)
 {
-  const double prm_tau = p->tau;
-  const double prm_w = p->w[i - 1];
-  const double prm_omega = p->omega;
-  const double tmp0 = 2.0*prm_w;
-  const double tmp1 = prm_omega*t;
-  const double tmp2 = 6.0*cos(tmp1);
-  const double tmp3 = prm_omega*prm_w;
-  const double tmp4 = 6.0*sin(tmp1);
-  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + 2.0*x[0]);
-  const double tmp6 = tmp5/tmp0;
-  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + 2.0*x[1]);
-  const double tmp8 = tmp7/tmp0;
+  const weighted_params_real prm_tau = p->tau;
+  const weighted_params_real prm_w = p->w[i - 1];
+  const weighted_params_real prm_omega = p->omega;
+  const weighted_params_real tmp0 = WEIGHTED_PARAMS_REAL_C(2.0)*prm_w;
+  const weighted_params_real tmp1 = prm_omega*t;
+  const weighted_params_real tmp2 = WEIGHTED_PARAMS_REAL_C(6.0)*WEIGHTED_PARAMS_COS(tmp1);
+  const weighted_params_real tmp3 = prm_omega*prm_w;
+  const weighted_params_real tmp4 = WEIGHTED_PARAMS_REAL_C(6.0)*WEIGHTED_PARAMS_SIN(tmp1);
+  const weighted_params_real tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + WEIGHTED_PARAMS_REAL_C(2.0)*x[0]);
+  const weighted_params_real tmp6 = tmp5/tmp0;
+  const weighted_params_real tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + WEIGHTED_PARAMS_REAL_C(2.0)*x[1]);
+  const weighted_params_real tmp8 = tmp7/tmp0;
   phi[0] = -tmp6;
   phi[1] = -tmp8;
 }
@@ -432,20 +445,20 @@ static void weighted_params_phi_agent3(const weighted_params_params *p, int i, d
  * f_i = w*((rx - 4*sin(omega*t))**2 + (ry - 4*cos(omega*t))**2)
  * Total ops: 26
  */
-static void weighted_params_phi_agent4(const weighted_params_params *p, int i, double t, const double *x, double *phi)
+static void weighted_params_phi_agent4(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *phi)
 {
-  const double prm_tau = p->tau;
-  const double prm_w = p->w[i - 1];
-  const double prm_omega = p->omega;
-  const double tmp0 = 2.0*prm_w;
-  const double tmp1 = prm_omega*t;
-  const double tmp2 = 8.0*cos(tmp1);
-  const double tmp3 = prm_omega*prm_w;
-  const double tmp4 = 8.0*sin(tmp1);
-  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + 2.0*x[0]);
-  const double tmp6 = tmp5/tmp0;
-  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + 2.0*x[1]);
-  const double tmp8 = tmp7/tmp0;
+  const weighted_params_real prm_tau = p->tau;
+  const weighted_params_real prm_w = p->w[i - 1];
+  const weighted_params_real prm_omega = p->omega;
+  const weighted_params_real tmp0 = WEIGHTED_PARAMS_REAL_C(2.0)*prm_w;
+  const weighted_params_real tmp1 = prm_omega*t;
+  const weighted_params_real tmp2 = WEIGHTED_PARAMS_REAL_C(8.0)*WEIGHTED_PARAMS_COS(tmp1);
+  const weighted_params_real tmp3 = prm_omega*prm_w;
+  const weighted_params_real tmp4 = WEIGHTED_PARAMS_REAL_C(8.0)*WEIGHTED_PARAMS_SIN(tmp1);
+  const weighted_params_real tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + WEIGHTED_PARAMS_REAL_C(2.0)*x[0]);
+  const weighted_params_real tmp6 = tmp5/tmp0;
+  const weighted_params_real tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + WEIGHTED_PARAMS_REAL_C(2.0)*x[1]);
+  const weighted_params_real tmp8 = tmp7/tmp0;
   phi[0] = -tmp6;
   phi[1] = -tmp8;
 }
@@ -460,20 +473,20 @@ static void weighted_params_phi_agent4(const weighted_params_params *p, int i, d
  * f_i = w*((rx - 5*sin(omega*t))**2 + (ry - 5*cos(omega*t))**2)
  * Total ops: 26
  */
-static void weighted_params_phi_agent5(const weighted_params_params *p, int i, double t, const double *x, double *phi)
+static void weighted_params_phi_agent5(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *phi)
 {
-  const double prm_tau = p->tau;
-  const double prm_w = p->w[i - 1];
-  const double prm_omega = p->omega;
-  const double tmp0 = 2.0*prm_w;
-  const double tmp1 = prm_omega*t;
-  const double tmp2 = 10.0*cos(tmp1);
-  const double tmp3 = prm_omega*prm_w;
-  const double tmp4 = 10.0*sin(tmp1);
-  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + 2.0*x[0]);
-  const double tmp6 = tmp5/tmp0;
-  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + 2.0*x[1]);
-  const double tmp8 = tmp7/tmp0;
+  const weighted_params_real prm_tau = p->tau;
+  const weighted_params_real prm_w = p->w[i - 1];
+  const weighted_params_real prm_omega = p->omega;
+  const weighted_params_real tmp0 = WEIGHTED_PARAMS_REAL_C(2.0)*prm_w;
+  const weighted_params_real tmp1 = prm_omega*t;
+  const weighted_params_real tmp2 = WEIGHTED_PARAMS_REAL_C(10.0)*WEIGHTED_PARAMS_COS(tmp1);
+  const weighted_params_real tmp3 = prm_omega*prm_w;
+  const weighted_params_real tmp4 = WEIGHTED_PARAMS_REAL_C(10.0)*WEIGHTED_PARAMS_SIN(tmp1);
+  const weighted_params_real tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + WEIGHTED_PARAMS_REAL_C(2.0)*x[0]);
+  const weighted_params_real tmp6 = tmp5/tmp0;
+  const weighted_params_real tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + WEIGHTED_PARAMS_REAL_C(2.0)*x[1]);
+  const weighted_params_real tmp8 = tmp7/tmp0;
   phi[0] = -tmp6;
   phi[1] = -tmp8;
 }
@@ -488,20 +501,20 @@ static void weighted_params_phi_agent5(const weighted_params_params *p, int i, d
  * f_i = w*((rx - 6*sin(omega*t))**2 + (ry - 6*cos(omega*t))**2)
  * Total ops: 26
  */
-static void weighted_params_phi_agent6(const weighted_params_params *p, int i, double t, const double *x, double *phi)
+static void weighted_params_phi_agent6(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *phi)
 {
-  const double prm_tau = p->tau;
-  const double prm_w = p->w[i - 1];
-  const double prm_omega = p->omega;
-  const double tmp0 = 2.0*prm_w;
-  const double tmp1 = prm_omega*t;
-  const double tmp2 = 12.0*cos(tmp1);
-  const double tmp3 = prm_omega*prm_w;
-  const double tmp4 = 12.0*sin(tmp1);
-  const double tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + 2.0*x[0]);
-  const double tmp6 = tmp5/tmp0;
-  const double tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + 2.0*x[1]);
-  const double tmp8 = tmp7/tmp0;
+  const weighted_params_real prm_tau = p->tau;
+  const weighted_params_real prm_w = p->w[i - 1];
+  const weighted_params_real prm_omega = p->omega;
+  const weighted_params_real tmp0 = WEIGHTED_PARAMS_REAL_C(2.0)*prm_w;
+  const weighted_params_real tmp1 = prm_omega*t;
+  const weighted_params_real tmp2 = WEIGHTED_PARAMS_REAL_C(12.0)*WEIGHTED_PARAMS_COS(tmp1);
+  const weighted_params_real tmp3 = prm_omega*prm_w;
+  const weighted_params_real tmp4 = WEIGHTED_PARAMS_REAL_C(12.0)*WEIGHTED_PARAMS_SIN(tmp1);
+  const weighted_params_real tmp5 = -tmp2*tmp3 + prm_w*prm_tau*(-tmp4 + WEIGHTED_PARAMS_REAL_C(2.0)*x[0]);
+  const weighted_params_real tmp6 = tmp5/tmp0;
+  const weighted_params_real tmp7 = tmp3*tmp4 + prm_w*prm_tau*(-tmp2 + WEIGHTED_PARAMS_REAL_C(2.0)*x[1]);
+  const weighted_params_real tmp8 = tmp7/tmp0;
   phi[0] = -tmp6;
   phi[1] = -tmp8;
 }
@@ -521,7 +534,7 @@ static void weighted_params_phi_agent6(const weighted_params_params *p, int i, d
  *    weighted_params_phi_agent6.
  * Total ops: 26
  */
-void weighted_params_phi(const weighted_params_params *p, int i, double t, const double *x, const double *v, double *phi)
+void weighted_params_phi(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, const weighted_params_real *v, weighted_params_real *phi)
 {
   (void)v;
   if (i < 1 || i > WEIGHTED_PARAMS_N) {
@@ -563,13 +576,13 @@ void weighted_params_phi(const weighted_params_params *p, int i, double t, const
  *   S  [M] output: zeros (S_i belongs to the double integrator)
  * Total ops: 0
  */
-void weighted_params_S(const weighted_params_params *p, int i, double t, const double *x, const double *v, double *S)
+void weighted_params_S(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, const weighted_params_real *v, weighted_params_real *S)
 {
   (void)p;
   (void)t;
   (void)x;
   (void)v;
-  weighted_params_fill(S, WEIGHTED_PARAMS_M, (i < 1 || i > WEIGHTED_PARAMS_N) ? NAN : 0.0);
+  weighted_params_fill(S, WEIGHTED_PARAMS_M, (i < 1 || i > WEIGHTED_PARAMS_N) ? NAN : WEIGHTED_PARAMS_REAL_C(0.0));
 }
 
 /* ------------------------------------------------------------------------- */
@@ -583,32 +596,32 @@ void weighted_params_S(const weighted_params_params *p, int i, double t, const d
  *   a  argument
  * Total ops: 3
  */
-static double weighted_params_sgn(double a)
+static weighted_params_real weighted_params_sgn(weighted_params_real a)
 {
-  return (double)((a > 0.0) - (a < 0.0));
+  return (weighted_params_real)((a > 0) - (a < 0));
 }
 
 /*
  * weighted_params_params_default: the spec's values of every field of weighted_params_params.
  * Total ops: 0 (stores)
  */
-static const double weighted_params_w_default[WEIGHTED_PARAMS_N] = {
-  1.0, 1.5, 2.0, 2.5, 3.0, 3.5
+static const weighted_params_real weighted_params_w_default[WEIGHTED_PARAMS_N] = {
+  WEIGHTED_PARAMS_REAL_C(1.0), WEIGHTED_PARAMS_REAL_C(1.5), WEIGHTED_PARAMS_REAL_C(2.0), WEIGHTED_PARAMS_REAL_C(2.5), WEIGHTED_PARAMS_REAL_C(3.0), WEIGHTED_PARAMS_REAL_C(3.5)
 };
 
 weighted_params_params weighted_params_params_default(void)
 {
   weighted_params_params p;
   int k;
-  p.alpha = 2.0;
-  p.beta = 5.0;
-  p.tau = 1.0;
-  p.R = 5.0;
-  p.d = 0.5;
+  p.alpha = WEIGHTED_PARAMS_REAL_C(2.0);
+  p.beta = WEIGHTED_PARAMS_REAL_C(5.0);
+  p.tau = WEIGHTED_PARAMS_REAL_C(1.0);
+  p.R = WEIGHTED_PARAMS_REAL_C(5.0);
+  p.d = WEIGHTED_PARAMS_REAL_C(0.5);
   for (k = 0; k < (int)(sizeof p.w / sizeof p.w[0]); ++k) {
     p.w[k] = weighted_params_w_default[k];
   }
-  p.omega = 0.2;
+  p.omega = WEIGHTED_PARAMS_REAL_C(0.2);
   return p;
 }
 
@@ -618,7 +631,7 @@ weighted_params_params weighted_params_params_default(void)
  * outside 1..WEIGHTED_PARAMS_N.
  * Total ops: 0 (plus the range test)
  */
-double weighted_params_pair_spacing(const weighted_params_params *p, int i, int j)
+weighted_params_real weighted_params_pair_spacing(const weighted_params_params *p, int i, int j)
 {
   if (i < 1 || i > WEIGHTED_PARAMS_N || j < 1 || j > WEIGHTED_PARAMS_N) {
     return NAN;
@@ -637,15 +650,15 @@ double weighted_params_pair_spacing(const weighted_params_params *p, int i, int 
  *   w        unused (may be NULL; the velocity sum is a double-integrator term)
  * Total ops: 2*n plus n calls of weighted_params_potential_grad
  */
-void weighted_params_control_sums(const weighted_params_params *p, int i, const weighted_params_neighbours *nb, double *s, double *w)
+void weighted_params_control_sums(const weighted_params_params *p, int i, const weighted_params_neighbours *nb, weighted_params_real *s, weighted_params_real *w)
 {
-  double g[WEIGHTED_PARAMS_M];
-  const double *row = nb->rel_x;
+  weighted_params_real g[WEIGHTED_PARAMS_M];
+  const weighted_params_real *row = nb->rel_x;
   const int n = nb->n;
   int j, k;
   (void)w;
   for (k = 0; k < WEIGHTED_PARAMS_M; ++k) {
-    s[k] = 0.0;
+    s[k] = WEIGHTED_PARAMS_REAL_C(0.0);
   }
   for (j = 0; j < n; ++j, row += WEIGHTED_PARAMS_M) {
     weighted_params_potential_grad(row, nb->initial[j], p->R, weighted_params_pair_spacing(p, i, nb->ids[j]), g);
@@ -669,8 +682,8 @@ void weighted_params_control_sums(const weighted_params_params *p, int i, const 
  *   u      [M] output
  * Total ops: 10
  */
-void weighted_params_control_assemble(const double *s, const double *w, const double *sigma,
-    const double *phi, double alpha, double beta, double *u)
+void weighted_params_control_assemble(const weighted_params_real *s, const weighted_params_real *w, const weighted_params_real *sigma,
+    const weighted_params_real *phi, weighted_params_real alpha, weighted_params_real beta, weighted_params_real *u)
 {
   int k;
   (void)w;
@@ -695,12 +708,12 @@ void weighted_params_control_assemble(const double *s, const double *w, const do
  * Every row passed is summed: pass exactly the neighbours, |x_i - x_j| < R.
  * Total ops: 16 + 2*n plus weighted_params_phi and n calls of weighted_params_potential_grad
  */
-void weighted_params_control_gains(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, double alpha,
-    double beta, double *u)
+void weighted_params_control_gains(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, weighted_params_real alpha,
+    weighted_params_real beta, weighted_params_real *u)
 {
-  double s[WEIGHTED_PARAMS_M];
-  double sigma[WEIGHTED_PARAMS_M];
-  double phi[WEIGHTED_PARAMS_M];
+  weighted_params_real s[WEIGHTED_PARAMS_M];
+  weighted_params_real sigma[WEIGHTED_PARAMS_M];
+  weighted_params_real phi[WEIGHTED_PARAMS_M];
   int k;
   weighted_params_control_sums(p, ag->i, nb, s, 0);
   for (k = 0; k < WEIGHTED_PARAMS_M; ++k) {
@@ -715,7 +728,7 @@ void weighted_params_control_gains(const weighted_params_params *p, const weight
  * p->beta (Eq. (5)); arguments as there.
  * Total ops: 16 + 2*n plus weighted_params_phi and n calls of weighted_params_potential_grad
  */
-void weighted_params_control(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, double *u)
+void weighted_params_control(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, weighted_params_real *u)
 {
   weighted_params_control_gains(p, ag, nb, p->alpha, p->beta, u);
 }

@@ -27,12 +27,12 @@
  * Conventions
  *   - The agent index i is 1-based, as in the paper: 1..WEIGHTED_PARAMS_N.  For i outside
  *     that range every output element is NaN (the potential functions take no i).
- *   - Vectors are arrays of WEIGHTED_PARAMS_M doubles in the order of the spec's state
+ *   - Vectors are arrays of WEIGHTED_PARAMS_M reals in the order of the spec's state
  *     (rx, ry); matrices are row-major.
  *   - The control functions take the agent as a weighted_params_agent (i, t, x_i, v_i) and
  *     its neighbours as a weighted_params_neighbours: n rows, row k for the k-th neighbour
  *     j, ids[k] = j, rel_x[k] = x_i - x_j, rel_v[k] = v_i - v_j (rows of WEIGHTED_PARAMS_M
- *     doubles), initial[k].  n <= 0 means no neighbours (the row pointers may then
+ *     reals), initial[k].  n <= 0 means no neighbours (the row pointers may then
  *     be NULL); the two struct pointers are never NULL.
  *   - Every function is reentrant: no global or static mutable state, no heap
  *     allocation (work memory is a few fixed-size local arrays); C99 and <math.h>
@@ -44,6 +44,13 @@
  *     the non-initial potential gradient at a NaN rel is 0).
  *   - rel = 0 (coincident agents, r = 0, where V is singular) gives a non-finite
  *     potential (+inf or NaN) and a NaN potential gradient; never a crash.
+ *   - One file serves double and float.  Every real is a weighted_params_real:
+ *     double, or float when compiled with -DWEIGHTED_PARAMS_FLOAT (the Makefile of
+ *     tvswarm codegen --scalar float adds it).  Literals are
+ *     WEIGHTED_PARAMS_REAL_C(...) and <math.h> calls are macros of the real type
+ *     (WEIGHTED_PARAMS_SQRT: sqrt or sqrtf), so a float build promotes nothing to
+ *     double (-Wdouble-promotion -Wfloat-conversion).  Build the library and its
+ *     callers with the same WEIGHTED_PARAMS_FLOAT.
  *
  * Run-time parameters
  *   alpha, beta, tau, R, the spacing d and the cost parameters of the spec's
@@ -69,14 +76,27 @@
 extern "C" {
 #endif
 
-#define WEIGHTED_PARAMS_N        6    /* number of agents */
-#define WEIGHTED_PARAMS_M        2    /* dimension m of x_i */
-#define WEIGHTED_PARAMS_DYNAMICS 1    /* 1 single integrator, 2 double integrator */
-#define WEIGHTED_PARAMS_ALPHA    2.0  /* gain alpha of Eq. (5) */
-#define WEIGHTED_PARAMS_BETA     5.0  /* gain beta (of the sgn terms) */
-#define WEIGHTED_PARAMS_TAU      1.0  /* tau of phi_i */
-#define WEIGHTED_PARAMS_R        5.0  /* neighbour radius: j in N_i iff |x_i - x_j| < R */
-#define WEIGHTED_PARAMS_D        0.5  /* desired spacing d_ij of every pair */
+/* The real type of every scalar and literal: double, or float when compiled with
+ * -DWEIGHTED_PARAMS_FLOAT (the Conventions above) */
+#ifndef WEIGHTED_PARAMS_FLOAT
+#define WEIGHTED_PARAMS_FLOAT 0
+#endif
+#if WEIGHTED_PARAMS_FLOAT
+typedef float weighted_params_real;
+#define WEIGHTED_PARAMS_REAL_C(x) x##f  /* a literal of weighted_params_real */
+#else
+typedef double weighted_params_real;
+#define WEIGHTED_PARAMS_REAL_C(x) x
+#endif
+
+#define WEIGHTED_PARAMS_N        6                            /* number of agents */
+#define WEIGHTED_PARAMS_M        2                            /* dimension m of x_i */
+#define WEIGHTED_PARAMS_DYNAMICS 1                            /* 1 single integrator, 2 double integrator */
+#define WEIGHTED_PARAMS_ALPHA    WEIGHTED_PARAMS_REAL_C(2.0)  /* gain alpha of Eq. (5) */
+#define WEIGHTED_PARAMS_BETA     WEIGHTED_PARAMS_REAL_C(5.0)  /* gain beta (of the sgn terms) */
+#define WEIGHTED_PARAMS_TAU      WEIGHTED_PARAMS_REAL_C(1.0)  /* tau of phi_i */
+#define WEIGHTED_PARAMS_R        WEIGHTED_PARAMS_REAL_C(5.0)  /* neighbour radius: j in N_i iff |x_i - x_j| < R */
+#define WEIGHTED_PARAMS_D        WEIGHTED_PARAMS_REAL_C(0.5)  /* desired spacing d_ij of every pair */
 
 /* --- run-time parameters --- */
 
@@ -84,84 +104,86 @@ extern "C" {
 #define WEIGHTED_PARAMS_PARAMS_RUNTIME 1  /* this controller takes weighted_params_params at run time */
 
 typedef struct {
-  double alpha;                 /* gain alpha of Eq. (5) */
-  double beta;                  /* gain beta (of the sgn terms) */
-  double tau;                   /* tau of phi_i */
-  double R;                     /* neighbour radius: j in N_i iff |x_i - x_j| < R */
-  double d;                     /* desired spacing d_ij of every pair (i, j) */
-  double w[WEIGHTED_PARAMS_N];  /* cost parameter w: agent i's value is w[i-1], declared range [0.5, 4.0] */
-  double omega;                 /* cost parameter omega */
+  weighted_params_real alpha;                 /* gain alpha of Eq. (5) */
+  weighted_params_real beta;                  /* gain beta (of the sgn terms) */
+  weighted_params_real tau;                   /* tau of phi_i */
+  weighted_params_real R;                     /* neighbour radius: j in N_i iff |x_i - x_j| < R */
+  weighted_params_real d;                     /* desired spacing d_ij of every pair (i, j) */
+  weighted_params_real w[WEIGHTED_PARAMS_N];  /* cost parameter w: agent i's value is w[i-1], declared range [0.5, 4.0] */
+  weighted_params_real omega;                 /* cost parameter omega */
 } weighted_params_params;
 
 /* the spec's values of every field */
 weighted_params_params weighted_params_params_default(void);
 
 /* d_ij of the pair (i, j) (1-based; NaN for i or j outside 1..WEIGHTED_PARAMS_N) */
-double weighted_params_pair_spacing(const weighted_params_params *p, int i, int j);
+weighted_params_real weighted_params_pair_spacing(const weighted_params_params *p, int i, int j);
 
 /* --- kernels (sympy backend) --- */
 
 /* gradient of agent i's cost: grad[k] = d f_i / d x[k] at (x, t) */
-void weighted_params_grad(const weighted_params_params *p, int i, double t, const double *x, double *grad);
+void weighted_params_grad(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *grad);
 
 /* Hessian H_i(x, t), row-major: hess[r*M + c] = d^2 f_i / dx_r dx_c */
-void weighted_params_hessian(const weighted_params_params *p, int i, double t, const double *x, double *hess);
+void weighted_params_hessian(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, weighted_params_real *hess);
 
 /* phi_i = -H_i^{-1}(tau grad f_i + d grad f_i / dt) of Eq. (5); v unused (may be NULL) */
-void weighted_params_phi(const weighted_params_params *p, int i, double t, const double *x, const double *v, double *phi);
+void weighted_params_phi(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, const weighted_params_real *v, weighted_params_real *phi);
 
 /* zeros (S_i is a double-integrator term); v unused (may be NULL) */
-void weighted_params_S(const weighted_params_params *p, int i, double t, const double *x, const double *v, double *S);
+void weighted_params_S(const weighted_params_params *p, int i, weighted_params_real t, const weighted_params_real *x, const weighted_params_real *v, weighted_params_real *S);
 
 /* V_ij at r = |rel|, rel = x_i - x_j; initial != 0 for pairs that were neighbours
  * at t = 0 (barrier, meant for 0 < r < R) */
-double weighted_params_potential(const double *rel, int initial, double R, double d);
+weighted_params_real weighted_params_potential(const weighted_params_real *rel, int initial, weighted_params_real R, weighted_params_real d);
 
 /* dV_ij / dx_i = V'(r) rel / r (dV_ij/dx_j is its negative); non-initial pairs:
  * 0 for r >= R */
-void weighted_params_potential_grad(const double *rel, int initial, double R, double d, double *out);
+void weighted_params_potential_grad(const weighted_params_real *rel, int initial, weighted_params_real R, weighted_params_real d, weighted_params_real *out);
 
 /* --- control layer (shared C), Eq. (5) --- */
 
 /* agent i at time t: the agent's own arguments of the control functions */
 typedef struct {
-  int i;            /* agent index 1..WEIGHTED_PARAMS_N (outside: every output is
-                       NaN) */
-  double t;         /* time */
-  const double *x;  /* [M] position x_i */
-  const double *v;  /* unused by the single integrator (may be NULL) */
+  int i;                          /* agent index 1..WEIGHTED_PARAMS_N (outside:
+                                     every output is NaN) */
+  weighted_params_real t;         /* time */
+  const weighted_params_real *x;  /* [M] position x_i */
+  const weighted_params_real *v;  /* unused by the single integrator (may be NULL) */
 } weighted_params_agent;
 
 /* the neighbour rows of agent i, row k for the k-th neighbour j in N_i */
 typedef struct {
-  int n;                /* number of neighbour rows (n <= 0: none; the pointers may
-                           then be NULL) */
-  const int *ids;       /* [n] agent index j (1-based) of row k: selects d_ij =
-                           weighted_params_pair_spacing(p, i, ids[k]) */
-  const double *rel_x;  /* [n*M] row k = x_i - x_j */
-  const double *rel_v;  /* unused by the single integrator (may be NULL) */
-  const int *initial;   /* [n] nonzero if (i, j) were neighbours at t = 0 (barrier
-                           potential) */
+  int n;                              /* number of neighbour rows (n <= 0: none;
+                                         the pointers may then be NULL) */
+  const int *ids;                     /* [n] agent index j (1-based) of row k:
+                                         selects d_ij =
+                                         weighted_params_pair_spacing(p, i, ids[k]) */
+  const weighted_params_real *rel_x;  /* [n*M] row k = x_i - x_j */
+  const weighted_params_real *rel_v;  /* unused by the single integrator (may be
+                                         NULL) */
+  const int *initial;                 /* [n] nonzero if (i, j) were neighbours at t
+                                         = 0 (barrier potential) */
 } weighted_params_neighbours;
 
 /* s = sum_k dV_ij/dx_i(rel_x[k], initial[k]) (the neighbour sum of Eq. (5)); rel_v and
  * w unused (may be NULL) */
-void weighted_params_control_sums(const weighted_params_params *p, int i, const weighted_params_neighbours *nb, double *s, double *w);
+void weighted_params_control_sums(const weighted_params_params *p, int i, const weighted_params_neighbours *nb, weighted_params_real *s, weighted_params_real *w);
 
 /* u = -alpha s - beta sigma + phi (Eq. (5) from its terms; sigma: the sign term,
  * sgn(s) or any selection of the set-valued Sgn(s)); w unused (may be NULL) */
-void weighted_params_control_assemble(const double *s, const double *w, const double *sigma,
-    const double *phi, double alpha, double beta, double *u);
+void weighted_params_control_assemble(const weighted_params_real *s, const weighted_params_real *w, const weighted_params_real *sigma,
+    const weighted_params_real *phi, weighted_params_real alpha, weighted_params_real beta, weighted_params_real *u);
 
 /* u_i of Eq. (5) with gains alpha, beta given at run time: -alpha s - beta sgn(s) +
  * phi_i, s = sum_k dV/dx_i(rel_x[k], initial[k]); v and rel_v unused (may be NULL).
  * nb: the rows of the neighbours j in N_i; every row passed is summed. tau is p->tau
  * (in phi_i); d_ij = weighted_params_pair_spacing(p, ag->i, nb->ids[k]). */
-void weighted_params_control_gains(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, double alpha, double beta, double *u);
+void weighted_params_control_gains(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, weighted_params_real alpha, weighted_params_real beta, weighted_params_real *u);
 
 /* weighted_params_control_gains(p, ag, nb, p->alpha, p->beta, u): u_i of Eq. (5)
  * with the gains p->alpha, p->beta */
-void weighted_params_control(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, double *u);
+void weighted_params_control(const weighted_params_params *p, const weighted_params_agent *ag, const weighted_params_neighbours *nb, weighted_params_real *u);
 
 #ifdef __cplusplus
 }

@@ -48,6 +48,7 @@ from pathlib import Path
 from typing import Sequence
 
 from codegen.c.params import macro_prefix
+from codegen.c.real import float_define
 from codegen.toolchain import DEFAULT_CFLAGS, STRICT_CFLAGS, compiler  # noqa: F401 (re-exported)
 
 HARNESS_DIR = Path(__file__).resolve().parent
@@ -56,11 +57,16 @@ SIM_H = HARNESS_DIR / "sim.h"
 #: the parts sim.c #includes: one translation unit (static helpers), see sim.c's header
 SIM_PARTS = tuple(HARNESS_DIR / f for f in ("sim_workspace.c", "sim_neighbours.c",
                                             "sim_integrators.c", "sim_records.c"))
-#: the double boundary of a float controller (sim.c includes it under -DTVS_FLOAT)
-FLOAT_SHIM = HARNESS_DIR / "float_shim.h"
-FLOAT_DEFINES: tuple[str, ...] = ("TVS_FLOAT",)
+
 #: objects kept in the shared object cache (each 20–200 kB)
 MAX_OBJECTS = 256
+
+
+def float_defines(name: str) -> tuple[str, ...]:
+    """The ``defines`` of a harness whose controller (spec ``name``) is built in float
+    (``--scalar float``): ``NAME_FLOAT`` (codegen.c.real), which the generated header
+    and sim.c read."""
+    return (float_define(name),)
 
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 _TMP = itertools.count()
@@ -329,7 +335,7 @@ def build_harness(gen_dir: Path, name: str, build_dir: Path, *,
 
     gen_dir must hold <name>.h and <name>.c implementing the NAME_* controller API.
     `defines` are extra -D macros ("KEY=VALUE" or "KEY"); a single-precision
-    controller (``--scalar float``) needs :data:`FLOAT_DEFINES`.  Raises HarnessBuildError with
+    controller (``--scalar float``) needs :func:`float_defines`.  Raises HarnessBuildError with
     the compiler's stderr when compilation fails.
     """
     with start_build(gen_dir, name, build_dir, cflags=cflags, defines=defines) as build:

@@ -1,6 +1,7 @@
 /*
  * float_shim.h -- the double boundary of a single-precision controller (tvswarm
- * --scalar float), included by sim.c when it is built with -DTVS_FLOAT.
+ * --scalar float), included by sim.c when the controller is built in float
+ * (-DNAME_FLOAT: its NAME_real is float; sim.c then sets TVS_FLOAT).
  *
  * The plant, the integrator and the metrics of sim.c stay double: they are the
  * simulated world, not the deployed code.  Each tvs_f_* call sim.c makes goes through

@@ -113,9 +113,15 @@ typedef struct { int unused; } tvs_params;
 #else
 #define TVS_PW 0
 #endif
-/* -DTVS_FLOAT: the controller is single precision (tvswarm --scalar float); the plant,
-   the integrator and the metrics stay double and every controller call converts at
-   the boundary, as on an agent whose float controller reads double sensors. */
+/* A controller built in float (-DNAME_FLOAT, tvswarm --scalar float: its NAME_real is
+   float) sets TVS_FLOAT: the plant, the integrator and the metrics stay double and
+   every controller call converts at the boundary, as on an agent whose float
+   controller reads double sensors. */
+#if TVS_MAC(FLOAT)
+#define TVS_FLOAT 1
+#elif defined(TVS_FLOAT)
+#error "TVS_FLOAT is set from the controller's header: compile with -D<NAME>_FLOAT instead"
+#endif
 /* The control functions' argument structs, NAME_agent (i, t, x_i, v_i) and
    NAME_neighbours (n rows: ids, rel_x, rel_v, initial): the generated types, or for a
    float controller the same fields in double (float_shim.h narrows them at the call,
