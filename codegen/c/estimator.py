@@ -37,7 +37,8 @@ def est_functions(problem, sp: Spelling, c) -> str:
     LawProgram expression (codegen.c.law._c)."""
     prog = problem.law.program(problem.dynamics)
     est = prog.estimator
-    n, r, fs = problem.name, sp.real.ctype, sp.real.suffix
+    n, r = problem.name, sp.real.ctype
+    zero = sp.real.literal(0)
     U = macro_prefix(n)
     M, Q = f"{U}_M", f"{U}_EST_DIM"
     h0, p0 = est.offsets(problem.m)
@@ -74,7 +75,7 @@ void {n}_estimate({sp.P}const {n}_agent *ag, const {r} *z, {r} *yhat)
     }}
   }}
   for (r = 0; r < {M}; ++r) {{
-    {r} a = 0.0{fs};
+    {r} a = {zero};
     for (k = 0; k < {M}; ++k) {{
       a -= H[r * {M} + k] * phi[k];
     }}
@@ -107,7 +108,7 @@ void {n}_control_law({sp.P}{sp.AG_Z}, {r} alpha, {r} beta,
   int j, k, r, q;
   {n}_estimate({sp.PA}ag, z, y);
   for (q = 0; q < {Q}; ++q) {{
-    dz[q] = 0.0{fs};
+    dz[q] = {zero};
   }}
   for (j = 0; j < nb->n; ++j) {{
     const {r} *yj = &nb->est[j * {Q}];
@@ -125,7 +126,7 @@ void {n}_control_law({sp.P}{sp.AG_Z}, {r} alpha, {r} beta,
   }}
   for (k = 0; k < {M}; ++k) {{
     phat[k] = -y[{U}_EST_DRIVE + k];
-    sig[k] = 0.0{fs};
+    sig[k] = {zero};
   }}
   {n}_ldl_factor(Hh);
   {n}_ldl_solve(Hh, phat);
