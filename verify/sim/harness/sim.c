@@ -558,11 +558,12 @@ static int simulate_impl(const tvs_run_args *args, tvs_records *out, double alph
 }
 
 
-/* the gains of a run (compiled, params' or args'): 0, or TVS_ERR_ARGS */
-static int run_gains(const tvs_run_args *args, tvs_records *out, double *alpha, double *beta)
+/* the gains (alpha, beta) of a run into gain_a, gain_b (compiled, params' or args'): 0,
+   or TVS_ERR_ARGS */
+static int run_gains(const tvs_run_args *args, tvs_records *out, double *gain_a, double *gain_b)
 {
-    *alpha = TVS_ALPHA;
-    *beta = TVS_BETA;
+    *gain_a = TVS_ALPHA;
+    *gain_b = TVS_BETA;
     if (out == NULL) return TVS_ERR_ARGS;
     out->records = out->steps = out->agent_a = out->agent_b = out->what = out->n_init = 0;
     out->sweeps = out->capped = out->builds = 0;
@@ -570,8 +571,8 @@ static int run_gains(const tvs_run_args *args, tvs_records *out, double *alpha, 
     if (args == NULL) return TVS_ERR_ARGS;
 #if TVS_RT
     if (args->params != NULL) { /* the run's constants, the gains among them */
-        *alpha = ((const tvs_params *)args->params)->alpha;
-        *beta = ((const tvs_params *)args->params)->beta;
+        *gain_a = ((const tvs_params *)args->params)->alpha;
+        *gain_b = ((const tvs_params *)args->params)->beta;
     }
 #else
     if (args->params != NULL) return TVS_ERR_ARGS; /* compiled-in: no NAME_params */
@@ -580,8 +581,8 @@ static int run_gains(const tvs_run_args *args, tvs_records *out, double *alpha, 
         if (!(args->alpha >= 0.0) || !is_finite(args->alpha) || !(args->beta >= 0.0) ||
             !is_finite(args->beta) || (args->integrator != TVS_EULER && !(args->beta > 0.0)))
             return TVS_ERR_ARGS;
-        *alpha = args->alpha;
-        *beta = args->beta;
+        *gain_a = args->alpha;
+        *gain_b = args->beta;
     }
     return 0;
 }
