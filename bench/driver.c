@@ -1,4 +1,4 @@
-/* Benchmark driver: ns per NAME_phi and NAME_control call in a C loop.
+/* Benchmark driver: ns per NAME_phi and NAME_control call in a C loop (process CPU time).
  * Compiled with -DNAME=<prefix> -DUNAME=<prefix upper-cased, the prefix of the macros>
  * -DHEADER='"<prefix>.h"' (and -DRUNTIME for a controller
  * generated with run-time parameters: the calls take &params from NAME_params_default();
@@ -23,7 +23,7 @@
 
 static double now(void) {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);   /* CPU time: a shared machine's waits excluded */
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 

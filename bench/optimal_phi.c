@@ -10,16 +10,62 @@
  * independent derivation) and included from OPT_DATA as column-major arrays
  * (AT[c][r] = A[r][c], so each column is an axpy over the rows).  The timing loop is
  * driver.c's phi loop: same inputs, same agent cycle, a checksum keeps results live.
- * Compiled with -DOPT_DATA='"optimal_data.h"'; prints ns per call and the checksum. */
+ * Compiled with -DOPT_DATA='"optimal_data.h"'; prints ns per call and the checksum.
+ *
+ * -DOPT_SMOOTH=1 (log-cosh) or 2 (softplus): phi_i for bench.structure's separable
+ * non-quadratic costs f_i = sum_k g(u_k) + x_k^2/4, u_k = x_k - s_k (H_i diagonal,
+ * h_k = g''(u_k) + 1/2, s'_k = w_k c_k, s''_k = -w_k^2 s_k), written from the scalar
+ * derivatives of g alone (an independent derivation, checked against NumericTerms):
+ *   log-cosh:  g' = T = tanh u,        g'' = 1 - T^2,   g''' = -2 T g''
+ *   softplus:  g' = L = e/(1 + e),     g'' = L - L^2,   g''' = g'' (1 - 2 L)
+ *   single, Eq. (usingleswarm): phi_k = -(tau grad_k + gt_k) / h_k,  gt_k = -g'' s'_k
+ *   double, Eq. (uswarm), cancelled form (symbolic.derive.phi_double_terms):
+ *     phi_k = -v_k + (hdot_k S_k - gtt_k - gt_k) / h_k - h_k grad_k,
+ *     S_k = (gt_k + grad_k) / h_k, hdot_k = g''' (v_k - s'_k),
+ *     gtt_k = g''' s'_k (s'_k - v_k) - g'' s''_k
+ * (-DOPT_SINGLE selects the single integrator, with opt_tau). */
 #define _POSIX_C_SOURCE 199309L
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
 #include OPT_DATA   /* OPT_M, OPT_N, opt_w[OPT_M], opt_AT, opt_BsT, opt_BcT [OPT_M][OPT_M];
-                        single: opt_mtau = -tau, opt_q[OPT_M], opt_GT = -G^T [OPT_M][OPT_M] */
+                        single: opt_mtau = -tau, opt_q[OPT_M], opt_GT = -G^T [OPT_M][OPT_M];
+                        OPT_SMOOTH: opt_w (and opt_tau if OPT_SINGLE) */
 
+#if defined(OPT_SMOOTH)
+static void optimal_phi(int i, double t, const double *x, const double *v, double *phi)
+{
+    int k;
 #ifdef OPT_SINGLE
+    (void)v;
+#endif
+    for (k = 0; k < OPT_M; ++k) {
+        const double a = opt_w[k] * t + (double)i;
+        const double s = sin(a), ds = opt_w[k] * cos(a);
+        const double u = x[k] - s;
+#if OPT_SMOOTH == 1
+        const double d1 = tanh(u), d2 = 1.0 - d1 * d1;
+#else
+        const double e = exp(u), d1 = e / (1.0 + e), d2 = d1 - d1 * d1;
+#endif
+        const double grad = d1 + 0.5 * x[k], h = d2 + 0.5, gt = -d2 * ds;
+#ifdef OPT_SINGLE
+        phi[k] = -(opt_tau * grad + gt) / h;
+#else
+#if OPT_SMOOTH == 1
+        const double d3 = -2.0 * d1 * d2;
+#else
+        const double d3 = d2 * (1.0 - 2.0 * d1);
+#endif
+        const double S = (gt + grad) / h;
+        const double hdot = d3 * (v[k] - ds);
+        const double gtt = d3 * ds * (ds - v[k]) + d2 * opt_w[k] * opt_w[k] * s;
+        phi[k] = -v[k] + (hdot * S - gtt - gt) / h - h * grad;
+#endif
+    }
+}
+#elif defined(OPT_SINGLE)
 static void optimal_phi(int i, double t, const double *x, const double *v, double *phi)
 {
     double acc[OPT_M], u[OPT_M];
@@ -59,7 +105,7 @@ static void optimal_phi(int i, double t, const double *x, const double *v, doubl
 
 static double now(void) {
     struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);   /* CPU time: a shared machine's waits excluded */
     return ts.tv_sec + 1e-9 * ts.tv_nsec;
 }
 

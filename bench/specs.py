@@ -45,3 +45,22 @@ def dense(m: int, *, dynamics: str = "double", nonquadratic: bool = False, agent
     data = {"name": f"{kind}{m}", "dynamics": dynamics, "agents": agents, "state": names,
             "cost": " + ".join(terms), "gains": gains, "swarm": {"radius": 5.0, "spacing": 0.5}}
     return dump_spec(problem_from_dict(data))
+
+
+#: g(u) of :func:`smooth`, the per-coordinate non-quadratic term
+SMOOTH = {"log-cosh": "log(cosh({u}))", "softplus": "log(1 + exp({u}))"}
+
+
+def smooth(kind: str, m: int = 3, *, dynamics: str = "single", agents: int = 3) -> str:
+    """A separable non-quadratic cost sum_k g(x_k - sin((k+1) t + i)) + x_k**2/4 with g
+    of :data:`SMOOTH` (log-cosh or softplus): H_i diagonal, g'' > 0, so H_i > 0."""
+    names = [f"x{k}" for k in range(m)]
+    g = SMOOTH[kind]
+    terms = [g.format(u=f"{x} - sin({k + 1}*t + i)") + f" + {x}**2/4" for k, x in enumerate(names)]
+    gains = {"alpha": 1.0, "beta": 1.0}
+    if dynamics == "single":
+        gains["tau"] = 1.0
+    data = {"name": kind.replace("-", "") + str(m), "dynamics": dynamics, "agents": agents,
+            "state": names, "cost": " + ".join(terms), "gains": gains,
+            "swarm": {"radius": 5.0, "spacing": 0.5}}
+    return dump_spec(problem_from_dict(data))

@@ -28,7 +28,14 @@ Non-constant Hessian (bench.specs.dense(m, nonquadratic=True), m = 6, 12): the
 "Total ops" of our φ_i before (uncancelled) and after (cancelled) against CasADi's
 instruction count for the same φ_i (symbolic.casadi_terms, arithmetic and calls only).
 
-    python -m bench.structure [--quick] [--write]   (--write: its section of results.md)
+Non-quadratic separable costs (bench.specs.smooth: log-cosh and softplus, m = 3, both
+dynamics): ns per NAME_phi call of the generated C with and without the rewrite rules of
+codegen.sympy.rewrite (``SympyConfig(rewrite=False)``: SymPy's sinh/cosh and second exp)
+against bench/optimal_phi.c's hand-written routine (``-DOPT_SMOOTH``), aim <= 1.1x.
+All routines are timed in process CPU time (a shared machine's waits excluded).
+
+    python -m bench.structure [--quick] [--smooth-only] [--write]
+    (--write: its section of results.md; with --smooth-only "Non-quadratic phi (issue 28)")
 """
 
 from __future__ import annotations
@@ -60,7 +67,13 @@ CFLAGS = ["-std=c99", "-O2", "-pedantic", "-Wall", "-Wextra", "-Werror"]
 DENSE_M = (6, 12, 24)
 DYNAMICS = ("double", "single")
 NQ_M = (6, 12)
+#: bench.specs.smooth's dimension (separable log-cosh / softplus costs)
+SMOOTH_M = 3
+#: φ of the separable non-quadratic costs: the default (rewrite rules) and before them
+SMOOTH_VARIANTS = {"generated": SympyConfig(constants="compiled"),
+                   "before": SympyConfig(rewrite=False, constants="compiled")}
 SECTION = "## Phi arithmetic (issue 15)"
+SMOOTH_SECTION = "## Non-quadratic phi (issue 28)"
 #: the compiled-in form (``--constants compiled``): the same signature as the
 #: hand-written routine; a constant Hessian's fused kernel is the same text in both forms
 _C = "compiled"
@@ -152,7 +165,6 @@ def _vector(name: str, v) -> str:
 
 
 def optimal_build(m: int, agents: int, work: Path, dynamics: str = "double") -> Path:
-    work.mkdir(parents=True, exist_ok=True)
     head = f"#define OPT_M {m}\n#define OPT_N {agents}\n"
     if dynamics == "single":
         G, q, w = fused_single(m)
@@ -164,6 +176,22 @@ def optimal_build(m: int, agents: int, work: Path, dynamics: str = "double") -> 
         data = (head + _vector("opt_w", w)
                 + _array("opt_AT", A.T) + _array("opt_BsT", Bs.T) + _array("opt_BcT", Bc.T))
         extra = []
+    return _hand_build(work, data, extra)
+
+
+def smooth_build(kind: str, m: int, agents: int, work: Path, dynamics: str) -> Path:
+    """bench/optimal_phi.c's φ_i for bench.specs.smooth(kind, m, dynamics=dynamics)."""
+    data = (f"#define OPT_M {m}\n#define OPT_N {agents}\n"
+            + _vector("opt_w", np.arange(1, m + 1, dtype=float)))
+    extra = [f"-DOPT_SMOOTH={list(specs.SMOOTH).index(kind) + 1}"]
+    if dynamics == "single":
+        data += f"static const double opt_tau = {TAU!r};\n"
+        extra.append("-DOPT_SINGLE")
+    return _hand_build(work, data, extra)
+
+
+def _hand_build(work: Path, data: str, extra: list[str]) -> Path:
+    work.mkdir(parents=True, exist_ok=True)
     (work / "optimal_data.h").write_text(data)
     exe = work / "optimal"
     subprocess.run(["cc", *CFLAGS, *extra, f"-I{work}", '-DOPT_DATA="optimal_data.h"',
@@ -198,13 +226,13 @@ def casadi_ops(problem, i: int = 1) -> int:
     return sum(1 for k in range(f.n_instructions()) if f.instruction_id(k) not in skip)
 
 
-def run(quick: bool = False) -> dict:
+def run(quick: bool = False, smooth_only: bool = False) -> dict:
     iters = 20000 if quick else 200000
     reps = 1 if quick else 9
     dense_rows, nq_rows = [], []
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        for dyn, m in [(d, m) for d in DYNAMICS for m in DENSE_M]:
+        for dyn, m in [] if smooth_only else [(d, m) for d in DYNAMICS for m in DENSE_M]:
             print(f"  structure: dense {dyn} m={m} ...", file=sys.stderr, flush=True)
             text = specs.dense(m, dynamics=dyn)
             der = derive(parse_spec(text))
@@ -230,7 +258,7 @@ def run(quick: bool = False) -> dict:
                 row[f"{label}_ns"] = row[f"{twin}_ns"]
             row["same_as_generated"] = sorted(k for k, v in same.items() if v == "generated")
             dense_rows.append(row)
-        for m in NQ_M[:1] if quick else NQ_M:
+        for m in () if smooth_only else NQ_M[:1] if quick else NQ_M:
             print(f"  structure: non-quadratic m={m} ...", file=sys.stderr, flush=True)
             text = specs.dense(m, nonquadratic=True)
             der = derive(parse_spec(text))
@@ -242,7 +270,27 @@ def run(quick: bool = False) -> dict:
                 row[f"{label}_ops"] = phi_ops((work / f"{d.problem.name}.c").read_text(),
                                               d.problem.name)
             nq_rows.append(row)
-    return {"dense": dense_rows, "nonquadratic": nq_rows}
+        smooth_rows = [_smooth_row(kind, dyn, root, 5 * iters, reps)   # short calls: longer runs
+                       for kind in specs.SMOOTH for dyn in DYNAMICS]
+    return {"dense": dense_rows, "nonquadratic": nq_rows, "smooth": smooth_rows}
+
+
+def _smooth_row(kind: str, dyn: str, root: Path, iters: int, reps: int) -> dict:
+    """ns per NAME_phi of bench.specs.smooth(kind) generated with and without the
+    rewrite rules (codegen.sympy.rewrite) against the hand-written routine."""
+    print(f"  structure: {kind} {dyn} m={SMOOTH_M} ...", file=sys.stderr, flush=True)
+    der = derive(parse_spec(specs.smooth(kind, SMOOTH_M, dynamics=dyn)))
+    row = {"kind": kind, "dynamics": dyn, "m": SMOOTH_M}
+    exes = {}
+    for label, cfg in SMOOTH_VARIANTS.items():
+        exe, row[f"{label}_ops"], _ = generated_build(der, cfg, root / f"{kind}{dyn}" / label)
+        exes[label] = [str(exe)]
+    exe = smooth_build(kind, SMOOTH_M, der.problem.N, root / f"{kind}{dyn}" / "optimal", dyn)
+    exes["optimal"] = [str(exe)]
+    row["optimal_rel_diff"] = optimal_agrees(exe, der)
+    for label, ns in _timed(exes, iters, reps).items():
+        row[f"{label}_ns"] = ns
+    return row
 
 
 def table(res: dict) -> str:
@@ -251,7 +299,7 @@ def table(res: dict) -> str:
             "generated ops", "minimal ops", "ops / minimal", "previous ops",
             "generated cc s", "previous cc s", "hand-written vs NumericTerms (rel)")
     lines = ["Constant Hessian, bench.specs.dense(m) (τ compiled in):", "",
-             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)] if res["dense"] else []
     for r in res["dense"]:
         g = r["generated_ns"]
         lines.append("| " + " | ".join([
@@ -266,13 +314,29 @@ def table(res: dict) -> str:
     if same:
         lines += ["", "Variants whose C is the default's (timed once, same figure): "
                   + "; ".join(same) + "."]
-    lines += ["", "Non-constant Hessian, bench.specs.dense(m, nonquadratic=True), double "
-              "integrator (ops of NAME_phi):", "",
-              "| m | ours (cancelled) | ours before (uncancelled) | CasADi | ours / CasADi |",
-              "|---|---|---|---|---|"]
+    if res["nonquadratic"]:
+        lines += ["", "Non-constant Hessian, bench.specs.dense(m, nonquadratic=True), double "
+                  "integrator (ops of NAME_phi):", "",
+                  "| m | ours (cancelled) | ours before (uncancelled) | CasADi | ours / CasADi |",
+                  "|---|---|---|---|---|"]
     for r in res["nonquadratic"]:
         lines.append(f"| {r['m']} | {r['new_ops']} | {r['previous_ops']} | {r['casadi_ops']} | "
                      f"{r['new_ops'] / r['casadi_ops']:.2f}x |")
+    head = ("cost", "dynamics", "m", "generated ns", "hand-written ns",
+            "generated / hand-written", "before the rewrite rules ns", "before / hand-written",
+            "generated ops", "ops before", "hand-written vs NumericTerms (rel)")
+    if not res.get("smooth"):
+        return "\n".join(lines)
+    lines += [""] if lines else []     # --smooth-only: this table alone
+    lines += [f"Non-quadratic separable costs, bench.specs.smooth(kind, {SMOOTH_M}) (τ compiled "
+              "in; before: SympyConfig(rewrite=False), SymPy's sinh/cosh and second exp):", "",
+              "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in res.get("smooth", ()):
+        o = r["optimal_ns"]
+        lines.append("| " + " | ".join([
+            r["kind"], r["dynamics"], str(r["m"]), f"{r['generated_ns']:.1f}", f"{o:.1f}",
+            f"{r['generated_ns'] / o:.2f}x", f"{r['before_ns']:.1f}", f"{r['before_ns'] / o:.2f}x",
+            str(r["generated_ops"]), str(r["before_ops"]), f"{r['optimal_rel_diff']:.1e}"]) + " |")
     return "\n".join(lines)
 
 
@@ -282,6 +346,20 @@ def _tag(r: dict) -> str:
     return f"m={r['m']}" if dyn == "double" else f"{dyn} m={r['m']}"
 
 
+def _peer_verdicts(r: dict, tag: str, aim: float) -> list[str]:
+    """Misses of one row against the hand-written routine: ns per call over ``aim``, or
+    a hand-written φ that is not the derivation's."""
+    out = []
+    s = r["generated_ns"] / r["optimal_ns"]
+    if s > aim:
+        out.append(f"MISSED ({tag}): phi {s:.2f}x the hand-written routine's ns per call "
+                   f"(aim <= {aim}x)")
+    if r["optimal_rel_diff"] > 1e-9:
+        out.append(f"MISSED ({tag}): the hand-written phi differs from the derivation by "
+                   f"{r['optimal_rel_diff']:.1e} (relative)")
+    return out
+
+
 def verdicts(res: dict) -> list[str]:
     out = []
     for r in res["dense"]:
@@ -289,14 +367,11 @@ def verdicts(res: dict) -> list[str]:
         if q > 1.1:
             out.append(f"MISSED (dense {_tag(r)}): phi ops {q:.2f}x the minimal count "
                        f"(aim <= 1.1x)")
-        s = r["generated_ns"] / r["optimal_ns"]
-        if s > 1.2:
-            out.append(f"MISSED (dense {_tag(r)}): phi {s:.2f}x the hand-written routine's "
-                       f"ns per call (aim <= 1.2x)")
-        if r["optimal_rel_diff"] > 1e-9:
-            out.append(f"MISSED (dense {_tag(r)}): the hand-written phi differs from the "
-                       f"derivation by {r['optimal_rel_diff']:.1e} (relative)")
-    return out or ["all phi arithmetic aims met (ops <= 1.1x minimal, ns <= 1.2x hand-written)"]
+        out += _peer_verdicts(r, f"dense {_tag(r)}", 1.2)
+    for r in res.get("smooth", ()):
+        out += _peer_verdicts(r, f"{r['kind']} {r['dynamics']}", 1.1)
+    return out or ["all phi arithmetic aims met (ops <= 1.1x minimal, ns <= 1.2x hand-written; "
+                   "non-quadratic ns <= 1.1x hand-written)"]
 
 
 def rows(res: dict) -> list[tuple]:
@@ -315,23 +390,32 @@ def rows(res: dict) -> list[tuple]:
         out.append(("structure", f"non-quadratic m={r['m']}: phi ops ours / CasADi's "
                     f"({r['new_ops']} / {r['casadi_ops']}; before the cancellation "
                     f"{r['previous_ops']})", f"{r['new_ops'] / r['casadi_ops']:.2f}x", "", None))
+    for r in res.get("smooth", ()):
+        s = r["generated_ns"] / r["optimal_ns"]
+        out.append(("structure", f"{r['kind']} {r['dynamics']} m={r['m']}: generated / "
+                    f"hand-written, ns per NAME_phi call (before the rewrite rules "
+                    f"{r['before_ns'] / r['optimal_ns']:.2f}x)", f"{s:.2f}x", "<= 1.1x", s <= 1.1))
     return out
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer iterations, one run each")
+    ap.add_argument("--smooth-only", action="store_true",
+                    help=f"only the non-quadratic separable costs, into '{SMOOTH_SECTION}'")
     ap.add_argument("--write", action="store_true",
                     help=f"replace the '{SECTION}' section of bench/results.md")
     args = ap.parse_args(argv)
     load0 = os.getloadavg()
     start = time.perf_counter()
-    res = run(args.quick)
+    res = run(args.quick, args.smooth_only)
     wall = time.perf_counter() - start
     load1 = os.getloadavg()
+    section = SMOOTH_SECTION if args.smooth_only else SECTION
+    flags = (" --quick" if args.quick else "") + (" --smooth-only" if args.smooth_only else "")
     md = "\n".join([
-        SECTION, "",
-        f"`python -m bench.structure{' --quick' if args.quick else ''} --write` on "
+        section, "",
+        f"`python -m bench.structure{flags} --write` on "
         f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, {wall:.0f} s; load average (1 min) "
         f"before / after: {load0[0]:.2f} / {load1[0]:.2f} (the machine is shared: the ratios "
         f"compare routines timed one after the other in the same run).", "",
@@ -340,7 +424,7 @@ def main(argv=None) -> int:
     if args.write:
         from bench.run_all import RESULTS, _replace_section
         old = RESULTS.read_text() if RESULTS.exists() else "# Benchmark results\n"
-        RESULTS.write_text(_replace_section(old, SECTION, md))
+        RESULTS.write_text(_replace_section(old, section, md))
         print(f"wrote {RESULTS}", file=sys.stderr)
     return 0
 

@@ -1,7 +1,8 @@
 """bench/structure.py's peer (issue 15 goal 1): the hand-written φ_i of bench/optimal_phi.c,
 from matrices NumPy computes from Q alone, equals the derivation's φ_i for both dynamics
 (double integrator, Eq. uswarm; single integrator, Eq. usingleswarm), and the minimal op
-count it defines is the count of that routine's arithmetic."""
+count it defines is the count of that routine's arithmetic; its log-cosh and softplus
+routines (-DOPT_SMOOTH) equal the derivation's φ_i too."""
 
 import numpy as np
 import pytest
@@ -16,6 +17,15 @@ def test_hand_written_phi_equals_the_derivation(dynamics, tmp_path):
     m = 6
     der = derive(parse_spec(specs.dense(m, dynamics=dynamics)))
     exe = structure.optimal_build(m, der.problem.N, tmp_path, dynamics)
+    assert structure.optimal_agrees(exe, der) < 1e-12
+
+
+@pytest.mark.parametrize("kind", sorted(specs.SMOOTH))
+@pytest.mark.parametrize("dynamics", ["double", "single"])
+def test_hand_written_smooth_phi_equals_the_derivation(kind, dynamics, tmp_path):
+    """-DOPT_SMOOTH: the log-cosh / softplus peer of bench.structure's non-quadratic rows."""
+    der = derive(parse_spec(specs.smooth(kind, 2, dynamics=dynamics)))
+    exe = structure.smooth_build(kind, 2, der.problem.N, tmp_path, dynamics)
     assert structure.optimal_agrees(exe, der) < 1e-12
 
 

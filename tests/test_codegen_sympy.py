@@ -72,6 +72,11 @@ FAMILIES: dict[str, str | Path] = {
     "nq_single_m2": _spec("nq_single_m2", "single", ["a", "b"],
                           "a**4 + log(1 + exp(a + b)) + cosh(0.3*b - t) + a**2 + b**2",
                           agent_costs={2: "(a - t)**2 + 2*b**2 + a*b/2 + exp(b/5)"}),
+    # m = 2, log-cosh and softplus (codegen.sympy.rewrite: tanh for sinh/cosh, one exp per
+    # core, the logistic e/(1 + e) and its square), agent-specific through i
+    "smooth_double_m2": _spec("smooth_double_m2", "double", ["a", "b"],
+                              "log(cosh(a - sin(t))) + log(1 + exp(b - t)) + exp(2*(b - t))/8"
+                              " + i*(a**2 + b**2)/4 + a*b/8"),
     # m = 3, double integrator, every agent different, mixed time dependence
     "nq_double_m3": _spec("nq_double_m3", "double", ["a", "b", "c"],
                           "a**4/4 + b**2 + c**2 + (a + b + c - t)**2 + log(1 + exp(a - b))"
@@ -571,6 +576,49 @@ def test_body_builder_treats_steps_as_given_assignments():
     assert all(s.name.startswith("tmp") for s, _ in body.assignments)
     # sin(X) is computed once
     assert sum(1 for _, e in body.assignments if e.has(sp.sin)) == 1
+
+
+SMOOTH_FORMS = [sp.sinh(X) / sp.cosh(X), 1 - sp.sinh(X) ** 2 / sp.cosh(X) ** 2,
+                sp.sinh(X + Y) ** 3 / sp.cosh(X + Y),
+                sp.exp(X - Y) / (1 + sp.exp(X - Y)),
+                sp.exp(2 * X - 2 * Y) / (1 + sp.exp(X - Y)) ** 2 + sp.exp(Y - X),
+                sp.exp(X / 2) + sp.exp(3 * X / 2)]
+
+
+def _body_text(body) -> str:
+    names = {X: "x[0]", Y: "x[1]"}
+    names.update({s: s.name for s, _ in body.assignments})
+    pr = TvswarmC99Printer(names)
+    return "\n".join([pr.expr(e) for _, e in body.assignments] + [pr.expr(e) for e in body.outputs])
+
+
+def test_rewrite_rules_print_tanh_one_exp_and_the_logistic():
+    """codegen.sympy.rewrite: one tanh per argument for the sinh/cosh quotients, one
+    exp per core (exp(2u), exp(-u) and exp(3u/2) are powers of exp(u) or exp(u/2)),
+    e^2/(1 + e)^2 as the square of the logistic e/(1 + e); off, SymPy's forms."""
+    text = _body_text(build_body((), SMOOTH_FORMS, SympyConfig()))
+    assert "cosh" not in text
+    assert text.count("sinh(") == 1                        # sinh³/cosh = tanh sinh²
+    assert text.count("tanh(") == 2                        # tanh(X), tanh(X + Y)
+    assert text.count("exp(") == 2                         # exp(X - Y), exp(X/2)
+    assert text.count("/(1.0 + ") == 1                     # the logistic, once
+    before = _body_text(build_body((), SMOOTH_FORMS, SympyConfig(rewrite=False)))
+    assert before.count("exp(") == 5 and "sinh(" in before and "tanh" not in before
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.floats(-30, 30), st.floats(-30, 30))
+def test_rewrite_rules_keep_the_value(x, y):
+    """The rewritten body is the same function as SymPy's forms (exact at 30 digits,
+    evaluated from the doubles x, y)."""
+    body = build_body((), SMOOTH_FORMS, SympyConfig())
+    env = {X: _q(x), Y: _q(y)}
+    vals = dict(env)
+    for s, e in body.assignments:
+        vals[s] = sp.N(e.xreplace(vals), 40)
+    for got, form in zip(body.outputs, SMOOTH_FORMS):
+        g, w = sp.N(got.xreplace(vals), 30), sp.N(form.xreplace(env), 30)
+        assert abs(g - w) <= 1e-25 * (1 + abs(w)), (form, g, w)
 
 
 def test_emit_validates_backend(tmp_path):

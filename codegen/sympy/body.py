@@ -7,6 +7,9 @@ arguments and the temporaries.
 
 1. Constant sub-expressions that are not Rationals (``log(2)``, ``pi/3``,
    ``sqrt(2)``) are folded to one Float at ``constant_digits`` digits.
+   The rewrite rules of :mod:`codegen.sympy.rewrite` then run over all of them
+   (``tanh`` for sinh/cosh, one ``exp`` and the logistic e/(1 + e) for softplus
+   forms); the temporaries they add join the given assignments.
 2. ``sympy.cse`` runs once over the step right-hand sides *and* the outputs, with
    the step symbols left in place: the steps are given assignments, so CSE sees
    the factorisation as written instead of a substituted (and much larger) tree.
@@ -38,6 +41,8 @@ import sympy as sp
 from codegen import CodegenError
 
 from .config import SympyConfig
+from .rewrite import rewrite
+from .walk import NodeMap
 
 
 @dataclass(frozen=True)
@@ -61,29 +66,12 @@ class Body:
 # ---------------------------------------------------------------------------
 
 
-class _Folder:
+class _Folder(NodeMap):
     def __init__(self, digits: int):
+        super().__init__()
         self.digits = digits
-        self.memo: dict[sp.Basic, sp.Basic] = {}
 
-    def __call__(self, e: sp.Basic) -> sp.Basic:
-        # iterative post-order with a memo (expressions can be deep DAGs)
-        memo = self.memo
-        stack = [(e, False)]
-        while stack:
-            node, done = stack.pop()
-            if node in memo:
-                continue
-            if not done:
-                stack.append((node, True))
-                for a in node.args:
-                    if a not in memo:
-                        stack.append((a, False))
-                continue
-            memo[node] = self._fold(node)
-        return memo[e]
-
-    def _fold(self, node: sp.Basic) -> sp.Basic:
+    def leaf(self, node: sp.Basic) -> sp.Basic:
         if node.is_Number:
             if node.is_Rational or node.is_Float:
                 return node
@@ -92,10 +80,10 @@ class _Folder:
             return sp.Float(node.evalf(self.digits), self.digits)
         if node is sp.I:
             raise CodegenError("the derivation is complex-valued (contains I)")
-        if not node.args:
-            return node
-        args = tuple(self.memo[a] for a in node.args)
-        new = node if args == node.args else node.func(*args)
+        return node
+
+    def node(self, node: sp.Basic, args: tuple) -> sp.Basic:
+        new = super().node(node, args)
         if isinstance(new, sp.Expr) and not new.is_Number and new.args \
                 and all(a.is_Number for a in new.args):
             val = new.evalf(self.digits)
@@ -160,14 +148,14 @@ def _order(defs: dict[sp.Symbol, sp.Expr], rank: dict[sp.Symbol, int],
 # ---------------------------------------------------------------------------
 
 
-class _PowerPass:
+class _PowerPass(NodeMap):
     def __init__(self, config: SympyConfig, fresh):
+        super().__init__()
         self.max_chain = config.max_chain_power
         self.fresh = fresh
         self.pending: list[tuple[sp.Symbol, sp.Expr]] = []
         self.atoms: dict[sp.Expr, sp.Symbol] = {}
         self.squares: dict[tuple[sp.Expr, int], sp.Expr] = {}
-        self.memo: dict[sp.Basic, sp.Basic] = {}
 
     def atomic(self, e: sp.Expr) -> sp.Expr:
         if e.is_Symbol or e.is_Number:
@@ -199,26 +187,7 @@ class _PowerPass:
                 sq, bit = nxt, bit * 2
         return sp.Mul(*factors)
 
-    def __call__(self, e: sp.Basic) -> sp.Basic:
-        memo = self.memo
-        stack = [(e, False)]
-        while stack:
-            node, done = stack.pop()
-            if node in memo:
-                continue
-            if not done:
-                stack.append((node, True))
-                for a in node.args:
-                    if a not in memo:
-                        stack.append((a, False))
-                continue
-            memo[node] = self._rewrite(node)
-        return memo[e]
-
-    def _rewrite(self, node: sp.Basic) -> sp.Basic:
-        if not node.args:
-            return node
-        args = tuple(self.memo[a] for a in node.args)
+    def node(self, node: sp.Basic, args: tuple) -> sp.Basic:
         if isinstance(node, sp.Pow):
             b, ex = args
             if ex.is_Integer and abs(int(ex)) >= 2:
@@ -230,7 +199,7 @@ class _PowerPass:
             return node if args == node.args else sp.Pow(b, ex)
         if isinstance(node, sp.sign):
             return sp.sign(self.atomic(args[0]), evaluate=False)
-        return node if args == node.args else node.func(*args)
+        return super().node(node, args)
 
 
 # ---------------------------------------------------------------------------
@@ -245,6 +214,11 @@ def build_body(steps: Sequence[tuple[sp.Symbol, sp.Expr]], outputs: Sequence[sp.
     step_syms = [s for s, _ in steps]
     step_exprs = [fold(sp.sympify(e)) for _, e in steps]
     outs = [fold(sp.sympify(e)) for e in outputs]
+    if config.rewrite:
+        extra, done = rewrite(step_exprs + outs)
+        step_exprs, outs = done[:len(step_exprs)], done[len(step_exprs):]
+        step_syms = [s for s, _ in extra] + step_syms
+        step_exprs = [e for _, e in extra] + step_exprs
 
     taken = {s.name for s in step_syms}
     for e in step_exprs + outs:

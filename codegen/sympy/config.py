@@ -24,6 +24,10 @@ class SympyConfig(BackendConfig):
     ``cse``
         Run one joint ``sympy.cse`` pass per generated function (over the Program
         steps and all outputs).  Off only for debugging.
+    ``rewrite``
+        Apply :mod:`codegen.sympy.rewrite` before CSE (``tanh`` for sinh/cosh
+        quotients, one ``exp`` per core and the logistic e/(1 + e)).  Off: SymPy's
+        forms as derived (the benchmarks' "before").
     ``temp_prefix``
         Name stem of the temporaries (``tmp0``, ``tmp1``, ...); they are numbered in
         the order they are assigned, so the output is deterministic.  Arguments are
@@ -61,6 +65,7 @@ class SympyConfig(BackendConfig):
 
     max_chain_power: int = 8
     cse: bool = True
+    rewrite: bool = True
     temp_prefix: str = "tmp"
     indent: str = "  "
     constant_digits: int = 40
