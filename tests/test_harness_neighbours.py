@@ -10,6 +10,9 @@
 * A Verlet list that does not fit the edge capacity falls back to skin 0: the same run.
 * Euler's fused steps (NAME_control_gains evaluated by the harness) against the
   NAME_control call, ``-DTVS_FUSED=0``: the same run, single and double integrator.
+* Below 48 agents the search is skipped at a step whose pairs cannot have changed
+  (not at a record step): record_every = 10 against record_every = 1 (searched at every
+  step), the same records bit for bit.
 """
 
 from __future__ import annotations
@@ -88,3 +91,12 @@ def test_fused_euler_is_the_name_control_call(spec, tmp_path):
     b = simulate(call, x0, v0, 0.3, 1e-4, 10, "euler")
     assert a.status == "ok" and a.sign_switches.sum() > 0
     _same(a, b)
+    # Below 48 agents a step whose pairs cannot have changed (every distance within the
+    # last search's margin, sim_workspace.c skip_margin) is not searched; a record step
+    # always is, so record_every = 1 searches at every step: the same run, bit for bit
+    every = simulate(fused, x0, v0, 0.3, 1e-4, 1, "euler")
+    sw = np.add.reduceat(every.sign_switches[1:], np.arange(0, len(every.t) - 1, 10))
+    assert np.array_equal(a.t, every.t[::10]) and np.array_equal(a.x, every.x[::10])
+    assert np.array_equal(a.v, every.v[::10]) and np.array_equal(a.edges, every.edges[::10])
+    assert np.array_equal(a.sign_switches[1:], sw)
+

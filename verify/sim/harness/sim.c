@@ -276,6 +276,7 @@ static int simulate_impl(const tvs_run_args *args, tvs_records *out, double alph
 #else
 #endif
     tol = collision_tol > 0.0 ? collision_tol : 1e-9 * (double)TVS_D;
+    w.tol = tol;
     nm = (size_t)TVS_N * (size_t)TVS_MM; /* n * m (checked above), a constant for the loops */
 
     /* ---- initial state checks --------------------------------------------- */
@@ -384,7 +385,15 @@ static int simulate_impl(const tvs_run_args *args, tvs_records *out, double alph
             out->agent_a = bad / m + 1;
             break;
         }
-        if (k > 0 && near_step(&w, w.x, 1) != 0) {
+        if (k > 0 && k != next_rec && k != nsteps && 2.0 * w.moved < w.skip_margin) {
+            /* no pair can have crossed R or the collision tolerance since the last
+               search (sim_workspace.c, skip_margin): the same pairs, not searched;
+               into this step's buffers, which swap_prev swapped with the previous */
+            memcpy(w.ei, w.pei, (size_t)w.pne * sizeof(int));
+            memcpy(w.ej, w.pej, (size_t)w.pne * sizeof(int));
+            w.ne = w.pne;
+            w.skipped = 1;
+        } else if (k > 0 && near_step(&w, w.x, 1) != 0) {
             out->steps = k;
             out->fail_time = t;
             return TVS_ERR_CAPACITY;
@@ -427,6 +436,7 @@ static int simulate_impl(const tvs_run_args *args, tvs_records *out, double alph
             status = TVS_NONFINITE;
             out->agent_a = bad / m + 1;
             out->what = 2;
+            if (w.skipped) near_step(&w, w.x, 1); /* the failure record's distances */
             break;
         }
         have_u = 1;
@@ -446,15 +456,30 @@ static int simulate_impl(const tvs_run_args *args, tvs_records *out, double alph
             for (p = 0; p < nz; ++p) w.lz[p] += h * w.ldz[p];
         }
 #endif
-        if (dynamics == 1) {
+        {   /* moved += 2 max_i sum_d |h dx_id|: |fl(x + a) - x| <= 2 |a| (round to
+               nearest), and the 1-norm bounds the Euclidean one */
             size_t p;
-            for (p = 0; p < nm; ++p) w.x[p] += h * w.u[p];
-        } else {
-            size_t p;
-            for (p = 0; p < nm; ++p) {
-                w.v[p] += h * w.u[p];
-                w.x[p] += h * w.v[p];
+            double most = 0.0;
+            for (i = 0; i < n; ++i) {
+                double s = 0.0;
+                int d;
+                for (d = 0; d < TVS_MM; ++d) {
+                    p = (size_t)i * TVS_MM + (size_t)d;
+                    if (dynamics == 1) {
+                        const double a = h * w.u[p];
+                        w.x[p] += a;
+                        s += fabs(a);
+                    } else {
+                        double a;
+                        w.v[p] += h * w.u[p];
+                        a = h * w.v[p];
+                        w.x[p] += a;
+                        s += fabs(a);
+                    }
+                }
+                most = s > most ? s : most;
             }
+            w.moved += 2.0 * most;
         }
     }
     out->steps = k;

@@ -13,7 +13,11 @@
  * then).  The test sqrt(r^2) < R is r^2 <= near2, the largest double whose sqrt is
  * below R (sqrt is correctly rounded, so monotone): the pairs of a search at every
  * step, bit for bit.  The same pass keeps the failure checks' least r^2 and count of
- * initial pairs.  Each agent's neighbours are handed over in ascending j: a CSR
+ * initial pairs.  Below 48 agents a step is not searched at all while no distance can
+ * have crossed R or the collision tolerance since the last search (the time loop
+ * bounds the displacements, skip_margin_of the distances' room; never at a record
+ * step): the same pairs, and no pair-list compare.  Each agent's neighbours are handed
+ * over in ascending j: a CSR
  * layout of the rows (rebuilt only when the pairs change) and the relative states
  * formed per agent.  The initial pairs are stored once as a CSR adjacency.
  */
@@ -294,6 +298,7 @@ static int verlet_stale(const tvs_ws *w, const double *x)
 typedef struct {
     double least; /* r^2 of best (+inf: none yet) */
     int64_t best, found, ne;
+    double most, far; /* largest near r^2 (-1: none), least r^2 of the other pairs */
 } tvs_filter;
 
 static inline void filter_pair(tvs_ws *w, tvs_filter *f, int i, int j, double r2,
@@ -309,7 +314,23 @@ static inline void filter_pair(tvs_ws *w, tvs_filter *f, int i, int j, double r2
         f->least = r2;
         f->best = f->ne;
     }
+    f->most = near && r2 > f->most ? r2 : f->most;
+    f->far = !near && r2 < f->far ? r2 : f->far;
     f->ne += near;
+}
+
+/* The distance every pair may still move by with no pair crossing R or the collision
+   tolerance, from a search of all pairs (f): min(R - largest near r, least near r - tol,
+   least other r - R), less a relative 1e-9 and 1e-12 R for the rounding of the
+   distances; 0 (never skip) if it is not positive or not finite. */
+static double skip_margin_of(const tvs_ws *w, const tvs_filter *f)
+{
+    double a = f->most >= 0.0 ? w->R - sqrt(f->most) : HUGE_VAL;
+    double b = f->best >= 0 ? sqrt(f->least) - w->tol : HUGE_VAL;
+    double c = f->far < HUGE_VAL ? sqrt(f->far) - w->R : HUGE_VAL;
+    double mg = a < b ? a : b;
+    mg = (mg < c ? mg : c) * (1.0 - 1e-9) - 1e-12 * w->R;
+    return mg > 0.0 && mg < HUGE_VAL ? mg : 0.0;
 }
 
 /* Near pairs at x: sorted (i < j), r^2, initial flag (have_init = 0 at the start: every
@@ -325,8 +346,10 @@ static int near_step(tvs_ws *w, const double *x, int have_init)
     int64_t ne = 0, c;
     w->best = -1;
     w->init_found = 0;
+    w->skip_margin = w->moved = 0.0;
+    w->skipped = 0;
     if (n <= TVS_ALL_PAIRS_N && have_init && (int64_t)n * (n - 1) / 2 <= w->ecap) {
-        tvs_filter f = {HUGE_VAL, -1, 0, 0}; /* all pairs fit the near-pair list */
+        tvs_filter f = {HUGE_VAL, -1, 0, 0, -1.0, HUGE_VAL}; /* all pairs fit the list */
         for (i = 0, c = 0; i < n; ++i) {
             const double *xi = &x[(size_t)i * TVS_MM];
             for (j = i + 1; j < n; ++j, ++c)
@@ -335,6 +358,7 @@ static int near_step(tvs_ws *w, const double *x, int have_init)
         w->best = f.best;
         w->init_found = f.found;
         w->ne = f.ne;
+        w->skip_margin = skip_margin_of(w, &f);
         return 0;
     }
     if (n <= TVS_ALL_PAIRS_N) {
@@ -355,7 +379,7 @@ static int near_step(tvs_ws *w, const double *x, int have_init)
         if (rc != 0) return rc;
     }
     {   /* ne <= c < vn <= vcap = ecap: room for every candidate */
-        tvs_filter f = {HUGE_VAL, -1, 0, 0};
+        tvs_filter f = {HUGE_VAL, -1, 0, 0, -1.0, HUGE_VAL};
         for (c = 0; c < w->vn; ++c) {
             i = w->vi[c];
             j = w->vj[c];
@@ -382,9 +406,10 @@ static void build_rows(tvs_ws *w, const double *v)
 {
     int n = w->n, i, d;
     int64_t e;
-    w->same_pairs = w->rows_valid && w->pne == w->ne &&
-                    memcmp(w->pei, w->ei, (size_t)w->ne * sizeof(int)) == 0 &&
-                    memcmp(w->pej, w->ej, (size_t)w->ne * sizeof(int)) == 0;
+    w->same_pairs = w->rows_valid &&
+                    (w->skipped || (w->pne == w->ne &&
+                                    memcmp(w->pei, w->ei, (size_t)w->ne * sizeof(int)) == 0 &&
+                                    memcmp(w->pej, w->ej, (size_t)w->ne * sizeof(int)) == 0));
     if (!w->same_pairs) {
         for (i = 0; i <= n; ++i) w->adj_ptr[i] = 0;
         for (e = 0; e < w->ne; ++e) {

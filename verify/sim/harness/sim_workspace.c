@@ -46,6 +46,12 @@ typedef struct {
     double near2;          /* sqrt(r2) < R  iff  r2 <= near2 (near2_exact), see sqrt_below */
     int near2_exact;
     double R;
+    double tol;            /* collision tolerance of the run */
+    /* near_step may be skipped (all-pairs search only): while every pair's distance has
+       moved by less than skip_margin since the last search, no pair crossed R or the
+       collision tolerance (moved: a bound of twice the largest displacement since) */
+    double skip_margin, moved;
+    int skipped;           /* this step's pairs are the previous step's, not searched */
     /* layout of every agent's neighbour rows (CSR over adj_ptr, ascending j), built
        by build_rows when the near pairs change */
     int *adj_ptr;          /* n + 1 */
