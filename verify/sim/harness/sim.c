@@ -250,6 +250,8 @@ typedef struct {
     tvs_ws w;
     tvs_records *out;
     int n, m, dynamics, integrator, runtime, status, have_nb, have_u, have_phi, ended;
+    int search_all;  /* search the pairs at every step (stepped from outside: every step
+                        may be observed), never reusing the previous step's */
     double alpha, beta, t_end, dt, R, tol, t, h;
     int64_t nsteps, k, q, sw, next_rec, record_every;
     size_t nm;
@@ -316,8 +318,10 @@ static int run_begin(tvs_state *s, const tvs_run_args *args, tvs_records *out, d
     s->nsteps = nsteps;
     s->record_every = record_every;
     s->tol = collision_tol > 0.0 ? collision_tol : 1e-9 * (double)TVS_D;
+    w->tol = s->tol;
     s->nm = nm = (size_t)TVS_N * (size_t)TVS_MM; /* n * m (checked above), a constant for the loops */
     s->k = s->q = s->sw = s->next_rec = 0;
+    s->search_all = 0;
     s->status = TVS_OK;
     s->have_nb = s->have_u = s->have_phi = s->ended = 0;
     s->t = s->h = 0.0;
@@ -441,7 +445,16 @@ static int run_eval(tvs_state *s)
         out->agent_a = bad / m + 1;
         return 1;
     }
-    if (k > 0 && near_step(w, w->x, 1) != 0) {
+    if (k > 0 && !s->search_all && k != s->next_rec && k != nsteps &&
+        2.0 * w->moved < w->skip_margin) {
+        /* no pair can have crossed R or the collision tolerance since the last search
+           (sim_neighbours.c, skip_margin): the same pairs, not searched; into this
+           step's buffers, which swap_prev swapped with the previous */
+        memcpy(w->ei, w->pei, (size_t)w->pne * sizeof(int));
+        memcpy(w->ej, w->pej, (size_t)w->pne * sizeof(int));
+        w->ne = w->pne;
+        w->skipped = 1;
+    } else if (k > 0 && near_step(w, w->x, 1) != 0) {
         out->steps = k;
         out->fail_time = t;
         s->status = TVS_ERR_CAPACITY;
@@ -485,6 +498,7 @@ static int run_eval(tvs_state *s)
         s->status = TVS_NONFINITE;
         out->agent_a = bad / m + 1;
         out->what = 2;
+        if (w->skipped) near_step(w, w->x, 1); /* the failure record's distances */
         return 1;
     }
     s->have_u = 1;
@@ -504,23 +518,14 @@ static int run_eval(tvs_state *s)
 static void run_move(tvs_state *s)
 {
     tvs_ws *w = &s->w;
-    const size_t nm = s->nm;
     const double h = s->h;
-    size_t p;
 #ifdef TVS_LAW
     {
-        size_t nz = (size_t)s->n * (size_t)TVS_Z;
+        size_t p, nz = (size_t)s->n * (size_t)TVS_Z;
         for (p = 0; p < nz; ++p) w->lz[p] += h * w->ldz[p];
     }
 #endif
-    if (s->dynamics == 1) {
-        for (p = 0; p < nm; ++p) w->x[p] += h * w->u[p];
-    } else {
-        for (p = 0; p < nm; ++p) {
-            w->v[p] += h * w->u[p];
-            w->x[p] += h * w->v[p];
-        }
-    }
+    w->moved += euler_move(w, s->n, s->dynamics, h);
     s->k += 1;
 }
 
@@ -613,6 +618,7 @@ int tvs_start(void *state, const tvs_run_args *args, tvs_records *rec)
         s->status = rc;
         return rc;
     }
+    s->search_all = 1;
     return run_eval(s) ? run_end(s) : TVS_OK;
 }
 

@@ -346,3 +346,30 @@ static void swap_prev(tvs_ws *w)
     td = w->psig; w->psig = w->sig; w->sig = td;
     w->pne = w->ne;
 }
+
+/* x (and v) from t_k to t_{k+1} by explicit Euler (semi-implicit for the double
+   integrator: v first, then x with the new v); returns 2 max_i sum_d |h dx_id|, a bound
+   on how far any agent moved (|fl(x + a) - x| <= 2 |a| when rounding to nearest, and
+   the 1-norm bounds the Euclidean one), for the skipped pair search (sim_neighbours.c) */
+static double euler_move(tvs_ws *w, int n, int dynamics, double h)
+{
+    double most = 0.0;
+    int i, d;
+    for (i = 0; i < n; ++i) {
+        double sum = 0.0;
+        for (d = 0; d < TVS_MM; ++d) {
+            const size_t p = (size_t)i * TVS_MM + (size_t)d;
+            double a;
+            if (dynamics == 1) {
+                a = h * w->u[p];
+            } else {
+                w->v[p] += h * w->u[p];
+                a = h * w->v[p];
+            }
+            w->x[p] += a;
+            sum += fabs(a);
+        }
+        most = sum > most ? sum : most;
+    }
+    return 2.0 * most;
+}
