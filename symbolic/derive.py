@@ -486,10 +486,16 @@ def constant_hessians(problem: Problem, symbols: Symbols, agents) -> tuple[sp.Im
     minors)."""
     live = set(symbols.x) | {symbols.t}
     out = []
+    done: dict = {}     # agents sharing H_i (a cost without i) and the parameter values: once
     for a in agents:
         # cost parameters: A_i at the spec's values (the C takes A_i = NAME_hessian with
         # the run-time values; the law needs only that it is constant in x and t)
-        H = a.hessian.xreplace(parameter_values(problem, symbols, a.i))
+        values = parameter_values(problem, symbols, a.i)
+        key = (id(a.hessian), tuple(values.items()))
+        if key in done:
+            out.append(done[key])
+            continue
+        H = a.hessian.xreplace(values)
         dep = sorted(str(s) for s in H.free_symbols & live)
         if dep or H.free_symbols:
             names = ", ".join(dep or sorted(str(s) for s in H.free_symbols))
@@ -505,7 +511,8 @@ def constant_hessians(problem: Problem, symbols: Symbols, agents) -> tuple[sp.Im
                 raise SpecError("law.blocks", f"'weighted' needs a positive definite A_i; "
                                               f"agent {a.i}'s Hessian has leading minor "
                                               f"{k} = {minor}")
-        out.append(sp.ImmutableMatrix(H))
+        done[key] = sp.ImmutableMatrix(H)
+        out.append(done[key])
     return tuple(out)
 
 

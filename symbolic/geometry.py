@@ -11,25 +11,37 @@ these functions, so they agree on what a valid start is.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Iterator
-
 import numpy as np
 
 MIN_SEPARATION = 0.2   # fraction of d: the smallest admissible initial distance
 
 
-def pairs_within(x: np.ndarray, radius: float, chunk: int = 2048
-                 ) -> Iterator[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """Yield (i, j, r) arrays (0-based, i < j) of the pairs with r = ‖x_i − x_j‖ < radius,
-    in row chunks: O(N²) work, O(N · chunk) memory."""
+#: up to this many agents :func:`pairs_within` compares all pairs in NumPy; above, a
+#: k-d tree (importing scipy.spatial costs about 0.6 s, which a small spec should not pay)
+BRUTE_PAIRS_MAX = 1024
+
+
+def pairs_within(x: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(i, j, r) arrays (0-based, i < j, sorted by (i, j)) of the pairs with
+    r = ‖x_i − x_j‖ < radius.  Up to ``BRUTE_PAIRS_MAX`` agents every pair is compared
+    (O(N²), one (N, N) block); above, the candidates come from a k-d tree
+    (``scipy.spatial.cKDTree``, O(N log N + pairs) work and memory) and r is computed
+    here, so the test ``r < radius`` is the same rounding either way."""
     x = np.asarray(x, dtype=float)
     N = x.shape[0]
-    for s in range(0, N, chunk):
-        blk = x[s:s + chunk]
-        d2 = np.sum((blk[:, None, :] - x[None, :, :]) ** 2, axis=-1)
+    if N <= BRUTE_PAIRS_MAX:
+        d2 = np.sum((x[:, None, :] - x[None, :, :]) ** 2, axis=-1)
         ii, jj = np.nonzero(d2 < radius * radius)
-        keep = jj > ii + s
-        yield ii[keep] + s, jj[keep], np.sqrt(d2[ii[keep], jj[keep]])
+        keep = jj > ii
+        ii, jj = ii[keep], jj[keep]
+        return ii, jj, np.sqrt(d2[ii, jj])
+    from scipy.spatial import cKDTree
+    p = cKDTree(x).query_pairs(radius * (1 + 1e-9), output_type="ndarray")
+    p = p[np.lexsort((p[:, 1], p[:, 0]))]
+    ii, jj = p[:, 0].astype(np.intp), p[:, 1].astype(np.intp)
+    d2 = np.sum((x[ii] - x[jj]) ** 2, axis=-1)
+    keep = d2 < radius * radius
+    return ii[keep], jj[keep], np.sqrt(d2[keep])
 
 
 def adjacency(x: np.ndarray, R: float) -> np.ndarray:
@@ -42,20 +54,65 @@ def adjacency(x: np.ndarray, R: float) -> np.ndarray:
 
 
 def neighbour_laplacian(x: np.ndarray, R: float) -> np.ndarray:
-    """Unit-weight Laplacian L = D Dᵀ of the neighbour graph (Section II)."""
+    """Unit-weight Laplacian L = D Dᵀ of the neighbour graph (Section II), dense."""
     A = adjacency(x, R).astype(float)
     return np.diag(A.sum(axis=1)) - A
 
 
+#: up to this many agents λ₂ is the dense ``eigvalsh``; above, the sparse solver
+DENSE_LAMBDA2_MAX = 200
+
+
 def algebraic_connectivity(x: np.ndarray, R: float) -> float:
     """λ₂(L) of the neighbour graph at positions x (Lemma eigvalue); NaN if x is not
-    finite, 0 for fewer than two agents."""
+    finite, 0 for fewer than two agents.  Up to ``DENSE_LAMBDA2_MAX`` agents the dense
+    ``eigvalsh``; above, :func:`sparse_lambda2` on the pairs of :func:`pairs_within`."""
     x = np.asarray(x, dtype=float)
     if x.shape[0] < 2:
         return 0.0
     if not np.all(np.isfinite(x)):
         return float("nan")
-    return float(np.linalg.eigvalsh(neighbour_laplacian(x, R))[1])
+    if x.shape[0] <= DENSE_LAMBDA2_MAX:
+        return float(np.linalg.eigvalsh(neighbour_laplacian(x, R))[1])
+    ii, jj, _ = pairs_within(x, R)
+    return sparse_lambda2(x.shape[0], ii, jj)
+
+
+def _adjacency(N: int, ii, jj):
+    """The symmetric unit-weight sparse adjacency (CSR) of the edges (ii[k], jj[k])."""
+    import scipy.sparse as sps
+    ii, jj = np.asarray(ii, dtype=np.intp), np.asarray(jj, dtype=np.intp)
+    w = np.ones(2 * len(ii))
+    return sps.coo_matrix((w, (np.r_[ii, jj], np.r_[jj, ii])), shape=(N, N)).tocsr()
+
+
+def _labels(N: int, ii, jj, A=None) -> np.ndarray:
+    """The connected-component label of each vertex (``connected_components``)."""
+    from scipy.sparse.csgraph import connected_components
+    return connected_components(_adjacency(N, ii, jj) if A is None else A, directed=False)[1]
+
+
+def sparse_lambda2(N: int, ii: np.ndarray, jj: np.ndarray) -> float:
+    """λ₂ of the unit-weight Laplacian of the graph on N vertices with the edges
+    (ii[k], jj[k]): exactly 0 when the graph is disconnected (``connected_components``),
+    else the second eigenvalue nearest the shift −1/N of ``scipy.sparse.linalg.eigsh``
+    in shift-invert mode (L + I/N is positive definite; its sparse LU costs about
+    O(N^1.5) on a planar neighbour graph), polished by the Rayleigh quotient of its
+    eigenvector projected off the constant vector (the kernel of L)."""
+    import scipy.sparse as sps
+    from scipy.sparse.linalg import eigsh
+    if N < 2:
+        return 0.0
+    A = _adjacency(N, ii, jj)
+    if np.any(_labels(N, ii, jj, A)):      # a vertex outside component 0: disconnected
+        return 0.0
+    L = (sps.diags(np.asarray(A.sum(axis=1)).ravel()) - A).tocsc()
+    if N < 10:          # ARPACK wants a Krylov space wider than k = 2
+        return float(np.linalg.eigvalsh(L.toarray())[1])
+    vals, vecs = eigsh(L, k=2, sigma=-1.0 / N, which="LM", tol=0)
+    v = vecs[:, int(np.argmax(vals))]
+    v = v - v.mean()
+    return float(v @ (L @ v) / (v @ v))
 
 
 def components(adjacency_matrix: np.ndarray) -> list[list[int]]:
@@ -110,23 +167,27 @@ def _find(parent: np.ndarray, a: int) -> int:
 def initial_graph(x: np.ndarray, R: float, min_sep: float, *, stop_at_first: bool = False
                   ) -> InitialGraph:
     """Close pairs and components of the neighbour graph at ``x`` (union-find over the
-    pairs within R, linear memory in N).  With ``stop_at_first`` the scan stops at the
+    pairs within R).  With ``stop_at_first`` the scan stops at the
     first close pair (enough to reject a random draw)."""
     x = np.asarray(x, dtype=float)
     N = x.shape[0]
-    parent = np.arange(N)
-    close: list[tuple[float, int, int]] = []
-    for ii, jj, rr in pairs_within(x, R):
-        near = np.nonzero(rr < min_sep)[0]
-        close += [(float(rr[k]), int(ii[k]) + 1, int(jj[k]) + 1) for k in near]
-        if close and stop_at_first:
-            break
-        for a, b in zip(ii, jj):
-            ra, rb = _find(parent, int(a)), _find(parent, int(b))
+    ii, jj, rr = pairs_within(x, R)
+    near = np.nonzero(rr < min_sep)[0]
+    if stop_at_first:
+        near = near[:1]
+    close: list[tuple[float, int, int]] = [(float(rr[k]), int(ii[k]) + 1, int(jj[k]) + 1)
+                                           for k in near]
+    comps: dict[int, list[int]] = {}
+    if not (close and stop_at_first) and N > BRUTE_PAIRS_MAX:     # scipy is loaded: C speed
+        labels = _labels(N, ii, jj)
+        for a in np.argsort(labels, kind="stable").tolist():
+            comps.setdefault(int(labels[a]), []).append(a + 1)
+    elif not (close and stop_at_first):
+        parent = np.arange(N)
+        for a, b in zip(ii.tolist(), jj.tolist()):
+            ra, rb = _find(parent, a), _find(parent, b)
             if ra != rb:
                 parent[ra] = rb
-    comps: dict[int, list[int]] = {}
-    if not (close and stop_at_first):
         for a in range(N):
             comps.setdefault(_find(parent, a), []).append(a + 1)
     ordered = tuple(tuple(c) for c in sorted(comps.values(), key=lambda c: c[0]))

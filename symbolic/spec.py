@@ -96,6 +96,13 @@ class Swarm:
         """Desired spacing of the pair (i, j), 1-based agent indices, i != j."""
         return self.d if self.pairs is None else self.pairs[i - 1][j - 1]
 
+    def pair_spacings(self, ii, jj) -> tuple[float, ...]:
+        """d_ij of the pairs (ii[k], jj[k]), 0-based agent indices (linear in the pairs,
+        where :meth:`spacing_matrix` is N x N)."""
+        if self.pairs is None:
+            return (float(self.d),) * len(ii)
+        return tuple(self.pairs[a][b] for a, b in zip(ii, jj))
+
     def spacing_matrix(self, N: int) -> tuple[tuple[float, ...], ...]:
         """The N x N table of d_ij (diagonal 0), also for a scalar spacing."""
         if self.pairs is not None:

@@ -279,8 +279,8 @@ def test_formation_metrics_measure_each_pair_against_its_own_d_ij():
     assert out["formation_tol"] == FORMATION_TOL * p.swarm.d
     assert out["formation_reached"] is False      # 1.5 * 0.4 e^-0.5 = 0.36 > 0.05
     # the same with the uniform d = 1 would not be this error
-    dev = formation_deviation(x, np.array([0, 0, 1]), np.array([1, 2, 2]), np.ones(3))
-    assert not np.allclose(dev.mean(axis=1), out["formation_error_mean"])
+    _, mean = formation_deviation(x, np.array([0, 0, 1]), np.array([1, 2, 2]), np.ones(3))
+    assert not np.allclose(mean, out["formation_error_mean"])
 
 
 # ---------------------------------------------------------------------------

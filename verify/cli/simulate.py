@@ -23,6 +23,7 @@ from verify.report.markdown import run_warnings, summary_table
 from verify.report.plots import plot_result
 from verify.sim.initial import InitialStateError
 from verify.sim.pipeline import run_spec, stderr_log, with_overrides
+from verify.sim.trajectory import CSV_MAX_ROWS, csv_rows
 
 from .options import (UsageError, add_backend, add_budget, add_force, add_horizon,
                       add_integrator, add_no_checks, add_scalar, add_spec, budget_seconds,
@@ -107,7 +108,11 @@ def run(args) -> int:
         print(f"not plotted: {note}")
     out = Path(args.out)
     print(f"\nmetrics: {out / 'metrics.json'}")
-    print(f"trajectory: {out / 'trajectory.npz'}, {out / 'trajectory.csv'}")
+    if csv_rows(r.trajectory) <= CSV_MAX_ROWS:
+        print(f"trajectory: {out / 'trajectory.npz'}, {out / 'trajectory.csv'}")
+    else:
+        print(f"trajectory: {out / 'trajectory.npz'} (trajectory.csv not written: "
+              f"{csv_rows(r.trajectory)} rows of records x agents > {CSV_MAX_ROWS})")
     if flt:
         print(f"precision: {out / 'precision.json'}")
     return 0 if r.trajectory.ok else 1
@@ -118,9 +123,10 @@ def add_parser(sub) -> None:
                        description="Generate the spec's controller in C, compile it with the C "
                                    "simulation loop, run it and write DIR/metrics.json, "
                                    "DIR/trajectory.npz and DIR/trajectory.csv (t, x, v, W, W1, "
-                                   "x*) and PNG plots.  A spec whose phi_i is undefined is "
-                                   "refused (exit 2); exit 1 when the run fails (collision, lost "
-                                   "edge, non-finite value).")
+                                   "x*; the CSV up to 10^6 rows of records x agents) and PNG "
+                                   "plots.  A spec whose phi_i is undefined is refused (exit 2); "
+                                   "exit 1 when the run fails (collision, lost edge, non-finite "
+                                   "value).")
     add_spec(s)
     s.add_argument("--out", required=True, metavar="DIR")
     add_horizon(s)

@@ -37,19 +37,50 @@ MAX_PAIRS = 6          # coordinate-pair panels drawn for m >= 3
 LEGEND_AGENTS = 10     # agents named in a legend
 
 
-def _pair_panel(ax, traj: Trajectory, opt: OptimalTrajectory, a: int, b: int, names, colors):
-    N = traj.x.shape[1]
-    for k in range(N):
-        ax.plot(traj.x[:, k, a], traj.x[:, k, b], lw=0.8, color=colors[k],
-                label=f"agent {k + 1}" if N <= LEGEND_AGENTS else None)
-        ax.plot(traj.x[0, k, a], traj.x[0, k, b], "o", ms=3, color=colors[k])
-        ax.plot(traj.x[-1, k, a], traj.x[-1, k, b], "s", ms=4, color=colors[k])
-    c = traj.center()
+#: the trajectory figures draw at most about this many agent positions (records x agents)
+PLOT_POINTS = 1_000_000
+
+
+def _drawn_records(traj: Trajectory, notes: list) -> tuple[np.ndarray, np.ndarray]:
+    """(t, x) at the records the trajectory figures draw: every record up to PLOT_POINTS
+    positions, else every k-th (and the last), which ``notes`` says."""
+    K, N, _ = traj.x.shape
+    stride = -(-K * N // PLOT_POINTS)
+    if stride <= 1:
+        return traj.t, traj.x
+    notes.append(f"trajectories drawn at 1 record in {stride} ({K} records x {N} agents "
+                 f"> {PLOT_POINTS} points)")
+    rows = np.unique(np.r_[np.arange(0, K, stride), K - 1])
+    return traj.t[rows], traj.x[rows]
+
+
+def _pair_panel(ax, x: np.ndarray, opt: OptimalTrajectory, a: int, b: int, names, colors):
+    N = x.shape[1]
+    if N <= LEGEND_AGENTS:
+        for k in range(N):
+            ax.plot(x[:, k, a], x[:, k, b], lw=0.8, color=colors[k],
+                    label=f"agent {k + 1}")
+            ax.plot(x[0, k, a], x[0, k, b], "o", ms=3, color=colors[k])
+            ax.plot(x[-1, k, a], x[-1, k, b], "s", ms=4, color=colors[k])
+    else:
+        # one artist per kind, not three per agent: matplotlib's cost is per artist
+        from matplotlib.collections import LineCollection
+        paths = np.stack([x[:, :, a].T, x[:, :, b].T], axis=-1)   # (N, K, 2)
+        ax.add_collection(LineCollection(paths, lw=0.8, colors=colors))
+        ax.scatter(x[0, :, a], x[0, :, b], s=9, c=colors, marker="o")
+        ax.scatter(x[-1, :, a], x[-1, :, b], s=16, c=colors, marker="s")
+        ax.autoscale_view()
+    c = x.mean(axis=1)
     ax.plot(c[:, a], c[:, b], "k--", lw=1.2, label="centre of the agents")
     ax.plot(opt.x[:, a], opt.x[:, b], color="0.5", lw=2.5, alpha=0.5, label="optimal x*(t)")
     ax.set_xlabel(names[a])
     ax.set_ylabel(names[b])
     ax.set_aspect("equal", adjustable="datalim")
+
+
+def _legend_loc(N: int) -> str:
+    """"best" places the legend by testing every drawn vertex: for a crowd, a fixed corner."""
+    return "best" if N <= LEGEND_AGENTS else "upper right"
 
 
 def _names(m: int, state) -> list[str]:
@@ -71,6 +102,7 @@ def plot_trajectories(traj: Trajectory, opt: OptimalTrajectory, title: str, path
     colors = plt.cm.tab10(np.arange(N) % 10)
     if N > LEGEND_AGENTS:
         notes.append(f"agent legend (N = {N} > {LEGEND_AGENTS}; colours repeat every 10 agents)")
+    t, x = _drawn_records(traj, notes)
     if m >= 3:
         pairs = list(itertools.combinations(range(m), 2))
         if len(pairs) > MAX_PAIRS:
@@ -81,23 +113,25 @@ def plot_trajectories(traj: Trajectory, opt: OptimalTrajectory, title: str, path
         rows = -(-len(pairs) // cols)
         fig, axes = plt.subplots(rows, cols, figsize=(4.2 * cols, 4.0 * rows), squeeze=False)
         for ax, (a, b) in zip(axes.flat, pairs):
-            _pair_panel(ax, traj, opt, a, b, names, colors)
+            _pair_panel(ax, x, opt, a, b, names, colors)
         for ax in list(axes.flat)[len(pairs):]:
             ax.set_visible(False)
-        axes.flat[0].legend(fontsize=6, loc="best")
+        axes.flat[0].legend(fontsize=6, loc=_legend_loc(N))
         fig.suptitle(title)
         return _save(fig, path)
     fig, ax = plt.subplots(figsize=(6.4, 5.2))
     if m == 2:
-        _pair_panel(ax, traj, opt, 0, 1, names, colors)
+        _pair_panel(ax, x, opt, 0, 1, names, colors)
     else:
-        for k in range(N):
-            ax.plot(traj.t, traj.x[:, k, 0], lw=0.8, color=colors[k])
+        from matplotlib.collections import LineCollection
+        paths = np.stack([np.broadcast_to(t, (N, len(t))), x[:, :, 0].T], axis=-1)
+        ax.add_collection(LineCollection(paths, lw=0.8, colors=colors))
+        ax.autoscale_view()
         ax.plot(opt.t, opt.x[:, 0], color="0.5", lw=2.5, alpha=0.5, label="optimal x*(t)")
         ax.set_xlabel("t")
         ax.set_ylabel(names[0])
     ax.set_title(title)
-    ax.legend(fontsize=7, loc="best")
+    ax.legend(fontsize=7, loc=_legend_loc(N))
     return _save(fig, path)
 
 
@@ -112,10 +146,17 @@ def plot_trajectories_3d(traj: Trajectory, opt: OptimalTrajectory, title: str, p
     colors = plt.cm.tab10(np.arange(N) % 10)
     fig = plt.figure(figsize=(6.4, 5.6))
     ax = fig.add_subplot(projection="3d")
-    for k in range(N):
-        ax.plot(traj.x[:, k, 0], traj.x[:, k, 1], traj.x[:, k, 2], lw=0.8, color=colors[k],
-                label=f"agent {k + 1}" if N <= LEGEND_AGENTS else None)
-        ax.scatter(*traj.x[-1, k, :3], s=10, color=tuple(colors[k]), marker="s")
+    if N <= LEGEND_AGENTS:
+        for k in range(N):
+            ax.plot(traj.x[:, k, 0], traj.x[:, k, 1], traj.x[:, k, 2], lw=0.8,
+                    color=colors[k], label=f"agent {k + 1}")
+    else:
+        from mpl_toolkits.mplot3d.art3d import Line3DCollection
+        _, x = _drawn_records(traj, [])      # plot_trajectories notes the stride
+        ax.add_collection3d(Line3DCollection(np.swapaxes(x[:, :, :3], 0, 1), lw=0.8,
+                                             colors=colors))
+        ax.auto_scale_xyz(x[..., 0], x[..., 1], x[..., 2])
+    ax.scatter(*traj.x[-1, :, :3].T, s=10, c=colors, marker="s")
     c = traj.center()
     ax.plot(c[:, 0], c[:, 1], c[:, 2], "k--", lw=1.2, label="centre of the agents")
     ax.plot(opt.x[:, 0], opt.x[:, 1], opt.x[:, 2], color="0.5", lw=2.5, alpha=0.5,
@@ -124,14 +165,15 @@ def plot_trajectories_3d(traj: Trajectory, opt: OptimalTrajectory, title: str, p
     ax.set_ylabel(names[1])
     ax.set_zlabel(names[2])
     ax.set_title(title)
-    ax.legend(fontsize=6, loc="best")
+    ax.legend(fontsize=6, loc=_legend_loc(N))
     return _save(fig, path)
 
 
 def plot_series(t, series: dict, title: str, ylabel: str, path: Path, *, log=False,
                 hlines: dict | None = None, notes: list | None = None,
-                vlines: dict | None = None) -> Path:
-    """Series against t (``hlines`` {label: (y, style)}, ``vlines`` {label: t}).  On a
+                vlines: dict | None = None, marker: str | None = None) -> Path:
+    """Series against t (``hlines`` {label: (y, style)}, ``vlines`` {label: t}; ``marker``:
+    also a marker at each point).  On a
     log scale, values <= 0 cannot be drawn: how many records were left out is appended to
     ``notes``."""
     fig, ax = pyplot().subplots(figsize=(6.4, 3.6))
@@ -143,7 +185,7 @@ def plot_series(t, series: dict, title: str, ylabel: str, path: Path, *, log=Fal
                 notes.append(f"{path.stem}: {label} <= 0 at {hidden} of {y.size} records "
                              f"(not shown on the log scale)")
             y = np.where(y > 0, y, np.nan)
-        ax.plot(t, y, lw=1.0, label=label)
+        ax.plot(t, y, lw=1.0, label=label, marker=marker, ms=3)
     for label, (value, style) in (hlines or {}).items():
         ax.axhline(value, ls=style, color="k", lw=0.9, label=label)
     for label, value in (vlines or {}).items():
@@ -194,9 +236,13 @@ def plot_run(traj: Trajectory, opt: OptimalTrajectory, metrics: dict, out: Path,
             out / "formation.png",
             hlines={f"tolerance {metrics['formation_tol']:.3g}": (metrics["formation_tol"], "--")},
             vlines=None if fz is None else {f"froze, t ≈ {fz:.3g}": fz})
-    figs["lambda2"] = plot_series(t, {"λ₂(L(t))": metrics["lambda2"]},
-                                  f"{label}: algebraic connectivity", "λ₂", out / "lambda2.png",
-                                  hlines={"0": (0.0, "-")})
+    lam = np.asarray(metrics["lambda2"], float)
+    sampled = metrics.get("lambda2_records", len(t)) < len(t)   # metrics.lambda2_method
+    keep = np.isfinite(lam) if sampled else slice(None)
+    figs["lambda2"] = plot_series(
+        t[keep], {"λ₂(L(t))" + (" at sampled records" if sampled else ""): lam[keep]},
+        f"{label}: algebraic connectivity", "λ₂", out / "lambda2.png",
+        hlines={"0": (0.0, "-")}, marker="o" if sampled else None)
     beta = metrics["beta"]
     if metrics["dynamics"] == "single":
         figs["beta_condition"] = plot_series(
@@ -205,9 +251,11 @@ def plot_run(traj: Trajectory, opt: OptimalTrajectory, metrics: dict, out: Path,
             out / "beta_condition.png", hlines={f"β = {beta:g}": (beta, "--")})
     else:
         figs["beta_condition"] = plot_series(
-            t, {"‖(Π⊗I)Φ‖₂ / √λ₂": metrics["gain_ratio"]},
+            t[keep], {"‖(Π⊗I)Φ‖₂ / √λ₂" + (" at sampled records" if sampled else ""):
+                      np.asarray(metrics["gain_ratio"], float)[keep]},
             f"{label}: gain condition of Theorem theoremswarmdouble", "value",
-            out / "beta_condition.png", hlines={f"β = {beta:g}": (beta, "--")})
+            out / "beta_condition.png", hlines={f"β = {beta:g}": (beta, "--")},
+            marker="o" if sampled else None)
     w1 = ("W1 (corrected S_i = −H⁻¹(∂∇f_i/∂t + ∇f_i))" if metrics["dynamics"] == "double"
           else "W1")
     figs["lyapunov"] = plot_series(t, {"W": traj.W, w1: traj.W1}, f"{label}: Lyapunov functions",

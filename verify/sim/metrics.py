@@ -10,7 +10,10 @@ horizon that was actually simulated.
   ``velocity_center_error_tail_max`` that of ``velocity_error``
 * ``min_distance``       over neighbour pairs and records (collision avoidance)
 * ``edges_lost``         initial edges that reached R (connectivity maintenance)
-* ``lambda2``            λ₂ of the neighbour graph's Laplacian
+* ``lambda2``            λ₂ of the neighbour graph's Laplacian: dense at every record up to
+  200 agents, else sparse (``scipy.sparse.linalg.eigsh``) at a few sampled records and
+  NaN at the others; ``lambda2_method`` says which, ``lambda2_records`` how many records
+  have it, and ``lambda2_min`` (and ``gain_ratio_max``) are over those records
 * ``max_phi_l1``         per agent, max over time of ‖φ_i‖₁ (Theorem theoremswarm: β ≥ ‖φ_i‖₁),
   also ``max_phi_linf`` (the weaker condition the proof's inequality needs)
 * ``gain_ratio``         double and law ``extension``: ‖(Π⊗I)Φ‖₂ / √λ₂ over time (Theorem
@@ -51,9 +54,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from symbolic.derive import Derivation
+from symbolic.geometry import pairs_within
 from symbolic.numeric import NumericTerms
 from symbolic.spacing import distinct
-from verify.sim.trajectory import Trajectory
+from verify.sim.trajectory import Trajectory, lambda2_method
 from verify.sim.xstar import OptimalTrajectory
 
 SCHEMA_VERSION = 1
@@ -88,11 +92,19 @@ def phi_along(der: Derivation, traj: Trajectory) -> np.ndarray:
     terms = NumericTerms.of(der)
     K, N, m = traj.x.shape
     out = np.full((K, N, m), np.nan)
-    # law extension: phi_i is the double integrator's, at the internal velocity z_i,
-    # which the single-integrator records hold as the applied u_i = z_i
+    dyn = der.problem.kernel_dynamics
+    # agents whose φ_i is one program (a cost without i, no [parameters]) in one call
+    groups: dict = {}
     for i in range(1, N + 1):
-        v = traj.v[:, i - 1, :] if der.problem.kernel_dynamics == "double" else None
-        out[:, i - 1, :] = terms.phi(i, traj.t, traj.x[:, i - 1, :], v)
+        key = id(der.agent(i).phi(dyn)) if not der.problem.parameters else i
+        groups.setdefault(key, []).append(i - 1)
+    for idx in groups.values():
+        idx = slice(0, N) if len(idx) == N else np.asarray(idx)
+        first = 1 if isinstance(idx, slice) else int(idx[0]) + 1
+        # law extension: phi_i is the double integrator's, at the internal velocity z_i,
+        # which the single-integrator records hold as the applied u_i = z_i
+        v = traj.v[:, idx, :] if dyn == "double" else None
+        out[:, idx, :] = terms.phi(first, traj.t[:, None], traj.x[:, idx, :], v)
     return out
 
 
@@ -135,6 +147,8 @@ def compute_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory) -
         "edges_lost": int(np.nanmax(traj.edges_lost)),
         "lambda2": lam2,
         "lambda2_min": float(np.nanmin(lam2)),
+        "lambda2_method": lambda2_method(p.N, len(t), len(traj.lambda2_records())),
+        "lambda2_records": len(traj.lambda2_records()),
         "max_phi_l1": [float(np.nanmax(phi_l1[:, k])) for k in range(p.N)],
         "max_phi_linf": [float(np.nanmax(phi_linf[:, k])) for k in range(p.N)],
         "max_phi_l1_series": np.nanmax(phi_l1, axis=1),
@@ -184,14 +198,18 @@ def constant_weights(der: Derivation) -> list[np.ndarray] | None:
             A = constant_hessians(der.problem, der.symbols, der.agents)
         except SpecError:
             return None
-    return [np.array(a.tolist(), dtype=float) for a in A]
+    floats: dict[int, np.ndarray] = {}     # agents sharing A_i: converted once
+    for a in A:
+        if id(a) not in floats:
+            floats[id(a)] = np.array(a.tolist(), dtype=float)
+    return [floats[id(a)] for a in A]
 
 
 def weighted_center(A: list[np.ndarray], x: np.ndarray) -> np.ndarray:
     """(K, m): (Σ_i A_i)⁻¹ Σ_i A_i x_i at every record of x (K, N, m)."""
-    S = np.sum(A, axis=0)
-    Ax = np.einsum("nab,knb->ka", np.asarray(A), x)
-    return np.linalg.solve(S, Ax.T).T
+    A = np.asarray(A)
+    Ax = np.tensordot(x, A, axes=([1, 2], [0, 2]))      # Σ_i A_i x_i: (K, m)
+    return np.linalg.solve(A.sum(axis=0), Ax.T).T
 
 
 #: the formation counts as reached when the initial pairs' mean |r_ij - d| <= FORMATION_TOL * d
@@ -250,12 +268,27 @@ def formation_verdict(t, e, d: float) -> dict:
     return out
 
 
+#: cells (pairs x m x records) per block of :func:`formation_deviation`: its memory
+_BLOCK_CELLS = 1 << 22
+
+
 def formation_deviation(x: np.ndarray, ii: np.ndarray, jj: np.ndarray,
-                        dij: np.ndarray) -> np.ndarray:
-    """(K, P): |r_ij − d_ij| at every record of x (K, N, m) for the pairs (ii[k], jj[k])
-    (0-based) whose desired spacings are dij (P,) (Definition defswarm's d_ij)."""
-    r = np.linalg.norm(x[:, ii, :] - x[:, jj, :], axis=2)
-    return np.abs(r - dij[None, :])
+                        dij: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(max, mean), each (K,): over the pairs (ii[k], jj[k]) (0-based) whose desired
+    spacings are dij (P,) (Definition defswarm's d_ij), the max and the mean of
+    |r_ij − d_ij| at every record of x (K, N, m).  The agents' paths are gathered whole
+    ((N, m, K): each pair reads two contiguous rows), a block of pairs at a time."""
+    K, _, m = x.shape
+    P = len(ii)
+    xt = np.ascontiguousarray(np.moveaxis(x, 0, -1))          # (N, m, K)
+    dmax, dsum = np.full(K, -np.inf), np.zeros(K)
+    step = max(1, _BLOCK_CELLS // max(1, m * K))
+    for s in range(0, P, step):
+        rel = xt[ii[s:s + step]] - xt[jj[s:s + step]]          # (block, m, K)
+        dev = np.abs(np.sqrt(np.einsum("pmk,pmk->pk", rel, rel)) - dij[s:s + step, None])
+        dmax = np.maximum(dmax, dev.max(axis=0))
+        dsum += dev.sum(axis=0)
+    return dmax, dsum / P
 
 
 def law_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory,
@@ -275,16 +308,14 @@ def law_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory,
         out["weighted_center_error"] = err
         out["weighted_center_error_tail_max"] = (float(np.nanmax(err[tail])) if tail.any()
                                                  else math.nan)
-    x0 = traj.x[0]
-    r0 = np.linalg.norm(x0[:, None, :] - x0[None, :, :], axis=2)
-    ii, jj = np.nonzero(np.triu(r0 < p.swarm.R, 1))
+    ii, jj, _ = pairs_within(traj.x[0], p.swarm.R)
     out["formation_pairs"] = int(ii.size)
     if ii.size:
-        dij = np.asarray(p.swarm.spacing_matrix(p.N), dtype=float)[ii, jj]
-        dev = formation_deviation(traj.x, ii, jj, dij)
-        out["formation_error"] = dev.max(axis=1)
-        out["formation_error_mean"] = dev.mean(axis=1)
-        out["formation_error_tail_max"] = (float(np.nanmax(dev.max(axis=1)[tail])) if tail.any()
+        dij = np.asarray(p.swarm.pair_spacings(ii.tolist(), jj.tolist()), dtype=float)
+        dmax, dmean = formation_deviation(traj.x, ii, jj, dij)
+        out["formation_error"] = dmax
+        out["formation_error_mean"] = dmean
+        out["formation_error_tail_max"] = (float(np.nanmax(dmax[tail])) if tail.any()
                                            else math.nan)
         out.update(formation_verdict(t, out["formation_error_mean"], p.swarm.d))
     else:

@@ -36,7 +36,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from symbolic.geometry import algebraic_connectivity
+from symbolic.geometry import (DENSE_LAMBDA2_MAX, algebraic_connectivity, pairs_within,
+                               sparse_lambda2)
 
 STATUS_OK = "ok"
 STATUS_COLLISION = "collision"
@@ -119,12 +120,51 @@ class Trajectory:
         return int(np.sum(self.sign_switches))
 
     def lambda2(self) -> np.ndarray:
-        """(K,): algebraic connectivity of the neighbour graph (r < R) at each record.
-
-        Dense eigvalsh, O(N^3) per record: meant for the paper-sized swarms."""
+        """(K,): algebraic connectivity of the neighbour graph (r < R) at each record
+        (:func:`symbolic.geometry.algebraic_connectivity`); for more than
+        ``DENSE_LAMBDA2_MAX`` agents only at the records :meth:`lambda2_records` names
+        (NaN at the others): see :func:`lambda2_method`."""
         if not math.isfinite(self.R):
             raise ValueError("this Trajectory has no neighbour radius R")
-        return np.array([algebraic_connectivity(xk, self.R) for xk in self.x])
+        out = np.full(self.t.shape, np.nan)
+        if self.n_agents <= DENSE_LAMBDA2_MAX:
+            for k in self.lambda2_records():
+                out[k] = algebraic_connectivity(self.x[k], self.R)
+            return out
+        last = None       # (pairs, λ₂) of the previous sampled record: the same graph, the same λ₂
+        for k in self.lambda2_records():
+            ii, jj, _ = pairs_within(self.x[k], self.R)
+            if last is None or not (np.array_equal(ii, last[0]) and np.array_equal(jj, last[1])):
+                last = (ii, jj, sparse_lambda2(self.n_agents, ii, jj))
+            out[k] = last[2]
+        return out
+
+    def lambda2_records(self) -> np.ndarray:
+        """The record indices :meth:`lambda2` computes λ₂ at: every record up to
+        ``DENSE_LAMBDA2_MAX`` agents; above, ``LAMBDA2_SAMPLES`` records evenly spaced
+        over the records with finite positions (first and last included), since one
+        sparse λ₂ at N = 10⁴ costs about as much as 100 steps of the C loop."""
+        K = self.t.shape[0]
+        if self.n_agents <= DENSE_LAMBDA2_MAX:
+            return np.arange(K)
+        finite = np.flatnonzero(np.all(np.isfinite(self.x.reshape(K, -1)), axis=1))
+        if finite.size <= LAMBDA2_SAMPLES:
+            return finite
+        pick = np.unique(np.round(np.linspace(0, finite.size - 1, LAMBDA2_SAMPLES)).astype(int))
+        return finite[pick]
+
+
+#: records at which λ₂ is computed for more than DENSE_LAMBDA2_MAX agents
+LAMBDA2_SAMPLES = 9
+
+
+def lambda2_method(n_agents: int, n_records: int, n_sampled: int) -> str:
+    """How :meth:`Trajectory.lambda2` computed the series (``metrics.json``
+    ``lambda2_method``)."""
+    if n_agents <= DENSE_LAMBDA2_MAX:
+        return "dense eigvalsh at every record"
+    return (f"sparse eigsh (shift-invert) at {n_sampled} of {n_records} records, sampled "
+            f"(N = {n_agents} > {DENSE_LAMBDA2_MAX}); NaN at the others")
 
 
 # -- messages shared by the harness and the reference -------------------------------
@@ -184,8 +224,21 @@ def trajectory_arrays(traj: Trajectory, opt=None) -> dict[str, np.ndarray]:
     return out
 
 
+#: trajectory.csv is written up to this many rows (records x agents): at N = 10^4 and
+#: 500 records it would be 1 GB of text and take a minute, for what trajectory.npz holds
+CSV_MAX_ROWS = 1_000_000
+
+
+def csv_rows(traj: Trajectory) -> int:
+    """The rows ``trajectory.csv`` would have: one per record and agent."""
+    return int(traj.x.shape[0] * traj.x.shape[1])
+
+
 def write_trajectory(out_dir, traj: Trajectory, state: tuple[str, ...], opt=None) -> tuple:
-    """Write ``out_dir/trajectory.npz`` and ``out_dir/trajectory.csv``; returns both paths.
+    """Write ``out_dir/trajectory.npz`` and, up to ``CSV_MAX_ROWS`` rows,
+    ``out_dir/trajectory.csv``; returns both paths (the second None when the CSV was not
+    written).  The npz is not compressed: positions barely compress (about 6 %), and
+    zlib took 14 s on the 160 MB of N = 10^4 agents over 500 records.
 
     ``trajectory.npz`` (``numpy.load``), K records, N agents, m coordinates:
 
@@ -212,7 +265,9 @@ def write_trajectory(out_dir, traj: Trajectory, state: tuple[str, ...], opt=None
     arrays = trajectory_arrays(traj, opt)
     npz = out_dir / "trajectory.npz"
     with open(npz, "wb") as fh:
-        np.savez_compressed(fh, **arrays)
+        np.savez(fh, **arrays)
+    if csv_rows(traj) > CSV_MAX_ROWS:
+        return npz, None
     K, N, m = traj.x.shape
     vname = "u" if traj.dynamics == 1 else "v"
     cols = (["record", "t", "agent"] + [f"x_{s}" for s in state] + [f"{vname}_{s}" for s in state]

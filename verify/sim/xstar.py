@@ -42,22 +42,15 @@ def optimal_trajectory(der: Derivation, assumptions: AssumptionReport | None,
     t = der.symbols.t
     m, N = len(der.symbols.x), len(der.agents)
     if assumptions is not None and assumptions.sigma is not None and assumptions.g is not None:
-        G = sp.Matrix.zeros(m, 1)
-        for g in assumptions.g:
-            G += g
-        xs = -G / (N * assumptions.sigma)
+        xs = -team_sum(assumptions.g, (m, 1)) / (N * assumptions.sigma)
         fx = sp.lambdify(t, xs, "numpy")
         fv = sp.lambdify(t, xs.diff(t), "numpy")
         X = np.array([_vec(fx, tk, m=m) for tk in times])
         V = np.array([_vec(fv, tk, m=m) for tk in times])
         return OptimalTrajectory(times, X, V, "closed form")
-    F = sp.Matrix.zeros(m, 1)
-    J = sp.Matrix.zeros(m, m)
-    Ft = sp.Matrix.zeros(m, 1)
-    for a in der.agents:
-        F += a.grad
-        J += a.hessian
-        Ft += a.grad_t
+    F = team_sum([a.grad for a in der.agents], (m, 1))
+    J = team_sum([a.hessian for a in der.agents], (m, m))
+    Ft = team_sum([a.grad_t for a in der.agents], (m, 1))
     args = (*der.symbols.x, t)
     fF, fJ, fFt = (_batched(E, args) for E in (F, J, Ft))
     X = _newton_batched(fF, fJ, times, m)
@@ -68,6 +61,19 @@ def optimal_trajectory(der: Derivation, assumptions: AssumptionReport | None,
     Jk = fJ(*cols).reshape(-1, m, m)
     V = -np.linalg.solve(Jk, fFt(*cols)[..., None])[..., 0]
     return OptimalTrajectory(times, X, V, "newton")
+
+
+def team_sum(terms, shape: tuple[int, int]) -> sp.Matrix:
+    """Σ_i of the agents' matrices ``terms``: a matrix object shared by several agents
+    (their cost has no i, so :func:`symbolic.derive.derive` derived it once) is added
+    once, times its count, so N = 10⁴ such agents cost one addition, not 10⁴."""
+    groups: dict[int, list] = {}
+    for e in terms:
+        groups.setdefault(id(e), [e, 0])[1] += 1
+    total = sp.Matrix.zeros(*shape)
+    for e, count in groups.values():
+        total += e if count == 1 else count * e
+    return total
 
 
 #: Newton stops when the step is below this, relative to max(1, |x|)

@@ -290,6 +290,9 @@ def gain_claim(c, problem: Problem, gains: GainReport | None, metrics: dict | No
     parts, verdict = [], NOT_ESTABLISHED
     sampled = None if gains is None else gains.sampled
     n = 0 if metrics is None or "t" not in metrics else len(metrics["t"])
+    if metrics is not None and problem.kernel_dynamics == "double":
+        # ‖(Π⊗I)Φ‖₂/√λ₂ exists only where λ₂ was computed (sampled for a large swarm)
+        n = min(n, int(metrics.get("lambda2_records", n)))
     if sampled is not None and math.isfinite(sampled):
         if beta < sampled:
             verdict = REFUTED
