@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 
-from symbolic.spec import dump_spec, problem_from_dict
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -44,4 +43,5 @@ def dense(m: int, *, dynamics: str = "double", nonquadratic: bool = False, agent
     kind = "nq" if nonquadratic else "dense"
     data = {"name": f"{kind}{m}", "dynamics": dynamics, "agents": agents, "state": names,
             "cost": " + ".join(terms), "gains": gains, "swarm": {"radius": 5.0, "spacing": 0.5}}
+    from symbolic.spec import dump_spec, problem_from_dict   # SymPy: not for casadi_plain
     return dump_spec(problem_from_dict(data))

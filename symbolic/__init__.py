@@ -1,7 +1,7 @@
 """tvswarm's symbolic layer: specs, derivations, numbers and LaTeX (README, "Python API").
 
-The public names (``derive`` is bound at import, which loads SymPy; the others are
-imported on first use):
+The public names (each imported on first use, so that ``import symbolic`` loads no
+SymPy):
 
 * :func:`load_spec` / :func:`parse_spec` / :func:`dump_spec` — a TOML spec to a
   :class:`Problem` and back (errors: :class:`SpecError`, :class:`ExprError`, naming the key);
@@ -40,10 +40,23 @@ The modules:
 from __future__ import annotations
 
 import importlib
+import sys
+import types
 
-# ``derive`` names both a submodule and its main function: bind the function now, or the
-# first ``import symbolic.derive`` anywhere would replace it by the module.
-from .derive import derive  # noqa: E402,F401
+
+class _Package(types.ModuleType):
+    """``derive`` names both a submodule and its main function: the import system binds
+    the package attribute to the submodule when it first loads it, and this keeps the
+    function there instead (as a bound-at-import ``from .derive import derive`` did,
+    which loaded SymPy with the package)."""
+
+    def __setattr__(self, name, value):
+        if name == "derive" and isinstance(value, types.ModuleType):
+            value = value.derive
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
 
 _HOME = {
     "load_spec": "spec", "parse_spec": "spec", "dump_spec": "spec", "Problem": "spec",

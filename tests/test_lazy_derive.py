@@ -12,6 +12,7 @@ recurrence they replace."""
 
 from __future__ import annotations
 
+import importlib
 import random
 import sys
 from dataclasses import replace
@@ -20,13 +21,12 @@ from pathlib import Path
 import pytest
 import sympy as sp
 
-import symbolic  # noqa: F401  (binds symbolic.derive the function; the module is below)
 from bench import specs
 from codegen.emit import generate
 from symbolic.program import Binder, Program, Substitution, ldl_solver, subs_programs
 from symbolic.spec import load_spec, parse_spec
 
-D = sys.modules["symbolic.derive"]
+D = importlib.import_module("symbolic.derive")   # the module (symbolic.derive is the function)
 ROOT = Path(__file__).resolve().parents[1]
 TERMS = D.TERM_NAMES
 

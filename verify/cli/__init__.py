@@ -17,10 +17,7 @@ import sys
 import warnings
 from typing import Sequence
 
-from symbolic.expr import ExprError
-from symbolic.spec import SpecError
-
-from .options import CheckFailed, UsageError
+from .options import COMMAND_HELP, CheckFailed, UsageError
 
 #: command name -> its module under verify.cli (imported when its parser is built: a
 #: command's first result should not wait for the other commands' imports)
@@ -31,9 +28,10 @@ COMMANDS = {"derive": "derive", "eval": "evaluate", "codegen": "codegen",
 __all__ = ["CheckFailed", "UsageError", "build_parser", "main"]
 
 
-def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+def build_parser(only: str | None = None, *, listing: bool = False) -> argparse.ArgumentParser:
     """The parser of every command, or only of the command ``only`` (a key of
-    :data:`COMMANDS`; then only its module is imported)."""
+    :data:`COMMANDS`; then only its module is imported).  ``listing``: the commands'
+    names and one-line help only (``tvswarm --help``, no command module imported)."""
     p = argparse.ArgumentParser(
         prog="tvswarm",
         description="Symbolic verification and C code generation for distributed convex "
@@ -41,7 +39,9 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name, module in COMMANDS.items():
-        if only is None or name == only:
+        if listing:
+            sub.add_parser(name, help=COMMAND_HELP[name])
+        elif only is None or name == only:
             importlib.import_module(f"{__name__}.{module}").add_parser(sub)
     return p
 
@@ -53,8 +53,11 @@ def _show_spec_warning(message, category, filename, lineno, file=None, line=None
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser(argv[0] if argv and argv[0] in COMMANDS else None)
-    args = parser.parse_args(argv)
+    command = argv[0] if argv and argv[0] in COMMANDS else None
+    # no command: argparse prints the listing (--help) or an error, and exits
+    args = build_parser(command, listing=command is None).parse_args(argv)
+    from symbolic.expr import ExprError      # SymPy: imported once a command runs
+    from symbolic.spec import SpecError
     try:
         with warnings.catch_warnings():
             warnings.showwarning = _show_spec_warning

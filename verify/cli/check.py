@@ -30,8 +30,8 @@ from verify.sim.pipeline import UndefinedControllerError, refuse_undefined, stde
 from verify.theory.check_report import run_check
 from verify.theory.gains import RUN_FACTOR, RunRegion, default_region
 
-from .options import (CheckFailed, UsageError, add_budget, add_no_checks, add_region, add_spec,
-                      budget_seconds, parse_region)
+from .options import (COMMAND_HELP, CheckFailed, UsageError, add_budget, add_no_checks, add_region,
+                      add_spec, budget_seconds, parse_region)
 
 #: seconds after which unfinished proof steps are "not established" (``--budget``)
 DEFAULT_BUDGET = 600.0
@@ -211,7 +211,7 @@ def _progress():
 
 
 def add_parser(sub) -> None:
-    c = sub.add_parser("check", help="check every step of both proofs and the gain condition",
+    c = sub.add_parser("check", help=COMMAND_HELP["check"],
                        description="Check each claim of the proofs of Theorems theoremswarm and "
                                    "theoremswarmdouble (proved / refuted / numerical / assumed) "
                                    "and report the beta condition, sampled along a simulated run "

@@ -13,7 +13,8 @@ from codegen.footprint import FootprintError, footprints, render, to_json
 from codegen.toolchain import FLOAT_WARNINGS
 from symbolic.spec import load_spec
 
-from .options import CheckFailed, UsageError, add_backend, add_force, add_scalar, add_spec
+from .options import (COMMAND_HELP, CheckFailed, UsageError, add_backend, add_force, add_scalar,
+                      add_spec)
 
 
 def run(args) -> int:
@@ -64,7 +65,7 @@ def report(c_file: Path, title: str, show: bool, report_json: Path | None,
 
 
 def add_parser(sub) -> None:
-    g = sub.add_parser("codegen", help="write the spec's controllers as C99 (NAME.h, NAME.c, Makefile)",
+    g = sub.add_parser("codegen", help=COMMAND_HELP["codegen"],
                        description="Generate the C API (NAME_grad, NAME_hessian, NAME_phi, NAME_S, "
                                    "NAME_potential, NAME_potential_grad, NAME_control) for the spec "
                                    "into DIR, with a Makefile that builds libNAME.a.")

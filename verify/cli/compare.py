@@ -8,14 +8,14 @@ from pathlib import Path
 
 from codegen.atomic import OutputError, atomic_output
 from symbolic import guard
-from symbolic.law import BLOCKS, SMOOTHINGS
 from symbolic.spec import load_spec
 from verify.report.compare import compare_laws
 from verify.sim.initial import InitialStateError
 from verify.sim.pipeline import stderr_log, with_overrides
 
-from .options import (UsageError, add_backend, add_budget, add_force, add_horizon, add_spec,
-                      budget_seconds, floats, require_positive)
+from .options import (COMMAND_HELP, LAW_BLOCKS, LAW_SMOOTHINGS, UsageError, add_backend,
+                      add_budget, add_force, add_horizon, add_spec, budget_seconds, floats,
+                      require_positive)
 
 #: default ``--budget`` (seconds) shared by the per-law proofs: with the runs beside
 #: them and the report after them, 3 laws end within a minute (bench/latency.py)
@@ -57,19 +57,19 @@ def run(args) -> int:
 
 
 def add_parser(sub) -> None:
-    s = sub.add_parser("compare", help="run the same start under several control laws",
+    s = sub.add_parser("compare", help=COMMAND_HELP["compare"],
                        description="Run the spec from its own start under each law of --laws "
                                    "(blocks joined by '+', e.g. pairwise+boundary-tanh) and "
                                    "write DIR/compare.json, DIR/compare.md and figures.")
     add_spec(s)
     s.add_argument("--laws", required=True, metavar="LAWS",
-                   help=f"comma-separated laws: {', '.join(BLOCKS)} and '+' combinations")
+                   help=f"comma-separated laws: {', '.join(LAW_BLOCKS)} and '+' combinations")
     s.add_argument("--out", required=True, metavar="DIR")
     add_horizon(s)
     add_backend(s)
     add_force(s)
     s.add_argument("--epsilon", metavar="E1,E2,...",
-                   help=f"run every law with a boundary block ({', '.join(SMOOTHINGS)}) at "
+                   help=f"run every law with a boundary block ({', '.join(LAW_SMOOTHINGS)}) at "
                         "each boundary-layer width ε (named LAW@eps=E in compare.json); "
                         "compare.md gets the tracking error against ε")
     s.add_argument("--no-proof", action="store_true",

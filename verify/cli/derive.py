@@ -9,7 +9,8 @@ from symbolic.diagnostics import refuse_unused_state
 from symbolic.render import render_json, render_latex, render_text
 from symbolic.spec import load_spec
 
-from .options import CHECKS_BUDGET, add_budget, add_no_checks, add_spec, budget_seconds
+from .options import (COMMAND_HELP, CHECKS_BUDGET, add_budget, add_no_checks, add_spec,
+                      budget_seconds)
 
 RENDERERS = {"text": render_text, "latex": render_latex, "json": render_json}
 
@@ -33,7 +34,7 @@ def run(args) -> int:
 
 
 def add_parser(sub) -> None:
-    d = sub.add_parser("derive", help="derive every controller term per agent, with assumption verdicts",
+    d = sub.add_parser("derive", help=COMMAND_HELP["derive"],
                        description="Derive grad f_i, H_i, dgrad/dt, phi_i, S_i and the potential terms "
                                    "with SymPy, and check the theorems' assumptions.")
     add_spec(d)

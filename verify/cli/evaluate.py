@@ -12,7 +12,7 @@ from symbolic.derive import derive
 from symbolic.evaluate import TERMS, evaluate_agent
 from symbolic.spec import load_spec
 
-from .options import CheckFailed, UsageError, add_spec, floats
+from .options import COMMAND_HELP, CheckFailed, UsageError, add_spec, floats
 
 TOLERANCE = 1e-10   # largest relative difference |a - b| / max(1, |a|, |b|) accepted
 
@@ -53,7 +53,7 @@ def run(args) -> int:
 
 
 def add_parser(sub) -> None:
-    e = sub.add_parser("eval", help="numeric values of the terms of one agent at one point",
+    e = sub.add_parser("eval", help=COMMAND_HELP["eval"],
                        description="Evaluate the SymPy terms of agent I at (t, x, v) and compare "
                                    "with the independent CasADi derivation.")
     add_spec(e)

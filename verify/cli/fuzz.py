@@ -15,8 +15,8 @@ from verify.sim.pipeline import UndefinedControllerError, refuse_undefined
 from verify.testing.fuzz import (DEFAULT_DT, DEFAULT_EXAMPLES, DEFAULT_T_END, HORIZON_FACTORS,
                                  fuzz, replay, report)   # Hypothesis (a dependency) is imported lazily
 
-from .options import (UsageError, add_backend, add_budget, add_horizon, add_spec, budget_seconds,
-                      require_positive)
+from .options import (COMMAND_HELP, UsageError, add_backend, add_budget, add_horizon, add_spec,
+                      budget_seconds, require_positive)
 
 #: default ``--budget`` (seconds) of the symbolic checks the properties rest on
 DEFAULT_BUDGET = 60.0
@@ -74,7 +74,7 @@ def skipped(fz) -> list[str]:
 
 def add_parser(sub) -> None:
     f = sub.add_parser(
-        "fuzz", help="property-test a spec: random starts and perturbations, shrunk counterexamples",
+        "fuzz", help=COMMAND_HELP["fuzz"],
         description="Property-test SPEC in the C harness: Hypothesis draws new random starts "
                     "(or jitters explicit positions), initial velocities, small changes of "
                     "beta and alpha (applied at run time) and of the horizon, checks "

@@ -11,7 +11,26 @@ from __future__ import annotations
 import argparse
 import math
 
-from codegen.emit import BACKENDS  # the registry of codegen backends
+#: the registry names of codegen.emit.BACKENDS and symbolic.law.BLOCKS / SMOOTHINGS,
+#: written out so that building a parser imports no SymPy (tests/test_cli_startup.py
+#: checks that they are the registries')
+BACKENDS = ("sympy", "casadi")
+LAW_BLOCKS = ("paper", "pairwise", "extension", "boundary-atan", "boundary-sat",
+              "boundary-tanh", "adaptive", "weighted")
+LAW_SMOOTHINGS = ("boundary-atan", "boundary-sat", "boundary-tanh")
+
+#: each command's one-line help: ``tvswarm --help`` lists them without importing a command
+COMMAND_HELP = {
+    "derive": "derive every controller term per agent, with assumption verdicts",
+    "eval": "numeric values of the terms of one agent at one point",
+    "codegen": "write the spec's controllers as C99 (NAME.h, NAME.c, Makefile)",
+    "simulate": "simulate the closed loop in C; metrics.json, trajectory and plots",
+    "compare": "run the same start under several control laws",
+    "check": "check every step of both proofs and the gain condition",
+    "paper": "both examples of the paper's Section V end to end",
+    "sweep": "sweep gains over a grid x seeds on Dask; runs.csv and heat maps",
+    "fuzz": "property-test a spec: random starts and perturbations, shrunk counterexamples",
+}
 
 INTEGRATORS = ("euler", "implicit-sgn", "implicit-sgn-coupled")
 

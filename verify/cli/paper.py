@@ -8,7 +8,7 @@ from codegen.atomic import OutputError
 from symbolic import guard
 from verify.report.paper import run_paper
 
-from .options import UsageError, add_budget, add_force, budget_seconds
+from .options import COMMAND_HELP, UsageError, add_budget, add_force, budget_seconds
 
 #: default ``--budget`` (seconds) of the checks and proofs of both examples
 DEFAULT_BUDGET = 300.0
@@ -24,7 +24,7 @@ def run(args) -> int:
 
 
 def add_parser(sub) -> None:
-    pp = sub.add_parser("paper", help="both examples of the paper's Section V end to end",
+    pp = sub.add_parser("paper", help=COMMAND_HELP["paper"],
                         description="Derive, generate, compile, simulate and check both examples "
                                     "of Section V and write a report with figures.")
     pp.add_argument("--out", default="out/paper", help="output directory (default out/paper)")

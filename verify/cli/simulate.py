@@ -25,7 +25,7 @@ from verify.sim.initial import InitialStateError
 from verify.sim.pipeline import run_spec, stderr_log, with_overrides
 from verify.sim.trajectory import CSV_MAX_ROWS, csv_rows
 
-from .options import (UsageError, add_backend, add_budget, add_force, add_horizon,
+from .options import (COMMAND_HELP, UsageError, add_backend, add_budget, add_force, add_horizon,
                       add_integrator, add_no_checks, add_scalar, add_spec, budget_seconds,
                       require_positive)
 
@@ -119,7 +119,7 @@ def run(args) -> int:
 
 
 def add_parser(sub) -> None:
-    s = sub.add_parser("simulate", help="simulate the closed loop in C; metrics.json, trajectory and plots",
+    s = sub.add_parser("simulate", help=COMMAND_HELP["simulate"],
                        description="Generate the spec's controller in C, compile it with the C "
                                    "simulation loop, run it and write DIR/metrics.json, "
                                    "DIR/trajectory.npz and DIR/trajectory.csv (t, x, v, W, W1, "

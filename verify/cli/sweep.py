@@ -5,7 +5,8 @@ from __future__ import annotations
 from verify.sim.pipeline import stderr_log
 from verify.sweep import DEFAULT_DT, DEFAULT_SEEDS, DEFAULT_T_END, MAX_BATCH, parse_grid, run_sweep
 
-from .options import UsageError, add_horizon, add_integrator, add_region, add_spec, parse_region
+from .options import (COMMAND_HELP, UsageError, add_horizon, add_integrator, add_region, add_spec,
+                      parse_region)
 
 
 def run(args) -> int:
@@ -40,7 +41,7 @@ def run(args) -> int:
 
 def add_parser(sub) -> None:
     s = sub.add_parser(
-        "sweep", help="sweep gains over a grid x seeds on Dask; runs.csv and heat maps",
+        "sweep", help=COMMAND_HELP["sweep"],
         description="Simulate the spec's closed loop in C at every grid point x seed (one "
                     "library per tau, alpha and beta given at run time) on a Dask cluster; "
                     "write DIR/runs.csv (one row per run, resumable) and heat maps of the "
