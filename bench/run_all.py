@@ -467,6 +467,11 @@ def _replace_section(text: str, title: str, body: str) -> str:
     return text[:k] + body.rstrip() + "\n" + text[k + len(old):]
 
 
+def write_section(title: str, body: str) -> None:
+    """Replace (or append) the section ``title`` of results.md by ``body``."""
+    RESULTS.write_text(_replace_section(RESULTS.read_text(), title, body))
+
+
 def run_scale_bench(quick: bool) -> str:
     """bench.sweep_scale in its own process; its results.md section."""
     with tempfile.TemporaryDirectory() as tmp:

@@ -127,8 +127,8 @@ def main(argv=None) -> int:
     md = report(run(a.agents, a.steps), a.agents, a.steps)
     print(md)
     if a.write:
-        from bench.run_all import RESULTS, _replace_section
-        RESULTS.write_text(_replace_section(RESULTS.read_text(), SECTION, md))
+        from bench.run_all import write_section
+        write_section(SECTION, md)
     return 0
 
 
