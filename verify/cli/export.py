@@ -19,7 +19,7 @@ from symbolic.spec import load_spec
 from verify.sim.initial import InitialStateError
 from verify.sim.pipeline import UndefinedControllerError, refuse_undefined
 
-from .options import UsageError, add_backend, add_force, add_scalar, add_spec
+from .options import COMMAND_HELP, UsageError, add_backend, add_force, add_scalar, add_spec
 
 TARGETS = ("casadi", "fmu")
 
@@ -59,7 +59,7 @@ def run(args) -> int:
 
 
 def add_parser(sub) -> None:
-    g = sub.add_parser("export", help="export the controller as a CasADi Function or as FMUs",
+    g = sub.add_parser("export", help=COMMAND_HELP["export"],
                        description="casadi: agent i's control u_i (and dz_i/dt) as "
                                    "NAME_control.casadi and libNAME_control.so (CasADi's "
                                    "external-function ABI); fmu: the closed-loop swarm "

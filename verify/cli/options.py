@@ -15,8 +15,8 @@ import math
 #: written out so that building a parser imports no SymPy (tests/test_cli_startup.py
 #: checks that they are the registries')
 BACKENDS = ("sympy", "casadi")
-LAW_BLOCKS = ("paper", "pairwise", "extension", "boundary-atan", "boundary-sat",
-              "boundary-tanh", "adaptive", "weighted")
+LAW_BLOCKS = ("paper", "pairwise", "extension", "estimator", "estimator-consensus",
+              "boundary-atan", "boundary-sat", "boundary-tanh", "adaptive", "weighted")
 LAW_SMOOTHINGS = ("boundary-atan", "boundary-sat", "boundary-tanh")
 
 #: each command's one-line help: ``tvswarm --help`` lists them without importing a command
@@ -30,6 +30,7 @@ COMMAND_HELP = {
     "paper": "both examples of the paper's Section V end to end",
     "sweep": "sweep gains over a grid x seeds on Dask; runs.csv and heat maps",
     "fuzz": "property-test a spec: random starts and perturbations, shrunk counterexamples",
+    "export": "export the controller as a CasADi Function or as FMUs",
 }
 
 INTEGRATORS = ("euler", "implicit-sgn", "implicit-sgn-coupled")
