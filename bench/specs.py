@@ -63,4 +63,5 @@ def smooth(kind: str, m: int = 3, *, dynamics: str = "single", agents: int = 3) 
     data = {"name": kind.replace("-", "") + str(m), "dynamics": dynamics, "agents": agents,
             "state": names, "cost": " + ".join(terms), "gains": gains,
             "swarm": {"radius": 5.0, "spacing": 0.5}}
+    from symbolic.spec import dump_spec, problem_from_dict   # SymPy: not for casadi_plain
     return dump_spec(problem_from_dict(data))

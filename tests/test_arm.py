@@ -36,7 +36,7 @@ from symbolic.spec import load_spec
 from verify.cli import CheckFailed, main
 
 ROOT = Path(__file__).resolve().parents[1]
-EXAMPLES = ("paper_single", "paper_double")
+EXAMPLES = ("paper_single", "paper_double", "logcosh_estimator")
 BACKENDS = ("sympy", "casadi")
 #: |arm - host| <= TOL * max(1, |arm|, |host|): relative for |x| > 1, absolute below
 TOL = {"double": 1e-12, "float": 1e-5}

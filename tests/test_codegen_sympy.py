@@ -601,7 +601,7 @@ SMOOTH_FORMS = [sp.sinh(X) / sp.cosh(X), 1 - sp.sinh(X) ** 2 / sp.cosh(X) ** 2,
 def _body_text(body) -> str:
     names = {X: "x[0]", Y: "x[1]"}
     names.update({s: s.name for s, _ in body.assignments})
-    pr = TvswarmC99Printer(names)
+    pr = TvswarmC99Printer(names, real=Real("t"))     # math calls as T_SINH(...) etc.
     return "\n".join([pr.expr(e) for _, e in body.assignments] + [pr.expr(e) for e in body.outputs])
 
 
@@ -610,13 +610,13 @@ def test_rewrite_rules_print_tanh_one_exp_and_the_logistic():
     exp per core (exp(2u), exp(-u) and exp(3u/2) are powers of exp(u) or exp(u/2)),
     e^2/(1 + e)^2 as the square of the logistic e/(1 + e); off, SymPy's forms."""
     text = _body_text(build_body((), SMOOTH_FORMS, SympyConfig()))
-    assert "cosh" not in text
-    assert text.count("sinh(") == 1                        # sinh³/cosh = tanh sinh²
-    assert text.count("tanh(") == 2                        # tanh(X), tanh(X + Y)
-    assert text.count("exp(") == 2                         # exp(X - Y), exp(X/2)
-    assert text.count("/(1.0 + ") == 1                     # the logistic, once
+    assert "T_COSH(" not in text
+    assert text.count("T_SINH(") == 1                      # sinh³/cosh = tanh sinh²
+    assert text.count("T_TANH(") == 2                      # tanh(X), tanh(X + Y)
+    assert text.count("T_EXP(") == 2                       # exp(X - Y), exp(X/2)
+    assert text.count("/(T_REAL_C(1.0) + ") == 1           # the logistic, once
     before = _body_text(build_body((), SMOOTH_FORMS, SympyConfig(rewrite=False)))
-    assert before.count("exp(") == 5 and "sinh(" in before and "tanh" not in before
+    assert before.count("T_EXP(") == 5 and "T_SINH(" in before and "T_TANH" not in before
 
 
 @settings(max_examples=40, deadline=None)

@@ -124,7 +124,7 @@ def test_shared_index_threshold(tmp_path):
         generate(der, folder, backend=SympyConfig(shared_index_min_m=min_m))
         text = (folder / "paper_single.c").read_text()
         assert text.count("static void paper_single_phi_agent") == want
-        assert ("prm_i = (double)i;" in text) == (want == 1)
+        assert ("prm_i = (paper_single_real)i;" in text) == (want == 1)
 
 
 @pytest.mark.parametrize("case", SHIPPED + sorted(BENCH))

@@ -110,7 +110,7 @@ def test_generated_c_agrees_with_the_hand_written_oracle(spec, blocks, tmp_path,
     assert np.max(np.abs(c.x[-1] - c.x[0])) > 1e-3
     # the generated C calls atan: σ came from the block, not from a copy
     src = "".join(f.read_text() for f in tmp_path.rglob(f"{p.name}.c"))
-    assert "atan(q)" in src
+    assert f"{p.name.upper()}_ATAN(q)" in src     # the spec's atan macro
 
 
 def test_checker_derives_the_layer_bound_with_kappa_two_over_pi():

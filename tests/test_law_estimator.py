@@ -160,3 +160,21 @@ def test_the_estimator_steps_hold_where_they_should():
     assert E._comparison().verdict == PROVED
     assert E._track().verdict == CHECKED
     assert E._rond(True).verdict == CHECKED and E._swarm().verdict == CHECKED
+
+
+def test_a_float_controller_runs_the_estimator_in_the_harness(tmp_path):
+    """The single-precision controller (-DNAME_FLOAT, the harness's float shim with the
+    neighbours' estimates) follows the double one to float accuracy."""
+    der = derive(parse_spec(spec("estimator")))
+    p = der.problem
+    x0, _ = initial_state(p)
+    runs = {}
+    for scalar in ("double", "float"):
+        lib = load_harness(generate_and_build(der, tmp_path / scalar, scalar=scalar), p.name)
+        runs[scalar] = simulate(lib, x0, None, 0.5, 1e-3, 50, "euler")
+        assert runs[scalar].status == "ok", runs[scalar].message
+    d, f = runs["double"], runs["float"]
+    gap = np.abs(d.x - f.x).max()
+    assert 0 < gap < 1e-3, gap              # float is not double, and close to it
+    zc = f.extra["law_state"]
+    assert np.abs(zc.sum(axis=1)).max() < 1e-4    # Σ ζ_i = 0 up to float round-off

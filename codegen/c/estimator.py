@@ -107,15 +107,13 @@ void {n}_control_law({sp.P}{sp.AG_Z}, {r} alpha, {r} beta,
   {r} sig[{M}];
   int j, k, r, q;
   {n}_estimate({sp.PA}ag, z, y);
-  for (q = 0; q < {Q}; ++q) {{
-    dz[q] = {zero};
-  }}
-  for (j = 0; j < nb->n; ++j) {{
-    const {r} *yj = &nb->est[j * {Q}];
-    for (q = 0; q < {Q}; ++q) {{
-      {r} e = y[q] - yj[q];
-      dz[q] += {rate};
+  for (q = 0; q < {Q}; ++q) {{     /* component by component, the rows in order */
+    {r} acc = {zero};
+    for (j = 0; j < nb->n; ++j) {{
+      {r} e = y[q] - nb->est[j * {Q} + q];
+      acc += {rate};
     }}
+    dz[q] = acc;
   }}
   q = {U}_EST_HESSIAN;
   for (r = 0; r < {M}; ++r) {{

@@ -35,6 +35,10 @@ METRIC_COLUMNS = (
     "weighted_center_error_tail_max", "beta_max",
     "formation_reached", "formation_verdict", "formation_tol", "formation_reached_at",
     "formation_frozen_at", "formation_pairs", "spacing_uniform",
+    "lambda2_method", "lambda2_records",
+    # law estimator (verify.sim.metrics.estimator_metrics)
+    "estimator_centre_agreed_at", "estimator_beta_required", "estimator_beta_required_all",
+    "estimator_gain_holds_from", "estimator_spread_tail_max", "agent_error_tail_max",
 )
 DERIVED_COLUMNS = ("max_phi_l1_max", "max_phi_linf_max", "W_tail_max", "W1_tail_max",
                    "W_final", "sign_switch_rate_mean", "run_seconds")

@@ -189,6 +189,9 @@ static void tvs_fl_control_law(TVS_FL_PD const tvs_agent *ag, const double *z,
 {
     float xf[TVS_MM], vf[TVS_MM], zf[TVS_FL_Z], rx[TVS_FL_ROWS], rv[TVS_FL_ROWS];
     float uf[TVS_MM], dzf[TVS_FL_Z];
+#ifdef TVS_LAW_EST
+    float ef[TVS_N * TVS_Q];
+#endif
     TVS_SYM(agent) fag;
     TVS_SYM(neighbours) fnb;
     if (nb->n > TVS_N) {
@@ -198,6 +201,9 @@ static void tvs_fl_control_law(TVS_FL_PD const tvs_agent *ag, const double *z,
     }
     fag = tvs_fl_agent(ag, xf, vf);
     fnb = tvs_fl_nbrs(nb, rx, rv);
+#ifdef TVS_LAW_EST
+    fnb.est = tvs_fl_in(ef, nb->est, nb->n > 0 ? nb->n * TVS_Q : 0);
+#endif
     TVS_SYM(control_law)(TVS_FL_PC &fag, tvs_fl_in(zf, z, TVS_Z), &fnb, (float)alpha,
                          (float)beta, uf, dzf);
     tvs_fl_out(u, uf, TVS_M);
@@ -207,6 +213,18 @@ static void tvs_fl_control_law(TVS_FL_PD const tvs_agent *ag, const double *z,
 #undef tvs_f_control_law
 #define tvs_f_state_init tvs_fl_state_init
 #define tvs_f_control_law tvs_fl_control_law
+#ifdef TVS_LAW_EST
+/* the estimate yhat_i of the float controller, in double */
+static void tvs_fl_estimate(TVS_FL_PD const tvs_agent *ag, const double *z, double *yhat)
+{
+    float xf[TVS_MM], vf[TVS_MM], zf[TVS_FL_Z], yf[TVS_Q];
+    TVS_SYM(agent) fag = tvs_fl_agent(ag, xf, vf);
+    TVS_SYM(estimate)(TVS_FL_PC &fag, tvs_fl_in(zf, z, TVS_Z), yf);
+    tvs_fl_out(yhat, yf, TVS_Q);
+}
+#undef tvs_f_estimate
+#define tvs_f_estimate tvs_fl_estimate
+#endif
 #endif
 
 #undef tvs_f_grad

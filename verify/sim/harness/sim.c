@@ -142,6 +142,9 @@ typedef struct {
     const int *ids;
     const double *rel_x, *rel_v;
     const int *initial;
+#ifdef TVS_LAW_EST
+    const double *est;    /* the neighbours' estimates (law estimator) */
+#endif
 } tvs_nbrs;
 #else
 typedef TVS_SYM(agent) tvs_agent;
