@@ -201,10 +201,38 @@ def test_the_controller_fmu_answers_the_generated_c(built, key):
     fmu.freeInstance()
 
 
-def test_export_command_writes_both_targets_and_refuses_float(tmp_path, capsys):
+def test_export_command_writes_both_targets_and_a_float_controller(tmp_path, capsys):
+    """--to casadi refuses float (CasADi's ABI is double); --to fmu builds the float
+    controller (-DNAME_FLOAT): its u_i is the float CompiledController's, bit for bit."""
     spec = str(ROOT / "examples/paper_single.toml")
     assert main(["export", spec, "--to", "casadi", "-o", str(tmp_path / "c")]) == 0
     assert (tmp_path / "c/libpaper_single_control.so").is_file()
-    assert main(["export", spec, "--to", "fmu", "--scalar", "float",
-                 "-o", str(tmp_path / "f")]) == 2
+    assert main(["export", spec, "--to", "casadi", "--scalar", "float",
+                 "-o", str(tmp_path / "cf")]) == 2
     assert "--scalar float" in capsys.readouterr().err
+    assert main(["export", spec, "--to", "fmu", "--scalar", "float",
+                 "-o", str(tmp_path / "f")]) == 0
+    ctl = tmp_path / "f/paper_single_controller.fmu"
+    assert not fmpy.validation.validate_fmu(str(ctl))
+    der = derive(load_spec(ROOT / "examples/paper_single.toml"))
+    p = der.problem
+    fmu, vr = _controller(ctl)
+    x, rx = np.array([0.3, -0.2]), np.array([[0.7, 0.1], [-0.4, 0.9]])
+    fmu.instantiate()
+    fmu.setInt32([vr["i"]], [1])
+    fmu.enterInitializationMode(startTime=0.0)
+    fmu.setFloat64([vr["x[1]"], vr["x[2]"]], list(x))
+    fmu.exitInitializationMode()
+    fmu.setInt32([vr["n"]], [2])
+    fmu.setInt32([vr["nb[1].id"], vr["nb[2].id"]], [2, 3])
+    fmu.setInt32([vr["nb[1].initial"], vr["nb[2].initial"]], [1, 1])
+    fmu.setFloat64([vr[f"nb[{k + 1}].rel_x[{d + 1}]"] for k in range(2) for d in range(2)],
+                   list(rx.ravel()))
+    got = np.array(fmu.getFloat64([vr["u[1]"], vr["u[2]"]]))
+    f32 = CompiledController(der, "sympy", scalar="float")
+    want = f32.control(1, 0.0, x, None, rx, None, [True, True], nb=[2, 3])
+    d64 = CompiledController(der, "sympy").control(1, 0.0, x, None, rx, None, [True, True],
+                                                   nb=[2, 3])
+    assert np.array_equal(got, want) and not np.array_equal(got, d64)
+    fmu.terminate()
+    fmu.freeInstance()

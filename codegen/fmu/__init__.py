@@ -175,11 +175,13 @@ def model_description(model: FmuModel) -> str:
     return "\n".join(out)
 
 
-def refuse_float(scalar: str) -> None:
-    """The FMUs are built from the double controller: another scalar is refused."""
-    if scalar != "double":
-        raise ExportError(f"--scalar {scalar}: the fmu target builds the double controller "
-                          f"(a float controller FMU is not implemented yet)")
+def scalar_defines(name: str, scalar: str) -> tuple[str, ...]:
+    """The defines of an FMU whose controller is built in ``scalar`` (``double``: none;
+    ``float``: NAME_FLOAT, codegen.c.real); the FMU's variables are Float64 either way."""
+    from codegen.c.real import float_define
+    if scalar not in ("double", "float"):
+        raise ExportError(f"--scalar {scalar}: must be double or float")
+    return (float_define(name),) if scalar == "float" else ()
 
 
 @contextlib.contextmanager

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from codegen.c.params import macro_prefix
 
-from . import FRAME_DIR, FmuModel, Variable, build_fmu, generated_c, refuse_float
+from . import FRAME_DIR, FmuModel, Variable, build_fmu, generated_c, scalar_defines
 from .params import param_variables
 
 HOOKS = FRAME_DIR / "fmu_controller.c"
@@ -106,13 +106,13 @@ def controller_model(der) -> FmuModel:
 def export_controller_fmu(der, out: str | Path, backend: str = "sympy",
                           scalar: str = "double") -> Path:
     """Write ``out/NAME_controller.fmu`` (module docstring); its path."""
-    refuse_float(scalar)
     p = getattr(der, "problem", der)
+    extra = scalar_defines(p.name, scalar)
     model = controller_model(der)
     with generated_c(der, backend) as gen:
         defines = [f"TVS_NAME={p.name}", f"TVS_UNAME={macro_prefix(p.name)}",
                    f'TVS_HEADER="{p.name}.h"', *(() if p.law.is_default else ("TVS_LAW",)),
                    *(("TVS_LAW_EST",) if p.law.program(p.dynamics).estimator is not None
-                     else ())]
+                     else ()), *extra]
         return build_fmu(model, Path(out) / f"{model.identifier}.fmu", [gen / f"{p.name}.c"],
                          include_dirs=(gen,), defines=defines)

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from codegen.fmu import FmuModel, Variable, build_fmu, generated_c, refuse_float
+from codegen.fmu import FmuModel, Variable, build_fmu, generated_c, scalar_defines
 from codegen.fmu.params import param_variables
 from symbolic.derive import Derivation
 from verify.sim.harness.build import HARNESS_DIR, SIM_C, compile_flags
@@ -85,11 +85,10 @@ def swarm_model(der: Derivation) -> FmuModel:
 def export_swarm_fmu(der: Derivation, out: str | Path, backend: str = "sympy",
                      scalar: str = "double") -> Path:
     """Write ``out/NAME_swarm.fmu`` (module docstring); its path."""
-    refuse_float(scalar)
     p = getattr(der, "problem", der)
     model = swarm_model(der)
     with generated_c(der, backend) as gen:
-        flags = compile_flags(gen, p.name, (), law_defines(p))
+        flags = compile_flags(gen, p.name, (), law_defines(p) + scalar_defines(p.name, scalar))
         return build_fmu(model, Path(out) / f"{model.identifier}.fmu",
                          [SIM_C, gen / f"{p.name}.c"], include_dirs=(HARNESS_DIR, gen),
                          defines=[f[2:] for f in flags if f.startswith("-D")])

@@ -25,13 +25,36 @@
 
 #include "tvs_fmu_model.h"
 
+#ifdef TVS_LAW_EST
+#define Q_ TVS_MAC(EST_DIM)
+#else
+#define Q_ 1
+#endif
+
+/* the controller's real type: double, or float for a controller compiled with
+   -DNAME_FLOAT (--scalar float); the FMU's variables stay Float64 and are converted
+   at the call, as on an agent whose float controller reads double sensors */
+typedef TVS_SYM(real) tvs_r;
+
 typedef struct {
     TVS_SYM(params) prm;
     int i;
-    double z[Z_ > 0 ? Z_ : 1], dz[Z_ > 0 ? Z_ : 1];
-    double rel_x[NMAX_ * M_], rel_v[NMAX_ * M_];
+    tvs_r z[Z_ > 0 ? Z_ : 1], dz[Z_ > 0 ? Z_ : 1];
+    tvs_r x[M_], v[M_], rel_x[NMAX_ * M_], rel_v[NMAX_ * M_], est[NMAX_ * Q_], yhat[Q_];
     int ids[NMAX_], initial[NMAX_];
 } tvs_model;
+
+static void tvs_in(tvs_r *dst, const double *src, int count)
+{
+    int k;
+    for (k = 0; k < count; ++k) dst[k] = (tvs_r)src[k];
+}
+
+static void tvs_out(double *dst, const tvs_r *src, int count)
+{
+    int k;
+    for (k = 0; k < count; ++k) dst[k] = (double)src[k];
+}
 
 size_t tvs_model_bytes(void) { return sizeof(tvs_model); }
 
@@ -43,16 +66,16 @@ int tvs_model_update(void *model, double *f64, int32_t *i32, double t, char *msg
     tvs_model *s = (tvs_model *)model;
     TVS_SYM(agent) ag;
     TVS_SYM(neighbours) nb;
-    double u[M_];
+    tvs_r u[M_];
     int k, n = i32[TVS_VR_N - TVS_NF64];
     if (n < 0 || n > NMAX_) {
         snprintf(msg, len, "n = %d: the neighbour count must be in 0..%d", n, NMAX_);
         return -1;
     }
-    for (k = 0; k < NMAX_ * M_; ++k) {
-        s->rel_x[k] = f64[TVS_VR_REL_X + k];
-        s->rel_v[k] = f64[TVS_VR_REL_V + k];
-    }
+    tvs_in(s->rel_x, &f64[TVS_VR_REL_X], NMAX_ * M_);
+    tvs_in(s->rel_v, &f64[TVS_VR_REL_V], NMAX_ * M_);
+    tvs_in(s->x, &f64[TVS_VR_X], M_);
+    tvs_in(s->v, &f64[TVS_VR_V], M_);
     for (k = 0; k < NMAX_; ++k) {
         s->ids[k] = i32[TVS_VR_IDS - TVS_NF64 + k];
         s->initial[k] = i32[TVS_VR_INITIAL - TVS_NF64 + k] != 0;
@@ -63,25 +86,27 @@ int tvs_model_update(void *model, double *f64, int32_t *i32, double t, char *msg
         }
     }
     ag.i = s->i;
-    ag.t = t;
-    ag.x = &f64[TVS_VR_X];
-    ag.v = &f64[TVS_VR_V];
+    ag.t = (tvs_r)t;
+    ag.x = s->x;
+    ag.v = s->v;
     nb.n = n;
     nb.ids = s->ids;
     nb.rel_x = s->rel_x;
     nb.rel_v = s->rel_v;
     nb.initial = s->initial;
 #ifdef TVS_LAW_EST
-    nb.est = &f64[TVS_VR_EST];   /* the neighbours' estimates, row k = yhat_j */
-    TVS_SYM(estimate)(&s->prm, &ag, s->z, &f64[TVS_VR_YHAT]);
+    tvs_in(s->est, &f64[TVS_VR_EST], NMAX_ * Q_);
+    nb.est = s->est;             /* the neighbours' estimates, row k = yhat_j */
+    TVS_SYM(estimate)(&s->prm, &ag, s->z, s->yhat);
+    tvs_out(&f64[TVS_VR_YHAT], s->yhat, Q_);
 #endif
 #ifdef TVS_LAW
     TVS_SYM(control_law)(&s->prm, &ag, s->z, &nb, s->prm.alpha, s->prm.beta, u, s->dz);
-    for (k = 0; k < Z_; ++k) f64[TVS_VR_Z + k] = s->z[k];
+    tvs_out(&f64[TVS_VR_Z], s->z, Z_);
 #else
     TVS_SYM(control)(&s->prm, &ag, &nb, u);
 #endif
-    for (k = 0; k < M_; ++k) f64[TVS_VR_U + k] = u[k];
+    tvs_out(&f64[TVS_VR_U], u, M_);
     return 0;
 }
 
@@ -99,7 +124,8 @@ int tvs_model_start(void *model, double *f64, int32_t *i32, double start, double
     s->prm = TVS_SYM(params_default)();
     tvs_fmu_read_params(f64, &s->prm);
 #ifdef TVS_LAW
-    TVS_SYM(state_init)(&s->prm, s->i, &f64[TVS_VR_X], s->z);
+    tvs_in(s->x, &f64[TVS_VR_X], M_);
+    TVS_SYM(state_init)(&s->prm, s->i, s->x, s->z);
 #endif
     return tvs_model_update(model, f64, i32, start, msg, len);
 }
@@ -110,7 +136,7 @@ int tvs_model_step(void *model, double *f64, int32_t *i32, double t, double h, c
 #ifdef TVS_LAW
     tvs_model *s = (tvs_model *)model;
     int k;
-    for (k = 0; k < Z_; ++k) s->z[k] += h * s->dz[k];
+    for (k = 0; k < Z_; ++k) s->z[k] += (tvs_r)h * s->dz[k];
 #endif
     return tvs_model_update(model, f64, i32, t + h, msg, len);
 }

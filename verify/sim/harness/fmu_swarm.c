@@ -53,17 +53,23 @@ void tvs_model_free(void *model)
    partial pivoting on the M x M sum of Hessians); returns ||sum_i grad f_i||_2 at x */
 static double grad_sum(const tvs_params *p, double t, const double *x, double *F, double *J)
 {
-    double g[M_], H[M_ * M_], norm = 0.0;
+    /* the kernels' real type (float for a -DNAME_FLOAT controller: x* is then found to
+       float accuracy); the sums and the solve stay double */
+    TVS_SYM(real) xr[M_], g[M_], H[M_ * M_];
+    double norm = 0.0;
     int i, k;
-    for (k = 0; k < M_; ++k) F[k] = 0.0;
+    for (k = 0; k < M_; ++k) {
+        F[k] = 0.0;
+        xr[k] = (TVS_SYM(real))x[k];
+    }
     if (J != NULL)
         for (k = 0; k < M_ * M_; ++k) J[k] = 0.0;
     for (i = 1; i <= N_; ++i) {
-        TVS_SYM(grad)(p, i, t, x, g);
-        for (k = 0; k < M_; ++k) F[k] += g[k];
+        TVS_SYM(grad)(p, i, (TVS_SYM(real))t, xr, g);
+        for (k = 0; k < M_; ++k) F[k] += (double)g[k];
         if (J != NULL) {
-            TVS_SYM(hessian)(p, i, t, x, H);
-            for (k = 0; k < M_ * M_; ++k) J[k] += H[k];
+            TVS_SYM(hessian)(p, i, (TVS_SYM(real))t, xr, H);
+            for (k = 0; k < M_ * M_; ++k) J[k] += (double)H[k];
         }
     }
     for (k = 0; k < M_; ++k) norm += F[k] * F[k];
