@@ -1,8 +1,9 @@
 # Every target creates its venv itself; nothing needs to be installed by hand.
 #
 # Installs come from the lock, requirements/test.lock: every package of tvswarm and its
-# `test` extra, direct and transitive, pinned to one version with its hashes (written by
-# `uv pip compile`; regenerate with `make lock`).  uv itself is pinned with hashes in
+# `test` and `docs` extras (one lock serves `make test` and `make docs`), direct and
+# transitive, pinned to one version with its hashes (written by `uv pip compile`;
+# regenerate with `make lock`).  uv itself is pinned with hashes in
 # requirements/uv.txt and installed into the venv by the venv's own pip; if that fails
 # (no uv wheel for this platform) pip installs the same lock, more slowly.
 PYTHON ?= python3
@@ -16,7 +17,7 @@ PYTEST_WORKERS ?= 2
 PYTEST_ARGS ?=
 PYTEST = -m pytest -q -n $(PYTEST_WORKERS) --dist loadfile $(PYTEST_ARGS)
 
-.PHONY: demo test test-latest test-oldest lock generated bench clean
+.PHONY: demo test docs test-latest test-oldest lock generated bench clean
 
 # $(call venv,DIR): a fresh venv in DIR with the pinned uv in it (or none, if it cannot
 # be installed: the caller then falls back to pip)
@@ -53,11 +54,17 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python $(PYTEST)
 
+# The documentation site (mkdocs.yml, docs/) into site/, strict: a warning or a broken
+# link is an error.  The reference pages are generated from the code at build time
+# (docs/_gen/); the examples in the pages are run by `make test` (tests/conftest.py).
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/python -m mkdocs build --strict --quiet --site-dir site
+
 # The lock for the Python the README names (3.11); run after changing a dependency in
 # pyproject.toml, and to take newer versions (then `make test` before committing).
 lock: $(BIN)/python
 	@[ -x $(BIN)/uv ] || { echo "make lock needs uv (requirements/uv.txt)" >&2; exit 1; }
-	$(BIN)/uv pip compile pyproject.toml --extra test --generate-hashes --universal \
+	$(BIN)/uv pip compile pyproject.toml --extra test --extra docs --generate-hashes --universal \
 	  --python-version 3.11 --quiet -o $(LOCK)
 	$(BIN)/uv pip compile requirements/uv.in --generate-hashes --universal \
 	  --python-version 3.11 --quiet -o $(UVLOCK)
@@ -89,4 +96,4 @@ bench: $(STAMP)
 	$(BIN)/python -m bench.run_all
 
 clean:
-	rm -rf $(VENV) .venv-latest .venv-oldest out build
+	rm -rf $(VENV) .venv-latest .venv-oldest out build site

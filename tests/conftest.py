@@ -1,31 +1,8 @@
-"""Hypothesis profiles: ``ci`` (deterministic, bounded; loaded when CI is set) and
-``explore`` (many examples).  Select with ``pytest --hypothesis-profile explore``."""
+"""Fixtures of the test suite: toolchains, CasADi golden files, the order of the test
+files.  The Hypothesis profiles and the private assumption cache are set in the
+repository's conftest.py (they hold for the examples of README.md and docs/ too)."""
 
 import os
-
-from hypothesis import HealthCheck, settings
-
-settings.register_profile(
-    "ci", derandomize=True, max_examples=25, deadline=None, print_blob=True,
-    suppress_health_check=[HealthCheck.too_slow],
-)
-settings.register_profile("dev", max_examples=25, deadline=None,
-                          suppress_health_check=[HealthCheck.too_slow])
-settings.register_profile("explore", max_examples=1000, deadline=None,
-                          suppress_health_check=[HealthCheck.too_slow])
-settings.load_profile("ci" if os.environ.get("CI") else os.environ.get("TVSWARM_HYPOTHESIS", "dev"))
-
-# the assumption-check cache (symbolic.check_cache): tests neither read nor fill the user's
-import tempfile  # noqa: E402
-
-if "TVSWARM_CACHE" not in os.environ:
-    import atexit  # noqa: E402
-    import shutil  # noqa: E402
-
-    os.environ["TVSWARM_CACHE"] = tempfile.mkdtemp(prefix="tvswarm-test-cache-")
-    # removed by the process that made it (xdist workers inherit the variable)
-    atexit.register(shutil.rmtree, os.environ["TVSWARM_CACHE"], ignore_errors=True)
-
 
 # --- toolchains (issue 13 item 4): one rule for every test that needs a cross compiler
 import pytest  # noqa: E402

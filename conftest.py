@@ -1,0 +1,122 @@
+"""pytest at the repository's root: settings shared by the test suite (tests/) and the
+examples of the documentation (README.md, docs/), which run as tests (Sybil).
+
+* Hypothesis profiles: ``ci`` (deterministic, bounded; loaded when CI is set), ``dev`` and
+  ``explore`` (many examples; ``pytest --hypothesis-profile explore``).
+* The assumption-check cache (symbolic.check_cache): tests and examples neither read nor
+  fill the user's; each run gets its own.
+* The examples: a `````python`` block is a doctest when it holds ``>>>`` (else it is run as
+  code); a `````console`` block is a terminal session: each ``$ COMMAND`` line runs (a
+  ``tvswarm`` command in this process, anything else in bash) in a scratch directory of
+  the page, where ``examples/`` and ``generated/`` are the repository's, and the lines
+  after it are its expected output (doctest rules: ``...`` matches anything, runs of
+  whitespace are equal).  A ``tvswarm`` command's output is its stdout and its
+  ``tvswarm: ...`` stderr lines (errors, warnings; not the progress lines); a shell
+  command's is its stdout and stderr.  A changed output fails the test.
+"""
+
+import atexit
+import contextlib
+import doctest
+import io
+import os
+import shlex
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from hypothesis import HealthCheck, settings
+from sybil import Sybil
+from sybil.parsers.markdown import CodeBlockParser, PythonCodeBlockParser
+
+ROOT = Path(__file__).resolve().parent
+
+settings.register_profile(
+    "ci", derandomize=True, max_examples=25, deadline=None, print_blob=True,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.register_profile("dev", max_examples=25, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.register_profile("explore", max_examples=1000, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("ci" if os.environ.get("CI") else os.environ.get("TVSWARM_HYPOTHESIS", "dev"))
+
+if "TVSWARM_CACHE" not in os.environ:
+    os.environ["TVSWARM_CACHE"] = tempfile.mkdtemp(prefix="tvswarm-test-cache-")
+    # removed by the process that made it (xdist workers inherit the variable)
+    atexit.register(shutil.rmtree, os.environ["TVSWARM_CACHE"], ignore_errors=True)
+
+FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
+
+
+def _sessions(source: str):
+    """(command, expected output) for each ``$ `` line of a console block."""
+    out, cmd, want = [], None, []
+    lines = source.splitlines()
+    k = 0
+    while k < len(lines):
+        line = lines[k]
+        if line.startswith("$ "):
+            if cmd is not None:
+                out.append((cmd, "\n".join(want).strip() + "\n"))
+            cmd, want = line[2:], []
+            while cmd.endswith("\\") and k + 1 < len(lines):
+                k += 1
+                cmd = cmd[:-1] + " " + lines[k].strip()
+        elif cmd is not None:
+            want.append(line)
+        k += 1
+    if cmd is not None:
+        out.append((cmd, "\n".join(want).strip() + "\n"))
+    return out
+
+
+def _tvswarm(argv: list[str], cwd: Path) -> str:
+    from verify.cli import main
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.chdir(cwd), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        main(argv)
+    shown = [line for line in err.getvalue().splitlines() if line.startswith("tvswarm: ")]
+    return out.getvalue() + "".join(f"{line}\n" for line in shown)
+
+
+def _shell(command: str, cwd: Path) -> str:
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}")
+    run = subprocess.run(["bash", "-c", command], cwd=cwd, env=env, capture_output=True,
+                         text=True, timeout=300)
+    return run.stdout + run.stderr
+
+
+def evaluate_console(example):
+    """Run each command of a console block; the first output that differs fails."""
+    cwd = example.namespace["scratch"]
+    checker = doctest.OutputChecker()
+    for command, want in _sessions(example.parsed):
+        words = shlex.split(command)
+        got = (_tvswarm(words[1:], cwd) if words and words[0] == "tvswarm"
+               else _shell(command, cwd))
+        if not checker.check_output(want, got, FLAGS):
+            return f"$ {command}\n" + checker.output_difference(
+                doctest.Example(command, want), got, FLAGS)
+    return None
+
+
+def _setup(namespace):
+    scratch = Path(tempfile.mkdtemp(prefix="tvswarm-docs-"))
+    for name in ("examples", "generated"):
+        (scratch / name).symlink_to(ROOT / name)
+    namespace["scratch"] = scratch
+
+
+def _teardown(namespace):
+    shutil.rmtree(namespace["scratch"], ignore_errors=True)
+
+
+pytest_collect_file = Sybil(
+    parsers=[PythonCodeBlockParser(doctest_optionflags=FLAGS),
+             CodeBlockParser("console", evaluate_console)],
+    patterns=["README.md", "docs/*.md", "docs/*/*.md"],
+    setup=_setup, teardown=_teardown,
+).pytest()
