@@ -18,6 +18,7 @@ import warnings
 from typing import Any
 
 from .expr import CONSTANTS, FUNCTIONS
+from .schema import keys
 
 #: names a parameter may not take besides the state names, v_<state>, C keywords and
 #: the functions/constants of symbolic.expr: the cost's own names (t, i), the
@@ -86,9 +87,11 @@ def parse_parameters(table: Any, state: tuple[str, ...], N: int):
             raise _error(key, why)
         lo = hi = None
         if isinstance(raw, dict):
-            unknown = sorted(set(raw) - {"value", "min", "max"})
+            allowed = keys("parameters.NAME")          # symbolic.schema
+            unknown = sorted(set(raw) - set(allowed))
             if unknown:
-                raise _error(f"{key}.{unknown[0]}", "unknown key (allowed: max, min, value)")
+                raise _error(f"{key}.{unknown[0]}",
+                             f"unknown key (allowed: {', '.join(sorted(allowed))})")
             if "value" not in raw:
                 raise _error(f"{key}.value", "missing")
             value = _value(raw["value"], f"{key}.value", N)

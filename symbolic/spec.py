@@ -18,6 +18,7 @@ from typing import Any
 from .expr import FUNCTIONS, CONSTANTS, ExprError, Parsed, derivative_size, parse
 from .law import Law, LawError, parse_law_table
 from .parameters import parameters_toml, parse_parameters, warn_unused
+from .schema import default, keys
 from .spacing import SpacingError, parse_spacing, spacing_toml
 
 C_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
@@ -278,8 +279,7 @@ def _matrix(value: Any, key: str, rows: int, cols: int) -> tuple[tuple[float, ..
 # the loader
 # ---------------------------------------------------------------------------
 
-TOP_KEYS = {"name", "dynamics", "agents", "state", "cost", "agent", "gains", "swarm",
-            "simulation", "checks", "law", "parameters"}
+TOP_KEYS = set(keys(""))     # every table's keys: symbolic.schema
 
 
 def load_spec(path: str | Path) -> Problem:
@@ -401,14 +401,14 @@ def problem_from_dict(data: dict, source: str = "") -> Problem:
             raise SpecError(key, f"agent index must be an integer 1..{N}")
         if not isinstance(sub, dict):
             raise SpecError(key, "must be a table with a cost")
-        _check_keys(sub, {"cost"}, key)
+        _check_keys(sub, set(keys("agent.K")), key)
         costs[int(k) - 1] = _expression(_string(sub, "cost", key), f"{key}.cost", names)
 
     _check_derive_work(costs, len(state_t), N, names - {INDEX} - {p.name for p in parameters})
     warn_unused(parameters, costs)
 
     g = _table(data, "gains")
-    _check_keys(g, {"alpha", "beta", "tau"}, "gains")
+    _check_keys(g, set(keys("gains")), "gains")
     alpha = _number(g, "alpha", "gains", nonneg=True)
     if dynamics == "double" and alpha <= 0:
         raise SpecError("gains.alpha", "must be > 0 for the double integrator (Eq. uswarm)")
@@ -422,20 +422,20 @@ def problem_from_dict(data: dict, source: str = "") -> Problem:
     gains = Gains(alpha, beta, tau)
 
     sw = _table(data, "swarm")
-    _check_keys(sw, {"radius", "spacing", "formation", "potential"}, "swarm")
+    _check_keys(sw, set(keys("swarm")), "swarm")
     R = _number(sw, "radius", "swarm", positive=True)
     try:   # a scalar, an N x N table or formation positions (symbolic.spacing)
         d, pairs, formation = parse_spacing(sw, N, len(state_t), R)
     except SpacingError as exc:
         raise SpecError(exc.key, exc.message) from None
-    pot = sw.get("potential", "barrier")
+    pot = sw.get("potential", default("swarm", "potential"))
     if isinstance(pot, str):
         if pot != "barrier":
             raise SpecError("swarm.potential", f"must be \"barrier\" or a table with initial and "
                                                f"other, got {pot!r}")
         potential = Potential("barrier")
     elif isinstance(pot, dict):
-        _check_keys(pot, {"initial", "other"}, "swarm.potential")
+        _check_keys(pot, set(keys("swarm.potential")), "swarm.potential")
         pn = set(POTENTIAL_NAMES)
         potential = Potential(
             "user",
@@ -451,18 +451,18 @@ def problem_from_dict(data: dict, source: str = "") -> Problem:
     swarm = Swarm(R, d, potential, pairs, formation)
 
     si = _table(data, "simulation")
-    _check_keys(si, {"t_end", "dt", "seed", "initial_box", "positions", "velocities",
-                     "integrator", "record_every"}, "simulation")
-    t_end = _number(si, "t_end", "simulation", 60.0, positive=True)
-    dt = _number(si, "dt", "simulation", 1e-4, positive=True)
+    _check_keys(si, set(keys("simulation")), "simulation")
+    t_end = _number(si, "t_end", "simulation", default("simulation", "t_end"), positive=True)
+    dt = _number(si, "dt", "simulation", default("simulation", "dt"), positive=True)
     if dt > t_end:
         raise SpecError("simulation.dt", f"larger than simulation.t_end ({dt:g} > {t_end:g})")
     if t_end / dt > 1e9:
         raise SpecError("simulation.dt", "more than 1e9 steps")
-    seed = _integer(si, "seed", "simulation", 0)
+    seed = _integer(si, "seed", "simulation", default("simulation", "seed"))
     if not 0 <= seed < 2**63:
         raise SpecError("simulation.seed", "must be in 0 .. 2**63-1")
-    box = _number(si, "initial_box", "simulation", 3.0, positive=True)
+    box = _number(si, "initial_box", "simulation", default("simulation", "initial_box"),
+                  positive=True)
     positions = None
     if "positions" in si:
         positions = _matrix(si["positions"], "simulation.positions", N, len(state_t))
@@ -471,10 +471,11 @@ def problem_from_dict(data: dict, source: str = "") -> Problem:
         if dynamics == "single":
             raise SpecError("simulation.velocities", "only used by the double integrator")
         velocities = _matrix(si["velocities"], "simulation.velocities", N, len(state_t))
-    integrator = _string(si, "integrator", "simulation", "euler")
+    integrator = _string(si, "integrator", "simulation", default("simulation", "integrator"))
     if integrator not in INTEGRATORS:
         raise SpecError("simulation.integrator", f"must be one of {', '.join(INTEGRATORS)}")
-    record_every = _integer(si, "record_every", "simulation", 0)
+    record_every = _integer(si, "record_every", "simulation",
+                            default("simulation", "record_every"))
     if record_every < 0:
         raise SpecError("simulation.record_every", "must be >= 0 (0 = about 2000 records)")
     if record_every == 0:
@@ -482,8 +483,8 @@ def problem_from_dict(data: dict, source: str = "") -> Problem:
     simulation = Simulation(t_end, dt, seed, box, positions, velocities, integrator, record_every)
 
     ch = _table(data, "checks")
-    _check_keys(ch, {"x_box"}, "checks")
-    checks = Checks(_number(ch, "x_box", "checks", 10.0, positive=True))
+    _check_keys(ch, set(keys("checks")), "checks")
+    checks = Checks(_number(ch, "x_box", "checks", default("checks", "x_box"), positive=True))
 
     law = _law(data, dynamics, gains, integrator)
     return Problem(name, dynamics, N, state_t, tuple(costs), gains, swarm, simulation, checks,

@@ -25,6 +25,8 @@ import math
 import pkgutil
 from dataclasses import dataclass
 
+from symbolic.schema import default, keys
+
 from .blocks import Smoothing, smoothing, smoothings, structural, structurals
 from .program import LawProgram, compose
 
@@ -39,9 +41,9 @@ MODIFIERS = tuple(b.name for b in structurals("modifier"))
 #: the canonical order of Law.blocks
 BLOCKS = PLACEMENTS + SMOOTHINGS + MODIFIERS
 SINGLE_ONLY = tuple(b.name for b in structurals() if b.dynamics == ("single",))
-DEFAULT_EPSILON = 0.05
-DEFAULT_GAMMA = 1.0
-LAW_KEYS = ("blocks", "epsilon", "gamma")
+DEFAULT_EPSILON = default("law", "epsilon")     # the [law] table: symbolic.schema
+DEFAULT_GAMMA = default("law", "gamma")
+LAW_KEYS = keys("law")
 
 
 @dataclass(frozen=True)

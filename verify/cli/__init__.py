@@ -17,7 +17,8 @@ import sys
 import warnings
 from typing import Sequence
 
-from .options import COMMAND_HELP, CheckFailed, UsageError
+from .options import (COMMAND_HELP, EXIT_BAD_INPUT, EXIT_FAILED, EXIT_INTERRUPTED,
+                      CheckFailed, UsageError)
 
 #: command name -> its module under verify.cli (imported when its parser is built: a
 #: command's first result should not wait for the other commands' imports)
@@ -25,7 +26,7 @@ COMMANDS = {"derive": "derive", "eval": "evaluate", "codegen": "codegen",
             "simulate": "simulate", "compare": "compare", "check": "check",
             "paper": "paper", "sweep": "sweep", "fuzz": "fuzz", "export": "export"}
 
-__all__ = ["CheckFailed", "UsageError", "build_parser", "main"]
+__all__ = ["CheckFailed", "UsageError", "build_parser", "command_parser", "main"]
 
 
 def build_parser(only: str | None = None, *, listing: bool = False) -> argparse.ArgumentParser:
@@ -46,6 +47,16 @@ def build_parser(only: str | None = None, *, listing: bool = False) -> argparse.
     return p
 
 
+def command_parser(name: str) -> argparse.ArgumentParser:
+    """The parser of the command ``name`` (a key of :data:`COMMANDS`) alone: its
+    ``format_help()`` is ``tvswarm NAME --help`` (docs/reference/cli.md is generated from
+    it)."""
+    p = argparse.ArgumentParser(prog="tvswarm")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+    importlib.import_module(f"{__name__}.{COMMANDS[name]}").add_parser(sub)
+    return sub.choices[name]
+
+
 def _show_spec_warning(message, category, filename, lineno, file=None, line=None) -> None:
     """Spec warnings (e.g. a declared parameter no cost uses) as one stderr line."""
     print(f"tvswarm: warning: {message}", file=sys.stderr)
@@ -64,10 +75,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return args.func(args)
     except (SpecError, ExprError, UsageError) as exc:
         print(f"tvswarm: error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
     except CheckFailed as exc:
         print(f"tvswarm: check failed: {exc}", file=sys.stderr)
-        return 1
+        return EXIT_FAILED
     except KeyboardInterrupt:
         print("tvswarm: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED

@@ -36,6 +36,23 @@ COMMAND_HELP = {
 INTEGRATORS = ("euler", "implicit-sgn", "implicit-sgn-coupled")
 
 
+#: every exit code of ``tvswarm``, with its meaning (docs/reference/errors.md is generated
+#: from this table)
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_CODES: dict[int, str] = {
+    EXIT_OK: "success; for `check`, no failure by its `--fail-on` rule (or `--report-only`)",
+    EXIT_FAILED: "a check ran and failed: `eval`, SymPy and CasADi disagree by more than 1e-10; "
+                 "`check`, a failure by `--fail-on` (default `gains,conclusions,steps`); "
+                 "`simulate`, the run failed (collision, lost initial edge, non-finite value); "
+                 "`fuzz`, counterexamples found; `codegen --report`, the object needs more "
+                 "than libm",
+    EXIT_BAD_INPUT: "bad input, with one line `tvswarm: error: ...` naming the key, agent or "
+                    "token; also a spec whose φ_i is undefined (refused before anything runs, "
+                    "with the diagnosis)",
+    EXIT_INTERRUPTED: "interrupted by Ctrl-C or SIGTERM; the previous output is left intact",
+}
+
+
 class UsageError(ValueError):
     """Bad command-line input (exit code 2)."""
 

@@ -398,6 +398,24 @@ def _check_proofs(derivation, assumptions, deadline, progress) -> tuple[Claim, .
     return propagate(tuple(out))
 
 
+class _Catalogue(Ctx):
+    """A generic context whose claims are listed, not checked (:func:`catalogue`)."""
+
+    catalogue = True
+
+
+def catalogue() -> tuple[Claim, ...]:
+    """Every claim of Theorems theoremswarm and theoremswarmdouble and of their Remarks,
+    in proof order, as :func:`check_proofs` lists them on the generic model, but none
+    checked: ids, statements, hypotheses and the claims each rests on (``downstream``
+    of its premises).  The claims catalogue of the docs (docs/reference/claims.md) is
+    generated from it."""
+    ctx = _Catalogue()
+    return tuple(hypotheses(ctx, "theoremswarm", "T1") + single.claims(ctx) +
+                 remarks.claims(ctx, ("single",)) + hypotheses(ctx, "theoremswarmdouble", "T2") +
+                 double.claims(ctx) + remarks.claims(ctx, ("double",)))
+
+
 def check_step(builder_name: str, derivation=None, **variant) -> CheckResult:
     """Run one step's checker (a builder of :mod:`verify.theory.proofs.checks`) with a variant of
     the printed expression, e.g. ``check_step("double.dw_eq1", W_factor=Rational(1, 2))``

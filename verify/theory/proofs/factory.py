@@ -12,7 +12,7 @@ from symbolic import guard
 
 from .bounded import run_bounded, stopped_text
 from .checks import Ctx, run_check, try_corrections
-from .claims import ASSUMED, REFUTED, CheckResult, Claim
+from .claims import ASSUMED, NOT_ESTABLISHED, REFUTED, CheckResult, Claim
 
 # ---------------------------------------------------------------------------
 # test metadata: for every claim, the variant where its checker must pass and the
@@ -60,6 +60,9 @@ def claim(ctx: Ctx, cid: str, theorem: str, step: str, text: str, hyps: tuple, b
     when it is stopped by :mod:`symbolic.guard`: budget or size)."""
     if cid in getattr(ctx, "skip", ()):
         return Skipped(cid)      # re-derived for the spec's law (verify.theory.proofs.laws)
+    if getattr(ctx, "catalogue", False):     # the list alone: verify.theory.proofs.engine.catalogue
+        return Claim(theorem, step, text, tuple(hyps), NOT_ESTABLISHED, "not checked (catalogue)",
+                     None, tuple(downstream), id=cid, checker=bname)
     use = generic_ctx() if (generic_only and not ctx.generic) else ctx
     res = None
     index_note = ""
