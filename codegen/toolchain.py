@@ -1,7 +1,8 @@
 """The C toolchains every build uses, and their flags: the host compiler (``$CC``, which
 may carry arguments, e.g. "ccache gcc", else ``cc``) and the cross targets of issue 13
 item 4, a Cortex-M4F microcontroller (arm-none-eabi-gcc, Debian gcc-arm-none-eabi) and
-32-bit ARM Linux (arm-linux-gnueabihf-gcc, run under qemu-arm from qemu-user-static).
+32-bit ARM Linux (arm-linux-gnueabihf-gcc, run under qemu-arm-static from Debian's
+qemu-user-static, or qemu-arm).
 docs/design.md: generated C and the harness compile warning-free with :data:`STRICT_CFLAGS`,
 on every target (the cross builds add :data:`WARNING_CFLAGS` to their own flags)."""
 
@@ -81,7 +82,8 @@ class Target:
 HOST = Target("host", "", ("-O2",))
 CORTEX_M4F = Target("cortex-m4f", "arm-none-eabi-", CORTEX_M4F_CFLAGS,
                     package="gcc-arm-none-eabi libnewlib-arm-none-eabi")
-#: static: the executable runs under qemu-arm without an ARM sysroot
+#: static: the executable runs without an ARM sysroot under qemu-arm-static (what Debian's
+#: qemu-user-static installs; qemu-arm, from qemu-user, works too)
 ARM_LINUX = Target("arm-linux-gnueabihf", "arm-linux-gnueabihf-", ("-O2",), ldflags=("-static",),
                    runners=("qemu-arm", "qemu-arm-static"),
                    package="gcc-arm-linux-gnueabihf libc6-dev-armhf-cross qemu-user-static")

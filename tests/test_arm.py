@@ -5,8 +5,8 @@
   beyond libm (its undefined symbols are C99 <math.h> functions and __aeabi_* runtime
   helpers) and links with -nostdlib against -lm -lgcc alone (codegen.footprint).
 * 32-bit ARM Linux: the C user example (examples/c_user) cross-compiled with
-  arm-linux-gnueabihf-gcc -static, run under qemu-arm, prints what the host build prints,
-  number for number within :data:`TOL` (double).
+  arm-linux-gnueabihf-gcc -static, run under qemu-arm-static (or qemu-arm), prints what
+  the host build prints, number for number within :data:`TOL` (double).
 * codegen.footprint's stack figures on a hand-written call chain, and the
   ``tvswarm codegen --report`` output.
 

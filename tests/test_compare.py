@@ -43,10 +43,12 @@ def test_compare_writes_json_md_and_figures_then_force(capsys, spec, tmp_path):
     for f in ("compare.json", "compare.md", "compare_center.png", "compare_distance.png"):
         assert (out / f).is_file() and (out / f).stat().st_size > 0, f
     doc = json.loads((out / "compare.json").read_text())
-    assert set(doc) == {"spec", "laws"} and doc["spec"] == "cmp_small"
+    assert set(doc) == {"spec", "laws", "recommendation"} and doc["spec"] == "cmp_small"
     assert list(doc["laws"]) == ["paper", "pairwise"]
     for name, e in doc["laws"].items():
-        assert set(e) == {"status", "metrics", "proof", "uses"}, name
+        assert set(e) == {"status", "metrics", "target", "proof", "uses"}, name
+        assert e["target"]["name"] == "centre"            # neither law is weighted
+        assert e["target"]["value"] == e["metrics"]["center_error_tail_max"]
         assert e["status"] == "ok"
         assert {"center_error_tail_max", "min_distance", "edges_lost", "formation_error_tail_max",
                 "sign_switches_per_second", "beta_max"} <= set(e["metrics"])
@@ -56,6 +58,11 @@ def test_compare_writes_json_md_and_figures_then_force(capsys, spec, tmp_path):
     pw = doc["laws"]["pairwise"]["proof"]
     assert "T1.sum" not in pw["refuted_steps"] and "T1.Wdot.bound" in pw["refuted_steps"]
     assert pw["conclusions"]["centre tracks x*"] == "holds"
+    assert doc["laws"]["pairwise"]["target"]["conclusion"] == "holds"
+    # pairwise is the one law whose own proof covers the spec: it is recommended, last
+    assert doc["recommendation"]["law"] == "pairwise"
+    assert stdout.splitlines()[-2] == doc["recommendation"]["line"]
+    assert stdout.splitlines()[1].split()[:4] == ["pairwise", "ok", "centre", "error"]
     md = (out / "compare.md").read_text()
     assert "compare_center.png" in md and "pairwise" in md
     assert "## What each law uses" in md and "relative positions" in doc["laws"]["pairwise"]["uses"]

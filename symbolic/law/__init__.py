@@ -273,3 +273,28 @@ def information(law: Law) -> str:
 def proof_needs(law: Law) -> dict[str, str]:
     """PROOF_NEEDS of the law's blocks (``paper`` for the default)."""
     return {b: PROOF_NEEDS[b] for b in (law.blocks or ("paper",))}
+
+
+@dataclass(frozen=True)
+class Target:
+    """What a law's own proof concludes about the swarm's centre, and the metric of
+    :mod:`verify.sim.metrics` that measures it: the centre (1/N)Σx_i for the unweighted
+    laws, the weighted centre (ΣA_i)⁻¹ΣA_i x_i for a ``weighted`` law."""
+
+    name: str           # "centre" | "weighted centre"
+    metric: str         # its tail max in the run's metrics
+    conclusion: str     # the conclusion of the proof (verify.theory.proofs.status.CONCLUSIONS)
+
+
+def target(law: Law, dynamics: str) -> Target:
+    """The target of ``law`` on ``dynamics`` (from its program, never from block names)."""
+    if law.program(dynamics).weighted:
+        return Target("weighted centre", "weighted_center_error_tail_max",
+                      "weighted centre tracks x*")
+    return Target("centre", "center_error_tail_max", "centre tracks x*")
+
+
+#: the law that tracks x* when the printed law's premise fails only by σ differing
+#: between agents whose Hessians A_i are constant (the weighted centre tracks x*:
+#: Σ_i A_i ẋ_i = Σ_i A_i φ_i needs antisymmetric per-edge sign terms), by dynamics
+WEIGHTED_REMEDY = {"single": ("pairwise", "weighted")}

@@ -47,12 +47,14 @@ def run(args) -> int:
         raise UsageError(f"--out: {exc}") from None
     except (InitialStateError, ValueError) as exc:
         raise UsageError(str(exc)) from None
-    for name, e in doc["laws"].items():
-        m = e["metrics"]
-        c = m.get("weighted_center_error_tail_max", m.get("center_error_tail_max"))
-        print(f"{name:32s} {e['status']:10s} centre tail {c:.3g}  "
+    for name, e in doc["laws"].items():          # each law's own target first
+        t, m = e["target"], e["metrics"]
+        err = "—" if t["value"] is None else f"{t['value']:.3g}"
+        print(f"{name:32s} {e['status']:8s} {t['name'] + ' error':>21s} {err:>9s}  "
+              f"conclusion: {t['conclusion']:17s} min distance {m['min_distance']:.3g}  "
               f"switches/s {m.get('sign_switches_per_second', float('nan')):.3g}")
-    print(f"\ncompare: {Path(args.out) / 'compare.md'}")
+    print(f"\n{doc['recommendation']['line']}")
+    print(f"compare: {Path(args.out) / 'compare.md'}")
     return 0
 
 

@@ -18,7 +18,9 @@ import tempfile
 from pathlib import Path
 
 from codegen.atomic import OutputError, atomic_output
+from symbolic import guard
 from symbolic.spec import load_spec
+from verify.report.hints import law_line, run_hints
 from verify.report.markdown import run_warnings, summary_table
 from verify.report.plots import plot_result
 from verify.sim.initial import InitialStateError
@@ -61,6 +63,22 @@ def _float_reference(r, backend: str, out: Path):
 #: compilation (about as long, cold) and the run, and the summary table reads their
 #: verdicts, so they bound the first result (bench/latency.py)
 SIMULATE_BUDGET = 3.0
+#: seconds for the proof of a non-default [law] on the run, checked beside the plots
+#: (as one law of ``tvswarm compare``; cached by law, spec and run)
+LAW_PROOF_BUDGET = 40.0
+
+
+def _plots_and_law_proof(r):
+    """The plots, and for a non-default law its own proof on this run beside them
+    (:mod:`verify.report.law_proofs`); returns (run with plots, proof entry or None)."""
+    if r.problem.law.is_default:
+        return plot_result(r), None
+    from verify.report.law_proofs import ProofRunner
+    with guard.budget(LAW_PROOF_BUDGET), ProofRunner(stderr_log) as prover:
+        prover.submit("law", r)
+        with guard.exempt():
+            r = plot_result(r)
+        return r, prover.result("law")
 
 
 def run(args) -> int:
@@ -80,7 +98,7 @@ def run(args) -> int:
                 print("closed loop, float controller (this run's files):")
             print(summary_table([r], warnings=False), flush=True)
             stderr_log(f"[{problem.name}] drawing the plots ...")
-            r = plot_result(r)
+            r, proof = _plots_and_law_proof(r)
             if flt:
                 rd, prec, note = _float_reference(r, args.backend, tmp)
             if args.certify:
@@ -98,8 +116,12 @@ def run(args) -> int:
     if r.assumptions.skipped:
         print("assumptions: not checked (--no-checks): no verdict on as1 or the theorems' "
               "premises was computed")
+    if not r.problem.law.is_default:
+        print(law_line(r, proof))
     for w in run_warnings(r, gains):
         print(f"warning: {w}")
+    for h in run_hints(r):
+        print(h)
     if gains is not None:
         print(f"certified: {gains.verdict} (required beta <= "
               f"{gains.certified.upper:.6g} over {gains.region})" if gains.certified else

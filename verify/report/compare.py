@@ -3,7 +3,10 @@
 
 Every law runs from the spec's own initial state and settings (Euler; the law's
 state from NAME_state_init).  The JSON is
-``{"spec": NAME, "laws": {LAW: {"status", "metrics", "proof"}}}``; ``proof`` is the
+``{"spec": NAME, "laws": {LAW: {"status", "metrics", "target", "proof", "uses"}},
+"recommendation": {"law", "line"}}``; ``target`` is the law's own target (the centre, or
+the weighted centre for a weighted law: :func:`symbolic.law.target`) with its measured
+tail max and its conclusion's status; ``recommendation`` is :func:`recommend`; ``proof`` is the
 summary of ``tvswarm check`` for that law's own proof (issue 12, "Proofs per law":
 :func:`verify.theory.proofs.engine.check_proofs` re-derives the steps for the law's
 closed loop), run on the same simulated run (its sampled gain values; no second
@@ -25,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from symbolic import guard
-from symbolic.law import LawError, information, law_from_names
+from symbolic.law import LawError, information, law_from_names, target
 from symbolic.spec import Problem, SpecError, dump_spec, parse_spec
 from verify.report.plots import pyplot
 from verify.sim.pipeline import RunResult, run_spec
@@ -100,8 +103,10 @@ def compare_laws(problem: Problem, laws: list[str], out: Path, *, backend: str =
             proof = proof_entries.get(name) or (prover.result(name) if proofs
                                                 else proof_status(r.problem.law, skipped))
             doc["laws"][name] = {"status": r.trajectory.status,
-                                 "metrics": {k: m[k] for k in KEYS if k in m}, "proof": proof,
+                                 "metrics": {k: m[k] for k in KEYS if k in m},
+                                 "target": _target(r, m, proof), "proof": proof,
                                  "uses": information(r.problem.law)}
+    doc["recommendation"] = recommend(doc)
     (out / "compare.json").write_text(json.dumps(doc, indent=1))
     figs = _figures(results, out)
     if epsilons:
@@ -112,16 +117,65 @@ def compare_laws(problem: Problem, laws: list[str], out: Path, *, backend: str =
     return doc
 
 
+#: the conclusion statuses under which a law's proof covers the spec, best first
+COVERED = ("holds", "holds if corrected")
+
+
+def _target(r: RunResult, m: dict, proof: dict) -> dict:
+    """compare.json's ``target`` of one law: its own target metric, measured, and the
+    status of the conclusion its proof draws about it ("not checked" without a proof)."""
+    t = target(r.problem.law, r.problem.dynamics)
+    return {"name": t.name, "metric": t.metric, "value": m.get(t.metric),
+            "conclusion": proof.get("conclusions", {}).get(t.conclusion, "not checked")}
+
+
+def recommend(doc: dict) -> dict:
+    """The law to use, from compare.json's entries: among the runs that finished with no
+    collision and no lost initial edge, the laws whose own proof covers the spec (their
+    target's conclusion holds, or holds once the paper's typos are corrected), the
+    better status first, then the smaller target error.  When no law is covered, say so
+    and name the best measured one.  ``{"law": NAME or None, "line": text}``."""
+    safe = {n: e for n, e in doc["laws"].items()
+            if e["status"] == "ok" and not e["metrics"].get("edges_lost")
+            and e["target"]["value"] is not None and np.isfinite(e["target"]["value"])}
+    covered = [n for n, e in safe.items() if e["target"]["conclusion"] in COVERED]
+    err = lambda n: safe[n]["target"]["value"]
+    if covered:
+        best = min(covered, key=lambda n: (COVERED.index(safe[n]["target"]["conclusion"]),
+                                           err(n)))
+        t = safe[best]["target"]
+        return {"law": best, "line": f"recommended: {best} (its conclusion: {t['conclusion']}; "
+                                     f"{t['name']} error {t['value']:.3g}; no collisions)"}
+    checked = any("conclusions" in e["proof"] for e in doc["laws"].values())
+    why = ("no law in the catalogue covers the spec (no law's own conclusion holds for it)"
+           if checked else "no proof was checked, so no law is known to cover the spec")
+    if not safe:
+        return {"law": None, "line": f"recommended: none — {why}, and every run collided, "
+                                     f"lost an initial edge or failed"}
+    best = min(safe, key=err)
+    t = safe[best]["target"]
+    return {"law": None, "line": f"recommended: none — {why}; best measured: {best} "
+                                 f"({t['name']} error {t['value']:.3g}, no collisions)"}
+
+
+def target_label(targets) -> str:
+    """The y label of compare_center.png: the targets plotted (each law's own), e.g.
+    "centre error" when no law is weighted, whatever the spec's Hessians."""
+    names = sorted({t.name for t in targets})
+    return f"{' / '.join(names)} error (each law's own target)"
+
+
 def _figures(results: dict[str, RunResult], out: Path) -> dict[str, str]:
     plt = pyplot()
     figs = {}
-    weighted = all("weighted_center_error" in r.metrics.values for r in results.values())
-    key = "weighted_center_error" if weighted else "center_error"
+    targets = {name: target(r.problem.law, r.problem.dynamics) for name, r in results.items()}
     fig, ax = plt.subplots(figsize=(7, 3.6))
     for name, r in results.items():
-        ax.semilogy(r.metrics.values["t"], np.maximum(r.metrics.values[key], 1e-16), label=name)
+        key = targets[name].metric.removesuffix("_tail_max")      # each law's own target
+        ax.semilogy(r.metrics.values["t"], np.maximum(r.metrics.values[key], 1e-16),
+                    label=f"{name} ({targets[name].name})")
     ax.set_xlabel("t")
-    ax.set_ylabel(key.replace("_", " "))
+    ax.set_ylabel(target_label(targets.values()))
     ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "compare_center.png", dpi=110)
@@ -174,12 +228,18 @@ def _markdown(problem: Problem, doc: dict, figs: dict[str, str], *, level: int =
     h = "#" * level
     lines = [f"{h} {title or f'Laws compared on `{problem.name}`'}", "",
              f"Same start, t_end = {problem.simulation.t_end:g}, dt = {problem.simulation.dt:g} "
-             f"(Euler).", "",
-             "| law | status | " + " | ".join(keys) + " |",
-             "|---|---|" + "---|" * len(keys)]
+             f"(Euler). Each law is measured first by its own target (the centre, or the "
+             f"weighted centre for a weighted law) and the status its proof gives it.", "",
+             "| law | status | target | target error (tail max) | its conclusion | "
+             + " | ".join(keys) + " |",
+             "|---|---|---|---|---|" + "---|" * len(keys)]
     for name, e in doc["laws"].items():
-        lines.append(f"| {name} | {e['status']} | " +
+        t = e.get("target") or {}
+        lines.append(f"| {name} | {e['status']} | {t.get('name', '-')} | "
+                     f"{_fmt(t.get('value'))} | {t.get('conclusion', '-')} | " +
                      " | ".join(_fmt(e["metrics"].get(k)) for k in keys) + " |")
+    if "recommendation" in doc:
+        lines += ["", f"**{doc['recommendation']['line']}**"]
     if any("@eps=" in n for n in doc["laws"]):
         from .compare_eps import eps_markdown
         lines += ["", f"{h}# Tracking error against ε", "", eps_markdown(problem, doc)]

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from symbolic.spacing import spacing_text
+from verify.report.hints import run_hints
 from verify.sim.pipeline import RunResult
 
 
@@ -66,8 +67,13 @@ def run_warnings(r: RunResult, gains=None) -> list[str]:
     premise on the costs fails), or β is below the requirement sampled along the run (or
     the certified one, when ``gains``, a verify.theory.gains.GainReport, is given)."""
     m = r.metrics.values
+    law = r.problem.law
     out = [f"{r.problem.name}: Theorem {thm} does not apply to these costs "
            f"({'; '.join(reasons)}): the run explores, it does not test the theorem"
+           if law.is_default or thm == ESTIMATOR_THEOREM else
+           f"{r.problem.name}: the printed law's Theorem {thm} does not apply to these costs "
+           f"({'; '.join(reasons)}); the law {law.label} is judged by its own proof (the "
+           f"'law' line)"
            for thm, (ok, reasons) in _applies_map(r).items() if not ok]
     need = sampled_requirement(m)
     thm = ("theoremswarm" if m["dynamics"] == "single" else "theoremswarmdouble") \
@@ -107,7 +113,10 @@ def _applies_map(r: RunResult) -> dict:
 def _applies(r: RunResult) -> str:
     if getattr(r.assumptions, "skipped", False) or not r.assumptions.applies:
         return "not checked"
-    return "yes" if all(ok for ok, _ in _applies_map(r).values()) else "NO"
+    applies = _applies_map(r)
+    if not r.problem.law.is_default and ESTIMATOR_THEOREM not in applies:
+        return "its own proof"          # a [law] is judged by its proof (verify.report.hints)
+    return "yes" if all(ok for ok, _ in applies.values()) else "NO"
 
 
 def summary_table(results: list[RunResult], warnings: bool = True) -> str:
@@ -171,9 +180,11 @@ def run_section(r: RunResult, base: Path, title: str, extra_md: str = "") -> str
     if notes:
         figs += "\n\nNot drawn: " + "; ".join(notes) + "."
     warn = "\n".join(f"> **Warning:** {w}" for w in run_warnings(r))
+    hints = "\n".join(f"> **Hint:** {h.removeprefix('hint: ')}" for h in run_hints(r))
     return "\n\n".join([
         f"## {title}",
         *([warn] if warn else []),
+        *([hints] if hints else []),
         _md_table(["parameter", "value"], params),
         "### Assumptions\n\n```\n" + r.assumptions.to_text() + "\n```",
         "### Metrics (measured, not asserted)\n\n" + _md_table(["metric", "value"], metric_rows),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 from symbolic.spec import load_spec
@@ -61,7 +62,10 @@ def _run_paper(out: Path, quick: bool) -> list:
         rep = run_check(r.problem, der=r.derivation, metrics=r.metrics.values,
                         x0=tr.x[0], simulate=False,
                         envelope=run_envelope(r.derivation, r.assumptions, tr.t, tr.x, tr.v))
-        sections.append(run_section(r, out, title, rep.to_markdown()))
+        # the tables keep one line per row; what they cut is in check.json
+        (out / problem.name / "check.json").write_text(json.dumps(rep.to_dict(), indent=1))
+        sections.append(run_section(r, out, title,
+                                    rep.to_markdown(full=f"{problem.name}/check.json")))
         if problem.dynamics == "single":
             sections.append(_laws_section(problem, r, rep, out, quick))
     head = ["# tvswarm: reproduction of Section V",

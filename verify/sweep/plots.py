@@ -37,6 +37,35 @@ def _edges(vals: np.ndarray) -> np.ndarray:
     return np.concatenate([[2 * vals[0] - mid[0]], mid, [2 * vals[-1] - mid[-1]]])
 
 
+#: below this relative range (max − min) / max(|max|, |min|) a heat map's values are one
+#: value up to round-off, and the colour scale is drawn flat instead of stretched over it
+FLAT_RANGE = 1e-9
+#: at most this many ticks per axis, each at a grid value
+MAX_TICKS = 12
+
+
+def flat_value(Z: np.ndarray) -> float | None:
+    """The one value of ``Z``'s finite entries when their relative range is below
+    :data:`FLAT_RANGE` (round-off around one number), else None."""
+    v = Z[np.isfinite(Z)]
+    if not v.size:
+        return None
+    lo, hi = float(v.min()), float(v.max())
+    scale = max(abs(lo), abs(hi))
+    return 0.5 * (lo + hi) if hi - lo <= FLAT_RANGE * scale else None
+
+
+def grid_ticks(vals) -> np.ndarray:
+    """Tick positions on the grid values themselves (every k-th for a long axis, the
+    last one always), never on the cell edges."""
+    vals = np.asarray(vals, float)
+    k = max(1, math.ceil(vals.size / MAX_TICKS))
+    keep = list(range(0, vals.size, k))
+    if keep[-1] != vals.size - 1:
+        keep[-1] = vals.size - 1
+    return vals[keep]
+
+
 def _sampled_required(summary, dynamics) -> float:
     key = "required_beta_sampled"      # the gain condition of the spec's dynamics (summary)
     v = np.array([s[key] for s in summary], float)
@@ -118,6 +147,7 @@ def plot_sweep(out: Path, axes: Sequence[Axis], summary: Sequence[dict], bounds:
             if yname is None:
                 ys = np.array([(lookup({xname: x}) or {}).get(col, math.nan) for x in xs], float)
                 ax.plot(xs, ys, "o-", label=col)
+                ax.set_xticks(grid_ticks(xs))
                 ax.set_xlabel(xname)
                 ax.set_ylabel(col)
                 if kind == "log" and np.nanmin(np.where(ys > 0, ys, np.nan)) > 0 \
@@ -139,16 +169,22 @@ def plot_sweep(out: Path, axes: Sequence[Axis], summary: Sequence[dict], bounds:
                             Z[i, j] = s[col]
                 norm = None
                 pos = Z[np.isfinite(Z) & (Z > 0)]
-                if kind == "log" and pos.size and np.all(Z[np.isfinite(Z)] > 0) \
-                        and pos.max() > 10 * pos.min():
+                flat = flat_value(Z) if kind != "share" else None
+                if kind == "log" and flat is None and pos.size \
+                        and np.all(Z[np.isfinite(Z)] > 0) and pos.max() > 10 * pos.min():
                     norm = LogNorm(vmin=pos.min(), vmax=pos.max())
                 kw = {"vmin": 0.0, "vmax": 1.0, "cmap": "RdYlGn"} if kind == "share" else \
                      {"cmap": "viridis", "norm": norm}
+                label = col
+                if flat is not None:         # one value: a flat scale, not its round-off
+                    pad = abs(flat) or 1.0
+                    kw = {"cmap": "viridis", "vmin": flat - pad, "vmax": flat + pad}
+                    label = f"{col} (the same at every point: {flat:.6g})"
                 mesh = ax.pcolormesh(_edges(xs), _edges(ys_ax), np.ma.masked_invalid(Z),
                                      shading="flat", **kw)
-                fig.colorbar(mesh, ax=ax, label=col)
-                if ys_ax.size <= 12:
-                    ax.set_yticks(ys_ax)
+                fig.colorbar(mesh, ax=ax, label=label)
+                ax.set_xticks(grid_ticks(xs))
+                ax.set_yticks(grid_ticks(ys_ax))
                 ax.set_xlabel(xname)
                 ax.set_ylabel(yname)
                 if xname == "beta":

@@ -101,24 +101,41 @@ class CheckReport:
                           "full (`--json`: the full data)"]
         return "\n".join(lines)
 
-    def to_markdown(self) -> str:
+    def to_markdown(self, full: str | None = None) -> str:
+        """The report as Markdown sections, every table row on one line: a conclusion's
+        reason and chain are summarised as in the text output, a claim or evidence that
+        does not fit its cell goes to a numbered note below the table (``[n]`` in the
+        cell; notes cut as in :meth:`to_text`), and ``full`` names a file with the whole
+        report (``to_dict`` as JSON) for what was cut."""
         out = ["### Theorem conclusions (`tvswarm check`)", "",
                "| theorem | conclusion | final status | reason | chain |", "|---|---|---|---|---|"]
         for k in self.conclusions:
             st = k.status
-            chain = "; ".join(f"{i} ({v} → {s})" for i, _, v, s in k.steps)
-            extra = (f" (assuming {', '.join(st.assumes)})" if st.assumes else "")
-            out.append(f"| {k.theorem} | {k.name} | **{st.level}** | {_md(st.reason + extra)} | "
-                       f"{_md(chain)} |")
+            short = _conclusion_short(k).splitlines()
+            chain = next((ln.strip()[len("chain: "):] for ln in short
+                          if ln.strip().startswith("chain: ")), "")
+            out.append(f"| {k.theorem} | {k.name} | **{st.level}** | "
+                       f"{_md(_short(st.reason, 2 * NOTE_LIMIT // 3))} | {_md(chain)} |")
+        notes: list[str] = []
+        cut = [False]
         out += ["", "### Proof steps", "",
                 "| theorem | step | verdict (step) | status (spec) | claim | evidence |",
                 "|---|---|---|---|---|---|"]
         for c in self.claims:
-            ev = _evidence(c) + _reading(c)
-            if c.correction is not None:
-                ev += f" — **correction:** {c.correction.change} ({c.correction.verdict})"
-            out.append(f"| {c.theorem} | {c.step} | **{c.verdict_text}** | {_status(c)} | "
-                       f"{_md(c.claim)} | {_md(ev)} |")
+            thm, step, verdict, status, claim, ev = _row(c, notes, False, cut)
+            out.append(f"| {thm} | {step} | **{verdict}** | {status} | {_md(claim)} | "
+                       f"{_md(ev)} |")
+        if notes:
+            out += ["", "Notes (the `[n]` of the evidence column):", "", "```text",
+                    *notes, "```"]
+        corrections = [c for c in self.claims if c.correction is not None]
+        if corrections:
+            out += ["", "Corrections found for refuted steps:", ""]
+            out += [f"- {c.step}: {_md(c.correction.change)} → {c.correction.verdict}"
+                    for c in corrections]
+        if full:
+            out += ["", f"Everything in full (evidence, counterexamples, chains): [{full}]"
+                        f"({full})."]
         if self.gains is not None:
             out += ["", "### Gain condition", "", "```", self.gains.to_text(), "```"]
         return "\n".join(out)
