@@ -142,7 +142,8 @@ def test_check_report_markdown_keeps_one_line_per_row_and_links_the_full_data():
                              cost="(rx - i*sin(0.2*t))**2", alpha=2.0, beta=5.0, tau=1.0,
                              t_end=0.5, dt=1e-3, initial_box=1.0))
     rep = run_check(p, simulate=False, certify=False)
-    md = rep.to_markdown(full="md_small/check.json")
+    md = rep.to_markdown()
+    linked = rep.to_markdown(full=("md_small/check.txt", "md_small/check.json"))
     steps = md.split("### Proof steps", 1)[1].split("\n\n")[1].splitlines()[2:]
     rows = [ln for ln in steps if ln.startswith("| ")]
     assert len(rows) == len(rep.claims)
@@ -150,7 +151,9 @@ def test_check_report_markdown_keeps_one_line_per_row_and_links_the_full_data():
         cells = [c.strip() for c in row.strip("|").split(" | ")]
         assert len(cells[-1]) <= EVIDENCE_WIDTH + 8 and len(cells[-2]) <= CLAIM_WIDTH + 8, row
     assert any("[1]" in row for row in rows) and "Notes (the `[n]`" in md
-    assert "(md_small/check.json)" in md
+    # with the files: the notes are there, not in the Markdown, which links them
+    assert "Notes (the `[n]`" not in linked and "(md_small/check.txt)" in linked
+    assert "(md_small/check.json)" in linked and len(linked) < len(md)
     refuted = [c for c in rep.claims if c.counterexample is not None and c.verdict == "refuted"]
     assert refuted and all(c.counterexample.to_text()[:200] not in "".join(rows) for c in refuted
                            if len(c.counterexample.to_text()) > EVIDENCE_WIDTH)

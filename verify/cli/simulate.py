@@ -99,6 +99,10 @@ def run(args) -> int:
             print(summary_table([r], warnings=False), flush=True)
             stderr_log(f"[{problem.name}] drawing the plots ...")
             r, proof = _plots_and_law_proof(r)
+            if args.animate:
+                from verify.report.animation import animate
+                stderr_log(f"[{problem.name}] drawing the animation ...")
+                animate(r, tmp / "animation.gif")
             if flt:
                 rd, prec, note = _float_reference(r, args.backend, tmp)
             if args.certify:
@@ -135,6 +139,8 @@ def run(args) -> int:
     else:
         print(f"trajectory: {out / 'trajectory.npz'} (trajectory.csv not written: "
               f"{csv_rows(r.trajectory)} rows of records x agents > {CSV_MAX_ROWS})")
+    if args.animate:
+        print(f"animation: {out / 'animation.gif'}")
     if flt:
         print(f"precision: {out / 'precision.json'}")
     return 0 if r.trajectory.ok else 1
@@ -159,6 +165,9 @@ def add_parser(sub) -> None:
     add_no_checks(s)
     add_budget(s, SIMULATE_BUDGET, "the assumption checks beside the C generation and the run ("
                                  "which does not wait for them)")
+    s.add_argument("--animate", action="store_true",
+                   help="also write DIR/animation.gif: the agents, their centre and x*(t) "
+                        "(matplotlib's Pillow writer)")
     s.add_argument("--certify", action="store_true",
                    help="also certify the required beta over the region of tvswarm check "
                         "(interval branch and bound; can take a while)")

@@ -62,10 +62,11 @@ def _run_paper(out: Path, quick: bool) -> list:
         rep = run_check(r.problem, der=r.derivation, metrics=r.metrics.values,
                         x0=tr.x[0], simulate=False,
                         envelope=run_envelope(r.derivation, r.assumptions, tr.t, tr.x, tr.v))
-        # the tables keep one line per row; what they cut is in check.json
+        # report.md keeps one line per table row; the notes and the full data in files
+        (out / problem.name / "check.txt").write_text(rep.to_text() + "\n")
         (out / problem.name / "check.json").write_text(json.dumps(rep.to_dict(), indent=1))
-        sections.append(run_section(r, out, title,
-                                    rep.to_markdown(full=f"{problem.name}/check.json")))
+        sections.append(run_section(r, out, title, rep.to_markdown(
+            full=(f"{problem.name}/check.txt", f"{problem.name}/check.json"))))
         if problem.dynamics == "single":
             sections.append(_laws_section(problem, r, rep, out, quick))
     head = ["# tvswarm: reproduction of Section V",

@@ -101,12 +101,13 @@ class CheckReport:
                           "full (`--json`: the full data)"]
         return "\n".join(lines)
 
-    def to_markdown(self, full: str | None = None) -> str:
+    def to_markdown(self, full: tuple[str, str] | None = None) -> str:
         """The report as Markdown sections, every table row on one line: a conclusion's
-        reason and chain are summarised as in the text output, a claim or evidence that
-        does not fit its cell goes to a numbered note below the table (``[n]`` in the
-        cell; notes cut as in :meth:`to_text`), and ``full`` names a file with the whole
-        report (``to_dict`` as JSON) for what was cut."""
+        reason and chain are summarised as in the text output, and a claim or evidence
+        that does not fit its cell goes to a numbered note (``[n]`` in the cell; notes cut
+        as in :meth:`to_text`), below the table — or, with ``full`` = (text file, JSON
+        file), in those files (the caller writes :meth:`to_text` and :meth:`to_dict`
+        there), which the section links."""
         out = ["### Theorem conclusions (`tvswarm check`)", "",
                "| theorem | conclusion | final status | reason | chain |", "|---|---|---|---|---|"]
         for k in self.conclusions:
@@ -125,17 +126,19 @@ class CheckReport:
             thm, step, verdict, status, claim, ev = _row(c, notes, False, cut)
             out.append(f"| {thm} | {step} | **{verdict}** | {status} | {_md(claim)} | "
                        f"{_md(ev)} |")
-        if notes:
+        if notes and full is None:
             out += ["", "Notes (the `[n]` of the evidence column):", "", "```text",
                     *notes, "```"]
         corrections = [c for c in self.claims if c.correction is not None]
         if corrections:
             out += ["", "Corrections found for refuted steps:", ""]
-            out += [f"- {c.step}: {_md(c.correction.change)} → {c.correction.verdict}"
-                    for c in corrections]
+            out += [f"- {c.step}: {_md(_short(c.correction.change, CLAIM_WIDTH * 2))} → "
+                    f"{c.correction.verdict}" for c in corrections]
         if full:
-            out += ["", f"Everything in full (evidence, counterexamples, chains): [{full}]"
-                        f"({full})."]
+            text, data = full
+            out += ["", f"The notes `[n]`, the corrections and the assumption report: "
+                        f"[{text}]({text}) (as `tvswarm check` prints them); everything in "
+                        f"full: [{data}]({data})."]
         if self.gains is not None:
             out += ["", "### Gain condition", "", "```", self.gains.to_text(), "```"]
         return "\n".join(out)
