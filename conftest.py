@@ -7,12 +7,14 @@ examples of the documentation (README.md, docs/), which run as tests (Sybil).
   fill the user's; each run gets its own.
 * The examples: a `````python`` block is a doctest when it holds ``>>>`` (else it is run as
   code); a `````console`` block is a terminal session: each ``$ COMMAND`` line runs (a
-  ``tvswarm`` command in this process, anything else in bash) in a scratch directory of
+  ``tvswarm`` command in this process, anything else — a pipeline too — in bash) in a scratch directory of
   the page, where ``examples/`` and ``generated/`` are the repository's, and the lines
   after it are its expected output (doctest rules: ``...`` matches anything, runs of
   whitespace are equal).  A ``tvswarm`` command's output is its stdout and its
   ``tvswarm: ...`` stderr lines (errors, warnings; not the progress lines); a shell
-  command's is its stdout and stderr.  A changed output fails the test.
+  command's is its stdout and stderr.  A changed output fails the test.  An example that
+  needs a cross toolchain says so (``<!-- skip: next if(missing("cortex-m4f"), ...) -->``):
+  skipped with the reason where it is missing, never under CI.
 """
 
 import atexit
@@ -29,7 +31,7 @@ from pathlib import Path
 
 from hypothesis import HealthCheck, settings
 from sybil import Sybil
-from sybil.parsers.markdown import CodeBlockParser, PythonCodeBlockParser
+from sybil.parsers.markdown import CodeBlockParser, PythonCodeBlockParser, SkipParser
 
 ROOT = Path(__file__).resolve().parent
 
@@ -49,6 +51,8 @@ if "TVSWARM_CACHE" not in os.environ:
     atexit.register(shutil.rmtree, os.environ["TVSWARM_CACHE"], ignore_errors=True)
 
 FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
+#: words that make a command a shell command (run in bash, ``tvswarm`` from the venv)
+_SHELL = {"|", ">", ">>", "<", "&&", "||", ";"}
 
 
 def _sessions(source: str):
@@ -77,7 +81,10 @@ def _tvswarm(argv: list[str], cwd: Path) -> str:
     from verify.cli import main
     out, err = io.StringIO(), io.StringIO()
     with contextlib.chdir(cwd), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        main(argv)
+        try:
+            main(argv)
+        except SystemExit:              # argparse: --help, or a usage error (on stderr)
+            pass
     shown = [line for line in err.getvalue().splitlines() if line.startswith("tvswarm: ")]
     return out.getvalue() + "".join(f"{line}\n" for line in shown)
 
@@ -95,12 +102,25 @@ def evaluate_console(example):
     checker = doctest.OutputChecker()
     for command, want in _sessions(example.parsed):
         words = shlex.split(command)
-        got = (_tvswarm(words[1:], cwd) if words and words[0] == "tvswarm"
-               else _shell(command, cwd))
+        alone = words and words[0] == "tvswarm" and not set(words) & _SHELL
+        got = _tvswarm(words[1:], cwd) if alone else _shell(command, cwd)
         if not checker.check_output(want, got, FLAGS):
             return f"$ {command}\n" + checker.output_difference(
                 doctest.Example(command, want), got, FLAGS)
     return None
+
+
+def _missing(target: str) -> str:
+    """For ``<!-- skip: next if(missing("cortex-m4f"), reason=...) -->``: why the cross
+    toolchain of ``target`` (codegen.toolchain.TARGETS) is not usable here, "" when it
+    is.  Under CI (CI set; .ci/run installs every toolchain) always "": the example runs
+    and fails without it, as tests/conftest.py's require_toolchain does."""
+    from codegen.toolchain import TARGETS
+    if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
+        return ""
+    t = TARGETS[target]
+    miss = t.missing()
+    return f"{target}: {', '.join(miss)} not installed (Debian: {t.package})" if miss else ""
 
 
 def _setup(namespace):
@@ -108,6 +128,7 @@ def _setup(namespace):
     for name in ("examples", "generated"):
         (scratch / name).symlink_to(ROOT / name)
     namespace["scratch"] = scratch
+    namespace["missing"] = _missing
 
 
 def _teardown(namespace):
@@ -116,7 +137,7 @@ def _teardown(namespace):
 
 pytest_collect_file = Sybil(
     parsers=[PythonCodeBlockParser(doctest_optionflags=FLAGS),
-             CodeBlockParser("console", evaluate_console)],
+             CodeBlockParser("console", evaluate_console), SkipParser()],
     patterns=["README.md", "docs/*.md", "docs/*/*.md"],
     setup=_setup, teardown=_teardown,
 ).pytest()

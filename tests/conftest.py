@@ -45,6 +45,8 @@ LONGEST_FIRST = (
     "test_sanitizers.py", "test_properties.py", "test_first_hour.py", "test_pipeline.py",
     "test_codegen_sympy.py", "test_structure.py", "test_sweep.py", "test_harness.py",
     "test_atomic.py",
+    # the pages whose examples take longest (the repository's conftest.py runs them)
+    "first-hour.md", "compare-laws.md", "single-precision.md", "own-cost.md",
 )
 
 

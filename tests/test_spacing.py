@@ -302,8 +302,8 @@ def test_example_hexagon_loads_with_its_spacings():
     assert distinct(table) == (1.0, float(f"{math.sqrt(3):.{DIGITS}g}"), 2.0)
     assert [len(pairs_of(table, v)) for v in distinct(table)] == [12, 6, 3]
     assert_round_trip(p)
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    assert "examples/hexagon_single.toml" in readme
+    spec_page = (ROOT / "docs" / "reference" / "spec.md").read_text(encoding="utf-8")
+    assert "examples/hexagon_single.toml" in spec_page       # the Formations section
 
 
 def test_reference_with_a_uniform_table_is_the_scalar_run():
