@@ -1,4 +1,4 @@
-"""tvswarm's symbolic layer: specs, derivations, numbers and LaTeX (README, "Python API").
+"""tvswarm's symbolic layer: specs, derivations, numbers and LaTeX (docs/reference/python-api.md).
 
 The public names (each imported on first use, so that ``import symbolic`` loads no
 SymPy):

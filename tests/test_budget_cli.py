@@ -1,4 +1,4 @@
-"""Every command takes --budget (README "Budgets: every command has a wall"): past it
+"""Every command takes --budget (docs/reference/budgets.md): past it
 the unfinished checks are "not established (budget)", the main output is produced, and
 a bad value exits 2 naming --budget."""
 

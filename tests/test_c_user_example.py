@@ -1,6 +1,7 @@
-"""The README's C example: generate, `make` the library, compile a user program
-against it, run it, and compare with a direct NumPy evaluation of Eq. usingleswarm,
-including the run-time tuning of beta and tau (paper_single_params)."""
+"""The C example of docs/reference/c-api.md and docs/tutorials/cortex-m4f.md: generate,
+`make` the library, compile a user program against it, run it, and compare with a direct
+NumPy evaluation of Eq. usingleswarm, including the run-time tuning of beta and tau
+(paper_single_params)."""
 
 import math
 import subprocess

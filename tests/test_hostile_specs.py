@@ -534,7 +534,7 @@ def test_paper_and_large_legitimate_specs_stay_accepted():
         parse_spec((ROOT / "examples" / f).read_text())
     m = 24
     quad = " + ".join(f"{(a + b) % 5 + 1}*q{a}*q{b}" for a in range(m) for b in range(a, m))
-    parse_spec(_cost_spec(quad, state=[f"q{k}" for k in range(m)]))  # README: dense 24-dim
+    parse_spec(_cost_spec(quad, state=[f"q{k}" for k in range(m)]))  # docs/explanation/derivation.md: dense 24-dim
     parse_spec(_cost_spec("exp(exp(exp(x*t))) + y**2"))
     parse_spec(_cost_spec("(x + y)**2 + (x - sin(t))**4 + log(1 + exp(y))", agents=1000))
 

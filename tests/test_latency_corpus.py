@@ -1,4 +1,4 @@
-"""A slice of bench/latency.py's corpus (README "Budgets: every command has a wall"):
+"""A slice of bench/latency.py's corpus (docs/reference/budgets.md):
 every command gives its first result on user-like non-quadratic specs, far inside a
 generous wall, so this fails only when a bound is lost outright (a check that runs
 without end, a process that grows to gigabytes).  The seconds and the worst cases over

@@ -2,7 +2,7 @@
 theoremswarm for the closed loop of the spec's own law (verify.theory.proofs.laws).
 
 Small specs (N = 3, m = 1) keep this fast; the printed-law outputs of the shipped
-examples are compared with the base commit by hand (README), not here."""
+examples are compared with the base commit by hand (docs/explanation/laws.md), not here."""
 
 from __future__ import annotations
 

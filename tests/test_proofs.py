@@ -104,6 +104,18 @@ def test_every_step_is_covered(generic):
                 assert d in ids and verdict in VERDICTS, (c.id, d)
 
 
+def test_the_catalogue_lists_the_generic_claims_unchecked(generic):
+    """engine.catalogue (the docs' claim catalogue) is check_proofs()'s list: the same
+    claims in the same order with the same statements, hypotheses and downstream claims,
+    none of them checked."""
+    from verify.theory.proofs.engine import catalogue
+    cat = catalogue()
+    assert [(c.id, c.theorem, c.step, c.claim, c.hypotheses, c.downstream) for c in cat] == \
+        [(c.id, c.theorem, c.step, c.claim, c.hypotheses, c.downstream) for c in generic]
+    checked = {c.id for c in cat if c.evidence != "not checked (catalogue)"}
+    assert checked <= {c.id for c in cat if c.checker == "" or c.verdict == "assumed"}, checked
+
+
 def test_every_claim_has_a_verdict_and_evidence(generic):
     for c in generic:
         assert c.verdict in VERDICTS

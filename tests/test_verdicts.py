@@ -1,4 +1,4 @@
-"""Verdicts (README "Verdicts"): never a false "proved", a budget that is a wall, a
+"""Verdicts (docs/explanation/verdicts.md): never a false "proved", a budget that is a wall, a
 refutation only of what the paper's statement, read literally, excludes.  Each test
 is built from a spec of this file with the defect it guards against."""
 
@@ -137,7 +137,7 @@ def test_no_run_says_why(tmp_path):
 
 
 def test_disconnected_start_is_bad_input_for_check_as_for_compare(capsys, tmp_path):
-    """README "Start-state errors" (exit 2): check agrees with simulate and compare."""
+    """docs/reference/errors.md, "Start-state errors" (exit 2): check agrees with simulate and compare."""
     from verify.cli import main
     far = DOUBLE9.replace("[4.2], [4.8]]", "[4.2], [40.0]]")
     spec = tmp_path / "far.toml"

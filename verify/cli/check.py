@@ -1,6 +1,6 @@
 """``tvswarm check SPEC``: every step of both proofs and the gain condition on β.
 
-Exit codes (README, "Errors and what they mean"):
+Exit codes (docs/reference/errors.md):
 
 * 0 — no failure below (or ``--report-only``);
 * 1 — a check failed under ``--fail-on`` (default ``gains,conclusions,steps``): the gain
@@ -60,7 +60,7 @@ def on_spec(claim) -> bool:
     return ce is None or str(getattr(ce, "source", "spec")) != "generic"
 
 
-#: what ``--fail-on`` can name (README "check as a CI gate")
+#: what ``--fail-on`` can name (docs/how-to/read-proof-report.md, "Use it as a gate")
 FAIL_ON = {
     "gains": "the gain condition on beta is VIOLATED along the simulated run",
     "conclusions": "a theorem conclusion FAILS for the spec (its chain has a refuted step "

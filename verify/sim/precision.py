@@ -33,7 +33,7 @@ import numpy as np
 
 #: s / max ||φ_d||_inf (module docstring)
 FLOOR_RATIO = 1e-3
-#: documented tolerance of ``max_rel`` (README "Single precision")
+#: documented tolerance of ``max_rel`` (docs/how-to/single-precision.md)
 TOLERANCE = 1e-4
 #: unit roundoff of float (2^-24)
 FLOAT_U = 2.0 ** -24

@@ -313,7 +313,7 @@ def spec_text(*, dynamics: str, costs: Costs, R: float, d: float, alpha: float, 
               integrator: str = "euler", x_box: float | None = None, name: str = "swarm",
               comments: Sequence[str] = (), shift: Sequence[float] | None = None,
               cost_texts: tuple[str, dict[int, str]] | None = None, seed: int = 0) -> str:
-    """A complete TOML spec (the format of README "Spec format"), written by
+    """A complete TOML spec (the format of docs/reference/spec.md), written by
     :func:`symbolic.spec.dump_spec` from the validated Problem: a bad part is a
     SpecError naming its key here, and every string is escaped for TOML."""
     return dump_spec(spec_problem(dynamics=dynamics, costs=costs, R=R, d=d, alpha=alpha,
