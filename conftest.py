@@ -5,12 +5,12 @@ examples of the documentation (README.md, docs/), which run as tests (Sybil).
   ``explore`` (many examples; ``pytest --hypothesis-profile explore``).
 * The assumption-check cache (symbolic.check_cache): tests and examples neither read nor
   fill the user's; each run gets its own.
-* The examples: a `````python`` block is a doctest when it holds ``>>>`` (else it is run as
-  code); a `````console`` block is a terminal session: each ``$ COMMAND`` line runs (a
-  ``tvswarm`` command in this process, anything else — a pipeline too — in bash) in a scratch directory of
-  the page, where ``examples/`` and ``generated/`` are the repository's, and the lines
-  after it are its expected output (doctest rules: ``...`` matches anything, runs of
-  whitespace are equal).  A ``tvswarm`` command's output is its stdout and its
+* The examples run in a scratch directory of the page, where ``examples/`` and
+  ``generated/`` are the repository's: a `````python`` block is a doctest when it holds
+  ``>>>`` (else it is run as code); a `````console`` block is a terminal session: each
+  ``$ COMMAND`` line runs (a ``tvswarm`` command in this process, anything else — a
+  pipeline too — in bash), and the lines after it are its expected output (doctest
+  rules: ``...`` matches anything, runs of whitespace are equal).  A ``tvswarm`` command's output is its stdout and its
   ``tvswarm: ...`` stderr lines (errors, warnings; not the progress lines); a shell
   command's is its stdout and stderr.  A changed output fails the test.  An example that
   needs a cross toolchain says so (``<!-- skip: next if(missing("cortex-m4f"), ...) -->``):
@@ -124,14 +124,19 @@ def _missing(target: str) -> str:
 
 
 def _setup(namespace):
+    """A page's examples run in its scratch folder (python blocks too: they read the
+    files its console blocks wrote); the working directory is restored after the page."""
     scratch = Path(tempfile.mkdtemp(prefix="tvswarm-docs-"))
     for name in ("examples", "generated"):
         (scratch / name).symlink_to(ROOT / name)
     namespace["scratch"] = scratch
     namespace["missing"] = _missing
+    namespace["cwd"] = os.getcwd()
+    os.chdir(scratch)
 
 
 def _teardown(namespace):
+    os.chdir(namespace["cwd"])
     shutil.rmtree(namespace["scratch"], ignore_errors=True)
 
 

@@ -70,7 +70,7 @@ nav:
       - Run a sweep on a Dask cluster: how-to/dask-sweep.md
       - Single-precision controllers: how-to/single-precision.md
       - Property-test a spec: how-to/property-tests.md
-      - Export to CasADi or FMI: how-to/export.md
+      - Export to CasADi or FMI: export.md
   - Reference:
       - reference/index.md
       - Command line: reference/cli.md

@@ -23,7 +23,8 @@ def cli(_arg=None) -> str:
     """`tvswarm --help` and every command's `--help`, from the argparse parsers."""
     os.environ["COLUMNS"] = "100"            # argparse wraps at the terminal width
     from verify.cli import COMMANDS, build_parser, command_parser
-    parts = ["## tvswarm", "", "```text", build_parser().format_help().rstrip(), "```"]
+    top = build_parser(listing=True).format_help()     # what `tvswarm --help` prints
+    parts = ["## tvswarm", "", "```text", top.rstrip(), "```"]
     for name in COMMANDS:
         parts += ["", f"## tvswarm {name}", "", "```text",
                   command_parser(name).format_help().rstrip(), "```"]
