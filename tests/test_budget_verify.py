@@ -32,7 +32,7 @@ from verify.theory.proofs import bounded, canon, checks, engine, fast
 from verify.theory.proofs.claims import NOT_ESTABLISHED, PROVED, REFUTED, VERDICTS
 
 ROOT = Path(__file__).resolve().parents[1]
-BUDGET = 5.0
+BUDGET = 3.0
 SLACK = 60.0            # the rule is S + 10 s; the test only catches a lost bound
 
 SPEC = """

@@ -39,10 +39,11 @@ def test_the_corpus_is_user_like(slice_):
         assert any(atom in atoms for atom in latency.ATOMS), atoms
 
 
-#: (corpus index, commands): both dynamics through derive, simulate and check; compare
-#: (3 laws, proofs) on the single integrator, under a 10 s budget to keep CI short
-SLICE = [(0, ("derive", "simulate", "check", "compare")), (1, ("derive", "simulate", "check"))]
-COMPARE_BUDGET = 10.0
+#: (corpus index, commands): both dynamics through derive and simulate; compare (3 laws,
+#: proofs) on the single integrator, under a 6 s budget, and check on the double, to
+#: keep CI short (the full corpus runs every command on every spec: bench.latency)
+SLICE = [(0, ("derive", "simulate", "compare")), (1, ("derive", "simulate", "check"))]
+COMPARE_BUDGET = 6.0
 
 
 @pytest.mark.parametrize("k, commands", SLICE, ids=["single", "double"])

@@ -55,11 +55,17 @@ def test_laplacian_eigenvalues_are_exact_real_and_sorted(N):
         abs(float(sp.N(lambda2(path_graph(N)) - (2 - 2 * sp.cos(sp.pi / N)), 40))) < 1e-30
 
 
-def test_double_integrator_with_nine_agents_is_checked_without_a_crash():
+@pytest.fixture(scope="module")
+def double9_no_run():
+    """The check of DOUBLE9 without a run or a certificate (shared by two tests)."""
+    p = parse_spec(DOUBLE9)
+    return run_check(p, der=derive(p), simulate=False, certify=False, budget=120.0)
+
+
+def test_double_integrator_with_nine_agents_is_checked_without_a_crash(double9_no_run):
     """A 9-agent double integrator reaches the sgnnorm steps: a verdict for T2.sgn3, not
     a traceback."""
-    p = parse_spec(DOUBLE9)
-    rep = run_check(p, der=derive(p), simulate=False, certify=False, budget=120.0)
+    rep = double9_no_run
     by_id = {c.id: c for c in rep.claims}
     assert "T2.sgn3" in by_id
     assert by_id["T2.sgn3"].verdict in ("proved", "checked", "numerical", "not established",
@@ -87,20 +93,25 @@ def test_fail_on_gate_passes_corrected_typos_and_fails_a_low_beta(capsys, tmp_pa
     base = (Path(__file__).resolve().parents[1] / "examples" / "paper_double.toml").read_text()
     ok = tmp_path / "ok.toml"
     ok.write_text(base.replace("t_end = ", "t_end = 2.0\n# was: t_end = ", 1))
-    code, doc = _check(capsys, ok)
-    corrected = [c for c in doc["claims"] if c["verdict"] == "refuted"]
-    assert code == 0 and doc["exit_code"] == 0, doc["failures"]
-    assert doc["fail_on"] == ["gains", "conclusions", "steps"]
-    if corrected:                                       # the paper's typos are there
-        code, doc = _check(capsys, ok, "--fail-on", "corrected")
-        assert code == 1 and any("holds if corrected" in f for f in doc["failures"])
     import re
+    from symbolic.spec import load_spec
+    from verify.cli.check import DEFAULT_FAIL_ON, failures, parse_fail_on
+    from verify.theory.check_report import run_check
+    # the gates on one report (the gate is a pure function of the report,
+    # verify.cli.check.failures; the CLI's exit code is that list's emptiness, run
+    # end to end below on the low-beta spec)
+    rep = run_check(load_spec(ok), budget=120)
+    assert DEFAULT_FAIL_ON == ("gains", "conclusions", "steps")
+    assert failures(rep) == [], failures(rep)
+    if any(c.verdict == "refuted" for c in rep.claims):   # the paper's typos are there
+        assert any("holds if corrected" in f for f in failures(rep, ("corrected",)))
+    assert parse_fail_on("none") == ()
     low = tmp_path / "low.toml"
     low.write_text(re.sub(r"(?m)^beta = .*$", "beta = 0.01", ok.read_text(), count=1))
     code, doc = _check(capsys, low)
-    assert code == 1 and any(f.startswith("gains.beta") for f in doc["failures"])
-    code, doc = _check(capsys, low, "--fail-on", "none")
-    assert code == 0 and doc["failures"] == []
+    assert code == 1 and doc["exit_code"] == 1
+    assert doc["fail_on"] == ["gains", "conclusions", "steps"]
+    assert any(f.startswith("gains.beta") for f in doc["failures"])
 
 
 def test_fail_on_names_a_bad_value(capsys, tmp_path):
@@ -125,11 +136,10 @@ def test_adaptive_with_zero_rate_is_refused_with_the_reason():
     assert make_law(["pairwise", "adaptive"], gamma=0.5).gamma == 0.5
 
 
-def test_no_run_says_why(tmp_path):
+def test_no_run_says_why(tmp_path, double9_no_run):
     """Without --no-simulate, the gain claim never blames the flag."""
     p = parse_spec(DOUBLE9)
-    rep = run_check(p, der=derive(p), simulate=False, certify=False, budget=60.0)
-    gain = {c.id: c for c in rep.claims}["T2.H.gain"]
+    gain = {c.id: c for c in double9_no_run.claims}["T2.H.gain"]
     assert "--no-simulate" in gain.evidence
     rep = run_check(p, der=derive(p), simulate=True, certify=False, budget=0.001)
     gain = {c.id: c for c in rep.claims}["T2.H.gain"]
