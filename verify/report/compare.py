@@ -169,41 +169,33 @@ def _figures(results: dict[str, RunResult], out: Path) -> dict[str, str]:
     plt = pyplot()
     figs = {}
     targets = {name: target(r.problem.law, r.problem.dynamics) for name, r in results.items()}
-    fig, ax = plt.subplots(figsize=(7, 3.6))
-    for name, r in results.items():
-        key = targets[name].metric.removesuffix("_tail_max")      # each law's own target
-        ax.semilogy(r.metrics.values["t"], np.maximum(r.metrics.values[key], 1e-16),
-                    label=f"{name} ({targets[name].name})")
-    ax.set_xlabel("t")
-    ax.set_ylabel(target_label(targets.values()))
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "compare_center.png", dpi=110)
-    plt.close(fig)
-    figs["center"] = "compare_center.png"
-    fig, ax = plt.subplots(figsize=(7, 3.6))
-    for name, r in results.items():
-        ax.plot(r.metrics.values["t"], r.trajectory.min_distance, label=name)
-    ax.set_xlabel("t")
-    ax.set_ylabel("min distance")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "compare_distance.png", dpi=110)
-    plt.close(fig)
-    figs["distance"] = "compare_distance.png"
-    est = {n: r for n, r in results.items() if "estimator_spread" in r.metrics.values}
-    if est:    # law estimator: how far the agents' estimates are apart, over time
+
+    def figure(key: str, fname: str, ylabel: str, lines) -> None:
+        """One figure over t: ``lines`` of (label, values, log scale)."""
         fig, ax = plt.subplots(figsize=(7, 3.6))
-        for name, r in est.items():
-            ax.semilogy(r.metrics.values["t"],
-                        np.maximum(r.metrics.values["estimator_spread"], 1e-16), label=name)
+        for label, t, y, log in lines:
+            (ax.semilogy if log else ax.plot)(t, np.maximum(y, 1e-16) if log else y,
+                                              label=label)
         ax.set_xlabel("t")
-        ax.set_ylabel("estimate spread max_q (max_i - min_i) yhat_iq")
+        ax.set_ylabel(ylabel)
         ax.legend(fontsize=8)
         fig.tight_layout()
-        fig.savefig(out / "compare_estimator.png", dpi=110)
+        fig.savefig(out / fname, dpi=110)
         plt.close(fig)
-        figs["estimator"] = "compare_estimator.png"
+        figs[key] = fname
+
+    figure("center", "compare_center.png", target_label(targets.values()),
+           [(f"{name} ({targets[name].name})", r.metrics.values["t"],      # each law's target
+             r.metrics.values[targets[name].metric.removesuffix("_tail_max")], True)
+            for name, r in results.items()])
+    figure("distance", "compare_distance.png", "min distance",
+           [(name, r.metrics.values["t"], r.trajectory.min_distance, False)
+            for name, r in results.items()])
+    est = [(name, r.metrics.values["t"], r.metrics.values["estimator_spread"], True)
+           for name, r in results.items() if "estimator_spread" in r.metrics.values]
+    if est:    # law estimator: how far the agents' estimates are apart, over time
+        figure("estimator", "compare_estimator.png",
+               "estimate spread max_q (max_i - min_i) yhat_iq", est)
     return figs
 
 
