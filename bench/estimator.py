@@ -26,6 +26,8 @@ LAWS = (("paper", (), None), ("pairwise", ("pairwise",), None),
         ("extension", ("extension",), None), ("estimator", ("estimator",), None),
         ("estimator-consensus", ("estimator-consensus",), None),
         ("estimator+boundary-tanh (eps 0.01)", ("estimator", "boundary-tanh"), 0.01))
+#: the same spec on a double integrator (no tau): (label, blocks)
+DOUBLE_LAWS = (("paper (double)", ()), ("estimator-consensus (double)", ("estimator-consensus",)))
 SECTION = "## Estimator laws"
 
 
@@ -35,12 +37,20 @@ def measure() -> list[dict]:
     from symbolic.law import make_law
     from symbolic.spec import load_spec
     from verify.sim.pipeline import run_spec
+    from symbolic.spec import parse_spec
     base = load_spec(SPEC)
+    text = SPEC.read_text().split("\n[law]")[0]
+    double = parse_spec(text.replace('dynamics = "single"', 'dynamics = "double"')
+                        .replace("tau = 1.0\n", ""))
+    cases = [(label, dataclasses.replace(base, law=make_law(list(blocks), epsilon=eps)))
+             for label, blocks, eps in LAWS]
+    cases += [(label, dataclasses.replace(double, law=make_law(list(blocks), dynamics="double")))
+              for label, blocks in DOUBLE_LAWS]
     rows = []
     with tempfile.TemporaryDirectory(prefix="tvswarm-bench-est-") as tmp:
-        for label, blocks, eps in LAWS:
-            p = dataclasses.replace(base, law=make_law(list(blocks), epsilon=eps))
-            r = run_spec(p, Path(tmp) / label.split()[0], label=label, log=lambda *_: None,
+        for label, p in cases:
+            r = run_spec(p, Path(tmp) / label.replace(" ", "_"), label=label,
+                         log=lambda *_: None,
                          write_files=False, checks=False)
             m = r.metrics.values
             tr, xs = r.trajectory, r.optimal.x
@@ -75,7 +85,8 @@ def write_section(md: str) -> None:
     body = (f"{SECTION}\n\n`python -m bench.estimator` on {stamp} UTC (load {load:.1f}): "
             "examples/logcosh_estimator.toml (5 agents, 2-D, "
             "non-identical Hessians depending on x and t), every law from the same start, "
-            "the C harness at dt = 1e-4 to t_end = 20; the paper's laws are the peers.\n\n"
+            "the C harness at dt = 1e-4 to t_end = 20; the paper's laws are the peers (the "
+            "double rows: the same costs on a double integrator).\n\n"
             + md + "\n")
     k = text.find("\n" + SECTION)
     if k >= 0:

@@ -554,15 +554,17 @@ class CompiledController(ControllerTerms):
         extra = (self._ptr(est),) if self._est is not None else ()
         return ag, nbrs(n, cast(ids), self._ptr(rx), self._ptr(rv), cast(ini), *extra)
 
-    def estimate(self, i, t, x, z):
-        """NAME_estimate: the agent's estimate ŷ_i (law estimator)."""
+    def estimate(self, i, t, x, z, v=None):
+        """NAME_estimate: the agent's estimate ŷ_i (law estimator; ``v`` the velocity of a
+        double integrator)."""
         if self._est is None:
             raise ValueError(f"estimate: law {self.problem.law.label!r} has no estimator")
         i = self._index(i)
         x = self._in(self._vector("x", x))
+        vv = self._in(self._vector("v", v)) if self._est.velocity else None
         zz = self._in(self._law_state(z))
         out = self._out(self._est.dim(self.m))
-        ag, _ = self._structs(i, float(t), x, None, 0, None, None, None, None)
+        ag, _ = self._structs(i, float(t), x, vv, 0, None, None, None, None)
         self._c["estimate"](*self._p(), C.byref(ag), self._ptr(zz), self._ptr(out))
         return out.astype(float)
 

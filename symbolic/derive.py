@@ -20,6 +20,9 @@ Per agent i (Section III and IV):
   φ_i = −v_i + H_i⁻¹((dH_i/dt) S_i − ∂/∂t(d∇f_i/dt) − ∂∇f_i/∂t) − H_i∇f_i
 * ``S``           S_i = H_i⁻¹(∂∇f_i/∂t + ∇f_i)       (proof of Theorem theoremswarmdouble),
   exactly as printed.
+* ``newton_drive``  q_i = (dH_i/dt) v_i + ∂/∂t(d∇f_i/dt) + 2 d∇f_i/dt + ∇f_i: the signal of
+  the double integrator's estimator law (symbolic.law.estimator); with every agent at one
+  (x, v), u = −(Σ H_j)⁻¹ Σ q_j gives g̈ + 2ġ + g = 0 for g = Σ ∇f_j.
 
 Products with H⁻¹ are straight-line :class:`~symbolic.program.Program` objects
 (an LDLᵀ solve on common-subexpression symbols), never a symbolic inverse.
@@ -107,6 +110,7 @@ class AgentTerms:
     phi_single = _Term()    #: Program φ_i (Eq. usingleswarm)
     phi_double = _Term()    #: Program φ_i (Eq. uswarm)
     S = _Term()             #: Program S_i
+    newton_drive = _Term()  #: sp.ImmutableMatrix q_i (estimator law, double integrator)
 
     def phi(self, dynamics: str) -> Program:
         return self.phi_single if dynamics == "single" else self.phi_double
@@ -130,7 +134,7 @@ class AgentTerms:
 
 #: the terms of :class:`AgentTerms` (f_i, then the module docstring's order)
 TERM_NAMES = ("f", "grad", "hessian", "grad_t", "dgrad_dt", "grad_tt", "hessian_dot",
-              "phi_single", "phi_double", "S")
+              "phi_single", "phi_double", "S", "newton_drive")
 
 
 #: held while a term is derived (re-entrant: a term derives the terms it needs), so
@@ -205,6 +209,11 @@ class _Derived(_Terms):
         hessian_dot = sp.Matrix(m, m, lambda r, c: H_t[r, c] + sp.Add(
             *[d * vk for d, vk in zip(_jacobian_row(H[r, c], sy.x), sy.v) if d != 0]))
         return {"hessian_dot": sp.ImmutableMatrix(hessian_dot)}
+
+    def _newton_drive(self):
+        q = _matvec(self.get("hessian_dot"), self.sy.vvec) + self.get("grad_tt") \
+            + 2 * self.get("dgrad_dt") + self.get("grad")
+        return {"newton_drive": sp.ImmutableMatrix(q)}
 
     def _phi_single(self):
         # single integrator: phi = -H^{-1}(tau grad + grad_t)

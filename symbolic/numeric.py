@@ -182,6 +182,13 @@ class ControllerTerms:
         t, x, v = self._point(t, x, v, use_v=True)
         return self._agent("S", i, t, x, v)
 
+    def drive(self, i, t, x, v) -> np.ndarray:
+        """q_i = (dH_i/dt) v + ∂_t(d∇f_i/dt) + 2 d∇f_i/dt + ∇f_i (the derivation's
+        ``newton_drive``: the double integrator's estimator signal)."""
+        i = self._index(i)
+        t, x, v = self._point(t, x, v, use_v=True)
+        return self._agent("drive", i, t, x, v)
+
     def potential(self, rel, initial):
         """V_ij at r = ‖rel‖ (a float for one point, else shape (...))."""
         rel = self._vector("rel", rel)
@@ -340,9 +347,10 @@ class ControllerTerms:
             raise ValueError(f"z: expected shape ({zdim},) (the law state), got {z.shape}")
         return z
 
-    def estimate(self, i, t, x, z) -> np.ndarray:
+    def estimate(self, i, t, x, z, v=None) -> np.ndarray:
         """ŷ_i of law estimator (NAME_estimate): the law state ζ_i plus the agent's own
-        signals r_i (symbolic.law.program.Estimator), shape (Estimator.dim(m),)."""
+        signals r_i (symbolic.law.program.Estimator), shape (Estimator.dim(m),); ``v``
+        the velocity (double integrator)."""
         est = self.problem.law.program(self.problem.dynamics).estimator
         if est is None:
             raise ValueError(f"estimate: law {self.problem.law.label!r} has no estimator")
@@ -353,7 +361,10 @@ class ControllerTerms:
         c = x + z[:m] if est.centre else x
         t = np.asarray(float(t))
         H = self._agent("hessian", i, t, c, None)
-        p = -H @ self._agent("phi", i, t, c, None)
+        if est.velocity:           # double integrator: q_i at (x_i, v_i)
+            p = self._agent("drive", i, t, c, self._vector("v", v))
+        else:
+            p = -H @ self._agent("phi", i, t, c, None)
         h0, p0 = est.offsets(m)
         y = z.copy()
         y[:h0] = c[:h0]
@@ -361,13 +372,14 @@ class ControllerTerms:
         y[p0:] += p
         return y
 
-    def _estimator_law(self, i, t, x, z, rel_x, initial, est_rows, alpha, beta):
+    def _estimator_law(self, i, t, x, z, rel_x, initial, est_rows, alpha, beta, v=None,
+                       rel_v=None):
         """(u_i, dζ_i/dt) of law estimator: u_i = −α s_i + φ̂_i, φ̂_i = −Ĥ_i⁻¹p̂_i, and
         dζ_i/dt = Σ_j rate(ŷ_i − ŷ_j) (symbolic.law.program.Estimator)."""
         prog = self.problem.law.program(self.problem.dynamics)
         m, est = self.m, prog.estimator
-        y = self.estimate(i, t, x, z)
-        n, rx, _, flags = self._neighbours(rel_x, None, initial)
+        y = self.estimate(i, t, x, z, v)
+        n, rx, rv, flags = self._neighbours(rel_x, rel_v, initial)
         q = est.dim(m)
         rows = np.zeros((0, q)) if n == 0 and est_rows is None else \
             np.asarray(est_rows, dtype=float).reshape(-1, q)
@@ -388,7 +400,8 @@ class ControllerTerms:
         for k in range(n):
             s = s + (rx[k] if prog.sums == "rel_x" else self._potential_grad(rx[k], flags[k]))
         f = _program_fns(self.problem.law, self.problem.dynamics)
-        swarm = f.swarm(s, np.zeros(m), np.zeros(m), float(alpha), float(beta))
+        w = rv.sum(axis=0) if est.velocity and n else np.zeros(m)
+        swarm = f.swarm(s, w, np.zeros(m), float(alpha), float(beta))
         return swarm + phat, dz
 
     def control_law(self, i, t, x, v, z, rel_x, rel_v, initial, alpha, beta, nb=None,
@@ -401,7 +414,7 @@ class ControllerTerms:
         zdim = prog.state_dim(self.m, self.N)
         z = self._law_state(z)
         if prog.estimator is not None:
-            return self._estimator_law(i, t, x, z, rel_x, initial, est, alpha, beta)
+            return self._estimator_law(i, t, x, z, rel_x, initial, est, alpha, beta, v, rel_v)
         ext = prog.internal_velocity
         zo = prog.offset("z", self.m, self.N) if ext else 0     # the internal velocity's slot
         vel = z[zo:zo + self.m] if ext else v
@@ -577,6 +590,10 @@ class NumericTerms(ControllerTerms):
         if kind in ("grad", "hessian"):
             mat = getattr(a, kind)
             return self._fn(kind, mat, lambda: sp.lambdify((*sy.x, sy.t, *sy.params),
+                                                           mat.tolist(), "numpy"))
+        if kind == "drive":        # the estimator's q_i (newton_drive), in (x, v, t)
+            mat = a.newton_drive
+            return self._fn(kind, mat, lambda: sp.lambdify((*sy.x, *sy.v, sy.t, *sy.params),
                                                            mat.tolist(), "numpy"))
         prog = a.phi(self.dynamics) if kind == "phi" else a.S
         return self._fn("program", prog, lambda: prog.lambdify((*sy.x, *sy.v, sy.t, *sy.params)))

@@ -71,8 +71,12 @@ def test_every_law_agrees_with_the_numpy_law(dynamics):
     assert len(laws) >= (30 if dynamics == "single" else 12)      # the registry, not a list
     for law in laws:
         p = _law_problem(dynamics, law)
-        f = control_function(p)
         est = law.program(dynamics).estimator
+        if est is not None and est.velocity:    # not printed by this target yet: refused
+            with pytest.raises(ExportError, match="double integrator's estimator"):
+                control_function(p)
+            continue
+        f = control_function(p)
         ref = NumericTerms(derive(p))
         N, m = p.N, p.m
         for _ in range(3):

@@ -178,3 +178,48 @@ def test_a_float_controller_runs_the_estimator_in_the_harness(tmp_path):
     assert 0 < gap < 1e-3, gap              # float is not double, and close to it
     zc = f.extra["law_state"]
     assert np.abs(zc.sum(axis=1)).max() < 1e-4    # Σ ζ_i = 0 up to float round-off
+
+
+
+DOUBLE = BASE.replace('dynamics = "single"', 'dynamics = "double"').replace("tau = 1.0\n", "")
+
+
+def test_double_integrator_harness_oracle_and_c_agree(tmp_path):
+    """estimator-consensus on a double integrator: the signal q_i (the derivation's
+    newton_drive, NAME_drive) at (x_i, v_i); the harness equals the hand-written oracle
+    and the C equals symbolic.numeric; the sympy backend prints it, casadi refuses."""
+    from codegen.casadi.backend import CodegenError, render
+    der = derive(parse_spec(DOUBLE + '\n[law]\nblocks = ["estimator-consensus"]\n'))
+    p = der.problem
+    lib = load_harness(generate_and_build(der, tmp_path), p.name)
+    x0, v0 = initial_state(p)
+    c = simulate(lib, x0, v0, 0.3, 1e-3, 10, "euler")
+    nt = NumericTerms(der)
+    r = simulate_reference(nt.phi, nt.potential_grad, x0, v0, 0.3, 1e-3, 10, p.gains.alpha,
+                           p.gains.beta, p.swarm.R, p.dynamics, grad=nt.grad, S=nt.S,
+                           potential=nt.potential, d=p.swarm.d, law=p.law,
+                           hessian=nt.hessian, drive=nt.drive)
+    assert c.status == r.status == "ok", (c.message, r.message)
+    np.testing.assert_allclose(c.x, r.x, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(c.v, r.v, rtol=1e-12, atol=1e-9)
+    zc = c.extra["law_state"]
+    np.testing.assert_allclose(zc, r.extra["law_state"], rtol=1e-12, atol=1e-9)
+    assert np.abs(zc.sum(axis=1)).max() < 1e-9 and np.abs(zc).max() > 1e-3
+    cc = CompiledController(der, "sympy")
+    rng = np.random.default_rng(7)
+    q = p.law.program(p.dynamics).estimator.dim(p.m)
+    for _ in range(10):
+        i, x, v = int(rng.integers(1, p.N + 1)), rng.normal(size=p.m), rng.normal(size=p.m)
+        z = 0.1 * rng.normal(size=q)
+        y = nt.estimate(i, 1.3, x, z, v)
+        np.testing.assert_allclose(cc.estimate(i, 1.3, x, z, v), y, rtol=1e-12, atol=1e-12)
+        rows = y + rng.choice([-1, 1], (2, q)) * rng.uniform(0.01, 0.3, (2, q))
+        rx, rv = rng.normal(size=(2, p.m)), rng.normal(size=(2, p.m))
+        nb = [j for j in range(1, p.N + 1) if j != i][:2]
+        for a, b in zip(nt.control_law(i, 1.3, x, v, z, rx, rv, [True, True], 2.0, 5.0,
+                                       nb=nb, est=rows),
+                        cc.control_law(i, 1.3, x, v, z, rx, rv, [True, True], 2.0, 5.0,
+                                       nb=nb, est=rows)):
+            np.testing.assert_allclose(b, a, rtol=1e-10, atol=1e-10)
+    with pytest.raises(CodegenError, match="use --backend sympy"):
+        render(p)

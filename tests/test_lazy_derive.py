@@ -94,6 +94,9 @@ def eager_terms(f, sy, tag, tau, cancelled=True) -> dict:
     return {"i": tag, "f": f, "grad": grad, "hessian": H, "grad_t": grad_t,
             "dgrad_dt": sp.ImmutableMatrix(dgrad_dt), "grad_tt": sp.ImmutableMatrix(grad_tt),
             "hessian_dot": sp.ImmutableMatrix(hessian_dot),
+            "newton_drive": sp.ImmutableMatrix(D._matvec(sp.Matrix(hessian_dot), v)
+                                               + sp.Matrix(grad_tt) + 2 * sp.Matrix(dgrad_dt)
+                                               + sp.Matrix(grad)),
             "phi_single": phi_single,
             "phi_double": Program(shared, sp.ImmutableMatrix(phi)),
             "S": Program(shared, sp.ImmutableMatrix(y2))}
@@ -106,6 +109,7 @@ def eager_substitute(terms: dict, i: int, env: dict) -> dict:
     out.update({k: sub.matrix(terms[k]) for k in TERMS[1:7]})
     out.update(zip(("phi_single", "phi_double", "S"), subs_programs(
         (terms["phi_single"], terms["phi_double"], terms["S"]), env, sub)))
+    out["newton_drive"] = sub.matrix(terms["newton_drive"])
     return out
 
 
@@ -139,6 +143,7 @@ def eager_parameters(problem, agents: list[dict]) -> list[dict]:
         new.update({k: sp.ImmutableMatrix(a[k].xreplace(env)) for k in TERMS[1:7]})
         new.update(zip(("phi_single", "phi_double", "S"), subs_programs(
             (a["phi_single"], a["phi_double"], a["S"]), env)))
+        new["newton_drive"] = sp.ImmutableMatrix(a["newton_drive"].xreplace(env))
         out.append(new)
     return out
 

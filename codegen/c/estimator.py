@@ -50,14 +50,31 @@ def est_functions(problem, sp: Spelling, c) -> str:
   }}
 """ if est.centre else "")
     c_decl = f"  {r} c[{M}];\n" if est.centre else ""
+    if est.velocity:       # double integrator: q_i of the derivation (NAME_drive) at (x, v)
+        signal = f"  {n}_drive({sp.PA}ag->i, ag->t, {at}, ag->v, phi);"
+        drive = f"""  for (r = 0; r < {M}; ++r) {{
+    yhat[{U}_EST_DRIVE + r] = z[{U}_EST_DRIVE + r] + phi[r];
+  }}"""
+        what = "q_i = (dH_i/dt) v + d/dt(d grad f_i/dt) + 2 d grad f_i/dt + grad f_i (NAME_drive)"
+    else:                  # single integrator: p_i = -H_i phi_i
+        signal = f"  {n}_phi({sp.PA}ag->i, ag->t, {at}, 0, phi);"
+        drive = f"""  for (r = 0; r < {M}; ++r) {{
+    {r} a = {zero};
+    for (k = 0; k < {M}; ++k) {{
+      a -= H[r * {M} + k] * phi[k];
+    }}
+    yhat[{U}_EST_DRIVE + r] = z[{U}_EST_DRIVE + r] + a;
+  }}"""
+        what = "p_i = tau grad f_i + d/dt grad f_i = -H_i phi_i"
+    what = what.replace("NAME", n)
     return f"""
 /*
  * {n}_estimate: agent i's estimate yhat_i = zeta_i + r_i ({Q} {r}s), which it
  * sends to its neighbours (their nb->est rows):
  *   {"chat_i = z[EST_CENTRE..] + x_i, the centre estimate; " if est.centre else ""}the upper triangle of
- *   H_i and p_i = tau grad f_i + d/dt grad f_i = -H_i phi_i at {"chat_i" if est.centre else "x_i"}, each plus its
+ *   H_i and {what} at {"chat_i" if est.centre else "x_i"}, each plus its
  *   estimator state z[EST_HESSIAN..], z[EST_DRIVE..]
- *   ag    the agent (i, t, x); v unused (may be NULL)
+ *   ag    the agent (i, t, x{", v" if est.velocity else "; v unused, may be NULL"})
  *   z     [{U}_LAW_STATE] the law state zeta_i ({n}_state_init: 0)
  *   yhat  [{Q}] output
  */
@@ -67,20 +84,14 @@ void {n}_estimate({sp.P}const {n}_agent *ag, const {r} *z, {r} *yhat)
   {r} phi[{M}];
   int r, k, q;
 {centre}  {n}_hessian({sp.PA}ag->i, ag->t, {at}, H);
-  {n}_phi({sp.PA}ag->i, ag->t, {at}, 0, phi);
+{signal}
   q = {U}_EST_HESSIAN;
   for (r = 0; r < {M}; ++r) {{
     for (k = r; k < {M}; ++k, ++q) {{
       yhat[q] = z[q] + H[r * {M} + k];
     }}
   }}
-  for (r = 0; r < {M}; ++r) {{
-    {r} a = {zero};
-    for (k = 0; k < {M}; ++k) {{
-      a -= H[r * {M} + k] * phi[k];
-    }}
-    yhat[{U}_EST_DRIVE + r] = z[{U}_EST_DRIVE + r] + a;
-  }}
+{drive}
 }}
 
 /*
@@ -103,7 +114,7 @@ void {n}_control_law({sp.P}{sp.AG_Z}, {r} alpha, {r} beta,
   {r} y[{Q}];
   {r} Hh[{M} * {M}];
   {r} phat[{M}];
-  {r} s[{M}];
+  {r} s[{M}];{f"{chr(10)}  {r} w[{M}];" if est.velocity else ""}
   {r} sig[{M}];
   int j, k, r, q;
   {n}_estimate({sp.PA}ag, z, y);
@@ -128,18 +139,25 @@ void {n}_control_law({sp.P}{sp.AG_Z}, {r} alpha, {r} beta,
   }}
   {n}_ldl_factor(Hh);
   {n}_ldl_solve(Hh, phat);
-  {n}_control_sums({sp.PA}{sp.IA}nb, s, 0);
-  {n}_control_assemble(s, 0, sig, phat, alpha, beta, u);
+  {n}_control_sums({sp.PA}{sp.IA}nb, s, {"w" if est.velocity else "0"});
+  {n}_control_assemble(s, {"w" if est.velocity else "0"}, sig, phat, alpha, beta, u);
 }}
 """
 
 
 def est_decls(problem, sp: Spelling) -> str:
-    """The header's declaration of ``NAME_estimate`` (empty for other laws)."""
-    if problem.law.program(problem.dynamics).estimator is None:
+    """The header's declarations of ``NAME_estimate`` and, on a double integrator, of the
+    kernel ``NAME_drive`` (empty for other laws)."""
+    est = problem.law.program(problem.dynamics).estimator
+    if est is None:
         return ""
     n, r = problem.name, sp.real.ctype
-    return f"""
+    drive = (f"""
+/* the estimator's signal q_i = (dH_i/dt) v + d/dt(d grad f_i/dt) + 2 d grad f_i/dt +
+ * grad f_i at (x, v) (a kernel of the backend) */
+void {n}_drive({sp.P}int i, {r} t, const {r} *x, const {r} *v, {r} *q);
+""" if est.velocity else "")
+    return drive + f"""
 /* the agent's estimate yhat_i = zeta_i + r_i ({macro_prefix(n)}_EST_DIM {r}s), sent to the
  * neighbours (their nb->est rows; see {n}.c) */
 void {n}_estimate({sp.P}const {n}_agent *ag, const {r} *z, {r} *yhat);

@@ -324,6 +324,11 @@ def kernel_fields(problem: Problem, constants: str = "runtime") -> dict[str, str
     fields of ``templates/source.c.tmpl`` and the shared header's backend fields,
     in the spec's real type (CasADi's ``casadi_real`` is ``name_real``, then
     :func:`~codegen.casadi.postprocess.to_real` spells its literals and math calls)."""
+    est = None if problem.law.is_default else problem.law.program(problem.dynamics).estimator
+    if est is not None and est.velocity:
+        raise CodegenError(f"law [{problem.law.label}] on a double integrator: the casadi "
+                           "backend does not print the estimator's drive kernel (NAME_drive) "
+                           "yet; use --backend sympy")
     name = problem.name
     real = Real(name)
     rt = constants == "runtime"

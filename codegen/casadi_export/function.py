@@ -84,6 +84,9 @@ def _refuse_unprinted(prog: lp.LawProgram, problem: Problem) -> None:
         if slot.name not in PRINTED_SLOTS:
             raise ExportError(f"{what}: the CasADi target has no rate for the law state "
                               f"slot {slot.name!r}")
+    if prog.estimator is not None and prog.estimator.velocity:
+        raise ExportError(f"{what}: the CasADi target does not print the double "
+                          f"integrator's estimator (its drive q_i) yet")
     if prog.sign_site == "edge" and prog.edge_arg not in ("grad", "rel_v"):
         raise ExportError(f"{what}: the CasADi target cannot read the edge argument "
                           f"{prog.edge_arg!r}")

@@ -189,6 +189,13 @@ class _Emitter:
                           lambda a: (a.S.steps, list(a.S.out)),
                           "S_i = H_i^{-1}(partial_t grad f_i + grad f_i) (proof of Theorem "
                           "theoremswarmdouble)"))
+            est = None if self.p.law.is_default else \
+                self.p.law.program(self.p.dynamics).estimator
+            if est is not None and est.velocity:     # the estimator law's signal q_i
+                kinds.append(("drive", "q", "[M] output: q_i = (dH_i/dt) v + d/dt(d grad f_i/dt) "
+                              "+ 2 d grad f_i/dt + grad f_i", M, True,
+                              lambda a: ((), list(a.newton_drive)),
+                              "the estimator law's drive q_i (symbolic.derive newton_drive)"))
         return kinds
 
     def _phi_single(self, a):

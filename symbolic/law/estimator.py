@@ -19,7 +19,11 @@ x̄ → x*(t) exponentially (Eq. xstar1).
   spec's potential: the centre tracks x* while the potential keeps the swarm connected
   and collision-free (dW/dt = −α Σ_i ‖s_i‖² once the φ̂_i agree).
 * ``estimator-consensus`` (consensus optimisation, no swarm terms): the signals are
-  evaluated at the agent's own x_i and s_i = Σ_j (x_i − x_j): every x_i tracks x*.
+  evaluated at the agent's own x_i and s_i = Σ_j (x_i − x_j): every x_i tracks x*.  On a
+  double integrator the signals are H_i and q_i = (dH_i/dt) v_i + ∂_t(d∇f_i/dt) +
+  2 d∇f_i/dt + ∇f_i at (x_i, v_i) (the derivation's ``newton_drive``), and
+  u_i = −Σ_j (x_i − x_j) − α Σ_j (v_i − v_j) − Ĥ_i⁻¹ q̂_i: with the agents agreed,
+  g̈ + 2ġ + g = 0 for g = Σ_j ∇f_j(x̄, t).
 """
 
 from dataclasses import replace
@@ -27,7 +31,7 @@ from dataclasses import replace
 import sympy as sp
 
 from .blocks import Structural, register_structural
-from .program import BETA, E, SGN, S, ALPHA, Estimator, StateSlot
+from .program import ALPHA, BETA, E, SGN, S, W, Estimator, StateSlot
 
 _RATE = -BETA * SGN(E)
 
@@ -39,9 +43,14 @@ _NEEDS = ("E.gain: beta > (1/2) sup_t sum_i |dr_i/dt - mean_j dr_j/dt| component
 
 
 def _apply(centre: bool, sums: str):
+    """The program of the placement: single integrator u_i = −α s_i + φ̂_i; double
+    integrator (kernel "double") u_i = −s_i − α w_i + φ̂_i with w_i = Σ_j (v_i − v_j)
+    (damped relative motion, no sign term: the φ̂_i agree)."""
     def apply(prog, law):
-        return replace(prog, sign_site="sum", edge_arg=None, sum_term=SGN(S),
-                       swarm=(-ALPHA * S,), estimator=Estimator(centre, _RATE), sums=sums)
+        dbl = prog.kernel == "double"
+        swarm = (-S, -ALPHA * W) if dbl else (-ALPHA * S,)
+        return replace(prog, sign_site="sum", edge_arg=None, sum_term=SGN(S), swarm=swarm,
+                       estimator=Estimator(centre, _RATE, velocity=dbl), sums=sums)
     return apply
 
 
@@ -82,6 +91,6 @@ register_structural(Structural(
     proof_needs=_NEEDS + "; E.consensus: the x_i agree (linear consensus with equal phihat_i)",
     information="own cost, position and estimator state; relative positions x_i - x_j and "
                 "the neighbours' estimates yhat_j (averaged Hessian, averaged drive)",
-    dynamics=("single",),
+    dynamics=("single", "double"),
     state=_slots(False),
 ))

@@ -88,14 +88,18 @@ class Estimator:
 
     centre: bool
     rate: sp.Expr              # in E, BETA: −β SGN(E)
+    #: double integrator: the signals are H_i and the drive q_i (derivation term
+    #: ``newton_drive``) at (c_i, w_i), and with ``centre`` the centre velocity
+    #: ŵ_i = ζ^w_i + v_i is tracked too (after ĉ_i)
+    velocity: bool = False
 
     def dim(self, m: int) -> int:
-        """Doubles of ŷ_i: m (centre) + m(m+1)/2 + m."""
-        return (m if self.centre else 0) + m * (m + 1) // 2 + m
+        """Doubles of ŷ_i: m (centre) [+ m (centre velocity)] + m(m+1)/2 + m."""
+        return self.offsets(m)[1] + m
 
     def offsets(self, m: int) -> tuple[int, int]:
-        """Where the Hessian's triangle and p̂ start in ŷ_i."""
-        h = m if self.centre else 0
+        """Where the Hessian's triangle and p̂ (or q̂) start in ŷ_i."""
+        h = (m * (2 if self.velocity else 1)) if self.centre else 0
         return h, h + m * (m + 1) // 2
 
 

@@ -353,11 +353,14 @@ def estimator_signals(der: Derivation, traj: Trajectory) -> tuple[np.ndarray, np
         for i in range(N):
             c = traj.x[:, i] + z[:, i, :m] if est.centre else traj.x[:, i]
             H = terms._agent("hessian", i + 1, traj.t, c, None).reshape(K, m, m)
-            ph = terms._agent("phi", i + 1, traj.t, c, None).reshape(K, m)
             if est.centre:
                 r[:, i, :m] = traj.x[:, i]
             r[:, i, h0:p0] = H[:, iu[0], iu[1]]
-            r[:, i, p0:] = -np.einsum("kab,kb->ka", H, ph)
+            if est.velocity:     # double integrator: q_i at (x_i, v_i)
+                r[:, i, p0:] = terms._agent("drive", i + 1, traj.t, c, traj.v[:, i]).reshape(K, m)
+            else:
+                ph = terms._agent("phi", i + 1, traj.t, c, None).reshape(K, m)
+                r[:, i, p0:] = -np.einsum("kab,kb->ka", H, ph)
     return r, z + r
 
 

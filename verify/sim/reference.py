@@ -136,7 +136,8 @@ def simulate_reference(phi: PhiFn, potential_grad: PotGradFn, x0, v0, t_end: flo
                        potential: Callable | None = None, *, integrator: str = "euler",
                        collision_tol: float | None = None, d: float | None = None,
                        law: Law | None = None, hessian: Callable | None = None,
-                       beta0: float | None = None, spacing=None) -> Trajectory:
+                       beta0: float | None = None, spacing=None,
+                       drive: Callable | None = None) -> Trajectory:
     """Simulate Eq. (usingleswarm) (dynamics 1/"single") or Eq. (uswarm) (2/"double").
 
     phi(i, t, x_i, v_i) -> (m,) with i 1-based (v_i = 0 for the single integrator);
@@ -148,18 +149,20 @@ def simulate_reference(phi: PhiFn, potential_grad: PotGradFn, x0, v0, t_end: flo
     collision_tol defaults to 1e-9 * d (the harness default), so give one of them.
     integrator: "euler", "implicit-sgn" or "implicit-sgn-coupled" (as the harness).
     law: a non-default symbolic.law.Law runs that law (module docstring; "euler" only);
-    beta0 is beta_i(0) of law adaptive (default beta, as NAME_state_init's NAME_BETA).
+    beta0 is beta_i(0) of law adaptive (default beta, as NAME_state_init's NAME_BETA);
+    drive(i, t, x_i, v_i) is the double integrator's estimator signal q_i (law
+    estimator-consensus on a double integrator).
     Floating-point overflow is not warned about: it ends the run as status "nonfinite".
     """
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
         return _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
                          R, dynamics, grad, S, potential, integrator, collision_tol, d,
-                         law, hessian, beta0, spacing)
+                         law, hessian, beta0, spacing, drive)
 
 
 def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta, R, dynamics,
               grad, S, potential, integrator, collision_tol, d, law=None, hessian=None,
-              beta0=None, spacing=None) -> Trajectory:
+              beta0=None, spacing=None, drive=None) -> Trajectory:
     from .harness.loader import check_run_args  # validation only; no C is called
 
     t_end, dt, record_every = check_run_args(t_end, dt, record_every, integrator)
@@ -341,7 +344,7 @@ def _simulate(phi, potential_grad, x0, v0, t_end, dt, record_every, alpha, beta,
         # ---- controls ------------------------------------------------------------
         if law is not None:
             u, dzlaw, ph, s_all, sabs_all, g_all = reference_law.controls(
-                law, dyn, t, x, v, zlaw, near, init, phi, pg, hessian, alpha, beta)
+                law, dyn, t, x, v, zlaw, near, init, phi, pg, hessian, alpha, beta, drive)
             if ext:
                 ph = None     # records: phi(i, t, x_i, 0), as sim.c
         else:

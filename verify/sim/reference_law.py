@@ -63,13 +63,16 @@ def state_init(law, N: int, m: int, beta0: float) -> np.ndarray:
 
 def controls(law, dyn: int, t: float, x: np.ndarray, v: np.ndarray, z: np.ndarray,
              near: np.ndarray, init: np.ndarray, phi, potential_grad, hessian,
-             alpha: float, beta: float) -> tuple[np.ndarray, ...]:
+             alpha: float, beta: float, drive=None) -> tuple[np.ndarray, ...]:
     """(u, dz, ph, s, sabs, g) of every agent: u (N, m) applied inputs, dz (N, Z) =
     dz_i/dt, ph (N, m) the φ_i used, s = Σ_j g_ij and sabs = Σ_j |g_ij| (N, m), g (N, N, m)
     g_ij for each neighbour pair, 0 elsewhere (s, sabs, g: for counting sign switches).  ``dyn`` is the plant (1 single, 2 double); v the double integrator's
     velocities (ignored for the single integrator).  ``potential_grad(i, j, rel, initial)``
     is the pair's dV_ij/dx_i (0-based i, j: the pair's own d_ij)."""
     if law.placement in ESTIMATORS:
+        if dyn == 2:
+            return _estimator_controls_double(law, t, x, v, z, near, phi, hessian, drive,
+                                              alpha, beta)
         return _estimator_controls(law, t, x, z, near, init, phi, potential_grad, hessian,
                                    alpha, beta)
     N, m = x.shape
@@ -169,4 +172,39 @@ def _estimator_controls(law, t, x, z, near, init, phi, potential_grad, hessian, 
         with np.errstate(all="ignore"):
             ph[i] = np.linalg.solve(Hh, -yhat[i, p0:])
         u[i] = -alpha * s + ph[i]
+    return u, dz, ph, s_all, sabs_all, g_all
+
+
+def _estimator_controls_double(law, t, x, v, z, near, phi, hessian, drive, alpha, beta):
+    """``estimator-consensus`` on a double integrator, by hand: ŷ_i = z_i + (H_i(x_i)
+    upper triangle, q_i(x_i, v_i)) with ``drive(i, t, x_i, v_i)`` = q_i; dz_i = −β Σ_j
+    σ(ŷ_i − ŷ_j); u_i = −Σ_j (x_i − x_j) − α Σ_j (v_i − v_j) + Ĥ_i⁻¹(−q̂_i)."""
+    if drive is None:
+        raise ValueError("the double integrator's estimator law needs drive(i, t, x, v)")
+    N, m = x.shape
+    sign = smooth_fn(law)
+    iu = np.triu_indices(m)
+    p0 = len(iu[0])
+    yhat = np.zeros_like(z)
+    for i in range(N):
+        H = np.asarray(hessian(i + 1, t, x[i]), dtype=float).reshape(m, m)
+        yhat[i] = z[i] + np.concatenate([H[iu], np.asarray(drive(i + 1, t, x[i], v[i]),
+                                                           dtype=float)])
+    u, dz, ph = np.zeros((N, m)), np.zeros_like(z), np.zeros((N, m))
+    s_all, sabs_all, g_all = np.zeros((N, m)), np.zeros((N, m)), np.zeros((N, N, m))
+    for i in range(N):
+        s, w = np.zeros(m), np.zeros(m)
+        for j in np.nonzero(near[i])[0]:
+            dz[i] = dz[i] - beta * sign(yhat[i] - yhat[j])
+            s = s + (x[i] - x[j])
+            w = w + (v[i] - v[j])
+            g_all[i, j] = x[i] - x[j]
+            sabs_all[i] = sabs_all[i] + np.abs(x[i] - x[j])
+        s_all[i] = s
+        Hh = np.zeros((m, m))
+        Hh[iu] = yhat[i, :p0]
+        Hh = Hh + np.triu(Hh, 1).T
+        with np.errstate(all="ignore"):
+            ph[i] = np.linalg.solve(Hh, -yhat[i, p0:])
+        u[i] = -s - alpha * w + ph[i]
     return u, dz, ph, s_all, sabs_all, g_all

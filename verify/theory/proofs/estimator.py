@@ -131,6 +131,42 @@ def _track(mmax: int = 2) -> CheckResult:
                                 f"Hessian sum, m <= {mmax}", scope=f"m <= {mmax}")
 
 
+def _track_double(mmax: int = 2) -> CheckResult:
+    """E.track on a double integrator: with the agents at one (x, v), H = Σ_j H_j, Ḣ =
+    Σ_j dH_j/dt, g = Σ_j ∇f_j, ġ = H v + q_t (q_t = Σ_j ∂_t∇f_j), d/dt q_t = g_tt, and
+    u = −H⁻¹(Ḣ v + g_tt + 2 ġ + g): g̈ = Ḣ v + H u + g_tt = −2 ġ − g exactly (generic
+    symbolic m ≤ mmax)."""
+    for m in range(1, mmax + 1):
+        H = sp.Matrix(m, m, lambda a, b: sp.Symbol(f"h{min(a, b)}{max(a, b)}"))
+        Hd = sp.Matrix(m, m, lambda a, b: sp.Symbol(f"hd{min(a, b)}{max(a, b)}"))
+        v, gt, gtt, g = (sp.Matrix(m, 1, lambda a, _, n=n: sp.Symbol(f"{n}{a}"))
+                         for n in ("v", "gt", "gtt", "g"))
+        gdot = H * v + gt
+        u = -H.LUsolve(Hd * v + gtt + 2 * gdot + g)
+        resid = Hd * v + H * u + gtt + 2 * gdot + g
+        if any(guard.cancel(e) != 0 for e in resid):
+            return CheckResult(REFUTED, f"m = {m}: residual {list(resid)}")
+    return CheckResult(CHECKED, f"g'' + 2 g' + g = 0 exactly for generic symmetric m x m "
+                                f"Hessian sums and their derivatives, m <= {mmax}: g -> 0 "
+                                "exponentially (the roots of s^2 + 2 s + 1)",
+                       scope=f"m <= {mmax}")
+
+
+def _second_order_consensus() -> CheckResult:
+    """E.consensus on a double integrator: ẍ = −L x − α L ẋ; per Laplacian eigenvalue
+    μ > 0 the characteristic s² + α μ s + μ has both roots in Re s < 0 (α > 0)."""
+    s_, a, mu = sp.Symbol("s"), sp.Symbol("alpha", positive=True), sp.Symbol("mu", positive=True)
+    roots = sp.solve(s_ ** 2 + a * mu * s_ + mu, s_)
+    re_sum = guard.simplify(sum(roots))                  # = −α μ < 0
+    re_prod = guard.simplify(roots[0] * roots[1])        # = μ > 0
+    if re_sum.is_negative and re_prod.is_positive:
+        return CheckResult(PROVED, "s^2 + alpha mu s + mu: sum of the roots -alpha mu < 0 and "
+                                   "product mu > 0, so both have negative real part (alpha, "
+                                   "mu > 0; mu the nonzero Laplacian eigenvalues of a "
+                                   "connected graph)", scope="general")
+    return CheckResult(NOT_ESTABLISHED, f"sum {re_sum}, product {re_prod}")
+
+
 def _rond(centre: bool) -> CheckResult:
     """E.rond: the swarm terms' sum is 0: ∂V(‖x_i − x_j‖)/∂x_i + ∂V(‖x_i − x_j‖)/∂x_j = 0
     for any V (m ≤ 3), or (x_i − x_j) + (x_j − x_i) = 0."""
@@ -183,7 +219,8 @@ def _run(cid, step, text) -> Claim:
 def claims(ctx, law) -> list[Claim]:
     """The estimator theorem's claims for the spec of ``ctx`` under ``law``."""
     prob = ctx.derivation.problem
-    centre = law.program(prob.dynamics).estimator.centre
+    est = law.program(prob.dynamics).estimator
+    centre, dbl = est.centre, est.velocity
     out = [
         custom_claim("E.H.as1", THEOREM, "as1", "each f_i is mu_i-strongly convex and C^2 in x "
                      "for all x, t (a certified uniform modulus)", as1_result(ctx.assumptions),
@@ -214,8 +251,11 @@ def claims(ctx, law) -> list[Claim]:
                                    "strongly convex (E.H.as1)", scope="general")),
         _claim("E.rond", "swarm terms sum to 0", "sum_i s_i = 0" if centre else
                "sum_i sum_j (x_i - x_j) = 0", lambda: _rond(centre), "estimator.rond"),
-        _claim("E.track", "Newton step", "dxbar/dt = phihat, and g = sum_j grad f_j(xbar, t) "
-               "obeys dg/dt = -tau g", _track, "estimator.track"),
+        (_claim("E.track", "Newton step", "d^2xbar/dt^2 = phihat, and g = sum_j grad f_j"
+                "(xbar, t) obeys g'' + 2 g' + g = 0", _track_double, "estimator.track")
+         if dbl else
+         _claim("E.track", "Newton step", "dxbar/dt = phihat, and g = sum_j grad f_j(xbar, t) "
+                "obeys dg/dt = -tau g", _track, "estimator.track")),
         _claim("E.xvbound", "tracking", "|xbar - x*| <= |g| / (N mu) -> 0 exponentially",
                CheckResult(PROVED, "strong convexity of sum_j f_j (E.H.as1) and "
                                    "sum_j grad f_j(x*) = 0 (E.H.gradzero)", scope="general")),
@@ -243,11 +283,14 @@ def claims(ctx, law) -> list[Claim]:
     else:
         out += [
             _run("E.H.graph", "graph", "the neighbour graph stays connected along the run"),
-            _claim("E.consensus", "consensus", "the x_i agree: with equal phihat_i, "
-                   "d(x_i - x_j)/dt is linear consensus -alpha L x on a connected graph",
-                   CheckResult(PROVED, "the eigenvalues of -alpha L on the complement of 1 "
-                                       "are -alpha lambda_k < 0 on a connected graph",
-                               scope="general")),
+            (_claim("E.consensus", "consensus", "the x_i and v_i agree: with equal phihat_i "
+                    "the relative motion is x'' = -L x - alpha L x' on a connected graph",
+                    _second_order_consensus, "estimator.consensus") if dbl else
+             _claim("E.consensus", "consensus", "the x_i agree: with equal phihat_i, "
+                    "d(x_i - x_j)/dt is linear consensus -alpha L x on a connected graph",
+                    CheckResult(PROVED, "the eigenvalues of -alpha L on the complement of 1 "
+                                        "are -alpha lambda_k < 0 on a connected graph",
+                                scope="general"))),
             _claim("E.agents", "every agent", "every x_i tracks x*",
                    CheckResult(PROVED, "x_i - xbar -> 0 (E.consensus) and xbar -> x* "
                                        "(E.xvbound)", scope="general")),
