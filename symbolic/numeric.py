@@ -349,28 +349,38 @@ class ControllerTerms:
 
     def estimate(self, i, t, x, z, v=None) -> np.ndarray:
         """ŷ_i of law estimator (NAME_estimate): the law state ζ_i plus the agent's own
-        signals r_i (symbolic.law.program.Estimator), shape (Estimator.dim(m),); ``v``
-        the velocity (double integrator)."""
+        signals r_i (:meth:`signals`), shape (Estimator.dim(m),); ``v`` the velocity
+        (double integrator)."""
+        z = self._law_state(z)
+        return z + self.signals(i, float(t), x, z, v)
+
+    def signals(self, i, t, x, z, v=None) -> np.ndarray:
+        """Agent i's own signals r_i of law estimator (symbolic.law.program.Estimator), in
+        the layout of ŷ_i: x_i (the centre's, with ``Estimator.centre``), the upper
+        triangle of H_i and p_i = −H_i φ_i (single) or q_i (``newton_drive``, double) at
+        c_i = x_i + ζ^c_i (centre) or x_i.  Points may carry leading batch axes (x, z, v
+        of shape (..., m) / (..., q), t broadcastable), as the other terms."""
         est = self.problem.law.program(self.problem.dynamics).estimator
         if est is None:
             raise ValueError(f"estimate: law {self.problem.law.label!r} has no estimator")
         i = self._index(i)
         x = self._vector("x", x)
-        z = self._law_state(z)
+        z = np.asarray(z, dtype=float)
         m = self.m
-        c = x + z[:m] if est.centre else x
-        t = np.asarray(float(t))
+        t = np.broadcast_to(np.asarray(t, dtype=float), x.shape[:-1])
+        c = x + z[..., :m] if est.centre else x
         H = self._agent("hessian", i, t, c, None)
         if est.velocity:           # double integrator: q_i at (x_i, v_i)
             p = self._agent("drive", i, t, c, self._vector("v", v))
         else:
-            p = -H @ self._agent("phi", i, t, c, None)
+            p = -np.einsum("...ab,...b->...a", H, self._agent("phi", i, t, c, None))
         h0, p0 = est.offsets(m)
-        y = z.copy()
-        y[:h0] = c[:h0]
-        y[h0:p0] += H[np.triu_indices(m)]
-        y[p0:] += p
-        return y
+        iu = np.triu_indices(m)
+        r = np.zeros(x.shape[:-1] + (est.dim(m),))
+        r[..., :h0] = x[..., :h0]
+        r[..., h0:p0] = H[..., iu[0], iu[1]]
+        r[..., p0:] = p
+        return r
 
     def _estimator_law(self, i, t, x, z, rel_x, initial, est_rows, alpha, beta, v=None,
                        rel_v=None):

@@ -338,29 +338,16 @@ def law_metrics(der: Derivation, traj: Trajectory, opt: OptimalTrajectory,
 
 def estimator_signals(der: Derivation, traj: Trajectory) -> tuple[np.ndarray, np.ndarray]:
     """(r, yhat), each (K, N, q): every agent's own signal r_i and estimate ŷ_i = ζ_i + r_i
-    at every record (law estimator; symbolic.law.program.Estimator), evaluated with the
-    lambdified terms (symbolic.numeric) in a batch per agent."""
+    at every record (law estimator), from :meth:`symbolic.numeric.NumericTerms.signals`
+    in a batch per agent."""
     from symbolic.numeric import NumericTerms
-    p = der.problem
-    est = p.law.program(p.dynamics).estimator
     terms = NumericTerms.of(der)
     z = traj.extra["law_state"]
-    K, N, m = traj.x.shape
-    h0, p0 = est.offsets(m)
-    iu = np.triu_indices(m)
     r = np.zeros_like(z)
     with np.errstate(all="ignore"):
-        for i in range(N):
-            c = traj.x[:, i] + z[:, i, :m] if est.centre else traj.x[:, i]
-            H = terms._agent("hessian", i + 1, traj.t, c, None).reshape(K, m, m)
-            if est.centre:
-                r[:, i, :m] = traj.x[:, i]
-            r[:, i, h0:p0] = H[:, iu[0], iu[1]]
-            if est.velocity:     # double integrator: q_i at (x_i, v_i)
-                r[:, i, p0:] = terms._agent("drive", i + 1, traj.t, c, traj.v[:, i]).reshape(K, m)
-            else:
-                ph = terms._agent("phi", i + 1, traj.t, c, None).reshape(K, m)
-                r[:, i, p0:] = -np.einsum("kab,kb->ka", H, ph)
+        for i in range(traj.x.shape[1]):
+            v = traj.v[:, i] if der.problem.kernel_dynamics == "double" else None
+            r[:, i] = terms.signals(i + 1, traj.t, traj.x[:, i], z[:, i], v)
     return r, z + r
 
 
